@@ -1,0 +1,172 @@
+"""Generate generated/: CasADi's C for every navservo function, the extension glue, a manifest.
+
+``generate(dir)`` rewrites the folder; ``check(dir)`` regenerates into a temporary folder
+and names the files that differ (the compare-or-update pattern).  The manifest records
+the generator versions and a hash of the derivation's inputs, so a stale or
+differently-generated folder is recognised.
+"""
+
+from __future__ import annotations
+
+import filecmp
+import hashlib
+import json
+import tempfile
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+
+import casadi as ca
+import jinja2
+import sympy as sp
+
+from . import model as M
+from .to_casadi import sympy_to_casadi
+
+BASENAME = "navservo_generated"
+MODULE = "navservo_module.c"
+MANIFEST = "manifest.json"
+GENERATORS = ("sympy", "casadi", "jinja2")
+HERE = Path(__file__).resolve().parent
+#: The sources the generated code is a function of (hashed into the manifest).
+INPUTS = ("model.py", "to_casadi.py", "codegen.py", "templates/module.c.j2")
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One generated function: named inputs (first one batched) and outputs, and its meaning."""
+
+    name: str
+    inputs: list[tuple[str, list[sp.Symbol]]]
+    outputs: list[tuple[str, list[sp.Expr]]]
+    doc: str
+    valid: sp.Basic = sp.true  # where the outputs mean something; NaN elsewhere
+    steps: tuple = ()
+
+
+def _in_image(z, ze):
+    return sp.And(*[sp.StrictLessThan(-ze, zi) for zi in z], *[sp.StrictLessThan(zi, ze) for zi in z])
+
+
+def visible_condition(m: M.Model) -> sp.Basic:
+    """Eq. 8: the edge faces the camera and every feature is in front of it and inside the wedge."""
+    return sp.And(sp.StrictGreaterThan(m.v, 0), *[sp.StrictGreaterThan(d, 0) for d in m.depth],
+                  _in_image(m.z, m.ze))
+
+
+def specs() -> list[Spec]:
+    """Every function the runtime needs, built from the SymPy model."""
+    geometry = ("geometry", list(M.GEOMETRY))
+    base = M.build("rational")
+    visible = visible_condition(base)
+    out = [
+        Spec("navservo_sense", [("q", list(M.Q)), geometry],
+             [("z", base.z), ("v", [base.v]), ("depth", base.depth),
+              ("visible", [sp.Piecewise((1, visible), (0, True))])],
+             "image z = c(psi(q)), facing v, feature depths and visibility (1 or 0), unmasked"),
+        Spec("navservo_pose_from_image", [("z", list(M.Z)), geometry],
+             [("q", M.pose_from_image())],
+             "closed-form c^-1: the configuration q whose edge has image z; NaN outside I",
+             valid=sp.And(_in_image(M.Z, base.ze), *[sp.StrictLessThan(M.Z[i], M.Z[i + 1]) for i in range(2)])),
+    ]
+    for name, bl in M.BLOWUPS.items():
+        m = base if name == "rational" else M.build(bl)
+        out += [
+            Spec(f"navservo_blowup_{name}", [("z", list(M.Z)), geometry],
+                 [("y", [bl.beta(zi, base.ze) for zi in M.Z])],
+                 f"blow-up y = b(z), beta = {bl.description}; NaN outside (-zE, zE)",
+                 valid=_in_image(M.Z, base.ze)),
+            Spec(f"navservo_eval_{name}", [("q", list(M.Q)), geometry, ("goal", list(M.GOAL))],
+                 [("phi", [m.phi]), ("one_minus_phi", [m.one_minus_phi]), ("grad", m.grad)],
+                 f"phi, 1 - phi and grad phi (stable forms), beta = {bl.description}; NaN outside V",
+                 valid=visible, steps=tuple(m.steps)),
+        ]
+    return out
+
+
+def to_casadi_function(spec: Spec) -> ca.Function:
+    """The CasADi Function of a spec, NaN wherever its validity condition fails."""
+    sx_in = [ca.SX.sym(name, len(syms)) for name, syms in spec.inputs]
+    inputs = {s: sx[i] for (_, syms), sx in zip(spec.inputs, sx_in) for i, s in enumerate(syms)}
+    flat = [e for _, exprs in spec.outputs for e in exprs]
+    masked = flat if spec.valid is sp.true else [sp.Piecewise((e, spec.valid), (sp.nan, True)) for e in flat]
+    sx = sympy_to_casadi(masked, inputs, spec.steps)
+    sx_out, at = [], 0
+    for _, exprs in spec.outputs:
+        sx_out.append(ca.vertcat(*sx[at:at + len(exprs)]))
+        at += len(exprs)
+    return ca.Function(spec.name, sx_in, sx_out, [n for n, _ in spec.inputs], [n for n, _ in spec.outputs])
+
+
+def _signature(spec: Spec, f: ca.Function) -> dict:
+    return {
+        "name": spec.name, "doc": spec.doc,
+        "inputs": [{"name": n, "size": len(s), "fields": [str(x) for x in s]} for n, s in spec.inputs],
+        "outputs": [{"name": n, "size": len(e)} for n, e in spec.outputs],
+        "sz_arg": f.sz_arg(), "sz_res": f.sz_res(), "sz_iw": f.sz_iw(), "sz_w": f.sz_w(),
+        "instructions": f.n_instructions(),
+    }
+
+
+def inputs_hash() -> str:
+    """sha256 over the derivation's sources and templates: what the generated code is a function of."""
+    h = hashlib.sha256()
+    for name in INPUTS:
+        h.update(name.encode() + b"\0" + (HERE / name).read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def generator_versions() -> dict[str, str]:
+    return {name: metadata.version(name) for name in GENERATORS}
+
+
+def generate(out_dir: Path) -> list[Path]:
+    """Derive, generate C with CasADi, render the glue, write the manifest; returns the files."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    pairs = [(s, to_casadi_function(s)) for s in specs()]
+    cg = ca.CodeGenerator(BASENAME + ".c", {"with_header": True})
+    for _, f in pairs:
+        cg.add(f)
+    cg.generate(str(out_dir) + "/")
+    functions = [_signature(s, f) for s, f in pairs]
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(HERE / "templates"),
+                             trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True,
+                             undefined=jinja2.StrictUndefined)
+    signatures = {f["name"]: {"inputs": f["inputs"], "outputs": f["outputs"]} for f in functions}
+    glue = env.get_template("module.c.j2").render(
+        header=BASENAME + ".h", functions=functions,
+        signatures_json=json.dumps(signatures, separators=(",", ":")))
+    (out_dir / MODULE).write_text(glue)
+    files = [out_dir / (BASENAME + ".c"), out_dir / (BASENAME + ".h"), out_dir / MODULE]
+    manifest = {
+        "generators": generator_versions(),
+        "inputs_sha256": inputs_hash(),
+        "files": {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in files},
+        "functions": functions,
+    }
+    (out_dir / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n")
+    return files + [out_dir / MANIFEST]
+
+
+def check(out_dir: Path) -> list[str]:
+    """Problems that make the checked-in folder differ from a fresh derivation (empty: up to date)."""
+    out_dir = Path(out_dir)
+    problems = []
+    try:
+        recorded = json.loads((out_dir / MANIFEST).read_text())["generators"]
+    except (OSError, ValueError, KeyError):
+        recorded = {}
+    mismatched = {k: (recorded.get(k), v) for k, v in generator_versions().items() if recorded.get(k) != v}
+    for name, (want, have) in mismatched.items():
+        problems.append(f"generator version: {name} {have} is installed, {MANIFEST} pins {want} "
+                        f"(pip install -e '.[derive]')")
+    with tempfile.TemporaryDirectory() as tmp:
+        fresh = generate(Path(tmp))
+        for path in fresh:
+            old = out_dir / path.name
+            if not old.exists():
+                problems.append(f"{old}: missing")
+            elif not filecmp.cmp(old, path, shallow=False):
+                problems.append(f"{old}: differs from what the derivation produces now")
+    return problems

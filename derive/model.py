@@ -1,0 +1,239 @@
+"""The SymPy model of Cowan & Koditschek, sections 2.1-2.2.
+
+Every map of the paper is a function here: psi (eq. 2), the camera gamma (eq. 4),
+the facing function v (eq. 6), the sensor c (eq. 9), the blow-up b (eq. 11) and the
+navigation function phi = sigma o phi~ o b o c o psi (eqs. 13-16).  Two forms of phi
+are derived:
+
+* ``naive``: the paper's formulas as written.  Exact in exact arithmetic; it is the
+  high-precision reference and the thing the proofs in ``verify`` are about.
+* ``stable``: the same function rearranged for double precision (NOTES): image
+  differences from the facing function instead of subtraction, log D as a sum of logs
+  of positive factors, phi and 1 - phi through a soft-plus of t = k log N - log D, and
+  the gradient with D factored out.  This is what is generated as C.
+
+All physical quantities are symbols, so one generated function serves every camera,
+edge, goal and k.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+from sympy.codegen.cfunctions import expm1, log1p
+
+Q = sp.symbols("theta x y", real=True)
+F, ALPHA = sp.symbols("f alpha", positive=True)
+PI = sp.symbols("pi1 pi2 pi3", real=True)
+H0 = sp.symbols("h0_theta h0_x h0_y", real=True)
+TE = sp.symbols("te_theta te_x te_y", real=True)
+YSTAR = sp.symbols("ystar1 ystar2 ystar3", real=True)
+K = sp.Symbol("k", positive=True)
+Z = sp.symbols("z1 z2 z3", real=True)
+
+#: Geometry parameters, in the order of the generated functions' ``geometry`` input.
+GEOMETRY = (F, ALPHA, *PI, *H0, *TE)
+#: Navigation parameters, in the order of the generated functions' ``goal`` input.
+GOAL = (*YSTAR, K)
+
+
+def se2(theta, x, y) -> sp.Matrix:
+    """Homogeneous matrix of the planar rigid motion (theta, x, y)."""
+    c, s = sp.cos(theta), sp.sin(theta)
+    return sp.Matrix([[c, -s, x], [s, c, y], [0, 0, 1]])
+
+
+def psi(q=Q, h0=H0) -> sp.Matrix:
+    """Eq. 2: H = H0 [R(theta) (x, y); 0 1]."""
+    return se2(*h0) * se2(*q)
+
+
+def edge_pose(q=Q, h0=H0, te=TE) -> sp.Matrix:
+    """Pose of the edge frame in the camera frame: psi(q) T_e."""
+    return psi(q, h0) * se2(*te)
+
+
+def features_in_camera(H: sp.Matrix, pi=PI) -> list[sp.Matrix]:
+    """d_i = H p_i with p_i = (pi_i, 0, 1) on the edge's x-axis."""
+    return [H * sp.Matrix([p, 0, 1]) for p in pi]
+
+
+def facing(H: sp.Matrix) -> sp.Expr:
+    """Eq. 6: v(H) = -r^T J^T R e1; positive when the edge faces the camera."""
+    J = sp.Matrix([[0, -1], [1, 0]])
+    R, r = H[:2, :2], H[:2, 2]
+    return (-(r.T * J.T * R * sp.Matrix([1, 0])))[0]
+
+
+def image_edge(f=F, alpha=ALPHA) -> sp.Expr:
+    """Eq. 5: zeta_E = f tan(alpha)."""
+    return f * sp.tan(alpha)
+
+
+def gamma(d: sp.Matrix, f=F) -> sp.Expr:
+    """Eq. 4: the planar pinhole camera, z = f d1 / d2."""
+    return f * d[0] / d[1]
+
+
+@dataclass(frozen=True)
+class Blowup:
+    """A diffeomorphism beta: (-zE, zE) -> R, applied to each image coordinate (eq. 11).
+
+    ``log_difference`` returns log(beta(zj) - beta(zi)) for zi < zj, given the image
+    difference dz = zj - zi > 0 and its log, both computed without cancellation; it is
+    what keeps log D accurate where features crowd together or approach the image edge.
+    """
+
+    name: str
+    description: str
+
+    def beta(self, z, ze):
+        raise NotImplementedError
+
+    def log_difference(self, zj, zi, dz, log_dz, ze):
+        raise NotImplementedError
+
+
+class RationalBlowup(Blowup):
+    """Footnote 6: beta(z) = z / ((zE - z)(zE + z)); the factored denominator avoids cancellation."""
+
+    def beta(self, z, ze):
+        return z / ((ze - z) * (ze + z))
+
+    def log_difference(self, zj, zi, dz, log_dz, ze):
+        # beta(a) - beta(b) = (a - b)(zE^2 + a b) / ((zE^2 - a^2)(zE^2 - b^2))
+        return (log_dz + sp.log(ze**2 + zi * zj)
+                - sp.log(ze - zi) - sp.log(ze + zi) - sp.log(ze - zj) - sp.log(ze + zj))
+
+
+class TangentBlowup(Blowup):
+    """beta(z) = tan(pi z / (2 zE)), the alternative the NOTES name."""
+
+    def beta(self, z, ze):
+        return sp.tan(sp.pi * z / (2 * ze))
+
+    def log_difference(self, zj, zi, dz, log_dz, ze):
+        # tan a - tan b = sin(a - b) / (cos a cos b)
+        w = sp.pi / (2 * ze)
+        return sp.log(sp.sin(w * dz)) - sp.log(sp.cos(w * zi)) - sp.log(sp.cos(w * zj))
+
+
+BLOWUPS = {
+    "rational": RationalBlowup("rational", "z / ((zE - z)(zE + z)), footnote 6 of the paper"),
+    "tan": TangentBlowup("tan", "tan(pi z / (2 zE))"),
+}
+
+PAIRS = ((0, 1), (0, 2), (1, 2))
+
+
+def softplus(t):
+    """log(1 + e^t) without overflow or cancellation for any real t."""
+    return sp.Max(t, 0) + log1p(sp.exp(-sp.Abs(t)))
+
+
+@dataclass
+class Model:
+    """All expressions of one edge controller, in q and the parameter symbols.
+
+    The stable form is a straight-line program: ``steps`` are (symbol, expression)
+    assignments in order, and ``phi``, ``one_minus_phi``, ``grad`` are expressions in q,
+    the parameters and those symbols.  ``expand`` substitutes the steps away.
+    """
+
+    blowup: Blowup
+    H: sp.Matrix
+    d: list
+    v: sp.Expr
+    ze: sp.Expr
+    z: list
+    y: list
+    phi_naive: sp.Expr
+    steps: list
+    phi: sp.Expr
+    one_minus_phi: sp.Expr
+    grad: list
+
+    @property
+    def depth(self):
+        return [di[1] for di in self.d]
+
+    def expand(self, expr):
+        """expr with every intermediate symbol of ``steps`` replaced by its definition."""
+        for sym, rhs in reversed(self.steps):
+            expr = expr.subs(sym, rhs)
+        return expr
+
+
+def sigma(u, k=K):
+    """Eq. 14: the squashing function [0, inf) -> [0, 1)."""
+    return u ** (1 / k) / (1 + u) ** (1 / k)
+
+
+def phi_tilde(y, ystar=YSTAR, k=K):
+    """Eq. 13: the objective on B+, blowing up where features collide."""
+    N = sum((yi - ys) ** 2 for yi, ys in zip(y, ystar))
+    D = sp.Mul(*[(y[i] - y[j]) ** 2 for i, j in PAIRS])
+    return N**k / D
+
+
+def build(blowup: str | Blowup = "rational") -> Model:
+    """Derive phi = phi_bar o b o c o psi, its stable form and its exact gradient in q."""
+    bl = BLOWUPS[blowup] if isinstance(blowup, str) else blowup
+    H = edge_pose()
+    d = features_in_camera(H)
+    v = facing(H)
+    ze = image_edge()
+    z = [gamma(di) for di in d]
+    y = [bl.beta(zi, ze) for zi in z]
+
+    N = sum((yi - ys) ** 2 for yi, ys in zip(y, YSTAR))
+    D = sp.Mul(*[(y[i] - y[j]) ** 2 for i, j in PAIRS])
+    phi_naive = N / (N**K + D) ** (1 / K)
+
+    # z_j - z_i = f (pi_j - pi_i) v / (d_i2 d_j2): exact, and free of cancellation.
+    logD = 0
+    for i, j in PAIRS:
+        dz = F * (PI[j] - PI[i]) * v / (d[i][1] * d[j][1])
+        log_dz = sp.log(F) + sp.log(PI[j] - PI[i]) + sp.log(v) - sp.log(d[i][1]) - sp.log(d[j][1])
+        logD += 2 * bl.log_difference(z[j], z[i], dz, log_dz, ze)
+
+    n_, logd_, t_ = sp.symbols("N logD t", real=True)
+    steps = [(n_, N), (logd_, logD), (t_, K * sp.log(n_) - logd_)]  # t = log(N^k / D)
+
+    # phi^k = e^t / (1 + e^t), so log phi = -softplus(-t) / k: accurate phi and 1 - phi.
+    log_phi = -softplus(-t_) / K
+    phi = sp.exp(log_phi)
+    one_minus_phi = -expm1(log_phi)
+
+    # grad phi = (1 + rho)^(-1 - 1/k) D^(-1/k) (grad N - (N/k) grad log D), rho = N^k / D:
+    # D factored out, so the direction stays accurate where phi rounds to 1.
+    scale = sp.exp(-(1 + 1 / K) * softplus(t_) - logd_ / K)
+    grad = [scale * (sp.diff(N, qi) - n_ / K * sp.diff(logD, qi)) for qi in Q]
+
+    return Model(bl, H, d, v, ze, z, y, phi_naive, steps, phi, one_minus_phi, grad)
+
+
+def se2_inverse(H: sp.Matrix) -> sp.Matrix:
+    """Inverse of a homogeneous planar rigid motion."""
+    R, r = H[:2, :2], H[:2, 2]
+    return sp.Matrix(sp.BlockMatrix([[R.T, -R.T * r], [sp.zeros(1, 2), sp.ones(1, 1)]]))
+
+
+def pose_from_image(z=Z) -> tuple[list, sp.Expr]:
+    """Closed-form c^-1 (NOTES): the configuration q whose edge has the image z.
+
+    With (c, s) = (cos, sin) of the edge's angle and (x, y) its origin in the camera
+    frame, z_i (y + pi_i s) = f (x + pi_i c) is linear and homogeneous in (x, y, c, s);
+    the null vector of its 3x4 matrix, scaled to c^2 + s^2 = 1 with the sign that puts
+    the features in front of the camera, is the edge pose E.  Then q = H0^-1 E T_e^-1.
+    Returns q = (theta, x, y) and the edge pose's origin depth sign factor (for checks).
+    """
+    A = sp.Matrix([[F, -zi, F * p, -zi * p] for zi, p in zip(z, PI)])
+    x, y, c, s = [(-1) ** j * A[:, [col for col in range(4) if col != j]].det() for j in range(4)]
+    # the middle feature must lie in front of the camera: y + pi2 s > 0
+    scale = sp.sign(y + PI[1] * s) / sp.sqrt(c**2 + s**2)
+    x, y, c, s = (w * scale for w in (x, y, c, s))
+    E = sp.Matrix([[c, -s, x], [s, c, y], [0, 0, 1]])
+    Qm = se2_inverse(se2(*H0)) * E * se2_inverse(se2(*TE))
+    return [sp.atan2(Qm[1, 0], Qm[0, 0]), Qm[0, 2], Qm[1, 2]]

@@ -1,0 +1,223 @@
+"""`navservo verify`: prove or check every claim the controller rests on.
+
+Each claim prints one line: PASS or FAIL, what was claimed, and how it was settled
+(a symbolic identity, or N random points and the worst error).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import mpmath
+import numpy as np
+import sympy as sp
+
+from . import model as M
+from .reference import (ARGS, DEFAULT_GEOMETRY, DEFAULT_GOAL_Q, DIGITS, Reference, _mp, compiled_errors,
+                        mp_lambdify, mp_program, random_geometry, random_states)
+
+EPS = np.finfo(float).eps
+
+
+def _cs_symbols():
+    C, S = sp.symbols("C S", real=True)
+    return C, S, {sp.cos(M.Q[0]): C, sp.sin(M.Q[0]): S}
+
+
+def claim_det_dc() -> tuple[bool, str]:
+    """det Dc = -f^3 (pi1-pi2)(pi1-pi3)(pi2-pi3) v / prod d_i2^2 for H0 = T_e = I."""
+    H = M.edge_pose(h0=(0, 0, 0), te=(0, 0, 0))
+    d = M.features_in_camera(H)
+    v = M.facing(H)
+    J = sp.Matrix([M.gamma(di) for di in d]).jacobian(sp.Matrix(M.Q))
+    C, S, cs = _cs_symbols()
+    # Row i of Dc is f (d_i2 grad d_i1 - d_i1 grad d_i2) / d_i2^2: take out f / d_i2^2 exactly.
+    rows = sp.Matrix(3, 3, lambda i, j: sp.cancel((J[i, j] * d[i][1] ** 2 / M.F).subs(cs)))
+    if not all(sp.fraction(e)[1] == 1 for e in rows):
+        return False, "rows of Dc did not factor as f/d_i2^2 times a polynomial"
+    pi = M.PI
+    target = -(pi[0] - pi[1]) * (pi[0] - pi[2]) * (pi[1] - pi[2]) * v.subs(cs)
+    rem = sp.reduced(sp.expand(rows.det(method="berkowitz") - target), [C**2 + S**2 - 1], C, S)[1]
+    return rem == 0, "symbolic identity (polynomial remainder modulo cos^2 + sin^2 = 1 is 0)"
+
+
+def claim_facts_b() -> tuple[bool, str]:
+    """Facts B.1, B.2: |d_i, d_j| = (pi_i - pi_j) v, so v = 0 iff HP - [o o o] has rank 1, and v > 0 puts no d_i at o."""
+    H = M.edge_pose()
+    d = M.features_in_camera(H)
+    v = M.facing(H)
+    C, S, cs = _cs_symbols()
+    ok = True
+    for i, j in M.PAIRS:
+        minor = d[i][0] * d[j][1] - d[i][1] * d[j][0]
+        ok &= sp.expand(sp.expand_trig(minor - (M.PI[i] - M.PI[j]) * v)) == 0
+    # rank >= 1 always: d_j - d_i = (pi_j - pi_i) R e1 with |R e1| = 1.
+    a = H[:2, 0]
+    ok &= sp.simplify(sp.expand_trig(a.dot(a))) == 1
+    return bool(ok), ("symbolic identity for every pair (general H0, T_e); the minors vanish iff v = 0, "
+                      "and a d_i at the origin zeroes two minors, so v > 0 excludes it")
+
+
+def _random_visible(ref: Reference, rng, n, geometry) -> np.ndarray:
+    out = []
+    while sum(len(o) for o in out) < n:
+        Q = random_states(rng, 4 * n)
+        out.append(Q[ref.boundary_distance(Q, geometry) > 0])
+    return np.concatenate(out)[:n]
+
+
+def claim_inverse(points: int, seed: int) -> tuple[bool, str]:
+    """c o c^-1 = id on I and c^-1 o c = id on V (50 digits, random geometry)."""
+    ref = Reference()
+    m = ref.model
+    rng = np.random.default_rng(seed)
+    sense = mp_lambdify((*M.Q, *M.GEOMETRY), m.z)
+    inverse = mp_lambdify((*M.Z, *M.GEOMETRY), M.pose_from_image())
+    worst_v, worst_i = 0.0, 0.0
+    with mpmath.workdps(DIGITS):
+        for _ in range(points):
+            g = random_geometry(rng)
+            gv = [mpmath.mpf(g[str(s)]) for s in M.GEOMETRY]
+            q = _random_visible(ref, rng, 1, g)[0]
+            z = sense(*map(mpmath.mpf, q), *gv)
+            back = inverse(*z, *gv)
+            dth = mpmath.atan2(mpmath.sin(back[0] - q[0]), mpmath.cos(back[0] - q[0]))
+            worst_v = max(worst_v, float(max(abs(dth), abs(back[1] - q[1]), abs(back[2] - q[2]))))
+            ze = g["f"] * mpmath.tan(gv[1])
+            zs = sorted(mpmath.mpf(float(r)) * ze for r in rng.uniform(-1, 1, 3))
+            zz = sense(*inverse(*zs, *gv), *gv)
+            worst_i = max(worst_i, float(max(abs(a - b) for a, b in zip(zz, zs))))
+    ok = worst_v < 1e-35 and worst_i < 1e-35
+    return ok, (f"{points} random states in V and {points} random images in I, random geometry, "
+                f"{DIGITS} digits: worst |c^-1(c(q)) - q| = {worst_v:.1e}, worst |c(c^-1(z)) - z| = {worst_i:.1e}")
+
+
+def _chain_rule_gradient(blowup: M.Blowup):
+    """grad phi as D psi^T D c^T D b^T grad phi_bar, each Jacobian from its own map."""
+    r11, r21, t1, t2 = sp.symbols("r11 r21 t1 t2", real=True)
+    ys = sp.symbols("Y1:4", real=True)
+    H = M.edge_pose()
+    entries = sp.Matrix([H[0, 0], H[1, 0], H[0, 2], H[1, 2]])        # psi: q -> edge pose
+    Dpsi = entries.jacobian(sp.Matrix(M.Q))
+    Hs = sp.Matrix([[r11, -r21, t1], [r21, r11, t2], [0, 0, 1]])
+    c = sp.Matrix([M.gamma(di) for di in M.features_in_camera(Hs)])  # c: pose -> image
+    Dc = c.jacobian(sp.Matrix([r11, r21, t1, t2]))
+    ze = M.image_edge()
+    zs = sp.symbols("Zs1:4", real=True)
+    Db = sp.diag(*[sp.diff(blowup.beta(zi, ze), zi) for zi in zs])   # b: image -> blown-up image
+    phibar = M.sigma(M.phi_tilde(ys))
+    grad_bar = sp.Matrix([sp.diff(phibar, yi) for yi in ys])
+    subs_pose = dict(zip((r11, r21, t1, t2), entries))
+    Dc = Dc.subs(subs_pose)
+    z = c.subs(subs_pose)
+    Db = Db.subs(dict(zip(zs, z)))
+    grad_bar = grad_bar.subs(dict(zip(ys, [blowup.beta(zi, ze) for zi in z])))
+    return list(Dpsi.T * Dc.T * Db.T * grad_bar)
+
+
+def claim_stable_forms(points: int, seed: int) -> tuple[bool, str]:
+    """The stable phi and 1 - phi equal sigma o phi~, and the stable gradient equals D psi^T D c^T D b^T grad phi_bar."""
+    rng = np.random.default_rng(seed)
+    lines, ok = [], True
+    for name in M.BLOWUPS:
+        ref = Reference(name)
+        m = ref.model
+        bl = m.blowup
+        y = [bl.beta(zi, m.ze) for zi in m.z]
+        exact_phi = M.sigma(M.phi_tilde(y))
+        f = mp_program(ARGS, m.steps, [m.phi, m.one_minus_phi, *m.grad, exact_phi, *_chain_rule_gradient(bl)])
+        worst = 0.0
+        with mpmath.workdps(DIGITS):
+            for _ in range(points):
+                g = random_geometry(rng)
+                q = _random_visible(ref, rng, 1, g)[0]
+                goal_q = _random_visible(ref, rng, 1, g)[0]
+                goal = ref.goal_values(goal_q, g, rng.uniform(3.6, 8.0))
+                vals = [_mp(x) for x in (*q, *[g[str(s)] for s in M.GEOMETRY], *[goal[str(s)] for s in M.GOAL])]
+                o = f(*vals)
+                phi, omp, grad, phi_e, grad_c = o[0], o[1], o[2:5], o[5], o[6:9]
+                gn = mpmath.sqrt(sum(c**2 for c in grad_c))
+                worst = max(worst, float(abs(phi - phi_e) / phi_e), float(abs(omp - (1 - phi_e)) / (1 - phi_e)),
+                            float(mpmath.sqrt(sum((a - b) ** 2 for a, b in zip(grad, grad_c))) / gn))
+        ok &= worst < 1e-25  # 50 digits, less those lost forming 1 - phi where phi is near 1
+        lines.append(f"{name}: worst relative error {worst:.1e}")
+    return ok, f"{points} random states, random geometry, goals and k, {DIGITS} digits per blow-up; " + "; ".join(lines)
+
+
+def claim_compiled(points: int, seed: int) -> tuple[bool, str]:
+    """The compiled functions agree with a 50-digit evaluation of the SymPy expressions."""
+    rng = np.random.default_rng(seed)
+    lines, ok = [], True
+    for name in M.BLOWUPS:
+        r = compiled_errors(Reference(name), rng, points)
+        far, near = r["far"], r["near"]
+        ok &= r["far_worst"] <= 1e-10 and r["near_excess"] <= 1.0 and r["nonfinite"] == 0
+        lines.append(f"{name}: {far} states >= 1e-3 from dV worst rel. error {r['far_worst']:.1e} "
+                     f"({r['flat']} with 1 - phi < 1e-15); {near} nearer, worst error / (eps/distance) "
+                     f"= {r['near_excess'] * 1e3:.2g}")
+    return ok, f"{points} random visible states per blow-up (half default geometry, half random): " + "; ".join(lines)
+
+
+def claim_hessian(points: int, seed: int) -> tuple[bool, str]:
+    """The Hessian of phi at the goal is positive definite: it equals 2 J^T J / D^(1/k), J = dy/dq nonsingular."""
+    ref = Reference()
+    rng = np.random.default_rng(seed)
+    worst_mismatch, min_eig, default_eigs = 0.0, np.inf, None
+    cases = [(DEFAULT_GEOMETRY, DEFAULT_GOAL_Q, 4.0)]
+    for _ in range(points):
+        g = random_geometry(rng)
+        cases.append((g, _random_visible(ref, rng, 1, g)[0], rng.uniform(3.6, 8.0)))
+    h = mpmath.mpf("1e-18")
+    with mpmath.workdps(DIGITS):
+        for g, goal_q, k in cases:
+            goal = ref.goal_values(goal_q, g, k)
+            _, y, J = ref.image(goal_q, g)
+            J = mpmath.matrix(J)
+            D = mpmath.fprod((y[i] - y[j]) ** 2 for i, j in M.PAIRS)
+            H = 2 * J.T * J / D ** (1 / mpmath.mpf(k))
+            num = mpmath.matrix(3, 3)
+            for j in range(3):
+                step = [mpmath.mpf(0)] * 3
+                step[j] = h
+                gp = ref.phi_grad([mpmath.mpf(a) + s for a, s in zip(goal_q, step)], g, goal)[1]
+                gm = ref.phi_grad([mpmath.mpf(a) - s for a, s in zip(goal_q, step)], g, goal)[1]
+                for i in range(3):
+                    num[i, j] = (gp[i] - gm[i]) / (2 * h)
+            worst_mismatch = max(worst_mismatch, float(mpmath.mnorm(num - H, 1) / mpmath.mnorm(H, 1)))
+            eigs = sorted(float(e) for e in mpmath.eigsy(H)[0])
+            min_eig = min(min_eig, eigs[0])
+            default_eigs = default_eigs or eigs
+    ok = min_eig > 0 and worst_mismatch < 1e-20
+    return ok, (f"default problem and {points} random geometries and goals: 50-digit Hessian (central "
+                f"differences of the exact gradient) matches 2 J^T J / D^(1/k) to {worst_mismatch:.1e}, "
+                f"smallest eigenvalue {min_eig:.3g} > 0; default eigenvalues "
+                f"{', '.join(f'{e:.4g}' for e in default_eigs)} (condition {default_eigs[2] / default_eigs[0]:.0f})")
+
+
+def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, str]]]]:
+    small = max(20, points // 50)
+    return [
+        ("1. det Dc = -f^3 (pi1-pi2)(pi1-pi3)(pi2-pi3) v / prod d_i2^2: c is a local diffeomorphism iff v != 0",
+         claim_det_dc),
+        ("2. Facts B.1 and B.2", claim_facts_b),
+        ("3. closed-form inverse: c o c^-1 = id on I, c^-1 o c = id on V", lambda: claim_inverse(small, seed)),
+        ("4. stable phi = sigma o phi~, stable grad = D psi^T D c^T D b^T grad phi_bar",
+         lambda: claim_stable_forms(small, seed)),
+        ("5. compiled phi, 1 - phi, grad agree with 50-digit SymPy", lambda: claim_compiled(points, seed)),
+        ("6. Hessian of phi at the goal is positive definite", lambda: claim_hessian(max(10, small // 4), seed)),
+    ]
+
+
+def run(points: int = 10_000, seed: int = 0) -> bool:
+    all_ok = True
+    for title, check in claims(points, seed):
+        t0 = time.perf_counter()
+        try:
+            ok, how = check()
+        except Exception as exc:  # a claim that cannot be evaluated has failed
+            ok, how = False, f"error: {type(exc).__name__}: {exc}"
+        all_ok &= ok
+        print(f"[{'PASS' if ok else 'FAIL'}] {title}\n       {how} ({time.perf_counter() - t0:.1f} s)", flush=True)
+    print("all claims hold" if all_ok else "SOME CLAIMS FAILED")
+    return all_ok

@@ -1,0 +1,18 @@
+"""navservo: provably convergent image-based visual servoing as a navigation problem.
+
+Cowan & Koditschek, "Planar Image Based Visual Servoing as a Navigation Problem".
+The runtime needs only numpy and the compiled extension built from generated/;
+the symbolic side lives in navservo.derive.
+
+    import navservo as nv
+    cam = nv.Camera(focal_length=1.0, half_angle=np.pi / 4)
+    edge = nv.Edge(features=(-0.5, 0.0, 0.5))
+    ctrl = nv.EdgeController(cam, edge, goal=(0.0, 0.0, 3.0), k=4.0)
+    ctrl.u(q)  # the control u = -grad phi of eq. 17
+"""
+
+from .controller import BLOWUPS, EdgeController
+from .geometry import Camera, Edge, pose_from_image, sense
+
+__version__ = "0.1.0"
+__all__ = ["Camera", "Edge", "EdgeController", "BLOWUPS", "sense", "pose_from_image"]

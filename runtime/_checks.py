@@ -1,0 +1,45 @@
+"""Input validation: clear errors that name the parameter and the reason, before any work."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def finite_scalar(value, name: str) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected a real number, got {value!r}") from None
+    if not np.isfinite(x):
+        raise ValueError(f"{name}: must be finite, got {x}")
+    return x
+
+
+def vector(value, name: str, size: int) -> np.ndarray:
+    """A finite float64 vector of exactly ``size`` entries."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected {size} real numbers, got {value!r}") from None
+    if arr.shape != (size,):
+        raise ValueError(f"{name}: expected shape ({size},), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: must be finite, got {arr.tolist()}")
+    return arr
+
+
+def rows(value, name: str, size: int = 3) -> tuple[np.ndarray, bool]:
+    """States as an (n, size) float64 array, and whether a single (size,) vector was given."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected an array of shape ({size},) or (N, {size})") from None
+    single = arr.ndim == 1
+    if single:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != size:
+        raise ValueError(f"{name}: expected shape ({size},) or (N, {size}), got {np.shape(value)}")
+    bad = ~np.all(np.isfinite(arr), axis=1)
+    if bad.any():
+        raise ValueError(f"{name}: non-finite values in row {int(np.argmax(bad))}: {arr[np.argmax(bad)].tolist()}")
+    return arr, single

@@ -1,0 +1,149 @@
+"""The camera, an edge with its three features, and the sensor c with its closed-form inverse."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _checks
+from ._compiled import Compiled
+
+_SENSE = Compiled("navservo_sense")
+_POSE = Compiled("navservo_pose_from_image")
+
+
+@dataclass(frozen=True)
+class Camera:
+    """A planar pinhole camera at the origin looking along +y (eqs. 4-5).
+
+    ``world_in_camera`` is H0 of eq. 2, the pose (theta, x, y) of the world frame in which
+    configurations q are given, expressed in the camera frame; the default puts q in
+    camera coordinates.
+    """
+
+    focal_length: float = 1.0
+    half_angle: float = np.pi / 4
+    world_in_camera: tuple = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        f = _checks.finite_scalar(self.focal_length, "focal_length")
+        a = _checks.finite_scalar(self.half_angle, "half_angle")
+        if f <= 0:
+            raise ValueError(f"focal_length: must be positive, got {f}")
+        if not 0 < a < np.pi / 2:
+            raise ValueError(f"half_angle: must lie in (0, pi/2) radians, got {a}")
+        object.__setattr__(self, "focal_length", f)
+        object.__setattr__(self, "half_angle", a)
+        h0 = _checks.vector(self.world_in_camera, "world_in_camera", 3)
+        object.__setattr__(self, "world_in_camera", tuple(h0.tolist()))
+
+    @property
+    def image_edge(self) -> float:
+        """zeta_E = f tan(alpha): the image is the open interval (-zeta_E, zeta_E)."""
+        return self.focal_length * np.tan(self.half_angle)
+
+
+@dataclass(frozen=True)
+class Edge:
+    """Three collinear features at pi1 < pi2 < pi3 along the x-axis of the edge frame.
+
+    The edge frame's y-axis points into the body; ``frame`` is its pose T_e = (theta, x, y)
+    in the body frame (the default: the edge frame is the body frame).
+    """
+
+    features: tuple = (-0.5, 0.0, 0.5)
+    frame: tuple = field(default=(0.0, 0.0, 0.0))
+
+    def __post_init__(self):
+        try:
+            n = len(self.features)
+        except TypeError:
+            raise ValueError(f"features: expected three numbers, got {self.features!r}") from None
+        if n != 3:
+            raise ValueError(f"features: expected exactly three features, got {n}")
+        pi = _checks.vector(self.features, "features", 3)
+        if not (pi[0] < pi[1] < pi[2]):
+            raise ValueError(f"features: must be strictly increasing (pi1 < pi2 < pi3), got {pi.tolist()}")
+        object.__setattr__(self, "features", tuple(pi.tolist()))
+        object.__setattr__(self, "frame", tuple(_checks.vector(self.frame, "frame", 3).tolist()))
+
+
+def geometry_values(camera: Camera, edge: Edge) -> dict[str, float]:
+    """The named geometry parameters of the generated functions."""
+    h0, te = camera.world_in_camera, edge.frame
+    return {
+        "f": camera.focal_length, "alpha": camera.half_angle,
+        "pi1": edge.features[0], "pi2": edge.features[1], "pi3": edge.features[2],
+        "h0_theta": h0[0], "h0_x": h0[1], "h0_y": h0[2],
+        "te_theta": te[0], "te_x": te[1], "te_y": te[2],
+    }
+
+
+def geometry_vector(camera: Camera, edge: Edge) -> np.ndarray:
+    return _SENSE.pack(1, geometry_values(camera, edge))
+
+
+@dataclass(frozen=True)
+class Sensed:
+    """What the camera sees of an edge at each state, and whether it is in V (eq. 8)."""
+
+    z: np.ndarray       # (n, 3) image coordinates, meaningful only where visible
+    v: np.ndarray       # (n,) facing function, eq. 6
+    depth: np.ndarray   # (n, 3) feature depths along the optical axis
+    visible: np.ndarray  # (n,) bool
+
+    def reason(self, row: int, image_edge: float) -> str:
+        """Why state ``row`` is outside V, in words."""
+        why = []
+        if self.v[row] <= 0:
+            why.append(f"edge not facing the camera (v = {self.v[row]:.3g} <= 0)")
+        for i in range(3):
+            if self.depth[row, i] <= 0:
+                why.append(f"feature {i + 1} behind the camera (depth {self.depth[row, i]:.3g} <= 0)")
+            elif not abs(self.z[row, i]) < image_edge:
+                why.append(f"feature {i + 1} outside the image (z = {self.z[row, i]:.6g}, "
+                           f"image is (-{image_edge:.6g}, {image_edge:.6g}))")
+        return "; ".join(why) or "on the boundary of the visible set"
+
+
+def sense_all(geometry: np.ndarray, q: np.ndarray) -> Sensed:
+    z, v, depth, visible = _SENSE(q, geometry)
+    return Sensed(z, v[:, 0], depth, visible[:, 0] > 0.5)
+
+
+def require_visible(sensed: Sensed, camera: Camera, name: str) -> None:
+    if not sensed.visible[0]:
+        raise ValueError(f"{name}: outside the visible set V: {sensed.reason(0, camera.image_edge)}")
+
+
+def sense(camera: Camera, edge: Edge, q) -> np.ndarray:
+    """The image triple z = c(psi(q)) (eq. 9).
+
+    q: (3,) or (N, 3).  A single state outside V raises ValueError; in a batch, rows
+    outside V are NaN.
+    """
+    Q, single = _checks.rows(q, "q")
+    s = sense_all(geometry_vector(camera, edge), Q)
+    if single:
+        require_visible(s, camera, "q")
+        return s.z[0]
+    z = s.z.copy()
+    z[~s.visible] = np.nan
+    return z
+
+
+def pose_from_image(camera: Camera, edge: Edge, z) -> np.ndarray:
+    """The closed-form inverse c^-1: the configuration q whose edge has image z.
+
+    z: (3,) or (N, 3) with -zE < z1 < z2 < z3 < zE.  A single z outside that set raises
+    ValueError; in a batch such rows are NaN.  theta comes back in (-pi, pi].
+    """
+    Z, single = _checks.rows(z, "z")
+    (q,) = _POSE(Z, geometry_vector(camera, edge))
+    if single:
+        if not np.all(np.isfinite(q[0])):
+            raise ValueError(f"z: not the image of a visible edge: need -{camera.image_edge:.6g} "
+                             f"< z1 < z2 < z3 < {camera.image_edge:.6g}, got {Z[0].tolist()}")
+        return q[0]
+    return q
