@@ -76,9 +76,9 @@ class Reference:
         faces = [m.v] + [t * d[1] - s * d[0] for d in m.d for s in (1, -1)]
         return sp.lambdify((*M.Q, *M.GEOMETRY), [[g, *[sp.diff(g, qi) for qi in M.Q]] for g in faces], "numpy")
 
-    def phi_grad(self, q, geometry: dict, goal: dict) -> tuple[mpmath.mpf, list]:
-        """phi and grad phi at q, to 50 digits."""
-        with mpmath.workdps(DIGITS):
+    def phi_grad(self, q, geometry: dict, goal: dict, digits: int = DIGITS) -> tuple[mpmath.mpf, list]:
+        """phi and grad phi at q, to ``digits`` significant digits."""
+        with mpmath.workdps(digits):
             vals = [_mp(x) for x in (*q, *_ordered(geometry, M.GEOMETRY), *_ordered(goal, M.GOAL))]
             out = self._phi_grad(*vals)
         return out[0], list(out[1:])
@@ -139,12 +139,13 @@ def relative_errors(ref: Reference, ctrl, geometry: dict, Q: np.ndarray) -> np.n
     goal = ctrl.goal_parameters
     errs = np.empty((len(Q), 3))
     for r, q in enumerate(Q):
-        p_ref, g_ref = ref.phi_grad(q, geometry, goal)
-        omp_ref = 1 - p_ref
-        if omp_ref < mpmath.mpf("1e-30"):  # 50 digits leave too few for 1 - phi: use more
-            with mpmath.workdps(3 * DIGITS):
-                p_ref, g_ref = ref.phi_grad(q, geometry, goal)
-                omp_ref = 1 - p_ref
+        digits = DIGITS
+        p_ref, g_ref = ref.phi_grad(q, geometry, goal, digits)
+        while 1 - p_ref < mpmath.mpf(10) ** (30 - digits):  # too few digits left for 1 - phi: use more
+            digits *= 2
+            p_ref, g_ref = ref.phi_grad(q, geometry, goal, digits)
+        with mpmath.workdps(digits):
+            omp_ref = 1 - p_ref
         gn = mpmath.sqrt(sum(c**2 for c in g_ref))
         errs[r] = (float(abs(phi[r] - p_ref) / p_ref) if p_ref else abs(phi[r]),
                    float(abs(omp[r] - omp_ref) / omp_ref),

@@ -1,0 +1,31 @@
+"""Shared fixtures: the default problem of the paper and NOTES."""
+
+import numpy as np
+import pytest
+
+import navservo as nv
+
+
+@pytest.fixture(scope="session")
+def camera():
+    return nv.Camera(focal_length=1.0, half_angle=np.pi / 4)
+
+
+@pytest.fixture(scope="session")
+def edge():
+    return nv.Edge(features=(-0.5, 0.0, 0.5))
+
+
+@pytest.fixture(scope="session")
+def ctrl(camera, edge):
+    return nv.EdgeController(camera, edge, goal=(0.0, 0.0, 3.0), k=4.0)
+
+
+def visible_states(ctrl, n, seed=0, low=(-1.6, -4.0, 0.05), high=(1.6, 4.0, 8.0)):
+    """n states drawn uniformly from a pose box, kept where the edge is in view."""
+    rng = np.random.default_rng(seed)
+    out = []
+    while sum(len(o) for o in out) < n:
+        Q = rng.uniform(low, high, size=(4 * n, 3))
+        out.append(Q[ctrl.visible(Q)])
+    return np.concatenate(out)[:n]

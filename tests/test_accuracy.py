@@ -1,0 +1,84 @@
+"""The generated code against finite differences and against a 50-digit reference."""
+
+import numpy as np
+import pytest
+
+from conftest import visible_states
+from navservo.derive.reference import DEFAULT_GEOMETRY, Reference, compiled_errors, relative_errors
+
+EPS = np.finfo(float).eps
+
+
+def test_gradient_matches_central_differences(ctrl):
+    Q = visible_states(ctrl, 40_000, seed=4)
+    phi, _, grad = ctrl.evaluate(Q)
+    h = 1e-5
+
+    def quotient(step):
+        cols = []
+        for j in range(3):
+            e = np.zeros(3)
+            e[j] = step
+            cols.append((ctrl.phi(Q + e) - ctrl.phi(Q - e)) / (2 * step))
+        return np.column_stack(cols)
+
+    fd, fd2 = quotient(h), quotient(2 * h)
+    gnorm = np.linalg.norm(grad, axis=1)
+    # the quotient is well conditioned where rounding (eps phi / h) and truncation (seen as the
+    # change between steps h and 2h) are both far below the tolerance
+    usable = ((EPS * phi / h < 1e-8 * gnorm) & (np.linalg.norm(fd - fd2, axis=1) < 1e-7 * gnorm)
+              & np.all(np.isfinite(fd), axis=1) & np.all(np.isfinite(fd2), axis=1))
+    assert usable.sum() >= 10_000, f"only {usable.sum()} well-conditioned states"
+    rel = np.linalg.norm(fd - grad, axis=1)[usable] / gnorm[usable]
+    assert rel.max() <= 1e-6
+
+
+@pytest.mark.parametrize("blowup, n", [("rational", 600), ("tan", 200)])
+def test_random_states_match_50_digit_reference(blowup, n):
+    r = compiled_errors(Reference(blowup), np.random.default_rng(5), n)
+    assert r["nonfinite"] == 0
+    assert r["far"] > 0.9 * n
+    assert r["far_worst"] <= 1e-10
+    assert r["near_excess"] <= 1.0
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return Reference("rational")
+
+
+def test_flat_region_where_phi_rounds_to_one(ctrl, reference):
+    """Far from the goal but >= 1e-3 from dV: 1 - phi below 1e-15, still 1e-10 accurate."""
+    Q = np.array([[0.0, 0.0, 2000.0], [0.3, 150.0, 1500.0], [-0.2, -300.0, 900.0],
+                  [0.0, 0.0, 1.2e4], [1.0, 100.0, 3000.0], [-1.2, 0.0, 2500.0]])
+    assert np.all(reference.boundary_distance(Q, DEFAULT_GEOMETRY) >= 1e-3)
+    phi, omp, grad = ctrl.evaluate(Q)
+    assert np.all(omp < 1e-15) and np.all(phi == 1.0)
+    assert np.all(np.linalg.norm(grad, axis=1) > 0)
+    assert relative_errors(reference, ctrl, DEFAULT_GEOMETRY, Q).max() <= 1e-10
+
+
+def _near_boundary_states(delta):
+    """States delta (relative) from each face of dV for the default problem."""
+    theta_edge_on = np.arccos(delta / 3.0)          # v = 3 cos(theta) = delta
+    x_edge = 3.0 * (1.0 - delta) - 0.5              # z3 = (x + 0.5) / 3 = zE (1 - delta)
+    return np.array([
+        [theta_edge_on, 0.0, 3.0],                   # edge nearly edge-on: features crowd together
+        [-theta_edge_on, 0.0, 3.0],
+        [0.0, x_edge, 3.0],                          # a feature at the image edge
+        [0.0, -x_edge, 3.0],
+        [np.arccos(delta / 50.0), 0.0, 50.0],        # edge-on and far: features nearly coincide
+    ])
+
+
+@pytest.mark.parametrize("delta", [1e-4, 1e-6, 1e-9, 1e-12])
+def test_near_boundary_is_finite_and_as_accurate_as_conditioning_allows(ctrl, reference, delta):
+    Q = _near_boundary_states(delta)
+    assert ctrl.visible(Q).all()
+    phi, omp, grad = ctrl.evaluate(Q)
+    assert np.all(np.isfinite(phi)) and np.all(np.isfinite(omp)) and np.all(np.isfinite(grad))
+    assert np.all(omp > 0) and np.all(phi <= 1)
+    dist = reference.boundary_distance(Q, DEFAULT_GEOMETRY)
+    err = relative_errors(reference, ctrl, DEFAULT_GEOMETRY, Q).max(axis=1)
+    bound = np.maximum(1e-10, 1e3 * EPS * np.maximum(1, np.linalg.norm(Q, axis=1)) / dist)
+    assert np.all(err <= bound), (err, bound)

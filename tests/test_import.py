@@ -1,0 +1,11 @@
+"""The runtime is light: importing navservo never imports the symbolic toolchain."""
+
+import subprocess
+import sys
+
+
+def test_import_does_not_load_sympy_or_casadi():
+    code = ("import sys, navservo; heavy = [m for m in ('sympy', 'casadi', 'jinja2', 'mpmath') "
+            "if m in sys.modules]; print(','.join(heavy))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == ""

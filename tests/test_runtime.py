@@ -1,0 +1,146 @@
+"""The runtime contract: shapes, batches, threads, the inverse sensor, and every bad input."""
+
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+import navservo as nv
+from conftest import visible_states
+
+
+def test_single_and_batch_agree_exactly(ctrl):
+    Q = visible_states(ctrl, 300, seed=1)
+    phi, omp, grad = ctrl.evaluate(Q)
+    for i in range(0, 300, 7):
+        p1, o1, g1 = ctrl.evaluate(Q[i])
+        assert p1 == phi[i] and o1 == omp[i] and np.array_equal(g1, grad[i])
+    assert np.array_equal(ctrl.u(Q), -grad)
+    assert ctrl.phi(Q).shape == (300,) and ctrl.grad(Q).shape == (300, 3)
+    assert isinstance(ctrl.phi(Q[0]), float) and ctrl.grad(Q[0]).shape == (3,)
+
+
+def test_threads_match_serial(ctrl):
+    Q = visible_states(ctrl, 40_000, seed=2)
+    serial = ctrl.grad(Q)
+    chunks = np.array_split(Q, 8)
+    with ThreadPoolExecutor(4) as pool:
+        parallel = np.concatenate(list(pool.map(ctrl.grad, chunks)))
+    assert np.array_equal(serial, parallel)
+
+
+def test_pose_from_image_inverts_sense(camera, edge, ctrl):
+    Q = visible_states(ctrl, 5000, seed=3, low=(-1.4, -3, 0.3), high=(1.4, 3, 6))
+    back = nv.pose_from_image(camera, edge, nv.sense(camera, edge, Q))
+    dtheta = np.angle(np.exp(1j * (back[:, 0] - Q[:, 0])))
+    assert np.max(np.abs(dtheta)) < 1e-9
+    assert np.max(np.abs(back[:, 1:] - Q[:, 1:])) < 1e-8
+
+
+def test_pose_from_image_with_offset_frames():
+    cam = nv.Camera(1.3, 0.6, world_in_camera=(0.2, -0.1, 0.4))
+    edge = nv.Edge((-0.3, 0.1, 0.7), frame=(0.3, 0.2, -0.1))
+    q = np.array([0.1, 0.3, 2.0])
+    z = nv.sense(cam, edge, q)
+    assert np.allclose(nv.pose_from_image(cam, edge, z), q, atol=1e-12)
+
+
+def test_goal_is_the_minimum(ctrl):
+    assert ctrl.phi(ctrl.goal) < 1e-30
+    assert np.linalg.norm(ctrl.grad(ctrl.goal)) < 1e-14
+    assert ctrl.one_minus_phi(ctrl.goal) == 1.0
+
+
+def test_outside_v_single_raises_batch_is_nan(ctrl):
+    with pytest.raises(ValueError, match="edge not facing the camera"):
+        ctrl.phi((np.pi, 0.0, 3.0))
+    with pytest.raises(ValueError, match="outside the image"):
+        ctrl.grad((0.0, 5.0, 3.0))
+    with pytest.raises(ValueError, match="behind the camera"):
+        ctrl.u((0.0, 0.0, -3.0))
+    Q = np.array([[0.0, 0.0, 2.0], [np.pi, 0.0, 3.0], [0.0, 5.0, 3.0], [0.0, 0.0, -3.0]])
+    phi, omp, grad = ctrl.evaluate(Q)
+    assert np.all(np.isfinite(phi[:1])) and np.all(np.isnan(phi[1:]))
+    assert np.all(np.isnan(omp[1:])) and np.all(np.isnan(grad[1:]))
+    assert ctrl.visible(Q).tolist() == [True, False, False, False]
+    assert np.all(np.isnan(nv.sense(ctrl.camera, ctrl.edge, Q)[1:]))
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(focal_length=0.0), "focal_length: must be positive"),
+    (dict(focal_length=-1.0), "focal_length: must be positive"),
+    (dict(focal_length=np.nan), "focal_length: must be finite"),
+    (dict(half_angle=0.0), "half_angle: must lie in"),
+    (dict(half_angle=np.pi / 2), "half_angle: must lie in"),
+    (dict(half_angle="wide"), "half_angle: expected a real number"),
+    (dict(world_in_camera=(0, 0)), r"world_in_camera: expected shape \(3,\)"),
+])
+def test_bad_camera(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        nv.Camera(**kwargs)
+
+
+@pytest.mark.parametrize("features, match", [
+    ((0.0, 1.0), "exactly three features"),
+    ((0.0, 1.0, 2.0, 3.0), "exactly three features"),
+    ((0.0, 0.0, 1.0), "strictly increasing"),
+    ((1.0, 0.0, -1.0), "strictly increasing"),
+    ((0.0, np.inf, 1.0), "must be finite"),
+    (5.0, "expected three numbers"),
+])
+def test_bad_edge(features, match):
+    with pytest.raises(ValueError, match="features: .*" + match):
+        nv.Edge(features=features)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(k=3.5), "k: must exceed 7/2"),
+    (dict(k=2.0), "k: must exceed 7/2"),
+    (dict(k=np.nan), "k: must be finite"),
+    (dict(goal=(np.pi, 0.0, 3.0)), "goal: outside the visible set V: edge not facing the camera"),
+    (dict(goal=(0.0, 4.0, 3.0)), "goal: outside the visible set V: feature .* outside the image"),
+    (dict(goal=(0.0, 0.0, -3.0)), "goal: outside the visible set V: .*behind the camera"),
+    (dict(goal=(0.0, 3.0)), r"goal: expected shape \(3,\)"),
+    (dict(goal=(0.0, np.nan, 3.0)), "goal: must be finite"),
+    (dict(blowup="cubic"), "blowup: must be one of"),
+])
+def test_bad_controller(camera, edge, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        nv.EdgeController(camera, edge, **kwargs)
+
+
+def test_bad_controller_arguments(camera, edge):
+    with pytest.raises(ValueError, match="camera: expected a navservo.Camera"):
+        nv.EdgeController("camera", edge)
+    with pytest.raises(ValueError, match="edge: expected a navservo.Edge"):
+        nv.EdgeController(camera, (-0.5, 0, 0.5))
+
+
+@pytest.mark.parametrize("q, match", [
+    (np.zeros(4), r"q: expected shape \(3,\) or \(N, 3\)"),
+    (np.zeros((2, 2)), r"q: expected shape \(3,\) or \(N, 3\)"),
+    (np.zeros((2, 3, 1)), r"q: expected shape \(3,\) or \(N, 3\)"),
+    ((0.0, np.nan, 3.0), "q: non-finite values in row 0"),
+    ([[0, 0, 3], [0, np.inf, 3]], "q: non-finite values in row 1"),
+    ("abc", r"q: expected an array"),
+])
+def test_bad_states(ctrl, q, match):
+    with pytest.raises(ValueError, match=match):
+        ctrl.grad(q)
+
+
+def test_bad_images(camera, edge):
+    with pytest.raises(ValueError, match="z: not the image of a visible edge"):
+        nv.pose_from_image(camera, edge, (0.2, 0.1, 0.3))
+    with pytest.raises(ValueError, match="z: not the image of a visible edge"):
+        nv.pose_from_image(camera, edge, (-0.5, 0.0, 1.5))
+    with pytest.raises(ValueError, match=r"z: expected shape"):
+        nv.pose_from_image(camera, edge, (0.1, 0.2))
+    batch = nv.pose_from_image(camera, edge, [[-0.2, 0.0, 0.2], [0.2, 0.1, 0.3]])
+    assert np.all(np.isfinite(batch[0])) and np.all(np.isnan(batch[1]))
+
+
+def test_other_blowup_agrees_on_the_minimum(camera, edge):
+    tan = nv.EdgeController(camera, edge, goal=(0.1, 0.2, 2.5), blowup="tan")
+    assert "tan" in nv.BLOWUPS and tan.phi(tan.goal) < 1e-30
+    assert 0 < tan.phi((0.0, 0.0, 3.0)) < 1
