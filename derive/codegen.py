@@ -29,7 +29,12 @@ MANIFEST = "manifest.json"
 GENERATORS = ("sympy", "casadi", "jinja2")
 HERE = Path(__file__).resolve().parent
 #: The sources the generated code is a function of (hashed into the manifest).
-INPUTS = ("model.py", "to_casadi.py", "codegen.py", "templates/module.c.j2")
+INPUTS = ("model.py", "to_casadi.py", "codegen.py", "templates/module.c.j2", "templates/simulate.c.j2")
+#: The simulator's option and result vectors, by position (see templates/simulate.c.j2).
+SIM_OPTIONS = ("order", "flow", "gain", "damping", "vmax", "hold", "substeps", "tol", "t_max", "max_steps",
+               "rtol", "atol", "h0")
+SIM_RESULTS = ("reason", "t", "error", "steps", "rejected", "evals", "phi", "one_minus_phi",
+               "min_one_minus_phi", "x0", "x1", "x2", "x3", "x4", "x5")
 
 
 @dataclass(frozen=True)
@@ -136,6 +141,9 @@ def generate(out_dir: Path) -> list[Path]:
     signatures = {f["name"]: {"inputs": f["inputs"], "outputs": f["outputs"]} for f in functions}
     glue = env.get_template("module.c.j2").render(
         header=BASENAME + ".h", functions=functions,
+        simulated=[f for f in functions if f["name"].startswith("navservo_eval_")],
+        sim_options=SIM_OPTIONS, sim_results=SIM_RESULTS,
+        max_sz_w=max(f["sz_w"] for f in functions), max_sz_iw=max(f["sz_iw"] for f in functions),
         signatures_json=json.dumps(signatures, separators=(",", ":")))
     (out_dir / MODULE).write_text(glue)
     files = [out_dir / (BASENAME + ".c"), out_dir / (BASENAME + ".h"), out_dir / MODULE]

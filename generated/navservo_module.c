@@ -349,6 +349,412 @@ static PyObject *py_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_
     Py_RETURN_NONE;
 }
 
+/* The closed-loop simulator: the whole trajectory runs here, calling a generated
+ * navigation function directly (no Python per step).
+ *
+ * Continuous control: Dormand-Prince 5(4) with error control.  A step is accepted only
+ * if every stage lies in V (the generated function is NaN outside V), phi does not
+ * increase (first order; judged with 1 - phi where phi is near 1) or the energy
+ * phi + |qdot|^2 / 2 does not increase (second order).  So every accepted state is in V.
+ * Sampled control: a zero-order hold of period `hold`; the motion between samples is
+ * integrated exactly and checked for visibility at `substeps` points of each period.
+ */
+#include <float.h>
+#include <math.h>
+#include <string.h>
+
+typedef int (*nav_eval_fn)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int);
+
+enum { SIM_CONVERGED = 0, SIM_TIME_LIMIT = 1, SIM_STEP_LIMIT = 2, SIM_LEFT_V = 3, SIM_STALLED = 4 };
+#define OPT_ORDER 0
+#define OPT_FLOW 1
+#define OPT_GAIN 2
+#define OPT_DAMPING 3
+#define OPT_VMAX 4
+#define OPT_HOLD 5
+#define OPT_SUBSTEPS 6
+#define OPT_TOL 7
+#define OPT_T_MAX 8
+#define OPT_MAX_STEPS 9
+#define OPT_RTOL 10
+#define OPT_ATOL 11
+#define OPT_H0 12
+#define SIM_N_OPTIONS 13
+#define RES_REASON 0
+#define RES_T 1
+#define RES_ERROR 2
+#define RES_STEPS 3
+#define RES_REJECTED 4
+#define RES_EVALS 5
+#define RES_PHI 6
+#define RES_ONE_MINUS_PHI 7
+#define RES_MIN_ONE_MINUS_PHI 8
+#define RES_X0 9
+#define RES_X1 10
+#define RES_X2 11
+#define RES_X3 12
+#define RES_X4 13
+#define RES_X5 14
+#define SIM_N_RESULTS 15
+
+typedef struct {
+    nav_eval_fn eval;
+    const double *geometry, *goal, *opt;
+    long evals;
+    double w[86 + 1];
+    casadi_int iw[0 + 1];
+} sim_ctx;
+
+/* phi, 1 - phi and grad phi at q; returns 0 outside V. */
+static int nav_at(sim_ctx *c, const double *q, double *phi, double *omp, double *grad)
+{
+    const casadi_real *arg[3] = {q, c->geometry, c->goal};
+    casadi_real *res[3] = {phi, omp, grad};
+    c->eval(arg, res, c->iw, c->w, 0);
+    c->evals++;
+    return !isnan(*phi);
+}
+
+/* The commanded velocity (first order) or torque (second order) at state x = (q, qdot). */
+static int control(sim_ctx *c, const double *x, double *u, double *phi, double *omp)
+{
+    const double *o = c->opt;
+    double g[3];
+    if (!nav_at(c, x, phi, omp, g)) return 0;
+    double scale = o[OPT_GAIN];
+    if (o[OPT_ORDER] < 1.5 && o[OPT_FLOW] > 0.5) scale /= *omp;      /* barrier flow: -grad phi / (1 - phi) */
+    for (int i = 0; i < 3; ++i) u[i] = -scale * g[i];
+    if (o[OPT_ORDER] > 1.5) {
+        for (int i = 0; i < 3; ++i) u[i] -= o[OPT_DAMPING] * x[3 + i];
+    } else if (o[OPT_VMAX] > 0) {
+        double n = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+        if (n > o[OPT_VMAX]) for (int i = 0; i < 3; ++i) u[i] *= o[OPT_VMAX] / n;
+    }
+    return 1;
+}
+
+/* dx/dt for the continuous plant; returns 0 if x is outside V.  The barrier flow of the
+ * second-order plant rescales the whole vector field by 1 / (1 - phi): same orbits in
+ * (q, qdot), so the same energy decrease, on a clock that does not crawl near dV. */
+static int rhs(sim_ctx *c, const double *x, double *dx, double *phi, double *omp)
+{
+    double u[3];
+    if (!control(c, x, u, phi, omp)) return 0;
+    if (c->opt[OPT_ORDER] > 1.5) {
+        double s = c->opt[OPT_FLOW] > 0.5 ? 1.0 / *omp : 1.0;
+        for (int i = 0; i < 3; ++i) { dx[i] = s * x[3 + i]; dx[3 + i] = s * u[i]; }
+    } else {
+        for (int i = 0; i < 3; ++i) dx[i] = u[i];
+    }
+    return 1;
+}
+
+typedef struct {
+    double *t, *x, *phi, *omp, *u;
+    long cap, count, stride, seen;
+} sim_record;
+
+static void record(sim_ctx *c, sim_record *r, double t, const double *x, double phi, double omp, int force)
+{
+    if (r->cap < 2) return;
+    if (force && r->count > 0 && r->t[r->count - 1] == t) return;
+    if (!force && (r->seen++ % r->stride) != 0) return;
+    if (r->count == r->cap) {              /* full: keep every other sample, halve the rate */
+        for (long i = 1; i < r->cap / 2; ++i) {
+            r->t[i] = r->t[2 * i];
+            r->phi[i] = r->phi[2 * i];
+            r->omp[i] = r->omp[2 * i];
+            memcpy(r->x + 6 * i, r->x + 12 * i, 6 * sizeof(double));
+            memcpy(r->u + 3 * i, r->u + 6 * i, 3 * sizeof(double));
+        }
+        r->count = r->cap / 2;
+        r->stride *= 2;
+    }
+    long k = r->count++;
+    double p, o;
+    r->t[k] = t;
+    r->phi[k] = phi;
+    r->omp[k] = omp;
+    memcpy(r->x + 6 * k, x, 6 * sizeof(double));
+    control(c, x, r->u + 3 * k, &p, &o);
+}
+
+static double norm(const double *v, int n)
+{
+    double s = 0;
+    for (int i = 0; i < n; ++i) s += v[i] * v[i];
+    return sqrt(s);
+}
+
+static double pose_error(const double *x, const double *goal_q)
+{
+    double s = 0;
+    for (int i = 0; i < 3; ++i) s += (x[i] - goal_q[i]) * (x[i] - goal_q[i]);
+    return sqrt(s);
+}
+
+static double speed(const double *x)
+{
+    return sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5]);
+}
+
+static int done(const double *o, const double *x, const double *goal_q)
+{
+    return pose_error(x, goal_q) <= o[OPT_TOL] && (o[OPT_ORDER] < 1.5 || speed(x) <= o[OPT_TOL]);
+}
+
+/* Whether a step from energy/phi state (phi0, omp0) to (phi1, omp1) does not climb phi or the energy. */
+static int descends(const double *o, const double *x0, const double *x1,
+                    double phi0, double omp0, double phi1, double omp1)
+{
+    double dphi = phi0 < 0.5 ? phi1 - phi0 : omp0 - omp1;          /* accurate where phi ~ 1 */
+    if (o[OPT_ORDER] < 1.5) return dphi <= 0;
+    double k0 = 0.5 * (x0[3] * x0[3] + x0[4] * x0[4] + x0[5] * x0[5]);
+    double k1 = 0.5 * (x1[3] * x1[3] + x1[4] * x1[4] + x1[5] * x1[5]);
+    double e0 = phi0 + k0;
+    return dphi + (k1 - k0) <= 4 * DBL_EPSILON * e0;               /* non-increasing up to rounding */
+}
+
+static const double DP_A[7][6] = {
+    {0}, {1.0 / 5},
+    {3.0 / 40, 9.0 / 40},
+    {44.0 / 45, -56.0 / 15, 32.0 / 9},
+    {19372.0 / 6561, -25360.0 / 2187, 64448.0 / 6561, -212.0 / 729},
+    {9017.0 / 3168, -355.0 / 33, 46732.0 / 5247, 49.0 / 176, -5103.0 / 18656},
+    {35.0 / 384, 0, 500.0 / 1113, 125.0 / 192, -2187.0 / 6784, 11.0 / 84},
+};
+static const double DP_E[7] = {71.0 / 57600, 0, -71.0 / 16695, 71.0 / 1920, -17253.0 / 339200, 22.0 / 525, -1.0 / 40};
+
+static void finish(double *res, int reason, double t, const double *x, const double *goal_q, long steps,
+                   long rejected, long evals, double phi, double omp, double min_omp)
+{
+    res[RES_REASON] = reason;
+    res[RES_T] = t;
+    res[RES_ERROR] = pose_error(x, goal_q);
+    res[RES_STEPS] = steps;
+    res[RES_REJECTED] = rejected;
+    res[RES_EVALS] = evals;
+    res[RES_PHI] = phi;
+    res[RES_ONE_MINUS_PHI] = omp;
+    res[RES_MIN_ONE_MINUS_PHI] = min_omp;
+    for (int i = 0; i < 6; ++i) res[RES_X0 + i] = x[i];
+}
+
+/* Continuous control with DOPRI5. */
+static void run_continuous(sim_ctx *c, double *x, const double *goal_q, sim_record *r, double *res)
+{
+    const double *o = c->opt;
+    int n = o[OPT_ORDER] > 1.5 ? 6 : 3;
+    double k[7][6], xs[6], xn[6], phi, omp, phin, ompn, t = 0, h = o[OPT_H0];
+    long steps = 0, rejected = 0;
+    rhs(c, x, k[0], &phi, &omp);
+    h = fmin(h, 1e-2 * (1 + norm(x, n)) / fmax(norm(k[0], n), 1e-300));   /* first step moves ~1 % */
+    double min_omp = omp;
+    record(c, r, t, x, phi, omp, 1);
+    for (;;) {
+        if (done(o, x, goal_q)) { finish(res, SIM_CONVERGED, t, x, goal_q, steps, rejected, c->evals, phi, omp, min_omp); break; }
+        if (t >= o[OPT_T_MAX]) { finish(res, SIM_TIME_LIMIT, t, x, goal_q, steps, rejected, c->evals, phi, omp, min_omp); break; }
+        if (steps + rejected >= o[OPT_MAX_STEPS]) { finish(res, SIM_STEP_LIMIT, t, x, goal_q, steps, rejected, c->evals, phi, omp, min_omp); break; }
+        if (h * norm(k[0], n) < 1e-15 * (1 + norm(x, n))) {    /* steps no longer move the state */ finish(res, SIM_STALLED, t, x, goal_q, steps, rejected, c->evals, phi, omp, min_omp); break; }
+        if (t + h > o[OPT_T_MAX]) h = o[OPT_T_MAX] - t;
+        int ok = 1;
+        for (int s = 1; s < 7 && ok; ++s) {
+            for (int i = 0; i < n; ++i) {
+                double acc = 0;
+                for (int j = 0; j < s; ++j) acc += DP_A[s][j] * k[j][i];
+                xs[i] = x[i] + h * acc;
+            }
+            if (n == 3) for (int i = 3; i < 6; ++i) xs[i] = 0;
+            ok = rhs(c, xs, k[s], &phin, &ompn);
+        }
+        if (!ok) { h *= 0.25; ++rejected; continue; }       /* a stage left V */
+        memcpy(xn, xs, sizeof xn);                          /* stage 7 is the 5th-order solution (FSAL) */
+        double err = 0;
+        for (int i = 0; i < n; ++i) {
+            double e = 0;
+            for (int j = 0; j < 7; ++j) e += DP_E[j] * k[j][i];
+            double sc = o[OPT_ATOL] + o[OPT_RTOL] * fmax(fabs(x[i]), fabs(xn[i]));
+            err = fmax(err, fabs(h * e) / sc);
+        }
+        if (err > 1 || !descends(o, x, xn, phi, omp, phin, ompn)) {
+            h *= err > 1 ? fmax(0.2, 0.9 * pow(err, -0.2)) : 0.5;
+            ++rejected;
+            continue;
+        }
+        t += h;
+        memcpy(x, xn, sizeof xn);
+        memcpy(k[0], k[6], sizeof k[0]);
+        phi = phin;
+        omp = ompn;
+        min_omp = fmin(min_omp, omp);
+        ++steps;
+        record(c, r, t, x, phi, omp, 0);
+        h *= err > 0 ? fmin(5.0, fmax(0.2, 0.9 * pow(err, -0.2))) : 5.0;
+    }
+    record(c, r, t, x, phi, omp, 1);
+}
+
+/* Sampled control: u held for `hold` seconds, motion between samples integrated exactly. */
+static void run_sampled(sim_ctx *c, double *x, const double *goal_q, sim_record *r, double *res)
+{
+    const double *o = c->opt;
+    int second = o[OPT_ORDER] > 1.5;
+    double T = o[OPT_HOLD], u[3], xs[6], phi, omp, t = 0;
+    long steps = 0;
+    int sub = o[OPT_SUBSTEPS] < 1 ? 1 : (int)o[OPT_SUBSTEPS];
+    control(c, x, u, &phi, &omp);
+    double min_omp = omp;
+    record(c, r, t, x, phi, omp, 1);
+    for (;;) {
+        if (done(o, x, goal_q)) { finish(res, SIM_CONVERGED, t, x, goal_q, steps, 0, c->evals, phi, omp, min_omp); break; }
+        if (t >= o[OPT_T_MAX]) { finish(res, SIM_TIME_LIMIT, t, x, goal_q, steps, 0, c->evals, phi, omp, min_omp); break; }
+        if (steps >= o[OPT_MAX_STEPS]) { finish(res, SIM_STEP_LIMIT, t, x, goal_q, steps, 0, c->evals, phi, omp, min_omp); break; }
+        int inside = 1;
+        double p, om, g[3];
+        for (int s = 1; s <= sub && inside; ++s) {
+            double tau = T * s / sub;
+            for (int i = 0; i < 3; ++i) {
+                if (second) {
+                    xs[i] = x[i] + tau * x[3 + i] + 0.5 * tau * tau * u[i];
+                    xs[3 + i] = x[3 + i] + tau * u[i];
+                } else {
+                    xs[i] = x[i] + tau * u[i];
+                    xs[3 + i] = 0;
+                }
+            }
+            inside = nav_at(c, xs, &p, &om, g);
+        }
+        if (!inside) {
+            memcpy(x, xs, sizeof xs);
+            finish(res, SIM_LEFT_V, t + T, x, goal_q, steps, 0, c->evals, NAN, NAN, min_omp);
+            record(c, r, t + T, x, NAN, NAN, 1);
+            return;
+        }
+        t += T;
+        memcpy(x, xs, sizeof xs);
+        ++steps;
+        control(c, x, u, &phi, &omp);
+        min_omp = fmin(min_omp, omp);
+        record(c, r, t, x, phi, omp, 0);
+    }
+    record(c, r, t, x, phi, omp, 1);
+}
+
+/* One trajectory from x = (q0, qdot0); writes up to `cap` samples and the results. Returns the sample count. */
+static long simulate(nav_eval_fn eval, const double *x0, const double *geometry, const double *goal,
+                     const double *goal_q, const double *opt, sim_record *r, double *res)
+{
+    sim_ctx c;
+    double x[6];
+    c.eval = eval;
+    c.geometry = geometry;
+    c.goal = goal;
+    c.opt = opt;
+    c.evals = 0;
+    memcpy(x, x0, sizeof x);
+    if (opt[OPT_ORDER] < 1.5) for (int i = 3; i < 6; ++i) x[i] = 0;
+    double p, om, g[3];
+    if (!nav_at(&c, x, &p, &om, g)) {
+        finish(res, SIM_LEFT_V, 0, x, goal_q, 0, 0, c.evals, NAN, NAN, NAN);
+        return 0;
+    }
+    if (opt[OPT_HOLD] > 0) run_sampled(&c, x, goal_q, r, res);
+    else run_continuous(&c, x, goal_q, r, res);
+    return r->count;
+}
+
+static int get_all(PyObject *const *args, Py_buffer *views, int count, int first_output, const char **names)
+{
+    for (int i = 0; i < count; ++i) {
+        if (get_buffer(args[i], &views[i], i >= first_output, names[i]) < 0) {
+            release_all(views, i);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+static int check_len(Py_buffer *views, int i, Py_ssize_t want, const char **names)
+{
+    Py_ssize_t have = views[i].len / (Py_ssize_t)sizeof(double);
+    if (have == want) return 0;
+    PyErr_Format(PyExc_ValueError, "%s: expected %zd values, got %zd", names[i], want, have);
+    return -1;
+}
+
+/* simulate(x0[6], geometry, goal, goal_q[3], options, t[M], x[M*6], phi[M], one_minus_phi[M], u[M*3], results):
+ * one trajectory, at most M samples kept (evenly thinned); returns the sample count. */
+static PyObject *simulate_one(nav_eval_fn eval, Py_ssize_t n_geometry, Py_ssize_t n_goal,
+                              PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[11] = {"x0", "geometry", "goal", "goal_q", "options", "t", "x", "phi",
+                                    "one_minus_phi", "u", "results"};
+    Py_buffer v[11];
+    if (nargs != 11) { PyErr_SetString(PyExc_TypeError, "simulate: expected 11 arguments"); return NULL; }
+    if (get_all(args, v, 11, 5, names) < 0) return NULL;
+    Py_ssize_t cap = v[5].len / (Py_ssize_t)sizeof(double);
+    if (check_len(v, 0, 6, names) || check_len(v, 1, n_geometry, names) || check_len(v, 2, n_goal, names)
+        || check_len(v, 3, 3, names) || check_len(v, 4, SIM_N_OPTIONS, names) || check_len(v, 6, 6 * cap, names)
+        || check_len(v, 7, cap, names) || check_len(v, 8, cap, names) || check_len(v, 9, 3 * cap, names)
+        || check_len(v, 10, SIM_N_RESULTS, names)) {
+        release_all(v, 11);
+        return NULL;
+    }
+    sim_record r = {v[5].buf, v[6].buf, v[7].buf, v[8].buf, v[9].buf, cap, 0, 1, 0};
+    long count;
+    Py_BEGIN_ALLOW_THREADS
+    count = simulate(eval, v[0].buf, v[1].buf, v[2].buf, v[3].buf, v[4].buf, &r, v[10].buf);
+    Py_END_ALLOW_THREADS
+    release_all(v, 11);
+    return PyLong_FromLong(count);
+}
+
+/* simulate_batch(x0[n*6], geometry, goal, goal_q[3], options, results[n*R]): n trajectories, results only. */
+static PyObject *simulate_many(nav_eval_fn eval, Py_ssize_t n_geometry, Py_ssize_t n_goal,
+                               PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[6] = {"x0", "geometry", "goal", "goal_q", "options", "results"};
+    Py_buffer v[6];
+    if (nargs != 6) { PyErr_SetString(PyExc_TypeError, "simulate_batch: expected 6 arguments"); return NULL; }
+    if (get_all(args, v, 6, 5, names) < 0) return NULL;
+    Py_ssize_t n = v[0].len / (Py_ssize_t)sizeof(double) / 6;
+    if (check_len(v, 0, 6 * n, names) || check_len(v, 1, n_geometry, names) || check_len(v, 2, n_goal, names)
+        || check_len(v, 3, 3, names) || check_len(v, 4, SIM_N_OPTIONS, names)
+        || check_len(v, 5, SIM_N_RESULTS * n, names)) {
+        release_all(v, 6);
+        return NULL;
+    }
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t i = 0; i < n; ++i) {
+        sim_record r = {0};
+        simulate(eval, (const double *)v[0].buf + 6 * i, v[1].buf, v[2].buf, v[3].buf, v[4].buf, &r,
+                 (double *)v[5].buf + SIM_N_RESULTS * i);
+    }
+    Py_END_ALLOW_THREADS
+    release_all(v, 6);
+    Py_RETURN_NONE;
+}
+
+static PyObject *py_simulate_navservo_eval_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    return simulate_one(navservo_eval_rational, 11, 4, args, nargs);
+}
+
+static PyObject *py_simulate_batch_navservo_eval_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    return simulate_many(navservo_eval_rational, 11, 4, args, nargs);
+}
+
+static PyObject *py_simulate_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    return simulate_one(navservo_eval_tan, 11, 4, args, nargs);
+}
+
+static PyObject *py_simulate_batch_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    return simulate_many(navservo_eval_tan, 11, 4, args, nargs);
+}
+
 static PyMethodDef methods[] = {
     {"navservo_sense", (PyCFunction)(void (*)(void))py_navservo_sense, METH_FASTCALL,
      "navservo_sense(q, geometry, z, v, depth, visible): image z = c(psi(q)), facing v, feature depths and visibility (1 or 0), unmasked"},
@@ -362,18 +768,31 @@ static PyMethodDef methods[] = {
      "navservo_blowup_tan(z, geometry, y): blow-up y = b(z), beta = tan(pi z / (2 zE)); NaN outside (-zE, zE)"},
     {"navservo_eval_tan", (PyCFunction)(void (*)(void))py_navservo_eval_tan, METH_FASTCALL,
      "navservo_eval_tan(q, geometry, goal, phi, one_minus_phi, grad): phi, 1 - phi and grad phi (stable forms), beta = tan(pi z / (2 zE)); NaN outside V"},
+    {"simulate_navservo_eval_rational", (PyCFunction)(void (*)(void))py_simulate_navservo_eval_rational, METH_FASTCALL,
+     "simulate_navservo_eval_rational(x0, geometry, goal, goal_q, options, t, x, phi, one_minus_phi, u, results) -> samples"},
+    {"simulate_batch_navservo_eval_rational", (PyCFunction)(void (*)(void))py_simulate_batch_navservo_eval_rational, METH_FASTCALL,
+     "simulate_batch_navservo_eval_rational(x0, geometry, goal, goal_q, options, results)"},
+    {"simulate_navservo_eval_tan", (PyCFunction)(void (*)(void))py_simulate_navservo_eval_tan, METH_FASTCALL,
+     "simulate_navservo_eval_tan(x0, geometry, goal, goal_q, options, t, x, phi, one_minus_phi, u, results) -> samples"},
+    {"simulate_batch_navservo_eval_tan", (PyCFunction)(void (*)(void))py_simulate_batch_navservo_eval_tan, METH_FASTCALL,
+     "simulate_batch_navservo_eval_tan(x0, geometry, goal, goal_q, options, results)"},
     {NULL, NULL, 0, NULL}
 };
 
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT, "_ext",
-    "Compiled navservo functions (generated; see navservo.derive).", -1, methods,
+    "Compiled navservo functions (generated; see navservo.derive).", -1, methods, NULL, NULL, NULL, NULL,
 };
 
 PyMODINIT_FUNC PyInit__ext(void)
 {
     PyObject *m = PyModule_Create(&module);
     if (m == NULL) return NULL;
+    if (PyModule_AddStringConstant(m, "SIM_OPTIONS", "order,flow,gain,damping,vmax,hold,substeps,tol,t_max,max_steps,rtol,atol,h0") < 0
+        || PyModule_AddStringConstant(m, "SIM_RESULTS", "reason,t,error,steps,rejected,evals,phi,one_minus_phi,min_one_minus_phi,x0,x1,x2,x3,x4,x5") < 0) {
+        Py_DECREF(m);
+        return NULL;
+    }
     /* Names, sizes and fields of every function's inputs and outputs, as JSON. */
     if (PyModule_AddStringConstant(m, "SIGNATURES", "{\"navservo_sense\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"z\",\"size\":3},{\"name\":\"v\",\"size\":1},{\"name\":\"depth\",\"size\":3},{\"name\":\"visible\",\"size\":1}]},\"navservo_pose_from_image\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"q\",\"size\":3}]},\"navservo_blowup_rational\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_blowup_tan\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]}}") < 0) {
         Py_DECREF(m);
