@@ -128,14 +128,20 @@ def claim_stable_forms(points: int, seed: int) -> tuple[bool, str]:
         exact_phi = M.sigma(M.phi_tilde(y))
         f = mp_program(ARGS, m.steps, [m.phi, m.one_minus_phi, *m.grad, exact_phi, *_chain_rule_gradient(bl)])
         worst = 0.0
-        with mpmath.workdps(DIGITS):
-            for _ in range(points):
-                g = random_geometry(rng)
-                q = _random_visible(ref, rng, 1, g)[0]
-                goal_q = _random_visible(ref, rng, 1, g)[0]
-                goal = ref.goal_values(goal_q, g, rng.uniform(3.6, 8.0))
-                vals = [_mp(x) for x in (*q, *[g[str(s)] for s in M.GEOMETRY], *[goal[str(s)] for s in M.GOAL])]
-                o = f(*vals)
+        for _ in range(points):
+            g = random_geometry(rng)
+            q = _random_visible(ref, rng, 1, g)[0]
+            goal_q = _random_visible(ref, rng, 1, g)[0]
+            goal = ref.goal_values(goal_q, g, rng.uniform(3.6, 8.0))
+            digits = DIGITS
+            while True:  # where phi is within 10^-(digits-30) of 1, sigma o phi~ needs more digits
+                with mpmath.workdps(digits):
+                    vals = [_mp(x) for x in (*q, *[g[str(s)] for s in M.GEOMETRY], *[goal[str(s)] for s in M.GOAL])]
+                    o = f(*vals)
+                    if 1 - o[5] >= mpmath.mpf(10) ** (30 - digits):
+                        break
+                digits *= 2
+            with mpmath.workdps(digits):
                 phi, omp, grad, phi_e, grad_c = o[0], o[1], o[2:5], o[5], o[6:9]
                 gn = mpmath.sqrt(sum(c**2 for c in grad_c))
                 worst = max(worst, float(abs(phi - phi_e) / phi_e), float(abs(omp - (1 - phi_e)) / (1 - phi_e)),
