@@ -138,11 +138,10 @@ class Model:
 
     The stable form is a straight-line program: ``steps`` are (symbol, expression)
     assignments in order, and ``phi``, ``one_minus_phi``, ``grad`` are expressions in q,
-    the parameters and those symbols.  ``expand`` substitutes the steps away.
+    the parameters and those symbols.
     """
 
     blowup: Blowup
-    H: sp.Matrix
     d: list
     v: sp.Expr
     ze: sp.Expr
@@ -157,12 +156,6 @@ class Model:
     @property
     def depth(self):
         return [di[1] for di in self.d]
-
-    def expand(self, expr):
-        """expr with every intermediate symbol of ``steps`` replaced by its definition."""
-        for sym, rhs in reversed(self.steps):
-            expr = expr.subs(sym, rhs)
-        return expr
 
 
 def sigma(u, k=K):
@@ -211,7 +204,7 @@ def build(blowup: str | Blowup = "rational") -> Model:
     scale = sp.exp(-(1 + 1 / K) * softplus(t_) - logd_ / K)
     grad = [scale * (sp.diff(N, qi) - n_ / K * sp.diff(logD, qi)) for qi in Q]
 
-    return Model(bl, H, d, v, ze, z, y, phi_naive, steps, phi, one_minus_phi, grad)
+    return Model(bl, d, v, ze, z, y, phi_naive, steps, phi, one_minus_phi, grad)
 
 
 def se2_inverse(H: sp.Matrix) -> sp.Matrix:
@@ -220,14 +213,14 @@ def se2_inverse(H: sp.Matrix) -> sp.Matrix:
     return sp.Matrix(sp.BlockMatrix([[R.T, -R.T * r], [sp.zeros(1, 2), sp.ones(1, 1)]]))
 
 
-def pose_from_image(z=Z) -> tuple[list, sp.Expr]:
+def pose_from_image(z=Z) -> list:
     """Closed-form c^-1 (NOTES): the configuration q whose edge has the image z.
 
     With (c, s) = (cos, sin) of the edge's angle and (x, y) its origin in the camera
     frame, z_i (y + pi_i s) = f (x + pi_i c) is linear and homogeneous in (x, y, c, s);
     the null vector of its 3x4 matrix, scaled to c^2 + s^2 = 1 with the sign that puts
-    the features in front of the camera, is the edge pose E.  Then q = H0^-1 E T_e^-1.
-    Returns q = (theta, x, y) and the edge pose's origin depth sign factor (for checks).
+    the features in front of the camera, is the edge pose E.  Then q = H0^-1 E T_e^-1,
+    returned as (theta, x, y) with theta in (-pi, pi].
     """
     A = sp.Matrix([[F, -zi, F * p, -zi * p] for zi, p in zip(z, PI)])
     x, y, c, s = [(-1) ** j * A[:, [col for col in range(4) if col != j]].det() for j in range(4)]

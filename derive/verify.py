@@ -148,7 +148,7 @@ def claim_stable_forms(points: int, seed: int) -> tuple[bool, str]:
                             float(mpmath.sqrt(sum((a - b) ** 2 for a, b in zip(grad, grad_c))) / gn))
         ok &= worst < 1e-25  # 50 digits, less those lost forming 1 - phi where phi is near 1
         lines.append(f"{name}: worst relative error {worst:.1e}")
-    return ok, f"{points} random states, random geometry, goals and k, {DIGITS} digits per blow-up; " + "; ".join(lines)
+    return ok, f"{points} random states, random geometry, goals and k, {DIGITS}+ digits per blow-up; " + "; ".join(lines)
 
 
 def claim_compiled(points: int, seed: int) -> tuple[bool, str]:

@@ -101,7 +101,9 @@ def _write_atomic(path: Path, data: bytes) -> None:
     tmp.replace(path)
 
 
-def _options(controller, plant, flow, gain, damping, vmax, rate, substeps, tol, t_max, max_steps, rtol, atol):
+def _options(controller, plant="first-order", damping=1.0, *, flow="barrier", gain=1.0, rate=None, vmax=None,
+             substeps=4, tol=1e-6, t_max=1e5, max_steps=2_000_000, rtol=1e-8, atol=1e-11):
+    """The simulator's option vector, validated; the defaults of every simulator option live here."""
     if not isinstance(controller, EdgeController):
         raise ValueError(f"controller: expected a navservo.EdgeController, got {type(controller).__name__}")
     if plant not in PLANTS:
@@ -109,27 +111,22 @@ def _options(controller, plant, flow, gain, damping, vmax, rate, substeps, tol, 
     if flow not in FLOWS:
         raise ValueError(f"flow: must be one of {', '.join(FLOWS)}, got {flow!r}")
     vals = {}
-    for name, value, lo in [("gain", gain, 0), ("damping", damping, 0), ("tol", tol, 0), ("t_max", t_max, 0),
-                            ("rtol", rtol, 0), ("atol", atol, 0)]:
-        x = _checks.finite_scalar(value, name) if not (name == "t_max" and value == np.inf) else np.inf
-        if not x > lo:
+    for name, value in [("gain", gain), ("damping", damping), ("tol", tol), ("t_max", t_max),
+                        ("rtol", rtol), ("atol", atol), ("vmax", vmax), ("rate", rate)]:
+        if value is None:
+            continue
+        x = np.inf if (name == "t_max" and value == np.inf) else _checks.finite_scalar(value, name)
+        if not x > 0:
             raise ValueError(f"{name}: must be positive, got {x}")
         vals[name] = x
-    for name, value in [("vmax", vmax), ("rate", rate)]:
-        if value is not None:
-            x = _checks.finite_scalar(value, name)
-            if not x > 0:
-                raise ValueError(f"{name}: must be positive (or None for none), got {x}")
-            vals[name] = x
-    if int(substeps) < 1:
-        raise ValueError(f"substeps: must be at least 1, got {substeps}")
-    if int(max_steps) < 1:
-        raise ValueError(f"max_steps: must be at least 1, got {max_steps}")
+    for name, value in [("substeps", substeps), ("max_steps", max_steps)]:
+        if int(value) < 1:
+            raise ValueError(f"{name}: must be at least 1, got {value}")
     opt = dict(order=1.0 if plant == "first-order" else 2.0, flow=float(flow == "barrier"), gain=vals["gain"],
                damping=vals["damping"], vmax=vals.get("vmax", 0.0), hold=1.0 / vals["rate"] if "rate" in vals else 0.0,
                substeps=float(int(substeps)), tol=vals["tol"], t_max=vals["t_max"], max_steps=float(int(max_steps)),
                rtol=vals["rtol"], atol=vals["atol"], h0=1e-3)
-    return np.array([opt[k] for k in OPTIONS], dtype=np.float64), opt
+    return np.array([opt[k] for k in OPTIONS], dtype=np.float64), dict(opt, plant=plant, flow=flow)
 
 
 def _initial_state(controller, q0, qdot0, plant):
@@ -149,26 +146,28 @@ def _initial_state(controller, q0, qdot0, plant):
     return np.concatenate([q0, qd])
 
 
-def simulate(controller: EdgeController, q0, *, qdot0=None, damping=None, plant=None, flow="barrier",
-             gain=1.0, rate=None, vmax=None, substeps=4, tol=1e-6, t_max=1e5, max_steps=2_000_000,
-             rtol=1e-8, atol=1e-11, max_samples=4000) -> Trajectory:
+def simulate(controller: EdgeController, q0, *, qdot0=None, damping=None, plant=None, max_samples=4000,
+             **options) -> Trajectory:
     """Simulate the closed loop from q0 until |q - q*| <= tol (and |qdot| <= tol), or another end.
 
     plant: "first-order" (default) or "second-order" (implied by qdot0 or damping).
-    flow: "barrier" (default: the vector field divided by 1 - phi) or "exact" (u = -grad phi,
-      eq. 17); same orbits, different clocks.  Under sampled control the held law of the
-      second-order plant is always the exact one.
     damping: K_d > 0 of the second-order law (default 1).
-    rate: sample rate in Hz of a zero-order hold (None: continuous control); with `substeps`
-      visibility checks per period.  vmax: saturate |u| (first order).  gain: scales the law.
+    options (defaults in brackets):
+      flow ["barrier"]: the vector field divided by 1 - phi, or "exact" (u = -grad phi,
+        eq. 17); same orbits, different clocks.  Under sampled control the held law of the
+        second-order plant is always the exact one.
+      rate [None]: sample rate in Hz of a zero-order hold (None: continuous control), with
+        substeps [4] visibility checks per period.
+      vmax [None]: saturate |u| (first order).  gain [1]: scales the law.
+      tol [1e-6]: pose (and speed) tolerance of "converged".  t_max [1e5], max_steps [2e6].
+      rtol [1e-8], atol [1e-11]: local error tolerances of the continuous integrator.
     Ends with reason "converged", "time limit", "step limit", "left V" (sampled control only)
     or "stalled".  At most ``max_samples`` samples are kept, thinned evenly.
     """
     if plant is None:
         plant = "second-order" if qdot0 is not None or damping is not None else "first-order"
     damping = 1.0 if damping is None else damping
-    opts, named = _options(controller, plant, flow, gain, damping, vmax, rate, substeps, tol, t_max,
-                           max_steps, rtol, atol)
+    opts, named = _options(controller, plant, damping, **options)
     x0 = _initial_state(controller, q0, qdot0, plant)
     cap = max(2, int(max_samples))
     t, x, phi, omp, u = np.empty(cap), np.empty((cap, 6)), np.empty(cap), np.empty(cap), np.empty((cap, 3))
@@ -184,7 +183,7 @@ def simulate(controller: EdgeController, q0, *, qdot0=None, damping=None, plant=
                       final_error=float(r["error"]), reason=reason, plant=plant,
                       qdot=x[:m, 3:].copy() if plant == "second-order" else None,
                       steps=int(r["steps"]), evaluations=int(r["evals"]),
-                      options={k: v for k, v in named.items()})
+                      options=named)
 
 
 @dataclass
@@ -250,12 +249,7 @@ def monte_carlo(controller: EdgeController, n: int, *, seed=0, box=None, plant="
     n = int(n)
     if n < 1:
         raise ValueError(f"n: must be at least 1, got {n}")
-    opts, _ = _options(controller, plant, options.pop("flow", "barrier"), options.pop("gain", 1.0), damping,
-                       options.pop("vmax", None), options.pop("rate", None), options.pop("substeps", 4),
-                       options.pop("tol", 1e-6), options.pop("t_max", 1e5), options.pop("max_steps", 2_000_000),
-                       options.pop("rtol", 1e-8), options.pop("atol", 1e-11))
-    if options:
-        raise ValueError(f"unknown option(s): {', '.join(options)}")
+    opts, _ = _options(controller, plant, damping, **options)
     starts = random_starts(controller, n, np.random.default_rng(seed), box, plant)
     x0 = np.zeros((n, 6))
     x0[:, :starts.shape[1]] = starts

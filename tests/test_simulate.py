@@ -138,7 +138,7 @@ def test_bad_simulation_inputs(ctrl, kwargs, match):
 def test_bad_monte_carlo_inputs(ctrl):
     with pytest.raises(ValueError, match="n: must be at least 1"):
         nv.monte_carlo(ctrl, 0)
-    with pytest.raises(ValueError, match="unknown option"):
+    with pytest.raises(TypeError, match="colour"):
         nv.monte_carlo(ctrl, 5, colour="red")
     with pytest.raises(ValueError, match="controller: expected"):
         nv.simulate("ctrl", (0, 0, 3))
