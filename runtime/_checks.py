@@ -36,10 +36,10 @@ def rows(value, name: str, size: int = 3) -> tuple[np.ndarray, bool]:
         raise ValueError(f"{name}: expected an array of shape ({size},) or (N, {size})") from None
     single = arr.ndim == 1
     if single:
-        arr = arr[None, :]
+        arr = arr.reshape(1, -1)
     if arr.ndim != 2 or arr.shape[1] != size:
         raise ValueError(f"{name}: expected shape ({size},) or (N, {size}), got {np.shape(value)}")
-    bad = ~np.all(np.isfinite(arr), axis=1)
-    if bad.any():
-        raise ValueError(f"{name}: non-finite values in row {int(np.argmax(bad))}: {arr[np.argmax(bad)].tolist()}")
+    if not np.isfinite(arr).all():
+        row = int(np.argmin(np.isfinite(arr).all(axis=1)))
+        raise ValueError(f"{name}: non-finite values in row {row}: {arr[row].tolist()}")
     return arr, single

@@ -64,9 +64,10 @@ class EdgeController:
         Q, single = _checks.rows(q, "q")
         phi, omp, grad = self._eval(Q, self._geometry, self._goal_params)
         if single:
-            if np.isnan(phi[0, 0]):
+            p = float(phi[0, 0])
+            if p != p:  # NaN: outside V
                 require_visible(sense_all(self._geometry, Q), self.camera, "q")
-            return phi[0, 0], omp[0, 0], grad[0]
+            return p, float(omp[0, 0]), grad[0]
         return phi[:, 0], omp[:, 0], grad
 
     def phi(self, q):
