@@ -352,7 +352,9 @@ static PyObject *py_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_
 /* The closed-loop simulator: the whole trajectory runs here, calling a generated
  * navigation function directly (no Python per step).
  *
- * Continuous control: Dormand-Prince 5(4) with error control.  A step is accepted only
+ * Continuous control: Dormand-Prince 5(4) with error control, and for the second-order
+ * barrier flow near dV, where its damping is stiff, the L-stable Rosenbrock method ROS2.
+ * A step is accepted only
  * if every stage lies in V (the generated function is NaN outside V), phi does not
  * increase (first order; judged with 1 - phi where phi is near 1) or the energy
  * phi + |qdot|^2 / 2 does not increase (second order).  So every accepted state is in V.
@@ -540,13 +542,78 @@ static void finish(double *res, int reason, double t, const double *x, const dou
     for (int i = 0; i < 6; ++i) res[RES_X0 + i] = x[i];
 }
 
-/* Continuous control with DOPRI5. */
+/* One DOPRI5 step: k[0] holds f(x); on success xn and k[6] = f(xn), and *err the scaled
+ * error estimate.  Returns 0 if a stage left V. */
+static int dopri_step(sim_ctx *c, int n, const double *x, double k[7][6], double h, double *xn,
+                      double *phin, double *ompn, double *err)
+{
+    const double *o = c->opt;
+    double xs[6] = {0};
+    for (int s = 1; s < 7; ++s) {
+        for (int i = 0; i < n; ++i) {
+            double acc = 0;
+            for (int j = 0; j < s; ++j) acc += DP_A[s][j] * k[j][i];
+            xs[i] = x[i] + h * acc;
+        }
+        if (!rhs(c, xs, k[s], phin, ompn)) return 0;
+    }
+    memcpy(xn, xs, 6 * sizeof(double));                  /* stage 7 is the 5th-order solution (FSAL) */
+    *err = 0;
+    for (int i = 0; i < n; ++i) {
+        double e = 0;
+        for (int j = 0; j < 7; ++j) e += DP_E[j] * k[j][i];
+        double sc = o[OPT_ATOL] + o[OPT_RTOL] * fmax(fabs(x[i]), fabs(xn[i]));
+        *err = fmax(*err, fabs(h * e) / sc);
+    }
+    return 1;
+}
+
+/* (I - gamma h A) k = r for the stiff part A = s [[0, I], [0, -K_d I]] of the rescaled
+ * second-order field (s = 1 / (1 - phi) frozen over the step): a 2x2 solve per axis. */
+static void ros2_solve(double gh, double s, double kd, const double *r, double *k)
+{
+    for (int i = 0; i < 3; ++i) {
+        k[3 + i] = r[3 + i] / (1 + gh * s * kd);
+        k[i] = r[i] + gh * s * k[3 + i];
+    }
+}
+
+/* One ROS2 step (Verwer et al. 1999, L-stable, order 2 with an approximate Jacobian) for the
+ * second-order barrier flow where the damping is stiff (phi near 1): f0 = f(x); on success
+ * xn, fn = f(xn) and *err (order-1 embedded estimate).  Returns 0 if a stage left V. */
+static int ros2_step(sim_ctx *c, const double *x, const double *f0, double omp0, double h, double *xn,
+                     double *fn, double *phin, double *ompn, double *err)
+{
+    const double *o = c->opt;
+    const double gamma = 1 + 1 / sqrt(2.0);
+    double k1[6], k2[6], r[6], x1[6], f1[6], s = 1 / omp0;
+    ros2_solve(gamma * h, s, o[OPT_DAMPING], f0, k1);
+    for (int i = 0; i < 6; ++i) x1[i] = x[i] + h * k1[i];
+    if (!rhs(c, x1, f1, phin, ompn)) return 0;
+    for (int i = 0; i < 6; ++i) r[i] = f1[i] - 2 * k1[i];
+    ros2_solve(gamma * h, s, o[OPT_DAMPING], r, k2);
+    for (int i = 0; i < 6; ++i) xn[i] = x[i] + h * (1.5 * k1[i] + 0.5 * k2[i]);
+    if (!rhs(c, xn, fn, phin, ompn)) return 0;
+    /* The velocity is slaved to the slow manifold here (overdamped): control the position
+     * error, to a tolerance this low-order method can meet; the guarantees come from the
+     * acceptance tests, not from accuracy. */
+    *err = 0;
+    for (int i = 0; i < 3; ++i) {
+        double sc = o[OPT_ATOL] + fmax(o[OPT_RTOL], 1e-5) * fmax(fabs(x[i]), fabs(xn[i]));
+        *err = fmax(*err, fabs(0.5 * h * (k1[i] + k2[i])) / sc);
+    }
+    return 1;
+}
+
+/* Continuous control: DOPRI5, or ROS2 for the second-order barrier flow where its damping
+ * term K_d / (1 - phi) is stiff. */
 static void run_continuous(sim_ctx *c, double *x, const double *goal_q, sim_record *r, double *res)
 {
     const double *o = c->opt;
-    int n = o[OPT_ORDER] > 1.5 ? 6 : 3;
-    double k[7][6], xs[6], xn[6], phi, omp, phin, ompn, t = 0, h = o[OPT_H0];
+    int n = o[OPT_ORDER] > 1.5 ? 6 : 3, rescaled = n == 6 && o[OPT_FLOW] > 0.5;
+    double k[7][6], xn[6], phi, omp, phin, ompn, err, t = 0, h = o[OPT_H0];
     long steps = 0, rejected = 0;
+    memset(k, 0, sizeof k);
     rhs(c, x, k[0], &phi, &omp);
     h = fmin(h, 1e-2 * (1 + norm(x, n)) / fmax(norm(k[0], n), 1e-300));   /* first step moves ~1 % */
     double min_omp = omp;
@@ -555,29 +622,18 @@ static void run_continuous(sim_ctx *c, double *x, const double *goal_q, sim_reco
         if (done(o, x, goal_q)) { finish(res, SIM_CONVERGED, t, x, goal_q, steps, rejected, c->evals, phi, omp, min_omp); break; }
         if (t >= o[OPT_T_MAX]) { finish(res, SIM_TIME_LIMIT, t, x, goal_q, steps, rejected, c->evals, phi, omp, min_omp); break; }
         if (steps + rejected >= o[OPT_MAX_STEPS]) { finish(res, SIM_STEP_LIMIT, t, x, goal_q, steps, rejected, c->evals, phi, omp, min_omp); break; }
-        if (h * norm(k[0], n) < 1e-15 * (1 + norm(x, n))) {    /* steps no longer move the state */ finish(res, SIM_STALLED, t, x, goal_q, steps, rejected, c->evals, phi, omp, min_omp); break; }
+        if (h * norm(k[0], n) < 1e-15 * (1 + norm(x, n))) {    /* steps no longer move the state */
+            finish(res, SIM_STALLED, t, x, goal_q, steps, rejected, c->evals, phi, omp, min_omp);
+            break;
+        }
         if (t + h > o[OPT_T_MAX]) h = o[OPT_T_MAX] - t;
-        int ok = 1;
-        for (int s = 1; s < 7 && ok; ++s) {
-            for (int i = 0; i < n; ++i) {
-                double acc = 0;
-                for (int j = 0; j < s; ++j) acc += DP_A[s][j] * k[j][i];
-                xs[i] = x[i] + h * acc;
-            }
-            if (n == 3) for (int i = 3; i < 6; ++i) xs[i] = 0;
-            ok = rhs(c, xs, k[s], &phin, &ompn);
-        }
+        int stiff = rescaled && omp < 1e-2;
+        double order = stiff ? 2 : 5;
+        int ok = stiff ? ros2_step(c, x, k[0], omp, h, xn, k[6], &phin, &ompn, &err)
+                       : dopri_step(c, n, x, k, h, xn, &phin, &ompn, &err);
         if (!ok) { h *= 0.25; ++rejected; continue; }       /* a stage left V */
-        memcpy(xn, xs, sizeof xn);                          /* stage 7 is the 5th-order solution (FSAL) */
-        double err = 0;
-        for (int i = 0; i < n; ++i) {
-            double e = 0;
-            for (int j = 0; j < 7; ++j) e += DP_E[j] * k[j][i];
-            double sc = o[OPT_ATOL] + o[OPT_RTOL] * fmax(fabs(x[i]), fabs(xn[i]));
-            err = fmax(err, fabs(h * e) / sc);
-        }
         if (err > 1 || !descends(o, x, xn, phi, omp, phin, ompn)) {
-            h *= err > 1 ? fmax(0.2, 0.9 * pow(err, -0.2)) : 0.5;
+            h *= err > 1 ? fmax(0.2, 0.9 * pow(err, -1 / order)) : 0.5;
             ++rejected;
             continue;
         }
@@ -589,7 +645,7 @@ static void run_continuous(sim_ctx *c, double *x, const double *goal_q, sim_reco
         min_omp = fmin(min_omp, omp);
         ++steps;
         record(c, r, t, x, phi, omp, 0);
-        h *= err > 0 ? fmin(5.0, fmax(0.2, 0.9 * pow(err, -0.2))) : 5.0;
+        h *= err > 0 ? fmin(5.0, fmax(0.2, 0.9 * pow(err, -1 / order))) : 5.0;
     }
     record(c, r, t, x, phi, omp, 1);
 }

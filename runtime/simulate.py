@@ -10,7 +10,9 @@ Plants and laws:
   second order  qddot = tau,  tau = -grad phi - K_d qdot   (NOTES; energy phi + |qdot|^2/2
                 never increases, so starts with energy below 1 keep the features in view;
                 flow="barrier" rescales the whole vector field by 1 / (1 - phi): same orbits)
-With flow="barrier" the time t is that flow's own clock.
+With flow="barrier" the time t is that flow's own clock.  Where phi is near 1 that clock
+makes the second-order damping stiff (the plant is overdamped there); the integrator then
+switches from Dormand-Prince 5(4) to the L-stable Rosenbrock method ROS2.
 Every accepted integration step lies in V and does not increase phi (or the energy).
 """
 

@@ -46,12 +46,16 @@ def test_first_order_converges_from_2000_random_starts(ctrl):
         _assert_in_view_and_descending(ctrl, tr)
 
 
-def test_second_order_keeps_view_and_energy_never_increases(ctrl):
-    mc = nv.monte_carlo(ctrl, 500, seed=13, plant="second-order", progress=False, max_steps=50_000)
-    assert mc.visibility_violations == 0
-    for i in list(range(0, 500, 25)) + mc.worst:
+def test_second_order_converges_keeps_view_and_energy_never_increases(ctrl):
+    mc = nv.monte_carlo(ctrl, 600, seed=13, plant="second-order", progress=False)
+    assert mc.converged_fraction == 1.0, mc.summary()
+    assert mc.visibility_violations == 0 and mc.errors.max() <= 1e-6
+    flat = ctrl.one_minus_phi(mc.starts[:, :3]) < 1e-12
+    assert flat.sum() >= 5  # starts where the plant is overdamped and crawls are among them
+    for i in list(range(0, 600, 30)) + mc.worst + list(np.flatnonzero(flat)[:5]):
         s = mc.starts[i]
-        tr = nv.simulate(ctrl, s[:3], qdot0=s[3:], damping=1.0, max_steps=50_000)
+        tr = nv.simulate(ctrl, s[:3], qdot0=s[3:], damping=1.0)
+        assert tr.converged and tr.final_error <= 1e-6
         assert ctrl.visible(tr.q).all()
         # E = phi + |qdot|^2/2 = 1 - (1 - phi) + |qdot|^2/2: compare without rounding phi to 1
         dE = -np.diff(tr.one_minus_phi) + 0.5 * np.diff(np.sum(tr.qdot**2, axis=1))
