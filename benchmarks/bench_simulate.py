@@ -42,6 +42,8 @@ def main(argv=None):
     workers = os.cpu_count() or 1
     t_mc, mc = median_time(lambda: nv.monte_carlo(ctrl, args.n, seed=0, workers=workers, progress=False),
                            args.repeats)
+    t_mc2, mc2 = median_time(lambda: nv.monte_carlo(ctrl, args.n, seed=0, workers=workers, progress=False,
+                                                    plant="second-order"), args.repeats)
     figures = {
         "single_trajectory_ms": 1e3 * t_one,
         "single_trajectory_evaluations": tr.evaluations,
@@ -53,6 +55,8 @@ def main(argv=None):
         "monte_carlo_trajectories_per_second": args.n / t_mc,
         "monte_carlo_evaluations_per_second_per_core": float(mc.evaluations.sum()) / t_mc / workers,
         "monte_carlo_converged_fraction": mc.converged_fraction,
+        "second_order_monte_carlo_seconds": t_mc2,
+        "second_order_converged_fraction": mc2.converged_fraction,
     }
     for k, v in figures.items():
         print(f"{k:48s} {v:.4g}" if isinstance(v, float) else f"{k:48s} {v}")
