@@ -47,6 +47,7 @@ class Spec:
     doc: str
     valid: sp.Basic = sp.true  # where the outputs mean something; NaN elsewhere
     steps: tuple = ()
+    hessian: bool = False       # also output d(grad)/dq by CasADi's AD of the converted graph
 
 
 def _in_image(z, ze):
@@ -85,6 +86,10 @@ def specs() -> list[Spec]:
                  [("phi", [m.phi]), ("one_minus_phi", [m.one_minus_phi]), ("grad", m.grad)],
                  f"phi, 1 - phi and grad phi (stable forms), beta = {bl.description}; NaN outside V",
                  valid=visible, steps=tuple(m.steps)),
+            Spec(f"navservo_evalh_{name}", [("q", list(M.Q)), geometry, ("goal", list(M.GOAL))],
+                 [("phi", [m.phi]), ("one_minus_phi", [m.one_minus_phi]), ("grad", m.grad)],
+                 f"phi, 1 - phi, grad phi and its Hessian (row-major), beta = {bl.description}; NaN outside V",
+                 valid=visible, steps=tuple(m.steps), hessian=True),
         ]
     return out
 
@@ -100,14 +105,18 @@ def to_casadi_function(spec: Spec) -> ca.Function:
     for _, exprs in spec.outputs:
         sx_out.append(ca.vertcat(*sx[at:at + len(exprs)]))
         at += len(exprs)
-    return ca.Function(spec.name, sx_in, sx_out, [n for n, _ in spec.inputs], [n for n, _ in spec.outputs])
+    names = [n for n, _ in spec.outputs]
+    if spec.hessian:
+        sx_out.append(ca.reshape(ca.jacobian(sx_out[names.index("grad")], sx_in[0]).T, -1, 1))
+        names.append("hess")
+    return ca.Function(spec.name, sx_in, sx_out, [n for n, _ in spec.inputs], names)
 
 
 def _signature(spec: Spec, f: ca.Function) -> dict:
     return {
         "name": spec.name, "doc": spec.doc,
         "inputs": [{"name": n, "size": len(s), "fields": [str(x) for x in s]} for n, s in spec.inputs],
-        "outputs": [{"name": n, "size": len(e)} for n, e in spec.outputs],
+        "outputs": [{"name": f.name_out(i), "size": f.numel_out(i)} for i in range(f.n_out())],
         "sz_arg": f.sz_arg(), "sz_res": f.sz_res(), "sz_iw": f.sz_iw(), "sz_w": f.sz_w(),
         "instructions": f.n_instructions(),
     }

@@ -244,6 +244,61 @@ static PyObject *py_navservo_eval_rational(PyObject *self, PyObject *const *args
     Py_RETURN_NONE;
 }
 
+/* navservo_evalh_rational(q[3], geometry[11], goal[4]) -> (phi[1], one_minus_phi[1], grad[3], hess[9]) */
+static PyObject *py_navservo_evalh_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[7] = {
+        "q", "geometry", "goal", "phi", "one_minus_phi", "grad", "hess"
+    };
+    static const Py_ssize_t sizes[7] = {
+        3, 11, 4, 1, 1, 3, 9
+    };
+    Py_buffer views[7];
+    int held = 0;
+    if (nargs != 7) {
+        PyErr_SetString(PyExc_TypeError, "navservo_evalh_rational: expected 3 inputs and 4 outputs");
+        return NULL;
+    }
+    for (; held < 7; ++held) {
+        if (get_buffer(args[held], &views[held], held >= 3, names[held]) < 0) {
+            release_all(views, held);
+            return NULL;
+        }
+    }
+    Py_ssize_t total = views[0].len / (Py_ssize_t)sizeof(double);
+    if (total % sizes[0] != 0) {
+        release_all(views, held);
+        return PyErr_Format(PyExc_ValueError, "%s: length %zd is not a multiple of %zd", names[0], total, sizes[0]);
+    }
+    Py_ssize_t n = total / sizes[0];
+    for (int i = 1; i < held; ++i) {
+        Py_ssize_t want = i < 3 ? sizes[i] : n * sizes[i];
+        if (views[i].len / (Py_ssize_t)sizeof(double) != want) {
+            release_all(views, held);
+            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values, got %zd",
+                                names[i], want, views[i].len / (Py_ssize_t)sizeof(double));
+        }
+    }
+    Py_BEGIN_ALLOW_THREADS
+    const casadi_real *arg[3] = {0};
+    casadi_real *res[4] = {0};
+    casadi_int iw[0 + 1];
+    casadi_real w[383 + 1];
+    arg[1] = (const double *)views[1].buf;
+    arg[2] = (const double *)views[2].buf;
+    for (Py_ssize_t row = 0; row < n; ++row) {
+        arg[0] = (const double *)views[0].buf + row * 3;
+        res[0] = (double *)views[3].buf + row * 1;
+        res[1] = (double *)views[4].buf + row * 1;
+        res[2] = (double *)views[5].buf + row * 3;
+        res[3] = (double *)views[6].buf + row * 9;
+        navservo_evalh_rational(arg, res, iw, w, 0);
+    }
+    Py_END_ALLOW_THREADS
+    release_all(views, held);
+    Py_RETURN_NONE;
+}
+
 /* navservo_blowup_tan(z[3], geometry[11]) -> (y[3]) */
 static PyObject *py_navservo_blowup_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -349,6 +404,61 @@ static PyObject *py_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_
     Py_RETURN_NONE;
 }
 
+/* navservo_evalh_tan(q[3], geometry[11], goal[4]) -> (phi[1], one_minus_phi[1], grad[3], hess[9]) */
+static PyObject *py_navservo_evalh_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[7] = {
+        "q", "geometry", "goal", "phi", "one_minus_phi", "grad", "hess"
+    };
+    static const Py_ssize_t sizes[7] = {
+        3, 11, 4, 1, 1, 3, 9
+    };
+    Py_buffer views[7];
+    int held = 0;
+    if (nargs != 7) {
+        PyErr_SetString(PyExc_TypeError, "navservo_evalh_tan: expected 3 inputs and 4 outputs");
+        return NULL;
+    }
+    for (; held < 7; ++held) {
+        if (get_buffer(args[held], &views[held], held >= 3, names[held]) < 0) {
+            release_all(views, held);
+            return NULL;
+        }
+    }
+    Py_ssize_t total = views[0].len / (Py_ssize_t)sizeof(double);
+    if (total % sizes[0] != 0) {
+        release_all(views, held);
+        return PyErr_Format(PyExc_ValueError, "%s: length %zd is not a multiple of %zd", names[0], total, sizes[0]);
+    }
+    Py_ssize_t n = total / sizes[0];
+    for (int i = 1; i < held; ++i) {
+        Py_ssize_t want = i < 3 ? sizes[i] : n * sizes[i];
+        if (views[i].len / (Py_ssize_t)sizeof(double) != want) {
+            release_all(views, held);
+            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values, got %zd",
+                                names[i], want, views[i].len / (Py_ssize_t)sizeof(double));
+        }
+    }
+    Py_BEGIN_ALLOW_THREADS
+    const casadi_real *arg[3] = {0};
+    casadi_real *res[4] = {0};
+    casadi_int iw[0 + 1];
+    casadi_real w[246 + 1];
+    arg[1] = (const double *)views[1].buf;
+    arg[2] = (const double *)views[2].buf;
+    for (Py_ssize_t row = 0; row < n; ++row) {
+        arg[0] = (const double *)views[0].buf + row * 3;
+        res[0] = (double *)views[3].buf + row * 1;
+        res[1] = (double *)views[4].buf + row * 1;
+        res[2] = (double *)views[5].buf + row * 3;
+        res[3] = (double *)views[6].buf + row * 9;
+        navservo_evalh_tan(arg, res, iw, w, 0);
+    }
+    Py_END_ALLOW_THREADS
+    release_all(views, held);
+    Py_RETURN_NONE;
+}
+
 /* The closed-loop simulator: the whole trajectory runs here, calling a generated
  * navigation function directly (no Python per step).
  *
@@ -363,6 +473,9 @@ static PyObject *py_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_
  */
 #include <float.h>
 #include <math.h>
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
 #include <string.h>
 
 typedef int (*nav_eval_fn)(const casadi_real **, casadi_real **, casadi_int *, casadi_real *, int);
@@ -400,10 +513,10 @@ enum { SIM_CONVERGED = 0, SIM_TIME_LIMIT = 1, SIM_STEP_LIMIT = 2, SIM_LEFT_V = 3
 #define SIM_N_RESULTS 15
 
 typedef struct {
-    nav_eval_fn eval;
+    nav_eval_fn eval, evalh;
     const double *geometry, *goal, *opt;
     long evals;
-    double w[86 + 1];
+    double w[383 + 1];
     casadi_int iw[0 + 1];
 } sim_ctx;
 
@@ -413,6 +526,16 @@ static int nav_at(sim_ctx *c, const double *q, double *phi, double *omp, double 
     const casadi_real *arg[3] = {q, c->geometry, c->goal};
     casadi_real *res[3] = {phi, omp, grad};
     c->eval(arg, res, c->iw, c->w, 0);
+    c->evals++;
+    return !isnan(*phi);
+}
+
+/* phi, 1 - phi, grad phi and its Hessian (row-major) at q; returns 0 outside V. */
+static int nav_hess_at(sim_ctx *c, const double *q, double *phi, double *omp, double *grad, double *hess)
+{
+    const casadi_real *arg[3] = {q, c->geometry, c->goal};
+    casadi_real *res[4] = {phi, omp, grad, hess};
+    c->evalh(arg, res, c->iw, c->w, 0);
     c->evals++;
     return !isnan(*phi);
 }
@@ -488,11 +611,11 @@ static double norm(const double *v, int n)
     return sqrt(s);
 }
 
+/* |q - q*| with the angle difference taken modulo 2 pi: the pose, not its chart. */
 static double pose_error(const double *x, const double *goal_q)
 {
-    double s = 0;
-    for (int i = 0; i < 3; ++i) s += (x[i] - goal_q[i]) * (x[i] - goal_q[i]);
-    return sqrt(s);
+    double dth = remainder(x[0] - goal_q[0], 2 * M_PI);
+    return sqrt(dth * dth + (x[1] - goal_q[1]) * (x[1] - goal_q[1]) + (x[2] - goal_q[2]) * (x[2] - goal_q[2]));
 }
 
 static double speed(const double *x)
@@ -545,18 +668,26 @@ static void finish(double *res, int reason, double t, const double *x, const dou
 /* One DOPRI5 step: k[0] holds f(x); on success xn and k[6] = f(xn), and *err the scaled
  * error estimate.  Returns 0 if a stage left V. */
 static int dopri_step(sim_ctx *c, int n, const double *x, double k[7][6], double h, double *xn,
-                      double *phin, double *ompn, double *err)
+                      double *phin, double *ompn, double *err, double *stiffness)
 {
     const double *o = c->opt;
-    double xs[6] = {0};
+    double xs[6] = {0}, x6[6] = {0};
     for (int s = 1; s < 7; ++s) {
         for (int i = 0; i < n; ++i) {
             double acc = 0;
             for (int j = 0; j < s; ++j) acc += DP_A[s][j] * k[j][i];
             xs[i] = x[i] + h * acc;
         }
+        if (s == 5) memcpy(x6, xs, sizeof xs);
         if (!rhs(c, xs, k[s], phin, ompn)) return 0;
     }
+    /* h |lambda| estimated from the last two stages, both at t + h (Hairer & Wanner, IV.2) */
+    double dk = 0, dx = 0;
+    for (int i = 0; i < n; ++i) {
+        dk += (k[6][i] - k[5][i]) * (k[6][i] - k[5][i]);
+        dx += (xs[i] - x6[i]) * (xs[i] - x6[i]);
+    }
+    *stiffness = dx > 0 ? h * sqrt(dk / dx) : 0;
     memcpy(xn, xs, 6 * sizeof(double));                  /* stage 7 is the 5th-order solution (FSAL) */
     *err = 0;
     for (int i = 0; i < n; ++i) {
@@ -605,14 +736,78 @@ static int ros2_step(sim_ctx *c, const double *x, const double *f0, double omp0,
     return 1;
 }
 
-/* Continuous control: DOPRI5, or ROS2 for the second-order barrier flow where its damping
- * term K_d / (1 - phi) is stiff. */
+/* The first-order field f = -gain s grad phi (s = 1, or 1 / (1 - phi) for the barrier flow)
+ * and its Jacobian J = -gain (s H + s^2 grad grad^T [barrier]); returns 0 outside V. */
+static int field_and_jacobian(sim_ctx *c, const double *x, double *f, double *J, double *phi, double *omp)
+{
+    const double *o = c->opt;
+    double g[3], H[9];
+    if (!nav_hess_at(c, x, phi, omp, g, H)) return 0;
+    int barrier = o[OPT_FLOW] > 0.5;
+    double s = barrier ? 1 / *omp : 1;
+    for (int i = 0; i < 3; ++i) {
+        f[i] = -o[OPT_GAIN] * s * g[i];
+        for (int j = 0; j < 3; ++j)
+            J[3 * i + j] = -o[OPT_GAIN] * (s * H[3 * i + j] + (barrier ? s * s * g[i] * g[j] : 0));
+    }
+    if (o[OPT_VMAX] > 0) {           /* saturation scales f; J is kept as a W-matrix */
+        double n = norm(f, 3);
+        if (n > o[OPT_VMAX]) for (int i = 0; i < 3; ++i) f[i] *= o[OPT_VMAX] / n;
+    }
+    return 1;
+}
+
+/* x = W^-1 b for a 3x3 W (Cramer's rule; W = I - gamma h J is well conditioned here). */
+static void solve3(const double *W, const double *b, double *x)
+{
+    double d = W[0] * (W[4] * W[8] - W[5] * W[7]) - W[1] * (W[3] * W[8] - W[5] * W[6])
+             + W[2] * (W[3] * W[7] - W[4] * W[6]);
+    x[0] = (b[0] * (W[4] * W[8] - W[5] * W[7]) - W[1] * (b[1] * W[8] - W[5] * b[2])
+            + W[2] * (b[1] * W[7] - W[4] * b[2])) / d;
+    x[1] = (W[0] * (b[1] * W[8] - W[5] * b[2]) - b[0] * (W[3] * W[8] - W[5] * W[6])
+            + W[2] * (W[3] * b[2] - b[1] * W[6])) / d;
+    x[2] = (W[0] * (W[4] * b[2] - b[1] * W[7]) - W[1] * (W[3] * b[2] - b[1] * W[6])
+            + b[0] * (W[3] * W[7] - W[4] * W[6])) / d;
+}
+
+/* One ROS2 step of the first-order plant with the exact Jacobian, for the stiff approach to
+ * the goal (Hessian condition numbers reach 1e5): f0, J0 at x; on success xn, fn, Jn and
+ * *err, the embedded estimate filtered by W^-1 so stiff components do not limit the step. */
+static int ros2_first_step(sim_ctx *c, const double *x, const double *f0, const double *J0, double h,
+                           double *xn, double *fn, double *Jn, double *phin, double *ompn, double *err)
+{
+    const double *o = c->opt;
+    const double gamma = 1 + 1 / sqrt(2.0);
+    double W[9], k1[3], k2[3], r[3], x1[6] = {0}, f1[3], e[3], fe[3];
+    for (int i = 0; i < 9; ++i) W[i] = (i % 4 == 0) - gamma * h * J0[i];
+    solve3(W, f0, k1);
+    for (int i = 0; i < 3; ++i) x1[i] = x[i] + h * k1[i];
+    if (!rhs(c, x1, f1, phin, ompn)) return 0;
+    for (int i = 0; i < 3; ++i) r[i] = f1[i] - 2 * k1[i];
+    solve3(W, r, k2);
+    memset(xn, 0, 6 * sizeof(double));
+    for (int i = 0; i < 3; ++i) xn[i] = x[i] + h * (1.5 * k1[i] + 0.5 * k2[i]);
+    if (!field_and_jacobian(c, xn, fn, Jn, phin, ompn)) return 0;
+    for (int i = 0; i < 3; ++i) e[i] = 0.5 * h * (k1[i] + k2[i]);
+    solve3(W, e, fe);
+    *err = 0;
+    for (int i = 0; i < 3; ++i) {
+        double sc = o[OPT_ATOL] + fmax(o[OPT_RTOL], 1e-5) * fmax(fabs(x[i]), fabs(xn[i]));
+        *err = fmax(*err, fabs(fe[i]) / sc);
+    }
+    return 1;
+}
+
+/* Continuous control: DOPRI5; for the first order, ROS2 with the exact Jacobian once DOPRI5
+ * reports stiffness; for the second-order barrier flow, ROS2 where its damping term
+ * K_d / (1 - phi) is stiff. */
 static void run_continuous(sim_ctx *c, double *x, const double *goal_q, sim_record *r, double *res)
 {
     const double *o = c->opt;
     int n = o[OPT_ORDER] > 1.5 ? 6 : 3, rescaled = n == 6 && o[OPT_FLOW] > 0.5;
-    double k[7][6], xn[6], phi, omp, phin, ompn, err, t = 0, h = o[OPT_H0];
+    double k[7][6], xn[6], phi, omp, phin, ompn, err, stiffness = 0, J[9], Jn[9], t = 0, h = o[OPT_H0];
     long steps = 0, rejected = 0;
+    int implicit = 0, stiff_steps = 0;
     memset(k, 0, sizeof k);
     rhs(c, x, k[0], &phi, &omp);
     h = fmin(h, 1e-2 * (1 + norm(x, n)) / fmax(norm(k[0], n), 1e-300));   /* first step moves ~1 % */
@@ -628,9 +823,10 @@ static void run_continuous(sim_ctx *c, double *x, const double *goal_q, sim_reco
         }
         if (t + h > o[OPT_T_MAX]) h = o[OPT_T_MAX] - t;
         int stiff = rescaled && omp < 1e-2;
-        double order = stiff ? 2 : 5;
-        int ok = stiff ? ros2_step(c, x, k[0], omp, h, xn, k[6], &phin, &ompn, &err)
-                       : dopri_step(c, n, x, k, h, xn, &phin, &ompn, &err);
+        double order = stiff || implicit ? 2 : 5;
+        int ok = implicit ? ros2_first_step(c, x, k[0], J, h, xn, k[6], Jn, &phin, &ompn, &err)
+               : stiff ? ros2_step(c, x, k[0], omp, h, xn, k[6], &phin, &ompn, &err)
+                       : dopri_step(c, n, x, k, h, xn, &phin, &ompn, &err, &stiffness);
         if (!ok) { h *= 0.25; ++rejected; continue; }       /* a stage left V */
         if (err > 1 || !descends(o, x, xn, phi, omp, phin, ompn)) {
             h *= err > 1 ? fmax(0.2, 0.9 * pow(err, -1 / order)) : 0.5;
@@ -640,12 +836,17 @@ static void run_continuous(sim_ctx *c, double *x, const double *goal_q, sim_reco
         t += h;
         memcpy(x, xn, sizeof xn);
         memcpy(k[0], k[6], sizeof k[0]);
+        if (implicit) memcpy(J, Jn, sizeof J);
         phi = phin;
         omp = ompn;
         min_omp = fmin(min_omp, omp);
         ++steps;
         record(c, r, t, x, phi, omp, 0);
         h *= err > 0 ? fmin(5.0, fmax(0.2, 0.9 * pow(err, -1 / order))) : 5.0;
+        /* first order: 15 steps in a row at the stability limit mean stiffness; go implicit */
+        if (n == 3 && !implicit && (stiff_steps = stiffness > 3.25 ? stiff_steps + 1 : 0) >= 15) {
+            implicit = field_and_jacobian(c, x, k[0], J, &phi, &omp);
+        }
     }
     record(c, r, t, x, phi, omp, 1);
 }
@@ -697,12 +898,13 @@ static void run_sampled(sim_ctx *c, double *x, const double *goal_q, sim_record 
 }
 
 /* One trajectory from x = (q0, qdot0); writes up to `cap` samples and the results. Returns the sample count. */
-static long simulate(nav_eval_fn eval, const double *x0, const double *geometry, const double *goal,
+static long simulate(nav_eval_fn eval, nav_eval_fn evalh, const double *x0, const double *geometry, const double *goal,
                      const double *goal_q, const double *opt, sim_record *r, double *res)
 {
     sim_ctx c;
     double x[6];
     c.eval = eval;
+    c.evalh = evalh;
     c.geometry = geometry;
     c.goal = goal;
     c.opt = opt;
@@ -740,7 +942,7 @@ static int check_len(Py_buffer *views, int i, Py_ssize_t want, const char **name
 
 /* simulate(x0[6], geometry, goal, goal_q[3], options, t[M], x[M*6], phi[M], one_minus_phi[M], u[M*3], results):
  * one trajectory, at most M samples kept (evenly thinned); returns the sample count. */
-static PyObject *simulate_one(nav_eval_fn eval, Py_ssize_t n_geometry, Py_ssize_t n_goal,
+static PyObject *simulate_one(nav_eval_fn eval, nav_eval_fn evalh, Py_ssize_t n_geometry, Py_ssize_t n_goal,
                               PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[11] = {"x0", "geometry", "goal", "goal_q", "options", "t", "x", "phi",
@@ -759,14 +961,14 @@ static PyObject *simulate_one(nav_eval_fn eval, Py_ssize_t n_geometry, Py_ssize_
     sim_record r = {v[5].buf, v[6].buf, v[7].buf, v[8].buf, v[9].buf, cap, 0, 1, 0};
     long count;
     Py_BEGIN_ALLOW_THREADS
-    count = simulate(eval, v[0].buf, v[1].buf, v[2].buf, v[3].buf, v[4].buf, &r, v[10].buf);
+    count = simulate(eval, evalh, v[0].buf, v[1].buf, v[2].buf, v[3].buf, v[4].buf, &r, v[10].buf);
     Py_END_ALLOW_THREADS
     release_all(v, 11);
     return PyLong_FromLong(count);
 }
 
 /* simulate_batch(x0[n*6], geometry, goal, goal_q[3], options, results[n*R]): n trajectories, results only. */
-static PyObject *simulate_many(nav_eval_fn eval, Py_ssize_t n_geometry, Py_ssize_t n_goal,
+static PyObject *simulate_many(nav_eval_fn eval, nav_eval_fn evalh, Py_ssize_t n_geometry, Py_ssize_t n_goal,
                                PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[6] = {"x0", "geometry", "goal", "goal_q", "options", "results"};
@@ -783,7 +985,7 @@ static PyObject *simulate_many(nav_eval_fn eval, Py_ssize_t n_geometry, Py_ssize
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t i = 0; i < n; ++i) {
         sim_record r = {0};
-        simulate(eval, (const double *)v[0].buf + 6 * i, v[1].buf, v[2].buf, v[3].buf, v[4].buf, &r,
+        simulate(eval, evalh, (const double *)v[0].buf + 6 * i, v[1].buf, v[2].buf, v[3].buf, v[4].buf, &r,
                  (double *)v[5].buf + SIM_N_RESULTS * i);
     }
     Py_END_ALLOW_THREADS
@@ -793,22 +995,22 @@ static PyObject *simulate_many(nav_eval_fn eval, Py_ssize_t n_geometry, Py_ssize
 
 static PyObject *py_simulate_navservo_eval_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return simulate_one(navservo_eval_rational, 11, 4, args, nargs);
+    return simulate_one(navservo_eval_rational, navservo_evalh_rational, 11, 4, args, nargs);
 }
 
 static PyObject *py_simulate_batch_navservo_eval_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return simulate_many(navservo_eval_rational, 11, 4, args, nargs);
+    return simulate_many(navservo_eval_rational, navservo_evalh_rational, 11, 4, args, nargs);
 }
 
 static PyObject *py_simulate_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return simulate_one(navservo_eval_tan, 11, 4, args, nargs);
+    return simulate_one(navservo_eval_tan, navservo_evalh_tan, 11, 4, args, nargs);
 }
 
 static PyObject *py_simulate_batch_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return simulate_many(navservo_eval_tan, 11, 4, args, nargs);
+    return simulate_many(navservo_eval_tan, navservo_evalh_tan, 11, 4, args, nargs);
 }
 
 static PyMethodDef methods[] = {
@@ -820,10 +1022,14 @@ static PyMethodDef methods[] = {
      "navservo_blowup_rational(z, geometry, y): blow-up y = b(z), beta = z / ((zE - z)(zE + z)), footnote 6 of the paper; NaN outside (-zE, zE)"},
     {"navservo_eval_rational", (PyCFunction)(void (*)(void))py_navservo_eval_rational, METH_FASTCALL,
      "navservo_eval_rational(q, geometry, goal, phi, one_minus_phi, grad): phi, 1 - phi and grad phi (stable forms), beta = z / ((zE - z)(zE + z)), footnote 6 of the paper; NaN outside V"},
+    {"navservo_evalh_rational", (PyCFunction)(void (*)(void))py_navservo_evalh_rational, METH_FASTCALL,
+     "navservo_evalh_rational(q, geometry, goal, phi, one_minus_phi, grad, hess): phi, 1 - phi, grad phi and its Hessian (row-major), beta = z / ((zE - z)(zE + z)), footnote 6 of the paper; NaN outside V"},
     {"navservo_blowup_tan", (PyCFunction)(void (*)(void))py_navservo_blowup_tan, METH_FASTCALL,
      "navservo_blowup_tan(z, geometry, y): blow-up y = b(z), beta = tan(pi z / (2 zE)); NaN outside (-zE, zE)"},
     {"navservo_eval_tan", (PyCFunction)(void (*)(void))py_navservo_eval_tan, METH_FASTCALL,
      "navservo_eval_tan(q, geometry, goal, phi, one_minus_phi, grad): phi, 1 - phi and grad phi (stable forms), beta = tan(pi z / (2 zE)); NaN outside V"},
+    {"navservo_evalh_tan", (PyCFunction)(void (*)(void))py_navservo_evalh_tan, METH_FASTCALL,
+     "navservo_evalh_tan(q, geometry, goal, phi, one_minus_phi, grad, hess): phi, 1 - phi, grad phi and its Hessian (row-major), beta = tan(pi z / (2 zE)); NaN outside V"},
     {"simulate_navservo_eval_rational", (PyCFunction)(void (*)(void))py_simulate_navservo_eval_rational, METH_FASTCALL,
      "simulate_navservo_eval_rational(x0, geometry, goal, goal_q, options, t, x, phi, one_minus_phi, u, results) -> samples"},
     {"simulate_batch_navservo_eval_rational", (PyCFunction)(void (*)(void))py_simulate_batch_navservo_eval_rational, METH_FASTCALL,
@@ -850,7 +1056,7 @@ PyMODINIT_FUNC PyInit__ext(void)
         return NULL;
     }
     /* Names, sizes and fields of every function's inputs and outputs, as JSON. */
-    if (PyModule_AddStringConstant(m, "SIGNATURES", "{\"navservo_sense\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"z\",\"size\":3},{\"name\":\"v\",\"size\":1},{\"name\":\"depth\",\"size\":3},{\"name\":\"visible\",\"size\":1}]},\"navservo_pose_from_image\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"q\",\"size\":3}]},\"navservo_blowup_rational\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_blowup_tan\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]}}") < 0) {
+    if (PyModule_AddStringConstant(m, "SIGNATURES", "{\"navservo_sense\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"z\",\"size\":3},{\"name\":\"v\",\"size\":1},{\"name\":\"depth\",\"size\":3},{\"name\":\"visible\",\"size\":1}]},\"navservo_pose_from_image\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"q\",\"size\":3}]},\"navservo_blowup_rational\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_evalh_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3},{\"name\":\"hess\",\"size\":9}]},\"navservo_blowup_tan\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_evalh_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3},{\"name\":\"hess\",\"size\":9}]}}") < 0) {
         Py_DECREF(m);
         return NULL;
     }

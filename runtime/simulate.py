@@ -53,6 +53,8 @@ class Trajectory:
     reason: str              # one of REASONS
     plant: str = "first-order"
     qdot: np.ndarray | None = None  # (M, 3), second order only
+    mode: np.ndarray | None = None  # (M,) active edge, hybrid control only
+    switch_times: np.ndarray | None = None  # times of the switches, hybrid control only
     steps: int = 0
     evaluations: int = 0
     options: dict = field(default_factory=dict)
@@ -152,6 +154,9 @@ def simulate(controller: EdgeController, q0, *, qdot0=None, damping=None, plant=
              **options) -> Trajectory:
     """Simulate the closed loop from q0 until |q - q*| <= tol (and |qdot| <= tol), or another end.
 
+    controller: an EdgeController, or a HybridController (first order; the Trajectory then
+    also has ``mode``, the active edge at each sample, and ``switch_times``).
+
     plant: "first-order" (default) or "second-order" (implied by qdot0 or damping).
     damping: K_d > 0 of the second-order law (default 1).
     options (defaults in brackets):
@@ -166,6 +171,12 @@ def simulate(controller: EdgeController, q0, *, qdot0=None, damping=None, plant=
     Ends with reason "converged", "time limit", "step limit", "left V" (sampled control only)
     or "stalled".  At most ``max_samples`` samples are kept, thinned evenly.
     """
+    from .hybrid import HybridController, simulate_hybrid
+
+    if isinstance(controller, HybridController):
+        if qdot0 is not None or damping is not None or plant not in (None, "first-order"):
+            raise ValueError("plant: the hybrid controller runs the first-order plant")
+        return simulate_hybrid(controller, q0, max_samples=max_samples, **options)
     if plant is None:
         plant = "second-order" if qdot0 is not None or damping is not None else "first-order"
     damping = 1.0 if damping is None else damping
