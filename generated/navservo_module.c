@@ -843,8 +843,8 @@ static void run_continuous(sim_ctx *c, double *x, const double *goal_q, sim_reco
         ++steps;
         record(c, r, t, x, phi, omp, 0);
         h *= err > 0 ? fmin(5.0, fmax(0.2, 0.9 * pow(err, -1 / order))) : 5.0;
-        /* first order: 15 steps in a row at the stability limit mean stiffness; go implicit */
-        if (n == 3 && !implicit && (stiff_steps = stiffness > 3.25 ? stiff_steps + 1 : 0) >= 15) {
+        /* first order: 15 steps in a row near the stability limit mean stiffness; go implicit */
+        if (n == 3 && !implicit && (stiff_steps = stiffness > 2.0 ? stiff_steps + 1 : 0) >= 15) {
             implicit = field_and_jacobian(c, x, k[0], J, &phi, &omp);
         }
     }

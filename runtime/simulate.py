@@ -106,7 +106,7 @@ def _write_atomic(path: Path, data: bytes) -> None:
 
 
 def _options(controller, plant="first-order", damping=1.0, *, flow="barrier", gain=1.0, rate=None, vmax=None,
-             substeps=4, tol=1e-6, t_max=1e5, max_steps=2_000_000, rtol=1e-8, atol=1e-11):
+             substeps=4, tol=1e-6, t_max=np.inf, max_steps=2_000_000, rtol=1e-8, atol=1e-11):
     """The simulator's option vector, validated; the defaults of every simulator option live here."""
     if not isinstance(controller, EdgeController):
         raise ValueError(f"controller: expected a navservo.EdgeController, got {type(controller).__name__}")
@@ -166,7 +166,7 @@ def simulate(controller: EdgeController, q0, *, qdot0=None, damping=None, plant=
       rate [None]: sample rate in Hz of a zero-order hold (None: continuous control), with
         substeps [4] visibility checks per period.
       vmax [None]: saturate |u| (first order).  gain [1]: scales the law.
-      tol [1e-6]: pose (and speed) tolerance of "converged".  t_max [1e5], max_steps [2e6].
+      tol [1e-6]: pose (and speed) tolerance of "converged".  t_max [inf], max_steps [2e6].
       rtol [1e-8], atol [1e-11]: local error tolerances of the continuous integrator.
     Ends with reason "converged", "time limit", "step limit", "left V" (sampled control only)
     or "stalled".  At most ``max_samples`` samples are kept, thinned evenly.

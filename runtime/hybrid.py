@@ -1,0 +1,290 @@
+"""Sequential composition (section 2.3): a hybrid image-based servo for any convex polygon.
+
+Each edge gets an edge controller.  The goal edge's controller drives the body to the
+final goal; every other edge's controller drives it to a subgoal at which that edge and
+its neighbour toward the goal edge are both in view (the shared vertex on the optical
+axis), so it *prepares* the neighbour's controller (Burridge, Rizzi & Koditschek).
+Backchaining around the polygon in both directions gives a tree rooted at the goal
+controller; a controller's priority is its level in the tree.  The supervisor runs the
+highest-priority controller whose domain, with a margin, holds the state; since 1 - phi
+never decreases under the active controller, switches only ever move toward the goal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _checks
+from .controller import EdgeController
+from .geometry import Camera, Edge, geometry_vector, sense_all
+from .simulate import REASONS, Trajectory, simulate
+
+
+def _se2(theta, x, y):
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s, x], [s, c, y], [0.0, 0.0, 1.0]])
+
+
+def _pose(H):
+    return np.array([np.arctan2(H[1, 0], H[0, 0]), H[0, 2], H[1, 2]])
+
+
+def _slowest_rate(ctrl: EdgeController, step: float = 1e-6) -> float:
+    """Smallest eigenvalue of the Hessian of phi at the controller's goal (central differences
+    of the gradient): the rate of the slowest mode of the flow there."""
+    g = ctrl.goal
+    H = np.array([(ctrl.grad(g + step * e) - ctrl.grad(g - step * e)) / (2 * step) for e in np.eye(3)])
+    return float(np.linalg.eigvalsh(0.5 * (H + H.T))[0])
+
+
+class Polygon:
+    """A convex polygon with three features on each edge.
+
+    vertices: (n, 2) in the body frame, counter-clockwise, n >= 3.  Edge i runs from vertex
+    i to vertex i + 1; its frame has its origin at vertex i, x-axis along the edge, y-axis
+    into the body.  feature_fractions: three increasing fractions in (0, 1) of the edge's
+    length for every edge, or a list of n such triples (one per edge).
+    """
+
+    def __init__(self, vertices, feature_fractions=(0.25, 0.5, 0.75)):
+        try:
+            V = np.asarray(vertices, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"vertices: expected an (n, 2) array of numbers, got {vertices!r}") from None
+        if V.ndim != 2 or V.shape[1] != 2:
+            raise ValueError(f"vertices: expected shape (n, 2), got {V.shape}")
+        if len(V) < 3:
+            raise ValueError(f"vertices: a polygon needs at least three vertices, got {len(V)}")
+        if not np.all(np.isfinite(V)):
+            raise ValueError("vertices: must be finite")
+        sides = np.roll(V, -1, axis=0) - V
+        lengths = np.linalg.norm(sides, axis=1)
+        if np.any(lengths <= 1e-12 * max(1.0, np.abs(V).max())):
+            i = int(np.argmin(lengths))
+            raise ValueError(f"vertices: vertex {i} and vertex {(i + 1) % len(V)} repeat the same point")
+        turns = sides[:, 0] * np.roll(sides, -1, axis=0)[:, 1] - sides[:, 1] * np.roll(sides, -1, axis=0)[:, 0]
+        if np.all(turns < 0):
+            raise ValueError("vertices: the polygon is clockwise; give its vertices counter-clockwise")
+        if not np.all(turns > 0):
+            i = int(np.argmin(turns))
+            raise ValueError(f"vertices: the polygon is not strictly convex (at vertex {(i + 1) % len(V)})")
+        if abs(np.sum(np.arctan2(turns, np.sum(sides * np.roll(sides, -1, axis=0), axis=1))) - 2 * np.pi) > 1e-9:
+            raise ValueError("vertices: the polygon winds more than once (self-intersecting)")
+        fr = np.asarray(feature_fractions, dtype=np.float64)
+        if fr.shape == (3,):
+            fr = np.tile(fr, (len(V), 1))
+        if fr.shape != (len(V), 3):
+            raise ValueError(f"feature_fractions: expected three fractions or {len(V)} triples, got shape {fr.shape}")
+        for i, f in enumerate(fr):
+            if not (np.all(np.isfinite(f)) and 0 < f[0] < f[1] < f[2] < 1):
+                raise ValueError(f"feature_fractions: edge {i}: must be strictly increasing in (0, 1), got {f.tolist()}")
+        self.vertices = V
+        self.feature_fractions = fr
+        self.edges = []
+        for i in range(len(V)):
+            u = sides[i] / lengths[i]
+            frame = (float(np.arctan2(u[1], u[0])), float(V[i, 0]), float(V[i, 1]))
+            self.edges.append(Edge(tuple((fr[i] * lengths[i]).tolist()), frame=frame))
+
+    def __len__(self):
+        return len(self.vertices)
+
+    def __repr__(self):
+        return f"Polygon(vertices={self.vertices.tolist()})"
+
+    def outline(self, q) -> np.ndarray:
+        """The vertices, closed, in the world frame of configuration q: (n + 1, 2)."""
+        H = _se2(*q)
+        P = (H[:2, :2] @ self.vertices.T).T + H[:2, 2]
+        return np.vstack([P, P[:1]])
+
+
+@dataclass(frozen=True)
+class Preparation:
+    """Controller ``edge`` prepares controller ``prepares``: its subgoal lies in that domain."""
+
+    edge: int
+    prepares: int
+    level: int
+    subgoal: np.ndarray  # the subgoal configuration q of this edge's controller
+    margin: float        # 1 - phi of the prepared controller at the subgoal
+
+
+class HybridController:
+    """The hybrid servo of a convex polygon: a palette of edge controllers and a supervisor.
+
+    camera, polygon: the geometry; goal: the body's goal configuration (theta, x, y), at
+    which edge ``goal_edge`` must be in view; k: exponent of every navigation function;
+    margin: a controller's domain for the supervisor is {1 - phi >= margin} (phi is flat
+    near 1, and 1 - phi is accurate far below 1e-12), and every subgoal must lie at least
+    100 * margin inside the domain it prepares.
+    """
+
+    def __init__(self, camera: Camera, polygon: Polygon, goal=(0.0, 0.0, 3.0), goal_edge: int = 0,
+                 k: float = 4.0, margin: float = 1e-12):
+        if not isinstance(camera, Camera):
+            raise ValueError(f"camera: expected a navservo.Camera, got {type(camera).__name__}")
+        if not isinstance(polygon, Polygon):
+            raise ValueError(f"polygon: expected a navservo.Polygon, got {type(polygon).__name__}")
+        n = len(polygon)
+        if not isinstance(goal_edge, (int, np.integer)) or not 0 <= goal_edge < n:
+            raise ValueError(f"goal_edge: must be an edge index in 0..{n - 1}, got {goal_edge!r}")
+        margin = _checks.finite_scalar(margin, "margin")
+        if not 0 < margin < 0.01:
+            raise ValueError(f"margin: must lie in (0, 0.01), got {margin}")
+        goal = _checks.vector(goal, "goal", 3)
+        self.camera, self.polygon, self.goal, self.goal_edge, self.k, self.margin = \
+            camera, polygon, goal, int(goal_edge), float(k), margin
+        try:
+            root = EdgeController(camera, polygon.edges[goal_edge], goal=goal, k=k)
+        except ValueError as exc:
+            if str(exc).startswith("goal:"):
+                raise ValueError(f"goal: the goal edge {goal_edge} is not in view at the goal: "
+                                 f"{str(exc).split(': ', 1)[1]}") from None
+            raise
+        self.palette: list[EdgeController | None] = [None] * n
+        self.palette[goal_edge] = root
+        self.level = np.zeros(n, dtype=int)
+        self.parent = np.full(n, -1)
+        self._preparations: list[Preparation] = []
+        # backchain around the polygon in both directions toward the goal edge
+        for step in range(1, n // 2 + 1):
+            for direction in (-1, 1):
+                j = (goal_edge + direction * step) % n
+                if self.palette[j] is not None:
+                    continue
+                p = (j - direction) % n
+                self.level[j], self.parent[j] = step, p
+                self.palette[j], prep = self._prepare(j, p)
+                self._preparations.append(prep)
+
+    def _prepare(self, j: int, p: int) -> tuple[EdgeController, Preparation]:
+        """Edge j's controller, whose subgoal puts the vertex it shares with edge p on the optical axis,
+        with the outward bisector there pointing at the camera, at the distance (from a few
+        candidates inside edge p's domain with margin) where the flow converges fastest."""
+        poly, cam = self.polygon, self.camera
+        n = len(poly)
+        shared = (j + 1) % n if p == (j + 1) % n else j          # edge i runs from vertex i to i + 1
+        normals = []
+        for e in (j, p):
+            th = poly.edges[e].frame[0]
+            normals.append(np.array([np.sin(th), -np.cos(th)]))  # outward: minus the edge frame's y-axis
+        bis = normals[0] + normals[1]
+        # rotate the body so the outward bisector at the shared vertex points at the camera (-y)
+        theta = np.arctan2(-1.0, 0.0) - np.arctan2(bis[1], bis[0])
+        R = _se2(theta, 0, 0)[:2, :2]
+        rel = (R @ (poly.vertices - poly.vertices[shared]).T).T
+        # nearest distance at which the whole body lies within the inner half of the image
+        tan_a = np.tan(cam.half_angle)
+        size = np.max(np.linalg.norm(rel, axis=1))
+        base = max(1e-3 * size, np.max(np.abs(rel[:, 0]) / (0.5 * tan_a) - rel[:, 1]))
+        H0inv = np.linalg.inv(_se2(*cam.world_in_camera))
+        best, widest = None, -1.0
+        for scale in (1.0, 1.25, 1.6, 2.0, 2.5, 3.2, 4.0, 5.0, 6.4, 8.0):
+            d = base * scale
+            H_cam = _se2(theta, *(np.array([0.0, d]) - R @ poly.vertices[shared]))
+            q = _pose(H0inv @ H_cam)
+            parent = self.palette[p]
+            if not (parent.visible(q) and sense_all(geometry_vector(cam, poly.edges[j]), q[None]).visible[0]):
+                continue
+            m = float(parent.one_minus_phi(q))
+            ctrl = EdgeController(cam, poly.edges[j], goal=q, k=self.k)
+            # prefer the best-conditioned subgoal: the flow's slowest rate there is the
+            # smallest eigenvalue of the Hessian of phi
+            rate = _slowest_rate(ctrl)
+            if m >= 100 * self.margin and (best is None or rate > best[2]):
+                best = (ctrl, m, rate)
+            widest = max(widest, m)
+        if best is None:
+            got = "no placement keeps both in view" if widest < 0 else f"best margin {widest:.3g}"
+            raise ValueError(f"polygon: no valid subgoal for edges {j} and {p} with this camera "
+                             f"(needs 1 - phi >= {100 * self.margin:.3g} in edge {p}'s domain; {got})")
+        ctrl, m, _ = best
+        return ctrl, Preparation(edge=j, prepares=p, level=int(self.level[j]), subgoal=ctrl.goal, margin=m)
+
+    @property
+    def subgoals(self) -> dict[int, np.ndarray]:
+        """The goal configuration of each edge's controller (the final goal for the goal edge)."""
+        return {i: c.goal for i, c in enumerate(self.palette)}
+
+    def prepares_graph(self) -> list[Preparation]:
+        """Which controller prepares which, with the margin of each subgoal in the next domain."""
+        return sorted(self._preparations, key=lambda r: (r.level, r.edge))
+
+    def margins(self, q) -> np.ndarray:
+        """1 - phi of every edge's controller at states q: (N, n), NaN where that edge is out of view."""
+        Q, _ = _checks.rows(q, "q")
+        return np.column_stack([c.one_minus_phi(Q) for c in self.palette])
+
+    def select(self, q, margins=None) -> np.ndarray | int:
+        """The supervisor: the highest-priority controller whose domain (with margin) holds q;
+        failing that, the visible edge of highest priority.  Raises if no edge is in view."""
+        Q, single = _checks.rows(q, "q")
+        M = self.margins(Q) if margins is None else margins
+        rank = np.where(M >= self.margin, self.level, np.inf)
+        fallback = np.where(np.isfinite(M), self.level + len(self.palette), np.inf)
+        choice = np.argmin(np.minimum(rank, fallback), axis=1)
+        none = ~np.any(np.isfinite(M), axis=1)
+        if none.any():
+            raise ValueError(f"q: no edge of the polygon is in view (row {int(np.argmax(none))})")
+        return int(choice[0]) if single else choice
+
+
+def simulate_hybrid(hybrid: HybridController, q0, *, chunk: int = 1000, max_samples: int = 20_000,
+                    t_max: float = np.inf, **options) -> Trajectory:
+    """Run the supervisor from q0: the active edge controller is integrated in compiled code,
+    in chunks of ``chunk`` steps while a higher-priority controller could take over; the
+    switch happens at the first accepted step whose state lies in a higher-priority domain.
+
+    Options are those of ``simulate`` for the first-order plant.  The Trajectory's ``z``,
+    ``phi`` and ``u`` are those of the active controller; ``mode`` is the active edge.
+    """
+    max_steps = int(options.pop("max_steps", 2_000_000))
+    q = _checks.vector(q0, "q0", 3)
+    mode = hybrid.select(q)
+    parts, switches, t0, steps, evals = [], [], 0.0, 0, 0
+    while True:
+        ctrl = hybrid.palette[mode]
+        top = hybrid.level[mode] == 0
+        budget = max(1, max_steps - steps)
+        tr = simulate(ctrl, q, t_max=max(t_max - t0, 1e-12), max_samples=max_samples if top else chunk + 2,
+                      max_steps=budget if top else min(chunk, budget), **options)
+        steps, evals = steps + tr.steps, evals + tr.evaluations
+        cut = len(tr.t)
+        if not top:
+            M = hybrid.margins(tr.q)
+            sel = hybrid.select(tr.q, M)
+            better = np.flatnonzero(hybrid.level[sel] < hybrid.level[mode])
+            if better.size:
+                cut = int(better[0])
+        parts.append((t0, tr, cut, mode))
+        if cut < len(tr.t):                     # switch toward the goal
+            t0 += tr.t[cut]
+            switches.append(t0)
+            q, mode = tr.q[cut], int(sel[cut])
+            continue
+        t0 += tr.t[-1]
+        q = tr.q[-1]
+        if top or tr.reason not in ("step limit", "converged") or t0 >= t_max or steps >= max_steps:
+            reason = "time limit" if t0 >= t_max else tr.reason
+            break
+        if tr.reason == "converged":            # at a subgoal no higher priority accepted: cannot happen
+            reason = "stalled"                  # when every subgoal lies inside the next domain
+            break
+    return _join(hybrid, parts, switches, reason, steps, evals)
+
+
+def _join(hybrid, parts, switches, reason, steps, evals) -> Trajectory:
+    keep = [(t0 + tr.t[:cut], tr.q[:cut], tr.z[:cut], tr.phi[:cut], tr.u[:cut], tr.one_minus_phi[:cut],
+             np.full(cut, mode)) for t0, tr, cut, mode in parts]
+    # the last part ends where the run ended; earlier parts end where the next begins
+    t, q, z, phi, u, omp, mode = (np.concatenate(c) for c in zip(*keep))
+    d = q[-1] - hybrid.goal
+    err = float(np.hypot(np.hypot(np.remainder(d[0] + np.pi, 2 * np.pi) - np.pi, d[1]), d[2]))
+    converged = reason == "converged" and mode[-1] == hybrid.goal_edge
+    last = parts[-1][1]
+    return Trajectory(t=t, q=q, z=z, phi=phi, u=u, one_minus_phi=omp, converged=converged, final_error=err,
+                      reason=reason if reason in REASONS else "stalled", steps=steps, evaluations=evals,
+                      options=last.options, mode=mode, switch_times=np.array(switches))
