@@ -42,12 +42,37 @@ def cmd_verify(args) -> int:
     return 0 if verify.run(points=args.points, seed=args.seed) else 1
 
 
+def cmd_demo(args) -> int:
+    from navservo import demo
+
+    t0 = time.perf_counter()
+    hybrid, q0, traj, paths = demo.run(args.out)
+    switches = ", ".join(f"{t:.4g}" for t in traj.switch_times) or "none"
+    print(f"paper's triangle, goal edge {hybrid.goal_edge}, start q0 = ({q0[0]:.3f}, {q0[1]:.3f}, {q0[2]:.3f}) "
+          f"with only edge {int(traj.mode[0])} in view")
+    print(f"{'converged' if traj.converged else 'NOT converged (' + traj.reason + ')'}: final pose error "
+          f"{traj.final_error:.2e} at t = {traj.t[-1]:.4g} s (flow clock); {len(traj.switch_times)} switch(es) "
+          f"at t = {switches}; edges used {' -> '.join(str(m) for m in dict.fromkeys(traj.mode.tolist()))}")
+    for p in paths:
+        print(f"wrote {p}")
+    print(f"({time.perf_counter() - t0:.1f} s)")
+    return 0 if traj.converged else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="navservo", description=__doc__.splitlines()[0] + "\n\n"
                                 "Image-based visual servoing of a planar rigid body with navigation "
                                 "functions (Cowan & Koditschek).",
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    d = sub.add_parser("demo", help="the main job: the paper's triangle servoed to its goal, with pictures",
+                       description="Run the hybrid image-based servo on the paper's triangle from a pose where "
+                                   "only an edge other than the goal edge is in view, so it must switch "
+                                   "controllers. Writes workspace.png, image_plane.png, phi.png, motion.gif "
+                                   "and the trajectory (.npz, .csv) to DIR, and prints a summary.")
+    d.add_argument("--out", default="navservo-out", metavar="DIR", help="output folder (default: %(default)s)")
+    d.set_defaults(run=cmd_demo)
 
     g = sub.add_parser("generate", help="derive phi and its gradient with SymPy and regenerate generated/ with CasADi",
                        description="Derive phi o b o c o psi and its gradient with SymPy, generate C with CasADi, "

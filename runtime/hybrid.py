@@ -94,6 +94,14 @@ class Polygon:
     def __repr__(self):
         return f"Polygon(vertices={self.vertices.tolist()})"
 
+    def facing_pose(self, edge: int = 0, distance: float = 4.0) -> np.ndarray:
+        """The configuration (camera coordinates) at which ``edge`` faces the camera head-on,
+        its middle feature on the optical axis at ``distance``."""
+        th, x, y = self.edges[edge].frame
+        R = _se2(-th, 0, 0)[:2, :2]
+        origin = np.array([-self.edges[edge].features[1], distance])
+        return np.array([-th, *(origin - R @ np.array([x, y]))])
+
     def outline(self, q) -> np.ndarray:
         """The vertices, closed, in the world frame of configuration q: (n + 1, 2)."""
         H = _se2(*q)

@@ -1,0 +1,189 @@
+"""Figures of a hybrid (or single-edge) run: the workspace, the image line, phi, an animation.
+
+Needs matplotlib (the ``plot`` extra); renders without a display (Agg).  Every writer
+saves to a temporary name and renames, so an interrupted run leaves no half-written file.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
+
+from .geometry import sense  # noqa: E402
+from .hybrid import HybridController, Polygon  # noqa: E402
+
+EDGE_COLORS = plt.get_cmap("tab10").colors
+
+
+def _body(controller):
+    """(polygon or None, list of edges, goal) of a hybrid or single-edge controller."""
+    if isinstance(controller, HybridController):
+        return controller.polygon, controller.polygon.edges, controller.goal
+    return None, [controller.edge], controller.goal
+
+
+def _edge_points(edge, q):
+    """The three features of an edge in the world frame of configuration q: (3, 2)."""
+    th, x, y = edge.frame
+    c, s = np.cos(q[0]), np.sin(q[0])
+    R = np.array([[c, -s], [s, c]])
+    ce, se = np.cos(th), np.sin(th)
+    pts = np.array([[x + p * ce, y + p * se] for p in edge.features])
+    return (R @ pts.T).T + q[1:]
+
+
+def _outline(polygon: Polygon | None, edges, q):
+    if polygon is not None:
+        return polygon.outline(q)
+    ends = _edge_points(edges[0], q)
+    return ends[[0, 2]]
+
+
+def _save(fig, path: Path, **kw) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    fig.savefig(tmp, **kw)
+    plt.close(fig)
+    os.replace(tmp, path)
+    return path
+
+
+def _time_axis(ax, traj):
+    """Linear near t = 0, logarithmic beyond: the quick start and the slow approach both show."""
+    ax.set_xscale("symlog", linthresh=max(traj.t[-1] * 1e-4, 1e-9))
+    ax.set_xlim(0, traj.t[-1])
+
+
+def _mode(traj):
+    return traj.mode if traj.mode is not None else np.zeros(len(traj.t), dtype=int)
+
+
+def _draw_workspace(ax, controller, traj, upto=None, outlines=12):
+    polygon, edges, goal = _body(controller)
+    cam = controller.camera
+    q = traj.q if upto is None else traj.q[: upto + 1]
+    mode = _mode(traj)
+    pts = np.concatenate([_outline(polygon, edges, p) for p in (traj.q[0], goal, *traj.q[:: max(1, len(traj.q) // 50)])])
+    reach = 1.15 * max(np.max(pts[:, 1]), 1.0)
+    ta = np.tan(cam.half_angle)
+    ax.fill([0, -ta * reach, ta * reach], [0, reach, reach], color="0.93", zorder=0, label="field of view")
+    ax.plot([0, -ta * reach], [0, reach], color="0.6", lw=0.8)
+    ax.plot([0, ta * reach], [0, reach], color="0.6", lw=0.8)
+    ax.plot([0], [0], marker="^", color="k", ms=9, zorder=5, label="camera")
+    g = _outline(polygon, edges, goal)
+    ax.plot(g[:, 0], g[:, 1], "--", color="tab:green", lw=1.6, label="goal")
+    for i in np.linspace(0, len(q) - 1, min(outlines, len(q))).astype(int):
+        o = _outline(polygon, edges, q[i])
+        ax.plot(o[:, 0], o[:, 1], color="tab:blue", lw=0.8, alpha=0.25 + 0.75 * i / max(1, len(traj.q) - 1))
+    o = _outline(polygon, edges, q[-1])
+    ax.plot(o[:, 0], o[:, 1], color="tab:blue", lw=2.0, label="body")
+    active = int(mode[len(q) - 1])
+    for p in _edge_points(edges[active], q[-1]):
+        ax.plot([0, p[0]], [0, p[1]], color=EDGE_COLORS[active % 10], lw=0.7)
+    f = _edge_points(edges[active], q[-1])
+    ax.plot(f[:, 0], f[:, 1], "o", color=EDGE_COLORS[active % 10], ms=4, label=f"features of active edge {active}")
+    ax.plot(q[:, 1], q[:, 2], color="tab:orange", lw=1.0, label="body origin path")
+    span = np.concatenate([pts, [[0, 0]]])
+    pad = 0.1 * np.ptp(span, axis=0).max()
+    ax.set_xlim(span[:, 0].min() - pad, span[:, 0].max() + pad)
+    ax.set_ylim(-pad, span[:, 1].max() + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y, along the optical axis (m)")
+
+
+def workspace_figure(controller, traj, path) -> Path:
+    """Camera, field of view, the body along its path, the goal, rays to the active edge's features."""
+    fig, ax = plt.subplots(figsize=(7, 6.5))
+    _draw_workspace(ax, controller, traj)
+    ax.set_title("Workspace: the body servoed to its goal")
+    ax.legend(loc="upper right", fontsize=8)
+    return _save(fig, path, dpi=120)
+
+
+def _images(controller, traj):
+    _, edges, _ = _body(controller)
+    return [sense(controller.camera, e, traj.q) for e in edges]
+
+
+def image_figure(controller, traj, path) -> Path:
+    """The image line over time: the three 'beads' of every visible edge between -zE and zE."""
+    ze = controller.camera.image_edge
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for e, z in enumerate(_images(controller, traj)):
+        for i in range(3):
+            ax.plot(traj.t, z[:, i], color=EDGE_COLORS[e % 10], lw=1.2, label=f"edge {e}" if i == 0 else None)
+    for s in ("-", ""):
+        ax.axhline(float(s + "1") * ze, color="k", lw=1.5)
+    ax.text(traj.t[-1], ze, " +zE", va="center")
+    ax.text(traj.t[-1], -ze, " -zE", va="center")
+    for ts in traj.switch_times if traj.switch_times is not None else ():
+        ax.axvline(ts, color="0.5", ls=":", lw=1)
+    _time_axis(ax, traj)
+    ax.set_ylim(-1.1 * ze, 1.1 * ze)
+    ax.set_xlabel("t (s, flow clock; symmetric log scale)")
+    ax.set_ylabel("image coordinate z (f units)")
+    ax.set_title("Beads on a wire: feature images of each visible edge")
+    ax.legend(loc="lower right", fontsize=8)
+    return _save(fig, path, dpi=120)
+
+
+def phi_figure(controller, traj, path) -> Path:
+    """phi of the active controller and the active edge over time, switch times marked."""
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    a1.semilogy(traj.t, np.maximum(traj.phi, 1e-300), label="phi")
+    a1.semilogy(traj.t, np.maximum(traj.one_minus_phi, 1e-300), label="1 - phi")
+    a1.set_ylabel("navigation function")
+    a1.set_title("phi of the active controller")
+    a2.step(traj.t, _mode(traj), where="post", color="k")
+    a2.set_ylabel("active edge")
+    a2.set_yticks(sorted(set(_mode(traj).tolist())))
+    a2.set_xlabel("t (s, flow clock; symmetric log scale)")
+    for ax in (a1, a2):
+        for ts in traj.switch_times if traj.switch_times is not None else ():
+            ax.axvline(ts, color="tab:red", ls=":", lw=1, label="switch" if ax is a1 else None)
+    _time_axis(a1, traj)
+    a1.legend(fontsize=8)
+    return _save(fig, path, dpi=120)
+
+
+def animation(controller, traj, path, frames: int = 60) -> Path:
+    """A GIF of the motion with the image line beside it."""
+    ze = controller.camera.image_edge
+    images = _images(controller, traj)
+    # frames evenly spaced in log-time so the fast start and the slow approach both show
+    tt = np.geomspace(max(traj.t[1] if len(traj.t) > 1 else 1e-6, 1e-9), max(traj.t[-1], 1e-9), frames - 1)
+    idx = np.unique(np.concatenate([[0], np.searchsorted(traj.t, tt).clip(0, len(traj.t) - 1)]))
+    fig, (aw, ai) = plt.subplots(1, 2, figsize=(9, 4.5), gridspec_kw={"width_ratios": [3, 1]})
+
+    def draw(k):
+        i = idx[k]
+        aw.clear()
+        ai.clear()
+        _draw_workspace(aw, controller, traj, upto=i, outlines=1)
+        aw.set_title(f"t = {traj.t[i]:.3g} s, active edge {int(_mode(traj)[i])}")
+        ai.axhline(ze, color="k")
+        ai.axhline(-ze, color="k")
+        for e, z in enumerate(images):
+            ai.plot(np.zeros(3), z[i], "o", color=EDGE_COLORS[e % 10], ms=7)
+        ai.set_ylim(-1.1 * ze, 1.1 * ze)
+        ai.set_xticks([])
+        ai.set_ylabel("image line z")
+        ai.set_title("image")
+
+    anim = FuncAnimation(fig, draw, frames=len(idx))
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    anim.save(tmp, writer=PillowWriter(fps=10), dpi=70)
+    plt.close(fig)
+    os.replace(tmp, path)
+    return path
