@@ -59,6 +59,74 @@ def cmd_demo(args) -> int:
     return 0 if traj.converged else 1
 
 
+def _example_config() -> Path:
+    return Path(__file__).resolve().parent / "examples" / "triangle.toml"
+
+
+def cmd_simulate(args) -> int:
+    from navservo import config, plots
+    from navservo.simulate import simulate
+
+    try:
+        run = config.load(args.config)
+    except config.ConfigError as exc:
+        print(f"navservo simulate: {args.config}: {exc}", file=sys.stderr)
+        return 2
+    if run.q0 is None:
+        print(f"navservo simulate: {args.config}: start.pose: required", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    traj = simulate(run.controller, run.q0, **run.options)
+    paths = [traj.save(out / "trajectory.npz"), traj.to_csv(out / "trajectory.csv"),
+             plots.workspace_figure(run.controller, traj, out / "workspace.png"),
+             plots.image_figure(run.controller, traj, out / "image_plane.png"),
+             plots.phi_figure(run.controller, traj, out / "phi.png"),
+             plots.animation(run.controller, traj, out / "motion.gif")]
+    switches = len(traj.switch_times) if traj.switch_times is not None else 0
+    print(f"{traj.reason}: final pose error {traj.final_error:.2e} at t = {traj.t[-1]:.4g} s (flow clock), "
+          f"{switches} switch(es)")
+    for p in paths:
+        print(f"wrote {p}")
+    return 0 if traj.converged else 1
+
+
+def cmd_sweep(args) -> int:
+    import numpy as np
+
+    from navservo import config, sweep
+    from navservo.simulate import _write_atomic
+
+    path = args.config or _example_config()
+    try:
+        run = config.load(path)
+    except config.ConfigError as exc:
+        print(f"navservo sweep: {path}: {exc}", file=sys.stderr)
+        return 2
+    sw = run.sweep
+    n = args.n or sw.get("n", 200)
+    box = np.array(sw.get("box", [[-np.pi, -3.0, 0.5], [np.pi, 3.0, 7.0]]), dtype=float)
+    rng = np.random.default_rng(sw.get("seed", 0))
+    starts = []
+    while len(starts) < n:
+        Q = rng.uniform(box[0], box[1], size=(4 * n, 3))
+        starts.extend(Q[sweep._in_view(run.controller, Q)])
+    options = {k: v for k, v in run.options.items() if k != "qdot0"}
+    reasons, times = sweep.run_many(run.controller, np.array(starts[:n]), options, progress=not args.quiet)
+    row = sweep.summary_rows(reasons, times)[0]
+    out = Path(args.out)
+    cols = list(row)
+    _write_atomic(out / "summary.csv", (",".join(cols) + "\n" + ",".join(f"{row[c]:.6g}" for c in cols) + "\n").encode())
+    md = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n| " + " | ".join(f"{row[c]:.4g}" for c in cols) + " |\n"
+    _write_atomic(out / "summary.md", md.encode())
+    grid = args.grid or sw.get("grid", 24)
+    fig = sweep.domain_map(run.controller, sw.get("thetas", [-1.0, 0.0, 1.0]), box, grid, options,
+                           out / "domain_of_attraction.png", progress=not args.quiet)
+    print(md, end="")
+    for p in (out / "summary.csv", out / "summary.md", fig):
+        print(f"wrote {p}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="navservo", description=__doc__.splitlines()[0] + "\n\n"
                                 "Image-based visual servoing of a planar rigid body with navigation "
@@ -73,6 +141,27 @@ def build_parser() -> argparse.ArgumentParser:
                                    "and the trajectory (.npz, .csv) to DIR, and prints a summary.")
     d.add_argument("--out", default="navservo-out", metavar="DIR", help="output folder (default: %(default)s)")
     d.set_defaults(run=cmd_demo)
+
+    s = sub.add_parser("simulate", help="simulate the run a TOML configuration describes, with figures",
+                       description="Simulate the camera, body (polygon or single edge), goal, start, plant and "
+                                   "controller options of CONFIG.toml (documented example: "
+                                   f"{_example_config()}). Writes the trajectory (.npz, .csv) and the figures "
+                                   "to DIR. An invalid configuration gets an error naming the key, before any work.")
+    s.add_argument("config", metavar="CONFIG.toml")
+    s.add_argument("--out", default="navservo-out", metavar="DIR", help="output folder (default: %(default)s)")
+    s.set_defaults(run=cmd_simulate)
+
+    w = sub.add_parser("sweep", help="Monte Carlo over starts: a summary table and a domain-of-attraction map",
+                       description="Run the configuration's controller from N random starts with some edge in "
+                                   "view (its [sweep] section: n, seed, box; default the shipped triangle "
+                                   "example), then over x-y grids at a few fixed theta. Writes summary.csv, "
+                                   "summary.md and domain_of_attraction.png to DIR.")
+    w.add_argument("config", nargs="?", metavar="CONFIG.toml", help="default: the shipped triangle example")
+    w.add_argument("--n", type=int, help="number of random starts (default: sweep.n of the config, or 200)")
+    w.add_argument("--grid", type=int, help="points per axis of each map slice (default: sweep.grid, or 24)")
+    w.add_argument("--out", default="navservo-out", metavar="DIR", help="output folder (default: %(default)s)")
+    w.add_argument("--quiet", action="store_true", help="no progress bar")
+    w.set_defaults(run=cmd_sweep)
 
     g = sub.add_parser("generate", help="derive phi and its gradient with SymPy and regenerate generated/ with CasADi",
                        description="Derive phi o b o c o psi and its gradient with SymPy, generate C with CasADi, "

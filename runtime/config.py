@@ -1,0 +1,149 @@
+"""TOML run configurations for `navservo simulate` and `navservo sweep`.
+
+A configuration names the camera, the body (a polygon, or a single edge), the goal, the
+start, the plant and the controller options; `examples/triangle.toml` is a documented
+example.  Every key is checked before any work: an unknown key, a wrong type or a bad
+value gets an error naming the key.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .controller import EdgeController
+from .geometry import Camera, Edge
+from .hybrid import HybridController, Polygon
+
+NUM = (int, float)
+#: section -> key -> (accepted types, what it is)
+SCHEMA = {
+    "camera": {"focal_length": (NUM, "f > 0"), "half_angle": (NUM, "alpha in (0, pi/2), radians"),
+               "world_in_camera": (list, "H0 as [theta, x, y]")},
+    "body": {"polygon": (list, "counter-clockwise vertices [[x, y], ...] in the body frame"),
+             "feature_fractions": (list, "[a, b, c] in (0, 1), or one triple per edge"),
+             "features": (list, "single edge: [pi1, pi2, pi3]"),
+             "frame": (list, "single edge: its frame [theta, x, y] in the body frame")},
+    "goal": {"pose": (list, "goal configuration [theta, x, y]"),
+             "facing_edge": (int, "polygon: put this edge head-on, its middle feature on the axis"),
+             "distance": (NUM, "with facing_edge: distance along the optical axis"),
+             "edge": (int, "polygon: the goal edge (default: facing_edge, else 0)")},
+    "start": {"pose": (list, "start configuration [theta, x, y]"),
+              "velocity": (list, "second order: initial velocity [theta', x', y']")},
+    "plant": {"order": (str, '"first-order" or "second-order"'), "damping": (NUM, "K_d > 0"),
+              "rate": (NUM, "zero-order hold rate in Hz"), "vmax": (NUM, "velocity saturation")},
+    "controller": {"k": (NUM, "exponent k > 7/2"), "flow": (str, '"barrier" or "exact"'),
+                   "margin": (NUM, "hybrid: domain margin on 1 - phi"), "tol": (NUM, "pose tolerance"),
+                   "gain": (NUM, "scales the law"), "blowup": (str, "single edge: the blow-up beta")},
+    "sweep": {"n": (int, "number of random starts"), "seed": (int, "random seed"),
+              "box": (list, "pose box [[theta, x, y] low, [theta, x, y] high]"),
+              "thetas": (list, "theta of each domain-of-attraction slice"),
+              "grid": (int, "points per axis of each slice")},
+}
+
+
+class ConfigError(ValueError):
+    """A configuration error: names the key and the reason."""
+
+
+@dataclass
+class Run:
+    """What a configuration describes: a controller, a start and the simulator's options."""
+
+    controller: EdgeController | HybridController
+    q0: np.ndarray | None
+    options: dict
+    sweep: dict
+
+
+def _check_types(cfg: dict) -> None:
+    for section, table in cfg.items():
+        if section not in SCHEMA:
+            raise ConfigError(f"[{section}]: unknown section (known: {', '.join(SCHEMA)})")
+        if not isinstance(table, dict):
+            raise ConfigError(f"{section}: expected a table")
+        for key, value in table.items():
+            if key not in SCHEMA[section]:
+                raise ConfigError(f"{section}.{key}: unknown key (known: {', '.join(SCHEMA[section])})")
+            types, what = SCHEMA[section][key]
+            if isinstance(value, bool) or not isinstance(value, types):
+                raise ConfigError(f"{section}.{key}: expected {what}, got {value!r}")
+
+
+def _wrap(key: str, fn, *args, **kw):
+    try:
+        return fn(*args, **kw)
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(f"{key}: {exc}") from None
+
+
+def load(path) -> Run:
+    """Read and check a configuration; build the controller (this checks the goal is in view)."""
+    path = Path(path)
+    try:
+        cfg = tomllib.loads(path.read_text())
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    return from_dict(cfg)
+
+
+def from_dict(cfg: dict) -> Run:
+    _check_types(cfg)
+    cam = _wrap("camera", Camera, **cfg.get("camera", {}))
+    body, goal, ctl = cfg.get("body", {}), cfg.get("goal", {}), dict(cfg.get("controller", {}))
+    k = ctl.pop("k", 4.0)
+    if "polygon" in body:
+        if "features" in body or "frame" in body:
+            raise ConfigError("body: give either polygon (with feature_fractions) or features (single edge)")
+        poly = _wrap("body.polygon", Polygon, body["polygon"], body.get("feature_fractions", (0.25, 0.5, 0.75)))
+        facing = goal.get("facing_edge")
+        if "pose" in goal:
+            pose = goal["pose"]
+        elif facing is not None:
+            pose = _wrap("goal.facing_edge", poly.facing_pose, facing, goal.get("distance", 4.0))
+        else:
+            raise ConfigError("goal: give pose, or facing_edge (and distance)")
+        if ctl.get("blowup") not in (None, "rational"):
+            raise ConfigError("controller.blowup: the hybrid controller uses the default blow-up")
+        ctl.pop("blowup", None)
+        controller = _wrap("goal", HybridController, cam, poly, goal=pose,
+                           goal_edge=goal.get("edge", facing if facing is not None else 0), k=k,
+                           **({"margin": ctl.pop("margin")} if "margin" in ctl else {}))
+    else:
+        if "feature_fractions" in body or "facing_edge" in goal:
+            raise ConfigError("body: feature_fractions and goal.facing_edge need a polygon")
+        edge = _wrap("body.features", Edge, body.get("features", (-0.5, 0.0, 0.5)), body.get("frame", (0, 0, 0)))
+        ctl.pop("margin", None)
+        controller = _wrap("goal.pose", EdgeController, cam, edge, goal=goal.get("pose", (0.0, 0.0, 3.0)), k=k,
+                           **({"blowup": ctl.pop("blowup")} if "blowup" in ctl else {}))
+    plant = cfg.get("plant", {})
+    start = cfg.get("start", {})
+    options = dict(ctl)
+    order = plant.get("order", "first-order")
+    if order not in ("first-order", "second-order"):
+        raise ConfigError(f'plant.order: expected "first-order" or "second-order", got {order!r}')
+    if order == "second-order":
+        options.update(plant="second-order", damping=plant.get("damping", 1.0))
+        if "velocity" in start:
+            options["qdot0"] = start["velocity"]
+    for key in ("rate", "vmax"):
+        if key in plant:
+            options[key] = plant[key]
+    q0 = np.asarray(start["pose"], dtype=float) if "pose" in start else None
+    if q0 is not None:
+        _wrap("start.pose", _check_start, controller, q0)
+    return Run(controller, q0, options, cfg.get("sweep", {}))
+
+
+def _check_start(controller, q0):
+    if q0.shape != (3,) or not np.all(np.isfinite(q0)):
+        raise ValueError(f"expected three finite numbers, got {q0.tolist()}")
+    margins = (controller.margins(q0) if isinstance(controller, HybridController)
+               else [[controller.one_minus_phi(q0[None])[0]]])
+    if not np.any(np.isfinite(margins)):
+        raise ValueError("no edge is in view at the start")
