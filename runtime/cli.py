@@ -127,6 +127,13 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def cmd_bench(args) -> int:
+    from navservo.derive import bench
+
+    bench.run(n=args.n, repeats=args.repeats, json_path=args.json)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="navservo", description=__doc__.splitlines()[0] + "\n\n"
                                 "Image-based visual servoing of a planar rigid body with navigation "
@@ -162,6 +169,17 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--out", default="navservo-out", metavar="DIR", help="output folder (default: %(default)s)")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(run=cmd_sweep)
+
+    b = sub.add_parser("bench", help="benchmark phi and grad phi against every other way to evaluate them",
+                       description="In one run, on the same states and parameters: navservo single calls and "
+                                   "batches, the generated C in a pure C loop, SymPy lambdify (math, numpy), "
+                                   "SymEngine's LLVM Lambdify (if installed), casadi.Function (single, map), the "
+                                   "simulator, generate and compile times, and instruction counts. Prints a table "
+                                   "of figures and ratios to navservo; medians over repeats.")
+    b.add_argument("--json", metavar="FILE", help="also write every figure to FILE as JSON")
+    b.add_argument("--n", type=int, default=100_000, help="states in a batch (default: %(default)s)")
+    b.add_argument("--repeats", type=int, default=5, help="repeats per figure (default: %(default)s)")
+    b.set_defaults(run=cmd_bench)
 
     g = sub.add_parser("generate", help="derive phi and its gradient with SymPy and regenerate generated/ with CasADi",
                        description="Derive phi o b o c o psi and its gradient with SymPy, generate C with CasADi, "

@@ -1,0 +1,192 @@
+"""`navservo bench`: this controller's phi and grad phi, evaluated every way there is, in one run.
+
+The same states (10^5 visible states of the default problem, seeded) and parameters for
+every contender.  SymPy and SymEngine evaluate the paper's formula for phi and SymPy's
+gradient of it (what a user of those tools would write); casadi.Function and the pure C
+loop use the very graph navservo generates.  Figures are medians over repeats; the ratio
+column is each figure over navservo's.  Needs the derive extra (and symengine, optional).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import sympy as sp
+
+from . import codegen
+from . import model as M
+
+GENERATED = Path(__file__).resolve().parent.parent / "generated"
+HARNESS = r"""
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+#include "navservo_generated.h"
+int main(int argc, char **argv) {
+    long n = atol(argv[1]), reps = atol(argv[2]);
+    double *q = malloc(sizeof(double) * 3 * n), p[32], phi, omp, g[3], sink = 0, w[256];
+    casadi_int iw[8];
+    FILE *f = fopen(argv[3], "rb");
+    if (fread(q, sizeof(double), 3 * n, f) != (size_t)(3 * n)) return 1;
+    if (fread(p, sizeof(double), 15, f) != 15) return 1;
+    fclose(f);
+    const casadi_real *arg[3] = {0, p, p + 11};
+    casadi_real *res[3] = {&phi, &omp, g};
+    double best = 1e300;
+    for (long r = 0; r < reps; ++r) {
+        struct timespec a, b;
+        clock_gettime(CLOCK_MONOTONIC, &a);
+        for (long i = 0; i < n; ++i) { arg[0] = q + 3 * i; navservo_eval_rational(arg, res, iw, w, 0); sink += g[0]; }
+        clock_gettime(CLOCK_MONOTONIC, &b);
+        double ns = ((b.tv_sec - a.tv_sec) * 1e9 + (b.tv_nsec - a.tv_nsec)) / n;
+        if (ns < best) best = ns;
+    }
+    printf("%.6f %g\n", best, sink);
+    return 0;
+}
+"""
+
+
+def _median(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def _problem(n: int):
+    import navservo as nv
+
+    ctrl = nv.EdgeController(nv.Camera(), nv.Edge(), goal=(0.0, 0.0, 3.0), k=4.0)
+    rng = np.random.default_rng(0)
+    Q = rng.uniform((-1.2, -2.5, 0.5), (1.2, 2.5, 6.0), size=(3 * n, 3))
+    Q = np.ascontiguousarray(Q[ctrl.visible(Q)][:n])
+    params = np.concatenate([ctrl._geometry, ctrl._goal_params])
+    return ctrl, Q, params
+
+
+def _pure_c(Q, params, repeats, workdir: Path) -> dict:
+    src = workdir / "harness.c"
+    src.write_text(HARNESS)
+    (workdir / "states.bin").write_bytes(Q.tobytes() + params.tobytes())
+    exe = workdir / "harness"
+    cc = os.environ.get("CC", "cc")
+    t0 = time.perf_counter()
+    subprocess.run([cc, "-O2", "-fno-fast-math", "-ffp-contract=off", f"-I{GENERATED}", str(src),
+                    str(GENERATED / (codegen.BASENAME + ".c")), "-lm", "-o", str(exe)], check=True)
+    compile_s = time.perf_counter() - t0
+    out = subprocess.run([str(exe), str(len(Q)), str(repeats), str(workdir / "states.bin")],
+                         capture_output=True, text=True, check=True).stdout.split()
+    return {"ns_per_state": float(out[0]), "compile_seconds": compile_s}
+
+
+def _instruction_counts() -> dict:
+    import casadi as ca
+
+    spec = next(s for s in codegen.specs() if s.name == "navservo_eval_rational")
+    full = codegen.to_casadi_function(spec)
+    sx_in = full.sx_in()
+    phi_sx = full.call(sx_in)[0]
+    phi_only = ca.Function("phi", sx_in, [phi_sx])
+    ad = ca.Function("ad", sx_in, [phi_sx, ca.gradient(phi_sx, sx_in[0])], {"cse": True})
+    n_full, n_phi, n_ad = full.n_instructions(), phi_only.n_instructions(), ad.n_instructions()
+    return {"phi_grad_generated": n_full, "phi_alone": n_phi, "casadi_reverse_ad_with_cse": n_ad,
+            "cheap_gradient_ratio": n_full / n_phi, "casadi_ad_ratio": n_ad / n_phi}
+
+
+def _lambdified(ctrl):
+    m = M.build("rational")
+    exprs = [m.phi_naive, *[sp.diff(m.phi_naive, qi) for qi in M.Q]]
+    args = [*M.Q, *M.GEOMETRY, *M.GOAL]
+    return exprs, args
+
+
+def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> dict:
+    ctrl, Q, params = _problem(n)
+    q = Q[0].copy()
+    res: dict = {"machine": {"python": platform.python_version(), "cpu_count": os.cpu_count(),
+                             "processor": platform.processor() or platform.machine()},
+                 "states": len(Q), "repeats": repeats}
+    singles, batches = {}, {}
+
+    singles["navservo grad (Python call)"] = _median(lambda: [ctrl.grad(q) for _ in range(10_000)], repeats) / 1e4
+    batches["navservo evaluate (batch)"] = _median(lambda: ctrl.evaluate(Q), repeats) / len(Q)
+    with tempfile.TemporaryDirectory() as tmp:
+        try:
+            c = _pure_c(Q, params, repeats, Path(tmp))
+            batches["generated C in a pure C loop"] = c["ns_per_state"] * 1e-9
+            res["extension_compile_seconds"] = c["compile_seconds"]
+        except (OSError, subprocess.CalledProcessError) as exc:
+            res["pure_c_error"] = str(exc)
+
+    exprs, args = _lambdified(ctrl)
+    vals = [*q, *params]
+    f_math = sp.lambdify(args, exprs, modules="math", cse=True)
+    singles["SymPy lambdify (math)"] = _median(lambda: [f_math(*vals) for _ in range(2000)], repeats) / 2000
+    f_np = sp.lambdify(args, exprs, modules="numpy", cse=True)
+    cols = [*Q.T, *params]
+    batches["SymPy lambdify (numpy)"] = _median(lambda: f_np(*cols), repeats) / len(Q)
+    try:
+        import symengine as se
+
+        se_args = [se.Symbol(str(a)) for a in args]
+        f_se = se.Lambdify(se_args, [se.sympify(e) for e in exprs], backend="llvm", cse=True)
+        X = np.column_stack([Q, np.tile(params, (len(Q), 1))])
+        batches["SymEngine Lambdify (LLVM)"] = _median(lambda: f_se(X), repeats) / len(Q)
+    except ImportError:
+        res["symengine"] = "not installed (pip install symengine)"
+
+    import casadi as ca
+
+    spec = next(s for s in codegen.specs() if s.name == "navservo_eval_rational")
+    f_ca = codegen.to_casadi_function(spec)
+    g, gl = params[:11], params[11:]
+    singles["casadi.Function (Python call)"] = _median(lambda: [f_ca(q, g, gl) for _ in range(1000)], repeats) / 1000
+    f_map = f_ca.map(len(Q))
+    QT = ca.DM(Q.T)
+    batches["casadi.Function map (batch)"] = _median(lambda: f_map(QT, g, gl), repeats) / len(Q)
+
+    import navservo as nv
+
+    tr = nv.simulate(ctrl, (0.3, 1.0, 4.0))
+    t_one = _median(lambda: nv.simulate(ctrl, (0.3, 1.0, 4.0)), repeats)
+    mc_n = 2000
+    t_mc = _median(lambda: nv.monte_carlo(ctrl, mc_n, seed=0, workers=os.cpu_count() or 1, progress=False), 1)
+    res["simulator"] = {"evaluations_per_second_in_trajectory": tr.evaluations / t_one,
+                        "trajectories_per_second_all_cores": mc_n / t_mc}
+    with tempfile.TemporaryDirectory() as tmp:
+        res["generate_seconds"] = _median(lambda: codegen.generate(Path(tmp)), 1)
+    res["instructions"] = _instruction_counts()
+
+    base_single = singles["navservo grad (Python call)"]
+    base_batch = batches["navservo evaluate (batch)"]
+    res["single_call_seconds"] = singles
+    res["batch_seconds_per_state"] = batches
+    print(f"{'single state, one call':44s} {'time':>12s} {'ratio':>8s}", file=out)
+    for name, t in singles.items():
+        print(f"  {name:42s} {t * 1e6:9.3f} us {t / base_single:8.2f}", file=out)
+    print(f"{'batch of ' + str(len(Q)) + ' states, per state':44s}", file=out)
+    for name, t in batches.items():
+        print(f"  {name:42s} {t * 1e9:9.1f} ns {t / base_batch:8.2f}", file=out)
+    s = res["simulator"]
+    print(f"simulator: {s['evaluations_per_second_in_trajectory']:.3g} evaluations/s in a trajectory, "
+          f"{s['trajectories_per_second_all_cores']:.3g} trajectories/s on all cores", file=out)
+    ins = res["instructions"]
+    print(f"instructions: phi + grad {ins['phi_grad_generated']}, phi alone {ins['phi_alone']} "
+          f"(ratio {ins['cheap_gradient_ratio']:.2f}); CasADi reverse AD with CSE {ins['casadi_reverse_ad_with_cse']} "
+          f"(ratio {ins['casadi_ad_ratio']:.2f})", file=out)
+    print(f"navservo generate {res['generate_seconds']:.2f} s; C compile {res.get('extension_compile_seconds', float('nan')):.2f} s",
+          file=out)
+    if json_path:
+        Path(json_path).write_text(json.dumps(res, indent=2) + "\n")
+    return res

@@ -1,0 +1,21 @@
+"""`navservo bench` runs and its JSON has every figure (a smoke test: speed is never asserted)."""
+
+import json
+
+from navservo.derive import bench
+
+
+def test_bench_runs_and_reports_every_field(tmp_path):
+    out = tmp_path / "bench.json"
+    res = bench.run(n=2000, repeats=1, json_path=out)
+    data = json.loads(out.read_text())
+    assert data.keys() == res.keys()
+    for key in ("single_call_seconds", "batch_seconds_per_state", "simulator", "instructions",
+                "generate_seconds", "machine", "states"):
+        assert key in data
+    assert "navservo grad (Python call)" in data["single_call_seconds"]
+    assert {"navservo evaluate (batch)", "SymPy lambdify (numpy)", "casadi.Function map (batch)"} <= \
+        set(data["batch_seconds_per_state"])
+    assert "generated C in a pure C loop" in data["batch_seconds_per_state"] or "pure_c_error" in data
+    assert all(v > 0 for v in data["batch_seconds_per_state"].values())
+    assert data["instructions"]["phi_grad_generated"] > data["instructions"]["phi_alone"] > 0
