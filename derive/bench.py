@@ -36,9 +36,9 @@ int main(int argc, char **argv) {
     casadi_int iw[8];
     FILE *f = fopen(argv[3], "rb");
     if (fread(q, sizeof(double), 3 * n, f) != (size_t)(3 * n)) return 1;
-    if (fread(p, sizeof(double), 15, f) != 15) return 1;
+    if (fread(p, sizeof(double), NPARAMS, f) != NPARAMS) return 1;
     fclose(f);
-    const casadi_real *arg[3] = {0, p, p + 11};
+    const casadi_real *arg[3] = {0, p, p + NGEOMETRY};
     casadi_real *res[3] = {&phi, &omp, g};
     double best = 1e300;
     for (long r = 0; r < reps; ++r) {
@@ -71,8 +71,10 @@ def _problem(n: int):
     rng = np.random.default_rng(0)
     Q = rng.uniform((-1.2, -2.5, 0.5), (1.2, 2.5, 6.0), size=(3 * n, 3))
     Q = np.ascontiguousarray(Q[ctrl.visible(Q)][:n])
-    params = np.concatenate([ctrl._geometry, ctrl._goal_params])
-    return ctrl, Q, params
+    params = np.concatenate([ctrl._geometry, ctrl._goal_params])     # prepared geometry and goal
+    raw = nv.geometry.geometry_values(ctrl.camera, ctrl.edge)
+    symbolic = np.array([*(raw[str(s)] for s in M.GEOMETRY), *ctrl._goal_params])
+    return ctrl, Q, params, symbolic
 
 
 def _pure_c(Q, params, repeats, workdir: Path) -> dict:
@@ -82,7 +84,9 @@ def _pure_c(Q, params, repeats, workdir: Path) -> dict:
     exe = workdir / "harness"
     cc = os.environ.get("CC", "cc")
     t0 = time.perf_counter()
+    ng = len(params) - 4
     subprocess.run([cc, "-O2", "-fno-fast-math", "-ffp-contract=off", f"-I{GENERATED}", str(src),
+                    f"-DNGEOMETRY={ng}", f"-DNPARAMS={len(params)}",
                     str(GENERATED / (codegen.BASENAME + ".c")), "-lm", "-o", str(exe)], check=True)
     compile_s = time.perf_counter() - t0
     out = subprocess.run([str(exe), str(len(Q)), str(repeats), str(workdir / "states.bin")],
@@ -112,7 +116,7 @@ def _lambdified(ctrl):
 
 
 def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> dict:
-    ctrl, Q, params = _problem(n)
+    ctrl, Q, params, symbolic = _problem(n)
     q = Q[0].copy()
     res: dict = {"machine": {"python": platform.python_version(), "cpu_count": os.cpu_count(),
                              "processor": platform.processor() or platform.machine()},
@@ -130,18 +134,18 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
             res["pure_c_error"] = str(exc)
 
     exprs, args = _lambdified(ctrl)
-    vals = [*q, *params]
+    vals = [*q, *symbolic]
     f_math = sp.lambdify(args, exprs, modules="math", cse=True)
     singles["SymPy lambdify (math)"] = _median(lambda: [f_math(*vals) for _ in range(2000)], repeats) / 2000
     f_np = sp.lambdify(args, exprs, modules="numpy", cse=True)
-    cols = [*Q.T, *params]
+    cols = [*Q.T, *symbolic]
     batches["SymPy lambdify (numpy)"] = _median(lambda: f_np(*cols), repeats) / len(Q)
     try:
         import symengine as se
 
         se_args = [se.Symbol(str(a)) for a in args]
         f_se = se.Lambdify(se_args, [se.sympify(e) for e in exprs], backend="llvm", cse=True)
-        X = np.column_stack([Q, np.tile(params, (len(Q), 1))])
+        X = np.column_stack([Q, np.tile(symbolic, (len(Q), 1))])
         batches["SymEngine Lambdify (LLVM)"] = _median(lambda: f_se(X), repeats) / len(Q)
     except ImportError:
         res["symengine"] = "not installed (pip install symengine)"
@@ -150,7 +154,7 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
 
     spec = next(s for s in codegen.specs() if s.name == "navservo_eval_rational")
     f_ca = codegen.to_casadi_function(spec)
-    g, gl = params[:11], params[11:]
+    g, gl = ctrl._geometry, ctrl._goal_params
     singles["casadi.Function (Python call)"] = _median(lambda: [f_ca(q, g, gl) for _ in range(1000)], repeats) / 1000
     f_map = f_ca.map(len(Q))
     QT = ca.DM(Q.T)

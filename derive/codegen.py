@@ -62,10 +62,12 @@ def visible_condition(m: M.Model) -> sp.Basic:
 
 def specs() -> list[Spec]:
     """Every function the runtime needs, built from the SymPy model."""
-    geometry = ("geometry", list(M.GEOMETRY))
+    geometry = ("geometry", list(M.PREPARED))
     base = M.build("rational")
     visible = visible_condition(base)
     out = [
+        Spec("navservo_prepare", [("geometry", list(M.GEOMETRY))], [("prepared", M.prepared_values())],
+             "the prepared geometry every other function takes: geometry-only terms computed once"),
         Spec("navservo_sense", [("q", list(M.Q)), geometry],
              [("z", base.z), ("v", [base.v]), ("depth", base.depth),
               ("visible", [sp.Piecewise((1, visible), (0, True))])],
@@ -100,7 +102,10 @@ def to_casadi_function(spec: Spec) -> ca.Function:
     inputs = {s: sx[i] for (_, syms), sx in zip(spec.inputs, sx_in) for i, s in enumerate(syms)}
     flat = [e for _, exprs in spec.outputs for e in exprs]
     masked = flat if spec.valid is sp.true else [sp.Piecewise((e, spec.valid), (sp.nan, True)) for e in flat]
-    sx = sympy_to_casadi(masked, inputs, spec.steps)
+    steps = [(sym, rhs) for sym, rhs in spec.steps]
+    if spec.name != "navservo_prepare":
+        masked, steps = [M.hoist(e) for e in masked], [(sym, M.hoist(rhs)) for sym, rhs in steps]
+    sx = sympy_to_casadi(masked, inputs, steps)
     sx_out, at = [], 0
     for _, exprs in spec.outputs:
         sx_out.append(ca.vertcat(*sx[at:at + len(exprs)]))

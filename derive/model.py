@@ -37,6 +37,28 @@ GEOMETRY = (F, ALPHA, *PI, *H0, *TE)
 #: Navigation parameters, in the order of the generated functions' ``goal`` input.
 GOAL = (*YSTAR, K)
 
+# Functions of the geometry alone, computed once per controller rather than once per state
+# (the generated per-state functions take these "prepared" values instead of the geometry).
+TANA, C0, S0, CE, SE, LOGF = sp.symbols("tan_alpha cos_h0 sin_h0 cos_te sin_te log_f", real=True)
+LOGDPI = sp.symbols("log_dpi12 log_dpi13 log_dpi23", real=True)
+_HOISTED = {
+    sp.tan(ALPHA): TANA, sp.cos(H0[0]): C0, sp.sin(H0[0]): S0, sp.cos(TE[0]): CE, sp.sin(TE[0]): SE,
+    sp.log(F): LOGF, sp.log(PI[1] - PI[0]): LOGDPI[0], sp.log(PI[2] - PI[0]): LOGDPI[1],
+    sp.log(PI[2] - PI[1]): LOGDPI[2],
+}
+#: The prepared parameters, in the order of the per-state functions' ``geometry`` input.
+PREPARED = (F, *PI, H0[1], H0[2], TE[1], TE[2], *_HOISTED.values())
+
+
+def prepared_values() -> list:
+    """Each prepared parameter as an expression in the geometry (the ``navservo_prepare`` function)."""
+    return [s for s in PREPARED[:-len(_HOISTED)]] + list(_HOISTED)
+
+
+def hoist(expr):
+    """expr with its geometry-only transcendental terms replaced by prepared parameters."""
+    return sp.sympify(expr).xreplace(_HOISTED)
+
 
 def se2(theta, x, y) -> sp.Matrix:
     """Homogeneous matrix of the planar rigid motion (theta, x, y)."""

@@ -17,6 +17,24 @@ extern "C" {
 #define casadi_int long long int
 #endif
 
+int navservo_prepare(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_prepare_checkout(void);
+void navservo_prepare_release(int mem);
+void navservo_prepare_incref(void);
+void navservo_prepare_decref(void);
+casadi_int navservo_prepare_n_in(void);
+casadi_int navservo_prepare_n_out(void);
+casadi_real navservo_prepare_default_in(casadi_int i);
+const char* navservo_prepare_name_in(casadi_int i);
+const char* navservo_prepare_name_out(casadi_int i);
+const casadi_int* navservo_prepare_sparsity_in(casadi_int i);
+const casadi_int* navservo_prepare_sparsity_out(casadi_int i);
+int navservo_prepare_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_prepare_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_prepare_SZ_ARG 1
+#define navservo_prepare_SZ_RES 1
+#define navservo_prepare_SZ_IW 0
+#define navservo_prepare_SZ_W 0
 int navservo_sense(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int navservo_sense_checkout(void);
 void navservo_sense_release(int mem);

@@ -34,14 +34,64 @@ static void release_all(Py_buffer *views, int count)
     for (int i = 0; i < count; ++i) PyBuffer_Release(&views[i]);
 }
 
-/* navservo_sense(q[3], geometry[11]) -> (z[3], v[1], depth[3], visible[1]) */
+/* navservo_prepare(geometry[11]) -> (prepared[17]) */
+static PyObject *py_navservo_prepare(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[2] = {
+        "geometry", "prepared"
+    };
+    static const Py_ssize_t sizes[2] = {
+        11, 17
+    };
+    Py_buffer views[2];
+    int held = 0;
+    if (nargs != 2) {
+        PyErr_SetString(PyExc_TypeError, "navservo_prepare: expected 1 inputs and 1 outputs");
+        return NULL;
+    }
+    for (; held < 2; ++held) {
+        if (get_buffer(args[held], &views[held], held >= 1, names[held]) < 0) {
+            release_all(views, held);
+            return NULL;
+        }
+    }
+    Py_ssize_t total = views[0].len / (Py_ssize_t)sizeof(double);
+    if (total % sizes[0] != 0) {
+        release_all(views, held);
+        return PyErr_Format(PyExc_ValueError, "%s: length %zd is not a multiple of %zd", names[0], total, sizes[0]);
+    }
+    Py_ssize_t n = total / sizes[0];
+    for (int i = 1; i < held; ++i) {
+        Py_ssize_t want = i < 1 ? sizes[i] : n * sizes[i];
+        if (views[i].len / (Py_ssize_t)sizeof(double) != want) {
+            release_all(views, held);
+            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values, got %zd",
+                                names[i], want, views[i].len / (Py_ssize_t)sizeof(double));
+        }
+    }
+    Py_BEGIN_ALLOW_THREADS
+    const casadi_real *arg[1] = {0};
+    casadi_real *res[1] = {0};
+    casadi_int iw[0 + 1];
+    casadi_real w[6 + 1];
+    for (Py_ssize_t row = 0; row < n; ++row) {
+        arg[0] = (const double *)views[0].buf + row * 11;
+        res[0] = (double *)views[1].buf + row * 17;
+        navservo_prepare(arg, res, iw, w, 0);
+    }
+    Py_END_ALLOW_THREADS
+    release_all(views, held);
+    Py_RETURN_NONE;
+}
+
+/* navservo_sense(q[3], geometry[17]) -> (z[3], v[1], depth[3], visible[1]) */
 static PyObject *py_navservo_sense(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[6] = {
         "q", "geometry", "z", "v", "depth", "visible"
     };
     static const Py_ssize_t sizes[6] = {
-        3, 11, 3, 1, 3, 1
+        3, 17, 3, 1, 3, 1
     };
     Py_buffer views[6];
     int held = 0;
@@ -88,14 +138,14 @@ static PyObject *py_navservo_sense(PyObject *self, PyObject *const *args, Py_ssi
     Py_RETURN_NONE;
 }
 
-/* navservo_pose_from_image(z[3], geometry[11]) -> (q[3]) */
+/* navservo_pose_from_image(z[3], geometry[17]) -> (q[3]) */
 static PyObject *py_navservo_pose_from_image(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[3] = {
         "z", "geometry", "q"
     };
     static const Py_ssize_t sizes[3] = {
-        3, 11, 3
+        3, 17, 3
     };
     Py_buffer views[3];
     int held = 0;
@@ -127,7 +177,7 @@ static PyObject *py_navservo_pose_from_image(PyObject *self, PyObject *const *ar
     const casadi_real *arg[2] = {0};
     casadi_real *res[1] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[27 + 1];
+    casadi_real w[28 + 1];
     arg[1] = (const double *)views[1].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
         arg[0] = (const double *)views[0].buf + row * 3;
@@ -139,14 +189,14 @@ static PyObject *py_navservo_pose_from_image(PyObject *self, PyObject *const *ar
     Py_RETURN_NONE;
 }
 
-/* navservo_blowup_rational(z[3], geometry[11]) -> (y[3]) */
+/* navservo_blowup_rational(z[3], geometry[17]) -> (y[3]) */
 static PyObject *py_navservo_blowup_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[3] = {
         "z", "geometry", "y"
     };
     static const Py_ssize_t sizes[3] = {
-        3, 11, 3
+        3, 17, 3
     };
     Py_buffer views[3];
     int held = 0;
@@ -190,14 +240,14 @@ static PyObject *py_navservo_blowup_rational(PyObject *self, PyObject *const *ar
     Py_RETURN_NONE;
 }
 
-/* navservo_eval_rational(q[3], geometry[11], goal[4]) -> (phi[1], one_minus_phi[1], grad[3]) */
+/* navservo_eval_rational(q[3], geometry[17], goal[4]) -> (phi[1], one_minus_phi[1], grad[3]) */
 static PyObject *py_navservo_eval_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[6] = {
         "q", "geometry", "goal", "phi", "one_minus_phi", "grad"
     };
     static const Py_ssize_t sizes[6] = {
-        3, 11, 4, 1, 1, 3
+        3, 17, 4, 1, 1, 3
     };
     Py_buffer views[6];
     int held = 0;
@@ -229,7 +279,7 @@ static PyObject *py_navservo_eval_rational(PyObject *self, PyObject *const *args
     const casadi_real *arg[3] = {0};
     casadi_real *res[3] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[86 + 1];
+    casadi_real w[85 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -244,14 +294,14 @@ static PyObject *py_navservo_eval_rational(PyObject *self, PyObject *const *args
     Py_RETURN_NONE;
 }
 
-/* navservo_evalh_rational(q[3], geometry[11], goal[4]) -> (phi[1], one_minus_phi[1], grad[3], hess[9]) */
+/* navservo_evalh_rational(q[3], geometry[17], goal[4]) -> (phi[1], one_minus_phi[1], grad[3], hess[9]) */
 static PyObject *py_navservo_evalh_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[7] = {
         "q", "geometry", "goal", "phi", "one_minus_phi", "grad", "hess"
     };
     static const Py_ssize_t sizes[7] = {
-        3, 11, 4, 1, 1, 3, 9
+        3, 17, 4, 1, 1, 3, 9
     };
     Py_buffer views[7];
     int held = 0;
@@ -283,7 +333,7 @@ static PyObject *py_navservo_evalh_rational(PyObject *self, PyObject *const *arg
     const casadi_real *arg[3] = {0};
     casadi_real *res[4] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[383 + 1];
+    casadi_real w[368 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -299,14 +349,14 @@ static PyObject *py_navservo_evalh_rational(PyObject *self, PyObject *const *arg
     Py_RETURN_NONE;
 }
 
-/* navservo_blowup_tan(z[3], geometry[11]) -> (y[3]) */
+/* navservo_blowup_tan(z[3], geometry[17]) -> (y[3]) */
 static PyObject *py_navservo_blowup_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[3] = {
         "z", "geometry", "y"
     };
     static const Py_ssize_t sizes[3] = {
-        3, 11, 3
+        3, 17, 3
     };
     Py_buffer views[3];
     int held = 0;
@@ -350,14 +400,14 @@ static PyObject *py_navservo_blowup_tan(PyObject *self, PyObject *const *args, P
     Py_RETURN_NONE;
 }
 
-/* navservo_eval_tan(q[3], geometry[11], goal[4]) -> (phi[1], one_minus_phi[1], grad[3]) */
+/* navservo_eval_tan(q[3], geometry[17], goal[4]) -> (phi[1], one_minus_phi[1], grad[3]) */
 static PyObject *py_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[6] = {
         "q", "geometry", "goal", "phi", "one_minus_phi", "grad"
     };
     static const Py_ssize_t sizes[6] = {
-        3, 11, 4, 1, 1, 3
+        3, 17, 4, 1, 1, 3
     };
     Py_buffer views[6];
     int held = 0;
@@ -404,14 +454,14 @@ static PyObject *py_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_
     Py_RETURN_NONE;
 }
 
-/* navservo_evalh_tan(q[3], geometry[11], goal[4]) -> (phi[1], one_minus_phi[1], grad[3], hess[9]) */
+/* navservo_evalh_tan(q[3], geometry[17], goal[4]) -> (phi[1], one_minus_phi[1], grad[3], hess[9]) */
 static PyObject *py_navservo_evalh_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[7] = {
         "q", "geometry", "goal", "phi", "one_minus_phi", "grad", "hess"
     };
     static const Py_ssize_t sizes[7] = {
-        3, 11, 4, 1, 1, 3, 9
+        3, 17, 4, 1, 1, 3, 9
     };
     Py_buffer views[7];
     int held = 0;
@@ -443,7 +493,7 @@ static PyObject *py_navservo_evalh_tan(PyObject *self, PyObject *const *args, Py
     const casadi_real *arg[3] = {0};
     casadi_real *res[4] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[246 + 1];
+    casadi_real w[244 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -516,7 +566,7 @@ typedef struct {
     nav_eval_fn eval, evalh;
     const double *geometry, *goal, *opt;
     long evals;
-    double w[383 + 1];
+    double w[368 + 1];
     casadi_int iw[0 + 1];
 } sim_ctx;
 
@@ -995,25 +1045,27 @@ static PyObject *simulate_many(nav_eval_fn eval, nav_eval_fn evalh, Py_ssize_t n
 
 static PyObject *py_simulate_navservo_eval_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return simulate_one(navservo_eval_rational, navservo_evalh_rational, 11, 4, args, nargs);
+    return simulate_one(navservo_eval_rational, navservo_evalh_rational, 17, 4, args, nargs);
 }
 
 static PyObject *py_simulate_batch_navservo_eval_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return simulate_many(navservo_eval_rational, navservo_evalh_rational, 11, 4, args, nargs);
+    return simulate_many(navservo_eval_rational, navservo_evalh_rational, 17, 4, args, nargs);
 }
 
 static PyObject *py_simulate_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return simulate_one(navservo_eval_tan, navservo_evalh_tan, 11, 4, args, nargs);
+    return simulate_one(navservo_eval_tan, navservo_evalh_tan, 17, 4, args, nargs);
 }
 
 static PyObject *py_simulate_batch_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return simulate_many(navservo_eval_tan, navservo_evalh_tan, 11, 4, args, nargs);
+    return simulate_many(navservo_eval_tan, navservo_evalh_tan, 17, 4, args, nargs);
 }
 
 static PyMethodDef methods[] = {
+    {"navservo_prepare", (PyCFunction)(void (*)(void))py_navservo_prepare, METH_FASTCALL,
+     "navservo_prepare(geometry, prepared): the prepared geometry every other function takes: geometry-only terms computed once"},
     {"navservo_sense", (PyCFunction)(void (*)(void))py_navservo_sense, METH_FASTCALL,
      "navservo_sense(q, geometry, z, v, depth, visible): image z = c(psi(q)), facing v, feature depths and visibility (1 or 0), unmasked"},
     {"navservo_pose_from_image", (PyCFunction)(void (*)(void))py_navservo_pose_from_image, METH_FASTCALL,
@@ -1056,7 +1108,7 @@ PyMODINIT_FUNC PyInit__ext(void)
         return NULL;
     }
     /* Names, sizes and fields of every function's inputs and outputs, as JSON. */
-    if (PyModule_AddStringConstant(m, "SIGNATURES", "{\"navservo_sense\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"z\",\"size\":3},{\"name\":\"v\",\"size\":1},{\"name\":\"depth\",\"size\":3},{\"name\":\"visible\",\"size\":1}]},\"navservo_pose_from_image\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"q\",\"size\":3}]},\"navservo_blowup_rational\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_evalh_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3},{\"name\":\"hess\",\"size\":9}]},\"navservo_blowup_tan\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_evalh_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3},{\"name\":\"hess\",\"size\":9}]}}") < 0) {
+    if (PyModule_AddStringConstant(m, "SIGNATURES", "{\"navservo_prepare\":{\"inputs\":[{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"prepared\",\"size\":17}]},\"navservo_sense\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"z\",\"size\":3},{\"name\":\"v\",\"size\":1},{\"name\":\"depth\",\"size\":3},{\"name\":\"visible\",\"size\":1}]},\"navservo_pose_from_image\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"q\",\"size\":3}]},\"navservo_blowup_rational\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_evalh_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3},{\"name\":\"hess\",\"size\":9}]},\"navservo_blowup_tan\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_evalh_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3},{\"name\":\"hess\",\"size\":9}]}}") < 0) {
         Py_DECREF(m);
         return NULL;
     }

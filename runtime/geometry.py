@@ -9,6 +9,7 @@ import numpy as np
 from . import _checks
 from ._compiled import Compiled
 
+_PREPARE = Compiled("navservo_prepare")
 _SENSE = Compiled("navservo_sense")
 _POSE = Compiled("navservo_pose_from_image")
 
@@ -81,7 +82,9 @@ def geometry_values(camera: Camera, edge: Edge) -> dict[str, float]:
 
 
 def geometry_vector(camera: Camera, edge: Edge) -> np.ndarray:
-    return _SENSE.pack(1, geometry_values(camera, edge))
+    """The prepared geometry input of the generated functions (geometry-only terms computed once)."""
+    (prepared,) = _PREPARE(_PREPARE.pack(0, geometry_values(camera, edge))[None, :])
+    return prepared[0]
 
 
 @dataclass(frozen=True)
