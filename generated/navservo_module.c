@@ -1063,7 +1063,392 @@ static PyObject *py_simulate_batch_navservo_eval_tan(PyObject *self, PyObject *c
     return simulate_many(navservo_eval_tan, navservo_evalh_tan, 17, 4, args, nargs);
 }
 
+
+/* navservo_sense_one(a, b, c, geometry): one state given as three
+ * floats; returns every output value in one flat tuple (the fast path of a single call). */
+static PyObject *py_navservo_sense_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[2] = {
+        "q", "geometry"
+    };
+    static const Py_ssize_t sizes[2] = {
+        3, 17
+    };
+    Py_buffer views[2];
+    double first[3], out[8];
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "navservo_sense_one: expected 3 floats and 1 arrays");
+        return NULL;
+    }
+    for (int i = 0; i < 3; ++i) {
+        first[i] = PyFloat_AsDouble(args[i]);
+        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
+    }
+    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
+        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
+                            args[0], args[1], args[2]);
+    }
+    for (int i = 1; i < 2; ++i) {
+        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
+            release_all(views + 1, i - 1);
+            return NULL;
+        }
+        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
+            release_all(views + 1, i);
+            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
+        }
+    }
+    const casadi_real *arg[2] = {first, (const double *)views[1].buf};
+    casadi_real *res[4] = {out + 0, out + 3, out + 4, out + 7};
+    casadi_int iw[0 + 1];
+    casadi_real w[16 + 1];
+    navservo_sense(arg, res, iw, w, 0);
+    release_all(views + 1, 1);
+    PyObject *tuple = PyTuple_New(8);
+    if (tuple == NULL) return NULL;
+    for (int i = 0; i < 8; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
+    return tuple;
+}
+
+/* navservo_pose_from_image_one(a, b, c, geometry): one state given as three
+ * floats; returns every output value in one flat tuple (the fast path of a single call). */
+static PyObject *py_navservo_pose_from_image_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[2] = {
+        "z", "geometry"
+    };
+    static const Py_ssize_t sizes[2] = {
+        3, 17
+    };
+    Py_buffer views[2];
+    double first[3], out[3];
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "navservo_pose_from_image_one: expected 3 floats and 1 arrays");
+        return NULL;
+    }
+    for (int i = 0; i < 3; ++i) {
+        first[i] = PyFloat_AsDouble(args[i]);
+        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
+    }
+    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
+        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
+                            args[0], args[1], args[2]);
+    }
+    for (int i = 1; i < 2; ++i) {
+        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
+            release_all(views + 1, i - 1);
+            return NULL;
+        }
+        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
+            release_all(views + 1, i);
+            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
+        }
+    }
+    const casadi_real *arg[2] = {first, (const double *)views[1].buf};
+    casadi_real *res[1] = {out + 0};
+    casadi_int iw[0 + 1];
+    casadi_real w[28 + 1];
+    navservo_pose_from_image(arg, res, iw, w, 0);
+    release_all(views + 1, 1);
+    PyObject *tuple = PyTuple_New(3);
+    if (tuple == NULL) return NULL;
+    for (int i = 0; i < 3; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
+    return tuple;
+}
+
+/* navservo_blowup_rational_one(a, b, c, geometry): one state given as three
+ * floats; returns every output value in one flat tuple (the fast path of a single call). */
+static PyObject *py_navservo_blowup_rational_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[2] = {
+        "z", "geometry"
+    };
+    static const Py_ssize_t sizes[2] = {
+        3, 17
+    };
+    Py_buffer views[2];
+    double first[3], out[3];
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "navservo_blowup_rational_one: expected 3 floats and 1 arrays");
+        return NULL;
+    }
+    for (int i = 0; i < 3; ++i) {
+        first[i] = PyFloat_AsDouble(args[i]);
+        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
+    }
+    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
+        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
+                            args[0], args[1], args[2]);
+    }
+    for (int i = 1; i < 2; ++i) {
+        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
+            release_all(views + 1, i - 1);
+            return NULL;
+        }
+        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
+            release_all(views + 1, i);
+            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
+        }
+    }
+    const casadi_real *arg[2] = {first, (const double *)views[1].buf};
+    casadi_real *res[1] = {out + 0};
+    casadi_int iw[0 + 1];
+    casadi_real w[7 + 1];
+    navservo_blowup_rational(arg, res, iw, w, 0);
+    release_all(views + 1, 1);
+    PyObject *tuple = PyTuple_New(3);
+    if (tuple == NULL) return NULL;
+    for (int i = 0; i < 3; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
+    return tuple;
+}
+
+/* navservo_eval_rational_one(a, b, c, geometry, goal): one state given as three
+ * floats; returns every output value in one flat tuple (the fast path of a single call). */
+static PyObject *py_navservo_eval_rational_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[3] = {
+        "q", "geometry", "goal"
+    };
+    static const Py_ssize_t sizes[3] = {
+        3, 17, 4
+    };
+    Py_buffer views[3];
+    double first[3], out[5];
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "navservo_eval_rational_one: expected 3 floats and 2 arrays");
+        return NULL;
+    }
+    for (int i = 0; i < 3; ++i) {
+        first[i] = PyFloat_AsDouble(args[i]);
+        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
+    }
+    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
+        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
+                            args[0], args[1], args[2]);
+    }
+    for (int i = 1; i < 3; ++i) {
+        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
+            release_all(views + 1, i - 1);
+            return NULL;
+        }
+        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
+            release_all(views + 1, i);
+            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
+        }
+    }
+    const casadi_real *arg[3] = {first, (const double *)views[1].buf, (const double *)views[2].buf};
+    casadi_real *res[3] = {out + 0, out + 1, out + 2};
+    casadi_int iw[0 + 1];
+    casadi_real w[85 + 1];
+    navservo_eval_rational(arg, res, iw, w, 0);
+    release_all(views + 1, 2);
+    PyObject *tuple = PyTuple_New(5);
+    if (tuple == NULL) return NULL;
+    for (int i = 0; i < 5; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
+    return tuple;
+}
+
+/* navservo_evalh_rational_one(a, b, c, geometry, goal): one state given as three
+ * floats; returns every output value in one flat tuple (the fast path of a single call). */
+static PyObject *py_navservo_evalh_rational_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[3] = {
+        "q", "geometry", "goal"
+    };
+    static const Py_ssize_t sizes[3] = {
+        3, 17, 4
+    };
+    Py_buffer views[3];
+    double first[3], out[14];
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "navservo_evalh_rational_one: expected 3 floats and 2 arrays");
+        return NULL;
+    }
+    for (int i = 0; i < 3; ++i) {
+        first[i] = PyFloat_AsDouble(args[i]);
+        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
+    }
+    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
+        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
+                            args[0], args[1], args[2]);
+    }
+    for (int i = 1; i < 3; ++i) {
+        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
+            release_all(views + 1, i - 1);
+            return NULL;
+        }
+        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
+            release_all(views + 1, i);
+            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
+        }
+    }
+    const casadi_real *arg[3] = {first, (const double *)views[1].buf, (const double *)views[2].buf};
+    casadi_real *res[4] = {out + 0, out + 1, out + 2, out + 5};
+    casadi_int iw[0 + 1];
+    casadi_real w[368 + 1];
+    navservo_evalh_rational(arg, res, iw, w, 0);
+    release_all(views + 1, 2);
+    PyObject *tuple = PyTuple_New(14);
+    if (tuple == NULL) return NULL;
+    for (int i = 0; i < 14; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
+    return tuple;
+}
+
+/* navservo_blowup_tan_one(a, b, c, geometry): one state given as three
+ * floats; returns every output value in one flat tuple (the fast path of a single call). */
+static PyObject *py_navservo_blowup_tan_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[2] = {
+        "z", "geometry"
+    };
+    static const Py_ssize_t sizes[2] = {
+        3, 17
+    };
+    Py_buffer views[2];
+    double first[3], out[3];
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "navservo_blowup_tan_one: expected 3 floats and 1 arrays");
+        return NULL;
+    }
+    for (int i = 0; i < 3; ++i) {
+        first[i] = PyFloat_AsDouble(args[i]);
+        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
+    }
+    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
+        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
+                            args[0], args[1], args[2]);
+    }
+    for (int i = 1; i < 2; ++i) {
+        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
+            release_all(views + 1, i - 1);
+            return NULL;
+        }
+        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
+            release_all(views + 1, i);
+            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
+        }
+    }
+    const casadi_real *arg[2] = {first, (const double *)views[1].buf};
+    casadi_real *res[1] = {out + 0};
+    casadi_int iw[0 + 1];
+    casadi_real w[8 + 1];
+    navservo_blowup_tan(arg, res, iw, w, 0);
+    release_all(views + 1, 1);
+    PyObject *tuple = PyTuple_New(3);
+    if (tuple == NULL) return NULL;
+    for (int i = 0; i < 3; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
+    return tuple;
+}
+
+/* navservo_eval_tan_one(a, b, c, geometry, goal): one state given as three
+ * floats; returns every output value in one flat tuple (the fast path of a single call). */
+static PyObject *py_navservo_eval_tan_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[3] = {
+        "q", "geometry", "goal"
+    };
+    static const Py_ssize_t sizes[3] = {
+        3, 17, 4
+    };
+    Py_buffer views[3];
+    double first[3], out[5];
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "navservo_eval_tan_one: expected 3 floats and 2 arrays");
+        return NULL;
+    }
+    for (int i = 0; i < 3; ++i) {
+        first[i] = PyFloat_AsDouble(args[i]);
+        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
+    }
+    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
+        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
+                            args[0], args[1], args[2]);
+    }
+    for (int i = 1; i < 3; ++i) {
+        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
+            release_all(views + 1, i - 1);
+            return NULL;
+        }
+        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
+            release_all(views + 1, i);
+            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
+        }
+    }
+    const casadi_real *arg[3] = {first, (const double *)views[1].buf, (const double *)views[2].buf};
+    casadi_real *res[3] = {out + 0, out + 1, out + 2};
+    casadi_int iw[0 + 1];
+    casadi_real w[68 + 1];
+    navservo_eval_tan(arg, res, iw, w, 0);
+    release_all(views + 1, 2);
+    PyObject *tuple = PyTuple_New(5);
+    if (tuple == NULL) return NULL;
+    for (int i = 0; i < 5; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
+    return tuple;
+}
+
+/* navservo_evalh_tan_one(a, b, c, geometry, goal): one state given as three
+ * floats; returns every output value in one flat tuple (the fast path of a single call). */
+static PyObject *py_navservo_evalh_tan_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[3] = {
+        "q", "geometry", "goal"
+    };
+    static const Py_ssize_t sizes[3] = {
+        3, 17, 4
+    };
+    Py_buffer views[3];
+    double first[3], out[14];
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "navservo_evalh_tan_one: expected 3 floats and 2 arrays");
+        return NULL;
+    }
+    for (int i = 0; i < 3; ++i) {
+        first[i] = PyFloat_AsDouble(args[i]);
+        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
+    }
+    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
+        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
+                            args[0], args[1], args[2]);
+    }
+    for (int i = 1; i < 3; ++i) {
+        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
+            release_all(views + 1, i - 1);
+            return NULL;
+        }
+        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
+            release_all(views + 1, i);
+            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
+        }
+    }
+    const casadi_real *arg[3] = {first, (const double *)views[1].buf, (const double *)views[2].buf};
+    casadi_real *res[4] = {out + 0, out + 1, out + 2, out + 5};
+    casadi_int iw[0 + 1];
+    casadi_real w[244 + 1];
+    navservo_evalh_tan(arg, res, iw, w, 0);
+    release_all(views + 1, 2);
+    PyObject *tuple = PyTuple_New(14);
+    if (tuple == NULL) return NULL;
+    for (int i = 0; i < 14; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
+    return tuple;
+}
+
 static PyMethodDef methods[] = {
+    {"navservo_sense_one", (PyCFunction)(void (*)(void))py_navservo_sense_one, METH_FASTCALL,
+     "navservo_sense_one(a, b, c, geometry) -> tuple of every output value"},
+    {"navservo_pose_from_image_one", (PyCFunction)(void (*)(void))py_navservo_pose_from_image_one, METH_FASTCALL,
+     "navservo_pose_from_image_one(a, b, c, geometry) -> tuple of every output value"},
+    {"navservo_blowup_rational_one", (PyCFunction)(void (*)(void))py_navservo_blowup_rational_one, METH_FASTCALL,
+     "navservo_blowup_rational_one(a, b, c, geometry) -> tuple of every output value"},
+    {"navservo_eval_rational_one", (PyCFunction)(void (*)(void))py_navservo_eval_rational_one, METH_FASTCALL,
+     "navservo_eval_rational_one(a, b, c, geometry, goal) -> tuple of every output value"},
+    {"navservo_evalh_rational_one", (PyCFunction)(void (*)(void))py_navservo_evalh_rational_one, METH_FASTCALL,
+     "navservo_evalh_rational_one(a, b, c, geometry, goal) -> tuple of every output value"},
+    {"navservo_blowup_tan_one", (PyCFunction)(void (*)(void))py_navservo_blowup_tan_one, METH_FASTCALL,
+     "navservo_blowup_tan_one(a, b, c, geometry) -> tuple of every output value"},
+    {"navservo_eval_tan_one", (PyCFunction)(void (*)(void))py_navservo_eval_tan_one, METH_FASTCALL,
+     "navservo_eval_tan_one(a, b, c, geometry, goal) -> tuple of every output value"},
+    {"navservo_evalh_tan_one", (PyCFunction)(void (*)(void))py_navservo_evalh_tan_one, METH_FASTCALL,
+     "navservo_evalh_tan_one(a, b, c, geometry, goal) -> tuple of every output value"},
     {"navservo_prepare", (PyCFunction)(void (*)(void))py_navservo_prepare, METH_FASTCALL,
      "navservo_prepare(geometry, prepared): the prepared geometry every other function takes: geometry-only terms computed once"},
     {"navservo_sense", (PyCFunction)(void (*)(void))py_navservo_sense, METH_FASTCALL,

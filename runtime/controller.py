@@ -61,6 +61,13 @@ class EdgeController:
 
     def evaluate(self, q):
         """(phi, 1 - phi, grad phi) at q in one compiled call."""
+        if type(q) is np.ndarray and q.shape == (3,) and q.dtype == np.float64 or \
+                type(q) in (tuple, list) and len(q) == 3 and all(type(v) is float for v in q):
+            a, b, c = q.tolist() if type(q) is np.ndarray else q
+            phi, omp, *grad = self._eval.one(a, b, c, self._geometry, self._goal_params)  # fast path
+            if phi != phi:  # NaN: outside V
+                require_visible(sense_all(self._geometry, np.array([[a, b, c]])), self.camera, "q")
+            return phi, omp, np.array(grad)
         Q, single = _checks.rows(q, "q")
         phi, omp, grad = self._eval(Q, self._geometry, self._goal_params)
         if single:
