@@ -206,15 +206,26 @@ def build(blowup: str | Blowup = "rational") -> Model:
     D = sp.Mul(*[(y[i] - y[j]) ** 2 for i, j in PAIRS])
     phi_naive = N / (N**K + D) ** (1 / K)
 
+    # The stable form is written in the intermediates z_i, v and the depths d_i2 (symbols),
+    # and differentiated by the chain rule through them: SymPy differentiates small
+    # expressions, and the gradient shares their structure (reverse mode by hand).
+    zs = sp.symbols("Zc1:4", real=True)
+    vs = sp.Symbol("Vc", real=True)
+    ds = sp.symbols("Dc1:4", real=True)
+    inner = [*zs, vs, *ds]
+    inner_q = [*z, v, *[di[1] for di in d]]
+
+    n_expr = sum((bl.beta(zi, ze) - ys) ** 2 for zi, ys in zip(zs, YSTAR))
     # z_j - z_i = f (pi_j - pi_i) v / (d_i2 d_j2): exact, and free of cancellation.
-    logD = 0
+    logd_expr = 0
     for i, j in PAIRS:
-        dz = F * (PI[j] - PI[i]) * v / (d[i][1] * d[j][1])
-        log_dz = sp.log(F) + sp.log(PI[j] - PI[i]) + sp.log(v) - sp.log(d[i][1]) - sp.log(d[j][1])
-        logD += 2 * bl.log_difference(z[j], z[i], dz, log_dz, ze)
+        dz = F * (PI[j] - PI[i]) * vs / (ds[i] * ds[j])
+        log_dz = sp.log(F) + sp.log(PI[j] - PI[i]) + sp.log(vs) - sp.log(ds[i]) - sp.log(ds[j])
+        logd_expr += 2 * bl.log_difference(zs[j], zs[i], dz, log_dz, ze)
 
     n_, logd_, t_ = sp.symbols("N logD t", real=True)
-    steps = [(n_, N), (logd_, logD), (t_, K * sp.log(n_) - logd_)]  # t = log(N^k / D)
+    steps = [*zip(inner, inner_q), (n_, n_expr), (logd_, logd_expr),
+             (t_, K * sp.log(n_) - logd_)]  # t = log(N^k / D)
 
     # phi^k = e^t / (1 + e^t), so log phi = -softplus(-t) / k: accurate phi and 1 - phi.
     log_phi = -softplus(-t_) / K
@@ -224,7 +235,10 @@ def build(blowup: str | Blowup = "rational") -> Model:
     # grad phi = (1 + rho)^(-1 - 1/k) D^(-1/k) (grad N - (N/k) grad log D), rho = N^k / D:
     # D factored out, so the direction stays accurate where phi rounds to 1.
     scale = sp.exp(-(1 + 1 / K) * softplus(t_) - logd_ / K)
-    grad = [scale * (sp.diff(N, qi) - n_ / K * sp.diff(logD, qi)) for qi in Q]
+    dN = [sp.diff(n_expr, s) for s in inner]
+    dL = [sp.diff(logd_expr, s) for s in inner]
+    jac = [[sp.diff(e, qi) for qi in Q] for e in inner_q]
+    grad = [scale * sum((dN[a] - n_ / K * dL[a]) * jac[a][c] for a in range(len(inner))) for c in range(3)]
 
     return Model(bl, d, v, ze, z, y, phi_naive, steps, phi, one_minus_phi, grad)
 

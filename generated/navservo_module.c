@@ -279,7 +279,7 @@ static PyObject *py_navservo_eval_rational(PyObject *self, PyObject *const *args
     const casadi_real *arg[3] = {0};
     casadi_real *res[3] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[85 + 1];
+    casadi_real w[62 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -333,7 +333,7 @@ static PyObject *py_navservo_evalh_rational(PyObject *self, PyObject *const *arg
     const casadi_real *arg[3] = {0};
     casadi_real *res[4] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[368 + 1];
+    casadi_real w[183 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -439,7 +439,7 @@ static PyObject *py_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_
     const casadi_real *arg[3] = {0};
     casadi_real *res[3] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[68 + 1];
+    casadi_real w[71 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -493,7 +493,7 @@ static PyObject *py_navservo_evalh_tan(PyObject *self, PyObject *const *args, Py
     const casadi_real *arg[3] = {0};
     casadi_real *res[4] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[244 + 1];
+    casadi_real w[202 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -566,7 +566,7 @@ typedef struct {
     nav_eval_fn eval, evalh;
     const double *geometry, *goal, *opt;
     long evals;
-    double w[368 + 1];
+    double w[202 + 1];
     casadi_int iw[0 + 1];
 } sim_ctx;
 
@@ -1239,7 +1239,7 @@ static PyObject *py_navservo_eval_rational_one(PyObject *self, PyObject *const *
     const casadi_real *arg[3] = {first, (const double *)views[1].buf, (const double *)views[2].buf};
     casadi_real *res[3] = {out + 0, out + 1, out + 2};
     casadi_int iw[0 + 1];
-    casadi_real w[85 + 1];
+    casadi_real w[62 + 1];
     navservo_eval_rational(arg, res, iw, w, 0);
     release_all(views + 1, 2);
     PyObject *tuple = PyTuple_New(5);
@@ -1285,7 +1285,7 @@ static PyObject *py_navservo_evalh_rational_one(PyObject *self, PyObject *const 
     const casadi_real *arg[3] = {first, (const double *)views[1].buf, (const double *)views[2].buf};
     casadi_real *res[4] = {out + 0, out + 1, out + 2, out + 5};
     casadi_int iw[0 + 1];
-    casadi_real w[368 + 1];
+    casadi_real w[183 + 1];
     navservo_evalh_rational(arg, res, iw, w, 0);
     release_all(views + 1, 2);
     PyObject *tuple = PyTuple_New(14);
@@ -1377,7 +1377,7 @@ static PyObject *py_navservo_eval_tan_one(PyObject *self, PyObject *const *args,
     const casadi_real *arg[3] = {first, (const double *)views[1].buf, (const double *)views[2].buf};
     casadi_real *res[3] = {out + 0, out + 1, out + 2};
     casadi_int iw[0 + 1];
-    casadi_real w[68 + 1];
+    casadi_real w[71 + 1];
     navservo_eval_tan(arg, res, iw, w, 0);
     release_all(views + 1, 2);
     PyObject *tuple = PyTuple_New(5);
@@ -1423,7 +1423,7 @@ static PyObject *py_navservo_evalh_tan_one(PyObject *self, PyObject *const *args
     const casadi_real *arg[3] = {first, (const double *)views[1].buf, (const double *)views[2].buf};
     casadi_real *res[4] = {out + 0, out + 1, out + 2, out + 5};
     casadi_int iw[0 + 1];
-    casadi_real w[244 + 1];
+    casadi_real w[202 + 1];
     navservo_evalh_tan(arg, res, iw, w, 0);
     release_all(views + 1, 2);
     PyObject *tuple = PyTuple_New(14);
