@@ -75,13 +75,8 @@ def cmd_simulate(args) -> int:
     if run.q0 is None:
         print(f"navservo simulate: {args.config}: start.pose: required", file=sys.stderr)
         return 2
-    out = Path(args.out)
     traj = simulate(run.controller, run.q0, **run.options)
-    paths = [traj.save(out / "trajectory.npz"), traj.to_csv(out / "trajectory.csv"),
-             plots.workspace_figure(run.controller, traj, out / "workspace.png"),
-             plots.image_figure(run.controller, traj, out / "image_plane.png"),
-             plots.phi_figure(run.controller, traj, out / "phi.png"),
-             plots.animation(run.controller, traj, out / "motion.gif")]
+    paths = plots.write_run(run.controller, traj, args.out)
     switches = len(traj.switch_times) if traj.switch_times is not None else 0
     print(f"{traj.reason}: final pose error {traj.final_error:.2e} at t = {traj.t[-1]:.4g} s (flow clock), "
           f"{switches} switch(es)")

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from .geometry import Camera
@@ -33,15 +31,6 @@ def run(out_dir="navservo-out", frames: int = 60) -> tuple:
     """Simulate the demo and write its figures, animation and trajectory into out_dir."""
     from . import plots
 
-    out = Path(out_dir)
     hybrid, q0 = demo_problem()
     traj = simulate(hybrid, q0)
-    paths = [
-        plots.workspace_figure(hybrid, traj, out / "workspace.png"),
-        plots.image_figure(hybrid, traj, out / "image_plane.png"),
-        plots.phi_figure(hybrid, traj, out / "phi.png"),
-        plots.animation(hybrid, traj, out / "motion.gif", frames=frames),
-        traj.save(out / "trajectory.npz"),
-        traj.to_csv(out / "trajectory.csv"),
-    ]
-    return hybrid, q0, traj, paths
+    return hybrid, q0, traj, plots.write_run(hybrid, traj, out_dir, frames=frames)

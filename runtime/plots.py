@@ -187,3 +187,13 @@ def animation(controller, traj, path, frames: int = 60) -> Path:
     plt.close(fig)
     os.replace(tmp, path)
     return path
+
+
+def write_run(controller, traj, out, frames: int = 60) -> list[Path]:
+    """Everything a run leaves behind in folder ``out``: the trajectory files and every figure."""
+    out = Path(out)
+    return [traj.save(out / "trajectory.npz"), traj.to_csv(out / "trajectory.csv"),
+            workspace_figure(controller, traj, out / "workspace.png"),
+            image_figure(controller, traj, out / "image_plane.png"),
+            phi_figure(controller, traj, out / "phi.png"),
+            animation(controller, traj, out / "motion.gif", frames=frames)]
