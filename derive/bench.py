@@ -44,7 +44,7 @@ int main(int argc, char **argv) {
     for (long r = 0; r < reps; ++r) {
         struct timespec a, b;
         clock_gettime(CLOCK_MONOTONIC, &a);
-        for (long i = 0; i < n; ++i) { arg[0] = q + 3 * i; navservo_eval_rational(arg, res, iw, w, 0); sink += g[0]; }
+        for (long i = 0; i < n; ++i) { arg[0] = q + 3 * i; FUNC(arg, res, iw, w, 0); sink += g[0]; }
         clock_gettime(CLOCK_MONOTONIC, &b);
         double ns = ((b.tv_sec - a.tv_sec) * 1e9 + (b.tv_nsec - a.tv_nsec)) / n;
         if (ns < best) best = ns;
@@ -77,7 +77,7 @@ def _problem(n: int):
     return ctrl, Q, params, symbolic
 
 
-def _pure_c(Q, params, repeats, workdir: Path) -> dict:
+def _pure_c(Q, params, repeats, workdir: Path, func: str) -> dict:
     src = workdir / "harness.c"
     src.write_text(HARNESS)
     (workdir / "states.bin").write_bytes(Q.tobytes() + params.tobytes())
@@ -86,7 +86,7 @@ def _pure_c(Q, params, repeats, workdir: Path) -> dict:
     t0 = time.perf_counter()
     ng = len(params) - 4
     subprocess.run([cc, "-O2", "-fno-fast-math", "-ffp-contract=off", f"-I{GENERATED}", str(src),
-                    f"-DNGEOMETRY={ng}", f"-DNPARAMS={len(params)}",
+                    f"-DNGEOMETRY={ng}", f"-DNPARAMS={len(params)}", f"-DFUNC={func}",
                     str(GENERATED / (codegen.BASENAME + ".c")), "-lm", "-o", str(exe)], check=True)
     compile_s = time.perf_counter() - t0
     out = subprocess.run([str(exe), str(len(Q)), str(repeats), str(workdir / "states.bin")],
@@ -94,10 +94,10 @@ def _pure_c(Q, params, repeats, workdir: Path) -> dict:
     return {"ns_per_state": float(out[0]), "compile_seconds": compile_s}
 
 
-def _instruction_counts() -> dict:
+def _instruction_counts(name: str) -> dict:
     import casadi as ca
 
-    spec = next(s for s in codegen.specs() if s.name == "navservo_eval_rational")
+    spec = next(s for s in codegen.specs() if s.name == name)
     full = codegen.to_casadi_function(spec)
     sx_in = full.sx_in()
     phi_sx = full.call(sx_in)[0]
@@ -127,7 +127,7 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
     batches["navservo evaluate (batch)"] = _median(lambda: ctrl.evaluate(Q), repeats) / len(Q)
     with tempfile.TemporaryDirectory() as tmp:
         try:
-            c = _pure_c(Q, params, repeats, Path(tmp))
+            c = _pure_c(Q, params, repeats, Path(tmp), ctrl._eval.name)
             batches["generated C in a pure C loop"] = c["ns_per_state"] * 1e-9
             res["extension_compile_seconds"] = c["compile_seconds"]
         except (OSError, subprocess.CalledProcessError) as exc:
@@ -152,7 +152,7 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
 
     import casadi as ca
 
-    spec = next(s for s in codegen.specs() if s.name == "navservo_eval_rational")
+    spec = next(s for s in codegen.specs() if s.name == ctrl._eval.name)
     f_ca = codegen.to_casadi_function(spec)
     g, gl = ctrl._geometry, ctrl._goal_params
     singles["casadi.Function (Python call)"] = _median(lambda: [f_ca(q, g, gl) for _ in range(1000)], repeats) / 1000
@@ -170,7 +170,8 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
                         "trajectories_per_second_all_cores": mc_n / t_mc}
     with tempfile.TemporaryDirectory() as tmp:
         res["generate_seconds"] = _median(lambda: codegen.generate(Path(tmp)), 1)
-    res["instructions"] = _instruction_counts()
+    res["evaluated_function"] = ctrl._eval.name
+    res["instructions"] = _instruction_counts(ctrl._eval.name)
 
     base_single = singles["navservo grad (Python call)"]
     base_batch = batches["navservo evaluate (batch)"]

@@ -79,6 +79,7 @@ def specs() -> list[Spec]:
     ]
     for name, bl in M.BLOWUPS.items():
         m = base if name == "rational" else M.build(bl)
+        m4 = M.build(bl, integer_k=4)
         out += [
             Spec(f"navservo_blowup_{name}", [("z", list(M.Z)), geometry],
                  [("y", [bl.beta(zi, base.ze) for zi in M.Z])],
@@ -88,6 +89,10 @@ def specs() -> list[Spec]:
                  [("phi", [m.phi]), ("one_minus_phi", [m.one_minus_phi]), ("grad", m.grad)],
                  f"phi, 1 - phi and grad phi (stable forms), beta = {bl.description}; NaN outside V",
                  valid=visible, steps=tuple(m.steps)),
+            Spec(f"navservo_eval4_{name}", [("q", list(M.Q)), geometry, ("goal", list(M.GOAL))],
+                 [("phi", [m4.phi]), ("one_minus_phi", [m4.one_minus_phi]), ("grad", m4.grad)],
+                 f"as navservo_eval_{name}, specialised for k = 4 (no log, exp or pow; the goal's k unused)",
+                 valid=visible, steps=tuple(m4.steps)),
             Spec(f"navservo_evalh_{name}", [("q", list(M.Q)), geometry, ("goal", list(M.GOAL))],
                  [("phi", [m.phi]), ("one_minus_phi", [m.one_minus_phi]), ("grad", m.grad)],
                  f"phi, 1 - phi, grad phi and its Hessian (row-major), beta = {bl.description}; NaN outside V",
@@ -155,7 +160,7 @@ def generate(out_dir: Path) -> list[Path]:
     signatures = {f["name"]: {"inputs": f["inputs"], "outputs": f["outputs"]} for f in functions}
     glue = env.get_template("module.c.j2").render(
         header=BASENAME + ".h", functions=functions,
-        simulated=[f for f in functions if f["name"].startswith("navservo_eval_")],
+        simulated=[f for f in functions if f["name"].startswith(("navservo_eval_", "navservo_eval4_"))],
         sim_options=SIM_OPTIONS, sim_results=SIM_RESULTS,
         max_sz_w=max(f["sz_w"] for f in functions), max_sz_iw=max(f["sz_iw"] for f in functions),
         signatures_json=json.dumps(signatures, separators=(",", ":")))

@@ -102,9 +102,10 @@ def gamma(d: sp.Matrix, f=F) -> sp.Expr:
 class Blowup:
     """A diffeomorphism beta: (-zE, zE) -> R, applied to each image coordinate (eq. 11).
 
-    ``log_difference`` returns log(beta(zj) - beta(zi)) for zi < zj, given the image
-    difference dz = zj - zi > 0 and its log, both computed without cancellation; it is
-    what keeps log D accurate where features crowd together or approach the image edge.
+    ``difference_factors`` writes beta(zj) - beta(zi) for zi < zj as a product of positive
+    factors (expression, power), given the factors of dz = zj - zi > 0, all free of
+    cancellation; it is what keeps D (or log D) accurate where features crowd together or
+    approach the image edge.
     """
 
     name: str
@@ -113,7 +114,7 @@ class Blowup:
     def beta(self, z, ze):
         raise NotImplementedError
 
-    def log_difference(self, zj, zi, dz, log_dz, ze):
+    def difference_factors(self, zj, zi, dz_factors, ze):
         raise NotImplementedError
 
 
@@ -123,10 +124,9 @@ class RationalBlowup(Blowup):
     def beta(self, z, ze):
         return z / ((ze - z) * (ze + z))
 
-    def log_difference(self, zj, zi, dz, log_dz, ze):
+    def difference_factors(self, zj, zi, dz_factors, ze):
         # beta(a) - beta(b) = (a - b)(zE^2 + a b) / ((zE^2 - a^2)(zE^2 - b^2))
-        return (log_dz + sp.log(ze**2 + zi * zj)
-                - sp.log(ze - zi) - sp.log(ze + zi) - sp.log(ze - zj) - sp.log(ze + zj))
+        return [*dz_factors, (ze**2 + zi * zj, 1), (ze - zi, -1), (ze + zi, -1), (ze - zj, -1), (ze + zj, -1)]
 
 
 class TangentBlowup(Blowup):
@@ -135,10 +135,11 @@ class TangentBlowup(Blowup):
     def beta(self, z, ze):
         return sp.tan(sp.pi * z / (2 * ze))
 
-    def log_difference(self, zj, zi, dz, log_dz, ze):
+    def difference_factors(self, zj, zi, dz_factors, ze):
         # tan a - tan b = sin(a - b) / (cos a cos b)
         w = sp.pi / (2 * ze)
-        return sp.log(sp.sin(w * dz)) - sp.log(sp.cos(w * zi)) - sp.log(sp.cos(w * zj))
+        dz = sp.Mul(*[f**p for f, p in dz_factors])
+        return [(sp.sin(w * dz), 1), (sp.cos(w * zi), -1), (sp.cos(w * zj), -1)]
 
 
 BLOWUPS = {
@@ -192,8 +193,14 @@ def phi_tilde(y, ystar=YSTAR, k=K):
     return N**k / D
 
 
-def build(blowup: str | Blowup = "rational") -> Model:
-    """Derive phi = phi_bar o b o c o psi, its stable form and its exact gradient in q."""
+def build(blowup: str | Blowup = "rational", integer_k: int | None = None) -> Model:
+    """Derive phi = phi_bar o b o c o psi, its stable form and its exact gradient in q.
+
+    integer_k: specialise for that integer k (the goal input's k is then unused): N^k by
+    squaring and roots by sqrt, no log or exp, 1 - phi as r / (s sum_{m<k} s^m) with
+    r = D / N^k, s = (1 + r)^(1/k).  Otherwise k is a run-time input and the form goes
+    through logs (t = k log N - log D) so it holds for any real k.
+    """
     bl = BLOWUPS[blowup] if isinstance(blowup, str) else blowup
     H = edge_pose()
     d = features_in_camera(H)
@@ -217,28 +224,43 @@ def build(blowup: str | Blowup = "rational") -> Model:
 
     n_expr = sum((bl.beta(zi, ze) - ys) ** 2 for zi, ys in zip(zs, YSTAR))
     # z_j - z_i = f (pi_j - pi_i) v / (d_i2 d_j2): exact, and free of cancellation.
-    logd_expr = 0
+    factors = []
     for i, j in PAIRS:
-        dz = F * (PI[j] - PI[i]) * vs / (ds[i] * ds[j])
-        log_dz = sp.log(F) + sp.log(PI[j] - PI[i]) + sp.log(vs) - sp.log(ds[i]) - sp.log(ds[j])
-        logd_expr += 2 * bl.log_difference(zs[j], zs[i], dz, log_dz, ze)
+        dz = [(F, 1), (PI[j] - PI[i], 1), (vs, 1), (ds[i], -1), (ds[j], -1)]
+        factors += [(f, 2 * p) for f, p in bl.difference_factors(zs[j], zs[i], dz, ze)]
+    logd_expr = sum(p * sp.log(f) for f, p in factors)
 
     n_, logd_, t_ = sp.symbols("N logD t", real=True)
-    steps = [*zip(inner, inner_q), (n_, n_expr), (logd_, logd_expr),
-             (t_, K * sp.log(n_) - logd_)]  # t = log(N^k / D)
-
-    # phi^k = e^t / (1 + e^t), so log phi = -softplus(-t) / k: accurate phi and 1 - phi.
-    log_phi = -softplus(-t_) / K
-    phi = sp.exp(log_phi)
-    one_minus_phi = -expm1(log_phi)
-
-    # grad phi = (1 + rho)^(-1 - 1/k) D^(-1/k) (grad N - (N/k) grad log D), rho = N^k / D:
-    # D factored out, so the direction stays accurate where phi rounds to 1.
-    scale = sp.exp(-(1 + 1 / K) * softplus(t_) - logd_ / K)
+    steps = [*zip(inner, inner_q), (n_, n_expr)]
+    if integer_k is None:
+        steps += [(logd_, logd_expr), (t_, K * sp.log(n_) - logd_)]  # t = log(N^k / D)
+        # phi^k = e^t / (1 + e^t), so log phi = -softplus(-t) / k: accurate phi and 1 - phi.
+        log_phi = -softplus(-t_) / K
+        phi = sp.exp(log_phi)
+        one_minus_phi = -expm1(log_phi)
+        # grad phi = (1 + rho)^(-1 - 1/k) D^(-1/k) (grad N - (N/k) grad log D), rho = N^k / D:
+        # D factored out, so the direction stays accurate where phi rounds to 1.
+        scale = sp.exp(-(1 + 1 / K) * softplus(t_) - logd_ / K)
+        k = K
+    else:
+        k = sp.Integer(integer_k)
+        d_, s_, r_ = sp.symbols("D S r", positive=True)
+        steps += [(d_, sp.Mul(*[f**p for f, p in factors])), (s_, n_**k + d_)]
+        phi = n_ * s_ ** (-1 / k)
+        # 1 - phi = 1 - (1 + r)^(-1/k) = r / (s sum_{m<k} s^m), s = (1 + r)^(1/k): no cancellation;
+        # where phi < 1/2 (the goal, r = inf, included) 1 - phi itself is exact enough
+        root = (1 + d_ / n_**k) ** (1 / k)
+        phi_sym = sp.Symbol("phi_k", positive=True)
+        steps.append((phi_sym, phi))
+        one_minus_phi = sp.Piecewise((1 - phi_sym, sp.StrictLessThan(phi_sym, sp.Rational(1, 2))),
+                                     (d_ / n_**k / (root * sum(root**m for m in range(integer_k))), True))
+        phi = phi_sym
+        # (1 + rho)^(-1 - 1/k) D^(-1/k) = (D / S) S^(-1/k)
+        scale = d_ / s_ * s_ ** (-1 / k)
     dN = [sp.diff(n_expr, s) for s in inner]
     dL = [sp.diff(logd_expr, s) for s in inner]
     jac = [[sp.diff(e, qi) for qi in Q] for e in inner_q]
-    grad = [scale * sum((dN[a] - n_ / K * dL[a]) * jac[a][c] for a in range(len(inner))) for c in range(3)]
+    grad = [scale * sum((dN[a] - n_ / k * dL[a]) * jac[a][c] for a in range(len(inner))) for c in range(3)]
 
     return Model(bl, d, v, ze, z, y, phi_naive, steps, phi, one_minus_phi, grad)
 

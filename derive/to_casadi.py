@@ -129,20 +129,27 @@ class Converter:
                 return ca.SX(1.0)
             if n == 2:
                 return b**2
-            # repeated squaring: b^n in O(log n) multiplications, no pow() call
-            out, sq = None, b
-            while n:
-                if n & 1:
-                    out = sq if out is None else out * sq
-                n >>= 1
-                if n:
-                    sq = sq**2
-            return out
-        if exp == sp.S.Half:
-            return ca.sqrt(b)
-        if exp == -sp.S.Half:
-            return 1 / ca.sqrt(b)
+            return self._pow_sx(b, n)  # repeated squaring: O(log n) multiplications, no pow() call
+        if exp.is_Rational and exp.q in (2, 4, 8, 16):
+            # b^(p/2^m): m square roots, then an integer power; no pow() call
+            root = b
+            for _ in range(exp.q.bit_length() - 1):
+                root = ca.sqrt(root)
+            n = abs(int(exp.p))
+            powered = root if n == 1 else self._pow_sx(root, n)
+            return 1 / powered if exp.p < 0 else powered
         return b ** self._convert(exp)
+
+    @staticmethod
+    def _pow_sx(b, n: int):
+        out, sq = None, b
+        while n:
+            if n & 1:
+                out = sq if out is None else out * sq
+            n >>= 1
+            if n:
+                sq = sq**2
+        return out
 
     def _piecewise(self, pieces) -> ca.SX:
         (expr, cond), rest = pieces[0], pieces[1:]

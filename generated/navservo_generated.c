@@ -32,6 +32,7 @@ extern "C" {
 #define casadi_expm1 CASADI_PREFIX(expm1)
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f10 CASADI_PREFIX(f10)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -39,6 +40,7 @@ extern "C" {
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
 #define casadi_f8 CASADI_PREFIX(f8)
+#define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_fabs CASADI_PREFIX(fabs)
 #define casadi_fmax CASADI_PREFIX(fmax)
 #define casadi_log1p CASADI_PREFIX(log1p)
@@ -1323,8 +1325,508 @@ CASADI_SYMBOL_EXPORT int navservo_eval_rational_work_bytes(casadi_int *sz_arg, c
   return 0;
 }
 
-/* navservo_evalh_rational:(q[3],geometry[17],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
+/* navservo_eval4_rational:(q[3],geometry[17],goal[4])->(phi,one_minus_phi,grad[3]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  a00=0.;
+  a01=arg[1]? arg[1][5] : 0;
+  a02=arg[0]? arg[0][0] : 0;
+  a03=cos(a02);
+  a04=arg[1]? arg[1][9] : 0;
+  a05=(a03*a04);
+  a02=sin(a02);
+  a06=arg[1]? arg[1][10] : 0;
+  a07=(a02*a06);
+  a05=(a05-a07);
+  a07=arg[1]? arg[1][7] : 0;
+  a08=(a05*a07);
+  a01=(a01+a08);
+  a03=(a03*a06);
+  a02=(a02*a04);
+  a03=(a03+a02);
+  a02=arg[1]? arg[1][6] : 0;
+  a08=(a03*a02);
+  a01=(a01+a08);
+  a08=arg[0]? arg[0][2] : 0;
+  a09=(a04*a08);
+  a01=(a01+a09);
+  a09=arg[0]? arg[0][1] : 0;
+  a10=(a06*a09);
+  a01=(a01+a10);
+  a10=arg[1]? arg[1][12] : 0;
+  a11=(a05*a10);
+  a12=arg[1]? arg[1][11] : 0;
+  a13=(a03*a12);
+  a11=(a11+a13);
+  a13=arg[1]? arg[1][1] : 0;
+  a14=(a11*a13);
+  a14=(a01+a14);
+  a15=(a00<a14);
+  a16=arg[1]? arg[1][2] : 0;
+  a17=(a11*a16);
+  a17=(a01+a17);
+  a18=(a00<a17);
+  a15=(a15&&a18);
+  a18=arg[1]? arg[1][3] : 0;
+  a19=(a11*a18);
+  a19=(a01+a19);
+  a20=(a00<a19);
+  a15=(a15&&a20);
+  a20=arg[1]? arg[1][0] : 0;
+  a21=(a20/a14);
+  a22=(a05*a02);
+  a23=(a03*a07);
+  a22=(a22-a23);
+  a23=(a05*a12);
+  a24=(a03*a10);
+  a23=(a23-a24);
+  a24=(a23*a13);
+  a24=(a22+a24);
+  a25=arg[1]? arg[1][4] : 0;
+  a09=(a04*a09);
+  a25=(a25+a09);
+  a08=(a06*a08);
+  a25=(a25-a08);
+  a08=(a24+a25);
+  a09=(a21*a08);
+  a26=arg[1]? arg[1][8] : 0;
+  a27=(a26*a20);
+  a28=(a09<a27);
+  a15=(a15&&a28);
+  a28=(a23*a16);
+  a28=(a22+a28);
+  a29=(a28+a25);
+  a30=(a20/a17);
+  a31=(a29*a30);
+  a32=(a31<a27);
+  a15=(a15&&a32);
+  a32=(a23*a18);
+  a32=(a22+a32);
+  a33=(a32+a25);
+  a34=(a20/a19);
+  a35=(a33*a34);
+  a36=(a35<a27);
+  a15=(a15&&a36);
+  a25=(a22+a25);
+  a36=(a11*a25);
+  a37=(a01*a23);
+  a36=(a36-a37);
+  a00=(a36<a00);
+  a15=(a15&&a00);
+  a00=(-a09);
+  a00=(a00<a27);
+  a15=(a15&&a00);
+  a00=(-a31);
+  a00=(a00<a27);
+  a15=(a15&&a00);
+  a00=(-a35);
+  a00=(a00<a27);
+  a15=(a15&&a00);
+  a00=(a09+a27);
+  a37=(1./a00);
+  a38=(a26*a20);
+  a39=(a38-a09);
+  a37=(a37/a39);
+  a40=(a09*a37);
+  a41=arg[2]? arg[2][0] : 0;
+  a40=(a40-a41);
+  a41=casadi_sq(a40);
+  a42=(a31+a27);
+  a43=(1./a42);
+  a44=(a38-a31);
+  a43=(a43/a44);
+  a45=(a31*a43);
+  a46=arg[2]? arg[2][1] : 0;
+  a45=(a45-a46);
+  a46=casadi_sq(a45);
+  a41=(a41+a46);
+  a27=(a35+a27);
+  a46=(1./a27);
+  a38=(a38-a35);
+  a46=(a46/a38);
+  a47=(a35*a46);
+  a48=arg[2]? arg[2][2] : 0;
+  a47=(a47-a48);
+  a48=casadi_sq(a47);
+  a41=(a41+a48);
+  a48=casadi_sq(a41);
+  a48=casadi_sq(a48);
+  a49=casadi_sq(a36);
+  a50=casadi_sq(a49);
+  a49=(a49*a50);
+  a26=casadi_sq(a26);
+  a50=casadi_sq(a20);
+  a26=(a26*a50);
+  a50=(a09*a31);
+  a50=(a26+a50);
+  a51=casadi_sq(a50);
+  a49=(a49*a51);
+  a51=(a09*a35);
+  a51=(a26+a51);
+  a52=casadi_sq(a51);
+  a49=(a49*a52);
+  a52=(a31*a35);
+  a26=(a26+a52);
+  a52=casadi_sq(a26);
+  a49=(a49*a52);
+  a52=casadi_sq(a20);
+  a53=casadi_sq(a52);
+  a52=(a52*a53);
+  a49=(a49*a52);
+  a52=(a16-a13);
+  a52=casadi_sq(a52);
+  a49=(a49*a52);
+  a52=(a18-a13);
+  a52=casadi_sq(a52);
+  a49=(a49*a52);
+  a52=(a18-a16);
+  a52=casadi_sq(a52);
+  a49=(a49*a52);
+  a52=casadi_sq(a14);
+  a52=casadi_sq(a52);
+  a53=casadi_sq(a17);
+  a53=casadi_sq(a53);
+  a52=(a52*a53);
+  a53=casadi_sq(a19);
+  a53=casadi_sq(a53);
+  a52=(a52*a53);
+  a53=casadi_sq(a00);
+  a53=casadi_sq(a53);
+  a52=(a52*a53);
+  a53=casadi_sq(a39);
+  a53=casadi_sq(a53);
+  a52=(a52*a53);
+  a53=casadi_sq(a42);
+  a53=casadi_sq(a53);
+  a52=(a52*a53);
+  a53=casadi_sq(a44);
+  a53=casadi_sq(a53);
+  a52=(a52*a53);
+  a53=casadi_sq(a27);
+  a53=casadi_sq(a53);
+  a52=(a52*a53);
+  a53=casadi_sq(a38);
+  a53=casadi_sq(a53);
+  a52=(a52*a53);
+  a49=(a49/a52);
+  a52=(a48+a49);
+  a53=sqrt(a52);
+  a53=sqrt(a53);
+  a53=(a41/a53);
+  a54=(a15?a53:0);
+  a55=(!a15);
+  a56=casadi_nan;
+  a55=(a55?a56:0);
+  a54=(a54+a55);
+  if (res[0]!=0) res[0][0]=a54;
+  a54=5.0000000000000000e-01;
+  a54=(a53<a54);
+  a55=1.;
+  a53=(a55-a53);
+  a53=(a54?a53:0);
+  a54=(!a54);
+  a48=(a49/a48);
+  a57=(a55+a48);
+  a58=sqrt(a57);
+  a58=sqrt(a58);
+  a55=(a55+a58);
+  a59=sqrt(a57);
+  a55=(a55+a59);
+  a57=sqrt(a57);
+  a59=sqrt(a57);
+  a59=(a59*a57);
+  a55=(a55+a59);
+  a58=(a58*a55);
+  a48=(a48/a58);
+  a54=(a54?a48:0);
+  a53=(a53+a54);
+  a53=(a15?a53:0);
+  a54=(!a15);
+  a54=(a54?a56:0);
+  a53=(a53+a54);
+  if (res[1]!=0) res[1][0]=a53;
+  a53=sqrt(a52);
+  a53=sqrt(a53);
+  a53=(a53*a52);
+  a49=(a49/a53);
+  a53=(a41/a17);
+  a52=(a28*a53);
+  a54=(a41/a19);
+  a48=(a32*a54);
+  a52=(a52+a48);
+  a37=(2.*a37);
+  a48=(2.*a09);
+  a58=(a48/a00);
+  a55=casadi_sq(a39);
+  a58=(a58/a55);
+  a37=(a37+a58);
+  a58=(a48/a39);
+  a55=casadi_sq(a00);
+  a58=(a58/a55);
+  a37=(a37-a58);
+  a40=(a40*a37);
+  a37=2.5000000000000000e-01;
+  a37=(a37*a41);
+  a58=-4.;
+  a00=(a58/a00);
+  a55=4.;
+  a39=(a55/a39);
+  a00=(a00+a39);
+  a39=2.;
+  a39=(a39/a50);
+  a50=(a31*a39);
+  a00=(a00+a50);
+  a35=(2.*a35);
+  a50=(a35/a51);
+  a00=(a00+a50);
+  a00=(a37*a00);
+  a40=(a40-a00);
+  a02=(a03*a02);
+  a07=(a05*a07);
+  a02=(a02+a07);
+  a03=(a03*a12);
+  a05=(a05*a10);
+  a03=(a03+a05);
+  a13=(a03*a13);
+  a13=(a02+a13);
+  a13=(a21*a13);
+  a08=(a08*a20);
+  a05=casadi_sq(a14);
+  a08=(a08/a05);
+  a05=(a08*a24);
+  a13=(a13+a05);
+  a13=(a40*a13);
+  a52=(a52-a13);
+  a14=(a41/a14);
+  a24=(a24*a14);
+  a52=(a52+a24);
+  a43=(2.*a43);
+  a31=(2.*a31);
+  a24=(a31/a42);
+  a13=casadi_sq(a44);
+  a24=(a24/a13);
+  a43=(a43+a24);
+  a24=(a31/a44);
+  a13=casadi_sq(a42);
+  a24=(a24/a13);
+  a43=(a43-a24);
+  a45=(a45*a43);
+  a42=(a58/a42);
+  a44=(a55/a44);
+  a42=(a42+a44);
+  a09=(a09*a39);
+  a42=(a42+a09);
+  a09=(a35/a26);
+  a42=(a42+a09);
+  a42=(a37*a42);
+  a45=(a45-a42);
+  a16=(a03*a16);
+  a16=(a02+a16);
+  a16=(a30*a16);
+  a29=(a29*a20);
+  a17=casadi_sq(a17);
+  a29=(a29/a17);
+  a28=(a28*a29);
+  a16=(a16+a28);
+  a16=(a45*a16);
+  a52=(a52-a16);
+  a46=(2.*a46);
+  a16=(a35/a27);
+  a28=casadi_sq(a38);
+  a16=(a16/a28);
+  a46=(a46+a16);
+  a35=(a35/a38);
+  a16=casadi_sq(a27);
+  a35=(a35/a16);
+  a46=(a46-a35);
+  a47=(a47*a46);
+  a58=(a58/a27);
+  a55=(a55/a38);
+  a58=(a58+a55);
+  a48=(a48/a51);
+  a58=(a58+a48);
+  a31=(a31/a26);
+  a58=(a58+a31);
+  a37=(a37*a58);
+  a47=(a47-a37);
+  a18=(a03*a18);
+  a18=(a02+a18);
+  a18=(a34*a18);
+  a33=(a33*a20);
+  a19=casadi_sq(a19);
+  a33=(a33/a19);
+  a32=(a32*a33);
+  a18=(a18+a32);
+  a18=(a47*a18);
+  a52=(a52-a18);
+  a18=1.5000000000000000e+00;
+  a18=(a18*a41);
+  a18=(a18/a36);
+  a22=(a23*a22);
+  a02=(a11*a02);
+  a22=(a22+a02);
+  a01=(a01*a03);
+  a22=(a22-a01);
+  a25=(a25*a23);
+  a22=(a22-a25);
+  a22=(a18*a22);
+  a52=(a52+a22);
+  a52=(a49*a52);
+  a52=(a15?a52:0);
+  a22=(!a15);
+  a22=(a22?a56:0);
+  a52=(a52+a22);
+  if (res[2]!=0) res[2][0]=a52;
+  a52=(a21*a04);
+  a22=(a08*a06);
+  a52=(a52-a22);
+  a52=(a40*a52);
+  a22=(a30*a04);
+  a25=(a29*a06);
+  a22=(a22-a25);
+  a22=(a45*a22);
+  a52=(a52+a22);
+  a22=(a34*a04);
+  a25=(a33*a06);
+  a22=(a22-a25);
+  a22=(a47*a22);
+  a52=(a52+a22);
+  a22=(a14*a06);
+  a52=(a52+a22);
+  a22=(a53*a06);
+  a52=(a52+a22);
+  a22=(a54*a06);
+  a52=(a52+a22);
+  a22=(a23*a06);
+  a25=(a11*a04);
+  a22=(a22-a25);
+  a22=(a18*a22);
+  a52=(a52+a22);
+  a52=(a49*a52);
+  a52=(a15?a52:0);
+  a22=(!a15);
+  a22=(a22?a56:0);
+  a52=(a52+a22);
+  if (res[2]!=0) res[2][1]=a52;
+  a14=(a14*a04);
+  a21=(a21*a06);
+  a08=(a08*a04);
+  a21=(a21+a08);
+  a40=(a40*a21);
+  a30=(a30*a06);
+  a29=(a29*a04);
+  a30=(a30+a29);
+  a45=(a45*a30);
+  a40=(a40+a45);
+  a34=(a34*a06);
+  a33=(a33*a04);
+  a34=(a34+a33);
+  a47=(a47*a34);
+  a40=(a40+a47);
+  a14=(a14-a40);
+  a53=(a53*a04);
+  a14=(a14+a53);
+  a54=(a54*a04);
+  a14=(a14+a54);
+  a11=(a11*a06);
+  a23=(a23*a04);
+  a11=(a11+a23);
+  a18=(a18*a11);
+  a14=(a14+a18);
+  a49=(a49*a14);
+  a49=(a15?a49:0);
+  a15=(!a15);
+  a15=(a15?a56:0);
+  a49=(a49+a15);
+  if (res[2]!=0) res[2][2]=a49;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_eval4_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f5(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_eval4_rational_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_eval4_rational_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_eval4_rational_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_eval4_rational_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_eval4_rational_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_eval4_rational_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_eval4_rational_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_eval4_rational_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "geometry";
+    case 2: return "goal";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_eval4_rational_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "phi";
+    case 1: return "one_minus_phi";
+    case 2: return "grad";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_eval4_rational_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s1;
+    case 2: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_eval4_rational_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s3;
+    case 1: return casadi_s3;
+    case 2: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_eval4_rational_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_eval4_rational_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* navservo_evalh_rational:(q[3],geometry[17],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -2939,7 +3441,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f5(arg, res, iw, w, mem);
+  return casadi_f6(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_rational_checkout(void) {
@@ -3020,7 +3522,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh_rational_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_blowup_tan:(z[3],geometry[17])->(y[3]) */
-static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   a0=arg[1]? arg[1][8] : 0;
   a1=arg[1]? arg[1][0] : 0;
@@ -3069,7 +3571,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f6(arg, res, iw, w, mem);
+  return casadi_f7(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_tan_checkout(void) {
@@ -3142,7 +3644,7 @@ CASADI_SYMBOL_EXPORT int navservo_blowup_tan_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* navservo_eval_tan:(q[3],geometry[17],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -3542,7 +4044,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f7(arg, res, iw, w, mem);
+  return casadi_f8(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_tan_checkout(void) {
@@ -3620,8 +4122,488 @@ CASADI_SYMBOL_EXPORT int navservo_eval_tan_work_bytes(casadi_int *sz_arg, casadi
   return 0;
 }
 
+/* navservo_eval4_tan:(q[3],geometry[17],goal[4])->(phi,one_minus_phi,grad[3]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
+  casadi_real a72;
+  a00=0.;
+  a01=arg[1]? arg[1][5] : 0;
+  a02=arg[0]? arg[0][0] : 0;
+  a03=cos(a02);
+  a04=arg[1]? arg[1][9] : 0;
+  a05=(a03*a04);
+  a02=sin(a02);
+  a06=arg[1]? arg[1][10] : 0;
+  a07=(a02*a06);
+  a05=(a05-a07);
+  a07=arg[1]? arg[1][7] : 0;
+  a08=(a05*a07);
+  a01=(a01+a08);
+  a03=(a03*a06);
+  a02=(a02*a04);
+  a03=(a03+a02);
+  a02=arg[1]? arg[1][6] : 0;
+  a08=(a03*a02);
+  a01=(a01+a08);
+  a08=arg[0]? arg[0][2] : 0;
+  a09=(a04*a08);
+  a01=(a01+a09);
+  a09=arg[0]? arg[0][1] : 0;
+  a10=(a06*a09);
+  a01=(a01+a10);
+  a10=arg[1]? arg[1][12] : 0;
+  a11=(a05*a10);
+  a12=arg[1]? arg[1][11] : 0;
+  a13=(a03*a12);
+  a11=(a11+a13);
+  a13=arg[1]? arg[1][1] : 0;
+  a14=(a11*a13);
+  a14=(a01+a14);
+  a15=(a00<a14);
+  a16=arg[1]? arg[1][2] : 0;
+  a17=(a11*a16);
+  a17=(a01+a17);
+  a18=(a00<a17);
+  a15=(a15&&a18);
+  a18=arg[1]? arg[1][3] : 0;
+  a19=(a11*a18);
+  a19=(a01+a19);
+  a20=(a00<a19);
+  a15=(a15&&a20);
+  a20=arg[1]? arg[1][0] : 0;
+  a21=(a20/a14);
+  a22=(a05*a02);
+  a23=(a03*a07);
+  a22=(a22-a23);
+  a23=(a05*a12);
+  a24=(a03*a10);
+  a23=(a23-a24);
+  a24=(a23*a13);
+  a24=(a22+a24);
+  a25=arg[1]? arg[1][4] : 0;
+  a09=(a04*a09);
+  a25=(a25+a09);
+  a08=(a06*a08);
+  a25=(a25-a08);
+  a08=(a24+a25);
+  a09=(a21*a08);
+  a26=arg[1]? arg[1][8] : 0;
+  a27=(a26*a20);
+  a28=(a09<a27);
+  a15=(a15&&a28);
+  a28=(a23*a16);
+  a28=(a22+a28);
+  a29=(a28+a25);
+  a30=(a20/a17);
+  a31=(a29*a30);
+  a32=(a31<a27);
+  a15=(a15&&a32);
+  a32=(a23*a18);
+  a32=(a22+a32);
+  a33=(a32+a25);
+  a34=(a20/a19);
+  a35=(a33*a34);
+  a36=(a35<a27);
+  a15=(a15&&a36);
+  a25=(a22+a25);
+  a36=(a11*a25);
+  a37=(a01*a23);
+  a36=(a36-a37);
+  a00=(a36<a00);
+  a15=(a15&&a00);
+  a00=(-a09);
+  a00=(a00<a27);
+  a15=(a15&&a00);
+  a00=(-a31);
+  a00=(a00<a27);
+  a15=(a15&&a00);
+  a00=(-a35);
+  a00=(a00<a27);
+  a15=(a15&&a00);
+  a00=5.0000000000000000e-01;
+  a27=(a00/a20);
+  a37=3.1415926535897931e+00;
+  a38=(a37/a26);
+  a27=(a27*a38);
+  a09=(a09*a27);
+  a39=tan(a09);
+  a40=arg[2]? arg[2][0] : 0;
+  a40=(a39-a40);
+  a41=casadi_sq(a40);
+  a31=(a31*a27);
+  a42=tan(a31);
+  a43=arg[2]? arg[2][1] : 0;
+  a43=(a42-a43);
+  a44=casadi_sq(a43);
+  a41=(a41+a44);
+  a35=(a35*a27);
+  a44=tan(a35);
+  a45=arg[2]? arg[2][2] : 0;
+  a45=(a44-a45);
+  a46=casadi_sq(a45);
+  a41=(a41+a46);
+  a46=casadi_sq(a41);
+  a46=casadi_sq(a46);
+  a47=(a38/a14);
+  a48=(a36*a47);
+  a49=(a00*a48);
+  a50=(a16-a13);
+  a51=(a50/a17);
+  a52=(a49*a51);
+  a53=(-a52);
+  a53=sin(a53);
+  a54=casadi_sq(a53);
+  a55=(a18-a13);
+  a56=(a55/a19);
+  a49=(a49*a56);
+  a57=(-a49);
+  a57=sin(a57);
+  a58=casadi_sq(a57);
+  a54=(a54*a58);
+  a36=(a36*a38);
+  a58=(a00*a36);
+  a59=(1./a17);
+  a59=(a59/a19);
+  a60=(a18-a16);
+  a59=(a59*a60);
+  a58=(a58*a59);
+  a61=(-a58);
+  a61=sin(a61);
+  a62=casadi_sq(a61);
+  a54=(a54*a62);
+  a62=cos(a09);
+  a63=casadi_sq(a62);
+  a63=casadi_sq(a63);
+  a64=cos(a31);
+  a65=casadi_sq(a64);
+  a65=casadi_sq(a65);
+  a63=(a63*a65);
+  a65=cos(a35);
+  a66=casadi_sq(a65);
+  a66=casadi_sq(a66);
+  a63=(a63*a66);
+  a54=(a54/a63);
+  a63=(a46+a54);
+  a66=sqrt(a63);
+  a66=sqrt(a66);
+  a66=(a41/a66);
+  a67=(a15?a66:0);
+  a68=(!a15);
+  a69=casadi_nan;
+  a68=(a68?a69:0);
+  a67=(a67+a68);
+  if (res[0]!=0) res[0][0]=a67;
+  a00=(a66<a00);
+  a67=1.;
+  a66=(a67-a66);
+  a66=(a00?a66:0);
+  a00=(!a00);
+  a46=(a54/a46);
+  a68=(a67+a46);
+  a70=sqrt(a68);
+  a70=sqrt(a70);
+  a71=(a67+a70);
+  a72=sqrt(a68);
+  a71=(a71+a72);
+  a68=sqrt(a68);
+  a72=sqrt(a68);
+  a72=(a72*a68);
+  a71=(a71+a72);
+  a70=(a70*a71);
+  a46=(a46/a70);
+  a00=(a00?a46:0);
+  a66=(a66+a00);
+  a66=(a15?a66:0);
+  a00=(!a15);
+  a00=(a00?a69:0);
+  a66=(a66+a00);
+  if (res[1]!=0) res[1][0]=a66;
+  a66=sqrt(a63);
+  a66=sqrt(a66);
+  a66=(a66*a63);
+  a54=(a54/a66);
+  a66=(a37/a20);
+  a66=(a66/a26);
+  a66=(a66*a40);
+  a39=casadi_sq(a39);
+  a39=(a67+a39);
+  a66=(a66*a39);
+  a27=(a41*a27);
+  a09=sin(a09);
+  a09=(a27*a09);
+  a09=(a09/a62);
+  a66=(a66-a09);
+  a02=(a03*a02);
+  a07=(a05*a07);
+  a02=(a02+a07);
+  a03=(a03*a12);
+  a05=(a05*a10);
+  a03=(a03+a05);
+  a13=(a03*a13);
+  a13=(a02+a13);
+  a13=(a21*a13);
+  a08=(a08*a20);
+  a05=casadi_sq(a14);
+  a08=(a08/a05);
+  a05=(a24*a08);
+  a13=(a13+a05);
+  a13=(a66*a13);
+  a05=(a37/a20);
+  a05=(a05/a26);
+  a05=(a05*a43);
+  a42=casadi_sq(a42);
+  a42=(a67+a42);
+  a05=(a05*a42);
+  a31=sin(a31);
+  a31=(a27*a31);
+  a31=(a31/a64);
+  a05=(a05-a31);
+  a16=(a03*a16);
+  a16=(a02+a16);
+  a16=(a30*a16);
+  a29=(a29*a20);
+  a31=casadi_sq(a17);
+  a29=(a29/a31);
+  a31=(a28*a29);
+  a16=(a16+a31);
+  a16=(a05*a16);
+  a13=(a13+a16);
+  a37=(a37/a20);
+  a37=(a37/a26);
+  a37=(a37*a45);
+  a44=casadi_sq(a44);
+  a67=(a67+a44);
+  a37=(a37*a67);
+  a35=sin(a35);
+  a27=(a27*a35);
+  a27=(a27/a65);
+  a37=(a37-a27);
+  a18=(a03*a18);
+  a18=(a02+a18);
+  a18=(a34*a18);
+  a33=(a33*a20);
+  a20=casadi_sq(a19);
+  a33=(a33/a20);
+  a20=(a32*a33);
+  a18=(a18+a20);
+  a18=(a37*a18);
+  a13=(a13+a18);
+  a18=2.5000000000000000e-01;
+  a18=(a18*a41);
+  a41=(1./a19);
+  a20=casadi_sq(a17);
+  a41=(a41/a20);
+  a60=(a36*a60);
+  a58=cos(a58);
+  a58=(a58/a61);
+  a60=(a60*a58);
+  a41=(a41*a60);
+  a50=(a48*a50);
+  a50=(a50/a20);
+  a52=cos(a52);
+  a52=(a52/a53);
+  a50=(a50*a52);
+  a41=(a41+a50);
+  a41=(a18*a41);
+  a28=(a28*a41);
+  a13=(a13+a28);
+  a60=(a60/a17);
+  a19=casadi_sq(a19);
+  a60=(a60/a19);
+  a48=(a48*a55);
+  a48=(a48/a19);
+  a49=cos(a49);
+  a49=(a49/a57);
+  a48=(a48*a49);
+  a60=(a60+a48);
+  a60=(a18*a60);
+  a32=(a32*a60);
+  a13=(a13+a32);
+  a51=(a51*a52);
+  a14=casadi_sq(a14);
+  a36=(a36/a14);
+  a14=(a51*a36);
+  a56=(a56*a49);
+  a36=(a36*a56);
+  a14=(a14+a36);
+  a14=(a18*a14);
+  a24=(a24*a14);
+  a13=(a13+a24);
+  a51=(a47*a51);
+  a47=(a47*a56);
+  a51=(a51+a47);
+  a38=(a38*a59);
+  a38=(a38*a58);
+  a51=(a51+a38);
+  a18=(a18*a51);
+  a22=(a23*a22);
+  a02=(a11*a02);
+  a22=(a22+a02);
+  a01=(a01*a03);
+  a22=(a22-a01);
+  a25=(a25*a23);
+  a22=(a22-a25);
+  a22=(a18*a22);
+  a13=(a13+a22);
+  a13=(a54*a13);
+  a13=(-a13);
+  a13=(a15?a13:0);
+  a22=(!a15);
+  a22=(a22?a69:0);
+  a13=(a13+a22);
+  if (res[2]!=0) res[2][0]=a13;
+  a13=(a21*a04);
+  a22=(a08*a06);
+  a13=(a13-a22);
+  a13=(a66*a13);
+  a22=(a30*a04);
+  a25=(a29*a06);
+  a22=(a22-a25);
+  a22=(a05*a22);
+  a13=(a13+a22);
+  a22=(a34*a04);
+  a25=(a33*a06);
+  a22=(a22-a25);
+  a22=(a37*a22);
+  a13=(a13+a22);
+  a22=(a41*a06);
+  a13=(a13-a22);
+  a22=(a60*a06);
+  a13=(a13-a22);
+  a22=(a14*a06);
+  a13=(a13-a22);
+  a22=(a23*a06);
+  a25=(a11*a04);
+  a22=(a22-a25);
+  a22=(a18*a22);
+  a13=(a13-a22);
+  a13=(a54*a13);
+  a13=(a15?a13:0);
+  a22=(!a15);
+  a22=(a22?a69:0);
+  a13=(a13+a22);
+  if (res[2]!=0) res[2][1]=a13;
+  a21=(a21*a06);
+  a08=(a08*a04);
+  a21=(a21+a08);
+  a66=(a66*a21);
+  a30=(a30*a06);
+  a29=(a29*a04);
+  a30=(a30+a29);
+  a05=(a05*a30);
+  a66=(a66+a05);
+  a34=(a34*a06);
+  a33=(a33*a04);
+  a34=(a34+a33);
+  a37=(a37*a34);
+  a66=(a66+a37);
+  a41=(a41*a04);
+  a66=(a66+a41);
+  a60=(a60*a04);
+  a66=(a66+a60);
+  a14=(a14*a04);
+  a66=(a66+a14);
+  a11=(a11*a06);
+  a23=(a23*a04);
+  a11=(a11+a23);
+  a18=(a18*a11);
+  a66=(a66+a18);
+  a54=(a54*a66);
+  a54=(-a54);
+  a54=(a15?a54:0);
+  a15=(!a15);
+  a15=(a15?a69:0);
+  a54=(a54+a15);
+  if (res[2]!=0) res[2][2]=a54;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_eval4_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f9(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_eval4_tan_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_eval4_tan_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_eval4_tan_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_eval4_tan_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_eval4_tan_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_eval4_tan_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_eval4_tan_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_eval4_tan_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "geometry";
+    case 2: return "goal";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_eval4_tan_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "phi";
+    case 1: return "one_minus_phi";
+    case 2: return "grad";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_eval4_tan_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s1;
+    case 2: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_eval4_tan_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s3;
+    case 1: return casadi_s3;
+    case 2: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_eval4_tan_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_eval4_tan_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
 /* navservo_evalh_tan:(q[3],geometry[17],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -5188,7 +6170,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f8(arg, res, iw, w, mem);
+  return casadi_f10(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_tan_checkout(void) {

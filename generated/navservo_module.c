@@ -294,6 +294,60 @@ static PyObject *py_navservo_eval_rational(PyObject *self, PyObject *const *args
     Py_RETURN_NONE;
 }
 
+/* navservo_eval4_rational(q[3], geometry[17], goal[4]) -> (phi[1], one_minus_phi[1], grad[3]) */
+static PyObject *py_navservo_eval4_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[6] = {
+        "q", "geometry", "goal", "phi", "one_minus_phi", "grad"
+    };
+    static const Py_ssize_t sizes[6] = {
+        3, 17, 4, 1, 1, 3
+    };
+    Py_buffer views[6];
+    int held = 0;
+    if (nargs != 6) {
+        PyErr_SetString(PyExc_TypeError, "navservo_eval4_rational: expected 3 inputs and 3 outputs");
+        return NULL;
+    }
+    for (; held < 6; ++held) {
+        if (get_buffer(args[held], &views[held], held >= 3, names[held]) < 0) {
+            release_all(views, held);
+            return NULL;
+        }
+    }
+    Py_ssize_t total = views[0].len / (Py_ssize_t)sizeof(double);
+    if (total % sizes[0] != 0) {
+        release_all(views, held);
+        return PyErr_Format(PyExc_ValueError, "%s: length %zd is not a multiple of %zd", names[0], total, sizes[0]);
+    }
+    Py_ssize_t n = total / sizes[0];
+    for (int i = 1; i < held; ++i) {
+        Py_ssize_t want = i < 3 ? sizes[i] : n * sizes[i];
+        if (views[i].len / (Py_ssize_t)sizeof(double) != want) {
+            release_all(views, held);
+            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values, got %zd",
+                                names[i], want, views[i].len / (Py_ssize_t)sizeof(double));
+        }
+    }
+    Py_BEGIN_ALLOW_THREADS
+    const casadi_real *arg[3] = {0};
+    casadi_real *res[3] = {0};
+    casadi_int iw[0 + 1];
+    casadi_real w[60 + 1];
+    arg[1] = (const double *)views[1].buf;
+    arg[2] = (const double *)views[2].buf;
+    for (Py_ssize_t row = 0; row < n; ++row) {
+        arg[0] = (const double *)views[0].buf + row * 3;
+        res[0] = (double *)views[3].buf + row * 1;
+        res[1] = (double *)views[4].buf + row * 1;
+        res[2] = (double *)views[5].buf + row * 3;
+        navservo_eval4_rational(arg, res, iw, w, 0);
+    }
+    Py_END_ALLOW_THREADS
+    release_all(views, held);
+    Py_RETURN_NONE;
+}
+
 /* navservo_evalh_rational(q[3], geometry[17], goal[4]) -> (phi[1], one_minus_phi[1], grad[3], hess[9]) */
 static PyObject *py_navservo_evalh_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -448,6 +502,60 @@ static PyObject *py_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_
         res[1] = (double *)views[4].buf + row * 1;
         res[2] = (double *)views[5].buf + row * 3;
         navservo_eval_tan(arg, res, iw, w, 0);
+    }
+    Py_END_ALLOW_THREADS
+    release_all(views, held);
+    Py_RETURN_NONE;
+}
+
+/* navservo_eval4_tan(q[3], geometry[17], goal[4]) -> (phi[1], one_minus_phi[1], grad[3]) */
+static PyObject *py_navservo_eval4_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[6] = {
+        "q", "geometry", "goal", "phi", "one_minus_phi", "grad"
+    };
+    static const Py_ssize_t sizes[6] = {
+        3, 17, 4, 1, 1, 3
+    };
+    Py_buffer views[6];
+    int held = 0;
+    if (nargs != 6) {
+        PyErr_SetString(PyExc_TypeError, "navservo_eval4_tan: expected 3 inputs and 3 outputs");
+        return NULL;
+    }
+    for (; held < 6; ++held) {
+        if (get_buffer(args[held], &views[held], held >= 3, names[held]) < 0) {
+            release_all(views, held);
+            return NULL;
+        }
+    }
+    Py_ssize_t total = views[0].len / (Py_ssize_t)sizeof(double);
+    if (total % sizes[0] != 0) {
+        release_all(views, held);
+        return PyErr_Format(PyExc_ValueError, "%s: length %zd is not a multiple of %zd", names[0], total, sizes[0]);
+    }
+    Py_ssize_t n = total / sizes[0];
+    for (int i = 1; i < held; ++i) {
+        Py_ssize_t want = i < 3 ? sizes[i] : n * sizes[i];
+        if (views[i].len / (Py_ssize_t)sizeof(double) != want) {
+            release_all(views, held);
+            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values, got %zd",
+                                names[i], want, views[i].len / (Py_ssize_t)sizeof(double));
+        }
+    }
+    Py_BEGIN_ALLOW_THREADS
+    const casadi_real *arg[3] = {0};
+    casadi_real *res[3] = {0};
+    casadi_int iw[0 + 1];
+    casadi_real w[73 + 1];
+    arg[1] = (const double *)views[1].buf;
+    arg[2] = (const double *)views[2].buf;
+    for (Py_ssize_t row = 0; row < n; ++row) {
+        arg[0] = (const double *)views[0].buf + row * 3;
+        res[0] = (double *)views[3].buf + row * 1;
+        res[1] = (double *)views[4].buf + row * 1;
+        res[2] = (double *)views[5].buf + row * 3;
+        navservo_eval4_tan(arg, res, iw, w, 0);
     }
     Py_END_ALLOW_THREADS
     release_all(views, held);
@@ -1053,6 +1161,16 @@ static PyObject *py_simulate_batch_navservo_eval_rational(PyObject *self, PyObje
     return simulate_many(navservo_eval_rational, navservo_evalh_rational, 17, 4, args, nargs);
 }
 
+static PyObject *py_simulate_navservo_eval4_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    return simulate_one(navservo_eval4_rational, navservo_evalh_rational, 17, 4, args, nargs);
+}
+
+static PyObject *py_simulate_batch_navservo_eval4_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    return simulate_many(navservo_eval4_rational, navservo_evalh_rational, 17, 4, args, nargs);
+}
+
 static PyObject *py_simulate_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     return simulate_one(navservo_eval_tan, navservo_evalh_tan, 17, 4, args, nargs);
@@ -1061,6 +1179,16 @@ static PyObject *py_simulate_navservo_eval_tan(PyObject *self, PyObject *const *
 static PyObject *py_simulate_batch_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     return simulate_many(navservo_eval_tan, navservo_evalh_tan, 17, 4, args, nargs);
+}
+
+static PyObject *py_simulate_navservo_eval4_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    return simulate_one(navservo_eval4_tan, navservo_evalh_tan, 17, 4, args, nargs);
+}
+
+static PyObject *py_simulate_batch_navservo_eval4_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    return simulate_many(navservo_eval4_tan, navservo_evalh_tan, 17, 4, args, nargs);
 }
 
 
@@ -1248,6 +1376,52 @@ static PyObject *py_navservo_eval_rational_one(PyObject *self, PyObject *const *
     return tuple;
 }
 
+/* navservo_eval4_rational_one(a, b, c, geometry, goal): one state given as three
+ * floats; returns every output value in one flat tuple (the fast path of a single call). */
+static PyObject *py_navservo_eval4_rational_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[3] = {
+        "q", "geometry", "goal"
+    };
+    static const Py_ssize_t sizes[3] = {
+        3, 17, 4
+    };
+    Py_buffer views[3];
+    double first[3], out[5];
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "navservo_eval4_rational_one: expected 3 floats and 2 arrays");
+        return NULL;
+    }
+    for (int i = 0; i < 3; ++i) {
+        first[i] = PyFloat_AsDouble(args[i]);
+        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
+    }
+    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
+        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
+                            args[0], args[1], args[2]);
+    }
+    for (int i = 1; i < 3; ++i) {
+        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
+            release_all(views + 1, i - 1);
+            return NULL;
+        }
+        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
+            release_all(views + 1, i);
+            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
+        }
+    }
+    const casadi_real *arg[3] = {first, (const double *)views[1].buf, (const double *)views[2].buf};
+    casadi_real *res[3] = {out + 0, out + 1, out + 2};
+    casadi_int iw[0 + 1];
+    casadi_real w[60 + 1];
+    navservo_eval4_rational(arg, res, iw, w, 0);
+    release_all(views + 1, 2);
+    PyObject *tuple = PyTuple_New(5);
+    if (tuple == NULL) return NULL;
+    for (int i = 0; i < 5; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
+    return tuple;
+}
+
 /* navservo_evalh_rational_one(a, b, c, geometry, goal): one state given as three
  * floats; returns every output value in one flat tuple (the fast path of a single call). */
 static PyObject *py_navservo_evalh_rational_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
@@ -1386,6 +1560,52 @@ static PyObject *py_navservo_eval_tan_one(PyObject *self, PyObject *const *args,
     return tuple;
 }
 
+/* navservo_eval4_tan_one(a, b, c, geometry, goal): one state given as three
+ * floats; returns every output value in one flat tuple (the fast path of a single call). */
+static PyObject *py_navservo_eval4_tan_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[3] = {
+        "q", "geometry", "goal"
+    };
+    static const Py_ssize_t sizes[3] = {
+        3, 17, 4
+    };
+    Py_buffer views[3];
+    double first[3], out[5];
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "navservo_eval4_tan_one: expected 3 floats and 2 arrays");
+        return NULL;
+    }
+    for (int i = 0; i < 3; ++i) {
+        first[i] = PyFloat_AsDouble(args[i]);
+        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
+    }
+    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
+        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
+                            args[0], args[1], args[2]);
+    }
+    for (int i = 1; i < 3; ++i) {
+        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
+            release_all(views + 1, i - 1);
+            return NULL;
+        }
+        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
+            release_all(views + 1, i);
+            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
+        }
+    }
+    const casadi_real *arg[3] = {first, (const double *)views[1].buf, (const double *)views[2].buf};
+    casadi_real *res[3] = {out + 0, out + 1, out + 2};
+    casadi_int iw[0 + 1];
+    casadi_real w[73 + 1];
+    navservo_eval4_tan(arg, res, iw, w, 0);
+    release_all(views + 1, 2);
+    PyObject *tuple = PyTuple_New(5);
+    if (tuple == NULL) return NULL;
+    for (int i = 0; i < 5; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
+    return tuple;
+}
+
 /* navservo_evalh_tan_one(a, b, c, geometry, goal): one state given as three
  * floats; returns every output value in one flat tuple (the fast path of a single call). */
 static PyObject *py_navservo_evalh_tan_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
@@ -1441,12 +1661,16 @@ static PyMethodDef methods[] = {
      "navservo_blowup_rational_one(a, b, c, geometry) -> tuple of every output value"},
     {"navservo_eval_rational_one", (PyCFunction)(void (*)(void))py_navservo_eval_rational_one, METH_FASTCALL,
      "navservo_eval_rational_one(a, b, c, geometry, goal) -> tuple of every output value"},
+    {"navservo_eval4_rational_one", (PyCFunction)(void (*)(void))py_navservo_eval4_rational_one, METH_FASTCALL,
+     "navservo_eval4_rational_one(a, b, c, geometry, goal) -> tuple of every output value"},
     {"navservo_evalh_rational_one", (PyCFunction)(void (*)(void))py_navservo_evalh_rational_one, METH_FASTCALL,
      "navservo_evalh_rational_one(a, b, c, geometry, goal) -> tuple of every output value"},
     {"navservo_blowup_tan_one", (PyCFunction)(void (*)(void))py_navservo_blowup_tan_one, METH_FASTCALL,
      "navservo_blowup_tan_one(a, b, c, geometry) -> tuple of every output value"},
     {"navservo_eval_tan_one", (PyCFunction)(void (*)(void))py_navservo_eval_tan_one, METH_FASTCALL,
      "navservo_eval_tan_one(a, b, c, geometry, goal) -> tuple of every output value"},
+    {"navservo_eval4_tan_one", (PyCFunction)(void (*)(void))py_navservo_eval4_tan_one, METH_FASTCALL,
+     "navservo_eval4_tan_one(a, b, c, geometry, goal) -> tuple of every output value"},
     {"navservo_evalh_tan_one", (PyCFunction)(void (*)(void))py_navservo_evalh_tan_one, METH_FASTCALL,
      "navservo_evalh_tan_one(a, b, c, geometry, goal) -> tuple of every output value"},
     {"navservo_prepare", (PyCFunction)(void (*)(void))py_navservo_prepare, METH_FASTCALL,
@@ -1459,22 +1683,34 @@ static PyMethodDef methods[] = {
      "navservo_blowup_rational(z, geometry, y): blow-up y = b(z), beta = z / ((zE - z)(zE + z)), footnote 6 of the paper; NaN outside (-zE, zE)"},
     {"navservo_eval_rational", (PyCFunction)(void (*)(void))py_navservo_eval_rational, METH_FASTCALL,
      "navservo_eval_rational(q, geometry, goal, phi, one_minus_phi, grad): phi, 1 - phi and grad phi (stable forms), beta = z / ((zE - z)(zE + z)), footnote 6 of the paper; NaN outside V"},
+    {"navservo_eval4_rational", (PyCFunction)(void (*)(void))py_navservo_eval4_rational, METH_FASTCALL,
+     "navservo_eval4_rational(q, geometry, goal, phi, one_minus_phi, grad): as navservo_eval_rational, specialised for k = 4 (no log, exp or pow; the goal's k unused)"},
     {"navservo_evalh_rational", (PyCFunction)(void (*)(void))py_navservo_evalh_rational, METH_FASTCALL,
      "navservo_evalh_rational(q, geometry, goal, phi, one_minus_phi, grad, hess): phi, 1 - phi, grad phi and its Hessian (row-major), beta = z / ((zE - z)(zE + z)), footnote 6 of the paper; NaN outside V"},
     {"navservo_blowup_tan", (PyCFunction)(void (*)(void))py_navservo_blowup_tan, METH_FASTCALL,
      "navservo_blowup_tan(z, geometry, y): blow-up y = b(z), beta = tan(pi z / (2 zE)); NaN outside (-zE, zE)"},
     {"navservo_eval_tan", (PyCFunction)(void (*)(void))py_navservo_eval_tan, METH_FASTCALL,
      "navservo_eval_tan(q, geometry, goal, phi, one_minus_phi, grad): phi, 1 - phi and grad phi (stable forms), beta = tan(pi z / (2 zE)); NaN outside V"},
+    {"navservo_eval4_tan", (PyCFunction)(void (*)(void))py_navservo_eval4_tan, METH_FASTCALL,
+     "navservo_eval4_tan(q, geometry, goal, phi, one_minus_phi, grad): as navservo_eval_tan, specialised for k = 4 (no log, exp or pow; the goal's k unused)"},
     {"navservo_evalh_tan", (PyCFunction)(void (*)(void))py_navservo_evalh_tan, METH_FASTCALL,
      "navservo_evalh_tan(q, geometry, goal, phi, one_minus_phi, grad, hess): phi, 1 - phi, grad phi and its Hessian (row-major), beta = tan(pi z / (2 zE)); NaN outside V"},
     {"simulate_navservo_eval_rational", (PyCFunction)(void (*)(void))py_simulate_navservo_eval_rational, METH_FASTCALL,
      "simulate_navservo_eval_rational(x0, geometry, goal, goal_q, options, t, x, phi, one_minus_phi, u, results) -> samples"},
     {"simulate_batch_navservo_eval_rational", (PyCFunction)(void (*)(void))py_simulate_batch_navservo_eval_rational, METH_FASTCALL,
      "simulate_batch_navservo_eval_rational(x0, geometry, goal, goal_q, options, results)"},
+    {"simulate_navservo_eval4_rational", (PyCFunction)(void (*)(void))py_simulate_navservo_eval4_rational, METH_FASTCALL,
+     "simulate_navservo_eval4_rational(x0, geometry, goal, goal_q, options, t, x, phi, one_minus_phi, u, results) -> samples"},
+    {"simulate_batch_navservo_eval4_rational", (PyCFunction)(void (*)(void))py_simulate_batch_navservo_eval4_rational, METH_FASTCALL,
+     "simulate_batch_navservo_eval4_rational(x0, geometry, goal, goal_q, options, results)"},
     {"simulate_navservo_eval_tan", (PyCFunction)(void (*)(void))py_simulate_navservo_eval_tan, METH_FASTCALL,
      "simulate_navservo_eval_tan(x0, geometry, goal, goal_q, options, t, x, phi, one_minus_phi, u, results) -> samples"},
     {"simulate_batch_navservo_eval_tan", (PyCFunction)(void (*)(void))py_simulate_batch_navservo_eval_tan, METH_FASTCALL,
      "simulate_batch_navservo_eval_tan(x0, geometry, goal, goal_q, options, results)"},
+    {"simulate_navservo_eval4_tan", (PyCFunction)(void (*)(void))py_simulate_navservo_eval4_tan, METH_FASTCALL,
+     "simulate_navservo_eval4_tan(x0, geometry, goal, goal_q, options, t, x, phi, one_minus_phi, u, results) -> samples"},
+    {"simulate_batch_navservo_eval4_tan", (PyCFunction)(void (*)(void))py_simulate_batch_navservo_eval4_tan, METH_FASTCALL,
+     "simulate_batch_navservo_eval4_tan(x0, geometry, goal, goal_q, options, results)"},
     {NULL, NULL, 0, NULL}
 };
 
@@ -1493,7 +1729,7 @@ PyMODINIT_FUNC PyInit__ext(void)
         return NULL;
     }
     /* Names, sizes and fields of every function's inputs and outputs, as JSON. */
-    if (PyModule_AddStringConstant(m, "SIGNATURES", "{\"navservo_prepare\":{\"inputs\":[{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"prepared\",\"size\":17}]},\"navservo_sense\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"z\",\"size\":3},{\"name\":\"v\",\"size\":1},{\"name\":\"depth\",\"size\":3},{\"name\":\"visible\",\"size\":1}]},\"navservo_pose_from_image\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"q\",\"size\":3}]},\"navservo_blowup_rational\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_evalh_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3},{\"name\":\"hess\",\"size\":9}]},\"navservo_blowup_tan\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_evalh_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3},{\"name\":\"hess\",\"size\":9}]}}") < 0) {
+    if (PyModule_AddStringConstant(m, "SIGNATURES", "{\"navservo_prepare\":{\"inputs\":[{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"prepared\",\"size\":17}]},\"navservo_sense\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"z\",\"size\":3},{\"name\":\"v\",\"size\":1},{\"name\":\"depth\",\"size\":3},{\"name\":\"visible\",\"size\":1}]},\"navservo_pose_from_image\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"q\",\"size\":3}]},\"navservo_blowup_rational\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_eval4_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_evalh_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3},{\"name\":\"hess\",\"size\":9}]},\"navservo_blowup_tan\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_eval4_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_evalh_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3},{\"name\":\"hess\",\"size\":9}]}}") < 0) {
         Py_DECREF(m);
         return NULL;
     }

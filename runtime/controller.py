@@ -46,7 +46,8 @@ class EdgeController:
         require_visible(sensed, camera, "goal")
         self.goal_image = sensed.z[0]
         (ystar,) = Compiled(f"navservo_blowup_{blowup}")(self.goal_image[None, :], self._geometry)
-        self._eval = Compiled(f"navservo_eval_{blowup}")
+        # k = 4 (the default) has a specialised function without log, exp or pow
+        self._eval = Compiled(f"navservo_eval{'4' if k == 4.0 else ''}_{blowup}")
         self._goal_params = self._eval.pack(2, {"ystar1": ystar[0, 0], "ystar2": ystar[0, 1],
                                                 "ystar3": ystar[0, 2], "k": k})
 

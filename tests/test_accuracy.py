@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+import navservo as nv
 from conftest import visible_states
 from navservo.derive.reference import DEFAULT_GEOMETRY, Reference, compiled_errors, relative_errors
 
@@ -82,3 +83,20 @@ def test_near_boundary_is_finite_and_as_accurate_as_conditioning_allows(ctrl, re
     err = relative_errors(reference, ctrl, DEFAULT_GEOMETRY, Q).max(axis=1)
     bound = np.maximum(1e-10, 1e3 * EPS * np.maximum(1, np.linalg.norm(Q, axis=1)) / dist)
     assert np.all(err <= bound), (err, bound)
+
+
+@pytest.mark.parametrize("blowup", ["rational", "tan"])
+def test_integer_k_variant_agrees_with_the_general_one(camera, edge, blowup):
+    """k = 4 runs a specialised function (no log, exp or pow); it must agree with the general one."""
+    from navservo._compiled import Compiled
+
+    ctrl4 = nv.EdgeController(camera, edge, goal=(0.1, 0.2, 2.8), k=4.0, blowup=blowup)
+    assert ctrl4._eval.name == f"navservo_eval4_{blowup}"
+    Q = visible_states(ctrl4, 20_000, seed=8)
+    phi4, omp4, grad4 = ctrl4.evaluate(Q)
+    phi, omp, grad = (a[:, 0] if a.shape[1] == 1 else a
+                      for a in Compiled(f"navservo_eval_{blowup}")(Q, ctrl4._geometry, ctrl4._goal_params))
+    assert np.all(np.isfinite(phi4)) and np.all(np.isfinite(omp4)) and np.all(np.isfinite(grad4))
+    assert np.max(np.abs(phi4 - phi) / phi) < 1e-11
+    assert np.max(np.abs(omp4 - omp) / omp) < 1e-11
+    assert np.max(np.linalg.norm(grad4 - grad, axis=1) / np.linalg.norm(grad, axis=1)) < 1e-10
