@@ -19,7 +19,7 @@ import numpy as np
 from . import _checks
 from .controller import EdgeController
 from .geometry import Camera, Edge, geometry_vector, sense_all
-from .simulate import REASONS, Trajectory, simulate
+from .simulate import Trajectory, simulate
 
 
 def _se2(theta, x, y):
@@ -294,5 +294,5 @@ def _join(hybrid, parts, switches, reason, steps, evals) -> Trajectory:
     converged = reason == "converged" and mode[-1] == hybrid.goal_edge
     last = parts[-1][1]
     return Trajectory(t=t, q=q, z=z, phi=phi, u=u, one_minus_phi=omp, converged=converged, final_error=err,
-                      reason=reason if reason in REASONS else "stalled", steps=steps, evaluations=evals,
+                      reason=reason, steps=steps, evaluations=evals,
                       options=last.options, mode=mode, switch_times=np.array(switches))

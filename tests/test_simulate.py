@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 import navservo as nv
-from conftest import visible_states
 
 
 def _assert_in_view_and_descending(ctrl, tr):
