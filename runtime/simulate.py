@@ -252,6 +252,35 @@ def random_starts(controller: EdgeController, n: int, rng: np.random.Generator, 
     return np.column_stack([Q, d * np.sqrt(2 * kinetic)[:, None]])
 
 
+def show_progress(label: str, done: int, total: int) -> None:
+    """A one-line progress bar on stderr."""
+    bar = "#" * int(30 * done / max(total, 1))
+    print(f"\r{label} [{bar:<30}] {done}/{total}", end="\n" if done >= total else "", file=sys.stderr, flush=True)
+
+
+def run_batch(controller: EdgeController, x0: np.ndarray, opts: np.ndarray, workers: int = 2,
+              progress: bool = False, label: str = "monte carlo") -> np.ndarray:
+    """Results (n, len(RESULTS)) of one trajectory from each row of x0 (q0, qdot0), in compiled
+    code on ``workers`` threads, chunked so a progress bar can follow."""
+    n = len(x0)
+    res = np.empty((n, len(RESULTS)))
+    fn = getattr(_ext, f"simulate_batch_{controller._eval.name}")
+
+    def run(idx):
+        out = np.empty((len(idx), len(RESULTS)))
+        fn(np.ascontiguousarray(x0[idx]), controller._geometry, controller._goal_params, controller.goal, opts, out)
+        return idx, out
+
+    done = 0
+    with ThreadPoolExecutor(max(1, int(workers))) as pool:
+        for idx, out in pool.map(run, np.array_split(np.arange(n), max(1, min(n, 64 * workers)))):
+            res[idx] = out
+            done += len(idx)
+            if progress:
+                show_progress(label, done, n)
+    return res
+
+
 def monte_carlo(controller: EdgeController, n: int, *, seed=0, box=None, plant="first-order", damping=1.0,
                 workers=2, progress=None, keep_worst=5, **options) -> MonteCarlo:
     """n closed-loop runs from random starts in V (seeded), in compiled code on ``workers`` threads.
@@ -266,26 +295,7 @@ def monte_carlo(controller: EdgeController, n: int, *, seed=0, box=None, plant="
     starts = random_starts(controller, n, np.random.default_rng(seed), box, plant)
     x0 = np.zeros((n, 6))
     x0[:, :starts.shape[1]] = starts
-    res = np.empty((n, len(RESULTS)))
-    fn = getattr(_ext, f"simulate_batch_{controller._eval.name}")
-    chunks = np.array_split(np.arange(n), max(1, min(n, 64 * workers)))
-    show = sys.stderr.isatty() if progress is None else progress
-    done = 0
-
-    def run(idx):
-        out = np.empty((len(idx), len(RESULTS)))
-        fn(np.ascontiguousarray(x0[idx]), controller._geometry, controller._goal_params, controller.goal, opts, out)
-        return idx, out
-
-    with ThreadPoolExecutor(max(1, int(workers))) as pool:
-        for idx, out in pool.map(run, chunks):
-            res[idx] = out
-            done += len(idx)
-            if show:
-                bar = "#" * int(30 * done / n)
-                print(f"\rmonte carlo [{bar:<30}] {done}/{n}", end="", file=sys.stderr, flush=True)
-    if show:
-        print(file=sys.stderr)
+    res = run_batch(controller, x0, opts, workers, sys.stderr.isatty() if progress is None else progress)
     r = {k: res[:, i] for i, k in enumerate(RESULTS)}
     reasons = np.array([REASONS[int(c)] for c in r["reason"]])
     failed = np.flatnonzero(reasons != "converged")

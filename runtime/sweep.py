@@ -3,7 +3,6 @@ domain-of-attraction map (x-y slices at fixed theta, colored by outcome and time
 
 from __future__ import annotations
 
-import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -11,7 +10,7 @@ import numpy as np
 
 from .controller import EdgeController
 from .hybrid import HybridController
-from .simulate import REASONS, RESULTS, _ext, _options, simulate
+from .simulate import REASONS, _options, run_batch, show_progress, simulate
 
 NOT_IN_VIEW = "not in view"
 
@@ -28,17 +27,10 @@ def run_many(controller, starts: np.ndarray, options: dict, progress: bool = Tru
     times = np.full(len(starts), np.nan)
     live = np.flatnonzero(_in_view(controller, starts))
     if isinstance(controller, EdgeController) and "qdot0" not in options and not options.get("plant"):
-        opts, _ = _options(controller, "first-order", 1.0, **{k: v for k, v in options.items()})
-        res = np.empty((len(live), len(RESULTS)))
-        fn = getattr(_ext, f"simulate_batch_{controller._eval.name}")
-        chunks = np.array_split(np.arange(len(live)), max(1, min(len(live), 32)))
-        for done, idx in enumerate(chunks, 1):
-            out = np.empty((len(idx), len(RESULTS)))
-            x0 = np.zeros((len(idx), 6))
-            x0[:, :3] = starts[live[idx]]
-            fn(x0, controller._geometry, controller._goal_params, controller.goal, opts, out)
-            res[idx] = out
-            _bar(progress, done, len(chunks))
+        opts, _ = _options(controller, "first-order", 1.0, **options)
+        x0 = np.zeros((len(live), 6))
+        x0[:, :3] = starts[live]
+        res = run_batch(controller, x0, opts, workers, progress, label="sweep")
         reasons[live] = [REASONS[int(r)] for r in res[:, 0]]
         times[live] = res[:, 1]
         return reasons, times
@@ -50,15 +42,9 @@ def run_many(controller, starts: np.ndarray, options: dict, progress: bool = Tru
     with ThreadPoolExecutor(workers) as pool:
         for done, (i, (r, t)) in enumerate(zip(live, pool.map(one, starts[live])), 1):
             reasons[i], times[i] = r, t
-            if done % 20 == 0 or done == len(live):
-                _bar(progress, done, len(live))
+            if progress and (done % 20 == 0 or done == len(live)):
+                show_progress("sweep", done, len(live))
     return reasons, times
-
-
-def _bar(show, done, total):
-    if show:
-        print(f"\rsweep [{'#' * int(30 * done / max(total, 1)):<30}] {done}/{total}", end="" if done < total else "\n",
-              file=sys.stderr, flush=True)
 
 
 def summary_rows(reasons, times) -> list[dict]:
