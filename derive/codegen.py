@@ -29,12 +29,17 @@ MANIFEST = "manifest.json"
 GENERATORS = ("sympy", "casadi", "jinja2")
 HERE = Path(__file__).resolve().parent
 #: The sources the generated code is a function of (hashed into the manifest).
-INPUTS = ("model.py", "to_casadi.py", "codegen.py", "templates/module.c.j2", "templates/simulate.c.j2")
+INPUTS = ("model.py", "to_casadi.py", "codegen.py", "templates/module.c.j2", "templates/simulate.c.j2",
+          "templates/compare.c.j2")
 #: The simulator's option and result vectors, by position (see templates/simulate.c.j2).
 SIM_OPTIONS = ("order", "flow", "gain", "damping", "vmax", "hold", "substeps", "tol", "t_max", "max_steps",
                "rtol", "atol", "h0")
 SIM_RESULTS = ("reason", "t", "error", "steps", "rejected", "evals", "phi", "one_minus_phi",
                "min_one_minus_phi", "x0", "x1", "x2", "x3", "x4", "x5")
+#: The comparison loop's option and result vectors (see templates/compare.c.j2).
+COMPARE_OPTIONS = ("law", "order", "gain", "damping", "umax", "hold", "delay", "noise", "substeps", "tol", "t_max",
+                   "max_steps", "rtol", "atol", "h0")
+COMPARE_RESULTS = ("reason", "t", "error", "path_length", "steps", "evals", "x0", "x1", "x2", "x3", "x4", "x5")
 
 
 @dataclass(frozen=True)
@@ -72,6 +77,10 @@ def specs() -> list[Spec]:
              [("z", base.z), ("v", [base.v]), ("depth", base.depth),
               ("visible", [sp.Piecewise((1, visible), (0, True))])],
              "image z = c(psi(q)), facing v, feature depths and visibility (1 or 0), unmasked"),
+        Spec("navservo_interaction", [("q", list(M.Q)), geometry],
+             [("z", base.z), ("L", list(sp.Matrix(base.z).jacobian(M.Q)))],
+             "image z and the interaction matrix L = dz/dq (row-major 3x3) of classical IBVS; NaN outside V",
+             valid=visible),
         Spec("navservo_pose_from_image", [("z", list(M.Z)), geometry],
              [("q", M.pose_from_image())],
              "closed-form c^-1: the configuration q whose edge has image z; NaN outside I",
@@ -161,7 +170,8 @@ def generate(out_dir: Path) -> list[Path]:
     glue = env.get_template("module.c.j2").render(
         header=BASENAME + ".h", functions=functions,
         simulated=[f for f in functions if f["name"].startswith(("navservo_eval_", "navservo_eval4_"))],
-        sim_options=SIM_OPTIONS, sim_results=SIM_RESULTS,
+        sim_options=SIM_OPTIONS, sim_results=SIM_RESULTS, compare_options=COMPARE_OPTIONS,
+        compare_results=COMPARE_RESULTS, prepared_tan_alpha=M.PREPARED.index(M.TANA),
         max_sz_w=max(f["sz_w"] for f in functions), max_sz_iw=max(f["sz_iw"] for f in functions),
         signatures_json=json.dumps(signatures, separators=(",", ":")))
     (out_dir / MODULE).write_text(glue)

@@ -33,6 +33,7 @@ extern "C" {
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f10 CASADI_PREFIX(f10)
+#define casadi_f11 CASADI_PREFIX(f11)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -68,13 +69,13 @@ extern "C" {
   #endif
 #endif
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
-
-casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
-
 #ifndef casadi_nan
   #define casadi_nan NAN
 #endif
+
+casadi_real casadi_sq(casadi_real x) { return x*x;}
+
+casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
 
 casadi_real casadi_fabs(casadi_real x) {
 /* Pre-c99 compatibility */
@@ -125,8 +126,8 @@ static const casadi_int casadi_s0[3] = {11, 1, 1};
 static const casadi_int casadi_s1[3] = {17, 1, 1};
 static const casadi_int casadi_s2[3] = {3, 1, 1};
 static const casadi_int casadi_s3[3] = {1, 1, 1};
-static const casadi_int casadi_s4[3] = {4, 1, 1};
-static const casadi_int casadi_s5[3] = {9, 1, 1};
+static const casadi_int casadi_s4[3] = {9, 1, 1};
+static const casadi_int casadi_s5[3] = {4, 1, 1};
 
 /* navservo_prepare:(geometry[11])->(prepared[17]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -431,8 +432,300 @@ CASADI_SYMBOL_EXPORT int navservo_sense_work_bytes(casadi_int *sz_arg, casadi_in
   return 0;
 }
 
-/* navservo_pose_from_image:(z[3],geometry[17])->(q[3]) */
+/* navservo_interaction:(q[3],geometry[17])->(z[3],L[9]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  a00=0.;
+  a01=arg[1]? arg[1][5] : 0;
+  a02=arg[0]? arg[0][0] : 0;
+  a03=cos(a02);
+  a04=arg[1]? arg[1][9] : 0;
+  a05=(a03*a04);
+  a02=sin(a02);
+  a06=arg[1]? arg[1][10] : 0;
+  a07=(a02*a06);
+  a05=(a05-a07);
+  a07=arg[1]? arg[1][7] : 0;
+  a08=(a05*a07);
+  a01=(a01+a08);
+  a03=(a03*a06);
+  a02=(a02*a04);
+  a03=(a03+a02);
+  a02=arg[1]? arg[1][6] : 0;
+  a08=(a03*a02);
+  a01=(a01+a08);
+  a08=arg[0]? arg[0][2] : 0;
+  a09=(a04*a08);
+  a01=(a01+a09);
+  a09=arg[0]? arg[0][1] : 0;
+  a10=(a06*a09);
+  a01=(a01+a10);
+  a10=arg[1]? arg[1][12] : 0;
+  a11=(a05*a10);
+  a12=arg[1]? arg[1][11] : 0;
+  a13=(a03*a12);
+  a11=(a11+a13);
+  a13=arg[1]? arg[1][1] : 0;
+  a14=(a11*a13);
+  a14=(a01+a14);
+  a15=(a00<a14);
+  a16=arg[1]? arg[1][2] : 0;
+  a17=(a11*a16);
+  a17=(a01+a17);
+  a18=(a00<a17);
+  a15=(a15&&a18);
+  a18=arg[1]? arg[1][3] : 0;
+  a19=(a11*a18);
+  a19=(a01+a19);
+  a20=(a00<a19);
+  a15=(a15&&a20);
+  a20=arg[1]? arg[1][0] : 0;
+  a21=(a20/a14);
+  a22=(a05*a02);
+  a23=(a03*a07);
+  a22=(a22-a23);
+  a23=(a05*a12);
+  a24=(a03*a10);
+  a23=(a23-a24);
+  a24=(a23*a13);
+  a24=(a22+a24);
+  a25=arg[1]? arg[1][4] : 0;
+  a09=(a04*a09);
+  a25=(a25+a09);
+  a08=(a06*a08);
+  a25=(a25-a08);
+  a08=(a24+a25);
+  a09=(a21*a08);
+  a26=arg[1]? arg[1][8] : 0;
+  a26=(a26*a20);
+  a27=(a09<a26);
+  a15=(a15&&a27);
+  a27=(a23*a16);
+  a27=(a22+a27);
+  a28=(a27+a25);
+  a29=(a20/a17);
+  a30=(a28*a29);
+  a31=(a30<a26);
+  a15=(a15&&a31);
+  a31=(a23*a18);
+  a31=(a22+a31);
+  a32=(a31+a25);
+  a33=(a20/a19);
+  a34=(a32*a33);
+  a35=(a34<a26);
+  a15=(a15&&a35);
+  a35=(-a09);
+  a35=(a35<a26);
+  a15=(a15&&a35);
+  a35=(-a30);
+  a35=(a35<a26);
+  a15=(a15&&a35);
+  a35=(-a34);
+  a35=(a35<a26);
+  a15=(a15&&a35);
+  a22=(a22+a25);
+  a11=(a11*a22);
+  a01=(a01*a23);
+  a11=(a11-a01);
+  a11=(a11<a00);
+  a15=(a15&&a11);
+  a09=(a15?a09:0);
+  a11=(!a15);
+  a00=casadi_nan;
+  a11=(a11?a00:0);
+  a09=(a09+a11);
+  if (res[0]!=0) res[0][0]=a09;
+  a30=(a15?a30:0);
+  a09=(!a15);
+  a09=(a09?a00:0);
+  a30=(a30+a09);
+  if (res[0]!=0) res[0][1]=a30;
+  a34=(a15?a34:0);
+  a30=(!a15);
+  a30=(a30?a00:0);
+  a34=(a34+a30);
+  if (res[0]!=0) res[0][2]=a34;
+  a07=(a05*a07);
+  a02=(a03*a02);
+  a07=(a07+a02);
+  a05=(a05*a10);
+  a03=(a03*a12);
+  a05=(a05+a03);
+  a13=(a05*a13);
+  a13=(a07+a13);
+  a13=(a21*a13);
+  a08=(a08*a20);
+  a14=casadi_sq(a14);
+  a08=(a08/a14);
+  a24=(a08*a24);
+  a13=(a13+a24);
+  a13=(-a13);
+  a13=(a15?a13:0);
+  a24=(!a15);
+  a24=(a24?a00:0);
+  a13=(a13+a24);
+  if (res[1]!=0) res[1][0]=a13;
+  a13=(a21*a04);
+  a24=(a08*a06);
+  a13=(a13-a24);
+  a13=(a15?a13:0);
+  a24=(!a15);
+  a24=(a24?a00:0);
+  a13=(a13+a24);
+  if (res[1]!=0) res[1][1]=a13;
+  a21=(a21*a06);
+  a08=(a08*a04);
+  a21=(a21+a08);
+  a21=(-a21);
+  a21=(a15?a21:0);
+  a08=(!a15);
+  a08=(a08?a00:0);
+  a21=(a21+a08);
+  if (res[1]!=0) res[1][2]=a21;
+  a16=(a05*a16);
+  a16=(a07+a16);
+  a16=(a29*a16);
+  a28=(a28*a20);
+  a17=casadi_sq(a17);
+  a28=(a28/a17);
+  a27=(a27*a28);
+  a16=(a16+a27);
+  a16=(-a16);
+  a16=(a15?a16:0);
+  a27=(!a15);
+  a27=(a27?a00:0);
+  a16=(a16+a27);
+  if (res[1]!=0) res[1][3]=a16;
+  a16=(a29*a04);
+  a27=(a28*a06);
+  a16=(a16-a27);
+  a16=(a15?a16:0);
+  a27=(!a15);
+  a27=(a27?a00:0);
+  a16=(a16+a27);
+  if (res[1]!=0) res[1][4]=a16;
+  a29=(a29*a06);
+  a28=(a28*a04);
+  a29=(a29+a28);
+  a29=(-a29);
+  a29=(a15?a29:0);
+  a28=(!a15);
+  a28=(a28?a00:0);
+  a29=(a29+a28);
+  if (res[1]!=0) res[1][5]=a29;
+  a05=(a05*a18);
+  a07=(a07+a05);
+  a07=(a33*a07);
+  a32=(a32*a20);
+  a19=casadi_sq(a19);
+  a32=(a32/a19);
+  a31=(a31*a32);
+  a07=(a07+a31);
+  a07=(-a07);
+  a07=(a15?a07:0);
+  a31=(!a15);
+  a31=(a31?a00:0);
+  a07=(a07+a31);
+  if (res[1]!=0) res[1][6]=a07;
+  a07=(a33*a04);
+  a31=(a32*a06);
+  a07=(a07-a31);
+  a07=(a15?a07:0);
+  a31=(!a15);
+  a31=(a31?a00:0);
+  a07=(a07+a31);
+  if (res[1]!=0) res[1][7]=a07;
+  a33=(a33*a06);
+  a32=(a32*a04);
+  a33=(a33+a32);
+  a33=(-a33);
+  a33=(a15?a33:0);
+  a15=(!a15);
+  a15=(a15?a00:0);
+  a33=(a33+a15);
+  if (res[1]!=0) res[1][8]=a33;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_interaction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f2(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_interaction_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_interaction_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_interaction_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_interaction_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_interaction_n_in(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_interaction_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_interaction_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_interaction_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "geometry";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_interaction_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "z";
+    case 1: return "L";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_interaction_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_interaction_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_interaction_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_interaction_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* navservo_pose_from_image:(z[3],geometry[17])->(q[3]) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27;
@@ -631,7 +924,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_pose_from_image(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f2(arg, res, iw, w, mem);
+  return casadi_f3(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_pose_from_image_checkout(void) {
@@ -704,7 +997,7 @@ CASADI_SYMBOL_EXPORT int navservo_pose_from_image_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_blowup_rational:(z[3],geometry[17])->(y[3]) */
-static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6;
   a0=arg[1]? arg[1][8] : 0;
   a1=arg[1]? arg[1][0] : 0;
@@ -756,7 +1049,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f3(arg, res, iw, w, mem);
+  return casadi_f4(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_rational_checkout(void) {
@@ -829,7 +1122,7 @@ CASADI_SYMBOL_EXPORT int navservo_blowup_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_eval_rational:(q[3],geometry[17],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -1247,7 +1540,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f4(arg, res, iw, w, mem);
+  return casadi_f5(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_rational_checkout(void) {
@@ -1295,7 +1588,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_eval_rational_sparsity_in(casadi
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s1;
-    case 2: return casadi_s4;
+    case 2: return casadi_s5;
     default: return 0;
   }
 }
@@ -1326,7 +1619,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval_rational_work_bytes(casadi_int *sz_arg, c
 }
 
 /* navservo_eval4_rational:(q[3],geometry[17],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -1747,7 +2040,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f5(arg, res, iw, w, mem);
+  return casadi_f6(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_rational_checkout(void) {
@@ -1795,7 +2088,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_eval4_rational_sparsity_in(casad
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s1;
-    case 2: return casadi_s4;
+    case 2: return casadi_s5;
     default: return 0;
   }
 }
@@ -1826,7 +2119,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval4_rational_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_evalh_rational:(q[3],geometry[17],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -3441,7 +3734,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f6(arg, res, iw, w, mem);
+  return casadi_f7(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_rational_checkout(void) {
@@ -3490,7 +3783,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_evalh_rational_sparsity_in(casad
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s1;
-    case 2: return casadi_s4;
+    case 2: return casadi_s5;
     default: return 0;
   }
 }
@@ -3500,7 +3793,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_evalh_rational_sparsity_out(casa
     case 0: return casadi_s3;
     case 1: return casadi_s3;
     case 2: return casadi_s2;
-    case 3: return casadi_s5;
+    case 3: return casadi_s4;
     default: return 0;
   }
 }
@@ -3522,7 +3815,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh_rational_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_blowup_tan:(z[3],geometry[17])->(y[3]) */
-static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   a0=arg[1]? arg[1][8] : 0;
   a1=arg[1]? arg[1][0] : 0;
@@ -3571,7 +3864,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f7(arg, res, iw, w, mem);
+  return casadi_f8(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_tan_checkout(void) {
@@ -3644,7 +3937,7 @@ CASADI_SYMBOL_EXPORT int navservo_blowup_tan_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* navservo_eval_tan:(q[3],geometry[17],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -4044,7 +4337,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f8(arg, res, iw, w, mem);
+  return casadi_f9(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_tan_checkout(void) {
@@ -4092,7 +4385,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_eval_tan_sparsity_in(casadi_int 
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s1;
-    case 2: return casadi_s4;
+    case 2: return casadi_s5;
     default: return 0;
   }
 }
@@ -4123,7 +4416,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval_tan_work_bytes(casadi_int *sz_arg, casadi
 }
 
 /* navservo_eval4_tan:(q[3],geometry[17],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -4524,7 +4817,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f9(arg, res, iw, w, mem);
+  return casadi_f10(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_tan_checkout(void) {
@@ -4572,7 +4865,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_eval4_tan_sparsity_in(casadi_int
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s1;
-    case 2: return casadi_s4;
+    case 2: return casadi_s5;
     default: return 0;
   }
 }
@@ -4603,7 +4896,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval4_tan_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* navservo_evalh_tan:(q[3],geometry[17],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -6170,7 +6463,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f10(arg, res, iw, w, mem);
+  return casadi_f11(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_tan_checkout(void) {
@@ -6219,7 +6512,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_evalh_tan_sparsity_in(casadi_int
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s1;
-    case 2: return casadi_s4;
+    case 2: return casadi_s5;
     default: return 0;
   }
 }
@@ -6229,7 +6522,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_evalh_tan_sparsity_out(casadi_in
     case 0: return casadi_s3;
     case 1: return casadi_s3;
     case 2: return casadi_s2;
-    case 3: return casadi_s5;
+    case 3: return casadi_s4;
     default: return 0;
   }
 }

@@ -53,6 +53,24 @@ int navservo_sense_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
 #define navservo_sense_SZ_RES 4
 #define navservo_sense_SZ_IW 0
 #define navservo_sense_SZ_W 0
+int navservo_interaction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_interaction_checkout(void);
+void navservo_interaction_release(int mem);
+void navservo_interaction_incref(void);
+void navservo_interaction_decref(void);
+casadi_int navservo_interaction_n_in(void);
+casadi_int navservo_interaction_n_out(void);
+casadi_real navservo_interaction_default_in(casadi_int i);
+const char* navservo_interaction_name_in(casadi_int i);
+const char* navservo_interaction_name_out(casadi_int i);
+const casadi_int* navservo_interaction_sparsity_in(casadi_int i);
+const casadi_int* navservo_interaction_sparsity_out(casadi_int i);
+int navservo_interaction_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_interaction_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_interaction_SZ_ARG 2
+#define navservo_interaction_SZ_RES 2
+#define navservo_interaction_SZ_IW 0
+#define navservo_interaction_SZ_W 0
 int navservo_pose_from_image(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int navservo_pose_from_image_checkout(void);
 void navservo_pose_from_image_release(int mem);

@@ -138,6 +138,58 @@ static PyObject *py_navservo_sense(PyObject *self, PyObject *const *args, Py_ssi
     Py_RETURN_NONE;
 }
 
+/* navservo_interaction(q[3], geometry[17]) -> (z[3], L[9]) */
+static PyObject *py_navservo_interaction(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[4] = {
+        "q", "geometry", "z", "L"
+    };
+    static const Py_ssize_t sizes[4] = {
+        3, 17, 3, 9
+    };
+    Py_buffer views[4];
+    int held = 0;
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "navservo_interaction: expected 2 inputs and 2 outputs");
+        return NULL;
+    }
+    for (; held < 4; ++held) {
+        if (get_buffer(args[held], &views[held], held >= 2, names[held]) < 0) {
+            release_all(views, held);
+            return NULL;
+        }
+    }
+    Py_ssize_t total = views[0].len / (Py_ssize_t)sizeof(double);
+    if (total % sizes[0] != 0) {
+        release_all(views, held);
+        return PyErr_Format(PyExc_ValueError, "%s: length %zd is not a multiple of %zd", names[0], total, sizes[0]);
+    }
+    Py_ssize_t n = total / sizes[0];
+    for (int i = 1; i < held; ++i) {
+        Py_ssize_t want = i < 2 ? sizes[i] : n * sizes[i];
+        if (views[i].len / (Py_ssize_t)sizeof(double) != want) {
+            release_all(views, held);
+            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values, got %zd",
+                                names[i], want, views[i].len / (Py_ssize_t)sizeof(double));
+        }
+    }
+    Py_BEGIN_ALLOW_THREADS
+    const casadi_real *arg[2] = {0};
+    casadi_real *res[2] = {0};
+    casadi_int iw[0 + 1];
+    casadi_real w[36 + 1];
+    arg[1] = (const double *)views[1].buf;
+    for (Py_ssize_t row = 0; row < n; ++row) {
+        arg[0] = (const double *)views[0].buf + row * 3;
+        res[0] = (double *)views[2].buf + row * 3;
+        res[1] = (double *)views[3].buf + row * 9;
+        navservo_interaction(arg, res, iw, w, 0);
+    }
+    Py_END_ALLOW_THREADS
+    release_all(views, held);
+    Py_RETURN_NONE;
+}
+
 /* navservo_pose_from_image(z[3], geometry[17]) -> (q[3]) */
 static PyObject *py_navservo_pose_from_image(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -1079,6 +1131,329 @@ static long simulate(nav_eval_fn eval, nav_eval_fn evalh, const double *x0, cons
     return r->count;
 }
 
+/* The comparison loop: a camera in the loop of one of several visual servo laws.
+ *
+ * The plant moves with the true geometry; the law sees only what a camera gives it: the
+ * image z of the true state (plus noise, possibly a frame late), and a pose q^ = c^-1(z)
+ * and interaction matrix estimated from it with the controller's own (possibly wrong)
+ * model of the camera and the edge.  Laws (LAW_*):
+ *   navigation function  u = -gain grad phi(q^) / (1 - phi)     (navservo's default flow;
+ *                        second order: tau = the same - K_d qdot, i.e. the mechanical system
+ *                        on the barrier potential -log(1 - phi), whose clock does not crawl near dV)
+ *   IBVS                 u = -gain L^-1 (z - z*), L the current L(q^), the desired L(q^*) or their mean
+ *                        (second order: tau = -gain L^-1 (z - z*) - K_d qdot)
+ *   PBVS                 u = -gain (q^ - q^*)  (second order: - K_d qdot as well)
+ * A command limit umax > 0 scales u (or tau) down to that norm: same direction.
+ * Continuous control is integrated by Dormand-Prince 5(4); a stage outside V is rejected, and
+ * a trajectory that still leaves V as the step shrinks to nothing has "left the view".  Sampled
+ * control holds u for one period, integrated exactly, and checks V at `substeps` points.
+ */
+enum { CMP_LAW_NF = 0, CMP_LAW_IBVS_CURRENT = 1, CMP_LAW_IBVS_DESIRED = 2, CMP_LAW_IBVS_MEAN = 3, CMP_LAW_PBVS = 4 };
+enum { CMP_CONVERGED = 0, CMP_TIME_LIMIT = 1, CMP_LEFT_VIEW = 2, CMP_STALLED = 3, CMP_SINGULAR = 4,
+       CMP_DIVERGED = 5, CMP_STEP_LIMIT = 6 };
+enum { LAW_OK = 0, LAW_UNUSABLE = 1, LAW_SINGULAR = 2 };
+#define COPT_LAW 0
+#define COPT_ORDER 1
+#define COPT_GAIN 2
+#define COPT_DAMPING 3
+#define COPT_UMAX 4
+#define COPT_HOLD 5
+#define COPT_DELAY 6
+#define COPT_NOISE 7
+#define COPT_SUBSTEPS 8
+#define COPT_TOL 9
+#define COPT_T_MAX 10
+#define COPT_MAX_STEPS 11
+#define COPT_RTOL 12
+#define COPT_ATOL 13
+#define COPT_H0 14
+#define CMP_N_OPTIONS 15
+#define CRES_REASON 0
+#define CRES_T 1
+#define CRES_ERROR 2
+#define CRES_PATH_LENGTH 3
+#define CRES_STEPS 4
+#define CRES_EVALS 5
+#define CRES_X0 6
+#define CRES_X1 7
+#define CRES_X2 8
+#define CRES_X3 9
+#define CRES_X4 10
+#define CRES_X5 11
+#define CMP_N_RESULTS 12
+#define CMP_DIVERGED_AT 1e4              /* |x| beyond this is divergence */
+
+typedef struct {
+    nav_eval_fn eval;
+    const double *truth, *model, *goal, *zstar, *qstar, *goal_q, *opt;
+    double lstar[9];                      /* the desired interaction matrix L(q^*) of the model */
+    double u[3];                          /* the command held from the last usable frame */
+    unsigned long long rng;
+    long evals;
+    double w[202 + 1];
+    casadi_int iw[0 + 1];
+} cmp_ctx;
+
+static int call2(cmp_ctx *c, nav_eval_fn f, const double *a, const double *b, double *r0, double *r1,
+                 double *r2, double *r3)
+{
+    const casadi_real *arg[2] = {a, b};
+    casadi_real *res[4] = {r0, r1, r2, r3};
+    return f(arg, res, c->iw, c->w, 0);
+}
+
+/* The true image of state q; 0 if q is outside V. */
+static int camera_sees(cmp_ctx *c, const double *q, double *z)
+{
+    double v, depth[3], vis;
+    call2(c, navservo_sense, q, c->truth, z, &v, depth, &vis);
+    return vis > 0.5;
+}
+
+/* A standard normal deviate (splitmix64 and Box-Muller): the same stream for the same seed. */
+static double normal(cmp_ctx *c)
+{
+    double u[2];
+    for (int i = 0; i < 2; ++i) {
+        unsigned long long z = (c->rng += 0x9E3779B97F4A7C15ULL);
+        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+        z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+        u[i] = ((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
+    }
+    return sqrt(-2 * log1p(-u[0])) * cos(2 * M_PI * u[1]);
+}
+
+static double det3(const double *A)
+{
+    return A[0] * (A[4] * A[8] - A[5] * A[7]) - A[1] * (A[3] * A[8] - A[5] * A[6]) + A[2] * (A[3] * A[7] - A[4] * A[6]);
+}
+
+/* The law's command (velocity, or torque for the second order) from the measured image zm
+ * and the velocity qdot; LAW_UNUSABLE when the model cannot explain zm. */
+static int law(cmp_ctx *c, const double *zm, const double *qdot, double *u)
+{
+    const double *o = c->opt;
+    int kind = (int)o[COPT_LAW];
+    double qh[3], e[3], phi, omp, g[3];
+    call2(c, navservo_pose_from_image, zm, c->model, qh, NULL, NULL, NULL);
+    if (!(isfinite(qh[0]) && isfinite(qh[1]) && isfinite(qh[2]))) return LAW_UNUSABLE;
+    if (kind == CMP_LAW_NF) {
+        const casadi_real *arg[3] = {qh, c->model, c->goal};
+        casadi_real *res[3] = {&phi, &omp, g};
+        c->eval(arg, res, c->iw, c->w, 0);
+        c->evals++;
+        if (isnan(phi)) return LAW_UNUSABLE;
+        for (int i = 0; i < 3; ++i) e[i] = g[i] / omp;
+    } else if (kind == CMP_LAW_PBVS) {
+        for (int i = 0; i < 3; ++i) e[i] = qh[i] - c->qstar[i];
+        e[0] = remainder(e[0], 2 * M_PI);
+    } else {
+        double L[9], zh[3], r[3];
+        if (kind == CMP_LAW_IBVS_DESIRED) {
+            memcpy(L, c->lstar, sizeof L);
+        } else {
+            call2(c, navservo_interaction, qh, c->model, zh, L, NULL, NULL);
+            if (kind == CMP_LAW_IBVS_MEAN) for (int i = 0; i < 9; ++i) L[i] = 0.5 * (L[i] + c->lstar[i]);
+        }
+        c->evals++;
+        double scale = 0;
+        for (int i = 0; i < 9; ++i) scale = fmax(scale, fabs(L[i]));
+        double d = det3(L);
+        if (!(fabs(d) > 1e-12 * scale * scale * scale)) return LAW_SINGULAR;
+        for (int i = 0; i < 3; ++i) r[i] = zm[i] - c->zstar[i];
+        solve3(L, r, e);
+    }
+    for (int i = 0; i < 3; ++i) u[i] = -o[COPT_GAIN] * e[i] - (o[COPT_ORDER] > 1.5 ? o[COPT_DAMPING] * qdot[i] : 0);
+    double size = norm(u, 3);
+    if (o[COPT_UMAX] > 0 && size > o[COPT_UMAX]) for (int i = 0; i < 3; ++i) u[i] *= o[COPT_UMAX] / size;
+    return LAW_OK;
+}
+
+/* dx/dt of the continuous loop; returns -1 outside V, else the law's status. */
+static int cmp_rhs(cmp_ctx *c, const double *x, double *dx)
+{
+    double z[3], u[3];
+    if (!camera_sees(c, x, z)) return -1;
+    int s = law(c, z, x + 3, u);
+    if (s != LAW_OK) return s;
+    for (int i = 0; i < 3; ++i) {
+        if (c->opt[COPT_ORDER] > 1.5) { dx[i] = x[3 + i]; dx[3 + i] = u[i]; }
+        else { dx[i] = u[i]; dx[3 + i] = 0; }
+    }
+    return LAW_OK;
+}
+
+typedef struct {
+    double *t, *x;
+    long cap, count, stride, seen;
+} cmp_record;
+
+static void cmp_keep(cmp_record *r, double t, const double *x, int force)
+{
+    if (r->cap < 2 || (force && r->count > 0 && r->t[r->count - 1] == t)) return;
+    if (!force && (r->seen++ % r->stride) != 0) return;
+    if (r->count == r->cap) {              /* full: keep every other sample, halve the rate */
+        for (long i = 1; i < r->cap / 2; ++i) {
+            r->t[i] = r->t[2 * i];
+            memcpy(r->x + 6 * i, r->x + 12 * i, 6 * sizeof(double));
+        }
+        r->count = r->cap / 2;
+        r->stride *= 2;
+    }
+    r->t[r->count] = t;
+    memcpy(r->x + 6 * r->count++, x, 6 * sizeof(double));
+}
+
+static int cmp_done(cmp_ctx *c, const double *x)
+{
+    return pose_error(x, c->goal_q) <= c->opt[COPT_TOL] && (c->opt[COPT_ORDER] < 1.5 || speed(x) <= c->opt[COPT_TOL]);
+}
+
+static void cmp_finish(cmp_ctx *c, double *res, int reason, double t, const double *x, double path, long steps)
+{
+    res[CRES_REASON] = reason;
+    res[CRES_T] = t;
+    res[CRES_ERROR] = pose_error(x, c->goal_q);
+    res[CRES_PATH_LENGTH] = path;
+    res[CRES_STEPS] = steps;
+    res[CRES_EVALS] = c->evals;
+    for (int i = 0; i < 6; ++i) res[CRES_X0 + i] = x[i];
+}
+
+/* The end a loop has reached at (t, x), or -1 to go on. */
+static int cmp_verdict(cmp_ctx *c, double t, const double *x, long steps)
+{
+    const double *o = c->opt;
+    if (cmp_done(c, x)) return CMP_CONVERGED;
+    for (int i = 0; i < 6; ++i) if (!(fabs(x[i]) < CMP_DIVERGED_AT)) return CMP_DIVERGED;
+    if (t >= o[COPT_T_MAX]) return CMP_TIME_LIMIT;
+    if (steps >= o[COPT_MAX_STEPS]) return CMP_STEP_LIMIT;
+    return -1;
+}
+
+static void cmp_continuous(cmp_ctx *c, double *x, cmp_record *r, double *res)
+{
+    const double *o = c->opt;
+    int n = o[COPT_ORDER] > 1.5 ? 6 : 3, blocked = CMP_LEFT_VIEW;
+    double k[7][6], xs[6], t = 0, h = o[COPT_H0], path = 0;
+    long steps = 0;
+    memset(k, 0, sizeof k);
+    int s = cmp_rhs(c, x, k[0]);
+    for (;;) {
+        int end = s == LAW_SINGULAR ? CMP_SINGULAR : cmp_verdict(c, t, x, steps);
+        if (end < 0 && norm(k[0], n) < 1e-12) end = CMP_STALLED;          /* at rest away from the goal */
+        if (end < 0 && h < 1e-12 * (1 + t)) end = blocked;                /* the flow crosses dV (or L) */
+        if (end >= 0) { cmp_finish(c, res, end, t, x, path, steps); break; }
+        if (t + h > o[COPT_T_MAX]) h = o[COPT_T_MAX] - t;
+        int ok = 1;
+        memcpy(xs, x, sizeof xs);
+        for (int st = 1; st < 7 && ok; ++st) {
+            for (int i = 0; i < n; ++i) {
+                double acc = 0;
+                for (int j = 0; j < st; ++j) acc += DP_A[st][j] * k[j][i];
+                xs[i] = x[i] + h * acc;
+            }
+            int stage = cmp_rhs(c, xs, k[st]);
+            ok = stage == LAW_OK;
+            if (!ok) blocked = stage == LAW_SINGULAR ? CMP_SINGULAR : CMP_LEFT_VIEW;
+        }
+        if (!ok) { h *= 0.25; continue; }                /* a stage left V or met a singular L */
+        double err = 0;
+        for (int i = 0; i < n; ++i) {
+            double e = 0;
+            for (int j = 0; j < 7; ++j) e += DP_E[j] * k[j][i];
+            err = fmax(err, fabs(h * e) / (o[COPT_ATOL] + o[COPT_RTOL] * fmax(fabs(x[i]), fabs(xs[i]))));
+        }
+        if (!(err <= 1)) { h *= fmax(0.2, 0.9 * pow(err, -0.2)); continue; }
+        t += h;
+        path += hypot(xs[1] - x[1], xs[2] - x[2]);
+        for (int i = 0; i < n; ++i) x[i] = xs[i];
+        memcpy(k[0], k[6], sizeof k[0]);
+        ++steps;
+        cmp_keep(r, t, x, 0);
+        h *= err > 0 ? fmin(5.0, fmax(0.2, 0.9 * pow(err, -0.2))) : 5.0;
+    }
+    cmp_keep(r, t, x, 1);
+}
+
+/* One camera frame: the true image with noise, or 0 if the detector would not report an
+ * ordered triple inside the image (then the law holds its last command). */
+static int cmp_frame(cmp_ctx *c, const double *x, double *zm)
+{
+    double ze = c->truth[0] * c->truth[8];
+    if (!camera_sees(c, x, zm)) return 0;
+    for (int i = 0; i < 3 && c->opt[COPT_NOISE] > 0; ++i) zm[i] += c->opt[COPT_NOISE] * normal(c);
+    return -ze < zm[0] && zm[0] < zm[1] && zm[1] < zm[2] && zm[2] < ze;
+}
+
+static void cmp_sampled(cmp_ctx *c, double *x, cmp_record *r, double *res)
+{
+    const double *o = c->opt;
+    int second = o[COPT_ORDER] > 1.5, delay = (int)o[COPT_DELAY], sub = (int)o[COPT_SUBSTEPS];
+    double T = o[COPT_HOLD], t = 0, path = 0, frames[2][3], xs[6], z[3];
+    int usable[2] = {0, 0};
+    long steps = 0;
+    memset(c->u, 0, sizeof c->u);
+    for (;;) {
+        int end = cmp_verdict(c, t, x, steps);
+        if (end >= 0) { cmp_finish(c, res, end, t, x, path, steps); break; }
+        /* the frame taken now; with a delay the law acts on the previous one */
+        memcpy(frames[1], frames[0], sizeof frames[0]);
+        usable[1] = steps > 0 && usable[0];
+        usable[0] = cmp_frame(c, x, frames[0]);
+        if (usable[delay]) {
+            int s = law(c, frames[delay], x + 3, c->u);
+            if (s == LAW_SINGULAR) { cmp_finish(c, res, CMP_SINGULAR, t, x, path, steps); break; }
+        }                                                /* else hold the last command (zero at first) */
+        int inside = 1;
+        double prev[2] = {x[1], x[2]};
+        for (int s = 1; s <= sub && inside; ++s) {
+            double tau = T * s / sub;
+            for (int i = 0; i < 3; ++i) {
+                xs[i] = second ? x[i] + tau * x[3 + i] + 0.5 * tau * tau * c->u[i] : x[i] + tau * c->u[i];
+                xs[3 + i] = second ? x[3 + i] + tau * c->u[i] : 0;
+            }
+            inside = camera_sees(c, xs, z);
+            path += hypot(xs[1] - prev[0], xs[2] - prev[1]);
+            prev[0] = xs[1];
+            prev[1] = xs[2];
+        }
+        memcpy(x, xs, sizeof xs);
+        ++steps;
+        t += T;
+        if (!inside) { cmp_finish(c, res, CMP_LEFT_VIEW, t, x, path, steps); break; }
+        cmp_keep(r, t, x, 0);
+    }
+    cmp_keep(r, t, x, 1);
+}
+
+/* One comparison trajectory from x0 = (q0, qdot0, noise seed). */
+static long compare_run(nav_eval_fn eval, const double *x0, const double *truth, const double *model,
+                        const double *goal, const double *zstar, const double *qstar, const double *goal_q,
+                        const double *opt, cmp_record *r, double *res)
+{
+    cmp_ctx c;
+    double x[6], zq[3], z[3];
+    c.eval = eval;
+    c.truth = truth;
+    c.model = model;
+    c.goal = goal;
+    c.zstar = zstar;
+    c.qstar = qstar;
+    c.goal_q = goal_q;
+    c.opt = opt;
+    c.evals = 0;
+    c.rng = (unsigned long long)x0[6];
+    call2(&c, navservo_interaction, qstar, model, zq, c.lstar, NULL, NULL);
+    memcpy(x, x0, sizeof x);
+    if (opt[COPT_ORDER] < 1.5) for (int i = 3; i < 6; ++i) x[i] = 0;
+    cmp_keep(r, 0, x, 1);
+    if (!camera_sees(&c, x, z)) cmp_finish(&c, res, CMP_LEFT_VIEW, 0, x, 0, 0);
+    else if (opt[COPT_HOLD] > 0) cmp_sampled(&c, x, r, res);
+    else cmp_continuous(&c, x, r, res);
+    return r->count;
+}
+
 static int get_all(PyObject *const *args, Py_buffer *views, int count, int first_output, const char **names)
 {
     for (int i = 0; i < count; ++i) {
@@ -1150,6 +1525,46 @@ static PyObject *simulate_many(nav_eval_fn eval, nav_eval_fn evalh, Py_ssize_t n
     release_all(v, 6);
     Py_RETURN_NONE;
 }
+/* compare(x0[n*7], truth, model, goal, zstar[3], qstar[3], goal_q[3], options, results[n*R], t[M], x[M*6]):
+ * n comparison trajectories from rows (q0, qdot0, noise seed); with n = 1 and M >= 2, up to M
+ * samples are kept (evenly thinned) and their count is returned. */
+static PyObject *compare_many(nav_eval_fn eval, Py_ssize_t n_geometry, Py_ssize_t n_goal, PyObject *const *args,
+                              Py_ssize_t nargs)
+{
+    static const char *names[11] = {"x0", "truth", "model", "goal", "zstar", "qstar", "goal_q", "options",
+                                    "results", "t", "x"};
+    Py_buffer v[11];
+    if (nargs != 11) { PyErr_SetString(PyExc_TypeError, "compare: expected 11 arguments"); return NULL; }
+    if (get_all(args, v, 11, 8, names) < 0) return NULL;
+    Py_ssize_t n = v[0].len / (Py_ssize_t)sizeof(double) / 7, cap = v[9].len / (Py_ssize_t)sizeof(double);
+    if (check_len(v, 0, 7 * n, names) || check_len(v, 1, n_geometry, names) || check_len(v, 2, n_geometry, names)
+        || check_len(v, 3, n_goal, names) || check_len(v, 4, 3, names) || check_len(v, 5, 3, names)
+        || check_len(v, 6, 3, names) || check_len(v, 7, CMP_N_OPTIONS, names)
+        || check_len(v, 8, CMP_N_RESULTS * n, names) || check_len(v, 10, 6 * cap, names)) {
+        release_all(v, 11);
+        return NULL;
+    }
+    if (cap >= 2 && n != 1) {
+        release_all(v, 11);
+        PyErr_SetString(PyExc_ValueError, "t: samples are kept for a single trajectory only");
+        return NULL;
+    }
+    long count = 0;
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t i = 0; i < n; ++i) {
+        cmp_record r = {v[9].buf, v[10].buf, cap, 0, 1, 0};
+        count = compare_run(eval, (const double *)v[0].buf + 7 * i, v[1].buf, v[2].buf, v[3].buf, v[4].buf,
+                            v[5].buf, v[6].buf, v[7].buf, &r, (double *)v[8].buf + CMP_N_RESULTS * i);
+    }
+    Py_END_ALLOW_THREADS
+    release_all(v, 11);
+    return PyLong_FromLong(count);
+}
+
+static PyObject *py_compare_navservo_eval_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    return compare_many(navservo_eval_rational, 17, 4, args, nargs);
+}
 
 static PyObject *py_simulate_navservo_eval_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -1159,6 +1574,11 @@ static PyObject *py_simulate_navservo_eval_rational(PyObject *self, PyObject *co
 static PyObject *py_simulate_batch_navservo_eval_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     return simulate_many(navservo_eval_rational, navservo_evalh_rational, 17, 4, args, nargs);
+}
+
+static PyObject *py_compare_navservo_eval4_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    return compare_many(navservo_eval4_rational, 17, 4, args, nargs);
 }
 
 static PyObject *py_simulate_navservo_eval4_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
@@ -1171,6 +1591,11 @@ static PyObject *py_simulate_batch_navservo_eval4_rational(PyObject *self, PyObj
     return simulate_many(navservo_eval4_rational, navservo_evalh_rational, 17, 4, args, nargs);
 }
 
+static PyObject *py_compare_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    return compare_many(navservo_eval_tan, 17, 4, args, nargs);
+}
+
 static PyObject *py_simulate_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     return simulate_one(navservo_eval_tan, navservo_evalh_tan, 17, 4, args, nargs);
@@ -1179,6 +1604,11 @@ static PyObject *py_simulate_navservo_eval_tan(PyObject *self, PyObject *const *
 static PyObject *py_simulate_batch_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     return simulate_many(navservo_eval_tan, navservo_evalh_tan, 17, 4, args, nargs);
+}
+
+static PyObject *py_compare_navservo_eval4_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    return compare_many(navservo_eval4_tan, 17, 4, args, nargs);
 }
 
 static PyObject *py_simulate_navservo_eval4_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
@@ -1235,6 +1665,52 @@ static PyObject *py_navservo_sense_one(PyObject *self, PyObject *const *args, Py
     PyObject *tuple = PyTuple_New(8);
     if (tuple == NULL) return NULL;
     for (int i = 0; i < 8; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
+    return tuple;
+}
+
+/* navservo_interaction_one(a, b, c, geometry): one state given as three
+ * floats; returns every output value in one flat tuple (the fast path of a single call). */
+static PyObject *py_navservo_interaction_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    static const char *names[2] = {
+        "q", "geometry"
+    };
+    static const Py_ssize_t sizes[2] = {
+        3, 17
+    };
+    Py_buffer views[2];
+    double first[3], out[12];
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "navservo_interaction_one: expected 3 floats and 1 arrays");
+        return NULL;
+    }
+    for (int i = 0; i < 3; ++i) {
+        first[i] = PyFloat_AsDouble(args[i]);
+        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
+    }
+    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
+        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
+                            args[0], args[1], args[2]);
+    }
+    for (int i = 1; i < 2; ++i) {
+        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
+            release_all(views + 1, i - 1);
+            return NULL;
+        }
+        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
+            release_all(views + 1, i);
+            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
+        }
+    }
+    const casadi_real *arg[2] = {first, (const double *)views[1].buf};
+    casadi_real *res[2] = {out + 0, out + 3};
+    casadi_int iw[0 + 1];
+    casadi_real w[36 + 1];
+    navservo_interaction(arg, res, iw, w, 0);
+    release_all(views + 1, 1);
+    PyObject *tuple = PyTuple_New(12);
+    if (tuple == NULL) return NULL;
+    for (int i = 0; i < 12; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
     return tuple;
 }
 
@@ -1655,6 +2131,8 @@ static PyObject *py_navservo_evalh_tan_one(PyObject *self, PyObject *const *args
 static PyMethodDef methods[] = {
     {"navservo_sense_one", (PyCFunction)(void (*)(void))py_navservo_sense_one, METH_FASTCALL,
      "navservo_sense_one(a, b, c, geometry) -> tuple of every output value"},
+    {"navservo_interaction_one", (PyCFunction)(void (*)(void))py_navservo_interaction_one, METH_FASTCALL,
+     "navservo_interaction_one(a, b, c, geometry) -> tuple of every output value"},
     {"navservo_pose_from_image_one", (PyCFunction)(void (*)(void))py_navservo_pose_from_image_one, METH_FASTCALL,
      "navservo_pose_from_image_one(a, b, c, geometry) -> tuple of every output value"},
     {"navservo_blowup_rational_one", (PyCFunction)(void (*)(void))py_navservo_blowup_rational_one, METH_FASTCALL,
@@ -1677,6 +2155,8 @@ static PyMethodDef methods[] = {
      "navservo_prepare(geometry, prepared): the prepared geometry every other function takes: geometry-only terms computed once"},
     {"navservo_sense", (PyCFunction)(void (*)(void))py_navservo_sense, METH_FASTCALL,
      "navservo_sense(q, geometry, z, v, depth, visible): image z = c(psi(q)), facing v, feature depths and visibility (1 or 0), unmasked"},
+    {"navservo_interaction", (PyCFunction)(void (*)(void))py_navservo_interaction, METH_FASTCALL,
+     "navservo_interaction(q, geometry, z, L): image z and the interaction matrix L = dz/dq (row-major 3x3) of classical IBVS; NaN outside V"},
     {"navservo_pose_from_image", (PyCFunction)(void (*)(void))py_navservo_pose_from_image, METH_FASTCALL,
      "navservo_pose_from_image(z, geometry, q): closed-form c^-1: the configuration q whose edge has image z; NaN outside I"},
     {"navservo_blowup_rational", (PyCFunction)(void (*)(void))py_navservo_blowup_rational, METH_FASTCALL,
@@ -1699,18 +2179,26 @@ static PyMethodDef methods[] = {
      "simulate_navservo_eval_rational(x0, geometry, goal, goal_q, options, t, x, phi, one_minus_phi, u, results) -> samples"},
     {"simulate_batch_navservo_eval_rational", (PyCFunction)(void (*)(void))py_simulate_batch_navservo_eval_rational, METH_FASTCALL,
      "simulate_batch_navservo_eval_rational(x0, geometry, goal, goal_q, options, results)"},
+    {"compare_navservo_eval_rational", (PyCFunction)(void (*)(void))py_compare_navservo_eval_rational, METH_FASTCALL,
+     "compare_navservo_eval_rational(x0, truth, model, goal, zstar, qstar, goal_q, options, results, t, x) -> samples"},
     {"simulate_navservo_eval4_rational", (PyCFunction)(void (*)(void))py_simulate_navservo_eval4_rational, METH_FASTCALL,
      "simulate_navservo_eval4_rational(x0, geometry, goal, goal_q, options, t, x, phi, one_minus_phi, u, results) -> samples"},
     {"simulate_batch_navservo_eval4_rational", (PyCFunction)(void (*)(void))py_simulate_batch_navservo_eval4_rational, METH_FASTCALL,
      "simulate_batch_navservo_eval4_rational(x0, geometry, goal, goal_q, options, results)"},
+    {"compare_navservo_eval4_rational", (PyCFunction)(void (*)(void))py_compare_navservo_eval4_rational, METH_FASTCALL,
+     "compare_navservo_eval4_rational(x0, truth, model, goal, zstar, qstar, goal_q, options, results, t, x) -> samples"},
     {"simulate_navservo_eval_tan", (PyCFunction)(void (*)(void))py_simulate_navservo_eval_tan, METH_FASTCALL,
      "simulate_navservo_eval_tan(x0, geometry, goal, goal_q, options, t, x, phi, one_minus_phi, u, results) -> samples"},
     {"simulate_batch_navservo_eval_tan", (PyCFunction)(void (*)(void))py_simulate_batch_navservo_eval_tan, METH_FASTCALL,
      "simulate_batch_navservo_eval_tan(x0, geometry, goal, goal_q, options, results)"},
+    {"compare_navservo_eval_tan", (PyCFunction)(void (*)(void))py_compare_navservo_eval_tan, METH_FASTCALL,
+     "compare_navservo_eval_tan(x0, truth, model, goal, zstar, qstar, goal_q, options, results, t, x) -> samples"},
     {"simulate_navservo_eval4_tan", (PyCFunction)(void (*)(void))py_simulate_navservo_eval4_tan, METH_FASTCALL,
      "simulate_navservo_eval4_tan(x0, geometry, goal, goal_q, options, t, x, phi, one_minus_phi, u, results) -> samples"},
     {"simulate_batch_navservo_eval4_tan", (PyCFunction)(void (*)(void))py_simulate_batch_navservo_eval4_tan, METH_FASTCALL,
      "simulate_batch_navservo_eval4_tan(x0, geometry, goal, goal_q, options, results)"},
+    {"compare_navservo_eval4_tan", (PyCFunction)(void (*)(void))py_compare_navservo_eval4_tan, METH_FASTCALL,
+     "compare_navservo_eval4_tan(x0, truth, model, goal, zstar, qstar, goal_q, options, results, t, x) -> samples"},
     {NULL, NULL, 0, NULL}
 };
 
@@ -1724,12 +2212,14 @@ PyMODINIT_FUNC PyInit__ext(void)
     PyObject *m = PyModule_Create(&module);
     if (m == NULL) return NULL;
     if (PyModule_AddStringConstant(m, "SIM_OPTIONS", "order,flow,gain,damping,vmax,hold,substeps,tol,t_max,max_steps,rtol,atol,h0") < 0
-        || PyModule_AddStringConstant(m, "SIM_RESULTS", "reason,t,error,steps,rejected,evals,phi,one_minus_phi,min_one_minus_phi,x0,x1,x2,x3,x4,x5") < 0) {
+        || PyModule_AddStringConstant(m, "SIM_RESULTS", "reason,t,error,steps,rejected,evals,phi,one_minus_phi,min_one_minus_phi,x0,x1,x2,x3,x4,x5") < 0
+        || PyModule_AddStringConstant(m, "COMPARE_OPTIONS", "law,order,gain,damping,umax,hold,delay,noise,substeps,tol,t_max,max_steps,rtol,atol,h0") < 0
+        || PyModule_AddStringConstant(m, "COMPARE_RESULTS", "reason,t,error,path_length,steps,evals,x0,x1,x2,x3,x4,x5") < 0) {
         Py_DECREF(m);
         return NULL;
     }
     /* Names, sizes and fields of every function's inputs and outputs, as JSON. */
-    if (PyModule_AddStringConstant(m, "SIGNATURES", "{\"navservo_prepare\":{\"inputs\":[{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"prepared\",\"size\":17}]},\"navservo_sense\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"z\",\"size\":3},{\"name\":\"v\",\"size\":1},{\"name\":\"depth\",\"size\":3},{\"name\":\"visible\",\"size\":1}]},\"navservo_pose_from_image\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"q\",\"size\":3}]},\"navservo_blowup_rational\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_eval4_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_evalh_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3},{\"name\":\"hess\",\"size\":9}]},\"navservo_blowup_tan\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_eval4_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_evalh_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3},{\"name\":\"hess\",\"size\":9}]}}") < 0) {
+    if (PyModule_AddStringConstant(m, "SIGNATURES", "{\"navservo_prepare\":{\"inputs\":[{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"prepared\",\"size\":17}]},\"navservo_sense\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"z\",\"size\":3},{\"name\":\"v\",\"size\":1},{\"name\":\"depth\",\"size\":3},{\"name\":\"visible\",\"size\":1}]},\"navservo_interaction\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"z\",\"size\":3},{\"name\":\"L\",\"size\":9}]},\"navservo_pose_from_image\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"q\",\"size\":3}]},\"navservo_blowup_rational\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_eval4_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_evalh_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3},{\"name\":\"hess\",\"size\":9}]},\"navservo_blowup_tan\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_eval4_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_evalh_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3},{\"name\":\"hess\",\"size\":9}]}}") < 0) {
         Py_DECREF(m);
         return NULL;
     }
