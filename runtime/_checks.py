@@ -5,6 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 
+def choice(value, name: str, options) -> None:
+    """value must be one of options (a sequence or the keys of a dict)."""
+    if value not in options:
+        raise ValueError(f"{name}: must be one of {', '.join(options)}, got {value!r}")
+
+
 def finite_scalar(value, name: str) -> float:
     try:
         x = float(value)

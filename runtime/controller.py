@@ -36,8 +36,7 @@ class EdgeController:
         k = _checks.finite_scalar(k, "k")
         if not k > 3.5:
             raise ValueError(f"k: must exceed 7/2 for phi to be a navigation function, got {k}")
-        if blowup not in BLOWUPS:
-            raise ValueError(f"blowup: must be one of {', '.join(BLOWUPS)}, got {blowup!r}")
+        _checks.choice(blowup, "blowup", BLOWUPS)
         goal = _checks.vector(goal, "goal", 3)
         self.camera, self.edge, self.k, self.blowup = camera, edge, k, blowup
         self.goal = goal

@@ -110,10 +110,8 @@ def _options(controller, plant="first-order", damping=1.0, *, flow="barrier", ga
     """The simulator's option vector, validated; the defaults of every simulator option live here."""
     if not isinstance(controller, EdgeController):
         raise ValueError(f"controller: expected a navservo.EdgeController, got {type(controller).__name__}")
-    if plant not in PLANTS:
-        raise ValueError(f"plant: must be one of {', '.join(PLANTS)}, got {plant!r}")
-    if flow not in FLOWS:
-        raise ValueError(f"flow: must be one of {', '.join(FLOWS)}, got {flow!r}")
+    _checks.choice(plant, "plant", PLANTS)
+    _checks.choice(flow, "flow", FLOWS)
     vals = {}
     for name, value in [("gain", gain), ("damping", damping), ("tol", tol), ("t_max", t_max),
                         ("rtol", rtol), ("atol", atol), ("vmax", vmax), ("rate", rate)]:
@@ -258,27 +256,37 @@ def show_progress(label: str, done: int, total: int) -> None:
     print(f"\r{label} [{bar:<30}] {done}/{total}", end="\n" if done >= total else "", file=sys.stderr, flush=True)
 
 
+def run_chunks(n: int, work, width: int, workers: int = 2, on_done=None) -> np.ndarray:
+    """Rows (n, width) from ``work(idx)`` over chunks of range(n) on ``workers`` threads (the
+    compiled loops release the GIL); ``on_done(count)`` follows the progress."""
+    res = np.empty((n, width))
+    with ThreadPoolExecutor(max(1, int(workers))) as pool:
+        for idx, out in pool.map(lambda idx: (idx, work(idx)), np.array_split(np.arange(n), max(1, min(n, 64 * workers)))):
+            res[idx] = out
+            if on_done:
+                on_done(len(idx))
+    return res
+
+
 def run_batch(controller: EdgeController, x0: np.ndarray, opts: np.ndarray, workers: int = 2,
               progress: bool = False, label: str = "monte carlo") -> np.ndarray:
     """Results (n, len(RESULTS)) of one trajectory from each row of x0 (q0, qdot0), in compiled
     code on ``workers`` threads, chunked so a progress bar can follow."""
     n = len(x0)
-    res = np.empty((n, len(RESULTS)))
     fn = getattr(_ext, f"simulate_batch_{controller._eval.name}")
 
-    def run(idx):
+    def work(idx):
         out = np.empty((len(idx), len(RESULTS)))
         fn(np.ascontiguousarray(x0[idx]), controller._geometry, controller._goal_params, controller.goal, opts, out)
-        return idx, out
+        return out
 
-    done = 0
-    with ThreadPoolExecutor(max(1, int(workers))) as pool:
-        for idx, out in pool.map(run, np.array_split(np.arange(n), max(1, min(n, 64 * workers)))):
-            res[idx] = out
-            done += len(idx)
-            if progress:
-                show_progress(label, done, n)
-    return res
+    done = [0]
+
+    def step(count):
+        done[0] += count
+        show_progress(label, done[0], n)
+
+    return run_chunks(n, work, len(RESULTS), workers, step if progress else None)
 
 
 def monte_carlo(controller: EdgeController, n: int, *, seed=0, box=None, plant="first-order", damping=1.0,
