@@ -122,6 +122,33 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def cmd_compare(args) -> int:
+    import navservo as nv
+    from navservo import compare, plots
+
+    if args.n < 1:
+        print(f"navservo compare: --n: must be at least 1, got {args.n}", file=sys.stderr)
+        return 2
+    t0 = time.perf_counter()
+    controller = nv.EdgeController(nv.Camera(), nv.Edge())
+    result = compare.compare(controller, args.n, seed=args.seed, workers=args.workers, progress=not args.quiet)
+    out = Path(args.out)
+    paths = [*compare.write_tables(controller, result, out), plots.success_figure(result, out / "success.png")]
+    found = compare.example_trajectories(controller, result)
+    if found is not None:
+        paths.append(plots.example_figure(controller, *found, out / "example.png"))
+    print(result.to_markdown(perturbations=["none"]), end="")
+    if found is None:
+        print("no start where a classical law loses a feature and the navigation function converges")
+    else:
+        (law, plant, pert), _ = found
+        print(f"example: {law} loses a feature where nf converges ({plant}, perturbation {pert})")
+    for p in paths:
+        print(f"wrote {p}")
+    print(f"({time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
 def cmd_bench(args) -> int:
     from navservo.derive import bench
 
@@ -164,6 +191,23 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--out", default="navservo-out", metavar="DIR", help="output folder (default: %(default)s)")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(run=cmd_sweep)
+
+    c = sub.add_parser("compare", help="the navigation-function servo against classical IBVS and PBVS, measured",
+                       description="Run the navigation-function law, IBVS with the current, desired and mean "
+                                   "interaction matrix, and PBVS, on the first- and second-order plants of the "
+                                   "default single-edge problem, from the same N seeded starts in V, nominally "
+                                   "and under each perturbation (wrong focal length or feature spacing, image "
+                                   "noise, 30 Hz sampling, a frame of delay, a command limit). Writes "
+                                   "comparison.csv, comparison.md (laws, gains, settings and the table), "
+                                   "success.png and, if one exists, example.png: a start where a classical law "
+                                   "loses a feature and the navigation function converges. About 2 minutes "
+                                   "per 1000 starts on 2 cores.")
+    c.add_argument("--n", type=int, default=2000, help="starts per plant (default: %(default)s)")
+    c.add_argument("--seed", type=int, default=0, help="random seed of starts and noise (default: %(default)s)")
+    c.add_argument("--out", default="navservo-out", metavar="DIR", help="output folder (default: %(default)s)")
+    c.add_argument("--workers", type=int, default=2, help="threads (default: %(default)s)")
+    c.add_argument("--quiet", action="store_true", help="no progress bar")
+    c.set_defaults(run=cmd_compare)
 
     b = sub.add_parser("bench", help="benchmark phi and grad phi against every other way to evaluate them",
                        description="In one run, on the same states and parameters: navservo single calls and "

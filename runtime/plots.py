@@ -197,3 +197,58 @@ def write_run(controller, traj, out, frames: int = 60) -> list[Path]:
             image_figure(controller, traj, out / "image_plane.png"),
             phi_figure(controller, traj, out / "phi.png"),
             animation(controller, traj, out / "motion.gif", frames=frames)]
+
+
+def success_figure(comparison, path) -> Path:
+    """Success rate (%) of every law under every perturbation: a heat map per plant, annotated."""
+    table = comparison.table()
+    plants = list(dict.fromkeys(r["plant"] for r in table))
+    laws = list(dict.fromkeys(r["controller"] for r in table))
+    perts = list(dict.fromkeys(r["perturbation"] for r in table))
+    rate = {(r["controller"], r["plant"], r["perturbation"]): 100 * r["success_rate"] for r in table}
+    fig, axes = plt.subplots(len(plants), 1, figsize=(1.0 * len(perts) + 2.5, 0.45 * len(laws) * len(plants) + 2.2),
+                             squeeze=False, sharex=True)
+    for ax, plant in zip(axes[:, 0], plants):
+        grid = np.array([[rate.get((law, plant, p), np.nan) for p in perts] for law in laws])
+        im = ax.imshow(grid, cmap="RdYlGn", vmin=0, vmax=100, aspect="auto")
+        for (i, j), v in np.ndenumerate(grid):
+            ax.text(j, i, f"{v:.1f}" if v < 99.95 else "100", ha="center", va="center", fontsize=7.5)
+        ax.set_yticks(np.arange(len(laws)), laws)
+        ax.set_title(f"success % — {plant} plant, {table[0]['n']} starts (seed {comparison.seed})", fontsize=10)
+    axes[-1, 0].set_xticks(np.arange(len(perts)), perts, rotation=30, ha="right")
+    fig.colorbar(im, ax=axes[:, 0].tolist(), shrink=0.8, label="success %")
+    return _save(fig, path, dpi=110, bbox_inches="tight")
+
+
+def example_figure(controller, key, runs, path) -> Path:
+    """One start, two laws: the image of each feature over time and the path in the plane."""
+    law, plant, pert = key
+    fig, (ax_z, ax_w) = plt.subplots(1, 2, figsize=(11, 4.2))
+    ze = controller.camera.image_edge
+    for (name, (t, q, z, result)), style in zip(runs.items(), ("--", "-")):
+        for i in range(3):
+            ax_z.plot(t, z[:, i], style, color=EDGE_COLORS[i], label=f"{name}: z{i + 1}" if i == 0 else None)
+        ax_w.plot(q[:, 1], q[:, 2], style, color="k", label=f"{name} ({result['reason']})")
+        for k in np.linspace(0, len(q) - 1, 6).astype(int):
+            ends = _edge_points(controller.edge, q[k])
+            ax_w.plot(ends[[0, 2], 0], ends[[0, 2], 1], style, color="0.5", lw=2)
+    for s in (-1, 1):
+        ax_z.axhline(s * ze, color="r", lw=0.8)
+    ax_z.set_xscale("symlog", linthresh=1.0)
+    ax_z.set_xlim(left=0)
+    ax_z.set_xlabel("t (s)")
+    ax_z.set_ylabel("image coordinate z (red: image edge)")
+    ax_z.legend(fontsize=8)
+    ax_z.set_title(f"{law} loses a feature; nf converges ({plant}, perturbation: {pert})", fontsize=10)
+    g = controller.goal
+    ax_w.plot([g[1]], [g[2]], "g*", ms=12, label="goal")
+    ax_w.plot([0], [0], "k^", ms=8, label="camera")
+    ray = 1.2 * max(np.abs(np.concatenate([q[:, 2] for _, q, _, _ in runs.values()])).max(), g[2])
+    ta = np.tan(controller.camera.half_angle)
+    ax_w.plot([-ta * ray, 0, ta * ray], [ray, 0, ray], "r", lw=0.8)
+    ax_w.set_aspect("equal")
+    ax_w.set_xlabel("x")
+    ax_w.set_ylabel("y")
+    ax_w.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path, dpi=110)

@@ -1,0 +1,294 @@
+"""The navigation-function servo against classical IBVS and PBVS, on the same problem and starts.
+
+Every law runs in one compiled camera loop (derive/templates/compare.c.j2): the plant moves
+with the true camera and edge; the law sees the image (with noise, a frame late, sampled,
+as a perturbation says) and estimates pose and interaction matrix from it with its own
+model, which a perturbation may get wrong.  Laws and their gains are in ``LAWS``; the
+perturbations in ``PERTURBATIONS``.
+
+Under a wrong calibration the image edge stays where the sensor puts it, so a wrong focal
+length f' comes with the half-angle atan(zE / f'); the goal is taught as an image z*, and a
+model's goal pose is c'^-1(z*).  Every law that converges converges to the true goal, since
+z = z* there; what a wrong model changes is whether it gets there.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import _checks, _ext
+from .controller import EdgeController
+from .geometry import Camera, Edge, geometry_vector, pose_from_image, sense
+from .simulate import PLANTS, _write_atomic, random_starts, run_chunks, show_progress
+
+OPTIONS = _ext.COMPARE_OPTIONS.split(",")
+RESULTS = _ext.COMPARE_RESULTS.split(",")
+REASONS = ("converged", "time limit", "left view", "stalled", "singular", "diverged", "step limit")
+COLUMNS = ("controller", "plant", "perturbation", "n", "success_rate", "left_view_rate", "stall_rate",
+           "singular_rate", "diverged_rate", "time_limit_rate", "median_time", "p95_time", "median_path_length")
+
+
+@dataclass(frozen=True)
+class Law:
+    """A servo law of the comparison, with its gains: u = -gain e (first order), tau = -gain e
+    - damping qdot (second order), e the law's error signal."""
+
+    code: int
+    gain: float
+    damping: float
+    description: str
+
+
+LAWS = {
+    "nf": Law(0, 1.0, 1.0, "navigation function, u = -grad phi / (1 - phi) at the estimated pose"),
+    "ibvs-current": Law(1, 1.0, 2.0, "IBVS, u = -L^-1 (z - z*), L at the estimated pose"),
+    "ibvs-desired": Law(2, 1.0, 2.0, "IBVS, u = -L*^-1 (z - z*), L at the goal"),
+    "ibvs-mean": Law(3, 1.0, 2.0, "IBVS, u = -((L + L*)/2)^-1 (z - z*)"),
+    "pbvs": Law(4, 1.0, 2.0, "PBVS, u = -(q^ - q^*), the pose from c^-1 of the image"),
+}
+
+
+@dataclass(frozen=True)
+class Perturbation:
+    """What differs from the nominal loop: the model's focal length and feature spacing
+    (as factors of the true ones), image noise sigma (image units), the camera rate in Hz
+    (None: continuous), a delay in frames, and a limit on the command's norm (None: none)."""
+
+    name: str
+    focal: float = 1.0
+    spacing: float = 1.0
+    noise: float = 0.0
+    rate: float | None = None
+    delay: int = 0
+    umax: float | None = None
+
+    @property
+    def tolerance(self) -> float:
+        """The pose (and speed) tolerance of success: no law settles closer than noise allows."""
+        return max(SETTINGS["tol"], NOISE_TOLERANCE * self.noise)
+
+    def model(self, camera: Camera, edge: Edge) -> tuple[Camera, Edge]:
+        """The camera and edge the controllers believe in."""
+        f = camera.focal_length * self.focal
+        return (Camera(f, float(np.arctan(camera.image_edge / f)), camera.world_in_camera),
+                Edge(tuple(p * self.spacing for p in edge.features), edge.frame))
+
+
+#: The loop's settings shared by every law: pose (and speed) tolerance, time limit, integrator.
+SETTINGS = dict(tol=1e-3, t_max=3000.0, max_steps=2_000_000, rtol=1e-8, atol=1e-11, h0=1e-3, substeps=4)
+#: Under image noise sigma, success means reaching |q - q*| <= NOISE_TOLERANCE sigma (if above tol).
+NOISE_TOLERANCE = 10.0
+CAMERA_RATE = 30.0
+PERTURBATIONS = {p.name: p for p in [
+    Perturbation("none"),
+    Perturbation("focal +10%", focal=1.1), Perturbation("focal -10%", focal=0.9),
+    Perturbation("focal +30%", focal=1.3), Perturbation("focal -30%", focal=0.7),
+    Perturbation("spacing +10%", spacing=1.1),
+    Perturbation("30 Hz", rate=CAMERA_RATE),
+    Perturbation("30 Hz limit 1", rate=CAMERA_RATE, umax=1.0),
+    Perturbation("delay 1 frame", rate=CAMERA_RATE, delay=1),
+    Perturbation("noise 0.001", rate=CAMERA_RATE, noise=1e-3),
+    Perturbation("noise 0.01", rate=CAMERA_RATE, noise=1e-2),
+]}
+
+
+@dataclass
+class Loop:
+    """One law under one perturbation, ready to run: the compiled inputs of compare.c.j2."""
+
+    law: str
+    plant: str
+    perturbation: Perturbation
+    fn: object
+    truth: np.ndarray
+    model: np.ndarray
+    goal: np.ndarray
+    zstar: np.ndarray
+    qstar: np.ndarray
+    goal_q: np.ndarray
+    options: np.ndarray
+
+    def run(self, x0: np.ndarray) -> np.ndarray:
+        """Results (n, len(RESULTS)) for rows x0 = (q0, qdot0, noise seed)."""
+        out = np.empty((len(x0), len(RESULTS)))
+        self.fn(np.ascontiguousarray(x0), self.truth, self.model, self.goal, self.zstar, self.qstar, self.goal_q,
+                self.options, out, np.empty(0), np.empty(0))
+        return out
+
+    def trajectory(self, x0: np.ndarray, samples: int = 2000):
+        """(t, x, result) of one run from x0 = (q0, qdot0, seed), at most ``samples`` samples kept."""
+        t, x, out = np.empty(samples), np.empty((samples, 6)), np.empty((1, len(RESULTS)))
+        m = self.fn(np.ascontiguousarray(x0[None, :]), self.truth, self.model, self.goal, self.zstar, self.qstar,
+                    self.goal_q, self.options, out, t, x)
+        result = dict(zip(RESULTS, out[0].tolist()))
+        result["reason"] = REASONS[int(result["reason"])]
+        return t[:m].copy(), x[:m].copy(), result
+
+
+def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
+              perturbation: str | Perturbation = "none") -> Loop:
+    """The loop of ``law`` (a key of LAWS) on the problem of ``controller`` (its camera, edge,
+    goal, k and blow-up), on ``plant``, under ``perturbation`` (a key of PERTURBATIONS)."""
+    if not isinstance(controller, EdgeController):
+        raise ValueError(f"controller: expected a navservo.EdgeController, got {type(controller).__name__}")
+    _checks.choice(law, "law", LAWS)
+    _checks.choice(plant, "plant", PLANTS)
+    if isinstance(perturbation, str):
+        _checks.choice(perturbation, "perturbation", PERTURBATIONS)
+        perturbation = PERTURBATIONS[perturbation]
+    camera, edge = perturbation.model(controller.camera, controller.edge)
+    zstar = controller.goal_image
+    qstar = pose_from_image(camera, edge, zstar)
+    believed = EdgeController(camera, edge, qstar, controller.k, controller.blowup)
+    spec = LAWS[law]
+    opt = dict(SETTINGS, law=spec.code, order=1.0 if plant == "first-order" else 2.0, gain=spec.gain,
+               damping=spec.damping, hold=1.0 / perturbation.rate if perturbation.rate else 0.0,
+               delay=perturbation.delay, noise=perturbation.noise, umax=perturbation.umax or 0.0,
+               tol=perturbation.tolerance)
+    return Loop(law, plant, perturbation, getattr(_ext, f"compare_{believed._eval.name}"),
+                controller._geometry, geometry_vector(camera, edge), believed._goal_params,
+                np.array(zstar), np.array(qstar), controller.goal, np.array([float(opt[k]) for k in OPTIONS]))
+
+
+@dataclass
+class Comparison:
+    """Outcomes of every (law, plant, perturbation) from the same starts."""
+
+    starts: dict                     # plant -> (n, 7) q0, qdot0 and the noise seed of each start
+    outcomes: dict                   # (law, plant, perturbation) -> (n, len(RESULTS)) results
+    seed: int = 0
+
+    def reasons(self, key) -> np.ndarray:
+        return np.array([REASONS[int(r)] for r in self.outcomes[key][:, RESULTS.index("reason")]])
+
+    def row(self, key) -> dict:
+        law, plant, pert = key
+        res, why = self.outcomes[key], self.reasons(key)
+        ok = why == "converged"
+        t, path = res[ok, RESULTS.index("t")], res[ok, RESULTS.index("path_length")]
+        rate = {name: float(np.mean(why == name)) for name in REASONS}
+        pct = (lambda a, q: float(np.percentile(a, q)) if len(a) else float("nan"))
+        return {"controller": law, "plant": plant, "perturbation": pert, "n": len(why),
+                "success_rate": rate["converged"], "left_view_rate": rate["left view"],
+                "stall_rate": rate["stalled"], "singular_rate": rate["singular"],
+                "diverged_rate": rate["diverged"], "time_limit_rate": rate["time limit"] + rate["step limit"],
+                "median_time": pct(t, 50), "p95_time": pct(t, 95), "median_path_length": pct(path, 50)}
+
+    def table(self) -> list[dict]:
+        return [self.row(key) for key in self.outcomes]
+
+    def to_csv(self, path) -> Path:
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
+        w.writeheader()
+        for r in self.table():
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+        _write_atomic(Path(path), buf.getvalue().encode())
+        return Path(path)
+
+    def to_markdown(self, perturbations=None) -> str:
+        """The table as Markdown: success and failure rates in %, times and paths of the successes."""
+        head = "| controller | plant | perturbation | n | success % | left view % | stalled % | singular % | " \
+               "median time | p95 time | median path |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n"
+        lines = [f"| {r['controller']} | {r['plant']} | {r['perturbation']} | {r['n']} | "
+                 f"{100 * r['success_rate']:.1f} | {100 * r['left_view_rate']:.1f} | {100 * r['stall_rate']:.1f} | "
+                 f"{100 * r['singular_rate']:.1f} | {r['median_time']:.3g} | {r['p95_time']:.3g} | "
+                 f"{r['median_path_length']:.3g} |"
+                 for r in self.table() if perturbations is None or r["perturbation"] in perturbations]
+        return head + "\n".join(lines) + "\n"
+
+    def example(self):
+        """(key of a classical loop, start index) where that law leaves the view and the
+        navigation function converges from the same start (nominal first order first; of
+        those starts, the one the classical law holds longest).  None if there is none."""
+        keys = sorted(self.outcomes, key=lambda k: (k[2] != "none", k[1] != "first-order"))
+        for law, plant, pert in keys:
+            nf = ("nf", plant, pert)
+            if law == "nf" or nf not in self.outcomes:
+                continue
+            lost = np.flatnonzero((self.reasons((law, plant, pert)) == "left view") & (self.reasons(nf) == "converged"))
+            if len(lost):
+                t = self.outcomes[(law, plant, pert)][lost, RESULTS.index("t")]
+                return (law, plant, pert), int(lost[np.argmax(t)])
+        return None
+
+
+def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=None, plants=PLANTS,
+            perturbations=None, box=None, workers: int = 2, progress=None) -> Comparison:
+    """Run every law on every plant under every perturbation from the same n seeded starts.
+
+    Starts are uniform in V within ``box`` (see ``random_starts``); second-order starts add
+    velocities within the energy bound phi + |qdot|^2/2 < 1.  Results depend only on the
+    seed (noise streams are seeded per start).  A progress bar goes to stderr
+    (``progress=None``: when stderr is a terminal).
+    """
+    n = int(n)
+    if n < 1:
+        raise ValueError(f"n: must be at least 1, got {n}")
+    laws = list(LAWS) if laws is None else list(laws)
+    perturbations = list(PERTURBATIONS) if perturbations is None else list(perturbations)
+    loops = [make_loop(controller, law, plant, pert) for plant in plants for pert in perturbations for law in laws]
+    rng = np.random.default_rng(seed)
+    starts = {}
+    for plant in plants:
+        s = random_starts(controller, n, rng, box, plant)
+        starts[plant] = np.zeros((n, 7))
+        starts[plant][:, :s.shape[1]] = s
+        starts[plant][:, 6] = rng.integers(0, 2**52, n)
+    show = sys.stderr.isatty() if progress is None else progress
+    total, done = n * len(loops), [0]
+
+    def step(count):
+        done[0] += count
+        show_progress("compare", done[0], total)
+
+    outcomes = {}
+    for loop in loops:
+        outcomes[(loop.law, loop.plant, loop.perturbation.name)] = run_chunks(
+            n, lambda idx, loop=loop: loop.run(starts[loop.plant][idx]), len(RESULTS), workers, step if show else None)
+    return Comparison(starts=starts, outcomes=outcomes, seed=seed)
+
+
+def report(controller: EdgeController, comparison: Comparison) -> str:
+    """Markdown: the problem, every law with its gains, the loop's settings, and the table."""
+    g = controller.goal
+    lines = [f"# navservo compare (seed {comparison.seed})", "",
+             f"Problem: {controller.camera}, {controller.edge}, goal q* = ({g[0]:g}, {g[1]:g}, {g[2]:g}), "
+             f"k = {controller.k:g}, blow-up {controller.blowup}.", "",
+             "| law | gain | damping K_d (second order) | law |", "|---|---:|---:|---|"]
+    lines += [f"| {name} | {law.gain:g} | {law.damping:g} | {law.description} |" for name, law in LAWS.items()]
+    lines += ["", f"Success: |q - q*| <= {SETTINGS['tol']:g} (and |qdot| <= the same, second order) within "
+              f"t = {SETTINGS['t_max']:g} s; under image noise sigma the tolerance is {NOISE_TOLERANCE:g} sigma. "
+              "Times and path lengths (of the body origin in the plane) are medians and 95th percentiles over "
+              "the successful runs. Noise and delay rows run at the 30 Hz camera rate.", "",
+              comparison.to_markdown()]
+    return "\n".join(lines)
+
+
+def write_tables(controller: EdgeController, comparison: Comparison, out) -> list[Path]:
+    """comparison.csv and comparison.md (``report``) in folder ``out``."""
+    out = Path(out)
+    md = out / "comparison.md"
+    _write_atomic(md, report(controller, comparison).encode())
+    return [comparison.to_csv(out / "comparison.csv"), md]
+
+
+def example_trajectories(controller: EdgeController, comparison: Comparison):
+    """For ``Comparison.example()``: {law: (t, q, z, result)} of the classical law and the
+    navigation function from that start, or None."""
+    found = comparison.example()
+    if found is None:
+        return None
+    (law, plant, pert), i = found
+    out = {}
+    for name in (law, "nf"):
+        t, x, result = make_loop(controller, name, plant, pert).trajectory(comparison.starts[plant][i])
+        z = sense(controller.camera, controller.edge, x[:, :3]) if len(x) else np.empty((0, 3))
+        out[name] = (t, x[:, :3], z, result)
+    return (law, plant, pert), out

@@ -1,0 +1,150 @@
+"""The comparison with classical IBVS and PBVS: nominal guarantees, the straight-line argument,
+wrong models, determinism, the CSV contract and `navservo compare`."""
+
+import csv
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import navservo as nv
+from navservo import compare as C
+
+PROMISED = ["controller", "plant", "perturbation", "n", "success_rate", "left_view_rate", "stall_rate",
+            "median_time", "p95_time", "median_path_length"]
+
+
+@pytest.fixture(scope="module")
+def nominal(ctrl):
+    return C.compare(ctrl, 2000, seed=1, laws=["nf", "ibvs-current"], perturbations=["none"], progress=False)
+
+
+@pytest.mark.parametrize("plant", ["first-order", "second-order"])
+def test_navigation_function_converges_from_all_nominal_starts(nominal, plant):
+    """Theory: every start in V (second order: within the energy bound) reaches the goal."""
+    row = nominal.row(("nf", plant, "none"))
+    assert row["n"] == 2000
+    assert row["success_rate"] >= 0.999, nominal.reasons(("nf", plant, "none"))
+    assert row["left_view_rate"] == 0
+
+
+def test_second_order_starts_respect_the_energy_bound(ctrl, nominal):
+    s = nominal.starts["second-order"]
+    assert np.all(0.5 * np.sum(s[:, 3:6] ** 2, axis=1) < ctrl.one_minus_phi(s[:, :3]))
+    assert np.all(np.any(s[:, 3:6] != 0, axis=1))
+
+
+def test_current_L_ibvs_first_order_converges_from_all_of_V(nominal):
+    """z' = L u = -(z - z*): z runs straight to z*, and I is convex, so it never leaves V."""
+    row = nominal.row(("ibvs-current", "first-order", "none"))
+    assert row["success_rate"] == 1.0 and row["left_view_rate"] == 0
+
+
+def test_current_L_ibvs_moves_the_image_on_a_straight_line(ctrl, nominal):
+    loop = C.make_loop(ctrl, "ibvs-current")
+    zstar = ctrl.goal_image
+    for x0 in nominal.starts["first-order"][:20]:
+        t, x, result = loop.trajectory(x0)
+        assert result["reason"] == "converged"
+        z = nv.sense(ctrl.camera, ctrl.edge, x[:, :3])
+        d = (z[0] - zstar) / np.linalg.norm(z[0] - zstar)
+        off_line = (z - zstar) - np.outer((z - zstar) @ d, d)
+        assert np.max(np.linalg.norm(off_line, axis=1)) < 1e-6 * np.linalg.norm(z[0] - zstar)
+        # and along it at the rate exp(-t) of u = -L^-1 (z - z*)
+        np.testing.assert_allclose((z - zstar) @ d, np.exp(-t) * np.linalg.norm(z[0] - zstar), rtol=1e-5, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["focal +30%", "focal -10%", "spacing +10%"])
+def test_a_wrong_model_keeps_the_image_goal_and_phi(ctrl, visible_set, name):
+    """The model's goal pose differs from the true one, but phi of the estimated pose is the
+    true phi: the navigation function is a function of the image alone."""
+    pert = C.PERTURBATIONS[name]
+    camera, edge = pert.model(ctrl.camera, ctrl.edge)
+    assert camera.image_edge == pytest.approx(ctrl.camera.image_edge, rel=1e-15)
+    loop = C.make_loop(ctrl, "nf", perturbation=name)
+    assert np.linalg.norm(loop.qstar - ctrl.goal) > 1e-2
+    believed = nv.EdgeController(camera, edge, loop.qstar)
+    q_hat = nv.pose_from_image(camera, edge, nv.sense(ctrl.camera, ctrl.edge, visible_set))
+    np.testing.assert_allclose(believed.phi(q_hat), ctrl.phi(visible_set), rtol=1e-9, atol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def visible_set(ctrl):
+    from conftest import visible_states
+    return visible_states(ctrl, 300, seed=5)
+
+
+def test_results_are_deterministic_for_a_seed(ctrl):
+    kw = dict(perturbations=["none", "noise 0.001", "delay 1 frame"], progress=False)
+    a, b = C.compare(ctrl, 24, seed=3, **kw), C.compare(ctrl, 24, seed=3, workers=1, **kw)
+    c = C.compare(ctrl, 24, seed=4, **kw)
+    assert a.outcomes.keys() == b.outcomes.keys()
+    for key in a.outcomes:
+        np.testing.assert_array_equal(a.outcomes[key], b.outcomes[key])
+    assert not np.array_equal(a.starts["first-order"], c.starts["first-order"])
+
+
+def test_noise_changes_the_run_and_its_seed_matters(ctrl):
+    x0 = C.compare(ctrl, 1, seed=0, laws=["nf"], plants=["first-order"], perturbations=["none"],
+                   progress=False).starts["first-order"][0]
+    clean = C.make_loop(ctrl, "ibvs-desired", perturbation="30 Hz").trajectory(x0)
+    noisy = C.make_loop(ctrl, "ibvs-desired", perturbation="noise 0.001")
+    a, b = noisy.trajectory(x0), noisy.trajectory(np.append(x0[:6], x0[6] + 1))
+    assert not np.array_equal(clean[1], a[1]) and not np.array_equal(a[1], b[1])
+    np.testing.assert_array_equal(a[1], noisy.trajectory(x0)[1])
+
+
+def test_csv_has_the_promised_columns(ctrl, tmp_path):
+    result = C.compare(ctrl, 10, seed=0, perturbations=["none", "focal -30%"], progress=False)
+    paths = C.write_tables(ctrl, result, tmp_path)
+    with open(paths[0]) as f:
+        rows = list(csv.DictReader(f))
+    header = list(rows[0])
+    assert header[:4] == PROMISED[:4] and set(PROMISED) <= set(header)
+    assert {(r["controller"], r["plant"], r["perturbation"]) for r in rows} == set(result.outcomes)
+    assert {r["plant"] for r in rows} == {"first-order", "second-order"}
+    assert all(r["n"] == "10" for r in rows)
+    assert "| nf | first-order | none | 10 |" in paths[1].read_text()
+
+
+def test_bad_inputs_are_named(ctrl):
+    with pytest.raises(ValueError, match="law"):
+        C.make_loop(ctrl, "ibvs-fancy")
+    with pytest.raises(ValueError, match="perturbation"):
+        C.make_loop(ctrl, "nf", perturbation="focal +50%")
+    with pytest.raises(ValueError, match="plant"):
+        C.make_loop(ctrl, "nf", plant="third-order")
+    with pytest.raises(ValueError, match="n: must be at least 1"):
+        C.compare(ctrl, 0)
+    with pytest.raises(ValueError, match="controller"):
+        C.make_loop("nf", "nf")
+
+
+def test_compare_command_writes_table_and_figures(tmp_path):
+    run = subprocess.run([sys.executable, "-m", "navservo.cli", "compare", "--n", "40", "--out", str(tmp_path),
+                          "--quiet"], capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "| nf | first-order | none | 40 |" in run.stdout
+    for name in ("comparison.csv", "comparison.md", "success.png"):
+        assert (tmp_path / name).stat().st_size > 500, name
+    with open(tmp_path / "comparison.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == len(C.LAWS) * 2 * len(C.PERTURBATIONS)
+    if "example:" in run.stdout:
+        assert (tmp_path / "example.png").stat().st_size > 5_000
+
+
+def test_interaction_matrix_is_dz_dq(ctrl, visible_set):
+    """The generated L of IBVS against central differences of the generated sensor."""
+    from navservo._compiled import Compiled
+
+    z, L = Compiled("navservo_interaction")(visible_set, ctrl._geometry)
+    np.testing.assert_allclose(z, nv.sense(ctrl.camera, ctrl.edge, visible_set), rtol=1e-14, atol=1e-15)
+    h = 1e-6
+    for j in range(3):
+        step = np.zeros(3)
+        step[j] = h
+        fd = (nv.sense(ctrl.camera, ctrl.edge, visible_set + step) - nv.sense(ctrl.camera, ctrl.edge, visible_set - step)) / (2 * h)
+        ok = np.all(np.isfinite(fd), axis=1)
+        np.testing.assert_allclose(L.reshape(-1, 3, 3)[ok, :, j], fd[ok], rtol=1e-5, atol=1e-7)
