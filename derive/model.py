@@ -8,9 +8,10 @@ are derived:
 * ``naive``: the paper's formulas as written.  Exact in exact arithmetic; it is the
   high-precision reference and the thing the proofs in ``verify`` are about.
 * ``stable``: the same function rearranged for double precision (NOTES): image
-  differences from the facing function instead of subtraction, log D as a sum of logs
-  of positive factors, phi and 1 - phi through a soft-plus of t = k log N - log D, and
-  the gradient with D factored out.  This is what is generated as C.
+  differences from the facing function instead of subtraction, each y_j - y_i a product
+  of positive factors, log D = 2 sum log(y_j - y_i), phi and 1 - phi through a soft-plus
+  of t = k log N - log D (or, for integer k, closed forms without cancellation), and the
+  gradient with D factored out.  This is what is generated as C.
 
 All physical quantities are symbols, so one generated function serves every camera,
 edge, goal and k.
@@ -39,12 +40,9 @@ GOAL = (*YSTAR, K)
 
 # Functions of the geometry alone, computed once per controller rather than once per state
 # (the generated per-state functions take these "prepared" values instead of the geometry).
-TANA, C0, S0, CE, SE, LOGF = sp.symbols("tan_alpha cos_h0 sin_h0 cos_te sin_te log_f", real=True)
-LOGDPI = sp.symbols("log_dpi12 log_dpi13 log_dpi23", real=True)
+TANA, C0, S0, CE, SE = sp.symbols("tan_alpha cos_h0 sin_h0 cos_te sin_te", real=True)
 _HOISTED = {
     sp.tan(ALPHA): TANA, sp.cos(H0[0]): C0, sp.sin(H0[0]): S0, sp.cos(TE[0]): CE, sp.sin(TE[0]): SE,
-    sp.log(F): LOGF, sp.log(PI[1] - PI[0]): LOGDPI[0], sp.log(PI[2] - PI[0]): LOGDPI[1],
-    sp.log(PI[2] - PI[1]): LOGDPI[2],
 }
 #: The prepared parameters, in the order of the per-state functions' ``geometry`` input.
 PREPARED = (F, *PI, H0[1], H0[2], TE[1], TE[2], *_HOISTED.values())
@@ -117,6 +115,10 @@ class Blowup:
     def difference_factors(self, zj, zi, dz_factors, ze):
         raise NotImplementedError
 
+    def slope(self, z, ze):
+        """beta'(z), in a form free of cancellation."""
+        raise NotImplementedError
+
 
 class RationalBlowup(Blowup):
     """Footnote 6: beta(z) = z / ((zE - z)(zE + z)); the factored denominator avoids cancellation."""
@@ -127,6 +129,9 @@ class RationalBlowup(Blowup):
     def difference_factors(self, zj, zi, dz_factors, ze):
         # beta(a) - beta(b) = (a - b)(zE^2 + a b) / ((zE^2 - a^2)(zE^2 - b^2))
         return [*dz_factors, (ze**2 + zi * zj, 1), (ze - zi, -1), (ze + zi, -1), (ze - zj, -1), (ze + zj, -1)]
+
+    def slope(self, z, ze):
+        return (ze**2 + z**2) / ((ze - z) * (ze + z)) ** 2
 
 
 class TangentBlowup(Blowup):
@@ -140,6 +145,10 @@ class TangentBlowup(Blowup):
         w = sp.pi / (2 * ze)
         dz = sp.Mul(*[f**p for f, p in dz_factors])
         return [(sp.sin(w * dz), 1), (sp.cos(w * zi), -1), (sp.cos(w * zj), -1)]
+
+    def slope(self, z, ze):
+        w = sp.pi / (2 * ze)
+        return w / sp.cos(w * z) ** 2
 
 
 BLOWUPS = {
@@ -197,8 +206,8 @@ def build(blowup: str | Blowup = "rational", integer_k: int | None = None) -> Mo
     """Derive phi = phi_bar o b o c o psi, its stable form and its exact gradient in q.
 
     integer_k: specialise for that integer k (the goal input's k is then unused): N^k by
-    squaring and roots by sqrt, no log or exp, 1 - phi as r / (s sum_{m<k} s^m) with
-    r = D / N^k, s = (1 + r)^(1/k).  Otherwise k is a run-time input and the form goes
+    squaring and roots by sqrt, no log or exp, phi = N / t and
+    1 - phi = D / (t sum_{m<k} t^(k-1-m) N^m) with t = (N^k + D)^(1/k).  Otherwise k is a run-time input and the form goes
     through logs (t = k log N - log D) so it holds for any real k.
     """
     bl = BLOWUPS[blowup] if isinstance(blowup, str) else blowup
@@ -213,27 +222,25 @@ def build(blowup: str | Blowup = "rational", integer_k: int | None = None) -> Mo
     D = sp.Mul(*[(y[i] - y[j]) ** 2 for i, j in PAIRS])
     phi_naive = N / (N**K + D) ** (1 / K)
 
-    # The stable form is written in the intermediates z_i, v and the depths d_i2 (symbols),
-    # and differentiated by the chain rule through them: SymPy differentiates small
-    # expressions, and the gradient shares their structure (reverse mode by hand).
+    # The stable form is a straight-line program in intermediates (symbols): the image z_i,
+    # the facing v, the depths d_i2, the blown-up image y_i and the differences
+    # E_ij = y_j - y_i > 0, each a product of cancellation-free factors (z_j - z_i =
+    # f (pi_j - pi_i) v / (d_i2 d_j2) exactly).  It is differentiated by the chain rule
+    # through y: grad phi = scale sum_i (dN/dy_i - (N/k) dlogD/dy_i) beta'(z_i) dz_i/dq, with
+    # dlogD/dy_i = 2 sum_j 1/(y_i - y_j) from the E_ij (reverse mode by hand).
     zs = sp.symbols("Zc1:4", real=True)
     vs = sp.Symbol("Vc", real=True)
     ds = sp.symbols("Dc1:4", real=True)
-    inner = [*zs, vs, *ds]
-    inner_q = [*z, v, *[di[1] for di in d]]
-
-    n_expr = sum((bl.beta(zi, ze) - ys) ** 2 for zi, ys in zip(zs, YSTAR))
-    # z_j - z_i = f (pi_j - pi_i) v / (d_i2 d_j2): exact, and free of cancellation.
-    factors = []
-    for i, j in PAIRS:
+    ys = sp.symbols("Yc1:4", real=True)
+    es = sp.symbols("Ec12 Ec13 Ec23", positive=True)
+    steps = [*zip(zs, z), (vs, v), *zip(ds, [di[1] for di in d]), *[(yi, bl.beta(zi, ze)) for yi, zi in zip(ys, zs)]]
+    for (i, j), e in zip(PAIRS, es):
         dz = [(F, 1), (PI[j] - PI[i], 1), (vs, 1), (ds[i], -1), (ds[j], -1)]
-        factors += [(f, 2 * p) for f, p in bl.difference_factors(zs[j], zs[i], dz, ze)]
-    logd_expr = sum(p * sp.log(f) for f, p in factors)
-
+        steps.append((e, sp.Mul(*[f**p for f, p in bl.difference_factors(zs[j], zs[i], dz, ze)])))
     n_, logd_, t_ = sp.symbols("N logD t", real=True)
-    steps = [*zip(inner, inner_q), (n_, n_expr)]
+    steps.append((n_, sum((yi - ys_) ** 2 for yi, ys_ in zip(ys, YSTAR))))
     if integer_k is None:
-        steps += [(logd_, logd_expr), (t_, K * sp.log(n_) - logd_)]  # t = log(N^k / D)
+        steps += [(logd_, 2 * sum(sp.log(e) for e in es)), (t_, K * sp.log(n_) - logd_)]  # t = log(N^k / D)
         # phi^k = e^t / (1 + e^t), so log phi = -softplus(-t) / k: accurate phi and 1 - phi.
         log_phi = -softplus(-t_) / K
         phi = sp.exp(log_phi)
@@ -244,23 +251,24 @@ def build(blowup: str | Blowup = "rational", integer_k: int | None = None) -> Mo
         k = K
     else:
         k = sp.Integer(integer_k)
-        d_, s_, r_ = sp.symbols("D S r", positive=True)
-        steps += [(d_, sp.Mul(*[f**p for f, p in factors])), (s_, n_**k + d_)]
-        phi = n_ * s_ ** (-1 / k)
-        # 1 - phi = 1 - (1 + r)^(-1/k) = r / (s sum_{m<k} s^m), s = (1 + r)^(1/k): no cancellation;
-        # where phi < 1/2 (the goal, r = inf, included) 1 - phi itself is exact enough
-        root = (1 + d_ / n_**k) ** (1 / k)
-        phi_sym = sp.Symbol("phi_k", positive=True)
-        steps.append((phi_sym, phi))
-        one_minus_phi = sp.Piecewise((1 - phi_sym, sp.StrictLessThan(phi_sym, sp.Rational(1, 2))),
-                                     (d_ / n_**k / (root * sum(root**m for m in range(integer_k))), True))
-        phi = phi_sym
+        d_, s_ = sp.symbols("D S", positive=True)
+        steps += [(d_, (es[0] * es[1] * es[2]) ** 2), (s_, n_**k + d_)]
+        # phi = N / t with t = S^(1/k); since t^k - N^k = D, 1 - phi = (t - N) / t
+        # = D / (t sum_{m<k} t^(k-1-m) N^m): positive terms only, free of cancellation where
+        # phi rounds to 1; where phi < 1/2 (the goal included) 1 - phi itself is correctly rounded
+        t = s_ ** (1 / k)
+        phi = n_ / t
+        one_minus_phi = sp.Piecewise(
+            (1 - phi, sp.StrictLessThan(phi, sp.Rational(1, 2))),
+            (d_ / (t * sum(t ** (integer_k - 1 - m) * n_**m for m in range(integer_k))), True))
         # (1 + rho)^(-1 - 1/k) D^(-1/k) = (D / S) S^(-1/k)
         scale = d_ / s_ * s_ ** (-1 / k)
-    dN = [sp.diff(n_expr, s) for s in inner]
-    dL = [sp.diff(logd_expr, s) for s in inner]
-    jac = [[sp.diff(e, qi) for qi in Q] for e in inner_q]
-    grad = [scale * sum((dN[a] - n_ / k * dL[a]) * jac[a][c] for a in range(len(inner))) for c in range(3)]
+    inv = {pair: 1 / e for pair, e in zip(PAIRS, es)}
+    dlogd = [2 * (sum(inv[(j, i)] for j in range(i)) - sum(inv[(i, j)] for j in range(i + 1, 3))) for i in range(3)]
+    w = [(2 * (ys[i] - YSTAR[i]) - n_ / k * dlogd[i]) * bl.slope(zs[i], ze) for i in range(3)]
+    # dz_i/dq = (f dd_i1/dq - z_i dd_i2/dq) / d_i2
+    dz_dq = [[(F * sp.diff(d[i][0], qc) - zs[i] * sp.diff(d[i][1], qc)) / ds[i] for qc in Q] for i in range(3)]
+    grad = [scale * sum(w[i] * dz_dq[i][c] for i in range(3)) for c in range(3)]
 
     return Model(bl, d, v, ze, z, y, phi_naive, steps, phi, one_minus_phi, grad)
 

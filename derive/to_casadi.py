@@ -119,26 +119,34 @@ class Converter:
             return -_fold(lambda a, b: a * b, num[1:])
         return _fold(lambda a, b: a * b, num)
 
+    def _root(self, base: sp.Basic, m: int) -> ca.SX:
+        """base^(1/2^m) by m square roots, made once per base however many powers of it the
+        expressions hold (CasADi does not merge equal nodes; sqrt is slow)."""
+        if m == 0:
+            return self._convert(base)
+        key = ("root", base, m)
+        if key not in self._memo:
+            self._memo[key] = ca.sqrt(self._root(base, m - 1))
+        return self._memo[key]
+
     def _pow(self, base: sp.Basic, exp: sp.Basic) -> ca.SX:
-        b = self._convert(base)
         if exp.is_Integer:
             n = int(exp)
             if n < 0:
                 return 1 / self._pow(base, -exp)
             if n == 0:
                 return ca.SX(1.0)
+            b = self._convert(base)
             if n == 2:
                 return b**2
             return self._pow_sx(b, n)  # repeated squaring: O(log n) multiplications, no pow() call
         if exp.is_Rational and exp.q in (2, 4, 8, 16):
-            # b^(p/2^m): m square roots, then an integer power; no pow() call
-            root = b
-            for _ in range(exp.q.bit_length() - 1):
-                root = ca.sqrt(root)
+            # b^(p/2^m): m shared square roots, then an integer power; no pow() call
+            root = self._root(base, exp.q.bit_length() - 1)
             n = abs(int(exp.p))
             powered = root if n == 1 else self._pow_sx(root, n)
             return 1 / powered if exp.p < 0 else powered
-        return b ** self._convert(exp)
+        return self._convert(base) ** self._convert(exp)
 
     @staticmethod
     def _pow_sx(b, n: int):
