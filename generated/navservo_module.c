@@ -34,14 +34,14 @@ static void release_all(Py_buffer *views, int count)
     for (int i = 0; i < count; ++i) PyBuffer_Release(&views[i]);
 }
 
-/* navservo_prepare(geometry[11]) -> (prepared[17]) */
+/* navservo_prepare(geometry[11]) -> (prepared[13]) */
 static PyObject *py_navservo_prepare(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[2] = {
         "geometry", "prepared"
     };
     static const Py_ssize_t sizes[2] = {
-        11, 17
+        11, 13
     };
     Py_buffer views[2];
     int held = 0;
@@ -73,10 +73,10 @@ static PyObject *py_navservo_prepare(PyObject *self, PyObject *const *args, Py_s
     const casadi_real *arg[1] = {0};
     casadi_real *res[1] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[6 + 1];
+    casadi_real w[2 + 1];
     for (Py_ssize_t row = 0; row < n; ++row) {
         arg[0] = (const double *)views[0].buf + row * 11;
-        res[0] = (double *)views[1].buf + row * 17;
+        res[0] = (double *)views[1].buf + row * 13;
         navservo_prepare(arg, res, iw, w, 0);
     }
     Py_END_ALLOW_THREADS
@@ -84,14 +84,14 @@ static PyObject *py_navservo_prepare(PyObject *self, PyObject *const *args, Py_s
     Py_RETURN_NONE;
 }
 
-/* navservo_sense(q[3], geometry[17]) -> (z[3], v[1], depth[3], visible[1]) */
+/* navservo_sense(q[3], geometry[13]) -> (z[3], v[1], depth[3], visible[1]) */
 static PyObject *py_navservo_sense(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[6] = {
         "q", "geometry", "z", "v", "depth", "visible"
     };
     static const Py_ssize_t sizes[6] = {
-        3, 17, 3, 1, 3, 1
+        3, 13, 3, 1, 3, 1
     };
     Py_buffer views[6];
     int held = 0;
@@ -138,14 +138,14 @@ static PyObject *py_navservo_sense(PyObject *self, PyObject *const *args, Py_ssi
     Py_RETURN_NONE;
 }
 
-/* navservo_interaction(q[3], geometry[17]) -> (z[3], L[9]) */
+/* navservo_interaction(q[3], geometry[13]) -> (z[3], L[9]) */
 static PyObject *py_navservo_interaction(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[4] = {
         "q", "geometry", "z", "L"
     };
     static const Py_ssize_t sizes[4] = {
-        3, 17, 3, 9
+        3, 13, 3, 9
     };
     Py_buffer views[4];
     int held = 0;
@@ -190,14 +190,14 @@ static PyObject *py_navservo_interaction(PyObject *self, PyObject *const *args, 
     Py_RETURN_NONE;
 }
 
-/* navservo_pose_from_image(z[3], geometry[17]) -> (q[3]) */
+/* navservo_pose_from_image(z[3], geometry[13]) -> (q[3]) */
 static PyObject *py_navservo_pose_from_image(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[3] = {
         "z", "geometry", "q"
     };
     static const Py_ssize_t sizes[3] = {
-        3, 17, 3
+        3, 13, 3
     };
     Py_buffer views[3];
     int held = 0;
@@ -241,14 +241,14 @@ static PyObject *py_navservo_pose_from_image(PyObject *self, PyObject *const *ar
     Py_RETURN_NONE;
 }
 
-/* navservo_blowup_rational(z[3], geometry[17]) -> (y[3]) */
+/* navservo_blowup_rational(z[3], geometry[13]) -> (y[3]) */
 static PyObject *py_navservo_blowup_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[3] = {
         "z", "geometry", "y"
     };
     static const Py_ssize_t sizes[3] = {
-        3, 17, 3
+        3, 13, 3
     };
     Py_buffer views[3];
     int held = 0;
@@ -292,14 +292,14 @@ static PyObject *py_navservo_blowup_rational(PyObject *self, PyObject *const *ar
     Py_RETURN_NONE;
 }
 
-/* navservo_eval_rational(q[3], geometry[17], goal[4]) -> (phi[1], one_minus_phi[1], grad[3]) */
+/* navservo_eval_rational(q[3], geometry[13], goal[4]) -> (phi[1], one_minus_phi[1], grad[3]) */
 static PyObject *py_navservo_eval_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[6] = {
         "q", "geometry", "goal", "phi", "one_minus_phi", "grad"
     };
     static const Py_ssize_t sizes[6] = {
-        3, 17, 4, 1, 1, 3
+        3, 13, 4, 1, 1, 3
     };
     Py_buffer views[6];
     int held = 0;
@@ -331,7 +331,7 @@ static PyObject *py_navservo_eval_rational(PyObject *self, PyObject *const *args
     const casadi_real *arg[3] = {0};
     casadi_real *res[3] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[62 + 1];
+    casadi_real w[48 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -346,14 +346,14 @@ static PyObject *py_navservo_eval_rational(PyObject *self, PyObject *const *args
     Py_RETURN_NONE;
 }
 
-/* navservo_eval4_rational(q[3], geometry[17], goal[4]) -> (phi[1], one_minus_phi[1], grad[3]) */
+/* navservo_eval4_rational(q[3], geometry[13], goal[4]) -> (phi[1], one_minus_phi[1], grad[3]) */
 static PyObject *py_navservo_eval4_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[6] = {
         "q", "geometry", "goal", "phi", "one_minus_phi", "grad"
     };
     static const Py_ssize_t sizes[6] = {
-        3, 17, 4, 1, 1, 3
+        3, 13, 4, 1, 1, 3
     };
     Py_buffer views[6];
     int held = 0;
@@ -385,7 +385,7 @@ static PyObject *py_navservo_eval4_rational(PyObject *self, PyObject *const *arg
     const casadi_real *arg[3] = {0};
     casadi_real *res[3] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[60 + 1];
+    casadi_real w[49 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -400,14 +400,14 @@ static PyObject *py_navservo_eval4_rational(PyObject *self, PyObject *const *arg
     Py_RETURN_NONE;
 }
 
-/* navservo_evalh_rational(q[3], geometry[17], goal[4]) -> (phi[1], one_minus_phi[1], grad[3], hess[9]) */
+/* navservo_evalh_rational(q[3], geometry[13], goal[4]) -> (phi[1], one_minus_phi[1], grad[3], hess[9]) */
 static PyObject *py_navservo_evalh_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[7] = {
         "q", "geometry", "goal", "phi", "one_minus_phi", "grad", "hess"
     };
     static const Py_ssize_t sizes[7] = {
-        3, 17, 4, 1, 1, 3, 9
+        3, 13, 4, 1, 1, 3, 9
     };
     Py_buffer views[7];
     int held = 0;
@@ -439,7 +439,7 @@ static PyObject *py_navservo_evalh_rational(PyObject *self, PyObject *const *arg
     const casadi_real *arg[3] = {0};
     casadi_real *res[4] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[183 + 1];
+    casadi_real w[139 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -455,14 +455,14 @@ static PyObject *py_navservo_evalh_rational(PyObject *self, PyObject *const *arg
     Py_RETURN_NONE;
 }
 
-/* navservo_blowup_tan(z[3], geometry[17]) -> (y[3]) */
+/* navservo_blowup_tan(z[3], geometry[13]) -> (y[3]) */
 static PyObject *py_navservo_blowup_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[3] = {
         "z", "geometry", "y"
     };
     static const Py_ssize_t sizes[3] = {
-        3, 17, 3
+        3, 13, 3
     };
     Py_buffer views[3];
     int held = 0;
@@ -506,14 +506,14 @@ static PyObject *py_navservo_blowup_tan(PyObject *self, PyObject *const *args, P
     Py_RETURN_NONE;
 }
 
-/* navservo_eval_tan(q[3], geometry[17], goal[4]) -> (phi[1], one_minus_phi[1], grad[3]) */
+/* navservo_eval_tan(q[3], geometry[13], goal[4]) -> (phi[1], one_minus_phi[1], grad[3]) */
 static PyObject *py_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[6] = {
         "q", "geometry", "goal", "phi", "one_minus_phi", "grad"
     };
     static const Py_ssize_t sizes[6] = {
-        3, 17, 4, 1, 1, 3
+        3, 13, 4, 1, 1, 3
     };
     Py_buffer views[6];
     int held = 0;
@@ -545,7 +545,7 @@ static PyObject *py_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_
     const casadi_real *arg[3] = {0};
     casadi_real *res[3] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[71 + 1];
+    casadi_real w[45 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -560,14 +560,14 @@ static PyObject *py_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_
     Py_RETURN_NONE;
 }
 
-/* navservo_eval4_tan(q[3], geometry[17], goal[4]) -> (phi[1], one_minus_phi[1], grad[3]) */
+/* navservo_eval4_tan(q[3], geometry[13], goal[4]) -> (phi[1], one_minus_phi[1], grad[3]) */
 static PyObject *py_navservo_eval4_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[6] = {
         "q", "geometry", "goal", "phi", "one_minus_phi", "grad"
     };
     static const Py_ssize_t sizes[6] = {
-        3, 17, 4, 1, 1, 3
+        3, 13, 4, 1, 1, 3
     };
     Py_buffer views[6];
     int held = 0;
@@ -599,7 +599,7 @@ static PyObject *py_navservo_eval4_tan(PyObject *self, PyObject *const *args, Py
     const casadi_real *arg[3] = {0};
     casadi_real *res[3] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[73 + 1];
+    casadi_real w[46 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -614,14 +614,14 @@ static PyObject *py_navservo_eval4_tan(PyObject *self, PyObject *const *args, Py
     Py_RETURN_NONE;
 }
 
-/* navservo_evalh_tan(q[3], geometry[17], goal[4]) -> (phi[1], one_minus_phi[1], grad[3], hess[9]) */
+/* navservo_evalh_tan(q[3], geometry[13], goal[4]) -> (phi[1], one_minus_phi[1], grad[3], hess[9]) */
 static PyObject *py_navservo_evalh_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     static const char *names[7] = {
         "q", "geometry", "goal", "phi", "one_minus_phi", "grad", "hess"
     };
     static const Py_ssize_t sizes[7] = {
-        3, 17, 4, 1, 1, 3, 9
+        3, 13, 4, 1, 1, 3, 9
     };
     Py_buffer views[7];
     int held = 0;
@@ -653,7 +653,7 @@ static PyObject *py_navservo_evalh_tan(PyObject *self, PyObject *const *args, Py
     const casadi_real *arg[3] = {0};
     casadi_real *res[4] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[202 + 1];
+    casadi_real w[129 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -726,7 +726,7 @@ typedef struct {
     nav_eval_fn eval, evalh;
     const double *geometry, *goal, *opt;
     long evals;
-    double w[202 + 1];
+    double w[139 + 1];
     casadi_int iw[0 + 1];
 } sim_ctx;
 
@@ -1190,7 +1190,7 @@ typedef struct {
     double u[3];                          /* the command held from the last usable frame */
     unsigned long long rng;
     long evals;
-    double w[202 + 1];
+    double w[139 + 1];
     casadi_int iw[0 + 1];
 } cmp_ctx;
 
@@ -1563,594 +1563,192 @@ static PyObject *compare_many(nav_eval_fn eval, Py_ssize_t n_geometry, Py_ssize_
 
 static PyObject *py_compare_navservo_eval_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return compare_many(navservo_eval_rational, 17, 4, args, nargs);
+    return compare_many(navservo_eval_rational, 13, 4, args, nargs);
 }
 
 static PyObject *py_simulate_navservo_eval_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return simulate_one(navservo_eval_rational, navservo_evalh_rational, 17, 4, args, nargs);
+    return simulate_one(navservo_eval_rational, navservo_evalh_rational, 13, 4, args, nargs);
 }
 
 static PyObject *py_simulate_batch_navservo_eval_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return simulate_many(navservo_eval_rational, navservo_evalh_rational, 17, 4, args, nargs);
+    return simulate_many(navservo_eval_rational, navservo_evalh_rational, 13, 4, args, nargs);
 }
 
 static PyObject *py_compare_navservo_eval4_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return compare_many(navservo_eval4_rational, 17, 4, args, nargs);
+    return compare_many(navservo_eval4_rational, 13, 4, args, nargs);
 }
 
 static PyObject *py_simulate_navservo_eval4_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return simulate_one(navservo_eval4_rational, navservo_evalh_rational, 17, 4, args, nargs);
+    return simulate_one(navservo_eval4_rational, navservo_evalh_rational, 13, 4, args, nargs);
 }
 
 static PyObject *py_simulate_batch_navservo_eval4_rational(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return simulate_many(navservo_eval4_rational, navservo_evalh_rational, 17, 4, args, nargs);
+    return simulate_many(navservo_eval4_rational, navservo_evalh_rational, 13, 4, args, nargs);
 }
 
 static PyObject *py_compare_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return compare_many(navservo_eval_tan, 17, 4, args, nargs);
+    return compare_many(navservo_eval_tan, 13, 4, args, nargs);
 }
 
 static PyObject *py_simulate_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return simulate_one(navservo_eval_tan, navservo_evalh_tan, 17, 4, args, nargs);
+    return simulate_one(navservo_eval_tan, navservo_evalh_tan, 13, 4, args, nargs);
 }
 
 static PyObject *py_simulate_batch_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return simulate_many(navservo_eval_tan, navservo_evalh_tan, 17, 4, args, nargs);
+    return simulate_many(navservo_eval_tan, navservo_evalh_tan, 13, 4, args, nargs);
 }
 
 static PyObject *py_compare_navservo_eval4_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return compare_many(navservo_eval4_tan, 17, 4, args, nargs);
+    return compare_many(navservo_eval4_tan, 13, 4, args, nargs);
 }
 
 static PyObject *py_simulate_navservo_eval4_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return simulate_one(navservo_eval4_tan, navservo_evalh_tan, 17, 4, args, nargs);
+    return simulate_one(navservo_eval4_tan, navservo_evalh_tan, 13, 4, args, nargs);
 }
 
 static PyObject *py_simulate_batch_navservo_eval4_tan(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    return simulate_many(navservo_eval4_tan, navservo_evalh_tan, 17, 4, args, nargs);
+    return simulate_many(navservo_eval4_tan, navservo_evalh_tan, 13, 4, args, nargs);
 }
 
+/* Evaluator(name, geometry, goal): one navigation function (navservo_eval_* or
+ * navservo_eval4_*) with its parameters copied in, for the single-state fast path of a
+ * controller.  grad(q), u(q) = -grad(q) and evaluate(q) take q as three float64 values (a
+ * 1-d array or a flat sequence) and return new arrays; they return None for anything else, a non-finite q
+ * or a q outside V, so the caller's validating path can say why. */
+typedef struct {
+    PyObject_HEAD
+    nav_eval_fn fn;
+    double params[64];                 /* geometry, then goal */
+    Py_ssize_t n_geometry;
+} Evaluator;
 
-/* navservo_sense_one(a, b, c, geometry): one state given as three
- * floats; returns every output value in one flat tuple (the fast path of a single call). */
-static PyObject *py_navservo_sense_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *numpy_empty, *three;
+
+static const struct { const char *name; nav_eval_fn fn; Py_ssize_t n_geometry, n_goal; } EVALUATORS[] = {
+    {"navservo_eval_rational", navservo_eval_rational, 13, 4},
+    {"navservo_eval4_rational", navservo_eval4_rational, 13, 4},
+    {"navservo_eval_tan", navservo_eval_tan, 13, 4},
+    {"navservo_eval4_tan", navservo_eval4_tan, 13, 4},
+};
+
+static int read_q(PyObject *q, double *x)
 {
-    static const char *names[2] = {
-        "q", "geometry"
-    };
-    static const Py_ssize_t sizes[2] = {
-        3, 17
-    };
-    Py_buffer views[2];
-    double first[3], out[8];
-    if (nargs != 4) {
-        PyErr_SetString(PyExc_TypeError, "navservo_sense_one: expected 3 floats and 1 arrays");
-        return NULL;
-    }
-    for (int i = 0; i < 3; ++i) {
-        first[i] = PyFloat_AsDouble(args[i]);
-        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
-    }
-    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
-        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
-                            args[0], args[1], args[2]);
-    }
-    for (int i = 1; i < 2; ++i) {
-        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
-            release_all(views + 1, i - 1);
-            return NULL;
+    if (PyTuple_Check(q) || PyList_Check(q)) {
+        if (PySequence_Fast_GET_SIZE(q) != 3) return 0;
+        for (int i = 0; i < 3; ++i) {
+            x[i] = PyFloat_AsDouble(PySequence_Fast_GET_ITEM(q, i));
+            if (x[i] == -1.0 && PyErr_Occurred()) { PyErr_Clear(); return 0; }
         }
-        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
-            release_all(views + 1, i);
-            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
-        }
+    } else {
+        Py_buffer view;
+        if (PyObject_GetBuffer(q, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) { PyErr_Clear(); return 0; }
+        int ok = view.ndim == 1 && view.shape[0] == 3 && view.format && strcmp(view.format, "d") == 0;
+        if (ok) memcpy(x, view.buf, 3 * sizeof(double));
+        PyBuffer_Release(&view);
+        if (!ok) return 0;
     }
-    const casadi_real *arg[2] = {first, (const double *)views[1].buf};
-    casadi_real *res[4] = {out + 0, out + 3, out + 4, out + 7};
-    casadi_int iw[0 + 1];
-    casadi_real w[16 + 1];
-    navservo_sense(arg, res, iw, w, 0);
-    release_all(views + 1, 1);
-    PyObject *tuple = PyTuple_New(8);
-    if (tuple == NULL) return NULL;
-    for (int i = 0; i < 8; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
-    return tuple;
+    return isfinite(x[0]) && isfinite(x[1]) && isfinite(x[2]);
 }
 
-/* navservo_interaction_one(a, b, c, geometry): one state given as three
- * floats; returns every output value in one flat tuple (the fast path of a single call). */
-static PyObject *py_navservo_interaction_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+/* phi, 1 - phi and a new array holding sign * grad phi at q; NULL with no error set: not handled here. */
+static PyObject *evaluator_run(Evaluator *e, PyObject *q, double sign, double *phi, double *omp)
 {
-    static const char *names[2] = {
-        "q", "geometry"
-    };
-    static const Py_ssize_t sizes[2] = {
-        3, 17
-    };
-    Py_buffer views[2];
-    double first[3], out[12];
-    if (nargs != 4) {
-        PyErr_SetString(PyExc_TypeError, "navservo_interaction_one: expected 3 floats and 1 arrays");
-        return NULL;
-    }
-    for (int i = 0; i < 3; ++i) {
-        first[i] = PyFloat_AsDouble(args[i]);
-        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
-    }
-    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
-        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
-                            args[0], args[1], args[2]);
-    }
-    for (int i = 1; i < 2; ++i) {
-        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
-            release_all(views + 1, i - 1);
-            return NULL;
-        }
-        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
-            release_all(views + 1, i);
-            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
-        }
-    }
-    const casadi_real *arg[2] = {first, (const double *)views[1].buf};
-    casadi_real *res[2] = {out + 0, out + 3};
+    double x[3], g[3];
+    if (!read_q(q, x)) return NULL;
+    const casadi_real *arg[3] = {x, e->params, e->params + e->n_geometry};
+    casadi_real *res[3] = {phi, omp, g};
     casadi_int iw[0 + 1];
-    casadi_real w[36 + 1];
-    navservo_interaction(arg, res, iw, w, 0);
-    release_all(views + 1, 1);
-    PyObject *tuple = PyTuple_New(12);
-    if (tuple == NULL) return NULL;
-    for (int i = 0; i < 12; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
-    return tuple;
+    casadi_real w[139 + 1];
+    e->fn(arg, res, iw, w, 0);
+    if (isnan(*phi)) return NULL;
+    PyObject *out = PyObject_Vectorcall(numpy_empty, &three, 1, NULL);
+    if (out == NULL) return NULL;
+    Py_buffer view;
+    if (PyObject_GetBuffer(out, &view, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) < 0) { Py_DECREF(out); return NULL; }
+    for (int i = 0; i < 3; ++i) ((double *)view.buf)[i] = sign * g[i];
+    PyBuffer_Release(&view);
+    return out;
 }
 
-/* navservo_pose_from_image_one(a, b, c, geometry): one state given as three
- * floats; returns every output value in one flat tuple (the fast path of a single call). */
-static PyObject *py_navservo_pose_from_image_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *evaluator_vector(PyObject *self, PyObject *q, double sign)
 {
-    static const char *names[2] = {
-        "z", "geometry"
-    };
-    static const Py_ssize_t sizes[2] = {
-        3, 17
-    };
-    Py_buffer views[2];
-    double first[3], out[3];
-    if (nargs != 4) {
-        PyErr_SetString(PyExc_TypeError, "navservo_pose_from_image_one: expected 3 floats and 1 arrays");
-        return NULL;
-    }
-    for (int i = 0; i < 3; ++i) {
-        first[i] = PyFloat_AsDouble(args[i]);
-        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
-    }
-    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
-        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
-                            args[0], args[1], args[2]);
-    }
-    for (int i = 1; i < 2; ++i) {
-        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
-            release_all(views + 1, i - 1);
-            return NULL;
-        }
-        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
-            release_all(views + 1, i);
-            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
-        }
-    }
-    const casadi_real *arg[2] = {first, (const double *)views[1].buf};
-    casadi_real *res[1] = {out + 0};
-    casadi_int iw[0 + 1];
-    casadi_real w[28 + 1];
-    navservo_pose_from_image(arg, res, iw, w, 0);
-    release_all(views + 1, 1);
-    PyObject *tuple = PyTuple_New(3);
-    if (tuple == NULL) return NULL;
-    for (int i = 0; i < 3; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
-    return tuple;
+    double phi, omp;
+    PyObject *g = evaluator_run((Evaluator *)self, q, sign, &phi, &omp);
+    if (g == NULL && !PyErr_Occurred()) Py_RETURN_NONE;
+    return g;
 }
 
-/* navservo_blowup_rational_one(a, b, c, geometry): one state given as three
- * floats; returns every output value in one flat tuple (the fast path of a single call). */
-static PyObject *py_navservo_blowup_rational_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static PyObject *evaluator_grad(PyObject *self, PyObject *q) { return evaluator_vector(self, q, 1.0); }
+
+static PyObject *evaluator_u(PyObject *self, PyObject *q) { return evaluator_vector(self, q, -1.0); }
+
+static PyObject *evaluator_evaluate(PyObject *self, PyObject *q)
 {
-    static const char *names[2] = {
-        "z", "geometry"
-    };
-    static const Py_ssize_t sizes[2] = {
-        3, 17
-    };
-    Py_buffer views[2];
-    double first[3], out[3];
-    if (nargs != 4) {
-        PyErr_SetString(PyExc_TypeError, "navservo_blowup_rational_one: expected 3 floats and 1 arrays");
-        return NULL;
+    double phi, omp;
+    PyObject *g = evaluator_run((Evaluator *)self, q, 1.0, &phi, &omp);
+    if (g == NULL) {
+        if (PyErr_Occurred()) return NULL;
+        Py_RETURN_NONE;
     }
-    for (int i = 0; i < 3; ++i) {
-        first[i] = PyFloat_AsDouble(args[i]);
-        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
-    }
-    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
-        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
-                            args[0], args[1], args[2]);
-    }
-    for (int i = 1; i < 2; ++i) {
-        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
-            release_all(views + 1, i - 1);
-            return NULL;
-        }
-        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
-            release_all(views + 1, i);
-            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
-        }
-    }
-    const casadi_real *arg[2] = {first, (const double *)views[1].buf};
-    casadi_real *res[1] = {out + 0};
-    casadi_int iw[0 + 1];
-    casadi_real w[7 + 1];
-    navservo_blowup_rational(arg, res, iw, w, 0);
-    release_all(views + 1, 1);
-    PyObject *tuple = PyTuple_New(3);
-    if (tuple == NULL) return NULL;
-    for (int i = 0; i < 3; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
-    return tuple;
+    return Py_BuildValue("(ddN)", phi, omp, g);
 }
 
-/* navservo_eval_rational_one(a, b, c, geometry, goal): one state given as three
- * floats; returns every output value in one flat tuple (the fast path of a single call). */
-static PyObject *py_navservo_eval_rational_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+static int evaluator_init(PyObject *self, PyObject *args, PyObject *kw)
 {
-    static const char *names[3] = {
-        "q", "geometry", "goal"
-    };
-    static const Py_ssize_t sizes[3] = {
-        3, 17, 4
-    };
-    Py_buffer views[3];
-    double first[3], out[5];
-    if (nargs != 5) {
-        PyErr_SetString(PyExc_TypeError, "navservo_eval_rational_one: expected 3 floats and 2 arrays");
-        return NULL;
-    }
-    for (int i = 0; i < 3; ++i) {
-        first[i] = PyFloat_AsDouble(args[i]);
-        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
-    }
-    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
-        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
-                            args[0], args[1], args[2]);
-    }
-    for (int i = 1; i < 3; ++i) {
-        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
-            release_all(views + 1, i - 1);
-            return NULL;
+    Evaluator *e = (Evaluator *)self;
+    const char *name;
+    Py_buffer geometry, goal;
+    if (!PyArg_ParseTuple(args, "sy*y*:Evaluator", &name, &geometry, &goal)) return -1;
+    int ok = 0;
+    for (size_t i = 0; i < sizeof EVALUATORS / sizeof EVALUATORS[0]; ++i) {
+        if (strcmp(EVALUATORS[i].name, name) != 0) continue;
+        if (geometry.len == EVALUATORS[i].n_geometry * (Py_ssize_t)sizeof(double)
+            && goal.len == EVALUATORS[i].n_goal * (Py_ssize_t)sizeof(double)
+            && EVALUATORS[i].n_geometry + EVALUATORS[i].n_goal <= 64) {
+            e->fn = EVALUATORS[i].fn;
+            e->n_geometry = EVALUATORS[i].n_geometry;
+            memcpy(e->params, geometry.buf, geometry.len);
+            memcpy(e->params + e->n_geometry, goal.buf, goal.len);
+            ok = 1;
         }
-        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
-            release_all(views + 1, i);
-            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
-        }
+        break;
     }
-    const casadi_real *arg[3] = {first, (const double *)views[1].buf, (const double *)views[2].buf};
-    casadi_real *res[3] = {out + 0, out + 1, out + 2};
-    casadi_int iw[0 + 1];
-    casadi_real w[62 + 1];
-    navservo_eval_rational(arg, res, iw, w, 0);
-    release_all(views + 1, 2);
-    PyObject *tuple = PyTuple_New(5);
-    if (tuple == NULL) return NULL;
-    for (int i = 0; i < 5; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
-    return tuple;
+    PyBuffer_Release(&geometry);
+    PyBuffer_Release(&goal);
+    if (!ok) PyErr_Format(PyExc_ValueError, "Evaluator: no navigation function %s taking these parameters", name);
+    return ok ? 0 : -1;
 }
 
-/* navservo_eval4_rational_one(a, b, c, geometry, goal): one state given as three
- * floats; returns every output value in one flat tuple (the fast path of a single call). */
-static PyObject *py_navservo_eval4_rational_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    static const char *names[3] = {
-        "q", "geometry", "goal"
-    };
-    static const Py_ssize_t sizes[3] = {
-        3, 17, 4
-    };
-    Py_buffer views[3];
-    double first[3], out[5];
-    if (nargs != 5) {
-        PyErr_SetString(PyExc_TypeError, "navservo_eval4_rational_one: expected 3 floats and 2 arrays");
-        return NULL;
-    }
-    for (int i = 0; i < 3; ++i) {
-        first[i] = PyFloat_AsDouble(args[i]);
-        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
-    }
-    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
-        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
-                            args[0], args[1], args[2]);
-    }
-    for (int i = 1; i < 3; ++i) {
-        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
-            release_all(views + 1, i - 1);
-            return NULL;
-        }
-        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
-            release_all(views + 1, i);
-            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
-        }
-    }
-    const casadi_real *arg[3] = {first, (const double *)views[1].buf, (const double *)views[2].buf};
-    casadi_real *res[3] = {out + 0, out + 1, out + 2};
-    casadi_int iw[0 + 1];
-    casadi_real w[60 + 1];
-    navservo_eval4_rational(arg, res, iw, w, 0);
-    release_all(views + 1, 2);
-    PyObject *tuple = PyTuple_New(5);
-    if (tuple == NULL) return NULL;
-    for (int i = 0; i < 5; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
-    return tuple;
-}
+static PyMethodDef evaluator_methods[] = {
+    {"grad", evaluator_grad, METH_O, "grad(q) -> grad phi as a new array, or None"},
+    {"u", evaluator_u, METH_O, "u(q) -> -grad phi as a new array, or None"},
+    {"evaluate", evaluator_evaluate, METH_O, "evaluate(q) -> (phi, 1 - phi, grad phi), or None"},
+    {NULL, NULL, 0, NULL}
+};
 
-/* navservo_evalh_rational_one(a, b, c, geometry, goal): one state given as three
- * floats; returns every output value in one flat tuple (the fast path of a single call). */
-static PyObject *py_navservo_evalh_rational_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    static const char *names[3] = {
-        "q", "geometry", "goal"
-    };
-    static const Py_ssize_t sizes[3] = {
-        3, 17, 4
-    };
-    Py_buffer views[3];
-    double first[3], out[14];
-    if (nargs != 5) {
-        PyErr_SetString(PyExc_TypeError, "navservo_evalh_rational_one: expected 3 floats and 2 arrays");
-        return NULL;
-    }
-    for (int i = 0; i < 3; ++i) {
-        first[i] = PyFloat_AsDouble(args[i]);
-        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
-    }
-    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
-        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
-                            args[0], args[1], args[2]);
-    }
-    for (int i = 1; i < 3; ++i) {
-        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
-            release_all(views + 1, i - 1);
-            return NULL;
-        }
-        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
-            release_all(views + 1, i);
-            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
-        }
-    }
-    const casadi_real *arg[3] = {first, (const double *)views[1].buf, (const double *)views[2].buf};
-    casadi_real *res[4] = {out + 0, out + 1, out + 2, out + 5};
-    casadi_int iw[0 + 1];
-    casadi_real w[183 + 1];
-    navservo_evalh_rational(arg, res, iw, w, 0);
-    release_all(views + 1, 2);
-    PyObject *tuple = PyTuple_New(14);
-    if (tuple == NULL) return NULL;
-    for (int i = 0; i < 14; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
-    return tuple;
-}
-
-/* navservo_blowup_tan_one(a, b, c, geometry): one state given as three
- * floats; returns every output value in one flat tuple (the fast path of a single call). */
-static PyObject *py_navservo_blowup_tan_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    static const char *names[2] = {
-        "z", "geometry"
-    };
-    static const Py_ssize_t sizes[2] = {
-        3, 17
-    };
-    Py_buffer views[2];
-    double first[3], out[3];
-    if (nargs != 4) {
-        PyErr_SetString(PyExc_TypeError, "navservo_blowup_tan_one: expected 3 floats and 1 arrays");
-        return NULL;
-    }
-    for (int i = 0; i < 3; ++i) {
-        first[i] = PyFloat_AsDouble(args[i]);
-        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
-    }
-    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
-        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
-                            args[0], args[1], args[2]);
-    }
-    for (int i = 1; i < 2; ++i) {
-        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
-            release_all(views + 1, i - 1);
-            return NULL;
-        }
-        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
-            release_all(views + 1, i);
-            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
-        }
-    }
-    const casadi_real *arg[2] = {first, (const double *)views[1].buf};
-    casadi_real *res[1] = {out + 0};
-    casadi_int iw[0 + 1];
-    casadi_real w[8 + 1];
-    navservo_blowup_tan(arg, res, iw, w, 0);
-    release_all(views + 1, 1);
-    PyObject *tuple = PyTuple_New(3);
-    if (tuple == NULL) return NULL;
-    for (int i = 0; i < 3; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
-    return tuple;
-}
-
-/* navservo_eval_tan_one(a, b, c, geometry, goal): one state given as three
- * floats; returns every output value in one flat tuple (the fast path of a single call). */
-static PyObject *py_navservo_eval_tan_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    static const char *names[3] = {
-        "q", "geometry", "goal"
-    };
-    static const Py_ssize_t sizes[3] = {
-        3, 17, 4
-    };
-    Py_buffer views[3];
-    double first[3], out[5];
-    if (nargs != 5) {
-        PyErr_SetString(PyExc_TypeError, "navservo_eval_tan_one: expected 3 floats and 2 arrays");
-        return NULL;
-    }
-    for (int i = 0; i < 3; ++i) {
-        first[i] = PyFloat_AsDouble(args[i]);
-        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
-    }
-    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
-        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
-                            args[0], args[1], args[2]);
-    }
-    for (int i = 1; i < 3; ++i) {
-        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
-            release_all(views + 1, i - 1);
-            return NULL;
-        }
-        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
-            release_all(views + 1, i);
-            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
-        }
-    }
-    const casadi_real *arg[3] = {first, (const double *)views[1].buf, (const double *)views[2].buf};
-    casadi_real *res[3] = {out + 0, out + 1, out + 2};
-    casadi_int iw[0 + 1];
-    casadi_real w[71 + 1];
-    navservo_eval_tan(arg, res, iw, w, 0);
-    release_all(views + 1, 2);
-    PyObject *tuple = PyTuple_New(5);
-    if (tuple == NULL) return NULL;
-    for (int i = 0; i < 5; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
-    return tuple;
-}
-
-/* navservo_eval4_tan_one(a, b, c, geometry, goal): one state given as three
- * floats; returns every output value in one flat tuple (the fast path of a single call). */
-static PyObject *py_navservo_eval4_tan_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    static const char *names[3] = {
-        "q", "geometry", "goal"
-    };
-    static const Py_ssize_t sizes[3] = {
-        3, 17, 4
-    };
-    Py_buffer views[3];
-    double first[3], out[5];
-    if (nargs != 5) {
-        PyErr_SetString(PyExc_TypeError, "navservo_eval4_tan_one: expected 3 floats and 2 arrays");
-        return NULL;
-    }
-    for (int i = 0; i < 3; ++i) {
-        first[i] = PyFloat_AsDouble(args[i]);
-        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
-    }
-    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
-        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
-                            args[0], args[1], args[2]);
-    }
-    for (int i = 1; i < 3; ++i) {
-        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
-            release_all(views + 1, i - 1);
-            return NULL;
-        }
-        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
-            release_all(views + 1, i);
-            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
-        }
-    }
-    const casadi_real *arg[3] = {first, (const double *)views[1].buf, (const double *)views[2].buf};
-    casadi_real *res[3] = {out + 0, out + 1, out + 2};
-    casadi_int iw[0 + 1];
-    casadi_real w[73 + 1];
-    navservo_eval4_tan(arg, res, iw, w, 0);
-    release_all(views + 1, 2);
-    PyObject *tuple = PyTuple_New(5);
-    if (tuple == NULL) return NULL;
-    for (int i = 0; i < 5; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
-    return tuple;
-}
-
-/* navservo_evalh_tan_one(a, b, c, geometry, goal): one state given as three
- * floats; returns every output value in one flat tuple (the fast path of a single call). */
-static PyObject *py_navservo_evalh_tan_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    static const char *names[3] = {
-        "q", "geometry", "goal"
-    };
-    static const Py_ssize_t sizes[3] = {
-        3, 17, 4
-    };
-    Py_buffer views[3];
-    double first[3], out[14];
-    if (nargs != 5) {
-        PyErr_SetString(PyExc_TypeError, "navservo_evalh_tan_one: expected 3 floats and 2 arrays");
-        return NULL;
-    }
-    for (int i = 0; i < 3; ++i) {
-        first[i] = PyFloat_AsDouble(args[i]);
-        if (first[i] == -1.0 && PyErr_Occurred()) return NULL;
-    }
-    if (!(isfinite(first[0]) && isfinite(first[1]) && isfinite(first[2]))) {
-        return PyErr_Format(PyExc_ValueError, "%s: non-finite values in row 0: [%R, %R, %R]", names[0],
-                            args[0], args[1], args[2]);
-    }
-    for (int i = 1; i < 3; ++i) {
-        if (get_buffer(args[i + 2], &views[i], 0, names[i]) < 0) {
-            release_all(views + 1, i - 1);
-            return NULL;
-        }
-        if (views[i].len / (Py_ssize_t)sizeof(double) != sizes[i]) {
-            release_all(views + 1, i);
-            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values", names[i], sizes[i]);
-        }
-    }
-    const casadi_real *arg[3] = {first, (const double *)views[1].buf, (const double *)views[2].buf};
-    casadi_real *res[4] = {out + 0, out + 1, out + 2, out + 5};
-    casadi_int iw[0 + 1];
-    casadi_real w[202 + 1];
-    navservo_evalh_tan(arg, res, iw, w, 0);
-    release_all(views + 1, 2);
-    PyObject *tuple = PyTuple_New(14);
-    if (tuple == NULL) return NULL;
-    for (int i = 0; i < 14; ++i) PyTuple_SET_ITEM(tuple, i, PyFloat_FromDouble(out[i]));
-    return tuple;
-}
+static PyTypeObject EvaluatorType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "navservo._ext.Evaluator",
+    .tp_basicsize = sizeof(Evaluator),
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = "Evaluator(name, geometry, goal): the single-state fast path of one navigation function",
+    .tp_methods = evaluator_methods,
+    .tp_init = evaluator_init,
+    .tp_new = PyType_GenericNew,
+};
 
 static PyMethodDef methods[] = {
-    {"navservo_sense_one", (PyCFunction)(void (*)(void))py_navservo_sense_one, METH_FASTCALL,
-     "navservo_sense_one(a, b, c, geometry) -> tuple of every output value"},
-    {"navservo_interaction_one", (PyCFunction)(void (*)(void))py_navservo_interaction_one, METH_FASTCALL,
-     "navservo_interaction_one(a, b, c, geometry) -> tuple of every output value"},
-    {"navservo_pose_from_image_one", (PyCFunction)(void (*)(void))py_navservo_pose_from_image_one, METH_FASTCALL,
-     "navservo_pose_from_image_one(a, b, c, geometry) -> tuple of every output value"},
-    {"navservo_blowup_rational_one", (PyCFunction)(void (*)(void))py_navservo_blowup_rational_one, METH_FASTCALL,
-     "navservo_blowup_rational_one(a, b, c, geometry) -> tuple of every output value"},
-    {"navservo_eval_rational_one", (PyCFunction)(void (*)(void))py_navservo_eval_rational_one, METH_FASTCALL,
-     "navservo_eval_rational_one(a, b, c, geometry, goal) -> tuple of every output value"},
-    {"navservo_eval4_rational_one", (PyCFunction)(void (*)(void))py_navservo_eval4_rational_one, METH_FASTCALL,
-     "navservo_eval4_rational_one(a, b, c, geometry, goal) -> tuple of every output value"},
-    {"navservo_evalh_rational_one", (PyCFunction)(void (*)(void))py_navservo_evalh_rational_one, METH_FASTCALL,
-     "navservo_evalh_rational_one(a, b, c, geometry, goal) -> tuple of every output value"},
-    {"navservo_blowup_tan_one", (PyCFunction)(void (*)(void))py_navservo_blowup_tan_one, METH_FASTCALL,
-     "navservo_blowup_tan_one(a, b, c, geometry) -> tuple of every output value"},
-    {"navservo_eval_tan_one", (PyCFunction)(void (*)(void))py_navservo_eval_tan_one, METH_FASTCALL,
-     "navservo_eval_tan_one(a, b, c, geometry, goal) -> tuple of every output value"},
-    {"navservo_eval4_tan_one", (PyCFunction)(void (*)(void))py_navservo_eval4_tan_one, METH_FASTCALL,
-     "navservo_eval4_tan_one(a, b, c, geometry, goal) -> tuple of every output value"},
-    {"navservo_evalh_tan_one", (PyCFunction)(void (*)(void))py_navservo_evalh_tan_one, METH_FASTCALL,
-     "navservo_evalh_tan_one(a, b, c, geometry, goal) -> tuple of every output value"},
     {"navservo_prepare", (PyCFunction)(void (*)(void))py_navservo_prepare, METH_FASTCALL,
      "navservo_prepare(geometry, prepared): the prepared geometry every other function takes: geometry-only terms computed once"},
     {"navservo_sense", (PyCFunction)(void (*)(void))py_navservo_sense, METH_FASTCALL,
@@ -2211,6 +1809,16 @@ PyMODINIT_FUNC PyInit__ext(void)
 {
     PyObject *m = PyModule_Create(&module);
     if (m == NULL) return NULL;
+    PyObject *numpy = PyImport_ImportModule("numpy");
+    if (numpy == NULL) { Py_DECREF(m); return NULL; }
+    numpy_empty = PyObject_GetAttrString(numpy, "empty");
+    Py_DECREF(numpy);
+    three = PyLong_FromLong(3);
+    if (numpy_empty == NULL || three == NULL || PyType_Ready(&EvaluatorType) < 0
+        || PyModule_AddObjectRef(m, "Evaluator", (PyObject *)&EvaluatorType) < 0) {
+        Py_DECREF(m);
+        return NULL;
+    }
     if (PyModule_AddStringConstant(m, "SIM_OPTIONS", "order,flow,gain,damping,vmax,hold,substeps,tol,t_max,max_steps,rtol,atol,h0") < 0
         || PyModule_AddStringConstant(m, "SIM_RESULTS", "reason,t,error,steps,rejected,evals,phi,one_minus_phi,min_one_minus_phi,x0,x1,x2,x3,x4,x5") < 0
         || PyModule_AddStringConstant(m, "COMPARE_OPTIONS", "law,order,gain,damping,umax,hold,delay,noise,substeps,tol,t_max,max_steps,rtol,atol,h0") < 0
@@ -2219,7 +1827,7 @@ PyMODINIT_FUNC PyInit__ext(void)
         return NULL;
     }
     /* Names, sizes and fields of every function's inputs and outputs, as JSON. */
-    if (PyModule_AddStringConstant(m, "SIGNATURES", "{\"navservo_prepare\":{\"inputs\":[{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"prepared\",\"size\":17}]},\"navservo_sense\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"z\",\"size\":3},{\"name\":\"v\",\"size\":1},{\"name\":\"depth\",\"size\":3},{\"name\":\"visible\",\"size\":1}]},\"navservo_interaction\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"z\",\"size\":3},{\"name\":\"L\",\"size\":9}]},\"navservo_pose_from_image\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"q\",\"size\":3}]},\"navservo_blowup_rational\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_eval4_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_evalh_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3},{\"name\":\"hess\",\"size\":9}]},\"navservo_blowup_tan\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_eval4_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_evalh_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":17,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\",\"log_f\",\"log_dpi12\",\"log_dpi13\",\"log_dpi23\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3},{\"name\":\"hess\",\"size\":9}]}}") < 0) {
+    if (PyModule_AddStringConstant(m, "SIGNATURES", "{\"navservo_prepare\":{\"inputs\":[{\"name\":\"geometry\",\"size\":11,\"fields\":[\"f\",\"alpha\",\"pi1\",\"pi2\",\"pi3\",\"h0_theta\",\"h0_x\",\"h0_y\",\"te_theta\",\"te_x\",\"te_y\"]}],\"outputs\":[{\"name\":\"prepared\",\"size\":13}]},\"navservo_sense\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":13,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\"]}],\"outputs\":[{\"name\":\"z\",\"size\":3},{\"name\":\"v\",\"size\":1},{\"name\":\"depth\",\"size\":3},{\"name\":\"visible\",\"size\":1}]},\"navservo_interaction\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":13,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\"]}],\"outputs\":[{\"name\":\"z\",\"size\":3},{\"name\":\"L\",\"size\":9}]},\"navservo_pose_from_image\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":13,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\"]}],\"outputs\":[{\"name\":\"q\",\"size\":3}]},\"navservo_blowup_rational\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":13,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":13,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_eval4_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":13,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_evalh_rational\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":13,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3},{\"name\":\"hess\",\"size\":9}]},\"navservo_blowup_tan\":{\"inputs\":[{\"name\":\"z\",\"size\":3,\"fields\":[\"z1\",\"z2\",\"z3\"]},{\"name\":\"geometry\",\"size\":13,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\"]}],\"outputs\":[{\"name\":\"y\",\"size\":3}]},\"navservo_eval_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":13,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_eval4_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":13,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3}]},\"navservo_evalh_tan\":{\"inputs\":[{\"name\":\"q\",\"size\":3,\"fields\":[\"theta\",\"x\",\"y\"]},{\"name\":\"geometry\",\"size\":13,\"fields\":[\"f\",\"pi1\",\"pi2\",\"pi3\",\"h0_x\",\"h0_y\",\"te_x\",\"te_y\",\"tan_alpha\",\"cos_h0\",\"sin_h0\",\"cos_te\",\"sin_te\"]},{\"name\":\"goal\",\"size\":4,\"fields\":[\"ystar1\",\"ystar2\",\"ystar3\",\"k\"]}],\"outputs\":[{\"name\":\"phi\",\"size\":1},{\"name\":\"one_minus_phi\",\"size\":1},{\"name\":\"grad\",\"size\":3},{\"name\":\"hess\",\"size\":9}]}}") < 0) {
         Py_DECREF(m);
         return NULL;
     }

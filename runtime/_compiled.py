@@ -42,12 +42,6 @@ class Compiled:
         """Input ``index`` (one row) as a vector, from its fields by name."""
         return np.array([values[f] for f in self.inputs[index][2]], dtype=np.float64)
 
-    @cached_property
-    def one(self):
-        """The single-state fast path: one(a, b, c, *shared) -> flat tuple of every output value."""
-        self._sig
-        return getattr(_ext, self.name + "_one")
-
     def __call__(self, rows: np.ndarray, *shared: np.ndarray) -> list[np.ndarray]:
         sig, fn = self._sig
         n = rows.shape[0]

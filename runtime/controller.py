@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _checks
+from . import _checks, _ext
 from ._compiled import SIGNATURES, Compiled
 from .geometry import Camera, Edge, geometry_vector, require_visible, sense_all
 
@@ -49,6 +49,7 @@ class EdgeController:
         self._eval = Compiled(f"navservo_eval{'4' if k == 4.0 else ''}_{blowup}")
         self._goal_params = self._eval.pack(2, {"ystar1": ystar[0, 0], "ystar2": ystar[0, 1],
                                                 "ystar3": ystar[0, 2], "k": k})
+        self._one = _ext.Evaluator(self._eval.name, self._geometry, self._goal_params)  # single-state fast path
 
     def __repr__(self):
         return (f"EdgeController(camera={self.camera}, edge={self.edge}, goal={tuple(self.goal.tolist())}, "
@@ -61,13 +62,9 @@ class EdgeController:
 
     def evaluate(self, q):
         """(phi, 1 - phi, grad phi) at q in one compiled call."""
-        if type(q) is np.ndarray and q.shape == (3,) and q.dtype == np.float64 or \
-                type(q) in (tuple, list) and len(q) == 3 and all(type(v) is float for v in q):
-            a, b, c = q.tolist() if type(q) is np.ndarray else q
-            phi, omp, *grad = self._eval.one(a, b, c, self._geometry, self._goal_params)  # fast path
-            if phi != phi:  # NaN: outside V
-                require_visible(sense_all(self._geometry, np.array([[a, b, c]])), self.camera, "q")
-            return phi, omp, np.array(grad)
+        fast = self._one.evaluate(q)
+        if fast is not None:
+            return fast
         Q, single = _checks.rows(q, "q")
         phi, omp, grad = self._eval(Q, self._geometry, self._goal_params)
         if single:
@@ -87,11 +84,13 @@ class EdgeController:
 
     def grad(self, q):
         """The gradient of phi with respect to q = (theta, x, y)."""
-        return self.evaluate(q)[2]
+        g = self._one.grad(q)
+        return g if g is not None else self.evaluate(q)[2]
 
     def u(self, q):
         """The control of eq. 17: u = -grad phi."""
-        return -self.evaluate(q)[2]
+        u = self._one.u(q)
+        return u if u is not None else -self.evaluate(q)[2]
 
     def visible(self, q):
         """Whether the edge is in view at q (q in V, eq. 8): bool, or (N,) bool."""

@@ -144,3 +144,28 @@ def test_other_blowup_agrees_on_the_minimum(camera, edge):
     tan = nv.EdgeController(camera, edge, goal=(0.1, 0.2, 2.5), blowup="tan")
     assert "tan" in nv.BLOWUPS and tan.phi(tan.goal) < 1e-30
     assert 0 < tan.phi((0.0, 0.0, 3.0)) < 1
+
+
+def test_single_state_fast_path_agrees_with_the_batch_path(ctrl):
+    """Every form of one state gives the batch path's numbers; other shapes and dtypes fall back."""
+    q = np.array([0.2, 0.5, 3.5])
+    phi_b, omp_b, grad_b = ctrl.evaluate(q[None, :])
+    assert phi_b.shape == (1,) and grad_b.shape == (1, 3)          # a (1, 3) batch stays a batch
+    for form in (q, q.tolist(), tuple(q.tolist()), q.copy(order="F"), np.stack([q, q])[1]):
+        phi, omp, grad = ctrl.evaluate(form)
+        assert phi == phi_b[0] and omp == omp_b[0] and isinstance(phi, float)
+        np.testing.assert_array_equal(grad, grad_b[0])
+        np.testing.assert_array_equal(ctrl.grad(form), grad_b[0])
+        np.testing.assert_array_equal(ctrl.u(form), -grad_b[0])
+    np.testing.assert_array_equal(ctrl.grad((0, 1, 3)), ctrl.grad(np.array([0.0, 1.0, 3.0])))   # ints
+    np.testing.assert_allclose(ctrl.grad(q.astype(np.float32)), grad_b[0], rtol=1e-6)            # float32
+    np.testing.assert_array_equal(ctrl.grad(np.column_stack([q, q])[:, 0]), grad_b[0])          # strided
+    g = ctrl.grad(q)
+    g[0] = 99.0                                                     # a fresh array each call
+    np.testing.assert_array_equal(ctrl.grad(q), grad_b[0])
+    with pytest.raises(ValueError, match="q: outside the visible set"):
+        ctrl.u([0.0, 0.0, -1.0])
+    with pytest.raises(ValueError, match="q: non-finite"):
+        ctrl.grad(np.array([np.inf, 0.0, 3.0]))
+    with pytest.raises(ValueError, match="q: expected shape"):
+        ctrl.grad([1.0, 2.0])
