@@ -115,7 +115,9 @@ def to_casadi_function(spec: Spec) -> ca.Function:
     sx_in = [ca.SX.sym(name, len(syms)) for name, syms in spec.inputs]
     inputs = {s: sx[i] for (_, syms), sx in zip(spec.inputs, sx_in) for i, s in enumerate(syms)}
     flat = [e for _, exprs in spec.outputs for e in exprs]
-    masked = flat if spec.valid is sp.true else [sp.Piecewise((e, spec.valid), (sp.nan, True)) for e in flat]
+    # one mask, 0 inside the valid set and NaN outside, added to every output (x + 0 = x)
+    mask = sp.Piecewise((0, spec.valid), (sp.nan, True))
+    masked = flat if spec.valid is sp.true else [e + mask for e in flat]
     steps = [(sym, rhs) for sym, rhs in spec.steps]
     if spec.name != "navservo_prepare":
         masked, steps = [M.hoist(e) for e in masked], [(sym, M.hoist(rhs)) for sym, rhs in steps]

@@ -331,7 +331,7 @@ static PyObject *py_navservo_eval_rational(PyObject *self, PyObject *const *args
     const casadi_real *arg[3] = {0};
     casadi_real *res[3] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[48 + 1];
+    casadi_real w[46 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -385,7 +385,7 @@ static PyObject *py_navservo_eval4_rational(PyObject *self, PyObject *const *arg
     const casadi_real *arg[3] = {0};
     casadi_real *res[3] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[49 + 1];
+    casadi_real w[48 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -439,7 +439,7 @@ static PyObject *py_navservo_evalh_rational(PyObject *self, PyObject *const *arg
     const casadi_real *arg[3] = {0};
     casadi_real *res[4] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[139 + 1];
+    casadi_real w[138 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -545,7 +545,7 @@ static PyObject *py_navservo_eval_tan(PyObject *self, PyObject *const *args, Py_
     const casadi_real *arg[3] = {0};
     casadi_real *res[3] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[45 + 1];
+    casadi_real w[43 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -599,7 +599,7 @@ static PyObject *py_navservo_eval4_tan(PyObject *self, PyObject *const *args, Py
     const casadi_real *arg[3] = {0};
     casadi_real *res[3] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[46 + 1];
+    casadi_real w[45 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -653,7 +653,7 @@ static PyObject *py_navservo_evalh_tan(PyObject *self, PyObject *const *args, Py
     const casadi_real *arg[3] = {0};
     casadi_real *res[4] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[129 + 1];
+    casadi_real w[128 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -726,7 +726,7 @@ typedef struct {
     nav_eval_fn eval, evalh;
     const double *geometry, *goal, *opt;
     long evals;
-    double w[139 + 1];
+    double w[138 + 1];
     casadi_int iw[0 + 1];
 } sim_ctx;
 
@@ -1190,7 +1190,7 @@ typedef struct {
     double u[3];                          /* the command held from the last usable frame */
     unsigned long long rng;
     long evals;
-    double w[139 + 1];
+    double w[138 + 1];
     casadi_int iw[0 + 1];
 } cmp_ctx;
 
@@ -1669,7 +1669,7 @@ static PyObject *evaluator_run(Evaluator *e, PyObject *q, double sign, double *p
     const casadi_real *arg[3] = {x, e->params, e->params + e->n_geometry};
     casadi_real *res[3] = {phi, omp, g};
     casadi_int iw[0 + 1];
-    casadi_real w[139 + 1];
+    casadi_real w[138 + 1];
     e->fn(arg, res, iw, w, 0);
     if (isnan(*phi)) return NULL;
     PyObject *out = PyObject_Vectorcall(numpy_empty, &three, 1, NULL);
