@@ -207,8 +207,9 @@ def build(blowup: str | Blowup = "rational", integer_k: int | None = None) -> Mo
 
     integer_k: specialise for that integer k (the goal input's k is then unused): N^k by
     squaring and roots by sqrt, no log or exp, phi = N / t and
-    1 - phi = D / (t sum_{m<k} t^(k-1-m) N^m) with t = (N^k + D)^(1/k).  Otherwise k is a run-time input and the form goes
-    through logs (t = k log N - log D) so it holds for any real k.
+    1 - phi = D / (S + N sum_{m=1}^{k-1} t^(k-m) N^(m-1)) with S = N^k + D, t = S^(1/k).
+    Otherwise k is a run-time input and the form goes through logs (t = k log N - log D) so
+    it holds for any real k.
     """
     bl = BLOWUPS[blowup] if isinstance(blowup, str) else blowup
     H = edge_pose()
@@ -254,13 +255,12 @@ def build(blowup: str | Blowup = "rational", integer_k: int | None = None) -> Mo
         d_, s_ = sp.symbols("D S", positive=True)
         steps += [(d_, (es[0] * es[1] * es[2]) ** 2), (s_, n_**k + d_)]
         # phi = N / t with t = S^(1/k); since t^k - N^k = D, 1 - phi = (t - N) / t
-        # = D / (t sum_{m<k} t^(k-1-m) N^m): positive terms only, free of cancellation where
-        # phi rounds to 1; where phi < 1/2 (the goal included) 1 - phi itself is correctly rounded
+        # = D / (t sum_{m<k} t^(k-1-m) N^m) = D / (S + N sum_{m=1}^{k-1} t^(k-m) N^(m-1)):
+        # positive terms only, so no cancellation where phi rounds to 1, and exactly
+        # D / S = 1 at the goal
         t = s_ ** (1 / k)
         phi = n_ / t
-        one_minus_phi = sp.Piecewise(
-            (1 - phi, sp.StrictLessThan(phi, sp.Rational(1, 2))),
-            (d_ / (t * sum(t ** (integer_k - 1 - m) * n_**m for m in range(integer_k))), True))
+        one_minus_phi = d_ / (s_ + n_ * sum(t ** (integer_k - m) * n_ ** (m - 1) for m in range(1, integer_k)))
         # (1 + rho)^(-1 - 1/k) D^(-1/k) = (D / S) S^(-1/k)
         scale = d_ / s_ * s_ ** (-1 / k)
     inv = {pair: 1 / e for pair, e in zip(PAIRS, es)}

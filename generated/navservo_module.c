@@ -385,7 +385,7 @@ static PyObject *py_navservo_eval4_rational(PyObject *self, PyObject *const *arg
     const casadi_real *arg[3] = {0};
     casadi_real *res[3] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[48 + 1];
+    casadi_real w[44 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
@@ -599,7 +599,7 @@ static PyObject *py_navservo_eval4_tan(PyObject *self, PyObject *const *args, Py
     const casadi_real *arg[3] = {0};
     casadi_real *res[3] = {0};
     casadi_int iw[0 + 1];
-    casadi_real w[45 + 1];
+    casadi_real w[41 + 1];
     arg[1] = (const double *)views[1].buf;
     arg[2] = (const double *)views[2].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
