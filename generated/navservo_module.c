@@ -1405,6 +1405,10 @@ static void cmp_sampled(cmp_ctx *c, double *x, cmp_record *r, double *res)
             int s = law(c, frames[delay], x + 3, c->u);
             if (s == LAW_SINGULAR) { cmp_finish(c, res, CMP_SINGULAR, t, x, path, steps); break; }
         }                                                /* else hold the last command (zero at first) */
+        if (steps > delay && norm(c->u, 3) < 1e-12 && (!second || speed(x) < 1e-12)) {
+            cmp_finish(c, res, CMP_STALLED, t, x, path, steps);         /* at rest away from the goal */
+            break;
+        }
         int inside = 1;
         double prev[2] = {x[1], x[2]};
         for (int s = 1; s <= sub && inside; ++s) {

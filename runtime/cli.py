@@ -200,7 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "noise, 30 Hz sampling, a frame of delay, a command limit). Writes "
                                    "comparison.csv, comparison.md (laws, gains, settings and the table), "
                                    "success.png and, if one exists, example.png: a start where a classical law "
-                                   "loses a feature and the navigation function converges. About 2 minutes "
+                                   "loses a feature and the navigation function converges. About 1 minute "
                                    "per 1000 starts on 2 cores.")
     c.add_argument("--n", type=int, default=2000, help="starts per plant (default: %(default)s)")
     c.add_argument("--seed", type=int, default=0, help="random seed of starts and noise (default: %(default)s)")

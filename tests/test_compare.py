@@ -148,3 +148,41 @@ def test_interaction_matrix_is_dz_dq(ctrl, visible_set):
         fd = (nv.sense(ctrl.camera, ctrl.edge, visible_set + step) - nv.sense(ctrl.camera, ctrl.edge, visible_set - step)) / (2 * h)
         ok = np.all(np.isfinite(fd), axis=1)
         np.testing.assert_allclose(L.reshape(-1, 3, 3)[ok, :, j], fd[ok], rtol=1e-5, atol=1e-7)
+
+
+def _with(loop, **options):
+    """The loop with some of its compiled options changed."""
+    opts = loop.options.copy()
+    for name, value in options.items():
+        opts[C.OPTIONS.index(name)] = value
+    return C.Loop(**{**vars(loop), "options": opts})
+
+
+@pytest.mark.parametrize("perturbation", ["none", "30 Hz"])
+def test_every_failure_is_detected(ctrl, perturbation):
+    x0 = np.array([0.2, 0.5, 3.5, 0.0, 0.0, 0.0, 7.0])
+    loop = C.make_loop(ctrl, "pbvs", perturbation=perturbation)
+    assert loop.trajectory(x0)[2]["reason"] == "converged"
+    assert _with(loop, gain=0.0).trajectory(x0)[2]["reason"] == "stalled"
+    assert _with(loop, gain=-1.0).trajectory(x0)[2]["reason"] == "left view"
+    t, x, end = _with(loop, t_max=0.5).trajectory(x0)
+    assert end["reason"] == "time limit" and t[-1] == pytest.approx(0.5, abs=1 / 30)
+    assert end["error"] > C.SETTINGS["tol"]
+
+
+def test_a_singular_mean_interaction_matrix_is_reported(ctrl):
+    result = C.compare(ctrl, 2000, seed=0, laws=["ibvs-mean"], plants=["first-order"], perturbations=["none"],
+                       progress=False)
+    why = result.reasons(("ibvs-mean", "first-order", "none"))
+    singular = np.flatnonzero(why == "singular")
+    assert len(singular) > 0
+    # at the end the mean matrix (L(q) + L*)/2 is numerically singular
+    from navservo._compiled import Compiled
+
+    L = Compiled("navservo_interaction")
+    res = result.outcomes[("ibvs-mean", "first-order", "none")]
+    q_end = res[singular, C.RESULTS.index("x0"):C.RESULTS.index("x0") + 3]
+    _, Lq = L(q_end, ctrl._geometry)
+    _, Ls = L(ctrl.goal[None, :], ctrl._geometry)
+    M = 0.5 * (Lq.reshape(-1, 3, 3) + Ls.reshape(3, 3))
+    assert np.all(np.linalg.cond(M) > 1e6)
