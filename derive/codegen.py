@@ -40,6 +40,8 @@ SIM_RESULTS = ("reason", "t", "error", "steps", "rejected", "evals", "phi", "one
 COMPARE_OPTIONS = ("law", "order", "gain", "damping", "umax", "hold", "delay", "noise", "substeps", "tol", "t_max",
                    "max_steps", "rtol", "atol", "h0")
 COMPARE_RESULTS = ("reason", "t", "error", "path_length", "steps", "evals", "x0", "x1", "x2", "x3", "x4", "x5")
+#: How a comparison run ends, by the code in its results' "reason".
+COMPARE_REASONS = ("converged", "time limit", "left view", "stalled", "singular", "diverged", "step limit")
 
 
 @dataclass(frozen=True)
@@ -173,7 +175,7 @@ def generate(out_dir: Path) -> list[Path]:
         header=BASENAME + ".h", functions=functions,
         simulated=[f for f in functions if f["name"].startswith(("navservo_eval_", "navservo_eval4_"))],
         sim_options=SIM_OPTIONS, sim_results=SIM_RESULTS, compare_options=COMPARE_OPTIONS,
-        compare_results=COMPARE_RESULTS, prepared_tan_alpha=M.PREPARED.index(M.TANA),
+        compare_results=COMPARE_RESULTS, compare_reasons=COMPARE_REASONS, prepared_tan_alpha=M.PREPARED.index(M.TANA),
         max_sz_w=max(f["sz_w"] for f in functions), max_sz_iw=max(f["sz_iw"] for f in functions),
         signatures_json=json.dumps(signatures, separators=(",", ":")))
     (out_dir / MODULE).write_text(glue)

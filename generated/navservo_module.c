@@ -1149,8 +1149,15 @@ static long simulate(nav_eval_fn eval, nav_eval_fn evalh, const double *x0, cons
  * control holds u for one period, integrated exactly, and checks V at `substeps` points.
  */
 enum { CMP_LAW_NF = 0, CMP_LAW_IBVS_CURRENT = 1, CMP_LAW_IBVS_DESIRED = 2, CMP_LAW_IBVS_MEAN = 3, CMP_LAW_PBVS = 4 };
-enum { CMP_CONVERGED = 0, CMP_TIME_LIMIT = 1, CMP_LEFT_VIEW = 2, CMP_STALLED = 3, CMP_SINGULAR = 4,
-       CMP_DIVERGED = 5, CMP_STEP_LIMIT = 6 };
+enum {
+    CMP_CONVERGED = 0,
+    CMP_TIME_LIMIT = 1,
+    CMP_LEFT_VIEW = 2,
+    CMP_STALLED = 3,
+    CMP_SINGULAR = 4,
+    CMP_DIVERGED = 5,
+    CMP_STEP_LIMIT = 6,
+};
 enum { LAW_OK = 0, LAW_UNUSABLE = 1, LAW_SINGULAR = 2 };
 #define COPT_LAW 0
 #define COPT_ORDER 1
@@ -1826,7 +1833,8 @@ PyMODINIT_FUNC PyInit__ext(void)
     if (PyModule_AddStringConstant(m, "SIM_OPTIONS", "order,flow,gain,damping,vmax,hold,substeps,tol,t_max,max_steps,rtol,atol,h0") < 0
         || PyModule_AddStringConstant(m, "SIM_RESULTS", "reason,t,error,steps,rejected,evals,phi,one_minus_phi,min_one_minus_phi,x0,x1,x2,x3,x4,x5") < 0
         || PyModule_AddStringConstant(m, "COMPARE_OPTIONS", "law,order,gain,damping,umax,hold,delay,noise,substeps,tol,t_max,max_steps,rtol,atol,h0") < 0
-        || PyModule_AddStringConstant(m, "COMPARE_RESULTS", "reason,t,error,path_length,steps,evals,x0,x1,x2,x3,x4,x5") < 0) {
+        || PyModule_AddStringConstant(m, "COMPARE_RESULTS", "reason,t,error,path_length,steps,evals,x0,x1,x2,x3,x4,x5") < 0
+        || PyModule_AddStringConstant(m, "COMPARE_REASONS", "converged,time limit,left view,stalled,singular,diverged,step limit") < 0) {
         Py_DECREF(m);
         return NULL;
     }

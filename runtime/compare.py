@@ -29,7 +29,7 @@ from .simulate import PLANTS, _write_atomic, random_starts, run_chunks, show_pro
 
 OPTIONS = _ext.COMPARE_OPTIONS.split(",")
 RESULTS = _ext.COMPARE_RESULTS.split(",")
-REASONS = ("converged", "time limit", "left view", "stalled", "singular", "diverged", "step limit")
+REASONS = _ext.COMPARE_REASONS.split(",")
 COLUMNS = ("controller", "plant", "perturbation", "n", "success_rate", "left_view_rate", "stall_rate",
            "singular_rate", "diverged_rate", "time_limit_rate", "median_time", "p95_time", "median_path_length")
 
