@@ -156,6 +156,10 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def _add_out(parser) -> None:
+    parser.add_argument("--out", default="navservo-out", metavar="DIR", help="output folder (default: %(default)s)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="navservo", description=__doc__.splitlines()[0] + "\n\n"
                                 "Image-based visual servoing of a planar rigid body with navigation "
@@ -168,7 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "only an edge other than the goal edge is in view, so it must switch "
                                    "controllers. Writes workspace.png, image_plane.png, phi.png, motion.gif "
                                    "and the trajectory (.npz, .csv) to DIR, and prints a summary.")
-    d.add_argument("--out", default="navservo-out", metavar="DIR", help="output folder (default: %(default)s)")
+    _add_out(d)
     d.set_defaults(run=cmd_demo)
 
     s = sub.add_parser("simulate", help="simulate the run a TOML configuration describes, with figures",
@@ -177,7 +181,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    f"{_example_config()}). Writes the trajectory (.npz, .csv) and the figures "
                                    "to DIR. An invalid configuration gets an error naming the key, before any work.")
     s.add_argument("config", metavar="CONFIG.toml")
-    s.add_argument("--out", default="navservo-out", metavar="DIR", help="output folder (default: %(default)s)")
+    _add_out(s)
     s.set_defaults(run=cmd_simulate)
 
     w = sub.add_parser("sweep", help="Monte Carlo over starts: a summary table and a domain-of-attraction map",
@@ -188,7 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("config", nargs="?", metavar="CONFIG.toml", help="default: the shipped triangle example")
     w.add_argument("--n", type=int, help="number of random starts (default: sweep.n of the config, or 200)")
     w.add_argument("--grid", type=int, help="points per axis of each map slice (default: sweep.grid, or 24)")
-    w.add_argument("--out", default="navservo-out", metavar="DIR", help="output folder (default: %(default)s)")
+    _add_out(w)
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(run=cmd_sweep)
 
@@ -204,7 +208,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "per 1000 starts on 2 cores.")
     c.add_argument("--n", type=int, default=2000, help="starts per plant (default: %(default)s)")
     c.add_argument("--seed", type=int, default=0, help="random seed of starts and noise (default: %(default)s)")
-    c.add_argument("--out", default="navservo-out", metavar="DIR", help="output folder (default: %(default)s)")
+    _add_out(c)
     c.add_argument("--workers", type=int, default=2, help="threads (default: %(default)s)")
     c.add_argument("--quiet", action="store_true", help="no progress bar")
     c.set_defaults(run=cmd_compare)

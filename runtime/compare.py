@@ -114,18 +114,20 @@ class Loop:
     goal_q: np.ndarray
     options: np.ndarray
 
+    def _call(self, x0, out, t, x) -> int:
+        return self.fn(np.ascontiguousarray(x0), self.truth, self.model, self.goal, self.zstar, self.qstar,
+                       self.goal_q, self.options, out, t, x)
+
     def run(self, x0: np.ndarray) -> np.ndarray:
         """Results (n, len(RESULTS)) for rows x0 = (q0, qdot0, noise seed)."""
         out = np.empty((len(x0), len(RESULTS)))
-        self.fn(np.ascontiguousarray(x0), self.truth, self.model, self.goal, self.zstar, self.qstar, self.goal_q,
-                self.options, out, np.empty(0), np.empty(0))
+        self._call(x0, out, np.empty(0), np.empty(0))
         return out
 
     def trajectory(self, x0: np.ndarray, samples: int = 2000):
         """(t, x, result) of one run from x0 = (q0, qdot0, seed), at most ``samples`` samples kept."""
         t, x, out = np.empty(samples), np.empty((samples, 6)), np.empty((1, len(RESULTS)))
-        m = self.fn(np.ascontiguousarray(x0[None, :]), self.truth, self.model, self.goal, self.zstar, self.qstar,
-                    self.goal_q, self.options, out, t, x)
+        m = self._call(x0[None, :], out, t, x)
         result = dict(zip(RESULTS, out[0].tolist()))
         result["reason"] = REASONS[int(result["reason"])]
         return t[:m].copy(), x[:m].copy(), result

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from . import _checks, _ext
 from ._compiled import SIGNATURES, Compiled
 from .geometry import Camera, Edge, geometry_vector, require_visible, sense_all
