@@ -71,9 +71,10 @@ def _problem(n: int):
     rng = np.random.default_rng(0)
     Q = rng.uniform((-1.2, -2.5, 0.5), (1.2, 2.5, 6.0), size=(3 * n, 3))
     Q = np.ascontiguousarray(Q[ctrl.visible(Q)][:n])
-    params = np.concatenate([ctrl._geometry, ctrl._goal_params])     # prepared geometry and goal
+    c = ctrl.compiled
+    params = np.concatenate([c.geometry, c.goal_input])     # prepared geometry and goal
     raw = nv.geometry.geometry_values(ctrl.camera, ctrl.edge)
-    symbolic = np.array([*(raw[str(s)] for s in M.GEOMETRY), *ctrl._goal_params])
+    symbolic = np.array([*(raw[str(s)] for s in M.GEOMETRY), *c.goal_input])
     return ctrl, Q, params, symbolic
 
 
@@ -127,7 +128,7 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
     batches["navservo evaluate (batch)"] = _median(lambda: ctrl.evaluate(Q), repeats) / len(Q)
     with tempfile.TemporaryDirectory() as tmp:
         try:
-            c = _pure_c(Q, params, repeats, Path(tmp), ctrl._eval.name)
+            c = _pure_c(Q, params, repeats, Path(tmp), ctrl.compiled.name)
             batches["generated C in a pure C loop"] = c["ns_per_state"] * 1e-9
             res["extension_compile_seconds"] = c["compile_seconds"]
         except (OSError, subprocess.CalledProcessError) as exc:
@@ -152,9 +153,9 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
 
     import casadi as ca
 
-    spec = next(s for s in codegen.specs() if s.name == ctrl._eval.name)
+    spec = next(s for s in codegen.specs() if s.name == ctrl.compiled.name)
     f_ca = codegen.to_casadi_function(spec)
-    g, gl = ctrl._geometry, ctrl._goal_params
+    g, gl = ctrl.compiled.geometry, ctrl.compiled.goal_input
     singles["casadi.Function (Python call)"] = _median(lambda: [f_ca(q, g, gl) for _ in range(1000)], repeats) / 1000
     f_map = f_ca.map(len(Q))
     QT = ca.DM(Q.T)
@@ -170,8 +171,8 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
                         "trajectories_per_second_all_cores": mc_n / t_mc}
     with tempfile.TemporaryDirectory() as tmp:
         res["generate_seconds"] = _median(lambda: codegen.generate(Path(tmp)), 1)
-    res["evaluated_function"] = ctrl._eval.name
-    res["instructions"] = _instruction_counts(ctrl._eval.name)
+    res["evaluated_function"] = ctrl.compiled.name
+    res["instructions"] = _instruction_counts(ctrl.compiled.name)
 
     base_single = singles["navservo grad (Python call)"]
     base_batch = batches["navservo evaluate (batch)"]

@@ -1,4 +1,5 @@
-"""Generate generated/: CasADi's C for every navservo function, the extension glue, a manifest.
+"""Generate generated/: CasADi's C for every navservo function, the tables and enumerations the
+hand-written C of runtime/c/ reads, and a manifest.
 
 ``generate(dir)`` rewrites the folder; ``check(dir)`` regenerates into a temporary folder
 and names the files that differ (the compare-or-update pattern).  The manifest records
@@ -20,28 +21,20 @@ import casadi as ca
 import jinja2
 import sympy as sp
 
+from navservo import registry
+
 from . import model as M
 from .to_casadi import sympy_to_casadi
 
 BASENAME = "navservo_generated"
 MODULE = "navservo_module.c"
+ENUMS = "navservo_enums.h"
 MANIFEST = "manifest.json"
 GENERATORS = ("sympy", "casadi", "jinja2")
 HERE = Path(__file__).resolve().parent
 #: The sources the generated code is a function of (hashed into the manifest).
-INPUTS = ("model.py", "to_casadi.py", "codegen.py", "templates/module.c.j2", "templates/simulate.c.j2",
-          "templates/compare.c.j2")
-#: The simulator's option and result vectors, by position (see templates/simulate.c.j2).
-SIM_OPTIONS = ("order", "flow", "gain", "damping", "vmax", "hold", "substeps", "tol", "t_max", "max_steps",
-               "rtol", "atol", "h0")
-SIM_RESULTS = ("reason", "t", "error", "steps", "rejected", "evals", "phi", "one_minus_phi",
-               "min_one_minus_phi", "x0", "x1", "x2", "x3", "x4", "x5")
-#: The comparison loop's option and result vectors (see templates/compare.c.j2).
-COMPARE_OPTIONS = ("law", "order", "gain", "damping", "umax", "hold", "delay", "noise", "substeps", "tol", "t_max",
-                   "max_steps", "rtol", "atol", "h0")
-COMPARE_RESULTS = ("reason", "t", "error", "path_length", "steps", "evals", "x0", "x1", "x2", "x3", "x4", "x5")
-#: How a comparison run ends, by the code in its results' "reason".
-COMPARE_REASONS = ("converged", "time limit", "left view", "stalled", "singular", "diverged", "step limit")
+INPUTS = (HERE / "model.py", HERE / "to_casadi.py", HERE / "codegen.py", HERE / "templates/module.c.j2",
+          HERE / "templates/enums.h.j2", Path(registry.__file__).resolve())
 
 
 @dataclass(frozen=True)
@@ -145,11 +138,31 @@ def _signature(spec: Spec, f: ca.Function) -> dict:
     }
 
 
+def _c_string(text: str) -> str:
+    """A C string literal of ASCII text."""
+    if not text.isascii():
+        raise ValueError(f"not ASCII: {text!r}")
+    return json.dumps(text)
+
+
+def _navigation_functions(functions: list[dict]) -> list[dict]:
+    """The navigation functions the loops run: every blow-up's general and k = 4 function, each
+    with the general Hessian function of its blow-up for the stiff integrator."""
+    sizes = {f["name"]: f for f in functions}
+    out = []
+    for blowup in M.BLOWUPS:
+        for name, k in ((f"navservo_eval_{blowup}", 0), (f"navservo_eval4_{blowup}", 4)):
+            ins = sizes[name]["inputs"]
+            out.append({"name": name, "blowup": blowup, "k": k, "hessian": f"navservo_evalh_{blowup}",
+                        "n_geometry": ins[1]["size"], "n_goal": ins[2]["size"]})
+    return out
+
+
 def inputs_hash() -> str:
     """sha256 over the derivation's sources and templates: what the generated code is a function of."""
     h = hashlib.sha256()
-    for name in INPUTS:
-        h.update(name.encode() + b"\0" + (HERE / name).read_bytes() + b"\0")
+    for path in INPUTS:
+        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
     return h.hexdigest()
 
 
@@ -170,16 +183,18 @@ def generate(out_dir: Path) -> list[Path]:
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(HERE / "templates"),
                              trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True,
                              undefined=jinja2.StrictUndefined)
+    env.filters["cstr"] = _c_string
     signatures = {f["name"]: {"inputs": f["inputs"], "outputs": f["outputs"]} for f in functions}
-    glue = env.get_template("module.c.j2").render(
-        header=BASENAME + ".h", functions=functions,
-        simulated=[f for f in functions if f["name"].startswith(("navservo_eval_", "navservo_eval4_"))],
-        sim_options=SIM_OPTIONS, sim_results=SIM_RESULTS, compare_options=COMPARE_OPTIONS,
-        compare_results=COMPARE_RESULTS, compare_reasons=COMPARE_REASONS, prepared_tan_alpha=M.PREPARED.index(M.TANA),
+    (out_dir / MODULE).write_text(env.get_template("module.c.j2").render(
+        header=BASENAME + ".h", functions=functions, navfns=_navigation_functions(functions),
+        signatures_json=json.dumps(signatures, separators=(",", ":"))))
+    enums = registry.enumerations()
+    (out_dir / ENUMS).write_text(env.get_template("enums.h.j2").render(
+        enums=enums, implemented=registry.IMPLEMENTED, c_name=registry.c_name,
+        enums_json=json.dumps(enums, separators=(",", ":")),
         max_sz_w=max(f["sz_w"] for f in functions), max_sz_iw=max(f["sz_iw"] for f in functions),
-        signatures_json=json.dumps(signatures, separators=(",", ":")))
-    (out_dir / MODULE).write_text(glue)
-    files = [out_dir / (BASENAME + ".c"), out_dir / (BASENAME + ".h"), out_dir / MODULE]
+        prepared_tan_alpha=M.PREPARED.index(M.TANA)))
+    files = [out_dir / (BASENAME + ".c"), out_dir / (BASENAME + ".h"), out_dir / MODULE, out_dir / ENUMS]
     manifest = {
         "generators": generator_versions(),
         "inputs_sha256": inputs_hash(),

@@ -1,15 +1,25 @@
-"""Thin access to the compiled functions of navservo._ext (built from generated/)."""
+"""Thin access to the compiled extension navservo._ext (built from generated/ and runtime/c/).
+
+``Compiled`` calls one generated function over a batch; ``CompiledEdge`` is the frozen
+handle of everything the compiled loops need from an edge controller; ``simulate`` and
+``simulate_batch`` run the compiled simulator on such a handle.
+"""
 
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
-from . import _ext
+from . import _ext, registry
 
 SIGNATURES: dict = json.loads(_ext.SIGNATURES)
+#: The enumerations the extension was compiled with (a test checks they are registry's).
+ENUMS: dict = json.loads(_ext.ENUMS)
+#: (name, blow-up, k it is specialised for or 0) of every navigation function, by index.
+NAVIGATION_FUNCTIONS: tuple = getattr(_ext, "NAVIGATION_FUNCTIONS", ())
 
 
 class Compiled:
@@ -48,3 +58,59 @@ class Compiled:
         outs = [np.empty((n, r["size"])) for r in sig["outputs"]]
         fn(np.ascontiguousarray(rows, dtype=np.float64), *shared, *outs)
         return outs
+
+
+def navigation_function(blowup: str, k: float) -> tuple[int, str]:
+    """(index, name) of the compiled navigation function for this blow-up and k: the one
+    specialised for k if there is one (k = 4: no log, exp or pow), else the general one."""
+    general = None
+    for i, (name, b, special) in enumerate(NAVIGATION_FUNCTIONS):
+        if b == blowup and special == k:
+            return i, name
+        if b == blowup and special == 0:
+            general = (i, name)
+    if general is None:
+        raise RuntimeError(f"the compiled extension has no navigation function for blow-up {blowup!r}: "
+                           "rebuild it with `pip install -e .`")
+    return general
+
+
+def _frozen(a) -> np.ndarray:
+    a = np.array(a, dtype=np.float64)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class CompiledEdge:
+    """What the compiled code needs from an edge controller, frozen: the navigation function
+    (its index in NAVIGATION_FUNCTIONS and name), the prepared geometry, the goal input
+    (blown-up goal image y* and k) and the goal configuration q*."""
+
+    function: int
+    name: str
+    geometry: np.ndarray
+    goal_input: np.ndarray
+    goal: np.ndarray
+
+    def __post_init__(self):
+        for f in ("geometry", "goal_input", "goal"):
+            object.__setattr__(self, f, _frozen(getattr(self, f)))
+
+    def simulate(self, x0: np.ndarray, options: np.ndarray, max_samples: int):
+        """One run of the compiled simulator from x0 = (q0, qdot0): (samples, results by name),
+        samples = (t, x, phi, 1 - phi, u) with at most max_samples rows."""
+        cap = int(max_samples)
+        t, x, phi, omp, u = np.empty(cap), np.empty((cap, 6)), np.empty(cap), np.empty(cap), np.empty((cap, 3))
+        res = np.empty(len(registry.SIM_RESULTS))
+        m = _ext.simulate(self.function, np.ascontiguousarray(x0, dtype=np.float64), self.geometry, self.goal_input,
+                          self.goal, options, t, x, phi, omp, u, res)
+        return (t[:m].copy(), x[:m].copy(), phi[:m].copy(), omp[:m].copy(), u[:m].copy()), \
+            dict(zip(registry.SIM_RESULTS, res.tolist(), strict=True))
+
+    def simulate_batch(self, x0: np.ndarray, options: np.ndarray) -> np.ndarray:
+        """Results (n, len(SIM_RESULTS)) of one run from each row of x0 = (q0, qdot0)."""
+        out = np.empty((len(x0), len(registry.SIM_RESULTS)))
+        _ext.simulate_batch(self.function, np.ascontiguousarray(x0, dtype=np.float64), self.geometry,
+                            self.goal_input, self.goal, options, out)
+        return out

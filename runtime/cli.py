@@ -86,10 +86,7 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    import numpy as np
-
     from navservo import config, sweep
-    from navservo.simulate import _write_atomic
 
     path = args.config or _example_config()
     try:
@@ -97,47 +94,25 @@ def cmd_sweep(args) -> int:
     except config.ConfigError as exc:
         print(f"navservo sweep: {path}: {exc}", file=sys.stderr)
         return 2
-    sw = run.sweep
-    n = args.n or sw.get("n", 200)
-    box = np.array(sw.get("box", [[-np.pi, -3.0, 0.5], [np.pi, 3.0, 7.0]]), dtype=float)
-    rng = np.random.default_rng(sw.get("seed", 0))
-    starts = []
-    while len(starts) < n:
-        Q = rng.uniform(box[0], box[1], size=(4 * n, 3))
-        starts.extend(Q[sweep._in_view(run.controller, Q)])
-    options = {k: v for k, v in run.options.items() if k != "qdot0"}
-    reasons, times = sweep.run_many(run.controller, np.array(starts[:n]), options, progress=not args.quiet)
-    row = sweep.summary_rows(reasons, times)[0]
-    out = Path(args.out)
-    cols = list(row)
-    _write_atomic(out / "summary.csv", (",".join(cols) + "\n" + ",".join(f"{row[c]:.6g}" for c in cols) + "\n").encode())
-    md = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n| " + " | ".join(f"{row[c]:.4g}" for c in cols) + " |\n"
-    _write_atomic(out / "summary.md", md.encode())
-    grid = args.grid or sw.get("grid", 24)
-    fig = sweep.domain_map(run.controller, sw.get("thetas", [-1.0, 0.0, 1.0]), box, grid, options,
-                           out / "domain_of_attraction.png", progress=not args.quiet)
+    md, paths = sweep.run(run, args.out, n=args.n, grid=args.grid, progress=not args.quiet)
     print(md, end="")
-    for p in (out / "summary.csv", out / "summary.md", fig):
+    for p in paths:
         print(f"wrote {p}")
     return 0
 
 
 def cmd_compare(args) -> int:
-    import navservo as nv
-    from navservo import compare, plots
+    from navservo import compare
 
     if args.n < 1:
         print(f"navservo compare: --n: must be at least 1, got {args.n}", file=sys.stderr)
         return 2
     t0 = time.perf_counter()
-    controller = nv.EdgeController(nv.Camera(), nv.Edge())
+    controller = compare.default_controller()
     result = compare.compare(controller, args.n, seed=args.seed, workers=args.workers, progress=not args.quiet)
-    out = Path(args.out)
-    paths = [*compare.write_tables(controller, result, out), plots.success_figure(result, out / "success.png")]
-    found = compare.example_trajectories(controller, result)
-    if found is not None:
-        paths.append(plots.example_figure(controller, *found, out / "example.png"))
+    paths = compare.write_all(controller, result, args.out)
     print(result.to_markdown(perturbations=["none"]), end="")
+    found = result.example()
     if found is None:
         print("no start where a classical law loses a feature and the navigation function converges")
     else:
@@ -158,6 +133,10 @@ def cmd_bench(args) -> int:
 
 def _add_out(parser) -> None:
     parser.add_argument("--out", default="navservo-out", metavar="DIR", help="output folder (default: %(default)s)")
+
+
+def _add_quiet(parser) -> None:
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -193,7 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--n", type=int, help="number of random starts (default: sweep.n of the config, or 200)")
     w.add_argument("--grid", type=int, help="points per axis of each map slice (default: sweep.grid, or 24)")
     _add_out(w)
-    w.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_quiet(w)
     w.set_defaults(run=cmd_sweep)
 
     c = sub.add_parser("compare", help="the navigation-function servo against classical IBVS and PBVS, measured",
@@ -210,7 +189,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--seed", type=int, default=0, help="random seed of starts and noise (default: %(default)s)")
     _add_out(c)
     c.add_argument("--workers", type=int, default=2, help="threads (default: %(default)s)")
-    c.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_quiet(c)
     c.set_defaults(run=cmd_compare)
 
     b = sub.add_parser("bench", help="benchmark phi and grad phi against every other way to evaluate them",

@@ -1,10 +1,11 @@
 """The navigation-function servo against classical IBVS and PBVS, on the same problem and starts.
 
-Every law runs in one compiled camera loop (derive/templates/compare.c.j2): the plant moves
+Every law runs in one compiled camera loop (runtime/c/camera_loop.c): the plant moves
 with the true camera and edge; the law sees the image (with noise, a frame late, sampled,
 as a perturbation says) and estimates pose and interaction matrix from it with its own
-model, which a perturbation may get wrong.  Laws and their gains are in ``LAWS``; the
-perturbations in ``PERTURBATIONS``.
+model, which a perturbation may get wrong.  Laws and their gains are in ``LAWS`` (declared
+in ``navservo.registry``, each one C function in runtime/c/laws.c); the perturbations in
+``PERTURBATIONS``.
 
 Under a wrong calibration the image edge stays where the sensor puts it, so a wrong focal
 length f' comes with the half-angle atan(zE / f'); the goal is taught as an image z*, and a
@@ -16,42 +17,32 @@ from __future__ import annotations
 
 import csv
 import io
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from . import _checks, _ext
+from . import _checks, _ext, registry
 from .controller import EdgeController
 from .geometry import Camera, Edge, geometry_vector, pose_from_image, sense
-from .simulate import PLANTS, _write_atomic, random_starts, run_chunks, show_progress
+from .options import PLANTS, Options
+from .parallel import Progress, run_chunks
+from .registry import Law
+from .results import Trajectory, write_atomic
+from .simulate import random_starts
 
-OPTIONS = _ext.COMPARE_OPTIONS.split(",")
-RESULTS = _ext.COMPARE_RESULTS.split(",")
-REASONS = _ext.COMPARE_REASONS.split(",")
+OPTIONS = list(registry.COMPARE_OPTIONS)
+RESULTS = list(registry.COMPARE_RESULTS)
+REASONS = list(registry.END_REASONS)
 COLUMNS = ("controller", "plant", "perturbation", "n", "success_rate", "left_view_rate", "stall_rate",
            "singular_rate", "diverged_rate", "time_limit_rate", "median_time", "p95_time", "median_path_length")
-
-
-@dataclass(frozen=True)
-class Law:
-    """A servo law of the comparison, with its gains: u = -gain e (first order), tau = -gain e
-    - damping qdot (second order), e the law's error signal."""
-
-    code: int
-    gain: float
-    damping: float
-    description: str
-
-
-LAWS = {
-    "nf": Law(0, 1.0, 1.0, "navigation function, u = -grad phi / (1 - phi) at the estimated pose"),
-    "ibvs-current": Law(1, 1.0, 2.0, "IBVS, u = -L^-1 (z - z*), L at the estimated pose"),
-    "ibvs-desired": Law(2, 1.0, 2.0, "IBVS, u = -L*^-1 (z - z*), L at the goal"),
-    "ibvs-mean": Law(3, 1.0, 2.0, "IBVS, u = -((L + L*)/2)^-1 (z - z*)"),
-    "pbvs": Law(4, 1.0, 2.0, "PBVS, u = -(q^ - q^*), the pose from c^-1 of the image"),
-}
+#: The laws of the comparison by name (see navservo.registry.LAWS).
+LAWS: dict[str, Law] = {law.name: law for law in registry.LAWS}
+#: The comparison's success criterion and integrator: the simulator's Options, but success at
+#: |q - q*| <= 1e-3 within 3000 s.
+BASE = Options(tol=1e-3, t_max=3000.0)
+#: The loop's settings shared by every law (from ``BASE``).
+SETTINGS = {k: getattr(BASE, k) for k in ("tol", "t_max", "max_steps", "rtol", "atol", "h0", "substeps")}
 
 
 @dataclass(frozen=True)
@@ -80,8 +71,6 @@ class Perturbation:
                 Edge(tuple(p * self.spacing for p in edge.features), edge.frame))
 
 
-#: The loop's settings shared by every law: pose (and speed) tolerance, time limit, integrator.
-SETTINGS = dict(tol=1e-3, t_max=3000.0, max_steps=2_000_000, rtol=1e-8, atol=1e-11, h0=1e-3, substeps=4)
 #: Under image noise sigma, success means reaching |q - q*| <= NOISE_TOLERANCE sigma (if above tol).
 NOISE_TOLERANCE = 10.0
 CAMERA_RATE = 30.0
@@ -100,12 +89,13 @@ PERTURBATIONS = {p.name: p for p in [
 
 @dataclass
 class Loop:
-    """One law under one perturbation, ready to run: the compiled inputs of compare.c.j2."""
+    """One law under one perturbation, ready to run: the inputs of the compiled camera loop."""
 
     law: str
     plant: str
     perturbation: Perturbation
-    fn: object
+    controller: EdgeController       # the true problem
+    function: int                    # the law's navigation function (index in NAVIGATION_FUNCTIONS)
     truth: np.ndarray
     model: np.ndarray
     goal: np.ndarray
@@ -114,23 +104,32 @@ class Loop:
     goal_q: np.ndarray
     options: np.ndarray
 
-    def _call(self, x0, out, t, x) -> int:
-        return self.fn(np.ascontiguousarray(x0), self.truth, self.model, self.goal, self.zstar, self.qstar,
-                       self.goal_q, self.options, out, t, x)
+    def _call(self, x0, out, t, x, u) -> int:
+        return _ext.camera_loop(self.function, np.ascontiguousarray(x0), self.truth, self.model, self.goal,
+                                self.zstar, self.qstar, self.goal_q, self.options, out, t, x, u)
 
     def run(self, x0: np.ndarray) -> np.ndarray:
         """Results (n, len(RESULTS)) for rows x0 = (q0, qdot0, noise seed)."""
         out = np.empty((len(x0), len(RESULTS)))
-        self._call(x0, out, np.empty(0), np.empty(0))
+        self._call(x0, out, np.empty(0), np.empty(0), np.empty(0))
         return out
 
-    def trajectory(self, x0: np.ndarray, samples: int = 2000):
-        """(t, x, result) of one run from x0 = (q0, qdot0, seed), at most ``samples`` samples kept."""
-        t, x, out = np.empty(samples), np.empty((samples, 6)), np.empty((1, len(RESULTS)))
-        m = self._call(x0[None, :], out, t, x)
-        result = dict(zip(RESULTS, out[0].tolist()))
-        result["reason"] = REASONS[int(result["reason"])]
-        return t[:m].copy(), x[:m].copy(), result
+    def trajectory(self, x0: np.ndarray, samples: int = 2000) -> Trajectory:
+        """One run from x0 = (q0, qdot0, seed), at most ``samples`` samples kept; z, phi and 1 - phi
+        are those of the true state under the true problem, u the law's command."""
+        t, x, u, out = np.empty(samples), np.empty((samples, 6)), np.empty((samples, 3)), np.empty((1, len(RESULTS)))
+        m = self._call(x0[None, :], out, t, x, u)
+        r = dict(zip(RESULTS, out[0].tolist(), strict=True))
+        reason = REASONS[int(r["reason"])]
+        q = x[:m, :3].copy()
+        phi, omp, _ = self.controller.evaluate(q)
+        return Trajectory(t=t[:m].copy(), q=q, z=sense(self.controller.camera, self.controller.edge, q), phi=phi,
+                          u=u[:m].copy(), one_minus_phi=omp, converged=reason == "converged",
+                          final_error=float(r["error"]), reason=reason, plant=self.plant,
+                          qdot=x[:m, 3:].copy() if self.plant == "second-order" else None, steps=int(r["steps"]),
+                          evaluations=int(r["evals"]), path_length=float(r["path_length"]),
+                          options={"law": self.law, "perturbation": self.perturbation.name,
+                                   **dict(zip(OPTIONS, self.options.tolist(), strict=True))})
 
 
 def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
@@ -147,15 +146,15 @@ def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
     camera, edge = perturbation.model(controller.camera, controller.edge)
     zstar = controller.goal_image
     qstar = pose_from_image(camera, edge, zstar)
-    believed = EdgeController(camera, edge, qstar, controller.k, controller.blowup)
+    believed = EdgeController(camera, edge, qstar, controller.k, controller.blowup).compiled
     spec = LAWS[law]
-    opt = dict(SETTINGS, law=spec.code, order=1.0 if plant == "first-order" else 2.0, gain=spec.gain,
-               damping=spec.damping, hold=1.0 / perturbation.rate if perturbation.rate else 0.0,
-               delay=perturbation.delay, noise=perturbation.noise, umax=perturbation.umax or 0.0,
-               tol=perturbation.tolerance)
-    return Loop(law, plant, perturbation, getattr(_ext, f"compare_{believed._eval.name}"),
-                controller._geometry, geometry_vector(camera, edge), believed._goal_params,
-                np.array(zstar), np.array(qstar), controller.goal, np.array([float(opt[k]) for k in OPTIONS]))
+    opt = dict(SETTINGS, law=registry.LAWS.index(spec), estimator=registry.ESTIMATORS.index("frame"),
+               plant=PLANTS.index(plant), gain=spec.gain, damping=spec.damping,
+               hold=1.0 / perturbation.rate if perturbation.rate else 0.0, delay=perturbation.delay,
+               noise=perturbation.noise, umax=perturbation.umax or 0.0, tol=perturbation.tolerance)
+    return Loop(law, plant, perturbation, controller, believed.function, controller.compiled.geometry,
+                geometry_vector(camera, edge), believed.goal_input, np.array(zstar), np.array(qstar),
+                controller.goal, np.array([float(opt[k]) for k in OPTIONS]))
 
 
 @dataclass
@@ -191,7 +190,7 @@ class Comparison:
         w.writeheader()
         for r in self.table():
             w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
-        _write_atomic(Path(path), buf.getvalue().encode())
+        write_atomic(Path(path), buf.getvalue().encode())
         return Path(path)
 
     def to_markdown(self, perturbations=None) -> str:
@@ -243,17 +242,11 @@ def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=No
         starts[plant] = np.zeros((n, 7))
         starts[plant][:, :s.shape[1]] = s
         starts[plant][:, 6] = rng.integers(0, 2**52, n)
-    show = sys.stderr.isatty() if progress is None else progress
-    total, done = n * len(loops), [0]
-
-    def step(count):
-        done[0] += count
-        show_progress("compare", done[0], total)
-
+    step = Progress("compare", n * len(loops), progress)
     outcomes = {}
     for loop in loops:
         outcomes[(loop.law, loop.plant, loop.perturbation.name)] = run_chunks(
-            n, lambda idx, loop=loop: loop.run(starts[loop.plant][idx]), len(RESULTS), workers, step if show else None)
+            n, lambda idx, loop=loop: loop.run(starts[loop.plant][idx]), len(RESULTS), workers, step)
     return Comparison(starts=starts, outcomes=outcomes, seed=seed)
 
 
@@ -277,20 +270,34 @@ def write_tables(controller: EdgeController, comparison: Comparison, out) -> lis
     """comparison.csv and comparison.md (``report``) in folder ``out``."""
     out = Path(out)
     md = out / "comparison.md"
-    _write_atomic(md, report(controller, comparison).encode())
+    write_atomic(md, report(controller, comparison).encode())
     return [comparison.to_csv(out / "comparison.csv"), md]
 
 
 def example_trajectories(controller: EdgeController, comparison: Comparison):
-    """For ``Comparison.example()``: {law: (t, q, z, result)} of the classical law and the
+    """For ``Comparison.example()``: (key, {law: Trajectory}) of the classical law and the
     navigation function from that start, or None."""
     found = comparison.example()
     if found is None:
         return None
     (law, plant, pert), i = found
-    out = {}
-    for name in (law, "nf"):
-        t, x, result = make_loop(controller, name, plant, pert).trajectory(comparison.starts[plant][i])
-        z = sense(controller.camera, controller.edge, x[:, :3]) if len(x) else np.empty((0, 3))
-        out[name] = (t, x[:, :3], z, result)
-    return (law, plant, pert), out
+    return (law, plant, pert), {name: make_loop(controller, name, plant, pert).trajectory(comparison.starts[plant][i])
+                                for name in (law, "nf")}
+
+
+def default_controller() -> EdgeController:
+    """The comparison's default problem: f = 1, alpha = 45 deg, features (-0.5, 0, 0.5), goal (0, 0, 3)."""
+    return EdgeController(Camera(), Edge())
+
+
+def write_all(controller: EdgeController, comparison: Comparison, out) -> list[Path]:
+    """Every output of ``navservo compare`` in folder ``out``: the tables (``write_tables``),
+    success.png and, if ``Comparison.example()`` finds one, example.png (needs matplotlib)."""
+    from . import plots
+
+    out = Path(out)
+    paths = [*write_tables(controller, comparison, out), plots.success_figure(comparison, out / "success.png")]
+    found = example_trajectories(controller, comparison)
+    if found is not None:
+        paths.append(plots.example_figure(controller, *found, out / "example.png"))
+    return paths

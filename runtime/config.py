@@ -143,7 +143,5 @@ def from_dict(cfg: dict) -> Run:
 def _check_start(controller, q0):
     if q0.shape != (3,) or not np.all(np.isfinite(q0)):
         raise ValueError(f"expected three finite numbers, got {q0.tolist()}")
-    margins = (controller.margins(q0) if isinstance(controller, HybridController)
-               else [[controller.one_minus_phi(q0[None])[0]]])
-    if not np.any(np.isfinite(margins)):
+    if not controller.in_view(q0[None])[0]:
         raise ValueError("no edge is in view at the start")

@@ -16,10 +16,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _checks
+from . import _checks, registry
 from .controller import EdgeController
 from .geometry import Camera, Edge, geometry_vector, sense_all
-from .simulate import Trajectory, simulate
+from .options import Options
+from .results import Trajectory
 
 
 def _se2(theta, x, y):
@@ -130,6 +131,11 @@ class HybridController:
     100 * margin inside the domain it prepares.
     """
 
+    #: Random starts are drawn from this pose box by default (``simulate.random_starts``).
+    start_box = ((-np.pi, -3.0, 0.5), (np.pi, 3.0, 7.0))
+    #: Steps the active controller runs between the supervisor's checks for a switch.
+    chunk = 1000
+
     def __init__(self, camera: Camera, polygon: Polygon, goal=(0.0, 0.0, 3.0), goal_edge: int = 0,
                  k: float = 4.0, margin: float = 1e-12):
         if not isinstance(camera, Camera):
@@ -239,60 +245,93 @@ class HybridController:
             raise ValueError(f"q: no edge of the polygon is in view (row {int(np.argmax(none))})")
         return int(choice[0]) if single else choice
 
+    # the Servo protocol (navservo.servo)
 
-def simulate_hybrid(hybrid: HybridController, q0, *, chunk: int = 1000, max_samples: int = 20_000,
-                    t_max: float = np.inf, **options) -> Trajectory:
-    """Run the supervisor from q0: the active edge controller is integrated in compiled code,
-    in chunks of ``chunk`` steps while a higher-priority controller could take over; the
-    switch happens at the first accepted step whose state lies in a higher-priority domain.
+    @property
+    def edges(self) -> list[Edge]:
+        return self.polygon.edges
 
-    Options are those of ``simulate`` for the first-order plant.  The Trajectory's ``z``,
-    ``phi`` and ``u`` are those of the active controller; ``mode`` is the active edge.
-    """
-    max_steps = int(options.pop("max_steps", 2_000_000))
-    q = _checks.vector(q0, "q0", 3)
-    mode = hybrid.select(q)
-    parts, switches, t0, steps, evals = [], [], 0.0, 0, 0
-    while True:
-        ctrl = hybrid.palette[mode]
-        top = hybrid.level[mode] == 0
-        budget = max(1, max_steps - steps)
-        tr = simulate(ctrl, q, t_max=max(t_max - t0, 1e-12), max_samples=max_samples if top else chunk + 2,
-                      max_steps=budget if top else min(chunk, budget), **options)
-        steps, evals = steps + tr.steps, evals + tr.evaluations
-        cut = len(tr.t)
-        if not top:
-            M = hybrid.margins(tr.q)
-            sel = hybrid.select(tr.q, M)
-            better = np.flatnonzero(hybrid.level[sel] < hybrid.level[mode])
-            if better.size:
-                cut = int(better[0])
-        parts.append((t0, tr, cut, mode))
-        if cut < len(tr.t):                     # switch toward the goal
-            t0 += tr.t[cut]
-            switches.append(t0)
-            q, mode = tr.q[cut], int(sel[cut])
-            continue
-        t0 += tr.t[-1]
-        q = tr.q[-1]
-        if top or tr.reason not in ("step limit", "converged") or t0 >= t_max or steps >= max_steps:
-            reason = "time limit" if t0 >= t_max else tr.reason
-            break
-        if tr.reason == "converged":            # at a subgoal no higher priority accepted: cannot happen
-            reason = "stalled"                  # when every subgoal lies inside the next domain
-            break
-    return _join(hybrid, parts, switches, reason, steps, evals)
+    def in_view(self, q) -> np.ndarray:
+        return np.any(np.isfinite(self.margins(q)), axis=1)
 
+    def active_one_minus_phi(self, q) -> np.ndarray:
+        Q, _ = _checks.rows(q, "q")
+        M = self.margins(Q)
+        out = np.full(len(M), np.nan)
+        live = np.flatnonzero(np.any(np.isfinite(M), axis=1))
+        if live.size:
+            out[live] = M[live, self.select(Q[live], M[live])]
+        return out
 
-def _join(hybrid, parts, switches, reason, steps, evals) -> Trajectory:
-    keep = [(t0 + tr.t[:cut], tr.q[:cut], tr.z[:cut], tr.phi[:cut], tr.u[:cut], tr.one_minus_phi[:cut],
-             np.full(cut, mode)) for t0, tr, cut, mode in parts]
-    # the last part ends where the run ended; earlier parts end where the next begins
-    t, q, z, phi, u, omp, mode = (np.concatenate(c) for c in zip(*keep))
-    d = q[-1] - hybrid.goal
-    err = float(np.hypot(np.hypot(np.remainder(d[0] + np.pi, 2 * np.pi) - np.pi, d[1]), d[2]))
-    converged = reason == "converged" and mode[-1] == hybrid.goal_edge
-    last = parts[-1][1]
-    return Trajectory(t=t, q=q, z=z, phi=phi, u=u, one_minus_phi=omp, converged=converged, final_error=err,
-                      reason=reason, steps=steps, evaluations=evals,
-                      options=last.options, mode=mode, switch_times=np.array(switches))
+    def require_in_view(self, q: np.ndarray, name: str) -> None:
+        if not self.in_view(q)[0]:
+            raise ValueError(f"{name}: no edge of the polygon is in view")
+
+    def trajectory(self, x0: np.ndarray, options: Options) -> Trajectory:
+        """Run the supervisor from x0: the active edge controller is integrated in compiled code,
+        in chunks of ``chunk`` steps while a higher-priority controller could take over; the
+        switch happens at the first accepted step whose state lies in a higher-priority domain.
+        The Trajectory's ``z``, ``phi`` and ``u`` are those of the active controller; ``mode`` is
+        the active edge."""
+        if options.second_order:
+            raise ValueError("plant: the hybrid controller runs the first-order plant")
+        q = np.asarray(x0[:3], dtype=float)
+        mode = self.select(q)
+        parts, switches, t0, steps, evals = [], [], 0.0, 0, 0
+        while True:
+            ctrl = self.palette[mode]
+            top = self.level[mode] == 0
+            budget = max(1, options.max_steps - steps)
+            run = Options.make(options, t_max=max(options.t_max - t0, 1e-12),
+                               max_samples=options.max_samples if top else self.chunk + 2,
+                               max_steps=budget if top else min(self.chunk, budget))
+            tr = ctrl.trajectory(np.concatenate([q, np.zeros(3)]), run)
+            steps, evals = steps + tr.steps, evals + tr.evaluations
+            cut = len(tr.t)
+            if not top:
+                M = self.margins(tr.q)
+                sel = self.select(tr.q, M)
+                better = np.flatnonzero(self.level[sel] < self.level[mode])
+                if better.size:
+                    cut = int(better[0])
+            parts.append((t0, tr, cut, mode))
+            if cut < len(tr.t):                     # switch toward the goal
+                t0 += tr.t[cut]
+                switches.append(t0)
+                q, mode = tr.q[cut], int(sel[cut])
+                continue
+            t0 += tr.t[-1]
+            q = tr.q[-1]
+            if top or tr.reason not in ("step limit", "converged") or t0 >= options.t_max or steps >= options.max_steps:
+                reason = "time limit" if t0 >= options.t_max else tr.reason
+                break
+            if tr.reason == "converged":            # at a subgoal no higher priority accepted: cannot happen
+                reason = "stalled"                  # when every subgoal lies inside the next domain
+                break
+        return self._join(parts, switches, reason, steps, evals, options)
+
+    def outcomes(self, x0: np.ndarray, options: Options) -> np.ndarray:
+        out = np.full((len(x0), len(registry.SIM_RESULTS)), np.nan)
+        col = {name: i for i, name in enumerate(registry.SIM_RESULTS)}
+        for row, x in zip(out, x0, strict=True):
+            tr = self.trajectory(x, Options.make(options, max_samples=4))
+            row[col["reason"]] = registry.END_REASONS.index(tr.reason)
+            row[col["t"]], row[col["error"]] = tr.t[-1], tr.final_error
+            row[col["steps"]], row[col["evals"]], row[col["rejected"]] = tr.steps, tr.evaluations, np.nan
+            row[col["phi"]], row[col["one_minus_phi"]] = tr.phi[-1], tr.one_minus_phi[-1]
+            row[col["min_one_minus_phi"]] = np.min(tr.one_minus_phi)     # over the kept samples
+            row[col["x0"]:col["x0"] + 3] = tr.q[-1]
+            row[col["x0"] + 3:col["x0"] + 6] = 0.0
+        return out
+
+    def _join(self, parts, switches, reason, steps, evals, options) -> Trajectory:
+        keep = [(t0 + tr.t[:cut], tr.q[:cut], tr.z[:cut], tr.phi[:cut], tr.u[:cut], tr.one_minus_phi[:cut],
+                 np.full(cut, mode)) for t0, tr, cut, mode in parts]
+        # the last part ends where the run ended; earlier parts end where the next begins
+        t, q, z, phi, u, omp, mode = (np.concatenate(c) for c in zip(*keep, strict=True))
+        d = q[-1] - self.goal
+        err = float(np.hypot(np.hypot(np.remainder(d[0] + np.pi, 2 * np.pi) - np.pi, d[1]), d[2]))
+        converged = reason == "converged" and mode[-1] == self.goal_edge
+        return Trajectory(t=t, q=q, z=z, phi=phi, u=u, one_minus_phi=omp, converged=converged, final_error=err,
+                          reason=reason, steps=steps, evaluations=evals, options=options.as_dict(), mode=mode,
+                          switch_times=np.array(switches))

@@ -17,16 +17,14 @@ import numpy as np  # noqa: E402
 from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
 
 from .geometry import sense  # noqa: E402
-from .hybrid import HybridController, Polygon  # noqa: E402
+from .hybrid import Polygon  # noqa: E402
 
 EDGE_COLORS = plt.get_cmap("tab10").colors
 
 
 def _body(controller):
     """(polygon or None, list of edges, goal) of a hybrid or single-edge controller."""
-    if isinstance(controller, HybridController):
-        return controller.polygon, controller.polygon.edges, controller.goal
-    return None, [controller.edge], controller.goal
+    return controller.polygon, controller.edges, controller.goal
 
 
 def _edge_points(edge, q):
@@ -225,10 +223,11 @@ def example_figure(controller, key, runs, path) -> Path:
     law, plant, pert = key
     fig, (ax_z, ax_w) = plt.subplots(1, 2, figsize=(11, 4.2))
     ze = controller.camera.image_edge
-    for (name, (t, q, z, result)), style in zip(runs.items(), ("--", "-")):
+    for (name, tr), style in zip(runs.items(), ("--", "-"), strict=False):
+        q = tr.q
         for i in range(3):
-            ax_z.plot(t, z[:, i], style, color=EDGE_COLORS[i], label=f"{name}: z{i + 1}" if i == 0 else None)
-        ax_w.plot(q[:, 1], q[:, 2], style, color="k", label=f"{name} ({result['reason']})")
+            ax_z.plot(tr.t, tr.z[:, i], style, color=EDGE_COLORS[i], label=f"{name}: z{i + 1}" if i == 0 else None)
+        ax_w.plot(q[:, 1], q[:, 2], style, color="k", label=f"{name} ({tr.reason})")
         for k in np.linspace(0, len(q) - 1, 6).astype(int):
             ends = _edge_points(controller.edge, q[k])
             ax_w.plot(ends[[0, 2], 0], ends[[0, 2], 1], style, color="0.5", lw=2)
@@ -243,7 +242,7 @@ def example_figure(controller, key, runs, path) -> Path:
     g = controller.goal
     ax_w.plot([g[1]], [g[2]], "g*", ms=12, label="goal")
     ax_w.plot([0], [0], "k^", ms=8, label="camera")
-    ray = 1.2 * max(np.abs(np.concatenate([q[:, 2] for _, q, _, _ in runs.values()])).max(), g[2])
+    ray = 1.2 * max(np.abs(np.concatenate([tr.q[:, 2] for tr in runs.values()])).max(), g[2])
     ta = np.tan(controller.camera.half_angle)
     ax_w.plot([-ta * ray, 0, ta * ray], [ray, 0, ray], "r", lw=0.8)
     ax_w.set_aspect("equal")

@@ -3,65 +3,51 @@ domain-of-attraction map (x-y slices at fixed theta, colored by outcome and time
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
-from .controller import EdgeController
-from .hybrid import HybridController
-from .simulate import REASONS, _options, run_batch, show_progress, simulate
+from .options import Options
+from .results import MonteCarlo, write_atomic
+from .servo import Servo
+from .simulate import random_starts, run_starts
 
+#: The outcome of a start where the servo cannot act (no edge in view): it is not run.
 NOT_IN_VIEW = "not in view"
 
 
-def _in_view(controller, Q):
-    if isinstance(controller, HybridController):
-        return np.any(np.isfinite(controller.margins(Q)), axis=1)
-    return controller.visible(Q)
+def run_many(controller: Servo, starts: np.ndarray, options: Options, progress=True, workers: int = 2,
+             label: str = "sweep") -> MonteCarlo:
+    """One first-order run from each start (n, 3); the starts where no edge is in view are not
+    run: their reason is ``NOT_IN_VIEW`` and their numbers NaN."""
+    live = np.flatnonzero(controller.in_view(starts))
+    ran = run_starts(controller, starts[live], options, workers, progress, label=label)
+    n = len(starts)
+    out = MonteCarlo(starts=starts, reasons=np.full(n, NOT_IN_VIEW, dtype=object), times=np.full(n, np.nan),
+                     errors=np.full(n, np.nan), evaluations=np.zeros(n, dtype=int),
+                     min_one_minus_phi=np.full(n, np.nan), worst=[int(live[i]) for i in ran.worst])
+    for name in ("reasons", "times", "errors", "evaluations", "min_one_minus_phi"):
+        getattr(out, name)[live] = getattr(ran, name)
+    out.reasons = out.reasons.astype(str)
+    return out
 
 
-def run_many(controller, starts: np.ndarray, options: dict, progress: bool = True, workers: int = 2):
-    """Outcome (reason) and end time of a run from each start; "not in view" where no edge is."""
-    reasons = np.full(len(starts), NOT_IN_VIEW, dtype=object)
-    times = np.full(len(starts), np.nan)
-    live = np.flatnonzero(_in_view(controller, starts))
-    if isinstance(controller, EdgeController) and "qdot0" not in options and not options.get("plant"):
-        opts, _ = _options(controller, "first-order", 1.0, **options)
-        x0 = np.zeros((len(live), 6))
-        x0[:, :3] = starts[live]
-        res = run_batch(controller, x0, opts, workers, progress, label="sweep")
-        reasons[live] = [REASONS[int(r)] for r in res[:, 0]]
-        times[live] = res[:, 1]
-        return reasons, times
-
-    def one(q):
-        tr = simulate(controller, q, max_samples=4, **options)
-        return tr.reason, tr.t[-1]
-
-    with ThreadPoolExecutor(workers) as pool:
-        for done, (i, (r, t)) in enumerate(zip(live, pool.map(one, starts[live])), 1):
-            reasons[i], times[i] = r, t
-            if progress and (done % 20 == 0 or done == len(live)):
-                show_progress("sweep", done, len(live))
-    return reasons, times
-
-
-def summary_rows(reasons, times) -> list[dict]:
-    live = reasons != NOT_IN_VIEW
-    ok = reasons == "converged"
-    t = times[ok]
-    return [{
+def summary_row(runs: MonteCarlo) -> dict:
+    """The summary of a sweep: starts in view, converged, left the view, other failures, times."""
+    live = runs.reasons != NOT_IN_VIEW
+    ok = runs.reasons == "converged"
+    t = runs.times[ok]
+    left = int(np.sum(runs.reasons == "left view"))
+    return {
         "starts": int(live.sum()), "converged": int(ok.sum()),
         "converged_fraction": float(ok.sum() / max(live.sum(), 1)),
-        "left_view": int(np.sum(reasons == "left V")),
-        "other_failures": int(live.sum() - ok.sum() - np.sum(reasons == "left V")),
+        "left_view": left, "other_failures": int(live.sum() - ok.sum() - left),
         "median_time": float(np.median(t)) if len(t) else float("nan"),
         "p95_time": float(np.percentile(t, 95)) if len(t) else float("nan"),
-    }]
+    }
 
 
-def domain_map(controller, thetas, box, grid, options, path, progress=True) -> Path:
+def domain_map(controller: Servo, thetas, box, grid, options: Options, path, progress=True) -> Path:
     """x-y slices at fixed theta of the starts that converge, colored by log time to goal."""
     import matplotlib.pyplot as plt
 
@@ -71,16 +57,16 @@ def domain_map(controller, thetas, box, grid, options, path, progress=True) -> P
     xs, ys = np.linspace(x0, x1, grid), np.linspace(y0, y1, grid)
     X, Y = np.meshgrid(xs, ys)
     fig, axes = plt.subplots(1, len(thetas), figsize=(4.2 * len(thetas), 4.2), squeeze=False)
-    for ax, th in zip(axes[0], thetas):
+    for ax, th in zip(axes[0], thetas, strict=True):
         Q = np.column_stack([np.full(X.size, th), X.ravel(), Y.ravel()])
-        reasons, times = run_many(controller, Q, options, progress)
+        runs = run_many(controller, Q, options, progress)
         img = np.full(X.size, np.nan)
-        ok = reasons == "converged"
-        img[ok] = np.log10(np.maximum(times[ok], 1e-9))
-        ax.imshow(np.where(reasons == NOT_IN_VIEW, 1.0, np.nan).reshape(X.shape), origin="lower",
+        ok = runs.reasons == "converged"
+        img[ok] = np.log10(np.maximum(runs.times[ok], 1e-9))
+        ax.imshow(np.where(runs.reasons == NOT_IN_VIEW, 1.0, np.nan).reshape(X.shape), origin="lower",
                   extent=(x0, x1, y0, y1), cmap="Greys", vmin=0, vmax=4, aspect="auto")
         im = ax.imshow(img.reshape(X.shape), origin="lower", extent=(x0, x1, y0, y1), cmap="viridis", aspect="auto")
-        bad = (reasons != NOT_IN_VIEW) & ~ok
+        bad = (runs.reasons != NOT_IN_VIEW) & ~ok
         ax.plot(Q[bad, 1], Q[bad, 2], "rx", ms=4, label="did not converge")
         ax.plot([0], [0], "k^", ms=8)
         ax.set_title(f"theta = {th:.2f} rad")
@@ -92,3 +78,25 @@ def domain_map(controller, thetas, box, grid, options, path, progress=True) -> P
     fig.suptitle("Domain of attraction: converged starts by time to goal (grey: no edge in view)")
     fig.tight_layout()
     return _save(fig, path, dpi=110)
+
+
+def run(config, out, n=None, grid=None, progress=True) -> tuple[str, list[Path]]:
+    """`navservo sweep` on a loaded configuration (``config.Run``): n random starts (default its
+    sweep.n, or 200) and a map of grid x grid points a slice (default sweep.grid, or 24).
+    Writes summary.csv, summary.md and domain_of_attraction.png into ``out``; returns the
+    Markdown summary and the paths."""
+    sw, controller = config.sweep, config.controller
+    n = sw.get("n", 200) if n is None else n
+    grid = sw.get("grid", 24) if grid is None else grid
+    box = np.array(sw.get("box", controller.start_box), dtype=float)
+    options = Options.make(**{k: v for k, v in config.options.items() if k != "qdot0"})
+    starts = random_starts(controller, n, np.random.default_rng(sw.get("seed", 0)), box)
+    row = summary_row(run_many(controller, starts, options, progress))
+    out = Path(out)
+    cols = list(row)
+    csv = ",".join(cols) + "\n" + ",".join(f"{row[c]:.6g}" for c in cols) + "\n"
+    md = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n| " + " | ".join(f"{row[c]:.4g}" for c in cols) + " |\n"
+    paths = [write_atomic(out / "summary.csv", csv.encode()), write_atomic(out / "summary.md", md.encode())]
+    paths.append(domain_map(controller, sw.get("thetas", [-1.0, 0.0, 1.0]), box, grid, options,
+                            out / "domain_of_attraction.png", progress=progress))
+    return md, paths

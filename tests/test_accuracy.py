@@ -91,11 +91,11 @@ def test_integer_k_variant_agrees_with_the_general_one(camera, edge, blowup):
     from navservo._compiled import Compiled
 
     ctrl4 = nv.EdgeController(camera, edge, goal=(0.1, 0.2, 2.8), k=4.0, blowup=blowup)
-    assert ctrl4._eval.name == f"navservo_eval4_{blowup}"
+    assert ctrl4.compiled.name == f"navservo_eval4_{blowup}"
     Q = visible_states(ctrl4, 20_000, seed=8)
     phi4, omp4, grad4 = ctrl4.evaluate(Q)
     phi, omp, grad = (a[:, 0] if a.shape[1] == 1 else a
-                      for a in Compiled(f"navservo_eval_{blowup}")(Q, ctrl4._geometry, ctrl4._goal_params))
+                      for a in Compiled(f"navservo_eval_{blowup}")(Q, ctrl4.compiled.geometry, ctrl4.compiled.goal_input))
     assert np.all(np.isfinite(phi4)) and np.all(np.isfinite(omp4)) and np.all(np.isfinite(grad4))
     assert np.max(np.abs(phi4 - phi) / phi) < 1e-11
     assert np.max(np.abs(omp4 - omp) / omp) < 1e-11

@@ -45,9 +45,9 @@ def test_current_L_ibvs_moves_the_image_on_a_straight_line(ctrl, nominal):
     loop = C.make_loop(ctrl, "ibvs-current")
     zstar = ctrl.goal_image
     for x0 in nominal.starts["first-order"][:20]:
-        t, x, result = loop.trajectory(x0)
-        assert result["reason"] == "converged"
-        z = nv.sense(ctrl.camera, ctrl.edge, x[:, :3])
+        tr = loop.trajectory(x0)
+        assert tr.reason == "converged"
+        t, z = tr.t, nv.sense(ctrl.camera, ctrl.edge, tr.q)
         d = (z[0] - zstar) / np.linalg.norm(z[0] - zstar)
         off_line = (z - zstar) - np.outer((z - zstar) @ d, d)
         assert np.max(np.linalg.norm(off_line, axis=1)) < 1e-6 * np.linalg.norm(z[0] - zstar)
@@ -91,8 +91,8 @@ def test_noise_changes_the_run_and_its_seed_matters(ctrl):
     clean = C.make_loop(ctrl, "ibvs-desired", perturbation="30 Hz").trajectory(x0)
     noisy = C.make_loop(ctrl, "ibvs-desired", perturbation="noise 0.001")
     a, b = noisy.trajectory(x0), noisy.trajectory(np.append(x0[:6], x0[6] + 1))
-    assert not np.array_equal(clean[1], a[1]) and not np.array_equal(a[1], b[1])
-    np.testing.assert_array_equal(a[1], noisy.trajectory(x0)[1])
+    assert not np.array_equal(clean.q, a.q) and not np.array_equal(a.q, b.q)
+    np.testing.assert_array_equal(a.q, noisy.trajectory(x0).q)
 
 
 def test_csv_has_the_promised_columns(ctrl, tmp_path):
@@ -139,7 +139,7 @@ def test_interaction_matrix_is_dz_dq(ctrl, visible_set):
     """The generated L of IBVS against central differences of the generated sensor."""
     from navservo._compiled import Compiled
 
-    z, L = Compiled("navservo_interaction")(visible_set, ctrl._geometry)
+    z, L = Compiled("navservo_interaction")(visible_set, ctrl.compiled.geometry)
     np.testing.assert_allclose(z, nv.sense(ctrl.camera, ctrl.edge, visible_set), rtol=1e-14, atol=1e-15)
     h = 1e-6
     for j in range(3):
@@ -162,12 +162,12 @@ def _with(loop, **options):
 def test_every_failure_is_detected(ctrl, perturbation):
     x0 = np.array([0.2, 0.5, 3.5, 0.0, 0.0, 0.0, 7.0])
     loop = C.make_loop(ctrl, "pbvs", perturbation=perturbation)
-    assert loop.trajectory(x0)[2]["reason"] == "converged"
-    assert _with(loop, gain=0.0).trajectory(x0)[2]["reason"] == "stalled"
-    assert _with(loop, gain=-1.0).trajectory(x0)[2]["reason"] == "left view"
-    t, x, end = _with(loop, t_max=0.5).trajectory(x0)
-    assert end["reason"] == "time limit" and t[-1] == pytest.approx(0.5, abs=1 / 30)
-    assert end["error"] > C.SETTINGS["tol"]
+    assert loop.trajectory(x0).reason == "converged"
+    assert _with(loop, gain=0.0).trajectory(x0).reason == "stalled"
+    assert _with(loop, gain=-1.0).trajectory(x0).reason == "left view"
+    end = _with(loop, t_max=0.5).trajectory(x0)
+    assert end.reason == "time limit" and end.t[-1] == pytest.approx(0.5, abs=1 / 30)
+    assert end.final_error > C.SETTINGS["tol"]
 
 
 def test_a_singular_mean_interaction_matrix_is_reported(ctrl):
@@ -182,7 +182,7 @@ def test_a_singular_mean_interaction_matrix_is_reported(ctrl):
     L = Compiled("navservo_interaction")
     res = result.outcomes[("ibvs-mean", "first-order", "none")]
     q_end = res[singular, C.RESULTS.index("x0"):C.RESULTS.index("x0") + 3]
-    _, Lq = L(q_end, ctrl._geometry)
-    _, Ls = L(ctrl.goal[None, :], ctrl._geometry)
+    _, Lq = L(q_end, ctrl.compiled.geometry)
+    _, Ls = L(ctrl.goal[None, :], ctrl.compiled.geometry)
     M = 0.5 * (Lq.reshape(-1, 3, 3) + Ls.reshape(3, 3))
     assert np.all(np.linalg.cond(M) > 1e6)

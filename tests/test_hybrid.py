@@ -137,7 +137,7 @@ def test_bad_hybrid_inputs(camera):
     with pytest.raises(ValueError, match="goal_edge: must be an edge index"):
         nv.HybridController(camera, sq, goal=facing_goal(sq), goal_edge=4)
     h = nv.HybridController(camera, sq, goal=facing_goal(sq))
-    with pytest.raises(ValueError, match="q: no edge of the polygon is in view"):
+    with pytest.raises(ValueError, match="q0: no edge of the polygon is in view"):
         nv.simulate(h, (0.0, 0.0, -3.0))
     with pytest.raises(ValueError, match="plant: the hybrid controller runs the first-order plant"):
         nv.simulate(h, facing_goal(sq), qdot0=(0, 0, 0.1))

@@ -91,7 +91,7 @@ def test_sampled_control_safe_and_unsafe(ctrl):
     assert safe.converged and safe.final_error <= 1e-6
     assert ctrl.visible(safe.q).all()
     unsafe = nv.simulate(ctrl, (0.2, 0.8, 3.5), rate=30.0, gain=200.0)
-    assert unsafe.reason == "left V" and not unsafe.converged
+    assert unsafe.reason == "left view" and not unsafe.converged
     saturated = nv.simulate(ctrl, (0.2, 0.8, 3.5), rate=30.0, vmax=0.05)
     assert saturated.converged
     assert np.all(np.linalg.norm(saturated.u, axis=1) <= 0.05 * (1 + 1e-12))

@@ -1,0 +1,140 @@
+/* The enumerations navservo's compiled code shares with Python, and the sizes of the generated
+ * functions' work arrays.
+ *
+ * Rendered by navservo.derive from navservo/registry.py and derive/templates/enums.h.j2;
+ * do not edit.  Regenerate with `navservo generate`.
+ */
+#ifndef NAVSERVO_ENUMS_H
+#define NAVSERVO_ENUMS_H
+
+/* END: converged, time limit, step limit, left view, stalled, singular, diverged */
+enum {
+    NAV_END_CONVERGED = 0,
+    NAV_END_TIME_LIMIT = 1,
+    NAV_END_STEP_LIMIT = 2,
+    NAV_END_LEFT_VIEW = 3,
+    NAV_END_STALLED = 4,
+    NAV_END_SINGULAR = 5,
+    NAV_END_DIVERGED = 6,
+    NAV_N_END = 7
+};
+
+/* PLANT: first-order, second-order */
+enum {
+    NAV_PLANT_FIRST_ORDER = 0,
+    NAV_PLANT_SECOND_ORDER = 1,
+    NAV_N_PLANT = 2
+};
+#define NAV_PLANT_LIST(X) X(first_order) X(second_order)
+
+/* FLOW: barrier, exact */
+enum {
+    NAV_FLOW_BARRIER = 0,
+    NAV_FLOW_EXACT = 1,
+    NAV_N_FLOW = 2
+};
+
+/* LAW: nf, ibvs-current, ibvs-desired, ibvs-mean, pbvs */
+enum {
+    NAV_LAW_NF = 0,
+    NAV_LAW_IBVS_CURRENT = 1,
+    NAV_LAW_IBVS_DESIRED = 2,
+    NAV_LAW_IBVS_MEAN = 3,
+    NAV_LAW_PBVS = 4,
+    NAV_N_LAW = 5
+};
+#define NAV_LAW_LIST(X) X(nf) X(ibvs_current) X(ibvs_desired) X(ibvs_mean) X(pbvs)
+
+/* ESTIMATOR: frame */
+enum {
+    NAV_ESTIMATOR_FRAME = 0,
+    NAV_N_ESTIMATOR = 1
+};
+#define NAV_ESTIMATOR_LIST(X) X(frame)
+
+/* SIM_OPT: plant, flow, gain, damping, vmax, hold, substeps, tol, t_max, max_steps, rtol, atol, h0 */
+enum {
+    NAV_SIM_OPT_PLANT = 0,
+    NAV_SIM_OPT_FLOW = 1,
+    NAV_SIM_OPT_GAIN = 2,
+    NAV_SIM_OPT_DAMPING = 3,
+    NAV_SIM_OPT_VMAX = 4,
+    NAV_SIM_OPT_HOLD = 5,
+    NAV_SIM_OPT_SUBSTEPS = 6,
+    NAV_SIM_OPT_TOL = 7,
+    NAV_SIM_OPT_T_MAX = 8,
+    NAV_SIM_OPT_MAX_STEPS = 9,
+    NAV_SIM_OPT_RTOL = 10,
+    NAV_SIM_OPT_ATOL = 11,
+    NAV_SIM_OPT_H0 = 12,
+    NAV_N_SIM_OPT = 13
+};
+
+/* SIM_RES: reason, t, error, steps, rejected, evals, phi, one_minus_phi, min_one_minus_phi, x0, x1, x2, x3, x4, x5 */
+enum {
+    NAV_SIM_RES_REASON = 0,
+    NAV_SIM_RES_T = 1,
+    NAV_SIM_RES_ERROR = 2,
+    NAV_SIM_RES_STEPS = 3,
+    NAV_SIM_RES_REJECTED = 4,
+    NAV_SIM_RES_EVALS = 5,
+    NAV_SIM_RES_PHI = 6,
+    NAV_SIM_RES_ONE_MINUS_PHI = 7,
+    NAV_SIM_RES_MIN_ONE_MINUS_PHI = 8,
+    NAV_SIM_RES_X0 = 9,
+    NAV_SIM_RES_X1 = 10,
+    NAV_SIM_RES_X2 = 11,
+    NAV_SIM_RES_X3 = 12,
+    NAV_SIM_RES_X4 = 13,
+    NAV_SIM_RES_X5 = 14,
+    NAV_N_SIM_RES = 15
+};
+
+/* CMP_OPT: law, estimator, plant, gain, damping, umax, hold, delay, noise, substeps, tol, t_max, max_steps, rtol, atol, h0 */
+enum {
+    NAV_CMP_OPT_LAW = 0,
+    NAV_CMP_OPT_ESTIMATOR = 1,
+    NAV_CMP_OPT_PLANT = 2,
+    NAV_CMP_OPT_GAIN = 3,
+    NAV_CMP_OPT_DAMPING = 4,
+    NAV_CMP_OPT_UMAX = 5,
+    NAV_CMP_OPT_HOLD = 6,
+    NAV_CMP_OPT_DELAY = 7,
+    NAV_CMP_OPT_NOISE = 8,
+    NAV_CMP_OPT_SUBSTEPS = 9,
+    NAV_CMP_OPT_TOL = 10,
+    NAV_CMP_OPT_T_MAX = 11,
+    NAV_CMP_OPT_MAX_STEPS = 12,
+    NAV_CMP_OPT_RTOL = 13,
+    NAV_CMP_OPT_ATOL = 14,
+    NAV_CMP_OPT_H0 = 15,
+    NAV_N_CMP_OPT = 16
+};
+
+/* CMP_RES: reason, t, error, path_length, steps, evals, x0, x1, x2, x3, x4, x5 */
+enum {
+    NAV_CMP_RES_REASON = 0,
+    NAV_CMP_RES_T = 1,
+    NAV_CMP_RES_ERROR = 2,
+    NAV_CMP_RES_PATH_LENGTH = 3,
+    NAV_CMP_RES_STEPS = 4,
+    NAV_CMP_RES_EVALS = 5,
+    NAV_CMP_RES_X0 = 6,
+    NAV_CMP_RES_X1 = 7,
+    NAV_CMP_RES_X2 = 8,
+    NAV_CMP_RES_X3 = 9,
+    NAV_CMP_RES_X4 = 10,
+    NAV_CMP_RES_X5 = 11,
+    NAV_N_CMP_RES = 12
+};
+
+/* The lists above, as JSON (the extension's ENUMS). */
+#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\"],\"PLANT\":[\"first-order\",\"second-order\"],\"FLOW\":[\"barrier\",\"exact\"],\"LAW\":[\"nf\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\"],\"SIM_OPT\":[\"plant\",\"flow\",\"gain\",\"damping\",\"vmax\",\"hold\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_OPT\":[\"law\",\"estimator\",\"plant\",\"gain\",\"damping\",\"umax\",\"hold\",\"delay\",\"noise\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
+
+/* Work array sizes large enough for every generated function. */
+#define NAV_MAX_W 138
+#define NAV_MAX_IW 0
+/* The index of tan(alpha) in the prepared geometry. */
+#define NAV_PREPARED_TAN_ALPHA 8
+
+#endif

@@ -1,0 +1,183 @@
+/* The camera loop: a camera in the loop of one of several visual servo laws (the comparison).
+ *
+ * The plant moves with the true geometry; the law sees only what a camera gives it: the image
+ * z of the true state (plus noise, possibly a frame late), a pose q^ estimated from it and an
+ * interaction matrix, both with the law's own (possibly wrong) model of the camera and the edge.
+ * The law (laws.c) gives an error signal e; the command is u = -gain e, minus K_d qdot on the
+ * second-order plant, scaled down to norm umax if umax > 0 (same direction).
+ * Continuous control is integrated by Dormand-Prince 5(4); a stage outside V is rejected, and a
+ * trajectory that still leaves V as the step shrinks to nothing has left the view.  Sampled
+ * control holds u for one period, integrated exactly, and checks V at `substeps` points.
+ */
+#include <string.h>
+#include "camera_loop.h"
+
+#define OPT(name) (c->p->opt[NAV_CMP_OPT_##name])
+#define NAV_DIVERGED_AT 1e4               /* |x| beyond this is divergence */
+
+static int second_order(const nav_loop_ctx *c) { return (int)OPT(PLANT) == NAV_PLANT_SECOND_ORDER; }
+
+/* The true image of state q; 0 if q is outside V. */
+static int camera_sees(nav_loop_ctx *c, const double *q, double *z)
+{
+    double v, depth[3], vis;
+    nav_call(&c->work, navservo_sense, q, c->p->truth, NULL, z, &v, depth, &vis);
+    return vis > 0.5;
+}
+
+static int inside(void *ctx, const double *x)
+{
+    double z[3];
+    return camera_sees(ctx, x, z);
+}
+
+/* A standard normal deviate (splitmix64 and Box-Muller): the same stream for the same seed. */
+static double normal(nav_loop_ctx *c)
+{
+    double u[2];
+    for (int i = 0; i < 2; ++i) {
+        unsigned long long z = (c->rng += 0x9E3779B97F4A7C15ULL);
+        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+        z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+        u[i] = (double)((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
+    }
+    return sqrt(-2 * log1p(-u[0])) * cos(2 * M_PI * u[1]);
+}
+
+/* The command (velocity, or torque for the second order) from the measured image zm and the
+ * velocity qdot: NAV_LAW_OK, or why there is none. */
+static int command(nav_loop_ctx *c, const double *zm, const double *qdot, double *u)
+{
+    double qh[3], e[3];
+    int s = NAV_ESTIMATORS[(int)OPT(ESTIMATOR)](c, zm, qh);
+    if (s == NAV_LAW_OK) s = NAV_LAWS[(int)OPT(LAW)](c, zm, qh, e);
+    if (s != NAV_LAW_OK) return s;
+    for (int i = 0; i < 3; ++i) u[i] = -OPT(GAIN) * e[i] - (second_order(c) ? OPT(DAMPING) * qdot[i] : 0);
+    double size = nav_norm(u, 3);
+    if (OPT(UMAX) > 0 && size > OPT(UMAX)) for (int i = 0; i < 3; ++i) u[i] *= OPT(UMAX) / size;
+    return NAV_LAW_OK;
+}
+
+/* dx/dt of the continuous loop (a nav_rhs_fn): left view outside V or where the law cannot act. */
+static int rhs(void *ctx, const double *x, double *dx)
+{
+    nav_loop_ctx *c = ctx;
+    double z[3], u[3];
+    if (!camera_sees(c, x, z)) return NAV_END_LEFT_VIEW;
+    int s = command(c, z, x + 3, u);
+    if (s != NAV_LAW_OK) return s == NAV_LAW_SINGULAR ? NAV_END_SINGULAR : NAV_END_LEFT_VIEW;
+    NAV_PLANTS[(int)OPT(PLANT)].flow(x, u, dx);
+    return 0;
+}
+
+/* Keep a sample (t, x, u) if the recorder takes it. */
+static void keep(nav_record *r, double t, const double *x, const double *u, int force)
+{
+    long k = nav_record_slot(r, t, force);
+    if (k < 0) return;
+    memcpy(r->channel[0] + 6 * k, x, 6 * sizeof(double));
+    memcpy(r->channel[1] + 3 * k, u, 3 * sizeof(double));
+}
+
+static void finish(nav_loop_ctx *c, double *res, int reason, double t, const double *x, double path, long steps)
+{
+    res[NAV_CMP_RES_REASON] = reason;
+    res[NAV_CMP_RES_T] = t;
+    res[NAV_CMP_RES_ERROR] = nav_pose_error(x, c->p->goal_q);
+    res[NAV_CMP_RES_PATH_LENGTH] = path;
+    res[NAV_CMP_RES_STEPS] = steps;
+    res[NAV_CMP_RES_EVALS] = c->evals;
+    for (int i = 0; i < 6; ++i) res[NAV_CMP_RES_X0 + i] = x[i];
+}
+
+/* The command part of a state derivative: u itself (first order) or qddot (second order). */
+static const double *applied(const nav_loop_ctx *c, const double *dx) { return second_order(c) ? dx + 3 : dx; }
+
+static void run_continuous(nav_loop_ctx *c, double *x, nav_record *r, double *res)
+{
+    int n = second_order(c) ? 6 : 3, blocked = NAV_END_LEFT_VIEW;
+    double k[7][6], xn[6], err, t = 0, h = OPT(H0), path = 0;
+    long steps = 0;
+    memset(k, 0, sizeof k);
+    int s = rhs(c, x, k[0]);
+    keep(r, 0, x, applied(c, k[0]), 1);
+    for (;;) {
+        int end = s == NAV_END_SINGULAR ? NAV_END_SINGULAR : nav_verdict(&c->limits, t, x, steps);
+        if (end < 0 && nav_norm(k[0], n) < 1e-12) end = NAV_END_STALLED;    /* at rest away from the goal */
+        if (end < 0 && h < 1e-12 * (1 + t)) end = blocked;                  /* the flow crosses dV (or L) */
+        if (end >= 0) { finish(c, res, end, t, x, path, steps); break; }
+        if (t + h > OPT(T_MAX)) h = OPT(T_MAX) - t;
+        int failed = nav_dopri5_step(rhs, c, n, x, k, h, OPT(ATOL), OPT(RTOL), xn, &err, NULL);
+        if (failed) { blocked = failed; h *= 0.25; continue; }    /* a stage left V or met a singular L */
+        if (!(err <= 1)) { h *= nav_shrink(err, 5); continue; }
+        t += h;
+        path += hypot(xn[1] - x[1], xn[2] - x[2]);
+        for (int i = 0; i < n; ++i) x[i] = xn[i];
+        memcpy(k[0], k[6], sizeof k[0]);
+        ++steps;
+        keep(r, t, x, applied(c, k[0]), 0);
+        h *= nav_grow(err, 5);
+    }
+    keep(r, t, x, applied(c, k[0]), 1);
+}
+
+/* One camera frame: the true image with noise, or 0 if the detector would not report an
+ * ordered triple inside the image (then the law holds its last command). */
+static int frame(nav_loop_ctx *c, const double *x, double *zm)
+{
+    double ze = c->p->truth[0] * c->p->truth[NAV_PREPARED_TAN_ALPHA];
+    if (!camera_sees(c, x, zm)) return 0;
+    for (int i = 0; i < 3 && OPT(NOISE) > 0; ++i) zm[i] += OPT(NOISE) * normal(c);
+    return -ze < zm[0] && zm[0] < zm[1] && zm[1] < zm[2] && zm[2] < ze;
+}
+
+static void run_sampled(nav_loop_ctx *c, double *x, nav_record *r, double *res)
+{
+    int delay = (int)OPT(DELAY), sub = (int)OPT(SUBSTEPS);
+    double T = OPT(HOLD), t = 0, path = 0, frames[2][3], xs[6];
+    int usable[2] = {0, 0};
+    long steps = 0;
+    memset(c->u, 0, sizeof c->u);
+    keep(r, 0, x, c->u, 1);
+    for (;;) {
+        int end = nav_verdict(&c->limits, t, x, steps);
+        if (end >= 0) { finish(c, res, end, t, x, path, steps); break; }
+        /* the frame taken now; with a delay the law acts on the previous one */
+        memcpy(frames[1], frames[0], sizeof frames[0]);
+        usable[1] = steps > 0 && usable[0];
+        usable[0] = frame(c, x, frames[0]);
+        if (usable[delay] && command(c, frames[delay], x + 3, c->u) == NAV_LAW_SINGULAR) {
+            finish(c, res, NAV_END_SINGULAR, t, x, path, steps);
+            break;
+        }                                                /* else hold the last command (zero at first) */
+        if (steps > delay && nav_norm(c->u, 3) < 1e-12 && (!second_order(c) || nav_speed(x) < 1e-12)) {
+            finish(c, res, NAV_END_STALLED, t, x, path, steps);         /* at rest away from the goal */
+            break;
+        }
+        int in = nav_hold_period(&NAV_PLANTS[(int)OPT(PLANT)], inside, c, x, c->u, T, sub, xs, &path);
+        memcpy(x, xs, sizeof xs);
+        ++steps;
+        t += T;
+        if (!in) { finish(c, res, NAV_END_LEFT_VIEW, t, x, path, steps); break; }
+        keep(r, t, x, c->u, 0);
+    }
+    keep(r, t, x, c->u, 1);
+}
+
+long nav_camera_loop(const nav_loop_problem *p, const double *x0, nav_record *r, double *res)
+{
+    nav_loop_ctx c = {.p = p, .evals = 0, .rng = (unsigned long long)x0[6]};
+    double x[6], zq[3];
+    c.limits = (nav_limits){p->goal_q, p->opt[NAV_CMP_OPT_TOL], p->opt[NAV_CMP_OPT_T_MAX],
+                            p->opt[NAV_CMP_OPT_MAX_STEPS], NAV_DIVERGED_AT, second_order(&c)};
+    nav_call(&c.work, navservo_interaction, p->qstar, p->model, NULL, zq, c.lstar, NULL, NULL);
+    memcpy(x, x0, sizeof x);
+    if (!second_order(&c)) for (int i = 3; i < 6; ++i) x[i] = 0;
+    if (!inside(&c, x)) {
+        double zero[3] = {0};
+        keep(r, 0, x, zero, 1);
+        finish(&c, res, NAV_END_LEFT_VIEW, 0, x, 0, 0);
+    } else if (p->opt[NAV_CMP_OPT_HOLD] > 0) run_sampled(&c, x, r, res);
+    else run_continuous(&c, x, r, res);
+    return r->count;
+}

@@ -1,0 +1,29 @@
+/* The camera loop's units: a law and an estimator are one function each, with these signatures,
+ * in tables that follow navservo/registry.py.  Internal to camera_loop.c, laws.c, estimators.c. */
+#ifndef NAV_CAMERA_LOOP_H
+#define NAV_CAMERA_LOOP_H
+
+#include "nav.h"
+
+/* What a law or estimator returns. */
+enum { NAV_LAW_OK = 0, NAV_LAW_UNUSABLE = 1, NAV_LAW_SINGULAR = 2 };
+
+typedef struct {
+    const nav_loop_problem *p;
+    double lstar[9];                  /* the desired interaction matrix L(q^*) of the model */
+    double u[3];                      /* the command held from the last usable frame */
+    unsigned long long rng;           /* the noise stream */
+    long evals;
+    nav_limits limits;
+    nav_work work;
+} nav_loop_ctx;
+
+/* e, the law's error signal, from the measured image zm and the estimated pose qh. */
+typedef int (*nav_law_fn)(nav_loop_ctx *c, const double *zm, const double *qh, double *e);
+/* qh, the pose estimated from the measured image zm. */
+typedef int (*nav_estimator_fn)(nav_loop_ctx *c, const double *zm, double *qh);
+
+extern const nav_law_fn NAV_LAWS[NAV_N_LAW];
+extern const nav_estimator_fn NAV_ESTIMATORS[NAV_N_ESTIMATOR];
+
+#endif

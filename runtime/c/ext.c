@@ -1,0 +1,390 @@
+/* The CPython extension navservo._ext: every generated function as a batch call, the
+ * simulator and the camera loop, and the single-state fast path (Evaluator).
+ *
+ * Every call takes its inputs and then its outputs as C-contiguous float64 buffers, checked
+ * for size before any work.  The loops run without the GIL, with their work arrays on the
+ * stack, so several threads may call at once.  Nothing read from a Python object is trusted
+ * across a call back into Python.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <string.h>
+#include "nav.h"
+
+static int get_buffer(PyObject *obj, Py_buffer *view, int writable, const char *what)
+{
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(obj, view, flags) < 0) {
+        PyErr_Format(PyExc_TypeError, "%s: expected a C-contiguous%s float64 array",
+                     what, writable ? " writable" : "");
+        return -1;
+    }
+    if (view->itemsize != sizeof(double) || view->format == NULL || strcmp(view->format, "d") != 0) {
+        PyErr_Format(PyExc_TypeError, "%s: expected float64 data", what);
+        PyBuffer_Release(view);
+        return -1;
+    }
+    return 0;
+}
+
+static void release_all(Py_buffer *views, int count)
+{
+    for (int i = 0; i < count; ++i) PyBuffer_Release(&views[i]);
+}
+
+/* Buffers for args[0..count), the ones from first_output on writable; -1 (all released) on error. */
+static int get_all(const char *fn, PyObject *const *args, Py_ssize_t nargs, Py_buffer *views, int count,
+                   int first_output, const char *const *names)
+{
+    if (nargs != count) {
+        PyErr_Format(PyExc_TypeError, "%s: expected %d arguments, got %zd", fn, count, nargs);
+        return -1;
+    }
+    for (int i = 0; i < count; ++i) {
+        if (get_buffer(args[i], &views[i], i >= first_output, names[i]) < 0) {
+            release_all(views, i);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+static Py_ssize_t length(const Py_buffer *view) { return view->len / (Py_ssize_t)sizeof(double); }
+
+/* Whether buffer i holds exactly `want` values; else a ValueError naming it. */
+static int check_len(Py_buffer *views, int i, Py_ssize_t want, const char *const *names)
+{
+    if (length(&views[i]) == want) return 0;
+    PyErr_Format(PyExc_ValueError, "%s: expected %zd values, got %zd", names[i], want, length(&views[i]));
+    return -1;
+}
+
+/* ---- generated functions: fn(rows, shared inputs..., outputs...) ---------------------- */
+
+/* self: the function's index in NAV_FUNCTIONS.  The first input holds n rows; the other
+ * inputs are shared by every row; every output holds n rows. */
+static PyObject *call_function(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    const nav_function *f = &NAV_FUNCTIONS[PyLong_AsLong(self)];
+    const char *names[8];
+    Py_buffer views[8];
+    int count = f->n_in + f->n_out;
+    for (int i = 0; i < count; ++i) names[i] = i < f->n_in ? f->in_name[i] : f->out_name[i - f->n_in];
+    if (get_all(f->name, args, nargs, views, count, f->n_in, names) < 0) return NULL;
+    Py_ssize_t total = length(&views[0]), n = total / f->in_size[0];
+    if (total % f->in_size[0] != 0) {
+        release_all(views, count);
+        return PyErr_Format(PyExc_ValueError, "%s: length %zd is not a multiple of %ld", names[0], total,
+                            f->in_size[0]);
+    }
+    for (int i = 1; i < count; ++i) {
+        Py_ssize_t want = i < f->n_in ? f->in_size[i] : n * f->out_size[i - f->n_in];
+        if (length(&views[i]) != want) {
+            release_all(views, count);
+            return PyErr_Format(PyExc_ValueError, "%s: expected %zd values, got %zd", names[i], want,
+                                length(&views[i]));
+        }
+    }
+    Py_BEGIN_ALLOW_THREADS
+    nav_work work;
+    const casadi_real *arg[4] = {0};
+    casadi_real *res[4] = {0};
+    for (int i = 1; i < f->n_in; ++i) arg[i] = (const double *)views[i].buf;
+    for (Py_ssize_t row = 0; row < n; ++row) {
+        arg[0] = (const double *)views[0].buf + row * f->in_size[0];
+        for (int j = 0; j < f->n_out; ++j) res[j] = (double *)views[f->n_in + j].buf + row * f->out_size[j];
+        f->fn(arg, res, work.iw, work.w, 0);
+    }
+    Py_END_ALLOW_THREADS
+    release_all(views, count);
+    Py_RETURN_NONE;
+}
+
+/* The navigation function named by args[0] (an index into NAVIGATION_FUNCTIONS). */
+static const nav_navfn *navfn_arg(PyObject *arg)
+{
+    long i = PyLong_AsLong(arg);
+    if (i == -1 && PyErr_Occurred()) return NULL;
+    if (i < 0 || i >= NAV_N_NAVFNS) {
+        PyErr_Format(PyExc_ValueError, "function: no navigation function %ld", i);
+        return NULL;
+    }
+    return &NAV_NAVFNS[i];
+}
+
+/* ---- the simulator -------------------------------------------------------------------- */
+
+/* simulate(fn, x0[6], geometry, goal, goal_q[3], options, t[M], x[M*6], phi[M], one_minus_phi[M],
+ * u[M*3], results): one trajectory, at most M samples kept (evenly thinned); returns the count. */
+static PyObject *py_simulate(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    static const char *const names[11] = {"x0", "geometry", "goal", "goal_q", "options", "t", "x", "phi",
+                                          "one_minus_phi", "u", "results"};
+    Py_buffer v[11];
+    if (nargs < 1) { PyErr_SetString(PyExc_TypeError, "simulate: expected 12 arguments"); return NULL; }
+    const nav_navfn *fn = navfn_arg(args[0]);
+    if (fn == NULL || get_all("simulate", args + 1, nargs - 1, v, 11, 5, names) < 0) return NULL;
+    Py_ssize_t cap = length(&v[5]);
+    if (check_len(v, 0, 6, names) || check_len(v, 1, fn->n_geometry, names) || check_len(v, 2, fn->n_goal, names)
+        || check_len(v, 3, 3, names) || check_len(v, 4, NAV_N_SIM_OPT, names) || check_len(v, 6, 6 * cap, names)
+        || check_len(v, 7, cap, names) || check_len(v, 8, cap, names) || check_len(v, 9, 3 * cap, names)
+        || check_len(v, 10, NAV_N_SIM_RES, names)) {
+        release_all(v, 11);
+        return NULL;
+    }
+    nav_record r = {v[5].buf, {v[6].buf, v[7].buf, v[8].buf, v[9].buf}, {6, 1, 1, 3}, 4, cap, 0, 1, 0};
+    long count;
+    Py_BEGIN_ALLOW_THREADS
+    count = nav_simulate(fn, v[0].buf, v[1].buf, v[2].buf, v[3].buf, v[4].buf, &r, v[10].buf);
+    Py_END_ALLOW_THREADS
+    release_all(v, 11);
+    return PyLong_FromLong(count);
+}
+
+/* simulate_batch(fn, x0[n*6], geometry, goal, goal_q[3], options, results[n*R]): n trajectories, results only. */
+static PyObject *py_simulate_batch(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    static const char *const names[6] = {"x0", "geometry", "goal", "goal_q", "options", "results"};
+    Py_buffer v[6];
+    if (nargs < 1) { PyErr_SetString(PyExc_TypeError, "simulate_batch: expected 7 arguments"); return NULL; }
+    const nav_navfn *fn = navfn_arg(args[0]);
+    if (fn == NULL || get_all("simulate_batch", args + 1, nargs - 1, v, 6, 5, names) < 0) return NULL;
+    Py_ssize_t n = length(&v[0]) / 6;
+    if (check_len(v, 0, 6 * n, names) || check_len(v, 1, fn->n_geometry, names) || check_len(v, 2, fn->n_goal, names)
+        || check_len(v, 3, 3, names) || check_len(v, 4, NAV_N_SIM_OPT, names)
+        || check_len(v, 5, NAV_N_SIM_RES * n, names)) {
+        release_all(v, 6);
+        return NULL;
+    }
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t i = 0; i < n; ++i) {
+        nav_record r = {0};
+        nav_simulate(fn, (const double *)v[0].buf + 6 * i, v[1].buf, v[2].buf, v[3].buf, v[4].buf, &r,
+                     (double *)v[5].buf + NAV_N_SIM_RES * i);
+    }
+    Py_END_ALLOW_THREADS
+    release_all(v, 6);
+    Py_RETURN_NONE;
+}
+
+/* ---- the camera loop ------------------------------------------------------------------ */
+
+/* camera_loop(fn, x0[n*7], truth, model, goal, zstar[3], qstar[3], goal_q[3], options, results[n*R],
+ * t[M], x[M*6], u[M*3]): n camera-loop trajectories from rows (q0, qdot0, noise seed); with n = 1
+ * and M >= 2, up to M samples are kept (evenly thinned) and their count is returned. */
+static PyObject *py_camera_loop(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    static const char *const names[12] = {"x0", "truth", "model", "goal", "zstar", "qstar", "goal_q",
+                                          "options", "results", "t", "x", "u"};
+    Py_buffer v[12];
+    if (nargs < 1) { PyErr_SetString(PyExc_TypeError, "camera_loop: expected 13 arguments"); return NULL; }
+    const nav_navfn *fn = navfn_arg(args[0]);
+    if (fn == NULL || get_all("camera_loop", args + 1, nargs - 1, v, 12, 8, names) < 0) return NULL;
+    Py_ssize_t n = length(&v[0]) / 7, cap = length(&v[9]);
+    if (check_len(v, 0, 7 * n, names) || check_len(v, 1, fn->n_geometry, names)
+        || check_len(v, 2, fn->n_geometry, names) || check_len(v, 3, fn->n_goal, names)
+        || check_len(v, 4, 3, names) || check_len(v, 5, 3, names) || check_len(v, 6, 3, names)
+        || check_len(v, 7, NAV_N_CMP_OPT, names) || check_len(v, 8, NAV_N_CMP_RES * n, names)
+        || check_len(v, 10, 6 * cap, names) || check_len(v, 11, 3 * cap, names)) {
+        release_all(v, 12);
+        return NULL;
+    }
+    if (cap >= 2 && n != 1) {
+        release_all(v, 12);
+        PyErr_SetString(PyExc_ValueError, "t: samples are kept for a single trajectory only");
+        return NULL;
+    }
+    nav_loop_problem p = {fn, v[1].buf, v[2].buf, v[3].buf, v[4].buf, v[5].buf, v[6].buf, v[7].buf};
+    long count = 0;
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t i = 0; i < n; ++i) {
+        nav_record r = {v[9].buf, {v[10].buf, v[11].buf}, {6, 3}, 2, cap, 0, 1, 0};
+        count = nav_camera_loop(&p, (const double *)v[0].buf + 7 * i, &r, (double *)v[8].buf + NAV_N_CMP_RES * i);
+    }
+    Py_END_ALLOW_THREADS
+    release_all(v, 12);
+    return PyLong_FromLong(count);
+}
+
+/* ---- the single-state fast path ------------------------------------------------------- */
+
+/* Evaluator(function, geometry, goal): one navigation function with its parameters copied in.
+ * grad(q), u(q) = -grad(q) and evaluate(q) take q as three float64 values (a 1-d float64 array,
+ * or a list or tuple of three floats) and return new arrays; they return None for anything
+ * else, a non-finite q or a q outside V, so the caller's validating path can say why. */
+typedef struct {
+    PyObject_HEAD
+    const nav_navfn *fn;
+    double params[64];                 /* geometry, then goal */
+} Evaluator;
+
+static PyObject *numpy_empty, *three;
+
+/* q into x: 1 if it is three finite float64 values read without running any Python code. */
+static int read_q(PyObject *q, double *x)
+{
+    if (PyTuple_Check(q) || PyList_Check(q)) {
+        if (PySequence_Fast_GET_SIZE(q) != 3) return 0;
+        for (int i = 0; i < 3; ++i) {
+            PyObject *item = PySequence_Fast_GET_ITEM(q, i);
+            if (!PyFloat_CheckExact(item)) return 0;      /* anything else goes the validating way */
+            x[i] = PyFloat_AS_DOUBLE(item);
+        }
+    } else {
+        Py_buffer view;
+        if (PyObject_CheckBuffer(q) == 0) return 0;
+        if (PyObject_GetBuffer(q, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) { PyErr_Clear(); return 0; }
+        int ok = view.ndim == 1 && view.shape[0] == 3 && view.format && strcmp(view.format, "d") == 0;
+        if (ok) memcpy(x, view.buf, 3 * sizeof(double));
+        PyBuffer_Release(&view);
+        if (!ok) return 0;
+    }
+    return isfinite(x[0]) && isfinite(x[1]) && isfinite(x[2]);
+}
+
+/* phi, 1 - phi and a new array holding sign * grad phi at q; NULL with no error set: not handled here. */
+static PyObject *evaluator_run(Evaluator *e, PyObject *q, double sign, double *phi, double *omp)
+{
+    double x[3], g[3];
+    nav_work work;
+    if (!read_q(q, x)) return NULL;
+    nav_call(&work, e->fn->eval, x, e->params, e->params + e->fn->n_geometry, phi, omp, g, NULL);
+    if (isnan(*phi)) return NULL;
+    PyObject *out = PyObject_Vectorcall(numpy_empty, &three, 1, NULL);
+    if (out == NULL) return NULL;
+    Py_buffer view;
+    if (PyObject_GetBuffer(out, &view, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) < 0) { Py_DECREF(out); return NULL; }
+    for (int i = 0; i < 3; ++i) ((double *)view.buf)[i] = sign * g[i];
+    PyBuffer_Release(&view);
+    return out;
+}
+
+static PyObject *evaluator_vector(PyObject *self, PyObject *q, double sign)
+{
+    double phi, omp;
+    PyObject *g = evaluator_run((Evaluator *)self, q, sign, &phi, &omp);
+    if (g == NULL && !PyErr_Occurred()) Py_RETURN_NONE;
+    return g;
+}
+
+static PyObject *evaluator_grad(PyObject *self, PyObject *q) { return evaluator_vector(self, q, 1.0); }
+
+static PyObject *evaluator_u(PyObject *self, PyObject *q) { return evaluator_vector(self, q, -1.0); }
+
+static PyObject *evaluator_evaluate(PyObject *self, PyObject *q)
+{
+    double phi, omp;
+    PyObject *g = evaluator_run((Evaluator *)self, q, 1.0, &phi, &omp);
+    if (g == NULL) {
+        if (PyErr_Occurred()) return NULL;
+        Py_RETURN_NONE;
+    }
+    return Py_BuildValue("(ddN)", phi, omp, g);
+}
+
+static int evaluator_init(PyObject *self, PyObject *args, PyObject *kw)
+{
+    (void)kw;
+    Evaluator *e = (Evaluator *)self;
+    PyObject *index;
+    Py_buffer geometry, goal;
+    if (!PyArg_ParseTuple(args, "Oy*y*:Evaluator", &index, &geometry, &goal)) return -1;
+    const nav_navfn *fn = navfn_arg(index);
+    int ok = fn != NULL && geometry.len == fn->n_geometry * (Py_ssize_t)sizeof(double)
+             && goal.len == fn->n_goal * (Py_ssize_t)sizeof(double) && fn->n_geometry + fn->n_goal <= 64;
+    if (ok) {
+        e->fn = fn;
+        memcpy(e->params, geometry.buf, geometry.len);
+        memcpy(e->params + fn->n_geometry, goal.buf, goal.len);
+    }
+    PyBuffer_Release(&geometry);
+    PyBuffer_Release(&goal);
+    if (!ok && !PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "Evaluator: parameters of the wrong size");
+    return ok ? 0 : -1;
+}
+
+static PyMethodDef evaluator_methods[] = {
+    {"grad", evaluator_grad, METH_O, "grad(q) -> grad phi as a new array, or None"},
+    {"u", evaluator_u, METH_O, "u(q) -> -grad phi as a new array, or None"},
+    {"evaluate", evaluator_evaluate, METH_O, "evaluate(q) -> (phi, 1 - phi, grad phi), or None"},
+    {NULL, NULL, 0, NULL}
+};
+
+static PyTypeObject EvaluatorType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "navservo._ext.Evaluator",
+    .tp_basicsize = sizeof(Evaluator),
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = "Evaluator(function, geometry, goal): the single-state fast path of one navigation function",
+    .tp_methods = evaluator_methods,
+    .tp_init = evaluator_init,
+    .tp_new = PyType_GenericNew,
+};
+
+/* ---- the module ----------------------------------------------------------------------- */
+
+static PyMethodDef methods[] = {
+    {"simulate", (PyCFunction)(void (*)(void))py_simulate, METH_FASTCALL,
+     "simulate(function, x0, geometry, goal, goal_q, options, t, x, phi, one_minus_phi, u, results) -> samples"},
+    {"simulate_batch", (PyCFunction)(void (*)(void))py_simulate_batch, METH_FASTCALL,
+     "simulate_batch(function, x0, geometry, goal, goal_q, options, results)"},
+    {"camera_loop", (PyCFunction)(void (*)(void))py_camera_loop, METH_FASTCALL,
+     "camera_loop(function, x0, truth, model, goal, zstar, qstar, goal_q, options, results, t, x, u) -> samples"},
+    {NULL, NULL, 0, NULL}
+};
+
+#define NAV_MAX_FUNCTIONS 64
+static PyMethodDef function_defs[NAV_MAX_FUNCTIONS];
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "_ext",
+    "Compiled navservo functions (generated/ and runtime/c/; see navservo.derive).", -1, methods,
+    NULL, NULL, NULL, NULL,
+};
+
+/* Each generated function as a callable fn(rows, shared inputs..., outputs...). */
+static int add_functions(PyObject *m)
+{
+    if (NAV_N_FUNCTIONS > NAV_MAX_FUNCTIONS) {
+        PyErr_SetString(PyExc_ImportError, "_ext: more generated functions than NAV_MAX_FUNCTIONS");
+        return -1;
+    }
+    for (int i = 0; i < NAV_N_FUNCTIONS; ++i) {
+        function_defs[i] = (PyMethodDef){NAV_FUNCTIONS[i].name, (PyCFunction)(void (*)(void))call_function,
+                                         METH_FASTCALL, NAV_FUNCTIONS[i].doc};
+        PyObject *index = PyLong_FromLong(i);
+        PyObject *f = index ? PyCFunction_NewEx(&function_defs[i], index, NULL) : NULL;
+        Py_XDECREF(index);
+        if (f == NULL || PyModule_AddObject(m, NAV_FUNCTIONS[i].name, f) < 0) { Py_XDECREF(f); return -1; }
+    }
+    PyObject *navfns = PyTuple_New(NAV_N_NAVFNS);
+    for (int i = 0; navfns && i < NAV_N_NAVFNS; ++i) {
+        PyObject *entry = Py_BuildValue("(ssd)", NAV_NAVFNS[i].name, NAV_NAVFNS[i].blowup, NAV_NAVFNS[i].k);
+        if (entry == NULL) { Py_CLEAR(navfns); break; }
+        PyTuple_SET_ITEM(navfns, i, entry);
+    }
+    if (navfns == NULL || PyModule_AddObject(m, "NAVIGATION_FUNCTIONS", navfns) < 0) { Py_XDECREF(navfns); return -1; }
+    return 0;
+}
+
+PyMODINIT_FUNC PyInit__ext(void)
+{
+    PyObject *m = PyModule_Create(&module);
+    if (m == NULL) return NULL;
+    PyObject *numpy = PyImport_ImportModule("numpy");
+    if (numpy == NULL) { Py_DECREF(m); return NULL; }
+    numpy_empty = PyObject_GetAttrString(numpy, "empty");
+    Py_DECREF(numpy);
+    three = PyLong_FromLong(3);
+    if (numpy_empty == NULL || three == NULL || PyType_Ready(&EvaluatorType) < 0
+        || PyModule_AddObjectRef(m, "Evaluator", (PyObject *)&EvaluatorType) < 0 || add_functions(m) < 0
+        || PyModule_AddStringConstant(m, "SIGNATURES", NAV_SIGNATURES) < 0     /* every function's inputs and outputs, JSON */
+        || PyModule_AddStringConstant(m, "ENUMS", NAV_ENUMS_JSON) < 0) {      /* the enumerations compiled in, JSON */
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
+}

@@ -1,0 +1,72 @@
+/* The camera loop's laws, one function each: the error signal e from the measured image zm
+ * and the estimated pose qh; the loop makes the command u = -gain e (- K_d qdot, second order).
+ * The table follows LAWS in navservo/registry.py (NAV_LAW_LIST). */
+#include <string.h>
+#include "camera_loop.h"
+
+/* navigation function: e = grad phi / (1 - phi) at the estimated pose (navservo's default flow) */
+static int law_nf(nav_loop_ctx *c, const double *zm, const double *qh, double *e)
+{
+    double phi, omp, g[3];
+    (void)zm;
+    nav_call(&c->work, c->p->fn->eval, qh, c->p->model, c->p->goal, &phi, &omp, g, NULL);
+    c->evals++;
+    if (isnan(phi)) return NAV_LAW_UNUSABLE;
+    for (int i = 0; i < 3; ++i) e[i] = g[i] / omp;
+    return NAV_LAW_OK;
+}
+
+/* e = L^-1 (z - z*) for an interaction matrix L; NAV_LAW_SINGULAR where L is numerically singular. */
+static int ibvs(nav_loop_ctx *c, const double *L, const double *zm, double *e)
+{
+    double r[3], scale = 0;
+    c->evals++;
+    for (int i = 0; i < 9; ++i) scale = fmax(scale, fabs(L[i]));
+    if (!(fabs(nav_det3(L)) > 1e-12 * scale * scale * scale)) return NAV_LAW_SINGULAR;
+    for (int i = 0; i < 3; ++i) r[i] = zm[i] - c->p->zstar[i];
+    nav_solve3(L, r, e);
+    return NAV_LAW_OK;
+}
+
+/* the model's interaction matrix L = dz/dq at q */
+static void interaction(nav_loop_ctx *c, const double *q, double *L)
+{
+    double z[3];
+    nav_call(&c->work, navservo_interaction, q, c->p->model, NULL, z, L, NULL, NULL);
+}
+
+/* IBVS with the current L(q^) */
+static int law_ibvs_current(nav_loop_ctx *c, const double *zm, const double *qh, double *e)
+{
+    double L[9];
+    interaction(c, qh, L);
+    return ibvs(c, L, zm, e);
+}
+
+/* IBVS with the desired L(q^*) */
+static int law_ibvs_desired(nav_loop_ctx *c, const double *zm, const double *qh, double *e)
+{
+    (void)qh;
+    return ibvs(c, c->lstar, zm, e);
+}
+
+/* IBVS with the mean (L(q^) + L(q^*)) / 2 */
+static int law_ibvs_mean(nav_loop_ctx *c, const double *zm, const double *qh, double *e)
+{
+    double L[9];
+    interaction(c, qh, L);
+    for (int i = 0; i < 9; ++i) L[i] = 0.5 * (L[i] + c->lstar[i]);
+    return ibvs(c, L, zm, e);
+}
+
+/* PBVS: e = q^ - q^* (the angle modulo 2 pi) */
+static int law_pbvs(nav_loop_ctx *c, const double *zm, const double *qh, double *e)
+{
+    (void)zm;
+    for (int i = 0; i < 3; ++i) e[i] = qh[i] - c->p->qstar[i];
+    e[0] = remainder(e[0], 2 * M_PI);
+    return NAV_LAW_OK;
+}
+
+#define NAV_LAW_ENTRY(name) law_##name,
+const nav_law_fn NAV_LAWS[NAV_N_LAW] = {NAV_LAW_LIST(NAV_LAW_ENTRY)};

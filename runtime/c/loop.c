@@ -1,0 +1,72 @@
+/* What every loop shares: norms and the pose error, small linear algebra, the end of a run,
+ * and the zero-order hold over one camera period. */
+#include "nav.h"
+
+int nav_call(nav_work *work, nav_fn f, const double *a, const double *b, const double *c,
+             double *r0, double *r1, double *r2, double *r3)
+{
+    const casadi_real *arg[3] = {a, b, c};
+    casadi_real *res[4] = {r0, r1, r2, r3};
+    return f(arg, res, work->iw, work->w, 0);
+}
+
+double nav_norm(const double *v, int n)
+{
+    double s = 0;
+    for (int i = 0; i < n; ++i) s += v[i] * v[i];
+    return sqrt(s);
+}
+
+double nav_pose_error(const double *x, const double *goal_q)
+{
+    double dth = remainder(x[0] - goal_q[0], 2 * M_PI);
+    return sqrt(dth * dth + (x[1] - goal_q[1]) * (x[1] - goal_q[1]) + (x[2] - goal_q[2]) * (x[2] - goal_q[2]));
+}
+
+double nav_speed(const double *x)
+{
+    return sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5]);
+}
+
+double nav_det3(const double *A)
+{
+    return A[0] * (A[4] * A[8] - A[5] * A[7]) - A[1] * (A[3] * A[8] - A[5] * A[6]) + A[2] * (A[3] * A[7] - A[4] * A[6]);
+}
+
+void nav_solve3(const double *W, const double *b, double *x)
+{
+    double d = nav_det3(W);
+    x[0] = (b[0] * (W[4] * W[8] - W[5] * W[7]) - W[1] * (b[1] * W[8] - W[5] * b[2])
+            + W[2] * (b[1] * W[7] - W[4] * b[2])) / d;
+    x[1] = (W[0] * (b[1] * W[8] - W[5] * b[2]) - b[0] * (W[3] * W[8] - W[5] * W[6])
+            + W[2] * (W[3] * b[2] - b[1] * W[6])) / d;
+    x[2] = (W[0] * (W[4] * b[2] - b[1] * W[7]) - W[1] * (W[3] * b[2] - b[1] * W[6])
+            + b[0] * (W[3] * W[7] - W[4] * W[6])) / d;
+}
+
+int nav_verdict(const nav_limits *lim, double t, const double *x, long steps)
+{
+    if (nav_pose_error(x, lim->goal_q) <= lim->tol && (!lim->second_order || nav_speed(x) <= lim->tol))
+        return NAV_END_CONVERGED;
+    for (int i = 0; i < 6; ++i) if (!(fabs(x[i]) < lim->diverged_at)) return NAV_END_DIVERGED;
+    if (t >= lim->t_max) return NAV_END_TIME_LIMIT;
+    if (steps >= lim->max_steps) return NAV_END_STEP_LIMIT;
+    return -1;
+}
+
+int nav_hold_period(const nav_plant *plant, nav_inside_fn inside, void *ctx, const double *x, const double *u,
+                    double T, int substeps, double *xs, double *path)
+{
+    double prev[2] = {x[1], x[2]};
+    int in = 1;
+    for (int s = 1; s <= substeps && in; ++s) {
+        plant->hold(x, u, T * s / substeps, xs);
+        in = inside(ctx, xs);
+        if (path) {
+            *path += hypot(xs[1] - prev[0], xs[2] - prev[1]);
+            prev[0] = xs[1];
+            prev[1] = xs[2];
+        }
+    }
+    return in;
+}

@@ -1,0 +1,162 @@
+/* navservo's hand-written C runtime: the pieces every compiled loop shares.
+ *
+ * The generated functions (generated/navservo_generated.h, CasADi's calling convention)
+ * are reached through the tables of generated/navservo_module.c; the enumerations shared
+ * with Python come from generated/navservo_enums.h (rendered from navservo/registry.py).
+ * Nothing here depends on Python: ext.c is the only file that includes Python.h.
+ *
+ *   integrate.c  one explicit (DOPRI5) and one stiff (ROS2) step behind a right-hand side
+ *   record.c     the sample recorder, thinned evenly when full
+ *   loop.c       pose error, the end of a run, the zero-order hold over one period
+ *   plants.c     the plants (continuous flow and exact zero-order-hold motion)
+ *   simulate.c   the closed-loop simulator of a navigation function
+ *   laws.c, estimators.c, camera_loop.c   the camera in the loop of every law (comparison)
+ */
+#ifndef NAV_H
+#define NAV_H
+
+#include <math.h>
+#include <stddef.h>
+#include "navservo_generated.h"
+#include "navservo_enums.h"
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+/* A generated function, in CasADi's calling convention. */
+typedef int (*nav_fn)(const casadi_real **arg, casadi_real **res, casadi_int *iw, casadi_real *w, int mem);
+
+/* One generated function: its inputs (the first batched) and outputs, by size. */
+typedef struct {
+    const char *name, *doc;
+    nav_fn fn;
+    int n_in, n_out;
+    const char *in_name[4], *out_name[4];
+    long in_size[4], out_size[4];
+} nav_function;
+
+/* A navigation function phi (with 1 - phi and grad phi) and its Hessian variant. */
+typedef struct {
+    const char *name, *blowup;
+    double k;                     /* the k it is specialised for; 0: any k (read from the goal input) */
+    nav_fn eval, evalh;
+    long n_geometry, n_goal;
+} nav_navfn;
+
+extern const nav_function NAV_FUNCTIONS[];
+extern const int NAV_N_FUNCTIONS;
+extern const nav_navfn NAV_NAVFNS[];
+extern const int NAV_N_NAVFNS;
+extern const char NAV_SIGNATURES[];
+
+/* Work arrays large enough for any generated function. */
+typedef struct {
+    casadi_int iw[NAV_MAX_IW + 1];
+    casadi_real w[NAV_MAX_W + 1];
+} nav_work;
+
+/* f(a, b[, c]) -> (r0, r1, r2, r3): a generated function of up to three inputs and four outputs. */
+int nav_call(nav_work *work, nav_fn f, const double *a, const double *b, const double *c,
+             double *r0, double *r1, double *r2, double *r3);
+
+/* ---- integrate.c -------------------------------------------------------------------- */
+
+/* A right-hand side dx = f(x) of at most 6 states: 0, or the END reason that stops it
+ * (NAV_END_LEFT_VIEW outside V, NAV_END_SINGULAR where a law's matrix is singular). */
+typedef int (*nav_rhs_fn)(void *ctx, const double *x, double *dx);
+/* k = W^-1 r with W = I - gh A, A the Jacobian (or its stiff part) the context holds. */
+typedef void (*nav_solve_fn)(void *ctx, double gh, const double *r, double *k);
+
+/* One Dormand-Prince 5(4) step of size h from x with k[0] = f(x).  On success (0): xn, k[6] =
+ * f(xn) (first same as last), the error scaled by atol + rtol |x| in *err, and h |lambda|
+ * estimated from the last two stages in *stiffness (may be NULL).  Else the failing stage's code. */
+int nav_dopri5_step(nav_rhs_fn f, void *ctx, int n, const double *x, double k[7][6], double h,
+                    double atol, double rtol, double *xn, double *err, double *stiffness);
+/* One step of the L-stable Rosenbrock method ROS2 (Verwer et al. 1999) from x with f0 = f(x):
+ * xn, fn = f_end(xn) (f_end may also update the context's Jacobian) and est, the embedded
+ * order-1 error vector.  Returns 0, or the failing stage's code. */
+int nav_ros2_step(nav_rhs_fn f, nav_rhs_fn f_end, nav_solve_fn solve, void *ctx, int n, const double *x,
+                  const double *f0, double h, double *xn, double *fn, double *est);
+/* max_i |e_i| / (atol + rtol max(|x_i|, |xn_i|)): the scaled norm of an error estimate. */
+double nav_error_norm(int n, const double *x, const double *xn, const double *e, double atol, double rtol);
+/* The step-size factor after an accepted step of scaled error err, for a method of that order. */
+double nav_grow(double err, double order);
+/* The step-size factor after a step rejected for its error. */
+double nav_shrink(double err, double order);
+
+/* ---- record.c ----------------------------------------------------------------------- */
+
+/* Samples of a run: t and up to 4 more channels of `width` values a sample, at most cap kept;
+ * when full, every other sample is dropped and the keeping rate halves. */
+typedef struct {
+    double *t, *channel[4];
+    int width[4], channels;
+    long cap, count, stride, seen;
+} nav_record;
+
+/* The slot for a sample at t, with t written (or -1: not kept).  `force` keeps it whatever
+ * the rate (the first and last samples), unless the last kept sample is at the same t. */
+long nav_record_slot(nav_record *r, double t, int force);
+
+/* ---- loop.c ------------------------------------------------------------------------- */
+
+double nav_norm(const double *v, int n);
+/* |q - q*| with the angle difference taken modulo 2 pi: the pose, not its chart. */
+double nav_pose_error(const double *x, const double *goal_q);
+double nav_speed(const double *x);
+double nav_det3(const double *A);
+/* x = A^-1 b for a 3x3 A (Cramer's rule). */
+void nav_solve3(const double *A, const double *b, double *x);
+
+/* When a run ends: at the goal (pose and, second order, speed within tol), diverged
+ * (|x_i| >= diverged_at), out of time or out of steps. */
+typedef struct {
+    const double *goal_q;
+    double tol, t_max, max_steps, diverged_at;
+    int second_order;
+} nav_limits;
+
+/* The END reason a run has reached at (t, x) after `steps` steps, or -1 to go on. */
+int nav_verdict(const nav_limits *lim, double t, const double *x, long steps);
+
+/* Whether state x is inside V, for a loop's own notion of it. */
+typedef int (*nav_inside_fn)(void *ctx, const double *x);
+
+/* ---- plants.c ----------------------------------------------------------------------- */
+
+typedef struct {
+    /* dx/dt of state x = (q, qdot) under command u (velocity or torque) */
+    void (*flow)(const double *x, const double *u, double *dx);
+    /* the exact motion over tau seconds with u held */
+    void (*hold)(const double *x, const double *u, double tau, double *xs);
+} nav_plant;
+
+extern const nav_plant NAV_PLANTS[NAV_N_PLANT];
+
+/* One period T of a zero-order hold: xs = the state after T, checked inside V at `substeps`
+ * evenly spaced points (stopping at the first outside); adds the body origin's path length to
+ * *path (if not NULL).  Returns 1 if every check was inside. */
+int nav_hold_period(const nav_plant *plant, nav_inside_fn inside, void *ctx, const double *x, const double *u,
+                    double T, int substeps, double *xs, double *path);
+
+/* ---- simulate.c --------------------------------------------------------------------- */
+
+/* One trajectory of navigation function fn from x0 = (q0, qdot0) (options and results by
+ * NAV_SIM_OPT_* and NAV_SIM_RES_*); samples into r (cap < 2: none).  Returns the sample count. */
+long nav_simulate(const nav_navfn *fn, const double *x0, const double *geometry, const double *goal,
+                  const double *goal_q, const double *opt, nav_record *r, double *res);
+
+/* ---- camera_loop.c ------------------------------------------------------------------ */
+
+/* The inputs of a camera loop: the true geometry, the law's model of it, the goal as the law knows it. */
+typedef struct {
+    const nav_navfn *fn;
+    const double *truth, *model, *goal, *zstar, *qstar, *goal_q, *opt;
+} nav_loop_problem;
+
+/* One camera-loop trajectory from x0 = (q0, qdot0, noise seed) (options and results by
+ * NAV_CMP_OPT_* and NAV_CMP_RES_*); samples of (t, x) into r.  Returns the sample count. */
+long nav_camera_loop(const nav_loop_problem *p, const double *x0, nav_record *r, double *res);
+
+#endif

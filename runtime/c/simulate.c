@@ -1,0 +1,260 @@
+/* The closed-loop simulator of a navigation function: the whole trajectory runs here,
+ * calling the generated function directly (no Python per step).
+ *
+ * Law: u = -gain s grad phi (first order; s = 1, or 1 / (1 - phi) for the barrier flow;
+ * |u| saturated at vmax), tau = -gain grad phi - K_d qdot (second order; the barrier flow
+ * rescales the whole field by 1 / (1 - phi): same orbits, a clock that does not crawl near dV).
+ * Continuous control: DOPRI5; for the first order, ROS2 with the exact Jacobian once DOPRI5
+ * reports stiffness; for the second-order barrier flow, ROS2 where its damping K_d / (1 - phi)
+ * is stiff.  A step is accepted only if every stage lies in V (the generated function is NaN
+ * outside V) and phi (first order; judged with 1 - phi where phi is near 1) or the energy
+ * phi + |qdot|^2 / 2 (second order) does not increase: every accepted state is in V.
+ * Sampled control: a zero-order hold of period `hold`, integrated exactly, checked for
+ * visibility at `substeps` points of each period.
+ */
+#include <float.h>
+#include <string.h>
+#include "nav.h"
+
+#define OPT(name) (c->opt[NAV_SIM_OPT_##name])
+
+typedef struct {
+    const nav_navfn *fn;
+    const double *geometry, *goal, *opt;
+    const nav_plant *plant;
+    nav_limits limits;
+    long evals;
+    double phi, omp;                  /* at the last state the right-hand side saw */
+    double J[9], Jn[9];               /* first order, implicit: the field's Jacobian at x, and at the new state */
+    double ros2_s;                    /* second order, stiff: 1 / (1 - phi) frozen over the step */
+    nav_work work;
+} sim_ctx;
+
+/* phi, 1 - phi and grad phi at q (and the Hessian if hess != NULL); 0 outside V. */
+static int nav_at(sim_ctx *c, const double *q, double *phi, double *omp, double *grad, double *hess)
+{
+    nav_call(&c->work, hess ? c->fn->evalh : c->fn->eval, q, c->geometry, c->goal, phi, omp, grad, hess);
+    c->evals++;
+    return !isnan(*phi);
+}
+
+static int second_order(const sim_ctx *c) { return (int)OPT(PLANT) == NAV_PLANT_SECOND_ORDER; }
+static int barrier(const sim_ctx *c) { return (int)OPT(FLOW) == NAV_FLOW_BARRIER; }
+
+/* The commanded velocity (first order) or torque (second order) at state x = (q, qdot). */
+static int control(sim_ctx *c, const double *x, double *u, double *phi, double *omp)
+{
+    double g[3];
+    if (!nav_at(c, x, phi, omp, g, NULL)) return 0;
+    double scale = OPT(GAIN);
+    if (!second_order(c) && barrier(c)) scale /= *omp;          /* barrier flow: -grad phi / (1 - phi) */
+    for (int i = 0; i < 3; ++i) u[i] = -scale * g[i];
+    if (second_order(c)) {
+        for (int i = 0; i < 3; ++i) u[i] -= OPT(DAMPING) * x[3 + i];
+    } else if (OPT(VMAX) > 0) {
+        double n = nav_norm(u, 3);
+        if (n > OPT(VMAX)) for (int i = 0; i < 3; ++i) u[i] *= OPT(VMAX) / n;
+    }
+    return 1;
+}
+
+/* dx/dt of the continuous loop (a nav_rhs_fn). */
+static int rhs(void *ctx, const double *x, double *dx)
+{
+    sim_ctx *c = ctx;
+    double u[3];
+    if (!control(c, x, u, &c->phi, &c->omp)) return NAV_END_LEFT_VIEW;
+    c->plant->flow(x, u, dx);
+    if (second_order(c) && barrier(c)) for (int i = 0; i < 6; ++i) dx[i] *= 1.0 / c->omp;
+    return 0;
+}
+
+/* The first-order field f = -gain s grad phi and its Jacobian J = -gain (s H + s^2 grad grad^T
+ * [barrier]) into c->Jn (a nav_rhs_fn, the last stage of the implicit step). */
+static int field_and_jacobian(void *ctx, const double *x, double *f)
+{
+    sim_ctx *c = ctx;
+    double g[3], H[9];
+    if (!nav_at(c, x, &c->phi, &c->omp, g, H)) return NAV_END_LEFT_VIEW;
+    double s = barrier(c) ? 1 / c->omp : 1;
+    for (int i = 0; i < 3; ++i) {
+        f[i] = -OPT(GAIN) * s * g[i];
+        for (int j = 0; j < 3; ++j)
+            c->Jn[3 * i + j] = -OPT(GAIN) * (s * H[3 * i + j] + (barrier(c) ? s * s * g[i] * g[j] : 0));
+    }
+    if (OPT(VMAX) > 0) {             /* saturation scales f; J is kept as a W-matrix */
+        double n = nav_norm(f, 3);
+        if (n > OPT(VMAX)) for (int i = 0; i < 3; ++i) f[i] *= OPT(VMAX) / n;
+    }
+    return 0;
+}
+
+/* (I - gh J) k = r with the exact Jacobian J of the first-order field (a nav_solve_fn). */
+static void solve_first(void *ctx, double gh, const double *r, double *k)
+{
+    sim_ctx *c = ctx;
+    double W[9];
+    for (int i = 0; i < 9; ++i) W[i] = (i % 4 == 0) - gh * c->J[i];
+    nav_solve3(W, r, k);
+}
+
+/* (I - gh A) k = r for the stiff part A = s [[0, I], [0, -K_d I]] of the rescaled second-order
+ * field (s = 1 / (1 - phi) frozen over the step): a 2x2 solve per axis (a nav_solve_fn). */
+static void solve_second(void *ctx, double gh, const double *r, double *k)
+{
+    sim_ctx *c = ctx;
+    for (int i = 0; i < 3; ++i) {
+        k[3 + i] = r[3 + i] / (1 + gh * c->ros2_s * OPT(DAMPING));
+        k[i] = r[i] + gh * c->ros2_s * k[3 + i];
+    }
+}
+
+/* Whether a step from (phi0, omp0) to (phi1, omp1) does not climb phi, or the energy. */
+static int descends(const sim_ctx *c, const double *x0, const double *x1, double phi0, double omp0,
+                    double phi1, double omp1)
+{
+    double dphi = phi0 < 0.5 ? phi1 - phi0 : omp0 - omp1;          /* accurate where phi ~ 1 */
+    if (!second_order(c)) return dphi <= 0;
+    double k0 = 0.5 * (x0[3] * x0[3] + x0[4] * x0[4] + x0[5] * x0[5]);
+    double k1 = 0.5 * (x1[3] * x1[3] + x1[4] * x1[4] + x1[5] * x1[5]);
+    double e0 = phi0 + k0;
+    return dphi + (k1 - k0) <= 4 * DBL_EPSILON * e0;               /* non-increasing up to rounding */
+}
+
+static void finish(const sim_ctx *c, double *res, int reason, double t, const double *x, long steps,
+                   long rejected, double phi, double omp, double min_omp)
+{
+    res[NAV_SIM_RES_REASON] = reason;
+    res[NAV_SIM_RES_T] = t;
+    res[NAV_SIM_RES_ERROR] = nav_pose_error(x, c->limits.goal_q);
+    res[NAV_SIM_RES_STEPS] = steps;
+    res[NAV_SIM_RES_REJECTED] = rejected;
+    res[NAV_SIM_RES_EVALS] = c->evals;
+    res[NAV_SIM_RES_PHI] = phi;
+    res[NAV_SIM_RES_ONE_MINUS_PHI] = omp;
+    res[NAV_SIM_RES_MIN_ONE_MINUS_PHI] = min_omp;
+    for (int i = 0; i < 6; ++i) res[NAV_SIM_RES_X0 + i] = x[i];
+}
+
+/* Keep a sample (t, x, phi, 1 - phi, u) if the recorder takes it. */
+static void record(sim_ctx *c, nav_record *r, double t, const double *x, double phi, double omp, int force)
+{
+    long k = nav_record_slot(r, t, force);
+    if (k < 0) return;
+    double p, o;
+    memcpy(r->channel[0] + 6 * k, x, 6 * sizeof(double));
+    r->channel[1][k] = phi;
+    r->channel[2][k] = omp;
+    if (!control(c, x, r->channel[3] + 3 * k, &p, &o)) for (int i = 0; i < 3; ++i) r->channel[3][3 * k + i] = NAN;
+}
+
+static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
+{
+    int n = second_order(c) ? 6 : 3, rescaled = n == 6 && barrier(c);
+    double k[7][6], xn[6], est[6], phi, omp, err, stiffness = 0, t = 0, h = OPT(H0);
+    long steps = 0, rejected = 0;
+    int implicit = 0, stiff_steps = 0;
+    memset(k, 0, sizeof k);
+    rhs(c, x, k[0]);
+    phi = c->phi;
+    omp = c->omp;
+    h = fmin(h, 1e-2 * (1 + nav_norm(x, n)) / fmax(nav_norm(k[0], n), 1e-300));   /* first step moves ~1 % */
+    double min_omp = omp;
+    record(c, r, t, x, phi, omp, 1);
+    for (;;) {
+        int end = nav_verdict(&c->limits, t, x, steps + rejected);
+        if (end < 0 && h * nav_norm(k[0], n) < 1e-15 * (1 + nav_norm(x, n))) end = NAV_END_STALLED;  /* no longer moving */
+        if (end >= 0) { finish(c, res, end, t, x, steps, rejected, phi, omp, min_omp); break; }
+        if (t + h > OPT(T_MAX)) h = OPT(T_MAX) - t;
+        int stiff = rescaled && omp < 1e-2;
+        double order = stiff || implicit ? 2 : 5;
+        if (stiff) c->ros2_s = 1 / omp;
+        int failed = implicit ? nav_ros2_step(rhs, field_and_jacobian, solve_first, c, 3, x, k[0], h, xn, k[6], est)
+                   : stiff ? nav_ros2_step(rhs, rhs, solve_second, c, 6, x, k[0], h, xn, k[6], est)
+                           : nav_dopri5_step(rhs, c, n, x, k, h, OPT(ATOL), OPT(RTOL), xn, &err, &stiffness);
+        if (failed) { h *= 0.25; ++rejected; continue; }       /* a stage left V */
+        if (implicit) {                     /* the error filtered by W^-1: stiff components do not limit h */
+            double fe[3];
+            solve_first(c, (1 + 1 / sqrt(2.0)) * h, est, fe);
+            err = nav_error_norm(3, x, xn, fe, OPT(ATOL), fmax(OPT(RTOL), 1e-5));
+        } else if (stiff) {                 /* the velocity is slaved to the slow manifold: control position */
+            err = nav_error_norm(3, x, xn, est, OPT(ATOL), fmax(OPT(RTOL), 1e-5));
+        }
+        if (!(err <= 1) || !descends(c, x, xn, phi, omp, c->phi, c->omp)) {
+            h *= !(err <= 1) ? nav_shrink(err, order) : 0.5;
+            ++rejected;
+            continue;
+        }
+        t += h;
+        memcpy(x, xn, sizeof xn);
+        memcpy(k[0], k[6], sizeof k[0]);
+        if (implicit) memcpy(c->J, c->Jn, sizeof c->J);
+        phi = c->phi;
+        omp = c->omp;
+        min_omp = fmin(min_omp, omp);
+        ++steps;
+        record(c, r, t, x, phi, omp, 0);
+        h *= nav_grow(err, order);
+        /* first order: 15 steps in a row near the stability limit mean stiffness; go implicit */
+        if (n == 3 && !implicit && (stiff_steps = stiffness > 2.0 ? stiff_steps + 1 : 0) >= 15) {
+            implicit = field_and_jacobian(c, x, k[0]) == 0;
+            memcpy(c->J, c->Jn, sizeof c->J);
+            phi = c->phi;
+            omp = c->omp;
+        }
+    }
+    record(c, r, t, x, phi, omp, 1);
+}
+
+/* Whether x is in V (a nav_inside_fn). */
+static int inside(void *ctx, const double *x)
+{
+    double p, o, g[3];
+    return nav_at(ctx, x, &p, &o, g, NULL);
+}
+
+static void run_sampled(sim_ctx *c, double *x, nav_record *r, double *res)
+{
+    double u[3], xs[6], phi, omp, t = 0;
+    long steps = 0;
+    int sub = OPT(SUBSTEPS) < 1 ? 1 : (int)OPT(SUBSTEPS);
+    control(c, x, u, &phi, &omp);
+    double min_omp = omp;
+    record(c, r, t, x, phi, omp, 1);
+    for (;;) {
+        int end = nav_verdict(&c->limits, t, x, steps);
+        if (end >= 0) { finish(c, res, end, t, x, steps, 0, phi, omp, min_omp); break; }
+        if (!nav_hold_period(c->plant, inside, c, x, u, OPT(HOLD), sub, xs, NULL)) {
+            memcpy(x, xs, sizeof xs);
+            finish(c, res, NAV_END_LEFT_VIEW, t + OPT(HOLD), x, steps, 0, NAN, NAN, min_omp);
+            record(c, r, t + OPT(HOLD), x, NAN, NAN, 1);
+            return;
+        }
+        t += OPT(HOLD);
+        memcpy(x, xs, sizeof xs);
+        ++steps;
+        control(c, x, u, &phi, &omp);
+        min_omp = fmin(min_omp, omp);
+        record(c, r, t, x, phi, omp, 0);
+    }
+    record(c, r, t, x, phi, omp, 1);
+}
+
+long nav_simulate(const nav_navfn *fn, const double *x0, const double *geometry, const double *goal,
+                  const double *goal_q, const double *opt, nav_record *r, double *res)
+{
+    sim_ctx c = {.fn = fn, .geometry = geometry, .goal = goal, .opt = opt, .evals = 0};
+    c.plant = &NAV_PLANTS[(int)opt[NAV_SIM_OPT_PLANT]];
+    c.limits = (nav_limits){goal_q, opt[NAV_SIM_OPT_TOL], opt[NAV_SIM_OPT_T_MAX], opt[NAV_SIM_OPT_MAX_STEPS],
+                            INFINITY, second_order(&c)};
+    double x[6];
+    memcpy(x, x0, sizeof x);
+    if (!second_order(&c)) for (int i = 3; i < 6; ++i) x[i] = 0;
+    if (!inside(&c, x)) {
+        finish(&c, res, NAV_END_LEFT_VIEW, 0, x, 0, 0, NAN, NAN, NAN);
+        return 0;
+    }
+    if (opt[NAV_SIM_OPT_HOLD] > 0) run_sampled(&c, x, r, res);
+    else run_continuous(&c, x, r, res);
+    return r->count;
+}

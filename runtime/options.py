@@ -1,0 +1,98 @@
+"""How a closed loop runs: the plant, the law's clock and gains, sampling, tolerances and limits.
+
+``Options`` holds every run-time option of ``simulate``, ``monte_carlo`` and the hybrid
+servo, with its default, in one place; it checks every value when it is made.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields, replace
+
+import numpy as np
+
+from . import _checks, registry
+
+PLANTS = registry.PLANTS
+FLOWS = registry.FLOWS
+
+
+@dataclass(frozen=True)
+class Options:
+    """The options of a closed-loop run (defaults in brackets).
+
+    plant ["first-order"]: qdot = u, or "second-order": qddot = tau.
+    damping [1]: K_d > 0 of the second-order law tau = -grad phi - K_d qdot.
+    flow ["barrier"]: the vector field divided by 1 - phi, or "exact" (u = -grad phi, eq. 17);
+      same orbits, different clocks.  Under sampled control the held second-order law is the exact one.
+    gain [1]: scales the law.
+    rate [None]: sample rate in Hz of a zero-order hold (None: continuous control), with
+      substeps [4] visibility checks per period.
+    vmax [None]: saturate |u| (first order).
+    tol [1e-6]: pose (and speed) tolerance of "converged".  t_max [inf], max_steps [2e6]: limits.
+    rtol [1e-8], atol [1e-11]: local error tolerances of the continuous integrator; h0 [1e-3]:
+      its largest first step.
+    max_samples [4000]: samples kept of a trajectory, thinned evenly.
+    """
+
+    plant: str = "first-order"
+    damping: float = 1.0
+    flow: str = "barrier"
+    gain: float = 1.0
+    rate: float | None = None
+    vmax: float | None = None
+    substeps: int = 4
+    tol: float = 1e-6
+    t_max: float = math.inf
+    max_steps: int = 2_000_000
+    rtol: float = 1e-8
+    atol: float = 1e-11
+    h0: float = 1e-3
+    max_samples: int = 4000
+
+    def __post_init__(self):
+        _checks.choice(self.plant, "plant", PLANTS)
+        _checks.choice(self.flow, "flow", FLOWS)
+        for name in ("damping", "gain", "rate", "vmax", "tol", "t_max", "rtol", "atol", "h0"):
+            value = getattr(self, name)
+            if value is None and name in ("rate", "vmax"):
+                continue
+            x = math.inf if name == "t_max" and value == math.inf else _checks.finite_scalar(value, name)
+            if not x > 0:
+                raise ValueError(f"{name}: must be positive, got {x}")
+            object.__setattr__(self, name, x)
+        for name, least in (("substeps", 1), ("max_steps", 1), ("max_samples", 2)):
+            value = getattr(self, name)
+            whole = isinstance(value, (int, np.integer)) or (isinstance(value, float) and value.is_integer())
+            if isinstance(value, bool) or not whole or value < least:
+                raise ValueError(f"{name}: must be a whole number of at least {least}, got {value!r}")
+            object.__setattr__(self, name, int(value))
+
+    @classmethod
+    def make(cls, options: Options | None = None, **changes) -> Options:
+        """``options`` (default: the defaults) with ``changes``; an unknown name is a TypeError."""
+        known = {f.name for f in fields(cls)}
+        for name in changes:
+            if name not in known:
+                raise TypeError(f"{name}: unknown option (known: {', '.join(sorted(known))})")
+        return replace(options or cls(), **changes)
+
+    @property
+    def second_order(self) -> bool:
+        return self.plant == "second-order"
+
+    def vector(self) -> np.ndarray:
+        """The simulator's option vector (registry.SIM_OPTIONS)."""
+        opt = self.compiled()
+        return np.array([opt[k] for k in registry.SIM_OPTIONS], dtype=np.float64)
+
+    def compiled(self) -> dict[str, float]:
+        """Every option as the compiled simulator reads it, by name."""
+        return dict(plant=float(PLANTS.index(self.plant)), flow=float(FLOWS.index(self.flow)), gain=self.gain,
+                    damping=self.damping, vmax=self.vmax or 0.0, hold=1.0 / self.rate if self.rate else 0.0,
+                    substeps=float(self.substeps), tol=self.tol, t_max=self.t_max, max_steps=float(self.max_steps),
+                    rtol=self.rtol, atol=self.atol, h0=self.h0)
+
+    def as_dict(self) -> dict:
+        """The options by name (what a Trajectory records)."""
+        return asdict(self)

@@ -1,0 +1,75 @@
+"""Every enumeration the compiled code shares with Python, declared once.
+
+``navservo generate`` renders these into ``generated/navservo_enums.h``: a C constant per
+name (``NAV_END_LEFT_VIEW``, ``NAV_SIM_OPT_GAIN``, ...), the counts, and X-macro lists
+(``NAV_LAWS(X)``) from which the hand-written C in ``runtime/c/`` builds its tables of
+laws, estimators and plants.  The extension reports the lists it was compiled with
+(``_ext.ENUMS``), and a test checks they equal these.  This module is pure data: it
+imports nothing, so the derivation can read it without the compiled extension.
+
+To add a law: one C function ``law_<name>`` in ``runtime/c/laws.c`` (name with ``_`` for
+``-``) and one entry in ``LAWS``; likewise ``estimate_<name>`` in ``runtime/c/estimators.c``
+and ``ESTIMATORS``, and ``plant_<name>_flow`` / ``plant_<name>_hold`` in
+``runtime/c/plants.c`` and ``PLANTS``.  Then ``navservo generate`` and a rebuild.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Law:
+    """A servo law of the camera loop, with its gains: u = -gain e (first order), tau = -gain e
+    - damping qdot (second order), e the law's error signal (computed by C ``law_<name>``)."""
+
+    name: str
+    gain: float
+    damping: float
+    description: str
+
+
+#: How a run ends: the ``reason`` code of every compiled loop's results, by position.
+END_REASONS = ("converged", "time limit", "step limit", "left view", "stalled", "singular", "diverged")
+#: The plants, by position (C: plant_first_order_*, plant_second_order_*).
+PLANTS = ("first-order", "second-order")
+#: The simulator's clocks for the navigation-function flow, by position.
+FLOWS = ("barrier", "exact")
+#: The laws of the camera loop, by position (C: law_nf, law_ibvs_current, ...).
+LAWS = (
+    Law("nf", 1.0, 1.0, "navigation function, u = -grad phi / (1 - phi) at the estimated pose"),
+    Law("ibvs-current", 1.0, 2.0, "IBVS, u = -L^-1 (z - z*), L at the estimated pose"),
+    Law("ibvs-desired", 1.0, 2.0, "IBVS, u = -L*^-1 (z - z*), L at the goal"),
+    Law("ibvs-mean", 1.0, 2.0, "IBVS, u = -((L + L*)/2)^-1 (z - z*)"),
+    Law("pbvs", 1.0, 2.0, "PBVS, u = -(q^ - q^*), the pose from c^-1 of the image"),
+)
+#: How the camera loop estimates the pose from a measured image (C: estimate_frame, ...).
+ESTIMATORS = ("frame",)
+
+#: The simulator's option vector, by position.
+SIM_OPTIONS = ("plant", "flow", "gain", "damping", "vmax", "hold", "substeps", "tol", "t_max", "max_steps",
+               "rtol", "atol", "h0")
+#: The simulator's result vector, by position.
+SIM_RESULTS = ("reason", "t", "error", "steps", "rejected", "evals", "phi", "one_minus_phi",
+               "min_one_minus_phi", "x0", "x1", "x2", "x3", "x4", "x5")
+#: The camera loop's option vector, by position.
+COMPARE_OPTIONS = ("law", "estimator", "plant", "gain", "damping", "umax", "hold", "delay", "noise", "substeps",
+                   "tol", "t_max", "max_steps", "rtol", "atol", "h0")
+#: The camera loop's result vector, by position.
+COMPARE_RESULTS = ("reason", "t", "error", "path_length", "steps", "evals", "x0", "x1", "x2", "x3", "x4", "x5")
+
+
+def c_name(name: str) -> str:
+    """The C identifier part of a registry name: ``"ibvs-current"`` -> ``ibvs_current``."""
+    return name.replace("-", "_").replace(" ", "_")
+
+
+def enumerations() -> dict[str, tuple[str, ...]]:
+    """Every list rendered into C, by the prefix of its constants (the extension's ``ENUMS``)."""
+    return {"END": END_REASONS, "PLANT": PLANTS, "FLOW": FLOWS, "LAW": tuple(law.name for law in LAWS),
+            "ESTIMATOR": ESTIMATORS, "SIM_OPT": SIM_OPTIONS, "SIM_RES": SIM_RESULTS,
+            "CMP_OPT": COMPARE_OPTIONS, "CMP_RES": COMPARE_RESULTS}
+
+
+#: The lists whose entries are implemented by a hand-written C function each (X-macro lists).
+IMPLEMENTED = ("PLANT", "LAW", "ESTIMATOR")

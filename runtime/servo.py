@@ -1,0 +1,62 @@
+"""The protocol every controller implements, so that simulate, monte_carlo, sweep, config and
+plots work on any of them (EdgeController, HybridController) without asking which it is."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .geometry import Camera, Edge
+    from .hybrid import Polygon
+    from .options import Options
+    from .results import Trajectory
+
+
+@runtime_checkable
+class Servo(Protocol):
+    """A controller the loops can run.
+
+    camera, goal: the camera and the goal configuration q*; edges: every edge it servos on,
+    and polygon: their body (None for a single edge); start_box: the pose box ((lo), (hi))
+    random starts are drawn from by default.
+    """
+
+    camera: Camera
+    goal: np.ndarray
+    start_box: tuple
+
+    @property
+    def edges(self) -> list[Edge]: ...
+
+    @property
+    def polygon(self) -> Polygon | None: ...
+
+    def in_view(self, q) -> np.ndarray:
+        """(N,) bool: whether the servo can act at each state (some edge it servos on is in view)."""
+        ...
+
+    def active_one_minus_phi(self, q) -> np.ndarray:
+        """(N,) 1 - phi of the controller the servo runs at each state (NaN where none)."""
+        ...
+
+    def require_in_view(self, q: np.ndarray, name: str) -> None:
+        """Raise ValueError naming ``name`` and the reason if the servo cannot act at state q."""
+        ...
+
+    def trajectory(self, x0: np.ndarray, options: Options) -> Trajectory:
+        """One closed-loop run from x0 = (q0, qdot0)."""
+        ...
+
+    def outcomes(self, x0: np.ndarray, options: Options) -> np.ndarray:
+        """(n, len(registry.SIM_RESULTS)): how a run from each row of x0 = (q0, qdot0) ends."""
+        ...
+
+
+def require_servo(controller, name: str = "controller") -> Servo:
+    """controller, if it is one navservo can run; else a ValueError naming ``name``."""
+    if not isinstance(controller, Servo):
+        raise ValueError(f"{name}: expected a navservo.EdgeController or navservo.HybridController, "
+                         f"got {type(controller).__name__}")
+    return controller
