@@ -66,11 +66,10 @@ def _median(fn, repeats: int) -> float:
 
 def _problem(n: int):
     import navservo as nv
+    from navservo.simulate import random_starts
 
     ctrl = nv.EdgeController(nv.Camera(), nv.Edge(), goal=(0.0, 0.0, 3.0), k=4.0)
-    rng = np.random.default_rng(0)
-    Q = rng.uniform((-1.2, -2.5, 0.5), (1.2, 2.5, 6.0), size=(3 * n, 3))
-    Q = np.ascontiguousarray(Q[ctrl.visible(Q)][:n])
+    Q = random_starts(ctrl, n, np.random.default_rng(0), box=((-1.2, -2.5, 0.5), (1.2, 2.5, 6.0)))
     c = ctrl.compiled
     params = np.concatenate([c.geometry, c.goal_input])     # prepared geometry and goal
     raw = nv.geometry.geometry_values(ctrl.camera, ctrl.edge)
@@ -191,8 +190,8 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
     print(f"instructions: phi + grad {ins['phi_grad_generated']}, phi alone {ins['phi_alone']} "
           f"(ratio {ins['cheap_gradient_ratio']:.2f}); CasADi reverse AD with CSE {ins['casadi_reverse_ad_with_cse']} "
           f"(ratio {ins['casadi_ad_ratio']:.2f})", file=out)
-    print(f"navservo generate {res['generate_seconds']:.2f} s; C compile {res.get('extension_compile_seconds', float('nan')):.2f} s",
-          file=out)
+    compile_s = res.get("extension_compile_seconds", float("nan"))
+    print(f"navservo generate {res['generate_seconds']:.2f} s; C compile {compile_s:.2f} s", file=out)
     if json_path:
         Path(json_path).write_text(json.dumps(res, indent=2) + "\n")
     return res

@@ -108,7 +108,7 @@ def specs() -> list[Spec]:
 def to_casadi_function(spec: Spec) -> ca.Function:
     """The CasADi Function of a spec, NaN wherever its validity condition fails."""
     sx_in = [ca.SX.sym(name, len(syms)) for name, syms in spec.inputs]
-    inputs = {s: sx[i] for (_, syms), sx in zip(spec.inputs, sx_in) for i, s in enumerate(syms)}
+    inputs = {s: sx[i] for (_, syms), sx in zip(spec.inputs, sx_in, strict=True) for i, s in enumerate(syms)}
     flat = [e for _, exprs in spec.outputs for e in exprs]
     # one mask, 0 inside the valid set and NaN outside, added to every output (x + 0 = x)
     mask = sp.Piecewise((0, spec.valid), (sp.nan, True))

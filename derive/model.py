@@ -197,7 +197,7 @@ def sigma(u, k=K):
 
 def phi_tilde(y, ystar=YSTAR, k=K):
     """Eq. 13: the objective on B+, blowing up where features collide."""
-    N = sum((yi - ys) ** 2 for yi, ys in zip(y, ystar))
+    N = sum((yi - ys) ** 2 for yi, ys in zip(y, ystar, strict=True))
     D = sp.Mul(*[(y[i] - y[j]) ** 2 for i, j in PAIRS])
     return N**k / D
 
@@ -219,7 +219,7 @@ def build(blowup: str | Blowup = "rational", integer_k: int | None = None) -> Mo
     z = [gamma(di) for di in d]
     y = [bl.beta(zi, ze) for zi in z]
 
-    N = sum((yi - ys) ** 2 for yi, ys in zip(y, YSTAR))
+    N = sum((yi - ys) ** 2 for yi, ys in zip(y, YSTAR, strict=True))
     D = sp.Mul(*[(y[i] - y[j]) ** 2 for i, j in PAIRS])
     phi_naive = N / (N**K + D) ** (1 / K)
 
@@ -234,12 +234,13 @@ def build(blowup: str | Blowup = "rational", integer_k: int | None = None) -> Mo
     ds = sp.symbols("Dc1:4", real=True)
     ys = sp.symbols("Yc1:4", real=True)
     es = sp.symbols("Ec12 Ec13 Ec23", positive=True)
-    steps = [*zip(zs, z), (vs, v), *zip(ds, [di[1] for di in d]), *[(yi, bl.beta(zi, ze)) for yi, zi in zip(ys, zs)]]
-    for (i, j), e in zip(PAIRS, es):
+    steps = [*zip(zs, z, strict=True), (vs, v), *zip(ds, [di[1] for di in d], strict=True),
+             *[(yi, bl.beta(zi, ze)) for yi, zi in zip(ys, zs, strict=True)]]
+    for (i, j), e in zip(PAIRS, es, strict=True):
         dz = [(F, 1), (PI[j] - PI[i], 1), (vs, 1), (ds[i], -1), (ds[j], -1)]
         steps.append((e, sp.Mul(*[f**p for f, p in bl.difference_factors(zs[j], zs[i], dz, ze)])))
     n_, logd_, t_ = sp.symbols("N logD t", real=True)
-    steps.append((n_, sum((yi - ys_) ** 2 for yi, ys_ in zip(ys, YSTAR))))
+    steps.append((n_, sum((yi - ys_) ** 2 for yi, ys_ in zip(ys, YSTAR, strict=True))))
     if integer_k is None:
         steps += [(logd_, 2 * sum(sp.log(e) for e in es)), (t_, K * sp.log(n_) - logd_)]  # t = log(N^k / D)
         # phi^k = e^t / (1 + e^t), so log phi = -softplus(-t) / k: accurate phi and 1 - phi.
@@ -263,7 +264,7 @@ def build(blowup: str | Blowup = "rational", integer_k: int | None = None) -> Mo
         one_minus_phi = d_ / (s_ + n_ * sum(t ** (integer_k - m) * n_ ** (m - 1) for m in range(1, integer_k)))
         # (1 + rho)^(-1 - 1/k) D^(-1/k) = (D / S) S^(-1/k)
         scale = d_ / s_ * s_ ** (-1 / k)
-    inv = {pair: 1 / e for pair, e in zip(PAIRS, es)}
+    inv = {pair: 1 / e for pair, e in zip(PAIRS, es, strict=True)}
     dlogd = [2 * (sum(inv[(j, i)] for j in range(i)) - sum(inv[(i, j)] for j in range(i + 1, 3))) for i in range(3)]
     w = [(2 * (ys[i] - YSTAR[i]) - n_ / k * dlogd[i]) * bl.slope(zs[i], ze) for i in range(3)]
     # dz_i/dq = (f dd_i1/dq - z_i dd_i2/dq) / d_i2
@@ -288,7 +289,7 @@ def pose_from_image(z=Z) -> list:
     the features in front of the camera, is the edge pose E.  Then q = H0^-1 E T_e^-1,
     returned as (theta, x, y) with theta in (-pi, pi].
     """
-    A = sp.Matrix([[F, -zi, F * p, -zi * p] for zi, p in zip(z, PI)])
+    A = sp.Matrix([[F, -zi, F * p, -zi * p] for zi, p in zip(z, PI, strict=True)])
     x, y, c, s = [(-1) ** j * A[:, [col for col in range(4) if col != j]].det() for j in range(4)]
     # the middle feature must lie in front of the camera: y + pi2 s > 0
     scale = sp.sign(y + PI[1] * s) / sp.sqrt(c**2 + s**2)

@@ -35,8 +35,8 @@ def mp_program(args, steps, outputs):
         known.append(sym)
     final = mp_lambdify(known, outputs)
 
-    def evaluate(*vals):
-        vals = list(vals)
+    def evaluate(*args):
+        vals = list(args)
         for f in fns:
             vals.append(f(*vals))
         return final(*vals)
@@ -149,7 +149,8 @@ def relative_errors(ref: Reference, ctrl, geometry: dict, Q: np.ndarray) -> np.n
         gn = mpmath.sqrt(sum(c**2 for c in g_ref))
         errs[r] = (float(abs(phi[r] - p_ref) / p_ref) if p_ref else abs(phi[r]),
                    float(abs(omp[r] - omp_ref) / omp_ref),
-                   float(mpmath.sqrt(sum((a - b) ** 2 for a, b in zip(grad[r], g_ref))) / gn) if gn else 0.0)
+                   float(mpmath.sqrt(sum((a - b) ** 2 for a, b in zip(grad[r], g_ref, strict=True))) / gn)
+                   if gn else 0.0)
     return errs
 
 

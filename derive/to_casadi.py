@@ -43,9 +43,9 @@ class Converter:
     SymPy expressions; each is converted once, on first use, and then shared.
     """
 
-    def __init__(self, inputs: Mapping[sp.Symbol, ca.SX], definitions: Mapping[sp.Symbol, sp.Expr] = ()):
+    def __init__(self, inputs: Mapping[sp.Symbol, ca.SX], definitions: Mapping[sp.Symbol, sp.Expr] | None = None):
         self._memo: dict[sp.Basic, ca.SX] = dict(inputs)
-        self._definitions = dict(definitions)
+        self._definitions = dict(definitions or {})
 
     def __call__(self, expr: sp.Basic) -> ca.SX:
         return self._convert(sp.sympify(expr))
@@ -101,7 +101,8 @@ class Converter:
 
     def _mul(self, args: Iterable[sp.Basic]) -> ca.SX:
         # Collect negative integer powers into one division: a*b/(c*d) rather than a*b*(1/c)*(1/d).
-        num, den = [], []
+        num: list[ca.SX] = []
+        den: list[ca.SX] = []
         for a in args:
             if isinstance(a, sp.Pow) and a.exp.is_Integer and a.exp < 0:
                 den.append(self._pow(a.base, -a.exp))
@@ -178,6 +179,6 @@ def sympy_to_casadi(outputs: list[sp.Expr], inputs: Mapping[sp.Symbol, ca.SX],
     symbols = sp.numbered_symbols("_cse", real=True)
     replacements, reduced = sp.cse(exprs, symbols=symbols, order="none")
     table = dict(replacements)
-    table.update({sym: red for (sym, _), red in zip(definitions, reduced)})
+    table.update({sym: red for (sym, _), red in zip(definitions, reduced[:len(definitions)], strict=True)})
     convert = Converter(inputs, table)
     return [convert(e) for e in reduced[len(definitions):]]

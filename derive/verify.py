@@ -14,8 +14,19 @@ import numpy as np
 import sympy as sp
 
 from . import model as M
-from .reference import (ARGS, DEFAULT_GEOMETRY, DEFAULT_GOAL_Q, DIGITS, Reference, _mp, compiled_errors,
-                        mp_lambdify, mp_program, random_geometry, random_states)
+from .reference import (
+    ARGS,
+    DEFAULT_GEOMETRY,
+    DEFAULT_GOAL_Q,
+    DIGITS,
+    Reference,
+    _mp,
+    compiled_errors,
+    mp_lambdify,
+    mp_program,
+    random_geometry,
+    random_states,
+)
 
 EPS = np.finfo(float).eps
 
@@ -43,7 +54,8 @@ def claim_det_dc() -> tuple[bool, str]:
 
 
 def claim_facts_b() -> tuple[bool, str]:
-    """Facts B.1, B.2: |d_i, d_j| = (pi_i - pi_j) v, so v = 0 iff HP - [o o o] has rank 1, and v > 0 puts no d_i at o."""
+    """Facts B.1, B.2: |d_i, d_j| = (pi_i - pi_j) v, so v = 0 iff HP - [o o o] has rank 1, and v > 0 puts
+    no d_i at o."""
     H = M.edge_pose()
     d = M.features_in_camera(H)
     v = M.facing(H)
@@ -60,7 +72,7 @@ def claim_facts_b() -> tuple[bool, str]:
 
 
 def _random_visible(ref: Reference, rng, n, geometry) -> np.ndarray:
-    out = []
+    out: list[np.ndarray] = []
     while sum(len(o) for o in out) < n:
         Q = random_states(rng, 4 * n)
         out.append(Q[ref.boundary_distance(Q, geometry) > 0])
@@ -87,7 +99,7 @@ def claim_inverse(points: int, seed: int) -> tuple[bool, str]:
             ze = g["f"] * mpmath.tan(gv[1])
             zs = sorted(mpmath.mpf(float(r)) * ze for r in rng.uniform(-1, 1, 3))
             zz = sense(*inverse(*zs, *gv), *gv)
-            worst_i = max(worst_i, float(max(abs(a - b) for a, b in zip(zz, zs))))
+            worst_i = max(worst_i, float(max(abs(a - b) for a, b in zip(zz, zs, strict=True))))
     ok = worst_v < 1e-35 and worst_i < 1e-35
     return ok, (f"{points} random states in V and {points} random images in I, random geometry, "
                 f"{DIGITS} digits: worst |c^-1(c(q)) - q| = {worst_v:.1e}, worst |c(c^-1(z)) - z| = {worst_i:.1e}")
@@ -108,16 +120,17 @@ def _chain_rule_gradient(blowup: M.Blowup):
     Db = sp.diag(*[sp.diff(blowup.beta(zi, ze), zi) for zi in zs])   # b: image -> blown-up image
     phibar = M.sigma(M.phi_tilde(ys))
     grad_bar = sp.Matrix([sp.diff(phibar, yi) for yi in ys])
-    subs_pose = dict(zip((r11, r21, t1, t2), entries))
+    subs_pose = dict(zip((r11, r21, t1, t2), entries, strict=True))
     Dc = Dc.subs(subs_pose)
     z = c.subs(subs_pose)
-    Db = Db.subs(dict(zip(zs, z)))
-    grad_bar = grad_bar.subs(dict(zip(ys, [blowup.beta(zi, ze) for zi in z])))
+    Db = Db.subs(dict(zip(zs, z, strict=True)))
+    grad_bar = grad_bar.subs(dict(zip(ys, [blowup.beta(zi, ze) for zi in z], strict=True)))
     return list(Dpsi.T * Dc.T * Db.T * grad_bar)
 
 
 def claim_stable_forms(points: int, seed: int) -> tuple[bool, str]:
-    """The stable phi and 1 - phi equal sigma o phi~, and the stable gradient equals D psi^T D c^T D b^T grad phi_bar."""
+    """The stable phi and 1 - phi equal sigma o phi~, and the stable gradient equals
+    D psi^T D c^T D b^T grad phi_bar."""
     rng = np.random.default_rng(seed)
     lines, ok = [], True
     for name in M.BLOWUPS:
@@ -145,10 +158,11 @@ def claim_stable_forms(points: int, seed: int) -> tuple[bool, str]:
                 phi, omp, grad, phi_e, grad_c = o[0], o[1], o[2:5], o[5], o[6:9]
                 gn = mpmath.sqrt(sum(c**2 for c in grad_c))
                 worst = max(worst, float(abs(phi - phi_e) / phi_e), float(abs(omp - (1 - phi_e)) / (1 - phi_e)),
-                            float(mpmath.sqrt(sum((a - b) ** 2 for a, b in zip(grad, grad_c))) / gn))
+                            float(mpmath.sqrt(sum((a - b) ** 2 for a, b in zip(grad, grad_c, strict=True))) / gn))
         ok &= worst < 1e-25  # 50 digits, less those lost forming 1 - phi where phi is near 1
         lines.append(f"{name}: worst relative error {worst:.1e}")
-    return ok, f"{points} random states, random geometry, goals and k, {DIGITS}+ digits per blow-up; " + "; ".join(lines)
+    what = f"{points} random states, random geometry, goals and k, {DIGITS}+ digits per blow-up"
+    return ok, what + "; " + "; ".join(lines)
 
 
 def claim_compiled(points: int, seed: int) -> tuple[bool, str]:
@@ -169,7 +183,7 @@ def claim_hessian(points: int, seed: int) -> tuple[bool, str]:
     """The Hessian of phi at the goal is positive definite: it equals 2 J^T J / D^(1/k), J = dy/dq nonsingular."""
     ref = Reference()
     rng = np.random.default_rng(seed)
-    worst_mismatch, min_eig, default_eigs = 0.0, np.inf, None
+    worst_mismatch, min_eig, default_eigs = 0.0, np.inf, list[float]()
     cases = [(DEFAULT_GEOMETRY, DEFAULT_GOAL_Q, 4.0)]
     for _ in range(points):
         g = random_geometry(rng)
@@ -186,8 +200,8 @@ def claim_hessian(points: int, seed: int) -> tuple[bool, str]:
             for j in range(3):
                 step = [mpmath.mpf(0)] * 3
                 step[j] = h
-                gp = ref.phi_grad([mpmath.mpf(a) + s for a, s in zip(goal_q, step)], g, goal)[1]
-                gm = ref.phi_grad([mpmath.mpf(a) - s for a, s in zip(goal_q, step)], g, goal)[1]
+                gp = ref.phi_grad([mpmath.mpf(a) + s for a, s in zip(goal_q, step, strict=True)], g, goal)[1]
+                gm = ref.phi_grad([mpmath.mpf(a) - s for a, s in zip(goal_q, step, strict=True)], g, goal)[1]
                 for i in range(3):
                     num[i, j] = (gp[i] - gm[i]) / (2 * h)
             worst_mismatch = max(worst_mismatch, float(mpmath.mnorm(num - H, 1) / mpmath.mnorm(H, 1)))

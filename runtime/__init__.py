@@ -13,8 +13,8 @@ the symbolic side lives in navservo.derive.
 
 from .controller import BLOWUPS, EdgeController
 from .geometry import Camera, Edge, pose_from_image, sense
-from .simulate import MonteCarlo, Trajectory, monte_carlo, simulate
 from .hybrid import HybridController, Polygon, Preparation
+from .simulate import MonteCarlo, Trajectory, monte_carlo, simulate
 
 __version__ = "0.1.0"
 __all__ = ["Camera", "Edge", "EdgeController", "BLOWUPS", "sense", "pose_from_image",

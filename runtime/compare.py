@@ -174,7 +174,8 @@ class Comparison:
         ok = why == "converged"
         t, path = res[ok, RESULTS.index("t")], res[ok, RESULTS.index("path_length")]
         rate = {name: float(np.mean(why == name)) for name in REASONS}
-        pct = (lambda a, q: float(np.percentile(a, q)) if len(a) else float("nan"))
+        def pct(a, q):
+            return (float(np.percentile(a, q)) if len(a) else float("nan"))
         return {"controller": law, "plant": plant, "perturbation": pert, "n": len(why),
                 "success_rate": rate["converged"], "left_view_rate": rate["left view"],
                 "stall_rate": rate["stalled"], "singular_rate": rate["singular"],
@@ -245,8 +246,10 @@ def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=No
     step = Progress("compare", n * len(loops), progress)
     outcomes = {}
     for loop in loops:
-        outcomes[(loop.law, loop.plant, loop.perturbation.name)] = run_chunks(
-            n, lambda idx, loop=loop: loop.run(starts[loop.plant][idx]), len(RESULTS), workers, step)
+        def work(idx: np.ndarray, loop: Loop = loop) -> np.ndarray:
+            return loop.run(starts[loop.plant][idx])
+
+        outcomes[(loop.law, loop.plant, loop.perturbation.name)] = run_chunks(n, work, len(RESULTS), workers, step)
     return Comparison(starts=starts, outcomes=outcomes, seed=seed)
 
 
@@ -274,7 +277,8 @@ def write_tables(controller: EdgeController, comparison: Comparison, out) -> lis
     return [comparison.to_csv(out / "comparison.csv"), md]
 
 
-def example_trajectories(controller: EdgeController, comparison: Comparison):
+def example_trajectories(controller: EdgeController,
+                         comparison: Comparison) -> tuple[tuple[str, str, str], dict[str, Trajectory]] | None:
     """For ``Comparison.example()``: (key, {law: Trajectory}) of the classical law and the
     navigation function from that start, or None."""
     found = comparison.example()
@@ -299,5 +303,6 @@ def write_all(controller: EdgeController, comparison: Comparison, out) -> list[P
     paths = [*write_tables(controller, comparison, out), plots.success_figure(comparison, out / "success.png")]
     found = example_trajectories(controller, comparison)
     if found is not None:
-        paths.append(plots.example_figure(controller, *found, out / "example.png"))
+        key, runs = found
+        paths.append(plots.example_figure(controller, key, runs, out / "example.png"))
     return paths

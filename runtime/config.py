@@ -20,7 +20,7 @@ from .hybrid import HybridController, Polygon
 
 NUM = (int, float)
 #: section -> key -> (accepted types, what it is)
-SCHEMA = {
+SCHEMA: dict[str, dict[str, tuple[type | tuple[type, ...], str]]] = {
     "camera": {"focal_length": (NUM, "f > 0"), "half_angle": (NUM, "alpha in (0, pi/2), radians"),
                "world_in_camera": (list, "H0 as [theta, x, y]")},
     "body": {"polygon": (list, "counter-clockwise vertices [[x, y], ...] in the body frame"),

@@ -80,7 +80,8 @@ class Polygon:
             raise ValueError(f"feature_fractions: expected three fractions or {len(V)} triples, got shape {fr.shape}")
         for i, f in enumerate(fr):
             if not (np.all(np.isfinite(f)) and 0 < f[0] < f[1] < f[2] < 1):
-                raise ValueError(f"feature_fractions: edge {i}: must be strictly increasing in (0, 1), got {f.tolist()}")
+                raise ValueError(f"feature_fractions: edge {i}: must be strictly increasing in (0, 1), "
+                                 f"got {f.tolist()}")
         self.vertices = V
         self.feature_fractions = fr
         self.edges = []
@@ -158,8 +159,7 @@ class HybridController:
                 raise ValueError(f"goal: the goal edge {goal_edge} is not in view at the goal: "
                                  f"{str(exc).split(': ', 1)[1]}") from None
             raise
-        self.palette: list[EdgeController | None] = [None] * n
-        self.palette[goal_edge] = root
+        palette: dict[int, EdgeController] = {goal_edge: root}
         self.level = np.zeros(n, dtype=int)
         self.parent = np.full(n, -1)
         self._preparations: list[Preparation] = []
@@ -167,14 +167,15 @@ class HybridController:
         for step in range(1, n // 2 + 1):
             for direction in (-1, 1):
                 j = (goal_edge + direction * step) % n
-                if self.palette[j] is not None:
+                if j in palette:
                     continue
                 p = (j - direction) % n
                 self.level[j], self.parent[j] = step, p
-                self.palette[j], prep = self._prepare(j, p)
+                palette[j], prep = self._prepare(j, p, palette[p])
                 self._preparations.append(prep)
+        self.palette: list[EdgeController] = [palette[i] for i in range(n)]
 
-    def _prepare(self, j: int, p: int) -> tuple[EdgeController, Preparation]:
+    def _prepare(self, j: int, p: int, parent: EdgeController) -> tuple[EdgeController, Preparation]:
         """Edge j's controller, whose subgoal puts the vertex it shares with edge p on the optical axis,
         with the outward bisector there pointing at the camera, at the distance (from a few
         candidates inside edge p's domain with margin) where the flow converges fastest."""
@@ -200,7 +201,6 @@ class HybridController:
             d = base * scale
             H_cam = _se2(theta, *(np.array([0.0, d]) - R @ poly.vertices[shared]))
             q = _pose(H0inv @ H_cam)
-            parent = self.palette[p]
             if not (parent.visible(q) and sense_all(geometry_vector(cam, poly.edges[j]), q[None]).visible[0]):
                 continue
             m = float(parent.one_minus_phi(q))
@@ -276,7 +276,7 @@ class HybridController:
         if options.second_order:
             raise ValueError("plant: the hybrid controller runs the first-order plant")
         q = np.asarray(x0[:3], dtype=float)
-        mode = self.select(q)
+        mode = int(self.select(q))
         parts, switches, t0, steps, evals = [], [], 0.0, 0, 0
         while True:
             ctrl = self.palette[mode]
@@ -290,7 +290,7 @@ class HybridController:
             cut = len(tr.t)
             if not top:
                 M = self.margins(tr.q)
-                sel = self.select(tr.q, M)
+                sel = np.asarray(self.select(tr.q, M))
                 better = np.flatnonzero(self.level[sel] < self.level[mode])
                 if better.size:
                     cut = int(better[0])

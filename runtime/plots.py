@@ -12,14 +12,15 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.animation import FuncAnimation, PillowWriter  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.animation import FuncAnimation, PillowWriter
+from matplotlib.colors import TABLEAU_COLORS
 
-from .geometry import sense  # noqa: E402
-from .hybrid import Polygon  # noqa: E402
+from .geometry import sense
+from .hybrid import Polygon
 
-EDGE_COLORS = plt.get_cmap("tab10").colors
+EDGE_COLORS = list(TABLEAU_COLORS.values())  # matplotlib's tab10
 
 
 def _body(controller):
@@ -69,7 +70,8 @@ def _draw_workspace(ax, controller, traj, upto=None, outlines=12):
     cam = controller.camera
     q = traj.q if upto is None else traj.q[: upto + 1]
     mode = _mode(traj)
-    pts = np.concatenate([_outline(polygon, edges, p) for p in (traj.q[0], goal, *traj.q[:: max(1, len(traj.q) // 50)])])
+    every = max(1, len(traj.q) // 50)
+    pts = np.concatenate([_outline(polygon, edges, p) for p in (traj.q[0], goal, *traj.q[::every])])
     reach = 1.15 * max(np.max(pts[:, 1]), 1.0)
     ta = np.tan(cam.half_angle)
     ax.fill([0, -ta * reach, ta * reach], [0, reach, reach], color="0.93", zorder=0, label="field of view")
@@ -206,7 +208,7 @@ def success_figure(comparison, path) -> Path:
     rate = {(r["controller"], r["plant"], r["perturbation"]): 100 * r["success_rate"] for r in table}
     fig, axes = plt.subplots(len(plants), 1, figsize=(1.0 * len(perts) + 2.5, 0.45 * len(laws) * len(plants) + 2.2),
                              squeeze=False, sharex=True)
-    for ax, plant in zip(axes[:, 0], plants):
+    for ax, plant in zip(axes[:, 0], plants, strict=True):
         grid = np.array([[rate.get((law, plant, p), np.nan) for p in perts] for law in laws])
         im = ax.imshow(grid, cmap="RdYlGn", vmin=0, vmax=100, aspect="auto")
         for (i, j), v in np.ndenumerate(grid):
@@ -223,7 +225,7 @@ def example_figure(controller, key, runs, path) -> Path:
     law, plant, pert = key
     fig, (ax_z, ax_w) = plt.subplots(1, 2, figsize=(11, 4.2))
     ze = controller.camera.image_edge
-    for (name, tr), style in zip(runs.items(), ("--", "-"), strict=False):
+    for (name, tr), style in zip(runs.items(), ("--", "-"), strict=True):
         q = tr.q
         for i in range(3):
             ax_z.plot(tr.t, tr.z[:, i], style, color=EDGE_COLORS[i], label=f"{name}: z{i + 1}" if i == 0 else None)

@@ -95,7 +95,8 @@ def run(config, out, n=None, grid=None, progress=True) -> tuple[str, list[Path]]
     out = Path(out)
     cols = list(row)
     csv = ",".join(cols) + "\n" + ",".join(f"{row[c]:.6g}" for c in cols) + "\n"
-    md = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n| " + " | ".join(f"{row[c]:.4g}" for c in cols) + " |\n"
+    md = ("| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n| "
+          + " | ".join(f"{row[c]:.4g}" for c in cols) + " |\n")
     paths = [write_atomic(out / "summary.csv", csv.encode()), write_atomic(out / "summary.md", md.encode())]
     paths.append(domain_map(controller, sw.get("thetas", [-1.0, 0.0, 1.0]), box, grid, options,
                             out / "domain_of_attraction.png", progress=progress))

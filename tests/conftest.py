@@ -23,9 +23,6 @@ def ctrl(camera, edge):
 
 def visible_states(ctrl, n, seed=0, low=(-1.6, -4.0, 0.05), high=(1.6, 4.0, 8.0)):
     """n states drawn uniformly from a pose box, kept where the edge is in view."""
-    rng = np.random.default_rng(seed)
-    out = []
-    while sum(len(o) for o in out) < n:
-        Q = rng.uniform(low, high, size=(4 * n, 3))
-        out.append(Q[ctrl.visible(Q)])
-    return np.concatenate(out)[:n]
+    from navservo.simulate import random_starts
+
+    return random_starts(ctrl, n, np.random.default_rng(seed), box=(low, high))

@@ -94,8 +94,8 @@ def test_integer_k_variant_agrees_with_the_general_one(camera, edge, blowup):
     assert ctrl4.compiled.name == f"navservo_eval4_{blowup}"
     Q = visible_states(ctrl4, 20_000, seed=8)
     phi4, omp4, grad4 = ctrl4.evaluate(Q)
-    phi, omp, grad = (a[:, 0] if a.shape[1] == 1 else a
-                      for a in Compiled(f"navservo_eval_{blowup}")(Q, ctrl4.compiled.geometry, ctrl4.compiled.goal_input))
+    general = Compiled(f"navservo_eval_{blowup}")(Q, ctrl4.compiled.geometry, ctrl4.compiled.goal_input)
+    phi, omp, grad = (a[:, 0] if a.shape[1] == 1 else a for a in general)
     assert np.all(np.isfinite(phi4)) and np.all(np.isfinite(omp4)) and np.all(np.isfinite(grad4))
     assert np.max(np.abs(phi4 - phi) / phi) < 1e-11
     assert np.max(np.abs(omp4 - omp) / omp) < 1e-11

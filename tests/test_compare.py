@@ -145,7 +145,8 @@ def test_interaction_matrix_is_dz_dq(ctrl, visible_set):
     for j in range(3):
         step = np.zeros(3)
         step[j] = h
-        fd = (nv.sense(ctrl.camera, ctrl.edge, visible_set + step) - nv.sense(ctrl.camera, ctrl.edge, visible_set - step)) / (2 * h)
+        fd = (nv.sense(ctrl.camera, ctrl.edge, visible_set + step)
+              - nv.sense(ctrl.camera, ctrl.edge, visible_set - step)) / (2 * h)
         ok = np.all(np.isfinite(fd), axis=1)
         np.testing.assert_allclose(L.reshape(-1, 3, 3)[ok, :, j], fd[ok], rtol=1e-5, atol=1e-7)
 

@@ -65,7 +65,7 @@ def test_every_start_with_an_edge_in_view_reaches_the_goal(hybrid):
     starts = random_configurations(hybrid, 1000, seed=21)
     with ThreadPoolExecutor(2) as pool:
         runs = list(pool.map(lambda q: nv.simulate(hybrid, q), starts))
-    failures = [(q, tr.reason, tr.final_error) for q, tr in zip(starts, runs)
+    failures = [(q, tr.reason, tr.final_error) for q, tr in zip(starts, runs, strict=True)
                 if not (tr.converged and tr.final_error <= 1e-5)]
     assert not failures, failures[:5]
     for tr in runs[:60]:

@@ -1,0 +1,120 @@
+"""One source of truth: the enumerations the C and Python share, the compiled handle and the
+Servo protocol, the options type, and the hand-written C compiled with warnings as errors."""
+
+import dataclasses
+import re
+import subprocess
+import sysconfig
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import navservo as nv
+from navservo import _compiled, compare, registry
+from navservo.options import Options
+from navservo.servo import Servo
+
+ROOT = Path(__file__).resolve().parent.parent
+C_RUNTIME = ROOT / "runtime" / "c"
+GENERATED = ROOT / "generated"
+
+
+def test_the_extension_was_compiled_with_the_registry():
+    assert _compiled.ENUMS == {k: list(v) for k, v in registry.enumerations().items()}
+
+
+def test_the_rendered_header_numbers_every_name_by_its_position():
+    header = (GENERATED / "navservo_enums.h").read_text()
+    for prefix, names in registry.enumerations().items():
+        for i, name in enumerate(names):
+            assert re.search(rf"\bNAV_{prefix}_{registry.c_name(name).upper()} = {i},", header), (prefix, name)
+        assert f"NAV_N_{prefix} = {len(names)}" in header
+    for prefix in registry.IMPLEMENTED:      # a C function per entry, in registry order
+        listed = re.search(rf"#define NAV_{prefix}_LIST\(X\) (.*)", header).group(1)
+        assert listed.split() == [f"X({registry.c_name(n)})" for n in registry.enumerations()[prefix]]
+
+
+def test_every_registered_law_estimator_and_plant_has_its_c_function():
+    sources = {p.name: p.read_text() for p in C_RUNTIME.glob("*.c")}
+    for law in registry.LAWS:
+        assert f"static int law_{registry.c_name(law.name)}(" in sources["laws.c"], law.name
+    for name in registry.ESTIMATORS:
+        assert f"static int estimate_{registry.c_name(name)}(" in sources["estimators.c"], name
+    for name in registry.PLANTS:
+        for part in ("flow", "hold"):
+            assert f"static void plant_{registry.c_name(name)}_{part}(" in sources["plants.c"], name
+    assert list(compare.LAWS) == [law.name for law in registry.LAWS]
+
+
+def _compile(sources, *flags):
+    include = sysconfig.get_paths()["include"]
+    return subprocess.run(["cc", "-std=c11", "-fsyntax-only", f"-I{GENERATED}", f"-I{C_RUNTIME}", f"-I{include}",
+                           *flags, *map(str, sources)], capture_output=True, text=True)
+
+
+def test_hand_written_c_compiles_without_warnings():
+    run = _compile(sorted(C_RUNTIME.glob("*.c")), "-Wall", "-Wextra", "-Wshadow", "-Werror")
+    assert run.returncode == 0, run.stderr
+
+
+def test_generated_c_compiles_with_warnings_on():
+    run = _compile([GENERATED / "navservo_generated.c", GENERATED / "navservo_module.c"], "-Wall", "-Wextra")
+    assert run.returncode == 0, run.stderr
+
+
+def test_every_generated_function_is_callable_by_name(ctrl):
+    for name in _compiled.SIGNATURES:
+        assert callable(getattr(nv._ext, name)), name
+    (z, v, depth, visible) = _compiled.Compiled("navservo_sense")(ctrl.goal[None, :], ctrl.compiled.geometry)
+    assert visible[0, 0] == 1.0 and np.allclose(z[0], ctrl.goal_image)
+
+
+def test_compiled_handle_is_frozen(ctrl):
+    c = ctrl.compiled
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        c.goal = np.zeros(3)
+    for array in (c.geometry, c.goal_input, c.goal):
+        with pytest.raises(ValueError, match="read-only"):
+            array[0] = 1.0
+    assert _compiled.NAVIGATION_FUNCTIONS[c.function][0] == c.name == "navservo_eval4_rational"
+    assert nv.EdgeController(ctrl.camera, ctrl.edge, k=5.0).compiled.name == "navservo_eval_rational"
+
+
+def test_both_controllers_are_servos(ctrl, camera):
+    tri = nv.Polygon([(0, 0), (1, 0), (0.5, 0.8)])
+    hyb = nv.HybridController(camera, tri, goal=tri.facing_pose(0, 4.0))
+    for servo in (ctrl, hyb):
+        assert isinstance(servo, Servo)
+        Q = np.array([servo.goal, [0.0, 0.0, -3.0]])
+        assert servo.in_view(Q).tolist() == [True, False]
+        m = servo.active_one_minus_phi(Q)
+        assert m[0] == pytest.approx(1.0) and np.isnan(m[1])
+    with pytest.raises(ValueError, match="controller: expected a navservo.EdgeController or"):
+        nv.simulate("ctrl", (0.0, 0.0, 3.0))
+
+
+def test_a_batch_of_hybrid_runs_matches_single_runs(camera):
+    tri = nv.Polygon([(0, 0), (1, 0), (0.5, 0.8)])
+    hyb = nv.HybridController(camera, tri, goal=tri.facing_pose(0, 4.0))
+    from navservo.simulate import random_starts
+
+    starts = random_starts(hyb, 4, np.random.default_rng(0))
+    mc = nv.monte_carlo(hyb, 4, seed=0, progress=False)
+    np.testing.assert_array_equal(mc.starts, starts)
+    for i, q0 in enumerate(starts):
+        tr = nv.simulate(hyb, q0)
+        assert (mc.reasons[i], mc.times[i], mc.errors[i]) == (tr.reason, tr.t[-1], tr.final_error)
+
+
+def test_options_have_one_set_of_defaults_and_name_bad_values():
+    o = Options()
+    assert (o.plant, o.flow, o.tol, o.max_samples, o.rate) == ("first-order", "barrier", 1e-6, 4000, None)
+    assert compare.SETTINGS["tol"] == 1e-3 and compare.SETTINGS["rtol"] == o.rtol
+    assert Options.make(o, rate=30).vector()[registry.SIM_OPTIONS.index("hold")] == pytest.approx(1 / 30)
+    with pytest.raises(TypeError, match="colour: unknown option"):
+        Options.make(colour="red")
+    for name, value in [("gain", 0.0), ("tol", -1.0), ("rate", float("nan")), ("substeps", 0), ("max_steps", 1.5),
+                        ("max_samples", True), ("plant", "third-order"), ("flow", "fast")]:
+        with pytest.raises(ValueError, match=name):
+            Options.make(**{name: value})
