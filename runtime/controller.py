@@ -9,12 +9,13 @@ from ._compiled import NAVIGATION_FUNCTIONS, Compiled, CompiledEdge, navigation_
 from .geometry import Camera, Edge, geometry_vector, require_visible, sense_all
 from .options import Options
 from .results import REASONS, Trajectory
+from .servo import Servo
 
 #: The blow-ups beta compiled into the extension (footnote 6 is the default).
 BLOWUPS = tuple(dict.fromkeys(blowup for _, blowup, _ in NAVIGATION_FUNCTIONS))
 
 
-class EdgeController:
+class EdgeController(Servo):
     """The navigation-function servo for one edge and one goal pose.
 
     phi is a navigation function on the visible set V: 0 at the goal, 1 on the boundary
@@ -66,6 +67,7 @@ class EdgeController:
     @property
     def edges(self) -> list[Edge]:
         return [self.edge]
+
 
     @property
     def goal_parameters(self) -> dict[str, float]:

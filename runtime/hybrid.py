@@ -21,6 +21,7 @@ from .controller import EdgeController
 from .geometry import Camera, Edge, geometry_vector, sense_all
 from .options import Options
 from .results import Trajectory
+from .servo import Servo
 
 
 def _se2(theta, x, y):
@@ -122,7 +123,7 @@ class Preparation:
     margin: float        # 1 - phi of the prepared controller at the subgoal
 
 
-class HybridController:
+class HybridController(Servo):
     """The hybrid servo of a convex polygon: a palette of edge controllers and a supervisor.
 
     camera, polygon: the geometry; goal: the body's goal configuration (theta, x, y), at

@@ -7,7 +7,7 @@ servo, with its default, in one place; it checks every value when it is made.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -75,7 +75,7 @@ class Options:
         for name in changes:
             if name not in known:
                 raise TypeError(f"{name}: unknown option (known: {', '.join(sorted(known))})")
-        return replace(options or cls(), **changes)
+        return cls(**changes) if options is None else replace(options, **changes)
 
     @property
     def second_order(self) -> bool:
@@ -95,4 +95,4 @@ class Options:
 
     def as_dict(self) -> dict:
         """The options by name (what a Trajectory records)."""
-        return asdict(self)
+        return dict(self.__dict__)

@@ -1,9 +1,10 @@
-"""The protocol every controller implements, so that simulate, monte_carlo, sweep, config and
+"""The interface every controller implements, so that simulate, monte_carlo, sweep, config and
 plots work on any of them (EdgeController, HybridController) without asking which it is."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Protocol, runtime_checkable
+from abc import ABC, abstractmethod
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -14,9 +15,8 @@ if TYPE_CHECKING:
     from .results import Trajectory
 
 
-@runtime_checkable
-class Servo(Protocol):
-    """A controller the loops can run.
+class Servo(ABC):
+    """A controller the loops can run: the interface both EdgeController and HybridController implement.
 
     camera, goal: the camera and the goal configuration q*; edges: every edge it servos on,
     and polygon: their body (None for a single edge); start_box: the pose box ((lo), (hi))
@@ -25,30 +25,35 @@ class Servo(Protocol):
 
     camera: Camera
     goal: np.ndarray
+    polygon: Polygon | None
     start_box: tuple
 
     @property
+    @abstractmethod
     def edges(self) -> list[Edge]: ...
 
-    @property
-    def polygon(self) -> Polygon | None: ...
 
+    @abstractmethod
     def in_view(self, q) -> np.ndarray:
         """(N,) bool: whether the servo can act at each state (some edge it servos on is in view)."""
         ...
 
+    @abstractmethod
     def active_one_minus_phi(self, q) -> np.ndarray:
         """(N,) 1 - phi of the controller the servo runs at each state (NaN where none)."""
         ...
 
+    @abstractmethod
     def require_in_view(self, q: np.ndarray, name: str) -> None:
         """Raise ValueError naming ``name`` and the reason if the servo cannot act at state q."""
         ...
 
+    @abstractmethod
     def trajectory(self, x0: np.ndarray, options: Options) -> Trajectory:
         """One closed-loop run from x0 = (q0, qdot0)."""
         ...
 
+    @abstractmethod
     def outcomes(self, x0: np.ndarray, options: Options) -> np.ndarray:
         """(n, len(registry.SIM_RESULTS)): how a run from each row of x0 = (q0, qdot0) ends."""
         ...
