@@ -133,6 +133,7 @@ class HybridController(Servo):
     100 * margin inside the domain it prepares.
     """
 
+    polygon: Polygon
     #: Random starts are drawn from this pose box by default (``simulate.random_starts``).
     start_box = ((-np.pi, -3.0, 0.5), (np.pi, 3.0, 7.0))
     #: Steps the active controller runs between the supervisor's checks for a switch.
