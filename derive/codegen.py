@@ -32,6 +32,9 @@ ENUMS = "navservo_enums.h"
 MANIFEST = "manifest.json"
 GENERATORS = ("sympy", "casadi", "jinja2")
 HERE = Path(__file__).resolve().parent
+#: The integer k with specialised functions (no log, exp or pow): 4, the paper's example, and 6,
+#: navservo's default.
+INTEGER_K = (4, 6)
 #: The sources the generated code is a function of (hashed into the manifest).
 INPUTS = (HERE / "model.py", HERE / "to_casadi.py", HERE / "codegen.py", HERE / "templates/module.c.j2",
           HERE / "templates/enums.h.j2", Path(registry.__file__).resolve())
@@ -83,25 +86,32 @@ def specs() -> list[Spec]:
     ]
     for name, bl in M.BLOWUPS.items():
         m = base if name == "rational" else M.build(bl)
-        m4 = M.build(bl, integer_k=4)
-        out += [
-            Spec(f"navservo_blowup_{name}", [("z", list(M.Z)), geometry],
-                 [("y", [bl.beta(zi, base.ze) for zi in M.Z])],
-                 f"blow-up y = b(z), beta = {bl.description}; NaN outside (-zE, zE)",
-                 valid=_in_image(M.Z, base.ze)),
-            Spec(f"navservo_eval_{name}", [("q", list(M.Q)), geometry, ("goal", list(M.GOAL))],
-                 [("phi", [m.phi]), ("one_minus_phi", [m.one_minus_phi]), ("grad", m.grad)],
-                 f"phi, 1 - phi and grad phi (stable forms), beta = {bl.description}; NaN outside V",
-                 valid=visible, steps=tuple(m.steps)),
-            Spec(f"navservo_eval4_{name}", [("q", list(M.Q)), geometry, ("goal", list(M.GOAL))],
-                 [("phi", [m4.phi]), ("one_minus_phi", [m4.one_minus_phi]), ("grad", m4.grad)],
-                 f"as navservo_eval_{name}, specialised for k = 4 (no log, exp or pow; the goal's k unused)",
-                 valid=visible, steps=tuple(m4.steps)),
-            Spec(f"navservo_evalh_{name}", [("q", list(M.Q)), geometry, ("goal", list(M.GOAL))],
-                 [("phi", [m.phi]), ("one_minus_phi", [m.one_minus_phi]), ("grad", m.grad)],
-                 f"phi, 1 - phi, grad phi and its Hessian (row-major), beta = {bl.description}; NaN outside V",
-                 valid=visible, steps=tuple(m.steps), hessian=True),
-        ]
+        special = {k: M.build(bl, integer_k=k) for k in INTEGER_K}
+        out.append(Spec(f"navservo_blowup_{name}", [("z", list(M.Z)), geometry],
+                        [("y", [bl.beta(zi, base.ze) for zi in M.Z]),
+                         ("slope", [bl.slope(zi, base.ze) for zi in M.Z])],
+                        f"blow-up y = b(z) and its slope beta'(z), beta = {bl.description}; NaN outside (-zE, zE)",
+                        valid=_in_image(M.Z, base.ze)))
+        state = [("q", list(M.Q)), geometry, ("goal", list(M.GOAL))]
+        for k, mk in ((0, m), *special.items()):
+            out.append(Spec(f"navservo_eval{k or ''}_{name}", state,
+                            [("phi", [mk.phi]), ("one_minus_phi", [mk.one_minus_phi]), ("grad", mk.grad)],
+                            f"as navservo_eval_{name}, specialised for k = {k} (no log, exp or pow; the goal's k "
+                            f"unused)" if k else
+                            f"phi, 1 - phi and grad phi (stable forms), beta = {bl.description}; NaN outside V",
+                            valid=visible, steps=tuple(mk.steps)))
+        out.append(Spec(f"navservo_evalh_{name}", state,
+                        [("phi", [m.phi]), ("one_minus_phi", [m.one_minus_phi]), ("grad", m.grad)],
+                        f"phi, 1 - phi, grad phi and its Hessian (row-major), beta = {bl.description}; NaN outside V",
+                        valid=visible, steps=tuple(m.steps), hessian=True))
+        for k, mk in ((0, m), *special.items()):
+            out.append(Spec(
+                f"navservo_image{k or ''}_{name}", [("x", [*M.Q, *M.QDOT]), geometry, ("goal", list(M.GOAL))],
+                [("phi", [mk.phi]), ("one_minus_phi", [mk.one_minus_phi]), ("grad_z", mk.grad_z),
+                 ("J", mk.jac_z), ("curv", mk.curv)],
+                f"phi, 1 - phi, the gradient of phi in the image z, J = dz/dq (row-major) and "
+                f"qdot^T (d^2 z / dq^2) qdot at x = (q, qdot){f', for k = {k}' if k else ''}, "
+                f"beta = {bl.description}; NaN outside V", valid=visible, steps=tuple(mk.steps)))
     return out
 
 
@@ -147,13 +157,15 @@ def _c_string(text: str) -> str:
 
 def _navigation_functions(functions: list[dict]) -> list[dict]:
     """The navigation functions the loops run: every blow-up's general and k = 4 function, each
-    with the general Hessian function of its blow-up for the stiff integrator."""
+    with the general Hessian function of its blow-up for the stiff integrator and its image-space
+    function for the metric laws."""
     sizes = {f["name"]: f for f in functions}
     out = []
     for blowup in M.BLOWUPS:
-        for name, k in ((f"navservo_eval_{blowup}", 0), (f"navservo_eval4_{blowup}", 4)):
+        for name, k in ((f"navservo_eval_{blowup}", 0), *((f"navservo_eval{k}_{blowup}", k) for k in INTEGER_K)):
             ins = sizes[name]["inputs"]
             out.append({"name": name, "blowup": blowup, "k": k, "hessian": f"navservo_evalh_{blowup}",
+                        "image": name.replace("_eval", "_image"),
                         "n_geometry": ins[1]["size"], "n_goal": ins[2]["size"]})
     return out
 
@@ -193,6 +205,7 @@ def generate(out_dir: Path) -> list[Path]:
         enums=enums, implemented=registry.IMPLEMENTED, c_name=registry.c_name,
         enums_json=json.dumps(enums, separators=(",", ":")),
         max_sz_w=max(f["sz_w"] for f in functions), max_sz_iw=max(f["sz_iw"] for f in functions),
+        max_sz_arg=max(f["sz_arg"] for f in functions), max_sz_res=max(f["sz_res"] for f in functions),
         prepared_tan_alpha=M.PREPARED.index(M.TANA)))
     files = [out_dir / (BASENAME + ".c"), out_dir / (BASENAME + ".h"), out_dir / MODULE, out_dir / ENUMS]
     manifest = {

@@ -25,6 +25,7 @@ import sympy as sp
 from sympy.codegen.cfunctions import expm1, log1p
 
 Q = sp.symbols("theta x y", real=True)
+QDOT = sp.symbols("theta_dot x_dot y_dot", real=True)
 F, ALPHA = sp.symbols("f alpha", positive=True)
 PI = sp.symbols("pi1 pi2 pi3", real=True)
 H0 = sp.symbols("h0_theta h0_x h0_y", real=True)
@@ -120,6 +121,8 @@ class Blowup:
         raise NotImplementedError
 
 
+
+
 class RationalBlowup(Blowup):
     """Footnote 6: beta(z) = z / ((zE - z)(zE + z)); the factored denominator avoids cancellation."""
 
@@ -170,7 +173,11 @@ class Model:
 
     The stable form is a straight-line program: ``steps`` are (symbol, expression)
     assignments in order, and ``phi``, ``one_minus_phi``, ``grad`` are expressions in q,
-    the parameters and those symbols.
+    the parameters and those symbols.  The image-space quantities of the image-metric laws
+    are expressions of the same program: ``grad_z`` (the gradient of phi as a function of the
+    image z), ``jac_z`` (J = dz/dq, row-major: the interaction matrix) and ``curv``
+    (qdot^T (d^2 z_i / dq^2) qdot, in q, qdot = QDOT and the parameters), so that
+    z'' = J q'' + curv.
     """
 
     blowup: Blowup
@@ -184,6 +191,9 @@ class Model:
     phi: sp.Expr
     one_minus_phi: sp.Expr
     grad: list
+    grad_z: list
+    jac_z: list
+    curv: list
 
     @property
     def depth(self):
@@ -271,7 +281,19 @@ def build(blowup: str | Blowup = "rational", integer_k: int | None = None) -> Mo
     dz_dq = [[(F * sp.diff(d[i][0], qc) - zs[i] * sp.diff(d[i][1], qc)) / ds[i] for qc in Q] for i in range(3)]
     grad = [scale * sum(w[i] * dz_dq[i][c] for i in range(3)) for c in range(3)]
 
-    return Model(bl, d, v, ze, z, y, phi_naive, steps, phi, one_minus_phi, grad)
+    # image space: grad_z phi = scale w (the chain rule's weights), J = dz/dq, and z_i'' at q'' = 0:
+    # (f d_i1'' - 2 z_i' d_i2' - z_i d_i2'') / d_i2 with z' = J qdot, d' = Dd qdot, d'' = qdot^T D^2 d qdot
+    grad_z = [scale * w[i] for i in range(3)]
+    jac_z = [dz_dq[i][c] for i in range(3) for c in range(3)]
+    curv = []
+    for i in range(3):
+        zdot = sum(dz_dq[i][c] * QDOT[c] for c in range(3))
+        ddot = [sum(sp.diff(d[i][r], Q[c]) * QDOT[c] for c in range(3)) for r in range(2)]
+        dddot = [sum(sp.diff(d[i][r], Q[c], Q[e]) * QDOT[c] * QDOT[e] for c in range(3) for e in range(3))
+                 for r in range(2)]
+        curv.append((F * dddot[0] - 2 * zdot * ddot[1] - zs[i] * dddot[1]) / ds[i])
+
+    return Model(bl, d, v, ze, z, y, phi_naive, steps, phi, one_minus_phi, grad, grad_z, jac_z, curv)
 
 
 def se2_inverse(H: sp.Matrix) -> sp.Matrix:

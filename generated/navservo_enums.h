@@ -34,16 +34,24 @@ enum {
     NAV_N_FLOW = 2
 };
 
-/* LAW: nf, ibvs-current, ibvs-desired, ibvs-mean, pbvs */
+/* METRIC: identity, image */
+enum {
+    NAV_METRIC_IDENTITY = 0,
+    NAV_METRIC_IMAGE = 1,
+    NAV_N_METRIC = 2
+};
+
+/* LAW: nf, nf-paper, ibvs-current, ibvs-desired, ibvs-mean, pbvs */
 enum {
     NAV_LAW_NF = 0,
-    NAV_LAW_IBVS_CURRENT = 1,
-    NAV_LAW_IBVS_DESIRED = 2,
-    NAV_LAW_IBVS_MEAN = 3,
-    NAV_LAW_PBVS = 4,
-    NAV_N_LAW = 5
+    NAV_LAW_NF_PAPER = 1,
+    NAV_LAW_IBVS_CURRENT = 2,
+    NAV_LAW_IBVS_DESIRED = 3,
+    NAV_LAW_IBVS_MEAN = 4,
+    NAV_LAW_PBVS = 5,
+    NAV_N_LAW = 6
 };
-#define NAV_LAW_LIST(X) X(nf) X(ibvs_current) X(ibvs_desired) X(ibvs_mean) X(pbvs)
+#define NAV_LAW_LIST(X) X(nf) X(nf_paper) X(ibvs_current) X(ibvs_desired) X(ibvs_mean) X(pbvs)
 
 /* ESTIMATOR: frame */
 enum {
@@ -52,22 +60,24 @@ enum {
 };
 #define NAV_ESTIMATOR_LIST(X) X(frame)
 
-/* SIM_OPT: plant, flow, gain, damping, vmax, hold, substeps, tol, t_max, max_steps, rtol, atol, h0 */
+/* SIM_OPT: plant, flow, metric, inertia, gain, damping, vmax, hold, substeps, tol, t_max, max_steps, rtol, atol, h0 */
 enum {
     NAV_SIM_OPT_PLANT = 0,
     NAV_SIM_OPT_FLOW = 1,
-    NAV_SIM_OPT_GAIN = 2,
-    NAV_SIM_OPT_DAMPING = 3,
-    NAV_SIM_OPT_VMAX = 4,
-    NAV_SIM_OPT_HOLD = 5,
-    NAV_SIM_OPT_SUBSTEPS = 6,
-    NAV_SIM_OPT_TOL = 7,
-    NAV_SIM_OPT_T_MAX = 8,
-    NAV_SIM_OPT_MAX_STEPS = 9,
-    NAV_SIM_OPT_RTOL = 10,
-    NAV_SIM_OPT_ATOL = 11,
-    NAV_SIM_OPT_H0 = 12,
-    NAV_N_SIM_OPT = 13
+    NAV_SIM_OPT_METRIC = 2,
+    NAV_SIM_OPT_INERTIA = 3,
+    NAV_SIM_OPT_GAIN = 4,
+    NAV_SIM_OPT_DAMPING = 5,
+    NAV_SIM_OPT_VMAX = 6,
+    NAV_SIM_OPT_HOLD = 7,
+    NAV_SIM_OPT_SUBSTEPS = 8,
+    NAV_SIM_OPT_TOL = 9,
+    NAV_SIM_OPT_T_MAX = 10,
+    NAV_SIM_OPT_MAX_STEPS = 11,
+    NAV_SIM_OPT_RTOL = 12,
+    NAV_SIM_OPT_ATOL = 13,
+    NAV_SIM_OPT_H0 = 14,
+    NAV_N_SIM_OPT = 15
 };
 
 /* SIM_RES: reason, t, error, steps, rejected, evals, phi, one_minus_phi, min_one_minus_phi, x0, x1, x2, x3, x4, x5 */
@@ -90,25 +100,26 @@ enum {
     NAV_N_SIM_RES = 15
 };
 
-/* CMP_OPT: law, estimator, plant, gain, damping, umax, hold, delay, noise, substeps, tol, t_max, max_steps, rtol, atol, h0 */
+/* CMP_OPT: law, estimator, plant, inertia, gain, damping, umax, hold, delay, noise, substeps, tol, t_max, max_steps, rtol, atol, h0 */
 enum {
     NAV_CMP_OPT_LAW = 0,
     NAV_CMP_OPT_ESTIMATOR = 1,
     NAV_CMP_OPT_PLANT = 2,
-    NAV_CMP_OPT_GAIN = 3,
-    NAV_CMP_OPT_DAMPING = 4,
-    NAV_CMP_OPT_UMAX = 5,
-    NAV_CMP_OPT_HOLD = 6,
-    NAV_CMP_OPT_DELAY = 7,
-    NAV_CMP_OPT_NOISE = 8,
-    NAV_CMP_OPT_SUBSTEPS = 9,
-    NAV_CMP_OPT_TOL = 10,
-    NAV_CMP_OPT_T_MAX = 11,
-    NAV_CMP_OPT_MAX_STEPS = 12,
-    NAV_CMP_OPT_RTOL = 13,
-    NAV_CMP_OPT_ATOL = 14,
-    NAV_CMP_OPT_H0 = 15,
-    NAV_N_CMP_OPT = 16
+    NAV_CMP_OPT_INERTIA = 3,
+    NAV_CMP_OPT_GAIN = 4,
+    NAV_CMP_OPT_DAMPING = 5,
+    NAV_CMP_OPT_UMAX = 6,
+    NAV_CMP_OPT_HOLD = 7,
+    NAV_CMP_OPT_DELAY = 8,
+    NAV_CMP_OPT_NOISE = 9,
+    NAV_CMP_OPT_SUBSTEPS = 10,
+    NAV_CMP_OPT_TOL = 11,
+    NAV_CMP_OPT_T_MAX = 12,
+    NAV_CMP_OPT_MAX_STEPS = 13,
+    NAV_CMP_OPT_RTOL = 14,
+    NAV_CMP_OPT_ATOL = 15,
+    NAV_CMP_OPT_H0 = 16,
+    NAV_N_CMP_OPT = 17
 };
 
 /* CMP_RES: reason, t, error, path_length, steps, evals, x0, x1, x2, x3, x4, x5 */
@@ -129,11 +140,14 @@ enum {
 };
 
 /* The lists above, as JSON (the extension's ENUMS). */
-#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\"],\"PLANT\":[\"first-order\",\"second-order\"],\"FLOW\":[\"barrier\",\"exact\"],\"LAW\":[\"nf\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\"],\"SIM_OPT\":[\"plant\",\"flow\",\"gain\",\"damping\",\"vmax\",\"hold\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_OPT\":[\"law\",\"estimator\",\"plant\",\"gain\",\"damping\",\"umax\",\"hold\",\"delay\",\"noise\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
+#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\"],\"PLANT\":[\"first-order\",\"second-order\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\"],\"SIM_OPT\":[\"plant\",\"flow\",\"metric\",\"inertia\",\"gain\",\"damping\",\"vmax\",\"hold\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_OPT\":[\"law\",\"estimator\",\"plant\",\"inertia\",\"gain\",\"damping\",\"umax\",\"hold\",\"delay\",\"noise\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
 
 /* Work array sizes large enough for every generated function. */
 #define NAV_MAX_W 138
 #define NAV_MAX_IW 0
+/* Argument and result pointer array sizes large enough for every generated function. */
+#define NAV_MAX_ARG 3
+#define NAV_MAX_RES 5
 /* The index of tan(alpha) in the prepared geometry. */
 #define NAV_PREPARED_TAN_ALPHA 8
 

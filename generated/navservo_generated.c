@@ -34,6 +34,14 @@ extern "C" {
 #define casadi_f1 CASADI_PREFIX(f1)
 #define casadi_f10 CASADI_PREFIX(f10)
 #define casadi_f11 CASADI_PREFIX(f11)
+#define casadi_f12 CASADI_PREFIX(f12)
+#define casadi_f13 CASADI_PREFIX(f13)
+#define casadi_f14 CASADI_PREFIX(f14)
+#define casadi_f15 CASADI_PREFIX(f15)
+#define casadi_f16 CASADI_PREFIX(f16)
+#define casadi_f17 CASADI_PREFIX(f17)
+#define casadi_f18 CASADI_PREFIX(f18)
+#define casadi_f19 CASADI_PREFIX(f19)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -51,6 +59,7 @@ extern "C" {
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_s5 CASADI_PREFIX(s5)
+#define casadi_s6 CASADI_PREFIX(s6)
 #define casadi_sign CASADI_PREFIX(sign)
 #define casadi_sq CASADI_PREFIX(sq)
 
@@ -128,6 +137,7 @@ static const casadi_int casadi_s2[3] = {3, 1, 1};
 static const casadi_int casadi_s3[3] = {1, 1, 1};
 static const casadi_int casadi_s4[3] = {9, 1, 1};
 static const casadi_int casadi_s5[3] = {4, 1, 1};
+static const casadi_int casadi_s6[3] = {6, 1, 1};
 
 /* navservo_prepare:(geometry[11])->(prepared[13]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -938,48 +948,76 @@ CASADI_SYMBOL_EXPORT int navservo_pose_from_image_work_bytes(casadi_int *sz_arg,
   return 0;
 }
 
-/* navservo_blowup_rational:(z[3],geometry[13])->(y[3]) */
+/* navservo_blowup_rational:(z[3],geometry[13])->(y[3],slope[3]) */
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4, a5, a6;
-  a0=arg[0]? arg[0][0] : 0;
-  a1=arg[1]? arg[1][8] : 0;
-  a2=arg[1]? arg[1][0] : 0;
-  a1=(a1*a2);
-  a2=(a0<a1);
-  a3=arg[0]? arg[0][1] : 0;
-  a4=(a3<a1);
-  a2=(a2&&a4);
-  a4=arg[0]? arg[0][2] : 0;
-  a5=(a4<a1);
-  a2=(a2&&a5);
-  a5=(-a1);
-  a6=(a5<a0);
-  a2=(a2&&a6);
-  a6=(a5<a3);
-  a2=(a2&&a6);
-  a5=(a5<a4);
-  a2=(a2&&a5);
-  a2=(!a2);
-  a5=casadi_nan;
-  a2=(a2?a5:0);
-  a5=(a1+a0);
-  a6=(a1-a0);
-  a5=(a5*a6);
-  a0=(a0/a5);
-  a0=(a2+a0);
-  if (res[0]!=0) res[0][0]=a0;
-  a0=(a1+a3);
-  a5=(a1-a3);
-  a0=(a0*a5);
-  a3=(a3/a0);
-  a3=(a2+a3);
-  if (res[0]!=0) res[0][1]=a3;
-  a3=(a1+a4);
-  a1=(a1-a4);
-  a3=(a3*a1);
-  a4=(a4/a3);
-  a2=(a2+a4);
-  if (res[0]!=0) res[0][2]=a2;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12;
+  a00=arg[0]? arg[0][0] : 0;
+  a01=arg[1]? arg[1][8] : 0;
+  a02=arg[1]? arg[1][0] : 0;
+  a03=(a01*a02);
+  a04=(a00<a03);
+  a05=arg[0]? arg[0][1] : 0;
+  a06=(a05<a03);
+  a04=(a04&&a06);
+  a06=arg[0]? arg[0][2] : 0;
+  a07=(a06<a03);
+  a04=(a04&&a07);
+  a07=(-a03);
+  a08=(a07<a00);
+  a04=(a04&&a08);
+  a08=(a07<a05);
+  a04=(a04&&a08);
+  a07=(a07<a06);
+  a04=(a04&&a07);
+  a04=(!a04);
+  a07=casadi_nan;
+  a04=(a04?a07:0);
+  a07=(a03+a00);
+  a08=(a03-a00);
+  a09=(a07*a08);
+  a09=(a00/a09);
+  a09=(a04+a09);
+  if (res[0]!=0) res[0][0]=a09;
+  a09=(a03+a05);
+  a10=(a03-a05);
+  a11=(a09*a10);
+  a11=(a05/a11);
+  a11=(a04+a11);
+  if (res[0]!=0) res[0][1]=a11;
+  a11=(a03+a06);
+  a03=(a03-a06);
+  a12=(a11*a03);
+  a12=(a06/a12);
+  a12=(a04+a12);
+  if (res[0]!=0) res[0][2]=a12;
+  a01=casadi_sq(a01);
+  a02=casadi_sq(a02);
+  a01=(a01*a02);
+  a00=casadi_sq(a00);
+  a00=(a01+a00);
+  a07=casadi_sq(a07);
+  a08=casadi_sq(a08);
+  a07=(a07*a08);
+  a00=(a00/a07);
+  a00=(a04+a00);
+  if (res[1]!=0) res[1][0]=a00;
+  a05=casadi_sq(a05);
+  a05=(a01+a05);
+  a09=casadi_sq(a09);
+  a10=casadi_sq(a10);
+  a09=(a09*a10);
+  a05=(a05/a09);
+  a05=(a04+a05);
+  if (res[1]!=0) res[1][1]=a05;
+  a06=casadi_sq(a06);
+  a01=(a01+a06);
+  a11=casadi_sq(a11);
+  a03=casadi_sq(a03);
+  a11=(a11*a03);
+  a01=(a01/a11);
+  a04=(a04+a01);
+  if (res[1]!=0) res[1][2]=a04;
   return 0;
 }
 
@@ -1002,7 +1040,7 @@ CASADI_SYMBOL_EXPORT void navservo_blowup_rational_decref(void) {
 
 CASADI_SYMBOL_EXPORT casadi_int navservo_blowup_rational_n_in(void) { return 2;}
 
-CASADI_SYMBOL_EXPORT casadi_int navservo_blowup_rational_n_out(void) { return 1;}
+CASADI_SYMBOL_EXPORT casadi_int navservo_blowup_rational_n_out(void) { return 2;}
 
 CASADI_SYMBOL_EXPORT casadi_real navservo_blowup_rational_default_in(casadi_int i) {
   switch (i) {
@@ -1021,6 +1059,7 @@ CASADI_SYMBOL_EXPORT const char* navservo_blowup_rational_name_in(casadi_int i) 
 CASADI_SYMBOL_EXPORT const char* navservo_blowup_rational_name_out(casadi_int i) {
   switch (i) {
     case 0: return "y";
+    case 1: return "slope";
     default: return 0;
   }
 }
@@ -1036,13 +1075,14 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_blowup_rational_sparsity_in(casa
 CASADI_SYMBOL_EXPORT const casadi_int* navservo_blowup_rational_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
+    case 1: return casadi_s2;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_rational_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2;
-  if (sz_res) *sz_res = 1;
+  if (sz_res) *sz_res = 2;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -1050,7 +1090,7 @@ CASADI_SYMBOL_EXPORT int navservo_blowup_rational_work(casadi_int *sz_arg, casad
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_rational_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
@@ -1810,8 +1850,394 @@ CASADI_SYMBOL_EXPORT int navservo_eval4_rational_work_bytes(casadi_int *sz_arg, 
   return 0;
 }
 
-/* navservo_evalh_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
+/* navservo_eval6_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44;
+  a00=0.;
+  a01=arg[1]? arg[1][5] : 0;
+  a02=arg[0]? arg[0][0] : 0;
+  a03=sin(a02);
+  a04=arg[1]? arg[1][9] : 0;
+  a05=(a03*a04);
+  a02=cos(a02);
+  a06=arg[1]? arg[1][10] : 0;
+  a07=(a02*a06);
+  a05=(a05+a07);
+  a07=arg[1]? arg[1][6] : 0;
+  a08=(a05*a07);
+  a01=(a01+a08);
+  a02=(a02*a04);
+  a03=(a03*a06);
+  a02=(a02-a03);
+  a03=arg[1]? arg[1][7] : 0;
+  a08=(a02*a03);
+  a01=(a01+a08);
+  a08=arg[0]? arg[0][2] : 0;
+  a09=(a04*a08);
+  a01=(a01+a09);
+  a09=arg[0]? arg[0][1] : 0;
+  a10=(a06*a09);
+  a01=(a01+a10);
+  a10=arg[1]? arg[1][11] : 0;
+  a11=(a05*a10);
+  a12=arg[1]? arg[1][12] : 0;
+  a13=(a02*a12);
+  a11=(a11+a13);
+  a13=arg[1]? arg[1][2] : 0;
+  a14=(a11*a13);
+  a14=(a01+a14);
+  a15=(a00<a14);
+  a16=arg[1]? arg[1][3] : 0;
+  a17=(a11*a16);
+  a17=(a01+a17);
+  a18=(a00<a17);
+  a15=(a15&&a18);
+  a18=arg[1]? arg[1][1] : 0;
+  a19=(a11*a18);
+  a19=(a01+a19);
+  a20=(a00<a19);
+  a15=(a15&&a20);
+  a20=arg[1]? arg[1][0] : 0;
+  a21=(a02*a07);
+  a22=(a05*a03);
+  a21=(a21-a22);
+  a22=(a02*a10);
+  a23=(a05*a12);
+  a22=(a22-a23);
+  a23=(a22*a18);
+  a23=(a21+a23);
+  a24=arg[1]? arg[1][4] : 0;
+  a09=(a04*a09);
+  a24=(a24+a09);
+  a08=(a06*a08);
+  a24=(a24-a08);
+  a08=(a23+a24);
+  a08=(a20*a08);
+  a08=(a08/a19);
+  a09=arg[1]? arg[1][8] : 0;
+  a25=(a09*a20);
+  a26=(a08<a25);
+  a15=(a15&&a26);
+  a26=(a22*a13);
+  a26=(a21+a26);
+  a27=(a24+a26);
+  a27=(a20*a27);
+  a27=(a27/a14);
+  a28=(a27<a25);
+  a15=(a15&&a28);
+  a28=(a22*a16);
+  a28=(a21+a28);
+  a29=(a24+a28);
+  a29=(a20*a29);
+  a29=(a29/a17);
+  a30=(a29<a25);
+  a15=(a15&&a30);
+  a24=(a24+a21);
+  a11=(a11*a24);
+  a01=(a01*a22);
+  a11=(a11-a01);
+  a00=(a11<a00);
+  a15=(a15&&a00);
+  a00=(-a25);
+  a01=(a00<a08);
+  a15=(a15&&a01);
+  a01=(a00<a27);
+  a15=(a15&&a01);
+  a00=(a00<a29);
+  a15=(a15&&a00);
+  a15=(!a15);
+  a00=casadi_nan;
+  a15=(a15?a00:0);
+  a00=(a08+a25);
+  a01=(a09*a20);
+  a22=(a01-a08);
+  a24=(a00*a22);
+  a21=(a08/a24);
+  a30=arg[2]? arg[2][0] : 0;
+  a31=(a21-a30);
+  a31=casadi_sq(a31);
+  a32=(a27+a25);
+  a33=(a01-a27);
+  a34=(a32*a33);
+  a35=(a27/a34);
+  a36=arg[2]? arg[2][1] : 0;
+  a37=(a35-a36);
+  a37=casadi_sq(a37);
+  a31=(a31+a37);
+  a25=(a29+a25);
+  a01=(a01-a29);
+  a37=(a25*a01);
+  a38=(a29/a37);
+  a39=arg[2]? arg[2][2] : 0;
+  a40=(a38-a39);
+  a40=casadi_sq(a40);
+  a31=(a31+a40);
+  a24=(a11/a24);
+  a24=(a24/a19);
+  a24=(a24*a20);
+  a34=(1./a34);
+  a34=(a34/a14);
+  a40=(a24*a34);
+  a09=casadi_sq(a09);
+  a41=casadi_sq(a20);
+  a09=(a09*a41);
+  a41=(a08*a27);
+  a41=(a09+a41);
+  a40=(a40*a41);
+  a41=(a13-a18);
+  a40=(a40*a41);
+  a41=casadi_sq(a40);
+  a37=(1./a37);
+  a37=(a37/a17);
+  a24=(a24*a37);
+  a42=(a08*a29);
+  a42=(a09+a42);
+  a24=(a24*a42);
+  a42=(a16-a18);
+  a24=(a24*a42);
+  a42=casadi_sq(a24);
+  a41=(a41*a42);
+  a11=(a11*a34);
+  a11=(a11*a37);
+  a11=(a11*a20);
+  a37=(a27*a29);
+  a37=(a09+a37);
+  a11=(a11*a37);
+  a37=(a16-a13);
+  a11=(a11*a37);
+  a37=casadi_sq(a11);
+  a41=(a41*a37);
+  a37=casadi_sq(a31);
+  a34=casadi_sq(a37);
+  a37=(a37*a34);
+  a37=(a41+a37);
+  a34=1.6666666666666666e-01;
+  a42=pow(a37,a34);
+  a43=(a31/a42);
+  a43=(a15+a43);
+  if (res[0]!=0) res[0][0]=a43;
+  a43=8.3333333333333337e-01;
+  a43=pow(a37,a43);
+  a44=6.6666666666666663e-01;
+  a44=pow(a37,a44);
+  a44=(a31*a44);
+  a43=(a43+a44);
+  a44=casadi_sq(a31);
+  a44=casadi_sq(a44);
+  a42=(a42*a44);
+  a43=(a43+a42);
+  a42=casadi_sq(a31);
+  a44=sqrt(a37);
+  a42=(a42*a44);
+  a43=(a43+a42);
+  a42=casadi_sq(a31);
+  a42=(a31*a42);
+  a44=3.3333333333333331e-01;
+  a44=pow(a37,a44);
+  a42=(a42*a44);
+  a43=(a43+a42);
+  a43=(a31*a43);
+  a43=(a37+a43);
+  a43=(a41/a43);
+  a43=(a15+a43);
+  if (res[1]!=0) res[1][0]=a43;
+  a43=-1.1666666666666667e+00;
+  a37=pow(a37,a43);
+  a41=(a41*a37);
+  a37=casadi_sq(a08);
+  a37=(a09+a37);
+  a37=(a37/a19);
+  a19=-2.;
+  a30=(a19*a30);
+  a21=(2.*a21);
+  a30=(a30+a21);
+  a34=(a34*a31);
+  a31=2.;
+  a40=(a31/a40);
+  a24=(a31/a24);
+  a21=(a40+a24);
+  a21=(a34*a21);
+  a30=(a30-a21);
+  a37=(a37*a30);
+  a00=casadi_sq(a00);
+  a22=casadi_sq(a22);
+  a00=(a00*a22);
+  a37=(a37/a00);
+  a03=(a02*a03);
+  a07=(a05*a07);
+  a03=(a03+a07);
+  a02=(a02*a12);
+  a05=(a05*a10);
+  a02=(a02+a05);
+  a18=(a02*a18);
+  a18=(a03+a18);
+  a18=(a20*a18);
+  a23=(a08*a23);
+  a18=(a18+a23);
+  a18=(a37*a18);
+  a23=casadi_sq(a27);
+  a23=(a09+a23);
+  a23=(a23/a14);
+  a36=(a19*a36);
+  a35=(2.*a35);
+  a36=(a36+a35);
+  a31=(a31/a11);
+  a40=(a31-a40);
+  a40=(a34*a40);
+  a36=(a36-a40);
+  a23=(a23*a36);
+  a32=casadi_sq(a32);
+  a33=casadi_sq(a33);
+  a32=(a32*a33);
+  a23=(a23/a32);
+  a13=(a02*a13);
+  a13=(a03+a13);
+  a13=(a20*a13);
+  a26=(a27*a26);
+  a13=(a13+a26);
+  a13=(a23*a13);
+  a18=(a18+a13);
+  a13=casadi_sq(a29);
+  a09=(a09+a13);
+  a09=(a09/a17);
+  a19=(a19*a39);
+  a38=(2.*a38);
+  a19=(a19+a38);
+  a24=(a24+a31);
+  a34=(a34*a24);
+  a19=(a19+a34);
+  a09=(a09*a19);
+  a25=casadi_sq(a25);
+  a01=casadi_sq(a01);
+  a25=(a25*a01);
+  a09=(a09/a25);
+  a02=(a02*a16);
+  a03=(a03+a02);
+  a03=(a20*a03);
+  a28=(a29*a28);
+  a03=(a03+a28);
+  a03=(a09*a03);
+  a18=(a18+a03);
+  a18=(a41*a18);
+  a18=(a15-a18);
+  if (res[2]!=0) res[2][0]=a18;
+  a18=(a04*a20);
+  a03=(a08*a06);
+  a03=(a18-a03);
+  a03=(a37*a03);
+  a28=(a27*a06);
+  a28=(a18-a28);
+  a28=(a23*a28);
+  a03=(a03+a28);
+  a28=(a29*a06);
+  a18=(a18-a28);
+  a18=(a09*a18);
+  a03=(a03+a18);
+  a03=(a41*a03);
+  a03=(a15+a03);
+  if (res[2]!=0) res[2][1]=a03;
+  a06=(a06*a20);
+  a08=(a08*a04);
+  a08=(a06+a08);
+  a37=(a37*a08);
+  a27=(a27*a04);
+  a27=(a06+a27);
+  a23=(a23*a27);
+  a37=(a37+a23);
+  a29=(a29*a04);
+  a06=(a06+a29);
+  a09=(a09*a06);
+  a37=(a37+a09);
+  a41=(a41*a37);
+  a15=(a15-a41);
+  if (res[2]!=0) res[2][2]=a15;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_eval6_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f7(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_eval6_rational_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_eval6_rational_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_eval6_rational_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_eval6_rational_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_eval6_rational_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_eval6_rational_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_eval6_rational_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_eval6_rational_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "geometry";
+    case 2: return "goal";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_eval6_rational_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "phi";
+    case 1: return "one_minus_phi";
+    case 2: return "grad";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_eval6_rational_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s1;
+    case 2: return casadi_s5;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_eval6_rational_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s3;
+    case 1: return casadi_s3;
+    case 2: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_eval6_rational_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_eval6_rational_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* navservo_evalh_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
+static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -2922,7 +3348,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f7(arg, res, iw, w, mem);
+  return casadi_f8(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_rational_checkout(void) {
@@ -3002,8 +3428,1430 @@ CASADI_SYMBOL_EXPORT int navservo_evalh_rational_work_bytes(casadi_int *sz_arg, 
   return 0;
 }
 
-/* navservo_blowup_tan:(z[3],geometry[13])->(y[3]) */
-static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* navservo_image_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],J[9],curv[3]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  a00=0.;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=sin(a01);
+  a03=arg[1]? arg[1][9] : 0;
+  a04=(a02*a03);
+  a01=cos(a01);
+  a05=arg[1]? arg[1][10] : 0;
+  a06=(a01*a05);
+  a04=(a04+a06);
+  a06=arg[1]? arg[1][6] : 0;
+  a07=(a04*a06);
+  a08=arg[1]? arg[1][5] : 0;
+  a08=(a07+a08);
+  a01=(a01*a03);
+  a02=(a02*a05);
+  a01=(a01-a02);
+  a02=arg[1]? arg[1][7] : 0;
+  a09=(a01*a02);
+  a08=(a08+a09);
+  a09=arg[0]? arg[0][2] : 0;
+  a10=(a03*a09);
+  a08=(a08+a10);
+  a10=arg[0]? arg[0][1] : 0;
+  a11=(a05*a10);
+  a08=(a08+a11);
+  a11=arg[1]? arg[1][11] : 0;
+  a12=(a04*a11);
+  a13=arg[1]? arg[1][12] : 0;
+  a14=(a01*a13);
+  a14=(a12+a14);
+  a15=arg[1]? arg[1][2] : 0;
+  a16=(a14*a15);
+  a16=(a08+a16);
+  a17=(a00<a16);
+  a18=arg[1]? arg[1][3] : 0;
+  a19=(a14*a18);
+  a19=(a08+a19);
+  a20=(a00<a19);
+  a17=(a17&&a20);
+  a20=arg[1]? arg[1][1] : 0;
+  a21=(a14*a20);
+  a21=(a08+a21);
+  a22=(a00<a21);
+  a17=(a17&&a22);
+  a22=arg[1]? arg[1][0] : 0;
+  a23=(a01*a06);
+  a24=(a04*a02);
+  a23=(a23-a24);
+  a24=(a01*a11);
+  a25=(a04*a13);
+  a24=(a24-a25);
+  a25=(a24*a20);
+  a25=(a23+a25);
+  a26=arg[1]? arg[1][4] : 0;
+  a10=(a03*a10);
+  a26=(a26+a10);
+  a09=(a05*a09);
+  a26=(a26-a09);
+  a09=(a25+a26);
+  a09=(a22*a09);
+  a09=(a09/a21);
+  a10=arg[1]? arg[1][8] : 0;
+  a27=(a10*a22);
+  a28=(a09<a27);
+  a17=(a17&&a28);
+  a28=(a24*a15);
+  a28=(a23+a28);
+  a29=(a26+a28);
+  a29=(a22*a29);
+  a29=(a29/a16);
+  a30=(a29<a27);
+  a17=(a17&&a30);
+  a30=(a24*a18);
+  a30=(a23+a30);
+  a31=(a26+a30);
+  a31=(a22*a31);
+  a31=(a31/a19);
+  a32=(a31<a27);
+  a17=(a17&&a32);
+  a23=(a23+a26);
+  a14=(a14*a23);
+  a24=(a24*a08);
+  a14=(a14-a24);
+  a24=(a14<a00);
+  a17=(a17&&a24);
+  a24=(-a27);
+  a08=(a24<a09);
+  a17=(a17&&a08);
+  a08=(a24<a29);
+  a17=(a17&&a08);
+  a24=(a24<a31);
+  a17=(a17&&a24);
+  a17=(!a17);
+  a24=casadi_nan;
+  a17=(a17?a24:0);
+  a24=arg[2]? arg[2][3] : 0;
+  a08=(a09+a27);
+  a23=(a10*a22);
+  a26=(a23-a09);
+  a32=(a08*a26);
+  a33=(a09/a32);
+  a34=arg[2]? arg[2][0] : 0;
+  a35=(a33-a34);
+  a35=casadi_sq(a35);
+  a36=(a29+a27);
+  a37=(a23-a29);
+  a38=(a36*a37);
+  a39=(a29/a38);
+  a40=arg[2]? arg[2][1] : 0;
+  a41=(a39-a40);
+  a41=casadi_sq(a41);
+  a35=(a35+a41);
+  a27=(a31+a27);
+  a23=(a23-a31);
+  a41=(a27*a23);
+  a42=(a31/a41);
+  a43=arg[2]? arg[2][2] : 0;
+  a44=(a42-a43);
+  a44=casadi_sq(a44);
+  a35=(a35+a44);
+  a44=log(a35);
+  a44=(a24*a44);
+  a32=(a14/a32);
+  a32=(a32/a21);
+  a32=(a32*a22);
+  a38=(1./a38);
+  a38=(a38/a16);
+  a45=(a32*a38);
+  a10=casadi_sq(a10);
+  a46=casadi_sq(a22);
+  a10=(a10*a46);
+  a46=(a09*a29);
+  a46=(a10+a46);
+  a45=(a45*a46);
+  a46=(a15-a20);
+  a45=(a45*a46);
+  a46=(-a45);
+  a46=log(a46);
+  a46=(2.*a46);
+  a41=(1./a41);
+  a41=(a41/a19);
+  a32=(a32*a41);
+  a47=(a09*a31);
+  a47=(a10+a47);
+  a32=(a32*a47);
+  a47=(a18-a20);
+  a32=(a32*a47);
+  a47=(-a32);
+  a47=log(a47);
+  a47=(2.*a47);
+  a46=(a46+a47);
+  a14=(a14*a38);
+  a14=(a14*a41);
+  a14=(a14*a22);
+  a41=(a29*a31);
+  a41=(a10+a41);
+  a14=(a14*a41);
+  a41=(a18-a15);
+  a14=(a14*a41);
+  a41=(-a14);
+  a41=log(a41);
+  a41=(2.*a41);
+  a46=(a46+a41);
+  a44=(a44-a46);
+  a41=casadi_fabs(a44);
+  a41=(-a41);
+  a41=exp(a41);
+  a41=casadi_log1p(a41);
+  a38=(-a44);
+  a38=casadi_fmax(a00,a38);
+  a38=(a41+a38);
+  a38=(a38/a24);
+  a38=(-a38);
+  a47=exp(a38);
+  a47=(a17+a47);
+  if (res[0]!=0) res[0][0]=a47;
+  a38=casadi_expm1(a38);
+  a38=(a17-a38);
+  if (res[1]!=0) res[1][0]=a38;
+  a38=-1.;
+  a47=(1./a24);
+  a38=(a38-a47);
+  a00=casadi_fmax(a00,a44);
+  a41=(a41+a00);
+  a38=(a38*a41);
+  a46=(a46/a24);
+  a38=(a38-a46);
+  a38=exp(a38);
+  a46=casadi_sq(a09);
+  a46=(a10+a46);
+  a46=(a38*a46);
+  a41=-2.;
+  a34=(a41*a34);
+  a33=(2.*a33);
+  a34=(a34+a33);
+  a35=(a35/a24);
+  a24=2.;
+  a45=(a24/a45);
+  a32=(a24/a32);
+  a33=(a45+a32);
+  a33=(a35*a33);
+  a34=(a34-a33);
+  a46=(a46*a34);
+  a08=casadi_sq(a08);
+  a26=casadi_sq(a26);
+  a08=(a08*a26);
+  a46=(a46/a08);
+  a46=(a17+a46);
+  if (res[2]!=0) res[2][0]=a46;
+  a46=casadi_sq(a29);
+  a46=(a10+a46);
+  a46=(a38*a46);
+  a40=(a41*a40);
+  a39=(2.*a39);
+  a40=(a40+a39);
+  a24=(a24/a14);
+  a45=(a24-a45);
+  a45=(a35*a45);
+  a40=(a40-a45);
+  a46=(a46*a40);
+  a36=casadi_sq(a36);
+  a37=casadi_sq(a37);
+  a36=(a36*a37);
+  a46=(a46/a36);
+  a46=(a17+a46);
+  if (res[2]!=0) res[2][1]=a46;
+  a46=casadi_sq(a31);
+  a10=(a10+a46);
+  a38=(a38*a10);
+  a41=(a41*a43);
+  a42=(2.*a42);
+  a41=(a41+a42);
+  a32=(a32+a24);
+  a35=(a35*a32);
+  a41=(a41+a35);
+  a38=(a38*a41);
+  a27=casadi_sq(a27);
+  a23=casadi_sq(a23);
+  a27=(a27*a23);
+  a38=(a38/a27);
+  a38=(a17+a38);
+  if (res[2]!=0) res[2][2]=a38;
+  a38=(a01*a02);
+  a27=(a04*a06);
+  a27=(a38+a27);
+  a23=(a01*a13);
+  a41=(a04*a11);
+  a41=(a23+a41);
+  a35=(a41*a20);
+  a35=(a27+a35);
+  a35=(a22*a35);
+  a32=(a09*a25);
+  a35=(a35+a32);
+  a35=(a35/a21);
+  a32=(a17-a35);
+  if (res[3]!=0) res[3][0]=a32;
+  a32=(a03*a22);
+  a24=(a09*a05);
+  a24=(a32-a24);
+  a24=(a24/a21);
+  a42=(a17+a24);
+  if (res[3]!=0) res[3][1]=a42;
+  a42=(a05*a22);
+  a43=(a09*a03);
+  a43=(a42+a43);
+  a43=(a43/a21);
+  a10=(a17-a43);
+  if (res[3]!=0) res[3][2]=a10;
+  a10=(a41*a15);
+  a10=(a27+a10);
+  a10=(a22*a10);
+  a46=(a29*a28);
+  a10=(a10+a46);
+  a10=(a10/a16);
+  a46=(a17-a10);
+  if (res[3]!=0) res[3][3]=a46;
+  a46=(a29*a05);
+  a46=(a32-a46);
+  a46=(a46/a16);
+  a36=(a17+a46);
+  if (res[3]!=0) res[3][4]=a36;
+  a36=(a29*a03);
+  a36=(a42+a36);
+  a36=(a36/a16);
+  a37=(a17-a36);
+  if (res[3]!=0) res[3][5]=a37;
+  a41=(a41*a18);
+  a27=(a27+a41);
+  a27=(a22*a27);
+  a41=(a31*a30);
+  a27=(a27+a41);
+  a27=(a27/a19);
+  a41=(a17-a27);
+  if (res[3]!=0) res[3][6]=a41;
+  a41=(a31*a05);
+  a32=(a32-a41);
+  a32=(a32/a19);
+  a41=(a17+a32);
+  if (res[3]!=0) res[3][7]=a41;
+  a41=(a31*a03);
+  a42=(a42+a41);
+  a42=(a42/a19);
+  a41=(a17-a42);
+  if (res[3]!=0) res[3][8]=a41;
+  a41=arg[0]? arg[0][3] : 0;
+  a37=casadi_sq(a41);
+  a40=(a37*a22);
+  a02=(a04*a02);
+  a06=(a01*a06);
+  a02=(a02-a06);
+  a04=(a04*a13);
+  a01=(a01*a11);
+  a04=(a04-a01);
+  a01=(a04*a20);
+  a01=(a02+a01);
+  a40=(a40*a01);
+  a01=arg[0]? arg[0][5] : 0;
+  a03=(a03*a01);
+  a11=arg[0]? arg[0][4] : 0;
+  a05=(a05*a11);
+  a03=(a03+a05);
+  a25=(a25*a41);
+  a25=(a03+a25);
+  a11=(2.*a11);
+  a24=(a24*a11);
+  a05=(2.*a41);
+  a35=(a35*a05);
+  a24=(a24-a35);
+  a01=(2.*a01);
+  a43=(a43*a01);
+  a24=(a24-a43);
+  a25=(a25*a24);
+  a40=(a40-a25);
+  a09=(a09*a37);
+  a38=(a38+a07);
+  a12=(a12+a23);
+  a20=(a12*a20);
+  a20=(a38+a20);
+  a09=(a09*a20);
+  a40=(a40+a09);
+  a40=(a40/a21);
+  a40=(a17+a40);
+  if (res[4]!=0) res[4][0]=a40;
+  a40=(a37*a22);
+  a21=(a04*a15);
+  a21=(a02+a21);
+  a40=(a40*a21);
+  a28=(a28*a41);
+  a28=(a03+a28);
+  a46=(a46*a11);
+  a10=(a10*a05);
+  a46=(a46-a10);
+  a36=(a36*a01);
+  a46=(a46-a36);
+  a28=(a28*a46);
+  a40=(a40-a28);
+  a29=(a29*a37);
+  a15=(a12*a15);
+  a15=(a38+a15);
+  a29=(a29*a15);
+  a40=(a40+a29);
+  a40=(a40/a16);
+  a40=(a17+a40);
+  if (res[4]!=0) res[4][1]=a40;
+  a22=(a37*a22);
+  a04=(a04*a18);
+  a02=(a02+a04);
+  a22=(a22*a02);
+  a30=(a30*a41);
+  a03=(a03+a30);
+  a32=(a32*a11);
+  a27=(a27*a05);
+  a32=(a32-a27);
+  a42=(a42*a01);
+  a32=(a32-a42);
+  a03=(a03*a32);
+  a22=(a22-a03);
+  a31=(a31*a37);
+  a12=(a12*a18);
+  a38=(a38+a12);
+  a31=(a31*a38);
+  a22=(a22+a31);
+  a22=(a22/a19);
+  a17=(a17+a22);
+  if (res[4]!=0) res[4][2]=a17;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f9(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image_rational_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_image_rational_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_image_rational_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_image_rational_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_image_rational_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_image_rational_n_out(void) { return 5;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_image_rational_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_image_rational_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "geometry";
+    case 2: return "goal";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_image_rational_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "phi";
+    case 1: return "one_minus_phi";
+    case 2: return "grad_z";
+    case 3: return "J";
+    case 4: return "curv";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_image_rational_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s6;
+    case 1: return casadi_s1;
+    case 2: return casadi_s5;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_image_rational_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s3;
+    case 1: return casadi_s3;
+    case 2: return casadi_s2;
+    case 3: return casadi_s4;
+    case 4: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image_rational_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 5;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image_rational_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* navservo_image4_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],J[9],curv[3]) */
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45;
+  a00=0.;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=sin(a01);
+  a03=arg[1]? arg[1][9] : 0;
+  a04=(a02*a03);
+  a01=cos(a01);
+  a05=arg[1]? arg[1][10] : 0;
+  a06=(a01*a05);
+  a04=(a04+a06);
+  a06=arg[1]? arg[1][6] : 0;
+  a07=(a04*a06);
+  a08=arg[1]? arg[1][5] : 0;
+  a08=(a07+a08);
+  a01=(a01*a03);
+  a02=(a02*a05);
+  a01=(a01-a02);
+  a02=arg[1]? arg[1][7] : 0;
+  a09=(a01*a02);
+  a08=(a08+a09);
+  a09=arg[0]? arg[0][2] : 0;
+  a10=(a03*a09);
+  a08=(a08+a10);
+  a10=arg[0]? arg[0][1] : 0;
+  a11=(a05*a10);
+  a08=(a08+a11);
+  a11=arg[1]? arg[1][11] : 0;
+  a12=(a04*a11);
+  a13=arg[1]? arg[1][12] : 0;
+  a14=(a01*a13);
+  a14=(a12+a14);
+  a15=arg[1]? arg[1][2] : 0;
+  a16=(a14*a15);
+  a16=(a08+a16);
+  a17=(a00<a16);
+  a18=arg[1]? arg[1][3] : 0;
+  a19=(a14*a18);
+  a19=(a08+a19);
+  a20=(a00<a19);
+  a17=(a17&&a20);
+  a20=arg[1]? arg[1][1] : 0;
+  a21=(a14*a20);
+  a21=(a08+a21);
+  a22=(a00<a21);
+  a17=(a17&&a22);
+  a22=arg[1]? arg[1][0] : 0;
+  a23=(a01*a06);
+  a24=(a04*a02);
+  a23=(a23-a24);
+  a24=(a01*a11);
+  a25=(a04*a13);
+  a24=(a24-a25);
+  a25=(a24*a20);
+  a25=(a23+a25);
+  a26=arg[1]? arg[1][4] : 0;
+  a10=(a03*a10);
+  a26=(a26+a10);
+  a09=(a05*a09);
+  a26=(a26-a09);
+  a09=(a25+a26);
+  a09=(a22*a09);
+  a09=(a09/a21);
+  a10=arg[1]? arg[1][8] : 0;
+  a27=(a10*a22);
+  a28=(a09<a27);
+  a17=(a17&&a28);
+  a28=(a24*a15);
+  a28=(a23+a28);
+  a29=(a26+a28);
+  a29=(a22*a29);
+  a29=(a29/a16);
+  a30=(a29<a27);
+  a17=(a17&&a30);
+  a30=(a24*a18);
+  a30=(a23+a30);
+  a31=(a26+a30);
+  a31=(a22*a31);
+  a31=(a31/a19);
+  a32=(a31<a27);
+  a17=(a17&&a32);
+  a23=(a23+a26);
+  a14=(a14*a23);
+  a24=(a24*a08);
+  a14=(a14-a24);
+  a00=(a14<a00);
+  a17=(a17&&a00);
+  a00=(-a27);
+  a24=(a00<a09);
+  a17=(a17&&a24);
+  a24=(a00<a29);
+  a17=(a17&&a24);
+  a00=(a00<a31);
+  a17=(a17&&a00);
+  a17=(!a17);
+  a00=casadi_nan;
+  a17=(a17?a00:0);
+  a00=(a09+a27);
+  a24=(a10*a22);
+  a08=(a24-a09);
+  a23=(a00*a08);
+  a26=(a09/a23);
+  a32=arg[2]? arg[2][0] : 0;
+  a33=(a26-a32);
+  a33=casadi_sq(a33);
+  a34=(a29+a27);
+  a35=(a24-a29);
+  a36=(a34*a35);
+  a37=(a29/a36);
+  a38=arg[2]? arg[2][1] : 0;
+  a39=(a37-a38);
+  a39=casadi_sq(a39);
+  a33=(a33+a39);
+  a27=(a31+a27);
+  a24=(a24-a31);
+  a39=(a27*a24);
+  a40=(a31/a39);
+  a41=arg[2]? arg[2][2] : 0;
+  a42=(a40-a41);
+  a42=casadi_sq(a42);
+  a33=(a33+a42);
+  a23=(a14/a23);
+  a23=(a23/a21);
+  a23=(a23*a22);
+  a36=(1./a36);
+  a36=(a36/a16);
+  a42=(a23*a36);
+  a10=casadi_sq(a10);
+  a43=casadi_sq(a22);
+  a10=(a10*a43);
+  a43=(a09*a29);
+  a43=(a10+a43);
+  a42=(a42*a43);
+  a43=(a15-a20);
+  a42=(a42*a43);
+  a43=casadi_sq(a42);
+  a39=(1./a39);
+  a39=(a39/a19);
+  a23=(a23*a39);
+  a44=(a09*a31);
+  a44=(a10+a44);
+  a23=(a23*a44);
+  a44=(a18-a20);
+  a23=(a23*a44);
+  a44=casadi_sq(a23);
+  a43=(a43*a44);
+  a14=(a14*a36);
+  a14=(a14*a39);
+  a14=(a14*a22);
+  a39=(a29*a31);
+  a39=(a10+a39);
+  a14=(a14*a39);
+  a39=(a18-a15);
+  a14=(a14*a39);
+  a39=casadi_sq(a14);
+  a43=(a43*a39);
+  a39=casadi_sq(a33);
+  a39=casadi_sq(a39);
+  a39=(a43+a39);
+  a36=sqrt(a39);
+  a44=sqrt(a36);
+  a45=(a33/a44);
+  a45=(a17+a45);
+  if (res[0]!=0) res[0][0]=a45;
+  a45=(a44*a36);
+  a36=(a33*a36);
+  a45=(a45+a36);
+  a36=casadi_sq(a33);
+  a36=(a44*a36);
+  a45=(a45+a36);
+  a45=(a33*a45);
+  a45=(a39+a45);
+  a45=(a43/a45);
+  a45=(a17+a45);
+  if (res[1]!=0) res[1][0]=a45;
+  a44=(a44*a39);
+  a43=(a43/a44);
+  a44=casadi_sq(a09);
+  a44=(a10+a44);
+  a44=(a43*a44);
+  a39=-2.;
+  a32=(a39*a32);
+  a26=(2.*a26);
+  a32=(a32+a26);
+  a26=2.5000000000000000e-01;
+  a26=(a26*a33);
+  a33=2.;
+  a42=(a33/a42);
+  a23=(a33/a23);
+  a45=(a42+a23);
+  a45=(a26*a45);
+  a32=(a32-a45);
+  a44=(a44*a32);
+  a00=casadi_sq(a00);
+  a08=casadi_sq(a08);
+  a00=(a00*a08);
+  a44=(a44/a00);
+  a44=(a17+a44);
+  if (res[2]!=0) res[2][0]=a44;
+  a44=casadi_sq(a29);
+  a44=(a10+a44);
+  a44=(a43*a44);
+  a38=(a39*a38);
+  a37=(2.*a37);
+  a38=(a38+a37);
+  a33=(a33/a14);
+  a42=(a33-a42);
+  a42=(a26*a42);
+  a38=(a38-a42);
+  a44=(a44*a38);
+  a34=casadi_sq(a34);
+  a35=casadi_sq(a35);
+  a34=(a34*a35);
+  a44=(a44/a34);
+  a44=(a17+a44);
+  if (res[2]!=0) res[2][1]=a44;
+  a44=casadi_sq(a31);
+  a10=(a10+a44);
+  a43=(a43*a10);
+  a39=(a39*a41);
+  a40=(2.*a40);
+  a39=(a39+a40);
+  a23=(a23+a33);
+  a26=(a26*a23);
+  a39=(a39+a26);
+  a43=(a43*a39);
+  a27=casadi_sq(a27);
+  a24=casadi_sq(a24);
+  a27=(a27*a24);
+  a43=(a43/a27);
+  a43=(a17+a43);
+  if (res[2]!=0) res[2][2]=a43;
+  a43=(a01*a02);
+  a27=(a04*a06);
+  a27=(a43+a27);
+  a24=(a01*a13);
+  a39=(a04*a11);
+  a39=(a24+a39);
+  a26=(a39*a20);
+  a26=(a27+a26);
+  a26=(a22*a26);
+  a23=(a09*a25);
+  a26=(a26+a23);
+  a26=(a26/a21);
+  a23=(a17-a26);
+  if (res[3]!=0) res[3][0]=a23;
+  a23=(a03*a22);
+  a33=(a09*a05);
+  a33=(a23-a33);
+  a33=(a33/a21);
+  a40=(a17+a33);
+  if (res[3]!=0) res[3][1]=a40;
+  a40=(a05*a22);
+  a41=(a09*a03);
+  a41=(a40+a41);
+  a41=(a41/a21);
+  a10=(a17-a41);
+  if (res[3]!=0) res[3][2]=a10;
+  a10=(a39*a15);
+  a10=(a27+a10);
+  a10=(a22*a10);
+  a44=(a29*a28);
+  a10=(a10+a44);
+  a10=(a10/a16);
+  a44=(a17-a10);
+  if (res[3]!=0) res[3][3]=a44;
+  a44=(a29*a05);
+  a44=(a23-a44);
+  a44=(a44/a16);
+  a34=(a17+a44);
+  if (res[3]!=0) res[3][4]=a34;
+  a34=(a29*a03);
+  a34=(a40+a34);
+  a34=(a34/a16);
+  a35=(a17-a34);
+  if (res[3]!=0) res[3][5]=a35;
+  a39=(a39*a18);
+  a27=(a27+a39);
+  a27=(a22*a27);
+  a39=(a31*a30);
+  a27=(a27+a39);
+  a27=(a27/a19);
+  a39=(a17-a27);
+  if (res[3]!=0) res[3][6]=a39;
+  a39=(a31*a05);
+  a23=(a23-a39);
+  a23=(a23/a19);
+  a39=(a17+a23);
+  if (res[3]!=0) res[3][7]=a39;
+  a39=(a31*a03);
+  a40=(a40+a39);
+  a40=(a40/a19);
+  a39=(a17-a40);
+  if (res[3]!=0) res[3][8]=a39;
+  a39=arg[0]? arg[0][3] : 0;
+  a35=casadi_sq(a39);
+  a38=(a35*a22);
+  a02=(a04*a02);
+  a06=(a01*a06);
+  a02=(a02-a06);
+  a04=(a04*a13);
+  a01=(a01*a11);
+  a04=(a04-a01);
+  a01=(a04*a20);
+  a01=(a02+a01);
+  a38=(a38*a01);
+  a01=arg[0]? arg[0][5] : 0;
+  a03=(a03*a01);
+  a11=arg[0]? arg[0][4] : 0;
+  a05=(a05*a11);
+  a03=(a03+a05);
+  a25=(a25*a39);
+  a25=(a03+a25);
+  a11=(2.*a11);
+  a33=(a33*a11);
+  a05=(2.*a39);
+  a26=(a26*a05);
+  a33=(a33-a26);
+  a01=(2.*a01);
+  a41=(a41*a01);
+  a33=(a33-a41);
+  a25=(a25*a33);
+  a38=(a38-a25);
+  a09=(a09*a35);
+  a43=(a43+a07);
+  a12=(a12+a24);
+  a20=(a12*a20);
+  a20=(a43+a20);
+  a09=(a09*a20);
+  a38=(a38+a09);
+  a38=(a38/a21);
+  a38=(a17+a38);
+  if (res[4]!=0) res[4][0]=a38;
+  a38=(a35*a22);
+  a21=(a04*a15);
+  a21=(a02+a21);
+  a38=(a38*a21);
+  a28=(a28*a39);
+  a28=(a03+a28);
+  a44=(a44*a11);
+  a10=(a10*a05);
+  a44=(a44-a10);
+  a34=(a34*a01);
+  a44=(a44-a34);
+  a28=(a28*a44);
+  a38=(a38-a28);
+  a29=(a29*a35);
+  a15=(a12*a15);
+  a15=(a43+a15);
+  a29=(a29*a15);
+  a38=(a38+a29);
+  a38=(a38/a16);
+  a38=(a17+a38);
+  if (res[4]!=0) res[4][1]=a38;
+  a22=(a35*a22);
+  a04=(a04*a18);
+  a02=(a02+a04);
+  a22=(a22*a02);
+  a30=(a30*a39);
+  a03=(a03+a30);
+  a23=(a23*a11);
+  a27=(a27*a05);
+  a23=(a23-a27);
+  a40=(a40*a01);
+  a23=(a23-a40);
+  a03=(a03*a23);
+  a22=(a22-a03);
+  a31=(a31*a35);
+  a12=(a12*a18);
+  a43=(a43+a12);
+  a31=(a31*a43);
+  a22=(a22+a31);
+  a22=(a22/a19);
+  a17=(a17+a22);
+  if (res[4]!=0) res[4][2]=a17;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image4_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f10(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image4_rational_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_image4_rational_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_image4_rational_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_image4_rational_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_image4_rational_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_image4_rational_n_out(void) { return 5;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_image4_rational_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_image4_rational_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "geometry";
+    case 2: return "goal";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_image4_rational_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "phi";
+    case 1: return "one_minus_phi";
+    case 2: return "grad_z";
+    case 3: return "J";
+    case 4: return "curv";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_image4_rational_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s6;
+    case 1: return casadi_s1;
+    case 2: return casadi_s5;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_image4_rational_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s3;
+    case 1: return casadi_s3;
+    case 2: return casadi_s2;
+    case 3: return casadi_s4;
+    case 4: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image4_rational_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 5;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image4_rational_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* navservo_image6_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],J[9],curv[3]) */
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46;
+  a00=0.;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=sin(a01);
+  a03=arg[1]? arg[1][9] : 0;
+  a04=(a02*a03);
+  a01=cos(a01);
+  a05=arg[1]? arg[1][10] : 0;
+  a06=(a01*a05);
+  a04=(a04+a06);
+  a06=arg[1]? arg[1][6] : 0;
+  a07=(a04*a06);
+  a08=arg[1]? arg[1][5] : 0;
+  a08=(a07+a08);
+  a01=(a01*a03);
+  a02=(a02*a05);
+  a01=(a01-a02);
+  a02=arg[1]? arg[1][7] : 0;
+  a09=(a01*a02);
+  a08=(a08+a09);
+  a09=arg[0]? arg[0][2] : 0;
+  a10=(a03*a09);
+  a08=(a08+a10);
+  a10=arg[0]? arg[0][1] : 0;
+  a11=(a05*a10);
+  a08=(a08+a11);
+  a11=arg[1]? arg[1][11] : 0;
+  a12=(a04*a11);
+  a13=arg[1]? arg[1][12] : 0;
+  a14=(a01*a13);
+  a14=(a12+a14);
+  a15=arg[1]? arg[1][2] : 0;
+  a16=(a14*a15);
+  a16=(a08+a16);
+  a17=(a00<a16);
+  a18=arg[1]? arg[1][3] : 0;
+  a19=(a14*a18);
+  a19=(a08+a19);
+  a20=(a00<a19);
+  a17=(a17&&a20);
+  a20=arg[1]? arg[1][1] : 0;
+  a21=(a14*a20);
+  a21=(a08+a21);
+  a22=(a00<a21);
+  a17=(a17&&a22);
+  a22=arg[1]? arg[1][0] : 0;
+  a23=(a01*a06);
+  a24=(a04*a02);
+  a23=(a23-a24);
+  a24=(a01*a11);
+  a25=(a04*a13);
+  a24=(a24-a25);
+  a25=(a24*a20);
+  a25=(a23+a25);
+  a26=arg[1]? arg[1][4] : 0;
+  a10=(a03*a10);
+  a26=(a26+a10);
+  a09=(a05*a09);
+  a26=(a26-a09);
+  a09=(a25+a26);
+  a09=(a22*a09);
+  a09=(a09/a21);
+  a10=arg[1]? arg[1][8] : 0;
+  a27=(a10*a22);
+  a28=(a09<a27);
+  a17=(a17&&a28);
+  a28=(a24*a15);
+  a28=(a23+a28);
+  a29=(a26+a28);
+  a29=(a22*a29);
+  a29=(a29/a16);
+  a30=(a29<a27);
+  a17=(a17&&a30);
+  a30=(a24*a18);
+  a30=(a23+a30);
+  a31=(a26+a30);
+  a31=(a22*a31);
+  a31=(a31/a19);
+  a32=(a31<a27);
+  a17=(a17&&a32);
+  a23=(a23+a26);
+  a14=(a14*a23);
+  a24=(a24*a08);
+  a14=(a14-a24);
+  a00=(a14<a00);
+  a17=(a17&&a00);
+  a00=(-a27);
+  a24=(a00<a09);
+  a17=(a17&&a24);
+  a24=(a00<a29);
+  a17=(a17&&a24);
+  a00=(a00<a31);
+  a17=(a17&&a00);
+  a17=(!a17);
+  a00=casadi_nan;
+  a17=(a17?a00:0);
+  a00=(a09+a27);
+  a24=(a10*a22);
+  a08=(a24-a09);
+  a23=(a00*a08);
+  a26=(a09/a23);
+  a32=arg[2]? arg[2][0] : 0;
+  a33=(a26-a32);
+  a33=casadi_sq(a33);
+  a34=(a29+a27);
+  a35=(a24-a29);
+  a36=(a34*a35);
+  a37=(a29/a36);
+  a38=arg[2]? arg[2][1] : 0;
+  a39=(a37-a38);
+  a39=casadi_sq(a39);
+  a33=(a33+a39);
+  a27=(a31+a27);
+  a24=(a24-a31);
+  a39=(a27*a24);
+  a40=(a31/a39);
+  a41=arg[2]? arg[2][2] : 0;
+  a42=(a40-a41);
+  a42=casadi_sq(a42);
+  a33=(a33+a42);
+  a23=(a14/a23);
+  a23=(a23/a21);
+  a23=(a23*a22);
+  a36=(1./a36);
+  a36=(a36/a16);
+  a42=(a23*a36);
+  a10=casadi_sq(a10);
+  a43=casadi_sq(a22);
+  a10=(a10*a43);
+  a43=(a09*a29);
+  a43=(a10+a43);
+  a42=(a42*a43);
+  a43=(a15-a20);
+  a42=(a42*a43);
+  a43=casadi_sq(a42);
+  a39=(1./a39);
+  a39=(a39/a19);
+  a23=(a23*a39);
+  a44=(a09*a31);
+  a44=(a10+a44);
+  a23=(a23*a44);
+  a44=(a18-a20);
+  a23=(a23*a44);
+  a44=casadi_sq(a23);
+  a43=(a43*a44);
+  a14=(a14*a36);
+  a14=(a14*a39);
+  a14=(a14*a22);
+  a39=(a29*a31);
+  a39=(a10+a39);
+  a14=(a14*a39);
+  a39=(a18-a15);
+  a14=(a14*a39);
+  a39=casadi_sq(a14);
+  a43=(a43*a39);
+  a39=casadi_sq(a33);
+  a36=casadi_sq(a39);
+  a39=(a39*a36);
+  a39=(a43+a39);
+  a36=1.6666666666666666e-01;
+  a44=pow(a39,a36);
+  a45=(a33/a44);
+  a45=(a17+a45);
+  if (res[0]!=0) res[0][0]=a45;
+  a45=8.3333333333333337e-01;
+  a45=pow(a39,a45);
+  a46=6.6666666666666663e-01;
+  a46=pow(a39,a46);
+  a46=(a33*a46);
+  a45=(a45+a46);
+  a46=casadi_sq(a33);
+  a46=casadi_sq(a46);
+  a44=(a44*a46);
+  a45=(a45+a44);
+  a44=casadi_sq(a33);
+  a46=sqrt(a39);
+  a44=(a44*a46);
+  a45=(a45+a44);
+  a44=casadi_sq(a33);
+  a44=(a33*a44);
+  a46=3.3333333333333331e-01;
+  a46=pow(a39,a46);
+  a44=(a44*a46);
+  a45=(a45+a44);
+  a45=(a33*a45);
+  a45=(a39+a45);
+  a45=(a43/a45);
+  a45=(a17+a45);
+  if (res[1]!=0) res[1][0]=a45;
+  a45=-1.1666666666666667e+00;
+  a39=pow(a39,a45);
+  a43=(a43*a39);
+  a39=casadi_sq(a09);
+  a39=(a10+a39);
+  a39=(a43*a39);
+  a45=-2.;
+  a32=(a45*a32);
+  a26=(2.*a26);
+  a32=(a32+a26);
+  a36=(a36*a33);
+  a33=2.;
+  a42=(a33/a42);
+  a23=(a33/a23);
+  a26=(a42+a23);
+  a26=(a36*a26);
+  a32=(a32-a26);
+  a39=(a39*a32);
+  a00=casadi_sq(a00);
+  a08=casadi_sq(a08);
+  a00=(a00*a08);
+  a39=(a39/a00);
+  a39=(a17+a39);
+  if (res[2]!=0) res[2][0]=a39;
+  a39=casadi_sq(a29);
+  a39=(a10+a39);
+  a39=(a43*a39);
+  a38=(a45*a38);
+  a37=(2.*a37);
+  a38=(a38+a37);
+  a33=(a33/a14);
+  a42=(a33-a42);
+  a42=(a36*a42);
+  a38=(a38-a42);
+  a39=(a39*a38);
+  a34=casadi_sq(a34);
+  a35=casadi_sq(a35);
+  a34=(a34*a35);
+  a39=(a39/a34);
+  a39=(a17+a39);
+  if (res[2]!=0) res[2][1]=a39;
+  a39=casadi_sq(a31);
+  a10=(a10+a39);
+  a43=(a43*a10);
+  a45=(a45*a41);
+  a40=(2.*a40);
+  a45=(a45+a40);
+  a23=(a23+a33);
+  a36=(a36*a23);
+  a45=(a45+a36);
+  a43=(a43*a45);
+  a27=casadi_sq(a27);
+  a24=casadi_sq(a24);
+  a27=(a27*a24);
+  a43=(a43/a27);
+  a43=(a17+a43);
+  if (res[2]!=0) res[2][2]=a43;
+  a43=(a01*a02);
+  a27=(a04*a06);
+  a27=(a43+a27);
+  a24=(a01*a13);
+  a45=(a04*a11);
+  a45=(a24+a45);
+  a36=(a45*a20);
+  a36=(a27+a36);
+  a36=(a22*a36);
+  a23=(a09*a25);
+  a36=(a36+a23);
+  a36=(a36/a21);
+  a23=(a17-a36);
+  if (res[3]!=0) res[3][0]=a23;
+  a23=(a03*a22);
+  a33=(a09*a05);
+  a33=(a23-a33);
+  a33=(a33/a21);
+  a40=(a17+a33);
+  if (res[3]!=0) res[3][1]=a40;
+  a40=(a05*a22);
+  a41=(a09*a03);
+  a41=(a40+a41);
+  a41=(a41/a21);
+  a10=(a17-a41);
+  if (res[3]!=0) res[3][2]=a10;
+  a10=(a45*a15);
+  a10=(a27+a10);
+  a10=(a22*a10);
+  a39=(a29*a28);
+  a10=(a10+a39);
+  a10=(a10/a16);
+  a39=(a17-a10);
+  if (res[3]!=0) res[3][3]=a39;
+  a39=(a29*a05);
+  a39=(a23-a39);
+  a39=(a39/a16);
+  a34=(a17+a39);
+  if (res[3]!=0) res[3][4]=a34;
+  a34=(a29*a03);
+  a34=(a40+a34);
+  a34=(a34/a16);
+  a35=(a17-a34);
+  if (res[3]!=0) res[3][5]=a35;
+  a45=(a45*a18);
+  a27=(a27+a45);
+  a27=(a22*a27);
+  a45=(a31*a30);
+  a27=(a27+a45);
+  a27=(a27/a19);
+  a45=(a17-a27);
+  if (res[3]!=0) res[3][6]=a45;
+  a45=(a31*a05);
+  a23=(a23-a45);
+  a23=(a23/a19);
+  a45=(a17+a23);
+  if (res[3]!=0) res[3][7]=a45;
+  a45=(a31*a03);
+  a40=(a40+a45);
+  a40=(a40/a19);
+  a45=(a17-a40);
+  if (res[3]!=0) res[3][8]=a45;
+  a45=arg[0]? arg[0][3] : 0;
+  a35=casadi_sq(a45);
+  a38=(a35*a22);
+  a02=(a04*a02);
+  a06=(a01*a06);
+  a02=(a02-a06);
+  a04=(a04*a13);
+  a01=(a01*a11);
+  a04=(a04-a01);
+  a01=(a04*a20);
+  a01=(a02+a01);
+  a38=(a38*a01);
+  a01=arg[0]? arg[0][5] : 0;
+  a03=(a03*a01);
+  a11=arg[0]? arg[0][4] : 0;
+  a05=(a05*a11);
+  a03=(a03+a05);
+  a25=(a25*a45);
+  a25=(a03+a25);
+  a11=(2.*a11);
+  a33=(a33*a11);
+  a05=(2.*a45);
+  a36=(a36*a05);
+  a33=(a33-a36);
+  a01=(2.*a01);
+  a41=(a41*a01);
+  a33=(a33-a41);
+  a25=(a25*a33);
+  a38=(a38-a25);
+  a09=(a09*a35);
+  a43=(a43+a07);
+  a12=(a12+a24);
+  a20=(a12*a20);
+  a20=(a43+a20);
+  a09=(a09*a20);
+  a38=(a38+a09);
+  a38=(a38/a21);
+  a38=(a17+a38);
+  if (res[4]!=0) res[4][0]=a38;
+  a38=(a35*a22);
+  a21=(a04*a15);
+  a21=(a02+a21);
+  a38=(a38*a21);
+  a28=(a28*a45);
+  a28=(a03+a28);
+  a39=(a39*a11);
+  a10=(a10*a05);
+  a39=(a39-a10);
+  a34=(a34*a01);
+  a39=(a39-a34);
+  a28=(a28*a39);
+  a38=(a38-a28);
+  a29=(a29*a35);
+  a15=(a12*a15);
+  a15=(a43+a15);
+  a29=(a29*a15);
+  a38=(a38+a29);
+  a38=(a38/a16);
+  a38=(a17+a38);
+  if (res[4]!=0) res[4][1]=a38;
+  a22=(a35*a22);
+  a04=(a04*a18);
+  a02=(a02+a04);
+  a22=(a22*a02);
+  a30=(a30*a45);
+  a03=(a03+a30);
+  a23=(a23*a11);
+  a27=(a27*a05);
+  a23=(a23-a27);
+  a40=(a40*a01);
+  a23=(a23-a40);
+  a03=(a03*a23);
+  a22=(a22-a03);
+  a31=(a31*a35);
+  a12=(a12*a18);
+  a43=(a43+a12);
+  a31=(a31*a43);
+  a22=(a22+a31);
+  a22=(a22/a19);
+  a17=(a17+a22);
+  if (res[4]!=0) res[4][2]=a17;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image6_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f11(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image6_rational_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_image6_rational_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_image6_rational_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_image6_rational_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_image6_rational_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_image6_rational_n_out(void) { return 5;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_image6_rational_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_image6_rational_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "geometry";
+    case 2: return "goal";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_image6_rational_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "phi";
+    case 1: return "one_minus_phi";
+    case 2: return "grad_z";
+    case 3: return "J";
+    case 4: return "curv";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_image6_rational_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s6;
+    case 1: return casadi_s1;
+    case 2: return casadi_s5;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_image6_rational_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s3;
+    case 1: return casadi_s3;
+    case 2: return casadi_s2;
+    case 3: return casadi_s4;
+    case 4: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image6_rational_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 5;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image6_rational_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* navservo_blowup_tan:(z[3],geometry[13])->(y[3],slope[3]) */
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   a0=arg[0]? arg[0][0] : 0;
   a1=arg[1]? arg[1][8] : 0;
@@ -3030,22 +4878,37 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a1=(a1*a2);
   a3=(a3/a1);
   a0=(a3*a0);
-  a0=tan(a0);
-  a0=(a4+a0);
-  if (res[0]!=0) res[0][0]=a0;
+  a1=tan(a0);
+  a1=(a4+a1);
+  if (res[0]!=0) res[0][0]=a1;
   a5=(a3*a5);
-  a5=tan(a5);
+  a1=tan(a5);
+  a1=(a4+a1);
+  if (res[0]!=0) res[0][1]=a1;
+  a6=(a3*a6);
+  a1=tan(a6);
+  a1=(a4+a1);
+  if (res[0]!=0) res[0][2]=a1;
+  a0=cos(a0);
+  a0=casadi_sq(a0);
+  a0=(a3/a0);
+  a0=(a4+a0);
+  if (res[1]!=0) res[1][0]=a0;
+  a5=cos(a5);
+  a5=casadi_sq(a5);
+  a5=(a3/a5);
   a5=(a4+a5);
-  if (res[0]!=0) res[0][1]=a5;
-  a3=(a3*a6);
-  a3=tan(a3);
+  if (res[1]!=0) res[1][1]=a5;
+  a6=cos(a6);
+  a6=casadi_sq(a6);
+  a3=(a3/a6);
   a4=(a4+a3);
-  if (res[0]!=0) res[0][2]=a4;
+  if (res[1]!=0) res[1][2]=a4;
   return 0;
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f8(arg, res, iw, w, mem);
+  return casadi_f12(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_tan_checkout(void) {
@@ -3063,7 +4926,7 @@ CASADI_SYMBOL_EXPORT void navservo_blowup_tan_decref(void) {
 
 CASADI_SYMBOL_EXPORT casadi_int navservo_blowup_tan_n_in(void) { return 2;}
 
-CASADI_SYMBOL_EXPORT casadi_int navservo_blowup_tan_n_out(void) { return 1;}
+CASADI_SYMBOL_EXPORT casadi_int navservo_blowup_tan_n_out(void) { return 2;}
 
 CASADI_SYMBOL_EXPORT casadi_real navservo_blowup_tan_default_in(casadi_int i) {
   switch (i) {
@@ -3082,6 +4945,7 @@ CASADI_SYMBOL_EXPORT const char* navservo_blowup_tan_name_in(casadi_int i) {
 CASADI_SYMBOL_EXPORT const char* navservo_blowup_tan_name_out(casadi_int i) {
   switch (i) {
     case 0: return "y";
+    case 1: return "slope";
     default: return 0;
   }
 }
@@ -3097,13 +4961,14 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_blowup_tan_sparsity_in(casadi_in
 CASADI_SYMBOL_EXPORT const casadi_int* navservo_blowup_tan_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
+    case 1: return casadi_s2;
     default: return 0;
   }
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_tan_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2;
-  if (sz_res) *sz_res = 1;
+  if (sz_res) *sz_res = 2;
   if (sz_iw) *sz_iw = 0;
   if (sz_w) *sz_w = 0;
   return 0;
@@ -3111,14 +4976,14 @@ CASADI_SYMBOL_EXPORT int navservo_blowup_tan_work(casadi_int *sz_arg, casadi_int
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_tan_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
-  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
 }
 
 /* navservo_eval_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -3403,7 +5268,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f9(arg, res, iw, w, mem);
+  return casadi_f13(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_tan_checkout(void) {
@@ -3482,7 +5347,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval_tan_work_bytes(casadi_int *sz_arg, casadi
 }
 
 /* navservo_eval4_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -3758,7 +5623,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f10(arg, res, iw, w, mem);
+  return casadi_f14(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_tan_checkout(void) {
@@ -3836,8 +5701,378 @@ CASADI_SYMBOL_EXPORT int navservo_eval4_tan_work_bytes(casadi_int *sz_arg, casad
   return 0;
 }
 
+/* navservo_eval6_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41;
+  a00=0.;
+  a01=arg[1]? arg[1][5] : 0;
+  a02=arg[0]? arg[0][0] : 0;
+  a03=sin(a02);
+  a04=arg[1]? arg[1][9] : 0;
+  a05=(a03*a04);
+  a02=cos(a02);
+  a06=arg[1]? arg[1][10] : 0;
+  a07=(a02*a06);
+  a05=(a05+a07);
+  a07=arg[1]? arg[1][6] : 0;
+  a08=(a05*a07);
+  a01=(a01+a08);
+  a02=(a02*a04);
+  a03=(a03*a06);
+  a02=(a02-a03);
+  a03=arg[1]? arg[1][7] : 0;
+  a08=(a02*a03);
+  a01=(a01+a08);
+  a08=arg[0]? arg[0][2] : 0;
+  a09=(a04*a08);
+  a01=(a01+a09);
+  a09=arg[0]? arg[0][1] : 0;
+  a10=(a06*a09);
+  a01=(a01+a10);
+  a10=arg[1]? arg[1][11] : 0;
+  a11=(a05*a10);
+  a12=arg[1]? arg[1][12] : 0;
+  a13=(a02*a12);
+  a11=(a11+a13);
+  a13=arg[1]? arg[1][2] : 0;
+  a14=(a11*a13);
+  a14=(a01+a14);
+  a15=(a00<a14);
+  a16=arg[1]? arg[1][3] : 0;
+  a17=(a11*a16);
+  a17=(a01+a17);
+  a18=(a00<a17);
+  a15=(a15&&a18);
+  a18=arg[1]? arg[1][1] : 0;
+  a19=(a11*a18);
+  a19=(a01+a19);
+  a20=(a00<a19);
+  a15=(a15&&a20);
+  a20=arg[1]? arg[1][0] : 0;
+  a21=(a02*a07);
+  a22=(a05*a03);
+  a21=(a21-a22);
+  a22=(a02*a10);
+  a23=(a05*a12);
+  a22=(a22-a23);
+  a23=(a22*a18);
+  a23=(a21+a23);
+  a24=arg[1]? arg[1][4] : 0;
+  a09=(a04*a09);
+  a24=(a24+a09);
+  a08=(a06*a08);
+  a24=(a24-a08);
+  a08=(a23+a24);
+  a08=(a20*a08);
+  a08=(a08/a19);
+  a09=arg[1]? arg[1][8] : 0;
+  a25=(a09*a20);
+  a26=(a08<a25);
+  a15=(a15&&a26);
+  a26=(a22*a13);
+  a26=(a21+a26);
+  a27=(a24+a26);
+  a27=(a20*a27);
+  a27=(a27/a14);
+  a28=(a27<a25);
+  a15=(a15&&a28);
+  a28=(a22*a16);
+  a28=(a21+a28);
+  a29=(a24+a28);
+  a29=(a20*a29);
+  a29=(a29/a17);
+  a30=(a29<a25);
+  a15=(a15&&a30);
+  a24=(a24+a21);
+  a11=(a11*a24);
+  a01=(a01*a22);
+  a11=(a11-a01);
+  a00=(a11<a00);
+  a15=(a15&&a00);
+  a25=(-a25);
+  a00=(a25<a08);
+  a15=(a15&&a00);
+  a00=(a25<a27);
+  a15=(a15&&a00);
+  a25=(a25<a29);
+  a15=(a15&&a25);
+  a15=(!a15);
+  a25=casadi_nan;
+  a15=(a15?a25:0);
+  a25=1.5707963267948966e+00;
+  a25=(a25/a09);
+  a09=(a25/a20);
+  a00=(a08*a09);
+  a01=tan(a00);
+  a22=arg[2]? arg[2][0] : 0;
+  a24=(a01-a22);
+  a24=casadi_sq(a24);
+  a21=(a27*a09);
+  a30=tan(a21);
+  a31=arg[2]? arg[2][1] : 0;
+  a32=(a30-a31);
+  a32=casadi_sq(a32);
+  a24=(a24+a32);
+  a32=(a29*a09);
+  a33=tan(a32);
+  a34=arg[2]? arg[2][2] : 0;
+  a35=(a33-a34);
+  a35=casadi_sq(a35);
+  a24=(a24+a35);
+  a00=cos(a00);
+  a35=(1./a00);
+  a21=cos(a21);
+  a36=(a35/a21);
+  a37=(a11*a25);
+  a37=(a37/a19);
+  a38=(a37/a14);
+  a39=(a13-a18);
+  a38=(a38*a39);
+  a38=(-a38);
+  a38=sin(a38);
+  a36=(a36*a38);
+  a38=casadi_sq(a36);
+  a32=cos(a32);
+  a35=(a35/a32);
+  a37=(a37/a17);
+  a39=(a16-a18);
+  a37=(a37*a39);
+  a37=(-a37);
+  a37=sin(a37);
+  a35=(a35*a37);
+  a37=casadi_sq(a35);
+  a38=(a38*a37);
+  a37=(1./a21);
+  a37=(a37/a32);
+  a11=(a11*a25);
+  a11=(a11/a14);
+  a11=(a11/a17);
+  a25=(a16-a13);
+  a11=(a11*a25);
+  a11=(-a11);
+  a11=sin(a11);
+  a37=(a37*a11);
+  a11=casadi_sq(a37);
+  a38=(a38*a11);
+  a11=casadi_sq(a24);
+  a25=casadi_sq(a11);
+  a11=(a11*a25);
+  a11=(a38+a11);
+  a25=1.6666666666666666e-01;
+  a39=pow(a11,a25);
+  a40=(a24/a39);
+  a40=(a15+a40);
+  if (res[0]!=0) res[0][0]=a40;
+  a40=8.3333333333333337e-01;
+  a40=pow(a11,a40);
+  a41=6.6666666666666663e-01;
+  a41=pow(a11,a41);
+  a41=(a24*a41);
+  a40=(a40+a41);
+  a41=casadi_sq(a24);
+  a41=casadi_sq(a41);
+  a39=(a39*a41);
+  a40=(a40+a39);
+  a39=casadi_sq(a24);
+  a41=sqrt(a11);
+  a39=(a39*a41);
+  a40=(a40+a39);
+  a39=casadi_sq(a24);
+  a39=(a24*a39);
+  a41=3.3333333333333331e-01;
+  a41=pow(a11,a41);
+  a39=(a39*a41);
+  a40=(a40+a39);
+  a40=(a24*a40);
+  a40=(a11+a40);
+  a40=(a38/a40);
+  a40=(a15+a40);
+  if (res[1]!=0) res[1][0]=a40;
+  a40=-1.1666666666666667e+00;
+  a11=pow(a11,a40);
+  a38=(a38*a11);
+  a19=(a09/a19);
+  a11=-2.;
+  a22=(a11*a22);
+  a01=(2.*a01);
+  a22=(a22+a01);
+  a25=(a25*a24);
+  a24=2.;
+  a36=(a24/a36);
+  a35=(a24/a35);
+  a01=(a36+a35);
+  a01=(a25*a01);
+  a22=(a22+a01);
+  a19=(a19*a22);
+  a00=casadi_sq(a00);
+  a19=(a19/a00);
+  a03=(a02*a03);
+  a07=(a05*a07);
+  a03=(a03+a07);
+  a02=(a02*a12);
+  a05=(a05*a10);
+  a02=(a02+a05);
+  a18=(a02*a18);
+  a18=(a03+a18);
+  a18=(a20*a18);
+  a23=(a08*a23);
+  a18=(a18+a23);
+  a18=(a19*a18);
+  a14=(a09/a14);
+  a31=(a11*a31);
+  a30=(2.*a30);
+  a31=(a31+a30);
+  a24=(a24/a37);
+  a36=(a36-a24);
+  a36=(a25*a36);
+  a31=(a31-a36);
+  a14=(a14*a31);
+  a21=casadi_sq(a21);
+  a14=(a14/a21);
+  a13=(a02*a13);
+  a13=(a03+a13);
+  a13=(a20*a13);
+  a26=(a27*a26);
+  a13=(a13+a26);
+  a13=(a14*a13);
+  a18=(a18+a13);
+  a09=(a09/a17);
+  a11=(a11*a34);
+  a33=(2.*a33);
+  a11=(a11+a33);
+  a35=(a35+a24);
+  a25=(a25*a35);
+  a11=(a11-a25);
+  a09=(a09*a11);
+  a32=casadi_sq(a32);
+  a09=(a09/a32);
+  a02=(a02*a16);
+  a03=(a03+a02);
+  a03=(a20*a03);
+  a28=(a29*a28);
+  a03=(a03+a28);
+  a03=(a09*a03);
+  a18=(a18+a03);
+  a18=(a38*a18);
+  a18=(a15-a18);
+  if (res[2]!=0) res[2][0]=a18;
+  a18=(a04*a20);
+  a03=(a08*a06);
+  a03=(a18-a03);
+  a03=(a19*a03);
+  a28=(a27*a06);
+  a28=(a18-a28);
+  a28=(a14*a28);
+  a03=(a03+a28);
+  a28=(a29*a06);
+  a18=(a18-a28);
+  a18=(a09*a18);
+  a03=(a03+a18);
+  a03=(a38*a03);
+  a03=(a15+a03);
+  if (res[2]!=0) res[2][1]=a03;
+  a06=(a06*a20);
+  a08=(a08*a04);
+  a08=(a06+a08);
+  a19=(a19*a08);
+  a27=(a27*a04);
+  a27=(a06+a27);
+  a14=(a14*a27);
+  a19=(a19+a14);
+  a29=(a29*a04);
+  a06=(a06+a29);
+  a09=(a09*a06);
+  a19=(a19+a09);
+  a38=(a38*a19);
+  a15=(a15-a38);
+  if (res[2]!=0) res[2][2]=a15;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_eval6_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f15(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_eval6_tan_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_eval6_tan_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_eval6_tan_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_eval6_tan_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_eval6_tan_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_eval6_tan_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_eval6_tan_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_eval6_tan_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "geometry";
+    case 2: return "goal";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_eval6_tan_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "phi";
+    case 1: return "one_minus_phi";
+    case 2: return "grad";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_eval6_tan_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s1;
+    case 2: return casadi_s5;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_eval6_tan_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s3;
+    case 1: return casadi_s3;
+    case 2: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_eval6_tan_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_eval6_tan_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
 /* navservo_evalh_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -4827,7 +7062,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f11(arg, res, iw, w, mem);
+  return casadi_f16(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_tan_checkout(void) {
@@ -4902,6 +7137,1371 @@ CASADI_SYMBOL_EXPORT int navservo_evalh_tan_work(casadi_int *sz_arg, casadi_int*
 CASADI_SYMBOL_EXPORT int navservo_evalh_tan_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 4*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* navservo_image_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],J[9],curv[3]) */
+static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44;
+  a00=0.;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=sin(a01);
+  a03=arg[1]? arg[1][9] : 0;
+  a04=(a02*a03);
+  a01=cos(a01);
+  a05=arg[1]? arg[1][10] : 0;
+  a06=(a01*a05);
+  a04=(a04+a06);
+  a06=arg[1]? arg[1][6] : 0;
+  a07=(a04*a06);
+  a08=arg[1]? arg[1][5] : 0;
+  a08=(a07+a08);
+  a01=(a01*a03);
+  a02=(a02*a05);
+  a01=(a01-a02);
+  a02=arg[1]? arg[1][7] : 0;
+  a09=(a01*a02);
+  a08=(a08+a09);
+  a09=arg[0]? arg[0][2] : 0;
+  a10=(a03*a09);
+  a08=(a08+a10);
+  a10=arg[0]? arg[0][1] : 0;
+  a11=(a05*a10);
+  a08=(a08+a11);
+  a11=arg[1]? arg[1][11] : 0;
+  a12=(a04*a11);
+  a13=arg[1]? arg[1][12] : 0;
+  a14=(a01*a13);
+  a14=(a12+a14);
+  a15=arg[1]? arg[1][2] : 0;
+  a16=(a14*a15);
+  a16=(a08+a16);
+  a17=(a00<a16);
+  a18=arg[1]? arg[1][3] : 0;
+  a19=(a14*a18);
+  a19=(a08+a19);
+  a20=(a00<a19);
+  a17=(a17&&a20);
+  a20=arg[1]? arg[1][1] : 0;
+  a21=(a14*a20);
+  a21=(a08+a21);
+  a22=(a00<a21);
+  a17=(a17&&a22);
+  a22=arg[1]? arg[1][0] : 0;
+  a23=(a01*a06);
+  a24=(a04*a02);
+  a23=(a23-a24);
+  a24=(a01*a11);
+  a25=(a04*a13);
+  a24=(a24-a25);
+  a25=(a24*a20);
+  a25=(a23+a25);
+  a26=arg[1]? arg[1][4] : 0;
+  a10=(a03*a10);
+  a26=(a26+a10);
+  a09=(a05*a09);
+  a26=(a26-a09);
+  a09=(a25+a26);
+  a09=(a22*a09);
+  a09=(a09/a21);
+  a10=arg[1]? arg[1][8] : 0;
+  a27=(a10*a22);
+  a28=(a09<a27);
+  a17=(a17&&a28);
+  a28=(a24*a15);
+  a28=(a23+a28);
+  a29=(a26+a28);
+  a29=(a22*a29);
+  a29=(a29/a16);
+  a30=(a29<a27);
+  a17=(a17&&a30);
+  a30=(a24*a18);
+  a30=(a23+a30);
+  a31=(a26+a30);
+  a31=(a22*a31);
+  a31=(a31/a19);
+  a32=(a31<a27);
+  a17=(a17&&a32);
+  a23=(a23+a26);
+  a14=(a14*a23);
+  a24=(a24*a08);
+  a14=(a14-a24);
+  a24=(a14<a00);
+  a17=(a17&&a24);
+  a27=(-a27);
+  a24=(a27<a09);
+  a17=(a17&&a24);
+  a24=(a27<a29);
+  a17=(a17&&a24);
+  a27=(a27<a31);
+  a17=(a17&&a27);
+  a17=(!a17);
+  a27=casadi_nan;
+  a17=(a17?a27:0);
+  a27=arg[2]? arg[2][3] : 0;
+  a24=1.5707963267948966e+00;
+  a24=(a24/a10);
+  a10=(a24/a22);
+  a08=(a09*a10);
+  a23=tan(a08);
+  a26=arg[2]? arg[2][0] : 0;
+  a32=(a23-a26);
+  a32=casadi_sq(a32);
+  a33=(a29*a10);
+  a34=tan(a33);
+  a35=arg[2]? arg[2][1] : 0;
+  a36=(a34-a35);
+  a36=casadi_sq(a36);
+  a32=(a32+a36);
+  a36=(a31*a10);
+  a37=tan(a36);
+  a38=arg[2]? arg[2][2] : 0;
+  a39=(a37-a38);
+  a39=casadi_sq(a39);
+  a32=(a32+a39);
+  a39=log(a32);
+  a39=(a27*a39);
+  a08=cos(a08);
+  a40=(1./a08);
+  a33=cos(a33);
+  a41=(a40/a33);
+  a42=(a14*a24);
+  a42=(a42/a21);
+  a43=(a42/a16);
+  a44=(a15-a20);
+  a43=(a43*a44);
+  a43=(-a43);
+  a43=sin(a43);
+  a41=(a41*a43);
+  a43=log(a41);
+  a43=(2.*a43);
+  a36=cos(a36);
+  a40=(a40/a36);
+  a42=(a42/a19);
+  a44=(a18-a20);
+  a42=(a42*a44);
+  a42=(-a42);
+  a42=sin(a42);
+  a40=(a40*a42);
+  a42=log(a40);
+  a42=(2.*a42);
+  a43=(a43+a42);
+  a42=(1./a33);
+  a42=(a42/a36);
+  a14=(a14*a24);
+  a14=(a14/a16);
+  a14=(a14/a19);
+  a24=(a18-a15);
+  a14=(a14*a24);
+  a14=(-a14);
+  a14=sin(a14);
+  a42=(a42*a14);
+  a14=log(a42);
+  a14=(2.*a14);
+  a43=(a43+a14);
+  a39=(a39-a43);
+  a14=casadi_fabs(a39);
+  a14=(-a14);
+  a14=exp(a14);
+  a14=casadi_log1p(a14);
+  a24=(-a39);
+  a24=casadi_fmax(a00,a24);
+  a24=(a14+a24);
+  a24=(a24/a27);
+  a24=(-a24);
+  a44=exp(a24);
+  a44=(a17+a44);
+  if (res[0]!=0) res[0][0]=a44;
+  a24=casadi_expm1(a24);
+  a24=(a17-a24);
+  if (res[1]!=0) res[1][0]=a24;
+  a24=-1.;
+  a44=(1./a27);
+  a24=(a24-a44);
+  a00=casadi_fmax(a00,a39);
+  a14=(a14+a00);
+  a24=(a24*a14);
+  a43=(a43/a27);
+  a24=(a24-a43);
+  a24=exp(a24);
+  a10=(a10*a24);
+  a24=-2.;
+  a26=(a24*a26);
+  a23=(2.*a23);
+  a26=(a26+a23);
+  a32=(a32/a27);
+  a27=2.;
+  a41=(a27/a41);
+  a40=(a27/a40);
+  a23=(a41+a40);
+  a23=(a32*a23);
+  a26=(a26+a23);
+  a26=(a10*a26);
+  a08=casadi_sq(a08);
+  a26=(a26/a08);
+  a26=(a17+a26);
+  if (res[2]!=0) res[2][0]=a26;
+  a35=(a24*a35);
+  a34=(2.*a34);
+  a35=(a35+a34);
+  a27=(a27/a42);
+  a41=(a41-a27);
+  a41=(a32*a41);
+  a35=(a35-a41);
+  a35=(a10*a35);
+  a33=casadi_sq(a33);
+  a35=(a35/a33);
+  a35=(a17+a35);
+  if (res[2]!=0) res[2][1]=a35;
+  a24=(a24*a38);
+  a37=(2.*a37);
+  a24=(a24+a37);
+  a40=(a40+a27);
+  a32=(a32*a40);
+  a24=(a24-a32);
+  a10=(a10*a24);
+  a36=casadi_sq(a36);
+  a10=(a10/a36);
+  a10=(a17+a10);
+  if (res[2]!=0) res[2][2]=a10;
+  a10=(a01*a02);
+  a36=(a04*a06);
+  a36=(a10+a36);
+  a24=(a01*a13);
+  a32=(a04*a11);
+  a32=(a24+a32);
+  a40=(a32*a20);
+  a40=(a36+a40);
+  a40=(a22*a40);
+  a27=(a09*a25);
+  a40=(a40+a27);
+  a40=(a40/a21);
+  a27=(a17-a40);
+  if (res[3]!=0) res[3][0]=a27;
+  a27=(a03*a22);
+  a37=(a09*a05);
+  a37=(a27-a37);
+  a37=(a37/a21);
+  a38=(a17+a37);
+  if (res[3]!=0) res[3][1]=a38;
+  a38=(a05*a22);
+  a35=(a09*a03);
+  a35=(a38+a35);
+  a35=(a35/a21);
+  a33=(a17-a35);
+  if (res[3]!=0) res[3][2]=a33;
+  a33=(a32*a15);
+  a33=(a36+a33);
+  a33=(a22*a33);
+  a41=(a29*a28);
+  a33=(a33+a41);
+  a33=(a33/a16);
+  a41=(a17-a33);
+  if (res[3]!=0) res[3][3]=a41;
+  a41=(a29*a05);
+  a41=(a27-a41);
+  a41=(a41/a16);
+  a42=(a17+a41);
+  if (res[3]!=0) res[3][4]=a42;
+  a42=(a29*a03);
+  a42=(a38+a42);
+  a42=(a42/a16);
+  a34=(a17-a42);
+  if (res[3]!=0) res[3][5]=a34;
+  a32=(a32*a18);
+  a36=(a36+a32);
+  a36=(a22*a36);
+  a32=(a31*a30);
+  a36=(a36+a32);
+  a36=(a36/a19);
+  a32=(a17-a36);
+  if (res[3]!=0) res[3][6]=a32;
+  a32=(a31*a05);
+  a27=(a27-a32);
+  a27=(a27/a19);
+  a32=(a17+a27);
+  if (res[3]!=0) res[3][7]=a32;
+  a32=(a31*a03);
+  a38=(a38+a32);
+  a38=(a38/a19);
+  a32=(a17-a38);
+  if (res[3]!=0) res[3][8]=a32;
+  a32=arg[0]? arg[0][3] : 0;
+  a34=casadi_sq(a32);
+  a26=(a34*a22);
+  a02=(a04*a02);
+  a06=(a01*a06);
+  a02=(a02-a06);
+  a04=(a04*a13);
+  a01=(a01*a11);
+  a04=(a04-a01);
+  a01=(a04*a20);
+  a01=(a02+a01);
+  a26=(a26*a01);
+  a01=arg[0]? arg[0][5] : 0;
+  a03=(a03*a01);
+  a11=arg[0]? arg[0][4] : 0;
+  a05=(a05*a11);
+  a03=(a03+a05);
+  a25=(a25*a32);
+  a25=(a03+a25);
+  a11=(2.*a11);
+  a37=(a37*a11);
+  a05=(2.*a32);
+  a40=(a40*a05);
+  a37=(a37-a40);
+  a01=(2.*a01);
+  a35=(a35*a01);
+  a37=(a37-a35);
+  a25=(a25*a37);
+  a26=(a26-a25);
+  a09=(a09*a34);
+  a10=(a10+a07);
+  a12=(a12+a24);
+  a20=(a12*a20);
+  a20=(a10+a20);
+  a09=(a09*a20);
+  a26=(a26+a09);
+  a26=(a26/a21);
+  a26=(a17+a26);
+  if (res[4]!=0) res[4][0]=a26;
+  a26=(a34*a22);
+  a21=(a04*a15);
+  a21=(a02+a21);
+  a26=(a26*a21);
+  a28=(a28*a32);
+  a28=(a03+a28);
+  a41=(a41*a11);
+  a33=(a33*a05);
+  a41=(a41-a33);
+  a42=(a42*a01);
+  a41=(a41-a42);
+  a28=(a28*a41);
+  a26=(a26-a28);
+  a29=(a29*a34);
+  a15=(a12*a15);
+  a15=(a10+a15);
+  a29=(a29*a15);
+  a26=(a26+a29);
+  a26=(a26/a16);
+  a26=(a17+a26);
+  if (res[4]!=0) res[4][1]=a26;
+  a22=(a34*a22);
+  a04=(a04*a18);
+  a02=(a02+a04);
+  a22=(a22*a02);
+  a30=(a30*a32);
+  a03=(a03+a30);
+  a27=(a27*a11);
+  a36=(a36*a05);
+  a27=(a27-a36);
+  a38=(a38*a01);
+  a27=(a27-a38);
+  a03=(a03*a27);
+  a22=(a22-a03);
+  a31=(a31*a34);
+  a12=(a12*a18);
+  a10=(a10+a12);
+  a31=(a31*a10);
+  a22=(a22+a31);
+  a22=(a22/a19);
+  a17=(a17+a22);
+  if (res[4]!=0) res[4][2]=a17;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f17(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image_tan_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_image_tan_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_image_tan_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_image_tan_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_image_tan_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_image_tan_n_out(void) { return 5;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_image_tan_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_image_tan_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "geometry";
+    case 2: return "goal";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_image_tan_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "phi";
+    case 1: return "one_minus_phi";
+    case 2: return "grad_z";
+    case 3: return "J";
+    case 4: return "curv";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_image_tan_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s6;
+    case 1: return casadi_s1;
+    case 2: return casadi_s5;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_image_tan_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s3;
+    case 1: return casadi_s3;
+    case 2: return casadi_s2;
+    case 3: return casadi_s4;
+    case 4: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image_tan_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 5;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image_tan_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* navservo_image4_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],J[9],curv[3]) */
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42;
+  a00=0.;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=sin(a01);
+  a03=arg[1]? arg[1][9] : 0;
+  a04=(a02*a03);
+  a01=cos(a01);
+  a05=arg[1]? arg[1][10] : 0;
+  a06=(a01*a05);
+  a04=(a04+a06);
+  a06=arg[1]? arg[1][6] : 0;
+  a07=(a04*a06);
+  a08=arg[1]? arg[1][5] : 0;
+  a08=(a07+a08);
+  a01=(a01*a03);
+  a02=(a02*a05);
+  a01=(a01-a02);
+  a02=arg[1]? arg[1][7] : 0;
+  a09=(a01*a02);
+  a08=(a08+a09);
+  a09=arg[0]? arg[0][2] : 0;
+  a10=(a03*a09);
+  a08=(a08+a10);
+  a10=arg[0]? arg[0][1] : 0;
+  a11=(a05*a10);
+  a08=(a08+a11);
+  a11=arg[1]? arg[1][11] : 0;
+  a12=(a04*a11);
+  a13=arg[1]? arg[1][12] : 0;
+  a14=(a01*a13);
+  a14=(a12+a14);
+  a15=arg[1]? arg[1][2] : 0;
+  a16=(a14*a15);
+  a16=(a08+a16);
+  a17=(a00<a16);
+  a18=arg[1]? arg[1][3] : 0;
+  a19=(a14*a18);
+  a19=(a08+a19);
+  a20=(a00<a19);
+  a17=(a17&&a20);
+  a20=arg[1]? arg[1][1] : 0;
+  a21=(a14*a20);
+  a21=(a08+a21);
+  a22=(a00<a21);
+  a17=(a17&&a22);
+  a22=arg[1]? arg[1][0] : 0;
+  a23=(a01*a06);
+  a24=(a04*a02);
+  a23=(a23-a24);
+  a24=(a01*a11);
+  a25=(a04*a13);
+  a24=(a24-a25);
+  a25=(a24*a20);
+  a25=(a23+a25);
+  a26=arg[1]? arg[1][4] : 0;
+  a10=(a03*a10);
+  a26=(a26+a10);
+  a09=(a05*a09);
+  a26=(a26-a09);
+  a09=(a25+a26);
+  a09=(a22*a09);
+  a09=(a09/a21);
+  a10=arg[1]? arg[1][8] : 0;
+  a27=(a10*a22);
+  a28=(a09<a27);
+  a17=(a17&&a28);
+  a28=(a24*a15);
+  a28=(a23+a28);
+  a29=(a26+a28);
+  a29=(a22*a29);
+  a29=(a29/a16);
+  a30=(a29<a27);
+  a17=(a17&&a30);
+  a30=(a24*a18);
+  a30=(a23+a30);
+  a31=(a26+a30);
+  a31=(a22*a31);
+  a31=(a31/a19);
+  a32=(a31<a27);
+  a17=(a17&&a32);
+  a23=(a23+a26);
+  a14=(a14*a23);
+  a24=(a24*a08);
+  a14=(a14-a24);
+  a00=(a14<a00);
+  a17=(a17&&a00);
+  a27=(-a27);
+  a00=(a27<a09);
+  a17=(a17&&a00);
+  a00=(a27<a29);
+  a17=(a17&&a00);
+  a27=(a27<a31);
+  a17=(a17&&a27);
+  a17=(!a17);
+  a27=casadi_nan;
+  a17=(a17?a27:0);
+  a27=1.5707963267948966e+00;
+  a27=(a27/a10);
+  a10=(a27/a22);
+  a00=(a09*a10);
+  a24=tan(a00);
+  a08=arg[2]? arg[2][0] : 0;
+  a23=(a24-a08);
+  a23=casadi_sq(a23);
+  a26=(a29*a10);
+  a32=tan(a26);
+  a33=arg[2]? arg[2][1] : 0;
+  a34=(a32-a33);
+  a34=casadi_sq(a34);
+  a23=(a23+a34);
+  a34=(a31*a10);
+  a35=tan(a34);
+  a36=arg[2]? arg[2][2] : 0;
+  a37=(a35-a36);
+  a37=casadi_sq(a37);
+  a23=(a23+a37);
+  a00=cos(a00);
+  a37=(1./a00);
+  a26=cos(a26);
+  a38=(a37/a26);
+  a39=(a14*a27);
+  a39=(a39/a21);
+  a40=(a39/a16);
+  a41=(a15-a20);
+  a40=(a40*a41);
+  a40=(-a40);
+  a40=sin(a40);
+  a38=(a38*a40);
+  a40=casadi_sq(a38);
+  a34=cos(a34);
+  a37=(a37/a34);
+  a39=(a39/a19);
+  a41=(a18-a20);
+  a39=(a39*a41);
+  a39=(-a39);
+  a39=sin(a39);
+  a37=(a37*a39);
+  a39=casadi_sq(a37);
+  a40=(a40*a39);
+  a39=(1./a26);
+  a39=(a39/a34);
+  a14=(a14*a27);
+  a14=(a14/a16);
+  a14=(a14/a19);
+  a27=(a18-a15);
+  a14=(a14*a27);
+  a14=(-a14);
+  a14=sin(a14);
+  a39=(a39*a14);
+  a14=casadi_sq(a39);
+  a40=(a40*a14);
+  a14=casadi_sq(a23);
+  a14=casadi_sq(a14);
+  a14=(a40+a14);
+  a27=sqrt(a14);
+  a41=sqrt(a27);
+  a42=(a23/a41);
+  a42=(a17+a42);
+  if (res[0]!=0) res[0][0]=a42;
+  a42=(a41*a27);
+  a27=(a23*a27);
+  a42=(a42+a27);
+  a27=casadi_sq(a23);
+  a27=(a41*a27);
+  a42=(a42+a27);
+  a42=(a23*a42);
+  a42=(a14+a42);
+  a42=(a40/a42);
+  a42=(a17+a42);
+  if (res[1]!=0) res[1][0]=a42;
+  a10=(a10*a40);
+  a41=(a41*a14);
+  a10=(a10/a41);
+  a41=-2.;
+  a08=(a41*a08);
+  a24=(2.*a24);
+  a08=(a08+a24);
+  a24=2.5000000000000000e-01;
+  a24=(a24*a23);
+  a23=2.;
+  a38=(a23/a38);
+  a37=(a23/a37);
+  a14=(a38+a37);
+  a14=(a24*a14);
+  a08=(a08+a14);
+  a08=(a10*a08);
+  a00=casadi_sq(a00);
+  a08=(a08/a00);
+  a08=(a17+a08);
+  if (res[2]!=0) res[2][0]=a08;
+  a33=(a41*a33);
+  a32=(2.*a32);
+  a33=(a33+a32);
+  a23=(a23/a39);
+  a38=(a38-a23);
+  a38=(a24*a38);
+  a33=(a33-a38);
+  a33=(a10*a33);
+  a26=casadi_sq(a26);
+  a33=(a33/a26);
+  a33=(a17+a33);
+  if (res[2]!=0) res[2][1]=a33;
+  a41=(a41*a36);
+  a35=(2.*a35);
+  a41=(a41+a35);
+  a37=(a37+a23);
+  a24=(a24*a37);
+  a41=(a41-a24);
+  a10=(a10*a41);
+  a34=casadi_sq(a34);
+  a10=(a10/a34);
+  a10=(a17+a10);
+  if (res[2]!=0) res[2][2]=a10;
+  a10=(a01*a02);
+  a34=(a04*a06);
+  a34=(a10+a34);
+  a41=(a01*a13);
+  a24=(a04*a11);
+  a24=(a41+a24);
+  a37=(a24*a20);
+  a37=(a34+a37);
+  a37=(a22*a37);
+  a23=(a09*a25);
+  a37=(a37+a23);
+  a37=(a37/a21);
+  a23=(a17-a37);
+  if (res[3]!=0) res[3][0]=a23;
+  a23=(a03*a22);
+  a35=(a09*a05);
+  a35=(a23-a35);
+  a35=(a35/a21);
+  a36=(a17+a35);
+  if (res[3]!=0) res[3][1]=a36;
+  a36=(a05*a22);
+  a33=(a09*a03);
+  a33=(a36+a33);
+  a33=(a33/a21);
+  a26=(a17-a33);
+  if (res[3]!=0) res[3][2]=a26;
+  a26=(a24*a15);
+  a26=(a34+a26);
+  a26=(a22*a26);
+  a38=(a29*a28);
+  a26=(a26+a38);
+  a26=(a26/a16);
+  a38=(a17-a26);
+  if (res[3]!=0) res[3][3]=a38;
+  a38=(a29*a05);
+  a38=(a23-a38);
+  a38=(a38/a16);
+  a39=(a17+a38);
+  if (res[3]!=0) res[3][4]=a39;
+  a39=(a29*a03);
+  a39=(a36+a39);
+  a39=(a39/a16);
+  a32=(a17-a39);
+  if (res[3]!=0) res[3][5]=a32;
+  a24=(a24*a18);
+  a34=(a34+a24);
+  a34=(a22*a34);
+  a24=(a31*a30);
+  a34=(a34+a24);
+  a34=(a34/a19);
+  a24=(a17-a34);
+  if (res[3]!=0) res[3][6]=a24;
+  a24=(a31*a05);
+  a23=(a23-a24);
+  a23=(a23/a19);
+  a24=(a17+a23);
+  if (res[3]!=0) res[3][7]=a24;
+  a24=(a31*a03);
+  a36=(a36+a24);
+  a36=(a36/a19);
+  a24=(a17-a36);
+  if (res[3]!=0) res[3][8]=a24;
+  a24=arg[0]? arg[0][3] : 0;
+  a32=casadi_sq(a24);
+  a08=(a32*a22);
+  a02=(a04*a02);
+  a06=(a01*a06);
+  a02=(a02-a06);
+  a04=(a04*a13);
+  a01=(a01*a11);
+  a04=(a04-a01);
+  a01=(a04*a20);
+  a01=(a02+a01);
+  a08=(a08*a01);
+  a01=arg[0]? arg[0][5] : 0;
+  a03=(a03*a01);
+  a11=arg[0]? arg[0][4] : 0;
+  a05=(a05*a11);
+  a03=(a03+a05);
+  a25=(a25*a24);
+  a25=(a03+a25);
+  a11=(2.*a11);
+  a35=(a35*a11);
+  a05=(2.*a24);
+  a37=(a37*a05);
+  a35=(a35-a37);
+  a01=(2.*a01);
+  a33=(a33*a01);
+  a35=(a35-a33);
+  a25=(a25*a35);
+  a08=(a08-a25);
+  a09=(a09*a32);
+  a10=(a10+a07);
+  a12=(a12+a41);
+  a20=(a12*a20);
+  a20=(a10+a20);
+  a09=(a09*a20);
+  a08=(a08+a09);
+  a08=(a08/a21);
+  a08=(a17+a08);
+  if (res[4]!=0) res[4][0]=a08;
+  a08=(a32*a22);
+  a21=(a04*a15);
+  a21=(a02+a21);
+  a08=(a08*a21);
+  a28=(a28*a24);
+  a28=(a03+a28);
+  a38=(a38*a11);
+  a26=(a26*a05);
+  a38=(a38-a26);
+  a39=(a39*a01);
+  a38=(a38-a39);
+  a28=(a28*a38);
+  a08=(a08-a28);
+  a29=(a29*a32);
+  a15=(a12*a15);
+  a15=(a10+a15);
+  a29=(a29*a15);
+  a08=(a08+a29);
+  a08=(a08/a16);
+  a08=(a17+a08);
+  if (res[4]!=0) res[4][1]=a08;
+  a22=(a32*a22);
+  a04=(a04*a18);
+  a02=(a02+a04);
+  a22=(a22*a02);
+  a30=(a30*a24);
+  a03=(a03+a30);
+  a23=(a23*a11);
+  a34=(a34*a05);
+  a23=(a23-a34);
+  a36=(a36*a01);
+  a23=(a23-a36);
+  a03=(a03*a23);
+  a22=(a22-a03);
+  a31=(a31*a32);
+  a12=(a12*a18);
+  a10=(a10+a12);
+  a31=(a31*a10);
+  a22=(a22+a31);
+  a22=(a22/a19);
+  a17=(a17+a22);
+  if (res[4]!=0) res[4][2]=a17;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image4_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f18(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image4_tan_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_image4_tan_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_image4_tan_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_image4_tan_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_image4_tan_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_image4_tan_n_out(void) { return 5;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_image4_tan_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_image4_tan_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "geometry";
+    case 2: return "goal";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_image4_tan_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "phi";
+    case 1: return "one_minus_phi";
+    case 2: return "grad_z";
+    case 3: return "J";
+    case 4: return "curv";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_image4_tan_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s6;
+    case 1: return casadi_s1;
+    case 2: return casadi_s5;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_image4_tan_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s3;
+    case 1: return casadi_s3;
+    case 2: return casadi_s2;
+    case 3: return casadi_s4;
+    case 4: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image4_tan_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 5;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image4_tan_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* navservo_image6_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],J[9],curv[3]) */
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43;
+  a00=0.;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=sin(a01);
+  a03=arg[1]? arg[1][9] : 0;
+  a04=(a02*a03);
+  a01=cos(a01);
+  a05=arg[1]? arg[1][10] : 0;
+  a06=(a01*a05);
+  a04=(a04+a06);
+  a06=arg[1]? arg[1][6] : 0;
+  a07=(a04*a06);
+  a08=arg[1]? arg[1][5] : 0;
+  a08=(a07+a08);
+  a01=(a01*a03);
+  a02=(a02*a05);
+  a01=(a01-a02);
+  a02=arg[1]? arg[1][7] : 0;
+  a09=(a01*a02);
+  a08=(a08+a09);
+  a09=arg[0]? arg[0][2] : 0;
+  a10=(a03*a09);
+  a08=(a08+a10);
+  a10=arg[0]? arg[0][1] : 0;
+  a11=(a05*a10);
+  a08=(a08+a11);
+  a11=arg[1]? arg[1][11] : 0;
+  a12=(a04*a11);
+  a13=arg[1]? arg[1][12] : 0;
+  a14=(a01*a13);
+  a14=(a12+a14);
+  a15=arg[1]? arg[1][2] : 0;
+  a16=(a14*a15);
+  a16=(a08+a16);
+  a17=(a00<a16);
+  a18=arg[1]? arg[1][3] : 0;
+  a19=(a14*a18);
+  a19=(a08+a19);
+  a20=(a00<a19);
+  a17=(a17&&a20);
+  a20=arg[1]? arg[1][1] : 0;
+  a21=(a14*a20);
+  a21=(a08+a21);
+  a22=(a00<a21);
+  a17=(a17&&a22);
+  a22=arg[1]? arg[1][0] : 0;
+  a23=(a01*a06);
+  a24=(a04*a02);
+  a23=(a23-a24);
+  a24=(a01*a11);
+  a25=(a04*a13);
+  a24=(a24-a25);
+  a25=(a24*a20);
+  a25=(a23+a25);
+  a26=arg[1]? arg[1][4] : 0;
+  a10=(a03*a10);
+  a26=(a26+a10);
+  a09=(a05*a09);
+  a26=(a26-a09);
+  a09=(a25+a26);
+  a09=(a22*a09);
+  a09=(a09/a21);
+  a10=arg[1]? arg[1][8] : 0;
+  a27=(a10*a22);
+  a28=(a09<a27);
+  a17=(a17&&a28);
+  a28=(a24*a15);
+  a28=(a23+a28);
+  a29=(a26+a28);
+  a29=(a22*a29);
+  a29=(a29/a16);
+  a30=(a29<a27);
+  a17=(a17&&a30);
+  a30=(a24*a18);
+  a30=(a23+a30);
+  a31=(a26+a30);
+  a31=(a22*a31);
+  a31=(a31/a19);
+  a32=(a31<a27);
+  a17=(a17&&a32);
+  a23=(a23+a26);
+  a14=(a14*a23);
+  a24=(a24*a08);
+  a14=(a14-a24);
+  a00=(a14<a00);
+  a17=(a17&&a00);
+  a27=(-a27);
+  a00=(a27<a09);
+  a17=(a17&&a00);
+  a00=(a27<a29);
+  a17=(a17&&a00);
+  a27=(a27<a31);
+  a17=(a17&&a27);
+  a17=(!a17);
+  a27=casadi_nan;
+  a17=(a17?a27:0);
+  a27=1.5707963267948966e+00;
+  a27=(a27/a10);
+  a10=(a27/a22);
+  a00=(a09*a10);
+  a24=tan(a00);
+  a08=arg[2]? arg[2][0] : 0;
+  a23=(a24-a08);
+  a23=casadi_sq(a23);
+  a26=(a29*a10);
+  a32=tan(a26);
+  a33=arg[2]? arg[2][1] : 0;
+  a34=(a32-a33);
+  a34=casadi_sq(a34);
+  a23=(a23+a34);
+  a34=(a31*a10);
+  a35=tan(a34);
+  a36=arg[2]? arg[2][2] : 0;
+  a37=(a35-a36);
+  a37=casadi_sq(a37);
+  a23=(a23+a37);
+  a00=cos(a00);
+  a37=(1./a00);
+  a26=cos(a26);
+  a38=(a37/a26);
+  a39=(a14*a27);
+  a39=(a39/a21);
+  a40=(a39/a16);
+  a41=(a15-a20);
+  a40=(a40*a41);
+  a40=(-a40);
+  a40=sin(a40);
+  a38=(a38*a40);
+  a40=casadi_sq(a38);
+  a34=cos(a34);
+  a37=(a37/a34);
+  a39=(a39/a19);
+  a41=(a18-a20);
+  a39=(a39*a41);
+  a39=(-a39);
+  a39=sin(a39);
+  a37=(a37*a39);
+  a39=casadi_sq(a37);
+  a40=(a40*a39);
+  a39=(1./a26);
+  a39=(a39/a34);
+  a14=(a14*a27);
+  a14=(a14/a16);
+  a14=(a14/a19);
+  a27=(a18-a15);
+  a14=(a14*a27);
+  a14=(-a14);
+  a14=sin(a14);
+  a39=(a39*a14);
+  a14=casadi_sq(a39);
+  a40=(a40*a14);
+  a14=casadi_sq(a23);
+  a27=casadi_sq(a14);
+  a14=(a14*a27);
+  a14=(a40+a14);
+  a27=1.6666666666666666e-01;
+  a41=pow(a14,a27);
+  a42=(a23/a41);
+  a42=(a17+a42);
+  if (res[0]!=0) res[0][0]=a42;
+  a42=8.3333333333333337e-01;
+  a42=pow(a14,a42);
+  a43=6.6666666666666663e-01;
+  a43=pow(a14,a43);
+  a43=(a23*a43);
+  a42=(a42+a43);
+  a43=casadi_sq(a23);
+  a43=casadi_sq(a43);
+  a41=(a41*a43);
+  a42=(a42+a41);
+  a41=casadi_sq(a23);
+  a43=sqrt(a14);
+  a41=(a41*a43);
+  a42=(a42+a41);
+  a41=casadi_sq(a23);
+  a41=(a23*a41);
+  a43=3.3333333333333331e-01;
+  a43=pow(a14,a43);
+  a41=(a41*a43);
+  a42=(a42+a41);
+  a42=(a23*a42);
+  a42=(a14+a42);
+  a42=(a40/a42);
+  a42=(a17+a42);
+  if (res[1]!=0) res[1][0]=a42;
+  a10=(a10*a40);
+  a40=-1.1666666666666667e+00;
+  a14=pow(a14,a40);
+  a10=(a10*a14);
+  a14=-2.;
+  a08=(a14*a08);
+  a24=(2.*a24);
+  a08=(a08+a24);
+  a27=(a27*a23);
+  a23=2.;
+  a38=(a23/a38);
+  a37=(a23/a37);
+  a24=(a38+a37);
+  a24=(a27*a24);
+  a08=(a08+a24);
+  a08=(a10*a08);
+  a00=casadi_sq(a00);
+  a08=(a08/a00);
+  a08=(a17+a08);
+  if (res[2]!=0) res[2][0]=a08;
+  a33=(a14*a33);
+  a32=(2.*a32);
+  a33=(a33+a32);
+  a23=(a23/a39);
+  a38=(a38-a23);
+  a38=(a27*a38);
+  a33=(a33-a38);
+  a33=(a10*a33);
+  a26=casadi_sq(a26);
+  a33=(a33/a26);
+  a33=(a17+a33);
+  if (res[2]!=0) res[2][1]=a33;
+  a14=(a14*a36);
+  a35=(2.*a35);
+  a14=(a14+a35);
+  a37=(a37+a23);
+  a27=(a27*a37);
+  a14=(a14-a27);
+  a10=(a10*a14);
+  a34=casadi_sq(a34);
+  a10=(a10/a34);
+  a10=(a17+a10);
+  if (res[2]!=0) res[2][2]=a10;
+  a10=(a01*a02);
+  a34=(a04*a06);
+  a34=(a10+a34);
+  a14=(a01*a13);
+  a27=(a04*a11);
+  a27=(a14+a27);
+  a37=(a27*a20);
+  a37=(a34+a37);
+  a37=(a22*a37);
+  a23=(a09*a25);
+  a37=(a37+a23);
+  a37=(a37/a21);
+  a23=(a17-a37);
+  if (res[3]!=0) res[3][0]=a23;
+  a23=(a03*a22);
+  a35=(a09*a05);
+  a35=(a23-a35);
+  a35=(a35/a21);
+  a36=(a17+a35);
+  if (res[3]!=0) res[3][1]=a36;
+  a36=(a05*a22);
+  a33=(a09*a03);
+  a33=(a36+a33);
+  a33=(a33/a21);
+  a26=(a17-a33);
+  if (res[3]!=0) res[3][2]=a26;
+  a26=(a27*a15);
+  a26=(a34+a26);
+  a26=(a22*a26);
+  a38=(a29*a28);
+  a26=(a26+a38);
+  a26=(a26/a16);
+  a38=(a17-a26);
+  if (res[3]!=0) res[3][3]=a38;
+  a38=(a29*a05);
+  a38=(a23-a38);
+  a38=(a38/a16);
+  a39=(a17+a38);
+  if (res[3]!=0) res[3][4]=a39;
+  a39=(a29*a03);
+  a39=(a36+a39);
+  a39=(a39/a16);
+  a32=(a17-a39);
+  if (res[3]!=0) res[3][5]=a32;
+  a27=(a27*a18);
+  a34=(a34+a27);
+  a34=(a22*a34);
+  a27=(a31*a30);
+  a34=(a34+a27);
+  a34=(a34/a19);
+  a27=(a17-a34);
+  if (res[3]!=0) res[3][6]=a27;
+  a27=(a31*a05);
+  a23=(a23-a27);
+  a23=(a23/a19);
+  a27=(a17+a23);
+  if (res[3]!=0) res[3][7]=a27;
+  a27=(a31*a03);
+  a36=(a36+a27);
+  a36=(a36/a19);
+  a27=(a17-a36);
+  if (res[3]!=0) res[3][8]=a27;
+  a27=arg[0]? arg[0][3] : 0;
+  a32=casadi_sq(a27);
+  a08=(a32*a22);
+  a02=(a04*a02);
+  a06=(a01*a06);
+  a02=(a02-a06);
+  a04=(a04*a13);
+  a01=(a01*a11);
+  a04=(a04-a01);
+  a01=(a04*a20);
+  a01=(a02+a01);
+  a08=(a08*a01);
+  a01=arg[0]? arg[0][5] : 0;
+  a03=(a03*a01);
+  a11=arg[0]? arg[0][4] : 0;
+  a05=(a05*a11);
+  a03=(a03+a05);
+  a25=(a25*a27);
+  a25=(a03+a25);
+  a11=(2.*a11);
+  a35=(a35*a11);
+  a05=(2.*a27);
+  a37=(a37*a05);
+  a35=(a35-a37);
+  a01=(2.*a01);
+  a33=(a33*a01);
+  a35=(a35-a33);
+  a25=(a25*a35);
+  a08=(a08-a25);
+  a09=(a09*a32);
+  a10=(a10+a07);
+  a12=(a12+a14);
+  a20=(a12*a20);
+  a20=(a10+a20);
+  a09=(a09*a20);
+  a08=(a08+a09);
+  a08=(a08/a21);
+  a08=(a17+a08);
+  if (res[4]!=0) res[4][0]=a08;
+  a08=(a32*a22);
+  a21=(a04*a15);
+  a21=(a02+a21);
+  a08=(a08*a21);
+  a28=(a28*a27);
+  a28=(a03+a28);
+  a38=(a38*a11);
+  a26=(a26*a05);
+  a38=(a38-a26);
+  a39=(a39*a01);
+  a38=(a38-a39);
+  a28=(a28*a38);
+  a08=(a08-a28);
+  a29=(a29*a32);
+  a15=(a12*a15);
+  a15=(a10+a15);
+  a29=(a29*a15);
+  a08=(a08+a29);
+  a08=(a08/a16);
+  a08=(a17+a08);
+  if (res[4]!=0) res[4][1]=a08;
+  a22=(a32*a22);
+  a04=(a04*a18);
+  a02=(a02+a04);
+  a22=(a22*a02);
+  a30=(a30*a27);
+  a03=(a03+a30);
+  a23=(a23*a11);
+  a34=(a34*a05);
+  a23=(a23-a34);
+  a36=(a36*a01);
+  a23=(a23-a36);
+  a03=(a03*a23);
+  a22=(a22-a03);
+  a31=(a31*a32);
+  a12=(a12*a18);
+  a10=(a10+a12);
+  a31=(a31*a10);
+  a22=(a22+a31);
+  a22=(a22/a19);
+  a17=(a17+a22);
+  if (res[4]!=0) res[4][2]=a17;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image6_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f19(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image6_tan_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_image6_tan_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_image6_tan_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_image6_tan_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_image6_tan_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_image6_tan_n_out(void) { return 5;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_image6_tan_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_image6_tan_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "x";
+    case 1: return "geometry";
+    case 2: return "goal";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_image6_tan_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "phi";
+    case 1: return "one_minus_phi";
+    case 2: return "grad_z";
+    case 3: return "J";
+    case 4: return "curv";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_image6_tan_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s6;
+    case 1: return casadi_s1;
+    case 2: return casadi_s5;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_image6_tan_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s3;
+    case 1: return casadi_s3;
+    case 2: return casadi_s2;
+    case 3: return casadi_s4;
+    case 4: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image6_tan_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 5;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_image6_tan_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 5*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

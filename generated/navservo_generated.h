@@ -104,7 +104,7 @@ const casadi_int* navservo_blowup_rational_sparsity_out(casadi_int i);
 int navservo_blowup_rational_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int navservo_blowup_rational_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define navservo_blowup_rational_SZ_ARG 2
-#define navservo_blowup_rational_SZ_RES 1
+#define navservo_blowup_rational_SZ_RES 2
 #define navservo_blowup_rational_SZ_IW 0
 #define navservo_blowup_rational_SZ_W 0
 int navservo_eval_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -143,6 +143,24 @@ int navservo_eval4_rational_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, c
 #define navservo_eval4_rational_SZ_RES 3
 #define navservo_eval4_rational_SZ_IW 0
 #define navservo_eval4_rational_SZ_W 0
+int navservo_eval6_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_eval6_rational_checkout(void);
+void navservo_eval6_rational_release(int mem);
+void navservo_eval6_rational_incref(void);
+void navservo_eval6_rational_decref(void);
+casadi_int navservo_eval6_rational_n_in(void);
+casadi_int navservo_eval6_rational_n_out(void);
+casadi_real navservo_eval6_rational_default_in(casadi_int i);
+const char* navservo_eval6_rational_name_in(casadi_int i);
+const char* navservo_eval6_rational_name_out(casadi_int i);
+const casadi_int* navservo_eval6_rational_sparsity_in(casadi_int i);
+const casadi_int* navservo_eval6_rational_sparsity_out(casadi_int i);
+int navservo_eval6_rational_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_eval6_rational_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_eval6_rational_SZ_ARG 3
+#define navservo_eval6_rational_SZ_RES 3
+#define navservo_eval6_rational_SZ_IW 0
+#define navservo_eval6_rational_SZ_W 0
 int navservo_evalh_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int navservo_evalh_rational_checkout(void);
 void navservo_evalh_rational_release(int mem);
@@ -161,6 +179,60 @@ int navservo_evalh_rational_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, c
 #define navservo_evalh_rational_SZ_RES 4
 #define navservo_evalh_rational_SZ_IW 0
 #define navservo_evalh_rational_SZ_W 0
+int navservo_image_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_image_rational_checkout(void);
+void navservo_image_rational_release(int mem);
+void navservo_image_rational_incref(void);
+void navservo_image_rational_decref(void);
+casadi_int navservo_image_rational_n_in(void);
+casadi_int navservo_image_rational_n_out(void);
+casadi_real navservo_image_rational_default_in(casadi_int i);
+const char* navservo_image_rational_name_in(casadi_int i);
+const char* navservo_image_rational_name_out(casadi_int i);
+const casadi_int* navservo_image_rational_sparsity_in(casadi_int i);
+const casadi_int* navservo_image_rational_sparsity_out(casadi_int i);
+int navservo_image_rational_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_image_rational_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_image_rational_SZ_ARG 3
+#define navservo_image_rational_SZ_RES 5
+#define navservo_image_rational_SZ_IW 0
+#define navservo_image_rational_SZ_W 0
+int navservo_image4_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_image4_rational_checkout(void);
+void navservo_image4_rational_release(int mem);
+void navservo_image4_rational_incref(void);
+void navservo_image4_rational_decref(void);
+casadi_int navservo_image4_rational_n_in(void);
+casadi_int navservo_image4_rational_n_out(void);
+casadi_real navservo_image4_rational_default_in(casadi_int i);
+const char* navservo_image4_rational_name_in(casadi_int i);
+const char* navservo_image4_rational_name_out(casadi_int i);
+const casadi_int* navservo_image4_rational_sparsity_in(casadi_int i);
+const casadi_int* navservo_image4_rational_sparsity_out(casadi_int i);
+int navservo_image4_rational_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_image4_rational_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_image4_rational_SZ_ARG 3
+#define navservo_image4_rational_SZ_RES 5
+#define navservo_image4_rational_SZ_IW 0
+#define navservo_image4_rational_SZ_W 0
+int navservo_image6_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_image6_rational_checkout(void);
+void navservo_image6_rational_release(int mem);
+void navservo_image6_rational_incref(void);
+void navservo_image6_rational_decref(void);
+casadi_int navservo_image6_rational_n_in(void);
+casadi_int navservo_image6_rational_n_out(void);
+casadi_real navservo_image6_rational_default_in(casadi_int i);
+const char* navservo_image6_rational_name_in(casadi_int i);
+const char* navservo_image6_rational_name_out(casadi_int i);
+const casadi_int* navservo_image6_rational_sparsity_in(casadi_int i);
+const casadi_int* navservo_image6_rational_sparsity_out(casadi_int i);
+int navservo_image6_rational_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_image6_rational_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_image6_rational_SZ_ARG 3
+#define navservo_image6_rational_SZ_RES 5
+#define navservo_image6_rational_SZ_IW 0
+#define navservo_image6_rational_SZ_W 0
 int navservo_blowup_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int navservo_blowup_tan_checkout(void);
 void navservo_blowup_tan_release(int mem);
@@ -176,7 +248,7 @@ const casadi_int* navservo_blowup_tan_sparsity_out(casadi_int i);
 int navservo_blowup_tan_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int navservo_blowup_tan_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 #define navservo_blowup_tan_SZ_ARG 2
-#define navservo_blowup_tan_SZ_RES 1
+#define navservo_blowup_tan_SZ_RES 2
 #define navservo_blowup_tan_SZ_IW 0
 #define navservo_blowup_tan_SZ_W 0
 int navservo_eval_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
@@ -215,6 +287,24 @@ int navservo_eval4_tan_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi
 #define navservo_eval4_tan_SZ_RES 3
 #define navservo_eval4_tan_SZ_IW 0
 #define navservo_eval4_tan_SZ_W 0
+int navservo_eval6_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_eval6_tan_checkout(void);
+void navservo_eval6_tan_release(int mem);
+void navservo_eval6_tan_incref(void);
+void navservo_eval6_tan_decref(void);
+casadi_int navservo_eval6_tan_n_in(void);
+casadi_int navservo_eval6_tan_n_out(void);
+casadi_real navservo_eval6_tan_default_in(casadi_int i);
+const char* navservo_eval6_tan_name_in(casadi_int i);
+const char* navservo_eval6_tan_name_out(casadi_int i);
+const casadi_int* navservo_eval6_tan_sparsity_in(casadi_int i);
+const casadi_int* navservo_eval6_tan_sparsity_out(casadi_int i);
+int navservo_eval6_tan_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_eval6_tan_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_eval6_tan_SZ_ARG 3
+#define navservo_eval6_tan_SZ_RES 3
+#define navservo_eval6_tan_SZ_IW 0
+#define navservo_eval6_tan_SZ_W 0
 int navservo_evalh_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int navservo_evalh_tan_checkout(void);
 void navservo_evalh_tan_release(int mem);
@@ -233,6 +323,60 @@ int navservo_evalh_tan_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi
 #define navservo_evalh_tan_SZ_RES 4
 #define navservo_evalh_tan_SZ_IW 0
 #define navservo_evalh_tan_SZ_W 0
+int navservo_image_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_image_tan_checkout(void);
+void navservo_image_tan_release(int mem);
+void navservo_image_tan_incref(void);
+void navservo_image_tan_decref(void);
+casadi_int navservo_image_tan_n_in(void);
+casadi_int navservo_image_tan_n_out(void);
+casadi_real navservo_image_tan_default_in(casadi_int i);
+const char* navservo_image_tan_name_in(casadi_int i);
+const char* navservo_image_tan_name_out(casadi_int i);
+const casadi_int* navservo_image_tan_sparsity_in(casadi_int i);
+const casadi_int* navservo_image_tan_sparsity_out(casadi_int i);
+int navservo_image_tan_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_image_tan_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_image_tan_SZ_ARG 3
+#define navservo_image_tan_SZ_RES 5
+#define navservo_image_tan_SZ_IW 0
+#define navservo_image_tan_SZ_W 0
+int navservo_image4_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_image4_tan_checkout(void);
+void navservo_image4_tan_release(int mem);
+void navservo_image4_tan_incref(void);
+void navservo_image4_tan_decref(void);
+casadi_int navservo_image4_tan_n_in(void);
+casadi_int navservo_image4_tan_n_out(void);
+casadi_real navservo_image4_tan_default_in(casadi_int i);
+const char* navservo_image4_tan_name_in(casadi_int i);
+const char* navservo_image4_tan_name_out(casadi_int i);
+const casadi_int* navservo_image4_tan_sparsity_in(casadi_int i);
+const casadi_int* navservo_image4_tan_sparsity_out(casadi_int i);
+int navservo_image4_tan_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_image4_tan_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_image4_tan_SZ_ARG 3
+#define navservo_image4_tan_SZ_RES 5
+#define navservo_image4_tan_SZ_IW 0
+#define navservo_image4_tan_SZ_W 0
+int navservo_image6_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_image6_tan_checkout(void);
+void navservo_image6_tan_release(int mem);
+void navservo_image6_tan_incref(void);
+void navservo_image6_tan_decref(void);
+casadi_int navservo_image6_tan_n_in(void);
+casadi_int navservo_image6_tan_n_out(void);
+casadi_real navservo_image6_tan_default_in(casadi_int i);
+const char* navservo_image6_tan_name_in(casadi_int i);
+const char* navservo_image6_tan_name_out(casadi_int i);
+const casadi_int* navservo_image6_tan_sparsity_in(casadi_int i);
+const casadi_int* navservo_image6_tan_sparsity_out(casadi_int i);
+int navservo_image6_tan_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_image6_tan_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_image6_tan_SZ_ARG 3
+#define navservo_image6_tan_SZ_RES 5
+#define navservo_image6_tan_SZ_IW 0
+#define navservo_image6_tan_SZ_W 0
 void navservo_generated_casadi_version(int* major, int* minor, int* patch);
 int navservo_generated_casadi_int_size(void);
 int navservo_generated_casadi_real_size(void);

@@ -21,6 +21,13 @@ def finite_scalar(value, name: str) -> float:
     return x
 
 
+def positive_scalar(value, name: str) -> float:
+    x = finite_scalar(value, name)
+    if not x > 0:
+        raise ValueError(f"{name}: must be positive, got {x}")
+    return x
+
+
 def vector(value, name: str, size: int) -> np.ndarray:
     """A finite float64 vector of exactly ``size`` entries."""
     try:

@@ -18,7 +18,8 @@ from . import _ext, registry
 SIGNATURES: dict = json.loads(_ext.SIGNATURES)
 #: The enumerations the extension was compiled with (a test checks they are registry's).
 ENUMS: dict = json.loads(_ext.ENUMS)
-#: (name, blow-up, k it is specialised for or 0) of every navigation function, by index.
+#: (name, blow-up, k it is specialised for or 0, name of its image-space function) of every
+#: navigation function, by index.
 NAVIGATION_FUNCTIONS: tuple = getattr(_ext, "NAVIGATION_FUNCTIONS", ())
 
 
@@ -64,7 +65,7 @@ def navigation_function(blowup: str, k: float) -> tuple[int, str]:
     """(index, name) of the compiled navigation function for this blow-up and k: the one
     specialised for k if there is one (k = 4: no log, exp or pow), else the general one."""
     general = None
-    for i, (name, b, special) in enumerate(NAVIGATION_FUNCTIONS):
+    for i, (name, b, special, _) in enumerate(NAVIGATION_FUNCTIONS):
         if b == blowup and special == k:
             return i, name
         if b == blowup and special == 0:
@@ -85,13 +86,22 @@ def _frozen(a) -> np.ndarray:
 class CompiledEdge:
     """What the compiled code needs from an edge controller, frozen: the navigation function
     (its index in NAVIGATION_FUNCTIONS and name), the prepared geometry, the goal input
-    (blown-up goal image y* and k) and the goal configuration q*."""
+    (blown-up goal image y* and k), the goal configuration q*, and the law's metric, gain and
+    inertia (see EdgeController)."""
 
     function: int
     name: str
     geometry: np.ndarray
     goal_input: np.ndarray
     goal: np.ndarray
+    metric: str = "identity"
+    gain: float = 1.0
+    inertia: float = 1.0
+
+    @property
+    def image_function(self) -> str:
+        """The name of the image-space function (phi, 1 - phi, grad_z phi, J = dz/dq, curv)."""
+        return NAVIGATION_FUNCTIONS[self.function][3]
 
     def __post_init__(self):
         for f in ("geometry", "goal_input", "goal"):

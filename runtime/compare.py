@@ -132,6 +132,18 @@ class Loop:
                                    **dict(zip(OPTIONS, self.options.tolist(), strict=True))})
 
 
+def _believed(camera: Camera, edge: Edge, goal, controller: EdgeController, spec: Law) -> EdgeController:
+    """The controller a law computes with, from its model of the camera and the edge: the image
+    metric for "nf" (gain by its gain rule on the model), the paper's for the others."""
+    metric = "image" if spec.name == "nf" else "identity"
+    return EdgeController(camera, edge, goal, spec.k or controller.k, controller.blowup, metric=metric, gain=spec.gain)
+
+
+def law_gain(controller: EdgeController, law: str) -> float:
+    """The gain of ``law`` on the true model of ``controller``'s problem."""
+    return _believed(controller.camera, controller.edge, controller.goal, controller, LAWS[law]).gain
+
+
 def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
               perturbation: str | Perturbation = "none") -> Loop:
     """The loop of ``law`` (a key of LAWS) on the problem of ``controller`` (its camera, edge,
@@ -146,14 +158,14 @@ def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
     camera, edge = perturbation.model(controller.camera, controller.edge)
     zstar = controller.goal_image
     qstar = pose_from_image(camera, edge, zstar)
-    believed = EdgeController(camera, edge, qstar, controller.k, controller.blowup).compiled
     spec = LAWS[law]
+    believed = _believed(camera, edge, qstar, controller, spec)
     opt = dict(SETTINGS, law=registry.LAWS.index(spec), estimator=registry.ESTIMATORS.index("frame"),
-               plant=PLANTS.index(plant), gain=spec.gain, damping=spec.damping,
+               plant=PLANTS.index(plant), inertia=believed.inertia, gain=believed.gain, damping=spec.damping,
                hold=1.0 / perturbation.rate if perturbation.rate else 0.0, delay=perturbation.delay,
                noise=perturbation.noise, umax=perturbation.umax or 0.0, tol=perturbation.tolerance)
-    return Loop(law, plant, perturbation, controller, believed.function, controller.compiled.geometry,
-                geometry_vector(camera, edge), believed.goal_input, np.array(zstar), np.array(qstar),
+    return Loop(law, plant, perturbation, controller, believed.compiled.function, controller.compiled.geometry,
+                geometry_vector(camera, edge), believed.compiled.goal_input, np.array(zstar), np.array(qstar),
                 controller.goal, np.array([float(opt[k]) for k in OPTIONS]))
 
 
@@ -237,9 +249,13 @@ def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=No
     perturbations = list(PERTURBATIONS) if perturbations is None else list(perturbations)
     loops = [make_loop(controller, law, plant, pert) for plant in plants for pert in perturbations for law in laws]
     rng = np.random.default_rng(seed)
+    # second-order starts within the energy bound phi + |qdot|^2/2 < 1 of a unit mass and the paper's
+    # phi (k = 4), whatever laws run
+    unit_mass = EdgeController(controller.camera, controller.edge, controller.goal, 4.0, controller.blowup,
+                               metric="identity", gain=1.0)
     starts = {}
     for plant in plants:
-        s = random_starts(controller, n, rng, box, plant)
+        s = random_starts(unit_mass, n, rng, box, plant)
         starts[plant] = np.zeros((n, 7))
         starts[plant][:, :s.shape[1]] = s
         starts[plant][:, 6] = rng.integers(0, 2**52, n)
@@ -260,7 +276,8 @@ def report(controller: EdgeController, comparison: Comparison) -> str:
              f"Problem: {controller.camera}, {controller.edge}, goal q* = ({g[0]:g}, {g[1]:g}, {g[2]:g}), "
              f"k = {controller.k:g}, blow-up {controller.blowup}.", "",
              "| law | gain | damping K_d (second order) | law |", "|---|---:|---:|---|"]
-    lines += [f"| {name} | {law.gain:g} | {law.damping:g} | {law.description} |" for name, law in LAWS.items()]
+    lines += [f"| {name} | {law_gain(controller, name):.4g}{' (gain rule)' if law.gain is None else ''} | "
+              f"{law.damping:g} | {law.description} |" for name, law in LAWS.items()]
     lines += ["", f"Success: |q - q*| <= {SETTINGS['tol']:g} (and |qdot| <= the same, second order) within "
               f"t = {SETTINGS['t_max']:g} s; under image noise sigma the tolerance is {NOISE_TOLERANCE:g} sigma. "
               "Times and path lengths (of the body origin in the plane) are medians and 95th percentiles over "

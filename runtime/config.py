@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .controller import EdgeController
+from .controller import DEFAULT_K, EdgeController
 from .geometry import Camera, Edge
 from .hybrid import HybridController, Polygon
 
@@ -96,7 +96,7 @@ def from_dict(cfg: dict) -> Run:
     _check_types(cfg)
     cam = _wrap("camera", Camera, **cfg.get("camera", {}))
     body, goal, ctl = cfg.get("body", {}), cfg.get("goal", {}), dict(cfg.get("controller", {}))
-    k = ctl.pop("k", 4.0)
+    k = ctl.pop("k", DEFAULT_K)
     if "polygon" in body:
         if "features" in body or "frame" in body:
             raise ConfigError("body: give either polygon (with feature_fractions) or features (single edge)")

@@ -1,10 +1,11 @@
-"""The edge controller Phi(E, H*) of eq. 17: u = -grad phi, with phi = phi_bar o b o c o psi."""
+"""The edge controller Phi(E, H*) of eq. 17, u = -gain M grad phi with phi = phi_bar o b o c o psi,
+in the paper's metric M = I or the image metric M = (J^T J)^-1, J = d(b o c o psi)/dq."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from . import _checks, _ext
+from . import _checks, _ext, registry
 from ._compiled import NAVIGATION_FUNCTIONS, Compiled, CompiledEdge, navigation_function
 from .geometry import Camera, Edge, geometry_vector, require_visible, sense_all
 from .options import Options
@@ -12,7 +13,12 @@ from .results import REASONS, Trajectory
 from .servo import Servo
 
 #: The blow-ups beta compiled into the extension (footnote 6 is the default).
-BLOWUPS = tuple(dict.fromkeys(blowup for _, blowup, _ in NAVIGATION_FUNCTIONS))
+BLOWUPS = tuple(dict.fromkeys(entry[1] for entry in NAVIGATION_FUNCTIONS))
+#: The metrics M of u = -gain M grad phi: "image" (the default) and "identity" (the paper's, eq. 17).
+METRICS = registry.METRICS
+#: The default exponent of phi: k = 6 turns the barrier flow toward the goal sooner than the paper's
+#: example k = 4 (second-order image law 12.6 s against 17.2 s median to 1e-3 in `navservo compare`).
+DEFAULT_K = 6.0
 
 
 class EdgeController(Servo):
@@ -26,6 +32,20 @@ class EdgeController(Servo):
     lie in V; k > 7/2: the navigation function's exponent; blowup: the map beta (see
     ``BLOWUPS``).
 
+    metric: the law u = -gain M grad phi.  "image" (default): M = G^-1 with G = J^T J + m I,
+    J = dz/dq the Jacobian of the image z = c(psi(q)) (the interaction matrix) and m the
+    inertia, so that nearly z' = -gain grad_z phi: the image itself follows the gradient flow
+    of phi, well conditioned at the goal (local rates within 1.2 of each other for the default
+    problem); second order, the mechanical system of kinetic energy |z'|^2 / 2 + m |q'|^2 / 2.
+    "identity": the paper's eq. 17, u = -gain grad phi.  Both keep V invariant and the goal the
+    only attractor (phi decreases at the rate grad phi^T M grad phi).
+    inertia: m > 0 of the image metric, or None (default) for 1 % of the smallest eigenvalue of
+    J^T J at the goal: too small to slow the flow there, large enough to bound the speed of the
+    second-order law by sqrt(2 E / m) where the image barely moves with the pose.
+    gain: a positive number, or None (default) for the gain rule: the slowest local rate of
+    the flow at the goal is 1, as for IBVS (``rates`` lists them all).  metric="identity",
+    gain=1 is the paper's law exactly.
+
     Every method takes a state q (3,) or a batch (N, 3).  A single state outside V raises
     ValueError; in a batch, rows outside V come back NaN (``visible`` says which).
     ``compiled`` is the frozen handle of what the compiled loops need.
@@ -35,8 +55,9 @@ class EdgeController(Servo):
     start_box = ((-1.5, -4.0, 0.05), (1.5, 4.0, 8.0))
     polygon = None
 
-    def __init__(self, camera: Camera, edge: Edge, goal=(0.0, 0.0, 3.0), k: float = 4.0,
-                 blowup: str = "rational"):
+    def __init__(self, camera: Camera, edge: Edge, goal=(0.0, 0.0, 3.0), k: float = DEFAULT_K,
+                 blowup: str = "rational", metric: str = "image", gain: float | None = None,
+                 inertia: float | None = None):
         if not isinstance(camera, Camera):
             raise ValueError(f"camera: expected a navservo.Camera, got {type(camera).__name__}")
         if not isinstance(edge, Edge):
@@ -45,24 +66,61 @@ class EdgeController(Servo):
         if not k > 3.5:
             raise ValueError(f"k: must exceed 7/2 for phi to be a navigation function, got {k}")
         _checks.choice(blowup, "blowup", BLOWUPS)
+        _checks.choice(metric, "metric", METRICS)
+        gain, inertia = (None if v is None else _checks.positive_scalar(v, name)
+                         for v, name in ((gain, "gain"), (inertia, "inertia")))
         goal = _checks.vector(goal, "goal", 3)
-        self.camera, self.edge, self.k, self.blowup = camera, edge, k, blowup
+        self.camera, self.edge, self.k, self.blowup, self.metric = camera, edge, k, blowup, metric
         self.goal = goal
         geometry = geometry_vector(camera, edge)
         sensed = sense_all(geometry, goal[None, :])
         require_visible(sensed, camera, "goal")
         self.goal_image = sensed.z[0]
-        (ystar,) = Compiled(f"navservo_blowup_{blowup}")(self.goal_image[None, :], geometry)
+        ystar, slope = Compiled(f"navservo_blowup_{blowup}")(self.goal_image[None, :], geometry)
         index, name = navigation_function(blowup, k)
         self._eval = Compiled(name)
         goal_input = self._eval.pack(2, {"ystar1": ystar[0, 0], "ystar2": ystar[0, 1],
                                          "ystar3": ystar[0, 2], "k": k})
-        self.compiled = CompiledEdge(index, name, geometry, goal_input, goal)
-        self._one = _ext.Evaluator(index, geometry, goal_input)  # single-state fast path
+        self._image = Compiled(NAVIGATION_FUNCTIONS[index][3])
+        _, _, _, L, _ = self._image(np.concatenate([goal, np.zeros(3)])[None, :], geometry, goal_input)
+        L = L.reshape(3, 3)
+        self.inertia = 0.01 * float(np.linalg.eigvalsh(L.T @ L)[0]) if inertia is None else inertia
+        unit = self._local_rates(L, ystar[0], slope[0], k)
+        self.gain = float(1.0 / unit[0]) if gain is None else gain
+        #: The local rates of the flow at the goal (eigenvalues of gain M Hess phi), slowest first.
+        self.rates = self.gain * unit
+        self.compiled = CompiledEdge(index, name, geometry, goal_input, goal, metric, self.gain, self.inertia)
+        self._one = _ext.Evaluator(index, METRICS.index(metric), self.gain, self.inertia, geometry, goal_input)
+
+    def _local_rates(self, L, ystar, slope, k) -> np.ndarray:
+        """Eigenvalues of M Hess phi at the goal for gain 1, slowest first: there Hess phi =
+        2 L^T B^2 L / D^(1/k), B = diag beta'(z*), L = dz/dq (verify, claim 6)."""
+        D = np.prod([(ystar[i] - ystar[j]) ** 2 for i, j in ((0, 1), (0, 2), (1, 2))])
+        H = L.T @ ((slope**2 * 2.0 / D ** (1.0 / k))[:, None] * L)
+        if self.metric == "identity":
+            return np.linalg.eigvalsh(H)
+        C = np.linalg.cholesky(self._mass(L[None])[0])      # M H = G^-1 H is similar to C^-1 H C^-T
+        Ci = np.linalg.inv(C)
+        return np.linalg.eigvalsh(Ci @ H @ Ci.T)
+
+    def _mass(self, L: np.ndarray) -> np.ndarray:
+        """G = L^T L + m I for each (3, 3) L of a stack (N, 3, 3)."""
+        return np.einsum("nki,nkj->nij", L, L) + self.inertia * np.eye(3)
+
+    def _image_at(self, Q: np.ndarray, V: np.ndarray | None = None):
+        """phi, grad_z phi (N, 3), L = dz/dq (N, 3, 3) and curv at states Q with velocities V (default 0)."""
+        phi, _, gz, L, curv = self._image(np.column_stack([Q, np.zeros_like(Q) if V is None else V]),
+                                          self.compiled.geometry, self.compiled.goal_input)
+        return phi[:, 0], gz, L.reshape(-1, 3, 3), curv
+
+    @property
+    def conditioning(self) -> float:
+        """Fastest over slowest local rate at the goal: how stiff the flow is there (1 for the image metric)."""
+        return float(self.rates[-1] / self.rates[0])
 
     def __repr__(self):
         return (f"EdgeController(camera={self.camera}, edge={self.edge}, goal={tuple(self.goal.tolist())}, "
-                f"k={self.k}, blowup={self.blowup!r})")
+                f"k={self.k}, blowup={self.blowup!r}, metric={self.metric!r}, gain={self.gain:.6g})")
 
     @property
     def edges(self) -> list[Edge]:
@@ -103,9 +161,37 @@ class EdgeController(Servo):
         return g if g is not None else self.evaluate(q)[2]
 
     def u(self, q):
-        """The control of eq. 17: u = -grad phi."""
+        """The control u = -gain M(q) grad phi (eq. 17 for metric="identity", gain=1)."""
         u = self._one.u(q)
-        return u if u is not None else -self.evaluate(q)[2]
+        if u is not None:
+            return u
+        if self.metric == "identity":
+            return -self.gain * self.evaluate(q)[2]
+        Q, single = _checks.rows(q, "q")
+        phi, gz, L, _ = self._image_at(Q)
+        if single and np.isnan(phi[0]):
+            self.require_in_view(Q[0], "q")
+        out = -self.gain * np.linalg.solve(self._mass(L), np.einsum("nki,nk->ni", L, gz)[..., None])[..., 0]
+        return out[0] if single else out
+
+    def metric_velocity(self, q, v):
+        """The velocities qdot at states q (N, 3) whose ``kinetic_energy`` is |v|^2 / 2: sqrt(gain) v
+        (identity), sqrt(gain) C^-T v with G = C C^T (image)."""
+        Q, _ = _checks.rows(q, "q")
+        if self.metric == "identity":
+            return np.sqrt(self.gain) * v
+        C = np.linalg.cholesky(self._mass(self._image_at(Q)[2]))
+        return np.sqrt(self.gain) * np.linalg.solve(np.swapaxes(C, 1, 2), np.asarray(v)[..., None])[..., 0]
+
+    def kinetic_energy(self, q, qdot) -> np.ndarray:
+        """(N,) qdot^T G qdot / (2 gain), G = I (identity) or L^T L + m I (image): the kinetic part of
+        the second-order law's energy over its gain, so that a start keeps the features in view if
+        phi + this is below 1."""
+        Q, _ = _checks.rows(q, "q")
+        V, _ = _checks.rows(qdot, "qdot")
+        if self.metric == "image":
+            return 0.5 * np.einsum("ni,nij,nj->n", V, self._mass(self._image_at(Q)[2]), V) / self.gain
+        return 0.5 * np.sum(V * V, axis=1) / self.gain
 
     def visible(self, q):
         """Whether the edge is in view at q (q in V, eq. 8): bool, or (N,) bool."""
@@ -127,7 +213,8 @@ class EdgeController(Servo):
         require_visible(sense_all(self.compiled.geometry, q[None, :]), self.camera, name)
 
     def trajectory(self, x0: np.ndarray, options: Options) -> Trajectory:
-        (t, x, phi, omp, u), r = self.compiled.simulate(x0, options.vector(), options.max_samples)
+        c = self.compiled
+        (t, x, phi, omp, u), r = c.simulate(x0, options.vector(c.metric, c.gain, c.inertia), options.max_samples)
         reason = REASONS[int(r["reason"])]
         q = x[:, :3].copy()
         return Trajectory(t=t, q=q, z=sense_all(self.compiled.geometry, q).z if len(q) else np.empty((0, 3)),
@@ -137,4 +224,5 @@ class EdgeController(Servo):
                           steps=int(r["steps"]), evaluations=int(r["evals"]), options=options.as_dict())
 
     def outcomes(self, x0: np.ndarray, options: Options) -> np.ndarray:
-        return self.compiled.simulate_batch(x0, options.vector())
+        c = self.compiled
+        return c.simulate_batch(x0, options.vector(c.metric, c.gain, c.inertia))

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _checks, registry
-from .controller import EdgeController
+from .controller import DEFAULT_K, EdgeController
 from .geometry import Camera, Edge, geometry_vector, sense_all
 from .options import Options
 from .results import Trajectory
@@ -140,7 +140,7 @@ class HybridController(Servo):
     chunk = 1000
 
     def __init__(self, camera: Camera, polygon: Polygon, goal=(0.0, 0.0, 3.0), goal_edge: int = 0,
-                 k: float = 4.0, margin: float = 1e-12):
+                 k: float = DEFAULT_K, margin: float = 1e-12):
         if not isinstance(camera, Camera):
             raise ValueError(f"camera: expected a navservo.Camera, got {type(camera).__name__}")
         if not isinstance(polygon, Polygon):
@@ -264,6 +264,12 @@ class HybridController(Servo):
         if live.size:
             out[live] = M[live, self.select(Q[live], M[live])]
         return out
+
+    def kinetic_energy(self, q, qdot) -> np.ndarray:
+        raise ValueError("plant: the hybrid controller runs the first-order plant")
+
+    def metric_velocity(self, q, v) -> np.ndarray:
+        raise ValueError("plant: the hybrid controller runs the first-order plant")
 
     def require_in_view(self, q: np.ndarray, name: str) -> None:
         if not self.in_view(q)[0]:

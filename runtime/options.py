@@ -25,7 +25,7 @@ class Options:
     damping [1]: K_d > 0 of the second-order law tau = -grad phi - K_d qdot.
     flow ["barrier"]: the vector field divided by 1 - phi, or "exact" (u = -grad phi, eq. 17);
       same orbits, different clocks.  Under sampled control the held second-order law is the exact one.
-    gain [1]: scales the law.
+    gain [1]: scales the controller's law (its own gain, ``EdgeController.gain``, times this).
     rate [None]: sample rate in Hz of a zero-order hold (None: continuous control), with
       substeps [4] visibility checks per period.
     vmax [None]: saturate |u| (first order).
@@ -81,14 +81,15 @@ class Options:
     def second_order(self) -> bool:
         return self.plant == "second-order"
 
-    def vector(self) -> np.ndarray:
-        """The simulator's option vector (registry.SIM_OPTIONS)."""
-        opt = self.compiled()
+    def vector(self, metric: str = "identity", gain: float = 1.0, inertia: float = 1.0) -> np.ndarray:
+        """The simulator's option vector (registry.SIM_OPTIONS) for a law of that metric, gain and inertia."""
+        opt = self.compiled(metric, gain, inertia)
         return np.array([opt[k] for k in registry.SIM_OPTIONS], dtype=np.float64)
 
-    def compiled(self) -> dict[str, float]:
+    def compiled(self, metric: str = "identity", gain: float = 1.0, inertia: float = 1.0) -> dict[str, float]:
         """Every option as the compiled simulator reads it, by name."""
-        return dict(plant=float(PLANTS.index(self.plant)), flow=float(FLOWS.index(self.flow)), gain=self.gain,
+        return dict(plant=float(PLANTS.index(self.plant)), flow=float(FLOWS.index(self.flow)),
+                    metric=float(registry.METRICS.index(metric)), inertia=inertia, gain=self.gain * gain,
                     damping=self.damping, vmax=self.vmax or 0.0, hold=1.0 / self.rate if self.rate else 0.0,
                     substeps=float(self.substeps), tol=self.tol, t_max=self.t_max, max_steps=float(self.max_steps),
                     rtol=self.rtol, atol=self.atol, h0=self.h0)

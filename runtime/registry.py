@@ -21,12 +21,16 @@ from dataclasses import dataclass
 @dataclass(frozen=True)
 class Law:
     """A servo law of the camera loop, with its gains: u = -gain e (first order), tau = -gain e
-    - damping qdot (second order), e the law's error signal (computed by C ``law_<name>``)."""
+    - damping qdot + b (second order), e the law's error signal and b its acceleration
+    feedforward (zero but for image-space laws), computed by C ``law_<name>``.  gain None: the
+    controller's own gain (its gain rule: the slowest local rate at the goal is 1); k None: the
+    problem's exponent of phi."""
 
     name: str
-    gain: float
+    gain: float | None
     damping: float
     description: str
+    k: float | None = None
 
 
 #: How a run ends: the ``reason`` code of every compiled loop's results, by position.
@@ -35,9 +39,16 @@ END_REASONS = ("converged", "time limit", "step limit", "left view", "stalled", 
 PLANTS = ("first-order", "second-order")
 #: The simulator's clocks for the navigation-function flow, by position.
 FLOWS = ("barrier", "exact")
+#: The metrics M of the navigation-function law u = -gain M grad phi, by position: the paper's
+#: M = I, and the image metric M = (J^T J)^-1 with J = d(b o c o psi)/dq.
+METRICS = ("identity", "image")
 #: The laws of the camera loop, by position (C: law_nf, law_ibvs_current, ...).
 LAWS = (
-    Law("nf", 1.0, 1.0, "navigation function, u = -grad phi / (1 - phi) at the estimated pose"),
+    Law("nf", None, 2.0, "navigation function in the image metric, u = -L^-1 grad_z phi / (1 - phi) at the "
+        "estimated pose, L = dz/dq (second order z'' = -grad_z phi / (1 - phi) - K_d z': the features a damped "
+        "mechanical system on the barrier potential -log(1 - phi))"),
+    Law("nf-paper", 1.0, 1.0, "the paper's navigation function (M = I, k = 4), u = -grad phi / (1 - phi) at "
+        "the estimated pose (tau = the same - K_d qdot second order)", k=4.0),
     Law("ibvs-current", 1.0, 2.0, "IBVS, u = -L^-1 (z - z*), L at the estimated pose"),
     Law("ibvs-desired", 1.0, 2.0, "IBVS, u = -L*^-1 (z - z*), L at the goal"),
     Law("ibvs-mean", 1.0, 2.0, "IBVS, u = -((L + L*)/2)^-1 (z - z*)"),
@@ -47,14 +58,14 @@ LAWS = (
 ESTIMATORS = ("frame",)
 
 #: The simulator's option vector, by position.
-SIM_OPTIONS = ("plant", "flow", "gain", "damping", "vmax", "hold", "substeps", "tol", "t_max", "max_steps",
-               "rtol", "atol", "h0")
+SIM_OPTIONS = ("plant", "flow", "metric", "inertia", "gain", "damping", "vmax", "hold", "substeps", "tol", "t_max",
+               "max_steps", "rtol", "atol", "h0")
 #: The simulator's result vector, by position.
 SIM_RESULTS = ("reason", "t", "error", "steps", "rejected", "evals", "phi", "one_minus_phi",
                "min_one_minus_phi", "x0", "x1", "x2", "x3", "x4", "x5")
 #: The camera loop's option vector, by position.
-COMPARE_OPTIONS = ("law", "estimator", "plant", "gain", "damping", "umax", "hold", "delay", "noise", "substeps",
-                   "tol", "t_max", "max_steps", "rtol", "atol", "h0")
+COMPARE_OPTIONS = ("law", "estimator", "plant", "inertia", "gain", "damping", "umax", "hold", "delay", "noise",
+                   "substeps", "tol", "t_max", "max_steps", "rtol", "atol", "h0")
 #: The camera loop's result vector, by position.
 COMPARE_RESULTS = ("reason", "t", "error", "path_length", "steps", "evals", "x0", "x1", "x2", "x3", "x4", "x5")
 
@@ -66,7 +77,8 @@ def c_name(name: str) -> str:
 
 def enumerations() -> dict[str, tuple[str, ...]]:
     """Every list rendered into C, by the prefix of its constants (the extension's ``ENUMS``)."""
-    return {"END": END_REASONS, "PLANT": PLANTS, "FLOW": FLOWS, "LAW": tuple(law.name for law in LAWS),
+    return {"END": END_REASONS, "PLANT": PLANTS, "FLOW": FLOWS, "METRIC": METRICS,
+            "LAW": tuple(law.name for law in LAWS),
             "ESTIMATOR": ESTIMATORS, "SIM_OPT": SIM_OPTIONS, "SIM_RES": SIM_RESULTS,
             "CMP_OPT": COMPARE_OPTIONS, "CMP_RES": COMPARE_RESULTS}
 

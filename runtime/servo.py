@@ -44,6 +44,17 @@ class Servo(ABC):
         ...
 
     @abstractmethod
+    def kinetic_energy(self, q, qdot) -> np.ndarray:
+        """(N,) the kinetic part of the second-order law's energy, scaled so that phi + it < 1 keeps
+        the features in view."""
+        ...
+
+    @abstractmethod
+    def metric_velocity(self, q, v) -> np.ndarray:
+        """(N, 3) the velocities at states q whose ``kinetic_energy`` is |v|^2 / 2."""
+        ...
+
+    @abstractmethod
     def require_in_view(self, q: np.ndarray, name: str) -> None:
         """Raise ValueError naming ``name`` and the reason if the servo cannot act at state q."""
         ...

@@ -44,10 +44,11 @@ def initial_state(controller: Servo, q0, qdot0, options: Options) -> np.ndarray:
             raise ValueError("qdot0: only a second-order plant has an initial velocity")
         return np.concatenate([q0, np.zeros(3)])
     qd = np.zeros(3) if qdot0 is None else _checks.vector(qdot0, "qdot0", 3)
-    kinetic, margin = 0.5 * float(qd @ qd), float(controller.active_one_minus_phi(q0)[0])
-    if not kinetic < margin:  # phi + |qdot|^2/2 < 1, judged without rounding phi to 1
-        raise ValueError(f"qdot0: energy phi(q0) + |qdot0|^2/2 must be below 1, but |qdot0|^2/2 = {kinetic:.6g} "
-                         f">= 1 - phi(q0) = {margin:.6g}; the features could leave the view")
+    kinetic = float(controller.kinetic_energy(q0, qd)[0])
+    margin = float(controller.active_one_minus_phi(q0)[0])
+    if not kinetic < margin:  # phi + kinetic < 1, judged without rounding phi to 1
+        raise ValueError(f"qdot0: energy phi(q0) + kinetic energy must be below 1, but the kinetic energy is "
+                         f"{kinetic:.6g} >= 1 - phi(q0) = {margin:.6g}; the features could leave the view")
     return np.concatenate([q0, qd])
 
 
@@ -70,7 +71,7 @@ def random_starts(controller: Servo, n: int, rng: np.random.Generator, box=None,
                   plant="first-order") -> np.ndarray:
     """n states uniform where the servo can act, within a pose box ((lo, hi) per coordinate;
     default ``controller.start_box``); second order adds velocities uniform in direction with
-    energy phi + |qdot|^2/2 uniform below 1."""
+    energy phi + kinetic uniform below 1 (kinetic in the law's metric, ``kinetic_energy``)."""
     lo, hi = np.array(controller.start_box if box is None else box, dtype=float)
     out, have = [], 0
     for _ in range(1000):
@@ -88,7 +89,7 @@ def random_starts(controller: Servo, n: int, rng: np.random.Generator, box=None,
     d = rng.normal(size=(n, 3))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
     kinetic = rng.uniform(0, 1, n) * controller.active_one_minus_phi(Q) * (1 - 1e-9)
-    return np.column_stack([Q, d * np.sqrt(2 * kinetic)[:, None]])
+    return np.column_stack([Q, controller.metric_velocity(Q, d * np.sqrt(2 * kinetic)[:, None])])
 
 
 def run_starts(controller: Servo, starts: np.ndarray, options: Options, workers: int = 2, progress=None,

@@ -18,6 +18,13 @@ def edge():
 
 @pytest.fixture(scope="session")
 def ctrl(camera, edge):
+    """The paper's law, eq. 17: metric M = I, gain 1."""
+    return nv.EdgeController(camera, edge, goal=(0.0, 0.0, 3.0), k=4.0, metric="identity", gain=1.0)
+
+
+@pytest.fixture(scope="session")
+def ctrl_image(camera, edge):
+    """navservo's default law: the image metric with the gain rule."""
     return nv.EdgeController(camera, edge, goal=(0.0, 0.0, 3.0), k=4.0)
 
 

@@ -64,7 +64,7 @@ def test_a_wrong_model_keeps_the_image_goal_and_phi(ctrl, visible_set, name):
     assert camera.image_edge == pytest.approx(ctrl.camera.image_edge, rel=1e-15)
     loop = C.make_loop(ctrl, "nf", perturbation=name)
     assert np.linalg.norm(loop.qstar - ctrl.goal) > 1e-2
-    believed = nv.EdgeController(camera, edge, loop.qstar)
+    believed = nv.EdgeController(camera, edge, loop.qstar, k=ctrl.k)
     q_hat = nv.pose_from_image(camera, edge, nv.sense(ctrl.camera, ctrl.edge, visible_set))
     np.testing.assert_allclose(believed.phi(q_hat), ctrl.phi(visible_set), rtol=1e-9, atol=1e-12)
 

@@ -48,11 +48,12 @@ static double normal(nav_loop_ctx *c)
  * velocity qdot: NAV_LAW_OK, or why there is none. */
 static int command(nav_loop_ctx *c, const double *zm, const double *qdot, double *u)
 {
-    double qh[3], e[3];
+    double qh[3], e[3], b[3] = {0};
     int s = NAV_ESTIMATORS[(int)OPT(ESTIMATOR)](c, zm, qh);
-    if (s == NAV_LAW_OK) s = NAV_LAWS[(int)OPT(LAW)](c, zm, qh, e);
+    if (s == NAV_LAW_OK) s = NAV_LAWS[(int)OPT(LAW)](c, zm, qh, qdot, e, b);
     if (s != NAV_LAW_OK) return s;
-    for (int i = 0; i < 3; ++i) u[i] = -OPT(GAIN) * e[i] - (second_order(c) ? OPT(DAMPING) * qdot[i] : 0);
+    for (int i = 0; i < 3; ++i)
+        u[i] = second_order(c) ? -OPT(GAIN) * e[i] - OPT(DAMPING) * qdot[i] + b[i] : -OPT(GAIN) * e[i];
     double size = nav_norm(u, 3);
     if (OPT(UMAX) > 0 && size > OPT(UMAX)) for (int i = 0; i < 3; ++i) u[i] *= OPT(UMAX) / size;
     return NAV_LAW_OK;

@@ -18,8 +18,10 @@ typedef struct {
     nav_work work;
 } nav_loop_ctx;
 
-/* e, the law's error signal, from the measured image zm and the estimated pose qh. */
-typedef int (*nav_law_fn)(nav_loop_ctx *c, const double *zm, const double *qh, double *e);
+/* e, the law's error signal, and b, its acceleration feedforward on the second-order plant (left
+ * zero by most laws), from the measured image zm, the estimated pose qh and the velocity qdot. */
+typedef int (*nav_law_fn)(nav_loop_ctx *c, const double *zm, const double *qh, const double *qdot, double *e,
+                          double *b);
 /* qh, the pose estimated from the measured image zm. */
 typedef int (*nav_estimator_fn)(nav_loop_ctx *c, const double *zm, double *qh);
 

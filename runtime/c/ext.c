@@ -66,8 +66,8 @@ static int check_len(Py_buffer *views, int i, Py_ssize_t want, const char *const
 static PyObject *call_function(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     const nav_function *f = &NAV_FUNCTIONS[PyLong_AsLong(self)];
-    const char *names[8];
-    Py_buffer views[8];
+    const char *names[NAV_MAX_ARG + NAV_MAX_RES];
+    Py_buffer views[NAV_MAX_ARG + NAV_MAX_RES];
     int count = f->n_in + f->n_out;
     for (int i = 0; i < count; ++i) names[i] = i < f->n_in ? f->in_name[i] : f->out_name[i - f->n_in];
     if (get_all(f->name, args, nargs, views, count, f->n_in, names) < 0) return NULL;
@@ -87,8 +87,8 @@ static PyObject *call_function(PyObject *self, PyObject *const *args, Py_ssize_t
     }
     Py_BEGIN_ALLOW_THREADS
     nav_work work;
-    const casadi_real *arg[4] = {0};
-    casadi_real *res[4] = {0};
+    const casadi_real *arg[NAV_MAX_ARG] = {0};
+    casadi_real *res[NAV_MAX_RES] = {0};
     for (int i = 1; i < f->n_in; ++i) arg[i] = (const double *)views[i].buf;
     for (Py_ssize_t row = 0; row < n; ++row) {
         arg[0] = (const double *)views[0].buf + row * f->in_size[0];
@@ -211,13 +211,16 @@ static PyObject *py_camera_loop(PyObject *self, PyObject *const *args, Py_ssize_
 
 /* ---- the single-state fast path ------------------------------------------------------- */
 
-/* Evaluator(function, geometry, goal): one navigation function with its parameters copied in.
- * grad(q), u(q) = -grad(q) and evaluate(q) take q as three float64 values (a 1-d float64 array,
- * or a list or tuple of three floats) and return new arrays; they return None for anything
- * else, a non-finite q or a q outside V, so the caller's validating path can say why. */
+/* Evaluator(function, metric, gain, inertia, geometry, goal): one navigation function with its parameters
+ * copied in.  grad(q), u(q) = -gain M(q) grad(q) and evaluate(q) take q as three float64 values
+ * (a 1-d float64 array, or a list or tuple of three floats) and return new arrays; they return
+ * None for anything else, a non-finite q or a q outside V, so the caller's validating path can
+ * say why. */
 typedef struct {
     PyObject_HEAD
     const nav_navfn *fn;
+    int metric;
+    double gain, inertia;
     double params[64];                 /* geometry, then goal */
 } Evaluator;
 
@@ -245,39 +248,56 @@ static int read_q(PyObject *q, double *x)
     return isfinite(x[0]) && isfinite(x[1]) && isfinite(x[2]);
 }
 
-/* phi, 1 - phi and a new array holding sign * grad phi at q; NULL with no error set: not handled here. */
-static PyObject *evaluator_run(Evaluator *e, PyObject *q, double sign, double *phi, double *omp)
+/* A new float64 array of the three values v. */
+static PyObject *new_vector(const double *v)
 {
-    double x[3], g[3];
-    nav_work work;
-    if (!read_q(q, x)) return NULL;
-    nav_call(&work, e->fn->eval, x, e->params, e->params + e->fn->n_geometry, phi, omp, g, NULL);
-    if (isnan(*phi)) return NULL;
     PyObject *out = PyObject_Vectorcall(numpy_empty, &three, 1, NULL);
     if (out == NULL) return NULL;
     Py_buffer view;
     if (PyObject_GetBuffer(out, &view, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) < 0) { Py_DECREF(out); return NULL; }
-    for (int i = 0; i < 3; ++i) ((double *)view.buf)[i] = sign * g[i];
+    memcpy(view.buf, v, 3 * sizeof(double));
     PyBuffer_Release(&view);
     return out;
 }
 
-static PyObject *evaluator_vector(PyObject *self, PyObject *q, double sign)
+/* phi, 1 - phi and grad phi (control = 0) or the control u = -gain M grad phi (control = 1) at q,
+ * as a new array; NULL with no error set: not handled here. */
+static PyObject *evaluator_run(Evaluator *e, PyObject *q, int control, double *phi, double *omp)
+{
+    double x[6] = {0}, g[3];
+    nav_work work;
+    const double *geometry = e->params, *goal = e->params + e->fn->n_geometry;
+    if (!read_q(q, x)) return NULL;
+    if (control && e->metric == NAV_METRIC_IMAGE) {
+        nav_image_eval img;
+        if (!nav_image_at(&work, e->fn, x, geometry, goal, &img)) return NULL;
+        *phi = img.phi;
+        *omp = img.omp;
+        nav_image_direction(img.J, e->inertia, img.grad_z, g);
+    } else {
+        nav_call(&work, e->fn->eval, x, geometry, goal, phi, omp, g, NULL);
+        if (isnan(*phi)) return NULL;
+    }
+    if (control) for (int i = 0; i < 3; ++i) g[i] *= -e->gain;
+    return new_vector(g);
+}
+
+static PyObject *evaluator_vector(PyObject *self, PyObject *q, int control)
 {
     double phi, omp;
-    PyObject *g = evaluator_run((Evaluator *)self, q, sign, &phi, &omp);
+    PyObject *g = evaluator_run((Evaluator *)self, q, control, &phi, &omp);
     if (g == NULL && !PyErr_Occurred()) Py_RETURN_NONE;
     return g;
 }
 
-static PyObject *evaluator_grad(PyObject *self, PyObject *q) { return evaluator_vector(self, q, 1.0); }
+static PyObject *evaluator_grad(PyObject *self, PyObject *q) { return evaluator_vector(self, q, 0); }
 
-static PyObject *evaluator_u(PyObject *self, PyObject *q) { return evaluator_vector(self, q, -1.0); }
+static PyObject *evaluator_u(PyObject *self, PyObject *q) { return evaluator_vector(self, q, 1); }
 
 static PyObject *evaluator_evaluate(PyObject *self, PyObject *q)
 {
     double phi, omp;
-    PyObject *g = evaluator_run((Evaluator *)self, q, 1.0, &phi, &omp);
+    PyObject *g = evaluator_run((Evaluator *)self, q, 0, &phi, &omp);
     if (g == NULL) {
         if (PyErr_Occurred()) return NULL;
         Py_RETURN_NONE;
@@ -291,24 +311,30 @@ static int evaluator_init(PyObject *self, PyObject *args, PyObject *kw)
     Evaluator *e = (Evaluator *)self;
     PyObject *index;
     Py_buffer geometry, goal;
-    if (!PyArg_ParseTuple(args, "Oy*y*:Evaluator", &index, &geometry, &goal)) return -1;
+    int metric;
+    double gain, inertia;
+    if (!PyArg_ParseTuple(args, "Oiddy*y*:Evaluator", &index, &metric, &gain, &inertia, &geometry, &goal)) return -1;
     const nav_navfn *fn = navfn_arg(index);
     int ok = fn != NULL && geometry.len == fn->n_geometry * (Py_ssize_t)sizeof(double)
-             && goal.len == fn->n_goal * (Py_ssize_t)sizeof(double) && fn->n_geometry + fn->n_goal <= 64;
+             && goal.len == fn->n_goal * (Py_ssize_t)sizeof(double) && fn->n_geometry + fn->n_goal <= 64
+             && metric >= 0 && metric < NAV_N_METRIC && isfinite(gain) && inertia > 0 && isfinite(inertia);
     if (ok) {
         e->fn = fn;
+        e->metric = metric;
+        e->gain = gain;
+        e->inertia = inertia;
         memcpy(e->params, geometry.buf, geometry.len);
         memcpy(e->params + fn->n_geometry, goal.buf, goal.len);
     }
     PyBuffer_Release(&geometry);
     PyBuffer_Release(&goal);
-    if (!ok && !PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "Evaluator: parameters of the wrong size");
+    if (!ok && !PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "Evaluator: parameters of the wrong size or range");
     return ok ? 0 : -1;
 }
 
 static PyMethodDef evaluator_methods[] = {
     {"grad", evaluator_grad, METH_O, "grad(q) -> grad phi as a new array, or None"},
-    {"u", evaluator_u, METH_O, "u(q) -> -grad phi as a new array, or None"},
+    {"u", evaluator_u, METH_O, "u(q) -> -gain M(q) grad phi as a new array, or None"},
     {"evaluate", evaluator_evaluate, METH_O, "evaluate(q) -> (phi, 1 - phi, grad phi), or None"},
     {NULL, NULL, 0, NULL}
 };
@@ -318,7 +344,7 @@ static PyTypeObject EvaluatorType = {
     .tp_name = "navservo._ext.Evaluator",
     .tp_basicsize = sizeof(Evaluator),
     .tp_flags = Py_TPFLAGS_DEFAULT,
-    .tp_doc = "Evaluator(function, geometry, goal): the single-state fast path of one navigation function",
+    .tp_doc = "Evaluator(function, metric, gain, inertia, geometry, goal): the single-state fast path of a navigation function",
     .tp_methods = evaluator_methods,
     .tp_init = evaluator_init,
     .tp_new = PyType_GenericNew,
@@ -362,7 +388,8 @@ static int add_functions(PyObject *m)
     }
     PyObject *navfns = PyTuple_New(NAV_N_NAVFNS);
     for (int i = 0; navfns && i < NAV_N_NAVFNS; ++i) {
-        PyObject *entry = Py_BuildValue("(ssd)", NAV_NAVFNS[i].name, NAV_NAVFNS[i].blowup, NAV_NAVFNS[i].k);
+        PyObject *entry = Py_BuildValue("(ssds)", NAV_NAVFNS[i].name, NAV_NAVFNS[i].blowup, NAV_NAVFNS[i].k,
+                                        NAV_NAVFNS[i].image_name);
         if (entry == NULL) { Py_CLEAR(navfns); break; }
         PyTuple_SET_ITEM(navfns, i, entry);
     }

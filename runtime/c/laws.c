@@ -1,14 +1,35 @@
-/* The camera loop's laws, one function each: the error signal e from the measured image zm
- * and the estimated pose qh; the loop makes the command u = -gain e (- K_d qdot, second order).
+/* The camera loop's laws, one function each: the error signal e (and, second order, the
+ * feedforward b) from the measured image zm, the estimated pose qh and the velocity qdot; the
+ * loop makes the command u = -gain e (tau = -gain e - K_d qdot + b, second order).
  * The table follows LAWS in navservo/registry.py (NAV_LAW_LIST). */
 #include <string.h>
 #include "camera_loop.h"
 
-/* navigation function: e = grad phi / (1 - phi) at the estimated pose (navservo's default flow) */
-static int law_nf(nav_loop_ctx *c, const double *zm, const double *qh, double *e)
+#define OPT_INERTIA(c) ((c)->p->opt[NAV_CMP_OPT_INERTIA])
+
+/* navigation function in the image metric G = J^T J + m I (J = dz/dq): e = G^-1 J^T grad_z phi / (1 - phi)
+ * at the estimated pose; second order b = -G^-1 J^T curv, the mechanical system of kinetic energy
+ * |z'|^2 / 2 + m |q'|^2 / 2 on the barrier potential (navservo's default) */
+static int law_nf(nav_loop_ctx *c, const double *zm, const double *qh, const double *qdot, double *e, double *b)
+{
+    nav_image_eval img;
+    double x[6] = {qh[0], qh[1], qh[2], qdot[0], qdot[1], qdot[2]}, r[3];
+    (void)zm;
+    c->evals++;
+    if (!nav_image_at(&c->work, c->p->fn, x, c->p->model, c->p->goal, &img)) return NAV_LAW_UNUSABLE;
+    for (int i = 0; i < 3; ++i) r[i] = img.grad_z[i] / img.omp;
+    nav_image_direction(img.J, OPT_INERTIA(c), r, e);
+    nav_image_direction(img.J, OPT_INERTIA(c), img.curv, b);
+    for (int i = 0; i < 3; ++i) b[i] = -b[i];
+    return NAV_LAW_OK;
+}
+
+/* the paper's navigation function (M = I): e = grad phi / (1 - phi) at the estimated pose */
+static int law_nf_paper(nav_loop_ctx *c, const double *zm, const double *qh, const double *qdot, double *e,
+                        double *b)
 {
     double phi, omp, g[3];
-    (void)zm;
+    (void)zm, (void)qdot, (void)b;
     nav_call(&c->work, c->p->fn->eval, qh, c->p->model, c->p->goal, &phi, &omp, g, NULL);
     c->evals++;
     if (isnan(phi)) return NAV_LAW_UNUSABLE;
@@ -36,23 +57,29 @@ static void interaction(nav_loop_ctx *c, const double *q, double *L)
 }
 
 /* IBVS with the current L(q^) */
-static int law_ibvs_current(nav_loop_ctx *c, const double *zm, const double *qh, double *e)
+static int law_ibvs_current(nav_loop_ctx *c, const double *zm, const double *qh, const double *qdot, double *e,
+                            double *b)
 {
+    (void)qdot, (void)b;
     double L[9];
     interaction(c, qh, L);
     return ibvs(c, L, zm, e);
 }
 
 /* IBVS with the desired L(q^*) */
-static int law_ibvs_desired(nav_loop_ctx *c, const double *zm, const double *qh, double *e)
+static int law_ibvs_desired(nav_loop_ctx *c, const double *zm, const double *qh, const double *qdot, double *e,
+                            double *b)
 {
+    (void)qdot, (void)b;
     (void)qh;
     return ibvs(c, c->lstar, zm, e);
 }
 
 /* IBVS with the mean (L(q^) + L(q^*)) / 2 */
-static int law_ibvs_mean(nav_loop_ctx *c, const double *zm, const double *qh, double *e)
+static int law_ibvs_mean(nav_loop_ctx *c, const double *zm, const double *qh, const double *qdot, double *e,
+                         double *b)
 {
+    (void)qdot, (void)b;
     double L[9];
     interaction(c, qh, L);
     for (int i = 0; i < 9; ++i) L[i] = 0.5 * (L[i] + c->lstar[i]);
@@ -60,8 +87,10 @@ static int law_ibvs_mean(nav_loop_ctx *c, const double *zm, const double *qh, do
 }
 
 /* PBVS: e = q^ - q^* (the angle modulo 2 pi) */
-static int law_pbvs(nav_loop_ctx *c, const double *zm, const double *qh, double *e)
+static int law_pbvs(nav_loop_ctx *c, const double *zm, const double *qh, const double *qdot, double *e,
+                    double *b)
 {
+    (void)qdot, (void)b;
     (void)zm;
     for (int i = 0; i < 3; ++i) e[i] = qh[i] - c->p->qstar[i];
     e[0] = remainder(e[0], 2 * M_PI);

@@ -5,9 +5,18 @@
 int nav_call(nav_work *work, nav_fn f, const double *a, const double *b, const double *c,
              double *r0, double *r1, double *r2, double *r3)
 {
-    const casadi_real *arg[3] = {a, b, c};
-    casadi_real *res[4] = {r0, r1, r2, r3};
+    const casadi_real *arg[NAV_MAX_ARG] = {a, b, c};
+    casadi_real *res[NAV_MAX_RES] = {r0, r1, r2, r3};
     return f(arg, res, work->iw, work->w, 0);
+}
+
+int nav_image_at(nav_work *work, const nav_navfn *fn, const double *x, const double *geometry, const double *goal,
+                 nav_image_eval *out)
+{
+    const casadi_real *arg[NAV_MAX_ARG] = {x, geometry, goal};
+    casadi_real *res[NAV_MAX_RES] = {&out->phi, &out->omp, out->grad_z, out->J, out->curv};
+    fn->image(arg, res, work->iw, work->w, 0);
+    return !isnan(out->phi);
 }
 
 double nav_norm(const double *v, int n)
@@ -42,6 +51,28 @@ void nav_solve3(const double *W, const double *b, double *x)
             + W[2] * (W[3] * b[2] - b[1] * W[6])) / d;
     x[2] = (W[0] * (W[4] * b[2] - b[1] * W[7]) - W[1] * (W[3] * b[2] - b[1] * W[6])
             + b[0] * (W[3] * W[7] - W[4] * W[6])) / d;
+}
+
+void nav_solve_spd3(const double *A, const double *b, double *x)
+{
+    double l00 = sqrt(A[0]), l10 = A[3] / l00, l20 = A[6] / l00;
+    double l11 = sqrt(A[4] - l10 * l10), l21 = (A[7] - l20 * l10) / l11;
+    double l22 = sqrt(A[8] - l20 * l20 - l21 * l21);
+    double y0 = b[0] / l00, y1 = (b[1] - l10 * y0) / l11, y2 = (b[2] - l20 * y0 - l21 * y1) / l22;
+    x[2] = y2 / l22;
+    x[1] = (y1 - l21 * x[2]) / l11;
+    x[0] = (y0 - l10 * x[1] - l20 * x[2]) / l00;
+}
+
+void nav_image_direction(const double *J, double inertia, const double *r, double *out)
+{
+    double G[9], w[3];
+    for (int i = 0; i < 3; ++i) {
+        w[i] = J[i] * r[0] + J[3 + i] * r[1] + J[6 + i] * r[2];
+        for (int j = 0; j < 3; ++j) G[3 * i + j] = J[i] * J[j] + J[3 + i] * J[3 + j] + J[6 + i] * J[6 + j];
+        G[4 * i] += inertia;
+    }
+    nav_solve_spd3(G, w, out);
 }
 
 int nav_verdict(const nav_limits *lim, double t, const double *x, long steps)

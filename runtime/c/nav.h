@@ -32,15 +32,16 @@ typedef struct {
     const char *name, *doc;
     nav_fn fn;
     int n_in, n_out;
-    const char *in_name[4], *out_name[4];
-    long in_size[4], out_size[4];
+    const char *in_name[NAV_MAX_ARG], *out_name[NAV_MAX_RES];
+    long in_size[NAV_MAX_ARG], out_size[NAV_MAX_RES];
 } nav_function;
 
-/* A navigation function phi (with 1 - phi and grad phi) and its Hessian variant. */
+/* A navigation function phi (with 1 - phi and grad phi), its Hessian variant, and its image-space
+ * function (phi, 1 - phi, grad_z phi, J = dz/dq, qdot^T D^2 z qdot at x = (q, qdot)). */
 typedef struct {
-    const char *name, *blowup;
+    const char *name, *blowup, *image_name;
     double k;                     /* the k it is specialised for; 0: any k (read from the goal input) */
-    nav_fn eval, evalh;
+    nav_fn eval, evalh, image;
     long n_geometry, n_goal;
 } nav_navfn;
 
@@ -59,6 +60,22 @@ typedef struct {
 /* f(a, b[, c]) -> (r0, r1, r2, r3): a generated function of up to three inputs and four outputs. */
 int nav_call(nav_work *work, nav_fn f, const double *a, const double *b, const double *c,
              double *r0, double *r1, double *r2, double *r3);
+
+/* What a navigation function's image-space function gives at x = (q, qdot). */
+typedef struct {
+    double phi, omp;
+    double grad_z[3];             /* gradient of phi in the image z */
+    double J[9];                  /* J = dz/dq, row-major (the interaction matrix) */
+    double curv[3];               /* qdot^T (d^2 z_i / dq^2) qdot: z'' = J q'' + curv */
+} nav_image_eval;
+
+/* out = (J^T J + m I)^-1 J^T r: the image metric's direction for an image-space vector r (J = dz/dq,
+ * m = inertia > 0, the body's own share of the kinetic energy |J qdot|^2 / 2 + m |qdot|^2 / 2). */
+void nav_image_direction(const double *J, double inertia, const double *r, double *out);
+
+/* The image-space quantities at x = (q, qdot); 0 outside V. */
+int nav_image_at(nav_work *work, const nav_navfn *fn, const double *x, const double *geometry, const double *goal,
+                 nav_image_eval *out);
 
 /* ---- integrate.c -------------------------------------------------------------------- */
 
@@ -108,6 +125,8 @@ double nav_speed(const double *x);
 double nav_det3(const double *A);
 /* x = A^-1 b for a 3x3 A (Cramer's rule). */
 void nav_solve3(const double *A, const double *b, double *x);
+/* x = A^-1 b for a symmetric positive definite 3x3 A (Cholesky). */
+void nav_solve_spd3(const double *A, const double *b, double *x);
 
 /* When a run ends: at the goal (pose and, second order, speed within tol), diverged
  * (|x_i| >= diverged_at), out of time or out of steps. */

@@ -1,9 +1,15 @@
 /* The closed-loop simulator of a navigation function: the whole trajectory runs here,
  * calling the generated function directly (no Python per step).
  *
- * Law: u = -gain s grad phi (first order; s = 1, or 1 / (1 - phi) for the barrier flow;
- * |u| saturated at vmax), tau = -gain grad phi - K_d qdot (second order; the barrier flow
- * rescales the whole field by 1 / (1 - phi): same orbits, a clock that does not crawl near dV).
+ * Laws, metric "identity" (the paper's): u = -gain s grad phi (first order; s = 1, or
+ * 1 / (1 - phi) for the barrier flow; |u| saturated at vmax), tau = -gain grad phi - K_d qdot
+ * (second order; the barrier flow rescales the whole field by 1 / (1 - phi): same orbits, a
+ * clock that does not crawl near dV).  Metric "image" (M = G^-1, G = J^T J + m I, J = dz/dq,
+ * m the inertia): u = -gain s G^-1 grad phi (first order: nearly z' = -gain s grad_z phi), or
+ * the damped mechanical system of kinetic energy q'^T G q' / 2 = |z'|^2 / 2 + m |q'|^2 / 2 on
+ * the potential gain U, tau = -G^-1 J^T (gain s grad_z phi + curv) - K_d q' (second order),
+ * whose energy gain U + q'^T G q' / 2, U = phi (exact) or -log(1 - phi) (barrier), never
+ * increases; time is physical.
  * Continuous control: DOPRI5; for the first order, ROS2 with the exact Jacobian once DOPRI5
  * reports stiffness; for the second-order barrier flow, ROS2 where its damping K_d / (1 - phi)
  * is stiff.  A step is accepted only if every stage lies in V (the generated function is NaN
@@ -24,7 +30,7 @@ typedef struct {
     const nav_plant *plant;
     nav_limits limits;
     long evals;
-    double phi, omp;                  /* at the last state the right-hand side saw */
+    double phi, omp, kin;             /* at the last state the law saw; kin: the kinetic part of the energy */
     double J[9], Jn[9];               /* first order, implicit: the field's Jacobian at x, and at the new state */
     double ros2_s;                    /* second order, stiff: 1 / (1 - phi) frozen over the step */
     nav_work work;
@@ -40,20 +46,58 @@ static int nav_at(sim_ctx *c, const double *q, double *phi, double *omp, double 
 
 static int second_order(const sim_ctx *c) { return (int)OPT(PLANT) == NAV_PLANT_SECOND_ORDER; }
 static int barrier(const sim_ctx *c) { return (int)OPT(FLOW) == NAV_FLOW_BARRIER; }
+static int image_metric(const sim_ctx *c) { return (int)OPT(METRIC) == NAV_METRIC_IMAGE; }
+/* The second-order barrier flow of the identity metric runs on its own clock (field rescaled). */
+static int rescaled(const sim_ctx *c) { return second_order(c) && barrier(c) && !image_metric(c); }
+
+static void saturate(const sim_ctx *c, double *u)
+{
+    double n = nav_norm(u, 3);
+    if (OPT(VMAX) > 0 && n > OPT(VMAX)) for (int i = 0; i < 3; ++i) u[i] *= OPT(VMAX) / n;
+}
+
+/* The image-metric law at x = (q, qdot), G = J^T J + m I: u = -G^-1 J^T (gain s grad_z phi [+ curv, second
+ * order]) [- K_d qdot]: the mechanical system with kinetic energy |z'|^2 / 2 + m |q'|^2 / 2. */
+static int control_image(sim_ctx *c, const double *x, double *u, double *phi, double *omp)
+{
+    nav_image_eval e;
+    double r[3], d[3];
+    c->evals++;
+    if (!nav_image_at(&c->work, c->fn, x, c->geometry, c->goal, &e)) { *phi = *omp = NAN; return 0; }
+    *phi = e.phi;
+    *omp = e.omp;
+    double scale = barrier(c) ? OPT(GAIN) / e.omp : OPT(GAIN);
+    for (int i = 0; i < 3; ++i) r[i] = scale * e.grad_z[i] + (second_order(c) ? e.curv[i] : 0);
+    nav_image_direction(e.J, OPT(INERTIA), r, d);
+    for (int i = 0; i < 3; ++i) u[i] = -d[i];
+    if (second_order(c)) {
+        double zdot[3] = {0};
+        for (int i = 0; i < 3; ++i) {
+            u[i] -= OPT(DAMPING) * x[3 + i];
+            for (int j = 0; j < 3; ++j) zdot[i] += e.J[3 * i + j] * x[3 + j];
+        }
+        c->kin = 0.5 * (zdot[0] * zdot[0] + zdot[1] * zdot[1] + zdot[2] * zdot[2]
+                        + OPT(INERTIA) * (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]));
+    } else {
+        saturate(c, u);
+    }
+    return 1;
+}
 
 /* The commanded velocity (first order) or torque (second order) at state x = (q, qdot). */
 static int control(sim_ctx *c, const double *x, double *u, double *phi, double *omp)
 {
+    if (image_metric(c)) return control_image(c, x, u, phi, omp);
     double g[3];
+    c->kin = 0.5 * (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]);
     if (!nav_at(c, x, phi, omp, g, NULL)) return 0;
     double scale = OPT(GAIN);
     if (!second_order(c) && barrier(c)) scale /= *omp;          /* barrier flow: -grad phi / (1 - phi) */
     for (int i = 0; i < 3; ++i) u[i] = -scale * g[i];
     if (second_order(c)) {
         for (int i = 0; i < 3; ++i) u[i] -= OPT(DAMPING) * x[3 + i];
-    } else if (OPT(VMAX) > 0) {
-        double n = nav_norm(u, 3);
-        if (n > OPT(VMAX)) for (int i = 0; i < 3; ++i) u[i] *= OPT(VMAX) / n;
+    } else {
+        saturate(c, u);
     }
     return 1;
 }
@@ -65,7 +109,7 @@ static int rhs(void *ctx, const double *x, double *dx)
     double u[3];
     if (!control(c, x, u, &c->phi, &c->omp)) return NAV_END_LEFT_VIEW;
     c->plant->flow(x, u, dx);
-    if (second_order(c) && barrier(c)) for (int i = 0; i < 6; ++i) dx[i] *= 1.0 / c->omp;
+    if (rescaled(c)) for (int i = 0; i < 6; ++i) dx[i] *= 1.0 / c->omp;
     return 0;
 }
 
@@ -109,16 +153,16 @@ static void solve_second(void *ctx, double gh, const double *r, double *k)
     }
 }
 
-/* Whether a step from (phi0, omp0) to (phi1, omp1) does not climb phi, or the energy. */
-static int descends(const sim_ctx *c, const double *x0, const double *x1, double phi0, double omp0,
-                    double phi1, double omp1)
+/* Whether a step from (phi0, omp0, kinetic k0) to (phi1, omp1, k1) does not climb phi, or the
+ * energy gain U + k (U = phi, or -log(1 - phi) for the image metric's barrier law). */
+static int descends(const sim_ctx *c, double phi0, double omp0, double k0, double phi1, double omp1, double k1)
 {
     double dphi = phi0 < 0.5 ? phi1 - phi0 : omp0 - omp1;          /* accurate where phi ~ 1 */
     if (!second_order(c)) return dphi <= 0;
-    double k0 = 0.5 * (x0[3] * x0[3] + x0[4] * x0[4] + x0[5] * x0[5]);
-    double k1 = 0.5 * (x1[3] * x1[3] + x1[4] * x1[4] + x1[5] * x1[5]);
-    double e0 = phi0 + k0;
-    return dphi + (k1 - k0) <= 4 * DBL_EPSILON * e0;               /* non-increasing up to rounding */
+    int log_potential = image_metric(c) && barrier(c);
+    double du = log_potential ? -log1p((omp1 - omp0) / omp0) : dphi, u0 = log_potential ? -log(omp0) : phi0;
+    double e0 = OPT(GAIN) * u0 + k0;
+    return OPT(GAIN) * du + (k1 - k0) <= 4 * DBL_EPSILON * e0;     /* non-increasing up to rounding */
 }
 
 static void finish(const sim_ctx *c, double *res, int reason, double t, const double *x, long steps,
@@ -150,14 +194,15 @@ static void record(sim_ctx *c, nav_record *r, double t, const double *x, double 
 
 static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
 {
-    int n = second_order(c) ? 6 : 3, rescaled = n == 6 && barrier(c);
-    double k[7][6], xn[6], est[6], phi, omp, err, stiffness = 0, t = 0, h = OPT(H0);
+    int n = second_order(c) ? 6 : 3;
+    double k[7][6], xn[6], est[6], phi, omp, kin, err, stiffness = 0, t = 0, h = OPT(H0);
     long steps = 0, rejected = 0;
     int implicit = 0, stiff_steps = 0;
     memset(k, 0, sizeof k);
     rhs(c, x, k[0]);
     phi = c->phi;
     omp = c->omp;
+    kin = c->kin;
     h = fmin(h, 1e-2 * (1 + nav_norm(x, n)) / fmax(nav_norm(k[0], n), 1e-300));   /* first step moves ~1 % */
     double min_omp = omp;
     record(c, r, t, x, phi, omp, 1);
@@ -166,7 +211,7 @@ static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
         if (end < 0 && h * nav_norm(k[0], n) < 1e-15 * (1 + nav_norm(x, n))) end = NAV_END_STALLED;  /* no longer moving */
         if (end >= 0) { finish(c, res, end, t, x, steps, rejected, phi, omp, min_omp); break; }
         if (t + h > OPT(T_MAX)) h = OPT(T_MAX) - t;
-        int stiff = rescaled && omp < 1e-2;
+        int stiff = rescaled(c) && omp < 1e-2;
         double order = stiff || implicit ? 2 : 5;
         if (stiff) c->ros2_s = 1 / omp;
         int failed = implicit ? nav_ros2_step(rhs, field_and_jacobian, solve_first, c, 3, x, k[0], h, xn, k[6], est)
@@ -180,7 +225,7 @@ static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
         } else if (stiff) {                 /* the velocity is slaved to the slow manifold: control position */
             err = nav_error_norm(3, x, xn, est, OPT(ATOL), fmax(OPT(RTOL), 1e-5));
         }
-        if (!(err <= 1) || !descends(c, x, xn, phi, omp, c->phi, c->omp)) {
+        if (!(err <= 1) || !descends(c, phi, omp, kin, c->phi, c->omp, c->kin)) {
             h *= !(err <= 1) ? nav_shrink(err, order) : 0.5;
             ++rejected;
             continue;
@@ -191,12 +236,14 @@ static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
         if (implicit) memcpy(c->J, c->Jn, sizeof c->J);
         phi = c->phi;
         omp = c->omp;
+        kin = c->kin;
         min_omp = fmin(min_omp, omp);
         ++steps;
         record(c, r, t, x, phi, omp, 0);
         h *= nav_grow(err, order);
-        /* first order: 15 steps in a row near the stability limit mean stiffness; go implicit */
-        if (n == 3 && !implicit && (stiff_steps = stiffness > 2.0 ? stiff_steps + 1 : 0) >= 15) {
+        /* first order, identity metric: 15 steps in a row near the stability limit mean stiffness;
+         * go implicit (the image metric's flow is well conditioned at the goal) */
+        if (n == 3 && !implicit && !image_metric(c) && (stiff_steps = stiffness > 2.0 ? stiff_steps + 1 : 0) >= 15) {
             implicit = field_and_jacobian(c, x, k[0]) == 0;
             memcpy(c->J, c->Jn, sizeof c->J);
             phi = c->phi;
