@@ -69,6 +69,14 @@ class Reference:
         return mp_lambdify((*M.Q, *M.GEOMETRY), [*m.z, *m.y, *[sp.diff(yi, qj) for yi in m.y for qj in M.Q]])
 
     @cached_property
+    def _image_space(self):
+        m = self.model
+        L = sp.Matrix(m.z).jacobian(M.Q)
+        curv = [sum(sp.diff(zi, M.Q[a], M.Q[b]) * M.QDOT[a] * M.QDOT[b] for a in range(3) for b in range(3))
+                for zi in m.z]
+        return mp_lambdify((*M.Q, *M.QDOT, *M.GEOMETRY), [*L, *curv])
+
+    @cached_property
     def _margins(self):
         """Each face of the visible set as g(q) > 0, with grad g: v and the two wedge sides per feature."""
         m = self.model
@@ -89,6 +97,13 @@ class Reference:
             vals = [_mp(x) for x in (*q, *_ordered(geometry, M.GEOMETRY))]
             out = self._image(*vals)
         return out[:3], out[3:6], [out[6 + 3 * i: 9 + 3 * i] for i in range(3)]
+
+    def image_space(self, q, qdot, geometry: dict):
+        """L = dz/dq (3x3) and qdot^T (d^2 z_i / dq^2) qdot (3) at q, qdot, to 50 digits."""
+        with mpmath.workdps(DIGITS):
+            vals = [_mp(x) for x in (*q, *qdot, *_ordered(geometry, M.GEOMETRY))]
+            out = self._image_space(*vals)
+        return [out[3 * i: 3 * i + 3] for i in range(3)], out[9:12]
 
     def goal_values(self, goal_q, geometry: dict, k: float) -> dict:
         """The goal parameters (y*, k) of a goal configuration; y* kept to 50 digits."""

@@ -13,6 +13,8 @@ import mpmath
 import numpy as np
 import sympy as sp
 
+from navservo._compiled import Compiled
+
 from . import model as M
 from .reference import (
     ARGS,
@@ -22,6 +24,7 @@ from .reference import (
     Reference,
     _mp,
     compiled_errors,
+    controller_for,
     mp_lambdify,
     mp_program,
     random_geometry,
@@ -215,6 +218,66 @@ def claim_hessian(points: int, seed: int) -> tuple[bool, str]:
                 f"{', '.join(f'{e:.4g}' for e in default_eigs)} (condition {default_eigs[2] / default_eigs[0]:.0f})")
 
 
+def claim_image_metric(points: int, seed: int) -> tuple[bool, str]:
+    """The image metric G = L^T L + m I (L = dz/dq, nonsingular on V by claim 1) is positive
+    definite, the compiled L, grad_z phi and qdot^T D^2 z qdot are exact, and the first-order
+    law moves the image along the gradient flow: z' = L u = -gain (I - m (L L^T + m I)^-1) grad_z phi."""
+    ref = Reference()
+    rng = np.random.default_rng(seed)
+    worst = dict(L=0.0, curv=0.0, chain=0.0, flow=0.0)
+    least, states = np.inf, 0
+    for _ in range(max(5, points // 10)):
+        g = random_geometry(rng)
+        goal_q = _random_visible(ref, rng, 1, g)[0]
+        ctrl = controller_for(g, goal_q, float(rng.uniform(3.6, 8.0)))
+        Q = _random_visible(ref, rng, 20, g)
+        Q = Q[ref.boundary_distance(Q, g) > 1e-3]
+        V = rng.normal(size=Q.shape)
+        phi, _, gz, L, curv = Compiled(ctrl.compiled.image_function)(np.column_stack([Q, V]), ctrl.compiled.geometry,
+                                                                    ctrl.compiled.goal_input)
+        L = L.reshape(-1, 3, 3)
+        grad = ctrl.evaluate(Q)[2]
+        u = ctrl.u(Q)
+        for i, (q, v) in enumerate(zip(Q, V, strict=True)):
+            L_ref, c_ref = ref.image_space(q, v, g)
+            L_ref = np.array([[float(x) for x in row] for row in L_ref])
+            c_ref = np.array([float(x) for x in c_ref])
+            scale = np.abs(L_ref).max()
+            worst["L"] = max(worst["L"], float(np.abs(L[i] - L_ref).max() / scale))
+            bound = scale * (v @ v) + np.abs(c_ref).max()
+            worst["curv"] = max(worst["curv"], float(np.abs(curv[i] - c_ref).max() / bound))
+            chain = np.linalg.norm(L[i].T @ gz[i] - grad[i]) / np.linalg.norm(grad[i])
+            worst["chain"] = max(worst["chain"], float(chain))
+            G = L[i].T @ L[i] + ctrl.inertia * np.eye(3)
+            least = min(least, float(np.linalg.eigvalsh(G)[0] / ctrl.inertia))
+            m = ctrl.inertia
+            target = -ctrl.gain * (gz[i] - m * np.linalg.solve(L[i] @ L[i].T + m * np.eye(3), gz[i]))
+            worst["flow"] = max(worst["flow"], float(np.linalg.norm(L[i] @ u[i] - target) / np.linalg.norm(target)))
+        states += len(Q)
+    ok = least >= 1 - 1e-9 and worst["L"] < 1e-12 and worst["curv"] < 1e-10 and worst["chain"] < 1e-9 \
+        and worst["flow"] < 1e-8
+    return ok, (f"{states} random states >= 1e-3 from dV, random geometries, goals and k: lambda_min(G) / m >= "
+                f"{least:.6g}; L against 50 digits {worst['L']:.1e}, qdot^T D^2 z qdot {worst['curv']:.1e}, "
+                f"L^T grad_z phi = grad phi to {worst['chain']:.1e}, L u = the image flow to {worst['flow']:.1e}")
+
+
+def claim_image_energy() -> tuple[bool, str]:
+    """The second-order image law tau = -G^-1 L^T (g grad_z U + curv) - K_d qdot, G = L^T L + m I, makes
+    the energy E = g U + |z'|^2 / 2 + m |q'|^2 / 2 decrease at the rate K_d qdot^T G qdot (z'' = L q'' + curv)."""
+    L = sp.Matrix(3, 3, sp.symbols("l0:9", real=True))
+    qd, c, gu = (sp.Matrix(sp.symbols(f"{s}0:3", real=True)) for s in ("w", "c", "u"))
+    m, g, kd = sp.symbols("m g K_d", positive=True)
+    G = L.T * L + m * sp.eye(3)
+    det = G.det()
+    a = G.adjugate() * (-L.T * (g * gu + c) - kd * G * qd)             # det(G) q''
+    zd = L * qd
+    edot = g * gu.dot(zd) * det + zd.dot(L * a + c * det) + m * qd.dot(a)  # det(G) dE/dt
+    ok = sp.expand(edot + kd * (qd.T * G * qd)[0] * det) == 0
+    return bool(ok), ("symbolic identity for a general L, m, gain, curv and grad_z U: dE/dt = -K_d qdot^T G "
+                      "qdot <= 0, so E(t) <= E(0); with U = -log(1 - phi) every start keeps 1 - phi >= "
+                      "exp(-E(0) / g), and |qdot|^2 <= 2 E(0) / m")
+
+
 def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, str]]]]:
     small = max(20, points // 50)
     return [
@@ -226,6 +289,9 @@ def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, s
          lambda: claim_stable_forms(small, seed)),
         ("5. compiled phi, 1 - phi, grad agree with 50-digit SymPy", lambda: claim_compiled(points, seed)),
         ("6. Hessian of phi at the goal is positive definite", lambda: claim_hessian(max(10, small // 4), seed)),
+        ("7. the image metric is positive definite on V and its first-order law follows the image gradient flow",
+         lambda: claim_image_metric(small, seed)),
+        ("8. the second-order image law never increases its energy", claim_image_energy),
     ]
 
 

@@ -100,26 +100,27 @@ enum {
     NAV_N_SIM_RES = 15
 };
 
-/* CMP_OPT: law, estimator, plant, inertia, gain, damping, umax, hold, delay, noise, substeps, tol, t_max, max_steps, rtol, atol, h0 */
+/* CMP_OPT: law, estimator, plant, metric, inertia, gain, damping, umax, hold, delay, noise, substeps, tol, t_max, max_steps, rtol, atol, h0 */
 enum {
     NAV_CMP_OPT_LAW = 0,
     NAV_CMP_OPT_ESTIMATOR = 1,
     NAV_CMP_OPT_PLANT = 2,
-    NAV_CMP_OPT_INERTIA = 3,
-    NAV_CMP_OPT_GAIN = 4,
-    NAV_CMP_OPT_DAMPING = 5,
-    NAV_CMP_OPT_UMAX = 6,
-    NAV_CMP_OPT_HOLD = 7,
-    NAV_CMP_OPT_DELAY = 8,
-    NAV_CMP_OPT_NOISE = 9,
-    NAV_CMP_OPT_SUBSTEPS = 10,
-    NAV_CMP_OPT_TOL = 11,
-    NAV_CMP_OPT_T_MAX = 12,
-    NAV_CMP_OPT_MAX_STEPS = 13,
-    NAV_CMP_OPT_RTOL = 14,
-    NAV_CMP_OPT_ATOL = 15,
-    NAV_CMP_OPT_H0 = 16,
-    NAV_N_CMP_OPT = 17
+    NAV_CMP_OPT_METRIC = 3,
+    NAV_CMP_OPT_INERTIA = 4,
+    NAV_CMP_OPT_GAIN = 5,
+    NAV_CMP_OPT_DAMPING = 6,
+    NAV_CMP_OPT_UMAX = 7,
+    NAV_CMP_OPT_HOLD = 8,
+    NAV_CMP_OPT_DELAY = 9,
+    NAV_CMP_OPT_NOISE = 10,
+    NAV_CMP_OPT_SUBSTEPS = 11,
+    NAV_CMP_OPT_TOL = 12,
+    NAV_CMP_OPT_T_MAX = 13,
+    NAV_CMP_OPT_MAX_STEPS = 14,
+    NAV_CMP_OPT_RTOL = 15,
+    NAV_CMP_OPT_ATOL = 16,
+    NAV_CMP_OPT_H0 = 17,
+    NAV_N_CMP_OPT = 18
 };
 
 /* CMP_RES: reason, t, error, path_length, steps, evals, x0, x1, x2, x3, x4, x5 */
@@ -140,7 +141,7 @@ enum {
 };
 
 /* The lists above, as JSON (the extension's ENUMS). */
-#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\"],\"PLANT\":[\"first-order\",\"second-order\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\"],\"SIM_OPT\":[\"plant\",\"flow\",\"metric\",\"inertia\",\"gain\",\"damping\",\"vmax\",\"hold\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_OPT\":[\"law\",\"estimator\",\"plant\",\"inertia\",\"gain\",\"damping\",\"umax\",\"hold\",\"delay\",\"noise\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
+#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\"],\"PLANT\":[\"first-order\",\"second-order\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\"],\"SIM_OPT\":[\"plant\",\"flow\",\"metric\",\"inertia\",\"gain\",\"damping\",\"vmax\",\"hold\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_OPT\":[\"law\",\"estimator\",\"plant\",\"metric\",\"inertia\",\"gain\",\"damping\",\"umax\",\"hold\",\"delay\",\"noise\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
 
 /* Work array sizes large enough for every generated function. */
 #define NAV_MAX_W 138

@@ -109,6 +109,17 @@ def cmd_compare(args) -> int:
         return 2
     t0 = time.perf_counter()
     controller = compare.default_controller()
+    if args.config:
+        from navservo import config
+
+        try:
+            controller, ignored = config.load_problem(args.config)
+        except config.ConfigError as exc:
+            print(f"navservo compare: {args.config}: {exc}", file=sys.stderr)
+            return 2
+        if ignored:
+            print(f"navservo compare: {args.config}: ignoring [{'], ['.join(ignored)}] (the comparison runs its "
+                  "own starts, plants and perturbations)", file=sys.stderr)
     result = compare.compare(controller, args.n, seed=args.seed, workers=args.workers, progress=not args.quiet)
     paths = compare.write_all(controller, result, args.out)
     print(result.to_markdown(perturbations=["none"]), end="")
@@ -176,15 +187,20 @@ def build_parser() -> argparse.ArgumentParser:
     w.set_defaults(run=cmd_sweep)
 
     c = sub.add_parser("compare", help="the navigation-function servo against classical IBVS and PBVS, measured",
-                       description="Run the navigation-function law, IBVS with the current, desired and mean "
-                                   "interaction matrix, and PBVS, on the first- and second-order plants of the "
-                                   "default single-edge problem, from the same N seeded starts in V, nominally "
+                       description="Run navservo's navigation-function law (nf), the paper's (nf-paper), IBVS "
+                                   "with the current, desired and mean interaction matrix, and PBVS, on the "
+                                   "first- and second-order plants of a single-edge problem (CONFIG.toml, or "
+                                   "the default: f = 1, alpha = 45 deg, features (-0.5, 0, 0.5), goal (0, 0, 3)), "
+                                   "from the same N seeded starts in V, nominally "
                                    "and under each perturbation (wrong focal length or feature spacing, image "
                                    "noise, 30 Hz sampling, a frame of delay, a command limit). Writes "
                                    "comparison.csv, comparison.md (laws, gains, settings and the table), "
                                    "success.png and, if one exists, example.png: a start where a classical law "
                                    "loses a feature and the navigation function converges. About 1 minute "
                                    "per 1000 starts on 2 cores.")
+    c.add_argument("config", nargs="?", metavar="CONFIG.toml",
+                   help="the problem: [camera], [body] features and frame, [goal] pose, [controller] k, blowup, "
+                        "metric (the keys of navservo simulate; default: the problem above)")
     c.add_argument("--n", type=int, default=2000, help="starts per plant (default: %(default)s)")
     c.add_argument("--seed", type=int, default=0, help="random seed of starts and noise (default: %(default)s)")
     _add_out(c)

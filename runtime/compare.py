@@ -133,10 +133,15 @@ class Loop:
 
 
 def _believed(camera: Camera, edge: Edge, goal, controller: EdgeController, spec: Law) -> EdgeController:
-    """The controller a law computes with, from its model of the camera and the edge: the image
-    metric for "nf" (gain by its gain rule on the model), the paper's for the others."""
-    metric = "image" if spec.name == "nf" else "identity"
-    return EdgeController(camera, edge, goal, spec.k or controller.k, controller.blowup, metric=metric, gain=spec.gain)
+    """The controller a law computes with, from its model of the camera and the edge: for "nf" the
+    problem's controller (its metric; gain and inertia by their rules on the model unless the
+    controller fixes them), the paper's metric for the others."""
+    if spec.name != "nf":
+        return EdgeController(camera, edge, goal, spec.k or controller.k, controller.blowup, metric="identity",
+                              gain=spec.gain)
+    return EdgeController(camera, edge, goal, controller.k, controller.blowup, metric=controller.metric,
+                          gain=None if controller.gain_rule else controller.gain,
+                          inertia=None if controller.inertia_rule else controller.inertia)
 
 
 def law_gain(controller: EdgeController, law: str) -> float:
@@ -161,7 +166,8 @@ def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
     spec = LAWS[law]
     believed = _believed(camera, edge, qstar, controller, spec)
     opt = dict(SETTINGS, law=registry.LAWS.index(spec), estimator=registry.ESTIMATORS.index("frame"),
-               plant=PLANTS.index(plant), inertia=believed.inertia, gain=believed.gain, damping=spec.damping,
+               plant=PLANTS.index(plant), metric=registry.METRICS.index(believed.metric), inertia=believed.inertia,
+               gain=believed.gain, damping=spec.damping,
                hold=1.0 / perturbation.rate if perturbation.rate else 0.0, delay=perturbation.delay,
                noise=perturbation.noise, umax=perturbation.umax or 0.0, tol=perturbation.tolerance)
     return Loop(law, plant, perturbation, controller, believed.compiled.function, controller.compiled.geometry,

@@ -1,4 +1,4 @@
-"""TOML run configurations for `navservo simulate` and `navservo sweep`.
+"""TOML run configurations for `navservo simulate`, `navservo sweep` and `navservo compare`.
 
 A configuration names the camera, the body (a polygon, or a single edge), the goal, the
 start, the plant and the controller options; `examples/triangle.toml` is a documented
@@ -9,12 +9,12 @@ value gets an error naming the key.
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from .controller import DEFAULT_K, EdgeController
+from .controller import DEFAULT_K, METRICS, EdgeController
 from .geometry import Camera, Edge
 from .hybrid import HybridController, Polygon
 
@@ -37,7 +37,9 @@ SCHEMA: dict[str, dict[str, tuple[type | tuple[type, ...], str]]] = {
               "rate": (NUM, "zero-order hold rate in Hz"), "vmax": (NUM, "velocity saturation")},
     "controller": {"k": (NUM, "exponent k > 7/2"), "flow": (str, '"barrier" or "exact"'),
                    "margin": (NUM, "hybrid: domain margin on 1 - phi"), "tol": (NUM, "pose tolerance"),
-                   "gain": (NUM, "scales the law"), "blowup": (str, "single edge: the blow-up beta")},
+                   "gain": (NUM, "scales the law"), "blowup": (str, "single edge: the blow-up beta"),
+                   "metric": (str, '"image" (default) or "identity" (the paper\'s law)'),
+                   "inertia": (NUM, "single edge, image metric: m > 0 (default: its rule)")},
     "sweep": {"n": (int, "number of random starts"), "seed": (int, "random seed"),
               "box": (list, "pose box [[theta, x, y] low, [theta, x, y] high]"),
               "thetas": (list, "theta of each domain-of-attraction slice"),
@@ -57,6 +59,7 @@ class Run:
     q0: np.ndarray | None
     options: dict
     sweep: dict
+    sections: list = field(default_factory=list)  # the sections the file gave
 
 
 def _check_types(cfg: dict) -> None:
@@ -80,16 +83,22 @@ def _wrap(key: str, fn, *args, **kw):
         raise ConfigError(f"{key}: {exc}") from None
 
 
-def load(path) -> Run:
-    """Read and check a configuration; build the controller (this checks the goal is in view)."""
+def read(path) -> dict:
+    """The TOML table of a configuration file."""
     path = Path(path)
     try:
-        cfg = tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text())
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not a text file (a configuration is TOML)") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
-    return from_dict(cfg)
+
+
+def load(path) -> Run:
+    """Read and check a configuration; build the controller (this checks the goal is in view)."""
+    return from_dict(read(path))
 
 
 def from_dict(cfg: dict) -> Run:
@@ -97,6 +106,7 @@ def from_dict(cfg: dict) -> Run:
     cam = _wrap("camera", Camera, **cfg.get("camera", {}))
     body, goal, ctl = cfg.get("body", {}), cfg.get("goal", {}), dict(cfg.get("controller", {}))
     k = ctl.pop("k", DEFAULT_K)
+    metric = _wrap("controller.metric", _metric, ctl.pop("metric", "image"))
     if "polygon" in body:
         if "features" in body or "frame" in body:
             raise ConfigError("body: give either polygon (with feature_fractions) or features (single edge)")
@@ -111,16 +121,19 @@ def from_dict(cfg: dict) -> Run:
         if ctl.get("blowup") not in (None, "rational"):
             raise ConfigError("controller.blowup: the hybrid controller uses the default blow-up")
         ctl.pop("blowup", None)
+        if "inertia" in ctl:
+            raise ConfigError("controller.inertia: a single-edge key (each edge of a polygon uses its rule)")
         controller = _wrap("goal", HybridController, cam, poly, goal=pose,
-                           goal_edge=goal.get("edge", facing if facing is not None else 0), k=k,
+                           goal_edge=goal.get("edge", facing if facing is not None else 0), k=k, metric=metric,
                            **({"margin": ctl.pop("margin")} if "margin" in ctl else {}))
     else:
         if "feature_fractions" in body or "facing_edge" in goal:
             raise ConfigError("body: feature_fractions and goal.facing_edge need a polygon")
         edge = _wrap("body.features", Edge, body.get("features", (-0.5, 0.0, 0.5)), body.get("frame", (0, 0, 0)))
         ctl.pop("margin", None)
+        extra = {key: ctl.pop(key) for key in ("blowup", "inertia") if key in ctl}
         controller = _wrap("goal.pose", EdgeController, cam, edge, goal=goal.get("pose", (0.0, 0.0, 3.0)), k=k,
-                           **({"blowup": ctl.pop("blowup")} if "blowup" in ctl else {}))
+                           metric=metric, **extra)
     plant = cfg.get("plant", {})
     start = cfg.get("start", {})
     options = dict(ctl)
@@ -137,7 +150,28 @@ def from_dict(cfg: dict) -> Run:
     q0 = np.asarray(start["pose"], dtype=float) if "pose" in start else None
     if q0 is not None:
         _wrap("start.pose", _check_start, controller, q0)
-    return Run(controller, q0, options, cfg.get("sweep", {}))
+    return Run(controller, q0, options, cfg.get("sweep", {}), sorted(cfg))
+
+
+#: The sections `navservo compare` reads: the problem (it runs its own starts, plants and perturbations).
+PROBLEM_SECTIONS = ("camera", "body", "goal", "controller")
+
+
+def load_problem(path) -> tuple[EdgeController, list[str]]:
+    """The single-edge problem of a configuration (for `navservo compare`), and the sections it
+    ignores; a polygon body is an error naming the key."""
+    cfg = read(path)
+    if isinstance(cfg.get("body"), dict) and "polygon" in cfg["body"]:
+        raise ConfigError("body.polygon: the comparison runs a single edge; give body.features (and frame)")
+    run = from_dict(cfg)
+    assert isinstance(run.controller, EdgeController)
+    return run.controller, [s for s in run.sections if s not in PROBLEM_SECTIONS]
+
+
+def _metric(name):
+    if name not in METRICS:
+        raise ValueError(f"expected one of {', '.join(METRICS)}, got {name!r}")
+    return name
 
 
 def _check_start(controller, q0):

@@ -32,15 +32,16 @@ class EdgeController(Servo):
     lie in V; k > 7/2: the navigation function's exponent; blowup: the map beta (see
     ``BLOWUPS``).
 
-    metric: the law u = -gain M grad phi.  "image" (default): M = G^-1 with G = J^T J + m I,
-    J = dz/dq the Jacobian of the image z = c(psi(q)) (the interaction matrix) and m the
+    metric: the law u = -gain M grad phi.  "image" (default): M = G^-1 with G = L^T L + m I,
+    L = dz/dq the Jacobian of the image z = c(psi(q)) (the interaction matrix) and m the
     inertia, so that nearly z' = -gain grad_z phi: the image itself follows the gradient flow
     of phi, well conditioned at the goal (local rates within 1.2 of each other for the default
-    problem); second order, the mechanical system of kinetic energy |z'|^2 / 2 + m |q'|^2 / 2.
+    problem); second order, the damped mechanical system of kinetic energy |z'|^2 / 2 +
+    m |q'|^2 / 2 on the barrier potential.
     "identity": the paper's eq. 17, u = -gain grad phi.  Both keep V invariant and the goal the
     only attractor (phi decreases at the rate grad phi^T M grad phi).
     inertia: m > 0 of the image metric, or None (default) for 1 % of the smallest eigenvalue of
-    J^T J at the goal: too small to slow the flow there, large enough to bound the speed of the
+    L^T L at the goal: too small to slow the flow there, large enough to bound the speed of the
     second-order law by sqrt(2 E / m) where the image barely moves with the pose.
     gain: a positive number, or None (default) for the gain rule: the slowest local rate of
     the flow at the goal is 1, as for IBVS (``rates`` lists them all).  metric="identity",
@@ -85,6 +86,7 @@ class EdgeController(Servo):
         _, _, _, L, _ = self._image(np.concatenate([goal, np.zeros(3)])[None, :], geometry, goal_input)
         L = L.reshape(3, 3)
         self.inertia = 0.01 * float(np.linalg.eigvalsh(L.T @ L)[0]) if inertia is None else inertia
+        self.gain_rule, self.inertia_rule = gain is None, inertia is None
         unit = self._local_rates(L, ystar[0], slope[0], k)
         self.gain = float(1.0 / unit[0]) if gain is None else gain
         #: The local rates of the flow at the goal (eigenvalues of gain M Hess phi), slowest first.

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _checks, registry
-from .controller import DEFAULT_K, EdgeController
+from .controller import DEFAULT_K, METRICS, EdgeController
 from .geometry import Camera, Edge, geometry_vector, sense_all
 from .options import Options
 from .results import Trajectory
@@ -130,7 +130,8 @@ class HybridController(Servo):
     which edge ``goal_edge`` must be in view; k: exponent of every navigation function;
     margin: a controller's domain for the supervisor is {1 - phi >= margin} (phi is flat
     near 1, and 1 - phi is accurate far below 1e-12), and every subgoal must lie at least
-    100 * margin inside the domain it prepares.
+    100 * margin inside the domain it prepares; metric: every edge controller's (see
+    EdgeController), each with its own gain rule.
     """
 
     polygon: Polygon
@@ -140,7 +141,7 @@ class HybridController(Servo):
     chunk = 1000
 
     def __init__(self, camera: Camera, polygon: Polygon, goal=(0.0, 0.0, 3.0), goal_edge: int = 0,
-                 k: float = DEFAULT_K, margin: float = 1e-12):
+                 k: float = DEFAULT_K, margin: float = 1e-12, metric: str = "image"):
         if not isinstance(camera, Camera):
             raise ValueError(f"camera: expected a navservo.Camera, got {type(camera).__name__}")
         if not isinstance(polygon, Polygon):
@@ -148,14 +149,15 @@ class HybridController(Servo):
         n = len(polygon)
         if not isinstance(goal_edge, (int, np.integer)) or not 0 <= goal_edge < n:
             raise ValueError(f"goal_edge: must be an edge index in 0..{n - 1}, got {goal_edge!r}")
+        _checks.choice(metric, "metric", METRICS)
         margin = _checks.finite_scalar(margin, "margin")
         if not 0 < margin < 0.01:
             raise ValueError(f"margin: must lie in (0, 0.01), got {margin}")
         goal = _checks.vector(goal, "goal", 3)
-        self.camera, self.polygon, self.goal, self.goal_edge, self.k, self.margin = \
-            camera, polygon, goal, int(goal_edge), float(k), margin
+        self.camera, self.polygon, self.goal, self.goal_edge, self.k, self.margin, self.metric = \
+            camera, polygon, goal, int(goal_edge), float(k), margin, metric
         try:
-            root = EdgeController(camera, polygon.edges[goal_edge], goal=goal, k=k)
+            root = EdgeController(camera, polygon.edges[goal_edge], goal=goal, k=k, metric=metric)
         except ValueError as exc:
             if str(exc).startswith("goal:"):
                 raise ValueError(f"goal: the goal edge {goal_edge} is not in view at the goal: "
@@ -206,7 +208,7 @@ class HybridController(Servo):
             if not (parent.visible(q) and sense_all(geometry_vector(cam, poly.edges[j]), q[None]).visible[0]):
                 continue
             m = float(parent.one_minus_phi(q))
-            ctrl = EdgeController(cam, poly.edges[j], goal=q, k=self.k)
+            ctrl = EdgeController(cam, poly.edges[j], goal=q, k=self.k, metric=self.metric)
             # prefer the best-conditioned subgoal: the flow's slowest rate there is the
             # smallest eigenvalue of the Hessian of phi
             rate = _slowest_rate(ctrl)

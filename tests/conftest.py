@@ -24,8 +24,8 @@ def ctrl(camera, edge):
 
 @pytest.fixture(scope="session")
 def ctrl_image(camera, edge):
-    """navservo's default law: the image metric with the gain rule."""
-    return nv.EdgeController(camera, edge, goal=(0.0, 0.0, 3.0), k=4.0)
+    """navservo's default law: the image metric with the gain rule, k = 6."""
+    return nv.EdgeController(camera, edge, goal=(0.0, 0.0, 3.0))
 
 
 def visible_states(ctrl, n, seed=0, low=(-1.6, -4.0, 0.05), high=(1.6, 4.0, 8.0)):

@@ -211,7 +211,7 @@ static PyObject *py_camera_loop(PyObject *self, PyObject *const *args, Py_ssize_
 
 /* ---- the single-state fast path ------------------------------------------------------- */
 
-/* Evaluator(function, metric, gain, inertia, geometry, goal): one navigation function with its parameters
+/* Evaluator(function, metric, gain, inertia, geometry, goal): one navigation function with its
  * copied in.  grad(q), u(q) = -gain M(q) grad(q) and evaluate(q) take q as three float64 values
  * (a 1-d float64 array, or a list or tuple of three floats) and return new arrays; they return
  * None for anything else, a non-finite q or a q outside V, so the caller's validating path can

@@ -7,13 +7,18 @@
 
 #define OPT_INERTIA(c) ((c)->p->opt[NAV_CMP_OPT_INERTIA])
 
-/* navigation function in the image metric G = J^T J + m I (J = dz/dq): e = G^-1 J^T grad_z phi / (1 - phi)
- * at the estimated pose; second order b = -G^-1 J^T curv, the mechanical system of kinetic energy
- * |z'|^2 / 2 + m |q'|^2 / 2 on the barrier potential (navservo's default) */
+static int law_nf_paper(nav_loop_ctx *c, const double *zm, const double *qh, const double *qdot, double *e,
+                        double *b);
+
+/* the navigation function in the controller's metric (option "metric"); the image metric
+ * G = J^T J + m I (J = dz/dq): e = G^-1 J^T grad_z phi / (1 - phi) at the estimated pose; second order
+ * b = -G^-1 J^T curv, the mechanical system of kinetic energy |z'|^2 / 2 + m |q'|^2 / 2 on the barrier
+ * potential (navservo's default) */
 static int law_nf(nav_loop_ctx *c, const double *zm, const double *qh, const double *qdot, double *e, double *b)
 {
     nav_image_eval img;
     double x[6] = {qh[0], qh[1], qh[2], qdot[0], qdot[1], qdot[2]}, r[3];
+    if ((int)c->p->opt[NAV_CMP_OPT_METRIC] == NAV_METRIC_IDENTITY) return law_nf_paper(c, zm, qh, qdot, e, b);
     (void)zm;
     c->evals++;
     if (!nav_image_at(&c->work, c->p->fn, x, c->p->model, c->p->goal, &img)) return NAV_LAW_UNUSABLE;
@@ -24,7 +29,7 @@ static int law_nf(nav_loop_ctx *c, const double *zm, const double *qh, const dou
     return NAV_LAW_OK;
 }
 
-/* the paper's navigation function (M = I): e = grad phi / (1 - phi) at the estimated pose */
+/* the navigation function in the paper's metric M = I: e = grad phi / (1 - phi) at the estimated pose */
 static int law_nf_paper(nav_loop_ctx *c, const double *zm, const double *qh, const double *qdot, double *e,
                         double *b)
 {

@@ -66,13 +66,13 @@ void nav_solve_spd3(const double *A, const double *b, double *x)
 
 void nav_image_direction(const double *J, double inertia, const double *r, double *out)
 {
-    double G[9], w[3];
+    double G[9], v[3];
     for (int i = 0; i < 3; ++i) {
-        w[i] = J[i] * r[0] + J[3 + i] * r[1] + J[6 + i] * r[2];
+        v[i] = J[i] * r[0] + J[3 + i] * r[1] + J[6 + i] * r[2];
         for (int j = 0; j < 3; ++j) G[3 * i + j] = J[i] * J[j] + J[3 + i] * J[3 + j] + J[6 + i] * J[6 + j];
         G[4 * i] += inertia;
     }
-    nav_solve_spd3(G, w, out);
+    nav_solve_spd3(G, v, out);
 }
 
 int nav_verdict(const nav_limits *lim, double t, const double *x, long steps)

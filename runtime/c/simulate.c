@@ -57,7 +57,7 @@ static void saturate(const sim_ctx *c, double *u)
 }
 
 /* The image-metric law at x = (q, qdot), G = J^T J + m I: u = -G^-1 J^T (gain s grad_z phi [+ curv, second
- * order]) [- K_d qdot]: the mechanical system with kinetic energy |z'|^2 / 2 + m |q'|^2 / 2. */
+ * order]) [- K_d qdot]: the mechanical system of kinetic energy |z'|^2 / 2 + m |q'|^2 / 2. */
 static int control_image(sim_ctx *c, const double *x, double *u, double *phi, double *omp)
 {
     nav_image_eval e;
@@ -159,8 +159,11 @@ static int descends(const sim_ctx *c, double phi0, double omp0, double k0, doubl
 {
     double dphi = phi0 < 0.5 ? phi1 - phi0 : omp0 - omp1;          /* accurate where phi ~ 1 */
     if (!second_order(c)) return dphi <= 0;
-    int log_potential = image_metric(c) && barrier(c);
-    double du = log_potential ? -log1p((omp1 - omp0) / omp0) : dphi, u0 = log_potential ? -log(omp0) : phi0;
+    double u0 = phi0, du = dphi;                                   /* U = phi */
+    if (image_metric(c) && barrier(c)) {    /* U = -log(1 - phi): from phi where it is small, 1 - phi near 1 */
+        u0 = phi0 < 0.5 ? -log1p(-phi0) : -log(omp0);
+        du = (phi1 < 0.5 ? -log1p(-phi1) : -log(omp1)) - u0;
+    }
     double e0 = OPT(GAIN) * u0 + k0;
     return OPT(GAIN) * du + (k1 - k0) <= 4 * DBL_EPSILON * e0;     /* non-increasing up to rounding */
 }

@@ -1,0 +1,136 @@
+"""The image metric: positive definite, its first-order law moves the image along the gradient
+flow of phi, its second-order law never gains energy, the gain rule, and the comparison's
+problem from a configuration."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import navservo as nv
+from conftest import visible_states
+from navservo import config
+
+
+def near_boundary(ctrl, n, seed):
+    """Visible states within 1e-3 of the boundary of V: each a random state pushed toward dV."""
+    Q = visible_states(ctrl, n, seed=seed)
+    out = []
+    for q in Q:
+        d = np.random.default_rng(seed).normal(size=3)
+        lo, hi = 0.0, 10.0
+        for _ in range(60):                      # bisect along d to the boundary
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if ctrl.visible(q + mid * d) else (lo, mid)
+        out.append(q + lo * (1 - 1e-6) * d)
+    return np.array(out)
+
+
+def test_metric_is_positive_definite_and_the_law_descends(ctrl_image):
+    c = ctrl_image
+    for Q in (visible_states(c, 3000, seed=1), near_boundary(c, 200, seed=2)):
+        assert c.visible(Q).all()
+        _, gz, L, _ = c._image_at(Q)
+        G = c._mass(L)
+        rounding = 1e-14 * np.linalg.norm(G, axis=(1, 2))
+        assert np.all(np.linalg.eigvalsh(G)[:, 0] >= c.inertia - rounding)
+        u, grad = c.u(Q), c.evaluate(Q)[2]
+        assert np.all(np.isfinite(u))
+        rate = np.einsum("ni,ni->n", u, grad)         # d phi / dt = grad . u = -gain grad^T G^-1 grad
+        assert np.all(rate <= 0) and np.all(rate[np.linalg.norm(grad, axis=1) > 1e-300] < 0)
+
+
+def test_first_order_image_law_moves_the_image_along_the_gradient_flow(ctrl_image):
+    c = ctrl_image
+    for q0 in visible_states(c, 5, seed=3):
+        tr = nv.simulate(c, q0)
+        assert tr.converged and c.visible(tr.q).all()
+        _, gz, L, _ = c._image_at(tr.q)
+        zdot = np.einsum("nij,nj->ni", L, tr.u)
+        flow = -c.gain * gz / tr.one_minus_phi[:, None]
+        # z' = L G^-1 L^T flow = (I - m (L L^T + m I)^-1) flow: within m / (sigma_min^2 + m) of the flow
+        smin2 = np.linalg.svd(L, compute_uv=False)[:, -1] ** 2
+        bound = c.inertia / (smin2 + c.inertia) + 1e-9
+        dev = np.linalg.norm(zdot - flow, axis=1) / np.linalg.norm(flow, axis=1)
+        assert np.all(dev <= bound), (dev.max(), bound.min())
+        assert np.median(dev) < 0.02
+        assert np.all(np.diff(tr.phi[tr.phi < 0.5]) <= 1e-15)
+
+
+@pytest.mark.parametrize("flow", ["barrier", "exact"])
+def test_second_order_image_law_never_gains_energy(ctrl_image, flow):
+    c = ctrl_image
+    starts = nv.monte_carlo(c, 8, seed=4, plant="second-order", progress=False).starts
+    for s in starts:
+        tr = nv.simulate(c, s[:3], qdot0=s[3:], damping=2.0, flow=flow, t_max=200)
+        assert tr.reason in ("converged", "time limit") and c.visible(tr.q).all()
+        _, _, L, _ = c._image_at(tr.q)
+        kinetic = 0.5 * np.einsum("ni,nij,nj->n", tr.qdot, c._mass(L), tr.qdot)
+        potential = -np.log(tr.one_minus_phi) if flow == "barrier" else tr.phi
+        E = c.gain * potential + kinetic
+        assert np.all(np.diff(E) <= 1e-9 * (1 + E[:-1])), np.diff(E).max()
+
+
+def test_gain_rule_and_conditioning(ctrl, ctrl_image):
+    assert ctrl.gain == 1.0 and ctrl.rates[0] == pytest.approx(0.01077, rel=1e-3)
+    assert ctrl.conditioning == pytest.approx(694, rel=1e-3)        # the paper's metric (README, NOTES)
+    assert ctrl_image.rates[0] == pytest.approx(1.0, rel=1e-12)     # the rule: slowest local rate 1
+    assert ctrl_image.conditioning < 1.2
+    paper = nv.EdgeController(ctrl.camera, ctrl.edge, k=4.0, metric="identity")
+    assert paper.rates[0] == pytest.approx(1.0, rel=1e-12) and paper.gain == pytest.approx(1 / 0.01077, rel=1e-3)
+    with pytest.raises(ValueError, match="metric: must be one of"):
+        nv.EdgeController(ctrl.camera, ctrl.edge, metric="euclid")
+    with pytest.raises(ValueError, match="gain: must be positive"):
+        nv.EdgeController(ctrl.camera, ctrl.edge, gain=0.0)
+    with pytest.raises(ValueError, match="inertia: must be positive"):
+        nv.EdgeController(ctrl.camera, ctrl.edge, inertia=-1.0)
+
+
+def test_every_metric_and_plant_converges_in_view(camera, edge):
+    for metric in ("identity", "image"):
+        c = nv.EdgeController(camera, edge, metric=metric)
+        for plant in ("first-order", "second-order"):
+            mc = nv.monte_carlo(c, 300, seed=5, plant=plant, progress=False)
+            assert mc.converged_fraction == 1.0 and mc.visibility_violations == 0, (metric, plant, mc.summary())
+
+
+def test_hybrid_honours_the_metric(camera):
+    tri = nv.Polygon([(0, 0), (1, 0), (0.5, 0.8)])
+    for metric in ("identity", "image"):
+        h = nv.HybridController(camera, tri, goal=tri.facing_pose(0, 4.0), metric=metric)
+        assert {c.metric for c in h.palette} == {metric}
+
+
+def _compare(*args):
+    return subprocess.run([sys.executable, "-m", "navservo.cli", "compare", *map(str, args)], capture_output=True,
+                          text=True)
+
+
+@pytest.mark.parametrize("text, match", [
+    ("[body]\npolygon = [[0, 0], [1, 0], [0.5, 0.8]]\n", "body.polygon: the comparison runs a single edge"),
+    ('[controller]\nmetric = "euclid"\n', "controller.metric: expected one of identity, image"),
+    ("[controller]\nk = 3.0\n", "k: must exceed 7/2"),
+    ("[camera]\nfocal = 2.0\n", "camera.focal: unknown key"),
+])
+def test_compare_from_a_bad_config_names_the_key(tmp_path, text, match):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text(text)
+    with pytest.raises(config.ConfigError, match=match):
+        config.load_problem(cfg)
+    run = _compare(cfg, "--n", 5, "--out", tmp_path / "out", "--quiet")
+    assert run.returncode == 2 and "bad.toml" in run.stderr and not (tmp_path / "out").exists()
+
+
+def test_compare_from_a_config_runs_its_problem(tmp_path):
+    cfg = tmp_path / "edge.toml"
+    cfg.write_text("[camera]\nfocal_length = 2.0\nhalf_angle = 0.5\n[body]\nfeatures = [-0.4, 0.1, 0.3]\n"
+                   "[goal]\npose = [0.3, 0.5, 2.5]\n[start]\npose = [0.0, 0.5, 3.0]\n")
+    controller, ignored = config.load_problem(cfg)
+    assert controller.camera.focal_length == 2.0 and ignored == ["start"]
+    run = _compare(cfg, "--n", 10, "--out", tmp_path / "out", "--quiet")
+    assert run.returncode == 0, run.stderr
+    assert "ignoring [start]" in run.stderr
+    assert "Problem: Camera(focal_length=2.0" in (tmp_path / "out" / "comparison.md").read_text()
+    rows = (tmp_path / "out" / "comparison.csv").read_text().splitlines()
+    assert rows[1].startswith("nf,first-order,none,10,") and any(r.startswith("nf-paper,") for r in rows)
