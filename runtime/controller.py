@@ -35,14 +35,16 @@ class EdgeController(Servo):
     metric: the law u = -gain M grad phi.  "image" (default): M = G^-1 with G = L^T L + m I,
     L = dz/dq the Jacobian of the image z = c(psi(q)) (the interaction matrix) and m the
     inertia, so that nearly z' = -gain grad_z phi: the image itself follows the gradient flow
-    of phi, well conditioned at the goal (local rates within 1.2 of each other for the default
-    problem); second order, the damped mechanical system of kinetic energy |z'|^2 / 2 +
+    of phi, well conditioned at the goal (local rates within 2.2 of each other for the default
+    problem, against 694 for the paper's); second order, the damped mechanical system of kinetic energy |z'|^2 / 2 +
     m |q'|^2 / 2 on the barrier potential.
     "identity": the paper's eq. 17, u = -gain grad phi.  Both keep V invariant and the goal the
     only attractor (phi decreases at the rate grad phi^T M grad phi).
-    inertia: m > 0 of the image metric, or None (default) for 1 % of the smallest eigenvalue of
-    L^T L at the goal: too small to slow the flow there, large enough to bound the speed of the
-    second-order law by sqrt(2 E / m) where the image barely moves with the pose.
+    inertia: m > 0 of the image metric, or None (default) for the smallest eigenvalue of L^T L
+    at the goal: it bounds M by 1/m where L nearly drops rank (and the second-order speed by
+    sqrt(2 E / m)), and it keeps the law robust to a wrong camera model (focal length +30 %:
+    100 % of first-order starts converge, against 86 % with a hundredth of it), at the price of
+    halving the image speed in the least observable direction at the goal.
     gain: a positive number, or None (default) for the gain rule: the slowest local rate of
     the flow at the goal is 1, as for IBVS (``rates`` lists them all).  metric="identity",
     gain=1 is the paper's law exactly.
@@ -85,7 +87,7 @@ class EdgeController(Servo):
         self._image = Compiled(NAVIGATION_FUNCTIONS[index][3])
         _, _, _, L, _ = self._image(np.concatenate([goal, np.zeros(3)])[None, :], geometry, goal_input)
         L = L.reshape(3, 3)
-        self.inertia = 0.01 * float(np.linalg.eigvalsh(L.T @ L)[0]) if inertia is None else inertia
+        self.inertia = float(np.linalg.eigvalsh(L.T @ L)[0]) if inertia is None else inertia
         self.gain_rule, self.inertia_rule = gain is None, inertia is None
         unit = self._local_rates(L, ystar[0], slope[0], k)
         self.gain = float(1.0 / unit[0]) if gain is None else gain

@@ -8,12 +8,21 @@
  * Continuous control is integrated by Dormand-Prince 5(4); a stage outside V is rejected, and a
  * trajectory that still leaves V as the step shrinks to nothing has left the view.  Sampled
  * control holds u for one period, integrated exactly, and checks V at `substeps` points.
+ *
+ * Sampled control, as a camera gives it: a frame d periods old (a known latency) is brought to
+ * the present by the model plant and the commands already sent; and the held command of a
+ * law with a certificate (phi, or its second-order energy) is shortened until the model
+ * predicts, one period ahead, a state inside its V at every substep with the certificate not
+ * increased.  With an exact model and no noise that keeps the body in V at every substep and
+ * the certificate decreasing from frame to frame.
  */
 #include <string.h>
 #include "camera_loop.h"
 
 #define OPT(name) (c->p->opt[NAV_CMP_OPT_##name])
 #define NAV_DIVERGED_AT 1e4               /* |x| beyond this is divergence */
+#define NAV_MAX_DELAY 8                   /* frames of latency the loop can compensate */
+#define NAV_HOLD_HALVINGS 40              /* how far a held command is shortened before it stops */
 
 static int second_order(const nav_loop_ctx *c) { return (int)OPT(PLANT) == NAV_PLANT_SECOND_ORDER; }
 
@@ -44,19 +53,101 @@ static double normal(nav_loop_ctx *c)
     return sqrt(-2 * log1p(-u[0])) * cos(2 * M_PI * u[1]);
 }
 
-/* The command (velocity, or torque for the second order) from the measured image zm and the
- * velocity qdot: NAV_LAW_OK, or why there is none. */
-static int command(nav_loop_ctx *c, const double *zm, const double *qdot, double *u)
+static void limit(const nav_loop_ctx *c, double *u)
 {
-    double qh[3], e[3], b[3] = {0};
-    int s = NAV_ESTIMATORS[(int)OPT(ESTIMATOR)](c, zm, qh);
-    if (s == NAV_LAW_OK) s = NAV_LAWS[(int)OPT(LAW)](c, zm, qh, qdot, e, b);
+    double size = nav_norm(u, 3);
+    if (OPT(UMAX) > 0 && size > OPT(UMAX)) for (int i = 0; i < 3; ++i) u[i] *= OPT(UMAX) / size;
+}
+
+/* The law's command (velocity, or torque for the second order) from the image zm, the pose qh
+ * estimated from it and the velocity qdot: NAV_LAW_OK, or why there is none. */
+static int law_command(nav_loop_ctx *c, const double *zm, const double *qh, const double *qdot, double *u)
+{
+    double e[3], b[3] = {0};
+    c->certified = 0;
+    int s = NAV_LAWS[(int)OPT(LAW)](c, zm, qh, qdot, e, b);
     if (s != NAV_LAW_OK) return s;
     for (int i = 0; i < 3; ++i)
         u[i] = second_order(c) ? -OPT(GAIN) * e[i] - OPT(DAMPING) * qdot[i] + b[i] : -OPT(GAIN) * e[i];
-    double size = nav_norm(u, 3);
-    if (OPT(UMAX) > 0 && size > OPT(UMAX)) for (int i = 0; i < 3; ++i) u[i] *= OPT(UMAX) / size;
+    limit(c, u);
     return NAV_LAW_OK;
+}
+
+/* The command from the measured image zm and the velocity qdot. */
+static int command(nav_loop_ctx *c, const double *zm, const double *qdot, double *u)
+{
+    double qh[3];
+    int s = NAV_ESTIMATORS[(int)OPT(ESTIMATOR)](c, zm, qh);
+    return s == NAV_LAW_OK ? law_command(c, zm, qh, qdot, u) : s;
+}
+
+/* The certificate of a navigation-function law at the model state x = (q, qdot): U = -log(1 - phi)
+ * (first order: phi's order), or the second-order energy gain U + kinetic energy; 0 outside the
+ * model's V. */
+static int certificate(nav_loop_ctx *c, const double *x, double *value)
+{
+    nav_image_eval img;
+    c->evals++;
+    if (!nav_image_at(&c->work, c->p->fn, x, c->p->model, c->p->goal, &img)) return 0;
+    double U = img.phi < 0.5 ? -log1p(-img.phi) : -log(img.omp), kin = 0;
+    if (second_order(c)) {
+        double v2 = x[3] * x[3] + x[4] * x[4] + x[5] * x[5];
+        if ((int)OPT(METRIC) == NAV_METRIC_IMAGE) {
+            double zdot[3] = {0};
+            for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) zdot[i] += img.J[3 * i + j] * x[3 + j];
+            kin = 0.5 * (zdot[0] * zdot[0] + zdot[1] * zdot[1] + zdot[2] * zdot[2] + OPT(INERTIA) * v2);
+        } else {
+            kin = 0.5 * v2;
+        }
+    }
+    *value = (second_order(c) ? OPT(GAIN) : 1.0) * U + kin;
+    return 1;
+}
+
+/* Whether the body, braking from x (second order) with the largest torque umax allowed, stops
+ * inside the model's V: checked at `substeps` points of the straight braking path. */
+static int can_stop(nav_loop_ctx *c, const double *x)
+{
+    double speed = nav_speed(x), v, xs[6] = {0};
+    int sub = (int)OPT(SUBSTEPS);
+    if (!(OPT(UMAX) > 0) || speed == 0) return 1;         /* no torque limit: the hold check suffices */
+    double reach = speed / (2 * OPT(UMAX));               /* distance / speed of the braking path */
+    for (int s = 1; s <= sub; ++s) {
+        for (int i = 0; i < 3; ++i) xs[i] = x[i] + x[3 + i] * reach * s / sub;
+        if (!certificate(c, xs, &v)) return 0;
+    }
+    return 1;
+}
+
+/* Whether holding u from the model state x0 for one period stays in the model's V at every
+ * substep and ends with the certificate at most v0 (and, under a torque limit, able to stop in V). */
+static int holds_safely(nav_loop_ctx *c, const double *x0, const double *u, double v0)
+{
+    const nav_plant *plant = &NAV_PLANTS[(int)OPT(PLANT)];
+    double xs[6], v;
+    int sub = (int)OPT(SUBSTEPS);
+    for (int s = 1; s <= sub; ++s) {
+        plant->hold(x0, u, OPT(HOLD) * s / sub, xs);
+        if (!certificate(c, xs, &v)) return 0;
+    }
+    return v <= v0 && (!second_order(c) || can_stop(c, xs));
+}
+
+/* Shorten a certified law's held command u at the model state (qh, qdot): toward zero (first
+ * order) or toward the torque that stops the body within the period (second order), halving the
+ * step until the model predicts a safe hold (holds_safely). */
+static void shorten(nav_loop_ctx *c, const double *qh, const double *qdot, double *u)
+{
+    double x0[6] = {qh[0], qh[1], qh[2], 0, 0, 0}, v0, stop[3] = {0}, cand[3];
+    if (second_order(c)) for (int i = 0; i < 3; ++i) { x0[3 + i] = qdot[i]; stop[i] = -qdot[i] / OPT(HOLD); }
+    if (!certificate(c, x0, &v0)) return;
+    for (int j = 0; j < NAV_HOLD_HALVINGS; ++j) {
+        double s = ldexp(1.0, -j);
+        for (int i = 0; i < 3; ++i) cand[i] = s * u[i] + (1 - s) * stop[i];
+        limit(c, cand);
+        if (holds_safely(c, x0, cand, v0)) break;
+    }
+    memcpy(u, cand, sizeof cand);
 }
 
 /* dx/dt of the continuous loop (a nav_rhs_fn): left view outside V or where the law cannot act. */
@@ -132,30 +223,66 @@ static int frame(nav_loop_ctx *c, const double *x, double *zm)
     return -ze < zm[0] && zm[0] < zm[1] && zm[1] < zm[2] && zm[2] < ze;
 }
 
+/* The pose now, predicted by the model plant from the pose qh and velocity v estimated from a
+ * frame d periods old and the commands sent since (sent[d - 1] first); the model image of it. */
+static void predict(nav_loop_ctx *c, int d, double sent[][3], double *qh, const double *v, double *zm)
+{
+    const nav_plant *plant = &NAV_PLANTS[(int)OPT(PLANT)];
+    double x[6] = {qh[0], qh[1], qh[2], v[0], v[1], v[2]}, xs[6], depth[3], facing, vis;
+    for (int j = d - 1; j >= 0; --j) {
+        plant->hold(x, sent[j], OPT(HOLD), xs);
+        memcpy(x, xs, sizeof xs);
+    }
+    memcpy(qh, x, 3 * sizeof(double));
+    nav_call(&c->work, navservo_sense, qh, c->p->model, NULL, zm, &facing, depth, &vis);
+}
+
+/* The command of one frame: the measured image zm of a frame d periods old, with the velocity v
+ * measured then, brought to the present (predict); a certified law's command shortened (shorten). */
+static int frame_command(nav_loop_ctx *c, int d, double sent[][3], const double *zm, const double *v,
+                         const double *qdot, double *u)
+{
+    double qh[3], z[3];
+    int s = NAV_ESTIMATORS[(int)OPT(ESTIMATOR)](c, zm, qh);
+    if (s != NAV_LAW_OK) return s;
+    memcpy(z, zm, sizeof z);
+    if (d > 0) predict(c, d, sent, qh, v, z);
+    s = law_command(c, z, qh, qdot, u);
+    if (s == NAV_LAW_OK && c->certified) shorten(c, qh, qdot, u);
+    return s;
+}
+
 static void run_sampled(nav_loop_ctx *c, double *x, nav_record *r, double *res)
 {
-    int delay = (int)OPT(DELAY), sub = (int)OPT(SUBSTEPS);
-    double T = OPT(HOLD), t = 0, path = 0, frames[2][3], xs[6];
-    int usable[2] = {0, 0};
+    int delay = (int)fmin(fmax(OPT(DELAY), 0), NAV_MAX_DELAY);
+    double T = OPT(HOLD), t = 0, path = 0, frames[NAV_MAX_DELAY + 1][3] = {{0}}, vel[NAV_MAX_DELAY + 1][3] = {{0}};
+    double sent[NAV_MAX_DELAY + 1][3] = {{0}}, xs[6];
+    int usable[NAV_MAX_DELAY + 1] = {0};
     long steps = 0;
     memset(c->u, 0, sizeof c->u);
     keep(r, 0, x, c->u, 1);
     for (;;) {
         int end = nav_verdict(&c->limits, t, x, steps);
         if (end >= 0) { finish(c, res, end, t, x, path, steps); break; }
-        /* the frame taken now; with a delay the law acts on the previous one */
-        memcpy(frames[1], frames[0], sizeof frames[0]);
-        usable[1] = steps > 0 && usable[0];
+        /* the frame taken now (index 0) and those before it; with a delay the law acts on frame d */
+        for (int j = delay; j > 0; --j) {
+            memcpy(frames[j], frames[j - 1], sizeof frames[j]);
+            memcpy(vel[j], vel[j - 1], sizeof vel[j]);
+            memcpy(sent[j], sent[j - 1], sizeof sent[j]);
+            usable[j] = steps >= j && usable[j - 1];
+        }
         usable[0] = frame(c, x, frames[0]);
-        if (usable[delay] && command(c, frames[delay], x + 3, c->u) == NAV_LAW_SINGULAR) {
-            finish(c, res, NAV_END_SINGULAR, t, x, path, steps);
-            break;
+        memcpy(vel[0], x + 3, sizeof vel[0]);
+        if (usable[delay]) {
+            int s = frame_command(c, delay, sent + 1, frames[delay], vel[delay], x + 3, c->u);
+            if (s == NAV_LAW_SINGULAR) { finish(c, res, NAV_END_SINGULAR, t, x, path, steps); break; }
         }                                                /* else hold the last command (zero at first) */
+        memcpy(sent[0], c->u, sizeof sent[0]);
         if (steps > delay && nav_norm(c->u, 3) < 1e-12 && (!second_order(c) || nav_speed(x) < 1e-12)) {
             finish(c, res, NAV_END_STALLED, t, x, path, steps);         /* at rest away from the goal */
             break;
         }
-        int in = nav_hold_period(&NAV_PLANTS[(int)OPT(PLANT)], inside, c, x, c->u, T, sub, xs, &path);
+        int in = nav_hold_period(&NAV_PLANTS[(int)OPT(PLANT)], inside, c, x, c->u, T, (int)OPT(SUBSTEPS), xs, &path);
         memcpy(x, xs, sizeof xs);
         ++steps;
         t += T;

@@ -13,6 +13,7 @@ typedef struct {
     double lstar[9];                  /* the desired interaction matrix L(q^*) of the model */
     double u[3];                      /* the command held from the last usable frame */
     unsigned long long rng;           /* the noise stream */
+    int certified;                    /* the last law has a certificate (phi, or an energy) to keep */
     long evals;
     nav_limits limits;
     nav_work work;

@@ -21,6 +21,7 @@ static int law_nf(nav_loop_ctx *c, const double *zm, const double *qh, const dou
     if ((int)c->p->opt[NAV_CMP_OPT_METRIC] == NAV_METRIC_IDENTITY) return law_nf_paper(c, zm, qh, qdot, e, b);
     (void)zm;
     c->evals++;
+    c->certified = 1;
     if (!nav_image_at(&c->work, c->p->fn, x, c->p->model, c->p->goal, &img)) return NAV_LAW_UNUSABLE;
     for (int i = 0; i < 3; ++i) r[i] = img.grad_z[i] / img.omp;
     nav_image_direction(img.J, OPT_INERTIA(c), r, e);
@@ -37,6 +38,7 @@ static int law_nf_paper(nav_loop_ctx *c, const double *zm, const double *qh, con
     (void)zm, (void)qdot, (void)b;
     nav_call(&c->work, c->p->fn->eval, qh, c->p->model, c->p->goal, &phi, &omp, g, NULL);
     c->evals++;
+    c->certified = 1;
     if (isnan(phi)) return NAV_LAW_UNUSABLE;
     for (int i = 0; i < 3; ++i) e[i] = g[i] / omp;
     return NAV_LAW_OK;
