@@ -60,7 +60,7 @@ enum {
 };
 #define NAV_ESTIMATOR_LIST(X) X(frame)
 
-/* SIM_OPT: plant, flow, metric, inertia, gain, damping, vmax, hold, substeps, tol, t_max, max_steps, rtol, atol, h0 */
+/* SIM_OPT: plant, flow, metric, inertia, gain, damping, vmax, hold, substeps, tol, t_max, max_steps, rtol, atol, h0, safe_hold */
 enum {
     NAV_SIM_OPT_PLANT = 0,
     NAV_SIM_OPT_FLOW = 1,
@@ -77,7 +77,8 @@ enum {
     NAV_SIM_OPT_RTOL = 12,
     NAV_SIM_OPT_ATOL = 13,
     NAV_SIM_OPT_H0 = 14,
-    NAV_N_SIM_OPT = 15
+    NAV_SIM_OPT_SAFE_HOLD = 15,
+    NAV_N_SIM_OPT = 16
 };
 
 /* SIM_RES: reason, t, error, steps, rejected, evals, phi, one_minus_phi, min_one_minus_phi, x0, x1, x2, x3, x4, x5 */
@@ -141,7 +142,7 @@ enum {
 };
 
 /* The lists above, as JSON (the extension's ENUMS). */
-#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\"],\"PLANT\":[\"first-order\",\"second-order\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\"],\"SIM_OPT\":[\"plant\",\"flow\",\"metric\",\"inertia\",\"gain\",\"damping\",\"vmax\",\"hold\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_OPT\":[\"law\",\"estimator\",\"plant\",\"metric\",\"inertia\",\"gain\",\"damping\",\"umax\",\"hold\",\"delay\",\"noise\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
+#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\"],\"PLANT\":[\"first-order\",\"second-order\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\"],\"SIM_OPT\":[\"plant\",\"flow\",\"metric\",\"inertia\",\"gain\",\"damping\",\"vmax\",\"hold\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\",\"safe_hold\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_OPT\":[\"law\",\"estimator\",\"plant\",\"metric\",\"inertia\",\"gain\",\"damping\",\"umax\",\"hold\",\"delay\",\"noise\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
 
 /* Work array sizes large enough for every generated function. */
 #define NAV_MAX_W 138

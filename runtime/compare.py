@@ -80,9 +80,12 @@ PERTURBATIONS = {p.name: p for p in [
     Perturbation("focal +30%", focal=1.3), Perturbation("focal -30%", focal=0.7),
     Perturbation("spacing +10%", spacing=1.1),
     Perturbation("30 Hz", rate=CAMERA_RATE),
+    Perturbation("10 Hz", rate=10.0),
     Perturbation("30 Hz limit 1", rate=CAMERA_RATE, umax=1.0),
     Perturbation("delay 1 frame", rate=CAMERA_RATE, delay=1),
+    Perturbation("delay 2 frames", rate=CAMERA_RATE, delay=2),
     Perturbation("noise 0.001", rate=CAMERA_RATE, noise=1e-3),
+    Perturbation("noise 0.003", rate=CAMERA_RATE, noise=3e-3),
     Perturbation("noise 0.01", rate=CAMERA_RATE, noise=1e-2),
 ]}
 

@@ -27,7 +27,9 @@ class Options:
       same orbits, different clocks.  Under sampled control the held second-order law is the exact one.
     gain [1]: scales the controller's law (its own gain, ``EdgeController.gain``, times this).
     rate [None]: sample rate in Hz of a zero-order hold (None: continuous control), with
-      substeps [4] visibility checks per period.
+      substeps [4] visibility checks per period; safe_hold [True]: shorten each held command
+      until holding it one period keeps every substep in V and does not increase phi (first
+      order) or the law's energy (second order), and leaves the body able to stop in V.
     vmax [None]: saturate |u| (first order).
     tol [1e-6]: pose (and speed) tolerance of "converged".  t_max [inf], max_steps [2e6]: limits.
     rtol [1e-8], atol [1e-11]: local error tolerances of the continuous integrator; h0 [1e-3]:
@@ -49,6 +51,7 @@ class Options:
     atol: float = 1e-11
     h0: float = 1e-3
     max_samples: int = 4000
+    safe_hold: bool = True
 
     def __post_init__(self):
         _checks.choice(self.plant, "plant", PLANTS)
@@ -61,6 +64,8 @@ class Options:
             if not x > 0:
                 raise ValueError(f"{name}: must be positive, got {x}")
             object.__setattr__(self, name, x)
+        if not isinstance(self.safe_hold, (bool, np.bool_)):
+            raise ValueError(f"safe_hold: must be True or False, got {self.safe_hold!r}")
         for name, least in (("substeps", 1), ("max_steps", 1), ("max_samples", 2)):
             value = getattr(self, name)
             whole = isinstance(value, (int, np.integer)) or (isinstance(value, float) and value.is_integer())
@@ -92,7 +97,7 @@ class Options:
                     metric=float(registry.METRICS.index(metric)), inertia=inertia, gain=self.gain * gain,
                     damping=self.damping, vmax=self.vmax or 0.0, hold=1.0 / self.rate if self.rate else 0.0,
                     substeps=float(self.substeps), tol=self.tol, t_max=self.t_max, max_steps=float(self.max_steps),
-                    rtol=self.rtol, atol=self.atol, h0=self.h0)
+                    rtol=self.rtol, atol=self.atol, h0=self.h0, safe_hold=float(self.safe_hold))
 
     def as_dict(self) -> dict:
         """The options by name (what a Trajectory records)."""

@@ -60,7 +60,7 @@ ESTIMATORS = ("frame",)
 
 #: The simulator's option vector, by position.
 SIM_OPTIONS = ("plant", "flow", "metric", "inertia", "gain", "damping", "vmax", "hold", "substeps", "tol", "t_max",
-               "max_steps", "rtol", "atol", "h0")
+               "max_steps", "rtol", "atol", "h0", "safe_hold")
 #: The simulator's result vector, by position.
 SIM_RESULTS = ("reason", "t", "error", "steps", "rejected", "evals", "phi", "one_minus_phi",
                "min_one_minus_phi", "x0", "x1", "x2", "x3", "x4", "x5")

@@ -90,7 +90,7 @@ def test_sampled_control_safe_and_unsafe(ctrl):
     safe = nv.simulate(ctrl, (0.2, 0.8, 3.5), rate=30.0)
     assert safe.converged and safe.final_error <= 1e-6
     assert ctrl.visible(safe.q).all()
-    unsafe = nv.simulate(ctrl, (0.2, 0.8, 3.5), rate=30.0, gain=200.0)
+    unsafe = nv.simulate(ctrl, (0.2, 0.8, 3.5), rate=30.0, gain=200.0, safe_hold=False)
     assert unsafe.reason == "left view" and not unsafe.converged
     saturated = nv.simulate(ctrl, (0.2, 0.8, 3.5), rate=30.0, vmax=0.05)
     assert saturated.converged

@@ -22,7 +22,6 @@
 #define OPT(name) (c->p->opt[NAV_CMP_OPT_##name])
 #define NAV_DIVERGED_AT 1e4               /* |x| beyond this is divergence */
 #define NAV_MAX_DELAY 8                   /* frames of latency the loop can compensate */
-#define NAV_HOLD_HALVINGS 40              /* how far a held command is shortened before it stops */
 
 static int second_order(const nav_loop_ctx *c) { return (int)OPT(PLANT) == NAV_PLANT_SECOND_ORDER; }
 
@@ -53,11 +52,7 @@ static double normal(nav_loop_ctx *c)
     return sqrt(-2 * log1p(-u[0])) * cos(2 * M_PI * u[1]);
 }
 
-static void limit(const nav_loop_ctx *c, double *u)
-{
-    double size = nav_norm(u, 3);
-    if (OPT(UMAX) > 0 && size > OPT(UMAX)) for (int i = 0; i < 3; ++i) u[i] *= OPT(UMAX) / size;
-}
+static void limit(const nav_loop_ctx *c, double *u) { nav_limit(u, OPT(UMAX)); }
 
 /* The law's command (velocity, or torque for the second order) from the image zm, the pose qh
  * estimated from it and the velocity qdot: NAV_LAW_OK, or why there is none. */
@@ -84,8 +79,9 @@ static int command(nav_loop_ctx *c, const double *zm, const double *qdot, double
 /* The certificate of a navigation-function law at the model state x = (q, qdot): U = -log(1 - phi)
  * (first order: phi's order), or the second-order energy gain U + kinetic energy; 0 outside the
  * model's V. */
-static int certificate(nav_loop_ctx *c, const double *x, double *value)
+static int certificate(void *ctx, const double *x, double *value)
 {
+    nav_loop_ctx *c = ctx;
     nav_image_eval img;
     c->evals++;
     if (!nav_image_at(&c->work, c->p->fn, x, c->p->model, c->p->goal, &img)) return 0;
@@ -104,50 +100,14 @@ static int certificate(nav_loop_ctx *c, const double *x, double *value)
     return 1;
 }
 
-/* Whether the body, braking from x (second order) with the largest torque umax allowed, stops
- * inside the model's V: checked at `substeps` points of the straight braking path. */
-static int can_stop(nav_loop_ctx *c, const double *x)
-{
-    double speed = nav_speed(x), v, xs[6] = {0};
-    int sub = (int)OPT(SUBSTEPS);
-    if (!(OPT(UMAX) > 0) || speed == 0) return 1;         /* no torque limit: the hold check suffices */
-    double reach = speed / (2 * OPT(UMAX));               /* distance / speed of the braking path */
-    for (int s = 1; s <= sub; ++s) {
-        for (int i = 0; i < 3; ++i) xs[i] = x[i] + x[3 + i] * reach * s / sub;
-        if (!certificate(c, xs, &v)) return 0;
-    }
-    return 1;
-}
-
-/* Whether holding u from the model state x0 for one period stays in the model's V at every
- * substep and ends with the certificate at most v0 (and, under a torque limit, able to stop in V). */
-static int holds_safely(nav_loop_ctx *c, const double *x0, const double *u, double v0)
-{
-    const nav_plant *plant = &NAV_PLANTS[(int)OPT(PLANT)];
-    double xs[6], v;
-    int sub = (int)OPT(SUBSTEPS);
-    for (int s = 1; s <= sub; ++s) {
-        plant->hold(x0, u, OPT(HOLD) * s / sub, xs);
-        if (!certificate(c, xs, &v)) return 0;
-    }
-    return v <= v0 && (!second_order(c) || can_stop(c, xs));
-}
-
-/* Shorten a certified law's held command u at the model state (qh, qdot): toward zero (first
- * order) or toward the torque that stops the body within the period (second order), halving the
- * step until the model predicts a safe hold (holds_safely). */
+/* A certified law's held command u at the model state (qh, qdot), shortened (nav_shorten_hold). */
 static void shorten(nav_loop_ctx *c, const double *qh, const double *qdot, double *u)
 {
-    double x0[6] = {qh[0], qh[1], qh[2], 0, 0, 0}, v0, stop[3] = {0}, cand[3];
-    if (second_order(c)) for (int i = 0; i < 3; ++i) { x0[3 + i] = qdot[i]; stop[i] = -qdot[i] / OPT(HOLD); }
-    if (!certificate(c, x0, &v0)) return;
-    for (int j = 0; j < NAV_HOLD_HALVINGS; ++j) {
-        double s = ldexp(1.0, -j);
-        for (int i = 0; i < 3; ++i) cand[i] = s * u[i] + (1 - s) * stop[i];
-        limit(c, cand);
-        if (holds_safely(c, x0, cand, v0)) break;
-    }
-    memcpy(u, cand, sizeof cand);
+    double x0[6] = {qh[0], qh[1], qh[2], 0, 0, 0};
+    if (second_order(c)) for (int i = 0; i < 3; ++i) x0[3 + i] = qdot[i];
+    nav_hold_check h = {&NAV_PLANTS[(int)OPT(PLANT)], certificate, c, OPT(HOLD), (int)OPT(SUBSTEPS), OPT(UMAX),
+                        second_order(c)};
+    nav_shorten_hold(&h, x0, u);
 }
 
 /* dx/dt of the continuous loop (a nav_rhs_fn): left view outside V or where the law cannot act. */

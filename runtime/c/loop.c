@@ -1,5 +1,6 @@
 /* What every loop shares: norms and the pose error, small linear algebra, the end of a run,
  * and the zero-order hold over one camera period. */
+#include <string.h>
 #include "nav.h"
 
 int nav_call(nav_work *work, nav_fn f, const double *a, const double *b, const double *c,
@@ -100,4 +101,51 @@ int nav_hold_period(const nav_plant *plant, nav_inside_fn inside, void *ctx, con
         }
     }
     return in;
+}
+
+void nav_limit(double *u, double umax)
+{
+    double size = nav_norm(u, 3);
+    if (umax > 0 && size > umax) for (int i = 0; i < 3; ++i) u[i] *= umax / size;
+}
+
+/* Whether the body, braking from x (second order) at a constant torque, stops inside V: within the
+ * next period, or with the largest torque umax allowed; checked at `substeps` points of the
+ * straight braking path. */
+static int can_stop(const nav_hold_check *h, const double *x)
+{
+    double speed = nav_speed(x), v, xs[6] = {0};
+    if (speed == 0) return 1;
+    double reach = h->umax > 0 ? fmax(speed / (2 * h->umax), h->hold / 2) : h->hold / 2;  /* distance / speed */
+    for (int s = 1; s <= h->substeps; ++s) {
+        for (int i = 0; i < 3; ++i) xs[i] = x[i] + x[3 + i] * reach * s / h->substeps;
+        if (!h->certificate(h->ctx, xs, &v)) return 0;
+    }
+    return 1;
+}
+
+/* Whether holding u from x0 for one period stays in V at every substep and ends with the
+ * certificate at most v0 and (second order) able to stop in V. */
+static int holds_safely(const nav_hold_check *h, const double *x0, const double *u, double v0)
+{
+    double xs[6], v = 0;
+    for (int s = 1; s <= h->substeps; ++s) {
+        h->plant->hold(x0, u, h->hold * s / h->substeps, xs);
+        if (!h->certificate(h->ctx, xs, &v)) return 0;
+    }
+    return v <= v0 && (!h->second_order || can_stop(h, xs));
+}
+
+void nav_shorten_hold(const nav_hold_check *h, const double *x0, double *u)
+{
+    double v0, stop[3] = {0}, cand[3] = {0};
+    if (h->second_order) for (int i = 0; i < 3; ++i) stop[i] = -x0[3 + i] / h->hold;
+    if (!h->certificate(h->ctx, x0, &v0)) return;
+    for (int j = 0; j < NAV_HOLD_HALVINGS; ++j) {
+        double s = ldexp(1.0, -j);
+        for (int i = 0; i < 3; ++i) cand[i] = s * u[i] + (1 - s) * stop[i];
+        nav_limit(cand, h->umax);
+        if (holds_safely(h, x0, cand, v0)) break;
+    }
+    memcpy(u, cand, sizeof cand);
 }

@@ -159,6 +159,32 @@ extern const nav_plant NAV_PLANTS[NAV_N_PLANT];
 int nav_hold_period(const nav_plant *plant, nav_inside_fn inside, void *ctx, const double *x, const double *u,
                     double T, int substeps, double *xs, double *path);
 
+/* |u| scaled down to umax if umax > 0 (same direction). */
+void nav_limit(double *u, double umax);
+
+/* The certificate of a law at state x (phi's order, or its second-order energy): 0 outside V. */
+typedef int (*nav_certificate_fn)(void *ctx, const double *x, double *value);
+
+/* What a held command is checked against: the plant, the certificate, the period and its
+ * visibility checks, the command limit (0: none) and the plant's order. */
+typedef struct {
+    const nav_plant *plant;
+    nav_certificate_fn certificate;
+    void *ctx;
+    double hold;
+    int substeps;
+    double umax;
+    int second_order;
+} nav_hold_check;
+
+#define NAV_HOLD_HALVINGS 40              /* how far a held command is shortened before it stops */
+
+/* The discrete-time safeguard of a certified law: shorten the command u held from x0 (toward
+ * zero, first order; toward the torque that stops the body within the period, second order),
+ * halving the step until holding it one period stays in V at every substep, does not increase
+ * the certificate and (second order) leaves the body able to stop inside V. */
+void nav_shorten_hold(const nav_hold_check *h, const double *x0, double *u);
+
 /* ---- simulate.c --------------------------------------------------------------------- */
 
 /* One trajectory of navigation function fn from x0 = (q0, qdot0) (options and results by

@@ -263,12 +263,35 @@ static int inside(void *ctx, const double *x)
     return nav_at(ctx, x, &p, &o, g, NULL);
 }
 
+/* The law's certificate at x (a nav_certificate_fn): -log(1 - phi), phi's order (first order), or
+ * the energy gain U + kinetic energy of the held (second-order) law; 0 outside V. */
+static int certificate(void *ctx, const double *x, double *value)
+{
+    sim_ctx *c = ctx;
+    double u[3], phi, omp;
+    if (!control(c, x, u, &phi, &omp)) return 0;
+    double log_u = phi < 0.5 ? -log1p(-phi) : -log(omp);
+    if (!second_order(c)) *value = log_u;
+    else *value = OPT(GAIN) * (image_metric(c) && barrier(c) ? log_u : phi) + c->kin;
+    return 1;
+}
+
+/* The command held for the next period: the law's, shortened if safe_hold (nav_shorten_hold). */
+static void held_command(sim_ctx *c, const double *x, double *u, double *phi, double *omp)
+{
+    control(c, x, u, phi, omp);
+    if (OPT(SAFE_HOLD) < 0.5) return;
+    nav_hold_check h = {c->plant, certificate, c, OPT(HOLD), OPT(SUBSTEPS) < 1 ? 1 : (int)OPT(SUBSTEPS),
+                        second_order(c) ? 0 : OPT(VMAX), second_order(c)};
+    nav_shorten_hold(&h, x, u);
+}
+
 static void run_sampled(sim_ctx *c, double *x, nav_record *r, double *res)
 {
     double u[3], xs[6], phi, omp, t = 0;
     long steps = 0;
     int sub = OPT(SUBSTEPS) < 1 ? 1 : (int)OPT(SUBSTEPS);
-    control(c, x, u, &phi, &omp);
+    held_command(c, x, u, &phi, &omp);
     double min_omp = omp;
     record(c, r, t, x, phi, omp, 1);
     for (;;) {
@@ -283,7 +306,7 @@ static void run_sampled(sim_ctx *c, double *x, nav_record *r, double *res)
         t += OPT(HOLD);
         memcpy(x, xs, sizeof xs);
         ++steps;
-        control(c, x, u, &phi, &omp);
+        held_command(c, x, u, &phi, &omp);
         min_omp = fmin(min_omp, omp);
         record(c, r, t, x, phi, omp, 0);
     }
