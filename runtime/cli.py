@@ -193,10 +193,10 @@ def build_parser() -> argparse.ArgumentParser:
                                    "the default: f = 1, alpha = 45 deg, features (-0.5, 0, 0.5), goal (0, 0, 3)), "
                                    "from the same N seeded starts in V, nominally "
                                    "and under each perturbation (wrong focal length or feature spacing, image "
-                                   "noise, 30 Hz sampling, a frame of delay, a command limit). Writes "
-                                   "comparison.csv, comparison.md (laws, gains, settings and the table), "
+                                   "noise, 30 and 10 Hz sampling, one or two frames of delay, a command limit). "
+                                   "Writes comparison.csv, comparison.md (laws, gains, settings and the table), "
                                    "success.png and, if one exists, example.png: a start where a classical law "
-                                   "loses a feature and the navigation function converges. About 1 minute "
+                                   "loses a feature and the navigation function converges. About 2 minutes "
                                    "per 1000 starts on 2 cores.")
     c.add_argument("config", nargs="?", metavar="CONFIG.toml",
                    help="the problem: [camera], [body] features and frame, [goal] pose, [controller] k, blowup, "

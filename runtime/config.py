@@ -84,16 +84,16 @@ def _wrap(key: str, fn, *args, **kw):
 
 
 def read(path) -> dict:
-    """The TOML table of a configuration file."""
+    """The TOML table of a configuration file (errors name the problem; callers name the file)."""
     path = Path(path)
     try:
         return tomllib.loads(path.read_text())
     except OSError as exc:
-        raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
+        raise ConfigError(f"cannot read: {exc.strerror}") from None
     except UnicodeDecodeError:
-        raise ConfigError(f"{path}: not a text file (a configuration is TOML)") from None
+        raise ConfigError("not a text file (a configuration is TOML)") from None
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+        raise ConfigError(f"not valid TOML: {exc}") from None
 
 
 def load(path) -> Run:
