@@ -38,6 +38,10 @@ COLUMNS = ("controller", "plant", "perturbation", "n", "success_rate", "left_vie
            "singular_rate", "diverged_rate", "time_limit_rate", "median_time", "p95_time", "median_path_length")
 #: The laws of the comparison by name (see navservo.registry.LAWS).
 LAWS: dict[str, Law] = {law.name: law for law in registry.LAWS}
+#: The rows of the comparison: a law with the pose estimator it runs on camera frames (a single
+#: frame's c^-1, or an extended Kalman filter over frames, registry.ESTIMATORS).
+VARIANTS: dict[str, tuple[str, str]] = {**{name: (name, "frame") for name in LAWS},
+                                        **{f"{name}-ekf": (name, "ekf") for name in ("nf", "ibvs-current", "pbvs")}}
 #: The comparison's success criterion and integrator: the simulator's Options, but success at
 #: |q - q*| <= 1e-3 within 3000 s.
 BASE = Options(tol=1e-3, t_max=3000.0)
@@ -149,16 +153,16 @@ def _believed(camera: Camera, edge: Edge, goal, controller: EdgeController, spec
 
 def law_gain(controller: EdgeController, law: str) -> float:
     """The gain of ``law`` on the true model of ``controller``'s problem."""
-    return _believed(controller.camera, controller.edge, controller.goal, controller, LAWS[law]).gain
+    return _believed(controller.camera, controller.edge, controller.goal, controller, LAWS[VARIANTS[law][0]]).gain
 
 
 def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
               perturbation: str | Perturbation = "none") -> Loop:
-    """The loop of ``law`` (a key of LAWS) on the problem of ``controller`` (its camera, edge,
+    """The loop of ``law`` (a key of VARIANTS) on the problem of ``controller`` (its camera, edge,
     goal, k and blow-up), on ``plant``, under ``perturbation`` (a key of PERTURBATIONS)."""
     if not isinstance(controller, EdgeController):
         raise ValueError(f"controller: expected a navservo.EdgeController, got {type(controller).__name__}")
-    _checks.choice(law, "law", LAWS)
+    _checks.choice(law, "law", VARIANTS)
     _checks.choice(plant, "plant", PLANTS)
     if isinstance(perturbation, str):
         _checks.choice(perturbation, "perturbation", PERTURBATIONS)
@@ -166,9 +170,9 @@ def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
     camera, edge = perturbation.model(controller.camera, controller.edge)
     zstar = controller.goal_image
     qstar = pose_from_image(camera, edge, zstar)
-    spec = LAWS[law]
+    spec, estimator = LAWS[VARIANTS[law][0]], VARIANTS[law][1]
     believed = _believed(camera, edge, qstar, controller, spec)
-    opt = dict(SETTINGS, law=registry.LAWS.index(spec), estimator=registry.ESTIMATORS.index("frame"),
+    opt = dict(SETTINGS, law=registry.LAWS.index(spec), estimator=registry.ESTIMATORS.index(estimator),
                plant=PLANTS.index(plant), metric=registry.METRICS.index(believed.metric), inertia=believed.inertia,
                gain=believed.gain, damping=spec.damping,
                hold=1.0 / perturbation.rate if perturbation.rate else 0.0, delay=perturbation.delay,
@@ -254,7 +258,7 @@ def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=No
     n = int(n)
     if n < 1:
         raise ValueError(f"n: must be at least 1, got {n}")
-    laws = list(LAWS) if laws is None else list(laws)
+    laws = list(VARIANTS) if laws is None else list(laws)
     perturbations = list(PERTURBATIONS) if perturbations is None else list(perturbations)
     loops = [make_loop(controller, law, plant, pert) for plant in plants for pert in perturbations for law in laws]
     rng = np.random.default_rng(seed)
@@ -287,6 +291,9 @@ def report(controller: EdgeController, comparison: Comparison) -> str:
              "| law | gain | damping K_d (second order) | law |", "|---|---:|---:|---|"]
     lines += [f"| {name} | {law_gain(controller, name):.4g}{' (gain rule)' if law.gain is None else ''} | "
               f"{law.damping:g} | {law.description} |" for name, law in LAWS.items()]
+    lines += ["", "Rows named `<law>-ekf` run that law on the pose of an extended Kalman filter over camera frames "
+              "(known input, measurement noise the perturbation's sigma) instead of a single frame's c^-1; in "
+              "continuous time every law sees the exact image, so those rows equal their law's."]
     lines += ["", f"Success: |q - q*| <= {SETTINGS['tol']:g} (and |qdot| <= the same, second order) within "
               f"t = {SETTINGS['t_max']:g} s; under image noise sigma the tolerance is {NOISE_TOLERANCE:g} sigma. "
               "Times and path lengths (of the body origin in the plane) are medians and 95th percentiles over "

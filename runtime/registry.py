@@ -56,7 +56,7 @@ LAWS = (
     Law("pbvs", 1.0, 2.0, "PBVS, u = -(q^ - q^*), the pose from c^-1 of the image"),
 )
 #: How the camera loop estimates the pose from a measured image (C: estimate_frame, ...).
-ESTIMATORS = ("frame",)
+ESTIMATORS = ("frame", "ekf")
 
 #: The simulator's option vector, by position.
 SIM_OPTIONS = ("plant", "flow", "metric", "inertia", "gain", "damping", "vmax", "hold", "substeps", "tol", "t_max",

@@ -130,7 +130,7 @@ def test_compare_command_writes_table_and_figures(tmp_path):
         assert (tmp_path / name).stat().st_size > 500, name
     with open(tmp_path / "comparison.csv") as f:
         rows = list(csv.DictReader(f))
-    assert len(rows) == len(C.LAWS) * 2 * len(C.PERTURBATIONS)
+    assert len(rows) == len(C.VARIANTS) * 2 * len(C.PERTURBATIONS)
     if "example:" in run.stdout:
         assert (tmp_path / "example.png").stat().st_size > 5_000
 

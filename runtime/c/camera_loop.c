@@ -9,8 +9,9 @@
  * trajectory that still leaves V as the step shrinks to nothing has left the view.  Sampled
  * control holds u for one period, integrated exactly, and checks V at `substeps` points.
  *
- * Sampled control, as a camera gives it: a frame d periods old (a known latency) is brought to
- * the present by the model plant and the commands already sent; and the held command of a
+ * Sampled control, as a camera gives it: an estimator (estimators.c) brings the pose of a frame
+ * d periods old (a known latency) to the present with the model plant's displacement from the
+ * commands already sent, alone ("frame") or filtered over frames ("ekf"); and the held command of a
  * law with a certificate (phi, or its second-order energy) is shortened until the model
  * predicts, one period ahead, a state inside its V at every substep with the certificate not
  * increased.  With an exact model and no noise that keeps the body in V at every substep and
@@ -72,7 +73,7 @@ static int law_command(nav_loop_ctx *c, const double *zm, const double *qh, cons
 static int command(nav_loop_ctx *c, const double *zm, const double *qdot, double *u)
 {
     double qh[3];
-    int s = NAV_ESTIMATORS[(int)OPT(ESTIMATOR)](c, zm, qh);
+    int s = nav_estimate_frame(c, zm, qh);
     return s == NAV_LAW_OK ? law_command(c, zm, qh, qdot, u) : s;
 }
 
@@ -183,30 +184,19 @@ static int frame(nav_loop_ctx *c, const double *x, double *zm)
     return -ze < zm[0] && zm[0] < zm[1] && zm[1] < zm[2] && zm[2] < ze;
 }
 
-/* The pose now, predicted by the model plant from the pose qh and velocity v estimated from a
- * frame d periods old and the commands sent since (sent[d - 1] first); the model image of it. */
-static void predict(nav_loop_ctx *c, int d, double sent[][3], double *qh, const double *v, double *zm)
+/* The command of one frame: the measured image zm of a frame d periods old, and moved, the model
+ * plant's displacement since it was taken; the estimator brings the pose to the present, a law
+ * that reads the image gets the model image of that pose, and a certified law's command is
+ * shortened (shorten). */
+static int frame_command(nav_loop_ctx *c, int d, const double *zm, const double *moved, const double *qdot,
+                         double *u)
 {
-    const nav_plant *plant = &NAV_PLANTS[(int)OPT(PLANT)];
-    double x[6] = {qh[0], qh[1], qh[2], v[0], v[1], v[2]}, xs[6], depth[3], facing, vis;
-    for (int j = d - 1; j >= 0; --j) {
-        plant->hold(x, sent[j], OPT(HOLD), xs);
-        memcpy(x, xs, sizeof xs);
-    }
-    memcpy(qh, x, 3 * sizeof(double));
-    nav_call(&c->work, navservo_sense, qh, c->p->model, NULL, zm, &facing, depth, &vis);
-}
-
-/* The command of one frame: the measured image zm of a frame d periods old, with the velocity v
- * measured then, brought to the present (predict); a certified law's command shortened (shorten). */
-static int frame_command(nav_loop_ctx *c, int d, double sent[][3], const double *zm, const double *v,
-                         const double *qdot, double *u)
-{
-    double qh[3], z[3];
-    int s = NAV_ESTIMATORS[(int)OPT(ESTIMATOR)](c, zm, qh);
+    double qh[3], z[3], depth[3], facing, vis;
+    int s = NAV_ESTIMATORS[(int)OPT(ESTIMATOR)].estimate(c, zm, moved, qh);
     if (s != NAV_LAW_OK) return s;
     memcpy(z, zm, sizeof z);
-    if (d > 0) predict(c, d, sent, qh, v, z);
+    if (d > 0 || (int)OPT(ESTIMATOR) != NAV_ESTIMATOR_FRAME)
+        nav_call(&c->work, navservo_sense, qh, c->p->model, NULL, z, &facing, depth, &vis);
     s = law_command(c, z, qh, qdot, u);
     if (s == NAV_LAW_OK && c->certified) shorten(c, qh, qdot, u);
     return s;
@@ -215,9 +205,10 @@ static int frame_command(nav_loop_ctx *c, int d, double sent[][3], const double 
 static void run_sampled(nav_loop_ctx *c, double *x, nav_record *r, double *res)
 {
     int delay = (int)fmin(fmax(OPT(DELAY), 0), NAV_MAX_DELAY);
-    double T = OPT(HOLD), t = 0, path = 0, frames[NAV_MAX_DELAY + 1][3] = {{0}}, vel[NAV_MAX_DELAY + 1][3] = {{0}};
-    double sent[NAV_MAX_DELAY + 1][3] = {{0}}, xs[6];
+    double T = OPT(HOLD), t = 0, path = 0, frames[NAV_MAX_DELAY + 1][3] = {{0}}, moved[NAV_MAX_DELAY + 1][3] = {{0}};
+    double xs[6], since[3];
     int usable[NAV_MAX_DELAY + 1] = {0};
+    const nav_estimator *est = &NAV_ESTIMATORS[(int)OPT(ESTIMATOR)];
     long steps = 0;
     memset(c->u, 0, sizeof c->u);
     keep(r, 0, x, c->u, 1);
@@ -227,17 +218,21 @@ static void run_sampled(nav_loop_ctx *c, double *x, nav_record *r, double *res)
         /* the frame taken now (index 0) and those before it; with a delay the law acts on frame d */
         for (int j = delay; j > 0; --j) {
             memcpy(frames[j], frames[j - 1], sizeof frames[j]);
-            memcpy(vel[j], vel[j - 1], sizeof vel[j]);
-            memcpy(sent[j], sent[j - 1], sizeof sent[j]);
+            memcpy(moved[j], moved[j - 1], sizeof moved[j]);
             usable[j] = steps >= j && usable[j - 1];
         }
         usable[0] = frame(c, x, frames[0]);
-        memcpy(vel[0], x + 3, sizeof vel[0]);
         if (usable[delay]) {
-            int s = frame_command(c, delay, sent + 1, frames[delay], vel[delay], x + 3, c->u);
+            for (int i = 0; i < 3; ++i) {
+                since[i] = 0;
+                for (int j = 1; j <= delay; ++j) since[i] += moved[j][i];
+            }
+            int s = frame_command(c, delay, frames[delay], since, x + 3, c->u);
             if (s == NAV_LAW_SINGULAR) { finish(c, res, NAV_END_SINGULAR, t, x, path, steps); break; }
         }                                                /* else hold the last command (zero at first) */
-        memcpy(sent[0], c->u, sizeof sent[0]);
+        for (int i = 0; i < 3; ++i)                      /* the model plant's displacement over this period */
+            moved[0][i] = second_order(c) ? T * x[3 + i] + 0.5 * T * T * c->u[i] : T * c->u[i];
+        est->predict(c, moved[0]);
         if (steps > delay && nav_norm(c->u, 3) < 1e-12 && (!second_order(c) || nav_speed(x) < 1e-12)) {
             finish(c, res, NAV_END_STALLED, t, x, path, steps);         /* at rest away from the goal */
             break;
