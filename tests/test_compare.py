@@ -187,3 +187,26 @@ def test_a_singular_mean_interaction_matrix_is_reported(ctrl):
     _, Ls = L(ctrl.goal[None, :], ctrl.compiled.geometry)
     M = 0.5 * (Lq.reshape(-1, 3, 3) + Ls.reshape(3, 3))
     assert np.all(np.linalg.cond(M) > 1e6)
+
+
+def test_a_filter_over_frames_beats_a_single_frame_under_noise(ctrl):
+    """At sigma = 0.01 theta is barely observable in one frame (README); the Kalman filter over frames
+    with the known input recovers it: the -ekf rows succeed far more often than their single-frame law."""
+    result = C.compare(C.default_controller(), 60, seed=1, laws=["nf", "nf-ekf", "pbvs", "pbvs-ekf"],
+                       plants=["first-order"], perturbations=["noise 0.01"], progress=False)
+    rate = {key[0]: result.row(key)["success_rate"] for key in result.outcomes}
+    assert rate["nf-ekf"] >= rate["nf"] + 0.3 and rate["pbvs-ekf"] >= rate["pbvs"] + 0.3, rate
+
+
+def test_delay_is_compensated_by_the_commands_sent(ctrl):
+    """With an exact model and no noise, a frame d periods old brought to the present by the model
+    plant and the commands since gives the same pose as a frame taken now: the delayed loop's
+    trajectory is the undelayed one's, shifted by nothing but the first d held-still frames."""
+    x0 = C.compare(ctrl, 1, seed=2, laws=["nf"], plants=["first-order"], perturbations=["none"],
+                   progress=False).starts["first-order"][0]
+    now = C.make_loop(ctrl, "pbvs", perturbation="30 Hz").trajectory(x0)
+    late = C.make_loop(ctrl, "pbvs", perturbation="delay 2 frames").trajectory(x0)
+    assert now.reason == late.reason == "converged"
+    # the delayed loop holds u = 0 for its first two frames, then acts on the present pose
+    np.testing.assert_allclose(late.q[2], now.q[0], atol=1e-12)
+    np.testing.assert_allclose(late.q[3:40], now.q[1:38], rtol=1e-9, atol=1e-12)
