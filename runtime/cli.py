@@ -51,7 +51,7 @@ def cmd_demo(args) -> int:
     print(f"paper's triangle, goal edge {hybrid.goal_edge}, start q0 = ({q0[0]:.3f}, {q0[1]:.3f}, {q0[2]:.3f}) "
           f"with only edge {int(traj.mode[0])} in view")
     print(f"{'converged' if traj.converged else 'NOT converged (' + traj.reason + ')'}: final pose error "
-          f"{traj.final_error:.2e} at t = {traj.t[-1]:.4g} s (flow clock); {len(traj.switch_times)} switch(es) "
+          f"{traj.final_error:.2e} at t = {traj.t[-1]:.4g} {traj.time_unit}; {len(traj.switch_times)} switch(es) "
           f"at t = {switches}; edges used {' -> '.join(str(m) for m in dict.fromkeys(traj.mode.tolist()))}")
     for p in paths:
         print(f"wrote {p}")
@@ -78,7 +78,7 @@ def cmd_simulate(args) -> int:
     traj = simulate(run.controller, run.q0, **run.options)
     paths = plots.write_run(run.controller, traj, args.out)
     switches = len(traj.switch_times) if traj.switch_times is not None else 0
-    print(f"{traj.reason}: final pose error {traj.final_error:.2e} at t = {traj.t[-1]:.4g} s (flow clock), "
+    print(f"{traj.reason}: final pose error {traj.final_error:.2e} at t = {traj.t[-1]:.4g} {traj.time_unit}, "
           f"{switches} switch(es)")
     for p in paths:
         print(f"wrote {p}")

@@ -225,7 +225,8 @@ class EdgeController(Servo):
                           phi=phi, u=u, one_minus_phi=omp, converged=reason == "converged",
                           final_error=float(r["error"]), reason=reason, plant=options.plant,
                           qdot=x[:, 3:].copy() if options.second_order else None,
-                          steps=int(r["steps"]), evaluations=int(r["evals"]), options=options.as_dict())
+                          steps=int(r["steps"]), evaluations=int(r["evals"]),
+                          options=dict(options.as_dict(), metric=self.metric))
 
     def outcomes(self, x0: np.ndarray, options: Options) -> np.ndarray:
         c = self.compiled

@@ -343,5 +343,6 @@ class HybridController(Servo):
         err = float(np.hypot(np.hypot(np.remainder(d[0] + np.pi, 2 * np.pi) - np.pi, d[1]), d[2]))
         converged = reason == "converged" and mode[-1] == self.goal_edge
         return Trajectory(t=t, q=q, z=z, phi=phi, u=u, one_minus_phi=omp, converged=converged, final_error=err,
-                          reason=reason, steps=steps, evaluations=evals, options=options.as_dict(), mode=mode,
+                          reason=reason, steps=steps, evaluations=evals,
+                          options=dict(options.as_dict(), metric=self.metric), mode=mode,
                           switch_times=np.array(switches))

@@ -129,7 +129,7 @@ def image_figure(controller, traj, path) -> Path:
         ax.axvline(ts, color="0.5", ls=":", lw=1)
     _time_axis(ax, traj)
     ax.set_ylim(-1.1 * ze, 1.1 * ze)
-    ax.set_xlabel("t (s, flow clock; symmetric log scale)")
+    ax.set_xlabel(f"t ({traj.time_unit}; symmetric log scale)")
     ax.set_ylabel("image coordinate z (f units)")
     ax.set_title("Beads on a wire: feature images of each visible edge")
     ax.legend(loc="lower right", fontsize=8)
@@ -146,7 +146,7 @@ def phi_figure(controller, traj, path) -> Path:
     a2.step(traj.t, _mode(traj), where="post", color="k")
     a2.set_ylabel("active edge")
     a2.set_yticks(sorted(set(_mode(traj).tolist())))
-    a2.set_xlabel("t (s, flow clock; symmetric log scale)")
+    a2.set_xlabel(f"t ({traj.time_unit}; symmetric log scale)")
     for ax in (a1, a2):
         for ts in traj.switch_times if traj.switch_times is not None else ():
             ax.axvline(ts, color="tab:red", ls=":", lw=1, label="switch" if ax is a1 else None)

@@ -47,6 +47,13 @@ class Trajectory:
     options: dict = field(default_factory=dict)
     path_length: float | None = None  # of the body origin, camera loops only
 
+    @property
+    def time_unit(self) -> str:
+        """"s", or "s, flow clock" for the paper's second-order barrier flow, which runs on a rescaled clock."""
+        o = self.options
+        rescaled = o.get("plant") == "second-order" and o.get("flow") == "barrier" and o.get("metric") == "identity"
+        return "s, flow clock" if rescaled else "s"
+
     def save(self, path) -> Path:
         """Save to .npz (exactly round-trips through ``Trajectory.load``)."""
         data = {f.name: getattr(self, f.name) for f in fields(self)}

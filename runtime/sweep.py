@@ -72,7 +72,7 @@ def domain_map(controller: Servo, thetas, box, grid, options: Options, path, pro
         ax.set_title(f"theta = {th:.2f} rad")
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
-        fig.colorbar(im, ax=ax, label="log10 time to goal (s, flow clock)")
+        fig.colorbar(im, ax=ax, label="log10 time to goal (s)")
         if bad.any():
             ax.legend(fontsize=8)
     fig.suptitle("Domain of attraction: converged starts by time to goal (grey: no edge in view)")
