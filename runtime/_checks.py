@@ -12,6 +12,8 @@ def choice(value, name: str, options) -> None:
 
 
 def finite_scalar(value, name: str) -> float:
+    if isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name}: expected a real number, got {value!r}")
     try:
         x = float(value)
     except (TypeError, ValueError):

@@ -137,3 +137,13 @@ def test_compare_from_a_config_runs_its_problem(tmp_path):
     assert "Problem: Camera(focal_length=2.0" in (tmp_path / "out" / "comparison.md").read_text()
     rows = (tmp_path / "out" / "comparison.csv").read_text().splitlines()
     assert rows[1].startswith("nf,first-order,none,10,") and any(r.startswith("nf-paper,") for r in rows)
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(gain=True), "gain: expected a real number"), (dict(gain="a"), "gain: expected a real number"),
+    (dict(inertia=float("nan")), "inertia: must be finite"), (dict(gain=1e400), "gain: must be finite"),
+    (dict(metric=5), "metric: must be one of"),
+])
+def test_bad_controller_parameters_are_named(camera, edge, kw, match):
+    with pytest.raises(ValueError, match=match):
+        nv.EdgeController(camera, edge, **kw)
