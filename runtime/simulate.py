@@ -1,17 +1,18 @@
 """Closed-loop simulation of any navservo controller: one run, or many from random starts.
 
 The whole trajectory is integrated in compiled code (runtime/c/simulate.c); Python only
-prepares inputs and wraps the result.  Plants and laws (``Options`` has every option):
-  first order   qdot = u,  u = -s(q) grad phi   (eq. 17; s = 1 for flow="exact",
-                s = 1 / (1 - phi) for flow="barrier": the same orbits, traversed in bounded
-                time even where |grad phi| < 1e-12 near the boundary of V)
-  second order  qddot = tau,  tau = -grad phi - K_d qdot   (NOTES; energy phi + |qdot|^2/2
-                never increases, so starts with energy below 1 keep the features in view;
-                flow="barrier" rescales the whole vector field by 1 / (1 - phi): same orbits)
-With flow="barrier" the time t is that flow's own clock.  Where phi is near 1 that clock
-makes the second-order damping stiff (the plant is overdamped there); the integrator then
-switches from Dormand-Prince 5(4) to the L-stable Rosenbrock method ROS2.
-Every accepted integration step lies in V and does not increase phi (or the energy).
+prepares inputs and wraps the result.  The law is the controller's, u = -gain M grad phi
+(EdgeController: metric "image", the default, or "identity", the paper's eq. 17), on
+  first order   qdot = u, with flow="barrier" (default) u divided by 1 - phi: the same orbits,
+                traversed in bounded time even where |grad phi| < 1e-12 near the boundary of V;
+  second order  qddot = tau: the damped mechanical system on phi (flow="exact") or on the
+                barrier potential -log(1 - phi) (image metric, flow="barrier"), whose energy
+                never increases; the paper's metric with flow="barrier" rescales the whole
+                field by 1 / (1 - phi) instead (same orbits, its own clock: Trajectory.time_unit).
+Continuous control: Dormand-Prince 5(4), and the L-stable Rosenbrock method ROS2 where the
+paper's flow is stiff; every accepted step lies in V and does not increase phi (or the energy).
+Sampled control (rate): a zero-order hold, each held command shortened until it keeps V
+(Options.safe_hold).  Every option and its default: ``Options``.
 """
 
 from __future__ import annotations
