@@ -22,7 +22,10 @@ NUM = (int, float)
 #: section -> key -> (accepted types, what it is)
 SCHEMA: dict[str, dict[str, tuple[type | tuple[type, ...], str]]] = {
     "camera": {"focal_length": (NUM, "f > 0"), "half_angle": (NUM, "alpha in (0, pi/2), radians"),
-               "world_in_camera": (list, "H0 as [theta, x, y]")},
+               "world_in_camera": (list, "H0 as [theta, x, y]"),
+               "focal_length_px": (NUM, "a real camera's focal length in pixels (with principal_point_px, width_px)"),
+               "principal_point_px": (NUM, "its principal point in pixels"),
+               "width_px": (NUM, "its row's width in pixels")},
     "body": {"polygon": (list, "counter-clockwise vertices [[x, y], ...] in the body frame"),
              "feature_fractions": (list, "[a, b, c] in (0, 1), or one triple per edge"),
              "features": (list, "single edge: [pi1, pi2, pi3]"),
@@ -103,7 +106,7 @@ def load(path) -> Run:
 
 def from_dict(cfg: dict) -> Run:
     _check_types(cfg)
-    cam = _wrap("camera", Camera, **cfg.get("camera", {}))
+    cam = _camera(cfg.get("camera", {}))
     body, goal, ctl = cfg.get("body", {}), cfg.get("goal", {}), dict(cfg.get("controller", {}))
     k = ctl.pop("k", DEFAULT_K)
     metric = _wrap("controller.metric", _metric, ctl.pop("metric", "image"))
@@ -166,6 +169,23 @@ def load_problem(path) -> tuple[EdgeController, list[str]]:
     run = from_dict(cfg)
     assert isinstance(run.controller, EdgeController)
     return run.controller, [s for s in run.sections if s not in PROBLEM_SECTIONS]
+
+
+PIXEL_KEYS = ("focal_length_px", "principal_point_px", "width_px")
+
+
+def _camera(table: dict) -> Camera:
+    """The camera of a [camera] table: in model units, or a real camera's row in pixels."""
+    pixels = [k for k in PIXEL_KEYS if k in table]
+    if not pixels:
+        return _wrap("camera", Camera, **table)
+    if len(pixels) < len(PIXEL_KEYS):
+        missing = ", ".join(k for k in PIXEL_KEYS if k not in table)
+        raise ConfigError(f"camera.{pixels[0]}: a camera in pixels also needs {missing}")
+    if "focal_length" in table or "half_angle" in table:
+        raise ConfigError("camera: give focal_length and half_angle, or the pixel keys, not both")
+    return _wrap("camera", Camera.from_pixels, *(table[k] for k in PIXEL_KEYS),
+                 world_in_camera=table.get("world_in_camera", (0.0, 0.0, 0.0)))
 
 
 def _metric(name):

@@ -20,12 +20,34 @@ class Camera:
 
     ``world_in_camera`` is H0 of eq. 2, the pose (theta, x, y) of the world frame in which
     configurations q are given, expressed in the camera frame; the default puts q in
-    camera coordinates.
+    camera coordinates.  ``principal_point`` is where z = 0 falls on the sensor in its own
+    units (pixels for ``Camera.from_pixels``): ``to_image`` and ``to_pixels`` convert.
     """
 
     focal_length: float = 1.0
     half_angle: float = np.pi / 4
     world_in_camera: tuple = (0.0, 0.0, 0.0)
+    principal_point: float = 0.0
+
+    @classmethod
+    def from_pixels(cls, focal_length_px, principal_point_px, width_px, world_in_camera=(0.0, 0.0, 0.0)) -> Camera:
+        """A real camera's image row: focal length and principal point in pixels, the row's width in
+        pixels.  The model's image coordinate is then z = pixel - principal point (f in pixels), and
+        its image the widest interval symmetric about the principal point inside (0, width)."""
+        f = _checks.positive_scalar(focal_length_px, "focal_length_px")
+        w = _checks.positive_scalar(width_px, "width_px")
+        c = _checks.finite_scalar(principal_point_px, "principal_point_px")
+        if not 0 < c < w:
+            raise ValueError(f"principal_point_px: must lie inside the image (0, {w:g}), got {c:g}")
+        return cls(f, float(np.arctan(min(c, w - c) / f)), world_in_camera, c)
+
+    def to_image(self, pixels) -> np.ndarray:
+        """Sensor coordinates (pixels) to the model's image coordinates z."""
+        return np.asarray(pixels, dtype=np.float64) - self.principal_point
+
+    def to_pixels(self, z) -> np.ndarray:
+        """The model's image coordinates z to sensor coordinates (pixels)."""
+        return np.asarray(z, dtype=np.float64) + self.principal_point
 
     def __post_init__(self):
         f = _checks.finite_scalar(self.focal_length, "focal_length")
@@ -38,6 +60,7 @@ class Camera:
         object.__setattr__(self, "half_angle", a)
         h0 = _checks.vector(self.world_in_camera, "world_in_camera", 3)
         object.__setattr__(self, "world_in_camera", tuple(h0.tolist()))
+        object.__setattr__(self, "principal_point", _checks.finite_scalar(self.principal_point, "principal_point"))
 
     @property
     def image_edge(self) -> float:

@@ -68,3 +68,14 @@ def test_every_command_has_help():
     for cmd in ("demo", "simulate", "sweep", "generate", "verify"):
         run = navservo(cmd, "--help")
         assert run.returncode == 0 and "usage: navservo " + cmd in run.stdout
+
+
+def test_a_camera_in_pixels_in_a_config(tmp_path):
+    cfg = tmp_path / "px.toml"
+    cfg.write_text("[camera]\nfocal_length_px = 800.0\nprincipal_point_px = 320.0\nwidth_px = 640\n"
+                   "[body]\nfeatures = [-0.2, 0.0, 0.2]\n[goal]\npose = [0.0, 0.0, 2.0]\n")
+    run = config.load(cfg)
+    assert run.controller.camera.focal_length == 800.0 and run.controller.camera.principal_point == 320.0
+    cfg.write_text("[camera]\nfocal_length_px = 800.0\n")
+    with pytest.raises(config.ConfigError, match="camera.focal_length_px: a camera in pixels also needs"):
+        config.load(cfg)

@@ -169,3 +169,20 @@ def test_single_state_fast_path_agrees_with_the_batch_path(ctrl):
         ctrl.grad(np.array([np.inf, 0.0, 3.0]))
     with pytest.raises(ValueError, match="q: expected shape"):
         ctrl.grad([1.0, 2.0])
+
+
+def test_a_camera_in_pixels():
+    """One row of a real camera: f and the principal point in pixels, the row's width."""
+    cam = nv.Camera.from_pixels(800.0, 300.0, 640)
+    assert cam.focal_length == 800.0 and cam.image_edge == pytest.approx(300.0)   # symmetric about c_x
+    edge = nv.Edge((-0.1, 0.0, 0.1))
+    q = np.array([0.05, 0.02, 2.0])
+    z = nv.sense(cam, edge, q)
+    px = cam.to_pixels(z)
+    d = np.array([[np.cos(q[0]), np.sin(q[0])]]) * np.array(edge.features)[:, None] + q[1:]   # features, camera frame
+    np.testing.assert_allclose(px, 800.0 * d[:, 0] / d[:, 1] + 300.0, rtol=1e-14)            # u = f x / y + c_x
+    np.testing.assert_allclose(nv.pose_from_image(cam, edge, cam.to_image(px)), q, atol=1e-12)
+    for args, match in [((0.0, 300, 640), "focal_length_px"), ((800, 700, 640), "principal_point_px"),
+                        ((800, 300, -1), "width_px"), ((800, True, 640), "principal_point_px")]:
+        with pytest.raises(ValueError, match=match):
+            nv.Camera.from_pixels(*args)
