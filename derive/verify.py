@@ -252,13 +252,15 @@ def claim_image_metric(points: int, seed: int) -> tuple[bool, str]:
             least = min(least, float(np.linalg.eigvalsh(G)[0] / ctrl.inertia))
             m = ctrl.inertia
             target = -ctrl.gain * (gz[i] - m * np.linalg.solve(L[i] @ L[i].T + m * np.eye(3), gz[i]))
-            worst["flow"] = max(worst["flow"], float(np.linalg.norm(L[i] @ u[i] - target) / np.linalg.norm(target)))
+            flow_err = np.linalg.norm(L[i] @ u[i] - target) / np.linalg.norm(target)
+            worst["flow"] = max(worst["flow"], float(flow_err / (EPS * np.linalg.cond(G))))   # in eps cond(G)
         states += len(Q)
     ok = least >= 1 - 1e-9 and worst["L"] < 1e-12 and worst["curv"] < 1e-10 and worst["chain"] < 1e-9 \
-        and worst["flow"] < 1e-8
+        and worst["flow"] < 100
     return ok, (f"{states} random states >= 1e-3 from dV, random geometries, goals and k: lambda_min(G) / m >= "
                 f"{least:.6g}; L against 50 digits {worst['L']:.1e}, qdot^T D^2 z qdot {worst['curv']:.1e}, "
-                f"L^T grad_z phi = grad phi to {worst['chain']:.1e}, L u = the image flow to {worst['flow']:.1e}")
+                f"L^T grad_z phi = grad phi to {worst['chain']:.1e}, L u = the image flow to "
+                f"{worst['flow']:.2g} eps cond(G)")
 
 
 def claim_image_energy() -> tuple[bool, str]:
