@@ -3,6 +3,8 @@ in the paper's metric M = I or the image metric M = (J^T J)^-1, J = d(b o c o ps
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from . import _checks, _ext, registry
@@ -14,6 +16,15 @@ from .servo import Servo
 
 #: The blow-ups beta compiled into the extension (footnote 6 is the default).
 BLOWUPS = tuple(dict.fromkeys(entry[1] for entry in NAVIGATION_FUNCTIONS))
+class ImageSpace(NamedTuple):
+    """The image-space quantities of a navigation function at states (EdgeController.image_space)."""
+
+    phi: np.ndarray
+    grad_z: np.ndarray
+    L: np.ndarray
+    curv: np.ndarray
+
+
 #: The metrics M of u = -gain M grad phi: "image" (the default) and "identity" (the paper's, eq. 17).
 METRICS = registry.METRICS
 #: The default exponent of phi: k = 6 turns the barrier flow toward the goal sooner than the paper's
@@ -111,15 +122,29 @@ class EdgeController(Servo):
         """G = L^T L + m I for each (3, 3) L of a stack (N, 3, 3)."""
         return np.einsum("nki,nkj->nij", L, L) + self.inertia * np.eye(3)
 
-    def _image_at(self, Q: np.ndarray, V: np.ndarray | None = None):
-        """phi, grad_z phi (N, 3), L = dz/dq (N, 3, 3) and curv at states Q with velocities V (default 0)."""
-        phi, _, gz, L, curv = self._image(np.column_stack([Q, np.zeros_like(Q) if V is None else V]),
-                                          self.compiled.geometry, self.compiled.goal_input)
-        return phi[:, 0], gz, L.reshape(-1, 3, 3), curv
+    def image_space(self, q, qdot=None) -> ImageSpace:
+        """The image-space quantities at states q (N, 3) with velocities qdot (default 0): phi (N,),
+        grad_z phi (N, 3), L = dz/dq (N, 3, 3) and curv = qdot^T (d^2 z / dq^2) qdot (N, 3); NaN
+        outside V."""
+        Q, _ = _checks.rows(q, "q")
+        V = np.zeros_like(Q) if qdot is None else _checks.rows(qdot, "qdot")[0]
+        if V.shape != Q.shape:
+            raise ValueError(f"qdot: expected shape {Q.shape} like q, got {V.shape}")
+        phi, _, gz, L, curv = self._image(np.column_stack([Q, V]), self.compiled.geometry, self.compiled.goal_input)
+        return ImageSpace(phi[:, 0], gz, L.reshape(-1, 3, 3), curv)
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """(N, 3, 3) the second-order law's mass matrix at states q: G = L^T L + m I (image metric), I
+        (identity); its kinetic energy is qdot^T G qdot / 2."""
+        Q, _ = _checks.rows(q, "q")
+        if self.metric == "identity":
+            return np.broadcast_to(np.eye(3), (len(Q), 3, 3)).copy()
+        return self._mass(self.image_space(Q).L)
 
     @property
     def conditioning(self) -> float:
-        """Fastest over slowest local rate at the goal: how stiff the flow is there (1 for the image metric)."""
+        """Fastest over slowest local rate at the goal: how stiff the flow is there (694 for the paper's
+        metric at the default problem, 2.15 for the image metric)."""
         return float(self.rates[-1] / self.rates[0])
 
     def __repr__(self):
@@ -172,7 +197,7 @@ class EdgeController(Servo):
         if self.metric == "identity":
             return -self.gain * self.evaluate(q)[2]
         Q, single = _checks.rows(q, "q")
-        phi, gz, L, _ = self._image_at(Q)
+        phi, gz, L, _ = self.image_space(Q)
         if single and np.isnan(phi[0]):
             self.require_in_view(Q[0], "q")
         out = -self.gain * np.linalg.solve(self._mass(L), np.einsum("nki,nk->ni", L, gz)[..., None])[..., 0]
@@ -184,7 +209,7 @@ class EdgeController(Servo):
         Q, _ = _checks.rows(q, "q")
         if self.metric == "identity":
             return np.sqrt(self.gain) * v
-        C = np.linalg.cholesky(self._mass(self._image_at(Q)[2]))
+        C = np.linalg.cholesky(self.mass_matrix(Q))
         return np.sqrt(self.gain) * np.linalg.solve(np.swapaxes(C, 1, 2), np.asarray(v)[..., None])[..., 0]
 
     def kinetic_energy(self, q, qdot) -> np.ndarray:
@@ -194,7 +219,7 @@ class EdgeController(Servo):
         Q, _ = _checks.rows(q, "q")
         V, _ = _checks.rows(qdot, "qdot")
         if self.metric == "image":
-            return 0.5 * np.einsum("ni,nij,nj->n", V, self._mass(self._image_at(Q)[2]), V) / self.gain
+            return 0.5 * np.einsum("ni,nij,nj->n", V, self.mass_matrix(Q), V) / self.gain
         return 0.5 * np.sum(V * V, axis=1) / self.gain
 
     def visible(self, q):

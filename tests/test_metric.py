@@ -31,8 +31,7 @@ def test_metric_is_positive_definite_and_the_law_descends(ctrl_image):
     c = ctrl_image
     for Q in (visible_states(c, 3000, seed=1), near_boundary(c, 200, seed=2)):
         assert c.visible(Q).all()
-        _, gz, L, _ = c._image_at(Q)
-        G = c._mass(L)
+        G = c.mass_matrix(Q)
         rounding = 1e-14 * np.linalg.norm(G, axis=(1, 2))
         assert np.all(np.linalg.eigvalsh(G)[:, 0] >= c.inertia - rounding)
         u, grad = c.u(Q), c.evaluate(Q)[2]
@@ -46,7 +45,7 @@ def test_first_order_image_law_moves_the_image_along_the_gradient_flow(ctrl_imag
     for q0 in visible_states(c, 5, seed=3):
         tr = nv.simulate(c, q0)
         assert tr.converged and c.visible(tr.q).all()
-        _, gz, L, _ = c._image_at(tr.q)
+        _, gz, L, _ = c.image_space(tr.q)
         zdot = np.einsum("nij,nj->ni", L, tr.u)
         flow = -c.gain * gz / tr.one_minus_phi[:, None]
         # z' = L G^-1 L^T flow = (I - m (L L^T + m I)^-1) flow: within m / (sigma_min^2 + m) of the flow
@@ -64,8 +63,7 @@ def test_second_order_image_law_never_gains_energy(ctrl_image, flow):
     for s in starts:
         tr = nv.simulate(c, s[:3], qdot0=s[3:], damping=2.0, flow=flow, t_max=200)
         assert tr.reason in ("converged", "time limit") and c.visible(tr.q).all()
-        _, _, L, _ = c._image_at(tr.q)
-        kinetic = 0.5 * np.einsum("ni,nij,nj->n", tr.qdot, c._mass(L), tr.qdot)
+        kinetic = 0.5 * np.einsum("ni,nij,nj->n", tr.qdot, c.mass_matrix(tr.q), tr.qdot)
         potential = -np.log(tr.one_minus_phi) if flow == "barrier" else tr.phi
         E = c.gain * potential + kinetic
         assert np.all(np.diff(E) <= 1e-9 * (1 + E[:-1])), np.diff(E).max()
@@ -147,3 +145,14 @@ def test_compare_from_a_config_runs_its_problem(tmp_path):
 def test_bad_controller_parameters_are_named(camera, edge, kw, match):
     with pytest.raises(ValueError, match=match):
         nv.EdgeController(camera, edge, **kw)
+
+
+def test_image_space_is_the_generated_function(ctrl_image):
+    Q = visible_states(ctrl_image, 50, seed=9)
+    s = ctrl_image.image_space(Q)
+    np.testing.assert_array_equal(s.phi, ctrl_image.phi(Q))
+    np.testing.assert_allclose(np.einsum("nki,nk->ni", s.L, s.grad_z), ctrl_image.grad(Q), rtol=1e-12, atol=1e-300)
+    G = np.einsum("nki,nkj->nij", s.L, s.L) + ctrl_image.inertia * np.eye(3)
+    assert np.array_equal(ctrl_image.mass_matrix(Q), G)
+    with pytest.raises(ValueError, match="qdot: expected shape"):
+        ctrl_image.image_space(Q, np.zeros((2, 3)))
