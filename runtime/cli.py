@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -104,9 +105,6 @@ def cmd_sweep(args) -> int:
 def cmd_compare(args) -> int:
     from navservo import compare
 
-    if args.n < 1:
-        print(f"navservo compare: --n: must be at least 1, got {args.n}", file=sys.stderr)
-        return 2
     t0 = time.perf_counter()
     controller = compare.default_controller()
     if args.config:
@@ -142,8 +140,35 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def at_least(least: int):
+    """An argparse type: a whole number >= least (the error names the flag)."""
+    def check(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if value < least:
+            raise argparse.ArgumentTypeError(f"must be at least {least}, got {value}")
+        return value
+    return check
+
+
+def out_dir(text: str) -> Path:
+    """An argparse type: a folder that exists or can be made, checked before any work."""
+    path = Path(text)
+    probe = path
+    while not probe.exists():
+        probe = probe.parent
+    if probe == path and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text} exists and is not a folder")
+    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
+        raise argparse.ArgumentTypeError(f"cannot make or write {text}: {probe} is not a writable folder")
+    return path
+
+
 def _add_out(parser) -> None:
-    parser.add_argument("--out", default="navservo-out", metavar="DIR", help="output folder (default: %(default)s)")
+    parser.add_argument("--out", default="navservo-out", type=out_dir, metavar="DIR",
+                        help="output folder (default: %(default)s)")
 
 
 def _add_quiet(parser) -> None:
@@ -180,8 +205,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "example), then over x-y grids at a few fixed theta. Writes summary.csv, "
                                    "summary.md and domain_of_attraction.png to DIR.")
     w.add_argument("config", nargs="?", metavar="CONFIG.toml", help="default: the shipped triangle example")
-    w.add_argument("--n", type=int, help="number of random starts (default: sweep.n of the config, or 200)")
-    w.add_argument("--grid", type=int, help="points per axis of each map slice (default: sweep.grid, or 24)")
+    w.add_argument("--n", type=at_least(1), help="number of random starts (default: sweep.n of the config, or 200)")
+    w.add_argument("--grid", type=at_least(2), help="points per axis of each map slice (default: sweep.grid, or 24)")
     _add_out(w)
     _add_quiet(w)
     w.set_defaults(run=cmd_sweep)
@@ -201,10 +226,10 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("config", nargs="?", metavar="CONFIG.toml",
                    help="the problem: [camera], [body] features and frame, [goal] pose, [controller] k, blowup, "
                         "metric (the keys of navservo simulate; default: the problem above)")
-    c.add_argument("--n", type=int, default=2000, help="starts per plant (default: %(default)s)")
-    c.add_argument("--seed", type=int, default=0, help="random seed of starts and noise (default: %(default)s)")
+    c.add_argument("--n", type=at_least(1), default=2000, help="starts per plant (default: %(default)s)")
+    c.add_argument("--seed", type=at_least(0), default=0, help="random seed of starts and noise (default: %(default)s)")
     _add_out(c)
-    c.add_argument("--workers", type=int, default=2, help="threads (default: %(default)s)")
+    c.add_argument("--workers", type=at_least(1), default=2, help="threads (default: %(default)s)")
     _add_quiet(c)
     c.set_defaults(run=cmd_compare)
 
@@ -215,8 +240,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "simulator, generate and compile times, and instruction counts. Prints a table "
                                    "of figures and ratios to navservo; medians over repeats.")
     b.add_argument("--json", metavar="FILE", help="also write every figure to FILE as JSON")
-    b.add_argument("--n", type=int, default=100_000, help="states in a batch (default: %(default)s)")
-    b.add_argument("--repeats", type=int, default=5, help="repeats per figure (default: %(default)s)")
+    b.add_argument("--n", type=at_least(10), default=100_000, help="states in a batch (default: %(default)s)")
+    b.add_argument("--repeats", type=at_least(1), default=5, help="repeats per figure (default: %(default)s)")
     b.set_defaults(run=cmd_bench)
 
     g = sub.add_parser("generate", help="derive phi and its gradient with SymPy and regenerate generated/ with CasADi",
@@ -234,9 +259,9 @@ def build_parser() -> argparse.ArgumentParser:
                                    "evaluations, the facts the controller rests on: det Dc, Facts B.1-B.2, "
                                    "the inverse c^-1, the stable forms and the chain rule, the compiled code, "
                                    "and the Hessian at the goal. One line per claim; exit 1 if any fails.")
-    v.add_argument("--points", type=int, default=10_000,
+    v.add_argument("--points", type=at_least(20), default=10_000,
                    help="random visible states for the compiled-code check (default: %(default)s)")
-    v.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    v.add_argument("--seed", type=at_least(0), default=0, help="random seed (default: %(default)s)")
     v.set_defaults(run=cmd_verify)
     return p
 

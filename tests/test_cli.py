@@ -79,3 +79,25 @@ def test_a_camera_in_pixels_in_a_config(tmp_path):
     cfg.write_text("[camera]\nfocal_length_px = 800.0\n")
     with pytest.raises(config.ConfigError, match="camera.focal_length_px: a camera in pixels also needs"):
         config.load(cfg)
+
+
+@pytest.mark.parametrize("args, match", [
+    (("sweep", "--n", "0"), "argument --n: must be at least 1"),
+    (("sweep", "--grid", "1"), "argument --grid: must be at least 2"),
+    (("compare", "--workers", "0"), "argument --workers: must be at least 1"),
+    (("compare", "--seed", "-1"), "argument --seed: must be at least 0"),
+    (("compare", "--n", "x"), "argument --n: expected a whole number"),
+    (("verify", "--points", "0"), "argument --points: must be at least 20"),
+    (("bench", "--repeats", "0"), "argument --repeats: must be at least 1"),
+])
+def test_bad_flags_fail_before_any_work(args, match):
+    run = navservo(*args)
+    assert run.returncode == 2 and match in run.stderr, run.stderr
+
+
+def test_an_out_folder_that_cannot_be_made_fails_before_any_work(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    for out in (blocker, blocker / "sub"):
+        run = navservo("compare", "--n", "5", "--out", out)
+        assert run.returncode == 2 and "argument --out" in run.stderr, run.stderr
