@@ -86,7 +86,7 @@ static int certificate(void *ctx, const double *x, double *value)
     nav_image_eval img;
     c->evals++;
     if (!nav_image_at(&c->work, c->p->fn, x, c->p->model, c->p->goal, &img)) return 0;
-    double U = img.phi < 0.5 ? -log1p(-img.phi) : -log(img.omp), kin = 0;
+    double U = nav_log_barrier(img.phi, img.omp), kin = 0;
     if (second_order(c)) {
         double v2 = x[3] * x[3] + x[4] * x[4] + x[5] * x[5];
         if ((int)OPT(METRIC) == NAV_METRIC_IMAGE) {

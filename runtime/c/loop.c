@@ -27,6 +27,11 @@ double nav_norm(const double *v, int n)
     return sqrt(s);
 }
 
+double nav_log_barrier(double phi, double one_minus_phi)
+{
+    return phi < 0.5 ? -log1p(-phi) : -log(one_minus_phi);
+}
+
 double nav_pose_error(const double *x, const double *goal_q)
 {
     double dth = remainder(x[0] - goal_q[0], 2 * M_PI);

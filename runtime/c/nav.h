@@ -119,6 +119,8 @@ long nav_record_slot(nav_record *r, double t, int force);
 /* ---- loop.c ------------------------------------------------------------------------- */
 
 double nav_norm(const double *v, int n);
+/* The barrier potential -log(1 - phi), from phi where it is small and from 1 - phi near 1: accurate both ways. */
+double nav_log_barrier(double phi, double one_minus_phi);
 /* |q - q*| with the angle difference taken modulo 2 pi: the pose, not its chart. */
 double nav_pose_error(const double *x, const double *goal_q);
 double nav_speed(const double *x);

@@ -160,9 +160,9 @@ static int descends(const sim_ctx *c, double phi0, double omp0, double k0, doubl
     double dphi = phi0 < 0.5 ? phi1 - phi0 : omp0 - omp1;          /* accurate where phi ~ 1 */
     if (!second_order(c)) return dphi <= 0;
     double u0 = phi0, du = dphi;                                   /* U = phi */
-    if (image_metric(c) && barrier(c)) {    /* U = -log(1 - phi): from phi where it is small, 1 - phi near 1 */
-        u0 = phi0 < 0.5 ? -log1p(-phi0) : -log(omp0);
-        du = (phi1 < 0.5 ? -log1p(-phi1) : -log(omp1)) - u0;
+    if (image_metric(c) && barrier(c)) {                          /* U = -log(1 - phi) */
+        u0 = nav_log_barrier(phi0, omp0);
+        du = nav_log_barrier(phi1, omp1) - u0;
     }
     double e0 = OPT(GAIN) * u0 + k0;
     return OPT(GAIN) * du + (k1 - k0) <= 4 * DBL_EPSILON * e0;     /* non-increasing up to rounding */
@@ -270,7 +270,7 @@ static int certificate(void *ctx, const double *x, double *value)
     sim_ctx *c = ctx;
     double u[3], phi, omp;
     if (!control(c, x, u, &phi, &omp)) return 0;
-    double log_u = phi < 0.5 ? -log1p(-phi) : -log(omp);
+    double log_u = nav_log_barrier(phi, omp);
     if (!second_order(c)) *value = log_u;
     else *value = OPT(GAIN) * (image_metric(c) && barrier(c) ? log_u : phi) + c->kin;
     return 1;
