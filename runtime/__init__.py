@@ -14,8 +14,10 @@ the symbolic side lives in navservo.derive.
 from .controller import BLOWUPS, EdgeController
 from .geometry import Camera, Edge, pose_from_image, sense
 from .hybrid import HybridController, Polygon, Preparation
+from .image_servo import ImageServo
 from .simulate import MonteCarlo, Trajectory, monte_carlo, simulate
 
 __version__ = "0.1.0"
 __all__ = ["Camera", "Edge", "EdgeController", "BLOWUPS", "sense", "pose_from_image",
-           "simulate", "monte_carlo", "Trajectory", "MonteCarlo", "Polygon", "HybridController", "Preparation"]
+           "simulate", "monte_carlo", "Trajectory", "MonteCarlo", "Polygon", "HybridController", "Preparation",
+           "ImageServo"]

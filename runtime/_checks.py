@@ -58,3 +58,11 @@ def rows(value, name: str, size: int = 3) -> tuple[np.ndarray, bool]:
         row = int(np.argmin(np.isfinite(arr).all(axis=1)))
         raise ValueError(f"{name}: non-finite values in row {row}: {arr[row].tolist()}")
     return arr, single
+
+
+def whole(value, name: str, least: int) -> int:
+    """A whole number (an int, or a float with no fraction; not a bool) of at least ``least``."""
+    ok = isinstance(value, (int, np.integer)) or (isinstance(value, float) and value.is_integer())
+    if isinstance(value, (bool, np.bool_)) or not ok or value < least:
+        raise ValueError(f"{name}: must be a whole number of at least {least}, got {value!r}")
+    return int(value)

@@ -67,11 +67,7 @@ class Options:
         if not isinstance(self.safe_hold, (bool, np.bool_)):
             raise ValueError(f"safe_hold: must be True or False, got {self.safe_hold!r}")
         for name, least in (("substeps", 1), ("max_steps", 1), ("max_samples", 2)):
-            value = getattr(self, name)
-            whole = isinstance(value, (int, np.integer)) or (isinstance(value, float) and value.is_integer())
-            if isinstance(value, bool) or not whole or value < least:
-                raise ValueError(f"{name}: must be a whole number of at least {least}, got {value!r}")
-            object.__setattr__(self, name, int(value))
+            object.__setattr__(self, name, _checks.whole(getattr(self, name), name, least))
 
     @classmethod
     def make(cls, options: Options | None = None, **changes) -> Options:

@@ -9,20 +9,24 @@
  * trajectory that still leaves V as the step shrinks to nothing has left the view.  Sampled
  * control holds u for one period, integrated exactly, and checks V at `substeps` points.
  *
- * Sampled control, as a camera gives it: an estimator (estimators.c) brings the pose of a frame
- * d periods old (a known latency) to the present with the model plant's displacement from the
- * commands already sent, alone ("frame") or filtered over frames ("ekf"); and the held command of a
- * law with a certificate (phi, or its second-order energy) is shortened until the model
- * predicts, one period ahead, a state inside its V at every substep with the certificate not
- * increased.  With an exact model and no noise that keeps the body in V at every substep and
- * the certificate decreasing from frame to frame.
+ * Sampled control, as a camera gives it: each period a frame (noisy, possibly d frames late) goes to
+ * the image servo (servo.c), the same one navservo's ImageServo and C API run: it estimates the
+ * pose, brings a late frame to the present, and shortens a certified law's command so that the
+ * model predicts the body in V with the certificate not increased.
  */
 #include <string.h>
-#include "camera_loop.h"
+#include "servo.h"
 
 #define OPT(name) (c->p->opt[NAV_CMP_OPT_##name])
 #define NAV_DIVERGED_AT 1e4               /* |x| beyond this is divergence */
-#define NAV_MAX_DELAY 8                   /* frames of latency the loop can compensate */
+
+typedef struct {
+    const nav_loop_problem *p;
+    nav_servo servo;                      /* the law, its estimator and its state (servo.c) */
+    unsigned long long rng;               /* the noise stream */
+    nav_limits limits;
+    nav_work work;
+} nav_loop_ctx;
 
 static int second_order(const nav_loop_ctx *c) { return (int)OPT(PLANT) == NAV_PLANT_SECOND_ORDER; }
 
@@ -53,62 +57,12 @@ static double normal(nav_loop_ctx *c)
     return sqrt(-2 * log1p(-u[0])) * cos(2 * M_PI * u[1]);
 }
 
-static void limit(const nav_loop_ctx *c, double *u) { nav_limit(u, OPT(UMAX)); }
-
-/* The law's command (velocity, or torque for the second order) from the image zm, the pose qh
- * estimated from it and the velocity qdot: NAV_LAW_OK, or why there is none. */
-static int law_command(nav_loop_ctx *c, const double *zm, const double *qh, const double *qdot, double *u)
-{
-    double e[3], b[3] = {0};
-    c->certified = 0;
-    int s = NAV_LAWS[(int)OPT(LAW)](c, zm, qh, qdot, e, b);
-    if (s != NAV_LAW_OK) return s;
-    for (int i = 0; i < 3; ++i)
-        u[i] = second_order(c) ? -OPT(GAIN) * e[i] - OPT(DAMPING) * qdot[i] + b[i] : -OPT(GAIN) * e[i];
-    limit(c, u);
-    return NAV_LAW_OK;
-}
-
-/* The command from the measured image zm and the velocity qdot. */
+/* The continuous law's command from the measured image zm and the velocity qdot. */
 static int command(nav_loop_ctx *c, const double *zm, const double *qdot, double *u)
 {
     double qh[3];
-    int s = nav_estimate_frame(c, zm, qh);
-    return s == NAV_LAW_OK ? law_command(c, zm, qh, qdot, u) : s;
-}
-
-/* The certificate of a navigation-function law at the model state x = (q, qdot): U = -log(1 - phi)
- * (first order: phi's order), or the second-order energy gain U + kinetic energy; 0 outside the
- * model's V. */
-static int certificate(void *ctx, const double *x, double *value)
-{
-    nav_loop_ctx *c = ctx;
-    nav_image_eval img;
-    c->evals++;
-    if (!nav_image_at(&c->work, c->p->fn, x, c->p->model, c->p->goal, &img)) return 0;
-    double U = nav_log_barrier(img.phi, img.omp), kin = 0;
-    if (second_order(c)) {
-        double v2 = x[3] * x[3] + x[4] * x[4] + x[5] * x[5];
-        if ((int)OPT(METRIC) == NAV_METRIC_IMAGE) {
-            double zdot[3] = {0};
-            for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) zdot[i] += img.J[3 * i + j] * x[3 + j];
-            kin = 0.5 * (zdot[0] * zdot[0] + zdot[1] * zdot[1] + zdot[2] * zdot[2] + OPT(INERTIA) * v2);
-        } else {
-            kin = 0.5 * v2;
-        }
-    }
-    *value = (second_order(c) ? OPT(GAIN) : 1.0) * U + kin;
-    return 1;
-}
-
-/* A certified law's held command u at the model state (qh, qdot), shortened (nav_shorten_hold). */
-static void shorten(nav_loop_ctx *c, const double *qh, const double *qdot, double *u)
-{
-    double x0[6] = {qh[0], qh[1], qh[2], 0, 0, 0};
-    if (second_order(c)) for (int i = 0; i < 3; ++i) x0[3 + i] = qdot[i];
-    nav_hold_check h = {&NAV_PLANTS[(int)OPT(PLANT)], certificate, c, OPT(HOLD), (int)OPT(SUBSTEPS), OPT(UMAX),
-                        second_order(c)};
-    nav_shorten_hold(&h, x0, u);
+    int s = nav_estimate_frame(&c->servo, zm, qh);
+    return s == NAV_LAW_OK ? nav_servo_law(&c->servo, zm, qh, qdot, u) : s;
 }
 
 /* dx/dt of the continuous loop (a nav_rhs_fn): left view outside V or where the law cannot act. */
@@ -139,7 +93,7 @@ static void finish(nav_loop_ctx *c, double *res, int reason, double t, const dou
     res[NAV_CMP_RES_ERROR] = nav_pose_error(x, c->p->goal_q);
     res[NAV_CMP_RES_PATH_LENGTH] = path;
     res[NAV_CMP_RES_STEPS] = steps;
-    res[NAV_CMP_RES_EVALS] = c->evals;
+    res[NAV_CMP_RES_EVALS] = c->servo.evals;
     for (int i = 0; i < 6; ++i) res[NAV_CMP_RES_X0 + i] = x[i];
 }
 
@@ -175,7 +129,7 @@ static void run_continuous(nav_loop_ctx *c, double *x, nav_record *r, double *re
 }
 
 /* One camera frame: the true image with noise, or 0 if the detector would not report an
- * ordered triple inside the image (then the law holds its last command). */
+ * ordered triple inside the image. */
 static int frame(nav_loop_ctx *c, const double *x, double *zm)
 {
     double ze = c->p->truth[0] * c->p->truth[NAV_PREPARED_TAN_ALPHA];
@@ -184,76 +138,47 @@ static int frame(nav_loop_ctx *c, const double *x, double *zm)
     return -ze < zm[0] && zm[0] < zm[1] && zm[1] < zm[2] && zm[2] < ze;
 }
 
-/* The command of one frame: the measured image zm of a frame d periods old, and moved, the model
- * plant's displacement since it was taken; the estimator brings the pose to the present, a law
- * that reads the image gets the model image of that pose, and a certified law's command is
- * shortened (shorten). */
-static int frame_command(nav_loop_ctx *c, int d, const double *zm, const double *moved, const double *qdot,
-                         double *u)
-{
-    double qh[3], z[3], depth[3], facing, vis;
-    int s = NAV_ESTIMATORS[(int)OPT(ESTIMATOR)].estimate(c, zm, moved, qh);
-    if (s != NAV_LAW_OK) return s;
-    memcpy(z, zm, sizeof z);
-    if (d > 0 || (int)OPT(ESTIMATOR) != NAV_ESTIMATOR_FRAME)
-        nav_call(&c->work, navservo_sense, qh, c->p->model, NULL, z, &facing, depth, &vis);
-    s = law_command(c, z, qh, qdot, u);
-    if (s == NAV_LAW_OK && c->certified) shorten(c, qh, qdot, u);
-    return s;
-}
-
+/* Sampled control: a frame each period, reaching the servo d periods late (the known latency);
+ * the servo's command is held one period, integrated exactly, with V checked at `substeps` points. */
 static void run_sampled(nav_loop_ctx *c, double *x, nav_record *r, double *res)
 {
-    int delay = (int)fmin(fmax(OPT(DELAY), 0), NAV_MAX_DELAY);
-    double T = OPT(HOLD), t = 0, path = 0, frames[NAV_MAX_DELAY + 1][3] = {{0}}, moved[NAV_MAX_DELAY + 1][3] = {{0}};
-    double xs[6], since[3];
-    int usable[NAV_MAX_DELAY + 1] = {0};
-    const nav_estimator *est = &NAV_ESTIMATORS[(int)OPT(ESTIMATOR)];
+    int delay = (int)OPT(DELAY);
+    double T = OPT(HOLD), t = 0, path = 0, frames[NAV_SERVO_MAX_DELAY + 1][3] = {{0}}, xs[6], u[3] = {0};
+    int usable[NAV_SERVO_MAX_DELAY + 1] = {0};
     long steps = 0;
-    memset(c->u, 0, sizeof c->u);
-    keep(r, 0, x, c->u, 1);
+    keep(r, 0, x, u, 1);
     for (;;) {
         int end = nav_verdict(&c->limits, t, x, steps);
         if (end >= 0) { finish(c, res, end, t, x, path, steps); break; }
-        /* the frame taken now (index 0) and those before it; with a delay the law acts on frame d */
-        for (int j = delay; j > 0; --j) {
+        for (int j = delay; j > 0; --j) {  /* the frame taken now (index 0) and those before it */
             memcpy(frames[j], frames[j - 1], sizeof frames[j]);
-            memcpy(moved[j], moved[j - 1], sizeof moved[j]);
             usable[j] = steps >= j && usable[j - 1];
         }
         usable[0] = frame(c, x, frames[0]);
-        if (usable[delay]) {
-            for (int i = 0; i < 3; ++i) {
-                since[i] = 0;
-                for (int j = 1; j <= delay; ++j) since[i] += moved[j][i];
-            }
-            int s = frame_command(c, delay, frames[delay], since, x + 3, c->u);
-            if (s == NAV_LAW_SINGULAR) { finish(c, res, NAV_END_SINGULAR, t, x, path, steps); break; }
-        }                                                /* else hold the last command (zero at first) */
-        for (int i = 0; i < 3; ++i)                      /* the model plant's displacement over this period */
-            moved[0][i] = second_order(c) ? T * x[3 + i] + 0.5 * T * T * c->u[i] : T * c->u[i];
-        est->predict(c, moved[0]);
-        if (steps > delay && nav_norm(c->u, 3) < 1e-12 && (!second_order(c) || nav_speed(x) < 1e-12)) {
+        int s = nav_servo_step(&c->servo, usable[delay] ? frames[delay] : NULL, t - delay * T,
+                               second_order(c) ? x + 3 : NULL, u);
+        if (s == NAV_SERVO_SINGULAR) { finish(c, res, NAV_END_SINGULAR, t, x, path, steps); break; }
+        if (s != NAV_SERVO_WAITING && nav_norm(u, 3) < 1e-12 && (!second_order(c) || nav_speed(x) < 1e-12)) {
             finish(c, res, NAV_END_STALLED, t, x, path, steps);         /* at rest away from the goal */
             break;
         }
-        int in = nav_hold_period(&NAV_PLANTS[(int)OPT(PLANT)], inside, c, x, c->u, T, (int)OPT(SUBSTEPS), xs, &path);
+        int in = nav_hold_period(&NAV_PLANTS[(int)OPT(PLANT)], inside, c, x, u, T, (int)OPT(SUBSTEPS), xs, &path);
         memcpy(x, xs, sizeof xs);
         ++steps;
         t += T;
         if (!in) { finish(c, res, NAV_END_LEFT_VIEW, t, x, path, steps); break; }
-        keep(r, t, x, c->u, 0);
+        keep(r, t, x, u, 0);
     }
-    keep(r, t, x, c->u, 1);
+    keep(r, t, x, u, 1);
 }
 
 long nav_camera_loop(const nav_loop_problem *p, const double *x0, nav_record *r, double *res)
 {
-    nav_loop_ctx c = {.p = p, .evals = 0, .rng = (unsigned long long)x0[6]};
-    double x[6], zq[3];
+    nav_loop_ctx c = {.p = p, .rng = (unsigned long long)x0[6]};
+    double x[6];
     c.limits = (nav_limits){p->goal_q, p->opt[NAV_CMP_OPT_TOL], p->opt[NAV_CMP_OPT_T_MAX],
                             p->opt[NAV_CMP_OPT_MAX_STEPS], NAV_DIVERGED_AT, second_order(&c)};
-    nav_call(&c.work, navservo_interaction, p->qstar, p->model, NULL, zq, c.lstar, NULL, NULL);
+    nav_servo_setup(&c.servo, p->fn, p->model, p->goal, p->zstar, p->qstar, p->opt);
     memcpy(x, x0, sizeof x);
     if (!second_order(&c)) for (int i = 3; i < 6; ++i) x[i] = 0;
     if (!inside(&c, x)) {

@@ -1,87 +1,130 @@
-/* The camera loop's pose estimators: the pose q^ a law acts on, from the measured image zm and the
+/* The servo's pose estimators: the pose q^ a law acts on, from the measured image zm and the
  * law's model, brought to the present (a frame may be d periods old).  The table follows
  * ESTIMATORS in navservo/registry.py. */
 #include <string.h>
-#include "camera_loop.h"
+#include "servo.h"
 
-#define OPT(name) (c->p->opt[NAV_CMP_OPT_##name])
-#define EKF_PROCESS 1e-2                  /* process noise of the filter: m (rad) / s, a random walk */
+#define OPT(name) (s->opt[NAV_CMP_OPT_##name])
+#define EKF_PROCESS 1e-2                  /* process noise of the filter: m (rad) / sqrt(s), a random walk */
+#define EKF_ITERATIONS 5                  /* relinearisations of a measurement update */
 
-int nav_estimate_frame(nav_loop_ctx *c, const double *zm, double *qh)
+int nav_estimate_frame(nav_servo *s, const double *zm, double *qh)
 {
-    nav_call(&c->work, navservo_pose_from_image, zm, c->p->model, NULL, qh, NULL, NULL, NULL);
+    nav_call(&s->work, navservo_pose_from_image, zm, s->model, NULL, qh, NULL, NULL, NULL);
     return isfinite(qh[0]) && isfinite(qh[1]) && isfinite(qh[2]) ? NAV_LAW_OK : NAV_LAW_UNUSABLE;
 }
 
 /* The single-frame estimate: c^-1(zm), moved to the present. */
-static int estimate_frame(nav_loop_ctx *c, const double *zm, const double *moved, double *qh)
+static int estimate_frame(nav_servo *s, const double *zm, const double *since, double *qh)
 {
-    int s = nav_estimate_frame(c, zm, qh);
-    for (int i = 0; i < 3; ++i) qh[i] += moved[i];
-    return s;
+    int st = nav_estimate_frame(s, zm, qh);
+    for (int i = 0; i < 3; ++i) qh[i] += since[i];
+    return st;
 }
 
-static void predict_frame(nav_loop_ctx *c, const double *moved) { (void)c, (void)moved; }
+static void predict_frame(nav_servo *s) { (void)s; }
 
-/* An extended Kalman filter on q with the known input: predict q + the model plant's displacement
- * (covariance + EKF_PROCESS^2 T I a period); correct with the measured image, z = c(q) + noise of
- * the perturbation's sigma, H = L = dz/dq at the pose the frame saw (the filter's pose moved back). */
-static int estimate_ekf(nav_loop_ctx *c, const double *zm, const double *moved, double *qh)
+/* S = H P H^T + sigma^2 I and K = P H^T S^-1 for a 3x3 H (row-major), P symmetric. */
+static void ekf_gain(const double *H, const double *P, double sigma, double *K)
 {
-    double sigma = fmax(OPT(NOISE), 1e-9), q[3], z[3], L[9], HP[9], S[9], X[9], r[3], K[9];
-    if (!c->filtered) {                   /* start from the single frame: P = sigma^2 (L^T L)^-1 */
-        int s = nav_estimate_frame(c, zm, q);
-        if (s != NAV_LAW_OK) return s;
-        nav_call(&c->work, navservo_interaction, q, c->p->model, NULL, z, L, NULL, NULL);
-        double G[9], e[3];
-        for (int i = 0; i < 9; ++i) G[i] = L[i % 3] * L[i / 3] + L[3 + i % 3] * L[3 + i / 3] + L[6 + i % 3] * L[6 + i / 3];
-        for (int j = 0; j < 3; ++j) {
-            for (int i = 0; i < 3; ++i) e[i] = sigma * sigma * (i == j);
-            nav_solve3(G, e, r);
-            for (int i = 0; i < 3; ++i) c->Pf[3 * i + j] = r[i];
-        }
-        for (int i = 0; i < 3; ++i) c->qf[i] = q[i] + moved[i];
-        c->filtered = 1;
-        memcpy(qh, c->qf, sizeof c->qf);
-        return NAV_LAW_OK;
+    double HP[9], S[9];
+    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) {
+        HP[3 * i + j] = 0;
+        for (int k = 0; k < 3; ++k) HP[3 * i + j] += H[3 * i + k] * P[3 * k + j];
     }
-    for (int i = 0; i < 3; ++i) q[i] = c->qf[i] - moved[i];
-    nav_call(&c->work, navservo_interaction, q, c->p->model, NULL, z, L, NULL, NULL);
-    if (isfinite(z[0]) && isfinite(z[1]) && isfinite(z[2])) {
-        for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) {
-            HP[3 * i + j] = 0;
-            for (int k = 0; k < 3; ++k) HP[3 * i + j] += L[3 * i + k] * c->Pf[3 * k + j];
-        }
-        for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) {
-            S[3 * i + j] = (i == j) * sigma * sigma;
-            for (int k = 0; k < 3; ++k) S[3 * i + j] += HP[3 * i + k] * L[3 * j + k];
-        }
-        for (int j = 0; j < 3; ++j) {     /* X = S^-1 H P, K = X^T */
-            double col[3] = {HP[j], HP[3 + j], HP[6 + j]}, out[3];
-            nav_solve_spd3(S, col, out);
-            for (int i = 0; i < 3; ++i) X[3 * i + j] = out[i];
-        }
-        for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) K[3 * i + j] = X[3 * j + i];
-        for (int i = 0; i < 3; ++i) r[i] = zm[i] - z[i];
-        for (int i = 0; i < 3; ++i) c->qf[i] += K[3 * i] * r[0] + K[3 * i + 1] * r[1] + K[3 * i + 2] * r[2];
-        for (int i = 0; i < 9; ++i) {     /* P = P - K H P, kept symmetric */
-            double kh = 0;
-            for (int k = 0; k < 3; ++k) kh += K[3 * (i / 3) + k] * HP[3 * k + i % 3];
-            X[i] = c->Pf[i] - kh;
-        }
-        for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) c->Pf[3 * i + j] = 0.5 * (X[3 * i + j] + X[3 * j + i]);
+    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) {
+        S[3 * i + j] = (i == j) * sigma * sigma;
+        for (int k = 0; k < 3; ++k) S[3 * i + j] += HP[3 * i + k] * H[3 * j + k];
     }
-    memcpy(qh, c->qf, sizeof c->qf);
+    for (int j = 0; j < 3; ++j) {         /* column j of K^T = S^-1 H P */
+        double col[3] = {HP[j], HP[3 + j], HP[6 + j]}, out[3];
+        nav_solve_spd3(S, col, out);
+        for (int i = 0; i < 3; ++i) K[3 * j + i] = out[i];
+    }
+}
+
+/* The filter's first pose and covariance, from one frame: c^-1(zm), and the covariance of c^-1 over
+ * the unscented points zm +- sqrt(3) sigma e_i (the inverse is far from linear where theta is barely
+ * observable); a point outside I falls back to the linearisation sigma^2 (L^T L)^-1. */
+static int ekf_start(nav_servo *s, const double *zm, double sigma, double *q)
+{
+    double z[3], L[9], G[9], e[3], r[3], pts[6][3], h = sqrt(3.0) * sigma;
+    int st = nav_estimate_frame(s, zm, q), ok = st == NAV_LAW_OK;
+    if (!ok) return st;
+    for (int k = 0; k < 6 && ok; ++k) {
+        memcpy(z, zm, sizeof z);
+        z[k / 2] += k % 2 ? -h : h;
+        ok = nav_estimate_frame(s, z, pts[k]) == NAV_LAW_OK;
+    }
+    if (ok) {                             /* weights 1/6 on the six points, mean q (c^-1 of zm) */
+        for (int i = 0; i < 9; ++i) {
+            double acc = 0;
+            for (int k = 0; k < 6; ++k) acc += (pts[k][i / 3] - q[i / 3]) * (pts[k][i % 3] - q[i % 3]);
+            s->P[i] = acc / 6;
+        }
+        if (nav_det3(s->P) > 0) return NAV_LAW_OK;
+    }
+    nav_call(&s->work, navservo_interaction, q, s->model, NULL, z, L, NULL, NULL);
+    for (int i = 0; i < 9; ++i) G[i] = L[i % 3] * L[i / 3] + L[3 + i % 3] * L[3 + i / 3] + L[6 + i % 3] * L[6 + i / 3];
+    for (int j = 0; j < 3; ++j) {
+        for (int i = 0; i < 3; ++i) e[i] = sigma * sigma * (i == j);
+        nav_solve3(G, e, r);
+        for (int i = 0; i < 3; ++i) s->P[3 * i + j] = r[i];
+    }
     return NAV_LAW_OK;
 }
 
-static void predict_ekf(nav_loop_ctx *c, const double *moved)
+/* An iterated extended Kalman filter on q with the known input: the servo moves the pose by the
+ * model plant's displacement (predict grows the covariance by EKF_PROCESS^2 T I a period); the
+ * measured image corrects it, z = c(q) + noise of the assumed sigma, relinearised at each
+ * iterate (Gauss-Newton on the posterior), H = L = dz/dq at the pose the frame saw (the pose now
+ * moved back).  It starts from one frame (ekf_start). */
+static int estimate_ekf(nav_servo *s, const double *zm, const double *since, double *qh)
 {
-    if (!c->filtered) return;
-    for (int i = 0; i < 3; ++i) {
-        c->qf[i] += moved[i];
-        c->Pf[4 * i] += EKF_PROCESS * EKF_PROCESS * OPT(HOLD);
+    double sigma = fmax(OPT(NOISE), 1e-9), q0[3], qi[3], z[3], L[9], K[9], X[9];
+    if (!s->have_pose) {
+        int st = ekf_start(s, zm, sigma, q0);
+        for (int i = 0; i < 3; ++i) qh[i] = q0[i] + since[i];
+        return st;
     }
+    for (int i = 0; i < 3; ++i) q0[i] = qi[i] = s->q[i] - since[i];
+    int updated = 0;
+    for (int it = 0; it < EKF_ITERATIONS; ++it) {
+        double r[3], Li[9], Ki[9], next[3], step = 0;
+        nav_call(&s->work, navservo_interaction, qi, s->model, NULL, z, Li, NULL, NULL);
+        if (!(isfinite(z[0]) && isfinite(z[1]) && isfinite(z[2]))) break;    /* the iterate left V: keep the last */
+        ekf_gain(Li, s->P, sigma, Ki);
+        for (int i = 0; i < 3; ++i)       /* r = zm - c(qi) - H (q0 - qi) */
+            r[i] = zm[i] - z[i] - (Li[3 * i] * (q0[0] - qi[0]) + Li[3 * i + 1] * (q0[1] - qi[1])
+                                   + Li[3 * i + 2] * (q0[2] - qi[2]));
+        for (int i = 0; i < 3; ++i) {
+            next[i] = q0[i] + Ki[3 * i] * r[0] + Ki[3 * i + 1] * r[1] + Ki[3 * i + 2] * r[2];
+            step = fmax(step, fabs(next[i] - qi[i]));
+        }
+        memcpy(qi, next, sizeof qi);
+        memcpy(L, Li, sizeof L);
+        memcpy(K, Ki, sizeof K);
+        updated = 1;
+        if (step <= 1e-12 * (1 + fabs(qi[1]) + fabs(qi[2]))) break;
+    }
+    if (updated) {
+        for (int i = 0; i < 9; ++i) {     /* P = (I - K H) P, kept symmetric */
+            double kh = 0;
+            for (int k = 0; k < 3; ++k) {
+                double hp = L[3 * k] * s->P[i % 3] + L[3 * k + 1] * s->P[3 + i % 3] + L[3 * k + 2] * s->P[6 + i % 3];
+                kh += K[3 * (i / 3) + k] * hp;
+            }
+            X[i] = s->P[i] - kh;
+        }
+        for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) s->P[3 * i + j] = 0.5 * (X[3 * i + j] + X[3 * j + i]);
+    }
+    for (int i = 0; i < 3; ++i) qh[i] = qi[i] + since[i];
+    return NAV_LAW_OK;
+}
+
+static void predict_ekf(nav_servo *s)
+{
+    for (int i = 0; i < 3; ++i) s->P[4 * i] += EKF_PROCESS * EKF_PROCESS * OPT(HOLD);
 }
 
 #define NAV_ESTIMATOR_ENTRY(name) {estimate_##name, predict_##name},

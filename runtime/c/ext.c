@@ -1,5 +1,6 @@
 /* The CPython extension navservo._ext: every generated function as a batch call, the
- * simulator and the camera loop, and the single-state fast path (Evaluator).
+ * simulator and the camera loop, the single-state fast path (Evaluator) and the image servo
+ * (ImageServo).
  *
  * Every call takes its inputs and then its outputs as C-contiguous float64 buffers, checked
  * for size before any work.  The loops run without the GIL, with their work arrays on the
@@ -9,7 +10,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <string.h>
-#include "nav.h"
+#include "servo.h"
 
 static int get_buffer(PyObject *obj, Py_buffer *view, int writable, const char *what)
 {
@@ -350,6 +351,152 @@ static PyTypeObject EvaluatorType = {
     .tp_new = PyType_GenericNew,
 };
 
+/* ---- the image servo ------------------------------------------------------------------ */
+
+/* ImageServo(function, model, goal, zstar, qstar, options): the C image servo (servo.c) with its
+ * problem copied in.  step(z, t, qdot, u) takes z and qdot as 3 float64 values or None, writes the
+ * command into u (3 float64) and returns the servo's status code; reset(); pose(out) -> bool. */
+typedef struct {
+    PyObject_HEAD
+    nav_servo servo;
+    int ready;
+} ImageServo;
+
+/* Three float64 values of obj copied into v (1), None (0), or -1 with an error naming it. */
+static int read_three(PyObject *obj, double *v, int writable, const char *what)
+{
+    Py_buffer view;
+    if (obj == Py_None && !writable) return 0;
+    if (get_buffer(obj, &view, writable, what) < 0) return -1;
+    if (view.len != 3 * (Py_ssize_t)sizeof(double)) {
+        PyErr_Format(PyExc_ValueError, "%s: expected 3 values, got %zd", what, length(&view));
+        PyBuffer_Release(&view);
+        return -1;
+    }
+    if (!writable) memcpy(v, view.buf, 3 * sizeof(double));
+    PyBuffer_Release(&view);
+    return 1;
+}
+
+static PyObject *servo_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    ImageServo *s = (ImageServo *)self;
+    double z[3], qdot[3], u[3], t;
+    if (nargs != 4) { PyErr_SetString(PyExc_TypeError, "step: expected (z, t, qdot, u)"); return NULL; }
+    int has_z = read_three(args[0], z, 0, "z");
+    if (has_z < 0) return NULL;
+    t = PyFloat_AsDouble(args[1]);
+    if (t == -1.0 && PyErr_Occurred()) return NULL;
+    int has_qdot = read_three(args[2], qdot, 0, "qdot");
+    if (has_qdot < 0 || read_three(args[3], u, 1, "u") < 0) return NULL;
+    if (!s->ready) { PyErr_SetString(PyExc_RuntimeError, "ImageServo: not initialised"); return NULL; }
+    int status = nav_servo_step(&s->servo, has_z ? z : NULL, t, has_qdot ? qdot : NULL, u);
+    if (status >= 0) {                    /* u is read again only now: nothing ran between */
+        Py_buffer out;
+        if (get_buffer(args[3], &out, 1, "u") < 0) return NULL;
+        if (out.len == 3 * (Py_ssize_t)sizeof(double)) memcpy(out.buf, u, sizeof u);
+        PyBuffer_Release(&out);
+    }
+    return PyLong_FromLong(status);
+}
+
+static PyObject *servo_reset(PyObject *self, PyObject *unused)
+{
+    (void)unused;
+    ImageServo *s = (ImageServo *)self;
+    if (s->ready) nav_servo_reset(&s->servo);
+    Py_RETURN_NONE;
+}
+
+/* Copy n values of v (if not NULL) into the writable buffer out: whether it did. */
+static PyObject *copy_out(const double *v, Py_ssize_t n, PyObject *out)
+{
+    Py_buffer view;
+    if (get_buffer(out, &view, 1, "out") < 0) return NULL;
+    int ok = v != NULL && view.len == n * (Py_ssize_t)sizeof(double);
+    if (ok) memcpy(view.buf, v, n * sizeof(double));
+    PyBuffer_Release(&view);
+    return PyBool_FromLong(ok);
+}
+
+static PyObject *servo_pose(PyObject *self, PyObject *out)
+{
+    ImageServo *s = (ImageServo *)self;
+    return copy_out(s->ready ? nav_servo_pose(&s->servo) : NULL, 3, out);
+}
+
+static PyObject *servo_covariance(PyObject *self, PyObject *out)
+{
+    ImageServo *s = (ImageServo *)self;
+    return copy_out(s->ready ? nav_servo_covariance(&s->servo) : NULL, 9, out);
+}
+
+static PyObject *servo_frames(PyObject *self, void *closure)
+{
+    (void)closure;
+    return PyLong_FromLong(((ImageServo *)self)->servo.frames);
+}
+
+static int servo_init(PyObject *self, PyObject *args, PyObject *kw)
+{
+    (void)kw;
+    ImageServo *s = (ImageServo *)self;
+    PyObject *index;
+    Py_buffer b[5];
+    static const char *const names[5] = {"model", "goal", "zstar", "qstar", "options"};
+    if (!PyArg_ParseTuple(args, "Oy*y*y*y*y*:ImageServo", &index, &b[0], &b[1], &b[2], &b[3], &b[4])) return -1;
+    const nav_navfn *fn = navfn_arg(index);
+    Py_ssize_t want[5] = {fn ? fn->n_geometry : 0, fn ? fn->n_goal : 0, 3, 3, NAV_N_CMP_OPT};
+    int ok = fn != NULL;
+    for (int i = 0; ok && i < 5; ++i) {
+        if (b[i].len != want[i] * (Py_ssize_t)sizeof(double)) {
+            PyErr_Format(PyExc_ValueError, "ImageServo: %s: expected %zd float64 values", names[i], want[i]);
+            ok = 0;
+        }
+    }
+    if (ok) {
+        const double *opt = b[4].buf;
+        int law = (int)opt[NAV_CMP_OPT_LAW], est = (int)opt[NAV_CMP_OPT_ESTIMATOR], plant = (int)opt[NAV_CMP_OPT_PLANT];
+        ok = law >= 0 && law < NAV_N_LAW && est >= 0 && est < NAV_N_ESTIMATOR && plant >= 0 && plant < NAV_N_PLANT
+             && opt[NAV_CMP_OPT_HOLD] > 0 && opt[NAV_CMP_OPT_SUBSTEPS] >= 1 && opt[NAV_CMP_OPT_DELAY] >= 0
+             && opt[NAV_CMP_OPT_DELAY] <= NAV_SERVO_MAX_DELAY;
+        if (!ok) PyErr_SetString(PyExc_ValueError, "ImageServo: options out of range");
+    }
+    if (ok && nav_servo_setup(&s->servo, fn, b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf) != 0) {
+        PyErr_SetString(PyExc_ValueError, "ImageServo: the goal is not in view of the model");
+        ok = 0;
+    }
+    for (int i = 0; i < 5; ++i) PyBuffer_Release(&b[i]);
+    s->ready = ok;
+    return ok ? 0 : -1;
+}
+
+static PyMethodDef servo_methods[] = {
+    {"step", (PyCFunction)(void (*)(void))servo_step, METH_FASTCALL,
+     "step(z, t, qdot, u) -> status: one frame (z, qdot: 3 float64 values or None); the command into u"},
+    {"reset", servo_reset, METH_NOARGS, "reset(): start over"},
+    {"pose", servo_pose, METH_O, "pose(out) -> bool: the pose estimate now into out, if there is one"},
+    {"covariance", servo_covariance, METH_O, "covariance(out) -> bool: the filter's covariance (9) into out"},
+    {NULL, NULL, 0, NULL}
+};
+
+static PyGetSetDef servo_getset[] = {
+    {"frames", servo_frames, NULL, "frames stepped since the last reset", NULL},
+    {NULL, NULL, NULL, NULL, NULL}
+};
+
+static PyTypeObject ImageServoType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "navservo._ext.ImageServo",
+    .tp_basicsize = sizeof(ImageServo),
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = "ImageServo(function, model, goal, zstar, qstar, options): the C image servo (servo.h)",
+    .tp_methods = servo_methods,
+    .tp_getset = servo_getset,
+    .tp_init = servo_init,
+    .tp_new = PyType_GenericNew,
+};
+
 /* ---- the module ----------------------------------------------------------------------- */
 
 static PyMethodDef methods[] = {
@@ -407,7 +554,9 @@ PyMODINIT_FUNC PyInit__ext(void)
     Py_DECREF(numpy);
     three = PyLong_FromLong(3);
     if (numpy_empty == NULL || three == NULL || PyType_Ready(&EvaluatorType) < 0
-        || PyModule_AddObjectRef(m, "Evaluator", (PyObject *)&EvaluatorType) < 0 || add_functions(m) < 0
+        || PyModule_AddObjectRef(m, "Evaluator", (PyObject *)&EvaluatorType) < 0
+        || PyType_Ready(&ImageServoType) < 0
+        || PyModule_AddObjectRef(m, "ImageServo", (PyObject *)&ImageServoType) < 0 || add_functions(m) < 0
         || PyModule_AddStringConstant(m, "SIGNATURES", NAV_SIGNATURES) < 0     /* every function's inputs and outputs, JSON */
         || PyModule_AddStringConstant(m, "ENUMS", NAV_ENUMS_JSON) < 0) {      /* the enumerations compiled in, JSON */
         Py_DECREF(m);

@@ -1,105 +1,105 @@
-/* The camera loop's laws, one function each: the error signal e (and, second order, the
+/* The servo's laws, one function each: the error signal e (and, second order, the
  * feedforward b) from the measured image zm, the estimated pose qh and the velocity qdot; the
  * loop makes the command u = -gain e (tau = -gain e - K_d qdot + b, second order).
  * The table follows LAWS in navservo/registry.py (NAV_LAW_LIST). */
 #include <string.h>
-#include "camera_loop.h"
+#include "servo.h"
 
-#define OPT_INERTIA(c) ((c)->p->opt[NAV_CMP_OPT_INERTIA])
+#define OPT_INERTIA(s) ((s)->opt[NAV_CMP_OPT_INERTIA])
 
-static int law_nf_paper(nav_loop_ctx *c, const double *zm, const double *qh, const double *qdot, double *e,
+static int law_nf_paper(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *e,
                         double *b);
 
 /* the navigation function in the controller's metric (option "metric"); the image metric
  * G = J^T J + m I (J = dz/dq): e = G^-1 J^T grad_z phi / (1 - phi) at the estimated pose; second order
  * b = -G^-1 J^T curv, the mechanical system of kinetic energy |z'|^2 / 2 + m |q'|^2 / 2 on the barrier
  * potential (navservo's default) */
-static int law_nf(nav_loop_ctx *c, const double *zm, const double *qh, const double *qdot, double *e, double *b)
+static int law_nf(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *e, double *b)
 {
     nav_image_eval img;
     double x[6] = {qh[0], qh[1], qh[2], qdot[0], qdot[1], qdot[2]}, r[3];
-    if ((int)c->p->opt[NAV_CMP_OPT_METRIC] == NAV_METRIC_IDENTITY) return law_nf_paper(c, zm, qh, qdot, e, b);
+    if ((int)s->opt[NAV_CMP_OPT_METRIC] == NAV_METRIC_IDENTITY) return law_nf_paper(s, zm, qh, qdot, e, b);
     (void)zm;
-    c->evals++;
-    c->certified = 1;
-    if (!nav_image_at(&c->work, c->p->fn, x, c->p->model, c->p->goal, &img)) return NAV_LAW_UNUSABLE;
+    s->evals++;
+    s->certified = 1;
+    if (!nav_image_at(&s->work, s->fn, x, s->model, s->goal, &img)) return NAV_LAW_UNUSABLE;
     for (int i = 0; i < 3; ++i) r[i] = img.grad_z[i] / img.omp;
-    nav_image_direction(img.J, OPT_INERTIA(c), r, e);
-    nav_image_direction(img.J, OPT_INERTIA(c), img.curv, b);
+    nav_image_direction(img.J, OPT_INERTIA(s), r, e);
+    nav_image_direction(img.J, OPT_INERTIA(s), img.curv, b);
     for (int i = 0; i < 3; ++i) b[i] = -b[i];
     return NAV_LAW_OK;
 }
 
 /* the navigation function in the paper's metric M = I: e = grad phi / (1 - phi) at the estimated pose */
-static int law_nf_paper(nav_loop_ctx *c, const double *zm, const double *qh, const double *qdot, double *e,
+static int law_nf_paper(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *e,
                         double *b)
 {
     double phi, omp, g[3];
     (void)zm, (void)qdot, (void)b;
-    nav_call(&c->work, c->p->fn->eval, qh, c->p->model, c->p->goal, &phi, &omp, g, NULL);
-    c->evals++;
-    c->certified = 1;
+    nav_call(&s->work, s->fn->eval, qh, s->model, s->goal, &phi, &omp, g, NULL);
+    s->evals++;
+    s->certified = 1;
     if (isnan(phi)) return NAV_LAW_UNUSABLE;
     for (int i = 0; i < 3; ++i) e[i] = g[i] / omp;
     return NAV_LAW_OK;
 }
 
 /* e = L^-1 (z - z*) for an interaction matrix L; NAV_LAW_SINGULAR where L is numerically singular. */
-static int ibvs(nav_loop_ctx *c, const double *L, const double *zm, double *e)
+static int ibvs(nav_servo *s, const double *L, const double *zm, double *e)
 {
     double r[3], scale = 0;
-    c->evals++;
+    s->evals++;
     for (int i = 0; i < 9; ++i) scale = fmax(scale, fabs(L[i]));
     if (!(fabs(nav_det3(L)) > 1e-12 * scale * scale * scale)) return NAV_LAW_SINGULAR;
-    for (int i = 0; i < 3; ++i) r[i] = zm[i] - c->p->zstar[i];
+    for (int i = 0; i < 3; ++i) r[i] = zm[i] - s->zstar[i];
     nav_solve3(L, r, e);
     return NAV_LAW_OK;
 }
 
 /* the model's interaction matrix L = dz/dq at q */
-static void interaction(nav_loop_ctx *c, const double *q, double *L)
+static void interaction(nav_servo *s, const double *q, double *L)
 {
     double z[3];
-    nav_call(&c->work, navservo_interaction, q, c->p->model, NULL, z, L, NULL, NULL);
+    nav_call(&s->work, navservo_interaction, q, s->model, NULL, z, L, NULL, NULL);
 }
 
 /* IBVS with the current L(q^) */
-static int law_ibvs_current(nav_loop_ctx *c, const double *zm, const double *qh, const double *qdot, double *e,
+static int law_ibvs_current(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *e,
                             double *b)
 {
     (void)qdot, (void)b;
     double L[9];
-    interaction(c, qh, L);
-    return ibvs(c, L, zm, e);
+    interaction(s, qh, L);
+    return ibvs(s, L, zm, e);
 }
 
 /* IBVS with the desired L(q^*) */
-static int law_ibvs_desired(nav_loop_ctx *c, const double *zm, const double *qh, const double *qdot, double *e,
+static int law_ibvs_desired(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *e,
                             double *b)
 {
     (void)qdot, (void)b;
     (void)qh;
-    return ibvs(c, c->lstar, zm, e);
+    return ibvs(s, s->lstar, zm, e);
 }
 
 /* IBVS with the mean (L(q^) + L(q^*)) / 2 */
-static int law_ibvs_mean(nav_loop_ctx *c, const double *zm, const double *qh, const double *qdot, double *e,
+static int law_ibvs_mean(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *e,
                          double *b)
 {
     (void)qdot, (void)b;
     double L[9];
-    interaction(c, qh, L);
-    for (int i = 0; i < 9; ++i) L[i] = 0.5 * (L[i] + c->lstar[i]);
-    return ibvs(c, L, zm, e);
+    interaction(s, qh, L);
+    for (int i = 0; i < 9; ++i) L[i] = 0.5 * (L[i] + s->lstar[i]);
+    return ibvs(s, L, zm, e);
 }
 
 /* PBVS: e = q^ - q^* (the angle modulo 2 pi) */
-static int law_pbvs(nav_loop_ctx *c, const double *zm, const double *qh, const double *qdot, double *e,
+static int law_pbvs(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *e,
                     double *b)
 {
     (void)qdot, (void)b;
     (void)zm;
-    for (int i = 0; i < 3; ++i) e[i] = qh[i] - c->p->qstar[i];
+    for (int i = 0; i < 3; ++i) e[i] = qh[i] - s->qstar[i];
     e[0] = remainder(e[0], 2 * M_PI);
     return NAV_LAW_OK;
 }

@@ -1,0 +1,120 @@
+/* servo_example: navservo's image servo closing a loop around a simulated camera and plant, in
+ * plain C (the servo needs libm and nothing else; see runtime/c/servo.h).
+ *
+ * Build from the repository root with the system C compiler:
+ *
+ *   cc -O2 -std=c11 -Igenerated -Iruntime/c -o servo_example examples/servo_example.c \
+ *      runtime/c/servo.c runtime/c/laws.c runtime/c/estimators.c runtime/c/loop.c runtime/c/plants.c \
+ *      generated/navservo_generated.c generated/navservo_module.c -lm
+ *
+ *   ./servo_example                                  # 30 Hz, from q = (0.3, 0.8, 4.0) to q* = (0, 0, 3)
+ *   ./servo_example --rate 5 --delay 2 --start 0.3 0.8 4.0 --frames 300
+ *
+ * The problem is navservo's default edge: Camera() (f = 1, half-angle pi/4), Edge() (features -0.5,
+ * 0, 0.5), EdgeController(camera, edge) with its goal (0, 0, 3), k = 6 and the image metric; --gain
+ * and --inertia default to the values its rules give (print(ctrl.gain, ctrl.inertia) in Python).
+ * The simulated camera sees the true pose with the same model; the plant is qdot = u, the command
+ * held between frames.  A frame reaches the servo --delay frames after it is taken.
+ *
+ * Prints a line a frame, "frame t z1 z2 z3 u1 u2 u3 status" (with --exact the numbers in C's
+ * hexadecimal %a, which read back bit for bit), then where the body ended.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "servo.h"
+
+static void usage(const char *name)
+{
+    fprintf(stderr, "usage: %s [--rate HZ] [--delay FRAMES] [--frames N] [--start THETA X Y] [--gain G]"
+                    " [--inertia M] [--exact]\n", name);
+    exit(2);
+}
+
+/* The number in argv[i], or a usage error naming the flag. */
+static double number(int argc, char **argv, int i)
+{
+    char *end;
+    if (i >= argc) usage(argv[0]);
+    double v = strtod(argv[i], &end);
+    if (end == argv[i] || *end != '\0') {
+        fprintf(stderr, "%s: not a number: %s\n", argv[i - 1], argv[i]);
+        exit(2);
+    }
+    return v;
+}
+
+int main(int argc, char **argv)
+{
+    nav_servo_params p = {
+        .focal_length = 1.0, .half_angle = M_PI / 4, .world_in_camera = {0, 0, 0},
+        .features = {-0.5, 0.0, 0.5}, .edge_frame = {0, 0, 0},
+        .goal = {0.0, 0.0, 3.0}, .k = 6.0, .blowup = "rational",
+        .law = NAV_LAW_NF, .metric = NAV_METRIC_IMAGE,
+        .gain = 0x1.a60db7a8ddcfcp-3, .inertia = 0x1.0cdd471cc9a38p-11, .damping = 2.0, .umax = 0,
+        .plant = NAV_PLANT_FIRST_ORDER, .rate = 30.0, .delay = 0,
+        .estimator = NAV_ESTIMATOR_FRAME, .noise = 0.0, .substeps = 4,
+    };
+    double q[3] = {0.3, 0.8, 4.0};
+    long frames = 600;
+    int exact = 0;
+    for (int i = 1; i < argc; ++i) {
+        if (strcmp(argv[i], "--rate") == 0) p.rate = number(argc, argv, ++i);
+        else if (strcmp(argv[i], "--delay") == 0) p.delay = (int)number(argc, argv, ++i);
+        else if (strcmp(argv[i], "--frames") == 0) frames = (long)number(argc, argv, ++i);
+        else if (strcmp(argv[i], "--gain") == 0) p.gain = number(argc, argv, ++i);
+        else if (strcmp(argv[i], "--inertia") == 0) p.inertia = number(argc, argv, ++i);
+        else if (strcmp(argv[i], "--exact") == 0) exact = 1;
+        else if (strcmp(argv[i], "--start") == 0) for (int j = 0; j < 3; ++j) q[j] = number(argc, argv, ++i);
+        else usage(argv[0]);
+    }
+
+    static nav_servo servo;               /* no allocation: the servo is a plain struct */
+    int err = nav_servo_init(&servo, &p);
+    if (err != 0) {
+        fprintf(stderr, "servo_example: %s\n", nav_servo_message(err));
+        return 2;
+    }
+
+    /* The simulated camera: the true image of the pose, from the same generated sensor. */
+    nav_work work;
+    double raw[11] = {p.focal_length, p.half_angle, p.features[0], p.features[1], p.features[2],
+                      p.world_in_camera[0], p.world_in_camera[1], p.world_in_camera[2],
+                      p.edge_frame[0], p.edge_frame[1], p.edge_frame[2]};
+    double geometry[NAV_SERVO_MAX_INPUT], taken[NAV_SERVO_MAX_DELAY + 1][3];
+    int seen[NAV_SERVO_MAX_DELAY + 1] = {0};
+    nav_call(&work, navservo_prepare, raw, NULL, NULL, geometry, NULL, NULL, NULL);
+
+    double T = 1.0 / p.rate, u[3];
+    for (long k = 0; k < frames; ++k) {
+        double v, depth[3], vis;
+        for (int j = p.delay; j > 0; --j) {        /* the camera's latency: frames in flight */
+            memcpy(taken[j], taken[j - 1], sizeof taken[j]);
+            seen[j] = seen[j - 1];
+        }
+        nav_call(&work, navservo_sense, q, geometry, NULL, taken[0], &v, depth, &vis);
+        seen[0] = vis > 0.5;
+        if (!seen[0]) {
+            printf("left the view at frame %ld\n", k);
+            return 1;
+        }
+        const double *z = k >= p.delay && seen[p.delay] ? taken[p.delay] : NULL;
+        int status = nav_servo_step(&servo, z, (k - p.delay) * T, NULL, u);
+        if (status < 0) {
+            fprintf(stderr, "servo_example: %s\n", nav_servo_message(status));
+            return 2;
+        }
+        const double *zp = z ? z : (const double[3]){NAN, NAN, NAN};
+        if (exact)
+            printf("%ld %a %a %a %a %a %a %a %d\n", k, k * T, zp[0], zp[1], zp[2], u[0], u[1], u[2], status);
+        else
+            printf("%ld %.6f %.6f %.6f %.6f %.6f %.6f %.6f %d\n", k, k * T, zp[0], zp[1], zp[2], u[0], u[1], u[2],
+                   status);
+        for (int i = 0; i < 3; ++i) q[i] += T * u[i];   /* the plant: qdot = u, held one period */
+    }
+    double e = sqrt((q[0] - p.goal[0]) * (q[0] - p.goal[0]) + (q[1] - p.goal[1]) * (q[1] - p.goal[1])
+                    + (q[2] - p.goal[2]) * (q[2] - p.goal[2]));
+    printf("after %ld frames (%g s): q = (%.9f, %.9f, %.9f), |q - q*| = %.3g\n", frames, frames * T, q[0], q[1],
+           q[2], e);
+    return 0;
+}

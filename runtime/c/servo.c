@@ -1,0 +1,281 @@
+/* The image servo (servo.h): one frame in, the command to hold until the next frame out. */
+#include <stdio.h>
+#include <string.h>
+#include "servo.h"
+
+#define OPT(name) (s->opt[NAV_CMP_OPT_##name])
+
+static int second_order(const nav_servo *s) { return (int)OPT(PLANT) == NAV_PLANT_SECOND_ORDER; }
+
+int nav_servo_law(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *u)
+{
+    double e[3], b[3] = {0};
+    s->certified = 0;
+    int st = NAV_LAWS[(int)OPT(LAW)](s, zm, qh, qdot, e, b);
+    if (st != NAV_LAW_OK) return st;
+    for (int i = 0; i < 3; ++i)
+        u[i] = second_order(s) ? -OPT(GAIN) * e[i] - OPT(DAMPING) * qdot[i] + b[i] : -OPT(GAIN) * e[i];
+    nav_limit(u, OPT(UMAX));
+    return NAV_LAW_OK;
+}
+
+/* The certificate of a navigation-function law at the model state x = (q, qdot): U = -log(1 - phi)
+ * (first order: phi's order), or the second-order energy gain U + kinetic energy; 0 outside the
+ * model's V. */
+static int certificate(void *ctx, const double *x, double *value)
+{
+    nav_servo *s = ctx;
+    nav_image_eval img;
+    s->evals++;
+    if (!nav_image_at(&s->work, s->fn, x, s->model, s->goal, &img)) return 0;
+    double U = nav_log_barrier(img.phi, img.omp), kin = 0;
+    if (second_order(s)) {
+        double v2 = x[3] * x[3] + x[4] * x[4] + x[5] * x[5];
+        if ((int)OPT(METRIC) == NAV_METRIC_IMAGE) {
+            double zdot[3] = {0};
+            for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) zdot[i] += img.J[3 * i + j] * x[3 + j];
+            kin = 0.5 * (zdot[0] * zdot[0] + zdot[1] * zdot[1] + zdot[2] * zdot[2] + OPT(INERTIA) * v2);
+        } else {
+            kin = 0.5 * v2;
+        }
+    }
+    *value = (second_order(s) ? OPT(GAIN) : 1.0) * U + kin;
+    return 1;
+}
+
+/* Scale the first-order command u at qh down so that, linearised, no feature's image moves more than
+ * NAV_SERVO_IMAGE_STEP image half-widths in one period: near the boundary of V the barrier clock's
+ * speed is unbounded, and a long jump that the certificate allows is still no way to travel. */
+static void bound_image_step(nav_servo *s, const double *qh, double *u)
+{
+    double z[3], L[9], step = 0, ze = s->model[0] * s->model[NAV_PREPARED_TAN_ALPHA];
+    nav_call(&s->work, navservo_interaction, qh, s->model, NULL, z, L, NULL, NULL);
+    for (int i = 0; i < 3; ++i)
+        step = fmax(step, fabs(OPT(HOLD) * (L[3 * i] * u[0] + L[3 * i + 1] * u[1] + L[3 * i + 2] * u[2])));
+    if (step > NAV_SERVO_IMAGE_STEP * ze) for (int i = 0; i < 3; ++i) u[i] *= NAV_SERVO_IMAGE_STEP * ze / step;
+}
+
+/* The command u at the pose qh: the law's; a certified law's bounded (first order) and shortened
+ * (nav_shorten_hold). */
+static int command_at(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *u)
+{
+    int st = nav_servo_law(s, zm, qh, qdot, u);
+    if (st == NAV_LAW_OK && s->certified) {
+        if (!second_order(s)) bound_image_step(s, qh, u);
+        double x0[6] = {qh[0], qh[1], qh[2], 0, 0, 0};
+        if (second_order(s)) for (int i = 0; i < 3; ++i) x0[3 + i] = qdot[i];
+        nav_hold_check h = {&NAV_PLANTS[(int)OPT(PLANT)], certificate, s, OPT(HOLD), (int)OPT(SUBSTEPS),
+                            OPT(UMAX), second_order(s)};
+        nav_shorten_hold(&h, x0, u);
+    }
+    return st;
+}
+
+/* The command that stops: zero, or the braking torque -K_d qdot (limited). */
+static void stop(const nav_servo *s, const double *qdot, double *u)
+{
+    for (int i = 0; i < 3; ++i) u[i] = second_order(s) ? -OPT(DAMPING) * qdot[i] : 0.0;
+    nav_limit(u, OPT(UMAX));
+}
+
+/* One period of the command held: the model plant's displacement, pushed onto the recent
+ * periods, the pose estimate moved by it and its uncertainty grown; the velocity moves on. */
+static void advance(nav_servo *s)
+{
+    double T = OPT(HOLD), d[3];
+    for (int i = 0; i < 3; ++i) {
+        d[i] = second_order(s) ? T * s->v[i] + 0.5 * T * T * s->u[i] : T * s->u[i];
+        if (second_order(s)) s->v[i] += T * s->u[i];
+    }
+    memmove(s->moved[1], s->moved[0], NAV_SERVO_MAX_DELAY * sizeof s->moved[0]);
+    memcpy(s->moved[0], d, sizeof d);
+    if (s->have_pose) {
+        for (int i = 0; i < 3; ++i) s->q[i] += d[i];
+        NAV_ESTIMATORS[(int)OPT(ESTIMATOR)].predict(s);
+    }
+}
+
+/* Whether zm is an ordered triple inside the model's image. */
+static int detected(const nav_servo *s, const double *zm)
+{
+    double ze = s->model[0] * s->model[NAV_PREPARED_TAN_ALPHA];
+    return -ze < zm[0] && zm[0] < zm[1] && zm[1] < zm[2] && zm[2] < ze;
+}
+
+int nav_servo_step(nav_servo *s, const double *z, double t, const double *qdot, double *u)
+{
+    static const double rest[3] = {0, 0, 0};
+    int delay = (int)OPT(DELAY), status;
+    if (z && !(isfinite(z[0]) && isfinite(z[1]) && isfinite(z[2]))) return NAV_SERVO_E_MEASUREMENT;
+    if (!isfinite(t) || (s->frames > 0 && !(t > s->t))) return NAV_SERVO_E_TIME;
+    if (second_order(s) && !(qdot && isfinite(qdot[0]) && isfinite(qdot[1]) && isfinite(qdot[2])))
+        return NAV_SERVO_E_VELOCITY;
+    if (!second_order(s)) qdot = rest;
+    if (s->frames > 0) {                  /* every whole period since the last frame held its command */
+        double periods = fmin(fmax(round((t - s->t) / OPT(HOLD)), 1), NAV_SERVO_MAX_PERIODS);
+        for (int j = 0; j < (int)periods; ++j) advance(s);
+    }
+    s->t = t;
+    s->frames++;
+    if (z && detected(s, z)) {
+        double since[3] = {0, 0, 0}, qh[3], zl[3], facing, depth[3], vis;
+        for (int j = 0; j < delay; ++j) for (int i = 0; i < 3; ++i) since[i] += s->moved[j][i];
+        if (NAV_ESTIMATORS[(int)OPT(ESTIMATOR)].estimate(s, z, since, qh) == NAV_LAW_OK) {
+            memcpy(s->q, qh, sizeof qh);
+            s->have_pose = 1;
+            memcpy(zl, z, sizeof zl);     /* a law that reads the image gets the model image of the pose now */
+            if (delay > 0 || (int)OPT(ESTIMATOR) != NAV_ESTIMATOR_FRAME)
+                nav_call(&s->work, navservo_sense, qh, s->model, NULL, zl, &facing, depth, &vis);
+            int st = command_at(s, zl, qh, qdot, s->u);
+            status = st == NAV_LAW_OK ? NAV_SERVO_OK : st == NAV_LAW_SINGULAR ? NAV_SERVO_SINGULAR : NAV_SERVO_PREDICTED;
+            if (st == NAV_LAW_OK) goto done;
+        }
+    }
+    if (s->have_pose) {                   /* no usable frame: act on the prediction */
+        double zl[3], facing, depth[3], vis;
+        nav_call(&s->work, navservo_sense, s->q, s->model, NULL, zl, &facing, depth, &vis);
+        int st = vis > 0.5 ? command_at(s, zl, s->q, qdot, s->u) : NAV_LAW_UNUSABLE;
+        status = st == NAV_LAW_OK ? NAV_SERVO_PREDICTED : st == NAV_LAW_SINGULAR ? NAV_SERVO_SINGULAR : NAV_SERVO_WAITING;
+        if (st == NAV_LAW_OK) goto done;
+    } else {
+        status = NAV_SERVO_WAITING;
+    }
+    stop(s, qdot, s->u);
+done:
+    memcpy(s->v, qdot, sizeof s->v);
+    memcpy(u, s->u, sizeof s->u);
+    return status;
+}
+
+const double *nav_servo_pose(const nav_servo *s) { return s->have_pose ? s->q : NULL; }
+
+const double *nav_servo_covariance(const nav_servo *s)
+{
+    return s->have_pose && (int)OPT(ESTIMATOR) == NAV_ESTIMATOR_EKF ? s->P : NULL;
+}
+
+void nav_servo_reset(nav_servo *s)
+{
+    memset(s->u, 0, sizeof s->u);
+    memset(s->v, 0, sizeof s->v);
+    memset(s->q, 0, sizeof s->q);
+    memset(s->P, 0, sizeof s->P);
+    memset(s->moved, 0, sizeof s->moved);
+    s->t = 0;
+    s->frames = 0;
+    s->evals = 0;
+    s->have_pose = 0;
+    s->certified = 0;
+}
+
+int nav_servo_setup(nav_servo *s, const nav_navfn *fn, const double *model, const double *goal,
+                    const double *zstar, const double *qstar, const double *opt)
+{
+    double z[3];
+    if (fn->n_geometry > NAV_SERVO_MAX_INPUT || fn->n_goal > NAV_SERVO_MAX_INPUT) return NAV_SERVO_E_BLOWUP;
+    s->fn = fn;
+    memcpy(s->model, model, fn->n_geometry * sizeof(double));
+    memcpy(s->goal, goal, fn->n_goal * sizeof(double));
+    memcpy(s->zstar, zstar, sizeof s->zstar);
+    memcpy(s->qstar, qstar, sizeof s->qstar);
+    memcpy(s->opt, opt, sizeof s->opt);
+    nav_call(&s->work, navservo_interaction, qstar, model, NULL, z, s->lstar, NULL, NULL);
+    nav_servo_reset(s);
+    return isfinite(z[0]) && isfinite(z[1]) && isfinite(z[2]) ? 0 : NAV_SERVO_E_GOAL;
+}
+
+/* The generated function of this name, or NULL. */
+static nav_fn function_named(const char *name)
+{
+    for (int i = 0; i < NAV_N_FUNCTIONS; ++i) if (strcmp(NAV_FUNCTIONS[i].name, name) == 0) return NAV_FUNCTIONS[i].fn;
+    return NULL;
+}
+
+static int finite_all(const double *v, int n)
+{
+    for (int i = 0; i < n; ++i) if (!isfinite(v[i])) return 0;
+    return 1;
+}
+
+int nav_servo_init(nav_servo *s, const nav_servo_params *p)
+{
+    const nav_navfn *fn = NULL;
+    char name[64];
+    double raw[11], model[NAV_SERVO_MAX_INPUT], goal[NAV_SERVO_MAX_INPUT], z[3], y[3], slope[3], v, depth[3], vis;
+    double opt[NAV_N_CMP_OPT] = {0};
+    if (!(isfinite(p->focal_length) && p->focal_length > 0 && p->half_angle > 0 && p->half_angle < M_PI / 2
+          && finite_all(p->world_in_camera, 3)))
+        return NAV_SERVO_E_CAMERA;
+    if (!(finite_all(p->features, 3) && finite_all(p->edge_frame, 3) && p->features[0] < p->features[1]
+          && p->features[1] < p->features[2]))
+        return NAV_SERVO_E_EDGE;
+    if (!(isfinite(p->k) && p->k > 3.5)) return NAV_SERVO_E_K;
+    for (int i = 0; p->blowup && i < NAV_N_NAVFNS; ++i) {
+        const nav_navfn *f = &NAV_NAVFNS[i];
+        if (strcmp(f->blowup, p->blowup) != 0) continue;
+        if (f->k == p->k) { fn = f; break; }
+        if (f->k == 0) fn = f;
+    }
+    if (fn == NULL || strlen(p->blowup) > 40) return NAV_SERVO_E_BLOWUP;
+    if (!(p->law >= 0 && p->law < NAV_N_LAW && p->metric >= 0 && p->metric < NAV_N_METRIC && p->plant >= 0
+          && p->plant < NAV_N_PLANT))
+        return NAV_SERVO_E_LAW;
+    if (!(isfinite(p->gain) && p->gain > 0 && isfinite(p->inertia) && p->inertia > 0 && isfinite(p->damping)
+          && p->damping >= 0 && isfinite(p->umax) && p->umax >= 0))
+        return NAV_SERVO_E_GAIN;
+    if (!(isfinite(p->rate) && p->rate > 0 && p->substeps >= 1)) return NAV_SERVO_E_RATE;
+    if (!(p->delay >= 0 && p->delay <= NAV_SERVO_MAX_DELAY)) return NAV_SERVO_E_DELAY;
+    if (!(p->estimator >= 0 && p->estimator < NAV_N_ESTIMATOR)) return NAV_SERVO_E_ESTIMATOR;
+    if (!(isfinite(p->noise) && p->noise >= 0)) return NAV_SERVO_E_NOISE;
+    double in[11] = {p->focal_length, p->half_angle, p->features[0], p->features[1], p->features[2],
+                     p->world_in_camera[0], p->world_in_camera[1], p->world_in_camera[2],
+                     p->edge_frame[0], p->edge_frame[1], p->edge_frame[2]};
+    memcpy(raw, in, sizeof raw);
+    nav_call(&s->work, navservo_prepare, raw, NULL, NULL, model, NULL, NULL, NULL);
+    if (!finite_all(p->goal, 3)) return NAV_SERVO_E_GOAL;
+    nav_call(&s->work, navservo_sense, p->goal, model, NULL, z, &v, depth, &vis);
+    if (!(vis > 0.5)) return NAV_SERVO_E_GOAL;
+    snprintf(name, sizeof name, "navservo_blowup_%s", p->blowup);
+    nav_fn blowup = function_named(name);
+    if (blowup == NULL) return NAV_SERVO_E_BLOWUP;
+    nav_call(&s->work, blowup, z, model, NULL, y, slope, NULL, NULL);
+    goal[0] = y[0], goal[1] = y[1], goal[2] = y[2], goal[3] = p->k;
+    opt[NAV_CMP_OPT_LAW] = p->law;
+    opt[NAV_CMP_OPT_ESTIMATOR] = p->estimator;
+    opt[NAV_CMP_OPT_PLANT] = p->plant;
+    opt[NAV_CMP_OPT_METRIC] = p->metric;
+    opt[NAV_CMP_OPT_INERTIA] = p->inertia;
+    opt[NAV_CMP_OPT_GAIN] = p->gain;
+    opt[NAV_CMP_OPT_DAMPING] = p->damping;
+    opt[NAV_CMP_OPT_UMAX] = p->umax;
+    opt[NAV_CMP_OPT_HOLD] = 1.0 / p->rate;
+    opt[NAV_CMP_OPT_DELAY] = p->delay;
+    opt[NAV_CMP_OPT_NOISE] = p->noise;
+    opt[NAV_CMP_OPT_SUBSTEPS] = p->substeps;
+    return nav_servo_setup(s, fn, model, goal, z, p->goal, opt);
+}
+
+const char *nav_servo_message(int code)
+{
+    switch (code) {
+    case NAV_SERVO_OK: return "the command of this frame";
+    case NAV_SERVO_PREDICTED: return "no usable frame: the command at the pose predicted from the last one";
+    case NAV_SERVO_WAITING: return "no usable frame yet: stopped";
+    case NAV_SERVO_SINGULAR: return "the law's matrix is singular here: stopped";
+    case NAV_SERVO_E_MEASUREMENT: return "z: the measured feature coordinates must be finite";
+    case NAV_SERVO_E_TIME: return "t: the timestamp must be finite and later than the last frame's";
+    case NAV_SERVO_E_VELOCITY: return "qdot: the second-order plant needs the finite velocity now";
+    case NAV_SERVO_E_CAMERA: return "camera: need a finite focal length > 0, 0 < half-angle < pi/2 and a finite H0";
+    case NAV_SERVO_E_EDGE: return "features: need finite pi1 < pi2 < pi3 and a finite edge frame";
+    case NAV_SERVO_E_GOAL: return "goal: must be finite with the edge in view";
+    case NAV_SERVO_E_K: return "k: must be finite and exceed 7/2";
+    case NAV_SERVO_E_BLOWUP: return "blowup: no compiled navigation function has this blow-up";
+    case NAV_SERVO_E_LAW: return "law, metric, plant: not one of the compiled ones";
+    case NAV_SERVO_E_GAIN: return "gain, inertia: must be finite and positive; damping, umax: finite and >= 0";
+    case NAV_SERVO_E_RATE: return "rate: must be finite and positive, and substeps >= 1";
+    case NAV_SERVO_E_DELAY: return "delay: whole frames from 0 to NAV_SERVO_MAX_DELAY";
+    case NAV_SERVO_E_ESTIMATOR: return "estimator: not one of the compiled ones";
+    case NAV_SERVO_E_NOISE: return "noise: must be finite and >= 0";
+    default: return "unknown status";
+    }
+}

@@ -1,0 +1,182 @@
+"""The image servo: C and Python agree bit for bit, the discrete-time guarantee, delay compensation,
+the filter's consistency, and every bad measurement."""
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import navservo as nv
+from navservo import compare as C
+from navservo.geometry import sense_all
+from navservo.simulate import random_starts
+
+ROOT = Path(__file__).resolve().parents[1]
+SOURCES = ["examples/servo_example.c", "runtime/c/servo.c", "runtime/c/laws.c", "runtime/c/estimators.c",
+           "runtime/c/loop.c", "runtime/c/plants.c", "generated/navservo_generated.c", "generated/navservo_module.c"]
+
+
+@pytest.fixture(scope="module")
+def example(tmp_path_factory):
+    """examples/servo_example.c built with the system C compiler, exactly as its header says."""
+    cc = shutil.which("cc") or shutil.which("gcc")
+    assert cc, "no C compiler"
+    exe = tmp_path_factory.mktemp("example") / "servo_example"
+    run = subprocess.run([cc, "-O2", "-std=c11", "-Igenerated", "-Iruntime/c", "-o", str(exe), *SOURCES, "-lm"],
+                         cwd=ROOT, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr[-2000:]
+    return exe
+
+
+@pytest.mark.parametrize("rate, delay", [(30.0, 0), (5.0, 2)])
+def test_the_c_example_servos_and_agrees_with_python_bit_for_bit(example, ctrl_image, rate, delay):
+    run = subprocess.run([str(example), "--exact", "--rate", str(rate), "--delay", str(delay), "--frames", "300",
+                          "--gain", ctrl_image.gain.hex(), "--inertia", ctrl_image.inertia.hex()],
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stdout[-500:] + run.stderr
+    *frames, summary = run.stdout.strip().splitlines()
+    assert len(frames) == 300
+    assert float(summary.rsplit("=", 1)[1]) < 1e-3, summary         # the C loop reached the goal
+    servo = nv.ImageServo(ctrl_image, rate, delay=delay)
+    T = 1.0 / rate
+    for line in frames:
+        k, _, *rest = line.split()
+        z = [float.fromhex(v) if v not in ("nan", "-nan") else np.nan for v in rest[:3]]
+        u_c = [float.fromhex(v) for v in rest[3:6]]
+        u_py = servo.step(None if np.isnan(z[0]) else z, (int(k) - delay) * T)
+        assert u_py.tolist() == u_c, f"frame {k}: Python {u_py.tolist()} against C {u_c}"
+        assert nv.image_servo.STATUS[int(rest[6])] == servo.status
+
+
+def test_the_example_rejects_bad_parameters(example):
+    for args, word in ((["--rate", "-1"], "rate"), (["--delay", "99"], "delay"), (["--start", "0", "0", "-3"], "")):
+        run = subprocess.run([str(example), *args, "--frames", "5"], capture_output=True, text=True, timeout=60)
+        assert run.returncode != 0 and word in run.stdout + run.stderr, (args, run.stdout, run.stderr)
+
+
+@pytest.mark.parametrize("rate", [30.0, 5.0])
+def test_no_sampled_run_leaves_the_view(ctrl_image, rate):
+    """10^4 starts uniform over V, the image servo at 30 Hz and at 5 Hz with an exact model and no noise:
+    the body stays in V at every substep of every period, and every run converges."""
+    loop = C.make_loop(ctrl_image, "nf", perturbation=C.Perturbation(f"{rate:g} Hz", rate=rate))
+    starts = random_starts(ctrl_image, 10_000, np.random.default_rng(7))
+    x0 = np.hstack([starts, np.zeros((len(starts), 3)), np.arange(len(starts))[:, None]])
+    res = loop.run(x0)
+    why = np.array([C.REASONS[int(r)] for r in res[:, C.RESULTS.index("reason")]])
+    assert np.sum(why == "left view") == 0
+    assert np.mean(why == "converged") == 1.0, dict(zip(*np.unique(why, return_counts=True), strict=True))
+
+
+def test_phi_decreases_at_every_frame(ctrl_image):
+    """The guarantee frame by frame: holding each command one period keeps the body in V and 1 - phi
+    does not decrease (phi does not increase), at 5 Hz from starts across V."""
+    T = 0.2
+    for q in random_starts(ctrl_image, 60, np.random.default_rng(3)):
+        servo = nv.ImageServo(ctrl_image, 1 / T)
+        omp = ctrl_image.one_minus_phi(q)
+        for k in range(150):
+            u = servo.step(nv.sense(ctrl_image.camera, ctrl_image.edge, q), k * T)
+            for s in (0.25, 0.5, 0.75, 1.0):
+                assert sense_all(ctrl_image.compiled.geometry, (q + s * T * u)[None]).visible[0]
+            q = q + T * u
+            assert ctrl_image.one_minus_phi(q) >= omp
+            omp = ctrl_image.one_minus_phi(q)
+        assert np.linalg.norm(q - ctrl_image.goal) < 1e-3
+
+
+def test_delay_is_compensated_as_a_hand_computation(ctrl_image, camera, edge):
+    """With a latency of 2 frames the pose now is c^-1 of the frame plus the displacement T u of the
+    (at most two) commands sent since it was taken."""
+    T, servo = 0.1, nv.ImageServo(ctrl_image, 10.0, delay=2)
+    poses = [np.array([0.2, 0.5, 3.5]), np.array([0.1, 0.4, 3.4]), np.array([0.0, 0.3, 3.3]),
+             np.array([-0.1, 0.2, 3.2])]
+    sent = []
+    for k, q in enumerate(poses):
+        z = nv.sense(camera, edge, q)
+        u = servo.step(z, k * T)
+        since = sum((T * v for v in sent[-2:]), np.zeros(3))
+        np.testing.assert_allclose(servo.pose, nv.pose_from_image(camera, edge, z) + since, rtol=1e-15, atol=1e-15)
+        sent.append(u)
+
+
+def test_the_filter_covariance_matches_its_error(ctrl_image):
+    """The filter's consistency over runs: at each of several frames the normalised error
+    e^T P^-1 e, chi-square with 3 degrees of freedom for a consistent filter, is within its 95 %
+    quantile 7.81 in at least 88 % of 400 runs (measured 90-99 % at sigma = 0.001 and 0.003), and its
+    median is no lower than half of chi-square's 2.37: the covariance neither hides the error nor is
+    uselessly large.  (At sigma = 0.01 it is not consistent: see the README.)"""
+    rng = np.random.default_rng(5)
+    for sigma in (0.001, 0.003):
+        nees: dict[int, list] = {1: [], 3: [], 10: [], 30: []}
+        for _ in range(400):
+            servo = nv.ImageServo(ctrl_image, 30.0, noise=sigma)
+            q = np.array([0.2, 0.5, 3.5]) + rng.normal(0, 0.05, 3)
+            for k in range(1, 31):
+                s = sense_all(ctrl_image.compiled.geometry, q[None])
+                if not s.visible[0]:
+                    break
+                u = servo.step(s.z[0] + rng.normal(0, sigma, 3), (k - 1) / 30.0)
+                if k in nees:
+                    e = servo.pose - q
+                    nees[k].append(e @ np.linalg.solve(servo.covariance, e))
+                q = q + u / 30.0
+        for k, values in nees.items():
+            v = np.array(values)
+            assert len(v) >= 390, (sigma, k, len(v))
+            assert np.mean(v <= 7.81) >= 0.88, (sigma, k, np.mean(v <= 7.81))
+            assert np.median(v) >= 2.37 / 2, (sigma, k, np.median(v))
+
+
+def test_bad_frames_have_defined_outcomes(ctrl_image, camera, edge):
+    servo = nv.ImageServo(ctrl_image, 30.0)
+    assert servo.step(None, 0.0).tolist() == [0, 0, 0] and servo.status == "waiting" and servo.pose is None
+    q = np.array([0.2, 0.5, 3.5])
+    z = nv.sense(camera, edge, q)
+    u = servo.step(z, 1 / 30)
+    assert servo.status == "ok"
+    fresh = nv.ImageServo(ctrl_image, 30.0)
+    fresh.step(None, 0.0)
+    for bad, t, word in (([np.nan, 0, 0.1], 2 / 30, "z"), (z, 1 / 30, "t"), (z, 0.0, "t"), (z, np.inf, "t"),
+                         ([0.1, 0.2], 2 / 30, "z"), ("abc", 2 / 30, "z")):
+        with pytest.raises(ValueError, match=word):
+            servo.step(bad, t)
+    with pytest.raises(ValueError, match="qdot"):
+        servo.step(z, 2 / 30, qdot=[0, 0, 0])
+    # refused frames changed nothing: the servo goes on exactly as one that never saw them
+    assert servo.step(z, 2 / 30).tolist() == (fresh.step(z, 1 / 30), fresh.step(z, 2 / 30))[1].tolist()
+    pose = servo.pose
+    # not detected, out of order, outside the image: the command at the predicted pose
+    for z_bad in (None, z[::-1], np.array([-5.0, 0.0, 0.1])):
+        before = servo.pose
+        u = servo.step(z_bad, servo.frames / 30)
+        assert servo.status == "predicted", z_bad
+        assert np.all(np.isfinite(u)) and not np.array_equal(servo.pose, before)
+    assert pose is not None
+    servo.reset()
+    assert servo.pose is None and servo.frames == 0
+
+
+def test_bad_construction_is_named(ctrl_image):
+    for kwargs, word in (({"rate": 0}, "rate"), ({"rate": np.nan}, "rate"), ({"rate": 30, "delay": -1}, "delay"),
+                         ({"rate": 30, "delay": 9}, "delay"), ({"rate": 30, "delay": 1.5}, "delay"),
+                         ({"rate": 30, "noise": -1}, "noise"), ({"rate": 30, "estimator": "ukf"}, "estimator"),
+                         ({"rate": 30, "law": "lqr"}, "law"), ({"rate": 30, "plant": "third"}, "plant"),
+                         ({"rate": 30, "substeps": 0}, "substeps"), ({"rate": 30, "vmax": -1}, "vmax")):
+        with pytest.raises(ValueError, match=word):
+            nv.ImageServo(ctrl_image, **kwargs)
+    with pytest.raises(ValueError, match="controller"):
+        nv.ImageServo("not a controller", 30)
+
+
+def test_second_order_servo_needs_and_uses_the_velocity(ctrl_image, camera, edge):
+    servo = nv.ImageServo(ctrl_image, 30.0, plant="second-order")
+    q, qdot = np.array([0.2, 0.5, 3.5]), np.zeros(3)
+    with pytest.raises(ValueError, match="qdot"):
+        servo.step(nv.sense(camera, edge, q), 0.0)
+    T = 1 / 30
+    for k in range(3000):
+        tau = servo.step(nv.sense(camera, edge, q), k * T, qdot=qdot)
+        q, qdot = q + T * qdot + 0.5 * T * T * tau, qdot + T * tau
+    assert np.linalg.norm(q - ctrl_image.goal) < 1e-3 and np.linalg.norm(qdot) < 1e-3
