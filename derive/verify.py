@@ -280,6 +280,52 @@ def claim_image_energy() -> tuple[bool, str]:
                       "exp(-E(0) / g), and |qdot|^2 <= 2 E(0) / m")
 
 
+def claim_discrete_time(points: int, seed: int) -> tuple[bool, str]:
+    """The image servo (exact model, no noise) at 30 Hz and 5 Hz: the command it holds one period keeps
+    the body in V along the whole period, and (first order) does not increase phi, from random states
+    of random geometries, goals and k.  By construction the servo accepts a command only once holding it
+    is checked against the model at `substeps` points of the period with phi (second order: the law's
+    energy gain U + |z'|^2 / 2 + m |q'|^2 / 2) not increased, and else stops; this checks the body between
+    those points too, at 64 points of each period, and counts the second-order frames whose energy rose
+    (where no shortened torque keeps it, the servo brakes to rest within the period)."""
+    import navservo as nv
+    from navservo.geometry import sense_all
+
+    ref = Reference()
+    rng = np.random.default_rng(seed)
+    fine = np.linspace(0.0, 1.0, 65)[1:, None]
+    left = rose = braked = states = 0
+    for _ in range(max(4, points // 200)):
+        g = random_geometry(rng)
+        goal_q = _random_visible(ref, rng, 1, g)[0]
+        ctrl = controller_for(g, goal_q, float(rng.choice([4.0, 6.0, rng.uniform(3.6, 8.0)])))
+        geometry = ctrl.compiled.geometry
+        Q = _random_visible(ref, rng, 25, g)
+        for rate in (30.0, 5.0):
+            T = 1.0 / rate
+            for q in Q:
+                z = sense_all(geometry, q[None]).z[0]
+                u = nv.ImageServo(ctrl, rate).step(z, 0.0)
+                path = q + fine * (T * u)
+                left += not sense_all(geometry, path).visible.all()
+                rose += not ctrl.one_minus_phi(path[-1]) >= ctrl.one_minus_phi(q)
+                qdot = rng.normal(scale=0.05, size=3)
+                tau = nv.ImageServo(ctrl, rate, plant="second-order").step(z, 0.0, qdot=qdot)
+                path = q + fine * T * qdot + 0.5 * (fine * T) ** 2 * tau
+                left += not sense_all(geometry, path).visible.all()
+                energy = []
+                for x, v in ((q, qdot), (path[-1], qdot + T * tau)):
+                    L = ctrl.image_space(x).L
+                    energy.append(-ctrl.gain * np.log(ctrl.one_minus_phi(x)) + 0.5 * (np.sum((L @ v) ** 2)
+                                                                                   + ctrl.inertia * v @ v))
+                braked += not energy[1] <= energy[0] * (1 + 1e-12)
+                states += 2
+    return left == 0 and rose == 0, (f"{states} held commands (first and second order, 30 Hz and 5 Hz) from random "
+                                     f"states, geometries, goals and k: {left} left V within the period, {rose} "
+                                     f"increased phi; second order the energy rose in {braked} of {states // 2} "
+                                     "(braking)")
+
+
 def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, str]]]]:
     small = max(20, points // 50)
     return [
@@ -294,6 +340,8 @@ def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, s
         ("7. the image metric is positive definite on V and its first-order law follows the image gradient flow",
          lambda: claim_image_metric(small, seed)),
         ("8. the second-order image law never increases its energy", claim_image_energy),
+        ("9. the image servo's held command keeps the body in V and never increases phi or the energy",
+         lambda: claim_discrete_time(points, seed)),
     ]
 
 

@@ -53,7 +53,7 @@ int main(int argc, char **argv)
         .law = NAV_LAW_NF, .metric = NAV_METRIC_IMAGE,
         .gain = 0x1.a60db7a8ddcfcp-3, .inertia = 0x1.0cdd471cc9a38p-11, .damping = 2.0, .umax = 0,
         .plant = NAV_PLANT_FIRST_ORDER, .rate = 30.0, .delay = 0,
-        .estimator = NAV_ESTIMATOR_FRAME, .noise = 0.0, .substeps = 4,
+        .estimator = NAV_ESTIMATOR_FRAME, .noise = 0.0, .substeps = 8,
     };
     double q[3] = {0.3, 0.8, 4.0};
     long frames = 600;

@@ -11,7 +11,7 @@ import numpy as np
 
 from . import _checks, _ext, registry
 from .controller import EdgeController
-from .options import PLANTS
+from .options import PLANTS, Options
 
 #: What ``ImageServo.status`` says after a step, by the C servo's status code (servo.h).
 STATUS = {0: "ok", 1: "predicted", 2: "waiting", 3: "singular"}
@@ -55,7 +55,7 @@ class ImageServo:
 
     def __init__(self, controller: EdgeController, rate: float, *, delay: int = 0, noise: float = 0.0,
                  estimator: str | None = None, law: str = "nf", plant: str = "first-order",
-                 damping: float | None = None, vmax: float | None = None, substeps: int = 4):
+                 damping: float | None = None, vmax: float | None = None, substeps: int = Options.substeps):
         if not isinstance(controller, EdgeController):
             raise ValueError(f"controller: expected a navservo.EdgeController, got {type(controller).__name__}")
         rate = _checks.positive_scalar(rate, "rate")

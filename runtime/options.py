@@ -27,7 +27,7 @@ class Options:
       same orbits, different clocks.  Under sampled control the held second-order law is the exact one.
     gain [1]: scales the controller's law (its own gain, ``EdgeController.gain``, times this).
     rate [None]: sample rate in Hz of a zero-order hold (None: continuous control), with
-      substeps [4] visibility checks per period; safe_hold [True]: shorten each held command
+      substeps [8] visibility checks per period; safe_hold [True]: shorten each held command
       until holding it one period keeps every substep in V and does not increase phi (first
       order) or the law's energy (second order), and leaves the body able to stop in V.
     vmax [None]: saturate |u| (first order).
@@ -43,7 +43,7 @@ class Options:
     gain: float = 1.0
     rate: float | None = None
     vmax: float | None = None
-    substeps: int = 4
+    substeps: int = 8
     tol: float = 1e-6
     t_max: float = math.inf
     max_steps: int = 2_000_000

@@ -150,7 +150,8 @@ void nav_shorten_hold(const nav_hold_check *h, const double *x0, double *u)
         double s = ldexp(1.0, -j);
         for (int i = 0; i < 3; ++i) cand[i] = s * u[i] + (1 - s) * stop[i];
         nav_limit(cand, h->umax);
-        if (holds_safely(h, x0, cand, v0)) break;
+        if (holds_safely(h, x0, cand, v0)) { memcpy(u, cand, sizeof cand); return; }
     }
-    memcpy(u, cand, sizeof cand);
+    memcpy(u, stop, sizeof stop);         /* none held safely: stop (first order: stay where it is) */
+    nav_limit(u, h->umax);
 }

@@ -184,7 +184,8 @@ typedef struct {
 /* The discrete-time safeguard of a certified law: shorten the command u held from x0 (toward
  * zero, first order; toward the torque that stops the body within the period, second order),
  * halving the step until holding it one period stays in V at every substep, does not increase
- * the certificate and (second order) leaves the body able to stop inside V. */
+ * the certificate and (second order) leaves the body able to stop inside V; if no halving does,
+ * the stopping command itself (first order: zero, which keeps the state). */
 void nav_shorten_hold(const nav_hold_check *h, const double *x0, double *u);
 
 /* ---- simulate.c --------------------------------------------------------------------- */
