@@ -152,6 +152,18 @@ class EdgeController(Servo):
                 f"k={self.k}, blowup={self.blowup!r}, metric={self.metric!r}, gain={self.gain:.6g})")
 
     @property
+    def palette(self) -> list[EdgeController]:
+        return [self]
+
+    def margins(self, q) -> np.ndarray:
+        Q, _ = _checks.rows(q, "q")
+        return self.one_minus_phi(Q)[:, None]
+
+    def select(self, q, margins=None) -> np.ndarray | int:
+        Q, single = _checks.rows(q, "q")
+        return 0 if single else np.zeros(len(Q), dtype=int)
+
+    @property
     def edges(self) -> list[Edge]:
         return [self.edge]
 

@@ -177,7 +177,7 @@ class HybridController(Servo):
                 self.level[j], self.parent[j] = step, p
                 palette[j], prep = self._prepare(j, p, palette[p])
                 self._preparations.append(prep)
-        self.palette: list[EdgeController] = [palette[i] for i in range(n)]
+        self._palette: list[EdgeController] = [palette[i] for i in range(n)]
 
     def _prepare(self, j: int, p: int, parent: EdgeController) -> tuple[EdgeController, Preparation]:
         """Edge j's controller, whose subgoal puts the vertex it shares with edge p on the optical axis,
@@ -221,6 +221,11 @@ class HybridController(Servo):
                              f"(needs 1 - phi >= {100 * self.margin:.3g} in edge {p}'s domain; {got})")
         ctrl, m, _ = best
         return ctrl, Preparation(edge=j, prepares=p, level=int(self.level[j]), subgoal=ctrl.goal, margin=m)
+
+    @property
+    def palette(self) -> list[EdgeController]:
+        """Each edge's controller, by edge."""
+        return self._palette
 
     @property
     def subgoals(self) -> dict[int, np.ndarray]:

@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from . import _checks, _ext, registry
-from .controller import EdgeController
 from .options import PLANTS, Options
+from .servo import Servo, require_servo
 
 #: What ``ImageServo.status`` says after a step, by the C servo's status code (servo.h).
 STATUS = {0: "ok", 1: "predicted", 2: "waiting", 3: "singular"}
@@ -26,38 +26,43 @@ _LAWS = {law.name: law for law in registry.LAWS}
 class ImageServo:
     """The navigation-function servo of ``controller`` run on camera frames at ``rate`` Hz.
 
-    Construct once; call ``step(z, t)`` once a frame with the frame's measured feature
-    coordinates z (the model's image coordinates: ``camera.to_image(pixels)`` for a camera
-    given in pixels) and its timestamp t in seconds; it returns the command to hold until the
-    next frame (a velocity, or a torque on the second-order plant).  ``reset()`` starts over.
+    controller: an EdgeController, or a HybridController (a polygon: one servo per edge and the
+    hybrid's supervisor).  Construct once; call ``step(z, t)`` once a frame with the frame's
+    measured feature coordinates z (the model's image coordinates: ``camera.to_image(pixels)``
+    for a camera given in pixels) and its timestamp t in seconds; it returns the command to hold
+    until the next frame (a velocity, or a torque on the second-order plant).  For an edge z is a
+    (3,) array; for a polygon a sequence with one entry per edge, None for an edge not detected.
+    ``reset()`` starts over.
 
     Each frame the servo estimates the pose now from z (``estimator``: "frame", the closed-form
-    c^-1 of this frame, or "ekf", an extended Kalman filter over frames that assumes image noise
-    sigma = ``noise``; default "ekf" when noise > 0), brings a frame ``delay`` frames old to the
-    present with the commands already sent, and computes the law's command there.  A
+    c^-1 of this frame, or "ekf", an iterated extended Kalman filter over frames that assumes image
+    noise sigma = ``noise``; default "ekf" when noise > 0), brings a frame ``delay`` frames old to
+    the present with the commands already sent, and computes the law's command there.  A
     navigation-function law's command is then shortened until the model, holding it one period,
-    predicts the body inside the visible set at every one of ``substeps`` points with phi (or, second
-    order, the law's energy) not increased: with an exact model and no noise the body never
-    leaves the view and phi decreases from frame to frame.
+    predicts the body inside the visible set at every one of ``substeps`` points with phi (or,
+    second order, the law's energy) not increased: with an exact model and no noise the body never
+    leaves the view and phi decreases from frame to frame (``navservo verify``, claim 9).  A polygon's
+    supervisor picks, from the pose estimated with the edges detected, the highest-priority
+    controller whose domain holds it (``HybridController.select``) among the edges detected; every
+    edge's servo is told the command sent, so that its prediction follows the body.
 
     law: "nf" (the controller's law, default) or any law of ``navservo.registry.LAWS``
     ("ibvs-desired", "pbvs", ...), with the controller's gain where the law has none;
-    plant: "first-order" (velocity commands) or "second-order" (torques; ``step`` then needs the
-    velocity qdot, and damping K_d defaults to the law's); vmax: limit |u| (same direction).
+    plant: "first-order" (velocity commands) or "second-order" (torques, single edge; ``step`` then
+    needs the velocity qdot, and damping K_d defaults to the law's); vmax: limit |u| (same direction).
 
-    Bad frames have a defined outcome.  z None (edge not detected), or not an ordered triple
-    inside the image: the command at the pose predicted from the last usable frame ("predicted"),
-    or zero, braking torque second order, before the first ("waiting").  z not finite, or t not
-    later than the last frame's: ValueError, and the servo is as before the call.  Frames
-    missed (t a whole number of periods later) count as periods the last command was held.
-    ``status`` names what the last step did.
+    Bad frames have a defined outcome.  An edge not detected (None), or a z that is not an ordered
+    triple inside the image: the command at the pose predicted from the last usable frame
+    ("predicted"), or zero (braking torque, second order) before the first ("waiting").  z not
+    finite or of the wrong shape, or t not later than the last frame's: ValueError, and the servo
+    is as before the call.  Frames missed (t a whole number of periods later) count as periods the
+    last command was held.  ``status`` names what the last step did and ``mode`` which edge acted.
     """
 
-    def __init__(self, controller: EdgeController, rate: float, *, delay: int = 0, noise: float = 0.0,
+    def __init__(self, controller: Servo, rate: float, *, delay: int = 0, noise: float = 0.0,
                  estimator: str | None = None, law: str = "nf", plant: str = "first-order",
                  damping: float | None = None, vmax: float | None = None, substeps: int = Options.substeps):
-        if not isinstance(controller, EdgeController):
-            raise ValueError(f"controller: expected a navservo.EdgeController, got {type(controller).__name__}")
+        controller = require_servo(controller)
         rate = _checks.positive_scalar(rate, "rate")
         delay = _checks.whole(delay, "delay", 0)
         if delay > MAX_DELAY:
@@ -69,6 +74,9 @@ class ImageServo:
         _checks.choice(estimator, "estimator", registry.ESTIMATORS)
         _checks.choice(law, "law", tuple(_LAWS))
         _checks.choice(plant, "plant", PLANTS)
+        palette = controller.palette
+        if plant == "second-order" and len(palette) > 1:
+            raise ValueError("plant: the hybrid servo runs the first-order plant")
         spec = _LAWS[law]
         damping = spec.damping if damping is None else _checks.positive_scalar(damping, "damping")
         umax = 0.0 if vmax is None else _checks.positive_scalar(vmax, "vmax")
@@ -76,59 +84,105 @@ class ImageServo:
         self.controller, self.rate, self.delay, self.noise = controller, rate, delay, noise
         self.estimator, self.law, self.plant = estimator, law, plant
         self.period = 1.0 / rate
-        c = controller.compiled
-        options = dict.fromkeys(registry.COMPARE_OPTIONS, 0.0)
-        options.update(law=registry.LAWS.index(spec), estimator=registry.ESTIMATORS.index(estimator),
-                       plant=PLANTS.index(plant), metric=registry.METRICS.index(c.metric), inertia=c.inertia,
-                       gain=c.gain if spec.gain is None else spec.gain, damping=damping, umax=umax,
-                       hold=self.period, delay=delay, noise=noise, substeps=substeps)
-        #: The C servo's options by name (registry.COMPARE_OPTIONS).
+        self._servos = []
+        for edge_controller in palette:
+            c = edge_controller.compiled
+            options = dict.fromkeys(registry.COMPARE_OPTIONS, 0.0)
+            options.update(law=registry.LAWS.index(spec), estimator=registry.ESTIMATORS.index(estimator),
+                           plant=PLANTS.index(plant), metric=registry.METRICS.index(c.metric), inertia=c.inertia,
+                           gain=c.gain if spec.gain is None else spec.gain, damping=damping, umax=umax,
+                           hold=self.period, delay=delay, noise=noise, substeps=substeps)
+            self._servos.append(_ext.ImageServo(
+                c.function, c.geometry, c.goal_input, np.array(edge_controller.goal_image),
+                np.array(edge_controller.goal), np.array([float(options[k]) for k in registry.COMPARE_OPTIONS])))
+        #: The C servo's options by name (registry.COMPARE_OPTIONS), of the goal edge's servo.
         self.options = options
-        self._servo = _ext.ImageServo(c.function, c.geometry, c.goal_input, np.array(controller.goal_image),
-                                      np.array(controller.goal),
-                                      np.array([float(options[k]) for k in registry.COMPARE_OPTIONS]))
         self._u = np.zeros(3)
+        self._t: float | None = None
         self.status: str | None = None
+        self.mode = int(controller.select(controller.goal))
+
+    def _frames(self, z) -> list:
+        """z as one checked (3,) array or None per edge."""
+        n = len(self._servos)
+        if n == 1:
+            entries = [z]
+        else:
+            if isinstance(z, np.ndarray) or not hasattr(z, "__len__") or len(z) != n:
+                raise ValueError(f"z: expected a sequence of {n} entries (one per edge, None if not detected)")
+            entries = list(z)
+        return [None if e is None else np.ascontiguousarray(_checks.vector(e, "z" if n == 1 else f"z[{i}]", 3))
+                for i, e in enumerate(entries)]
 
     def step(self, z, t: float, qdot=None) -> np.ndarray:
-        """The command to hold from the frame with measured image z (3,) (or None) taken at t."""
-        if z is not None:
-            z = np.ascontiguousarray(_checks.vector(z, "z", 3))
+        """The command to hold from the frame with measured image z (or None) taken at t."""
+        frames = self._frames(z)
         t = _checks.finite_scalar(t, "t")
+        if self._t is not None and not t > self._t:
+            raise ValueError(f"t: the timestamp must be later than the last frame's ({self._t!r}), got {t!r}")
         if self.plant == "second-order":
             if qdot is None:
                 raise ValueError("qdot: the second-order plant needs the velocity now")
             qdot = np.ascontiguousarray(_checks.vector(qdot, "qdot", 3))
         elif qdot is not None:
             raise ValueError("qdot: only the second-order plant takes a velocity")
-        code = self._servo.step(z, t, qdot, self._u)
-        if code < 0:
-            raise ValueError(_ERRORS.get(code, f"the servo refused the frame (code {code})"))
-        self.status = STATUS[code]
+        commands, codes = [], []
+        for servo, frame in zip(self._servos, frames, strict=True):
+            u = np.empty(3)
+            code = servo.step(frame, t, qdot, u)
+            if code < 0:                       # checked above: cannot happen but for a servo's own reasons
+                raise ValueError(_ERRORS.get(code, f"the servo refused the frame (code {code})"))
+            commands.append(u)
+            codes.append(code)
+        self._t = t
+        if len(self._servos) > 1:
+            self.mode = self._supervise(codes)
+            for servo in self._servos:
+                servo.hold(commands[self.mode])
+        self.status = STATUS[codes[self.mode]]
+        self._u = commands[self.mode]
         return self._u.copy()
+
+    def _supervise(self, codes: list[int]) -> int:
+        """The edge that acts: the supervisor's choice at the pose estimated from the edges whose frame
+        was usable (the active edge's first), among those edges; else the active one goes on."""
+        seen = [i for i, c in enumerate(codes) if STATUS[c] == "ok"]
+        if not seen:
+            return self.mode
+        source = self.mode if self.mode in seen else seen[0]
+        q = np.empty(3)
+        self._servos[source].pose(q)
+        margins = np.full((1, len(codes)), np.nan)
+        margins[0, seen] = np.asarray(self.controller.margins(q))[0, seen]
+        if not np.any(np.isfinite(margins)):
+            return source
+        return int(self.controller.select(q, margins))
 
     def reset(self) -> None:
         """Start over: no frame seen, no command held."""
-        self._servo.reset()
+        for servo in self._servos:
+            servo.reset()
+        self._t = None
         self.status = None
+        self.mode = int(self.controller.select(self.controller.goal))
 
     @property
     def pose(self) -> np.ndarray | None:
         """The servo's estimate of the pose now (after the last step), or None before a usable frame."""
         out = np.empty(3)
-        return out if self._servo.pose(out) else None
+        return out if self._servos[self.mode].pose(out) else None
 
     @property
     def covariance(self) -> np.ndarray | None:
         """The filter's covariance (3, 3) of ``pose`` (estimator "ekf"), or None."""
         out = np.empty(9)
-        return out.reshape(3, 3) if self._servo.covariance(out) else None
+        return out.reshape(3, 3) if self._servos[self.mode].covariance(out) else None
 
     @property
     def frames(self) -> int:
         """Frames stepped since the last reset."""
-        return int(self._servo.frames)
+        return int(self._servos[0].frames)
 
     def __repr__(self) -> str:
         return (f"ImageServo(law={self.law!r}, rate={self.rate:g}, delay={self.delay}, noise={self.noise:g}, "
-                f"estimator={self.estimator!r}, plant={self.plant!r})")
+                f"estimator={self.estimator!r}, plant={self.plant!r}, edges={len(self._servos)})")

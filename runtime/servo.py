@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
+    from .controller import EdgeController
     from .geometry import Camera, Edge
     from .hybrid import Polygon
     from .options import Options
@@ -32,6 +33,24 @@ class Servo(ABC):
     @abstractmethod
     def edges(self) -> list[Edge]: ...
 
+
+    @property
+    @abstractmethod
+    def palette(self) -> list[EdgeController]:
+        """The edge controllers the servo switches among (one for a single edge)."""
+        ...
+
+    @abstractmethod
+    def margins(self, q) -> np.ndarray:
+        """(N, len(palette)) 1 - phi of every controller of the palette at states q, NaN where its edge is
+        out of view."""
+        ...
+
+    @abstractmethod
+    def select(self, q, margins=None) -> np.ndarray | int:
+        """The supervisor: the index into ``palette`` of the controller that acts at each state
+        (margins: 1 - phi of each, NaN where its edge is not usable)."""
+        ...
 
     @abstractmethod
     def in_view(self, q) -> np.ndarray:

@@ -180,3 +180,49 @@ def test_second_order_servo_needs_and_uses_the_velocity(ctrl_image, camera, edge
         tau = servo.step(nv.sense(camera, edge, q), k * T, qdot=qdot)
         q, qdot = q + T * qdot + 0.5 * T * T * tau, qdot + T * tau
     assert np.linalg.norm(q - ctrl_image.goal) < 1e-3 and np.linalg.norm(qdot) < 1e-3
+
+
+def _detections(hybrid, q, sigma=0.0, rng=None):
+    """What a camera reports of a polygon at q: each edge's image, None for an edge not in view."""
+    out = []
+    for c in hybrid.palette:
+        s = sense_all(c.compiled.geometry, q[None])
+        out.append(s.z[0] + (rng.normal(0, sigma, 3) if sigma else 0) if s.visible[0] else None)
+    return out
+
+
+def test_a_polygon_servos_from_detections_as_the_hybrid_simulator_does():
+    """The demo's triangle from the demo's start (only edge 1 in view), at 30 Hz from per-edge detections:
+    the image servo switches once, from edge 1 to the goal edge, within 5 % of when navservo's
+    continuous hybrid simulator switches (measured 5.9 s against 6.0 s), reaches the goal in about the
+    same time, and the body never leaves the view of the edge that acts."""
+    from navservo.demo import demo_problem
+
+    hybrid, q0 = demo_problem()
+    reference = nv.simulate(hybrid, q0)
+    servo, q, T = nv.ImageServo(hybrid, 30.0), q0.copy(), 1 / 30
+    modes, k = [], 0
+    while np.linalg.norm(q - hybrid.goal) > 1e-6 and k < 3000:
+        u = servo.step(_detections(hybrid, q), k * T)
+        if not modes or modes[-1][1] != servo.mode:
+            modes.append((k * T, servo.mode))
+        q = q + T * u
+        assert hybrid.palette[servo.mode].visible(q)
+        k += 1
+    assert [m for _, m in modes] == [1, 0] == [int(reference.mode[0]), int(reference.mode[-1])]
+    assert abs(modes[1][0] - reference.switch_times[0]) <= 0.05 * reference.switch_times[0]
+    assert np.linalg.norm(q - hybrid.goal) <= 1e-6 and abs(k * T - reference.t[-1]) < 0.1 * reference.t[-1]
+
+
+def test_polygon_detections_are_checked(camera):
+    from navservo.demo import demo_problem
+
+    hybrid, q0 = demo_problem()
+    servo = nv.ImageServo(hybrid, 30.0)
+    for bad, word in ((np.zeros(3), "sequence of 3"), ([None, None], "sequence of 3"),
+                      ([None, [0.1, np.nan, 0.3], None], r"z\[1\]")):
+        with pytest.raises(ValueError, match=word):
+            servo.step(bad, 0.0)
+    assert servo.step([None, None, None], 0.0).tolist() == [0, 0, 0] and servo.status == "waiting"
+    with pytest.raises(ValueError, match="plant"):
+        nv.ImageServo(hybrid, 30.0, plant="second-order")

@@ -400,6 +400,23 @@ static PyObject *servo_step(PyObject *self, PyObject *const *args, Py_ssize_t na
     return PyLong_FromLong(status);
 }
 
+static PyObject *servo_hold(PyObject *self, PyObject *arg)
+{
+    ImageServo *s = (ImageServo *)self;
+    double u[3];
+    int got = read_three(arg, u, 0, "u");
+    if (got != 1) {
+        if (got == 0) PyErr_SetString(PyExc_TypeError, "u: expected 3 float64 values, got None");
+        return NULL;
+    }
+    if (!(isfinite(u[0]) && isfinite(u[1]) && isfinite(u[2]))) {
+        PyErr_SetString(PyExc_ValueError, "u: must be finite");
+        return NULL;
+    }
+    if (s->ready) nav_servo_hold(&s->servo, u);
+    Py_RETURN_NONE;
+}
+
 static PyObject *servo_reset(PyObject *self, PyObject *unused)
 {
     (void)unused;
@@ -475,6 +492,7 @@ static PyMethodDef servo_methods[] = {
     {"step", (PyCFunction)(void (*)(void))servo_step, METH_FASTCALL,
      "step(z, t, qdot, u) -> status: one frame (z, qdot: 3 float64 values or None); the command into u"},
     {"reset", servo_reset, METH_NOARGS, "reset(): start over"},
+    {"hold", servo_hold, METH_O, "hold(u): the command actually sent this frame (3 float64 values)"},
     {"pose", servo_pose, METH_O, "pose(out) -> bool: the pose estimate now into out, if there is one"},
     {"covariance", servo_covariance, METH_O, "covariance(out) -> bool: the filter's covariance (9) into out"},
     {NULL, NULL, 0, NULL}

@@ -43,16 +43,32 @@ static int certificate(void *ctx, const double *x, double *value)
     return 1;
 }
 
-/* Scale the first-order command u at qh down so that, linearised, no feature's image moves more than
- * NAV_SERVO_IMAGE_STEP image half-widths in one period: near the boundary of V the barrier clock's
- * speed is unbounded, and a long jump that the certificate allows is still no way to travel. */
-static void bound_image_step(nav_servo *s, const double *qh, double *u)
+/* Whether the first-order command u held one period from qh is a step, not a leap: at each substep
+ * the body is in V, no feature's image has moved more than NAV_SERVO_STEP image half-widths, the
+ * body has turned at most NAV_SERVO_STEP radians and moved at most NAV_SERVO_STEP times its depth. */
+static int is_step(nav_servo *s, const double *qh, const double *u, const double *z0, double depth0)
 {
-    double z[3], L[9], step = 0, ze = s->model[0] * s->model[NAV_PREPARED_TAN_ALPHA];
-    nav_call(&s->work, navservo_interaction, qh, s->model, NULL, z, L, NULL, NULL);
-    for (int i = 0; i < 3; ++i)
-        step = fmax(step, fabs(OPT(HOLD) * (L[3 * i] * u[0] + L[3 * i + 1] * u[1] + L[3 * i + 2] * u[2])));
-    if (step > NAV_SERVO_IMAGE_STEP * ze) for (int i = 0; i < 3; ++i) u[i] *= NAV_SERVO_IMAGE_STEP * ze / step;
+    double x[6], z[3], v, depth[3], vis, ze = s->model[0] * s->model[NAV_PREPARED_TAN_ALPHA];
+    if (fabs(OPT(HOLD) * u[0]) > NAV_SERVO_STEP || OPT(HOLD) * hypot(u[1], u[2]) > NAV_SERVO_STEP * depth0) return 0;
+    for (int k = 1; k <= (int)OPT(SUBSTEPS); ++k) {
+        NAV_PLANTS[NAV_PLANT_FIRST_ORDER].hold(qh, u, OPT(HOLD) * k / OPT(SUBSTEPS), x);
+        nav_call(&s->work, navservo_sense, x, s->model, NULL, z, &v, depth, &vis);
+        if (!(vis > 0.5)) return 0;
+        for (int i = 0; i < 3; ++i) if (fabs(z[i] - z0[i]) > NAV_SERVO_STEP * ze) return 0;
+    }
+    return 1;
+}
+
+/* Halve the first-order command u at qh until it is a step (is_step): near the boundary of V the
+ * barrier clock's speed is unbounded, and where the edge is nearly edge-on a leap of metres moves
+ * the image by little; a leap the certificate allows is still no way to travel. */
+static void bound_step(nav_servo *s, const double *qh, double *u)
+{
+    double z0[3], v, depth[3], vis;
+    nav_call(&s->work, navservo_sense, qh, s->model, NULL, z0, &v, depth, &vis);
+    double near = fmin(depth[0], fmin(depth[1], depth[2]));
+    for (int j = 0; j < NAV_HOLD_HALVINGS && !is_step(s, qh, u, z0, near); ++j)
+        for (int i = 0; i < 3; ++i) u[i] *= 0.5;
 }
 
 /* The command u at the pose qh: the law's; a certified law's bounded (first order) and shortened
@@ -61,7 +77,7 @@ static int command_at(nav_servo *s, const double *zm, const double *qh, const do
 {
     int st = nav_servo_law(s, zm, qh, qdot, u);
     if (st == NAV_LAW_OK && s->certified) {
-        if (!second_order(s)) bound_image_step(s, qh, u);
+        if (!second_order(s)) bound_step(s, qh, u);
         double x0[6] = {qh[0], qh[1], qh[2], 0, 0, 0};
         if (second_order(s)) for (int i = 0; i < 3; ++i) x0[3 + i] = qdot[i];
         nav_hold_check h = {&NAV_PLANTS[(int)OPT(PLANT)], certificate, s, OPT(HOLD), (int)OPT(SUBSTEPS),
@@ -148,6 +164,8 @@ done:
 }
 
 const double *nav_servo_pose(const nav_servo *s) { return s->have_pose ? s->q : NULL; }
+
+void nav_servo_hold(nav_servo *s, const double *u) { memcpy(s->u, u, sizeof s->u); }
 
 const double *nav_servo_covariance(const nav_servo *s)
 {

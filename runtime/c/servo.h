@@ -13,8 +13,9 @@
  * Each frame: an estimator (estimators.c) gives the pose now from the frame (a frame d periods
  * old is brought to the present with the model plant's displacement under the commands already
  * sent); a law (laws.c) gives the command; a certified law's command (the navigation function's)
- * is bounded (first order: no feature's image moves more than NAV_SERVO_IMAGE_STEP image half-widths
- * in a period, linearised) and shortened until the model predicts, one period ahead, a state inside V at every substep
+ * is bounded (first order: halved until, in a period, no feature's image moves more than NAV_SERVO_STEP
+ * image half-widths, and the body turns at most NAV_SERVO_STEP rad and moves at most NAV_SERVO_STEP times
+ * its depth) and shortened until the model predicts, one period ahead, a state inside V at every substep
  * with the certificate (phi's order, or the second-order energy) not increased.  With an exact
  * model and no noise that keeps the body in V and the certificate decreasing from frame to frame.
  */
@@ -25,7 +26,7 @@
 
 #define NAV_SERVO_MAX_DELAY 8             /* frames of latency the servo can compensate */
 #define NAV_SERVO_MAX_PERIODS 10000      /* periods between two frames the prediction follows */
-#define NAV_SERVO_IMAGE_STEP 0.25        /* a certified first-order command moves an image <= this x zE a period */
+#define NAV_SERVO_STEP 0.25              /* a certified first-order step: image, turn and move bounds (is_step) */
 #define NAV_SERVO_MAX_INPUT 16            /* the largest prepared geometry or goal input it can hold */
 
 /* What nav_servo_step returns.  Non-negative: a command was written; negative: bad input,
@@ -92,6 +93,10 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p);
  * substeps).  Returns 0, or NAV_SERVO_E_GOAL if z* is not an image. */
 int nav_servo_setup(nav_servo *s, const nav_navfn *fn, const double *model, const double *goal,
                     const double *zstar, const double *qstar, const double *opt);
+/* Replace the command the servo holds (after a step) with the one actually sent, u: a supervisor
+ * running several servos on one body tells each what the body was given, so that their
+ * predictions follow the body. */
+void nav_servo_hold(nav_servo *s, const double *u);
 /* Start over: no frame seen, no command held. */
 void nav_servo_reset(nav_servo *s);
 /* One frame: z its measured image (NULL: the edge was not detected), t its timestamp (seconds;
