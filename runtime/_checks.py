@@ -11,13 +11,38 @@ def choice(value, name: str, options) -> None:
         raise ValueError(f"{name}: must be one of {', '.join(options)}, got {value!r}")
 
 
-def finite_scalar(value, name: str) -> float:
+def _holds_bool(value, depth: int = 0) -> bool:
+    """Whether a list or tuple (nested up to 3 deep) holds a bool (which numpy would read as 0 or 1)."""
     if isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{name}: expected a real number, got {value!r}")
+        return True
+    if depth < 3 and isinstance(value, (list, tuple)):
+        return any(_holds_bool(v, depth + 1) for v in value)
+    return False
+
+
+def real_array(value, name: str, expected: str = "real numbers") -> np.ndarray:
+    """value as a float64 array if it holds real numbers only: no strings, booleans, complex values,
+    masked arrays (their mask would be ignored) or integers too large for a float."""
+    if np.ma.isMaskedArray(value):
+        raise ValueError(f"{name}: a masked array's mask would be ignored; fill or drop the masked entries first")
+    if isinstance(value, (str, bytes, bool, np.bool_)) or _holds_bool(value):
+        raise ValueError(f"{name}: expected {expected}, got booleans or text: {value!r}")
     try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected a real number, got {value!r}") from None
+        arr = np.asarray(value)
+    except (TypeError, ValueError, RuntimeError):     # RuntimeError: the sequence changed while read
+        raise ValueError(f"{name}: expected {expected}, got {value!r}") from None
+    if arr.dtype.kind not in "iuf":
+        what = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "strings"}.get(arr.dtype.kind)
+        raise ValueError(f"{name}: expected {expected}, got {what or 'values that are not all real numbers'}: "
+                         f"{value!r}")
+    return arr.astype(np.float64)
+
+
+def finite_scalar(value, name: str) -> float:
+    arr = real_array(value, name, "a real number")
+    if arr.ndim != 0:
+        raise ValueError(f"{name}: expected one real number, got shape {arr.shape}")
+    x = float(arr)
     if not np.isfinite(x):
         raise ValueError(f"{name}: must be finite, got {x}")
     return x
@@ -32,10 +57,7 @@ def positive_scalar(value, name: str) -> float:
 
 def vector(value, name: str, size: int) -> np.ndarray:
     """A finite float64 vector of exactly ``size`` entries."""
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected {size} real numbers, got {value!r}") from None
+    arr = real_array(value, name)
     if arr.shape != (size,):
         raise ValueError(f"{name}: expected shape ({size},), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
@@ -45,10 +67,7 @@ def vector(value, name: str, size: int) -> np.ndarray:
 
 def rows(value, name: str, size: int = 3) -> tuple[np.ndarray, bool]:
     """States as an (n, size) float64 array, and whether a single (size,) vector was given."""
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected an array of shape ({size},) or (N, {size})") from None
+    arr = real_array(value, name, f"an array of shape ({size},) or (N, {size}) of real numbers")
     single = arr.ndim == 1
     if single:
         arr = arr.reshape(1, -1)
@@ -63,6 +82,23 @@ def rows(value, name: str, size: int = 3) -> tuple[np.ndarray, bool]:
 def whole(value, name: str, least: int) -> int:
     """A whole number (an int, or a float with no fraction; not a bool) of at least ``least``."""
     ok = isinstance(value, (int, np.integer)) or (isinstance(value, float) and value.is_integer())
-    if isinstance(value, (bool, np.bool_)) or not ok or value < least:
+    if isinstance(value, (bool, np.bool_)) or not ok or value < least or value > 2**62:
         raise ValueError(f"{name}: must be a whole number of at least {least}, got {value!r}")
+    return int(value)
+
+
+def box(value, name: str = "box") -> tuple[np.ndarray, np.ndarray]:
+    """A pose box ((lo theta, lo x, lo y), (hi theta, hi x, hi y)) with lo < hi, finite."""
+    arr = real_array(value, name)
+    if arr.shape != (2, 3):
+        raise ValueError(f"{name}: expected ((lo theta, lo x, lo y), (hi theta, hi x, hi y)), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)) or not np.all(arr[0] < arr[1]):
+        raise ValueError(f"{name}: need finite bounds with lo < hi in every coordinate, got {arr.tolist()}")
+    return arr[0], arr[1]
+
+
+def index(value, name: str, n: int, what: str = "an index") -> int:
+    """An index into n things: a whole number in 0..n-1 (not a bool, not negative)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or not 0 <= value < n:
+        raise ValueError(f"{name}: must be {what} in 0..{n - 1}, got {value!r}")
     return int(value)

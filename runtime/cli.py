@@ -268,7 +268,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
-    return args.run(args)
+    try:
+        return args.run(args)
+    except KeyboardInterrupt:             # every writer stages or renames, so nothing half-written stays
+        print("\nnavservo: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

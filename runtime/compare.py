@@ -28,7 +28,7 @@ from .geometry import Camera, Edge, geometry_vector, pose_from_image, sense
 from .options import PLANTS, Options
 from .parallel import Progress, run_chunks
 from .registry import Law
-from .results import Trajectory, write_atomic
+from .results import Trajectory, staged, write_atomic
 from .simulate import random_starts
 
 OPTIONS = list(registry.COMPARE_OPTIONS)
@@ -41,7 +41,7 @@ LAWS: dict[str, Law] = {law.name: law for law in registry.LAWS}
 #: The rows of the comparison: a law with the pose estimator it runs on camera frames (a single
 #: frame's c^-1, or an extended Kalman filter over frames, registry.ESTIMATORS).
 VARIANTS: dict[str, tuple[str, str]] = {**{name: (name, "frame") for name in LAWS},
-                                        **{f"{name}-ekf": (name, "ekf") for name in ("nf", "ibvs-current", "pbvs")}}
+                                        **{f"{name}-ekf": (name, "ekf") for name in LAWS}}
 #: The comparison's success criterion and integrator: the simulator's Options, but success at
 #: |q - q*| <= 1e-3 within 3000 s.
 BASE = Options(tol=1e-3, t_max=3000.0)
@@ -333,9 +333,10 @@ def write_all(controller: EdgeController, comparison: Comparison, out) -> list[P
     from . import plots
 
     out = Path(out)
-    paths = [*write_tables(controller, comparison, out), plots.success_figure(comparison, out / "success.png")]
     found = example_trajectories(controller, comparison)
-    if found is not None:
-        key, runs = found
-        paths.append(plots.example_figure(controller, key, runs, out / "example.png"))
-    return paths
+    with staged(out) as stage:
+        paths = [*write_tables(controller, comparison, stage), plots.success_figure(comparison, stage / "success.png")]
+        if found is not None:
+            key, runs = found
+            paths.append(plots.example_figure(controller, key, runs, stage / "example.png"))
+    return [out / p.name for p in paths]

@@ -27,6 +27,8 @@ class ImageSpace(NamedTuple):
 
 #: The metrics M of u = -gain M grad phi: "image" (the default) and "identity" (the paper's, eq. 17).
 METRICS = registry.METRICS
+#: The least gap between the goal image's features, in image half-widths, that phi can serve in double.
+GOAL_SPREAD = 1e-9
 #: The default exponent of phi: k = 6 turns the barrier flow toward the goal sooner than the paper's
 #: example k = 4 (second-order image law 12.6 s against 17.2 s median to 1e-3 in `navservo compare`).
 DEFAULT_K = 6.0
@@ -90,6 +92,11 @@ class EdgeController(Servo):
         sensed = sense_all(geometry, goal[None, :])
         require_visible(sensed, camera, "goal")
         self.goal_image = sensed.z[0]
+        spread = float(np.min(np.diff(self.goal_image))) / camera.image_edge
+        if not spread >= GOAL_SPREAD:
+            raise ValueError(f"goal: the features' images at the goal lie only {spread:.3g} image half-widths apart "
+                             f"(at least {GOAL_SPREAD:g} needed for phi in double precision); bring the goal nearer "
+                             "or use longer edges")
         ystar, slope = Compiled(f"navservo_blowup_{blowup}")(self.goal_image[None, :], geometry)
         index, name = navigation_function(blowup, k)
         self._eval = Compiled(name)
@@ -125,21 +132,22 @@ class EdgeController(Servo):
     def image_space(self, q, qdot=None) -> ImageSpace:
         """The image-space quantities at states q (N, 3) with velocities qdot (default 0): phi (N,),
         grad_z phi (N, 3), L = dz/dq (N, 3, 3) and curv = qdot^T (d^2 z / dq^2) qdot (N, 3); NaN
-        outside V."""
-        Q, _ = _checks.rows(q, "q")
+        outside V (a single state outside V raises ValueError)."""
+        Q, single = _checks.rows(q, "q")
         V = np.zeros_like(Q) if qdot is None else _checks.rows(qdot, "qdot")[0]
         if V.shape != Q.shape:
             raise ValueError(f"qdot: expected shape {Q.shape} like q, got {V.shape}")
         phi, _, gz, L, curv = self._image(np.column_stack([Q, V]), self.compiled.geometry, self.compiled.goal_input)
+        if single and np.isnan(phi[0, 0]):
+            self.require_in_view(Q[0], "q")
         return ImageSpace(phi[:, 0], gz, L.reshape(-1, 3, 3), curv)
 
     def mass_matrix(self, q) -> np.ndarray:
         """(N, 3, 3) the second-order law's mass matrix at states q: G = L^T L + m I (image metric), I
         (identity); its kinetic energy is qdot^T G qdot / 2."""
-        Q, _ = _checks.rows(q, "q")
         if self.metric == "identity":
-            return np.broadcast_to(np.eye(3), (len(Q), 3, 3)).copy()
-        return self._mass(self.image_space(Q).L)
+            return np.broadcast_to(np.eye(3), (len(_checks.rows(q, "q")[0]), 3, 3)).copy()
+        return self._mass(self.image_space(q).L)
 
     @property
     def conditioning(self) -> float:
@@ -185,11 +193,18 @@ class EdgeController(Servo):
             p = float(phi[0, 0])
             if p != p:  # NaN: outside V
                 require_visible(sense_all(c.geometry, Q), self.camera, "q")
+            if not (np.isfinite(omp[0, 0]) and np.all(np.isfinite(grad[0]))):
+                z = sense_all(c.geometry, Q).z[0]
+                raise ValueError(f"q: phi's gradient is not representable in double precision here (the features' "
+                                 f"images lie {np.min(np.diff(z)) / self.camera.image_edge:.3g} image half-widths "
+                                 "apart); move the state or rescale the problem")
             return p, float(omp[0, 0]), grad[0]
         return phi[:, 0], omp[:, 0], grad
 
     def phi(self, q):
-        """The navigation function phi(q) in [0, 1)."""
+        """The navigation function phi(q): 0 at the goal, toward 1 at the boundary of V.  In double it rounds
+        to exactly 1.0 near the boundary (on about 1 % of visible states); ``one_minus_phi`` is the
+        accurate quantity there."""
         return self.evaluate(q)[0]
 
     def one_minus_phi(self, q):

@@ -14,6 +14,10 @@ _SENSE = Compiled("navservo_sense")
 _POSE = Compiled("navservo_pose_from_image")
 
 
+#: The focal lengths a Camera accepts (in the units of the image coordinates).
+FOCAL_RANGE = (1e-15, 1e30)
+
+
 @dataclass(frozen=True)
 class Camera:
     """A planar pinhole camera at the origin looking along +y (eqs. 4-5).
@@ -54,6 +58,9 @@ class Camera:
         a = _checks.finite_scalar(self.half_angle, "half_angle")
         if f <= 0:
             raise ValueError(f"focal_length: must be positive, got {f}")
+        if not FOCAL_RANGE[0] <= f <= FOCAL_RANGE[1]:
+            raise ValueError(f"focal_length: must lie in [{FOCAL_RANGE[0]:g}, {FOCAL_RANGE[1]:g}] (the compiled phi is "
+                             f"accurate for 1e-20 <= f <= 1e40, measured against 50 digits), got {f:g}")
         if not 0 < a < np.pi / 2:
             raise ValueError(f"half_angle: must lie in (0, pi/2) radians, got {a}")
         object.__setattr__(self, "focal_length", f)

@@ -100,6 +100,8 @@ class Polygon:
     def facing_pose(self, edge: int = 0, distance: float = 4.0) -> np.ndarray:
         """The configuration (camera coordinates) at which ``edge`` faces the camera head-on,
         its middle feature on the optical axis at ``distance``."""
+        edge = _checks.index(edge, "edge", len(self), "an edge index")
+        distance = _checks.positive_scalar(distance, "distance")
         th, x, y = self.edges[edge].frame
         R = _se2(-th, 0, 0)[:2, :2]
         origin = np.array([-self.edges[edge].features[1], distance])
@@ -147,8 +149,7 @@ class HybridController(Servo):
         if not isinstance(polygon, Polygon):
             raise ValueError(f"polygon: expected a navservo.Polygon, got {type(polygon).__name__}")
         n = len(polygon)
-        if not isinstance(goal_edge, (int, np.integer)) or not 0 <= goal_edge < n:
-            raise ValueError(f"goal_edge: must be an edge index in 0..{n - 1}, got {goal_edge!r}")
+        goal_edge = _checks.index(goal_edge, "goal_edge", n, "an edge index")
         _checks.choice(metric, "metric", METRICS)
         margin = _checks.finite_scalar(margin, "margin")
         if not 0 < margin < 0.01:

@@ -6,7 +6,6 @@ saves to a temporary name and renames, so an interrupted run leaves no half-writ
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import matplotlib
@@ -14,11 +13,13 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.animation import FuncAnimation, PillowWriter
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.colors import TABLEAU_COLORS
+from PIL import Image
 
 from .geometry import sense
 from .hybrid import Polygon
+from .results import atomic_path, staged
 
 EDGE_COLORS = list(TABLEAU_COLORS.values())  # matplotlib's tab10
 
@@ -46,13 +47,12 @@ def _outline(polygon: Polygon | None, edges, q):
 
 
 def _save(fig, path: Path, **kw) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    fig.savefig(tmp, **kw)
-    plt.close(fig)
-    os.replace(tmp, path)
-    return path
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, **kw)
+    finally:
+        plt.close(fig)
+    return Path(path)
 
 
 def _time_axis(ax, traj):
@@ -137,17 +137,24 @@ def image_figure(controller, traj, path) -> Path:
 
 
 def phi_figure(controller, traj, path) -> Path:
-    """phi of the active controller and the active edge over time, switch times marked."""
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    """phi of the active controller over time; for a polygon also the active edge, switch times marked."""
+    hybrid = traj.mode is not None
+    if hybrid:
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+        axes: list = [a1, a2]
+    else:
+        fig, a1 = plt.subplots(figsize=(8, 4))
+        axes = [a1]
     a1.semilogy(traj.t, np.maximum(traj.phi, 1e-300), label="phi")
     a1.semilogy(traj.t, np.maximum(traj.one_minus_phi, 1e-300), label="1 - phi")
     a1.set_ylabel("navigation function")
-    a1.set_title("phi of the active controller")
-    a2.step(traj.t, _mode(traj), where="post", color="k")
-    a2.set_ylabel("active edge")
-    a2.set_yticks(sorted(set(_mode(traj).tolist())))
-    a2.set_xlabel(f"t ({traj.time_unit}; symmetric log scale)")
-    for ax in (a1, a2):
+    a1.set_title("phi of the active controller" if hybrid else "phi along the run")
+    if hybrid:
+        a2.step(traj.t, _mode(traj), where="post", color="k")
+        a2.set_ylabel("active edge")
+        a2.set_yticks(sorted(set(_mode(traj).tolist())))
+    axes[-1].set_xlabel(f"t ({traj.time_unit}; symmetric log scale)")
+    for ax in axes:
         for ts in traj.switch_times if traj.switch_times is not None else ():
             ax.axvline(ts, color="tab:red", ls=":", lw=1, label="switch" if ax is a1 else None)
     _time_axis(a1, traj)
@@ -179,24 +186,32 @@ def animation(controller, traj, path, frames: int = 60) -> Path:
         ai.set_ylabel("image line z")
         ai.set_title("image")
 
-    anim = FuncAnimation(fig, draw, frames=len(idx))
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    anim.save(tmp, writer=PillowWriter(fps=10), dpi=70)
-    plt.close(fig)
-    os.replace(tmp, path)
-    return path
+    # each frame drawn once at the saved resolution (FuncAnimation.save draws every frame twice)
+    fig.set_dpi(70)
+    canvas = FigureCanvasAgg(fig)
+    pictures = []
+    try:
+        for k in range(len(idx)):
+            draw(k)
+            canvas.draw()
+            pictures.append(Image.fromarray(np.asarray(canvas.buffer_rgba())).convert("RGB"))
+    finally:
+        plt.close(fig)
+    with atomic_path(path) as tmp:
+        pictures[0].save(tmp, format="GIF", save_all=True, append_images=pictures[1:], duration=100, loop=0)
+    return Path(path)
 
 
 def write_run(controller, traj, out, frames: int = 60) -> list[Path]:
     """Everything a run leaves behind in folder ``out``: the trajectory files and every figure."""
     out = Path(out)
-    return [traj.save(out / "trajectory.npz"), traj.to_csv(out / "trajectory.csv"),
-            workspace_figure(controller, traj, out / "workspace.png"),
-            image_figure(controller, traj, out / "image_plane.png"),
-            phi_figure(controller, traj, out / "phi.png"),
-            animation(controller, traj, out / "motion.gif", frames=frames)]
+    with staged(out) as stage:
+        paths = [traj.save(stage / "trajectory.npz"), traj.to_csv(stage / "trajectory.csv"),
+                 workspace_figure(controller, traj, stage / "workspace.png"),
+                 image_figure(controller, traj, stage / "image_plane.png"),
+                 phi_figure(controller, traj, stage / "phi.png"),
+                 animation(controller, traj, stage / "motion.gif", frames=frames)]
+    return [out / p.name for p in paths]
 
 
 def success_figure(comparison, path) -> Path:

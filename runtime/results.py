@@ -4,25 +4,56 @@ from __future__ import annotations
 
 import io
 import json
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 
-from .registry import END_REASONS
+from .registry import END_REASONS, PLANTS
 
 #: How a run ends (``Trajectory.reason``, ``MonteCarlo.reasons``).
 REASONS = END_REASONS
 
 
-def write_atomic(path, data: bytes) -> Path:
-    """Write to a temporary name, then rename: an interrupted write leaves nothing half-written."""
+@contextmanager
+def atomic_path(path) -> Iterator[Path]:
+    """A temporary name beside ``path`` to write to; renamed to ``path`` when the block ends, removed if it
+    raises (or is interrupted): nothing half-written is ever left, under either name."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_bytes(data)
-    tmp.replace(path)
-    return path
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+@contextmanager
+def staged(out) -> Iterator[Path]:
+    """A hidden folder inside ``out`` for a run's files, moved into ``out`` together when the block ends
+    and removed if it raises (or is interrupted): a run leaves all its new files or none of them."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=".navservo-", dir=out))
+    try:
+        yield stage
+        for f in sorted(stage.iterdir()):
+            os.replace(f, out / f.name)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def write_atomic(path, data: bytes) -> Path:
+    """Write to a temporary name, then rename: an interrupted write leaves nothing half-written."""
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
+    return Path(path)
 
 
 @dataclass
@@ -65,16 +96,49 @@ class Trajectory:
 
     @classmethod
     def load(cls, path) -> Trajectory:
-        with np.load(Path(path), allow_pickle=False) as d:
-            kw = {k: d[k] for k in d.files}
+        """A Trajectory saved by ``save``; a file that is not one (unreadable, keys or shapes missing or
+        inconsistent, an unknown reason) raises ValueError saying so."""
+        path = Path(path)
+
+        def bad(why: str) -> ValueError:
+            return ValueError(f"{path}: not a navservo trajectory ({why})")
+
+        try:
+            with np.load(path, allow_pickle=False) as d:
+                kw = {k: d[k] for k in d.files}
+        except (OSError, ValueError, EOFError) as exc:
+            raise bad(f"{type(exc).__name__}: {exc}") from None
+        missing = [k for k in ("t", "q", "z", "phi", "u", "one_minus_phi", "converged", "final_error", "reason",
+                               "plant", "steps", "evaluations", "options") if k not in kw]
+        if missing:
+            raise bad(f"missing {', '.join(missing)}")
+        m = kw["t"].shape[0] if kw["t"].ndim == 1 else -1
+        shapes = {"t": (m,), "q": (m, 3), "z": (m, 3), "phi": (m,), "u": (m, 3), "one_minus_phi": (m,),
+                  "qdot": (m, 3), "mode": (m,)}
+        for k, shape in shapes.items():
+            if k in kw and (kw[k].shape != shape or kw[k].dtype.kind not in "iuf"):
+                raise bad(f"{k} has shape {kw[k].shape} and type {kw[k].dtype}, expected {shape} numbers")
+        if m < 1 or not np.all(np.diff(kw["t"]) >= 0):
+            raise bad("t must hold at least one sample, in order")
+        if kw["converged"].shape != () or kw["converged"].dtype != bool:
+            raise bad(f"converged must be True or False, got {kw['converged']!r}")
         kw["converged"] = bool(kw["converged"])
+        kw["reason"], kw["plant"] = str(kw["reason"]), str(kw["plant"])
+        if kw["reason"] not in REASONS:
+            raise bad(f"unknown reason {kw['reason']!r}; a run ends with one of {', '.join(REASONS)}")
+        if kw["plant"] not in PLANTS:
+            raise bad(f"unknown plant {kw['plant']!r}")
+        if kw["converged"] and kw["reason"] != "converged":
+            raise bad(f"it says converged, but its reason is {kw['reason']!r}")
         for k in ("steps", "evaluations"):
             kw[k] = int(kw[k])
         for k in ("final_error", "path_length"):
             if k in kw:
                 kw[k] = float(kw[k])
-        kw["reason"], kw["plant"] = str(kw["reason"]), str(kw["plant"])
-        kw["options"] = json.loads(str(kw["options"]))
+        try:
+            kw["options"] = json.loads(str(kw["options"]))
+        except json.JSONDecodeError:
+            raise bad("its options are not JSON") from None
         return cls(**kw)
 
     def to_csv(self, path) -> Path:

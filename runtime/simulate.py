@@ -73,7 +73,7 @@ def random_starts(controller: Servo, n: int, rng: np.random.Generator, box=None,
     """n states uniform where the servo can act, within a pose box ((lo, hi) per coordinate;
     default ``controller.start_box``); second order adds velocities uniform in direction with
     energy phi + kinetic uniform below 1 (kinetic in the law's metric, ``kinetic_energy``)."""
-    lo, hi = np.array(controller.start_box if box is None else box, dtype=float)
+    lo, hi = _checks.box(controller.start_box if box is None else box)
     out, have = [], 0
     for _ in range(1000):
         Q = rng.uniform(lo, hi, size=(max(64, 4 * (n - have)), 3))
@@ -114,9 +114,9 @@ def monte_carlo(controller: Servo, n: int, *, seed=0, box=None, plant="first-ord
     bar goes to stderr on long runs (``progress=None``: when stderr is a terminal).
     """
     require_servo(controller)
-    n = int(n)
-    if n < 1:
-        raise ValueError(f"n: must be at least 1, got {n}")
+    n = _checks.whole(n, "n", 1)
+    workers = _checks.whole(workers, "workers", 1)
+    keep_worst = _checks.whole(keep_worst, "keep_worst", 0)
     opts = Options.make(plant=plant, damping=damping, **options)
     starts = random_starts(controller, n, np.random.default_rng(seed), box, opts.plant)
     return run_starts(controller, starts, opts, workers, progress, keep_worst=keep_worst)

@@ -7,8 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
+from . import _checks
 from .options import Options
-from .results import MonteCarlo, write_atomic
+from .results import MonteCarlo, staged, write_atomic
 from .servo import Servo
 from .simulate import random_starts, run_starts
 
@@ -88,7 +89,7 @@ def run(config, out, n=None, grid=None, progress=True) -> tuple[str, list[Path]]
     sw, controller = config.sweep, config.controller
     n = sw.get("n", 200) if n is None else n
     grid = sw.get("grid", 24) if grid is None else grid
-    box = np.array(sw.get("box", controller.start_box), dtype=float)
+    box = np.array(_checks.box(sw.get("box", controller.start_box), "sweep.box"))
     options = Options.make(**{k: v for k, v in config.options.items() if k != "qdot0"})
     starts = random_starts(controller, n, np.random.default_rng(sw.get("seed", 0)), box)
     row = summary_row(run_many(controller, starts, options, progress))
@@ -97,7 +98,8 @@ def run(config, out, n=None, grid=None, progress=True) -> tuple[str, list[Path]]
     csv = ",".join(cols) + "\n" + ",".join(f"{row[c]:.6g}" for c in cols) + "\n"
     md = ("| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n| "
           + " | ".join(f"{row[c]:.4g}" for c in cols) + " |\n")
-    paths = [write_atomic(out / "summary.csv", csv.encode()), write_atomic(out / "summary.md", md.encode())]
-    paths.append(domain_map(controller, sw.get("thetas", [-1.0, 0.0, 1.0]), box, grid, options,
-                            out / "domain_of_attraction.png", progress=progress))
-    return md, paths
+    with staged(out) as stage:
+        paths = [write_atomic(stage / "summary.csv", csv.encode()), write_atomic(stage / "summary.md", md.encode())]
+        paths.append(domain_map(controller, sw.get("thetas", [-1.0, 0.0, 1.0]), box, grid, options,
+                                stage / "domain_of_attraction.png", progress=progress))
+    return md, [out / p.name for p in paths]

@@ -139,7 +139,7 @@ def test_bad_simulation_inputs(ctrl, kwargs, match):
 
 
 def test_bad_monte_carlo_inputs(ctrl):
-    with pytest.raises(ValueError, match="n: must be at least 1"):
+    with pytest.raises(ValueError, match="n: must be a whole number of at least 1"):
         nv.monte_carlo(ctrl, 0)
     with pytest.raises(TypeError, match="colour"):
         nv.monte_carlo(ctrl, 5, colour="red")

@@ -226,6 +226,7 @@ typedef struct {
 } Evaluator;
 
 static PyObject *numpy_empty, *three;
+static PyTypeObject *numpy_ndarray;
 
 /* q into x: 1 if it is three finite float64 values read without running any Python code. */
 static int read_q(PyObject *q, double *x)
@@ -238,8 +239,8 @@ static int read_q(PyObject *q, double *x)
             x[i] = PyFloat_AS_DOUBLE(item);
         }
     } else {
-        Py_buffer view;
-        if (PyObject_CheckBuffer(q) == 0) return 0;
+        Py_buffer view;                   /* an exact numpy array only: a subclass (a masked array) may mean more */
+        if (Py_TYPE(q) != numpy_ndarray) return 0;
         if (PyObject_GetBuffer(q, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) { PyErr_Clear(); return 0; }
         int ok = view.ndim == 1 && view.shape[0] == 3 && view.format && strcmp(view.format, "d") == 0;
         if (ok) memcpy(x, view.buf, 3 * sizeof(double));
@@ -280,6 +281,7 @@ static PyObject *evaluator_run(Evaluator *e, PyObject *q, int control, double *p
         if (isnan(*phi)) return NULL;
     }
     if (control) for (int i = 0; i < 3; ++i) g[i] *= -e->gain;
+    if (!(isfinite(*omp) && isfinite(g[0]) && isfinite(g[1]) && isfinite(g[2]))) return NULL;  /* the slow path says why */
     return new_vector(g);
 }
 
@@ -569,9 +571,10 @@ PyMODINIT_FUNC PyInit__ext(void)
     PyObject *numpy = PyImport_ImportModule("numpy");
     if (numpy == NULL) { Py_DECREF(m); return NULL; }
     numpy_empty = PyObject_GetAttrString(numpy, "empty");
+    numpy_ndarray = (PyTypeObject *)PyObject_GetAttrString(numpy, "ndarray");
     Py_DECREF(numpy);
     three = PyLong_FromLong(3);
-    if (numpy_empty == NULL || three == NULL || PyType_Ready(&EvaluatorType) < 0
+    if (numpy_empty == NULL || numpy_ndarray == NULL || three == NULL || PyType_Ready(&EvaluatorType) < 0
         || PyModule_AddObjectRef(m, "Evaluator", (PyObject *)&EvaluatorType) < 0
         || PyType_Ready(&ImageServoType) < 0
         || PyModule_AddObjectRef(m, "ImageServo", (PyObject *)&ImageServoType) < 0 || add_functions(m) < 0

@@ -1,0 +1,205 @@
+"""Hostile input: no crash, no hang, no silent wrong number; outputs whole or absent."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+import navservo as nv
+from navservo import cli
+from navservo.results import atomic_path, staged
+
+
+class Evil(float):
+    """A float subclass whose conversion runs Python code that empties the list holding it."""
+
+    victim: list = []
+
+    def __float__(self):
+        self.victim.clear()
+        return 0.1
+
+
+def test_the_fast_path_never_runs_python_code_on_its_input(ctrl_image):
+    lst = [Evil(0.1), 0.5, 3.5]
+    Evil.victim = lst
+    for f in (ctrl_image.grad, ctrl_image.u, ctrl_image.phi):
+        try:
+            f(lst)                           # validated (and then empty): a ValueError, never a crash
+        except ValueError:
+            pass
+        lst[:] = [Evil(0.1), 0.5, 3.5]
+
+
+@pytest.mark.parametrize("q, word", [("abc", "q: expected"), ([True, 0.5, 3.5], "booleans"),
+                                     (np.array([0.1 + 1j, 0.5, 3.5]), "complex"), ([10**400, 0, 3], "real numbers"),
+                                     ([None, 0.5, 3.5], "real numbers"),
+                                     (np.ma.masked_array([0.1, 0.5, 3.5], mask=[1, 0, 0]), "masked")])
+def test_states_that_are_not_real_numbers_are_refused(ctrl_image, q, word):
+    for f in (ctrl_image.phi, ctrl_image.grad, ctrl_image.u, ctrl_image.visible):
+        with pytest.raises(ValueError, match=word):
+            f(q)
+
+
+@pytest.mark.parametrize("kwargs, word", [({"focal_length": "2"}, "focal_length"), ({"focal_length": True}, "focal"),
+                                          ({"focal_length": 1e-40}, r"\[1e-15, 1e\+30\]"),
+                                          ({"focal_length": 1e45}, r"\[1e-15, 1e\+30\]"),
+                                          ({"half_angle": 1 + 0j}, "half_angle")])
+def test_cameras_outside_what_phi_can_serve_are_refused(kwargs, word):
+    with pytest.raises(ValueError, match=word):
+        nv.Camera(**kwargs)
+
+
+def test_a_goal_too_far_for_double_precision_is_refused_and_no_silent_nan(camera, edge):
+    with pytest.raises(ValueError, match="goal: the features' images at the goal lie only"):
+        nv.EdgeController(camera, edge, goal=(0.0, 0.0, 1e50))
+    ctrl = nv.EdgeController(camera, edge, goal=(0.0, 0.0, 1e6))
+    for q in ((0.0, 0.0, 1e6), (0.0, 0.0, 3e6), (0.0, 0.0, 1e40)):
+        assert np.all(np.isfinite(ctrl.grad(q))) and np.all(np.isfinite(ctrl.u(q)))
+
+
+def test_monte_carlo_counts_and_boxes_are_checked(ctrl_image):
+    for n in (0, -1, 2.5, "10", True, 10**400):
+        with pytest.raises(ValueError, match="n: must be a whole number"):
+            nv.monte_carlo(ctrl_image, n)
+    for box, word in ((((0, 0), (1, 1)), "shape"), (((1.5, 4, 8), (-1.5, -4, 0.05)), "lo < hi"),
+                      (((0, 0, np.nan), (1, 1, 1)), "finite")):
+        with pytest.raises(ValueError, match=word):
+            nv.monte_carlo(ctrl_image, 5, box=box)
+    with pytest.raises(ValueError, match="box: almost no state"):
+        nv.monte_carlo(ctrl_image, 5, box=((0, 0, -9), (0.1, 0.1, -8)))     # behind the camera: no hang
+    with pytest.raises(ValueError, match="workers"):
+        nv.monte_carlo(ctrl_image, 5, workers=0)
+    with pytest.raises(ValueError, match="max_samples"):
+        nv.simulate(ctrl_image, (0.1, 0.2, 3.5), max_samples=0)
+
+
+def test_polygon_edge_indices_are_checked():
+    tri = nv.Polygon([(0, 0), (1, 0), (0.5, 0.8)])
+    for bad in (5, -1, True, 1.0):
+        with pytest.raises(ValueError, match="edge: must be an edge index in 0..2"):
+            tri.facing_pose(bad)
+    with pytest.raises(ValueError, match="distance"):
+        tri.facing_pose(0, -4.0)
+
+
+def test_inconsistent_trajectory_files_are_refused(ctrl_image, tmp_path):
+    tr = nv.simulate(ctrl_image, (0.1, 0.2, 3.5))
+    path = tr.save(tmp_path / "t.npz")
+    back = nv.Trajectory.load(path)
+    assert back.reason == tr.reason and np.array_equal(back.q, tr.q)
+    good = dict(np.load(path))
+    for change, word in (({"q": good["q"][:5]}, "q has shape"), ({"converged": np.array("no")}, "converged"),
+                         ({"reason": np.array("done")}, "unknown reason"), ({"t": good["t"][::-1].copy()}, "in order"),
+                         ({"reason": np.array("time limit")}, "says converged")):
+        np.savez(tmp_path / "bad.npz", **{**good, **change})
+        with pytest.raises(ValueError, match=f"not a navservo trajectory .*{word}"):
+            nv.Trajectory.load(tmp_path / "bad.npz")
+    (tmp_path / "junk.npz").write_bytes(b"not a zip file at all")
+    with pytest.raises(ValueError, match="not a navservo trajectory"):
+        nv.Trajectory.load(tmp_path / "junk.npz")
+    missing = {k: v for k, v in good.items() if k != "phi"}
+    np.savez(tmp_path / "short.npz", **missing)
+    with pytest.raises(ValueError, match="missing phi"):
+        nv.Trajectory.load(tmp_path / "short.npz")
+
+
+def test_an_interrupted_write_leaves_nothing(tmp_path):
+    target = tmp_path / "out.txt"
+    target.write_text("old")
+    with pytest.raises(KeyboardInterrupt):
+        with atomic_path(target) as tmp:
+            tmp.write_text("half")
+            raise KeyboardInterrupt
+    assert target.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["out.txt"]
+    with pytest.raises(KeyboardInterrupt):
+        with staged(tmp_path) as stage:
+            (stage / "a.csv").write_text("new")
+            (stage / "out.txt").write_text("new")
+            raise KeyboardInterrupt
+    assert target.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["out.txt"]
+    with staged(tmp_path) as stage:
+        (stage / "a.csv").write_text("new")
+        (stage / "out.txt").write_text("new")
+    assert target.read_text() == "new" and sorted(p.name for p in tmp_path.iterdir()) == ["a.csv", "out.txt"]
+
+
+def test_ctrl_c_exits_130_with_one_line(monkeypatch, capsys, tmp_path):
+    def interrupted(args):
+        raise KeyboardInterrupt
+    parser = cli.build_parser()
+    monkeypatch.setattr(cli, "build_parser", lambda: parser)
+    args = parser.parse_args(["demo", "--out", str(tmp_path)])
+    monkeypatch.setattr(parser, "parse_args", lambda argv=None: args)
+    args.run = interrupted
+    assert cli.main(["demo"]) == 130
+    assert capsys.readouterr().err.strip() == "navservo: interrupted"
+
+
+def test_ctrl_c_during_a_real_demo_leaves_no_temporary_files(tmp_path):
+    """SIGINT while the demo writes its outputs (its staging folder exists): exit 130, and the output
+    folder holds neither temporary files nor any of the new outputs."""
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "navservo.cli", "demo", "--out", str(tmp_path)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not any(p.name.startswith(".navservo-") for p in tmp_path.iterdir()):
+            assert proc.poll() is None and time.monotonic() < deadline, "the demo ended before writing"
+            time.sleep(0.01)
+        proc.send_signal(2)                  # SIGINT, as Ctrl-C
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130 and err.strip().endswith("navservo: interrupted"), err
+    assert list(tmp_path.iterdir()) == []
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.one_of(st.none(), st.booleans(), st.integers(), st.floats(allow_nan=True, allow_infinity=True),
+                 st.text(max_size=5), st.complex_numbers(), st.lists(st.floats(), max_size=7),
+                 st.lists(st.integers(), min_size=3, max_size=3),
+                 st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=3, max_size=3),
+                 st.lists(st.lists(st.floats(-10, 10), min_size=3, max_size=3), max_size=4)))
+def test_public_functions_give_a_documented_error_or_a_valid_result(ctrl_image, value):
+    """Random values, shapes and types thrown at every function of a state: ValueError, or a finite
+    result (NaN only for batch rows outside V)."""
+    camera, edge = ctrl_image.camera, ctrl_image.edge
+    calls = [ctrl_image.phi, ctrl_image.grad, ctrl_image.u, ctrl_image.one_minus_phi, ctrl_image.visible,
+             ctrl_image.evaluate, ctrl_image.image_space, ctrl_image.mass_matrix,
+             lambda q: nv.sense(camera, edge, q), lambda z: nv.pose_from_image(camera, edge, z),
+             lambda q: nv.simulate(ctrl_image, q, t_max=0.5),
+             lambda z: nv.ImageServo(ctrl_image, 30.0).step(z, 0.0)]
+    for call in calls:
+        try:
+            out = call(value)
+        except ValueError:
+            continue
+        arrays = out if isinstance(out, tuple) else (out,)
+        for a in arrays:
+            if isinstance(a, nv.Trajectory):
+                assert np.all(np.isfinite(a.q))
+                continue
+            a = np.asarray(a, dtype=float)
+            single = np.asarray(value, dtype=float).ndim == 1
+            assert not single or np.all(np.isfinite(a)), (call, value, out)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from(["simulate", "sweep", "compare", "verify", "bench", "demo"]),
+       st.sampled_from(["--n", "--grid", "--workers", "--seed", "--points", "--repeats", "--out", "--bogus"]),
+       st.sampled_from(["-1", "0", "abc", "1e400", "nan", "", "2.5"]))
+def test_cli_flags_fail_before_any_work(tmp_path_factory, command, flag, value):
+    """A bad flag value exits 2 with argparse's message naming the flag; never a traceback, never a run."""
+    assume(not (flag == "--seed" and value == "0"))       # a valid seed
+    if flag == "--out":
+        blocker = tmp_path_factory.mktemp("out") / "file"
+        blocker.write_text("x")
+        value = str(blocker / "sub")
+    with pytest.raises(SystemExit) as exc:
+        cli.main([command, flag, value])
+    assert exc.value.code == 2
