@@ -273,6 +273,9 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:             # every writer stages or renames, so nothing half-written stays
         print("\nnavservo: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:               # `navservo ... | head`: the reader left; say nothing more
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":

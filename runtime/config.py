@@ -14,9 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .controller import DEFAULT_K, METRICS, EdgeController
+from . import _checks
+from .controller import BLOWUPS, DEFAULT_K, METRICS, EdgeController
 from .geometry import Camera, Edge
 from .hybrid import HybridController, Polygon
+from .options import Options
 
 NUM = (int, float)
 #: section -> key -> (accepted types, what it is)
@@ -109,6 +111,8 @@ def from_dict(cfg: dict) -> Run:
     cam = _camera(cfg.get("camera", {}))
     body, goal, ctl = cfg.get("body", {}), cfg.get("goal", {}), dict(cfg.get("controller", {}))
     k = ctl.pop("k", DEFAULT_K)
+    if not k > 3.5:
+        raise ConfigError(f"controller.k: must exceed 7/2 for phi to be a navigation function, got {k}")
     metric = _wrap("controller.metric", _metric, ctl.pop("metric", "image"))
     if "polygon" in body:
         if "features" in body or "frame" in body:
@@ -133,8 +137,13 @@ def from_dict(cfg: dict) -> Run:
         if "feature_fractions" in body or "facing_edge" in goal:
             raise ConfigError("body: feature_fractions and goal.facing_edge need a polygon")
         edge = _wrap("body.features", Edge, body.get("features", (-0.5, 0.0, 0.5)), body.get("frame", (0, 0, 0)))
-        ctl.pop("margin", None)
+        if "margin" in ctl:
+            raise ConfigError("controller.margin: a polygon's key (the hybrid's domain margin); a single edge has none")
         extra = {key: ctl.pop(key) for key in ("blowup", "inertia") if key in ctl}
+        if "blowup" in extra:
+            _wrap("controller.blowup", _checks.choice, extra["blowup"], "blowup", BLOWUPS)
+        if "inertia" in extra:
+            _wrap("controller.inertia", _checks.positive_scalar, extra["inertia"], "inertia")
         controller = _wrap("goal.pose", EdgeController, cam, edge, goal=goal.get("pose", (0.0, 0.0, 3.0)), k=k,
                            metric=metric, **extra)
     plant = cfg.get("plant", {})
@@ -147,13 +156,47 @@ def from_dict(cfg: dict) -> Run:
         options.update(plant="second-order", damping=plant.get("damping", 1.0))
         if "velocity" in start:
             options["qdot0"] = start["velocity"]
+    elif "damping" in plant or "velocity" in start:
+        key = "plant.damping" if "damping" in plant else "start.velocity"
+        raise ConfigError(f'{key}: applies to the second-order plant only (plant.order = "second-order")')
+    if order == "second-order" and isinstance(controller, HybridController):
+        raise ConfigError("plant.order: the hybrid controller runs the first-order plant")
     for key in ("rate", "vmax"):
         if key in plant:
             options[key] = plant[key]
+    _check_options(options, plant)
     q0 = np.asarray(start["pose"], dtype=float) if "pose" in start else None
     if q0 is not None:
         _wrap("start.pose", _check_start, controller, q0)
-    return Run(controller, q0, options, cfg.get("sweep", {}), sorted(cfg))
+    return Run(controller, q0, options, _check_sweep(cfg.get("sweep", {}), controller), sorted(cfg))
+
+
+def _check_options(options: dict, plant: dict) -> None:
+    """The run-time options, checked as ``Options`` checks them, each error naming its key."""
+    for key, value in options.items():
+        if key == "qdot0":
+            continue
+        section = "plant" if key in plant or key in ("plant", "damping") else "controller"
+        _wrap(f"{section}.{key}", Options.make, **{key: value})
+
+
+def _check_sweep(sweep: dict, controller) -> dict:
+    """The [sweep] table, checked: n >= 1 and grid >= 2 whole numbers, seed >= 0, a pose box in which some
+    state is in view, thetas."""
+    for key, least in (("n", 1), ("grid", 2), ("seed", 0)):
+        if key in sweep:
+            _wrap(f"sweep.{key}", _checks.whole, sweep[key], key, least)
+    if "box" in sweep:
+        lo, hi = _wrap("sweep.box", _checks.box, sweep["box"])
+        probe = np.random.default_rng(0).uniform(lo, hi, size=(4096, 3))
+        if not np.any(controller.in_view(probe)):
+            raise ConfigError(f"sweep.box: no state of 4096 drawn from it is in view; choose a box that overlaps "
+                              f"the visible set, got {sweep['box']!r}")
+    if "thetas" in sweep:
+        thetas = _wrap("sweep.thetas", _checks.real_array, sweep["thetas"], "thetas")
+        if thetas.ndim != 1 or len(thetas) < 1 or not np.all(np.isfinite(thetas)):
+            raise ConfigError(f"sweep.thetas: expected a list of finite angles, got {sweep['thetas']!r}")
+    return sweep
 
 
 #: The sections `navservo compare` reads: the problem (it runs its own starts, plants and perturbations).

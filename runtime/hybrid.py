@@ -34,10 +34,12 @@ def _pose(H):
 
 
 def _slowest_rate(ctrl: EdgeController, step: float = 1e-6) -> float:
-    """Smallest eigenvalue of the Hessian of phi at the controller's goal (central differences
-    of the gradient): the rate of the slowest mode of the flow there."""
+    """Smallest eigenvalue of the Hessian of phi at the controller's goal (central differences of the
+    gradient; the steps in x and y relative to the goal's distance, so that a body of any size works):
+    the rate of the slowest mode of the flow there."""
     g = ctrl.goal
-    H = np.array([(ctrl.grad(g + step * e) - ctrl.grad(g - step * e)) / (2 * step) for e in np.eye(3)])
+    h = step * np.array([1.0, *[max(float(np.hypot(g[1], g[2])), 1e-300)] * 2])
+    H = np.array([(ctrl.grad(g + h[i] * e) - ctrl.grad(g - h[i] * e)) / (2 * h[i]) for i, e in enumerate(np.eye(3))])
     return float(np.linalg.eigvalsh(0.5 * (H + H.T))[0])
 
 

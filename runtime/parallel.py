@@ -10,23 +10,34 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 
-def show_progress(label: str, done: int, total: int) -> None:
-    """A one-line progress bar on stderr."""
+def show_progress(label: str, done: int, total: int, terminal: bool = True) -> None:
+    """A progress bar on stderr: redrawn in place on a terminal, else a line of its own."""
     bar = "#" * int(30 * done / max(total, 1))
-    print(f"\r{label} [{bar:<30}] {done}/{total}", end="\n" if done >= total else "", file=sys.stderr, flush=True)
+    if terminal:
+        print(f"\r{label} [{bar:<30}] {done}/{total}", end="\n" if done >= total else "", file=sys.stderr,
+              flush=True)
+    else:
+        print(f"{label} [{bar:<30}] {done}/{total}", file=sys.stderr, flush=True)
 
 
 class Progress:
-    """A progress bar over ``total`` items, shared by every batch of one job (or silent)."""
+    """A progress bar over ``total`` items, shared by every batch of one job (or silent).  On a terminal
+    it is redrawn as work finishes; into a file or pipe (a log) it writes a line each tenth of the way."""
 
     def __init__(self, label: str, total: int, show: bool | None = None):
         self.label, self.total, self.done = label, total, 0
-        self.show = sys.stderr.isatty() if show is None else bool(show)
+        self.terminal = sys.stderr.isatty()
+        self.show = self.terminal if show is None else bool(show)
+        self._tenth = 0
 
     def __call__(self, count: int) -> None:
         self.done += count
-        if self.show:
-            show_progress(self.label, self.done, self.total)
+        if not self.show:
+            return
+        tenth = 10 * self.done // max(self.total, 1)
+        if self.terminal or tenth > self._tenth:
+            self._tenth = tenth
+            show_progress(self.label, self.done, self.total, self.terminal)
 
 
 def run_chunks(n: int, work: Callable[[np.ndarray], np.ndarray], width: int, workers: int = 2,

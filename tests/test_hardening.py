@@ -203,3 +203,52 @@ def test_cli_flags_fail_before_any_work(tmp_path_factory, command, flag, value):
     with pytest.raises(SystemExit) as exc:
         cli.main([command, flag, value])
     assert exc.value.code == 2
+
+
+TRIANGLE = (__import__("pathlib").Path(nv.__file__).parent / "examples" / "triangle.toml").read_text()
+
+
+@pytest.mark.parametrize("old, new, key", [
+    ('order = "first-order"', 'order = "first-order"\ndamping = -1', "plant.damping: applies to the second-order"),
+    ('order = "first-order"', 'order = "first-order"\nrate = -3', "plant.rate: rate: must be positive"),
+    ('order = "first-order"', 'order = "first-order"\nvmax = 0', "plant.vmax"),
+    ("tol = 1e-6", "tol = -1", "controller.tol"),
+    ('flow = "barrier"', 'flow = "fast"', "controller.flow"),
+    ("# velocity = [0.0, 0.05, 0.0]", "velocity = [0.0, 0.05, 0.0]", "start.velocity: applies to the second-order"),
+    ("facing_edge = 0", "facing_edge = 9", "goal.facing_edge"),
+    ('order = "first-order"', 'order = "second-order"', "plant.order: the hybrid controller runs the first-order"),
+    ("n = 200", "n = 0", "sweep.n"), ("grid = 24", "grid = 0", "sweep.grid"), ("seed = 0", "seed = -1", "sweep.seed"),
+    ("box = [[-3.14159, -3.0, 0.5], [3.14159, 3.0, 7.0]]", "box = [[0, 0], [1, 1]]", "sweep.box"),
+    ("box = [[-3.14159, -3.0, 0.5], [3.14159, 3.0, 7.0]]", "box = [[0, 0, -9], [0.1, 0.1, -8]]",
+     "sweep.box: no state"),
+    ("thetas = [-1.0, 0.0, 1.0]", 'thetas = ["a"]', "sweep.thetas"),
+    ("k = 4.0", "k = 3", "controller.k"),
+])
+def test_every_configuration_key_is_checked_before_any_work(old, new, key):
+    from navservo import config
+
+    assert old in TRIANGLE
+    cfg = __import__("tomllib").loads(TRIANGLE.replace(old, new))
+    with pytest.raises(config.ConfigError, match=key.replace("(", r"\(")):
+        config.from_dict(cfg)
+
+
+def test_single_edge_configuration_keys_that_do_not_apply_are_named():
+    from navservo import config
+
+    for table, key in (({"controller": {"margin": 1e-9}}, "controller.margin"),
+                       ({"controller": {"blowup": "cubic"}}, "controller.blowup"),
+                       ({"controller": {"inertia": -1.0}}, "controller.inertia")):
+        with pytest.raises(config.ConfigError, match=key):
+            config.from_dict(table)
+
+
+def test_a_polygon_of_any_size_gets_the_same_hybrid_servo(camera):
+    """The construction scales: a triangle of 1e-6 m or 1e3 m gets the subgoals of the 1 m one, scaled."""
+    unit = nv.Polygon([(0, 0), (1, 0), (0.5, 0.8)])
+    ref = nv.HybridController(camera, unit, goal=unit.facing_pose(0, 4.0), goal_edge=0)
+    for size in (1e-6, 1e3):
+        poly = nv.Polygon(np.array(unit.vertices) * size)
+        hyb = nv.HybridController(camera, poly, goal=poly.facing_pose(0, 4.0 * size), goal_edge=0)
+        for a, b in zip(hyb.prepares_graph(), ref.prepares_graph(), strict=True):
+            np.testing.assert_allclose(a.subgoal / [1, size, size], b.subgoal, rtol=1e-9, atol=1e-12)
