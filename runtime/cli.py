@@ -188,7 +188,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "controllers. Writes workspace.png, image_plane.png, phi.png, motion.gif "
                                    "and the trajectory (.npz, .csv) to DIR, and prints a summary.")
     _add_out(d)
-    d.set_defaults(run=cmd_demo)
+    d.set_defaults(run=cmd_demo, needs=("plot",))
 
     s = sub.add_parser("simulate", help="simulate the run a TOML configuration describes, with figures",
                        description="Simulate the camera, body (polygon or single edge), goal, start, plant and "
@@ -197,7 +197,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "to DIR. An invalid configuration gets an error naming the key, before any work.")
     s.add_argument("config", metavar="CONFIG.toml")
     _add_out(s)
-    s.set_defaults(run=cmd_simulate)
+    s.set_defaults(run=cmd_simulate, needs=("plot",))
 
     w = sub.add_parser("sweep", help="Monte Carlo over starts: a summary table and a domain-of-attraction map",
                        description="Run the configuration's controller from N random starts with some edge in "
@@ -209,7 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--grid", type=at_least(2), help="points per axis of each map slice (default: sweep.grid, or 24)")
     _add_out(w)
     _add_quiet(w)
-    w.set_defaults(run=cmd_sweep)
+    w.set_defaults(run=cmd_sweep, needs=("plot",))
 
     c = sub.add_parser("compare", help="the navigation-function servo against classical IBVS and PBVS, measured",
                        description="Run navservo's navigation-function law (nf), the paper's (nf-paper), IBVS "
@@ -231,7 +231,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_out(c)
     c.add_argument("--workers", type=at_least(1), default=2, help="threads (default: %(default)s)")
     _add_quiet(c)
-    c.set_defaults(run=cmd_compare)
+    c.set_defaults(run=cmd_compare, needs=("plot",))
 
     b = sub.add_parser("bench", help="benchmark phi and grad phi against every other way to evaluate them",
                        description="In one run, on the same states and parameters: navservo single calls and "
@@ -242,7 +242,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--json", metavar="FILE", help="also write every figure to FILE as JSON")
     b.add_argument("--n", type=at_least(10), default=100_000, help="states in a batch (default: %(default)s)")
     b.add_argument("--repeats", type=at_least(1), default=5, help="repeats per figure (default: %(default)s)")
-    b.set_defaults(run=cmd_bench)
+    b.set_defaults(run=cmd_bench, needs=("derive",))
 
     g = sub.add_parser("generate", help="derive phi and its gradient with SymPy and regenerate generated/ with CasADi",
                        description="Derive phi o b o c o psi and its gradient with SymPy, generate C with CasADi, "
@@ -252,7 +252,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="do not write; exit 1 and name the files that differ if generated/ is stale")
     g.add_argument("--dir", default=str(_default_generated_dir()),
                    help="the generated/ folder (default: %(default)s)")
-    g.set_defaults(run=cmd_generate)
+    g.set_defaults(run=cmd_generate, needs=("derive",))
 
     v = sub.add_parser("verify", help="prove or check every claim the controller rests on",
                        description="Prove symbolically, or check at random states against 50-digit "
@@ -262,12 +262,32 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--points", type=at_least(20), default=10_000,
                    help="random visible states for the compiled-code check (default: %(default)s)")
     v.add_argument("--seed", type=at_least(0), default=0, help="random seed (default: %(default)s)")
-    v.set_defaults(run=cmd_verify)
+    v.set_defaults(run=cmd_verify, needs=("derive",))
     return p
+
+
+#: The optional extras a command needs: extra -> (a module it provides, what it is for).
+EXTRAS = {"plot": ("matplotlib", "figures"), "derive": ("sympy", "the symbolic derivation")}
+
+
+def missing_extra(args) -> str | None:
+    """The message for a command whose extra is not installed (``pip install .`` alone is the runtime)."""
+    import importlib.util
+
+    for extra in getattr(args, "needs", ()):
+        module, what = EXTRAS[extra]
+        if importlib.util.find_spec(module) is None:
+            return (f"navservo {args.command}: needs {module} for {what}, which a runtime-only install lacks; "
+                    f'install it with pip install "navservo[{extra}]"')
+    return None
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    missing = missing_extra(args)
+    if missing:
+        print(missing, file=sys.stderr)
+        return 2
     try:
         return args.run(args)
     except KeyboardInterrupt:             # every writer stages or renames, so nothing half-written stays

@@ -252,3 +252,12 @@ def test_a_polygon_of_any_size_gets_the_same_hybrid_servo(camera):
         hyb = nv.HybridController(camera, poly, goal=poly.facing_pose(0, 4.0 * size), goal_edge=0)
         for a, b in zip(hyb.prepares_graph(), ref.prepares_graph(), strict=True):
             np.testing.assert_allclose(a.subgoal / [1, size, size], b.subgoal, rtol=1e-9, atol=1e-12)
+
+
+def test_a_command_whose_extra_is_missing_says_which_to_install(monkeypatch, capsys):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "matplotlib" else real(name, *a))
+    assert cli.main(["demo", "--out", "/tmp/never-written"]) == 2
+    assert 'pip install "navservo[plot]"' in capsys.readouterr().err
