@@ -80,6 +80,8 @@ def _draw_workspace(ax, controller, traj, upto=None, outlines=12):
     ax.plot([0], [0], marker="^", color="k", ms=9, zorder=5, label="camera")
     g = _outline(polygon, edges, goal)
     ax.plot(g[:, 0], g[:, 1], "--", color="tab:green", lw=1.6, label="goal")
+    s0 = _outline(polygon, edges, traj.q[0])
+    ax.plot(s0[:, 0], s0[:, 1], ":", color="k", lw=1.4, label="start")
     for i in np.linspace(0, len(q) - 1, min(outlines, len(q))).astype(int):
         o = _outline(polygon, edges, q[i])
         ax.plot(o[:, 0], o[:, 1], color="tab:blue", lw=0.8, alpha=0.25 + 0.75 * i / max(1, len(traj.q) - 1))
@@ -102,11 +104,11 @@ def _draw_workspace(ax, controller, traj, upto=None, outlines=12):
 
 def workspace_figure(controller, traj, path) -> Path:
     """Camera, field of view, the body along its path, the goal, rays to the active edge's features."""
-    fig, ax = plt.subplots(figsize=(7, 6.5))
+    fig, ax = plt.subplots(figsize=(8.5, 6.5))
     _draw_workspace(ax, controller, traj)
     ax.set_title("Workspace: the body servoed to its goal")
-    ax.legend(loc="upper right", fontsize=8)
-    return _save(fig, path, dpi=120)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)     # beside the plot: it hides nothing
+    return _save(fig, path, dpi=120, bbox_inches="tight")
 
 
 def _images(controller, traj):
@@ -243,7 +245,7 @@ def example_figure(controller, key, runs, path) -> Path:
     for (name, tr), style in zip(runs.items(), ("--", "-"), strict=True):
         q = tr.q
         for i in range(3):
-            ax_z.plot(tr.t, tr.z[:, i], style, color=EDGE_COLORS[i], label=f"{name}: z{i + 1}" if i == 0 else None)
+            ax_z.plot(tr.t, tr.z[:, i], style, color=EDGE_COLORS[i], label=f"{name}: z1, z2, z3" if i == 0 else None)
         ax_w.plot(q[:, 1], q[:, 2], style, color="k", label=f"{name} ({tr.reason})")
         for k in np.linspace(0, len(q) - 1, 6).astype(int):
             ends = _edge_points(controller.edge, q[k])

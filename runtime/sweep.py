@@ -58,15 +58,21 @@ def domain_map(controller: Servo, thetas, box, grid, options: Options, path, pro
     xs, ys = np.linspace(x0, x1, grid), np.linspace(y0, y1, grid)
     X, Y = np.meshgrid(xs, ys)
     fig, axes = plt.subplots(1, len(thetas), figsize=(4.2 * len(thetas), 4.2), squeeze=False)
-    for ax, th in zip(axes[0], thetas, strict=True):
+    slices = []
+    for th in thetas:
         Q = np.column_stack([np.full(X.size, th), X.ravel(), Y.ravel()])
         runs = run_many(controller, Q, options, progress)
         img = np.full(X.size, np.nan)
         ok = runs.reasons == "converged"
         img[ok] = np.log10(np.maximum(runs.times[ok], 1e-9))
+        slices.append((Q, runs, img, ok))
+    finite = np.concatenate([img[np.isfinite(img)] for _, _, img, _ in slices] + [np.zeros(0)])
+    lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)   # one scale for all
+    for ax, th, (Q, runs, img, ok) in zip(axes[0], thetas, slices, strict=True):
         ax.imshow(np.where(runs.reasons == NOT_IN_VIEW, 1.0, np.nan).reshape(X.shape), origin="lower",
                   extent=(x0, x1, y0, y1), cmap="Greys", vmin=0, vmax=4, aspect="auto")
-        im = ax.imshow(img.reshape(X.shape), origin="lower", extent=(x0, x1, y0, y1), cmap="viridis", aspect="auto")
+        im = ax.imshow(img.reshape(X.shape), origin="lower", extent=(x0, x1, y0, y1), cmap="viridis", aspect="auto",
+                       vmin=lo, vmax=hi)
         bad = (runs.reasons != NOT_IN_VIEW) & ~ok
         ax.plot(Q[bad, 1], Q[bad, 2], "rx", ms=4, label="did not converge")
         ax.plot([0], [0], "k^", ms=8)
