@@ -40,28 +40,38 @@ int main(int argc, char **argv) {
     fclose(f);
     const casadi_real *arg[3] = {0, p, p + NGEOMETRY};
     casadi_real *res[3] = {&phi, &omp, g};
-    double best = 1e300;
     for (long r = 0; r < reps; ++r) {
         struct timespec a, b;
         clock_gettime(CLOCK_MONOTONIC, &a);
         for (long i = 0; i < n; ++i) { arg[0] = q + 3 * i; FUNC(arg, res, iw, w, 0); sink += g[0]; }
         clock_gettime(CLOCK_MONOTONIC, &b);
-        double ns = ((b.tv_sec - a.tv_sec) * 1e9 + (b.tv_nsec - a.tv_nsec)) / n;
-        if (ns < best) best = ns;
+        printf("%.6f ", ((b.tv_sec - a.tv_sec) * 1e9 + (b.tv_nsec - a.tv_nsec)) / n);   /* ns a state, each repeat */
     }
-    printf("%.6f %g\n", best, sink);
+    printf("%g\n", sink);
     return 0;
 }
 """
 
 
-def _median(fn, repeats: int) -> float:
+#: The spread of every figure measured in this run: name -> (max - min) / median over its repeats.
+SPREAD: dict[str, float] = {}
+
+
+def _summary(name: str, times) -> float:
+    """The median of repeated timings, with their spread recorded under ``name``."""
+    times = np.asarray(times, dtype=float)
+    med = float(np.median(times))
+    SPREAD[name] = float((times.max() - times.min()) / med) if med > 0 else 0.0
+    return med
+
+
+def _median(fn, repeats: int, name: str = "") -> float:
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
-    return float(np.median(times))
+    return _summary(name or f"figure {len(SPREAD)}", times)
 
 
 def _problem(n: int):
@@ -91,7 +101,8 @@ def _pure_c(Q, params, repeats, workdir: Path, func: str) -> dict:
     compile_s = time.perf_counter() - t0
     out = subprocess.run([str(exe), str(len(Q)), str(repeats), str(workdir / "states.bin")],
                          capture_output=True, text=True, check=True).stdout.split()
-    return {"ns_per_state": float(out[0]), "compile_seconds": compile_s}
+    ns = _summary("generated C in a pure C loop", [float(v) for v in out[:-1]])
+    return {"ns_per_state": ns, "compile_seconds": compile_s}
 
 
 def _instruction_counts(name: str) -> dict:
@@ -123,8 +134,10 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
                  "states": len(Q), "repeats": repeats}
     singles, batches = {}, {}
 
-    singles["navservo grad (Python call)"] = _median(lambda: [ctrl.grad(q) for _ in range(10_000)], repeats) / 1e4
-    batches["navservo evaluate (batch)"] = _median(lambda: ctrl.evaluate(Q), repeats) / len(Q)
+    singles["navservo grad (Python call)"] = _median(lambda: [ctrl.grad(q) for _ in range(10_000)], repeats,
+                                                     "navservo grad (Python call)") / 1e4
+    batches["navservo evaluate (batch)"] = _median(lambda: ctrl.evaluate(Q), repeats,
+                                                   "navservo evaluate (batch)") / len(Q)
     with tempfile.TemporaryDirectory() as tmp:
         try:
             c = _pure_c(Q, params, repeats, Path(tmp), ctrl.compiled.name)
@@ -136,40 +149,46 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
     exprs, args = _lambdified(ctrl)
     vals = [*q, *symbolic]
     f_math = sp.lambdify(args, exprs, modules="math", cse=True)
-    singles["SymPy lambdify (math)"] = _median(lambda: [f_math(*vals) for _ in range(2000)], repeats) / 2000
+    singles["SymPy lambdify (math)"] = _median(lambda: [f_math(*vals) for _ in range(2000)], repeats,
+                                               "SymPy lambdify (math)") / 2000
     f_np = sp.lambdify(args, exprs, modules="numpy", cse=True)
     cols = [*Q.T, *symbolic]
-    batches["SymPy lambdify (numpy)"] = _median(lambda: f_np(*cols), repeats) / len(Q)
+    batches["SymPy lambdify (numpy)"] = _median(lambda: f_np(*cols), repeats, "SymPy lambdify (numpy)") / len(Q)
     try:
         import symengine as se
 
         se_args = [se.Symbol(str(a)) for a in args]
         f_se = se.Lambdify(se_args, [se.sympify(e) for e in exprs], backend="llvm", cse=True)
         X = np.column_stack([Q, np.tile(symbolic, (len(Q), 1))])
-        batches["SymEngine Lambdify (LLVM)"] = _median(lambda: f_se(X), repeats) / len(Q)
+        batches["SymEngine Lambdify (LLVM)"] = _median(lambda: f_se(X), repeats, "SymEngine Lambdify (LLVM)") / len(Q)
     except ImportError:
         res["symengine"] = "not installed (pip install symengine)"
+    except Exception as exc:             # installed without its LLVM backend (SymForce's build): say so, go on
+        res["symengine"] = f"unusable here ({type(exc).__name__}: {exc})"
 
     import casadi as ca
 
     spec = next(s for s in codegen.specs() if s.name == ctrl.compiled.name)
     f_ca = codegen.to_casadi_function(spec)
     g, gl = ctrl.compiled.geometry, ctrl.compiled.goal_input
-    singles["casadi.Function (Python call)"] = _median(lambda: [f_ca(q, g, gl) for _ in range(1000)], repeats) / 1000
+    singles["casadi.Function (Python call)"] = _median(lambda: [f_ca(q, g, gl) for _ in range(1000)], repeats,
+                                                       "casadi.Function (Python call)") / 1000
     f_map = f_ca.map(len(Q))
     QT = ca.DM(Q.T)
-    batches["casadi.Function map (batch)"] = _median(lambda: f_map(QT, g, gl), repeats) / len(Q)
+    batches["casadi.Function map (batch)"] = _median(lambda: f_map(QT, g, gl), repeats,
+                                                     "casadi.Function map (batch)") / len(Q)
 
     import navservo as nv
 
     tr = nv.simulate(ctrl, (0.3, 1.0, 4.0))
-    t_one = _median(lambda: nv.simulate(ctrl, (0.3, 1.0, 4.0)), repeats)
+    t_one = _median(lambda: nv.simulate(ctrl, (0.3, 1.0, 4.0)), repeats, "simulator: one trajectory")
     mc_n = 2000
-    t_mc = _median(lambda: nv.monte_carlo(ctrl, mc_n, seed=0, workers=os.cpu_count() or 1, progress=False), 1)
+    t_mc = _median(lambda: nv.monte_carlo(ctrl, mc_n, seed=0, workers=os.cpu_count() or 1, progress=False),
+                   max(3, min(repeats, 5)), "simulator: 2000 trajectories")
     res["simulator"] = {"evaluations_per_second_in_trajectory": tr.evaluations / t_one,
                         "trajectories_per_second_all_cores": mc_n / t_mc}
     with tempfile.TemporaryDirectory() as tmp:
-        res["generate_seconds"] = _median(lambda: codegen.generate(Path(tmp)), 1)
+        res["generate_seconds"] = _median(lambda: codegen.generate(Path(tmp)), 1, "navservo generate")
     res["evaluated_function"] = ctrl.compiled.name
     res["instructions"] = _instruction_counts(ctrl.compiled.name)
 
@@ -177,12 +196,14 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
     base_batch = batches["navservo evaluate (batch)"]
     res["single_call_seconds"] = singles
     res["batch_seconds_per_state"] = batches
-    print(f"{'single state, one call':44s} {'time':>12s} {'ratio':>8s}", file=out)
+    res["spread"] = dict(SPREAD)
+    print(f"{'single state, one call':44s} {'median':>12s} {'ratio':>8s} {'spread':>8s}", file=out)
     for name, t in singles.items():
-        print(f"  {name:42s} {t * 1e6:9.3f} us {t / base_single:8.2f}", file=out)
+        print(f"  {name:42s} {t * 1e6:9.3f} us {t / base_single:8.2f} {100 * SPREAD.get(name, 0):7.1f}%", file=out)
     print(f"{'batch of ' + str(len(Q)) + ' states, per state':44s}", file=out)
     for name, t in batches.items():
-        print(f"  {name:42s} {t * 1e9:9.1f} ns {t / base_batch:8.2f}", file=out)
+        print(f"  {name:42s} {t * 1e9:9.1f} ns {t / base_batch:8.2f} {100 * SPREAD.get(name, 0):7.1f}%", file=out)
+    print(f"(median of {repeats} repeats; spread = (max - min) / median)", file=out)
     s = res["simulator"]
     print(f"simulator: {s['evaluations_per_second_in_trajectory']:.3g} evaluations/s in a trajectory, "
           f"{s['trajectories_per_second_all_cores']:.3g} trajectories/s on all cores", file=out)
