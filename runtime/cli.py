@@ -221,7 +221,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "noise, 30 and 10 Hz sampling, one or two frames of delay, a command limit). "
                                    "Writes comparison.csv, comparison.md (laws, gains, settings and the table), "
                                    "success.png and, if one exists, example.png: a start where a classical law "
-                                   "loses a feature and the navigation function converges. About 2 minutes "
+                                   "loses a feature and the navigation function converges. About 4 minutes "
                                    "per 1000 starts on 2 cores.")
     c.add_argument("config", nargs="?", metavar="CONFIG.toml",
                    help="the problem: [camera], [body] features and frame, [goal] pose, [controller] k, blowup, "
