@@ -95,7 +95,7 @@ def cmd_sweep(args) -> int:
     except config.ConfigError as exc:
         print(f"navservo sweep: {path}: {exc}", file=sys.stderr)
         return 2
-    md, paths = sweep.run(run, args.out, n=args.n, grid=args.grid, progress=not args.quiet)
+    md, paths = sweep.run(run, args.out, n=args.n, grid=args.grid, progress=not args.quiet, scheduler=args.scheduler)
     print(md, end="")
     for p in paths:
         print(f"wrote {p}")
@@ -118,7 +118,8 @@ def cmd_compare(args) -> int:
         if ignored:
             print(f"navservo compare: {args.config}: ignoring [{'], ['.join(ignored)}] (the comparison runs its "
                   "own starts, plants and perturbations)", file=sys.stderr)
-    result = compare.compare(controller, args.n, seed=args.seed, workers=args.workers, progress=not args.quiet)
+    result = compare.compare(controller, args.n, seed=args.seed, workers=args.workers, progress=not args.quiet,
+                             scheduler=args.scheduler)
     paths = compare.write_all(controller, result, args.out)
     print(result.to_markdown(perturbations=["none"]), end="")
     found = result.example()
@@ -175,6 +176,29 @@ def _add_quiet(parser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def scheduler_arg(text: str) -> str:
+    from navservo.parallel import scheduler_name
+
+    try:
+        name = scheduler_name(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).split(": ", 1)[1]) from None
+    if name != "threads":
+        import importlib.util
+
+        if importlib.util.find_spec("distributed") is None:
+            raise argparse.ArgumentTypeError('a Dask cluster needs Dask: pip install "navservo[cluster]"')
+    return name
+
+
+def _add_scheduler(parser) -> None:
+    parser.add_argument("--scheduler", type=scheduler_arg, default=None, metavar="WHERE",
+                        help='where the runs execute: "threads" (the embedded pool, the default), "processes" (a '
+                             "local Dask cluster of --workers processes) or a Dask scheduler's address, "
+                             "tcp://HOST:PORT (default: $DASK_SCHEDULER_ADDRESS if set, else threads); results "
+                             "are the same bit for bit")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="navservo", description=__doc__.splitlines()[0] + "\n\n"
                                 "Image-based visual servoing of a planar rigid body with navigation "
@@ -209,6 +233,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--grid", type=at_least(2), help="points per axis of each map slice (default: sweep.grid, or 24)")
     _add_out(w)
     _add_quiet(w)
+    _add_scheduler(w)
     w.set_defaults(run=cmd_sweep, needs=("plot",))
 
     c = sub.add_parser("compare", help="the navigation-function servo against classical IBVS and PBVS, measured",
@@ -229,8 +254,10 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--n", type=at_least(1), default=2000, help="starts per plant (default: %(default)s)")
     c.add_argument("--seed", type=at_least(0), default=0, help="random seed of starts and noise (default: %(default)s)")
     _add_out(c)
-    c.add_argument("--workers", type=at_least(1), default=2, help="threads (default: %(default)s)")
+    c.add_argument("--workers", type=at_least(1), default=2,
+                   help="threads, or processes of a local cluster (default: %(default)s)")
     _add_quiet(c)
+    _add_scheduler(c)
     c.set_defaults(run=cmd_compare, needs=("plot",))
 
     b = sub.add_parser("bench", help="benchmark phi and grad phi against every other way to evaluate them",

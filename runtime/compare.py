@@ -247,13 +247,13 @@ class Comparison:
 
 
 def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=None, plants=PLANTS,
-            perturbations=None, box=None, workers: int = 2, progress=None) -> Comparison:
+            perturbations=None, box=None, workers: int = 2, progress=None, scheduler=None) -> Comparison:
     """Run every law on every plant under every perturbation from the same n seeded starts.
 
     Starts are uniform in V within ``box`` (see ``random_starts``); second-order starts add
     velocities within the energy bound phi + |qdot|^2/2 < 1.  Results depend only on the
-    seed (noise streams are seeded per start).  A progress bar goes to stderr
-    (``progress=None``: when stderr is a terminal).
+    seed (noise streams are seeded per start), not on where they run (``scheduler``: see
+    ``parallel.run_chunks``).  A progress bar goes to stderr (``progress=None``: when stderr is a terminal).
     """
     n = int(n)
     if n < 1:
@@ -275,10 +275,8 @@ def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=No
     step = Progress("compare", n * len(loops), progress)
     outcomes = {}
     for loop in loops:
-        def work(idx: np.ndarray, loop: Loop = loop) -> np.ndarray:
-            return loop.run(starts[loop.plant][idx])
-
-        outcomes[(loop.law, loop.plant, loop.perturbation.name)] = run_chunks(n, work, len(RESULTS), workers, step)
+        outcomes[(loop.law, loop.plant, loop.perturbation.name)] = run_chunks(
+            starts[loop.plant], loop.run, len(RESULTS), workers, step, scheduler)
     return Comparison(starts=starts, outcomes=outcomes, seed=seed)
 
 

@@ -155,6 +155,12 @@ class EdgeController(Servo):
         metric at the default problem, 2.15 for the image metric)."""
         return float(self.rates[-1] / self.rates[0])
 
+    def __reduce__(self):
+        """Pickled as its parameters and rebuilt where it is unpickled (a Dask worker): the compiled
+        extension's handles never travel."""
+        return (EdgeController, (self.camera, self.edge, tuple(self.goal.tolist()), self.k, self.blowup, self.metric,
+                                 None if self.gain_rule else self.gain, None if self.inertia_rule else self.inertia))
+
     def __repr__(self):
         return (f"EdgeController(camera={self.camera}, edge={self.edge}, goal={tuple(self.goal.tolist())}, "
                 f"k={self.k}, blowup={self.blowup!r}, metric={self.metric!r}, gain={self.gain:.6g})")

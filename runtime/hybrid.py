@@ -182,6 +182,11 @@ class HybridController(Servo):
                 self._preparations.append(prep)
         self._palette: list[EdgeController] = [palette[i] for i in range(n)]
 
+    def __reduce__(self):
+        """Pickled as its parameters and rebuilt where it is unpickled (see EdgeController.__reduce__)."""
+        return (HybridController, (self.camera, self.polygon, tuple(self.goal.tolist()), self.goal_edge, self.k,
+                                   self.margin, self.metric))
+
     def _prepare(self, j: int, p: int, parent: EdgeController) -> tuple[EdgeController, Preparation]:
         """Edge j's controller, whose subgoal puts the vertex it shares with edge p on the optical axis,
         with the outward bisector there pointing at the camera, at the distance (from a few

@@ -1,8 +1,11 @@
-"""Where batches of runs execute: chunks of starts on a pool of threads (the compiled loops
-release the GIL), reassembled in order, with a progress bar on stderr."""
+"""Where batches of runs execute: chunks of starts on the embedded pool of threads (the compiled loops
+release the GIL) or on a Dask cluster, reassembled in order, with a progress bar on stderr.  Dask is
+imported only when a cluster is asked for (the ``cluster`` extra)."""
 
 from __future__ import annotations
 
+import atexit
+import os
 import sys
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -40,18 +43,93 @@ class Progress:
             show_progress(self.label, self.done, self.total, self.terminal)
 
 
-def run_chunks(n: int, work: Callable[[np.ndarray], np.ndarray], width: int, workers: int = 2,
-               on_done: Callable[[int], None] | None = None) -> np.ndarray:
-    """Rows (n, width) from ``work(idx)`` over chunks of range(n) on ``workers`` threads, in
-    order whatever finishes first; ``on_done(count)`` follows the progress."""
+#: The scheduler used when none is named: the embedded thread pool, unless Dask's own environment variable
+#: names a scheduler address (Dask's convention, as ``distributed.Client()`` reads it).
+DASK_ADDRESS_VARIABLE = "DASK_SCHEDULER_ADDRESS"
+
+
+def scheduler_name(scheduler: str | None) -> str:
+    """Where work runs: "threads" (the embedded pool), "processes" (a local Dask cluster) or a scheduler address
+    ("tcp://HOST:PORT"); None: $DASK_SCHEDULER_ADDRESS if set, else "threads"."""
+    if scheduler is None:
+        scheduler = os.environ.get(DASK_ADDRESS_VARIABLE) or "threads"
+    if not isinstance(scheduler, str) or not (scheduler in ("threads", "processes") or "://" in scheduler):
+        raise ValueError(f'scheduler: "threads", "processes" or a Dask scheduler address like tcp://HOST:8786, '
+                         f"got {scheduler!r}")
+    return scheduler
+
+
+def _distributed():
+    try:
+        import distributed
+    except ImportError:
+        raise ValueError('scheduler: running on a Dask cluster needs Dask; install it with '
+                         'pip install "navservo[cluster]"') from None
+    return distributed
+
+
+class _Cluster:
+    """A Dask client for a scheduler ("processes": a local cluster of ``workers`` one-thread processes,
+    started once and kept for the session), or for an address."""
+
+    clients: dict = {}
+
+    @classmethod
+    def client(cls, scheduler: str, workers: int):
+        key = (scheduler, workers if scheduler == "processes" else 0)
+        client = cls.clients.get(key)
+        if client is not None and client.status == "running":
+            return client
+        distributed = _distributed()
+        if scheduler == "processes":
+            cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                               dashboard_address=None)
+            client = distributed.Client(cluster)
+            atexit.register(cluster.close)
+        else:
+            client = distributed.Client(scheduler)
+        atexit.register(client.close)            # registered last, so it closes first
+        cls.clients[key] = client
+        return client
+
+
+def _chunks(n: int, parts: int) -> list[np.ndarray]:
+    return [c for c in np.array_split(np.arange(n), max(1, min(n, parts))) if len(c)]
+
+
+def run_chunks(inputs: np.ndarray, work: Callable[[np.ndarray], np.ndarray], width: int, workers: int = 2,
+               on_done: Callable[[int], None] | None = None, scheduler: str | None = None) -> np.ndarray:
+    """Rows (len(inputs), width) of ``work(rows)`` over chunks of the rows of ``inputs``, reassembled in order
+    whatever finishes first (so the result is the same wherever it ran); ``on_done(count)`` follows the
+    progress.  scheduler (``scheduler_name``): the embedded pool of ``workers`` threads (the compiled loops
+    release the GIL), or a Dask cluster, where each chunk is a task (recomputed if its worker dies) that
+    carries only its own rows, and results are gathered chunk by chunk as they finish."""
     workers = int(workers)
     if workers < 1:
         raise ValueError(f"workers: must be at least 1, got {workers}")
+    scheduler = scheduler_name(scheduler)
+    n = len(inputs)
     res = np.empty((n, width))
-    chunks = np.array_split(np.arange(n), max(1, min(n, 64 * workers)))
-    with ThreadPoolExecutor(workers) as pool:
-        for idx, out in pool.map(lambda idx: (idx, work(idx)), chunks):
-            res[idx] = out
-            if on_done:
-                on_done(len(idx))
+    if scheduler == "threads":
+        with ThreadPoolExecutor(workers) as pool:
+            for idx, out in pool.map(lambda idx: (idx, work(inputs[idx])), _chunks(n, 64 * workers)):
+                res[idx] = out
+                if on_done:
+                    on_done(len(idx))
+        return res
+    distributed = _distributed()
+    client = _Cluster.client(scheduler, workers)
+    cores = max(1, sum(client.nthreads().values()))
+    chunks = _chunks(n, max(8 * cores, -(-n // CHUNK_ROWS)))
+    futures = {client.submit(work, inputs[idx], retries=3, pure=False): idx for idx in chunks}
+    for future in distributed.as_completed(futures):
+        idx = futures.pop(future)
+        res[idx] = future.result()
+        future.release()
+        if on_done:
+            on_done(len(idx))
     return res
+
+
+#: The most rows a Dask task carries: 10^6 starts make 100 tasks, and the client holds only their results.
+CHUNK_ROWS = 10_000

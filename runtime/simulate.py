@@ -17,6 +17,8 @@ Sampled control (rate): a zero-order hold, each held command shortened until it 
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from . import _checks, registry
@@ -94,24 +96,31 @@ def random_starts(controller: Servo, n: int, rng: np.random.Generator, box=None,
 
 
 def run_starts(controller: Servo, starts: np.ndarray, options: Options, workers: int = 2, progress=None,
-               label: str = "monte carlo", keep_worst: int = 5) -> MonteCarlo:
+               label: str = "monte carlo", keep_worst: int = 5, scheduler: str | None = None) -> MonteCarlo:
     """One run from each row of starts ((n, 3) q0 or (n, 6) (q0, qdot0)), in compiled code on
-    ``workers`` threads, with a progress bar (``progress=None``: when stderr is a terminal)."""
+    ``workers`` threads or a Dask cluster (``parallel.run_chunks``), with a progress bar
+    (``progress=None``: when stderr is a terminal)."""
     n = len(starts)
     x0 = np.zeros((n, 6))
     x0[:, :starts.shape[1]] = starts
-    res = run_chunks(n, lambda idx: controller.outcomes(x0[idx], options), len(registry.SIM_RESULTS), workers,
-                     Progress(label, n, progress))
+    res = run_chunks(x0, functools.partial(_outcomes, controller, options), len(registry.SIM_RESULTS), workers,
+                     Progress(label, n, progress), scheduler)
     return MonteCarlo.from_results(starts, res, keep_worst)
 
 
+def _outcomes(controller: Servo, options: Options, x0: np.ndarray) -> np.ndarray:
+    return controller.outcomes(x0, options)
+
+
 def monte_carlo(controller: Servo, n: int, *, seed=0, box=None, plant="first-order", damping=1.0,
-                workers=2, progress=None, keep_worst=5, **options) -> MonteCarlo:
+                workers=2, progress=None, keep_worst=5, scheduler=None, **options) -> MonteCarlo:
     """n closed-loop runs from random starts (seeded, ``random_starts``), in compiled code on
     ``workers`` threads.
 
     Options are those of ``simulate`` (flow, gain, rate, vmax, tol, t_max, ...).  A progress
-    bar goes to stderr on long runs (``progress=None``: when stderr is a terminal).
+    bar goes to stderr on long runs (``progress=None``: when stderr is a terminal).  scheduler:
+    where the runs execute ("threads", the default; "processes", a local Dask cluster; or a Dask
+    scheduler address): the result is the same bit for bit.
     """
     require_servo(controller)
     n = _checks.whole(n, "n", 1)
@@ -119,4 +128,4 @@ def monte_carlo(controller: Servo, n: int, *, seed=0, box=None, plant="first-ord
     keep_worst = _checks.whole(keep_worst, "keep_worst", 0)
     opts = Options.make(plant=plant, damping=damping, **options)
     starts = random_starts(controller, n, np.random.default_rng(seed), box, opts.plant)
-    return run_starts(controller, starts, opts, workers, progress, keep_worst=keep_worst)
+    return run_starts(controller, starts, opts, workers, progress, keep_worst=keep_worst, scheduler=scheduler)

@@ -18,11 +18,11 @@ NOT_IN_VIEW = "not in view"
 
 
 def run_many(controller: Servo, starts: np.ndarray, options: Options, progress=True, workers: int = 2,
-             label: str = "sweep") -> MonteCarlo:
+             label: str = "sweep", scheduler: str | None = None) -> MonteCarlo:
     """One first-order run from each start (n, 3); the starts where no edge is in view are not
     run: their reason is ``NOT_IN_VIEW`` and their numbers NaN."""
     live = np.flatnonzero(controller.in_view(starts))
-    ran = run_starts(controller, starts[live], options, workers, progress, label=label)
+    ran = run_starts(controller, starts[live], options, workers, progress, label=label, scheduler=scheduler)
     n = len(starts)
     out = MonteCarlo(starts=starts, reasons=np.full(n, NOT_IN_VIEW, dtype=object), times=np.full(n, np.nan),
                      errors=np.full(n, np.nan), evaluations=np.zeros(n, dtype=int),
@@ -48,7 +48,8 @@ def summary_row(runs: MonteCarlo) -> dict:
     }
 
 
-def domain_map(controller: Servo, thetas, box, grid, options: Options, path, progress=True) -> Path:
+def domain_map(controller: Servo, thetas, box, grid, options: Options, path, progress=True,
+               scheduler: str | None = None) -> Path:
     """x-y slices at fixed theta of the starts that converge, colored by log time to goal."""
     import matplotlib.pyplot as plt
 
@@ -61,7 +62,7 @@ def domain_map(controller: Servo, thetas, box, grid, options: Options, path, pro
     slices = []
     for th in thetas:
         Q = np.column_stack([np.full(X.size, th), X.ravel(), Y.ravel()])
-        runs = run_many(controller, Q, options, progress)
+        runs = run_many(controller, Q, options, progress, scheduler=scheduler)
         img = np.full(X.size, np.nan)
         ok = runs.reasons == "converged"
         img[ok] = np.log10(np.maximum(runs.times[ok], 1e-9))
@@ -87,7 +88,7 @@ def domain_map(controller: Servo, thetas, box, grid, options: Options, path, pro
     return _save(fig, path, dpi=110)
 
 
-def run(config, out, n=None, grid=None, progress=True) -> tuple[str, list[Path]]:
+def run(config, out, n=None, grid=None, progress=True, scheduler=None) -> tuple[str, list[Path]]:
     """`navservo sweep` on a loaded configuration (``config.Run``): n random starts (default its
     sweep.n, or 200) and a map of grid x grid points a slice (default sweep.grid, or 24).
     Writes summary.csv, summary.md and domain_of_attraction.png into ``out``; returns the
@@ -98,7 +99,7 @@ def run(config, out, n=None, grid=None, progress=True) -> tuple[str, list[Path]]
     box = np.array(_checks.box(sw.get("box", controller.start_box), "sweep.box"))
     options = Options.make(**{k: v for k, v in config.options.items() if k != "qdot0"})
     starts = random_starts(controller, n, np.random.default_rng(sw.get("seed", 0)), box)
-    row = summary_row(run_many(controller, starts, options, progress))
+    row = summary_row(run_many(controller, starts, options, progress, scheduler=scheduler))
     out = Path(out)
     cols = list(row)
     csv = ",".join(cols) + "\n" + ",".join(f"{row[c]:.6g}" for c in cols) + "\n"
@@ -107,5 +108,5 @@ def run(config, out, n=None, grid=None, progress=True) -> tuple[str, list[Path]]
     with staged(out) as stage:
         paths = [write_atomic(stage / "summary.csv", csv.encode()), write_atomic(stage / "summary.md", md.encode())]
         paths.append(domain_map(controller, sw.get("thetas", [-1.0, 0.0, 1.0]), box, grid, options,
-                                stage / "domain_of_attraction.png", progress=progress))
+                                stage / "domain_of_attraction.png", progress=progress, scheduler=scheduler))
     return md, [out / p.name for p in paths]

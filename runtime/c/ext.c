@@ -12,6 +12,16 @@
 #include <string.h>
 #include "servo.h"
 
+/* Whether a buffer format is a native float64: "d", or "@d", "=d" and (on a little-endian host) "<d",
+ * as arrays that travelled through pickle (a Dask worker) may spell it. */
+static int is_native_double(const char *format)
+{
+    static const union { unsigned short u; unsigned char c[2]; } probe = {1};
+    if (format == NULL) return 0;
+    if (*format == '@' || *format == '=' || (*format == '<' && probe.c[0] == 1)) ++format;
+    return strcmp(format, "d") == 0;
+}
+
 static int get_buffer(PyObject *obj, Py_buffer *view, int writable, const char *what)
 {
     int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
@@ -20,7 +30,7 @@ static int get_buffer(PyObject *obj, Py_buffer *view, int writable, const char *
                      what, writable ? " writable" : "");
         return -1;
     }
-    if (view->itemsize != sizeof(double) || view->format == NULL || strcmp(view->format, "d") != 0) {
+    if (view->itemsize != sizeof(double) || !is_native_double(view->format)) {
         PyErr_Format(PyExc_TypeError, "%s: expected float64 data", what);
         PyBuffer_Release(view);
         return -1;
@@ -242,7 +252,7 @@ static int read_q(PyObject *q, double *x)
         Py_buffer view;                   /* an exact numpy array only: a subclass (a masked array) may mean more */
         if (Py_TYPE(q) != numpy_ndarray) return 0;
         if (PyObject_GetBuffer(q, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) { PyErr_Clear(); return 0; }
-        int ok = view.ndim == 1 && view.shape[0] == 3 && view.format && strcmp(view.format, "d") == 0;
+        int ok = view.ndim == 1 && view.shape[0] == 3 && is_native_double(view.format);
         if (ok) memcpy(x, view.buf, 3 * sizeof(double));
         PyBuffer_Release(&view);
         if (!ok) return 0;
