@@ -16,6 +16,7 @@ z = z* there; what a wrong model changes is whether it gets there.
 from __future__ import annotations
 
 import csv
+import functools
 import io
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +27,7 @@ from . import _checks, _ext, registry
 from .controller import EdgeController
 from .geometry import Camera, Edge, geometry_vector, pose_from_image, sense
 from .options import PLANTS, Options
-from .parallel import Progress, run_chunks
+from .parallel import Progress, run_jobs
 from .registry import Law
 from .results import Trajectory, staged, write_atomic
 from .simulate import random_starts
@@ -117,9 +118,13 @@ class Loop:
 
     def run(self, x0: np.ndarray) -> np.ndarray:
         """Results (n, len(RESULTS)) for rows x0 = (q0, qdot0, noise seed)."""
-        out = np.empty((len(x0), len(RESULTS)))
-        self._call(x0, out, np.empty(0), np.empty(0), np.empty(0))
-        return out
+        return self.runner()(x0)
+
+    def runner(self):
+        """``run`` as a function of the rows alone that carries only the loop's arrays (a light task for a
+        cluster worker: no controller to rebuild)."""
+        return functools.partial(_run_loop, self.function, self.truth, self.model, self.goal, self.zstar, self.qstar,
+                                 self.goal_q, self.options)
 
     def trajectory(self, x0: np.ndarray, samples: int = 2000) -> Trajectory:
         """One run from x0 = (q0, qdot0, seed), at most ``samples`` samples kept; z, phi and 1 - phi
@@ -137,6 +142,13 @@ class Loop:
                           evaluations=int(r["evals"]), path_length=float(r["path_length"]),
                           options={"law": self.law, "perturbation": self.perturbation.name,
                                    **dict(zip(OPTIONS, self.options.tolist(), strict=True))})
+
+
+def _run_loop(function, truth, model, goal, zstar, qstar, goal_q, options, x0: np.ndarray) -> np.ndarray:
+    out = np.empty((len(x0), len(RESULTS)))
+    _ext.camera_loop(function, np.ascontiguousarray(x0), truth, model, goal, zstar, qstar, goal_q, options, out,
+                     np.empty(0), np.empty(0), np.empty(0))
+    return out
 
 
 def _believed(camera: Camera, edge: Edge, goal, controller: EdgeController, spec: Law) -> EdgeController:
@@ -273,10 +285,9 @@ def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=No
         starts[plant][:, :s.shape[1]] = s
         starts[plant][:, 6] = rng.integers(0, 2**52, n)
     step = Progress("compare", n * len(loops), progress)
-    outcomes = {}
-    for loop in loops:
-        outcomes[(loop.law, loop.plant, loop.perturbation.name)] = run_chunks(
-            starts[loop.plant], loop.run, len(RESULTS), workers, step, scheduler)
+    results = run_jobs([(starts[loop.plant], loop.runner()) for loop in loops], len(RESULTS), workers, step,
+                       scheduler)
+    outcomes = {(loop.law, loop.plant, loop.perturbation.name): res for loop, res in zip(loops, results, strict=True)}
     return Comparison(starts=starts, outcomes=outcomes, seed=seed)
 
 

@@ -104,31 +104,41 @@ def run_chunks(inputs: np.ndarray, work: Callable[[np.ndarray], np.ndarray], wid
     progress.  scheduler (``scheduler_name``): the embedded pool of ``workers`` threads (the compiled loops
     release the GIL), or a Dask cluster, where each chunk is a task (recomputed if its worker dies) that
     carries only its own rows, and results are gathered chunk by chunk as they finish."""
+    return run_jobs([(inputs, work)], width, workers, on_done, scheduler)[0]
+
+
+def run_jobs(jobs, width: int, workers: int = 2, on_done: Callable[[int], None] | None = None,
+             scheduler: str | None = None) -> list[np.ndarray]:
+    """``run_chunks`` for several (inputs, work) jobs at once: every chunk of every job is queued together,
+    so no worker waits for the slowest chunk of one job before the next job starts."""
     workers = int(workers)
     if workers < 1:
         raise ValueError(f"workers: must be at least 1, got {workers}")
     scheduler = scheduler_name(scheduler)
-    n = len(inputs)
-    res = np.empty((n, width))
+    results = [np.empty((len(inputs), width)) for inputs, _ in jobs]
     if scheduler == "threads":
+        tasks = [(j, idx) for j, (inputs, _) in enumerate(jobs) for idx in _chunks(len(inputs), 64 * workers)]
         with ThreadPoolExecutor(workers) as pool:
-            for idx, out in pool.map(lambda idx: (idx, work(inputs[idx])), _chunks(n, 64 * workers)):
-                res[idx] = out
+            for (j, idx), out in zip(tasks, pool.map(lambda task: jobs[task[0]][1](jobs[task[0]][0][task[1]]), tasks),
+                                     strict=True):
+                results[j][idx] = out
                 if on_done:
                     on_done(len(idx))
-        return res
+        return results
     distributed = _distributed()
     client = _Cluster.client(scheduler, workers)
     cores = max(1, sum(client.nthreads().values()))
-    chunks = _chunks(n, max(8 * cores, -(-n // CHUNK_ROWS)))
-    futures = {client.submit(work, inputs[idx], retries=3, pure=False): idx for idx in chunks}
+    futures = {}
+    for j, (inputs, work) in enumerate(jobs):
+        for idx in _chunks(len(inputs), max(8 * cores // len(jobs), 1, -(-len(inputs) // CHUNK_ROWS))):
+            futures[client.submit(work, inputs[idx], retries=3, pure=False)] = (j, idx)
     for future in distributed.as_completed(futures):
-        idx = futures.pop(future)
-        res[idx] = future.result()
+        j, idx = futures.pop(future)
+        results[j][idx] = future.result()
         future.release()
         if on_done:
             on_done(len(idx))
-    return res
+    return results
 
 
 #: The most rows a Dask task carries: 10^6 starts make 100 tasks, and the client holds only their results.
