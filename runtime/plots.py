@@ -65,11 +65,17 @@ def _mode(traj):
     return traj.mode if traj.mode is not None else np.zeros(len(traj.t), dtype=int)
 
 
-def _draw_workspace(ax, controller, traj, upto=None, outlines=12):
+def _draw_workspace(ax, controller, traj, upto=None, outlines=12) -> list:
+    """The workspace at sample ``upto`` (default: the end): ``_draw_scene`` and ``_draw_body``; returns the
+    moving artists."""
+    _draw_scene(ax, controller, traj)
+    return _draw_body(ax, controller, traj, len(traj.q) - 1 if upto is None else upto, outlines)
+
+
+def _draw_scene(ax, controller, traj) -> None:
+    """What does not move: the field of view, the camera, the goal and the start, and the limits."""
     polygon, edges, goal = _body(controller)
     cam = controller.camera
-    q = traj.q if upto is None else traj.q[: upto + 1]
-    mode = _mode(traj)
     every = max(1, len(traj.q) // 50)
     pts = np.concatenate([_outline(polygon, edges, p) for p in (traj.q[0], goal, *traj.q[::every])])
     reach = 1.15 * max(np.max(pts[:, 1]), 1.0)
@@ -82,17 +88,6 @@ def _draw_workspace(ax, controller, traj, upto=None, outlines=12):
     ax.plot(g[:, 0], g[:, 1], "--", color="tab:green", lw=1.6, label="goal")
     s0 = _outline(polygon, edges, traj.q[0])
     ax.plot(s0[:, 0], s0[:, 1], ":", color="k", lw=1.4, label="start")
-    for i in np.linspace(0, len(q) - 1, min(outlines, len(q))).astype(int):
-        o = _outline(polygon, edges, q[i])
-        ax.plot(o[:, 0], o[:, 1], color="tab:blue", lw=0.8, alpha=0.25 + 0.75 * i / max(1, len(traj.q) - 1))
-    o = _outline(polygon, edges, q[-1])
-    ax.plot(o[:, 0], o[:, 1], color="tab:blue", lw=2.0, label="body")
-    active = int(mode[len(q) - 1])
-    for p in _edge_points(edges[active], q[-1]):
-        ax.plot([0, p[0]], [0, p[1]], color=EDGE_COLORS[active % 10], lw=0.7)
-    f = _edge_points(edges[active], q[-1])
-    ax.plot(f[:, 0], f[:, 1], "o", color=EDGE_COLORS[active % 10], ms=4, label=f"features of active edge {active}")
-    ax.plot(q[:, 1], q[:, 2], color="tab:orange", lw=1.0, label="body origin path")
     span = np.concatenate([pts, [[0, 0]]])
     pad = 0.1 * np.ptp(span, axis=0).max()
     ax.set_xlim(span[:, 0].min() - pad, span[:, 0].max() + pad)
@@ -100,6 +95,28 @@ def _draw_workspace(ax, controller, traj, upto=None, outlines=12):
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y, along the optical axis (m)")
+
+
+def _draw_body(ax, controller, traj, upto: int, outlines: int) -> list:
+    """What moves, up to sample ``upto``: faded outlines along the way, the body, rays to the active
+    edge's features, the origin's path.  Returns its artists (an animation removes them)."""
+    polygon, edges, _ = _body(controller)
+    q = traj.q[: upto + 1]
+    mode = _mode(traj)
+    artists = []
+    for i in np.linspace(0, len(q) - 1, min(outlines, len(q))).astype(int)[:-1]:
+        o = _outline(polygon, edges, q[i])
+        artists += ax.plot(o[:, 0], o[:, 1], color="tab:blue", lw=0.8, alpha=0.25 + 0.75 * i / max(1, len(traj.q) - 1))
+    o = _outline(polygon, edges, q[-1])
+    artists += ax.plot(o[:, 0], o[:, 1], color="tab:blue", lw=2.0, label="body")
+    active = int(mode[len(q) - 1])
+    f = _edge_points(edges[active], q[-1])
+    for p in f:
+        artists += ax.plot([0, p[0]], [0, p[1]], color=EDGE_COLORS[active % 10], lw=0.7)
+    artists += ax.plot(f[:, 0], f[:, 1], "o", color=EDGE_COLORS[active % 10], ms=4,
+                       label=f"features of active edge {active}")
+    artists += ax.plot(q[:, 1], q[:, 2], color="tab:orange", lw=1.0, label="body origin path")
+    return artists
 
 
 def workspace_figure(controller, traj, path) -> Path:
@@ -172,21 +189,23 @@ def animation(controller, traj, path, frames: int = 60) -> Path:
     tt = np.geomspace(max(traj.t[1] if len(traj.t) > 1 else 1e-6, 1e-9), max(traj.t[-1], 1e-9), frames - 1)
     idx = np.unique(np.concatenate([[0], np.searchsorted(traj.t, tt).clip(0, len(traj.t) - 1)]))
     fig, (aw, ai) = plt.subplots(1, 2, figsize=(9, 4.5), gridspec_kw={"width_ratios": [3, 1]})
+    _draw_scene(aw, controller, traj)             # drawn once; each frame adds and removes what moves
+    ai.axhline(ze, color="k")
+    ai.axhline(-ze, color="k")
+    ai.set_ylim(-1.1 * ze, 1.1 * ze)
+    ai.set_xticks([])
+    ai.set_ylabel("image line z")
+    ai.set_title("image")
+    moving: list = []
 
     def draw(k):
         i = idx[k]
-        aw.clear()
-        ai.clear()
-        _draw_workspace(aw, controller, traj, upto=i, outlines=1)
+        for artist in moving:
+            artist.remove()
+        moving[:] = _draw_body(aw, controller, traj, i, outlines=1)
         aw.set_title(f"t = {traj.t[i]:.3g} s, active edge {int(_mode(traj)[i])}")
-        ai.axhline(ze, color="k")
-        ai.axhline(-ze, color="k")
         for e, z in enumerate(images):
-            ai.plot(np.zeros(3), z[i], "o", color=EDGE_COLORS[e % 10], ms=7)
-        ai.set_ylim(-1.1 * ze, 1.1 * ze)
-        ai.set_xticks([])
-        ai.set_ylabel("image line z")
-        ai.set_title("image")
+            moving.extend(ai.plot(np.zeros(3), z[i], "o", color=EDGE_COLORS[e % 10], ms=7))
 
     # each frame drawn once at the saved resolution (FuncAnimation.save draws every frame twice)
     fig.set_dpi(70)
