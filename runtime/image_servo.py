@@ -84,7 +84,7 @@ class ImageServo:
         self.controller, self.rate, self.delay, self.noise = controller, rate, delay, noise
         self.estimator, self.law, self.plant = estimator, law, plant
         self.period = 1.0 / rate
-        self._servos = []
+        self._servos, per_edge = [], []
         for edge_controller in palette:
             c = edge_controller.compiled
             options = dict.fromkeys(registry.COMPARE_OPTIONS, 0.0)
@@ -95,12 +95,13 @@ class ImageServo:
             self._servos.append(_ext.ImageServo(
                 c.function, c.geometry, c.goal_input, np.array(edge_controller.goal_image),
                 np.array(edge_controller.goal), np.array([float(options[k]) for k in registry.COMPARE_OPTIONS])))
-        #: The C servo's options by name (registry.COMPARE_OPTIONS), of the goal edge's servo.
-        self.options = options
+            per_edge.append(options)
         self._u = np.zeros(3)
         self._t: float | None = None
         self.status: str | None = None
         self.mode = int(controller.select(controller.goal))
+        #: The C servo's options by name (registry.COMPARE_OPTIONS), of the goal edge's servo.
+        self.options = per_edge[self.mode]
 
     def _frames(self, z) -> list:
         """z as one checked (3,) array or None per edge."""
