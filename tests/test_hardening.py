@@ -144,8 +144,12 @@ def test_ctrl_c_during_a_real_demo_leaves_no_temporary_files(tmp_path):
     folder holds neither temporary files nor any of the new outputs."""
     import time
 
+    import signal
+
+    # a background job inherits SIGINT ignored (POSIX shells do that); a user's terminal does not
     proc = subprocess.Popen([sys.executable, "-m", "navservo.cli", "demo", "--out", str(tmp_path)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 120
         while not any(p.name.startswith(".navservo-") for p in tmp_path.iterdir()):
