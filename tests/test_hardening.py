@@ -1,7 +1,9 @@
 """Hostile input: no crash, no hang, no silent wrong number; outputs whole or absent."""
 
+import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -142,10 +144,6 @@ def test_ctrl_c_exits_130_with_one_line(monkeypatch, capsys, tmp_path):
 def test_ctrl_c_during_a_real_demo_leaves_no_temporary_files(tmp_path):
     """SIGINT while the demo writes its outputs (its staging folder exists): exit 130, and the output
     folder holds neither temporary files nor any of the new outputs."""
-    import time
-
-    import signal
-
     # a background job inherits SIGINT ignored (POSIX shells do that); a user's terminal does not
     proc = subprocess.Popen([sys.executable, "-m", "navservo.cli", "demo", "--out", str(tmp_path)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
