@@ -140,6 +140,8 @@ class EdgeController(Servo):
         phi, _, gz, L, curv = self._image(np.column_stack([Q, V]), self.compiled.geometry, self.compiled.goal_input)
         if single and np.isnan(phi[0, 0]):
             self.require_in_view(Q[0], "q")
+        if single:
+            self._require_representable(Q, np.concatenate([phi[0], gz[0], L[0], curv[0]]))
         return ImageSpace(phi[:, 0], gz, L.reshape(-1, 3, 3), curv)
 
     def mass_matrix(self, q) -> np.ndarray:
@@ -199,11 +201,7 @@ class EdgeController(Servo):
             p = float(phi[0, 0])
             if p != p:  # NaN: outside V
                 require_visible(sense_all(c.geometry, Q), self.camera, "q")
-            if not (np.isfinite(omp[0, 0]) and np.all(np.isfinite(grad[0]))):
-                z = sense_all(c.geometry, Q).z[0]
-                raise ValueError(f"q: phi's gradient is not representable in double precision here (the features' "
-                                 f"images lie {np.min(np.diff(z)) / self.camera.image_edge:.3g} image half-widths "
-                                 "apart); move the state or rescale the problem")
+            self._require_representable(Q, np.append(grad[0], omp[0, 0]))
             return p, float(omp[0, 0]), grad[0]
         return phi[:, 0], omp[:, 0], grad
 
@@ -234,7 +232,17 @@ class EdgeController(Servo):
         if single and np.isnan(phi[0]):
             self.require_in_view(Q[0], "q")
         out = -self.gain * np.linalg.solve(self._mass(L), np.einsum("nki,nk->ni", L, gz)[..., None])[..., 0]
+        if single:
+            self._require_representable(Q, out[0])
         return out[0] if single else out
+
+    def _require_representable(self, Q: np.ndarray, values: np.ndarray) -> None:
+        """Raise (naming q) if a single visible state's result is not finite: double cannot hold it there."""
+        if not np.all(np.isfinite(values)):
+            z = sense_all(self.compiled.geometry, Q).z[0]
+            raise ValueError(f"q: phi's gradient is not representable in double precision here (the features' "
+                             f"images lie {np.min(np.diff(z)) / self.camera.image_edge:.3g} image half-widths "
+                             "apart); move the state or rescale the problem")
 
     def metric_velocity(self, q, v):
         """The velocities qdot at states q (N, 3) whose ``kinetic_energy`` is |v|^2 / 2: sqrt(gain) v

@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 import navservo as nv
@@ -161,7 +161,10 @@ def test_ctrl_c_during_a_real_demo_leaves_no_temporary_files(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=150, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@example([0.0, 0.0, 2.9961552247705273e307])      # found by hypothesis: u there was NaN
+@example([0.0, 0.0, 1e300])
 @given(st.one_of(st.none(), st.booleans(), st.integers(), st.floats(allow_nan=True, allow_infinity=True),
                  st.text(max_size=5), st.complex_numbers(), st.lists(st.floats(), max_size=7),
                  st.lists(st.integers(), min_size=3, max_size=3),
@@ -191,7 +194,7 @@ def test_public_functions_give_a_documented_error_or_a_valid_result(ctrl_image, 
             assert not single or np.all(np.isfinite(a)), (call, value, out)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(st.sampled_from(["simulate", "sweep", "compare", "verify", "bench", "demo"]),
        st.sampled_from(["--n", "--grid", "--workers", "--seed", "--points", "--repeats", "--out", "--bogus"]),
        st.sampled_from(["-1", "0", "abc", "1e400", "nan", "", "2.5"]))
