@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 SIGNATURES: str
+SERVO_MAX_DELAY: int
 ENUMS: str
 NAVIGATION_FUNCTIONS: tuple[tuple[str, str, float, str], ...]
 
