@@ -41,7 +41,8 @@ SCHEMA: dict[str, dict[str, tuple[type | tuple[type, ...], str]]] = {
     "plant": {"order": (str, '"first-order" or "second-order"'), "damping": (NUM, "K_d > 0"),
               "rate": (NUM, "zero-order hold rate in Hz"), "vmax": (NUM, "velocity saturation")},
     "controller": {"k": (NUM, "exponent k > 7/2"), "flow": (str, '"barrier" or "exact"'),
-                   "margin": (NUM, "hybrid: domain margin on 1 - phi"), "tol": (NUM, "pose tolerance"),
+                   "margin": (NUM, "hybrid: domain margin, relative to 1 - phi at the subgoals"),
+                   "tol": (NUM, "pose tolerance"),
                    "gain": (NUM, "scales the law"), "blowup": (str, "single edge: the blow-up beta"),
                    "metric": (str, '"image" (default) or "identity" (the paper\'s law)'),
                    "inertia": (NUM, "single edge, image metric: m > 0 (default: its rule)")},
@@ -159,8 +160,6 @@ def from_dict(cfg: dict) -> Run:
     elif "damping" in plant or "velocity" in start:
         key = "plant.damping" if "damping" in plant else "start.velocity"
         raise ConfigError(f'{key}: applies to the second-order plant only (plant.order = "second-order")')
-    if order == "second-order" and isinstance(controller, HybridController):
-        raise ConfigError("plant.order: the hybrid controller runs the first-order plant")
     for key in ("rate", "vmax"):
         if key in plant:
             options[key] = plant[key]

@@ -171,9 +171,9 @@ class EdgeController(Servo):
     def palette(self) -> list[EdgeController]:
         return [self]
 
-    def margins(self, q) -> np.ndarray:
+    def margins(self, q, qdot=None, options: Options | None = None) -> np.ndarray:
         Q, _ = _checks.rows(q, "q")
-        return self.one_minus_phi(Q)[:, None]
+        return (self.one_minus_phi(Q) if qdot is None else self.energy_margin(Q, qdot, options))[:, None]
 
     def select(self, q, margins=None) -> np.ndarray | int:
         Q, single = _checks.rows(q, "q")
@@ -262,6 +262,19 @@ class EdgeController(Servo):
         if self.metric == "image":
             return 0.5 * np.einsum("ni,nij,nj->n", V, self.mass_matrix(Q), V) / self.gain
         return 0.5 * np.sum(V * V, axis=1) / self.gain
+
+    def energy_margin(self, q, qdot, options: Options | None = None) -> np.ndarray:
+        """(N,) how far the second-order law's energy at (q, qdot) lies below the bound that keeps the
+        edge in view, in units of 1 - phi (it is 1 - phi at rest); NaN where it does not.  The energy
+        over the gain is phi + kinetic (bound 1: 1 - phi - kinetic), or -log(1 - phi) + kinetic for
+        the image metric's barrier flow (every state of V is below the bound: (1 - phi) exp(-kinetic)).
+        options: the run's (flow, gain); default ``Options()``."""
+        o = Options() if options is None else options
+        Q, _ = _checks.rows(q, "q")
+        kinetic = self.kinetic_energy(Q, qdot) / o.gain
+        omp = self.one_minus_phi(Q)
+        M = omp * np.exp(-kinetic) if self.metric == "image" and o.flow == "barrier" else omp - kinetic
+        return np.where(M > 0, M, np.nan)
 
     def visible(self, q):
         """Whether the edge is in view at q (q in V, eq. 8): bool, or (N,) bool."""

@@ -2,12 +2,14 @@
 
 Each edge gets an edge controller.  The goal edge's controller drives the body to the
 final goal; every other edge's controller drives it to a subgoal at which that edge and
-its neighbour toward the goal edge are both in view (the shared vertex on the optical
-axis), so it *prepares* the neighbour's controller (Burridge, Rizzi & Koditschek).
-Backchaining around the polygon in both directions gives a tree rooted at the goal
-controller; a controller's priority is its level in the tree.  The supervisor runs the
-highest-priority controller whose domain, with a margin, holds the state; since 1 - phi
-never decreases under the active controller, switches only ever move toward the goal.
+its neighbour toward the goal edge are both in view, as far inside the view as the camera
+allows (``best_view``), so it *prepares* the neighbour's controller (Burridge, Rizzi &
+Koditschek).  Backchaining around the polygon in both directions gives a tree rooted at the
+goal controller; a controller's priority is its level in the tree.  A controller's domain is
+a sublevel set of its energy (phi, plus the kinetic energy on the second-order plant) that
+holds the subgoals preparing it; the supervisor runs the highest-priority controller whose
+domain holds the state.  The energy never increases under the active controller, so the
+active edge stays in view and switches only ever move toward the goal.
 """
 
 from __future__ import annotations
@@ -33,14 +35,75 @@ def _pose(H):
     return np.array([np.arctan2(H[1, 0], H[0, 0]), H[0, 2], H[1, 2]])
 
 
-def _slowest_rate(ctrl: EdgeController, step: float = 1e-6) -> float:
-    """Smallest eigenvalue of the Hessian of phi at the controller's goal (central differences of the
-    gradient; the steps in x and y relative to the goal's distance, so that a body of any size works):
-    the rate of the slowest mode of the flow there."""
-    g = ctrl.goal
-    h = step * np.array([1.0, *[max(float(np.hypot(g[1], g[2])), 1e-300)] * 2])
-    H = np.array([(ctrl.grad(g + h[i] * e) - ctrl.grad(g - h[i] * e)) / (2 * h[i]) for i, e in enumerate(np.eye(3))])
-    return float(np.linalg.eigvalsh(0.5 * (H + H.T))[0])
+def clearance(camera: Camera, edge: Edge, q) -> np.ndarray | float:
+    """How far inside V each state is, in image terms: the smallest gap between an image edge and the
+    nearer outer feature or between neighbouring features, over the image's width 2 zE.  It lies in
+    (0, 1/4] in V (1/4: the features spread evenly across the image) and is -inf outside; it is the
+    same for a body and camera scaled together, and it vanishes as a feature nears an image edge or
+    the edge turns edge-on."""
+    Q, single = _checks.rows(q, "q")
+    s = sense_all(geometry_vector(camera, edge), Q)
+    z, ze = s.z, camera.image_edge
+    gaps = np.minimum.reduce([z[:, 0] + ze, z[:, 1] - z[:, 0], z[:, 2] - z[:, 1], ze - z[:, 2]]) / (2 * ze)
+    out = np.where(s.visible, gaps, -np.inf)
+    return float(out[0]) if single else out
+
+
+def _views(camera: Camera, vertex, first, spread, size, x: np.ndarray) -> np.ndarray:
+    """Configurations (N, 3) of the camera's views x = (s, log r, d) of a vertex: the camera at distance
+    r * size from the vertex, in the direction ``first`` + s * ``spread`` (the sector where both edges at
+    the vertex face it), its optical axis turned d from the vertex."""
+    s, log_r, d = x.T
+    om = first + s * spread
+    r = size * np.exp(log_r)
+    cx, cy = vertex[0] + r * np.cos(om), vertex[1] + r * np.sin(om)
+    th = np.pi / 2 - (om + np.pi + d)              # body in camera: the inverse of the camera in the body
+    ct, st = np.cos(th), np.sin(th)
+    tx, ty = -(ct * cx - st * cy), -(st * cx + ct * cy)
+    t0, x0, y0 = camera.world_in_camera              # q = H0^-1 (body in camera)
+    c0, s0 = np.cos(t0), np.sin(t0)
+    return np.column_stack([th - t0, c0 * (tx - x0) + s0 * (ty - y0), -s0 * (tx - x0) + c0 * (ty - y0)])
+
+
+def best_view(camera: Camera, polygon: Polygon, j: int, p: int) -> tuple[np.ndarray, float]:
+    """The configuration at which neighbouring edges j and p are both in view with the widest
+    clearance (the smaller of the two edges' ``clearance``), and that clearance.
+
+    Both edges face the camera only from the sector opposite the polygon's interior angle at their
+    shared vertex; views of the vertex from that sector (direction, log distance, the optical
+    axis's turn from the vertex) are searched on a grid, then refined by a compass search."""
+    n = len(polygon)
+    shared = (j + 1) % n if p == (j + 1) % n else j          # edge i runs from vertex i to i + 1
+    V = polygon.vertices
+    w = V[shared]
+    a, b = w - V[(shared - 1) % n], w - V[(shared + 1) % n]  # the two edges produced beyond the vertex
+    first = float(np.arctan2(a[1], a[0]))
+    spread = float(np.arctan2(a[0] * b[1] - a[1] * b[0], a @ b))
+    size = float(np.max(np.linalg.norm(V - w, axis=1)))
+    alpha = camera.half_angle
+    edges = (polygon.edges[j], polygon.edges[p])
+
+    def score(x):
+        Q = _views(camera, w, first, spread, size, x)
+        a, b = (np.asarray(clearance(camera, e, Q)) for e in edges)
+        return np.minimum(a, b)
+
+    grid = np.stack(np.meshgrid(np.linspace(0.05, 0.95, 10), np.linspace(-3.0, 5.0, 33),
+                                np.linspace(-0.95, 0.95, 21) * alpha, indexing="ij"), axis=-1).reshape(-1, 3)
+    values = score(grid)
+    i = int(np.argmax(values))
+    x, best = grid[i], float(values[i])
+    h = np.array([0.05, 0.125, 0.05 * alpha])
+    lo, hi = np.array([1e-3, -10.0, -alpha]), np.array([1 - 1e-3, 10.0, alpha])
+    while np.any(h > 1e-7) and best > -np.inf:
+        trial = np.clip(x + np.vstack([np.diag(h), -np.diag(h)]), lo, hi)
+        values = score(trial)
+        i = int(np.argmax(values))
+        if values[i] > best:
+            x, best = trial[i], float(values[i])
+        else:
+            h = h / 2
+    return _views(camera, w, first, spread, size, x[None])[0], best
 
 
 class Polygon:
@@ -125,6 +188,7 @@ class Preparation:
     level: int
     subgoal: np.ndarray  # the subgoal configuration q of this edge's controller
     margin: float        # 1 - phi of the prepared controller at the subgoal
+    clearance: float     # the smaller of the two edges' clearance there (``clearance``)
 
 
 class HybridController(Servo):
@@ -132,9 +196,11 @@ class HybridController(Servo):
 
     camera, polygon: the geometry; goal: the body's goal configuration (theta, x, y), at
     which edge ``goal_edge`` must be in view; k: exponent of every navigation function;
-    margin: a controller's domain for the supervisor is {1 - phi >= margin} (phi is flat
-    near 1, and 1 - phi is accurate far below 1e-12), and every subgoal must lie at least
-    100 * margin inside the domain it prepares; metric: every edge controller's (see
+    margin: relative, in (0, 1): a controller's domain for the supervisor is
+    {1 - phi - kinetic energy >= margin * m}, m the least 1 - phi of that controller at the
+    subgoals that prepare it (``thresholds``; 1 - phi is accurate where phi rounds to 1, so the
+    test is as well scaled far from the goal as near it); a controller no other prepares takes
+    the least threshold of the others.  metric: every edge controller's (see
     EdgeController), each with its own gain rule.
     """
 
@@ -145,7 +211,7 @@ class HybridController(Servo):
     chunk = 1000
 
     def __init__(self, camera: Camera, polygon: Polygon, goal=(0.0, 0.0, 3.0), goal_edge: int = 0,
-                 k: float = DEFAULT_K, margin: float = 1e-12, metric: str = "image"):
+                 k: float = DEFAULT_K, margin: float = 1e-3, metric: str = "image"):
         if not isinstance(camera, Camera):
             raise ValueError(f"camera: expected a navservo.Camera, got {type(camera).__name__}")
         if not isinstance(polygon, Polygon):
@@ -154,8 +220,8 @@ class HybridController(Servo):
         goal_edge = _checks.index(goal_edge, "goal_edge", n, "an edge index")
         _checks.choice(metric, "metric", METRICS)
         margin = _checks.finite_scalar(margin, "margin")
-        if not 0 < margin < 0.01:
-            raise ValueError(f"margin: must lie in (0, 0.01), got {margin}")
+        if not 0 < margin < 1:
+            raise ValueError(f"margin: must lie in (0, 1), got {margin}")
         goal = _checks.vector(goal, "goal", 3)
         self.camera, self.polygon, self.goal, self.goal_edge, self.k, self.margin, self.metric = \
             camera, polygon, goal, int(goal_edge), float(k), margin, metric
@@ -181,6 +247,17 @@ class HybridController(Servo):
                 palette[j], prep = self._prepare(j, p, palette[p])
                 self._preparations.append(prep)
         self._palette: list[EdgeController] = [palette[i] for i in range(n)]
+        #: Each controller's domain is {1 - phi - kinetic energy >= thresholds[edge]}.
+        self.thresholds = np.zeros(n)
+        for prep in self._preparations:
+            m = margin * prep.margin
+            self.thresholds[prep.prepares] = m if self.thresholds[prep.prepares] == 0 else \
+                min(m, self.thresholds[prep.prepares])
+        # a controller no other prepares takes the least of the others' (a switch into it, or a start
+        # in it, then never begins barely inside its view)
+        leaves = self.thresholds == 0
+        if leaves.any():
+            self.thresholds[leaves] = self.thresholds[~leaves].min()
 
     def __reduce__(self):
         """Pickled as its parameters and rebuilt where it is unpickled (see EdgeController.__reduce__)."""
@@ -188,47 +265,23 @@ class HybridController(Servo):
                                    self.margin, self.metric))
 
     def _prepare(self, j: int, p: int, parent: EdgeController) -> tuple[EdgeController, Preparation]:
-        """Edge j's controller, whose subgoal puts the vertex it shares with edge p on the optical axis,
-        with the outward bisector there pointing at the camera, at the distance (from a few
-        candidates inside edge p's domain with margin) where the flow converges fastest."""
-        poly, cam = self.polygon, self.camera
-        n = len(poly)
-        shared = (j + 1) % n if p == (j + 1) % n else j          # edge i runs from vertex i to i + 1
-        normals = []
-        for e in (j, p):
-            th = poly.edges[e].frame[0]
-            normals.append(np.array([np.sin(th), -np.cos(th)]))  # outward: minus the edge frame's y-axis
-        bis = normals[0] + normals[1]
-        # rotate the body so the outward bisector at the shared vertex points at the camera (-y)
-        theta = np.arctan2(-1.0, 0.0) - np.arctan2(bis[1], bis[0])
-        R = _se2(theta, 0, 0)[:2, :2]
-        rel = (R @ (poly.vertices - poly.vertices[shared]).T).T
-        # nearest distance at which the whole body lies within the inner half of the image
-        tan_a = np.tan(cam.half_angle)
-        size = np.max(np.linalg.norm(rel, axis=1))
-        base = max(1e-3 * size, np.max(np.abs(rel[:, 0]) / (0.5 * tan_a) - rel[:, 1]))
-        H0inv = np.linalg.inv(_se2(*cam.world_in_camera))
-        best, widest = None, -1.0
-        for scale in (1.0, 1.25, 1.6, 2.0, 2.5, 3.2, 4.0, 5.0, 6.4, 8.0):
-            d = base * scale
-            H_cam = _se2(theta, *(np.array([0.0, d]) - R @ poly.vertices[shared]))
-            q = _pose(H0inv @ H_cam)
-            if not (parent.visible(q) and sense_all(geometry_vector(cam, poly.edges[j]), q[None]).visible[0]):
-                continue
-            m = float(parent.one_minus_phi(q))
-            ctrl = EdgeController(cam, poly.edges[j], goal=q, k=self.k, metric=self.metric)
-            # prefer the best-conditioned subgoal: the flow's slowest rate there is the
-            # smallest eigenvalue of the Hessian of phi
-            rate = _slowest_rate(ctrl)
-            if m >= 100 * self.margin and (best is None or rate > best[2]):
-                best = (ctrl, m, rate)
-            widest = max(widest, m)
-        if best is None:
-            got = "no placement keeps both in view" if widest < 0 else f"best margin {widest:.3g}"
-            raise ValueError(f"polygon: no valid subgoal for edges {j} and {p} with this camera "
-                             f"(needs 1 - phi >= {100 * self.margin:.3g} in edge {p}'s domain; {got})")
-        ctrl, m, _ = best
-        return ctrl, Preparation(edge=j, prepares=p, level=int(self.level[j]), subgoal=ctrl.goal, margin=m)
+        """Edge j's controller, whose subgoal is the view of edges j and p with the widest clearance
+        (``best_view``); its margin is 1 - phi of edge p's controller there."""
+        q, clear = best_view(self.camera, self.polygon, j, p)
+        if not clear > 0:
+            raise ValueError(f"polygon: no pose of this camera sees both edges {j} and {p} at their shared vertex")
+        try:
+            ctrl = EdgeController(self.camera, self.polygon.edges[j], goal=q, k=self.k, metric=self.metric)
+        except ValueError as exc:
+            raise ValueError(f"polygon: edge {j}'s controller cannot take its best view of edges {j} and {p} "
+                             f"(clearance {clear:.3g}) as its goal: {exc}") from None
+        m = float(parent.one_minus_phi(q))
+        if not m > 0:
+            raise ValueError(f"polygon: at the best view of edges {j} and {p} (clearance {clear:.3g}), 1 - phi of "
+                             f"edge {p}'s controller is {m:.3g} in double precision: edge {p}'s goal is too far "
+                             "from it for the two controllers to be composed")
+        return ctrl, Preparation(edge=j, prepares=p, level=int(self.level[j]), subgoal=ctrl.goal, margin=m,
+                                 clearance=clear)
 
     @property
     def palette(self) -> list[EdgeController]:
@@ -244,22 +297,31 @@ class HybridController(Servo):
         """Which controller prepares which, with the margin of each subgoal in the next domain."""
         return sorted(self._preparations, key=lambda r: (r.level, r.edge))
 
-    def margins(self, q) -> np.ndarray:
-        """1 - phi of every edge's controller at states q: (N, n), NaN where that edge is out of view."""
+    def margins(self, q, qdot=None, options: Options | None = None) -> np.ndarray:
+        """(N, n) 1 - phi of every edge's controller at states q, NaN where that edge is out of view;
+        with velocities qdot, each controller's ``energy_margin`` under the run's options (NaN where
+        its energy bound no longer keeps that edge in view)."""
         Q, _ = _checks.rows(q, "q")
-        return np.column_stack([c.one_minus_phi(Q) for c in self.palette])
+        if qdot is None:
+            return np.column_stack([c.one_minus_phi(Q) for c in self.palette])
+        return np.column_stack([c.energy_margin(Q, qdot, options) for c in self.palette])
 
     def select(self, q, margins=None) -> np.ndarray | int:
-        """The supervisor: the highest-priority controller whose domain (with margin) holds q;
-        failing that, the visible edge of highest priority.  Raises if no edge is in view."""
+        """The supervisor: the highest-priority controller whose domain holds q (``thresholds``);
+        failing that, the usable edge (margin not NaN) deepest inside its domain's threshold (the
+        largest margin / threshold).  Raises if there is none."""
         Q, single = _checks.rows(q, "q")
         M = self.margins(Q) if margins is None else margins
-        rank = np.where(M >= self.margin, self.level, np.inf)
-        fallback = np.where(np.isfinite(M), self.level + len(self.palette), np.inf)
-        choice = np.argmin(np.minimum(rank, fallback), axis=1)
         none = ~np.any(np.isfinite(M), axis=1)
         if none.any():
             raise ValueError(f"q: no edge of the polygon is in view (row {int(np.argmax(none))})")
+        rank = np.where(M >= self.thresholds, self.level, np.inf)
+        choice = np.argmin(rank, axis=1)
+        outside = ~np.isfinite(rank[np.arange(len(M)), choice])
+        if outside.any():
+            with np.errstate(divide="ignore", invalid="ignore"):       # 1 - phi may round to 0
+                depth = np.where(np.isfinite(M[outside]), np.log(M[outside]) - np.log(self.thresholds), -np.inf)
+            choice[outside] = np.argmax(depth, axis=1)
         return int(choice[0]) if single else choice
 
     # the Servo protocol (navservo.servo)
@@ -280,11 +342,23 @@ class HybridController(Servo):
             out[live] = M[live, self.select(Q[live], M[live])]
         return out
 
+    def _by_controller(self, method: str, q, v) -> np.ndarray:
+        """``method`` of the controller the supervisor picks at each state q (at rest), per row."""
+        Q, _ = _checks.rows(q, "q")
+        W, _ = _checks.rows(v, "qdot")
+        chosen = np.asarray(self.select(Q)).reshape(-1)
+        out = np.empty(len(Q)) if method == "kinetic_energy" else np.empty((len(Q), 3))
+        for e in np.unique(chosen):
+            rows = chosen == e
+            out[rows] = getattr(self.palette[e], method)(Q[rows], W[rows])
+        return out
+
     def kinetic_energy(self, q, qdot) -> np.ndarray:
-        raise ValueError("plant: the hybrid controller runs the first-order plant")
+        """The kinetic energy in the metric of the controller the supervisor picks at q."""
+        return self._by_controller("kinetic_energy", q, qdot)
 
     def metric_velocity(self, q, v) -> np.ndarray:
-        raise ValueError("plant: the hybrid controller runs the first-order plant")
+        return self._by_controller("metric_velocity", q, v)
 
     def require_in_view(self, q: np.ndarray, name: str) -> None:
         if not self.in_view(q)[0]:
@@ -293,38 +367,48 @@ class HybridController(Servo):
     def trajectory(self, x0: np.ndarray, options: Options) -> Trajectory:
         """Run the supervisor from x0: the active edge controller is integrated in compiled code,
         in chunks of ``chunk`` steps while a higher-priority controller could take over; the
-        switch happens at the first accepted step whose state lies in a higher-priority domain.
-        The Trajectory's ``z``, ``phi`` and ``u`` are those of the active controller; ``mode`` is
-        the active edge."""
-        if options.second_order:
-            raise ValueError("plant: the hybrid controller runs the first-order plant")
-        q = np.asarray(x0[:3], dtype=float)
-        mode = int(self.select(q))
+        switch happens at the first accepted step whose state lies in a higher-priority domain, and
+        the velocity carries across it (second order).  The Trajectory's ``z``, ``phi`` and ``u``
+        are those of the active controller; ``mode`` is the active edge."""
+        second = options.second_order
+        x = np.array(x0[:6], dtype=float)
+        mode = int(self.select(x[:3], self.margins(x[None, :3], x[None, 3:] if second else None, options)))
         parts, switches, t0, steps, evals = [], [], 0.0, 0, 0
         while True:
             ctrl = self.palette[mode]
             top = self.level[mode] == 0
             budget = max(1, options.max_steps - steps)
+            # a subgoal's controller runs on past its own tolerance until the next domain takes over:
+            # on the second-order plant that domain can need the velocity far below tol
             run = Options.make(options, t_max=max(options.t_max - t0, 1e-12),
                                max_samples=options.max_samples if top else self.chunk + 2,
-                               max_steps=budget if top else min(self.chunk, budget))
-            tr = ctrl.trajectory(np.concatenate([q, np.zeros(3)]), run)
+                               max_steps=budget if top else min(self.chunk, budget),
+                               tol=options.tol if top else options.tol * 1e-9)
+            tr = ctrl.trajectory(x, run)
             steps, evals = steps + tr.steps, evals + tr.evaluations
             cut = len(tr.t)
             if not top:
-                M = self.margins(tr.q)
+                M = self.margins(tr.q, tr.qdot, options)
+                # the active controller stays usable along its own run: its energy bound holds there
+                # (to the integrator's error, which could otherwise mark it unusable near the bound)
+                M[:, mode] = np.nan_to_num(M[:, mode], nan=0.0)
                 sel = np.asarray(self.select(tr.q, M))
-                better = np.flatnonzero(self.level[sel] < self.level[mode])
+                # switch only into a domain: falling back to an edge barely in view is for the start
+                held = M[np.arange(len(sel)), sel] >= self.thresholds[sel]
+                better = np.flatnonzero((self.level[sel] < self.level[mode]) & held)
                 if better.size:
                     cut = int(better[0])
             parts.append((t0, tr, cut, mode))
             if cut < len(tr.t):                     # switch toward the goal
                 t0 += tr.t[cut]
                 switches.append(t0)
-                q, mode = tr.q[cut], int(sel[cut])
+                x, mode = tr.state(cut), int(sel[cut])
                 continue
             t0 += tr.t[-1]
-            q = tr.q[-1]
+            x = tr.state(-1)
+            if tr.steps == 0 and not top:           # every step rejected: the integrator cannot go on
+                reason = "stalled"
+                break
             if top or tr.reason not in ("step limit", "converged") or t0 >= options.t_max or steps >= options.max_steps:
                 reason = "time limit" if t0 >= options.t_max else tr.reason
                 break
@@ -343,19 +427,20 @@ class HybridController(Servo):
             row[col["steps"]], row[col["evals"]], row[col["rejected"]] = tr.steps, tr.evaluations, np.nan
             row[col["phi"]], row[col["one_minus_phi"]] = tr.phi[-1], tr.one_minus_phi[-1]
             row[col["min_one_minus_phi"]] = np.min(tr.one_minus_phi)     # over the kept samples
-            row[col["x0"]:col["x0"] + 3] = tr.q[-1]
-            row[col["x0"] + 3:col["x0"] + 6] = 0.0
+            row[col["x0"]:col["x0"] + 6] = tr.state(-1)
         return out
 
     def _join(self, parts, switches, reason, steps, evals, options) -> Trajectory:
         keep = [(t0 + tr.t[:cut], tr.q[:cut], tr.z[:cut], tr.phi[:cut], tr.u[:cut], tr.one_minus_phi[:cut],
-                 np.full(cut, mode)) for t0, tr, cut, mode in parts]
+                 np.full(cut, mode), tr.qdot[:cut] if options.second_order else np.zeros((cut, 0)))
+                for t0, tr, cut, mode in parts]
         # the last part ends where the run ended; earlier parts end where the next begins
-        t, q, z, phi, u, omp, mode = (np.concatenate(c) for c in zip(*keep, strict=True))
+        t, q, z, phi, u, omp, mode, qdot = (np.concatenate(c) for c in zip(*keep, strict=True))
         d = q[-1] - self.goal
         err = float(np.hypot(np.hypot(np.remainder(d[0] + np.pi, 2 * np.pi) - np.pi, d[1]), d[2]))
         converged = reason == "converged" and mode[-1] == self.goal_edge
         return Trajectory(t=t, q=q, z=z, phi=phi, u=u, one_minus_phi=omp, converged=converged, final_error=err,
-                          reason=reason, steps=steps, evaluations=evals,
+                          reason=reason, steps=steps, evaluations=evals, plant=options.plant,
+                          qdot=qdot if options.second_order else None,
                           options=dict(options.as_dict(), metric=self.metric), mode=mode,
                           switch_times=np.array(switches))

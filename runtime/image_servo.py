@@ -21,6 +21,8 @@ _ERRORS = {-1: "z: the measured feature coordinates must be finite",
 #: The latency in whole frames the servo can compensate (NAV_SERVO_MAX_DELAY of servo.h).
 MAX_DELAY: int = _ext.SERVO_MAX_DELAY
 _LAWS = {law.name: law for law in registry.LAWS}
+#: The held second-order law's energy is the log barrier plus the kinetic energy (runtime/c/servo.c).
+_HELD_SECOND_ORDER = Options(plant="second-order", flow="barrier")
 
 
 class ImageServo:
@@ -48,7 +50,7 @@ class ImageServo:
 
     law: "nf" (the controller's law, default) or any law of ``navservo.registry.LAWS``
     ("ibvs-desired", "pbvs", ...), with the controller's gain where the law has none;
-    plant: "first-order" (velocity commands) or "second-order" (torques, single edge; ``step`` then
+    plant: "first-order" (velocity commands) or "second-order" (torques; ``step`` then
     needs the velocity qdot, and damping K_d defaults to the law's); vmax: limit |u| (same direction).
 
     Bad frames have a defined outcome.  An edge not detected (None), or a z that is not an ordered
@@ -75,8 +77,6 @@ class ImageServo:
         _checks.choice(law, "law", tuple(_LAWS))
         _checks.choice(plant, "plant", PLANTS)
         palette = controller.palette
-        if plant == "second-order" and len(palette) > 1:
-            raise ValueError("plant: the hybrid servo runs the first-order plant")
         spec = _LAWS[law]
         damping = spec.damping if damping is None else _checks.positive_scalar(damping, "damping")
         umax = 0.0 if vmax is None else _checks.positive_scalar(vmax, "vmax")
@@ -137,16 +137,17 @@ class ImageServo:
             codes.append(code)
         self._t = t
         if len(self._servos) > 1:
-            self.mode = self._supervise(codes)
+            self.mode = self._supervise(codes, qdot)
             for servo in self._servos:
                 servo.hold(commands[self.mode])
         self.status = STATUS[codes[self.mode]]
         self._u = commands[self.mode]
         return self._u.copy()
 
-    def _supervise(self, codes: list[int]) -> int:
+    def _supervise(self, codes: list[int], qdot) -> int:
         """The edge that acts: the supervisor's choice at the pose estimated from the edges whose frame
-        was usable (the active edge's first), among those edges; else the active one goes on."""
+        was usable (the active edge's first), among those edges; else the active one goes on.  Second
+        order, the domains are in the held law's energy (the log barrier plus the kinetic energy)."""
         seen = [i for i, c in enumerate(codes) if STATUS[c] == "ok"]
         if not seen:
             return self.mode
@@ -154,7 +155,8 @@ class ImageServo:
         q = np.empty(3)
         self._servos[source].pose(q)
         margins = np.full((1, len(codes)), np.nan)
-        margins[0, seen] = np.asarray(self.controller.margins(q))[0, seen]
+        velocity = None if qdot is None else qdot[None, :]
+        margins[0, seen] = np.asarray(self.controller.margins(q, velocity, _HELD_SECOND_ORDER))[0, seen]
         if not np.any(np.isfinite(margins)):
             return source
         return int(self.controller.select(q, margins))

@@ -78,6 +78,10 @@ class Trajectory:
     options: dict = field(default_factory=dict)
     path_length: float | None = None  # of the body origin, camera loops only
 
+    def state(self, i: int) -> np.ndarray:
+        """The state (q, qdot) at sample i, qdot zero on the first-order plant: (6,)."""
+        return np.concatenate([self.q[i], np.zeros(3) if self.qdot is None else self.qdot[i]])
+
     @property
     def time_unit(self) -> str:
         """"s", or "s, flow clock" for the paper's second-order barrier flow, which runs on a rescaled clock."""

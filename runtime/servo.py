@@ -41,9 +41,10 @@ class Servo(ABC):
         ...
 
     @abstractmethod
-    def margins(self, q) -> np.ndarray:
+    def margins(self, q, qdot=None, options: Options | None = None) -> np.ndarray:
         """(N, len(palette)) 1 - phi of every controller of the palette at states q, NaN where its edge is
-        out of view."""
+        out of view; with velocities qdot, the energy margin of each controller's second-order law
+        under the run's options (``EdgeController.energy_margin``), NaN where it keeps no edge in view."""
         ...
 
     @abstractmethod

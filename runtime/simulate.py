@@ -47,9 +47,9 @@ def initial_state(controller: Servo, q0, qdot0, options: Options) -> np.ndarray:
             raise ValueError("qdot0: only a second-order plant has an initial velocity")
         return np.concatenate([q0, np.zeros(3)])
     qd = np.zeros(3) if qdot0 is None else _checks.vector(qdot0, "qdot0", 3)
-    kinetic = float(controller.kinetic_energy(q0, qd)[0])
-    margin = float(controller.active_one_minus_phi(q0)[0])
-    if not kinetic < margin:  # phi + kinetic < 1, judged without rounding phi to 1
+    if not np.any(np.isfinite(controller.margins(q0[None], qd[None], options))):  # judged without rounding phi to 1
+        kinetic = float(controller.kinetic_energy(q0, qd)[0])
+        margin = float(controller.active_one_minus_phi(q0)[0])
         raise ValueError(f"qdot0: energy phi(q0) + kinetic energy must be below 1, but the kinetic energy is "
                          f"{kinetic:.6g} >= 1 - phi(q0) = {margin:.6g}; the features could leave the view")
     return np.concatenate([q0, qd])

@@ -221,7 +221,7 @@ TRIANGLE = (__import__("pathlib").Path(nv.__file__).parent / "examples" / "trian
     ('flow = "barrier"', 'flow = "fast"', "controller.flow"),
     ("# velocity = [0.0, 0.05, 0.0]", "velocity = [0.0, 0.05, 0.0]", "start.velocity: applies to the second-order"),
     ("facing_edge = 0", "facing_edge = 9", "goal.facing_edge"),
-    ('order = "first-order"', 'order = "second-order"', "plant.order: the hybrid controller runs the first-order"),
+    ('order = "first-order"', 'order = "second-order"\ndamping = 0', "plant.damping"),
     ("n = 200", "n = 0", "sweep.n"), ("grid = 24", "grid = 0", "sweep.grid"), ("seed = 0", "seed = -1", "sweep.seed"),
     ("box = [[-3.14159, -3.0, 0.5], [3.14159, 3.0, 7.0]]", "box = [[0, 0], [1, 1]]", "sweep.box"),
     ("box = [[-3.14159, -3.0, 0.5], [3.14159, 3.0, 7.0]]", "box = [[0, 0, -9], [0.1, 0.1, -8]]",

@@ -47,11 +47,19 @@ def test_prepares_graph_is_a_tree_rooted_at_the_goal(hybrid):
     for p in graph:
         assert abs(p.edge - p.prepares) % n in (1, n - 1)          # neighbours around the polygon
         assert hybrid.level[p.prepares] == p.level - 1               # one level nearer the goal
-        # the subgoal lies in both domains, inside the next one with the stated margin
+        # the subgoal lies in both domains, inside the next one by the relative margin
         assert hybrid.palette[p.edge].visible(p.subgoal)
         omp = hybrid.palette[p.prepares].one_minus_phi(p.subgoal)
-        assert omp == p.margin and omp >= 100 * hybrid.margin
+        assert omp == p.margin and hybrid.thresholds[p.prepares] <= hybrid.margin * omp
+        assert hybrid.thresholds[p.prepares] > 0
         assert np.array_equal(hybrid.subgoals[p.edge], p.subgoal)
+        # its clearance, from the images of both edges: every gap at least that share of the image
+        ze = hybrid.camera.image_edge
+        for e in (p.edge, p.prepares):
+            z = nv.sense(hybrid.camera, hybrid.polygon.edges[e], p.subgoal)
+            gaps = np.array([z[0] + ze, z[1] - z[0], z[2] - z[1], ze - z[2]]) / (2 * ze)
+            assert gaps.min() >= p.clearance * (1 - 1e-12)
+        assert p.clearance > 0.002
     for e in range(n):                                               # every edge reaches the root
         seen = 0
         while e != hybrid.goal_edge:
@@ -139,10 +147,96 @@ def test_bad_hybrid_inputs(camera):
     h = nv.HybridController(camera, sq, goal=facing_goal(sq))
     with pytest.raises(ValueError, match="q0: no edge of the polygon is in view"):
         nv.simulate(h, (0.0, 0.0, -3.0))
-    with pytest.raises(ValueError, match="plant: the hybrid controller runs the first-order plant"):
-        nv.simulate(h, facing_goal(sq), qdot0=(0, 0, 0.1))
-    # a margin no subgoal can meet: 1 - phi >= 0.9 in the next domain
-    with pytest.raises(ValueError, match=r"polygon: no valid subgoal for edges \d and 0"):
-        nv.HybridController(camera, sq, goal=facing_goal(sq), goal_edge=0, margin=0.009)
-    with pytest.raises(ValueError, match=r"margin: must lie in \(0, 0.01\)"):
-        nv.HybridController(camera, sq, goal=facing_goal(sq), margin=0.5)
+    paper = nv.HybridController(camera, sq, goal=facing_goal(sq), metric="identity")   # energy phi + |qdot|^2 / 2
+    with pytest.raises(ValueError, match="qdot0: energy phi.q0. . kinetic energy must be below 1"):
+        nv.simulate(paper, facing_goal(sq), qdot0=(0, 0, 150.0))
+    for margin in (0.0, 1.0, -1e-3, np.nan):
+        with pytest.raises(ValueError, match=r"margin: must lie in \(0, 1\)|margin: must be finite"):
+            nv.HybridController(camera, sq, goal=facing_goal(sq), margin=margin)
+
+
+def _regular(n):
+    a = 2 * np.pi * np.arange(n) / n
+    return np.column_stack([np.cos(a), np.sin(a)])
+
+
+def _random_convex(rng):
+    """Points on a random ellipse, kept if every interior angle is >= 5 degrees and no edge is
+    shorter than a twentieth of the longest."""
+    while True:
+        a = np.sort(rng.uniform(0, 2 * np.pi, rng.integers(3, 9)))
+        P = np.column_stack([np.cos(a), np.sin(a)]) * rng.uniform(0.3, 2.0, size=2)
+        s = np.roll(P, -1, axis=0) - P
+        t = np.roll(s, -1, axis=0)
+        turn = np.arctan2(s[:, 0] * t[:, 1] - s[:, 1] * t[:, 0], np.sum(s * t, axis=1))
+        L = np.linalg.norm(s, axis=1)
+        if np.all(turn > 0) and np.pi - turn.max() >= np.radians(5) and L.min() > 0.05 * L.max():
+            return P
+
+
+def _construction_matrix():
+    rng = np.random.default_rng(7)
+    shapes = [_regular(n) for n in range(3, 9)] + [_random_convex(rng) for _ in range(50)]
+    shapes += [[(0, 0), (1, 0), (np.cos(b), np.sin(b))] for b in np.radians([5, 8, 11, 15])]   # one sharp vertex
+    shapes += [[(0, 0), (a, 0), (a, 1), (0, 1)] for a in (1, 2, 5, 10)]
+    return shapes
+
+
+@pytest.mark.parametrize("degrees", [20, 45, 70])
+def test_every_convex_polygon_and_camera_composes(degrees):
+    """Issue 14's matrix: regular 3- to 8-gons, 50 seeded random convex polygons, triangles with a
+    5-15 degree vertex, rectangles up to 10:1; a random goal edge seen from a random pose near head-on."""
+    camera = nv.Camera(half_angle=np.radians(degrees))
+    rng = np.random.default_rng(degrees)
+    built = 0
+    for vertices in _construction_matrix():
+        poly = nv.Polygon(vertices)
+        size = np.ptp(poly.vertices, axis=0).max()
+        while True:                       # a goal at which the goal edge is in view
+            g = int(rng.integers(len(poly)))
+            goal = poly.facing_pose(g, rng.uniform(1.5, 6) * size / np.tan(camera.half_angle))
+            goal = goal + rng.normal(0, [0.3, 0.2 * size, 0.2 * size])
+            if np.isfinite(nv.sense(camera, poly.edges[g], goal[None])).all():
+                break
+        h = nv.HybridController(camera, poly, goal=goal, goal_edge=g)
+        assert len(h.prepares_graph()) == len(poly) - 1
+        assert np.all(h.thresholds > 0)
+        assert min(p.clearance for p in h.prepares_graph()) > 1e-3
+        built += 1
+    assert built == 64
+
+
+def test_second_order_hybrid_through_simulate_and_configuration(camera):
+    """The hybrid servo on the second-order plant: the same call as a single edge; the velocity
+    carries across the switch, the active edge stays in view, its energy bound holds."""
+    from navservo import config
+
+    tri = nv.Polygon(POLYGONS["triangle"])
+    h = nv.HybridController(camera, tri, goal=facing_goal(tri), goal_edge=0)
+    q0 = np.array([-1.258, -0.464, 1.142])                      # only edge 1 in view
+    tr = nv.simulate(h, q0, qdot0=(0.0, 0.05, 0.0), damping=1.0)
+    assert tr.plant == "second-order" and tr.converged and tr.final_error <= 1e-6
+    assert tr.mode[0] == 1 and tr.mode[-1] == 0 and len(tr.switch_times) == 1
+    i = int(np.argmax(tr.mode == 0))                            # the first sample after the switch
+    assert np.linalg.norm(tr.qdot[i]) > 1e-3                    # moving: the velocity carried across
+    opts = nv.options.Options.make(plant="second-order", damping=1.0)
+    for e in (0, 1):
+        rows = tr.mode == e
+        assert h.palette[e].visible(tr.q[rows]).all()
+        M = h.palette[e].energy_margin(tr.q[rows], tr.qdot[rows], opts)
+        assert np.all(np.isfinite(M))
+        assert np.all(np.diff(np.log(M)) >= -1e-9)              # energy -log(M) never increases
+    run = config.from_dict(__import__("tomllib").loads(
+        TRIANGLE_TOML.replace('order = "first-order"', 'order = "second-order"\ndamping = 1.0')))
+    tr2 = nv.simulate(run.controller, run.q0, **run.options)
+    assert tr2.plant == "second-order" and tr2.converged and len(tr2.switch_times) == 1
+
+
+def test_second_order_hybrid_from_random_starts(camera):
+    tri = nv.Polygon(POLYGONS["pentagon"])
+    h = nv.HybridController(camera, tri, goal=facing_goal(tri), goal_edge=0)
+    mc = nv.monte_carlo(h, 300, seed=4, plant="second-order", progress=False)
+    assert mc.converged_fraction >= 0.99, dict(zip(*np.unique(mc.reasons, return_counts=True), strict=True))
+
+
+TRIANGLE_TOML = (__import__("pathlib").Path(nv.__file__).parent / "examples" / "triangle.toml").read_text()

@@ -224,5 +224,21 @@ def test_polygon_detections_are_checked(camera):
         with pytest.raises(ValueError, match=word):
             servo.step(bad, 0.0)
     assert servo.step([None, None, None], 0.0).tolist() == [0, 0, 0] and servo.status == "waiting"
-    with pytest.raises(ValueError, match="plant"):
-        nv.ImageServo(hybrid, 30.0, plant="second-order")
+
+
+def test_a_polygon_servos_torques_from_detections():
+    """Second order from the demo's start at 30 Hz: one switch to the goal edge, the acting edge always
+    in view, at rest at the goal."""
+    from navservo.demo import demo_problem
+
+    hybrid, q0 = demo_problem()
+    servo, q, qdot, T = nv.ImageServo(hybrid, 30.0, plant="second-order"), q0.copy(), np.zeros(3), 1 / 30
+    modes = [servo.mode]
+    for k in range(6000):
+        tau = servo.step(_detections(hybrid, q), k * T, qdot=qdot)
+        q, qdot = q + T * qdot + 0.5 * T * T * tau, qdot + T * tau
+        if servo.mode != modes[-1]:
+            modes.append(servo.mode)
+        assert hybrid.palette[servo.mode].visible(q)
+    assert modes[-2:] == [1, 0] and len(modes) <= 3
+    assert np.linalg.norm(q - hybrid.goal) < 1e-3 and np.linalg.norm(qdot) < 1e-3
