@@ -141,6 +141,36 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def cmd_compare_polygon(args) -> int:
+    from navservo import compare, demo, results
+    from navservo.hybrid import HybridController
+
+    t0 = time.perf_counter()
+    if args.config:
+        from navservo import config
+
+        try:
+            run = config.from_dict(config.read(args.config))
+            if not isinstance(run.controller, HybridController):
+                raise config.ConfigError("body.polygon: the polygon comparison needs a polygon body")
+        except config.ConfigError as exc:
+            print(f"navservo compare-polygon: {args.config}: {exc}", file=sys.stderr)
+            return 2
+        hybrid = run.controller
+    else:
+        hybrid, _ = demo.demo_problem()
+    result = compare.compare_polygon(hybrid, args.n, seed=args.seed, workers=args.workers, progress=not args.quiet,
+                                     scheduler=args.scheduler)
+    with results.staged(args.out) as stage:
+        names = [result.to_csv(stage / "polygon.csv").name,
+                 results.write_atomic(stage / "polygon.md", compare.polygon_report(hybrid, result).encode()).name]
+    print(result.to_markdown(), end="")
+    for name in names:
+        print(f"wrote {Path(args.out) / name}")
+    print(f"({time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
 def at_least(least: int):
     """An argparse type: a whole number >= least (the error names the flag)."""
     def check(text: str) -> int:
@@ -259,6 +289,25 @@ def build_parser() -> argparse.ArgumentParser:
     _add_quiet(c)
     _add_scheduler(c)
     c.set_defaults(run=cmd_compare, needs=("plot",))
+
+    cp = sub.add_parser("compare-polygon", help="the hybrid servo against single-edge laws on the goal edge alone",
+                       description="Run the hybrid servo of a polygon (CONFIG.toml with a [body] polygon, or the "
+                                   "default: the demo's triangle, goal edge 0 head-on at 4) and every single-edge "
+                                   "law (nf, nf-paper, IBVS with the current, desired and mean L, PBVS) on the "
+                                   "goal edge alone, on the first- and second-order plants, from the same N "
+                                   "seeded starts uniform over the poses where some edge is in view; a "
+                                   "single-edge law cannot act where the goal edge is not in view. Writes "
+                                   "polygon.csv and polygon.md. About 35 s per 1000 starts on 2 cores.")
+    cp.add_argument("config", nargs="?", metavar="CONFIG.toml",
+                   help="the problem: [camera], [body] polygon, [goal], [controller] (the keys of navservo simulate)")
+    cp.add_argument("--n", type=at_least(1), default=2000, help="starts per plant (default: %(default)s)")
+    cp.add_argument("--seed", type=at_least(0), default=0, help="random seed of the starts (default: %(default)s)")
+    _add_out(cp)
+    cp.add_argument("--workers", type=at_least(1), default=2,
+                   help="threads, or processes of a local cluster (default: %(default)s)")
+    _add_quiet(cp)
+    _add_scheduler(cp)
+    cp.set_defaults(run=cmd_compare_polygon)
 
     b = sub.add_parser("bench", help="benchmark phi and grad phi against every other way to evaluate them",
                        description="In one run, on the same states and parameters: navservo single calls and "

@@ -349,3 +349,107 @@ def write_all(controller: EdgeController, comparison: Comparison, out) -> list[P
             key, runs = found
             paths.append(plots.example_figure(controller, key, runs, stage / "example.png"))
     return [out / p.name for p in paths]
+
+
+#: The columns of the polygon comparison (``compare_polygon``, `navservo compare-polygon`).
+POLYGON_COLUMNS = ("controller", "plant", "n", "success_rate", "goal_edge_not_in_view", "left_view_rate",
+                   "median_time", "p95_time")
+#: The hybrid servo's row in the polygon comparison.
+HYBRID = "hybrid"
+
+
+@dataclass
+class PolygonComparison:
+    """The hybrid servo of a polygon against every single-edge law run on the goal edge alone, from
+    the same starts uniform over the poses where some edge is in view."""
+
+    starts: dict                     # plant -> (n, 7) q0, qdot0 and the noise seed of each start
+    goal_in_view: dict               # plant -> (n,) bool: the goal edge is in view at the start
+    reasons: dict                    # (controller, plant) -> (n,) str, REASONS or "not in view"
+    times: dict                      # (controller, plant) -> (n,) time at the end
+    seed: int = 0
+
+    def row(self, key) -> dict:
+        controller, plant = key
+        why, t = self.reasons[key], self.times[key]
+        ok = why == "converged"
+        return {"controller": controller, "plant": plant, "n": len(why), "success_rate": float(np.mean(ok)),
+                "goal_edge_not_in_view": float(np.mean(~self.goal_in_view[plant])),
+                "left_view_rate": float(np.mean(why == "left view")),
+                "median_time": float(np.median(t[ok])) if ok.any() else float("nan"),
+                "p95_time": float(np.percentile(t[ok], 95)) if ok.any() else float("nan")}
+
+    def table(self) -> list[dict]:
+        return [self.row(key) for key in self.reasons]
+
+    def to_csv(self, path) -> Path:
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=POLYGON_COLUMNS, lineterminator="\n")
+        w.writeheader()
+        for r in self.table():
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+        return write_atomic(Path(path), buf.getvalue().encode())
+
+    def to_markdown(self) -> str:
+        head = ("| controller | plant | n | success % | goal edge not in view % | left view % | median time | "
+                "p95 time |\n|---|---|---:|---:|---:|---:|---:|---:|\n")
+        return head + "\n".join(
+            f"| {r['controller']} | {r['plant']} | {r['n']} | {100 * r['success_rate']:.1f} | "
+            f"{100 * r['goal_edge_not_in_view']:.1f} | {100 * r['left_view_rate']:.1f} | {r['median_time']:.3g} | "
+            f"{r['p95_time']:.3g} |" for r in self.table()) + "\n"
+
+
+def compare_polygon(hybrid, n: int = 2000, *, seed: int = 0, laws=None, plants=PLANTS, workers: int = 2,
+                    progress=None, scheduler=None) -> PolygonComparison:
+    """The hybrid servo (continuous control) against each single-edge law of ``laws`` (default: every
+    law, single-frame pose) on the goal edge alone, nominally, from n seeded starts uniform over
+    the poses of ``hybrid.start_box`` where some edge is in view.  A single-edge law cannot act
+    where the goal edge is not in view: those starts count against it ("not in view").  Success
+    as in ``compare``: |q - q*| <= 1e-3 within 3000 s."""
+    from .hybrid import HybridController
+    from .simulate import run_starts
+
+    if not isinstance(hybrid, HybridController):
+        raise ValueError(f"hybrid: expected a navservo.HybridController, got {type(hybrid).__name__}")
+    n = _checks.whole(n, "n", 1)
+    laws = list(LAWS) if laws is None else list(laws)
+    for law in laws:
+        _checks.choice(law, "laws", LAWS)
+    goal_edge = hybrid.palette[hybrid.goal_edge]
+    rng = np.random.default_rng(seed)
+    starts, seen, reasons, times = {}, {}, {}, {}
+    for plant in plants:
+        s = random_starts(hybrid, n, rng, None, plant)
+        starts[plant] = np.zeros((n, 7))
+        starts[plant][:, :s.shape[1]] = s
+        starts[plant][:, 6] = rng.integers(0, 2**52, n)
+        seen[plant] = goal_edge.visible(s[:, :3])
+    loops = [make_loop(goal_edge, law, plant) for plant in plants for law in laws]
+    step = Progress("compare-polygon: single-edge laws", sum(int(seen[lp.plant].sum()) for lp in loops), progress)
+    results = run_jobs([(starts[lp.plant][seen[lp.plant]], lp.runner()) for lp in loops], len(RESULTS), workers, step,
+                       scheduler)
+    for plant in plants:
+        mc = run_starts(hybrid, starts[plant][:, :3 if plant == "first-order" else 6],
+                        Options.make(BASE, plant=plant), workers, progress, f"compare-polygon: hybrid, {plant}",
+                        scheduler=scheduler)
+        reasons[(HYBRID, plant)], times[(HYBRID, plant)] = mc.reasons, mc.times
+    for lp, res in zip(loops, results, strict=True):
+        why = np.full(n, "not in view", dtype=object)
+        why[seen[lp.plant]] = [REASONS[int(r)] for r in res[:, RESULTS.index("reason")]]
+        t = np.full(n, np.nan)
+        t[seen[lp.plant]] = res[:, RESULTS.index("t")]
+        reasons[(lp.law, lp.plant)], times[(lp.law, lp.plant)] = why.astype(str), t
+    return PolygonComparison(starts=starts, goal_in_view=seen, reasons=reasons, times=times, seed=seed)
+
+
+def polygon_report(hybrid, comparison: PolygonComparison) -> str:
+    """Markdown: the polygon, camera, goal and the table."""
+    g = hybrid.goal
+    return "\n".join([
+        f"# navservo compare-polygon (seed {comparison.seed})", "",
+        f"Problem: {hybrid.polygon}, {hybrid.camera}, goal edge {hybrid.goal_edge} at q* = "
+        f"({g[0]:g}, {g[1]:g}, {g[2]:g}), k = {hybrid.k:g}, metric {hybrid.metric}.", "",
+        f"Starts uniform over the poses of {hybrid.start_box} where some edge is in view. The hybrid servo "
+        "runs on every edge; each other law runs on the goal edge alone (continuous control, exact image) and "
+        "cannot act where the goal edge is not in view. Success: |q - q*| <= "
+        f"{SETTINGS['tol']:g} within t = {SETTINGS['t_max']:g} s.", "", comparison.to_markdown()])

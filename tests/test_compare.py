@@ -210,3 +210,38 @@ def test_delay_is_compensated_by_the_commands_sent(ctrl):
     # the delayed loop holds u = 0 for its first two frames, then acts on the present pose
     np.testing.assert_allclose(late.q[2], now.q[0], atol=1e-12)
     np.testing.assert_allclose(late.q[3:40], now.q[1:38], rtol=1e-9, atol=1e-12)
+
+
+def test_polygon_comparison_counts_starts_the_goal_edge_cannot_see(tmp_path):
+    """compare-polygon: the hybrid servo converges from every start with some edge in view; a law on
+    the goal edge alone fails exactly where that edge is out of view (and may fail elsewhere)."""
+    r = subprocess.run([sys.executable, "-m", "navservo.cli", "compare-polygon", "--n", "60", "--quiet",
+                        "--out", str(tmp_path)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    with open(tmp_path / "polygon.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert tuple(rows[0]) == C.POLYGON_COLUMNS
+    assert {(row["controller"], row["plant"]) for row in rows} == \
+        {(c, p) for c in (C.HYBRID, *C.LAWS) for p in ("first-order", "second-order")}
+    for row in rows:
+        unseen = float(row["goal_edge_not_in_view"])
+        assert 0.2 < unseen < 0.8                      # starts uniform where *some* edge is in view
+        if row["controller"] == C.HYBRID:
+            assert float(row["success_rate"]) == 1.0
+        else:
+            assert float(row["success_rate"]) <= 1 - unseen + 1e-12
+    assert "goal edge 0" in (tmp_path / "polygon.md").read_text()
+
+
+def test_polygon_comparison_checks_its_inputs(ctrl, tmp_path):
+    with pytest.raises(ValueError, match="hybrid: expected a navservo.HybridController"):
+        C.compare_polygon(ctrl, 10)
+    from navservo import demo
+
+    h, _ = demo.demo_problem()
+    with pytest.raises(ValueError, match="laws: must be one of"):
+        C.compare_polygon(h, 10, laws=["ibvs"])
+    edge = nv.__file__.replace("__init__.py", "examples/edge.toml")
+    r = subprocess.run([sys.executable, "-m", "navservo.cli", "compare-polygon", edge, "--out", str(tmp_path)],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "body.polygon: the polygon comparison needs a polygon body" in r.stderr
