@@ -171,6 +171,50 @@ def cmd_compare_polygon(args) -> int:
     return 0
 
 
+def cmd_robot(args) -> int:
+    from dataclasses import fields
+
+    from navservo import robot
+
+    t0 = time.perf_counter()
+    if args.config:
+        from navservo import config
+        from navservo.hybrid import HybridController
+
+        try:
+            cfg = config.read(args.config)
+            run = config.from_dict(cfg)
+            if not isinstance(run.controller, HybridController):
+                raise config.ConfigError("body.polygon: the robot is a polygon; give body.polygon")
+            if run.q0 is None:
+                raise config.ConfigError("start.pose: the robot needs a start pose")
+            table = dict(cfg.get("robot", {}))
+            if "rate" in cfg.get("plant", {}):
+                table["rate"] = cfg["plant"]["rate"]
+            known = {f.name for f in fields(robot.RobotOptions)}
+            try:
+                options = robot.RobotOptions(**{k: v for k, v in table.items() if k in known})
+            except ValueError as exc:           # its message starts with the option's name
+                raise config.ConfigError(f"{'plant' if str(exc).startswith('rate') else 'robot'}.{exc}") from None
+            hybrid, q0, plant = run.controller, run.q0, run.options.get("plant", "first-order")
+        except config.ConfigError as exc:
+            print(f"navservo robot: {args.config}: {exc}", file=sys.stderr)
+            return 2
+    else:
+        hybrid, q0 = robot.default_problem()
+        options, plant = robot.RobotOptions(), args.plant
+    try:
+        result = robot.run(hybrid, q0, plant=plant, options=options)
+    except (RuntimeError, ImportError) as exc:
+        print(f"navservo robot: {exc}", file=sys.stderr)
+        return 2
+    print(result.summary())
+    for p in robot.write(hybrid, result, args.out):
+        print(f"wrote {p}")
+    print(f"({time.perf_counter() - t0:.1f} s)")
+    return 0 if result.converged else 1
+
+
 def at_least(least: int):
     """An argparse type: a whole number >= least (the error names the flag)."""
     def check(text: str) -> int:
@@ -219,6 +263,17 @@ def scheduler_arg(text: str) -> str:
         if importlib.util.find_spec("distributed") is None:
             raise argparse.ArgumentTypeError('a Dask cluster needs Dask: pip install "navservo[cluster]"')
     return name
+
+
+def _add_comparison_flags(parser, seed: str) -> None:
+    """--n, --seed, --out, --workers, --quiet and --scheduler of a comparison."""
+    parser.add_argument("--n", type=at_least(1), default=2000, help="starts per plant (default: %(default)s)")
+    parser.add_argument("--seed", type=at_least(0), default=0, help=f"{seed} (default: %(default)s)")
+    _add_out(parser)
+    parser.add_argument("--workers", type=at_least(1), default=2,
+                        help="threads, or processes of a local cluster (default: %(default)s)")
+    _add_quiet(parser)
+    _add_scheduler(parser)
 
 
 def _add_scheduler(parser) -> None:
@@ -281,13 +336,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("config", nargs="?", metavar="CONFIG.toml",
                    help="the problem: [camera], [body] features and frame, [goal] pose, [controller] k, blowup, "
                         "metric (the keys of navservo simulate; default: the problem above)")
-    c.add_argument("--n", type=at_least(1), default=2000, help="starts per plant (default: %(default)s)")
-    c.add_argument("--seed", type=at_least(0), default=0, help="random seed of starts and noise (default: %(default)s)")
-    _add_out(c)
-    c.add_argument("--workers", type=at_least(1), default=2,
-                   help="threads, or processes of a local cluster (default: %(default)s)")
-    _add_quiet(c)
-    _add_scheduler(c)
+    _add_comparison_flags(c, "random seed of starts and noise")
     c.set_defaults(run=cmd_compare, needs=("plot",))
 
     cp = sub.add_parser("compare-polygon", help="the hybrid servo against single-edge laws on the goal edge alone",
@@ -300,14 +349,27 @@ def build_parser() -> argparse.ArgumentParser:
                                    "polygon.csv and polygon.md. About 35 s per 1000 starts on 2 cores.")
     cp.add_argument("config", nargs="?", metavar="CONFIG.toml",
                    help="the problem: [camera], [body] polygon, [goal], [controller] (the keys of navservo simulate)")
-    cp.add_argument("--n", type=at_least(1), default=2000, help="starts per plant (default: %(default)s)")
-    cp.add_argument("--seed", type=at_least(0), default=0, help="random seed of the starts (default: %(default)s)")
-    _add_out(cp)
-    cp.add_argument("--workers", type=at_least(1), default=2,
-                   help="threads, or processes of a local cluster (default: %(default)s)")
-    _add_quiet(cp)
-    _add_scheduler(cp)
+    _add_comparison_flags(cp, "random seed of the starts")
     cp.set_defaults(run=cmd_compare_polygon)
+
+    r = sub.add_parser("robot", help="the image servo on a simulated robot in MuJoCo, through rendered images",
+                       description="Build a MuJoCo model of the polygon (an extruded prism on actuated x, y and "
+                                   "theta joints, coloured stripes at its features) and its camera, and servo it "
+                                   "from rendered camera frames: features detected from pixels, the image servo "
+                                   "at the camera's rate, commands to velocity servos (first order) or as joint "
+                                   "forces (second order). Default: the demo's triangle from the demo's start. "
+                                   "Writes robot.npz and robot.csv (time, MuJoCo's pose, measured features, "
+                                   "command, acting edge) and robot.gif (camera view over a top view); prints "
+                                   "whether it converged and the physical time. Exit status 1 if it did not. "
+                                   "Needs navservo[robot]; headless it renders with EGL (MUJOCO_GL=egl).")
+    r.add_argument("config", nargs="?", metavar="CONFIG.toml",
+                   help="[camera], [body] polygon, [goal], [start] pose, [plant] order and rate, [controller], and "
+                        "[robot]: width_px, height_px, thickness, density, joint_damping, force_limit, "
+                        "time_constant, t_max, tolerance_px, frames")
+    r.add_argument("--plant", choices=("first-order", "second-order"), default="first-order",
+                   help="without CONFIG: velocity servos or joint forces (default: %(default)s)")
+    _add_out(r)
+    r.set_defaults(run=cmd_robot, needs=("robot", "plot"))
 
     b = sub.add_parser("bench", help="benchmark phi and grad phi against every other way to evaluate them",
                        description="In one run, on the same states and parameters: navservo single calls and "
@@ -343,7 +405,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 #: The optional extras a command needs: extra -> (a module it provides, what it is for).
-EXTRAS = {"plot": ("matplotlib", "figures"), "derive": ("sympy", "the symbolic derivation")}
+EXTRAS = {"plot": ("matplotlib", "figures"), "derive": ("sympy", "the symbolic derivation"),
+          "robot": ("mujoco", "the simulated robot")}
 
 
 def missing_extra(args) -> str | None:

@@ -194,6 +194,16 @@ def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
                 controller.goal, np.array([float(opt[k]) for k in OPTIONS]))
 
 
+def _write_csv(rows: list[dict], columns, path) -> Path:
+    """rows as CSV with these columns, numbers to 6 significant digits, written atomically."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=columns, lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+    return write_atomic(Path(path), buf.getvalue().encode())
+
+
 @dataclass
 class Comparison:
     """Outcomes of every (law, plant, perturbation) from the same starts."""
@@ -223,13 +233,7 @@ class Comparison:
         return [self.row(key) for key in self.outcomes]
 
     def to_csv(self, path) -> Path:
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
-        w.writeheader()
-        for r in self.table():
-            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
-        write_atomic(Path(path), buf.getvalue().encode())
-        return Path(path)
+        return _write_csv(self.table(), COLUMNS, path)
 
     def to_markdown(self, perturbations=None) -> str:
         """The table as Markdown: success and failure rates in %, times and paths of the successes."""
@@ -383,12 +387,7 @@ class PolygonComparison:
         return [self.row(key) for key in self.reasons]
 
     def to_csv(self, path) -> Path:
-        buf = io.StringIO()
-        w = csv.DictWriter(buf, fieldnames=POLYGON_COLUMNS, lineterminator="\n")
-        w.writeheader()
-        for r in self.table():
-            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
-        return write_atomic(Path(path), buf.getvalue().encode())
+        return _write_csv(self.table(), POLYGON_COLUMNS, path)
 
     def to_markdown(self) -> str:
         head = ("| controller | plant | n | success % | goal edge not in view % | left view % | median time | "

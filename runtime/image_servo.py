@@ -7,6 +7,8 @@ same commands bit for bit.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from . import _checks, _ext, registry
@@ -146,8 +148,11 @@ class ImageServo:
 
     def _supervise(self, codes: list[int], qdot) -> int:
         """The edge that acts: the supervisor's choice at the pose estimated from the edges whose frame
-        was usable (the active edge's first), among those edges; else the active one goes on.  Second
-        order, the domains are in the held law's energy (the log barrier plus the kinetic energy)."""
+        was usable (the active edge's first), among those edges; else the active one goes on.  While
+        the active edge is seen, the servo switches only into the domain of an edge of higher
+        priority (as the simulator does), so noisy or quantised detections near a domain's boundary
+        cannot make it switch back.  Second order, the domains are in the held law's energy (the log
+        barrier plus the kinetic energy)."""
         seen = [i for i, c in enumerate(codes) if STATUS[c] == "ok"]
         if not seen:
             return self.mode
@@ -159,7 +164,13 @@ class ImageServo:
         margins[0, seen] = np.asarray(self.controller.margins(q, velocity, _HELD_SECOND_ORDER))[0, seen]
         if not np.any(np.isfinite(margins)):
             return source
-        return int(self.controller.select(q, margins))
+        choice = int(self.controller.select(q, margins))
+        if self.mode in seen and choice != self.mode:
+            hybrid: Any = self.controller                     # a polygon's servo is a HybridController's
+            level, threshold = hybrid.level, hybrid.thresholds
+            if not (level[choice] < level[self.mode] and margins[0, choice] >= threshold[choice]):
+                return self.mode
+        return choice
 
     def reset(self) -> None:
         """Start over: no frame seen, no command held."""

@@ -194,7 +194,7 @@ def _detections(hybrid, q, sigma=0.0, rng=None):
 def test_a_polygon_servos_from_detections_as_the_hybrid_simulator_does():
     """The demo's triangle from the demo's start (only edge 1 in view), at 30 Hz from per-edge detections:
     the image servo switches once, from edge 1 to the goal edge, within 5 % of when navservo's
-    continuous hybrid simulator switches (measured 5.9 s against 6.0 s), reaches the goal in about the
+    continuous hybrid simulator switches (measured 4.47 s against 4.50 s), reaches the goal in about the
     same time, and the body never leaves the view of the edge that acts."""
     from navservo.demo import demo_problem
 

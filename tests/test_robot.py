@@ -1,0 +1,112 @@
+"""The simulated robot: navservo's image servo in MuJoCo, from rendered frames (needs navservo[robot])."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import navservo as nv
+from navservo import robot
+
+try:
+    mujoco = robot.import_mujoco()          # the headless backend is chosen before mujoco loads
+except ImportError:
+    pytest.skip("needs navservo[robot]", allow_module_level=True)
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return robot.default_problem()
+
+
+def _true_pixel_error(hybrid, q):
+    """The goal edge's largest feature error in pixels at the true pose q (navservo's own sensor model)."""
+    options = robot.RobotOptions()
+    f_px = (options.width_px / 2) / np.tan(hybrid.camera.half_angle)
+    goal = hybrid.palette[hybrid.goal_edge]
+    return float(np.max(np.abs(nv.sense(hybrid.camera, goal.edge, q) - goal.goal_image)) * f_px
+                 / hybrid.camera.focal_length)
+
+
+def test_detection_finds_every_stripe_to_a_fraction_of_a_pixel(problem):
+    hybrid, q0 = problem
+    o = robot.RobotOptions()
+    model = mujoco.MjModel.from_xml_string(robot.model_xml(hybrid, options=o))
+    data = mujoco.MjData(model)
+    f_px = (o.width_px / 2) / np.tan(hybrid.camera.half_angle)
+    rng = np.random.default_rng(0)
+    with mujoco.Renderer(model, o.height_px, o.width_px) as renderer:
+        for q in [q0, hybrid.goal] + [hybrid.goal + rng.normal(0, [0.2, 0.3, 0.5]) for _ in range(6)]:
+            data.qpos[:] = [q[1], q[2], q[0]]
+            mujoco.mj_forward(model, data)
+            renderer.update_scene(data, camera="eye")
+            cols = robot.detect(renderer.render(), robot.feature_colours(len(hybrid.polygon)))
+            for e, c in enumerate(hybrid.palette):
+                truth = nv.sense(hybrid.camera, c.edge, q[None])[0] * f_px + o.width_px / 2
+                if c.visible(q):
+                    assert np.all(np.abs(cols[e] - truth) < 0.3), (q, e, cols[e], truth)
+                else:
+                    assert np.any(np.isnan(cols[e])), (q, e)       # a face turned away shows no stripe
+
+
+@pytest.mark.parametrize("plant", ["first-order", "second-order"])
+def test_the_triangle_reaches_its_goal_in_mujoco(problem, plant):
+    """From the demo's start (only edge 1 in view): converged to a pixel, every detected feature inside
+    the image, the acting edge in view at MuJoCo's true pose at every frame, one switch to the goal edge;
+    first order, at the time navservo's own simulator switches (within 10 %)."""
+    hybrid, q0 = problem
+    run = robot.run(hybrid, q0, plant=plant)
+    assert run.converged and _true_pixel_error(hybrid, run.q[-1]) < 0.5
+    assert run.fov_ok
+    assert all(hybrid.palette[m].visible(q) for m, q in zip(run.mode, run.q, strict=True))
+    assert list(run.mode[np.r_[True, np.diff(run.mode) != 0]]) == [1, 0]
+    if plant == "first-order":
+        reference = nv.simulate(hybrid, q0)
+        assert abs(run.switch_times[0] - reference.switch_times[0]) <= 0.1 * reference.switch_times[0]
+
+
+def test_robot_command_writes_the_log_and_the_animation(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "navservo.cli", "robot", "--out", str(tmp_path)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "converged at t =" in r.stdout and "edges used 1 -> 0" in r.stdout
+    log = np.load(tmp_path / "robot.npz")
+    assert bool(log["converged"]) and log["t"].shape == log["theta"].shape == log["mode"].shape
+    header = (tmp_path / "robot.csv").read_text().splitlines()[0].split(",")
+    assert header[:4] == ["t", "theta", "x", "y"] and "z0_1" in header and header[-1] == "mode"
+    assert (tmp_path / "robot.gif").stat().st_size > 10_000
+
+
+def test_bad_robot_inputs_are_named(problem, tmp_path):
+    from navservo import config
+
+    hybrid, q0 = problem
+    with pytest.raises(ValueError, match="width_px"):
+        robot.RobotOptions(width_px=0)
+    with pytest.raises(ValueError, match="joint_damping"):
+        robot.RobotOptions(joint_damping=-1.0)
+    with pytest.raises(ValueError, match="q0: no edge of the polygon is in view"):
+        robot.run(hybrid, (0.0, 0.0, -3.0))
+    with pytest.raises(ValueError, match="hybrid: expected a navservo.HybridController"):
+        robot.run(hybrid.palette[0], q0)
+    triangle = (tmp_path / "t.toml")
+    text = (robot.__file__.replace("robot.py", "examples/triangle.toml"))
+    triangle.write_text(open(text).read() + "\n[robot]\nwidth_px = 4\n")
+    r = subprocess.run([sys.executable, "-m", "navservo.cli", "robot", str(triangle), "--out", str(tmp_path)],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "robot.width_px: must be a whole number of at least 8" in r.stderr
+    triangle.write_text(open(text).read() + "\n[robot]\nlens = 4\n")
+    with pytest.raises(config.ConfigError, match="robot.lens"):
+        config.load(triangle)
+
+
+def test_headless_backend_is_chosen_without_a_display(monkeypatch):
+    monkeypatch.setenv("MUJOCO_GL", "egl")           # restored when the test ends
+    for name in ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY"):
+        monkeypatch.delenv(name, raising=False)
+    robot._use_headless_backend()
+    assert __import__("os").environ["MUJOCO_GL"] == "egl"
+    monkeypatch.setenv("MUJOCO_GL", "osmesa")
+    robot._use_headless_backend()
+    assert __import__("os").environ["MUJOCO_GL"] == "osmesa"
