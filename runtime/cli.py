@@ -205,6 +205,11 @@ def cmd_robot(args) -> int:
         options, plant = robot.RobotOptions(), args.plant
     try:
         result = robot.run(hybrid, q0, plant=plant, options=options)
+    except ValueError as exc:               # names the option (a [robot] key) or the model's problem
+        where = f"{args.config}: " if args.config else ""
+        key = "" if str(exc).startswith("robot:") else "robot."
+        print(f"navservo robot: {where}{key}{exc}", file=sys.stderr)
+        return 2
     except (RuntimeError, ImportError) as exc:
         print(f"navservo robot: {exc}", file=sys.stderr)
         return 2

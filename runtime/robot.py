@@ -42,6 +42,10 @@ def default_problem() -> tuple[HybridController, np.ndarray]:
     return HybridController(demo.camera, demo.polygon, goal=demo.goal, goal_edge=demo.goal_edge, margin=0.1), q0
 
 
+#: The largest rendered frame side, in pixels.
+MAX_PIXELS = 4096
+
+
 @dataclass(frozen=True)
 class RobotOptions:
     """The simulated robot and camera (defaults in brackets).
@@ -70,6 +74,9 @@ class RobotOptions:
     def __post_init__(self):
         for name in ("width_px", "height_px", "frames"):
             _checks.whole(getattr(self, name), name, 8 if name != "frames" else 2)
+        for name in ("width_px", "height_px"):
+            if getattr(self, name) > MAX_PIXELS:
+                raise ValueError(f"{name}: at most {MAX_PIXELS} (an offscreen frame's size), got {getattr(self, name)}")
         for name in ("rate", "thickness", "density", "force_limit", "time_constant", "t_max", "tolerance_px"):
             _checks.positive_scalar(getattr(self, name), name)
         if _checks.finite_scalar(self.joint_damping, "joint_damping") < 0:
@@ -248,10 +255,14 @@ def run(hybrid: HybridController, q0, *, plant: str = "first-order", options: Ro
     hybrid.require_in_view(q0, "q0")
     mujoco = import_mujoco()
     f_px, _ = _pixel_camera(hybrid.camera, o)
+    size = float(np.ptp(hybrid.polygon.vertices, axis=0).max())
+    if not o.thickness >= 1e-6 * size:
+        raise ValueError(f"thickness: the prism must be at least 1e-6 of the body's size ({size:g}), "
+                         f"got {o.thickness:g}")
     try:
         model = mujoco.MjModel.from_xml_string(model_xml(hybrid, plant, o))
     except ValueError as exc:
-        raise ValueError(f"robot: MuJoCo cannot build this model: {exc}") from None
+        raise ValueError(f"robot: MuJoCo cannot build the model of this body and [robot] table: {exc}") from None
     data = mujoco.MjData(model)
     data.qpos[:] = [q0[1], q0[2], q0[0]]
     mujoco.mj_forward(model, data)

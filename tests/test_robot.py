@@ -86,6 +86,10 @@ def test_bad_robot_inputs_are_named(problem, tmp_path):
         robot.RobotOptions(width_px=0)
     with pytest.raises(ValueError, match="joint_damping"):
         robot.RobotOptions(joint_damping=-1.0)
+    with pytest.raises(ValueError, match="width_px: at most 4096"):
+        robot.RobotOptions(width_px=20000)
+    with pytest.raises(ValueError, match="thickness: the prism must be at least 1e-6"):
+        robot.run(hybrid, q0, options=robot.RobotOptions(thickness=1e-300))
     with pytest.raises(ValueError, match="q0: no edge of the polygon is in view"):
         robot.run(hybrid, (0.0, 0.0, -3.0))
     with pytest.raises(ValueError, match="hybrid: expected a navservo.HybridController"):
