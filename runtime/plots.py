@@ -207,12 +207,17 @@ def animation(controller, traj, path, frames: int = 60) -> Path:
         for e, z in enumerate(images):
             moving.extend(ai.plot(np.zeros(3), z[i], "o", color=EDGE_COLORS[e % 10], ms=7))
 
-    # each frame drawn once at the saved resolution (FuncAnimation.save draws every frame twice)
-    fig.set_dpi(70)
+    return save_gif(fig, draw, len(idx), path)
+
+
+def save_gif(fig, draw, frames: int, path, dpi: float = 70) -> Path:
+    """A GIF of ``frames`` frames of fig, ``draw(k)`` updating it for frame k; each frame is drawn once,
+    at the saved resolution (FuncAnimation.save draws every frame twice), and fig is closed."""
+    fig.set_dpi(dpi)
     canvas = FigureCanvasAgg(fig)
     pictures = []
     try:
-        for k in range(len(idx)):
+        for k in range(frames):
             draw(k)
             canvas.draw()
             pictures.append(Image.fromarray(np.asarray(canvas.buffer_rgba())).convert("RGB"))

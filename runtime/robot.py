@@ -368,11 +368,9 @@ def write(hybrid: HybridController, result: RobotRun, out) -> list:
 def _animation(hybrid: HybridController, result: RobotRun, path) -> None:
     """The rendered frames (the camera's view, stretched) above a top view of the body, its path, the
     camera's field of view and the goal, one GIF frame per kept image."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    from .plots import save_gif
 
     poly, cam = hybrid.polygon, hybrid.camera
     fig, (top, bird) = plt.subplots(2, 1, figsize=(6.4, 6.4), height_ratios=(1, 4))
@@ -402,7 +400,5 @@ def _animation(hybrid: HybridController, result: RobotRun, path) -> None:
         view.set_data(image)
         body.set_data(*P[k].T)
         label.set_text(f"t = {result.t[i]:.2f} s, edge {int(result.mode[i])} acting")
-        return view, body, label
 
-    FuncAnimation(fig, frame, frames=len(result.images), blit=False).save(path, writer=PillowWriter(fps=10), dpi=80)
-    plt.close(fig)
+    save_gif(fig, frame, len(result.images), path, dpi=80)
