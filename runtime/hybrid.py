@@ -44,7 +44,8 @@ def clearance(camera: Camera, edge: Edge, q) -> np.ndarray | float:
     Q, single = _checks.rows(q, "q")
     s = sense_all(geometry_vector(camera, edge), Q)
     z, ze = s.z, camera.image_edge
-    gaps = np.minimum.reduce([z[:, 0] + ze, z[:, 1] - z[:, 0], z[:, 2] - z[:, 1], ze - z[:, 2]]) / (2 * ze)
+    with np.errstate(invalid="ignore"):            # rows outside V may hold inf; they become -inf below
+        gaps = np.minimum.reduce([z[:, 0] + ze, z[:, 1] - z[:, 0], z[:, 2] - z[:, 1], ze - z[:, 2]]) / (2 * ze)
     out = np.where(s.visible, gaps, -np.inf)
     return float(out[0]) if single else out
 

@@ -194,8 +194,52 @@ def test_public_functions_give_a_documented_error_or_a_valid_result(ctrl_image, 
             assert not single or np.all(np.isfinite(a)), (call, value, out)
 
 
-@settings(max_examples=60, deadline=None, derandomize=True)
-@given(st.sampled_from(["simulate", "sweep", "compare", "verify", "bench", "demo"]),
+VALUES = st.one_of(st.none(), st.booleans(), st.integers(), st.floats(allow_nan=True, allow_infinity=True),
+                   st.text(max_size=5), st.lists(st.floats(), max_size=7),
+                   st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=3, max_size=3),
+                   st.lists(st.floats(-10, 10), min_size=3, max_size=3),
+                   st.lists(st.lists(st.floats(-10, 10), min_size=3, max_size=3), max_size=4))
+
+
+@pytest.fixture(scope="module")
+def demo_hybrid():
+    from navservo.demo import demo_problem
+
+    return demo_problem()[0]
+
+
+@settings(max_examples=120, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@example([-2.558, 0.4726, 1.986])                         # only edge 1 in view
+@given(VALUES)
+def test_polygon_functions_give_a_documented_error_or_a_valid_result(demo_hybrid, value):
+    """The hybrid servo's functions of a state: ValueError, or a result with no inf; margins NaN exactly
+    where an edge is out of view; select an edge in view."""
+    from navservo.hybrid import clearance
+
+    h = demo_hybrid
+    try:
+        M = h.margins(value)
+    except ValueError:
+        return
+    visible = np.column_stack([c.visible(np.atleast_2d(np.asarray(value, dtype=float))) for c in h.palette])
+    assert np.array_equal(np.isfinite(M), visible) and not np.any(np.isinf(M))
+    C = np.column_stack([np.atleast_1d(clearance(h.camera, e, value)) for e in h.polygon.edges])
+    # >= 0: at q = 0 the camera sits on edge 2's line, v rounds to 5.6e-17 > 0 and the gaps are exactly 0
+    assert np.array_equal(C >= 0, visible) and np.all(C[visible] <= 0.25)
+    E = np.column_stack([c.energy_margin(value, np.zeros_like(np.asarray(value, dtype=float))) for c in h.palette])
+    assert np.array_equal(E, M, equal_nan=True)                # at rest the energy margin is 1 - phi
+    rows = visible.any(axis=1)
+    if rows.all():
+        chosen = np.atleast_1d(h.select(value))
+        assert np.all(visible[np.arange(len(chosen)), chosen])
+    else:
+        with pytest.raises(ValueError, match="no edge of the polygon is in view"):
+            h.select(value)
+
+
+@settings(max_examples=80, deadline=None, derandomize=True)
+@given(st.sampled_from(["simulate", "sweep", "compare", "compare-polygon", "robot", "verify", "bench", "demo"]),
        st.sampled_from(["--n", "--grid", "--workers", "--seed", "--points", "--repeats", "--out", "--bogus"]),
        st.sampled_from(["-1", "0", "abc", "1e400", "nan", "", "2.5"]))
 def test_cli_flags_fail_before_any_work(tmp_path_factory, command, flag, value):
