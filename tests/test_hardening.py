@@ -211,6 +211,7 @@ def demo_hybrid():
 @settings(max_examples=120, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @example([-2.558, 0.4726, 1.986])                         # only edge 1 in view
+@example([0.0, 0.0, 2.7090949727110407e+53])               # found by hypothesis on CI: 1 - phi rounds to 0
 @given(VALUES)
 def test_polygon_functions_give_a_documented_error_or_a_valid_result(demo_hybrid, value):
     """The hybrid servo's functions of a state: ValueError, or a result with no inf; margins NaN exactly
@@ -228,7 +229,8 @@ def test_polygon_functions_give_a_documented_error_or_a_valid_result(demo_hybrid
     # >= 0: at q = 0 the camera sits on edge 2's line, v rounds to 5.6e-17 > 0 and the gaps are exactly 0
     assert np.array_equal(C >= 0, visible) and np.all(C[visible] <= 0.25)
     E = np.column_stack([c.energy_margin(value, np.zeros_like(np.asarray(value, dtype=float))) for c in h.palette])
-    assert np.array_equal(E, M, equal_nan=True)                # at rest the energy margin is 1 - phi
+    # at rest the energy margin is 1 - phi, where that is positive (far away it underflows to 0)
+    assert np.array_equal(E, np.where(M > 0, M, np.nan), equal_nan=True)
     rows = visible.any(axis=1)
     if rows.all():
         chosen = np.atleast_1d(h.select(value))
