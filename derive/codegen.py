@@ -83,6 +83,9 @@ def specs() -> list[Spec]:
              [("q", M.pose_from_image())],
              "closed-form c^-1: the configuration q whose edge has image z; NaN outside I",
              valid=sp.And(_in_image(M.Z, base.ze), *[sp.StrictLessThan(M.Z[i], M.Z[i + 1]) for i in range(2)])),
+        Spec("navservo_mirror_pose", [("q", list(M.Q)), geometry], [("mirror", M.mirror_pose())],
+             "the configuration whose edge is q's reflected in the ray through its middle feature (v changes "
+             "sign): where c^-1 rounds to it, the start of Newton's method inside V"),
     ]
     for name, bl in M.BLOWUPS.items():
         m = base if name == "rational" else M.build(bl)

@@ -6,12 +6,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _checks
+from . import _checks, _ext
 from ._compiled import Compiled
 
 _PREPARE = Compiled("navservo_prepare")
 _SENSE = Compiled("navservo_sense")
-_POSE = Compiled("navservo_pose_from_image")
 
 
 #: The focal lengths a Camera accepts (in the units of the image coordinates).
@@ -167,13 +166,18 @@ def sense(camera: Camera, edge: Edge, q) -> np.ndarray:
 
 
 def pose_from_image(camera: Camera, edge: Edge, z) -> np.ndarray:
-    """The closed-form inverse c^-1: the configuration q whose edge has image z.
+    """The inverse c^-1: the configuration q in V whose edge has image z, to rounding.
+
+    The closed form (derived) misses z by about eps / v near edge-on and can round to the mirror
+    pose outside V; there it is reflected back and refined by Newton's method with the exact
+    interaction matrix (runtime/c/loop.c, nav_pose_from_image), as in the C servo.
 
     z: (3,) or (N, 3) with -zE < z1 < z2 < z3 < zE.  A single z outside that set raises
     ValueError; in a batch such rows are NaN.  theta comes back in (-pi, pi].
     """
     Z, single = _checks.rows(z, "z")
-    (q,) = _POSE(Z, geometry_vector(camera, edge))
+    q = np.empty_like(Z)
+    _ext.pose_from_image(np.ascontiguousarray(Z), geometry_vector(camera, edge), q)
     if single:
         if not np.all(np.isfinite(q[0])):
             raise ValueError(f"z: not the image of a visible edge: need -{camera.image_edge:.6g} "

@@ -45,6 +45,50 @@ def test_pose_from_image_with_offset_frames():
     assert np.allclose(nv.pose_from_image(cam, edge, z), q, atol=1e-12)
 
 
+@pytest.mark.parametrize("camera, edge", [
+    (nv.Camera(), nv.Edge()),
+    (nv.Camera(800.0), nv.Edge((0.1, 0.4, 0.9), frame=(2.0, 0.3, -0.4))),
+    (nv.Camera(1e-3, 1.0, world_in_camera=(0.3, -0.2, 0.5)), nv.Edge()),
+])
+def test_pose_from_image_is_backward_stable_near_edge_on(camera, edge):
+    """Issue 13's inverse: for images of poses within v = 5e-9..2e-4 of edge-on, a pose in V whose image is z
+    to within 64 ulps of |z| (the closed form alone: 26-28 % of these outside V at v ~ 1e-8, misses to 5e-7)."""
+    from navservo.geometry import geometry_vector, sense_all
+
+    g = geometry_vector(camera, edge)
+    rng = np.random.default_rng(5)
+    for v in (1e-4, 1e-6, 1e-8):
+        n = 4000
+        x, y = rng.normal(0, 0.5, n), rng.uniform(2, 5, n)
+        theta = rng.choice([-1, 1], n) * np.arccos(v * rng.uniform(0.5, 2, n) / np.hypot(x, y)) - np.arctan2(x, y)
+        s = sense_all(g, np.column_stack([theta, x, y]))  # v of the camera-frame pose; frames only move it
+        z = s.z[s.visible]
+        assert len(z) > 1000
+        back = sense_all(g, nv.pose_from_image(camera, edge, z))
+        assert back.visible.all()
+        assert np.max(np.abs(back.z - z) / np.max(np.abs(z), axis=1, keepdims=True)) < 64 * np.finfo(float).eps
+
+
+def test_mirror_pose_reflects_the_edge_in_its_middle_ray():
+    """navservo_mirror_pose: an involution that keeps the middle feature's image and flips the facing."""
+    from navservo._compiled import Compiled
+    from navservo.geometry import geometry_vector, sense_all
+
+    mirror = Compiled("navservo_mirror_pose")
+    cam = nv.Camera(1.3, 0.6, world_in_camera=(0.2, -0.1, 0.4))
+    edge = nv.Edge((-0.3, 0.1, 0.7), frame=(0.3, 0.2, -0.1))
+    g = geometry_vector(cam, edge)
+    rng = np.random.default_rng(2)
+    Q = np.column_stack([rng.uniform(-np.pi, np.pi, 500), rng.uniform(-2, 2, 500), rng.uniform(1, 6, 500)])
+    (M,) = mirror(Q, g)
+    (back,) = mirror(M, g)
+    assert np.allclose(np.angle(np.exp(1j * (back[:, 0] - Q[:, 0]))), 0, atol=1e-12)
+    assert np.allclose(back[:, 1:], Q[:, 1:], atol=1e-12)
+    a, b = sense_all(g, Q), sense_all(g, M)
+    assert np.allclose(a.v, -b.v, rtol=1e-9, atol=1e-12)
+    assert np.allclose(a.z[:, 1], b.z[:, 1], rtol=1e-12, atol=1e-12)
+
+
 def test_goal_is_the_minimum(ctrl):
     assert ctrl.phi(ctrl.goal) < 1e-30
     assert np.linalg.norm(ctrl.grad(ctrl.goal)) < 1e-14

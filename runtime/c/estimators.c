@@ -10,8 +10,7 @@
 
 int nav_estimate_frame(nav_servo *s, const double *zm, double *qh)
 {
-    nav_call(&s->work, navservo_pose_from_image, zm, s->model, NULL, qh, NULL, NULL, NULL);
-    return isfinite(qh[0]) && isfinite(qh[1]) && isfinite(qh[2]) ? NAV_LAW_OK : NAV_LAW_UNUSABLE;
+    return nav_pose_from_image(&s->work, s->model, zm, qh) ? NAV_LAW_OK : NAV_LAW_UNUSABLE;
 }
 
 /* The single-frame estimate: c^-1(zm), moved to the present. */

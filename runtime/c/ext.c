@@ -180,6 +180,29 @@ static PyObject *py_simulate_batch(PyObject *self, PyObject *const *args, Py_ssi
     Py_RETURN_NONE;
 }
 
+/* ---- the backward-stable inverse ----------------------------------------------------- */
+
+/* pose_from_image(z[n*3], geometry, q[n*3]): nav_pose_from_image of every row (NaN outside I). */
+static PyObject *py_pose_from_image(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    static const char *const names[3] = {"z", "geometry", "q"};
+    Py_buffer v[3];
+    if (get_all("pose_from_image", args, nargs, v, 3, 2, names) < 0) return NULL;
+    Py_ssize_t n = length(&v[0]) / 3;
+    if (check_len(v, 0, 3 * n, names) || check_len(v, 1, NAV_NAVFNS[0].n_geometry, names) || check_len(v, 2, 3 * n, names)) {
+        release_all(v, 3);
+        return NULL;
+    }
+    Py_BEGIN_ALLOW_THREADS
+    nav_work work;
+    for (Py_ssize_t i = 0; i < n; ++i)
+        nav_pose_from_image(&work, v[1].buf, (const double *)v[0].buf + 3 * i, (double *)v[2].buf + 3 * i);
+    Py_END_ALLOW_THREADS
+    release_all(v, 3);
+    Py_RETURN_NONE;
+}
+
 /* ---- the camera loop ------------------------------------------------------------------ */
 
 /* camera_loop(fn, x0[n*7], truth, model, goal, zstar[3], qstar[3], goal_q[3], options, results[n*R],
@@ -534,6 +557,8 @@ static PyMethodDef methods[] = {
      "simulate(function, x0, geometry, goal, goal_q, options, t, x, phi, one_minus_phi, u, results) -> samples"},
     {"simulate_batch", (PyCFunction)(void (*)(void))py_simulate_batch, METH_FASTCALL,
      "simulate_batch(function, x0, geometry, goal, goal_q, options, results)"},
+    {"pose_from_image", (PyCFunction)(void (*)(void))py_pose_from_image, METH_FASTCALL,
+     "pose_from_image(z, geometry, q): the backward-stable c^-1 of every row of z into q"},
     {"camera_loop", (PyCFunction)(void (*)(void))py_camera_loop, METH_FASTCALL,
      "camera_loop(function, x0, truth, model, goal, zstar, qstar, goal_q, options, results, t, x, u) -> samples"},
     {NULL, NULL, 0, NULL}
