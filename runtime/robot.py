@@ -243,8 +243,7 @@ def import_mujoco():
     return mujoco
 
 
-def run(hybrid: HybridController, q0, *, plant: str = "first-order", options: RobotOptions | None = None,
-        progress=None) -> RobotRun:
+def run(hybrid: HybridController, q0, *, plant: str = "first-order", options: RobotOptions | None = None) -> RobotRun:
     """Servo the robot in MuJoCo from pose q0 (at rest) through rendered images until the goal edge's
     features are within ``tolerance_px`` of their goal image with the body at rest, or ``t_max``."""
     if not isinstance(hybrid, HybridController):
@@ -263,9 +262,14 @@ def run(hybrid: HybridController, q0, *, plant: str = "first-order", options: Ro
         model = mujoco.MjModel.from_xml_string(model_xml(hybrid, plant, o))
     except ValueError as exc:
         raise ValueError(f"robot: MuJoCo cannot build the model of this body and [robot] table: {exc}") from None
-    data = mujoco.MjData(model)
-    data.qpos[:] = [q0[1], q0[2], q0[0]]
-    mujoco.mj_forward(model, data)
+
+    def place(model):                 # MuJoCo's state at q0, at rest (its joints are x, y, theta)
+        data = mujoco.MjData(model)
+        data.qpos[:] = [q0[1], q0[2], q0[0]]
+        mujoco.mj_forward(model, data)
+        return data
+
+    data = place(model)
     M = np.zeros((3, 3))
     mujoco.mj_fullM(model, data, M)
     if plant == "first-order":       # velocity servos: kv = the joint's inertia over the time constant
@@ -273,9 +277,7 @@ def run(hybrid: HybridController, q0, *, plant: str = "first-order", options: Ro
     period = 1.0 / o.rate
     substeps = int(np.ceil(period / 0.002))
     model.opt.timestep = period / substeps
-    data = mujoco.MjData(model)
-    data.qpos[:] = [q0[1], q0[2], q0[0]]
-    mujoco.mj_forward(model, data)
+    data = place(model)
     colours = feature_colours(len(hybrid.polygon))
     servo = ImageServo(hybrid, o.rate, plant=plant)
     zstar = np.asarray(hybrid.palette[hybrid.goal_edge].goal_image)
@@ -326,8 +328,6 @@ def run(hybrid: HybridController, q0, *, plant: str = "first-order", options: Ro
                     mujoco.mj_fullM(model, data, M)
                     data.ctrl[:] = M @ np.array([u[1], u[2], u[0]]) + data.qfrc_bias + o.joint_damping * data.qvel
                 mujoco.mj_step(model, data)
-            if progress is not None:
-                progress(k, frames)
     q = Q[-1]
     dq = q - hybrid.goal
     err = float(np.hypot(np.hypot(np.remainder(dq[0] + np.pi, 2 * np.pi) - np.pi, dq[1]), dq[2]))
