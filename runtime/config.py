@@ -137,6 +137,9 @@ def from_dict(cfg: dict) -> Run:
         ctl.pop("blowup", None)
         if "inertia" in ctl:
             raise ConfigError("controller.inertia: a single-edge key (each edge of a polygon uses its rule)")
+        if "margin" in ctl and not 0 < ctl["margin"] < 1:
+            raise ConfigError(f"controller.margin: must lie in (0, 1) (relative to 1 - phi at the subgoals), "
+                              f"got {ctl['margin']}")
         controller = _wrap("goal", HybridController, cam, poly, goal=pose,
                            goal_edge=goal.get("edge", facing if facing is not None else 0), k=k, metric=metric,
                            **({"margin": ctl.pop("margin")} if "margin" in ctl else {}))

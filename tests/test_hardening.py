@@ -274,6 +274,7 @@ TRIANGLE = (__import__("pathlib").Path(nv.__file__).parent / "examples" / "trian
      "sweep.box: no state"),
     ("thetas = [-1.0, 0.0, 1.0]", 'thetas = ["a"]', "sweep.thetas"),
     ("k = 4.0", "k = 3", "controller.k"),
+    ("tol = 1e-6", "tol = 1e-6\nmargin = 2", "controller.margin: must lie in"),
 ])
 def test_every_configuration_key_is_checked_before_any_work(old, new, key):
     from navservo import config
