@@ -103,10 +103,13 @@ def specs() -> list[Spec]:
                             f"unused)" if k else
                             f"phi, 1 - phi and grad phi (stable forms), beta = {bl.description}; NaN outside V",
                             valid=visible, steps=tuple(mk.steps)))
-        out.append(Spec(f"navservo_evalh_{name}", state,
-                        [("phi", [m.phi]), ("one_minus_phi", [m.one_minus_phi]), ("grad", m.grad)],
-                        f"phi, 1 - phi, grad phi and its Hessian (row-major), beta = {bl.description}; NaN outside V",
-                        valid=visible, steps=tuple(m.steps), hessian=True))
+        for k, mk in ((0, m), *special.items()):
+            out.append(Spec(f"navservo_evalh{k or ''}_{name}", state,
+                            [("phi", [mk.phi]), ("one_minus_phi", [mk.one_minus_phi]), ("grad", mk.grad)],
+                            f"as navservo_evalh_{name}, specialised for k = {k} (the goal's k unused)" if k else
+                            f"phi, 1 - phi, grad phi and its Hessian (row-major), beta = {bl.description}; NaN "
+                            "outside V",
+                            valid=visible, steps=tuple(mk.steps), hessian=True))
         for k, mk in ((0, m), *special.items()):
             out.append(Spec(
                 f"navservo_image{k or ''}_{name}", [("x", [*M.Q, *M.QDOT]), geometry, ("goal", list(M.GOAL))],
@@ -159,15 +162,15 @@ def _c_string(text: str) -> str:
 
 
 def _navigation_functions(functions: list[dict]) -> list[dict]:
-    """The navigation functions the loops run: every blow-up's general and k = 4 function, each
-    with the general Hessian function of its blow-up for the stiff integrator and its image-space
+    """The navigation functions the loops run: every blow-up's general and specialised-k function,
+    each with its Hessian function (of the same k) for the stiff integrator and its image-space
     function for the metric laws."""
     sizes = {f["name"]: f for f in functions}
     out = []
     for blowup in M.BLOWUPS:
         for name, k in ((f"navservo_eval_{blowup}", 0), *((f"navservo_eval{k}_{blowup}", k) for k in INTEGER_K)):
             ins = sizes[name]["inputs"]
-            out.append({"name": name, "blowup": blowup, "k": k, "hessian": f"navservo_evalh_{blowup}",
+            out.append({"name": name, "blowup": blowup, "k": k, "hessian": name.replace("_eval", "_evalh"),
                         "image": name.replace("_eval", "_image"),
                         "n_geometry": ins[1]["size"], "n_goal": ins[2]["size"]})
     return out

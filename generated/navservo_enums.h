@@ -146,7 +146,7 @@ enum {
 #define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\"],\"PLANT\":[\"first-order\",\"second-order\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SIM_OPT\":[\"plant\",\"flow\",\"metric\",\"inertia\",\"gain\",\"damping\",\"vmax\",\"hold\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\",\"safe_hold\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_OPT\":[\"law\",\"estimator\",\"plant\",\"metric\",\"inertia\",\"gain\",\"damping\",\"umax\",\"hold\",\"delay\",\"noise\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
 
 /* Work array sizes large enough for every generated function. */
-#define NAV_MAX_W 138
+#define NAV_MAX_W 143
 #define NAV_MAX_IW 0
 /* Argument and result pointer array sizes large enough for every generated function. */
 #define NAV_MAX_ARG 3

@@ -197,6 +197,42 @@ int navservo_evalh_rational_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, c
 #define navservo_evalh_rational_SZ_RES 4
 #define navservo_evalh_rational_SZ_IW 0
 #define navservo_evalh_rational_SZ_W 0
+int navservo_evalh4_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_evalh4_rational_checkout(void);
+void navservo_evalh4_rational_release(int mem);
+void navservo_evalh4_rational_incref(void);
+void navservo_evalh4_rational_decref(void);
+casadi_int navservo_evalh4_rational_n_in(void);
+casadi_int navservo_evalh4_rational_n_out(void);
+casadi_real navservo_evalh4_rational_default_in(casadi_int i);
+const char* navservo_evalh4_rational_name_in(casadi_int i);
+const char* navservo_evalh4_rational_name_out(casadi_int i);
+const casadi_int* navservo_evalh4_rational_sparsity_in(casadi_int i);
+const casadi_int* navservo_evalh4_rational_sparsity_out(casadi_int i);
+int navservo_evalh4_rational_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_evalh4_rational_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_evalh4_rational_SZ_ARG 3
+#define navservo_evalh4_rational_SZ_RES 4
+#define navservo_evalh4_rational_SZ_IW 0
+#define navservo_evalh4_rational_SZ_W 0
+int navservo_evalh6_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_evalh6_rational_checkout(void);
+void navservo_evalh6_rational_release(int mem);
+void navservo_evalh6_rational_incref(void);
+void navservo_evalh6_rational_decref(void);
+casadi_int navservo_evalh6_rational_n_in(void);
+casadi_int navservo_evalh6_rational_n_out(void);
+casadi_real navservo_evalh6_rational_default_in(casadi_int i);
+const char* navservo_evalh6_rational_name_in(casadi_int i);
+const char* navservo_evalh6_rational_name_out(casadi_int i);
+const casadi_int* navservo_evalh6_rational_sparsity_in(casadi_int i);
+const casadi_int* navservo_evalh6_rational_sparsity_out(casadi_int i);
+int navservo_evalh6_rational_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_evalh6_rational_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_evalh6_rational_SZ_ARG 3
+#define navservo_evalh6_rational_SZ_RES 4
+#define navservo_evalh6_rational_SZ_IW 0
+#define navservo_evalh6_rational_SZ_W 0
 int navservo_image_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int navservo_image_rational_checkout(void);
 void navservo_image_rational_release(int mem);
@@ -341,6 +377,42 @@ int navservo_evalh_tan_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi
 #define navservo_evalh_tan_SZ_RES 4
 #define navservo_evalh_tan_SZ_IW 0
 #define navservo_evalh_tan_SZ_W 0
+int navservo_evalh4_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_evalh4_tan_checkout(void);
+void navservo_evalh4_tan_release(int mem);
+void navservo_evalh4_tan_incref(void);
+void navservo_evalh4_tan_decref(void);
+casadi_int navservo_evalh4_tan_n_in(void);
+casadi_int navservo_evalh4_tan_n_out(void);
+casadi_real navservo_evalh4_tan_default_in(casadi_int i);
+const char* navservo_evalh4_tan_name_in(casadi_int i);
+const char* navservo_evalh4_tan_name_out(casadi_int i);
+const casadi_int* navservo_evalh4_tan_sparsity_in(casadi_int i);
+const casadi_int* navservo_evalh4_tan_sparsity_out(casadi_int i);
+int navservo_evalh4_tan_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_evalh4_tan_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_evalh4_tan_SZ_ARG 3
+#define navservo_evalh4_tan_SZ_RES 4
+#define navservo_evalh4_tan_SZ_IW 0
+#define navservo_evalh4_tan_SZ_W 0
+int navservo_evalh6_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_evalh6_tan_checkout(void);
+void navservo_evalh6_tan_release(int mem);
+void navservo_evalh6_tan_incref(void);
+void navservo_evalh6_tan_decref(void);
+casadi_int navservo_evalh6_tan_n_in(void);
+casadi_int navservo_evalh6_tan_n_out(void);
+casadi_real navservo_evalh6_tan_default_in(casadi_int i);
+const char* navservo_evalh6_tan_name_in(casadi_int i);
+const char* navservo_evalh6_tan_name_out(casadi_int i);
+const casadi_int* navservo_evalh6_tan_sparsity_in(casadi_int i);
+const casadi_int* navservo_evalh6_tan_sparsity_out(casadi_int i);
+int navservo_evalh6_tan_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_evalh6_tan_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_evalh6_tan_SZ_ARG 3
+#define navservo_evalh6_tan_SZ_RES 4
+#define navservo_evalh6_tan_SZ_IW 0
+#define navservo_evalh6_tan_SZ_W 0
 int navservo_image_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int navservo_image_tan_checkout(void);
 void navservo_image_tan_release(int mem);

@@ -100,3 +100,26 @@ def test_integer_k_variant_agrees_with_the_general_one(camera, edge, blowup):
     assert np.max(np.abs(phi4 - phi) / phi) < 1e-11
     assert np.max(np.abs(omp4 - omp) / omp) < 1e-11
     assert np.max(np.linalg.norm(grad4 - grad, axis=1) / np.linalg.norm(grad, axis=1)) < 1e-10
+
+
+def test_the_k4_hessian_matches_the_general_one_and_central_differences():
+    """navservo_evalh4 (no log, exp or pow; the stiff integrator's at k = 4) against the general-k Hessian
+    at k = 4 and against central differences of the gradient, where those are well conditioned."""
+    from navservo._compiled import Compiled
+
+    ctrl = nv.EdgeController(nv.Camera(), nv.Edge(), goal=(0.0, 0.0, 3.0), k=4.0, metric="identity", gain=1.0)
+    Q = visible_states(ctrl, 20_000, seed=6)
+    g, goal = ctrl.compiled.geometry, ctrl.compiled.goal_input
+    *_, grad, h4 = Compiled("navservo_evalh4_rational")(Q, g, goal)
+    *_, h0 = Compiled("navservo_evalh_rational")(Q, g, goal)
+    scale = np.max(np.abs(h0), axis=1)
+    assert np.nanmax(np.max(np.abs(h4 - h0), axis=1) / scale) < 1e-12
+    step = 1e-5
+    fd = np.stack([(ctrl.grad(Q + step * e) - ctrl.grad(Q - step * e)) / (2 * step) for e in np.eye(3)], axis=1)
+    fd2 = np.stack([(ctrl.grad(Q + 2 * step * e) - ctrl.grad(Q - 2 * step * e)) / (4 * step) for e in np.eye(3)],
+                   axis=1)
+    H = h4.reshape(-1, 3, 3)
+    norm = np.linalg.norm(H, axis=(1, 2))
+    usable = np.linalg.norm(fd - fd2, axis=(1, 2)) < 1e-7 * norm
+    assert usable.sum() >= 5_000, f"only {usable.sum()} well-conditioned states"
+    assert (np.linalg.norm(fd - H, axis=(1, 2))[usable] / norm[usable]).max() <= 1e-6
