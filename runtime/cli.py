@@ -143,16 +143,13 @@ def cmd_bench(args) -> int:
 
 def cmd_compare_polygon(args) -> int:
     from navservo import compare, demo, results
-    from navservo.hybrid import HybridController
 
     t0 = time.perf_counter()
     if args.config:
         from navservo import config
 
         try:
-            run = config.from_dict(config.read(args.config))
-            if not isinstance(run.controller, HybridController):
-                raise config.ConfigError("body.polygon: the polygon comparison needs a polygon body")
+            run, _ = config.load_polygon(args.config, "the polygon comparison")
         except config.ConfigError as exc:
             print(f"navservo compare-polygon: {args.config}: {exc}", file=sys.stderr)
             return 2
@@ -172,28 +169,21 @@ def cmd_compare_polygon(args) -> int:
 
 
 def cmd_robot(args) -> int:
-    from dataclasses import fields
-
     from navservo import robot
 
     t0 = time.perf_counter()
     if args.config:
         from navservo import config
-        from navservo.hybrid import HybridController
 
         try:
-            cfg = config.read(args.config)
-            run = config.from_dict(cfg)
-            if not isinstance(run.controller, HybridController):
-                raise config.ConfigError("body.polygon: the robot is a polygon; give body.polygon")
+            run, cfg = config.load_polygon(args.config, "the robot")
             if run.q0 is None:
                 raise config.ConfigError("start.pose: the robot needs a start pose")
             table = dict(cfg.get("robot", {}))
             if "rate" in cfg.get("plant", {}):
                 table["rate"] = cfg["plant"]["rate"]
-            known = {f.name for f in fields(robot.RobotOptions)}
-            try:
-                options = robot.RobotOptions(**{k: v for k, v in table.items() if k in known})
+            try:                                # the schema's [robot] keys are RobotOptions' fields
+                options = robot.RobotOptions(**table)
             except ValueError as exc:           # its message starts with the option's name
                 raise config.ConfigError(f"{'plant' if str(exc).startswith('rate') else 'robot'}.{exc}") from None
             hybrid, q0, plant = run.controller, run.q0, run.options.get("plant", "first-order")

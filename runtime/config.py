@@ -222,6 +222,16 @@ def load_problem(path) -> tuple[EdgeController, list[str]]:
     return run.controller, [s for s in run.sections if s not in PROBLEM_SECTIONS]
 
 
+def load_polygon(path, purpose: str) -> tuple[Run, dict]:
+    """The polygon problem of a configuration (for `navservo compare-polygon` and `robot`) and its TOML
+    table; a single-edge body is an error naming the key and ``purpose``."""
+    cfg = read(path)
+    run = from_dict(cfg)
+    if not isinstance(run.controller, HybridController):
+        raise ConfigError(f"body.polygon: {purpose} needs a polygon body")
+    return run, cfg
+
+
 PIXEL_KEYS = ("focal_length_px", "principal_point_px", "width_px")
 
 

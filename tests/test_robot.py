@@ -114,3 +114,12 @@ def test_headless_backend_is_chosen_without_a_display(monkeypatch):
     monkeypatch.setenv("MUJOCO_GL", "osmesa")
     robot._use_headless_backend()
     assert __import__("os").environ["MUJOCO_GL"] == "osmesa"
+
+
+def test_the_robot_table_of_a_configuration_is_robot_options():
+    """[robot] in a configuration takes exactly RobotOptions' fields ([plant] rate gives its rate)."""
+    from dataclasses import fields
+
+    from navservo import config
+
+    assert set(config.SCHEMA["robot"]) == {f.name for f in fields(robot.RobotOptions)} - {"rate"}
