@@ -39,18 +39,41 @@ int main(int argc, char **argv) {
     if (fread(p, sizeof(double), NPARAMS, f) != NPARAMS) return 1;
     fclose(f);
     const casadi_real *arg[3] = {0, p, p + NGEOMETRY};
+#ifdef BATCH   /* the batch kernel over all states, its outputs (phi, 1 - phi, grad) written to argv[4] */
+    double *out = malloc(sizeof(double) * 5 * n);
+    casadi_real *res[3] = {out, out + n, out + 2 * n};
+    arg[0] = q;
+#else          /* the scalar function in a loop over states */
     casadi_real *res[3] = {&phi, &omp, g};
+#endif
     for (long r = 0; r < reps; ++r) {
         struct timespec a, b;
         clock_gettime(CLOCK_MONOTONIC, &a);
+#ifdef BATCH
+        BATCH(n, arg, res);
+        sink += out[2 * n];
+#else
         for (long i = 0; i < n; ++i) { arg[0] = q + 3 * i; FUNC(arg, res, iw, w, 0); sink += g[0]; }
+#endif
         clock_gettime(CLOCK_MONOTONIC, &b);
         printf("%.6f ", ((b.tv_sec - a.tv_sec) * 1e9 + (b.tv_nsec - a.tv_nsec)) / n);   /* ns a state, each repeat */
     }
     printf("%g\n", sink);
+#ifdef BATCH
+    f = fopen(argv[4], "wb");
+    if (f == NULL || fwrite(out, sizeof(double), 5 * n, f) != (size_t)(5 * n)) return 1;
+    fclose(f);
+#endif
+    (void)iw; (void)w; (void)phi; (void)omp; (void)g;
     return 0;
 }
 """
+#: The variants of the pure C loop: (figure name, extra compiler arguments, batch kernel?).
+PURE_C = (("generated C in a pure C loop", (), False),
+          ("batch kernel in a pure C loop", (), True),
+          ("batch kernel on libmvec (pure C loop)", ("-DNAVSERVO_LIBMVEC", "-lmvec"), True))
+#: The flags the extension is built with (pyproject.toml).
+CFLAGS = ("-O2", "-fno-fast-math", "-ffp-contract=off", "-fno-math-errno", "-fno-trapping-math")
 
 
 #: The spread of every figure measured in this run: name -> (max - min) / median over its repeats.
@@ -87,22 +110,38 @@ def _problem(n: int):
     return ctrl, Q, params, symbolic
 
 
-def _pure_c(Q, params, repeats, workdir: Path, func: str) -> dict:
+def _pure_c(Q, params, repeats, workdir: Path, func: str, name: str = PURE_C[0][0], extra=(),
+            batch: bool = False) -> dict:
+    """A C program timing ``func`` (or its batch kernel) over Q; with the batch kernel also its outputs."""
     src = workdir / "harness.c"
     src.write_text(HARNESS)
     (workdir / "states.bin").write_bytes(Q.tobytes() + params.tobytes())
-    exe = workdir / "harness"
+    exe, outputs = workdir / "harness", workdir / "outputs.bin"
     cc = os.environ.get("CC", "cc")
     t0 = time.perf_counter()
     ng = len(params) - 4
-    subprocess.run([cc, "-O2", "-fno-fast-math", "-ffp-contract=off", f"-I{GENERATED}", str(src),
-                    f"-DNGEOMETRY={ng}", f"-DNPARAMS={len(params)}", f"-DFUNC={func}",
-                    str(GENERATED / (codegen.BASENAME + ".c")), "-lm", "-o", str(exe)], check=True)
+    sources = [str(GENERATED / (codegen.BASENAME + ".c"))]
+    if batch:
+        sources.append(str(GENERATED / (codegen.BATCH + ".c")))
+    subprocess.run([cc, *CFLAGS, f"-I{GENERATED}", str(src), f"-DNGEOMETRY={ng}", f"-DNPARAMS={len(params)}",
+                    f"-DFUNC={func}", *([f"-DBATCH={func}_batch"] if batch else []), *sources, *extra, "-lm",
+                    "-o", str(exe)], check=True, capture_output=True)
     compile_s = time.perf_counter() - t0
-    out = subprocess.run([str(exe), str(len(Q)), str(repeats), str(workdir / "states.bin")],
+    out = subprocess.run([str(exe), str(len(Q)), str(repeats), str(workdir / "states.bin"), str(outputs)],
                          capture_output=True, text=True, check=True).stdout.split()
-    ns = _summary("generated C in a pure C loop", [float(v) for v in out[:-1]])
-    return {"ns_per_state": ns, "compile_seconds": compile_s}
+    res: dict = {"ns_per_state": _summary(name, [float(v) for v in out[:-1]]), "compile_seconds": compile_s}
+    if batch:
+        res["outputs"] = np.fromfile(outputs).reshape(5, -1)
+    return res
+
+
+def _ulps(a: np.ndarray, b: np.ndarray) -> float:
+    """The largest difference between a and the reference b, in units in the last place of b."""
+    return float(np.max(np.abs(a - b) / np.spacing(np.abs(b))))
+
+
+def _rel(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.max(np.abs(a - b) / np.maximum(np.abs(b), np.finfo(float).tiny)))
 
 
 def _instruction_counts(name: str) -> dict:
@@ -139,12 +178,27 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
     batches["navservo evaluate (batch)"] = _median(lambda: ctrl.evaluate(Q), repeats,
                                                    "navservo evaluate (batch)") / len(Q)
     with tempfile.TemporaryDirectory() as tmp:
-        try:
-            c = _pure_c(Q, params, repeats, Path(tmp), ctrl.compiled.name)
-            batches["generated C in a pure C loop"] = c["ns_per_state"] * 1e-9
-            res["extension_compile_seconds"] = c["compile_seconds"]
-        except (OSError, subprocess.CalledProcessError) as exc:
-            res["pure_c_error"] = str(exc)
+        exact: np.ndarray | None = None
+        for name, extra, is_batch in PURE_C:
+            try:
+                c = _pure_c(Q, params, repeats, Path(tmp), ctrl.compiled.name, name, extra, is_batch)
+            except (OSError, subprocess.CalledProcessError) as exc:     # no compiler, or no libmvec
+                res.setdefault("pure_c_error", {})[name] = str(getattr(exc, "stderr", "") or exc)[:300]
+                continue
+            batches[name] = c["ns_per_state"] * 1e-9
+            res.setdefault("compile_seconds", {})[name] = c["compile_seconds"]
+            if is_batch and exact is None:
+                exact = c["outputs"]
+                phi, omp, grad = ctrl.evaluate(Q)
+                res["batch_kernel_bit_identical_to_extension"] = bool(
+                    np.array_equal(exact[0], phi) and np.array_equal(exact[1], omp)
+                    and np.array_equal(exact[2:].reshape(-1), grad.reshape(-1)))
+            elif is_batch and exact is not None:
+                g, g0 = c["outputs"][2:].reshape(-1, 3), exact[2:].reshape(-1, 3)
+                res["libmvec_accuracy"] = {
+                    "phi_max_ulps": _ulps(c["outputs"][0], exact[0]),
+                    "one_minus_phi_max_relative": _rel(c["outputs"][1], exact[1]),
+                    "grad_max_relative": float(np.max(np.linalg.norm(g - g0, axis=1) / np.linalg.norm(g0, axis=1)))}
 
     exprs, args = _lambdified(ctrl)
     vals = [*q, *symbolic]
@@ -211,7 +265,16 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
     print(f"instructions: phi + grad {ins['phi_grad_generated']}, phi alone {ins['phi_alone']} "
           f"(ratio {ins['cheap_gradient_ratio']:.2f}); CasADi reverse AD with CSE {ins['casadi_reverse_ad_with_cse']} "
           f"(ratio {ins['casadi_ad_ratio']:.2f})", file=out)
-    compile_s = res.get("extension_compile_seconds", float("nan"))
+    if "libmvec_accuracy" in res:
+        a = res["libmvec_accuracy"]
+        print(f"libmvec against the bit-identical kernel: phi {a['phi_max_ulps']:.0f} ulps, 1 - phi "
+              f"{a['one_minus_phi_max_relative']:.1e} and grad {a['grad_max_relative']:.1e} relative at most", file=out)
+    if "batch_kernel_bit_identical_to_extension" in res:
+        print(f"batch kernel bit-identical to evaluate(Q): {res['batch_kernel_bit_identical_to_extension']}",
+              file=out)
+    for name, err in res.get("pure_c_error", {}).items():
+        print(f"{name}: not measured ({err.strip().splitlines()[-1] if err.strip() else 'failed'})", file=out)
+    compile_s = res.get("compile_seconds", {}).get(PURE_C[0][0], float("nan"))
     print(f"navservo generate {res['generate_seconds']:.2f} s; C compile {compile_s:.2f} s", file=out)
     if json_path:
         Path(json_path).write_text(json.dumps(res, indent=2) + "\n")

@@ -1,4 +1,5 @@
-"""Generate generated/: CasADi's C for every navservo function, the tables and enumerations the
+"""Generate generated/: CasADi's C for every navservo function, a batch kernel of each (emitted
+from CasADi's instruction list by navservo.derive.batch), the tables and enumerations the
 hand-written C of runtime/c/ reads, and a manifest.
 
 ``generate(dir)`` rewrites the folder; ``check(dir)`` regenerates into a temporary folder
@@ -23,11 +24,13 @@ import sympy as sp
 
 from navservo import registry
 
+from . import batch
 from . import model as M
 from .to_casadi import sympy_to_casadi
 
 BASENAME = "navservo_generated"
 MODULE = "navservo_module.c"
+BATCH = "navservo_batch"
 ENUMS = "navservo_enums.h"
 MANIFEST = "manifest.json"
 GENERATORS = ("sympy", "casadi", "jinja2")
@@ -36,7 +39,8 @@ HERE = Path(__file__).resolve().parent
 #: navservo's default.
 INTEGER_K = (4, 6)
 #: The sources the generated code is a function of (hashed into the manifest).
-INPUTS = (HERE / "model.py", HERE / "to_casadi.py", HERE / "codegen.py", HERE / "templates/module.c.j2",
+INPUTS = (HERE / "model.py", HERE / "to_casadi.py", HERE / "codegen.py", HERE / "batch.py",
+          HERE / "templates/module.c.j2",
           HERE / "templates/enums.h.j2", Path(registry.__file__).resolve())
 
 
@@ -197,6 +201,9 @@ def generate(out_dir: Path) -> list[Path]:
     for _, f in pairs:
         cg.add(f)
     cg.generate(str(out_dir) + "/")
+    batch_h, batch_c = batch.emit([f for _, f in pairs])
+    (out_dir / (BATCH + ".h")).write_text(batch_h)
+    (out_dir / (BATCH + ".c")).write_text(batch_c)
     functions = [_signature(s, f) for s, f in pairs]
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(HERE / "templates"),
                              trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True,
@@ -213,7 +220,8 @@ def generate(out_dir: Path) -> list[Path]:
         max_sz_w=max(f["sz_w"] for f in functions), max_sz_iw=max(f["sz_iw"] for f in functions),
         max_sz_arg=max(f["sz_arg"] for f in functions), max_sz_res=max(f["sz_res"] for f in functions),
         prepared_tan_alpha=M.PREPARED.index(M.TANA)))
-    files = [out_dir / (BASENAME + ".c"), out_dir / (BASENAME + ".h"), out_dir / MODULE, out_dir / ENUMS]
+    files = [out_dir / (BASENAME + ".c"), out_dir / (BASENAME + ".h"), out_dir / (BATCH + ".c"),
+             out_dir / (BATCH + ".h"), out_dir / MODULE, out_dir / ENUMS]
     manifest = {
         "generators": generator_versions(),
         "inputs_sha256": inputs_hash(),

@@ -5,7 +5,7 @@
  *
  *   cc -O2 -std=c11 -Igenerated -Iruntime/c -o servo_example examples/servo_example.c \
  *      runtime/c/servo.c runtime/c/laws.c runtime/c/estimators.c runtime/c/loop.c runtime/c/plants.c \
- *      generated/navservo_generated.c generated/navservo_module.c -lm
+ *      generated/navservo_generated.c generated/navservo_batch.c generated/navservo_module.c -lm
  *
  *   ./servo_example                                  # 30 Hz, from q = (0.3, 0.8, 4.0) to q* = (0, 0, 3)
  *   ./servo_example --rate 5 --delay 2 --start 0.3 0.8 4.0 --frames 300

@@ -20,9 +20,10 @@ def _holds_bool(value, depth: int = 0) -> bool:
     return False
 
 
-def real_array(value, name: str, expected: str = "real numbers") -> np.ndarray:
+def real_array(value, name: str, expected: str = "real numbers", copy: bool = True) -> np.ndarray:
     """value as a float64 array if it holds real numbers only: no strings, booleans, complex values,
-    masked arrays (their mask would be ignored) or integers too large for a float."""
+    masked arrays (their mask would be ignored) or integers too large for a float.  With copy=False a
+    float64 array comes back as itself (for arguments only read)."""
     if np.ma.isMaskedArray(value):
         raise ValueError(f"{name}: a masked array's mask would be ignored; fill or drop the masked entries first")
     if isinstance(value, (str, bytes, bool, np.bool_)) or _holds_bool(value):
@@ -35,7 +36,7 @@ def real_array(value, name: str, expected: str = "real numbers") -> np.ndarray:
         what = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "strings"}.get(arr.dtype.kind)
         raise ValueError(f"{name}: expected {expected}, got {what or 'values that are not all real numbers'}: "
                          f"{value!r}")
-    return arr.astype(np.float64)
+    return arr.astype(np.float64, copy=copy)
 
 
 def finite_scalar(value, name: str) -> float:
@@ -67,13 +68,17 @@ def vector(value, name: str, size: int) -> np.ndarray:
 
 def rows(value, name: str, size: int = 3) -> tuple[np.ndarray, bool]:
     """States as an (n, size) float64 array, and whether a single (size,) vector was given."""
-    arr = real_array(value, name, f"an array of shape ({size},) or (N, {size}) of real numbers")
+    arr = real_array(value, name, f"an array of shape ({size},) or (N, {size}) of real numbers", copy=False)
     single = arr.ndim == 1
     if single:
         arr = arr.reshape(1, -1)
     if arr.ndim != 2 or arr.shape[1] != size:
         raise ValueError(f"{name}: expected shape ({size},) or (N, {size}), got {np.shape(value)}")
-    if not np.isfinite(arr).all():
+    # a NaN or an infinity makes the sum non-finite (cheaper than isfinite over the batch); so may a sum
+    # that overflows, which the exact test then clears
+    with np.errstate(over="ignore", invalid="ignore"):
+        total = arr.sum()
+    if not np.isfinite(total) and not np.isfinite(arr).all():
         row = int(np.argmin(np.isfinite(arr).all(axis=1)))
         raise ValueError(f"{name}: non-finite values in row {row}: {arr[row].tolist()}")
     return arr, single

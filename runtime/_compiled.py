@@ -26,7 +26,9 @@ NAVIGATION_FUNCTIONS: tuple = getattr(_ext, "NAVIGATION_FUNCTIONS", ())
 class Compiled:
     """One generated function: call with rows of its first input (n, size) and its shared inputs.
 
-    Returns one float64 array (n, size) per output.  The loop runs in C without the GIL.
+    Returns one float64 array (n, size) per output.  The rows run through the function's batch
+    kernel (generated/navservo_batch.c: vectorised, bit-identical to the scalar function) in C
+    without the GIL.
     The function is looked up on first use, so importing navservo never depends on which
     functions the extension holds (``navservo generate`` must run before a rebuild).
     """

@@ -59,7 +59,8 @@ def test_hand_written_c_compiles_without_warnings():
 
 
 def test_generated_c_compiles_with_warnings_on():
-    run = _compile([GENERATED / "navservo_generated.c", GENERATED / "navservo_module.c"], "-Wall", "-Wextra")
+    sources = [GENERATED / "navservo_generated.c", GENERATED / "navservo_batch.c", GENERATED / "navservo_module.c"]
+    run = _compile(sources, "-Wall", "-Wextra")
     assert run.returncode == 0, run.stderr
 
 

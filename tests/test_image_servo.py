@@ -15,7 +15,8 @@ from navservo.simulate import random_starts
 
 ROOT = Path(__file__).resolve().parents[1]
 SOURCES = ["examples/servo_example.c", "runtime/c/servo.c", "runtime/c/laws.c", "runtime/c/estimators.c",
-           "runtime/c/loop.c", "runtime/c/plants.c", "generated/navservo_generated.c", "generated/navservo_module.c"]
+           "runtime/c/loop.c", "runtime/c/plants.c", "generated/navservo_generated.c", "generated/navservo_batch.c",
+           "generated/navservo_module.c"]
 
 
 @pytest.fixture(scope="module")

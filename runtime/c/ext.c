@@ -72,11 +72,14 @@ static int check_len(Py_buffer *views, int i, Py_ssize_t want, const char *const
 
 /* ---- generated functions: fn(rows, shared inputs..., outputs...) ---------------------- */
 
-/* self: the function's index in NAV_FUNCTIONS.  The first input holds n rows; the other
- * inputs are shared by every row; every output holds n rows. */
+/* self: the function's index i in NAV_FUNCTIONS (its batch kernel), or -1 - i (the scalar function
+ * row by row, the reference the kernel is tested against).  The first input holds n rows; the
+ * other inputs are shared by every row; every output holds n rows. */
 static PyObject *call_function(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    const nav_function *f = &NAV_FUNCTIONS[PyLong_AsLong(self)];
+    long index = PyLong_AsLong(self);
+    int rowwise = index < 0;
+    const nav_function *f = &NAV_FUNCTIONS[rowwise ? -1 - index : index];
     const char *names[NAV_MAX_ARG + NAV_MAX_RES];
     Py_buffer views[NAV_MAX_ARG + NAV_MAX_RES];
     int count = f->n_in + f->n_out;
@@ -97,14 +100,20 @@ static PyObject *call_function(PyObject *self, PyObject *const *args, Py_ssize_t
         }
     }
     Py_BEGIN_ALLOW_THREADS
-    nav_work work;
     const casadi_real *arg[NAV_MAX_ARG] = {0};
     casadi_real *res[NAV_MAX_RES] = {0};
     for (int i = 1; i < f->n_in; ++i) arg[i] = (const double *)views[i].buf;
-    for (Py_ssize_t row = 0; row < n; ++row) {
-        arg[0] = (const double *)views[0].buf + row * f->in_size[0];
-        for (int j = 0; j < f->n_out; ++j) res[j] = (double *)views[f->n_in + j].buf + row * f->out_size[j];
-        f->fn(arg, res, work.iw, work.w, 0);
+    if (!rowwise) {
+        arg[0] = (const double *)views[0].buf;
+        for (int j = 0; j < f->n_out; ++j) res[j] = (double *)views[f->n_in + j].buf;
+        if (n > 0) f->batch((casadi_int)n, arg, res);
+    } else {
+        nav_work work;
+        for (Py_ssize_t row = 0; row < n; ++row) {
+            arg[0] = (const double *)views[0].buf + row * f->in_size[0];
+            for (int j = 0; j < f->n_out; ++j) res[j] = (double *)views[f->n_in + j].buf + row * f->out_size[j];
+            f->fn(arg, res, work.iw, work.w, 0);
+        }
     }
     Py_END_ALLOW_THREADS
     release_all(views, count);
@@ -564,8 +573,15 @@ static PyMethodDef methods[] = {
     {NULL, NULL, 0, NULL}
 };
 
+#ifdef NAVSERVO_LIBMVEC
+#define BUILT_WITH_LIBMVEC 1
+#else
+#define BUILT_WITH_LIBMVEC 0
+#endif
+
 #define NAV_MAX_FUNCTIONS 64
-static PyMethodDef function_defs[NAV_MAX_FUNCTIONS];
+static PyMethodDef function_defs[2 * NAV_MAX_FUNCTIONS];
+static char rowwise_names[NAV_MAX_FUNCTIONS][80];
 
 static struct PyModuleDef module = {
     PyModuleDef_HEAD_INIT, "_ext",
@@ -573,20 +589,28 @@ static struct PyModuleDef module = {
     NULL, NULL, NULL, NULL,
 };
 
-/* Each generated function as a callable fn(rows, shared inputs..., outputs...). */
+/* Each generated function as a callable fn(rows, shared inputs..., outputs...) running its batch
+ * kernel, and as fn_rowwise(...) calling the scalar function on each row. */
 static int add_functions(PyObject *m)
 {
     if (NAV_N_FUNCTIONS > NAV_MAX_FUNCTIONS) {
         PyErr_SetString(PyExc_ImportError, "_ext: more generated functions than NAV_MAX_FUNCTIONS");
         return -1;
     }
-    for (int i = 0; i < NAV_N_FUNCTIONS; ++i) {
-        function_defs[i] = (PyMethodDef){NAV_FUNCTIONS[i].name, (PyCFunction)(void (*)(void))call_function,
-                                         METH_FASTCALL, NAV_FUNCTIONS[i].doc};
-        PyObject *index = PyLong_FromLong(i);
+    for (int i = 0; i < 2 * NAV_N_FUNCTIONS; ++i) {
+        int k = i % NAV_N_FUNCTIONS, rowwise = i >= NAV_N_FUNCTIONS;
+        const char *name = NAV_FUNCTIONS[k].name;
+        if (rowwise) {
+            snprintf(rowwise_names[k], sizeof rowwise_names[k], "%s_rowwise", name);
+            name = rowwise_names[k];
+        }
+        function_defs[i] = (PyMethodDef){name, (PyCFunction)(void (*)(void))call_function, METH_FASTCALL,
+                                         rowwise ? "the scalar function on each row (the batch kernel's reference)"
+                                                 : NAV_FUNCTIONS[k].doc};
+        PyObject *index = PyLong_FromLong(rowwise ? -1 - k : k);
         PyObject *f = index ? PyCFunction_NewEx(&function_defs[i], index, NULL) : NULL;
         Py_XDECREF(index);
-        if (f == NULL || PyModule_AddObject(m, NAV_FUNCTIONS[i].name, f) < 0) { Py_XDECREF(f); return -1; }
+        if (f == NULL || PyModule_AddObject(m, name, f) < 0) { Py_XDECREF(f); return -1; }
     }
     PyObject *navfns = PyTuple_New(NAV_N_NAVFNS);
     for (int i = 0; navfns && i < NAV_N_NAVFNS; ++i) {
@@ -614,6 +638,7 @@ PyMODINIT_FUNC PyInit__ext(void)
         || PyType_Ready(&ImageServoType) < 0
         || PyModule_AddObjectRef(m, "ImageServo", (PyObject *)&ImageServoType) < 0 || add_functions(m) < 0
         || PyModule_AddIntConstant(m, "SERVO_MAX_DELAY", NAV_SERVO_MAX_DELAY) < 0
+        || PyModule_AddIntConstant(m, "LIBMVEC", BUILT_WITH_LIBMVEC) < 0      /* batch kernels on libmvec: not bit-identical */
         || PyModule_AddStringConstant(m, "SIGNATURES", NAV_SIGNATURES) < 0     /* every function's inputs and outputs, JSON */
         || PyModule_AddStringConstant(m, "ENUMS", NAV_ENUMS_JSON) < 0) {      /* the enumerations compiled in, JSON */
         Py_DECREF(m);

@@ -1,8 +1,9 @@
 /* navservo's hand-written C runtime: the pieces every compiled loop shares.
  *
- * The generated functions (generated/navservo_generated.h, CasADi's calling convention)
- * are reached through the tables of generated/navservo_module.c; the enumerations shared
- * with Python come from generated/navservo_enums.h (rendered from navservo/registry.py).
+ * The generated functions (generated/navservo_generated.h, CasADi's calling convention) and
+ * their batch kernels (generated/navservo_batch.h) are reached through the tables of
+ * generated/navservo_module.c; the enumerations shared with Python come from
+ * generated/navservo_enums.h (rendered from navservo/registry.py).
  * Nothing here depends on Python: ext.c is the only file that includes Python.h.
  *
  *   integrate.c  one explicit (DOPRI5) and one stiff (ROS2) step behind a right-hand side
@@ -18,6 +19,7 @@
 #include <math.h>
 #include <stddef.h>
 #include "navservo_generated.h"
+#include "navservo_batch.h"
 #include "navservo_enums.h"
 
 #ifndef M_PI
@@ -26,11 +28,14 @@
 
 /* A generated function, in CasADi's calling convention. */
 typedef int (*nav_fn)(const casadi_real **arg, casadi_real **res, casadi_int *iw, casadi_real *w, int mem);
+/* Its batch kernel (generated/navservo_batch.h): n rows of arg[0] and of every res[j]. */
+typedef int (*nav_batch_fn)(casadi_int n, const casadi_real **arg, casadi_real **res);
 
 /* One generated function: its inputs (the first batched) and outputs, by size. */
 typedef struct {
     const char *name, *doc;
     nav_fn fn;
+    nav_batch_fn batch;           /* fn over n rows of input 0 and of every output, vectorised, bit-identical */
     int n_in, n_out;
     const char *in_name[NAV_MAX_ARG], *out_name[NAV_MAX_RES];
     long in_size[NAV_MAX_ARG], out_size[NAV_MAX_RES];

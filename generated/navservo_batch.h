@@ -1,0 +1,34 @@
+/* Batch kernels over navservo_generated.h's functions (navservo.derive.batch).  Do not edit. */
+#ifndef NAVSERVO_BATCH_H
+#define NAVSERVO_BATCH_H
+#include "navservo_generated.h"
+
+/* <function>_batch(n, arg, res): arg[0] and every res[j] hold n rows (none may be NULL), the
+ * other inputs are shared by every row; bit-identical to calling <function> on each row. */
+int navservo_prepare_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_sense_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_interaction_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_pose_from_image_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_mirror_pose_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_blowup_rational_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_eval_rational_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_eval4_rational_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_eval6_rational_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_evalh_rational_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_evalh4_rational_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_evalh6_rational_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_image_rational_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_image4_rational_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_image6_rational_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_blowup_tan_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_eval_tan_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_eval4_tan_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_eval6_tan_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_evalh_tan_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_evalh4_tan_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_evalh6_tan_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_image_tan_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_image4_tan_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_image6_tan_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+
+#endif
