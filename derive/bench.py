@@ -46,7 +46,7 @@ int main(int argc, char **argv) {
 #else          /* the scalar function in a loop over states */
     casadi_real *res[3] = {&phi, &omp, g};
 #endif
-    for (long r = 0; r < reps; ++r) {
+    for (long r = -1; r < reps; ++r) {          /* repeat -1 warms up (page faults, caches), untimed */
         struct timespec a, b;
         clock_gettime(CLOCK_MONOTONIC, &a);
 #ifdef BATCH
@@ -56,7 +56,7 @@ int main(int argc, char **argv) {
         for (long i = 0; i < n; ++i) { arg[0] = q + 3 * i; FUNC(arg, res, iw, w, 0); sink += g[0]; }
 #endif
         clock_gettime(CLOCK_MONOTONIC, &b);
-        printf("%.6f ", ((b.tv_sec - a.tv_sec) * 1e9 + (b.tv_nsec - a.tv_nsec)) / n);   /* ns a state, each repeat */
+        if (r >= 0) printf("%.6f ", ((b.tv_sec - a.tv_sec) * 1e9 + (b.tv_nsec - a.tv_nsec)) / n);   /* ns a state */
     }
     printf("%g\n", sink);
 #ifdef BATCH
@@ -265,6 +265,13 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
     print(f"instructions: phi + grad {ins['phi_grad_generated']}, phi alone {ins['phi_alone']} "
           f"(ratio {ins['cheap_gradient_ratio']:.2f}); CasADi reverse AD with CSE {ins['casadi_reverse_ad_with_cse']} "
           f"(ratio {ins['casadi_ad_ratio']:.2f})", file=out)
+    scalar = batches.get(PURE_C[0][0])
+    if scalar:
+        kernels = {n: batches[n] for n, _, b in PURE_C if b and n in batches}
+        ratios = {"navservo evaluate (batch)": base_batch, **kernels}
+        res["over_scalar_pure_c_loop"] = {n: t / scalar for n, t in ratios.items()}
+        print("against the scalar function in a pure C loop: "
+              + ", ".join(f"{n} {r:.2f}x" for n, r in res["over_scalar_pure_c_loop"].items()), file=out)
     if "libmvec_accuracy" in res:
         a = res["libmvec_accuracy"]
         print(f"libmvec against the bit-identical kernel: phi {a['phi_max_ulps']:.0f} ulps, 1 - phi "
