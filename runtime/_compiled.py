@@ -88,8 +88,9 @@ def _frozen(a) -> np.ndarray:
 class CompiledEdge:
     """What the compiled code needs from an edge controller, frozen: the navigation function
     (its index in NAVIGATION_FUNCTIONS and name), the prepared geometry, the goal input
-    (blown-up goal image y* and k), the goal configuration q*, and the law's metric, gain and
-    inertia (see EdgeController)."""
+    (blown-up goal image y* and k), the goal configuration q*, the law's metric, gain and
+    inertia (see EdgeController), and the body's length scale, the edge's feature span pi3 - pi1, in
+    which the loops' tolerances measure lengths."""
 
     function: int
     name: str
@@ -99,6 +100,7 @@ class CompiledEdge:
     metric: str = "identity"
     gain: float = 1.0
     inertia: float = 1.0
+    scale: float = 1.0
 
     @property
     def image_function(self) -> str:

@@ -188,7 +188,8 @@ def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
                plant=PLANTS.index(plant), metric=registry.METRICS.index(believed.metric), inertia=believed.inertia,
                gain=believed.gain, damping=spec.damping,
                hold=1.0 / perturbation.rate if perturbation.rate else 0.0, delay=perturbation.delay,
-               noise=perturbation.noise, umax=perturbation.umax or 0.0, tol=perturbation.tolerance)
+               noise=perturbation.noise, umax=perturbation.umax or 0.0, tol=perturbation.tolerance,
+               scale=controller.compiled.scale)
     return Loop(law, plant, perturbation, controller, believed.compiled.function, controller.compiled.geometry,
                 geometry_vector(camera, edge), believed.compiled.goal_input, np.array(zstar), np.array(qstar),
                 controller.goal, np.array([float(opt[k]) for k in OPTIONS]))
@@ -307,7 +308,8 @@ def report(controller: EdgeController, comparison: Comparison) -> str:
     lines += ["", "Rows named `<law>-ekf` run that law on the pose of an extended Kalman filter over camera frames "
               "(known input, measurement noise the perturbation's sigma) instead of a single frame's c^-1; in "
               "continuous time every law sees the exact image, so those rows equal their law's."]
-    lines += ["", f"Success: |q - q*| <= {SETTINGS['tol']:g} (and |qdot| <= the same, second order) within "
+    lines += ["", f"Success: |q - q*| <= {SETTINGS['tol']:g} (lengths in units of the edge's feature span; "
+              "and |qdot| <= the same, second order) within "
               f"t = {SETTINGS['t_max']:g} s; under image noise sigma the tolerance is {NOISE_TOLERANCE:g} sigma. "
               "Times and path lengths (of the body origin in the plane) are medians and 95th percentiles over "
               "the successful runs. Noise and delay rows run at the 30 Hz camera rate.", "",

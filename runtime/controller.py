@@ -111,7 +111,8 @@ class EdgeController(Servo):
         self.gain = float(1.0 / unit[0]) if gain is None else gain
         #: The local rates of the flow at the goal (eigenvalues of gain M Hess phi), slowest first.
         self.rates = self.gain * unit
-        self.compiled = CompiledEdge(index, name, geometry, goal_input, goal, metric, self.gain, self.inertia)
+        self.compiled = CompiledEdge(index, name, geometry, goal_input, goal, metric, self.gain, self.inertia,
+                                     edge.features[2] - edge.features[0])
         self._one = _ext.Evaluator(index, METRICS.index(metric), self.gain, self.inertia, geometry, goal_input)
 
     def _local_rates(self, L, ystar, slope, k) -> np.ndarray:
@@ -297,7 +298,8 @@ class EdgeController(Servo):
 
     def trajectory(self, x0: np.ndarray, options: Options) -> Trajectory:
         c = self.compiled
-        (t, x, phi, omp, u), r = c.simulate(x0, options.vector(c.metric, c.gain, c.inertia), options.max_samples)
+        (t, x, phi, omp, u), r = c.simulate(x0, options.vector(c.metric, c.gain, c.inertia, c.scale),
+                                            options.max_samples)
         reason = REASONS[int(r["reason"])]
         q = x[:, :3].copy()
         return Trajectory(t=t, q=q, z=sense_all(self.compiled.geometry, q).z if len(q) else np.empty((0, 3)),
@@ -309,4 +311,4 @@ class EdgeController(Servo):
 
     def outcomes(self, x0: np.ndarray, options: Options) -> np.ndarray:
         c = self.compiled
-        return c.simulate_batch(x0, options.vector(c.metric, c.gain, c.inertia))
+        return c.simulate_batch(x0, options.vector(c.metric, c.gain, c.inertia, c.scale))

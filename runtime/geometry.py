@@ -99,6 +99,13 @@ class Edge:
         object.__setattr__(self, "frame", tuple(_checks.vector(self.frame, "frame", 3).tolist()))
 
 
+def pose_error(q, goal, scale: float = 1.0) -> float:
+    """|q - goal| with theta's difference wrapped to (-pi, pi] and lengths in units of ``scale`` (an edge's
+    feature span: what the loops' tolerance ``tol`` is measured in, so that it means the same at any size)."""
+    d = np.asarray(q, dtype=float) - np.asarray(goal, dtype=float)
+    return float(np.hypot(np.hypot(np.remainder(d[0] + np.pi, 2 * np.pi) - np.pi, d[1] / scale), d[2] / scale))
+
+
 def geometry_values(camera: Camera, edge: Edge) -> dict[str, float]:
     """The named geometry parameters of the generated functions."""
     h0, te = camera.world_in_camera, edge.frame

@@ -20,7 +20,7 @@ import numpy as np
 
 from . import _checks, registry
 from .controller import DEFAULT_K, METRICS, EdgeController
-from .geometry import Camera, Edge, geometry_vector, sense_all
+from .geometry import Camera, Edge, geometry_vector, pose_error, sense_all
 from .options import Options
 from .results import Trajectory
 from .servo import Servo
@@ -224,8 +224,9 @@ class HybridController(Servo):
         if not 0 < margin < 1:
             raise ValueError(f"margin: must lie in (0, 1), got {margin}")
         goal = _checks.vector(goal, "goal", 3)
+        k = _checks.finite_scalar(k, "k")              # its range is EdgeController's to check
         self.camera, self.polygon, self.goal, self.goal_edge, self.k, self.margin, self.metric = \
-            camera, polygon, goal, int(goal_edge), float(k), margin, metric
+            camera, polygon, goal, int(goal_edge), k, margin, metric
         try:
             root = EdgeController(camera, polygon.edges[goal_edge], goal=goal, k=k, metric=metric)
         except ValueError as exc:
@@ -437,8 +438,7 @@ class HybridController(Servo):
                 for t0, tr, cut, mode in parts]
         # the last part ends where the run ended; earlier parts end where the next begins
         t, q, z, phi, u, omp, mode, qdot = (np.concatenate(c) for c in zip(*keep, strict=True))
-        d = q[-1] - self.goal
-        err = float(np.hypot(np.hypot(np.remainder(d[0] + np.pi, 2 * np.pi) - np.pi, d[1]), d[2]))
+        err = pose_error(q[-1], self.goal, self.palette[self.goal_edge].compiled.scale)
         converged = reason == "converged" and mode[-1] == self.goal_edge
         return Trajectory(t=t, q=q, z=z, phi=phi, u=u, one_minus_phi=omp, converged=converged, final_error=err,
                           reason=reason, steps=steps, evaluations=evals, plant=options.plant,

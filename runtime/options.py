@@ -31,7 +31,10 @@ class Options:
       until holding it one period keeps every substep in V and does not increase phi (first
       order) or the law's energy (second order), and leaves the body able to stop in V.
     vmax [None]: saturate |u| (first order).
-    tol [1e-6]: pose (and speed) tolerance of "converged".  t_max [inf], max_steps [2e6]: limits.
+    tol [1e-6]: pose (and speed) tolerance of "converged", relative to the body's size: the error
+      sqrt(dtheta^2 + (dx^2 + dy^2) / L^2), L the edge's feature span pi3 - pi1 (1 for the default
+      edge), so a body scaled by any factor converges to the same relative accuracy.  The integrator's
+      stall test is scaled the same way.  t_max [inf], max_steps [2e6]: limits.
     rtol [1e-8], atol [1e-11]: local error tolerances of the continuous integrator; h0 [1e-3]:
       its largest first step.
     max_samples [4000]: samples kept of a trajectory, thinned evenly.
@@ -82,18 +85,21 @@ class Options:
     def second_order(self) -> bool:
         return self.plant == "second-order"
 
-    def vector(self, metric: str = "identity", gain: float = 1.0, inertia: float = 1.0) -> np.ndarray:
-        """The simulator's option vector (registry.SIM_OPTIONS) for a law of that metric, gain and inertia."""
-        opt = self.compiled(metric, gain, inertia)
+    def vector(self, metric: str = "identity", gain: float = 1.0, inertia: float = 1.0,
+               scale: float = 1.0) -> np.ndarray:
+        """The simulator's option vector (registry.SIM_OPTIONS) for a law of that metric, gain and inertia,
+        on a body of length scale ``scale``."""
+        opt = self.compiled(metric, gain, inertia, scale)
         return np.array([opt[k] for k in registry.SIM_OPTIONS], dtype=np.float64)
 
-    def compiled(self, metric: str = "identity", gain: float = 1.0, inertia: float = 1.0) -> dict[str, float]:
+    def compiled(self, metric: str = "identity", gain: float = 1.0, inertia: float = 1.0,
+                 scale: float = 1.0) -> dict[str, float]:
         """Every option as the compiled simulator reads it, by name."""
         return dict(plant=float(PLANTS.index(self.plant)), flow=float(FLOWS.index(self.flow)),
                     metric=float(registry.METRICS.index(metric)), inertia=inertia, gain=self.gain * gain,
                     damping=self.damping, vmax=self.vmax or 0.0, hold=1.0 / self.rate if self.rate else 0.0,
                     substeps=float(self.substeps), tol=self.tol, t_max=self.t_max, max_steps=float(self.max_steps),
-                    rtol=self.rtol, atol=self.atol, h0=self.h0, safe_hold=float(self.safe_hold))
+                    rtol=self.rtol, atol=self.atol, h0=self.h0, safe_hold=float(self.safe_hold), scale=scale)
 
     def as_dict(self) -> dict:
         """The options by name (what a Trajectory records)."""

@@ -59,14 +59,15 @@ LAWS = (
 ESTIMATORS = ("frame", "ekf")
 
 #: The simulator's option vector, by position.
+#: scale: the body's length scale L (the edge's feature span), in which tol measures lengths.
 SIM_OPTIONS = ("plant", "flow", "metric", "inertia", "gain", "damping", "vmax", "hold", "substeps", "tol", "t_max",
-               "max_steps", "rtol", "atol", "h0", "safe_hold")
+               "max_steps", "rtol", "atol", "h0", "safe_hold", "scale")
 #: The simulator's result vector, by position.
 SIM_RESULTS = ("reason", "t", "error", "steps", "rejected", "evals", "phi", "one_minus_phi",
                "min_one_minus_phi", "x0", "x1", "x2", "x3", "x4", "x5")
 #: The camera loop's option vector, by position.
 COMPARE_OPTIONS = ("law", "estimator", "plant", "metric", "inertia", "gain", "damping", "umax", "hold", "delay",
-                   "noise", "substeps", "tol", "t_max", "max_steps", "rtol", "atol", "h0")
+                   "noise", "substeps", "tol", "t_max", "max_steps", "rtol", "atol", "h0", "scale")
 #: The camera loop's result vector, by position.
 COMPARE_RESULTS = ("reason", "t", "error", "path_length", "steps", "evals", "x0", "x1", "x2", "x3", "x4", "x5")
 

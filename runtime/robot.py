@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from . import _checks
-from .geometry import Camera
+from .geometry import Camera, pose_error
 from .hybrid import HybridController
 from .image_servo import ImageServo
 from .options import PLANTS
@@ -329,8 +329,7 @@ def run(hybrid: HybridController, q0, *, plant: str = "first-order", options: Ro
                     data.ctrl[:] = M @ np.array([u[1], u[2], u[0]]) + data.qfrc_bias + o.joint_damping * data.qvel
                 mujoco.mj_step(model, data)
     q = Q[-1]
-    dq = q - hybrid.goal
-    err = float(np.hypot(np.hypot(np.remainder(dq[0] + np.pi, 2 * np.pi) - np.pi, dq[1]), dq[2]))
+    err = pose_error(q, hybrid.goal)                     # in metres and radians
     if images[-1][0] != len(T) - 1:
         images.append((len(T) - 1, image.copy()))
     images = [images[i] for i in sorted(set(np.linspace(0, len(images) - 1, o.frames).astype(int).tolist()))]

@@ -127,5 +127,5 @@ def monte_carlo(controller: Servo, n: int, *, seed=0, box=None, plant="first-ord
     workers = _checks.whole(workers, "workers", 1)
     keep_worst = _checks.whole(keep_worst, "keep_worst", 0)
     opts = Options.make(plant=plant, damping=damping, **options)
-    starts = random_starts(controller, n, np.random.default_rng(seed), box, opts.plant)
+    starts = random_starts(controller, n, np.random.default_rng(_checks.whole(seed, "seed", 0)), box, opts.plant)
     return run_starts(controller, starts, opts, workers, progress, keep_worst=keep_worst, scheduler=scheduler)

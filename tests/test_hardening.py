@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 import navservo as nv
 from navservo import cli
+from navservo.options import Options
 from navservo.results import atomic_path, staged
 
 
@@ -306,6 +307,27 @@ def test_a_polygon_of_any_size_gets_the_same_hybrid_servo(camera):
             np.testing.assert_allclose(a.subgoal / [1, size, size], b.subgoal, rtol=1e-9, atol=1e-12)
 
 
+@pytest.mark.parametrize("size", [1e-4, 1e3])
+def test_the_tolerance_is_relative_to_the_body(camera, size):
+    """tol measures lengths in the edge's feature span: a body of any size converges to the same relative
+    accuracy, first and second order, and its run looks like the 1 m body's (within a few steps)."""
+    def run(s, **kw):
+        ctrl = nv.EdgeController(camera, nv.Edge((-0.5 * s, 0.0, 0.5 * s)), goal=(0.0, 0.0, 3.0 * s))
+        return ctrl, nv.simulate(ctrl, (0.3, 1.0 * s, 4.0 * s), **kw)
+
+    tol = Options().tol
+    for kw in ({}, {"qdot0": (0.0, 0.0, 0.0)}):
+        ctrl, tr = run(size, **kw)
+        _, ref = run(1.0, **kw)
+        d = tr.q[-1] - ctrl.goal
+        assert tr.converged and tr.final_error <= tol
+        assert abs(d[0]) <= tol and np.hypot(d[1], d[2]) <= tol * size
+        assert tr.final_error == pytest.approx(nv.geometry.pose_error(tr.q[-1], ctrl.goal, size))
+        assert tr.t[-1] == pytest.approx(ref.t[-1], rel=0.2)
+    ctrl, tr = run(size, rate=30.0)                  # sampled: the held loop's verdict, same tolerance
+    assert tr.converged and tr.final_error <= tol
+
+
 def test_a_command_whose_extra_is_missing_says_which_to_install(monkeypatch, capsys):
     import importlib.util
 
@@ -313,3 +335,102 @@ def test_a_command_whose_extra_is_missing_says_which_to_install(monkeypatch, cap
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "matplotlib" else real(name, *a))
     assert cli.main(["demo", "--out", "/tmp/never-written"]) == 2
     assert 'pip install "navservo[plot]"' in capsys.readouterr().err
+
+
+ANY = st.one_of(VALUES, st.complex_numbers(), st.dictionaries(st.text(max_size=3), st.integers(), max_size=2),
+                st.lists(st.lists(st.floats(-10, 10), min_size=2, max_size=2), min_size=3, max_size=5))
+
+
+def _keyword(fn, key, *args, **fixed):
+    """fn(*args, **fixed) with the keyword ``key`` left to the random value."""
+    return lambda v: fn(*args, **{**fixed, key: v})
+
+
+def _constructors(camera, edge, ctrl, hybrid):
+    """Every public constructor and function that takes parameters rather than a state, each with one
+    argument to be replaced by a random value (a state's functions are tested above)."""
+    poly = hybrid.polygon
+    calls = {
+        **{f"Camera({k})": _keyword(nv.Camera, k) for k in ("focal_length", "half_angle", "world_in_camera")},
+        **{f"Edge({k})": _keyword(nv.Edge, k) for k in ("features", "frame")},
+        "Polygon(vertices)": lambda v: nv.Polygon(v),
+        "Polygon.facing_pose(edge)": lambda v: poly.facing_pose(v),
+        "Polygon.facing_pose(distance)": lambda v: poly.facing_pose(0, v),
+        "EdgeController(camera)": lambda v: nv.EdgeController(v, edge),
+        **{f"EdgeController({k})": _keyword(nv.EdgeController, k, camera, edge)
+           for k in ("goal", "k", "gain", "inertia", "metric", "blowup")},
+        **{f"HybridController({k})": _keyword(nv.HybridController, k, camera, poly, goal=hybrid.goal,
+                                              goal_edge=hybrid.goal_edge)
+           for k in ("goal", "goal_edge", "k", "margin", "metric")},
+        **{f"Options({f.name})": _keyword(Options, f.name) for f in __import__("dataclasses").fields(Options)},
+        "simulate(rate)": _keyword(nv.simulate, "rate", ctrl, ctrl.goal + [0.0, 0.1, 0.1], t_max=1.0),
+        **{f"monte_carlo({k})": _keyword(nv.monte_carlo, k, ctrl, 2, t_max=0.5, progress=False)
+           for k in ("box", "seed")},
+        **{f"ImageServo({k})": _keyword(nv.ImageServo, k, ctrl, rate=30.0)
+           for k in ("rate", "delay", "noise", "estimator", "law", "plant", "damping", "vmax", "substeps")},
+        "ImageServo.step(t)": lambda v: nv.ImageServo(ctrl, 30.0).step(ctrl.goal_image, v),
+    }
+    return calls
+
+
+@settings(max_examples=30, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+@given(ANY)
+def test_every_public_constructor_gives_a_documented_error_or_a_valid_object(ctrl_image, demo_hybrid, value):
+    """Random values, shapes and types for each parameter of every public constructor and option: a
+    ValueError that names a parameter, or an object that works (its repr, and a finite result)."""
+    calls = _constructors(ctrl_image.camera, ctrl_image.edge, ctrl_image, demo_hybrid)
+    for name, call in calls.items():
+        try:
+            out = call(value)
+        except ValueError as exc:
+            assert str(exc) and ":" in str(exc), (name, value, exc)      # "parameter: reason"
+            continue
+        repr(out)
+        if isinstance(out, nv.EdgeController):
+            assert np.isfinite(out.phi(out.goal)) and out.phi(out.goal) == 0.0, (name, value)
+        elif isinstance(out, nv.Trajectory):
+            assert np.all(np.isfinite(out.q)), (name, value)
+        elif isinstance(out, np.ndarray):
+            assert np.all(np.isfinite(out)), (name, value, out)
+
+
+TOML_VALUES = st.one_of(st.integers(-3, 3), st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=6),
+                        st.booleans(), st.lists(st.floats(-5, 5), max_size=4),
+                        st.lists(st.lists(st.floats(-5, 5), min_size=3, max_size=3), max_size=3))
+
+
+@settings(max_examples=120, deadline=None, derandomize=True)
+@given(st.sampled_from(sorted(__import__("tomllib").loads(TRIANGLE))), st.data())
+def test_random_configuration_files_give_a_config_error_or_a_run(section, data):
+    """A configuration whose section holds random keys and values: a ConfigError naming the section's key,
+    or a configuration that loads."""
+    from navservo import config
+
+    cfg = __import__("tomllib").loads(TRIANGLE)
+    keys = sorted(cfg[section]) if isinstance(cfg[section], dict) else []
+    key = data.draw(st.sampled_from([*keys, "bogus"]) if keys else st.just("bogus"))
+    if isinstance(cfg[section], dict):
+        cfg[section][key] = data.draw(TOML_VALUES)
+    else:
+        cfg[section] = data.draw(TOML_VALUES)
+    try:
+        config.from_dict(cfg)
+    except config.ConfigError as exc:
+        assert str(exc).startswith(section) or section in str(exc), (section, key, exc)
+
+
+@settings(max_examples=40, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.binary(max_size=300))
+def test_random_files_are_not_trajectories_nor_configurations(tmp_path_factory, blob):
+    from navservo import config
+
+    path = tmp_path_factory.mktemp("blob") / "file"
+    path.write_bytes(blob)
+    with pytest.raises(ValueError, match="not a navservo trajectory"):
+        nv.Trajectory.load(path)
+    try:
+        config.load(path)
+    except config.ConfigError:
+        pass

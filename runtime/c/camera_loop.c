@@ -90,7 +90,7 @@ static void finish(nav_loop_ctx *c, double *res, int reason, double t, const dou
 {
     res[NAV_CMP_RES_REASON] = reason;
     res[NAV_CMP_RES_T] = t;
-    res[NAV_CMP_RES_ERROR] = nav_pose_error(x, c->p->goal_q);
+    res[NAV_CMP_RES_ERROR] = nav_pose_error(x, c->p->goal_q, c->limits.scale);
     res[NAV_CMP_RES_PATH_LENGTH] = path;
     res[NAV_CMP_RES_STEPS] = steps;
     res[NAV_CMP_RES_EVALS] = c->servo.evals;
@@ -110,7 +110,7 @@ static void run_continuous(nav_loop_ctx *c, double *x, nav_record *r, double *re
     keep(r, 0, x, applied(c, k[0]), 1);
     for (;;) {
         int end = s == NAV_END_SINGULAR ? NAV_END_SINGULAR : nav_verdict(&c->limits, t, x, steps);
-        if (end < 0 && nav_norm(k[0], n) < 1e-12) end = NAV_END_STALLED;    /* at rest away from the goal */
+        if (end < 0 && nav_scaled_norm(k[0], n, OPT(SCALE)) < 1e-12) end = NAV_END_STALLED;  /* at rest, not at the goal */
         if (end < 0 && h < 1e-12 * (1 + t)) end = blocked;                  /* the flow crosses dV (or L) */
         if (end >= 0) { finish(c, res, end, t, x, path, steps); break; }
         if (t + h > OPT(T_MAX)) h = OPT(T_MAX) - t;
@@ -158,7 +158,8 @@ static void run_sampled(nav_loop_ctx *c, double *x, nav_record *r, double *res)
         int s = nav_servo_step(&c->servo, usable[delay] ? frames[delay] : NULL, t - delay * T,
                                second_order(c) ? x + 3 : NULL, u);
         if (s == NAV_SERVO_SINGULAR) { finish(c, res, NAV_END_SINGULAR, t, x, path, steps); break; }
-        if (s != NAV_SERVO_WAITING && nav_norm(u, 3) < 1e-12 && (!second_order(c) || nav_speed(x) < 1e-12)) {
+        if (s != NAV_SERVO_WAITING && nav_scaled_norm(u, 3, OPT(SCALE)) < 1e-12
+            && (!second_order(c) || nav_scaled_norm(x + 3, 3, OPT(SCALE)) < 1e-12)) {
             finish(c, res, NAV_END_STALLED, t, x, path, steps);         /* at rest away from the goal */
             break;
         }
@@ -177,7 +178,7 @@ long nav_camera_loop(const nav_loop_problem *p, const double *x0, nav_record *r,
     nav_loop_ctx c = {.p = p, .rng = (unsigned long long)x0[6]};
     double x[6];
     c.limits = (nav_limits){p->goal_q, p->opt[NAV_CMP_OPT_TOL], p->opt[NAV_CMP_OPT_T_MAX],
-                            p->opt[NAV_CMP_OPT_MAX_STEPS], NAV_DIVERGED_AT, second_order(&c)};
+                            p->opt[NAV_CMP_OPT_MAX_STEPS], NAV_DIVERGED_AT, second_order(&c), p->opt[NAV_CMP_OPT_SCALE]};
     nav_servo_setup(&c.servo, p->fn, p->model, p->goal, p->zstar, p->qstar, p->opt);
     memcpy(x, x0, sizeof x);
     if (!second_order(&c)) for (int i = 3; i < 6; ++i) x[i] = 0;

@@ -33,10 +33,20 @@ double nav_log_barrier(double phi, double one_minus_phi)
     return phi < 0.5 ? -log1p(-phi) : -log(one_minus_phi);
 }
 
-double nav_pose_error(const double *x, const double *goal_q)
+double nav_scaled_norm(const double *v, int n, double scale)
 {
-    double dth = remainder(x[0] - goal_q[0], 2 * M_PI);
-    return sqrt(dth * dth + (x[1] - goal_q[1]) * (x[1] - goal_q[1]) + (x[2] - goal_q[2]) * (x[2] - goal_q[2]));
+    double s = 0;
+    for (int i = 0; i < n; ++i) {
+        double a = i % 3 ? v[i] / scale : v[i];
+        s += a * a;
+    }
+    return sqrt(s);
+}
+
+double nav_pose_error(const double *x, const double *goal_q, double scale)
+{
+    double d[3] = {remainder(x[0] - goal_q[0], 2 * M_PI), x[1] - goal_q[1], x[2] - goal_q[2]};
+    return nav_scaled_norm(d, 3, scale);
 }
 
 double nav_speed(const double *x)
@@ -84,7 +94,8 @@ void nav_image_direction(const double *J, double inertia, const double *r, doubl
 
 int nav_verdict(const nav_limits *lim, double t, const double *x, long steps)
 {
-    if (nav_pose_error(x, lim->goal_q) <= lim->tol && (!lim->second_order || nav_speed(x) <= lim->tol))
+    if (nav_pose_error(x, lim->goal_q, lim->scale) <= lim->tol
+        && (!lim->second_order || nav_scaled_norm(x + 3, 3, lim->scale) <= lim->tol))
         return NAV_END_CONVERGED;
     for (int i = 0; i < 6; ++i) if (!(fabs(x[i]) < lim->diverged_at)) return NAV_END_DIVERGED;
     if (t >= lim->t_max) return NAV_END_TIME_LIMIT;

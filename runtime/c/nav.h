@@ -136,7 +136,11 @@ double nav_norm(const double *v, int n);
 /* The barrier potential -log(1 - phi), from phi where it is small and from 1 - phi near 1: accurate both ways. */
 double nav_log_barrier(double phi, double one_minus_phi);
 /* |q - q*| with the angle difference taken modulo 2 pi: the pose, not its chart. */
-double nav_pose_error(const double *x, const double *goal_q);
+/* The norm of n values (theta, x, y[, theta', x', y']) with lengths in units of the body's length scale:
+ * a pose difference or a velocity, so that one tolerance means the same for a body of any size. */
+double nav_scaled_norm(const double *v, int n, double scale);
+/* The pose error |q - q*| (theta wrapped to (-pi, pi]), lengths in units of scale. */
+double nav_pose_error(const double *x, const double *goal_q, double scale);
 double nav_speed(const double *x);
 double nav_det3(const double *A);
 /* x = A^-1 b for a 3x3 A (Cramer's rule). */
@@ -144,12 +148,13 @@ void nav_solve3(const double *A, const double *b, double *x);
 /* x = A^-1 b for a symmetric positive definite 3x3 A (Cholesky). */
 void nav_solve_spd3(const double *A, const double *b, double *x);
 
-/* When a run ends: at the goal (pose and, second order, speed within tol), diverged
- * (|x_i| >= diverged_at), out of time or out of steps. */
+/* When a run ends: at the goal (pose error and, second order, speed within tol, both with lengths in
+ * units of scale), diverged (|x_i| >= diverged_at), out of time or out of steps. */
 typedef struct {
     const double *goal_q;
     double tol, t_max, max_steps, diverged_at;
     int second_order;
+    double scale;
 } nav_limits;
 
 /* The END reason a run has reached at (t, x) after `steps` steps, or -1 to go on. */

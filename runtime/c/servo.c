@@ -270,6 +270,7 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p)
     opt[NAV_CMP_OPT_DELAY] = p->delay;
     opt[NAV_CMP_OPT_NOISE] = p->noise;
     opt[NAV_CMP_OPT_SUBSTEPS] = p->substeps;
+    opt[NAV_CMP_OPT_SCALE] = p->features[2] - p->features[0];
     return nav_servo_setup(s, fn, model, goal, z, p->goal, opt);
 }
 

@@ -173,7 +173,7 @@ static void finish(const sim_ctx *c, double *res, int reason, double t, const do
 {
     res[NAV_SIM_RES_REASON] = reason;
     res[NAV_SIM_RES_T] = t;
-    res[NAV_SIM_RES_ERROR] = nav_pose_error(x, c->limits.goal_q);
+    res[NAV_SIM_RES_ERROR] = nav_pose_error(x, c->limits.goal_q, c->limits.scale);
     res[NAV_SIM_RES_STEPS] = steps;
     res[NAV_SIM_RES_REJECTED] = rejected;
     res[NAV_SIM_RES_EVALS] = c->evals;
@@ -206,12 +206,14 @@ static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
     phi = c->phi;
     omp = c->omp;
     kin = c->kin;
-    h = fmin(h, 1e-2 * (1 + nav_norm(x, n)) / fmax(nav_norm(k[0], n), 1e-300));   /* first step moves ~1 % */
+    double L = OPT(SCALE);                        /* lengths in units of the body's scale: the same for any size */
+    h = fmin(h, 1e-2 * (1 + nav_scaled_norm(x, n, L)) / fmax(nav_scaled_norm(k[0], n, L), 1e-300));  /* moves ~1 % */
     double min_omp = omp;
     record(c, r, t, x, phi, omp, 1);
     for (;;) {
         int end = nav_verdict(&c->limits, t, x, steps + rejected);
-        if (end < 0 && h * nav_norm(k[0], n) < 1e-15 * (1 + nav_norm(x, n))) end = NAV_END_STALLED;  /* no longer moving */
+        if (end < 0 && h * nav_scaled_norm(k[0], n, L) < 1e-15 * (1 + nav_scaled_norm(x, n, L)))
+            end = NAV_END_STALLED;                                                  /* no longer moving */
         if (end >= 0) { finish(c, res, end, t, x, steps, rejected, phi, omp, min_omp); break; }
         if (t + h > OPT(T_MAX)) h = OPT(T_MAX) - t;
         int stiff = rescaled(c) && omp < 1e-2;
@@ -319,7 +321,7 @@ long nav_simulate(const nav_navfn *fn, const double *x0, const double *geometry,
     sim_ctx c = {.fn = fn, .geometry = geometry, .goal = goal, .opt = opt, .evals = 0};
     c.plant = &NAV_PLANTS[(int)opt[NAV_SIM_OPT_PLANT]];
     c.limits = (nav_limits){goal_q, opt[NAV_SIM_OPT_TOL], opt[NAV_SIM_OPT_T_MAX], opt[NAV_SIM_OPT_MAX_STEPS],
-                            INFINITY, second_order(&c)};
+                            INFINITY, second_order(&c), opt[NAV_SIM_OPT_SCALE]};
     double x[6];
     memcpy(x, x0, sizeof x);
     if (!second_order(&c)) for (int i = 3; i < 6; ++i) x[i] = 0;
