@@ -19,3 +19,10 @@ def test_bench_runs_and_reports_every_field(tmp_path):
     assert "generated C in a pure C loop" in data["batch_seconds_per_state"] or "pure_c_error" in data
     assert all(v > 0 for v in data["batch_seconds_per_state"].values())
     assert data["instructions"]["phi_grad_generated"] > data["instructions"]["phi_alone"] > 0
+    if "batch kernel in a pure C loop" in data["batch_seconds_per_state"]:
+        assert data["batch_kernel_bit_identical_to_extension"] is True
+    if "batch kernel on libmvec (pure C loop)" in data["batch_seconds_per_state"]:
+        # the opt-in libmvec build: close to the exact kernel (the README gives 115 ulps in phi), not equal
+        acc = data["libmvec_accuracy"]
+        assert acc["phi_max_ulps"] < 1e4
+        assert acc["one_minus_phi_max_relative"] < 1e-8 and acc["grad_max_relative"] < 1e-8
