@@ -69,6 +69,30 @@ def test_pose_from_image_is_backward_stable_near_edge_on(camera, edge):
         assert np.max(np.abs(back.z - z) / np.max(np.abs(z), axis=1, keepdims=True)) < 64 * np.finfo(float).eps
 
 
+@pytest.mark.parametrize("focal_length", [2.0, 800.0])
+def test_pose_from_image_is_backward_stable_for_crowded_images(focal_length):
+    """Ordered images whose features lie 1e-6..1e-9 zE apart (far away or edge-on): a pose in V whose image
+    is z to rounding at that pose, eps (|z| + |dz/dq| |q|) per feature (measured: at most 3.1; plain Newton
+    steps, which stop where a full step leaves V, missed by 3e-6 of |z| at 1e-9 zE)."""
+    from navservo._compiled import Compiled
+    from navservo.geometry import geometry_vector, sense_all
+
+    cam = nv.Camera(focal_length=focal_length, half_angle=1.0, world_in_camera=(0.3, -0.2, 0.5))
+    edge = nv.Edge((0.1, 0.4, 0.9), frame=(2.0, 0.3, -0.4))
+    g = geometry_vector(cam, edge)
+    rng = np.random.default_rng(3)
+    for crowd in (1e-6, 1e-9):
+        middle = rng.uniform(-0.8, 0.8, 3000) * cam.image_edge
+        gaps = rng.uniform(0.2, 1, (3000, 2)) * crowd * cam.image_edge
+        z = np.column_stack([middle - gaps[:, 0], middle, middle + gaps[:, 1]])
+        q = nv.pose_from_image(cam, edge, z)
+        back = sense_all(g, q)
+        assert back.visible.all()
+        _, L = Compiled("navservo_interaction")(q, g)
+        rounding = np.finfo(float).eps * (np.abs(z) + np.einsum("nij,nj->ni", np.abs(L.reshape(-1, 3, 3)), np.abs(q)))
+        assert np.max(np.abs(back.z - z) / rounding) < 8
+
+
 def test_mirror_pose_reflects_the_edge_in_its_middle_ray():
     """navservo_mirror_pose: an involution that keeps the middle feature's image and flips the facing."""
     from navservo._compiled import Compiled

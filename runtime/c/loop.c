@@ -186,17 +186,21 @@ int nav_pose_from_image(nav_work *work, const double *geometry, const double *z,
         nav_call(work, navservo_sense, q, geometry, NULL, zq, &v, depth, &visible);
     }
     double scale = fmax(fabs(z[0]), fmax(fabs(z[1]), fabs(z[2]))), miss = miss3(zq, z);
-    /* Newton's method on c(q) = z while the image misses z by more than rounding and the miss falls */
+    /* Newton's method on c(q) = z while the image misses z by more than rounding: each step halved until
+     * it stays in V and lowers the miss (c is ill-conditioned for crowded images), stopping when none does */
     for (int it = 0; it < NAV_POSE_NEWTON && visible > 0.5 && miss > NAV_POSE_ROUNDING * DBL_EPSILON * scale; ++it) {
         nav_call(work, navservo_interaction, q, geometry, NULL, zq, L, NULL, NULL);
         for (int i = 0; i < 3; ++i) r[i] = z[i] - zq[i];
         nav_solve3(L, r, dq);
-        for (int i = 0; i < 3; ++i) qn[i] = q[i] + dq[i];
-        double zn[3], vn, dn[3], visn;
-        nav_call(work, navservo_sense, qn, geometry, NULL, zn, &vn, dn, &visn);
-        if (!(visn > 0.5) || !(miss3(zn, z) < miss)) break;
+        double zn[3], vn, dn[3], visn, step = 1, best = miss;
+        for (int half = 0; half < NAV_POSE_HALVINGS && best == miss; ++half, step *= 0.5) {
+            for (int i = 0; i < 3; ++i) qn[i] = q[i] + step * dq[i];
+            nav_call(work, navservo_sense, qn, geometry, NULL, zn, &vn, dn, &visn);
+            if (visn > 0.5 && miss3(zn, z) < miss) best = miss3(zn, z);
+        }
+        if (!(best < miss)) break;
         memcpy(q, qn, sizeof qn);
-        miss = miss3(zn, z);
+        miss = best;
     }
     return 1;
 }

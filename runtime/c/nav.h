@@ -70,8 +70,9 @@ int nav_call(nav_work *work, nav_fn f, const double *a, const double *b, const d
  * (navservo_pose_from_image) misses z by about eps / v near edge-on and can round to the mirror
  * pose (v < 0); such a pose is reflected back (navservo_mirror_pose), then Newton's method on
  * c(q) = z with the exact interaction matrix runs while the miss exceeds NAV_POSE_ROUNDING eps |z|
- * and falls (at most NAV_POSE_NEWTON steps).  Returns 1, or 0 with q NaN for z outside I. */
-#define NAV_POSE_NEWTON 6
+ * and falls (at most NAV_POSE_NEWTON steps, each halved up to NAV_POSE_HALVINGS times).  Returns 1, or 0 with q NaN for z outside I. */
+#define NAV_POSE_NEWTON 16
+#define NAV_POSE_HALVINGS 30
 #define NAV_POSE_ROUNDING 4
 int nav_pose_from_image(nav_work *work, const double *geometry, const double *z, double *q);
 
