@@ -130,6 +130,68 @@ def test_the_filter_covariance_matches_its_error(ctrl_image):
             assert np.median(v) >= 2.37 / 2, (sigma, k, np.median(v))
 
 
+def test_an_uncertain_estimate_waits_at_rest_for_frames(ctrl_image, camera, edge):
+    """A crowded image under noise sigma = 0.01: the first frames allow poses the command would carry out
+    of view, so the servo stops ("uncertain") and, the body at rest, its estimate is c^-1 of the mean
+    of the frames seen (n frames of one pose are one frame of noise sigma / sqrt(n)), its covariance
+    shrinking, until the command is certified for every sigma point; then it moves."""
+    sigma, q = 0.01, np.array([-1.127, 1.365, 5.195])
+    z = nv.sense(camera, edge, q)
+    assert np.min(np.diff(z)) < 10 * sigma                    # crowded: the pose is barely observable
+    rng = np.random.default_rng(2)
+    servo = nv.ImageServo(ctrl_image, 30.0, noise=sigma)
+    frames, traces = [], []
+    for k in range(200):
+        zm = z + rng.normal(0, sigma, 3)
+        frames.append(zm)
+        u = servo.step(zm, k / 30)
+        if servo.status != "uncertain":
+            break
+        assert u.tolist() == [0, 0, 0]
+        np.testing.assert_array_equal(servo.pose, nv.pose_from_image(camera, edge, np.mean(frames, axis=0)))
+        traces.append(np.trace(servo.covariance))
+    assert servo.status == "ok" and np.linalg.norm(u) > 0, "it never moved"
+    assert len(traces) >= 10, "the start was not uncertain"      # measured: 35-45 frames over 4 seeds
+    assert traces[-1] < traces[1] / 2, traces
+    e = servo.pose - q                                            # when it moves, the covariance covers the error
+    assert e @ np.linalg.solve(servo.covariance, e) < 16.3        # chi-square(3) at 99.9 %
+
+
+def test_held_commands_are_certified_for_the_filters_sigma_points(ctrl_image):
+    """Under noise, every command a navigation-function servo sends keeps each sigma point of its
+    filter's estimate (+-3 standard deviations along chol(P)) in V over the period, as the model
+    predicts it: checked at every frame of noisy runs from starts across V."""
+    rng = np.random.default_rng(4)
+    T, sigma = 1 / 30, 0.003
+    for q in random_starts(ctrl_image, 20, rng):
+        servo = nv.ImageServo(ctrl_image, 30.0, noise=sigma)
+        for k in range(60):
+            s = sense_all(ctrl_image.compiled.geometry, q[None])
+            assert s.visible[0]
+            zm = s.z[0] + rng.normal(0, sigma, 3)
+            detected = -1 < zm[0] < zm[1] < zm[2] < 1
+            u = servo.step(zm if detected else None, k * T)
+            if servo.status in ("ok", "predicted") and np.any(u != 0):
+                chol = np.linalg.cholesky(servo.covariance)
+                points = servo.pose + np.vstack([3 * chol.T, -3 * chol.T])
+                for f in (0.25, 0.5, 0.75, 1.0):
+                    assert sense_all(ctrl_image.compiled.geometry, points + f * T * u).visible.all(), (q, k)
+            q = q + T * u
+
+
+def test_the_filtered_servo_keeps_the_view_under_noise(ctrl_image):
+    """The noise row that motivated the filter's waiting: sigma = 0.01 at 30 Hz from 400 starts uniform
+    in V, first order.  Measured 98.8 % converged and 0 left the view (the single-frame estimate:
+    46 %, half leaving the view); the rest wait at crowded images where frames at rest cannot pin the
+    pose down (README)."""
+    loop = C.make_loop(ctrl_image, "nf-ekf", perturbation="noise 0.01")
+    starts = random_starts(ctrl_image, 400, np.random.default_rng(0))
+    res = loop.run(np.hstack([starts, np.zeros((400, 3)), np.arange(400)[:, None]]))
+    why = np.array([C.REASONS[int(r)] for r in res[:, C.RESULTS.index("reason")]])
+    assert np.sum(why == "left view") <= 1, dict(zip(*np.unique(why, return_counts=True), strict=True))
+    assert np.mean(why == "converged") >= 0.97, dict(zip(*np.unique(why, return_counts=True), strict=True))
+
+
 def test_bad_frames_have_defined_outcomes(ctrl_image, camera, edge):
     servo = nv.ImageServo(ctrl_image, 30.0)
     assert servo.step(None, 0.0).tolist() == [0, 0, 0] and servo.status == "waiting" and servo.pose is None

@@ -80,9 +80,14 @@ static int ekf_start(nav_servo *s, const double *zm, double sigma, double *q)
  * moved back).  It starts from one frame (ekf_start). */
 static int estimate_ekf(nav_servo *s, const double *zm, const double *since, double *qh)
 {
-    double sigma = fmax(OPT(NOISE), 1e-9), q0[3], qi[3], z[3], L[9], K[9], X[9];
-    if (!s->have_pose) {
-        int st = ekf_start(s, zm, sigma, q0);
+    double sigma = fmax(OPT(NOISE), 1e-9), q0[3], qi[3], qlast[3], z[3], L[9], K[9], X[9];
+    if (!s->have_pose || s->still > 0 || s->restart) {  /* at rest: n frames of one pose are one of sigma/sqrt(n) */
+        if (!s->have_pose || s->restart) s->still = 0, s->restart = 0, memset(s->zsum, 0, sizeof s->zsum);
+        double mean[3];
+        for (int i = 0; i < 3; ++i) s->zsum[i] += zm[i];
+        s->still++;
+        for (int i = 0; i < 3; ++i) mean[i] = s->zsum[i] / s->still;
+        int st = ekf_start(s, mean, sigma / sqrt((double)s->still), q0);
         for (int i = 0; i < 3; ++i) qh[i] = q0[i] + since[i];
         return st;
     }
@@ -91,7 +96,11 @@ static int estimate_ekf(nav_servo *s, const double *zm, const double *since, dou
     for (int it = 0; it < EKF_ITERATIONS; ++it) {
         double r[3], Li[9], Ki[9], next[3], step = 0;
         nav_call(&s->work, navservo_interaction, qi, s->model, NULL, z, Li, NULL, NULL);
-        if (!(isfinite(z[0]) && isfinite(z[1]) && isfinite(z[2]))) break;    /* the iterate left V: keep the last */
+        if (!(isfinite(z[0]) && isfinite(z[1]) && isfinite(z[2]))) {   /* the iterate left V: keep the last */
+            if (updated) memcpy(qi, qlast, sizeof qi);
+            break;
+        }
+        memcpy(qlast, qi, sizeof qlast);
         ekf_gain(Li, s->P, sigma, Ki);
         for (int i = 0; i < 3; ++i)       /* r = zm - c(qi) - H (q0 - qi) */
             r[i] = zm[i] - z[i] - (Li[3 * i] * (q0[0] - qi[0]) + Li[3 * i + 1] * (q0[1] - qi[1])

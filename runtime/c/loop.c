@@ -136,7 +136,7 @@ static int can_stop(const nav_hold_check *h, const double *x)
     double reach = h->umax > 0 ? fmax(speed / (2 * h->umax), h->hold / 2) : h->hold / 2;  /* distance / speed */
     for (int s = 1; s <= h->substeps; ++s) {
         for (int i = 0; i < 3; ++i) xs[i] = x[i] + x[3 + i] * reach * s / h->substeps;
-        if (!h->certificate(h->ctx, xs, &v)) return 0;
+        if (!h->certificate(h->ctx, xs, &v) || (h->robust && !h->robust(h->ctx, xs))) return 0;
     }
     return 1;
 }
@@ -148,24 +148,25 @@ static int holds_safely(const nav_hold_check *h, const double *x0, const double 
     double xs[6], v = 0;
     for (int s = 1; s <= h->substeps; ++s) {
         h->plant->hold(x0, u, h->hold * s / h->substeps, xs);
-        if (!h->certificate(h->ctx, xs, &v)) return 0;
+        if (!h->certificate(h->ctx, xs, &v) || (h->robust && !h->robust(h->ctx, xs))) return 0;
     }
     return v <= v0 && (!h->second_order || can_stop(h, xs));
 }
 
-void nav_shorten_hold(const nav_hold_check *h, const double *x0, double *u)
+int nav_shorten_hold(const nav_hold_check *h, const double *x0, double *u)
 {
     double v0, stop[3] = {0}, cand[3] = {0};
     if (h->second_order) for (int i = 0; i < 3; ++i) stop[i] = -x0[3 + i] / h->hold;
-    if (!h->certificate(h->ctx, x0, &v0)) return;
+    if (!h->certificate(h->ctx, x0, &v0)) return 1;
     for (int j = 0; j < NAV_HOLD_HALVINGS; ++j) {
         double s = ldexp(1.0, -j);
         for (int i = 0; i < 3; ++i) cand[i] = s * u[i] + (1 - s) * stop[i];
         nav_limit(cand, h->umax);
-        if (holds_safely(h, x0, cand, v0)) { memcpy(u, cand, sizeof cand); return; }
+        if (holds_safely(h, x0, cand, v0)) { memcpy(u, cand, sizeof cand); return 1; }
     }
     memcpy(u, stop, sizeof stop);         /* none held safely: stop (first order: stay where it is) */
     nav_limit(u, h->umax);
+    return 0;
 }
 
 /* The largest |a_i - b_i| of two triples. */

@@ -197,6 +197,7 @@ typedef struct {
     int substeps;
     double umax;
     int second_order;
+    nav_inside_fn robust;                 /* a stricter test of every checked state (NULL: none) */
 } nav_hold_check;
 
 #define NAV_HOLD_HALVINGS 40              /* how far a held command is shortened before it stops */
@@ -206,7 +207,7 @@ typedef struct {
  * halving the step until holding it one period stays in V at every substep, does not increase
  * the certificate and (second order) leaves the body able to stop inside V; if no halving does,
  * the stopping command itself (first order: zero, which keeps the state). */
-void nav_shorten_hold(const nav_hold_check *h, const double *x0, double *u);
+int nav_shorten_hold(const nav_hold_check *h, const double *x0, double *u);
 
 /* ---- simulate.c --------------------------------------------------------------------- */
 

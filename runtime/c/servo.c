@@ -43,6 +43,30 @@ static int certificate(void *ctx, const double *x, double *value)
     return 1;
 }
 
+/* Whether every sigma point of the filter's estimate about the model state x, x +- NAV_SERVO_CONFIDENCE
+ * times a column of chol(P), is in V: the held command is certified for the poses the frames
+ * allow, not only the estimate (an uncertain estimate waits for frames, which shrink P). */
+static int robustly_inside(void *ctx, const double *x)
+{
+    nav_servo *s = ctx;
+    const double *P = s->P;
+    double C[9] = {0}, y[3], z[3], v, depth[3], vis;
+    C[0] = sqrt(fmax(P[0], 0));
+    C[3] = C[0] > 0 ? P[3] / C[0] : 0;
+    C[6] = C[0] > 0 ? P[6] / C[0] : 0;
+    C[4] = sqrt(fmax(P[4] - C[3] * C[3], 0));
+    C[7] = C[4] > 0 ? (P[7] - C[6] * C[3]) / C[4] : 0;
+    C[8] = sqrt(fmax(P[8] - C[6] * C[6] - C[7] * C[7], 0));
+    for (int k = 0; k < 6; ++k) {
+        double sign = k % 2 ? -NAV_SERVO_CONFIDENCE : NAV_SERVO_CONFIDENCE;
+        for (int i = 0; i < 3; ++i) y[i] = x[i] + sign * C[3 * i + k / 2];
+        s->evals++;
+        nav_call(&s->work, navservo_sense, y, s->model, NULL, z, &v, depth, &vis);
+        if (!(vis > 0.5)) return 0;
+    }
+    return 1;
+}
+
 /* Whether the first-order command u held one period from qh is a step, not a leap: at each substep
  * the body is in V, no feature's image has moved more than NAV_SERVO_STEP image half-widths, the
  * body has turned at most NAV_SERVO_STEP radians and moved at most NAV_SERVO_STEP times its depth. */
@@ -81,8 +105,9 @@ static int command_at(nav_servo *s, const double *zm, const double *qh, const do
         double x0[6] = {qh[0], qh[1], qh[2], 0, 0, 0};
         if (second_order(s)) for (int i = 0; i < 3; ++i) x0[3 + i] = qdot[i];
         nav_hold_check h = {&NAV_PLANTS[(int)OPT(PLANT)], certificate, s, OPT(HOLD), (int)OPT(SUBSTEPS),
-                            OPT(UMAX), second_order(s)};
-        nav_shorten_hold(&h, x0, u);
+                            OPT(UMAX), second_order(s),
+                            (int)OPT(ESTIMATOR) == NAV_ESTIMATOR_EKF && OPT(NOISE) > 0 ? robustly_inside : NULL};
+        if (!nav_shorten_hold(&h, x0, u) && h.robust) return NAV_LAW_UNCERTAIN;
     }
     return st;
 }
@@ -105,6 +130,8 @@ static void advance(nav_servo *s)
     }
     memmove(s->moved[1], s->moved[0], NAV_SERVO_MAX_DELAY * sizeof s->moved[0]);
     memcpy(s->moved[0], d, sizeof d);
+    if (d[0] != 0 || d[1] != 0 || d[2] != 0) s->still = 0;
+    else if (s->still == 0) s->restart = 1;   /* at rest: the filter starts over from frames of this pose */
     if (s->have_pose) {
         for (int i = 0; i < 3; ++i) s->q[i] += d[i];
         NAV_ESTIMATORS[(int)OPT(ESTIMATOR)].predict(s);
@@ -145,6 +172,7 @@ int nav_servo_step(nav_servo *s, const double *z, double t, const double *qdot, 
             int st = command_at(s, zl, qh, qdot, s->u);
             status = st == NAV_LAW_OK ? NAV_SERVO_OK : st == NAV_LAW_SINGULAR ? NAV_SERVO_SINGULAR : NAV_SERVO_PREDICTED;
             if (st == NAV_LAW_OK) goto done;
+            if (st == NAV_LAW_UNCERTAIN) { status = NAV_SERVO_UNCERTAIN; goto done; }   /* u: the stop */
         }
     }
     if (s->have_pose) {                   /* no usable frame: act on the prediction */
@@ -153,6 +181,7 @@ int nav_servo_step(nav_servo *s, const double *z, double t, const double *qdot, 
         int st = vis > 0.5 ? command_at(s, zl, s->q, qdot, s->u) : NAV_LAW_UNUSABLE;
         status = st == NAV_LAW_OK ? NAV_SERVO_PREDICTED : st == NAV_LAW_SINGULAR ? NAV_SERVO_SINGULAR : NAV_SERVO_WAITING;
         if (st == NAV_LAW_OK) goto done;
+        if (st == NAV_LAW_UNCERTAIN) { status = NAV_SERVO_UNCERTAIN; goto done; }
     } else {
         status = NAV_SERVO_WAITING;
     }
@@ -179,6 +208,9 @@ void nav_servo_reset(nav_servo *s)
     memset(s->q, 0, sizeof s->q);
     memset(s->P, 0, sizeof s->P);
     memset(s->moved, 0, sizeof s->moved);
+    memset(s->zsum, 0, sizeof s->zsum);
+    s->still = 0;
+    s->restart = 0;
     s->t = 0;
     s->frames = 0;
     s->evals = 0;
@@ -281,6 +313,7 @@ const char *nav_servo_message(int code)
     case NAV_SERVO_PREDICTED: return "no usable frame: the command at the pose predicted from the last one";
     case NAV_SERVO_WAITING: return "no usable frame yet: stopped";
     case NAV_SERVO_SINGULAR: return "the law's matrix is singular here: stopped";
+    case NAV_SERVO_UNCERTAIN: return "the estimate is too uncertain to certify a move: stopped, waiting for frames";
     case NAV_SERVO_E_MEASUREMENT: return "z: the measured feature coordinates must be finite";
     case NAV_SERVO_E_TIME: return "t: the timestamp must be finite and later than the last frame's";
     case NAV_SERVO_E_VELOCITY: return "qdot: the second-order plant needs the finite velocity now";

@@ -28,6 +28,7 @@
 #define NAV_SERVO_MAX_DELAY 8             /* frames of latency the servo can compensate */
 #define NAV_SERVO_MAX_PERIODS 10000      /* periods between two frames the prediction follows */
 #define NAV_SERVO_STEP 0.25              /* a certified first-order step: image, turn and move bounds (is_step) */
+#define NAV_SERVO_CONFIDENCE 3.0        /* a filtered estimate's sigma points, in standard deviations */
 #define NAV_SERVO_MAX_INPUT 16            /* the largest prepared geometry or goal input it can hold */
 
 /* What nav_servo_step returns.  Non-negative: a command was written; negative: bad input,
@@ -37,6 +38,8 @@ enum {
     NAV_SERVO_PREDICTED = 1,              /* no usable frame: the command at the pose predicted from the last one */
     NAV_SERVO_WAITING = 2,                /* no usable frame yet: stop (zero, or braking torque -K_d qdot) */
     NAV_SERVO_SINGULAR = 3,               /* the law's matrix is singular here: stop, as WAITING */
+    NAV_SERVO_UNCERTAIN = 4,              /* the filter's estimate is too uncertain to certify a move: stop, as
+                                           * WAITING, while frames of the body at rest shrink it */
     NAV_SERVO_E_MEASUREMENT = -1,         /* z is not finite */
     NAV_SERVO_E_TIME = -2,                /* t is not finite, or not later than the last frame's */
     NAV_SERVO_E_VELOCITY = -3             /* the second-order plant needs a finite velocity qdot */
@@ -81,6 +84,9 @@ typedef struct {
     double P[9];                          /* its covariance (the filter) */
     double moved[NAV_SERVO_MAX_DELAY + 1][3];   /* the model's displacement over each recent period */
     double t;                             /* the last frame's timestamp */
+    double zsum[3];                       /* the frames' sum while the body has not moved (the filter) */
+    long still;                           /* how many frames that sum holds; 0 once the body moves */
+    int restart;                          /* the body came to rest: the next frame starts a new sum */
     long frames, evals;
     int have_pose, certified;
     nav_work work;
@@ -116,7 +122,7 @@ const char *nav_servo_message(int code);
 /* ---- internal: the laws (laws.c) and estimators (estimators.c) the servo runs ---------- */
 
 /* What a law or an estimator returns. */
-enum { NAV_LAW_OK = 0, NAV_LAW_UNUSABLE = 1, NAV_LAW_SINGULAR = 2 };
+enum { NAV_LAW_OK = 0, NAV_LAW_UNUSABLE = 1, NAV_LAW_SINGULAR = 2, NAV_LAW_UNCERTAIN = 3 };
 
 /* e, the law's error signal, and b, its acceleration feedforward on the second-order plant (left
  * zero by most laws), from the image zm, the estimated pose qh and the velocity qdot. */

@@ -284,7 +284,7 @@ static void held_command(sim_ctx *c, const double *x, double *u, double *phi, do
     control(c, x, u, phi, omp);
     if (OPT(SAFE_HOLD) < 0.5) return;
     nav_hold_check h = {c->plant, certificate, c, OPT(HOLD), OPT(SUBSTEPS) < 1 ? 1 : (int)OPT(SUBSTEPS),
-                        second_order(c) ? 0 : OPT(VMAX), second_order(c)};
+                        second_order(c) ? 0 : OPT(VMAX), second_order(c), NULL};
     nav_shorten_hold(&h, x, u);
 }
 
