@@ -90,6 +90,10 @@ def specs() -> list[Spec]:
         Spec("navservo_mirror_pose", [("q", list(M.Q)), geometry], [("mirror", M.mirror_pose())],
              "the configuration whose edge is q's reflected in the ray through its middle feature (v changes "
              "sign): where c^-1 rounds to it, the start of Newton's method inside V"),
+        Spec("navservo_flip_pose", [("q", list(M.Q)), geometry], [("flip", M.flip_pose())],
+             "the configuration whose edge is q's reflected in the line across the ray through its middle feature "
+             "(the tilt to the line of sight changes sign, the facing stays): an affine camera's ambiguity, the "
+             "pose filter's second hypothesis"),
     ]
     for name, bl in M.BLOWUPS.items():
         m = base if name == "rational" else M.build(bl)

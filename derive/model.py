@@ -302,20 +302,34 @@ def se2_inverse(H: sp.Matrix) -> sp.Matrix:
     return sp.Matrix(sp.BlockMatrix([[R.T, -R.T * r], [sp.zeros(1, 2), sp.ones(1, 1)]]))
 
 
+def _reflected_pose(q, across: bool) -> list:
+    """The configuration whose edge is q's reflected, about its middle feature, in the ray through
+    that feature (across=False) or in the line across that ray (across=True)."""
+    E = edge_pose(q)
+    p2 = features_in_camera(E)[1][:2, 0]
+    d = p2 / sp.sqrt(p2.dot(p2))
+    u = E[:2, 0]
+    w = u - 2 * u.dot(d) * d if across else 2 * u.dot(d) * d - u
+    o = p2 - PI[1] * w
+    Em = sp.Matrix([[w[0], -w[1], o[0]], [w[1], w[0], o[1]], [0, 0, 1]])
+    Qm = se2_inverse(se2(*H0)) * Em * se2_inverse(se2(*TE))
+    return [sp.atan2(Qm[1, 0], Qm[0, 0]), Qm[0, 2], Qm[1, 2]]
+
+
 def mirror_pose(q=Q) -> list:
     """The configuration whose edge is q's edge reflected in the ray through its middle feature: the
     middle feature stays, the facing v changes sign.  Near edge-on the closed-form c^-1 can round to
     this mirror of the pose it should give (v < 0); reflected back, it starts Newton's method on
     c(q) = z inside V."""
-    E = edge_pose(q)
-    p2 = features_in_camera(E)[1][:2, 0]
-    d = p2 / sp.sqrt(p2.dot(p2))
-    u = E[:2, 0]
-    w = 2 * u.dot(d) * d - u
-    o = p2 - PI[1] * w
-    Em = sp.Matrix([[w[0], -w[1], o[0]], [w[1], w[0], o[1]], [0, 0, 1]])
-    Qm = se2_inverse(se2(*H0)) * Em * se2_inverse(se2(*TE))
-    return [sp.atan2(Qm[1, 0], Qm[0, 0]), Qm[0, 2], Qm[1, 2]]
+    return _reflected_pose(q, across=False)
+
+
+def flip_pose(q=Q) -> list:
+    """The configuration whose edge is q's edge reflected in the line across the ray through its middle
+    feature: the middle feature and the facing stay, the tilt to the line of sight changes sign.  An
+    affine camera cannot tell the two apart, so far away (or under noise) their images nearly agree:
+    the pose filter's second hypothesis."""
+    return _reflected_pose(q, across=True)
 
 
 def pose_from_image(z=Z) -> list:

@@ -832,6 +832,163 @@ int navservo_mirror_pose_batch(casadi_int n, const casadi_real **arg, casadi_rea
     return 0;
 }
 
+/* navservo_flip_pose on one block of NAV_BLOCK rows x, the shared inputs a1..., outputs r0... */
+static NAV_CLONES void navservo_flip_pose_batch_block(const double *restrict x, const double *restrict a1, double *restrict r0)
+{
+    const double c2 = a1[9];
+    const double c5 = a1[10];
+    const double c8 = a1[11];
+    const double c13 = a1[12];
+    const double c16 = 2.0;
+    const double c17 = a1[5];
+    const double c18 = a1[6];
+    const double c21 = a1[7];
+    const double c24 = a1[2];
+    const double c34 = a1[4];
+    const double c79 = (c13*c18);
+    const double c80 = (c8*c21);
+    const double c81 = (c79-c80);
+    const double c83 = (c8*c18);
+    const double c84 = (c13*c21);
+    const double c85 = (c83+c84);
+    const double c96 = (c2*c34);
+    const double c98 = (c17*c5);
+    const double c105 = (c34*c5);
+    const double c109 = (c2*c17);
+    double X0[NAV_BLOCK], X1[NAV_BLOCK], X2[NAV_BLOCK];
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        X0[i] = x[i * 3 + 0];
+        X1[i] = x[i * 3 + 1];
+        X2[i] = x[i * 3 + 2];
+    }
+    double V1[NAV_BLOCK], V4[NAV_BLOCK], V70[NAV_BLOCK], V77[NAV_BLOCK];
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v0 = X0[i];
+        const double v1 = NAV_CALL(sin)(v0);
+        V1[i] = v1;
+        const double v4 = NAV_CALL(cos)(v0);
+        V4[i] = v4;
+    }
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v1 = V1[i];
+        const double v3 = (v1*c2);
+        const double v4 = V4[i];
+        const double v6 = (v4*c5);
+        const double v7 = (v3+v6);
+        const double v9 = (v7*c8);
+        const double v10 = (v4*c2);
+        const double v11 = (v1*c5);
+        const double v12 = (v10-v11);
+        const double v14 = (v12*c13);
+        const double v15 = (v9+v14);
+        const double v19 = (v7*c18);
+        const double v20 = (c17+v19);
+        const double v22 = (v12*c21);
+        const double v23 = (v20+v22);
+        const double v25 = (v15*c24);
+        const double v26 = (v23+v25);
+        const double v27 = X2[i];
+        const double v28 = (c2*v27);
+        const double v29 = (v26+v28);
+        const double v30 = X1[i];
+        const double v31 = (c5*v30);
+        const double v32 = (v29+v31);
+        const double v33 = (v32*v32);
+        const double v35 = (v12*c18);
+        const double v36 = (c34+v35);
+        const double v37 = (v7*c21);
+        const double v38 = (v36-v37);
+        const double v39 = (v12*c8);
+        const double v40 = (v7*c13);
+        const double v41 = (v39-v40);
+        const double v42 = (v41*c24);
+        const double v43 = (v38+v42);
+        const double v44 = (c2*v30);
+        const double v45 = (v43+v44);
+        const double v46 = (c5*v27);
+        const double v47 = (v45-v46);
+        const double v48 = (v47*v47);
+        const double v49 = (v33+v48);
+        const double v50 = sqrt(v49);
+        const double v51 = (c16/v50);
+        const double v52 = (v51*v15);
+        const double v53 = (v52*v32);
+        const double v54 = (v51*v41);
+        const double v55 = (v54*v47);
+        const double v56 = (v53+v55);
+        const double v57 = (v56/v50);
+        const double v58 = (v57*v32);
+        const double v59 = (v15-v58);
+        const double v60 = (v59*c2);
+        const double v61 = (v57*v47);
+        const double v62 = (v41-v61);
+        const double v63 = (v62*c5);
+        const double v64 = (v60-v63);
+        const double v65 = (v64*c8);
+        const double v66 = (v62*c2);
+        const double v67 = (v59*c5);
+        const double v68 = (v66+v67);
+        const double v69 = (v68*c13);
+        const double v70 = (v65-v69);
+        V70[i] = v70;
+        const double v71 = (v59*c5);
+        const double v72 = (v66+v71);
+        const double v73 = (v72*c8);
+        const double v74 = (v59*c2);
+        const double v75 = (v63-v74);
+        const double v76 = (v75*c13);
+        const double v77 = (v73-v76);
+        V77[i] = v77;
+        const double v82 = (v75*c81);
+        const double v86 = (v72*c85);
+        const double v87 = (v82-v86);
+        const double v88 = (v62*c24);
+        const double v89 = (v47-v88);
+        const double v90 = (v89*c2);
+        const double v91 = (v87+v90);
+        const double v92 = (v59*c24);
+        const double v93 = (v32-v92);
+        const double v94 = (v93*c5);
+        const double v95 = (v91+v94);
+        const double v97 = (v95-c96);
+        const double v99 = (v97-c98);
+        r0[i * 3 + 1] = v99;
+        const double v100 = (v68*c81);
+        const double v101 = (v64*c85);
+        const double v102 = (v100-v101);
+        const double v103 = (v93*c2);
+        const double v104 = (v102+v103);
+        const double v106 = (v104+c105);
+        const double v107 = (v89*c5);
+        const double v108 = (v106-v107);
+        const double v110 = (v108-c109);
+        r0[i * 3 + 2] = v110;
+    }
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v70 = V70[i];
+        const double v77 = V77[i];
+        const double v78 = NAV_CALL(atan2)(v70, v77);
+        r0[i * 3 + 0] = v78;
+    }
+}
+
+int navservo_flip_pose_batch(casadi_int n, const casadi_real **arg, casadi_real **res)
+{
+    casadi_int s = 0;
+    for (; s + NAV_BLOCK <= n; s += NAV_BLOCK)
+        navservo_flip_pose_batch_block(arg[0] + s * 3, arg[1], res[0] + s * 3);
+    if (s < n) {                 /* the last, short block: padded with copies of its first row */
+        double x[NAV_BLOCK * 3], r0[NAV_BLOCK * 3];
+        for (int i = 0; i < NAV_BLOCK * 3; ++i)
+            x[i] = arg[0][(s + (i / 3 < n - s ? i / 3 : 0)) * 3 + i % 3];
+        navservo_flip_pose_batch_block(x, arg[1], r0);
+        for (casadi_int i = 0; i < n - s; ++i) {
+            for (int k = 0; k < 3; ++k) res[0][(s + i) * 3 + k] = r0[i * 3 + k];
+        }
+    }
+    return 0;
+}
+
 /* navservo_blowup_rational on one block of NAV_BLOCK rows x, the shared inputs a1..., outputs r0... */
 static NAV_CLONES void navservo_blowup_rational_batch_block(const double *restrict x, const double *restrict a1, double *restrict r0, double *restrict r1)
 {

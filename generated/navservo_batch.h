@@ -10,6 +10,7 @@ int navservo_sense_batch(casadi_int n, const casadi_real **arg, casadi_real **re
 int navservo_interaction_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_pose_from_image_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_mirror_pose_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_flip_pose_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_blowup_rational_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_eval_rational_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_eval4_rational_batch(casadi_int n, const casadi_real **arg, casadi_real **res);

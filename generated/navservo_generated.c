@@ -48,6 +48,7 @@ extern "C" {
 #define casadi_f22 CASADI_PREFIX(f22)
 #define casadi_f23 CASADI_PREFIX(f23)
 #define casadi_f24 CASADI_PREFIX(f24)
+#define casadi_f25 CASADI_PREFIX(f25)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
@@ -1149,8 +1150,202 @@ CASADI_SYMBOL_EXPORT int navservo_mirror_pose_work_bytes(casadi_int *sz_arg, cas
   return 0;
 }
 
-/* navservo_blowup_rational:(z[3],geometry[13])->(y[3],slope[3]) */
+/* navservo_flip_pose:(q[3],geometry[13])->(flip[3]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19;
+  a00=arg[0]? arg[0][0] : 0;
+  a01=sin(a00);
+  a02=arg[1]? arg[1][9] : 0;
+  a03=(a01*a02);
+  a00=cos(a00);
+  a04=arg[1]? arg[1][10] : 0;
+  a05=(a00*a04);
+  a03=(a03+a05);
+  a05=arg[1]? arg[1][11] : 0;
+  a06=(a03*a05);
+  a00=(a00*a02);
+  a01=(a01*a04);
+  a00=(a00-a01);
+  a01=arg[1]? arg[1][12] : 0;
+  a07=(a00*a01);
+  a06=(a06+a07);
+  a07=2.;
+  a08=arg[1]? arg[1][5] : 0;
+  a09=arg[1]? arg[1][6] : 0;
+  a10=(a03*a09);
+  a10=(a08+a10);
+  a11=arg[1]? arg[1][7] : 0;
+  a12=(a00*a11);
+  a10=(a10+a12);
+  a12=arg[1]? arg[1][2] : 0;
+  a13=(a06*a12);
+  a10=(a10+a13);
+  a13=arg[0]? arg[0][2] : 0;
+  a14=(a02*a13);
+  a10=(a10+a14);
+  a14=arg[0]? arg[0][1] : 0;
+  a15=(a04*a14);
+  a10=(a10+a15);
+  a15=casadi_sq(a10);
+  a16=arg[1]? arg[1][4] : 0;
+  a17=(a00*a09);
+  a17=(a16+a17);
+  a18=(a03*a11);
+  a17=(a17-a18);
+  a00=(a00*a05);
+  a03=(a03*a01);
+  a00=(a00-a03);
+  a03=(a00*a12);
+  a17=(a17+a03);
+  a14=(a02*a14);
+  a17=(a17+a14);
+  a13=(a04*a13);
+  a17=(a17-a13);
+  a13=casadi_sq(a17);
+  a15=(a15+a13);
+  a15=sqrt(a15);
+  a07=(a07/a15);
+  a13=(a07*a06);
+  a13=(a13*a10);
+  a07=(a07*a00);
+  a07=(a07*a17);
+  a13=(a13+a07);
+  a13=(a13/a15);
+  a15=(a13*a10);
+  a06=(a06-a15);
+  a15=(a06*a02);
+  a13=(a13*a17);
+  a00=(a00-a13);
+  a13=(a00*a04);
+  a15=(a15-a13);
+  a07=(a15*a05);
+  a14=(a00*a02);
+  a03=(a06*a04);
+  a03=(a14+a03);
+  a18=(a03*a01);
+  a07=(a07-a18);
+  a18=(a06*a04);
+  a14=(a14+a18);
+  a18=(a14*a05);
+  a19=(a06*a02);
+  a13=(a13-a19);
+  a19=(a13*a01);
+  a18=(a18-a19);
+  a07=atan2(a07,a18);
+  if (res[0]!=0) res[0][0]=a07;
+  a07=(a01*a09);
+  a18=(a05*a11);
+  a07=(a07-a18);
+  a13=(a13*a07);
+  a05=(a05*a09);
+  a01=(a01*a11);
+  a05=(a05+a01);
+  a14=(a14*a05);
+  a13=(a13-a14);
+  a00=(a00*a12);
+  a17=(a17-a00);
+  a00=(a17*a02);
+  a13=(a13+a00);
+  a06=(a06*a12);
+  a10=(a10-a06);
+  a06=(a10*a04);
+  a13=(a13+a06);
+  a06=(a02*a16);
+  a13=(a13-a06);
+  a06=(a08*a04);
+  a13=(a13-a06);
+  if (res[0]!=0) res[0][1]=a13;
+  a03=(a03*a07);
+  a15=(a15*a05);
+  a03=(a03-a15);
+  a10=(a10*a02);
+  a03=(a03+a10);
+  a16=(a16*a04);
+  a03=(a03+a16);
+  a17=(a17*a04);
+  a03=(a03-a17);
+  a02=(a02*a08);
+  a03=(a03-a02);
+  if (res[0]!=0) res[0][2]=a03;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_flip_pose(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f5(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_flip_pose_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_flip_pose_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_flip_pose_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_flip_pose_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_flip_pose_n_in(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_flip_pose_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_flip_pose_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_flip_pose_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "geometry";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_flip_pose_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "flip";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_flip_pose_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s1;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_flip_pose_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_flip_pose_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_flip_pose_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* navservo_blowup_rational:(z[3],geometry[13])->(y[3],slope[3]) */
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
   a00=arg[0]? arg[0][0] : 0;
@@ -1223,7 +1418,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f5(arg, res, iw, w, mem);
+  return casadi_f6(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_rational_checkout(void) {
@@ -1298,7 +1493,7 @@ CASADI_SYMBOL_EXPORT int navservo_blowup_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_eval_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -1602,7 +1797,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f6(arg, res, iw, w, mem);
+  return casadi_f7(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_rational_checkout(void) {
@@ -1681,7 +1876,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval_rational_work_bytes(casadi_int *sz_arg, c
 }
 
 /* navservo_eval4_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -1973,7 +2168,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f7(arg, res, iw, w, mem);
+  return casadi_f8(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_rational_checkout(void) {
@@ -2052,7 +2247,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval4_rational_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_eval6_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -2359,7 +2554,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval6_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f8(arg, res, iw, w, mem);
+  return casadi_f9(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval6_rational_checkout(void) {
@@ -2438,7 +2633,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval6_rational_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_evalh_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -3549,7 +3744,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f9(arg, res, iw, w, mem);
+  return casadi_f10(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_rational_checkout(void) {
@@ -3630,7 +3825,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh_rational_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_evalh4_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -4727,7 +4922,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh4_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f10(arg, res, iw, w, mem);
+  return casadi_f11(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh4_rational_checkout(void) {
@@ -4808,7 +5003,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh4_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_evalh6_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -5917,7 +6112,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh6_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f11(arg, res, iw, w, mem);
+  return casadi_f12(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh6_rational_checkout(void) {
@@ -5998,7 +6193,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh6_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_image_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],J[9],curv[3]) */
-static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -6392,7 +6587,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f12(arg, res, iw, w, mem);
+  return casadi_f13(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image_rational_checkout(void) {
@@ -6475,7 +6670,7 @@ CASADI_SYMBOL_EXPORT int navservo_image_rational_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_image4_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],J[9],curv[3]) */
-static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -6857,7 +7052,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image4_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f13(arg, res, iw, w, mem);
+  return casadi_f14(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image4_rational_checkout(void) {
@@ -6940,7 +7135,7 @@ CASADI_SYMBOL_EXPORT int navservo_image4_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_image6_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],J[9],curv[3]) */
-static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -7337,7 +7532,7 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image6_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f14(arg, res, iw, w, mem);
+  return casadi_f15(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image6_rational_checkout(void) {
@@ -7420,7 +7615,7 @@ CASADI_SYMBOL_EXPORT int navservo_image6_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_blowup_tan:(z[3],geometry[13])->(y[3],slope[3]) */
-static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   a0=arg[0]? arg[0][0] : 0;
   a1=arg[1]? arg[1][8] : 0;
@@ -7477,7 +7672,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f15(arg, res, iw, w, mem);
+  return casadi_f16(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_tan_checkout(void) {
@@ -7552,7 +7747,7 @@ CASADI_SYMBOL_EXPORT int navservo_blowup_tan_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* navservo_eval_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -7837,7 +8032,7 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f16(arg, res, iw, w, mem);
+  return casadi_f17(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_tan_checkout(void) {
@@ -7916,7 +8111,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval_tan_work_bytes(casadi_int *sz_arg, casadi
 }
 
 /* navservo_eval4_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -8192,7 +8387,7 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f17(arg, res, iw, w, mem);
+  return casadi_f18(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_tan_checkout(void) {
@@ -8271,7 +8466,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval4_tan_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* navservo_eval6_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -8562,7 +8757,7 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval6_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f18(arg, res, iw, w, mem);
+  return casadi_f19(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval6_tan_checkout(void) {
@@ -8641,7 +8836,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval6_tan_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* navservo_evalh_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -9631,7 +9826,7 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f19(arg, res, iw, w, mem);
+  return casadi_f20(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_tan_checkout(void) {
@@ -9712,7 +9907,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh_tan_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* navservo_evalh4_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -10692,7 +10887,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh4_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f20(arg, res, iw, w, mem);
+  return casadi_f21(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh4_tan_checkout(void) {
@@ -10773,7 +10968,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh4_tan_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* navservo_evalh6_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -11764,7 +11959,7 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh6_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f21(arg, res, iw, w, mem);
+  return casadi_f22(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh6_tan_checkout(void) {
@@ -11845,7 +12040,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh6_tan_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* navservo_image_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],J[9],curv[3]) */
-static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -12218,7 +12413,7 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f22(arg, res, iw, w, mem);
+  return casadi_f23(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image_tan_checkout(void) {
@@ -12301,7 +12496,7 @@ CASADI_SYMBOL_EXPORT int navservo_image_tan_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* navservo_image4_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],J[9],curv[3]) */
-static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -12665,7 +12860,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image4_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f23(arg, res, iw, w, mem);
+  return casadi_f24(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image4_tan_checkout(void) {
@@ -12748,7 +12943,7 @@ CASADI_SYMBOL_EXPORT int navservo_image4_tan_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* navservo_image6_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],J[9],curv[3]) */
-static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -13127,7 +13322,7 @@ static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image6_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f24(arg, res, iw, w, mem);
+  return casadi_f25(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image6_tan_checkout(void) {

@@ -107,6 +107,24 @@ int navservo_mirror_pose_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casa
 #define navservo_mirror_pose_SZ_RES 1
 #define navservo_mirror_pose_SZ_IW 0
 #define navservo_mirror_pose_SZ_W 0
+int navservo_flip_pose(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_flip_pose_checkout(void);
+void navservo_flip_pose_release(int mem);
+void navservo_flip_pose_incref(void);
+void navservo_flip_pose_decref(void);
+casadi_int navservo_flip_pose_n_in(void);
+casadi_int navservo_flip_pose_n_out(void);
+casadi_real navservo_flip_pose_default_in(casadi_int i);
+const char* navservo_flip_pose_name_in(casadi_int i);
+const char* navservo_flip_pose_name_out(casadi_int i);
+const casadi_int* navservo_flip_pose_sparsity_in(casadi_int i);
+const casadi_int* navservo_flip_pose_sparsity_out(casadi_int i);
+int navservo_flip_pose_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_flip_pose_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_flip_pose_SZ_ARG 2
+#define navservo_flip_pose_SZ_RES 1
+#define navservo_flip_pose_SZ_IW 0
+#define navservo_flip_pose_SZ_W 0
 int navservo_blowup_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int navservo_blowup_rational_checkout(void);
 void navservo_blowup_rational_release(int mem);

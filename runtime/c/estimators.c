@@ -7,6 +7,8 @@
 #define OPT(name) (s->opt[NAV_CMP_OPT_##name])
 #define EKF_PROCESS 1e-2                  /* process noise of the filter: m (rad) / sqrt(s), a random walk */
 #define EKF_ITERATIONS 5                  /* relinearisations of a measurement update */
+#define NAV_FLIP_FIT 3                    /* Gauss-Newton steps fitting the flipped pose's position */
+#define NAV_FLIP_CHI2 16.27               /* chi-square(3) at 99.9 %: a flipped pose's image within the noise */
 
 int nav_estimate_frame(nav_servo *s, const double *zm, double *qh)
 {
@@ -42,6 +44,36 @@ static void ekf_gain(const double *H, const double *P, double sigma, double *K)
     }
 }
 
+/* The affine ambiguity: if the flipped pose of q (navservo_flip_pose: the tilt to the line of sight
+ * reversed) is in V with an image within the noise of zm (chi-square with 3 degrees of freedom at
+ * 99.9 %) once its position is fitted to zm, it is a second hypothesis, and P grows by d d^T, d the difference: the sigma points then
+ * reach past it, so the servo waits for frames that tell the two apart. */
+static void add_flip_hypothesis(nav_servo *s, const double *zm, double sigma, const double *q)
+{
+    double qf[3], zf[3], L[9], d[3], chi2 = 0;
+    nav_call(&s->work, navservo_flip_pose, q, s->model, NULL, qf, NULL, NULL, NULL);
+    for (int it = 0; it < NAV_FLIP_FIT; ++it) {   /* the flipped angle held, the position fitted to zm */
+        double A[4] = {0}, b[2] = {0}, r[3];
+        nav_call(&s->work, navservo_interaction, qf, s->model, NULL, zf, L, NULL, NULL);
+        if (!(isfinite(zf[0]) && isfinite(zf[1]) && isfinite(zf[2]))) return;     /* outside V: no hypothesis */
+        for (int i = 0; i < 3; ++i) r[i] = zm[i] - zf[i];
+        for (int i = 0; i < 3; ++i) {
+            A[0] += L[3 * i + 1] * L[3 * i + 1], A[1] += L[3 * i + 1] * L[3 * i + 2], A[3] += L[3 * i + 2] * L[3 * i + 2];
+            b[0] += L[3 * i + 1] * r[i], b[1] += L[3 * i + 2] * r[i];
+        }
+        double det = A[0] * A[3] - A[1] * A[1];
+        if (!(det > 0)) break;
+        qf[1] += (A[3] * b[0] - A[1] * b[1]) / det;
+        qf[2] += (A[0] * b[1] - A[1] * b[0]) / det;
+    }
+    nav_call(&s->work, navservo_interaction, qf, s->model, NULL, zf, L, NULL, NULL);
+    if (!(isfinite(zf[0]) && isfinite(zf[1]) && isfinite(zf[2]))) return;
+    for (int i = 0; i < 3; ++i) chi2 += (zf[i] - zm[i]) * (zf[i] - zm[i]) / (sigma * sigma);
+    if (!(chi2 < NAV_FLIP_CHI2)) return;
+    d[0] = remainder(qf[0] - q[0], 2 * M_PI), d[1] = qf[1] - q[1], d[2] = qf[2] - q[2];
+    for (int i = 0; i < 9; ++i) s->P[i] += d[i / 3] * d[i % 3];
+}
+
 /* The filter's first pose and covariance, from one frame: c^-1(zm), and the covariance of c^-1 over
  * the unscented points zm +- sqrt(3) sigma e_i (the inverse is far from linear where theta is barely
  * observable); a point outside I falls back to the linearisation sigma^2 (L^T L)^-1. */
@@ -61,7 +93,10 @@ static int ekf_start(nav_servo *s, const double *zm, double sigma, double *q)
             for (int k = 0; k < 6; ++k) acc += (pts[k][i / 3] - q[i / 3]) * (pts[k][i % 3] - q[i % 3]);
             s->P[i] = acc / 6;
         }
-        if (nav_det3(s->P) > 0) return NAV_LAW_OK;
+        if (nav_det3(s->P) > 0) {
+            add_flip_hypothesis(s, zm, sigma, q);
+            return NAV_LAW_OK;
+        }
     }
     nav_call(&s->work, navservo_interaction, q, s->model, NULL, z, L, NULL, NULL);
     for (int i = 0; i < 9; ++i) G[i] = L[i % 3] * L[i / 3] + L[3 + i % 3] * L[3 + i / 3] + L[6 + i % 3] * L[6 + i / 3];
@@ -70,6 +105,7 @@ static int ekf_start(nav_servo *s, const double *zm, double sigma, double *q)
         nav_solve3(G, e, r);
         for (int i = 0; i < 3; ++i) s->P[3 * i + j] = r[i];
     }
+    add_flip_hypothesis(s, zm, sigma, q);
     return NAV_LAW_OK;
 }
 

@@ -13,9 +13,18 @@ int nav_servo_law(nav_servo *s, const double *zm, const double *qh, const double
     s->certified = 0;
     int st = NAV_LAWS[(int)OPT(LAW)](s, zm, qh, qdot, e, b);
     if (st != NAV_LAW_OK) return st;
-    for (int i = 0; i < 3; ++i)
-        u[i] = second_order(s) ? -OPT(GAIN) * e[i] - OPT(DAMPING) * qdot[i] + b[i] : -OPT(GAIN) * e[i];
-    nav_limit(u, OPT(UMAX));
+    if (!second_order(s)) {
+        for (int i = 0; i < 3; ++i) u[i] = -OPT(GAIN) * e[i];
+        nav_limit(u, OPT(UMAX));
+        return NAV_LAW_OK;
+    }
+    double drive[3], brake[3];            /* a torque limit serves the damping first: the energy must fall */
+    for (int i = 0; i < 3; ++i) drive[i] = -OPT(GAIN) * e[i] + b[i], brake[i] = -OPT(DAMPING) * qdot[i];
+    nav_limit(brake, OPT(UMAX));
+    double room = OPT(UMAX) - nav_norm(brake, 3);
+    if (OPT(UMAX) > 0 && room > 0) nav_limit(drive, room);
+    else if (OPT(UMAX) > 0) memset(drive, 0, sizeof drive);
+    for (int i = 0; i < 3; ++i) u[i] = drive[i] + brake[i];
     return NAV_LAW_OK;
 }
 
