@@ -45,7 +45,10 @@ class ImageServo:
     navigation-function law's command is then shortened until the model, holding it one period,
     predicts the body inside the visible set at every one of ``substeps`` points with phi (or,
     second order, the law's energy) not increased: with an exact model and no noise the body never
-    leaves the view and phi decreases from frame to frame (``navservo verify``, claim 9).  A polygon's
+    leaves the view and phi decreases from frame to frame (``navservo verify``, claim 9).  With the
+    filter, every sigma point of its estimate (+-3 standard deviations) must stay inside too; where
+    no shortening passes, the servo stops ("uncertain") and, at rest, re-estimates from the mean of
+    the frames taken at rest until one does.  A polygon's
     supervisor picks, from the pose estimated with the edges detected, the highest-priority
     controller whose domain holds it (``HybridController.select``) among the edges detected; every
     edge's servo is told the command sent, so that its prediction follows the body.
@@ -53,7 +56,8 @@ class ImageServo:
     law: "nf" (the controller's law, default) or any law of ``navservo.registry.LAWS``
     ("ibvs-desired", "pbvs", ...), with the controller's gain where the law has none;
     plant: "first-order" (velocity commands) or "second-order" (torques; ``step`` then
-    needs the velocity qdot, and damping K_d defaults to the law's); vmax: limit |u| (same direction).
+    needs the velocity qdot, and damping K_d defaults to the law's); vmax: limit |u| (first order:
+    same direction; second order: the damping torque first, the drive within what is left).
 
     Bad frames have a defined outcome.  An edge not detected (None), or a z that is not an ordered
     triple inside the image: the command at the pose predicted from the last usable frame

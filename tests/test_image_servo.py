@@ -245,6 +245,29 @@ def test_second_order_servo_needs_and_uses_the_velocity(ctrl_image, camera, edge
     assert np.linalg.norm(q - ctrl_image.goal) < 1e-3 and np.linalg.norm(qdot) < 1e-3
 
 
+def test_a_torque_limit_serves_the_damping_first(ctrl_image, camera, edge):
+    """Second order under |tau| <= umax the braking torque -K_d qdot is kept whole (or, beyond umax,
+    scaled to it) and the drive gets the room left, in its own direction: a limited law still
+    dissipates (before, the sum was scaled, and a large drive left no damping: a limit cycle)."""
+    z = nv.sense(camera, edge, np.array([0.2, 0.5, 3.5]))
+    free = nv.ImageServo(ctrl_image, 30.0, plant="second-order", law="ibvs-desired")
+    umax, cases = 0.5, set()
+    for speed in (0.05, 0.15, 2.0):
+        qdot = speed * np.array([0.6, 0.0, -0.8])
+        limited = nv.ImageServo(ctrl_image, 30.0, plant="second-order", law="ibvs-desired", vmax=umax)
+        free.reset()
+        u_free, u = free.step(z, 0.0, qdot=qdot), limited.step(z, 0.0, qdot=qdot)
+        brake = -limited.options["damping"] * qdot
+        drive_free = u_free - brake
+        kept = brake if np.linalg.norm(brake) <= umax else brake * umax / np.linalg.norm(brake)
+        room = max(umax - np.linalg.norm(kept), 0.0)
+        drive = drive_free * min(1.0, room / np.linalg.norm(drive_free))
+        np.testing.assert_allclose(u, kept + drive, rtol=1e-14, atol=1e-15)
+        assert np.linalg.norm(u) <= umax * (1 + 1e-15)
+        cases.add("drive limited" if 0 < room < np.linalg.norm(drive_free) else "brake limited" if room == 0 else "")
+    assert cases == {"drive limited", "brake limited"}, cases
+
+
 def _detections(hybrid, q, sigma=0.0, rng=None):
     """What a camera reports of a polygon at q: each edge's image, None for an edge not in view."""
     out = []

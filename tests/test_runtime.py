@@ -113,6 +113,37 @@ def test_mirror_pose_reflects_the_edge_in_its_middle_ray():
     assert np.allclose(a.z[:, 1], b.z[:, 1], rtol=1e-12, atol=1e-12)
 
 
+def test_flip_pose_reverses_the_tilt_and_nearly_keeps_a_far_image():
+    """navservo_flip_pose: an involution that keeps the middle feature's image and the facing's sign and
+    reverses the edge's tilt to the line of sight; an affine camera cannot tell the two apart, so their
+    images part as 1 / depth^2 (relative to the image's size, as 1 / depth)."""
+    from navservo._compiled import Compiled
+    from navservo.geometry import geometry_vector, sense_all
+
+    flip = Compiled("navservo_flip_pose")
+    cam = nv.Camera(1.3, 0.6, world_in_camera=(0.2, -0.1, 0.4))
+    edge = nv.Edge((-0.3, 0.1, 0.7), frame=(0.3, 0.2, -0.1))
+    g = geometry_vector(cam, edge)
+    rng = np.random.default_rng(3)
+    Q = np.column_stack([rng.uniform(-np.pi, np.pi, 500), rng.uniform(-2, 2, 500), rng.uniform(1, 6, 500)])
+    (F,) = flip(Q, g)
+    (back,) = flip(F, g)
+    assert np.allclose(np.angle(np.exp(1j * (back[:, 0] - Q[:, 0]))), 0, atol=1e-12)
+    assert np.allclose(back[:, 1:], Q[:, 1:], atol=1e-12)
+    a, b = sense_all(g, Q), sense_all(g, F)
+    assert np.all(np.sign(a.v) == np.sign(b.v))
+    assert np.allclose(a.z[:, 1], b.z[:, 1], rtol=1e-12, atol=1e-12)
+    size = []
+    for depth in (10.0, 100.0):                # the default problem moved away along the optical axis
+        q = np.array([[0.4, 0.0, depth]])
+        d0 = sense_all(geometry_vector(nv.Camera(), nv.Edge()), q)
+        (f,) = flip(q, geometry_vector(nv.Camera(), nv.Edge()))
+        d1 = sense_all(geometry_vector(nv.Camera(), nv.Edge()), f)
+        assert d1.visible[0] and abs(f[0, 0] + 0.4) < 1e-12    # facing the camera: the tilt is theta
+        size.append(np.max(np.abs(d1.z - d0.z)) / np.ptp(d0.z))
+    assert 8 < size[0] / size[1] < 12, size
+
+
 def test_goal_is_the_minimum(ctrl):
     assert ctrl.phi(ctrl.goal) < 1e-30
     assert np.linalg.norm(ctrl.grad(ctrl.goal)) < 1e-14

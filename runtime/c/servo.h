@@ -64,7 +64,7 @@ typedef struct {
     int law;                              /* NAV_LAW_NF (navservo's), NAV_LAW_IBVS_DESIRED, ... */
     int metric;                           /* NAV_METRIC_IMAGE (default) or NAV_METRIC_IDENTITY */
     double gain, inertia, damping;        /* u = -gain e (- damping qdot + b, second order); inertia m > 0 */
-    double umax;                          /* |u| limit (same direction), 0: none */
+    double umax;                          /* |u| limit, 0: none (second order: damping first) */
     int plant;                            /* NAV_PLANT_FIRST_ORDER (velocity) or NAV_PLANT_SECOND_ORDER (torque) */
     double rate;                          /* frames a second; the command is held 1 / rate */
     int delay;                            /* known latency, whole frames, 0..NAV_SERVO_MAX_DELAY */
