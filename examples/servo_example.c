@@ -9,12 +9,16 @@
  *
  *   ./servo_example                                  # 30 Hz, from q = (0.3, 0.8, 4.0) to q* = (0, 0, 3)
  *   ./servo_example --rate 5 --delay 2 --start 0.3 0.8 4.0 --frames 300
+ *   ./servo_example --noise 0.01 --seed 3            # image noise sigma: the filter (estimator EKF)
  *
  * The problem is navservo's default edge: Camera() (f = 1, half-angle pi/4), Edge() (features -0.5,
  * 0, 0.5), EdgeController(camera, edge) with its goal (0, 0, 3), k = 6 and the image metric; --gain
  * and --inertia default to the values its rules give (print(ctrl.gain, ctrl.inertia) in Python).
  * The simulated camera sees the true pose with the same model; the plant is qdot = u, the command
- * held between frames.  A frame reaches the servo --delay frames after it is taken.
+ * held between frames.  A frame reaches the servo --delay frames after it is taken.  With --noise
+ * the camera adds Gaussian noise of that sigma to each feature (seeded by --seed), a frame that is
+ * not an ordered triple inside the image is not detected (the servo gets NULL), and the servo runs
+ * its filter with that sigma.
  *
  * Prints a line a frame, "frame t z1 z2 z3 u1 u2 u3 status" (with --exact the numbers in C's
  * hexadecimal %a, which read back bit for bit), then where the body ended.
@@ -27,7 +31,7 @@
 static void usage(const char *name)
 {
     fprintf(stderr, "usage: %s [--rate HZ] [--delay FRAMES] [--frames N] [--start THETA X Y] [--gain G]"
-                    " [--inertia M] [--exact]\n", name);
+                    " [--inertia M] [--noise SIGMA] [--seed S] [--exact]\n", name);
     exit(2);
 }
 
@@ -44,6 +48,17 @@ static double number(int argc, char **argv, int i)
     return v;
 }
 
+/* A standard normal deviate: xorshift64* and Box-Muller (the example's camera noise). */
+static double normal(unsigned long long *state)
+{
+    double u[2];
+    for (int i = 0; i < 2; ++i) {
+        *state ^= *state >> 12, *state ^= *state << 25, *state ^= *state >> 27;
+        u[i] = ((*state * 2685821657736338717ULL) >> 11) * 0x1p-53 + 0x1p-54;   /* in (0, 1) */
+    }
+    return sqrt(-2 * log(u[0])) * cos(2 * M_PI * u[1]);
+}
+
 int main(int argc, char **argv)
 {
     nav_servo_params p = {
@@ -58,17 +73,21 @@ int main(int argc, char **argv)
     double q[3] = {0.3, 0.8, 4.0};
     long frames = 600;
     int exact = 0;
+    unsigned long long rng = 1;
     for (int i = 1; i < argc; ++i) {
         if (strcmp(argv[i], "--rate") == 0) p.rate = number(argc, argv, ++i);
         else if (strcmp(argv[i], "--delay") == 0) p.delay = (int)number(argc, argv, ++i);
         else if (strcmp(argv[i], "--frames") == 0) frames = (long)number(argc, argv, ++i);
         else if (strcmp(argv[i], "--gain") == 0) p.gain = number(argc, argv, ++i);
         else if (strcmp(argv[i], "--inertia") == 0) p.inertia = number(argc, argv, ++i);
+        else if (strcmp(argv[i], "--noise") == 0) p.noise = number(argc, argv, ++i);
+        else if (strcmp(argv[i], "--seed") == 0) rng = (unsigned long long)number(argc, argv, ++i) + 1;
         else if (strcmp(argv[i], "--exact") == 0) exact = 1;
         else if (strcmp(argv[i], "--start") == 0) for (int j = 0; j < 3; ++j) q[j] = number(argc, argv, ++i);
         else usage(argv[0]);
     }
 
+    if (p.noise > 0) p.estimator = NAV_ESTIMATOR_EKF;
     static nav_servo servo;               /* no allocation: the servo is a plain struct */
     int err = nav_servo_init(&servo, &p);
     if (err != 0) {
@@ -93,11 +112,13 @@ int main(int argc, char **argv)
             seen[j] = seen[j - 1];
         }
         nav_call(&work, navservo_sense, q, geometry, NULL, taken[0], &v, depth, &vis);
-        seen[0] = vis > 0.5;
-        if (!seen[0]) {
+        if (!(vis > 0.5)) {
             printf("left the view at frame %ld\n", k);
             return 1;
         }
+        double *zn = taken[0], edge = p.focal_length * tan(p.half_angle);
+        for (int i = 0; i < 3 && p.noise > 0; ++i) zn[i] += p.noise * normal(&rng);
+        seen[0] = -edge < zn[0] && zn[0] < zn[1] && zn[1] < zn[2] && zn[2] < edge;   /* the detector */
         const double *z = k >= p.delay && seen[p.delay] ? taken[p.delay] : NULL;
         int status = nav_servo_step(&servo, z, (k - p.delay) * T, NULL, u);
         if (status < 0) {

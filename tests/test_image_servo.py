@@ -31,16 +31,21 @@ def example(tmp_path_factory):
     return exe
 
 
-@pytest.mark.parametrize("rate, delay", [(30.0, 0), (5.0, 2)])
-def test_the_c_example_servos_and_agrees_with_python_bit_for_bit(example, ctrl_image, rate, delay):
+@pytest.mark.parametrize("rate, delay, noise", [(30.0, 0, 0.0), (5.0, 2, 0.0), (30.0, 0, 0.01)])
+def test_the_c_example_servos_and_agrees_with_python_bit_for_bit(example, ctrl_image, rate, delay, noise):
+    """The C example against Python's ImageServo on the frames it saw (with noise: the filter, waiting
+    while uncertain; success within 10 sigma, the comparison's tolerance)."""
     run = subprocess.run([str(example), "--exact", "--rate", str(rate), "--delay", str(delay), "--frames", "300",
-                          "--gain", ctrl_image.gain.hex(), "--inertia", ctrl_image.inertia.hex()],
+                          "--gain", ctrl_image.gain.hex(), "--inertia", ctrl_image.inertia.hex(),
+                          "--noise", str(noise), "--seed", "3"],
                          capture_output=True, text=True, timeout=60)
     assert run.returncode == 0, run.stdout[-500:] + run.stderr
     *frames, summary = run.stdout.strip().splitlines()
     assert len(frames) == 300
-    assert float(summary.rsplit("=", 1)[1]) < 1e-3, summary         # the C loop reached the goal
-    servo = nv.ImageServo(ctrl_image, rate, delay=delay)
+    assert float(summary.rsplit("=", 1)[1]) < max(1e-3, 10 * noise), summary   # the C loop reached the goal
+    if noise:
+        assert "4" in {line.split()[-1] for line in frames}             # it waited ("uncertain") first
+    servo = nv.ImageServo(ctrl_image, rate, delay=delay, noise=noise)
     T = 1.0 / rate
     for line in frames:
         k, _, *rest = line.split()

@@ -69,7 +69,8 @@ typedef struct {
     double rate;                          /* frames a second; the command is held 1 / rate */
     int delay;                            /* known latency, whole frames, 0..NAV_SERVO_MAX_DELAY */
     int estimator;                        /* NAV_ESTIMATOR_FRAME (one frame) or NAV_ESTIMATOR_EKF */
-    double noise;                         /* the image noise sigma the filter assumes (image units) */
+    double noise;                         /* the image noise sigma the filter assumes (image units); > 0 with
+                                           * the filter also certifies each command for its sigma points */
     int substeps;                         /* visibility checks of a held command per period, >= 1 */
 } nav_servo_params;
 
