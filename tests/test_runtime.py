@@ -93,24 +93,30 @@ def test_pose_from_image_is_backward_stable_for_crowded_images(focal_length):
         assert np.max(np.abs(back.z - z) / rounding) < 8
 
 
-def test_mirror_pose_reflects_the_edge_in_its_middle_ray():
-    """navservo_mirror_pose: an involution that keeps the middle feature's image and flips the facing."""
+def _reflected(name):
+    """(geometry, Q, R, the facing of Q and of R) for 500 random poses Q and their reflections R by the
+    derived function ``name``, after checking that it is an involution keeping the middle feature's image."""
     from navservo._compiled import Compiled
     from navservo.geometry import geometry_vector, sense_all
 
-    mirror = Compiled("navservo_mirror_pose")
-    cam = nv.Camera(1.3, 0.6, world_in_camera=(0.2, -0.1, 0.4))
-    edge = nv.Edge((-0.3, 0.1, 0.7), frame=(0.3, 0.2, -0.1))
-    g = geometry_vector(cam, edge)
+    reflect = Compiled(name)
+    g = geometry_vector(nv.Camera(1.3, 0.6, world_in_camera=(0.2, -0.1, 0.4)),
+                        nv.Edge((-0.3, 0.1, 0.7), frame=(0.3, 0.2, -0.1)))
     rng = np.random.default_rng(2)
     Q = np.column_stack([rng.uniform(-np.pi, np.pi, 500), rng.uniform(-2, 2, 500), rng.uniform(1, 6, 500)])
-    (M,) = mirror(Q, g)
-    (back,) = mirror(M, g)
+    (R,) = reflect(Q, g)
+    (back,) = reflect(R, g)
     assert np.allclose(np.angle(np.exp(1j * (back[:, 0] - Q[:, 0]))), 0, atol=1e-12)
     assert np.allclose(back[:, 1:], Q[:, 1:], atol=1e-12)
-    a, b = sense_all(g, Q), sense_all(g, M)
-    assert np.allclose(a.v, -b.v, rtol=1e-9, atol=1e-12)
+    a, b = sense_all(g, Q), sense_all(g, R)
     assert np.allclose(a.z[:, 1], b.z[:, 1], rtol=1e-12, atol=1e-12)
+    return a.v, b.v
+
+
+def test_mirror_pose_reflects_the_edge_in_its_middle_ray():
+    """navservo_mirror_pose: an involution that keeps the middle feature's image and flips the facing."""
+    v, v_mirror = _reflected("navservo_mirror_pose")
+    assert np.allclose(v, -v_mirror, rtol=1e-9, atol=1e-12)
 
 
 def test_flip_pose_reverses_the_tilt_and_nearly_keeps_a_far_image():
@@ -120,25 +126,13 @@ def test_flip_pose_reverses_the_tilt_and_nearly_keeps_a_far_image():
     from navservo._compiled import Compiled
     from navservo.geometry import geometry_vector, sense_all
 
-    flip = Compiled("navservo_flip_pose")
-    cam = nv.Camera(1.3, 0.6, world_in_camera=(0.2, -0.1, 0.4))
-    edge = nv.Edge((-0.3, 0.1, 0.7), frame=(0.3, 0.2, -0.1))
-    g = geometry_vector(cam, edge)
-    rng = np.random.default_rng(3)
-    Q = np.column_stack([rng.uniform(-np.pi, np.pi, 500), rng.uniform(-2, 2, 500), rng.uniform(1, 6, 500)])
-    (F,) = flip(Q, g)
-    (back,) = flip(F, g)
-    assert np.allclose(np.angle(np.exp(1j * (back[:, 0] - Q[:, 0]))), 0, atol=1e-12)
-    assert np.allclose(back[:, 1:], Q[:, 1:], atol=1e-12)
-    a, b = sense_all(g, Q), sense_all(g, F)
-    assert np.all(np.sign(a.v) == np.sign(b.v))
-    assert np.allclose(a.z[:, 1], b.z[:, 1], rtol=1e-12, atol=1e-12)
-    size = []
+    v, v_flip = _reflected("navservo_flip_pose")
+    assert np.all(np.sign(v) == np.sign(v_flip))
+    g, size = geometry_vector(nv.Camera(), nv.Edge()), []
     for depth in (10.0, 100.0):                # the default problem moved away along the optical axis
         q = np.array([[0.4, 0.0, depth]])
-        d0 = sense_all(geometry_vector(nv.Camera(), nv.Edge()), q)
-        (f,) = flip(q, geometry_vector(nv.Camera(), nv.Edge()))
-        d1 = sense_all(geometry_vector(nv.Camera(), nv.Edge()), f)
+        (f,) = Compiled("navservo_flip_pose")(q, g)
+        d0, d1 = sense_all(g, q), sense_all(g, f)
         assert d1.visible[0] and abs(f[0, 0] + 0.4) < 1e-12    # facing the camera: the tilt is theta
         size.append(np.max(np.abs(d1.z - d0.z)) / np.ptp(d0.z))
     assert 8 < size[0] / size[1] < 12, size
