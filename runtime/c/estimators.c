@@ -45,9 +45,10 @@ static void ekf_gain(const double *H, const double *P, double sigma, double *K)
 }
 
 /* The affine ambiguity: if the flipped pose of q (navservo_flip_pose: the tilt to the line of sight
- * reversed) is in V with an image within the noise of zm (chi-square with 3 degrees of freedom at
- * 99.9 %) once its position is fitted to zm, it is a second hypothesis, and P grows by d d^T, d the difference: the sigma points then
- * reach past it, so the servo waits for frames that tell the two apart. */
+ * reversed), its position fitted to zm, is in V with an image within the noise of zm (chi-square
+ * with 3 degrees of freedom at 99.9 %), it is a second hypothesis: P grows by d d^T, d the
+ * difference, so the sigma points reach past it and the servo waits for frames that tell the two
+ * apart. */
 static void add_flip_hypothesis(nav_servo *s, const double *zm, double sigma, const double *q)
 {
     double qf[3], zf[3], L[9], d[3], chi2 = 0;
