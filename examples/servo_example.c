@@ -81,7 +81,14 @@ int main(int argc, char **argv)
         else if (strcmp(argv[i], "--gain") == 0) p.gain = number(argc, argv, ++i);
         else if (strcmp(argv[i], "--inertia") == 0) p.inertia = number(argc, argv, ++i);
         else if (strcmp(argv[i], "--noise") == 0) p.noise = number(argc, argv, ++i);
-        else if (strcmp(argv[i], "--seed") == 0) rng = (unsigned long long)number(argc, argv, ++i) + 1;
+        else if (strcmp(argv[i], "--seed") == 0) {
+            double seed = number(argc, argv, ++i);
+            if (!(seed >= 0 && seed < 0x1p63 && seed == floor(seed))) {
+                fprintf(stderr, "--seed: must be a whole number from 0 to 2^63, got %s\n", argv[i]);
+                return 2;
+            }
+            rng = (unsigned long long)seed + 1;
+        }
         else if (strcmp(argv[i], "--exact") == 0) exact = 1;
         else if (strcmp(argv[i], "--start") == 0) for (int j = 0; j < 3; ++j) q[j] = number(argc, argv, ++i);
         else usage(argv[0]);

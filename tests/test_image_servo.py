@@ -57,7 +57,9 @@ def test_the_c_example_servos_and_agrees_with_python_bit_for_bit(example, ctrl_i
 
 
 def test_the_example_rejects_bad_parameters(example):
-    for args, word in ((["--rate", "-1"], "rate"), (["--delay", "99"], "delay"), (["--start", "0", "0", "-3"], "")):
+    for args, word in ((["--rate", "-1"], "rate"), (["--delay", "99"], "delay"), (["--start", "0", "0", "-3"], ""),
+                       (["--noise", "nan"], "noise"), (["--noise", "-1"], "noise"), (["--seed", "-5"], "seed"),
+                       (["--seed", "1.5"], "seed")):
         run = subprocess.run([str(example), *args, "--frames", "5"], capture_output=True, text=True, timeout=60)
         assert run.returncode != 0 and word in run.stdout + run.stderr, (args, run.stdout, run.stderr)
 
