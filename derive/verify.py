@@ -219,9 +219,10 @@ def claim_hessian(points: int, seed: int) -> tuple[bool, str]:
 
 
 def claim_image_metric(points: int, seed: int) -> tuple[bool, str]:
-    """The image metric G = L^T L + m I (L = dz/dq, nonsingular on V by claim 1) is positive
-    definite, the compiled L, grad_z phi and qdot^T D^2 z qdot are exact, and the first-order
-    law moves the image along the gradient flow: z' = L u = -gain (I - m (L L^T + m I)^-1) grad_z phi."""
+    """The image metric G = L^T L + m S (L = dz/dq, nonsingular on V by claim 1; S = diag(1, 1/l^2,
+    1/l^2), l the body's scale) is positive definite, the compiled L, grad_z phi and qdot^T D^2 z qdot
+    are exact, and the first-order law moves the image along the gradient flow:
+    z' = L u = -gain (I - m (L S^-1 L^T + m I)^-1) grad_z phi."""
     ref = Reference()
     rng = np.random.default_rng(seed)
     worst = dict(L=0.0, curv=0.0, chain=0.0, flow=0.0)
@@ -248,36 +249,41 @@ def claim_image_metric(points: int, seed: int) -> tuple[bool, str]:
             worst["curv"] = max(worst["curv"], float(np.abs(curv[i] - c_ref).max() / bound))
             chain = np.linalg.norm(L[i].T @ gz[i] - grad[i]) / np.linalg.norm(grad[i])
             worst["chain"] = max(worst["chain"], float(chain))
-            G = L[i].T @ L[i] + ctrl.inertia * np.eye(3)
-            least = min(least, float(np.linalg.eigvalsh(G)[0] / ctrl.inertia))
-            m = ctrl.inertia
-            target = -ctrl.gain * (gz[i] - m * np.linalg.solve(L[i] @ L[i].T + m * np.eye(3), gz[i]))
+            m, lengths = ctrl.inertia, np.diag([1.0, ctrl.scale, ctrl.scale])     # S^-1/2
+            G = L[i].T @ L[i] + m * np.diag([1.0, ctrl.scale**-2, ctrl.scale**-2])
+            least = min(least, float(np.linalg.eigvalsh(lengths @ G @ lengths)[0] / m))
+            Ls = L[i] @ lengths
+            target = -ctrl.gain * (gz[i] - m * np.linalg.solve(Ls @ Ls.T + m * np.eye(3), gz[i]))
             flow_err = np.linalg.norm(L[i] @ u[i] - target) / np.linalg.norm(target)
             worst["flow"] = max(worst["flow"], float(flow_err / (EPS * np.linalg.cond(G))))   # in eps cond(G)
         states += len(Q)
     ok = least >= 1 - 1e-9 and worst["L"] < 1e-12 and worst["curv"] < 1e-10 and worst["chain"] < 1e-9 \
         and worst["flow"] < 100
-    return ok, (f"{states} random states >= 1e-3 from dV, random geometries, goals and k: lambda_min(G) / m >= "
-                f"{least:.6g}; L against 50 digits {worst['L']:.1e}, qdot^T D^2 z qdot {worst['curv']:.1e}, "
+    return ok, (f"{states} random states >= 1e-3 from dV, random geometries, goals and k: "
+                f"lambda_min(S^-1/2 G S^-1/2) / m >= {least:.6g}; L against 50 digits {worst['L']:.1e}, "
+                f"qdot^T D^2 z qdot {worst['curv']:.1e}, "
                 f"L^T grad_z phi = grad phi to {worst['chain']:.1e}, L u = the image flow to "
                 f"{worst['flow']:.2g} eps cond(G)")
 
 
 def claim_image_energy() -> tuple[bool, str]:
-    """The second-order image law tau = -G^-1 L^T (g grad_z U + curv) - K_d qdot, G = L^T L + m I, makes
-    the energy E = g U + |z'|^2 / 2 + m |q'|^2 / 2 decrease at the rate K_d qdot^T G qdot (z'' = L q'' + curv)."""
+    """The second-order image law tau = -G^-1 L^T (g grad_z U + curv) - K_d qdot, G = L^T L + m S, makes
+    the energy E = g U + |z'|^2 / 2 + m q'^T S q' / 2 decrease at the rate K_d qdot^T G qdot (z'' = L q'' + curv;
+    S = diag(1, 1/l^2, 1/l^2) for any scale l).  The identity holds state by state, so for any damping
+    K_d >= 0 that depends on the state, as the law's K_d (1 + 4 T / gain) does (T the kinetic energy)."""
     L = sp.Matrix(3, 3, sp.symbols("l0:9", real=True))
     qd, c, gu = (sp.Matrix(sp.symbols(f"{s}0:3", real=True)) for s in ("w", "c", "u"))
-    m, g, kd = sp.symbols("m g K_d", positive=True)
-    G = L.T * L + m * sp.eye(3)
+    m, g, kd, s = sp.symbols("m g K_d s", positive=True)
+    S = sp.diag(1, s, s)
+    G = L.T * L + m * S
     det = G.det()
     a = G.adjugate() * (-L.T * (g * gu + c) - kd * G * qd)             # det(G) q''
     zd = L * qd
-    edot = g * gu.dot(zd) * det + zd.dot(L * a + c * det) + m * qd.dot(a)  # det(G) dE/dt
+    edot = g * gu.dot(zd) * det + zd.dot(L * a + c * det) + m * qd.dot(S * a)  # det(G) dE/dt
     ok = sp.expand(edot + kd * (qd.T * G * qd)[0] * det) == 0
-    return bool(ok), ("symbolic identity for a general L, m, gain, curv and grad_z U: dE/dt = -K_d qdot^T G "
+    return bool(ok), ("symbolic identity for a general L, m, scale, gain, curv and grad_z U: dE/dt = -K_d qdot^T G "
                       "qdot <= 0, so E(t) <= E(0); with U = -log(1 - phi) every start keeps 1 - phi >= "
-                      "exp(-E(0) / g), and |qdot|^2 <= 2 E(0) / m")
+                      "exp(-E(0) / g), and qdot^T S qdot <= 2 E(0) / m")
 
 
 def claim_discrete_time(points: int, seed: int) -> tuple[bool, str]:
@@ -285,7 +291,7 @@ def claim_discrete_time(points: int, seed: int) -> tuple[bool, str]:
     the body in V along the whole period, and (first order) does not increase phi, from random states
     of random geometries, goals and k.  By construction the servo accepts a command only once holding it
     is checked against the model at `substeps` points of the period with phi (second order: the law's
-    energy gain U + |z'|^2 / 2 + m |q'|^2 / 2) not increased, and else stops; this checks the body between
+    energy gain U + q'^T G q' / 2) not increased, and else stops; this checks the body between
     those points too, at 64 points of each period, and counts the second-order frames whose energy rose
     (where no shortened torque keeps it, the servo brakes to rest within the period)."""
     import navservo as nv
@@ -315,9 +321,8 @@ def claim_discrete_time(points: int, seed: int) -> tuple[bool, str]:
                 left += not sense_all(geometry, path).visible.all()
                 energy = []
                 for x, v in ((q, qdot), (path[-1], qdot + T * tau)):
-                    L = ctrl.image_space(x).L
-                    energy.append(-ctrl.gain * np.log(ctrl.one_minus_phi(x)) + 0.5 * (np.sum((L @ v) ** 2)
-                                                                                   + ctrl.inertia * v @ v))
+                    G = ctrl.mass_matrix(x)[0]                   # L^T L + m S
+                    energy.append(-ctrl.gain * np.log(ctrl.one_minus_phi(x)) + 0.5 * v @ G @ v)
                 braked += not energy[1] <= energy[0] * (1 + 1e-12)
                 states += 2
     return left == 0 and rose == 0, (f"{states} held commands (first and second order, 30 Hz and 5 Hz) from random "

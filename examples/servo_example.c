@@ -66,7 +66,7 @@ int main(int argc, char **argv)
         .features = {-0.5, 0.0, 0.5}, .edge_frame = {0, 0, 0},
         .goal = {0.0, 0.0, 3.0}, .k = 6.0, .blowup = "rational",
         .law = NAV_LAW_NF, .metric = NAV_METRIC_IMAGE,
-        .gain = 0x1.a60db7a8ddcfcp-3, .inertia = 0x1.0cdd471cc9a38p-11, .damping = 2.0, .umax = 0,
+        .gain = 0x1.06b8527078646p-1, .inertia = 0x1.0cdd471cc9a38p-9, .damping = 2.0, .umax = 0,
         .plant = NAV_PLANT_FIRST_ORDER, .rate = 30.0, .delay = 0,
         .estimator = NAV_ESTIMATOR_FRAME, .noise = 0.0, .substeps = 8,
     };

@@ -189,7 +189,7 @@ def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
                gain=believed.gain, damping=spec.damping,
                hold=1.0 / perturbation.rate if perturbation.rate else 0.0, delay=perturbation.delay,
                noise=perturbation.noise, umax=perturbation.umax or 0.0, tol=perturbation.tolerance,
-               scale=controller.compiled.scale)
+               scale=controller.compiled.scale, metric_scale=believed.compiled.scale)
     return Loop(law, plant, perturbation, controller, believed.compiled.function, controller.compiled.geometry,
                 geometry_vector(camera, edge), believed.compiled.goal_input, np.array(zstar), np.array(qstar),
                 controller.goal, np.array([float(opt[k]) for k in OPTIONS]))

@@ -29,6 +29,8 @@ class ImageSpace(NamedTuple):
 METRICS = registry.METRICS
 #: The least gap between the goal image's features, in image half-widths, that phi can serve in double.
 GOAL_SPREAD = 1e-9
+#: The inertia rule: m = INERTIA_RULE times the smallest eigenvalue of S^-1/2 L^T L S^-1/2 at the goal.
+INERTIA_RULE = 4.0
 #: The default exponent of phi: k = 6 turns the barrier flow toward the goal sooner than the paper's
 #: example k = 4 (second-order image law 12.6 s against 17.2 s median to 1e-3 in `navservo compare`).
 DEFAULT_K = 6.0
@@ -45,19 +47,23 @@ class EdgeController(Servo):
     lie in V; k > 7/2: the navigation function's exponent; blowup: the map beta (see
     ``BLOWUPS``).
 
-    metric: the law u = -gain M grad phi.  "image" (default): M = G^-1 with G = L^T L + m I,
-    L = dz/dq the Jacobian of the image z = c(psi(q)) (the interaction matrix) and m the
-    inertia, so that nearly z' = -gain grad_z phi: the image itself follows the gradient flow
-    of phi, well conditioned at the goal (local rates within 2.2 of each other for the default
-    problem, against 694 for the paper's); second order, the damped mechanical system of kinetic energy |z'|^2 / 2 +
-    m |q'|^2 / 2 on the barrier potential.
+    metric: the law u = -gain M grad phi.  "image" (default): M = G^-1 with G = L^T L + m S,
+    L = dz/dq the Jacobian of the image z = c(psi(q)) (the interaction matrix), m the inertia
+    and S = diag(1, 1/l^2, 1/l^2) for the body's length scale l (the edge's feature span), so
+    that m weighs a radian and a body length alike at any size, and so that nearly
+    z' = -gain grad_z phi: the image itself follows the gradient flow of phi, well conditioned at
+    the goal (local rates within 5.3 of each other for the default problem, against 694 for the
+    paper's); second order, the mechanical system of kinetic energy q'^T G q' / 2 = |z'|^2 / 2 +
+    m |q'|_l^2 / 2 on the barrier potential, damped by K_d (1 + 4 T / gain) (T the kinetic energy:
+    a fast body is braked harder, which keeps a wrong camera model from throwing it out of view).
     "identity": the paper's eq. 17, u = -gain grad phi.  Both keep V invariant and the goal the
     only attractor (phi decreases at the rate grad phi^T M grad phi).
-    inertia: m > 0 of the image metric, or None (default) for the smallest eigenvalue of L^T L
-    at the goal: it bounds M by 1/m where L nearly drops rank (and the second-order speed by
-    sqrt(2 E / m)), and it keeps the law robust to a wrong camera model (focal length +30 %:
-    100 % of first-order starts converge, against 86 % with a hundredth of it), at the price of
-    halving the image speed in the least observable direction at the goal.
+    inertia: m > 0 of the image metric, or None (default) for the inertia rule, INERTIA_RULE = 4
+    times the smallest eigenvalue of S^-1/2 L^T L S^-1/2 at the goal: it bounds M where L nearly
+    drops rank (and the second-order speed), and it keeps the law robust to a wrong camera model
+    (focal length +30 %: 100 % of 2000 first-order starts converge, against 99.35 % with a quarter
+    of it and 86 % with a hundredth), at the price of a fifth of the image speed in the least
+    observable direction at the goal, which the gain rule makes up.
     gain: a positive number, or None (default) for the gain rule: the slowest local rate of
     the flow at the goal is 1, as for IBVS (``rates`` lists them all).  metric="identity",
     gain=1 is the paper's law exactly.
@@ -105,15 +111,20 @@ class EdgeController(Servo):
         self._image = Compiled(NAVIGATION_FUNCTIONS[index][3])
         _, _, _, L, _ = self._image(np.concatenate([goal, np.zeros(3)])[None, :], geometry, goal_input)
         L = L.reshape(3, 3)
-        self.inertia = float(np.linalg.eigvalsh(L.T @ L)[0]) if inertia is None else inertia
+        self.scale = float(edge.features[2] - edge.features[0])
+        self._body = np.diag([1.0, self.scale**-2, self.scale**-2])
+        lengths = np.diag([1.0, self.scale, self.scale])       # body lengths into metres
+        self.inertia = (INERTIA_RULE * float(np.linalg.eigvalsh(lengths @ L.T @ L @ lengths)[0])
+                        if inertia is None else inertia)
         self.gain_rule, self.inertia_rule = gain is None, inertia is None
         unit = self._local_rates(L, ystar[0], slope[0], k)
         self.gain = float(1.0 / unit[0]) if gain is None else gain
         #: The local rates of the flow at the goal (eigenvalues of gain M Hess phi), slowest first.
         self.rates = self.gain * unit
         self.compiled = CompiledEdge(index, name, geometry, goal_input, goal, metric, self.gain, self.inertia,
-                                     edge.features[2] - edge.features[0])
-        self._one = _ext.Evaluator(index, METRICS.index(metric), self.gain, self.inertia, geometry, goal_input)
+                                     self.scale)
+        self._one = _ext.Evaluator(index, METRICS.index(metric), self.gain, self.inertia, self.scale, geometry,
+                                   goal_input)
 
     def _local_rates(self, L, ystar, slope, k) -> np.ndarray:
         """Eigenvalues of M Hess phi at the goal for gain 1, slowest first: there Hess phi =
@@ -127,8 +138,8 @@ class EdgeController(Servo):
         return np.linalg.eigvalsh(Ci @ H @ Ci.T)
 
     def _mass(self, L: np.ndarray) -> np.ndarray:
-        """G = L^T L + m I for each (3, 3) L of a stack (N, 3, 3)."""
-        return np.einsum("nki,nkj->nij", L, L) + self.inertia * np.eye(3)
+        """G = L^T L + m S for each (3, 3) L of a stack (N, 3, 3)."""
+        return np.einsum("nki,nkj->nij", L, L) + self.inertia * self._body
 
     def image_space(self, q, qdot=None) -> ImageSpace:
         """The image-space quantities at states q (N, 3) with velocities qdot (default 0): phi (N,),
@@ -146,7 +157,7 @@ class EdgeController(Servo):
         return ImageSpace(phi[:, 0], gz, L.reshape(-1, 3, 3), curv)
 
     def mass_matrix(self, q) -> np.ndarray:
-        """(N, 3, 3) the second-order law's mass matrix at states q: G = L^T L + m I (image metric), I
+        """(N, 3, 3) the second-order law's mass matrix at states q: G = L^T L + m S (image metric), I
         (identity); its kinetic energy is qdot^T G qdot / 2."""
         if self.metric == "identity":
             return np.broadcast_to(np.eye(3), (len(_checks.rows(q, "q")[0]), 3, 3)).copy()
@@ -255,7 +266,7 @@ class EdgeController(Servo):
         return np.sqrt(self.gain) * np.linalg.solve(np.swapaxes(C, 1, 2), np.asarray(v)[..., None])[..., 0]
 
     def kinetic_energy(self, q, qdot) -> np.ndarray:
-        """(N,) qdot^T G qdot / (2 gain), G = I (identity) or L^T L + m I (image): the kinetic part of
+        """(N,) qdot^T G qdot / (2 gain), G = I (identity) or L^T L + m S (image): the kinetic part of
         the second-order law's energy over its gain, so that a start keeps the features in view if
         phi + this is below 1."""
         Q, _ = _checks.rows(q, "q")

@@ -97,7 +97,8 @@ class ImageServo:
             options.update(law=registry.LAWS.index(spec), estimator=registry.ESTIMATORS.index(estimator),
                            plant=PLANTS.index(plant), metric=registry.METRICS.index(c.metric), inertia=c.inertia,
                            gain=c.gain if spec.gain is None else spec.gain, damping=damping, umax=umax,
-                           hold=self.period, delay=delay, noise=noise, substeps=substeps, scale=c.scale)
+                           hold=self.period, delay=delay, noise=noise, substeps=substeps, scale=c.scale,
+                           metric_scale=c.scale)
             self._servos.append(_ext.ImageServo(
                 c.function, c.geometry, c.goal_input, np.array(edge_controller.goal_image),
                 np.array(edge_controller.goal), np.array([float(options[k]) for k in registry.COMPARE_OPTIONS])))

@@ -45,9 +45,9 @@ METRICS = ("identity", "image")
 #: The laws of the camera loop, by position (C: law_nf, law_ibvs_current, ...).
 LAWS = (
     Law("nf", None, 2.0, "navservo's navigation-function law in the controller's metric; the image metric "
-        "(default): u = -G^-1 L^T grad_z phi / (1 - phi) at the estimated pose, G = L^T L + m I, L = dz/dq, so "
-        "that nearly z' = -grad_z phi / (1 - phi); second order the damped mechanical system of kinetic energy "
-        "|z'|^2/2 + m|q'|^2/2 on the barrier potential -log(1 - phi)"),
+        "(default): u = -G^-1 L^T grad_z phi / (1 - phi) at the estimated pose, G = L^T L + m S, L = dz/dq, "
+        "S = diag(1, 1/l^2, 1/l^2), so that nearly z' = -grad_z phi / (1 - phi); second order the damped "
+        "mechanical system of kinetic energy q'^T G q'/2 on the barrier potential -log(1 - phi)"),
     Law("nf-paper", 1.0, 1.0, "the paper's navigation function (M = I, k = 4), u = -grad phi / (1 - phi) at "
         "the estimated pose (tau = the same - K_d qdot second order)", k=4.0),
     Law("ibvs-current", 1.0, 2.0, "IBVS, u = -L^-1 (z - z*), L at the estimated pose"),
@@ -65,9 +65,11 @@ SIM_OPTIONS = ("plant", "flow", "metric", "inertia", "gain", "damping", "vmax", 
 #: The simulator's result vector, by position.
 SIM_RESULTS = ("reason", "t", "error", "steps", "rejected", "evals", "phi", "one_minus_phi",
                "min_one_minus_phi", "x0", "x1", "x2", "x3", "x4", "x5")
-#: The camera loop's option vector, by position.
+#: The camera loop's option vector, by position.  scale: the true body's (tolerances); metric_scale: the
+#: model's, the l of the image metric's S = diag(1, 1/l^2, 1/l^2) (they differ under a wrong feature spacing).
 COMPARE_OPTIONS = ("law", "estimator", "plant", "metric", "inertia", "gain", "damping", "umax", "hold", "delay",
-                   "noise", "substeps", "tol", "t_max", "max_steps", "rtol", "atol", "h0", "scale")
+                   "noise", "substeps", "tol", "t_max", "max_steps", "rtol", "atol", "h0", "scale",
+                   "metric_scale")
 #: The camera loop's result vector, by position.
 COMPARE_RESULTS = ("reason", "t", "error", "path_length", "steps", "evals", "x0", "x1", "x2", "x3", "x4", "x5")
 

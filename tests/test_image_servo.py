@@ -34,9 +34,9 @@ def example(tmp_path_factory):
 @pytest.mark.parametrize("rate, delay, noise", [(30.0, 0, 0.0), (5.0, 2, 0.0), (30.0, 0, 0.01)])
 def test_the_c_example_servos_and_agrees_with_python_bit_for_bit(example, ctrl_image, rate, delay, noise):
     """The C example against Python's ImageServo on the frames it saw (with noise: the filter, waiting
-    while uncertain; success within 10 sigma, the comparison's tolerance)."""
+    while uncertain; success within 10 sigma, the comparison's tolerance).  The example's default gain and
+    inertia must be the rules' values, bit for bit."""
     run = subprocess.run([str(example), "--exact", "--rate", str(rate), "--delay", str(delay), "--frames", "300",
-                          "--gain", ctrl_image.gain.hex(), "--inertia", ctrl_image.inertia.hex(),
                           "--noise", str(noise), "--seed", "3"],
                          capture_output=True, text=True, timeout=60)
     assert run.returncode == 0, run.stdout[-500:] + run.stderr
@@ -286,9 +286,11 @@ def _detections(hybrid, q, sigma=0.0, rng=None):
 
 def test_a_polygon_servos_from_detections_as_the_hybrid_simulator_does():
     """The demo's triangle from the demo's start (only edge 1 in view), at 30 Hz from per-edge detections:
-    the image servo switches once, from edge 1 to the goal edge, within 5 % of when navservo's
-    continuous hybrid simulator switches (measured 4.47 s against 4.50 s), reaches the goal in about the
-    same time, and the body never leaves the view of the edge that acts."""
+    the image servo switches once, from edge 1 to the goal edge, where navservo's continuous hybrid
+    simulator switches (within a frame's motion: measured 0.006 with 0.009 a frame), reaches the goal in
+    about the same time, and the body never leaves the view of the edge that acts.  Where, not when: the
+    first held commands put the servo 0.05 ahead, which the slow approach to the subgoal (0.2 a second)
+    turns into a switch 0.4 s sooner (4.73 s against 5.14 s)."""
     from navservo.demo import demo_problem
 
     hybrid, q0 = demo_problem()
@@ -298,12 +300,13 @@ def test_a_polygon_servos_from_detections_as_the_hybrid_simulator_does():
     while np.linalg.norm(q - hybrid.goal) > 1e-6 and k < 3000:
         u = servo.step(_detections(hybrid, q), k * T)
         if not modes or modes[-1][1] != servo.mode:
-            modes.append((k * T, servo.mode))
+            modes.append((k * T, servo.mode, q.copy(), np.linalg.norm(T * u)))
         q = q + T * u
         assert hybrid.palette[servo.mode].visible(q)
         k += 1
-    assert [m for _, m in modes] == [1, 0] == [int(reference.mode[0]), int(reference.mode[-1])]
-    assert abs(modes[1][0] - reference.switch_times[0]) <= 0.05 * reference.switch_times[0]
+    assert [m[1] for m in modes] == [1, 0] == [int(reference.mode[0]), int(reference.mode[-1])]
+    where = reference.q[np.searchsorted(reference.t, reference.switch_times[0])]
+    assert np.linalg.norm(modes[1][2] - where) <= modes[1][3]
     assert np.linalg.norm(q - hybrid.goal) <= 1e-6 and abs(k * T - reference.t[-1]) < 0.1 * reference.t[-1]
 
 

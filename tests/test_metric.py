@@ -73,7 +73,7 @@ def test_gain_rule_and_conditioning(ctrl, ctrl_image):
     assert ctrl.gain == 1.0 and ctrl.rates[0] == pytest.approx(0.01077, rel=1e-3)
     assert ctrl.conditioning == pytest.approx(694, rel=1e-3)        # the paper's metric (README, NOTES)
     assert ctrl_image.rates[0] == pytest.approx(1.0, rel=1e-12)     # the rule: slowest local rate 1
-    assert ctrl_image.conditioning < 2.5
+    assert ctrl_image.conditioning < 6      # m = 4 lambda_min: the least observable direction at 1/5 of the image flow
     paper = nv.EdgeController(ctrl.camera, ctrl.edge, k=4.0, metric="identity")
     assert paper.rates[0] == pytest.approx(1.0, rel=1e-12) and paper.gain == pytest.approx(1 / 0.01077, rel=1e-3)
     with pytest.raises(ValueError, match="metric: must be one of"):
@@ -82,6 +82,22 @@ def test_gain_rule_and_conditioning(ctrl, ctrl_image):
         nv.EdgeController(ctrl.camera, ctrl.edge, gain=0.0)
     with pytest.raises(ValueError, match="inertia: must be positive"):
         nv.EdgeController(ctrl.camera, ctrl.edge, inertia=-1.0)
+
+
+@pytest.mark.parametrize("size", [1e-3, 7.0, 1e4])
+def test_the_image_metric_is_the_same_at_every_size(camera, size):
+    """G = L^T L + m diag(1, 1/l^2, 1/l^2): a body s times larger, seen from s times farther, gets the same
+    inertia rule and gain, the same law in body lengths, and the same kinetic energy."""
+    def controller(s):
+        return nv.EdgeController(camera, nv.Edge((-0.5 * s, 0.1 * s, 0.5 * s)), goal=(0.2, 0.3 * s, 3.0 * s))
+    ref, big = controller(1.0), controller(size)
+    assert big.scale == size
+    assert big.inertia == pytest.approx(ref.inertia, rel=1e-9) and big.gain == pytest.approx(ref.gain, rel=1e-9)
+    lengths = np.array([1.0, size, size])
+    Q = visible_states(ref, 40, seed=12)
+    V = np.random.default_rng(13).normal(size=Q.shape)
+    np.testing.assert_allclose(big.u(Q * lengths) / lengths, ref.u(Q), rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(big.kinetic_energy(Q * lengths, V * lengths), ref.kinetic_energy(Q, V), rtol=1e-8)
 
 
 def test_every_metric_and_plant_converges_in_view(camera, edge):
@@ -152,7 +168,8 @@ def test_image_space_is_the_generated_function(ctrl_image):
     s = ctrl_image.image_space(Q)
     np.testing.assert_array_equal(s.phi, ctrl_image.phi(Q))
     np.testing.assert_allclose(np.einsum("nki,nk->ni", s.L, s.grad_z), ctrl_image.grad(Q), rtol=1e-12, atol=1e-300)
-    G = np.einsum("nki,nkj->nij", s.L, s.L) + ctrl_image.inertia * np.eye(3)
+    body = np.diag([1.0, ctrl_image.scale**-2, ctrl_image.scale**-2])
+    G = np.einsum("nki,nkj->nij", s.L, s.L) + ctrl_image.inertia * body
     assert np.array_equal(ctrl_image.mass_matrix(Q), G)
     with pytest.raises(ValueError, match="qdot: expected shape"):
         ctrl_image.image_space(Q, np.zeros((2, 3)))

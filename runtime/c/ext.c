@@ -254,7 +254,7 @@ static PyObject *py_camera_loop(PyObject *self, PyObject *const *args, Py_ssize_
 
 /* ---- the single-state fast path ------------------------------------------------------- */
 
-/* Evaluator(function, metric, gain, inertia, geometry, goal): one navigation function with its
+/* Evaluator(function, metric, gain, inertia, scale, geometry, goal): one navigation function with its
  * copied in.  grad(q), u(q) = -gain M(q) grad(q) and evaluate(q) take q as three float64 values
  * (a 1-d float64 array, or a list or tuple of three floats) and return new arrays; they return
  * None for anything else, a non-finite q or a q outside V, so the caller's validating path can
@@ -263,7 +263,7 @@ typedef struct {
     PyObject_HEAD
     const nav_navfn *fn;
     int metric;
-    double gain, inertia;
+    double gain, inertia, scale;
     double params[64];                 /* geometry, then goal */
 } Evaluator;
 
@@ -317,7 +317,7 @@ static PyObject *evaluator_run(Evaluator *e, PyObject *q, int control, double *p
         if (!nav_image_at(&work, e->fn, x, geometry, goal, &img)) return NULL;
         *phi = img.phi;
         *omp = img.omp;
-        nav_image_direction(img.J, e->inertia, img.grad_z, g);
+        nav_image_direction(img.J, e->inertia, e->scale, img.grad_z, g);
     } else {
         nav_call(&work, e->fn->eval, x, geometry, goal, phi, omp, g, NULL);
         if (isnan(*phi)) return NULL;
@@ -357,17 +357,20 @@ static int evaluator_init(PyObject *self, PyObject *args, PyObject *kw)
     PyObject *index;
     Py_buffer geometry, goal;
     int metric;
-    double gain, inertia;
-    if (!PyArg_ParseTuple(args, "Oiddy*y*:Evaluator", &index, &metric, &gain, &inertia, &geometry, &goal)) return -1;
+    double gain, inertia, scale;
+    if (!PyArg_ParseTuple(args, "Oidddy*y*:Evaluator", &index, &metric, &gain, &inertia, &scale, &geometry, &goal))
+        return -1;
     const nav_navfn *fn = navfn_arg(index);
     int ok = fn != NULL && geometry.len == fn->n_geometry * (Py_ssize_t)sizeof(double)
              && goal.len == fn->n_goal * (Py_ssize_t)sizeof(double) && fn->n_geometry + fn->n_goal <= 64
-             && metric >= 0 && metric < NAV_N_METRIC && isfinite(gain) && inertia > 0 && isfinite(inertia);
+             && metric >= 0 && metric < NAV_N_METRIC && isfinite(gain) && inertia > 0 && isfinite(inertia)
+             && scale > 0 && isfinite(scale);
     if (ok) {
         e->fn = fn;
         e->metric = metric;
         e->gain = gain;
         e->inertia = inertia;
+        e->scale = scale;
         memcpy(e->params, geometry.buf, geometry.len);
         memcpy(e->params + fn->n_geometry, goal.buf, goal.len);
     }
@@ -389,7 +392,7 @@ static PyTypeObject EvaluatorType = {
     .tp_name = "navservo._ext.Evaluator",
     .tp_basicsize = sizeof(Evaluator),
     .tp_flags = Py_TPFLAGS_DEFAULT,
-    .tp_doc = "Evaluator(function, metric, gain, inertia, geometry, goal): the single-state fast path of a navigation function",
+    .tp_doc = "Evaluator(function, metric, gain, inertia, scale, geometry, goal): the single-state fast path of a navigation function",
     .tp_methods = evaluator_methods,
     .tp_init = evaluator_init,
     .tp_new = PyType_GenericNew,

@@ -11,9 +11,9 @@ static int law_nf_paper(nav_servo *s, const double *zm, const double *qh, const 
                         double *b);
 
 /* the navigation function in the controller's metric (option "metric"); the image metric
- * G = J^T J + m I (J = dz/dq): e = G^-1 J^T grad_z phi / (1 - phi) at the estimated pose; second order
- * b = -G^-1 J^T curv, the mechanical system of kinetic energy |z'|^2 / 2 + m |q'|^2 / 2 on the barrier
- * potential (navservo's default) */
+ * G = J^T J + m S (J = dz/dq; nav_image_direction): e = G^-1 J^T grad_z phi / (1 - phi) at the estimated
+ * pose; second order b = -G^-1 J^T curv, the mechanical system of kinetic energy q'^T G q' / 2 on the barrier
+ * potential, damped more where it is fast (s->damping = nav_image_damping; navservo's default) */
 static int law_nf(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *e, double *b)
 {
     nav_image_eval img;
@@ -24,9 +24,11 @@ static int law_nf(nav_servo *s, const double *zm, const double *qh, const double
     s->certified = 1;
     if (!nav_image_at(&s->work, s->fn, x, s->model, s->goal, &img)) return NAV_LAW_UNUSABLE;
     for (int i = 0; i < 3; ++i) r[i] = img.grad_z[i] / img.omp;
-    nav_image_direction(img.J, OPT_INERTIA(s), r, e);
-    nav_image_direction(img.J, OPT_INERTIA(s), img.curv, b);
+    nav_image_direction(img.J, OPT_INERTIA(s), s->opt[NAV_CMP_OPT_METRIC_SCALE], r, e);
+    nav_image_direction(img.J, OPT_INERTIA(s), s->opt[NAV_CMP_OPT_METRIC_SCALE], img.curv, b);
     for (int i = 0; i < 3; ++i) b[i] = -b[i];
+    double kinetic = nav_image_kinetic(img.J, OPT_INERTIA(s), s->opt[NAV_CMP_OPT_METRIC_SCALE], qdot);
+    s->damping = nav_image_damping(s->opt[NAV_CMP_OPT_DAMPING], kinetic, s->opt[NAV_CMP_OPT_GAIN]);
     return NAV_LAW_OK;
 }
 

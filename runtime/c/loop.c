@@ -81,13 +81,25 @@ void nav_solve_spd3(const double *A, const double *b, double *x)
     x[0] = (y0 - l10 * x[1] - l20 * x[2]) / l00;
 }
 
-void nav_image_direction(const double *J, double inertia, const double *r, double *out)
+double nav_image_kinetic(const double *J, double inertia, double scale, const double *qdot)
+{
+    double zdot[3] = {0}, body = nav_scaled_norm(qdot, 3, scale);
+    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) zdot[i] += J[3 * i + j] * qdot[j];
+    return 0.5 * (zdot[0] * zdot[0] + zdot[1] * zdot[1] + zdot[2] * zdot[2] + inertia * body * body);
+}
+
+double nav_image_damping(double damping, double kinetic, double gain)
+{
+    return damping * (1 + NAV_KINETIC_DAMPING * kinetic / gain);
+}
+
+void nav_image_direction(const double *J, double inertia, double scale, const double *r, double *out)
 {
     double G[9], v[3];
     for (int i = 0; i < 3; ++i) {
         v[i] = J[i] * r[0] + J[3 + i] * r[1] + J[6 + i] * r[2];
         for (int j = 0; j < 3; ++j) G[3 * i + j] = J[i] * J[j] + J[3 + i] * J[3 + j] + J[6 + i] * J[6 + j];
-        G[4 * i] += inertia;
+        G[4 * i] += i ? inertia / (scale * scale) : inertia;
     }
     nav_solve_spd3(G, v, out);
 }

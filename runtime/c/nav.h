@@ -84,9 +84,19 @@ typedef struct {
     double curv[3];               /* qdot^T (d^2 z_i / dq^2) qdot: z'' = J q'' + curv */
 } nav_image_eval;
 
-/* out = (J^T J + m I)^-1 J^T r: the image metric's direction for an image-space vector r (J = dz/dq,
- * m = inertia > 0, the body's own share of the kinetic energy |J qdot|^2 / 2 + m |qdot|^2 / 2). */
-void nav_image_direction(const double *J, double inertia, const double *r, double *out);
+/* The image metric G = J^T J + m S (J = dz/dq, m = inertia > 0, S = diag(1, 1/l^2, 1/l^2) with l the
+ * body's scale, so that m weighs turning and moving a body length alike at any size): its kinetic
+ * energy qdot^T G qdot / 2 = |J qdot|^2 / 2 + m |qdot|_l^2 / 2, and its direction
+ * out = G^-1 J^T r for an image-space vector r. */
+double nav_image_kinetic(const double *J, double inertia, double scale, const double *qdot);
+/* The second-order image law's damping: K_d (1 + NAV_KINETIC_DAMPING T / gain), T its kinetic energy.  Any
+ * damping >= 0 only removes energy, so the certificate stands; this much more of it where the body is fast
+ * keeps a wrong camera model's error (its curvature and interaction matrix, both met at speed) from
+ * carrying the body across the barrier: focal +-30 % and spacing +10 % then converge from every start
+ * of `navservo compare`, against 73 % (focal +30 %) without it, and nominal runs are no slower. */
+#define NAV_KINETIC_DAMPING 4.0
+double nav_image_damping(double damping, double kinetic, double gain);
+void nav_image_direction(const double *J, double inertia, double scale, const double *r, double *out);
 
 /* The image-space quantities at x = (q, qdot); 0 outside V. */
 int nav_image_at(nav_work *work, const nav_navfn *fn, const double *x, const double *geometry, const double *goal,

@@ -11,6 +11,7 @@ int nav_servo_law(nav_servo *s, const double *zm, const double *qh, const double
 {
     double e[3], b[3] = {0};
     s->certified = 0;
+    s->damping = OPT(DAMPING);
     int st = NAV_LAWS[(int)OPT(LAW)](s, zm, qh, qdot, e, b);
     if (st != NAV_LAW_OK) return st;
     if (!second_order(s)) {
@@ -19,7 +20,7 @@ int nav_servo_law(nav_servo *s, const double *zm, const double *qh, const double
         return NAV_LAW_OK;
     }
     double drive[3], brake[3];            /* a torque limit serves the damping first: the energy must fall */
-    for (int i = 0; i < 3; ++i) drive[i] = -OPT(GAIN) * e[i] + b[i], brake[i] = -OPT(DAMPING) * qdot[i];
+    for (int i = 0; i < 3; ++i) drive[i] = -OPT(GAIN) * e[i] + b[i], brake[i] = -s->damping * qdot[i];
     nav_limit(brake, OPT(UMAX));
     double room = OPT(UMAX) - nav_norm(brake, 3);
     if (OPT(UMAX) > 0 && room > 0) nav_limit(drive, room);
@@ -39,14 +40,8 @@ static int certificate(void *ctx, const double *x, double *value)
     if (!nav_image_at(&s->work, s->fn, x, s->model, s->goal, &img)) return 0;
     double U = nav_log_barrier(img.phi, img.omp), kin = 0;
     if (second_order(s)) {
-        double v2 = x[3] * x[3] + x[4] * x[4] + x[5] * x[5];
-        if ((int)OPT(METRIC) == NAV_METRIC_IMAGE) {
-            double zdot[3] = {0};
-            for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) zdot[i] += img.J[3 * i + j] * x[3 + j];
-            kin = 0.5 * (zdot[0] * zdot[0] + zdot[1] * zdot[1] + zdot[2] * zdot[2] + OPT(INERTIA) * v2);
-        } else {
-            kin = 0.5 * v2;
-        }
+        if ((int)OPT(METRIC) == NAV_METRIC_IMAGE) kin = nav_image_kinetic(img.J, OPT(INERTIA), OPT(METRIC_SCALE), x + 3);
+        else kin = 0.5 * (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]);
     }
     *value = (second_order(s) ? OPT(GAIN) : 1.0) * U + kin;
     return 1;
@@ -311,7 +306,7 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p)
     opt[NAV_CMP_OPT_DELAY] = p->delay;
     opt[NAV_CMP_OPT_NOISE] = p->noise;
     opt[NAV_CMP_OPT_SUBSTEPS] = p->substeps;
-    opt[NAV_CMP_OPT_SCALE] = p->features[2] - p->features[0];
+    opt[NAV_CMP_OPT_SCALE] = opt[NAV_CMP_OPT_METRIC_SCALE] = p->features[2] - p->features[0];
     return nav_servo_setup(s, fn, model, goal, z, p->goal, opt);
 }
 

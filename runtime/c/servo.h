@@ -90,6 +90,7 @@ typedef struct {
     int restart;                          /* the body came to rest: the next frame starts a new sum */
     long frames, evals;
     int have_pose, certified;
+    double damping;                       /* second order: the last law's damping (the nf image law's grows) */
     nav_work work;
 } nav_servo;
 
@@ -144,7 +145,7 @@ extern const nav_estimator NAV_ESTIMATORS[NAV_N_ESTIMATOR];
 int nav_estimate_frame(nav_servo *s, const double *zm, double *qh);
 /* The law's command (velocity, or torque on the second-order plant) from the image zm, the pose qh
  * estimated from it and the velocity qdot, limited to umax: NAV_LAW_OK, or why there is none.
- * Sets s->certified if the law has a certificate to keep. */
+ * Sets s->certified if the law has a certificate to keep, and s->damping to its damping. */
 int nav_servo_law(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *u);
 
 #endif

@@ -4,10 +4,12 @@
  * Laws, metric "identity" (the paper's): u = -gain s grad phi (first order; s = 1, or
  * 1 / (1 - phi) for the barrier flow; |u| saturated at vmax), tau = -gain grad phi - K_d qdot
  * (second order; the barrier flow rescales the whole field by 1 / (1 - phi): same orbits, a
- * clock that does not crawl near dV).  Metric "image" (M = G^-1, G = J^T J + m I, J = dz/dq,
- * m the inertia): u = -gain s G^-1 grad phi (first order: nearly z' = -gain s grad_z phi), or
- * the damped mechanical system of kinetic energy q'^T G q' / 2 = |z'|^2 / 2 + m |q'|^2 / 2 on
- * the potential gain U, tau = -G^-1 J^T (gain s grad_z phi + curv) - K_d q' (second order),
+ * clock that does not crawl near dV).  Metric "image" (M = G^-1, G = J^T J + m S, J = dz/dq,
+ * m the inertia, S = diag(1, 1/l^2, 1/l^2) for the body's scale l): u = -gain s G^-1 grad phi
+ * (first order: nearly z' = -gain s grad_z phi), or the damped mechanical system of kinetic
+ * energy q'^T G q' / 2 = |z'|^2 / 2 + m |q'|_l^2 / 2 on
+ * the potential gain U, tau = -G^-1 J^T (gain s grad_z phi + curv) - K_d' q' (second order; K_d'
+ * = K_d (1 + 4 T / gain) grows with the kinetic energy T, nav_image_damping),
  * whose energy gain U + q'^T G q' / 2, U = phi (exact) or -log(1 - phi) (barrier), never
  * increases; time is physical.
  * Continuous control: DOPRI5; for the first order, ROS2 with the exact Jacobian once DOPRI5
@@ -56,8 +58,9 @@ static void saturate(const sim_ctx *c, double *u)
     if (OPT(VMAX) > 0 && n > OPT(VMAX)) for (int i = 0; i < 3; ++i) u[i] *= OPT(VMAX) / n;
 }
 
-/* The image-metric law at x = (q, qdot), G = J^T J + m I: u = -G^-1 J^T (gain s grad_z phi [+ curv, second
- * order]) [- K_d qdot]: the mechanical system of kinetic energy |z'|^2 / 2 + m |q'|^2 / 2. */
+/* The image-metric law at x = (q, qdot), G = J^T J + m S (nav_image_direction): u = -G^-1 J^T (gain s grad_z phi
+ * [+ curv, second order]) [- K_d' qdot]: the mechanical system of kinetic energy q'^T G q' / 2, damped by
+ * K_d' = nav_image_damping. */
 static int control_image(sim_ctx *c, const double *x, double *u, double *phi, double *omp)
 {
     nav_image_eval e;
@@ -68,16 +71,12 @@ static int control_image(sim_ctx *c, const double *x, double *u, double *phi, do
     *omp = e.omp;
     double scale = barrier(c) ? OPT(GAIN) / e.omp : OPT(GAIN);
     for (int i = 0; i < 3; ++i) r[i] = scale * e.grad_z[i] + (second_order(c) ? e.curv[i] : 0);
-    nav_image_direction(e.J, OPT(INERTIA), r, d);
+    nav_image_direction(e.J, OPT(INERTIA), OPT(SCALE), r, d);
     for (int i = 0; i < 3; ++i) u[i] = -d[i];
     if (second_order(c)) {
-        double zdot[3] = {0};
-        for (int i = 0; i < 3; ++i) {
-            u[i] -= OPT(DAMPING) * x[3 + i];
-            for (int j = 0; j < 3; ++j) zdot[i] += e.J[3 * i + j] * x[3 + j];
-        }
-        c->kin = 0.5 * (zdot[0] * zdot[0] + zdot[1] * zdot[1] + zdot[2] * zdot[2]
-                        + OPT(INERTIA) * (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]));
+        c->kin = nav_image_kinetic(e.J, OPT(INERTIA), OPT(SCALE), x + 3);
+        double damping = nav_image_damping(OPT(DAMPING), c->kin, OPT(GAIN));
+        for (int i = 0; i < 3; ++i) u[i] -= damping * x[3 + i];
     } else {
         saturate(c, u);
     }
