@@ -84,6 +84,19 @@ def test_gain_rule_and_conditioning(ctrl, ctrl_image):
         nv.EdgeController(ctrl.camera, ctrl.edge, inertia=-1.0)
 
 
+def test_the_second_order_image_law_brakes_harder_when_fast(ctrl_image):
+    """tau = -G^-1 L^T (gain grad_z phi / (1 - phi) + curv) - K_d (1 + 4 T / gain) qdot, T = qdot^T G qdot / 2,
+    by hand from the image-space quantities, at the first sample of a run (slow and fast starts)."""
+    c, q = ctrl_image, np.array([0.2, 0.4, 3.5])
+    for v in (np.array([0.01, 0.0, -0.02]), np.array([0.3, -1.0, 0.8])):
+        tr = nv.simulate(c, q, qdot0=v, damping=2.0, t_max=1e-3)
+        phi, gz, L, curv = (a[0] for a in c.image_space(q, v))
+        G = c.mass_matrix(q)[0]
+        T = 0.5 * v @ G @ v
+        tau = -np.linalg.solve(G, L.T @ (c.gain * gz / (1 - phi) + curv)) - 2.0 * (1 + 4 * T / c.gain) * v
+        np.testing.assert_allclose(tr.u[0], tau, rtol=1e-12, atol=1e-12 * np.abs(tau).max())
+
+
 @pytest.mark.parametrize("size", [1e-3, 7.0, 1e4])
 def test_the_image_metric_is_the_same_at_every_size(camera, size):
     """G = L^T L + m diag(1, 1/l^2, 1/l^2): a body s times larger, seen from s times farther, gets the same
