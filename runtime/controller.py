@@ -166,7 +166,7 @@ class EdgeController(Servo):
     @property
     def conditioning(self) -> float:
         """Fastest over slowest local rate at the goal: how stiff the flow is there (694 for the paper's
-        metric at the default problem, 2.15 for the image metric)."""
+        metric at the default problem, 5.31 for the image metric)."""
         return float(self.rates[-1] / self.rates[0])
 
     def __reduce__(self):
