@@ -19,7 +19,8 @@ from .servo import Servo, require_servo
 STATUS = {0: "ok", 1: "predicted", 2: "waiting", 3: "singular", 4: "uncertain"}
 _ERRORS = {-1: "z: the measured feature coordinates must be finite",
            -2: "t: the timestamp must be finite and later than the last frame's",
-           -3: "qdot: the second-order plant needs the finite velocity now"}
+           -3: "qdot: the second-order plant needs the finite velocity now",
+           -4: "qdot, gain: the command would overflow double here (too large a velocity or gain)"}
 #: The latency in whole frames the servo can compensate (NAV_SERVO_MAX_DELAY of servo.h).
 MAX_DELAY: int = _ext.SERVO_MAX_DELAY
 _LAWS = {law.name: law for law in registry.LAWS}

@@ -200,6 +200,19 @@ def test_the_filtered_servo_keeps_the_view_under_noise(ctrl_image):
     assert np.mean(why == "converged") >= 0.97, dict(zip(*np.unique(why, return_counts=True), strict=True))
 
 
+def test_a_command_that_would_overflow_is_refused_and_changes_nothing(ctrl_image, camera, edge):
+    """Second order, a velocity whose braking torque -K_d qdot overflows double: ValueError naming qdot
+    (before, a silent -inf with status "ok"), and the servo is as before, so the next frame's command is a
+    fresh servo's (bit for bit)."""
+    z = nv.sense(camera, edge, np.array([0.2, 0.5, 3.5]))
+    servo, fresh = (nv.ImageServo(ctrl_image, 30.0, plant="second-order") for _ in range(2))
+    with pytest.raises(ValueError, match="qdot, gain: the command would overflow"):
+        servo.step(z, 0.0, qdot=[1e308, 1e308, 1e308])
+    qdot = np.array([0.01, -0.02, 0.03])
+    assert np.array_equal(servo.step(z, 0.0, qdot=qdot), fresh.step(z, 0.0, qdot=qdot))
+    assert np.all(np.isfinite(servo.step(z, 1 / 30, qdot=qdot)))
+
+
 def test_bad_frames_have_defined_outcomes(ctrl_image, camera, edge):
     servo = nv.ImageServo(ctrl_image, 30.0)
     assert servo.step(None, 0.0).tolist() == [0, 0, 0] and servo.status == "waiting" and servo.pose is None

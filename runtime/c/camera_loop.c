@@ -158,6 +158,7 @@ static void run_sampled(nav_loop_ctx *c, double *x, nav_record *r, double *res)
         int s = nav_servo_step(&c->servo, usable[delay] ? frames[delay] : NULL, t - delay * T,
                                second_order(c) ? x + 3 : NULL, u);
         if (s == NAV_SERVO_SINGULAR) { finish(c, res, NAV_END_SINGULAR, t, x, path, steps); break; }
+        if (s < 0) { finish(c, res, NAV_END_DIVERGED, t, x, path, steps); break; }    /* the command overflowed */
         if (s != NAV_SERVO_WAITING && s != NAV_SERVO_UNCERTAIN && nav_scaled_norm(u, 3, OPT(SCALE)) < 1e-12
             && (!second_order(c) || nav_scaled_norm(x + 3, 3, OPT(SCALE)) < 1e-12)) {
             finish(c, res, NAV_END_STALLED, t, x, path, steps);         /* at rest away from the goal */

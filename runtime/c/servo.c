@@ -149,7 +149,7 @@ static int detected(const nav_servo *s, const double *zm)
     return -ze < zm[0] && zm[0] < zm[1] && zm[1] < zm[2] && zm[2] < ze;
 }
 
-int nav_servo_step(nav_servo *s, const double *z, double t, const double *qdot, double *u)
+static int step(nav_servo *s, const double *z, double t, const double *qdot, double *u)
 {
     static const double rest[3] = {0, 0, 0};
     int delay = (int)OPT(DELAY), status;
@@ -193,6 +193,19 @@ int nav_servo_step(nav_servo *s, const double *z, double t, const double *qdot, 
 done:
     memcpy(s->v, qdot, sizeof s->v);
     memcpy(u, s->u, sizeof s->u);
+    return status;
+}
+
+int nav_servo_step(nav_servo *s, const double *z, double t, const double *qdot, double *u)
+{
+    nav_servo before = *s;                /* bad input changes nothing, an overflowing command included */
+    double out[3];
+    int status = step(s, z, t, qdot, out);
+    if (status >= 0 && !(isfinite(out[0]) && isfinite(out[1]) && isfinite(out[2]))) {
+        *s = before;
+        return NAV_SERVO_E_OVERFLOW;
+    }
+    if (status >= 0) memcpy(u, out, sizeof out);
     return status;
 }
 
@@ -321,6 +334,7 @@ const char *nav_servo_message(int code)
     case NAV_SERVO_E_MEASUREMENT: return "z: the measured feature coordinates must be finite";
     case NAV_SERVO_E_TIME: return "t: the timestamp must be finite and later than the last frame's";
     case NAV_SERVO_E_VELOCITY: return "qdot: the second-order plant needs the finite velocity now";
+    case NAV_SERVO_E_OVERFLOW: return "qdot, gain: the command would overflow double here (too large a velocity or gain)";
     case NAV_SERVO_E_CAMERA: return "camera: need a finite focal length > 0, 0 < half-angle < pi/2 and a finite H0";
     case NAV_SERVO_E_EDGE: return "features: need finite pi1 < pi2 < pi3 and a finite edge frame";
     case NAV_SERVO_E_GOAL: return "goal: must be finite with the edge in view";

@@ -42,7 +42,8 @@ enum {
                                            * WAITING, while frames of the body at rest shrink it */
     NAV_SERVO_E_MEASUREMENT = -1,         /* z is not finite */
     NAV_SERVO_E_TIME = -2,                /* t is not finite, or not later than the last frame's */
-    NAV_SERVO_E_VELOCITY = -3             /* the second-order plant needs a finite velocity qdot */
+    NAV_SERVO_E_VELOCITY = -3,            /* the second-order plant needs a finite velocity qdot */
+    NAV_SERVO_E_OVERFLOW = -4             /* the command would not be finite in double (qdot or gain too large) */
 };
 
 /* What nav_servo_init returns: 0, or which parameter is wrong (nav_servo_message says why). */
