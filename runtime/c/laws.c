@@ -23,11 +23,12 @@ static int law_nf(nav_servo *s, const double *zm, const double *qh, const double
     s->evals++;
     s->certified = 1;
     if (!nav_image_at(&s->work, s->fn, x, s->model, s->goal, &img)) return NAV_LAW_UNUSABLE;
+    double m = OPT_INERTIA(s), l = s->opt[NAV_CMP_OPT_METRIC_SCALE];     /* G = J^T J + m diag(1, 1/l^2, 1/l^2) */
     for (int i = 0; i < 3; ++i) r[i] = img.grad_z[i] / img.omp;
-    nav_image_direction(img.J, OPT_INERTIA(s), s->opt[NAV_CMP_OPT_METRIC_SCALE], r, e);
-    nav_image_direction(img.J, OPT_INERTIA(s), s->opt[NAV_CMP_OPT_METRIC_SCALE], img.curv, b);
+    nav_image_direction(img.J, m, l, r, e);
+    nav_image_direction(img.J, m, l, img.curv, b);
     for (int i = 0; i < 3; ++i) b[i] = -b[i];
-    double kinetic = nav_image_kinetic(img.J, OPT_INERTIA(s), s->opt[NAV_CMP_OPT_METRIC_SCALE], qdot);
+    double kinetic = nav_image_kinetic(img.J, m, l, qdot);
     s->damping = nav_image_damping(s->opt[NAV_CMP_OPT_DAMPING], kinetic, s->opt[NAV_CMP_OPT_GAIN]);
     return NAV_LAW_OK;
 }
