@@ -222,7 +222,8 @@ def claim_image_metric(points: int, seed: int) -> tuple[bool, str]:
     """The image metric G = L^T L + m S (L = dz/dq, nonsingular on V by claim 1; S = diag(1, 1/l^2,
     1/l^2), l the body's scale) is positive definite, the compiled L, grad_z phi and qdot^T D^2 z qdot
     are exact, and the first-order law moves the image along the gradient flow:
-    z' = L u = -gain (I - m (L S^-1 L^T + m I)^-1) grad_z phi."""
+    z' = L u = -gain (I - m (L S^-1 L^T + m I)^-1) grad_z phi, m its inertia at the state
+    (EdgeController.inertia_at)."""
     ref = Reference()
     rng = np.random.default_rng(seed)
     worst = dict(L=0.0, curv=0.0, chain=0.0, flow=0.0)
@@ -239,6 +240,7 @@ def claim_image_metric(points: int, seed: int) -> tuple[bool, str]:
         L = L.reshape(-1, 3, 3)
         grad = ctrl.evaluate(Q)[2]
         u = ctrl.u(Q)
+        inertia = ctrl.inertia_at(phi[:, 0])
         for i, (q, v) in enumerate(zip(Q, V, strict=True)):
             L_ref, c_ref = ref.image_space(q, v, g)
             L_ref = np.array([[float(x) for x in row] for row in L_ref])
@@ -249,7 +251,7 @@ def claim_image_metric(points: int, seed: int) -> tuple[bool, str]:
             worst["curv"] = max(worst["curv"], float(np.abs(curv[i] - c_ref).max() / bound))
             chain = np.linalg.norm(L[i].T @ gz[i] - grad[i]) / np.linalg.norm(grad[i])
             worst["chain"] = max(worst["chain"], float(chain))
-            m, lengths = ctrl.inertia, np.diag([1.0, ctrl.scale, ctrl.scale])     # S^-1/2
+            m, lengths = inertia[i], np.diag([1.0, ctrl.scale, ctrl.scale])     # S^-1/2
             G = L[i].T @ L[i] + m * np.diag([1.0, ctrl.scale**-2, ctrl.scale**-2])
             least = min(least, float(np.linalg.eigvalsh(lengths @ G @ lengths)[0] / m))
             Ls = L[i] @ lengths
@@ -266,22 +268,95 @@ def claim_image_metric(points: int, seed: int) -> tuple[bool, str]:
                 f"{worst['flow']:.2g} eps cond(G)")
 
 
+def claim_robust_descent(points: int, seed: int) -> tuple[bool, str]:
+    """A wrong model keeps the first-order image law descending.  Let the true L = L^(I + Delta), u =
+    -G^-1 L^T grad_z psi (psi increasing in phi, G = L^T L + m S).  With B = L S^-1/2 = U Sigma V^T
+    and D = (Sigma^2 + m)^-1, phi' = -psi' a^T D^-1/2 (I + V^T Delta_s V) D^1/2 a, a = D^1/2 Sigma
+    U^T grad_z phi, Delta_s = S^1/2 Delta S^-1/2; so phi' < 0 off the goal wherever |Delta_s| <
+    1 / sqrt(cond D), cond D = cond(S^-1/2 G S^-1/2) <= 1 + lambda_max(B^T B) / (phi^2 m_far) for the
+    inertia m(q) = m + phi^2 m_far, m_far = tr(B*^T B*) / IMAGE_CAP (B* at the goal).  Checked at random
+    states against the worst Delta of that norm (rank one) and random ones; and a wrong feature
+    spacing b is exactly Delta = diag(0, b - 1, b - 1) (an edge frame at the body origin, H0 = I: the
+    model's pose is (theta, b x, b y))."""
+    import navservo as nv
+
+    rng = np.random.default_rng(seed)
+    ref = Reference()
+    worst = dict(descent=np.inf, cap=0.0, spacing=0.0)
+    states = 0
+    for _ in range(max(5, points // 10)):
+        g = random_geometry(rng)
+        goal_q = _random_visible(ref, rng, 1, g)[0]
+        ctrl = controller_for(g, goal_q, float(rng.uniform(3.6, 8.0)))
+        Q = _random_visible(ref, rng, 20, g)
+        Q = Q[ref.boundary_distance(Q, g) > 1e-3]
+        phi, gz, L, _ = ctrl.image_space(Q)
+        u = ctrl.u(Q)
+        s_half = np.array([1.0, ctrl.scale, ctrl.scale])          # S^-1/2
+        for i in range(len(Q)):
+            if not np.linalg.norm(gz[i]) > 0:
+                continue
+            B = L[i] * s_half[None, :]
+            m = float(ctrl.inertia_at(phi[i]))
+            U, sig, Vt = np.linalg.svd(B)
+            d = 1.0 / (sig**2 + m)
+            cond = float(d.max() / d.min())
+            worst["cap"] = max(worst["cap"], cond / (1.0 + sig[0] ** 2 / (phi[i] ** 2 * ctrl.far_inertia)))
+            a = np.sqrt(d) * sig * (U.T @ gz[i])
+            x, y = a / np.sqrt(d), a * np.sqrt(d)                 # D^-1/2 a, D^1/2 a
+            rho = (1 - 1e-6) / np.sqrt(cond)
+            deltas = [-rho * np.outer(x, y) / (np.linalg.norm(x) * np.linalg.norm(y))]
+            for _ in range(4):
+                R = rng.normal(size=(3, 3))
+                deltas.append(rho * R / np.linalg.norm(R, 2))
+            for dp in deltas:                                       # Delta' = V^T Delta_s V
+                delta_s = Vt.T @ dp @ Vt
+                delta = delta_s * s_half[:, None] / s_half[None, :]     # S^-1/2 Delta_s S^1/2
+                true_L = L[i] @ (np.eye(3) + delta)
+                rate = -float(gz[i] @ true_L @ u[i])                # -phi' / psi' ... sign of descent
+                scale = float(np.linalg.norm(gz[i]) * np.linalg.norm(L[i] @ u[i]))
+                worst["descent"] = min(worst["descent"], rate / scale)
+            states += 1
+        b = float(rng.uniform(0.5, 1.5))                            # an edge frame at the body origin, H0 = I
+        cam, pi = nv.Camera(ctrl.camera.focal_length, ctrl.camera.half_angle), ctrl.edge.features
+        span = max(abs(p) for p in pi)
+        goal0 = np.array([0.0, -float(np.mean(pi)), 2.0 * span / np.tan(cam.half_angle) + 0.1])
+        true, wrong = (nv.EdgeController(cam, nv.Edge(tuple(p * c for p in pi)), goal0 * np.array([1.0, c, c]), ctrl.k)
+                       for c in (1.0, b))
+        Q = random_states(rng, 200)
+        Q = Q[true.visible(Q)]
+        L = true.image_space(Q).L
+        Qh = np.array([nv.pose_from_image(cam, wrong.edge, z) for z in nv.sense(cam, true.edge, Q)])
+        Lh = wrong.image_space(Qh).L
+        expected = L @ np.diag([1.0, 1.0 / b, 1.0 / b])
+        worst["spacing"] = max(worst["spacing"], float(np.max(np.abs(Lh - expected) / np.abs(expected).max())))
+    ok = worst["descent"] > 0 and worst["cap"] <= 1 + 1e-9 and worst["spacing"] < 1e-8
+    return ok, (f"{states} random states, random geometries, goals and k: phi' < 0 for the worst Delta of norm "
+                f"1/sqrt(cond) and random ones (least -phi' / (|grad_z phi| |z'|) = {worst['descent']:.2g}); "
+                f"cond <= (1 + lambda_max / (phi^2 m_far)) x {worst['cap']:.6g}; "
+                f"spacing b: L^ = L diag(1, 1/b, 1/b) to "
+                f"{worst['spacing']:.1e}")
+
+
 def claim_image_energy() -> tuple[bool, str]:
-    """The second-order image law tau = -G^-1 L^T (g grad_z U + curv) - K_d qdot, G = L^T L + m S, makes
-    the energy E = g U + |z'|^2 / 2 + m q'^T S q' / 2 decrease at the rate K_d qdot^T G qdot (z'' = L q'' + curv;
+    """The second-order image law tau = -G^-1 (L^T (g grad_z U + curv) + m' S q' / 2) - K_d qdot, G = L^T L +
+    m S with an inertia m(q) whose rate is m' (m(q) = m + phi^2 m_far: m' = 2 m_far phi grad_z phi . z'), makes the
+    energy E = g U + |z'|^2 / 2 + m q'^T S q' / 2 decrease at the rate K_d qdot^T G qdot (z'' = L q'' + curv;
     S = diag(1, 1/l^2, 1/l^2) for any scale l).  The identity holds state by state, so for any damping
     K_d >= 0 that depends on the state, as the law's K_d (1 + 4 T / gain) does (T the kinetic energy)."""
     L = sp.Matrix(3, 3, sp.symbols("l0:9", real=True))
     qd, c, gu = (sp.Matrix(sp.symbols(f"{s}0:3", real=True)) for s in ("w", "c", "u"))
     m, g, kd, s = sp.symbols("m g K_d s", positive=True)
+    md = sp.Symbol("mdot", real=True)
     S = sp.diag(1, s, s)
     G = L.T * L + m * S
     det = G.det()
-    a = G.adjugate() * (-L.T * (g * gu + c) - kd * G * qd)             # det(G) q''
+    a = G.adjugate() * (-L.T * (g * gu + c) - md / 2 * S * qd - kd * G * qd)             # det(G) q''
     zd = L * qd
-    edot = g * gu.dot(zd) * det + zd.dot(L * a + c * det) + m * qd.dot(S * a)  # det(G) dE/dt
+    edot = (g * gu.dot(zd) * det + zd.dot(L * a + c * det) + m * qd.dot(S * a)            # det(G) dE/dt
+            + md / 2 * qd.dot(S * qd) * det)
     ok = sp.expand(edot + kd * (qd.T * G * qd)[0] * det) == 0
-    return bool(ok), ("symbolic identity for a general L, m, scale, gain, curv and grad_z U: dE/dt = -K_d qdot^T G "
+    return bool(ok), ("symbolic identity for a general L, m, m', scale, gain, curv and grad_z U: dE/dt = -K_d qdot^T G "
                       "qdot <= 0, so E(t) <= E(0); with U = -log(1 - phi) every start keeps 1 - phi >= "
                       "exp(-E(0) / g), and qdot^T S qdot <= 2 E(0) / m")
 
@@ -347,6 +422,8 @@ def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, s
         ("8. the second-order image law never increases its energy", claim_image_energy),
         ("9. the image servo's held command keeps the body in V and never increases phi or the energy",
          lambda: claim_discrete_time(points, seed)),
+        ("10. a model within 1/sqrt(cond G) of the true L keeps the first-order image law descending",
+         lambda: claim_robust_descent(small, seed)),
     ]
 
 

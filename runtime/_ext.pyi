@@ -11,6 +11,9 @@ import numpy as np
 
 SIGNATURES: str
 SERVO_MAX_DELAY: int
+IMAGE_CAP: float
+
+def far_inertia(J: np.ndarray, scale: float) -> float: ...
 ENUMS: str
 NAVIGATION_FUNCTIONS: tuple[tuple[str, str, float, str], ...]
 
@@ -24,7 +27,7 @@ def camera_loop(function: int, x0: np.ndarray, truth: np.ndarray, model: np.ndar
                 t: np.ndarray, x: np.ndarray, u: np.ndarray) -> int: ...
 
 class Evaluator:
-    def __init__(self, function: int, metric: int, gain: float, inertia: float, scale: float,
+    def __init__(self, function: int, metric: int, gain: float, inertia: float, far_inertia: float, scale: float,
                  geometry: np.ndarray, goal: np.ndarray) -> None: ...
     def grad(self, q: Any) -> np.ndarray | None: ...
     def u(self, q: Any) -> np.ndarray | None: ...

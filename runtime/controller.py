@@ -1,5 +1,5 @@
 """The edge controller Phi(E, H*) of eq. 17, u = -gain M grad phi with phi = phi_bar o b o c o psi,
-in the paper's metric M = I or the image metric M = (J^T J)^-1, J = d(b o c o psi)/dq."""
+in the paper's metric M = I or the image metric M = G^-1, G = L^T L + m S, L = dz/dq."""
 
 from __future__ import annotations
 
@@ -31,6 +31,9 @@ METRICS = registry.METRICS
 GOAL_SPREAD = 1e-9
 #: The inertia rule: m = INERTIA_RULE times the smallest eigenvalue of S^-1/2 L^T L S^-1/2 at the goal.
 INERTIA_RULE = 4.0
+#: The image law's inertia grows toward dV: m(q) = m + phi(q)^2 m_far, m_far = tr(S^-1/2 L*^T L* S^-1/2) / IMAGE_CAP
+#: with L* = L at the goal (C: nav_image_inertia, nav_far_inertia).
+IMAGE_CAP = float(_ext.IMAGE_CAP)
 #: The default exponent of phi: k = 6 turns the barrier flow toward the goal sooner than the paper's
 #: example k = 4 (second-order image law 12.6 s against 17.2 s median to 1e-3 in `navservo compare`).
 DEFAULT_K = 6.0
@@ -58,12 +61,17 @@ class EdgeController(Servo):
     a fast body is braked harder, which keeps a wrong camera model from throwing it out of view).
     "identity": the paper's eq. 17, u = -gain grad phi.  Both keep V invariant and the goal the
     only attractor (phi decreases at the rate grad phi^T M grad phi).
-    inertia: m > 0 of the image metric, or None (default) for the inertia rule, INERTIA_RULE = 4
-    times the smallest eigenvalue of S^-1/2 L^T L S^-1/2 at the goal: it bounds M where L nearly
-    drops rank (and the second-order speed), and it keeps the law robust to a wrong camera model
-    (focal length +30 %: 100 % of 2000 first-order starts converge, against 99.35 % with a quarter
-    of it and 86 % with a hundredth), at the price of a fifth of the image speed in the least
-    observable direction at the goal, which the gain rule makes up.
+    inertia: m > 0 of the image metric at the goal, or None (default) for the inertia rule,
+    INERTIA_RULE = 4 times the smallest eigenvalue of S^-1/2 L^T L S^-1/2 at the goal: it bounds M
+    where L nearly drops rank (and the second-order speed), at the price of a fifth of the image
+    speed in the least observable direction at the goal, which the gain rule makes up.  Away from
+    the goal the law's inertia grows, m(q) = m + phi(q)^2 far_inertia (``inertia_at``), with
+    far_inertia = tr(S^-1/2 L*^T L* S^-1/2) / IMAGE_CAP from L* at the goal: the local rates and the
+    gain rule are those of m, and where phi ~ 1 (most of V) the metric weighs the pose in every
+    direction about as the image does at the goal, so that a wrong model's interaction matrix,
+    L = L^ (I + Delta), still decreases phi wherever |S^1/2 Delta S^-1/2| < 1 / sqrt(cond G) (``navservo
+    verify``, claim 10): a wrong feature spacing b is Delta = diag(0, b - 1, b - 1) exactly.  Second
+    order, the law adds the term that keeps its energy identity with m(q) (claim 8).
     gain: a positive number, or None (default) for the gain rule: the slowest local rate of
     the flow at the goal is 1, as for IBVS (``rates`` lists them all).  metric="identity",
     gain=1 is the paper's law exactly.
@@ -112,6 +120,8 @@ class EdgeController(Servo):
         _, _, _, L, _ = self._image(np.concatenate([goal, np.zeros(3)])[None, :], geometry, goal_input)
         L = L.reshape(3, 3)
         self.scale = float(edge.features[2] - edge.features[0])
+        #: The image law's inertia grows toward dV by this much times phi^2 (``inertia_at``).
+        self.far_inertia = _ext.far_inertia(np.ascontiguousarray(L), self.scale)
         self._body = np.diag([1.0, self.scale**-2, self.scale**-2])
         lengths = np.diag([1.0, self.scale, self.scale])       # body lengths into metres
         self.inertia = (INERTIA_RULE * float(np.linalg.eigvalsh(lengths @ L.T @ L @ lengths)[0])
@@ -123,7 +133,8 @@ class EdgeController(Servo):
         self.rates = self.gain * unit
         self.compiled = CompiledEdge(index, name, geometry, goal_input, goal, metric, self.gain, self.inertia,
                                      self.scale)
-        self._one = _ext.Evaluator(index, METRICS.index(metric), self.gain, self.inertia, self.scale, geometry,
+        self._one = _ext.Evaluator(index, METRICS.index(metric), self.gain, self.inertia, self.far_inertia, self.scale,
+                                   geometry,
                                    goal_input)
 
     def _local_rates(self, L, ystar, slope, k) -> np.ndarray:
@@ -137,9 +148,15 @@ class EdgeController(Servo):
         Ci = np.linalg.inv(C)
         return np.linalg.eigvalsh(Ci @ H @ Ci.T)
 
-    def _mass(self, L: np.ndarray) -> np.ndarray:
-        """G = L^T L + m S for each (3, 3) L of a stack (N, 3, 3)."""
-        return np.einsum("nki,nkj->nij", L, L) + self.inertia * self._body
+    def _mass(self, L: np.ndarray, phi=0.0) -> np.ndarray:
+        """G = L^T L + m(q) S for each (3, 3) L of a stack (N, 3, 3) at phi (N,) (m at the goal, phi = 0)."""
+        return np.einsum("nki,nkj->nij", L, L) + self.inertia_at(phi)[..., None, None] * self._body
+
+    def inertia_at(self, phi) -> np.ndarray:
+        """The image law's inertia m(q) = m + phi^2 far_inertia at states of navigation function phi (C:
+        nav_image_inertia)."""
+        phi = np.asarray(phi, dtype=float)
+        return self.inertia + phi * phi * self.far_inertia
 
     def image_space(self, q, qdot=None) -> ImageSpace:
         """The image-space quantities at states q (N, 3) with velocities qdot (default 0): phi (N,),
@@ -157,11 +174,12 @@ class EdgeController(Servo):
         return ImageSpace(phi[:, 0], gz, L.reshape(-1, 3, 3), curv)
 
     def mass_matrix(self, q) -> np.ndarray:
-        """(N, 3, 3) the second-order law's mass matrix at states q: G = L^T L + m S (image metric), I
+        """(N, 3, 3) the second-order law's mass matrix at states q: G = L^T L + m(q) S (image metric), I
         (identity); its kinetic energy is qdot^T G qdot / 2."""
         if self.metric == "identity":
             return np.broadcast_to(np.eye(3), (len(_checks.rows(q, "q")[0]), 3, 3)).copy()
-        return self._mass(self.image_space(q).L)
+        img = self.image_space(q)
+        return self._mass(img.L, img.phi)
 
     @property
     def conditioning(self) -> float:
@@ -233,7 +251,8 @@ class EdgeController(Servo):
         return g if g is not None else self.evaluate(q)[2]
 
     def u(self, q):
-        """The control u = -gain M(q) grad phi (eq. 17 for metric="identity", gain=1)."""
+        """The control u = -gain M(q) grad phi (eq. 17 for metric="identity", gain=1); for the image
+        metric M = G^-1 with the inertia m(q) (``inertia_at``)."""
         u = self._one.u(q)
         if u is not None:
             return u
@@ -243,7 +262,7 @@ class EdgeController(Servo):
         phi, gz, L, _ = self.image_space(Q)
         if single and np.isnan(phi[0]):
             self.require_in_view(Q[0], "q")
-        out = -self.gain * np.linalg.solve(self._mass(L), np.einsum("nki,nk->ni", L, gz)[..., None])[..., 0]
+        out = -self.gain * np.linalg.solve(self._mass(L, phi), np.einsum("nki,nk->ni", L, gz)[..., None])[..., 0]
         if single:
             self._require_representable(Q, out[0])
         return out[0] if single else out

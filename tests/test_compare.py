@@ -194,8 +194,8 @@ def test_a_filter_over_frames_beats_a_single_frame_under_noise(ctrl):
     with the known input recovers it: the -ekf rows succeed far more often than their single-frame law."""
     result = C.compare(C.default_controller(), 60, seed=1, laws=["nf", "nf-ekf", "pbvs", "pbvs-ekf"],
                        plants=["first-order"], perturbations=["noise 0.01"], progress=False)
-    rate = {key[0]: result.row(key)["success_rate"] for key in result.outcomes}
-    assert rate["nf-ekf"] >= rate["nf"] + 0.3 and rate["pbvs-ekf"] >= rate["pbvs"] + 0.3, rate
+    wins = {key[0]: int(np.sum(result.reasons(key) == "converged")) for key in result.outcomes}
+    assert wins["nf-ekf"] >= wins["nf"] + 18 and wins["pbvs-ekf"] >= wins["pbvs"] + 18, wins    # 30 % of 60
 
 
 def test_delay_is_compensated_by_the_commands_sent(ctrl):
@@ -245,3 +245,36 @@ def test_polygon_comparison_checks_its_inputs(ctrl, tmp_path):
     r = subprocess.run([sys.executable, "-m", "navservo.cli", "compare-polygon", edge, "--out", str(tmp_path)],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "body.polygon: the polygon comparison needs a polygon body" in r.stderr
+
+
+@pytest.fixture(scope="module")
+def narrow():
+    """A narrow camera and a far goal (NOTES.md), where the image law with a constant inertia lost the view
+    from a third of first-order starts under focal +30 %."""
+    return nv.EdgeController(nv.Camera(2.5, 0.45), nv.Edge((-0.3, 0.05, 0.35)), (0.35, 0.2, 4.5), k=5.0)
+
+
+@pytest.mark.parametrize("pert", ["focal +30%", "30 Hz focal +30%", "focal +10%", "spacing +30%", "spacing -10%"])
+def test_a_wrong_model_keeps_the_view_on_a_narrow_camera(narrow, pert):
+    """First order, the law's inertia grows toward dV (EdgeController.first_order_inertia): every start stays
+    in view and converges, continuous and sampled."""
+    cmp = C.compare(narrow, 200, seed=2, laws=["nf"], perturbations=[pert], plants=["first-order"], progress=False)
+    row = cmp.row(("nf", "first-order", pert))
+    assert row["left_view_rate"] == 0 and row["success_rate"] == 1.0, cmp.reasons(("nf", "first-order", pert))
+
+
+def test_the_inertia_is_the_rule_at_the_goal_and_grows_with_phi_squared(narrow):
+    """m(q) = m + phi(q)^2 tr(S^-1/2 L*^T L* S^-1/2) / IMAGE_CAP, L* at the goal; the law's u uses it."""
+    from conftest import visible_states
+    from navservo.controller import IMAGE_CAP
+
+    goal = narrow.image_space(narrow.goal)
+    assert goal.phi == 0 and narrow.inertia_at(goal.phi) == narrow.inertia
+    s = np.array([1.0, narrow.scale, narrow.scale])
+    np.testing.assert_allclose(narrow.far_inertia, np.sum((goal.L[0] * s) ** 2) / IMAGE_CAP, rtol=1e-14)
+    Q = visible_states(narrow, 200, seed=3)
+    phi, gz, L, _ = narrow.image_space(Q)
+    G = np.einsum("nki,nkj->nij", L, L) + (narrow.inertia + phi**2 * narrow.far_inertia)[:, None, None] * np.diag(s**-2)
+    expected = -narrow.gain * np.linalg.solve(G, np.einsum("nki,nk->ni", L, gz)[..., None])[..., 0]
+    np.testing.assert_allclose(narrow.u(Q), expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
+    np.testing.assert_allclose(narrow.u(Q[0]), expected[0], rtol=1e-9)

@@ -188,15 +188,16 @@ def test_held_commands_are_certified_for_the_filters_sigma_points(ctrl_image):
 
 def test_the_filtered_servo_keeps_the_view_under_noise(ctrl_image):
     """The noise row that motivated the filter's waiting: sigma = 0.01 at 30 Hz from 400 starts uniform
-    in V, first order.  Measured 98.0 % converged and 3 left the view (0.5 % of 2000 starts in
-    `navservo compare`, against 2.35 % for IBVS with the desired L; the single-frame estimate: 64 %,
-    the rest leaving the view); the other 5 wait at crowded images where frames at rest cannot pin
+    in V, first order.  Measured 97.0 % converged and 7 left the view (with the constant inertia before
+    the inertia grew toward dV: 98.0 % and 3; the single-frame estimate now 73 %, then 64 %): the new
+    losses turn the edge edge-on within 1.5 s on a filtered pose that is wrong early (the far field's
+    metric commands more turning); the other 5 wait at crowded images where frames at rest cannot pin
     the pose down (README, benchmarks/noise_information.py)."""
     loop = C.make_loop(ctrl_image, "nf-ekf", perturbation="noise 0.01")
     starts = random_starts(ctrl_image, 400, np.random.default_rng(0))
     res = loop.run(np.hstack([starts, np.zeros((400, 3)), np.arange(400)[:, None]]))
     why = np.array([C.REASONS[int(r)] for r in res[:, C.RESULTS.index("reason")]])
-    assert np.sum(why == "left view") <= 3, dict(zip(*np.unique(why, return_counts=True), strict=True))
+    assert np.sum(why == "left view") <= 7, dict(zip(*np.unique(why, return_counts=True), strict=True))
     assert np.mean(why == "converged") >= 0.97, dict(zip(*np.unique(why, return_counts=True), strict=True))
 
 

@@ -85,15 +85,20 @@ def test_gain_rule_and_conditioning(ctrl, ctrl_image):
 
 
 def test_the_second_order_image_law_brakes_harder_when_fast(ctrl_image):
-    """tau = -G^-1 L^T (gain grad_z phi / (1 - phi) + curv) - K_d (1 + 4 T / gain) qdot, T = qdot^T G qdot / 2,
+    """tau = -G^-1 (L^T (gain grad_z phi / (1 - phi) + curv) + m' S qdot / 2) - K_d (1 + 4 T / gain) qdot,
+    T = qdot^T G qdot / 2, G = L^T L + m(q) S and m' = 2 m_far phi grad_z phi . L qdot the rate of m(q) = m +
+    phi^2 m_far,
     by hand from the image-space quantities, at the first sample of a run (slow and fast starts)."""
     c, q = ctrl_image, np.array([0.2, 0.4, 3.5])
     for v in (np.array([0.01, 0.0, -0.02]), np.array([0.3, -1.0, 0.8])):
         tr = nv.simulate(c, q, qdot0=v, damping=2.0, t_max=1e-3)
         phi, gz, L, curv = (a[0] for a in c.image_space(q, v))
-        G = c.mass_matrix(q)[0]
+        G = L.T @ L + (c.inertia + phi**2 * c.far_inertia) * np.diag([1.0, c.scale**-2, c.scale**-2])
+        np.testing.assert_allclose(c.mass_matrix(q)[0], G, rtol=1e-14, atol=1e-16)
         T = 0.5 * v @ G @ v
-        tau = -np.linalg.solve(G, L.T @ (c.gain * gz / (1 - phi) + curv)) - 2.0 * (1 + 4 * T / c.gain) * v
+        mdot = 2 * c.far_inertia * phi * gz @ (L @ v)
+        drift = 0.5 * mdot * np.array([1.0, c.scale**-2, c.scale**-2]) * v
+        tau = -np.linalg.solve(G, L.T @ (c.gain * gz / (1 - phi) + curv) + drift) - 2.0 * (1 + 4 * T / c.gain) * v
         np.testing.assert_allclose(tr.u[0], tau, rtol=1e-12, atol=1e-12 * np.abs(tau).max())
 
 
@@ -182,7 +187,8 @@ def test_image_space_is_the_generated_function(ctrl_image):
     np.testing.assert_array_equal(s.phi, ctrl_image.phi(Q))
     np.testing.assert_allclose(np.einsum("nki,nk->ni", s.L, s.grad_z), ctrl_image.grad(Q), rtol=1e-12, atol=1e-300)
     body = np.diag([1.0, ctrl_image.scale**-2, ctrl_image.scale**-2])
-    G = np.einsum("nki,nkj->nij", s.L, s.L) + ctrl_image.inertia * body
+    m = ctrl_image.inertia + s.phi**2 * ctrl_image.far_inertia
+    G = np.einsum("nki,nkj->nij", s.L, s.L) + m[:, None, None] * body
     assert np.array_equal(ctrl_image.mass_matrix(Q), G)
     with pytest.raises(ValueError, match="qdot: expected shape"):
         ctrl_image.image_space(Q, np.zeros((2, 3)))

@@ -6,7 +6,7 @@ from navservo.derive import verify
 def test_every_claim_holds(capsys):
     assert verify.run(points=400, seed=1)
     out = capsys.readouterr().out
-    assert out.count("[PASS]") == len(verify.claims(400, 1)) == 9 and "[FAIL]" not in out
+    assert out.count("[PASS]") == len(verify.claims(400, 1)) == 10 and "[FAIL]" not in out
 
 
 def test_a_false_claim_fails(capsys, monkeypatch):

@@ -254,8 +254,8 @@ static PyObject *py_camera_loop(PyObject *self, PyObject *const *args, Py_ssize_
 
 /* ---- the single-state fast path ------------------------------------------------------- */
 
-/* Evaluator(function, metric, gain, inertia, scale, geometry, goal): one navigation function with its
- * copied in.  grad(q), u(q) = -gain M(q) grad(q) and evaluate(q) take q as three float64 values
+/* Evaluator(function, metric, gain, inertia, far_inertia, scale, geometry, goal): one navigation function with
+ * its  grad(q), u(q) = -gain M(q) grad(q) and evaluate(q) take q as three float64 values
  * (a 1-d float64 array, or a list or tuple of three floats) and return new arrays; they return
  * None for anything else, a non-finite q or a q outside V, so the caller's validating path can
  * say why. */
@@ -263,7 +263,7 @@ typedef struct {
     PyObject_HEAD
     const nav_navfn *fn;
     int metric;
-    double gain, inertia, scale;
+    double gain, inertia, scale, far_inertia;
     double params[64];                 /* geometry, then goal */
 } Evaluator;
 
@@ -317,7 +317,7 @@ static PyObject *evaluator_run(Evaluator *e, PyObject *q, int control, double *p
         if (!nav_image_at(&work, e->fn, x, geometry, goal, &img)) return NULL;
         *phi = img.phi;
         *omp = img.omp;
-        nav_image_direction(img.J, e->inertia, e->scale, img.grad_z, g);
+        nav_image_direction(img.J, nav_image_inertia(e->inertia, e->far_inertia, img.phi), e->scale, img.grad_z, NULL, g);
     } else {
         nav_call(&work, e->fn->eval, x, geometry, goal, phi, omp, g, NULL);
         if (isnan(*phi)) return NULL;
@@ -357,13 +357,15 @@ static int evaluator_init(PyObject *self, PyObject *args, PyObject *kw)
     PyObject *index;
     Py_buffer geometry, goal;
     int metric;
-    double gain, inertia, scale;
-    if (!PyArg_ParseTuple(args, "Oidddy*y*:Evaluator", &index, &metric, &gain, &inertia, &scale, &geometry, &goal))
+    double gain, inertia, far_inertia, scale;
+    if (!PyArg_ParseTuple(args, "Oiddddy*y*:Evaluator", &index, &metric, &gain, &inertia, &far_inertia, &scale,
+                          &geometry, &goal))
         return -1;
     const nav_navfn *fn = navfn_arg(index);
     int ok = fn != NULL && geometry.len == fn->n_geometry * (Py_ssize_t)sizeof(double)
              && goal.len == fn->n_goal * (Py_ssize_t)sizeof(double) && fn->n_geometry + fn->n_goal <= 64
              && metric >= 0 && metric < NAV_N_METRIC && isfinite(gain) && inertia > 0 && isfinite(inertia)
+             && far_inertia >= 0 && isfinite(far_inertia)
              && scale > 0 && isfinite(scale);
     if (ok) {
         e->fn = fn;
@@ -373,6 +375,7 @@ static int evaluator_init(PyObject *self, PyObject *args, PyObject *kw)
         e->scale = scale;
         memcpy(e->params, geometry.buf, geometry.len);
         memcpy(e->params + fn->n_geometry, goal.buf, goal.len);
+        e->far_inertia = far_inertia;
     }
     PyBuffer_Release(&geometry);
     PyBuffer_Release(&goal);
@@ -564,7 +567,25 @@ static PyTypeObject ImageServoType = {
 
 /* ---- the module ----------------------------------------------------------------------- */
 
+/* far_inertia(J, scale): nav_far_inertia of a row-major 3x3 J = dz/dq at the goal (9 float64). */
+static PyObject *py_far_inertia(PyObject *self, PyObject *args)
+{
+    (void)self;
+    Py_buffer J;
+    double scale;
+    if (!PyArg_ParseTuple(args, "y*d:far_inertia", &J, &scale)) return NULL;
+    int ok = J.len == 9 * (Py_ssize_t)sizeof(double) && scale > 0 && isfinite(scale);
+    double far = ok ? nav_far_inertia(J.buf, scale) : 0;
+    PyBuffer_Release(&J);
+    if (!ok) {
+        PyErr_SetString(PyExc_ValueError, "far_inertia: J must be 9 float64 values and scale positive");
+        return NULL;
+    }
+    return PyFloat_FromDouble(far);
+}
+
 static PyMethodDef methods[] = {
+    {"far_inertia", py_far_inertia, METH_VARARGS, "far_inertia(J, scale): the image law's inertia toward dV"},
     {"simulate", (PyCFunction)(void (*)(void))py_simulate, METH_FASTCALL,
      "simulate(function, x0, geometry, goal, goal_q, options, t, x, phi, one_minus_phi, u, results) -> samples"},
     {"simulate_batch", (PyCFunction)(void (*)(void))py_simulate_batch, METH_FASTCALL,
@@ -636,16 +657,20 @@ PyMODINIT_FUNC PyInit__ext(void)
     numpy_ndarray = (PyTypeObject *)PyObject_GetAttrString(numpy, "ndarray");
     Py_DECREF(numpy);
     three = PyLong_FromLong(3);
-    if (numpy_empty == NULL || numpy_ndarray == NULL || three == NULL || PyType_Ready(&EvaluatorType) < 0
+    PyObject *cap = PyFloat_FromDouble(NAV_IMAGE_CAP);
+    if (numpy_empty == NULL || numpy_ndarray == NULL || three == NULL || cap == NULL || PyType_Ready(&EvaluatorType) < 0
         || PyModule_AddObjectRef(m, "Evaluator", (PyObject *)&EvaluatorType) < 0
         || PyType_Ready(&ImageServoType) < 0
         || PyModule_AddObjectRef(m, "ImageServo", (PyObject *)&ImageServoType) < 0 || add_functions(m) < 0
         || PyModule_AddIntConstant(m, "SERVO_MAX_DELAY", NAV_SERVO_MAX_DELAY) < 0
+        || PyModule_AddObjectRef(m, "IMAGE_CAP", cap) < 0
         || PyModule_AddIntConstant(m, "LIBMVEC", BUILT_WITH_LIBMVEC) < 0      /* batch kernels on libmvec: not bit-identical */
         || PyModule_AddStringConstant(m, "SIGNATURES", NAV_SIGNATURES) < 0     /* every function's inputs and outputs, JSON */
         || PyModule_AddStringConstant(m, "ENUMS", NAV_ENUMS_JSON) < 0) {      /* the enumerations compiled in, JSON */
+        Py_XDECREF(cap);
         Py_DECREF(m);
         return NULL;
     }
+    Py_DECREF(cap);
     return m;
 }

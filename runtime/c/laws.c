@@ -11,9 +11,10 @@ static int law_nf_paper(nav_servo *s, const double *zm, const double *qh, const 
                         double *b);
 
 /* the navigation function in the controller's metric (option "metric"); the image metric
- * G = J^T J + m S (J = dz/dq; nav_image_direction): e = G^-1 J^T grad_z phi / (1 - phi) at the estimated
- * pose; second order b = -G^-1 J^T curv, the mechanical system of kinetic energy q'^T G q' / 2 on the barrier
- * potential, damped more where it is fast (s->damping = nav_image_damping; navservo's default) */
+ * G = J^T J + m(q) S (J = dz/dq, m(q) = nav_image_inertia, growing toward dV; nav_image_direction):
+ * e = G^-1 J^T grad_z phi / (1 - phi) at the estimated pose; second order b = -G^-1 (J^T curv + plus)
+ * (nav_image_drift), the mechanical system of kinetic energy q'^T G q' / 2 on the barrier potential, damped
+ * more where it is fast (s->damping = nav_image_damping; navservo's default) */
 static int law_nf(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *e, double *b)
 {
     nav_image_eval img;
@@ -23,10 +24,12 @@ static int law_nf(nav_servo *s, const double *zm, const double *qh, const double
     s->evals++;
     s->certified = 1;
     if (!nav_image_at(&s->work, s->fn, x, s->model, s->goal, &img)) return NAV_LAW_UNUSABLE;
-    double m = OPT_INERTIA(s), l = s->opt[NAV_CMP_OPT_METRIC_SCALE];     /* G = J^T J + m diag(1, 1/l^2, 1/l^2) */
+    double l = s->opt[NAV_CMP_OPT_METRIC_SCALE], plus[3];        /* G = J^T J + m diag(1, 1/l^2, 1/l^2) */
+    double m = nav_image_inertia(OPT_INERTIA(s), s->far_inertia, img.phi);
     for (int i = 0; i < 3; ++i) r[i] = img.grad_z[i] / img.omp;
-    nav_image_direction(img.J, m, l, r, e);
-    nav_image_direction(img.J, m, l, img.curv, b);
+    nav_image_direction(img.J, m, l, r, NULL, e);
+    nav_image_drift(img.J, s->far_inertia, img.phi, l, img.grad_z, qdot, plus);
+    nav_image_direction(img.J, m, l, img.curv, plus, b);
     for (int i = 0; i < 3; ++i) b[i] = -b[i];
     double kinetic = nav_image_kinetic(img.J, m, l, qdot);
     s->damping = nav_image_damping(s->opt[NAV_CMP_OPT_DAMPING], kinetic, s->opt[NAV_CMP_OPT_GAIN]);

@@ -93,11 +93,38 @@ double nav_image_damping(double damping, double kinetic, double gain)
     return damping * (1 + NAV_KINETIC_DAMPING * kinetic / gain);
 }
 
-void nav_image_direction(const double *J, double inertia, double scale, const double *r, double *out)
+double nav_far_inertia(const double *Jstar, double scale)
+{
+    double trace = 0;
+    for (int i = 0; i < 3; ++i)
+        trace += Jstar[3 * i] * Jstar[3 * i]
+                 + scale * scale * (Jstar[3 * i + 1] * Jstar[3 * i + 1] + Jstar[3 * i + 2] * Jstar[3 * i + 2]);
+    return trace / NAV_IMAGE_CAP;
+}
+
+double nav_image_inertia(double inertia, double far_inertia, double phi)
+{
+    return inertia + phi * phi * far_inertia;
+}
+
+void nav_image_drift(const double *J, double far_inertia, double phi, double scale, const double *grad_z,
+                     const double *qdot, double *plus)
+{
+    double phidot = 0;
+    for (int i = 0; i < 3; ++i)
+        phidot += grad_z[i] * (J[3 * i] * qdot[0] + J[3 * i + 1] * qdot[1] + J[3 * i + 2] * qdot[2]);
+    double half = far_inertia * phi * phidot;                  /* mdot / 2 = m_far phi phi' */
+    plus[0] = half * qdot[0];
+    plus[1] = half * qdot[1] / (scale * scale);
+    plus[2] = half * qdot[2] / (scale * scale);
+}
+
+void nav_image_direction(const double *J, double inertia, double scale, const double *r, const double *plus,
+                         double *out)
 {
     double G[9], v[3];
     for (int i = 0; i < 3; ++i) {
-        v[i] = J[i] * r[0] + J[3 + i] * r[1] + J[6 + i] * r[2];
+        v[i] = J[i] * r[0] + J[3 + i] * r[1] + J[6 + i] * r[2] + (plus ? plus[i] : 0);
         for (int j = 0; j < 3; ++j) G[3 * i + j] = J[i] * J[j] + J[3 + i] * J[3 + j] + J[6 + i] * J[6 + j];
         G[4 * i] += i ? inertia / (scale * scale) : inertia;
     }

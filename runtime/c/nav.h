@@ -84,19 +84,35 @@ typedef struct {
     double curv[3];               /* qdot^T (d^2 z_i / dq^2) qdot: z'' = J q'' + curv */
 } nav_image_eval;
 
-/* The image metric G = J^T J + m S (J = dz/dq, m = inertia > 0, S = diag(1, 1/l^2, 1/l^2) with l the
- * body's scale, so that m weighs turning and moving a body length alike at any size): its kinetic
- * energy qdot^T G qdot / 2 = |J qdot|^2 / 2 + m |qdot|_l^2 / 2, and its direction
- * out = G^-1 J^T r for an image-space vector r. */
+/* The image metric G = J^T J + m S (J = dz/dq, m > 0 the inertia at the state, nav_image_inertia;
+ * S = diag(1, 1/l^2, 1/l^2) with l the body's scale, so that m weighs turning and moving a body length
+ * alike at any size): its kinetic energy qdot^T G qdot / 2 = |J qdot|^2 / 2 + m |qdot|_l^2 / 2. */
 double nav_image_kinetic(const double *J, double inertia, double scale, const double *qdot);
 /* The second-order image law's damping: K_d (1 + NAV_KINETIC_DAMPING T / gain), T its kinetic energy.  Any
- * damping >= 0 only removes energy, so the certificate stands; this much more of it where the body is fast
- * keeps a wrong camera model's error (its curvature and interaction matrix, both met at speed) from
- * carrying the body across the barrier: focal +-30 % and spacing +10 % then converge from every start
- * of `navservo compare`, against 73 % (focal +30 %) without it, and nominal runs are no slower. */
+ * damping >= 0 only removes energy, so the certificate stands; more of it where the body is fast keeps a
+ * wrong camera model's error (its curvature and interaction matrix, both met at speed) from carrying the
+ * body across the barrier (the README's results measure it). */
 #define NAV_KINETIC_DAMPING 4.0
 double nav_image_damping(double damping, double kinetic, double gain);
-void nav_image_direction(const double *J, double inertia, double scale, const double *r, double *out);
+/* out = G^-1 (J^T r + plus) for an image-space vector r (plus: a pose-space term, or NULL). */
+void nav_image_direction(const double *J, double inertia, double scale, const double *r, const double *plus,
+                         double *out);
+/* The image law's inertia grows toward dV: m(q) = m + phi(q)^2 m_far, with m_far = tr(S^-1/2 J*^T J* S^-1/2) /
+ * NAV_IMAGE_CAP from J* = dz/dq at the goal (nav_far_inertia).  At the goal it is m, and flat there (the local
+ * rates and the gain rule are unchanged); where phi ~ 1, over most of V, the metric weighs the pose in every
+ * direction about as the image does at the goal, so it cannot turn a small error of the model's interaction
+ * matrix into a large one: with the true L = L^ (I + Delta), phi still decreases wherever |S^1/2 Delta S^-1/2|
+ * < 1 / sqrt(cond(S^-1/2 G S^-1/2)) (`navservo verify`, claim 10), and a wrong feature spacing b is exactly
+ * Delta = diag(0, b - 1, b - 1).  Any smooth positive definite metric keeps the navigation function's
+ * guarantees on the exact model; second order, the law adds -G^-1 (mdot / 2) S qdot (nav_image_drift), which
+ * keeps its energy identity (claim 8) with m(q) in the kinetic energy. */
+#define NAV_IMAGE_CAP 8.0
+double nav_far_inertia(const double *Jstar, double scale);
+double nav_image_inertia(double inertia, double far_inertia, double phi);
+/* plus = (mdot / 2) S qdot, mdot = 2 m_far phi phi', phi' = grad_z phi . J qdot: the second-order law's term
+ * for the inertia's change (b = -G^-1 (J^T curv + plus)). */
+void nav_image_drift(const double *J, double far_inertia, double phi, double scale, const double *grad_z,
+                     const double *qdot, double *plus);
 
 /* The image-space quantities at x = (q, qdot); 0 outside V. */
 int nav_image_at(nav_work *work, const nav_navfn *fn, const double *x, const double *geometry, const double *goal,

@@ -40,7 +40,9 @@ static int certificate(void *ctx, const double *x, double *value)
     if (!nav_image_at(&s->work, s->fn, x, s->model, s->goal, &img)) return 0;
     double U = nav_log_barrier(img.phi, img.omp), kin = 0;
     if (second_order(s)) {
-        if ((int)OPT(METRIC) == NAV_METRIC_IMAGE) kin = nav_image_kinetic(img.J, OPT(INERTIA), OPT(METRIC_SCALE), x + 3);
+        if ((int)OPT(METRIC) == NAV_METRIC_IMAGE)
+            kin = nav_image_kinetic(img.J, nav_image_inertia(OPT(INERTIA), s->far_inertia, img.phi), OPT(METRIC_SCALE),
+                                    x + 3);
         else kin = 0.5 * (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]);
     }
     *value = (second_order(s) ? OPT(GAIN) : 1.0) * U + kin;
@@ -247,6 +249,9 @@ int nav_servo_setup(nav_servo *s, const nav_navfn *fn, const double *model, cons
     memcpy(s->qstar, qstar, sizeof s->qstar);
     memcpy(s->opt, opt, sizeof s->opt);
     nav_call(&s->work, navservo_interaction, qstar, model, NULL, z, s->lstar, NULL, NULL);
+    nav_image_eval img;
+    double xstar[6] = {qstar[0], qstar[1], qstar[2], 0, 0, 0};
+    s->far_inertia = nav_image_at(&s->work, fn, xstar, model, goal, &img) ? nav_far_inertia(img.J, OPT(METRIC_SCALE)) : 0;
     nav_servo_reset(s);
     return isfinite(z[0]) && isfinite(z[1]) && isfinite(z[2]) ? 0 : NAV_SERVO_E_GOAL;
 }

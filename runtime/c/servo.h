@@ -80,6 +80,7 @@ typedef struct {
     const nav_navfn *fn;
     double model[NAV_SERVO_MAX_INPUT], goal[NAV_SERVO_MAX_INPUT];
     double zstar[3], qstar[3], lstar[9];  /* the goal image, pose and interaction matrix of the model */
+    double far_inertia;                   /* the image law's inertia toward dV (nav_far_inertia at the goal) */
     double opt[NAV_N_CMP_OPT];            /* the law's options, by NAV_CMP_OPT_* */
     double u[3], v[3];                    /* the command held and the velocity it was computed with */
     double q[3];                          /* the pose estimate now (valid if have_pose) */

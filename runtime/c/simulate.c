@@ -35,6 +35,7 @@ typedef struct {
     double phi, omp, kin;             /* at the last state the law saw; kin: the kinetic part of the energy */
     double J[9], Jn[9];               /* first order, implicit: the field's Jacobian at x, and at the new state */
     double ros2_s;                    /* second order, stiff: 1 / (1 - phi) frozen over the step */
+    double far_inertia;               /* the image law's inertia toward dV (nav_far_inertia at the goal) */
     nav_work work;
 } sim_ctx;
 
@@ -58,23 +59,25 @@ static void saturate(const sim_ctx *c, double *u)
     if (OPT(VMAX) > 0 && n > OPT(VMAX)) for (int i = 0; i < 3; ++i) u[i] *= OPT(VMAX) / n;
 }
 
-/* The image-metric law at x = (q, qdot), G = J^T J + m S (nav_image_direction): u = -G^-1 J^T (gain s grad_z phi
- * [+ curv, second order]) [- K_d' qdot]: the mechanical system of kinetic energy q'^T G q' / 2, damped by
- * K_d' = nav_image_damping. */
+/* The image-metric law at x = (q, qdot), G = J^T J + m(q) S (nav_image_direction, nav_image_inertia):
+ * u = -G^-1 (J^T (gain s grad_z phi [+ curv]) [+ plus]) [- K_d' qdot] ([]: second order; plus of
+ * nav_image_drift): the mechanical system of kinetic energy q'^T G q' / 2, damped by K_d' = nav_image_damping. */
 static int control_image(sim_ctx *c, const double *x, double *u, double *phi, double *omp)
 {
     nav_image_eval e;
-    double r[3], d[3];
+    double r[3], d[3], plus[3];
     c->evals++;
     if (!nav_image_at(&c->work, c->fn, x, c->geometry, c->goal, &e)) { *phi = *omp = NAN; return 0; }
     *phi = e.phi;
     *omp = e.omp;
     double scale = barrier(c) ? OPT(GAIN) / e.omp : OPT(GAIN);
     for (int i = 0; i < 3; ++i) r[i] = scale * e.grad_z[i] + (second_order(c) ? e.curv[i] : 0);
-    nav_image_direction(e.J, OPT(INERTIA), OPT(SCALE), r, d);
+    double m = nav_image_inertia(OPT(INERTIA), c->far_inertia, e.phi);
+    if (second_order(c)) nav_image_drift(e.J, c->far_inertia, e.phi, OPT(SCALE), e.grad_z, x + 3, plus);
+    nav_image_direction(e.J, m, OPT(SCALE), r, second_order(c) ? plus : NULL, d);
     for (int i = 0; i < 3; ++i) u[i] = -d[i];
     if (second_order(c)) {
-        c->kin = nav_image_kinetic(e.J, OPT(INERTIA), OPT(SCALE), x + 3);
+        c->kin = nav_image_kinetic(e.J, m, OPT(SCALE), x + 3);
         double damping = nav_image_damping(OPT(DAMPING), c->kin, OPT(GAIN));
         for (int i = 0; i < 3; ++i) u[i] -= damping * x[3 + i];
     } else {
@@ -324,6 +327,9 @@ long nav_simulate(const nav_navfn *fn, const double *x0, const double *geometry,
     double x[6];
     memcpy(x, x0, sizeof x);
     if (!second_order(&c)) for (int i = 3; i < 6; ++i) x[i] = 0;
+    nav_image_eval star;
+    double xstar[6] = {goal_q[0], goal_q[1], goal_q[2], 0, 0, 0};
+    c.far_inertia = nav_image_at(&c.work, fn, xstar, geometry, goal, &star) ? nav_far_inertia(star.J, opt[NAV_SIM_OPT_SCALE]) : 0;
     if (!inside(&c, x)) {
         finish(&c, res, NAV_END_LEFT_VIEW, 0, x, 0, 0, NAN, NAN, NAN);
         return 0;
