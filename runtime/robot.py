@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from . import _checks
-from .geometry import Camera, pose_error
+from .geometry import Camera, pose_error, pose_from_image
 from .hybrid import HybridController
 from .image_servo import ImageServo
 from .options import PLANTS
@@ -57,6 +57,9 @@ class RobotOptions:
     [0.01]: of the first-order velocity servos (s).  t_max [120]: physical time limit (s).
     tolerance_px [0.25]: converged when every feature of the goal edge is this close to its goal
     image (pixels) and the body is at rest.  frames [60]: frames kept for the animation.
+    focal_error [1]: the servo's model of the camera has this times the true focal length (a wrong
+    calibration; the image edge stays where the sensor puts it, and the goal is the image the true
+    camera sees there, as in ``navservo compare``).
     """
 
     width_px: int = 640
@@ -70,6 +73,7 @@ class RobotOptions:
     t_max: float = 120.0
     tolerance_px: float = 0.25
     frames: int = 60
+    focal_error: float = 1.0
 
     def __post_init__(self):
         for name in ("width_px", "height_px", "frames"):
@@ -77,7 +81,8 @@ class RobotOptions:
         for name in ("width_px", "height_px"):
             if getattr(self, name) > MAX_PIXELS:
                 raise ValueError(f"{name}: at most {MAX_PIXELS} (an offscreen frame's size), got {getattr(self, name)}")
-        for name in ("rate", "thickness", "density", "force_limit", "time_constant", "t_max", "tolerance_px"):
+        for name in ("rate", "thickness", "density", "force_limit", "time_constant", "t_max", "tolerance_px",
+                     "focal_error"):
             _checks.positive_scalar(getattr(self, name), name)
         if _checks.finite_scalar(self.joint_damping, "joint_damping") < 0:
             raise ValueError(f"joint_damping: must be >= 0, got {self.joint_damping}")
@@ -243,6 +248,20 @@ def import_mujoco():
     return mujoco
 
 
+def believed(hybrid: HybridController, focal_error: float) -> HybridController:
+    """The hybrid servo on a model camera of focal_error times the true focal length (the image edge
+    kept), whose goal is the pose where that model sees the true goal image (``compare.Perturbation``)."""
+    if focal_error == 1.0:
+        return hybrid
+    cam = hybrid.camera
+    f = cam.focal_length * focal_error
+    model = Camera(f, float(np.arctan(cam.image_edge / f)), cam.world_in_camera, cam.principal_point)
+    goal = hybrid.palette[hybrid.goal_edge]
+    qstar = pose_from_image(model, goal.edge, goal.goal_image)
+    return HybridController(model, hybrid.polygon, goal=qstar, goal_edge=hybrid.goal_edge, k=hybrid.k,
+                            margin=hybrid.margin, metric=hybrid.metric)
+
+
 def run(hybrid: HybridController, q0, *, plant: str = "first-order", options: RobotOptions | None = None) -> RobotRun:
     """Servo the robot in MuJoCo from pose q0 (at rest) through rendered images until the goal edge's
     features are within ``tolerance_px`` of their goal image with the body at rest, or ``t_max``."""
@@ -279,7 +298,7 @@ def run(hybrid: HybridController, q0, *, plant: str = "first-order", options: Ro
     model.opt.timestep = period / substeps
     data = place(model)
     colours = feature_colours(len(hybrid.polygon))
-    servo = ImageServo(hybrid, o.rate, plant=plant)
+    servo = ImageServo(believed(hybrid, o.focal_error), o.rate, plant=plant)
     zstar = np.asarray(hybrid.palette[hybrid.goal_edge].goal_image)
     to_model = hybrid.camera.focal_length / f_px                # pixels to the model's image units
     frames = int(np.floor(o.t_max * o.rate)) + 1

@@ -126,3 +126,13 @@ def test_the_robot_table_of_a_configuration_is_robot_options():
     from navservo import config
 
     assert set(config.SCHEMA["robot"]) == {f.name for f in fields(robot.RobotOptions)} - {"rate"}
+
+
+@pytest.mark.parametrize("plant", ["first-order", "second-order"])
+def test_a_wrong_focal_length_still_reaches_the_goal_in_mujoco(problem, plant):
+    """[robot] focal_error = 1.3: the servo's model camera has 30 % too long a focal length (the image edge
+    kept, the goal taught as the true image); the view is kept at every frame and the goal reached."""
+    hybrid, q0 = problem
+    run = robot.run(hybrid, q0, plant=plant, options=robot.RobotOptions(focal_error=1.3))
+    assert run.converged and _true_pixel_error(hybrid, run.q[-1]) < 0.5
+    assert run.fov_ok and all(hybrid.palette[m].visible(q) for m, q in zip(run.mode, run.q, strict=True))
