@@ -189,7 +189,8 @@ def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
     believed = _believed(camera, edge, qstar, controller, spec)
     opt = dict(SETTINGS, law=registry.LAWS.index(spec), estimator=registry.ESTIMATORS.index(estimator),
                plant=PLANTS.index(plant), metric=registry.METRICS.index(believed.metric), inertia=believed.inertia,
-               gain=believed.gain, damping=spec.damping,
+               gain=believed.sampled_gain(perturbation.rate, plant) if perturbation.rate else believed.gain,
+               damping=spec.damping,
                hold=1.0 / perturbation.rate if perturbation.rate else 0.0, delay=perturbation.delay,
                noise=perturbation.noise, umax=perturbation.umax or 0.0, tol=perturbation.tolerance,
                scale=controller.compiled.scale, metric_scale=believed.compiled.scale)

@@ -181,6 +181,15 @@ class EdgeController(Servo):
         img = self.image_space(q)
         return self._mass(img.L, img.phi)
 
+    def sampled_gain(self, rate: float, plant: str = "first-order") -> float:
+        """The gain of the law held at ``rate`` frames a second: first order with the gain rule, at most
+        rate / (the fastest local rate at gain 1), so that one period moves the fastest mode by at most
+        its whole error (a zero-order hold is unstable past twice that, and a wrong model's gain error
+        eats the margin); otherwise ``gain``."""
+        if plant != "first-order" or not self.gain_rule:
+            return self.gain
+        return min(self.gain, rate * self.gain / float(self.rates[-1]))
+
     @property
     def conditioning(self) -> float:
         """Fastest over slowest local rate at the goal: how stiff the flow is there (694 for the paper's

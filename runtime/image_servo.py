@@ -97,7 +97,8 @@ class ImageServo:
             options = dict.fromkeys(registry.COMPARE_OPTIONS, 0.0)
             options.update(law=registry.LAWS.index(spec), estimator=registry.ESTIMATORS.index(estimator),
                            plant=PLANTS.index(plant), metric=registry.METRICS.index(c.metric), inertia=c.inertia,
-                           gain=c.gain if spec.gain is None else spec.gain, damping=damping, umax=umax,
+                           gain=edge_controller.sampled_gain(rate, plant) if spec.gain is None else spec.gain,
+                           damping=damping, umax=umax,
                            hold=self.period, delay=delay, noise=noise, substeps=substeps, scale=c.scale,
                            metric_scale=c.scale)
             self._servos.append(_ext.ImageServo(

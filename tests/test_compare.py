@@ -278,3 +278,19 @@ def test_the_inertia_is_the_rule_at_the_goal_and_grows_with_phi_squared(narrow):
     expected = -narrow.gain * np.linalg.solve(G, np.einsum("nki,nk->ni", L, gz)[..., None])[..., 0]
     np.testing.assert_allclose(narrow.u(Q), expected, rtol=1e-9, atol=1e-12 * np.abs(expected).max())
     np.testing.assert_allclose(narrow.u(Q[0]), expected[0], rtol=1e-9)
+
+
+def test_a_stiff_goal_held_at_30_hz_keeps_its_fastest_mode_below_the_camera_rate():
+    """A goal whose local rates span 54 (benchmarks/calibration.py, random 3): at 30 Hz the gain rule's
+    fastest mode would move 1.8 of its error a period, and a 30 % focal error makes that unstable (14 %
+    converged, none left the view); capped at the camera rate, every start converges."""
+    c = nv.EdgeController(nv.Camera(0.896993084430336, 0.4420863039576598),
+                          nv.Edge((-0.48704562931152096, 0.09859444327724132, 0.3615293582476763)),
+                          (-0.02513844, -0.55549489, 3.44907123), k=6.0)
+    assert c.conditioning > 30
+    assert c.sampled_gain(30.0) == pytest.approx(30.0 * c.gain / c.rates[-1], rel=1e-15)
+    assert c.sampled_gain(30.0) < c.gain
+    assert c.sampled_gain(30.0, "second-order") == c.gain == c.sampled_gain(1e6)
+    cmp = C.compare(c, 100, seed=4, laws=["nf"], perturbations=["30 Hz focal +30%"], plants=["first-order"],
+                    progress=False)
+    assert cmp.row(("nf", "first-order", "30 Hz focal +30%"))["success_rate"] == 1.0
