@@ -13,7 +13,8 @@
  *
  * The problem is navservo's default edge: Camera() (f = 1, half-angle pi/4), Edge() (features -0.5,
  * 0, 0.5), EdgeController(camera, edge) with its goal (0, 0, 3), k = 6 and the image metric; --gain
- * and --inertia default to the values its rules give (print(ctrl.gain, ctrl.inertia) in Python).
+ * and --inertia default to the values its rules give (print(ctrl.gain, ctrl.inertia) in Python); below
+ * 5.31 frames a second (this goal's fastest local rate) Python's ImageServo holds ctrl.sampled_gain(rate).
  * The simulated camera sees the true pose with the same model; the plant is qdot = u, the command
  * held between frames.  A frame reaches the servo --delay frames after it is taken.  With --noise
  * the camera adds Gaussian noise of that sigma to each feature (seeded by --seed), a frame that is

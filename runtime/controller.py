@@ -150,13 +150,17 @@ class EdgeController(Servo):
 
     def _mass(self, L: np.ndarray, phi=0.0) -> np.ndarray:
         """G = L^T L + m(q) S for each (3, 3) L of a stack (N, 3, 3) at phi (N,) (m at the goal, phi = 0)."""
-        return np.einsum("nki,nkj->nij", L, L) + self.inertia_at(phi)[..., None, None] * self._body
+        phi = np.asarray(phi, dtype=float)
+        m = self.inertia + phi * phi * self.far_inertia
+        return np.einsum("nki,nkj->nij", L, L) + m[..., None, None] * self._body
 
     def inertia_at(self, phi) -> np.ndarray:
         """The image law's inertia m(q) = m + phi^2 far_inertia at states of navigation function phi (C:
         nav_image_inertia)."""
         phi = np.asarray(phi, dtype=float)
-        return self.inertia + phi * phi * self.far_inertia
+        if np.any((phi < 0) | (phi > 1)):                  # NaN (a state outside V) passes through
+            raise ValueError("phi: a navigation function's value lies in [0, 1]")
+        return self.inertia + phi * phi * self.far_inertia           # as _mass
 
     def image_space(self, q, qdot=None) -> ImageSpace:
         """The image-space quantities at states q (N, 3) with velocities qdot (default 0): phi (N,),
@@ -186,6 +190,8 @@ class EdgeController(Servo):
         rate / (the fastest local rate at gain 1), so that one period moves the fastest mode by at most
         its whole error (a zero-order hold is unstable past twice that, and a wrong model's gain error
         eats the margin); otherwise ``gain``."""
+        rate = _checks.positive_scalar(rate, "rate")
+        _checks.choice(plant, "plant", registry.PLANTS)
         if plant != "first-order" or not self.gain_rule:
             return self.gain
         return min(self.gain, rate * self.gain / float(self.rates[-1]))

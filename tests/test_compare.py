@@ -254,13 +254,15 @@ def narrow():
     return nv.EdgeController(nv.Camera(2.5, 0.45), nv.Edge((-0.3, 0.05, 0.35)), (0.35, 0.2, 4.5), k=5.0)
 
 
+@pytest.mark.parametrize("plant", ["first-order", "second-order"])
 @pytest.mark.parametrize("pert", ["focal +30%", "30 Hz focal +30%", "focal +10%", "spacing +30%", "spacing -10%"])
-def test_a_wrong_model_keeps_the_view_on_a_narrow_camera(narrow, pert):
-    """First order, the law's inertia grows toward dV (EdgeController.first_order_inertia): every start stays
-    in view and converges, continuous and sampled."""
-    cmp = C.compare(narrow, 200, seed=2, laws=["nf"], perturbations=[pert], plants=["first-order"], progress=False)
-    row = cmp.row(("nf", "first-order", pert))
-    assert row["left_view_rate"] == 0 and row["success_rate"] == 1.0, cmp.reasons(("nf", "first-order", pert))
+def test_a_wrong_model_keeps_the_view_on_a_narrow_camera(narrow, pert, plant):
+    """The law's inertia grows toward dV (EdgeController.inertia_at): every start stays in view and converges,
+    continuous and sampled, on both plants (with a constant inertia, focal +30 % lost the view from a third
+    of first-order and nearly half of second-order starts here, 200 starts of seed 0)."""
+    cmp = C.compare(narrow, 200, seed=2, laws=["nf"], perturbations=[pert], plants=[plant], progress=False)
+    row = cmp.row(("nf", plant, pert))
+    assert row["left_view_rate"] == 0 and row["success_rate"] == 1.0, cmp.reasons(("nf", plant, pert))
 
 
 def test_the_inertia_is_the_rule_at_the_goal_and_grows_with_phi_squared(narrow):
@@ -294,3 +296,15 @@ def test_a_stiff_goal_held_at_30_hz_keeps_its_fastest_mode_below_the_camera_rate
     cmp = C.compare(c, 100, seed=4, laws=["nf"], perturbations=["30 Hz focal +30%"], plants=["first-order"],
                     progress=False)
     assert cmp.row(("nf", "first-order", "30 Hz focal +30%"))["success_rate"] == 1.0
+
+
+def test_the_inertia_and_sampled_gain_refuse_bad_input(narrow):
+    for bad in (-0.1, 1.5):
+        with pytest.raises(ValueError, match="phi: a navigation function's value lies in"):
+            narrow.inertia_at(bad)
+    assert np.isnan(narrow.inertia_at(np.array([0.5, np.nan]))[1])     # a batch row outside V stays NaN
+    for bad in (0.0, -30.0, float("nan"), "fast"):
+        with pytest.raises(ValueError, match="rate"):
+            narrow.sampled_gain(bad)
+    with pytest.raises(ValueError, match="plant: must be one of"):
+        narrow.sampled_gain(30.0, "third-order")

@@ -35,9 +35,11 @@ def example(tmp_path_factory):
 def test_the_c_example_servos_and_agrees_with_python_bit_for_bit(example, ctrl_image, rate, delay, noise):
     """The C example against Python's ImageServo on the frames it saw (with noise: the filter, waiting
     while uncertain; success within 10 sigma, the comparison's tolerance).  The example's default gain and
-    inertia must be the rules' values, bit for bit."""
+    inertia must be the rules' values, bit for bit; below the goal's fastest local rate (5.31 here) Python's
+    servo holds the sampled gain (EdgeController.sampled_gain), which the example is then given."""
+    gain = [] if ctrl_image.sampled_gain(rate) == ctrl_image.gain else ["--gain", ctrl_image.sampled_gain(rate).hex()]
     run = subprocess.run([str(example), "--exact", "--rate", str(rate), "--delay", str(delay), "--frames", "300",
-                          "--noise", str(noise), "--seed", "3"],
+                          "--noise", str(noise), "--seed", "3", *gain],
                          capture_output=True, text=True, timeout=60)
     assert run.returncode == 0, run.stdout[-500:] + run.stderr
     *frames, summary = run.stdout.strip().splitlines()
@@ -188,16 +190,15 @@ def test_held_commands_are_certified_for_the_filters_sigma_points(ctrl_image):
 
 def test_the_filtered_servo_keeps_the_view_under_noise(ctrl_image):
     """The noise row that motivated the filter's waiting: sigma = 0.01 at 30 Hz from 400 starts uniform
-    in V, first order.  Measured 97.0 % converged and 7 left the view (with the constant inertia before
-    the inertia grew toward dV: 98.0 % and 3; the single-frame estimate now 73 %, then 64 %): the new
-    losses turn the edge edge-on within 1.5 s on a filtered pose that is wrong early (the far field's
-    metric commands more turning); the other 5 wait at crowded images where frames at rest cannot pin
-    the pose down (README, benchmarks/noise_information.py)."""
+    in V, first order.  Measured 97.75 % converged and 4 left the view (with a constant inertia, before the
+    inertia grew toward dV: 98.0 % and 3; the single-frame estimate: 64 % then): the losses turn the edge
+    edge-on within 1.5 s on a filtered pose that is wrong early; the others wait at crowded images where
+    frames at rest cannot pin the pose down (README, benchmarks/noise_information.py)."""
     loop = C.make_loop(ctrl_image, "nf-ekf", perturbation="noise 0.01")
     starts = random_starts(ctrl_image, 400, np.random.default_rng(0))
     res = loop.run(np.hstack([starts, np.zeros((400, 3)), np.arange(400)[:, None]]))
     why = np.array([C.REASONS[int(r)] for r in res[:, C.RESULTS.index("reason")]])
-    assert np.sum(why == "left view") <= 7, dict(zip(*np.unique(why, return_counts=True), strict=True))
+    assert np.sum(why == "left view") <= 4, dict(zip(*np.unique(why, return_counts=True), strict=True))
     assert np.mean(why == "converged") >= 0.97, dict(zip(*np.unique(why, return_counts=True), strict=True))
 
 

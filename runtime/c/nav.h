@@ -106,7 +106,7 @@ void nav_image_direction(const double *J, double inertia, double scale, const do
  * Delta = diag(0, b - 1, b - 1).  Any smooth positive definite metric keeps the navigation function's
  * guarantees on the exact model; second order, the law adds -G^-1 (mdot / 2) S qdot (nav_image_drift), which
  * keeps its energy identity (claim 8) with m(q) in the kinetic energy. */
-#define NAV_IMAGE_CAP 8.0
+#define NAV_IMAGE_CAP 30.0
 double nav_far_inertia(const double *Jstar, double scale);
 double nav_image_inertia(double inertia, double far_inertia, double phi);
 /* plus = (mdot / 2) S qdot, mdot = 2 m_far phi phi', phi' = grad_z phi . J qdot: the second-order law's term
