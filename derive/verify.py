@@ -218,6 +218,16 @@ def claim_hessian(points: int, seed: int) -> tuple[bool, str]:
                 f"{', '.join(f'{e:.4g}' for e in default_eigs)} (condition {default_eigs[2] / default_eigs[0]:.0f})")
 
 
+def _random_problems(ref: Reference, rng, points: int):
+    """(geometry, controller, states >= 1e-3 from dV) for random geometries, goals and k."""
+    for _ in range(max(5, points // 10)):
+        g = random_geometry(rng)
+        goal_q = _random_visible(ref, rng, 1, g)[0]
+        ctrl = controller_for(g, goal_q, float(rng.uniform(3.6, 8.0)))
+        Q = _random_visible(ref, rng, 20, g)
+        yield g, ctrl, Q[ref.boundary_distance(Q, g) > 1e-3]
+
+
 def claim_image_metric(points: int, seed: int) -> tuple[bool, str]:
     """The image metric G = L^T L + m S (L = dz/dq, nonsingular on V by claim 1; S = diag(1, 1/l^2,
     1/l^2), l the body's scale) is positive definite, the compiled L, grad_z phi and qdot^T D^2 z qdot
@@ -228,12 +238,7 @@ def claim_image_metric(points: int, seed: int) -> tuple[bool, str]:
     rng = np.random.default_rng(seed)
     worst = dict(L=0.0, curv=0.0, chain=0.0, flow=0.0)
     least, states = np.inf, 0
-    for _ in range(max(5, points // 10)):
-        g = random_geometry(rng)
-        goal_q = _random_visible(ref, rng, 1, g)[0]
-        ctrl = controller_for(g, goal_q, float(rng.uniform(3.6, 8.0)))
-        Q = _random_visible(ref, rng, 20, g)
-        Q = Q[ref.boundary_distance(Q, g) > 1e-3]
+    for g, ctrl, Q in _random_problems(ref, rng, points):
         V = rng.normal(size=Q.shape)
         phi, _, gz, L, curv = Compiled(ctrl.compiled.image_function)(np.column_stack([Q, V]), ctrl.compiled.geometry,
                                                                     ctrl.compiled.goal_input)
@@ -284,12 +289,7 @@ def claim_robust_descent(points: int, seed: int) -> tuple[bool, str]:
     ref = Reference()
     worst = dict(descent=np.inf, cap=0.0, spacing=0.0)
     states = 0
-    for _ in range(max(5, points // 10)):
-        g = random_geometry(rng)
-        goal_q = _random_visible(ref, rng, 1, g)[0]
-        ctrl = controller_for(g, goal_q, float(rng.uniform(3.6, 8.0)))
-        Q = _random_visible(ref, rng, 20, g)
-        Q = Q[ref.boundary_distance(Q, g) > 1e-3]
+    for _, ctrl, Q in _random_problems(ref, rng, points):
         phi, gz, L, _ = ctrl.image_space(Q)
         u = ctrl.u(Q)
         s_half = np.array([1.0, ctrl.scale, ctrl.scale])          # S^-1/2
