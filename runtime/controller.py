@@ -68,9 +68,10 @@ class EdgeController(Servo):
     the goal the law's inertia grows, m(q) = m + phi(q)^2 far_inertia (``inertia_at``), with
     far_inertia = tr(S^-1/2 L*^T L* S^-1/2) / IMAGE_CAP from L* at the goal: the local rates and the
     gain rule are those of m, and where phi ~ 1 (most of V) the metric weighs the pose in every
-    direction about as the image does at the goal, so that a wrong model's interaction matrix,
-    L = L^ (I + Delta), still decreases phi wherever |S^1/2 Delta S^-1/2| < 1 / sqrt(cond G) (``navservo
-    verify``, claim 10): a wrong feature spacing b is Delta = diag(0, b - 1, b - 1) exactly.  Second
+    direction at least 1 / IMAGE_CAP as much as the image does at the goal, so that with the true
+    L = L^ (I + Delta) (L^ the model's) phi still decreases wherever |S^1/2 Delta S^-1/2| < 1 /
+    sqrt(cond G) (``navservo verify``, claim 10): a wrong feature spacing b is Delta = diag(0, b - 1,
+    b - 1) exactly.  Second
     order, the law adds the term that keeps its energy identity with m(q) (claim 8).
     gain: a positive number, or None (default) for the gain rule: the slowest local rate of
     the flow at the goal is 1, as for IBVS (``rates`` lists them all).  metric="identity",
