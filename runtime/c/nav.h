@@ -101,8 +101,9 @@ void nav_image_direction(const double *J, double inertia, double scale, const do
  * NAV_IMAGE_CAP from J* = dz/dq at the goal (nav_far_inertia).  At the goal it is m, and flat there (the local
  * rates and the gain rule are unchanged); where phi ~ 1, over most of V, the metric weighs the pose in every
  * direction at least 1 / NAV_IMAGE_CAP as much as the image does at the goal, so it cannot turn a small error
- * of the model's interaction matrix into a large one: with the true L = L^ (I + Delta), phi still decreases wherever |S^1/2 Delta S^-1/2|
- * < 1 / sqrt(cond(S^-1/2 G S^-1/2)) (`navservo verify`, claim 10), and a wrong feature spacing b is exactly
+ * of the model's interaction matrix into a large one: with the true L = L^ (I + Delta), phi still decreases
+ * wherever |S^1/2 Delta S^-1/2| < 1 / sqrt(cond(S^-1/2 G S^-1/2)) (`navservo verify`, claim 10), and a wrong
+ * feature spacing b is exactly
  * Delta = diag(0, b - 1, b - 1).  Any smooth positive definite metric keeps the navigation function's
  * guarantees on the exact model; second order, the law adds -G^-1 (mdot / 2) S qdot (nav_image_drift), which
  * keeps its energy identity (claim 8) with m(q) in the kinetic energy. */
