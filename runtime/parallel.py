@@ -127,14 +127,21 @@ def run_jobs(jobs, width: int, workers: int = 2, on_done: Callable[[int], None] 
         return results
     distributed = _distributed()
     client = _Cluster.client(scheduler, workers)
-    cores = max(1, sum(client.nthreads().values()))
+    try:
+        cores = max(1, sum(client.nthreads().values()))
+    except (AssertionError, OSError, distributed.comm.CommClosedError):  # its connection broke: connect afresh
+        _Cluster.clients.pop((scheduler, workers if scheduler == "processes" else 0), None)
+        client = _Cluster.client(scheduler, workers)
+        cores = max(1, sum(client.nthreads().values()))
     futures = {}
     for j, (inputs, work) in enumerate(jobs):
         for idx in _chunks(len(inputs), max(8 * cores // len(jobs), 1, -(-len(inputs) // CHUNK_ROWS))):
             futures[client.submit(work, inputs[idx], retries=3, pure=False)] = (j, idx)
-    for future in distributed.as_completed(futures):
+    # results come with the futures (as_completed gathers them on the client's own loop: a future's
+    # result() called from this thread could wait on an event of another loop after a worker died)
+    for future, out in distributed.as_completed(futures, with_results=True):
         j, idx = futures.pop(future)
-        results[j][idx] = future.result()
+        results[j][idx] = out
         future.release()
         if on_done:
             on_done(len(idx))
