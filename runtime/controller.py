@@ -151,17 +151,18 @@ class EdgeController(Servo):
 
     def _mass(self, L: np.ndarray, phi=0.0) -> np.ndarray:
         """G = L^T L + m(q) S for each (3, 3) L of a stack (N, 3, 3) at phi (N,) (m at the goal, phi = 0)."""
+        return np.einsum("nki,nkj->nij", L, L) + self._inertia(phi)[..., None, None] * self._body
+
+    def _inertia(self, phi) -> np.ndarray:
         phi = np.asarray(phi, dtype=float)
-        m = self.inertia + phi * phi * self.far_inertia
-        return np.einsum("nki,nkj->nij", L, L) + m[..., None, None] * self._body
+        return self.inertia + phi * phi * self.far_inertia
 
     def inertia_at(self, phi) -> np.ndarray:
         """The image law's inertia m(q) = m + phi^2 far_inertia at states of navigation function phi (C:
         nav_image_inertia)."""
-        phi = np.asarray(phi, dtype=float)
-        if np.any((phi < 0) | (phi > 1)):                  # NaN (a state outside V) passes through
+        if np.any((np.asarray(phi) < 0) | (np.asarray(phi) > 1)):     # NaN (a state outside V) passes through
             raise ValueError("phi: a navigation function's value lies in [0, 1]")
-        return self.inertia + phi * phi * self.far_inertia           # as _mass
+        return self._inertia(phi)
 
     def image_space(self, q, qdot=None) -> ImageSpace:
         """The image-space quantities at states q (N, 3) with velocities qdot (default 0): phi (N,),

@@ -102,6 +102,14 @@ double nav_far_inertia(const double *Jstar, double scale)
     return trace / NAV_IMAGE_CAP;
 }
 
+double nav_far_inertia_at(nav_work *work, const nav_navfn *fn, const double *goal_q, const double *geometry,
+                          const double *goal, double scale)
+{
+    nav_image_eval star;
+    double x[6] = {goal_q[0], goal_q[1], goal_q[2], 0, 0, 0};
+    return nav_image_at(work, fn, x, geometry, goal, &star) ? nav_far_inertia(star.J, scale) : 0;
+}
+
 double nav_image_inertia(double inertia, double far_inertia, double phi)
 {
     return inertia + phi * phi * far_inertia;

@@ -109,6 +109,9 @@ void nav_image_direction(const double *J, double inertia, double scale, const do
  * keeps its energy identity (claim 8) with m(q) in the kinetic energy. */
 #define NAV_IMAGE_CAP 30.0
 double nav_far_inertia(const double *Jstar, double scale);
+/* nav_far_inertia at the goal q* of navigation function fn (its J from fn->image at rest); 0 if q* is outside V. */
+double nav_far_inertia_at(nav_work *work, const nav_navfn *fn, const double *goal_q, const double *geometry,
+                          const double *goal, double scale);
 double nav_image_inertia(double inertia, double far_inertia, double phi);
 /* plus = (mdot / 2) S qdot, mdot = 2 m_far phi phi', phi' = grad_z phi . J qdot: the second-order law's term
  * for the inertia's change (b = -G^-1 (J^T curv + plus)). */

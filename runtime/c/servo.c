@@ -249,9 +249,7 @@ int nav_servo_setup(nav_servo *s, const nav_navfn *fn, const double *model, cons
     memcpy(s->qstar, qstar, sizeof s->qstar);
     memcpy(s->opt, opt, sizeof s->opt);
     nav_call(&s->work, navservo_interaction, qstar, model, NULL, z, s->lstar, NULL, NULL);
-    nav_image_eval img;
-    double xstar[6] = {qstar[0], qstar[1], qstar[2], 0, 0, 0};
-    s->far_inertia = nav_image_at(&s->work, fn, xstar, model, goal, &img) ? nav_far_inertia(img.J, OPT(METRIC_SCALE)) : 0;
+    s->far_inertia = nav_far_inertia_at(&s->work, fn, qstar, model, goal, OPT(METRIC_SCALE));
     nav_servo_reset(s);
     return isfinite(z[0]) && isfinite(z[1]) && isfinite(z[2]) ? 0 : NAV_SERVO_E_GOAL;
 }

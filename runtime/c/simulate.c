@@ -327,9 +327,7 @@ long nav_simulate(const nav_navfn *fn, const double *x0, const double *geometry,
     double x[6];
     memcpy(x, x0, sizeof x);
     if (!second_order(&c)) for (int i = 3; i < 6; ++i) x[i] = 0;
-    nav_image_eval star;
-    double xstar[6] = {goal_q[0], goal_q[1], goal_q[2], 0, 0, 0};
-    c.far_inertia = nav_image_at(&c.work, fn, xstar, geometry, goal, &star) ? nav_far_inertia(star.J, opt[NAV_SIM_OPT_SCALE]) : 0;
+    c.far_inertia = nav_far_inertia_at(&c.work, fn, goal_q, geometry, goal, opt[NAV_SIM_OPT_SCALE]);
     if (!inside(&c, x)) {
         finish(&c, res, NAV_END_LEFT_VIEW, 0, x, 0, 0, NAN, NAN, NAN);
         return 0;
