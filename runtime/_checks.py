@@ -84,11 +84,12 @@ def rows(value, name: str, size: int = 3) -> tuple[np.ndarray, bool]:
     return arr, single
 
 
-def whole(value, name: str, least: int) -> int:
-    """A whole number (an int, or a float with no fraction; not a bool) of at least ``least``."""
+def whole(value, name: str, least: int, most: int = 2**62) -> int:
+    """A whole number (an int, or a float with no fraction; not a bool) from ``least`` to ``most``."""
     ok = isinstance(value, (int, np.integer)) or (isinstance(value, float) and value.is_integer())
-    if isinstance(value, (bool, np.bool_)) or not ok or value < least or value > 2**62:
-        raise ValueError(f"{name}: must be a whole number of at least {least}, got {value!r}")
+    if isinstance(value, (bool, np.bool_)) or not ok or not least <= value <= most:
+        span = f"of at least {least}" if most == 2**62 else f"from {least} to {most}"
+        raise ValueError(f"{name}: must be a whole number {span}, got {value!r}")
     return int(value)
 
 

@@ -7,12 +7,13 @@ same commands bit for bit.
 
 from __future__ import annotations
 
+import threading
 from typing import Any
 
 import numpy as np
 
 from . import _checks, _ext, registry
-from .options import PLANTS, Options
+from .options import MAX_SUBSTEPS, PLANTS, Options
 from .servo import Servo, require_servo
 
 #: What ``ImageServo.status`` says after a step, by the C servo's status code (servo.h).
@@ -87,7 +88,7 @@ class ImageServo:
         spec = _LAWS[law]
         damping = spec.damping if damping is None else _checks.positive_scalar(damping, "damping")
         umax = 0.0 if vmax is None else _checks.positive_scalar(vmax, "vmax")
-        substeps = _checks.whole(substeps, "substeps", 1)
+        substeps = _checks.whole(substeps, "substeps", 1, MAX_SUBSTEPS)
         self.controller, self.rate, self.delay, self.noise = controller, rate, delay, noise
         self.estimator, self.law, self.plant = estimator, law, plant
         self.period = 1.0 / rate
@@ -106,6 +107,7 @@ class ImageServo:
                 np.array(edge_controller.goal), np.array([float(options[k]) for k in registry.COMPARE_OPTIONS])))
             per_edge.append(options)
         self._u = np.zeros(3)
+        self._lock = threading.Lock()
         self._t: float | None = None
         self.status: str | None = None
         self.mode = int(controller.select(controller.goal))
@@ -125,7 +127,18 @@ class ImageServo:
                 for i, e in enumerate(entries)]
 
     def step(self, z, t: float, qdot=None) -> np.ndarray:
-        """The command to hold from the frame with measured image z (or None) taken at t."""
+        """The command to hold from the frame with measured image z (or None) taken at t.  A frame
+        refused (an error) leaves the servo as it was; steps from several threads run one at a time."""
+        with self._lock:
+            saved = [servo.copy() for servo in self._servos]
+            try:
+                return self._step(z, t, qdot)
+            except BaseException:
+                for servo, state in zip(self._servos, saved, strict=True):
+                    servo.assign(state)
+                raise
+
+    def _step(self, z, t: float, qdot) -> np.ndarray:
         frames = self._frames(z)
         t = _checks.finite_scalar(t, "t")
         if self._t is not None and not t > self._t:
@@ -144,13 +157,12 @@ class ImageServo:
                 raise ValueError(_ERRORS.get(code, f"the servo refused the frame (code {code})"))
             commands.append(u)
             codes.append(code)
-        self._t = t
+        mode = self.mode
         if len(self._servos) > 1:
-            self.mode = self._supervise(codes, qdot)
+            mode = self._supervise(codes, qdot)
             for servo in self._servos:
-                servo.hold(commands[self.mode])
-        self.status = STATUS[codes[self.mode]]
-        self._u = commands[self.mode]
+                servo.hold(commands[mode])
+        self._t, self.mode, self.status, self._u = t, mode, STATUS[codes[mode]], commands[mode]
         return self._u.copy()
 
     def _supervise(self, codes: list[int], qdot) -> int:
@@ -181,11 +193,24 @@ class ImageServo:
 
     def reset(self) -> None:
         """Start over: no frame seen, no command held."""
-        for servo in self._servos:
-            servo.reset()
-        self._t = None
-        self.status = None
-        self.mode = int(self.controller.select(self.controller.goal))
+        with self._lock:
+            for servo in self._servos:
+                servo.reset()
+            self._t = None
+            self.status = None
+            self.mode = int(self.controller.select(self.controller.goal))
+
+    def __copy__(self) -> ImageServo:
+        """An independent servo in the same state (the controller, which does not change, is shared)."""
+        with self._lock:
+            new = object.__new__(type(self))
+            new.__dict__.update(self.__dict__)
+            new._servos = [servo.copy() for servo in self._servos]
+            new._u, new.options, new._lock = self._u.copy(), dict(self.options), threading.Lock()
+        return new
+
+    def __deepcopy__(self, memo) -> ImageServo:
+        return self.__copy__()
 
     @property
     def pose(self) -> np.ndarray | None:

@@ -11,10 +11,12 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from . import _checks, registry
+from . import _checks, _ext, registry
 
 PLANTS = registry.PLANTS
 FLOWS = registry.FLOWS
+#: The most visibility checks of a held command per period (NAV_MAX_SUBSTEPS of nav.h).
+MAX_SUBSTEPS: int = _ext.MAX_SUBSTEPS
 
 
 @dataclass(frozen=True)
@@ -27,7 +29,7 @@ class Options:
       same orbits, different clocks.  Under sampled control the held second-order law is the exact one.
     gain [1]: scales the controller's law (its own gain, ``EdgeController.gain``, times this).
     rate [None]: sample rate in Hz of a zero-order hold (None: continuous control), with
-      substeps [8] visibility checks per period; safe_hold [True]: shorten each held command
+      substeps [8] visibility checks per period (1 to MAX_SUBSTEPS); safe_hold [True]: shorten each held command
       until holding it one period keeps every substep in V and does not increase phi (first
       order) or the law's energy (second order), and leaves the body able to stop in V.
     vmax [None]: saturate |u| (first order).
@@ -69,8 +71,8 @@ class Options:
             object.__setattr__(self, name, x)
         if not isinstance(self.safe_hold, (bool, np.bool_)):
             raise ValueError(f"safe_hold: must be True or False, got {self.safe_hold!r}")
-        for name, least in (("substeps", 1), ("max_steps", 1), ("max_samples", 2)):
-            object.__setattr__(self, name, _checks.whole(getattr(self, name), name, least))
+        for name, least, most in (("substeps", 1, MAX_SUBSTEPS), ("max_steps", 1, 2**62), ("max_samples", 2, 2**62)):
+            object.__setattr__(self, name, _checks.whole(getattr(self, name), name, least, most))
 
     @classmethod
     def make(cls, options: Options | None = None, **changes) -> Options:

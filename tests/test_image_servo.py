@@ -12,6 +12,7 @@ import navservo as nv
 from navservo import compare as C
 from navservo.geometry import sense_all
 from navservo.simulate import random_starts
+from conftest import visible_states
 
 ROOT = Path(__file__).resolve().parents[1]
 SOURCES = ["examples/servo_example.c", "runtime/c/servo.c", "runtime/c/laws.c", "runtime/c/estimators.c",
@@ -249,7 +250,9 @@ def test_bad_construction_is_named(ctrl_image):
                          ({"rate": 30, "delay": 9}, "delay"), ({"rate": 30, "delay": 1.5}, "delay"),
                          ({"rate": 30, "noise": -1}, "noise"), ({"rate": 30, "estimator": "ukf"}, "estimator"),
                          ({"rate": 30, "law": "lqr"}, "law"), ({"rate": 30, "plant": "third"}, "plant"),
-                         ({"rate": 30, "substeps": 0}, "substeps"), ({"rate": 30, "vmax": -1}, "vmax")):
+                         ({"rate": 30, "substeps": 0}, "substeps"), ({"rate": 30, "vmax": -1}, "vmax"),
+                         ({"rate": 30, "substeps": nv.options.MAX_SUBSTEPS + 1}, "substeps"),
+                         ({"rate": 30, "substeps": 2**31}, "substeps")):
         with pytest.raises(ValueError, match=word):
             nv.ImageServo(ctrl_image, **kwargs)
     with pytest.raises(ValueError, match="controller"):
@@ -354,3 +357,95 @@ def test_a_polygon_servos_torques_from_detections():
         assert hybrid.palette[servo.mode].visible(q)
     assert modes[-2:] == [1, 0] and len(modes) <= 3
     assert np.linalg.norm(q - hybrid.goal) < 1e-3 and np.linalg.norm(qdot) < 1e-3
+
+
+def test_no_substeps_value_switches_the_certificate_off(ctrl_image, tmp_path):
+    """substeps beyond an int (2^31) skipped every check, so any command was certified: every layer
+    now refuses substeps outside 1..MAX_SUBSTEPS (Options, ImageServo, the C servo's nav_servo_init),
+    and at the most allowed a 1 Hz held command still keeps every checked pose in V with phi not up."""
+    most = nv.options.MAX_SUBSTEPS
+    for bad in (0, most + 1, 2**31, 2**31 - 1, 2**62):
+        with pytest.raises(ValueError, match="substeps"):
+            nv.options.Options(substeps=bad)
+        with pytest.raises(ValueError, match="substeps"):
+            nv.simulate(ctrl_image, (0.2, 0.5, 3.5), rate=1.0, substeps=bad)
+    program = tmp_path / "init.c"
+    program.write_text("#include <stdio.h>\n#include \"servo.h\"\nint main(void) {\n"
+                       "  nav_servo_params p = {1.0, 0.785398, {0, 0, 0}, {-0.5, 0, 0.5}, {0, 0, 0}, {0, 0, 3}, 6.0,\n"
+                       "    \"rational\", NAV_LAW_NF, NAV_METRIC_IMAGE, 0.5, 0.002, 2.0, 0, NAV_PLANT_FIRST_ORDER, 30.0, 0,\n"
+                       "    NAV_ESTIMATOR_FRAME, 0.0, 0};\n  static nav_servo s;\n"
+                       "  int n[] = {0, 1, NAV_MAX_SUBSTEPS, NAV_MAX_SUBSTEPS + 1, 2147483647};\n"
+                       "  for (int i = 0; i < 5; ++i) { p.substeps = n[i]; printf(\"%d\\n\", nav_servo_init(&s, &p)); }\n"
+                       "  return 0;\n}\n")
+    cc = shutil.which("cc") or shutil.which("gcc")
+    exe = tmp_path / "init"
+    build = subprocess.run([cc, "-O1", "-std=c11", "-Igenerated", "-Iruntime/c", "-o", str(exe), str(program),
+                            *SOURCES[1:], "-lm"], cwd=ROOT, capture_output=True, text=True)
+    assert build.returncode == 0, build.stderr[-2000:]
+    codes = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60).stdout.split()
+    assert codes[1] == codes[2] == "0" and codes[0] == codes[3] == codes[4] != "0", codes
+    servo = nv.ImageServo(ctrl_image, 1.0, substeps=most)
+    q = visible_states(ctrl_image, 40, seed=4)
+    for q0 in q:
+        servo.reset()
+        u = servo.step(nv.sense(ctrl_image.camera, ctrl_image.edge, q0), 0.0)
+        if servo.status != "ok":
+            continue
+        path = q0 + np.outer(np.linspace(0, 1, 257)[1:], u)   # the first-order hold is a straight line
+        phi = ctrl_image.phi(path)
+        assert np.all(ctrl_image.visible(path)) and np.all(phi <= ctrl_image.phi(q0) + 1e-12), q0
+
+
+def test_a_copied_servo_is_independent(ctrl_image, camera, edge):
+    """copy.copy(servo) shared the C state: stepping the copy moved the original's frames and refused
+    the original's next frame.  Now a copy (shallow or deep) is an independent servo in the same state."""
+    import copy
+
+    z1, z2 = (nv.sense(camera, edge, np.array(q)) for q in ((0.2, 0.5, 3.5), (0.2, 0.45, 3.4)))
+    for copier in (copy.copy, copy.deepcopy):
+        servo, twin, twin2 = (nv.ImageServo(ctrl_image, 30.0) for _ in range(3))
+        for s in (servo, twin, twin2):
+            s.step(z1, 0.0)
+        other = copier(servo)
+        assert np.array_equal(other.step(z2, 1.0), twin.step(z2, 1.0)) and other.frames == 2
+        assert servo.frames == 1
+        assert np.array_equal(servo.step(z2, 0.5), twin2.step(z2, 0.5)) and servo.frames == 2
+
+
+def test_a_polygon_servo_refusing_a_frame_changes_nothing_and_threads_take_turns(monkeypatch):
+    """A frame the supervisor fails on (here: its margins raise) after every edge servo has stepped
+    leaves every edge servo as it was, and 4 threads stepping one servo end with every edge servo at
+    the same frame count, one step each (before: 5754, 5667 and 5614 of 12000)."""
+    import threading
+
+    from navservo.demo import demo_problem
+
+    hybrid, q0 = demo_problem()
+    servo, fresh = nv.ImageServo(hybrid, 30.0), nv.ImageServo(hybrid, 30.0)
+    frames = _detections(hybrid, q0)
+    servo.step(frames, 0.0), fresh.step(frames, 0.0)
+    with monkeypatch.context() as patch:
+        patch.setattr(type(hybrid), "margins", lambda *a, **k: 1 / 0)
+        with pytest.raises(ZeroDivisionError):
+            servo.step(frames, 1 / 30)
+    assert [s.frames for s in servo._servos] == [1, 1, 1]
+    assert np.array_equal(servo.step(frames, 1 / 30), fresh.step(frames, 1 / 30))
+    clock = iter(np.arange(1, 12001) / 30 + 1.0)
+    lock, refused = threading.Lock(), []
+
+    def run():
+        for _ in range(3000):
+            with lock:
+                t = next(clock)
+            try:
+                servo.step(frames, t)
+            except ValueError:      # a later timestamp got there first: refused, changing nothing
+                refused.append(t)
+
+    threads = [threading.Thread(target=run) for _ in range(4)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    counts = {s.frames for s in servo._servos}
+    assert counts == {2 + 12000 - len(refused)}, (counts, len(refused))

@@ -164,7 +164,7 @@ static void run_sampled(nav_loop_ctx *c, double *x, nav_record *r, double *res)
             finish(c, res, NAV_END_STALLED, t, x, path, steps);         /* at rest away from the goal */
             break;
         }
-        int in = nav_hold_period(&NAV_PLANTS[(int)OPT(PLANT)], inside, c, x, u, T, (int)OPT(SUBSTEPS), xs, &path);
+        int in = nav_hold_period(&NAV_PLANTS[(int)OPT(PLANT)], inside, c, x, u, T, nav_substeps(OPT(SUBSTEPS)), xs, &path);
         memcpy(x, xs, sizeof xs);
         ++steps;
         t += T;

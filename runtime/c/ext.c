@@ -498,6 +498,29 @@ static PyObject *servo_covariance(PyObject *self, PyObject *out)
     return copy_out(s->ready ? nav_servo_covariance(&s->servo) : NULL, 9, out);
 }
 
+/* copy() -> ImageServo: an independent servo in the same state (nav_servo is plain data). */
+static PyObject *servo_copy(PyObject *self, PyObject *unused)
+{
+    (void)unused;
+    ImageServo *copy = PyObject_New(ImageServo, Py_TYPE(self));
+    if (copy == NULL) return NULL;
+    copy->servo = ((ImageServo *)self)->servo;
+    copy->ready = ((ImageServo *)self)->ready;
+    return (PyObject *)copy;
+}
+
+/* assign(other): this servo's state becomes other's (a copy of it; the same problem or not). */
+static PyObject *servo_assign(PyObject *self, PyObject *other)
+{
+    if (!PyObject_TypeCheck(other, Py_TYPE(self))) {
+        PyErr_SetString(PyExc_TypeError, "assign: expected an ImageServo");
+        return NULL;
+    }
+    ((ImageServo *)self)->servo = ((ImageServo *)other)->servo;
+    ((ImageServo *)self)->ready = ((ImageServo *)other)->ready;
+    Py_RETURN_NONE;
+}
+
 static PyObject *servo_frames(PyObject *self, void *closure)
 {
     (void)closure;
@@ -525,7 +548,8 @@ static int servo_init(PyObject *self, PyObject *args, PyObject *kw)
         const double *opt = b[4].buf;
         int law = (int)opt[NAV_CMP_OPT_LAW], est = (int)opt[NAV_CMP_OPT_ESTIMATOR], plant = (int)opt[NAV_CMP_OPT_PLANT];
         ok = law >= 0 && law < NAV_N_LAW && est >= 0 && est < NAV_N_ESTIMATOR && plant >= 0 && plant < NAV_N_PLANT
-             && opt[NAV_CMP_OPT_HOLD] > 0 && opt[NAV_CMP_OPT_SUBSTEPS] >= 1 && opt[NAV_CMP_OPT_DELAY] >= 0
+             && opt[NAV_CMP_OPT_HOLD] > 0 && opt[NAV_CMP_OPT_SUBSTEPS] >= 1
+             && opt[NAV_CMP_OPT_SUBSTEPS] <= NAV_MAX_SUBSTEPS && opt[NAV_CMP_OPT_DELAY] >= 0
              && opt[NAV_CMP_OPT_DELAY] <= NAV_SERVO_MAX_DELAY;
         if (!ok) PyErr_SetString(PyExc_ValueError, "ImageServo: options out of range");
     }
@@ -545,6 +569,9 @@ static PyMethodDef servo_methods[] = {
     {"hold", servo_hold, METH_O, "hold(u): the command actually sent this frame (3 float64 values)"},
     {"pose", servo_pose, METH_O, "pose(out) -> bool: the pose estimate now into out, if there is one"},
     {"covariance", servo_covariance, METH_O, "covariance(out) -> bool: the filter's covariance (9) into out"},
+    {"copy", servo_copy, METH_NOARGS, "copy() -> ImageServo: an independent servo in the same state"},
+    {"__copy__", servo_copy, METH_NOARGS, "the same as copy()"},
+    {"assign", servo_assign, METH_O, "assign(other): this servo's state becomes a copy of other's"},
     {NULL, NULL, 0, NULL}
 };
 
@@ -663,6 +690,7 @@ PyMODINIT_FUNC PyInit__ext(void)
         || PyType_Ready(&ImageServoType) < 0
         || PyModule_AddObjectRef(m, "ImageServo", (PyObject *)&ImageServoType) < 0 || add_functions(m) < 0
         || PyModule_AddIntConstant(m, "SERVO_MAX_DELAY", NAV_SERVO_MAX_DELAY) < 0
+        || PyModule_AddIntConstant(m, "MAX_SUBSTEPS", NAV_MAX_SUBSTEPS) < 0
         || PyModule_AddObjectRef(m, "IMAGE_CAP", cap) < 0
         || PyModule_AddIntConstant(m, "LIBMVEC", BUILT_WITH_LIBMVEC) < 0      /* batch kernels on libmvec: not bit-identical */
         || PyModule_AddStringConstant(m, "SIGNATURES", NAV_SIGNATURES) < 0     /* every function's inputs and outputs, JSON */

@@ -217,6 +217,18 @@ void nav_limit(double *u, double umax);
 /* The certificate of a law at state x (phi's order, or its second-order energy): 0 outside V. */
 typedef int (*nav_certificate_fn)(void *ctx, const double *x, double *value);
 
+/* The most visibility checks of a held command per period: enough to resolve any path a period
+ * covers, few enough that a check stays a fraction of a millisecond (and an int). */
+#define NAV_MAX_SUBSTEPS 1024
+
+/* An option vector's substeps as the check loops read it: options are validated where they are made
+ * (Options, nav_servo_init); this keeps a bad vector from disabling the checks (below 1) or from
+ * overflowing the cast. */
+static inline int nav_substeps(double substeps)
+{
+    return substeps >= NAV_MAX_SUBSTEPS ? NAV_MAX_SUBSTEPS : substeps >= 1 ? (int)substeps : 1;
+}
+
 /* What a held command is checked against: the plant, the certificate, the period and its
  * visibility checks, the command limit (0: none) and the plant's order. */
 typedef struct {

@@ -80,8 +80,9 @@ static int is_step(nav_servo *s, const double *qh, const double *u, const double
 {
     double x[6], z[3], v, depth[3], vis, ze = s->model[0] * s->model[NAV_PREPARED_TAN_ALPHA];
     if (fabs(OPT(HOLD) * u[0]) > NAV_SERVO_STEP || OPT(HOLD) * hypot(u[1], u[2]) > NAV_SERVO_STEP * depth0) return 0;
-    for (int k = 1; k <= (int)OPT(SUBSTEPS); ++k) {
-        NAV_PLANTS[NAV_PLANT_FIRST_ORDER].hold(qh, u, OPT(HOLD) * k / OPT(SUBSTEPS), x);
+    int substeps = nav_substeps(OPT(SUBSTEPS));
+    for (int k = 1; k <= substeps; ++k) {
+        NAV_PLANTS[NAV_PLANT_FIRST_ORDER].hold(qh, u, OPT(HOLD) * k / substeps, x);
         nav_call(&s->work, navservo_sense, x, s->model, NULL, z, &v, depth, &vis);
         if (!(vis > 0.5)) return 0;
         for (int i = 0; i < 3; ++i) if (fabs(z[i] - z0[i]) > NAV_SERVO_STEP * ze) return 0;
@@ -110,7 +111,7 @@ static int command_at(nav_servo *s, const double *zm, const double *qh, const do
         if (!second_order(s)) bound_step(s, qh, u);
         double x0[6] = {qh[0], qh[1], qh[2], 0, 0, 0};
         if (second_order(s)) for (int i = 0; i < 3; ++i) x0[3 + i] = qdot[i];
-        nav_hold_check h = {&NAV_PLANTS[(int)OPT(PLANT)], certificate, s, OPT(HOLD), (int)OPT(SUBSTEPS),
+        nav_hold_check h = {&NAV_PLANTS[(int)OPT(PLANT)], certificate, s, OPT(HOLD), nav_substeps(OPT(SUBSTEPS)),
                             OPT(UMAX), second_order(s),
                             (int)OPT(ESTIMATOR) == NAV_ESTIMATOR_EKF && OPT(NOISE) > 0 ? robustly_inside : NULL};
         if (!nav_shorten_hold(&h, x0, u) && h.robust) return NAV_LAW_UNCERTAIN;
@@ -293,7 +294,8 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p)
     if (!(isfinite(p->gain) && p->gain > 0 && isfinite(p->inertia) && p->inertia > 0 && isfinite(p->damping)
           && p->damping >= 0 && isfinite(p->umax) && p->umax >= 0))
         return NAV_SERVO_E_GAIN;
-    if (!(isfinite(p->rate) && p->rate > 0 && p->substeps >= 1)) return NAV_SERVO_E_RATE;
+    if (!(isfinite(p->rate) && p->rate > 0 && p->substeps >= 1 && p->substeps <= NAV_MAX_SUBSTEPS))
+        return NAV_SERVO_E_RATE;
     if (!(p->delay >= 0 && p->delay <= NAV_SERVO_MAX_DELAY)) return NAV_SERVO_E_DELAY;
     if (!(p->estimator >= 0 && p->estimator < NAV_N_ESTIMATOR)) return NAV_SERVO_E_ESTIMATOR;
     if (!(isfinite(p->noise) && p->noise >= 0)) return NAV_SERVO_E_NOISE;
@@ -345,7 +347,7 @@ const char *nav_servo_message(int code)
     case NAV_SERVO_E_BLOWUP: return "blowup: no compiled navigation function has this blow-up";
     case NAV_SERVO_E_LAW: return "law, metric, plant: not one of the compiled ones";
     case NAV_SERVO_E_GAIN: return "gain, inertia: must be finite and positive; damping, umax: finite and >= 0";
-    case NAV_SERVO_E_RATE: return "rate: must be finite and positive, and substeps >= 1";
+    case NAV_SERVO_E_RATE: return "rate: must be finite and positive, and substeps from 1 to NAV_MAX_SUBSTEPS";
     case NAV_SERVO_E_DELAY: return "delay: whole frames from 0 to NAV_SERVO_MAX_DELAY";
     case NAV_SERVO_E_ESTIMATOR: return "estimator: not one of the compiled ones";
     case NAV_SERVO_E_NOISE: return "noise: must be finite and >= 0";

@@ -72,10 +72,11 @@ typedef struct {
     int estimator;                        /* NAV_ESTIMATOR_FRAME (one frame) or NAV_ESTIMATOR_EKF */
     double noise;                         /* the image noise sigma the filter assumes (image units); > 0 with
                                            * the filter also certifies each command for its sigma points */
-    int substeps;                         /* visibility checks of a held command per period, >= 1 */
+    int substeps;                         /* visibility checks of a held command per period, 1..NAV_MAX_SUBSTEPS */
 } nav_servo_params;
 
-/* The servo: its problem (prepared once) and its state.  Own it; no field is for the caller. */
+/* The servo: its problem (prepared once) and its state.  Own it; no field is for the caller.  It is
+ * plain data: a copy (struct assignment, memcpy) is an independent servo in the same state. */
 typedef struct {
     const nav_navfn *fn;
     double model[NAV_SERVO_MAX_INPUT], goal[NAV_SERVO_MAX_INPUT];

@@ -285,7 +285,7 @@ static void held_command(sim_ctx *c, const double *x, double *u, double *phi, do
 {
     control(c, x, u, phi, omp);
     if (OPT(SAFE_HOLD) < 0.5) return;
-    nav_hold_check h = {c->plant, certificate, c, OPT(HOLD), OPT(SUBSTEPS) < 1 ? 1 : (int)OPT(SUBSTEPS),
+    nav_hold_check h = {c->plant, certificate, c, OPT(HOLD), nav_substeps(OPT(SUBSTEPS)),
                         second_order(c) ? 0 : OPT(VMAX), second_order(c), NULL};
     nav_shorten_hold(&h, x, u);
 }
@@ -294,7 +294,7 @@ static void run_sampled(sim_ctx *c, double *x, nav_record *r, double *res)
 {
     double u[3], xs[6], phi, omp, t = 0;
     long steps = 0;
-    int sub = OPT(SUBSTEPS) < 1 ? 1 : (int)OPT(SUBSTEPS);
+    int sub = nav_substeps(OPT(SUBSTEPS));
     held_command(c, x, u, &phi, &omp);
     double min_omp = omp;
     record(c, r, t, x, phi, omp, 1);
