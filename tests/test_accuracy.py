@@ -123,3 +123,30 @@ def test_the_k4_hessian_matches_the_general_one_and_central_differences():
     usable = np.linalg.norm(fd - fd2, axis=(1, 2)) < 1e-7 * norm
     assert usable.sum() >= 5_000, f"only {usable.sum()} well-conditioned states"
     assert (np.linalg.norm(fd - H, axis=(1, 2))[usable] / norm[usable]).max() <= 1e-6
+
+
+def _near_boundary(ctrl, n, seed):
+    """Visible poses within 2^-45 of dV: bisection between a visible pose and one out of view."""
+    rng = np.random.default_rng(seed)
+    a = visible_states(ctrl, n, seed=seed)
+    b = a + rng.normal(0, 1.0, a.shape)
+    keep = ~ctrl.visible(b)
+    a, b = a[keep], b[keep]
+    for _ in range(45):
+        mid = (a + b) / 2
+        inside = ctrl.visible(mid)
+        a[inside], b[~inside] = mid[inside], mid[~inside]
+    return a
+
+
+@pytest.mark.parametrize("k", [6.0, 4.0, 5.0, 8.0, 3.6])
+def test_phi_stays_in_the_unit_interval_and_agrees_with_one_minus_phi_near_the_boundary(camera, edge, k):
+    """At k = 6, N / S^(1/k) rounded to 1 + 2 ulps on 21 885 of 50 364 visible poses near dV (the
+    issue's q = (0, 2.49, 3): phi = 1.0000000000000007 with 1 - phi = 1.4e-18).  phi must stay in
+    [0, 1] and phi + (1 - phi) must be 1 to rounding."""
+    c = nv.EdgeController(camera, edge, goal=(0.0, 0.0, 3.0), k=k)
+    Q = np.vstack([_near_boundary(c, 20_000, seed=1), [[0.0, 2.49, 3.0]]])
+    assert len(Q) > 5000 and np.all(c.visible(Q))
+    phi, omp, _ = c.evaluate(Q)
+    assert np.all((phi >= 0) & (phi <= 1)), phi.max()
+    assert np.all(omp >= 0) and np.all(np.abs(phi + omp - 1) <= 2 * EPS)
