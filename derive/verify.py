@@ -366,16 +366,17 @@ def claim_discrete_time(points: int, seed: int) -> tuple[bool, str]:
     the body in V along the whole period, and (first order) does not increase phi, from random states
     of random geometries, goals and k.  By construction the servo accepts a command only once holding it
     is checked against the model at `substeps` points of the period with phi (second order: the law's
-    energy gain U + q'^T G q' / 2) not increased, and else stops; this checks the body between
-    those points too, at 64 points of each period, and counts the second-order frames whose energy rose
-    (where no shortened torque keeps it, the servo brakes to rest within the period)."""
+    energy gain U + q'^T G q' / 2) not increased, and else brakes to rest within the period (tau =
+    -qdot / T); this checks the body between those points too, at 64 points of each period, and that
+    every second-order frame whose energy rose is such a brake (the energy is then the potential at
+    rest, a step of qdot T / 2 on)."""
     import navservo as nv
     from navservo.geometry import sense_all
 
     ref = Reference()
     rng = np.random.default_rng(seed)
     fine = np.linspace(0.0, 1.0, 65)[1:, None]
-    left = rose = braked = states = 0
+    left = rose = braked = unbraked = states = 0
     for _ in range(max(4, points // 200)):
         g = random_geometry(rng)
         goal_q = _random_visible(ref, rng, 1, g)[0]
@@ -398,12 +399,15 @@ def claim_discrete_time(points: int, seed: int) -> tuple[bool, str]:
                 for x, v in ((q, qdot), (path[-1], qdot + T * tau)):
                     G = ctrl.mass_matrix(x)[0]                   # L^T L + m S
                     energy.append(-ctrl.gain * np.log(ctrl.one_minus_phi(x)) + 0.5 * v @ G @ v)
-                braked += not energy[1] <= energy[0] * (1 + 1e-12)
+                up = not energy[1] <= energy[0] * (1 + 1e-12)
+                brake = np.allclose(tau, -qdot / T, rtol=1e-12, atol=0)
+                braked += up and brake
+                unbraked += up and not brake
                 states += 2
-    return left == 0 and rose == 0, (f"{states} held commands (first and second order, 30 Hz and 5 Hz) from random "
-                                     f"states, geometries, goals and k: {left} left V within the period, {rose} "
-                                     f"increased phi; second order the energy rose in {braked} of {states // 2} "
-                                     "(braking)")
+    return left == 0 and rose == 0 and unbraked == 0, (
+        f"{states} held commands (first and second order, 30 Hz and 5 Hz) from random states, geometries, goals "
+        f"and k: {left} left V within the period, {rose} increased phi; second order the energy rose in "
+        f"{braked + unbraked} of {states // 2}, {unbraked} of them other than a brake to rest")
 
 
 def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, str]]]]:
@@ -420,7 +424,8 @@ def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, s
         ("7. the image metric is positive definite on V and its first-order law follows the image gradient flow",
          lambda: claim_image_metric(small, seed)),
         ("8. the second-order image law never increases its energy", claim_image_energy),
-        ("9. the image servo's held command keeps the body in V and never increases phi or the energy",
+        ("9. the image servo's held command keeps the body in V, never increases phi (first order), and never "
+         "increases the energy but by braking to rest within the period (second order)",
          lambda: claim_discrete_time(points, seed)),
         ("10. a model within 1/sqrt(cond G) of the true L keeps the first-order image law descending",
          lambda: claim_robust_descent(small, seed)),

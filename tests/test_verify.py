@@ -13,3 +13,19 @@ def test_a_false_claim_fails(capsys, monkeypatch):
     monkeypatch.setattr(verify, "claim_facts_b", lambda: (False, "forced"))
     assert not verify.run(points=100, seed=1)
     assert "[FAIL] 2." in capsys.readouterr().out
+
+
+def test_the_held_command_claim_fails_for_a_torque_that_raises_the_energy_without_braking(monkeypatch):
+    """Claim 9 passes only if every second-order frame whose energy rose is a brake to rest: a servo
+    whose torque pushes on along the velocity must fail it, and its detail must say so."""
+    import navservo as nv
+
+    step = nv.ImageServo.step
+
+    def pushing(self, z, t, qdot=None):
+        u = step(self, z, t, qdot)
+        return u if qdot is None else u + 15 * qdot
+
+    monkeypatch.setattr(nv.ImageServo, "step", pushing)
+    ok, detail = verify.claim_discrete_time(400, 1)
+    assert not ok and "0 of them other than a brake" not in detail, detail
