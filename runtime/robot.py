@@ -50,19 +50,23 @@ MAX_PIXELS = 4096
 class RobotOptions:
     """The simulated robot and camera (defaults in brackets).
 
-    width_px [640], height_px [48]: the rendered frame; the camera's focal length in pixels is
-    then (width_px / 2) / tan(alpha).  rate [30]: frames per second, the servo's rate.
+    width_px [1280], height_px [48]: the rendered frame; the camera's focal length in pixels is
+    then (width_px / 2) / tan(alpha).  The frame's width sets how well the image fixes the pose: the
+    servo rests where the detections equal the goal image, and nearby poses render the same frame
+    (docs/results/robot.md: 640 px leave several times the error 1280 px do).
+    rate [30]: frames per second, the servo's rate.
     thickness [0.2]: the prism's height (m); density [100]: kg/m^3.  joint_damping [0.05]:
     of every joint (N s/m, N m s).  force_limit [1000]: of every motor (N, N m).  time_constant
     [0.01]: of the first-order velocity servos (s).  t_max [120]: physical time limit (s).
     tolerance_px [0.25]: converged when every feature of the goal edge is this close to its goal
-    image (pixels) and the body is at rest.  frames [60]: frames kept for the animation.
+    image (pixels) and the body is at rest (the pose error that leaves is in ``RobotRun.summary``).
+    frames [60]: frames kept for the animation.
     focal_error [1]: the servo's model of the camera has this times the true focal length (a wrong
     calibration; the image edge stays where the sensor puts it, and the goal is the image the true
     camera sees there, as in ``navservo compare``).
     """
 
-    width_px: int = 640
+    width_px: int = 1280
     height_px: int = 48
     rate: float = 30.0
     thickness: float = 0.2
@@ -71,7 +75,7 @@ class RobotOptions:
     force_limit: float = 1000.0
     time_constant: float = 0.01
     t_max: float = 120.0
-    tolerance_px: float = 0.25
+    tolerance_px: float = 0.02
     frames: int = 60
     focal_error: float = 1.0
 
@@ -104,18 +108,37 @@ class RobotRun:
     plant: str
     images: list = field(default_factory=list)   # (frame index, rendered image) kept for the animation
     fov_ok: bool = True      # every detected feature inside the image
+    tolerance_px: float = RobotOptions.tolerance_px   # the image tolerance of "converged"
+    pose_per_px: np.ndarray = field(default_factory=lambda: np.full(3, np.nan))
+    """(theta, x, y): the most each coordinate of the pose can be off at the goal when every feature of
+    the goal edge is off by one pixel (|L^-1| at the goal, in radians and metres per pixel)."""
+    goal: np.ndarray = field(default_factory=lambda: np.zeros(3))     # q*, the true goal pose
 
     @property
     def switch_times(self) -> np.ndarray:
         return self.t[1:][np.diff(self.mode) != 0]
 
+    @property
+    def angle_error(self) -> float:
+        """|theta - theta*| at the end, wrapped (radians)."""
+        return abs(float(np.remainder(self.q[-1, 0] - self.goal[0] + np.pi, 2 * np.pi) - np.pi))
+
+    @property
+    def position_error(self) -> float:
+        """|(x, y) - (x*, y*)| at the end (metres)."""
+        return float(np.hypot(*(self.q[-1, 1:] - self.goal[1:])))
+
     def summary(self) -> str:
         t = self.t[-1]
-        end = f"converged at t = {t:.2f} s" if self.converged else f"did not converge by t = {t:.2f} s"
+        end = (f"converged at t = {t:.2f} s (physical time): the goal edge's features within {self.tolerance_px:g} px "
+               "of their goal image, at rest" if self.converged else f"did not converge by t = {t:.2f} s")
         sw = ", ".join(f"{s:.2f}" for s in self.switch_times) or "none"
         edges = " -> ".join(str(int(m)) for m in self.mode[np.r_[True, np.diff(self.mode) != 0]])
-        return (f"MuJoCo, {self.plant}: {end} (physical time); final pose error {self.final_error:.3g}, "
-                f"goal-edge feature error {self.pixel_error:.3g} px; switches at t = {sw}; edges used {edges}")
+        theta_px, xy_px = self.pose_per_px[0], float(np.max(self.pose_per_px[1:]))
+        return (f"MuJoCo, {self.plant}: {end}; final pose error {self.angle_error:.2g} rad, "
+                f"{self.position_error:.2g} m (a pixel of image error at the goal allows {theta_px:.2g} rad, "
+                f"{xy_px:.2g} m), goal-edge feature error {self.pixel_error:.2g} px; switches at t = {sw}; "
+                f"edges used {edges}")
 
     def columns(self) -> dict[str, np.ndarray]:
         cols = {"t": self.t, "theta": self.q[:, 0], "x": self.q[:, 1], "y": self.q[:, 2]}
@@ -352,9 +375,12 @@ def run(hybrid: HybridController, q0, *, plant: str = "first-order", options: Ro
     if images[-1][0] != len(T) - 1:
         images.append((len(T) - 1, image.copy()))
     images = [images[i] for i in sorted(set(np.linspace(0, len(images) - 1, o.frames).astype(int).tolist()))]
+    at_goal = hybrid.palette[hybrid.goal_edge]
+    pose_per_px = np.abs(np.linalg.inv(at_goal.image_space(hybrid.goal).L.reshape(3, 3))).sum(axis=1) * to_model
     return RobotRun(t=np.array(T), q=np.array(Q), z=np.array(Z), u=np.array(U), mode=np.array(MODE),
                     converged=converged, final_error=err, pixel_error=err_px, plant=plant, images=images,
-                    fov_ok=fov_ok)
+                    fov_ok=fov_ok, tolerance_px=o.tolerance_px, pose_per_px=pose_per_px,
+                    goal=np.array(hybrid.goal, dtype=float))
 
 
 

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 import navservo as nv
+from conftest import visible_states
 from navservo import compare as C
 from navservo.geometry import sense_all
 from navservo.simulate import random_starts
-from conftest import visible_states
 
 ROOT = Path(__file__).resolve().parents[1]
 SOURCES = ["examples/servo_example.c", "runtime/c/servo.c", "runtime/c/laws.c", "runtime/c/estimators.c",
@@ -370,13 +370,18 @@ def test_no_substeps_value_switches_the_certificate_off(ctrl_image, tmp_path):
         with pytest.raises(ValueError, match="substeps"):
             nv.simulate(ctrl_image, (0.2, 0.5, 3.5), rate=1.0, substeps=bad)
     program = tmp_path / "init.c"
-    program.write_text("#include <stdio.h>\n#include \"servo.h\"\nint main(void) {\n"
-                       "  nav_servo_params p = {1.0, 0.785398, {0, 0, 0}, {-0.5, 0, 0.5}, {0, 0, 0}, {0, 0, 3}, 6.0,\n"
-                       "    \"rational\", NAV_LAW_NF, NAV_METRIC_IMAGE, 0.5, 0.002, 2.0, 0, NAV_PLANT_FIRST_ORDER, 30.0, 0,\n"
-                       "    NAV_ESTIMATOR_FRAME, 0.0, 0};\n  static nav_servo s;\n"
-                       "  int n[] = {0, 1, NAV_MAX_SUBSTEPS, NAV_MAX_SUBSTEPS + 1, 2147483647};\n"
-                       "  for (int i = 0; i < 5; ++i) { p.substeps = n[i]; printf(\"%d\\n\", nav_servo_init(&s, &p)); }\n"
-                       "  return 0;\n}\n")
+    program.write_text(r"""#include <stdio.h>
+#include "servo.h"
+int main(void) {
+    nav_servo_params p = {1.0, 0.785398, {0, 0, 0}, {-0.5, 0, 0.5}, {0, 0, 0}, {0, 0, 3}, 6.0, "rational",
+                          NAV_LAW_NF, NAV_METRIC_IMAGE, 0.5, 0.002, 2.0, 0, NAV_PLANT_FIRST_ORDER, 30.0, 0,
+                          NAV_ESTIMATOR_FRAME, 0.0, 0};
+    static nav_servo s;
+    int n[] = {0, 1, NAV_MAX_SUBSTEPS, NAV_MAX_SUBSTEPS + 1, 2147483647};
+    for (int i = 0; i < 5; ++i) { p.substeps = n[i]; printf("%d\n", nav_servo_init(&s, &p)); }
+    return 0;
+}
+""")
     cc = shutil.which("cc") or shutil.which("gcc")
     exe = tmp_path / "init"
     build = subprocess.run([cc, "-O1", "-std=c11", "-Igenerated", "-Iruntime/c", "-o", str(exe), str(program),

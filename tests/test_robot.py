@@ -29,9 +29,12 @@ def _true_pixel_error(hybrid, q):
                  / hybrid.camera.focal_length)
 
 
-def test_detection_finds_every_stripe_to_a_fraction_of_a_pixel(problem):
+@pytest.mark.parametrize("width", [640, 1280])
+def test_detection_finds_every_stripe_to_a_fraction_of_a_pixel(problem, width):
+    """Within 0.3 px of a 640 px frame (the same angle, 0.6 px, at 1280: a stripe seen obliquely has its
+    centroid off its centre's image by perspective, the same angle at any resolution)."""
     hybrid, q0 = problem
-    o = robot.RobotOptions()
+    o = robot.RobotOptions(width_px=width)
     model = mujoco.MjModel.from_xml_string(robot.model_xml(hybrid, options=o))
     data = mujoco.MjData(model)
     f_px = (o.width_px / 2) / np.tan(hybrid.camera.half_angle)
@@ -45,7 +48,7 @@ def test_detection_finds_every_stripe_to_a_fraction_of_a_pixel(problem):
             for e, c in enumerate(hybrid.palette):
                 truth = nv.sense(hybrid.camera, c.edge, q[None])[0] * f_px + o.width_px / 2
                 if c.visible(q):
-                    assert np.all(np.abs(cols[e] - truth) < 0.3), (q, e, cols[e], truth)
+                    assert np.all(np.abs(cols[e] - truth) < 0.3 * width / 640), (q, e, cols[e], truth)
                 else:
                     assert np.any(np.isnan(cols[e])), (q, e)       # a face turned away shows no stripe
 
@@ -59,6 +62,10 @@ def test_the_triangle_reaches_its_goal_in_mujoco(problem, plant):
     hybrid, q0 = problem
     run = robot.run(hybrid, q0, plant=plant)
     assert run.converged and _true_pixel_error(hybrid, run.q[-1]) < 0.5
+    # converged means near the goal pose too: with 640 px frames the servo rested 0.10 rad and 7 cm off
+    # (the image could not tell); the default frame must leave at most 0.02 rad and 1 cm
+    assert run.angle_error <= 0.02 and run.position_error <= 0.01, run.summary()
+    assert f"final pose error {run.angle_error:.2g} rad, {run.position_error:.2g} m" in run.summary()
     assert run.fov_ok
     assert all(hybrid.palette[m].visible(q) for m, q in zip(run.mode, run.q, strict=True))
     assert list(run.mode[np.r_[True, np.diff(run.mode) != 0]]) == [1, 0]
@@ -136,3 +143,23 @@ def test_a_wrong_focal_length_still_reaches_the_goal_in_mujoco(problem, plant):
     run = robot.run(hybrid, q0, plant=plant, options=robot.RobotOptions(focal_error=1.3))
     assert run.converged and _true_pixel_error(hybrid, run.q[-1]) < 0.5
     assert run.fov_ok and all(hybrid.palette[m].visible(q) for m, q in zip(run.mode, run.q, strict=True))
+
+
+def test_the_summary_states_what_converged_leaves_in_the_pose(problem):
+    """The pose change a pixel of image error allows at the goal, pose_per_px, is |L^-1| there, checked
+    against the exact image of poses moved by it: the pose step that moves one feature's image by a pixel
+    (and no other) moves it so (to first order: measured on a 1e-5 step) and is within pose_per_px."""
+    hybrid, q0 = problem
+    run = robot.run(hybrid, q0, options=robot.RobotOptions(t_max=0.1))
+    assert not run.converged and "did not converge by t = 0.10 s" in run.summary()
+    assert f"a pixel of image error at the goal allows {run.pose_per_px[0]:.2g} rad" in run.summary()
+    o = robot.RobotOptions()
+    to_px = (o.width_px / 2) / np.tan(hybrid.camera.half_angle) / hybrid.camera.focal_length
+    goal = hybrid.palette[hybrid.goal_edge]
+    L = goal.image_space(hybrid.goal).L.reshape(3, 3)
+    for i in range(3):
+        dq = np.linalg.solve(L, np.eye(3)[i]) / to_px              # the pose moving z_i by a pixel
+        moved = (nv.sense(hybrid.camera, goal.edge, (hybrid.goal + 1e-5 * dq)[None])[0] - goal.goal_image) * to_px
+        assert np.allclose(moved, 1e-5 * np.eye(3)[i], atol=1e-9), moved
+        assert np.all(np.abs(dq) <= run.pose_per_px * (1 + 1e-12))
+    assert np.allclose(run.pose_per_px, np.abs(np.linalg.inv(L)).sum(axis=1) / to_px, rtol=1e-12)
