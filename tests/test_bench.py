@@ -16,11 +16,13 @@ def test_bench_runs_and_reports_every_field(tmp_path):
     assert "navservo grad (Python call)" in data["single_call_seconds"]
     assert {"navservo evaluate (batch)", "SymPy lambdify (numpy)", "casadi.Function map (batch)"} <= \
         set(data["batch_seconds_per_state"])
-    assert "generated C in a pure C loop" in data["batch_seconds_per_state"] or "pure_c_error" in data
+    # a C compiler is required (the README's quick start): the pure C loops must be measured; only the
+    # opt-in libmvec build may be missing (no libmvec on the machine)
+    assert {"generated C in a pure C loop", "batch kernel in a pure C loop"} <= set(data["batch_seconds_per_state"])
+    assert set(data.get("pure_c_error", {})) <= {"batch kernel on libmvec (pure C loop)"}, data.get("pure_c_error")
     assert all(v > 0 for v in data["batch_seconds_per_state"].values())
     assert data["instructions"]["phi_grad_generated"] > data["instructions"]["phi_alone"] > 0
-    if "batch kernel in a pure C loop" in data["batch_seconds_per_state"]:
-        assert data["batch_kernel_bit_identical_to_extension"] is True
+    assert data["batch_kernel_bit_identical_to_extension"] is True
     if "batch kernel on libmvec (pure C loop)" in data["batch_seconds_per_state"]:
         # the opt-in libmvec build: close to the exact kernel (the README gives 115 ulps in phi), not equal
         acc = data["libmvec_accuracy"]

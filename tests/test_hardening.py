@@ -31,9 +31,11 @@ def test_the_fast_path_never_runs_python_code_on_its_input(ctrl_image):
     Evil.victim = lst
     for f in (ctrl_image.grad, ctrl_image.u, ctrl_image.phi):
         try:
-            f(lst)                           # validated (and then empty): a ValueError, never a crash
-        except ValueError:
-            pass
+            got = f(lst)                     # validated (and then empty): a ValueError, never a crash
+        except ValueError as exc:
+            assert str(exc).startswith("q: "), exc
+        else:                                # or read once, before the list emptied: the value at that state
+            assert np.array_equal(got, f(np.array([0.1, 0.5, 3.5]))), got
         lst[:] = [Evil(0.1), 0.5, 3.5]
 
 
