@@ -1,7 +1,9 @@
 """Figures of a hybrid (or single-edge) run: the workspace, the image line, phi, an animation.
 
-Needs matplotlib (the ``plot`` extra); renders without a display (Agg).  Every writer
-saves to a temporary name and renames, so an interrupted run leaves no half-written file.
+Needs matplotlib (the ``plot`` extra); renders without a display (Agg).  Each ``<name>_plot``
+builds a Figure (for inspection; close it when done), each ``<name>_figure`` saves one to a
+temporary name and renames, so an interrupted run leaves no half-written file.  Artists a
+reader (or a test) looks for carry a gid: "goal", "body", "switch", "z1".."z3".
 """
 
 from __future__ import annotations
@@ -14,7 +16,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.colors import TABLEAU_COLORS
+from matplotlib.colors import TABLEAU_COLORS, FuncNorm
+from matplotlib.lines import Line2D
 from PIL import Image
 
 from .geometry import sense
@@ -65,6 +68,11 @@ def _mode(traj):
     return traj.mode if traj.mode is not None else np.zeros(len(traj.t), dtype=int)
 
 
+def _switches(traj) -> np.ndarray:
+    """The sample indices at which the active edge changes (the first sample on the new edge)."""
+    return np.flatnonzero(np.diff(_mode(traj))) + 1
+
+
 def _draw_workspace(ax, controller, traj, upto=None, outlines=12) -> list:
     """The workspace at sample ``upto`` (default: the end): ``_draw_scene`` and ``_draw_body``; returns the
     moving artists."""
@@ -85,7 +93,8 @@ def _draw_scene(ax, controller, traj) -> None:
     ax.plot([0, ta * reach], [0, reach], color="0.6", lw=0.8)
     ax.plot([0], [0], marker="^", color="k", ms=9, zorder=5, label="camera")
     g = _outline(polygon, edges, goal)
-    ax.plot(g[:, 0], g[:, 1], "--", color="tab:green", lw=1.6, label="goal")
+    # above the body (zorder 2), which covers it at the end
+    ax.plot(g[:, 0], g[:, 1], "--", color="tab:green", lw=1.8, label="goal", zorder=6, gid="goal")
     s0 = _outline(polygon, edges, traj.q[0])
     ax.plot(s0[:, 0], s0[:, 1], ":", color="k", lw=1.4, label="start")
     span = np.concatenate([pts, [[0, 0]]])
@@ -108,7 +117,7 @@ def _draw_body(ax, controller, traj, upto: int, outlines: int) -> list:
         o = _outline(polygon, edges, q[i])
         artists += ax.plot(o[:, 0], o[:, 1], color="tab:blue", lw=0.8, alpha=0.25 + 0.75 * i / max(1, len(traj.q) - 1))
     o = _outline(polygon, edges, q[-1])
-    artists += ax.plot(o[:, 0], o[:, 1], color="tab:blue", lw=2.0, label="body")
+    artists += ax.plot(o[:, 0], o[:, 1], color="tab:blue", lw=2.0, label="body", gid="body")
     active = int(mode[len(q) - 1])
     f = _edge_points(edges[active], q[-1])
     for p in f:
@@ -116,16 +125,27 @@ def _draw_body(ax, controller, traj, upto: int, outlines: int) -> list:
     artists += ax.plot(f[:, 0], f[:, 1], "o", color=EDGE_COLORS[active % 10], ms=4,
                        label=f"features of active edge {active}")
     artists += ax.plot(q[:, 1], q[:, 2], color="tab:orange", lw=1.0, label="body origin path")
+    sw = _switches(traj)
+    sw = sw[sw <= upto]
+    if sw.size:
+        artists += ax.plot(traj.q[sw, 1], traj.q[sw, 2], "X", color="tab:red", ms=9, zorder=7, gid="switch",
+                           label="switch of the active edge")
     return artists
 
 
-def workspace_figure(controller, traj, path) -> Path:
-    """Camera, field of view, the body along its path, the goal, rays to the active edge's features."""
+def workspace_plot(controller, traj):
+    """The Figure of ``workspace_figure``."""
     fig, ax = plt.subplots(figsize=(8.5, 6.5))
     _draw_workspace(ax, controller, traj)
     ax.set_title("Workspace: the body servoed to its goal")
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)     # beside the plot: it hides nothing
-    return _save(fig, path, dpi=120, bbox_inches="tight")
+    return fig
+
+
+def workspace_figure(controller, traj, path) -> Path:
+    """Camera, field of view, the body along its path, the goal (on top), rays to the active edge's
+    features, where the active edge switched."""
+    return _save(workspace_plot(controller, traj), path, dpi=120, bbox_inches="tight")
 
 
 def _images(controller, traj):
@@ -133,11 +153,13 @@ def _images(controller, traj):
     return [sense(controller.camera, e, traj.q) for e in edges]
 
 
-def image_figure(controller, traj, path) -> Path:
-    """The image line over time: the three 'beads' of every visible edge between -zE and zE."""
+def image_plot(controller, traj):
+    """The Figure of ``image_figure``."""
     ze = controller.camera.image_edge
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = plt.subplots(figsize=(8, 4.5), layout="constrained")
     for e, z in enumerate(_images(controller, traj)):
+        if not np.isfinite(z).any():        # never in view: nothing to draw, nothing in the legend
+            continue
         for i in range(3):
             ax.plot(traj.t, z[:, i], color=EDGE_COLORS[e % 10], lw=1.2, label=f"edge {e}" if i == 0 else None)
     for s in ("-", ""):
@@ -152,17 +174,23 @@ def image_figure(controller, traj, path) -> Path:
     ax.set_ylabel("image coordinate z (f units)")
     ax.set_title("Beads on a wire: feature images of each visible edge")
     ax.legend(loc="lower right", fontsize=8)
-    return _save(fig, path, dpi=120)
+    return fig
 
 
-def phi_figure(controller, traj, path) -> Path:
-    """phi of the active controller over time; for a polygon also the active edge, switch times marked."""
+def image_figure(controller, traj, path) -> Path:
+    """The image line over time: the three 'beads' of every edge in view at some time, between -zE and zE."""
+    return _save(image_plot(controller, traj), path, dpi=120)
+
+
+def phi_plot(controller, traj):
+    """The Figure of ``phi_figure``."""
     hybrid = traj.mode is not None
     if hybrid:
-        fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True, gridspec_kw={"height_ratios": [3, 1]},
+                                     layout="constrained")
         axes: list = [a1, a2]
     else:
-        fig, a1 = plt.subplots(figsize=(8, 4))
+        fig, a1 = plt.subplots(figsize=(8, 4), layout="constrained")
         axes = [a1]
     a1.semilogy(traj.t, np.maximum(traj.phi, 1e-300), label="phi")
     a1.semilogy(traj.t, np.maximum(traj.one_minus_phi, 1e-300), label="1 - phi")
@@ -178,17 +206,31 @@ def phi_figure(controller, traj, path) -> Path:
             ax.axvline(ts, color="tab:red", ls=":", lw=1, label="switch" if ax is a1 else None)
     _time_axis(a1, traj)
     a1.legend(fontsize=8)
-    return _save(fig, path, dpi=120)
+    return fig
+
+
+def phi_figure(controller, traj, path) -> Path:
+    """phi of the active controller over time; for a polygon also the active edge, switch times marked."""
+    return _save(phi_plot(controller, traj), path, dpi=120)
+
+
+def _frames(traj, frames: int) -> np.ndarray:
+    """Sample indices of an animation's frames: log-spaced in time, so the fast start and the slow
+    approach both show, with the first and last samples and every switch."""
+    t = traj.t
+    tt = np.geomspace(max(t[1] if len(t) > 1 else 1e-6, 1e-9), max(t[-1], 1e-9), max(frames - 1, 1))
+    near = np.searchsorted(t, tt).clip(0, len(t) - 1)
+    return np.unique(np.concatenate([[0, len(t) - 1], near, _switches(traj)]))
 
 
 def animation(controller, traj, path, frames: int = 60) -> Path:
-    """A GIF of the motion with the image line beside it."""
+    """A GIF of the motion with the image line beside it; frames log-spaced in time (``_frames``),
+    each with its t, as a note on it says."""
     ze = controller.camera.image_edge
     images = _images(controller, traj)
-    # frames evenly spaced in log-time so the fast start and the slow approach both show
-    tt = np.geomspace(max(traj.t[1] if len(traj.t) > 1 else 1e-6, 1e-9), max(traj.t[-1], 1e-9), frames - 1)
-    idx = np.unique(np.concatenate([[0], np.searchsorted(traj.t, tt).clip(0, len(traj.t) - 1)]))
+    idx = _frames(traj, frames)
     fig, (aw, ai) = plt.subplots(1, 2, figsize=(9, 4.5), gridspec_kw={"width_ratios": [3, 1]})
+    fig.text(0.01, 0.01, "frames log-spaced in time (t in each title)", fontsize=8, color="0.3")
     _draw_scene(aw, controller, traj)             # drawn once; each frame adds and removes what moves
     ai.axhline(ze, color="k")
     ai.axhline(-ze, color="k")
@@ -203,7 +245,7 @@ def animation(controller, traj, path, frames: int = 60) -> Path:
         for artist in moving:
             artist.remove()
         moving[:] = _draw_body(aw, controller, traj, i, outlines=1)
-        aw.set_title(f"t = {traj.t[i]:.3g} s, active edge {int(_mode(traj)[i])}")
+        aw.set_title(f"t = {traj.t[i]:.3g} {traj.time_unit}, active edge {int(_mode(traj)[i])}")
         for e, z in enumerate(images):
             moving.extend(ai.plot(np.zeros(3), z[i], "o", color=EDGE_COLORS[e % 10], ms=7))
 
@@ -240,57 +282,104 @@ def write_run(controller, traj, out, frames: int = 60) -> list[Path]:
     return [out / p.name for p in paths]
 
 
-def success_figure(comparison, path) -> Path:
-    """Success rate (%) of every law under every perturbation: a heat map per plant, annotated."""
+def success_norm(n: int) -> FuncNorm:
+    """Colours of success % by the failure rate on a log scale, so 90, 99, 99.9 and 100 % (of n starts)
+    each look different: one failure in n is a step from none."""
+    floor = 50.0 / n
+
+    def forward(s):
+        return -np.log10(np.maximum(100.0 - np.asarray(s, dtype=float), floor))
+
+    def inverse(v):
+        return 100.0 - 10.0 ** -np.asarray(v, dtype=float)
+
+    return FuncNorm((forward, inverse), vmin=0.0, vmax=100.0, clip=True)
+
+
+def success_plot(comparison):
+    """The Figure of ``success_figure``."""
     table = comparison.table()
     plants = list(dict.fromkeys(r["plant"] for r in table))
     laws = list(dict.fromkeys(r["controller"] for r in table))
     perts = list(dict.fromkeys(r["perturbation"] for r in table))
     rate = {(r["controller"], r["plant"], r["perturbation"]): 100 * r["success_rate"] for r in table}
+    n = max(r["n"] for r in table)
+    norm = success_norm(n)
     fig, axes = plt.subplots(len(plants), 1, figsize=(1.0 * len(perts) + 2.5, 0.45 * len(laws) * len(plants) + 2.2),
                              squeeze=False, sharex=True)
     for ax, plant in zip(axes[:, 0], plants, strict=True):
         grid = np.array([[rate.get((law, plant, p), np.nan) for p in perts] for law in laws])
-        im = ax.imshow(grid, cmap="RdYlGn", vmin=0, vmax=100, aspect="auto")
+        im = ax.imshow(grid, cmap="RdYlGn", norm=norm, aspect="auto")
         for (i, j), v in np.ndenumerate(grid):
             ax.text(j, i, f"{v:.1f}" if v < 99.95 else "100", ha="center", va="center", fontsize=7.5)
         ax.set_yticks(np.arange(len(laws)), laws)
         ax.set_title(f"success % — {plant} plant, {table[0]['n']} starts (seed {comparison.seed})", fontsize=10)
     axes[-1, 0].set_xticks(np.arange(len(perts)), perts, rotation=30, ha="right")
-    fig.colorbar(im, ax=axes[:, 0].tolist(), shrink=0.8, label="success %")
-    return _save(fig, path, dpi=110, bbox_inches="tight")
+    ticks = [t for t in (0, 90, 99, 99.9, 99.99) if 100 - t > 50.0 / n] + [100]
+    bar = fig.colorbar(im, ax=axes[:, 0].tolist(), shrink=0.8, ticks=ticks,
+                       label="success % (colour: failure rate, log scale)")
+    bar.ax.set_yticklabels([f"{t:g}" for t in ticks])
+    return fig
 
 
-def example_figure(controller, key, runs, path) -> Path:
-    """One start, two laws: the image of each feature over time and the path in the plane."""
+def success_figure(comparison, path) -> Path:
+    """Success rate (%) of every law under every perturbation: a heat map per plant, annotated, coloured
+    by the failure rate on a log scale (``success_norm``)."""
+    return _save(success_plot(comparison), path, dpi=110, bbox_inches="tight")
+
+
+def _path_limits(ax, points: np.ndarray, pad: float = 0.12) -> None:
+    """Equal-aspect limits around points (k, 2), padded."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    m = pad * max(np.ptp(points, axis=0).max(), 1e-9)
+    ax.set_xlim(lo[0] - m, hi[0] + m)
+    ax.set_ylim(lo[1] - m, hi[1] + m)
+    ax.set_aspect("equal")
+
+
+def example_plot(controller, key, runs):
+    """The Figure of ``example_figure``."""
     law, plant, pert = key
-    fig, (ax_z, ax_w) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (ax_z, ax_w) = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
     ze = controller.camera.image_edge
-    for (name, tr), style in zip(runs.items(), ("--", "-"), strict=True):
-        q = tr.q
+    g = controller.goal
+    styles = dict(zip(runs, ("--", "-"), strict=True))
+    shown = [np.array([[0.0, 0.0], g[1:]])]          # the camera and the goal, and the converged paths
+    for name, tr in runs.items():
+        q, style = tr.q, styles[name]
         for i in range(3):
-            ax_z.plot(tr.t, tr.z[:, i], style, color=EDGE_COLORS[i], label=f"{name}: z1, z2, z3" if i == 0 else None)
+            ax_z.plot(tr.t, tr.z[:, i], style, color=EDGE_COLORS[i], gid=f"z{i + 1}")
         ax_w.plot(q[:, 1], q[:, 2], style, color="k", label=f"{name} ({tr.reason})")
         for k in np.linspace(0, len(q) - 1, 6).astype(int):
             ends = _edge_points(controller.edge, q[k])
             ax_w.plot(ends[[0, 2], 0], ends[[0, 2], 1], style, color="0.5", lw=2)
+            if tr.reason == "converged" or k == 0:
+                shown.append(ends)
+        shown += [q[:1, 1:]] + ([q[:, 1:]] if tr.reason == "converged" else [])
     for s in (-1, 1):
         ax_z.axhline(s * ze, color="r", lw=0.8)
     ax_z.set_xscale("symlog", linthresh=1.0)
     ax_z.set_xlim(left=0)
     ax_z.set_xlabel("t (s)")
     ax_z.set_ylabel("image coordinate z (red: image edge)")
-    ax_z.legend(fontsize=8)
+    handles = [Line2D([], [], ls=styles[name], color="k", label=name) for name in runs]
+    handles += [Line2D([], [], color=EDGE_COLORS[i], label=f"z{i + 1}") for i in range(3)]
+    ax_z.legend(handles=handles, fontsize=8)
     ax_z.set_title(f"{law} loses a feature; nf converges ({plant}, perturbation: {pert})", fontsize=10)
-    g = controller.goal
-    ax_w.plot([g[1]], [g[2]], "g*", ms=12, label="goal")
+    ax_w.plot([g[1]], [g[2]], "g*", ms=12, label="goal", zorder=5)
     ax_w.plot([0], [0], "k^", ms=8, label="camera")
-    ray = 1.2 * max(np.abs(np.concatenate([tr.q[:, 2] for tr in runs.values()])).max(), g[2])
+    pts = np.concatenate(shown)
+    ray = 10 * np.abs(pts).max()                     # the field of view's edges, clipped by the limits
     ta = np.tan(controller.camera.half_angle)
-    ax_w.plot([-ta * ray, 0, ta * ray], [ray, 0, ray], "r", lw=0.8)
-    ax_w.set_aspect("equal")
+    ax_w.plot([-ta * ray, 0, ta * ray], [ray, 0, ray], "r", lw=0.8, label="field of view")
+    _path_limits(ax_w, pts)                          # around what converged: a path that runs off is clipped
     ax_w.set_xlabel("x")
     ax_w.set_ylabel("y")
     ax_w.legend(fontsize=8)
-    fig.tight_layout()
-    return _save(fig, path, dpi=110)
+    return fig
+
+
+def example_figure(controller, key, runs, path) -> Path:
+    """One start, two laws: the image of each feature over time and the path in the plane, the
+    plane's limits around the converged path, the goal and the camera."""
+    return _save(example_plot(controller, key, runs), path, dpi=110)
