@@ -271,9 +271,9 @@ def build(blowup: str | Blowup = "rational", integer_k: int | None = None) -> Mo
         # D / S = 1 at the goal
         t = s_ ** (1 / k)
         one_minus_phi = d_ / (s_ + n_ * sum(t ** (integer_k - m) * n_ ** (m - 1) for m in range(1, integer_k)))
-        # N / t exceeds 1 by an ulp or two where S^(1/k) rounds below N (near dV, k = 6): bounded by
-        # 1 - (1 - phi), which is as accurate there, so phi stays in [0, 1] and agrees with 1 - phi
-        phi = sp.Min(n_ / t, 1 - one_minus_phi)
+        # N / t exceeds 1 by an ulp or two where S^(1/k) rounds below N (near dV, k = 6); phi <= 1
+        # exactly, so the bound only removes rounding (and 1 - (1 - phi) would lose phi near the goal)
+        phi = sp.Min(n_ / t, 1)
         # (1 + rho)^(-1 - 1/k) D^(-1/k) = (D / S) S^(-1/k)
         scale = d_ / s_ * s_ ** (-1 / k)
     inv = {pair: 1 / e for pair, e in zip(PAIRS, es, strict=True)}
