@@ -1,15 +1,15 @@
 /* servo_example: navservo's image servo closing a loop around a simulated camera and plant, in
  * plain C (the servo needs libm and nothing else; see runtime/c/servo.h).
  *
- * Build from the repository root with the system C compiler:
+ * Build from the repository root with the system C compiler, into build/ (which git ignores):
  *
- *   cc -O2 -std=c11 -Igenerated -Iruntime/c -o servo_example examples/servo_example.c \
+ *   mkdir -p build && cc -O2 -std=c11 -Igenerated -Iruntime/c -o build/servo_example examples/servo_example.c \
  *      runtime/c/servo.c runtime/c/laws.c runtime/c/estimators.c runtime/c/loop.c runtime/c/plants.c \
  *      generated/navservo_generated.c generated/navservo_batch.c generated/navservo_module.c -lm
  *
- *   ./servo_example                                  # 30 Hz, from q = (0.3, 0.8, 4.0) to q* = (0, 0, 3)
- *   ./servo_example --rate 5 --delay 2 --start 0.3 0.8 4.0 --frames 300
- *   ./servo_example --noise 0.01 --seed 3            # image noise sigma: the filter (estimator EKF)
+ *   build/servo_example                              # 30 Hz, from q = (0.3, 0.8, 4.0) to q* = (0, 0, 3)
+ *   build/servo_example --rate 5 --delay 2 --start 0.3 0.8 4.0 --frames 300
+ *   build/servo_example --noise 0.01 --seed 3        # image noise sigma: the filter (estimator EKF)
  *
  * The problem is navservo's default edge: Camera() (f = 1, half-angle pi/4), Edge() (features -0.5,
  * 0, 0.5), EdgeController(camera, edge) with its goal (0, 0, 3), k = 6 and the image metric; --gain
@@ -21,8 +21,9 @@
  * not an ordered triple inside the image is not detected (the servo gets NULL), and the servo runs
  * its filter with that sigma.
  *
- * Prints a line a frame, "frame t z1 z2 z3 u1 u2 u3 status" (with --exact the numbers in C's
- * hexadecimal %a, which read back bit for bit), then where the body ended.
+ * Prints that header, "frame t z1 z2 z3 u1 u2 u3 status", then a line a frame (the status by its
+ * name: ok, predicted, waiting, singular, uncertain; with --exact the numbers in C's hexadecimal %a,
+ * which read back bit for bit), then where the body ended.  --delay and --frames take whole numbers.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -47,6 +48,24 @@ static double number(int argc, char **argv, int i)
         exit(2);
     }
     return v;
+}
+
+/* The whole number in argv[i], from lo to hi, or a usage error naming the flag (no fraction is dropped). */
+static long whole(int argc, char **argv, int i, long lo, long hi)
+{
+    double v = number(argc, argv, i);
+    if (!(v >= lo && v <= hi && v == floor(v))) {
+        fprintf(stderr, "%s: must be a whole number from %ld to %ld, got %s\n", argv[i - 1], lo, hi, argv[i]);
+        exit(2);
+    }
+    return (long)v;
+}
+
+/* The name of a nav_servo_step status (Python's ImageServo.status). */
+static const char *status_name(int status)
+{
+    static const char *names[] = {"ok", "predicted", "waiting", "singular", "uncertain"};
+    return status >= 0 && status < (int)(sizeof names / sizeof *names) ? names[status] : "?";
 }
 
 /* A standard normal deviate: xorshift64* and Box-Muller (the example's camera noise). */
@@ -77,8 +96,8 @@ int main(int argc, char **argv)
     unsigned long long rng = 1;
     for (int i = 1; i < argc; ++i) {
         if (strcmp(argv[i], "--rate") == 0) p.rate = number(argc, argv, ++i);
-        else if (strcmp(argv[i], "--delay") == 0) p.delay = (int)number(argc, argv, ++i);
-        else if (strcmp(argv[i], "--frames") == 0) frames = (long)number(argc, argv, ++i);
+        else if (strcmp(argv[i], "--delay") == 0) p.delay = (int)whole(argc, argv, ++i, 0, NAV_SERVO_MAX_DELAY);
+        else if (strcmp(argv[i], "--frames") == 0) frames = whole(argc, argv, ++i, 0, 1000000000L);
         else if (strcmp(argv[i], "--gain") == 0) p.gain = number(argc, argv, ++i);
         else if (strcmp(argv[i], "--inertia") == 0) p.inertia = number(argc, argv, ++i);
         else if (strcmp(argv[i], "--noise") == 0) p.noise = number(argc, argv, ++i);
@@ -113,6 +132,15 @@ int main(int argc, char **argv)
     nav_call(&work, navservo_prepare, raw, NULL, NULL, geometry, NULL, NULL, NULL);
 
     double T = 1.0 / p.rate, u[3];
+    {
+        double v, depth[3], vis;
+        nav_call(&work, navservo_sense, q, geometry, NULL, taken[0], &v, depth, &vis);
+        if (!(vis > 0.5)) {
+            fprintf(stderr, "--start: the edge is not in view at (%g, %g, %g)\n", q[0], q[1], q[2]);
+            return 2;
+        }
+    }
+    printf("frame t z1 z2 z3 u1 u2 u3 status\n");
     for (long k = 0; k < frames; ++k) {
         double v, depth[3], vis;
         for (int j = p.delay; j > 0; --j) {        /* the camera's latency: frames in flight */
@@ -135,10 +163,11 @@ int main(int argc, char **argv)
         }
         const double *zp = z ? z : (const double[3]){NAN, NAN, NAN};
         if (exact)
-            printf("%ld %a %a %a %a %a %a %a %d\n", k, k * T, zp[0], zp[1], zp[2], u[0], u[1], u[2], status);
+            printf("%ld %a %a %a %a %a %a %a %s\n", k, k * T, zp[0], zp[1], zp[2], u[0], u[1], u[2],
+                   status_name(status));
         else
-            printf("%ld %.6f %.6f %.6f %.6f %.6f %.6f %.6f %d\n", k, k * T, zp[0], zp[1], zp[2], u[0], u[1], u[2],
-                   status);
+            printf("%ld %.6f %.6f %.6f %.6f %.6f %.6f %.6f %s\n", k, k * T, zp[0], zp[1], zp[2], u[0], u[1], u[2],
+                   status_name(status));
         for (int i = 0; i < 3; ++i) q[i] += T * u[i];   /* the plant: qdot = u, held one period */
     }
     double e = sqrt((q[0] - p.goal[0]) * (q[0] - p.goal[0]) + (q[1] - p.goal[1]) * (q[1] - p.goal[1])

@@ -42,11 +42,11 @@ def test_the_c_example_servos_and_agrees_with_python_bit_for_bit(example, ctrl_i
                           "--noise", str(noise), "--seed", "3", *gain],
                          capture_output=True, text=True, timeout=60)
     assert run.returncode == 0, run.stdout[-500:] + run.stderr
-    *frames, summary = run.stdout.strip().splitlines()
-    assert len(frames) == 300
+    header, *frames, summary = run.stdout.strip().splitlines()
+    assert header == "frame t z1 z2 z3 u1 u2 u3 status" and len(frames) == 300
     assert float(summary.rsplit("=", 1)[1]) < max(1e-3, 10 * noise), summary   # the C loop reached the goal
     if noise:
-        assert "4" in {line.split()[-1] for line in frames}             # it waited ("uncertain") first
+        assert "uncertain" in {line.split()[-1] for line in frames}     # it waited first
     servo = nv.ImageServo(ctrl_image, rate, delay=delay, noise=noise)
     T = 1.0 / rate
     for line in frames:
@@ -55,15 +55,18 @@ def test_the_c_example_servos_and_agrees_with_python_bit_for_bit(example, ctrl_i
         u_c = [float.fromhex(v) for v in rest[3:6]]
         u_py = servo.step(None if np.isnan(z[0]) else z, (int(k) - delay) * T)
         assert u_py.tolist() == u_c, f"frame {k}: Python {u_py.tolist()} against C {u_c}"
-        assert nv.image_servo.STATUS[int(rest[6])] == servo.status
+        assert rest[6] == servo.status
 
 
 def test_the_example_rejects_bad_parameters(example):
-    for args, word in ((["--rate", "-1"], "rate"), (["--delay", "99"], "delay"), (["--start", "0", "0", "-3"], ""),
+    for args, word in ((["--rate", "-1"], "rate"), (["--delay", "99"], "delay"), (["--start", "0", "0", "-3"], "--start: the edge is not in view"),
                        (["--noise", "nan"], "noise"), (["--noise", "-1"], "noise"), (["--seed", "-5"], "seed"),
-                       (["--seed", "1.5"], "seed")):
+                       (["--seed", "1.5"], "seed"), (["--delay", "2.7"], "--delay: must be a whole number"),
+                       (["--frames", "1.5"], "--frames: must be a whole number"), (["--delay", "-1"], "--delay"),
+                       (["--frames", "1e30"], "--frames")):
         run = subprocess.run([str(example), *args, "--frames", "5"], capture_output=True, text=True, timeout=60)
-        assert run.returncode != 0 and word in run.stdout + run.stderr, (args, run.stdout, run.stderr)
+        assert run.returncode == 2 and word in run.stderr and "\n" not in run.stderr.strip(), (args, run.stderr)
+        assert run.stdout == "", (args, run.stdout)                      # refused before any frame
 
 
 @pytest.mark.parametrize("rate", [30.0, 5.0])
