@@ -8,6 +8,7 @@ value gets an error naming the key.
 
 from __future__ import annotations
 
+import stat
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -60,8 +61,20 @@ SCHEMA: dict[str, dict[str, tuple[type | tuple[type, ...], str]]] = {
 }
 
 
+#: The longest configuration read (a configuration is a few hundred bytes; this refuses /dev/zero and the like).
+MAX_BYTES = 1 << 20
+#: The longest error message: a value echoed in it is cut to fit (a 2-million-element list is not echoed whole).
+MAX_MESSAGE = 300
+
+
 class ConfigError(ValueError):
-    """A configuration error: names the key and the reason."""
+    """A configuration error: names the key and the reason, on one line of at most MAX_MESSAGE characters."""
+
+    def __init__(self, message: str):
+        message = " ".join(str(message).splitlines())
+        if len(message) > MAX_MESSAGE:
+            message = message[:MAX_MESSAGE - 5] + " ...]"
+        super().__init__(message)
 
 
 @dataclass
@@ -100,13 +113,22 @@ def read(path) -> dict:
     """The TOML table of a configuration file (errors name the problem; callers name the file)."""
     path = Path(path)
     try:
-        return tomllib.loads(path.read_text())
+        if not stat.S_ISREG(path.stat().st_mode):        # a device or a pipe could be endless
+            raise ConfigError("not a regular file (a configuration is a TOML file)")
+        with path.open("rb") as f:
+            data = f.read(MAX_BYTES + 1)
     except OSError as exc:
         raise ConfigError(f"cannot read: {exc.strerror}") from None
+    if len(data) > MAX_BYTES:
+        raise ConfigError(f"larger than {MAX_BYTES // 1024} KiB: not a configuration")
+    try:
+        return tomllib.loads(data.decode())
     except UnicodeDecodeError:
         raise ConfigError("not a text file (a configuration is TOML)") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ConfigError("cannot parse: arrays or inline tables nested too deeply") from None
 
 
 def load(path) -> Run:
@@ -166,7 +188,7 @@ def from_dict(cfg: dict) -> Run:
     if order == "second-order":
         options.update(plant="second-order", damping=plant.get("damping", 1.0))
         if "velocity" in start:
-            options["qdot0"] = start["velocity"]
+            options["qdot0"] = _wrap("start.velocity", _checks.vector, start["velocity"], "velocity", 3)
     elif "damping" in plant or "velocity" in start:
         key = "plant.damping" if "damping" in plant else "start.velocity"
         raise ConfigError(f'{key}: applies to the second-order plant only (plant.order = "second-order")')
@@ -174,9 +196,7 @@ def from_dict(cfg: dict) -> Run:
         if key in plant:
             options[key] = plant[key]
     _check_options(options, plant)
-    q0 = np.asarray(start["pose"], dtype=float) if "pose" in start else None
-    if q0 is not None:
-        _wrap("start.pose", _check_start, controller, q0)
+    q0 = _wrap("start.pose", _check_start, controller, start["pose"]) if "pose" in start else None
     return Run(controller, q0, options, _check_sweep(cfg.get("sweep", {}), controller), sorted(cfg))
 
 
@@ -256,8 +276,8 @@ def _metric(name):
     return name
 
 
-def _check_start(controller, q0):
-    if q0.shape != (3,) or not np.all(np.isfinite(q0)):
-        raise ValueError(f"expected three finite numbers, got {q0.tolist()}")
+def _check_start(controller, pose) -> np.ndarray:
+    q0 = _checks.vector(pose, "pose", 3)
     if not controller.in_view(q0[None])[0]:
         raise ValueError("no edge is in view at the start")
+    return q0

@@ -1,0 +1,156 @@
+"""Configuration files (navservo.config): what is read, and the one-line errors for files that are not
+configurations."""
+
+import os
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, example, given, settings
+from hypothesis import strategies as st
+
+from navservo import config
+from navservo.controller import EdgeController
+from navservo.hybrid import HybridController
+from navservo.options import Options
+
+TRIANGLE = (Path(config.__file__).parent / "examples" / "triangle.toml").read_bytes()
+
+
+def navservo(*args, timeout=120):
+    return subprocess.run([sys.executable, "-m", "navservo.cli", *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def one_line_error(run, *words):
+    """The command failed with exit 2 and one line on stderr holding every word (no traceback)."""
+    err = run.stderr.strip()
+    assert run.returncode == 2 and "\n" not in err and "Traceback" not in err, run.stderr[-2000:]
+    for word in words:
+        assert word in err, (word, err)
+    return err
+
+
+@pytest.mark.parametrize("depth", [2000, 100_000])
+def test_deeply_nested_arrays_are_a_one_line_error(tmp_path, depth):
+    """tomllib recurses per nesting level: a 2000-deep array was a RecursionError traceback."""
+    cfg = tmp_path / "deep.toml"
+    cfg.write_text("[sweep]\nbox = " + "[" * depth + "]" * depth + "\n")
+    with pytest.raises(config.ConfigError, match="nested too deeply"):
+        config.load(cfg)
+    one_line_error(navservo("simulate", cfg, "--out", tmp_path / "out"), "deep.toml", "nested too deeply")
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("text, key", [
+    ("[sweep]\nn = [{}]\n", "sweep.n"),                                   # echoed by config's own check
+    ("[sweep]\nthetas = [{}]\n", "sweep.thetas"),                         # echoed by the API's check
+    ("[start]\npose = [{}]\n", "start.pose"),
+])
+def test_a_huge_value_is_not_echoed_whole(tmp_path, text, key):
+    """A 200 000-element array (under the size limit) was echoed whole: a message of megabytes."""
+    cfg = tmp_path / "big.toml"
+    cfg.write_text(text.format(",".join(['"a"'] * 200_000)))
+    with pytest.raises(config.ConfigError) as info:
+        config.load(cfg)
+    assert str(info.value).startswith(key) and len(str(info.value)) < 400, str(info.value)[:500]
+    err = one_line_error(navservo("simulate", cfg, "--out", tmp_path / "out"), "big.toml", key)
+    assert len(err) < 500
+
+
+def test_a_message_keeps_to_one_line():
+    assert str(config.ConfigError("camera.focal_length: expected f > 0, got 'a\nb'")) == \
+        "camera.focal_length: expected f > 0, got 'a b'"
+
+
+@pytest.mark.parametrize("path, word", [
+    ("/dev/zero", "not a regular file"),            # was read until killed at 24 GB resident
+    ("/dev/null", "not a regular file"),
+    (".", "not a regular file"),
+])
+def test_only_a_regular_file_is_read(path, word):
+    with pytest.raises(config.ConfigError, match=word):
+        config.load(path)
+    one_line_error(navservo("compare", path, "--n", "2", timeout=30), f"navservo compare: {path}: {word}")
+
+
+def test_a_named_pipe_is_refused_without_waiting_for_a_writer(tmp_path):
+    fifo = tmp_path / "pipe.toml"
+    os.mkfifo(fifo)
+    one_line_error(navservo("simulate", fifo, "--out", tmp_path / "out", timeout=30), "pipe.toml",
+                   "not a regular file")
+
+
+def test_a_file_over_a_mebibyte_is_refused_unread(tmp_path):
+    cfg = tmp_path / "huge.toml"
+    cfg.write_bytes(b"# padding\n" * 110_000)                  # 1.1 MB of valid TOML
+    with pytest.raises(config.ConfigError, match="larger than 1024 KiB"):
+        config.load(cfg)
+    one_line_error(navservo("sweep", cfg, "--out", tmp_path / "out"), "huge.toml", "larger than")
+    cfg.write_bytes(TRIANGLE + b"# padding\n" * 100_000)        # just under a mebibyte: read
+    assert isinstance(config.load(cfg).controller, HybridController)
+
+
+@pytest.mark.parametrize("value, word", [
+    ("[[[[1]]]]", "start.pose: pose: expected shape (3,)"),
+    ("[1, [2]]", "start.pose: pose: expected real numbers"),               # ragged: was a numpy traceback
+    ('["a", "b", "c"]', "start.pose: pose: expected real numbers"),
+    ("[" * 100 + "]" * 100, "start.pose"),                                 # over numpy's 64 dimensions
+])
+def test_a_start_pose_that_is_not_three_numbers_names_the_key(tmp_path, value, word):
+    cfg = tmp_path / "start.toml"
+    cfg.write_text(f"[start]\npose = {value}\n")
+    with pytest.raises(config.ConfigError) as info:
+        config.load(cfg)
+    assert str(info.value).startswith(word), info.value
+    one_line_error(navservo("simulate", cfg, "--out", tmp_path / "out"), "start.toml", "start.pose")
+
+
+def test_a_start_velocity_that_is_not_three_numbers_names_the_key(tmp_path):
+    cfg = tmp_path / "v.toml"
+    cfg.write_text('[start]\npose = [0.1, 0.1, 3.5]\nvelocity = ["a"]\n[plant]\norder = "second-order"\n')
+    with pytest.raises(config.ConfigError, match="start.velocity: velocity: expected real numbers"):
+        config.load(cfg)
+    one_line_error(navservo("simulate", cfg, "--out", tmp_path / "out"), "v.toml", "start.velocity")
+
+
+@st.composite
+def mutated(draw):
+    """The shipped triangle example with a random span replaced by random bytes (mostly still TOML)."""
+    start = draw(st.integers(0, len(TRIANGLE)))
+    stop = draw(st.integers(start, min(len(TRIANGLE), start + 12)))
+    return TRIANGLE[:start] + draw(st.binary(max_size=12)) + TRIANGLE[stop:]
+
+
+@settings(max_examples=120, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.one_of(st.binary(max_size=300), mutated()))
+@example(b"")
+@example(TRIANGLE)
+def test_random_files_give_a_config_error_or_a_valid_run(tmp_path_factory, blob):
+    """Random bytes, or the triangle example damaged at random: a ConfigError, or a Run whose parts
+    pass their own checks."""
+    path = tmp_path_factory.mktemp("blob") / "file.toml"
+    path.write_bytes(blob)
+    try:
+        run = config.load(path)
+    except config.ConfigError as exc:
+        assert "\n" not in str(exc) and str(exc)
+        return
+    cfg = tomllib.loads(blob.decode())                          # it was TOML, of known sections and keys
+    assert run.sections == sorted(cfg) and set(cfg) <= set(config.SCHEMA)
+    for section, table in cfg.items():
+        assert set(table) <= set(config.SCHEMA[section]), (section, table)
+    ctrl = run.controller
+    assert isinstance(ctrl, HybridController if "polygon" in cfg.get("body", {}) else EdgeController)
+    assert ctrl.in_view(ctrl.goal[None])[0]
+    if run.q0 is None:
+        assert "pose" not in cfg.get("start", {})
+    else:
+        assert run.q0.shape == (3,) and np.all(np.isfinite(run.q0)) and ctrl.in_view(run.q0[None])[0]
+        assert run.q0.tolist() == [float(v) for v in cfg["start"]["pose"]]
+    Options.make(**{k: v for k, v in run.options.items() if k != "qdot0"})
+    assert set(run.sweep) <= set(config.SCHEMA["sweep"])
