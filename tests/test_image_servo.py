@@ -59,7 +59,8 @@ def test_the_c_example_servos_and_agrees_with_python_bit_for_bit(example, ctrl_i
 
 
 def test_the_example_rejects_bad_parameters(example):
-    for args, word in ((["--rate", "-1"], "rate"), (["--delay", "99"], "delay"), (["--start", "0", "0", "-3"], "--start: the edge is not in view"),
+    for args, word in ((["--rate", "-1"], "rate"), (["--delay", "99"], "delay"),
+                       (["--start", "0", "0", "-3"], "--start: the edge is not in view"),
                        (["--noise", "nan"], "noise"), (["--noise", "-1"], "noise"), (["--seed", "-5"], "seed"),
                        (["--seed", "1.5"], "seed"), (["--delay", "2.7"], "--delay: must be a whole number"),
                        (["--frames", "1.5"], "--frames: must be a whole number"), (["--delay", "-1"], "--delay"),
