@@ -266,6 +266,10 @@ class HybridController(Servo):
         return (HybridController, (self.camera, self.polygon, tuple(self.goal.tolist()), self.goal_edge, self.k,
                                    self.margin, self.metric))
 
+    def __repr__(self):
+        return (f"HybridController(camera={self.camera}, polygon={self.polygon}, goal={tuple(self.goal.tolist())}, "
+                f"goal_edge={self.goal_edge}, k={self.k:g}, margin={self.margin:g}, metric={self.metric!r})")
+
     def _prepare(self, j: int, p: int, parent: EdgeController) -> tuple[EdgeController, Preparation]:
         """Edge j's controller, whose subgoal is the view of edges j and p with the widest clearance
         (``best_view``); its margin is 1 - phi of edge p's controller there."""

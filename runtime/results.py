@@ -7,6 +7,8 @@ import json
 import os
 import shutil
 import tempfile
+import zipfile
+import zlib
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field, fields
@@ -37,16 +39,25 @@ def atomic_path(path) -> Iterator[Path]:
 @contextmanager
 def staged(out) -> Iterator[Path]:
     """A hidden folder inside ``out`` for a run's files, moved into ``out`` together when the block ends
-    and removed if it raises (or is interrupted): a run leaves all its new files or none of them."""
+    and removed if it raises (or is interrupted): a run leaves all its new files or none of them, and
+    a run that leaves none also removes the folders it made for them."""
     out = Path(out)
+    made = [p for p in (out, *out.parents) if not p.exists()]      # deepest first
     out.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=".navservo-", dir=out))
     try:
-        yield stage
-        for f in sorted(stage.iterdir()):
-            os.replace(f, out / f.name)
+        stage = Path(tempfile.mkdtemp(prefix=".navservo-", dir=out))
+        try:
+            yield stage
+            for f in sorted(stage.iterdir()):
+                os.replace(f, out / f.name)
+        finally:
+            shutil.rmtree(stage, ignore_errors=True)
     finally:
-        shutil.rmtree(stage, ignore_errors=True)
+        for folder in made:
+            try:
+                folder.rmdir()                  # only if empty: nothing was written into it
+            except OSError:
+                break
 
 
 def write_atomic(path, data: bytes) -> Path:
@@ -54,6 +65,10 @@ def write_atomic(path, data: bytes) -> Path:
     with atomic_path(path) as tmp:
         tmp.write_bytes(data)
     return Path(path)
+
+
+#: How a trajectory's CSV starts (``Trajectory.to_csv``); ``Trajectory.load`` says what such a file is.
+CSV_HEAD = b"t,theta,x,y,"
 
 
 @dataclass
@@ -100,18 +115,30 @@ class Trajectory:
 
     @classmethod
     def load(cls, path) -> Trajectory:
-        """A Trajectory saved by ``save``; a file that is not one (unreadable, keys or shapes missing or
-        inconsistent, an unknown reason) raises ValueError saying so."""
+        """A Trajectory saved by ``save``.  A file that is not one raises ValueError naming the file and
+        the reason: unreadable or truncated, not an .npz (a trajectory's CSV is for reading elsewhere),
+        arrays missing or of inconsistent shapes, an unknown reason, or converged with a pose that is
+        not finite.  Arrays it does not know (a newer version's additions) are ignored."""
         path = Path(path)
 
         def bad(why: str) -> ValueError:
             return ValueError(f"{path}: not a navservo trajectory ({why})")
 
         try:
+            with open(path, "rb") as f:
+                head = f.read(len(CSV_HEAD))
+        except OSError as exc:
+            raise bad(f"cannot read: {exc.strerror}") from None
+        if head == CSV_HEAD:
+            raise bad("it is a trajectory's CSV table (Trajectory.to_csv), for reading elsewhere: load the .npz "
+                      "saved with it")
+        if not head.startswith(b"PK\x03\x04"):           # an .npz is a zip archive
+            raise bad("not an .npz file")
+        try:
             with np.load(path, allow_pickle=False) as d:
-                kw = {k: d[k] for k in d.files}
-        except (OSError, ValueError, EOFError) as exc:
-            raise bad(f"{type(exc).__name__}: {exc}") from None
+                kw = {k: d[k] for k in d.files if k in FIELDS}
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+            raise bad(f"truncated or damaged: {type(exc).__name__}: {exc}") from None
         missing = [k for k in ("t", "q", "z", "phi", "u", "one_minus_phi", "converged", "final_error", "reason",
                                "plant", "steps", "evaluations", "options") if k not in kw]
         if missing:
@@ -134,6 +161,8 @@ class Trajectory:
             raise bad(f"unknown plant {kw['plant']!r}")
         if kw["converged"] and kw["reason"] != "converged":
             raise bad(f"it says converged, but its reason is {kw['reason']!r}")
+        if kw["reason"] == "converged" and not (np.all(np.isfinite(kw["q"])) and np.isfinite(kw["final_error"])):
+            raise bad("its reason is converged, but its pose q or final_error is not finite")
         for k in ("steps", "evaluations"):
             kw[k] = int(kw[k])
         for k in ("final_error", "path_length"):
@@ -144,6 +173,16 @@ class Trajectory:
         except json.JSONDecodeError:
             raise bad("its options are not JSON") from None
         return cls(**kw)
+
+    def __repr__(self) -> str:
+        """Two lines: how the run ended and where (the samples are its arrays: tr.t, tr.q, ...)."""
+        n = len(self.t)
+        span = f"{self.t[0]:.4g}..{self.t[-1]:.4g} {self.time_unit}" if n else "none"
+        last = "(" + ", ".join(f"{v:.4g}" for v in self.q[-1]) + ")" if n else "none"
+        switches = 0 if self.switch_times is None else len(self.switch_times)
+        return (f"Trajectory(reason={self.reason!r}, converged={self.converged}, plant={self.plant!r}, samples={n}, "
+                f"t={span},\n           final q={last}, final_error={self.final_error:.3g}, switches={switches}, "
+                f"steps={self.steps}, evaluations={self.evaluations})")
 
     def to_csv(self, path) -> Path:
         """One row per sample: t, theta, x, y, [qdot], z1..3, phi, 1 - phi, u1..3."""
@@ -157,6 +196,10 @@ class Trajectory:
         np.savetxt(buf, np.column_stack([c for _, c in cols]), delimiter=",", fmt="%.17g",
                    header=",".join(n for n, _ in cols), comments="")
         return write_atomic(path, buf.getvalue().encode())
+
+
+#: The arrays of a trajectory's .npz (``Trajectory.save``).
+FIELDS = tuple(f.name for f in fields(Trajectory))
 
 
 @dataclass
@@ -183,6 +226,12 @@ class MonteCarlo:
         return cls(starts=starts, reasons=reasons, times=r["t"], errors=r["error"],
                    evaluations=r["evals"].astype(int), min_one_minus_phi=r["min_one_minus_phi"],
                    worst=[int(i) for i in order[:keep_worst]])
+
+    def __repr__(self) -> str:
+        """The end reasons' counts and the summary (the per-run arrays: mc.reasons, mc.times, ...)."""
+        names, counts = np.unique(self.reasons, return_counts=True)
+        outcomes = ", ".join(f"{name}: {c}" for name, c in zip(names.tolist(), counts.tolist(), strict=True))
+        return f"MonteCarlo({outcomes};\n           {self.summary()})"
 
     @property
     def converged_fraction(self) -> float:

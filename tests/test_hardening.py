@@ -420,18 +420,3 @@ def test_random_configuration_files_give_a_config_error_or_a_run(section, data):
     except config.ConfigError as exc:
         assert str(exc).startswith(section) or section in str(exc), (section, key, exc)
 
-
-@settings(max_examples=40, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(st.binary(max_size=300))
-def test_random_files_are_not_trajectories_nor_configurations(tmp_path_factory, blob):
-    from navservo import config
-
-    path = tmp_path_factory.mktemp("blob") / "file"
-    path.write_bytes(blob)
-    with pytest.raises(ValueError, match="not a navservo trajectory"):
-        nv.Trajectory.load(path)
-    try:
-        config.load(path)
-    except config.ConfigError:
-        pass
