@@ -240,3 +240,13 @@ def test_second_order_hybrid_from_random_starts(camera):
 
 
 TRIANGLE_TOML = (__import__("pathlib").Path(nv.__file__).parent / "examples" / "triangle.toml").read_text()
+
+
+def test_a_hybrid_controller_prints_as_its_parameters(camera):
+    """It printed as <navservo.hybrid.HybridController object at 0x...>."""
+    polygon = nv.Polygon(POLYGONS["square"])
+    h = nv.HybridController(camera, polygon, goal=facing_goal(polygon, 1), goal_edge=1, k=5.0, margin=0.01)
+    text = repr(h)
+    assert text.startswith("HybridController(camera=Camera(") and "object at" not in text and "\n" not in text
+    for part in (repr(polygon), "goal_edge=1", "k=5", "margin=0.01", "metric='image'"):
+        assert part in text, part
