@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -95,7 +96,8 @@ def cmd_sweep(args) -> int:
     except config.ConfigError as exc:
         print(f"navservo sweep: {path}: {exc}", file=sys.stderr)
         return 2
-    md, paths = sweep.run(run, args.out, n=args.n, grid=args.grid, progress=not args.quiet, scheduler=args.scheduler)
+    md, paths = sweep.run(run, args.out, n=args.n, grid=args.grid, progress=not args.quiet, workers=args.workers,
+                          scheduler=args.scheduler)
     print(md, end="")
     for p in paths:
         print(f"wrote {p}")
@@ -224,15 +226,22 @@ def at_least(least: int):
 
 
 def out_dir(text: str) -> Path:
-    """An argparse type: a folder that exists or can be made, checked before any work."""
+    """An argparse type: a folder that exists or can be made, checked before any work by making (and
+    removing) a folder in it or in its nearest existing parent, as the run's writers will (this also
+    catches read-only and virtual file systems such as /sys and /proc, whatever their permission bits say)."""
     path = Path(text)
     probe = path
     while not probe.exists():
         probe = probe.parent
     if probe == path and not path.is_dir():
         raise argparse.ArgumentTypeError(f"{text} exists and is not a folder")
-    if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
+    if not probe.is_dir():
         raise argparse.ArgumentTypeError(f"cannot make or write {text}: {probe} is not a writable folder")
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".navservo-probe-", dir=probe))
+    except OSError as exc:
+        raise argparse.ArgumentTypeError(f"cannot make or write {text}: {probe} is not a writable folder "
+                                         f"({exc.strerror})") from None
     return path
 
 
@@ -265,10 +274,14 @@ def _add_comparison_flags(parser, seed: str) -> None:
     parser.add_argument("--n", type=at_least(1), default=2000, help="starts per plant (default: %(default)s)")
     parser.add_argument("--seed", type=at_least(0), default=0, help=f"{seed} (default: %(default)s)")
     _add_out(parser)
-    parser.add_argument("--workers", type=at_least(1), default=2,
-                        help="threads, or processes of a local cluster (default: %(default)s)")
+    _add_workers(parser)
     _add_quiet(parser)
     _add_scheduler(parser)
+
+
+def _add_workers(parser) -> None:
+    parser.add_argument("--workers", type=at_least(1), default=2,
+                        help="threads, or processes of a local cluster (default: %(default)s)")
 
 
 def _add_scheduler(parser) -> None:
@@ -312,6 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--n", type=at_least(1), help="number of random starts (default: sweep.n of the config, or 200)")
     w.add_argument("--grid", type=at_least(2), help="points per axis of each map slice (default: sweep.grid, or 24)")
     _add_out(w)
+    _add_workers(w)
     _add_quiet(w)
     _add_scheduler(w)
     w.set_defaults(run=cmd_sweep, needs=("plot",))

@@ -49,7 +49,7 @@ def summary_row(runs: MonteCarlo) -> dict:
 
 
 def domain_map(controller: Servo, thetas, box, grid, options: Options, path, progress=True,
-               scheduler: str | None = None) -> Path:
+               scheduler: str | None = None, workers: int = 2) -> Path:
     """x-y slices at fixed theta of the starts that converge, colored by log time to goal."""
     import matplotlib.pyplot as plt
 
@@ -62,7 +62,7 @@ def domain_map(controller: Servo, thetas, box, grid, options: Options, path, pro
     slices = []
     for th in thetas:
         Q = np.column_stack([np.full(X.size, th), X.ravel(), Y.ravel()])
-        runs = run_many(controller, Q, options, progress, scheduler=scheduler)
+        runs = run_many(controller, Q, options, progress, workers, scheduler=scheduler)
         img = np.full(X.size, np.nan)
         ok = runs.reasons == "converged"
         img[ok] = np.log10(np.maximum(runs.times[ok], 1e-9))
@@ -88,18 +88,18 @@ def domain_map(controller: Servo, thetas, box, grid, options: Options, path, pro
     return _save(fig, path, dpi=110)
 
 
-def run(config, out, n=None, grid=None, progress=True, scheduler=None) -> tuple[str, list[Path]]:
+def run(config, out, n=None, grid=None, progress=True, scheduler=None, workers: int = 2) -> tuple[str, list[Path]]:
     """`navservo sweep` on a loaded configuration (``config.Run``): n random starts (default its
     sweep.n, or 200) and a map of grid x grid points a slice (default sweep.grid, or 24).
     Writes summary.csv, summary.md and domain_of_attraction.png into ``out``; returns the
-    Markdown summary and the paths."""
+    Markdown summary and the paths.  workers, scheduler: as ``run_many``'s."""
     sw, controller = config.sweep, config.controller
     n = sw.get("n", 200) if n is None else n
     grid = sw.get("grid", 24) if grid is None else grid
     box = np.array(_checks.box(sw.get("box", controller.start_box), "sweep.box"))
     options = Options.make(**{k: v for k, v in config.options.items() if k != "qdot0"})
     starts = random_starts(controller, n, np.random.default_rng(sw.get("seed", 0)), box)
-    row = summary_row(run_many(controller, starts, options, progress, scheduler=scheduler))
+    row = summary_row(run_many(controller, starts, options, progress, workers, scheduler=scheduler))
     out = Path(out)
     cols = list(row)
     csv = ",".join(cols) + "\n" + ",".join(f"{row[c]:.6g}" for c in cols) + "\n"
@@ -108,5 +108,6 @@ def run(config, out, n=None, grid=None, progress=True, scheduler=None) -> tuple[
     with staged(out) as stage:
         paths = [write_atomic(stage / "summary.csv", csv.encode()), write_atomic(stage / "summary.md", md.encode())]
         paths.append(domain_map(controller, sw.get("thetas", [-1.0, 0.0, 1.0]), box, grid, options,
-                                stage / "domain_of_attraction.png", progress=progress, scheduler=scheduler))
+                                stage / "domain_of_attraction.png", progress=progress, scheduler=scheduler,
+                                workers=workers))
     return md, [out / p.name for p in paths]

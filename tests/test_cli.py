@@ -1,7 +1,9 @@
 """`navservo simulate` and `navservo sweep` on TOML configurations, and their errors."""
 
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -101,3 +103,47 @@ def test_an_out_folder_that_cannot_be_made_fails_before_any_work(tmp_path):
     for out in (blocker, blocker / "sub"):
         run = navservo("compare", "--n", "5", "--out", out)
         assert run.returncode == 2 and "argument --out" in run.stderr, run.stderr
+
+
+@pytest.mark.parametrize("out", ["/sys/navservo-x", "/proc/navservo-x", "/proc"])
+def test_an_out_folder_on_a_virtual_file_system_fails_before_any_work(out):
+    """--out /sys/x and /proc/x passed the permission-bit check and gave tracebacks once writing began."""
+    if not Path(out).parent.is_dir():
+        pytest.skip(f"no {Path(out).parent} here")
+    run = navservo("sweep", "--n", "2", "--grid", "2", "--quiet", "--out", out)
+    err = run.stderr.strip().splitlines()
+    assert run.returncode == 2 and err[-1].startswith("navservo sweep: error: argument --out: cannot make or write")
+    assert "Traceback" not in run.stderr and not Path(out, "summary.csv").exists()
+
+
+def test_sweep_runs_on_the_workers_its_help_mentions(tmp_path):
+    """`sweep --help` mentions --workers (of --scheduler processes); `sweep --workers 2` was rejected."""
+    assert "--workers" in navservo("sweep", "--help").stdout
+    tables = []
+    for workers in (1, 2):
+        run = navservo("sweep", "--n", 12, "--grid", 3, "--workers", workers, "--quiet",
+                       "--out", tmp_path / str(workers))
+        assert run.returncode == 0, run.stderr
+        tables.append((tmp_path / str(workers) / "summary.csv").read_text())
+    assert tables[0] == tables[1] and tables[0].splitlines()[1].split(",")[0] == "12"
+    assert "argument --workers: must be at least 1" in navservo("sweep", "--workers", "0").stderr
+
+
+def test_ctrl_c_during_a_sweep_leaves_no_folder_it_made(tmp_path):
+    """SIGINT while the sweep draws its map into its staging folder: exit 130, and the output folder,
+    which did not exist before, does not exist after (it was left empty)."""
+    out = tmp_path / "new"
+    proc = subprocess.Popen([sys.executable, "-m", "navservo.cli", "sweep", "--n", "5", "--grid", "60", "--quiet",
+                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        deadline = time.monotonic() + 120
+        while not (out.is_dir() and any(p.name.startswith(".navservo-") for p in out.iterdir())):
+            assert proc.poll() is None and time.monotonic() < deadline, "the sweep ended before writing"
+            time.sleep(0.01)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130 and err.strip().endswith("navservo: interrupted"), err
+    assert list(tmp_path.iterdir()) == []
