@@ -363,7 +363,9 @@ def write_all(controller: EdgeController, comparison: Comparison, out) -> list[P
 
 #: The columns of the polygon comparison (``compare_polygon``, `navservo compare-polygon`).
 POLYGON_COLUMNS = ("controller", "plant", "n", "success_rate", "goal_edge_not_in_view", "left_view_rate",
-                   "median_time", "p95_time")
+                   "time_limit_rate", "other_failure_rate", "median_time", "p95_time")
+#: The ends of a run the polygon comparison's columns count; any other is an "other failure".
+OUTCOME_COLUMNS = ["converged", "left view", "time limit", "step limit", "not in view"]
 #: The hybrid servo's row in the polygon comparison.
 HYBRID = "hybrid"
 
@@ -380,12 +382,17 @@ class PolygonComparison:
     seed: int = 0
 
     def row(self, key) -> dict:
+        """A row: the shares of the starts by how the runs ended (success, left view, time limit, other
+        failures: with, for a single-edge law, the starts where the goal edge is not in view, they sum
+        to 1), and the times of the runs that converged (NaN if none did)."""
         controller, plant = key
         why, t = self.reasons[key], self.times[key]
         ok = why == "converged"
-        return {"controller": controller, "plant": plant, "n": len(why), "success_rate": float(np.mean(ok)),
+        rate = {name: float(np.mean(why == name)) for name in REASONS}
+        return {"controller": controller, "plant": plant, "n": len(why), "success_rate": rate["converged"],
                 "goal_edge_not_in_view": float(np.mean(~self.goal_in_view[plant])),
-                "left_view_rate": float(np.mean(why == "left view")),
+                "left_view_rate": rate["left view"], "time_limit_rate": rate["time limit"] + rate["step limit"],
+                "other_failure_rate": float(np.mean(~np.isin(why, OUTCOME_COLUMNS))),
                 "median_time": float(np.median(t[ok])) if ok.any() else float("nan"),
                 "p95_time": float(np.percentile(t[ok], 95)) if ok.any() else float("nan")}
 
@@ -396,12 +403,18 @@ class PolygonComparison:
         return _write_csv(self.table(), POLYGON_COLUMNS, path)
 
     def to_markdown(self) -> str:
-        head = ("| controller | plant | n | success % | goal edge not in view % | left view % | median time | "
-                "p95 time |\n|---|---|---:|---:|---:|---:|---:|---:|\n")
+        """The table: how the runs ended, in % of the starts, and the times of those that converged
+        ("-": none did)."""
+        head = ("| controller | plant | n | success % | goal edge not in view % | left view % | time limit % | "
+                "other failures % | median time | p95 time |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n")
+
+        def time(v):
+            return "-" if np.isnan(v) else f"{v:.3g}"
         return head + "\n".join(
             f"| {r['controller']} | {r['plant']} | {r['n']} | {100 * r['success_rate']:.1f} | "
-            f"{100 * r['goal_edge_not_in_view']:.1f} | {100 * r['left_view_rate']:.1f} | {r['median_time']:.3g} | "
-            f"{r['p95_time']:.3g} |" for r in self.table()) + "\n"
+            f"{100 * r['goal_edge_not_in_view']:.1f} | {100 * r['left_view_rate']:.1f} | "
+            f"{100 * r['time_limit_rate']:.1f} | {100 * r['other_failure_rate']:.1f} | {time(r['median_time'])} | "
+            f"{time(r['p95_time'])} |" for r in self.table()) + "\n"
 
 
 def compare_polygon(hybrid, n: int = 2000, *, seed: int = 0, laws=None, plants=PLANTS, workers: int = 2,
@@ -457,4 +470,5 @@ def polygon_report(hybrid, comparison: PolygonComparison) -> str:
         f"Starts uniform over the poses of {hybrid.start_box} where some edge is in view. The hybrid servo "
         "runs on every edge; each other law runs on the goal edge alone (continuous control, exact image) and "
         "cannot act where the goal edge is not in view. Success: |q - q*| <= "
-        f"{SETTINGS['tol']:g} within t = {SETTINGS['t_max']:g} s.", "", comparison.to_markdown()])
+        f"{SETTINGS['tol']:g} within t = {SETTINGS['t_max']:g} s; time limit: still short of it then. Times are of "
+        'the runs that converged ("-": none did).', "", comparison.to_markdown()])

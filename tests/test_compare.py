@@ -226,11 +226,34 @@ def test_polygon_comparison_counts_starts_the_goal_edge_cannot_see(tmp_path):
     for row in rows:
         unseen = float(row["goal_edge_not_in_view"])
         assert 0.2 < unseen < 0.8                      # starts uniform where *some* edge is in view
+        ends = sum(float(row[k]) for k in ("success_rate", "left_view_rate", "time_limit_rate", "other_failure_rate"))
         if row["controller"] == C.HYBRID:
-            assert float(row["success_rate"]) == 1.0
+            assert float(row["success_rate"]) == 1.0 and ends == 1.0
         else:
             assert float(row["success_rate"]) <= 1 - unseen + 1e-12
-    assert "goal edge 0" in (tmp_path / "polygon.md").read_text()
+            assert ends + unseen == pytest.approx(1.0, abs=5e-6), row    # every start's end (6 digits)
+    # nf-paper reported 0.0 % with NaN times and no reason: nearly every run it can make runs out of time
+    # (M = I at gain 1: the slowest time constant near this goal is 1/lambda_min(Hess phi), about 1360 s)
+    for plant in ("first-order", "second-order"):
+        row = next(r for r in rows if r["controller"] == "nf-paper" and r["plant"] == plant)
+        seen, late = 1 - float(row["goal_edge_not_in_view"]), float(row["time_limit_rate"])
+        assert late >= 0.9 * seen and late + float(row["success_rate"]) == pytest.approx(seen, abs=5e-6), row
+    md = (tmp_path / "polygon.md").read_text()
+    assert "goal edge 0" in md and "| time limit % |" in md
+
+
+def test_a_polygon_row_says_how_its_runs_ended():
+    """Every start's end is in one column; where nothing converged the times say so ("-", NaN)."""
+    unseen = np.array([True, False, False, False, False, False, False, False])
+    why = np.array(["not in view", "time limit", "step limit", "left view", "stalled", "diverged", "singular",
+                    "time limit"])
+    r = C.PolygonComparison(starts={}, goal_in_view={"first-order": ~unseen}, reasons={("pbvs", "first-order"): why},
+                            times={("pbvs", "first-order"): np.full(8, 3000.0)})
+    row = r.row(("pbvs", "first-order"))
+    assert (row["success_rate"], row["goal_edge_not_in_view"], row["left_view_rate"], row["time_limit_rate"],
+            row["other_failure_rate"]) == (0.0, 1 / 8, 1 / 8, 3 / 8, 3 / 8)
+    assert np.isnan(row["median_time"]) and np.isnan(row["p95_time"])
+    assert r.to_markdown().splitlines()[2] == "| pbvs | first-order | 8 | 0.0 | 12.5 | 12.5 | 37.5 | 37.5 | - | - |"
 
 
 def test_polygon_comparison_checks_its_inputs(ctrl, tmp_path):
