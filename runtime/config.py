@@ -3,7 +3,7 @@
 A configuration names the camera, the body (a polygon, or a single edge), the goal, the
 start, the plant and the controller options; `examples/triangle.toml` is a documented
 example.  Every key is checked before any work: an unknown key, a wrong type or a bad
-value gets an error naming the key.
+value gets an error naming the key.  A configuration is a regular file of at most 1 MiB.
 """
 
 from __future__ import annotations
