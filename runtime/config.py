@@ -73,7 +73,7 @@ class ConfigError(ValueError):
     def __init__(self, message: str):
         message = " ".join(str(message).splitlines())
         if len(message) > MAX_MESSAGE:
-            message = message[:MAX_MESSAGE - 5] + " ...]"
+            message = message[:MAX_MESSAGE - 4] + " ..."
         super().__init__(message)
 
 
