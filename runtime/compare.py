@@ -408,13 +408,13 @@ class PolygonComparison:
         head = ("| controller | plant | n | success % | goal edge not in view % | left view % | time limit % | "
                 "other failures % | median time | p95 time |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n")
 
-        def time(v):
+        def seconds(v):
             return "-" if np.isnan(v) else f"{v:.3g}"
         return head + "\n".join(
             f"| {r['controller']} | {r['plant']} | {r['n']} | {100 * r['success_rate']:.1f} | "
             f"{100 * r['goal_edge_not_in_view']:.1f} | {100 * r['left_view_rate']:.1f} | "
-            f"{100 * r['time_limit_rate']:.1f} | {100 * r['other_failure_rate']:.1f} | {time(r['median_time'])} | "
-            f"{time(r['p95_time'])} |" for r in self.table()) + "\n"
+            f"{100 * r['time_limit_rate']:.1f} | {100 * r['other_failure_rate']:.1f} | {seconds(r['median_time'])} | "
+            f"{seconds(r['p95_time'])} |" for r in self.table()) + "\n"
 
 
 def compare_polygon(hybrid, n: int = 2000, *, seed: int = 0, laws=None, plants=PLANTS, workers: int = 2,

@@ -43,8 +43,8 @@ def staged(out) -> Iterator[Path]:
     a run that leaves none also removes the folders it made for them."""
     out = Path(out)
     made = [p for p in (out, *out.parents) if not p.exists()]      # deepest first
-    out.mkdir(parents=True, exist_ok=True)
     try:
+        out.mkdir(parents=True, exist_ok=True)
         stage = Path(tempfile.mkdtemp(prefix=".navservo-", dir=out))
         try:
             yield stage
