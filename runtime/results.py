@@ -5,8 +5,8 @@ from __future__ import annotations
 import io
 import json
 import os
+import secrets
 import shutil
-import tempfile
 import zipfile
 import zlib
 from collections.abc import Iterator
@@ -43,10 +43,11 @@ def staged(out) -> Iterator[Path]:
     a run that leaves none also removes the folders it made for them."""
     out = Path(out)
     made = [p for p in (out, *out.parents) if not p.exists()]      # deepest first
-    try:
+    stage = out / f".navservo-{os.getpid()}-{secrets.token_hex(8)}"  # named before it exists: an interrupt
+    try:                                                             # right after it is made still removes it
         out.mkdir(parents=True, exist_ok=True)
-        stage = Path(tempfile.mkdtemp(prefix=".navservo-", dir=out))
         try:
+            stage.mkdir(mode=0o700)
             yield stage
             for f in sorted(stage.iterdir()):
                 os.replace(f, out / f.name)
