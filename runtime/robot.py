@@ -140,6 +140,10 @@ class RobotRun:
                 f"{xy_px:.2g} m), goal-edge feature error {self.pixel_error:.2g} px; switches at t = {sw}; "
                 f"edges used {edges}")
 
+    def __repr__(self) -> str:
+        """The summary (the frames are its arrays: run.t, run.q, ...; run.images the rendered ones)."""
+        return f"RobotRun(frames={len(self.t)}, images={len(self.images)}): {self.summary()}"
+
     def columns(self) -> dict[str, np.ndarray]:
         cols = {"t": self.t, "theta": self.q[:, 0], "x": self.q[:, 1], "y": self.q[:, 2]}
         for e in range(self.z.shape[1]):

@@ -152,6 +152,7 @@ def test_the_summary_states_what_converged_leaves_in_the_pose(problem):
     hybrid, q0 = problem
     run = robot.run(hybrid, q0, options=robot.RobotOptions(t_max=0.1))
     assert not run.converged and "did not converge by t = 0.10 s" in run.summary()
+    assert repr(run) == f"RobotRun(frames=4, images={len(run.images)}): {run.summary()}"   # not the images' pixels
     assert f"a pixel of image error at the goal allows {run.pose_per_px[0]:.2g} rad" in run.summary()
     o = robot.RobotOptions()
     to_px = (o.width_px / 2) / np.tan(hybrid.camera.half_angle) / hybrid.camera.focal_length
