@@ -7,7 +7,7 @@
 #ifndef NAVSERVO_ENUMS_H
 #define NAVSERVO_ENUMS_H
 
-/* END: converged, time limit, step limit, left view, stalled, singular, diverged */
+/* END: converged, time limit, step limit, left view, stalled, singular, diverged, stopped, no progress */
 enum {
     NAV_END_CONVERGED = 0,
     NAV_END_TIME_LIMIT = 1,
@@ -16,7 +16,9 @@ enum {
     NAV_END_STALLED = 4,
     NAV_END_SINGULAR = 5,
     NAV_END_DIVERGED = 6,
-    NAV_N_END = 7
+    NAV_END_STOPPED = 7,
+    NAV_END_NO_PROGRESS = 8,
+    NAV_N_END = 9
 };
 
 /* PLANT: first-order, second-order */
@@ -103,7 +105,7 @@ enum {
     NAV_N_SIM_RES = 15
 };
 
-/* CMP_OPT: law, estimator, plant, metric, inertia, gain, damping, umax, hold, delay, noise, substeps, tol, t_max, max_steps, rtol, atol, h0, scale, metric_scale */
+/* CMP_OPT: law, estimator, plant, metric, inertia, gain, damping, umax, hold, delay, noise, substeps, tol, t_max, max_steps, rtol, atol, h0, scale, metric_scale, settle, stop_after, progress_window */
 enum {
     NAV_CMP_OPT_LAW = 0,
     NAV_CMP_OPT_ESTIMATOR = 1,
@@ -125,7 +127,10 @@ enum {
     NAV_CMP_OPT_H0 = 17,
     NAV_CMP_OPT_SCALE = 18,
     NAV_CMP_OPT_METRIC_SCALE = 19,
-    NAV_N_CMP_OPT = 20
+    NAV_CMP_OPT_SETTLE = 20,
+    NAV_CMP_OPT_STOP_AFTER = 21,
+    NAV_CMP_OPT_PROGRESS_WINDOW = 22,
+    NAV_N_CMP_OPT = 23
 };
 
 /* CMP_RES: reason, t, error, path_length, steps, evals, x0, x1, x2, x3, x4, x5 */
@@ -146,7 +151,7 @@ enum {
 };
 
 /* The lists above, as JSON (the extension's ENUMS). */
-#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\"],\"PLANT\":[\"first-order\",\"second-order\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SIM_OPT\":[\"plant\",\"flow\",\"metric\",\"inertia\",\"gain\",\"damping\",\"vmax\",\"hold\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\",\"safe_hold\",\"scale\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_OPT\":[\"law\",\"estimator\",\"plant\",\"metric\",\"inertia\",\"gain\",\"damping\",\"umax\",\"hold\",\"delay\",\"noise\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\",\"scale\",\"metric_scale\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
+#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"PLANT\":[\"first-order\",\"second-order\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SIM_OPT\":[\"plant\",\"flow\",\"metric\",\"inertia\",\"gain\",\"damping\",\"vmax\",\"hold\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\",\"safe_hold\",\"scale\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_OPT\":[\"law\",\"estimator\",\"plant\",\"metric\",\"inertia\",\"gain\",\"damping\",\"umax\",\"hold\",\"delay\",\"noise\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\",\"scale\",\"metric_scale\",\"settle\",\"stop_after\",\"progress_window\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
 
 /* Work array sizes large enough for every generated function. */
 #define NAV_MAX_W 143

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import tempfile
@@ -120,8 +121,16 @@ def cmd_compare(args) -> int:
         if ignored:
             print(f"navservo compare: {args.config}: ignoring [{'], ['.join(ignored)}] (the comparison runs its "
                   "own starts, plants and perturbations)", file=sys.stderr)
+    limits = {}
+    if args.config:
+        try:
+            limits = config.compare_limits(args.config)
+        except config.ConfigError as exc:
+            print(f"navservo compare: {args.config}: {exc}", file=sys.stderr)
+            return 2
+    limits.update({k: v for k, v in (("time_limit", args.time_limit), ("settle", args.settle)) if v is not None})
     result = compare.compare(controller, args.n, seed=args.seed, workers=args.workers, progress=not args.quiet,
-                             scheduler=args.scheduler)
+                             scheduler=args.scheduler, **limits)
     paths = compare.write_all(controller, result, args.out)
     print(result.to_markdown(perturbations=["none"]), end="")
     found = result.example()
@@ -210,6 +219,19 @@ def cmd_robot(args) -> int:
         print(f"wrote {p}")
     print(f"({time.perf_counter() - t0:.1f} s)")
     return 0 if result.converged else 1
+
+
+def seconds(positive: bool):
+    """An argparse type: a finite number of seconds, > 0 (positive) or >= 0."""
+    def check(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
+        if not (math.isfinite(value) and (value > 0 if positive else value >= 0)):
+            raise argparse.ArgumentTypeError(f"must be finite and {'> 0' if positive else '>= 0'}, got {text}")
+        return value
+    return check
 
 
 def at_least(least: int):
@@ -346,6 +368,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the problem: [camera], [body] features and frame, [goal] pose, [controller] k, blowup, "
                         "metric (the keys of navservo simulate; default: the problem above)")
     _add_comparison_flags(c, "random seed of starts and noise")
+    c.add_argument("--time-limit", type=seconds(True), default=None, metavar="SECONDS",
+                   help="each run's time limit (default: 50 times the fastest law's nominal median on each plant, "
+                        "from a pilot of the nominal rows); a tenth of it waiting at rest is \"stopped\", a fifth "
+                        "without a new least error \"no progress\"")
+    c.add_argument("--settle", type=seconds(False), default=None, metavar="SECONDS",
+                   help="a sampled run has converged once within tolerance this long (default: 1; 0: the first "
+                        "frame within); --time-limit and --settle override [compare] of CONFIG.toml")
     c.set_defaults(run=cmd_compare, needs=("plot",))
 
     cp = sub.add_parser("compare-polygon", help="the hybrid servo against single-edge laws on the goal edge alone",

@@ -36,7 +36,8 @@ OPTIONS = list(registry.COMPARE_OPTIONS)
 RESULTS = list(registry.COMPARE_RESULTS)
 REASONS = list(registry.END_REASONS)
 COLUMNS = ("controller", "plant", "perturbation", "n", "success_rate", "left_view_rate", "stall_rate",
-           "singular_rate", "diverged_rate", "time_limit_rate", "median_time", "p95_time", "median_path_length")
+           "singular_rate", "diverged_rate", "time_limit_rate", "stopped_rate", "no_progress_rate", "median_time",
+           "p95_time", "median_path_length")
 #: The laws of the comparison by name (see navservo.registry.LAWS).
 LAWS: dict[str, Law] = {law.name: law for law in registry.LAWS}
 #: The rows of the comparison: a law with the pose estimator it runs on camera frames (a single
@@ -44,10 +45,49 @@ LAWS: dict[str, Law] = {law.name: law for law in registry.LAWS}
 VARIANTS: dict[str, tuple[str, str]] = {**{name: (name, "frame") for name in LAWS},
                                         **{f"{name}-ekf": (name, "ekf") for name in LAWS}}
 #: The comparison's success criterion and integrator: the simulator's Options, but success at
-#: |q - q*| <= 1e-3 within 3000 s.
+#: |q - q*| <= 1e-3 (within the time limit; 3000 s in the pilot that sets it).
 BASE = Options(tol=1e-3, t_max=3000.0)
 #: The loop's settings shared by every law (from ``BASE``).
 SETTINGS = {k: getattr(BASE, k) for k in ("tol", "t_max", "max_steps", "rtol", "atol", "h0", "substeps")}
+#: A sampled run has converged once it has stayed within the tolerance this long (seconds of frames;
+#: its time to goal the first of them).  Continuous runs converge at the first entry (the flows are exact).
+SETTLE = 1.0
+#: The default time limit: this many times the fastest law's nominal median time on the problem (per
+#: plant), measured by a pilot of the nominal rows on the first PILOT starts.
+TIME_LIMIT_FACTOR = 50.0
+PILOT = 200
+#: A sampled run is "stopped" once its servo has waited, the body at rest, for this share of the time
+#: limit, and has made "no progress" once its least pose error has not fallen for this share.
+STOP_SHARE, PROGRESS_SHARE = 0.1, 0.2
+
+
+@dataclass(frozen=True)
+class Limits:
+    """When a run of the comparison ends (seconds): the time limit, the settling window, and the waits
+    before "stopped" and "no progress" (0: never)."""
+
+    t_max: float
+    settle: float = SETTLE
+    stop_after: float = 0.0
+    progress_window: float = 0.0
+
+    @classmethod
+    def of(cls, time_limit: float, settle: float = SETTLE) -> Limits:
+        """The limits that follow from a time limit (its shares STOP_SHARE and PROGRESS_SHARE)."""
+        time_limit = _checks.positive_scalar(time_limit, "time_limit")
+        settle = _checks.finite_scalar(settle, "settle")
+        if settle < 0:
+            raise ValueError(f"settle: must be >= 0 seconds, got {settle:g}")
+        return cls(time_limit, settle, STOP_SHARE * time_limit, PROGRESS_SHARE * time_limit)
+
+    def describe(self) -> str:
+        return (f"time limit {self.t_max:.4g} s, settled after {self.settle:g} s within tolerance, \"stopped\" after "
+                f"{self.stop_after:.3g} s waiting at rest, \"no progress\" after {self.progress_window:.3g} s "
+                "without a new least error")
+
+
+#: The pilot's limits: the comparison's before it knows the problem's times.
+PILOT_LIMITS = Limits(BASE.t_max)
 
 
 @dataclass(frozen=True)
@@ -172,9 +212,10 @@ def law_gain(controller: EdgeController, law: str) -> float:
 
 
 def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
-              perturbation: str | Perturbation = "none") -> Loop:
+              perturbation: str | Perturbation = "none", limits: Limits = PILOT_LIMITS) -> Loop:
     """The loop of ``law`` (a key of VARIANTS) on the problem of ``controller`` (its camera, edge,
-    goal, k and blow-up), on ``plant``, under ``perturbation`` (a key of PERTURBATIONS)."""
+    goal, k and blow-up), on ``plant``, under ``perturbation`` (a key of PERTURBATIONS), ending by
+    ``limits``."""
     if not isinstance(controller, EdgeController):
         raise ValueError(f"controller: expected a navservo.EdgeController, got {type(controller).__name__}")
     _checks.choice(law, "law", VARIANTS)
@@ -193,7 +234,8 @@ def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
                damping=spec.damping,
                hold=1.0 / perturbation.rate if perturbation.rate else 0.0, delay=perturbation.delay,
                noise=perturbation.noise, umax=perturbation.umax or 0.0, tol=perturbation.tolerance,
-               scale=controller.compiled.scale, metric_scale=believed.compiled.scale)
+               scale=controller.compiled.scale, metric_scale=believed.compiled.scale, t_max=limits.t_max,
+               settle=limits.settle, stop_after=limits.stop_after, progress_window=limits.progress_window)
     return Loop(law, plant, perturbation, controller, believed.compiled.function, controller.compiled.geometry,
                 geometry_vector(camera, edge), believed.compiled.goal_input, np.array(zstar), np.array(qstar),
                 controller.goal, np.array([float(opt[k]) for k in OPTIONS]))
@@ -216,6 +258,7 @@ class Comparison:
     starts: dict                     # plant -> (n, 7) q0, qdot0 and the noise seed of each start
     outcomes: dict                   # (law, plant, perturbation) -> (n, len(RESULTS)) results
     seed: int = 0
+    limits: dict | None = None       # plant -> Limits the runs ended by
 
     def reasons(self, key) -> np.ndarray:
         return np.array([REASONS[int(r)] for r in self.outcomes[key][:, RESULTS.index("reason")]])
@@ -232,6 +275,7 @@ class Comparison:
                 "success_rate": rate["converged"], "left_view_rate": rate["left view"],
                 "stall_rate": rate["stalled"], "singular_rate": rate["singular"],
                 "diverged_rate": rate["diverged"], "time_limit_rate": rate["time limit"] + rate["step limit"],
+                "stopped_rate": rate["stopped"], "no_progress_rate": rate["no progress"],
                 "median_time": pct(t, 50), "p95_time": pct(t, 95), "median_path_length": pct(path, 50)}
 
     def table(self) -> list[dict]:
@@ -242,11 +286,13 @@ class Comparison:
 
     def to_markdown(self, perturbations=None) -> str:
         """The table as Markdown: success and failure rates in %, times and paths of the successes."""
-        head = "| controller | plant | perturbation | n | success % | left view % | stalled % | singular % | " \
-               "median time | p95 time | median path |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n"
+        head = ("| controller | plant | perturbation | n | success % | left view % | stalled % | singular % | "
+                "time limit % | stopped % | no progress % | median time | p95 time | median path |\n"
+                "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n")
         lines = [f"| {r['controller']} | {r['plant']} | {r['perturbation']} | {r['n']} | "
                  f"{100 * r['success_rate']:.1f} | {100 * r['left_view_rate']:.1f} | {100 * r['stall_rate']:.1f} | "
-                 f"{100 * r['singular_rate']:.1f} | {r['median_time']:.3g} | {r['p95_time']:.3g} | "
+                 f"{100 * r['singular_rate']:.1f} | {100 * r['time_limit_rate']:.1f} | {100 * r['stopped_rate']:.1f} | "
+                 f"{100 * r['no_progress_rate']:.1f} | {r['median_time']:.3g} | {r['p95_time']:.3g} | "
                  f"{r['median_path_length']:.3g} |"
                  for r in self.table() if perturbations is None or r["perturbation"] in perturbations]
         return head + "\n".join(lines) + "\n"
@@ -268,20 +314,29 @@ class Comparison:
 
 
 def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=None, plants=PLANTS,
-            perturbations=None, box=None, workers: int = 2, progress=None, scheduler=None) -> Comparison:
+            perturbations=None, box=None, workers: int = 2, progress=None, scheduler=None,
+            time_limit: float | None = None, settle: float = SETTLE) -> Comparison:
     """Run every law on every plant under every perturbation from the same n seeded starts.
 
     Starts are uniform in V within ``box`` (see ``random_starts``); second-order starts add
-    velocities within the energy bound phi + |qdot|^2/2 < 1.  Results depend only on the
-    seed (noise streams are seeded per start), not on where they run (``scheduler``: see
-    ``parallel.run_chunks``).  A progress bar goes to stderr (``progress=None``: when stderr is a terminal).
+    velocities within the energy bound phi + |qdot|^2/2 < 1.  A sampled run converges once it has
+    stayed within the tolerance ``settle`` seconds; ``time_limit`` (seconds; None: TIME_LIMIT_FACTOR
+    times the fastest law's nominal median on each plant, from a pilot) also sets when a run is
+    "stopped" or makes "no progress" (``Limits.of``).  Results depend only on the seed (noise streams
+    are seeded per start), not on where they run (``scheduler``: see ``parallel.run_chunks``).  A
+    progress bar goes to stderr (``progress=None``: when stderr is a terminal).
     """
     n = int(n)
     if n < 1:
         raise ValueError(f"n: must be at least 1, got {n}")
     laws = list(VARIANTS) if laws is None else list(laws)
     perturbations = list(PERTURBATIONS) if perturbations is None else list(perturbations)
-    loops = [make_loop(controller, law, plant, pert) for plant in plants for pert in perturbations for law in laws]
+    for law in laws:
+        _checks.choice(law, "laws", VARIANTS)
+    for pert in perturbations:
+        _checks.choice(pert, "perturbations", PERTURBATIONS)
+    fixed = None if time_limit is None else Limits.of(time_limit, settle)
+    Limits.of(1.0, settle)                                   # settle checked before any work
     rng = np.random.default_rng(seed)
     # second-order starts within the energy bound phi + |qdot|^2/2 < 1 of a unit mass and the paper's
     # phi (k = 4), whatever laws run
@@ -293,11 +348,35 @@ def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=No
         starts[plant] = np.zeros((n, 7))
         starts[plant][:, :s.shape[1]] = s
         starts[plant][:, 6] = rng.integers(0, 2**52, n)
+    limits = {plant: fixed for plant in plants} if fixed else _pilot(controller, laws, plants, starts, settle,
+                                                                     workers, progress, scheduler)
+    loops = [make_loop(controller, law, plant, pert, limits[plant])
+             for plant in plants for pert in perturbations for law in laws]
     step = Progress("compare", n * len(loops), progress)
     results = run_jobs([(starts[loop.plant], loop.runner()) for loop in loops], len(RESULTS), workers, step,
                        scheduler)
     outcomes = {(loop.law, loop.plant, loop.perturbation.name): res for loop, res in zip(loops, results, strict=True)}
-    return Comparison(starts=starts, outcomes=outcomes, seed=seed)
+    return Comparison(starts=starts, outcomes=outcomes, seed=seed, limits=limits)
+
+
+def _pilot(controller: EdgeController, laws, plants, starts: dict, settle: float, workers: int, progress,
+           scheduler) -> dict:
+    """Per plant, the limits of TIME_LIMIT_FACTOR times the fastest nominal median: the nominal loop
+    of each law (on a single frame: in continuous time the filtered rows equal it) from the first
+    PILOT starts, within PILOT_LIMITS.  A plant where no law converged keeps PILOT_LIMITS' time."""
+    base = sorted({VARIANTS[law][0] for law in laws}, key=list(LAWS).index)
+    loops = [make_loop(controller, law, plant, "none", PILOT_LIMITS) for plant in plants for law in base]
+    step = Progress("compare: pilot of the nominal rows", sum(min(PILOT, len(starts[lp.plant])) for lp in loops),
+                    progress)
+    results = run_jobs([(starts[lp.plant][:PILOT], lp.runner()) for lp in loops], len(RESULTS), workers, step,
+                       scheduler)
+    fastest = dict.fromkeys(plants, np.inf)
+    for lp, res in zip(loops, results, strict=True):
+        ok = res[:, RESULTS.index("reason")] == REASONS.index("converged")
+        if ok.any():
+            fastest[lp.plant] = min(fastest[lp.plant], float(np.median(res[ok, RESULTS.index("t")])))
+    return {plant: Limits.of(min(TIME_LIMIT_FACTOR * fastest[plant], PILOT_LIMITS.t_max), settle)
+            for plant in plants}
 
 
 def report(controller: EdgeController, comparison: Comparison) -> str:
@@ -312,9 +391,15 @@ def report(controller: EdgeController, comparison: Comparison) -> str:
     lines += ["", "Rows named `<law>-ekf` run that law on the pose of an extended Kalman filter over camera frames "
               "(known input, measurement noise the perturbation's sigma) instead of a single frame's c^-1; in "
               "continuous time every law sees the exact image, so those rows equal their law's."]
+    limits = comparison.limits or {}
     lines += ["", f"Success: |q - q*| <= {SETTINGS['tol']:g} (lengths in units of the edge's feature span; "
-              "and |qdot| <= the same, second order) within "
-              f"t = {SETTINGS['t_max']:g} s; under image noise sigma the tolerance is {NOISE_TOLERANCE:g} sigma. "
+              "and |qdot| <= the same, second order), under sampled control held for the settling window (its "
+              "time to goal the window's first frame), within the time limit; under image noise sigma the "
+              f"tolerance is {NOISE_TOLERANCE:g} sigma. Unless given, the time limit is {TIME_LIMIT_FACTOR:g} times "
+              f"the fastest law's nominal median time on the plant (a pilot of the nominal rows on {PILOT} starts); "
+              f"a sampled run is \"stopped\" after {STOP_SHARE:g} of it with its servo waiting, the body at rest, "
+              f"and makes \"no progress\" after {PROGRESS_SHARE:g} of it without a new least pose error:",
+              "", *[f"- {plant}: {limit.describe()}" for plant, limit in limits.items()], "",
               "Times and path lengths (of the body origin in the plane) are medians and 95th percentiles over "
               "the successful runs. Noise and delay rows run at the 30 Hz camera rate.", "",
               comparison.to_markdown()]
@@ -337,8 +422,9 @@ def example_trajectories(controller: EdgeController,
     if found is None:
         return None
     (law, plant, pert), i = found
-    return (law, plant, pert), {name: make_loop(controller, name, plant, pert).trajectory(comparison.starts[plant][i])
-                                for name in (law, "nf")}
+    limits = (comparison.limits or {}).get(plant, PILOT_LIMITS)
+    return (law, plant, pert), {name: make_loop(controller, name, plant, pert, limits).trajectory(
+                                    comparison.starts[plant][i]) for name in (law, "nf")}
 
 
 def default_controller() -> EdgeController:

@@ -47,6 +47,8 @@ SCHEMA: dict[str, dict[str, tuple[type | tuple[type, ...], str]]] = {
                    "gain": (NUM, "scales the law"), "blowup": (str, "single edge: the blow-up beta"),
                    "metric": (str, '"image" (default) or "identity" (the paper\'s law)'),
                    "inertia": (NUM, "single edge, image metric: m > 0 (default: its rule)")},
+    "compare": {"time_limit": (NUM, "seconds of each run (default: 50 times the fastest law's nominal median)"),
+                "settle": (NUM, "seconds a sampled run must stay within tolerance (default 1)")},
     "robot": {"width_px": (int, "rendered frame width (pixels)"), "height_px": (int, "rendered frame height"),
               "thickness": (NUM, "the prism's height (m)"), "density": (NUM, "kg/m^3"),
               "joint_damping": (NUM, "of every joint"), "force_limit": (NUM, "of every motor"),
@@ -228,8 +230,9 @@ def _check_sweep(sweep: dict, controller) -> dict:
     return sweep
 
 
-#: The sections `navservo compare` reads: the problem (it runs its own starts, plants and perturbations).
-PROBLEM_SECTIONS = ("camera", "body", "goal", "controller")
+#: The sections `navservo compare` reads: the problem (it runs its own starts, plants and perturbations),
+#: and [compare], when its runs end.
+PROBLEM_SECTIONS = ("camera", "body", "goal", "controller", "compare")
 
 
 def load_problem(path) -> tuple[EdgeController, list[str]]:
@@ -241,6 +244,16 @@ def load_problem(path) -> tuple[EdgeController, list[str]]:
     run = from_dict(cfg)
     assert isinstance(run.controller, EdgeController)
     return run.controller, [s for s in run.sections if s not in PROBLEM_SECTIONS]
+
+
+def compare_limits(path) -> dict:
+    """[compare] of a configuration, checked: ``compare.compare``'s time_limit and settle it gives."""
+    from .compare import SETTLE, Limits
+
+    table = read(path).get("compare", {})
+    for key in table:
+        _wrap(f"compare.{key}", Limits.of, table.get("time_limit", 1.0), table.get("settle", SETTLE))
+    return dict(table)
 
 
 def load_polygon(path, purpose: str) -> tuple[Run, dict]:

@@ -34,7 +34,10 @@ class Law:
 
 
 #: How a run ends: the ``reason`` code of every compiled loop's results, by position.
-END_REASONS = ("converged", "time limit", "step limit", "left view", "stalled", "singular", "diverged")
+#: "stopped" and "no progress" are the camera loop's (sampled): at rest waiting for frames longer than its
+#: stop_after, or no new least pose error over its progress_window.
+END_REASONS = ("converged", "time limit", "step limit", "left view", "stalled", "singular", "diverged", "stopped",
+               "no progress")
 #: The plants, by position (C: plant_first_order_*, plant_second_order_*).
 PLANTS = ("first-order", "second-order")
 #: The simulator's clocks for the navigation-function flow, by position.
@@ -67,9 +70,11 @@ SIM_RESULTS = ("reason", "t", "error", "steps", "rejected", "evals", "phi", "one
                "min_one_minus_phi", "x0", "x1", "x2", "x3", "x4", "x5")
 #: The camera loop's option vector, by position.  scale: the true body's (tolerances); metric_scale: the
 #: model's, the l of the image metric's S = diag(1, 1/l^2, 1/l^2) (they differ under a wrong feature spacing).
+#: Sampled runs: settle, the seconds a run must stay within tol to have converged (0: the first frame
+#: within); stop_after and progress_window, seconds (0: never) before "stopped" and "no progress".
 COMPARE_OPTIONS = ("law", "estimator", "plant", "metric", "inertia", "gain", "damping", "umax", "hold", "delay",
                    "noise", "substeps", "tol", "t_max", "max_steps", "rtol", "atol", "h0", "scale",
-                   "metric_scale")
+                   "metric_scale", "settle", "stop_after", "progress_window")
 #: The camera loop's result vector, by position.
 COMPARE_RESULTS = ("reason", "t", "error", "path_length", "steps", "evals", "x0", "x1", "x2", "x3", "x4", "x5")
 

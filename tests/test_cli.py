@@ -147,3 +147,26 @@ def test_ctrl_c_during_a_sweep_leaves_no_folder_it_made(tmp_path):
         proc.kill()
     assert proc.returncode == 130 and err.strip().endswith("navservo: interrupted"), err
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("table, key", [("time_limit = -1.0", "compare.time_limit"),
+                                        ("settle = -0.5", "compare.settle"), ('settle = "x"', "compare.settle"),
+                                        ("limit = 3.0", "compare.limit")])
+def test_the_comparison_limits_of_a_configuration_are_checked_before_any_work(tmp_path, table, key):
+    path = tmp_path / "c.toml"
+    path.write_text(f"[compare]\n{table}\n")
+    r = subprocess.run([sys.executable, "-m", "navservo.cli", "compare", str(path), "--n", "5", "--out",
+                        str(tmp_path / "out")], capture_output=True, text=True)
+    assert r.returncode == 2 and key in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_comparison_reads_its_limits_from_the_configuration_and_the_flags(tmp_path):
+    """[compare] time_limit and settle reach the runs; --settle overrides the file."""
+    path = tmp_path / "c.toml"
+    path.write_text("[compare]\ntime_limit = 20.0\nsettle = 0.5\n")
+    r = subprocess.run([sys.executable, "-m", "navservo.cli", "compare", str(path), "--n", "3", "--settle", "0.25",
+                        "--quiet", "--out", str(tmp_path / "out")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    md = (tmp_path / "out" / "comparison.md").read_text()
+    assert "- first-order: time limit 20 s, settled after 0.25 s within tolerance" in md

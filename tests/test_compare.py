@@ -17,7 +17,10 @@ PROMISED = ["controller", "plant", "perturbation", "n", "success_rate", "left_vi
 
 @pytest.fixture(scope="module")
 def nominal(ctrl):
-    return C.compare(ctrl, 2000, seed=1, laws=["nf", "ibvs-current"], perturbations=["none"], progress=False)
+    """The paper's law (ctrl) and IBVS, nominally, within the pilot's 3000 s: the guarantees are about
+    reaching the goal, not how soon (the paper's law takes over 50 times IBVS's median from some starts)."""
+    return C.compare(ctrl, 2000, seed=1, laws=["nf", "ibvs-current"], perturbations=["none"], progress=False,
+                     time_limit=C.BASE.t_max)
 
 
 @pytest.mark.parametrize("plant", ["first-order", "second-order"])
@@ -191,11 +194,16 @@ def test_a_singular_mean_interaction_matrix_is_reported(ctrl):
 
 def test_a_filter_over_frames_beats_a_single_frame_under_noise(ctrl):
     """At sigma = 0.01 theta is barely observable in one frame (README); the Kalman filter over frames
-    with the known input recovers it: the -ekf rows succeed far more often than their single-frame law."""
-    result = C.compare(C.default_controller(), 60, seed=1, laws=["nf", "nf-ekf", "pbvs", "pbvs-ekf"],
-                       plants=["first-order"], perturbations=["noise 0.01"], progress=False)
-    wins = {key[0]: int(np.sum(result.reasons(key) == "converged")) for key in result.outcomes}
-    assert wins["nf-ekf"] >= wins["nf"] + 18 and wins["pbvs-ekf"] >= wins["pbvs"] + 18, wins    # 30 % of 60
+    with the known input recovers it: the -ekf rows succeed far more often than their single-frame law,
+    reaching the tolerance at all (the first frame within it, 3000 s) by 30 % of 60 starts, and settled
+    within the comparison's limits by 20 % (nf: a single frame's wandering error touches it more often
+    than it stays)."""
+    laws = ["nf", "nf-ekf", "pbvs", "pbvs-ekf"]
+    for limits, margin in (({"time_limit": C.BASE.t_max, "settle": 0.0}, 18), ({}, 12)):
+        result = C.compare(C.default_controller(), 60, seed=1, laws=laws, plants=["first-order"],
+                           perturbations=["noise 0.01"], progress=False, **limits)
+        wins = {key[0]: int(np.sum(result.reasons(key) == "converged")) for key in result.outcomes}
+        assert wins["nf-ekf"] >= wins["nf"] + margin and wins["pbvs-ekf"] >= wins["pbvs"] + margin, (limits, wins)
 
 
 def test_delay_is_compensated_by_the_commands_sent(ctrl):
@@ -331,3 +339,103 @@ def test_the_inertia_and_sampled_gain_refuse_bad_input(narrow):
             narrow.sampled_gain(bad)
     with pytest.raises(ValueError, match="plant: must be one of"):
         narrow.sampled_gain(30.0, "third-order")
+
+
+def _error(loop, x0):
+    """The run's pose error at each kept sample (lengths in the edge's feature span), and its times."""
+    tr = loop.trajectory(x0, samples=200_000)
+    scale = loop.controller.compiled.scale
+    d = tr.q - loop.controller.goal
+    return tr, np.hypot(np.hypot(np.remainder(d[:, 0] + np.pi, 2 * np.pi) - np.pi, d[:, 1] / scale), d[:, 2] / scale)
+
+
+def test_a_wandering_error_that_touches_the_tolerance_once_does_not_count():
+    """Under noise a single frame's error wanders at its floor: the first frame within the tolerance
+    ended the run as converged (settle 0); settled (1 s) the same start is not, because within the
+    second after touching it the error is outside again.  A run whose error stays reports the time of
+    the first frame within, as before."""
+    ctrl = C.default_controller()
+    limits = {s: C.Limits.of(200.0, s) for s in (0.0, 1.0)}
+    loops = {s: C.make_loop(ctrl, "ibvs-current", "first-order", "noise 0.003", limits[s]) for s in limits}
+    starts = C.compare(ctrl, 40, seed=2, laws=["ibvs-current"], plants=["first-order"], perturbations=["none"],
+                       progress=False, time_limit=200.0).starts["first-order"]
+    first, settled = (loops[s].run(starts) for s in (0.0, 1.0))
+    code = C.REASONS.index("converged")
+    touched = np.flatnonzero((first[:, 0] == code) & (settled[:, 0] != code))
+    assert len(touched) >= 5, (first[:, 0], settled[:, 0])
+    tol = loops[1.0].options[C.OPTIONS.index("tol")]
+    for i in touched[:3]:
+        t0 = first[i, C.RESULTS.index("t")]
+        tr, err = _error(loops[1.0], starts[i])
+        at = np.searchsorted(tr.t, t0)
+        assert tr.t[at] == t0 and err[at] <= tol                        # the same run touched it at t0 ...
+        assert np.any(err[(tr.t > t0) & (tr.t <= t0 + 1.0)] > tol)      # ... and left it within the second
+    nominal = {s: C.make_loop(ctrl, "nf", "first-order", "30 Hz", limits[s]).run(starts) for s in limits}
+    assert np.all(nominal[0.0][:, 0] == code) and np.all(nominal[1.0][:, 0] == code)
+    assert np.array_equal(nominal[0.0][:, 1], nominal[1.0][:, 1])        # the first frame of the window
+
+
+def test_the_time_limit_is_fifty_times_the_fastest_nominal_median():
+    """The pilot: every law nominally from the first PILOT starts within 3000 s; the limit of each plant
+    is 50 times the least median time of a law's converged runs, and sets "stopped" and "no progress"."""
+    ctrl = C.default_controller()
+    laws = ["nf", "pbvs", "pbvs-ekf"]
+    result = C.compare(ctrl, 30, seed=3, laws=laws, perturbations=["none"], progress=False)
+    for plant in C.PLANTS:
+        medians = []
+        for law in ("nf", "pbvs"):
+            res = C.make_loop(ctrl, law, plant, "none", C.Limits(3000.0)).run(result.starts[plant])
+            ok = res[:, 0] == C.REASONS.index("converged")
+            medians.append(np.median(res[ok, 1]))
+        expected = 50 * min(medians)
+        assert result.limits[plant] == C.Limits(expected, 1.0, 0.1 * expected, 0.2 * expected)
+        row = result.outcomes[("nf", plant, "none")]
+        assert np.all(row[:, 1] <= expected)
+    given = C.compare(ctrl, 5, seed=3, laws=["nf"], perturbations=["none"], progress=False, time_limit=2.0)
+    assert set(given.limits.values()) == {C.Limits(2.0, 1.0, 0.2, 0.4)}
+    assert "time limit" in set(given.reasons(("nf", "first-order", "none")))   # nf needs about 4 s
+    for bad, word in (({"time_limit": 0}, "time_limit"), ({"time_limit": np.inf}, "time_limit"),
+                      ({"settle": -1}, "settle"), ({"laws": ["lqr"]}, "laws"), ({"perturbations": ["hail"]},
+                                                                                 "perturbations")):
+        with pytest.raises(ValueError, match=word):
+            C.compare(ctrl, 5, progress=False, **bad)
+
+
+def test_runs_that_cannot_change_end_with_their_own_reason():
+    """"stopped": the servo waited, the body at rest, for the stop bound before the end; "no progress":
+    the least pose error came at least the progress window before the end.  Both counted as failures,
+    with their own columns."""
+    ctrl = C.default_controller()
+    limits = C.Limits.of(100.0)
+    seen = set()
+    for law, pert in (("nf-ekf", "noise 0.01"), ("pbvs", "noise 0.01")):
+        loop = C.make_loop(ctrl, law, "first-order", pert, limits)
+        starts = C.compare(ctrl, 60, seed=4, laws=[law], plants=["first-order"], perturbations=["none"],
+                           progress=False, time_limit=100.0).starts["first-order"]
+        res = loop.run(starts)
+        for i in np.flatnonzero(res[:, 0] >= C.REASONS.index("stopped"))[:2]:
+            why = C.REASONS[int(res[i, 0])]
+            seen.add(why)
+            tr, err = _error(loop, starts[i])
+            assert tr.reason == why and not tr.converged and tr.t[-1] == res[i, 1]
+            if why == "stopped":
+                resting = tr.t >= tr.t[-1] - limits.stop_after
+                assert np.all(tr.u[resting] == 0) and np.ptp(tr.q[resting], axis=0).max() == 0
+            else:
+                assert tr.t[int(np.argmin(err))] <= tr.t[-1] - limits.progress_window
+    assert seen == {"stopped", "no progress"}
+    row = C.Comparison({}, {("x", "first-order", "p"): np.array([[C.REASONS.index(r)] + [1.0] * (len(C.RESULTS) - 1)
+                                                                   for r in ("converged", "stopped", "no progress",
+                                                                             "no progress")])}).row(("x", "first-order",
+                                                                                                     "p"))
+    assert (row["success_rate"], row["stopped_rate"], row["no_progress_rate"]) == (0.25, 0.25, 0.5)
+
+
+def test_every_end_reason_is_documented():
+    """Every reason of the registry is named where reasons are listed for users."""
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    for reason in C.REASONS:
+        assert f'"{reason}"' in readme, reason
+    assert {"stopped_rate", "no_progress_rate", "time_limit_rate"} <= set(C.COLUMNS)

@@ -246,7 +246,8 @@ def test_polygon_functions_give_a_documented_error_or_a_valid_result(demo_hybrid
 @settings(max_examples=80, deadline=None, derandomize=True)
 @given(st.sampled_from(["simulate", "sweep", "compare", "compare-polygon", "robot", "verify", "bench", "demo",
                         "generate"]),
-       st.sampled_from(["--n", "--grid", "--workers", "--seed", "--points", "--repeats", "--out", "--bogus"]),
+       st.sampled_from(["--n", "--grid", "--workers", "--seed", "--points", "--repeats", "--out", "--bogus",
+                        "--time-limit", "--settle"]),
        st.sampled_from(["-1", "0", "abc", "1e400", "nan", "", "2.5"]))
 def test_cli_flags_fail_before_any_work(tmp_path_factory, command, flag, value):
     """A bad flag value exits 2 with argparse's message naming the flag; never a traceback, never a run."""

@@ -138,18 +138,48 @@ static int frame(nav_loop_ctx *c, const double *x, double *zm)
     return -ze < zm[0] && zm[0] < zm[1] && zm[1] < zm[2] && zm[2] < ze;
 }
 
+/* How a sampled run stands beyond nav_verdict: settling within the tolerance, at rest waiting for
+ * frames, making progress. */
+typedef struct {
+    long need, within;                    /* frames within tolerance that settle it; so many in a row so far */
+    double entered;                       /* the first of those */
+    double best, lowered;                 /* the least pose error so far, and when it was reached */
+    double resting;                       /* since when the servo waits with the body at rest (-1: it does not) */
+} nav_sampled_state;
+
+/* The END reason of a sampled run at frame t before its command (or -1 to go on); *t_end the time it
+ * reports: a converged run's the first frame of its settling window. */
+static int sampled_verdict(nav_loop_ctx *c, nav_sampled_state *st, double t, const double *x, long steps,
+                           double *t_end)
+{
+    int end = nav_verdict(&c->limits, t, x, steps);
+    *t_end = t;
+    if (end == NAV_END_CONVERGED) {
+        if (st->within++ == 0) st->entered = t;
+        if (st->within >= st->need) { *t_end = st->entered; return end; }
+        end = t >= OPT(T_MAX) ? NAV_END_TIME_LIMIT : steps >= OPT(MAX_STEPS) ? NAV_END_STEP_LIMIT : -1;
+    } else st->within = 0;
+    double error = nav_pose_error(x, c->p->goal_q, c->limits.scale);
+    if (error < st->best) { st->best = error; st->lowered = t; }
+    if (end < 0 && OPT(PROGRESS_WINDOW) > 0 && t - st->lowered > OPT(PROGRESS_WINDOW)) end = NAV_END_NO_PROGRESS;
+    if (end < 0 && OPT(STOP_AFTER) > 0 && st->resting >= 0 && t - st->resting > OPT(STOP_AFTER)) end = NAV_END_STOPPED;
+    return end;
+}
+
 /* Sampled control: a frame each period, reaching the servo d periods late (the known latency);
  * the servo's command is held one period, integrated exactly, with V checked at `substeps` points. */
 static void run_sampled(nav_loop_ctx *c, double *x, nav_record *r, double *res)
 {
     int delay = (int)OPT(DELAY);
-    double T = OPT(HOLD), t = 0, path = 0, frames[NAV_SERVO_MAX_DELAY + 1][3] = {{0}}, xs[6], u[3] = {0};
+    double T = OPT(HOLD), t = 0, path = 0, frames[NAV_SERVO_MAX_DELAY + 1][3] = {{0}}, xs[6], u[3] = {0}, t_end;
     int usable[NAV_SERVO_MAX_DELAY + 1] = {0};
     long steps = 0;
+    nav_sampled_state st = {.need = 1 + (long)fmin(nearbyint(OPT(SETTLE) / T), 1e9), .best = INFINITY,
+                            .resting = -1};
     keep(r, 0, x, u, 1);
     for (;;) {
-        int end = nav_verdict(&c->limits, t, x, steps);
-        if (end >= 0) { finish(c, res, end, t, x, path, steps); break; }
+        int end = sampled_verdict(c, &st, t, x, steps, &t_end);
+        if (end >= 0) { finish(c, res, end, t_end, x, path, steps); break; }
         for (int j = delay; j > 0; --j) {  /* the frame taken now (index 0) and those before it */
             memcpy(frames[j], frames[j - 1], sizeof frames[j]);
             usable[j] = steps >= j && usable[j - 1];
@@ -164,6 +194,9 @@ static void run_sampled(nav_loop_ctx *c, double *x, nav_record *r, double *res)
             finish(c, res, NAV_END_STALLED, t, x, path, steps);         /* at rest away from the goal */
             break;
         }
+        int waiting = (s == NAV_SERVO_WAITING || s == NAV_SERVO_UNCERTAIN)
+                      && (!second_order(c) || nav_scaled_norm(x + 3, 3, OPT(SCALE)) <= OPT(TOL));
+        st.resting = !waiting ? -1 : st.resting < 0 ? t : st.resting;
         int in = nav_hold_period(&NAV_PLANTS[(int)OPT(PLANT)], inside, c, x, u, T, nav_substeps(OPT(SUBSTEPS)), xs, &path);
         memcpy(x, xs, sizeof xs);
         ++steps;
