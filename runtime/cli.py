@@ -422,8 +422,13 @@ def main(argv=None) -> int:
     if missing:
         print(missing, file=sys.stderr)
         return 2
+    from navservo.parallel import SchedulerError
+
     try:
         return args.run(args)
+    except SchedulerError as exc:         # unreachable or lost: a run writes its files only when it has finished
+        print(f"{chr(10) * sys.stderr.isatty()}navservo {args.command}: --{exc}; nothing was written", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:             # every writer stages or renames, so nothing half-written stays
         print("\nnavservo: interrupted", file=sys.stderr)
         return 130

@@ -5,10 +5,11 @@ imported only when a cluster is asked for (the ``cluster`` extra)."""
 from __future__ import annotations
 
 import atexit
+import logging
 import os
 import sys
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import CancelledError, ThreadPoolExecutor
 
 import numpy as np
 
@@ -48,22 +49,61 @@ class Progress:
 DASK_ADDRESS_VARIABLE = "DASK_SCHEDULER_ADDRESS"
 
 
+#: The protocols of a Dask scheduler's address, PROTOCOL://HOST:PORT ("inproc://..." is one in this process).
+PROTOCOLS = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
+#: Seconds to wait for a scheduler to answer, or to come back when its connection breaks (Dask's default: 30).
+CONNECT_TIMEOUT = 5.0
+
+
+class SchedulerError(ValueError):
+    """The scheduler named is no Dask address, cannot be reached, or was lost mid-run (the message starts
+    with "scheduler: ")."""
+
+
 def scheduler_name(scheduler: str | None) -> str:
     """Where work runs: "threads" (the embedded pool), "processes" (a local Dask cluster) or a scheduler address
-    ("tcp://HOST:PORT"); None: $DASK_SCHEDULER_ADDRESS if set, else "threads"."""
+    ("tcp://HOST:PORT", checked for its form only); None: $DASK_SCHEDULER_ADDRESS if set, else "threads"."""
+    given = "scheduler"
     if scheduler is None:
+        given = f"scheduler (from ${DASK_ADDRESS_VARIABLE})"
         scheduler = os.environ.get(DASK_ADDRESS_VARIABLE) or "threads"
-    if not isinstance(scheduler, str) or not (scheduler in ("threads", "processes") or "://" in scheduler):
-        raise ValueError(f'scheduler: "threads", "processes" or a Dask scheduler address like tcp://HOST:8786, '
-                         f"got {scheduler!r}")
-    return scheduler
+    if isinstance(scheduler, str) and scheduler in ("threads", "processes"):
+        return scheduler
+    problem = _address_problem(scheduler) if isinstance(scheduler, str) and "://" in scheduler else ""
+    if problem is None:
+        return scheduler
+    raise SchedulerError(f'{given}: "threads", "processes" or a Dask scheduler address like tcp://HOST:8786, '
+                         f"got {scheduler!r}{problem and f' ({problem})'}")
+
+
+def _address_problem(address: str) -> str | None:
+    """What is wrong with the form of a Dask address PROTOCOL://HOST:PORT, or None."""
+    from urllib.parse import urlsplit
+
+    protocol, rest = address.split("://", 1)
+    if protocol not in PROTOCOLS:
+        return f"unknown protocol {protocol!r}; Dask's are {', '.join(PROTOCOLS)}"
+    if protocol == "inproc":
+        return None if rest else "no address after inproc://"
+    try:
+        parts = urlsplit(address)
+        port = parts.port
+    except ValueError as exc:               # an unclosed [ of an IPv6 host, a port that is no number
+        return str(exc)
+    if not parts.hostname:
+        return "no host"
+    if not port:
+        return "no port (1 to 65535)"
+    if parts.path or parts.query or parts.fragment:
+        return "nothing may follow the port"
+    return None
 
 
 def _distributed():
     try:
         import distributed
     except ImportError:
-        raise ValueError('scheduler: running on a Dask cluster needs Dask; install it with '
+        raise SchedulerError('scheduler: running on a Dask cluster needs Dask; install it with '
                          'pip install "navservo[cluster]"') from None
     return distributed
 
@@ -87,10 +127,31 @@ class _Cluster:
             client = distributed.Client(cluster)
             atexit.register(cluster.close)
         else:
-            client = distributed.Client(scheduler)
-        atexit.register(client.close)            # registered last, so it closes first
+            try:
+                client = distributed.Client(scheduler, timeout=CONNECT_TIMEOUT)
+            except OSError:                          # refused, no such host, no answer: Dask times out on all
+                raise SchedulerError(f"scheduler: could not connect to {scheduler} within {CONNECT_TIMEOUT:g} s "
+                                     "(is a Dask scheduler running there?)") from None
+            except ValueError as exc:                # an address Dask refuses that passed scheduler_name
+                raise SchedulerError(f"scheduler: {scheduler}: {exc}") from None
+        atexit.register(cls.forget, scheduler, workers)     # registered last, so it closes first
         cls.clients[key] = client
         return client
+
+    @classmethod
+    def forget(cls, scheduler: str, workers: int) -> None:
+        """Drop and close the client of a scheduler (at exit, or when its connection broke), quietly: closing
+        cancels any attempt to reconnect, which Dask would log with a traceback."""
+        client = cls.clients.pop((scheduler, workers if scheduler == "processes" else 0), None)
+        if client is None:
+            return
+        log = logging.getLogger("distributed.client")
+        level = log.level
+        log.setLevel(logging.CRITICAL)
+        try:
+            client.close(timeout=CONNECT_TIMEOUT)
+        finally:
+            log.setLevel(level)
 
 
 def _chunks(n: int, parts: int) -> list[np.ndarray]:
@@ -129,22 +190,33 @@ def run_jobs(jobs, width: int, workers: int = 2, on_done: Callable[[int], None] 
     client = _Cluster.client(scheduler, workers)
     try:
         cores = max(1, sum(client.nthreads().values()))
-    except (AssertionError, OSError, distributed.comm.CommClosedError):  # its connection broke: connect afresh
-        _Cluster.clients.pop((scheduler, workers if scheduler == "processes" else 0), None)
+    except (AssertionError, OSError):        # its connection broke (CommClosedError is an OSError): connect afresh
+        _Cluster.forget(scheduler, workers)
         client = _Cluster.client(scheduler, workers)
         cores = max(1, sum(client.nthreads().values()))
     futures = {}
     for j, (inputs, work) in enumerate(jobs):
         for idx in _chunks(len(inputs), max(8 * cores // len(jobs), 1, -(-len(inputs) // CHUNK_ROWS))):
             futures[client.submit(work, inputs[idx], retries=3, pure=False)] = (j, idx)
+    total = len(futures)
     # results come with the futures (as_completed gathers them on the client's own loop: a future's
     # result() called from this thread could wait on an event of another loop after a worker died)
-    for future, out in distributed.as_completed(futures, with_results=True):
-        j, idx = futures.pop(future)
-        results[j][idx] = out
-        future.release()
-        if on_done:
-            on_done(len(idx))
+    try:
+        for future, out in distributed.as_completed(futures, with_results=True):
+            if isinstance(out, CancelledError):  # the client cancels every future when it loses the scheduler
+                break
+            j, idx = futures.pop(future)
+            results[j][idx] = out
+            future.release()
+            if on_done:
+                on_done(len(idx))
+    except OSError:                              # a task's own OSError, or the connection broke while gathering
+        if client.status == "running":
+            raise
+    if futures:
+        _Cluster.forget(scheduler, workers)
+        raise SchedulerError(f"scheduler: lost the connection to {scheduler} after {total - len(futures)} of "
+                             f"{total} tasks; their results are discarded")
     return results
 
 

@@ -3,7 +3,11 @@ even when a worker dies mid-run."""
 
 import os
 import pickle
+import re
 import signal
+import socket
+import subprocess
+import sys
 import threading
 import time
 
@@ -108,3 +112,106 @@ def test_the_dask_address_variable_is_dask_s_own(monkeypatch):
     assert scheduler_name(None) == "tcp://10.0.0.1:8786" and scheduler_name("threads") == "threads"
     monkeypatch.delenv("DASK_SCHEDULER_ADDRESS")
     assert scheduler_name(None) == "threads"
+
+
+def _navservo(*args):
+    return subprocess.run([sys.executable, "-m", "navservo.cli", *map(str, args)], capture_output=True, text=True)
+
+
+def _one_line(err: str) -> str:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    return lines[0]
+
+
+@pytest.mark.parametrize("bad, why", [
+    ("tcp://[::1", "Invalid IPv6 URL"), ("tcp://10.0.0.1", "no port"), ("tcp://h:0", "no port"),
+    ("tcp://:8786", "no host"), ("tpc://h:8786", "unknown protocol 'tpc'"), ("tcp://h:99999", "out of range"),
+    ("tcp://h:8786/x", "nothing may follow the port"),
+])
+def test_a_malformed_scheduler_address_is_refused_before_any_work(bad, why):
+    from navservo.parallel import SchedulerError, scheduler_name
+
+    with pytest.raises(SchedulerError, match=rf"^scheduler: .*{re.escape(repr(bad))} \(.*{re.escape(why)}"):
+        scheduler_name(bad)
+    run = _navservo("compare", "--n", "1", "--scheduler", bad)
+    assert run.returncode == 2 and run.stderr.strip().splitlines()[-1].startswith(
+        "navservo compare: error: argument --scheduler: ") and why in run.stderr, run.stderr
+
+
+def test_well_formed_scheduler_addresses_pass_as_given():
+    from navservo.parallel import scheduler_name
+
+    for good in ("tcp://10.0.0.1:8786", "tcp://[::1]:8786", "tls://scheduler.example.org:8786", "ws://h:1",
+                 "inproc://192.0.2.2/24291/1"):
+        assert scheduler_name(good) == good
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_an_unreachable_scheduler_is_one_line_after_a_short_wait(tmp_path):
+    from navservo.parallel import CONNECT_TIMEOUT
+
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    t0 = time.monotonic()
+    run = _navservo("compare", "--n", "2", "--quiet", "--scheduler", address, "--out", tmp_path / "out")
+    assert time.monotonic() - t0 < CONNECT_TIMEOUT + 10 and CONNECT_TIMEOUT <= 5
+    assert run.returncode == 2 and _one_line(run.stderr) == (
+        f"navservo compare: --scheduler: could not connect to {address} within {CONNECT_TIMEOUT:g} s (is a Dask "
+        "scheduler running there?); nothing was written")
+    assert not (tmp_path / "out").exists()
+
+
+#: A scheduler with a worker in one process that dies (os._exit) when its first task finishes: mid-run
+#: whatever the machine's speed.
+DOOMED = """
+import os, distributed
+from distributed.diagnostics.plugin import SchedulerPlugin
+
+class Die(SchedulerPlugin):
+    def transition(self, key, start, finish, *args, **kw):
+        if finish == "memory":
+            os._exit(1)
+
+lc = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp",
+                              dashboard_address=None)
+lc.scheduler.add_plugin(Die())
+print(lc.scheduler_address, flush=True)
+import time; time.sleep(120)
+"""
+
+
+@pytest.fixture
+def doomed():
+    """The address of a scheduler that dies mid-run."""
+    proc = subprocess.Popen([sys.executable, "-c", DOOMED], stdout=subprocess.PIPE, text=True)
+    try:
+        yield proc.stdout.readline().strip()
+    finally:
+        proc.kill()
+        proc.wait()
+        proc.stdout.close()
+
+
+def test_a_scheduler_lost_mid_run_stops_with_one_line_and_writes_nothing(tmp_path, doomed):
+    run = _navservo("compare", "--n", "100", "--quiet", "--scheduler", doomed, "--out", tmp_path / "out")
+    line = _one_line(run.stderr)
+    assert run.returncode == 2, run.stderr
+    assert re.fullmatch(rf"navservo compare: --scheduler: lost the connection to {re.escape(doomed)} after \d+ of "
+                        r"\d+ tasks; their results are discarded; nothing was written", line), line
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_lost_scheduler_s_client_is_not_reused(doomed, ctrl_image):
+    from navservo.parallel import CONNECT_TIMEOUT, SchedulerError
+
+    with pytest.raises(SchedulerError, match=f"^scheduler: lost the connection to {re.escape(doomed)} after"):
+        nv.monte_carlo(ctrl_image, 200, seed=1, progress=False, scheduler=doomed)
+    t0 = time.monotonic()
+    with pytest.raises(SchedulerError, match=f"^scheduler: could not connect to {re.escape(doomed)} within"):
+        nv.monte_carlo(ctrl_image, 5, progress=False, scheduler=doomed)
+    assert time.monotonic() - t0 < CONNECT_TIMEOUT + 5
