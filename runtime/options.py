@@ -35,8 +35,8 @@ class Options:
       sqrt(dtheta^2 + (dx^2 + dy^2) / L^2), L the edge's feature span pi3 - pi1 (1 for the default
       edge), so a body scaled by any factor converges to the same relative accuracy.  The integrator's
       stall test is scaled the same way.  t_max [inf], max_steps [2e6]: limits.
-    rtol [1e-8], atol [1e-11]: local error tolerances of the continuous integrator; h0 [1e-3]:
-      its largest first step.
+    rtol [1e-8], atol [1e-11]: local error tolerances of the continuous integrator (atol's lengths
+      in units of L, as tol's); h0 [1e-3]: its largest first step.
     max_samples [4000]: samples kept of a trajectory, thinned evenly.
     """
 

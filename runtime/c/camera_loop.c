@@ -114,7 +114,7 @@ static void run_continuous(nav_loop_ctx *c, double *x, nav_record *r, double *re
         if (end < 0 && h < 1e-12 * (1 + t)) end = blocked;                  /* the flow crosses dV (or L) */
         if (end >= 0) { finish(c, res, end, t, x, path, steps); break; }
         if (t + h > OPT(T_MAX)) h = OPT(T_MAX) - t;
-        int failed = nav_dopri5_step(rhs, c, n, x, k, h, OPT(ATOL), OPT(RTOL), xn, &err, NULL);
+        int failed = nav_dopri5_step(rhs, c, n, x, k, h, OPT(ATOL), OPT(RTOL), OPT(SCALE), xn, &err, NULL);
         if (failed) { blocked = failed; h *= 0.25; continue; }    /* a stage left V or met a singular L */
         if (!(err <= 1)) { h *= nav_shrink(err, 5); continue; }
         t += h;

@@ -16,7 +16,7 @@ static const double DP_A[7][6] = {
 static const double DP_E[7] = {71.0 / 57600, 0, -71.0 / 16695, 71.0 / 1920, -17253.0 / 339200, 22.0 / 525, -1.0 / 40};
 
 int nav_dopri5_step(nav_rhs_fn f, void *ctx, int n, const double *x, double k[7][6], double h,
-                    double atol, double rtol, double *xn, double *err, double *stiffness)
+                    double atol, double rtol, double scale, double *xn, double *err, double *stiffness)
 {
     double xs[6] = {0}, x6[6] = {0}, e[6] = {0};
     for (int s = 1; s < 7; ++s) {
@@ -43,7 +43,7 @@ int nav_dopri5_step(nav_rhs_fn f, void *ctx, int n, const double *x, double k[7]
         for (int j = 0; j < 7; ++j) acc += DP_E[j] * k[j][i];
         e[i] = h * acc;
     }
-    *err = nav_error_norm(n, x, xn, e, atol, rtol);
+    *err = nav_error_norm(n, x, xn, e, atol, rtol, scale);
     return 0;
 }
 
@@ -63,10 +63,14 @@ int nav_ros2_step(nav_rhs_fn f, nav_rhs_fn f_end, nav_solve_fn solve, void *ctx,
     return f_end(ctx, xn, fn);
 }
 
-double nav_error_norm(int n, const double *x, const double *xn, const double *e, double atol, double rtol)
+double nav_error_norm(int n, const double *x, const double *xn, const double *e, double atol, double rtol,
+                      double scale)
 {
     double err = 0;
-    for (int i = 0; i < n; ++i) err = fmax(err, fabs(e[i]) / (atol + rtol * fmax(fabs(x[i]), fabs(xn[i]))));
+    for (int i = 0; i < n; ++i) {
+        double a = i % 3 ? atol * scale : atol;          /* x, y and their rates in body lengths; theta as is */
+        err = fmax(err, fabs(e[i]) / (a + rtol * fmax(fabs(x[i]), fabs(xn[i]))));
+    }
     return err;
 }
 

@@ -131,17 +131,19 @@ typedef int (*nav_rhs_fn)(void *ctx, const double *x, double *dx);
 typedef void (*nav_solve_fn)(void *ctx, double gh, const double *r, double *k);
 
 /* One Dormand-Prince 5(4) step of size h from x with k[0] = f(x).  On success (0): xn, k[6] =
- * f(xn) (first same as last), the error scaled by atol + rtol |x| in *err, and h |lambda|
+ * f(xn) (first same as last), the error scaled as nav_error_norm's in *err, and h |lambda|
  * estimated from the last two stages in *stiffness (may be NULL).  Else the failing stage's code. */
 int nav_dopri5_step(nav_rhs_fn f, void *ctx, int n, const double *x, double k[7][6], double h,
-                    double atol, double rtol, double *xn, double *err, double *stiffness);
+                    double atol, double rtol, double scale, double *xn, double *err, double *stiffness);
 /* One step of the L-stable Rosenbrock method ROS2 (Verwer et al. 1999) from x with f0 = f(x):
  * xn, fn = f_end(xn) (f_end may also update the context's Jacobian) and est, the embedded
  * order-1 error vector.  Returns 0, or the failing stage's code. */
 int nav_ros2_step(nav_rhs_fn f, nav_rhs_fn f_end, nav_solve_fn solve, void *ctx, int n, const double *x,
                   const double *f0, double h, double *xn, double *fn, double *est);
-/* max_i |e_i| / (atol + rtol max(|x_i|, |xn_i|)): the scaled norm of an error estimate. */
-double nav_error_norm(int n, const double *x, const double *xn, const double *e, double atol, double rtol);
+/* max_i |e_i| / (atol_i + rtol max(|x_i|, |xn_i|)): the scaled norm of an error estimate of a state (theta, x, y
+ * [, their rates]), atol_i = atol for theta and atol * scale for lengths (the body's scale): the same at any size. */
+double nav_error_norm(int n, const double *x, const double *xn, const double *e, double atol, double rtol,
+                      double scale);
 /* The step-size factor after an accepted step of scaled error err, for a method of that order. */
 double nav_grow(double err, double order);
 /* The step-size factor after a step rejected for its error. */

@@ -223,14 +223,14 @@ static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
         if (stiff) c->ros2_s = 1 / omp;
         int failed = implicit ? nav_ros2_step(rhs, field_and_jacobian, solve_first, c, 3, x, k[0], h, xn, k[6], est)
                    : stiff ? nav_ros2_step(rhs, rhs, solve_second, c, 6, x, k[0], h, xn, k[6], est)
-                           : nav_dopri5_step(rhs, c, n, x, k, h, OPT(ATOL), OPT(RTOL), xn, &err, &stiffness);
+                           : nav_dopri5_step(rhs, c, n, x, k, h, OPT(ATOL), OPT(RTOL), L, xn, &err, &stiffness);
         if (failed) { h *= 0.25; ++rejected; continue; }       /* a stage left V */
         if (implicit) {                     /* the error filtered by W^-1: stiff components do not limit h */
             double fe[3];
             solve_first(c, (1 + 1 / sqrt(2.0)) * h, est, fe);
-            err = nav_error_norm(3, x, xn, fe, OPT(ATOL), fmax(OPT(RTOL), 1e-5));
+            err = nav_error_norm(3, x, xn, fe, OPT(ATOL), fmax(OPT(RTOL), 1e-5), L);
         } else if (stiff) {                 /* the velocity is slaved to the slow manifold: control position */
-            err = nav_error_norm(3, x, xn, est, OPT(ATOL), fmax(OPT(RTOL), 1e-5));
+            err = nav_error_norm(3, x, xn, est, OPT(ATOL), fmax(OPT(RTOL), 1e-5), L);
         }
         if (!(err <= 1) || !descends(c, phi, omp, kin, c->phi, c->omp, c->kin)) {
             h *= !(err <= 1) ? nav_shrink(err, order) : 0.5;
