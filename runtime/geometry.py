@@ -15,6 +15,18 @@ _SENSE = Compiled("navservo_sense")
 
 #: The focal lengths a Camera accepts (in the units of the image coordinates).
 FOCAL_RANGE = (1e-15, 1e30)
+#: The sizes of a body navservo serves, an edge's feature span pi3 - pi1 (in the units of q; 1e-50 m is below
+#: the Planck length, 1e50 m beyond the observable universe): within it every result is finite and the same as
+#: for the body scaled to 1 (tests/test_controller.py); past it the closed-form inverse c^-1 overflows (from
+#: 1e70 with f = 1e30) and then the image metric's 1 / span^2 (1e+-154).
+SIZE_RANGE = (1e-50, 1e50)
+
+
+def require_size(span: float, name: str, what: str) -> None:
+    """An edge's feature span within SIZE_RANGE, or an error naming the parameter it came from."""
+    if not SIZE_RANGE[0] <= span <= SIZE_RANGE[1]:
+        raise ValueError(f"{name}: {what} must lie in [{SIZE_RANGE[0]:g}, {SIZE_RANGE[1]:g}] (the sizes "
+                         f"navservo serves, geometry.SIZE_RANGE), got {span!r}")
 
 
 @dataclass(frozen=True)
@@ -95,6 +107,7 @@ class Edge:
         pi = _checks.vector(self.features, "features", 3)
         if not (pi[0] < pi[1] < pi[2]):
             raise ValueError(f"features: must be strictly increasing (pi1 < pi2 < pi3), got {pi.tolist()}")
+        require_size(pi[2] - pi[0], "features", "the edge's size, its span pi3 - pi1,")
         object.__setattr__(self, "features", tuple(pi.tolist()))
         object.__setattr__(self, "frame", tuple(_checks.vector(self.frame, "frame", 3).tolist()))
 

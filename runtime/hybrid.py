@@ -20,7 +20,7 @@ import numpy as np
 
 from . import _checks, registry
 from .controller import DEFAULT_K, METRICS, EdgeController
-from .geometry import Camera, Edge, geometry_vector, pose_error, sense_all
+from .geometry import Camera, Edge, geometry_vector, pose_error, require_size, sense_all
 from .options import Options
 from .results import Trajectory
 from .servo import Servo
@@ -128,17 +128,19 @@ class Polygon:
         if not np.all(np.isfinite(V)):
             raise ValueError("vertices: must be finite")
         sides = np.roll(V, -1, axis=0) - V
-        lengths = np.linalg.norm(sides, axis=1)
-        if np.any(lengths <= 1e-12 * max(1.0, np.abs(V).max())):
+        lengths = np.hypot(sides[:, 0], sides[:, 1])         # no square to underflow
+        if np.any(lengths <= 1e-12 * np.abs(V).max()):         # relative: a polygon of any size
             i = int(np.argmin(lengths))
             raise ValueError(f"vertices: vertex {i} and vertex {(i + 1) % len(V)} repeat the same point")
-        turns = sides[:, 0] * np.roll(sides, -1, axis=0)[:, 1] - sides[:, 1] * np.roll(sides, -1, axis=0)[:, 0]
+        unit = sides / lengths[:, None]                     # the turns of unit sides: no product under- or overflows
+        ahead = np.roll(unit, -1, axis=0)
+        turns = unit[:, 0] * ahead[:, 1] - unit[:, 1] * ahead[:, 0]
         if np.all(turns < 0):
             raise ValueError("vertices: the polygon is clockwise; give its vertices counter-clockwise")
         if not np.all(turns > 0):
             i = int(np.argmin(turns))
             raise ValueError(f"vertices: the polygon is not strictly convex (at vertex {(i + 1) % len(V)})")
-        if abs(np.sum(np.arctan2(turns, np.sum(sides * np.roll(sides, -1, axis=0), axis=1))) - 2 * np.pi) > 1e-9:
+        if abs(np.sum(np.arctan2(turns, np.sum(unit * ahead, axis=1))) - 2 * np.pi) > 1e-9:
             raise ValueError("vertices: the polygon winds more than once (self-intersecting)")
         fr = np.asarray(feature_fractions, dtype=np.float64)
         if fr.shape == (3,):
@@ -149,13 +151,16 @@ class Polygon:
             if not (np.all(np.isfinite(f)) and 0 < f[0] < f[1] < f[2] < 1):
                 raise ValueError(f"feature_fractions: edge {i}: must be strictly increasing in (0, 1), "
                                  f"got {f.tolist()}")
+        features = fr * lengths[:, None]
+        for i, span in enumerate(features[:, 2] - features[:, 0]):      # as Edge checks it, named here
+            require_size(float(span), "vertices", f"edge {i}'s size, its length times the spread of "
+                                                  "feature_fractions,")
         self.vertices = V
         self.feature_fractions = fr
         self.edges = []
         for i in range(len(V)):
-            u = sides[i] / lengths[i]
-            frame = (float(np.arctan2(u[1], u[0])), float(V[i, 0]), float(V[i, 1]))
-            self.edges.append(Edge(tuple((fr[i] * lengths[i]).tolist()), frame=frame))
+            frame = (float(np.arctan2(unit[i, 1], unit[i, 0])), float(V[i, 0]), float(V[i, 1]))
+            self.edges.append(Edge(tuple(features[i].tolist()), frame=frame))
 
     def __len__(self):
         return len(self.vertices)
