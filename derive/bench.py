@@ -21,6 +21,8 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
+from navservo.parallel import Status
+
 from . import codegen
 from . import model as M
 
@@ -88,7 +90,12 @@ def _summary(name: str, times) -> float:
     return med
 
 
+#: What a run is measuring now, on stderr (``run`` sets it; silent otherwise).
+_status = Status("bench", False)
+
+
 def _median(fn, repeats: int, name: str = "") -> float:
+    _status(name)
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -165,7 +172,12 @@ def _lambdified(ctrl):
     return exprs, args
 
 
-def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> dict:
+def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout, progress: bool | None = None) -> dict:
+    """Measure every figure and print the table to ``out``; while measuring, the figure's name is on stderr
+    (``parallel.Status``; progress=None: on a terminal or in a notebook)."""
+    global _status
+    _status = Status("bench", progress)
+    _status("the problem and its states")
     ctrl, Q, params, symbolic = _problem(n)
     q = Q[0].copy()
     res: dict = {"machine": {"python": platform.python_version(), "cpu_count": os.cpu_count(),
@@ -180,6 +192,7 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
     with tempfile.TemporaryDirectory() as tmp:
         exact: np.ndarray | None = None
         for name, extra, is_batch in PURE_C:
+            _status(f"{name}: compile and time")
             try:
                 c = _pure_c(Q, params, repeats, Path(tmp), ctrl.compiled.name, name, extra, is_batch)
             except (OSError, subprocess.CalledProcessError) as exc:     # no compiler, or no libmvec
@@ -200,6 +213,7 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
                     "one_minus_phi_max_relative": _rel(c["outputs"][1], exact[1]),
                     "grad_max_relative": float(np.max(np.linalg.norm(g - g0, axis=1) / np.linalg.norm(g0, axis=1)))}
 
+    _status("SymPy: the expressions to lambdify")
     exprs, args = _lambdified(ctrl)
     vals = [*q, *symbolic]
     f_math = sp.lambdify(args, exprs, modules="math", cse=True)
@@ -223,6 +237,7 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
     import casadi as ca
 
     spec = next(s for s in codegen.specs() if s.name == ctrl.compiled.name)
+    _status("CasADi: the function")
     f_ca = codegen.to_casadi_function(spec)
     g, gl = ctrl.compiled.geometry, ctrl.compiled.goal_input
     singles["casadi.Function (Python call)"] = _median(lambda: [f_ca(q, g, gl) for _ in range(1000)], repeats,
@@ -244,6 +259,7 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
     with tempfile.TemporaryDirectory() as tmp:
         res["generate_seconds"] = _median(lambda: codegen.generate(Path(tmp)), 1, "navservo generate")
     res["evaluated_function"] = ctrl.compiled.name
+    _status("instruction counts")
     res["instructions"] = _instruction_counts(ctrl.compiled.name)
 
     base_single = singles["navservo grad (Python call)"]
@@ -251,6 +267,8 @@ def run(n: int = 100_000, repeats: int = 5, json_path=None, out=sys.stdout) -> d
     res["single_call_seconds"] = singles
     res["batch_seconds_per_state"] = batches
     res["spread"] = dict(SPREAD)
+    _status.clear()
+    _status = Status("bench", False)
     print(f"{'single state, one call':44s} {'median':>12s} {'ratio':>8s} {'spread':>8s}", file=out)
     for name, t in singles.items():
         print(f"  {name:42s} {t * 1e6:9.3f} us {t / base_single:8.2f} {100 * SPREAD.get(name, 0):7.1f}%", file=out)

@@ -14,6 +14,7 @@ import numpy as np
 import sympy as sp
 
 from navservo._compiled import Compiled
+from navservo.parallel import Status
 
 from . import model as M
 from .reference import (
@@ -427,14 +428,18 @@ def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, s
     ]
 
 
-def run(points: int = 10_000, seed: int = 0) -> bool:
+def run(points: int = 10_000, seed: int = 0, progress: bool | None = None) -> bool:
+    """Check every claim, a line each; while one runs its title is on stderr (``parallel.Status``)."""
     all_ok = True
+    status = Status("verify", progress)
     for title, check in claims(points, seed):
         t0 = time.perf_counter()
+        status(title)
         try:
             ok, how = check()
         except Exception as exc:  # a claim that cannot be evaluated has failed
             ok, how = False, f"error: {type(exc).__name__}: {exc}"
+        status.clear()
         all_ok &= ok
         print(f"[{'PASS' if ok else 'FAIL'}] {title}\n       {how} ({time.perf_counter() - t0:.1f} s)", flush=True)
     print("all claims hold" if all_ok else "SOME CLAIMS FAILED")

@@ -17,11 +17,15 @@ def _default_generated_dir() -> Path:
 
 def cmd_generate(args) -> int:
     from navservo.derive import codegen
+    from navservo.parallel import Status
 
     out = Path(args.dir)
+    status = Status(f"navservo generate{' --check' * args.check}")
+    status("deriving with SymPy and generating with CasADi")
     if args.check:
         t0 = time.perf_counter()
         problems = codegen.check(out)
+        status.clear()
         for p in problems:
             print(p)
         if problems:
@@ -31,6 +35,7 @@ def cmd_generate(args) -> int:
         return 0
     t0 = time.perf_counter()
     files = codegen.generate(out)
+    status.clear()
     for f in files:
         print(f"wrote {f}")
     print(f"derived and generated in {time.perf_counter() - t0:.1f} s; rebuild with `pip install -e .`")

@@ -274,7 +274,8 @@ def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=No
     Starts are uniform in V within ``box`` (see ``random_starts``); second-order starts add
     velocities within the energy bound phi + |qdot|^2/2 < 1.  Results depend only on the
     seed (noise streams are seeded per start), not on where they run (``scheduler``: see
-    ``parallel.run_chunks``).  A progress bar goes to stderr (``progress=None``: when stderr is a terminal).
+    ``parallel.run_chunks``).  A progress bar goes to stderr (``progress=None``: when stderr is a terminal or
+    a notebook; True: also into a log, a line each tenth of the way).
     """
     n = int(n)
     if n < 1:

@@ -7,6 +7,7 @@ from __future__ import annotations
 import atexit
 import logging
 import os
+import shutil
 import sys
 from collections.abc import Callable
 from concurrent.futures import CancelledError, ThreadPoolExecutor
@@ -24,13 +25,20 @@ def show_progress(label: str, done: int, total: int, terminal: bool = True) -> N
         print(f"{label} [{bar:<30}] {done}/{total}", file=sys.stderr, flush=True)
 
 
+def interactive() -> bool:
+    """Whether stderr is read as it is written, a terminal or a Jupyter notebook's cell (``show=None`` of
+    Progress and Status: shown there, silent into a file, a pipe or a test's capture)."""
+    return sys.stderr.isatty() or type(sys.stderr).__module__.startswith("ipykernel")
+
+
 class Progress:
     """A progress bar over ``total`` items, shared by every batch of one job (or silent).  On a terminal
-    it is redrawn as work finishes; into a file or pipe (a log) it writes a line each tenth of the way."""
+    or in a notebook it is redrawn as work finishes; into a file or pipe (a log) it writes a line each
+    tenth of the way.  show: None (the default) for ``interactive()``."""
 
     def __init__(self, label: str, total: int, show: bool | None = None):
         self.label, self.total, self.done = label, total, 0
-        self.terminal = sys.stderr.isatty()
+        self.terminal = interactive()
         self.show = self.terminal if show is None else bool(show)
         self._tenth = 0
 
@@ -42,6 +50,29 @@ class Progress:
         if self.terminal or tenth > self._tenth:
             self._tenth = tenth
             show_progress(self.label, self.done, self.total, self.terminal)
+
+
+class Status:
+    """What a long job of several steps is doing now, on stderr (or silent): on a terminal or in a notebook
+    one line redrawn in place and erased by ``clear()`` (before the job prints its results), into a file or
+    pipe a line per step.  show: None (the default) for ``interactive()``."""
+
+    def __init__(self, label: str, show: bool | None = None):
+        self.label, self.terminal = label, interactive()
+        self.show = self.terminal if show is None else bool(show)
+
+    def __call__(self, step: str) -> None:
+        if not self.show:
+            return
+        text = f"{self.label}: {step} ..."
+        if self.terminal:
+            print(f"\r{text[:shutil.get_terminal_size().columns - 1]}\x1b[K", end="", file=sys.stderr, flush=True)
+        else:
+            print(text, file=sys.stderr, flush=True)
+
+    def clear(self) -> None:
+        if self.show and self.terminal:
+            print("\r\x1b[K", end="", file=sys.stderr, flush=True)
 
 
 #: The scheduler used when none is named: the embedded thread pool, unless Dask's own environment variable

@@ -99,7 +99,7 @@ def run_starts(controller: Servo, starts: np.ndarray, options: Options, workers:
                label: str = "monte carlo", keep_worst: int = 5, scheduler: str | None = None) -> MonteCarlo:
     """One run from each row of starts ((n, 3) q0 or (n, 6) (q0, qdot0)), in compiled code on
     ``workers`` threads or a Dask cluster (``parallel.run_chunks``), with a progress bar
-    (``progress=None``: when stderr is a terminal)."""
+    (``progress=None``: when stderr is a terminal or a notebook)."""
     n = len(starts)
     x0 = np.zeros((n, 6))
     x0[:, :starts.shape[1]] = starts
@@ -118,7 +118,7 @@ def monte_carlo(controller: Servo, n: int, *, seed=0, box=None, plant="first-ord
     ``workers`` threads.
 
     Options are those of ``simulate`` (flow, gain, rate, vmax, tol, t_max, ...).  A progress
-    bar goes to stderr on long runs (``progress=None``: when stderr is a terminal).  scheduler:
+    bar goes to stderr on long runs (``progress=None``: when stderr is a terminal or a notebook).  scheduler:
     where the runs execute ("threads", the default; "processes", a local Dask cluster; or a Dask
     scheduler address): the result is the same bit for bit.
     """

@@ -26,3 +26,12 @@ def test_bench_runs_and_reports_every_field(tmp_path):
         acc = data["libmvec_accuracy"]
         assert acc["phi_max_ulps"] < 1e4
         assert acc["one_minus_phi_max_relative"] < 1e-8 and acc["grad_max_relative"] < 1e-8
+
+
+def test_each_figure_s_name_is_on_stderr_while_it_is_measured(capsys, monkeypatch):
+    """Before: a minute with no output (bench.run sets the status; here set by hand)."""
+    from navservo.parallel import Status
+
+    monkeypatch.setattr(bench, "_status", Status("bench", True))
+    bench._median(lambda: None, 1, "SymPy lambdify (math)")
+    assert capsys.readouterr().err == "bench: SymPy lambdify (math) ...\n"

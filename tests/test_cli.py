@@ -101,3 +101,15 @@ def test_an_out_folder_that_cannot_be_made_fails_before_any_work(tmp_path):
     for out in (blocker, blocker / "sub"):
         run = navservo("compare", "--n", "5", "--out", out)
         assert run.returncode == 2 and "argument --out" in run.stderr, run.stderr
+
+
+def test_generate_says_what_it_is_doing_on_a_terminal(capsys, monkeypatch, tmp_path):
+    """Before: seven silent seconds of `navservo generate --check`."""
+    from navservo import cli, parallel
+    from navservo.derive import codegen
+
+    monkeypatch.setattr(parallel, "interactive", lambda: True)
+    monkeypatch.setattr(codegen, "check", lambda out: [])
+    assert cli.main(["generate", "--check", "--dir", str(tmp_path)]) == 0
+    err = capsys.readouterr().err
+    assert err == "\rnavservo generate --check: deriving with SymPy and generating with CasADi ...\x1b[K\r\x1b[K"

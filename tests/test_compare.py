@@ -308,3 +308,15 @@ def test_the_inertia_and_sampled_gain_refuse_bad_input(narrow):
             narrow.sampled_gain(bad)
     with pytest.raises(ValueError, match="plant: must be one of"):
         narrow.sampled_gain(30.0, "third-order")
+
+
+def test_compare_shows_its_progress_when_asked_and_only_then(capsys):
+    """compare(ctrl, 2000) runs for minutes: progress=True draws its bar into a log too; None (the default)
+    only on a terminal or in a notebook, so never into a capture."""
+    ctrl = C.default_controller()
+    kw = dict(laws=["nf"], perturbations=["none"], seed=1)
+    C.compare(ctrl, 3, **kw)
+    assert capsys.readouterr().err == ""
+    C.compare(ctrl, 3, progress=True, **kw)
+    err = capsys.readouterr().err.splitlines()
+    assert err and err[-1].startswith("compare [") and err[-1].endswith("] 6/6")     # 3 starts x 2 plants

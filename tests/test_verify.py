@@ -13,3 +13,20 @@ def test_a_false_claim_fails(capsys, monkeypatch):
     monkeypatch.setattr(verify, "claim_facts_b", lambda: (False, "forced"))
     assert not verify.run(points=100, seed=1)
     assert "[FAIL] 2." in capsys.readouterr().out
+
+
+def test_each_claim_s_title_is_on_stderr_while_it_runs(capsys, monkeypatch):
+    """Before: a minute with nothing new on screen (claim 5 alone 30 s)."""
+    seen = []
+
+    def check(title):
+        def run():
+            seen.append(capsys.readouterr())           # what stdout and stderr hold while the claim runs
+            return True, "checked"
+        return run
+
+    monkeypatch.setattr(verify, "claims", lambda points, seed: [(t, check(t)) for t in ("1. one", "2. two")])
+    assert verify.run(progress=True)
+    assert [err for _, err in seen] == ["verify: 1. one ...\n", "verify: 2. two ...\n"]
+    assert seen[1].out.startswith("[PASS] 1. one\n       checked (")              # the result, then the next
+    assert verify.run() and capsys.readouterr().err == ""          # progress=None: silent into a capture
