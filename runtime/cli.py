@@ -19,11 +19,15 @@ def _default_generated_dir() -> Path:
 
 def cmd_generate(args) -> int:
     from navservo.derive import codegen
+    from navservo.parallel import Status
 
     out = Path(args.dir)
+    status = Status(f"navservo generate{' --check' * args.check}")
+    status("deriving with SymPy and generating with CasADi")
     if args.check:
         t0 = time.perf_counter()
         problems = codegen.check(out)
+        status.clear()
         for p in problems:
             print(p)
         if problems:
@@ -33,6 +37,7 @@ def cmd_generate(args) -> int:
         return 0
     t0 = time.perf_counter()
     files = codegen.generate(out)
+    status.clear()
     for f in files:
         print(f"wrote {f}")
     print(f"derived and generated in {time.perf_counter() - t0:.1f} s; rebuild with `pip install -e .`")
@@ -465,8 +470,13 @@ def main(argv=None) -> int:
     if missing:
         print(missing, file=sys.stderr)
         return 2
+    from navservo.parallel import SchedulerError
+
     try:
         return args.run(args)
+    except SchedulerError as exc:         # unreachable or lost: a run writes its files only when it has finished
+        print(f"{chr(10) * sys.stderr.isatty()}navservo {args.command}: --{exc}; nothing was written", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:             # every writer stages or renames, so nothing half-written stays
         print("\nnavservo: interrupted", file=sys.stderr)
         return 130

@@ -324,7 +324,8 @@ def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=No
     times the fastest law's nominal median on each plant, from a pilot) also sets when a run is
     "stopped" or makes "no progress" (``Limits.of``).  Results depend only on the seed (noise streams
     are seeded per start), not on where they run (``scheduler``: see ``parallel.run_chunks``).  A
-    progress bar goes to stderr (``progress=None``: when stderr is a terminal).
+    progress bar goes to stderr (``progress=None``: when stderr is a terminal or a notebook; True: also into a
+    log, a line each tenth of the way).
     """
     n = int(n)
     if n < 1:

@@ -170,3 +170,15 @@ def test_the_comparison_reads_its_limits_from_the_configuration_and_the_flags(tm
     assert r.returncode == 0, r.stderr
     md = (tmp_path / "out" / "comparison.md").read_text()
     assert "- first-order: time limit 20 s, settled after 0.25 s within tolerance" in md
+
+
+def test_generate_says_what_it_is_doing_on_a_terminal(capsys, monkeypatch, tmp_path):
+    """Before: seven silent seconds of `navservo generate --check`."""
+    from navservo import cli, parallel
+    from navservo.derive import codegen
+
+    monkeypatch.setattr(parallel, "interactive", lambda: True)
+    monkeypatch.setattr(codegen, "check", lambda out: [])
+    assert cli.main(["generate", "--check", "--dir", str(tmp_path)]) == 0
+    err = capsys.readouterr().err
+    assert err == "\rnavservo generate --check: deriving with SymPy and generating with CasADi ...\x1b[K\r\x1b[K"
