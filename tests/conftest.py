@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from hypothesis import strategies as st
 
 import navservo as nv
 
@@ -33,3 +34,11 @@ def visible_states(ctrl, n, seed=0, low=(-1.6, -4.0, 0.05), high=(1.6, 4.0, 8.0)
     from navservo.simulate import random_starts
 
     return random_starts(ctrl, n, np.random.default_rng(seed), box=(low, high))
+
+
+#: Values of any kind for a state or a parameter (hypothesis): numbers, arrays of any shape, text, None.
+VALUES = st.one_of(st.none(), st.booleans(), st.integers(), st.floats(allow_nan=True, allow_infinity=True),
+                   st.text(max_size=5), st.lists(st.floats(), max_size=7),
+                   st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=3, max_size=3),
+                   st.lists(st.floats(-10, 10), min_size=3, max_size=3),
+                   st.lists(st.lists(st.floats(-10, 10), min_size=3, max_size=3), max_size=4))

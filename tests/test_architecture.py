@@ -119,3 +119,16 @@ def test_options_have_one_set_of_defaults_and_name_bad_values():
                         ("max_samples", True), ("plant", "third-order"), ("flow", "fast")]:
         with pytest.raises(ValueError, match=name):
             Options.make(**{name: value})
+
+
+#: Test files about the whole project rather than one module.
+CROSS_CUTTING = {"architecture", "import", "lint"}
+
+
+def test_tests_mirror_the_modules_they_test():
+    """tests/test_<module>.py tests runtime/<module>.py (or _<module>.py) or derive/<module>.py, so a
+    maintainer knows where a new test goes (as python-control does)."""
+    modules = {p.stem.lstrip("_") for folder in ("runtime", "derive") for p in (ROOT / folder).glob("*.py")}
+    for path in (ROOT / "tests").glob("test_*.py"):
+        name = path.stem.removeprefix("test_")
+        assert name in modules | CROSS_CUTTING, f"{path.name}: no module {name} in runtime/ or derive/"

@@ -92,6 +92,7 @@ def test_the_emitter_refuses_what_it_cannot_vectorise():
         batch.emit_function(ca.Function("f", [x], [ca.erf(x)]))
 
 
+@pytest.mark.slow
 def test_the_kernels_vectorise():
     """The kernel of the paper's function compiles to vector code (GCC on x86-64): its arithmetic loop is
     reported vectorised."""

@@ -2,9 +2,12 @@
 
 import json
 
+import pytest
+
 from navservo.derive import bench
 
 
+@pytest.mark.slow
 def test_bench_runs_and_reports_every_field(tmp_path):
     out = tmp_path / "bench.json"
     res = bench.run(n=2000, repeats=1, json_path=out)

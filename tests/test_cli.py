@@ -7,8 +7,10 @@ import time
 from pathlib import Path
 
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
-from navservo import config
+from navservo import cli, config
 
 EXAMPLE = Path(config.__file__).resolve().parent / "examples" / "triangle.toml"
 
@@ -182,3 +184,62 @@ def test_generate_says_what_it_is_doing_on_a_terminal(capsys, monkeypatch, tmp_p
     assert cli.main(["generate", "--check", "--dir", str(tmp_path)]) == 0
     err = capsys.readouterr().err
     assert err == "\rnavservo generate --check: deriving with SymPy and generating with CasADi ...\x1b[K\r\x1b[K"
+
+
+def test_ctrl_c_exits_130_with_one_line(monkeypatch, capsys, tmp_path):
+    def interrupted(args):
+        raise KeyboardInterrupt
+    parser = cli.build_parser()
+    monkeypatch.setattr(cli, "build_parser", lambda: parser)
+    args = parser.parse_args(["demo", "--out", str(tmp_path)])
+    monkeypatch.setattr(parser, "parse_args", lambda argv=None: args)
+    args.run = interrupted
+    assert cli.main(["demo"]) == 130
+    assert capsys.readouterr().err.strip() == "navservo: interrupted"
+
+
+def test_ctrl_c_during_a_real_demo_leaves_no_temporary_files(tmp_path):
+    """SIGINT while the demo writes its outputs (its staging folder exists): exit 130, and the output
+    folder holds neither temporary files nor any of the new outputs."""
+    # a background job inherits SIGINT ignored (POSIX shells do that); a user's terminal does not
+    proc = subprocess.Popen([sys.executable, "-m", "navservo.cli", "demo", "--out", str(tmp_path)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        deadline = time.monotonic() + 120
+        while not any(p.name.startswith(".navservo-") for p in tmp_path.iterdir()):
+            assert proc.poll() is None and time.monotonic() < deadline, "the demo ended before writing"
+            time.sleep(0.01)
+        proc.send_signal(2)                  # SIGINT, as Ctrl-C
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130 and err.strip().endswith("navservo: interrupted"), err
+    assert list(tmp_path.iterdir()) == []
+
+
+@settings(max_examples=80, deadline=None, derandomize=True)
+@given(st.sampled_from(["simulate", "sweep", "compare", "compare-polygon", "robot", "verify", "bench", "demo",
+                        "generate"]),
+       st.sampled_from(["--n", "--grid", "--workers", "--seed", "--points", "--repeats", "--out", "--bogus",
+                        "--time-limit", "--settle"]),
+       st.sampled_from(["-1", "0", "abc", "1e400", "nan", "", "2.5"]))
+def test_cli_flags_fail_before_any_work(tmp_path_factory, command, flag, value):
+    """A bad flag value exits 2 with argparse's message naming the flag; never a traceback, never a run."""
+    assume(not (flag == "--seed" and value == "0"))       # a valid seed
+    if flag == "--out":
+        blocker = tmp_path_factory.mktemp("out") / "file"
+        blocker.write_text("x")
+        value = str(blocker / "sub")
+    with pytest.raises(SystemExit) as exc:
+        cli.main([command, flag, value])
+    assert exc.value.code == 2
+
+
+def test_a_command_whose_extra_is_missing_says_which_to_install(monkeypatch, capsys):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "matplotlib" else real(name, *a))
+    assert cli.main(["demo", "--out", "/tmp/never-written"]) == 2
+    assert 'pip install "navservo[plot]"' in capsys.readouterr().err

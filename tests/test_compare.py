@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 
 import navservo as nv
+from conftest import visible_states
 from navservo import compare as C
+from navservo import config
 
 PROMISED = ["controller", "plant", "perturbation", "n", "success_rate", "left_view_rate", "stall_rate",
             "median_time", "p95_time", "median_path_length"]
@@ -74,10 +76,10 @@ def test_a_wrong_model_keeps_the_image_goal_and_phi(ctrl, visible_set, name):
 
 @pytest.fixture(scope="module")
 def visible_set(ctrl):
-    from conftest import visible_states
     return visible_states(ctrl, 300, seed=5)
 
 
+@pytest.mark.slow
 def test_results_are_deterministic_for_a_seed(ctrl):
     kw = dict(perturbations=["none", "noise 0.001", "delay 1 frame"], progress=False)
     a, b = C.compare(ctrl, 24, seed=3, **kw), C.compare(ctrl, 24, seed=3, workers=1, **kw)
@@ -124,6 +126,7 @@ def test_bad_inputs_are_named(ctrl):
         C.make_loop("nf", "nf")
 
 
+@pytest.mark.slow
 def test_compare_command_writes_table_and_figures(tmp_path):
     run = subprocess.run([sys.executable, "-m", "navservo.cli", "compare", "--n", "40", "--out", str(tmp_path),
                           "--quiet"], capture_output=True, text=True)
@@ -298,7 +301,6 @@ def test_a_wrong_model_keeps_the_view_on_a_narrow_camera(narrow, pert, plant):
 
 def test_the_inertia_is_the_rule_at_the_goal_and_grows_with_phi_squared(narrow):
     """m(q) = m + phi(q)^2 tr(S^-1/2 L*^T L* S^-1/2) / IMAGE_CAP, L* at the goal; the law's u uses it."""
-    from conftest import visible_states
     from navservo.controller import IMAGE_CAP
 
     goal = narrow.image_space(narrow.goal)
@@ -451,3 +453,38 @@ def test_compare_shows_its_progress_when_asked_and_only_then(capsys):
     C.compare(ctrl, 3, progress=True, **kw)
     err = capsys.readouterr().err.splitlines()
     assert err and err[-1].startswith("compare [") and err[-1].endswith("] 6/6")     # 3 starts x 2 plants
+
+
+def _compare(*args):
+    return subprocess.run([sys.executable, "-m", "navservo.cli", "compare", *map(str, args)], capture_output=True,
+                          text=True)
+
+
+@pytest.mark.parametrize("text, match", [
+    ("[body]\npolygon = [[0, 0], [1, 0], [0.5, 0.8]]\n", "body.polygon: the comparison runs a single edge"),
+    ('[controller]\nmetric = "euclid"\n', "controller.metric: expected one of identity, image"),
+    ("[controller]\nk = 3.0\n", "k: must exceed 7/2"),
+    ("[camera]\nfocal = 2.0\n", "camera.focal: unknown key"),
+])
+def test_compare_from_a_bad_config_names_the_key(tmp_path, text, match):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text(text)
+    with pytest.raises(config.ConfigError, match=match):
+        config.load_problem(cfg)
+    run = _compare(cfg, "--n", 5, "--out", tmp_path / "out", "--quiet")
+    assert run.returncode == 2 and "bad.toml" in run.stderr and not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_compare_from_a_config_runs_its_problem(tmp_path):
+    cfg = tmp_path / "edge.toml"
+    cfg.write_text("[camera]\nfocal_length = 2.0\nhalf_angle = 0.5\n[body]\nfeatures = [-0.4, 0.1, 0.3]\n"
+                   "[goal]\npose = [0.3, 0.5, 2.5]\n[start]\npose = [0.0, 0.5, 3.0]\n")
+    controller, ignored = config.load_problem(cfg)
+    assert controller.camera.focal_length == 2.0 and ignored == ["start"]
+    run = _compare(cfg, "--n", 10, "--out", tmp_path / "out", "--quiet")
+    assert run.returncode == 0, run.stderr
+    assert "ignoring [start]" in run.stderr
+    assert "Problem: Camera(focal_length=2.0" in (tmp_path / "out" / "comparison.md").read_text()
+    rows = (tmp_path / "out" / "comparison.csv").read_text().splitlines()
+    assert rows[1].startswith("nf,first-order,none,10,") and any(r.startswith("nf-paper,") for r in rows)

@@ -12,6 +12,7 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
+import navservo as nv
 from navservo import config
 from navservo.controller import EdgeController
 from navservo.hybrid import HybridController
@@ -154,3 +155,67 @@ def test_random_files_give_a_config_error_or_a_valid_run(tmp_path_factory, blob)
         assert run.q0.tolist() == [float(v) for v in cfg["start"]["pose"]]
     Options.make(**{k: v for k, v in run.options.items() if k != "qdot0"})
     assert set(run.sweep) <= set(config.SCHEMA["sweep"])
+
+
+TRIANGLE = (__import__("pathlib").Path(nv.__file__).parent / "examples" / "triangle.toml").read_text()
+
+
+@pytest.mark.parametrize("old, new, key", [
+    ('order = "first-order"', 'order = "first-order"\ndamping = -1', "plant.damping: applies to the second-order"),
+    ('order = "first-order"', 'order = "first-order"\nrate = -3', "plant.rate: rate: must be positive"),
+    ('order = "first-order"', 'order = "first-order"\nvmax = 0', "plant.vmax"),
+    ("tol = 1e-6", "tol = -1", "controller.tol"),
+    ('flow = "barrier"', 'flow = "fast"', "controller.flow"),
+    ("# velocity = [0.0, 0.05, 0.0]", "velocity = [0.0, 0.05, 0.0]", "start.velocity: applies to the second-order"),
+    ("facing_edge = 0", "facing_edge = 9", "goal.facing_edge"),
+    ('order = "first-order"', 'order = "second-order"\ndamping = 0', "plant.damping"),
+    ("n = 200", "n = 0", "sweep.n"), ("grid = 24", "grid = 0", "sweep.grid"), ("seed = 0", "seed = -1", "sweep.seed"),
+    ("box = [[-3.14159, -3.0, 0.5], [3.14159, 3.0, 7.0]]", "box = [[0, 0], [1, 1]]", "sweep.box"),
+    ("box = [[-3.14159, -3.0, 0.5], [3.14159, 3.0, 7.0]]", "box = [[0, 0, -9], [0.1, 0.1, -8]]",
+     "sweep.box: no state"),
+    ("thetas = [-1.0, 0.0, 1.0]", 'thetas = ["a"]', "sweep.thetas"),
+    ("k = 4.0", "k = 3", "controller.k"),
+    ("tol = 1e-6", "tol = 1e-6\nmargin = 2", "controller.margin: must lie in"),
+])
+def test_every_configuration_key_is_checked_before_any_work(old, new, key):
+    from navservo import config
+
+    assert old in TRIANGLE
+    cfg = __import__("tomllib").loads(TRIANGLE.replace(old, new))
+    with pytest.raises(config.ConfigError, match=key.replace("(", r"\(")):
+        config.from_dict(cfg)
+
+
+def test_single_edge_configuration_keys_that_do_not_apply_are_named():
+    from navservo import config
+
+    for table, key in (({"controller": {"margin": 1e-9}}, "controller.margin"),
+                       ({"controller": {"blowup": "cubic"}}, "controller.blowup"),
+                       ({"controller": {"inertia": -1.0}}, "controller.inertia")):
+        with pytest.raises(config.ConfigError, match=key):
+            config.from_dict(table)
+
+
+TOML_VALUES = st.one_of(st.integers(-3, 3), st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=6),
+                        st.booleans(), st.lists(st.floats(-5, 5), max_size=4),
+                        st.lists(st.lists(st.floats(-5, 5), min_size=3, max_size=3), max_size=3))
+
+
+@settings(max_examples=120, deadline=None, derandomize=True)
+@given(st.sampled_from(sorted(__import__("tomllib").loads(TRIANGLE))), st.data())
+def test_random_configuration_files_give_a_config_error_or_a_run(section, data):
+    """A configuration whose section holds random keys and values: a ConfigError naming the section's key,
+    or a configuration that loads."""
+    from navservo import config
+
+    cfg = __import__("tomllib").loads(TRIANGLE)
+    keys = sorted(cfg[section]) if isinstance(cfg[section], dict) else []
+    key = data.draw(st.sampled_from([*keys, "bogus"]) if keys else st.just("bogus"))
+    if isinstance(cfg[section], dict):
+        cfg[section][key] = data.draw(TOML_VALUES)
+    else:
+        cfg[section] = data.draw(TOML_VALUES)
+    try:
+        config.from_dict(cfg)
+    except config.ConfigError as exc:
+        assert str(exc).startswith(section) or section in str(exc), (section, key, exc)

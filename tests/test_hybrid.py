@@ -4,8 +4,11 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, example, given, settings
 
 import navservo as nv
+from conftest import VALUES
+from navservo import config
 
 POLYGONS = {
     "triangle": [(0.0, 0.0), (1.0, 0.0), (0.5, 0.8)],
@@ -69,6 +72,7 @@ def test_prepares_graph_is_a_tree_rooted_at_the_goal(hybrid):
     assert hybrid.level[hybrid.goal_edge] == 0
 
 
+@pytest.mark.slow
 def test_every_start_with_an_edge_in_view_reaches_the_goal(hybrid):
     starts = random_configurations(hybrid, 1000, seed=21)
     with ThreadPoolExecutor(2) as pool:
@@ -209,7 +213,6 @@ def test_every_convex_polygon_and_camera_composes(degrees):
 def test_second_order_hybrid_through_simulate_and_configuration(camera):
     """The hybrid servo on the second-order plant: the same call as a single edge; the velocity
     carries across the switch, the active edge stays in view, its energy bound holds."""
-    from navservo import config
 
     tri = nv.Polygon(POLYGONS["triangle"])
     h = nv.HybridController(camera, tri, goal=facing_goal(tri), goal_edge=0)
@@ -250,3 +253,69 @@ def test_a_hybrid_controller_prints_as_its_parameters(camera):
     assert text.startswith("HybridController(camera=Camera(") and "object at" not in text and "\n" not in text
     for part in (repr(polygon), "goal_edge=1", "k=5", "margin=0.01", "metric='image'"):
         assert part in text, part
+
+
+def test_polygon_edge_indices_are_checked():
+    tri = nv.Polygon([(0, 0), (1, 0), (0.5, 0.8)])
+    for bad in (5, -1, True, 1.0):
+        with pytest.raises(ValueError, match="edge: must be an edge index in 0..2"):
+            tri.facing_pose(bad)
+    with pytest.raises(ValueError, match="distance"):
+        tri.facing_pose(0, -4.0)
+
+
+@pytest.fixture(scope="module")
+def demo_hybrid():
+    from navservo.demo import demo_problem
+
+    return demo_problem()[0]
+
+
+@settings(max_examples=120, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@example([-2.558, 0.4726, 1.986])                         # only edge 1 in view
+@example([0.0, 0.0, 2.7090949727110407e+53])               # found by hypothesis on CI: 1 - phi rounds to 0
+@given(VALUES)
+def test_polygon_functions_give_a_documented_error_or_a_valid_result(demo_hybrid, value):
+    """The hybrid servo's functions of a state: ValueError, or a result with no inf; margins NaN exactly
+    where an edge is out of view; select an edge in view."""
+    from navservo.hybrid import clearance
+
+    h = demo_hybrid
+    try:
+        M = h.margins(value)
+    except ValueError:
+        return
+    visible = np.column_stack([c.visible(np.atleast_2d(np.asarray(value, dtype=float))) for c in h.palette])
+    assert np.array_equal(np.isfinite(M), visible) and not np.any(np.isinf(M))
+    C = np.column_stack([np.atleast_1d(clearance(h.camera, e, value)) for e in h.polygon.edges])
+    # >= 0: at q = 0 the camera sits on edge 2's line, v rounds to 5.6e-17 > 0 and the gaps are exactly 0
+    assert np.array_equal(C >= 0, visible) and np.all(C[visible] <= 0.25)
+    E = np.column_stack([c.energy_margin(value, np.zeros_like(np.asarray(value, dtype=float))) for c in h.palette])
+    # at rest the energy margin is 1 - phi, where that is positive (far away it underflows to 0)
+    assert np.array_equal(E, np.where(M > 0, M, np.nan), equal_nan=True)
+    rows = visible.any(axis=1)
+    if rows.all():
+        chosen = np.atleast_1d(h.select(value))
+        assert np.all(visible[np.arange(len(chosen)), chosen])
+    else:
+        with pytest.raises(ValueError, match="no edge of the polygon is in view"):
+            h.select(value)
+
+
+def test_a_polygon_of_any_size_gets_the_same_hybrid_servo(camera):
+    """The construction scales: a triangle of 1e-6 m or 1e3 m gets the subgoals of the 1 m one, scaled."""
+    unit = nv.Polygon([(0, 0), (1, 0), (0.5, 0.8)])
+    ref = nv.HybridController(camera, unit, goal=unit.facing_pose(0, 4.0), goal_edge=0)
+    for size in (1e-6, 1e3):
+        poly = nv.Polygon(np.array(unit.vertices) * size)
+        hyb = nv.HybridController(camera, poly, goal=poly.facing_pose(0, 4.0 * size), goal_edge=0)
+        for a, b in zip(hyb.prepares_graph(), ref.prepares_graph(), strict=True):
+            np.testing.assert_allclose(a.subgoal / [1, size, size], b.subgoal, rtol=1e-9, atol=1e-12)
+
+
+def test_hybrid_honours_the_metric(camera):
+    tri = nv.Polygon([(0, 0), (1, 0), (0.5, 0.8)])
+    for metric in ("identity", "image"):
+        h = nv.HybridController(camera, tri, goal=tri.facing_pose(0, 4.0), metric=metric)
+        assert {c.metric for c in h.palette} == {metric}

@@ -32,6 +32,7 @@ def example(tmp_path_factory):
     return exe
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rate, delay, noise", [(30.0, 0, 0.0), (5.0, 2, 0.0), (30.0, 0, 0.01)])
 def test_the_c_example_servos_and_agrees_with_python_bit_for_bit(example, ctrl_image, rate, delay, noise):
     """The C example against Python's ImageServo on the frames it saw (with noise: the filter, waiting
@@ -193,6 +194,7 @@ def test_held_commands_are_certified_for_the_filters_sigma_points(ctrl_image):
             q = q + T * u
 
 
+@pytest.mark.slow
 def test_the_filtered_servo_keeps_the_view_under_noise(ctrl_image):
     """The noise row that motivated the filter's waiting: sigma = 0.01 at 30 Hz from 400 starts uniform
     in V, first order.  Measured 97.75 % converged and 4 left the view (with a constant inertia, before the
@@ -363,6 +365,7 @@ def test_a_polygon_servos_torques_from_detections():
     assert np.linalg.norm(q - hybrid.goal) < 1e-3 and np.linalg.norm(qdot) < 1e-3
 
 
+@pytest.mark.slow
 def test_no_substeps_value_switches_the_certificate_off(ctrl_image, tmp_path):
     """substeps beyond an int (2^31) skipped every check, so any command was certified: every layer
     now refuses substeps outside 1..MAX_SUBSTEPS (Options, ImageServo, the C servo's nav_servo_init),

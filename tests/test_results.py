@@ -1,5 +1,6 @@
 """What runs return and leave (navservo.results): Trajectory files, staged output folders, summaries."""
 
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -7,7 +8,7 @@ from hypothesis import strategies as st
 
 import navservo as nv
 from navservo.options import Options
-from navservo.results import staged
+from navservo.results import atomic_path, staged
 from navservo.simulate import random_starts
 from navservo.sweep import run_many
 
@@ -135,3 +136,44 @@ def test_a_monte_carlo_prints_as_its_counts(ctrl_image):
     for name, count in zip(names, counts, strict=True):
         assert f"{name}: {count}" in text
     assert len(names) >= 2                           # a 5 s limit: some converge, some run out of time
+
+
+def test_inconsistent_trajectory_files_are_refused(ctrl_image, tmp_path):
+    tr = nv.simulate(ctrl_image, (0.1, 0.2, 3.5))
+    path = tr.save(tmp_path / "t.npz")
+    back = nv.Trajectory.load(path)
+    assert back.reason == tr.reason and np.array_equal(back.q, tr.q)
+    good = dict(np.load(path))
+    for change, word in (({"q": good["q"][:5]}, "q has shape"), ({"converged": np.array("no")}, "converged"),
+                         ({"reason": np.array("done")}, "unknown reason"), ({"t": good["t"][::-1].copy()}, "in order"),
+                         ({"reason": np.array("time limit")}, "says converged")):
+        np.savez(tmp_path / "bad.npz", **{**good, **change})
+        with pytest.raises(ValueError, match=f"not a navservo trajectory .*{word}"):
+            nv.Trajectory.load(tmp_path / "bad.npz")
+    (tmp_path / "junk.npz").write_bytes(b"not a zip file at all")
+    with pytest.raises(ValueError, match="not a navservo trajectory"):
+        nv.Trajectory.load(tmp_path / "junk.npz")
+    missing = {k: v for k, v in good.items() if k != "phi"}
+    np.savez(tmp_path / "short.npz", **missing)
+    with pytest.raises(ValueError, match="missing phi"):
+        nv.Trajectory.load(tmp_path / "short.npz")
+
+
+def test_an_interrupted_write_leaves_nothing(tmp_path):
+    target = tmp_path / "out.txt"
+    target.write_text("old")
+    with pytest.raises(KeyboardInterrupt):
+        with atomic_path(target) as tmp:
+            tmp.write_text("half")
+            raise KeyboardInterrupt
+    assert target.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["out.txt"]
+    with pytest.raises(KeyboardInterrupt):
+        with staged(tmp_path) as stage:
+            (stage / "a.csv").write_text("new")
+            (stage / "out.txt").write_text("new")
+            raise KeyboardInterrupt
+    assert target.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["out.txt"]
+    with staged(tmp_path) as stage:
+        (stage / "a.csv").write_text("new")
+        (stage / "out.txt").write_text("new")
+    assert target.read_text() == "new" and sorted(p.name for p in tmp_path.iterdir()) == ["a.csv", "out.txt"]

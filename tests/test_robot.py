@@ -76,6 +76,7 @@ def test_the_triangle_reaches_its_goal_in_mujoco(problem, plant):
         assert np.linalg.norm(run.q[k] - where) <= 3 * np.linalg.norm(run.q[k] - run.q[k - 1])
 
 
+@pytest.mark.slow
 def test_robot_command_writes_the_log_and_the_animation(tmp_path):
     r = subprocess.run([sys.executable, "-m", "navservo.cli", "robot", "--out", str(tmp_path)],
                        capture_output=True, text=True)

@@ -1,9 +1,11 @@
 """Closed loop: convergence from V, invariance of V, energy, sampled control, files, bad inputs."""
 
+
 import numpy as np
 import pytest
 
 import navservo as nv
+from navservo.options import Options
 
 
 def _assert_in_view_and_descending(ctrl, tr):
@@ -145,3 +147,52 @@ def test_bad_monte_carlo_inputs(ctrl):
         nv.monte_carlo(ctrl, 5, colour="red")
     with pytest.raises(ValueError, match="controller: expected"):
         nv.simulate("ctrl", (0, 0, 3))
+
+
+def test_monte_carlo_counts_and_boxes_are_checked(ctrl_image):
+    for n in (0, -1, 2.5, "10", True, 10**400):
+        with pytest.raises(ValueError, match="n: must be a whole number"):
+            nv.monte_carlo(ctrl_image, n)
+    for box, word in ((((0, 0), (1, 1)), "shape"), (((1.5, 4, 8), (-1.5, -4, 0.05)), "lo < hi"),
+                      (((0, 0, np.nan), (1, 1, 1)), "finite")):
+        with pytest.raises(ValueError, match=word):
+            nv.monte_carlo(ctrl_image, 5, box=box)
+    with pytest.raises(ValueError, match="box: almost no state"):
+        nv.monte_carlo(ctrl_image, 5, box=((0, 0, -9), (0.1, 0.1, -8)))     # behind the camera: no hang
+    with pytest.raises(ValueError, match="workers"):
+        nv.monte_carlo(ctrl_image, 5, workers=0)
+    with pytest.raises(ValueError, match="max_samples"):
+        nv.simulate(ctrl_image, (0.1, 0.2, 3.5), max_samples=0)
+
+
+@pytest.mark.parametrize("size", [1e-4, 1e3])
+def test_the_tolerance_is_relative_to_the_body(camera, size):
+    """tol measures lengths in the edge's feature span: a body of any size converges to the same relative
+    accuracy, first and second order, and its run looks like the 1 m body's (within a few steps)."""
+    def run(s, **kw):
+        ctrl = nv.EdgeController(camera, nv.Edge((-0.5 * s, 0.0, 0.5 * s)), goal=(0.0, 0.0, 3.0 * s))
+        return ctrl, nv.simulate(ctrl, (0.3, 1.0 * s, 4.0 * s), **kw)
+
+    tol = Options().tol
+    for kw in ({}, {"qdot0": (0.0, 0.0, 0.0)}):
+        ctrl, tr = run(size, **kw)
+        _, ref = run(1.0, **kw)
+        d = tr.q[-1] - ctrl.goal
+        assert tr.converged and tr.final_error <= tol
+        assert abs(d[0]) <= tol and np.hypot(d[1], d[2]) <= tol * size
+        assert tr.final_error == pytest.approx(nv.geometry.pose_error(tr.q[-1], ctrl.goal, size))
+        assert tr.t[-1] == pytest.approx(ref.t[-1], rel=0.2)
+    ctrl, tr = run(size, rate=30.0)                  # sampled: the held loop's verdict, same tolerance
+    assert tr.converged and tr.final_error <= tol
+
+
+def test_every_metric_and_plant_converges_in_view(camera, edge):
+    for metric in ("identity", "image"):
+        c = nv.EdgeController(camera, edge, metric=metric)
+        for plant in ("first-order", "second-order"):
+            mc = nv.monte_carlo(c, 300, seed=5, plant=plant, progress=False)
+            assert mc.visibility_violations == 0, (metric, plant, mc.summary())
+            # the second-order image law's explicit steps vanish at starts with 1 - phi below about 1e-20,
+            # where its barrier is stiff (README, Metrics): one such start here ends at the step limit
+            assert mc.converged_fraction >= (0.995 if (metric, plant) == ("image", "second-order") else 1.0), \
+                (metric, plant, mc.summary())

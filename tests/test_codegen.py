@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from navservo.derive import codegen
 
 GENERATED = Path(__file__).resolve().parent.parent / "generated"
@@ -35,6 +37,7 @@ def test_check_names_a_stale_file(tmp_path):
     assert any(codegen.MODULE in p and "missing" in p for p in problems)
 
 
+@pytest.mark.slow
 def test_cli_check_exits_nonzero_when_stale(tmp_path):
     stale = tmp_path / "generated"
     shutil.copytree(GENERATED, stale)

@@ -1,32 +1,12 @@
-"""The runtime contract: shapes, batches, threads, the inverse sensor, and every bad input."""
-
-from concurrent.futures import ThreadPoolExecutor
+"""The geometry: the camera and the edge (in model units and in pixels), c and its closed-form
+inverse pose_from_image (backward stable near edge-on and for crowded images), the mirror and flip
+poses, and every bad camera, edge and image."""
 
 import numpy as np
 import pytest
 
 import navservo as nv
 from conftest import visible_states
-
-
-def test_single_and_batch_agree_exactly(ctrl):
-    Q = visible_states(ctrl, 300, seed=1)
-    phi, omp, grad = ctrl.evaluate(Q)
-    for i in range(0, 300, 7):
-        p1, o1, g1 = ctrl.evaluate(Q[i])
-        assert p1 == phi[i] and o1 == omp[i] and np.array_equal(g1, grad[i])
-    assert np.array_equal(ctrl.u(Q), -grad)
-    assert ctrl.phi(Q).shape == (300,) and ctrl.grad(Q).shape == (300, 3)
-    assert isinstance(ctrl.phi(Q[0]), float) and ctrl.grad(Q[0]).shape == (3,)
-
-
-def test_threads_match_serial(ctrl):
-    Q = visible_states(ctrl, 40_000, seed=2)
-    serial = ctrl.grad(Q)
-    chunks = np.array_split(Q, 8)
-    with ThreadPoolExecutor(4) as pool:
-        parallel = np.concatenate(list(pool.map(ctrl.grad, chunks)))
-    assert np.array_equal(serial, parallel)
 
 
 def test_pose_from_image_inverts_sense(camera, edge, ctrl):
@@ -138,27 +118,6 @@ def test_flip_pose_reverses_the_tilt_and_nearly_keeps_a_far_image():
     assert 8 < size[0] / size[1] < 12, size
 
 
-def test_goal_is_the_minimum(ctrl):
-    assert ctrl.phi(ctrl.goal) < 1e-30
-    assert np.linalg.norm(ctrl.grad(ctrl.goal)) < 1e-14
-    assert ctrl.one_minus_phi(ctrl.goal) == 1.0
-
-
-def test_outside_v_single_raises_batch_is_nan(ctrl):
-    with pytest.raises(ValueError, match="edge not facing the camera"):
-        ctrl.phi((np.pi, 0.0, 3.0))
-    with pytest.raises(ValueError, match="outside the image"):
-        ctrl.grad((0.0, 5.0, 3.0))
-    with pytest.raises(ValueError, match="behind the camera"):
-        ctrl.u((0.0, 0.0, -3.0))
-    Q = np.array([[0.0, 0.0, 2.0], [np.pi, 0.0, 3.0], [0.0, 5.0, 3.0], [0.0, 0.0, -3.0]])
-    phi, omp, grad = ctrl.evaluate(Q)
-    assert np.all(np.isfinite(phi[:1])) and np.all(np.isnan(phi[1:]))
-    assert np.all(np.isnan(omp[1:])) and np.all(np.isnan(grad[1:]))
-    assert ctrl.visible(Q).tolist() == [True, False, False, False]
-    assert np.all(np.isnan(nv.sense(ctrl.camera, ctrl.edge, Q)[1:]))
-
-
 @pytest.mark.parametrize("kwargs, match", [
     (dict(focal_length=0.0), "focal_length: must be positive"),
     (dict(focal_length=-1.0), "focal_length: must be positive"),
@@ -186,42 +145,6 @@ def test_bad_edge(features, match):
         nv.Edge(features=features)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(k=3.5), "k: must exceed 7/2"),
-    (dict(k=2.0), "k: must exceed 7/2"),
-    (dict(k=np.nan), "k: must be finite"),
-    (dict(goal=(np.pi, 0.0, 3.0)), "goal: outside the visible set V: edge not facing the camera"),
-    (dict(goal=(0.0, 4.0, 3.0)), "goal: outside the visible set V: feature .* outside the image"),
-    (dict(goal=(0.0, 0.0, -3.0)), "goal: outside the visible set V: .*behind the camera"),
-    (dict(goal=(0.0, 3.0)), r"goal: expected shape \(3,\)"),
-    (dict(goal=(0.0, np.nan, 3.0)), "goal: must be finite"),
-    (dict(blowup="cubic"), "blowup: must be one of"),
-])
-def test_bad_controller(camera, edge, kwargs, match):
-    with pytest.raises(ValueError, match=match):
-        nv.EdgeController(camera, edge, **kwargs)
-
-
-def test_bad_controller_arguments(camera, edge):
-    with pytest.raises(ValueError, match="camera: expected a navservo.Camera"):
-        nv.EdgeController("camera", edge)
-    with pytest.raises(ValueError, match="edge: expected a navservo.Edge"):
-        nv.EdgeController(camera, (-0.5, 0, 0.5))
-
-
-@pytest.mark.parametrize("q, match", [
-    (np.zeros(4), r"q: expected shape \(3,\) or \(N, 3\)"),
-    (np.zeros((2, 2)), r"q: expected shape \(3,\) or \(N, 3\)"),
-    (np.zeros((2, 3, 1)), r"q: expected shape \(3,\) or \(N, 3\)"),
-    ((0.0, np.nan, 3.0), "q: non-finite values in row 0"),
-    ([[0, 0, 3], [0, np.inf, 3]], "q: non-finite values in row 1"),
-    ("abc", r"q: expected an array"),
-])
-def test_bad_states(ctrl, q, match):
-    with pytest.raises(ValueError, match=match):
-        ctrl.grad(q)
-
-
 def test_bad_images(camera, edge):
     with pytest.raises(ValueError, match="z: not the image of a visible edge"):
         nv.pose_from_image(camera, edge, (0.2, 0.1, 0.3))
@@ -231,37 +154,6 @@ def test_bad_images(camera, edge):
         nv.pose_from_image(camera, edge, (0.1, 0.2))
     batch = nv.pose_from_image(camera, edge, [[-0.2, 0.0, 0.2], [0.2, 0.1, 0.3]])
     assert np.all(np.isfinite(batch[0])) and np.all(np.isnan(batch[1]))
-
-
-def test_other_blowup_agrees_on_the_minimum(camera, edge):
-    tan = nv.EdgeController(camera, edge, goal=(0.1, 0.2, 2.5), blowup="tan")
-    assert "tan" in nv.BLOWUPS and tan.phi(tan.goal) < 1e-30
-    assert 0 < tan.phi((0.0, 0.0, 3.0)) < 1
-
-
-def test_single_state_fast_path_agrees_with_the_batch_path(ctrl):
-    """Every form of one state gives the batch path's numbers; other shapes and dtypes fall back."""
-    q = np.array([0.2, 0.5, 3.5])
-    phi_b, omp_b, grad_b = ctrl.evaluate(q[None, :])
-    assert phi_b.shape == (1,) and grad_b.shape == (1, 3)          # a (1, 3) batch stays a batch
-    for form in (q, q.tolist(), tuple(q.tolist()), q.copy(order="F"), np.stack([q, q])[1]):
-        phi, omp, grad = ctrl.evaluate(form)
-        assert phi == phi_b[0] and omp == omp_b[0] and isinstance(phi, float)
-        np.testing.assert_array_equal(grad, grad_b[0])
-        np.testing.assert_array_equal(ctrl.grad(form), grad_b[0])
-        np.testing.assert_array_equal(ctrl.u(form), -grad_b[0])
-    np.testing.assert_array_equal(ctrl.grad((0, 1, 3)), ctrl.grad(np.array([0.0, 1.0, 3.0])))   # ints
-    np.testing.assert_allclose(ctrl.grad(q.astype(np.float32)), grad_b[0], rtol=1e-6)            # float32
-    np.testing.assert_array_equal(ctrl.grad(np.column_stack([q, q])[:, 0]), grad_b[0])          # strided
-    g = ctrl.grad(q)
-    g[0] = 99.0                                                     # a fresh array each call
-    np.testing.assert_array_equal(ctrl.grad(q), grad_b[0])
-    with pytest.raises(ValueError, match="q: outside the visible set"):
-        ctrl.u([0.0, 0.0, -1.0])
-    with pytest.raises(ValueError, match="q: non-finite"):
-        ctrl.grad(np.array([np.inf, 0.0, 3.0]))
-    with pytest.raises(ValueError, match="q: expected shape"):
-        ctrl.grad([1.0, 2.0])
 
 
 def test_a_camera_in_pixels():
