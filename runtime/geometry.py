@@ -26,7 +26,7 @@ def require_size(span: float, name: str, what: str) -> None:
     """An edge's feature span within SIZE_RANGE, or an error naming the parameter it came from."""
     if not SIZE_RANGE[0] <= span <= SIZE_RANGE[1]:
         raise ValueError(f"{name}: {what} must lie in [{SIZE_RANGE[0]:g}, {SIZE_RANGE[1]:g}] (the sizes "
-                         f"navservo serves, geometry.SIZE_RANGE), got {span!r}")
+                         f"navservo serves, geometry.SIZE_RANGE), got {float(span)!r}")
 
 
 @dataclass(frozen=True)

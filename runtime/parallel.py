@@ -135,7 +135,7 @@ def _distributed():
         import distributed
     except ImportError:
         raise SchedulerError('scheduler: running on a Dask cluster needs Dask; install it with '
-                         'pip install "navservo[cluster]"') from None
+                             'pip install "navservo[cluster]"') from None
     return distributed
 
 

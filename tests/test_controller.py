@@ -66,7 +66,7 @@ def test_a_polygon_at_either_end_of_the_size_range_switches_as_at_size_1():
 @pytest.mark.parametrize("s", [LOW * (1 - 1e-9), HIGH * (1 + 1e-9), 1e-200, 1e200, 1e-300])
 def test_a_body_outside_the_size_range_is_refused_naming_the_parameter(s, camera):
     """Before: OverflowError from scale**-2 at 1e-200, LinAlgError at 1e200."""
-    rng = r"must lie in \[1e-50, 1e\+50\]"
+    rng = r"must lie in \[1e-50, 1e\+50\] \(the sizes navservo serves, geometry.SIZE_RANGE\), got [0-9.e+-]+$"
     with pytest.raises(ValueError, match=rf"^features: the edge's size, its span pi3 - pi1, {rng}"):
         nv.EdgeController(camera, nv.Edge((-0.5 * s, 0.0, 0.5 * s)), goal=(0.0, 0.0, 3 * s))
     # a triangle whose edge 0 has the span s (its features at 1/4 and 3/4 of its length 2 s)
