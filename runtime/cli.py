@@ -367,7 +367,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "noise, 30 and 10 Hz sampling, one or two frames of delay, a command limit). "
                                    "Writes comparison.csv, comparison.md (laws, gains, settings and the table), "
                                    "success.png and, if one exists, example.png: a start where a classical law "
-                                   "loses a feature and the navigation function converges. About 4 minutes "
+                                   "loses a feature and the navigation function converges. About 3.5 minutes "
                                    "per 1000 starts on 2 cores.")
     c.add_argument("config", nargs="?", metavar="CONFIG.toml",
                    help="the problem: [camera], [body] features and frame, [goal] pose, [controller] k, blowup, "
@@ -376,7 +376,8 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--time-limit", type=seconds(True), default=None, metavar="SECONDS",
                    help="each run's time limit (default: 50 times the fastest law's nominal median on each plant, "
                         "from a pilot of the nominal rows); a tenth of it waiting at rest is \"stopped\", a fifth "
-                        "without a new least error \"no progress\"")
+                        "in which its least error does not fall fast enough to reach the tolerance in time "
+                        "\"no progress\"")
     c.add_argument("--settle", type=seconds(False), default=None, metavar="SECONDS",
                    help="a sampled run has converged once within tolerance this long (default: 1; 0: the first "
                         "frame within); --time-limit and --settle override [compare] of CONFIG.toml")

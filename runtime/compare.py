@@ -57,7 +57,8 @@ SETTLE = 1.0
 TIME_LIMIT_FACTOR = 50.0
 PILOT = 200
 #: A sampled run is "stopped" once its servo has waited, the body at rest, for this share of the time
-#: limit, and has made "no progress" once its least pose error has not fallen for this share.
+#: limit, and has made "no progress" when, over a window of this share, its least pose error did not
+#: fall or fell at a rate that would reach the tolerance only after the time limit.
 STOP_SHARE, PROGRESS_SHARE = 0.1, 0.2
 
 
@@ -82,8 +83,8 @@ class Limits:
 
     def describe(self) -> str:
         return (f"time limit {self.t_max:.4g} s, settled after {self.settle:g} s within tolerance, \"stopped\" after "
-                f"{self.stop_after:.3g} s waiting at rest, \"no progress\" after {self.progress_window:.3g} s "
-                "without a new least error")
+                f"{self.stop_after:.3g} s waiting at rest, \"no progress\" checked over {self.progress_window:.3g} s "
+                "windows, its least error not falling fast enough to reach the tolerance within the limit")
 
 
 #: The pilot's limits: the comparison's before it knows the problem's times.
@@ -399,7 +400,8 @@ def report(controller: EdgeController, comparison: Comparison) -> str:
               f"tolerance is {NOISE_TOLERANCE:g} sigma. Unless given, the time limit is {TIME_LIMIT_FACTOR:g} times "
               f"the fastest law's nominal median time on the plant (a pilot of the nominal rows on {PILOT} starts); "
               f"a sampled run is \"stopped\" after {STOP_SHARE:g} of it with its servo waiting, the body at rest, "
-              f"and makes \"no progress\" after {PROGRESS_SHARE:g} of it without a new least pose error:",
+              f"and makes \"no progress\" when, over a window of {PROGRESS_SHARE:g} of it, its least pose error did "
+              "not fall, or fell at a rate that would reach the tolerance only after the time limit:",
               "", *[f"- {plant}: {limit.describe()}" for plant, limit in limits.items()], "",
               "Times and path lengths (of the body origin in the plane) are medians and 95th percentiles over "
               "the successful runs. Noise and delay rows run at the 30 Hz camera rate.", "",

@@ -35,7 +35,8 @@ class Law:
 
 #: How a run ends: the ``reason`` code of every compiled loop's results, by position.
 #: "stopped" and "no progress" are the camera loop's (sampled): at rest waiting for frames longer than its
-#: stop_after, or no new least pose error over its progress_window.
+#: stop_after, or over a progress_window the least pose error did not fall, or fell at a rate that would
+#: reach the tolerance only after the time limit.
 END_REASONS = ("converged", "time limit", "step limit", "left view", "stalled", "singular", "diverged", "stopped",
                "no progress")
 #: The plants, by position (C: plant_first_order_*, plant_second_order_*).

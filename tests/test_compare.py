@@ -405,8 +405,8 @@ def test_the_time_limit_is_fifty_times_the_fastest_nominal_median():
 
 def test_runs_that_cannot_change_end_with_their_own_reason():
     """"stopped": the servo waited, the body at rest, for the stop bound before the end; "no progress":
-    the least pose error came at least the progress window before the end.  Both counted as failures,
-    with their own columns."""
+    over the last progress window the least pose error did not fall, or fell at a rate that reaches the
+    tolerance only after the time limit.  Both counted as failures, with their own columns."""
     ctrl = C.default_controller()
     limits = C.Limits.of(100.0)
     seen = set()
@@ -415,6 +415,7 @@ def test_runs_that_cannot_change_end_with_their_own_reason():
         starts = C.compare(ctrl, 60, seed=4, laws=[law], plants=["first-order"], perturbations=["none"],
                            progress=False, time_limit=100.0).starts["first-order"]
         res = loop.run(starts)
+        tol = loop.options[C.OPTIONS.index("tol")]
         for i in np.flatnonzero(res[:, 0] >= C.REASONS.index("stopped"))[:2]:
             why = C.REASONS[int(res[i, 0])]
             seen.add(why)
@@ -423,8 +424,15 @@ def test_runs_that_cannot_change_end_with_their_own_reason():
             if why == "stopped":
                 resting = tr.t >= tr.t[-1] - limits.stop_after
                 assert np.all(tr.u[resting] == 0) and np.ptp(tr.q[resting], axis=0).max() == 0
-            else:
-                assert tr.t[int(np.argmin(err))] <= tr.t[-1] - limits.progress_window
+            else:                  # the last window: the least error did not fall, or too slowly to make it
+                best, start = np.minimum.accumulate(err), 0
+                for k in range(len(tr.t)):
+                    if tr.t[k] - tr.t[start] >= limits.progress_window and k < len(tr.t) - 1:
+                        start = k
+                window = tr.t[-1] - tr.t[start]
+                fall, need = best[start] - best[-1], best[-1] - tol
+                assert window >= limits.progress_window
+                assert fall == 0 or (need > 0 and tr.t[-1] + limits.progress_window * need / fall > limits.t_max)
     assert seen == {"stopped", "no progress"}
     row = C.Comparison({}, {("x", "first-order", "p"): np.array([[C.REASONS.index(r)] + [1.0] * (len(C.RESULTS) - 1)
                                                                    for r in ("converged", "stopped", "no progress",

@@ -143,7 +143,8 @@ static int frame(nav_loop_ctx *c, const double *x, double *zm)
 typedef struct {
     long need, within;                    /* frames within tolerance that settle it; so many in a row so far */
     double entered;                       /* the first of those */
-    double best, lowered;                 /* the least pose error so far, and when it was reached */
+    double best;                          /* the least pose error so far */
+    double mark, marked;                  /* best when the current progress window began (-1: not yet), when */
     double resting;                       /* since when the servo waits with the body at rest (-1: it does not) */
 } nav_sampled_state;
 
@@ -159,9 +160,18 @@ static int sampled_verdict(nav_loop_ctx *c, nav_sampled_state *st, double t, con
         if (st->within >= st->need) { *t_end = st->entered; return end; }
         end = t >= OPT(T_MAX) ? NAV_END_TIME_LIMIT : steps >= OPT(MAX_STEPS) ? NAV_END_STEP_LIMIT : -1;
     } else st->within = 0;
-    double error = nav_pose_error(x, c->p->goal_q, c->limits.scale);
-    if (error < st->best) { st->best = error; st->lowered = t; }
-    if (end < 0 && OPT(PROGRESS_WINDOW) > 0 && t - st->lowered > OPT(PROGRESS_WINDOW)) end = NAV_END_NO_PROGRESS;
+    double error = nav_pose_error(x, c->p->goal_q, c->limits.scale), window = OPT(PROGRESS_WINDOW);
+    st->best = fmin(st->best, error);
+    if (st->mark < 0) { st->mark = st->best; st->marked = t; }
+    if (window > 0 && t - st->marked >= window) {
+        /* no progress: the least error did not fall over the window, or falling on as fast (in
+         * distance per second: optimistic for an exponential approach) it would reach the tolerance
+         * only after the time limit */
+        double fall = st->mark - st->best, need = st->best - OPT(TOL);
+        if (end < 0 && !(fall > 0 && (need <= 0 || t + window * need / fall <= OPT(T_MAX)))) end = NAV_END_NO_PROGRESS;
+        st->mark = st->best;
+        st->marked = t;
+    }
     if (end < 0 && OPT(STOP_AFTER) > 0 && st->resting >= 0 && t - st->resting > OPT(STOP_AFTER)) end = NAV_END_STOPPED;
     return end;
 }
@@ -175,7 +185,7 @@ static void run_sampled(nav_loop_ctx *c, double *x, nav_record *r, double *res)
     int usable[NAV_SERVO_MAX_DELAY + 1] = {0};
     long steps = 0;
     nav_sampled_state st = {.need = 1 + (long)fmin(nearbyint(OPT(SETTLE) / T), 1e9), .best = INFINITY,
-                            .resting = -1};
+                            .mark = -1, .resting = -1};
     keep(r, 0, x, u, 1);
     for (;;) {
         int end = sampled_verdict(c, &st, t, x, steps, &t_end);
