@@ -12,7 +12,6 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-import navservo as nv
 from navservo import config
 from navservo.controller import EdgeController
 from navservo.hybrid import HybridController
@@ -157,7 +156,7 @@ def test_random_files_give_a_config_error_or_a_valid_run(tmp_path_factory, blob)
     assert set(run.sweep) <= set(config.SCHEMA["sweep"])
 
 
-TRIANGLE = (__import__("pathlib").Path(nv.__file__).parent / "examples" / "triangle.toml").read_text()
+TRIANGLE_TEXT = TRIANGLE.decode()
 
 
 @pytest.mark.parametrize("old, new, key", [
@@ -180,8 +179,8 @@ TRIANGLE = (__import__("pathlib").Path(nv.__file__).parent / "examples" / "trian
 def test_every_configuration_key_is_checked_before_any_work(old, new, key):
     from navservo import config
 
-    assert old in TRIANGLE
-    cfg = __import__("tomllib").loads(TRIANGLE.replace(old, new))
+    assert old in TRIANGLE_TEXT
+    cfg = __import__("tomllib").loads(TRIANGLE_TEXT.replace(old, new))
     with pytest.raises(config.ConfigError, match=key.replace("(", r"\(")):
         config.from_dict(cfg)
 
@@ -202,13 +201,13 @@ TOML_VALUES = st.one_of(st.integers(-3, 3), st.floats(allow_nan=True, allow_infi
 
 
 @settings(max_examples=120, deadline=None, derandomize=True)
-@given(st.sampled_from(sorted(__import__("tomllib").loads(TRIANGLE))), st.data())
+@given(st.sampled_from(sorted(__import__("tomllib").loads(TRIANGLE_TEXT))), st.data())
 def test_random_configuration_files_give_a_config_error_or_a_run(section, data):
     """A configuration whose section holds random keys and values: a ConfigError naming the section's key,
     or a configuration that loads."""
     from navservo import config
 
-    cfg = __import__("tomllib").loads(TRIANGLE)
+    cfg = __import__("tomllib").loads(TRIANGLE_TEXT)
     keys = sorted(cfg[section]) if isinstance(cfg[section], dict) else []
     key = data.draw(st.sampled_from([*keys, "bogus"]) if keys else st.just("bogus"))
     if isinstance(cfg[section], dict):
