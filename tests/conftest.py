@@ -36,6 +36,14 @@ def visible_states(ctrl, n, seed=0, low=(-1.6, -4.0, 0.05), high=(1.6, 4.0, 8.0)
     return random_starts(ctrl, n, np.random.default_rng(seed), box=(low, high))
 
 
+
+@pytest.fixture(scope="session")
+def demo_hybrid():
+    """The demo's triangle's hybrid servo."""
+    from navservo.demo import demo_problem
+
+    return demo_problem()[0]
+
 #: Values of any kind for a state or a parameter (hypothesis): numbers, arrays of any shape, text, None.
 VALUES = st.one_of(st.none(), st.booleans(), st.integers(), st.floats(allow_nan=True, allow_infinity=True),
                    st.text(max_size=5), st.lists(st.floats(), max_size=7),

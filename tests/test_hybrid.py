@@ -264,13 +264,6 @@ def test_polygon_edge_indices_are_checked():
         tri.facing_pose(0, -4.0)
 
 
-@pytest.fixture(scope="module")
-def demo_hybrid():
-    from navservo.demo import demo_problem
-
-    return demo_problem()[0]
-
-
 @settings(max_examples=120, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @example([-2.558, 0.4726, 1.986])                         # only edge 1 in view
