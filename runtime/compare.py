@@ -79,7 +79,7 @@ class Limits:
         settle = _checks.finite_scalar(settle, "settle")
         if settle < 0:
             raise ValueError(f"settle: must be >= 0 seconds, got {settle:g}")
-        return cls(time_limit, settle, STOP_SHARE * time_limit, PROGRESS_SHARE * time_limit)
+        return cls(time_limit, settle + 0.0, STOP_SHARE * time_limit, PROGRESS_SHARE * time_limit)   # -0 as 0
 
     def describe(self) -> str:
         return (f"time limit {self.t_max:.4g} s, settled after {self.settle:g} s within tolerance, \"stopped\" after "
