@@ -248,11 +248,13 @@ def load_problem(path) -> tuple[EdgeController, list[str]]:
 
 def compare_limits(path) -> dict:
     """[compare] of a configuration, checked: ``compare.compare``'s time_limit and settle it gives."""
-    from .compare import SETTLE, Limits
+    from .compare import Limits
 
     table = read(path).get("compare", {})
-    for key in table:
-        _wrap(f"compare.{key}", Limits.of, table.get("time_limit", 1.0), table.get("settle", SETTLE))
+    if "time_limit" in table:
+        _wrap("compare.time_limit", Limits.of, table["time_limit"])
+    if "settle" in table:
+        _wrap("compare.settle", Limits.of, 1.0, table["settle"])
     return dict(table)
 
 

@@ -153,7 +153,8 @@ def test_ctrl_c_during_a_sweep_leaves_no_folder_it_made(tmp_path):
 
 @pytest.mark.parametrize("table, key", [("time_limit = -1.0", "compare.time_limit"),
                                         ("settle = -0.5", "compare.settle"), ('settle = "x"', "compare.settle"),
-                                        ("limit = 3.0", "compare.limit")])
+                                        ("limit = 3.0", "compare.limit"),
+                                        ("settle = 0.5\ntime_limit = -1.0", "compare.time_limit")])
 def test_the_comparison_limits_of_a_configuration_are_checked_before_any_work(tmp_path, table, key):
     path = tmp_path / "c.toml"
     path.write_text(f"[compare]\n{table}\n")
