@@ -1,11 +1,13 @@
 /* servo_example: navservo's image servo closing a loop around a simulated camera and plant, in
  * plain C (the servo needs libm and nothing else; see runtime/c/servo.h).
  *
- * Build from the repository root with the system C compiler, into build/ (which git ignores):
+ * Built by the project's CMake into build/ (which git ignores), from the repository root:
  *
- *   mkdir -p build && cc -O2 -std=c11 -Igenerated -Iruntime/c -o build/servo_example examples/servo_example.c \
- *      runtime/c/servo.c runtime/c/laws.c runtime/c/estimators.c runtime/c/loop.c runtime/c/plants.c \
- *      generated/navservo_generated.c generated/navservo_batch.c generated/navservo_module.c -lm
+ *   cmake -S . -B build && cmake --build build
+ *
+ * or against an installed libnavservo (cmake --install build --prefix P; PKG_CONFIG_PATH=P/lib/pkgconfig):
+ *
+ *   cc -O2 examples/servo_example.c $(pkg-config --cflags navservo) $(pkg-config --libs --static navservo)
  *
  *   build/servo_example                              # 30 Hz, from q = (0.3, 0.8, 4.0) to q* = (0, 0, 3)
  *   build/servo_example --rate 5 --delay 2 --start 0.3 0.8 4.0 --frames 300

@@ -11,13 +11,14 @@ the symbolic side lives in navservo.derive.
     ctrl.u(q)  # the control u = -grad phi of eq. 17
 """
 
+from . import _ext
 from .controller import BLOWUPS, EdgeController
 from .geometry import Camera, Edge, pose_from_image, sense
 from .hybrid import HybridController, Polygon, Preparation
 from .image_servo import ImageServo
 from .simulate import MonteCarlo, Trajectory, monte_carlo, simulate
 
-__version__ = "0.1.0"
+__version__: str = _ext.VERSION   # the C library's (servo.h): the one statement of it
 __all__ = ["Camera", "Edge", "EdgeController", "BLOWUPS", "sense", "pose_from_image",
            "simulate", "monte_carlo", "Trajectory", "MonteCarlo", "Polygon", "HybridController", "Preparation",
            "ImageServo"]

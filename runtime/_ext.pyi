@@ -12,6 +12,7 @@ import numpy as np
 SIGNATURES: str
 SERVO_MAX_DELAY: int
 MAX_SUBSTEPS: int
+VERSION: str
 IMAGE_CAP: float
 
 def far_inertia(J: np.ndarray, scale: float) -> float: ...

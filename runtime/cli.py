@@ -165,11 +165,10 @@ def cmd_compare_polygon(args) -> int:
         from navservo import config
 
         try:
-            run, _ = config.load_polygon(args.config, "the polygon comparison")
+            _, hybrid, _ = config.load_polygon(args.config, "the polygon comparison")
         except config.ConfigError as exc:
             print(f"navservo compare-polygon: {args.config}: {exc}", file=sys.stderr)
             return 2
-        hybrid = run.controller
     else:
         hybrid, _ = demo.demo_problem()
     result = compare.compare_polygon(hybrid, args.n, seed=args.seed, workers=args.workers, progress=not args.quiet,
@@ -192,7 +191,7 @@ def cmd_robot(args) -> int:
         from navservo import config
 
         try:
-            run, cfg = config.load_polygon(args.config, "the robot")
+            run, hybrid, cfg = config.load_polygon(args.config, "the robot")
             if run.q0 is None:
                 raise config.ConfigError("start.pose: the robot needs a start pose")
             table = dict(cfg.get("robot", {}))
@@ -202,7 +201,7 @@ def cmd_robot(args) -> int:
                 options = robot.RobotOptions(**table)
             except ValueError as exc:           # its message starts with the option's name
                 raise config.ConfigError(f"{'plant' if str(exc).startswith('rate') else 'robot'}.{exc}") from None
-            hybrid, q0, plant = run.controller, run.q0, run.options.get("plant", "first-order")
+            q0, plant = run.q0, run.options.get("plant", "first-order")
         except config.ConfigError as exc:
             print(f"navservo robot: {args.config}: {exc}", file=sys.stderr)
             return 2

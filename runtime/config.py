@@ -258,14 +258,14 @@ def compare_limits(path) -> dict:
     return dict(table)
 
 
-def load_polygon(path, purpose: str) -> tuple[Run, dict]:
-    """The polygon problem of a configuration (for `navservo compare-polygon` and `robot`) and its TOML
-    table; a single-edge body is an error naming the key and ``purpose``."""
+def load_polygon(path, purpose: str) -> tuple[Run, HybridController, dict]:
+    """The polygon problem of a configuration (for `navservo compare-polygon` and `robot`): the run, its
+    controller and its TOML table; a single-edge body is an error naming the key and ``purpose``."""
     cfg = read(path)
     run = from_dict(cfg)
     if not isinstance(run.controller, HybridController):
         raise ConfigError(f"body.polygon: {purpose} needs a polygon body")
-    return run, cfg
+    return run, run.controller, cfg
 
 
 PIXEL_KEYS = ("focal_length_px", "principal_point_px", "width_px")

@@ -1,5 +1,9 @@
 """Shared fixtures: the default problem of the paper and NOTES."""
 
+import shutil
+import subprocess
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import strategies as st
@@ -50,3 +54,23 @@ VALUES = st.one_of(st.none(), st.booleans(), st.integers(), st.floats(allow_nan=
                    st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=3, max_size=3),
                    st.lists(st.floats(-10, 10), min_size=3, max_size=3),
                    st.lists(st.lists(st.floats(-10, 10), min_size=3, max_size=3), max_size=4))
+
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def cmake(*args, cwd=ROOT):
+    """Run cmake; fail the test with its output if it fails."""
+    run = subprocess.run(["cmake", *map(str, args)], cwd=cwd, capture_output=True, text=True)
+    assert run.returncode == 0, (run.stdout + run.stderr)[-3000:]
+    return run
+
+
+@pytest.fixture(scope="session")
+def c_build(tmp_path_factory):
+    """The project's CMake build (libnavservo and the examples), as a C user makes it: its folder."""
+    assert shutil.which("cmake"), "cmake is required to build the C library"
+    build = tmp_path_factory.mktemp("cmake-build")
+    cmake("-S", ROOT, "-B", build, "-DCMAKE_BUILD_TYPE=Release")
+    cmake("--build", build, "--parallel", "2")
+    return build

@@ -15,21 +15,10 @@ from navservo.geometry import sense_all
 from navservo.simulate import random_starts
 
 ROOT = Path(__file__).resolve().parents[1]
-SOURCES = ["examples/servo_example.c", "runtime/c/servo.c", "runtime/c/laws.c", "runtime/c/estimators.c",
-           "runtime/c/loop.c", "runtime/c/plants.c", "generated/navservo_generated.c", "generated/navservo_batch.c",
-           "generated/navservo_module.c"]
-
-
 @pytest.fixture(scope="module")
-def example(tmp_path_factory):
-    """examples/servo_example.c built with the system C compiler, exactly as its header says."""
-    cc = shutil.which("cc") or shutil.which("gcc")
-    assert cc, "no C compiler"
-    exe = tmp_path_factory.mktemp("example") / "servo_example"
-    run = subprocess.run([cc, "-O2", "-std=c11", "-Igenerated", "-Iruntime/c", "-o", str(exe), *SOURCES, "-lm"],
-                         cwd=ROOT, capture_output=True, text=True)
-    assert run.returncode == 0, run.stderr[-2000:]
-    return exe
+def example(c_build):
+    """examples/servo_example.c as the project's CMake builds it."""
+    return c_build / "servo_example"
 
 
 @pytest.mark.slow
@@ -366,7 +355,7 @@ def test_a_polygon_servos_torques_from_detections():
 
 
 @pytest.mark.slow
-def test_no_substeps_value_switches_the_certificate_off(ctrl_image, tmp_path):
+def test_no_substeps_value_switches_the_certificate_off(ctrl_image, tmp_path, c_build):
     """substeps beyond an int (2^31) skipped every check, so any command was certified: every layer
     now refuses substeps outside 1..MAX_SUBSTEPS (Options, ImageServo, the C servo's nav_servo_init),
     and at the most allowed a 1 Hz held command still keeps every checked pose in V with phi not up."""
@@ -392,7 +381,7 @@ int main(void) {
     cc = shutil.which("cc") or shutil.which("gcc")
     exe = tmp_path / "init"
     build = subprocess.run([cc, "-O1", "-std=c11", "-Igenerated", "-Iruntime/c", "-o", str(exe), str(program),
-                            *SOURCES[1:], "-lm"], cwd=ROOT, capture_output=True, text=True)
+                            str(c_build / "libnavservo.a"), "-lm"], cwd=ROOT, capture_output=True, text=True)
     assert build.returncode == 0, build.stderr[-2000:]
     codes = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60).stdout.split()
     assert codes[1] == codes[2] == "0" and codes[0] == codes[3] == codes[4] != "0", codes

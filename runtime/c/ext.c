@@ -689,6 +689,7 @@ PyMODINIT_FUNC PyInit__ext(void)
         || PyModule_AddObjectRef(m, "Evaluator", (PyObject *)&EvaluatorType) < 0
         || PyType_Ready(&ImageServoType) < 0
         || PyModule_AddObjectRef(m, "ImageServo", (PyObject *)&ImageServoType) < 0 || add_functions(m) < 0
+        || PyModule_AddStringConstant(m, "VERSION", NAVSERVO_VERSION) < 0      /* the library's, servo.h */
         || PyModule_AddIntConstant(m, "SERVO_MAX_DELAY", NAV_SERVO_MAX_DELAY) < 0
         || PyModule_AddIntConstant(m, "MAX_SUBSTEPS", NAV_MAX_SUBSTEPS) < 0
         || PyModule_AddObjectRef(m, "IMAGE_CAP", cap) < 0

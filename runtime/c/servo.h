@@ -4,11 +4,13 @@
  * the edge, the goal and the law, nav_servo_init() a nav_servo you own (on the stack or static),
  * then once a frame call nav_servo_step() with the frame's measured feature coordinates and its
  * timestamp; it writes the command (a velocity, or a torque on the second-order plant) to hold
- * until the next frame.  Build with the generated C:
+ * until the next frame.  Build and install the library libnavservo with CMake, then link it:
  *
- *   cc -O2 -Igenerated -Iruntime/c your.c runtime/c/servo.c runtime/c/laws.c runtime/c/estimators.c \
- *      runtime/c/loop.c runtime/c/plants.c generated/navservo_generated.c generated/navservo_batch.c \
- *      generated/navservo_module.c -lm
+ *   cmake -S . -B build && cmake --build build && cmake --install build --prefix P
+ *   cc your.c $(pkg-config --cflags navservo) $(pkg-config --libs --static navservo)   # PKG_CONFIG_PATH=P/lib/pkgconfig
+ *
+ * or, in CMake, find_package(navservo) and link navservo::static or navservo::shared.  Include
+ * "servo.h" (installed under P/include/navservo/ with the headers it includes).
  *
  * The servo is what navservo's Python ImageServo and the comparison's camera loop run, bit for bit.
  * Each frame: an estimator (estimators.c) gives the pose now from the frame (a frame d periods
@@ -24,6 +26,16 @@
 #define NAV_SERVO_H
 
 #include "nav.h"
+
+/* The library's version (the project's single statement of it: CMake and pyproject.toml read it here). */
+#define NAVSERVO_VERSION_MAJOR 0
+#define NAVSERVO_VERSION_MINOR 1
+#define NAVSERVO_VERSION_PATCH 0
+#define NAVSERVO_STRINGIFY_(x) #x
+#define NAVSERVO_STRINGIFY(x) NAVSERVO_STRINGIFY_(x)
+/* "MAJOR.MINOR.PATCH" */
+#define NAVSERVO_VERSION NAVSERVO_STRINGIFY(NAVSERVO_VERSION_MAJOR) "." NAVSERVO_STRINGIFY(NAVSERVO_VERSION_MINOR) \
+    "." NAVSERVO_STRINGIFY(NAVSERVO_VERSION_PATCH)
 
 #define NAV_SERVO_MAX_DELAY 8             /* frames of latency the servo can compensate */
 #define NAV_SERVO_MAX_PERIODS 10000      /* periods between two frames the prediction follows */

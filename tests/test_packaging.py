@@ -1,0 +1,88 @@
+"""The build as users meet it: libnavservo through CMake, pkg-config and find_package; one version;
+an sdist that holds every file the build needs."""
+
+import re
+import shutil
+import subprocess
+import sys
+import tarfile
+import tomllib
+from importlib import metadata
+
+import pytest
+
+import navservo as nv
+from conftest import ROOT, cmake
+
+pytestmark = pytest.mark.slow
+
+
+def _run(args, **kw):
+    run = subprocess.run(list(map(str, args)), capture_output=True, text=True, timeout=300, **kw)
+    assert run.returncode == 0, (run.stdout + run.stderr)[-3000:]
+    return run.stdout
+
+
+def _converged(output: str) -> bool:
+    """servo_example's last line: "after N frames (T s): q = (...), |q - q*| = E"."""
+    error = float(output.strip().splitlines()[-1].rsplit("=", 1)[1])
+    return error < 1e-6
+
+
+@pytest.fixture(scope="module")
+def installed(c_build, tmp_path_factory):
+    prefix = tmp_path_factory.mktemp("prefix")
+    cmake("--install", c_build, "--prefix", prefix)
+    return prefix
+
+
+def test_the_build_makes_both_libraries_and_the_examples(c_build):
+    for name in ("libnavservo.a", "libnavservo.so", "servo_example"):
+        assert (c_build / name).exists(), name
+    assert _converged(_run([c_build / "servo_example"]))
+
+
+def test_the_installed_library_links_through_pkg_config(installed, tmp_path):
+    """The issue's command: cc examples/servo_example.c $(pkg-config --cflags navservo) $(... --libs --static)."""
+    assert shutil.which("pkg-config"), "pkg-config is required"
+    assert sorted(p.name for p in (installed / "include/navservo").iterdir()) == [
+        "nav.h", "navservo_batch.h", "navservo_enums.h", "navservo_generated.h", "servo.h"]
+    env = {"PKG_CONFIG_PATH": str(installed / "lib/pkgconfig"), "PATH": "/usr/bin:/bin"}
+    cflags = _run(["pkg-config", "--cflags", "navservo"], env=env).split()
+    libs = _run(["pkg-config", "--libs", "--static", "navservo"], env=env).split()
+    assert _run(["pkg-config", "--modversion", "navservo"], env=env).strip() == nv.__version__
+    exe = tmp_path / "servo_example"
+    _run(["cc", "-O2", "-std=c11", ROOT / "examples/servo_example.c", *cflags, *libs, "-o", exe])
+    assert _converged(_run([exe]))
+
+
+def test_the_installed_library_is_a_cmake_package(installed, tmp_path):
+    (tmp_path / "CMakeLists.txt").write_text(
+        "cmake_minimum_required(VERSION 3.18)\nproject(user C)\nfind_package(navservo REQUIRED)\n"
+        f"add_executable(servo_example {ROOT / 'examples/servo_example.c'})\n"
+        "target_link_libraries(servo_example PRIVATE navservo::static)\n")
+    cmake("-S", tmp_path, "-B", tmp_path / "build", f"-DCMAKE_PREFIX_PATH={installed}")
+    cmake("--build", tmp_path / "build")
+    assert _converged(_run([tmp_path / "build/servo_example"]))
+
+
+def test_the_version_is_stated_once():
+    header = (ROOT / "runtime/c/servo.h").read_text()
+    parts = [re.search(rf"#define NAVSERVO_VERSION_{p} (\d+)", header).group(1) for p in ("MAJOR", "MINOR", "PATCH")]
+    assert nv.__version__ == ".".join(parts) == metadata.version("navservo")
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    assert "version" not in project and "version" in project["dynamic"]
+
+
+def test_the_sdist_holds_every_source_and_header(tmp_path):
+    """The first sdist held no header (generated/*.h, runtime/c/*.h): installing it failed at once."""
+    _run([sys.executable, "-m", "build", "--sdist", "--no-isolation", "--outdir", tmp_path, ROOT])
+    (sdist,) = tmp_path.glob("navservo-*.tar.gz")
+    with tarfile.open(sdist) as tar:
+        names = {name.split("/", 1)[1] for name in tar.getnames() if "/" in name}
+    cmakelists = (ROOT / "CMakeLists.txt").read_text()
+    listed = re.findall(r"(?:generated|runtime/c)/[\w.]+\.[ch]\b", cmakelists)
+    needed = set(listed) | {"CMakeLists.txt", "pyproject.toml", "runtime/c/ext.c", "runtime/c/navservo.pc.in"}
+    needed |= {str(p.relative_to(ROOT)) for p in (ROOT / "runtime/examples").glob("*.toml")}
+    assert needed <= names, sorted(needed - names)
+    assert not {n for n in names if n.startswith((".venv/", "build/", "navservo-out/"))}
