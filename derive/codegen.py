@@ -196,6 +196,23 @@ def generator_versions() -> dict[str, str]:
     return {name: metadata.version(name) for name in GENERATORS}
 
 
+_C_TYPES = {"double": "double", "long": "long", "bool": "bool"}
+
+
+def _kind(type_: str) -> str:
+    """How the extension reads an option member of this registry type: DOUBLE, LONG, BOOL or ENUM."""
+    return type_.upper() if type_ in _C_TYPES else "ENUM"
+
+
+def _c_type(type_: str) -> str:
+    """The C type of an option member of this registry type (an enumeration's typedef)."""
+    if type_ in _C_TYPES:
+        return _C_TYPES[type_]
+    if type_.upper() not in registry.enumerations():
+        raise ValueError(f"registry: no enumeration {type_!r} for an option member")
+    return f"nav_{type_}_kind"
+
+
 def generate(out_dir: Path) -> list[Path]:
     """Derive, generate C with CasADi, render the glue, write the manifest; returns the files."""
     out_dir = Path(out_dir)
@@ -220,10 +237,12 @@ def generate(out_dir: Path) -> list[Path]:
     enums = registry.enumerations()
     (out_dir / ENUMS).write_text(env.get_template("enums.h.j2").render(
         enums=enums, implemented=registry.IMPLEMENTED, c_name=registry.c_name,
+        options=registry.OPTIONS.values(), c_type=_c_type, kind=_kind,
         enums_json=json.dumps(enums, separators=(",", ":")),
         max_sz_w=max(f["sz_w"] for f in functions), max_sz_iw=max(f["sz_iw"] for f in functions),
         max_sz_arg=max(f["sz_arg"] for f in functions), max_sz_res=max(f["sz_res"] for f in functions),
-        prepared_tan_alpha=M.PREPARED.index(M.TANA)))
+        prepared_tan_alpha=M.PREPARED.index(M.TANA), n_prepared=len(M.PREPARED),
+        max_input=max(i["size"] for f in functions for i in f["inputs"][1:])))
     files = [out_dir / (BASENAME + ".c"), out_dir / (BASENAME + ".h"), out_dir / (BATCH + ".c"),
              out_dir / (BATCH + ".h"), out_dir / MODULE, out_dir / ENUMS]
     manifest = {

@@ -6,9 +6,10 @@
  */
 #ifndef NAVSERVO_ENUMS_H
 #define NAVSERVO_ENUMS_H
+#include <stdbool.h>
 
 /* END: converged, time limit, step limit, left view, stalled, singular, diverged, stopped, no progress */
-enum {
+typedef enum {
     NAV_END_CONVERGED = 0,
     NAV_END_TIME_LIMIT = 1,
     NAV_END_STEP_LIMIT = 2,
@@ -19,32 +20,36 @@ enum {
     NAV_END_STOPPED = 7,
     NAV_END_NO_PROGRESS = 8,
     NAV_N_END = 9
-};
+} nav_end_kind;
+#define NAV_END_NAMES "converged", "time limit", "step limit", "left view", "stalled", "singular", "diverged", "stopped", "no progress"
 
 /* PLANT: first-order, second-order */
-enum {
+typedef enum {
     NAV_PLANT_FIRST_ORDER = 0,
     NAV_PLANT_SECOND_ORDER = 1,
     NAV_N_PLANT = 2
-};
+} nav_plant_kind;
+#define NAV_PLANT_NAMES "first-order", "second-order"
 #define NAV_PLANT_LIST(X) X(first_order) X(second_order)
 
 /* FLOW: barrier, exact */
-enum {
+typedef enum {
     NAV_FLOW_BARRIER = 0,
     NAV_FLOW_EXACT = 1,
     NAV_N_FLOW = 2
-};
+} nav_flow_kind;
+#define NAV_FLOW_NAMES "barrier", "exact"
 
 /* METRIC: identity, image */
-enum {
+typedef enum {
     NAV_METRIC_IDENTITY = 0,
     NAV_METRIC_IMAGE = 1,
     NAV_N_METRIC = 2
-};
+} nav_metric_kind;
+#define NAV_METRIC_NAMES "identity", "image"
 
 /* LAW: nf, nf-paper, ibvs-current, ibvs-desired, ibvs-mean, pbvs */
-enum {
+typedef enum {
     NAV_LAW_NF = 0,
     NAV_LAW_NF_PAPER = 1,
     NAV_LAW_IBVS_CURRENT = 2,
@@ -52,41 +57,21 @@ enum {
     NAV_LAW_IBVS_MEAN = 4,
     NAV_LAW_PBVS = 5,
     NAV_N_LAW = 6
-};
+} nav_law_kind;
+#define NAV_LAW_NAMES "nf", "nf-paper", "ibvs-current", "ibvs-desired", "ibvs-mean", "pbvs"
 #define NAV_LAW_LIST(X) X(nf) X(nf_paper) X(ibvs_current) X(ibvs_desired) X(ibvs_mean) X(pbvs)
 
 /* ESTIMATOR: frame, ekf */
-enum {
+typedef enum {
     NAV_ESTIMATOR_FRAME = 0,
     NAV_ESTIMATOR_EKF = 1,
     NAV_N_ESTIMATOR = 2
-};
+} nav_estimator_kind;
+#define NAV_ESTIMATOR_NAMES "frame", "ekf"
 #define NAV_ESTIMATOR_LIST(X) X(frame) X(ekf)
 
-/* SIM_OPT: plant, flow, metric, inertia, gain, damping, vmax, hold, substeps, tol, t_max, max_steps, rtol, atol, h0, safe_hold, scale */
-enum {
-    NAV_SIM_OPT_PLANT = 0,
-    NAV_SIM_OPT_FLOW = 1,
-    NAV_SIM_OPT_METRIC = 2,
-    NAV_SIM_OPT_INERTIA = 3,
-    NAV_SIM_OPT_GAIN = 4,
-    NAV_SIM_OPT_DAMPING = 5,
-    NAV_SIM_OPT_VMAX = 6,
-    NAV_SIM_OPT_HOLD = 7,
-    NAV_SIM_OPT_SUBSTEPS = 8,
-    NAV_SIM_OPT_TOL = 9,
-    NAV_SIM_OPT_T_MAX = 10,
-    NAV_SIM_OPT_MAX_STEPS = 11,
-    NAV_SIM_OPT_RTOL = 12,
-    NAV_SIM_OPT_ATOL = 13,
-    NAV_SIM_OPT_H0 = 14,
-    NAV_SIM_OPT_SAFE_HOLD = 15,
-    NAV_SIM_OPT_SCALE = 16,
-    NAV_N_SIM_OPT = 17
-};
-
 /* SIM_RES: reason, t, error, steps, rejected, evals, phi, one_minus_phi, min_one_minus_phi, x0, x1, x2, x3, x4, x5 */
-enum {
+typedef enum {
     NAV_SIM_RES_REASON = 0,
     NAV_SIM_RES_T = 1,
     NAV_SIM_RES_ERROR = 2,
@@ -103,38 +88,11 @@ enum {
     NAV_SIM_RES_X4 = 13,
     NAV_SIM_RES_X5 = 14,
     NAV_N_SIM_RES = 15
-};
-
-/* CMP_OPT: law, estimator, plant, metric, inertia, gain, damping, umax, hold, delay, noise, substeps, tol, t_max, max_steps, rtol, atol, h0, scale, metric_scale, settle, stop_after, progress_window */
-enum {
-    NAV_CMP_OPT_LAW = 0,
-    NAV_CMP_OPT_ESTIMATOR = 1,
-    NAV_CMP_OPT_PLANT = 2,
-    NAV_CMP_OPT_METRIC = 3,
-    NAV_CMP_OPT_INERTIA = 4,
-    NAV_CMP_OPT_GAIN = 5,
-    NAV_CMP_OPT_DAMPING = 6,
-    NAV_CMP_OPT_UMAX = 7,
-    NAV_CMP_OPT_HOLD = 8,
-    NAV_CMP_OPT_DELAY = 9,
-    NAV_CMP_OPT_NOISE = 10,
-    NAV_CMP_OPT_SUBSTEPS = 11,
-    NAV_CMP_OPT_TOL = 12,
-    NAV_CMP_OPT_T_MAX = 13,
-    NAV_CMP_OPT_MAX_STEPS = 14,
-    NAV_CMP_OPT_RTOL = 15,
-    NAV_CMP_OPT_ATOL = 16,
-    NAV_CMP_OPT_H0 = 17,
-    NAV_CMP_OPT_SCALE = 18,
-    NAV_CMP_OPT_METRIC_SCALE = 19,
-    NAV_CMP_OPT_SETTLE = 20,
-    NAV_CMP_OPT_STOP_AFTER = 21,
-    NAV_CMP_OPT_PROGRESS_WINDOW = 22,
-    NAV_N_CMP_OPT = 23
-};
+} nav_sim_res_kind;
+#define NAV_SIM_RES_NAMES "reason", "t", "error", "steps", "rejected", "evals", "phi", "one_minus_phi", "min_one_minus_phi", "x0", "x1", "x2", "x3", "x4", "x5"
 
 /* CMP_RES: reason, t, error, path_length, steps, evals, x0, x1, x2, x3, x4, x5 */
-enum {
+typedef enum {
     NAV_CMP_RES_REASON = 0,
     NAV_CMP_RES_T = 1,
     NAV_CMP_RES_ERROR = 2,
@@ -148,10 +106,68 @@ enum {
     NAV_CMP_RES_X4 = 10,
     NAV_CMP_RES_X5 = 11,
     NAV_N_CMP_RES = 12
-};
+} nav_cmp_res_kind;
+#define NAV_CMP_RES_NAMES "reason", "t", "error", "path_length", "steps", "evals", "x0", "x1", "x2", "x3", "x4", "x5"
+
+/* how a run is limited and measured (the simulator's and the camera loop's): filled by name from Python (navservo.registry.nav_run_limits) */
+typedef struct {
+    double tol;               /* pose (and speed) tolerance of converged, lengths in units of scale */
+    double t_max;             /* time limit, s (inf: none) */
+    long max_steps;           /* step limit: integrator steps, or frames */
+    double rtol;              /* the continuous integrator's relative local error tolerance */
+    double atol;              /* its absolute tolerance, lengths in units of scale */
+    double h0;                /* its largest first step, s */
+    double scale;             /* the (true) body's length scale L (the edge's feature span): lengths are in it */
+} nav_run_limits;
+/* Its members as X(member, kind, enumeration prefix or NONE), kind DOUBLE, LONG, BOOL or ENUM. */
+#define NAV_RUN_LIMITS_FIELDS(X) X(tol, DOUBLE, NONE) X(t_max, DOUBLE, NONE) X(max_steps, LONG, NONE) X(rtol, DOUBLE, NONE) X(atol, DOUBLE, NONE) X(h0, DOUBLE, NONE) X(scale, DOUBLE, NONE)
+
+/* how the simulator runs the navigation-function law (Options): filled by name from Python (navservo.registry.nav_sim_options) */
+typedef struct {
+    nav_plant_kind plant;     /* the plant: velocity (first order) or torque (second order) */
+    nav_flow_kind flow;       /* the continuous clock: -grad phi / (1 - phi) (barrier) or -grad phi (exact) */
+    nav_metric_kind metric;   /* the metric M of u = -gain M grad phi */
+    double inertia;           /* the image metric's inertia m near the goal (G = L^T L + m S) */
+    double gain;              /* the law's gain */
+    double damping;           /* K_d of the second-order law */
+    double vmax;              /* the first-order |u| limit (0: none) */
+    double hold;              /* the zero-order hold's period, s (0: continuous control) */
+    long substeps;            /* visibility checks of a held command per period, 1..NAV_MAX_SUBSTEPS */
+    bool safe_hold;           /* shorten each held command until the period stays in V, the certificate not up */
+} nav_sim_options;
+/* Its members as X(member, kind, enumeration prefix or NONE), kind DOUBLE, LONG, BOOL or ENUM. */
+#define NAV_SIM_OPTIONS_FIELDS(X) X(plant, ENUM, PLANT) X(flow, ENUM, FLOW) X(metric, ENUM, METRIC) X(inertia, DOUBLE, NONE) X(gain, DOUBLE, NONE) X(damping, DOUBLE, NONE) X(vmax, DOUBLE, NONE) X(hold, DOUBLE, NONE) X(substeps, LONG, NONE) X(safe_hold, BOOL, NONE)
+
+/* the image servo's law, estimator and clock: filled by name from Python (navservo.registry.nav_servo_options) */
+typedef struct {
+    nav_law_kind law;         /* the law (LAWS) */
+    nav_estimator_kind estimator; /* how the pose is estimated from frames (ESTIMATORS) */
+    nav_plant_kind plant;     /* what the command is: a velocity (first order) or a torque (second order) */
+    nav_metric_kind metric;   /* the navigation-function law's metric */
+    double inertia;           /* the image metric's inertia m near the goal */
+    double gain;              /* the law's gain */
+    double damping;           /* K_d of the second-order law */
+    double umax;              /* the |u| limit (0: none) */
+    double hold;              /* the period between frames, s: the command is held this long */
+    long delay;               /* known latency, whole frames, 0..NAV_SERVO_MAX_DELAY */
+    double noise;             /* the image noise sigma the filter assumes (image units) */
+    long substeps;            /* visibility checks of a held command per period, 1..NAV_MAX_SUBSTEPS */
+    double metric_scale;      /* the model body's length scale: l of the image metric's S = diag(1, 1/l^2, 1/l^2) */
+} nav_servo_options;
+/* Its members as X(member, kind, enumeration prefix or NONE), kind DOUBLE, LONG, BOOL or ENUM. */
+#define NAV_SERVO_OPTIONS_FIELDS(X) X(law, ENUM, LAW) X(estimator, ENUM, ESTIMATOR) X(plant, ENUM, PLANT) X(metric, ENUM, METRIC) X(inertia, DOUBLE, NONE) X(gain, DOUBLE, NONE) X(damping, DOUBLE, NONE) X(umax, DOUBLE, NONE) X(hold, DOUBLE, NONE) X(delay, LONG, NONE) X(noise, DOUBLE, NONE) X(substeps, LONG, NONE) X(metric_scale, DOUBLE, NONE)
+
+/* when a sampled camera-loop run has settled or is stopped: filled by name from Python (navservo.registry.nav_loop_options) */
+typedef struct {
+    double settle;            /* how long a run must stay within tol to have converged, s (0: the first frame within) */
+    double stop_after;        /* "stopped": at rest waiting for frames longer than this, s (0: never) */
+    double progress_window;   /* "no progress": the least pose error did not fall fast enough over windows this long, s (0: never) */
+} nav_loop_options;
+/* Its members as X(member, kind, enumeration prefix or NONE), kind DOUBLE, LONG, BOOL or ENUM. */
+#define NAV_LOOP_OPTIONS_FIELDS(X) X(settle, DOUBLE, NONE) X(stop_after, DOUBLE, NONE) X(progress_window, DOUBLE, NONE)
 
 /* The lists above, as JSON (the extension's ENUMS). */
-#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"PLANT\":[\"first-order\",\"second-order\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SIM_OPT\":[\"plant\",\"flow\",\"metric\",\"inertia\",\"gain\",\"damping\",\"vmax\",\"hold\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\",\"safe_hold\",\"scale\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_OPT\":[\"law\",\"estimator\",\"plant\",\"metric\",\"inertia\",\"gain\",\"damping\",\"umax\",\"hold\",\"delay\",\"noise\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\",\"scale\",\"metric_scale\",\"settle\",\"stop_after\",\"progress_window\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
+#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"PLANT\":[\"first-order\",\"second-order\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
 
 /* Work array sizes large enough for every generated function. */
 #define NAV_MAX_W 143
@@ -159,7 +175,10 @@ enum {
 /* Argument and result pointer array sizes large enough for every generated function. */
 #define NAV_MAX_ARG 3
 #define NAV_MAX_RES 5
-/* The index of tan(alpha) in the prepared geometry. */
+/* The size of the prepared geometry (navservo_prepare's output) and the index of tan(alpha) in it. */
+#define NAV_N_PREPARED 13
 #define NAV_PREPARED_TAN_ALPHA 8
+/* The largest shared (not batched) input of any generated function: a prepared geometry or a goal. */
+#define NAV_MAX_INPUT 13
 
 #endif

@@ -111,20 +111,21 @@ class CompiledEdge:
         for f in ("geometry", "goal_input", "goal"):
             object.__setattr__(self, f, _frozen(getattr(self, f)))
 
-    def simulate(self, x0: np.ndarray, options: np.ndarray, max_samples: int):
-        """One run of the compiled simulator from x0 = (q0, qdot0): (samples, results by name),
-        samples = (t, x, phi, 1 - phi, u) with at most max_samples rows."""
+    def simulate(self, x0: np.ndarray, options: tuple[dict, dict], max_samples: int):
+        """One run of the compiled simulator from x0 = (q0, qdot0) under options (its nav_sim_options and
+        nav_run_limits by name, ``Options.compiled``): (samples, results by name), samples = (t, x, phi,
+        1 - phi, u) with at most max_samples rows."""
         cap = int(max_samples)
         t, x, phi, omp, u = np.empty(cap), np.empty((cap, 6)), np.empty(cap), np.empty(cap), np.empty((cap, 3))
         res = np.empty(len(registry.SIM_RESULTS))
-        m = _ext.simulate(self.function, np.ascontiguousarray(x0, dtype=np.float64), self.geometry, self.goal_input,
-                          self.goal, options, t, x, phi, omp, u, res)
+        m = _ext.simulate(self.function, *options, np.ascontiguousarray(x0, dtype=np.float64), self.geometry,
+                          self.goal_input, self.goal, t, x, phi, omp, u, res)
         return (t[:m].copy(), x[:m].copy(), phi[:m].copy(), omp[:m].copy(), u[:m].copy()), \
             dict(zip(registry.SIM_RESULTS, res.tolist(), strict=True))
 
-    def simulate_batch(self, x0: np.ndarray, options: np.ndarray) -> np.ndarray:
+    def simulate_batch(self, x0: np.ndarray, options: tuple[dict, dict]) -> np.ndarray:
         """Results (n, len(SIM_RESULTS)) of one run from each row of x0 = (q0, qdot0)."""
         out = np.empty((len(x0), len(registry.SIM_RESULTS)))
-        _ext.simulate_batch(self.function, np.ascontiguousarray(x0, dtype=np.float64), self.geometry,
-                            self.goal_input, self.goal, options, out)
+        _ext.simulate_batch(self.function, *options, np.ascontiguousarray(x0, dtype=np.float64), self.geometry,
+                            self.goal_input, self.goal, out)
         return out

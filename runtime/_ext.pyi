@@ -19,14 +19,18 @@ def far_inertia(J: np.ndarray, scale: float) -> float: ...
 ENUMS: str
 NAVIGATION_FUNCTIONS: tuple[tuple[str, str, float, str], ...]
 
-def simulate(function: int, x0: np.ndarray, geometry: np.ndarray, goal: np.ndarray, goal_q: np.ndarray,
-             options: np.ndarray, t: np.ndarray, x: np.ndarray, phi: np.ndarray, one_minus_phi: np.ndarray,
+#: The members of every options struct (nav_sim_options, ...), by the struct's C name.
+OPTIONS: dict[str, list[str]]
+
+# The options of a struct travel as a dict of its members (registry.OPTIONS), never as a vector.
+def simulate(function: int, options: dict, limits: dict, x0: np.ndarray, geometry: np.ndarray, goal: np.ndarray,
+             goal_q: np.ndarray, t: np.ndarray, x: np.ndarray, phi: np.ndarray, one_minus_phi: np.ndarray,
              u: np.ndarray, results: np.ndarray) -> int: ...
-def simulate_batch(function: int, x0: np.ndarray, geometry: np.ndarray, goal: np.ndarray, goal_q: np.ndarray,
-                   options: np.ndarray, results: np.ndarray) -> None: ...
-def camera_loop(function: int, x0: np.ndarray, truth: np.ndarray, model: np.ndarray, goal: np.ndarray,
-                zstar: np.ndarray, qstar: np.ndarray, goal_q: np.ndarray, options: np.ndarray, results: np.ndarray,
-                t: np.ndarray, x: np.ndarray, u: np.ndarray) -> int: ...
+def simulate_batch(function: int, options: dict, limits: dict, x0: np.ndarray, geometry: np.ndarray,
+                   goal: np.ndarray, goal_q: np.ndarray, results: np.ndarray) -> None: ...
+def camera_loop(function: int, servo: dict, limits: dict, loop: dict, x0: np.ndarray, truth: np.ndarray,
+                model: np.ndarray, goal: np.ndarray, zstar: np.ndarray, qstar: np.ndarray, goal_q: np.ndarray,
+                results: np.ndarray, t: np.ndarray, x: np.ndarray, u: np.ndarray) -> int: ...
 
 class Evaluator:
     def __init__(self, function: int, metric: int, gain: float, inertia: float, far_inertia: float, scale: float,
@@ -37,8 +41,8 @@ class Evaluator:
 
 class ImageServo:
     frames: int
-    def __init__(self, function: int, model: np.ndarray, goal: np.ndarray, zstar: np.ndarray, qstar: np.ndarray,
-                 options: np.ndarray) -> None: ...
+    def __init__(self, function: int, options: dict, model: np.ndarray, goal: np.ndarray, zstar: np.ndarray,
+                 qstar: np.ndarray) -> None: ...
     def step(self, z: np.ndarray | None, t: float, qdot: np.ndarray | None, u: np.ndarray) -> int: ...
     def reset(self) -> None: ...
     def hold(self, u: np.ndarray) -> None: ...

@@ -32,7 +32,6 @@ from .registry import Law
 from .results import Trajectory, staged, write_atomic
 from .simulate import random_starts
 
-OPTIONS = list(registry.COMPARE_OPTIONS)
 RESULTS = list(registry.COMPARE_RESULTS)
 REASONS = list(registry.END_REASONS)
 COLUMNS = ("controller", "plant", "perturbation", "n", "success_rate", "left_view_rate", "stall_rate",
@@ -154,11 +153,18 @@ class Loop:
     zstar: np.ndarray
     qstar: np.ndarray
     goal_q: np.ndarray
-    options: np.ndarray
+    servo: dict                      # the members of nav_servo_options (registry.SERVO_OPTIONS)
+    limits: dict                     # of nav_run_limits (registry.LIMITS)
+    loop: dict                       # of nav_loop_options (registry.LOOP_OPTIONS)
+
+    @property
+    def options(self) -> dict:
+        """Every compiled option of the loop, by name (servo, limits and loop's)."""
+        return {**self.servo, **self.limits, **self.loop}
 
     def _call(self, x0, out, t, x, u) -> int:
-        return _ext.camera_loop(self.function, np.ascontiguousarray(x0), self.truth, self.model, self.goal,
-                                self.zstar, self.qstar, self.goal_q, self.options, out, t, x, u)
+        return _ext.camera_loop(self.function, self.servo, self.limits, self.loop, np.ascontiguousarray(x0),
+                                self.truth, self.model, self.goal, self.zstar, self.qstar, self.goal_q, out, t, x, u)
 
     def run(self, x0: np.ndarray) -> np.ndarray:
         """Results (n, len(RESULTS)) for rows x0 = (q0, qdot0, noise seed)."""
@@ -167,8 +173,8 @@ class Loop:
     def runner(self):
         """``run`` as a function of the rows alone that carries only the loop's arrays (a light task for a
         cluster worker: no controller to rebuild)."""
-        return functools.partial(_run_loop, self.function, self.truth, self.model, self.goal, self.zstar, self.qstar,
-                                 self.goal_q, self.options)
+        return functools.partial(_run_loop, self.function, self.servo, self.limits, self.loop, self.truth, self.model,
+                                 self.goal, self.zstar, self.qstar, self.goal_q)
 
     def trajectory(self, x0: np.ndarray, samples: int = 2000) -> Trajectory:
         """One run from x0 = (q0, qdot0, seed), at most ``samples`` samples kept; z, phi and 1 - phi
@@ -184,14 +190,13 @@ class Loop:
                           final_error=float(r["error"]), reason=reason, plant=self.plant,
                           qdot=x[:m, 3:].copy() if self.plant == "second-order" else None, steps=int(r["steps"]),
                           evaluations=int(r["evals"]), path_length=float(r["path_length"]),
-                          options={"law": self.law, "perturbation": self.perturbation.name,
-                                   **dict(zip(OPTIONS, self.options.tolist(), strict=True))})
+                          options={"law": self.law, "perturbation": self.perturbation.name, **self.options})
 
 
-def _run_loop(function, truth, model, goal, zstar, qstar, goal_q, options, x0: np.ndarray) -> np.ndarray:
+def _run_loop(function, servo, limits, loop, truth, model, goal, zstar, qstar, goal_q, x0: np.ndarray) -> np.ndarray:
     out = np.empty((len(x0), len(RESULTS)))
-    _ext.camera_loop(function, np.ascontiguousarray(x0), truth, model, goal, zstar, qstar, goal_q, options, out,
-                     np.empty(0), np.empty(0), np.empty(0))
+    _ext.camera_loop(function, servo, limits, loop, np.ascontiguousarray(x0), truth, model, goal, zstar, qstar, goal_q,
+                     out, np.empty(0), np.empty(0), np.empty(0))
     return out
 
 
@@ -229,17 +234,21 @@ def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
     qstar = pose_from_image(camera, edge, zstar)
     spec, estimator = LAWS[VARIANTS[law][0]], VARIANTS[law][1]
     believed = _believed(camera, edge, qstar, controller, spec)
-    opt = dict(SETTINGS, law=registry.LAWS.index(spec), estimator=registry.ESTIMATORS.index(estimator),
-               plant=PLANTS.index(plant), metric=registry.METRICS.index(believed.metric), inertia=believed.inertia,
-               gain=believed.sampled_gain(perturbation.rate, plant) if perturbation.rate else believed.gain,
-               damping=spec.damping,
-               hold=1.0 / perturbation.rate if perturbation.rate else 0.0, delay=perturbation.delay,
-               noise=perturbation.noise, umax=perturbation.umax or 0.0, tol=perturbation.tolerance,
-               scale=controller.compiled.scale, metric_scale=believed.compiled.scale, t_max=limits.t_max,
-               settle=limits.settle, stop_after=limits.stop_after, progress_window=limits.progress_window)
+    servo = dict(law=spec.name, estimator=estimator, plant=plant, metric=believed.metric,
+                 inertia=float(believed.inertia),
+                 gain=float(believed.sampled_gain(perturbation.rate, plant) if perturbation.rate else believed.gain),
+                 damping=float(spec.damping), umax=float(perturbation.umax or 0.0),
+                 hold=1.0 / perturbation.rate if perturbation.rate else 0.0, delay=int(perturbation.delay),
+                 noise=float(perturbation.noise), substeps=int(SETTINGS["substeps"]),
+                 metric_scale=float(believed.compiled.scale))
+    run = dict(tol=float(perturbation.tolerance), t_max=float(limits.t_max), max_steps=int(SETTINGS["max_steps"]),
+               rtol=float(SETTINGS["rtol"]), atol=float(SETTINGS["atol"]), h0=float(SETTINGS["h0"]),
+               scale=float(controller.compiled.scale))
+    loop = dict(settle=float(limits.settle), stop_after=float(limits.stop_after),
+                progress_window=float(limits.progress_window))
     return Loop(law, plant, perturbation, controller, believed.compiled.function, controller.compiled.geometry,
                 geometry_vector(camera, edge), believed.compiled.goal_input, np.array(zstar), np.array(qstar),
-                controller.goal, np.array([float(opt[k]) for k in OPTIONS]))
+                controller.goal, servo, run, loop)
 
 
 def _write_csv(rows: list[dict], columns, path) -> Path:

@@ -345,7 +345,7 @@ class EdgeController(Servo):
 
     def trajectory(self, x0: np.ndarray, options: Options) -> Trajectory:
         c = self.compiled
-        (t, x, phi, omp, u), r = c.simulate(x0, options.vector(c.metric, c.gain, c.inertia, c.scale),
+        (t, x, phi, omp, u), r = c.simulate(x0, options.compiled(c.metric, c.gain, c.inertia, c.scale),
                                             options.max_samples)
         reason = REASONS[int(r["reason"])]
         q = x[:, :3].copy()
@@ -358,4 +358,4 @@ class EdgeController(Servo):
 
     def outcomes(self, x0: np.ndarray, options: Options) -> np.ndarray:
         c = self.compiled
-        return c.simulate_batch(x0, options.vector(c.metric, c.gain, c.inertia, c.scale))
+        return c.simulate_batch(x0, options.compiled(c.metric, c.gain, c.inertia, c.scale))

@@ -95,23 +95,20 @@ class ImageServo:
         self._servos, per_edge = [], []
         for edge_controller in palette:
             c = edge_controller.compiled
-            options = dict.fromkeys(registry.COMPARE_OPTIONS, 0.0)
-            options.update(law=registry.LAWS.index(spec), estimator=registry.ESTIMATORS.index(estimator),
-                           plant=PLANTS.index(plant), metric=registry.METRICS.index(c.metric), inertia=c.inertia,
-                           gain=edge_controller.sampled_gain(rate, plant) if spec.gain is None else spec.gain,
-                           damping=damping, umax=umax,
-                           hold=self.period, delay=delay, noise=noise, substeps=substeps, scale=c.scale,
-                           metric_scale=c.scale)
+            options = dict(law=spec.name, estimator=estimator, plant=plant, metric=c.metric, inertia=float(c.inertia),
+                           gain=float(edge_controller.sampled_gain(rate, plant) if spec.gain is None else spec.gain),
+                           damping=float(damping), umax=float(umax), hold=float(self.period), delay=int(delay),
+                           noise=float(noise), substeps=int(substeps), metric_scale=float(c.scale))
             self._servos.append(_ext.ImageServo(
-                c.function, c.geometry, c.goal_input, np.array(edge_controller.goal_image),
-                np.array(edge_controller.goal), np.array([float(options[k]) for k in registry.COMPARE_OPTIONS])))
+                c.function, options, c.geometry, c.goal_input, np.array(edge_controller.goal_image),
+                np.array(edge_controller.goal)))
             per_edge.append(options)
         self._u = np.zeros(3)
         self._lock = threading.Lock()
         self._t: float | None = None
         self.status: str | None = None
         self.mode = int(controller.select(controller.goal))
-        #: The C servo's options by name (registry.COMPARE_OPTIONS), of the goal edge's servo.
+        #: The C servo's options by name (its nav_servo_options, registry.SERVO_OPTIONS), of the goal edge's servo.
         self.options = per_edge[self.mode]
 
     def _frames(self, z) -> list:

@@ -87,21 +87,19 @@ class Options:
     def second_order(self) -> bool:
         return self.plant == "second-order"
 
-    def vector(self, metric: str = "identity", gain: float = 1.0, inertia: float = 1.0,
-               scale: float = 1.0) -> np.ndarray:
-        """The simulator's option vector (registry.SIM_OPTIONS) for a law of that metric, gain and inertia,
-        on a body of length scale ``scale``."""
-        opt = self.compiled(metric, gain, inertia, scale)
-        return np.array([opt[k] for k in registry.SIM_OPTIONS], dtype=np.float64)
-
     def compiled(self, metric: str = "identity", gain: float = 1.0, inertia: float = 1.0,
-                 scale: float = 1.0) -> dict[str, float]:
-        """Every option as the compiled simulator reads it, by name."""
-        return dict(plant=float(PLANTS.index(self.plant)), flow=float(FLOWS.index(self.flow)),
-                    metric=float(registry.METRICS.index(metric)), inertia=inertia, gain=self.gain * gain,
-                    damping=self.damping, vmax=self.vmax or 0.0, hold=1.0 / self.rate if self.rate else 0.0,
-                    substeps=float(self.substeps), tol=self.tol, t_max=self.t_max, max_steps=float(self.max_steps),
-                    rtol=self.rtol, atol=self.atol, h0=self.h0, safe_hold=float(self.safe_hold), scale=scale)
+                 scale: float = 1.0) -> tuple[dict, dict]:
+        """What the compiled simulator reads, for a law of that metric, gain and inertia on a body of length
+        scale ``scale``: the members of its nav_sim_options and nav_run_limits (registry.SIM_OPTIONS, LIMITS)."""
+        sim = dict(plant=self.plant, flow=self.flow, metric=metric, inertia=float(inertia),
+                   gain=float(self.gain * gain), damping=self.damping, vmax=self.vmax or 0.0,
+                   hold=1.0 / self.rate if self.rate else 0.0, substeps=self.substeps, safe_hold=bool(self.safe_hold))
+        return sim, self.limits(scale)
+
+    def limits(self, scale: float = 1.0) -> dict:
+        """The members of nav_run_limits (registry.LIMITS) for a body of length scale ``scale``."""
+        return dict(tol=self.tol, t_max=self.t_max, max_steps=self.max_steps, rtol=self.rtol, atol=self.atol,
+                    h0=self.h0, scale=float(scale))
 
     def as_dict(self) -> dict:
         """The options by name (what a Trajectory records)."""

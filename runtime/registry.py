@@ -1,7 +1,8 @@
 """Every enumeration the compiled code shares with Python, declared once.
 
-``navservo generate`` renders these into ``generated/navservo_enums.h``: a C constant per
-name (``NAV_END_LEFT_VIEW``, ``NAV_SIM_OPT_GAIN``, ...), the counts, and X-macro lists
+``navservo generate`` renders these into ``generated/navservo_enums.h``: a typed C enumeration
+per list (``nav_plant_kind``, constants ``NAV_PLANT_SECOND_ORDER``, ...), the counts, the option structs
+(``nav_sim_options``, ...: typed members, filled by name from Python), and X-macro lists
 (``NAV_LAWS(X)``) from which the hand-written C in ``runtime/c/`` builds its tables of
 laws, estimators and plants.  The extension reports the lists it was compiled with
 (``_ext.ENUMS``), and a test checks they equal these.  This module is pure data: it
@@ -44,7 +45,7 @@ PLANTS = ("first-order", "second-order")
 #: The simulator's clocks for the navigation-function flow, by position.
 FLOWS = ("barrier", "exact")
 #: The metrics M of the navigation-function law u = -gain M grad phi, by position: the paper's
-#: M = I, and the image metric M = (J^T J)^-1 with J = d(b o c o psi)/dq.
+#: M = I, and the image metric M = G^-1, G = L^T L + m S with L = dz/dq (LAWS' "nf").
 METRICS = ("identity", "image")
 #: The laws of the camera loop, by position (C: law_nf, law_ibvs_current, ...).
 LAWS = (
@@ -62,20 +63,81 @@ LAWS = (
 #: How the camera loop estimates the pose from a measured image (C: estimate_frame, ...).
 ESTIMATORS = ("frame", "ekf")
 
-#: The simulator's option vector, by position.
-#: scale: the body's length scale L (the edge's feature span), in which tol measures lengths.
-SIM_OPTIONS = ("plant", "flow", "metric", "inertia", "gain", "damping", "vmax", "hold", "substeps", "tol", "t_max",
-               "max_steps", "rtol", "atol", "h0", "safe_hold", "scale")
+@dataclass(frozen=True)
+class Field:
+    """One member of an options struct the compiled code reads: its name (the C member's too), its
+    type ("double", "long", "bool", or an enumeration of ``enumerations()`` by its lower-case prefix,
+    read as its names: "plant" is one of PLANTS) and its meaning."""
+
+    name: str
+    type: str
+    doc: str
+
+
+@dataclass(frozen=True)
+class Options:
+    """A C struct of options (``c_name``), filled by name from Python (the extension's one filler per struct)."""
+
+    c_name: str
+    doc: str
+    fields: tuple[Field, ...]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(f.name for f in self.fields)
+
+
+#: How a run is limited and measured: the simulator's and the camera loop's.
+LIMITS = Options("nav_run_limits", "how a run is limited and measured (the simulator's and the camera loop's)", (
+    Field("tol", "double", "pose (and speed) tolerance of converged, lengths in units of scale"),
+    Field("t_max", "double", "time limit, s (inf: none)"),
+    Field("max_steps", "long", "step limit: integrator steps, or frames"),
+    Field("rtol", "double", "the continuous integrator's relative local error tolerance"),
+    Field("atol", "double", "its absolute tolerance, lengths in units of scale"),
+    Field("h0", "double", "its largest first step, s"),
+    Field("scale", "double", "the (true) body's length scale L (the edge's feature span): lengths are in it"),
+))
+#: How the simulator runs the navigation-function law.
+SIM_OPTIONS = Options("nav_sim_options", "how the simulator runs the navigation-function law (Options)", (
+    Field("plant", "plant", "the plant: velocity (first order) or torque (second order)"),
+    Field("flow", "flow", "the continuous clock: -grad phi / (1 - phi) (barrier) or -grad phi (exact)"),
+    Field("metric", "metric", "the metric M of u = -gain M grad phi"),
+    Field("inertia", "double", "the image metric's inertia m near the goal (G = L^T L + m S)"),
+    Field("gain", "double", "the law's gain"),
+    Field("damping", "double", "K_d of the second-order law"),
+    Field("vmax", "double", "the first-order |u| limit (0: none)"),
+    Field("hold", "double", "the zero-order hold's period, s (0: continuous control)"),
+    Field("substeps", "long", "visibility checks of a held command per period, 1..NAV_MAX_SUBSTEPS"),
+    Field("safe_hold", "bool", "shorten each held command until the period stays in V, the certificate not up"),
+))
+#: The image servo's options (what nav_servo_setup takes; nav_servo_init fills them from nav_servo_params).
+SERVO_OPTIONS = Options("nav_servo_options", "the image servo's law, estimator and clock", (
+    Field("law", "law", "the law (LAWS)"),
+    Field("estimator", "estimator", "how the pose is estimated from frames (ESTIMATORS)"),
+    Field("plant", "plant", "what the command is: a velocity (first order) or a torque (second order)"),
+    Field("metric", "metric", "the navigation-function law's metric"),
+    Field("inertia", "double", "the image metric's inertia m near the goal"),
+    Field("gain", "double", "the law's gain"),
+    Field("damping", "double", "K_d of the second-order law"),
+    Field("umax", "double", "the |u| limit (0: none)"),
+    Field("hold", "double", "the period between frames, s: the command is held this long"),
+    Field("delay", "long", "known latency, whole frames, 0..NAV_SERVO_MAX_DELAY"),
+    Field("noise", "double", "the image noise sigma the filter assumes (image units)"),
+    Field("substeps", "long", "visibility checks of a held command per period, 1..NAV_MAX_SUBSTEPS"),
+    Field("metric_scale", "double", "the model body's length scale: l of the image metric's S = diag(1, 1/l^2, 1/l^2)"),
+))
+#: The camera loop's own options, for sampled runs (seconds; 0: off).
+LOOP_OPTIONS = Options("nav_loop_options", "when a sampled camera-loop run has settled or is stopped", (
+    Field("settle", "double", "how long a run must stay within tol to have converged, s (0: the first frame within)"),
+    Field("stop_after", "double", "\"stopped\": at rest waiting for frames longer than this, s (0: never)"),
+    Field("progress_window", "double", "\"no progress\": the least pose error did not fall fast enough over "
+          "windows this long, s (0: never)"),
+))
+#: Every options struct, by its C name.
+OPTIONS = {o.c_name: o for o in (LIMITS, SIM_OPTIONS, SERVO_OPTIONS, LOOP_OPTIONS)}
 #: The simulator's result vector, by position.
 SIM_RESULTS = ("reason", "t", "error", "steps", "rejected", "evals", "phi", "one_minus_phi",
                "min_one_minus_phi", "x0", "x1", "x2", "x3", "x4", "x5")
-#: The camera loop's option vector, by position.  scale: the true body's (tolerances); metric_scale: the
-#: model's, the l of the image metric's S = diag(1, 1/l^2, 1/l^2) (they differ under a wrong feature spacing).
-#: Sampled runs: settle, the seconds a run must stay within tol to have converged (0: the first frame
-#: within); stop_after and progress_window, seconds (0: never) before "stopped" and "no progress".
-COMPARE_OPTIONS = ("law", "estimator", "plant", "metric", "inertia", "gain", "damping", "umax", "hold", "delay",
-                   "noise", "substeps", "tol", "t_max", "max_steps", "rtol", "atol", "h0", "scale",
-                   "metric_scale", "settle", "stop_after", "progress_window")
 #: The camera loop's result vector, by position.
 COMPARE_RESULTS = ("reason", "t", "error", "path_length", "steps", "evals", "x0", "x1", "x2", "x3", "x4", "x5")
 
@@ -89,8 +151,7 @@ def enumerations() -> dict[str, tuple[str, ...]]:
     """Every list rendered into C, by the prefix of its constants (the extension's ``ENUMS``)."""
     return {"END": END_REASONS, "PLANT": PLANTS, "FLOW": FLOWS, "METRIC": METRICS,
             "LAW": tuple(law.name for law in LAWS),
-            "ESTIMATOR": ESTIMATORS, "SIM_OPT": SIM_OPTIONS, "SIM_RES": SIM_RESULTS,
-            "CMP_OPT": COMPARE_OPTIONS, "CMP_RES": COMPARE_RESULTS}
+            "ESTIMATOR": ESTIMATORS, "SIM_RES": SIM_RESULTS, "CMP_RES": COMPARE_RESULTS}
 
 
 #: The lists whose entries are implemented by a hand-written C function each (X-macro lists).

@@ -22,6 +22,42 @@ GENERATED = ROOT / "generated"
 
 def test_the_extension_was_compiled_with_the_registry():
     assert _compiled.ENUMS == {k: list(v) for k, v in registry.enumerations().items()}
+    assert nv._ext.OPTIONS == {name: list(o.names) for name, o in registry.OPTIONS.items()}
+
+
+def test_options_structs_are_filled_by_name_and_type_or_refused_naming_the_member(ctrl):
+    """No option travels as a positional double vector: each struct is filled from a dict of its members,
+    an enumeration by its name; a member missing, unknown, of the wrong type or an unknown name is refused."""
+    c = ctrl.compiled
+    sim, limits = Options().compiled(c.metric, c.gain, c.inertia, c.scale)
+    x0, out = np.array([0.2, 0.5, 3.5, 0, 0, 0]), np.empty((1, len(registry.SIM_RESULTS)))
+
+    def run(options, lim=limits):
+        nv._ext.simulate_batch(c.function, options, lim, x0, c.geometry, c.goal_input, c.goal, out)
+
+    run(sim)
+    assert registry.END_REASONS[int(out[0, 0])] == "converged"
+    bad = [({**sim, "plant": 1}, TypeError, r"nav_sim_options\.plant: expected a name"),
+           ({**sim, "plant": "third-order"}, ValueError, r"nav_sim_options\.plant: unknown 'third-order'"),
+           ({**sim, "substeps": 8.0}, TypeError, r"nav_sim_options\.substeps: expected an int"),
+           ({**sim, "safe_hold": 1}, TypeError, r"nav_sim_options\.safe_hold: expected a bool"),
+           ({**sim, "gain": "1"}, TypeError, r"nav_sim_options\.gain: expected a float"),
+           ({k: v for k, v in sim.items() if k != "gain"}, TypeError, r"nav_sim_options: expected its 10 members"),
+           ({**{k: v for k, v in sim.items() if k != "gain"}, "colour": 1.0}, TypeError, r"missing member gain"),
+           (list(sim.values()), TypeError, r"nav_sim_options: expected a dict")]
+    for options, error, message in bad:
+        with pytest.raises(error, match=message):
+            run(options)
+    with pytest.raises(TypeError, match=r"nav_run_limits\.max_steps: expected an int"):
+        run(sim, {**limits, "max_steps": 2e6})
+
+
+def test_no_option_is_read_back_from_a_double_vector():
+    """The first core cast enums and booleans back from doubles ((int)OPT(LAW), OPT(SAFE_HOLD) < 0.5)."""
+    for path in [*C_RUNTIME.glob("*.[ch]"), *ROOT.glob("runtime/*.py")]:
+        text = path.read_text()
+        for pattern in (r"\bOPT\([A-Z_]+\)", r"NAV_(SIM|CMP)_OPT_", r"opt\[NAV_", r"COMPARE_OPTIONS"):
+            assert not re.search(pattern, text), (path.name, pattern)
 
 
 def test_the_rendered_header_numbers_every_name_by_its_position():
@@ -112,7 +148,7 @@ def test_options_have_one_set_of_defaults_and_name_bad_values():
     o = Options()
     assert (o.plant, o.flow, o.tol, o.max_samples, o.rate) == ("first-order", "barrier", 1e-6, 4000, None)
     assert compare.SETTINGS["tol"] == 1e-3 and compare.SETTINGS["rtol"] == o.rtol
-    assert Options.make(o, rate=30).vector()[registry.SIM_OPTIONS.index("hold")] == pytest.approx(1 / 30)
+    assert Options.make(o, rate=30).compiled()[0]["hold"] == pytest.approx(1 / 30)
     with pytest.raises(TypeError, match="colour: unknown option"):
         Options.make(colour="red")
     for name, value in [("gain", 0.0), ("tol", -1.0), ("rate", float("nan")), ("substeps", 0), ("max_steps", 1.5),

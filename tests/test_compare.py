@@ -158,11 +158,12 @@ def test_interaction_matrix_is_dz_dq(ctrl, visible_set):
 
 
 def _with(loop, **options):
-    """The loop with some of its compiled options changed."""
-    opts = loop.options.copy()
+    """The loop with some of its compiled options changed (each in the struct that has it)."""
+    parts = {part: dict(getattr(loop, part)) for part in ("servo", "limits", "loop")}
     for name, value in options.items():
-        opts[C.OPTIONS.index(name)] = value
-    return C.Loop(**{**vars(loop), "options": opts})
+        (part,) = [p for p in parts.values() if name in p]
+        part[name] = value
+    return C.Loop(**{**vars(loop), **parts})
 
 
 @pytest.mark.parametrize("perturbation", ["none", "30 Hz"])
@@ -365,7 +366,7 @@ def test_a_wandering_error_that_touches_the_tolerance_once_does_not_count():
     code = C.REASONS.index("converged")
     touched = np.flatnonzero((first[:, 0] == code) & (settled[:, 0] != code))
     assert len(touched) >= 5, (first[:, 0], settled[:, 0])
-    tol = loops[1.0].options[C.OPTIONS.index("tol")]
+    tol = loops[1.0].options["tol"]
     for i in touched[:3]:
         t0 = first[i, C.RESULTS.index("t")]
         tr, err = _error(loops[1.0], starts[i])
@@ -415,7 +416,7 @@ def test_runs_that_cannot_change_end_with_their_own_reason():
         starts = C.compare(ctrl, 60, seed=4, laws=[law], plants=["first-order"], perturbations=["none"],
                            progress=False, time_limit=100.0).starts["first-order"]
         res = loop.run(starts)
-        tol = loop.options[C.OPTIONS.index("tol")]
+        tol = loop.options["tol"]
         for i in np.flatnonzero(res[:, 0] >= C.REASONS.index("stopped"))[:2]:
             why = C.REASONS[int(res[i, 0])]
             seen.add(why)

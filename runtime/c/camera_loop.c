@@ -17,7 +17,9 @@
 #include <string.h>
 #include "servo.h"
 
-#define OPT(name) (c->p->opt[NAV_CMP_OPT_##name])
+#define SERVO(name) (c->p->servo->name)
+#define RUN(name) (c->p->run->name)
+#define LOOP(name) (c->p->loop->name)
 #define NAV_DIVERGED_AT 1e4               /* |x| beyond this is divergence */
 
 typedef struct {
@@ -28,7 +30,7 @@ typedef struct {
     nav_work work;
 } nav_loop_ctx;
 
-static int second_order(const nav_loop_ctx *c) { return (int)OPT(PLANT) == NAV_PLANT_SECOND_ORDER; }
+static int second_order(const nav_loop_ctx *c) { return SERVO(plant) == NAV_PLANT_SECOND_ORDER; }
 
 /* The true image of state q; 0 if q is outside V. */
 static int camera_sees(nav_loop_ctx *c, const double *q, double *z)
@@ -73,7 +75,7 @@ static int rhs(void *ctx, const double *x, double *dx)
     if (!camera_sees(c, x, z)) return NAV_END_LEFT_VIEW;
     int s = command(c, z, x + 3, u);
     if (s != NAV_LAW_OK) return s == NAV_LAW_SINGULAR ? NAV_END_SINGULAR : NAV_END_LEFT_VIEW;
-    NAV_PLANTS[(int)OPT(PLANT)].flow(x, u, dx);
+    NAV_PLANTS[SERVO(plant)].flow(x, u, dx);
     return 0;
 }
 
@@ -103,18 +105,18 @@ static const double *applied(const nav_loop_ctx *c, const double *dx) { return s
 static void run_continuous(nav_loop_ctx *c, double *x, nav_record *r, double *res)
 {
     int n = second_order(c) ? 6 : 3, blocked = NAV_END_LEFT_VIEW;
-    double k[7][6], xn[6], err, t = 0, h = OPT(H0), path = 0;
+    double k[7][6], xn[6], err, t = 0, h = RUN(h0), path = 0;
     long steps = 0;
     memset(k, 0, sizeof k);
     int s = rhs(c, x, k[0]);
     keep(r, 0, x, applied(c, k[0]), 1);
     for (;;) {
         int end = s == NAV_END_SINGULAR ? NAV_END_SINGULAR : nav_verdict(&c->limits, t, x, steps);
-        if (end < 0 && nav_scaled_norm(k[0], n, OPT(SCALE)) < 1e-12) end = NAV_END_STALLED;  /* at rest, not at the goal */
+        if (end < 0 && nav_scaled_norm(k[0], n, RUN(scale)) < 1e-12) end = NAV_END_STALLED;  /* at rest, not at the goal */
         if (end < 0 && h < 1e-12 * (1 + t)) end = blocked;                  /* the flow crosses dV (or L) */
         if (end >= 0) { finish(c, res, end, t, x, path, steps); break; }
-        if (t + h > OPT(T_MAX)) h = OPT(T_MAX) - t;
-        int failed = nav_dopri5_step(rhs, c, n, x, k, h, OPT(ATOL), OPT(RTOL), OPT(SCALE), xn, &err, NULL);
+        if (t + h > RUN(t_max)) h = RUN(t_max) - t;
+        int failed = nav_dopri5_step(rhs, c, n, x, k, h, RUN(atol), RUN(rtol), RUN(scale), xn, &err, NULL);
         if (failed) { blocked = failed; h *= 0.25; continue; }    /* a stage left V or met a singular L */
         if (!(err <= 1)) { h *= nav_shrink(err, 5); continue; }
         t += h;
@@ -134,7 +136,7 @@ static int frame(nav_loop_ctx *c, const double *x, double *zm)
 {
     double ze = c->p->truth[0] * c->p->truth[NAV_PREPARED_TAN_ALPHA];
     if (!camera_sees(c, x, zm)) return 0;
-    for (int i = 0; i < 3 && OPT(NOISE) > 0; ++i) zm[i] += OPT(NOISE) * normal(c);
+    for (int i = 0; i < 3 && SERVO(noise) > 0; ++i) zm[i] += SERVO(noise) * normal(c);
     return -ze < zm[0] && zm[0] < zm[1] && zm[1] < zm[2] && zm[2] < ze;
 }
 
@@ -158,21 +160,21 @@ static int sampled_verdict(nav_loop_ctx *c, nav_sampled_state *st, double t, con
     if (end == NAV_END_CONVERGED) {
         if (st->within++ == 0) st->entered = t;
         if (st->within >= st->need) { *t_end = st->entered; return end; }
-        end = t >= OPT(T_MAX) ? NAV_END_TIME_LIMIT : steps >= OPT(MAX_STEPS) ? NAV_END_STEP_LIMIT : -1;
+        end = t >= RUN(t_max) ? NAV_END_TIME_LIMIT : steps >= RUN(max_steps) ? NAV_END_STEP_LIMIT : -1;
     } else st->within = 0;
-    double error = nav_pose_error(x, c->p->goal_q, c->limits.scale), window = OPT(PROGRESS_WINDOW);
+    double error = nav_pose_error(x, c->p->goal_q, c->limits.scale), window = LOOP(progress_window);
     st->best = fmin(st->best, error);
     if (st->mark < 0) { st->mark = st->best; st->marked = t; }
     if (window > 0 && t - st->marked >= window) {
         /* no progress: the least error did not fall over the window, or falling on as fast (in
          * distance per second: optimistic for an exponential approach) it would reach the tolerance
          * only after the time limit */
-        double fall = st->mark - st->best, need = st->best - OPT(TOL);
-        if (end < 0 && !(fall > 0 && (need <= 0 || t + window * need / fall <= OPT(T_MAX)))) end = NAV_END_NO_PROGRESS;
+        double fall = st->mark - st->best, need = st->best - RUN(tol);
+        if (end < 0 && !(fall > 0 && (need <= 0 || t + window * need / fall <= RUN(t_max)))) end = NAV_END_NO_PROGRESS;
         st->mark = st->best;
         st->marked = t;
     }
-    if (end < 0 && OPT(STOP_AFTER) > 0 && st->resting >= 0 && t - st->resting > OPT(STOP_AFTER)) end = NAV_END_STOPPED;
+    if (end < 0 && LOOP(stop_after) > 0 && st->resting >= 0 && t - st->resting > LOOP(stop_after)) end = NAV_END_STOPPED;
     return end;
 }
 
@@ -180,11 +182,11 @@ static int sampled_verdict(nav_loop_ctx *c, nav_sampled_state *st, double t, con
  * the servo's command is held one period, integrated exactly, with V checked at `substeps` points. */
 static void run_sampled(nav_loop_ctx *c, double *x, nav_record *r, double *res)
 {
-    int delay = (int)OPT(DELAY);
-    double T = OPT(HOLD), t = 0, path = 0, frames[NAV_SERVO_MAX_DELAY + 1][3] = {{0}}, xs[6], u[3] = {0}, t_end;
+    int delay = (int)SERVO(delay);
+    double T = SERVO(hold), t = 0, path = 0, frames[NAV_SERVO_MAX_DELAY + 1][3] = {{0}}, xs[6], u[3] = {0}, t_end;
     int usable[NAV_SERVO_MAX_DELAY + 1] = {0};
     long steps = 0;
-    nav_sampled_state st = {.need = 1 + (long)fmin(nearbyint(OPT(SETTLE) / T), 1e9), .best = INFINITY,
+    nav_sampled_state st = {.need = 1 + (long)fmin(nearbyint(LOOP(settle) / T), 1e9), .best = INFINITY,
                             .mark = -1, .resting = -1};
     keep(r, 0, x, u, 1);
     for (;;) {
@@ -199,15 +201,15 @@ static void run_sampled(nav_loop_ctx *c, double *x, nav_record *r, double *res)
                                second_order(c) ? x + 3 : NULL, u);
         if (s == NAV_SERVO_SINGULAR) { finish(c, res, NAV_END_SINGULAR, t, x, path, steps); break; }
         if (s < 0) { finish(c, res, NAV_END_DIVERGED, t, x, path, steps); break; }    /* the command overflowed */
-        if (s != NAV_SERVO_WAITING && s != NAV_SERVO_UNCERTAIN && nav_scaled_norm(u, 3, OPT(SCALE)) < 1e-12
-            && (!second_order(c) || nav_scaled_norm(x + 3, 3, OPT(SCALE)) < 1e-12)) {
+        if (s != NAV_SERVO_WAITING && s != NAV_SERVO_UNCERTAIN && nav_scaled_norm(u, 3, RUN(scale)) < 1e-12
+            && (!second_order(c) || nav_scaled_norm(x + 3, 3, RUN(scale)) < 1e-12)) {
             finish(c, res, NAV_END_STALLED, t, x, path, steps);         /* at rest away from the goal */
             break;
         }
         int waiting = (s == NAV_SERVO_WAITING || s == NAV_SERVO_UNCERTAIN)
-                      && (!second_order(c) || nav_scaled_norm(x + 3, 3, OPT(SCALE)) <= OPT(TOL));
+                      && (!second_order(c) || nav_scaled_norm(x + 3, 3, RUN(scale)) <= RUN(tol));
         st.resting = !waiting ? -1 : st.resting < 0 ? t : st.resting;
-        int in = nav_hold_period(&NAV_PLANTS[(int)OPT(PLANT)], inside, c, x, u, T, nav_substeps(OPT(SUBSTEPS)), xs, &path);
+        int in = nav_hold_period(&NAV_PLANTS[SERVO(plant)], inside, c, x, u, T, nav_substeps(SERVO(substeps)), xs, &path);
         memcpy(x, xs, sizeof xs);
         ++steps;
         t += T;
@@ -221,16 +223,16 @@ long nav_camera_loop(const nav_loop_problem *p, const double *x0, nav_record *r,
 {
     nav_loop_ctx c = {.p = p, .rng = (unsigned long long)x0[6]};
     double x[6];
-    c.limits = (nav_limits){p->goal_q, p->opt[NAV_CMP_OPT_TOL], p->opt[NAV_CMP_OPT_T_MAX],
-                            p->opt[NAV_CMP_OPT_MAX_STEPS], NAV_DIVERGED_AT, second_order(&c), p->opt[NAV_CMP_OPT_SCALE]};
-    nav_servo_setup(&c.servo, p->fn, p->model, p->goal, p->zstar, p->qstar, p->opt);
+    c.limits = (nav_limits){p->goal_q, p->run->tol, p->run->t_max, (double)p->run->max_steps, NAV_DIVERGED_AT,
+                            second_order(&c), p->run->scale};
+    nav_servo_setup(&c.servo, p->fn, p->model, p->goal, p->zstar, p->qstar, p->servo);
     memcpy(x, x0, sizeof x);
     if (!second_order(&c)) for (int i = 3; i < 6; ++i) x[i] = 0;
     if (!inside(&c, x)) {
         double zero[3] = {0};
         keep(r, 0, x, zero, 1);
         finish(&c, res, NAV_END_LEFT_VIEW, 0, x, 0, 0);
-    } else if (p->opt[NAV_CMP_OPT_HOLD] > 0) run_sampled(&c, x, r, res);
+    } else if (p->servo->hold > 0) run_sampled(&c, x, r, res);
     else run_continuous(&c, x, r, res);
     return r->count;
 }

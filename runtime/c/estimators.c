@@ -4,7 +4,6 @@
 #include <string.h>
 #include "servo.h"
 
-#define OPT(name) (s->opt[NAV_CMP_OPT_##name])
 #define EKF_PROCESS 1e-2                  /* process noise of the filter: m (rad) / sqrt(s), a random walk */
 #define EKF_ITERATIONS 5                  /* relinearisations of a measurement update */
 #define NAV_FLIP_FIT 3                    /* Gauss-Newton steps fitting the flipped pose's position */
@@ -117,7 +116,7 @@ static int ekf_start(nav_servo *s, const double *zm, double sigma, double *q)
  * moved back).  It starts from one frame (ekf_start). */
 static int estimate_ekf(nav_servo *s, const double *zm, const double *since, double *qh)
 {
-    double sigma = fmax(OPT(NOISE), 1e-9), q0[3], qi[3], qlast[3], z[3], L[9], K[9], X[9];
+    double sigma = fmax(s->opt.noise, 1e-9), q0[3], qi[3], qlast[3], z[3], L[9], K[9], X[9];
     if (!s->have_pose || s->still > 0 || s->restart) {  /* at rest: n frames of one pose are one of sigma/sqrt(n) */
         if (!s->have_pose || s->restart) s->still = 0, s->restart = 0, memset(s->zsum, 0, sizeof s->zsum);
         double mean[3];
@@ -169,7 +168,7 @@ static int estimate_ekf(nav_servo *s, const double *zm, const double *since, dou
 
 static void predict_ekf(nav_servo *s)
 {
-    for (int i = 0; i < 3; ++i) s->P[4 * i] += EKF_PROCESS * EKF_PROCESS * OPT(HOLD);
+    for (int i = 0; i < 3; ++i) s->P[4 * i] += EKF_PROCESS * EKF_PROCESS * s->opt.hold;
 }
 
 #define NAV_ESTIMATOR_ENTRY(name) {estimate_##name, predict_##name},

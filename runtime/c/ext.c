@@ -132,60 +132,191 @@ static const nav_navfn *navfn_arg(PyObject *arg)
     return &NAV_NAVFNS[i];
 }
 
+/* ---- options structs, filled by name ------------------------------------------------- */
+
+/* One member of an options struct (the generated NAV_*_FIELDS lists): how to read it from Python. */
+typedef enum { KIND_DOUBLE, KIND_LONG, KIND_BOOL, KIND_ENUM } field_kind;
+typedef struct {
+    const char *name;
+    field_kind kind;
+    size_t offset;
+    const char *const *names;             /* an enumeration's names (KIND_ENUM) */
+    int n_names;
+} field;
+
+static const char *const NONE_NAMES[] = {NULL};
+static const char *const PLANT_NAMES[] = {NAV_PLANT_NAMES}, *const FLOW_NAMES[] = {NAV_FLOW_NAMES},
+                         *const METRIC_NAMES[] = {NAV_METRIC_NAMES}, *const LAW_NAMES[] = {NAV_LAW_NAMES},
+                         *const ESTIMATOR_NAMES[] = {NAV_ESTIMATOR_NAMES};
+#define N_NAMES(e) (e##_NAMES[0] == NULL ? 0 : (int)(sizeof e##_NAMES / sizeof e##_NAMES[0]))
+/* An enumeration member is written as an int. */
+_Static_assert(sizeof(nav_plant_kind) == sizeof(int) && sizeof(nav_flow_kind) == sizeof(int)
+               && sizeof(nav_metric_kind) == sizeof(int) && sizeof(nav_law_kind) == sizeof(int)
+               && sizeof(nav_estimator_kind) == sizeof(int), "enumerations are ints");
+#define FIELD_ENTRY(type, member, kind, e) {#member, KIND_##kind, offsetof(type, member), e##_NAMES, N_NAMES(e)},
+/* One table per struct: the generated X-list of its members, bound to the struct's type. */
+#define FIELD_ENTRY_nav_run_limits(m, k, e) FIELD_ENTRY(nav_run_limits, m, k, e)
+#define FIELD_ENTRY_nav_sim_options(m, k, e) FIELD_ENTRY(nav_sim_options, m, k, e)
+#define FIELD_ENTRY_nav_servo_options(m, k, e) FIELD_ENTRY(nav_servo_options, m, k, e)
+#define FIELD_ENTRY_nav_loop_options(m, k, e) FIELD_ENTRY(nav_loop_options, m, k, e)
+static const field RUN_LIMITS[] = {NAV_RUN_LIMITS_FIELDS(FIELD_ENTRY_nav_run_limits)};
+static const field SIM_OPTIONS[] = {NAV_SIM_OPTIONS_FIELDS(FIELD_ENTRY_nav_sim_options)};
+static const field SERVO_OPTIONS[] = {NAV_SERVO_OPTIONS_FIELDS(FIELD_ENTRY_nav_servo_options)};
+static const field LOOP_OPTIONS[] = {NAV_LOOP_OPTIONS_FIELDS(FIELD_ENTRY_nav_loop_options)};
+#define N_FIELDS(table) ((int)(sizeof table / sizeof table[0]))
+
+typedef struct {
+    const char *name;                     /* the struct's C name, as the registry's */
+    const field *fields;
+    int n;
+} options_struct;
+static const options_struct OPTION_STRUCTS[] = {
+    {"nav_run_limits", RUN_LIMITS, N_FIELDS(RUN_LIMITS)}, {"nav_sim_options", SIM_OPTIONS, N_FIELDS(SIM_OPTIONS)},
+    {"nav_servo_options", SERVO_OPTIONS, N_FIELDS(SERVO_OPTIONS)}, {"nav_loop_options", LOOP_OPTIONS, N_FIELDS(LOOP_OPTIONS)}};
+enum { RUN_LIMITS_I, SIM_OPTIONS_I, SERVO_OPTIONS_I, LOOP_OPTIONS_I };
+
+/* Fill the struct at out from a dict holding exactly its members, each of its type: a float (or int) for
+ * a double, an int for a long, a bool for a bool, one of the enumeration's names for an enumeration.
+ * -1 with a TypeError or ValueError naming the member otherwise. */
+static int fill_options(PyObject *dict, int which, void *out)
+{
+    const options_struct *st = &OPTION_STRUCTS[which];
+    if (!PyDict_Check(dict)) {
+        PyErr_Format(PyExc_TypeError, "%s: expected a dict of its members", st->name);
+        return -1;
+    }
+    if (PyDict_Size(dict) != st->n) {
+        PyErr_Format(PyExc_TypeError, "%s: expected its %d members, got %zd entries", st->name, st->n,
+                     PyDict_Size(dict));
+        return -1;
+    }
+    for (int i = 0; i < st->n; ++i) {
+        const field *f = &st->fields[i];
+        PyObject *v = PyDict_GetItemString(dict, f->name);       /* borrowed */
+        char *at = (char *)out + f->offset;
+        if (v == NULL) {
+            PyErr_Format(PyExc_TypeError, "%s: missing member %s", st->name, f->name);
+            return -1;
+        }
+        if (f->kind == KIND_DOUBLE && (PyFloat_Check(v) || (PyLong_Check(v) && !PyBool_Check(v)))) {
+            double x = PyFloat_AsDouble(v);
+            if (x == -1.0 && PyErr_Occurred()) return -1;
+            memcpy(at, &x, sizeof x);
+        } else if (f->kind == KIND_LONG && PyLong_Check(v) && !PyBool_Check(v)) {
+            long x = PyLong_AsLong(v);
+            if (x == -1 && PyErr_Occurred()) return -1;
+            memcpy(at, &x, sizeof x);
+        } else if (f->kind == KIND_BOOL && PyBool_Check(v)) {
+            bool x = v == Py_True;
+            memcpy(at, &x, sizeof x);
+        } else if (f->kind == KIND_ENUM && PyUnicode_Check(v)) {
+            const char *name = PyUnicode_AsUTF8(v);
+            if (name == NULL) return -1;
+            int k = 0;
+            while (k < f->n_names && strcmp(f->names[k], name) != 0) ++k;
+            if (k == f->n_names) {
+                PyErr_Format(PyExc_ValueError, "%s.%s: unknown %R", st->name, f->name, v);
+                return -1;
+            }
+            memcpy(at, &k, sizeof k);     /* the enumerations are ints (NAV_N_* < 2^31) */
+        } else {
+            static const char *const what[] = {"a float", "an int", "a bool", "a name"};
+            PyErr_Format(PyExc_TypeError, "%s.%s: expected %s, got %R", st->name, f->name, what[f->kind], v);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* PyModule_AddObject stealing obj even on failure (PyModule_Add of Python 3.13). */
+static int add_owned(PyObject *m, const char *name, PyObject *obj)
+{
+    if (obj == NULL) return -1;
+    if (PyModule_AddObject(m, name, obj) < 0) { Py_DECREF(obj); return -1; }
+    return 0;
+}
+
+/* The members of every options struct, by its name (the extension's OPTIONS: a test checks the registry's). */
+static PyObject *option_members(void)
+{
+    PyObject *d = PyDict_New();
+    for (int i = 0; d && i < (int)(sizeof OPTION_STRUCTS / sizeof OPTION_STRUCTS[0]); ++i) {
+        PyObject *names = PyList_New(OPTION_STRUCTS[i].n);
+        for (int j = 0; names && j < OPTION_STRUCTS[i].n; ++j)
+            PyList_SET_ITEM(names, j, PyUnicode_FromString(OPTION_STRUCTS[i].fields[j].name));
+        if (names == NULL || PyDict_SetItemString(d, OPTION_STRUCTS[i].name, names) < 0) {
+            Py_XDECREF(names);
+            Py_DECREF(d);
+            return NULL;
+        }
+        Py_DECREF(names);
+    }
+    return d;
+}
+
 /* ---- the simulator -------------------------------------------------------------------- */
 
-/* simulate(fn, x0[6], geometry, goal, goal_q[3], options, t[M], x[M*6], phi[M], one_minus_phi[M],
- * u[M*3], results): one trajectory, at most M samples kept (evenly thinned); returns the count. */
+/* simulate(fn, options, limits, x0[6], geometry, goal, goal_q[3], t[M], x[M*6], phi[M], one_minus_phi[M],
+ * u[M*3], results): one trajectory (options and limits: dicts of nav_sim_options' and nav_run_limits'
+ * members), at most M samples kept (evenly thinned); returns the count. */
 static PyObject *py_simulate(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    static const char *const names[11] = {"x0", "geometry", "goal", "goal_q", "options", "t", "x", "phi",
+    static const char *const names[10] = {"x0", "geometry", "goal", "goal_q", "t", "x", "phi",
                                           "one_minus_phi", "u", "results"};
-    Py_buffer v[11];
-    if (nargs < 1) { PyErr_SetString(PyExc_TypeError, "simulate: expected 12 arguments"); return NULL; }
+    Py_buffer v[10];
+    nav_sim_options o;
+    nav_run_limits run;
+    if (nargs < 3) { PyErr_SetString(PyExc_TypeError, "simulate: expected 13 arguments"); return NULL; }
     const nav_navfn *fn = navfn_arg(args[0]);
-    if (fn == NULL || get_all("simulate", args + 1, nargs - 1, v, 11, 5, names) < 0) return NULL;
-    Py_ssize_t cap = length(&v[5]);
+    if (fn == NULL || fill_options(args[1], SIM_OPTIONS_I, &o) < 0 || fill_options(args[2], RUN_LIMITS_I, &run) < 0
+        || get_all("simulate", args + 3, nargs - 3, v, 10, 4, names) < 0)
+        return NULL;
+    Py_ssize_t cap = length(&v[4]);
     if (check_len(v, 0, 6, names) || check_len(v, 1, fn->n_geometry, names) || check_len(v, 2, fn->n_goal, names)
-        || check_len(v, 3, 3, names) || check_len(v, 4, NAV_N_SIM_OPT, names) || check_len(v, 6, 6 * cap, names)
-        || check_len(v, 7, cap, names) || check_len(v, 8, cap, names) || check_len(v, 9, 3 * cap, names)
-        || check_len(v, 10, NAV_N_SIM_RES, names)) {
-        release_all(v, 11);
+        || check_len(v, 3, 3, names) || check_len(v, 5, 6 * cap, names) || check_len(v, 6, cap, names)
+        || check_len(v, 7, cap, names) || check_len(v, 8, 3 * cap, names) || check_len(v, 9, NAV_N_SIM_RES, names)) {
+        release_all(v, 10);
         return NULL;
     }
-    nav_record r = {v[5].buf, {v[6].buf, v[7].buf, v[8].buf, v[9].buf}, {6, 1, 1, 3}, 4, cap, 0, 1, 0};
+    nav_record r = {.t = v[4].buf, .channel = {v[5].buf, v[6].buf, v[7].buf, v[8].buf}, .width = {6, 1, 1, 3},
+                    .channels = 4, .cap = cap, .stride = 1};
     long count;
     Py_BEGIN_ALLOW_THREADS
-    count = nav_simulate(fn, v[0].buf, v[1].buf, v[2].buf, v[3].buf, v[4].buf, &r, v[10].buf);
+    count = nav_simulate(fn, v[0].buf, v[1].buf, v[2].buf, v[3].buf, &o, &run, &r, v[9].buf);
     Py_END_ALLOW_THREADS
-    release_all(v, 11);
+    release_all(v, 10);
     return PyLong_FromLong(count);
 }
 
-/* simulate_batch(fn, x0[n*6], geometry, goal, goal_q[3], options, results[n*R]): n trajectories, results only. */
+/* simulate_batch(fn, options, limits, x0[n*6], geometry, goal, goal_q[3], results[n*R]): n trajectories,
+ * results only. */
 static PyObject *py_simulate_batch(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    static const char *const names[6] = {"x0", "geometry", "goal", "goal_q", "options", "results"};
-    Py_buffer v[6];
-    if (nargs < 1) { PyErr_SetString(PyExc_TypeError, "simulate_batch: expected 7 arguments"); return NULL; }
+    static const char *const names[5] = {"x0", "geometry", "goal", "goal_q", "results"};
+    Py_buffer v[5];
+    nav_sim_options o;
+    nav_run_limits run;
+    if (nargs < 3) { PyErr_SetString(PyExc_TypeError, "simulate_batch: expected 8 arguments"); return NULL; }
     const nav_navfn *fn = navfn_arg(args[0]);
-    if (fn == NULL || get_all("simulate_batch", args + 1, nargs - 1, v, 6, 5, names) < 0) return NULL;
+    if (fn == NULL || fill_options(args[1], SIM_OPTIONS_I, &o) < 0 || fill_options(args[2], RUN_LIMITS_I, &run) < 0
+        || get_all("simulate_batch", args + 3, nargs - 3, v, 5, 4, names) < 0)
+        return NULL;
     Py_ssize_t n = length(&v[0]) / 6;
     if (check_len(v, 0, 6 * n, names) || check_len(v, 1, fn->n_geometry, names) || check_len(v, 2, fn->n_goal, names)
-        || check_len(v, 3, 3, names) || check_len(v, 4, NAV_N_SIM_OPT, names)
-        || check_len(v, 5, NAV_N_SIM_RES * n, names)) {
-        release_all(v, 6);
+        || check_len(v, 3, 3, names) || check_len(v, 4, NAV_N_SIM_RES * n, names)) {
+        release_all(v, 5);
         return NULL;
     }
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t i = 0; i < n; ++i) {
         nav_record r = {0};
-        nav_simulate(fn, (const double *)v[0].buf + 6 * i, v[1].buf, v[2].buf, v[3].buf, v[4].buf, &r,
-                     (double *)v[5].buf + NAV_N_SIM_RES * i);
+        nav_simulate(fn, (const double *)v[0].buf + 6 * i, v[1].buf, v[2].buf, v[3].buf, &o, &run, &r,
+                     (double *)v[4].buf + NAV_N_SIM_RES * i);
     }
     Py_END_ALLOW_THREADS
-    release_all(v, 6);
+    release_all(v, 5);
     Py_RETURN_NONE;
 }
 
@@ -199,7 +330,7 @@ static PyObject *py_pose_from_image(PyObject *self, PyObject *const *args, Py_ss
     Py_buffer v[3];
     if (get_all("pose_from_image", args, nargs, v, 3, 2, names) < 0) return NULL;
     Py_ssize_t n = length(&v[0]) / 3;
-    if (check_len(v, 0, 3 * n, names) || check_len(v, 1, NAV_NAVFNS[0].n_geometry, names) || check_len(v, 2, 3 * n, names)) {
+    if (check_len(v, 0, 3 * n, names) || check_len(v, 1, NAV_N_PREPARED, names) || check_len(v, 2, 3 * n, names)) {
         release_all(v, 3);
         return NULL;
     }
@@ -214,41 +345,50 @@ static PyObject *py_pose_from_image(PyObject *self, PyObject *const *args, Py_ss
 
 /* ---- the camera loop ------------------------------------------------------------------ */
 
-/* camera_loop(fn, x0[n*7], truth, model, goal, zstar[3], qstar[3], goal_q[3], options, results[n*R],
- * t[M], x[M*6], u[M*3]): n camera-loop trajectories from rows (q0, qdot0, noise seed); with n = 1
- * and M >= 2, up to M samples are kept (evenly thinned) and their count is returned. */
+/* camera_loop(fn, servo, limits, loop, x0[n*7], truth, model, goal, zstar[3], qstar[3], goal_q[3],
+ * results[n*R], t[M], x[M*6], u[M*3]): n camera-loop trajectories from rows (q0, qdot0, noise seed)
+ * (servo, limits, loop: dicts of nav_servo_options', nav_run_limits' and nav_loop_options' members);
+ * with n = 1 and M >= 2, up to M samples are kept (evenly thinned) and their count is returned. */
 static PyObject *py_camera_loop(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    static const char *const names[12] = {"x0", "truth", "model", "goal", "zstar", "qstar", "goal_q",
-                                          "options", "results", "t", "x", "u"};
-    Py_buffer v[12];
-    if (nargs < 1) { PyErr_SetString(PyExc_TypeError, "camera_loop: expected 13 arguments"); return NULL; }
+    static const char *const names[11] = {"x0", "truth", "model", "goal", "zstar", "qstar", "goal_q",
+                                          "results", "t", "x", "u"};
+    Py_buffer v[11];
+    nav_servo_options servo;
+    nav_run_limits run;
+    nav_loop_options loop;
+    if (nargs < 4) { PyErr_SetString(PyExc_TypeError, "camera_loop: expected 15 arguments"); return NULL; }
     const nav_navfn *fn = navfn_arg(args[0]);
-    if (fn == NULL || get_all("camera_loop", args + 1, nargs - 1, v, 12, 8, names) < 0) return NULL;
-    Py_ssize_t n = length(&v[0]) / 7, cap = length(&v[9]);
+    if (fn == NULL || fill_options(args[1], SERVO_OPTIONS_I, &servo) < 0
+        || fill_options(args[2], RUN_LIMITS_I, &run) < 0 || fill_options(args[3], LOOP_OPTIONS_I, &loop) < 0
+        || get_all("camera_loop", args + 4, nargs - 4, v, 11, 7, names) < 0)
+        return NULL;
+    Py_ssize_t n = length(&v[0]) / 7, cap = length(&v[8]);
     if (check_len(v, 0, 7 * n, names) || check_len(v, 1, fn->n_geometry, names)
         || check_len(v, 2, fn->n_geometry, names) || check_len(v, 3, fn->n_goal, names)
         || check_len(v, 4, 3, names) || check_len(v, 5, 3, names) || check_len(v, 6, 3, names)
-        || check_len(v, 7, NAV_N_CMP_OPT, names) || check_len(v, 8, NAV_N_CMP_RES * n, names)
-        || check_len(v, 10, 6 * cap, names) || check_len(v, 11, 3 * cap, names)) {
-        release_all(v, 12);
+        || check_len(v, 7, NAV_N_CMP_RES * n, names) || check_len(v, 9, 6 * cap, names)
+        || check_len(v, 10, 3 * cap, names)) {
+        release_all(v, 11);
         return NULL;
     }
     if (cap >= 2 && n != 1) {
-        release_all(v, 12);
+        release_all(v, 11);
         PyErr_SetString(PyExc_ValueError, "t: samples are kept for a single trajectory only");
         return NULL;
     }
-    nav_loop_problem p = {fn, v[1].buf, v[2].buf, v[3].buf, v[4].buf, v[5].buf, v[6].buf, v[7].buf};
+    nav_loop_problem p = {.fn = fn, .truth = v[1].buf, .model = v[2].buf, .goal = v[3].buf, .zstar = v[4].buf,
+                          .qstar = v[5].buf, .goal_q = v[6].buf, .servo = &servo, .run = &run, .loop = &loop};
     long count = 0;
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t i = 0; i < n; ++i) {
-        nav_record r = {v[9].buf, {v[10].buf, v[11].buf}, {6, 3}, 2, cap, 0, 1, 0};
-        count = nav_camera_loop(&p, (const double *)v[0].buf + 7 * i, &r, (double *)v[8].buf + NAV_N_CMP_RES * i);
+        nav_record r = {.t = v[8].buf, .channel = {v[9].buf, v[10].buf}, .width = {6, 3}, .channels = 2, .cap = cap,
+                        .stride = 1};
+        count = nav_camera_loop(&p, (const double *)v[0].buf + 7 * i, &r, (double *)v[7].buf + NAV_N_CMP_RES * i);
     }
     Py_END_ALLOW_THREADS
-    release_all(v, 12);
+    release_all(v, 11);
     return PyLong_FromLong(count);
 }
 
@@ -264,7 +404,7 @@ typedef struct {
     const nav_navfn *fn;
     int metric;
     double gain, inertia, scale, far_inertia;
-    double params[64];                 /* geometry, then goal */
+    double params[2 * NAV_MAX_INPUT];  /* geometry, then goal */
 } Evaluator;
 
 static PyObject *numpy_empty, *three;
@@ -363,7 +503,8 @@ static int evaluator_init(PyObject *self, PyObject *args, PyObject *kw)
         return -1;
     const nav_navfn *fn = navfn_arg(index);
     int ok = fn != NULL && geometry.len == fn->n_geometry * (Py_ssize_t)sizeof(double)
-             && goal.len == fn->n_goal * (Py_ssize_t)sizeof(double) && fn->n_geometry + fn->n_goal <= 64
+             && goal.len == fn->n_goal * (Py_ssize_t)sizeof(double) && fn->n_geometry <= NAV_MAX_INPUT
+             && fn->n_goal <= NAV_MAX_INPUT
              && metric >= 0 && metric < NAV_N_METRIC && isfinite(gain) && inertia > 0 && isfinite(inertia)
              && far_inertia >= 0 && isfinite(far_inertia)
              && scale > 0 && isfinite(scale);
@@ -527,37 +668,36 @@ static PyObject *servo_frames(PyObject *self, void *closure)
     return PyLong_FromLong(((ImageServo *)self)->servo.frames);
 }
 
+/* ImageServo(fn, options, model, goal, zstar, qstar): options a dict of nav_servo_options' members. */
 static int servo_init(PyObject *self, PyObject *args, PyObject *kw)
 {
     (void)kw;
     ImageServo *s = (ImageServo *)self;
-    PyObject *index;
-    Py_buffer b[5];
-    static const char *const names[5] = {"model", "goal", "zstar", "qstar", "options"};
-    if (!PyArg_ParseTuple(args, "Oy*y*y*y*y*:ImageServo", &index, &b[0], &b[1], &b[2], &b[3], &b[4])) return -1;
+    PyObject *index, *options;
+    Py_buffer b[4];
+    nav_servo_options opt;
+    static const char *const names[4] = {"model", "goal", "zstar", "qstar"};
+    if (!PyArg_ParseTuple(args, "OO!y*y*y*y*:ImageServo", &index, &PyDict_Type, &options, &b[0], &b[1], &b[2], &b[3]))
+        return -1;
     const nav_navfn *fn = navfn_arg(index);
-    Py_ssize_t want[5] = {fn ? fn->n_geometry : 0, fn ? fn->n_goal : 0, 3, 3, NAV_N_CMP_OPT};
-    int ok = fn != NULL;
-    for (int i = 0; ok && i < 5; ++i) {
+    Py_ssize_t want[4] = {fn ? fn->n_geometry : 0, fn ? fn->n_goal : 0, 3, 3};
+    int ok = fn != NULL && fill_options(options, SERVO_OPTIONS_I, &opt) == 0;
+    for (int i = 0; ok && i < 4; ++i) {
         if (b[i].len != want[i] * (Py_ssize_t)sizeof(double)) {
             PyErr_Format(PyExc_ValueError, "ImageServo: %s: expected %zd float64 values", names[i], want[i]);
             ok = 0;
         }
     }
-    if (ok) {
-        const double *opt = b[4].buf;
-        int law = (int)opt[NAV_CMP_OPT_LAW], est = (int)opt[NAV_CMP_OPT_ESTIMATOR], plant = (int)opt[NAV_CMP_OPT_PLANT];
-        ok = law >= 0 && law < NAV_N_LAW && est >= 0 && est < NAV_N_ESTIMATOR && plant >= 0 && plant < NAV_N_PLANT
-             && opt[NAV_CMP_OPT_HOLD] > 0 && opt[NAV_CMP_OPT_SUBSTEPS] >= 1
-             && opt[NAV_CMP_OPT_SUBSTEPS] <= NAV_MAX_SUBSTEPS && opt[NAV_CMP_OPT_DELAY] >= 0
-             && opt[NAV_CMP_OPT_DELAY] <= NAV_SERVO_MAX_DELAY;
-        if (!ok) PyErr_SetString(PyExc_ValueError, "ImageServo: options out of range");
+    if (ok && !(opt.hold > 0 && opt.substeps >= 1 && opt.substeps <= NAV_MAX_SUBSTEPS && opt.delay >= 0
+                && opt.delay <= NAV_SERVO_MAX_DELAY)) {
+        PyErr_SetString(PyExc_ValueError, "ImageServo: options out of range");
+        ok = 0;
     }
-    if (ok && nav_servo_setup(&s->servo, fn, b[0].buf, b[1].buf, b[2].buf, b[3].buf, b[4].buf) != 0) {
+    if (ok && nav_servo_setup(&s->servo, fn, b[0].buf, b[1].buf, b[2].buf, b[3].buf, &opt) != 0) {
         PyErr_SetString(PyExc_ValueError, "ImageServo: the goal is not in view of the model");
         ok = 0;
     }
-    for (int i = 0; i < 5; ++i) PyBuffer_Release(&b[i]);
+    for (int i = 0; i < 4; ++i) PyBuffer_Release(&b[i]);
     s->ready = ok;
     return ok ? 0 : -1;
 }
@@ -690,6 +830,7 @@ PyMODINIT_FUNC PyInit__ext(void)
         || PyType_Ready(&ImageServoType) < 0
         || PyModule_AddObjectRef(m, "ImageServo", (PyObject *)&ImageServoType) < 0 || add_functions(m) < 0
         || PyModule_AddStringConstant(m, "VERSION", NAVSERVO_VERSION) < 0      /* the library's, servo.h */
+        || add_owned(m, "OPTIONS", option_members()) < 0                       /* every options struct's members */
         || PyModule_AddIntConstant(m, "SERVO_MAX_DELAY", NAV_SERVO_MAX_DELAY) < 0
         || PyModule_AddIntConstant(m, "MAX_SUBSTEPS", NAV_MAX_SUBSTEPS) < 0
         || PyModule_AddObjectRef(m, "IMAGE_CAP", cap) < 0

@@ -5,7 +5,6 @@
 #include <string.h>
 #include "servo.h"
 
-#define OPT_INERTIA(s) ((s)->opt[NAV_CMP_OPT_INERTIA])
 
 static int law_nf_paper(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *e,
                         double *b);
@@ -19,20 +18,20 @@ static int law_nf(nav_servo *s, const double *zm, const double *qh, const double
 {
     nav_image_eval img;
     double x[6] = {qh[0], qh[1], qh[2], qdot[0], qdot[1], qdot[2]}, r[3];
-    if ((int)s->opt[NAV_CMP_OPT_METRIC] == NAV_METRIC_IDENTITY) return law_nf_paper(s, zm, qh, qdot, e, b);
+    if (s->opt.metric == NAV_METRIC_IDENTITY) return law_nf_paper(s, zm, qh, qdot, e, b);
     (void)zm;
     s->evals++;
     s->certified = 1;
     if (!nav_image_at(&s->work, s->fn, x, s->model, s->goal, &img)) return NAV_LAW_UNUSABLE;
-    double l = s->opt[NAV_CMP_OPT_METRIC_SCALE], plus[3];        /* G = J^T J + m diag(1, 1/l^2, 1/l^2) */
-    double m = nav_image_inertia(OPT_INERTIA(s), s->far_inertia, img.phi);
+    double l = s->opt.metric_scale, plus[3];        /* G = J^T J + m diag(1, 1/l^2, 1/l^2) */
+    double m = nav_image_inertia(s->opt.inertia, s->far_inertia, img.phi);
     for (int i = 0; i < 3; ++i) r[i] = img.grad_z[i] / img.omp;
     nav_image_direction(img.J, m, l, r, NULL, e);
     nav_image_drift(img.J, s->far_inertia, img.phi, l, img.grad_z, qdot, plus);
     nav_image_direction(img.J, m, l, img.curv, plus, b);
     for (int i = 0; i < 3; ++i) b[i] = -b[i];
     double kinetic = nav_image_kinetic(img.J, m, l, qdot);
-    s->damping = nav_image_damping(s->opt[NAV_CMP_OPT_DAMPING], kinetic, s->opt[NAV_CMP_OPT_GAIN]);
+    s->damping = nav_image_damping(s->opt.damping, kinetic, s->opt.gain);
     return NAV_LAW_OK;
 }
 

@@ -255,21 +255,25 @@ int nav_shorten_hold(const nav_hold_check *h, const double *x0, double *u);
 
 /* ---- simulate.c --------------------------------------------------------------------- */
 
-/* One trajectory of navigation function fn from x0 = (q0, qdot0) (options and results by
- * NAV_SIM_OPT_* and NAV_SIM_RES_*); samples into r (cap < 2: none).  Returns the sample count. */
+/* One trajectory of navigation function fn from x0 = (q0, qdot0) under options o and limits run (results
+ * by NAV_SIM_RES_*); samples into r (cap < 2: none).  Returns the sample count. */
 long nav_simulate(const nav_navfn *fn, const double *x0, const double *geometry, const double *goal,
-                  const double *goal_q, const double *opt, nav_record *r, double *res);
+                  const double *goal_q, const nav_sim_options *o, const nav_run_limits *run, nav_record *r,
+                  double *res);
 
 /* ---- camera_loop.c ------------------------------------------------------------------ */
 
 /* The inputs of a camera loop: the true geometry, the law's model of it, the goal as the law knows it. */
 typedef struct {
     const nav_navfn *fn;
-    const double *truth, *model, *goal, *zstar, *qstar, *goal_q, *opt;
+    const double *truth, *model, *goal, *zstar, *qstar, *goal_q;
+    const nav_servo_options *servo;       /* the law's servo */
+    const nav_run_limits *run;
+    const nav_loop_options *loop;
 } nav_loop_problem;
 
-/* One camera-loop trajectory from x0 = (q0, qdot0, noise seed) (options and results by
- * NAV_CMP_OPT_* and NAV_CMP_RES_*); samples of (t, x) into r.  Returns the sample count. */
+/* One camera-loop trajectory from x0 = (q0, qdot0, noise seed) (results by NAV_CMP_RES_*); samples
+ * of (t, x) into r.  Returns the sample count. */
 long nav_camera_loop(const nav_loop_problem *p, const double *x0, nav_record *r, double *res);
 
 #endif

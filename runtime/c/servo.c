@@ -3,28 +3,28 @@
 #include <string.h>
 #include "servo.h"
 
-#define OPT(name) (s->opt[NAV_CMP_OPT_##name])
+#define OPT(name) (s->opt.name)
 
-static int second_order(const nav_servo *s) { return (int)OPT(PLANT) == NAV_PLANT_SECOND_ORDER; }
+static int second_order(const nav_servo *s) { return OPT(plant) == NAV_PLANT_SECOND_ORDER; }
 
 int nav_servo_law(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *u)
 {
     double e[3], b[3] = {0};
     s->certified = 0;
-    s->damping = OPT(DAMPING);
-    int st = NAV_LAWS[(int)OPT(LAW)](s, zm, qh, qdot, e, b);
+    s->damping = OPT(damping);
+    int st = NAV_LAWS[OPT(law)](s, zm, qh, qdot, e, b);
     if (st != NAV_LAW_OK) return st;
     if (!second_order(s)) {
-        for (int i = 0; i < 3; ++i) u[i] = -OPT(GAIN) * e[i];
-        nav_limit(u, OPT(UMAX));
+        for (int i = 0; i < 3; ++i) u[i] = -OPT(gain) * e[i];
+        nav_limit(u, OPT(umax));
         return NAV_LAW_OK;
     }
     double drive[3], brake[3];            /* a torque limit serves the damping first: the energy must fall */
-    for (int i = 0; i < 3; ++i) drive[i] = -OPT(GAIN) * e[i] + b[i], brake[i] = -s->damping * qdot[i];
-    nav_limit(brake, OPT(UMAX));
-    double room = OPT(UMAX) - nav_norm(brake, 3);
-    if (OPT(UMAX) > 0 && room > 0) nav_limit(drive, room);
-    else if (OPT(UMAX) > 0) memset(drive, 0, sizeof drive);
+    for (int i = 0; i < 3; ++i) drive[i] = -OPT(gain) * e[i] + b[i], brake[i] = -s->damping * qdot[i];
+    nav_limit(brake, OPT(umax));
+    double room = OPT(umax) - nav_norm(brake, 3);
+    if (OPT(umax) > 0 && room > 0) nav_limit(drive, room);
+    else if (OPT(umax) > 0) memset(drive, 0, sizeof drive);
     for (int i = 0; i < 3; ++i) u[i] = drive[i] + brake[i];
     return NAV_LAW_OK;
 }
@@ -40,12 +40,12 @@ static int certificate(void *ctx, const double *x, double *value)
     if (!nav_image_at(&s->work, s->fn, x, s->model, s->goal, &img)) return 0;
     double U = nav_log_barrier(img.phi, img.omp), kin = 0;
     if (second_order(s)) {
-        if ((int)OPT(METRIC) == NAV_METRIC_IMAGE)
-            kin = nav_image_kinetic(img.J, nav_image_inertia(OPT(INERTIA), s->far_inertia, img.phi), OPT(METRIC_SCALE),
+        if (OPT(metric) == NAV_METRIC_IMAGE)
+            kin = nav_image_kinetic(img.J, nav_image_inertia(OPT(inertia), s->far_inertia, img.phi), OPT(metric_scale),
                                     x + 3);
         else kin = 0.5 * (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]);
     }
-    *value = (second_order(s) ? OPT(GAIN) : 1.0) * U + kin;
+    *value = (second_order(s) ? OPT(gain) : 1.0) * U + kin;
     return 1;
 }
 
@@ -79,10 +79,10 @@ static int robustly_inside(void *ctx, const double *x)
 static int is_step(nav_servo *s, const double *qh, const double *u, const double *z0, double depth0)
 {
     double x[6], z[3], v, depth[3], vis, ze = s->model[0] * s->model[NAV_PREPARED_TAN_ALPHA];
-    if (fabs(OPT(HOLD) * u[0]) > NAV_SERVO_STEP || OPT(HOLD) * hypot(u[1], u[2]) > NAV_SERVO_STEP * depth0) return 0;
-    int substeps = nav_substeps(OPT(SUBSTEPS));
+    if (fabs(OPT(hold) * u[0]) > NAV_SERVO_STEP || OPT(hold) * hypot(u[1], u[2]) > NAV_SERVO_STEP * depth0) return 0;
+    int substeps = nav_substeps(OPT(substeps));
     for (int k = 1; k <= substeps; ++k) {
-        NAV_PLANTS[NAV_PLANT_FIRST_ORDER].hold(qh, u, OPT(HOLD) * k / substeps, x);
+        NAV_PLANTS[NAV_PLANT_FIRST_ORDER].hold(qh, u, OPT(hold) * k / substeps, x);
         nav_call(&s->work, navservo_sense, x, s->model, NULL, z, &v, depth, &vis);
         if (!(vis > 0.5)) return 0;
         for (int i = 0; i < 3; ++i) if (fabs(z[i] - z0[i]) > NAV_SERVO_STEP * ze) return 0;
@@ -111,9 +111,9 @@ static int command_at(nav_servo *s, const double *zm, const double *qh, const do
         if (!second_order(s)) bound_step(s, qh, u);
         double x0[6] = {qh[0], qh[1], qh[2], 0, 0, 0};
         if (second_order(s)) for (int i = 0; i < 3; ++i) x0[3 + i] = qdot[i];
-        nav_hold_check h = {&NAV_PLANTS[(int)OPT(PLANT)], certificate, s, OPT(HOLD), nav_substeps(OPT(SUBSTEPS)),
-                            OPT(UMAX), second_order(s),
-                            (int)OPT(ESTIMATOR) == NAV_ESTIMATOR_EKF && OPT(NOISE) > 0 ? robustly_inside : NULL};
+        nav_hold_check h = {&NAV_PLANTS[OPT(plant)], certificate, s, OPT(hold), nav_substeps(OPT(substeps)),
+                            OPT(umax), second_order(s),
+                            OPT(estimator) == NAV_ESTIMATOR_EKF && OPT(noise) > 0 ? robustly_inside : NULL};
         if (!nav_shorten_hold(&h, x0, u) && h.robust) return NAV_LAW_UNCERTAIN;
     }
     return st;
@@ -122,15 +122,15 @@ static int command_at(nav_servo *s, const double *zm, const double *qh, const do
 /* The command that stops: zero, or the braking torque -K_d qdot (limited). */
 static void stop(const nav_servo *s, const double *qdot, double *u)
 {
-    for (int i = 0; i < 3; ++i) u[i] = second_order(s) ? -OPT(DAMPING) * qdot[i] : 0.0;
-    nav_limit(u, OPT(UMAX));
+    for (int i = 0; i < 3; ++i) u[i] = second_order(s) ? -OPT(damping) * qdot[i] : 0.0;
+    nav_limit(u, OPT(umax));
 }
 
 /* One period of the command held: the model plant's displacement, pushed onto the recent
  * periods, the pose estimate moved by it and its uncertainty grown; the velocity moves on. */
 static void advance(nav_servo *s)
 {
-    double T = OPT(HOLD), d[3];
+    double T = OPT(hold), d[3];
     for (int i = 0; i < 3; ++i) {
         d[i] = second_order(s) ? T * s->v[i] + 0.5 * T * T * s->u[i] : T * s->u[i];
         if (second_order(s)) s->v[i] += T * s->u[i];
@@ -141,7 +141,7 @@ static void advance(nav_servo *s)
     else if (s->still == 0) s->restart = 1;   /* at rest: the filter starts over from frames of this pose */
     if (s->have_pose) {
         for (int i = 0; i < 3; ++i) s->q[i] += d[i];
-        NAV_ESTIMATORS[(int)OPT(ESTIMATOR)].predict(s);
+        NAV_ESTIMATORS[OPT(estimator)].predict(s);
     }
 }
 
@@ -155,14 +155,14 @@ static int detected(const nav_servo *s, const double *zm)
 static int step(nav_servo *s, const double *z, double t, const double *qdot, double *u)
 {
     static const double rest[3] = {0, 0, 0};
-    int delay = (int)OPT(DELAY), status;
+    int delay = (int)OPT(delay), status;
     if (z && !(isfinite(z[0]) && isfinite(z[1]) && isfinite(z[2]))) return NAV_SERVO_E_MEASUREMENT;
     if (!isfinite(t) || (s->frames > 0 && !(t > s->t))) return NAV_SERVO_E_TIME;
     if (second_order(s) && !(qdot && isfinite(qdot[0]) && isfinite(qdot[1]) && isfinite(qdot[2])))
         return NAV_SERVO_E_VELOCITY;
     if (!second_order(s)) qdot = rest;
     if (s->frames > 0) {                  /* every whole period since the last frame held its command */
-        double periods = fmin(fmax(round((t - s->t) / OPT(HOLD)), 1), NAV_SERVO_MAX_PERIODS);
+        double periods = fmin(fmax(round((t - s->t) / OPT(hold)), 1), NAV_SERVO_MAX_PERIODS);
         for (int j = 0; j < (int)periods; ++j) advance(s);
     }
     s->t = t;
@@ -170,11 +170,11 @@ static int step(nav_servo *s, const double *z, double t, const double *qdot, dou
     if (z && detected(s, z)) {
         double since[3] = {0, 0, 0}, qh[3], zl[3], facing, depth[3], vis;
         for (int j = 0; j < delay; ++j) for (int i = 0; i < 3; ++i) since[i] += s->moved[j][i];
-        if (NAV_ESTIMATORS[(int)OPT(ESTIMATOR)].estimate(s, z, since, qh) == NAV_LAW_OK) {
+        if (NAV_ESTIMATORS[OPT(estimator)].estimate(s, z, since, qh) == NAV_LAW_OK) {
             memcpy(s->q, qh, sizeof qh);
             s->have_pose = 1;
             memcpy(zl, z, sizeof zl);     /* a law that reads the image gets the model image of the pose now */
-            if (delay > 0 || (int)OPT(ESTIMATOR) != NAV_ESTIMATOR_FRAME)
+            if (delay > 0 || OPT(estimator) != NAV_ESTIMATOR_FRAME)
                 nav_call(&s->work, navservo_sense, qh, s->model, NULL, zl, &facing, depth, &vis);
             int st = command_at(s, zl, qh, qdot, s->u);
             status = st == NAV_LAW_OK ? NAV_SERVO_OK : st == NAV_LAW_SINGULAR ? NAV_SERVO_SINGULAR : NAV_SERVO_PREDICTED;
@@ -218,7 +218,7 @@ void nav_servo_hold(nav_servo *s, const double *u) { memcpy(s->u, u, sizeof s->u
 
 const double *nav_servo_covariance(const nav_servo *s)
 {
-    return s->have_pose && (int)OPT(ESTIMATOR) == NAV_ESTIMATOR_EKF ? s->P : NULL;
+    return s->have_pose && OPT(estimator) == NAV_ESTIMATOR_EKF ? s->P : NULL;
 }
 
 void nav_servo_reset(nav_servo *s)
@@ -239,7 +239,7 @@ void nav_servo_reset(nav_servo *s)
 }
 
 int nav_servo_setup(nav_servo *s, const nav_navfn *fn, const double *model, const double *goal,
-                    const double *zstar, const double *qstar, const double *opt)
+                    const double *zstar, const double *qstar, const nav_servo_options *opt)
 {
     double z[3];
     if (fn->n_geometry > NAV_SERVO_MAX_INPUT || fn->n_goal > NAV_SERVO_MAX_INPUT) return NAV_SERVO_E_BLOWUP;
@@ -248,9 +248,9 @@ int nav_servo_setup(nav_servo *s, const nav_navfn *fn, const double *model, cons
     memcpy(s->goal, goal, fn->n_goal * sizeof(double));
     memcpy(s->zstar, zstar, sizeof s->zstar);
     memcpy(s->qstar, qstar, sizeof s->qstar);
-    memcpy(s->opt, opt, sizeof s->opt);
+    s->opt = *opt;
     nav_call(&s->work, navservo_interaction, qstar, model, NULL, z, s->lstar, NULL, NULL);
-    s->far_inertia = nav_far_inertia_at(&s->work, fn, qstar, model, goal, OPT(METRIC_SCALE));
+    s->far_inertia = nav_far_inertia_at(&s->work, fn, qstar, model, goal, OPT(metric_scale));
     nav_servo_reset(s);
     return isfinite(z[0]) && isfinite(z[1]) && isfinite(z[2]) ? 0 : NAV_SERVO_E_GOAL;
 }
@@ -273,7 +273,6 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p)
     const nav_navfn *fn = NULL;
     char name[64];
     double raw[11], model[NAV_SERVO_MAX_INPUT], goal[NAV_SERVO_MAX_INPUT], z[3], y[3], slope[3], v, depth[3], vis;
-    double opt[NAV_N_CMP_OPT] = {0};
     if (!(isfinite(p->focal_length) && p->focal_length > 0 && p->half_angle > 0 && p->half_angle < M_PI / 2
           && finite_all(p->world_in_camera, 3)))
         return NAV_SERVO_E_CAMERA;
@@ -288,8 +287,7 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p)
         if (f->k == 0) fn = f;
     }
     if (fn == NULL || strlen(p->blowup) > 40) return NAV_SERVO_E_BLOWUP;
-    if (!(p->law >= 0 && p->law < NAV_N_LAW && p->metric >= 0 && p->metric < NAV_N_METRIC && p->plant >= 0
-          && p->plant < NAV_N_PLANT))
+    if (!((unsigned)p->law < NAV_N_LAW && (unsigned)p->metric < NAV_N_METRIC && (unsigned)p->plant < NAV_N_PLANT))
         return NAV_SERVO_E_LAW;
     if (!(isfinite(p->gain) && p->gain > 0 && isfinite(p->inertia) && p->inertia > 0 && isfinite(p->damping)
           && p->damping >= 0 && isfinite(p->umax) && p->umax >= 0))
@@ -297,7 +295,7 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p)
     if (!(isfinite(p->rate) && p->rate > 0 && p->substeps >= 1 && p->substeps <= NAV_MAX_SUBSTEPS))
         return NAV_SERVO_E_RATE;
     if (!(p->delay >= 0 && p->delay <= NAV_SERVO_MAX_DELAY)) return NAV_SERVO_E_DELAY;
-    if (!(p->estimator >= 0 && p->estimator < NAV_N_ESTIMATOR)) return NAV_SERVO_E_ESTIMATOR;
+    if (!((unsigned)p->estimator < NAV_N_ESTIMATOR)) return NAV_SERVO_E_ESTIMATOR;
     if (!(isfinite(p->noise) && p->noise >= 0)) return NAV_SERVO_E_NOISE;
     double in[11] = {p->focal_length, p->half_angle, p->features[0], p->features[1], p->features[2],
                      p->world_in_camera[0], p->world_in_camera[1], p->world_in_camera[2],
@@ -312,20 +310,11 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p)
     if (blowup == NULL) return NAV_SERVO_E_BLOWUP;
     nav_call(&s->work, blowup, z, model, NULL, y, slope, NULL, NULL);
     goal[0] = y[0], goal[1] = y[1], goal[2] = y[2], goal[3] = p->k;
-    opt[NAV_CMP_OPT_LAW] = p->law;
-    opt[NAV_CMP_OPT_ESTIMATOR] = p->estimator;
-    opt[NAV_CMP_OPT_PLANT] = p->plant;
-    opt[NAV_CMP_OPT_METRIC] = p->metric;
-    opt[NAV_CMP_OPT_INERTIA] = p->inertia;
-    opt[NAV_CMP_OPT_GAIN] = p->gain;
-    opt[NAV_CMP_OPT_DAMPING] = p->damping;
-    opt[NAV_CMP_OPT_UMAX] = p->umax;
-    opt[NAV_CMP_OPT_HOLD] = 1.0 / p->rate;
-    opt[NAV_CMP_OPT_DELAY] = p->delay;
-    opt[NAV_CMP_OPT_NOISE] = p->noise;
-    opt[NAV_CMP_OPT_SUBSTEPS] = p->substeps;
-    opt[NAV_CMP_OPT_SCALE] = opt[NAV_CMP_OPT_METRIC_SCALE] = p->features[2] - p->features[0];
-    return nav_servo_setup(s, fn, model, goal, z, p->goal, opt);
+    nav_servo_options opt = {.law = p->law, .estimator = p->estimator, .plant = p->plant, .metric = p->metric,
+                             .inertia = p->inertia, .gain = p->gain, .damping = p->damping, .umax = p->umax,
+                             .hold = 1.0 / p->rate, .delay = p->delay, .noise = p->noise, .substeps = p->substeps,
+                             .metric_scale = p->features[2] - p->features[0]};
+    return nav_servo_setup(s, fn, model, goal, z, p->goal, &opt);
 }
 
 const char *nav_servo_message(int code)

@@ -41,7 +41,7 @@
 #define NAV_SERVO_MAX_PERIODS 10000      /* periods between two frames the prediction follows */
 #define NAV_SERVO_STEP 0.25              /* a certified first-order step: image, turn and move bounds (is_step) */
 #define NAV_SERVO_CONFIDENCE 3.0        /* a filtered estimate's sigma points, in standard deviations */
-#define NAV_SERVO_MAX_INPUT 16            /* the largest prepared geometry or goal input it can hold */
+#define NAV_SERVO_MAX_INPUT NAV_MAX_INPUT /* the largest prepared geometry or goal input it holds (generated) */
 
 /* What nav_servo_step returns.  Non-negative: a command was written; negative: bad input,
  * nothing changed (the servo's state is as before the call). */
@@ -74,14 +74,14 @@ typedef struct {
     double goal[3];                       /* q* = (theta, x, y), with the edge in view */
     double k;                             /* phi's exponent, > 7/2 (4 and 6 have specialised code) */
     const char *blowup;                   /* "rational" (navservo's default) or "tan" */
-    int law;                              /* NAV_LAW_NF (navservo's), NAV_LAW_IBVS_DESIRED, ... */
-    int metric;                           /* NAV_METRIC_IMAGE (default) or NAV_METRIC_IDENTITY */
+    nav_law_kind law;                     /* NAV_LAW_NF (navservo's), NAV_LAW_IBVS_DESIRED, ... */
+    nav_metric_kind metric;               /* NAV_METRIC_IMAGE (default) or NAV_METRIC_IDENTITY */
     double gain, inertia, damping;        /* u = -gain e (- damping qdot + b, second order); inertia m > 0 */
     double umax;                          /* |u| limit, 0: none (second order: damping first) */
-    int plant;                            /* NAV_PLANT_FIRST_ORDER (velocity) or NAV_PLANT_SECOND_ORDER (torque) */
+    nav_plant_kind plant;                 /* NAV_PLANT_FIRST_ORDER (velocity) or NAV_PLANT_SECOND_ORDER (torque) */
     double rate;                          /* frames a second; the command is held 1 / rate */
     int delay;                            /* known latency, whole frames, 0..NAV_SERVO_MAX_DELAY */
-    int estimator;                        /* NAV_ESTIMATOR_FRAME (one frame) or NAV_ESTIMATOR_EKF */
+    nav_estimator_kind estimator;         /* NAV_ESTIMATOR_FRAME (one frame) or NAV_ESTIMATOR_EKF */
     double noise;                         /* the image noise sigma the filter assumes (image units); > 0 with
                                            * the filter also certifies each command for its sigma points */
     int substeps;                         /* visibility checks of a held command per period, 1..NAV_MAX_SUBSTEPS */
@@ -94,7 +94,7 @@ typedef struct {
     double model[NAV_SERVO_MAX_INPUT], goal[NAV_SERVO_MAX_INPUT];
     double zstar[3], qstar[3], lstar[9];  /* the goal image, pose and interaction matrix of the model */
     double far_inertia;                   /* the image law's inertia toward dV (nav_far_inertia at the goal) */
-    double opt[NAV_N_CMP_OPT];            /* the law's options, by NAV_CMP_OPT_* */
+    nav_servo_options opt;                /* the law's options */
     double u[3], v[3];                    /* the command held and the velocity it was computed with */
     double q[3];                          /* the pose estimate now (valid if have_pose) */
     double P[9];                          /* its covariance (the filter) */
@@ -113,10 +113,10 @@ typedef struct {
 int nav_servo_init(nav_servo *s, const nav_servo_params *p);
 /* Prepare the servo from prepared inputs (navservo's Python side): navigation function fn, the
  * model's prepared geometry, the goal input (y*, k), the goal image z* and pose q*, and the options
- * by NAV_CMP_OPT_* (law, estimator, plant, metric, inertia, gain, damping, umax, hold, delay, noise,
- * substeps).  Returns 0, or NAV_SERVO_E_GOAL if z* is not an image. */
+ * (copied; they are not checked here: nav_servo_init checks its parameters).  Returns 0, or
+ * NAV_SERVO_E_GOAL if z* is not an image. */
 int nav_servo_setup(nav_servo *s, const nav_navfn *fn, const double *model, const double *goal,
-                    const double *zstar, const double *qstar, const double *opt);
+                    const double *zstar, const double *qstar, const nav_servo_options *opt);
 /* Replace the command the servo holds (after a step) with the one actually sent, u: a supervisor
  * running several servos on one body tells each what the body was given, so that their
  * predictions follow the body. */

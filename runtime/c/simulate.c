@@ -24,11 +24,11 @@
 #include <string.h>
 #include "nav.h"
 
-#define OPT(name) (c->opt[NAV_SIM_OPT_##name])
-
 typedef struct {
     const nav_navfn *fn;
-    const double *geometry, *goal, *opt;
+    const double *geometry, *goal;
+    const nav_sim_options *o;
+    const nav_run_limits *run;
     const nav_plant *plant;
     nav_limits limits;
     long evals;
@@ -47,16 +47,16 @@ static int nav_at(sim_ctx *c, const double *q, double *phi, double *omp, double 
     return !isnan(*phi);
 }
 
-static int second_order(const sim_ctx *c) { return (int)OPT(PLANT) == NAV_PLANT_SECOND_ORDER; }
-static int barrier(const sim_ctx *c) { return (int)OPT(FLOW) == NAV_FLOW_BARRIER; }
-static int image_metric(const sim_ctx *c) { return (int)OPT(METRIC) == NAV_METRIC_IMAGE; }
+static int second_order(const sim_ctx *c) { return c->o->plant == NAV_PLANT_SECOND_ORDER; }
+static int barrier(const sim_ctx *c) { return c->o->flow == NAV_FLOW_BARRIER; }
+static int image_metric(const sim_ctx *c) { return c->o->metric == NAV_METRIC_IMAGE; }
 /* The second-order barrier flow of the identity metric runs on its own clock (field rescaled). */
 static int rescaled(const sim_ctx *c) { return second_order(c) && barrier(c) && !image_metric(c); }
 
 static void saturate(const sim_ctx *c, double *u)
 {
     double n = nav_norm(u, 3);
-    if (OPT(VMAX) > 0 && n > OPT(VMAX)) for (int i = 0; i < 3; ++i) u[i] *= OPT(VMAX) / n;
+    if (c->o->vmax > 0 && n > c->o->vmax) for (int i = 0; i < 3; ++i) u[i] *= c->o->vmax / n;
 }
 
 /* The image-metric law at x = (q, qdot), G = J^T J + m(q) S (nav_image_direction, nav_image_inertia):
@@ -70,15 +70,15 @@ static int control_image(sim_ctx *c, const double *x, double *u, double *phi, do
     if (!nav_image_at(&c->work, c->fn, x, c->geometry, c->goal, &e)) { *phi = *omp = NAN; return 0; }
     *phi = e.phi;
     *omp = e.omp;
-    double scale = barrier(c) ? OPT(GAIN) / e.omp : OPT(GAIN);
+    double scale = barrier(c) ? c->o->gain / e.omp : c->o->gain;
     for (int i = 0; i < 3; ++i) r[i] = scale * e.grad_z[i] + (second_order(c) ? e.curv[i] : 0);
-    double m = nav_image_inertia(OPT(INERTIA), c->far_inertia, e.phi);
-    if (second_order(c)) nav_image_drift(e.J, c->far_inertia, e.phi, OPT(SCALE), e.grad_z, x + 3, plus);
-    nav_image_direction(e.J, m, OPT(SCALE), r, second_order(c) ? plus : NULL, d);
+    double m = nav_image_inertia(c->o->inertia, c->far_inertia, e.phi);
+    if (second_order(c)) nav_image_drift(e.J, c->far_inertia, e.phi, c->run->scale, e.grad_z, x + 3, plus);
+    nav_image_direction(e.J, m, c->run->scale, r, second_order(c) ? plus : NULL, d);
     for (int i = 0; i < 3; ++i) u[i] = -d[i];
     if (second_order(c)) {
-        c->kin = nav_image_kinetic(e.J, m, OPT(SCALE), x + 3);
-        double damping = nav_image_damping(OPT(DAMPING), c->kin, OPT(GAIN));
+        c->kin = nav_image_kinetic(e.J, m, c->run->scale, x + 3);
+        double damping = nav_image_damping(c->o->damping, c->kin, c->o->gain);
         for (int i = 0; i < 3; ++i) u[i] -= damping * x[3 + i];
     } else {
         saturate(c, u);
@@ -93,11 +93,11 @@ static int control(sim_ctx *c, const double *x, double *u, double *phi, double *
     double g[3];
     c->kin = 0.5 * (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]);
     if (!nav_at(c, x, phi, omp, g, NULL)) return 0;
-    double scale = OPT(GAIN);
+    double scale = c->o->gain;
     if (!second_order(c) && barrier(c)) scale /= *omp;          /* barrier flow: -grad phi / (1 - phi) */
     for (int i = 0; i < 3; ++i) u[i] = -scale * g[i];
     if (second_order(c)) {
-        for (int i = 0; i < 3; ++i) u[i] -= OPT(DAMPING) * x[3 + i];
+        for (int i = 0; i < 3; ++i) u[i] -= c->o->damping * x[3 + i];
     } else {
         saturate(c, u);
     }
@@ -124,13 +124,13 @@ static int field_and_jacobian(void *ctx, const double *x, double *f)
     if (!nav_at(c, x, &c->phi, &c->omp, g, H)) return NAV_END_LEFT_VIEW;
     double s = barrier(c) ? 1 / c->omp : 1;
     for (int i = 0; i < 3; ++i) {
-        f[i] = -OPT(GAIN) * s * g[i];
+        f[i] = -c->o->gain * s * g[i];
         for (int j = 0; j < 3; ++j)
-            c->Jn[3 * i + j] = -OPT(GAIN) * (s * H[3 * i + j] + (barrier(c) ? s * s * g[i] * g[j] : 0));
+            c->Jn[3 * i + j] = -c->o->gain * (s * H[3 * i + j] + (barrier(c) ? s * s * g[i] * g[j] : 0));
     }
-    if (OPT(VMAX) > 0) {             /* saturation scales f; J is kept as a W-matrix */
+    if (c->o->vmax > 0) {             /* saturation scales f; J is kept as a W-matrix */
         double n = nav_norm(f, 3);
-        if (n > OPT(VMAX)) for (int i = 0; i < 3; ++i) f[i] *= OPT(VMAX) / n;
+        if (n > c->o->vmax) for (int i = 0; i < 3; ++i) f[i] *= c->o->vmax / n;
     }
     return 0;
 }
@@ -150,7 +150,7 @@ static void solve_second(void *ctx, double gh, const double *r, double *k)
 {
     sim_ctx *c = ctx;
     for (int i = 0; i < 3; ++i) {
-        k[3 + i] = r[3 + i] / (1 + gh * c->ros2_s * OPT(DAMPING));
+        k[3 + i] = r[3 + i] / (1 + gh * c->ros2_s * c->o->damping);
         k[i] = r[i] + gh * c->ros2_s * k[3 + i];
     }
 }
@@ -166,8 +166,8 @@ static int descends(const sim_ctx *c, double phi0, double omp0, double k0, doubl
         u0 = nav_log_barrier(phi0, omp0);
         du = nav_log_barrier(phi1, omp1) - u0;
     }
-    double e0 = OPT(GAIN) * u0 + k0;
-    return OPT(GAIN) * du + (k1 - k0) <= 4 * DBL_EPSILON * e0;     /* non-increasing up to rounding */
+    double e0 = c->o->gain * u0 + k0;
+    return c->o->gain * du + (k1 - k0) <= 4 * DBL_EPSILON * e0;     /* non-increasing up to rounding */
 }
 
 static void finish(const sim_ctx *c, double *res, int reason, double t, const double *x, long steps,
@@ -200,7 +200,7 @@ static void record(sim_ctx *c, nav_record *r, double t, const double *x, double 
 static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
 {
     int n = second_order(c) ? 6 : 3;
-    double k[7][6], xn[6], est[6], phi, omp, kin, err, stiffness = 0, t = 0, h = OPT(H0);
+    double k[7][6], xn[6], est[6], phi, omp, kin, err, stiffness = 0, t = 0, h = c->run->h0;
     long steps = 0, rejected = 0;
     int implicit = 0, stiff_steps = 0;
     memset(k, 0, sizeof k);
@@ -208,7 +208,7 @@ static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
     phi = c->phi;
     omp = c->omp;
     kin = c->kin;
-    double L = OPT(SCALE);                        /* lengths in units of the body's scale: the same for any size */
+    double L = c->run->scale;                        /* lengths in units of the body's scale: the same for any size */
     h = fmin(h, 1e-2 * (1 + nav_scaled_norm(x, n, L)) / fmax(nav_scaled_norm(k[0], n, L), 1e-300));  /* moves ~1 % */
     double min_omp = omp;
     record(c, r, t, x, phi, omp, 1);
@@ -217,20 +217,20 @@ static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
         if (end < 0 && h * nav_scaled_norm(k[0], n, L) < 1e-15 * (1 + nav_scaled_norm(x, n, L)))
             end = NAV_END_STALLED;                                                  /* no longer moving */
         if (end >= 0) { finish(c, res, end, t, x, steps, rejected, phi, omp, min_omp); break; }
-        if (t + h > OPT(T_MAX)) h = OPT(T_MAX) - t;
+        if (t + h > c->run->t_max) h = c->run->t_max - t;
         int stiff = rescaled(c) && omp < 1e-2;
         double order = stiff || implicit ? 2 : 5;
         if (stiff) c->ros2_s = 1 / omp;
         int failed = implicit ? nav_ros2_step(rhs, field_and_jacobian, solve_first, c, 3, x, k[0], h, xn, k[6], est)
                    : stiff ? nav_ros2_step(rhs, rhs, solve_second, c, 6, x, k[0], h, xn, k[6], est)
-                           : nav_dopri5_step(rhs, c, n, x, k, h, OPT(ATOL), OPT(RTOL), L, xn, &err, &stiffness);
+                           : nav_dopri5_step(rhs, c, n, x, k, h, c->run->atol, c->run->rtol, L, xn, &err, &stiffness);
         if (failed) { h *= 0.25; ++rejected; continue; }       /* a stage left V */
         if (implicit) {                     /* the error filtered by W^-1: stiff components do not limit h */
             double fe[3];
             solve_first(c, (1 + 1 / sqrt(2.0)) * h, est, fe);
-            err = nav_error_norm(3, x, xn, fe, OPT(ATOL), fmax(OPT(RTOL), 1e-5), L);
+            err = nav_error_norm(3, x, xn, fe, c->run->atol, fmax(c->run->rtol, 1e-5), L);
         } else if (stiff) {                 /* the velocity is slaved to the slow manifold: control position */
-            err = nav_error_norm(3, x, xn, est, OPT(ATOL), fmax(OPT(RTOL), 1e-5), L);
+            err = nav_error_norm(3, x, xn, est, c->run->atol, fmax(c->run->rtol, 1e-5), L);
         }
         if (!(err <= 1) || !descends(c, phi, omp, kin, c->phi, c->omp, c->kin)) {
             h *= !(err <= 1) ? nav_shrink(err, order) : 0.5;
@@ -276,7 +276,7 @@ static int certificate(void *ctx, const double *x, double *value)
     if (!control(c, x, u, &phi, &omp)) return 0;
     double log_u = nav_log_barrier(phi, omp);
     if (!second_order(c)) *value = log_u;
-    else *value = OPT(GAIN) * (image_metric(c) && barrier(c) ? log_u : phi) + c->kin;
+    else *value = c->o->gain * (image_metric(c) && barrier(c) ? log_u : phi) + c->kin;
     return 1;
 }
 
@@ -284,9 +284,9 @@ static int certificate(void *ctx, const double *x, double *value)
 static void held_command(sim_ctx *c, const double *x, double *u, double *phi, double *omp)
 {
     control(c, x, u, phi, omp);
-    if (OPT(SAFE_HOLD) < 0.5) return;
-    nav_hold_check h = {c->plant, certificate, c, OPT(HOLD), nav_substeps(OPT(SUBSTEPS)),
-                        second_order(c) ? 0 : OPT(VMAX), second_order(c), NULL};
+    if (!c->o->safe_hold) return;
+    nav_hold_check h = {c->plant, certificate, c, c->o->hold, nav_substeps(c->o->substeps),
+                        second_order(c) ? 0 : c->o->vmax, second_order(c), NULL};
     nav_shorten_hold(&h, x, u);
 }
 
@@ -294,20 +294,20 @@ static void run_sampled(sim_ctx *c, double *x, nav_record *r, double *res)
 {
     double u[3], xs[6], phi, omp, t = 0;
     long steps = 0;
-    int sub = nav_substeps(OPT(SUBSTEPS));
+    int sub = nav_substeps(c->o->substeps);
     held_command(c, x, u, &phi, &omp);
     double min_omp = omp;
     record(c, r, t, x, phi, omp, 1);
     for (;;) {
         int end = nav_verdict(&c->limits, t, x, steps);
         if (end >= 0) { finish(c, res, end, t, x, steps, 0, phi, omp, min_omp); break; }
-        if (!nav_hold_period(c->plant, inside, c, x, u, OPT(HOLD), sub, xs, NULL)) {
+        if (!nav_hold_period(c->plant, inside, c, x, u, c->o->hold, sub, xs, NULL)) {
             memcpy(x, xs, sizeof xs);
-            finish(c, res, NAV_END_LEFT_VIEW, t + OPT(HOLD), x, steps, 0, NAN, NAN, min_omp);
-            record(c, r, t + OPT(HOLD), x, NAN, NAN, 1);
+            finish(c, res, NAV_END_LEFT_VIEW, t + c->o->hold, x, steps, 0, NAN, NAN, min_omp);
+            record(c, r, t + c->o->hold, x, NAN, NAN, 1);
             return;
         }
-        t += OPT(HOLD);
+        t += c->o->hold;
         memcpy(x, xs, sizeof xs);
         ++steps;
         held_command(c, x, u, &phi, &omp);
@@ -318,21 +318,22 @@ static void run_sampled(sim_ctx *c, double *x, nav_record *r, double *res)
 }
 
 long nav_simulate(const nav_navfn *fn, const double *x0, const double *geometry, const double *goal,
-                  const double *goal_q, const double *opt, nav_record *r, double *res)
+                  const double *goal_q, const nav_sim_options *o, const nav_run_limits *run, nav_record *r,
+                  double *res)
 {
-    sim_ctx c = {.fn = fn, .geometry = geometry, .goal = goal, .opt = opt, .evals = 0};
-    c.plant = &NAV_PLANTS[(int)opt[NAV_SIM_OPT_PLANT]];
-    c.limits = (nav_limits){goal_q, opt[NAV_SIM_OPT_TOL], opt[NAV_SIM_OPT_T_MAX], opt[NAV_SIM_OPT_MAX_STEPS],
-                            INFINITY, second_order(&c), opt[NAV_SIM_OPT_SCALE]};
+    sim_ctx c = {.fn = fn, .geometry = geometry, .goal = goal, .o = o, .run = run, .evals = 0};
+    c.plant = &NAV_PLANTS[o->plant];
+    c.limits = (nav_limits){goal_q, run->tol, run->t_max, (double)run->max_steps, INFINITY, second_order(&c),
+                            run->scale};
     double x[6];
     memcpy(x, x0, sizeof x);
     if (!second_order(&c)) for (int i = 3; i < 6; ++i) x[i] = 0;
-    c.far_inertia = nav_far_inertia_at(&c.work, fn, goal_q, geometry, goal, opt[NAV_SIM_OPT_SCALE]);
+    c.far_inertia = nav_far_inertia_at(&c.work, fn, goal_q, geometry, goal, run->scale);
     if (!inside(&c, x)) {
         finish(&c, res, NAV_END_LEFT_VIEW, 0, x, 0, 0, NAN, NAN, NAN);
         return 0;
     }
-    if (opt[NAV_SIM_OPT_HOLD] > 0) run_sampled(&c, x, r, res);
+    if (o->hold > 0) run_sampled(&c, x, r, res);
     else run_continuous(&c, x, r, res);
     return r->count;
 }
