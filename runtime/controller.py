@@ -35,51 +35,52 @@ INERTIA_RULE = 4.0
 #: with L* = L at the goal (C: nav_image_inertia, nav_far_inertia).
 IMAGE_CAP = float(_ext.IMAGE_CAP)
 #: The default exponent of phi: k = 6 turns the barrier flow toward the goal sooner than the paper's
-#: example k = 4 (second-order image law 12.6 s against 17.2 s median to 1e-3 in `navservo compare`).
+#: example k = 4 (measured: the documentation's "Metrics" page).
 DEFAULT_K = 6.0
 
 
 class EdgeController(Servo):
     """The navigation-function servo for one edge and one goal pose.
 
-    phi is a navigation function on the visible set V: 0 at the goal, 1 on the boundary
-    of V, no other minimum.  The flow u = -grad phi keeps the edge in view and converges
-    to the goal from every start in V.
+    ``phi`` is a navigation function on the visible set V: 0 at the goal, 1 on the boundary of V,
+    no other minimum.  The law ``u = -gain M grad phi`` keeps the edge in view and converges to
+    the goal from every start in V, for any smooth positive definite metric ``M`` (``phi``
+    decreases at the rate ``gain grad phi^T M grad phi``).
 
-    camera, edge: the geometry; goal: the goal configuration q* = (theta, x, y), which must
-    lie in V; k > 7/2: the navigation function's exponent; blowup: the map beta (see
-    ``BLOWUPS``).
+    Parameters
+    ----------
+    camera : Camera
+        The camera.
+    edge : Edge
+        The edge and its three features.
+    goal : (3,) array_like
+        The goal configuration ``q* = (theta, x, y)``; it must lie in V.
+    k : float
+        The navigation function's exponent, ``k > 7/2``; default 6 (``DEFAULT_K``).
+    blowup : str
+        The map beta (one of ``BLOWUPS``).
+    metric : {"image", "identity"}
+        ``"image"`` (default): ``M = G^-1``, ``G = L^T L + m S``, ``L = dz/dq`` the interaction
+        matrix, ``S = diag(1, 1/l^2, 1/l^2)`` for the edge's feature span ``l``, so that nearly
+        ``z' = -gain grad_z phi``: the image follows the gradient flow of ``phi``.
+        ``"identity"``: the paper's eq. 17, ``u = -gain grad phi``.
+    gain : float or None
+        A positive gain, or None (default) for the gain rule: the slowest local rate of the flow at
+        the goal is 1, as for IBVS (``rates`` lists them all).  ``metric="identity", gain=1`` is the
+        paper's law exactly.
+    inertia : float or None
+        ``m > 0`` of the image metric at the goal, or None (default) for the inertia rule,
+        ``INERTIA_RULE`` times the smallest eigenvalue of ``S^-1/2 L^T L S^-1/2`` at the goal.  Away
+        from the goal it grows, ``m(q) = m + phi(q)^2 far_inertia`` (``inertia_at``), which bounds
+        how far a wrong camera model's ``L`` can turn the command (``navservo verify``, claim 10).
 
-    metric: the law u = -gain M grad phi.  "image" (default): M = G^-1 with G = L^T L + m S,
-    L = dz/dq the Jacobian of the image z = c(psi(q)) (the interaction matrix), m the inertia
-    and S = diag(1, 1/l^2, 1/l^2) for the body's length scale l (the edge's feature span), so
-    that m weighs a radian and a body length alike at any size, and so that nearly
-    z' = -gain grad_z phi: the image itself follows the gradient flow of phi, well conditioned at
-    the goal (local rates within 5.3 of each other for the default problem, against 694 for the
-    paper's); second order, the mechanical system of kinetic energy q'^T G q' / 2 = |z'|^2 / 2 +
-    m |q'|_l^2 / 2 on the barrier potential, damped by K_d (1 + 4 T / gain) (T the kinetic energy:
-    a fast body is braked harder, which keeps a wrong camera model from throwing it out of view).
-    "identity": the paper's eq. 17, u = -gain grad phi.  Both keep V invariant and the goal the
-    only attractor (phi decreases at the rate grad phi^T M grad phi).
-    inertia: m > 0 of the image metric at the goal, or None (default) for the inertia rule,
-    INERTIA_RULE = 4 times the smallest eigenvalue of S^-1/2 L^T L S^-1/2 at the goal: it bounds M
-    where L nearly drops rank (and the second-order speed), at the price of a fifth of the image
-    speed in the least observable direction at the goal, which the gain rule makes up.  Away from
-    the goal the law's inertia grows, m(q) = m + phi(q)^2 far_inertia (``inertia_at``), with
-    far_inertia = tr(S^-1/2 L*^T L* S^-1/2) / IMAGE_CAP from L* at the goal: the local rates and the
-    gain rule are those of m, and where phi ~ 1 (most of V) the metric weighs the pose in every
-    direction at least 1 / IMAGE_CAP as much as the image does at the goal, so that with the true
-    L = L^ (I + Delta) (L^ the model's) phi still decreases wherever |S^1/2 Delta S^-1/2| < 1 /
-    sqrt(cond G) (``navservo verify``, claim 10): a wrong feature spacing b is Delta = diag(0, b - 1,
-    b - 1) exactly.  Second
-    order, the law adds the term that keeps its energy identity with m(q) (claim 8).
-    gain: a positive number, or None (default) for the gain rule: the slowest local rate of
-    the flow at the goal is 1, as for IBVS (``rates`` lists them all).  metric="identity",
-    gain=1 is the paper's law exactly.
-
+    Notes
+    -----
     Every method takes a state q (3,) or a batch (N, 3).  A single state outside V raises
-    ValueError; in a batch, rows outside V come back NaN (``visible`` says which).
-    ``compiled`` is the frozen handle of what the compiled loops need.
+    ValueError; in a batch, rows outside V come back NaN (``visible`` says which).  Second order,
+    the image law is the mechanical system of kinetic energy ``q'^T G q' / 2`` on the barrier
+    potential ``-log(1 - phi)``, damped by ``K_d (1 + 4 T / gain)``.  ``compiled`` is the frozen
+    handle of what the compiled loops need.  See the documentation's "Metrics" page.
     """
 
     #: Random starts are drawn from this pose box by default (``simulate.random_starts``).
@@ -293,8 +294,8 @@ class EdgeController(Servo):
                              "apart); move the state or rescale the problem")
 
     def metric_velocity(self, q, v):
-        """The velocities qdot at states q (N, 3) whose ``kinetic_energy`` is |v|^2 / 2: sqrt(gain) v
-        (identity), sqrt(gain) C^-T v with G = C C^T (image)."""
+        """The velocities qdot at states q (N, 3) whose ``kinetic_energy`` is ``|v|^2 / 2``: ``sqrt(gain) v``
+        (identity), ``sqrt(gain) C^-T v`` with ``G = C C^T`` (image)."""
         Q, _ = _checks.rows(q, "q")
         if self.metric == "identity":
             return np.sqrt(self.gain) * v

@@ -170,10 +170,20 @@ def require_visible(sensed: Sensed, camera: Camera, name: str) -> None:
 
 
 def sense(camera: Camera, edge: Edge, q) -> np.ndarray:
-    """The image triple z = c(psi(q)) (eq. 9).
+    """The image triple ``z = c(psi(q))`` (eq. 9).
 
-    q: (3,) or (N, 3).  A single state outside V raises ValueError; in a batch, rows
-    outside V are NaN.
+    Parameters
+    ----------
+    camera : Camera
+    edge : Edge
+    q : (3,) or (N, 3) array_like
+        Configurations ``(theta, x, y)``.
+
+    Returns
+    -------
+    z : (3,) or (N, 3) ndarray
+        The features' image coordinates.  A single state outside V raises ValueError; in a
+        batch, rows outside V are NaN.
     """
     Q, single = _checks.rows(q, "q")
     s = sense_all(geometry_vector(camera, edge), Q)
@@ -186,14 +196,26 @@ def sense(camera: Camera, edge: Edge, q) -> np.ndarray:
 
 
 def pose_from_image(camera: Camera, edge: Edge, z) -> np.ndarray:
-    """The inverse c^-1: the configuration q in V whose edge has image z, to rounding.
+    """The inverse ``c^-1``: the configuration q in V whose edge has image z, to rounding.
 
+    Parameters
+    ----------
+    camera : Camera
+    edge : Edge
+    z : (3,) or (N, 3) array_like
+        Images with ``-zE < z1 < z2 < z3 < zE``.
+
+    Returns
+    -------
+    q : (3,) or (N, 3) ndarray
+        The poses, theta in (-pi, pi].  A single z outside that set raises ValueError; in a batch
+        such rows are NaN.
+
+    Notes
+    -----
     The closed form (derived) misses z by about eps / v near edge-on and can round to the mirror
     pose outside V; there it is reflected back and refined by Newton's method with the exact
-    interaction matrix (runtime/c/loop.c, nav_pose_from_image), as in the C servo.
-
-    z: (3,) or (N, 3) with -zE < z1 < z2 < z3 < zE.  A single z outside that set raises
-    ValueError; in a batch such rows are NaN.  theta comes back in (-pi, pi].
+    interaction matrix (``nav_pose_from_image`` in ``runtime/c/loop.c``), as in the C servo.
     """
     Z, single = _checks.rows(z, "z")
     q = np.empty_like(Z)

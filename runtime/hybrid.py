@@ -200,14 +200,23 @@ class Preparation:
 class HybridController(Servo):
     """The hybrid servo of a convex polygon: a palette of edge controllers and a supervisor.
 
-    camera, polygon: the geometry; goal: the body's goal configuration (theta, x, y), at
-    which edge ``goal_edge`` must be in view; k: exponent of every navigation function;
-    margin: relative, in (0, 1): a controller's domain for the supervisor is
-    {1 - phi - kinetic energy >= margin * m}, m the least 1 - phi of that controller at the
-    subgoals that prepare it (``thresholds``; 1 - phi is accurate where phi rounds to 1, so the
-    test is as well scaled far from the goal as near it); a controller no other prepares takes
-    the least threshold of the others.  metric: every edge controller's (see
-    EdgeController), each with its own gain rule.
+    Parameters
+    ----------
+    camera : Camera
+    polygon : Polygon
+    goal : (3,) array_like
+        The body's goal configuration ``(theta, x, y)``, at which edge ``goal_edge`` must be in view.
+    goal_edge : int
+        The edge that acts at the goal.
+    k : float
+        The exponent of every navigation function; default 6.
+    margin : float
+        Relative, in (0, 1): a controller's domain for the supervisor is
+        ``{1 - phi - kinetic energy >= margin * m}``, ``m`` the least ``1 - phi`` of that controller at
+        the subgoals that prepare it (``thresholds``); a controller no other prepares takes the least
+        threshold of the others.
+    metric : {"image", "identity"}
+        Every edge controller's (see EdgeController), each with its own gain rule.
     """
 
     polygon: Polygon

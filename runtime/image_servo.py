@@ -32,41 +32,57 @@ _HELD_SECOND_ORDER = Options(plant="second-order", flow="barrier")
 class ImageServo:
     """The navigation-function servo of ``controller`` run on camera frames at ``rate`` Hz.
 
-    controller: an EdgeController, or a HybridController (a polygon: one servo per edge and the
-    hybrid's supervisor).  Construct once; call ``step(z, t)`` once a frame with the frame's
-    measured feature coordinates z (the model's image coordinates: ``camera.to_image(pixels)``
-    for a camera given in pixels) and its timestamp t in seconds; it returns the command to hold
-    until the next frame (a velocity, or a torque on the second-order plant).  For an edge z is a
-    (3,) array; for a polygon a sequence with one entry per edge, None for an edge not detected.
-    ``reset()`` starts over.
+    Construct once; call ``step(z, t)`` once a frame with the frame's measured feature coordinates
+    z (the model's image coordinates: ``camera.to_image(pixels)`` for a camera given in pixels) and
+    its timestamp t in seconds; it returns the command to hold until the next frame (a velocity, or
+    a torque on the second-order plant).  ``reset()`` starts over.
 
-    Each frame the servo estimates the pose now from z (``estimator``: "frame", the closed-form
-    c^-1 of this frame, or "ekf", an iterated extended Kalman filter over frames that assumes image
-    noise sigma = ``noise``; default "ekf" when noise > 0), brings a frame ``delay`` frames old to
-    the present with the commands already sent, and computes the law's command there.  A
-    navigation-function law's command is then shortened until the model, holding it one period,
-    predicts the body inside the visible set at every one of ``substeps`` points with phi (or,
-    second order, the law's energy) not increased: with an exact model and no noise the body never
-    leaves the view and phi decreases from frame to frame (``navservo verify``, claim 9).  With the
-    filter, every sigma point of its estimate (+-3 standard deviations) must stay inside too; where
-    no shortening passes, the servo stops ("uncertain") and, at rest, re-estimates from the mean of
-    the frames taken at rest until one does.  A polygon's
-    supervisor picks, from the pose estimated with the edges detected, the highest-priority
-    controller whose domain holds it (``HybridController.select``) among the edges detected; every
-    edge's servo is told the command sent, so that its prediction follows the body.
+    Parameters
+    ----------
+    controller : EdgeController or HybridController
+        The law and its geometry.  For an edge z is a (3,) array; for a polygon (one servo per edge
+        and the hybrid's supervisor) a sequence with one entry per edge, None for an edge not detected.
+    rate : float
+        Frames a second; the command is held for ``1 / rate``.
+    delay : int
+        The frames of known latency, compensated with the commands already sent (at most ``MAX_DELAY``).
+    noise : float
+        The image noise sigma the filter assumes (0: none).
+    estimator : {"frame", "ekf"} or None
+        "frame": the closed-form ``c^-1`` of each frame; "ekf": an iterated extended Kalman filter over
+        frames.  None (default): "ekf" when ``noise > 0``.
+    law : str
+        "nf" (the controller's law, default) or any law of ``navservo.registry.LAWS`` ("ibvs-desired",
+        "pbvs", ...), with the controller's gain where the law has none.
+    plant : {"first-order", "second-order"}
+        Velocity commands, or torques (``step`` then needs the velocity ``qdot``).
+    damping : float or None
+        The second-order damping ``K_d``; default the law's.
+    vmax : float or None
+        A limit on ``|u|`` (first order: same direction; second order: the damping torque first, the
+        drive within what is left).
+    substeps : int
+        The points of each period at which the held command is checked.
 
-    law: "nf" (the controller's law, default) or any law of ``navservo.registry.LAWS``
-    ("ibvs-desired", "pbvs", ...), with the controller's gain where the law has none;
-    plant: "first-order" (velocity commands) or "second-order" (torques; ``step`` then
-    needs the velocity qdot, and damping K_d defaults to the law's); vmax: limit |u| (first order:
-    same direction; second order: the damping torque first, the drive within what is left).
+    Notes
+    -----
+    Each frame the servo estimates the pose now, brings a frame ``delay`` frames old to the present,
+    and computes the law's command there.  A navigation-function law's command is then shortened
+    until the model, holding it one period, predicts the body inside V at every one of ``substeps``
+    points with phi (second order: the law's energy) not increased: with an exact model and no noise
+    the body never leaves the view (``navservo verify``, claim 9).  With the filter, every sigma point
+    of its estimate (±3 standard deviations) must stay inside too; where no shortening passes the
+    servo stops ("uncertain") and, at rest, re-estimates from the frames taken at rest.  A polygon's
+    supervisor picks, from the pose estimated with the edges detected, the highest-priority controller
+    whose domain holds it, and every edge's servo is told the command sent.
 
     Bad frames have a defined outcome.  An edge not detected (None), or a z that is not an ordered
     triple inside the image: the command at the pose predicted from the last usable frame
-    ("predicted"), or zero (braking torque, second order) before the first ("waiting").  z not
-    finite or of the wrong shape, or t not later than the last frame's: ValueError, and the servo
-    is as before the call.  Frames missed (t a whole number of periods later) count as periods the
-    last command was held.  ``status`` names what the last step did and ``mode`` which edge acted.
+    ("predicted"), or zero (braking torque, second order) before the first ("waiting").  z not finite
+    or of the wrong shape, or t not later than the last frame's: ValueError, and the servo is as
+    before the call.  Frames missed (t a whole number of periods later) count as periods the last
+    command was held.  ``status`` names what the last step did (``STATUS``) and ``mode`` which edge
+    acted.
     """
 
     def __init__(self, controller: Servo, rate: float, *, delay: int = 0, noise: float = 0.0,
@@ -127,8 +143,23 @@ class ImageServo:
                 for i, e in enumerate(entries)]
 
     def step(self, z, t: float, qdot=None) -> np.ndarray:
-        """The command to hold from the frame with measured image z (or None) taken at t.  A frame
-        refused (an error) leaves the servo as it was; steps from several threads run one at a time."""
+        """The command to hold from the frame with measured image z (or None) taken at t.
+
+        Parameters
+        ----------
+        z : (3,) array_like or None, or a sequence of them (a polygon: one per edge)
+            The frame's feature coordinates in the model's image units.
+        t : float
+            The frame's timestamp in seconds, later than the last frame's.
+        qdot : (3,) array_like, optional
+            The velocity now (second-order plant only).
+
+        Returns
+        -------
+        u : (3,) ndarray
+            The command to hold until the next frame.  A frame refused (ValueError) leaves the servo
+            as it was; steps from several threads run one at a time.
+        """
         with self._lock:
             saved = [servo.copy() for servo in self._servos]
             try:

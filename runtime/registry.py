@@ -44,7 +44,7 @@ PLANTS = ("first-order", "second-order")
 #: The simulator's clocks for the navigation-function flow, by position.
 FLOWS = ("barrier", "exact")
 #: The metrics M of the navigation-function law u = -gain M grad phi, by position: the paper's
-#: M = I, and the image metric M = (J^T J)^-1 with J = d(b o c o psi)/dq.
+#: M = I, and the image metric M = G^-1, G = L^T L + m S with L = dz/dq (controller.EdgeController).
 METRICS = ("identity", "image")
 #: The laws of the camera loop, by position (C: law_nf, law_ibvs_current, ...).
 LAWS = (

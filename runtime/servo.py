@@ -71,7 +71,7 @@ class Servo(ABC):
 
     @abstractmethod
     def metric_velocity(self, q, v) -> np.ndarray:
-        """(N, 3) the velocities at states q whose ``kinetic_energy`` is |v|^2 / 2."""
+        """(N, 3) the velocities at states q whose ``kinetic_energy`` is ``|v|^2 / 2``."""
         ...
 
     @abstractmethod

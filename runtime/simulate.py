@@ -56,14 +56,31 @@ def initial_state(controller: Servo, q0, qdot0, options: Options) -> np.ndarray:
 
 
 def simulate(controller: Servo, q0, *, qdot0=None, damping=None, plant=None, **options) -> Trajectory:
-    """Simulate the closed loop from q0 until |q - q*| <= tol (and |qdot| <= tol), or another end.
+    """Simulate the closed loop from q0 until ``|q - q*| <= tol`` (and ``|qdot| <= tol``), or another end.
 
-    controller: an EdgeController, or a HybridController (first order; the Trajectory then
-    also has ``mode``, the active edge at each sample, and ``switch_times``).
-    plant: "first-order" (default) or "second-order" (implied by qdot0 or damping).
-    options: those of ``Options`` (flow, gain, rate, vmax, substeps, tol, t_max, max_steps,
-    rtol, atol, max_samples).  Ends with a reason of ``REASONS``: "converged", "time limit",
-    "step limit", "left view" (sampled control only) or "stalled".
+    Parameters
+    ----------
+    controller : EdgeController or HybridController
+        The servo; a HybridController's Trajectory also has ``mode`` (the active edge at each
+        sample) and ``switch_times``.
+    q0 : (3,) array_like
+        The start ``(theta, x, y)``, where the servo can act.
+    qdot0 : (3,) array_like, optional
+        The initial velocity (second order), within the law's energy bound.
+    damping : float, optional
+        The second-order damping ``K_d``.
+    plant : {"first-order", "second-order"}, optional
+        Default first order, second order if qdot0 or damping is given.
+    **options
+        Those of ``navservo.options.Options`` (flow, gain, rate, vmax, substeps, tol, t_max,
+        max_steps, rtol, atol, max_samples).
+
+    Returns
+    -------
+    Trajectory
+        The run; ``reason`` is one of ``navservo.results.REASONS`` ("converged", "time limit",
+        "step limit", "left view", "stalled", "singular", "diverged"; the camera loop's "stopped"
+        and "no progress" end only ``navservo compare``'s sampled runs).
     """
     require_servo(controller)
     opts = _options(qdot0, damping, plant, **options)
@@ -114,13 +131,37 @@ def _outcomes(controller: Servo, options: Options, x0: np.ndarray) -> np.ndarray
 
 def monte_carlo(controller: Servo, n: int, *, seed=0, box=None, plant="first-order", damping=1.0,
                 workers=2, progress=None, keep_worst=5, scheduler=None, **options) -> MonteCarlo:
-    """n closed-loop runs from random starts (seeded, ``random_starts``), in compiled code on
-    ``workers`` threads.
+    """n closed-loop runs from random starts in compiled code.
 
-    Options are those of ``simulate`` (flow, gain, rate, vmax, tol, t_max, ...).  A progress
-    bar goes to stderr on long runs (``progress=None``: when stderr is a terminal or a notebook).  scheduler:
-    where the runs execute ("threads", the default; "processes", a local Dask cluster; or a Dask
-    scheduler address): the result is the same bit for bit.
+    Parameters
+    ----------
+    controller : EdgeController or HybridController
+        The servo.
+    n : int
+        How many runs.
+    seed : int
+        Seeds the starts (``navservo.simulate.random_starts``): uniform where the servo can act,
+        within ``box`` (default ``controller.start_box``).
+    plant : {"first-order", "second-order"}
+        Second order adds random initial velocities within the energy bound.
+    damping : float
+        The second-order damping ``K_d``.
+    workers : int
+        Threads (or processes, with ``scheduler="processes"``).
+    progress : bool or None
+        A progress bar on stderr; None: when stderr is a terminal or a notebook.
+    keep_worst : int
+        How many of the slowest runs to keep whole.
+    scheduler : str or None
+        Where the runs execute: "threads" (default), "processes" (a local Dask cluster) or a Dask
+        scheduler address; the result is the same bit for bit.
+    **options
+        Those of ``simulate`` (flow, gain, rate, vmax, tol, t_max, ...).
+
+    Returns
+    -------
+    MonteCarlo
+        Every run's start, end reason, time and error; ``summary()`` prints them.
     """
     require_servo(controller)
     n = _checks.whole(n, "n", 1)

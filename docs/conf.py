@@ -1,0 +1,56 @@
+"""Sphinx configuration: `sphinx-build -W --keep-going -b html docs docs/_build/html`."""
+
+import os
+
+import navservo
+
+project = "navservo"
+author = "the navservo authors"
+copyright = "the navservo authors"
+release = version = navservo.__version__
+
+extensions = [
+    "sphinx.ext.autodoc",
+    "sphinx.ext.autosummary",
+    "numpydoc",
+    "sphinx_gallery.gen_gallery",
+    "myst_parser",
+]
+
+source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
+# docs/results/ holds the tables the benchmarks write; the pages include them.
+templates_path = ["_templates"]
+exclude_patterns = ["_build", "_templates", "results", "auto_examples/*.ipynb", "auto_examples/*.py", "auto_examples/*.zip"]
+
+myst_enable_extensions = ["colon_fence"]
+myst_heading_anchors = 3
+
+autosummary_generate = True
+autodoc_default_options = {"members": True, "inherited-members": False, "member-order": "bysource"}
+autodoc_typehints = "none"              # the numpydoc sections say the types
+numpydoc_show_class_members = False     # autodoc lists the members; numpydoc's own table would repeat them
+numpydoc_class_members_toctree = False
+numpydoc_xref_param_type = False
+
+sphinx_gallery_conf = {
+    "examples_dirs": "../examples/gallery",
+    "gallery_dirs": "auto_examples",
+    "filename_pattern": r"/plot_",        # every plot_*.py runs during the build
+    "download_all_examples": False,
+    "remove_config_comments": True,
+    "matplotlib_animations": False,
+    "within_subsection_order": "FileNameSortKey",
+    "image_scrapers": ("matplotlib",),
+}
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+html_theme = "pydata_sphinx_theme"
+html_title = f"navservo {release}"
+html_theme_options = {
+    "navigation_with_keys": False,
+    "show_toc_level": 2,
+    "secondary_sidebar_items": ["page-toc"],
+    "footer_start": ["copyright"],
+    "footer_end": [],
+}
+html_show_sourcelink = False
