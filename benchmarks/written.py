@@ -8,15 +8,17 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+CODE = ("runtime", "derive", "generated", "benchmarks", "pyproject.toml")
 
 
 def commit() -> str:
-    """The checkout's short commit hash, with "+ changes" if the work tree differs from it."""
+    """The checkout's short commit hash, with "+ changes" if the code that makes the numbers (the package,
+    the derivation, the generated C, the benchmarks) differs from it in the work tree."""
     def git(*args: str) -> str:
         return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True).stdout.strip()
 
     head = git("rev-parse", "--short", "HEAD") or "unknown"
-    return head + (" + changes" if git("status", "--porcelain", "--untracked-files=no") else "")
+    return head + (" + changes" if git("status", "--porcelain", "--untracked-files=no", "--", *CODE) else "")
 
 
 def provenance(prefix: str = "") -> str:
