@@ -438,9 +438,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     v = sub.add_parser("verify", help="prove or check every claim the controller rests on",
                        description="Prove symbolically, or check at random states against 50-digit "
-                                   "evaluations, the facts the controller rests on: det Dc, Facts B.1-B.2, "
-                                   "the inverse c^-1, the stable forms and the chain rule, the compiled code, "
-                                   "and the Hessian at the goal. One line per claim; exit 1 if any fails.")
+                                   "evaluations, the claims the controller rests on: (1) det Dc, (2) Facts "
+                                   "B.1-B.2, (3) the inverse c^-1, (4) the stable forms and the chain rule, (5) the "
+                                   "compiled code, (6) the Hessian at the goal, (7) the image metric and its "
+                                   "first-order law, (8) the second-order image law's energy, (9) the image "
+                                   "servo's held command in discrete time, (10) the image law's descent under a "
+                                   "wrong camera model. One line per claim; exit 1 if any fails.")
     v.add_argument("--points", type=at_least(20), default=10_000,
                    help="random visible states for the compiled-code check (default: %(default)s)")
     v.add_argument("--seed", type=at_least(0), default=0, help="random seed (default: %(default)s)")

@@ -244,3 +244,16 @@ def test_a_command_whose_extra_is_missing_says_which_to_install(monkeypatch, cap
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "matplotlib" else real(name, *a))
     assert cli.main(["demo", "--out", "/tmp/never-written"]) == 2
     assert 'pip install "navservo[plot]"' in capsys.readouterr().err
+
+
+def test_verify_help_names_every_claim_verify_checks():
+    """`navservo verify --help` once described 6 of its claims; it numbers each claim verify runs, no more."""
+    from navservo.derive import verify
+
+    sub = next(a for a in cli.build_parser()._actions if a.dest == "command")
+    text = " ".join(sub.choices["verify"].format_help().split())
+    titles = [title for title, _ in verify.claims(20, 0)]
+    assert [int(t.split(".", 1)[0]) for t in titles] == list(range(1, len(titles) + 1))
+    for i in range(1, len(titles) + 1):
+        assert f"({i})" in text, i
+    assert f"({len(titles) + 1})" not in text
