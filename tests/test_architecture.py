@@ -122,7 +122,7 @@ def test_options_have_one_set_of_defaults_and_name_bad_values():
 
 
 #: Test files about the whole project rather than one module.
-CROSS_CUTTING = {"architecture", "import", "lint"}
+CROSS_CUTTING = {"architecture", "docs", "import", "lint"}
 
 
 def test_tests_mirror_the_modules_they_test():
