@@ -24,6 +24,7 @@ from navservo import compare, config
 from navservo.controller import EdgeController
 from navservo.geometry import Camera, Edge
 from navservo.options import PLANTS
+from written import provenance
 
 CLASSICAL = ("pbvs", "ibvs-current", "ibvs-desired", "ibvs-mean")
 COLUMNS = ("none", "focal +10%", "focal -10%", "focal +30%", "focal -30%", "spacing +10%", "spacing -10%",
@@ -83,7 +84,7 @@ def measure(controllers: dict[str, EdgeController], n: int) -> list[dict]:
 
 def markdown(rows: list[dict], controllers: dict[str, EdgeController]) -> str:
     out = ["# A wrong camera model on many geometries", "",
-           "Written by `python benchmarks/calibration.py`; each cell is nf's success % (left view %) / the best "
+           f"{provenance()}; each cell is nf's success % (left view %) / the best "
            "classical law's success % (pbvs, ibvs-current, ibvs-desired, ibvs-mean), from the same "
            f"{rows[0]['n']} seeded starts (`navservo compare`, seed 0). ✗ marks nf more than 0.5 points below.", ""]
     for name, c in controllers.items():

@@ -19,6 +19,7 @@ import numpy as np
 
 import navservo as nv
 from navservo import robot
+from written import provenance
 
 
 def pixel_error(hyb, q) -> float:
@@ -78,7 +79,7 @@ def main() -> None:
     hyb, q0 = robot.default_problem()
     o = robot.RobotOptions()
     lines = ["# The MuJoCo robot against navservo's own loops", "",
-             "Written by `MUJOCO_GL=egl python benchmarks/robot_table.py`: the demo's triangle from the demo's "
+             f"{provenance('MUJOCO_GL=egl ')}: the demo's triangle from the demo's "
              f"start, {o.width_px} x {o.height_px} frames at {o.rate:g} Hz; each cell the switch to the goal edge "
              f"and when the goal edge's features are within {TOL:g} px of their goal image at rest (MuJoCo: from "
              "the detections, with the pose error that leaves; elsewhere from the exact image).", "",
