@@ -20,7 +20,8 @@ extensions = [
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 # docs/results/ holds the tables the benchmarks write; the pages include them.
 templates_path = ["_templates"]
-exclude_patterns = ["_build", "_templates", "results", "auto_examples/*.ipynb", "auto_examples/*.py", "auto_examples/*.zip"]
+exclude_patterns = ["_build", "_templates", "results",
+                    "auto_examples/*.ipynb", "auto_examples/*.py", "auto_examples/*.zip"]
 
 myst_enable_extensions = ["colon_fence"]
 myst_heading_anchors = 3
