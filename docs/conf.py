@@ -50,8 +50,14 @@ html_title = f"navservo {release}"
 html_theme_options = {
     "navigation_with_keys": False,
     "show_toc_level": 2,
-    "secondary_sidebar_items": ["page-toc"],
+    # the pages that are one wide table get the page's width
+    "secondary_sidebar_items": {"**": ["page-toc"], "comparison_edge": [], "comparison_own": [], "calibration": []},
     "footer_start": ["copyright"],
     "footer_end": [],
 }
 html_show_sourcelink = False
+html_static_path = ["_static"]
+html_css_files = ["navservo.css"]
+# The guide's pages have no children to list: no left sidebar there (the API and the gallery keep theirs).
+html_sidebars = {page: [] for page in ("index", "quickstart", "theory", "image_servo", "metrics", "hybrid",
+                                       "robot", "cluster", "performance", "reference")}

@@ -22,7 +22,7 @@ from navservo.results import REASONS
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs"
 #: What sphinx-build and sphinx-gallery write into docs/ (not sources).
-GENERATED = ("_build", "auto_examples", "api/generated")
+GENERATED = ("_build", "auto_examples", "api/generated", "sg_execution_times.rst")
 #: Pages whose blocks take more than a few seconds (MuJoCo renders frames; a Dask cluster starts).
 SLOW = {"docs/robot.md", "docs/cluster.md"}
 
