@@ -1,8 +1,11 @@
 """Sphinx configuration: `sphinx-build -W --keep-going -b html docs docs/_build/html`."""
 
 import os
+import sys
 
 import navservo
+
+sys.path.insert(0, os.path.dirname(__file__))      # gallery_scraper.py, the gallery's image scraper
 
 project = "navservo"
 author = "the navservo authors"
@@ -41,7 +44,7 @@ sphinx_gallery_conf = {
     "remove_config_comments": True,
     "matplotlib_animations": False,
     "within_subsection_order": "FileNameSortKey",
-    "image_scrapers": ("matplotlib",),
+    "image_scrapers": ("gallery_scraper.tight",),
 }
 os.environ.setdefault("MPLBACKEND", "Agg")
 

@@ -13,7 +13,7 @@ import navservo as nv
 from navservo import plots
 from navservo.demo import demo_problem
 
-hybrid, q0 = demo_problem()                 # the triangle, the default camera, the demo's start
+hybrid, q0 = demo_problem()          # the triangle, the default camera, the demo's start
 traj = nv.simulate(hybrid, q0)
 print(traj.reason, "after", round(float(traj.t[-1]), 2), "s; switches at", traj.switch_times)
 

@@ -13,11 +13,11 @@ from navservo import compare, plots
 
 ctrl = nv.EdgeController(nv.Camera(), nv.Edge(), goal=(0.0, 0.0, 3.0))
 laws = ["nf", "nf-paper", "ibvs-current", "ibvs-desired", "ibvs-mean", "pbvs"]
-cmp = compare.compare(ctrl, 40, laws=laws, perturbations=["none", "30 Hz", "focal +30%"], plants=["first-order"],
-                      time_limit=150.0, progress=False)
+cmp = compare.compare(ctrl, 40, laws=laws, perturbations=["none", "30 Hz", "focal +30%"],
+                      plants=["first-order"], time_limit=150.0, progress=False)
 for row in cmp.table():
-    print(f"{row['controller']:>13} {row['perturbation']:>11}: {100 * row['success_rate']:5.1f} % "
-          f"converged, median {row['median_time']:.3g} s")
+    print(f"{row['controller']:>13} {row['perturbation']:>11}: "
+          f"{100 * row['success_rate']:5.1f} % converged, median {row['median_time']:.3g} s")
 
 # %%
 # Success rate of every law under every perturbation (colour: the failure rate on a log scale).
