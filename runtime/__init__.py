@@ -8,7 +8,7 @@ the symbolic side lives in navservo.derive.
     cam = nv.Camera(focal_length=1.0, half_angle=np.pi / 4)
     edge = nv.Edge(features=(-0.5, 0.0, 0.5))
     ctrl = nv.EdgeController(cam, edge, goal=(0.0, 0.0, 3.0))
-    ctrl.u(q)  # the control u = -grad phi of eq. 17
+    ctrl.u(q)  # the law u = -gain M grad phi (M = G^-1, the image metric; metric="identity": eq. 17)
 """
 
 from .controller import BLOWUPS, EdgeController
