@@ -445,9 +445,9 @@ def test_every_end_reason_is_documented():
     """Every reason of the registry is named where reasons are listed for users."""
     from pathlib import Path
 
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    page = (Path(__file__).resolve().parents[1] / "docs" / "quickstart.md").read_text()   # the README's, once
     for reason in C.REASONS:
-        assert f'"{reason}"' in readme, reason
+        assert f'"{reason}"' in page, reason
     assert {"stopped_rate", "no_progress_rate", "time_limit_rate"} <= set(C.COLUMNS)
 
 

@@ -17,7 +17,6 @@ import pytest
 
 import navservo as nv
 from navservo import cli
-from navservo.results import REASONS
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs"
@@ -160,8 +159,3 @@ def test_the_gallery_has_at_least_three_examples_and_the_readme_is_short():
     assert len(list((ROOT / "examples" / "gallery").glob("plot_*.py"))) >= 3
     assert len((ROOT / "README.md").read_text().splitlines()) <= 250
 
-
-def test_the_end_reasons_the_docs_list_are_the_registry_s():
-    text = (DOCS / "quickstart.md").read_text()
-    for reason in REASONS:
-        assert f'"{reason}"' in text, reason
