@@ -64,3 +64,22 @@ html_css_files = ["navservo.css"]
 # The guide's pages have no children to list: no left sidebar there (the API and the gallery keep theirs).
 html_sidebars = {page: [] for page in ("index", "quickstart", "theory", "image_servo", "metrics", "hybrid",
                                        "robot", "cluster", "performance", "reference")}
+
+
+def _reexported_data_doc(app, what, name, obj, options, lines):
+    """A constant navservo re-exports (``navservo.BLOWUPS``) has no docstring of its own: autodoc would show
+    its type's.  Document it by the ``#:`` comment where it is defined."""
+    if what != "data" or not name.startswith("navservo."):
+        return
+    from sphinx.pycode import ModuleAnalyzer
+
+    short = name.rsplit(".", 1)[1]
+    for module in ("controller", "geometry", "hybrid", "image_servo", "simulate", "results", "registry"):
+        docs = ModuleAnalyzer.for_module(f"navservo.{module}").find_attr_docs()
+        if ("", short) in docs:
+            lines[:] = [line for line in docs[("", short)] if line.strip()]
+            return
+
+
+def setup(app):
+    app.connect("autodoc-process-docstring", _reexported_data_doc)

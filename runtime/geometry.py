@@ -31,7 +31,7 @@ def require_size(span: float, name: str, what: str) -> None:
 
 @dataclass(frozen=True)
 class Camera:
-    """A planar pinhole camera at the origin looking along +y (eqs. 4-5).
+    """A planar pinhole camera at the origin looking along +y (equations 4-5).
 
     ``world_in_camera`` is H0 of eq. 2, the pose (theta, x, y) of the world frame in which
     configurations q are given, expressed in the camera frame; the default puts q in
@@ -170,7 +170,7 @@ def require_visible(sensed: Sensed, camera: Camera, name: str) -> None:
 
 
 def sense(camera: Camera, edge: Edge, q) -> np.ndarray:
-    """The image triple ``z = c(psi(q))`` (eq. 9).
+    """The image triple ``z = c(psi(q))`` (equation 9).
 
     Parameters
     ----------
