@@ -344,6 +344,10 @@ class EdgeController(Servo):
         require_visible(sense_all(self.compiled.geometry, q[None, :]), self.camera, name)
 
     def trajectory(self, x0: np.ndarray, options: Options) -> Trajectory:
+        return self._simulate(x0, options)[0]
+
+    def _simulate(self, x0: np.ndarray, options: Options) -> tuple[Trajectory, float]:
+        """One compiled run: its Trajectory and the least 1 - phi over every step (not only the kept samples)."""
         c = self.compiled
         (t, x, phi, omp, u), r = c.simulate(x0, options.vector(c.metric, c.gain, c.inertia, c.scale),
                                             options.max_samples)
@@ -354,7 +358,7 @@ class EdgeController(Servo):
                           final_error=float(r["error"]), reason=reason, plant=options.plant,
                           qdot=x[:, 3:].copy() if options.second_order else None,
                           steps=int(r["steps"]), evaluations=int(r["evals"]),
-                          options=dict(options.as_dict(), metric=self.metric))
+                          options=dict(options.as_dict(), metric=self.metric)), float(r["min_one_minus_phi"])
 
     def outcomes(self, x0: np.ndarray, options: Options) -> np.ndarray:
         c = self.compiled

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _checks, registry
+from . import _checks, _ext, registry
 from .controller import DEFAULT_K, METRICS, EdgeController
 from .geometry import Camera, Edge, geometry_vector, pose_error, require_size, sense_all
 from .options import Options
@@ -240,31 +240,23 @@ class HybridController(Servo):
                                  f"{str(exc).split(': ', 1)[1]}") from None
             raise
         palette: dict[int, EdgeController] = {goal_edge: root}
-        self.level = np.zeros(n, dtype=int)
-        self.parent = np.full(n, -1)
+        # backchain around the polygon in both directions toward the goal edge (runtime/c/polygon.c)
+        parent, level, order = _ext.polygon_graph(n, int(goal_edge))
+        self.level, self.parent = np.array(level), np.array(parent)
+        self._levels = tuple(level)
         self._preparations: list[Preparation] = []
-        # backchain around the polygon in both directions toward the goal edge
-        for step in range(1, n // 2 + 1):
-            for direction in (-1, 1):
-                j = (goal_edge + direction * step) % n
-                if j in palette:
-                    continue
-                p = (j - direction) % n
-                self.level[j], self.parent[j] = step, p
-                palette[j], prep = self._prepare(j, p, palette[p])
-                self._preparations.append(prep)
+        for j in order[1:]:
+            palette[j], prep = self._prepare(j, parent[j], palette[parent[j]])
+            self._preparations.append(prep)
         self._palette: list[EdgeController] = [palette[i] for i in range(n)]
-        #: Each controller's domain is {1 - phi - kinetic energy >= thresholds[edge]}.
+        #: Each controller's domain is {1 - phi - kinetic energy >= thresholds[edge]}: margin times the least
+        #: 1 - phi of that controller at the subgoals preparing it; a controller no other prepares takes the
+        #: least of the others' (a switch into it, or a start in it, then never begins barely inside its view).
         self.thresholds = np.zeros(n)
+        prepared = np.zeros(n)
         for prep in self._preparations:
-            m = margin * prep.margin
-            self.thresholds[prep.prepares] = m if self.thresholds[prep.prepares] == 0 else \
-                min(m, self.thresholds[prep.prepares])
-        # a controller no other prepares takes the least of the others' (a switch into it, or a start
-        # in it, then never begins barely inside its view)
-        leaves = self.thresholds == 0
-        if leaves.any():
-            self.thresholds[leaves] = self.thresholds[~leaves].min()
+            prepared[prep.edge] = prep.margin
+        _ext.polygon_thresholds(list(parent), margin, prepared, self.thresholds)
 
     def __reduce__(self):
         """Pickled as its parameters and rebuilt where it is unpickled (see EdgeController.__reduce__)."""
@@ -320,20 +312,21 @@ class HybridController(Servo):
     def select(self, q, margins=None) -> np.ndarray | int:
         """The supervisor: the highest-priority controller whose domain holds q (``thresholds``);
         failing that, the usable edge (margin not NaN) deepest inside its domain's threshold (the
-        largest margin / threshold).  Raises if there is none."""
+        largest margin / threshold).  Raises if there is none.  The rule is the C servo's
+        (``nav_polygon_choose``, runtime/c/polygon.c)."""
         Q, single = _checks.rows(q, "q")
         M = self.margins(Q) if margins is None else margins
-        none = ~np.any(np.isfinite(M), axis=1)
-        if none.any():
-            raise ValueError(f"q: no edge of the polygon is in view (row {int(np.argmax(none))})")
-        rank = np.where(M >= self.thresholds, self.level, np.inf)
-        choice = np.argmin(rank, axis=1)
-        outside = ~np.isfinite(rank[np.arange(len(M)), choice])
-        if outside.any():
-            with np.errstate(divide="ignore", invalid="ignore"):       # 1 - phi may round to 0
-                depth = np.where(np.isfinite(M[outside]), np.log(M[outside]) - np.log(self.thresholds), -np.inf)
-            choice[outside] = np.argmax(depth, axis=1)
+        choice = self._choose(M, -1)
+        if np.any(choice < 0):
+            raise ValueError(f"q: no edge of the polygon is in view (row {int(np.argmax(choice < 0))})")
         return int(choice[0]) if single else choice
+
+    def _choose(self, margins, active: int) -> np.ndarray:
+        """The supervisor's rule (nav_polygon_choose, runtime/c/polygon.c) on each row of margins (N, n):
+        active -1 for a start, else the edge acting (it goes on unless a higher-priority domain holds
+        the state).  -1 where no edge can act."""
+        M = np.ascontiguousarray(margins, dtype=np.float64)
+        return np.array(_ext.polygon_choose(M, self._levels, self.thresholds, int(active)), dtype=int)
 
     # the Servo protocol (navservo.servo)
 
@@ -381,10 +374,15 @@ class HybridController(Servo):
         switch happens at the first accepted step whose state lies in a higher-priority domain, and
         the velocity carries across it (second order).  The Trajectory's ``z``, ``phi`` and ``u``
         are those of the active controller; ``mode`` is the active edge."""
+        return self._run(x0, options)[0]
+
+    def _run(self, x0: np.ndarray, options: Options) -> tuple[Trajectory, float]:
+        """``trajectory`` and the least 1 - phi of the active controller over every step of the run, as the
+        compiled simulator measures it for one edge (a part cut at a switch keeps every step's sample)."""
         second = options.second_order
         x = np.array(x0[:6], dtype=float)
         mode = int(self.select(x[:3], self.margins(x[None, :3], x[None, 3:] if second else None, options)))
-        parts, switches, t0, steps, evals = [], [], 0.0, 0, 0
+        parts, switches, lows, t0, steps, evals = [], [], [], 0.0, 0, 0
         while True:
             ctrl = self.palette[mode]
             top = self.level[mode] == 0
@@ -395,21 +393,18 @@ class HybridController(Servo):
                                max_samples=options.max_samples if top else self.chunk + 2,
                                max_steps=budget if top else min(self.chunk, budget),
                                tol=options.tol if top else options.tol * 1e-9)
-            tr = ctrl.trajectory(x, run)
+            tr, least = ctrl._simulate(x, run)
             steps, evals = steps + tr.steps, evals + tr.evaluations
             cut = len(tr.t)
             if not top:
-                M = self.margins(tr.q, tr.qdot, options)
-                # the active controller stays usable along its own run: its energy bound holds there
-                # (to the integrator's error, which could otherwise mark it unusable near the bound)
-                M[:, mode] = np.nan_to_num(M[:, mode], nan=0.0)
-                sel = np.asarray(self.select(tr.q, M))
-                # switch only into a domain: falling back to an edge barely in view is for the start
-                held = M[np.arange(len(sel)), sel] >= self.thresholds[sel]
-                better = np.flatnonzero((self.level[sel] < self.level[mode]) & held)
+                # switch only into a higher-priority domain: falling back to an edge barely in view is for
+                # the start (the rule with the active edge; it ignores the active edge's own margin)
+                sel = self._choose(self.margins(tr.q, tr.qdot, options), mode)
+                better = np.flatnonzero(sel != mode)
                 if better.size:
                     cut = int(better[0])
             parts.append((t0, tr, cut, mode))
+            lows.append(least if cut == len(tr.t) else np.fmin.reduce(tr.one_minus_phi[:cut], initial=np.nan))
             if cut < len(tr.t):                     # switch toward the goal
                 t0 += tr.t[cut]
                 switches.append(t0)
@@ -426,18 +421,18 @@ class HybridController(Servo):
             if tr.reason == "converged":            # at a subgoal no higher priority accepted: cannot happen
                 reason = "stalled"                  # when every subgoal lies inside the next domain
                 break
-        return self._join(parts, switches, reason, steps, evals, options)
+        return self._join(parts, switches, reason, steps, evals, options), float(np.fmin.reduce(lows))
 
     def outcomes(self, x0: np.ndarray, options: Options) -> np.ndarray:
         out = np.full((len(x0), len(registry.SIM_RESULTS)), np.nan)
         col = {name: i for i, name in enumerate(registry.SIM_RESULTS)}
         for row, x in zip(out, x0, strict=True):
-            tr = self.trajectory(x, Options.make(options, max_samples=4))
+            tr, least = self._run(x, Options.make(options, max_samples=4))
             row[col["reason"]] = registry.END_REASONS.index(tr.reason)
             row[col["t"]], row[col["error"]] = tr.t[-1], tr.final_error
             row[col["steps"]], row[col["evals"]], row[col["rejected"]] = tr.steps, tr.evaluations, np.nan
             row[col["phi"]], row[col["one_minus_phi"]] = tr.phi[-1], tr.one_minus_phi[-1]
-            row[col["min_one_minus_phi"]] = np.min(tr.one_minus_phi)     # over the kept samples
+            row[col["min_one_minus_phi"]] = least                       # over every step, as for one edge
             row[col["x0"]:col["x0"] + 6] = tr.state(-1)
         return out
 

@@ -1,18 +1,19 @@
 """The image servo: a camera's frames in, the command to hold until the next frame out.
 
 ``ImageServo`` wraps the C servo of ``runtime/c/servo.h``, the same one the comparison's camera
-loop runs and the one a C program links (``examples/servo_example.c``), so Python and C give the
-same commands bit for bit.
+loop runs and the one a C program links (``examples/servo_example.c``; a polygon's, the C polygon
+servo ``nav_polygon_servo``: ``examples/polygon_example.c``), so Python and C give the same
+commands bit for bit.
 """
 
 from __future__ import annotations
 
 import threading
-from typing import Any
 
 import numpy as np
 
 from . import _checks, _ext, registry
+from .hybrid import HybridController
 from .options import MAX_SUBSTEPS, PLANTS, Options
 from .servo import Servo, require_servo
 
@@ -25,8 +26,8 @@ _ERRORS = {-1: "z: the measured feature coordinates must be finite",
 #: The latency in whole frames the servo can compensate (NAV_SERVO_MAX_DELAY of servo.h).
 MAX_DELAY: int = _ext.SERVO_MAX_DELAY
 _LAWS = {law.name: law for law in registry.LAWS}
-#: The held second-order law's energy is the log barrier plus the kinetic energy (runtime/c/servo.c).
-_HELD_SECOND_ORDER = Options(plant="second-order", flow="barrier")
+#: The most edges of a polygon the image servo runs (NAV_POLYGON_MAX_EDGES of servo.h).
+POLYGON_MAX_EDGES: int = _ext.POLYGON_MAX_EDGES
 
 
 class ImageServo:
@@ -51,9 +52,13 @@ class ImageServo:
     filter, every sigma point of its estimate (+-3 standard deviations) must stay inside too; where
     no shortening passes, the servo stops ("uncertain") and, at rest, re-estimates from the mean of
     the frames taken at rest until one does.  A polygon's
-    supervisor picks, from the pose estimated with the edges detected, the highest-priority
-    controller whose domain holds it (``HybridController.select``) among the edges detected; every
-    edge's servo is told the command sent, so that its prediction follows the body.
+    supervisor (the C polygon servo's, ``nav_polygon_servo_step``) picks, from the pose estimated
+    with the edges detected (the acting edge's estimate if it is one of them), among those edges, by
+    the hybrid's rule (``HybridController.select``): while the acting edge is seen it switches only
+    into the domain of an edge of higher priority, so noisy or quantised detections near a domain's
+    boundary cannot make it switch back.  Second order the domains are in the held law's energy,
+    (1 - phi) exp(-kinetic energy / gain).  Every edge's servo is told the command sent, so that its
+    prediction follows the body.
 
     law: "nf" (the controller's law, default) or any law of ``navservo.registry.LAWS``
     ("ibvs-desired", "pbvs", ...), with the controller's gain where the law has none;
@@ -92,7 +97,10 @@ class ImageServo:
         self.controller, self.rate, self.delay, self.noise = controller, rate, delay, noise
         self.estimator, self.law, self.plant = estimator, law, plant
         self.period = 1.0 / rate
-        self._servos, per_edge = [], []
+        if len(palette) > POLYGON_MAX_EDGES:
+            raise ValueError(f"controller: the image servo runs polygons of at most {POLYGON_MAX_EDGES} edges "
+                             f"(NAV_POLYGON_MAX_EDGES of servo.h), got {len(palette)}")
+        servos, per_edge = [], []
         for edge_controller in palette:
             c = edge_controller.compiled
             options = dict.fromkeys(registry.COMPARE_OPTIONS, 0.0)
@@ -102,21 +110,26 @@ class ImageServo:
                            damping=damping, umax=umax,
                            hold=self.period, delay=delay, noise=noise, substeps=substeps, scale=c.scale,
                            metric_scale=c.scale)
-            self._servos.append(_ext.ImageServo(
+            servos.append(_ext.ImageServo(
                 c.function, c.geometry, c.goal_input, np.array(edge_controller.goal_image),
                 np.array(edge_controller.goal), np.array([float(options[k]) for k in registry.COMPARE_OPTIONS])))
             per_edge.append(options)
+        if isinstance(controller, HybridController):
+            graph = (controller.goal_edge, controller.level.tolist(), np.array(controller.thresholds))
+        else:
+            graph = (0, [0], np.zeros(1))
+        self._servo = _ext.PolygonServo(servos, *graph)     # one edge: its servo alone, never supervised
         self._u = np.zeros(3)
         self._lock = threading.Lock()
         self._t: float | None = None
         self.status: str | None = None
-        self.mode = int(controller.select(controller.goal))
+        self.mode = int(self._servo.mode)
         #: The C servo's options by name (registry.COMPARE_OPTIONS), of the goal edge's servo.
         self.options = per_edge[self.mode]
 
     def _frames(self, z) -> list:
         """z as one checked (3,) array or None per edge."""
-        n = len(self._servos)
+        n = len(self.controller.palette)
         if n == 1:
             entries = [z]
         else:
@@ -130,82 +143,37 @@ class ImageServo:
         """The command to hold from the frame with measured image z (or None) taken at t.  A frame
         refused (an error) leaves the servo as it was; steps from several threads run one at a time."""
         with self._lock:
-            saved = [servo.copy() for servo in self._servos]
-            try:
-                return self._step(z, t, qdot)
-            except BaseException:
-                for servo, state in zip(self._servos, saved, strict=True):
-                    servo.assign(state)
-                raise
-
-    def _step(self, z, t: float, qdot) -> np.ndarray:
-        frames = self._frames(z)
-        t = _checks.finite_scalar(t, "t")
-        if self._t is not None and not t > self._t:
-            raise ValueError(f"t: the timestamp must be later than the last frame's ({self._t!r}), got {t!r}")
-        if self.plant == "second-order":
-            if qdot is None:
-                raise ValueError("qdot: the second-order plant needs the velocity now")
-            qdot = np.ascontiguousarray(_checks.vector(qdot, "qdot", 3))
-        elif qdot is not None:
-            raise ValueError("qdot: only the second-order plant takes a velocity")
-        commands, codes = [], []
-        for servo, frame in zip(self._servos, frames, strict=True):
+            frames = self._frames(z)
+            t = _checks.finite_scalar(t, "t")
+            if self._t is not None and not t > self._t:
+                raise ValueError(f"t: the timestamp must be later than the last frame's ({self._t!r}), got {t!r}")
+            if self.plant == "second-order":
+                if qdot is None:
+                    raise ValueError("qdot: the second-order plant needs the velocity now")
+                qdot = np.ascontiguousarray(_checks.vector(qdot, "qdot", 3))
+            elif qdot is not None:
+                raise ValueError("qdot: only the second-order plant takes a velocity")
             u = np.empty(3)
-            code = servo.step(frame, t, qdot, u)
+            code = self._servo.step(frames, t, qdot, u)     # the C polygon servo: every edge, then the supervisor
             if code < 0:                       # checked above: cannot happen but for a servo's own reasons
                 raise ValueError(_ERRORS.get(code, f"the servo refused the frame (code {code})"))
-            commands.append(u)
-            codes.append(code)
-        mode = self.mode
-        if len(self._servos) > 1:
-            mode = self._supervise(codes, qdot)
-            for servo in self._servos:
-                servo.hold(commands[mode])
-        self._t, self.mode, self.status, self._u = t, mode, STATUS[codes[mode]], commands[mode]
-        return self._u.copy()
-
-    def _supervise(self, codes: list[int], qdot) -> int:
-        """The edge that acts: the supervisor's choice at the pose estimated from the edges whose frame
-        was usable (the active edge's first), among those edges; else the active one goes on.  While
-        the active edge is seen, the servo switches only into the domain of an edge of higher
-        priority (as the simulator does), so noisy or quantised detections near a domain's boundary
-        cannot make it switch back.  Second order, the domains are in the held law's energy (the log
-        barrier plus the kinetic energy)."""
-        seen = [i for i, c in enumerate(codes) if STATUS[c] == "ok"]
-        if not seen:
-            return self.mode
-        source = self.mode if self.mode in seen else seen[0]
-        q = np.empty(3)
-        self._servos[source].pose(q)
-        margins = np.full((1, len(codes)), np.nan)
-        velocity = None if qdot is None else qdot[None, :]
-        margins[0, seen] = np.asarray(self.controller.margins(q, velocity, _HELD_SECOND_ORDER))[0, seen]
-        if not np.any(np.isfinite(margins)):
-            return source
-        choice = int(self.controller.select(q, margins))
-        if self.mode in seen and choice != self.mode:
-            hybrid: Any = self.controller                     # a polygon's servo is a HybridController's
-            level, threshold = hybrid.level, hybrid.thresholds
-            if not (level[choice] < level[self.mode] and margins[0, choice] >= threshold[choice]):
-                return self.mode
-        return choice
+            self._t, self.mode, self.status, self._u = t, int(self._servo.mode), STATUS[code], u
+            return u.copy()
 
     def reset(self) -> None:
         """Start over: no frame seen, no command held."""
         with self._lock:
-            for servo in self._servos:
-                servo.reset()
+            self._servo.reset()
             self._t = None
             self.status = None
-            self.mode = int(self.controller.select(self.controller.goal))
+            self.mode = int(self._servo.mode)
 
     def __copy__(self) -> ImageServo:
         """An independent servo in the same state (the controller, which does not change, is shared)."""
         with self._lock:
             new = object.__new__(type(self))
             new.__dict__.update(self.__dict__)
-            new._servos = [servo.copy() for servo in self._servos]
+            new._servo = self._servo.copy()
             new._u, new.options, new._lock = self._u.copy(), dict(self.options), threading.Lock()
         return new
 
@@ -216,19 +184,19 @@ class ImageServo:
     def pose(self) -> np.ndarray | None:
         """The servo's estimate of the pose now (after the last step), or None before a usable frame."""
         out = np.empty(3)
-        return out if self._servos[self.mode].pose(out) else None
+        return out if self._servo.pose(out) else None
 
     @property
     def covariance(self) -> np.ndarray | None:
         """The filter's covariance (3, 3) of ``pose`` (estimator "ekf"), or None."""
         out = np.empty(9)
-        return out.reshape(3, 3) if self._servos[self.mode].covariance(out) else None
+        return out.reshape(3, 3) if self._servo.covariance(out) else None
 
     @property
     def frames(self) -> int:
         """Frames stepped since the last reset."""
-        return int(self._servos[0].frames)
+        return int(self._servo.frames)
 
     def __repr__(self) -> str:
         return (f"ImageServo(law={self.law!r}, rate={self.rate:g}, delay={self.delay}, noise={self.noise:g}, "
-                f"estimator={self.estimator!r}, plant={self.plant!r}, edges={len(self._servos)})")
+                f"estimator={self.estimator!r}, plant={self.plant!r}, edges={len(self.controller.palette)})")

@@ -424,10 +424,11 @@ def test_a_copied_servo_is_independent(ctrl_image, camera, edge):
         assert np.array_equal(servo.step(z2, 0.5), twin2.step(z2, 0.5)) and servo.frames == 2
 
 
-def test_a_polygon_servo_refusing_a_frame_changes_nothing_and_threads_take_turns(monkeypatch):
-    """A frame the supervisor fails on (here: its margins raise) after every edge servo has stepped
-    leaves every edge servo as it was, and 4 threads stepping one servo end with every edge servo at
-    the same frame count, one step each (before: 5754, 5667 and 5614 of 12000)."""
+def test_a_polygon_servo_refusing_a_frame_changes_nothing_and_threads_take_turns():
+    """A frame the C polygon servo refuses after some edge servos have stepped (here edge 2's image is
+    not finite, which the Python layer would have caught first) leaves every edge servo as it was, and
+    4 threads stepping one servo end with it at the same frame count, one step each (before: 5754,
+    5667 and 5614 of 12000)."""
     import threading
 
     from navservo.demo import demo_problem
@@ -436,12 +437,12 @@ def test_a_polygon_servo_refusing_a_frame_changes_nothing_and_threads_take_turns
     servo, fresh = nv.ImageServo(hybrid, 30.0), nv.ImageServo(hybrid, 30.0)
     frames = _detections(hybrid, q0)
     servo.step(frames, 0.0), fresh.step(frames, 0.0)
-    with monkeypatch.context() as patch:
-        patch.setattr(type(hybrid), "margins", lambda *a, **k: 1 / 0)
-        with pytest.raises(ZeroDivisionError):
-            servo.step(frames, 1 / 30)
-    assert [s.frames for s in servo._servos] == [1, 1, 1]
+    bad = [np.array([-0.1, 0.0, 0.1]), np.array([-0.1, 0.0, 0.1]), np.array([0.1, np.nan, 0.3])]
+    u = np.full(3, 7.0)
+    assert servo._servo.step(bad, 1 / 30, None, u) == -1 and u.tolist() == [7.0, 7.0, 7.0]
+    assert servo.frames == 1 and servo.mode == fresh.mode
     assert np.array_equal(servo.step(frames, 1 / 30), fresh.step(frames, 1 / 30))
+    assert np.array_equal(servo.pose, fresh.pose) and servo.status == fresh.status
     clock = iter(np.arange(1, 12001) / 30 + 1.0)
     lock, refused = threading.Lock(), []
 
@@ -459,5 +460,4 @@ def test_a_polygon_servo_refusing_a_frame_changes_nothing_and_threads_take_turns
         th.start()
     for th in threads:
         th.join()
-    counts = {s.frames for s in servo._servos}
-    assert counts == {2 + 12000 - len(refused)}, (counts, len(refused))
+    assert servo.frames == 2 + 12000 - len(refused), (servo.frames, len(refused))

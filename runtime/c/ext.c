@@ -9,6 +9,7 @@
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <limits.h>
 #include <string.h>
 #include "servo.h"
 
@@ -592,6 +593,252 @@ static PyTypeObject ImageServoType = {
     .tp_new = PyType_GenericNew,
 };
 
+/* ---- the polygon servo and its supervisor (polygon.c) ----------------------------------- */
+
+/* PolygonServo(servos, goal_edge, level, thresholds): the C polygon servo (nav_polygon_servo) with a
+ * copy of each ImageServo's state (servos: a sequence of n ImageServos), the goal edge, each edge's
+ * level (n ints) and threshold (n float64).  step(z, t, qdot, u) takes z as a sequence of n entries
+ * (None, or 3 float64 values each) and qdot as for ImageServo; mode, frames; pose(out) -> bool. */
+typedef struct {
+    PyObject_HEAD
+    nav_polygon_servo servo;
+    int ready;
+} PolygonServo;
+
+/* n ints from a sequence into out (at most max); -1 with an error naming it. */
+static int read_ints(PyObject *obj, int *out, Py_ssize_t n, const char *what)
+{
+    PyObject *seq = PySequence_Fast(obj, what);
+    if (seq == NULL) return -1;
+    int ok = PySequence_Fast_GET_SIZE(seq) == n;
+    for (Py_ssize_t i = 0; ok && i < n; ++i) {
+        long v = PyLong_AsLong(PySequence_Fast_GET_ITEM(seq, i));
+        ok = !(v == -1 && PyErr_Occurred()) && v >= INT_MIN && v <= INT_MAX;
+        out[i] = (int)v;
+    }
+    Py_DECREF(seq);
+    if (!ok && !PyErr_Occurred()) PyErr_Format(PyExc_ValueError, "%s: expected %zd whole numbers", what, n);
+    return ok ? 0 : -1;
+}
+
+static int polygon_init(PyObject *self, PyObject *args, PyObject *kw)
+{
+    (void)kw;
+    PolygonServo *s = (PolygonServo *)self;
+    PyObject *servos, *levels;
+    int goal_edge, level[NAV_POLYGON_MAX_EDGES];
+    Py_buffer thresholds;
+    static nav_servo edges[NAV_POLYGON_MAX_EDGES];    /* not on the stack: a copy, under the GIL */
+    s->ready = 0;
+    if (!PyArg_ParseTuple(args, "OiOy*:PolygonServo", &servos, &goal_edge, &levels, &thresholds)) return -1;
+    PyObject *seq = PySequence_Fast(servos, "servos: expected a sequence of ImageServos");
+    int ok = seq != NULL;
+    Py_ssize_t n = ok ? PySequence_Fast_GET_SIZE(seq) : 0;
+    if (ok && !(n >= 1 && n <= NAV_POLYGON_MAX_EDGES)) {
+        PyErr_Format(PyExc_ValueError, "servos: expected 1 to %d edge servos, got %zd", NAV_POLYGON_MAX_EDGES, n);
+        ok = 0;
+    }
+    for (Py_ssize_t i = 0; ok && i < n; ++i) {
+        PyObject *e = PySequence_Fast_GET_ITEM(seq, i);
+        ok = PyObject_TypeCheck(e, &ImageServoType) && ((ImageServo *)e)->ready;
+        if (!ok) PyErr_SetString(PyExc_TypeError, "servos: expected initialised ImageServos");
+        else edges[i] = ((ImageServo *)e)->servo;
+    }
+    if (ok && thresholds.len != n * (Py_ssize_t)sizeof(double)) {
+        PyErr_Format(PyExc_ValueError, "thresholds: expected %zd float64 values", n);
+        ok = 0;
+    }
+    ok = ok && read_ints(levels, level, n, "level") == 0;
+    if (ok && nav_polygon_servo_setup(&s->servo, (int)n, edges, goal_edge, level, thresholds.buf) != 0) {
+        PyErr_SetString(PyExc_ValueError, "goal_edge: not an edge index");
+        ok = 0;
+    }
+    Py_XDECREF(seq);
+    PyBuffer_Release(&thresholds);
+    s->ready = ok;
+    return ok ? 0 : -1;
+}
+
+static PyObject *polygon_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    PolygonServo *s = (PolygonServo *)self;
+    double z[NAV_POLYGON_MAX_EDGES][3], qdot[3], u[3], t;
+    const double *frames[NAV_POLYGON_MAX_EDGES];
+    if (nargs != 4) { PyErr_SetString(PyExc_TypeError, "step: expected (z, t, qdot, u)"); return NULL; }
+    if (!s->ready) { PyErr_SetString(PyExc_RuntimeError, "PolygonServo: not initialised"); return NULL; }
+    PyObject *seq = PySequence_Fast(args[0], "z: expected a sequence, one entry per edge");
+    if (seq == NULL) return NULL;
+    int n = s->servo.n, ok = PySequence_Fast_GET_SIZE(seq) == n;
+    if (!ok) PyErr_Format(PyExc_ValueError, "z: expected %d entries (one per edge, None if not detected)", n);
+    for (int i = 0; ok && i < n; ++i) {
+        int has = read_three(PySequence_Fast_GET_ITEM(seq, i), z[i], 0, "z[i]");
+        ok = has >= 0;
+        frames[i] = has == 1 ? z[i] : NULL;
+    }
+    Py_DECREF(seq);
+    if (!ok) return NULL;
+    t = PyFloat_AsDouble(args[1]);
+    if (t == -1.0 && PyErr_Occurred()) return NULL;
+    int has_qdot = read_three(args[2], qdot, 0, "qdot");
+    if (has_qdot < 0 || read_three(args[3], u, 1, "u") < 0) return NULL;
+    int status = nav_polygon_servo_step(&s->servo, frames, t, has_qdot ? qdot : NULL, u);
+    if (status >= 0) {                    /* u is read again only now: nothing ran between */
+        Py_buffer out;
+        if (get_buffer(args[3], &out, 1, "u") < 0) return NULL;
+        if (out.len == 3 * (Py_ssize_t)sizeof(double)) memcpy(out.buf, u, sizeof u);
+        PyBuffer_Release(&out);
+    }
+    return PyLong_FromLong(status);
+}
+
+static PyObject *polygon_reset(PyObject *self, PyObject *unused)
+{
+    (void)unused;
+    PolygonServo *s = (PolygonServo *)self;
+    if (s->ready) nav_polygon_servo_reset(&s->servo);
+    Py_RETURN_NONE;
+}
+
+static PyObject *polygon_pose(PyObject *self, PyObject *out)
+{
+    PolygonServo *s = (PolygonServo *)self;
+    return copy_out(s->ready ? nav_polygon_servo_pose(&s->servo) : NULL, 3, out);
+}
+
+static PyObject *polygon_covariance(PyObject *self, PyObject *out)
+{
+    PolygonServo *s = (PolygonServo *)self;
+    return copy_out(s->ready ? nav_servo_covariance(&s->servo.edge[s->servo.mode]) : NULL, 9, out);
+}
+
+/* copy() -> PolygonServo: an independent servo in the same state (nav_polygon_servo is plain data). */
+static PyObject *polygon_copy(PyObject *self, PyObject *unused)
+{
+    (void)unused;
+    PolygonServo *copy = PyObject_New(PolygonServo, Py_TYPE(self));
+    if (copy == NULL) return NULL;
+    copy->servo = ((PolygonServo *)self)->servo;
+    copy->ready = ((PolygonServo *)self)->ready;
+    return (PyObject *)copy;
+}
+
+static PyObject *polygon_mode(PyObject *self, void *closure)
+{
+    (void)closure;
+    return PyLong_FromLong(nav_polygon_servo_mode(&((PolygonServo *)self)->servo));
+}
+
+static PyObject *polygon_frames(PyObject *self, void *closure)
+{
+    (void)closure;
+    return PyLong_FromLong(((PolygonServo *)self)->servo.edge[0].frames);
+}
+
+static PyMethodDef polygon_methods[] = {
+    {"step", (PyCFunction)(void (*)(void))polygon_step, METH_FASTCALL,
+     "step(z, t, qdot, u) -> status: one frame (z: one entry per edge, None or 3 float64 values); the command into u"},
+    {"reset", polygon_reset, METH_NOARGS, "reset(): start over"},
+    {"pose", polygon_pose, METH_O, "pose(out) -> bool: the acting edge's pose estimate into out, if there is one"},
+    {"covariance", polygon_covariance, METH_O, "covariance(out) -> bool: the acting edge's filter covariance (9)"},
+    {"copy", polygon_copy, METH_NOARGS, "copy() -> PolygonServo: an independent servo in the same state"},
+    {"__copy__", polygon_copy, METH_NOARGS, "the same as copy()"},
+    {NULL, NULL, 0, NULL}
+};
+
+static PyGetSetDef polygon_getset[] = {
+    {"mode", polygon_mode, NULL, "the edge acting", NULL},
+    {"frames", polygon_frames, NULL, "frames stepped since the last reset", NULL},
+    {NULL, NULL, NULL, NULL, NULL}
+};
+
+static PyTypeObject PolygonServoType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "navservo._ext.PolygonServo",
+    .tp_basicsize = sizeof(PolygonServo),
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = "PolygonServo(servos, goal_edge, level, thresholds): the C polygon servo (servo.h)",
+    .tp_methods = polygon_methods,
+    .tp_getset = polygon_getset,
+    .tp_init = polygon_init,
+    .tp_new = PyType_GenericNew,
+};
+
+/* polygon_choose(margins, level, thresholds, active) -> list: nav_polygon_choose on each row of
+ * margins (N x n float64, C order) with the edges' levels (n ints) and thresholds (n float64). */
+static PyObject *py_polygon_choose(PyObject *self, PyObject *args)
+{
+    (void)self;
+    PyObject *levels, *out = NULL;
+    Py_buffer margins, thresholds;
+    int active;
+    if (!PyArg_ParseTuple(args, "y*Oy*i:polygon_choose", &margins, &levels, &thresholds, &active)) return NULL;
+    Py_ssize_t n = thresholds.len / (Py_ssize_t)sizeof(double), rows = n > 0 ? margins.len / (n * sizeof(double)) : 0;
+    int *level = n > 0 ? PyMem_Malloc(n * sizeof(int)) : NULL;
+    if (n == 0 || rows * n * (Py_ssize_t)sizeof(double) != margins.len || !(active >= -1 && active < n))
+        PyErr_SetString(PyExc_ValueError, "polygon_choose: margins must hold rows of n values, active -1 or an edge");
+    else if (level == NULL) PyErr_NoMemory();
+    else if (read_ints(levels, level, n, "level") == 0 && (out = PyList_New(rows)) != NULL) {
+        const double *M = margins.buf;
+        for (Py_ssize_t r = 0; r < rows; ++r)
+            PyList_SET_ITEM(out, r, PyLong_FromLong(nav_polygon_choose((int)n, level, thresholds.buf, M + r * n,
+                                                                       active)));
+    }
+    PyMem_Free(level);
+    PyBuffer_Release(&margins);
+    PyBuffer_Release(&thresholds);
+    return out;
+}
+
+/* polygon_graph(n, goal_edge) -> (parent, level, order): nav_polygon_graph as three lists. */
+static PyObject *py_polygon_graph(PyObject *self, PyObject *args)
+{
+    (void)self;
+    int n, goal_edge;
+    if (!PyArg_ParseTuple(args, "ii:polygon_graph", &n, &goal_edge)) return NULL;
+    if (!(n >= 1 && n <= 1 << 20)) { PyErr_SetString(PyExc_ValueError, "n: expected 1 to 2^20 edges"); return NULL; }
+    int *a = PyMem_Malloc(3 * (size_t)n * sizeof(int));
+    if (a == NULL) return PyErr_NoMemory();
+    PyObject *out = NULL;
+    if (nav_polygon_graph(n, goal_edge, a, a + n, a + 2 * n) != 0) {
+        PyErr_SetString(PyExc_ValueError, "goal_edge: not an edge index");
+    } else if ((out = PyTuple_New(3)) != NULL) {
+        for (int k = 0; k < 3; ++k) {
+            PyObject *list = PyList_New(n);
+            for (int i = 0; list && i < n; ++i) PyList_SET_ITEM(list, i, PyLong_FromLong(a[k * n + i]));
+            if (list == NULL) { Py_CLEAR(out); break; }
+            PyTuple_SET_ITEM(out, k, list);
+        }
+    }
+    PyMem_Free(a);
+    return out;
+}
+
+/* polygon_thresholds(parent, margin, prepared, thresholds): nav_polygon_thresholds into thresholds (n
+ * float64); returns -1, or the edge whose prepared margin is not > 0. */
+static PyObject *py_polygon_thresholds(PyObject *self, PyObject *args)
+{
+    (void)self;
+    PyObject *parents;
+    double margin;
+    Py_buffer prepared, thresholds;
+    if (!PyArg_ParseTuple(args, "Ody*w*:polygon_thresholds", &parents, &margin, &prepared, &thresholds)) return NULL;
+    Py_ssize_t n = prepared.len / (Py_ssize_t)sizeof(double);
+    int *parent = n > 0 ? PyMem_Malloc(n * sizeof(int)) : NULL, bad = -1, err = 0;
+    PyObject *out = NULL;
+    if (n == 0 || thresholds.len != prepared.len)
+        PyErr_SetString(PyExc_ValueError, "polygon_thresholds: prepared and thresholds must hold n float64 values");
+    else if (parent == NULL) PyErr_NoMemory();
+    else if (read_ints(parents, parent, n, "parent") == 0) {
+        err = nav_polygon_thresholds((int)n, parent, margin, prepared.buf, thresholds.buf, &bad);
+        if (err == NAV_POLYGON_E_MARGIN) PyErr_SetString(PyExc_ValueError, "margin: must lie in (0, 1)");
+        else out = PyLong_FromLong(err ? bad : -1);
+    }
+    PyMem_Free(parent);
+    PyBuffer_Release(&prepared);
+    PyBuffer_Release(&thresholds);
+    return out;
+}
+
 /* ---- the module ----------------------------------------------------------------------- */
 
 /* far_inertia(J, scale): nav_far_inertia of a row-major 3x3 J = dz/dq at the goal (9 float64). */
@@ -613,6 +860,12 @@ static PyObject *py_far_inertia(PyObject *self, PyObject *args)
 
 static PyMethodDef methods[] = {
     {"far_inertia", py_far_inertia, METH_VARARGS, "far_inertia(J, scale): the image law's inertia toward dV"},
+    {"polygon_choose", py_polygon_choose, METH_VARARGS,
+     "polygon_choose(margins, level, thresholds, active) -> list: the supervisor's rule on each row (polygon.c)"},
+    {"polygon_graph", py_polygon_graph, METH_VARARGS,
+     "polygon_graph(n, goal_edge) -> (parent, level, order): the palette's prepares graph (polygon.c)"},
+    {"polygon_thresholds", py_polygon_thresholds, METH_VARARGS,
+     "polygon_thresholds(parent, margin, prepared, thresholds) -> bad edge or -1: the domains (polygon.c)"},
     {"simulate", (PyCFunction)(void (*)(void))py_simulate, METH_FASTCALL,
      "simulate(function, x0, geometry, goal, goal_q, options, t, x, phi, one_minus_phi, u, results) -> samples"},
     {"simulate_batch", (PyCFunction)(void (*)(void))py_simulate_batch, METH_FASTCALL,
@@ -689,7 +942,10 @@ PyMODINIT_FUNC PyInit__ext(void)
         || PyModule_AddObjectRef(m, "Evaluator", (PyObject *)&EvaluatorType) < 0
         || PyType_Ready(&ImageServoType) < 0
         || PyModule_AddObjectRef(m, "ImageServo", (PyObject *)&ImageServoType) < 0 || add_functions(m) < 0
+        || PyType_Ready(&PolygonServoType) < 0
+        || PyModule_AddObjectRef(m, "PolygonServo", (PyObject *)&PolygonServoType) < 0
         || PyModule_AddIntConstant(m, "SERVO_MAX_DELAY", NAV_SERVO_MAX_DELAY) < 0
+        || PyModule_AddIntConstant(m, "POLYGON_MAX_EDGES", NAV_POLYGON_MAX_EDGES) < 0
         || PyModule_AddIntConstant(m, "MAX_SUBSTEPS", NAV_MAX_SUBSTEPS) < 0
         || PyModule_AddObjectRef(m, "IMAGE_CAP", cap) < 0
         || PyModule_AddIntConstant(m, "LIBMVEC", BUILT_WITH_LIBMVEC) < 0      /* batch kernels on libmvec: not bit-identical */

@@ -124,6 +124,136 @@ const double *nav_servo_covariance(const nav_servo *s);
 /* A sentence for a status or error code. */
 const char *nav_servo_message(int code);
 
+/* ---- the polygon servo (polygon.c) ------------------------------------------------------
+ *
+ * A convex polygon seen by one camera: one image servo per edge (as above, each with its own goal)
+ * and a supervisor that picks which edge's servo acts (navservo's HybridController; Cowan &
+ * Koditschek section 2.3, sequential composition).  The goal edge's servo drives the body to the
+ * goal; every other edge's servo drives it to a subgoal (HybridController.subgoals) at which that
+ * edge and its neighbour toward the goal edge are both in view: edge j's controller *prepares* its
+ * neighbour's, parent[j].  An edge's priority is its level in that tree (0: the goal edge).  An
+ * edge's *margin* at a state is how far inside that edge's view the body is, in units of 1 - phi
+ * (nav_polygon_margin); its *domain* is {margin >= threshold}.  The supervisor's rule
+ * (nav_polygon_choose) runs the highest-priority edge whose domain holds the state, and switches
+ * only toward the goal.  This is the one rule navservo has: Python's simulate/monte_carlo and
+ * ImageServo on a HybridController call it too.
+ *
+ * Build: add runtime/c/polygon.c to the servo's sources (above).  No allocation: a
+ * nav_polygon_servo is plain data (a copy is an independent servo in the same state), about
+ * NAV_POLYGON_MAX_EDGES nav_servos large; nav_polygon_servo_step keeps a copy of the n edge
+ * servos on the stack (n * sizeof(nav_servo) bytes) to undo a refused frame. */
+
+#define NAV_POLYGON_MAX_EDGES 16          /* the most edges a nav_polygon_servo holds (the rule itself: any n) */
+#define NAV_POLYGON_MARGIN 1e-3           /* the relative margin navservo uses (HybridController's default) */
+
+/* What nav_polygon_servo_init and nav_polygon_servo_setup return besides 0 and nav_servo_init's codes
+ * (an edge's servo refused its parameters; nav_polygon_servo.bad_edge says which edge). */
+enum {
+    NAV_POLYGON_E_EDGES = -30,            /* n: need 3 <= n <= NAV_POLYGON_MAX_EDGES edges */
+    NAV_POLYGON_E_VERTICES = -31,         /* vertices: need finite, distinct, counter-clockwise and strictly convex */
+    NAV_POLYGON_E_FRACTIONS = -32,        /* feature_fractions: need 0 < f1 < f2 < f3 < 1 on every edge */
+    NAV_POLYGON_E_GOAL_EDGE = -33,        /* goal_edge: need 0 <= goal_edge < n */
+    NAV_POLYGON_E_MARGIN = -34,           /* margin: need 0 < margin < 1 */
+    NAV_POLYGON_E_SUBGOAL = -35           /* subgoal: edge bad_edge's subgoal is not in view of the edge it
+                                           * prepares, or 1 - phi of that edge's servo rounds to 0 there */
+};
+
+/* The supervisor's palette graph, by backchaining around the polygon in both directions from the goal
+ * edge (the level-1 edges are goal_edge - 1 and goal_edge + 1, then +-2, ...): parent[j] the edge edge
+ * j's controller prepares (-1 for the goal edge), level[j] its priority (0: the goal edge; smaller
+ * acts first), order[0..n) the edges in the order backchaining reaches them (the goal edge first;
+ * may be NULL).  n >= 1, 0 <= goal_edge < n; arrays of n entries, owned by the caller.  Returns 0, or
+ * NAV_POLYGON_E_EDGES / NAV_POLYGON_E_GOAL_EDGE. */
+int nav_polygon_graph(int n, int goal_edge, int *parent, int *level, int *order);
+/* The domains' thresholds: threshold[p] = margin * min over the edges j preparing p (parent[j] = p) of
+ * prepared[j], where prepared[j] is edge p's margin at edge j's subgoal (1 - phi of p's servo there; its
+ * value for the goal edge is not read); an edge no other prepares (a leaf) takes the least threshold
+ * of the others.  margin: relative, in (0, 1) (NAV_POLYGON_MARGIN).  Returns 0, or NAV_POLYGON_E_MARGIN,
+ * or NAV_POLYGON_E_SUBGOAL (a prepared[j] not > 0; *bad, if not NULL, is j). */
+int nav_polygon_thresholds(int n, const int *parent, double margin, const double *prepared, double *threshold,
+                           int *bad);
+/* The supervisor's rule: the edge to act given each edge's margin (margin[i] NaN: edge i cannot act,
+ * e.g. it is out of view), its level and its domain's threshold (arrays of n entries).
+ * active >= 0 (an edge is acting and can go on): the highest-priority edge whose domain holds the
+ * state (margin >= threshold; ties to the lower index) if its level is below the active edge's, else
+ * the active edge: switches go only toward the goal, and only into a domain.
+ * active = -1 (a start): the highest-priority edge whose domain holds the state; failing that, the
+ * edge with a finite margin deepest inside its threshold (the largest log margin - log threshold);
+ * -1 if no margin is finite (no edge can act). */
+int nav_polygon_choose(int n, const int *level, const double *threshold, const double *margin, int active);
+/* Edge servo e's margin at pose q: 1 - phi of its navigation function (qdot NULL, or the first-order
+ * plant), or, second order with velocity qdot, how far its held law's energy E = gain U + kinetic
+ * (U = -log(1 - phi), the certificate nav_servo_step keeps) lies below the bound that keeps the edge in
+ * view, in units of 1 - phi: (1 - phi) exp(-kinetic / gain).  NaN outside V (or not > 0).  Uses e's work
+ * arrays only; e's state is unchanged. */
+double nav_polygon_margin(nav_servo *e, const double *q, const double *qdot);
+
+/* The polygon servo's parameters: what navservo's Python API takes (Camera, Polygon,
+ * HybridController, ImageServo) with what it computes per edge given explicitly. */
+typedef struct {
+    nav_servo_params law;                 /* the camera and the law every edge's servo runs, as for one edge:
+                                           * all its fields but features, edge_frame, goal, gain and inertia,
+                                           * which are per edge (below) */
+    int n;                                /* edges (= vertices), 3..NAV_POLYGON_MAX_EDGES */
+    double vertices[NAV_POLYGON_MAX_EDGES][2];   /* body frame, counter-clockwise; edge i runs from vertex i
+                                                  * to i + 1, its frame at vertex i, x along it, y inward */
+    double feature_fractions[NAV_POLYGON_MAX_EDGES][3];  /* each edge's three features, as fractions of its
+                                                          * length (navservo's default 0.25, 0.5, 0.75) */
+    double goal[3];                       /* q* = (theta, x, y), with edge goal_edge in view */
+    int goal_edge;
+    double subgoal[NAV_POLYGON_MAX_EDGES][3];  /* each other edge's controller's goal, in view of it and of
+                                                * the edge it prepares (HybridController.subgoals; the
+                                                * goal edge's entry is not read) */
+    double margin;                        /* relative domain margin in (0, 1): NAV_POLYGON_MARGIN */
+    double gain[NAV_POLYGON_MAX_EDGES], inertia[NAV_POLYGON_MAX_EDGES];  /* each edge's law (the rules'
+                                                * values for its goal: ImageServo holds
+                                                * EdgeController.sampled_gain(rate, plant) and .inertia) */
+} nav_polygon_params;
+
+/* The polygon servo: its graph and domains, one servo per edge, and which edge acts.  Own it; no
+ * field is for the caller but bad_edge (after a failed init: the edge the error is about, or -1). */
+typedef struct {
+    int n, goal_edge;
+    int parent[NAV_POLYGON_MAX_EDGES], level[NAV_POLYGON_MAX_EDGES];
+    double threshold[NAV_POLYGON_MAX_EDGES];
+    nav_servo edge[NAV_POLYGON_MAX_EDGES];
+    int mode;                             /* the edge acting (the goal edge before the first usable frame) */
+    int bad_edge;
+} nav_polygon_servo;
+
+/* Prepare the polygon servo from parameters: each edge's frame and features from the vertices (edge i:
+ * theta = atan2 of its direction, origin vertex i, features its length times the fractions), each
+ * edge's nav_servo (nav_servo_init) with the goal (goal edge) or its subgoal, the graph
+ * (nav_polygon_graph) and the thresholds (nav_polygon_thresholds, from each subgoal's margin in the
+ * domain it prepares).  Returns 0, a NAV_POLYGON_E_*, or the NAV_SERVO_E_* of the edge servo
+ * bad_edge that refused its parameters (nav_servo_message says why). */
+int nav_polygon_servo_init(nav_polygon_servo *s, const nav_polygon_params *p);
+/* Prepare it from edge servos already prepared (navservo's Python side): edges[0..n) copied in (the
+ * caller keeps its own), the goal edge, each edge's level and threshold (nav_polygon_graph,
+ * nav_polygon_thresholds).  Returns 0, NAV_POLYGON_E_EDGES or NAV_POLYGON_E_GOAL_EDGE. */
+int nav_polygon_servo_setup(nav_polygon_servo *s, int n, const nav_servo *edges, int goal_edge, const int *level,
+                            const double *threshold);
+/* One frame: z[i] edge i's measured image (3 values, image units), NULL if edge i was not detected; t,
+ * qdot and u as for nav_servo_step.  Every edge's servo steps on its own frame; the supervisor then
+ * picks, from the pose estimated by the edges whose frame was usable (status NAV_SERVO_OK; the acting
+ * edge's estimate if it is one of them, else the first's), among those edges, the edge to act
+ * (nav_polygon_choose with their margins at that pose, the others NaN; active: the acting edge if its
+ * frame was usable, else -1); with no usable frame, or no finite margin, the acting edge (or the
+ * estimating one) goes on.  Every edge's servo is told the command sent (nav_servo_hold), so that its
+ * prediction follows the body.  Writes that edge's command to u and returns its NAV_SERVO_* status;
+ * the acting edge is then nav_polygon_servo_mode.  A negative return (bad input: a z[i] not finite, t
+ * not later than the last frame's, no finite qdot second order, or an edge's command would overflow)
+ * changes nothing. */
+int nav_polygon_servo_step(nav_polygon_servo *s, const double *const z[], double t, const double *qdot, double *u);
+/* The edge acting (after the last step; the goal edge before the first usable frame). */
+int nav_polygon_servo_mode(const nav_polygon_servo *s);
+/* Start over: every edge's servo reset (nav_servo_reset), the goal edge acting. */
+void nav_polygon_servo_reset(nav_polygon_servo *s);
+/* The acting edge's pose estimate (nav_servo_pose), or NULL before its first usable frame. */
+const double *nav_polygon_servo_pose(const nav_polygon_servo *s);
+/* A sentence for a nav_polygon_servo_* return code (the NAV_POLYGON_E_* here, nav_servo_message's otherwise). */
+const char *nav_polygon_message(int code);
+
 /* ---- internal: the laws (laws.c) and estimators (estimators.c) the servo runs ---------- */
 
 /* What a law or an estimator returns. */
