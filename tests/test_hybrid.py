@@ -312,3 +312,20 @@ def test_hybrid_honours_the_metric(camera):
     for metric in ("identity", "image"):
         h = nv.HybridController(camera, tri, goal=tri.facing_pose(0, 4.0), metric=metric)
         assert {c.metric for c in h.palette} == {metric}
+
+
+def test_outcomes_measure_the_least_one_minus_phi_over_every_step_as_the_c_simulator_does():
+    """HybridController.outcomes took min 1 - phi over the 4 samples it kept, where the C simulator of one
+    edge takes it over every step: every run that left the view (its last sample NaN) gave NaN, and a dip
+    between kept samples was missed.  Now it is the least over every step of the acting controller, the
+    same as over a run that keeps every sample, and finite where the run began in view."""
+    from navservo.options import Options
+
+    tri = nv.Polygon(POLYGONS["triangle"])
+    hyb = nv.HybridController(nv.Camera(), tri, goal=(0.0, -0.5, 4.0), goal_edge=0)
+    mc = nv.monte_carlo(hyb, 12, seed=1, rate=1.0, safe_hold=False)      # 1 Hz unshortened: most leave the view
+    assert "left view" in set(mc.reasons)
+    every = Options(rate=1.0, safe_hold=False, max_samples=10**6)
+    for q, least in zip(mc.starts, mc.min_one_minus_phi, strict=True):
+        dense = hyb.trajectory(np.concatenate([q, np.zeros(3)]), every)
+        assert np.isfinite(least) and least == np.nanmin(dense.one_minus_phi), (q, least)
