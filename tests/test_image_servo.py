@@ -32,6 +32,59 @@ def example(tmp_path_factory):
     return exe
 
 
+@pytest.fixture(scope="module")
+def polygon_example(tmp_path_factory):
+    """examples/polygon_example.c built with the system C compiler, exactly as its header says."""
+    cc = shutil.which("cc") or shutil.which("gcc")
+    assert cc, "no C compiler"
+    exe = tmp_path_factory.mktemp("example") / "polygon_example"
+    run = subprocess.run([cc, "-O2", "-std=c11", "-Igenerated", "-Iruntime/c", "-o", str(exe),
+                          "examples/polygon_example.c", "runtime/c/polygon.c", *SOURCES[1:], "-lm"],
+                         cwd=ROOT, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr[-2000:]
+    return exe
+
+
+@pytest.mark.slow
+def test_the_c_polygon_example_converges_and_agrees_with_python_bit_for_bit(polygon_example):
+    """The C polygon servo brings the demo's triangle from the demo's start to its goal at 30 Hz through a
+    simulated camera with per-edge detections, switching once (edge 1 to the goal edge 0); Python's
+    ImageServo(hybrid, 30.0) driven through its own simulated camera (``_detections``) from the same start
+    sees the same detections and sends the same commands, modes and statuses, bit for bit."""
+    from navservo.demo import demo_problem
+
+    run = subprocess.run([str(polygon_example), "--exact"], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stdout[-500:] + run.stderr
+    header, *frames, summary = run.stdout.strip().splitlines()
+    assert header == "frame t mode z0 z0 z0 z1 z1 z1 z2 z2 z2 u1 u2 u3 status"
+    assert summary.startswith(f"converged after {len(frames)} frames") and "acting edge 0, 1 switch at" in summary
+    hybrid, q0 = demo_problem()
+    servo, q, T = nv.ImageServo(hybrid, 30.0), q0.copy(), 1 / 30
+    modes = []
+    for line in frames:
+        k, _, mode, *rest = line.split()
+        numbers = [float.fromhex(v) if v not in ("nan", "-nan") else None for v in rest[:12]]
+        z_c = [None if numbers[3 * i] is None else numbers[3 * i:3 * i + 3] for i in range(3)]
+        z_py = _detections(hybrid, q)
+        assert [None if z is None else z.tolist() for z in z_py] == z_c, f"frame {k}"
+        u = servo.step(z_py, int(k) * T)
+        assert u.tolist() == numbers[9:12], f"frame {k}: Python {u.tolist()} against C {numbers[9:12]}"
+        assert (servo.mode, servo.status) == (int(mode), rest[12]), f"frame {k}"
+        if not modes or modes[-1] != servo.mode:
+            modes.append(servo.mode)
+        q = q + T * u
+    assert modes == [1, 0] and np.linalg.norm(q - hybrid.goal) <= 1e-6
+
+
+@pytest.mark.slow
+def test_the_polygon_example_rejects_bad_parameters(polygon_example):
+    for args, word in ((["--frames", "1.5"], "--frames: must be a whole number"), (["--tol", "0"], "--tol"),
+                       (["--start", "0", "0", "nan"], "--start: not a finite number"),
+                       (["--start", "0", "0", "-3"], "no edge is in view"), (["--bogus"], "usage")):
+        run = subprocess.run([str(polygon_example), *args], capture_output=True, text=True, timeout=60)
+        assert run.returncode == 2 and word in run.stderr and "\n" not in run.stderr.strip(), (args, run.stderr)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("rate, delay, noise", [(30.0, 0, 0.0), (5.0, 2, 0.0), (30.0, 0, 0.01)])
 def test_the_c_example_servos_and_agrees_with_python_bit_for_bit(example, ctrl_image, rate, delay, noise):
