@@ -329,3 +329,28 @@ def test_outcomes_measure_the_least_one_minus_phi_over_every_step_as_the_c_simul
     for q, least in zip(mc.starts, mc.min_one_minus_phi, strict=True):
         dense = hyb.trajectory(np.concatenate([q, np.zeros(3)]), every)
         assert np.isfinite(least) and least == np.nanmin(dense.one_minus_phi), (q, least)
+
+
+def test_the_supervisors_rule_by_hand():
+    """nav_polygon_choose (runtime/c/polygon.c), the one rule of select, the hybrid simulator and the image
+    servo, on hand-made margins: the goal edge 0 (level 0) and edges 1 and 2 (level 1), thresholds 0.1,
+    0.1 and 0.2."""
+    from navservo import _ext
+
+    level, thr = (0, 1, 1), np.array([0.1, 0.1, 0.2])
+    nan = np.nan
+    cases = [([0.05, 0.5, 0.3], -1, 1),      # a start: the highest priority held, ties to the lower index
+             ([0.05, 0.5, 0.3], 2, 2),       # acting edge 2 goes on: edge 1's domain is no higher
+             ([0.2, nan, 0.5], 1, 0),        # a higher-priority domain takes over from the acting edge
+             ([0.09, nan, nan], 1, 1),       # ... only a domain: edge 0 barely short of its threshold
+             ([nan, nan, 0.05], 1, 1),       # the acting edge goes on with no margin of its own
+             ([0.01, nan, 0.09], -1, 2),     # no domain holds: the deepest, log 0.45 against log 0.1
+             ([nan, 0.0, nan], -1, 1),       # a margin of 0 is still usable
+             ([nan, nan, nan], -1, -1)]      # no edge can act
+    M = np.array([c[0] for c in cases])
+    for (margins, active, want) in cases:
+        assert _ext.polygon_choose(np.array([margins]), level, thr, active) == [want], (margins, active)
+    assert _ext.polygon_choose(M, level, thr, -1) == [1, 1, 0, 0, 2, 2, 1, -1]
+    tri = nv.HybridController(nv.Camera(), nv.Polygon(POLYGONS["triangle"]), goal=(0.0, -0.5, 4.0))
+    with pytest.raises(ValueError, match=r"q: no edge of the polygon is in view \(row 1\)"):
+        tri.select(np.zeros((2, 3)), np.array([[0.5, nan, nan], [nan, nan, nan]]))

@@ -77,6 +77,71 @@ def test_the_c_polygon_example_converges_and_agrees_with_python_bit_for_bit(poly
 
 
 @pytest.mark.slow
+def test_the_c_polygon_servo_prepares_the_hybrids_palette_and_names_bad_parameters(tmp_path):
+    """nav_polygon_servo_init from the demo's parameters builds the palette Python's HybridController
+    builds (levels, and thresholds from each subgoal's 1 - phi in the domain it prepares, bit for bit),
+    and each bad parameter gets its code and the edge at fault."""
+    from navservo.demo import demo_problem
+
+    hybrid, _ = demo_problem()
+    c = hybrid.palette
+    hexes = lambda v: ", ".join(float(x).hex() for x in v)              # noqa: E731
+    program = tmp_path / "polygon_init.c"
+    program.write_text(f"""#include <stdio.h>
+#include "servo.h"
+static nav_polygon_servo s;
+static void report(const nav_polygon_params *p) {{
+    int err = nav_polygon_servo_init(&s, p);
+    printf("%d %d\\n", err, s.bad_edge);
+}}
+int main(void) {{
+    nav_polygon_params good = {{
+        .law = {{.focal_length = 1.0, .half_angle = {hybrid.camera.half_angle.hex()}, .k = 6.0, .blowup = "rational",
+                .law = NAV_LAW_NF, .metric = NAV_METRIC_IMAGE, .damping = 2.0, .plant = NAV_PLANT_FIRST_ORDER,
+                .rate = 30.0, .estimator = NAV_ESTIMATOR_FRAME, .substeps = 8}},
+        .n = 3, .vertices = {{{{0, 0}}, {{1, 0}}, {{0.5, 0.8}}}},
+        .feature_fractions = {{{{0.25, 0.5, 0.75}}, {{0.25, 0.5, 0.75}}, {{0.25, 0.5, 0.75}}}},
+        .goal = {{{hexes(hybrid.goal)}}}, .goal_edge = 0,
+        .subgoal = {{{{0, 0, 0}}, {{{hexes(c[1].goal)}}}, {{{hexes(c[2].goal)}}}}},
+        .margin = NAV_POLYGON_MARGIN,
+        .gain = {{{hexes([e.gain for e in c])}}}, .inertia = {{{hexes([e.inertia for e in c])}}},
+    }};
+    nav_polygon_params p = good;
+    report(&p);
+    for (int i = 0; i < 3; ++i) printf("%d %a\\n", s.level[i], s.threshold[i]);
+    p.vertices[1][0] = -1; report(&p); p = good;                         /* clockwise */
+    p.feature_fractions[2][2] = 0.4; report(&p); p = good;
+    p.goal_edge = 3; report(&p); p = good;
+    p.margin = 1; report(&p); p = good;
+    p.n = 2; report(&p); p = good;
+    p.subgoal[2][2] = -3; report(&p); p = good;                          /* edge 2 not in view at its subgoal */
+    double facing[3] = {{{hexes(hybrid.polygon.facing_pose(1, 4.0))}}};  /* edge 1 head-on: edge 0 turned away */
+    for (int k = 0; k < 3; ++k) p.subgoal[1][k] = facing[k];
+    report(&p); p = good;
+    p.law.k = 3; report(&p);
+    return 0;
+}}
+""")
+    cc = shutil.which("cc") or shutil.which("gcc")
+    exe = tmp_path / "polygon_init"
+    build = subprocess.run([cc, "-O1", "-std=c11", "-Igenerated", "-Iruntime/c", "-o", str(exe), str(program),
+                            "runtime/c/polygon.c", *SOURCES[1:], "-lm"], cwd=ROOT, capture_output=True, text=True)
+    assert build.returncode == 0, build.stderr[-2000:]
+    out = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60).stdout.splitlines()
+    assert out[0] == "0 -1"
+    levels, thresholds = zip(*[(int(a), float.fromhex(b)) for a, b in (line.split() for line in out[1:4])], strict=True)
+    assert list(levels) == hybrid.level.tolist() == [0, 1, 1]
+    assert list(thresholds) == hybrid.thresholds.tolist()
+    codes = {"NAV_POLYGON_E_VERTICES": -31, "NAV_POLYGON_E_FRACTIONS": -32, "NAV_POLYGON_E_GOAL_EDGE": -33,
+             "NAV_POLYGON_E_MARGIN": -34, "NAV_POLYGON_E_EDGES": -30, "NAV_SERVO_E_GOAL": -12,
+             "NAV_POLYGON_E_SUBGOAL": -35, "NAV_SERVO_E_K": -13}
+    header = (ROOT / "runtime/c/servo.h").read_text()
+    for name, code in codes.items():
+        assert f"{name} = {code}" in header                             # the codes as servo.h documents them
+    assert out[4:] == ["-31 -1", "-32 2", "-33 -1", "-34 -1", "-30 -1", "-12 2", "-35 1", "-13 0"]
+
+
+@pytest.mark.slow
 def test_the_polygon_example_rejects_bad_parameters(polygon_example):
     for args, word in ((["--frames", "1.5"], "--frames: must be a whole number"), (["--tol", "0"], "--tol"),
                        (["--start", "0", "0", "nan"], "--start: not a finite number"),
