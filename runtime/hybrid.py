@@ -10,6 +10,11 @@ a sublevel set of its energy (phi, plus the kinetic energy on the second-order p
 holds the subgoals preparing it; the supervisor runs the highest-priority controller whose
 domain holds the state.  The energy never increases under the active controller, so the
 active edge stays in view and switches only ever move toward the goal.
+
+The prepares graph, the thresholds and the switching rule are the C polygon servo's
+(``nav_polygon_*`` of runtime/c/servo.h, in runtime/c/polygon.c): the simulator here, ``select``
+and ``ImageServo`` on a HybridController run the same code a C program links
+(``examples/polygon_example.c``).  The subgoals' search (``best_view``) is Python's only.
 """
 
 from __future__ import annotations
