@@ -10,6 +10,8 @@
  *      runtime/c/loop.c runtime/c/plants.c generated/navservo_generated.c generated/navservo_batch.c \
  *      generated/navservo_module.c -lm
  *
+ * (a polygon, nav_polygon_servo_* below: add runtime/c/polygon.c; examples/polygon_example.c)
+ *
  * The servo is what navservo's Python ImageServo and the comparison's camera loop run, bit for bit.
  * Each frame: an estimator (estimators.c) gives the pose now from the frame (a frame d periods
  * old is brought to the present with the model plant's displacement under the commands already
@@ -140,8 +142,11 @@ const char *nav_servo_message(int code);
  *
  * Build: add runtime/c/polygon.c to the servo's sources (above).  No allocation: a
  * nav_polygon_servo is plain data (a copy is an independent servo in the same state), about
- * NAV_POLYGON_MAX_EDGES nav_servos large; nav_polygon_servo_step keeps a copy of the n edge
- * servos on the stack (n * sizeof(nav_servo) bytes) to undo a refused frame. */
+ * NAV_POLYGON_MAX_EDGES nav_servos large (35 KB on x86-64: make yours static, as the example does);
+ * nav_polygon_servo_step keeps a copy of the n edge servos on the stack (n * sizeof(nav_servo),
+ * about 2 KB an edge) to undo a refused frame.  Units are the single servo's: poses (theta in
+ * radians, x and y in the camera model's length unit), images in image units, times in seconds;
+ * margins and thresholds are dimensionless (units of 1 - phi). */
 
 #define NAV_POLYGON_MAX_EDGES 16          /* the most edges a nav_polygon_servo holds (the rule itself: any n) */
 #define NAV_POLYGON_MARGIN 1e-3           /* the relative margin navservo uses (HybridController's default) */
@@ -149,7 +154,7 @@ const char *nav_servo_message(int code);
 /* What nav_polygon_servo_init and nav_polygon_servo_setup return besides 0 and nav_servo_init's codes
  * (an edge's servo refused its parameters; nav_polygon_servo.bad_edge says which edge). */
 enum {
-    NAV_POLYGON_E_EDGES = -30,            /* n: need 3 <= n <= NAV_POLYGON_MAX_EDGES edges */
+    NAV_POLYGON_E_EDGES = -30,            /* n: need 3 (setup: 1) <= n <= NAV_POLYGON_MAX_EDGES edges */
     NAV_POLYGON_E_VERTICES = -31,         /* vertices: need finite, distinct, counter-clockwise and strictly convex */
     NAV_POLYGON_E_FRACTIONS = -32,        /* feature_fractions: need 0 < f1 < f2 < f3 < 1 on every edge */
     NAV_POLYGON_E_GOAL_EDGE = -33,        /* goal_edge: need 0 <= goal_edge < n */
@@ -227,7 +232,7 @@ typedef struct {
     int bad_edge;
 } nav_polygon_servo;
 
-/* Prepare the polygon servo from parameters: each edge's frame and features from the vertices (edge i:
+/* Prepare the polygon servo s (yours; p is read during the call only) from parameters: each edge's frame and features from the vertices (edge i:
  * theta = atan2 of its direction, origin vertex i, features its length times the fractions), each
  * edge's nav_servo (nav_servo_init) with the goal (goal edge) or its subgoal, the graph
  * (nav_polygon_graph) and the thresholds (nav_polygon_thresholds, from each subgoal's margin in the
@@ -239,8 +244,8 @@ int nav_polygon_servo_init(nav_polygon_servo *s, const nav_polygon_params *p);
  * nav_polygon_thresholds).  Returns 0, NAV_POLYGON_E_EDGES or NAV_POLYGON_E_GOAL_EDGE. */
 int nav_polygon_servo_setup(nav_polygon_servo *s, int n, const nav_servo *edges, int goal_edge, const int *level,
                             const double *threshold);
-/* One frame: z[i] edge i's measured image (3 values, image units), NULL if edge i was not detected; t,
- * qdot and u as for nav_servo_step.  Every edge's servo steps on its own frame; the supervisor then
+/* One frame: z[i] edge i's measured image (3 values, image units), NULL if edge i was not detected (z:
+ * n pointers, read during the call only); t, qdot and u as for nav_servo_step.  Every edge's servo steps on its own frame; the supervisor then
  * picks, from the pose estimated by the edges whose frame was usable (status NAV_SERVO_OK; the acting
  * edge's estimate if it is one of them, else the first's), among those edges, the edge to act
  * (nav_polygon_choose with their margins at that pose, the others NaN; active: the acting edge if its
