@@ -430,10 +430,9 @@ def _detections(hybrid, q, sigma=0.0, rng=None):
 def test_a_polygon_servos_from_detections_as_the_hybrid_simulator_does():
     """The demo's triangle from the demo's start (only edge 1 in view), at 30 Hz from per-edge detections:
     the image servo switches once, from edge 1 to the goal edge, where navservo's continuous hybrid
-    simulator switches (within a frame's motion: measured 0.006 with 0.009 a frame), reaches the goal in
-    about the same time, and the body never leaves the view of the edge that acts.  Where, not when: the
-    first held commands put the servo 0.05 ahead, which the slow approach to the subgoal (0.2 a second)
-    turns into a switch 0.4 s sooner (4.73 s against 5.14 s)."""
+    simulator switches (within a frame's motion: measured 0.0018 with 0.15 a frame), reaches the goal in
+    about the same time (25.03 s against 25.25 s), and the body never leaves the view of the edge that
+    acts.  It switches at 8.17 s, the simulator at 8.21 s."""
     from navservo.demo import demo_problem
 
     hybrid, q0 = demo_problem()
