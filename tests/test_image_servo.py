@@ -578,3 +578,22 @@ def test_a_polygon_servo_refusing_a_frame_changes_nothing_and_threads_take_turns
     for th in threads:
         th.join()
     assert servo.frames == 2 + 12000 - len(refused), (servo.frames, len(refused))
+
+
+def test_the_image_servo_runs_polygons_up_to_the_c_servos_size():
+    """The C polygon servo holds NAV_POLYGON_MAX_EDGES edge servos without allocating: a polygon of that
+    many edges servos, one more is refused by name before any work."""
+    most = nv.image_servo.POLYGON_MAX_EDGES
+    assert most == 16
+    for n in (most, most + 1):
+        a = 2 * np.pi * np.arange(n) / n
+        poly = nv.Polygon(np.column_stack([np.cos(a), np.sin(a)]))
+        hybrid = nv.HybridController(nv.Camera(), poly, goal=poly.facing_pose(0, 4.0))
+        if n > most:
+            with pytest.raises(ValueError, match=f"controller: .* at most {most} edges .*got {n}"):
+                nv.ImageServo(hybrid, 30.0)
+            continue
+        servo = nv.ImageServo(hybrid, 30.0)
+        q = poly.facing_pose(0, 4.5)
+        u = servo.step(_detections(hybrid, q), 0.0)
+        assert servo.status == "ok" and servo.mode == 0 and np.all(np.isfinite(u)) and np.any(u != 0)
