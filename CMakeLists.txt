@@ -25,7 +25,7 @@ option(NAVSERVO_LIBRARIES "Build libnavservo (static and shared)" ON)
 set(NAVSERVO_SOURCES
     generated/navservo_generated.c generated/navservo_batch.c generated/navservo_module.c
     runtime/c/integrate.c runtime/c/record.c runtime/c/loop.c runtime/c/plants.c runtime/c/simulate.c
-    runtime/c/laws.c runtime/c/estimators.c runtime/c/servo.c runtime/c/camera_loop.c)
+    runtime/c/laws.c runtime/c/estimators.c runtime/c/servo.c runtime/c/polygon.c runtime/c/camera_loop.c)
 # The public headers: servo.h (the manual) and what it includes.
 set(NAVSERVO_HEADERS
     runtime/c/servo.h runtime/c/nav.h

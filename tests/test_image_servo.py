@@ -21,6 +21,117 @@ def example(c_build):
     return c_build / "servo_example"
 
 
+@pytest.fixture(scope="module")
+def polygon_example(c_build):
+    """examples/polygon_example.c as the project's CMake builds it."""
+    return c_build / "polygon_example"
+
+
+@pytest.mark.slow
+def test_the_c_polygon_example_converges_and_agrees_with_python_bit_for_bit(polygon_example):
+    """The C polygon servo brings the demo's triangle from the demo's start to its goal at 30 Hz through a
+    simulated camera with per-edge detections, switching once (edge 1 to the goal edge 0); Python's
+    ImageServo(hybrid, 30.0) driven through its own simulated camera (``_detections``) from the same start
+    sees the same detections and sends the same commands, modes and statuses, bit for bit."""
+    from navservo.demo import demo_problem
+
+    run = subprocess.run([str(polygon_example), "--exact"], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stdout[-500:] + run.stderr
+    header, *frames, summary = run.stdout.strip().splitlines()
+    assert header == "frame t mode z0 z0 z0 z1 z1 z1 z2 z2 z2 u1 u2 u3 status"
+    assert summary.startswith(f"converged after {len(frames)} frames") and "acting edge 0, 1 switch at" in summary
+    hybrid, q0 = demo_problem()
+    servo, q, T = nv.ImageServo(hybrid, 30.0), q0.copy(), 1 / 30
+    modes = []
+    for line in frames:
+        k, _, mode, *rest = line.split()
+        numbers = [float.fromhex(v) if v not in ("nan", "-nan") else None for v in rest[:12]]
+        z_c = [None if numbers[3 * i] is None else numbers[3 * i:3 * i + 3] for i in range(3)]
+        z_py = _detections(hybrid, q)
+        assert [None if z is None else z.tolist() for z in z_py] == z_c, f"frame {k}"
+        u = servo.step(z_py, int(k) * T)
+        assert u.tolist() == numbers[9:12], f"frame {k}: Python {u.tolist()} against C {numbers[9:12]}"
+        assert (servo.mode, servo.status) == (int(mode), rest[12]), f"frame {k}"
+        if not modes or modes[-1] != servo.mode:
+            modes.append(servo.mode)
+        q = q + T * u
+    assert modes == [1, 0] and np.linalg.norm(q - hybrid.goal) <= 1e-6
+
+
+@pytest.mark.slow
+def test_the_c_polygon_servo_prepares_the_hybrids_palette_and_names_bad_parameters(tmp_path, c_build):
+    """nav_polygon_servo_init from the demo's parameters builds the palette Python's HybridController
+    builds (levels, and thresholds from each subgoal's 1 - phi in the domain it prepares, bit for bit),
+    and each bad parameter gets its code and the edge at fault."""
+    from navservo.demo import demo_problem
+
+    hybrid, _ = demo_problem()
+    c = hybrid.palette
+    hexes = lambda v: ", ".join(float(x).hex() for x in v)              # noqa: E731
+    program = tmp_path / "polygon_init.c"
+    program.write_text(f"""#include <stdio.h>
+#include "servo.h"
+static nav_polygon_servo s;
+static void report(const nav_polygon_params *p) {{
+    int err = nav_polygon_servo_init(&s, p);
+    printf("%d %d\\n", err, s.bad_edge);
+}}
+int main(void) {{
+    nav_polygon_params good = {{
+        .law = {{.focal_length = 1.0, .half_angle = {hybrid.camera.half_angle.hex()}, .k = 6.0, .blowup = "rational",
+                .law = NAV_LAW_NF, .metric = NAV_METRIC_IMAGE, .damping = 2.0, .plant = NAV_PLANT_FIRST_ORDER,
+                .rate = 30.0, .estimator = NAV_ESTIMATOR_FRAME, .substeps = 8}},
+        .n = 3, .vertices = {{{{0, 0}}, {{1, 0}}, {{0.5, 0.8}}}},
+        .feature_fractions = {{{{0.25, 0.5, 0.75}}, {{0.25, 0.5, 0.75}}, {{0.25, 0.5, 0.75}}}},
+        .goal = {{{hexes(hybrid.goal)}}}, .goal_edge = 0,
+        .subgoal = {{{{0, 0, 0}}, {{{hexes(c[1].goal)}}}, {{{hexes(c[2].goal)}}}}},
+        .margin = NAV_POLYGON_MARGIN,
+        .gain = {{{hexes([e.gain for e in c])}}}, .inertia = {{{hexes([e.inertia for e in c])}}},
+    }};
+    nav_polygon_params p = good;
+    report(&p);
+    for (int i = 0; i < 3; ++i) printf("%d %a\\n", s.level[i], s.threshold[i]);
+    p.vertices[1][0] = -1; report(&p); p = good;                         /* clockwise */
+    p.feature_fractions[2][2] = 0.4; report(&p); p = good;
+    p.goal_edge = 3; report(&p); p = good;
+    p.margin = 1; report(&p); p = good;
+    p.n = 2; report(&p); p = good;
+    p.subgoal[2][2] = -3; report(&p); p = good;                          /* edge 2 not in view at its subgoal */
+    double facing[3] = {{{hexes(hybrid.polygon.facing_pose(1, 4.0))}}};  /* edge 1 head-on: edge 0 turned away */
+    for (int k = 0; k < 3; ++k) p.subgoal[1][k] = facing[k];
+    report(&p); p = good;
+    p.law.k = 3; report(&p);
+    return 0;
+}}
+""")
+    cc = shutil.which("cc") or shutil.which("gcc")
+    exe = tmp_path / "polygon_init"
+    build = subprocess.run([cc, "-O1", "-std=c11", "-Igenerated", "-Iruntime/c", "-o", str(exe), str(program),
+                            str(c_build / "libnavservo.a"), "-lm"], cwd=ROOT, capture_output=True, text=True)
+    assert build.returncode == 0, build.stderr[-2000:]
+    out = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60).stdout.splitlines()
+    assert out[0] == "0 -1"
+    levels, thresholds = zip(*[(int(a), float.fromhex(b)) for a, b in (line.split() for line in out[1:4])], strict=True)
+    assert list(levels) == hybrid.level.tolist() == [0, 1, 1]
+    assert list(thresholds) == hybrid.thresholds.tolist()
+    codes = {"NAV_POLYGON_E_VERTICES": -31, "NAV_POLYGON_E_FRACTIONS": -32, "NAV_POLYGON_E_GOAL_EDGE": -33,
+             "NAV_POLYGON_E_MARGIN": -34, "NAV_POLYGON_E_EDGES": -30, "NAV_SERVO_E_GOAL": -12,
+             "NAV_POLYGON_E_SUBGOAL": -35, "NAV_SERVO_E_K": -13}
+    header = (ROOT / "runtime/c/servo.h").read_text()
+    for name, code in codes.items():
+        assert f"{name} = {code}" in header                             # the codes as servo.h documents them
+    assert out[4:] == ["-31 -1", "-32 2", "-33 -1", "-34 -1", "-30 -1", "-12 2", "-35 1", "-13 0"]
+
+
+@pytest.mark.slow
+def test_the_polygon_example_rejects_bad_parameters(polygon_example):
+    for args, word in ((["--frames", "1.5"], "--frames: must be a whole number"), (["--tol", "0"], "--tol"),
+                       (["--start", "0", "0", "nan"], "--start: not a finite number"),
+                       (["--start", "0", "0", "-3"], "no edge is in view"), (["--bogus"], "usage")):
+        run = subprocess.run([str(polygon_example), *args], capture_output=True, text=True, timeout=60)
+        assert run.returncode == 2 and word in run.stderr and "\n" not in run.stderr.strip(), (args, run.stderr)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("rate, delay, noise", [(30.0, 0, 0.0), (5.0, 2, 0.0), (30.0, 0, 0.01)])
 def test_the_c_example_servos_and_agrees_with_python_bit_for_bit(example, ctrl_image, rate, delay, noise):
@@ -301,10 +412,9 @@ def _detections(hybrid, q, sigma=0.0, rng=None):
 def test_a_polygon_servos_from_detections_as_the_hybrid_simulator_does():
     """The demo's triangle from the demo's start (only edge 1 in view), at 30 Hz from per-edge detections:
     the image servo switches once, from edge 1 to the goal edge, where navservo's continuous hybrid
-    simulator switches (within a frame's motion: measured 0.006 with 0.009 a frame), reaches the goal in
-    about the same time, and the body never leaves the view of the edge that acts.  Where, not when: the
-    first held commands put the servo 0.05 ahead, which the slow approach to the subgoal (0.2 a second)
-    turns into a switch 0.4 s sooner (4.73 s against 5.14 s)."""
+    simulator switches (within a frame's motion: measured 0.0018 with 0.15 a frame), reaches the goal in
+    about the same time (25.03 s against 25.25 s), and the body never leaves the view of the edge that
+    acts.  It switches at 8.17 s, the simulator at 8.21 s."""
     from navservo.demo import demo_problem
 
     hybrid, q0 = demo_problem()
@@ -413,10 +523,11 @@ def test_a_copied_servo_is_independent(ctrl_image, camera, edge):
         assert np.array_equal(servo.step(z2, 0.5), twin2.step(z2, 0.5)) and servo.frames == 2
 
 
-def test_a_polygon_servo_refusing_a_frame_changes_nothing_and_threads_take_turns(monkeypatch):
-    """A frame the supervisor fails on (here: its margins raise) after every edge servo has stepped
-    leaves every edge servo as it was, and 4 threads stepping one servo end with every edge servo at
-    the same frame count, one step each (before: 5754, 5667 and 5614 of 12000)."""
+def test_a_polygon_servo_refusing_a_frame_changes_nothing_and_threads_take_turns():
+    """A frame the C polygon servo refuses after some edge servos have stepped (here edge 2's image is
+    not finite, which the Python layer would have caught first) leaves every edge servo as it was, and
+    4 threads stepping one servo end with it at the same frame count, one step each (before: 5754,
+    5667 and 5614 of 12000)."""
     import threading
 
     from navservo.demo import demo_problem
@@ -425,12 +536,12 @@ def test_a_polygon_servo_refusing_a_frame_changes_nothing_and_threads_take_turns
     servo, fresh = nv.ImageServo(hybrid, 30.0), nv.ImageServo(hybrid, 30.0)
     frames = _detections(hybrid, q0)
     servo.step(frames, 0.0), fresh.step(frames, 0.0)
-    with monkeypatch.context() as patch:
-        patch.setattr(type(hybrid), "margins", lambda *a, **k: 1 / 0)
-        with pytest.raises(ZeroDivisionError):
-            servo.step(frames, 1 / 30)
-    assert [s.frames for s in servo._servos] == [1, 1, 1]
+    bad = [np.array([-0.1, 0.0, 0.1]), np.array([-0.1, 0.0, 0.1]), np.array([0.1, np.nan, 0.3])]
+    u = np.full(3, 7.0)
+    assert servo._servo.step(bad, 1 / 30, None, u) == -1 and u.tolist() == [7.0, 7.0, 7.0]
+    assert servo.frames == 1 and servo.mode == fresh.mode
     assert np.array_equal(servo.step(frames, 1 / 30), fresh.step(frames, 1 / 30))
+    assert np.array_equal(servo.pose, fresh.pose) and servo.status == fresh.status
     clock = iter(np.arange(1, 12001) / 30 + 1.0)
     lock, refused = threading.Lock(), []
 
@@ -448,5 +559,23 @@ def test_a_polygon_servo_refusing_a_frame_changes_nothing_and_threads_take_turns
         th.start()
     for th in threads:
         th.join()
-    counts = {s.frames for s in servo._servos}
-    assert counts == {2 + 12000 - len(refused)}, (counts, len(refused))
+    assert servo.frames == 2 + 12000 - len(refused), (servo.frames, len(refused))
+
+
+def test_the_image_servo_runs_polygons_up_to_the_c_servos_size():
+    """The C polygon servo holds NAV_POLYGON_MAX_EDGES edge servos without allocating: a polygon of that
+    many edges servos, one more is refused by name before any work."""
+    most = nv.image_servo.POLYGON_MAX_EDGES
+    assert most == 16
+    for n in (most, most + 1):
+        a = 2 * np.pi * np.arange(n) / n
+        poly = nv.Polygon(np.column_stack([np.cos(a), np.sin(a)]))
+        hybrid = nv.HybridController(nv.Camera(), poly, goal=poly.facing_pose(0, 4.0))
+        if n > most:
+            with pytest.raises(ValueError, match=f"controller: .* at most {most} edges .*got {n}"):
+                nv.ImageServo(hybrid, 30.0)
+            continue
+        servo = nv.ImageServo(hybrid, 30.0)
+        q = poly.facing_pose(0, 4.5)
+        u = servo.step(_detections(hybrid, q), 0.0)
+        assert servo.status == "ok" and servo.mode == 0 and np.all(np.isfinite(u)) and np.any(u != 0)
