@@ -1,14 +1,19 @@
-"""The smoke check of an installed navservo (sdist or wheel, no extras): the README's first API lines."""
+"""The smoke check of an installed navservo (sdist or wheel, no extras): the README's first API block, as a
+new user pastes it, then its results checked."""
+
+import re
+import sys
+from pathlib import Path
 
 import numpy as np
 
 import navservo as nv
 
-cam = nv.Camera(focal_length=1.0, half_angle=np.pi / 4)
-ctrl = nv.EdgeController(cam, nv.Edge(features=(-0.5, 0.0, 0.5)), goal=(0.0, 0.0, 3.0))
-tr = nv.simulate(ctrl, np.array([0.2, 0.5, 3.5]))
-assert tr.reason == "converged", tr.reason
-servo = nv.ImageServo(ctrl, rate=30.0)
-u = servo.step(nv.sense(cam, ctrl.edge, np.array([0.2, 0.5, 3.5])), 0.0)
-assert servo.status == "ok" and np.all(np.isfinite(u)), (servo.status, u)
-print(f"navservo {nv.__version__} from {nv.__file__}: simulate {tr.reason}, ImageServo.step -> {u}")
+readme = Path(sys.argv[1]).read_text()
+block = re.search(r"^```python\n(.*?)^```", readme, re.M | re.S).group(1)
+names: dict = {"__name__": "__main__"}
+exec(compile(block, "README.md (first python block)", "exec"), names)
+assert names["tr"].reason == "converged", names["tr"].reason
+assert names["servo"].status == "ok" and np.linalg.norm(names["q"] - names["ctrl"].goal) < 1e-3
+assert "site-packages" in nv.__file__, f"not the installed package: {nv.__file__}"
+print(f"navservo {nv.__version__} from {nv.__file__}: the README's first API block runs")

@@ -13,6 +13,7 @@ import pytest
 
 import navservo as nv
 from conftest import ROOT, cmake
+from test_docs import SHELL, blocks
 
 pytestmark = pytest.mark.slow
 
@@ -42,18 +43,27 @@ def test_the_build_makes_both_libraries_and_the_examples(c_build):
     assert _converged(_run([c_build / "servo_example"]))
 
 
-def test_the_installed_library_links_through_pkg_config(installed, tmp_path):
-    """The issue's command: cc examples/servo_example.c $(pkg-config --cflags navservo) $(... --libs --static)."""
+def test_the_c_library_page_builds_installs_and_links_as_it_says(tmp_path):
+    """docs/c_library.md's shell block, run as written in a copy of the sources a C user needs: CMake builds
+    and installs libnavservo, and the issue's command (cc examples/servo_example.c $(pkg-config --cflags
+    navservo) $(pkg-config --libs --static navservo)) builds a program that runs."""
     assert shutil.which("pkg-config"), "pkg-config is required"
+    for part in ("CMakeLists.txt", "generated", "runtime/c", "examples"):
+        source, target = ROOT / part, tmp_path / part
+        if source.is_dir():
+            shutil.copytree(source, target, ignore=shutil.ignore_patterns("*.png", "gallery"))
+        else:
+            shutil.copy(source, target)
+    (block,) = [code for _, code in blocks((ROOT / "docs/c_library.md").read_text(), SHELL)]
+    assert "$(pkg-config --cflags navservo) $(pkg-config --libs --static navservo)" in block
+    output = _run(["bash", "-euo", "pipefail", "-c", block], cwd=tmp_path)
+    assert output.splitlines()[-1].startswith("after "), output[-500:]      # the last program ran to its end
+    installed = tmp_path / "install"
     assert sorted(p.name for p in (installed / "include/navservo").iterdir()) == [
         "nav.h", "navservo_batch.h", "navservo_enums.h", "navservo_generated.h", "servo.h"]
     env = {"PKG_CONFIG_PATH": str(installed / "lib/pkgconfig"), "PATH": "/usr/bin:/bin"}
-    cflags = _run(["pkg-config", "--cflags", "navservo"], env=env).split()
-    libs = _run(["pkg-config", "--libs", "--static", "navservo"], env=env).split()
     assert _run(["pkg-config", "--modversion", "navservo"], env=env).strip() == nv.__version__
-    exe = tmp_path / "servo_example"
-    _run(["cc", "-O2", "-std=c11", ROOT / "examples/servo_example.c", *cflags, *libs, "-o", exe])
-    assert _converged(_run([exe]))
+    assert _converged(_run([tmp_path / "servo_example"]))
 
 
 def test_the_installed_library_is_a_cmake_package(installed, tmp_path):
