@@ -4,7 +4,8 @@
  * Build from the repository root with the system C compiler, into build/ (which git ignores):
  *
  *   mkdir -p build && cc -O2 -std=c11 -Igenerated -Iruntime/c -o build/servo_example examples/servo_example.c \
- *      runtime/c/servo.c runtime/c/laws.c runtime/c/estimators.c runtime/c/loop.c runtime/c/plants.c \
+ *      runtime/c/servo.c runtime/c/laws.c runtime/c/estimators.c runtime/c/call.c runtime/c/mat3.c \
+ *      runtime/c/pose.c runtime/c/metric.c runtime/c/hold.c runtime/c/plants.c \
  *      generated/navservo_generated.c generated/navservo_batch.c generated/navservo_module.c -lm
  *
  *   build/servo_example                              # 30 Hz, from q = (0.3, 0.8, 4.0) to q* = (0, 0, 3)

@@ -190,7 +190,7 @@ def pose_from_image(camera: Camera, edge: Edge, z) -> np.ndarray:
 
     The closed form (derived) misses z by about eps / v near edge-on and can round to the mirror
     pose outside V; there it is reflected back and refined by Newton's method with the exact
-    interaction matrix (runtime/c/loop.c, nav_pose_from_image), as in the C servo.
+    interaction matrix (runtime/c/pose.c, nav_pose_from_image), as in the C servo.
 
     z: (3,) or (N, 3) with -zE < z1 < z2 < z3 < zE.  A single z outside that set raises
     ValueError; in a batch such rows are NaN.  theta comes back in (-pi, pi].

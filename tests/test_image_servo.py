@@ -15,9 +15,9 @@ from navservo.geometry import sense_all
 from navservo.simulate import random_starts
 
 ROOT = Path(__file__).resolve().parents[1]
-SOURCES = ["examples/servo_example.c", "runtime/c/servo.c", "runtime/c/laws.c", "runtime/c/estimators.c",
-           "runtime/c/loop.c", "runtime/c/plants.c", "generated/navservo_generated.c", "generated/navservo_batch.c",
-           "generated/navservo_module.c"]
+#: The sources the example's header builds it from (its "cc ... -lm" command): one list, the header's.
+_HEADER = (ROOT / "examples" / "servo_example.c").read_text().split("*/", 1)[0]
+SOURCES = [w for w in _HEADER[_HEADER.index(" cc "):_HEADER.index("-lm")].split() if w.endswith(".c")]
 
 
 @pytest.fixture(scope="module")

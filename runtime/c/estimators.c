@@ -28,15 +28,11 @@ static void predict_frame(nav_servo *s) { (void)s; }
 /* S = H P H^T + sigma^2 I and K = P H^T S^-1 for a 3x3 H (row-major), P symmetric. */
 static void ekf_gain(const double *H, const double *P, double sigma, double *K)
 {
-    double HP[9], S[9];
-    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) {
-        HP[3 * i + j] = 0;
-        for (int k = 0; k < 3; ++k) HP[3 * i + j] += H[3 * i + k] * P[3 * k + j];
-    }
-    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) {
-        S[3 * i + j] = (i == j) * sigma * sigma;
-        for (int k = 0; k < 3; ++k) S[3 * i + j] += HP[3 * i + k] * H[3 * j + k];
-    }
+    double HP[9] = {0}, Ht[9], S[9] = {0};
+    nav_mat3_muladd(H, P, HP);
+    nav_mat3_transpose(H, Ht);
+    for (int i = 0; i < 3; ++i) S[4 * i] = sigma * sigma;
+    nav_mat3_muladd(HP, Ht, S);
     for (int j = 0; j < 3; ++j) {         /* column j of K^T = S^-1 H P */
         double col[3] = {HP[j], HP[3 + j], HP[6 + j]}, out[3];
         nav_solve_spd3(S, col, out);
@@ -100,7 +96,7 @@ static int ekf_start(nav_servo *s, const double *zm, double sigma, double *q)
         }
     }
     nav_call(&s->work, navservo_interaction, q, s->model, NULL, z, L, NULL, NULL);
-    for (int i = 0; i < 9; ++i) G[i] = L[i % 3] * L[i / 3] + L[3 + i % 3] * L[3 + i / 3] + L[6 + i % 3] * L[6 + i / 3];
+    nav_mat3_gram(L, G);
     for (int j = 0; j < 3; ++j) {
         for (int i = 0; i < 3; ++i) e[i] = sigma * sigma * (i == j);
         nav_solve3(G, e, r);
@@ -139,13 +135,12 @@ static int estimate_ekf(nav_servo *s, const double *zm, const double *since, dou
         }
         memcpy(qlast, qi, sizeof qlast);
         ekf_gain(Li, s->P, sigma, Ki);
-        for (int i = 0; i < 3; ++i)       /* r = zm - c(qi) - H (q0 - qi) */
-            r[i] = zm[i] - z[i] - (Li[3 * i] * (q0[0] - qi[0]) + Li[3 * i + 1] * (q0[1] - qi[1])
-                                   + Li[3 * i + 2] * (q0[2] - qi[2]));
-        for (int i = 0; i < 3; ++i) {
-            next[i] = q0[i] + Ki[3 * i] * r[0] + Ki[3 * i + 1] * r[1] + Ki[3 * i + 2] * r[2];
-            step = fmax(step, fabs(next[i] - qi[i]));
-        }
+        double d[3] = {q0[0] - qi[0], q0[1] - qi[1], q0[2] - qi[2]}, Hd[3];
+        nav_mat3_vec(Li, d, Hd);
+        for (int i = 0; i < 3; ++i) r[i] = zm[i] - z[i] - Hd[i];    /* r = zm - c(qi) - H (q0 - qi) */
+        memcpy(next, q0, sizeof next);
+        nav_mat3_vecadd(Ki, r, next);                               /* next = q0 + K r */
+        for (int i = 0; i < 3; ++i) step = fmax(step, fabs(next[i] - qi[i]));
         memcpy(qi, next, sizeof qi);
         memcpy(L, Li, sizeof L);
         memcpy(K, Ki, sizeof K);
@@ -153,14 +148,10 @@ static int estimate_ekf(nav_servo *s, const double *zm, const double *since, dou
         if (step <= 1e-12 * (1 + fabs(qi[1]) + fabs(qi[2]))) break;
     }
     if (updated) {
-        for (int i = 0; i < 9; ++i) {     /* P = (I - K H) P, kept symmetric */
-            double kh = 0;
-            for (int k = 0; k < 3; ++k) {
-                double hp = L[3 * k] * s->P[i % 3] + L[3 * k + 1] * s->P[3 + i % 3] + L[3 * k + 2] * s->P[6 + i % 3];
-                kh += K[3 * (i / 3) + k] * hp;
-            }
-            X[i] = s->P[i] - kh;
-        }
+        double HP[9], KHP[9] = {0};       /* P = (I - K H) P, kept symmetric */
+        nav_mat3_mul(L, s->P, HP);
+        nav_mat3_muladd(K, HP, KHP);
+        for (int i = 0; i < 9; ++i) X[i] = s->P[i] - KHP[i];
         for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) s->P[3 * i + j] = 0.5 * (X[3 * i + j] + X[3 * j + i]);
     }
     for (int i = 0; i < 3; ++i) qh[i] = qi[i] + since[i];

@@ -6,9 +6,15 @@
  * generated/navservo_enums.h (rendered from navservo/registry.py).
  * Nothing here depends on Python: ext.c is the only file that includes Python.h.
  *
+ *   call.c       calling a generated function (and the image-space function of a navigation function)
+ *   mat3.c       small vectors and 3x3 matrices: norms, products, determinant, solves, eigenvalues
+ *   pose.c       the pose inverse c^-1 (the pose whose image is a measured z)
+ *   metric.c     the image metric G = J^T J + m S, its inertia, kinetic energy and damping; the barrier
+ *   rules.c      the gain rule and the inertia rule (declared in servo.h for the C user)
+ *   verdict.c    the pose error and the end of a run
+ *   hold.c       the zero-order hold over one period and the safeguard that shortens a held command
  *   integrate.c  one explicit (DOPRI5) and one stiff (ROS2) step behind a right-hand side
  *   record.c     the sample recorder, thinned evenly when full
- *   loop.c       pose error, the end of a run, the zero-order hold over one period
  *   plants.c     the plants (continuous flow and exact zero-order-hold motion)
  *   simulate.c   the closed-loop simulator of a navigation function
  *   laws.c, estimators.c, camera_loop.c   the camera in the loop of every law (comparison)
@@ -62,9 +68,25 @@ typedef struct {
     casadi_real w[NAV_MAX_W + 1];
 } nav_work;
 
+/* ---- call.c ------------------------------------------------------------------------- */
+
 /* f(a, b[, c]) -> (r0, r1, r2, r3): a generated function of up to three inputs and four outputs. */
 int nav_call(nav_work *work, nav_fn f, const double *a, const double *b, const double *c,
              double *r0, double *r1, double *r2, double *r3);
+
+/* What a navigation function's image-space function gives at x = (q, qdot). */
+typedef struct {
+    double phi, omp;
+    double grad_z[3];             /* gradient of phi in the image z */
+    double J[9];                  /* J = dz/dq, row-major (the interaction matrix) */
+    double curv[3];               /* qdot^T (d^2 z_i / dq^2) qdot: z'' = J q'' + curv */
+} nav_image_eval;
+
+/* The image-space quantities at x = (q, qdot); 0 outside V. */
+int nav_image_at(nav_work *work, const nav_navfn *fn, const double *x, const double *geometry, const double *goal,
+                 nav_image_eval *out);
+
+/* ---- pose.c ------------------------------------------------------------------------- */
 
 /* c^-1(z) into q, backward stable: a pose in V whose image is z to rounding.  The closed form
  * (navservo_pose_from_image) misses z by about eps / v near edge-on and can round to the mirror
@@ -76,14 +98,10 @@ int nav_call(nav_work *work, nav_fn f, const double *a, const double *b, const d
 #define NAV_POSE_ROUNDING 4
 int nav_pose_from_image(nav_work *work, const double *geometry, const double *z, double *q);
 
-/* What a navigation function's image-space function gives at x = (q, qdot). */
-typedef struct {
-    double phi, omp;
-    double grad_z[3];             /* gradient of phi in the image z */
-    double J[9];                  /* J = dz/dq, row-major (the interaction matrix) */
-    double curv[3];               /* qdot^T (d^2 z_i / dq^2) qdot: z'' = J q'' + curv */
-} nav_image_eval;
+/* ---- metric.c ----------------------------------------------------------------------- */
 
+/* The barrier potential -log(1 - phi), from phi where it is small and from 1 - phi near 1: accurate both ways. */
+double nav_log_barrier(double phi, double one_minus_phi);
 /* The image metric G = J^T J + m S (J = dz/dq, m > 0 the inertia at the state, nav_image_inertia;
  * S = diag(1, 1/l^2, 1/l^2) with l the body's scale, so that m weighs turning and moving a body length
  * alike at any size): its kinetic energy qdot^T G qdot / 2 = |J qdot|^2 / 2 + m |qdot|_l^2 / 2. */
@@ -117,10 +135,6 @@ double nav_image_inertia(double inertia, double far_inertia, double phi);
  * for the inertia's change (b = -G^-1 (J^T curv + plus)). */
 void nav_image_drift(const double *J, double far_inertia, double phi, double scale, const double *grad_z,
                      const double *qdot, double *plus);
-
-/* The image-space quantities at x = (q, qdot); 0 outside V. */
-int nav_image_at(nav_work *work, const nav_navfn *fn, const double *x, const double *geometry, const double *goal,
-                 nav_image_eval *out);
 
 /* ---- integrate.c -------------------------------------------------------------------- */
 
@@ -163,23 +177,36 @@ typedef struct {
  * the rate (the first and last samples), unless the last kept sample is at the same t. */
 long nav_record_slot(nav_record *r, double t, int force);
 
-/* ---- loop.c ------------------------------------------------------------------------- */
+/* ---- mat3.c ------------------------------------------------------------------------- */
 
+/* Matrices are 3x3, row-major; each sum runs over its terms in index order. */
+/* sqrt(sum v_i^2) of n values. */
 double nav_norm(const double *v, int n);
-/* The barrier potential -log(1 - phi), from phi where it is small and from 1 - phi near 1: accurate both ways. */
-double nav_log_barrier(double phi, double one_minus_phi);
-/* |q - q*| with the angle difference taken modulo 2 pi: the pose, not its chart. */
 /* The norm of n values (theta, x, y[, theta', x', y']) with lengths in units of the body's length scale:
  * a pose difference or a velocity, so that one tolerance means the same for a body of any size. */
 double nav_scaled_norm(const double *v, int n, double scale);
-/* The pose error |q - q*| (theta wrapped to (-pi, pi]), lengths in units of scale. */
-double nav_pose_error(const double *x, const double *goal_q, double scale);
-double nav_speed(const double *x);
+/* At = A^T. */
+void nav_mat3_transpose(const double *A, double *At);
+/* C = A B (C must not be A or B). */
+void nav_mat3_mul(const double *A, const double *B, double *C);
+/* C += A B, one product at a time (C = 0 first gives A B summed from zero). */
+void nav_mat3_muladd(const double *A, const double *B, double *C);
+/* G = A^T A. */
+void nav_mat3_gram(const double *A, double *G);
+/* y = A x (y must not be x). */
+void nav_mat3_vec(const double *A, const double *x, double *y);
+/* y += A x, the three products added to y in order. */
+void nav_mat3_vecadd(const double *A, const double *x, double *y);
 double nav_det3(const double *A);
 /* x = A^-1 b for a 3x3 A (Cramer's rule). */
 void nav_solve3(const double *A, const double *b, double *x);
 /* x = A^-1 b for a symmetric positive definite 3x3 A (Cholesky). */
 void nav_solve_spd3(const double *A, const double *b, double *x);
+
+/* ---- verdict.c ---------------------------------------------------------------------- */
+
+/* The pose error |q - q*| (theta wrapped to (-pi, pi]), lengths in units of scale: the pose, not its chart. */
+double nav_pose_error(const double *x, const double *goal_q, double scale);
 
 /* When a run ends: at the goal (pose error and, second order, speed within tol, both with lengths in
  * units of scale), diverged (|x_i| >= diverged_at), out of time or out of steps. */
@@ -193,9 +220,6 @@ typedef struct {
 /* The END reason a run has reached at (t, x) after `steps` steps, or -1 to go on. */
 int nav_verdict(const nav_limits *lim, double t, const double *x, long steps);
 
-/* Whether state x is inside V, for a loop's own notion of it. */
-typedef int (*nav_inside_fn)(void *ctx, const double *x);
-
 /* ---- plants.c ----------------------------------------------------------------------- */
 
 typedef struct {
@@ -206,6 +230,13 @@ typedef struct {
 } nav_plant;
 
 extern const nav_plant NAV_PLANTS[NAV_N_PLANT];
+
+/* ---- hold.c ------------------------------------------------------------------------- */
+
+/* Whether state x is inside V, for a loop's own notion of it. */
+typedef int (*nav_inside_fn)(void *ctx, const double *x);
+/* |qdot| of a state x = (q, qdot). */
+double nav_speed(const double *x);
 
 /* One period T of a zero-order hold: xs = the state after T, checked inside V at `substeps`
  * evenly spaced points (stopping at the first outside); adds the body origin's path length to

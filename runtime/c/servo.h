@@ -7,7 +7,8 @@
  * until the next frame.  Build with the generated C:
  *
  *   cc -O2 -Igenerated -Iruntime/c your.c runtime/c/servo.c runtime/c/laws.c runtime/c/estimators.c \
- *      runtime/c/loop.c runtime/c/plants.c generated/navservo_generated.c generated/navservo_batch.c \
+ *      runtime/c/call.c runtime/c/mat3.c runtime/c/pose.c runtime/c/metric.c runtime/c/hold.c \
+ *      runtime/c/plants.c generated/navservo_generated.c generated/navservo_batch.c \
  *      generated/navservo_module.c -lm
  *
  * The servo is what navservo's Python ImageServo and the comparison's camera loop run, bit for bit.

@@ -1,0 +1,80 @@
+/* Small vectors and 3x3 matrices (row-major): norms, products, determinant and solves.  Each sum is
+ * formed term by term in index order, so a caller gets the same bits as the loop it replaces. */
+#include "nav.h"
+
+double nav_norm(const double *v, int n)
+{
+    double s = 0;
+    for (int i = 0; i < n; ++i) s += v[i] * v[i];
+    return sqrt(s);
+}
+
+double nav_scaled_norm(const double *v, int n, double scale)
+{
+    double s = 0;
+    for (int i = 0; i < n; ++i) {
+        double a = i % 3 ? v[i] / scale : v[i];
+        s += a * a;
+    }
+    return sqrt(s);
+}
+
+void nav_mat3_transpose(const double *A, double *At)
+{
+    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) At[3 * j + i] = A[3 * i + j];
+}
+
+void nav_mat3_mul(const double *A, const double *B, double *C)
+{
+    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j)
+        C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
+}
+
+void nav_mat3_muladd(const double *A, const double *B, double *C)
+{
+    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j)
+        for (int k = 0; k < 3; ++k) C[3 * i + j] += A[3 * i + k] * B[3 * k + j];
+}
+
+void nav_mat3_gram(const double *A, double *G)
+{
+    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j)
+        G[3 * i + j] = A[i] * A[j] + A[3 + i] * A[3 + j] + A[6 + i] * A[6 + j];
+}
+
+void nav_mat3_vec(const double *A, const double *x, double *y)
+{
+    for (int i = 0; i < 3; ++i) y[i] = A[3 * i] * x[0] + A[3 * i + 1] * x[1] + A[3 * i + 2] * x[2];
+}
+
+void nav_mat3_vecadd(const double *A, const double *x, double *y)
+{
+    for (int i = 0; i < 3; ++i) y[i] = y[i] + A[3 * i] * x[0] + A[3 * i + 1] * x[1] + A[3 * i + 2] * x[2];
+}
+
+double nav_det3(const double *A)
+{
+    return A[0] * (A[4] * A[8] - A[5] * A[7]) - A[1] * (A[3] * A[8] - A[5] * A[6]) + A[2] * (A[3] * A[7] - A[4] * A[6]);
+}
+
+void nav_solve3(const double *W, const double *b, double *x)
+{
+    double d = nav_det3(W);
+    x[0] = (b[0] * (W[4] * W[8] - W[5] * W[7]) - W[1] * (b[1] * W[8] - W[5] * b[2])
+            + W[2] * (b[1] * W[7] - W[4] * b[2])) / d;
+    x[1] = (W[0] * (b[1] * W[8] - W[5] * b[2]) - b[0] * (W[3] * W[8] - W[5] * W[6])
+            + W[2] * (W[3] * b[2] - b[1] * W[6])) / d;
+    x[2] = (W[0] * (W[4] * b[2] - b[1] * W[7]) - W[1] * (W[3] * b[2] - b[1] * W[6])
+            + b[0] * (W[3] * W[7] - W[4] * W[6])) / d;
+}
+
+void nav_solve_spd3(const double *A, const double *b, double *x)
+{
+    double l00 = sqrt(A[0]), l10 = A[3] / l00, l20 = A[6] / l00;
+    double l11 = sqrt(A[4] - l10 * l10), l21 = (A[7] - l20 * l10) / l11;
+    double l22 = sqrt(A[8] - l20 * l20 - l21 * l21);
+    double y0 = b[0] / l00, y1 = (b[1] - l10 * y0) / l11, y2 = (b[2] - l20 * y0 - l21 * y1) / l22;
+    x[2] = y2 / l22;
+    x[1] = (y1 - l21 * x[2]) / l11;
+    x[0] = (y0 - l10 * x[1] - l20 * x[2]) / l00;
+}

@@ -1,0 +1,68 @@
+/* The image metric G = J^T J + m(q) S of the navigation-function law, its inertia m(q), kinetic energy,
+ * damping and drift term, and the barrier potential its certificate is measured in. */
+#include "nav.h"
+
+double nav_log_barrier(double phi, double one_minus_phi)
+{
+    return phi < 0.5 ? -log1p(-phi) : -log(one_minus_phi);
+}
+
+double nav_image_kinetic(const double *J, double inertia, double scale, const double *qdot)
+{
+    double zdot[3] = {0}, body = nav_scaled_norm(qdot, 3, scale);
+    nav_mat3_vecadd(J, qdot, zdot);
+    return 0.5 * (zdot[0] * zdot[0] + zdot[1] * zdot[1] + zdot[2] * zdot[2] + inertia * body * body);
+}
+
+double nav_image_damping(double damping, double kinetic, double gain)
+{
+    return damping * (1 + NAV_KINETIC_DAMPING * kinetic / gain);
+}
+
+double nav_far_inertia(const double *Jstar, double scale)
+{
+    double trace = 0;
+    for (int i = 0; i < 3; ++i)
+        trace += Jstar[3 * i] * Jstar[3 * i]
+                 + scale * scale * (Jstar[3 * i + 1] * Jstar[3 * i + 1] + Jstar[3 * i + 2] * Jstar[3 * i + 2]);
+    return trace / NAV_IMAGE_CAP;
+}
+
+double nav_far_inertia_at(nav_work *work, const nav_navfn *fn, const double *goal_q, const double *geometry,
+                          const double *goal, double scale)
+{
+    nav_image_eval star;
+    double x[6] = {goal_q[0], goal_q[1], goal_q[2], 0, 0, 0};
+    return nav_image_at(work, fn, x, geometry, goal, &star) ? nav_far_inertia(star.J, scale) : 0;
+}
+
+double nav_image_inertia(double inertia, double far_inertia, double phi)
+{
+    return inertia + phi * phi * far_inertia;
+}
+
+void nav_image_drift(const double *J, double far_inertia, double phi, double scale, const double *grad_z,
+                     const double *qdot, double *plus)
+{
+    double phidot = 0, zdot[3];
+    nav_mat3_vec(J, qdot, zdot);
+    for (int i = 0; i < 3; ++i) phidot += grad_z[i] * zdot[i];
+    double half = far_inertia * phi * phidot;                  /* mdot / 2 = m_far phi phi' */
+    plus[0] = half * qdot[0];
+    plus[1] = half * qdot[1] / (scale * scale);
+    plus[2] = half * qdot[2] / (scale * scale);
+}
+
+void nav_image_direction(const double *J, double inertia, double scale, const double *r, const double *plus,
+                         double *out)
+{
+    double G[9], Jt[9], v[3];
+    nav_mat3_gram(J, G);
+    nav_mat3_transpose(J, Jt);
+    nav_mat3_vec(Jt, r, v);
+    for (int i = 0; i < 3; ++i) {
+        v[i] += plus ? plus[i] : 0;
+        G[4 * i] += i ? inertia / (scale * scale) : inertia;
+    }
+    nav_solve_spd3(G, v, out);
+}
