@@ -213,13 +213,14 @@ def generate(out_dir: Path) -> list[Path]:
                              trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True,
                              undefined=jinja2.StrictUndefined)
     env.filters["cstr"] = _c_string
+    env.filters["repr"] = repr
     signatures = {f["name"]: {"inputs": f["inputs"], "outputs": f["outputs"]} for f in functions}
     (out_dir / MODULE).write_text(env.get_template("module.c.j2").render(
         header=BASENAME + ".h", functions=functions, navfns=_navigation_functions(functions),
         signatures_json=json.dumps(signatures, separators=(",", ":"))))
     enums = registry.enumerations()
     (out_dir / ENUMS).write_text(env.get_template("enums.h.j2").render(
-        enums=enums, implemented=registry.IMPLEMENTED, c_name=registry.c_name,
+        enums=enums, implemented=registry.IMPLEMENTED, c_name=registry.c_name, constants=registry.constants(),
         enums_json=json.dumps(enums, separators=(",", ":")),
         max_sz_w=max(f["sz_w"] for f in functions), max_sz_iw=max(f["sz_iw"] for f in functions),
         max_sz_arg=max(f["sz_arg"] for f in functions), max_sz_res=max(f["sz_res"] for f in functions),

@@ -5,17 +5,19 @@
  *
  *   mkdir -p build && cc -O2 -std=c11 -Igenerated -Iruntime/c -o build/servo_example examples/servo_example.c \
  *      runtime/c/servo.c runtime/c/laws.c runtime/c/estimators.c runtime/c/call.c runtime/c/mat3.c \
- *      runtime/c/pose.c runtime/c/metric.c runtime/c/hold.c runtime/c/plants.c \
+ *      runtime/c/pose.c runtime/c/metric.c runtime/c/hold.c runtime/c/rules.c runtime/c/plants.c \
  *      generated/navservo_generated.c generated/navservo_batch.c generated/navservo_module.c -lm
  *
  *   build/servo_example                              # 30 Hz, from q = (0.3, 0.8, 4.0) to q* = (0, 0, 3)
  *   build/servo_example --rate 5 --delay 2 --start 0.3 0.8 4.0 --frames 300
  *   build/servo_example --noise 0.01 --seed 3        # image noise sigma: the filter (estimator EKF)
+ *   build/servo_example --goal 0.2 -0.5 2.5          # another goal: the rules choose its gain and inertia
  *
  * The problem is navservo's default edge: Camera() (f = 1, half-angle pi/4), Edge() (features -0.5,
- * 0, 0.5), EdgeController(camera, edge) with its goal (0, 0, 3), k = 6 and the image metric; --gain
- * and --inertia default to the values its rules give (print(ctrl.gain, ctrl.inertia) in Python); below
- * 5.31 frames a second (this goal's fastest local rate) Python's ImageServo holds ctrl.sampled_gain(rate).
+ * 0, 0.5), EdgeController(camera, edge, goal) with the goal q* = (0, 0, 3) or --goal, k = 6 and the image
+ * metric; --inertia defaults to the inertia rule's (nav_servo_inertia) and --gain to the gain rule's
+ * (nav_servo_gain, with that inertia): the values of ctrl.inertia and ctrl.gain in Python.  Below the goal's
+ * fastest local rate (5.31 frames a second for (0, 0, 3)) Python's ImageServo holds ctrl.sampled_gain(rate).
  * The simulated camera sees the true pose with the same model; the plant is qdot = u, the command
  * held between frames.  A frame reaches the servo --delay frames after it is taken.  With --noise
  * the camera adds Gaussian noise of that sigma to each feature (seeded by --seed), a frame that is
@@ -33,8 +35,8 @@
 
 static void usage(const char *name)
 {
-    fprintf(stderr, "usage: %s [--rate HZ] [--delay FRAMES] [--frames N] [--start THETA X Y] [--gain G]"
-                    " [--inertia M] [--noise SIGMA] [--seed S] [--exact]\n", name);
+    fprintf(stderr, "usage: %s [--rate HZ] [--delay FRAMES] [--frames N] [--start THETA X Y] [--goal THETA X Y]"
+                    " [--gain G] [--inertia M] [--noise SIGMA] [--seed S] [--exact]\n", name);
     exit(2);
 }
 
@@ -65,7 +67,7 @@ static long whole(int argc, char **argv, int i, long lo, long hi)
 /* The name of a nav_servo_step status (Python's ImageServo.status). */
 static const char *status_name(int status)
 {
-    static const char *names[] = {"ok", "predicted", "waiting", "singular", "uncertain"};
+    static const char *names[] = {NAV_SERVO_NAMES};
     return status >= 0 && status < (int)(sizeof names / sizeof *names) ? names[status] : "?";
 }
 
@@ -87,20 +89,20 @@ int main(int argc, char **argv)
         .features = {-0.5, 0.0, 0.5}, .edge_frame = {0, 0, 0},
         .goal = {0.0, 0.0, 3.0}, .k = 6.0, .blowup = "rational",
         .law = NAV_LAW_NF, .metric = NAV_METRIC_IMAGE,
-        .gain = 0x1.06b8527078646p-1, .inertia = 0x1.0cdd471cc9a38p-9, .damping = 2.0, .umax = 0,
+        .damping = 2.0, .umax = 0,                                /* gain, inertia: the rules' (below) */
         .plant = NAV_PLANT_FIRST_ORDER, .rate = 30.0, .delay = 0,
         .estimator = NAV_ESTIMATOR_FRAME, .noise = 0.0, .substeps = 8,
     };
     double q[3] = {0.3, 0.8, 4.0};
     long frames = 600;
-    int exact = 0;
+    int exact = 0, gain_given = 0, inertia_given = 0;
     unsigned long long rng = 1;
     for (int i = 1; i < argc; ++i) {
         if (strcmp(argv[i], "--rate") == 0) p.rate = number(argc, argv, ++i);
         else if (strcmp(argv[i], "--delay") == 0) p.delay = (int)whole(argc, argv, ++i, 0, NAV_SERVO_MAX_DELAY);
         else if (strcmp(argv[i], "--frames") == 0) frames = whole(argc, argv, ++i, 0, 1000000000L);
-        else if (strcmp(argv[i], "--gain") == 0) p.gain = number(argc, argv, ++i);
-        else if (strcmp(argv[i], "--inertia") == 0) p.inertia = number(argc, argv, ++i);
+        else if (strcmp(argv[i], "--gain") == 0) p.gain = number(argc, argv, ++i), gain_given = 1;
+        else if (strcmp(argv[i], "--inertia") == 0) p.inertia = number(argc, argv, ++i), inertia_given = 1;
         else if (strcmp(argv[i], "--noise") == 0) p.noise = number(argc, argv, ++i);
         else if (strcmp(argv[i], "--seed") == 0) {
             double seed = number(argc, argv, ++i);
@@ -112,12 +114,20 @@ int main(int argc, char **argv)
         }
         else if (strcmp(argv[i], "--exact") == 0) exact = 1;
         else if (strcmp(argv[i], "--start") == 0) for (int j = 0; j < 3; ++j) q[j] = number(argc, argv, ++i);
+        else if (strcmp(argv[i], "--goal") == 0) for (int j = 0; j < 3; ++j) p.goal[j] = number(argc, argv, ++i);
         else usage(argv[0]);
+    }
+    int err = 0;                          /* the rules, unless given: the inertia first, the gain with it */
+    if (!inertia_given) err = nav_servo_inertia(&p, &p.inertia);
+    if (err == 0 && !gain_given) err = nav_servo_gain(&p, &p.gain);
+    if (err != 0) {
+        fprintf(stderr, "servo_example: %s\n", nav_servo_message(err));
+        return 2;
     }
 
     if (p.noise > 0) p.estimator = NAV_ESTIMATOR_EKF;
     static nav_servo servo;               /* no allocation: the servo is a plain struct */
-    int err = nav_servo_init(&servo, &p);
+    err = nav_servo_init(&servo, &p);
     if (err != 0) {
         fprintf(stderr, "servo_example: %s\n", nav_servo_message(err));
         return 2;

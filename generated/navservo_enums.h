@@ -20,6 +20,20 @@ enum {
     NAV_END_NO_PROGRESS = 8,
     NAV_N_END = 9
 };
+/* Their names, by position: static const char *names[] = {NAV_END_NAMES}; */
+#define NAV_END_NAMES "converged", "time limit", "step limit", "left view", "stalled", "singular", "diverged", "stopped", "no progress"
+
+/* SERVO: ok, predicted, waiting, singular, uncertain */
+enum {
+    NAV_SERVO_OK = 0,
+    NAV_SERVO_PREDICTED = 1,
+    NAV_SERVO_WAITING = 2,
+    NAV_SERVO_SINGULAR = 3,
+    NAV_SERVO_UNCERTAIN = 4,
+    NAV_N_SERVO = 5
+};
+/* Their names, by position: static const char *names[] = {NAV_SERVO_NAMES}; */
+#define NAV_SERVO_NAMES "ok", "predicted", "waiting", "singular", "uncertain"
 
 /* PLANT: first-order, second-order */
 enum {
@@ -27,6 +41,8 @@ enum {
     NAV_PLANT_SECOND_ORDER = 1,
     NAV_N_PLANT = 2
 };
+/* Their names, by position: static const char *names[] = {NAV_PLANT_NAMES}; */
+#define NAV_PLANT_NAMES "first-order", "second-order"
 #define NAV_PLANT_LIST(X) X(first_order) X(second_order)
 
 /* FLOW: barrier, exact */
@@ -35,6 +51,8 @@ enum {
     NAV_FLOW_EXACT = 1,
     NAV_N_FLOW = 2
 };
+/* Their names, by position: static const char *names[] = {NAV_FLOW_NAMES}; */
+#define NAV_FLOW_NAMES "barrier", "exact"
 
 /* METRIC: identity, image */
 enum {
@@ -42,6 +60,8 @@ enum {
     NAV_METRIC_IMAGE = 1,
     NAV_N_METRIC = 2
 };
+/* Their names, by position: static const char *names[] = {NAV_METRIC_NAMES}; */
+#define NAV_METRIC_NAMES "identity", "image"
 
 /* LAW: nf, nf-paper, ibvs-current, ibvs-desired, ibvs-mean, pbvs */
 enum {
@@ -53,6 +73,8 @@ enum {
     NAV_LAW_PBVS = 5,
     NAV_N_LAW = 6
 };
+/* Their names, by position: static const char *names[] = {NAV_LAW_NAMES}; */
+#define NAV_LAW_NAMES "nf", "nf-paper", "ibvs-current", "ibvs-desired", "ibvs-mean", "pbvs"
 #define NAV_LAW_LIST(X) X(nf) X(nf_paper) X(ibvs_current) X(ibvs_desired) X(ibvs_mean) X(pbvs)
 
 /* ESTIMATOR: frame, ekf */
@@ -61,6 +83,8 @@ enum {
     NAV_ESTIMATOR_EKF = 1,
     NAV_N_ESTIMATOR = 2
 };
+/* Their names, by position: static const char *names[] = {NAV_ESTIMATOR_NAMES}; */
+#define NAV_ESTIMATOR_NAMES "frame", "ekf"
 #define NAV_ESTIMATOR_LIST(X) X(frame) X(ekf)
 
 /* SIM_OPT: plant, flow, metric, inertia, gain, damping, vmax, hold, substeps, tol, t_max, max_steps, rtol, atol, h0, safe_hold, scale */
@@ -84,6 +108,8 @@ enum {
     NAV_SIM_OPT_SCALE = 16,
     NAV_N_SIM_OPT = 17
 };
+/* Their names, by position: static const char *names[] = {NAV_SIM_OPT_NAMES}; */
+#define NAV_SIM_OPT_NAMES "plant", "flow", "metric", "inertia", "gain", "damping", "vmax", "hold", "substeps", "tol", "t_max", "max_steps", "rtol", "atol", "h0", "safe_hold", "scale"
 
 /* SIM_RES: reason, t, error, steps, rejected, evals, phi, one_minus_phi, min_one_minus_phi, x0, x1, x2, x3, x4, x5 */
 enum {
@@ -104,6 +130,8 @@ enum {
     NAV_SIM_RES_X5 = 14,
     NAV_N_SIM_RES = 15
 };
+/* Their names, by position: static const char *names[] = {NAV_SIM_RES_NAMES}; */
+#define NAV_SIM_RES_NAMES "reason", "t", "error", "steps", "rejected", "evals", "phi", "one_minus_phi", "min_one_minus_phi", "x0", "x1", "x2", "x3", "x4", "x5"
 
 /* CMP_OPT: law, estimator, plant, metric, inertia, gain, damping, umax, hold, delay, noise, substeps, tol, t_max, max_steps, rtol, atol, h0, scale, metric_scale, settle, stop_after, progress_window */
 enum {
@@ -132,6 +160,8 @@ enum {
     NAV_CMP_OPT_PROGRESS_WINDOW = 22,
     NAV_N_CMP_OPT = 23
 };
+/* Their names, by position: static const char *names[] = {NAV_CMP_OPT_NAMES}; */
+#define NAV_CMP_OPT_NAMES "law", "estimator", "plant", "metric", "inertia", "gain", "damping", "umax", "hold", "delay", "noise", "substeps", "tol", "t_max", "max_steps", "rtol", "atol", "h0", "scale", "metric_scale", "settle", "stop_after", "progress_window"
 
 /* CMP_RES: reason, t, error, path_length, steps, evals, x0, x1, x2, x3, x4, x5 */
 enum {
@@ -149,9 +179,14 @@ enum {
     NAV_CMP_RES_X5 = 11,
     NAV_N_CMP_RES = 12
 };
+/* Their names, by position: static const char *names[] = {NAV_CMP_RES_NAMES}; */
+#define NAV_CMP_RES_NAMES "reason", "t", "error", "path_length", "steps", "evals", "x0", "x1", "x2", "x3", "x4", "x5"
+
+/* The numbers of navservo/registry.py's constants(). */
+#define NAV_K_MIN 3.5
 
 /* The lists above, as JSON (the extension's ENUMS). */
-#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"PLANT\":[\"first-order\",\"second-order\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SIM_OPT\":[\"plant\",\"flow\",\"metric\",\"inertia\",\"gain\",\"damping\",\"vmax\",\"hold\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\",\"safe_hold\",\"scale\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_OPT\":[\"law\",\"estimator\",\"plant\",\"metric\",\"inertia\",\"gain\",\"damping\",\"umax\",\"hold\",\"delay\",\"noise\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\",\"scale\",\"metric_scale\",\"settle\",\"stop_after\",\"progress_window\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
+#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"SERVO\":[\"ok\",\"predicted\",\"waiting\",\"singular\",\"uncertain\"],\"PLANT\":[\"first-order\",\"second-order\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SIM_OPT\":[\"plant\",\"flow\",\"metric\",\"inertia\",\"gain\",\"damping\",\"vmax\",\"hold\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\",\"safe_hold\",\"scale\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_OPT\":[\"law\",\"estimator\",\"plant\",\"metric\",\"inertia\",\"gain\",\"damping\",\"umax\",\"hold\",\"delay\",\"noise\",\"substeps\",\"tol\",\"t_max\",\"max_steps\",\"rtol\",\"atol\",\"h0\",\"scale\",\"metric_scale\",\"settle\",\"stop_after\",\"progress_window\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
 
 /* Work array sizes large enough for every generated function. */
 #define NAV_MAX_W 143

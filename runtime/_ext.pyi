@@ -13,8 +13,12 @@ SIGNATURES: str
 SERVO_MAX_DELAY: int
 MAX_SUBSTEPS: int
 IMAGE_CAP: float
+INERTIA_RULE: float
 
 def far_inertia(J: np.ndarray, scale: float) -> float: ...
+def inertia_rule(J: np.ndarray, scale: float) -> float: ...
+def gain_rule(J: np.ndarray, ystar: np.ndarray, slope: np.ndarray, k: float, metric: int, inertia: float,
+              scale: float) -> tuple[float, tuple[float, float, float]]: ...
 ENUMS: str
 NAVIGATION_FUNCTIONS: tuple[tuple[str, str, float, str], ...]
 

@@ -29,8 +29,9 @@ class ImageSpace(NamedTuple):
 METRICS = registry.METRICS
 #: The least gap between the goal image's features, in image half-widths, that phi can serve in double.
 GOAL_SPREAD = 1e-9
-#: The inertia rule: m = INERTIA_RULE times the smallest eigenvalue of S^-1/2 L^T L S^-1/2 at the goal.
-INERTIA_RULE = 4.0
+#: The inertia rule: m = INERTIA_RULE times the smallest eigenvalue of S^-1/2 L^T L S^-1/2 at the goal
+#: (C: nav_inertia_rule, nav_servo_inertia).
+INERTIA_RULE = float(_ext.INERTIA_RULE)
 #: The image law's inertia grows toward dV: m(q) = m + phi(q)^2 m_far, m_far = tr(S^-1/2 L*^T L* S^-1/2) / IMAGE_CAP
 #: with L* = L at the goal (C: nav_image_inertia, nav_far_inertia).
 IMAGE_CAP = float(_ext.IMAGE_CAP)
@@ -119,35 +120,23 @@ class EdgeController(Servo):
                                          "ystar3": ystar[0, 2], "k": k})
         self._image = Compiled(NAVIGATION_FUNCTIONS[index][3])
         _, _, _, L, _ = self._image(np.concatenate([goal, np.zeros(3)])[None, :], geometry, goal_input)
-        L = L.reshape(3, 3)
+        L = np.ascontiguousarray(L.reshape(3, 3))
         self.scale = float(edge.features[2] - edge.features[0])
         #: The image law's inertia grows toward dV by this much times phi^2 (``inertia_at``).
-        self.far_inertia = _ext.far_inertia(np.ascontiguousarray(L), self.scale)
+        self.far_inertia = _ext.far_inertia(L, self.scale)
         self._body = np.diag([1.0, self.scale**-2, self.scale**-2])
-        lengths = np.diag([1.0, self.scale, self.scale])       # body lengths into metres
-        self.inertia = (INERTIA_RULE * float(np.linalg.eigvalsh(lengths @ L.T @ L @ lengths)[0])
-                        if inertia is None else inertia)
+        # the rules, in C (nav_inertia_rule, nav_gain_rule): what the C API's nav_servo_inertia/_gain give
+        self.inertia = _ext.inertia_rule(L, self.scale) if inertia is None else inertia
         self.gain_rule, self.inertia_rule = gain is None, inertia is None
-        unit = self._local_rates(L, ystar[0], slope[0], k)
-        self.gain = float(1.0 / unit[0]) if gain is None else gain
+        rule_gain, unit = _ext.gain_rule(L, ystar[0], slope[0], k, METRICS.index(metric), self.inertia, self.scale)
+        self.gain = rule_gain if gain is None else gain
         #: The local rates of the flow at the goal (eigenvalues of gain M Hess phi), slowest first.
-        self.rates = self.gain * unit
+        self.rates = self.gain * np.array(unit)
         self.compiled = CompiledEdge(index, name, geometry, goal_input, goal, metric, self.gain, self.inertia,
                                      self.scale)
         self._one = _ext.Evaluator(index, METRICS.index(metric), self.gain, self.inertia, self.far_inertia, self.scale,
                                    geometry,
                                    goal_input)
-
-    def _local_rates(self, L, ystar, slope, k) -> np.ndarray:
-        """Eigenvalues of M Hess phi at the goal for gain 1, slowest first: there Hess phi =
-        2 L^T B^2 L / D^(1/k), B = diag beta'(z*), L = dz/dq (verify, claim 6)."""
-        D = np.prod([(ystar[i] - ystar[j]) ** 2 for i, j in ((0, 1), (0, 2), (1, 2))])
-        H = L.T @ ((slope**2 * 2.0 / D ** (1.0 / k))[:, None] * L)
-        if self.metric == "identity":
-            return np.linalg.eigvalsh(H)
-        C = np.linalg.cholesky(self._mass(L[None])[0])      # M H = G^-1 H is similar to C^-1 H C^-T
-        Ci = np.linalg.inv(C)
-        return np.linalg.eigvalsh(Ci @ H @ Ci.T)
 
     def _mass(self, L: np.ndarray, phi=0.0) -> np.ndarray:
         """G = L^T L + m(q) S for each (3, 3) L of a stack (N, 3, 3) at phi (N,) (m at the goal, phi = 0)."""

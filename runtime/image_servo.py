@@ -17,7 +17,7 @@ from .options import MAX_SUBSTEPS, PLANTS, Options
 from .servo import Servo, require_servo
 
 #: What ``ImageServo.status`` says after a step, by the C servo's status code (servo.h).
-STATUS = {0: "ok", 1: "predicted", 2: "waiting", 3: "singular", 4: "uncertain"}
+STATUS = dict(enumerate(registry.SERVO_STATUSES))
 _ERRORS = {-1: "z: the measured feature coordinates must be finite",
            -2: "t: the timestamp must be finite and later than the last frame's",
            -3: "qdot: the second-order plant needs the finite velocity now",

@@ -39,6 +39,11 @@ class Law:
 #: reach the tolerance only after the time limit.
 END_REASONS = ("converged", "time limit", "step limit", "left view", "stalled", "singular", "diverged", "stopped",
                "no progress")
+#: What the image servo's step reports (C: nav_servo_step's non-negative codes NAV_SERVO_OK, ...; Python:
+#: ImageServo.status), by position: the command of this frame; no usable frame, so the command at the pose
+#: predicted from the last one; no usable frame yet, stopped; the law's matrix singular here, stopped; the
+#: filter's estimate too uncertain to certify a move, stopped while frames of the body at rest shrink it.
+SERVO_STATUSES = ("ok", "predicted", "waiting", "singular", "uncertain")
 #: The plants, by position (C: plant_first_order_*, plant_second_order_*).
 PLANTS = ("first-order", "second-order")
 #: The simulator's clocks for the navigation-function flow, by position.
@@ -80,6 +85,16 @@ COMPARE_OPTIONS = ("law", "estimator", "plant", "metric", "inertia", "gain", "da
 COMPARE_RESULTS = ("reason", "t", "error", "path_length", "steps", "evals", "x0", "x1", "x2", "x3", "x4", "x5")
 
 
+#: phi is a navigation function for exponents k > K_MIN = 7/2 (C: NAV_K_MIN; _checks.exponent checks it for
+#: EdgeController and the config file, nav_servo_init for the C servo).
+K_MIN = 3.5
+
+
+def constants() -> dict[str, float]:
+    """Every number rendered into C as ``NAV_<name>``."""
+    return {"K_MIN": K_MIN}
+
+
 def c_name(name: str) -> str:
     """The C identifier part of a registry name: ``"ibvs-current"`` -> ``ibvs_current``."""
     return name.replace("-", "_").replace(" ", "_")
@@ -87,7 +102,7 @@ def c_name(name: str) -> str:
 
 def enumerations() -> dict[str, tuple[str, ...]]:
     """Every list rendered into C, by the prefix of its constants (the extension's ``ENUMS``)."""
-    return {"END": END_REASONS, "PLANT": PLANTS, "FLOW": FLOWS, "METRIC": METRICS,
+    return {"END": END_REASONS, "SERVO": SERVO_STATUSES, "PLANT": PLANTS, "FLOW": FLOWS, "METRIC": METRICS,
             "LAW": tuple(law.name for law in LAWS),
             "ESTIMATOR": ESTIMATORS, "SIM_OPT": SIM_OPTIONS, "SIM_RES": SIM_RESULTS,
             "CMP_OPT": COMPARE_OPTIONS, "CMP_RES": COMPARE_RESULTS}

@@ -415,3 +415,31 @@ def test_image_space_is_the_generated_function(ctrl_image):
     assert np.array_equal(ctrl_image.mass_matrix(Q), G)
     with pytest.raises(ValueError, match="qdot: expected shape"):
         ctrl_image.image_space(Q, np.zeros((2, 3)))
+
+
+@pytest.mark.parametrize("goal, k, metric", [
+    ((0.0, 0.0, 3.0), 6.0, "image"),
+    ((-0.10153915515453044, 0.9894119558343082, 1.5447955236328137), 4.0, "identity"),   # numpy's eigvalsh: 2e-6 off
+    ((0.5766095702141835, 0.22366994726711908, 5.9250061794903965), 6.0, "image"),       # its inertia: 4e-12 off
+])
+def test_the_rules_are_accurate_where_the_matrices_are_ill_conditioned(camera, edge, goal, k, metric):
+    """The inertia rule (4 lambda_min(S^-1/2 L^T L S^-1/2)) and the gain rule (1 / the slowest local rate, the
+    eigenvalues of M Hess phi at the goal) against 60-digit arithmetic on the same L, y* and slope: within
+    2e-14 (the C rules use one-sided Jacobi and never form L^T L; numpy's eigvalsh on the formed matrices
+    was 2e-6 off for the paper's metric at a goal near the edge of view)."""
+    mp = pytest.importorskip("mpmath")
+    mp.mp.dps = 60
+    ctrl = nv.EdgeController(camera, edge, goal=goal, k=k, metric=metric)
+    ystar = [mp.mpf(ctrl.goal_parameters[f"ystar{i}"]) for i in (1, 2, 3)]
+    slope = nv._compiled.Compiled("navservo_blowup_rational")(ctrl.goal_image[None, :], ctrl.compiled.geometry)[1][0]
+    L = mp.matrix(ctrl.image_space(ctrl.goal).L[0].tolist())
+    lengths = mp.diag([1, ctrl.scale, ctrl.scale])
+    inertia = 4 * min(mp.eigsy(lengths * L.T * L * lengths)[0])
+    D = (ystar[0] - ystar[1]) ** 2 * (ystar[0] - ystar[2]) ** 2 * (ystar[1] - ystar[2]) ** 2
+    H = L.T * mp.diag([mp.mpf(s) ** 2 * 2 / D ** (1 / mp.mpf(k)) for s in slope]) * L
+    if metric == "image":
+        C = mp.cholesky(L.T * L + mp.mpf(ctrl.inertia) * mp.diag([1, ctrl.scale**-2, ctrl.scale**-2])) ** -1
+        H = C * H * C.T
+    assert ctrl.inertia == pytest.approx(float(inertia), rel=2e-14)
+    assert ctrl.gain == pytest.approx(float(1 / min(mp.eigsy(H)[0])), rel=2e-14)
+    assert ctrl.rates[0] == pytest.approx(1.0, rel=1e-15)

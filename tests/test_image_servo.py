@@ -39,9 +39,26 @@ def test_the_c_example_servos_and_agrees_with_python_bit_for_bit(example, ctrl_i
     while uncertain; success within 10 sigma, the comparison's tolerance).  The example's default gain and
     inertia must be the rules' values, bit for bit; below the goal's fastest local rate (5.31 here) Python's
     servo holds the sampled gain (EdgeController.sampled_gain), which the example is then given."""
-    gain = [] if ctrl_image.sampled_gain(rate) == ctrl_image.gain else ["--gain", ctrl_image.sampled_gain(rate).hex()]
+    _agrees_with_python(example, ctrl_image, rate, delay, noise)
+
+
+def test_the_c_example_chooses_a_changed_goals_gain_and_inertia_by_the_rules(example, camera, edge):
+    """A C user who changes the goal gets the rules' gain and inertia for it (nav_servo_gain, nav_servo_inertia),
+    Python's EdgeController's for that goal: the example with --goal agrees with ImageServo bit for bit (it
+    hard-coded the default goal's gain and inertia, which for this goal are 8 % and 60 % off)."""
+    goal = (0.2, -0.5, 2.5)
+    ctrl = nv.EdgeController(camera, edge, goal=goal)
+    default = nv.EdgeController(camera, edge)
+    assert abs(ctrl.gain / default.gain - 1) > 0.05 and abs(ctrl.inertia / default.inertia - 1) > 0.5
+    _agrees_with_python(example, ctrl, 30.0, 0, 0.0, ["--goal", *map(str, goal), "--start", "0.4", "0.1", "3.2"])
+
+
+def _agrees_with_python(example, ctrl, rate, delay, noise, extra=()):
+    """Run the example for 300 frames and step Python's ImageServo on the frames it saw: the same commands
+    and statuses bit for bit, and the C loop at the goal."""
+    gain = [] if ctrl.sampled_gain(rate) == ctrl.gain else ["--gain", ctrl.sampled_gain(rate).hex()]
     run = subprocess.run([str(example), "--exact", "--rate", str(rate), "--delay", str(delay), "--frames", "300",
-                          "--noise", str(noise), "--seed", "3", *gain],
+                          "--noise", str(noise), "--seed", "3", *gain, *extra],
                          capture_output=True, text=True, timeout=60)
     assert run.returncode == 0, run.stdout[-500:] + run.stderr
     header, *frames, summary = run.stdout.strip().splitlines()
@@ -49,7 +66,7 @@ def test_the_c_example_servos_and_agrees_with_python_bit_for_bit(example, ctrl_i
     assert float(summary.rsplit("=", 1)[1]) < max(1e-3, 10 * noise), summary   # the C loop reached the goal
     if noise:
         assert "uncertain" in {line.split()[-1] for line in frames}     # it waited first
-    servo = nv.ImageServo(ctrl_image, rate, delay=delay, noise=noise)
+    servo = nv.ImageServo(ctrl, rate, delay=delay, noise=noise)
     T = 1.0 / rate
     for line in frames:
         k, _, *rest = line.split()
@@ -363,6 +380,50 @@ def test_a_polygon_servos_torques_from_detections():
         assert hybrid.palette[servo.mode].visible(q)
     assert modes[-2:] == [1, 0] and len(modes) <= 3
     assert np.linalg.norm(q - hybrid.goal) < 1e-3 and np.linalg.norm(qdot) < 1e-3
+
+
+def test_the_c_rules_give_edge_controllers_gain_and_inertia_for_any_goal(tmp_path, camera, edge):
+    """nav_servo_inertia and nav_servo_gain, called by a C user with a goal, k and metric of their own, write
+    EdgeController's inertia and gain for that problem bit for bit; a bad parameter is named by its code and
+    writes nothing."""
+    cases = [((0.0, 0.0, 3.0), 6.0, "image"), ((0.2, -0.5, 2.5), 6.0, "image"), ((-0.4, 1.0, 5.0), 4.0, "image"),
+             ((0.3, 0.2, 2.0), 5.5, "identity"), ((0.1, -1.2, 6.0), 4.0, "identity")]
+    program = tmp_path / "rules.c"
+    program.write_text(r"""#include <stdio.h>
+#include <stdlib.h>
+#include "servo.h"
+int main(int argc, char **argv) {
+    nav_servo_params p = {.focal_length = 1.0, .half_angle = M_PI / 4, .features = {-0.5, 0, 0.5},
+                          .blowup = "rational"};
+    for (int i = 1; i + 4 < argc; i += 5) {
+        for (int j = 0; j < 3; ++j) p.goal[j] = strtod(argv[i + j], NULL);
+        p.k = strtod(argv[i + 3], NULL);
+        p.metric = atoi(argv[i + 4]);
+        double m = -1, g = -1;
+        int e1 = nav_servo_inertia(&p, &m);
+        p.inertia = m;
+        int e2 = nav_servo_gain(&p, &g);
+        printf("%d %d %a %a\n", e1, e2, m, g);
+    }
+    return 0;
+}
+""")
+    cc = shutil.which("cc") or shutil.which("gcc")
+    exe = tmp_path / "rules"
+    build = subprocess.run([cc, "-O1", "-std=c11", "-Igenerated", "-Iruntime/c", "-o", str(exe), str(program),
+                            *SOURCES[1:], "-lm"], cwd=ROOT, capture_output=True, text=True)
+    assert build.returncode == 0, build.stderr[-2000:]
+    metrics = nv.controller.METRICS
+    bad = [((0.0, 0.0, -3.0), 6.0, "image"), ((0.0, 0.0, 3.0), 3.5, "image")]
+    args = [str(v) for goal, k, metric in cases + bad for v in (*goal, k, metrics.index(metric))]
+    lines = subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=60).stdout.splitlines()
+    assert len(lines) == len(cases) + len(bad)
+    for (goal, k, metric), line in zip(cases, lines, strict=False):
+        ctrl = nv.EdgeController(camera, edge, goal=goal, k=k, metric=metric)
+        e1, e2, m, g = line.split()
+        assert (e1, e2, float.fromhex(m), float.fromhex(g)) == ("0", "0", ctrl.inertia, ctrl.gain), (goal, k, metric)
+    assert lines[-2].split()[:2] == ["-12", "-12"] and float.fromhex(lines[-2].split()[2]) == -1   # NAV_SERVO_E_GOAL
+    assert lines[-1].split()[:2] == ["-13", "-13"] and float.fromhex(lines[-1].split()[3]) == -1   # NAV_SERVO_E_K
 
 
 @pytest.mark.slow

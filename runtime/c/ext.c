@@ -611,8 +611,52 @@ static PyObject *py_far_inertia(PyObject *self, PyObject *args)
     return PyFloat_FromDouble(far);
 }
 
+/* inertia_rule(J, scale): nav_inertia_rule of a row-major 3x3 J = dz/dq at the goal (9 float64). */
+static PyObject *py_inertia_rule(PyObject *self, PyObject *args)
+{
+    (void)self;
+    Py_buffer J;
+    double scale;
+    if (!PyArg_ParseTuple(args, "y*d:inertia_rule", &J, &scale)) return NULL;
+    int ok = J.len == 9 * (Py_ssize_t)sizeof(double) && scale > 0 && isfinite(scale);
+    double m = ok ? nav_inertia_rule(J.buf, scale) : 0;
+    PyBuffer_Release(&J);
+    if (!ok) {
+        PyErr_SetString(PyExc_ValueError, "inertia_rule: J must be 9 float64 values and scale positive");
+        return NULL;
+    }
+    return PyFloat_FromDouble(m);
+}
+
+/* gain_rule(J, ystar, slope, k, metric, inertia, scale) -> (gain, rates): nav_gain_rule, rates at gain 1. */
+static PyObject *py_gain_rule(PyObject *self, PyObject *args)
+{
+    (void)self;
+    Py_buffer J, ystar, slope;
+    double k, inertia, scale, rates[3];
+    int metric;
+    if (!PyArg_ParseTuple(args, "y*y*y*didd:gain_rule", &J, &ystar, &slope, &k, &metric, &inertia, &scale))
+        return NULL;
+    int ok = J.len == 9 * (Py_ssize_t)sizeof(double) && ystar.len == 3 * (Py_ssize_t)sizeof(double)
+             && slope.len == 3 * (Py_ssize_t)sizeof(double) && metric >= 0 && metric < NAV_N_METRIC
+             && scale > 0 && isfinite(scale) && k > NAV_K_MIN;
+    double gain = ok ? nav_gain_rule(J.buf, ystar.buf, slope.buf, k, metric, inertia, scale, rates) : 0;
+    PyBuffer_Release(&J);
+    PyBuffer_Release(&ystar);
+    PyBuffer_Release(&slope);
+    if (!ok) {
+        PyErr_SetString(PyExc_ValueError, "gain_rule: J must be 9 float64 values, ystar and slope 3, a compiled "
+                                          "metric, k > 7/2 and scale positive");
+        return NULL;
+    }
+    return Py_BuildValue("d(ddd)", gain, rates[0], rates[1], rates[2]);
+}
+
 static PyMethodDef methods[] = {
     {"far_inertia", py_far_inertia, METH_VARARGS, "far_inertia(J, scale): the image law's inertia toward dV"},
+    {"inertia_rule", py_inertia_rule, METH_VARARGS, "inertia_rule(J, scale): the image metric's inertia rule"},
+    {"gain_rule", py_gain_rule, METH_VARARGS,
+     "gain_rule(J, ystar, slope, k, metric, inertia, scale) -> (gain, rates): the gain rule and the local rates"},
     {"simulate", (PyCFunction)(void (*)(void))py_simulate, METH_FASTCALL,
      "simulate(function, x0, geometry, goal, goal_q, options, t, x, phi, one_minus_phi, u, results) -> samples"},
     {"simulate_batch", (PyCFunction)(void (*)(void))py_simulate_batch, METH_FASTCALL,
@@ -684,21 +728,25 @@ PyMODINIT_FUNC PyInit__ext(void)
     numpy_ndarray = (PyTypeObject *)PyObject_GetAttrString(numpy, "ndarray");
     Py_DECREF(numpy);
     three = PyLong_FromLong(3);
-    PyObject *cap = PyFloat_FromDouble(NAV_IMAGE_CAP);
-    if (numpy_empty == NULL || numpy_ndarray == NULL || three == NULL || cap == NULL || PyType_Ready(&EvaluatorType) < 0
+    PyObject *cap = PyFloat_FromDouble(NAV_IMAGE_CAP), *rule = PyFloat_FromDouble(NAV_INERTIA_RULE);
+    if (numpy_empty == NULL || numpy_ndarray == NULL || three == NULL || cap == NULL || rule == NULL
+        || PyType_Ready(&EvaluatorType) < 0
         || PyModule_AddObjectRef(m, "Evaluator", (PyObject *)&EvaluatorType) < 0
         || PyType_Ready(&ImageServoType) < 0
         || PyModule_AddObjectRef(m, "ImageServo", (PyObject *)&ImageServoType) < 0 || add_functions(m) < 0
         || PyModule_AddIntConstant(m, "SERVO_MAX_DELAY", NAV_SERVO_MAX_DELAY) < 0
         || PyModule_AddIntConstant(m, "MAX_SUBSTEPS", NAV_MAX_SUBSTEPS) < 0
         || PyModule_AddObjectRef(m, "IMAGE_CAP", cap) < 0
+        || PyModule_AddObjectRef(m, "INERTIA_RULE", rule) < 0
         || PyModule_AddIntConstant(m, "LIBMVEC", BUILT_WITH_LIBMVEC) < 0      /* batch kernels on libmvec: not bit-identical */
         || PyModule_AddStringConstant(m, "SIGNATURES", NAV_SIGNATURES) < 0     /* every function's inputs and outputs, JSON */
         || PyModule_AddStringConstant(m, "ENUMS", NAV_ENUMS_JSON) < 0) {      /* the enumerations compiled in, JSON */
         Py_XDECREF(cap);
+        Py_XDECREF(rule);
         Py_DECREF(m);
         return NULL;
     }
     Py_DECREF(cap);
+    Py_DECREF(rule);
     return m;
 }

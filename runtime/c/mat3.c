@@ -78,3 +78,36 @@ void nav_solve_spd3(const double *A, const double *b, double *x)
     x[1] = (y1 - l21 * x[2]) / l11;
     x[0] = (y0 - l10 * x[1] - l20 * x[2]) / l00;
 }
+
+/* Column j of A dotted with column k. */
+static double column_dot(const double *A, int j, int k)
+{
+    return A[j] * A[k] + A[3 + j] * A[3 + k] + A[6 + j] * A[6 + k];
+}
+
+void nav_mat3_singular_squares(double *A, double *sq)
+{
+    for (int sweep = 0; sweep < NAV_JACOBI_SWEEPS; ++sweep) {
+        int rotated = 0;
+        for (int j = 0; j < 2; ++j) for (int k = j + 1; k < 3; ++k) {
+            double a = column_dot(A, j, j), b = column_dot(A, k, k), g = column_dot(A, j, k);
+            if (!(fabs(g) > 0x1p-53 * sqrt(a * b))) continue;      /* orthogonal to rounding (or NaN) */
+            double zeta = (b - a) / (2 * g);
+            double t = fabs(zeta) > 1e150 ? 0.5 / zeta : copysign(1.0, zeta) / (fabs(zeta) + sqrt(1 + zeta * zeta));
+            double c = 1 / sqrt(1 + t * t), s = c * t;
+            for (int i = 0; i < 3; ++i) {
+                double x = A[3 * i + j], y = A[3 * i + k];
+                A[3 * i + j] = c * x - s * y;
+                A[3 * i + k] = s * x + c * y;
+            }
+            rotated = 1;
+        }
+        if (!rotated) break;
+    }
+    for (int j = 0; j < 3; ++j) sq[j] = column_dot(A, j, j);
+    for (int j = 0; j < 2; ++j) for (int k = j + 1; k < 3; ++k)
+        if (sq[k] < sq[j]) {
+            double t = sq[j];
+            sq[j] = sq[k], sq[k] = t;
+        }
+}

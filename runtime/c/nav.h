@@ -202,6 +202,12 @@ double nav_det3(const double *A);
 void nav_solve3(const double *A, const double *b, double *x);
 /* x = A^-1 b for a symmetric positive definite 3x3 A (Cholesky). */
 void nav_solve_spd3(const double *A, const double *b, double *x);
+/* The squares of A's singular values, ascending, into sq: one-sided Jacobi (Hestenes), which rotates A's
+ * columns (A becomes A V, V orthogonal) until they are orthogonal to rounding (at most NAV_JACOBI_SWEEPS
+ * sweeps), then their squared norms.  Each to a few ulps of itself when scaling A's columns can make A well
+ * conditioned (Demmel and Veselic 1992), where forming A^T A would lose cond(A)^2 eps of the smallest. */
+#define NAV_JACOBI_SWEEPS 32
+void nav_mat3_singular_squares(double *A, double *sq);
 
 /* ---- verdict.c ---------------------------------------------------------------------- */
 

@@ -268,26 +268,63 @@ static int finite_all(const double *v, int n)
     return 1;
 }
 
-int nav_servo_init(nav_servo *s, const nav_servo_params *p)
+/* The problem of p prepared: its navigation function, the model's prepared geometry, the goal image z and
+ * its blow-up y* (the goal input, with k) and slope. */
+typedef struct {
+    const nav_navfn *fn;
+    double model[NAV_SERVO_MAX_INPUT], goal[NAV_SERVO_MAX_INPUT], z[3], slope[3];
+} problem;
+
+/* The checks of the camera, the edge, k and the blow-up: 0 with p's navigation function in *fn, or the
+ * NAV_SERVO_E_* naming the parameter that is wrong. */
+static int check_problem(const nav_servo_params *p, const nav_navfn **fn)
 {
-    const nav_navfn *fn = NULL;
-    char name[64];
-    double raw[11], model[NAV_SERVO_MAX_INPUT], goal[NAV_SERVO_MAX_INPUT], z[3], y[3], slope[3], v, depth[3], vis;
-    double opt[NAV_N_CMP_OPT] = {0};
+    *fn = NULL;
     if (!(isfinite(p->focal_length) && p->focal_length > 0 && p->half_angle > 0 && p->half_angle < M_PI / 2
           && finite_all(p->world_in_camera, 3)))
         return NAV_SERVO_E_CAMERA;
     if (!(finite_all(p->features, 3) && finite_all(p->edge_frame, 3) && p->features[0] < p->features[1]
           && p->features[1] < p->features[2]))
         return NAV_SERVO_E_EDGE;
-    if (!(isfinite(p->k) && p->k > 3.5)) return NAV_SERVO_E_K;
+    if (!(isfinite(p->k) && p->k > NAV_K_MIN)) return NAV_SERVO_E_K;
     for (int i = 0; p->blowup && i < NAV_N_NAVFNS; ++i) {
         const nav_navfn *f = &NAV_NAVFNS[i];
         if (strcmp(f->blowup, p->blowup) != 0) continue;
-        if (f->k == p->k) { fn = f; break; }
-        if (f->k == 0) fn = f;
+        if (f->k == p->k) { *fn = f; break; }
+        if (f->k == 0) *fn = f;
     }
-    if (fn == NULL || strlen(p->blowup) > 40) return NAV_SERVO_E_BLOWUP;
+    return *fn == NULL || strlen(p->blowup) > 40 ? NAV_SERVO_E_BLOWUP : 0;
+}
+
+/* The checked problem of p (check_problem's fn) prepared into pr: 0, or NAV_SERVO_E_GOAL (the goal not finite
+ * or the edge not in view there), NAV_SERVO_E_BLOWUP (no such blow-up function). */
+static int prepare(nav_work *work, const nav_servo_params *p, const nav_navfn *fn, problem *pr)
+{
+    char name[64];
+    double y[3], v, depth[3], vis;
+    double raw[11] = {p->focal_length, p->half_angle, p->features[0], p->features[1], p->features[2],
+                      p->world_in_camera[0], p->world_in_camera[1], p->world_in_camera[2],
+                      p->edge_frame[0], p->edge_frame[1], p->edge_frame[2]};
+    pr->fn = fn;
+    nav_call(work, navservo_prepare, raw, NULL, NULL, pr->model, NULL, NULL, NULL);
+    if (!finite_all(p->goal, 3)) return NAV_SERVO_E_GOAL;
+    nav_call(work, navservo_sense, p->goal, pr->model, NULL, pr->z, &v, depth, &vis);
+    if (!(vis > 0.5)) return NAV_SERVO_E_GOAL;
+    snprintf(name, sizeof name, "navservo_blowup_%s", p->blowup);
+    nav_fn blowup = function_named(name);
+    if (blowup == NULL) return NAV_SERVO_E_BLOWUP;
+    nav_call(work, blowup, pr->z, pr->model, NULL, y, pr->slope, NULL, NULL);
+    pr->goal[0] = y[0], pr->goal[1] = y[1], pr->goal[2] = y[2], pr->goal[3] = p->k;
+    return 0;
+}
+
+int nav_servo_init(nav_servo *s, const nav_servo_params *p)
+{
+    const nav_navfn *fn;
+    problem pr;
+    double opt[NAV_N_CMP_OPT] = {0};
+    int err = check_problem(p, &fn);
+    if (err) return err;
     if (!(p->law >= 0 && p->law < NAV_N_LAW && p->metric >= 0 && p->metric < NAV_N_METRIC && p->plant >= 0
           && p->plant < NAV_N_PLANT))
         return NAV_SERVO_E_LAW;
@@ -299,19 +336,7 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p)
     if (!(p->delay >= 0 && p->delay <= NAV_SERVO_MAX_DELAY)) return NAV_SERVO_E_DELAY;
     if (!(p->estimator >= 0 && p->estimator < NAV_N_ESTIMATOR)) return NAV_SERVO_E_ESTIMATOR;
     if (!(isfinite(p->noise) && p->noise >= 0)) return NAV_SERVO_E_NOISE;
-    double in[11] = {p->focal_length, p->half_angle, p->features[0], p->features[1], p->features[2],
-                     p->world_in_camera[0], p->world_in_camera[1], p->world_in_camera[2],
-                     p->edge_frame[0], p->edge_frame[1], p->edge_frame[2]};
-    memcpy(raw, in, sizeof raw);
-    nav_call(&s->work, navservo_prepare, raw, NULL, NULL, model, NULL, NULL, NULL);
-    if (!finite_all(p->goal, 3)) return NAV_SERVO_E_GOAL;
-    nav_call(&s->work, navservo_sense, p->goal, model, NULL, z, &v, depth, &vis);
-    if (!(vis > 0.5)) return NAV_SERVO_E_GOAL;
-    snprintf(name, sizeof name, "navservo_blowup_%s", p->blowup);
-    nav_fn blowup = function_named(name);
-    if (blowup == NULL) return NAV_SERVO_E_BLOWUP;
-    nav_call(&s->work, blowup, z, model, NULL, y, slope, NULL, NULL);
-    goal[0] = y[0], goal[1] = y[1], goal[2] = y[2], goal[3] = p->k;
+    if ((err = prepare(&s->work, p, fn, &pr))) return err;
     opt[NAV_CMP_OPT_LAW] = p->law;
     opt[NAV_CMP_OPT_ESTIMATOR] = p->estimator;
     opt[NAV_CMP_OPT_PLANT] = p->plant;
@@ -325,7 +350,45 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p)
     opt[NAV_CMP_OPT_NOISE] = p->noise;
     opt[NAV_CMP_OPT_SUBSTEPS] = p->substeps;
     opt[NAV_CMP_OPT_SCALE] = opt[NAV_CMP_OPT_METRIC_SCALE] = p->features[2] - p->features[0];
-    return nav_servo_setup(s, fn, model, goal, z, p->goal, opt);
+    return nav_servo_setup(s, pr.fn, pr.model, pr.goal, pr.z, p->goal, opt);
+}
+
+/* p's problem prepared, with the interaction matrix J = dz/dq at the goal as the image-space function gives it
+ * (EdgeController's L): 0, or the NAV_SERVO_E_* naming the parameter that is wrong. */
+static int goal_interaction(nav_work *work, const nav_servo_params *p, problem *pr, double *J)
+{
+    const nav_navfn *fn;
+    nav_image_eval star;
+    int err = check_problem(p, &fn);
+    if (err || (err = prepare(work, p, fn, pr))) return err;
+    double x[6] = {p->goal[0], p->goal[1], p->goal[2], 0, 0, 0};
+    if (!nav_image_at(work, fn, x, pr->model, pr->goal, &star)) return NAV_SERVO_E_GOAL;
+    memcpy(J, star.J, sizeof star.J);
+    return 0;
+}
+
+int nav_servo_inertia(const nav_servo_params *p, double *inertia)
+{
+    nav_work work;
+    problem pr;
+    double J[9];
+    int err = goal_interaction(&work, p, &pr, J);
+    if (err) return err;
+    *inertia = nav_inertia_rule(J, p->features[2] - p->features[0]);
+    return 0;
+}
+
+int nav_servo_gain(const nav_servo_params *p, double *gain)
+{
+    nav_work work;
+    problem pr;
+    double J[9], rates[3];
+    int err = goal_interaction(&work, p, &pr, J);
+    if (err) return err;
+    if (!(p->metric >= 0 && p->metric < NAV_N_METRIC)) return NAV_SERVO_E_LAW;
+    if (p->metric == NAV_METRIC_IMAGE && !(isfinite(p->inertia) && p->inertia > 0)) return NAV_SERVO_E_GAIN;
+    *gain = nav_gain_rule(J, pr.goal, pr.slope, p->k, p->metric, p->inertia, p->features[2] - p->features[0], rates);
+    return 0;
 }
 
 const char *nav_servo_message(int code)

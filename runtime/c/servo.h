@@ -8,7 +8,7 @@
  *
  *   cc -O2 -Igenerated -Iruntime/c your.c runtime/c/servo.c runtime/c/laws.c runtime/c/estimators.c \
  *      runtime/c/call.c runtime/c/mat3.c runtime/c/pose.c runtime/c/metric.c runtime/c/hold.c \
- *      runtime/c/plants.c generated/navservo_generated.c generated/navservo_batch.c \
+ *      runtime/c/rules.c runtime/c/plants.c generated/navservo_generated.c generated/navservo_batch.c \
  *      generated/navservo_module.c -lm
  *
  * The servo is what navservo's Python ImageServo and the comparison's camera loop run, bit for bit.
@@ -32,15 +32,16 @@
 #define NAV_SERVO_CONFIDENCE 3.0        /* a filtered estimate's sigma points, in standard deviations */
 #define NAV_SERVO_MAX_INPUT 16            /* the largest prepared geometry or goal input it can hold */
 
-/* What nav_servo_step returns.  Non-negative: a command was written; negative: bad input,
- * nothing changed (the servo's state is as before the call). */
+/* What nav_servo_step returns.  Non-negative: a command was written, the statuses of
+ * navservo/registry.py's SERVO_STATUSES (generated/navservo_enums.h; their names NAV_SERVO_NAMES):
+ *   NAV_SERVO_OK          the command of this frame
+ *   NAV_SERVO_PREDICTED   no usable frame: the command at the pose predicted from the last one
+ *   NAV_SERVO_WAITING     no usable frame yet: stop (zero, or braking torque -K_d qdot)
+ *   NAV_SERVO_SINGULAR    the law's matrix is singular here: stop, as WAITING
+ *   NAV_SERVO_UNCERTAIN   the filter's estimate is too uncertain to certify a move: stop, as WAITING, while
+ *                         frames of the body at rest shrink it
+ * Negative: bad input, nothing changed (the servo's state is as before the call). */
 enum {
-    NAV_SERVO_OK = 0,                     /* the command of this frame */
-    NAV_SERVO_PREDICTED = 1,              /* no usable frame: the command at the pose predicted from the last one */
-    NAV_SERVO_WAITING = 2,                /* no usable frame yet: stop (zero, or braking torque -K_d qdot) */
-    NAV_SERVO_SINGULAR = 3,               /* the law's matrix is singular here: stop, as WAITING */
-    NAV_SERVO_UNCERTAIN = 4,              /* the filter's estimate is too uncertain to certify a move: stop, as
-                                           * WAITING, while frames of the body at rest shrink it */
     NAV_SERVO_E_MEASUREMENT = -1,         /* z is not finite */
     NAV_SERVO_E_TIME = -2,                /* t is not finite, or not later than the last frame's */
     NAV_SERVO_E_VELOCITY = -3,            /* the second-order plant needs a finite velocity qdot */
@@ -61,7 +62,7 @@ typedef struct {
     double features[3];                   /* pi1 < pi2 < pi3 along the edge frame's x-axis */
     double edge_frame[3];                 /* the edge frame's pose in the body frame */
     double goal[3];                       /* q* = (theta, x, y), with the edge in view */
-    double k;                             /* phi's exponent, > 7/2 (4 and 6 have specialised code) */
+    double k;                             /* phi's exponent, > NAV_K_MIN = 7/2 (4 and 6 have specialised code) */
     const char *blowup;                   /* "rational" (navservo's default) or "tan" */
     int law;                              /* NAV_LAW_NF (navservo's), NAV_LAW_IBVS_DESIRED, ... */
     int metric;                           /* NAV_METRIC_IMAGE (default) or NAV_METRIC_IDENTITY */
@@ -125,6 +126,29 @@ const double *nav_servo_covariance(const nav_servo *s);
 /* A sentence for a status or error code. */
 const char *nav_servo_message(int code);
 
+/* ---- the rules (rules.c): the gain and inertia navservo's EdgeController chooses by default ---------- */
+
+/* The inertia rule: the inertia m of the image metric G = L^T L + m S at the goal,
+ *   m = NAV_INERTIA_RULE x the smallest eigenvalue of S^-1/2 L^T L S^-1/2,
+ * L = dz/dq the interaction matrix at p->goal (image units per rad and per metre), S = diag(1, 1/l^2, 1/l^2),
+ * l = features[2] - features[0] the edge's length scale (metres): m is in image units squared, and weighs a
+ * radian and a body length alike.  It bounds G^-1 where L nearly drops rank, at the price of a fifth of the
+ * image speed in the least observable direction at the goal (which the gain rule makes up).  Reads the
+ * camera, the edge, the goal, k and the blow-up (not the law's fields).  Writes *inertia and returns 0, or
+ * returns the NAV_SERVO_E_* naming the parameter that is wrong (as nav_servo_init: CAMERA, EDGE, K, BLOWUP,
+ * GOAL) and leaves *inertia alone.  Use: nav_servo_inertia(&p, &p.inertia). */
+#define NAV_INERTIA_RULE 4.0
+int nav_servo_inertia(const nav_servo_params *p, double *inertia);
+/* The gain rule: the gain (per second) at which the slowest local rate of the law's flow at the goal is 1,
+ * as for IBVS; the local rates are the eigenvalues of gain M Hess phi at the goal, M = G^-1 with
+ * p->inertia (NAV_METRIC_IMAGE) or I (NAV_METRIC_IDENTITY).  Reads what nav_servo_inertia reads, the metric
+ * and (image metric) the inertia, so call it after choosing the inertia.  Writes *gain and returns 0, or
+ * returns the NAV_SERVO_E_* naming what is wrong (as nav_servo_inertia; NAV_SERVO_E_LAW for the metric,
+ * NAV_SERVO_E_GAIN for an inertia that is not finite and positive) and leaves *gain alone.
+ * Use: nav_servo_gain(&p, &p.gain).  On a sampled first-order plant below the goal's fastest local rate
+ * (frames a second) navservo's ImageServo holds a smaller gain (EdgeController.sampled_gain). */
+int nav_servo_gain(const nav_servo_params *p, double *gain);
+
 /* ---- internal: the laws (laws.c) and estimators (estimators.c) the servo runs ---------- */
 
 /* What a law or an estimator returns. */
@@ -144,6 +168,13 @@ typedef struct {
 
 extern const nav_law_fn NAV_LAWS[NAV_N_LAW];
 extern const nav_estimator NAV_ESTIMATORS[NAV_N_ESTIMATOR];
+
+/* The rules from the interaction matrix J = dz/dq at the goal (row-major) and the edge's scale l: the inertia
+ * rule's m; the gain rule's gain, with the local rates at gain 1 (ascending) in rates, from the goal's blown-up
+ * image y*, the blow-up's slope beta'(z*) there, k, the metric and its inertia m. */
+double nav_inertia_rule(const double *J, double scale);
+double nav_gain_rule(const double *J, const double *ystar, const double *slope, double k, int metric,
+                     double inertia, double scale, double *rates);
 
 /* The single-frame pose c^-1(zm) of the model; NAV_LAW_UNUSABLE outside I. */
 int nav_estimate_frame(nav_servo *s, const double *zm, double *qh);
