@@ -11,6 +11,7 @@ the symbolic side lives in navservo.derive.
     ctrl.u(q)  # the control u = -grad phi of eq. 17
 """
 
+from ._checks import ParameterError
 from .controller import BLOWUPS, EdgeController
 from .geometry import Camera, Edge, pose_from_image, sense
 from .hybrid import HybridController, Polygon, Preparation
@@ -20,4 +21,4 @@ from .simulate import MonteCarlo, Trajectory, monte_carlo, simulate
 __version__ = "0.1.0"
 __all__ = ["Camera", "Edge", "EdgeController", "BLOWUPS", "sense", "pose_from_image",
            "simulate", "monte_carlo", "Trajectory", "MonteCarlo", "Polygon", "HybridController", "Preparation",
-           "ImageServo"]
+           "ImageServo", "ParameterError"]

@@ -4,11 +4,30 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import registry
+
+
+class ParameterError(ValueError):
+    """A bad value of one parameter (or flag, or key): ``parameter`` names it and ``reason`` says why; the
+    message is "parameter: reason".  Code that must tell parameters apart reads these, never the message."""
+
+    def __init__(self, parameter: str, reason: str):
+        super().__init__(f"{parameter}: {reason}")
+        self.parameter, self.reason = parameter, reason
+
+
+def exponent(k, name: str = "k") -> float:
+    """phi's exponent: a finite k > registry.K_MIN = 7/2, for which phi is a navigation function."""
+    k = finite_scalar(k, name)
+    if not k > registry.K_MIN:
+        raise ParameterError(name, f"must exceed 7/2 for phi to be a navigation function, got {k}")
+    return k
+
 
 def choice(value, name: str, options) -> None:
     """value must be one of options (a sequence or the keys of a dict)."""
     if value not in options:
-        raise ValueError(f"{name}: must be one of {', '.join(options)}, got {value!r}")
+        raise ParameterError(name, f"must be one of {', '.join(options)}, got {value!r}")
 
 
 def _holds_bool(value, depth: int = 0) -> bool:
@@ -25,16 +44,16 @@ def real_array(value, name: str, expected: str = "real numbers", copy: bool = Tr
     masked arrays (their mask would be ignored) or integers too large for a float.  With copy=False a
     float64 array comes back as itself (for arguments only read)."""
     if np.ma.isMaskedArray(value):
-        raise ValueError(f"{name}: a masked array's mask would be ignored; fill or drop the masked entries first")
+        raise ParameterError(name, "a masked array's mask would be ignored; fill or drop the masked entries first")
     if isinstance(value, (str, bytes, bool, np.bool_)) or _holds_bool(value):
-        raise ValueError(f"{name}: expected {expected}, got booleans or text: {value!r}")
+        raise ParameterError(name, f"expected {expected}, got booleans or text: {value!r}")
     try:
         arr = np.asarray(value)
     except (TypeError, ValueError, RuntimeError):     # RuntimeError: the sequence changed while read
-        raise ValueError(f"{name}: expected {expected}, got {value!r}") from None
+        raise ParameterError(name, f"expected {expected}, got {value!r}") from None
     if arr.dtype.kind not in "iuf":
         what = {"b": "booleans", "c": "complex numbers", "U": "strings", "S": "strings"}.get(arr.dtype.kind)
-        raise ValueError(f"{name}: expected {expected}, got {what or 'values that are not all real numbers'}: "
+        raise ParameterError(name, f"expected {expected}, got {what or 'values that are not all real numbers'}: "
                          f"{value!r}")
     return arr.astype(np.float64, copy=copy)
 
@@ -42,17 +61,17 @@ def real_array(value, name: str, expected: str = "real numbers", copy: bool = Tr
 def finite_scalar(value, name: str) -> float:
     arr = real_array(value, name, "a real number")
     if arr.ndim != 0:
-        raise ValueError(f"{name}: expected one real number, got shape {arr.shape}")
+        raise ParameterError(name, f"expected one real number, got shape {arr.shape}")
     x = float(arr)
     if not np.isfinite(x):
-        raise ValueError(f"{name}: must be finite, got {x}")
+        raise ParameterError(name, f"must be finite, got {x}")
     return x
 
 
 def positive_scalar(value, name: str) -> float:
     x = finite_scalar(value, name)
     if not x > 0:
-        raise ValueError(f"{name}: must be positive, got {x}")
+        raise ParameterError(name, f"must be positive, got {x}")
     return x
 
 
@@ -60,9 +79,9 @@ def vector(value, name: str, size: int) -> np.ndarray:
     """A finite float64 vector of exactly ``size`` entries."""
     arr = real_array(value, name)
     if arr.shape != (size,):
-        raise ValueError(f"{name}: expected shape ({size},), got shape {arr.shape}")
+        raise ParameterError(name, f"expected shape ({size},), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}: must be finite, got {arr.tolist()}")
+        raise ParameterError(name, f"must be finite, got {arr.tolist()}")
     return arr
 
 
@@ -73,14 +92,14 @@ def rows(value, name: str, size: int = 3) -> tuple[np.ndarray, bool]:
     if single:
         arr = arr.reshape(1, -1)
     if arr.ndim != 2 or arr.shape[1] != size:
-        raise ValueError(f"{name}: expected shape ({size},) or (N, {size}), got {np.shape(value)}")
+        raise ParameterError(name, f"expected shape ({size},) or (N, {size}), got {np.shape(value)}")
     # a NaN or an infinity makes the sum non-finite (cheaper than isfinite over the batch); so may a sum
     # that overflows, which the exact test then clears
     with np.errstate(over="ignore", invalid="ignore"):
         total = arr.sum()
     if not np.isfinite(total) and not np.isfinite(arr).all():
         row = int(np.argmin(np.isfinite(arr).all(axis=1)))
-        raise ValueError(f"{name}: non-finite values in row {row}: {arr[row].tolist()}")
+        raise ParameterError(name, f"non-finite values in row {row}: {arr[row].tolist()}")
     return arr, single
 
 
@@ -89,7 +108,7 @@ def whole(value, name: str, least: int, most: int = 2**62) -> int:
     ok = isinstance(value, (int, np.integer)) or (isinstance(value, float) and value.is_integer())
     if isinstance(value, (bool, np.bool_)) or not ok or not least <= value <= most:
         span = f"of at least {least}" if most == 2**62 else f"from {least} to {most}"
-        raise ValueError(f"{name}: must be a whole number {span}, got {value!r}")
+        raise ParameterError(name, f"must be a whole number {span}, got {value!r}")
     return int(value)
 
 
@@ -97,14 +116,14 @@ def box(value, name: str = "box") -> tuple[np.ndarray, np.ndarray]:
     """A pose box ((lo theta, lo x, lo y), (hi theta, hi x, hi y)) with lo < hi, finite."""
     arr = real_array(value, name)
     if arr.shape != (2, 3):
-        raise ValueError(f"{name}: expected ((lo theta, lo x, lo y), (hi theta, hi x, hi y)), got shape {arr.shape}")
+        raise ParameterError(name, f"expected ((lo theta, lo x, lo y), (hi theta, hi x, hi y)), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)) or not np.all(arr[0] < arr[1]):
-        raise ValueError(f"{name}: need finite bounds with lo < hi in every coordinate, got {arr.tolist()}")
+        raise ParameterError(name, f"need finite bounds with lo < hi in every coordinate, got {arr.tolist()}")
     return arr[0], arr[1]
 
 
 def index(value, name: str, n: int, what: str = "an index") -> int:
     """An index into n things: a whole number in 0..n-1 (not a bool, not negative)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or not 0 <= value < n:
-        raise ValueError(f"{name}: must be {what} in 0..{n - 1}, got {value!r}")
+        raise ParameterError(name, f"must be {what} in 0..{n - 1}, got {value!r}")
     return int(value)

@@ -186,6 +186,8 @@ def cmd_compare_polygon(args) -> int:
 
 def cmd_robot(args) -> int:
     from navservo import robot
+    from navservo._checks import ParameterError
+    from navservo.options import Options
 
     t0 = time.perf_counter()
     if args.config:
@@ -200,9 +202,9 @@ def cmd_robot(args) -> int:
                 table["rate"] = cfg["plant"]["rate"]
             try:                                # the schema's [robot] keys are RobotOptions' fields
                 options = robot.RobotOptions(**table)
-            except ValueError as exc:           # its message starts with the option's name
-                raise config.ConfigError(f"{'plant' if str(exc).startswith('rate') else 'robot'}.{exc}") from None
-            hybrid, q0, plant = run.controller, run.q0, run.options.get("plant", "first-order")
+            except ParameterError as exc:       # names the option: plant.rate, or a [robot] key
+                raise config.ConfigError(f"{'plant' if exc.parameter == 'rate' else 'robot'}.{exc}") from None
+            hybrid, q0, plant = run.controller, run.q0, run.options.get("plant", Options.plant)
         except config.ConfigError as exc:
             print(f"navservo robot: {args.config}: {exc}", file=sys.stderr)
             return 2
@@ -213,7 +215,7 @@ def cmd_robot(args) -> int:
         result = robot.run(hybrid, q0, plant=plant, options=options)
     except ValueError as exc:               # names the option (a [robot] key) or the model's problem
         where = f"{args.config}: " if args.config else ""
-        key = "" if str(exc).startswith("robot:") else "robot."
+        key = "robot." if getattr(exc, "parameter", None) in robot.OPTION_NAMES else ""
         print(f"navservo robot: {where}{key}{exc}", file=sys.stderr)
         return 2
     except (RuntimeError, ImportError) as exc:
@@ -282,12 +284,12 @@ def _add_quiet(parser) -> None:
 
 
 def scheduler_arg(text: str) -> str:
-    from navservo.parallel import scheduler_name
+    from navservo.parallel import SchedulerError, scheduler_name
 
     try:
         name = scheduler_name(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc).split(": ", 1)[1]) from None
+    except SchedulerError as exc:
+        raise argparse.ArgumentTypeError(exc.reason) from None
     if name != "threads":
         import importlib.util
 
@@ -320,6 +322,9 @@ def _add_scheduler(parser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from navservo import registry
+    from navservo.options import Options
+
     p = argparse.ArgumentParser(prog="navservo", description=__doc__.splitlines()[0] + "\n\n"
                                 "Image-based visual servoing of a planar rigid body with navigation "
                                 "functions (Cowan & Koditschek).",
@@ -410,7 +415,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="[camera], [body] polygon, [goal], [start] pose, [plant] order and rate, [controller], and "
                         "[robot]: width_px, height_px, thickness, density, joint_damping, force_limit, "
                         "time_constant, t_max, tolerance_px, frames")
-    r.add_argument("--plant", choices=("first-order", "second-order"), default="first-order",
+    r.add_argument("--plant", choices=registry.PLANTS, default=Options.plant,
                    help="without CONFIG: velocity servos or joint forces (default: %(default)s)")
     _add_out(r)
     r.set_defaults(run=cmd_robot, needs=("robot", "plot"))

@@ -15,13 +15,15 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _checks
+from . import _checks, registry
 from .controller import BLOWUPS, DEFAULT_K, METRICS, EdgeController
 from .geometry import Camera, Edge
 from .hybrid import HybridController, Polygon
 from .options import Options
 
 NUM = (int, float)
+#: The plants a configuration names, as text: "first-order" or "second-order".
+_PLANTS = " or ".join(f'"{name}"' for name in registry.PLANTS)
 #: section -> key -> (accepted types, what it is)
 SCHEMA: dict[str, dict[str, tuple[type | tuple[type, ...], str]]] = {
     "camera": {"focal_length": (NUM, "f > 0"), "half_angle": (NUM, "alpha in (0, pi/2), radians"),
@@ -39,7 +41,7 @@ SCHEMA: dict[str, dict[str, tuple[type | tuple[type, ...], str]]] = {
              "edge": (int, "polygon: the goal edge (default: facing_edge, else 0)")},
     "start": {"pose": (list, "start configuration [theta, x, y]"),
               "velocity": (list, "second order: initial velocity [theta', x', y']")},
-    "plant": {"order": (str, '"first-order" or "second-order"'), "damping": (NUM, "K_d > 0"),
+    "plant": {"order": (str, _PLANTS), "damping": (NUM, "K_d > 0"),
               "rate": (NUM, "zero-order hold rate in Hz"), "vmax": (NUM, "velocity saturation")},
     "controller": {"k": (NUM, "exponent k > 7/2"), "flow": (str, '"barrier" or "exact"'),
                    "margin": (NUM, "hybrid: domain margin, relative to 1 - phi at the subgoals"),
@@ -142,19 +144,22 @@ def from_dict(cfg: dict) -> Run:
     _check_types(cfg)
     cam = _camera(cfg.get("camera", {}))
     body, goal, ctl = cfg.get("body", {}), cfg.get("goal", {}), dict(cfg.get("controller", {}))
-    k = ctl.pop("k", DEFAULT_K)
-    if not k > 3.5:
-        raise ConfigError(f"controller.k: must exceed 7/2 for phi to be a navigation function, got {k}")
-    metric = _wrap("controller.metric", _metric, ctl.pop("metric", "image"))
+    try:
+        k = _checks.exponent(ctl.pop("k", DEFAULT_K))
+    except _checks.ParameterError as exc:
+        raise ConfigError(f"controller.k: {exc.reason}") from None
+    # a key not given takes the default of what it configures (EdgeController, HybridController, Edge, Polygon,
+    # Options): none is written here
+    law = {"metric": _wrap("controller.metric", _metric, ctl.pop("metric"))} if "metric" in ctl else {}
     if "polygon" in body:
         if "features" in body or "frame" in body:
             raise ConfigError("body: give either polygon (with feature_fractions) or features (single edge)")
-        poly = _wrap("body.polygon", Polygon, body["polygon"], body.get("feature_fractions", (0.25, 0.5, 0.75)))
+        poly = _wrap("body.polygon", Polygon, body["polygon"], **_given(body, "feature_fractions"))
         facing = goal.get("facing_edge")
         if "pose" in goal:
             pose = goal["pose"]
         elif facing is not None:
-            pose = _wrap("goal.facing_edge", poly.facing_pose, facing, goal.get("distance", 4.0))
+            pose = _wrap("goal.facing_edge", poly.facing_pose, facing, **_given(goal, "distance"))
         else:
             raise ConfigError("goal: give pose, or facing_edge (and distance)")
         if ctl.get("blowup") not in (None, "rational"):
@@ -166,12 +171,12 @@ def from_dict(cfg: dict) -> Run:
             raise ConfigError(f"controller.margin: must lie in (0, 1) (relative to 1 - phi at the subgoals), "
                               f"got {ctl['margin']}")
         controller = _wrap("goal", HybridController, cam, poly, goal=pose,
-                           goal_edge=goal.get("edge", facing if facing is not None else 0), k=k, metric=metric,
+                           goal_edge=goal.get("edge", facing if facing is not None else 0), k=k, **law,
                            **({"margin": ctl.pop("margin")} if "margin" in ctl else {}))
     else:
         if "feature_fractions" in body or "facing_edge" in goal:
             raise ConfigError("body: feature_fractions and goal.facing_edge need a polygon")
-        edge = _wrap("body.features", Edge, body.get("features", (-0.5, 0.0, 0.5)), body.get("frame", (0, 0, 0)))
+        edge = _wrap("body.features", Edge, **_given(body, "features", "frame"))
         if "margin" in ctl:
             raise ConfigError("controller.margin: a polygon's key (the hybrid's domain margin); a single edge has none")
         extra = {key: ctl.pop(key) for key in ("blowup", "inertia") if key in ctl}
@@ -179,16 +184,16 @@ def from_dict(cfg: dict) -> Run:
             _wrap("controller.blowup", _checks.choice, extra["blowup"], "blowup", BLOWUPS)
         if "inertia" in extra:
             _wrap("controller.inertia", _checks.positive_scalar, extra["inertia"], "inertia")
-        controller = _wrap("goal.pose", EdgeController, cam, edge, goal=goal.get("pose", (0.0, 0.0, 3.0)), k=k,
-                           metric=metric, **extra)
+        controller = _wrap("goal.pose", EdgeController, cam, edge, **_given(goal, "pose", as_="goal"), k=k, **law,
+                           **extra)
     plant = cfg.get("plant", {})
     start = cfg.get("start", {})
     options = dict(ctl)
-    order = plant.get("order", "first-order")
-    if order not in ("first-order", "second-order"):
-        raise ConfigError(f'plant.order: expected "first-order" or "second-order", got {order!r}')
+    order = plant.get("order", Options.plant)
+    if order not in registry.PLANTS:
+        raise ConfigError(f"plant.order: expected {_PLANTS}, got {order!r}")
     if order == "second-order":
-        options.update(plant="second-order", damping=plant.get("damping", 1.0))
+        options.update(plant="second-order", **_given(plant, "damping"))
         if "velocity" in start:
             options["qdot0"] = _wrap("start.velocity", _checks.vector, start["velocity"], "velocity", 3)
     elif "damping" in plant or "velocity" in start:
@@ -283,6 +288,11 @@ def _camera(table: dict) -> Camera:
         raise ConfigError("camera: give focal_length and half_angle, or the pixel keys, not both")
     return _wrap("camera", Camera.from_pixels, *(table[k] for k in PIXEL_KEYS),
                  world_in_camera=table.get("world_in_camera", (0.0, 0.0, 0.0)))
+
+
+def _given(table: dict, *keys: str, as_: str | None = None) -> dict:
+    """The keys of a table that it gives (renamed to ``as_`` if one key), for a call whose defaults fill the rest."""
+    return {(as_ or key): table[key] for key in keys if key in table}
 
 
 def _metric(name):

@@ -48,7 +48,7 @@ class EdgeController(Servo):
     to the goal from every start in V.
 
     camera, edge: the geometry; goal: the goal configuration q* = (theta, x, y), which must
-    lie in V; k > 7/2: the navigation function's exponent; blowup: the map beta (see
+    lie in V; k > 7/2 (registry.K_MIN): the navigation function's exponent; blowup: the map beta (see
     ``BLOWUPS``).
 
     metric: the law u = -gain M grad phi.  "image" (default): M = G^-1 with G = L^T L + m S,
@@ -94,9 +94,7 @@ class EdgeController(Servo):
             raise ValueError(f"camera: expected a navservo.Camera, got {type(camera).__name__}")
         if not isinstance(edge, Edge):
             raise ValueError(f"edge: expected a navservo.Edge, got {type(edge).__name__}")
-        k = _checks.finite_scalar(k, "k")
-        if not k > 3.5:
-            raise ValueError(f"k: must exceed 7/2 for phi to be a navigation function, got {k}")
+        k = _checks.exponent(k, "k")
         _checks.choice(blowup, "blowup", BLOWUPS)
         _checks.choice(metric, "metric", METRICS)
         gain, inertia = (None if v is None else _checks.positive_scalar(v, name)
@@ -110,9 +108,9 @@ class EdgeController(Servo):
         self.goal_image = sensed.z[0]
         spread = float(np.min(np.diff(self.goal_image))) / camera.image_edge
         if not spread >= GOAL_SPREAD:
-            raise ValueError(f"goal: the features' images at the goal lie only {spread:.3g} image half-widths apart "
-                             f"(at least {GOAL_SPREAD:g} needed for phi in double precision); bring the goal nearer "
-                             "or use longer edges")
+            raise _checks.ParameterError(
+                "goal", f"the features' images at the goal lie only {spread:.3g} image half-widths apart (at least "
+                f"{GOAL_SPREAD:g} needed for phi in double precision); bring the goal nearer or use longer edges")
         ystar, slope = Compiled(f"navservo_blowup_{blowup}")(self.goal_image[None, :], geometry)
         index, name = navigation_function(blowup, k)
         self._eval = Compiled(name)

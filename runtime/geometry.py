@@ -166,7 +166,7 @@ def sense_all(geometry: np.ndarray, q: np.ndarray) -> Sensed:
 
 def require_visible(sensed: Sensed, camera: Camera, name: str) -> None:
     if not sensed.visible[0]:
-        raise ValueError(f"{name}: outside the visible set V: {sensed.reason(0, camera.image_edge)}")
+        raise _checks.ParameterError(name, f"outside the visible set V: {sensed.reason(0, camera.image_edge)}")
 
 
 def sense(camera: Camera, edge: Edge, q) -> np.ndarray:

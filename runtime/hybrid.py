@@ -234,10 +234,10 @@ class HybridController(Servo):
             camera, polygon, goal, int(goal_edge), k, margin, metric
         try:
             root = EdgeController(camera, polygon.edges[goal_edge], goal=goal, k=k, metric=metric)
-        except ValueError as exc:
-            if str(exc).startswith("goal:"):
-                raise ValueError(f"goal: the goal edge {goal_edge} is not in view at the goal: "
-                                 f"{str(exc).split(': ', 1)[1]}") from None
+        except _checks.ParameterError as exc:
+            if exc.parameter == "goal":
+                raise _checks.ParameterError("goal", f"the goal edge {goal_edge} is not in view at the goal: "
+                                             f"{exc.reason}") from None
             raise
         palette: dict[int, EdgeController] = {goal_edge: root}
         self.level = np.zeros(n, dtype=int)

@@ -14,6 +14,8 @@ from concurrent.futures import CancelledError, ThreadPoolExecutor
 
 import numpy as np
 
+from ._checks import ParameterError
+
 
 def show_progress(label: str, done: int, total: int, terminal: bool = True) -> None:
     """A progress bar on stderr: redrawn in place on a terminal, else a line of its own."""
@@ -86,9 +88,9 @@ PROTOCOLS = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
 CONNECT_TIMEOUT = 5.0
 
 
-class SchedulerError(ValueError):
-    """The scheduler named is no Dask address, cannot be reached, or was lost mid-run (the message starts
-    with "scheduler: ")."""
+class SchedulerError(ParameterError):
+    """The scheduler named is no Dask address, cannot be reached, or was lost mid-run (``parameter``
+    "scheduler", or where it was read from; the message starts with it)."""
 
 
 def scheduler_name(scheduler: str | None) -> str:
@@ -103,7 +105,7 @@ def scheduler_name(scheduler: str | None) -> str:
     problem = _address_problem(scheduler) if isinstance(scheduler, str) and "://" in scheduler else ""
     if problem is None:
         return scheduler
-    raise SchedulerError(f'{given}: "threads", "processes" or a Dask scheduler address like tcp://HOST:8786, '
+    raise SchedulerError(given, f'"threads", "processes" or a Dask scheduler address like tcp://HOST:8786, '
                          f"got {scheduler!r}{problem and f' ({problem})'}")
 
 
@@ -134,7 +136,7 @@ def _distributed():
     try:
         import distributed
     except ImportError:
-        raise SchedulerError('scheduler: running on a Dask cluster needs Dask; install it with '
+        raise SchedulerError("scheduler", 'running on a Dask cluster needs Dask; install it with '
                              'pip install "navservo[cluster]"') from None
     return distributed
 
@@ -161,10 +163,10 @@ class _Cluster:
             try:
                 client = distributed.Client(scheduler, timeout=CONNECT_TIMEOUT)
             except OSError:                          # refused, no such host, no answer: Dask times out on all
-                raise SchedulerError(f"scheduler: could not connect to {scheduler} within {CONNECT_TIMEOUT:g} s "
+                raise SchedulerError("scheduler", f"could not connect to {scheduler} within {CONNECT_TIMEOUT:g} s "
                                      "(is a Dask scheduler running there?)") from None
             except ValueError as exc:                # an address Dask refuses that passed scheduler_name
-                raise SchedulerError(f"scheduler: {scheduler}: {exc}") from None
+                raise SchedulerError("scheduler", f"{scheduler}: {exc}") from None
         atexit.register(cls.forget, scheduler, workers)     # registered last, so it closes first
         cls.clients[key] = client
         return client
@@ -246,7 +248,7 @@ def run_jobs(jobs, width: int, workers: int = 2, on_done: Callable[[int], None] 
             raise
     if futures:
         _Cluster.forget(scheduler, workers)
-        raise SchedulerError(f"scheduler: lost the connection to {scheduler} after {total - len(futures)} of "
+        raise SchedulerError("scheduler", f"lost the connection to {scheduler} after {total - len(futures)} of "
                              f"{total} tasks; their results are discarded")
     return results
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import colorsys
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -84,12 +84,17 @@ class RobotOptions:
             _checks.whole(getattr(self, name), name, 8 if name != "frames" else 2)
         for name in ("width_px", "height_px"):
             if getattr(self, name) > MAX_PIXELS:
-                raise ValueError(f"{name}: at most {MAX_PIXELS} (an offscreen frame's size), got {getattr(self, name)}")
+                raise _checks.ParameterError(name, f"at most {MAX_PIXELS} (an offscreen frame's size), got "
+                                             f"{getattr(self, name)}")
         for name in ("rate", "thickness", "density", "force_limit", "time_constant", "t_max", "tolerance_px",
                      "focal_error"):
             _checks.positive_scalar(getattr(self, name), name)
         if _checks.finite_scalar(self.joint_damping, "joint_damping") < 0:
-            raise ValueError(f"joint_damping: must be >= 0, got {self.joint_damping}")
+            raise _checks.ParameterError("joint_damping", f"must be >= 0, got {self.joint_damping}")
+
+
+#: The names of RobotOptions' fields: the [robot] keys (and plant.rate).
+OPTION_NAMES = frozenset(f.name for f in fields(RobotOptions))
 
 
 @dataclass
@@ -173,8 +178,8 @@ def _hue(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _pixel_camera(camera: Camera, o: RobotOptions) -> tuple[float, float]:
     """The rendered camera's focal length in pixels, and its vertical field of view in degrees."""
     if camera.principal_point not in (0.0, o.width_px / 2):
-        raise ValueError(f"camera.principal_point_px: the simulated camera's principal point is the image centre "
-                         f"({o.width_px / 2:g} px), got {camera.principal_point:g}")
+        raise _checks.ParameterError("camera.principal_point_px", f"the simulated camera's principal point is the "
+                                     f"image centre ({o.width_px / 2:g} px), got {camera.principal_point:g}")
     f_px = (o.width_px / 2) / np.tan(camera.half_angle)
     return f_px, float(np.degrees(2 * np.arctan((o.height_px / 2) / f_px)))
 
@@ -293,7 +298,7 @@ def run(hybrid: HybridController, q0, *, plant: str = "first-order", options: Ro
     """Servo the robot in MuJoCo from pose q0 (at rest) through rendered images until the goal edge's
     features are within ``tolerance_px`` of their goal image with the body at rest, or ``t_max``."""
     if not isinstance(hybrid, HybridController):
-        raise ValueError(f"hybrid: expected a navservo.HybridController, got {type(hybrid).__name__}")
+        raise _checks.ParameterError("hybrid", f"expected a navservo.HybridController, got {type(hybrid).__name__}")
     o = RobotOptions() if options is None else options
     _checks.choice(plant, "plant", PLANTS)
     q0 = _checks.vector(q0, "q0", 3)
@@ -302,12 +307,13 @@ def run(hybrid: HybridController, q0, *, plant: str = "first-order", options: Ro
     f_px, _ = _pixel_camera(hybrid.camera, o)
     size = float(np.ptp(hybrid.polygon.vertices, axis=0).max())
     if not o.thickness >= 1e-6 * size:
-        raise ValueError(f"thickness: the prism must be at least 1e-6 of the body's size ({size:g}), "
-                         f"got {o.thickness:g}")
+        raise _checks.ParameterError("thickness", f"the prism must be at least 1e-6 of the body's size ({size:g}), "
+                                     f"got {o.thickness:g}")
     try:
         model = mujoco.MjModel.from_xml_string(model_xml(hybrid, plant, o))
     except ValueError as exc:
-        raise ValueError(f"robot: MuJoCo cannot build the model of this body and [robot] table: {exc}") from None
+        raise _checks.ParameterError("robot", f"MuJoCo cannot build the model of this body and [robot] table: "
+                                     f"{exc}") from None
 
     def place(model):                 # MuJoCo's state at q0, at rest (its joints are x, y, theta)
         data = mujoco.MjData(model)

@@ -132,3 +132,21 @@ def test_tests_mirror_the_modules_they_test():
     for path in (ROOT / "tests").glob("test_*.py"):
         name = path.stem.removeprefix("test_")
         assert name in modules | CROSS_CUTTING, f"{path.name}: no module {name} in runtime/ or derive/"
+
+
+def test_each_shared_fact_is_written_once():
+    """k's bound, the plant names and the servo's statuses live in registry.py (rendered into
+    generated/navservo_enums.h); no other source writes them again (k > 7/2 was checked in three files, the
+    plants listed in two, the statuses in Python, servo.h and the C example)."""
+    from navservo import image_servo
+
+    sources = {p: p.read_text() for p in [*(ROOT / "runtime").glob("*.py"), *C_RUNTIME.glob("*.[ch]"),
+                                          ROOT / "examples" / "servo_example.c"] if p.name != "registry.py"}
+    for path, text in sources.items():
+        assert not re.search(r">\s*3\.5\b|>\s*7\.0?\s*/\s*2", text), path          # a check against 7/2
+        assert not re.search(r'"first-order",\s*"second-order"', text), path
+        assert not re.search(r'"ok",\s*"predicted"', text) and "NAV_SERVO_OK = 0" not in text, path
+    assert image_servo.STATUS == dict(enumerate(registry.SERVO_STATUSES))
+    header = (GENERATED / "navservo_enums.h").read_text()
+    assert f"#define NAV_K_MIN {registry.K_MIN!r}" in header
+    assert "#define NAV_SERVO_NAMES " + ", ".join(f'"{s}"' for s in registry.SERVO_STATUSES) in header

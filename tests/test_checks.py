@@ -2,11 +2,13 @@
 documented error or a valid object for random values, shapes and types."""
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import navservo as nv
 from conftest import VALUES
+from navservo import _checks
 from navservo.options import Options
 
 ANY = st.one_of(VALUES, st.complex_numbers(), st.dictionaries(st.text(max_size=3), st.integers(), max_size=2),
@@ -65,3 +67,28 @@ def test_every_public_constructor_gives_a_documented_error_or_a_valid_object(ctr
             assert np.all(np.isfinite(out.q)), (name, value)
         elif isinstance(out, np.ndarray):
             assert np.all(np.isfinite(out)), (name, value, out)
+
+
+def test_a_parameter_error_carries_the_parameter_and_the_reason():
+    """Code that must tell parameters apart reads ``parameter``; the message stays "parameter: reason" and the
+    error a ValueError, so every caller that catches ValueError still does."""
+    from navservo._checks import ParameterError
+    with pytest.raises(ParameterError) as info:
+        _checks.positive_scalar(-1.0, "gain")
+    assert (info.value.parameter, info.value.reason, str(info.value)) == ("gain", "must be positive, got -1.0",
+                                                                          "gain: must be positive, got -1.0")
+    assert isinstance(info.value, ValueError)
+
+
+@pytest.mark.parametrize("k", [3.5, 3.0, -np.inf, np.inf, np.nan])
+def test_the_exponent_must_exceed_seven_halves_and_be_finite(k):
+    """k > 7/2 (registry.K_MIN, also C's NAV_K_MIN) is checked in one place, for EdgeController and the config."""
+    from navservo import registry
+    from navservo._checks import ParameterError
+    assert registry.K_MIN == 3.5
+    with pytest.raises(ParameterError, match="k: must") as info:
+        _checks.exponent(k)
+    assert info.value.parameter == "k"
+    with pytest.raises(ValueError, match="^k: must"):
+        nv.EdgeController(nv.Camera(), nv.Edge(), k=k)
+    assert _checks.exponent(np.nextafter(3.5, 4)) > 3.5

@@ -218,3 +218,23 @@ def test_random_configuration_files_give_a_config_error_or_a_run(section, data):
         config.from_dict(cfg)
     except config.ConfigError as exc:
         assert str(exc).startswith(section) or section in str(exc), (section, key, exc)
+
+
+def test_a_key_not_given_takes_the_default_of_what_it_configures():
+    """The configuration writes no default of its own (Options, EdgeController, Edge hold them): a second-order
+    plant without damping leaves damping to Options, a missing metric, goal and features to the controller."""
+    run = config.from_dict({"plant": {"order": "second-order"}})
+    assert run.options == {"plant": "second-order"}
+    default = EdgeController(run.controller.camera, run.controller.edge)
+    assert run.controller.edge == type(run.controller.edge)() and run.controller.metric == default.metric
+    assert run.controller.goal.tolist() == default.goal.tolist()
+    with pytest.raises(config.ConfigError, match='^plant.order: expected "first-order" or "second-order"'):
+        config.from_dict({"plant": {"order": "third-order"}})
+
+
+@pytest.mark.parametrize("k", [3.5, float("inf"), float("nan")])
+def test_a_bad_exponent_is_named_controller_k(k):
+    """controller.k is checked where EdgeController checks k (an infinite k was let through and blamed on
+    goal.pose)."""
+    with pytest.raises(config.ConfigError, match="^controller.k: must"):
+        config.from_dict({"controller": {"k": k}})

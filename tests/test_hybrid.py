@@ -312,3 +312,17 @@ def test_hybrid_honours_the_metric(camera):
     for metric in ("identity", "image"):
         h = nv.HybridController(camera, tri, goal=tri.facing_pose(0, 4.0), metric=metric)
         assert {c.metric for c in h.palette} == {metric}
+
+
+def test_a_goal_out_of_view_is_named_by_the_error_not_by_its_message(camera):
+    """The hybrid told the goal's error from the others by the message's first word; it reads the error's
+    parameter now: the goal edge out of view at the goal is a "goal" error saying which edge, and a wrong k
+    stays a "k" error."""
+    from navservo._checks import ParameterError
+    tri = nv.Polygon([(0, 0), (1, 0), (0.5, 0.8)])
+    with pytest.raises(ParameterError, match=r"^goal: the goal edge 1 is not in view at the goal: outside") as info:
+        nv.HybridController(camera, tri, goal=(0.0, -0.5, 4.0), goal_edge=1)
+    assert info.value.parameter == "goal" and info.value.reason.startswith("the goal edge 1 is not in view")
+    with pytest.raises(ParameterError, match="^k: must exceed 7/2") as info:
+        nv.HybridController(camera, tri, goal=(0.0, -0.5, 4.0), k=3.0)
+    assert info.value.parameter == "k"

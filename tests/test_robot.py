@@ -165,3 +165,20 @@ def test_the_summary_states_what_converged_leaves_in_the_pose(problem):
         assert np.allclose(moved, 1e-5 * np.eye(3)[i], atol=1e-9), moved
         assert np.all(np.abs(dq) <= run.pose_per_px * (1 + 1e-12))
     assert np.allclose(run.pose_per_px, np.abs(np.linalg.inv(L)).sum(axis=1) / to_px, rtol=1e-12)
+
+
+def test_the_cli_names_a_robot_error_by_the_key_that_is_wrong(tmp_path):
+    """The CLI chose the key's section by parsing the error message; it reads the error's parameter now: the
+    simulated camera's principal point is camera.principal_point_px (it was printed as
+    "robot.camera.principal_point_px", a key no table has), a [robot] key keeps its section."""
+    text = open(robot.__file__.replace("robot.py", "examples/triangle.toml")).read()
+    cases = [(text + "\n[robot]\nthickness = 1e-300\n", ": robot.thickness: the prism must be at least 1e-6"),
+             (text.replace("[camera]\nfocal_length = 1.0            # f > 0\nhalf_angle = 0.7853981633974483",
+                           "[camera]\nfocal_length_px = 640.0\nprincipal_point_px = 300.0\nwidth_px = 640")
+              + "\n[robot]\nwidth_px = 640\n", ": camera.principal_point_px: the simulated camera's principal point")]
+    for i, (cfg, message) in enumerate(cases):
+        path = tmp_path / f"{i}.toml"
+        path.write_text(cfg)
+        r = subprocess.run([sys.executable, "-m", "navservo.cli", "robot", str(path), "--out", str(tmp_path)],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and message in r.stderr and r.stderr.count("\n") == 1, r.stderr
