@@ -86,6 +86,38 @@ typedef struct {
 int nav_image_at(nav_work *work, const nav_navfn *fn, const double *x, const double *geometry, const double *goal,
                  nav_image_eval *out);
 
+/* ---- mat3.c ------------------------------------------------------------------------- */
+
+/* Matrices are 3x3, row-major; each sum runs over its terms in index order. */
+/* sqrt(sum v_i^2) of n values. */
+double nav_norm(const double *v, int n);
+/* The norm of n values (theta, x, y[, theta', x', y']) with lengths in units of the body's length scale:
+ * a pose difference or a velocity, so that one tolerance means the same for a body of any size. */
+double nav_scaled_norm(const double *v, int n, double scale);
+/* At = A^T. */
+void nav_mat3_transpose(const double *A, double *At);
+/* C = A B (C must not be A or B). */
+void nav_mat3_mul(const double *A, const double *B, double *C);
+/* C += A B, one product at a time (C = 0 first gives A B summed from zero). */
+void nav_mat3_muladd(const double *A, const double *B, double *C);
+/* G = A^T A. */
+void nav_mat3_gram(const double *A, double *G);
+/* y = A x (y must not be x). */
+void nav_mat3_vec(const double *A, const double *x, double *y);
+/* y += A x, the three products added to y in order. */
+void nav_mat3_vecadd(const double *A, const double *x, double *y);
+double nav_det3(const double *A);
+/* x = A^-1 b for a 3x3 A (Cramer's rule). */
+void nav_solve3(const double *A, const double *b, double *x);
+/* x = A^-1 b for a symmetric positive definite 3x3 A (Cholesky). */
+void nav_solve_spd3(const double *A, const double *b, double *x);
+/* The squares of A's singular values, ascending, into sq: one-sided Jacobi (Hestenes), which rotates A's
+ * columns (A becomes A V, V orthogonal) until they are orthogonal to rounding (at most NAV_JACOBI_SWEEPS
+ * sweeps), then their squared norms.  Each to a few ulps of itself when scaling A's columns can make A well
+ * conditioned (Demmel and Veselic 1992), where forming A^T A would lose cond(A)^2 eps of the smallest. */
+#define NAV_JACOBI_SWEEPS 32
+void nav_mat3_singular_squares(double *A, double *sq);
+
 /* ---- pose.c ------------------------------------------------------------------------- */
 
 /* c^-1(z) into q, backward stable: a pose in V whose image is z to rounding.  The closed form
@@ -176,38 +208,6 @@ typedef struct {
 /* The slot for a sample at t, with t written (or -1: not kept).  `force` keeps it whatever
  * the rate (the first and last samples), unless the last kept sample is at the same t. */
 long nav_record_slot(nav_record *r, double t, int force);
-
-/* ---- mat3.c ------------------------------------------------------------------------- */
-
-/* Matrices are 3x3, row-major; each sum runs over its terms in index order. */
-/* sqrt(sum v_i^2) of n values. */
-double nav_norm(const double *v, int n);
-/* The norm of n values (theta, x, y[, theta', x', y']) with lengths in units of the body's length scale:
- * a pose difference or a velocity, so that one tolerance means the same for a body of any size. */
-double nav_scaled_norm(const double *v, int n, double scale);
-/* At = A^T. */
-void nav_mat3_transpose(const double *A, double *At);
-/* C = A B (C must not be A or B). */
-void nav_mat3_mul(const double *A, const double *B, double *C);
-/* C += A B, one product at a time (C = 0 first gives A B summed from zero). */
-void nav_mat3_muladd(const double *A, const double *B, double *C);
-/* G = A^T A. */
-void nav_mat3_gram(const double *A, double *G);
-/* y = A x (y must not be x). */
-void nav_mat3_vec(const double *A, const double *x, double *y);
-/* y += A x, the three products added to y in order. */
-void nav_mat3_vecadd(const double *A, const double *x, double *y);
-double nav_det3(const double *A);
-/* x = A^-1 b for a 3x3 A (Cramer's rule). */
-void nav_solve3(const double *A, const double *b, double *x);
-/* x = A^-1 b for a symmetric positive definite 3x3 A (Cholesky). */
-void nav_solve_spd3(const double *A, const double *b, double *x);
-/* The squares of A's singular values, ascending, into sq: one-sided Jacobi (Hestenes), which rotates A's
- * columns (A becomes A V, V orthogonal) until they are orthogonal to rounding (at most NAV_JACOBI_SWEEPS
- * sweeps), then their squared norms.  Each to a few ulps of itself when scaling A's columns can make A well
- * conditioned (Demmel and Veselic 1992), where forming A^T A would lose cond(A)^2 eps of the smallest. */
-#define NAV_JACOBI_SWEEPS 32
-void nav_mat3_singular_squares(double *A, double *sq);
 
 /* ---- verdict.c ---------------------------------------------------------------------- */
 
