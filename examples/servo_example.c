@@ -15,9 +15,9 @@
  *
  * The problem is navservo's default edge: Camera() (f = 1, half-angle pi/4), Edge() (features -0.5,
  * 0, 0.5), EdgeController(camera, edge, goal) with the goal q* = (0, 0, 3) or --goal, k = 6 and the image
- * metric; --inertia defaults to the inertia rule's (nav_servo_inertia) and --gain to the gain rule's
- * (nav_servo_gain, with that inertia): the values of ctrl.inertia and ctrl.gain in Python.  Below the goal's
- * fastest local rate (5.31 frames a second for (0, 0, 3)) Python's ImageServo holds ctrl.sampled_gain(rate).
+ * metric; --inertia defaults to the inertia rule's (nav_servo_inertia) and --gain to the gain rule's at the
+ * rate (nav_servo_gain, with that inertia): ctrl.inertia and ctrl.sampled_gain(rate) in Python, which is
+ * ctrl.gain but below the goal's fastest local rate (5.31 frames a second for (0, 0, 3)).
  * The simulated camera sees the true pose with the same model; the plant is qdot = u, the command
  * held between frames.  A frame reaches the servo --delay frames after it is taken.  With --noise
  * the camera adds Gaussian noise of that sigma to each feature (seeded by --seed), a frame that is

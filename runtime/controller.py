@@ -178,12 +178,12 @@ class EdgeController(Servo):
         """The gain of the law held at ``rate`` frames a second: first order with the gain rule, at most
         rate / (the fastest local rate at gain 1), so that one period moves the fastest mode by at most
         its whole error (a zero-order hold is unstable past twice that, and a wrong model's gain error
-        eats the margin); otherwise ``gain``."""
+        eats the margin); otherwise ``gain`` (C: nav_sampled_gain; nav_servo_gain gives it)."""
         rate = _checks.positive_scalar(rate, "rate")
         _checks.choice(plant, "plant", registry.PLANTS)
         if plant != "first-order" or not self.gain_rule:
             return self.gain
-        return min(self.gain, rate * self.gain / float(self.rates[-1]))
+        return _ext.sampled_gain(self.gain, float(self.rates[-1]), rate)
 
     @property
     def conditioning(self) -> float:

@@ -37,8 +37,8 @@ def example(tmp_path_factory):
 def test_the_c_example_servos_and_agrees_with_python_bit_for_bit(example, ctrl_image, rate, delay, noise):
     """The C example against Python's ImageServo on the frames it saw (with noise: the filter, waiting
     while uncertain; success within 10 sigma, the comparison's tolerance).  The example's default gain and
-    inertia must be the rules' values, bit for bit; below the goal's fastest local rate (5.31 here) Python's
-    servo holds the sampled gain (EdgeController.sampled_gain), which the example is then given."""
+    inertia are the rules' (nav_servo_gain, nav_servo_inertia), bit for bit: below the goal's fastest local
+    rate (5.31 here) the sampled gain Python's servo holds (EdgeController.sampled_gain)."""
     _agrees_with_python(example, ctrl_image, rate, delay, noise)
 
 
@@ -56,9 +56,8 @@ def test_the_c_example_chooses_a_changed_goals_gain_and_inertia_by_the_rules(exa
 def _agrees_with_python(example, ctrl, rate, delay, noise, extra=()):
     """Run the example for 300 frames and step Python's ImageServo on the frames it saw: the same commands
     and statuses bit for bit, and the C loop at the goal."""
-    gain = [] if ctrl.sampled_gain(rate) == ctrl.gain else ["--gain", ctrl.sampled_gain(rate).hex()]
     run = subprocess.run([str(example), "--exact", "--rate", str(rate), "--delay", str(delay), "--frames", "300",
-                          "--noise", str(noise), "--seed", "3", *gain, *extra],
+                          "--noise", str(noise), "--seed", "3", *extra],
                          capture_output=True, text=True, timeout=60)
     assert run.returncode == 0, run.stdout[-500:] + run.stderr
     header, *frames, summary = run.stdout.strip().splitlines()
@@ -383,11 +382,12 @@ def test_a_polygon_servos_torques_from_detections():
 
 
 def test_the_c_rules_give_edge_controllers_gain_and_inertia_for_any_goal(tmp_path, camera, edge):
-    """nav_servo_inertia and nav_servo_gain, called by a C user with a goal, k and metric of their own, write
-    EdgeController's inertia and gain for that problem bit for bit; a bad parameter is named by its code and
-    writes nothing."""
-    cases = [((0.0, 0.0, 3.0), 6.0, "image"), ((0.2, -0.5, 2.5), 6.0, "image"), ((-0.4, 1.0, 5.0), 4.0, "image"),
-             ((0.3, 0.2, 2.0), 5.5, "identity"), ((0.1, -1.2, 6.0), 4.0, "identity")]
+    """nav_servo_inertia and nav_servo_gain, called by a C user with a goal, k, metric and frame rate of their
+    own, write EdgeController's inertia and (first-order) sampled gain for that problem bit for bit; a bad
+    parameter is named by its code and writes nothing."""
+    cases = [((0.0, 0.0, 3.0), 6.0, "image", 30.0), ((0.0, 0.0, 3.0), 6.0, "image", 2.0),
+             ((0.2, -0.5, 2.5), 6.0, "image", 30.0), ((-0.4, 1.0, 5.0), 4.0, "image", 1.0),
+             ((0.3, 0.2, 2.0), 5.5, "identity", 1000.0), ((0.1, -1.2, 6.0), 4.0, "identity", 30.0)]
     program = tmp_path / "rules.c"
     program.write_text(r"""#include <stdio.h>
 #include <stdlib.h>
@@ -395,10 +395,11 @@ def test_the_c_rules_give_edge_controllers_gain_and_inertia_for_any_goal(tmp_pat
 int main(int argc, char **argv) {
     nav_servo_params p = {.focal_length = 1.0, .half_angle = M_PI / 4, .features = {-0.5, 0, 0.5},
                           .blowup = "rational"};
-    for (int i = 1; i + 4 < argc; i += 5) {
+    for (int i = 1; i + 5 < argc; i += 6) {
         for (int j = 0; j < 3; ++j) p.goal[j] = strtod(argv[i + j], NULL);
         p.k = strtod(argv[i + 3], NULL);
         p.metric = atoi(argv[i + 4]);
+        p.rate = strtod(argv[i + 5], NULL);
         double m = -1, g = -1;
         int e1 = nav_servo_inertia(&p, &m);
         p.inertia = m;
@@ -414,16 +415,20 @@ int main(int argc, char **argv) {
                             *SOURCES[1:], "-lm"], cwd=ROOT, capture_output=True, text=True)
     assert build.returncode == 0, build.stderr[-2000:]
     metrics = nv.controller.METRICS
-    bad = [((0.0, 0.0, -3.0), 6.0, "image"), ((0.0, 0.0, 3.0), 3.5, "image")]
-    args = [str(v) for goal, k, metric in cases + bad for v in (*goal, k, metrics.index(metric))]
+    bad = [((0.0, 0.0, -3.0), 6.0, "image", 30.0), ((0.0, 0.0, 3.0), 3.5, "image", 30.0),
+           ((0.0, 0.0, 3.0), 6.0, "image", 0.0)]
+    args = [str(v) for goal, k, metric, rate in cases + bad for v in (*goal, k, metrics.index(metric), rate)]
     lines = subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=60).stdout.splitlines()
     assert len(lines) == len(cases) + len(bad)
-    for (goal, k, metric), line in zip(cases, lines, strict=False):
+    for (goal, k, metric, rate), line in zip(cases, lines, strict=False):
         ctrl = nv.EdgeController(camera, edge, goal=goal, k=k, metric=metric)
         e1, e2, m, g = line.split()
-        assert (e1, e2, float.fromhex(m), float.fromhex(g)) == ("0", "0", ctrl.inertia, ctrl.gain), (goal, k, metric)
-    assert lines[-2].split()[:2] == ["-12", "-12"] and float.fromhex(lines[-2].split()[2]) == -1   # NAV_SERVO_E_GOAL
-    assert lines[-1].split()[:2] == ["-13", "-13"] and float.fromhex(lines[-1].split()[3]) == -1   # NAV_SERVO_E_K
+        assert (e1, e2, float.fromhex(m), float.fromhex(g)) == ("0", "0", ctrl.inertia, ctrl.sampled_gain(rate)), \
+            (goal, k, metric, rate)
+    assert nv.EdgeController(camera, edge).sampled_gain(2.0) < nv.EdgeController(camera, edge).gain   # capped
+    assert lines[-3].split()[:2] == ["-12", "-12"] and float.fromhex(lines[-3].split()[2]) == -1   # NAV_SERVO_E_GOAL
+    assert lines[-2].split()[:2] == ["-13", "-13"] and float.fromhex(lines[-2].split()[3]) == -1   # NAV_SERVO_E_K
+    assert lines[-1].split()[:2] == ["0", "-17"] and float.fromhex(lines[-1].split()[3]) == -1     # NAV_SERVO_E_RATE
 
 
 @pytest.mark.slow

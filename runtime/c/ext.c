@@ -652,11 +652,21 @@ static PyObject *py_gain_rule(PyObject *self, PyObject *args)
     return Py_BuildValue("d(ddd)", gain, rates[0], rates[1], rates[2]);
 }
 
+/* sampled_gain(gain, fastest, rate): nav_sampled_gain. */
+static PyObject *py_sampled_gain(PyObject *self, PyObject *args)
+{
+    (void)self;
+    double gain, fastest, rate;
+    if (!PyArg_ParseTuple(args, "ddd:sampled_gain", &gain, &fastest, &rate)) return NULL;
+    return PyFloat_FromDouble(nav_sampled_gain(gain, fastest, rate));
+}
+
 static PyMethodDef methods[] = {
     {"far_inertia", py_far_inertia, METH_VARARGS, "far_inertia(J, scale): the image law's inertia toward dV"},
     {"inertia_rule", py_inertia_rule, METH_VARARGS, "inertia_rule(J, scale): the image metric's inertia rule"},
     {"gain_rule", py_gain_rule, METH_VARARGS,
      "gain_rule(J, ystar, slope, k, metric, inertia, scale) -> (gain, rates): the gain rule and the local rates"},
+    {"sampled_gain", py_sampled_gain, METH_VARARGS, "sampled_gain(gain, fastest, rate): a held first-order gain"},
     {"simulate", (PyCFunction)(void (*)(void))py_simulate, METH_FASTCALL,
      "simulate(function, x0, geometry, goal, goal_q, options, t, x, phi, one_minus_phi, u, results) -> samples"},
     {"simulate_batch", (PyCFunction)(void (*)(void))py_simulate_batch, METH_FASTCALL,

@@ -40,3 +40,8 @@ double nav_gain_rule(const double *J, const double *ystar, const double *slope, 
     nav_mat3_singular_squares(F, rates);
     return 1 / rates[0];
 }
+
+double nav_sampled_gain(double gain, double fastest, double rate)
+{
+    return fmin(gain, rate * gain / fastest);
+}

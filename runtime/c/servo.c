@@ -386,8 +386,11 @@ int nav_servo_gain(const nav_servo_params *p, double *gain)
     int err = goal_interaction(&work, p, &pr, J);
     if (err) return err;
     if (!(p->metric >= 0 && p->metric < NAV_N_METRIC)) return NAV_SERVO_E_LAW;
+    if (!(p->plant >= 0 && p->plant < NAV_N_PLANT)) return NAV_SERVO_E_LAW;
     if (p->metric == NAV_METRIC_IMAGE && !(isfinite(p->inertia) && p->inertia > 0)) return NAV_SERVO_E_GAIN;
-    *gain = nav_gain_rule(J, pr.goal, pr.slope, p->k, p->metric, p->inertia, p->features[2] - p->features[0], rates);
+    if (p->plant == NAV_PLANT_FIRST_ORDER && !(isfinite(p->rate) && p->rate > 0)) return NAV_SERVO_E_RATE;
+    double g = nav_gain_rule(J, pr.goal, pr.slope, p->k, p->metric, p->inertia, p->features[2] - p->features[0], rates);
+    *gain = p->plant == NAV_PLANT_FIRST_ORDER ? nav_sampled_gain(g, g * rates[2], p->rate) : g;
     return 0;
 }
 

@@ -141,12 +141,16 @@ const char *nav_servo_message(int code);
 int nav_servo_inertia(const nav_servo_params *p, double *inertia);
 /* The gain rule: the gain (per second) at which the slowest local rate of the law's flow at the goal is 1,
  * as for IBVS; the local rates are the eigenvalues of gain M Hess phi at the goal, M = G^-1 with
- * p->inertia (NAV_METRIC_IMAGE) or I (NAV_METRIC_IDENTITY).  Reads what nav_servo_inertia reads, the metric
- * and (image metric) the inertia, so call it after choosing the inertia.  Writes *gain and returns 0, or
- * returns the NAV_SERVO_E_* naming what is wrong (as nav_servo_inertia; NAV_SERVO_E_LAW for the metric,
- * NAV_SERVO_E_GAIN for an inertia that is not finite and positive) and leaves *gain alone.
- * Use: nav_servo_gain(&p, &p.gain).  On a sampled first-order plant below the goal's fastest local rate
- * (frames a second) navservo's ImageServo holds a smaller gain (EdgeController.sampled_gain). */
+ * p->inertia (NAV_METRIC_IMAGE) or I (NAV_METRIC_IDENTITY).  On the first-order plant, held p->rate frames
+ * a second, the gain is at most p->rate / (the fastest local rate at gain 1), so that one period moves the
+ * fastest mode by at most its whole error (a zero-order hold is unstable past twice that): below the
+ * goal's fastest local rate (5.31 a second for navservo's default problem) it is smaller.  This is the
+ * gain navservo's ImageServo holds (EdgeController.sampled_gain).  Reads what nav_servo_inertia reads, the
+ * metric, the plant, (first order) the rate and (image metric) the inertia, so call it after choosing the
+ * inertia.  Writes *gain and returns 0, or returns the NAV_SERVO_E_* naming what is wrong (as
+ * nav_servo_inertia; NAV_SERVO_E_LAW for the metric or plant, NAV_SERVO_E_GAIN for an inertia that is not
+ * finite and positive, NAV_SERVO_E_RATE for a rate that is not) and leaves *gain alone.
+ * Use: nav_servo_gain(&p, &p.gain). */
 int nav_servo_gain(const nav_servo_params *p, double *gain);
 
 /* ---- internal: the laws (laws.c) and estimators (estimators.c) the servo runs ---------- */
@@ -175,6 +179,9 @@ extern const nav_estimator NAV_ESTIMATORS[NAV_N_ESTIMATOR];
 double nav_inertia_rule(const double *J, double scale);
 double nav_gain_rule(const double *J, const double *ystar, const double *slope, double k, int metric,
                      double inertia, double scale, double *rates);
+/* The first-order gain held at rate frames a second: min(gain, rate gain / fastest), fastest the fastest local
+ * rate at that gain. */
+double nav_sampled_gain(double gain, double fastest, double rate);
 
 /* The single-frame pose c^-1(zm) of the model; NAV_LAW_UNUSABLE outside I. */
 int nav_estimate_frame(nav_servo *s, const double *zm, double *qh);
