@@ -91,7 +91,7 @@ void nav_mat3_singular_squares(double *A, double *sq)
         int rotated = 0;
         for (int j = 0; j < 2; ++j) for (int k = j + 1; k < 3; ++k) {
             double a = column_dot(A, j, j), b = column_dot(A, k, k), g = column_dot(A, j, k);
-            if (!(fabs(g) > 0x1p-53 * sqrt(a * b))) continue;      /* orthogonal to rounding (or NaN) */
+            if (!(fabs(g) > 0x1p-53 * sqrt(a) * sqrt(b))) continue;   /* orthogonal to rounding (or NaN) */
             double zeta = (b - a) / (2 * g);
             double t = fabs(zeta) > 1e150 ? 0.5 / zeta : copysign(1.0, zeta) / (fabs(zeta) + sqrt(1 + zeta * zeta));
             double c = 1 / sqrt(1 + t * t), s = c * t;
