@@ -170,8 +170,9 @@ def from_dict(cfg: dict) -> Run:
         if "margin" in ctl and not 0 < ctl["margin"] < 1:
             raise ConfigError(f"controller.margin: must lie in (0, 1) (relative to 1 - phi at the subgoals), "
                               f"got {ctl['margin']}")
-        controller = _wrap("goal", HybridController, cam, poly, goal=pose,
-                           goal_edge=goal.get("edge", facing if facing is not None else 0), k=k, **law,
+        goal_edge = goal.get("edge", facing)
+        controller = _wrap("goal", HybridController, cam, poly, goal=pose, k=k, **law,
+                           **({"goal_edge": goal_edge} if goal_edge is not None else {}),
                            **({"margin": ctl.pop("margin")} if "margin" in ctl else {}))
     else:
         if "feature_fractions" in body or "facing_edge" in goal:
