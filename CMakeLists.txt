@@ -24,7 +24,8 @@ option(NAVSERVO_LIBRARIES "Build libnavservo (static and shared)" ON)
 # the only one; the Python extension adds runtime/c/ext.c to it.
 set(NAVSERVO_SOURCES
     generated/navservo_generated.c generated/navservo_batch.c generated/navservo_module.c
-    runtime/c/integrate.c runtime/c/record.c runtime/c/loop.c runtime/c/plants.c runtime/c/simulate.c
+    runtime/c/call.c runtime/c/mat3.c runtime/c/pose.c runtime/c/metric.c runtime/c/verdict.c runtime/c/hold.c
+    runtime/c/rules.c runtime/c/integrate.c runtime/c/record.c runtime/c/plants.c runtime/c/simulate.c
     runtime/c/laws.c runtime/c/estimators.c runtime/c/servo.c runtime/c/polygon.c runtime/c/camera_loop.c)
 # The public headers: servo.h (the manual) and what it includes.
 set(NAVSERVO_HEADERS

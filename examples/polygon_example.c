@@ -16,11 +16,12 @@
  * (0, 0), (1, 0), (0.5, 0.8) with features at 0.25, 0.5, 0.75 of each edge, goal edge 0 facing the
  * camera head-on at 4 (Polygon.facing_pose(0, 4.0) = (0, -0.5, 4)), k = 6, the image metric, and the
  * demo's start (demo_problem(): only edge 1 in view, so the servo must switch).  What navservo's
- * Python HybridController computes by search and by its rules is given here as it computes it, bit
+ * Python HybridController computes by search is given here as it computes it, bit
  * for bit (print them with `python -c "from navservo.demo import demo_problem; h, q0 = demo_problem();
- * print(h.subgoals, [c.gain for c in h.palette], [c.inertia for c in h.palette])"`): each other edge's
- * subgoal (its best view of itself and its neighbour toward edge 0) and each edge's gain and inertia.
- * The servo computes the rest itself: the edges' frames, the prepares graph, the domains.
+ * print(h.subgoals)"`): each other edge's subgoal (its best view of itself and its neighbour toward
+ * edge 0, found by a search navservo runs in Python).  Each edge's gain and inertia come from the
+ * library's rules at that edge's goal (nav_servo_inertia, nav_servo_gain), and the servo computes the
+ * rest itself: the edges' frames, the prepares graph, the domains.
  *
  * The simulated camera senses each edge at the true pose with the same model (navservo_sense); an edge
  * out of view is not detected (the servo gets NULL for it).  The plant is qdot = u, held between frames.
@@ -58,7 +59,7 @@ static double number(int argc, char **argv, int i, const char *flag)
 /* The name of a nav_servo_step status (Python's ImageServo.status). */
 static const char *status_name(int status)
 {
-    static const char *names[] = {"ok", "predicted", "waiting", "singular", "uncertain"};
+    static const char *names[] = {NAV_SERVO_NAMES};
     return status >= 0 && status < (int)(sizeof names / sizeof *names) ? names[status] : "?";
 }
 
@@ -79,8 +80,6 @@ int main(int argc, char **argv)
                     {-0x1.5cf8b9f254d98p-1, -0x1.00f228266e16ep+0, 0x1.064c3096726ffp+0},
                     {0x1.5cf8b9f254d97p-1, 0x1.d1244a0971170p-3, 0x1.940b8a80160bep-2}},
         .margin = NAV_POLYGON_MARGIN,
-        .gain = {0x1.9182624328c1bp-3, 0x1.1485c3bc8083fp-2, 0x1.1322e49495acdp-2},
-        .inertia = {0x1.4e27e28e32014p-16, 0x1.2d02055170ff8p-12, 0x1.c7b8eecf29132p-12},
     };
     double q[3] = {-0x1.478894ee19a74p+1, 0x1.e3e46a215a380p-2, 0x1.fc75f29151f85p+0};   /* demo_problem() */
     double tol = 1e-6;
@@ -113,6 +112,21 @@ int main(int argc, char **argv)
         p.goal[0] = -th;
         p.goal[1] = -features[0][1] - (c * x - s * y);
         p.goal[2] = 4.0 - (s * x + c * y);
+    }
+
+    /* each edge's law: the inertia and gain rules at that edge's goal (nav_servo_inertia, nav_servo_gain) */
+    for (int i = 0; i < EDGES; ++i) {
+        nav_servo_params e = p.law;
+        memcpy(e.features, features[i], sizeof e.features);
+        memcpy(e.edge_frame, frame[i], sizeof e.edge_frame);
+        memcpy(e.goal, i == p.goal_edge ? p.goal : p.subgoal[i], sizeof e.goal);
+        int rule = nav_servo_inertia(&e, &e.inertia);
+        if (rule == 0) rule = nav_servo_gain(&e, &e.gain);
+        if (rule != 0) {
+            fprintf(stderr, "polygon_example: edge %d: %s\n", i, nav_servo_message(rule));
+            return 2;
+        }
+        p.gain[i] = e.gain, p.inertia[i] = e.inertia;
     }
 
     static nav_polygon_servo servo;       /* no allocation: the servo is a plain struct */

@@ -21,7 +21,20 @@ typedef enum {
     NAV_END_NO_PROGRESS = 8,
     NAV_N_END = 9
 } nav_end_kind;
+/* Their names, by position: static const char *names[] = {NAV_END_NAMES}; */
 #define NAV_END_NAMES "converged", "time limit", "step limit", "left view", "stalled", "singular", "diverged", "stopped", "no progress"
+
+/* SERVO: ok, predicted, waiting, singular, uncertain */
+typedef enum {
+    NAV_SERVO_OK = 0,
+    NAV_SERVO_PREDICTED = 1,
+    NAV_SERVO_WAITING = 2,
+    NAV_SERVO_SINGULAR = 3,
+    NAV_SERVO_UNCERTAIN = 4,
+    NAV_N_SERVO = 5
+} nav_servo_kind;
+/* Their names, by position: static const char *names[] = {NAV_SERVO_NAMES}; */
+#define NAV_SERVO_NAMES "ok", "predicted", "waiting", "singular", "uncertain"
 
 /* PLANT: first-order, second-order */
 typedef enum {
@@ -29,6 +42,7 @@ typedef enum {
     NAV_PLANT_SECOND_ORDER = 1,
     NAV_N_PLANT = 2
 } nav_plant_kind;
+/* Their names, by position: static const char *names[] = {NAV_PLANT_NAMES}; */
 #define NAV_PLANT_NAMES "first-order", "second-order"
 #define NAV_PLANT_LIST(X) X(first_order) X(second_order)
 
@@ -38,6 +52,7 @@ typedef enum {
     NAV_FLOW_EXACT = 1,
     NAV_N_FLOW = 2
 } nav_flow_kind;
+/* Their names, by position: static const char *names[] = {NAV_FLOW_NAMES}; */
 #define NAV_FLOW_NAMES "barrier", "exact"
 
 /* METRIC: identity, image */
@@ -46,6 +61,7 @@ typedef enum {
     NAV_METRIC_IMAGE = 1,
     NAV_N_METRIC = 2
 } nav_metric_kind;
+/* Their names, by position: static const char *names[] = {NAV_METRIC_NAMES}; */
 #define NAV_METRIC_NAMES "identity", "image"
 
 /* LAW: nf, nf-paper, ibvs-current, ibvs-desired, ibvs-mean, pbvs */
@@ -58,6 +74,7 @@ typedef enum {
     NAV_LAW_PBVS = 5,
     NAV_N_LAW = 6
 } nav_law_kind;
+/* Their names, by position: static const char *names[] = {NAV_LAW_NAMES}; */
 #define NAV_LAW_NAMES "nf", "nf-paper", "ibvs-current", "ibvs-desired", "ibvs-mean", "pbvs"
 #define NAV_LAW_LIST(X) X(nf) X(nf_paper) X(ibvs_current) X(ibvs_desired) X(ibvs_mean) X(pbvs)
 
@@ -67,6 +84,7 @@ typedef enum {
     NAV_ESTIMATOR_EKF = 1,
     NAV_N_ESTIMATOR = 2
 } nav_estimator_kind;
+/* Their names, by position: static const char *names[] = {NAV_ESTIMATOR_NAMES}; */
 #define NAV_ESTIMATOR_NAMES "frame", "ekf"
 #define NAV_ESTIMATOR_LIST(X) X(frame) X(ekf)
 
@@ -89,6 +107,7 @@ typedef enum {
     NAV_SIM_RES_X5 = 14,
     NAV_N_SIM_RES = 15
 } nav_sim_res_kind;
+/* Their names, by position: static const char *names[] = {NAV_SIM_RES_NAMES}; */
 #define NAV_SIM_RES_NAMES "reason", "t", "error", "steps", "rejected", "evals", "phi", "one_minus_phi", "min_one_minus_phi", "x0", "x1", "x2", "x3", "x4", "x5"
 
 /* CMP_RES: reason, t, error, path_length, steps, evals, x0, x1, x2, x3, x4, x5 */
@@ -107,6 +126,7 @@ typedef enum {
     NAV_CMP_RES_X5 = 11,
     NAV_N_CMP_RES = 12
 } nav_cmp_res_kind;
+/* Their names, by position: static const char *names[] = {NAV_CMP_RES_NAMES}; */
 #define NAV_CMP_RES_NAMES "reason", "t", "error", "path_length", "steps", "evals", "x0", "x1", "x2", "x3", "x4", "x5"
 
 /* how a run is limited and measured (the simulator's and the camera loop's): filled by name from Python (navservo.registry.nav_run_limits) */
@@ -166,8 +186,11 @@ typedef struct {
 /* Its members as X(member, kind, enumeration prefix or NONE), kind DOUBLE, LONG, BOOL or ENUM. */
 #define NAV_LOOP_OPTIONS_FIELDS(X) X(settle, DOUBLE, NONE) X(stop_after, DOUBLE, NONE) X(progress_window, DOUBLE, NONE)
 
+/* The numbers of navservo/registry.py's constants(). */
+#define NAV_K_MIN 3.5
+
 /* The lists above, as JSON (the extension's ENUMS). */
-#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"PLANT\":[\"first-order\",\"second-order\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
+#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"SERVO\":[\"ok\",\"predicted\",\"waiting\",\"singular\",\"uncertain\"],\"PLANT\":[\"first-order\",\"second-order\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
 
 /* Work array sizes large enough for every generated function. */
 #define NAV_MAX_W 143

@@ -12,6 +12,7 @@ the symbolic side lives in navservo.derive.
 """
 
 from . import _ext
+from ._checks import ParameterError
 from .controller import BLOWUPS, EdgeController
 from .geometry import Camera, Edge, pose_from_image, sense
 from .hybrid import HybridController, Polygon, Preparation
@@ -21,4 +22,4 @@ from .simulate import MonteCarlo, Trajectory, monte_carlo, simulate
 __version__: str = _ext.VERSION   # the C library's (servo.h): the one statement of it
 __all__ = ["Camera", "Edge", "EdgeController", "BLOWUPS", "sense", "pose_from_image",
            "simulate", "monte_carlo", "Trajectory", "MonteCarlo", "Polygon", "HybridController", "Preparation",
-           "ImageServo"]
+           "ImageServo", "ParameterError"]

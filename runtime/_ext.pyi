@@ -15,8 +15,13 @@ POLYGON_MAX_EDGES: int
 MAX_SUBSTEPS: int
 VERSION: str
 IMAGE_CAP: float
+INERTIA_RULE: float
 
 def far_inertia(J: np.ndarray, scale: float) -> float: ...
+def inertia_rule(J: np.ndarray, scale: float) -> float: ...
+def gain_rule(J: np.ndarray, ystar: np.ndarray, slope: np.ndarray, k: float, metric: int, inertia: float,
+              scale: float) -> tuple[float, tuple[float, float, float]]: ...
+def sampled_gain(gain: float, fastest: float, rate: float) -> float: ...
 ENUMS: str
 NAVIGATION_FUNCTIONS: tuple[tuple[str, str, float, str], ...]
 

@@ -29,8 +29,9 @@ class ImageSpace(NamedTuple):
 METRICS = registry.METRICS
 #: The least gap between the goal image's features, in image half-widths, that phi can serve in double.
 GOAL_SPREAD = 1e-9
-#: The inertia rule: m = INERTIA_RULE times the smallest eigenvalue of S^-1/2 L^T L S^-1/2 at the goal.
-INERTIA_RULE = 4.0
+#: The inertia rule: m = INERTIA_RULE times the smallest eigenvalue of S^-1/2 L^T L S^-1/2 at the goal
+#: (C: nav_inertia_rule, nav_servo_inertia).
+INERTIA_RULE = float(_ext.INERTIA_RULE)
 #: The image law's inertia grows toward dV: m(q) = m + phi(q)^2 m_far, m_far = tr(S^-1/2 L*^T L* S^-1/2) / IMAGE_CAP
 #: with L* = L at the goal (C: nav_image_inertia, nav_far_inertia).
 IMAGE_CAP = float(_ext.IMAGE_CAP)
@@ -56,7 +57,7 @@ class EdgeController(Servo):
     goal : (3,) array_like
         The goal configuration ``q* = (theta, x, y)``; it must lie in V.
     k : float
-        The navigation function's exponent, ``k > 7/2``; default 6 (``DEFAULT_K``).
+        The navigation function's exponent, ``k > 7/2`` (``registry.K_MIN``); default 6 (``DEFAULT_K``).
     blowup : str
         The map beta (one of ``BLOWUPS``).
     metric : {"image", "identity"}
@@ -94,9 +95,7 @@ class EdgeController(Servo):
             raise ValueError(f"camera: expected a navservo.Camera, got {type(camera).__name__}")
         if not isinstance(edge, Edge):
             raise ValueError(f"edge: expected a navservo.Edge, got {type(edge).__name__}")
-        k = _checks.finite_scalar(k, "k")
-        if not k > 3.5:
-            raise ValueError(f"k: must exceed 7/2 for phi to be a navigation function, got {k}")
+        k = _checks.exponent(k, "k")
         _checks.choice(blowup, "blowup", BLOWUPS)
         _checks.choice(metric, "metric", METRICS)
         gain, inertia = (None if v is None else _checks.positive_scalar(v, name)
@@ -110,9 +109,9 @@ class EdgeController(Servo):
         self.goal_image = sensed.z[0]
         spread = float(np.min(np.diff(self.goal_image))) / camera.image_edge
         if not spread >= GOAL_SPREAD:
-            raise ValueError(f"goal: the features' images at the goal lie only {spread:.3g} image half-widths apart "
-                             f"(at least {GOAL_SPREAD:g} needed for phi in double precision); bring the goal nearer "
-                             "or use longer edges")
+            raise _checks.ParameterError(
+                "goal", f"the features' images at the goal lie only {spread:.3g} image half-widths apart (at least "
+                f"{GOAL_SPREAD:g} needed for phi in double precision); bring the goal nearer or use longer edges")
         ystar, slope = Compiled(f"navservo_blowup_{blowup}")(self.goal_image[None, :], geometry)
         index, name = navigation_function(blowup, k)
         self._eval = Compiled(name)
@@ -120,35 +119,23 @@ class EdgeController(Servo):
                                          "ystar3": ystar[0, 2], "k": k})
         self._image = Compiled(NAVIGATION_FUNCTIONS[index][3])
         _, _, _, L, _ = self._image(np.concatenate([goal, np.zeros(3)])[None, :], geometry, goal_input)
-        L = L.reshape(3, 3)
+        L = np.ascontiguousarray(L.reshape(3, 3))
         self.scale = float(edge.features[2] - edge.features[0])
         #: The image law's inertia grows toward dV by this much times phi^2 (``inertia_at``).
-        self.far_inertia = _ext.far_inertia(np.ascontiguousarray(L), self.scale)
+        self.far_inertia = _ext.far_inertia(L, self.scale)
         self._body = np.diag([1.0, self.scale**-2, self.scale**-2])
-        lengths = np.diag([1.0, self.scale, self.scale])       # body lengths into metres
-        self.inertia = (INERTIA_RULE * float(np.linalg.eigvalsh(lengths @ L.T @ L @ lengths)[0])
-                        if inertia is None else inertia)
+        # the rules, in C (nav_inertia_rule, nav_gain_rule): what the C API's nav_servo_inertia/_gain give
+        self.inertia = _ext.inertia_rule(L, self.scale) if inertia is None else inertia
         self.gain_rule, self.inertia_rule = gain is None, inertia is None
-        unit = self._local_rates(L, ystar[0], slope[0], k)
-        self.gain = float(1.0 / unit[0]) if gain is None else gain
+        rule_gain, unit = _ext.gain_rule(L, ystar[0], slope[0], k, METRICS.index(metric), self.inertia, self.scale)
+        self.gain = rule_gain if gain is None else gain
         #: The local rates of the flow at the goal (eigenvalues of gain M Hess phi), slowest first.
-        self.rates = self.gain * unit
+        self.rates = self.gain * np.array(unit)
         self.compiled = CompiledEdge(index, name, geometry, goal_input, goal, metric, self.gain, self.inertia,
                                      self.scale)
         self._one = _ext.Evaluator(index, METRICS.index(metric), self.gain, self.inertia, self.far_inertia, self.scale,
                                    geometry,
                                    goal_input)
-
-    def _local_rates(self, L, ystar, slope, k) -> np.ndarray:
-        """Eigenvalues of M Hess phi at the goal for gain 1, slowest first: there Hess phi =
-        2 L^T B^2 L / D^(1/k), B = diag beta'(z*), L = dz/dq (verify, claim 6)."""
-        D = np.prod([(ystar[i] - ystar[j]) ** 2 for i, j in ((0, 1), (0, 2), (1, 2))])
-        H = L.T @ ((slope**2 * 2.0 / D ** (1.0 / k))[:, None] * L)
-        if self.metric == "identity":
-            return np.linalg.eigvalsh(H)
-        C = np.linalg.cholesky(self._mass(L[None])[0])      # M H = G^-1 H is similar to C^-1 H C^-T
-        Ci = np.linalg.inv(C)
-        return np.linalg.eigvalsh(Ci @ H @ Ci.T)
 
     def _mass(self, L: np.ndarray, phi=0.0) -> np.ndarray:
         """G = L^T L + m(q) S for each (3, 3) L of a stack (N, 3, 3) at phi (N,) (m at the goal, phi = 0)."""
@@ -192,12 +179,12 @@ class EdgeController(Servo):
         """The gain of the law held at ``rate`` frames a second: first order with the gain rule, at most
         rate / (the fastest local rate at gain 1), so that one period moves the fastest mode by at most
         its whole error (a zero-order hold is unstable past twice that, and a wrong model's gain error
-        eats the margin); otherwise ``gain``."""
+        eats the margin); otherwise ``gain`` (C: nav_sampled_gain; nav_servo_gain gives it)."""
         rate = _checks.positive_scalar(rate, "rate")
         _checks.choice(plant, "plant", registry.PLANTS)
         if plant != "first-order" or not self.gain_rule:
             return self.gain
-        return min(self.gain, rate * self.gain / float(self.rates[-1]))
+        return _ext.sampled_gain(self.gain, float(self.rates[-1]), rate)
 
     @property
     def conditioning(self) -> float:

@@ -166,7 +166,7 @@ def sense_all(geometry: np.ndarray, q: np.ndarray) -> Sensed:
 
 def require_visible(sensed: Sensed, camera: Camera, name: str) -> None:
     if not sensed.visible[0]:
-        raise ValueError(f"{name}: outside the visible set V: {sensed.reason(0, camera.image_edge)}")
+        raise _checks.ParameterError(name, f"outside the visible set V: {sensed.reason(0, camera.image_edge)}")
 
 
 def sense(camera: Camera, edge: Edge, q) -> np.ndarray:
@@ -215,7 +215,10 @@ def pose_from_image(camera: Camera, edge: Edge, z) -> np.ndarray:
     -----
     The closed form (derived) misses z by about eps / v near edge-on and can round to the mirror
     pose outside V; there it is reflected back and refined by Newton's method with the exact
-    interaction matrix (``nav_pose_from_image`` in ``runtime/c/loop.c``), as in the C servo.
+    interaction matrix (runtime/c/pose.c, nav_pose_from_image), as in the C servo.
+
+    z: (3,) or (N, 3) with -zE < z1 < z2 < z3 < zE.  A single z outside that set raises
+    ValueError; in a batch such rows are NaN.  theta comes back in (-pi, pi].
     """
     Z, single = _checks.rows(z, "z")
     q = np.empty_like(Z)

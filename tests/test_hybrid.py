@@ -354,3 +354,17 @@ def test_the_supervisors_rule_by_hand():
     tri = nv.HybridController(nv.Camera(), nv.Polygon(POLYGONS["triangle"]), goal=(0.0, -0.5, 4.0))
     with pytest.raises(ValueError, match=r"q: no edge of the polygon is in view \(row 1\)"):
         tri.select(np.zeros((2, 3)), np.array([[0.5, nan, nan], [nan, nan, nan]]))
+
+
+def test_a_goal_out_of_view_is_named_by_the_error_not_by_its_message(camera):
+    """The hybrid told the goal's error from the others by the message's first word; it reads the error's
+    parameter now: the goal edge out of view at the goal is a "goal" error saying which edge, and a wrong k
+    stays a "k" error."""
+    from navservo._checks import ParameterError
+    tri = nv.Polygon([(0, 0), (1, 0), (0.5, 0.8)])
+    with pytest.raises(ParameterError, match=r"^goal: the goal edge 1 is not in view at the goal: outside") as info:
+        nv.HybridController(camera, tri, goal=(0.0, -0.5, 4.0), goal_edge=1)
+    assert info.value.parameter == "goal" and info.value.reason.startswith("the goal edge 1 is not in view")
+    with pytest.raises(ParameterError, match="^k: must exceed 7/2") as info:
+        nv.HybridController(camera, tri, goal=(0.0, -0.5, 4.0), k=3.0)
+    assert info.value.parameter == "k"
