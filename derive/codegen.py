@@ -122,8 +122,8 @@ def specs() -> list[Spec]:
             out.append(Spec(
                 f"navservo_image{k or ''}_{name}", [("x", [*M.Q, *M.QDOT]), geometry, ("goal", list(M.GOAL))],
                 [("phi", [mk.phi]), ("one_minus_phi", [mk.one_minus_phi]), ("grad_z", mk.grad_z),
-                 ("J", mk.jac_z), ("curv", mk.curv)],
-                f"phi, 1 - phi, the gradient of phi in the image z, J = dz/dq (row-major) and "
+                 ("L", mk.jac_z), ("curv", mk.curv)],
+                f"phi, 1 - phi, the gradient of phi in the image z, L = dz/dq (row-major: the interaction matrix) and "
                 f"qdot^T (d^2 z / dq^2) qdot at x = (q, qdot){f', for k = {k}' if k else ''}, "
                 f"beta = {bl.description}; NaN outside V", valid=visible, steps=tuple(mk.steps)))
     return out

@@ -175,7 +175,7 @@ class Model:
     assignments in order, and ``phi``, ``one_minus_phi``, ``grad`` are expressions in q,
     the parameters and those symbols.  The image-space quantities of the image-metric laws
     are expressions of the same program: ``grad_z`` (the gradient of phi as a function of the
-    image z), ``jac_z`` (J = dz/dq, row-major: the interaction matrix) and ``curv``
+    image z), ``jac_z`` (L = dz/dq, row-major: the interaction matrix) and ``curv``
     (qdot^T (d^2 z_i / dq^2) qdot, in q, qdot = QDOT and the parameters), so that
     z'' = J q'' + curv.
     """
@@ -283,7 +283,7 @@ def build(blowup: str | Blowup = "rational", integer_k: int | None = None) -> Mo
     dz_dq = [[(F * sp.diff(d[i][0], qc) - zs[i] * sp.diff(d[i][1], qc)) / ds[i] for qc in Q] for i in range(3)]
     grad = [scale * sum(w[i] * dz_dq[i][c] for i in range(3)) for c in range(3)]
 
-    # image space: grad_z phi = scale w (the chain rule's weights), J = dz/dq, and z_i'' at q'' = 0:
+    # image space: grad_z phi = scale w (the chain rule's weights), L = dz/dq, and z_i'' at q'' = 0:
     # (f d_i1'' - 2 z_i' d_i2' - z_i d_i2'') / d_i2 with z' = J qdot, d' = Dd qdot, d'' = qdot^T D^2 d qdot
     grad_z = [scale * w[i] for i in range(3)]
     jac_z = [dz_dq[i][c] for i in range(3) for c in range(3)]

@@ -6210,7 +6210,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh6_rational_work_bytes(casadi_int *sz_arg,
   return 0;
 }
 
-/* navservo_image_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],J[9],curv[3]) */
+/* navservo_image_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
 static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -6645,7 +6645,7 @@ CASADI_SYMBOL_EXPORT const char* navservo_image_rational_name_out(casadi_int i) 
     case 0: return "phi";
     case 1: return "one_minus_phi";
     case 2: return "grad_z";
-    case 3: return "J";
+    case 3: return "L";
     case 4: return "curv";
     default: return 0;
   }
@@ -6687,7 +6687,7 @@ CASADI_SYMBOL_EXPORT int navservo_image_rational_work_bytes(casadi_int *sz_arg, 
   return 0;
 }
 
-/* navservo_image4_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],J[9],curv[3]) */
+/* navservo_image4_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
 static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -7112,7 +7112,7 @@ CASADI_SYMBOL_EXPORT const char* navservo_image4_rational_name_out(casadi_int i)
     case 0: return "phi";
     case 1: return "one_minus_phi";
     case 2: return "grad_z";
-    case 3: return "J";
+    case 3: return "L";
     case 4: return "curv";
     default: return 0;
   }
@@ -7154,7 +7154,7 @@ CASADI_SYMBOL_EXPORT int navservo_image4_rational_work_bytes(casadi_int *sz_arg,
   return 0;
 }
 
-/* navservo_image6_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],J[9],curv[3]) */
+/* navservo_image6_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
 static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -7594,7 +7594,7 @@ CASADI_SYMBOL_EXPORT const char* navservo_image6_rational_name_out(casadi_int i)
     case 0: return "phi";
     case 1: return "one_minus_phi";
     case 2: return "grad_z";
-    case 3: return "J";
+    case 3: return "L";
     case 4: return "curv";
     default: return 0;
   }
@@ -12069,7 +12069,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh6_tan_work_bytes(casadi_int *sz_arg, casa
   return 0;
 }
 
-/* navservo_image_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],J[9],curv[3]) */
+/* navservo_image_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
 static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -12483,7 +12483,7 @@ CASADI_SYMBOL_EXPORT const char* navservo_image_tan_name_out(casadi_int i) {
     case 0: return "phi";
     case 1: return "one_minus_phi";
     case 2: return "grad_z";
-    case 3: return "J";
+    case 3: return "L";
     case 4: return "curv";
     default: return 0;
   }
@@ -12525,7 +12525,7 @@ CASADI_SYMBOL_EXPORT int navservo_image_tan_work_bytes(casadi_int *sz_arg, casad
   return 0;
 }
 
-/* navservo_image4_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],J[9],curv[3]) */
+/* navservo_image4_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
 static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -12932,7 +12932,7 @@ CASADI_SYMBOL_EXPORT const char* navservo_image4_tan_name_out(casadi_int i) {
     case 0: return "phi";
     case 1: return "one_minus_phi";
     case 2: return "grad_z";
-    case 3: return "J";
+    case 3: return "L";
     case 4: return "curv";
     default: return 0;
   }
@@ -12974,7 +12974,7 @@ CASADI_SYMBOL_EXPORT int navservo_image4_tan_work_bytes(casadi_int *sz_arg, casa
   return 0;
 }
 
-/* navservo_image6_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],J[9],curv[3]) */
+/* navservo_image6_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
 static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
@@ -13396,7 +13396,7 @@ CASADI_SYMBOL_EXPORT const char* navservo_image6_tan_name_out(casadi_int i) {
     case 0: return "phi";
     case 1: return "one_minus_phi";
     case 2: return "grad_z";
-    case 3: return "J";
+    case 3: return "L";
     case 4: return "curv";
     default: return 0;
   }

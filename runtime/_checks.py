@@ -8,8 +8,18 @@ from . import registry
 
 
 class ParameterError(ValueError):
-    """A bad value of one parameter (or flag, or key): ``parameter`` names it and ``reason`` says why; the
-    message is "parameter: reason".  Code that must tell parameters apart reads these, never the message."""
+    """A bad value of one parameter (or flag, or key): ``parameter`` names it and ``reason`` says why.
+
+    The message is "parameter: reason".  Code that must tell parameters apart reads these attributes, never
+    the message; as a ``ValueError`` it is caught by ``except ValueError`` too.
+
+    Parameters
+    ----------
+    parameter : str
+        The parameter's name (a dotted path for a configuration key).
+    reason : str
+        Why its value is refused.
+    """
 
     def __init__(self, parameter: str, reason: str):
         super().__init__(f"{parameter}: {reason}")

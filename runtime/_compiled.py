@@ -104,7 +104,7 @@ class CompiledEdge:
 
     @property
     def image_function(self) -> str:
-        """The name of the image-space function (phi, 1 - phi, grad_z phi, J = dz/dq, curv)."""
+        """The name of the image-space function (phi, 1 - phi, grad_z phi, L = dz/dq, curv)."""
         return NAVIGATION_FUNCTIONS[self.function][3]
 
     def __post_init__(self):

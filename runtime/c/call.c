@@ -13,7 +13,7 @@ int nav_image_at(nav_work *work, const nav_navfn *fn, const double *x, const dou
                  nav_image_eval *out)
 {
     const casadi_real *arg[NAV_MAX_ARG] = {x, geometry, goal};
-    casadi_real *res[NAV_MAX_RES] = {&out->phi, &out->omp, out->grad_z, out->J, out->curv};
+    casadi_real *res[NAV_MAX_RES] = {&out->phi, &out->omp, out->grad_z, out->L, out->curv};
     fn->image(arg, res, work->iw, work->w, 0);
     return !isnan(out->phi);
 }

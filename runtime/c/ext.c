@@ -458,7 +458,7 @@ static PyObject *evaluator_run(Evaluator *e, PyObject *q, int control, double *p
         if (!nav_image_at(&work, e->fn, x, geometry, goal, &img)) return NULL;
         *phi = img.phi;
         *omp = img.omp;
-        nav_image_direction(img.J, nav_image_inertia(e->inertia, e->far_inertia, img.phi), e->scale, img.grad_z, NULL, g);
+        nav_image_direction(img.L, nav_image_inertia(e->inertia, e->far_inertia, img.phi), e->scale, img.grad_z, NULL, g);
     } else {
         nav_call(&work, e->fn->eval, x, geometry, goal, phi, omp, g, NULL);
         if (isnan(*phi)) return NULL;
@@ -981,7 +981,7 @@ static PyObject *py_polygon_thresholds(PyObject *self, PyObject *args)
 
 /* ---- the module ----------------------------------------------------------------------- */
 
-/* far_inertia(J, scale): nav_far_inertia of a row-major 3x3 J = dz/dq at the goal (9 float64). */
+/* far_inertia(J, scale): nav_far_inertia of a row-major 3x3 L = dz/dq at the goal (9 float64). */
 static PyObject *py_far_inertia(PyObject *self, PyObject *args)
 {
     (void)self;
@@ -998,7 +998,7 @@ static PyObject *py_far_inertia(PyObject *self, PyObject *args)
     return PyFloat_FromDouble(far);
 }
 
-/* inertia_rule(J, scale): nav_inertia_rule of a row-major 3x3 J = dz/dq at the goal (9 float64). */
+/* inertia_rule(J, scale): nav_inertia_rule of a row-major 3x3 L = dz/dq at the goal (9 float64). */
 static PyObject *py_inertia_rule(PyObject *self, PyObject *args)
 {
     (void)self;

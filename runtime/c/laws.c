@@ -10,7 +10,7 @@ static int law_nf_paper(nav_servo *s, const double *zm, const double *qh, const 
                         double *b);
 
 /* the navigation function in the controller's metric (option "metric"); the image metric
- * G = J^T J + m(q) S (J = dz/dq, m(q) = nav_image_inertia, growing toward dV; nav_image_direction):
+ * G = L^T L + m(q) S (L = dz/dq, m(q) = nav_image_inertia, growing toward dV; nav_image_direction):
  * e = G^-1 J^T grad_z phi / (1 - phi) at the estimated pose; second order b = -G^-1 (J^T curv + plus)
  * (nav_image_drift), the mechanical system of kinetic energy q'^T G q' / 2 on the barrier potential, damped
  * more where it is fast (s->damping = nav_image_damping; navservo's default) */
@@ -23,14 +23,14 @@ static int law_nf(nav_servo *s, const double *zm, const double *qh, const double
     s->evals++;
     s->certified = 1;
     if (!nav_image_at(&s->work, s->fn, x, s->model, s->goal, &img)) return NAV_LAW_UNUSABLE;
-    double l = s->opt.metric_scale, plus[3];        /* G = J^T J + m diag(1, 1/l^2, 1/l^2) */
+    double l = s->opt.metric_scale, plus[3];        /* G = L^T L + m diag(1, 1/l^2, 1/l^2) */
     double m = nav_image_inertia(s->opt.inertia, s->far_inertia, img.phi);
     for (int i = 0; i < 3; ++i) r[i] = img.grad_z[i] / img.omp;
-    nav_image_direction(img.J, m, l, r, NULL, e);
-    nav_image_drift(img.J, s->far_inertia, img.phi, l, img.grad_z, qdot, plus);
-    nav_image_direction(img.J, m, l, img.curv, plus, b);
+    nav_image_direction(img.L, m, l, r, NULL, e);
+    nav_image_drift(img.L, s->far_inertia, img.phi, l, img.grad_z, qdot, plus);
+    nav_image_direction(img.L, m, l, img.curv, plus, b);
     for (int i = 0; i < 3; ++i) b[i] = -b[i];
-    double kinetic = nav_image_kinetic(img.J, m, l, qdot);
+    double kinetic = nav_image_kinetic(img.L, m, l, qdot);
     s->damping = nav_image_damping(s->opt.damping, kinetic, s->opt.gain);
     return NAV_LAW_OK;
 }

@@ -1,4 +1,4 @@
-/* The image metric G = J^T J + m(q) S of the navigation-function law, its inertia m(q), kinetic energy,
+/* The image metric G = L^T L + m(q) S of the navigation-function law, its inertia m(q), kinetic energy,
  * damping and drift term, and the barrier potential its certificate is measured in. */
 #include "nav.h"
 
@@ -33,7 +33,7 @@ double nav_far_inertia_at(nav_work *work, const nav_navfn *fn, const double *goa
 {
     nav_image_eval star;
     double x[6] = {goal_q[0], goal_q[1], goal_q[2], 0, 0, 0};
-    return nav_image_at(work, fn, x, geometry, goal, &star) ? nav_far_inertia(star.J, scale) : 0;
+    return nav_image_at(work, fn, x, geometry, goal, &star) ? nav_far_inertia(star.L, scale) : 0;
 }
 
 double nav_image_inertia(double inertia, double far_inertia, double phi)

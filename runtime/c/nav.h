@@ -48,7 +48,7 @@ typedef struct {
 } nav_function;
 
 /* A navigation function phi (with 1 - phi and grad phi), its Hessian variant, and its image-space
- * function (phi, 1 - phi, grad_z phi, J = dz/dq, qdot^T D^2 z qdot at x = (q, qdot)). */
+ * function (phi, 1 - phi, grad_z phi, L = dz/dq, qdot^T D^2 z qdot at x = (q, qdot)). */
 typedef struct {
     const char *name, *blowup, *image_name;
     double k;                     /* the k it is specialised for; 0: any k (read from the goal input) */
@@ -78,7 +78,7 @@ int nav_call(nav_work *work, nav_fn f, const double *a, const double *b, const d
 typedef struct {
     double phi, omp;
     double grad_z[3];             /* gradient of phi in the image z */
-    double J[9];                  /* J = dz/dq, row-major (the interaction matrix) */
+    double L[9];                  /* L = dz/dq, row-major: the interaction matrix */
     double curv[3];               /* qdot^T (d^2 z_i / dq^2) qdot: z'' = J q'' + curv */
 } nav_image_eval;
 
@@ -134,7 +134,7 @@ int nav_pose_from_image(nav_work *work, const double *geometry, const double *z,
 
 /* The barrier potential -log(1 - phi), from phi where it is small and from 1 - phi near 1: accurate both ways. */
 double nav_log_barrier(double phi, double one_minus_phi);
-/* The image metric G = J^T J + m S (J = dz/dq, m > 0 the inertia at the state, nav_image_inertia;
+/* The image metric G = L^T L + m S (L = dz/dq, m > 0 the inertia at the state, nav_image_inertia;
  * S = diag(1, 1/l^2, 1/l^2) with l the body's scale, so that m weighs turning and moving a body length
  * alike at any size): its kinetic energy qdot^T G qdot / 2 = |J qdot|^2 / 2 + m |qdot|_l^2 / 2. */
 double nav_image_kinetic(const double *J, double inertia, double scale, const double *qdot);

@@ -75,7 +75,7 @@ double nav_polygon_margin(nav_servo *e, const double *q, const double *qdot)
     nav_image_eval img;
     if (!nav_image_at(&e->work, e->fn, x, e->model, e->goal, &img)) return NAN;
     if (e->opt.metric == NAV_METRIC_IMAGE)
-        kinetic = nav_image_kinetic(img.J, nav_image_inertia(e->opt.inertia, e->far_inertia, img.phi),
+        kinetic = nav_image_kinetic(img.L, nav_image_inertia(e->opt.inertia, e->far_inertia, img.phi),
                                     e->opt.metric_scale, qdot);
     else kinetic = 0.5 * (qdot[0] * qdot[0] + qdot[1] * qdot[1] + qdot[2] * qdot[2]);
     double m = img.omp * exp(-kinetic / e->opt.gain);

@@ -11,7 +11,7 @@ static void scaled(const double *J, double scale, double *Jl)
 
 double nav_inertia_rule(const double *J, double scale)
 {
-    double Jl[9], sq[3];                     /* the eigenvalues of S^-1/2 J^T J S^-1/2: J S^-1/2's singular values^2 */
+    double Jl[9], sq[3];                     /* the eigenvalues of S^-1/2 L^T L S^-1/2: L S^-1/2's singular values^2 */
     scaled(J, scale, Jl);
     nav_mat3_singular_squares(Jl, sq);
     return NAV_INERTIA_RULE * sq[0];

@@ -41,7 +41,7 @@ static int certificate(void *ctx, const double *x, double *value)
     double U = nav_log_barrier(img.phi, img.omp), kin = 0;
     if (second_order(s)) {
         if (OPT(metric) == NAV_METRIC_IMAGE)
-            kin = nav_image_kinetic(img.J, nav_image_inertia(OPT(inertia), s->far_inertia, img.phi), OPT(metric_scale),
+            kin = nav_image_kinetic(img.L, nav_image_inertia(OPT(inertia), s->far_inertia, img.phi), OPT(metric_scale),
                                     x + 3);
         else kin = 0.5 * (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]);
     }
@@ -342,7 +342,7 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p)
     return nav_servo_setup(s, pr.fn, pr.model, pr.goal, pr.z, p->goal, &opt);
 }
 
-/* p's problem prepared, with the interaction matrix J = dz/dq at the goal as the image-space function gives it
+/* p's problem prepared, with the interaction matrix L = dz/dq at the goal as the image-space function gives it
  * (EdgeController's L): 0, or the NAV_SERVO_E_* naming the parameter that is wrong. */
 static int goal_interaction(nav_work *work, const nav_servo_params *p, problem *pr, double *J)
 {
@@ -352,7 +352,7 @@ static int goal_interaction(nav_work *work, const nav_servo_params *p, problem *
     if (err || (err = prepare(work, p, fn, pr))) return err;
     double x[6] = {p->goal[0], p->goal[1], p->goal[2], 0, 0, 0};
     if (!nav_image_at(work, fn, x, pr->model, pr->goal, &star)) return NAV_SERVO_E_GOAL;
-    memcpy(J, star.J, sizeof star.J);
+    memcpy(J, star.L, sizeof star.L);
     return 0;
 }
 

@@ -325,7 +325,7 @@ typedef struct {
 extern const nav_law_fn NAV_LAWS[NAV_N_LAW];
 extern const nav_estimator NAV_ESTIMATORS[NAV_N_ESTIMATOR];
 
-/* The rules from the interaction matrix J = dz/dq at the goal (row-major) and the edge's scale l: the inertia
+/* The rules from the interaction matrix L = dz/dq at the goal (row-major) and the edge's scale l: the inertia
  * rule's m; the gain rule's gain, with the local rates at gain 1 (ascending) in rates, from the goal's blown-up
  * image y*, the blow-up's slope beta'(z*) there, k, the metric and its inertia m. */
 double nav_inertia_rule(const double *J, double scale);

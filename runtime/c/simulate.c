@@ -4,7 +4,7 @@
  * Laws, metric "identity" (the paper's): u = -gain s grad phi (first order; s = 1, or
  * 1 / (1 - phi) for the barrier flow; |u| saturated at vmax), tau = -gain grad phi - K_d qdot
  * (second order; the barrier flow rescales the whole field by 1 / (1 - phi): same orbits, a
- * clock that does not crawl near dV).  Metric "image" (M = G^-1, G = J^T J + m S, J = dz/dq,
+ * clock that does not crawl near dV).  Metric "image" (M = G^-1, G = L^T L + m S, L = dz/dq,
  * m the inertia, S = diag(1, 1/l^2, 1/l^2) for the body's scale l): u = -gain s G^-1 grad phi
  * (first order: nearly z' = -gain s grad_z phi), or the damped mechanical system of kinetic
  * energy q'^T G q' / 2 = |z'|^2 / 2 + m |q'|_l^2 / 2 on
@@ -59,7 +59,7 @@ static void saturate(const sim_ctx *c, double *u)
     if (c->o->vmax > 0 && n > c->o->vmax) for (int i = 0; i < 3; ++i) u[i] *= c->o->vmax / n;
 }
 
-/* The image-metric law at x = (q, qdot), G = J^T J + m(q) S (nav_image_direction, nav_image_inertia):
+/* The image-metric law at x = (q, qdot), G = L^T L + m(q) S (nav_image_direction, nav_image_inertia):
  * u = -G^-1 (J^T (gain s grad_z phi [+ curv]) [+ plus]) [- K_d' qdot] ([]: second order; plus of
  * nav_image_drift): the mechanical system of kinetic energy q'^T G q' / 2, damped by K_d' = nav_image_damping. */
 static int control_image(sim_ctx *c, const double *x, double *u, double *phi, double *omp)
@@ -73,11 +73,11 @@ static int control_image(sim_ctx *c, const double *x, double *u, double *phi, do
     double scale = barrier(c) ? c->o->gain / e.omp : c->o->gain;
     for (int i = 0; i < 3; ++i) r[i] = scale * e.grad_z[i] + (second_order(c) ? e.curv[i] : 0);
     double m = nav_image_inertia(c->o->inertia, c->far_inertia, e.phi);
-    if (second_order(c)) nav_image_drift(e.J, c->far_inertia, e.phi, c->run->scale, e.grad_z, x + 3, plus);
-    nav_image_direction(e.J, m, c->run->scale, r, second_order(c) ? plus : NULL, d);
+    if (second_order(c)) nav_image_drift(e.L, c->far_inertia, e.phi, c->run->scale, e.grad_z, x + 3, plus);
+    nav_image_direction(e.L, m, c->run->scale, r, second_order(c) ? plus : NULL, d);
     for (int i = 0; i < 3; ++i) u[i] = -d[i];
     if (second_order(c)) {
-        c->kin = nav_image_kinetic(e.J, m, c->run->scale, x + 3);
+        c->kin = nav_image_kinetic(e.L, m, c->run->scale, x + 3);
         double damping = nav_image_damping(c->o->damping, c->kin, c->o->gain);
         for (int i = 0; i < 3; ++i) u[i] -= damping * x[3 + i];
     } else {
