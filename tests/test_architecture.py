@@ -186,3 +186,68 @@ def test_each_shared_fact_is_written_once():
     header = (GENERATED / "navservo_enums.h").read_text()
     assert f"#define NAV_K_MIN {registry.K_MIN!r}" in header
     assert "#define NAV_SERVO_NAMES " + ", ".join(f'"{s}"' for s in registry.SERVO_STATUSES) in header
+
+
+def test_the_generic_core_serves_a_six_dimensional_body_and_a_two_input_plant(tmp_path, c_build):
+    """The state's and the command's sizes are the problem's (nav_dims), not 3 written everywhere: the plants,
+    the zero-order hold with its path length, the safeguard, the integrator and the run verdicts of
+    libnavservo, driven from C for a body in space (6-D pose, 3 lengths) and for a unicycle (3-D pose, 2
+    inputs) defined by the test, give the exact answers."""
+    program = tmp_path / "dims.c"
+    program.write_text(r"""#include <stdio.h>
+#include "nav.h"
+static int always(void *ctx, const double *x) { (void)ctx; (void)x; return 1; }
+static int f_decay(void *ctx, const double *x, double *dx)
+{ (void)ctx; for (int i = 0; i < 12; ++i) dx[i] = -x[i]; return 0; }
+/* a unicycle: q = (theta, x, y), u = (v, omega): x' = v cos theta, y' = v sin theta, theta' = omega */
+static void uni_flow(const nav_dims *d, const double *x, const double *u, double *dx)
+{ (void)d; dx[0] = u[1]; dx[1] = u[0] * cos(x[0]); dx[2] = u[0] * sin(x[0]); dx[3] = dx[4] = dx[5] = 0; }
+static void uni_hold(const nav_dims *d, const double *x, const double *u, double tau, double *xs)
+{   (void)d; double th = x[0] + u[1] * tau;   /* exact arcs (omega != 0 here) */
+    xs[0] = th; xs[1] = x[1] + u[0] / u[1] * (sin(th) - sin(x[0]));
+    xs[2] = x[2] - u[0] / u[1] * (cos(th) - cos(x[0]));
+    xs[3] = xs[4] = xs[5] = 0; }
+/* certificate: the distance of the body's origin from (0, 0): it must not grow */
+static int dist(void *ctx, const double *x, double *v) { (void)ctx; *v = hypot(x[1], x[2]); return 1; }
+int main(void) {
+    nav_dims space = {6, 3, 6}, uni = {3, 2, 2};
+    double x[12] = {0.1, 0.2, 0.3, 1, 2, 3, 0.5, -0.5, 0.25, 1, -2, 2}, u[6] = {1, 1, 1, 3, 4, 12}, xs[12], path = 0;
+    nav_hold_period(&NAV_PLANTS[NAV_PLANT_FIRST_ORDER], &space, always, NULL, x, u, 0.5, 4, xs, &path);
+    printf("%.17g %.17g %.17g %.17g\n", xs[0], xs[5], xs[11], path);          /* 0.6 9 0 6.5 */
+    nav_hold_period(&NAV_PLANTS[NAV_PLANT_SECOND_ORDER], &space, always, NULL, x, u, 2.0, 1, xs, NULL);
+    printf("%.17g %.17g %.17g\n", xs[3], xs[9], xs[11]);                      /* 1 + 2 + 6 = 9, 1 + 6 = 7, 26 */
+    double k[7][NAV_MAX_X] = {{0}}, xn[NAV_MAX_X], err;
+    f_decay(NULL, x, k[0]);
+    nav_dopri5_step(f_decay, NULL, &space, 12, x, k, 0.1, 1e-12, 1e-10, 1.0, xn, &err, NULL);
+    printf("%.17g %.17g\n", xn[11] / x[11], xn[0] / x[0]);                    /* exp(-0.1), both */
+    double goal[6] = {0.1 + 2 * M_PI, 0.2, 0.3, 1, 2, 3};
+    x[3] += 3e-7;
+    nav_limits lim = {.dims = &space, .goal_q = goal, .tol = 1e-6, .t_max = 1, .max_steps = 10, .diverged_at = 1e9,
+                      .second_order = 0, .scale = 0.5};
+    printf("%.17g %d\n", nav_pose_error(&space, x, goal, 0.5), nav_verdict(&lim, 0, x, 0));   /* 6e-7 converged */
+    nav_plant unicycle = {uni_flow, uni_hold};
+    double q[6] = {0, 1, 0, 0, 0, 0}, cmd[2] = {1, 1}, qs[6];
+    path = 0;
+    nav_hold_period(&unicycle, &uni, always, NULL, q, cmd, M_PI / 2, 64, qs, &path);
+    printf("%.17g %.17g %.17g %.17g\n", qs[0], qs[1], qs[2], path);          /* pi/2, 2, 1, about pi/2 */
+    nav_hold_check h = {.plant = &unicycle, .dims = &uni, .certificate = dist, .ctx = NULL, .hold = 1.0,
+                        .substeps = 8, .umax = 0, .second_order = 0, .robust = NULL};
+    double away[2] = {1, 0.5};                 /* from (1, 0) heading +x: drives away, shortened to a stop */
+    int ok = nav_shorten_hold(&h, q, away);
+    printf("%d %.17g %.17g\n", ok, away[0], away[1]);                          /* 0 0 0 */
+    return 0;
+}
+""")
+    exe = tmp_path / "dims"
+    build = subprocess.run(["cc", "-O1", "-std=c11", f"-I{GENERATED}", f"-I{C_RUNTIME}", "-o", str(exe), str(program),
+                            str(c_build / "libnavservo.a"), "-lm"], capture_output=True, text=True)
+    assert build.returncode == 0, build.stderr[-2000:]
+    out = [list(map(float, line.split())) for line in
+           subprocess.run([str(exe)], capture_output=True, text=True, timeout=60).stdout.splitlines()]
+    assert out[0] == pytest.approx([0.6, 9.0, 0.0, 6.5], abs=1e-15)      # first order: q + T u, qdot 0; 13 T
+    assert out[1] == pytest.approx([9.0, 7.0, 26.0], abs=1e-14)          # second order: q + T qdot + T^2 u / 2
+    assert out[2] == pytest.approx([np.exp(-0.1)] * 2, rel=1e-9)
+    assert out[3][0] == pytest.approx(6e-7, rel=1e-6) and out[3][1] == registry.END_REASONS.index("converged")
+    assert out[4][:3] == pytest.approx([np.pi / 2, 2.0, 1.0], abs=1e-12)   # a quarter circle of radius 1
+    assert out[4][3] == pytest.approx(np.pi / 2, rel=1e-3)               # its length, by 64 chords
+    assert out[5] == [0.0, 0.0, 0.0]                                      # a 2-input command shortened to a stop

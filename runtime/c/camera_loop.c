@@ -75,7 +75,7 @@ static int rhs(void *ctx, const double *x, double *dx)
     if (!camera_sees(c, x, z)) return NAV_END_LEFT_VIEW;
     int s = command(c, z, x + 3, u);
     if (s != NAV_LAW_OK) return s == NAV_LAW_SINGULAR ? NAV_END_SINGULAR : NAV_END_LEFT_VIEW;
-    NAV_PLANTS[SERVO(plant)].flow(x, u, dx);
+    NAV_PLANTS[SERVO(plant)].flow(c->p->dims, x, u, dx);
     return 0;
 }
 
@@ -84,15 +84,15 @@ static void keep(nav_record *r, double t, const double *x, const double *u, int 
 {
     long k = nav_record_slot(r, t, force);
     if (k < 0) return;
-    memcpy(r->channel[0] + 6 * k, x, 6 * sizeof(double));
-    memcpy(r->channel[1] + 3 * k, u, 3 * sizeof(double));
+    memcpy(r->channel[0] + r->width[0] * k, x, r->width[0] * sizeof(double));     /* the state, the command */
+    memcpy(r->channel[1] + r->width[1] * k, u, r->width[1] * sizeof(double));
 }
 
 static void finish(nav_loop_ctx *c, double *res, int reason, double t, const double *x, double path, long steps)
 {
     res[NAV_CMP_RES_REASON] = reason;
     res[NAV_CMP_RES_T] = t;
-    res[NAV_CMP_RES_ERROR] = nav_pose_error(x, c->p->goal_q, c->limits.scale);
+    res[NAV_CMP_RES_ERROR] = nav_pose_error(c->p->dims, x, c->p->goal_q, c->limits.scale);
     res[NAV_CMP_RES_PATH_LENGTH] = path;
     res[NAV_CMP_RES_STEPS] = steps;
     res[NAV_CMP_RES_EVALS] = c->servo.evals;
@@ -100,27 +100,31 @@ static void finish(nav_loop_ctx *c, double *res, int reason, double t, const dou
 }
 
 /* The command part of a state derivative: u itself (first order) or qddot (second order). */
-static const double *applied(const nav_loop_ctx *c, const double *dx) { return second_order(c) ? dx + 3 : dx; }
+static const double *applied(const nav_loop_ctx *c, const double *dx)
+{
+    return second_order(c) ? dx + c->p->dims->nq : dx;
+}
 
 static void run_continuous(nav_loop_ctx *c, double *x, nav_record *r, double *res)
 {
-    int n = second_order(c) ? 6 : 3, blocked = NAV_END_LEFT_VIEW;
-    double k[7][6], xn[6], err, t = 0, h = RUN(h0), path = 0;
+    const nav_dims *d = c->p->dims;
+    int n = second_order(c) ? 2 * d->nq : d->nq, blocked = NAV_END_LEFT_VIEW;
+    double k[7][NAV_MAX_X], xn[NAV_MAX_X], err, t = 0, h = RUN(h0), path = 0;
     long steps = 0;
     memset(k, 0, sizeof k);
     int s = rhs(c, x, k[0]);
     keep(r, 0, x, applied(c, k[0]), 1);
     for (;;) {
         int end = s == NAV_END_SINGULAR ? NAV_END_SINGULAR : nav_verdict(&c->limits, t, x, steps);
-        if (end < 0 && nav_scaled_norm(k[0], n, RUN(scale)) < 1e-12) end = NAV_END_STALLED;  /* at rest, not at the goal */
+        if (end < 0 && nav_scaled_norm(d, k[0], n, RUN(scale)) < 1e-12) end = NAV_END_STALLED;  /* at rest, not at goal */
         if (end < 0 && h < 1e-12 * (1 + t)) end = blocked;                  /* the flow crosses dV (or L) */
         if (end >= 0) { finish(c, res, end, t, x, path, steps); break; }
         if (t + h > RUN(t_max)) h = RUN(t_max) - t;
-        int failed = nav_dopri5_step(rhs, c, n, x, k, h, RUN(atol), RUN(rtol), RUN(scale), xn, &err, NULL);
+        int failed = nav_dopri5_step(rhs, c, d, n, x, k, h, RUN(atol), RUN(rtol), RUN(scale), xn, &err, NULL);
         if (failed) { blocked = failed; h *= 0.25; continue; }    /* a stage left V or met a singular L */
         if (!(err <= 1)) { h *= nav_shrink(err, 5); continue; }
         t += h;
-        path += hypot(xn[1] - x[1], xn[2] - x[2]);
+        path += nav_step_length(d, x, xn);
         for (int i = 0; i < n; ++i) x[i] = xn[i];
         memcpy(k[0], k[6], sizeof k[0]);
         ++steps;
@@ -162,7 +166,7 @@ static int sampled_verdict(nav_loop_ctx *c, nav_sampled_state *st, double t, con
         if (st->within >= st->need) { *t_end = st->entered; return end; }
         end = t >= RUN(t_max) ? NAV_END_TIME_LIMIT : steps >= RUN(max_steps) ? NAV_END_STEP_LIMIT : -1;
     } else st->within = 0;
-    double error = nav_pose_error(x, c->p->goal_q, c->limits.scale), window = LOOP(progress_window);
+    double error = nav_pose_error(c->p->dims, x, c->p->goal_q, c->limits.scale), window = LOOP(progress_window);
     st->best = fmin(st->best, error);
     if (st->mark < 0) { st->mark = st->best; st->marked = t; }
     if (window > 0 && t - st->marked >= window) {
@@ -183,7 +187,9 @@ static int sampled_verdict(nav_loop_ctx *c, nav_sampled_state *st, double t, con
 static void run_sampled(nav_loop_ctx *c, double *x, nav_record *r, double *res)
 {
     int delay = (int)SERVO(delay);
-    double T = SERVO(hold), t = 0, path = 0, frames[NAV_SERVO_MAX_DELAY + 1][3] = {{0}}, xs[6], u[3] = {0}, t_end;
+    const nav_dims *d = c->p->dims;
+    double T = SERVO(hold), t = 0, path = 0, frames[NAV_SERVO_MAX_DELAY + 1][3] = {{0}}, xs[NAV_MAX_X], t_end;
+    double u[NAV_MAX_U] = {0};
     int usable[NAV_SERVO_MAX_DELAY + 1] = {0};
     long steps = 0;
     nav_sampled_state st = {.need = 1 + (long)fmin(nearbyint(LOOP(settle) / T), 1e9), .best = INFINITY,
@@ -198,18 +204,19 @@ static void run_sampled(nav_loop_ctx *c, double *x, nav_record *r, double *res)
         }
         usable[0] = frame(c, x, frames[0]);
         int s = nav_servo_step(&c->servo, usable[delay] ? frames[delay] : NULL, t - delay * T,
-                               second_order(c) ? x + 3 : NULL, u);
+                               second_order(c) ? x + d->nq : NULL, u);
         if (s == NAV_SERVO_SINGULAR) { finish(c, res, NAV_END_SINGULAR, t, x, path, steps); break; }
         if (s < 0) { finish(c, res, NAV_END_DIVERGED, t, x, path, steps); break; }    /* the command overflowed */
-        if (s != NAV_SERVO_WAITING && s != NAV_SERVO_UNCERTAIN && nav_scaled_norm(u, 3, RUN(scale)) < 1e-12
-            && (!second_order(c) || nav_scaled_norm(x + 3, 3, RUN(scale)) < 1e-12)) {
+        if (s != NAV_SERVO_WAITING && s != NAV_SERVO_UNCERTAIN && nav_scaled_norm(d, u, d->nu, RUN(scale)) < 1e-12
+            && (!second_order(c) || nav_scaled_norm(d, x + d->nq, d->nq, RUN(scale)) < 1e-12)) {
             finish(c, res, NAV_END_STALLED, t, x, path, steps);         /* at rest away from the goal */
             break;
         }
         int waiting = (s == NAV_SERVO_WAITING || s == NAV_SERVO_UNCERTAIN)
-                      && (!second_order(c) || nav_scaled_norm(x + 3, 3, RUN(scale)) <= RUN(tol));
+                      && (!second_order(c) || nav_scaled_norm(d, x + d->nq, d->nq, RUN(scale)) <= RUN(tol));
         st.resting = !waiting ? -1 : st.resting < 0 ? t : st.resting;
-        int in = nav_hold_period(&NAV_PLANTS[SERVO(plant)], inside, c, x, u, T, nav_substeps(SERVO(substeps)), xs, &path);
+        int in = nav_hold_period(&NAV_PLANTS[SERVO(plant)], d, inside, c, x, u, T, nav_substeps(SERVO(substeps)), xs,
+                                 &path);
         memcpy(x, xs, sizeof xs);
         ++steps;
         t += T;
@@ -221,15 +228,17 @@ static void run_sampled(nav_loop_ctx *c, double *x, nav_record *r, double *res)
 
 long nav_camera_loop(const nav_loop_problem *p, const double *x0, nav_record *r, double *res)
 {
-    nav_loop_ctx c = {.p = p, .rng = (unsigned long long)x0[6]};
-    double x[6];
-    c.limits = (nav_limits){p->goal_q, p->run->tol, p->run->t_max, (double)p->run->max_steps, NAV_DIVERGED_AT,
-                            second_order(&c), p->run->scale};
+    nav_loop_ctx c = {.p = p, .rng = (unsigned long long)x0[2 * p->dims->nq]};
+    int nx = 2 * p->dims->nq;
+    double x[NAV_MAX_X] = {0};
+    c.limits = (nav_limits){.dims = p->dims, .goal_q = p->goal_q, .tol = p->run->tol, .t_max = p->run->t_max,
+                            .max_steps = (double)p->run->max_steps, .diverged_at = NAV_DIVERGED_AT,
+                            .second_order = second_order(&c), .scale = p->run->scale};
     nav_servo_setup(&c.servo, p->fn, p->model, p->goal, p->zstar, p->qstar, p->servo);
-    memcpy(x, x0, sizeof x);
-    if (!second_order(&c)) for (int i = 3; i < 6; ++i) x[i] = 0;
+    memcpy(x, x0, nx * sizeof *x0);       /* x0 = (q, qdot, noise seed) */
+    if (!second_order(&c)) for (int i = nx / 2; i < nx; ++i) x[i] = 0;
     if (!inside(&c, x)) {
-        double zero[3] = {0};
+        double zero[NAV_MAX_U] = {0};
         keep(r, 0, x, zero, 1);
         finish(&c, res, NAV_END_LEFT_VIEW, 0, x, 0, 0);
     } else if (p->servo->hold > 0) run_sampled(&c, x, r, res);

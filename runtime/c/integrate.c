@@ -15,10 +15,10 @@ static const double DP_A[7][6] = {
 };
 static const double DP_E[7] = {71.0 / 57600, 0, -71.0 / 16695, 71.0 / 1920, -17253.0 / 339200, 22.0 / 525, -1.0 / 40};
 
-int nav_dopri5_step(nav_rhs_fn f, void *ctx, int n, const double *x, double k[7][6], double h,
-                    double atol, double rtol, double scale, double *xn, double *err, double *stiffness)
+int nav_dopri5_step(nav_rhs_fn f, void *ctx, const nav_dims *d, int n, const double *x, double k[7][NAV_MAX_X],
+                    double h, double atol, double rtol, double scale, double *xn, double *err, double *stiffness)
 {
-    double xs[6] = {0}, x6[6] = {0}, e[6] = {0};
+    double xs[NAV_MAX_X] = {0}, x6[NAV_MAX_X] = {0}, e[NAV_MAX_X] = {0};
     for (int s = 1; s < 7; ++s) {
         for (int i = 0; i < n; ++i) {
             double acc = 0;
@@ -43,7 +43,7 @@ int nav_dopri5_step(nav_rhs_fn f, void *ctx, int n, const double *x, double k[7]
         for (int j = 0; j < 7; ++j) acc += DP_E[j] * k[j][i];
         e[i] = h * acc;
     }
-    *err = nav_error_norm(n, x, xn, e, atol, rtol, scale);
+    *err = nav_error_norm(d, n, x, xn, e, atol, rtol, scale);
     return 0;
 }
 
@@ -51,24 +51,24 @@ int nav_ros2_step(nav_rhs_fn f, nav_rhs_fn f_end, nav_solve_fn solve, void *ctx,
                   const double *f0, double h, double *xn, double *fn, double *est)
 {
     const double gamma = 1 + 1 / sqrt(2.0);
-    double k1[6], k2[6], r[6], x1[6] = {0}, f1[6] = {0};
+    double k1[NAV_MAX_X], k2[NAV_MAX_X], r[NAV_MAX_X], x1[NAV_MAX_X] = {0}, f1[NAV_MAX_X] = {0};
     solve(ctx, gamma * h, f0, k1);
     for (int i = 0; i < n; ++i) x1[i] = x[i] + h * k1[i];
     int code = f(ctx, x1, f1);
     if (code) return code;
     for (int i = 0; i < n; ++i) r[i] = f1[i] - 2 * k1[i];
     solve(ctx, gamma * h, r, k2);
-    for (int i = 0; i < 6; ++i) xn[i] = i < n ? x[i] + h * (1.5 * k1[i] + 0.5 * k2[i]) : 0;
+    for (int i = 0; i < NAV_MAX_X; ++i) xn[i] = i < n ? x[i] + h * (1.5 * k1[i] + 0.5 * k2[i]) : 0;
     for (int i = 0; i < n; ++i) est[i] = 0.5 * h * (k1[i] + k2[i]);
     return f_end(ctx, xn, fn);
 }
 
-double nav_error_norm(int n, const double *x, const double *xn, const double *e, double atol, double rtol,
-                      double scale)
+double nav_error_norm(const nav_dims *d, int n, const double *x, const double *xn, const double *e, double atol,
+                      double rtol, double scale)
 {
     double err = 0;
     for (int i = 0; i < n; ++i) {
-        double a = i % 3 ? atol * scale : atol;          /* x, y and their rates in body lengths; theta as is */
+        double a = nav_is_length(d, i) ? atol * scale : atol;   /* lengths and their rates in body lengths */
         err = fmax(err, fabs(e[i]) / (a + rtol * fmax(fabs(x[i]), fabs(xn[i]))));
     }
     return err;

@@ -9,11 +9,13 @@ double nav_norm(const double *v, int n)
     return sqrt(s);
 }
 
-double nav_scaled_norm(const double *v, int n, double scale)
+const nav_dims NAV_PLANAR = {3, 2, 3};
+
+double nav_scaled_norm(const nav_dims *d, const double *v, int n, double scale)
 {
     double s = 0;
     for (int i = 0; i < n; ++i) {
-        double a = i % 3 ? v[i] / scale : v[i];
+        double a = nav_is_length(d, i) ? v[i] / scale : v[i];
         s += a * a;
     }
     return sqrt(s);

@@ -9,7 +9,7 @@ double nav_log_barrier(double phi, double one_minus_phi)
 
 double nav_image_kinetic(const double *J, double inertia, double scale, const double *qdot)
 {
-    double zdot[3] = {0}, body = nav_scaled_norm(qdot, 3, scale);
+    double zdot[3] = {0}, body = nav_scaled_norm(&NAV_PLANAR, qdot, 3, scale);
     nav_mat3_vecadd(J, qdot, zdot);
     return 0.5 * (zdot[0] * zdot[0] + zdot[1] * zdot[1] + zdot[2] * zdot[2] + inertia * body * body);
 }

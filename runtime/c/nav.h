@@ -32,6 +32,25 @@
 #define M_PI 3.14159265358979323846
 #endif
 
+/* ---- dimensions --------------------------------------------------------------------
+ *
+ * A problem's pose q lists its rotation, then its translation: (theta, x, y) for a body in the plane
+ * (nq = 3 values, nt = 2 of them lengths); a body in space lists 3 and 3.  A state is x = (q, qdot),
+ * 2 nq values (a first-order plant keeps qdot zero); a command u has nu values (nq for a fully
+ * actuated plant, 2 for a unicycle's (v, omega)).  The generic machinery reads them: the integrator,
+ * the recorder, the plants, the zero-order hold and its safeguard, the run verdicts.  The planar
+ * navigation function, the 1-D camera's laws and estimators are the planar problem's own. */
+#define NAV_MAX_Q 6                       /* the largest pose */
+#define NAV_MAX_X (2 * NAV_MAX_Q)         /* the largest state (q, qdot) */
+#define NAV_MAX_U NAV_MAX_Q               /* the largest command */
+typedef struct {
+    int nq, nt, nu;                       /* the pose's values, how many of them are lengths, the command's */
+} nav_dims;
+/* The planar body, fully actuated: (3, 2, 3). */
+extern const nav_dims NAV_PLANAR;
+/* Whether component i of a pose, a velocity or a state x = (q, qdot) is a length (or a length's rate). */
+static inline int nav_is_length(const nav_dims *d, int i) { return i % d->nq >= d->nq - d->nt; }
+
 /* A generated function, in CasADi's calling convention. */
 typedef int (*nav_fn)(const casadi_real **arg, casadi_real **res, casadi_int *iw, casadi_real *w, int mem);
 /* Its batch kernel (generated/navservo_batch.h): n rows of arg[0] and of every res[j]. */
@@ -91,9 +110,9 @@ int nav_image_at(nav_work *work, const nav_navfn *fn, const double *x, const dou
 /* Matrices are 3x3, row-major; each sum runs over its terms in index order. */
 /* sqrt(sum v_i^2) of n values. */
 double nav_norm(const double *v, int n);
-/* The norm of n values (theta, x, y[, theta', x', y']) with lengths in units of the body's length scale:
- * a pose difference or a velocity, so that one tolerance means the same for a body of any size. */
-double nav_scaled_norm(const double *v, int n, double scale);
+/* The norm of n values of a pose difference, a velocity or a state (nav_dims d) with lengths in units of
+ * the body's length scale: so that one tolerance means the same for a body of any size. */
+double nav_scaled_norm(const nav_dims *d, const double *v, int n, double scale);
 /* At = A^T. */
 void nav_mat3_transpose(const double *A, double *At);
 /* C = A B (C must not be A or B). */
@@ -170,26 +189,28 @@ void nav_image_drift(const double *J, double far_inertia, double phi, double sca
 
 /* ---- integrate.c -------------------------------------------------------------------- */
 
-/* A right-hand side dx = f(x) of at most 6 states: 0, or the END reason that stops it
+/* A right-hand side dx = f(x) of at most NAV_MAX_X states: 0, or the END reason that stops it
  * (NAV_END_LEFT_VIEW outside V, NAV_END_SINGULAR where a law's matrix is singular). */
 typedef int (*nav_rhs_fn)(void *ctx, const double *x, double *dx);
 /* k = W^-1 r with W = I - gh A, A the Jacobian (or its stiff part) the context holds. */
 typedef void (*nav_solve_fn)(void *ctx, double gh, const double *r, double *k);
 
-/* One Dormand-Prince 5(4) step of size h from x with k[0] = f(x).  On success (0): xn, k[6] =
- * f(xn) (first same as last), the error scaled as nav_error_norm's in *err, and h |lambda|
- * estimated from the last two stages in *stiffness (may be NULL).  Else the failing stage's code. */
-int nav_dopri5_step(nav_rhs_fn f, void *ctx, int n, const double *x, double k[7][6], double h,
-                    double atol, double rtol, double scale, double *xn, double *err, double *stiffness);
+/* One Dormand-Prince 5(4) step of size h from x (n values of a state of dimensions d) with k[0] = f(x).
+ * On success (0): xn (NAV_MAX_X values, zero past n), k[6] = f(xn) (first same as last), the error
+ * scaled as nav_error_norm's in *err, and h |lambda| estimated from the last two stages in *stiffness
+ * (may be NULL).  Else the failing stage's code. */
+int nav_dopri5_step(nav_rhs_fn f, void *ctx, const nav_dims *d, int n, const double *x, double k[7][NAV_MAX_X],
+                    double h, double atol, double rtol, double scale, double *xn, double *err, double *stiffness);
 /* One step of the L-stable Rosenbrock method ROS2 (Verwer et al. 1999) from x with f0 = f(x):
- * xn, fn = f_end(xn) (f_end may also update the context's Jacobian) and est, the embedded
+ * xn (NAV_MAX_X values, zero past n), fn = f_end(xn) (f_end may also update the context's Jacobian) and est, the embedded
  * order-1 error vector.  Returns 0, or the failing stage's code. */
 int nav_ros2_step(nav_rhs_fn f, nav_rhs_fn f_end, nav_solve_fn solve, void *ctx, int n, const double *x,
                   const double *f0, double h, double *xn, double *fn, double *est);
-/* max_i |e_i| / (atol_i + rtol max(|x_i|, |xn_i|)): the scaled norm of an error estimate of a state (theta, x, y
- * [, their rates]), atol_i = atol for theta and atol * scale for lengths (the body's scale): the same at any size. */
-double nav_error_norm(int n, const double *x, const double *xn, const double *e, double atol, double rtol,
-                      double scale);
+/* max_i |e_i| / (atol_i + rtol max(|x_i|, |xn_i|)): the scaled norm of an error estimate of n values of a
+ * state of dimensions d, atol_i = atol for angles and atol * scale for lengths and their rates (the body's
+ * scale): the same at any size. */
+double nav_error_norm(const nav_dims *d, int n, const double *x, const double *xn, const double *e, double atol,
+                      double rtol, double scale);
 /* The step-size factor after an accepted step of scaled error err, for a method of that order. */
 double nav_grow(double err, double order);
 /* The step-size factor after a step rejected for its error. */
@@ -211,12 +232,15 @@ long nav_record_slot(nav_record *r, double t, int force);
 
 /* ---- verdict.c ---------------------------------------------------------------------- */
 
-/* The pose error |q - q*| (theta wrapped to (-pi, pi]), lengths in units of scale: the pose, not its chart. */
-double nav_pose_error(const double *x, const double *goal_q, double scale);
+/* The pose error |q - q*| of x = (q, qdot), lengths in units of scale: the rotation's components wrapped to
+ * (-pi, pi] (theta's in the plane: the pose, not its chart; a body in space needs its own rotation
+ * distance, which this componentwise one is not). */
+double nav_pose_error(const nav_dims *d, const double *x, const double *goal_q, double scale);
 
 /* When a run ends: at the goal (pose error and, second order, speed within tol, both with lengths in
  * units of scale), diverged (|x_i| >= diverged_at), out of time or out of steps. */
 typedef struct {
+    const nav_dims *dims;
     const double *goal_q;
     double tol, t_max, max_steps, diverged_at;
     int second_order;
@@ -228,11 +252,12 @@ int nav_verdict(const nav_limits *lim, double t, const double *x, long steps);
 
 /* ---- plants.c ----------------------------------------------------------------------- */
 
+/* A plant of any dimensions d: the state x = (q, qdot) (2 d->nq values), the command u (d->nu). */
 typedef struct {
     /* dx/dt of state x = (q, qdot) under command u (velocity or torque) */
-    void (*flow)(const double *x, const double *u, double *dx);
+    void (*flow)(const nav_dims *d, const double *x, const double *u, double *dx);
     /* the exact motion over tau seconds with u held */
-    void (*hold)(const double *x, const double *u, double tau, double *xs);
+    void (*hold)(const nav_dims *d, const double *x, const double *u, double tau, double *xs);
 } nav_plant;
 
 extern const nav_plant NAV_PLANTS[NAV_N_PLANT];
@@ -241,17 +266,19 @@ extern const nav_plant NAV_PLANTS[NAV_N_PLANT];
 
 /* Whether state x is inside V, for a loop's own notion of it. */
 typedef int (*nav_inside_fn)(void *ctx, const double *x);
-/* |qdot| of a state x = (q, qdot). */
-double nav_speed(const double *x);
+/* The length of the straight step of the body's origin (the pose's translation) from pose a to b. */
+double nav_step_length(const nav_dims *d, const double *a, const double *b);
+/* |qdot| of a state x = (q, qdot) of dimensions d. */
+double nav_speed(const nav_dims *d, const double *x);
 
 /* One period T of a zero-order hold: xs = the state after T, checked inside V at `substeps`
- * evenly spaced points (stopping at the first outside); adds the body origin's path length to
- * *path (if not NULL).  Returns 1 if every check was inside. */
-int nav_hold_period(const nav_plant *plant, nav_inside_fn inside, void *ctx, const double *x, const double *u,
-                    double T, int substeps, double *xs, double *path);
+ * evenly spaced points (stopping at the first outside); adds the body origin's path length (the
+ * translation's, straight between the points) to *path (if not NULL).  Returns 1 if every check was inside. */
+int nav_hold_period(const nav_plant *plant, const nav_dims *d, nav_inside_fn inside, void *ctx, const double *x,
+                    const double *u, double T, int substeps, double *xs, double *path);
 
-/* |u| scaled down to umax if umax > 0 (same direction). */
-void nav_limit(double *u, double umax);
+/* |u| (n values) scaled down to umax if umax > 0 (same direction). */
+void nav_limit(double *u, int n, double umax);
 
 /* The certificate of a law at state x (phi's order, or its second-order energy): 0 outside V. */
 typedef int (*nav_certificate_fn)(void *ctx, const double *x, double *value);
@@ -272,6 +299,7 @@ static inline int nav_substeps(double substeps)
  * visibility checks, the command limit (0: none) and the plant's order. */
 typedef struct {
     const nav_plant *plant;
+    const nav_dims *dims;                 /* second order: fully actuated (nu = nq) */
     nav_certificate_fn certificate;
     void *ctx;
     double hold;
@@ -302,6 +330,7 @@ long nav_simulate(const nav_navfn *fn, const double *x0, const double *geometry,
 
 /* The inputs of a camera loop: the true geometry, the law's model of it, the goal as the law knows it. */
 typedef struct {
+    const nav_dims *dims;                 /* the body's and the plant's (NAV_PLANAR: the 1-D camera's servo) */
     const nav_navfn *fn;
     const double *truth, *model, *goal, *zstar, *qstar, *goal_q;
     const nav_servo_options *servo;       /* the law's servo */

@@ -16,14 +16,14 @@ int nav_servo_law(nav_servo *s, const double *zm, const double *qh, const double
     if (st != NAV_LAW_OK) return st;
     if (!second_order(s)) {
         for (int i = 0; i < 3; ++i) u[i] = -OPT(gain) * e[i];
-        nav_limit(u, OPT(umax));
+        nav_limit(u, 3, OPT(umax));
         return NAV_LAW_OK;
     }
     double drive[3], brake[3];            /* a torque limit serves the damping first: the energy must fall */
     for (int i = 0; i < 3; ++i) drive[i] = -OPT(gain) * e[i] + b[i], brake[i] = -s->damping * qdot[i];
-    nav_limit(brake, OPT(umax));
+    nav_limit(brake, 3, OPT(umax));
     double room = OPT(umax) - nav_norm(brake, 3);
-    if (OPT(umax) > 0 && room > 0) nav_limit(drive, room);
+    if (OPT(umax) > 0 && room > 0) nav_limit(drive, 3, room);
     else if (OPT(umax) > 0) memset(drive, 0, sizeof drive);
     for (int i = 0; i < 3; ++i) u[i] = drive[i] + brake[i];
     return NAV_LAW_OK;
@@ -78,11 +78,11 @@ static int robustly_inside(void *ctx, const double *x)
  * body has turned at most NAV_SERVO_STEP radians and moved at most NAV_SERVO_STEP times its depth. */
 static int is_step(nav_servo *s, const double *qh, const double *u, const double *z0, double depth0)
 {
-    double x[6], z[3], v, depth[3], vis, ze = s->model[0] * s->model[NAV_PREPARED_TAN_ALPHA];
+    double x[NAV_MAX_X], z[3], v, depth[3], vis, ze = s->model[0] * s->model[NAV_PREPARED_TAN_ALPHA];
     if (fabs(OPT(hold) * u[0]) > NAV_SERVO_STEP || OPT(hold) * hypot(u[1], u[2]) > NAV_SERVO_STEP * depth0) return 0;
     int substeps = nav_substeps(OPT(substeps));
     for (int k = 1; k <= substeps; ++k) {
-        NAV_PLANTS[NAV_PLANT_FIRST_ORDER].hold(qh, u, OPT(hold) * k / substeps, x);
+        NAV_PLANTS[NAV_PLANT_FIRST_ORDER].hold(&NAV_PLANAR, qh, u, OPT(hold) * k / substeps, x);
         nav_call(&s->work, navservo_sense, x, s->model, NULL, z, &v, depth, &vis);
         if (!(vis > 0.5)) return 0;
         for (int i = 0; i < 3; ++i) if (fabs(z[i] - z0[i]) > NAV_SERVO_STEP * ze) return 0;
@@ -109,11 +109,12 @@ static int command_at(nav_servo *s, const double *zm, const double *qh, const do
     int st = nav_servo_law(s, zm, qh, qdot, u);
     if (st == NAV_LAW_OK && s->certified) {
         if (!second_order(s)) bound_step(s, qh, u);
-        double x0[6] = {qh[0], qh[1], qh[2], 0, 0, 0};
+        double x0[NAV_MAX_X] = {qh[0], qh[1], qh[2], 0, 0, 0};
         if (second_order(s)) for (int i = 0; i < 3; ++i) x0[3 + i] = qdot[i];
-        nav_hold_check h = {&NAV_PLANTS[OPT(plant)], certificate, s, OPT(hold), nav_substeps(OPT(substeps)),
-                            OPT(umax), second_order(s),
-                            OPT(estimator) == NAV_ESTIMATOR_EKF && OPT(noise) > 0 ? robustly_inside : NULL};
+        nav_hold_check h = {.plant = &NAV_PLANTS[OPT(plant)], .dims = &NAV_PLANAR, .certificate = certificate, .ctx = s,
+                            .hold = OPT(hold), .substeps = nav_substeps(OPT(substeps)), .umax = OPT(umax),
+                            .second_order = second_order(s),
+                            .robust = OPT(estimator) == NAV_ESTIMATOR_EKF && OPT(noise) > 0 ? robustly_inside : NULL};
         if (!nav_shorten_hold(&h, x0, u) && h.robust) return NAV_LAW_UNCERTAIN;
     }
     return st;
@@ -123,7 +124,7 @@ static int command_at(nav_servo *s, const double *zm, const double *qh, const do
 static void stop(const nav_servo *s, const double *qdot, double *u)
 {
     for (int i = 0; i < 3; ++i) u[i] = second_order(s) ? -OPT(damping) * qdot[i] : 0.0;
-    nav_limit(u, OPT(umax));
+    nav_limit(u, 3, OPT(umax));
 }
 
 /* One period of the command held: the model plant's displacement, pushed onto the recent

@@ -110,7 +110,7 @@ static int rhs(void *ctx, const double *x, double *dx)
     sim_ctx *c = ctx;
     double u[3];
     if (!control(c, x, u, &c->phi, &c->omp)) return NAV_END_LEFT_VIEW;
-    c->plant->flow(x, u, dx);
+    c->plant->flow(&NAV_PLANAR, x, u, dx);
     if (rescaled(c)) for (int i = 0; i < 6; ++i) dx[i] *= 1.0 / c->omp;
     return 0;
 }
@@ -175,7 +175,7 @@ static void finish(const sim_ctx *c, double *res, int reason, double t, const do
 {
     res[NAV_SIM_RES_REASON] = reason;
     res[NAV_SIM_RES_T] = t;
-    res[NAV_SIM_RES_ERROR] = nav_pose_error(x, c->limits.goal_q, c->limits.scale);
+    res[NAV_SIM_RES_ERROR] = nav_pose_error(&NAV_PLANAR, x, c->limits.goal_q, c->limits.scale);
     res[NAV_SIM_RES_STEPS] = steps;
     res[NAV_SIM_RES_REJECTED] = rejected;
     res[NAV_SIM_RES_EVALS] = c->evals;
@@ -191,7 +191,7 @@ static void record(sim_ctx *c, nav_record *r, double t, const double *x, double 
     long k = nav_record_slot(r, t, force);
     if (k < 0) return;
     double p, o;
-    memcpy(r->channel[0] + 6 * k, x, 6 * sizeof(double));
+    memcpy(r->channel[0] + r->width[0] * k, x, r->width[0] * sizeof(double));
     r->channel[1][k] = phi;
     r->channel[2][k] = omp;
     if (!control(c, x, r->channel[3] + 3 * k, &p, &o)) for (int i = 0; i < 3; ++i) r->channel[3][3 * k + i] = NAN;
@@ -199,8 +199,9 @@ static void record(sim_ctx *c, nav_record *r, double t, const double *x, double 
 
 static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
 {
-    int n = second_order(c) ? 6 : 3;
-    double k[7][6], xn[6], est[6], phi, omp, kin, err, stiffness = 0, t = 0, h = c->run->h0;
+    const nav_dims *d = &NAV_PLANAR;       /* the planar navigation function's problem */
+    int n = second_order(c) ? 2 * d->nq : d->nq;
+    double k[7][NAV_MAX_X], xn[NAV_MAX_X], est[NAV_MAX_X], phi, omp, kin, err, stiffness = 0, t = 0, h = c->run->h0;
     long steps = 0, rejected = 0;
     int implicit = 0, stiff_steps = 0;
     memset(k, 0, sizeof k);
@@ -209,12 +210,12 @@ static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
     omp = c->omp;
     kin = c->kin;
     double L = c->run->scale;                        /* lengths in units of the body's scale: the same for any size */
-    h = fmin(h, 1e-2 * (1 + nav_scaled_norm(x, n, L)) / fmax(nav_scaled_norm(k[0], n, L), 1e-300));  /* moves ~1 % */
+    h = fmin(h, 1e-2 * (1 + nav_scaled_norm(d, x, n, L)) / fmax(nav_scaled_norm(d, k[0], n, L), 1e-300));  /* ~1 % */
     double min_omp = omp;
     record(c, r, t, x, phi, omp, 1);
     for (;;) {
         int end = nav_verdict(&c->limits, t, x, steps + rejected);
-        if (end < 0 && h * nav_scaled_norm(k[0], n, L) < 1e-15 * (1 + nav_scaled_norm(x, n, L)))
+        if (end < 0 && h * nav_scaled_norm(d, k[0], n, L) < 1e-15 * (1 + nav_scaled_norm(d, x, n, L)))
             end = NAV_END_STALLED;                                                  /* no longer moving */
         if (end >= 0) { finish(c, res, end, t, x, steps, rejected, phi, omp, min_omp); break; }
         if (t + h > c->run->t_max) h = c->run->t_max - t;
@@ -223,14 +224,14 @@ static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
         if (stiff) c->ros2_s = 1 / omp;
         int failed = implicit ? nav_ros2_step(rhs, field_and_jacobian, solve_first, c, 3, x, k[0], h, xn, k[6], est)
                    : stiff ? nav_ros2_step(rhs, rhs, solve_second, c, 6, x, k[0], h, xn, k[6], est)
-                           : nav_dopri5_step(rhs, c, n, x, k, h, c->run->atol, c->run->rtol, L, xn, &err, &stiffness);
+                           : nav_dopri5_step(rhs, c, d, n, x, k, h, c->run->atol, c->run->rtol, L, xn, &err, &stiffness);
         if (failed) { h *= 0.25; ++rejected; continue; }       /* a stage left V */
         if (implicit) {                     /* the error filtered by W^-1: stiff components do not limit h */
             double fe[3];
             solve_first(c, (1 + 1 / sqrt(2.0)) * h, est, fe);
-            err = nav_error_norm(3, x, xn, fe, c->run->atol, fmax(c->run->rtol, 1e-5), L);
+            err = nav_error_norm(d, 3, x, xn, fe, c->run->atol, fmax(c->run->rtol, 1e-5), L);
         } else if (stiff) {                 /* the velocity is slaved to the slow manifold: control position */
-            err = nav_error_norm(3, x, xn, est, c->run->atol, fmax(c->run->rtol, 1e-5), L);
+            err = nav_error_norm(d, 3, x, xn, est, c->run->atol, fmax(c->run->rtol, 1e-5), L);
         }
         if (!(err <= 1) || !descends(c, phi, omp, kin, c->phi, c->omp, c->kin)) {
             h *= !(err <= 1) ? nav_shrink(err, order) : 0.5;
@@ -285,14 +286,15 @@ static void held_command(sim_ctx *c, const double *x, double *u, double *phi, do
 {
     control(c, x, u, phi, omp);
     if (!c->o->safe_hold) return;
-    nav_hold_check h = {c->plant, certificate, c, c->o->hold, nav_substeps(c->o->substeps),
-                        second_order(c) ? 0 : c->o->vmax, second_order(c), NULL};
+    nav_hold_check h = {.plant = c->plant, .dims = &NAV_PLANAR, .certificate = certificate, .ctx = c,
+                        .hold = c->o->hold, .substeps = nav_substeps(c->o->substeps),
+                        .umax = second_order(c) ? 0 : c->o->vmax, .second_order = second_order(c), .robust = NULL};
     nav_shorten_hold(&h, x, u);
 }
 
 static void run_sampled(sim_ctx *c, double *x, nav_record *r, double *res)
 {
-    double u[3], xs[6], phi, omp, t = 0;
+    double u[3], xs[NAV_MAX_X], phi, omp, t = 0;
     long steps = 0;
     int sub = nav_substeps(c->o->substeps);
     held_command(c, x, u, &phi, &omp);
@@ -301,7 +303,7 @@ static void run_sampled(sim_ctx *c, double *x, nav_record *r, double *res)
     for (;;) {
         int end = nav_verdict(&c->limits, t, x, steps);
         if (end >= 0) { finish(c, res, end, t, x, steps, 0, phi, omp, min_omp); break; }
-        if (!nav_hold_period(c->plant, inside, c, x, u, c->o->hold, sub, xs, NULL)) {
+        if (!nav_hold_period(c->plant, &NAV_PLANAR, inside, c, x, u, c->o->hold, sub, xs, NULL)) {
             memcpy(x, xs, sizeof xs);
             finish(c, res, NAV_END_LEFT_VIEW, t + c->o->hold, x, steps, 0, NAN, NAN, min_omp);
             record(c, r, t + c->o->hold, x, NAN, NAN, 1);
@@ -323,10 +325,11 @@ long nav_simulate(const nav_navfn *fn, const double *x0, const double *geometry,
 {
     sim_ctx c = {.fn = fn, .geometry = geometry, .goal = goal, .o = o, .run = run, .evals = 0};
     c.plant = &NAV_PLANTS[o->plant];
-    c.limits = (nav_limits){goal_q, run->tol, run->t_max, (double)run->max_steps, INFINITY, second_order(&c),
-                            run->scale};
-    double x[6];
-    memcpy(x, x0, sizeof x);
+    c.limits = (nav_limits){.dims = &NAV_PLANAR, .goal_q = goal_q, .tol = run->tol, .t_max = run->t_max,
+                            .max_steps = (double)run->max_steps, .diverged_at = INFINITY,
+                            .second_order = second_order(&c), .scale = run->scale};
+    double x[NAV_MAX_X] = {0};
+    memcpy(x, x0, 6 * sizeof *x0);        /* (q, qdot) of the planar body */
     if (!second_order(&c)) for (int i = 3; i < 6; ++i) x[i] = 0;
     c.far_inertia = nav_far_inertia_at(&c.work, fn, goal_q, geometry, goal, run->scale);
     if (!inside(&c, x)) {
