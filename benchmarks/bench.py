@@ -9,7 +9,7 @@ import io
 from pathlib import Path
 
 from navservo.derive import bench
-from written import provenance
+from navservo.results import provenance
 
 if __name__ == "__main__":
     p = argparse.ArgumentParser(description=bench.__doc__.splitlines()[0])

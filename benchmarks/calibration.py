@@ -24,7 +24,7 @@ from navservo import compare, config
 from navservo.controller import EdgeController
 from navservo.geometry import Camera, Edge
 from navservo.options import PLANTS
-from written import provenance
+from navservo.results import provenance
 
 CLASSICAL = ("pbvs", "ibvs-current", "ibvs-desired", "ibvs-mean")
 COLUMNS = ("none", "focal +10%", "focal -10%", "focal +30%", "focal -30%", "spacing +10%", "spacing -10%",

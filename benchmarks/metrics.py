@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 import navservo as nv
-from written import provenance
+from navservo.results import provenance
 
 
 def main() -> None:

@@ -19,7 +19,7 @@ import numpy as np
 
 import navservo as nv
 from navservo import robot
-from written import provenance
+from navservo.results import provenance
 
 
 def pixel_error(hyb, q) -> float:

@@ -29,7 +29,7 @@ from .geometry import Camera, Edge, geometry_vector, pose_from_image, sense
 from .options import PLANTS, Options
 from .parallel import Progress, run_jobs
 from .registry import Law
-from .results import Trajectory, staged, write_atomic
+from .results import Trajectory, provenance, staged, write_atomic
 from .simulate import random_starts
 
 RESULTS = list(registry.COMPARE_RESULTS)
@@ -393,7 +393,7 @@ def _pilot(controller: EdgeController, laws, plants, starts: dict, settle: float
 def report(controller: EdgeController, comparison: Comparison) -> str:
     """Markdown: the problem, every law with its gains, the loop's settings, and the table."""
     g = controller.goal
-    lines = [f"# navservo compare (seed {comparison.seed})", "",
+    lines = [f"# navservo compare (seed {comparison.seed})", "", provenance() + ".", "",
              f"Problem: {controller.camera}, {controller.edge}, goal q* = ({g[0]:g}, {g[1]:g}, {g[2]:g}), "
              f"k = {controller.k:g}, blow-up {controller.blowup}.", "",
              "| law | gain | damping K_d (second order) | law |", "|---|---:|---:|---|"]
@@ -562,7 +562,7 @@ def polygon_report(hybrid, comparison: PolygonComparison) -> str:
     """Markdown: the polygon, camera, goal and the table."""
     g = hybrid.goal
     return "\n".join([
-        f"# navservo compare-polygon (seed {comparison.seed})", "",
+        f"# navservo compare-polygon (seed {comparison.seed})", "", provenance() + ".", "",
         f"Problem: {hybrid.polygon}, {hybrid.camera}, goal edge {hybrid.goal_edge} at q* = "
         f"({g[0]:g}, {g[1]:g}, {g[2]:g}), k = {hybrid.k:g}, metric {hybrid.metric}.", "",
         f"Starts uniform over the poses of {hybrid.start_box} where some edge is in view. The hybrid servo "

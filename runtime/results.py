@@ -6,7 +6,10 @@ import io
 import json
 import os
 import secrets
+import shlex
 import shutil
+import subprocess
+import sys
 import zipfile
 import zlib
 from collections.abc import Iterator
@@ -20,6 +23,34 @@ from .registry import END_REASONS, PLANTS
 
 #: How a run ends (``Trajectory.reason``, ``MonteCarlo.reasons``).
 REASONS = END_REASONS
+
+#: The checkout navservo runs from, if it is one (an editable install), and the code that makes the numbers.
+_CHECKOUT = Path(__file__).resolve().parent.parent
+_CODE = ("runtime", "derive", "generated", "benchmarks", "pyproject.toml")
+
+
+def commit() -> str:
+    """The checkout's short commit hash, with "+ changes" if the code that makes the numbers (the package, the
+    derivation, the generated C, the benchmarks) differs from it in the work tree; "unknown" outside one."""
+    if not (_CHECKOUT / ".git").exists():
+        return "unknown (not a git checkout)"
+
+    def git(*args: str) -> str:
+        try:
+            return subprocess.run(["git", *args], cwd=_CHECKOUT, capture_output=True, text=True).stdout.strip()
+        except OSError:
+            return ""
+
+    head = git("rev-parse", "--short", "HEAD") or "unknown"
+    return head + (" + changes" if git("status", "--porcelain", "--untracked-files=no", "--", *_CODE) else "")
+
+
+def provenance(prefix: str = "") -> str:
+    """'Written by `<this command>` at commit <hash>': the line under the title of a table a run writes."""
+    program = Path(sys.argv[0]).name if sys.argv and sys.argv[0] else "python"
+    head = [program] if program == "navservo" else ["python", sys.argv[0]] if sys.argv[:1] else ["python"]
+    command = " ".join([*head, *(shlex.quote(a) for a in sys.argv[1:])])
+    return f"Written by `{prefix}{command}` at commit {commit()}"
 
 
 @contextmanager
