@@ -177,3 +177,19 @@ def test_an_interrupted_write_leaves_nothing(tmp_path):
         (stage / "a.csv").write_text("new")
         (stage / "out.txt").write_text("new")
     assert target.read_text() == "new" and sorted(p.name for p in tmp_path.iterdir()) == ["a.csv", "out.txt"]
+
+
+def test_a_written_table_names_its_command_and_commit(monkeypatch):
+    """The comparison's tables carried no commit: provenance() is the line under every written table's title."""
+    import subprocess
+    import sys
+
+    from navservo import results
+
+    head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=results._CHECKOUT, capture_output=True,
+                          text=True).stdout.strip()
+    monkeypatch.setattr(sys, "argv", ["/somewhere/bin/navservo", "compare", "--n", "5", "my file.toml"])
+    line = results.provenance()
+    assert line.startswith("Written by `navservo compare --n 5 'my file.toml'` at commit ") and head in line, line
+    monkeypatch.setattr(results, "_CHECKOUT", results._CHECKOUT / "no-such-folder")
+    assert results.provenance().endswith("at commit unknown (not a git checkout)")
