@@ -12,6 +12,18 @@
  * or, in CMake, find_package(navservo) and link navservo::static or navservo::shared.  Include
  * "servo.h" (installed under P/include/navservo/ with the headers it includes).
  *
+ * Units, throughout: angles in radians; lengths (features, edge frame, poses' x and y, H0) in one
+ * length unit of your choice (the comparison's and the examples' metres); image coordinates z in
+ * the focal length's unit (z = f x / y, the image is (-f tan alpha, f tan alpha)); times in seconds.
+ * A pose q and a velocity qdot are (theta, x, y) and (theta', x', y'); a first-order command u is a
+ * velocity (rad/s, length/s), a second-order command an acceleration of the unit-mass plant
+ * qddot = u (rad/s^2, length/s^2).  Every array argument of three values is three doubles.
+ *
+ * Ownership: the caller allocates every struct and array; the library never allocates, keeps no
+ * pointer to an argument past the call (a nav_servo holds copies, and a pointer to one of the library's
+ * own constant tables; a pointer it returns points into it) and has no global state, so distinct
+ * servos may run in distinct threads (one servo is not to be used by two threads at once).
+ *
  * (a polygon: nav_polygon_servo_* below; examples/polygon_example.c)
  *
  * The servo is what navservo's Python ImageServo and the comparison's camera loop run, bit for bit.
@@ -60,15 +72,33 @@ enum {
     NAV_SERVO_E_VELOCITY = -3,            /* the second-order plant needs a finite velocity qdot */
     NAV_SERVO_E_OVERFLOW = -4             /* the command would not be finite in double (qdot or gain too large) */
 };
+/* (nav_servo_message gives a sentence for each.) */
 
-/* What nav_servo_init returns: 0, or which parameter is wrong (nav_servo_message says why). */
+/* What nav_servo_init returns: 0, or which parameter is wrong (nav_servo_message says why), the
+ * first wrong one in this order:
+ *   NAV_SERVO_E_CAMERA     focal_length not finite and > 0, half_angle not in (0, pi/2), or world_in_camera
+ *                          not finite
+ *   NAV_SERVO_E_EDGE       features not finite and increasing, or edge_frame not finite
+ *   NAV_SERVO_E_K          k not finite and > NAV_K_MIN
+ *   NAV_SERVO_E_BLOWUP     blowup NULL, or no compiled navigation function has this blow-up (for this k)
+ *   NAV_SERVO_E_LAW        law, metric or plant not one of the enumeration's values
+ *   NAV_SERVO_E_GAIN       gain or inertia not finite and > 0, damping or umax not finite and >= 0 (checked
+ *                          whatever the law, metric and plant)
+ *   NAV_SERVO_E_RATE       rate not finite and > 0, or substeps not in 1..NAV_MAX_SUBSTEPS
+ *   NAV_SERVO_E_DELAY      delay not in 0..NAV_SERVO_MAX_DELAY
+ *   NAV_SERVO_E_ESTIMATOR  estimator not one of the enumeration's values
+ *   NAV_SERVO_E_NOISE      noise not finite and >= 0
+ *   NAV_SERVO_E_GOAL       goal not finite, or the edge not in view of the camera there */
 enum {
     NAV_SERVO_E_CAMERA = -10, NAV_SERVO_E_EDGE = -11, NAV_SERVO_E_GOAL = -12, NAV_SERVO_E_K = -13,
     NAV_SERVO_E_BLOWUP = -14, NAV_SERVO_E_LAW = -15, NAV_SERVO_E_GAIN = -16, NAV_SERVO_E_RATE = -17,
     NAV_SERVO_E_DELAY = -18, NAV_SERVO_E_ESTIMATOR = -19, NAV_SERVO_E_NOISE = -20
 };
 
-/* The servo's parameters, as navservo's Python API takes them (Camera, Edge, EdgeController). */
+/* The servo's parameters, as navservo's Python API takes them (Camera, Edge, EdgeController).  C has no
+ * defaults: set every field (a designated initialiser leaves the others 0, which substeps, rate, gain and
+ * inertia refuse).  navservo's choices are examples/servo_example.c's; the gain and inertia its rules give
+ * (nav_servo_inertia, then nav_servo_gain, below). */
 typedef struct {
     double focal_length, half_angle;      /* f > 0, 0 < alpha < pi/2: the image is (-f tan alpha, f tan alpha) */
     double world_in_camera[3];            /* H0 = (theta, x, y) of the world frame in the camera frame */
@@ -76,17 +106,24 @@ typedef struct {
     double edge_frame[3];                 /* the edge frame's pose in the body frame */
     double goal[3];                       /* q* = (theta, x, y), with the edge in view */
     double k;                             /* phi's exponent, > NAV_K_MIN = 7/2 (4 and 6 have specialised code) */
-    const char *blowup;                   /* "rational" (navservo's default) or "tan" */
+    const char *blowup;                   /* "rational" (navservo's default) or "tan"; read during
+                                           * nav_servo_init only (not kept) */
     nav_law_kind law;                     /* NAV_LAW_NF (navservo's), NAV_LAW_IBVS_DESIRED, ... */
     nav_metric_kind metric;               /* NAV_METRIC_IMAGE (default) or NAV_METRIC_IDENTITY */
-    double gain, inertia, damping;        /* u = -gain e (- damping qdot + b, second order); inertia m > 0 */
-    double umax;                          /* |u| limit, 0: none (second order: damping first) */
+    double gain, inertia, damping;        /* u = -gain e (- damping qdot + b, second order), gain > 0 in 1/s;
+                                           * inertia m > 0 of the image metric (image units squared;
+                                           * checked also where unused); damping K_d >= 0 in 1/s, read on
+                                           * the second-order plant only */
+    double umax;                          /* limit on the Euclidean norm |u| of the command's three values
+                                           * (u's units, mixed as they are), 0: none (second order: damping
+                                           * first) */
     nav_plant_kind plant;                 /* NAV_PLANT_FIRST_ORDER (velocity) or NAV_PLANT_SECOND_ORDER (torque) */
-    double rate;                          /* frames a second; the command is held 1 / rate */
+    double rate;                          /* frames a second (Hz), > 0; the command is held 1 / rate s */
     int delay;                            /* known latency, whole frames, 0..NAV_SERVO_MAX_DELAY */
     nav_estimator_kind estimator;         /* NAV_ESTIMATOR_FRAME (one frame) or NAV_ESTIMATOR_EKF */
-    double noise;                         /* the image noise sigma the filter assumes (image units); > 0 with
-                                           * the filter also certifies each command for its sigma points */
+    double noise;                         /* the image noise sigma the filter assumes (image units), >= 0
+                                           * (0: none); > 0 with the filter also certifies each command for
+                                           * its sigma points */
     int substeps;                         /* visibility checks of a held command per period, 1..NAV_MAX_SUBSTEPS */
 } nav_servo_params;
 
@@ -112,31 +149,40 @@ typedef struct {
     nav_work work;
 } nav_servo;
 
-/* Prepare the servo from parameters: 0, or a NAV_SERVO_E_* naming the parameter that is wrong. */
+/* Prepare the servo s (yours; p is read during the call only) from parameters: 0, or a NAV_SERVO_E_* naming
+ * the parameter that is wrong (above).  After a failure s is not a servo: init it again before stepping it.
+ * s and p must not be NULL. */
 int nav_servo_init(nav_servo *s, const nav_servo_params *p);
-/* Prepare the servo from prepared inputs (navservo's Python side): navigation function fn, the
- * model's prepared geometry, the goal input (y*, k), the goal image z* and pose q*, and the options
- * (copied; they are not checked here: nav_servo_init checks its parameters).  Returns 0, or
- * NAV_SERVO_E_GOAL if z* is not an image. */
+/* Prepare the servo from prepared inputs (navservo's Python side): navigation function fn (an entry of
+ * NAV_NAVFNS), the model's prepared geometry (fn->n_geometry values), the goal input (y*, k; fn->n_goal
+ * values), the goal image z* and pose q* (3 values each), and the options (all copied; they are not checked
+ * here: nav_servo_init checks its parameters).  Returns 0, NAV_SERVO_E_BLOWUP if fn's inputs exceed
+ * NAV_SERVO_MAX_INPUT, or NAV_SERVO_E_GOAL if the model's image of q* is not finite.  fn is kept (not
+ * copied): it must outlive s, as NAV_NAVFNS' entries do. */
 int nav_servo_setup(nav_servo *s, const nav_navfn *fn, const double *model, const double *goal,
                     const double *zstar, const double *qstar, const nav_servo_options *opt);
-/* Replace the command the servo holds (after a step) with the one actually sent, u: a supervisor
- * running several servos on one body tells each what the body was given, so that their
- * predictions follow the body. */
+/* Replace the command the servo holds (after a step) with the one actually sent, u (3 values, copied; as
+ * nav_servo_step's u, not checked): a supervisor running several servos on one body tells each what the body
+ * was given, so that their predictions follow the body.  Call it between a step and the next. */
 void nav_servo_hold(nav_servo *s, const double *u);
-/* Start over: no frame seen, no command held. */
+/* Start over: no frame seen, no command held (the parameters kept; the next frame may have any finite t). */
 void nav_servo_reset(nav_servo *s);
-/* One frame: z its measured image (NULL: the edge was not detected), t its timestamp (seconds;
- * later than the last frame's: each whole period since it counts as one held command), qdot the
- * velocity now (second-order plant; NULL for the first order).  A z that is not an ordered
- * triple inside the image counts as not detected.  Writes the command to hold to u; returns
- * a NAV_SERVO_* status. */
+/* One frame: z its measured image (3 values in image units; NULL: the edge was not detected), t its
+ * timestamp (seconds; the first frame's any finite t, then later than the last frame's: the time since is
+ * rounded to whole periods 1 / rate, at least 1 and at most NAV_SERVO_MAX_PERIODS, each counted as one period
+ * of the held command), qdot the velocity now (3 values; second-order plant; ignored, and may be NULL, for
+ * the first order).  A finite z that is not an ordered triple inside the image counts as not detected.
+ * Writes the command to hold (3 values) to u and returns a NAV_SERVO_* status (>= 0); or returns a
+ * NAV_SERVO_E_* (< 0: z not finite, t, qdot, overflow) and leaves u and the servo as they were.  u may be
+ * the same array as z or qdot. */
 int nav_servo_step(nav_servo *s, const double *z, double t, const double *qdot, double *u);
-/* The pose estimate now (after the last step), or NULL before the first usable frame. */
+/* The pose estimate now (after the last step; 3 values, theta, x, y), or NULL before the first usable frame.
+ * It points into s: valid while s is, and updated by the next step (read-only). */
 const double *nav_servo_pose(const nav_servo *s);
-/* The filter's covariance of that estimate (3x3, row-major), or NULL (no filter, or no estimate yet). */
+/* The filter's covariance of that estimate (3x3, row-major, in the pose's units squared), or NULL (no filter,
+ * or no estimate yet).  It points into s, as nav_servo_pose's. */
 const double *nav_servo_covariance(const nav_servo *s);
-/* A sentence for a status or error code. */
+/* A sentence for a status or error code: a static string, never NULL ("unknown status" for any other code). */
 const char *nav_servo_message(int code);
 
 /* ---- the polygon servo (polygon.c) ------------------------------------------------------
@@ -273,9 +319,11 @@ int nav_polygon_servo_step(nav_polygon_servo *s, const double *const z[], double
 int nav_polygon_servo_mode(const nav_polygon_servo *s);
 /* Start over: every edge's servo reset (nav_servo_reset), the goal edge acting. */
 void nav_polygon_servo_reset(nav_polygon_servo *s);
-/* The acting edge's pose estimate (nav_servo_pose), or NULL before its first usable frame. */
+/* The acting edge's pose estimate (nav_servo_pose: 3 values pointing into s), or NULL before its first usable
+ * frame. */
 const double *nav_polygon_servo_pose(const nav_polygon_servo *s);
-/* A sentence for a nav_polygon_servo_* return code (the NAV_POLYGON_E_* here, nav_servo_message's otherwise). */
+/* A sentence for a nav_polygon_servo_* return code (the NAV_POLYGON_E_* here, nav_servo_message's otherwise):
+ * a static string, never NULL. */
 const char *nav_polygon_message(int code);
 
 /* ---- the rules (rules.c): the gain and inertia navservo's EdgeController chooses by default ---------- */
@@ -296,8 +344,8 @@ int nav_servo_inertia(const nav_servo_params *p, double *inertia);
  * p->inertia (NAV_METRIC_IMAGE) or I (NAV_METRIC_IDENTITY).  On the first-order plant, held p->rate frames
  * a second, the gain is at most p->rate / (the fastest local rate at gain 1), so that one period moves the
  * fastest mode by at most its whole error (a zero-order hold is unstable past twice that): below the
- * goal's fastest local rate (5.31 a second for navservo's default problem) it is smaller.  This is the
- * gain navservo's ImageServo holds (EdgeController.sampled_gain).  Reads what nav_servo_inertia reads, the
+ * goal's fastest local rate it is smaller.  This is the gain navservo's ImageServo holds
+ * (EdgeController.sampled_gain).  Reads what nav_servo_inertia reads, the
  * metric, the plant, (first order) the rate and (image metric) the inertia, so call it after choosing the
  * inertia.  Writes *gain and returns 0, or returns the NAV_SERVO_E_* naming what is wrong (as
  * nav_servo_inertia; NAV_SERVO_E_LAW for the metric or plant, NAV_SERVO_E_GAIN for an inertia that is not
