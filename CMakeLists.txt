@@ -34,7 +34,8 @@ set(NAVSERVO_HEADERS
 
 # Strict IEEE arithmetic, no FMA contraction: every build computes the same bits.  No errno and no
 # trapping math change no value; they let the batch kernels' selects and sqrt vectorise.
-set(NAVSERVO_C_OPTIONS -O2 -fno-fast-math -ffp-contract=off -fno-math-errno -fno-trapping-math)
+set(NAVSERVO_C_OPTIONS $<IF:$<CONFIG:Debug>,-O0,-O2> -fno-fast-math -ffp-contract=off -fno-math-errno
+    -fno-trapping-math)
 if(CMAKE_C_COMPILER_ID MATCHES "GNU")
     list(APPEND NAVSERVO_C_OPTIONS -fno-semantic-interposition)
 endif()
@@ -78,6 +79,10 @@ if(NAVSERVO_LIBRARIES)
     install(FILES ${NAVSERVO_HEADERS} DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/navservo COMPONENT c)
     install(EXPORT navservoTargets NAMESPACE navservo:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/navservo
             FILE navservoConfig.cmake COMPONENT c)
+    include(CMakePackageConfigHelpers)
+    write_basic_package_version_file(navservoConfigVersion.cmake COMPATIBILITY SameMajorVersion)
+    install(FILES ${CMAKE_CURRENT_BINARY_DIR}/navservoConfigVersion.cmake
+            DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/navservo COMPONENT c)
     # navservo.pc finds its prefix from where it lies, so `cmake --install --prefix P` may choose any P.
     file(RELATIVE_PATH NAVSERVO_PC_PREFIX "/p/${CMAKE_INSTALL_LIBDIR}/pkgconfig" "/p")
     string(REGEX REPLACE "/$" "" NAVSERVO_PC_PREFIX "${NAVSERVO_PC_PREFIX}")
@@ -99,6 +104,14 @@ endif()
 # The Python extension (pip install: scikit-build-core sets SKBUILD): the same sources with ext.c,
 # compiled into one module with link-time optimisation.
 if(SKBUILD)
+    # runtime/ is copied into the wheel as it is (pyproject.toml's force-include), after this build's
+    # install: an extension left there by another build (setuptools built in place) would replace this one.
+    file(GLOB NAVSERVO_STALE "${CMAKE_CURRENT_SOURCE_DIR}/runtime/_ext*")
+    list(FILTER NAVSERVO_STALE EXCLUDE REGEX "\\.pyi$")
+    if(NAVSERVO_STALE)
+        message(FATAL_ERROR "navservo: remove ${NAVSERVO_STALE}: a build output left in the source tree would "
+                            "replace the extension this build makes (rm runtime/_ext*.so, then install again)")
+    endif()
     find_package(Python REQUIRED COMPONENTS Interpreter Development.Module)
     Python_add_library(_ext MODULE WITH_SOABI runtime/c/ext.c ${NAVSERVO_SOURCES})
     navservo_target(_ext)

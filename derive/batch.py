@@ -270,8 +270,9 @@ def emit(functions: list[ca.Function], block: int = BLOCK) -> tuple[str, str]:
         libmvec += f"\n#define nav_vec_{fn} {fn}"
     header = ("/* Batch kernels over navservo_generated.h's functions (navservo.derive.batch).  Do not edit. */\n"
               "#ifndef NAVSERVO_BATCH_H\n#define NAVSERVO_BATCH_H\n#include \"navservo_generated.h\"\n\n"
+              "#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n"
               "/* <function>_batch(n, arg, res): arg[0] and every res[j] hold n rows (none may be NULL), the\n"
               " * other inputs are shared by every row; bit-identical to calling <function> on each row. */\n"
-              + "\n".join(decls) + "\n\n#endif\n")
+              + "\n".join(decls) + "\n\n#ifdef __cplusplus\n}\n#endif\n\n#endif\n")
     source = HEADER.format(block=block, libmvec=libmvec) + "\n" + "\n".join(defs)
     return header, source

@@ -3,6 +3,10 @@
 #define NAVSERVO_BATCH_H
 #include "navservo_generated.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* <function>_batch(n, arg, res): arg[0] and every res[j] hold n rows (none may be NULL), the
  * other inputs are shared by every row; bit-identical to calling <function> on each row. */
 int navservo_prepare_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
@@ -31,5 +35,9 @@ int navservo_evalh6_tan_batch(casadi_int n, const casadi_real **arg, casadi_real
 int navservo_image_tan_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_image4_tan_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_image6_tan_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

@@ -22,6 +22,10 @@ def cmd_generate(args) -> int:
     from navservo.parallel import Status
 
     out = Path(args.dir)
+    if args.check and not (out / codegen.MANIFEST).is_file():
+        print(f"navservo generate: {out}: no generated code to check here (no {codegen.MANIFEST}): --check compares "
+              "a source checkout's generated/ folder (--dir names it)", file=sys.stderr)
+        return 2
     status = Status(f"navservo generate{' --check' * args.check}")
     status("deriving with SymPy and generating with CasADi")
     if args.check:
@@ -40,7 +44,8 @@ def cmd_generate(args) -> int:
     status.clear()
     for f in files:
         print(f"wrote {f}")
-    print(f"derived and generated in {time.perf_counter() - t0:.1f} s; rebuild with `pip install -e .`")
+    print(f"derived and generated in {time.perf_counter() - t0:.1f} s; rebuild the extension (in a source checkout: "
+          "`pip install -e .`)")
     return 0
 
 
@@ -257,6 +262,8 @@ def out_dir(text: str) -> Path:
     """An argparse type: a folder that exists or can be made, checked before any work by making (and
     removing) a folder in it or in its nearest existing parent, as the run's writers will (this also
     catches read-only and virtual file systems such as /sys and /proc, whatever their permission bits say)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a folder, got an empty name")
     path = Path(text)
     probe = path
     while not probe.exists():
@@ -268,8 +275,20 @@ def out_dir(text: str) -> Path:
     try:
         os.rmdir(tempfile.mkdtemp(prefix=".navservo-probe-", dir=probe))
     except OSError as exc:
-        raise argparse.ArgumentTypeError(f"cannot make or write {text}: {probe} is not a writable folder "
+        raise argparse.ArgumentTypeError(f"cannot make or write {text}: no folder can be made in {probe} "
                                          f"({exc.strerror})") from None
+    return path
+
+
+def out_file(text: str) -> Path:
+    """An argparse type: a file to write, checked before any work: not a folder, in a folder that exists or
+    can be made and is writable (``out_dir``)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a file name, got an empty name")
+    path = Path(text)
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text} is a folder, not a file")
+    out_dir(str(path.parent))
     return path
 
 
@@ -328,6 +347,8 @@ def build_parser() -> argparse.ArgumentParser:
                                 "Image-based visual servoing of a planar rigid body with navigation "
                                 "functions (Cowan & Koditschek).",
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    from navservo import __version__
+    p.add_argument("--version", action="version", version=f"navservo {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     d = sub.add_parser("demo", help="the main job: the paper's triangle servoed to its goal, with pictures",
@@ -425,7 +446,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "SymEngine's LLVM Lambdify (if installed), casadi.Function (single, map), the "
                                    "simulator, generate and compile times, and instruction counts. Prints a table "
                                    "of figures and ratios to navservo; medians over repeats.")
-    b.add_argument("--json", metavar="FILE", help="also write every figure to FILE as JSON")
+    b.add_argument("--json", metavar="FILE", type=out_file, help="also write every figure to FILE as JSON")
     b.add_argument("--n", type=at_least(10), default=100_000, help="states in a batch (default: %(default)s)")
     b.add_argument("--repeats", type=at_least(1), default=5, help="repeats per figure (default: %(default)s)")
     b.set_defaults(run=cmd_bench, needs=("derive",))
@@ -436,7 +457,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "Rebuild the extension afterwards (pip install -e .).")
     g.add_argument("--check", action="store_true",
                    help="do not write; exit 1 and name the files that differ if generated/ is stale")
-    g.add_argument("--dir", default=str(_default_generated_dir()),
+    g.add_argument("--dir", default=str(_default_generated_dir()), type=out_dir,
                    help="the generated/ folder (default: %(default)s)")
     g.set_defaults(run=cmd_generate, needs=("derive",))
 

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from navservo import cli, config
+from navservo import __version__, cli, config
 
 EXAMPLE = Path(config.__file__).resolve().parent / "examples" / "triangle.toml"
 
@@ -182,6 +182,7 @@ def test_generate_says_what_it_is_doing_on_a_terminal(capsys, monkeypatch, tmp_p
 
     monkeypatch.setattr(parallel, "interactive", lambda: True)
     monkeypatch.setattr(codegen, "check", lambda out: [])
+    (tmp_path / codegen.MANIFEST).write_text("{}")          # a generated/ folder to check
     assert cli.main(["generate", "--check", "--dir", str(tmp_path)]) == 0
     err = capsys.readouterr().err
     assert err == "\rnavservo generate --check: deriving with SymPy and generating with CasADi ...\x1b[K\r\x1b[K"
@@ -257,3 +258,25 @@ def test_verify_help_names_every_claim_verify_checks():
     for i in range(1, len(titles) + 1):
         assert f"({i})" in text, i
     assert f"({len(titles) + 1})" not in text
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["bench", "--json", "/proc/x/y.json", "--n", "10"], "argument --json: cannot make or write /proc/x"),
+    (["bench", "--json", "{folder}"], "is a folder, not a file"),
+    (["generate", "--dir", "/proc/x"], "argument --dir: cannot make or write /proc/x"),
+    (["generate", "--check", "--dir", "{folder}"], "no generated code to check here (no manifest.json)"),
+    (["sweep", "--n", "5", "--out", ""], "argument --out: expected a folder, got an empty name"),
+])
+def test_output_paths_are_checked_before_any_work(tmp_path, argv, message):
+    """bench --json and generate --dir ran the whole benchmark (or derivation) and then failed with a traceback;
+    --out "" wrote into the current folder; generate --check outside a checkout printed ten lines."""
+    argv = [a.replace("{folder}", str(tmp_path)) for a in argv]
+    r = subprocess.run([sys.executable, "-m", "navservo.cli", *argv], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert r.stderr.strip().splitlines()[-1].startswith("navservo ") and list(tmp_path.iterdir()) == []
+    assert r.stdout == ""                     # refused before any work: nothing derived, measured or printed
+
+
+def test_version():
+    r = subprocess.run([sys.executable, "-m", "navservo.cli", "--version"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.strip() == f"navservo {__version__}"

@@ -68,12 +68,26 @@ def test_the_c_library_page_builds_installs_and_links_as_it_says(tmp_path):
 
 def test_the_installed_library_is_a_cmake_package(installed, tmp_path):
     (tmp_path / "CMakeLists.txt").write_text(
-        "cmake_minimum_required(VERSION 3.18)\nproject(user C)\nfind_package(navservo REQUIRED)\n"
+        "cmake_minimum_required(VERSION 3.18)\nproject(user C)\nfind_package(navservo 0.1 REQUIRED)\n"
         f"add_executable(servo_example {ROOT / 'examples/servo_example.c'})\n"
         "target_link_libraries(servo_example PRIVATE navservo::static)\n")
     cmake("-S", tmp_path, "-B", tmp_path / "build", f"-DCMAKE_PREFIX_PATH={installed}")
     cmake("--build", tmp_path / "build")
     assert _converged(_run([tmp_path / "build/servo_example"]))
+
+
+def test_a_cpp_program_links_the_installed_library(installed, tmp_path):
+    """The headers declared no C linkage: a C++ program compiled but did not link (nav_servo_message(int))."""
+    gxx = shutil.which("g++") or shutil.which("c++")
+    assert gxx, "a C++ compiler is required"
+    (tmp_path / "user.cpp").write_text(
+        '#include "servo.h"\n#include <cstdio>\nint main() {\n    nav_servo_params p{};\n    static nav_servo s;\n'
+        '    std::printf("%d %s\\n", nav_servo_init(&s, &p), nav_servo_message(NAV_SERVO_E_CAMERA));\n}\n')
+    env = {"PKG_CONFIG_PATH": str(installed / "lib/pkgconfig"), "PATH": "/usr/bin:/bin"}
+    flags = _run(["pkg-config", "--cflags", "--libs", "navservo"], env=env).split()
+    _run([gxx, "-std=c++17", tmp_path / "user.cpp", "-o", tmp_path / "user", *flags])
+    code, message = _run([tmp_path / "user"]).split(" ", 1)
+    assert int(code) == -10 and "camera" in message
 
 
 def test_the_version_is_stated_once():

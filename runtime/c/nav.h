@@ -28,6 +28,10 @@
 #include "navservo_batch.h"
 #include "navservo_enums.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
 #endif
@@ -341,5 +345,9 @@ typedef struct {
 /* One camera-loop trajectory from x0 = (q0, qdot0, noise seed) (results by NAV_CMP_RES_*); samples
  * of (t, x) into r.  Returns the sample count. */
 long nav_camera_loop(const nav_loop_problem *p, const double *x0, nav_record *r, double *res);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif

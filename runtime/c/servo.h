@@ -41,6 +41,10 @@
 
 #include "nav.h"
 
+#ifdef __cplusplus
+extern "C" {
+#endif
+
 /* The library's version (the project's single statement of it: CMake and pyproject.toml read it here). */
 #define NAVSERVO_VERSION_MAJOR 0
 #define NAVSERVO_VERSION_MINOR 1
@@ -389,5 +393,9 @@ int nav_estimate_frame(nav_servo *s, const double *zm, double *qh);
  * estimated from it and the velocity qdot, limited to umax: NAV_LAW_OK, or why there is none.
  * Sets s->certified if the law has a certificate to keep, and s->damping to its damping. */
 int nav_servo_law(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *u);
+
+#ifdef __cplusplus
+}
+#endif
 
 #endif
