@@ -210,7 +210,7 @@ static void uni_hold(const nav_dims *d, const double *x, const double *u, double
 /* certificate: the distance of the body's origin from (0, 0): it must not grow */
 static int dist(void *ctx, const double *x, double *v) { (void)ctx; *v = hypot(x[1], x[2]); return 1; }
 int main(void) {
-    nav_dims space = {6, 3, 6}, uni = {3, 2, 2};
+    nav_dims space = NAV_DIMS(6, 3, 6), uni = NAV_DIMS(3, 2, 2);
     double x[12] = {0.1, 0.2, 0.3, 1, 2, 3, 0.5, -0.5, 0.25, 1, -2, 2}, u[6] = {1, 1, 1, 3, 4, 12}, xs[12], path = 0;
     nav_hold_period(&NAV_PLANTS[NAV_PLANT_FIRST_ORDER], &space, always, NULL, x, u, 0.5, 4, xs, &path);
     printf("%.17g %.17g %.17g %.17g\n", xs[0], xs[5], xs[11], path);          /* 0.6 9 0 6.5 */

@@ -2,62 +2,7 @@
  * formed term by term in index order, so a caller gets the same bits as the loop it replaces. */
 #include "nav.h"
 
-double nav_norm(const double *v, int n)
-{
-    double s = 0;
-    for (int i = 0; i < n; ++i) s += v[i] * v[i];
-    return sqrt(s);
-}
-
-const nav_dims NAV_PLANAR = {3, 2, 3};
-
-double nav_scaled_norm(const nav_dims *d, const double *v, int n, double scale)
-{
-    double s = 0;
-    for (int i = 0; i < n; ++i) {
-        double a = nav_is_length(d, i) ? v[i] / scale : v[i];
-        s += a * a;
-    }
-    return sqrt(s);
-}
-
-void nav_mat3_transpose(const double *A, double *At)
-{
-    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) At[3 * j + i] = A[3 * i + j];
-}
-
-void nav_mat3_mul(const double *A, const double *B, double *C)
-{
-    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j)
-        C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
-}
-
-void nav_mat3_muladd(const double *A, const double *B, double *C)
-{
-    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j)
-        for (int k = 0; k < 3; ++k) C[3 * i + j] += A[3 * i + k] * B[3 * k + j];
-}
-
-void nav_mat3_gram(const double *A, double *G)
-{
-    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j)
-        G[3 * i + j] = A[i] * A[j] + A[3 + i] * A[3 + j] + A[6 + i] * A[6 + j];
-}
-
-void nav_mat3_vec(const double *A, const double *x, double *y)
-{
-    for (int i = 0; i < 3; ++i) y[i] = A[3 * i] * x[0] + A[3 * i + 1] * x[1] + A[3 * i + 2] * x[2];
-}
-
-void nav_mat3_vecadd(const double *A, const double *x, double *y)
-{
-    for (int i = 0; i < 3; ++i) y[i] = y[i] + A[3 * i] * x[0] + A[3 * i + 1] * x[1] + A[3 * i + 2] * x[2];
-}
-
-double nav_det3(const double *A)
-{
-    return A[0] * (A[4] * A[8] - A[5] * A[7]) - A[1] * (A[3] * A[8] - A[5] * A[6]) + A[2] * (A[3] * A[7] - A[4] * A[6]);
-}
+const nav_dims NAV_PLANAR = NAV_DIMS(3, 2, 3);
 
 void nav_solve3(const double *W, const double *b, double *x)
 {

@@ -56,12 +56,10 @@ void nav_image_drift(const double *J, double far_inertia, double phi, double sca
 void nav_image_direction(const double *J, double inertia, double scale, const double *r, const double *plus,
                          double *out)
 {
-    double G[9], Jt[9], v[3];
-    nav_mat3_gram(J, G);
-    nav_mat3_transpose(J, Jt);
-    nav_mat3_vec(Jt, r, v);
+    double G[9], v[3];                    /* G = J^T J + m S and v = J^T r + plus, in one pass (the law's hot path) */
     for (int i = 0; i < 3; ++i) {
-        v[i] += plus ? plus[i] : 0;
+        v[i] = J[i] * r[0] + J[3 + i] * r[1] + J[6 + i] * r[2] + (plus ? plus[i] : 0);
+        for (int j = 0; j < 3; ++j) G[3 * i + j] = J[i] * J[j] + J[3 + i] * J[3 + j] + J[6 + i] * J[6 + j];
         G[4 * i] += i ? inertia / (scale * scale) : inertia;
     }
     nav_solve_spd3(G, v, out);

@@ -49,11 +49,15 @@ extern "C" {
 #define NAV_MAX_U NAV_MAX_Q               /* the largest command */
 typedef struct {
     int nq, nt, nu;                       /* the pose's values, how many of them are lengths, the command's */
+    unsigned lengths;                     /* bit i: component i of x = (q, qdot) is a length or its rate */
 } nav_dims;
+/* The dimensions (nq, nt, nu), with their lengths' bits. */
+#define NAV_LENGTH_BITS(nq, nt) ((((1u << (nt)) - 1) << ((nq) - (nt))) | (((1u << (nt)) - 1) << (2 * (nq) - (nt))))
+#define NAV_DIMS(nq, nt, nu) {(nq), (nt), (nu), NAV_LENGTH_BITS(nq, nt)}
 /* The planar body, fully actuated: (3, 2, 3). */
 extern const nav_dims NAV_PLANAR;
 /* Whether component i of a pose, a velocity or a state x = (q, qdot) is a length (or a length's rate). */
-static inline int nav_is_length(const nav_dims *d, int i) { return i % d->nq >= d->nq - d->nt; }
+static inline int nav_is_length(const nav_dims *d, int i) { return (d->lengths >> i) & 1u; }
 
 /* A generated function, in CasADi's calling convention. */
 typedef int (*nav_fn)(const casadi_real **arg, casadi_real **res, casadi_int *iw, casadi_real *w, int mem);
@@ -113,23 +117,60 @@ int nav_image_at(nav_work *work, const nav_navfn *fn, const double *x, const dou
 
 /* Matrices are 3x3, row-major; each sum runs over its terms in index order. */
 /* sqrt(sum v_i^2) of n values. */
-double nav_norm(const double *v, int n);
+static inline double nav_norm(const double *v, int n)
+{
+    double s = 0;
+    for (int i = 0; i < n; ++i) s += v[i] * v[i];
+    return sqrt(s);
+}
 /* The norm of n values of a pose difference, a velocity or a state (nav_dims d) with lengths in units of
  * the body's length scale: so that one tolerance means the same for a body of any size. */
-double nav_scaled_norm(const nav_dims *d, const double *v, int n, double scale);
+static inline double nav_scaled_norm(const nav_dims *d, const double *v, int n, double scale)
+{
+    double s = 0;
+    for (int i = 0; i < n; ++i) {
+        double a = nav_is_length(d, i) ? v[i] / scale : v[i];
+        s += a * a;
+    }
+    return sqrt(s);
+}
 /* At = A^T. */
-void nav_mat3_transpose(const double *A, double *At);
+static inline void nav_mat3_transpose(const double *A, double *At)
+{
+    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) At[3 * j + i] = A[3 * i + j];
+}
 /* C = A B (C must not be A or B). */
-void nav_mat3_mul(const double *A, const double *B, double *C);
+static inline void nav_mat3_mul(const double *A, const double *B, double *C)
+{
+    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j)
+        C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
+}
 /* C += A B, one product at a time (C = 0 first gives A B summed from zero). */
-void nav_mat3_muladd(const double *A, const double *B, double *C);
+static inline void nav_mat3_muladd(const double *A, const double *B, double *C)
+{
+    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j)
+        for (int k = 0; k < 3; ++k) C[3 * i + j] += A[3 * i + k] * B[3 * k + j];
+}
 /* G = A^T A. */
-void nav_mat3_gram(const double *A, double *G);
+static inline void nav_mat3_gram(const double *A, double *G)
+{
+    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j)
+        G[3 * i + j] = A[i] * A[j] + A[3 + i] * A[3 + j] + A[6 + i] * A[6 + j];
+}
 /* y = A x (y must not be x). */
-void nav_mat3_vec(const double *A, const double *x, double *y);
+static inline void nav_mat3_vec(const double *A, const double *x, double *y)
+{
+    for (int i = 0; i < 3; ++i) y[i] = A[3 * i] * x[0] + A[3 * i + 1] * x[1] + A[3 * i + 2] * x[2];
+}
 /* y += A x, the three products added to y in order. */
-void nav_mat3_vecadd(const double *A, const double *x, double *y);
-double nav_det3(const double *A);
+static inline void nav_mat3_vecadd(const double *A, const double *x, double *y)
+{
+    for (int i = 0; i < 3; ++i) y[i] = y[i] + A[3 * i] * x[0] + A[3 * i + 1] * x[1] + A[3 * i + 2] * x[2];
+}
+static inline double nav_det3(const double *A)
+{
+    return A[0] * (A[4] * A[8] - A[5] * A[7]) - A[1] * (A[3] * A[8] - A[5] * A[6]) + A[2] * (A[3] * A[7] - A[4] * A[6]);
+}
 /* x = A^-1 b for a 3x3 A (Cramer's rule). */
 void nav_solve3(const double *A, const double *b, double *x);
 /* x = A^-1 b for a symmetric positive definite 3x3 A (Cholesky). */
