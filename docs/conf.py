@@ -62,7 +62,7 @@ html_show_sourcelink = False
 html_static_path = ["_static"]
 html_css_files = ["navservo.css"]
 # The guide's pages have no children to list: no left sidebar there (the API and the gallery keep theirs).
-html_sidebars = {page: [] for page in ("index", "quickstart", "theory", "image_servo", "metrics", "hybrid",
+html_sidebars = {page: [] for page in ("index", "quickstart", "theory", "image_servo", "c_library", "metrics", "hybrid",
                                        "robot", "cluster", "performance", "reference")}
 
 
