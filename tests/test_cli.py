@@ -203,21 +203,28 @@ def test_ctrl_c_exits_130_with_one_line(monkeypatch, capsys, tmp_path):
 def test_ctrl_c_during_a_real_demo_leaves_no_temporary_files(tmp_path):
     """SIGINT while the demo writes its outputs (its staging folder exists): exit 130, and the output
     folder holds neither temporary files nor any of the new outputs."""
-    # a background job inherits SIGINT ignored (POSIX shells do that); a user's terminal does not
-    proc = subprocess.Popen([sys.executable, "-m", "navservo.cli", "demo", "--out", str(tmp_path)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    try:
-        deadline = time.monotonic() + 120
-        while not any(p.name.startswith(".navservo-") for p in tmp_path.iterdir()):
-            assert proc.poll() is None and time.monotonic() < deadline, "the demo ended before writing"
-            time.sleep(0.01)
-        proc.send_signal(2)                  # SIGINT, as Ctrl-C
-        _, err = proc.communicate(timeout=60)
-    finally:
-        proc.kill()
-    assert proc.returncode == 130 and err.strip().endswith("navservo: interrupted"), err
-    assert list(tmp_path.iterdir()) == []
+    for attempt in range(5):                 # the staging window is short: a run may finish before SIGINT lands
+        out = tmp_path / f"run{attempt}"
+        # a background job inherits SIGINT ignored (POSIX shells do that); a user's terminal does not
+        proc = subprocess.Popen([sys.executable, "-m", "navservo.cli", "demo", "--out", str(out)],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+        try:
+            deadline = time.monotonic() + 120
+            while not (out.exists() and any(p.name.startswith(".navservo-") for p in out.iterdir())):
+                assert proc.poll() is None and time.monotonic() < deadline, "the demo ended before writing"
+                time.sleep(0.01)
+            proc.send_signal(2)              # SIGINT, as Ctrl-C
+            _, err = proc.communicate(timeout=60)
+        finally:
+            proc.kill()
+        if proc.returncode == 0:             # it finished first: every output written, none half-written
+            assert not any(p.name.startswith(".") for p in out.iterdir()), list(out.iterdir())
+            continue
+        assert proc.returncode == 130 and err.strip().endswith("navservo: interrupted"), err
+        assert not out.exists() or list(out.iterdir()) == []
+        return
+    pytest.fail("the demo finished before SIGINT in each of 5 runs: the interruption was never exercised")
 
 
 @settings(max_examples=80, deadline=None, derandomize=True)
