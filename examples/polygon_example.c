@@ -106,7 +106,7 @@ int main(int argc, char **argv)
 
     /* the goal: edge 0 head-on at distance 4, its middle feature on the optical axis (Polygon.facing_pose) */
     double features[EDGES][3], frame[EDGES][3];
-    for (int i = 0; i < EDGES; ++i) nav_polygon_edge(p.vertices, EDGES, i, p.feature_fractions[i], features[i], frame[i]);
+    for (int i = 0; i < EDGES; ++i) nav_polygon_edge(&p.vertices[0][0], EDGES, i, p.feature_fractions[i], features[i], frame[i]);
     {
         double th = frame[0][0], c = cos(-th), s = sin(-th), x = frame[0][1], y = frame[0][2];
         p.goal[0] = -th;

@@ -103,9 +103,9 @@ static int convex_polygon(int n, const double (*V)[2])
     return fabs(winding - 2 * M_PI) <= 1e-9;
 }
 
-void nav_polygon_edge(const double (*vertices)[2], int n, int i, const double *f, double *features, double *frame)
+void nav_polygon_edge(const double *vertices, int n, int i, const double *f, double *features, double *frame)
 {
-    const double *a = vertices[i], *b = vertices[(i + 1) % n];
+    const double *a = vertices + 2 * i, *b = vertices + 2 * ((i + 1) % n);
     double side[2] = {b[0] - a[0], b[1] - a[1]}, length = hypot(side[0], side[1]);
     frame[0] = atan2(side[1] / length, side[0] / length);          /* as navservo.Polygon: the unit side's angle */
     frame[1] = a[0], frame[2] = a[1];
@@ -130,7 +130,7 @@ int nav_polygon_servo_init(nav_polygon_servo *s, const nav_polygon_params *p)
     if (!(p->margin > 0 && p->margin < 1)) return NAV_POLYGON_E_MARGIN;
     for (int i = 0; i < n; ++i) {
         nav_servo_params e = p->law;
-        nav_polygon_edge(p->vertices, n, i, p->feature_fractions[i], e.features, e.edge_frame);
+        nav_polygon_edge(&p->vertices[0][0], n, i, p->feature_fractions[i], e.features, e.edge_frame);
         for (int k = 0; k < 3; ++k) e.goal[k] = i == p->goal_edge ? p->goal[k] : p->subgoal[i][k];
         e.gain = p->gain[i], e.inertia = p->inertia[i];
         if ((err = nav_servo_init(&s->edge[i], &e)) != 0) {

@@ -256,11 +256,12 @@ int nav_polygon_choose(int n, const int *level, const double *threshold, const d
  * arrays only; e's state is unchanged. */
 double nav_polygon_margin(nav_servo *e, const double *q, const double *qdot);
 
-/* Edge i of the polygon with n vertices (n x 2, body frame, counter-clockwise) and feature fractions f
+/* Edge i of the polygon with n vertices (2 n values, row-major: x0, y0, x1, y1, ...; body frame,
+ * counter-clockwise) and feature fractions f
  * (3 values): its features (f times its length) and its frame (theta = the direction of vertex i to
  * i + 1, origin vertex i), as navservo.Polygon makes them; what nav_polygon_servo_init gives edge i's servo
  * and what a simulated camera of the polygon senses (navservo_prepare, navservo_sense). */
-void nav_polygon_edge(const double (*vertices)[2], int n, int i, const double *f, double *features, double *frame);
+void nav_polygon_edge(const double *vertices, int n, int i, const double *f, double *features, double *frame);
 
 /* The polygon servo's parameters: what navservo's Python API takes (Camera, Polygon,
  * HybridController, ImageServo) with what it computes per edge given explicitly. */
