@@ -82,7 +82,8 @@ def test_a_cpp_program_links_the_installed_library(installed, tmp_path):
     gxx = shutil.which("g++") or shutil.which("c++")
     assert gxx, "a C++ compiler is required"
     (tmp_path / "user.cpp").write_text(
-        '#include <navservo/servo.h>\n#include <cstdio>\nint main() {\n    nav_servo_params p{};\n    static nav_servo s;\n'
+        '#include <navservo/servo.h>\n#include <cstdio>\n'
+        'int main() {\n    nav_servo_params p{};\n    static nav_servo s;\n'
         '    std::printf("%d %s\\n", nav_servo_init(&s, &p), nav_servo_message(NAV_SERVO_E_CAMERA));\n}\n')
     env = {"PKG_CONFIG_PATH": str(installed / "lib/pkgconfig"), "PATH": "/usr/bin:/bin"}
     flags = _run(["pkg-config", "--cflags", "--libs", "navservo"], env=env).split()
