@@ -74,3 +74,14 @@ def c_build(tmp_path_factory):
     cmake("-S", ROOT, "-B", build, "-DCMAKE_BUILD_TYPE=Release")
     cmake("--build", build, "--parallel", "2")
     return build
+
+
+def build_c(program, c_build, exe):
+    """A C program (its source file) linked against the CMake build's libnavservo.a, from the repository's
+    headers; the executable's path."""
+    cc = shutil.which("cc") or shutil.which("gcc")
+    assert cc, "no C compiler"
+    run = subprocess.run([cc, "-O1", "-std=c11", f"-I{ROOT / 'generated'}", f"-I{ROOT / 'runtime/c'}", "-o", str(exe),
+                          str(program), str(c_build / "libnavservo.a"), "-lm"], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr[-2000:]
+    return exe

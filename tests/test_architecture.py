@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import navservo as nv
+from conftest import build_c
 from navservo import _compiled, compare, registry
 from navservo.options import Options
 from navservo.servo import Servo
@@ -238,10 +239,7 @@ int main(void) {
     return 0;
 }
 """)
-    exe = tmp_path / "dims"
-    build = subprocess.run(["cc", "-O1", "-std=c11", f"-I{GENERATED}", f"-I{C_RUNTIME}", "-o", str(exe), str(program),
-                            str(c_build / "libnavservo.a"), "-lm"], capture_output=True, text=True)
-    assert build.returncode == 0, build.stderr[-2000:]
+    exe = build_c(program, c_build, tmp_path / "dims")
     out = [list(map(float, line.split())) for line in
            subprocess.run([str(exe)], capture_output=True, text=True, timeout=60).stdout.splitlines()]
     assert out[0] == pytest.approx([0.6, 9.0, 0.0, 6.5], abs=1e-15)      # first order: q + T u, qdot 0; 13 T

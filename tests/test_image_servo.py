@@ -1,7 +1,6 @@
 """The image servo: C and Python agree bit for bit, the discrete-time guarantee, delay compensation,
 the filter's consistency, and every bad measurement."""
 
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -9,7 +8,7 @@ import numpy as np
 import pytest
 
 import navservo as nv
-from conftest import visible_states
+from conftest import build_c, visible_states
 from navservo import compare as C
 from navservo.geometry import sense_all
 from navservo.simulate import random_starts
@@ -104,11 +103,7 @@ int main(void) {{
     return 0;
 }}
 """)
-    cc = shutil.which("cc") or shutil.which("gcc")
-    exe = tmp_path / "polygon_init"
-    build = subprocess.run([cc, "-O1", "-std=c11", "-Igenerated", "-Iruntime/c", "-o", str(exe), str(program),
-                            str(c_build / "libnavservo.a"), "-lm"], cwd=ROOT, capture_output=True, text=True)
-    assert build.returncode == 0, build.stderr[-2000:]
+    exe = build_c(program, c_build, tmp_path / "polygon_init")
     out = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60).stdout.splitlines()
     assert out[0] == "0 -1"
     levels, thresholds = zip(*[(int(a), float.fromhex(b)) for a, b in (line.split() for line in out[1:4])], strict=True)
@@ -508,11 +503,7 @@ int main(int argc, char **argv) {
     return 0;
 }
 """)
-    cc = shutil.which("cc") or shutil.which("gcc")
-    exe = tmp_path / "rules"
-    build = subprocess.run([cc, "-O1", "-std=c11", "-Igenerated", "-Iruntime/c", "-o", str(exe), str(program),
-                            str(c_build / "libnavservo.a"), "-lm"], cwd=ROOT, capture_output=True, text=True)
-    assert build.returncode == 0, build.stderr[-2000:]
+    exe = build_c(program, c_build, tmp_path / "rules")
     metrics = nv.controller.METRICS
     bad = [((0.0, 0.0, -3.0), 6.0, "image", 30.0), ((0.0, 0.0, 3.0), 3.5, "image", 30.0),
            ((0.0, 0.0, 3.0), 6.0, "image", 0.0)]
@@ -554,11 +545,7 @@ int main(void) {
     return 0;
 }
 """)
-    cc = shutil.which("cc") or shutil.which("gcc")
-    exe = tmp_path / "init"
-    build = subprocess.run([cc, "-O1", "-std=c11", "-Igenerated", "-Iruntime/c", "-o", str(exe), str(program),
-                            str(c_build / "libnavservo.a"), "-lm"], cwd=ROOT, capture_output=True, text=True)
-    assert build.returncode == 0, build.stderr[-2000:]
+    exe = build_c(program, c_build, tmp_path / "init")
     codes = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60).stdout.split()
     assert codes[1] == codes[2] == "0" and codes[0] == codes[3] == codes[4] != "0", codes
     servo = nv.ImageServo(ctrl_image, 1.0, substeps=most)
