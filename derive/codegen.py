@@ -95,6 +95,15 @@ def specs() -> list[Spec]:
              "(the tilt to the line of sight changes sign, the facing stays): an affine camera's ambiguity, the "
              "pose filter's second hypothesis"),
     ]
+    for camera in registry.VIEWS:
+        out.append(Spec(f"navservo_unicycle_{camera}", [("q", list(M.Q)), geometry, ("mount", list(M.MOUNT))],
+                        [("B", list(M.unicycle_field(camera)))],
+                        f"the unicycle's admissible field B(q) (row-major 3x2): q' = B(q) (v, omega), the camera "
+                        f"{'on the base at mount' if camera == 'onboard' else 'fixed, the body on the base at mount'}"))
+        out.append(Spec(f"navservo_unicycle_hold_{camera}",
+                        [("q", list(M.Q)), geometry, ("held", [*M.MOUNT, M.V, M.OMEGA, M.TAU])],
+                        [("q_next", M.unicycle_hold(camera))],
+                        f"the pose after (v, omega) held tau seconds (an exact arc), camera {camera}, at mount"))
     for name, bl in M.BLOWUPS.items():
         m = base if name == "rational" else M.build(bl)
         special = {k: M.build(bl, integer_k=k) for k in INTEGER_K}

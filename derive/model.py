@@ -24,6 +24,8 @@ from dataclasses import dataclass
 import sympy as sp
 from sympy.codegen.cfunctions import expm1, log1p
 
+from navservo import registry
+
 Q = sp.symbols("theta x y", real=True)
 QDOT = sp.symbols("theta_dot x_dot y_dot", real=True)
 F, ALPHA = sp.symbols("f alpha", positive=True)
@@ -351,3 +353,83 @@ def pose_from_image(z=Z) -> list:
     E = sp.Matrix([[c, -s, x], [s, c, y], [0, 0, 1]])
     Qm = se2_inverse(se2(*H0)) * E * se2_inverse(se2(*TE))
     return [sp.atan2(Qm[1, 0], Qm[0, 0]), Qm[0, 2], Qm[1, 2]]
+
+
+# ---- the unicycle (a differential-drive base) ---------------------------------------------------
+
+#: The unicycle's inputs: forward speed along the base's heading (its +y axis, the onboard camera's optical
+#: axis at the default mount) and turn rate.
+V, OMEGA = sp.symbols("v omega", real=True)
+#: The mount (theta, x, y): the camera frame in the base frame (camera "onboard"), or the body's frame in
+#: the base frame (camera "fixed": the base carries the features).
+MOUNT = sp.symbols("mount_theta mount_x mount_y", real=True)
+
+
+def _twist(omega, vx, vy) -> sp.Matrix:
+    """The hat of a planar twist: angular rate omega, linear velocity (vx, vy)."""
+    return sp.Matrix([[0, -omega, vx], [omega, 0, vy], [0, 0, 0]])
+
+
+def _rate_of(S: sp.Matrix, Sdot: sp.Matrix) -> list:
+    """(theta', x', y') of the planar rigid motion S = se2(theta, x, y) moving as Sdot."""
+    return [(Sdot * se2_inverse(S))[1, 0], Sdot[0, 2], Sdot[1, 2]]
+
+
+def unicycle_field(camera: str, q=Q, h0=H0, mount=MOUNT) -> sp.Matrix:
+    """The admissible velocity field B(q) (3x2): q' = B(q) (v, omega) for a base that moves along its heading
+    and turns.  q is the body's pose (psi(q) = H0 se2(q) in the camera frame); the base's twist is
+    (omega; 0, v) in its own frame (no slip).  "onboard": the camera rides on the base, mounted at M (the
+    camera frame in the base frame), and the body is fixed in the world, so H' = -xi_c H with xi_c = M^-1
+    xi_b M.  "fixed": the camera is fixed and the body rides on the base at M (the body's frame in the
+    base frame): H = T_b M, H' = H M^-1 xi_b M."""
+    S, Mt = se2(*q), se2(*mount)
+    xi = _twist(OMEGA, 0, V)
+    if camera == "onboard":
+        H0m = se2(*h0)
+        Sdot = -se2_inverse(H0m) * se2_inverse(Mt) * xi * Mt * H0m * S
+    elif camera == "fixed":
+        Sdot = S * se2_inverse(Mt) * xi * Mt
+    else:
+        raise ValueError(f"camera: expected one of {registry.VIEWS}, got {camera!r}")
+    rate = [sp.expand(r) for r in _rate_of(S, Sdot)]
+    return sp.Matrix([[sp.diff(r, u) for u in (V, OMEGA)] for r in rate])
+
+
+def base_velocity(camera: str, q=Q, qdot=QDOT, h0=H0, mount=MOUNT) -> list:
+    """The base's own twist (omega, v_lateral, v_forward) in its frame when the body's pose q moves at
+    qdot: the inverse of ``unicycle_field``'s map, whose lateral part is the no-slip constraint."""
+    S, Mt = se2(*q), se2(*mount)
+    Sdot = sum((sp.diff(S, qi) * vi for qi, vi in zip(q, qdot, strict=True)), sp.zeros(3, 3))
+    if camera == "onboard":
+        H0m = se2(*h0)
+        xi = -Mt * H0m * Sdot * se2_inverse(S) * se2_inverse(H0m) * se2_inverse(Mt)
+    else:
+        xi = Mt * se2_inverse(S) * Sdot * se2_inverse(Mt)
+    return [xi[1, 0], xi[0, 2], xi[1, 2]]
+
+
+TAU = sp.Symbol("tau", real=True)
+
+
+def _sinc(a):
+    """sin(a) / a, exact at a = 0 (its Taylor series where the quotient would cancel)."""
+    return sp.Piecewise((1 - a**2 / 6 + a**4 / 120, sp.StrictLessThan(sp.Abs(a), 1e-3)), (sp.sin(a) / a, True))
+
+
+def unicycle_hold(camera: str, q=Q, h0=H0, mount=MOUNT) -> list:
+    """The exact motion of ``unicycle_field`` with (v, omega) held for tau seconds: the base runs an arc, its
+    displacement T = se2(omega tau, -v tau (1 - cos a) / a, v tau sin a / a), a = omega tau (forward is +y),
+    and q after it: se2(q') = H0^-1 M^-1 T^-1 M H0 se2(q) (onboard), se2(q) M^-1 T M (fixed).  theta'
+    is theta -+ omega tau, not wrapped."""
+    a = OMEGA * TAU
+    half = _sinc(a / 2)
+    T = se2(a, -V * TAU * sp.sin(a / 2) * half, V * TAU * _sinc(a))
+    S, Mt = se2(*q), se2(*mount)
+    if camera == "onboard":
+        H0m = se2(*h0)
+        Sn = se2_inverse(H0m) * se2_inverse(Mt) * se2_inverse(T) * Mt * H0m * S
+        return [q[0] - a, Sn[0, 2], Sn[1, 2]]
+    if camera == "fixed":
+        Sn = S * se2_inverse(Mt) * T * Mt
+        return [q[0] + a, Sn[0, 2], Sn[1, 2]]
+    raise ValueError(f"camera: expected one of {registry.VIEWS}, got {camera!r}")

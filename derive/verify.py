@@ -411,6 +411,36 @@ def claim_discrete_time(points: int, seed: int) -> tuple[bool, str]:
         f"{braked + unbraked} of {states // 2}, {unbraked} of them other than a brake to rest")
 
 
+def claim_unicycle() -> tuple[bool, str]:
+    """The unicycle's derived field B(q), both cameras, any mount and H0: the base it moves turns at omega and
+    runs at v along its heading, with no lateral velocity (the no-slip constraint); B has full rank (its
+    v column moves no angle and has unit translation, its omega column turns at unit rate: det B^T B >= 1);
+    and its law u = -s (B^T G B)^-1 B^T grad phi gives phi' = -s |B^T grad phi|^2_(B^T G B)^-1 <= 0 for any
+    positive definite G and s > 0, so phi never increases: V is invariant."""
+    from navservo import registry
+
+    u = sp.Matrix([M.V, M.OMEGA])
+    Gs = sp.symbols("g0:6", real=True)
+    G = sp.Matrix([[Gs[0], Gs[1], Gs[2]], [Gs[1], Gs[3], Gs[4]], [Gs[2], Gs[4], Gs[5]]])
+    grad = sp.Matrix(sp.symbols("p0:3", real=True))
+    s = sp.Symbol("s", positive=True)
+    ok = True
+    for camera in registry.VIEWS:
+        B = M.unicycle_field(camera)
+        twist = M.base_velocity(camera, qdot=list(B * u))
+        ok &= all(sp.simplify(a - b) == 0 for a, b in zip(twist, (M.OMEGA, 0, M.V), strict=True))
+        ok &= sp.simplify(B[0, 0]) == 0 and sp.simplify(B[1, 0] ** 2 + B[2, 0] ** 2) == 1
+        ok &= sp.simplify(B[0, 1] ** 2) == 1
+    B = sp.Matrix(3, 2, sp.symbols("b0:6", real=True))                 # the law's identity holds for any B
+    A = B.T * G * B
+    g = B.T * grad
+    law = -s * A.adjugate() * g                                         # det(A) u
+    ok &= sp.expand((grad.T * B * law)[0] + s * (g.T * A.adjugate() * g)[0]) == 0
+    return bool(ok), ("symbolic, both cameras, a general mount and H0: the base's twist is (omega, 0, v); B's "
+                      "columns give det B^T B >= 1; phi' = -s g^T (B^T G B)^-1 g, g = B^T grad phi, for every "
+                      "symmetric G (<= 0 where G > 0)")
+
+
 def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, str]]]]:
     small = max(20, points // 50)
     return [
@@ -430,6 +460,8 @@ def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, s
          lambda: claim_discrete_time(points, seed)),
         ("10. a model within 1/sqrt(cond G) of the true L keeps the first-order image law descending",
          lambda: claim_robust_descent(small, seed)),
+        ("11. the unicycle's field has no slip and full rank, and its projected law never increases phi",
+         claim_unicycle),
     ]
 
 

@@ -989,6 +989,582 @@ int navservo_flip_pose_batch(casadi_int n, const casadi_real **arg, casadi_real 
     return 0;
 }
 
+/* navservo_unicycle_onboard on one block of NAV_BLOCK rows x, the shared inputs a1..., outputs r0... */
+static NAV_CLONES void navservo_unicycle_onboard_batch_block(const double *restrict x, const double *restrict a1, const double *restrict a2, double *restrict r0)
+{
+    const double c0 = 0.0;
+    const double c4 = a2[0];
+    const double c5 = NAV_CALL(cos)(c4);
+    const double c6 = (c5*c5);
+    const double c7 = a1[10];
+    const double c8 = (c7*c7);
+    const double c9 = (c6*c8);
+    const double c11 = NAV_CALL(sin)(c4);
+    const double c12 = (c11*c11);
+    const double c13 = (c12*c8);
+    const double c16 = a1[9];
+    const double c17 = (c16*c16);
+    const double c18 = (c17*c6);
+    const double c21 = (c17*c12);
+    const double c35 = (c11*c16);
+    const double c36 = (c5*c7);
+    const double c37 = (c35+c36);
+    const double c38 = (-c37);
+    const double c43 = a1[5];
+    const double c44 = (c16*c43);
+    const double c45 = (c44*c6);
+    const double c47 = (c44*c12);
+    const double c49 = (c5*c16);
+    const double c50 = a2[2];
+    const double c51 = (c49*c50);
+    const double c57 = a2[1];
+    const double c58 = (c35*c57);
+    const double c60 = (c36*c57);
+    const double c62 = a1[4];
+    const double c63 = (c62*c7);
+    const double c64 = (c63*c6);
+    const double c66 = (c63*c12);
+    const double c68 = (c11*c50);
+    const double c69 = (c68*c7);
+    const double c71 = (c11*c7);
+    const double c72 = (c71-c49);
+    const double c73 = (c11*c57);
+    const double c74 = (c73*c7);
+    const double c79 = (c35*c50);
+    const double c81 = (c36*c50);
+    const double c83 = (c49*c57);
+    const double c85 = (c16*c62);
+    const double c86 = (c85*c6);
+    const double c88 = (c85*c12);
+    const double c90 = (c43*c7);
+    const double c91 = (c90*c6);
+    const double c93 = (c90*c12);
+    double X0[NAV_BLOCK], X1[NAV_BLOCK], X2[NAV_BLOCK];
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        X0[i] = x[i * 3 + 0];
+        X1[i] = x[i * 3 + 1];
+        X2[i] = x[i * 3 + 2];
+    }
+    double V2[NAV_BLOCK], V24[NAV_BLOCK];
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        r0[i * 6 + 0] = c0;
+        r0[i * 6 + 2] = c38;
+        const double v39 = X2[i];
+        const double v40 = (c9*v39);
+        const double v41 = (c13*v39);
+        const double v42 = (v40+v41);
+        const double v46 = (v42+c45);
+        const double v48 = (v46+c47);
+        const double v52 = (v48+c51);
+        const double v53 = (c18*v39);
+        const double v54 = (v52+v53);
+        const double v55 = (c21*v39);
+        const double v56 = (v54+v55);
+        const double v59 = (v56-c58);
+        const double v61 = (v59-c60);
+        const double v65 = (v61-c64);
+        const double v67 = (v65-c66);
+        const double v70 = (v67-c69);
+        r0[i * 6 + 3] = v70;
+        r0[i * 6 + 4] = c72;
+        const double v75 = X1[i];
+        const double v76 = (c9*v75);
+        const double v77 = (c13*v75);
+        const double v78 = (v76+v77);
+        const double v80 = (v78+c79);
+        const double v82 = (v80+c81);
+        const double v84 = (v82+c83);
+        const double v87 = (v84+c86);
+        const double v89 = (v87+c88);
+        const double v92 = (v89+c91);
+        const double v94 = (v92+c93);
+        const double v95 = (c18*v75);
+        const double v96 = (v94+v95);
+        const double v97 = (c21*v75);
+        const double v98 = (v96+v97);
+        const double v99 = (c74-v98);
+        r0[i * 6 + 5] = v99;
+    }
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v1 = X0[i];
+        const double v2 = NAV_CALL(cos)(v1);
+        V2[i] = v2;
+        const double v24 = NAV_CALL(sin)(v1);
+        V24[i] = v24;
+    }
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v2 = V2[i];
+        const double v3 = (v2*v2);
+        const double v10 = (v3*c9);
+        const double v14 = (v3*c13);
+        const double v15 = (v10+v14);
+        const double v19 = (v3*c18);
+        const double v20 = (v15+v19);
+        const double v22 = (v3*c21);
+        const double v23 = (v20+v22);
+        const double v24 = V24[i];
+        const double v25 = (v24*v24);
+        const double v26 = (c9*v25);
+        const double v27 = (v23+v26);
+        const double v28 = (c13*v25);
+        const double v29 = (v27+v28);
+        const double v30 = (c18*v25);
+        const double v31 = (v29+v30);
+        const double v32 = (v25*c21);
+        const double v33 = (v31+v32);
+        const double v34 = (-v33);
+        r0[i * 6 + 1] = v34;
+    }
+}
+
+int navservo_unicycle_onboard_batch(casadi_int n, const casadi_real **arg, casadi_real **res)
+{
+    casadi_int s = 0;
+    for (; s + NAV_BLOCK <= n; s += NAV_BLOCK)
+        navservo_unicycle_onboard_batch_block(arg[0] + s * 3, arg[1], arg[2], res[0] + s * 6);
+    if (s < n) {                 /* the last, short block: padded with copies of its first row */
+        double x[NAV_BLOCK * 3], r0[NAV_BLOCK * 6];
+        for (int i = 0; i < NAV_BLOCK * 3; ++i)
+            x[i] = arg[0][(s + (i / 3 < n - s ? i / 3 : 0)) * 3 + i % 3];
+        navservo_unicycle_onboard_batch_block(x, arg[1], arg[2], r0);
+        for (casadi_int i = 0; i < n - s; ++i) {
+            for (int k = 0; k < 6; ++k) res[0][(s + i) * 6 + k] = r0[i * 6 + k];
+        }
+    }
+    return 0;
+}
+
+/* navservo_unicycle_hold_onboard on one block of NAV_BLOCK rows x, the shared inputs a1..., outputs r0... */
+static NAV_CLONES void navservo_unicycle_hold_onboard_batch_block(const double *restrict x, const double *restrict a1, const double *restrict a2, double *restrict r0)
+{
+    const double c1 = a2[4];
+    const double c2 = a2[5];
+    const double c3 = (c1*c2);
+    const double c5 = NAV_CALL(sin)(c3);
+    const double c6 = a2[0];
+    const double c7 = NAV_CALL(cos)(c6);
+    const double c8 = a1[9];
+    const double c9 = (c7*c8);
+    const double c10 = NAV_CALL(sin)(c6);
+    const double c11 = a1[10];
+    const double c12 = (c10*c11);
+    const double c13 = (c9-c12);
+    const double c14 = (c5*c13);
+    const double c15 = (c7*c11);
+    const double c16 = (c10*c8);
+    const double c17 = (c15+c16);
+    const double c18 = NAV_CALL(cos)(c3);
+    const double c19 = (c17*c18);
+    const double c20 = (c14+c19);
+    const double c21 = a2[2];
+    const double c22 = (c20*c21);
+    const double c23 = (c13*c18);
+    const double c24 = (c17*c5);
+    const double c25 = (c23-c24);
+    const double c26 = (c7*c25);
+    const double c27 = (c20*c10);
+    const double c28 = (c26+c27);
+    const double c29 = a1[4];
+    const double c30 = (c28*c29);
+    const double c31 = (c22+c30);
+    const double c32 = (c7*c20);
+    const double c33 = (c10*c25);
+    const double c34 = (c32-c33);
+    const double c35 = a1[5];
+    const double c36 = (c34*c35);
+    const double c37 = (c31+c36);
+    const double c38 = a2[1];
+    const double c39 = (c10*c38);
+    const double c40 = (c7*c21);
+    const double c41 = (c39-c40);
+    const double c42 = (c41*c11);
+    const double c43 = (c37+c42);
+    const double c44 = a2[3];
+    const double c45 = (c2*c44);
+    const double c46 = 0.5;
+    const double c47 = (c46*c3);
+    const double c48 = NAV_CALL(sin)(c47);
+    const double c49 = (c45*c48);
+    const double c50 = fabs(c3);
+    const double c51 = 0.002;
+    const double c52 = (c50<c51 ? 1. : 0.);
+    const double c53 = 1.0;
+    const double c54 = -0.041666666666666664;
+    const double c55 = (c1*c1);
+    const double c56 = (c2*c2);
+    const double c57 = (c55*c56);
+    const double c58 = (c54*c57);
+    const double c59 = (c53+c58);
+    const double c60 = 0.0005208333333333333;
+    const double c61 = (c1*c1);
+    const double c62 = (c61*c61);
+    const double c63 = (c2*c2);
+    const double c64 = (c63*c63);
+    const double c65 = (c62*c64);
+    const double c66 = (c60*c65);
+    const double c67 = (c59+c66);
+    const double c68 = (c52!=0 ? c67 : 0.);
+    const double c69 = (c52==0 ? 1. : 0.);
+    const double c70 = 2.0;
+    const double c71 = (c1*c2);
+    const double c72 = (c70/c71);
+    const double c73 = (c72*c48);
+    const double c74 = (c69!=0 ? c73 : 0.);
+    const double c75 = (c68+c74);
+    const double c76 = (c49*c75);
+    const double c77 = (c76*c18);
+    const double c78 = 0.001;
+    const double c79 = (c50<c78 ? 1. : 0.);
+    const double c80 = -0.16666666666666666;
+    const double c81 = (c80*c57);
+    const double c82 = (c53+c81);
+    const double c83 = 0.008333333333333333;
+    const double c84 = (c83*c65);
+    const double c85 = (c82+c84);
+    const double c86 = (c79!=0 ? c85 : 0.);
+    const double c87 = (c79==0 ? 1. : 0.);
+    const double c88 = (c5/c71);
+    const double c89 = (c87!=0 ? c88 : 0.);
+    const double c90 = (c86+c89);
+    const double c91 = (c45*c90);
+    const double c92 = (c91*c5);
+    const double c93 = (c77-c92);
+    const double c94 = (c93*c13);
+    const double c95 = (c43+c94);
+    const double c96 = (c91*c18);
+    const double c97 = (c76*c5);
+    const double c98 = (c96+c97);
+    const double c99 = (c98*c17);
+    const double c100 = (c95-c99);
+    const double c101 = (c7*c38);
+    const double c102 = (c10*c21);
+    const double c103 = (c101+c102);
+    const double c104 = (c103*c8);
+    const double c105 = (c100-c104);
+    const double c106 = (c25*c38);
+    const double c107 = (c105+c106);
+    const double c109 = (c28*c8);
+    const double c110 = (c34*c11);
+    const double c111 = (c109+c110);
+    const double c115 = (c34*c8);
+    const double c116 = (c28*c11);
+    const double c117 = (c115-c116);
+    const double c120 = (c8*c29);
+    const double c122 = (c35*c11);
+    const double c124 = (c41*c8);
+    const double c125 = (c93*c17);
+    const double c126 = (c124-c125);
+    const double c127 = (c98*c13);
+    const double c128 = (c126-c127);
+    const double c129 = (c17*c5);
+    const double c130 = (c23-c129);
+    const double c131 = (c130*c21);
+    const double c132 = (c128+c131);
+    const double c133 = (c17*c18);
+    const double c134 = (c14+c133);
+    const double c135 = (c134*c38);
+    const double c136 = (c132-c135);
+    const double c137 = (c10*c130);
+    const double c138 = (c7*c134);
+    const double c139 = (c137-c138);
+    const double c140 = (c139*c29);
+    const double c141 = (c136+c140);
+    const double c142 = (c7*c130);
+    const double c143 = (c10*c134);
+    const double c144 = (c142+c143);
+    const double c145 = (c144*c35);
+    const double c146 = (c141+c145);
+    const double c147 = (c29*c11);
+    const double c148 = (c146+c147);
+    const double c149 = (c139*c8);
+    const double c150 = (c144*c11);
+    const double c151 = (c149+c150);
+    const double c154 = (c144*c8);
+    const double c155 = (c139*c11);
+    const double c156 = (c154-c155);
+    const double c159 = (c103*c11);
+    const double c161 = (c8*c35);
+    double X0[NAV_BLOCK], X1[NAV_BLOCK], X2[NAV_BLOCK];
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        X0[i] = x[i * 3 + 0];
+        X1[i] = x[i * 3 + 1];
+        X2[i] = x[i * 3 + 2];
+    }
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v0 = X0[i];
+        const double v4 = (v0-c3);
+        r0[i * 3 + 0] = v4;
+        const double v108 = X1[i];
+        const double v112 = (v108*c111);
+        const double v113 = (c107+v112);
+        const double v114 = X2[i];
+        const double v118 = (v114*c117);
+        const double v119 = (v113+v118);
+        const double v121 = (v119-c120);
+        const double v123 = (v121-c122);
+        r0[i * 3 + 1] = v123;
+        const double v152 = (v108*c151);
+        const double v153 = (c148+v152);
+        const double v157 = (v114*c156);
+        const double v158 = (v153+v157);
+        const double v160 = (v158+c159);
+        const double v162 = (v160-c161);
+        r0[i * 3 + 2] = v162;
+    }
+}
+
+int navservo_unicycle_hold_onboard_batch(casadi_int n, const casadi_real **arg, casadi_real **res)
+{
+    casadi_int s = 0;
+    for (; s + NAV_BLOCK <= n; s += NAV_BLOCK)
+        navservo_unicycle_hold_onboard_batch_block(arg[0] + s * 3, arg[1], arg[2], res[0] + s * 3);
+    if (s < n) {                 /* the last, short block: padded with copies of its first row */
+        double x[NAV_BLOCK * 3], r0[NAV_BLOCK * 3];
+        for (int i = 0; i < NAV_BLOCK * 3; ++i)
+            x[i] = arg[0][(s + (i / 3 < n - s ? i / 3 : 0)) * 3 + i % 3];
+        navservo_unicycle_hold_onboard_batch_block(x, arg[1], arg[2], r0);
+        for (casadi_int i = 0; i < n - s; ++i) {
+            for (int k = 0; k < 3; ++k) res[0][(s + i) * 3 + k] = r0[i * 3 + k];
+        }
+    }
+    return 0;
+}
+
+/* navservo_unicycle_fixed on one block of NAV_BLOCK rows x, the shared inputs a1..., outputs r0... */
+static NAV_CLONES void navservo_unicycle_fixed_batch_block(const double *restrict x, const double *restrict a1, const double *restrict a2, double *restrict r0)
+{
+    const double c0 = 0.0;
+    const double c1 = a2[0];
+    const double c2 = NAV_CALL(cos)(c1);
+    const double c3 = (c2*c2);
+    const double c7 = NAV_CALL(sin)(c1);
+    const double c8 = (c7*c7);
+    const double c19 = a2[1];
+    const double c22 = a2[2];
+    double X0[NAV_BLOCK], X1[NAV_BLOCK], X2[NAV_BLOCK];
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        X0[i] = x[i * 3 + 0];
+        X1[i] = x[i * 3 + 1];
+        X2[i] = x[i * 3 + 2];
+    }
+    double V5[NAV_BLOCK], V11[NAV_BLOCK];
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        r0[i * 6 + 0] = c0;
+    }
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v4 = X0[i];
+        const double v5 = NAV_CALL(cos)(v4);
+        V5[i] = v5;
+        const double v11 = NAV_CALL(sin)(v4);
+        V11[i] = v11;
+    }
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v5 = V5[i];
+        const double v6 = (v5*v5);
+        const double v9 = (v6*c8);
+        const double v10 = (c3+v9);
+        const double v11 = V11[i];
+        const double v12 = (v11*v11);
+        const double v13 = (v12*c8);
+        const double v14 = (v10+v13);
+        r0[i * 6 + 1] = v14;
+        const double v15 = (v5*c7);
+        const double v16 = (c2*v11);
+        const double v17 = (v15-v16);
+        r0[i * 6 + 2] = v17;
+        const double v18 = (v5*c7);
+        const double v20 = (v18*c19);
+        const double v21 = (c2*v5);
+        const double v23 = (v21*c22);
+        const double v24 = (v11*c7);
+        const double v25 = (v24*c22);
+        const double v26 = (v23+v25);
+        const double v27 = (v16*c19);
+        const double v28 = (v26+v27);
+        const double v29 = (v20-v28);
+        r0[i * 6 + 3] = v29;
+        const double v30 = (v21+v24);
+        r0[i * 6 + 4] = v30;
+        const double v31 = (v21*c19);
+        const double v32 = (v24*c19);
+        const double v33 = (v31+v32);
+        const double v34 = (v15*c22);
+        const double v35 = (v33+v34);
+        const double v36 = (v16*c22);
+        const double v37 = (v35-v36);
+        r0[i * 6 + 5] = v37;
+    }
+}
+
+int navservo_unicycle_fixed_batch(casadi_int n, const casadi_real **arg, casadi_real **res)
+{
+    casadi_int s = 0;
+    for (; s + NAV_BLOCK <= n; s += NAV_BLOCK)
+        navservo_unicycle_fixed_batch_block(arg[0] + s * 3, arg[1], arg[2], res[0] + s * 6);
+    if (s < n) {                 /* the last, short block: padded with copies of its first row */
+        double x[NAV_BLOCK * 3], r0[NAV_BLOCK * 6];
+        for (int i = 0; i < NAV_BLOCK * 3; ++i)
+            x[i] = arg[0][(s + (i / 3 < n - s ? i / 3 : 0)) * 3 + i % 3];
+        navservo_unicycle_fixed_batch_block(x, arg[1], arg[2], r0);
+        for (casadi_int i = 0; i < n - s; ++i) {
+            for (int k = 0; k < 6; ++k) res[0][(s + i) * 6 + k] = r0[i * 6 + k];
+        }
+    }
+    return 0;
+}
+
+/* navservo_unicycle_hold_fixed on one block of NAV_BLOCK rows x, the shared inputs a1..., outputs r0... */
+static NAV_CLONES void navservo_unicycle_hold_fixed_batch_block(const double *restrict x, const double *restrict a1, const double *restrict a2, double *restrict r0)
+{
+    const double c0 = a2[4];
+    const double c1 = a2[5];
+    const double c2 = (c0*c1);
+    const double c6 = a2[0];
+    const double c7 = NAV_CALL(cos)(c6);
+    const double c8 = a2[1];
+    const double c9 = (c7*c8);
+    const double c10 = NAV_CALL(sin)(c6);
+    const double c11 = a2[2];
+    const double c12 = (c10*c11);
+    const double c13 = (c9+c12);
+    const double c17 = a2[3];
+    const double c18 = (c1*c17);
+    const double c19 = fabs(c2);
+    const double c20 = 0.001;
+    const double c21 = (c19<c20 ? 1. : 0.);
+    const double c22 = 1.0;
+    const double c23 = -0.16666666666666666;
+    const double c24 = (c0*c0);
+    const double c25 = (c1*c1);
+    const double c26 = (c24*c25);
+    const double c27 = (c23*c26);
+    const double c28 = (c22+c27);
+    const double c29 = 0.008333333333333333;
+    const double c30 = (c0*c0);
+    const double c31 = (c30*c30);
+    const double c32 = (c1*c1);
+    const double c33 = (c32*c32);
+    const double c34 = (c31*c33);
+    const double c35 = (c29*c34);
+    const double c36 = (c28+c35);
+    const double c37 = (c21!=0 ? c36 : 0.);
+    const double c38 = (c21==0 ? 1. : 0.);
+    const double c39 = NAV_CALL(sin)(c2);
+    const double c40 = (c0*c1);
+    const double c41 = (c39/c40);
+    const double c42 = (c38!=0 ? c41 : 0.);
+    const double c43 = (c37+c42);
+    const double c44 = (c18*c43);
+    const double c54 = NAV_CALL(cos)(c2);
+    const double c65 = (c10*c8);
+    const double c66 = (c7*c11);
+    const double c67 = (c65-c66);
+    const double c70 = 0.5;
+    const double c71 = (c70*c2);
+    const double c72 = NAV_CALL(sin)(c71);
+    const double c73 = (c18*c72);
+    const double c74 = 0.002;
+    const double c75 = (c19<c74 ? 1. : 0.);
+    const double c76 = -0.041666666666666664;
+    const double c77 = (c76*c26);
+    const double c78 = (c22+c77);
+    const double c79 = 0.0005208333333333333;
+    const double c80 = (c79*c34);
+    const double c81 = (c78+c80);
+    const double c82 = (c75!=0 ? c81 : 0.);
+    const double c83 = (c75==0 ? 1. : 0.);
+    const double c84 = 2.0;
+    const double c85 = (c84/c40);
+    const double c86 = (c85*c72);
+    const double c87 = (c83!=0 ? c86 : 0.);
+    const double c88 = (c82+c87);
+    const double c89 = (c73*c88);
+    double X0[NAV_BLOCK], X1[NAV_BLOCK], X2[NAV_BLOCK];
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        X0[i] = x[i * 3 + 0];
+        X1[i] = x[i * 3 + 1];
+        X2[i] = x[i * 3 + 2];
+    }
+    double V14[NAV_BLOCK], V46[NAV_BLOCK];
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v3 = X0[i];
+        const double v4 = (c2+v3);
+        r0[i * 3 + 0] = v4;
+    }
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v3 = X0[i];
+        const double v14 = NAV_CALL(cos)(v3);
+        V14[i] = v14;
+        const double v46 = NAV_CALL(sin)(v3);
+        V46[i] = v46;
+    }
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v14 = V14[i];
+        const double v15 = (c13*v14);
+        const double v5 = X1[i];
+        const double v16 = (v5-v15);
+        const double v45 = (v14*c10);
+        const double v46 = V46[i];
+        const double v47 = (c7*v46);
+        const double v48 = (v45-v47);
+        const double v49 = (c44*v48);
+        const double v50 = (v16+v49);
+        const double v51 = (c7*v14);
+        const double v52 = (c10*v46);
+        const double v53 = (v51+v52);
+        const double v55 = (v53*c54);
+        const double v56 = (v48*c39);
+        const double v57 = (v55+v56);
+        const double v58 = (c8*v57);
+        const double v59 = (v50+v58);
+        const double v60 = (c54*v48);
+        const double v61 = (v53*c39);
+        const double v62 = (v60-v61);
+        const double v63 = (c11*v62);
+        const double v64 = (v59+v63);
+        const double v68 = (c67*v46);
+        const double v69 = (v64-v68);
+        const double v90 = (c89*v53);
+        const double v91 = (v69-v90);
+        r0[i * 3 + 1] = v91;
+        const double v93 = (c13*v46);
+        const double v92 = X2[i];
+        const double v94 = (v92-v93);
+        const double v95 = (c67*v14);
+        const double v96 = (v94+v95);
+        const double v97 = (c44*v53);
+        const double v98 = (v96+v97);
+        const double v99 = (v48*c54);
+        const double v100 = (v61-v99);
+        const double v101 = (c8*v100);
+        const double v102 = (v98+v101);
+        const double v103 = (v48*c39);
+        const double v104 = (v55+v103);
+        const double v105 = (c11*v104);
+        const double v106 = (v102+v105);
+        const double v107 = (c89*v48);
+        const double v108 = (v106+v107);
+        r0[i * 3 + 2] = v108;
+    }
+}
+
+int navservo_unicycle_hold_fixed_batch(casadi_int n, const casadi_real **arg, casadi_real **res)
+{
+    casadi_int s = 0;
+    for (; s + NAV_BLOCK <= n; s += NAV_BLOCK)
+        navservo_unicycle_hold_fixed_batch_block(arg[0] + s * 3, arg[1], arg[2], res[0] + s * 3);
+    if (s < n) {                 /* the last, short block: padded with copies of its first row */
+        double x[NAV_BLOCK * 3], r0[NAV_BLOCK * 3];
+        for (int i = 0; i < NAV_BLOCK * 3; ++i)
+            x[i] = arg[0][(s + (i / 3 < n - s ? i / 3 : 0)) * 3 + i % 3];
+        navservo_unicycle_hold_fixed_batch_block(x, arg[1], arg[2], r0);
+        for (casadi_int i = 0; i < n - s; ++i) {
+            for (int k = 0; k < 3; ++k) res[0][(s + i) * 3 + k] = r0[i * 3 + k];
+        }
+    }
+    return 0;
+}
+
 /* navservo_blowup_rational on one block of NAV_BLOCK rows x, the shared inputs a1..., outputs r0... */
 static NAV_CLONES void navservo_blowup_rational_batch_block(const double *restrict x, const double *restrict a1, double *restrict r0, double *restrict r1)
 {

@@ -36,15 +36,25 @@ typedef enum {
 /* Their names, by position: static const char *names[] = {NAV_SERVO_NAMES}; */
 #define NAV_SERVO_NAMES "ok", "predicted", "waiting", "singular", "uncertain"
 
-/* PLANT: first-order, second-order */
+/* PLANT: first-order, second-order, unicycle */
 typedef enum {
     NAV_PLANT_FIRST_ORDER = 0,
     NAV_PLANT_SECOND_ORDER = 1,
-    NAV_N_PLANT = 2
+    NAV_PLANT_UNICYCLE = 2,
+    NAV_N_PLANT = 3
 } nav_plant_kind;
 /* Their names, by position: static const char *names[] = {NAV_PLANT_NAMES}; */
-#define NAV_PLANT_NAMES "first-order", "second-order"
-#define NAV_PLANT_LIST(X) X(first_order) X(second_order)
+#define NAV_PLANT_NAMES "first-order", "second-order", "unicycle"
+#define NAV_PLANT_LIST(X) X(first_order) X(second_order) X(unicycle)
+
+/* VIEW: onboard, fixed */
+typedef enum {
+    NAV_VIEW_ONBOARD = 0,
+    NAV_VIEW_FIXED = 1,
+    NAV_N_VIEW = 2
+} nav_view_kind;
+/* Their names, by position: static const char *names[] = {NAV_VIEW_NAMES}; */
+#define NAV_VIEW_NAMES "onboard", "fixed"
 
 /* FLOW: barrier, exact */
 typedef enum {
@@ -144,7 +154,11 @@ typedef struct {
 
 /* how the simulator runs the navigation-function law (Options): filled by name from Python (navservo.registry.nav_sim_options) */
 typedef struct {
-    nav_plant_kind plant;     /* the plant: velocity (first order) or torque (second order) */
+    nav_plant_kind plant;     /* the plant: velocity (first order), torque (second order), or a unicycle's (v, omega) */
+    nav_view_kind camera;     /* the unicycle's camera: on the base (onboard) or fixed */
+    double mount_theta;       /* the unicycle's mount (theta, x, y): the camera frame in the base frame (onboard), or the body's frame in the base frame (fixed) */
+    double mount_x;           /* its x */
+    double mount_y;           /* its y */
     nav_flow_kind flow;       /* the continuous clock: -grad phi / (1 - phi) (barrier) or -grad phi (exact) */
     nav_metric_kind metric;   /* the metric M of u = -gain M grad phi */
     double inertia;           /* the image metric's inertia m near the goal (G = L^T L + m S) */
@@ -156,7 +170,7 @@ typedef struct {
     bool safe_hold;           /* shorten each held command until the period stays in V, the certificate not up */
 } nav_sim_options;
 /* Its members as X(member, kind, enumeration prefix or NONE), kind DOUBLE, LONG, BOOL or ENUM. */
-#define NAV_SIM_OPTIONS_FIELDS(X) X(plant, ENUM, PLANT) X(flow, ENUM, FLOW) X(metric, ENUM, METRIC) X(inertia, DOUBLE, NONE) X(gain, DOUBLE, NONE) X(damping, DOUBLE, NONE) X(vmax, DOUBLE, NONE) X(hold, DOUBLE, NONE) X(substeps, LONG, NONE) X(safe_hold, BOOL, NONE)
+#define NAV_SIM_OPTIONS_FIELDS(X) X(plant, ENUM, PLANT) X(camera, ENUM, VIEW) X(mount_theta, DOUBLE, NONE) X(mount_x, DOUBLE, NONE) X(mount_y, DOUBLE, NONE) X(flow, ENUM, FLOW) X(metric, ENUM, METRIC) X(inertia, DOUBLE, NONE) X(gain, DOUBLE, NONE) X(damping, DOUBLE, NONE) X(vmax, DOUBLE, NONE) X(hold, DOUBLE, NONE) X(substeps, LONG, NONE) X(safe_hold, BOOL, NONE)
 
 /* the image servo's law, estimator and clock: filled by name from Python (navservo.registry.nav_servo_options) */
 typedef struct {
@@ -190,7 +204,7 @@ typedef struct {
 #define NAV_K_MIN 3.5
 
 /* The lists above, as JSON (the extension's ENUMS). */
-#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"SERVO\":[\"ok\",\"predicted\",\"waiting\",\"singular\",\"uncertain\"],\"PLANT\":[\"first-order\",\"second-order\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
+#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"SERVO\":[\"ok\",\"predicted\",\"waiting\",\"singular\",\"uncertain\"],\"PLANT\":[\"first-order\",\"second-order\",\"unicycle\"],\"VIEW\":[\"onboard\",\"fixed\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
 
 /* Work array sizes large enough for every generated function. */
 #define NAV_MAX_W 143

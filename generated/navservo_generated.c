@@ -49,6 +49,10 @@ extern "C" {
 #define casadi_f23 CASADI_PREFIX(f23)
 #define casadi_f24 CASADI_PREFIX(f24)
 #define casadi_f25 CASADI_PREFIX(f25)
+#define casadi_f26 CASADI_PREFIX(f26)
+#define casadi_f27 CASADI_PREFIX(f27)
+#define casadi_f28 CASADI_PREFIX(f28)
+#define casadi_f29 CASADI_PREFIX(f29)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
@@ -152,8 +156,8 @@ static const casadi_int casadi_s1[3] = {13, 1, 1};
 static const casadi_int casadi_s2[3] = {3, 1, 1};
 static const casadi_int casadi_s3[3] = {1, 1, 1};
 static const casadi_int casadi_s4[3] = {9, 1, 1};
-static const casadi_int casadi_s5[3] = {4, 1, 1};
-static const casadi_int casadi_s6[3] = {6, 1, 1};
+static const casadi_int casadi_s5[3] = {6, 1, 1};
+static const casadi_int casadi_s6[3] = {4, 1, 1};
 
 /* navservo_prepare:(geometry[11])->(prepared[13]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -1354,8 +1358,764 @@ CASADI_SYMBOL_EXPORT int navservo_flip_pose_work_bytes(casadi_int *sz_arg, casad
   return 0;
 }
 
-/* navservo_blowup_rational:(z[3],geometry[13])->(y[3],slope[3]) */
+/* navservo_unicycle_onboard:(q[3],geometry[13],mount[3])->(B[6]) */
 static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18;
+  a00=0.;
+  if (res[0]!=0) res[0][0]=a00;
+  a00=arg[0]? arg[0][0] : 0;
+  a01=cos(a00);
+  a01=casadi_sq(a01);
+  a02=arg[2]? arg[2][0] : 0;
+  a03=cos(a02);
+  a04=casadi_sq(a03);
+  a05=arg[1]? arg[1][10] : 0;
+  a06=casadi_sq(a05);
+  a07=(a04*a06);
+  a08=(a01*a07);
+  a02=sin(a02);
+  a09=casadi_sq(a02);
+  a06=(a09*a06);
+  a10=(a01*a06);
+  a08=(a08+a10);
+  a10=arg[1]? arg[1][9] : 0;
+  a11=casadi_sq(a10);
+  a12=(a11*a04);
+  a13=(a01*a12);
+  a08=(a08+a13);
+  a11=(a11*a09);
+  a01=(a01*a11);
+  a08=(a08+a01);
+  a00=sin(a00);
+  a00=casadi_sq(a00);
+  a01=(a07*a00);
+  a08=(a08+a01);
+  a01=(a06*a00);
+  a08=(a08+a01);
+  a01=(a12*a00);
+  a08=(a08+a01);
+  a00=(a00*a11);
+  a08=(a08+a00);
+  a08=(-a08);
+  if (res[0]!=0) res[0][1]=a08;
+  a08=(a02*a10);
+  a00=(a03*a05);
+  a01=(a08+a00);
+  a01=(-a01);
+  if (res[0]!=0) res[0][2]=a01;
+  a01=arg[0]? arg[0][2] : 0;
+  a13=(a07*a01);
+  a14=(a06*a01);
+  a13=(a13+a14);
+  a14=arg[1]? arg[1][5] : 0;
+  a15=(a10*a14);
+  a16=(a15*a04);
+  a13=(a13+a16);
+  a15=(a15*a09);
+  a13=(a13+a15);
+  a03=(a03*a10);
+  a15=arg[2]? arg[2][2] : 0;
+  a16=(a03*a15);
+  a13=(a13+a16);
+  a16=(a12*a01);
+  a13=(a13+a16);
+  a01=(a11*a01);
+  a13=(a13+a01);
+  a01=arg[2]? arg[2][1] : 0;
+  a16=(a08*a01);
+  a13=(a13-a16);
+  a16=(a00*a01);
+  a13=(a13-a16);
+  a16=arg[1]? arg[1][4] : 0;
+  a17=(a16*a05);
+  a18=(a17*a04);
+  a13=(a13-a18);
+  a17=(a17*a09);
+  a13=(a13-a17);
+  a17=(a02*a15);
+  a17=(a17*a05);
+  a13=(a13-a17);
+  if (res[0]!=0) res[0][3]=a13;
+  a13=(a02*a05);
+  a13=(a13-a03);
+  if (res[0]!=0) res[0][4]=a13;
+  a02=(a02*a01);
+  a02=(a02*a05);
+  a13=arg[0]? arg[0][1] : 0;
+  a07=(a07*a13);
+  a06=(a06*a13);
+  a07=(a07+a06);
+  a08=(a08*a15);
+  a07=(a07+a08);
+  a00=(a00*a15);
+  a07=(a07+a00);
+  a03=(a03*a01);
+  a07=(a07+a03);
+  a10=(a10*a16);
+  a16=(a10*a04);
+  a07=(a07+a16);
+  a10=(a10*a09);
+  a07=(a07+a10);
+  a14=(a14*a05);
+  a04=(a14*a04);
+  a07=(a07+a04);
+  a14=(a14*a09);
+  a07=(a07+a14);
+  a12=(a12*a13);
+  a07=(a07+a12);
+  a11=(a11*a13);
+  a07=(a07+a11);
+  a02=(a02-a07);
+  if (res[0]!=0) res[0][5]=a02;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_onboard(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f6(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_onboard_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_onboard_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_onboard_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_onboard_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_unicycle_onboard_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_unicycle_onboard_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_unicycle_onboard_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_unicycle_onboard_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "geometry";
+    case 2: return "mount";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_unicycle_onboard_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "B";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_unicycle_onboard_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_unicycle_onboard_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s5;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_onboard_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_onboard_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* navservo_unicycle_hold_onboard:(q[3],geometry[13],held[6])->(q_next[3]) */
+static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31;
+  a00=arg[0]? arg[0][0] : 0;
+  a01=arg[2]? arg[2][4] : 0;
+  a02=arg[2]? arg[2][5] : 0;
+  a03=(a01*a02);
+  a00=(a00-a03);
+  if (res[0]!=0) res[0][0]=a00;
+  a00=sin(a03);
+  a04=arg[2]? arg[2][0] : 0;
+  a05=cos(a04);
+  a06=arg[1]? arg[1][9] : 0;
+  a07=(a05*a06);
+  a04=sin(a04);
+  a08=arg[1]? arg[1][10] : 0;
+  a09=(a04*a08);
+  a07=(a07-a09);
+  a09=(a00*a07);
+  a10=(a05*a08);
+  a11=(a04*a06);
+  a10=(a10+a11);
+  a11=cos(a03);
+  a12=(a10*a11);
+  a12=(a09+a12);
+  a13=arg[2]? arg[2][2] : 0;
+  a14=(a12*a13);
+  a15=(a07*a11);
+  a16=(a10*a00);
+  a16=(a15-a16);
+  a17=(a05*a16);
+  a18=(a12*a04);
+  a17=(a17+a18);
+  a18=arg[1]? arg[1][4] : 0;
+  a19=(a17*a18);
+  a14=(a14+a19);
+  a12=(a05*a12);
+  a19=(a04*a16);
+  a12=(a12-a19);
+  a19=arg[1]? arg[1][5] : 0;
+  a20=(a12*a19);
+  a14=(a14+a20);
+  a20=arg[2]? arg[2][1] : 0;
+  a21=(a04*a20);
+  a22=(a05*a13);
+  a21=(a21-a22);
+  a22=(a21*a08);
+  a14=(a14+a22);
+  a22=arg[2]? arg[2][3] : 0;
+  a22=(a02*a22);
+  a23=5.0000000000000000e-01;
+  a23=(a23*a03);
+  a23=sin(a23);
+  a24=(a22*a23);
+  a03=casadi_fabs(a03);
+  a25=2.0000000000000000e-03;
+  a25=(a03<a25);
+  a26=1.;
+  a27=-4.1666666666666664e-02;
+  a28=casadi_sq(a01);
+  a29=casadi_sq(a02);
+  a28=(a28*a29);
+  a27=(a27*a28);
+  a27=(a26+a27);
+  a29=5.2083333333333333e-04;
+  a30=casadi_sq(a01);
+  a30=casadi_sq(a30);
+  a31=casadi_sq(a02);
+  a31=casadi_sq(a31);
+  a30=(a30*a31);
+  a29=(a29*a30);
+  a27=(a27+a29);
+  a27=(a25?a27:0);
+  a25=(!a25);
+  a29=2.;
+  a01=(a01*a02);
+  a29=(a29/a01);
+  a29=(a29*a23);
+  a25=(a25?a29:0);
+  a27=(a27+a25);
+  a24=(a24*a27);
+  a27=(a24*a11);
+  a25=1.0000000000000000e-03;
+  a03=(a03<a25);
+  a25=-1.6666666666666666e-01;
+  a25=(a25*a28);
+  a26=(a26+a25);
+  a25=8.3333333333333332e-03;
+  a25=(a25*a30);
+  a26=(a26+a25);
+  a26=(a03?a26:0);
+  a03=(!a03);
+  a01=(a00/a01);
+  a03=(a03?a01:0);
+  a26=(a26+a03);
+  a22=(a22*a26);
+  a26=(a22*a00);
+  a27=(a27-a26);
+  a26=(a27*a07);
+  a14=(a14+a26);
+  a22=(a22*a11);
+  a24=(a24*a00);
+  a22=(a22+a24);
+  a24=(a22*a10);
+  a14=(a14-a24);
+  a24=(a05*a20);
+  a26=(a04*a13);
+  a24=(a24+a26);
+  a26=(a24*a06);
+  a14=(a14-a26);
+  a16=(a16*a20);
+  a14=(a14+a16);
+  a16=arg[0]? arg[0][1] : 0;
+  a26=(a17*a06);
+  a03=(a12*a08);
+  a26=(a26+a03);
+  a26=(a16*a26);
+  a14=(a14+a26);
+  a26=arg[0]? arg[0][2] : 0;
+  a12=(a12*a06);
+  a17=(a17*a08);
+  a12=(a12-a17);
+  a12=(a26*a12);
+  a14=(a14+a12);
+  a12=(a06*a18);
+  a14=(a14-a12);
+  a12=(a19*a08);
+  a14=(a14-a12);
+  if (res[0]!=0) res[0][1]=a14;
+  a21=(a21*a06);
+  a27=(a27*a10);
+  a21=(a21-a27);
+  a22=(a22*a07);
+  a21=(a21-a22);
+  a00=(a10*a00);
+  a15=(a15-a00);
+  a13=(a15*a13);
+  a21=(a21+a13);
+  a10=(a10*a11);
+  a09=(a09+a10);
+  a20=(a09*a20);
+  a21=(a21-a20);
+  a20=(a04*a15);
+  a10=(a05*a09);
+  a20=(a20-a10);
+  a10=(a20*a18);
+  a21=(a21+a10);
+  a05=(a05*a15);
+  a04=(a04*a09);
+  a05=(a05+a04);
+  a04=(a05*a19);
+  a21=(a21+a04);
+  a18=(a18*a08);
+  a21=(a21+a18);
+  a18=(a20*a06);
+  a04=(a05*a08);
+  a18=(a18+a04);
+  a16=(a16*a18);
+  a21=(a21+a16);
+  a05=(a05*a06);
+  a20=(a20*a08);
+  a05=(a05-a20);
+  a26=(a26*a05);
+  a21=(a21+a26);
+  a24=(a24*a08);
+  a21=(a21+a24);
+  a06=(a06*a19);
+  a21=(a21-a06);
+  if (res[0]!=0) res[0][2]=a21;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_hold_onboard(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f7(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_hold_onboard_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_hold_onboard_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_hold_onboard_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_hold_onboard_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_unicycle_hold_onboard_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_unicycle_hold_onboard_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_unicycle_hold_onboard_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_unicycle_hold_onboard_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "geometry";
+    case 2: return "held";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_unicycle_hold_onboard_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "q_next";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_unicycle_hold_onboard_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s1;
+    case 2: return casadi_s5;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_unicycle_hold_onboard_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_hold_onboard_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_hold_onboard_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* navservo_unicycle_fixed:(q[3],geometry[13],mount[3])->(B[6]) */
+static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
+  a0=0.;
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[2]? arg[2][0] : 0;
+  a1=cos(a0);
+  a2=casadi_sq(a1);
+  a3=arg[0]? arg[0][0] : 0;
+  a4=cos(a3);
+  a5=casadi_sq(a4);
+  a0=sin(a0);
+  a6=casadi_sq(a0);
+  a5=(a5*a6);
+  a2=(a2+a5);
+  a3=sin(a3);
+  a5=casadi_sq(a3);
+  a5=(a5*a6);
+  a2=(a2+a5);
+  if (res[0]!=0) res[0][1]=a2;
+  a2=(a4*a0);
+  a5=(a1*a3);
+  a6=(a2-a5);
+  if (res[0]!=0) res[0][2]=a6;
+  a6=(a4*a0);
+  a7=arg[2]? arg[2][1] : 0;
+  a6=(a6*a7);
+  a1=(a1*a4);
+  a4=arg[2]? arg[2][2] : 0;
+  a8=(a1*a4);
+  a3=(a3*a0);
+  a0=(a3*a4);
+  a8=(a8+a0);
+  a0=(a5*a7);
+  a8=(a8+a0);
+  a6=(a6-a8);
+  if (res[0]!=0) res[0][3]=a6;
+  a6=(a1+a3);
+  if (res[0]!=0) res[0][4]=a6;
+  a1=(a1*a7);
+  a3=(a3*a7);
+  a1=(a1+a3);
+  a2=(a2*a4);
+  a1=(a1+a2);
+  a5=(a5*a4);
+  a1=(a1-a5);
+  if (res[0]!=0) res[0][5]=a1;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_fixed(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f8(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_fixed_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_fixed_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_fixed_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_fixed_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_unicycle_fixed_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_unicycle_fixed_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_unicycle_fixed_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_unicycle_fixed_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "geometry";
+    case 2: return "mount";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_unicycle_fixed_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "B";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_unicycle_fixed_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_unicycle_fixed_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s5;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_fixed_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_fixed_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* navservo_unicycle_hold_fixed:(q[3],geometry[13],held[6])->(q_next[3]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
+  a00=arg[2]? arg[2][4] : 0;
+  a01=arg[2]? arg[2][5] : 0;
+  a02=(a00*a01);
+  a03=arg[0]? arg[0][0] : 0;
+  a04=(a02+a03);
+  if (res[0]!=0) res[0][0]=a04;
+  a04=arg[0]? arg[0][1] : 0;
+  a05=arg[2]? arg[2][0] : 0;
+  a06=cos(a05);
+  a07=arg[2]? arg[2][1] : 0;
+  a08=(a06*a07);
+  a05=sin(a05);
+  a09=arg[2]? arg[2][2] : 0;
+  a10=(a05*a09);
+  a08=(a08+a10);
+  a10=cos(a03);
+  a11=(a08*a10);
+  a04=(a04-a11);
+  a11=arg[2]? arg[2][3] : 0;
+  a11=(a01*a11);
+  a12=casadi_fabs(a02);
+  a13=1.0000000000000000e-03;
+  a13=(a12<a13);
+  a14=1.;
+  a15=-1.6666666666666666e-01;
+  a16=casadi_sq(a00);
+  a17=casadi_sq(a01);
+  a16=(a16*a17);
+  a15=(a15*a16);
+  a15=(a14+a15);
+  a17=8.3333333333333332e-03;
+  a18=casadi_sq(a00);
+  a18=casadi_sq(a18);
+  a19=casadi_sq(a01);
+  a19=casadi_sq(a19);
+  a18=(a18*a19);
+  a17=(a17*a18);
+  a15=(a15+a17);
+  a15=(a13?a15:0);
+  a13=(!a13);
+  a17=sin(a02);
+  a00=(a00*a01);
+  a01=(a17/a00);
+  a13=(a13?a01:0);
+  a15=(a15+a13);
+  a15=(a11*a15);
+  a13=(a10*a05);
+  a03=sin(a03);
+  a01=(a06*a03);
+  a13=(a13-a01);
+  a01=(a15*a13);
+  a04=(a04+a01);
+  a01=(a06*a10);
+  a19=(a05*a03);
+  a01=(a01+a19);
+  a19=cos(a02);
+  a20=(a01*a19);
+  a21=(a13*a17);
+  a21=(a20+a21);
+  a21=(a07*a21);
+  a04=(a04+a21);
+  a21=(a19*a13);
+  a22=(a01*a17);
+  a21=(a21-a22);
+  a21=(a09*a21);
+  a04=(a04+a21);
+  a05=(a05*a07);
+  a06=(a06*a09);
+  a05=(a05-a06);
+  a06=(a05*a03);
+  a04=(a04-a06);
+  a06=5.0000000000000000e-01;
+  a06=(a06*a02);
+  a06=sin(a06);
+  a11=(a11*a06);
+  a02=2.0000000000000000e-03;
+  a12=(a12<a02);
+  a02=-4.1666666666666664e-02;
+  a02=(a02*a16);
+  a14=(a14+a02);
+  a02=5.2083333333333333e-04;
+  a02=(a02*a18);
+  a14=(a14+a02);
+  a14=(a12?a14:0);
+  a12=(!a12);
+  a02=2.;
+  a02=(a02/a00);
+  a02=(a02*a06);
+  a12=(a12?a02:0);
+  a14=(a14+a12);
+  a11=(a11*a14);
+  a14=(a11*a01);
+  a04=(a04-a14);
+  if (res[0]!=0) res[0][1]=a04;
+  a04=arg[0]? arg[0][2] : 0;
+  a08=(a08*a03);
+  a04=(a04-a08);
+  a05=(a05*a10);
+  a04=(a04+a05);
+  a15=(a15*a01);
+  a04=(a04+a15);
+  a19=(a13*a19);
+  a22=(a22-a19);
+  a07=(a07*a22);
+  a04=(a04+a07);
+  a17=(a13*a17);
+  a20=(a20+a17);
+  a09=(a09*a20);
+  a04=(a04+a09);
+  a11=(a11*a13);
+  a04=(a04+a11);
+  if (res[0]!=0) res[0][2]=a04;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_hold_fixed(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f9(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_hold_fixed_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_hold_fixed_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_hold_fixed_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_hold_fixed_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_unicycle_hold_fixed_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_unicycle_hold_fixed_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_unicycle_hold_fixed_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_unicycle_hold_fixed_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "geometry";
+    case 2: return "held";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_unicycle_hold_fixed_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "q_next";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_unicycle_hold_fixed_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s1;
+    case 2: return casadi_s5;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_unicycle_hold_fixed_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_hold_fixed_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_hold_fixed_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* navservo_blowup_rational:(z[3],geometry[13])->(y[3],slope[3]) */
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
   a00=arg[0]? arg[0][0] : 0;
@@ -1428,7 +2188,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f6(arg, res, iw, w, mem);
+  return casadi_f10(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_rational_checkout(void) {
@@ -1503,7 +2263,7 @@ CASADI_SYMBOL_EXPORT int navservo_blowup_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_eval_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -1807,7 +2567,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f7(arg, res, iw, w, mem);
+  return casadi_f11(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_rational_checkout(void) {
@@ -1855,7 +2615,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_eval_rational_sparsity_in(casadi
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -1886,7 +2646,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval_rational_work_bytes(casadi_int *sz_arg, c
 }
 
 /* navservo_eval4_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -2180,7 +2940,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f8(arg, res, iw, w, mem);
+  return casadi_f12(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_rational_checkout(void) {
@@ -2228,7 +2988,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_eval4_rational_sparsity_in(casad
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -2259,7 +3019,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval4_rational_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_eval6_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -2568,7 +3328,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval6_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f9(arg, res, iw, w, mem);
+  return casadi_f13(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval6_rational_checkout(void) {
@@ -2616,7 +3376,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_eval6_rational_sparsity_in(casad
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -2647,7 +3407,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval6_rational_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_evalh_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -3758,7 +4518,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f10(arg, res, iw, w, mem);
+  return casadi_f14(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_rational_checkout(void) {
@@ -3807,7 +4567,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_evalh_rational_sparsity_in(casad
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -3839,7 +4599,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh_rational_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_evalh4_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -4938,7 +5698,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh4_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f11(arg, res, iw, w, mem);
+  return casadi_f15(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh4_rational_checkout(void) {
@@ -4987,7 +5747,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_evalh4_rational_sparsity_in(casa
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -5019,7 +5779,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh4_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_evalh6_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -6130,7 +6890,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh6_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f12(arg, res, iw, w, mem);
+  return casadi_f16(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh6_rational_checkout(void) {
@@ -6179,7 +6939,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_evalh6_rational_sparsity_in(casa
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -6211,7 +6971,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh6_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_image_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
-static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -6605,7 +7365,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f13(arg, res, iw, w, mem);
+  return casadi_f17(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image_rational_checkout(void) {
@@ -6653,9 +7413,9 @@ CASADI_SYMBOL_EXPORT const char* navservo_image_rational_name_out(casadi_int i) 
 
 CASADI_SYMBOL_EXPORT const casadi_int* navservo_image_rational_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s6;
+    case 0: return casadi_s5;
     case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -6688,7 +7448,7 @@ CASADI_SYMBOL_EXPORT int navservo_image_rational_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_image4_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
-static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -7072,7 +7832,7 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image4_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f14(arg, res, iw, w, mem);
+  return casadi_f18(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image4_rational_checkout(void) {
@@ -7120,9 +7880,9 @@ CASADI_SYMBOL_EXPORT const char* navservo_image4_rational_name_out(casadi_int i)
 
 CASADI_SYMBOL_EXPORT const casadi_int* navservo_image4_rational_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s6;
+    case 0: return casadi_s5;
     case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -7155,7 +7915,7 @@ CASADI_SYMBOL_EXPORT int navservo_image4_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_image6_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
-static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -7554,7 +8314,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image6_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f15(arg, res, iw, w, mem);
+  return casadi_f19(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image6_rational_checkout(void) {
@@ -7602,9 +8362,9 @@ CASADI_SYMBOL_EXPORT const char* navservo_image6_rational_name_out(casadi_int i)
 
 CASADI_SYMBOL_EXPORT const casadi_int* navservo_image6_rational_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s6;
+    case 0: return casadi_s5;
     case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -7637,7 +8397,7 @@ CASADI_SYMBOL_EXPORT int navservo_image6_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_blowup_tan:(z[3],geometry[13])->(y[3],slope[3]) */
-static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   a0=arg[0]? arg[0][0] : 0;
   a1=arg[1]? arg[1][8] : 0;
@@ -7694,7 +8454,7 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f16(arg, res, iw, w, mem);
+  return casadi_f20(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_tan_checkout(void) {
@@ -7769,7 +8529,7 @@ CASADI_SYMBOL_EXPORT int navservo_blowup_tan_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* navservo_eval_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -8054,7 +8814,7 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f17(arg, res, iw, w, mem);
+  return casadi_f21(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_tan_checkout(void) {
@@ -8102,7 +8862,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_eval_tan_sparsity_in(casadi_int 
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -8133,7 +8893,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval_tan_work_bytes(casadi_int *sz_arg, casadi
 }
 
 /* navservo_eval4_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -8411,7 +9171,7 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f18(arg, res, iw, w, mem);
+  return casadi_f22(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_tan_checkout(void) {
@@ -8459,7 +9219,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_eval4_tan_sparsity_in(casadi_int
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -8490,7 +9250,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval4_tan_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* navservo_eval6_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -8783,7 +9543,7 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval6_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f19(arg, res, iw, w, mem);
+  return casadi_f23(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval6_tan_checkout(void) {
@@ -8831,7 +9591,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_eval6_tan_sparsity_in(casadi_int
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -8862,7 +9622,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval6_tan_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* navservo_evalh_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -9852,7 +10612,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f20(arg, res, iw, w, mem);
+  return casadi_f24(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_tan_checkout(void) {
@@ -9901,7 +10661,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_evalh_tan_sparsity_in(casadi_int
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -9933,7 +10693,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh_tan_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* navservo_evalh4_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -10915,7 +11675,7 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh4_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f21(arg, res, iw, w, mem);
+  return casadi_f25(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh4_tan_checkout(void) {
@@ -10964,7 +11724,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_evalh4_tan_sparsity_in(casadi_in
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -10996,7 +11756,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh4_tan_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* navservo_evalh6_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -11989,7 +12749,7 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh6_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f22(arg, res, iw, w, mem);
+  return casadi_f26(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh6_tan_checkout(void) {
@@ -12038,7 +12798,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_evalh6_tan_sparsity_in(casadi_in
   switch (i) {
     case 0: return casadi_s2;
     case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -12070,7 +12830,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh6_tan_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* navservo_image_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
-static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -12443,7 +13203,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f23(arg, res, iw, w, mem);
+  return casadi_f27(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image_tan_checkout(void) {
@@ -12491,9 +13251,9 @@ CASADI_SYMBOL_EXPORT const char* navservo_image_tan_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* navservo_image_tan_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s6;
+    case 0: return casadi_s5;
     case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -12526,7 +13286,7 @@ CASADI_SYMBOL_EXPORT int navservo_image_tan_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* navservo_image4_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
-static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -12892,7 +13652,7 @@ static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image4_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f24(arg, res, iw, w, mem);
+  return casadi_f28(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image4_tan_checkout(void) {
@@ -12940,9 +13700,9 @@ CASADI_SYMBOL_EXPORT const char* navservo_image4_tan_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* navservo_image4_tan_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s6;
+    case 0: return casadi_s5;
     case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }
@@ -12975,7 +13735,7 @@ CASADI_SYMBOL_EXPORT int navservo_image4_tan_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* navservo_image6_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
-static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f29(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -13356,7 +14116,7 @@ static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image6_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f25(arg, res, iw, w, mem);
+  return casadi_f29(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image6_tan_checkout(void) {
@@ -13404,9 +14164,9 @@ CASADI_SYMBOL_EXPORT const char* navservo_image6_tan_name_out(casadi_int i) {
 
 CASADI_SYMBOL_EXPORT const casadi_int* navservo_image6_tan_sparsity_in(casadi_int i) {
   switch (i) {
-    case 0: return casadi_s6;
+    case 0: return casadi_s5;
     case 1: return casadi_s1;
-    case 2: return casadi_s5;
+    case 2: return casadi_s6;
     default: return 0;
   }
 }

@@ -435,7 +435,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="[camera], [body] polygon, [goal], [start] pose, [plant] order and rate, [controller], and "
                         "[robot]: width_px, height_px, thickness, density, joint_damping, force_limit, "
                         "time_constant, t_max, tolerance_px, frames")
-    r.add_argument("--plant", choices=registry.PLANTS, default=Options.plant,
+    r.add_argument("--plant", choices=registry.SERVO_PLANTS, default=Options.plant,
                    help="without CONFIG: velocity servos or joint forces (default: %(default)s)")
     _add_out(r)
     r.set_defaults(run=cmd_robot, needs=("robot", "plot"))
@@ -468,7 +468,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "compiled code, (6) the Hessian at the goal, (7) the image metric and its "
                                    "first-order law, (8) the second-order image law's energy, (9) the image "
                                    "servo's held command in discrete time, (10) the image law's descent under a "
-                                   "wrong camera model. One line per claim; exit 1 if any fails.")
+                                   "wrong camera model, (11) the unicycle's field (no slip, full rank) and its "
+                                   "projected law. One line per claim; exit 1 if any fails.")
     v.add_argument("--points", type=at_least(20), default=10_000,
                    help="random visible states for the compiled-code check (default: %(default)s)")
     v.add_argument("--seed", type=at_least(0), default=0, help="random seed (default: %(default)s)")

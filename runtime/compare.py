@@ -26,8 +26,9 @@ import numpy as np
 from . import _checks, _ext, registry
 from .controller import EdgeController
 from .geometry import Camera, Edge, geometry_vector, pose_from_image, sense
-from .options import PLANTS, Options
+from .options import Options
 from .parallel import Progress, run_jobs
+from .registry import SERVO_PLANTS as PLANTS
 from .registry import Law
 from .results import Trajectory, provenance, staged, write_atomic
 from .simulate import random_starts

@@ -342,7 +342,8 @@ class EdgeController(Servo):
         reason = REASONS[int(r["reason"])]
         q = x[:, :3].copy()
         return Trajectory(t=t, q=q, z=sense_all(self.compiled.geometry, q).z if len(q) else np.empty((0, 3)),
-                          phi=phi, u=u, one_minus_phi=omp, converged=reason == "converged",
+                          phi=phi, u=u[:, :registry.PLANT_INPUTS[options.plant]], one_minus_phi=omp,
+                          converged=reason == "converged",
                           final_error=float(r["error"]), reason=reason, plant=options.plant,
                           qdot=x[:, 3:].copy() if options.second_order else None,
                           steps=int(r["steps"]), evaluations=int(r["evals"]),

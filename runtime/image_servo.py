@@ -14,7 +14,8 @@ import numpy as np
 
 from . import _checks, _ext, registry
 from .hybrid import HybridController
-from .options import MAX_SUBSTEPS, PLANTS, Options
+from .options import MAX_SUBSTEPS, Options
+from .registry import SERVO_PLANTS as PLANTS
 from .servo import Servo, require_servo
 
 #: What ``ImageServo.status`` says after a step, by the C servo's status code (servo.h).

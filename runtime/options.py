@@ -23,7 +23,10 @@ MAX_SUBSTEPS: int = _ext.MAX_SUBSTEPS
 class Options:
     """The options of a closed-loop run (defaults in brackets).
 
-    plant ["first-order"]: qdot = u, or "second-order": qddot = tau.
+    plant ["first-order"]: qdot = u, or "second-order": qddot = tau, or "unicycle": a differential-drive base,
+      qdot = B(q) (v, omega) (first order, no slip), whose camera ["onboard"] rides on the base at mount
+      [(0, 0, 0)] (theta, x, y: the camera frame in the base frame; forward is the base's +y), or is "fixed"
+      and the body rides on the base at mount (the body's frame in the base frame).
     damping [1]: K_d > 0 of the second-order law tau = -grad phi - K_d qdot.
     flow ["barrier"]: the vector field divided by 1 - phi, or "exact" (u = -grad phi, eq. 17);
       same orbits, different clocks.  Under sampled control the held second-order law is the exact one.
@@ -57,9 +60,13 @@ class Options:
     h0: float = 1e-3
     max_samples: int = 4000
     safe_hold: bool = True
+    camera: str = "onboard"
+    mount: tuple = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
         _checks.choice(self.plant, "plant", PLANTS)
+        _checks.choice(self.camera, "camera", registry.VIEWS)
+        object.__setattr__(self, "mount", tuple(_checks.vector(self.mount, "mount", 3).tolist()))
         _checks.choice(self.flow, "flow", FLOWS)
         for name in ("damping", "gain", "rate", "vmax", "tol", "t_max", "rtol", "atol", "h0"):
             value = getattr(self, name)
@@ -93,7 +100,8 @@ class Options:
         scale ``scale``: the members of its nav_sim_options and nav_run_limits (registry.SIM_OPTIONS, LIMITS)."""
         sim = dict(plant=self.plant, flow=self.flow, metric=metric, inertia=float(inertia),
                    gain=float(self.gain * gain), damping=self.damping, vmax=self.vmax or 0.0,
-                   hold=1.0 / self.rate if self.rate else 0.0, substeps=self.substeps, safe_hold=bool(self.safe_hold))
+                   hold=1.0 / self.rate if self.rate else 0.0, substeps=self.substeps, safe_hold=bool(self.safe_hold),
+                   camera=self.camera, mount_theta=self.mount[0], mount_x=self.mount[1], mount_y=self.mount[2])
         return sim, self.limits(scale)
 
     def limits(self, scale: float = 1.0) -> dict:

@@ -45,8 +45,16 @@ END_REASONS = ("converged", "time limit", "step limit", "left view", "stalled", 
 #: predicted from the last one; no usable frame yet, stopped; the law's matrix singular here, stopped; the
 #: filter's estimate too uncertain to certify a move, stopped while frames of the body at rest shrink it.
 SERVO_STATUSES = ("ok", "predicted", "waiting", "singular", "uncertain")
-#: The plants, by position (C: plant_first_order_*, plant_second_order_*).
-PLANTS = ("first-order", "second-order")
+#: The plants, by position (C: plant_first_order_*, plant_second_order_*, plant_unicycle_*).
+PLANTS = ("first-order", "second-order", "unicycle")
+#: Each plant's command size: a velocity or a torque of the planar body (3), the unicycle's (v, omega) (2).
+PLANT_INPUTS = {"first-order": 3, "second-order": 3, "unicycle": 2}
+#: The plants the image servo, the camera loop and the comparison serve: the fully actuated ones (the
+#: unicycle runs in the simulator; its servo is not built yet).
+SERVO_PLANTS = PLANTS[:2]
+#: Where the unicycle's camera is, by position: riding on the base (the body fixed in the world), or fixed
+#: (the body rides on the base).  C: the generated navservo_unicycle_onboard, navservo_unicycle_fixed.
+VIEWS = ("onboard", "fixed")
 #: The simulator's clocks for the navigation-function flow, by position.
 FLOWS = ("barrier", "exact")
 #: The metrics M of the navigation-function law u = -gain M grad phi, by position: the paper's
@@ -104,7 +112,12 @@ LIMITS = Options("nav_run_limits", "how a run is limited and measured (the simul
 ))
 #: How the simulator runs the navigation-function law.
 SIM_OPTIONS = Options("nav_sim_options", "how the simulator runs the navigation-function law (Options)", (
-    Field("plant", "plant", "the plant: velocity (first order) or torque (second order)"),
+    Field("plant", "plant", "the plant: velocity (first order), torque (second order), or a unicycle's (v, omega)"),
+    Field("camera", "view", "the unicycle's camera: on the base (onboard) or fixed"),
+    Field("mount_theta", "double", "the unicycle's mount (theta, x, y): the camera frame in the base frame "
+          "(onboard), or the body's frame in the base frame (fixed)"),
+    Field("mount_x", "double", "its x"),
+    Field("mount_y", "double", "its y"),
     Field("flow", "flow", "the continuous clock: -grad phi / (1 - phi) (barrier) or -grad phi (exact)"),
     Field("metric", "metric", "the metric M of u = -gain M grad phi"),
     Field("inertia", "double", "the image metric's inertia m near the goal (G = L^T L + m S)"),
@@ -164,8 +177,8 @@ def c_name(name: str) -> str:
 
 def enumerations() -> dict[str, tuple[str, ...]]:
     """Every list rendered into C, by the prefix of its constants (the extension's ``ENUMS``)."""
-    return {"END": END_REASONS, "SERVO": SERVO_STATUSES, "PLANT": PLANTS, "FLOW": FLOWS, "METRIC": METRICS,
-            "LAW": tuple(law.name for law in LAWS),
+    return {"END": END_REASONS, "SERVO": SERVO_STATUSES, "PLANT": PLANTS, "VIEW": VIEWS, "FLOW": FLOWS,
+            "METRIC": METRICS, "LAW": tuple(law.name for law in LAWS),
             "ESTIMATOR": ESTIMATORS, "SIM_RES": SIM_RESULTS, "CMP_RES": COMPARE_RESULTS}
 
 

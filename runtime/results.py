@@ -111,7 +111,8 @@ class Trajectory:
     q: np.ndarray            # (M, 3) configuration (theta, x, y)
     z: np.ndarray            # (M, 3) image of the features (of the active edge)
     phi: np.ndarray          # (M,) navigation function (of the active controller)
-    u: np.ndarray            # (M, 3) control: velocity (first order) or torque (second order)
+    u: np.ndarray            # (M, 3) control: velocity (first order) or torque (second order); (M, 2) (v, omega)
+    #                          of the unicycle
     one_minus_phi: np.ndarray  # (M,) 1 - phi, accurate near the boundary
     converged: bool
     final_error: float       # |q - q*| at the end

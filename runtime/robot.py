@@ -28,7 +28,7 @@ from . import _checks
 from .geometry import Camera, pose_error, pose_from_image
 from .hybrid import HybridController
 from .image_servo import ImageServo
-from .options import PLANTS
+from .registry import SERVO_PLANTS as PLANTS
 
 
 def default_problem() -> tuple[HybridController, np.ndarray]:

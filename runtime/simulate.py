@@ -69,11 +69,12 @@ def simulate(controller: Servo, q0, *, qdot0=None, damping=None, plant=None, **o
         The initial velocity (second order), within the law's energy bound.
     damping : float, optional
         The second-order damping ``K_d``.
-    plant : {"first-order", "second-order"}, optional
-        Default first order, second order if qdot0 or damping is given.
+    plant : {"first-order", "second-order", "unicycle"}, optional
+        Default first order, second order if qdot0 or damping is given.  "unicycle": a differential-drive
+        base (options ``camera`` and ``mount``); its Trajectory's ``u`` is (v, omega).
     **options
         Those of ``navservo.options.Options`` (flow, gain, rate, vmax, substeps, tol, t_max,
-        max_steps, rtol, atol, max_samples).
+        max_steps, rtol, atol, max_samples, camera, mount).
 
     Returns
     -------
@@ -104,7 +105,7 @@ def random_starts(controller: Servo, n: int, rng: np.random.Generator, box=None,
     else:
         raise ValueError("box: almost no state in it is in view; choose a box that overlaps V")
     Q = np.concatenate(out)[:n]
-    if plant == "first-order":
+    if plant != "second-order":                  # a first-order plant (the unicycle's too) starts at rest
         return Q
     d = rng.normal(size=(n, 3))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
@@ -142,7 +143,7 @@ def monte_carlo(controller: Servo, n: int, *, seed=0, box=None, plant="first-ord
     seed : int
         Seeds the starts (``navservo.simulate.random_starts``): uniform where the servo can act,
         within ``box`` (default ``controller.start_box``).
-    plant : {"first-order", "second-order"}
+    plant : {"first-order", "second-order", "unicycle"}
         Second order adds random initial velocities within the energy bound.
     damping : float
         The second-order damping ``K_d``.

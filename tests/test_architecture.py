@@ -43,7 +43,8 @@ def test_options_structs_are_filled_by_name_and_type_or_refused_naming_the_membe
            ({**sim, "substeps": 8.0}, TypeError, r"nav_sim_options\.substeps: expected an int"),
            ({**sim, "safe_hold": 1}, TypeError, r"nav_sim_options\.safe_hold: expected a bool"),
            ({**sim, "gain": "1"}, TypeError, r"nav_sim_options\.gain: expected a float"),
-           ({k: v for k, v in sim.items() if k != "gain"}, TypeError, r"nav_sim_options: expected its 10 members"),
+           ({k: v for k, v in sim.items() if k != "gain"}, TypeError,
+            rf"nav_sim_options: expected its {len(registry.SIM_OPTIONS.fields)} members"),
            ({**{k: v for k, v in sim.items() if k != "gain"}, "colour": 1.0}, TypeError, r"missing member gain"),
            (list(sim.values()), TypeError, r"nav_sim_options: expected a dict")]
     for options, error, message in bad:
@@ -201,10 +202,11 @@ static int always(void *ctx, const double *x) { (void)ctx; (void)x; return 1; }
 static int f_decay(void *ctx, const double *x, double *dx)
 { (void)ctx; for (int i = 0; i < 12; ++i) dx[i] = -x[i]; return 0; }
 /* a unicycle: q = (theta, x, y), u = (v, omega): x' = v cos theta, y' = v sin theta, theta' = omega */
-static void uni_flow(const nav_dims *d, const double *x, const double *u, double *dx)
-{ (void)d; dx[0] = u[1]; dx[1] = u[0] * cos(x[0]); dx[2] = u[0] * sin(x[0]); dx[3] = dx[4] = dx[5] = 0; }
-static void uni_hold(const nav_dims *d, const double *x, const double *u, double tau, double *xs)
-{   (void)d; double th = x[0] + u[1] * tau;   /* exact arcs (omega != 0 here) */
+static void uni_flow(const nav_dims *d, const nav_plant_params *p, const double *x, const double *u, double *dx)
+{ (void)d, (void)p; dx[0] = u[1]; dx[1] = u[0] * cos(x[0]); dx[2] = u[0] * sin(x[0]); dx[3] = dx[4] = dx[5] = 0; }
+static void uni_hold(const nav_dims *d, const nav_plant_params *p, const double *x, const double *u, double tau,
+                     double *xs)
+{   (void)d, (void)p; double th = x[0] + u[1] * tau;   /* exact arcs (omega != 0 here) */
     xs[0] = th; xs[1] = x[1] + u[0] / u[1] * (sin(th) - sin(x[0]));
     xs[2] = x[2] - u[0] / u[1] * (cos(th) - cos(x[0]));
     xs[3] = xs[4] = xs[5] = 0; }
@@ -213,9 +215,9 @@ static int dist(void *ctx, const double *x, double *v) { (void)ctx; *v = hypot(x
 int main(void) {
     nav_dims space = NAV_DIMS(6, 3, 6), uni = NAV_DIMS(3, 2, 2);
     double x[12] = {0.1, 0.2, 0.3, 1, 2, 3, 0.5, -0.5, 0.25, 1, -2, 2}, u[6] = {1, 1, 1, 3, 4, 12}, xs[12], path = 0;
-    nav_hold_period(&NAV_PLANTS[NAV_PLANT_FIRST_ORDER], &space, always, NULL, x, u, 0.5, 4, xs, &path);
+    nav_hold_period(&NAV_PLANTS[NAV_PLANT_FIRST_ORDER], NULL, &space, always, NULL, x, u, 0.5, 4, xs, &path);
     printf("%.17g %.17g %.17g %.17g\n", xs[0], xs[5], xs[11], path);          /* 0.6 9 0 6.5 */
-    nav_hold_period(&NAV_PLANTS[NAV_PLANT_SECOND_ORDER], &space, always, NULL, x, u, 2.0, 1, xs, NULL);
+    nav_hold_period(&NAV_PLANTS[NAV_PLANT_SECOND_ORDER], NULL, &space, always, NULL, x, u, 2.0, 1, xs, NULL);
     printf("%.17g %.17g %.17g\n", xs[3], xs[9], xs[11]);                      /* 1 + 2 + 6 = 9, 1 + 6 = 7, 26 */
     double k[7][NAV_MAX_X] = {{0}}, xn[NAV_MAX_X], err;
     f_decay(NULL, x, k[0]);
@@ -229,7 +231,7 @@ int main(void) {
     nav_plant unicycle = {uni_flow, uni_hold};
     double q[6] = {0, 1, 0, 0, 0, 0}, cmd[2] = {1, 1}, qs[6];
     path = 0;
-    nav_hold_period(&unicycle, &uni, always, NULL, q, cmd, M_PI / 2, 64, qs, &path);
+    nav_hold_period(&unicycle, NULL, &uni, always, NULL, q, cmd, M_PI / 2, 64, qs, &path);
     printf("%.17g %.17g %.17g %.17g\n", qs[0], qs[1], qs[2], path);          /* pi/2, 2, 1, about pi/2 */
     nav_hold_check h = {.plant = &unicycle, .dims = &uni, .certificate = dist, .ctx = NULL, .hold = 1.0,
                         .substeps = 8, .umax = 0, .second_order = 0, .robust = NULL};

@@ -9,7 +9,7 @@ from navservo.derive import verify
 def test_every_claim_holds(capsys):
     assert verify.run(points=400, seed=1)
     out = capsys.readouterr().out
-    assert out.count("[PASS]") == len(verify.claims(400, 1)) == 10 and "[FAIL]" not in out
+    assert out.count("[PASS]") == len(verify.claims(400, 1)) == 11 and "[FAIL]" not in out
 
 
 @pytest.mark.slow
@@ -33,6 +33,23 @@ def test_the_held_command_claim_fails_for_a_torque_that_raises_the_energy_withou
     monkeypatch.setattr(nv.ImageServo, "step", pushing)
     ok, detail = verify.claim_discrete_time(400, 1)
     assert not ok and "0 of them other than a brake" not in detail, detail
+
+
+def test_the_unicycle_claim_fails_for_a_field_that_slides(monkeypatch):
+    """Claim 11 must catch a derivation whose base moves sideways: the fixed camera's field with the x and y
+    rates of its v column swapped (the base would run along its x axis)."""
+    import sympy as sp
+
+    from navservo.derive import model as M
+
+    derived = M.unicycle_field
+
+    def sliding(camera, *args, **kw):
+        B = derived(camera, *args, **kw)
+        return sp.Matrix([[B[0, 0], B[0, 1]], [B[2, 0], B[1, 1]], [B[1, 0], B[2, 1]]]) if camera == "fixed" else B
+
+    monkeypatch.setattr(M, "unicycle_field", sliding)
+    assert not verify.claim_unicycle()[0]
 
 
 def test_each_claim_s_title_is_on_stderr_while_it_runs(capsys, monkeypatch):

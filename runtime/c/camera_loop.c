@@ -75,7 +75,7 @@ static int rhs(void *ctx, const double *x, double *dx)
     if (!camera_sees(c, x, z)) return NAV_END_LEFT_VIEW;
     int s = command(c, z, x + 3, u);
     if (s != NAV_LAW_OK) return s == NAV_LAW_SINGULAR ? NAV_END_SINGULAR : NAV_END_LEFT_VIEW;
-    NAV_PLANTS[SERVO(plant)].flow(c->p->dims, x, u, dx);
+    NAV_PLANTS[SERVO(plant)].flow(c->p->dims, NULL, x, u, dx);
     return 0;
 }
 
@@ -215,8 +215,8 @@ static void run_sampled(nav_loop_ctx *c, double *x, nav_record *r, double *res)
         int waiting = (s == NAV_SERVO_WAITING || s == NAV_SERVO_UNCERTAIN)
                       && (!second_order(c) || nav_scaled_norm(d, x + d->nq, d->nq, RUN(scale)) <= RUN(tol));
         st.resting = !waiting ? -1 : st.resting < 0 ? t : st.resting;
-        int in = nav_hold_period(&NAV_PLANTS[SERVO(plant)], d, inside, c, x, u, T, nav_substeps(SERVO(substeps)), xs,
-                                 &path);
+        int in = nav_hold_period(&NAV_PLANTS[SERVO(plant)], NULL, d, inside, c, x, u, T,
+                                 nav_substeps(SERVO(substeps)), xs, &path);
         memcpy(x, xs, sizeof xs);
         ++steps;
         t += T;

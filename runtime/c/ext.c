@@ -148,12 +148,13 @@ typedef struct {
 static const char *const NONE_NAMES[] = {NULL};
 static const char *const PLANT_NAMES[] = {NAV_PLANT_NAMES}, *const FLOW_NAMES[] = {NAV_FLOW_NAMES},
                          *const METRIC_NAMES[] = {NAV_METRIC_NAMES}, *const LAW_NAMES[] = {NAV_LAW_NAMES},
-                         *const ESTIMATOR_NAMES[] = {NAV_ESTIMATOR_NAMES};
+                         *const ESTIMATOR_NAMES[] = {NAV_ESTIMATOR_NAMES}, *const VIEW_NAMES[] = {NAV_VIEW_NAMES};
 #define N_NAMES(e) (e##_NAMES[0] == NULL ? 0 : (int)(sizeof e##_NAMES / sizeof e##_NAMES[0]))
 /* An enumeration member is written as an int. */
 _Static_assert(sizeof(nav_plant_kind) == sizeof(int) && sizeof(nav_flow_kind) == sizeof(int)
                && sizeof(nav_metric_kind) == sizeof(int) && sizeof(nav_law_kind) == sizeof(int)
-               && sizeof(nav_estimator_kind) == sizeof(int), "enumerations are ints");
+               && sizeof(nav_estimator_kind) == sizeof(int) && sizeof(nav_view_kind) == sizeof(int),
+               "enumerations are ints");
 #define FIELD_ENTRY(type, member, kind, e) {#member, KIND_##kind, offsetof(type, member), e##_NAMES, N_NAMES(e)},
 /* One table per struct: the generated X-list of its members, bound to the struct's type. */
 #define FIELD_ENTRY_nav_run_limits(m, k, e) FIELD_ENTRY(nav_run_limits, m, k, e)

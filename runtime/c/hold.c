@@ -19,14 +19,14 @@ double nav_step_length(const nav_dims *d, const double *a, const double *b)
     return sqrt(s);
 }
 
-int nav_hold_period(const nav_plant *plant, const nav_dims *d, nav_inside_fn inside, void *ctx, const double *x,
-                    const double *u, double T, int substeps, double *xs, double *path)
+int nav_hold_period(const nav_plant *plant, const nav_plant_params *params, const nav_dims *d, nav_inside_fn inside,
+                    void *ctx, const double *x, const double *u, double T, int substeps, double *xs, double *path)
 {
     double prev[NAV_MAX_Q];
     int in = 1;
     memcpy(prev, x, d->nq * sizeof *x);
     for (int s = 1; s <= substeps && in; ++s) {
-        plant->hold(d, x, u, T * s / substeps, xs);
+        plant->hold(d, params, x, u, T * s / substeps, xs);
         in = inside(ctx, xs);
         if (path) {
             *path += nav_step_length(d, prev, xs);
@@ -64,7 +64,7 @@ static int holds_safely(const nav_hold_check *h, const double *x0, const double 
 {
     double xs[NAV_MAX_X], v = 0;
     for (int s = 1; s <= h->substeps; ++s) {
-        h->plant->hold(h->dims, x0, u, h->hold * s / h->substeps, xs);
+        h->plant->hold(h->dims, h->params, x0, u, h->hold * s / h->substeps, xs);
         if (!h->certificate(h->ctx, xs, &v) || (h->robust && !h->robust(h->ctx, xs))) return 0;
     }
     return v <= v0 && (!h->second_order || can_stop(h, xs));

@@ -53,6 +53,33 @@ void nav_image_drift(const double *J, double far_inertia, double phi, double sca
     plus[2] = half * qdot[2] / (scale * scale);
 }
 
+void nav_image_metric(const double *J, double inertia, double scale, double *G)
+{
+    for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) G[3 * i + j] = J[i] * J[j] + J[3 + i] * J[3 + j] + J[6 + i] * J[6 + j];
+        G[4 * i] += i ? inertia / (scale * scale) : inertia;
+    }
+}
+
+void nav_admissible_direction(const double *B, const double *G, const double *g, double *u)
+{
+    double GB[6] = {0}, A[3], b[2] = {0};             /* GB = G B; A = B^T G B (symmetric 2x2); b = B^T g */
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 2; ++j)
+            for (int k = 0; k < 3; ++k) GB[2 * i + j] += G[3 * i + k] * B[2 * k + j];
+    A[0] = A[1] = A[2] = 0;
+    for (int k = 0; k < 3; ++k) {
+        A[0] += B[2 * k] * GB[2 * k];
+        A[1] += B[2 * k] * GB[2 * k + 1];
+        A[2] += B[2 * k + 1] * GB[2 * k + 1];
+        b[0] += B[2 * k] * g[k];
+        b[1] += B[2 * k + 1] * g[k];
+    }
+    double det = A[0] * A[2] - A[1] * A[1];
+    u[0] = (A[2] * b[0] - A[1] * b[1]) / det;
+    u[1] = (A[0] * b[1] - A[1] * b[0]) / det;
+}
+
 void nav_image_direction(const double *J, double inertia, double scale, const double *r, const double *plus,
                          double *out)
 {

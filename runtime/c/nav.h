@@ -208,6 +208,12 @@ double nav_image_kinetic(const double *J, double inertia, double scale, const do
  * body across the barrier (the README's results measure it). */
 #define NAV_KINETIC_DAMPING 4.0
 double nav_image_damping(double damping, double kinetic, double gain);
+/* G = J^T J + m S (row-major 3x3): the image metric itself. */
+void nav_image_metric(const double *J, double inertia, double scale, double *G);
+/* The admissible velocity nearest G^-1 g in G's norm, for a plant whose velocities are q' = B u (B 3x2,
+ * row-major): u = (B^T G B)^-1 B^T g.  Then g . B u = |B^T g|^2_(B^T G B)^-1 >= 0, so u = -(this of grad
+ * phi) never raises phi. */
+void nav_admissible_direction(const double *B, const double *G, const double *g, double *u);
 /* out = G^-1 (J^T r + plus) for an image-space vector r (plus: a pose-space term, or NULL). */
 void nav_image_direction(const double *J, double inertia, double scale, const double *r, const double *plus,
                          double *out);
@@ -297,13 +303,26 @@ int nav_verdict(const nav_limits *lim, double t, const double *x, long steps);
 
 /* ---- plants.c ----------------------------------------------------------------------- */
 
+/* What a plant reads beside the state and the command: the unicycle's camera, its mount (theta, x, y) and
+ * the prepared geometry its generated field depends on (H0).  A fully actuated plant reads nothing (NULL). */
+typedef struct {
+    nav_view_kind camera;
+    double mount[3];
+    const double *geometry;
+} nav_plant_params;
+
 /* A plant of any dimensions d: the state x = (q, qdot) (2 d->nq values), the command u (d->nu). */
 typedef struct {
-    /* dx/dt of state x = (q, qdot) under command u (velocity or torque) */
-    void (*flow)(const nav_dims *d, const double *x, const double *u, double *dx);
+    /* dx/dt of state x = (q, qdot) under command u (velocity, torque, or a unicycle's (v, omega)) */
+    void (*flow)(const nav_dims *d, const nav_plant_params *p, const double *x, const double *u, double *dx);
     /* the exact motion over tau seconds with u held */
-    void (*hold)(const nav_dims *d, const double *x, const double *u, double tau, double *xs);
+    void (*hold)(const nav_dims *d, const nav_plant_params *p, const double *x, const double *u, double tau,
+                 double *xs);
 } nav_plant;
+
+/* The unicycle's admissible field B(q), row-major 3x2: q' = B(q) (v, omega) (the generated
+ * navservo_unicycle_onboard or _fixed). */
+void nav_unicycle_field(const nav_plant_params *p, const double *q, double *B);
 
 extern const nav_plant NAV_PLANTS[NAV_N_PLANT];
 
@@ -319,8 +338,8 @@ double nav_speed(const nav_dims *d, const double *x);
 /* One period T of a zero-order hold: xs = the state after T, checked inside V at `substeps`
  * evenly spaced points (stopping at the first outside); adds the body origin's path length (the
  * translation's, straight between the points) to *path (if not NULL).  Returns 1 if every check was inside. */
-int nav_hold_period(const nav_plant *plant, const nav_dims *d, nav_inside_fn inside, void *ctx, const double *x,
-                    const double *u, double T, int substeps, double *xs, double *path);
+int nav_hold_period(const nav_plant *plant, const nav_plant_params *params, const nav_dims *d, nav_inside_fn inside,
+                    void *ctx, const double *x, const double *u, double T, int substeps, double *xs, double *path);
 
 /* |u| (n values) scaled down to umax if umax > 0 (same direction). */
 void nav_limit(double *u, int n, double umax);
@@ -344,6 +363,7 @@ static inline int nav_substeps(double substeps)
  * visibility checks, the command limit (0: none) and the plant's order. */
 typedef struct {
     const nav_plant *plant;
+    const nav_plant_params *params;       /* the plant's (NULL: fully actuated) */
     const nav_dims *dims;                 /* second order: fully actuated (nu = nq) */
     nav_certificate_fn certificate;
     void *ctx;

@@ -4,30 +4,64 @@
 #include "nav.h"
 
 /* qdot = u: the kinematic plant of eq. 17 (the velocity part of x stays zero).  Fully actuated: nu = nq. */
-static void plant_first_order_flow(const nav_dims *d, const double *x, const double *u, double *dx)
+static void plant_first_order_flow(const nav_dims *d, const nav_plant_params *p, const double *x, const double *u,
+                                   double *dx)
 {
-    (void)x;
+    (void)p, (void)x;
     for (int i = 0; i < d->nq; ++i) { dx[i] = u[i]; dx[d->nq + i] = 0; }
 }
 
-static void plant_first_order_hold(const nav_dims *d, const double *x, const double *u, double tau, double *xs)
+static void plant_first_order_hold(const nav_dims *d, const nav_plant_params *p, const double *x, const double *u,
+                                   double tau, double *xs)
 {
+    (void)p;
     for (int i = 0; i < d->nq; ++i) { xs[i] = x[i] + tau * u[i]; xs[d->nq + i] = 0; }
 }
 
 /* qddot = tau: the second-order (fully actuated, unit-mass) plant. */
-static void plant_second_order_flow(const nav_dims *d, const double *x, const double *u, double *dx)
+static void plant_second_order_flow(const nav_dims *d, const nav_plant_params *p, const double *x, const double *u,
+                                    double *dx)
 {
+    (void)p;
     for (int i = 0; i < d->nq; ++i) { dx[i] = x[d->nq + i]; dx[d->nq + i] = u[i]; }
 }
 
-static void plant_second_order_hold(const nav_dims *d, const double *x, const double *u, double tau, double *xs)
+static void plant_second_order_hold(const nav_dims *d, const nav_plant_params *p, const double *x, const double *u,
+                                    double tau, double *xs)
 {
+    (void)p;
     int n = d->nq;
     for (int i = 0; i < n; ++i) {
         xs[i] = x[i] + tau * x[n + i] + 0.5 * tau * tau * u[i];
         xs[n + i] = x[n + i] + tau * u[i];
     }
+}
+
+void nav_unicycle_field(const nav_plant_params *p, const double *q, double *B)
+{
+    nav_work work;
+    nav_call(&work, p->camera == NAV_VIEW_ONBOARD ? navservo_unicycle_onboard : navservo_unicycle_fixed, q,
+             p->geometry, p->mount, B, NULL, NULL, NULL);
+}
+
+/* q' = B(q) (v, omega): a differential-drive base (first order: the velocity part of x stays zero). */
+static void plant_unicycle_flow(const nav_dims *d, const nav_plant_params *p, const double *x, const double *u,
+                                double *dx)
+{
+    double B[6];
+    nav_unicycle_field(p, x, B);
+    for (int i = 0; i < d->nq; ++i) { dx[i] = B[2 * i] * u[0] + B[2 * i + 1] * u[1]; dx[d->nq + i] = 0; }
+}
+
+/* The arc the base runs with (v, omega) held (the generated navservo_unicycle_hold_onboard or _fixed). */
+static void plant_unicycle_hold(const nav_dims *d, const nav_plant_params *p, const double *x, const double *u,
+                                double tau, double *xs)
+{
+    nav_work work;
+    double held[6] = {p->mount[0], p->mount[1], p->mount[2], u[0], u[1], tau};
+    nav_call(&work, p->camera == NAV_VIEW_ONBOARD ? navservo_unicycle_hold_onboard : navservo_unicycle_hold_fixed,
+             x, p->geometry, held, xs, NULL, NULL, NULL);
+    for (int i = 0; i < d->nq; ++i) xs[d->nq + i] = 0;
 }
 
 #define NAV_PLANT_ENTRY(name) {plant_##name##_flow, plant_##name##_hold},

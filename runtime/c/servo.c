@@ -6,6 +6,8 @@
 #define OPT(name) (s->opt.name)
 
 static int second_order(const nav_servo *s) { return OPT(plant) == NAV_PLANT_SECOND_ORDER; }
+/* The plants the image servo serves: the fully actuated ones (the unicycle's servo is not built yet). */
+static int servo_plant(nav_plant_kind plant) { return plant == NAV_PLANT_FIRST_ORDER || plant == NAV_PLANT_SECOND_ORDER; }
 
 int nav_servo_law(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *u)
 {
@@ -82,7 +84,7 @@ static int is_step(nav_servo *s, const double *qh, const double *u, const double
     if (fabs(OPT(hold) * u[0]) > NAV_SERVO_STEP || OPT(hold) * hypot(u[1], u[2]) > NAV_SERVO_STEP * depth0) return 0;
     int substeps = nav_substeps(OPT(substeps));
     for (int k = 1; k <= substeps; ++k) {
-        NAV_PLANTS[NAV_PLANT_FIRST_ORDER].hold(&NAV_PLANAR, qh, u, OPT(hold) * k / substeps, x);
+        NAV_PLANTS[NAV_PLANT_FIRST_ORDER].hold(&NAV_PLANAR, NULL, qh, u, OPT(hold) * k / substeps, x);
         nav_call(&s->work, navservo_sense, x, s->model, NULL, z, &v, depth, &vis);
         if (!(vis > 0.5)) return 0;
         for (int i = 0; i < 3; ++i) if (fabs(z[i] - z0[i]) > NAV_SERVO_STEP * ze) return 0;
@@ -325,7 +327,7 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p)
     problem pr;
     int err = check_problem(p, &fn);
     if (err) return err;
-    if (!((unsigned)p->law < NAV_N_LAW && (unsigned)p->metric < NAV_N_METRIC && (unsigned)p->plant < NAV_N_PLANT))
+    if (!((unsigned)p->law < NAV_N_LAW && (unsigned)p->metric < NAV_N_METRIC && servo_plant(p->plant)))
         return NAV_SERVO_E_LAW;
     if (!(isfinite(p->gain) && p->gain > 0 && isfinite(p->inertia) && p->inertia > 0 && isfinite(p->damping)
           && p->damping >= 0 && isfinite(p->umax) && p->umax >= 0))
@@ -376,7 +378,7 @@ int nav_servo_gain(const nav_servo_params *p, double *gain)
     int err = goal_interaction(&work, p, &pr, J);
     if (err) return err;
     if (!((unsigned)p->metric < NAV_N_METRIC)) return NAV_SERVO_E_LAW;
-    if (!((unsigned)p->plant < NAV_N_PLANT)) return NAV_SERVO_E_LAW;
+    if (!servo_plant(p->plant)) return NAV_SERVO_E_LAW;
     if (p->metric == NAV_METRIC_IMAGE && !(isfinite(p->inertia) && p->inertia > 0)) return NAV_SERVO_E_GAIN;
     if (p->plant == NAV_PLANT_FIRST_ORDER && !(isfinite(p->rate) && p->rate > 0)) return NAV_SERVO_E_RATE;
     double g = nav_gain_rule(J, pr.goal, pr.slope, p->k, p->metric, p->inertia, p->features[2] - p->features[0], rates);
@@ -401,7 +403,8 @@ const char *nav_servo_message(int code)
     case NAV_SERVO_E_GOAL: return "goal: must be finite with the edge in view";
     case NAV_SERVO_E_K: return "k: must be finite and exceed 7/2";
     case NAV_SERVO_E_BLOWUP: return "blowup: no compiled navigation function has this blow-up";
-    case NAV_SERVO_E_LAW: return "law, metric, plant: not one of the compiled ones";
+    case NAV_SERVO_E_LAW:
+        return "law, metric, plant: not one of the compiled ones (the servo's plants: first and second order)";
     case NAV_SERVO_E_GAIN: return "gain, inertia: must be finite and positive; damping, umax: finite and >= 0";
     case NAV_SERVO_E_RATE: return "rate: must be finite and positive, and substeps from 1 to NAV_MAX_SUBSTEPS";
     case NAV_SERVO_E_DELAY: return "delay: whole frames from 0 to NAV_SERVO_MAX_DELAY";

@@ -121,7 +121,8 @@ typedef struct {
     double umax;                          /* limit on the Euclidean norm |u| of the command's three values
                                            * (u's units, mixed as they are), 0: none (second order: damping
                                            * first) */
-    nav_plant_kind plant;                 /* NAV_PLANT_FIRST_ORDER (velocity) or NAV_PLANT_SECOND_ORDER (torque) */
+    nav_plant_kind plant;                 /* NAV_PLANT_FIRST_ORDER (velocity) or NAV_PLANT_SECOND_ORDER (torque); not
+                                           * NAV_PLANT_UNICYCLE (the simulator's only, for now) */
     double rate;                          /* frames a second (Hz), > 0; the command is held 1 / rate s */
     int delay;                            /* known latency, whole frames, 0..NAV_SERVO_MAX_DELAY */
     nav_estimator_kind estimator;         /* NAV_ESTIMATOR_FRAME (one frame) or NAV_ESTIMATOR_EKF */

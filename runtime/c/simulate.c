@@ -30,6 +30,8 @@ typedef struct {
     const nav_sim_options *o;
     const nav_run_limits *run;
     const nav_plant *plant;
+    nav_plant_params pp;              /* the plant's parameters (the unicycle's camera and mount) */
+    const nav_dims *dims;             /* the plant's: the planar body's, with nu = 2 for the unicycle */
     nav_limits limits;
     long evals;
     double phi, omp, kin;             /* at the last state the law saw; kin: the kinetic part of the energy */
@@ -48,6 +50,9 @@ static int nav_at(sim_ctx *c, const double *q, double *phi, double *omp, double 
 }
 
 static int second_order(const sim_ctx *c) { return c->o->plant == NAV_PLANT_SECOND_ORDER; }
+static int unicycle(const sim_ctx *c) { return c->o->plant == NAV_PLANT_UNICYCLE; }
+/* The unicycle's dimensions: the planar pose, the command (v, omega). */
+static const nav_dims UNICYCLE = NAV_DIMS(3, 2, 2);
 static int barrier(const sim_ctx *c) { return c->o->flow == NAV_FLOW_BARRIER; }
 static int image_metric(const sim_ctx *c) { return c->o->metric == NAV_METRIC_IMAGE; }
 /* The second-order barrier flow of the identity metric runs on its own clock (field rescaled). */
@@ -55,8 +60,36 @@ static int rescaled(const sim_ctx *c) { return second_order(c) && barrier(c) && 
 
 static void saturate(const sim_ctx *c, double *u)
 {
-    double n = nav_norm(u, 3);
-    if (c->o->vmax > 0 && n > c->o->vmax) for (int i = 0; i < 3; ++i) u[i] *= c->o->vmax / n;
+    nav_limit(u, c->dims->nu, c->o->vmax);
+}
+
+/* The unicycle's law (mode "down"): the navigation function's metric gradient projected on the admissible
+ * directions, u = -gain s (B^T G B)^-1 B^T grad phi (nav_admissible_direction; G the image metric, or I; s as
+ * the first-order law's), so phi' = -gain s |B^T grad phi|^2 <= 0 (weighted by (B^T G B)^-1): the features
+ * never leave the view, but the base stops wherever grad phi is normal to its admissible plane, not only at
+ * the goal (Lopes & Koditschek 2003).  u = (v, omega, 0). */
+static int control_unicycle(sim_ctx *c, const double *x, double *u, double *phi, double *omp)
+{
+    double G[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, g[3], B[6], d[2];
+    if (image_metric(c)) {
+        nav_image_eval e;
+        c->evals++;
+        if (!nav_image_at(&c->work, c->fn, x, c->geometry, c->goal, &e)) { *phi = *omp = NAN; return 0; }
+        *phi = e.phi;
+        *omp = e.omp;
+        nav_image_metric(e.L, nav_image_inertia(c->o->inertia, c->far_inertia, e.phi), c->run->scale, G);
+        for (int i = 0; i < 3; ++i) g[i] = e.L[i] * e.grad_z[0] + e.L[3 + i] * e.grad_z[1] + e.L[6 + i] * e.grad_z[2];
+    } else if (!nav_at(c, x, phi, omp, g, NULL)) {
+        return 0;
+    }
+    nav_unicycle_field(&c->pp, x, B);
+    nav_admissible_direction(B, G, g, d);
+    double s = barrier(c) ? c->o->gain / *omp : c->o->gain;
+    u[0] = -s * d[0];
+    u[1] = -s * d[1];
+    u[2] = 0;
+    saturate(c, u);
+    return 1;
 }
 
 /* The image-metric law at x = (q, qdot), G = L^T L + m(q) S (nav_image_direction, nav_image_inertia):
@@ -89,6 +122,7 @@ static int control_image(sim_ctx *c, const double *x, double *u, double *phi, do
 /* The commanded velocity (first order) or torque (second order) at state x = (q, qdot). */
 static int control(sim_ctx *c, const double *x, double *u, double *phi, double *omp)
 {
+    if (unicycle(c)) return control_unicycle(c, x, u, phi, omp);
     if (image_metric(c)) return control_image(c, x, u, phi, omp);
     double g[3];
     c->kin = 0.5 * (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]);
@@ -110,7 +144,7 @@ static int rhs(void *ctx, const double *x, double *dx)
     sim_ctx *c = ctx;
     double u[3];
     if (!control(c, x, u, &c->phi, &c->omp)) return NAV_END_LEFT_VIEW;
-    c->plant->flow(&NAV_PLANAR, x, u, dx);
+    c->plant->flow(c->dims, &c->pp, x, u, dx);
     if (rescaled(c)) for (int i = 0; i < 6; ++i) dx[i] *= 1.0 / c->omp;
     return 0;
 }
@@ -251,7 +285,7 @@ static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
         h *= nav_grow(err, order);
         /* first order, identity metric: 15 steps in a row near the stability limit mean stiffness;
          * go implicit (the image metric's flow is well conditioned at the goal) */
-        if (n == 3 && !implicit && !image_metric(c) && (stiff_steps = stiffness > 2.0 ? stiff_steps + 1 : 0) >= 15) {
+        if (n == 3 && !implicit && !image_metric(c) && !unicycle(c) && (stiff_steps = stiffness > 2.0 ? stiff_steps + 1 : 0) >= 15) {
             implicit = field_and_jacobian(c, x, k[0]) == 0;
             memcpy(c->J, c->Jn, sizeof c->J);
             phi = c->phi;
@@ -286,7 +320,7 @@ static void held_command(sim_ctx *c, const double *x, double *u, double *phi, do
 {
     control(c, x, u, phi, omp);
     if (!c->o->safe_hold) return;
-    nav_hold_check h = {.plant = c->plant, .dims = &NAV_PLANAR, .certificate = certificate, .ctx = c,
+    nav_hold_check h = {.plant = c->plant, .params = &c->pp, .dims = c->dims, .certificate = certificate, .ctx = c,
                         .hold = c->o->hold, .substeps = nav_substeps(c->o->substeps),
                         .umax = second_order(c) ? 0 : c->o->vmax, .second_order = second_order(c), .robust = NULL};
     nav_shorten_hold(&h, x, u);
@@ -303,7 +337,7 @@ static void run_sampled(sim_ctx *c, double *x, nav_record *r, double *res)
     for (;;) {
         int end = nav_verdict(&c->limits, t, x, steps);
         if (end >= 0) { finish(c, res, end, t, x, steps, 0, phi, omp, min_omp); break; }
-        if (!nav_hold_period(c->plant, &NAV_PLANAR, inside, c, x, u, c->o->hold, sub, xs, NULL)) {
+        if (!nav_hold_period(c->plant, &c->pp, c->dims, inside, c, x, u, c->o->hold, sub, xs, NULL)) {
             memcpy(x, xs, sizeof xs);
             finish(c, res, NAV_END_LEFT_VIEW, t + c->o->hold, x, steps, 0, NAN, NAN, min_omp);
             record(c, r, t + c->o->hold, x, NAN, NAN, 1);
@@ -325,6 +359,9 @@ long nav_simulate(const nav_navfn *fn, const double *x0, const double *geometry,
 {
     sim_ctx c = {.fn = fn, .geometry = geometry, .goal = goal, .o = o, .run = run, .evals = 0};
     c.plant = &NAV_PLANTS[o->plant];
+    c.dims = o->plant == NAV_PLANT_UNICYCLE ? &UNICYCLE : &NAV_PLANAR;
+    c.pp = (nav_plant_params){.camera = o->camera, .mount = {o->mount_theta, o->mount_x, o->mount_y},
+                              .geometry = geometry};
     c.limits = (nav_limits){.dims = &NAV_PLANAR, .goal_q = goal_q, .tol = run->tol, .t_max = run->t_max,
                             .max_steps = (double)run->max_steps, .diverged_at = INFINITY,
                             .second_order = second_order(&c), .scale = run->scale};

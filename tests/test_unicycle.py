@@ -1,0 +1,106 @@
+"""The unicycle plant: its derived admissible field and held arc against hand computations and integration,
+the no-slip constraint and phi along simulated runs, the projected gradient's stall set, and bad parameters."""
+
+import numpy as np
+import pytest
+
+import navservo as nv
+from navservo import unicycle
+from navservo.simulate import random_starts
+
+
+def test_the_field_at_the_default_mount_is_the_hand_computed_one():
+    theta, x, y = 0.3, -0.4, 2.5
+    # camera on the base at its axle, looking along the heading: the landmark moves by -xi (the notes' formula)
+    assert np.allclose(unicycle.field((theta, x, y)), [[0, -1], [0, y], [-1, -x]], rtol=0, atol=1e-15)
+    # fixed camera, the body is the base: it moves along its own +y, R(theta) (0, 1) = (-sin, cos)
+    assert np.allclose(unicycle.field((theta, x, y), camera="fixed"),
+                       [[0, 1], [-np.sin(theta), 0], [np.cos(theta), 0]], rtol=0, atol=1e-15)
+
+
+def _rk4(q, u, tau, n=2000, **plant):
+    f = lambda q: unicycle.field(q, **plant) @ u  # noqa: E731
+    h = tau / n
+    for _ in range(n):
+        k1 = f(q)
+        k2 = f(q + h / 2 * k1)
+        k3 = f(q + h / 2 * k2)
+        k4 = f(q + h * k3)
+        q = q + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return q
+
+
+@pytest.mark.parametrize("camera", ["onboard", "fixed"])
+@pytest.mark.parametrize("omega", [0.0, 1e-9, -0.8, 2.5])
+def test_the_held_arc_is_the_field_integrated(camera, omega):
+    plant = dict(camera=camera, mount=(0.4, 0.05, -0.1), world_in_camera=(0.2, 0.1, -0.3))
+    q, u, tau = np.array([0.3, -0.4, 2.5]), np.array([0.7, omega]), 0.9
+    assert np.allclose(unicycle.hold(q, u, tau, **plant), _rk4(q, u, tau, **plant), rtol=0, atol=1e-12)
+
+
+def rises(tr):
+    """Where phi rose from one sample to the next, judged by phi where it is small and by 1 - phi near 1 (each
+    accurate there)."""
+    small = tr.phi[:-1] < 0.5
+    return np.where(small, np.diff(tr.phi) > 0, np.diff(tr.one_minus_phi) < 0)
+
+
+def _se2(t, x, y):
+    return np.array([[np.cos(t), -np.sin(t), x], [np.sin(t), np.cos(t), y], [0, 0, 1]])
+
+
+def _base_pose(q, camera, mount, world_in_camera):
+    """The base's pose in the world (the body's frame, "onboard") or in the camera frame ("fixed"), by hand."""
+    H = _se2(*world_in_camera) @ _se2(*q)                       # the body in the camera frame
+    M = _se2(*mount)
+    return np.linalg.inv(H) @ np.linalg.inv(M) if camera == "onboard" else H @ np.linalg.inv(M)
+
+
+@pytest.mark.parametrize("camera,mount", [("onboard", (0, 0, 0)), ("onboard", (0.3, 0.1, -0.2)),
+                                          ("fixed", (0, 0, 0)), ("fixed", (-0.5, 0.2, 0.1))])
+def test_the_base_moves_along_its_heading_without_sliding_and_phi_never_rises(camera, mount):
+    cam = nv.Camera(world_in_camera=(0.1, -0.05, 0.0))
+    edge = nv.Edge()
+    ctrl = nv.EdgeController(cam, edge, goal=(0.0, 0.0, 3.0))
+    eps = 1e-6
+    for q0 in random_starts(ctrl, 3, np.random.default_rng(7)):
+        tr = nv.simulate(ctrl, q0, plant="unicycle", camera=camera, mount=mount, t_max=20)
+        assert tr.u.shape == (len(tr.t), 2) and tr.reason != "left view"
+        assert not np.any(rises(tr))
+        assert not np.allclose(tr.q[-1], tr.q[0])
+        for q, u in zip(tr.q[::10], tr.u[::10], strict=True):
+            qdot = unicycle.field(q, camera=camera, mount=mount, world_in_camera=cam.world_in_camera) @ u
+            T0, T1, T2 = (_base_pose(q + s * eps * qdot, camera, mount, cam.world_in_camera) for s in (-1, 0, 1))
+            xi = np.linalg.inv(T1) @ (T2 - T0) / (2 * eps)             # the base's twist in its own frame
+            scale = 1 + np.abs(u).max()
+            assert abs(xi[0, 2]) <= 1e-7 * scale                        # no lateral velocity
+            assert abs(xi[1, 2] - u[0]) <= 1e-7 * scale and abs(xi[1, 0] - u[1]) <= 1e-7 * scale
+
+
+def test_the_projected_gradient_stops_where_grad_phi_is_normal_to_the_admissible_plane(ctrl_image):
+    """Lopes & Koditschek (2003): the admissible part of the gradient vanishes away from the goal."""
+    stopped = 0
+    for q0 in random_starts(ctrl_image, 6, np.random.default_rng(3)):
+        tr = nv.simulate(ctrl_image, q0, plant="unicycle", t_max=200)
+        q = tr.q[-1]
+        if tr.reason == "stalled" and tr.final_error > 0.05:
+            g = ctrl_image.grad(q)
+            B = unicycle.field(q)
+            assert np.linalg.norm(B.T @ g) <= 1e-6 * np.linalg.norm(g)
+            stopped += 1
+    assert stopped >= 4
+
+
+def test_bad_unicycle_parameters_are_refused_naming_them(ctrl_image):
+    q0 = (0.1, 0.2, 3.5)
+    with pytest.raises(ValueError, match="camera: must be one of onboard, fixed, got 'roof'"):
+        nv.simulate(ctrl_image, q0, plant="unicycle", camera="roof")
+    for bad in ((0, np.nan, 0), (0, 0), "up"):
+        with pytest.raises(ValueError, match="mount"):
+            nv.simulate(ctrl_image, q0, plant="unicycle", mount=bad)
+    with pytest.raises(ValueError, match="plant: must be one of first-order, second-order, got 'unicycle'"):
+        nv.ImageServo(ctrl_image, 30.0, plant="unicycle")
+    with pytest.raises(ValueError, match="camera: must be one of onboard, fixed"):
+        unicycle.field(q0, camera="above")
+    with pytest.raises(ValueError, match="u: expected shape"):
+        unicycle.hold(q0, (1.0, 2.0, 3.0), 0.1)
