@@ -104,6 +104,12 @@ def specs() -> list[Spec]:
                         [("q", list(M.Q)), geometry, ("held", [*M.MOUNT, M.V, M.OMEGA, M.TAU])],
                         [("q_next", M.unicycle_hold(camera))],
                         f"the pose after (v, omega) held tau seconds (an exact arc), camera {camera}, at mount"))
+        posture = M.unicycle_posture(camera)
+        out.append(Spec(f"navservo_unicycle_posture_{camera}",
+                        [("q", list(M.Q)), geometry, ("mount_goal", [*M.MOUNT, *M.QSTAR])],
+                        [("posture", posture), ("jacobian", list(sp.Matrix(posture).jacobian(M.Q)))],
+                        f"the base's pose relative to its pose at the goal q* (heading, lateral, forward) and its "
+                        f"Jacobian d/dq (row-major 3x3), camera {camera}, at mount"))
     for name, bl in M.BLOWUPS.items():
         m = base if name == "rational" else M.build(bl)
         special = {k: M.build(bl, integer_k=k) for k in INTEGER_K}

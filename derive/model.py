@@ -433,3 +433,25 @@ def unicycle_hold(camera: str, q=Q, h0=H0, mount=MOUNT) -> list:
         Sn = S * se2_inverse(Mt) * T * Mt
         return [q[0] + a, Sn[0, 2], Sn[1, 2]]
     raise ValueError(f"camera: expected one of {registry.VIEWS}, got {camera!r}")
+
+
+QSTAR = sp.symbols("theta_star x_star y_star", real=True)
+
+
+def base_pose(camera: str, q=Q, h0=H0, mount=MOUNT) -> sp.Matrix:
+    """The base's pose at body pose q: in the body's frame (camera "onboard": the body is the fixed landmark),
+    or in the camera frame ("fixed")."""
+    H = se2(*h0) * se2(*q)                          # the body in the camera frame
+    if camera == "onboard":
+        return se2_inverse(H) * se2_inverse(se2(*mount))
+    if camera == "fixed":
+        return H * se2_inverse(se2(*mount))
+    raise ValueError(f"camera: expected one of {registry.VIEWS}, got {camera!r}")
+
+
+def unicycle_posture(camera: str, q=Q, goal=QSTAR, h0=H0, mount=MOUNT) -> list:
+    """The base's pose relative to its pose at the goal, T_b(q*)^-1 T_b(q), as (heading psi, lateral b,
+    forward a): b is the base's offset across the goal's line of travel, the one a unicycle cannot close by
+    driving and turning on the spot."""
+    D = se2_inverse(base_pose(camera, goal, h0, mount)) * base_pose(camera, q, h0, mount)
+    return [sp.atan2(D[1, 0], D[0, 0]), D[0, 2], D[1, 2]]

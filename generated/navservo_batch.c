@@ -1330,6 +1330,236 @@ int navservo_unicycle_hold_onboard_batch(casadi_int n, const casadi_real **arg, 
     return 0;
 }
 
+/* navservo_unicycle_posture_onboard on one block of NAV_BLOCK rows x, the shared inputs a1..., outputs r0... */
+static NAV_CLONES void navservo_unicycle_posture_onboard_batch_block(const double *restrict x, const double *restrict a1, const double *restrict a2, double *restrict r0, double *restrict r1)
+{
+    const double c0 = a2[0];
+    const double c1 = NAV_CALL(sin)(c0);
+    const double c2 = a2[3];
+    const double c3 = NAV_CALL(cos)(c2);
+    const double c4 = a1[9];
+    const double c5 = (c3*c4);
+    const double c6 = NAV_CALL(sin)(c2);
+    const double c7 = a1[10];
+    const double c8 = (c6*c7);
+    const double c9 = (c5-c8);
+    const double c10 = (c1*c9);
+    const double c11 = (c3*c7);
+    const double c12 = (c6*c4);
+    const double c13 = (c11+c12);
+    const double c14 = NAV_CALL(cos)(c0);
+    const double c15 = (c13*c14);
+    const double c16 = (c10+c15);
+    const double c30 = (c14*c9);
+    const double c31 = (c13*c1);
+    const double c32 = (c30-c31);
+    const double c38 = (c13*c14);
+    const double c39 = (c10+c38);
+    const double c41 = (c13*c1);
+    const double c42 = (c41-c30);
+    const double c46 = a2[1];
+    const double c47 = (c1*c46);
+    const double c48 = a2[2];
+    const double c49 = (c14*c48);
+    const double c50 = (c47-c49);
+    const double c51 = (c13*c50);
+    const double c52 = a1[5];
+    const double c53 = a2[5];
+    const double c54 = (c4*c53);
+    const double c55 = (c52+c54);
+    const double c56 = a2[4];
+    const double c57 = (c7*c56);
+    const double c58 = (c55+c57);
+    const double c59 = (c13*c58);
+    const double c60 = (c51-c59);
+    const double c61 = (c1*c48);
+    const double c62 = (c14*c46);
+    const double c63 = (c61+c62);
+    const double c64 = (c63*c9);
+    const double c65 = (c60-c64);
+    const double c66 = a1[4];
+    const double c67 = (c4*c56);
+    const double c68 = (c66+c67);
+    const double c69 = (c7*c53);
+    const double c70 = (c68-c69);
+    const double c71 = (c70*c9);
+    const double c72 = (c65-c71);
+    const double c73 = (c42*c72);
+    const double c102 = (c13*c70);
+    const double c103 = (c13*c63);
+    const double c104 = (c102+c103);
+    const double c105 = (c50*c9);
+    const double c106 = (c104+c105);
+    const double c107 = (c9*c58);
+    const double c108 = (c106-c107);
+    const double c109 = (c39*c108);
+    const double c114 = (c16*c72);
+    const double c116 = (c32*c108);
+    const double c135 = 0.0;
+    double X0[NAV_BLOCK], X1[NAV_BLOCK], X2[NAV_BLOCK];
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        X0[i] = x[i * 3 + 0];
+        X1[i] = x[i * 3 + 1];
+        X2[i] = x[i * 3 + 2];
+    }
+    double V18[NAV_BLOCK], V20[NAV_BLOCK], V37[NAV_BLOCK], V44[NAV_BLOCK];
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        r1[i * 9 + 1] = c135;
+        r1[i * 9 + 2] = c135;
+    }
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v17 = X0[i];
+        const double v18 = NAV_CALL(cos)(v17);
+        V18[i] = v18;
+        const double v20 = NAV_CALL(sin)(v17);
+        V20[i] = v20;
+    }
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v18 = V18[i];
+        const double v19 = (v18*c4);
+        const double v20 = V20[i];
+        const double v21 = (v20*c7);
+        const double v22 = (v19-v21);
+        const double v23 = (v22*c14);
+        const double v24 = (v20*c4);
+        const double v25 = (v18*c7);
+        const double v26 = (v24+v25);
+        const double v27 = (v26*c1);
+        const double v28 = (v23-v27);
+        const double v29 = (c16*v28);
+        const double v33 = (v26*c14);
+        const double v34 = (c1*v22);
+        const double v35 = (v33+v34);
+        const double v36 = (c32*v35);
+        const double v37 = (v29-v36);
+        V37[i] = v37;
+        const double v40 = (v35*c39);
+        const double v43 = (c42*v28);
+        const double v44 = (v40-v43);
+        V44[i] = v44;
+        const double v74 = (v26*c50);
+        const double v75 = X2[i];
+        const double v76 = (c4*v75);
+        const double v77 = (c52+v76);
+        const double v78 = X1[i];
+        const double v79 = (c7*v78);
+        const double v80 = (v77+v79);
+        const double v81 = (v26*v80);
+        const double v82 = (v74-v81);
+        const double v83 = (c63*v22);
+        const double v84 = (v82-v83);
+        const double v85 = (c4*v78);
+        const double v86 = (c66+v85);
+        const double v87 = (c7*v75);
+        const double v88 = (v86-v87);
+        const double v89 = (v22*v88);
+        const double v90 = (v84-v89);
+        const double v91 = (c42*v90);
+        const double v92 = (c73-v91);
+        const double v93 = (v26*c63);
+        const double v94 = (v26*v88);
+        const double v95 = (v93+v94);
+        const double v96 = (c50*v22);
+        const double v97 = (v95+v96);
+        const double v98 = (v22*v80);
+        const double v99 = (v97-v98);
+        const double v100 = (c39*v99);
+        const double v101 = (v92-v100);
+        const double v110 = (v101+c109);
+        r0[i * 3 + 1] = v110;
+        const double v111 = (c16*v90);
+        const double v112 = (c32*v99);
+        const double v113 = (v111+v112);
+        const double v115 = (v113-c114);
+        const double v117 = (v115-c116);
+        r0[i * 3 + 2] = v117;
+        const double v118 = (v37*v37);
+        const double v119 = (v44*v44);
+        const double v120 = (v118+v119);
+        const double v121 = (v44/v120);
+        const double v122 = (v26*c1);
+        const double v123 = (v22*c14);
+        const double v124 = (v122-v123);
+        const double v125 = (c32*v124);
+        const double v126 = (c16*v35);
+        const double v127 = (v125-v126);
+        const double v128 = (v121*v127);
+        const double v129 = (v37/v120);
+        const double v130 = (v35*c42);
+        const double v131 = (c39*v124);
+        const double v132 = (v130-v131);
+        const double v133 = (v129*v132);
+        const double v134 = (v128-v133);
+        r1[i * 9 + 0] = v134;
+        const double v136 = (c42*v99);
+        const double v137 = (v26*v80);
+        const double v138 = (v26*c50);
+        const double v139 = (v137-v138);
+        const double v140 = (c63*v22);
+        const double v141 = (v139+v140);
+        const double v142 = (v88*v22);
+        const double v143 = (v141+v142);
+        const double v144 = (c39*v143);
+        const double v145 = (v136+v144);
+        const double v146 = (-v145);
+        r1[i * 9 + 3] = v146;
+        const double v147 = (v22*c4);
+        const double v148 = (v26*c7);
+        const double v149 = (v147+v148);
+        const double v150 = (c42*v149);
+        const double v151 = (v26*c4);
+        const double v152 = (v22*c7);
+        const double v153 = (v151-v152);
+        const double v154 = (c39*v153);
+        const double v155 = (v150-v154);
+        r1[i * 9 + 4] = v155;
+        const double v156 = (v26*c7);
+        const double v157 = (v147+v156);
+        const double v158 = (c39*v157);
+        const double v159 = (v26*c4);
+        const double v160 = (v152-v159);
+        const double v161 = (c42*v160);
+        const double v162 = (v158-v161);
+        r1[i * 9 + 5] = v162;
+        const double v163 = (c16*v99);
+        const double v164 = (c32*v143);
+        const double v165 = (v163+v164);
+        r1[i * 9 + 6] = v165;
+        const double v166 = (c32*v153);
+        const double v167 = (c16*v149);
+        const double v168 = (v166-v167);
+        r1[i * 9 + 7] = v168;
+        const double v169 = (c16*v160);
+        const double v170 = (c32*v157);
+        const double v171 = (v169-v170);
+        r1[i * 9 + 8] = v171;
+    }
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v37 = V37[i];
+        const double v44 = V44[i];
+        const double v45 = NAV_CALL(atan2)(v37, v44);
+        r0[i * 3 + 0] = v45;
+    }
+}
+
+int navservo_unicycle_posture_onboard_batch(casadi_int n, const casadi_real **arg, casadi_real **res)
+{
+    casadi_int s = 0;
+    for (; s + NAV_BLOCK <= n; s += NAV_BLOCK)
+        navservo_unicycle_posture_onboard_batch_block(arg[0] + s * 3, arg[1], arg[2], res[0] + s * 3, res[1] + s * 9);
+    if (s < n) {                 /* the last, short block: padded with copies of its first row */
+        double x[NAV_BLOCK * 3], r0[NAV_BLOCK * 3], r1[NAV_BLOCK * 9];
+        for (int i = 0; i < NAV_BLOCK * 3; ++i)
+            x[i] = arg[0][(s + (i / 3 < n - s ? i / 3 : 0)) * 3 + i % 3];
+        navservo_unicycle_posture_onboard_batch_block(x, arg[1], arg[2], r0, r1);
+        for (casadi_int i = 0; i < n - s; ++i) {
+            for (int k = 0; k < 3; ++k) res[0][(s + i) * 3 + k] = r0[i * 3 + k];
+            for (int k = 0; k < 9; ++k) res[1][(s + i) * 9 + k] = r1[i * 9 + k];
+        }
+    }
+    return 0;
+}
+
 /* navservo_unicycle_fixed on one block of NAV_BLOCK rows x, the shared inputs a1..., outputs r0... */
 static NAV_CLONES void navservo_unicycle_fixed_batch_block(const double *restrict x, const double *restrict a1, const double *restrict a2, double *restrict r0)
 {
@@ -1560,6 +1790,209 @@ int navservo_unicycle_hold_fixed_batch(casadi_int n, const casadi_real **arg, ca
         navservo_unicycle_hold_fixed_batch_block(x, arg[1], arg[2], r0);
         for (casadi_int i = 0; i < n - s; ++i) {
             for (int k = 0; k < 3; ++k) res[0][(s + i) * 3 + k] = r0[i * 3 + k];
+        }
+    }
+    return 0;
+}
+
+/* navservo_unicycle_posture_fixed on one block of NAV_BLOCK rows x, the shared inputs a1..., outputs r0... */
+static NAV_CLONES void navservo_unicycle_posture_fixed_batch_block(const double *restrict x, const double *restrict a1, const double *restrict a2, double *restrict r0, double *restrict r1)
+{
+    const double c0 = a2[3];
+    const double c1 = NAV_CALL(cos)(c0);
+    const double c2 = a1[9];
+    const double c3 = (c1*c2);
+    const double c4 = NAV_CALL(sin)(c0);
+    const double c5 = a1[10];
+    const double c6 = (c4*c5);
+    const double c7 = (c3-c6);
+    const double c8 = a2[0];
+    const double c9 = NAV_CALL(sin)(c8);
+    const double c10 = (c7*c9);
+    const double c11 = (c1*c5);
+    const double c12 = (c4*c2);
+    const double c13 = (c11+c12);
+    const double c14 = NAV_CALL(cos)(c8);
+    const double c15 = (c13*c14);
+    const double c16 = (c10-c15);
+    const double c30 = (c7*c14);
+    const double c31 = (c13*c9);
+    const double c32 = (c30+c31);
+    const double c38 = (c13*c14);
+    const double c39 = (c38-c10);
+    const double c41 = (c13*c9);
+    const double c42 = (c30+c41);
+    const double c46 = a1[4];
+    const double c47 = a2[2];
+    const double c48 = (c9*c47);
+    const double c49 = a2[1];
+    const double c50 = (c14*c49);
+    const double c51 = (c48+c50);
+    const double c53 = (c9*c49);
+    const double c54 = (c14*c47);
+    const double c55 = (c53-c54);
+    const double c66 = (c7*c51);
+    const double c67 = (c46-c66);
+    const double c68 = (c13*c55);
+    const double c69 = (c67-c68);
+    const double c70 = a2[4];
+    const double c71 = (c2*c70);
+    const double c72 = (c69+c71);
+    const double c73 = a2[5];
+    const double c74 = (c5*c73);
+    const double c75 = (c72-c74);
+    const double c76 = (c42*c75);
+    const double c78 = a1[5];
+    const double c89 = (c7*c55);
+    const double c90 = (c78+c89);
+    const double c91 = (c13*c51);
+    const double c92 = (c90-c91);
+    const double c93 = (c2*c73);
+    const double c94 = (c92+c93);
+    const double c95 = (c5*c70);
+    const double c96 = (c94+c95);
+    const double c97 = (c39*c96);
+    const double c102 = (c16*c75);
+    const double c104 = (c32*c96);
+    const double c123 = 0.0;
+    const double c130 = (c42*c2);
+    const double c131 = (c39*c5);
+    const double c132 = (c130+c131);
+    const double c133 = (c39*c2);
+    const double c134 = (c42*c5);
+    const double c135 = (c133-c134);
+    const double c139 = (c16*c2);
+    const double c140 = (c32*c5);
+    const double c141 = (c139+c140);
+    const double c142 = (c32*c2);
+    const double c143 = (c16*c5);
+    const double c144 = (c142-c143);
+    double X0[NAV_BLOCK], X1[NAV_BLOCK], X2[NAV_BLOCK];
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        X0[i] = x[i * 3 + 0];
+        X1[i] = x[i * 3 + 1];
+        X2[i] = x[i * 3 + 2];
+    }
+    double V18[NAV_BLOCK], V20[NAV_BLOCK], V37[NAV_BLOCK], V44[NAV_BLOCK];
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        r1[i * 9 + 1] = c123;
+        r1[i * 9 + 2] = c123;
+        r1[i * 9 + 4] = c132;
+        r1[i * 9 + 5] = c135;
+        r1[i * 9 + 7] = c141;
+        r1[i * 9 + 8] = c144;
+    }
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v17 = X0[i];
+        const double v18 = NAV_CALL(cos)(v17);
+        V18[i] = v18;
+        const double v20 = NAV_CALL(sin)(v17);
+        V20[i] = v20;
+    }
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v18 = V18[i];
+        const double v19 = (v18*c2);
+        const double v20 = V20[i];
+        const double v21 = (v20*c5);
+        const double v22 = (v19-v21);
+        const double v23 = (v22*c14);
+        const double v24 = (v20*c2);
+        const double v25 = (v18*c5);
+        const double v26 = (v24+v25);
+        const double v27 = (v26*c9);
+        const double v28 = (v23+v27);
+        const double v29 = (c16*v28);
+        const double v33 = (v26*c14);
+        const double v34 = (c9*v22);
+        const double v35 = (v33-v34);
+        const double v36 = (c32*v35);
+        const double v37 = (v29+v36);
+        V37[i] = v37;
+        const double v40 = (v35*c39);
+        const double v43 = (c42*v28);
+        const double v44 = (v40+v43);
+        V44[i] = v44;
+        const double v52 = (c51*v22);
+        const double v56 = (c55*v26);
+        const double v57 = (v52+v56);
+        const double v58 = (c46-v57);
+        const double v59 = X1[i];
+        const double v60 = (c2*v59);
+        const double v61 = (v58+v60);
+        const double v62 = X2[i];
+        const double v63 = (c5*v62);
+        const double v64 = (v61-v63);
+        const double v65 = (c42*v64);
+        const double v77 = (v65-c76);
+        const double v79 = (v26*c51);
+        const double v80 = (c78-v79);
+        const double v81 = (c55*v22);
+        const double v82 = (v80+v81);
+        const double v83 = (c2*v62);
+        const double v84 = (v82+v83);
+        const double v85 = (c5*v59);
+        const double v86 = (v84+v85);
+        const double v87 = (c39*v86);
+        const double v88 = (v77+v87);
+        const double v98 = (v88-c97);
+        r0[i * 3 + 1] = v98;
+        const double v99 = (c16*v64);
+        const double v100 = (c32*v86);
+        const double v101 = (v99+v100);
+        const double v103 = (v101-c102);
+        const double v105 = (v103-c104);
+        r0[i * 3 + 2] = v105;
+        const double v106 = (v37*v37);
+        const double v107 = (v44*v44);
+        const double v108 = (v106+v107);
+        const double v109 = (v44/v108);
+        const double v110 = (v22*c9);
+        const double v111 = (v26*c14);
+        const double v112 = (v110-v111);
+        const double v113 = (c16*v112);
+        const double v114 = (c32*v28);
+        const double v115 = (v113+v114);
+        const double v116 = (v109*v115);
+        const double v117 = (v37/v108);
+        const double v118 = (c42*v112);
+        const double v119 = (c39*v28);
+        const double v120 = (v118+v119);
+        const double v121 = (v117*v120);
+        const double v122 = (v116-v121);
+        r1[i * 9 + 0] = v122;
+        const double v124 = (c51*v26);
+        const double v125 = (c55*v22);
+        const double v126 = (v124-v125);
+        const double v127 = (c42*v126);
+        const double v128 = (c39*v57);
+        const double v129 = (v127-v128);
+        r1[i * 9 + 3] = v129;
+        const double v136 = (c16*v126);
+        const double v137 = (c32*v57);
+        const double v138 = (v136-v137);
+        r1[i * 9 + 6] = v138;
+    }
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v37 = V37[i];
+        const double v44 = V44[i];
+        const double v45 = NAV_CALL(atan2)(v37, v44);
+        r0[i * 3 + 0] = v45;
+    }
+}
+
+int navservo_unicycle_posture_fixed_batch(casadi_int n, const casadi_real **arg, casadi_real **res)
+{
+    casadi_int s = 0;
+    for (; s + NAV_BLOCK <= n; s += NAV_BLOCK)
+        navservo_unicycle_posture_fixed_batch_block(arg[0] + s * 3, arg[1], arg[2], res[0] + s * 3, res[1] + s * 9);
+    if (s < n) {                 /* the last, short block: padded with copies of its first row */
+        double x[NAV_BLOCK * 3], r0[NAV_BLOCK * 3], r1[NAV_BLOCK * 9];
+        for (int i = 0; i < NAV_BLOCK * 3; ++i)
+            x[i] = arg[0][(s + (i / 3 < n - s ? i / 3 : 0)) * 3 + i % 3];
+        navservo_unicycle_posture_fixed_batch_block(x, arg[1], arg[2], r0, r1);
+        for (casadi_int i = 0; i < n - s; ++i) {
+            for (int k = 0; k < 3; ++k) res[0][(s + i) * 3 + k] = r0[i * 3 + k];
+            for (int k = 0; k < 9; ++k) res[1][(s + i) * 9 + k] = r1[i * 9 + k];
         }
     }
     return 0;

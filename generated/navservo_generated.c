@@ -54,6 +54,8 @@ extern "C" {
 #define casadi_f28 CASADI_PREFIX(f28)
 #define casadi_f29 CASADI_PREFIX(f29)
 #define casadi_f3 CASADI_PREFIX(f3)
+#define casadi_f30 CASADI_PREFIX(f30)
+#define casadi_f31 CASADI_PREFIX(f31)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
 #define casadi_f6 CASADI_PREFIX(f6)
@@ -1795,8 +1797,277 @@ CASADI_SYMBOL_EXPORT int navservo_unicycle_hold_onboard_work_bytes(casadi_int *s
   return 0;
 }
 
-/* navservo_unicycle_fixed:(q[3],geometry[13],mount[3])->(B[6]) */
+/* navservo_unicycle_posture_onboard:(q[3],geometry[13],mount_goal[6])->(posture[3],jacobian[9]) */
 static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26;
+  a00=arg[2]? arg[2][0] : 0;
+  a01=sin(a00);
+  a02=arg[2]? arg[2][3] : 0;
+  a03=cos(a02);
+  a04=arg[1]? arg[1][9] : 0;
+  a05=(a03*a04);
+  a02=sin(a02);
+  a06=arg[1]? arg[1][10] : 0;
+  a07=(a02*a06);
+  a05=(a05-a07);
+  a07=(a01*a05);
+  a03=(a03*a06);
+  a02=(a02*a04);
+  a03=(a03+a02);
+  a00=cos(a00);
+  a02=(a03*a00);
+  a02=(a07+a02);
+  a08=arg[0]? arg[0][0] : 0;
+  a09=cos(a08);
+  a10=(a09*a04);
+  a08=sin(a08);
+  a11=(a08*a06);
+  a10=(a10-a11);
+  a11=(a10*a00);
+  a08=(a08*a04);
+  a09=(a09*a06);
+  a08=(a08+a09);
+  a09=(a08*a01);
+  a11=(a11-a09);
+  a09=(a02*a11);
+  a12=(a00*a05);
+  a13=(a03*a01);
+  a13=(a12-a13);
+  a14=(a08*a00);
+  a15=(a01*a10);
+  a14=(a14+a15);
+  a15=(a13*a14);
+  a09=(a09-a15);
+  a15=(a03*a00);
+  a07=(a07+a15);
+  a15=(a14*a07);
+  a16=(a03*a01);
+  a16=(a16-a12);
+  a11=(a16*a11);
+  a15=(a15-a11);
+  a11=atan2(a09,a15);
+  if (res[0]!=0) res[0][0]=a11;
+  a11=arg[2]? arg[2][1] : 0;
+  a12=(a01*a11);
+  a17=arg[2]? arg[2][2] : 0;
+  a18=(a00*a17);
+  a12=(a12-a18);
+  a18=(a03*a12);
+  a19=arg[1]? arg[1][5] : 0;
+  a20=arg[2]? arg[2][5] : 0;
+  a21=(a04*a20);
+  a21=(a19+a21);
+  a22=arg[2]? arg[2][4] : 0;
+  a23=(a06*a22);
+  a21=(a21+a23);
+  a23=(a03*a21);
+  a18=(a18-a23);
+  a17=(a01*a17);
+  a11=(a00*a11);
+  a17=(a17+a11);
+  a11=(a17*a05);
+  a18=(a18-a11);
+  a11=arg[1]? arg[1][4] : 0;
+  a22=(a04*a22);
+  a22=(a11+a22);
+  a20=(a06*a20);
+  a22=(a22-a20);
+  a20=(a22*a05);
+  a18=(a18-a20);
+  a20=(a16*a18);
+  a23=(a08*a12);
+  a24=arg[0]? arg[0][2] : 0;
+  a25=(a04*a24);
+  a19=(a19+a25);
+  a25=arg[0]? arg[0][1] : 0;
+  a26=(a06*a25);
+  a19=(a19+a26);
+  a26=(a08*a19);
+  a23=(a23-a26);
+  a26=(a17*a10);
+  a23=(a23-a26);
+  a25=(a04*a25);
+  a11=(a11+a25);
+  a24=(a06*a24);
+  a11=(a11-a24);
+  a24=(a10*a11);
+  a23=(a23-a24);
+  a24=(a16*a23);
+  a20=(a20-a24);
+  a24=(a08*a17);
+  a25=(a08*a11);
+  a24=(a24+a25);
+  a25=(a12*a10);
+  a24=(a24+a25);
+  a25=(a10*a19);
+  a24=(a24-a25);
+  a25=(a07*a24);
+  a20=(a20-a25);
+  a22=(a03*a22);
+  a03=(a03*a17);
+  a22=(a22+a03);
+  a03=(a12*a05);
+  a22=(a22+a03);
+  a05=(a05*a21);
+  a22=(a22-a05);
+  a05=(a07*a22);
+  a20=(a20+a05);
+  if (res[0]!=0) res[0][1]=a20;
+  a23=(a02*a23);
+  a20=(a13*a24);
+  a23=(a23+a20);
+  a18=(a02*a18);
+  a23=(a23-a18);
+  a22=(a13*a22);
+  a23=(a23-a22);
+  if (res[0]!=0) res[0][2]=a23;
+  a23=casadi_sq(a09);
+  a22=casadi_sq(a15);
+  a23=(a23+a22);
+  a15=(a15/a23);
+  a01=(a08*a01);
+  a00=(a10*a00);
+  a01=(a01-a00);
+  a00=(a13*a01);
+  a22=(a02*a14);
+  a00=(a00-a22);
+  a15=(a15*a00);
+  a09=(a09/a23);
+  a14=(a14*a16);
+  a01=(a07*a01);
+  a14=(a14-a01);
+  a09=(a09*a14);
+  a15=(a15-a09);
+  if (res[1]!=0) res[1][0]=a15;
+  a15=0.;
+  if (res[1]!=0) res[1][1]=a15;
+  if (res[1]!=0) res[1][2]=a15;
+  a15=(a16*a24);
+  a19=(a08*a19);
+  a12=(a08*a12);
+  a19=(a19-a12);
+  a17=(a17*a10);
+  a19=(a19+a17);
+  a11=(a11*a10);
+  a19=(a19+a11);
+  a11=(a07*a19);
+  a15=(a15+a11);
+  a15=(-a15);
+  if (res[1]!=0) res[1][3]=a15;
+  a15=(a10*a04);
+  a11=(a08*a06);
+  a11=(a15+a11);
+  a17=(a16*a11);
+  a12=(a08*a04);
+  a10=(a10*a06);
+  a12=(a12-a10);
+  a09=(a07*a12);
+  a17=(a17-a09);
+  if (res[1]!=0) res[1][4]=a17;
+  a06=(a08*a06);
+  a15=(a15+a06);
+  a07=(a07*a15);
+  a08=(a08*a04);
+  a10=(a10-a08);
+  a16=(a16*a10);
+  a07=(a07-a16);
+  if (res[1]!=0) res[1][5]=a07;
+  a24=(a02*a24);
+  a19=(a13*a19);
+  a24=(a24+a19);
+  if (res[1]!=0) res[1][6]=a24;
+  a12=(a13*a12);
+  a11=(a02*a11);
+  a12=(a12-a11);
+  if (res[1]!=0) res[1][7]=a12;
+  a02=(a02*a10);
+  a13=(a13*a15);
+  a02=(a02-a13);
+  if (res[1]!=0) res[1][8]=a02;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_posture_onboard(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f8(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_posture_onboard_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_posture_onboard_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_posture_onboard_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_posture_onboard_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_unicycle_posture_onboard_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_unicycle_posture_onboard_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_unicycle_posture_onboard_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_unicycle_posture_onboard_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "geometry";
+    case 2: return "mount_goal";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_unicycle_posture_onboard_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "posture";
+    case 1: return "jacobian";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_unicycle_posture_onboard_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s1;
+    case 2: return casadi_s5;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_unicycle_posture_onboard_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_posture_onboard_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_posture_onboard_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* navservo_unicycle_fixed:(q[3],geometry[13],mount[3])->(B[6]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
   a0=0.;
   if (res[0]!=0) res[0][0]=a0;
@@ -1846,7 +2117,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_unicycle_fixed(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f8(arg, res, iw, w, mem);
+  return casadi_f9(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_unicycle_fixed_checkout(void) {
@@ -1921,7 +2192,7 @@ CASADI_SYMBOL_EXPORT int navservo_unicycle_fixed_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_unicycle_hold_fixed:(q[3],geometry[13],held[6])->(q_next[3]) */
-static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
   a00=arg[2]? arg[2][4] : 0;
@@ -2040,7 +2311,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_unicycle_hold_fixed(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f9(arg, res, iw, w, mem);
+  return casadi_f10(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_unicycle_hold_fixed_checkout(void) {
@@ -2114,8 +2385,250 @@ CASADI_SYMBOL_EXPORT int navservo_unicycle_hold_fixed_work_bytes(casadi_int *sz_
   return 0;
 }
 
+/* navservo_unicycle_posture_fixed:(q[3],geometry[13],mount_goal[6])->(posture[3],jacobian[9]) */
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27;
+  a00=arg[2]? arg[2][3] : 0;
+  a01=cos(a00);
+  a02=arg[1]? arg[1][9] : 0;
+  a03=(a01*a02);
+  a00=sin(a00);
+  a04=arg[1]? arg[1][10] : 0;
+  a05=(a00*a04);
+  a03=(a03-a05);
+  a05=arg[2]? arg[2][0] : 0;
+  a06=sin(a05);
+  a07=(a03*a06);
+  a01=(a01*a04);
+  a00=(a00*a02);
+  a01=(a01+a00);
+  a05=cos(a05);
+  a00=(a01*a05);
+  a00=(a07-a00);
+  a08=arg[0]? arg[0][0] : 0;
+  a09=cos(a08);
+  a10=(a09*a02);
+  a08=sin(a08);
+  a11=(a08*a04);
+  a10=(a10-a11);
+  a11=(a10*a05);
+  a08=(a08*a02);
+  a09=(a09*a04);
+  a08=(a08+a09);
+  a09=(a08*a06);
+  a11=(a11+a09);
+  a09=(a00*a11);
+  a12=(a03*a05);
+  a13=(a01*a06);
+  a13=(a12+a13);
+  a14=(a08*a05);
+  a15=(a06*a10);
+  a14=(a14-a15);
+  a15=(a13*a14);
+  a09=(a09+a15);
+  a15=(a01*a05);
+  a15=(a15-a07);
+  a14=(a14*a15);
+  a07=(a01*a06);
+  a12=(a12+a07);
+  a07=(a12*a11);
+  a14=(a14+a07);
+  a07=atan2(a09,a14);
+  if (res[0]!=0) res[0][0]=a07;
+  a07=arg[1]? arg[1][4] : 0;
+  a16=arg[2]? arg[2][2] : 0;
+  a17=(a06*a16);
+  a18=arg[2]? arg[2][1] : 0;
+  a19=(a05*a18);
+  a17=(a17+a19);
+  a19=(a17*a10);
+  a18=(a06*a18);
+  a16=(a05*a16);
+  a18=(a18-a16);
+  a16=(a18*a08);
+  a19=(a19+a16);
+  a16=(a07-a19);
+  a20=arg[0]? arg[0][1] : 0;
+  a21=(a02*a20);
+  a16=(a16+a21);
+  a21=arg[0]? arg[0][2] : 0;
+  a22=(a04*a21);
+  a16=(a16-a22);
+  a22=(a12*a16);
+  a23=(a03*a17);
+  a07=(a07-a23);
+  a23=(a01*a18);
+  a07=(a07-a23);
+  a23=arg[2]? arg[2][4] : 0;
+  a24=(a02*a23);
+  a07=(a07+a24);
+  a24=arg[2]? arg[2][5] : 0;
+  a25=(a04*a24);
+  a07=(a07-a25);
+  a25=(a12*a07);
+  a22=(a22-a25);
+  a25=arg[1]? arg[1][5] : 0;
+  a26=(a08*a17);
+  a26=(a25-a26);
+  a27=(a18*a10);
+  a26=(a26+a27);
+  a21=(a02*a21);
+  a26=(a26+a21);
+  a20=(a04*a20);
+  a26=(a26+a20);
+  a20=(a15*a26);
+  a22=(a22+a20);
+  a03=(a03*a18);
+  a25=(a25+a03);
+  a01=(a01*a17);
+  a25=(a25-a01);
+  a24=(a02*a24);
+  a25=(a25+a24);
+  a23=(a04*a23);
+  a25=(a25+a23);
+  a23=(a15*a25);
+  a22=(a22-a23);
+  if (res[0]!=0) res[0][1]=a22;
+  a16=(a00*a16);
+  a26=(a13*a26);
+  a16=(a16+a26);
+  a07=(a00*a07);
+  a16=(a16-a07);
+  a25=(a13*a25);
+  a16=(a16-a25);
+  if (res[0]!=0) res[0][2]=a16;
+  a16=casadi_sq(a09);
+  a25=casadi_sq(a14);
+  a16=(a16+a25);
+  a14=(a14/a16);
+  a06=(a10*a06);
+  a05=(a08*a05);
+  a06=(a06-a05);
+  a05=(a00*a06);
+  a25=(a13*a11);
+  a05=(a05+a25);
+  a14=(a14*a05);
+  a09=(a09/a16);
+  a06=(a12*a06);
+  a11=(a15*a11);
+  a06=(a06+a11);
+  a09=(a09*a06);
+  a14=(a14-a09);
+  if (res[1]!=0) res[1][0]=a14;
+  a14=0.;
+  if (res[1]!=0) res[1][1]=a14;
+  if (res[1]!=0) res[1][2]=a14;
+  a17=(a17*a08);
+  a18=(a18*a10);
+  a17=(a17-a18);
+  a18=(a12*a17);
+  a10=(a15*a19);
+  a18=(a18-a10);
+  if (res[1]!=0) res[1][3]=a18;
+  a18=(a12*a02);
+  a10=(a15*a04);
+  a18=(a18+a10);
+  if (res[1]!=0) res[1][4]=a18;
+  a15=(a15*a02);
+  a12=(a12*a04);
+  a15=(a15-a12);
+  if (res[1]!=0) res[1][5]=a15;
+  a17=(a00*a17);
+  a19=(a13*a19);
+  a17=(a17-a19);
+  if (res[1]!=0) res[1][6]=a17;
+  a17=(a00*a02);
+  a19=(a13*a04);
+  a17=(a17+a19);
+  if (res[1]!=0) res[1][7]=a17;
+  a13=(a13*a02);
+  a00=(a00*a04);
+  a13=(a13-a00);
+  if (res[1]!=0) res[1][8]=a13;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_posture_fixed(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f11(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_posture_fixed_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_posture_fixed_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_posture_fixed_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_posture_fixed_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_unicycle_posture_fixed_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_unicycle_posture_fixed_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_unicycle_posture_fixed_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_unicycle_posture_fixed_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "geometry";
+    case 2: return "mount_goal";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_unicycle_posture_fixed_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "posture";
+    case 1: return "jacobian";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_unicycle_posture_fixed_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s1;
+    case 2: return casadi_s5;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_unicycle_posture_fixed_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_posture_fixed_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_posture_fixed_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
 /* navservo_blowup_rational:(z[3],geometry[13])->(y[3],slope[3]) */
-static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
   a00=arg[0]? arg[0][0] : 0;
@@ -2188,7 +2701,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f10(arg, res, iw, w, mem);
+  return casadi_f12(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_rational_checkout(void) {
@@ -2263,7 +2776,7 @@ CASADI_SYMBOL_EXPORT int navservo_blowup_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_eval_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -2567,7 +3080,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f11(arg, res, iw, w, mem);
+  return casadi_f13(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_rational_checkout(void) {
@@ -2646,7 +3159,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval_rational_work_bytes(casadi_int *sz_arg, c
 }
 
 /* navservo_eval4_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -2940,7 +3453,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f12(arg, res, iw, w, mem);
+  return casadi_f14(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_rational_checkout(void) {
@@ -3019,7 +3532,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval4_rational_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_eval6_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -3328,7 +3841,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval6_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f13(arg, res, iw, w, mem);
+  return casadi_f15(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval6_rational_checkout(void) {
@@ -3407,7 +3920,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval6_rational_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_evalh_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -4518,7 +5031,7 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f14(arg, res, iw, w, mem);
+  return casadi_f16(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_rational_checkout(void) {
@@ -4599,7 +5112,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh_rational_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_evalh4_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -5698,7 +6211,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh4_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f15(arg, res, iw, w, mem);
+  return casadi_f17(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh4_rational_checkout(void) {
@@ -5779,7 +6292,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh4_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_evalh6_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -6890,7 +7403,7 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh6_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f16(arg, res, iw, w, mem);
+  return casadi_f18(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh6_rational_checkout(void) {
@@ -6971,7 +7484,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh6_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_image_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
-static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -7365,7 +7878,7 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f17(arg, res, iw, w, mem);
+  return casadi_f19(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image_rational_checkout(void) {
@@ -7448,7 +7961,7 @@ CASADI_SYMBOL_EXPORT int navservo_image_rational_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_image4_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
-static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -7832,7 +8345,7 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image4_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f18(arg, res, iw, w, mem);
+  return casadi_f20(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image4_rational_checkout(void) {
@@ -7915,7 +8428,7 @@ CASADI_SYMBOL_EXPORT int navservo_image4_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_image6_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
-static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -8314,7 +8827,7 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image6_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f19(arg, res, iw, w, mem);
+  return casadi_f21(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image6_rational_checkout(void) {
@@ -8397,7 +8910,7 @@ CASADI_SYMBOL_EXPORT int navservo_image6_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_blowup_tan:(z[3],geometry[13])->(y[3],slope[3]) */
-static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   a0=arg[0]? arg[0][0] : 0;
   a1=arg[1]? arg[1][8] : 0;
@@ -8454,7 +8967,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f20(arg, res, iw, w, mem);
+  return casadi_f22(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_tan_checkout(void) {
@@ -8529,7 +9042,7 @@ CASADI_SYMBOL_EXPORT int navservo_blowup_tan_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* navservo_eval_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -8814,7 +9327,7 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f21(arg, res, iw, w, mem);
+  return casadi_f23(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_tan_checkout(void) {
@@ -8893,7 +9406,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval_tan_work_bytes(casadi_int *sz_arg, casadi
 }
 
 /* navservo_eval4_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -9171,7 +9684,7 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f22(arg, res, iw, w, mem);
+  return casadi_f24(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_tan_checkout(void) {
@@ -9250,7 +9763,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval4_tan_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* navservo_eval6_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -9543,7 +10056,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval6_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f23(arg, res, iw, w, mem);
+  return casadi_f25(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval6_tan_checkout(void) {
@@ -9622,7 +10135,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval6_tan_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* navservo_evalh_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -10612,7 +11125,7 @@ static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f24(arg, res, iw, w, mem);
+  return casadi_f26(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_tan_checkout(void) {
@@ -10693,7 +11206,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh_tan_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* navservo_evalh4_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -11675,7 +12188,7 @@ static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh4_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f25(arg, res, iw, w, mem);
+  return casadi_f27(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh4_tan_checkout(void) {
@@ -11756,7 +12269,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh4_tan_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* navservo_evalh6_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -12749,7 +13262,7 @@ static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh6_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f26(arg, res, iw, w, mem);
+  return casadi_f28(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh6_tan_checkout(void) {
@@ -12830,7 +13343,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh6_tan_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* navservo_image_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
-static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f29(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -13203,7 +13716,7 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f27(arg, res, iw, w, mem);
+  return casadi_f29(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image_tan_checkout(void) {
@@ -13286,7 +13799,7 @@ CASADI_SYMBOL_EXPORT int navservo_image_tan_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* navservo_image4_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
-static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f30(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -13652,7 +14165,7 @@ static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image4_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f28(arg, res, iw, w, mem);
+  return casadi_f30(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image4_tan_checkout(void) {
@@ -13735,7 +14248,7 @@ CASADI_SYMBOL_EXPORT int navservo_image4_tan_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* navservo_image6_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
-static int casadi_f29(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f31(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -14116,7 +14629,7 @@ static int casadi_f29(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image6_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f29(arg, res, iw, w, mem);
+  return casadi_f31(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image6_tan_checkout(void) {

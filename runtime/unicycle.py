@@ -19,6 +19,7 @@ from .geometry import Camera, Edge, geometry_vector
 
 _FIELD = {view: Compiled(f"navservo_unicycle_{view}") for view in registry.VIEWS}
 _HOLD = {view: Compiled(f"navservo_unicycle_hold_{view}") for view in registry.VIEWS}
+_POSTURE = {view: Compiled(f"navservo_unicycle_posture_{view}") for view in registry.VIEWS}
 
 
 def _plant(camera: str, mount, world_in_camera) -> tuple[np.ndarray, np.ndarray]:
@@ -46,3 +47,15 @@ def hold(q, u, tau: float, *, camera: str = "onboard", mount=(0.0, 0.0, 0.0),
     prepared, mount = _plant(camera, mount, world_in_camera)
     (out,) = _HOLD[camera](Q, prepared, np.array([*mount, *u, tau]))
     return out[0] if single else out
+
+
+def posture(q, goal, *, camera: str = "onboard", mount=(0.0, 0.0, 0.0), world_in_camera=(0.0, 0.0, 0.0)):
+    """The base's pose relative to its pose at the goal pose ``goal`` of the body: (heading psi, lateral b,
+    forward a), (3,) or (N, 3), and its Jacobian d/dq, (3, 3) or (N, 3, 3).  b is the offset across the goal's
+    line of travel: what a unicycle cannot close by driving and turning on the spot (a docking error)."""
+    Q, single = _checks.rows(q, "q")
+    goal = _checks.vector(goal, "goal", 3)
+    prepared, mount = _plant(camera, mount, world_in_camera)
+    p, J = _POSTURE[camera](Q, prepared, np.concatenate([mount, goal]))
+    J = J.reshape(-1, 3, 3)
+    return (p[0], J[0]) if single else (p, J)

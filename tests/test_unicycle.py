@@ -18,6 +18,21 @@ def test_the_field_at_the_default_mount_is_the_hand_computed_one():
                        [[0, 1], [-np.sin(theta), 0], [np.cos(theta), 0]], rtol=0, atol=1e-15)
 
 
+def test_the_posture_is_the_base_s_offset_from_its_goal_pose():
+    # onboard at the axle: a landmark at (x, y) ahead, unrotated, puts the camera at (-x, -y) in its frame;
+    # the goal (0, 0, 3) at (0, -3): the base is -x across the goal's line and 3 - y ahead of the goal
+    p, J = unicycle.posture((0.0, 0.2, 2.5), (0.0, 0.0, 3.0))
+    assert np.allclose(p, [0.0, -0.2, 0.5], rtol=0, atol=1e-15)
+    q, eps = np.array([0.3, -0.4, 2.5]), 1e-6
+    plant = dict(camera="fixed", mount=(0.4, 0.05, -0.1), world_in_camera=(0.2, 0.1, -0.3))
+    p, J = unicycle.posture(q, (0.1, 0.2, 3.0), **plant)
+    numeric = np.column_stack([(unicycle.posture(q + eps * e, (0.1, 0.2, 3.0), **plant)[0]
+                                - unicycle.posture(q - eps * e, (0.1, 0.2, 3.0), **plant)[0]) / (2 * eps)
+                               for e in np.eye(3)])
+    assert np.allclose(J, numeric, rtol=0, atol=1e-8)
+    assert np.allclose(unicycle.posture((0.1, 0.2, 3.0), (0.1, 0.2, 3.0), **plant)[0], 0, atol=1e-15)
+
+
 def _rk4(q, u, tau, n=2000, **plant):
     f = lambda q: unicycle.field(q, **plant) @ u  # noqa: E731
     h = tau / n
@@ -75,6 +90,14 @@ def test_the_base_moves_along_its_heading_without_sliding_and_phi_never_rises(ca
             scale = 1 + np.abs(u).max()
             assert abs(xi[0, 2]) <= 1e-7 * scale                        # no lateral velocity
             assert abs(xi[1, 2] - u[0]) <= 1e-7 * scale and abs(xi[1, 0] - u[1]) <= 1e-7 * scale
+
+
+def test_held_commands_keep_the_base_in_view_and_phi_from_rising(ctrl_image):
+    """Sampled at 30 Hz the law's command is held as the exact arc and checked at substeps (safe_hold)."""
+    for q0 in random_starts(ctrl_image, 3, np.random.default_rng(2)):
+        tr = nv.simulate(ctrl_image, q0, plant="unicycle", rate=30, t_max=10)
+        assert tr.reason == "time limit" and not np.any(rises(tr)) and np.all(np.diff(tr.t) <= 1 / 30 + 1e-12)
+        assert np.linalg.norm(tr.q[-1] - q0) > 0.05
 
 
 def test_the_projected_gradient_stops_where_grad_phi_is_normal_to_the_admissible_plane(ctrl_image):
