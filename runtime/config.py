@@ -22,7 +22,7 @@ from .hybrid import HybridController, Polygon
 from .options import Options
 
 NUM = (int, float)
-#: The plants a configuration names, as text: "first-order" or "second-order".
+#: The plants a configuration names, as text: "first-order", "second-order" or "unicycle".
 _PLANTS = " or ".join(f'"{name}"' for name in registry.PLANTS)
 #: section -> key -> (accepted types, what it is)
 SCHEMA: dict[str, dict[str, tuple[type | tuple[type, ...], str]]] = {
@@ -42,7 +42,10 @@ SCHEMA: dict[str, dict[str, tuple[type | tuple[type, ...], str]]] = {
     "start": {"pose": (list, "start configuration [theta, x, y]"),
               "velocity": (list, "second order: initial velocity [theta', x', y']")},
     "plant": {"order": (str, _PLANTS), "damping": (NUM, "K_d > 0"),
-              "rate": (NUM, "zero-order hold rate in Hz"), "vmax": (NUM, "velocity saturation")},
+              "rate": (NUM, "zero-order hold rate in Hz"), "vmax": (NUM, "velocity saturation"),
+              "camera": (str, 'unicycle: "onboard" (default: the camera rides on the base) or "fixed"'),
+              "mount": (list, "unicycle: [theta, x, y], the camera frame in the base frame (onboard) or the "
+                              "body's frame in the base frame (fixed)")},
     "controller": {"k": (NUM, "exponent k > 7/2"), "flow": (str, '"barrier" or "exact"'),
                    "margin": (NUM, "hybrid: domain margin, relative to 1 - phi at the subgoals"),
                    "tol": (NUM, "pose tolerance"),
@@ -200,6 +203,11 @@ def from_dict(cfg: dict) -> Run:
     elif "damping" in plant or "velocity" in start:
         key = "plant.damping" if "damping" in plant else "start.velocity"
         raise ConfigError(f'{key}: applies to the second-order plant only (plant.order = "second-order")')
+    if order == "unicycle":
+        options.update(plant="unicycle", **_given(plant, "camera", "mount"))
+    elif "camera" in plant or "mount" in plant:
+        key = "plant.camera" if "camera" in plant else "plant.mount"
+        raise ConfigError(f'{key}: applies to the unicycle only (plant.order = "unicycle")')
     for key in ("rate", "vmax"):
         if key in plant:
             options[key] = plant[key]

@@ -218,13 +218,14 @@ class Trajectory:
                 f"steps={self.steps}, evaluations={self.evaluations})")
 
     def to_csv(self, path) -> Path:
-        """One row per sample: t, theta, x, y, [qdot], z1..3, phi, 1 - phi, u1..3."""
+        """One row per sample: t, theta, x, y, [qdot], z1..3, phi, 1 - phi, u1..3 (the unicycle's v, omega)."""
         cols = [("t", self.t), ("theta", self.q[:, 0]), ("x", self.q[:, 1]), ("y", self.q[:, 2])]
         if self.qdot is not None:
             cols += [("theta_dot", self.qdot[:, 0]), ("x_dot", self.qdot[:, 1]), ("y_dot", self.qdot[:, 2])]
         cols += [(f"z{i + 1}", self.z[:, i]) for i in range(3)]
         cols += [("phi", self.phi), ("one_minus_phi", self.one_minus_phi)]
-        cols += [(f"u{i + 1}", self.u[:, i]) for i in range(3)]
+        cols += ([("v", self.u[:, 0]), ("omega", self.u[:, 1])] if self.plant == "unicycle" else
+                 [(f"u{i + 1}", self.u[:, i]) for i in range(3)])
         buf = io.StringIO()
         np.savetxt(buf, np.column_stack([c for _, c in cols]), delimiter=",", fmt="%.17g",
                    header=",".join(n for n, _ in cols), comments="")

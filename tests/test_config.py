@@ -175,6 +175,10 @@ TRIANGLE_TEXT = TRIANGLE.decode()
     ("thetas = [-1.0, 0.0, 1.0]", 'thetas = ["a"]', "sweep.thetas"),
     ("k = 4.0", "k = 3", "controller.k"),
     ("tol = 1e-6", "tol = 1e-6\nmargin = 2", "controller.margin: must lie in"),
+    ('order = "first-order"', 'order = "first-order"\ncamera = "fixed"', "plant.camera: applies to the unicycle"),
+    ('order = "first-order"', 'order = "unicycle"\ncamera = "roof"', "plant.camera: camera: must be one of"),
+    ('order = "first-order"', 'order = "unicycle"\nmount = [0.0, 0.1]', "plant.mount: mount: expected shape"),
+    ('order = "first-order"', 'order = "tricycle"', "plant.order: expected"),
 ])
 def test_every_configuration_key_is_checked_before_any_work(old, new, key):
     from navservo import config
@@ -183,6 +187,16 @@ def test_every_configuration_key_is_checked_before_any_work(old, new, key):
     cfg = __import__("tomllib").loads(TRIANGLE_TEXT.replace(old, new))
     with pytest.raises(config.ConfigError, match=key.replace("(", r"\(")):
         config.from_dict(cfg)
+
+
+def test_a_unicycle_configuration_sets_its_plant_camera_and_mount():
+    from navservo import config
+
+    cfg = __import__("tomllib").loads(TRIANGLE_TEXT.replace(
+        'order = "first-order"', 'order = "unicycle"\ncamera = "fixed"\nmount = [0.1, 0.0, -0.2]'))
+    run = config.from_dict(cfg)
+    o = run.options
+    assert (o["plant"], o["camera"], o["mount"]) == ("unicycle", "fixed", [0.1, 0.0, -0.2])
 
 
 def test_single_edge_configuration_keys_that_do_not_apply_are_named():
