@@ -114,6 +114,23 @@ def test_the_projected_gradient_stops_where_grad_phi_is_normal_to_the_admissible
     assert stopped >= 4
 
 
+def test_no_command_leaves_a_stall_point_without_raising_phi(ctrl_image):
+    """Where the projected law stops, phi is a strict local minimum along every admissible motion (the second-order
+    form u^T (B^T H B) u + grad phi^T DB[B u] u is positive definite there): any command held a moment raises
+    phi, so no law that keeps phi from increasing can move the base off such a point."""
+    rng = np.random.default_rng(11)
+    angles = rng.uniform(0, 2 * np.pi, 32)
+    for q0 in random_starts(ctrl_image, 4, np.random.default_rng(5)):
+        tr = nv.simulate(ctrl_image, q0, plant="unicycle", t_max=200)
+        q = tr.q[-1]
+        assert tr.reason == "stalled" and tr.final_error > 0.1
+        phi0 = ctrl_image.phi(q)
+        for a in angles:
+            for tau in (1e-3, 1e-2):
+                raised = ctrl_image.phi(unicycle.hold(q, (np.cos(a), np.sin(a)), tau)) - phi0
+                assert raised > 0, (q, a, tau)
+
+
 def test_bad_unicycle_parameters_are_refused_naming_them(ctrl_image):
     q0 = (0.1, 0.2, 3.5)
     with pytest.raises(ValueError, match="camera: must be one of onboard, fixed, got 'roof'"):

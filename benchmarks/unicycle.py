@@ -1,0 +1,111 @@
+"""The unicycle under the projected navigation-function law (mode down): what holds and what does not.
+
+    python benchmarks/unicycle.py [--n 10000] [--seed 0] [--out docs/results]
+
+writes docs/results/unicycle.md (the documentation's Unicycle page includes it), never by hand.
+
+Continuous control from n seeded starts uniform over the visible set, on the default problem and on a geometry
+nobody tuned for, with the camera on the base and fixed; and the triangle's hybrid (sequential composition)
+from n / 10 starts.  Each row: runs that converged (|q - q*| <= 1e-3, the
+comparison's tolerance) or stalled, left the view, and the median final error; and, at the states where runs
+stalled, how much of phi's gradient is admissible (|B^T grad phi| / |grad phi|: zero on the stall set).
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import time
+from pathlib import Path
+
+import numpy as np
+
+import navservo as nv
+from navservo import unicycle
+from navservo.options import Options
+from navservo.parallel import Progress, run_chunks
+from navservo.registry import SIM_RESULTS
+from navservo.results import REASONS, provenance
+from navservo.simulate import random_starts
+
+#: (name, controller, camera, mount): the default problem, and the held-out geometry of the comparison.
+PROBLEMS = (
+    ("default", lambda: nv.EdgeController(nv.Camera(), nv.Edge(), goal=(0.0, 0.0, 3.0)), "onboard", (0, 0, 0)),
+    ("default", lambda: nv.EdgeController(nv.Camera(), nv.Edge(), goal=(0.0, 0.0, 3.0)), "fixed", (0, 0, 0)),
+    ("held-out", lambda: nv.EdgeController(nv.Camera(1.7, 0.66), nv.Edge((-0.35, 0.1, 0.55)), goal=(0.25, 0.3, 2.4),
+                                           k=5.0), "onboard", (0.0, 0.0, -0.1)),
+)
+
+
+def second_order_form_is_positive(ctrl, q, camera, mount, eps=1e-5) -> np.ndarray:
+    """(N,) whether phi's second-order change along admissible motions from each stall state q, the form
+    u^T (B^T H B) u + grad phi^T DB[B u] u (H the Hessian of phi), is positive definite: then every motion raises
+    phi, and no law that keeps phi from increasing can leave the state (finite differences)."""
+    plant = dict(camera=camera, mount=mount, world_in_camera=ctrl.camera.world_in_camera)
+    n, B = ctrl.grad(q), unicycle.field(q, **plant)
+    H = np.stack([(ctrl.grad(q + eps * e) - ctrl.grad(q - eps * e)) / (2 * eps) for e in np.eye(3)], axis=1)
+    K = np.einsum("nki,nkl,nlj->nij", B, (H + np.swapaxes(H, 1, 2)) / 2, B)
+    N = np.stack([np.einsum("nk,nki->ni", n, (unicycle.field(q + eps * B[:, :, j], **plant)
+                                                - unicycle.field(q - eps * B[:, :, j], **plant)) / (2 * eps))
+                  for j in range(2)], axis=2)                       # N[:, i, j] = grad phi^T DB[B e_j] e_i
+    return np.linalg.eigvalsh(K + (N + np.swapaxes(N, 1, 2)) / 2)[:, 0] > 0
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--n", type=int, default=10_000, help="starts per row (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default="docs/results", help="directory of unicycle.md (default: %(default)s)")
+    args = p.parse_args()
+    lines = ["# The unicycle under the projected law", "",
+             f"{provenance()}: {args.n} seeded starts a row (seed {args.seed}) uniform over V, continuous control, "
+             "t_max 1000 s, tolerance 1e-3; admissible fraction: the median of |B^T grad phi| / |grad phi| at the "
+             "states where runs stalled; trapped: the stalls where phi's second-order form along admissible motions "
+             "is positive definite (no law that keeps phi from increasing can leave them); other: time or step "
+             "limit; wall time on the machine that wrote it.", "",
+             "| geometry | camera | mount | n | converged % | stalled % | left view | other | median final error | "
+             "admissible fraction at the stalls | trapped % of the stalls | wall s |",
+             "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    print("\n".join(lines))
+    for name, make, camera, mount in PROBLEMS:
+        ctrl = make()
+        t0 = time.perf_counter()
+        options = Options.make(plant="unicycle", camera=camera, mount=mount, t_max=1000.0, tol=1e-3)
+        starts = random_starts(ctrl, args.n, np.random.default_rng(args.seed))
+        res = run_chunks(np.column_stack([starts, np.zeros((args.n, 3))]),
+                         functools.partial(ctrl.outcomes, options=options), len(SIM_RESULTS), 2,
+                         Progress(f"{name} {camera}", args.n))
+        reasons = np.array([REASONS[int(c)] for c in res[:, SIM_RESULTS.index("reason")]])
+        stalled = np.flatnonzero(reasons == "stalled")
+        q = res[stalled][:, SIM_RESULTS.index("x0"):SIM_RESULTS.index("x0") + 3]
+        B = unicycle.field(q, camera=camera, mount=mount, world_in_camera=ctrl.camera.world_in_camera)
+        g = np.atleast_2d(ctrl.grad(q))
+        fraction = np.median(np.linalg.norm(np.einsum("nij,ni->nj", B, g), axis=1) / np.linalg.norm(g, axis=1))
+        errors = res[:, SIM_RESULTS.index("error")]
+        trapped = np.mean(second_order_form_is_positive(ctrl, q, camera, mount)) if len(q) else float("nan")
+        lines.append(f"| {name} | {camera} | {tuple(float(m) for m in mount)} | {args.n} | "
+                     f"{100 * np.mean(reasons == 'converged'):.2f} | {100 * len(stalled) / args.n:.2f} | "
+                     f"{int(np.sum(reasons == 'left view'))} | "
+                     f"{int(np.sum(~np.isin(reasons, ('converged', 'stalled', 'left view'))))} | "
+                     f"{np.median(errors):.3g} | {fraction:.2e} | {100 * trapped:.2f} | "
+                     f"{time.perf_counter() - t0:.1f} |")
+        print(lines[-1], flush=True)
+    tri = nv.HybridController(nv.Camera(), nv.Polygon([(0, 0), (1, 0), (0.5, 0.8)]), goal=(0.0, -0.5, 4.0),
+                              goal_edge=0)
+    t0 = time.perf_counter()
+    mc = nv.monte_carlo(tri, args.n // 10, seed=args.seed, plant="unicycle", t_max=1000.0, tol=1e-3)
+    reasons = mc.reasons
+    lines.append(f"| triangle (hybrid) | onboard | (0.0, 0.0, 0.0) | {args.n // 10} | "
+                 f"{100 * np.mean(reasons == 'converged'):.2f} | {100 * np.mean(reasons == 'stalled'):.2f} | "
+                 f"{int(np.sum(reasons == 'left view'))} | "
+                 f"{int(np.sum(~np.isin(reasons, ('converged', 'stalled', 'left view'))))} | "
+                 f"{np.median(mc.errors):.3g} | | | {time.perf_counter() - t0:.1f} |")
+    print(lines[-1], flush=True)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "unicycle.md").write_text("\n".join(lines) + "\n")
+    print(f"wrote {out / 'unicycle.md'}")
+
+
+if __name__ == "__main__":
+    main()
