@@ -32,6 +32,12 @@ from navservo.simulate import random_starts
 PROBLEMS = (
     ("default", lambda: nv.EdgeController(nv.Camera(), nv.Edge(), goal=(0.0, 0.0, 3.0)), "onboard", (0, 0, 0)),
     ("default", lambda: nv.EdgeController(nv.Camera(), nv.Edge(), goal=(0.0, 0.0, 3.0)), "fixed", (0, 0, 0)),
+    ("default, k = 4", lambda: nv.EdgeController(nv.Camera(), nv.Edge(), goal=(0.0, 0.0, 3.0), k=4.0), "onboard",
+     (0, 0, 0)),
+    ("default, k = 10", lambda: nv.EdgeController(nv.Camera(), nv.Edge(), goal=(0.0, 0.0, 3.0), k=10.0), "onboard",
+     (0, 0, 0)),
+    ("default, identity metric", lambda: nv.EdgeController(nv.Camera(), nv.Edge(), goal=(0.0, 0.0, 3.0),
+                                                           metric="identity", gain=1.0), "onboard", (0, 0, 0)),
     ("held-out", lambda: nv.EdgeController(nv.Camera(1.7, 0.66), nv.Edge((-0.35, 0.1, 0.55)), goal=(0.25, 0.3, 2.4),
                                            k=5.0), "onboard", (0.0, 0.0, -0.1)),
 )
