@@ -110,5 +110,5 @@ class Options:
                     h0=self.h0, scale=float(scale))
 
     def as_dict(self) -> dict:
-        """The options by name (what a Trajectory records)."""
-        return dict(self.__dict__)
+        """The options by name (what a Trajectory records, as JSON keeps them: the mount a list)."""
+        return dict(self.__dict__, mount=list(self.mount))

@@ -45,7 +45,9 @@ def _rows(ctrl, name: str, size: int, n: int, rng) -> np.ndarray:
 
 def _shared(ctrl, name: str) -> list[np.ndarray]:
     c = ctrl.compiled
-    by_name = {"geometry": c.geometry, "goal": c.goal_input}
+    mount, held = np.array([0.3, 0.05, -0.1]), np.array([0.7, -0.8, 0.25])      # a mount; (v, omega, tau)
+    by_name = {"geometry": c.geometry, "goal": c.goal_input, "mount": mount, "held": np.concatenate([mount, held]),
+               "mount_goal": np.concatenate([mount, c.goal])}
     return [by_name[a["name"]] for a in _compiled.SIGNATURES[name]["inputs"][1:]]
 
 
