@@ -137,7 +137,9 @@ def workspace_plot(controller, traj):
     """The Figure of ``workspace_figure``."""
     fig, ax = plt.subplots(figsize=(8.5, 6.5))
     _draw_workspace(ax, controller, traj)
-    ax.set_title("Workspace: the body servoed to its goal")
+    what = ("the body servoed to its goal" if traj.converged else
+            f"the body's path ({traj.reason}, {traj.final_error:.3g} from the goal)")
+    ax.set_title(f"Workspace: {what}" + (" by a unicycle" if traj.plant == "unicycle" else ""))
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)     # beside the plot: it hides nothing
     return fig
 

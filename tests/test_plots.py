@@ -67,3 +67,17 @@ def test_example_plane_frames_the_converged_path_and_the_legend_names_each_featu
         assert len(lines) == 2 and {line.get_color() for line in lines} == {entries[f"z{i}"].get_color()}
     assert entries["ibvs-mean"].get_linestyle() == "--" and entries["nf"].get_linestyle() == "-"
     plt.close(fig)
+
+
+def test_the_workspace_title_says_how_the_run_ended(ctrl_image):
+    """Once 'the body servoed to its goal' over a unicycle's run that stalled a body length away."""
+    for plant, start in (("first-order", (0.1, 0.2, 3.5)), ("unicycle", (0.1, 0.3, 4.0))):
+        tr = nv.simulate(ctrl_image, start, plant=plant, t_max=60)
+        fig = plots.workspace_plot(ctrl_image, tr)
+        title = fig.axes[0].get_title()
+        if plant == "first-order":
+            assert tr.converged and title == "Workspace: the body servoed to its goal"
+        else:
+            assert tr.reason == "stalled" and title.startswith("Workspace: the body's path (stalled, ")
+            assert title.endswith("from the goal) by a unicycle")
+        plt.close(fig)
