@@ -232,17 +232,24 @@ def run_jobs(jobs, width: int, workers: int = 2, on_done: Callable[[int], None] 
         for idx in _chunks(len(inputs), max(8 * cores // len(jobs), 1, -(-len(inputs) // CHUNK_ROWS))):
             futures[client.submit(work, inputs[idx], retries=3, pure=False)] = (j, idx)
     total = len(futures)
-    # results come with the futures (as_completed gathers them on the client's own loop: a future's
-    # result() called from this thread could wait on an event of another loop after a worker died)
+    # Dask's wait and as_completed await on the loop of the *current* client, maybe another one (a notebook's, a
+    # test's) whose thread then races this client's connections and hangs: so this one is made current.
     try:
-        for future, out in distributed.as_completed(futures, with_results=True):
-            if isinstance(out, CancelledError):  # the client cancels every future when it loses the scheduler
-                break
-            j, idx = futures.pop(future)
-            results[j][idx] = out
-            future.release()
-            if on_done:
-                on_done(len(idx))
+        with client.as_current():
+            while futures:
+                try:
+                    done = distributed.wait(list(futures), timeout=WAIT_SECONDS, return_when="FIRST_COMPLETED").done
+                except TimeoutError:                 # nothing finished yet: look again
+                    continue
+                finished = [f for f in done if f.status in ("finished", "error")]   # "lost": recomputed
+                for future, out in zip(finished, client.gather(finished), strict=True):
+                    j, idx = futures.pop(future)
+                    results[j][idx] = out
+                    future.release()
+                    if on_done:
+                        on_done(len(idx))
+    except CancelledError:                       # the client cancels every future when it loses the scheduler
+        pass
     except OSError:                              # a task's own OSError, or the connection broke while gathering
         if client.status == "running":
             raise
@@ -253,5 +260,7 @@ def run_jobs(jobs, width: int, workers: int = 2, on_done: Callable[[int], None] 
     return results
 
 
+#: Seconds between looks at a Dask run's futures when none finishes (each look reads their state afresh).
+WAIT_SECONDS = 1.0
 #: The most rows a Dask task carries: 10^6 starts make 100 tasks, and the client holds only their results.
 CHUNK_ROWS = 10_000

@@ -3,6 +3,7 @@ written, a terminal or a notebook; silent into a log or a test's capture unless 
 cluster: controllers travel, results are identical bit for bit whatever runs them, even when a worker
 dies mid-run, and a scheduler that cannot be reached or is lost is one line naming --scheduler."""
 
+import contextvars
 import importlib.util
 import os
 import pickle
@@ -61,6 +62,29 @@ def test_a_notebook_s_stderr_counts_as_read_as_written(monkeypatch):
 
 #: The cluster tests need Dask (navservo[cluster], in dev); the progress tests above do not.
 requires_dask = pytest.mark.skipif(importlib.util.find_spec("distributed") is None, reason="needs navservo[cluster]")
+
+
+def within(seconds: float, run):
+    """run() in a thread of this context (the same current Dask client), or a test failure after ``seconds``:
+    a run on a cluster that never ends must not hang the suite."""
+    out: list = []
+    thread = threading.Thread(target=contextvars.copy_context().run, daemon=True,
+                              args=(lambda: out.append(_outcome(run)),))
+    thread.start()
+    thread.join(seconds)
+    if thread.is_alive():
+        pytest.fail(f"the run on the cluster did not finish within {seconds:g} s")
+    ok, value = out[0]
+    if not ok:
+        raise value
+    return value
+
+
+def _outcome(run):
+    try:
+        return True, run()
+    except BaseException as exc:        # re-raised in the test's thread
+        return False, exc
 
 
 @pytest.fixture(scope="module")
@@ -123,12 +147,33 @@ def test_a_worker_that_dies_mid_run_changes_nothing(cluster, ctrl_image):
         killed.append(time.monotonic())
 
     threading.Thread(target=kill_one, daemon=True).start()
-    got = nv.monte_carlo(ctrl_image, 4000, seed=9, plant="second-order", progress=False,
-                         scheduler=lc.scheduler_address)
+    got = within(240, lambda: nv.monte_carlo(ctrl_image, 4000, seed=9, plant="second-order", progress=False,
+                                             scheduler=lc.scheduler_address))
     ended = time.monotonic()
     assert killed and killed[0] < ended, "the worker was not killed during the run"
     assert np.array_equal(got.times, expected.times) and np.array_equal(got.reasons, expected.reasons)
     assert np.array_equal(got.errors, expected.errors)
+
+
+@requires_dask
+def test_a_run_waits_on_its_own_client_whichever_client_is_current(cluster, ctrl_image):
+    """Dask's wait and as_completed take the current client's loop: with another client current (the fixture's,
+    a notebook's) the run's futures were awaited on a foreign loop, racing its connections (the hangs in CI)."""
+    import distributed
+
+    lc, _ = cluster
+    expected = nv.monte_carlo(ctrl_image, 40, seed=2, progress=False)
+    release = threading.Event()
+    with distributed.Client(lc.scheduler_address) as other:       # current, on an event loop of its own
+        other.loop.add_callback(release.wait, 60)                 # which is blocked for the next minute
+        t0 = time.monotonic()
+        try:
+            got = within(240, lambda: nv.monte_carlo(ctrl_image, 40, seed=2, progress=False,
+                                                     scheduler=lc.scheduler_address))
+        finally:
+            release.set()
+    assert time.monotonic() - t0 < 30, "the run waited on the current client's blocked loop"
+    assert np.array_equal(got.times, expected.times) and np.array_equal(got.reasons, expected.reasons)
 
 
 @requires_dask
