@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .registry import END_REASONS, PLANTS
+from .registry import END_REASONS, PLANT_INPUTS, PLANTS
 
 #: How a run ends (``Trajectory.reason``, ``MonteCarlo.reasons``).
 REASONS = END_REASONS
@@ -176,8 +176,12 @@ class Trajectory:
                                "plant", "steps", "evaluations", "options") if k not in kw]
         if missing:
             raise bad(f"missing {', '.join(missing)}")
+        kw["reason"], kw["plant"] = str(kw["reason"]), str(kw["plant"])
+        if kw["plant"] not in PLANTS:
+            raise bad(f"unknown plant {kw['plant']!r}")
         m = kw["t"].shape[0] if kw["t"].ndim == 1 else -1
-        shapes = {"t": (m,), "q": (m, 3), "z": (m, 3), "phi": (m,), "u": (m, 3), "one_minus_phi": (m,),
+        shapes = {"t": (m,), "q": (m, 3), "z": (m, 3), "phi": (m,), "u": (m, PLANT_INPUTS[kw["plant"]]),
+                  "one_minus_phi": (m,),
                   "qdot": (m, 3), "mode": (m,)}
         for k, shape in shapes.items():
             if k in kw and (kw[k].shape != shape or kw[k].dtype.kind not in "iuf"):
@@ -187,11 +191,8 @@ class Trajectory:
         if kw["converged"].shape != () or kw["converged"].dtype != bool:
             raise bad(f"converged must be True or False, got {kw['converged']!r}")
         kw["converged"] = bool(kw["converged"])
-        kw["reason"], kw["plant"] = str(kw["reason"]), str(kw["plant"])
         if kw["reason"] not in REASONS:
             raise bad(f"unknown reason {kw['reason']!r}; a run ends with one of {', '.join(REASONS)}")
-        if kw["plant"] not in PLANTS:
-            raise bad(f"unknown plant {kw['plant']!r}")
         if kw["converged"] and kw["reason"] != "converged":
             raise bad(f"it says converged, but its reason is {kw['reason']!r}")
         if kw["reason"] == "converged" and not (np.all(np.isfinite(kw["q"])) and np.isfinite(kw["final_error"])):

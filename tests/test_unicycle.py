@@ -144,3 +144,11 @@ def test_bad_unicycle_parameters_are_refused_naming_them(ctrl_image):
         unicycle.field(q0, camera="above")
     with pytest.raises(ValueError, match="u: expected shape"):
         unicycle.hold(q0, (1.0, 2.0, 3.0), 0.1)
+
+
+def test_a_unicycle_trajectory_saves_and_loads_with_its_two_inputs(ctrl_image, tmp_path):
+    tr = nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", camera="fixed", mount=(0.2, 0.1, -0.1), t_max=2)
+    back = nv.Trajectory.load(tr.save(tmp_path / "u.npz"))
+    assert back.plant == "unicycle" and back.u.shape == (len(tr.t), 2)
+    assert np.array_equal(back.u, tr.u) and np.array_equal(back.q, tr.q)
+    assert back.options["camera"] == "fixed" and back.options["mount"] == [0.2, 0.1, -0.1]
