@@ -110,5 +110,5 @@ class Options:
                     h0=self.h0, scale=float(scale))
 
     def as_dict(self) -> dict:
-        """The options by name (what a Trajectory records)."""
-        return dict(self.__dict__)
+        """The options by name (what a Trajectory records, as JSON has them: the mount a list)."""
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in self.__dict__.items()}
