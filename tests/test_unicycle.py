@@ -96,7 +96,7 @@ def test_held_commands_keep_the_base_in_view_and_phi_from_rising(ctrl_image):
     """Sampled at 30 Hz the law's command is held as the exact arc and checked at substeps (safe_hold)."""
     for q0 in random_starts(ctrl_image, 3, np.random.default_rng(2)):
         tr = nv.simulate(ctrl_image, q0, plant="unicycle", rate=30, t_max=10)
-        assert tr.reason == "time limit" and not np.any(rises(tr)) and np.all(np.diff(tr.t) <= 1 / 30 + 1e-12)
+        assert tr.reason == "stalled" and not np.any(rises(tr)) and np.all(np.diff(tr.t) <= 1 / 30 + 1e-12)
         assert np.linalg.norm(tr.q[-1] - q0) > 0.05
 
 
@@ -152,3 +152,13 @@ def test_a_unicycle_trajectory_saves_and_loads_with_its_two_inputs(ctrl_image, t
     assert back.plant == "unicycle" and back.u.shape == (len(tr.t), 2)
     assert np.array_equal(back.u, tr.u) and np.array_equal(back.q, tr.q)
     assert back.options["camera"] == "fixed" and back.options["mount"] == [0.2, 0.1, -0.1]
+
+
+@pytest.mark.parametrize("view", ["onboard", "fixed"])
+def test_a_sampled_run_that_the_safeguard_holds_still_ends_stalled(ctrl_image, view):
+    """Was: every command shortened to nothing (each admissible motion raises phi there), the base stayed put
+    while the run went on to the step limit (2e6 periods, minutes, with no t_max)."""
+    tr = nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", camera=view, rate=30, max_steps=5000)
+    assert tr.reason == "stalled" and tr.steps < 1000 and tr.final_error > 0.1
+    again = nv.simulate(ctrl_image, tr.q[-1], plant="unicycle", camera=view, rate=30, max_steps=5000)
+    assert again.reason == "stalled" and np.allclose(again.q[-1], tr.q[-1], rtol=0, atol=1e-12)

@@ -328,14 +328,17 @@ static void held_command(sim_ctx *c, const double *x, double *u, double *phi, do
 
 static void run_sampled(sim_ctx *c, double *x, nav_record *r, double *res)
 {
-    double u[3], xs[NAV_MAX_X], phi, omp, t = 0;
+    double u[3], xs[NAV_MAX_X], dx[NAV_MAX_X], phi, omp, t = 0, L = c->run->scale;
     long steps = 0;
-    int sub = nav_substeps(c->o->substeps);
+    int sub = nav_substeps(c->o->substeps), n = 2 * NAV_PLANAR.nq, still = 0;
     held_command(c, x, u, &phi, &omp);
     double min_omp = omp;
     record(c, r, t, x, phi, omp, 1);
     for (;;) {
         int end = nav_verdict(&c->limits, t, x, steps);
+        /* the safeguard shortened the held command to (almost) nothing: the state no longer moves (the
+         * unicycle where every admissible motion raises phi), so the run would only repeat this period */
+        if (end < 0 && still) end = NAV_END_STALLED;
         if (end >= 0) { finish(c, res, end, t, x, steps, 0, phi, omp, min_omp); break; }
         if (!nav_hold_period(c->plant, &c->pp, c->dims, inside, c, x, u, c->o->hold, sub, xs, NULL)) {
             memcpy(x, xs, sizeof xs);
@@ -343,6 +346,8 @@ static void run_sampled(sim_ctx *c, double *x, nav_record *r, double *res)
             record(c, r, t + c->o->hold, x, NAN, NAN, 1);
             return;
         }
+        for (int i = 0; i < n; ++i) dx[i] = xs[i] - x[i];
+        still = nav_scaled_norm(&NAV_PLANAR, dx, n, L) <= 1e-15 * (1 + nav_scaled_norm(&NAV_PLANAR, x, n, L));
         t += c->o->hold;
         memcpy(x, xs, sizeof xs);
         ++steps;
