@@ -162,3 +162,14 @@ def test_a_sampled_run_that_the_safeguard_holds_still_ends_stalled(ctrl_image, v
     assert tr.reason == "stalled" and tr.steps < 1000 and tr.final_error > 0.1
     again = nv.simulate(ctrl_image, tr.q[-1], plant="unicycle", camera=view, rate=30, max_steps=5000)
     assert again.reason == "stalled" and np.allclose(again.q[-1], tr.q[-1], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("rate", [None, 30])
+def test_a_numerically_singular_projection_ends_the_run_singular(ctrl_image, rate):
+    """Was: a camera mounted 1e9 to the side of the axle (B's columns parallel to 1e-18) made the 2x2 solve's
+    determinant 0 or negative, and the run ended 'step limit' with NaN or reversed commands."""
+    tr = nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", mount=(0.0, 1e9, 0.0), rate=rate, t_max=1)
+    assert tr.reason == "singular" and tr.steps == 0
+    # the same distance along the heading leaves the columns orthogonal: the law runs
+    tr = nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", mount=(0.0, 0.0, 1e9), rate=rate, t_max=1)
+    assert tr.reason == "time limit" and np.all(np.isfinite(tr.u))

@@ -61,7 +61,7 @@ void nav_image_metric(const double *J, double inertia, double scale, double *G)
     }
 }
 
-void nav_admissible_direction(const double *B, const double *G, const double *g, double *u)
+int nav_admissible_direction(const double *B, const double *G, const double *g, double *u)
 {
     double GB[6] = {0}, A[3], b[2] = {0};             /* GB = G B; A = B^T G B (symmetric 2x2); b = B^T g */
     for (int i = 0; i < 3; ++i)
@@ -76,8 +76,10 @@ void nav_admissible_direction(const double *B, const double *G, const double *g,
         b[1] += B[2 * k + 1] * g[k];
     }
     double det = A[0] * A[2] - A[1] * A[1];
+    if (!(det > NAV_ADMISSIBLE_CANCEL * A[0] * A[2] && isfinite(det))) { u[0] = u[1] = NAN; return 0; }
     u[0] = (A[2] * b[0] - A[1] * b[1]) / det;
     u[1] = (A[0] * b[1] - A[1] * b[0]) / det;
+    return 1;
 }
 
 void nav_image_direction(const double *J, double inertia, double scale, const double *r, const double *plus,

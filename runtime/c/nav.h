@@ -212,8 +212,11 @@ double nav_image_damping(double damping, double kinetic, double gain);
 void nav_image_metric(const double *J, double inertia, double scale, double *G);
 /* The admissible velocity nearest G^-1 g in G's norm, for a plant whose velocities are q' = B u (B 3x2,
  * row-major): u = (B^T G B)^-1 B^T g.  Then g . B u = |B^T g|^2_(B^T G B)^-1 >= 0, so u = -(this of grad
- * phi) never raises phi. */
-void nav_admissible_direction(const double *B, const double *G, const double *g, double *u);
+ * phi) never raises phi.  Returns 0 (u NaN) where the 2x2 solve is numerically singular: its determinant
+ * below NAV_ADMISSIBLE_CANCEL of the product of its diagonal (more than 8 digits cancel: B's columns
+ * nearly parallel, e.g. a camera mounted ~1e4 body lengths from the axle) or not finite. */
+#define NAV_ADMISSIBLE_CANCEL 1e-8
+int nav_admissible_direction(const double *B, const double *G, const double *g, double *u);
 /* out = G^-1 (J^T r + plus) for an image-space vector r (plus: a pose-space term, or NULL). */
 void nav_image_direction(const double *J, double inertia, double scale, const double *r, const double *plus,
                          double *out);

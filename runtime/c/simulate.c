@@ -38,6 +38,7 @@ typedef struct {
     double J[9], Jn[9];               /* first order, implicit: the field's Jacobian at x, and at the new state */
     double ros2_s;                    /* second order, stiff: 1 / (1 - phi) frozen over the step */
     double far_inertia;               /* the image law's inertia toward dV (nav_far_inertia at the goal) */
+    int singular;                     /* the unicycle's law met a numerically singular B^T G B: the run ends */
     nav_work work;
 } sim_ctx;
 
@@ -83,7 +84,11 @@ static int control_unicycle(sim_ctx *c, const double *x, double *u, double *phi,
         return 0;
     }
     nav_unicycle_field(&c->pp, x, B);
-    nav_admissible_direction(B, G, g, d);
+    if (!nav_admissible_direction(B, G, g, d)) {
+        c->singular = 1;
+        u[0] = u[1] = u[2] = NAN;
+        return 0;
+    }
     double s = barrier(c) ? c->o->gain / *omp : c->o->gain;
     u[0] = -s * d[0];
     u[1] = -s * d[1];
@@ -249,6 +254,7 @@ static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
     record(c, r, t, x, phi, omp, 1);
     for (;;) {
         int end = nav_verdict(&c->limits, t, x, steps + rejected);
+        if (end < 0 && c->singular) end = NAV_END_SINGULAR;
         if (end < 0 && h * nav_scaled_norm(d, k[0], n, L) < 1e-15 * (1 + nav_scaled_norm(d, x, n, L)))
             end = NAV_END_STALLED;                                                  /* no longer moving */
         if (end >= 0) { finish(c, res, end, t, x, steps, rejected, phi, omp, min_omp); break; }
@@ -339,6 +345,7 @@ static void run_sampled(sim_ctx *c, double *x, nav_record *r, double *res)
         /* the safeguard shortened the held command to (almost) nothing: the state no longer moves (the
          * unicycle where every admissible motion raises phi), so the run would only repeat this period */
         if (end < 0 && still) end = NAV_END_STALLED;
+        if (end < 0 && c->singular) end = NAV_END_SINGULAR;
         if (end >= 0) { finish(c, res, end, t, x, steps, 0, phi, omp, min_omp); break; }
         if (!nav_hold_period(c->plant, &c->pp, c->dims, inside, c, x, u, c->o->hold, sub, xs, NULL)) {
             memcpy(x, xs, sizeof xs);
