@@ -222,7 +222,7 @@ def _check_options(options: dict, plant: dict) -> None:
         if key == "qdot0":
             continue
         section = "plant" if key in plant or key in ("plant", "damping") else "controller"
-        _wrap(f"{section}.{key}", Options.make, **{key: value})
+        _wrap(f"{section}.{key}", Options.make, **{"plant": options.get("plant", Options.plant), key: value})
 
 
 def _check_sweep(sweep: dict, controller) -> dict:

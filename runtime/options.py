@@ -67,6 +67,9 @@ class Options:
         _checks.choice(self.plant, "plant", PLANTS)
         _checks.choice(self.camera, "camera", registry.VIEWS)
         object.__setattr__(self, "mount", tuple(_checks.vector(self.mount, "mount", 3).tolist()))
+        if self.plant != "unicycle" and (self.camera != "onboard" or self.mount != (0.0, 0.0, 0.0)):
+            name = "camera" if self.camera != "onboard" else "mount"
+            raise ValueError(f"{name}: applies to the unicycle only (plant='unicycle'), not to plant={self.plant!r}")
         _checks.choice(self.flow, "flow", FLOWS)
         for name in ("damping", "gain", "rate", "vmax", "tol", "t_max", "rtol", "atol", "h0"):
             value = getattr(self, name)

@@ -173,3 +173,13 @@ def test_a_numerically_singular_projection_ends_the_run_singular(ctrl_image, rat
     # the same distance along the heading leaves the columns orthogonal: the law runs
     tr = nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", mount=(0.0, 0.0, 1e9), rate=rate, t_max=1)
     assert tr.reason == "time limit" and np.all(np.isfinite(tr.u))
+
+
+def test_a_camera_or_mount_given_to_a_fully_actuated_plant_is_refused(ctrl_image):
+    """Was silently ignored (the run was the first-order one), where a configuration file names the key."""
+    with pytest.raises(ValueError, match="mount: applies to the unicycle only"):
+        nv.simulate(ctrl_image, (0.1, 0.3, 4.0), mount=(0.1, 0.0, 0.0))
+    with pytest.raises(ValueError, match="camera: applies to the unicycle only .* plant='second-order'"):
+        nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="second-order", camera="fixed")
+    with pytest.raises(ValueError, match="mount: applies to the unicycle only"):
+        nv.monte_carlo(ctrl_image, 2, mount=(0.0, 0.0, -0.1))
