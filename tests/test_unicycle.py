@@ -183,3 +183,45 @@ def test_a_camera_or_mount_given_to_a_fully_actuated_plant_is_refused(ctrl_image
         nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="second-order", camera="fixed")
     with pytest.raises(ValueError, match="mount: applies to the unicycle only"):
         nv.monte_carlo(ctrl_image, 2, mount=(0.0, 0.0, -0.1))
+
+
+def _expm(A, terms=40):
+    out, term = np.eye(3), np.eye(3)
+    for k in range(1, terms):
+        term = term @ A / k
+        out = out + term
+    return out
+
+
+def _pose(H):
+    return np.array([np.arctan2(H[1, 0], H[0, 0]), H[0, 2], H[1, 2]])
+
+
+def _world(camera, H0, Mt, P):
+    """The base's pose at body pose q, and the body pose q of a base pose T, from the frames' definitions:
+    the camera at T M in the world with the body fixed at P (onboard), or the body at T M in the camera
+    frame (fixed)."""
+    if camera == "onboard":
+        return (lambda q: P @ np.linalg.inv(H0 @ _se2(*q)) @ np.linalg.inv(Mt),
+                lambda T: _pose(np.linalg.inv(H0) @ np.linalg.inv(Mt) @ np.linalg.inv(T) @ P))
+    return lambda q: H0 @ _se2(*q) @ np.linalg.inv(Mt), lambda T: _pose(np.linalg.inv(H0) @ T @ Mt)
+
+
+@pytest.mark.parametrize("camera", ["onboard", "fixed"])
+def test_field_arc_and_posture_agree_with_the_frames_composed_in_the_world(camera):
+    """Independent of the derivation: the base moves as T exp(t xi), xi = (omega; 0, v) in its own frame."""
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        q, goal = rng.uniform([-1, -2, 1], [1, 2, 5]), rng.uniform([-1, -1, 2], [1, 1, 4])
+        mount, h0, (v, w), tau = rng.uniform(-2, 2, 3), rng.uniform(-2, 2, 3), rng.normal(size=2), 1.3
+        base, pose = _world(camera, _se2(*h0), _se2(*mount), _se2(*rng.uniform(-3, 3, 3)))
+        xi = np.array([[0, -w, 0], [w, 0, v], [0, 0, 0.0]])
+        plant = dict(camera=camera, mount=mount, world_in_camera=h0)
+        T, eps = base(q), 1e-6
+        qdot = (pose(T @ _expm(eps * xi)) - pose(T @ _expm(-eps * xi))) / (2 * eps)
+        assert np.allclose(unicycle.field(q, **plant) @ (v, w), qdot, rtol=0, atol=1e-7 * (1 + np.abs(qdot).max()))
+        held, arc = unicycle.hold(q, (v, w), tau, **plant), pose(T @ _expm(tau * xi))
+        assert abs(np.angle(np.exp(1j * (held[0] - arc[0])))) < 1e-12
+        assert np.allclose(held[1:], arc[1:], rtol=0, atol=1e-11)
+        p, _ = unicycle.posture(q, goal, **plant)
+        assert np.allclose(p, _pose(np.linalg.inv(base(goal)) @ T), rtol=0, atol=1e-11)
