@@ -497,3 +497,14 @@ def test_compare_from_a_config_runs_its_problem(tmp_path):
     assert "Problem: Camera(focal_length=2.0" in (tmp_path / "out" / "comparison.md").read_text()
     rows = (tmp_path / "out" / "comparison.csv").read_text().splitlines()
     assert rows[1].startswith("nf,first-order,none,10,") and any(r.startswith("nf-paper,") for r in rows)
+
+
+def test_a_camera_loop_of_the_unicycle_is_refused_not_run(ctrl_image):
+    """Was a segfault: the camera loop's plant reads no parameters, and the unicycle's flow dereferenced them."""
+    import dataclasses
+
+    loop = C.make_loop(ctrl_image, "nf", "first-order")
+    x0 = np.zeros((1, 7))
+    x0[0, :3] = (0.1, 0.3, 4.0)
+    with pytest.raises(ValueError, match="plant: .*the servo's plants: first and second order"):
+        dataclasses.replace(loop, servo=dict(loop.servo, plant="unicycle")).run(x0)

@@ -632,3 +632,15 @@ def test_the_image_servo_runs_polygons_up_to_the_c_servos_size():
         q = poly.facing_pose(0, 4.5)
         u = servo.step(_detections(hybrid, q), 0.0)
         assert servo.status == "ok" and servo.mode == 0 and np.all(np.isfinite(u)) and np.any(u != 0)
+
+
+def test_the_compiled_servo_refuses_the_unicycle(ctrl_image):
+    """Was accepted by nav_servo_setup (nav_servo_init alone refused it), and its held command then read the
+    unicycle plant's parameters, which the servo does not have."""
+    from navservo import _ext, compare
+
+    loop = compare.make_loop(ctrl_image, "nf", "first-order")
+    options = dict(loop.servo, plant="unicycle", hold=1 / 30)
+    with pytest.raises(ValueError, match="ImageServo: law, metric, plant: .*first and second order"):
+        _ext.ImageServo(loop.function, options, loop.model, loop.goal, loop.zstar, loop.qstar)
+    _ext.ImageServo(loop.function, dict(options, plant="first-order"), loop.model, loop.goal, loop.zstar, loop.qstar)

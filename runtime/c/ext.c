@@ -380,6 +380,11 @@ static PyObject *py_camera_loop(PyObject *self, PyObject *const *args, Py_ssize_
         PyErr_SetString(PyExc_ValueError, "t: samples are kept for a single trajectory only");
         return NULL;
     }
+    if (!nav_servo_serves(servo.plant)) {     /* nav_camera_loop sets up the servo unchecked */
+        release_all(v, 11);
+        PyErr_Format(PyExc_ValueError, "plant: %s", nav_servo_message(NAV_SERVO_E_LAW));
+        return NULL;
+    }
     nav_loop_problem p = {.dims = &NAV_PLANAR, .fn = fn, .truth = v[1].buf, .model = v[2].buf, .goal = v[3].buf, .zstar = v[4].buf,
                           .qstar = v[5].buf, .goal_q = v[6].buf, .servo = &servo, .run = &run, .loop = &loop};
     long count = 0;
@@ -695,8 +700,9 @@ static int servo_init(PyObject *self, PyObject *args, PyObject *kw)
         PyErr_SetString(PyExc_ValueError, "ImageServo: options out of range");
         ok = 0;
     }
-    if (ok && nav_servo_setup(&s->servo, fn, b[0].buf, b[1].buf, b[2].buf, b[3].buf, &opt) != 0) {
-        PyErr_SetString(PyExc_ValueError, "ImageServo: the goal is not in view of the model");
+    int err = ok ? nav_servo_setup(&s->servo, fn, b[0].buf, b[1].buf, b[2].buf, b[3].buf, &opt) : 0;
+    if (err) {
+        PyErr_Format(PyExc_ValueError, "ImageServo: %s", nav_servo_message(err));
         ok = 0;
     }
     for (int i = 0; i < 4; ++i) PyBuffer_Release(&b[i]);

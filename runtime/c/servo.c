@@ -6,8 +6,7 @@
 #define OPT(name) (s->opt.name)
 
 static int second_order(const nav_servo *s) { return OPT(plant) == NAV_PLANT_SECOND_ORDER; }
-/* The plants the image servo serves: the fully actuated ones (the unicycle's servo is not built yet). */
-static int servo_plant(nav_plant_kind plant) { return plant == NAV_PLANT_FIRST_ORDER || plant == NAV_PLANT_SECOND_ORDER; }
+int nav_servo_serves(nav_plant_kind plant) { return plant == NAV_PLANT_FIRST_ORDER || plant == NAV_PLANT_SECOND_ORDER; }
 
 int nav_servo_law(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *u)
 {
@@ -246,6 +245,7 @@ int nav_servo_setup(nav_servo *s, const nav_navfn *fn, const double *model, cons
 {
     double z[3];
     if (fn->n_geometry > NAV_SERVO_MAX_INPUT || fn->n_goal > NAV_SERVO_MAX_INPUT) return NAV_SERVO_E_BLOWUP;
+    if (!nav_servo_serves(opt->plant)) return NAV_SERVO_E_LAW;
     s->fn = fn;
     memcpy(s->model, model, fn->n_geometry * sizeof(double));
     memcpy(s->goal, goal, fn->n_goal * sizeof(double));
@@ -327,7 +327,7 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p)
     problem pr;
     int err = check_problem(p, &fn);
     if (err) return err;
-    if (!((unsigned)p->law < NAV_N_LAW && (unsigned)p->metric < NAV_N_METRIC && servo_plant(p->plant)))
+    if (!((unsigned)p->law < NAV_N_LAW && (unsigned)p->metric < NAV_N_METRIC && nav_servo_serves(p->plant)))
         return NAV_SERVO_E_LAW;
     if (!(isfinite(p->gain) && p->gain > 0 && isfinite(p->inertia) && p->inertia > 0 && isfinite(p->damping)
           && p->damping >= 0 && isfinite(p->umax) && p->umax >= 0))
@@ -378,7 +378,7 @@ int nav_servo_gain(const nav_servo_params *p, double *gain)
     int err = goal_interaction(&work, p, &pr, J);
     if (err) return err;
     if (!((unsigned)p->metric < NAV_N_METRIC)) return NAV_SERVO_E_LAW;
-    if (!servo_plant(p->plant)) return NAV_SERVO_E_LAW;
+    if (!nav_servo_serves(p->plant)) return NAV_SERVO_E_LAW;
     if (p->metric == NAV_METRIC_IMAGE && !(isfinite(p->inertia) && p->inertia > 0)) return NAV_SERVO_E_GAIN;
     if (p->plant == NAV_PLANT_FIRST_ORDER && !(isfinite(p->rate) && p->rate > 0)) return NAV_SERVO_E_RATE;
     double g = nav_gain_rule(J, pr.goal, pr.slope, p->k, p->metric, p->inertia, p->features[2] - p->features[0], rates);

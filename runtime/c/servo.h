@@ -162,10 +162,15 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p);
  * NAV_NAVFNS), the model's prepared geometry (fn->n_geometry values), the goal input (y*, k; fn->n_goal
  * values), the goal image z* and pose q* (3 values each), and the options (all copied; they are not checked
  * here: nav_servo_init checks its parameters).  Returns 0, NAV_SERVO_E_BLOWUP if fn's inputs exceed
- * NAV_SERVO_MAX_INPUT, or NAV_SERVO_E_GOAL if the model's image of q* is not finite.  fn is kept (not
+ * NAV_SERVO_MAX_INPUT, NAV_SERVO_E_LAW if the servo does not serve opt->plant (nav_servo_serves), or
+ * NAV_SERVO_E_GOAL if the model's image of q* is not finite.  fn is kept (not
  * copied): it must outlive s, as NAV_NAVFNS' entries do. */
 int nav_servo_setup(nav_servo *s, const nav_navfn *fn, const double *model, const double *goal,
                     const double *zstar, const double *qstar, const nav_servo_options *opt);
+/* Whether the servo serves this plant: the fully actuated ones (the unicycle's servo is not built yet; its
+ * plant reads parameters the servo does not have).  nav_servo_init and nav_servo_setup refuse the others
+ * (NAV_SERVO_E_LAW). */
+int nav_servo_serves(nav_plant_kind plant);
 /* Replace the command the servo holds (after a step) with the one actually sent, u (3 values, copied; as
  * nav_servo_step's u, not checked): a supervisor running several servos on one body tells each what the body
  * was given, so that their predictions follow the body.  Call it between a step and the next. */
