@@ -22,7 +22,7 @@ from .hybrid import HybridController, Polygon
 from .options import Options
 
 NUM = (int, float)
-#: The plants a configuration names, as text: "first-order", "second-order" or "unicycle".
+#: The plants a configuration names, as text: registry.PLANTS, each quoted, joined by "or".
 _PLANTS = " or ".join(f'"{name}"' for name in registry.PLANTS)
 #: section -> key -> (accepted types, what it is)
 SCHEMA: dict[str, dict[str, tuple[type | tuple[type, ...], str]]] = {
