@@ -35,7 +35,7 @@ class Options:
       substeps [8] visibility checks per period (1 to MAX_SUBSTEPS); safe_hold [True]: shorten each held command
       until holding it one period keeps every substep in V and does not increase phi (first
       order) or the law's energy (second order), and leaves the body able to stop in V.
-    vmax [None]: saturate |u| (first order).
+    vmax [None]: saturate |u| (first order; the unicycle's |(v, omega)|, its units mixed as they are).
     tol [1e-6]: pose (and speed) tolerance of "converged", relative to the body's size: the error
       sqrt(dtheta^2 + (dx^2 + dy^2) / L^2), L the edge's feature span pi3 - pi1 (1 for the default
       edge), so a body scaled by any factor converges to the same relative accuracy.  The integrator's
