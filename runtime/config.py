@@ -22,7 +22,7 @@ from .hybrid import HybridController, Polygon
 from .options import Options
 
 NUM = (int, float)
-#: The plants a configuration names (registry.PLANTS), as text for its messages.
+#: The plants a configuration names, as text: registry.PLANTS, each quoted, joined by "or".
 _PLANTS = " or ".join(f'"{name}"' for name in registry.PLANTS)
 #: section -> key -> (accepted types, what it is)
 SCHEMA: dict[str, dict[str, tuple[type | tuple[type, ...], str]]] = {
@@ -222,7 +222,7 @@ def _check_options(options: dict, plant: dict) -> None:
         if key == "qdot0":
             continue
         section = "plant" if key in plant or key in ("plant", "damping") else "controller"
-        _wrap(f"{section}.{key}", Options.make, **{key: value})
+        _wrap(f"{section}.{key}", Options.make, **{"plant": options.get("plant", Options.plant), key: value})
 
 
 def _check_sweep(sweep: dict, controller) -> dict:

@@ -96,7 +96,7 @@ def test_held_commands_keep_the_base_in_view_and_phi_from_rising(ctrl_image):
     """Sampled at 30 Hz the law's command is held as the exact arc and checked at substeps (safe_hold)."""
     for q0 in random_starts(ctrl_image, 3, np.random.default_rng(2)):
         tr = nv.simulate(ctrl_image, q0, plant="unicycle", rate=30, t_max=10)
-        assert tr.reason == "time limit" and not np.any(rises(tr)) and np.all(np.diff(tr.t) <= 1 / 30 + 1e-12)
+        assert tr.reason == "stalled" and not np.any(rises(tr)) and np.all(np.diff(tr.t) <= 1 / 30 + 1e-12)
         assert np.linalg.norm(tr.q[-1] - q0) > 0.05
 
 
@@ -144,3 +144,84 @@ def test_bad_unicycle_parameters_are_refused_naming_them(ctrl_image):
         unicycle.field(q0, camera="above")
     with pytest.raises(ValueError, match="u: expected shape"):
         unicycle.hold(q0, (1.0, 2.0, 3.0), 0.1)
+
+
+def test_a_unicycle_trajectory_saves_and_loads_with_its_two_inputs(ctrl_image, tmp_path):
+    tr = nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", camera="fixed", mount=(0.2, 0.1, -0.1), t_max=2)
+    back = nv.Trajectory.load(tr.save(tmp_path / "u.npz"))
+    assert back.plant == "unicycle" and back.u.shape == (len(tr.t), 2)
+    assert np.array_equal(back.u, tr.u) and np.array_equal(back.q, tr.q)
+    assert back.options["camera"] == "fixed" and back.options["mount"] == [0.2, 0.1, -0.1]
+
+
+@pytest.mark.parametrize("view", ["onboard", "fixed"])
+def test_a_sampled_run_that_the_safeguard_holds_still_ends_stalled(ctrl_image, view):
+    """Was: every command shortened to nothing (each admissible motion raises phi there), the base stayed put
+    while the run went on to the step limit (2e6 periods, minutes, with no t_max)."""
+    tr = nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", camera=view, rate=30, max_steps=5000)
+    assert tr.reason == "stalled" and tr.steps < 1000 and tr.final_error > 0.1
+    again = nv.simulate(ctrl_image, tr.q[-1], plant="unicycle", camera=view, rate=30, max_steps=5000)
+    assert again.reason == "stalled" and np.allclose(again.q[-1], tr.q[-1], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("rate", [None, 30])
+def test_a_numerically_singular_projection_ends_the_run_singular(ctrl_image, rate):
+    """Was: a camera mounted 1e9 to the side of the axle (B's columns parallel to 1e-18) made the 2x2 solve's
+    determinant 0 or negative, and the run ended 'step limit' with NaN or reversed commands."""
+    tr = nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", mount=(0.0, 1e9, 0.0), rate=rate, t_max=1)
+    assert tr.reason == "singular" and tr.steps == 0
+    # the same distance along the heading leaves the columns orthogonal: the law runs
+    tr = nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", mount=(0.0, 0.0, 1e9), rate=rate, t_max=1)
+    assert tr.reason == "time limit" and np.all(np.isfinite(tr.u))
+
+
+def test_a_camera_or_mount_given_to_a_fully_actuated_plant_is_refused(ctrl_image):
+    """Was silently ignored (the run was the first-order one), where a configuration file names the key."""
+    with pytest.raises(ValueError, match="mount: applies to the unicycle only"):
+        nv.simulate(ctrl_image, (0.1, 0.3, 4.0), mount=(0.1, 0.0, 0.0))
+    with pytest.raises(ValueError, match="camera: applies to the unicycle only .* plant='second-order'"):
+        nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="second-order", camera="fixed")
+    with pytest.raises(ValueError, match="mount: applies to the unicycle only"):
+        nv.monte_carlo(ctrl_image, 2, mount=(0.0, 0.0, -0.1))
+
+
+def _expm(A, terms=40):
+    out, term = np.eye(3), np.eye(3)
+    for k in range(1, terms):
+        term = term @ A / k
+        out = out + term
+    return out
+
+
+def _pose(H):
+    return np.array([np.arctan2(H[1, 0], H[0, 0]), H[0, 2], H[1, 2]])
+
+
+def _world(camera, H0, Mt, P):
+    """The base's pose at body pose q, and the body pose q of a base pose T, from the frames' definitions:
+    the camera at T M in the world with the body fixed at P (onboard), or the body at T M in the camera
+    frame (fixed)."""
+    if camera == "onboard":
+        return (lambda q: P @ np.linalg.inv(H0 @ _se2(*q)) @ np.linalg.inv(Mt),
+                lambda T: _pose(np.linalg.inv(H0) @ np.linalg.inv(Mt) @ np.linalg.inv(T) @ P))
+    return lambda q: H0 @ _se2(*q) @ np.linalg.inv(Mt), lambda T: _pose(np.linalg.inv(H0) @ T @ Mt)
+
+
+@pytest.mark.parametrize("camera", ["onboard", "fixed"])
+def test_field_arc_and_posture_agree_with_the_frames_composed_in_the_world(camera):
+    """Independent of the derivation: the base moves as T exp(t xi), xi = (omega; 0, v) in its own frame."""
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        q, goal = rng.uniform([-1, -2, 1], [1, 2, 5]), rng.uniform([-1, -1, 2], [1, 1, 4])
+        mount, h0, (v, w), tau = rng.uniform(-2, 2, 3), rng.uniform(-2, 2, 3), rng.normal(size=2), 1.3
+        base, pose = _world(camera, _se2(*h0), _se2(*mount), _se2(*rng.uniform(-3, 3, 3)))
+        xi = np.array([[0, -w, 0], [w, 0, v], [0, 0, 0.0]])
+        plant = dict(camera=camera, mount=mount, world_in_camera=h0)
+        T, eps = base(q), 1e-6
+        qdot = (pose(T @ _expm(eps * xi)) - pose(T @ _expm(-eps * xi))) / (2 * eps)
+        assert np.allclose(unicycle.field(q, **plant) @ (v, w), qdot, rtol=0, atol=1e-7 * (1 + np.abs(qdot).max()))
+        held, arc = unicycle.hold(q, (v, w), tau, **plant), pose(T @ _expm(tau * xi))
+        assert abs(np.angle(np.exp(1j * (held[0] - arc[0])))) < 1e-12
+        assert np.allclose(held[1:], arc[1:], rtol=0, atol=1e-11)
+        p, _ = unicycle.posture(q, goal, **plant)
+        assert np.allclose(p, _pose(np.linalg.inv(base(goal)) @ T), rtol=0, atol=1e-11)
