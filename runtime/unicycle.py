@@ -44,6 +44,8 @@ def hold(q, u, tau: float, *, camera: str = "onboard", mount=(0.0, 0.0, 0.0),
     Q, single = _checks.rows(q, "q")
     u = _checks.vector(u, "u", 2)
     tau = _checks.finite_scalar(tau, "tau")
+    if tau < 0:
+        raise _checks.ParameterError("tau", f"the time the command is held must be >= 0, got {tau:g}")
     prepared, mount = _plant(camera, mount, world_in_camera)
     (out,) = _HOLD[camera](Q, prepared, np.array([*mount, *u, tau]))
     return out[0] if single else out

@@ -506,5 +506,5 @@ def test_a_camera_loop_of_the_unicycle_is_refused_not_run(ctrl_image):
     loop = C.make_loop(ctrl_image, "nf", "first-order")
     x0 = np.zeros((1, 7))
     x0[0, :3] = (0.1, 0.3, 4.0)
-    with pytest.raises(ValueError, match="plant: .*the servo's plants: first and second order"):
+    with pytest.raises(ValueError, match="servo: law, metric, plant: .*the servo.s plants: first and second order"):
         dataclasses.replace(loop, servo=dict(loop.servo, plant="unicycle")).run(x0)

@@ -144,6 +144,8 @@ def test_bad_unicycle_parameters_are_refused_naming_them(ctrl_image):
         unicycle.field(q0, camera="above")
     with pytest.raises(ValueError, match="u: expected shape"):
         unicycle.hold(q0, (1.0, 2.0, 3.0), 0.1)
+    with pytest.raises(ValueError, match="tau: the time the command is held must be >= 0, got -0.1"):
+        unicycle.hold(q0, (1.0, 2.0), -0.1)
 
 
 def test_a_unicycle_trajectory_saves_and_loads_with_its_two_inputs(ctrl_image, tmp_path):

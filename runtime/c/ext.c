@@ -380,11 +380,6 @@ static PyObject *py_camera_loop(PyObject *self, PyObject *const *args, Py_ssize_
         PyErr_SetString(PyExc_ValueError, "t: samples are kept for a single trajectory only");
         return NULL;
     }
-    if (!nav_servo_serves(servo.plant)) {     /* nav_camera_loop sets up the servo unchecked */
-        release_all(v, 11);
-        PyErr_Format(PyExc_ValueError, "plant: %s", nav_servo_message(NAV_SERVO_E_LAW));
-        return NULL;
-    }
     nav_loop_problem p = {.dims = &NAV_PLANAR, .fn = fn, .truth = v[1].buf, .model = v[2].buf, .goal = v[3].buf, .zstar = v[4].buf,
                           .qstar = v[5].buf, .goal_q = v[6].buf, .servo = &servo, .run = &run, .loop = &loop};
     long count = 0;
@@ -393,9 +388,14 @@ static PyObject *py_camera_loop(PyObject *self, PyObject *const *args, Py_ssize_
         nav_record r = {.t = v[8].buf, .channel = {v[9].buf, v[10].buf}, .width = {6, 3}, .channels = 2, .cap = cap,
                         .stride = 1};
         count = nav_camera_loop(&p, (const double *)v[0].buf + 7 * i, &r, (double *)v[7].buf + NAV_N_CMP_RES * i);
+        if (count < 0) break;                 /* the servo's options refused: the same for every start */
     }
     Py_END_ALLOW_THREADS
     release_all(v, 11);
+    if (count < 0) {
+        PyErr_Format(PyExc_ValueError, "servo: %s", nav_servo_message((int)count));
+        return NULL;
+    }
     return PyLong_FromLong(count);
 }
 
