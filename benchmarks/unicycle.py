@@ -28,7 +28,7 @@ from navservo.registry import SIM_RESULTS
 from navservo.results import REASONS, provenance
 from navservo.simulate import random_starts
 
-#: (name, controller, camera, mount): the default problem, and the held-out geometry of the comparison.
+#: (name, controller, camera, mount[, plant]): the default problem, and the held-out geometry of the comparison.
 PROBLEMS = (
     ("default", lambda: nv.EdgeController(nv.Camera(), nv.Edge(), goal=(0.0, 0.0, 3.0)), "onboard", (0, 0, 0)),
     ("default", lambda: nv.EdgeController(nv.Camera(), nv.Edge(), goal=(0.0, 0.0, 3.0)), "fixed", (0, 0, 0)),
@@ -40,6 +40,10 @@ PROBLEMS = (
                                                            metric="identity", gain=1.0), "onboard", (0, 0, 0)),
     ("held-out", lambda: nv.EdgeController(nv.Camera(1.7, 0.66), nv.Edge((-0.35, 0.1, 0.55)), goal=(0.25, 0.3, 2.4),
                                            k=5.0), "onboard", (0.0, 0.0, -0.1)),
+    ("default", lambda: nv.EdgeController(nv.Camera(), nv.Edge(), goal=(0.0, 0.0, 3.0)), "onboard", (0, 0, 0),
+     "unicycle-second-order"),
+    ("held-out", lambda: nv.EdgeController(nv.Camera(1.7, 0.66), nv.Edge((-0.35, 0.1, 0.55)), goal=(0.25, 0.3, 2.4),
+                                           k=5.0), "onboard", (0.0, 0.0, -0.1), "unicycle-second-order"),
 )
 
 
@@ -68,31 +72,37 @@ def main() -> None:
              "t_max 1000 s, tolerance 1e-3; admissible fraction: the median of |B^T grad phi| / |grad phi| at the "
              "states where runs stalled; trapped: the stalls where phi's second-order form along admissible motions "
              "is positive definite (no law that keeps phi from increasing can leave them); other: time or step "
-             "limit; wall time on the machine that wrote it.", "",
-             "| geometry | camera | mount | n | converged % | stalled % | left view | other | median final error | "
-             "admissible fraction at the stalls | trapped % of the stalls | wall s |",
-             "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "limit (the second-order base's damped approach to a stall never quite stops: a run at the time limit "
+             "counts as stalled where less than 1e-4 of the gradient is admissible); wall time on the machine that "
+             "wrote it.", "",
+             "| geometry | plant | camera | mount | n | converged % | stalled % | left view | other | median final "
+             "error | admissible fraction at the stalls | trapped % of the stalls | wall s |",
+             "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     print("\n".join(lines))
-    for name, make, camera, mount in PROBLEMS:
+    for name, make, camera, mount, *order in PROBLEMS:
+        plant = order[0] if order else "unicycle"
         ctrl = make()
         t0 = time.perf_counter()
-        options = Options.make(plant="unicycle", camera=camera, mount=mount, t_max=1000.0, tol=1e-3)
+        options = Options.make(plant=plant, camera=camera, mount=mount, t_max=1000.0, tol=1e-3)
         starts = random_starts(ctrl, args.n, np.random.default_rng(args.seed))
         res = run_chunks(np.column_stack([starts, np.zeros((args.n, 3))]),
                          functools.partial(ctrl.outcomes, options=options), len(SIM_RESULTS), 2,
                          Progress(f"{name} {camera}", args.n))
         reasons = np.array([REASONS[int(c)] for c in res[:, SIM_RESULTS.index("reason")]])
-        stalled = np.flatnonzero(reasons == "stalled")
-        q = res[stalled][:, SIM_RESULTS.index("x0"):SIM_RESULTS.index("x0") + 3]
+        ended = np.flatnonzero(np.isin(reasons, ("stalled", "time limit")))
+        q = res[ended][:, SIM_RESULTS.index("x0"):SIM_RESULTS.index("x0") + 3]
         B = unicycle.field(q, camera=camera, mount=mount, world_in_camera=ctrl.camera.world_in_camera)
-        g = np.atleast_2d(ctrl.grad(q))
-        fraction = np.median(np.linalg.norm(np.einsum("nij,ni->nj", B, g), axis=1) / np.linalg.norm(g, axis=1))
+        g = np.atleast_2d(ctrl.grad(q)).reshape(-1, 3)
+        admissible = np.linalg.norm(np.einsum("nij,ni->nj", B, g), axis=1) / np.linalg.norm(g, axis=1)
+        at_stall = (reasons[ended] == "stalled") | (admissible < 1e-4)      # the base's damped runs: time limit
+        stalled, q = ended[at_stall], q[at_stall]
+        fraction = np.median(admissible[at_stall]) if len(q) else float("nan")
         errors = res[:, SIM_RESULTS.index("error")]
         trapped = np.mean(second_order_form_is_positive(ctrl, q, camera, mount)) if len(q) else float("nan")
-        lines.append(f"| {name} | {camera} | {tuple(float(m) for m in mount)} | {args.n} | "
+        lines.append(f"| {name} | {plant} | {camera} | {tuple(float(m) for m in mount)} | {args.n} | "
                      f"{100 * np.mean(reasons == 'converged'):.2f} | {100 * len(stalled) / args.n:.2f} | "
                      f"{int(np.sum(reasons == 'left view'))} | "
-                     f"{int(np.sum(~np.isin(reasons, ('converged', 'stalled', 'left view'))))} | "
+                     f"{args.n - np.sum(reasons == 'converged') - len(stalled) - np.sum(reasons == 'left view')} | "
                      f"{np.median(errors):.3g} | {fraction:.2e} | {100 * trapped:.2f} | "
                      f"{time.perf_counter() - t0:.1f} |")
         print(lines[-1], flush=True)
@@ -101,7 +111,7 @@ def main() -> None:
     t0 = time.perf_counter()
     mc = nv.monte_carlo(tri, args.n // 10, seed=args.seed, plant="unicycle", t_max=1000.0, tol=1e-3)
     reasons = mc.reasons
-    lines.append(f"| triangle (hybrid) | onboard | (0.0, 0.0, 0.0) | {args.n // 10} | "
+    lines.append(f"| triangle (hybrid) | unicycle | onboard | (0.0, 0.0, 0.0) | {args.n // 10} | "
                  f"{100 * np.mean(reasons == 'converged'):.2f} | {100 * np.mean(reasons == 'stalled'):.2f} | "
                  f"{int(np.sum(reasons == 'left view'))} | "
                  f"{int(np.sum(~np.isin(reasons, ('converged', 'stalled', 'left view'))))} | "

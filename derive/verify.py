@@ -416,7 +416,9 @@ def claim_unicycle() -> tuple[bool, str]:
     runs at v along its heading, with no lateral velocity (the no-slip constraint); B has full rank (its
     v column moves no angle and has unit translation, its omega column turns at unit rate: det B^T B >= 1);
     and its law u = -s (B^T G B)^-1 B^T grad phi gives phi' = -s |B^T grad phi|^2_(B^T G B)^-1 <= 0 for any
-    positive definite G and s > 0, so phi never increases: V is invariant."""
+    positive definite G and s > 0, so phi never increases: V is invariant.  The second-order base's law
+    (force, torque) = -gain U'(phi) B^T grad phi - K_d diag(1, I) (v, omega) makes its energy gain U + (v^2 +
+    I omega^2) / 2 non-increasing, so phi stays below the level its start's energy bounds."""
     from navservo import registry
 
     u = sp.Matrix([M.V, M.OMEGA])
@@ -436,11 +438,20 @@ def claim_unicycle() -> tuple[bool, str]:
     g = B.T * grad
     law = -s * A.adjugate() * g                                         # det(A) u
     ok &= sp.expand((grad.T * B * law)[0] + s * (g.T * A.adjugate() * g)[0]) == 0
+    # the second-order base: unit mass, inertia I, velocities w = (v, omega), (force, torque) = -gain U' g - K_d
+    # diag(1, I) w: E = gain U + w^T diag(1, I) w / 2 changes at gain U' grad phi^T B w + w^T diag(1, I) w'
+    w = sp.Matrix(sp.symbols("v_b omega_b", real=True))
+    inertia, kd, dU = sp.symbols("I K_d dU", positive=True)            # dU = gain U'(phi) > 0
+    mass = sp.diag(1, inertia)
+    wdot = mass.inv() * (-dU * g - kd * mass * w)
+    edot = dU * (grad.T * B * w)[0] + (w.T * mass * wdot)[0]
+    ok &= sp.expand(edot + kd * (w.T * mass * w)[0]) == 0
     worst = _unicycle_compiled_error(np.random.default_rng(0), 20)
     ok &= worst < 1e-12
     return bool(ok), ("symbolic, both cameras, a general mount and H0: the base's twist is (omega, 0, v); B's "
                       "columns give det B^T B >= 1; phi' = -s g^T (B^T G B)^-1 g, g = B^T grad phi, for every "
-                      "symmetric G (<= 0 where G > 0); the compiled field, held arc and posture agree with SymPy "
+                      "symmetric G (<= 0 where G > 0); the second-order base's energy changes at -K_d (v^2 + I "
+                      "omega^2) <= 0; the compiled field, held arc and posture agree with SymPy "
                       f"at 40 random states, mounts and H0 to {worst:.1e} (relative)")
 
 
@@ -485,7 +496,8 @@ def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, s
          lambda: claim_discrete_time(points, seed)),
         ("10. a model within 1/sqrt(cond G) of the true L keeps the first-order image law descending",
          lambda: claim_robust_descent(small, seed)),
-        ("11. the unicycle's field has no slip and full rank, and its projected law never increases phi",
+        ("11. the unicycle's field has no slip and full rank, its projected law never increases phi, and the "
+         "second-order base's law never increases its energy",
          claim_unicycle),
     ]
 

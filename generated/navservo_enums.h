@@ -36,16 +36,17 @@ typedef enum {
 /* Their names, by position: static const char *names[] = {NAV_SERVO_NAMES}; */
 #define NAV_SERVO_NAMES "ok", "predicted", "waiting", "singular", "uncertain"
 
-/* PLANT: first-order, second-order, unicycle */
+/* PLANT: first-order, second-order, unicycle, unicycle-second-order */
 typedef enum {
     NAV_PLANT_FIRST_ORDER = 0,
     NAV_PLANT_SECOND_ORDER = 1,
     NAV_PLANT_UNICYCLE = 2,
-    NAV_N_PLANT = 3
+    NAV_PLANT_UNICYCLE_SECOND_ORDER = 3,
+    NAV_N_PLANT = 4
 } nav_plant_kind;
 /* Their names, by position: static const char *names[] = {NAV_PLANT_NAMES}; */
-#define NAV_PLANT_NAMES "first-order", "second-order", "unicycle"
-#define NAV_PLANT_LIST(X) X(first_order) X(second_order) X(unicycle)
+#define NAV_PLANT_NAMES "first-order", "second-order", "unicycle", "unicycle-second-order"
+#define NAV_PLANT_LIST(X) X(first_order) X(second_order) X(unicycle) X(unicycle_second_order)
 
 /* VIEW: onboard, fixed */
 typedef enum {
@@ -204,7 +205,7 @@ typedef struct {
 #define NAV_K_MIN 3.5
 
 /* The lists above, as JSON (the extension's ENUMS). */
-#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"SERVO\":[\"ok\",\"predicted\",\"waiting\",\"singular\",\"uncertain\"],\"PLANT\":[\"first-order\",\"second-order\",\"unicycle\"],\"VIEW\":[\"onboard\",\"fixed\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
+#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"SERVO\":[\"ok\",\"predicted\",\"waiting\",\"singular\",\"uncertain\"],\"PLANT\":[\"first-order\",\"second-order\",\"unicycle\",\"unicycle-second-order\"],\"VIEW\":[\"onboard\",\"fixed\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
 
 /* Work array sizes large enough for every generated function. */
 #define NAV_MAX_W 143

@@ -203,8 +203,8 @@ def from_dict(cfg: dict) -> Run:
     elif "damping" in plant or "velocity" in start:
         key = "plant.damping" if "damping" in plant else "start.velocity"
         raise ConfigError(f'{key}: applies to the second-order plant only (plant.order = "second-order")')
-    if order == "unicycle":
-        options.update(plant="unicycle", **_given(plant, "camera", "mount"))
+    if order in registry.UNICYCLES:
+        options.update(plant=order, **_given(plant, "camera", "mount"))
     elif "camera" in plant or "mount" in plant:
         key = "plant.camera" if "camera" in plant else "plant.mount"
         raise ConfigError(f'{key}: applies to the unicycle only (plant.order = "unicycle")')

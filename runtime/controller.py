@@ -341,11 +341,12 @@ class EdgeController(Servo):
                                             options.max_samples)
         reason = REASONS[int(r["reason"])]
         q = x[:, :3].copy()
+        state = len(registry.PLANT_COLUMNS[options.plant][0])     # the velocity state's values
         return Trajectory(t=t, q=q, z=sense_all(self.compiled.geometry, q).z if len(q) else np.empty((0, 3)),
                           phi=phi, u=u[:, :registry.PLANT_INPUTS[options.plant]], one_minus_phi=omp,
                           converged=reason == "converged",
                           final_error=float(r["error"]), reason=reason, plant=options.plant,
-                          qdot=x[:, 3:].copy() if options.second_order else None,
+                          qdot=x[:, 3:3 + state].copy() if state else None,
                           steps=int(r["steps"]), evaluations=int(r["evals"]),
                           options=dict(options.as_dict(), metric=self.metric)), float(r["min_one_minus_phi"])
 

@@ -393,6 +393,10 @@ class HybridController(Servo):
     def _run(self, x0: np.ndarray, options: Options) -> tuple[Trajectory, float]:
         """``trajectory`` and the least 1 - phi of the active controller over every step of the run, as the
         compiled simulator measures it for one edge (a part cut at a switch keeps every step's sample)."""
+        if options.plant == "unicycle-second-order":
+            raise _checks.ParameterError("plant", "the polygon's supervisor does not serve the second-order base (its "
+                                         "domains are energy levels of the planar body's qdot); plant='unicycle' "
+                                         "runs the kinematic base")
         second = options.second_order
         x = np.array(x0[:6], dtype=float)
         mode = int(self.select(x[:3], self.margins(x[None, :3], x[None, 3:] if second else None, options)))

@@ -26,8 +26,10 @@ class Options:
     plant ["first-order"]: qdot = u, or "second-order": qddot = tau, or "unicycle": a differential-drive base,
       qdot = B(q) (v, omega) (first order, no slip), whose camera ["onboard"] rides on the base at mount
       [(0, 0, 0)] (theta, x, y: the camera frame in the base frame; forward is the base's +y), or is "fixed"
-      and the body rides on the base at mount (the body's frame in the base frame).
-    damping [1]: K_d > 0 of the second-order law tau = -grad phi - K_d qdot.
+      and the body rides on the base at mount (the body's frame in the base frame).  "unicycle-second-order": the
+      same base with unit mass and radius of gyration L (below), driven by (force, torque); it starts at rest,
+      continuous control only.
+    damping [1]: K_d > 0 of the second-order law tau = -grad phi - K_d qdot (the base's: -K_d (v, L^2 omega)).
     flow ["barrier"]: the vector field divided by 1 - phi, or "exact" (u = -grad phi, eq. 17);
       same orbits, different clocks.  Under sampled control the held second-order law is the exact one.
     gain [1]: scales the controller's law (its own gain, ``EdgeController.gain``, times this).
@@ -67,9 +69,12 @@ class Options:
         _checks.choice(self.plant, "plant", PLANTS)
         _checks.choice(self.camera, "camera", registry.VIEWS)
         object.__setattr__(self, "mount", tuple(_checks.vector(self.mount, "mount", 3).tolist()))
-        if self.plant != "unicycle" and (self.camera != "onboard" or self.mount != (0.0, 0.0, 0.0)):
+        if self.plant not in registry.UNICYCLES and (self.camera != "onboard" or self.mount != (0.0, 0.0, 0.0)):
             name = "camera" if self.camera != "onboard" else "mount"
             raise ValueError(f"{name}: applies to the unicycle only (plant='unicycle'), not to plant={self.plant!r}")
+        if self.plant == "unicycle-second-order" and self.rate is not None:
+            raise ValueError("rate: sampled control of the second-order base is not built (continuous only); "
+                             "plant='unicycle' holds commands")
         _checks.choice(self.flow, "flow", FLOWS)
         for name in ("damping", "gain", "rate", "vmax", "tol", "t_max", "rtol", "atol", "h0"):
             value = getattr(self, name)

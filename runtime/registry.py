@@ -45,10 +45,19 @@ END_REASONS = ("converged", "time limit", "step limit", "left view", "stalled", 
 #: predicted from the last one; no usable frame yet, stopped; the law's matrix singular here, stopped; the
 #: filter's estimate too uncertain to certify a move, stopped while frames of the body at rest shrink it.
 SERVO_STATUSES = ("ok", "predicted", "waiting", "singular", "uncertain")
-#: The plants, by position (C: plant_first_order_*, plant_second_order_*, plant_unicycle_*).
-PLANTS = ("first-order", "second-order", "unicycle")
-#: Each plant's command size: a velocity or a torque of the planar body (3), the unicycle's (v, omega) (2).
-PLANT_INPUTS = {"first-order": 3, "second-order": 3, "unicycle": 2}
+#: The plants, by position (C: plant_first_order_*, plant_second_order_*, plant_unicycle_*, ...).
+PLANTS = ("first-order", "second-order", "unicycle", "unicycle-second-order")
+#: Each plant's velocity state (what a Trajectory's qdot holds; () for a first-order plant) and command, by
+#: name: the planar body's qdot and its velocity or torque; the unicycle's (v, omega); the second-order base's
+#: (v, omega) driven by (force, torque).
+PLANT_COLUMNS = {"first-order": ((), ("u1", "u2", "u3")),
+                 "second-order": (("theta_dot", "x_dot", "y_dot"), ("u1", "u2", "u3")),
+                 "unicycle": ((), ("v", "omega")),
+                 "unicycle-second-order": (("v", "omega"), ("force", "torque"))}
+#: Each plant's command size.
+PLANT_INPUTS = {plant: len(columns[1]) for plant, columns in PLANT_COLUMNS.items()}
+#: The differential-drive bases: kinematic (velocity inputs), and with mass and rotational inertia.
+UNICYCLES = ("unicycle", "unicycle-second-order")
 #: The plants the image servo, the camera loop and the comparison serve: the fully actuated ones (the
 #: unicycle runs in the simulator; its servo is not built yet).
 SERVO_PLANTS = PLANTS[:2]

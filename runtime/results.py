@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .registry import END_REASONS, PLANT_INPUTS, PLANTS
+from .registry import END_REASONS, PLANT_COLUMNS, PLANT_INPUTS, PLANTS
 
 #: How a run ends (``Trajectory.reason``, ``MonteCarlo.reasons``).
 REASONS = END_REASONS
@@ -118,7 +118,7 @@ class Trajectory:
     final_error: float       # |q - q*| at the end
     reason: str              # one of REASONS
     plant: str = "first-order"
-    qdot: np.ndarray | None = None  # (M, 3), second order only
+    qdot: np.ndarray | None = None  # (M, 3), second order only; (M, 2) the second-order base's (v, omega)
     mode: np.ndarray | None = None  # (M,) active edge, hybrid control only
     switch_times: np.ndarray | None = None  # times of the switches, hybrid control only
     steps: int = 0
@@ -182,7 +182,7 @@ class Trajectory:
         m = kw["t"].shape[0] if kw["t"].ndim == 1 else -1
         shapes = {"t": (m,), "q": (m, 3), "z": (m, 3), "phi": (m,), "u": (m, PLANT_INPUTS[kw["plant"]]),
                   "one_minus_phi": (m,),
-                  "qdot": (m, 3), "mode": (m,)}
+                  "qdot": (m, len(PLANT_COLUMNS[kw["plant"]][0]) or 3), "mode": (m,)}
         for k, shape in shapes.items():
             if k in kw and (kw[k].shape != shape or kw[k].dtype.kind not in "iuf"):
                 raise bad(f"{k} has shape {kw[k].shape} and type {kw[k].dtype}, expected {shape} numbers")
@@ -219,14 +219,15 @@ class Trajectory:
                 f"steps={self.steps}, evaluations={self.evaluations})")
 
     def to_csv(self, path) -> Path:
-        """One row per sample: t, theta, x, y, [qdot], z1..3, phi, 1 - phi, u1..3 (the unicycle's v, omega)."""
+        """One row per sample: t, theta, x, y, [the velocity state], z1..3, phi, 1 - phi, the command (their names
+        registry.PLANT_COLUMNS: u1..3 for the planar body, v, omega for the unicycle, ...)."""
+        state, command = PLANT_COLUMNS[self.plant]
         cols = [("t", self.t), ("theta", self.q[:, 0]), ("x", self.q[:, 1]), ("y", self.q[:, 2])]
         if self.qdot is not None:
-            cols += [("theta_dot", self.qdot[:, 0]), ("x_dot", self.qdot[:, 1]), ("y_dot", self.qdot[:, 2])]
+            cols += [(name, self.qdot[:, i]) for i, name in enumerate(state)]
         cols += [(f"z{i + 1}", self.z[:, i]) for i in range(3)]
         cols += [("phi", self.phi), ("one_minus_phi", self.one_minus_phi)]
-        cols += ([("v", self.u[:, 0]), ("omega", self.u[:, 1])] if self.plant == "unicycle" else
-                 [(f"u{i + 1}", self.u[:, i]) for i in range(3)])
+        cols += [(name, self.u[:, i]) for i, name in enumerate(command)]
         buf = io.StringIO()
         np.savetxt(buf, np.column_stack([c for _, c in cols]), delimiter=",", fmt="%.17g",
                    header=",".join(n for n, _ in cols), comments="")

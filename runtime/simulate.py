@@ -69,9 +69,10 @@ def simulate(controller: Servo, q0, *, qdot0=None, damping=None, plant=None, **o
         The initial velocity (second order), within the law's energy bound.
     damping : float, optional
         The second-order damping ``K_d``.
-    plant : {"first-order", "second-order", "unicycle"}, optional
+    plant : {"first-order", "second-order", "unicycle", "unicycle-second-order"}, optional
         Default first order, second order if qdot0 or damping is given.  "unicycle": a differential-drive
-        base (options ``camera`` and ``mount``); its Trajectory's ``u`` is (v, omega).
+        base (options ``camera`` and ``mount``); its Trajectory's ``u`` is (v, omega).  "unicycle-second-order":
+        the base with mass, driven by (force, torque) from rest; ``qdot`` is its (v, omega).
     **options
         Those of ``navservo.options.Options`` (flow, gain, rate, vmax, substeps, tol, t_max,
         max_steps, rtol, atol, max_samples, camera, mount).
@@ -143,8 +144,8 @@ def monte_carlo(controller: Servo, n: int, *, seed=0, box=None, plant="first-ord
     seed : int
         Seeds the starts (``navservo.simulate.random_starts``): uniform where the servo can act,
         within ``box`` (default ``controller.start_box``).
-    plant : {"first-order", "second-order", "unicycle"}
-        Second order adds random initial velocities within the energy bound.
+    plant : {"first-order", "second-order", "unicycle", "unicycle-second-order"}
+        Second order adds random initial velocities within the energy bound (the bases start at rest).
     damping : float
         The second-order damping ``K_d``.
     workers : int

@@ -189,6 +189,14 @@ def test_every_configuration_key_is_checked_before_any_work(old, new, key):
         config.from_dict(cfg)
 
 
+def test_a_second_order_base_configuration_sets_its_plant():
+    from navservo import config
+
+    run = config.from_dict(__import__("tomllib").loads(TRIANGLE_TEXT.replace(
+        'order = "first-order"', 'order = "unicycle-second-order"\nmount = [0.0, 0.0, -0.1]')))
+    assert (run.options["plant"], run.options["mount"]) == ("unicycle-second-order", [0.0, 0.0, -0.1])
+
+
 def test_a_unicycle_configuration_sets_its_plant_camera_and_mount():
     from navservo import config
 

@@ -114,6 +114,36 @@ def test_the_projected_gradient_stops_where_grad_phi_is_normal_to_the_admissible
     assert stopped >= 4
 
 
+@pytest.mark.parametrize("view,flow", [("onboard", "barrier"), ("fixed", "barrier"), ("onboard", "exact")])
+def test_the_second_order_base_never_gains_energy_and_never_slides(ctrl_image, view, flow):
+    """Unit mass, radius of gyration the body's scale L: E = gain U + (v^2 + L^2 omega^2) / 2, U = -log(1 - phi)
+    (barrier) or phi (exact), never increases along a run (up to rounding), and its motion is the field's."""
+    L = ctrl_image.scale
+    for q0 in random_starts(ctrl_image, 3, np.random.default_rng(4)):
+        tr = nv.simulate(ctrl_image, q0, plant="unicycle-second-order", camera=view, flow=flow, t_max=100)
+        assert tr.reason != "left view" and tr.qdot.shape == (len(tr.t), 2) and tr.u.shape == (len(tr.t), 2)
+        U = -np.log(tr.one_minus_phi) if flow == "barrier" else tr.phi
+        E = ctrl_image.gain * U + 0.5 * (tr.qdot[:, 0] ** 2 + L**2 * tr.qdot[:, 1] ** 2)
+        assert np.all(np.diff(E) <= 1e-12 * E[:-1]) and E[-1] < E[0]
+        assert np.array_equal(tr.qdot[0], [0.0, 0.0])                 # it starts at rest
+        # the law, by hand at a sample: (force, torque) = -gain U' B^T grad phi - K_d (v, L^2 omega)
+        i = len(tr.t) // 3
+        q, w = tr.q[i], tr.qdot[i]
+        dU = ctrl_image.gain / (1 - ctrl_image.phi(q)) if flow == "barrier" else ctrl_image.gain
+        g = unicycle.field(q, camera=view).T @ ctrl_image.grad(q)
+        assert np.allclose(tr.u[i], -dU * g - np.array([w[0], L**2 * w[1]]), rtol=1e-9, atol=1e-12)
+
+
+def test_the_second_order_base_is_refused_where_it_is_not_built(ctrl_image):
+    with pytest.raises(ValueError, match="rate: sampled control of the second-order base is not built"):
+        nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle-second-order", rate=30)
+    with pytest.raises(ValueError, match="qdot0: only a second-order plant"):
+        nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle-second-order", qdot0=(0.1, 0.0, 0.0))
+    tri = nv.HybridController(nv.Camera(), nv.Polygon([(0, 0), (1, 0), (0.5, 0.8)]), goal=(0.0, -0.5, 4.0))
+    with pytest.raises(ValueError, match="plant: the polygon's supervisor does not serve the second-order base"):
+        nv.simulate(tri, (2.5, 1.0, 5.0), plant="unicycle-second-order")
+
+
 def test_no_command_leaves_a_stall_point_without_raising_phi(ctrl_image):
     """Where the projected law stops, phi is a strict local minimum along every admissible motion (the second-order
     form u^T (B^T H B) u + grad phi^T DB[B u] u is positive definite there): any command held a moment raises

@@ -312,6 +312,7 @@ typedef struct {
     nav_view_kind camera;
     double mount[3];
     const double *geometry;
+    double inertia;                       /* the second-order base's rotational inertia over its mass (length^2) */
 } nav_plant_params;
 
 /* A plant of any dimensions d: the state x = (q, qdot) (2 d->nq values), the command u (d->nu). */

@@ -1,6 +1,7 @@
 /* The plants, one pair of functions each: the continuous flow dx/dt under a command, and the
  * exact motion with the command held (zero-order hold).  The table NAV_PLANTS follows the
  * order of PLANTS in navservo/registry.py (NAV_PLANT_LIST). */
+#include <string.h>
 #include "nav.h"
 
 /* qdot = u: the kinematic plant of eq. 17 (the velocity part of x stays zero).  Fully actuated: nu = nq. */
@@ -62,6 +63,39 @@ static void plant_unicycle_hold(const nav_dims *d, const nav_plant_params *p, co
     nav_call(&work, p->camera == NAV_VIEW_ONBOARD ? navservo_unicycle_hold_onboard : navservo_unicycle_hold_fixed,
              x, p->geometry, held, xs, NULL, NULL, NULL);
     for (int i = 0; i < d->nq; ++i) xs[d->nq + i] = 0;
+}
+
+/* The second-order base: unit mass, rotational inertia p->inertia, driven by u = (force, torque); its state is
+ * x = (q, v, omega, 0) and q' = B(q) (v, omega), v' = force, omega' = torque / inertia. */
+static void plant_unicycle_second_order_flow(const nav_dims *d, const nav_plant_params *p, const double *x,
+                                             const double *u, double *dx)
+{
+    double B[6];
+    nav_unicycle_field(p, x, B);
+    for (int i = 0; i < d->nq; ++i) dx[i] = B[2 * i] * x[d->nq] + B[2 * i + 1] * x[d->nq + 1];
+    dx[d->nq] = u[0];
+    dx[d->nq + 1] = u[1] / p->inertia;
+    dx[d->nq + 2] = 0;
+}
+
+/* Its motion with (force, torque) held has no closed form: RK4 over NAV_BASE_HOLD_STEPS steps of the flow. */
+#define NAV_BASE_HOLD_STEPS 64
+static void plant_unicycle_second_order_hold(const nav_dims *d, const nav_plant_params *p, const double *x,
+                                             const double *u, double tau, double *xs)
+{
+    int n = 2 * d->nq;
+    double k[4][NAV_MAX_X], y[NAV_MAX_X], h = tau / NAV_BASE_HOLD_STEPS;
+    memcpy(xs, x, n * sizeof *x);
+    for (int s = 0; s < NAV_BASE_HOLD_STEPS; ++s) {
+        plant_unicycle_second_order_flow(d, p, xs, u, k[0]);
+        for (int i = 0; i < n; ++i) y[i] = xs[i] + 0.5 * h * k[0][i];
+        plant_unicycle_second_order_flow(d, p, y, u, k[1]);
+        for (int i = 0; i < n; ++i) y[i] = xs[i] + 0.5 * h * k[1][i];
+        plant_unicycle_second_order_flow(d, p, y, u, k[2]);
+        for (int i = 0; i < n; ++i) y[i] = xs[i] + h * k[2][i];
+        plant_unicycle_second_order_flow(d, p, y, u, k[3]);
+        for (int i = 0; i < n; ++i) xs[i] += h / 6 * (k[0][i] + 2 * k[1][i] + 2 * k[2][i] + k[3][i]);
+    }
 }
 
 #define NAV_PLANT_ENTRY(name) {plant_##name##_flow, plant_##name##_hold},

@@ -51,9 +51,15 @@ static int nav_at(sim_ctx *c, const double *q, double *phi, double *omp, double 
 }
 
 static int second_order(const sim_ctx *c) { return c->o->plant == NAV_PLANT_SECOND_ORDER; }
-static int unicycle(const sim_ctx *c) { return c->o->plant == NAV_PLANT_UNICYCLE; }
-/* The unicycle's dimensions: the planar pose, the command (v, omega). */
+/* The second-order base (a unicycle with mass and rotational inertia, driven by force and torque). */
+static int base_dynamics(const sim_ctx *c) { return c->o->plant == NAV_PLANT_UNICYCLE_SECOND_ORDER; }
+static int unicycle(const sim_ctx *c) { return c->o->plant == NAV_PLANT_UNICYCLE || base_dynamics(c); }
+/* Whether the state has a velocity part: the planar body's qdot, or the base's (v, omega). */
+static int has_velocity(const sim_ctx *c) { return second_order(c) || base_dynamics(c); }
+/* The unicycle's dimensions: the planar pose, the command (v, omega); the second-order base's state
+ * x = (q, v, omega, 0), whose forward speed is a length's rate and turn rate an angle's. */
 static const nav_dims UNICYCLE = NAV_DIMS(3, 2, 2);
+static const nav_dims UNICYCLE_BASE = {3, 2, 2, (1u << 1) | (1u << 2) | (1u << 3)};
 static int barrier(const sim_ctx *c) { return c->o->flow == NAV_FLOW_BARRIER; }
 static int image_metric(const sim_ctx *c) { return c->o->metric == NAV_METRIC_IMAGE; }
 /* The second-order barrier flow of the identity metric runs on its own clock (field rescaled). */
@@ -64,6 +70,22 @@ static void saturate(const sim_ctx *c, double *u)
     nav_limit(u, c->dims->nu, c->o->vmax);
 }
 
+/* The second-order base's law: (force, torque) = -gain U'(phi) B^T grad phi - K_d (v, I omega), U = phi (exact)
+ * or -log(1 - phi) (barrier): its energy E = gain U + (v^2 + I omega^2) / 2 changes at -K_d (v^2 + I omega^2)
+ * <= 0, so phi stays below the level E(0) bounds (navservo verify, claim 11).  u = (force, torque, 0). */
+static int control_base(sim_ctx *c, const double *x, double *u, double *phi, double *omp)
+{
+    double g[3], B[6], I = c->pp.inertia;
+    if (!nav_at(c, x, phi, omp, g, NULL)) return 0;
+    nav_unicycle_field(&c->pp, x, B);
+    double s = barrier(c) ? c->o->gain / *omp : c->o->gain;
+    c->kin = 0.5 * (x[3] * x[3] + I * x[4] * x[4]);
+    u[0] = -s * (B[0] * g[0] + B[2] * g[1] + B[4] * g[2]) - c->o->damping * x[3];
+    u[1] = -s * (B[1] * g[0] + B[3] * g[1] + B[5] * g[2]) - c->o->damping * I * x[4];
+    u[2] = 0;
+    return 1;
+}
+
 /* The unicycle's law (mode "down"): the navigation function's metric gradient projected on the admissible
  * directions, u = -gain s (B^T G B)^-1 B^T grad phi (nav_admissible_direction; G the image metric, or I; s as
  * the first-order law's), so phi' = -gain s |B^T grad phi|^2 <= 0 (weighted by (B^T G B)^-1): the features
@@ -72,6 +94,7 @@ static void saturate(const sim_ctx *c, double *u)
 static int control_unicycle(sim_ctx *c, const double *x, double *u, double *phi, double *omp)
 {
     double G[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, g[3], B[6], d[2];
+    if (base_dynamics(c)) return control_base(c, x, u, phi, omp);
     if (image_metric(c)) {
         nav_image_eval e;
         c->evals++;
@@ -199,9 +222,9 @@ static void solve_second(void *ctx, double gh, const double *r, double *k)
 static int descends(const sim_ctx *c, double phi0, double omp0, double k0, double phi1, double omp1, double k1)
 {
     double dphi = phi0 < 0.5 ? phi1 - phi0 : omp0 - omp1;          /* accurate where phi ~ 1 */
-    if (!second_order(c)) return dphi <= 0;
+    if (!has_velocity(c)) return dphi <= 0;
     double u0 = phi0, du = dphi;                                   /* U = phi */
-    if (image_metric(c) && barrier(c)) {                          /* U = -log(1 - phi) */
+    if ((image_metric(c) || base_dynamics(c)) && barrier(c)) {    /* U = -log(1 - phi) */
         u0 = nav_log_barrier(phi0, omp0);
         du = nav_log_barrier(phi1, omp1) - u0;
     }
@@ -238,8 +261,8 @@ static void record(sim_ctx *c, nav_record *r, double t, const double *x, double 
 
 static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
 {
-    const nav_dims *d = &NAV_PLANAR;       /* the planar navigation function's problem */
-    int n = second_order(c) ? 2 * d->nq : d->nq;
+    const nav_dims *d = c->dims;
+    int n = has_velocity(c) ? 2 * d->nq : d->nq;
     double k[7][NAV_MAX_X], xn[NAV_MAX_X], est[NAV_MAX_X], phi, omp, kin, err, stiffness = 0, t = 0, h = c->run->h0;
     long steps = 0, rejected = 0;
     int implicit = 0, stiff_steps = 0;
@@ -371,15 +394,17 @@ long nav_simulate(const nav_navfn *fn, const double *x0, const double *geometry,
 {
     sim_ctx c = {.fn = fn, .geometry = geometry, .goal = goal, .o = o, .run = run, .evals = 0};
     c.plant = &NAV_PLANTS[o->plant];
-    c.dims = o->plant == NAV_PLANT_UNICYCLE ? &UNICYCLE : &NAV_PLANAR;
+    c.dims = base_dynamics(&c) ? &UNICYCLE_BASE : unicycle(&c) ? &UNICYCLE : &NAV_PLANAR;
+    /* the base: unit mass, radius of gyration the body's length scale */
     c.pp = (nav_plant_params){.camera = o->camera, .mount = {o->mount_theta, o->mount_x, o->mount_y},
-                              .geometry = geometry};
-    c.limits = (nav_limits){.dims = &NAV_PLANAR, .goal_q = goal_q, .tol = run->tol, .t_max = run->t_max,
+                              .geometry = geometry, .inertia = run->scale * run->scale};
+    c.limits = (nav_limits){.dims = c.dims, .goal_q = goal_q, .tol = run->tol, .t_max = run->t_max,
                             .max_steps = (double)run->max_steps, .diverged_at = INFINITY,
-                            .second_order = second_order(&c), .scale = run->scale};
+                            .second_order = has_velocity(&c), .scale = run->scale};
     double x[NAV_MAX_X] = {0};
-    memcpy(x, x0, 6 * sizeof *x0);        /* (q, qdot) of the planar body */
-    if (!second_order(&c)) for (int i = 3; i < 6; ++i) x[i] = 0;
+    memcpy(x, x0, 6 * sizeof *x0);        /* (q, qdot) of the planar body, (q, v, omega, 0) of the base */
+    if (!has_velocity(&c)) for (int i = 3; i < 6; ++i) x[i] = 0;
+    if (base_dynamics(&c)) x[5] = 0;
     c.far_inertia = nav_far_inertia_at(&c.work, fn, goal_q, geometry, goal, run->scale);
     if (!inside(&c, x)) {
         finish(&c, res, NAV_END_LEFT_VIEW, 0, x, 0, 0, NAN, NAN, NAN);
