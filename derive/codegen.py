@@ -104,6 +104,10 @@ def specs() -> list[Spec]:
                         [("q", list(M.Q)), geometry, ("held", [*M.MOUNT, M.V, M.OMEGA, M.TAU])],
                         [("q_next", M.unicycle_hold(camera))],
                         f"the pose after (v, omega) held tau seconds (an exact arc), camera {camera}, at mount"))
+        out.append(Spec(f"navservo_unicycle_base_{camera}", [("q", list(M.Q)), geometry, ("mount", list(M.MOUNT))],
+                        [("base", M.base_pose_of(camera))],
+                        f"the base's pose (theta, x, y) in the world: the body's frame (the landmark) for camera "
+                        f"onboard, the camera's for fixed; camera {camera}, at mount"))
         posture = M.unicycle_posture(camera)
         out.append(Spec(f"navservo_unicycle_posture_{camera}",
                         [("q", list(M.Q)), geometry, ("mount_goal", [*M.MOUNT, *M.QSTAR])],

@@ -449,6 +449,12 @@ def base_pose(camera: str, q=Q, h0=H0, mount=MOUNT) -> sp.Matrix:
     raise ValueError(f"camera: expected one of {registry.VIEWS}, got {camera!r}")
 
 
+def base_pose_of(camera: str, q=Q, h0=H0, mount=MOUNT) -> list:
+    """``base_pose`` as (theta, x, y)."""
+    T = base_pose(camera, q, h0, mount)
+    return [sp.atan2(T[1, 0], T[0, 0]), T[0, 2], T[1, 2]]
+
+
 def unicycle_posture(camera: str, q=Q, goal=QSTAR, h0=H0, mount=MOUNT) -> list:
     """The base's pose relative to its pose at the goal, T_b(q*)^-1 T_b(q), as (heading psi, lateral b,
     forward a): b is the base's offset across the goal's line of travel, the one a unicycle cannot close by

@@ -1330,6 +1330,108 @@ int navservo_unicycle_hold_onboard_batch(casadi_int n, const casadi_real **arg, 
     return 0;
 }
 
+/* navservo_unicycle_base_onboard on one block of NAV_BLOCK rows x, the shared inputs a1..., outputs r0... */
+static NAV_CLONES void navservo_unicycle_base_onboard_batch_block(const double *restrict x, const double *restrict a1, const double *restrict a2, double *restrict r0)
+{
+    const double c2 = a1[9];
+    const double c5 = a1[10];
+    const double c8 = a2[0];
+    const double c9 = NAV_CALL(cos)(c8);
+    const double c14 = NAV_CALL(sin)(c8);
+    const double c22 = a2[1];
+    const double c23 = (c14*c22);
+    const double c24 = a2[2];
+    const double c25 = (c9*c24);
+    const double c26 = (c23-c25);
+    const double c28 = a1[4];
+    const double c36 = a1[5];
+    const double c44 = (c9*c22);
+    const double c45 = (c14*c24);
+    const double c46 = (c44+c45);
+    double X0[NAV_BLOCK], X1[NAV_BLOCK], X2[NAV_BLOCK];
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        X0[i] = x[i * 3 + 0];
+        X1[i] = x[i * 3 + 1];
+        X2[i] = x[i * 3 + 2];
+    }
+    double V1[NAV_BLOCK], V4[NAV_BLOCK], V17[NAV_BLOCK], V20[NAV_BLOCK];
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v0 = X0[i];
+        const double v1 = NAV_CALL(sin)(v0);
+        V1[i] = v1;
+        const double v4 = NAV_CALL(cos)(v0);
+        V4[i] = v4;
+    }
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v1 = V1[i];
+        const double v3 = (v1*c2);
+        const double v4 = V4[i];
+        const double v6 = (v4*c5);
+        const double v7 = (v3+v6);
+        const double v10 = (v7*c9);
+        const double v11 = (v4*c2);
+        const double v12 = (v1*c5);
+        const double v13 = (v11-v12);
+        const double v15 = (v13*c14);
+        const double v16 = (v10+v15);
+        const double v17 = (-v16);
+        V17[i] = v17;
+        const double v18 = (c9*v13);
+        const double v19 = (v7*c14);
+        const double v20 = (v18-v19);
+        V20[i] = v20;
+        const double v27 = (v7*c26);
+        const double v29 = X1[i];
+        const double v30 = (c2*v29);
+        const double v31 = (c28+v30);
+        const double v32 = X2[i];
+        const double v33 = (c5*v32);
+        const double v34 = (v31-v33);
+        const double v35 = (v34*v13);
+        const double v37 = (c2*v32);
+        const double v38 = (c36+v37);
+        const double v39 = (c5*v29);
+        const double v40 = (v38+v39);
+        const double v41 = (v40*v7);
+        const double v42 = (v35+v41);
+        const double v43 = (v27-v42);
+        const double v47 = (v13*c46);
+        const double v48 = (v43-v47);
+        r0[i * 3 + 1] = v48;
+        const double v49 = (v34*v7);
+        const double v50 = (v40*v13);
+        const double v51 = (v49-v50);
+        const double v52 = (v7*c46);
+        const double v53 = (v51+v52);
+        const double v54 = (v13*c26);
+        const double v55 = (v53+v54);
+        r0[i * 3 + 2] = v55;
+    }
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v17 = V17[i];
+        const double v20 = V20[i];
+        const double v21 = NAV_CALL(atan2)(v17, v20);
+        r0[i * 3 + 0] = v21;
+    }
+}
+
+int navservo_unicycle_base_onboard_batch(casadi_int n, const casadi_real **arg, casadi_real **res)
+{
+    casadi_int s = 0;
+    for (; s + NAV_BLOCK <= n; s += NAV_BLOCK)
+        navservo_unicycle_base_onboard_batch_block(arg[0] + s * 3, arg[1], arg[2], res[0] + s * 3);
+    if (s < n) {                 /* the last, short block: padded with copies of its first row */
+        double x[NAV_BLOCK * 3], r0[NAV_BLOCK * 3];
+        for (int i = 0; i < NAV_BLOCK * 3; ++i)
+            x[i] = arg[0][(s + (i / 3 < n - s ? i / 3 : 0)) * 3 + i % 3];
+        navservo_unicycle_base_onboard_batch_block(x, arg[1], arg[2], r0);
+        for (casadi_int i = 0; i < n - s; ++i) {
+            for (int k = 0; k < 3; ++k) res[0][(s + i) * 3 + k] = r0[i * 3 + k];
+        }
+    }
+    return 0;
+}
+
 /* navservo_unicycle_posture_onboard on one block of NAV_BLOCK rows x, the shared inputs a1..., outputs r0... */
 static NAV_CLONES void navservo_unicycle_posture_onboard_batch_block(const double *restrict x, const double *restrict a1, const double *restrict a2, double *restrict r0, double *restrict r1)
 {
@@ -1788,6 +1890,101 @@ int navservo_unicycle_hold_fixed_batch(casadi_int n, const casadi_real **arg, ca
         for (int i = 0; i < NAV_BLOCK * 3; ++i)
             x[i] = arg[0][(s + (i / 3 < n - s ? i / 3 : 0)) * 3 + i % 3];
         navservo_unicycle_hold_fixed_batch_block(x, arg[1], arg[2], r0);
+        for (casadi_int i = 0; i < n - s; ++i) {
+            for (int k = 0; k < 3; ++k) res[0][(s + i) * 3 + k] = r0[i * 3 + k];
+        }
+    }
+    return 0;
+}
+
+/* navservo_unicycle_base_fixed on one block of NAV_BLOCK rows x, the shared inputs a1..., outputs r0... */
+static NAV_CLONES void navservo_unicycle_base_fixed_batch_block(const double *restrict x, const double *restrict a1, const double *restrict a2, double *restrict r0)
+{
+    const double c2 = a1[9];
+    const double c5 = a1[10];
+    const double c8 = a2[0];
+    const double c9 = NAV_CALL(cos)(c8);
+    const double c14 = NAV_CALL(sin)(c8);
+    const double c21 = a1[4];
+    const double c22 = a2[1];
+    const double c23 = (c9*c22);
+    const double c24 = a2[2];
+    const double c25 = (c14*c24);
+    const double c26 = (c23+c25);
+    const double c29 = (c14*c22);
+    const double c30 = (c9*c24);
+    const double c31 = (c29-c30);
+    const double c40 = a1[5];
+    double X0[NAV_BLOCK], X1[NAV_BLOCK], X2[NAV_BLOCK];
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        X0[i] = x[i * 3 + 0];
+        X1[i] = x[i * 3 + 1];
+        X2[i] = x[i * 3 + 2];
+    }
+    double V1[NAV_BLOCK], V4[NAV_BLOCK], V16[NAV_BLOCK], V19[NAV_BLOCK];
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v0 = X0[i];
+        const double v1 = NAV_CALL(sin)(v0);
+        V1[i] = v1;
+        const double v4 = NAV_CALL(cos)(v0);
+        V4[i] = v4;
+    }
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v1 = V1[i];
+        const double v3 = (v1*c2);
+        const double v4 = V4[i];
+        const double v6 = (v4*c5);
+        const double v7 = (v3+v6);
+        const double v10 = (v7*c9);
+        const double v11 = (v4*c2);
+        const double v12 = (v1*c5);
+        const double v13 = (v11-v12);
+        const double v15 = (v13*c14);
+        const double v16 = (v10-v15);
+        V16[i] = v16;
+        const double v17 = (c9*v13);
+        const double v18 = (c14*v7);
+        const double v19 = (v17+v18);
+        V19[i] = v19;
+        const double v27 = (v13*c26);
+        const double v28 = (c21-v27);
+        const double v32 = (v7*c31);
+        const double v33 = (v28-v32);
+        const double v34 = X1[i];
+        const double v35 = (c2*v34);
+        const double v36 = (v33+v35);
+        const double v37 = X2[i];
+        const double v38 = (c5*v37);
+        const double v39 = (v36-v38);
+        r0[i * 3 + 1] = v39;
+        const double v41 = (v7*c26);
+        const double v42 = (c40-v41);
+        const double v43 = (v13*c31);
+        const double v44 = (v42+v43);
+        const double v45 = (c2*v37);
+        const double v46 = (v44+v45);
+        const double v47 = (c5*v34);
+        const double v48 = (v46+v47);
+        r0[i * 3 + 2] = v48;
+    }
+    for (int i = 0; i < NAV_BLOCK; ++i) {
+        const double v16 = V16[i];
+        const double v19 = V19[i];
+        const double v20 = NAV_CALL(atan2)(v16, v19);
+        r0[i * 3 + 0] = v20;
+    }
+}
+
+int navservo_unicycle_base_fixed_batch(casadi_int n, const casadi_real **arg, casadi_real **res)
+{
+    casadi_int s = 0;
+    for (; s + NAV_BLOCK <= n; s += NAV_BLOCK)
+        navservo_unicycle_base_fixed_batch_block(arg[0] + s * 3, arg[1], arg[2], res[0] + s * 3);
+    if (s < n) {                 /* the last, short block: padded with copies of its first row */
+        double x[NAV_BLOCK * 3], r0[NAV_BLOCK * 3];
+        for (int i = 0; i < NAV_BLOCK * 3; ++i)
+            x[i] = arg[0][(s + (i / 3 < n - s ? i / 3 : 0)) * 3 + i % 3];
+        navservo_unicycle_base_fixed_batch_block(x, arg[1], arg[2], r0);
         for (casadi_int i = 0; i < n - s; ++i) {
             for (int k = 0; k < 3; ++k) res[0][(s + i) * 3 + k] = r0[i * 3 + k];
         }

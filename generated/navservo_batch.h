@@ -17,9 +17,11 @@ int navservo_mirror_pose_batch(casadi_int n, const casadi_real **arg, casadi_rea
 int navservo_flip_pose_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_unicycle_onboard_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_unicycle_hold_onboard_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_unicycle_base_onboard_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_unicycle_posture_onboard_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_unicycle_fixed_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_unicycle_hold_fixed_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_unicycle_base_fixed_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_unicycle_posture_fixed_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_blowup_rational_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_eval_rational_batch(casadi_int n, const casadi_real **arg, casadi_real **res);

@@ -56,6 +56,8 @@ extern "C" {
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f30 CASADI_PREFIX(f30)
 #define casadi_f31 CASADI_PREFIX(f31)
+#define casadi_f32 CASADI_PREFIX(f32)
+#define casadi_f33 CASADI_PREFIX(f33)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
 #define casadi_f6 CASADI_PREFIX(f6)
@@ -1797,8 +1799,149 @@ CASADI_SYMBOL_EXPORT int navservo_unicycle_hold_onboard_work_bytes(casadi_int *s
   return 0;
 }
 
-/* navservo_unicycle_posture_onboard:(q[3],geometry[13],mount_goal[6])->(posture[3],jacobian[9]) */
+/* navservo_unicycle_base_onboard:(q[3],geometry[13],mount[3])->(base[3]) */
 static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14;
+  a00=arg[0]? arg[0][0] : 0;
+  a01=sin(a00);
+  a02=arg[1]? arg[1][9] : 0;
+  a03=(a01*a02);
+  a00=cos(a00);
+  a04=arg[1]? arg[1][10] : 0;
+  a05=(a00*a04);
+  a03=(a03+a05);
+  a05=arg[2]? arg[2][0] : 0;
+  a06=cos(a05);
+  a07=(a03*a06);
+  a00=(a00*a02);
+  a01=(a01*a04);
+  a00=(a00-a01);
+  a05=sin(a05);
+  a01=(a00*a05);
+  a07=(a07+a01);
+  a07=(-a07);
+  a01=(a06*a00);
+  a08=(a03*a05);
+  a01=(a01-a08);
+  a07=atan2(a07,a01);
+  if (res[0]!=0) res[0][0]=a07;
+  a07=arg[2]? arg[2][1] : 0;
+  a01=(a05*a07);
+  a08=arg[2]? arg[2][2] : 0;
+  a09=(a06*a08);
+  a01=(a01-a09);
+  a09=(a03*a01);
+  a10=arg[1]? arg[1][4] : 0;
+  a11=arg[0]? arg[0][1] : 0;
+  a12=(a02*a11);
+  a10=(a10+a12);
+  a12=arg[0]? arg[0][2] : 0;
+  a13=(a04*a12);
+  a10=(a10-a13);
+  a13=(a10*a00);
+  a14=arg[1]? arg[1][5] : 0;
+  a02=(a02*a12);
+  a14=(a14+a02);
+  a04=(a04*a11);
+  a14=(a14+a04);
+  a04=(a14*a03);
+  a13=(a13+a04);
+  a09=(a09-a13);
+  a06=(a06*a07);
+  a05=(a05*a08);
+  a06=(a06+a05);
+  a05=(a00*a06);
+  a09=(a09-a05);
+  if (res[0]!=0) res[0][1]=a09;
+  a10=(a10*a03);
+  a14=(a14*a00);
+  a10=(a10-a14);
+  a03=(a03*a06);
+  a10=(a10+a03);
+  a00=(a00*a01);
+  a10=(a10+a00);
+  if (res[0]!=0) res[0][2]=a10;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_base_onboard(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f8(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_base_onboard_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_base_onboard_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_base_onboard_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_base_onboard_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_unicycle_base_onboard_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_unicycle_base_onboard_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_unicycle_base_onboard_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_unicycle_base_onboard_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "geometry";
+    case 2: return "mount";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_unicycle_base_onboard_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "base";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_unicycle_base_onboard_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_unicycle_base_onboard_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_base_onboard_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_base_onboard_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* navservo_unicycle_posture_onboard:(q[3],geometry[13],mount_goal[6])->(posture[3],jacobian[9]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26;
@@ -1990,7 +2133,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_unicycle_posture_onboard(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f8(arg, res, iw, w, mem);
+  return casadi_f9(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_unicycle_posture_onboard_checkout(void) {
@@ -2067,7 +2210,7 @@ CASADI_SYMBOL_EXPORT int navservo_unicycle_posture_onboard_work_bytes(casadi_int
 }
 
 /* navservo_unicycle_fixed:(q[3],geometry[13],mount[3])->(B[6]) */
-static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
   a0=0.;
   if (res[0]!=0) res[0][0]=a0;
@@ -2117,7 +2260,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 CASADI_SYMBOL_EXPORT int navservo_unicycle_fixed(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f9(arg, res, iw, w, mem);
+  return casadi_f10(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_unicycle_fixed_checkout(void) {
@@ -2192,7 +2335,7 @@ CASADI_SYMBOL_EXPORT int navservo_unicycle_fixed_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_unicycle_hold_fixed:(q[3],geometry[13],held[6])->(q_next[3]) */
-static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22;
   a00=arg[2]? arg[2][4] : 0;
@@ -2311,7 +2454,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_unicycle_hold_fixed(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f10(arg, res, iw, w, mem);
+  return casadi_f11(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_unicycle_hold_fixed_checkout(void) {
@@ -2385,8 +2528,141 @@ CASADI_SYMBOL_EXPORT int navservo_unicycle_hold_fixed_work_bytes(casadi_int *sz_
   return 0;
 }
 
+/* navservo_unicycle_base_fixed:(q[3],geometry[13],mount[3])->(base[3]) */
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
+  a00=arg[0]? arg[0][0] : 0;
+  a01=sin(a00);
+  a02=arg[1]? arg[1][9] : 0;
+  a03=(a01*a02);
+  a00=cos(a00);
+  a04=arg[1]? arg[1][10] : 0;
+  a05=(a00*a04);
+  a03=(a03+a05);
+  a05=arg[2]? arg[2][0] : 0;
+  a06=cos(a05);
+  a07=(a03*a06);
+  a00=(a00*a02);
+  a01=(a01*a04);
+  a00=(a00-a01);
+  a05=sin(a05);
+  a01=(a00*a05);
+  a07=(a07-a01);
+  a01=(a06*a00);
+  a08=(a05*a03);
+  a01=(a01+a08);
+  a07=atan2(a07,a01);
+  if (res[0]!=0) res[0][0]=a07;
+  a07=arg[1]? arg[1][4] : 0;
+  a01=arg[2]? arg[2][1] : 0;
+  a08=(a06*a01);
+  a09=arg[2]? arg[2][2] : 0;
+  a10=(a05*a09);
+  a08=(a08+a10);
+  a10=(a00*a08);
+  a07=(a07-a10);
+  a05=(a05*a01);
+  a06=(a06*a09);
+  a05=(a05-a06);
+  a06=(a03*a05);
+  a07=(a07-a06);
+  a06=arg[0]? arg[0][1] : 0;
+  a09=(a02*a06);
+  a07=(a07+a09);
+  a09=arg[0]? arg[0][2] : 0;
+  a01=(a04*a09);
+  a07=(a07-a01);
+  if (res[0]!=0) res[0][1]=a07;
+  a07=arg[1]? arg[1][5] : 0;
+  a03=(a03*a08);
+  a07=(a07-a03);
+  a00=(a00*a05);
+  a07=(a07+a00);
+  a02=(a02*a09);
+  a07=(a07+a02);
+  a04=(a04*a06);
+  a07=(a07+a04);
+  if (res[0]!=0) res[0][2]=a07;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_base_fixed(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f12(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_base_fixed_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_base_fixed_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_base_fixed_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_unicycle_base_fixed_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_unicycle_base_fixed_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_unicycle_base_fixed_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_unicycle_base_fixed_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_unicycle_base_fixed_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "geometry";
+    case 2: return "mount";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_unicycle_base_fixed_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "base";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_unicycle_base_fixed_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    case 1: return casadi_s1;
+    case 2: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_unicycle_base_fixed_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s2;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_base_fixed_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_unicycle_base_fixed_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
 /* navservo_unicycle_posture_fixed:(q[3],geometry[13],mount_goal[6])->(posture[3],jacobian[9]) */
-static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27;
@@ -2551,7 +2827,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_unicycle_posture_fixed(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f11(arg, res, iw, w, mem);
+  return casadi_f13(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_unicycle_posture_fixed_checkout(void) {
@@ -2628,7 +2904,7 @@ CASADI_SYMBOL_EXPORT int navservo_unicycle_posture_fixed_work_bytes(casadi_int *
 }
 
 /* navservo_blowup_rational:(z[3],geometry[13])->(y[3],slope[3]) */
-static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
   a00=arg[0]? arg[0][0] : 0;
@@ -2701,7 +2977,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f12(arg, res, iw, w, mem);
+  return casadi_f14(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_rational_checkout(void) {
@@ -2776,7 +3052,7 @@ CASADI_SYMBOL_EXPORT int navservo_blowup_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_eval_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -3080,7 +3356,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f13(arg, res, iw, w, mem);
+  return casadi_f15(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_rational_checkout(void) {
@@ -3159,7 +3435,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval_rational_work_bytes(casadi_int *sz_arg, c
 }
 
 /* navservo_eval4_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -3453,7 +3729,7 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f14(arg, res, iw, w, mem);
+  return casadi_f16(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_rational_checkout(void) {
@@ -3532,7 +3808,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval4_rational_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_eval6_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -3841,7 +4117,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval6_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f15(arg, res, iw, w, mem);
+  return casadi_f17(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval6_rational_checkout(void) {
@@ -3920,7 +4196,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval6_rational_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_evalh_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -5031,7 +5307,7 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f16(arg, res, iw, w, mem);
+  return casadi_f18(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_rational_checkout(void) {
@@ -5112,7 +5388,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh_rational_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_evalh4_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -6211,7 +6487,7 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh4_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f17(arg, res, iw, w, mem);
+  return casadi_f19(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh4_rational_checkout(void) {
@@ -6292,7 +6568,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh4_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_evalh6_rational:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -7403,7 +7679,7 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh6_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f18(arg, res, iw, w, mem);
+  return casadi_f20(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh6_rational_checkout(void) {
@@ -7484,7 +7760,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh6_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_image_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
-static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -7878,7 +8154,7 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f19(arg, res, iw, w, mem);
+  return casadi_f21(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image_rational_checkout(void) {
@@ -7961,7 +8237,7 @@ CASADI_SYMBOL_EXPORT int navservo_image_rational_work_bytes(casadi_int *sz_arg, 
 }
 
 /* navservo_image4_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
-static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -8345,7 +8621,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image4_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f20(arg, res, iw, w, mem);
+  return casadi_f22(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image4_rational_checkout(void) {
@@ -8428,7 +8704,7 @@ CASADI_SYMBOL_EXPORT int navservo_image4_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_image6_rational:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
-static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -8827,7 +9103,7 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image6_rational(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f21(arg, res, iw, w, mem);
+  return casadi_f23(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image6_rational_checkout(void) {
@@ -8910,7 +9186,7 @@ CASADI_SYMBOL_EXPORT int navservo_image6_rational_work_bytes(casadi_int *sz_arg,
 }
 
 /* navservo_blowup_tan:(z[3],geometry[13])->(y[3],slope[3]) */
-static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   a0=arg[0]? arg[0][0] : 0;
   a1=arg[1]? arg[1][8] : 0;
@@ -8967,7 +9243,7 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f22(arg, res, iw, w, mem);
+  return casadi_f24(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_blowup_tan_checkout(void) {
@@ -9042,7 +9318,7 @@ CASADI_SYMBOL_EXPORT int navservo_blowup_tan_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* navservo_eval_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -9327,7 +9603,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f23(arg, res, iw, w, mem);
+  return casadi_f25(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval_tan_checkout(void) {
@@ -9406,7 +9682,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval_tan_work_bytes(casadi_int *sz_arg, casadi
 }
 
 /* navservo_eval4_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -9684,7 +9960,7 @@ static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f24(arg, res, iw, w, mem);
+  return casadi_f26(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval4_tan_checkout(void) {
@@ -9763,7 +10039,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval4_tan_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* navservo_eval6_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3]) */
-static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -10056,7 +10332,7 @@ static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval6_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f25(arg, res, iw, w, mem);
+  return casadi_f27(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_eval6_tan_checkout(void) {
@@ -10135,7 +10411,7 @@ CASADI_SYMBOL_EXPORT int navservo_eval6_tan_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* navservo_evalh_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -11125,7 +11401,7 @@ static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f26(arg, res, iw, w, mem);
+  return casadi_f28(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh_tan_checkout(void) {
@@ -11206,7 +11482,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh_tan_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* navservo_evalh4_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f29(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -12188,7 +12464,7 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh4_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f27(arg, res, iw, w, mem);
+  return casadi_f29(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh4_tan_checkout(void) {
@@ -12269,7 +12545,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh4_tan_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* navservo_evalh6_tan:(q[3],geometry[13],goal[4])->(phi,one_minus_phi,grad[3],hess[9]) */
-static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f30(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -13262,7 +13538,7 @@ static int casadi_f28(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh6_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f28(arg, res, iw, w, mem);
+  return casadi_f30(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_evalh6_tan_checkout(void) {
@@ -13343,7 +13619,7 @@ CASADI_SYMBOL_EXPORT int navservo_evalh6_tan_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* navservo_image_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
-static int casadi_f29(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f31(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -13716,7 +13992,7 @@ static int casadi_f29(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f29(arg, res, iw, w, mem);
+  return casadi_f31(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image_tan_checkout(void) {
@@ -13799,7 +14075,7 @@ CASADI_SYMBOL_EXPORT int navservo_image_tan_work_bytes(casadi_int *sz_arg, casad
 }
 
 /* navservo_image4_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
-static int casadi_f30(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f32(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -14165,7 +14441,7 @@ static int casadi_f30(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image4_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f30(arg, res, iw, w, mem);
+  return casadi_f32(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image4_tan_checkout(void) {
@@ -14248,7 +14524,7 @@ CASADI_SYMBOL_EXPORT int navservo_image4_tan_work_bytes(casadi_int *sz_arg, casa
 }
 
 /* navservo_image6_tan:(x[6],geometry[13],goal[4])->(phi,one_minus_phi,grad_z[3],L[9],curv[3]) */
-static int casadi_f31(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f33(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
@@ -14629,7 +14905,7 @@ static int casadi_f31(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image6_tan(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f31(arg, res, iw, w, mem);
+  return casadi_f33(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_image6_tan_checkout(void) {

@@ -161,6 +161,24 @@ int navservo_unicycle_hold_onboard_work_bytes(casadi_int *sz_arg, casadi_int* sz
 #define navservo_unicycle_hold_onboard_SZ_RES 1
 #define navservo_unicycle_hold_onboard_SZ_IW 0
 #define navservo_unicycle_hold_onboard_SZ_W 0
+int navservo_unicycle_base_onboard(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_unicycle_base_onboard_checkout(void);
+void navservo_unicycle_base_onboard_release(int mem);
+void navservo_unicycle_base_onboard_incref(void);
+void navservo_unicycle_base_onboard_decref(void);
+casadi_int navservo_unicycle_base_onboard_n_in(void);
+casadi_int navservo_unicycle_base_onboard_n_out(void);
+casadi_real navservo_unicycle_base_onboard_default_in(casadi_int i);
+const char* navservo_unicycle_base_onboard_name_in(casadi_int i);
+const char* navservo_unicycle_base_onboard_name_out(casadi_int i);
+const casadi_int* navservo_unicycle_base_onboard_sparsity_in(casadi_int i);
+const casadi_int* navservo_unicycle_base_onboard_sparsity_out(casadi_int i);
+int navservo_unicycle_base_onboard_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_unicycle_base_onboard_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_unicycle_base_onboard_SZ_ARG 3
+#define navservo_unicycle_base_onboard_SZ_RES 1
+#define navservo_unicycle_base_onboard_SZ_IW 0
+#define navservo_unicycle_base_onboard_SZ_W 0
 int navservo_unicycle_posture_onboard(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int navservo_unicycle_posture_onboard_checkout(void);
 void navservo_unicycle_posture_onboard_release(int mem);
@@ -215,6 +233,24 @@ int navservo_unicycle_hold_fixed_work_bytes(casadi_int *sz_arg, casadi_int* sz_r
 #define navservo_unicycle_hold_fixed_SZ_RES 1
 #define navservo_unicycle_hold_fixed_SZ_IW 0
 #define navservo_unicycle_hold_fixed_SZ_W 0
+int navservo_unicycle_base_fixed(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_unicycle_base_fixed_checkout(void);
+void navservo_unicycle_base_fixed_release(int mem);
+void navservo_unicycle_base_fixed_incref(void);
+void navservo_unicycle_base_fixed_decref(void);
+casadi_int navservo_unicycle_base_fixed_n_in(void);
+casadi_int navservo_unicycle_base_fixed_n_out(void);
+casadi_real navservo_unicycle_base_fixed_default_in(casadi_int i);
+const char* navservo_unicycle_base_fixed_name_in(casadi_int i);
+const char* navservo_unicycle_base_fixed_name_out(casadi_int i);
+const casadi_int* navservo_unicycle_base_fixed_sparsity_in(casadi_int i);
+const casadi_int* navservo_unicycle_base_fixed_sparsity_out(casadi_int i);
+int navservo_unicycle_base_fixed_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_unicycle_base_fixed_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_unicycle_base_fixed_SZ_ARG 3
+#define navservo_unicycle_base_fixed_SZ_RES 1
+#define navservo_unicycle_base_fixed_SZ_IW 0
+#define navservo_unicycle_base_fixed_SZ_W 0
 int navservo_unicycle_posture_fixed(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int navservo_unicycle_posture_fixed_checkout(void);
 void navservo_unicycle_posture_fixed_release(int mem);

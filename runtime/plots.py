@@ -49,6 +49,46 @@ def _outline(polygon: Polygon | None, edges, q):
     return ends[[0, 2]]
 
 
+def unicycle_plot(controller, runs, *, camera: str = "onboard", mount=(0.0, 0.0, 0.0)):
+    """Where a differential-drive base went, runs (Trajectories of plant "unicycle"...) of one controller: each
+    base's path in the world (the landmark's frame, camera "onboard"; the camera's, "fixed"), its heading where
+    it ended, the goal pose, and how each run ended (the title counts them)."""
+    from . import unicycle
+
+    plant = dict(camera=camera, mount=mount, world_in_camera=controller.camera.world_in_camera)
+    fig, ax = plt.subplots(figsize=(8.0, 6.5))
+    if camera == "onboard":
+        for i, edge in enumerate(controller.edges):
+            pts = _edge_points(edge, (0.0, 0.0, 0.0))
+            ax.plot(pts[:, 0], pts[:, 1], "k-o", lw=3, ms=4, gid="landmark", label="landmark" if i == 0 else None)
+    else:
+        ax.plot(0, 0, "k^", ms=10, gid="camera", label="camera")
+    ends = {"converged": ("o", "tab:green"), "stalled": ("X", "tab:red")}
+    for i, tr in enumerate(runs):
+        base = unicycle.base_pose(tr.q, **plant)
+        ax.plot(base[:, 1], base[:, 2], color="tab:blue", lw=1, alpha=0.8, label="base path" if i == 0 else None)
+        ax.plot(base[0, 1], base[0, 2], ".", color="tab:blue", ms=6, label="start" if i == 0 else None)
+        marker, color = ends.get(tr.reason, ("s", "tab:orange"))
+        th, x, y = base[-1]
+        ax.plot(x, y, marker, color=color, ms=7, gid=tr.reason)
+        ax.annotate("", (x - 0.7 * np.sin(th), y + 0.7 * np.cos(th)), (x, y),
+                    arrowprops=dict(arrowstyle="->", color=color, lw=1.5), zorder=5)
+    th, x, y = unicycle.base_pose(controller.goal, **plant)
+    ax.plot(x, y, "*", color="tab:green", ms=14, gid="goal", label="goal (heading: arrow)")
+    ax.annotate("", (x - 0.7 * np.sin(th), y + 0.7 * np.cos(th)), (x, y),
+                arrowprops=dict(arrowstyle="->", color="tab:green", lw=2), zorder=5)
+    for reason, (marker, color) in ends.items():
+        ax.plot([], [], marker, color=color, ls="none", label=f"{reason} (heading: arrow)")
+    count = {r: sum(tr.reason == r for tr in runs) for r in ("converged", "stalled", "left view")}
+    ax.set_title(f"Unicycle: of {len(runs)} runs {count['converged']} converged, {count['stalled']} stalled, "
+                 f"{count['left view']} left the view")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
+    return fig
+
+
 def _save(fig, path: Path, **kw) -> Path:
     try:
         with atomic_path(path) as tmp:

@@ -20,6 +20,7 @@ from .geometry import Camera, Edge, geometry_vector
 _FIELD = {view: Compiled(f"navservo_unicycle_{view}") for view in registry.VIEWS}
 _HOLD = {view: Compiled(f"navservo_unicycle_hold_{view}") for view in registry.VIEWS}
 _POSTURE = {view: Compiled(f"navservo_unicycle_posture_{view}") for view in registry.VIEWS}
+_BASE = {view: Compiled(f"navservo_unicycle_base_{view}") for view in registry.VIEWS}
 
 
 def _plant(camera: str, mount, world_in_camera) -> tuple[np.ndarray, np.ndarray]:
@@ -61,3 +62,12 @@ def posture(q, goal, *, camera: str = "onboard", mount=(0.0, 0.0, 0.0), world_in
     p, J = _POSTURE[camera](Q, prepared, np.concatenate([mount, goal]))
     J = J.reshape(-1, 3, 3)
     return (p[0], J[0]) if single else (p, J)
+
+
+def base_pose(q, *, camera: str = "onboard", mount=(0.0, 0.0, 0.0), world_in_camera=(0.0, 0.0, 0.0)) -> np.ndarray:
+    """The base's pose (theta, x, y), (3,) or (N, 3), at body poses q: in the body's frame (the landmark, fixed
+    in the world) for camera "onboard", in the camera's frame for "fixed"."""
+    Q, single = _checks.rows(q, "q")
+    prepared, mount = _plant(camera, mount, world_in_camera)
+    (out,) = _BASE[camera](Q, prepared, mount)
+    return out[0] if single else out

@@ -81,3 +81,23 @@ def test_the_workspace_title_says_how_the_run_ended(ctrl_image):
             assert tr.reason == "stalled" and title.startswith("Workspace: the body's path (stalled, ")
             assert title.endswith("from the goal) by a unicycle")
         plt.close(fig)
+
+
+def test_the_unicycle_figure_counts_how_runs_ended_and_marks_each_end_where_the_base_stopped(ctrl_image):
+    from navservo import unicycle
+
+    runs = [nv.simulate(ctrl_image, q0, plant="unicycle", t_max=60) for q0 in ((0.1, 0.3, 4.0), (-0.2, -0.5, 3.5))]
+    runs.append(nv.simulate(ctrl_image, (0.0, 0.0, 3.2), plant="unicycle", t_max=60, tol=1e-3))  # on the goal's axis
+    reasons = [tr.reason for tr in runs]
+    fig = plots.unicycle_plot(ctrl_image, runs)
+    ax = fig.axes[0]
+    assert ax.get_title() == (f"Unicycle: of 3 runs {reasons.count('converged')} converged, "
+                              f"{reasons.count('stalled')} stalled, 0 left the view")
+    assert "stalled" in reasons
+    for tr in runs:
+        (mark,) = [line for line in ax.lines if line.get_gid() == tr.reason and line.get_xdata()[0] ==
+                   unicycle.base_pose(tr.q[-1])[1]]
+        assert mark.get_ydata()[0] == unicycle.base_pose(tr.q[-1])[2]
+    (goal,) = [line for line in ax.lines if line.get_gid() == "goal"]
+    assert (goal.get_xdata()[0], goal.get_ydata()[0]) == (0.0, -3.0)       # the camera 3 m before the landmark
+    plt.close(fig)

@@ -257,3 +257,7 @@ def test_field_arc_and_posture_agree_with_the_frames_composed_in_the_world(camer
         assert np.allclose(held[1:], arc[1:], rtol=0, atol=1e-11)
         p, _ = unicycle.posture(q, goal, **plant)
         assert np.allclose(p, _pose(np.linalg.inv(base(goal)) @ T), rtol=0, atol=1e-11)
+        in_world = _pose(_world(camera, _se2(*h0), _se2(*mount), np.eye(3))[0](q))   # the body at the origin
+        got = unicycle.base_pose(q, **plant)
+        assert abs(np.angle(np.exp(1j * (got[0] - in_world[0])))) < 1e-12
+        assert np.allclose(got[1:], in_world[1:], rtol=0, atol=1e-11)
