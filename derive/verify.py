@@ -451,7 +451,7 @@ def claim_unicycle() -> tuple[bool, str]:
     return bool(ok), ("symbolic, both cameras, a general mount and H0: the base's twist is (omega, 0, v); B's "
                       "columns give det B^T B >= 1; phi' = -s g^T (B^T G B)^-1 g, g = B^T grad phi, for every "
                       "symmetric G (<= 0 where G > 0); the second-order base's energy changes at -K_d (v^2 + I "
-                      "omega^2) <= 0; the compiled field, held arc and posture agree with SymPy "
+                      "omega^2) <= 0; the compiled field, held arc, base pose and posture agree with SymPy "
                       f"at 40 random states, mounts and H0 to {worst:.1e} (relative)")
 
 
@@ -462,7 +462,8 @@ def _unicycle_compiled_error(rng, points: int) -> float:
 
     worst = 0.0
     for camera in registry.VIEWS:
-        exprs = (M.unicycle_field(camera), sp.Matrix(M.unicycle_hold(camera)), sp.Matrix(M.unicycle_posture(camera)))
+        exprs = (M.unicycle_field(camera), sp.Matrix(M.unicycle_hold(camera)), sp.Matrix(M.base_pose_of(camera)),
+                 sp.Matrix(M.unicycle_posture(camera)))
         symbols = (*M.Q, *M.H0, *M.MOUNT, M.V, M.OMEGA, M.TAU, *M.QSTAR)
         f = sp.lambdify(symbols, [*exprs, sp.Matrix(M.unicycle_posture(camera)).jacobian(M.Q)], "mpmath")
         for _ in range(points):
@@ -470,7 +471,8 @@ def _unicycle_compiled_error(rng, points: int) -> float:
             u, tau, goal = rng.uniform(-1, 1, 2), rng.uniform(0, 1), rng.uniform(-1, 1, 3) + (0, 0, 3)
             want = [np.array(m.tolist(), dtype=float) for m in f(*q, *h0, *mount, *u, tau, *goal)]
             plant = dict(camera=camera, mount=mount, world_in_camera=h0)
-            got = [unicycle.field(q, **plant), unicycle.hold(q, u, tau, **plant), *unicycle.posture(q, goal, **plant)]
+            got = [unicycle.field(q, **plant), unicycle.hold(q, u, tau, **plant), unicycle.base_pose(q, **plant),
+                   *unicycle.posture(q, goal, **plant)]
             for a, b in zip(got, want, strict=True):
                 b = b.reshape(a.shape)
                 worst = max(worst, float(np.max(np.abs(a - b) / (1 + np.abs(b)))))
