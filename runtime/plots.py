@@ -49,12 +49,34 @@ def _outline(polygon: Polygon | None, edges, q):
     return ends[[0, 2]]
 
 
-def unicycle_plot(controller, runs, *, camera: str = "onboard", mount=(0.0, 0.0, 0.0)):
+def _unicycle_view(runs, camera, mount) -> tuple[str, tuple]:
+    """The camera and mount the runs (Trajectories of a unicycle plant) were made with; a given camera or
+    mount must be theirs."""
+    from .registry import UNICYCLES
+
+    views = set()
+    for tr in runs:
+        if tr.plant not in UNICYCLES:
+            raise ValueError(f"runs: a run of plant {tr.plant!r}; unicycle_plot draws plants {UNICYCLES}")
+        views.add((tr.options.get("camera", "onboard"), tuple(tr.options.get("mount", (0.0, 0.0, 0.0)))))
+    if len(views) > 1:
+        raise ValueError(f"runs: made with different cameras or mounts {sorted(views)}; plot them apart")
+    run_camera, run_mount = views.pop() if views else ("onboard", (0.0, 0.0, 0.0))
+    if camera is not None and camera != run_camera:
+        raise ValueError(f"camera: {camera!r}, but the runs were made with camera={run_camera!r}")
+    if mount is not None and tuple(np.asarray(mount, float).tolist()) != run_mount:
+        raise ValueError(f"mount: {tuple(mount)}, but the runs were made with mount={run_mount}")
+    return run_camera, run_mount
+
+
+def unicycle_plot(controller, runs, *, camera: str | None = None, mount=None):
     """Where a differential-drive base went, runs (Trajectories of plant "unicycle"...) of one controller: each
     base's path in the world (the landmark's frame, camera "onboard"; the camera's, "fixed"), its heading where
-    it ended, the goal pose, and how each run ended (the title counts them)."""
+    it ended, the goal pose, and how each run ended (the title counts them).  camera and mount: the runs'
+    (a different one given is a ValueError)."""
     from . import unicycle
 
+    camera, mount = _unicycle_view(runs, camera, mount)
     plant = dict(camera=camera, mount=mount, world_in_camera=controller.camera.world_in_camera)
     fig, ax = plt.subplots(figsize=(8.0, 6.5))
     if camera == "onboard":
@@ -80,8 +102,12 @@ def unicycle_plot(controller, runs, *, camera: str = "onboard", mount=(0.0, 0.0,
     for reason, (marker, color) in ends.items():
         ax.plot([], [], marker, color=color, ls="none", label=f"{reason} (heading: arrow)")
     count = {r: sum(tr.reason == r for tr in runs) for r in ("converged", "stalled", "left view")}
+    others = sorted({tr.reason for tr in runs} - set(count))
+    if others:
+        ax.plot([], [], "s", color="tab:orange", ls="none", label=f"{', '.join(others)} (heading: arrow)")
     ax.set_title(f"Unicycle: of {len(runs)} runs {count['converged']} converged, {count['stalled']} stalled, "
-                 f"{count['left view']} left the view")
+                 f"{count['left view']} left the view"
+                 + "".join(f", {sum(tr.reason == r for tr in runs)} {r}" for r in others))
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_aspect("equal", adjustable="datalim")

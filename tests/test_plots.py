@@ -4,6 +4,7 @@ import dataclasses
 
 import matplotlib.pyplot as plt
 import numpy as np
+import pytest
 
 import navservo as nv
 from navservo import compare, demo, plots
@@ -101,3 +102,31 @@ def test_the_unicycle_figure_counts_how_runs_ended_and_marks_each_end_where_the_
     (goal,) = [line for line in ax.lines if line.get_gid() == "goal"]
     assert (goal.get_xdata()[0], goal.get_ydata()[0]) == (0.0, -3.0)       # the camera 3 m before the landmark
     plt.close(fig)
+
+
+def test_unicycle_plot_takes_the_runs_camera_and_mount_and_names_every_ending(ctrl_image):
+    # the runs' camera and mount were ignored (the onboard default drew fixed-camera runs in the wrong frame),
+    # and runs at the time limit were drawn but left out of the title and legend
+    from navservo import unicycle
+
+    mount = (0.3, 0.1, -0.2)
+    runs = [nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle-second-order", camera="fixed", mount=mount,
+                        t_max=5)]
+    assert runs[0].reason == "time limit"
+    fig = plots.unicycle_plot(ctrl_image, runs)
+    ax = fig.axes[0]
+    base = unicycle.base_pose(runs[0].q[-1], camera="fixed", mount=mount)
+    (mark,) = [line for line in ax.lines if line.get_gid() == "time limit"]
+    assert (mark.get_xdata()[0], mark.get_ydata()[0]) == (base[1], base[2])
+    assert ax.get_title().endswith(", 1 time limit")
+    assert any("time limit" in text.get_text() for text in ax.get_legend().get_texts())
+    plt.close(fig)
+    with pytest.raises(ValueError, match="^camera: 'onboard', but the runs were made with camera='fixed'"):
+        plots.unicycle_plot(ctrl_image, runs, camera="onboard")
+    with pytest.raises(ValueError, match="^mount: "):
+        plots.unicycle_plot(ctrl_image, runs, mount=(0.0, 0.0, 0.0))
+    onboard = nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", t_max=5)
+    with pytest.raises(ValueError, match="^runs: made with different cameras or mounts"):
+        plots.unicycle_plot(ctrl_image, runs + [onboard])
+    with pytest.raises(ValueError, match="^runs: a run of plant 'first-order'"):
+        plots.unicycle_plot(ctrl_image, [nv.simulate(ctrl_image, (0.1, 0.3, 4.0), t_max=1)])
