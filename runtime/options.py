@@ -37,7 +37,8 @@ class Options:
       substeps [8] visibility checks per period (1 to MAX_SUBSTEPS); safe_hold [True]: shorten each held command
       until holding it one period keeps every substep in V and does not increase phi (first
       order) or the law's energy (second order), and leaves the body able to stop in V.
-    vmax [None]: saturate |u| (first order; the unicycle's |(v, omega)|, its units mixed as they are).
+    vmax [None]: saturate |u| (first order; the unicycle's |(v, omega)|, its units mixed as they are; refused
+      for the second-order base).
     tol [1e-6]: pose (and speed) tolerance of "converged", relative to the body's size: the error
       sqrt(dtheta^2 + (dx^2 + dy^2) / L^2), L the edge's feature span pi3 - pi1 (1 for the default
       edge), so a body scaled by any factor converges to the same relative accuracy.  The integrator's
@@ -75,6 +76,9 @@ class Options:
         if self.plant == "unicycle-second-order" and self.rate is not None:
             raise ValueError("rate: sampled control of the second-order base is not built (continuous only); "
                              "plant='unicycle' holds commands")
+        if self.plant == "unicycle-second-order" and self.vmax is not None:
+            raise ValueError("vmax: the second-order base's (force, torque) is not saturated; "
+                             "plant='unicycle' saturates (v, omega)")
         _checks.choice(self.flow, "flow", FLOWS)
         for name in ("damping", "gain", "rate", "vmax", "tol", "t_max", "rtol", "atol", "h0"):
             value = getattr(self, name)

@@ -137,6 +137,8 @@ def test_the_second_order_base_never_gains_energy_and_never_slides(ctrl_image, v
 def test_the_second_order_base_is_refused_where_it_is_not_built(ctrl_image):
     with pytest.raises(ValueError, match="rate: sampled control of the second-order base is not built"):
         nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle-second-order", rate=30)
+    with pytest.raises(ValueError, match="^vmax: the second-order base's"):     # it was silently ignored
+        nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle-second-order", vmax=0.01)
     with pytest.raises(ValueError, match="qdot0: only a second-order plant"):
         nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle-second-order", qdot0=(0.1, 0.0, 0.0))
     tri = nv.HybridController(nv.Camera(), nv.Polygon([(0, 0), (1, 0), (0.5, 0.8)]), goal=(0.0, -0.5, 4.0))
