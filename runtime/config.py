@@ -196,13 +196,16 @@ def from_dict(cfg: dict) -> Run:
     order = plant.get("order", Options.plant)
     if order not in registry.PLANTS:
         raise ConfigError(f"plant.order: expected {_PLANTS}, got {order!r}")
-    if order == "second-order":
-        options.update(plant="second-order", **_given(plant, "damping"))
-        if "velocity" in start:
-            options["qdot0"] = _wrap("start.velocity", _checks.vector, start["velocity"], "velocity", 3)
-    elif "damping" in plant or "velocity" in start:
-        key = "plant.damping" if "damping" in plant else "start.velocity"
-        raise ConfigError(f'{key}: applies to the second-order plant only (plant.order = "second-order")')
+    if order in ("second-order", "unicycle-second-order"):
+        options.update(plant=order, **_given(plant, "damping"))
+    elif "damping" in plant:
+        raise ConfigError('plant.damping: applies to the second-order plants only '
+                          '(plant.order = "second-order" or "unicycle-second-order")')
+    if order == "second-order" and "velocity" in start:
+        options["qdot0"] = _wrap("start.velocity", _checks.vector, start["velocity"], "velocity", 3)
+    elif "velocity" in start:
+        raise ConfigError('start.velocity: applies to the second-order plant only (plant.order = "second-order"; '
+                          'the second-order base starts at rest)')
     if order in registry.UNICYCLES:
         options.update(plant=order, **_given(plant, "camera", "mount"))
     elif "camera" in plant or "mount" in plant:

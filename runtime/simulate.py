@@ -44,7 +44,8 @@ def initial_state(controller: Servo, q0, qdot0, options: Options) -> np.ndarray:
     controller.require_in_view(q0, "q0")
     if not options.second_order:
         if qdot0 is not None:
-            raise ValueError("qdot0: only a second-order plant has an initial velocity")
+            raise ValueError("qdot0: only a second-order plant ('second-order') has an initial velocity; "
+                             "the second-order base starts at rest")
         return np.concatenate([q0, np.zeros(3)])
     qd = np.zeros(3) if qdot0 is None else _checks.vector(qdot0, "qdot0", 3)
     if not np.any(np.isfinite(controller.margins(q0[None], qd[None], options))):  # judged without rounding phi to 1

@@ -260,3 +260,16 @@ def test_a_bad_exponent_is_named_controller_k(k):
     goal.pose)."""
     with pytest.raises(config.ConfigError, match="^controller.k: must"):
         config.from_dict({"controller": {"k": k}})
+
+
+def test_the_second_order_base_takes_its_damping_from_the_configuration():
+    # plant.damping was refused for "unicycle-second-order", whose law has a damping too
+    from navservo import config
+
+    text = TRIANGLE_TEXT.replace('order = "first-order"', 'order = "unicycle-second-order"\ndamping = 2.5')
+    run = config.from_dict(__import__("tomllib").loads(text))
+    assert (run.options["plant"], run.options["damping"]) == ("unicycle-second-order", 2.5)
+    with pytest.raises(config.ConfigError, match="^start.velocity: .*the second-order base starts at rest"):
+        config.from_dict(__import__("tomllib").loads(text.replace("# velocity", "velocity")))
+    with pytest.raises(config.ConfigError, match="^plant.vmax: vmax: the second-order base's"):
+        config.from_dict(__import__("tomllib").loads(text.replace("damping = 2.5", "vmax = 0.5")))
