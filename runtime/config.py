@@ -196,6 +196,8 @@ def from_dict(cfg: dict) -> Run:
     order = plant.get("order", Options.plant)
     if order not in registry.PLANTS:
         raise ConfigError(f"plant.order: expected {_PLANTS}, got {order!r}")
+    if isinstance(controller, HybridController):
+        _wrap("plant.order", controller.require_plant, order)
     if order in ("second-order", "unicycle-second-order"):
         options.update(plant=order, **_given(plant, "damping"))
     elif "damping" in plant:

@@ -390,13 +390,18 @@ class HybridController(Servo):
         are those of the active controller; ``mode`` is the active edge."""
         return self._run(x0, options)[0]
 
-    def _run(self, x0: np.ndarray, options: Options) -> tuple[Trajectory, float]:
-        """``trajectory`` and the least 1 - phi of the active controller over every step of the run, as the
-        compiled simulator measures it for one edge (a part cut at a switch keeps every step's sample)."""
-        if options.plant == "unicycle-second-order":
+    @staticmethod
+    def require_plant(plant: str) -> None:
+        """A ParameterError unless the polygon's supervisor serves this plant (all but the second-order base)."""
+        if plant == "unicycle-second-order":
             raise _checks.ParameterError("plant", "the polygon's supervisor does not serve the second-order base (its "
                                          "domains are energy levels of the planar body's qdot); plant='unicycle' "
                                          "runs the kinematic base")
+
+    def _run(self, x0: np.ndarray, options: Options) -> tuple[Trajectory, float]:
+        """``trajectory`` and the least 1 - phi of the active controller over every step of the run, as the
+        compiled simulator measures it for one edge (a part cut at a switch keeps every step's sample)."""
+        self.require_plant(options.plant)
         second = options.second_order
         x = np.array(x0[:6], dtype=float)
         mode = int(self.select(x[:3], self.margins(x[None, :3], x[None, 3:] if second else None, options)))

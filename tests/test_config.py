@@ -189,11 +189,25 @@ def test_every_configuration_key_is_checked_before_any_work(old, new, key):
         config.from_dict(cfg)
 
 
+#: A single edge on the second-order base (the polygon's supervisor does not serve it).
+EDGE_BASE_TEXT = """
+[body]
+features = [-0.5, 0.0, 0.5]
+[goal]
+pose = [0.0, 0.0, 3.0]
+[start]
+pose = [0.1, 0.3, 4.0]
+# velocity = [0.0, 0.05, 0.0]
+[plant]
+order = "unicycle-second-order"
+"""
+
+
 def test_a_second_order_base_configuration_sets_its_plant():
     from navservo import config
 
-    run = config.from_dict(__import__("tomllib").loads(TRIANGLE_TEXT.replace(
-        'order = "first-order"', 'order = "unicycle-second-order"\nmount = [0.0, 0.0, -0.1]')))
+    run = config.from_dict(__import__("tomllib").loads(EDGE_BASE_TEXT.replace(
+        'order = "unicycle-second-order"', 'order = "unicycle-second-order"\nmount = [0.0, 0.0, -0.1]')))
     assert (run.options["plant"], run.options["mount"]) == ("unicycle-second-order", [0.0, 0.0, -0.1])
 
 
@@ -266,10 +280,19 @@ def test_the_second_order_base_takes_its_damping_from_the_configuration():
     # plant.damping was refused for "unicycle-second-order", whose law has a damping too
     from navservo import config
 
-    text = TRIANGLE_TEXT.replace('order = "first-order"', 'order = "unicycle-second-order"\ndamping = 2.5')
+    text = EDGE_BASE_TEXT.replace('order = "unicycle-second-order"', 'order = "unicycle-second-order"\ndamping = 2.5')
     run = config.from_dict(__import__("tomllib").loads(text))
     assert (run.options["plant"], run.options["damping"]) == ("unicycle-second-order", 2.5)
     with pytest.raises(config.ConfigError, match="^start.velocity: .*the second-order base starts at rest"):
         config.from_dict(__import__("tomllib").loads(text.replace("# velocity", "velocity")))
     with pytest.raises(config.ConfigError, match="^plant.vmax: vmax: the second-order base's"):
         config.from_dict(__import__("tomllib").loads(text.replace("damping = 2.5", "vmax = 0.5")))
+
+
+def test_a_polygon_with_the_second_order_base_is_refused_at_the_configuration():
+    # it passed the configuration and raised a traceback at `navservo simulate` and `navservo sweep`
+    from navservo import config
+
+    text = TRIANGLE_TEXT.replace('order = "first-order"', 'order = "unicycle-second-order"')
+    with pytest.raises(config.ConfigError, match="^plant.order: plant: the polygon's supervisor does not serve"):
+        config.from_dict(__import__("tomllib").loads(text))
