@@ -198,11 +198,11 @@ def from_dict(cfg: dict) -> Run:
         raise ConfigError(f"plant.order: expected {_PLANTS}, got {order!r}")
     if isinstance(controller, HybridController):
         _wrap("plant.order", controller.require_plant, order)
-    if order in ("second-order", "unicycle-second-order"):
+    if order in registry.SECOND_ORDER_PLANTS:
         options.update(plant=order, **_given(plant, "damping"))
     elif "damping" in plant:
-        raise ConfigError('plant.damping: applies to the second-order plants only '
-                          '(plant.order = "second-order" or "unicycle-second-order")')
+        named = " or ".join(f'"{p}"' for p in registry.SECOND_ORDER_PLANTS)
+        raise ConfigError(f"plant.damping: applies to the second-order plants only (plant.order = {named})")
     if order == "second-order" and "velocity" in start:
         options["qdot0"] = _wrap("start.velocity", _checks.vector, start["velocity"], "velocity", 3)
     elif "velocity" in start:

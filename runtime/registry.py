@@ -54,6 +54,8 @@ PLANT_COLUMNS = {"first-order": ((), ("u1", "u2", "u3")),
                  "second-order": (("theta_dot", "x_dot", "y_dot"), ("u1", "u2", "u3")),
                  "unicycle": ((), ("v", "omega")),
                  "unicycle-second-order": (("v", "omega"), ("force", "torque"))}
+#: The plants with a velocity state (their law has a damping K_d).
+SECOND_ORDER_PLANTS = tuple(plant for plant, (state, _) in PLANT_COLUMNS.items() if state)
 #: Each plant's command size.
 PLANT_INPUTS = {plant: len(columns[1]) for plant, columns in PLANT_COLUMNS.items()}
 #: The differential-drive bases: kinematic (velocity inputs), and with mass and rotational inertia.

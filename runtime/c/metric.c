@@ -55,10 +55,8 @@ void nav_image_drift(const double *J, double far_inertia, double phi, double sca
 
 void nav_image_metric(const double *J, double inertia, double scale, double *G)
 {
-    for (int i = 0; i < 3; ++i) {
-        for (int j = 0; j < 3; ++j) G[3 * i + j] = J[i] * J[j] + J[3 + i] * J[3 + j] + J[6 + i] * J[6 + j];
-        G[4 * i] += i ? inertia / (scale * scale) : inertia;
-    }
+    nav_mat3_gram(J, G);
+    for (int i = 0; i < 3; ++i) G[4 * i] += i ? inertia / (scale * scale) : inertia;
 }
 
 int nav_admissible_direction(const double *B, const double *G, const double *g, double *u)

@@ -38,11 +38,14 @@ static void plant_second_order_hold(const nav_dims *d, const nav_plant_params *p
     }
 }
 
+/* The generated field and held arc, by camera kind (registry.VIEWS). */
+static const nav_fn UNICYCLE_FIELD[NAV_N_VIEW] = {navservo_unicycle_onboard, navservo_unicycle_fixed};
+static const nav_fn UNICYCLE_HOLD[NAV_N_VIEW] = {navservo_unicycle_hold_onboard, navservo_unicycle_hold_fixed};
+
 void nav_unicycle_field(const nav_plant_params *p, const double *q, double *B)
 {
     nav_work work;
-    nav_call(&work, p->camera == NAV_VIEW_ONBOARD ? navservo_unicycle_onboard : navservo_unicycle_fixed, q,
-             p->geometry, p->mount, B, NULL, NULL, NULL);
+    nav_call(&work, UNICYCLE_FIELD[p->camera], q, p->geometry, p->mount, B, NULL, NULL, NULL);
 }
 
 /* q' = B(q) (v, omega): a differential-drive base (first order: the velocity part of x stays zero). */
@@ -60,8 +63,7 @@ static void plant_unicycle_hold(const nav_dims *d, const nav_plant_params *p, co
 {
     nav_work work;
     double held[6] = {p->mount[0], p->mount[1], p->mount[2], u[0], u[1], tau};
-    nav_call(&work, p->camera == NAV_VIEW_ONBOARD ? navservo_unicycle_hold_onboard : navservo_unicycle_hold_fixed,
-             x, p->geometry, held, xs, NULL, NULL, NULL);
+    nav_call(&work, UNICYCLE_HOLD[p->camera], x, p->geometry, held, xs, NULL, NULL, NULL);
     for (int i = 0; i < d->nq; ++i) xs[d->nq + i] = 0;
 }
 

@@ -94,7 +94,6 @@ static int control_base(sim_ctx *c, const double *x, double *u, double *phi, dou
 static int control_unicycle(sim_ctx *c, const double *x, double *u, double *phi, double *omp)
 {
     double G[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, g[3], B[6], d[2];
-    if (base_dynamics(c)) return control_base(c, x, u, phi, omp);
     if (image_metric(c)) {
         nav_image_eval e;
         c->evals++;
@@ -150,6 +149,7 @@ static int control_image(sim_ctx *c, const double *x, double *u, double *phi, do
 /* The commanded velocity (first order) or torque (second order) at state x = (q, qdot). */
 static int control(sim_ctx *c, const double *x, double *u, double *phi, double *omp)
 {
+    if (base_dynamics(c)) return control_base(c, x, u, phi, omp);
     if (unicycle(c)) return control_unicycle(c, x, u, phi, omp);
     if (image_metric(c)) return control_image(c, x, u, phi, omp);
     double g[3];
@@ -359,7 +359,7 @@ static void run_sampled(sim_ctx *c, double *x, nav_record *r, double *res)
 {
     double u[3], xs[NAV_MAX_X], dx[NAV_MAX_X], phi, omp, t = 0, L = c->run->scale;
     long steps = 0;
-    int sub = nav_substeps(c->o->substeps), n = 2 * NAV_PLANAR.nq, still = 0;
+    int sub = nav_substeps(c->o->substeps), n = 2 * c->dims->nq, still = 0;
     held_command(c, x, u, &phi, &omp);
     double min_omp = omp;
     record(c, r, t, x, phi, omp, 1);
@@ -377,7 +377,7 @@ static void run_sampled(sim_ctx *c, double *x, nav_record *r, double *res)
             return;
         }
         for (int i = 0; i < n; ++i) dx[i] = xs[i] - x[i];
-        still = nav_scaled_norm(&NAV_PLANAR, dx, n, L) <= 1e-15 * (1 + nav_scaled_norm(&NAV_PLANAR, x, n, L));
+        still = nav_scaled_norm(c->dims, dx, n, L) <= 1e-15 * (1 + nav_scaled_norm(c->dims, x, n, L));
         t += c->o->hold;
         memcpy(x, xs, sizeof xs);
         ++steps;
