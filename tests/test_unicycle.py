@@ -147,9 +147,9 @@ def test_the_second_order_base_is_refused_where_it_is_not_built(ctrl_image):
 
 
 def test_no_command_leaves_a_stall_point_without_raising_phi(ctrl_image):
-    """Where the projected law stops, phi is a strict local minimum along every admissible motion (the second-order
+    """Where the projected law stops, phi is a strict local minimum along every held command (the second-order
     form u^T (B^T H B) u + grad phi^T DB[B u] u is positive definite there): any command held a moment raises
-    phi, so no law that keeps phi from increasing can move the base off such a point."""
+    phi, so no sampled law that keeps phi from increasing can move the base off such a point."""
     rng = np.random.default_rng(11)
     angles = rng.uniform(0, 2 * np.pi, 32)
     for q0 in random_starts(ctrl_image, 4, np.random.default_rng(5)):
