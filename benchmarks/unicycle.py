@@ -100,7 +100,8 @@ def main() -> None:
              "counts as stalled where less than 1e-4 of the gradient is admissible); wall time on the machine that "
              "wrote it.", "",
              "| geometry | plant | camera | mount | n | converged % | stalled % | left view | other | median final "
-             "error | median phi at the stalls | admissible fraction at the stalls | trapped % of the stalls | foci % of the stalls | "
+             "error | median phi at the stalls | admissible fraction at the stalls | trapped % of the stalls | "
+             "foci % of the stalls | "
              "growth a revolution at the foci | wall s |",
              "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     print("\n".join(lines))
@@ -132,7 +133,8 @@ def main() -> None:
                      f"{100 * np.mean(reasons == 'converged'):.2f} | {100 * len(stalled) / args.n:.2f} | "
                      f"{int(np.sum(reasons == 'left view'))} | "
                      f"{args.n - np.sum(reasons == 'converged') - len(stalled) - np.sum(reasons == 'left view')} | "
-                     f"{np.median(errors):.3g} | {stall_phi} | {fraction:.2e} | {100 * trapped:.2f} | {100 * np.mean(foci):.2f} | "
+                     f"{np.median(errors):.3g} | {stall_phi} | {fraction:.2e} | {100 * trapped:.2f} | "
+                     f"{100 * np.mean(foci):.2f} | "
                      f"{spiral} | {time.perf_counter() - t0:.1f} |")
         print(lines[-1], flush=True)
     tri = nv.HybridController(nv.Camera(), nv.Polygon([(0, 0), (1, 0), (0.5, 0.8)]), goal=(0.0, -0.5, 4.0),

@@ -177,7 +177,11 @@ typedef struct {
 typedef struct {
     nav_law_kind law;         /* the law (LAWS) */
     nav_estimator_kind estimator; /* how the pose is estimated from frames (ESTIMATORS) */
-    nav_plant_kind plant;     /* what the command is: a velocity (first order) or a torque (second order) */
+    nav_plant_kind plant;     /* what the command is: a velocity (first order), a torque (second order) or a unicycle's (v, omega) */
+    nav_view_kind camera;     /* the unicycle's camera: on the base (onboard) or fixed */
+    double mount_theta;       /* the unicycle's mount (theta, x, y): the camera frame in the base frame (onboard), or the body's frame in the base frame (fixed) */
+    double mount_x;           /* its x */
+    double mount_y;           /* its y */
     nav_metric_kind metric;   /* the navigation-function law's metric */
     double inertia;           /* the image metric's inertia m near the goal */
     double gain;              /* the law's gain */
@@ -190,7 +194,7 @@ typedef struct {
     double metric_scale;      /* the model body's length scale: l of the image metric's S = diag(1, 1/l^2, 1/l^2) */
 } nav_servo_options;
 /* Its members as X(member, kind, enumeration prefix or NONE), kind DOUBLE, LONG, BOOL or ENUM. */
-#define NAV_SERVO_OPTIONS_FIELDS(X) X(law, ENUM, LAW) X(estimator, ENUM, ESTIMATOR) X(plant, ENUM, PLANT) X(metric, ENUM, METRIC) X(inertia, DOUBLE, NONE) X(gain, DOUBLE, NONE) X(damping, DOUBLE, NONE) X(umax, DOUBLE, NONE) X(hold, DOUBLE, NONE) X(delay, LONG, NONE) X(noise, DOUBLE, NONE) X(substeps, LONG, NONE) X(metric_scale, DOUBLE, NONE)
+#define NAV_SERVO_OPTIONS_FIELDS(X) X(law, ENUM, LAW) X(estimator, ENUM, ESTIMATOR) X(plant, ENUM, PLANT) X(camera, ENUM, VIEW) X(mount_theta, DOUBLE, NONE) X(mount_x, DOUBLE, NONE) X(mount_y, DOUBLE, NONE) X(metric, ENUM, METRIC) X(inertia, DOUBLE, NONE) X(gain, DOUBLE, NONE) X(damping, DOUBLE, NONE) X(umax, DOUBLE, NONE) X(hold, DOUBLE, NONE) X(delay, LONG, NONE) X(noise, DOUBLE, NONE) X(substeps, LONG, NONE) X(metric_scale, DOUBLE, NONE)
 
 /* when a sampled camera-loop run has settled or is stopped: filled by name from Python (navservo.registry.nav_loop_options) */
 typedef struct {

@@ -26,7 +26,7 @@ import numpy as np
 from . import _checks, _ext, registry
 from .controller import EdgeController
 from .geometry import Camera, Edge, geometry_vector, pose_from_image, sense
-from .options import Options
+from .options import Options, plant_members
 from .parallel import Progress, run_jobs
 from .registry import SERVO_PLANTS as PLANTS
 from .registry import Law
@@ -241,7 +241,7 @@ def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
                  damping=float(spec.damping), umax=float(perturbation.umax or 0.0),
                  hold=1.0 / perturbation.rate if perturbation.rate else 0.0, delay=int(perturbation.delay),
                  noise=float(perturbation.noise), substeps=int(SETTINGS["substeps"]),
-                 metric_scale=float(believed.compiled.scale))
+                 metric_scale=float(believed.compiled.scale), **plant_members())
     run = dict(tol=float(perturbation.tolerance), t_max=float(limits.t_max), max_steps=int(SETTINGS["max_steps"]),
                rtol=float(SETTINGS["rtol"]), atol=float(SETTINGS["atol"]), h0=float(SETTINGS["h0"]),
                scale=float(controller.compiled.scale))

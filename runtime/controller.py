@@ -176,13 +176,14 @@ class EdgeController(Servo):
         return self._mass(img.L, img.phi)
 
     def sampled_gain(self, rate: float, plant: str = "first-order") -> float:
-        """The gain of the law held at ``rate`` frames a second: first order with the gain rule, at most
-        rate / (the fastest local rate at gain 1), so that one period moves the fastest mode by at most
-        its whole error (a zero-order hold is unstable past twice that, and a wrong model's gain error
-        eats the margin); otherwise ``gain`` (C: nav_sampled_gain; nav_servo_gain gives it)."""
+        """The gain of the law held at ``rate`` frames a second: on a velocity-commanded plant (first order, the
+        unicycle) with the gain rule, at most rate / (the fastest local rate at gain 1), so that one period
+        moves the fastest mode by at most its whole error (a zero-order hold is unstable past twice that, and
+        a wrong model's gain error eats the margin); otherwise ``gain`` (C: nav_sampled_gain; nav_servo_gain
+        gives it)."""
         rate = _checks.positive_scalar(rate, "rate")
         _checks.choice(plant, "plant", registry.PLANTS)
-        if plant != "first-order" or not self.gain_rule:
+        if plant in registry.SECOND_ORDER_PLANTS or not self.gain_rule:
             return self.gain
         return _ext.sampled_gain(self.gain, float(self.rates[-1]), rate)
 

@@ -14,8 +14,8 @@ import numpy as np
 
 from . import _checks, _ext, registry
 from .hybrid import HybridController
-from .options import MAX_SUBSTEPS, Options
-from .registry import SERVO_PLANTS as PLANTS
+from .options import MAX_SUBSTEPS, Options, plant_members
+from .registry import IMAGE_SERVO_PLANTS as PLANTS
 from .servo import Servo, require_servo
 
 #: What ``ImageServo.status`` says after a step, by the C servo's status code (servo.h).
@@ -36,8 +36,8 @@ class ImageServo:
 
     Construct once; call ``step(z, t)`` once a frame with the frame's measured feature coordinates
     z (the model's image coordinates: ``camera.to_image(pixels)`` for a camera given in pixels) and
-    its timestamp t in seconds; it returns the command to hold until the next frame (a velocity, or
-    a torque on the second-order plant).  ``reset()`` starts over.
+    its timestamp t in seconds; it returns the command to hold until the next frame (a velocity, a
+    torque on the second-order plant, or a unicycle's (v, omega)).  ``reset()`` starts over.
 
     Parameters
     ----------
@@ -56,8 +56,12 @@ class ImageServo:
     law : str
         "nf" (the controller's law, default) or any law of ``navservo.registry.LAWS`` ("ibvs-desired",
         "pbvs", ...), with the controller's gain where the law has none.
-    plant : {"first-order", "second-order"}
-        Velocity commands, or torques (``step`` then needs the velocity ``qdot``).
+    plant : {"first-order", "second-order", "unicycle"}
+        Velocity commands, torques (``step`` then needs the velocity ``qdot``), or a differential-drive
+        base's (v, omega) (law "nf" only: the navigation function's gradient projected on the admissible
+        directions, as ``simulate(..., plant="unicycle")``; the "Unicycle" page says what it guarantees).
+    camera, mount
+        The unicycle's camera ("onboard" or "fixed") and mount (theta, x, y), as ``simulate``'s.
     damping : float or None
         The second-order damping ``K_d``; default the law's.
     vmax : float or None
@@ -93,7 +97,8 @@ class ImageServo:
 
     def __init__(self, controller: Servo, rate: float, *, delay: int = 0, noise: float = 0.0,
                  estimator: str | None = None, law: str = "nf", plant: str = "first-order",
-                 damping: float | None = None, vmax: float | None = None, substeps: int = Options.substeps):
+                 damping: float | None = None, vmax: float | None = None, substeps: int = Options.substeps,
+                 camera: str = Options.camera, mount=Options.mount):
         controller = require_servo(controller)
         rate = _checks.positive_scalar(rate, "rate")
         delay = _checks.whole(delay, "delay", 0)
@@ -106,6 +111,11 @@ class ImageServo:
         _checks.choice(estimator, "estimator", registry.ESTIMATORS)
         _checks.choice(law, "law", tuple(_LAWS))
         _checks.choice(plant, "plant", PLANTS)
+        plant_options = Options.make(plant=plant, camera=camera, mount=mount)   # camera, mount: the unicycle's
+        if plant in registry.UNICYCLES and law != "nf":
+            raise ValueError(f"law: the unicycle's image servo runs law 'nf' only, got {law!r}")
+        if isinstance(controller, HybridController):
+            controller.require_plant(plant)
         palette = controller.palette
         spec = _LAWS[law]
         damping = spec.damping if damping is None else _checks.positive_scalar(damping, "damping")
@@ -123,7 +133,8 @@ class ImageServo:
             options = dict(law=spec.name, estimator=estimator, plant=plant, metric=c.metric, inertia=float(c.inertia),
                            gain=float(edge_controller.sampled_gain(rate, plant) if spec.gain is None else spec.gain),
                            damping=float(damping), umax=float(umax), hold=float(self.period), delay=int(delay),
-                           noise=float(noise), substeps=int(substeps), metric_scale=float(c.scale))
+                           noise=float(noise), substeps=int(substeps), metric_scale=float(c.scale),
+                           **plant_members(plant_options.camera, plant_options.mount))
             servos.append(_ext.ImageServo(
                 c.function, options, c.geometry, c.goal_input, np.array(edge_controller.goal_image),
                 np.array(edge_controller.goal)))
@@ -167,7 +178,7 @@ class ImageServo:
 
         Returns
         -------
-        u : (3,) ndarray
+        u : (3,) ndarray, or (2,) for the unicycle: (v, omega)
             The command to hold until the next frame.  A frame refused (ValueError) leaves the servo
             as it was; steps from several threads run one at a time.
         """
@@ -187,7 +198,7 @@ class ImageServo:
             if code < 0:                       # checked above: cannot happen but for a servo's own reasons
                 raise ValueError(_ERRORS.get(code, f"the servo refused the frame (code {code})"))
             self._t, self.mode, self.status, self._u = t, int(self._servo.mode), STATUS[code], u
-            return u.copy()
+            return u[:registry.PLANT_INPUTS[self.plant]].copy()
 
     def reset(self) -> None:
         """Start over: no frame seen, no command held."""

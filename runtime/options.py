@@ -113,7 +113,7 @@ class Options:
         sim = dict(plant=self.plant, flow=self.flow, metric=metric, inertia=float(inertia),
                    gain=float(self.gain * gain), damping=self.damping, vmax=self.vmax or 0.0,
                    hold=1.0 / self.rate if self.rate else 0.0, substeps=self.substeps, safe_hold=bool(self.safe_hold),
-                   camera=self.camera, mount_theta=self.mount[0], mount_x=self.mount[1], mount_y=self.mount[2])
+                   **plant_members(self.camera, self.mount))
         return sim, self.limits(scale)
 
     def limits(self, scale: float = 1.0) -> dict:
@@ -124,3 +124,9 @@ class Options:
     def as_dict(self) -> dict:
         """The options by name (what a Trajectory records, as JSON keeps them: the mount a list)."""
         return dict(self.__dict__, mount=list(self.mount))
+
+
+def plant_members(camera: str = "onboard", mount=(0.0, 0.0, 0.0)) -> dict:
+    """The unicycle's members of the compiled option structs (nav_sim_options, nav_servo_options): its camera
+    and mount (read by the unicycle only)."""
+    return dict(camera=camera, mount_theta=float(mount[0]), mount_x=float(mount[1]), mount_y=float(mount[2]))

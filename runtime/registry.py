@@ -60,9 +60,10 @@ SECOND_ORDER_PLANTS = tuple(plant for plant, (state, _) in PLANT_COLUMNS.items()
 PLANT_INPUTS = {plant: len(columns[1]) for plant, columns in PLANT_COLUMNS.items()}
 #: The differential-drive bases: kinematic (velocity inputs), and with mass and rotational inertia.
 UNICYCLES = ("unicycle", "unicycle-second-order")
-#: The plants the image servo, the camera loop and the comparison serve: the fully actuated ones (the
-#: unicycle runs in the simulator; its servo is not built yet).
+#: The plants the camera loop, the comparison and the robot serve: the fully actuated ones.
 SERVO_PLANTS = PLANTS[:2]
+#: The plants the image servo serves (C: nav_servo_serves): those, and the kinematic unicycle (its (v, omega)).
+IMAGE_SERVO_PLANTS = (*SERVO_PLANTS, "unicycle")
 #: Where the unicycle's camera is, by position: riding on the base (the body fixed in the world), or fixed
 #: (the body rides on the base).  C: the generated navservo_unicycle_onboard, navservo_unicycle_fixed.
 VIEWS = ("onboard", "fixed")
@@ -121,14 +122,18 @@ LIMITS = Options("nav_run_limits", "how a run is limited and measured (the simul
     Field("h0", "double", "its largest first step, s"),
     Field("scale", "double", "the (true) body's length scale L (the edge's feature span): lengths are in it"),
 ))
-#: How the simulator runs the navigation-function law.
-SIM_OPTIONS = Options("nav_sim_options", "how the simulator runs the navigation-function law (Options)", (
-    Field("plant", "plant", "the plant: velocity (first order), torque (second order), or a unicycle's (v, omega)"),
+#: The unicycle's members of the simulator's and the servo's options (options.plant_members fills them).
+UNICYCLE_FIELDS = (
     Field("camera", "view", "the unicycle's camera: on the base (onboard) or fixed"),
     Field("mount_theta", "double", "the unicycle's mount (theta, x, y): the camera frame in the base frame "
           "(onboard), or the body's frame in the base frame (fixed)"),
     Field("mount_x", "double", "its x"),
     Field("mount_y", "double", "its y"),
+)
+#: How the simulator runs the navigation-function law.
+SIM_OPTIONS = Options("nav_sim_options", "how the simulator runs the navigation-function law (Options)", (
+    Field("plant", "plant", "the plant: velocity (first order), torque (second order), or a unicycle's (v, omega)"),
+    *UNICYCLE_FIELDS,
     Field("flow", "flow", "the continuous clock: -grad phi / (1 - phi) (barrier) or -grad phi (exact)"),
     Field("metric", "metric", "the metric M of u = -gain M grad phi"),
     Field("inertia", "double", "the image metric's inertia m near the goal (G = L^T L + m S)"),
@@ -143,7 +148,9 @@ SIM_OPTIONS = Options("nav_sim_options", "how the simulator runs the navigation-
 SERVO_OPTIONS = Options("nav_servo_options", "the image servo's law, estimator and clock", (
     Field("law", "law", "the law (LAWS)"),
     Field("estimator", "estimator", "how the pose is estimated from frames (ESTIMATORS)"),
-    Field("plant", "plant", "what the command is: a velocity (first order) or a torque (second order)"),
+    Field("plant", "plant", "what the command is: a velocity (first order), a torque (second order) or a "
+          "unicycle's (v, omega)"),
+    *UNICYCLE_FIELDS,
     Field("metric", "metric", "the navigation-function law's metric"),
     Field("inertia", "double", "the image metric's inertia m near the goal"),
     Field("gain", "double", "the law's gain"),

@@ -21,6 +21,12 @@ def example(c_build):
 
 
 @pytest.fixture(scope="module")
+def unicycle_example(c_build):
+    """examples/unicycle_example.c as the project's CMake builds it."""
+    return c_build / "unicycle_example"
+
+
+@pytest.fixture(scope="module")
 def polygon_example(c_build):
     """examples/polygon_example.c as the project's CMake builds it."""
     return c_build / "polygon_example"
@@ -634,13 +640,89 @@ def test_the_image_servo_runs_polygons_up_to_the_c_servos_size():
         assert servo.status == "ok" and servo.mode == 0 and np.all(np.isfinite(u)) and np.any(u != 0)
 
 
-def test_the_compiled_servo_refuses_the_unicycle(ctrl_image):
-    """Was accepted by nav_servo_setup (nav_servo_init alone refused it), and its held command then read the
-    unicycle plant's parameters, which the servo does not have."""
+def test_the_compiled_servo_refuses_what_it_does_not_serve_on_the_unicycle(ctrl_image):
+    """nav_servo_setup (what Python's servo calls) refuses the second-order base and a law other than the
+    navigation function's on the unicycle, as nav_servo_init does, and serves the unicycle's nf law."""
     from navservo import _ext, compare
 
     loop = compare.make_loop(ctrl_image, "nf", "first-order")
     options = dict(loop.servo, plant="unicycle", hold=1 / 30)
-    with pytest.raises(ValueError, match="ImageServo: law, metric, plant: .*first and second order"):
-        _ext.ImageServo(loop.function, options, loop.model, loop.goal, loop.zstar, loop.qstar)
-    _ext.ImageServo(loop.function, dict(options, plant="first-order"), loop.model, loop.goal, loop.zstar, loop.qstar)
+    for bad in (dict(plant="unicycle-second-order"), dict(law="pbvs")):
+        with pytest.raises(ValueError, match="ImageServo: law, metric, plant: .*unicycle with law nf"):
+            _ext.ImageServo(loop.function, dict(options, **bad), loop.model, loop.goal, loop.zstar, loop.qstar)
+    _ext.ImageServo(loop.function, options, loop.model, loop.goal, loop.zstar, loop.qstar)
+
+
+@pytest.mark.parametrize("args, view, mount, start", [
+    ((), "onboard", (0.0, 0.0, 0.0), (0.1, 0.3, 4.0)),
+    (("--camera", "fixed", "--mount", "0.1", "0.0", "-0.2", "--start", "0.2", "0.5", "3.5"), "fixed", (0.1, 0.0, -0.2),
+     (0.2, 0.5, 3.5)),
+    (("--mount", "-0.05", "0.02", "-0.1", "--start", "-0.3", "-0.6", "2.5", "--rate", "10"), "onboard",
+     (-0.05, 0.02, -0.1), (-0.3, -0.6, 2.5))])
+def test_the_c_unicycle_example_agrees_with_python_bit_for_bit(unicycle_example, args, view, mount, start):
+    """examples/unicycle_example.c and Python's ImageServo(ctrl, rate, plant="unicycle") driving the same
+    simulated base (navservo.unicycle.hold, the exact arc of each held (v, omega)) send the same commands and
+    statuses, bit for bit; phi never rises from frame to frame, the edge stays in view, and the example says the
+    base did not converge (the projected law stops short of the goal)."""
+    run = subprocess.run([str(unicycle_example), "--exact", "--frames", "300", *args], capture_output=True, text=True,
+                         timeout=60)
+    assert run.returncode == 0, run.stdout[-500:] + run.stderr
+    header, *frames, summary = run.stdout.strip().splitlines()
+    assert header == "frame t z1 z2 z3 v omega status" and len(frames) == 300
+    rate = float(args[args.index("--rate") + 1]) if "--rate" in args else 30.0
+    ctrl = nv.EdgeController(nv.Camera(), nv.Edge(), goal=(0.0, 0.0, 3.0))
+    servo = nv.ImageServo(ctrl, rate, plant="unicycle", camera=view, mount=mount)
+    q, T = np.array(start), 1.0 / rate
+    phi = [ctrl.phi(q)]
+    for line in frames:
+        k, _, *numbers, status = line.split()
+        z = nv.sense(ctrl.camera, ctrl.edge, q)
+        assert z.tolist() == [float.fromhex(v) for v in numbers[:3]], f"frame {k}"
+        u = servo.step(z, int(k) * T)
+        assert u.tolist() == [float.fromhex(v) for v in numbers[3:]] and servo.status == status, f"frame {k}"
+        q = nv.unicycle.hold(q, u, T, camera=view, mount=mount)
+        phi.append(ctrl.phi(q))
+    assert np.all(np.diff(phi) <= 1e-15) and phi[-1] < phi[0]
+    assert summary.endswith("not converged (the projected law stops short: docs/unicycle.md)")
+    assert np.allclose([float(v) for v in summary.split("q = (")[1].split(")")[0].split(", ")], q, atol=1e-9)
+
+
+def test_the_unicycle_servo_refuses_what_it_does_not_serve(ctrl_image, tmp_path, c_build):
+    """The image servo runs the navigation function's law on the kinematic unicycle and names what it refuses:
+    another law, the unicycle's camera or mount on a fully actuated plant, a mount not finite, an unknown camera,
+    the second-order base (Python), and the same in C (NAV_SERVO_E_LAW, NAV_SERVO_E_PLANT)."""
+    for kwargs, message in ((dict(plant="unicycle", law="pbvs"), "law: the unicycle's image servo runs law 'nf'"),
+                            (dict(camera="fixed"), "camera: applies to the unicycle only"),
+                            (dict(plant="second-order", mount=(0.1, 0.0, 0.0)), "mount: applies to the unicycle only"),
+                            (dict(plant="unicycle", mount=(0.0, np.nan, 0.0)), "mount: must be finite"),
+                            (dict(plant="unicycle", camera="roof"), "camera: must be one of onboard, fixed"),
+                            (dict(plant="unicycle", qdot=1), "unexpected keyword")):
+        with pytest.raises((ValueError, TypeError), match=message):
+            nv.ImageServo(ctrl_image, 30.0, **kwargs)
+    servo = nv.ImageServo(ctrl_image, 30.0, plant="unicycle")
+    with pytest.raises(ValueError, match="qdot: only the second-order plant takes a velocity"):
+        servo.step(nv.sense(ctrl_image.camera, ctrl_image.edge, (0.1, 0.3, 4.0)), 0.0, qdot=(0.0, 0.0, 0.0))
+    assert servo.step(nv.sense(ctrl_image.camera, ctrl_image.edge, (0.1, 0.3, 4.0)), 0.0).shape == (2,)
+    program = tmp_path / "unicycle_init.c"
+    program.write_text(r"""#include <stdio.h>
+#include "servo.h"
+int main(void) {
+    nav_servo_params p = {.focal_length = 1.0, .half_angle = 0.785398, .features = {-0.5, 0, 0.5}, .goal = {0, 0, 3},
+                          .k = 6.0, .blowup = "rational", .law = NAV_LAW_NF, .metric = NAV_METRIC_IMAGE, .gain = 0.5,
+                          .inertia = 0.002, .plant = NAV_PLANT_UNICYCLE, .rate = 30.0, .substeps = 8};
+    static nav_servo s;
+    printf("%d", nav_servo_init(&s, &p));
+    p.law = NAV_LAW_IBVS_CURRENT;
+    printf(" %d", nav_servo_init(&s, &p));
+    p.law = NAV_LAW_NF, p.camera = (nav_view_kind)7;
+    printf(" %d", nav_servo_init(&s, &p));
+    p.camera = NAV_VIEW_FIXED, p.mount[1] = 0.0 / 0.0;
+    printf(" %d", nav_servo_init(&s, &p));
+    p.mount[1] = 0.1, p.plant = NAV_PLANT_UNICYCLE_SECOND_ORDER;
+    printf(" %d\n", nav_servo_init(&s, &p));
+    return 0;
+}
+""")
+    exe = build_c(program, c_build, tmp_path / "unicycle_init")
+    codes = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60).stdout.split()
+    assert codes == ["0", "-15", "-21", "-21", "-15"], codes

@@ -170,8 +170,8 @@ def test_bad_unicycle_parameters_are_refused_naming_them(ctrl_image):
     for bad in ((0, np.nan, 0), (0, 0), "up"):
         with pytest.raises(ValueError, match="mount"):
             nv.simulate(ctrl_image, q0, plant="unicycle", mount=bad)
-    with pytest.raises(ValueError, match="plant: must be one of first-order, second-order, got 'unicycle'"):
-        nv.ImageServo(ctrl_image, 30.0, plant="unicycle")
+    with pytest.raises(ValueError, match="plant: must be one of first-order, second-order, unicycle, got 'unicycle-"):
+        nv.ImageServo(ctrl_image, 30.0, plant="unicycle-second-order")
     with pytest.raises(ValueError, match="camera: must be one of onboard, fixed"):
         unicycle.field(q0, camera="above")
     with pytest.raises(ValueError, match="u: expected shape"):

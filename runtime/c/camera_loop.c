@@ -234,6 +234,7 @@ long nav_camera_loop(const nav_loop_problem *p, const double *x0, nav_record *r,
     c.limits = (nav_limits){.dims = p->dims, .goal_q = p->goal_q, .tol = p->run->tol, .t_max = p->run->t_max,
                             .max_steps = (double)p->run->max_steps, .diverged_at = NAV_DIVERGED_AT,
                             .second_order = second_order(&c), .scale = p->run->scale};
+    if (p->servo->plant == NAV_PLANT_UNICYCLE) return NAV_SERVO_E_LAW;   /* its true plant is not built here yet */
     int err = nav_servo_setup(&c.servo, p->fn, p->model, p->goal, p->zstar, p->qstar, p->servo);
     if (err) return err;
     memcpy(x, x0, nx * sizeof *x0);       /* x0 = (q, qdot, noise seed) */

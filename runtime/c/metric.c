@@ -91,3 +91,24 @@ void nav_image_direction(const double *J, double inertia, double scale, const do
     }
     nav_solve_spd3(G, v, out);
 }
+
+int nav_unicycle_descent(nav_work *work, const nav_navfn *fn, const double *q, const double *geometry,
+                         const double *goal, const nav_unicycle_metric *m, const nav_plant_params *pp, double *phi,
+                         double *omp, double *d)
+{
+    double G[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, g[3], B[6];
+    if (m->image) {
+        nav_image_eval e;
+        double x[6] = {q[0], q[1], q[2], 0, 0, 0};
+        if (!nav_image_at(work, fn, x, geometry, goal, &e)) { *phi = *omp = NAN; return 0; }
+        *phi = e.phi;
+        *omp = e.omp;
+        nav_image_metric(e.L, nav_image_inertia(m->inertia, m->far_inertia, e.phi), m->scale, G);
+        for (int i = 0; i < 3; ++i) g[i] = e.L[i] * e.grad_z[0] + e.L[3 + i] * e.grad_z[1] + e.L[6 + i] * e.grad_z[2];
+    } else {
+        nav_call(work, fn->eval, q, geometry, goal, phi, omp, g, NULL);
+        if (isnan(*phi)) return 0;
+    }
+    nav_unicycle_field(pp, q, B);
+    return nav_admissible_direction(B, G, g, d) ? 1 : -1;
+}

@@ -56,6 +56,8 @@ typedef struct {
 #define NAV_DIMS(nq, nt, nu) {(nq), (nt), (nu), NAV_LENGTH_BITS(nq, nt)}
 /* The planar body, fully actuated: (3, 2, 3). */
 extern const nav_dims NAV_PLANAR;
+/* The planar body on a unicycle: its pose, the command (v, omega): (3, 2, 2). */
+extern const nav_dims NAV_UNICYCLE;
 /* Whether component i of a pose, a velocity or a state x = (q, qdot) is a length (or a length's rate). */
 static inline int nav_is_length(const nav_dims *d, int i) { return (d->lengths >> i) & 1u; }
 
@@ -217,6 +219,19 @@ void nav_image_metric(const double *J, double inertia, double scale, double *G);
  * nearly parallel, e.g. a camera mounted ~1e4 body lengths from the axle) or not finite. */
 #define NAV_ADMISSIBLE_CANCEL 1e-8
 int nav_admissible_direction(const double *B, const double *G, const double *g, double *u);
+/* The metric of the unicycle's law: the image metric (image != 0) with its inertia near the goal, toward dV
+ * (nav_image_inertia) and the body's scale, or the identity. */
+typedef struct {
+    int image;
+    double inertia, far_inertia, scale;
+} nav_unicycle_metric;
+struct nav_plant_params_s;
+/* The unicycle's projected law at the pose q (mode down): phi, 1 - phi and d = (B^T G B)^-1 B^T grad phi
+ * (nav_admissible_direction; u = -gain s d never raises phi).  Returns 1; 0 outside V (phi NaN); -1 where
+ * the 2x2 solve is numerically singular (d NaN).  The simulator's and the image servo's law. */
+int nav_unicycle_descent(nav_work *work, const nav_navfn *fn, const double *q, const double *geometry,
+                         const double *goal, const nav_unicycle_metric *m, const struct nav_plant_params_s *pp,
+                         double *phi, double *omp, double *d);
 /* out = G^-1 (J^T r + plus) for an image-space vector r (plus: a pose-space term, or NULL). */
 void nav_image_direction(const double *J, double inertia, double scale, const double *r, const double *plus,
                          double *out);
@@ -308,7 +323,7 @@ int nav_verdict(const nav_limits *lim, double t, const double *x, long steps);
 
 /* What a plant reads beside the state and the command: the unicycle's camera, its mount (theta, x, y) and
  * the prepared geometry its generated field depends on (H0).  A fully actuated plant reads nothing (NULL). */
-typedef struct {
+typedef struct nav_plant_params_s {
     nav_view_kind camera;
     double mount[3];
     const double *geometry;

@@ -42,6 +42,8 @@ static void plant_second_order_hold(const nav_dims *d, const nav_plant_params *p
 static const nav_fn UNICYCLE_FIELD[NAV_N_VIEW] = {navservo_unicycle_onboard, navservo_unicycle_fixed};
 static const nav_fn UNICYCLE_HOLD[NAV_N_VIEW] = {navservo_unicycle_hold_onboard, navservo_unicycle_hold_fixed};
 
+const nav_dims NAV_UNICYCLE = NAV_DIMS(3, 2, 2);
+
 void nav_unicycle_field(const nav_plant_params *p, const double *q, double *B)
 {
     nav_work work;

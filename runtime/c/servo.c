@@ -6,13 +6,51 @@
 #define OPT(name) (s->opt.name)
 
 static int second_order(const nav_servo *s) { return OPT(plant) == NAV_PLANT_SECOND_ORDER; }
-int nav_servo_serves(nav_plant_kind plant) { return plant == NAV_PLANT_FIRST_ORDER || plant == NAV_PLANT_SECOND_ORDER; }
+static int unicycle(const nav_servo *s) { return OPT(plant) == NAV_PLANT_UNICYCLE; }
+int nav_servo_serves(nav_plant_kind plant)
+{
+    return plant == NAV_PLANT_FIRST_ORDER || plant == NAV_PLANT_SECOND_ORDER || plant == NAV_PLANT_UNICYCLE;
+}
+/* Whether the servo runs this law on this plant: every law on the fully actuated ones, the navigation
+ * function's on the unicycle. */
+static int serves_law(nav_law_kind law, nav_plant_kind plant)
+{
+    return nav_servo_serves(plant) && (plant != NAV_PLANT_UNICYCLE || law == NAV_LAW_NF);
+}
+
+/* What the model plant reads (the unicycle's camera and mount, the model's geometry) and its dimensions. */
+static nav_plant_params plant_params(const nav_servo *s)
+{
+    return (nav_plant_params){.camera = OPT(camera), .mount = {OPT(mount_theta), OPT(mount_x), OPT(mount_y)},
+                              .geometry = s->model};
+}
+static const nav_dims *dims(const nav_servo *s) { return unicycle(s) ? &NAV_UNICYCLE : &NAV_PLANAR; }
+
+/* The unicycle's law at qh: u = (v, omega, 0) = -gain (B^T G B)^-1 B^T grad phi / (1 - phi) (nav_unicycle_descent,
+ * the simulator's), limited to umax. */
+static int unicycle_law(nav_servo *s, const double *qh, double *u)
+{
+    nav_plant_params pp = plant_params(s);
+    nav_unicycle_metric m = {.image = OPT(metric) == NAV_METRIC_IMAGE, .inertia = OPT(inertia),
+                             .far_inertia = s->far_inertia, .scale = OPT(metric_scale)};
+    double phi, omp, d[2];
+    s->evals++;
+    s->certified = 1;
+    int st = nav_unicycle_descent(&s->work, s->fn, qh, s->model, s->goal, &m, &pp, &phi, &omp, d);
+    if (st <= 0) return st == 0 ? NAV_LAW_UNUSABLE : NAV_LAW_SINGULAR;
+    u[0] = -OPT(gain) * d[0] / omp;
+    u[1] = -OPT(gain) * d[1] / omp;
+    u[2] = 0;
+    nav_limit(u, 2, OPT(umax));
+    return NAV_LAW_OK;
+}
 
 int nav_servo_law(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *u)
 {
     double e[3], b[3] = {0};
     s->certified = 0;
     s->damping = OPT(damping);
+    if (unicycle(s)) return unicycle_law(s, qh, u);
     int st = NAV_LAWS[OPT(law)](s, zm, qh, qdot, e, b);
     if (st != NAV_LAW_OK) return st;
     if (!second_order(s)) {
@@ -74,16 +112,24 @@ static int robustly_inside(void *ctx, const double *x)
     return 1;
 }
 
-/* Whether the first-order command u held one period from qh is a step, not a leap: at each substep
- * the body is in V, no feature's image has moved more than NAV_SERVO_STEP image half-widths, the
+/* Whether the first-order (or unicycle's) command u held one period from qh is a step, not a leap: at each
+ * substep the body is in V, no feature's image has moved more than NAV_SERVO_STEP image half-widths, the
  * body has turned at most NAV_SERVO_STEP radians and moved at most NAV_SERVO_STEP times its depth. */
 static int is_step(nav_servo *s, const double *qh, const double *u, const double *z0, double depth0)
 {
-    double x[NAV_MAX_X], z[3], v, depth[3], vis, ze = s->model[0] * s->model[NAV_PREPARED_TAN_ALPHA];
-    if (fabs(OPT(hold) * u[0]) > NAV_SERVO_STEP || OPT(hold) * hypot(u[1], u[2]) > NAV_SERVO_STEP * depth0) return 0;
+    double x[NAV_MAX_X], z[3], v, depth[3], vis, ze = s->model[0] * s->model[NAV_PREPARED_TAN_ALPHA], turn, move;
+    nav_plant_params pp = plant_params(s);
+    const nav_plant *plant = &NAV_PLANTS[unicycle(s) ? NAV_PLANT_UNICYCLE : NAV_PLANT_FIRST_ORDER];
+    if (unicycle(s)) {                    /* the arc's end (the planar body's: T u exactly) */
+        plant->hold(dims(s), &pp, qh, u, OPT(hold), x);
+        turn = fabs(x[0] - qh[0]), move = hypot(x[1] - qh[1], x[2] - qh[2]);
+    } else {
+        turn = fabs(OPT(hold) * u[0]), move = OPT(hold) * hypot(u[1], u[2]);
+    }
+    if (turn > NAV_SERVO_STEP || move > NAV_SERVO_STEP * depth0) return 0;
     int substeps = nav_substeps(OPT(substeps));
     for (int k = 1; k <= substeps; ++k) {
-        NAV_PLANTS[NAV_PLANT_FIRST_ORDER].hold(&NAV_PLANAR, NULL, qh, u, OPT(hold) * k / substeps, x);
+        plant->hold(dims(s), &pp, qh, u, OPT(hold) * k / substeps, x);
         nav_call(&s->work, navservo_sense, x, s->model, NULL, z, &v, depth, &vis);
         if (!(vis > 0.5)) return 0;
         for (int i = 0; i < 3; ++i) if (fabs(z[i] - z0[i]) > NAV_SERVO_STEP * ze) return 0;
@@ -112,7 +158,9 @@ static int command_at(nav_servo *s, const double *zm, const double *qh, const do
         if (!second_order(s)) bound_step(s, qh, u);
         double x0[NAV_MAX_X] = {qh[0], qh[1], qh[2], 0, 0, 0};
         if (second_order(s)) for (int i = 0; i < 3; ++i) x0[3 + i] = qdot[i];
-        nav_hold_check h = {.plant = &NAV_PLANTS[OPT(plant)], .dims = &NAV_PLANAR, .certificate = certificate, .ctx = s,
+        nav_plant_params pp = plant_params(s);
+        nav_hold_check h = {.plant = &NAV_PLANTS[OPT(plant)], .params = &pp, .dims = dims(s), .certificate = certificate,
+                            .ctx = s,
                             .hold = OPT(hold), .substeps = nav_substeps(OPT(substeps)), .umax = OPT(umax),
                             .second_order = second_order(s),
                             .robust = OPT(estimator) == NAV_ESTIMATOR_EKF && OPT(noise) > 0 ? robustly_inside : NULL};
@@ -136,6 +184,12 @@ static void advance(nav_servo *s)
     for (int i = 0; i < 3; ++i) {
         d[i] = second_order(s) ? T * s->v[i] + 0.5 * T * T * s->u[i] : T * s->u[i];
         if (second_order(s)) s->v[i] += T * s->u[i];
+    }
+    if (unicycle(s)) {                    /* the arc from the estimate (a command is held only once there is one) */
+        double x[NAV_MAX_X];
+        nav_plant_params pp = plant_params(s);
+        if (s->u[0] != 0 || s->u[1] != 0) NAV_PLANTS[NAV_PLANT_UNICYCLE].hold(&NAV_UNICYCLE, &pp, s->q, s->u, T, x);
+        for (int i = 0; i < 3; ++i) d[i] = s->u[0] != 0 || s->u[1] != 0 ? x[i] - s->q[i] : 0;
     }
     memmove(s->moved[1], s->moved[0], NAV_SERVO_MAX_DELAY * sizeof s->moved[0]);
     memcpy(s->moved[0], d, sizeof d);
@@ -245,7 +299,7 @@ int nav_servo_setup(nav_servo *s, const nav_navfn *fn, const double *model, cons
 {
     double z[3];
     if (fn->n_geometry > NAV_SERVO_MAX_INPUT || fn->n_goal > NAV_SERVO_MAX_INPUT) return NAV_SERVO_E_BLOWUP;
-    if (!nav_servo_serves(opt->plant)) return NAV_SERVO_E_LAW;
+    if (!serves_law(opt->law, opt->plant)) return NAV_SERVO_E_LAW;
     s->fn = fn;
     memcpy(s->model, model, fn->n_geometry * sizeof(double));
     memcpy(s->goal, goal, fn->n_goal * sizeof(double));
@@ -327,8 +381,9 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p)
     problem pr;
     int err = check_problem(p, &fn);
     if (err) return err;
-    if (!((unsigned)p->law < NAV_N_LAW && (unsigned)p->metric < NAV_N_METRIC && nav_servo_serves(p->plant)))
+    if (!((unsigned)p->law < NAV_N_LAW && (unsigned)p->metric < NAV_N_METRIC && serves_law(p->law, p->plant)))
         return NAV_SERVO_E_LAW;
+    if (!((unsigned)p->camera < NAV_N_VIEW && finite_all(p->mount, 3))) return NAV_SERVO_E_PLANT;
     if (!(isfinite(p->gain) && p->gain > 0 && isfinite(p->inertia) && p->inertia > 0 && isfinite(p->damping)
           && p->damping >= 0 && isfinite(p->umax) && p->umax >= 0))
         return NAV_SERVO_E_GAIN;
@@ -338,7 +393,9 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p)
     if (!((unsigned)p->estimator < NAV_N_ESTIMATOR)) return NAV_SERVO_E_ESTIMATOR;
     if (!(isfinite(p->noise) && p->noise >= 0)) return NAV_SERVO_E_NOISE;
     if ((err = prepare(&s->work, p, fn, &pr))) return err;
-    nav_servo_options opt = {.law = p->law, .estimator = p->estimator, .plant = p->plant, .metric = p->metric,
+    nav_servo_options opt = {.law = p->law, .estimator = p->estimator, .plant = p->plant, .camera = p->camera,
+                             .mount_theta = p->mount[0], .mount_x = p->mount[1], .mount_y = p->mount[2],
+                             .metric = p->metric,
                              .inertia = p->inertia, .gain = p->gain, .damping = p->damping, .umax = p->umax,
                              .hold = 1.0 / p->rate, .delay = p->delay, .noise = p->noise, .substeps = p->substeps,
                              .metric_scale = p->features[2] - p->features[0]};
@@ -380,9 +437,10 @@ int nav_servo_gain(const nav_servo_params *p, double *gain)
     if (!((unsigned)p->metric < NAV_N_METRIC)) return NAV_SERVO_E_LAW;
     if (!nav_servo_serves(p->plant)) return NAV_SERVO_E_LAW;
     if (p->metric == NAV_METRIC_IMAGE && !(isfinite(p->inertia) && p->inertia > 0)) return NAV_SERVO_E_GAIN;
-    if (p->plant == NAV_PLANT_FIRST_ORDER && !(isfinite(p->rate) && p->rate > 0)) return NAV_SERVO_E_RATE;
+    int held_velocity = p->plant == NAV_PLANT_FIRST_ORDER || p->plant == NAV_PLANT_UNICYCLE;
+    if (held_velocity && !(isfinite(p->rate) && p->rate > 0)) return NAV_SERVO_E_RATE;
     double g = nav_gain_rule(J, pr.goal, pr.slope, p->k, p->metric, p->inertia, p->features[2] - p->features[0], rates);
-    *gain = p->plant == NAV_PLANT_FIRST_ORDER ? nav_sampled_gain(g, g * rates[2], p->rate) : g;
+    *gain = held_velocity ? nav_sampled_gain(g, g * rates[2], p->rate) : g;
     return 0;
 }
 
@@ -404,7 +462,9 @@ const char *nav_servo_message(int code)
     case NAV_SERVO_E_K: return "k: must be finite and exceed 7/2";
     case NAV_SERVO_E_BLOWUP: return "blowup: no compiled navigation function has this blow-up";
     case NAV_SERVO_E_LAW:
-        return "law, metric, plant: not one of the compiled ones (the servo's plants: first and second order)";
+        return "law, metric, plant: not one of the compiled ones (the servo's plants: first and second order, and "
+               "the unicycle with law nf)";
+    case NAV_SERVO_E_PLANT: return "camera, mount: the unicycle's camera must be onboard or fixed, its mount finite";
     case NAV_SERVO_E_GAIN: return "gain, inertia: must be finite and positive; damping, umax: finite and >= 0";
     case NAV_SERVO_E_RATE: return "rate: must be finite and positive, and substeps from 1 to NAV_MAX_SUBSTEPS";
     case NAV_SERVO_E_DELAY: return "delay: whole frames from 0 to NAV_SERVO_MAX_DELAY";

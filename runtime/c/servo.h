@@ -17,7 +17,8 @@
  * the focal length's unit (z = f x / y, the image is (-f tan alpha, f tan alpha)); times in seconds.
  * A pose q and a velocity qdot are (theta, x, y) and (theta', x', y'); a first-order command u is a
  * velocity (rad/s, length/s), a second-order command an acceleration of the unit-mass plant
- * qddot = u (rad/s^2, length/s^2).  Every array argument of three values is three doubles.
+ * qddot = u (rad/s^2, length/s^2), a unicycle's command (v, omega, 0): its forward speed (length/s) and turn
+ * rate (rad/s).  Every array argument of three values is three doubles.
  *
  * Ownership: the caller allocates every struct and array; the library never allocates, keeps no
  * pointer to an argument past the call (a nav_servo holds copies, and a pointer to one of the library's
@@ -85,7 +86,9 @@ enum {
  *   NAV_SERVO_E_EDGE       features not finite and increasing, or edge_frame not finite
  *   NAV_SERVO_E_K          k not finite and > NAV_K_MIN
  *   NAV_SERVO_E_BLOWUP     blowup NULL, or no compiled navigation function has this blow-up (for this k)
- *   NAV_SERVO_E_LAW        law, metric or plant not one of the enumeration's values
+ *   NAV_SERVO_E_LAW        law, metric or plant not one of the enumeration's values, or a law other than
+ *                          NAV_LAW_NF on the unicycle
+ *   NAV_SERVO_E_PLANT      camera not a nav_view_kind, or mount not finite (read whatever the plant)
  *   NAV_SERVO_E_GAIN       gain or inertia not finite and > 0, damping or umax not finite and >= 0 (checked
  *                          whatever the law, metric and plant)
  *   NAV_SERVO_E_RATE       rate not finite and > 0, or substeps not in 1..NAV_MAX_SUBSTEPS
@@ -96,7 +99,7 @@ enum {
 enum {
     NAV_SERVO_E_CAMERA = -10, NAV_SERVO_E_EDGE = -11, NAV_SERVO_E_GOAL = -12, NAV_SERVO_E_K = -13,
     NAV_SERVO_E_BLOWUP = -14, NAV_SERVO_E_LAW = -15, NAV_SERVO_E_GAIN = -16, NAV_SERVO_E_RATE = -17,
-    NAV_SERVO_E_DELAY = -18, NAV_SERVO_E_ESTIMATOR = -19, NAV_SERVO_E_NOISE = -20
+    NAV_SERVO_E_DELAY = -18, NAV_SERVO_E_ESTIMATOR = -19, NAV_SERVO_E_NOISE = -20, NAV_SERVO_E_PLANT = -21
 };
 
 /* The servo's parameters, as navservo's Python API takes them (Camera, Edge, EdgeController).  C has no
@@ -121,8 +124,11 @@ typedef struct {
     double umax;                          /* limit on the Euclidean norm |u| of the command's three values
                                            * (u's units, mixed as they are), 0: none (second order: damping
                                            * first) */
-    nav_plant_kind plant;                 /* NAV_PLANT_FIRST_ORDER (velocity) or NAV_PLANT_SECOND_ORDER (torque); not
-                                           * NAV_PLANT_UNICYCLE (the simulator's only, for now) */
+    nav_plant_kind plant;                 /* NAV_PLANT_FIRST_ORDER (velocity), NAV_PLANT_SECOND_ORDER (torque) or
+                                           * NAV_PLANT_UNICYCLE (a differential-drive base: the command is
+                                           * (v, omega, 0), forward speed along the base's +y and turn rate,
+                                           * law NAV_LAW_NF only; examples/unicycle_example.c); not
+                                           * NAV_PLANT_UNICYCLE_SECOND_ORDER (the simulator's only) */
     double rate;                          /* frames a second (Hz), > 0; the command is held 1 / rate s */
     int delay;                            /* known latency, whole frames, 0..NAV_SERVO_MAX_DELAY */
     nav_estimator_kind estimator;         /* NAV_ESTIMATOR_FRAME (one frame) or NAV_ESTIMATOR_EKF */
@@ -130,6 +136,11 @@ typedef struct {
                                            * (0: none); > 0 with the filter also certifies each command for
                                            * its sigma points */
     int substeps;                         /* visibility checks of a held command per period, 1..NAV_MAX_SUBSTEPS */
+    nav_view_kind camera;                 /* the unicycle's camera: NAV_VIEW_ONBOARD (riding on the base, the edge
+                                           * a landmark fixed in the world) or NAV_VIEW_FIXED (the body rides
+                                           * on the base) */
+    double mount[3];                      /* the unicycle's mount (theta, x, y): the camera frame in the base
+                                           * frame (onboard), or the body's frame in the base frame (fixed) */
 } nav_servo_params;
 
 /* The servo: its problem (prepared once) and its state.  Own it; no field is for the caller.  It is
@@ -167,9 +178,9 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p);
  * copied): it must outlive s, as NAV_NAVFNS' entries do. */
 int nav_servo_setup(nav_servo *s, const nav_navfn *fn, const double *model, const double *goal,
                     const double *zstar, const double *qstar, const nav_servo_options *opt);
-/* Whether the servo serves this plant: the fully actuated ones (the unicycle's servo is not built yet; its
- * plant reads parameters the servo does not have).  nav_servo_init and nav_servo_setup refuse the others
- * (NAV_SERVO_E_LAW). */
+/* Whether the servo serves this plant: the fully actuated ones and the kinematic unicycle (its law: the
+ * navigation function's, projected on the admissible directions).  nav_servo_init and nav_servo_setup refuse
+ * the others, and another law on the unicycle (NAV_SERVO_E_LAW). */
 int nav_servo_serves(nav_plant_kind plant);
 /* Replace the command the servo holds (after a step) with the one actually sent, u (3 values, copied; as
  * nav_servo_step's u, not checked): a supervisor running several servos on one body tells each what the body
@@ -182,8 +193,9 @@ void nav_servo_reset(nav_servo *s);
  * rounded to whole periods 1 / rate, at least 1 and at most NAV_SERVO_MAX_PERIODS, each counted as one period
  * of the held command), qdot the velocity now (3 values; second-order plant; ignored, and may be NULL, for
  * the first order).  A finite z that is not an ordered triple inside the image counts as not detected.
- * Writes the command to hold (3 values) to u and returns a NAV_SERVO_* status (>= 0); or returns a
- * NAV_SERVO_E_* (< 0: z not finite, t, qdot, overflow) and leaves u and the servo as they were.  u may be
+ * Writes the command to hold (3 values; the unicycle's (v, omega, 0)) to u and returns a NAV_SERVO_* status
+ * (>= 0); or returns a NAV_SERVO_E_* (< 0: z not finite, t, qdot, overflow) and leaves u and the servo as they
+ * were.  u may be
  * the same array as z or qdot. */
 int nav_servo_step(nav_servo *s, const double *z, double t, const double *qdot, double *u);
 /* The pose estimate now (after the last step; 3 values, theta, x, y), or NULL before the first usable frame.

@@ -56,9 +56,8 @@ static int base_dynamics(const sim_ctx *c) { return c->o->plant == NAV_PLANT_UNI
 static int unicycle(const sim_ctx *c) { return c->o->plant == NAV_PLANT_UNICYCLE || base_dynamics(c); }
 /* Whether the state has a velocity part: the planar body's qdot, or the base's (v, omega). */
 static int has_velocity(const sim_ctx *c) { return second_order(c) || base_dynamics(c); }
-/* The unicycle's dimensions: the planar pose, the command (v, omega); the second-order base's state
+/* The second-order base's dimensions (the kinematic unicycle's are NAV_UNICYCLE): its state
  * x = (q, v, omega, 0), whose forward speed is a length's rate and turn rate an angle's. */
-static const nav_dims UNICYCLE = NAV_DIMS(3, 2, 2);
 static const nav_dims UNICYCLE_BASE = {3, 2, 2, (1u << 1) | (1u << 2) | (1u << 3)};
 static int barrier(const sim_ctx *c) { return c->o->flow == NAV_FLOW_BARRIER; }
 static int image_metric(const sim_ctx *c) { return c->o->metric == NAV_METRIC_IMAGE; }
@@ -93,24 +92,16 @@ static int control_base(sim_ctx *c, const double *x, double *u, double *phi, dou
  * the goal (Lopes & Koditschek 2003).  u = (v, omega, 0). */
 static int control_unicycle(sim_ctx *c, const double *x, double *u, double *phi, double *omp)
 {
-    double G[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, g[3], B[6], d[2];
-    if (image_metric(c)) {
-        nav_image_eval e;
-        c->evals++;
-        if (!nav_image_at(&c->work, c->fn, x, c->geometry, c->goal, &e)) { *phi = *omp = NAN; return 0; }
-        *phi = e.phi;
-        *omp = e.omp;
-        nav_image_metric(e.L, nav_image_inertia(c->o->inertia, c->far_inertia, e.phi), c->run->scale, G);
-        for (int i = 0; i < 3; ++i) g[i] = e.L[i] * e.grad_z[0] + e.L[3 + i] * e.grad_z[1] + e.L[6 + i] * e.grad_z[2];
-    } else if (!nav_at(c, x, phi, omp, g, NULL)) {
-        return 0;
-    }
-    nav_unicycle_field(&c->pp, x, B);
-    if (!nav_admissible_direction(B, G, g, d)) {
+    nav_unicycle_metric m = {.image = image_metric(c), .inertia = c->o->inertia, .far_inertia = c->far_inertia,
+                             .scale = c->run->scale};
+    double d[2];
+    c->evals++;
+    int st = nav_unicycle_descent(&c->work, c->fn, x, c->geometry, c->goal, &m, &c->pp, phi, omp, d);
+    if (st < 0) {
         c->singular = 1;
         u[0] = u[1] = u[2] = NAN;
-        return 0;
     }
+    if (st <= 0) return 0;
     double s = barrier(c) ? c->o->gain / *omp : c->o->gain;
     u[0] = -s * d[0];
     u[1] = -s * d[1];
@@ -394,7 +385,7 @@ long nav_simulate(const nav_navfn *fn, const double *x0, const double *geometry,
 {
     sim_ctx c = {.fn = fn, .geometry = geometry, .goal = goal, .o = o, .run = run, .evals = 0};
     c.plant = &NAV_PLANTS[o->plant];
-    c.dims = base_dynamics(&c) ? &UNICYCLE_BASE : unicycle(&c) ? &UNICYCLE : &NAV_PLANAR;
+    c.dims = base_dynamics(&c) ? &UNICYCLE_BASE : unicycle(&c) ? &NAV_UNICYCLE : &NAV_PLANAR;
     /* the base: unit mass, radius of gyration the body's length scale */
     c.pp = (nav_plant_params){.camera = o->camera, .mount = {o->mount_theta, o->mount_x, o->mount_y},
                               .geometry = geometry, .inertia = run->scale * run->scale};
