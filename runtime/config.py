@@ -41,7 +41,8 @@ SCHEMA: dict[str, dict[str, tuple[type | tuple[type, ...], str]]] = {
              "edge": (int, "polygon: the goal edge (default: facing_edge, else 0)")},
     "start": {"pose": (list, "start configuration [theta, x, y]"),
               "velocity": (list, "second order: initial velocity [theta', x', y']")},
-    "plant": {"order": (str, _PLANTS), "damping": (NUM, "K_d > 0"),
+    "plant": {"kind": (str, _PLANTS), "order": (str, "the same as kind (its older name)"),
+              "damping": (NUM, "K_d > 0"),
               "rate": (NUM, "zero-order hold rate in Hz"), "vmax": (NUM, "velocity saturation"),
               "camera": (str, 'unicycle: "onboard" (default: the camera rides on the base) or "fixed"'),
               "mount": (list, "unicycle: [theta, x, y], the camera frame in the base frame (onboard) or the "
@@ -193,26 +194,29 @@ def from_dict(cfg: dict) -> Run:
     plant = cfg.get("plant", {})
     start = cfg.get("start", {})
     options = dict(ctl)
-    order = plant.get("order", Options.plant)
+    if "kind" in plant and "order" in plant:
+        raise ConfigError("plant.order: the older name of plant.kind; give one of them")
+    kind = "plant.order" if "order" in plant else "plant.kind"
+    order = plant.get("order", plant.get("kind", Options.plant))
     if order not in registry.PLANTS:
-        raise ConfigError(f"plant.order: expected {_PLANTS}, got {order!r}")
+        raise ConfigError(f"{kind}: expected {_PLANTS}, got {order!r}")
     if isinstance(controller, HybridController):
-        _wrap("plant.order", controller.require_plant, order)
+        _wrap(kind, controller.require_plant, order)
     if order in registry.SECOND_ORDER_PLANTS:
         options.update(plant=order, **_given(plant, "damping"))
     elif "damping" in plant:
         named = " or ".join(f'"{p}"' for p in registry.SECOND_ORDER_PLANTS)
-        raise ConfigError(f"plant.damping: applies to the second-order plants only (plant.order = {named})")
+        raise ConfigError(f"plant.damping: applies to the second-order plants only ({kind} = {named})")
     if order == "second-order" and "velocity" in start:
         options["qdot0"] = _wrap("start.velocity", _checks.vector, start["velocity"], "velocity", 3)
     elif "velocity" in start:
-        raise ConfigError('start.velocity: applies to the second-order plant only (plant.order = "second-order"; '
+        raise ConfigError(f'start.velocity: applies to the second-order plant only ({kind} = "second-order"; '
                           'the second-order base starts at rest)')
     if order in registry.UNICYCLES:
         options.update(plant=order, **_given(plant, "camera", "mount"))
     elif "camera" in plant or "mount" in plant:
         key = "plant.camera" if "camera" in plant else "plant.mount"
-        raise ConfigError(f'{key}: applies to the unicycle only (plant.order = "unicycle")')
+        raise ConfigError(f'{key}: applies to the unicycle only ({kind} = "unicycle")')
     for key in ("rate", "vmax"):
         if key in plant:
             options[key] = plant[key]

@@ -296,3 +296,17 @@ def test_a_polygon_with_the_second_order_base_is_refused_at_the_configuration():
     text = TRIANGLE_TEXT.replace('order = "first-order"', 'order = "unicycle-second-order"')
     with pytest.raises(config.ConfigError, match="^plant.order: plant: the polygon's supervisor does not serve"):
         config.from_dict(__import__("tomllib").loads(text))
+
+
+def test_the_plant_is_named_by_kind_or_by_its_older_name_order():
+    """[plant] kind = "unicycle" (the name the unicycle issue gives) configures what order = "unicycle" does;
+    both at once, a bad kind and a unicycle key on another kind are refused naming the key given."""
+    by_kind = config.from_dict({"plant": {"kind": "unicycle", "camera": "fixed", "mount": [0.1, 0.0, -0.2]}})
+    by_order = config.from_dict({"plant": {"order": "unicycle", "camera": "fixed", "mount": [0.1, 0.0, -0.2]}})
+    assert by_kind.options == by_order.options == {"plant": "unicycle", "camera": "fixed", "mount": [0.1, 0.0, -0.2]}
+    with pytest.raises(config.ConfigError, match="^plant.order: the older name of plant.kind; give one of them"):
+        config.from_dict({"plant": {"kind": "unicycle", "order": "unicycle"}})
+    with pytest.raises(config.ConfigError, match='^plant.kind: expected "first-order" or "second-order" or'):
+        config.from_dict({"plant": {"kind": "tricycle"}})
+    with pytest.raises(config.ConfigError, match='^plant.camera: applies to the unicycle only \\(plant.kind = '):
+        config.from_dict({"plant": {"kind": "second-order", "camera": "fixed"}})
