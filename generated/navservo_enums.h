@@ -75,7 +75,7 @@ typedef enum {
 /* Their names, by position: static const char *names[] = {NAV_METRIC_NAMES}; */
 #define NAV_METRIC_NAMES "identity", "image"
 
-/* LAW: nf, nf-paper, ibvs-current, ibvs-desired, ibvs-mean, pbvs */
+/* LAW: nf, nf-paper, ibvs-current, ibvs-desired, ibvs-mean, pbvs, polar */
 typedef enum {
     NAV_LAW_NF = 0,
     NAV_LAW_NF_PAPER = 1,
@@ -83,11 +83,12 @@ typedef enum {
     NAV_LAW_IBVS_DESIRED = 3,
     NAV_LAW_IBVS_MEAN = 4,
     NAV_LAW_PBVS = 5,
-    NAV_N_LAW = 6
+    NAV_LAW_POLAR = 6,
+    NAV_N_LAW = 7
 } nav_law_kind;
 /* Their names, by position: static const char *names[] = {NAV_LAW_NAMES}; */
-#define NAV_LAW_NAMES "nf", "nf-paper", "ibvs-current", "ibvs-desired", "ibvs-mean", "pbvs"
-#define NAV_LAW_LIST(X) X(nf) X(nf_paper) X(ibvs_current) X(ibvs_desired) X(ibvs_mean) X(pbvs)
+#define NAV_LAW_NAMES "nf", "nf-paper", "ibvs-current", "ibvs-desired", "ibvs-mean", "pbvs", "polar"
+#define NAV_LAW_LIST(X) X(nf) X(nf_paper) X(ibvs_current) X(ibvs_desired) X(ibvs_mean) X(pbvs) X(polar)
 
 /* ESTIMATOR: frame, ekf */
 typedef enum {
@@ -121,7 +122,7 @@ typedef enum {
 /* Their names, by position: static const char *names[] = {NAV_SIM_RES_NAMES}; */
 #define NAV_SIM_RES_NAMES "reason", "t", "error", "steps", "rejected", "evals", "phi", "one_minus_phi", "min_one_minus_phi", "x0", "x1", "x2", "x3", "x4", "x5"
 
-/* CMP_RES: reason, t, error, path_length, steps, evals, x0, x1, x2, x3, x4, x5 */
+/* CMP_RES: reason, t, error, path_length, steps, evals, x0, x1, x2, x3, x4, x5, reversals */
 typedef enum {
     NAV_CMP_RES_REASON = 0,
     NAV_CMP_RES_T = 1,
@@ -135,10 +136,11 @@ typedef enum {
     NAV_CMP_RES_X3 = 9,
     NAV_CMP_RES_X4 = 10,
     NAV_CMP_RES_X5 = 11,
-    NAV_N_CMP_RES = 12
+    NAV_CMP_RES_REVERSALS = 12,
+    NAV_N_CMP_RES = 13
 } nav_cmp_res_kind;
 /* Their names, by position: static const char *names[] = {NAV_CMP_RES_NAMES}; */
-#define NAV_CMP_RES_NAMES "reason", "t", "error", "path_length", "steps", "evals", "x0", "x1", "x2", "x3", "x4", "x5"
+#define NAV_CMP_RES_NAMES "reason", "t", "error", "path_length", "steps", "evals", "x0", "x1", "x2", "x3", "x4", "x5", "reversals"
 
 /* how a run is limited and measured (the simulator's and the camera loop's): filled by name from Python (navservo.registry.nav_run_limits) */
 typedef struct {
@@ -196,20 +198,31 @@ typedef struct {
 /* Its members as X(member, kind, enumeration prefix or NONE), kind DOUBLE, LONG, BOOL or ENUM. */
 #define NAV_SERVO_OPTIONS_FIELDS(X) X(law, ENUM, LAW) X(estimator, ENUM, ESTIMATOR) X(plant, ENUM, PLANT) X(camera, ENUM, VIEW) X(mount_theta, DOUBLE, NONE) X(mount_x, DOUBLE, NONE) X(mount_y, DOUBLE, NONE) X(metric, ENUM, METRIC) X(inertia, DOUBLE, NONE) X(gain, DOUBLE, NONE) X(damping, DOUBLE, NONE) X(umax, DOUBLE, NONE) X(hold, DOUBLE, NONE) X(delay, LONG, NONE) X(noise, DOUBLE, NONE) X(substeps, LONG, NONE) X(metric_scale, DOUBLE, NONE)
 
-/* when a sampled camera-loop run has settled or is stopped: filled by name from Python (navservo.registry.nav_loop_options) */
+/* when a sampled camera-loop run has settled or is stopped, and the true unicycle: filled by name from Python (navservo.registry.nav_loop_options) */
 typedef struct {
     double settle;            /* how long a run must stay within tol to have converged, s (0: the first frame within) */
     double stop_after;        /* "stopped": at rest waiting for frames longer than this, s (0: never) */
     double progress_window;   /* "no progress": the least pose error did not fall fast enough over windows this long, s (0: never) */
+    double true_mount_theta;  /* the true unicycle's mount (theta, x, y) (the servo's options hold the model's) */
+    double true_mount_x;      /* its x */
+    double true_mount_y;      /* its y */
+    double speed_gain;        /* the true unicycle's (v, omega) over the commanded: its wheels' radius over the model's (1: exact) */
 } nav_loop_options;
 /* Its members as X(member, kind, enumeration prefix or NONE), kind DOUBLE, LONG, BOOL or ENUM. */
-#define NAV_LOOP_OPTIONS_FIELDS(X) X(settle, DOUBLE, NONE) X(stop_after, DOUBLE, NONE) X(progress_window, DOUBLE, NONE)
+#define NAV_LOOP_OPTIONS_FIELDS(X) X(settle, DOUBLE, NONE) X(stop_after, DOUBLE, NONE) X(progress_window, DOUBLE, NONE) X(true_mount_theta, DOUBLE, NONE) X(true_mount_x, DOUBLE, NONE) X(true_mount_y, DOUBLE, NONE) X(speed_gain, DOUBLE, NONE)
 
 /* The numbers of navservo/registry.py's constants(). */
 #define NAV_K_MIN 3.5
+#define NAV_POLAR_K_RHO 3.0
+#define NAV_POLAR_K_ALPHA 8.0
+#define NAV_POLAR_K_BETA -1.5
+#define NAV_LAWS_FIRST_ORDER 63
+#define NAV_LAWS_SECOND_ORDER 63
+#define NAV_LAWS_UNICYCLE 69
+#define NAV_LAWS_UNICYCLE_SECOND_ORDER 0
 
 /* The lists above, as JSON (the extension's ENUMS). */
-#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"SERVO\":[\"ok\",\"predicted\",\"waiting\",\"singular\",\"uncertain\"],\"PLANT\":[\"first-order\",\"second-order\",\"unicycle\",\"unicycle-second-order\"],\"VIEW\":[\"onboard\",\"fixed\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"]}"
+#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"SERVO\":[\"ok\",\"predicted\",\"waiting\",\"singular\",\"uncertain\"],\"PLANT\":[\"first-order\",\"second-order\",\"unicycle\",\"unicycle-second-order\"],\"VIEW\":[\"onboard\",\"fixed\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\",\"polar\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\",\"reversals\"]}"
 
 /* Work array sizes large enough for every generated function. */
 #define NAV_MAX_W 143

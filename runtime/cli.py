@@ -116,7 +116,7 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from navservo import compare
+    from navservo import compare, registry
 
     t0 = time.perf_counter()
     controller = compare.default_controller()
@@ -139,8 +139,9 @@ def cmd_compare(args) -> int:
             print(f"navservo compare: {args.config}: {exc}", file=sys.stderr)
             return 2
     limits.update({k: v for k, v in (("time_limit", args.time_limit), ("settle", args.settle)) if v is not None})
+    plants = args.plant or list(registry.SERVO_PLANTS)
     result = compare.compare(controller, args.n, seed=args.seed, workers=args.workers, progress=not args.quiet,
-                             scheduler=args.scheduler, **limits)
+                             scheduler=args.scheduler, plants=plants, **limits)
     paths = compare.write_all(controller, result, args.out)
     print(result.to_markdown(perturbations=["none"]), end="")
     found = result.example()
@@ -403,6 +404,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "from a pilot of the nominal rows); a tenth of it waiting at rest is \"stopped\", a fifth "
                         "in which its least error does not fall fast enough to reach the tolerance in time "
                         "\"no progress\"")
+    c.add_argument("--plant", action="append", choices=registry.IMAGE_SERVO_PLANTS, default=None,
+                   help="a plant to run, repeatable (default: first-order and second-order); unicycle: a "
+                        "differential-drive base with its camera on board at the axle, the laws that drive it (nf, "
+                        "ibvs-current, polar) and its perturbations \"mount 2 deg\" and \"speed gain +10%%\"")
     c.add_argument("--settle", type=seconds(False), default=None, metavar="SECONDS",
                    help="a sampled run has converged once within tolerance this long (default: 1; 0: the first "
                         "frame within); --time-limit and --settle override [compare] of CONFIG.toml")

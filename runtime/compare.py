@@ -28,8 +28,8 @@ from .controller import EdgeController
 from .geometry import Camera, Edge, geometry_vector, pose_from_image, sense
 from .options import Options, plant_members
 from .parallel import Progress, run_jobs
-from .registry import SERVO_PLANTS as PLANTS
-from .registry import Law
+from .registry import IMAGE_SERVO_PLANTS as PLANTS
+from .registry import SERVO_PLANTS, Law
 from .results import Trajectory, provenance, staged, write_atomic
 from .simulate import random_starts
 
@@ -37,7 +37,7 @@ RESULTS = list(registry.COMPARE_RESULTS)
 REASONS = list(registry.END_REASONS)
 COLUMNS = ("controller", "plant", "perturbation", "n", "success_rate", "left_view_rate", "stall_rate",
            "singular_rate", "diverged_rate", "time_limit_rate", "stopped_rate", "no_progress_rate", "median_time",
-           "p95_time", "median_path_length")
+           "p95_time", "median_path_length", "median_reversals")
 #: The laws of the comparison by name (see navservo.registry.LAWS).
 LAWS: dict[str, Law] = {law.name: law for law in registry.LAWS}
 #: The rows of the comparison: a law with the pose estimator it runs on camera frames (a single
@@ -95,7 +95,9 @@ PILOT_LIMITS = Limits(BASE.t_max)
 class Perturbation:
     """What differs from the nominal loop: the model's focal length and feature spacing
     (as factors of the true ones), image noise sigma (image units), the camera rate in Hz
-    (None: continuous), a delay in frames, and a limit on the command's norm (None: none)."""
+    (None: continuous), a delay in frames, a limit on the command's norm (None: none); and the
+    unicycle's: its camera turned by ``mount`` radians on the mount, unknown to the law, and its
+    wheels ``speed`` times the model's (the true (v, omega) over the commanded)."""
 
     name: str
     focal: float = 1.0
@@ -104,6 +106,16 @@ class Perturbation:
     rate: float | None = None
     delay: int = 0
     umax: float | None = None
+    mount: float = 0.0
+    speed: float = 1.0
+
+    @property
+    def unicycle_only(self) -> bool:
+        """Whether it perturbs what only a unicycle has (its mount, its wheels)."""
+        return self.mount != 0.0 or self.speed != 1.0
+
+    def applies(self, plant: str) -> bool:
+        return plant in registry.UNICYCLES or not self.unicycle_only
 
     @property
     def tolerance(self) -> float:
@@ -136,7 +148,14 @@ PERTURBATIONS = {p.name: p for p in [
     Perturbation("noise 0.001", rate=CAMERA_RATE, noise=1e-3),
     Perturbation("noise 0.003", rate=CAMERA_RATE, noise=3e-3),
     Perturbation("noise 0.01", rate=CAMERA_RATE, noise=1e-2),
+    Perturbation("mount 2 deg", mount=float(np.radians(2.0))),
+    Perturbation("speed gain +10%", speed=1.1),
 ]}
+
+
+def drives(law: str, plant: str) -> bool:
+    """Whether ``law`` (a key of VARIANTS) drives ``plant`` (registry.LAWS' plants)."""
+    return plant in LAWS[VARIANTS[law][0]].plants
 
 
 @dataclass
@@ -187,7 +206,8 @@ class Loop:
         q = x[:m, :3].copy()
         phi, omp, _ = self.controller.evaluate(q)
         return Trajectory(t=t[:m].copy(), q=q, z=sense(self.controller.camera, self.controller.edge, q), phi=phi,
-                          u=u[:m].copy(), one_minus_phi=omp, converged=reason == "converged",
+                          u=u[:m, :registry.PLANT_INPUTS[self.plant]].copy(), one_minus_phi=omp,
+                          converged=reason == "converged",
                           final_error=float(r["error"]), reason=reason, plant=self.plant,
                           qdot=x[:m, 3:].copy() if self.plant == "second-order" else None, steps=int(r["steps"]),
                           evaluations=int(r["evals"]), path_length=float(r["path_length"]),
@@ -227,9 +247,13 @@ def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
         raise ValueError(f"controller: expected a navservo.EdgeController, got {type(controller).__name__}")
     _checks.choice(law, "law", VARIANTS)
     _checks.choice(plant, "plant", PLANTS)
+    if not drives(law, plant):
+        raise ValueError(f"law: {law!r} does not drive the {plant} plant")
     if isinstance(perturbation, str):
         _checks.choice(perturbation, "perturbation", PERTURBATIONS)
         perturbation = PERTURBATIONS[perturbation]
+    if not perturbation.applies(plant):
+        raise ValueError(f"perturbation: {perturbation.name!r} perturbs a unicycle, not the {plant} plant")
     camera, edge = perturbation.model(controller.camera, controller.edge)
     zstar = controller.goal_image
     qstar = pose_from_image(camera, edge, zstar)
@@ -246,7 +270,8 @@ def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
                rtol=float(SETTINGS["rtol"]), atol=float(SETTINGS["atol"]), h0=float(SETTINGS["h0"]),
                scale=float(controller.compiled.scale))
     loop = dict(settle=float(limits.settle), stop_after=float(limits.stop_after),
-                progress_window=float(limits.progress_window))
+                progress_window=float(limits.progress_window), true_mount_theta=float(perturbation.mount),
+                true_mount_x=0.0, true_mount_y=0.0, speed_gain=float(perturbation.speed))
     return Loop(law, plant, perturbation, controller, believed.compiled.function, controller.compiled.geometry,
                 geometry_vector(camera, edge), believed.compiled.goal_input, np.array(zstar), np.array(qstar),
                 controller.goal, servo, run, loop)
@@ -279,6 +304,7 @@ class Comparison:
         res, why = self.outcomes[key], self.reasons(key)
         ok = why == "converged"
         t, path = res[ok, RESULTS.index("t")], res[ok, RESULTS.index("path_length")]
+        turns = res[ok, RESULTS.index("reversals")]
         rate = {name: float(np.mean(why == name)) for name in REASONS}
         def pct(a, q):
             return (float(np.percentile(a, q)) if len(a) else float("nan"))
@@ -287,7 +313,8 @@ class Comparison:
                 "stall_rate": rate["stalled"], "singular_rate": rate["singular"],
                 "diverged_rate": rate["diverged"], "time_limit_rate": rate["time limit"] + rate["step limit"],
                 "stopped_rate": rate["stopped"], "no_progress_rate": rate["no progress"],
-                "median_time": pct(t, 50), "p95_time": pct(t, 95), "median_path_length": pct(path, 50)}
+                "median_time": pct(t, 50), "p95_time": pct(t, 95), "median_path_length": pct(path, 50),
+                "median_reversals": pct(turns, 50)}
 
     def table(self) -> list[dict]:
         return [self.row(key) for key in self.outcomes]
@@ -297,15 +324,19 @@ class Comparison:
 
     def to_markdown(self, perturbations=None) -> str:
         """The table as Markdown: success and failure rates in %, times and paths of the successes."""
+        rows = [r for r in self.table() if perturbations is None or r["perturbation"] in perturbations]
+        turns = any(r["plant"] in registry.UNICYCLES for r in rows)     # a unicycle's direction reversals
         head = ("| controller | plant | perturbation | n | success % | left view % | stalled % | singular % | "
-                "time limit % | stopped % | no progress % | median time | p95 time | median path |\n"
-                "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n")
+                "time limit % | stopped % | no progress % | median time | p95 time | median path |"
+                + (" median reversals |" if turns else "") + "\n"
+                "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+                + ("---:|" if turns else "") + "\n")
         lines = [f"| {r['controller']} | {r['plant']} | {r['perturbation']} | {r['n']} | "
                  f"{100 * r['success_rate']:.1f} | {100 * r['left_view_rate']:.1f} | {100 * r['stall_rate']:.1f} | "
                  f"{100 * r['singular_rate']:.1f} | {100 * r['time_limit_rate']:.1f} | {100 * r['stopped_rate']:.1f} | "
                  f"{100 * r['no_progress_rate']:.1f} | {r['median_time']:.3g} | {r['p95_time']:.3g} | "
-                 f"{r['median_path_length']:.3g} |"
-                 for r in self.table() if perturbations is None or r["perturbation"] in perturbations]
+                 f"{r['median_path_length']:.3g} |" + (f" {r['median_reversals']:.3g} |" if turns else "")
+                 for r in rows]
         return head + "\n".join(lines) + "\n"
 
     def example(self):
@@ -324,7 +355,7 @@ class Comparison:
         return None
 
 
-def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=None, plants=PLANTS,
+def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=None, plants=SERVO_PLANTS,
             perturbations=None, box=None, workers: int = 2, progress=None, scheduler=None,
             time_limit: float | None = None, settle: float = SETTLE) -> Comparison:
     """Run every law on every plant under every perturbation from the same n seeded starts.
@@ -341,12 +372,18 @@ def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=No
     n = int(n)
     if n < 1:
         raise ValueError(f"n: must be at least 1, got {n}")
-    laws = list(VARIANTS) if laws is None else list(laws)
+    plants = list(plants)
+    for plant in plants:
+        _checks.choice(plant, "plants", PLANTS)
+    laws = [law for law in VARIANTS if any(drives(law, plant) for plant in plants)] if laws is None else list(laws)
     perturbations = list(PERTURBATIONS) if perturbations is None else list(perturbations)
     for law in laws:
         _checks.choice(law, "laws", VARIANTS)
     for pert in perturbations:
         _checks.choice(pert, "perturbations", PERTURBATIONS)
+    for law in laws:
+        if not any(drives(law, plant) for plant in plants):
+            raise ValueError(f"laws: {law!r} drives none of the plants {', '.join(plants)}")
     fixed = None if time_limit is None else Limits.of(time_limit, settle)
     Limits.of(1.0, settle)                                   # settle checked before any work
     rng = np.random.default_rng(seed)
@@ -362,8 +399,8 @@ def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=No
         starts[plant][:, 6] = rng.integers(0, 2**52, n)
     limits = {plant: fixed for plant in plants} if fixed else _pilot(controller, laws, plants, starts, settle,
                                                                      workers, progress, scheduler)
-    loops = [make_loop(controller, law, plant, pert, limits[plant])
-             for plant in plants for pert in perturbations for law in laws]
+    loops = [make_loop(controller, law, plant, pert, limits[plant]) for plant in plants for pert in perturbations
+             for law in laws if drives(law, plant) and PERTURBATIONS[pert].applies(plant)]
     step = Progress("compare", n * len(loops), progress)
     results = run_jobs([(starts[loop.plant], loop.runner()) for loop in loops], len(RESULTS), workers, step,
                        scheduler)
@@ -377,7 +414,8 @@ def _pilot(controller: EdgeController, laws, plants, starts: dict, settle: float
     of each law (on a single frame: in continuous time the filtered rows equal it) from the first
     PILOT starts, within PILOT_LIMITS.  A plant where no law converged keeps PILOT_LIMITS' time."""
     base = sorted({VARIANTS[law][0] for law in laws}, key=list(LAWS).index)
-    loops = [make_loop(controller, law, plant, "none", PILOT_LIMITS) for plant in plants for law in base]
+    loops = [make_loop(controller, law, plant, "none", PILOT_LIMITS) for plant in plants for law in base
+             if drives(law, plant)]
     step = Progress("compare: pilot of the nominal rows", sum(min(PILOT, len(starts[lp.plant])) for lp in loops),
                     progress)
     results = run_jobs([(starts[lp.plant][:PILOT], lp.runner()) for lp in loops], len(RESULTS), workers, step,
@@ -516,7 +554,7 @@ class PolygonComparison:
             f"{seconds(r['p95_time'])} |" for r in self.table()) + "\n"
 
 
-def compare_polygon(hybrid, n: int = 2000, *, seed: int = 0, laws=None, plants=PLANTS, workers: int = 2,
+def compare_polygon(hybrid, n: int = 2000, *, seed: int = 0, laws=None, plants=SERVO_PLANTS, workers: int = 2,
                     progress=None, scheduler=None) -> PolygonComparison:
     """The hybrid servo (continuous control) against each single-edge law of ``laws`` (default: every
     law, single-frame pose) on the goal edge alone, nominally, from n seeded starts uniform over
@@ -529,9 +567,11 @@ def compare_polygon(hybrid, n: int = 2000, *, seed: int = 0, laws=None, plants=P
     if not isinstance(hybrid, HybridController):
         raise ValueError(f"hybrid: expected a navservo.HybridController, got {type(hybrid).__name__}")
     n = _checks.whole(n, "n", 1)
-    laws = list(LAWS) if laws is None else list(laws)
+    laws = [law for law in LAWS if any(drives(law, plant) for plant in plants)] if laws is None else list(laws)
     for law in laws:
         _checks.choice(law, "laws", LAWS)
+    for plant in plants:
+        _checks.choice(plant, "plants", SERVO_PLANTS)
     goal_edge = hybrid.palette[hybrid.goal_edge]
     rng = np.random.default_rng(seed)
     starts, seen, reasons, times = {}, {}, {}, {}
@@ -541,7 +581,7 @@ def compare_polygon(hybrid, n: int = 2000, *, seed: int = 0, laws=None, plants=P
         starts[plant][:, :s.shape[1]] = s
         starts[plant][:, 6] = rng.integers(0, 2**52, n)
         seen[plant] = goal_edge.visible(s[:, :3])
-    loops = [make_loop(goal_edge, law, plant) for plant in plants for law in laws]
+    loops = [make_loop(goal_edge, law, plant) for plant in plants for law in laws if drives(law, plant)]
     step = Progress("compare-polygon: single-edge laws", sum(int(seen[lp.plant].sum()) for lp in loops), progress)
     results = run_jobs([(starts[lp.plant][seen[lp.plant]], lp.runner()) for lp in loops], len(RESULTS), workers, step,
                        scheduler)

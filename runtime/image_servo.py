@@ -58,8 +58,9 @@ class ImageServo:
         "pbvs", ...), with the controller's gain where the law has none.
     plant : {"first-order", "second-order", "unicycle"}
         Velocity commands, torques (``step`` then needs the velocity ``qdot``), or a differential-drive
-        base's (v, omega) (law "nf" only: the navigation function's gradient projected on the admissible
-        directions, as ``simulate(..., plant="unicycle")``; the "Unicycle" page says what it guarantees).
+        base's (v, omega) (laws "nf": the navigation function's gradient projected on the admissible
+        directions, as ``simulate(..., plant="unicycle")``, the "Unicycle" page says what it guarantees;
+        "ibvs-current" and "polar", the comparison's baselines).
     camera, mount
         The unicycle's camera ("onboard" or "fixed") and mount (theta, x, y), as ``simulate``'s.
     damping : float or None
@@ -112,8 +113,9 @@ class ImageServo:
         _checks.choice(law, "law", tuple(_LAWS))
         _checks.choice(plant, "plant", PLANTS)
         plant_options = Options.make(plant=plant, camera=camera, mount=mount)   # camera, mount: the unicycle's
-        if plant in registry.UNICYCLES and law != "nf":
-            raise ValueError(f"law: the unicycle's image servo runs law 'nf' only, got {law!r}")
+        if plant not in _LAWS[law].plants:
+            drive = ", ".join(name for name, spec in _LAWS.items() if plant in spec.plants)
+            raise ValueError(f"law: {law!r} does not drive the {plant} plant (its laws: {drive})")
         if isinstance(controller, HybridController):
             controller.require_plant(plant)
         palette = controller.palette

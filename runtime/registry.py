@@ -25,13 +25,14 @@ class Law:
     - damping qdot + b (second order), e the law's error signal and b its acceleration
     feedforward (zero but for image-space laws), computed by C ``law_<name>``.  gain None: the
     controller's own gain (its gain rule: the slowest local rate at the goal is 1); k None: the
-    problem's exponent of phi."""
+    problem's exponent of phi; plants: the plants it drives (the unicycle's laws command (v, omega))."""
 
     name: str
     gain: float | None
     damping: float
     description: str
     k: float | None = None
+    plants: tuple = ("first-order", "second-order")
 
 
 #: How a run ends: the ``reason`` code of every compiled loop's results, by position.
@@ -60,9 +61,10 @@ SECOND_ORDER_PLANTS = tuple(plant for plant, (state, _) in PLANT_COLUMNS.items()
 PLANT_INPUTS = {plant: len(columns[1]) for plant, columns in PLANT_COLUMNS.items()}
 #: The differential-drive bases: kinematic (velocity inputs), and with mass and rotational inertia.
 UNICYCLES = ("unicycle", "unicycle-second-order")
-#: The plants the camera loop, the comparison and the robot serve: the fully actuated ones.
+#: The fully actuated plants: those the robot serves and the comparison runs by default.
 SERVO_PLANTS = PLANTS[:2]
-#: The plants the image servo serves (C: nav_servo_serves): those, and the kinematic unicycle (its (v, omega)).
+#: The plants the image servo and the comparison's camera loop serve (C: nav_servo_serves): those, and the
+#: kinematic unicycle.
 IMAGE_SERVO_PLANTS = (*SERVO_PLANTS, "unicycle")
 #: Where the unicycle's camera is, by position: riding on the base (the body fixed in the world), or fixed
 #: (the body rides on the base).  C: the generated navservo_unicycle_onboard, navservo_unicycle_fixed.
@@ -77,14 +79,23 @@ LAWS = (
     Law("nf", None, 2.0, "navservo's navigation-function law in the controller's metric; the image metric "
         "(default): u = -G^-1 L^T grad_z phi / (1 - phi) at the estimated pose, G = L^T L + m S, L = dz/dq, "
         "S = diag(1, 1/l^2, 1/l^2), so that nearly z' = -grad_z phi / (1 - phi); second order the damped "
-        "mechanical system of kinetic energy q'^T G q'/2 on the barrier potential -log(1 - phi)"),
+        "mechanical system of kinetic energy q'^T G q'/2 on the barrier potential -log(1 - phi); the unicycle's "
+        "(v, omega) = -(B^T G B)^-1 B^T grad phi / (1 - phi), the metric gradient projected on its admissible "
+        "directions (q' = B(q) (v, omega))", plants=("first-order", "second-order", "unicycle")),
     Law("nf-paper", 1.0, 1.0, "the paper's navigation function (M = I, k = 4), u = -grad phi / (1 - phi) at "
         "the estimated pose (tau = the same - K_d qdot second order)", k=4.0),
-    Law("ibvs-current", 1.0, 2.0, "IBVS, u = -L^-1 (z - z*), L at the estimated pose"),
+    Law("ibvs-current", 1.0, 2.0, "IBVS, u = -L^-1 (z - z*), L at the estimated pose; the unicycle's (v, omega) = "
+        "-(L B)^+ (z - z*), what a user tries first", plants=("first-order", "second-order", "unicycle")),
     Law("ibvs-desired", 1.0, 2.0, "IBVS, u = -L*^-1 (z - z*), L at the goal"),
     Law("ibvs-mean", 1.0, 2.0, "IBVS, u = -((L + L*)/2)^-1 (z - z*)"),
     Law("pbvs", 1.0, 2.0, "PBVS, u = -(q^ - q^*), the pose from c^-1 of the image"),
+    Law("polar", 1.0, 0.0, "the unicycle's polar-coordinates posture law (Aicardi, Casalino, Bicchi & Balestrino "
+        "1995; Corke's \"driving to a pose\"): v = k_rho rho, omega = k_alpha alpha + k_beta beta (reversing where "
+        "the goal is behind) on the base's posture from c^-1 of the image, gains POLAR_GAINS",
+        plants=("unicycle",)),
 )
+#: The polar law's (k_rho, k_alpha, k_beta), per second: Corke's, with k_rho > 0, k_beta < 0, k_alpha > k_rho.
+POLAR_GAINS = (3.0, 8.0, -1.5)
 #: How the camera loop estimates the pose from a measured image (C: estimate_frame, ...).
 ESTIMATORS = ("frame", "ekf")
 
@@ -163,11 +174,18 @@ SERVO_OPTIONS = Options("nav_servo_options", "the image servo's law, estimator a
     Field("metric_scale", "double", "the model body's length scale: l of the image metric's S = diag(1, 1/l^2, 1/l^2)"),
 ))
 #: The camera loop's own options, for sampled runs (seconds; 0: off).
-LOOP_OPTIONS = Options("nav_loop_options", "when a sampled camera-loop run has settled or is stopped", (
+LOOP_OPTIONS = Options("nav_loop_options", "when a sampled camera-loop run has settled or is stopped, and the true "
+                       "unicycle", (
     Field("settle", "double", "how long a run must stay within tol to have converged, s (0: the first frame within)"),
     Field("stop_after", "double", "\"stopped\": at rest waiting for frames longer than this, s (0: never)"),
     Field("progress_window", "double", "\"no progress\": the least pose error did not fall fast enough over "
           "windows this long, s (0: never)"),
+    Field("true_mount_theta", "double", "the true unicycle's mount (theta, x, y) (the servo's options hold the "
+          "model's)"),
+    Field("true_mount_x", "double", "its x"),
+    Field("true_mount_y", "double", "its y"),
+    Field("speed_gain", "double", "the true unicycle's (v, omega) over the commanded: its wheels' radius over "
+          "the model's (1: exact)"),
 ))
 #: Every options struct, by its C name.
 OPTIONS = {o.c_name: o for o in (LIMITS, SIM_OPTIONS, SERVO_OPTIONS, LOOP_OPTIONS)}
@@ -175,7 +193,8 @@ OPTIONS = {o.c_name: o for o in (LIMITS, SIM_OPTIONS, SERVO_OPTIONS, LOOP_OPTION
 SIM_RESULTS = ("reason", "t", "error", "steps", "rejected", "evals", "phi", "one_minus_phi",
                "min_one_minus_phi", "x0", "x1", "x2", "x3", "x4", "x5")
 #: The camera loop's result vector, by position.
-COMPARE_RESULTS = ("reason", "t", "error", "path_length", "steps", "evals", "x0", "x1", "x2", "x3", "x4", "x5")
+COMPARE_RESULTS = ("reason", "t", "error", "path_length", "steps", "evals", "x0", "x1", "x2", "x3", "x4", "x5",
+                   "reversals")
 
 
 #: phi is a navigation function for exponents k > K_MIN = 7/2 (C: NAV_K_MIN; _checks.exponent checks it for
@@ -183,9 +202,16 @@ COMPARE_RESULTS = ("reason", "t", "error", "path_length", "steps", "evals", "x0"
 K_MIN = 3.5
 
 
+def law_plants(plant: str) -> int:
+    """The laws that drive ``plant``, as bits by LAWS' position (C: NAV_LAWS_<PLANT>)."""
+    return sum(1 << i for i, law in enumerate(LAWS) if plant in law.plants)
+
+
 def constants() -> dict[str, float]:
     """Every number rendered into C as ``NAV_<name>``."""
-    return {"K_MIN": K_MIN}
+    k_rho, k_alpha, k_beta = POLAR_GAINS
+    return {"K_MIN": K_MIN, "POLAR_K_RHO": k_rho, "POLAR_K_ALPHA": k_alpha, "POLAR_K_BETA": k_beta,
+            **{f"LAWS_{c_name(plant).upper()}": law_plants(plant) for plant in PLANTS}}
 
 
 def c_name(name: str) -> str:

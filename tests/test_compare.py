@@ -136,7 +136,9 @@ def test_compare_command_writes_table_and_figures(tmp_path):
         assert (tmp_path / name).stat().st_size > 500, name
     with open(tmp_path / "comparison.csv") as f:
         rows = list(csv.DictReader(f))
-    assert len(rows) == len(C.VARIANTS) * 2 * len(C.PERTURBATIONS)
+    planar = [law for law in C.VARIANTS if C.drives(law, "first-order")]
+    perts = [p for p in C.PERTURBATIONS.values() if p.applies("first-order")]
+    assert len(rows) == len(planar) * 2 * len(perts) and len(perts) == len(C.PERTURBATIONS) - 2
     if "example:" in run.stdout:
         assert (tmp_path / "example.png").stat().st_size > 5_000
 
@@ -234,7 +236,8 @@ def test_polygon_comparison_counts_starts_the_goal_edge_cannot_see(tmp_path):
         rows = list(csv.DictReader(f))
     assert tuple(rows[0]) == C.POLYGON_COLUMNS
     assert {(row["controller"], row["plant"]) for row in rows} == \
-        {(c, p) for c in (C.HYBRID, *C.LAWS) for p in ("first-order", "second-order")}
+        {(c, p) for c in (C.HYBRID, *C.LAWS) for p in ("first-order", "second-order")
+         if c == C.HYBRID or C.drives(c, p)}
     for row in rows:
         unseen = float(row["goal_edge_not_in_view"])
         assert 0.2 < unseen < 0.8                      # starts uniform where *some* edge is in view
@@ -384,7 +387,7 @@ def test_the_time_limit_is_fifty_times_the_fastest_nominal_median():
     ctrl = C.default_controller()
     laws = ["nf", "pbvs", "pbvs-ekf"]
     result = C.compare(ctrl, 30, seed=3, laws=laws, perturbations=["none"], progress=False)
-    for plant in C.PLANTS:
+    for plant in C.SERVO_PLANTS:
         medians = []
         for law in ("nf", "pbvs"):
             res = C.make_loop(ctrl, law, plant, "none", C.Limits(3000.0)).run(result.starts[plant])
@@ -499,12 +502,57 @@ def test_compare_from_a_config_runs_its_problem(tmp_path):
     assert rows[1].startswith("nf,first-order,none,10,") and any(r.startswith("nf-paper,") for r in rows)
 
 
-def test_a_camera_loop_of_the_unicycle_is_refused_not_run(ctrl_image):
-    """Was a segfault: the camera loop's plant reads no parameters, and the unicycle's flow dereferenced them."""
+def test_a_camera_loop_of_the_second_order_base_is_refused_not_run(ctrl_image):
+    """The camera loop runs the kinematic unicycle (its true plant reads the true mount); the second-order base,
+    which it does not serve, is refused by the servo before any run (the unicycle's loop was a segfault once)."""
     import dataclasses
 
     loop = C.make_loop(ctrl_image, "nf", "first-order")
     x0 = np.zeros((1, 7))
     x0[0, :3] = (0.1, 0.3, 4.0)
-    with pytest.raises(ValueError, match="servo: law, metric, plant: .*the servo.s plants: first and second order"):
-        dataclasses.replace(loop, servo=dict(loop.servo, plant="unicycle")).run(x0)
+    with pytest.raises(ValueError, match="servo: law, metric, plant: .*does not drive the plant"):
+        dataclasses.replace(loop, servo=dict(loop.servo, plant="unicycle-second-order")).run(x0)
+
+
+def test_the_unicycle_comparison_runs_the_laws_that_drive_it():
+    """compare(plants=["unicycle"]) runs nf, ibvs-current and polar (single frame and filtered) under the
+    unicycle's perturbations too; the projected nf never leaves the view without noise, and polar counts its
+    reversals; the default comparison of the fully actuated plants has neither polar nor those perturbations."""
+    ctrl = C.default_controller()
+    perts = ["none", "30 Hz", "mount 2 deg", "speed gain +10%"]
+    result = C.compare(ctrl, 12, plants=["unicycle"], perturbations=perts, time_limit=40.0, progress=False)
+    laws = ["nf", "ibvs-current", "polar", "nf-ekf", "ibvs-current-ekf", "polar-ekf"]
+    assert set(result.outcomes) == {(law, "unicycle", p) for law in laws for p in perts}
+    rows = {(r["controller"], r["perturbation"]): r for r in result.table()}
+    assert all(rows[("nf", p)]["left_view_rate"] == 0 for p in perts)
+    assert rows[("polar", "none")]["left_view_rate"] > 0.3       # it turns the camera away from the landmark
+    planar = C.compare(ctrl, 2, perturbations=["none"], time_limit=5.0, progress=False)
+    assert {law for law, _, _ in planar.outcomes} == {law for law in C.VARIANTS if not law.startswith("polar")}
+    with pytest.raises(ValueError, match="laws: 'polar' drives none of the plants first-order"):
+        C.compare(ctrl, 2, laws=["polar"], plants=["first-order"])
+    with pytest.raises(ValueError, match="perturbation: 'mount 2 deg' perturbs a unicycle, not the first-order"):
+        C.make_loop(ctrl, "nf", "first-order", "mount 2 deg")
+    with pytest.raises(ValueError, match="law: 'pbvs' does not drive the unicycle plant"):
+        C.make_loop(ctrl, "pbvs", "unicycle")
+    with pytest.raises(ValueError, match="plants: must be one of"):
+        C.compare(ctrl, 2, plants=["unicycle-second-order"])
+
+
+@pytest.mark.parametrize("mount, speed", [(0.0, 1.1), (float(np.radians(2.0)), 1.0)])
+def test_the_true_unicycle_runs_its_own_mount_and_wheels(mount, speed):
+    """Under "speed gain" and "mount" the base the camera rides on runs speed x the commanded (v, omega) with its
+    camera turned by mount on the mount, unknown to the law: each recorded frame is the exact arc of the last
+    command so perturbed from the frame before (navservo.unicycle.hold)."""
+    ctrl = C.default_controller()
+    pert = C.Perturbation("test", rate=30.0, mount=mount, speed=speed)
+    loop = C.make_loop(ctrl, "polar", "unicycle", pert, C.Limits.of(5.0))
+    x0 = np.array([0.0, 0.1, 4.0, 0, 0, 0, 7.0])
+    tr = loop.trajectory(x0)
+    assert tr.u.shape[1] == 2 and len(tr.t) > 60
+    for i in range(1, 60):
+        expected = nv.unicycle.hold(tr.q[i - 1], speed * tr.u[i], 1 / 30, mount=(mount, 0.0, 0.0))
+        np.testing.assert_allclose(tr.q[i], expected, rtol=0, atol=1e-12)
+    signs = np.sign(tr.u[1:, 0])
+    signs = signs[signs != 0]
+    reversals = loop.run(x0[None])[0, C.RESULTS.index("reversals")]
+    assert reversals == np.count_nonzero(np.diff(signs)), (reversals, signs)

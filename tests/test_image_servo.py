@@ -641,14 +641,14 @@ def test_the_image_servo_runs_polygons_up_to_the_c_servos_size():
 
 
 def test_the_compiled_servo_refuses_what_it_does_not_serve_on_the_unicycle(ctrl_image):
-    """nav_servo_setup (what Python's servo calls) refuses the second-order base and a law other than the
-    navigation function's on the unicycle, as nav_servo_init does, and serves the unicycle's nf law."""
+    """nav_servo_setup (what Python's servo calls) refuses the second-order base and a law that does not drive
+    the unicycle, as nav_servo_init does, and serves the unicycle's nf law."""
     from navservo import _ext, compare
 
     loop = compare.make_loop(ctrl_image, "nf", "first-order")
     options = dict(loop.servo, plant="unicycle", hold=1 / 30)
     for bad in (dict(plant="unicycle-second-order"), dict(law="pbvs")):
-        with pytest.raises(ValueError, match="ImageServo: law, metric, plant: .*unicycle with law nf"):
+        with pytest.raises(ValueError, match="ImageServo: law, metric, plant: .*does not drive the plant"):
             _ext.ImageServo(loop.function, dict(options, **bad), loop.model, loop.goal, loop.zstar, loop.qstar)
     _ext.ImageServo(loop.function, options, loop.model, loop.goal, loop.zstar, loop.qstar)
 
@@ -688,10 +688,12 @@ def test_the_c_unicycle_example_agrees_with_python_bit_for_bit(unicycle_example,
 
 
 def test_the_unicycle_servo_refuses_what_it_does_not_serve(ctrl_image, tmp_path, c_build):
-    """The image servo runs the navigation function's law on the kinematic unicycle and names what it refuses:
-    another law, the unicycle's camera or mount on a fully actuated plant, a mount not finite, an unknown camera,
-    the second-order base (Python), and the same in C (NAV_SERVO_E_LAW, NAV_SERVO_E_PLANT)."""
-    for kwargs, message in ((dict(plant="unicycle", law="pbvs"), "law: the unicycle's image servo runs law 'nf'"),
+    """The image servo runs the laws that drive the kinematic unicycle and names what it refuses: another law
+    (and the unicycle's polar law on a fully actuated plant), the unicycle's camera or mount on a fully actuated
+    plant, a mount not finite, an unknown camera, the second-order base (Python), and the same in C
+    (NAV_SERVO_E_LAW, NAV_SERVO_E_PLANT)."""
+    for kwargs, message in ((dict(plant="unicycle", law="pbvs"), "law: 'pbvs' does not drive the unicycle plant"),
+                            (dict(law="polar"), "law: 'polar' does not drive the first-order plant"),
                             (dict(camera="fixed"), "camera: applies to the unicycle only"),
                             (dict(plant="second-order", mount=(0.1, 0.0, 0.0)), "mount: applies to the unicycle only"),
                             (dict(plant="unicycle", mount=(0.0, np.nan, 0.0)), "mount: must be finite"),
@@ -712,7 +714,7 @@ int main(void) {
                           .inertia = 0.002, .plant = NAV_PLANT_UNICYCLE, .rate = 30.0, .substeps = 8};
     static nav_servo s;
     printf("%d", nav_servo_init(&s, &p));
-    p.law = NAV_LAW_IBVS_CURRENT;
+    p.law = NAV_LAW_PBVS;
     printf(" %d", nav_servo_init(&s, &p));
     p.law = NAV_LAW_NF, p.camera = (nav_view_kind)7;
     printf(" %d", nav_servo_init(&s, &p));
@@ -726,3 +728,38 @@ int main(void) {
     exe = build_c(program, c_build, tmp_path / "unicycle_init")
     codes = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60).stdout.split()
     assert codes == ["0", "-15", "-21", "-21", "-15"], codes
+
+
+def _polar_by_hand(q, goal, mount=(0.0, 0.0, 0.0)):
+    """The polar law (Corke's driving to a pose, gains registry.POLAR_GAINS) computed here from the base's
+    posture: the goal's frame with X forward, Y to the left."""
+    k_rho, k_alpha, k_beta = nv.registry.POLAR_GAINS
+    psi, b, a = nv.unicycle.posture(q, goal, mount=mount)[0]
+    x, y = a, -b
+    wrap = lambda angle: (angle + np.pi) % (2 * np.pi) - np.pi     # noqa: E731
+    alpha, v = wrap(np.arctan2(-y, -x) - psi), k_rho * np.hypot(x, y)
+    if abs(alpha) > np.pi / 2:            # the goal behind: drive backward, the heading turned around
+        psi, v = psi + np.pi, -v
+        alpha = wrap(np.arctan2(-y, -x) - psi)
+    return np.array([v, k_alpha * alpha + k_beta * wrap(-psi - alpha)])
+
+
+def test_the_polar_baseline_is_the_posture_law_computed_by_hand(ctrl_image):
+    """The servo's polar law on the unicycle, from a frame of an exact model, commands what the polar-coordinates
+    posture law computes from the base's posture (forward where the goal is ahead, reversing where it is behind),
+    and the IBVS baseline the least-squares (v, omega) of L B against the image error."""
+    mount = (0.05, 0.02, -0.1)
+    starts = [*visible_states(ctrl_image, 12, seed=3), (0.1, 0.2, 2.0), (-0.2, 0.3, 1.5)]   # the last: goal behind
+    servo = nv.ImageServo(ctrl_image, 30.0, plant="unicycle", law="polar", mount=mount)
+    ibvs = nv.ImageServo(ctrl_image, 30.0, plant="unicycle", law="ibvs-current", mount=mount)
+    signs = set()
+    for q in starts:
+        servo.reset(), ibvs.reset()
+        z = nv.sense(ctrl_image.camera, ctrl_image.edge, q)
+        u = servo.step(z, 0.0)
+        np.testing.assert_allclose(u, _polar_by_hand(q, ctrl_image.goal, mount), rtol=1e-9, atol=1e-12)
+        signs.add(np.sign(u[0]))
+        M = ctrl_image.image_space(q).L[0] @ nv.unicycle.field(q, mount=mount)
+        expected = -np.linalg.lstsq(M, z - ctrl_image.goal_image, rcond=None)[0]
+        np.testing.assert_allclose(ibvs.step(z, 0.0), expected, rtol=1e-8, atol=1e-12)
+    assert signs == {-1.0, 1.0}                       # both branches of the law were checked

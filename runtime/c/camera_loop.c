@@ -27,10 +27,42 @@ typedef struct {
     nav_servo servo;                      /* the law, its estimator and its state (servo.c) */
     unsigned long long rng;               /* the noise stream */
     nav_limits limits;
+    nav_plant_params truth;               /* the true plant's parameters (the unicycle's true mount) */
+    double u[3];                          /* the command at the last state the law saw (continuous) */
+    double v_sign;                        /* the unicycle's last direction of travel (0: none yet) */
+    long reversals;                       /* how often it changed */
     nav_work work;
 } nav_loop_ctx;
 
 static int second_order(const nav_loop_ctx *c) { return SERVO(plant) == NAV_PLANT_SECOND_ORDER; }
+static int unicycle(const nav_loop_ctx *c) { return SERVO(plant) == NAV_PLANT_UNICYCLE; }
+
+/* The command the true plant runs: the unicycle's (v, omega) scaled by its speed gain (its wheels). */
+static void true_command(const nav_loop_ctx *c, const double *u, double *ut)
+{
+    for (int i = 0; i < 3; ++i) ut[i] = unicycle(c) ? LOOP(speed_gain) * u[i] : u[i];
+}
+
+/* Count a change of the unicycle's direction of travel under the command u. */
+static void count_reversal(nav_loop_ctx *c, const double *u)
+{
+    double sign = u[0] > 0 ? 1 : u[0] < 0 ? -1 : 0;
+    if (!unicycle(c) || sign == 0) return;
+    if (c->v_sign != 0 && sign != c->v_sign) c->reversals++;
+    c->v_sign = sign;
+}
+
+/* The distance the unicycle's base travels from state a to state b (a chord of its path, in the world for the
+ * camera on board, in the camera's frame for the fixed one); the body origin's, nav_step_length, otherwise. */
+static double step_length(nav_loop_ctx *c, const double *a, const double *b)
+{
+    static const nav_fn BASE[NAV_N_VIEW] = {navservo_unicycle_base_onboard, navservo_unicycle_base_fixed};
+    if (!unicycle(c)) return nav_step_length(c->p->dims, a, b);
+    double pa[3], pb[3];
+    nav_call(&c->work, BASE[c->truth.camera], a, c->p->truth, c->truth.mount, pa, NULL, NULL, NULL);
+    nav_call(&c->work, BASE[c->truth.camera], b, c->p->truth, c->truth.mount, pb, NULL, NULL, NULL);
+    return hypot(pb[1] - pa[1], pb[2] - pa[2]);
+}
 
 /* The true image of state q; 0 if q is outside V. */
 static int camera_sees(nav_loop_ctx *c, const double *q, double *z)
@@ -71,11 +103,13 @@ static int command(nav_loop_ctx *c, const double *zm, const double *qdot, double
 static int rhs(void *ctx, const double *x, double *dx)
 {
     nav_loop_ctx *c = ctx;
-    double z[3], u[3];
+    double z[3], u[3], ut[3];
     if (!camera_sees(c, x, z)) return NAV_END_LEFT_VIEW;
     int s = command(c, z, x + 3, u);
     if (s != NAV_LAW_OK) return s == NAV_LAW_SINGULAR ? NAV_END_SINGULAR : NAV_END_LEFT_VIEW;
-    NAV_PLANTS[SERVO(plant)].flow(c->p->dims, NULL, x, u, dx);
+    memcpy(c->u, u, sizeof c->u);
+    true_command(c, u, ut);
+    NAV_PLANTS[SERVO(plant)].flow(c->p->dims, &c->truth, x, ut, dx);
     return 0;
 }
 
@@ -97,12 +131,14 @@ static void finish(nav_loop_ctx *c, double *res, int reason, double t, const dou
     res[NAV_CMP_RES_STEPS] = steps;
     res[NAV_CMP_RES_EVALS] = c->servo.evals;
     for (int i = 0; i < 6; ++i) res[NAV_CMP_RES_X0 + i] = x[i];
+    res[NAV_CMP_RES_REVERSALS] = (double)c->reversals;
 }
 
-/* The command part of a state derivative: u itself (first order) or qddot (second order). */
+/* The command part of a state derivative: u itself (first order), qddot (second order), or the unicycle's
+ * (v, omega, 0) at the last state the law saw. */
 static const double *applied(const nav_loop_ctx *c, const double *dx)
 {
-    return second_order(c) ? dx + c->p->dims->nq : dx;
+    return unicycle(c) ? c->u : second_order(c) ? dx + c->p->dims->nq : dx;
 }
 
 static void run_continuous(nav_loop_ctx *c, double *x, nav_record *r, double *res)
@@ -113,6 +149,7 @@ static void run_continuous(nav_loop_ctx *c, double *x, nav_record *r, double *re
     long steps = 0;
     memset(k, 0, sizeof k);
     int s = rhs(c, x, k[0]);
+    count_reversal(c, c->u);
     keep(r, 0, x, applied(c, k[0]), 1);
     for (;;) {
         int end = s == NAV_END_SINGULAR ? NAV_END_SINGULAR : nav_verdict(&c->limits, t, x, steps);
@@ -124,9 +161,10 @@ static void run_continuous(nav_loop_ctx *c, double *x, nav_record *r, double *re
         if (failed) { blocked = failed; h *= 0.25; continue; }    /* a stage left V or met a singular L */
         if (!(err <= 1)) { h *= nav_shrink(err, 5); continue; }
         t += h;
-        path += nav_step_length(d, x, xn);
+        path += step_length(c, x, xn);
         for (int i = 0; i < n; ++i) x[i] = xn[i];
         memcpy(k[0], k[6], sizeof k[0]);
+        count_reversal(c, c->u);          /* the last stage is at xn (first same as last) */
         ++steps;
         keep(r, t, x, applied(c, k[0]), 0);
         h *= nav_grow(err, 5);
@@ -215,8 +253,12 @@ static void run_sampled(nav_loop_ctx *c, double *x, nav_record *r, double *res)
         int waiting = (s == NAV_SERVO_WAITING || s == NAV_SERVO_UNCERTAIN)
                       && (!second_order(c) || nav_scaled_norm(d, x + d->nq, d->nq, RUN(scale)) <= RUN(tol));
         st.resting = !waiting ? -1 : st.resting < 0 ? t : st.resting;
-        int in = nav_hold_period(&NAV_PLANTS[SERVO(plant)], NULL, d, inside, c, x, u, T,
-                                 nav_substeps(SERVO(substeps)), xs, &path);
+        double ut[3];
+        true_command(c, u, ut);
+        count_reversal(c, u);
+        if (unicycle(c)) path += fabs(ut[0]) * T;       /* the arc's length */
+        int in = nav_hold_period(&NAV_PLANTS[SERVO(plant)], &c->truth, d, inside, c, x, ut, T,
+                                 nav_substeps(SERVO(substeps)), xs, unicycle(c) ? NULL : &path);
         memcpy(x, xs, sizeof xs);
         ++steps;
         t += T;
@@ -234,7 +276,8 @@ long nav_camera_loop(const nav_loop_problem *p, const double *x0, nav_record *r,
     c.limits = (nav_limits){.dims = p->dims, .goal_q = p->goal_q, .tol = p->run->tol, .t_max = p->run->t_max,
                             .max_steps = (double)p->run->max_steps, .diverged_at = NAV_DIVERGED_AT,
                             .second_order = second_order(&c), .scale = p->run->scale};
-    if (p->servo->plant == NAV_PLANT_UNICYCLE) return NAV_SERVO_E_LAW;   /* its true plant is not built here yet */
+    c.truth = (nav_plant_params){.camera = p->servo->camera, .geometry = p->truth,
+                                 .mount = {p->loop->true_mount_theta, p->loop->true_mount_x, p->loop->true_mount_y}};
     int err = nav_servo_setup(&c.servo, p->fn, p->model, p->goal, p->zstar, p->qstar, p->servo);
     if (err) return err;
     memcpy(x, x0, nx * sizeof *x0);       /* x0 = (q, qdot, noise seed) */

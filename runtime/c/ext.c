@@ -380,7 +380,8 @@ static PyObject *py_camera_loop(PyObject *self, PyObject *const *args, Py_ssize_
         PyErr_SetString(PyExc_ValueError, "t: samples are kept for a single trajectory only");
         return NULL;
     }
-    nav_loop_problem p = {.dims = &NAV_PLANAR, .fn = fn, .truth = v[1].buf, .model = v[2].buf, .goal = v[3].buf, .zstar = v[4].buf,
+    nav_loop_problem p = {.dims = servo.plant == NAV_PLANT_UNICYCLE ? &NAV_UNICYCLE : &NAV_PLANAR, .fn = fn,
+                          .truth = v[1].buf, .model = v[2].buf, .goal = v[3].buf, .zstar = v[4].buf,
                           .qstar = v[5].buf, .goal_q = v[6].buf, .servo = &servo, .run = &run, .loop = &loop};
     long count = 0;
     Py_BEGIN_ALLOW_THREADS

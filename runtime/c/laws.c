@@ -109,5 +109,90 @@ static int law_pbvs(nav_servo *s, const double *zm, const double *qh, const doub
     return NAV_LAW_OK;
 }
 
+/* the polar law drives the unicycle only (nav_unicycle_command) */
+static int law_polar(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *e, double *b)
+{
+    (void)s, (void)zm, (void)qh, (void)qdot, (void)e, (void)b;
+    return NAV_LAW_UNUSABLE;
+}
+
+/* ---- the unicycle's laws: the command (v, omega, 0) itself ---- */
+
+/* nf: u = -gain (B^T G B)^-1 B^T grad phi / (1 - phi) (nav_unicycle_descent, the simulator's) */
+static int unicycle_nf(nav_servo *s, const double *qh, double *u)
+{
+    nav_plant_params pp = nav_servo_plant_params(s);
+    nav_unicycle_metric m = {.image = s->opt.metric == NAV_METRIC_IMAGE, .inertia = s->opt.inertia,
+                             .far_inertia = s->far_inertia, .scale = s->opt.metric_scale};
+    double phi, omp, d[2];
+    s->evals++;
+    s->certified = 1;
+    int st = nav_unicycle_descent(&s->work, s->fn, qh, s->model, s->goal, &m, &pp, &phi, &omp, d);
+    if (st <= 0) return st == 0 ? NAV_LAW_UNUSABLE : NAV_LAW_SINGULAR;
+    u[0] = -s->opt.gain * d[0] / omp;
+    u[1] = -s->opt.gain * d[1] / omp;
+    return NAV_LAW_OK;
+}
+
+/* ibvs-current: u = -gain (L B)^+ (z - z*), L and B at the estimated pose (least squares: the image error's
+ * part the admissible directions can move) */
+static int unicycle_ibvs(nav_servo *s, const double *zm, const double *qh, double *u)
+{
+    nav_plant_params pp = nav_servo_plant_params(s);
+    double L[9], B[6], M[6] = {0}, A[3] = {0}, b[2] = {0};
+    interaction(s, qh, L);
+    nav_unicycle_field(&pp, qh, B);
+    s->evals++;
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 2; ++j)
+            for (int k = 0; k < 3; ++k) M[2 * i + j] += L[3 * i + k] * B[2 * k + j];
+    for (int i = 0; i < 3; ++i) {
+        double r = zm[i] - s->zstar[i];
+        A[0] += M[2 * i] * M[2 * i], A[1] += M[2 * i] * M[2 * i + 1], A[2] += M[2 * i + 1] * M[2 * i + 1];
+        b[0] += M[2 * i] * r, b[1] += M[2 * i + 1] * r;
+    }
+    double det = A[0] * A[2] - A[1] * A[1];
+    if (!(det > NAV_ADMISSIBLE_CANCEL * A[0] * A[2] && isfinite(det))) return NAV_LAW_SINGULAR;
+    u[0] = -s->opt.gain * (A[2] * b[0] - A[1] * b[1]) / det;
+    u[1] = -s->opt.gain * (A[0] * b[1] - A[1] * b[0]) / det;
+    return NAV_LAW_OK;
+}
+
+/* polar: the posture law on the base's pose relative to its goal pose, (heading psi, lateral b, forward a) from
+ * the generated posture, in the goal's frame X = a (forward), Y = -b (to the left): rho = |(X, Y)|, alpha =
+ * the goal's bearing from the heading, beta = -psi - alpha; v = k_rho rho, omega = k_alpha alpha + k_beta beta,
+ * each angle in (-pi, pi]; where the goal is behind (|alpha| > pi/2) the base reverses: the same law on the
+ * heading psi + pi, v = -k_rho rho (Corke, "Robotics, Vision and Control", driving to a pose) */
+static int unicycle_polar(nav_servo *s, const double *qh, double *u)
+{
+    static const nav_fn POSTURE[NAV_N_VIEW] = {navservo_unicycle_posture_onboard, navservo_unicycle_posture_fixed};
+    nav_plant_params pp = nav_servo_plant_params(s);
+    double mg[6] = {pp.mount[0], pp.mount[1], pp.mount[2], s->qstar[0], s->qstar[1], s->qstar[2]}, p[3], J[9];
+    nav_call(&s->work, POSTURE[pp.camera], qh, s->model, mg, p, J, NULL, NULL);
+    s->evals++;
+    double X = p[2], Y = -p[1], psi = p[0], rho = hypot(X, Y), v = NAV_POLAR_K_RHO * rho;
+    double alpha = remainder(atan2(-Y, -X) - psi, 2 * M_PI);
+    if (fabs(alpha) > M_PI / 2) {
+        psi += M_PI, v = -v;
+        alpha = remainder(atan2(-Y, -X) - psi, 2 * M_PI);
+    }
+    double beta = remainder(-psi - alpha, 2 * M_PI);
+    if (!(isfinite(v) && isfinite(alpha) && isfinite(beta))) return NAV_LAW_UNUSABLE;
+    u[0] = s->opt.gain * v;
+    u[1] = s->opt.gain * (NAV_POLAR_K_ALPHA * alpha + NAV_POLAR_K_BETA * beta);
+    return NAV_LAW_OK;
+}
+
+int nav_unicycle_command(nav_servo *s, const double *zm, const double *qh, double *u)
+{
+    u[2] = 0;
+    switch (s->opt.law) {
+    case NAV_LAW_NF: return unicycle_nf(s, qh, u);
+    case NAV_LAW_IBVS_CURRENT: return unicycle_ibvs(s, zm, qh, u);
+    case NAV_LAW_POLAR: return unicycle_polar(s, qh, u);
+    default: return NAV_LAW_UNUSABLE;
+    }
+}
+
 #define NAV_LAW_ENTRY(name) law_##name,
 const nav_law_fn NAV_LAWS[NAV_N_LAW] = {NAV_LAW_LIST(NAV_LAW_ENTRY)};

@@ -11,46 +11,32 @@ int nav_servo_serves(nav_plant_kind plant)
 {
     return plant == NAV_PLANT_FIRST_ORDER || plant == NAV_PLANT_SECOND_ORDER || plant == NAV_PLANT_UNICYCLE;
 }
-/* Whether the servo runs this law on this plant: every law on the fully actuated ones, the navigation
- * function's on the unicycle. */
+/* Whether the servo runs this law on this plant (registry.LAWS' plants: NAV_LAWS_<PLANT>). */
 static int serves_law(nav_law_kind law, nav_plant_kind plant)
 {
-    return nav_servo_serves(plant) && (plant != NAV_PLANT_UNICYCLE || law == NAV_LAW_NF);
+    unsigned long laws = plant == NAV_PLANT_FIRST_ORDER ? NAV_LAWS_FIRST_ORDER
+                       : plant == NAV_PLANT_SECOND_ORDER ? NAV_LAWS_SECOND_ORDER
+                       : plant == NAV_PLANT_UNICYCLE ? NAV_LAWS_UNICYCLE : 0;
+    return nav_servo_serves(plant) && (unsigned)law < NAV_N_LAW && (laws >> law & 1u);
 }
 
-/* What the model plant reads (the unicycle's camera and mount, the model's geometry) and its dimensions. */
-static nav_plant_params plant_params(const nav_servo *s)
+nav_plant_params nav_servo_plant_params(const nav_servo *s)
 {
     return (nav_plant_params){.camera = OPT(camera), .mount = {OPT(mount_theta), OPT(mount_x), OPT(mount_y)},
                               .geometry = s->model};
 }
 static const nav_dims *dims(const nav_servo *s) { return unicycle(s) ? &NAV_UNICYCLE : &NAV_PLANAR; }
 
-/* The unicycle's law at qh: u = (v, omega, 0) = -gain (B^T G B)^-1 B^T grad phi / (1 - phi) (nav_unicycle_descent,
- * the simulator's), limited to umax. */
-static int unicycle_law(nav_servo *s, const double *qh, double *u)
-{
-    nav_plant_params pp = plant_params(s);
-    nav_unicycle_metric m = {.image = OPT(metric) == NAV_METRIC_IMAGE, .inertia = OPT(inertia),
-                             .far_inertia = s->far_inertia, .scale = OPT(metric_scale)};
-    double phi, omp, d[2];
-    s->evals++;
-    s->certified = 1;
-    int st = nav_unicycle_descent(&s->work, s->fn, qh, s->model, s->goal, &m, &pp, &phi, &omp, d);
-    if (st <= 0) return st == 0 ? NAV_LAW_UNUSABLE : NAV_LAW_SINGULAR;
-    u[0] = -OPT(gain) * d[0] / omp;
-    u[1] = -OPT(gain) * d[1] / omp;
-    u[2] = 0;
-    nav_limit(u, 2, OPT(umax));
-    return NAV_LAW_OK;
-}
-
 int nav_servo_law(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *u)
 {
     double e[3], b[3] = {0};
     s->certified = 0;
     s->damping = OPT(damping);
-    if (unicycle(s)) return unicycle_law(s, qh, u);
+    if (unicycle(s)) {
+        int st = nav_unicycle_command(s, zm, qh, u);
+        if (st == NAV_LAW_OK) nav_limit(u, 2, OPT(umax));
+        return st;
+    }
     int st = NAV_LAWS[OPT(law)](s, zm, qh, qdot, e, b);
     if (st != NAV_LAW_OK) return st;
     if (!second_order(s)) {
@@ -118,7 +104,7 @@ static int robustly_inside(void *ctx, const double *x)
 static int is_step(nav_servo *s, const double *qh, const double *u, const double *z0, double depth0)
 {
     double x[NAV_MAX_X], z[3], v, depth[3], vis, ze = s->model[0] * s->model[NAV_PREPARED_TAN_ALPHA], turn, move;
-    nav_plant_params pp = plant_params(s);
+    nav_plant_params pp = nav_servo_plant_params(s);
     const nav_plant *plant = &NAV_PLANTS[unicycle(s) ? NAV_PLANT_UNICYCLE : NAV_PLANT_FIRST_ORDER];
     if (unicycle(s)) {                    /* the arc's end (the planar body's: T u exactly) */
         plant->hold(dims(s), &pp, qh, u, OPT(hold), x);
@@ -158,7 +144,7 @@ static int command_at(nav_servo *s, const double *zm, const double *qh, const do
         if (!second_order(s)) bound_step(s, qh, u);
         double x0[NAV_MAX_X] = {qh[0], qh[1], qh[2], 0, 0, 0};
         if (second_order(s)) for (int i = 0; i < 3; ++i) x0[3 + i] = qdot[i];
-        nav_plant_params pp = plant_params(s);
+        nav_plant_params pp = nav_servo_plant_params(s);
         nav_hold_check h = {.plant = &NAV_PLANTS[OPT(plant)], .params = &pp, .dims = dims(s), .certificate = certificate,
                             .ctx = s,
                             .hold = OPT(hold), .substeps = nav_substeps(OPT(substeps)), .umax = OPT(umax),
@@ -187,7 +173,7 @@ static void advance(nav_servo *s)
     }
     if (unicycle(s)) {                    /* the arc from the estimate (a command is held only once there is one) */
         double x[NAV_MAX_X];
-        nav_plant_params pp = plant_params(s);
+        nav_plant_params pp = nav_servo_plant_params(s);
         if (s->u[0] != 0 || s->u[1] != 0) NAV_PLANTS[NAV_PLANT_UNICYCLE].hold(&NAV_UNICYCLE, &pp, s->q, s->u, T, x);
         for (int i = 0; i < 3; ++i) d[i] = s->u[0] != 0 || s->u[1] != 0 ? x[i] - s->q[i] : 0;
     }
@@ -381,7 +367,7 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p)
     problem pr;
     int err = check_problem(p, &fn);
     if (err) return err;
-    if (!((unsigned)p->law < NAV_N_LAW && (unsigned)p->metric < NAV_N_METRIC && serves_law(p->law, p->plant)))
+    if (!((unsigned)p->metric < NAV_N_METRIC && serves_law(p->law, p->plant)))
         return NAV_SERVO_E_LAW;
     if (!((unsigned)p->camera < NAV_N_VIEW && finite_all(p->mount, 3))) return NAV_SERVO_E_PLANT;
     if (!(isfinite(p->gain) && p->gain > 0 && isfinite(p->inertia) && p->inertia > 0 && isfinite(p->damping)
@@ -462,8 +448,8 @@ const char *nav_servo_message(int code)
     case NAV_SERVO_E_K: return "k: must be finite and exceed 7/2";
     case NAV_SERVO_E_BLOWUP: return "blowup: no compiled navigation function has this blow-up";
     case NAV_SERVO_E_LAW:
-        return "law, metric, plant: not one of the compiled ones (the servo's plants: first and second order, and "
-               "the unicycle with law nf)";
+        return "law, metric, plant: not one of the compiled ones, or a law that does not drive the plant (the "
+               "servo's plants: first and second order, and the unicycle with laws nf, ibvs-current and polar)";
     case NAV_SERVO_E_PLANT: return "camera, mount: the unicycle's camera must be onboard or fixed, its mount finite";
     case NAV_SERVO_E_GAIN: return "gain, inertia: must be finite and positive; damping, umax: finite and >= 0";
     case NAV_SERVO_E_RATE: return "rate: must be finite and positive, and substeps from 1 to NAV_MAX_SUBSTEPS";

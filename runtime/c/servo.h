@@ -406,6 +406,12 @@ double nav_gain_rule(const double *J, const double *ystar, const double *slope, 
  * rate at that gain. */
 double nav_sampled_gain(double gain, double fastest, double rate);
 
+/* The unicycle's law (nf, ibvs-current or polar, by s->opt.law) at the image zm and the pose qh estimated from
+ * it: its command u = (v, omega, 0), not yet limited; NAV_LAW_OK, or why there is none. */
+int nav_unicycle_command(nav_servo *s, const double *zm, const double *qh, double *u);
+/* What the servo's model plant reads: the unicycle's camera and mount, the model's prepared geometry. */
+nav_plant_params nav_servo_plant_params(const nav_servo *s);
+
 /* The single-frame pose c^-1(zm) of the model; NAV_LAW_UNUSABLE outside I. */
 int nav_estimate_frame(nav_servo *s, const double *zm, double *qh);
 /* The law's command (velocity, or torque on the second-order plant) from the image zm, the pose qh
