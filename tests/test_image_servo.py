@@ -726,3 +726,27 @@ int main(void) {
     exe = build_c(program, c_build, tmp_path / "unicycle_init")
     codes = subprocess.run([str(exe)], capture_output=True, text=True, timeout=60).stdout.split()
     assert codes == ["0", "-15", "-21", "-21", "-15"], codes
+
+
+@pytest.mark.parametrize("delay", [0, 4])
+def test_a_polygons_unicycle_servo_predicts_the_pose_of_an_edge_it_has_not_seen(delay):
+    """The demo's triangle on the unicycle (camera onboard at a mount off the axle), exact model, frames delay
+    periods old: from a start where only edge 2 is in view the servo switches to the goal edge 0, and its pose
+    is the true pose at every frame.  Was off by 0.7 at the switch with delay 4: an edge not yet seen brought
+    its first frame to the present along arcs taken from the pose (0, 0, 0), the unicycle's arc depending on
+    the pose (the planar body's displacement does not)."""
+    from navservo.demo import demo_problem
+
+    hybrid, _ = demo_problem()
+    mount = (0.5, 0.3, -1.0)
+    servo = nv.ImageServo(hybrid, 30.0, plant="unicycle", delay=delay, mount=mount)
+    q, T = np.array([2.0813, -1.9330, 4.1347]), 1 / 30
+    assert [z is not None for z in _detections(hybrid, q)] == [False, False, True]
+    seen, modes = [q], set()
+    for k in range(120):
+        u = servo.step(_detections(hybrid, seen[max(0, k - delay)]), k * T)
+        assert servo.status == "ok" and np.abs(servo.pose - q).max() <= 1e-9, f"frame {k}"
+        modes.add(servo.mode)
+        q = nv.unicycle.hold(q, u, T, mount=mount)
+        seen.append(q)
+    assert modes == {0, 2}

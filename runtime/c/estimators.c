@@ -18,7 +18,7 @@ int nav_estimate_frame(nav_servo *s, const double *zm, double *qh)
 static int estimate_frame(nav_servo *s, const double *zm, const double *since, double *qh)
 {
     int st = nav_estimate_frame(s, zm, qh);
-    for (int i = 0; i < 3; ++i) qh[i] += since[i];
+    nav_servo_present(s, since, qh, qh);
     return st;
 }
 
@@ -120,7 +120,7 @@ static int estimate_ekf(nav_servo *s, const double *zm, const double *since, dou
         s->still++;
         for (int i = 0; i < 3; ++i) mean[i] = s->zsum[i] / s->still;
         int st = ekf_start(s, mean, sigma / sqrt((double)s->still), q0);
-        for (int i = 0; i < 3; ++i) qh[i] = q0[i] + since[i];
+        nav_servo_present(s, since, q0, qh);
         return st;
     }
     for (int i = 0; i < 3; ++i) q0[i] = qi[i] = s->q[i] - since[i];
@@ -153,7 +153,7 @@ static int estimate_ekf(nav_servo *s, const double *zm, const double *since, dou
         for (int i = 0; i < 9; ++i) X[i] = s->P[i] - KHP[i];
         for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) s->P[3 * i + j] = 0.5 * (X[3 * i + j] + X[3 * j + i]);
     }
-    for (int i = 0; i < 3; ++i) qh[i] = qi[i] + since[i];
+    nav_servo_present(s, since, qi, qh);
     return NAV_LAW_OK;
 }
 

@@ -185,20 +185,41 @@ static void advance(nav_servo *s)
         d[i] = second_order(s) ? T * s->v[i] + 0.5 * T * T * s->u[i] : T * s->u[i];
         if (second_order(s)) s->v[i] += T * s->u[i];
     }
-    if (unicycle(s)) {                    /* the arc from the estimate (a command is held only once there is one) */
+    int turning = unicycle(s) && (s->u[0] != 0 || s->u[1] != 0);
+    if (unicycle(s)) {                    /* the arc from the estimate; without one (a supervisor's command,
+                                           * nav_servo_hold), nav_servo_present replays it from the first frame */
         double x[NAV_MAX_X];
         nav_plant_params pp = plant_params(s);
-        if (s->u[0] != 0 || s->u[1] != 0) NAV_PLANTS[NAV_PLANT_UNICYCLE].hold(&NAV_UNICYCLE, &pp, s->q, s->u, T, x);
-        for (int i = 0; i < 3; ++i) d[i] = s->u[0] != 0 || s->u[1] != 0 ? x[i] - s->q[i] : 0;
+        if (turning && s->have_pose) NAV_PLANTS[NAV_PLANT_UNICYCLE].hold(&NAV_UNICYCLE, &pp, s->q, s->u, T, x);
+        for (int i = 0; i < 3; ++i) d[i] = turning && s->have_pose ? x[i] - s->q[i] : 0;
     }
     memmove(s->moved[1], s->moved[0], NAV_SERVO_MAX_DELAY * sizeof s->moved[0]);
     memcpy(s->moved[0], d, sizeof d);
-    if (d[0] != 0 || d[1] != 0 || d[2] != 0) s->still = 0;
+    memmove(s->held[1], s->held[0], NAV_SERVO_MAX_DELAY * sizeof s->held[0]);
+    memcpy(s->held[0], s->u, sizeof s->u);
+    if (d[0] != 0 || d[1] != 0 || d[2] != 0 || turning) s->still = 0;
     else if (s->still == 0) s->restart = 1;   /* at rest: the filter starts over from frames of this pose */
     if (s->have_pose) {
         for (int i = 0; i < 3; ++i) s->q[i] += d[i];
         NAV_ESTIMATORS[OPT(estimator)].predict(s);
     }
+}
+
+void nav_servo_present(nav_servo *s, const double *since, const double *q, double *qh)
+{
+    if (!unicycle(s)) {
+        for (int i = 0; i < 3; ++i) qh[i] = q[i] + since[i];
+        return;
+    }
+    double x[NAV_MAX_X] = {q[0], q[1], q[2]}, next[NAV_MAX_X];
+    nav_plant_params pp = plant_params(s);
+    for (int j = (int)OPT(delay) - 1; j >= 0; --j) {   /* the oldest period first */
+        const double *u = s->held[j];
+        if (u[0] != 0 || u[1] != 0) NAV_PLANTS[NAV_PLANT_UNICYCLE].hold(&NAV_UNICYCLE, &pp, x, u, OPT(hold), next);
+        else memcpy(next, x, 3 * sizeof *x);
+        for (int i = 0; i < 3; ++i) s->moved[j][i] = next[i] - x[i], x[i] = next[i];
+    }
+    memcpy(qh, x, 3 * sizeof *x);
 }
 
 /* Whether zm is an ordered triple inside the model's image. */
@@ -284,6 +305,7 @@ void nav_servo_reset(nav_servo *s)
     memset(s->q, 0, sizeof s->q);
     memset(s->P, 0, sizeof s->P);
     memset(s->moved, 0, sizeof s->moved);
+    memset(s->held, 0, sizeof s->held);
     memset(s->zsum, 0, sizeof s->zsum);
     s->still = 0;
     s->restart = 0;

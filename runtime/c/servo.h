@@ -155,6 +155,7 @@ typedef struct {
     double q[3];                          /* the pose estimate now (valid if have_pose) */
     double P[9];                          /* its covariance (the filter) */
     double moved[NAV_SERVO_MAX_DELAY + 1][3];   /* the model's displacement over each recent period */
+    double held[NAV_SERVO_MAX_DELAY + 1][3];    /* the command held over each recent period */
     double t;                             /* the last frame's timestamp */
     double zsum[3];                       /* the frames' sum while the body has not moved (the filter) */
     long still;                           /* how many frames that sum holds; 0 once the body moves */
@@ -406,6 +407,10 @@ double nav_gain_rule(const double *J, const double *ystar, const double *slope, 
  * rate at that gain. */
 double nav_sampled_gain(double gain, double fastest, double rate);
 
+/* The pose q a frame saw, `since` behind the present (the recent periods' displacements, as step sums them),
+ * brought to the present in qh (may be q): q + since; on the unicycle, whose arc depends on the pose, along the
+ * arcs of the commands held since, which become those periods' displacements. */
+void nav_servo_present(nav_servo *s, const double *since, const double *q, double *qh);
 /* The single-frame pose c^-1(zm) of the model; NAV_LAW_UNUSABLE outside I. */
 int nav_estimate_frame(nav_servo *s, const double *zm, double *qh);
 /* The law's command (velocity, or torque on the second-order plant) from the image zm, the pose qh
