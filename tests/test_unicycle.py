@@ -263,3 +263,16 @@ def test_field_arc_and_posture_agree_with_the_frames_composed_in_the_world(camer
         got = unicycle.base_pose(q, **plant)
         assert abs(np.angle(np.exp(1j * (got[0] - in_world[0])))) < 1e-12
         assert np.allclose(got[1:], in_world[1:], rtol=0, atol=1e-11)
+
+
+def test_the_polygons_supervisor_can_switch_on_the_unicycle_and_then_stalls():
+    """The page said the supervisor never switches on the unicycle; from this start (only edge 2 in view) the
+    demo's triangle switches once, to the goal edge 0, and stalls short of the goal there (the image servo
+    switches there too: test_image_servo.py)."""
+    from navservo.demo import demo_problem
+
+    hybrid, _ = demo_problem()
+    q0 = np.array([2.0813, -1.9330, 4.1347])
+    tr = nv.simulate(hybrid, q0, plant="unicycle", t_max=60)
+    assert [int(m) for m in (tr.mode[0], tr.mode[-1])] == [2, 0] and len(tr.switch_times) == 1
+    assert tr.reason == "stalled" and tr.final_error > 0.1

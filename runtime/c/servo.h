@@ -3,8 +3,8 @@
  * A dependency-free C API (libm only, no allocation): fill a nav_servo_params with the camera,
  * the edge, the goal and the law, nav_servo_init() a nav_servo you own (on the stack or static),
  * then once a frame call nav_servo_step() with the frame's measured feature coordinates and its
- * timestamp; it writes the command (a velocity, or a torque on the second-order plant) to hold
- * until the next frame.  Build and install the library libnavservo with CMake, then link it:
+ * timestamp; it writes the command (a velocity, a torque on the second-order plant, or a unicycle's
+ * (v, omega)) to hold until the next frame.  Build and install the library libnavservo with CMake, then link it:
  *
  *   cmake -S . -B build && cmake --build build && cmake --install build --prefix P
  *   cc your.c $(pkg-config --cflags navservo) $(pkg-config --libs --static navservo)   # PKG_CONFIG_PATH=P/lib/pkgconfig
@@ -31,7 +31,7 @@
  * Each frame: an estimator (estimators.c) gives the pose now from the frame (a frame d periods
  * old is brought to the present with the model plant's displacement under the commands already
  * sent); a law (laws.c) gives the command; a certified law's command (the navigation function's)
- * is bounded (first order: halved until, in a period, no feature's image moves more than NAV_SERVO_STEP
+ * is bounded (first order and the unicycle: halved until, in a period, no feature's image moves more than NAV_SERVO_STEP
  * image half-widths, and the body turns at most NAV_SERVO_STEP rad and moves at most NAV_SERVO_STEP times
  * its depth) and shortened until the model predicts, one period ahead, a state inside V at every substep
  * with the certificate (phi's order, or the second-order energy) not increased.  With an exact
@@ -193,7 +193,7 @@ void nav_servo_reset(nav_servo *s);
  * timestamp (seconds; the first frame's any finite t, then later than the last frame's: the time since is
  * rounded to whole periods 1 / rate, at least 1 and at most NAV_SERVO_MAX_PERIODS, each counted as one period
  * of the held command), qdot the velocity now (3 values; second-order plant; ignored, and may be NULL, for
- * the first order).  A finite z that is not an ordered triple inside the image counts as not detected.
+ * the first order and the unicycle).  A finite z that is not an ordered triple inside the image counts as not detected.
  * Writes the command to hold (3 values; the unicycle's (v, omega, 0)) to u and returns a NAV_SERVO_* status
  * (>= 0); or returns a NAV_SERVO_E_* (< 0: z not finite, t, qdot, overflow) and leaves u and the servo as they
  * were.  u may be
@@ -269,7 +269,7 @@ int nav_polygon_thresholds(int n, const int *parent, double margin, const double
  * -1 if no margin is finite (no edge can act). */
 int nav_polygon_choose(int n, const int *level, const double *threshold, const double *margin, int active);
 /* Edge servo e's margin at pose q: 1 - phi of its navigation function (qdot NULL, or the first-order
- * plant), or, second order with velocity qdot, how far its held law's energy E = gain U + kinetic
+ * plant or the unicycle), or, second order with velocity qdot, how far its held law's energy E = gain U + kinetic
  * (U = -log(1 - phi), the certificate nav_servo_step keeps) lies below the bound that keeps the edge in
  * view, in units of 1 - phi: (1 - phi) exp(-kinetic / gain).  NaN outside V (or not > 0).  Uses e's work
  * arrays only; e's state is unchanged. */
@@ -365,12 +365,13 @@ const char *nav_polygon_message(int code);
 int nav_servo_inertia(const nav_servo_params *p, double *inertia);
 /* The gain rule: the gain (per second) at which the slowest local rate of the law's flow at the goal is 1,
  * as for IBVS; the local rates are the eigenvalues of gain M Hess phi at the goal, M = G^-1 with
- * p->inertia (NAV_METRIC_IMAGE) or I (NAV_METRIC_IDENTITY).  On the first-order plant, held p->rate frames
+ * p->inertia (NAV_METRIC_IMAGE) or I (NAV_METRIC_IDENTITY).  On the first-order plant and the unicycle
+ * (velocity commands), held p->rate frames
  * a second, the gain is at most p->rate / (the fastest local rate at gain 1), so that one period moves the
  * fastest mode by at most its whole error (a zero-order hold is unstable past twice that): below the
  * goal's fastest local rate it is smaller.  This is the gain navservo's ImageServo holds
  * (EdgeController.sampled_gain).  Reads what nav_servo_inertia reads, the
- * metric, the plant, (first order) the rate and (image metric) the inertia, so call it after choosing the
+ * metric, the plant, (first order, unicycle) the rate and (image metric) the inertia, so call it after choosing the
  * inertia.  Writes *gain and returns 0, or returns the NAV_SERVO_E_* naming what is wrong (as
  * nav_servo_inertia; NAV_SERVO_E_LAW for the metric or plant, NAV_SERVO_E_GAIN for an inertia that is not
  * finite and positive, NAV_SERVO_E_RATE for a rate that is not) and leaves *gain alone.
