@@ -750,3 +750,29 @@ def test_a_polygons_unicycle_servo_predicts_the_pose_of_an_edge_it_has_not_seen(
         q = nv.unicycle.hold(q, u, T, mount=mount)
         seen.append(q)
     assert modes == {0, 2}
+
+
+@pytest.mark.parametrize("delay", [0, 2])
+def test_the_unicycles_filter_carries_its_covariance_along_the_arcs(ctrl_image, delay):
+    """The filter on the unicycle (camera onboard off the axle, noise 0.003, frames delay periods old) tracks the
+    pose as on the planar body: median error under 0.03 after the first frames, and a normalised error e^T P^-1 e
+    of median under 3 (its three degrees of freedom).  Was 0.9 to 1.6 in median error: the base's turn
+    turns the body's position in the camera frame, and the covariance was left unturned (predict, and the frame
+    moved back for the update)."""
+    mount, T = (0.3, 0.2, -0.5), 1 / 30
+    for i, start in enumerate(((-0.8244, -1.5987, 6.9947), (-1.393, 0.1191, 3.7563))):
+        rng = np.random.default_rng(i + 1)
+        servo = nv.ImageServo(ctrl_image, 30.0, plant="unicycle", mount=mount, delay=delay, noise=0.003)
+        q = np.array(start)
+        seen, errors, nees = [q], [], []
+        for k in range(300):
+            u = servo.step(nv.sense(ctrl_image.camera, ctrl_image.edge, seen[max(0, k - delay)])
+                           + rng.normal(0, 0.003, 3), k * T)
+            if k >= 30:
+                e = servo.pose - q
+                errors.append(np.abs(e).max())
+                nees.append(e @ np.linalg.solve(servo.covariance, e))
+            q = nv.unicycle.hold(q, u, T, mount=mount)
+            assert ctrl_image.visible(q), (start, k)
+            seen.append(q)
+        assert np.median(errors) < 0.03 and np.median(nees) < 3, (start, np.median(errors), np.median(nees))

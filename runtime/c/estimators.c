@@ -105,11 +105,38 @@ static int ekf_start(nav_servo *s, const double *zm, double sigma, double *q)
     return NAV_LAW_OK;
 }
 
+/* P = F P F^T for the unicycle's motion by d (sign +1) or back (-1): its arcs compose the pose with a motion fixed by
+ * the commands, the camera's (onboard: q' = M q turns q's position by d_theta) or the base's (fixed: q' = q M,
+ * whose position step turns with theta), so F = dq'/dq depends on d alone and a run of periods' is that of their
+ * summed displacement. */
+static void carry_covariance(nav_servo *s, const double *d, double sign)
+{
+    double F[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, Ft[9], FP[9], P[9] = {0};
+    if (s->opt.camera == NAV_VIEW_ONBOARD)
+        F[4] = F[8] = cos(d[0]), F[5] = -sin(sign * d[0]), F[7] = sin(sign * d[0]);
+    else F[3] = -sign * d[2], F[6] = sign * d[1];
+    nav_mat3_mul(F, s->P, FP);
+    nav_mat3_transpose(F, Ft);
+    nav_mat3_muladd(FP, Ft, P);
+    for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) s->P[3 * i + j] = 0.5 * (P[3 * i + j] + P[3 * j + i]);
+}
+
+/* The filter's pose q of the frame brought to the present (nav_servo_present), with the unicycle's covariance. */
+static void present_ekf(nav_servo *s, const double *since, const double *q, double *qh)
+{
+    nav_servo_present(s, since, q, qh);
+    if (s->opt.plant != NAV_PLANT_UNICYCLE) return;
+    double d[3] = {0, 0, 0};              /* the periods' displacements, as replayed */
+    for (int j = 0; j < (int)s->opt.delay; ++j) for (int i = 0; i < 3; ++i) d[i] += s->moved[j][i];
+    carry_covariance(s, d, 1);
+}
+
 /* An iterated extended Kalman filter on q with the known input: the servo moves the pose by the
- * model plant's displacement (predict grows the covariance by EKF_PROCESS^2 T I a period); the
- * measured image corrects it, z = c(q) + noise of the assumed sigma, relinearised at each
- * iterate (Gauss-Newton on the posterior), H = L = dz/dq at the pose the frame saw (the pose now
- * moved back).  It starts from one frame (ekf_start). */
+ * model plant's displacement (predict grows the covariance by EKF_PROCESS^2 T I a period, the
+ * unicycle's carried along its arc first); the measured image corrects it, z = c(q) + noise of the
+ * assumed sigma, relinearised at each iterate (Gauss-Newton on the posterior), H = L = dz/dq at the
+ * pose the frame saw (the pose now moved back, and the unicycle's covariance with it).  It starts
+ * from one frame (ekf_start). */
 static int estimate_ekf(nav_servo *s, const double *zm, const double *since, double *qh)
 {
     double sigma = fmax(s->opt.noise, 1e-9), q0[3], qi[3], qlast[3], z[3], L[9], K[9], X[9];
@@ -120,11 +147,12 @@ static int estimate_ekf(nav_servo *s, const double *zm, const double *since, dou
         s->still++;
         for (int i = 0; i < 3; ++i) mean[i] = s->zsum[i] / s->still;
         int st = ekf_start(s, mean, sigma / sqrt((double)s->still), q0);
-        nav_servo_present(s, since, q0, qh);
+        present_ekf(s, since, q0, qh);
         return st;
     }
     for (int i = 0; i < 3; ++i) q0[i] = qi[i] = s->q[i] - since[i];
     int updated = 0;
+    if (s->opt.plant == NAV_PLANT_UNICYCLE) carry_covariance(s, since, -1);    /* P of the pose the frame saw */
     for (int it = 0; it < EKF_ITERATIONS; ++it) {
         double r[3], Li[9], Ki[9], next[3], step = 0;
         nav_call(&s->work, navservo_interaction, qi, s->model, NULL, z, Li, NULL, NULL);
@@ -153,12 +181,13 @@ static int estimate_ekf(nav_servo *s, const double *zm, const double *since, dou
         for (int i = 0; i < 9; ++i) X[i] = s->P[i] - KHP[i];
         for (int i = 0; i < 3; ++i) for (int j = 0; j < 3; ++j) s->P[3 * i + j] = 0.5 * (X[3 * i + j] + X[3 * j + i]);
     }
-    nav_servo_present(s, since, qi, qh);
+    present_ekf(s, since, qi, qh);
     return NAV_LAW_OK;
 }
 
 static void predict_ekf(nav_servo *s)
 {
+    if (s->opt.plant == NAV_PLANT_UNICYCLE) carry_covariance(s, s->moved[0], 1);
     for (int i = 0; i < 3; ++i) s->P[4 * i] += EKF_PROCESS * EKF_PROCESS * s->opt.hold;
 }
 
