@@ -66,7 +66,7 @@ class ImageServo:
         The second-order damping ``K_d``; default the law's.
     vmax : float or None
         A limit on ``|u|`` (first order: same direction; second order: the damping torque first, the
-        drive within what is left).
+        drive within what is left; the unicycle: on ``|(v, omega)|``, its units mixed).
     substeps : int
         The points of each period at which the held command is checked.
 

@@ -424,7 +424,7 @@ typedef struct {
 
 /* One camera-loop trajectory from x0 = (q0, qdot0, noise seed) (results by NAV_CMP_RES_*); samples
  * of (t, x) into r.  Returns the sample count, or nav_servo_setup's error (< 0, nav_servo_message) before any
- * work if it refuses the servo's options. */
+ * work if it refuses the servo's options (NAV_SERVO_E_LAW for the unicycle too: the loop has no true base yet). */
 long nav_camera_loop(const nav_loop_problem *p, const double *x0, nav_record *r, double *res);
 
 #ifdef __cplusplus
