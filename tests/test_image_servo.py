@@ -763,3 +763,52 @@ def test_the_polar_baseline_is_the_posture_law_computed_by_hand(ctrl_image):
         expected = -np.linalg.lstsq(M, z - ctrl_image.goal_image, rcond=None)[0]
         np.testing.assert_allclose(ibvs.step(z, 0.0), expected, rtol=1e-8, atol=1e-12)
     assert signs == {-1.0, 1.0}                       # both branches of the law were checked
+
+@pytest.mark.parametrize("delay", [0, 4])
+def test_a_polygons_unicycle_servo_predicts_the_pose_of_an_edge_it_has_not_seen(delay):
+    """The demo's triangle on the unicycle (camera onboard at a mount off the axle), exact model, frames delay
+    periods old: from a start where only edge 2 is in view the servo switches to the goal edge 0, and its pose
+    is the true pose at every frame.  Was off by 0.7 at the switch with delay 4: an edge not yet seen brought
+    its first frame to the present along arcs taken from the pose (0, 0, 0), the unicycle's arc depending on
+    the pose (the planar body's displacement does not)."""
+    from navservo.demo import demo_problem
+
+    hybrid, _ = demo_problem()
+    mount = (0.5, 0.3, -1.0)
+    servo = nv.ImageServo(hybrid, 30.0, plant="unicycle", delay=delay, mount=mount)
+    q, T = np.array([2.0813, -1.9330, 4.1347]), 1 / 30
+    assert [z is not None for z in _detections(hybrid, q)] == [False, False, True]
+    seen, modes = [q], set()
+    for k in range(120):
+        u = servo.step(_detections(hybrid, seen[max(0, k - delay)]), k * T)
+        assert servo.status == "ok" and np.abs(servo.pose - q).max() <= 1e-9, f"frame {k}"
+        modes.add(servo.mode)
+        q = nv.unicycle.hold(q, u, T, mount=mount)
+        seen.append(q)
+    assert modes == {0, 2}
+
+
+@pytest.mark.parametrize("delay", [0, 2])
+def test_the_unicycles_filter_carries_its_covariance_along_the_arcs(ctrl_image, delay):
+    """The filter on the unicycle (camera onboard off the axle, noise 0.003, frames delay periods old) tracks the
+    pose as on the planar body: median error under 0.03 after the first frames, and a normalised error e^T P^-1 e
+    of median under 3 (its three degrees of freedom).  Was 0.9 to 1.6 in median error: the base's turn
+    turns the body's position in the camera frame, and the covariance was left unturned (predict, and the frame
+    moved back for the update)."""
+    mount, T = (0.3, 0.2, -0.5), 1 / 30
+    for i, start in enumerate(((-0.8244, -1.5987, 6.9947), (-1.393, 0.1191, 3.7563))):
+        rng = np.random.default_rng(i + 1)
+        servo = nv.ImageServo(ctrl_image, 30.0, plant="unicycle", mount=mount, delay=delay, noise=0.003)
+        q = np.array(start)
+        seen, errors, nees = [q], [], []
+        for k in range(300):
+            u = servo.step(nv.sense(ctrl_image.camera, ctrl_image.edge, seen[max(0, k - delay)])
+                           + rng.normal(0, 0.003, 3), k * T)
+            if k >= 30:
+                e = servo.pose - q
+                errors.append(np.abs(e).max())
+                nees.append(e @ np.linalg.solve(servo.covariance, e))
+            q = nv.unicycle.hold(q, u, T, mount=mount)
+            assert ctrl_image.visible(q), (start, k)
+            seen.append(q)
+        assert np.median(errors) < 0.03 and np.median(nees) < 3, (start, np.median(errors), np.median(nees))

@@ -424,7 +424,9 @@ typedef struct {
 
 /* One camera-loop trajectory from x0 = (q0, qdot0, noise seed) (results by NAV_CMP_RES_*); samples
  * of (t, x) into r.  Returns the sample count, or nav_servo_setup's error (< 0, nav_servo_message) before any
- * work if it refuses the servo's options. */
+ * work if it refuses the servo's options.  On the unicycle the true base runs loop->speed_gain times the command with
+ * its camera at the loop's true mount (the servo's options hold the model's); path_length is the base's, and
+ * reversals counts its changes of direction. */
 long nav_camera_loop(const nav_loop_problem *p, const double *x0, nav_record *r, double *res);
 
 #ifdef __cplusplus

@@ -3,8 +3,8 @@
  * A dependency-free C API (libm only, no allocation): fill a nav_servo_params with the camera,
  * the edge, the goal and the law, nav_servo_init() a nav_servo you own (on the stack or static),
  * then once a frame call nav_servo_step() with the frame's measured feature coordinates and its
- * timestamp; it writes the command (a velocity, or a torque on the second-order plant) to hold
- * until the next frame.  Build and install the library libnavservo with CMake, then link it:
+ * timestamp; it writes the command (a velocity, a torque on the second-order plant, or a unicycle's
+ * (v, omega)) to hold until the next frame.  Build and install the library libnavservo with CMake, then link it:
  *
  *   cmake -S . -B build && cmake --build build && cmake --install build --prefix P
  *   cc your.c $(pkg-config --cflags navservo) $(pkg-config --libs --static navservo)   # PKG_CONFIG_PATH=P/lib/pkgconfig
@@ -31,7 +31,7 @@
  * Each frame: an estimator (estimators.c) gives the pose now from the frame (a frame d periods
  * old is brought to the present with the model plant's displacement under the commands already
  * sent); a law (laws.c) gives the command; a certified law's command (the navigation function's)
- * is bounded (first order: halved until, in a period, no feature's image moves more than NAV_SERVO_STEP
+ * is bounded (first order and the unicycle: halved until, in a period, no feature's image moves more than NAV_SERVO_STEP
  * image half-widths, and the body turns at most NAV_SERVO_STEP rad and moves at most NAV_SERVO_STEP times
  * its depth) and shortened until the model predicts, one period ahead, a state inside V at every substep
  * with the certificate (phi's order, or the second-order energy) not increased.  With an exact
@@ -86,8 +86,9 @@ enum {
  *   NAV_SERVO_E_EDGE       features not finite and increasing, or edge_frame not finite
  *   NAV_SERVO_E_K          k not finite and > NAV_K_MIN
  *   NAV_SERVO_E_BLOWUP     blowup NULL, or no compiled navigation function has this blow-up (for this k)
- *   NAV_SERVO_E_LAW        law, metric or plant not one of the enumeration's values, or a law other than
- *                          NAV_LAW_NF on the unicycle
+ *   NAV_SERVO_E_LAW        law, metric or plant not one of the enumeration's values, or a law that does not
+ *                          drive the plant (the unicycle's: NAV_LAW_NF, NAV_LAW_IBVS_CURRENT, NAV_LAW_POLAR;
+ *                          NAV_LAW_POLAR drives the unicycle only)
  *   NAV_SERVO_E_PLANT      camera not a nav_view_kind, or mount not finite (read whatever the plant)
  *   NAV_SERVO_E_GAIN       gain or inertia not finite and > 0, damping or umax not finite and >= 0 (checked
  *                          whatever the law, metric and plant)
@@ -155,6 +156,7 @@ typedef struct {
     double q[3];                          /* the pose estimate now (valid if have_pose) */
     double P[9];                          /* its covariance (the filter) */
     double moved[NAV_SERVO_MAX_DELAY + 1][3];   /* the model's displacement over each recent period */
+    double held[NAV_SERVO_MAX_DELAY + 1][3];    /* the command held over each recent period */
     double t;                             /* the last frame's timestamp */
     double zsum[3];                       /* the frames' sum while the body has not moved (the filter) */
     long still;                           /* how many frames that sum holds; 0 once the body moves */
@@ -179,8 +181,9 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p);
 int nav_servo_setup(nav_servo *s, const nav_navfn *fn, const double *model, const double *goal,
                     const double *zstar, const double *qstar, const nav_servo_options *opt);
 /* Whether the servo serves this plant: the fully actuated ones and the kinematic unicycle (its law: the
- * navigation function's, projected on the admissible directions).  nav_servo_init and nav_servo_setup refuse
- * the others, and another law on the unicycle (NAV_SERVO_E_LAW). */
+ * navigation function's, projected on the admissible directions, and the comparison's baselines IBVS and the
+ * polar posture law).  nav_servo_init and nav_servo_setup refuse the others, and a law that does not drive the
+ * plant (NAV_SERVO_E_LAW). */
 int nav_servo_serves(nav_plant_kind plant);
 /* Replace the command the servo holds (after a step) with the one actually sent, u (3 values, copied; as
  * nav_servo_step's u, not checked): a supervisor running several servos on one body tells each what the body
@@ -192,7 +195,7 @@ void nav_servo_reset(nav_servo *s);
  * timestamp (seconds; the first frame's any finite t, then later than the last frame's: the time since is
  * rounded to whole periods 1 / rate, at least 1 and at most NAV_SERVO_MAX_PERIODS, each counted as one period
  * of the held command), qdot the velocity now (3 values; second-order plant; ignored, and may be NULL, for
- * the first order).  A finite z that is not an ordered triple inside the image counts as not detected.
+ * the first order and the unicycle).  A finite z that is not an ordered triple inside the image counts as not detected.
  * Writes the command to hold (3 values; the unicycle's (v, omega, 0)) to u and returns a NAV_SERVO_* status
  * (>= 0); or returns a NAV_SERVO_E_* (< 0: z not finite, t, qdot, overflow) and leaves u and the servo as they
  * were.  u may be
@@ -268,7 +271,7 @@ int nav_polygon_thresholds(int n, const int *parent, double margin, const double
  * -1 if no margin is finite (no edge can act). */
 int nav_polygon_choose(int n, const int *level, const double *threshold, const double *margin, int active);
 /* Edge servo e's margin at pose q: 1 - phi of its navigation function (qdot NULL, or the first-order
- * plant), or, second order with velocity qdot, how far its held law's energy E = gain U + kinetic
+ * plant or the unicycle), or, second order with velocity qdot, how far its held law's energy E = gain U + kinetic
  * (U = -log(1 - phi), the certificate nav_servo_step keeps) lies below the bound that keeps the edge in
  * view, in units of 1 - phi: (1 - phi) exp(-kinetic / gain).  NaN outside V (or not > 0).  Uses e's work
  * arrays only; e's state is unchanged. */
@@ -364,12 +367,13 @@ const char *nav_polygon_message(int code);
 int nav_servo_inertia(const nav_servo_params *p, double *inertia);
 /* The gain rule: the gain (per second) at which the slowest local rate of the law's flow at the goal is 1,
  * as for IBVS; the local rates are the eigenvalues of gain M Hess phi at the goal, M = G^-1 with
- * p->inertia (NAV_METRIC_IMAGE) or I (NAV_METRIC_IDENTITY).  On the first-order plant, held p->rate frames
+ * p->inertia (NAV_METRIC_IMAGE) or I (NAV_METRIC_IDENTITY).  On the first-order plant and the unicycle
+ * (velocity commands), held p->rate frames
  * a second, the gain is at most p->rate / (the fastest local rate at gain 1), so that one period moves the
  * fastest mode by at most its whole error (a zero-order hold is unstable past twice that): below the
  * goal's fastest local rate it is smaller.  This is the gain navservo's ImageServo holds
  * (EdgeController.sampled_gain).  Reads what nav_servo_inertia reads, the
- * metric, the plant, (first order) the rate and (image metric) the inertia, so call it after choosing the
+ * metric, the plant, (first order, unicycle) the rate and (image metric) the inertia, so call it after choosing the
  * inertia.  Writes *gain and returns 0, or returns the NAV_SERVO_E_* naming what is wrong (as
  * nav_servo_inertia; NAV_SERVO_E_LAW for the metric or plant, NAV_SERVO_E_GAIN for an inertia that is not
  * finite and positive, NAV_SERVO_E_RATE for a rate that is not) and leaves *gain alone.
@@ -411,7 +415,10 @@ double nav_sampled_gain(double gain, double fastest, double rate);
 int nav_unicycle_command(nav_servo *s, const double *zm, const double *qh, double *u);
 /* What the servo's model plant reads: the unicycle's camera and mount, the model's prepared geometry. */
 nav_plant_params nav_servo_plant_params(const nav_servo *s);
-
+/* The pose q a frame saw, `since` behind the present (the recent periods' displacements, as step sums them),
+ * brought to the present in qh (may be q): q + since; on the unicycle, whose arc depends on the pose, along the
+ * arcs of the commands held since, which become those periods' displacements. */
+void nav_servo_present(nav_servo *s, const double *since, const double *q, double *qh);
 /* The single-frame pose c^-1(zm) of the model; NAV_LAW_UNUSABLE outside I. */
 int nav_estimate_frame(nav_servo *s, const double *zm, double *qh);
 /* The law's command (velocity, or torque on the second-order plant) from the image zm, the pose qh
