@@ -128,20 +128,24 @@ def cmd_compare(args) -> int:
         except config.ConfigError as exc:
             print(f"navservo compare: {args.config}: {exc}", file=sys.stderr)
             return 2
-        if ignored:
-            print(f"navservo compare: {args.config}: ignoring [{'], ['.join(ignored)}] (the comparison runs its "
-                  "own starts, plants and perturbations)", file=sys.stderr)
-    limits = {}
+    plants = args.plant or list(registry.SERVO_PLANTS)
+    limits, unicycle = {}, {}
     if args.config:
         try:
             limits = config.compare_limits(args.config)
+            if "unicycle" in plants:
+                unicycle = config.compare_unicycle(args.config)
         except config.ConfigError as exc:
             print(f"navservo compare: {args.config}: {exc}", file=sys.stderr)
             return 2
+        ignored = [s for s in ignored if not (s == "plant" and unicycle)]
+        if ignored:
+            print(f"navservo compare: {args.config}: ignoring [{'], ['.join(ignored)}] (the comparison runs its "
+                  "own starts, plants and perturbations; with --plant unicycle it reads [plant] camera and mount)",
+                  file=sys.stderr)
     limits.update({k: v for k, v in (("time_limit", args.time_limit), ("settle", args.settle)) if v is not None})
-    plants = args.plant or list(registry.SERVO_PLANTS)
     result = compare.compare(controller, args.n, seed=args.seed, workers=args.workers, progress=not args.quiet,
-                             scheduler=args.scheduler, plants=plants, **limits)
+                             scheduler=args.scheduler, plants=plants, **limits, **unicycle)
     paths = compare.write_all(controller, result, args.out)
     print(result.to_markdown(perturbations=["none"]), end="")
     found = result.example()

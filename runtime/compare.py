@@ -239,10 +239,12 @@ def law_gain(controller: EdgeController, law: str) -> float:
 
 
 def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
-              perturbation: str | Perturbation = "none", limits: Limits = PILOT_LIMITS) -> Loop:
+              perturbation: str | Perturbation = "none", limits: Limits = PILOT_LIMITS, camera: str = "onboard",
+              mount=(0.0, 0.0, 0.0)) -> Loop:
     """The loop of ``law`` (a key of VARIANTS) on the problem of ``controller`` (its camera, edge,
     goal, k and blow-up), on ``plant``, under ``perturbation`` (a key of PERTURBATIONS), ending by
-    ``limits``."""
+    ``limits``; the unicycle's ``camera`` and ``mount`` (the law's model of it; the true camera is turned by
+    the perturbation's mount)."""
     if not isinstance(controller, EdgeController):
         raise ValueError(f"controller: expected a navservo.EdgeController, got {type(controller).__name__}")
     _checks.choice(law, "law", VARIANTS)
@@ -254,6 +256,8 @@ def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
         perturbation = PERTURBATIONS[perturbation]
     if not perturbation.applies(plant):
         raise ValueError(f"perturbation: {perturbation.name!r} perturbs a unicycle, not the {plant} plant")
+    base = Options.make(plant=plant, camera=camera, mount=mount)         # camera, mount: the unicycle's
+    mount = base.mount
     camera, edge = perturbation.model(controller.camera, controller.edge)
     zstar = controller.goal_image
     qstar = pose_from_image(camera, edge, zstar)
@@ -265,13 +269,13 @@ def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
                  damping=float(spec.damping), umax=float(perturbation.umax or 0.0),
                  hold=1.0 / perturbation.rate if perturbation.rate else 0.0, delay=int(perturbation.delay),
                  noise=float(perturbation.noise), substeps=int(SETTINGS["substeps"]),
-                 metric_scale=float(believed.compiled.scale), **plant_members())
+                 metric_scale=float(believed.compiled.scale), **plant_members(base.camera, mount))
     run = dict(tol=float(perturbation.tolerance), t_max=float(limits.t_max), max_steps=int(SETTINGS["max_steps"]),
                rtol=float(SETTINGS["rtol"]), atol=float(SETTINGS["atol"]), h0=float(SETTINGS["h0"]),
                scale=float(controller.compiled.scale))
     loop = dict(settle=float(limits.settle), stop_after=float(limits.stop_after),
-                progress_window=float(limits.progress_window), true_mount_theta=float(perturbation.mount),
-                true_mount_x=0.0, true_mount_y=0.0, speed_gain=float(perturbation.speed))
+                progress_window=float(limits.progress_window), true_mount_theta=mount[0] + perturbation.mount,
+                true_mount_x=mount[1], true_mount_y=mount[2], speed_gain=float(perturbation.speed))
     return Loop(law, plant, perturbation, controller, believed.compiled.function, controller.compiled.geometry,
                 geometry_vector(camera, edge), believed.compiled.goal_input, np.array(zstar), np.array(qstar),
                 controller.goal, servo, run, loop)
@@ -295,6 +299,7 @@ class Comparison:
     outcomes: dict                   # (law, plant, perturbation) -> (n, len(RESULTS)) results
     seed: int = 0
     limits: dict | None = None       # plant -> Limits the runs ended by
+    unicycle: dict | None = None     # the unicycle's camera and mount (make_loop's), if it ran
 
     def reasons(self, key) -> np.ndarray:
         return np.array([REASONS[int(r)] for r in self.outcomes[key][:, RESULTS.index("reason")]])
@@ -357,14 +362,16 @@ class Comparison:
 
 def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=None, plants=SERVO_PLANTS,
             perturbations=None, box=None, workers: int = 2, progress=None, scheduler=None,
-            time_limit: float | None = None, settle: float = SETTLE) -> Comparison:
+            time_limit: float | None = None, settle: float = SETTLE, camera: str = "onboard",
+            mount=(0.0, 0.0, 0.0)) -> Comparison:
     """Run every law on every plant under every perturbation from the same n seeded starts.
 
     Starts are uniform in V within ``box`` (see ``random_starts``); second-order starts add
     velocities within the energy bound phi + |qdot|^2/2 < 1.  A sampled run converges once it has
     stayed within the tolerance ``settle`` seconds; ``time_limit`` (seconds; None: TIME_LIMIT_FACTOR
     times the fastest law's nominal median on each plant, from a pilot) also sets when a run is
-    "stopped" or makes "no progress" (``Limits.of``).  Results depend only on the seed (noise streams
+    "stopped" or makes "no progress" (``Limits.of``).  ``camera`` and ``mount``: the unicycle's, as
+    ``simulate`` takes them (on the unicycle plant only).  Results depend only on the seed (noise streams
     are seeded per start), not on where they run (``scheduler``: see ``parallel.run_chunks``).  A
     progress bar goes to stderr (``progress=None``: when stderr is a terminal or a notebook; True: also into a
     log, a line each tenth of the way).
@@ -384,6 +391,10 @@ def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=No
     for law in laws:
         if not any(drives(law, plant) for plant in plants):
             raise ValueError(f"laws: {law!r} drives none of the plants {', '.join(plants)}")
+    if not plants:
+        raise ValueError("plants: give at least one plant")
+    unicycle = dict(camera=camera, mount=mount)
+    Options.make(plant="unicycle" if "unicycle" in plants else plants[0], **unicycle)     # checked before any work
     fixed = None if time_limit is None else Limits.of(time_limit, settle)
     Limits.of(1.0, settle)                                   # settle checked before any work
     rng = np.random.default_rng(seed)
@@ -397,24 +408,26 @@ def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=No
         starts[plant] = np.zeros((n, 7))
         starts[plant][:, :s.shape[1]] = s
         starts[plant][:, 6] = rng.integers(0, 2**52, n)
+    on = {plant: unicycle if plant == "unicycle" else {} for plant in plants}
     limits = {plant: fixed for plant in plants} if fixed else _pilot(controller, laws, plants, starts, settle,
-                                                                     workers, progress, scheduler)
-    loops = [make_loop(controller, law, plant, pert, limits[plant]) for plant in plants for pert in perturbations
-             for law in laws if drives(law, plant) and PERTURBATIONS[pert].applies(plant)]
+                                                                     workers, progress, scheduler, on)
+    loops = [make_loop(controller, law, plant, pert, limits[plant], **on[plant]) for plant in plants
+             for pert in perturbations for law in laws if drives(law, plant) and PERTURBATIONS[pert].applies(plant)]
     step = Progress("compare", n * len(loops), progress)
     results = run_jobs([(starts[loop.plant], loop.runner()) for loop in loops], len(RESULTS), workers, step,
                        scheduler)
     outcomes = {(loop.law, loop.plant, loop.perturbation.name): res for loop, res in zip(loops, results, strict=True)}
-    return Comparison(starts=starts, outcomes=outcomes, seed=seed, limits=limits)
+    return Comparison(starts=starts, outcomes=outcomes, seed=seed, limits=limits,
+                      unicycle=unicycle if "unicycle" in plants else None)
 
 
 def _pilot(controller: EdgeController, laws, plants, starts: dict, settle: float, workers: int, progress,
-           scheduler) -> dict:
+           scheduler, on: dict) -> dict:
     """Per plant, the limits of TIME_LIMIT_FACTOR times the fastest nominal median: the nominal loop
     of each law (on a single frame: in continuous time the filtered rows equal it) from the first
     PILOT starts, within PILOT_LIMITS.  A plant where no law converged keeps PILOT_LIMITS' time."""
     base = sorted({VARIANTS[law][0] for law in laws}, key=list(LAWS).index)
-    loops = [make_loop(controller, law, plant, "none", PILOT_LIMITS) for plant in plants for law in base
+    loops = [make_loop(controller, law, plant, "none", PILOT_LIMITS, **on[plant]) for plant in plants for law in base
              if drives(law, plant)]
     step = Progress("compare: pilot of the nominal rows", sum(min(PILOT, len(starts[lp.plant])) for lp in loops),
                     progress)
@@ -434,8 +447,15 @@ def report(controller: EdgeController, comparison: Comparison) -> str:
     g = controller.goal
     lines = [f"# navservo compare (seed {comparison.seed})", "", provenance() + ".", "",
              f"Problem: {controller.camera}, {controller.edge}, goal q* = ({g[0]:g}, {g[1]:g}, {g[2]:g}), "
-             f"k = {controller.k:g}, blow-up {controller.blowup}.", "",
-             "| law | gain | damping K_d (second order) | law |", "|---|---:|---:|---|"]
+             f"k = {controller.k:g}, blow-up {controller.blowup}.", ""]
+    if comparison.unicycle:
+        u = comparison.unicycle
+        lines += [f"The unicycle: a differential-drive base, camera {u['camera']}, mount "
+                  f"({', '.join(f'{float(v):g}' for v in u['mount'])}) (theta, x, y), forward along the base's +y; "
+                  "its rows' path is the base's, and reversals count its changes of direction. \"mount 2 deg\": the "
+                  "true camera turned 2 degrees further on the mount, unknown to the law; \"speed gain +10%\": "
+                  "the true base runs 1.1 times the commanded (v, omega).", ""]
+    lines += ["| law | gain | damping K_d (second order) | law |", "|---|---:|---:|---|"]
     lines += [f"| {name} | {law_gain(controller, name):.4g}{' (gain rule)' if law.gain is None else ''} | "
               f"{law.damping:g} | {law.description} |" for name, law in LAWS.items()]
     lines += ["", "Rows named `<law>-ekf` run that law on the pose of an extended Kalman filter over camera frames "
@@ -474,7 +494,8 @@ def example_trajectories(controller: EdgeController,
         return None
     (law, plant, pert), i = found
     limits = (comparison.limits or {}).get(plant, PILOT_LIMITS)
-    return (law, plant, pert), {name: make_loop(controller, name, plant, pert, limits).trajectory(
+    on = comparison.unicycle if plant == "unicycle" and comparison.unicycle else {}
+    return (law, plant, pert), {name: make_loop(controller, name, plant, pert, limits, **on).trajectory(
                                     comparison.starts[plant][i]) for name in (law, "nf")}
 
 

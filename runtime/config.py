@@ -269,6 +269,13 @@ def load_problem(path) -> tuple[EdgeController, list[str]]:
     return run.controller, [s for s in run.sections if s not in PROBLEM_SECTIONS]
 
 
+def compare_unicycle(path) -> dict:
+    """The unicycle's camera and mount of a configuration's [plant] (for `navservo compare --plant unicycle`):
+    those it gives, checked as ``simulate`` checks them, on a unicycle plant only."""
+    options = from_dict(read(path)).options
+    return {key: options[key] for key in ("camera", "mount") if key in options}
+
+
 def compare_limits(path) -> dict:
     """[compare] of a configuration, checked: ``compare.compare``'s time_limit and settle it gives."""
     from .compare import Limits

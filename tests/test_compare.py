@@ -556,3 +556,26 @@ def test_the_true_unicycle_runs_its_own_mount_and_wheels(mount, speed):
     signs = signs[signs != 0]
     reversals = loop.run(x0[None])[0, C.RESULTS.index("reversals")]
     assert reversals == np.count_nonzero(np.diff(signs)), (reversals, signs)
+
+
+def test_the_unicycle_comparison_takes_its_camera_and_mount(tmp_path):
+    """compare(camera=, mount=) and `navservo compare CONFIG --plant unicycle` ([plant] camera and mount) run the
+    law on that model of the base, the true camera turned further by the perturbation's mount; a camera or mount
+    for a fully actuated plant is refused naming it."""
+    ctrl = C.default_controller()
+    loop = C.make_loop(ctrl, "nf", "unicycle", "mount 2 deg", camera="fixed", mount=(0.1, 0.0, -0.2))
+    assert (loop.servo["camera"], loop.servo["mount_theta"], loop.servo["mount_y"]) == ("fixed", 0.1, -0.2)
+    assert loop.loop["true_mount_theta"] == 0.1 + np.radians(2.0) and loop.loop["true_mount_y"] == -0.2
+    with pytest.raises(ValueError, match="camera: applies to the unicycle only"):
+        C.compare(ctrl, 2, plants=["first-order"], camera="fixed")
+    with pytest.raises(ValueError, match="mount: must be finite"):
+        C.compare(ctrl, 2, plants=["unicycle"], mount=(0.0, np.nan, 0.0))
+    path = tmp_path / "base.toml"
+    path.write_text('[plant]\nkind = "unicycle"\ncamera = "fixed"\nmount = [0.1, 0.0, -0.2]\n')
+    r = subprocess.run([sys.executable, "-m", "navservo.cli", "compare", str(path), "--plant", "unicycle", "--n", "2",
+                        "--time-limit", "3", "--quiet", "--out", str(tmp_path / "out")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "ignoring" not in r.stderr
+    md = (tmp_path / "out" / "comparison.md").read_text()
+    assert "The unicycle: a differential-drive base, camera fixed, mount (0.1, 0, -0.2)" in md
+    assert "| polar | unicycle | none | 2 |" in md and "median reversals" in md
