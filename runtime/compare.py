@@ -258,11 +258,11 @@ def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
         raise ValueError(f"perturbation: {perturbation.name!r} perturbs a unicycle, not the {plant} plant")
     base = Options.make(plant=plant, camera=camera, mount=mount)         # camera, mount: the unicycle's
     mount = base.mount
-    camera, edge = perturbation.model(controller.camera, controller.edge)
+    model_camera, model_edge = perturbation.model(controller.camera, controller.edge)
     zstar = controller.goal_image
-    qstar = pose_from_image(camera, edge, zstar)
+    qstar = pose_from_image(model_camera, model_edge, zstar)
     spec, estimator = LAWS[VARIANTS[law][0]], VARIANTS[law][1]
-    believed = _believed(camera, edge, qstar, controller, spec)
+    believed = _believed(model_camera, model_edge, qstar, controller, spec)
     servo = dict(law=spec.name, estimator=estimator, plant=plant, metric=believed.metric,
                  inertia=float(believed.inertia),
                  gain=float(believed.sampled_gain(perturbation.rate, plant) if perturbation.rate else believed.gain),
@@ -277,8 +277,8 @@ def make_loop(controller: EdgeController, law: str, plant: str = "first-order",
                 progress_window=float(limits.progress_window), true_mount_theta=mount[0] + perturbation.mount,
                 true_mount_x=mount[1], true_mount_y=mount[2], speed_gain=float(perturbation.speed))
     return Loop(law, plant, perturbation, controller, believed.compiled.function, controller.compiled.geometry,
-                geometry_vector(camera, edge), believed.compiled.goal_input, np.array(zstar), np.array(qstar),
-                controller.goal, servo, run, loop)
+                geometry_vector(model_camera, model_edge), believed.compiled.goal_input, np.array(zstar),
+                np.array(qstar), controller.goal, servo, run, loop)
 
 
 def _write_csv(rows: list[dict], columns, path) -> Path:
