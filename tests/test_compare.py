@@ -538,6 +538,16 @@ def test_the_unicycle_comparison_runs_the_laws_that_drive_it():
         C.compare(ctrl, 2, plants=["unicycle-second-order"])
 
 
+@pytest.mark.parametrize("q0", [(0.0, 0.0, 2.5), (0.0, 0.2, 2.4)])
+def test_the_polar_law_backs_up_to_a_goal_behind_the_base(q0):
+    """From a base past its goal pose (the goal behind it, in view), the continuous polar law backs up to the goal
+    pose (it once turned the base around while reversing and lost the landmark)."""
+    ctrl = C.default_controller()
+    loop = C.make_loop(ctrl, "polar", "unicycle", "none", C.Limits.of(30.0))
+    tr = loop.trajectory(np.array([*q0, 0.0, 0.0, 0.0, 7.0]))
+    assert tr.reason == "converged" and tr.u[1, 0] < 0, (tr.reason, tr.q[-1])
+
+
 @pytest.mark.parametrize("mount, speed", [(0.0, 1.1), (float(np.radians(2.0)), 1.0)])
 def test_the_true_unicycle_runs_its_own_mount_and_wheels(mount, speed):
     """Under "speed gain" and "mount" the base the camera rides on runs speed x the commanded (v, omega) with its

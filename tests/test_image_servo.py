@@ -738,10 +738,20 @@ def _polar_by_hand(q, goal, mount=(0.0, 0.0, 0.0)):
     x, y = a, -b
     wrap = lambda angle: (angle + np.pi) % (2 * np.pi) - np.pi     # noqa: E731
     alpha, v = wrap(np.arctan2(-y, -x) - psi), k_rho * np.hypot(x, y)
-    if abs(alpha) > np.pi / 2:            # the goal behind: drive backward, the heading turned around
-        psi, v = psi + np.pi, -v
-        alpha = wrap(np.arctan2(-y, -x) - psi)
+    if abs(alpha) > np.pi / 2:            # the goal behind: drive backward, base and goal heading turned around
+        v, alpha = -v, wrap(np.arctan2(-y, -x) - psi - np.pi)
     return np.array([v, k_alpha * alpha + k_beta * wrap(-psi - alpha)])
+
+
+@pytest.mark.parametrize("ahead", [0.5, -0.5])
+def test_the_polar_law_drives_straight_to_a_goal_on_its_line_of_travel(ctrl_image, ahead):
+    """A base on its goal pose's line, heading as at the goal, `ahead` past it (the goal behind) or short of it:
+    the polar law drives straight back or forward, (v, omega) = (-k_rho ahead, 0); reversing, its heading is
+    not turned around (it once commanded omega = -k_beta pi there)."""
+    servo = nv.ImageServo(ctrl_image, 30.0, plant="unicycle", law="polar")
+    q = ctrl_image.goal - (0.0, 0.0, ahead)            # the camera on board at the axle, forward along +y
+    u = servo.step(nv.sense(ctrl_image.camera, ctrl_image.edge, q), 0.0)
+    np.testing.assert_allclose(u, (-nv.registry.POLAR_GAINS[0] * ahead, 0.0), atol=1e-9)
 
 
 def test_the_polar_baseline_is_the_posture_law_computed_by_hand(ctrl_image):

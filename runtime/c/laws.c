@@ -161,8 +161,10 @@ static int unicycle_ibvs(nav_servo *s, const double *zm, const double *qh, doubl
 /* polar: the posture law on the base's pose relative to its goal pose, (heading psi, lateral b, forward a) from
  * the generated posture, in the goal's frame X = a (forward), Y = -b (to the left): rho = |(X, Y)|, alpha =
  * the goal's bearing from the heading, beta = -psi - alpha; v = k_rho rho, omega = k_alpha alpha + k_beta beta,
- * each angle in (-pi, pi]; where the goal is behind (|alpha| > pi/2) the base reverses: the same law on the
- * heading psi + pi, v = -k_rho rho (Corke, "Robotics, Vision and Control", driving to a pose) */
+ * each angle in (-pi, pi]; where the goal is behind (|alpha| > pi/2) the base reverses: the same law for the
+ * base turned around, v = -k_rho rho, alpha the goal's bearing from the heading psi + pi and beta its goal
+ * heading (turned around too) relative to it, -psi - alpha (Corke, "Robotics, Vision and Control", driving to a
+ * pose) */
 static int unicycle_polar(nav_servo *s, const double *qh, double *u)
 {
     static const nav_fn POSTURE[NAV_N_VIEW] = {navservo_unicycle_posture_onboard, navservo_unicycle_posture_fixed};
@@ -172,9 +174,9 @@ static int unicycle_polar(nav_servo *s, const double *qh, double *u)
     s->evals++;
     double X = p[2], Y = -p[1], psi = p[0], rho = hypot(X, Y), v = NAV_POLAR_K_RHO * rho;
     double alpha = remainder(atan2(-Y, -X) - psi, 2 * M_PI);
-    if (fabs(alpha) > M_PI / 2) {
-        psi += M_PI, v = -v;
-        alpha = remainder(atan2(-Y, -X) - psi, 2 * M_PI);
+    if (fabs(alpha) > M_PI / 2) {           /* backward: the bearing from psi + pi; beta's goal heading is pi */
+        v = -v;
+        alpha = remainder(atan2(-Y, -X) - psi - M_PI, 2 * M_PI);
     }
     double beta = remainder(-psi - alpha, 2 * M_PI);
     if (!(isfinite(v) && isfinite(alpha) && isfinite(beta))) return NAV_LAW_UNUSABLE;
