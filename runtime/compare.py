@@ -360,6 +360,26 @@ class Comparison:
         return None
 
 
+def _plants(plants, options) -> list:
+    """plants (a name or names, each one of options, repeats dropped), checked: at least one."""
+    plants = list(dict.fromkeys([plants] if isinstance(plants, str) else plants))
+    if not plants:
+        raise ValueError("plants: give at least one plant")
+    for plant in plants:
+        _checks.choice(plant, "plants", options)
+    return plants
+
+
+def _laws(laws, options, plants: list) -> list:
+    """laws (names of options; None: every one that drives one of plants), checked: each drives one of them."""
+    laws = [law for law in options if any(drives(law, plant) for plant in plants)] if laws is None else list(laws)
+    for law in laws:
+        _checks.choice(law, "laws", options)
+        if not any(drives(law, plant) for plant in plants):
+            raise ValueError(f"laws: {law!r} drives none of the plants {', '.join(plants)}")
+    return laws
+
+
 def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=None, plants=SERVO_PLANTS,
             perturbations=None, box=None, workers: int = 2, progress=None, scheduler=None,
             time_limit: float | None = None, settle: float = SETTLE, camera: str = "onboard",
@@ -379,20 +399,13 @@ def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=No
     n = int(n)
     if n < 1:
         raise ValueError(f"n: must be at least 1, got {n}")
-    plants = list(plants)
-    for plant in plants:
-        _checks.choice(plant, "plants", PLANTS)
-    laws = [law for law in VARIANTS if any(drives(law, plant) for plant in plants)] if laws is None else list(laws)
+    plants = _plants(plants, PLANTS)
+    laws = _laws(laws, VARIANTS, plants)
     perturbations = list(PERTURBATIONS) if perturbations is None else list(perturbations)
-    for law in laws:
-        _checks.choice(law, "laws", VARIANTS)
     for pert in perturbations:
         _checks.choice(pert, "perturbations", PERTURBATIONS)
-    for law in laws:
-        if not any(drives(law, plant) for plant in plants):
-            raise ValueError(f"laws: {law!r} drives none of the plants {', '.join(plants)}")
-    if not plants:
-        raise ValueError("plants: give at least one plant")
+        if not any(PERTURBATIONS[pert].applies(plant) for plant in plants):
+            raise ValueError(f"perturbations: {pert!r} perturbs a unicycle, none of the plants {', '.join(plants)}")
     unicycle = dict(camera=camera, mount=mount)
     Options.make(plant="unicycle" if "unicycle" in plants else plants[0], **unicycle)     # checked before any work
     fixed = None if time_limit is None else Limits.of(time_limit, settle)
@@ -588,11 +601,8 @@ def compare_polygon(hybrid, n: int = 2000, *, seed: int = 0, laws=None, plants=S
     if not isinstance(hybrid, HybridController):
         raise ValueError(f"hybrid: expected a navservo.HybridController, got {type(hybrid).__name__}")
     n = _checks.whole(n, "n", 1)
-    laws = [law for law in LAWS if any(drives(law, plant) for plant in plants)] if laws is None else list(laws)
-    for law in laws:
-        _checks.choice(law, "laws", LAWS)
-    for plant in plants:
-        _checks.choice(plant, "plants", SERVO_PLANTS)
+    plants = _plants(plants, SERVO_PLANTS)
+    laws = _laws(laws, LAWS, plants)
     goal_edge = hybrid.palette[hybrid.goal_edge]
     rng = np.random.default_rng(seed)
     starts, seen, reasons, times = {}, {}, {}, {}

@@ -279,6 +279,10 @@ def test_polygon_comparison_checks_its_inputs(ctrl, tmp_path):
     h, _ = demo.demo_problem()
     with pytest.raises(ValueError, match="laws: must be one of"):
         C.compare_polygon(h, 10, laws=["ibvs"])
+    with pytest.raises(ValueError, match="laws: 'polar' drives none of the plants first-order"):
+        C.compare_polygon(h, 10, laws=["polar"], plants=["first-order"])      # once silently left out
+    with pytest.raises(ValueError, match="plants: must be one of first-order, second-order, got 'unicycle'"):
+        C.compare_polygon(h, 10, plants=["unicycle"])
     edge = nv.__file__.replace("__init__.py", "examples/edge.toml")
     r = subprocess.run([sys.executable, "-m", "navservo.cli", "compare-polygon", edge, "--out", str(tmp_path)],
                        capture_output=True, text=True)
@@ -536,6 +540,24 @@ def test_the_unicycle_comparison_runs_the_laws_that_drive_it():
         C.make_loop(ctrl, "pbvs", "unicycle")
     with pytest.raises(ValueError, match="plants: must be one of"):
         C.compare(ctrl, 2, plants=["unicycle-second-order"])
+
+
+def test_the_comparison_refuses_what_would_run_nothing():
+    """A perturbation of none of the plants (the unicycle's on a fully actuated one), or no plant, is refused
+    naming the parameter (they once returned an empty comparison, or named the laws); a single plant's name is
+    one plant, not its letters."""
+    ctrl = C.default_controller()
+    with pytest.raises(ValueError, match="perturbations: 'mount 2 deg' perturbs a unicycle, none of the plants "
+                                         "first-order"):
+        C.compare(ctrl, 2, plants=["first-order"], perturbations=["none", "mount 2 deg"], time_limit=1.0)
+    with pytest.raises(ValueError, match="plants: give at least one plant"):
+        C.compare(ctrl, 2, plants=[], laws=["nf"], time_limit=1.0)
+    result = C.compare(ctrl, 1, plants="unicycle", laws=["polar"], perturbations=["none"], time_limit=1.0,
+                       progress=False)
+    assert set(result.outcomes) == {("polar", "unicycle", "none")}
+    twice = C.compare(ctrl, 1, plants=["unicycle", "unicycle"], laws=["polar"], perturbations=["none"],
+                      time_limit=1.0, progress=False)         # `--plant unicycle --plant unicycle`: one plant
+    np.testing.assert_array_equal(twice.starts["unicycle"], result.starts["unicycle"])
 
 
 @pytest.mark.parametrize("q0", [(0.0, 0.0, 2.5), (0.0, 0.2, 2.4)])
