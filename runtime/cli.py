@@ -129,18 +129,18 @@ def cmd_compare(args) -> int:
             print(f"navservo compare: {args.config}: {exc}", file=sys.stderr)
             return 2
     plants = args.plant or list(registry.SERVO_PLANTS)
-    limits, unicycle = {}, {}
+    limits, unicycle, keys = {}, {}, []
     if args.config:
         try:
             limits = config.compare_limits(args.config)
             if "unicycle" in plants:
-                unicycle = config.compare_unicycle(args.config)
+                unicycle, keys = config.compare_unicycle(args.config)
         except config.ConfigError as exc:
             print(f"navservo compare: {args.config}: {exc}", file=sys.stderr)
             return 2
-        ignored = [s for s in ignored if not (s == "plant" and unicycle)]
+        ignored = [f"[{s}]" for s in ignored if not (s == "plant" and unicycle)] + keys
         if ignored:
-            print(f"navservo compare: {args.config}: ignoring [{'], ['.join(ignored)}] (the comparison runs its "
+            print(f"navservo compare: {args.config}: ignoring {', '.join(ignored)} (the comparison runs its "
                   "own starts, plants and perturbations; with --plant unicycle it reads [plant] camera and mount)",
                   file=sys.stderr)
     limits.update({k: v for k, v in (("time_limit", args.time_limit), ("settle", args.settle)) if v is not None})

@@ -269,11 +269,17 @@ def load_problem(path) -> tuple[EdgeController, list[str]]:
     return run.controller, [s for s in run.sections if s not in PROBLEM_SECTIONS]
 
 
-def compare_unicycle(path) -> dict:
+def compare_unicycle(path) -> tuple[dict, list[str]]:
     """The unicycle's camera and mount of a configuration's [plant] (for `navservo compare --plant unicycle`):
-    those it gives, checked as ``simulate`` checks them, on a unicycle plant only."""
-    options = from_dict(read(path)).options
-    return {key: options[key] for key in ("camera", "mount") if key in options}
+    those it gives, checked as ``simulate`` checks them, on a unicycle plant only; and, if it gives any, the
+    other [plant] keys the comparison ignores (its rate and limits, a plant other than the kinematic base)."""
+    cfg = read(path)
+    options = from_dict(cfg).options
+    unicycle = {key: options[key] for key in ("camera", "mount") if key in options}
+    plant = cfg.get("plant", {})
+    named = {key: plant[key] == "unicycle" for key in ("kind", "order") if key in plant}
+    ignored = [f"plant.{key}" for key in plant if key not in ("camera", "mount") and not named.get(key)]
+    return unicycle, ignored if unicycle else []
 
 
 def compare_limits(path) -> dict:

@@ -287,3 +287,16 @@ def test_output_paths_are_checked_before_any_work(tmp_path, argv, message):
 def test_version():
     r = subprocess.run([sys.executable, "-m", "navservo.cli", "--version"], capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout.strip() == f"navservo {__version__}"
+
+
+def test_the_unicycle_comparison_says_which_plant_keys_it_ignores(tmp_path):
+    """`compare CONFIG --plant unicycle` reads [plant] camera and mount and names the [plant] keys it does not
+    run (a rate here), with the sections it ignores; it once dropped them without a word."""
+    path = tmp_path / "base.toml"
+    path.write_text('[plant]\nkind = "unicycle"\ncamera = "fixed"\nmount = [0.1, 0.0, -0.2]\nrate = 10.0\n'
+                    "[start]\npose = [0.0, 0.1, 4.0]\n")
+    r = navservo("compare", path, "--plant", "unicycle", "--n", "1", "--time-limit", "0.5", "--quiet",
+                 "--out", tmp_path / "out")
+    assert r.returncode == 0, r.stderr
+    assert f"navservo compare: {path}: ignoring [start], plant.rate (" in r.stderr, r.stderr
+    assert "camera fixed, mount (0.1, 0, -0.2)" in (tmp_path / "out" / "comparison.md").read_text()

@@ -310,3 +310,17 @@ def test_the_plant_is_named_by_kind_or_by_its_older_name_order():
         config.from_dict({"plant": {"kind": "tricycle"}})
     with pytest.raises(config.ConfigError, match='^plant.camera: applies to the unicycle only \\(plant.kind = '):
         config.from_dict({"plant": {"kind": "second-order", "camera": "fixed"}})
+
+
+@pytest.mark.parametrize("plant, ignored", [
+    ('kind = "unicycle"\ncamera = "fixed"\nmount = [0.1, 0.0, -0.2]\nrate = 10.0\nvmax = 1.0', ["plant.rate", "plant.vmax"]),
+    ('order = "unicycle"\ncamera = "fixed"\nmount = [0.1, 0.0, -0.2]', []),
+    ('kind = "unicycle-second-order"\ncamera = "fixed"\nmount = [0.1, 0.0, -0.2]\ndamping = 2.0',
+     ["plant.kind", "plant.damping"]),
+])
+def test_the_unicycle_comparison_names_the_plant_keys_it_ignores(tmp_path, plant, ignored):
+    """compare_unicycle reads [plant] camera and mount and names the other [plant] keys the comparison does not
+    run (its rate and limits, the second-order base): they were once dropped without a word."""
+    path = tmp_path / "base.toml"
+    path.write_text(f"[plant]\n{plant}\n")
+    assert config.compare_unicycle(path) == ({"camera": "fixed", "mount": [0.1, 0.0, -0.2]}, ignored)
