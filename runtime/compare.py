@@ -384,7 +384,8 @@ def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=No
             perturbations=None, box=None, workers: int = 2, progress=None, scheduler=None,
             time_limit: float | None = None, settle: float = SETTLE, camera: str = "onboard",
             mount=(0.0, 0.0, 0.0)) -> Comparison:
-    """Run every law on every plant under every perturbation from the same n seeded starts.
+    """Run every law on every plant it drives (``drives``) under every perturbation of that plant
+    (``Perturbation.applies``) from the same n seeded starts.
 
     Starts are uniform in V within ``box`` (see ``random_starts``); second-order starts add
     velocities within the energy bound phi + |qdot|^2/2 < 1.  A sampled run converges once it has
