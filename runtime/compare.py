@@ -457,8 +457,9 @@ def _pilot(controller: EdgeController, laws, plants, starts: dict, settle: float
 
 
 def report(controller: EdgeController, comparison: Comparison) -> str:
-    """Markdown: the problem, every law with its gains, the loop's settings, and the table."""
+    """Markdown: the problem, every law that ran with its gains, the loop's settings, and the table."""
     g = controller.goal
+    ran = {VARIANTS[law][0] for law, _, _ in comparison.outcomes}
     lines = [f"# navservo compare (seed {comparison.seed})", "", provenance() + ".", "",
              f"Problem: {controller.camera}, {controller.edge}, goal q* = ({g[0]:g}, {g[1]:g}, {g[2]:g}), "
              f"k = {controller.k:g}, blow-up {controller.blowup}.", ""]
@@ -471,7 +472,7 @@ def report(controller: EdgeController, comparison: Comparison) -> str:
                   "the true base runs 1.1 times the commanded (v, omega).", ""]
     lines += ["| law | gain | damping K_d (second order) | law |", "|---|---:|---:|---|"]
     lines += [f"| {name} | {law_gain(controller, name):.4g}{' (gain rule)' if law.gain is None else ''} | "
-              f"{law.damping:g} | {law.description} |" for name, law in LAWS.items()]
+              f"{law.damping:g} | {law.description} |" for name, law in LAWS.items() if name in ran]
     lines += ["", "Rows named `<law>-ekf` run that law on the pose of an extended Kalman filter over camera frames "
               "(known input, measurement noise the perturbation's sigma) instead of a single frame's c^-1; in "
               "continuous time every law sees the exact image, so those rows equal their law's."]

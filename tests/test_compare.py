@@ -590,6 +590,17 @@ def test_the_true_unicycle_runs_its_own_mount_and_wheels(mount, speed):
     assert reversals == np.count_nonzero(np.diff(signs)), (reversals, signs)
 
 
+def test_the_report_lists_the_laws_that_ran():
+    """The report's table of laws has the laws of its rows only: the unicycle's three, or the fully actuated
+    plants' six (it once listed polar for a planar comparison, and the planar laws for the unicycle's)."""
+    ctrl = C.default_controller()
+    for plants, laws in ((["unicycle"], ["nf", "ibvs-current", "polar"]),
+                         (["first-order"], ["nf", "nf-paper", "ibvs-current", "ibvs-desired", "ibvs-mean", "pbvs"])):
+        result = C.compare(ctrl, 1, plants=plants, perturbations=["none"], time_limit=0.5, progress=False)
+        md = C.report(ctrl, result)
+        assert [name for name in C.LAWS if f"\n| {name} | " in md.split("| controller |")[0]] == laws, plants
+
+
 def test_the_unicycle_comparison_takes_its_camera_and_mount(tmp_path):
     """compare(camera=, mount=) and `navservo compare CONFIG --plant unicycle` ([plant] camera and mount) run the
     law on that model of the base, the true camera turned further by the perturbation's mount; a camera or mount
