@@ -129,7 +129,9 @@ def cmd_compare(args) -> int:
             print(f"navservo compare: {args.config}: {exc}", file=sys.stderr)
             return 2
     plants = args.plant or list(registry.SERVO_PLANTS)
-    limits, unicycle, keys = {}, {}, []
+    limits: dict = {}
+    unicycle: dict = {}
+    keys: list[str] = []
     if args.config:
         try:
             limits = config.compare_limits(args.config)

@@ -96,7 +96,8 @@ class Perturbation:
     """What differs from the nominal loop: the model's focal length and feature spacing
     (as factors of the true ones), image noise sigma (image units), the camera rate in Hz
     (None: continuous), a delay in frames, a limit on the command's norm (None: none); and the
-    unicycle's: its camera turned by ``mount`` radians on the mount, unknown to the law, and its
+    unicycle's: its mount turned by ``mount`` radians (the camera on the base, or with the camera
+    fixed the body on the base), unknown to the law, and its
     wheels ``speed`` times the model's (the true (v, omega) over the commanded)."""
 
     name: str
@@ -402,7 +403,8 @@ def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=No
         raise ValueError(f"n: must be at least 1, got {n}")
     plants = _plants(plants, PLANTS)
     laws = _laws(laws, VARIANTS, plants)
-    perturbations = list(PERTURBATIONS) if perturbations is None else list(perturbations)
+    applies = [name for name, pert in PERTURBATIONS.items() if any(pert.applies(plant) for plant in plants)]
+    perturbations = applies if perturbations is None else list(perturbations)
     for pert in perturbations:
         _checks.choice(pert, "perturbations", PERTURBATIONS)
         if not any(PERTURBATIONS[pert].applies(plant) for plant in plants):
@@ -468,7 +470,8 @@ def report(controller: EdgeController, comparison: Comparison) -> str:
         lines += [f"The unicycle: a differential-drive base, camera {u['camera']}, mount "
                   f"({', '.join(f'{float(v):g}' for v in u['mount'])}) (theta, x, y), forward along the base's +y; "
                   "its rows' path is the base's, and reversals count its changes of direction. \"mount 2 deg\": the "
-                  "true camera turned 2 degrees further on the mount, unknown to the law; \"speed gain +10%\": "
+                  f"true {'camera' if u['camera'] == 'onboard' else 'body'} turned 2 degrees further on the base, "
+                  "unknown to the law; \"speed gain +10%\": "
                   "the true base runs 1.1 times the commanded (v, omega).", ""]
     lines += ["| law | gain | damping K_d (second order) | law |", "|---|---:|---:|---|"]
     lines += [f"| {name} | {law_gain(controller, name):.4g}{' (gain rule)' if law.gain is None else ''} | "

@@ -621,4 +621,5 @@ def test_the_unicycle_comparison_takes_its_camera_and_mount(tmp_path):
     assert "ignoring" not in r.stderr
     md = (tmp_path / "out" / "comparison.md").read_text()
     assert "The unicycle: a differential-drive base, camera fixed, mount (0.1, 0, -0.2)" in md
+    assert '"mount 2 deg": the true body turned 2 degrees further on the base' in md     # its mount is the body's
     assert "| polar | unicycle | none | 2 |" in md and "median reversals" in md

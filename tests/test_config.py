@@ -313,7 +313,8 @@ def test_the_plant_is_named_by_kind_or_by_its_older_name_order():
 
 
 @pytest.mark.parametrize("plant, ignored", [
-    ('kind = "unicycle"\ncamera = "fixed"\nmount = [0.1, 0.0, -0.2]\nrate = 10.0\nvmax = 1.0', ["plant.rate", "plant.vmax"]),
+    ('kind = "unicycle"\ncamera = "fixed"\nmount = [0.1, 0.0, -0.2]\nrate = 10.0\nvmax = 1.0',
+     ["plant.rate", "plant.vmax"]),
     ('order = "unicycle"\ncamera = "fixed"\nmount = [0.1, 0.0, -0.2]', []),
     ('kind = "unicycle-second-order"\ncamera = "fixed"\nmount = [0.1, 0.0, -0.2]\ndamping = 2.0',
      ["plant.kind", "plant.damping"]),
