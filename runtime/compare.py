@@ -341,8 +341,7 @@ class Comparison:
                  f"{100 * r['success_rate']:.1f} | {100 * r['left_view_rate']:.1f} | {100 * r['stall_rate']:.1f} | "
                  f"{100 * r['singular_rate']:.1f} | {100 * r['time_limit_rate']:.1f} | {100 * r['stopped_rate']:.1f} | "
                  f"{100 * r['no_progress_rate']:.1f} | {r['median_time']:.3g} | {r['p95_time']:.3g} | "
-                 f"{r['median_path_length']:.3g} |" + (f" {r['median_reversals']:.3g} |" if turns else "")
-                 for r in rows]
+                 f"{r['median_path_length']:.3g} |" + (_reversals(r) if turns else "") for r in rows]
         return head + "\n".join(lines) + "\n"
 
     def example(self):
@@ -379,6 +378,11 @@ def _laws(laws, options, plants: list) -> list:
         if not any(drives(law, plant) for plant in plants):
             raise ValueError(f"laws: {law!r} drives none of the plants {', '.join(plants)}")
     return laws
+
+
+def _reversals(row: dict) -> str:
+    """A Markdown row's median reversals: a unicycle's, "-" for a plant without a direction of travel."""
+    return f" {row['median_reversals']:.3g} |" if row["plant"] in registry.UNICYCLES else " - |"
 
 
 def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=None, plants=SERVO_PLANTS,

@@ -601,6 +601,17 @@ def test_the_report_lists_the_laws_that_ran():
         assert [name for name in C.LAWS if f"\n| {name} | " in md.split("| controller |")[0]] == laws, plants
 
 
+def test_a_mixed_table_gives_reversals_for_the_unicycle_only():
+    """With the unicycle among the plants, the Markdown table's reversals column is "-" for the fully actuated
+    rows (it once said a converging first-order body reversed 0 times)."""
+    ctrl = C.default_controller()
+    result = C.compare(ctrl, 2, plants=["first-order", "unicycle"], laws=["ibvs-current"], perturbations=["none"],
+                       time_limit=20.0, progress=False)
+    assert result.row(("ibvs-current", "first-order", "none"))["success_rate"] > 0
+    rows = {line.split(" | ")[1]: line for line in result.to_markdown().splitlines()[2:]}
+    assert rows["first-order"].endswith("| - |") and not rows["unicycle"].endswith("| - |"), rows
+
+
 def test_the_unicycle_comparison_takes_its_camera_and_mount(tmp_path):
     """compare(camera=, mount=) and `navservo compare CONFIG --plant unicycle` ([plant] camera and mount) run the
     law on that model of the base, the true camera turned further by the perturbation's mount; a camera or mount
