@@ -129,18 +129,20 @@ def cmd_compare(args) -> int:
             print(f"navservo compare: {args.config}: {exc}", file=sys.stderr)
             return 2
     plants = args.plant or list(registry.SERVO_PLANTS)
-    limits, unicycle = {}, {}
+    limits: dict = {}
+    unicycle: dict = {}
+    keys: list[str] = []
     if args.config:
         try:
             limits = config.compare_limits(args.config)
             if "unicycle" in plants:
-                unicycle = config.compare_unicycle(args.config)
+                unicycle, keys = config.compare_unicycle(args.config)
         except config.ConfigError as exc:
             print(f"navservo compare: {args.config}: {exc}", file=sys.stderr)
             return 2
-        ignored = [s for s in ignored if not (s == "plant" and unicycle)]
+        ignored = [f"[{s}]" for s in ignored if not (s == "plant" and unicycle)] + keys
         if ignored:
-            print(f"navservo compare: {args.config}: ignoring [{'], ['.join(ignored)}] (the comparison runs its "
+            print(f"navservo compare: {args.config}: ignoring {', '.join(ignored)} (the comparison runs its "
                   "own starts, plants and perturbations; with --plant unicycle it reads [plant] camera and mount)",
                   file=sys.stderr)
     limits.update({k: v for k, v in (("time_limit", args.time_limit), ("settle", args.settle)) if v is not None})
@@ -410,7 +412,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "\"no progress\"")
     c.add_argument("--plant", action="append", choices=registry.IMAGE_SERVO_PLANTS, default=None,
                    help="a plant to run, repeatable (default: first-order and second-order); unicycle: a "
-                        "differential-drive base with its camera on board at the axle, the laws that drive it (nf, "
+                        "differential-drive base (its camera and mount those of CONFIG's [plant], by default on "
+                        "board at the axle), the laws that drive it (nf, "
                         "ibvs-current, polar) and its perturbations \"mount 2 deg\" and \"speed gain +10%%\"")
     c.add_argument("--settle", type=seconds(False), default=None, metavar="SECONDS",
                    help="a sampled run has converged once within tolerance this long (default: 1; 0: the first "

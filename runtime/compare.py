@@ -96,7 +96,8 @@ class Perturbation:
     """What differs from the nominal loop: the model's focal length and feature spacing
     (as factors of the true ones), image noise sigma (image units), the camera rate in Hz
     (None: continuous), a delay in frames, a limit on the command's norm (None: none); and the
-    unicycle's: its camera turned by ``mount`` radians on the mount, unknown to the law, and its
+    unicycle's: its mount turned by ``mount`` radians (the camera on the base, or with the camera
+    fixed the body on the base), unknown to the law, and its
     wheels ``speed`` times the model's (the true (v, omega) over the commanded)."""
 
     name: str
@@ -340,8 +341,7 @@ class Comparison:
                  f"{100 * r['success_rate']:.1f} | {100 * r['left_view_rate']:.1f} | {100 * r['stall_rate']:.1f} | "
                  f"{100 * r['singular_rate']:.1f} | {100 * r['time_limit_rate']:.1f} | {100 * r['stopped_rate']:.1f} | "
                  f"{100 * r['no_progress_rate']:.1f} | {r['median_time']:.3g} | {r['p95_time']:.3g} | "
-                 f"{r['median_path_length']:.3g} |" + (f" {r['median_reversals']:.3g} |" if turns else "")
-                 for r in rows]
+                 f"{r['median_path_length']:.3g} |" + (_reversals(r) if turns else "") for r in rows]
         return head + "\n".join(lines) + "\n"
 
     def example(self):
@@ -360,11 +360,37 @@ class Comparison:
         return None
 
 
+def _plants(plants, options) -> list:
+    """plants (a name or names, each one of options, repeats dropped), checked: at least one."""
+    plants = list(dict.fromkeys([plants] if isinstance(plants, str) else plants))
+    if not plants:
+        raise ValueError("plants: give at least one plant")
+    for plant in plants:
+        _checks.choice(plant, "plants", options)
+    return plants
+
+
+def _laws(laws, options, plants: list) -> list:
+    """laws (names of options; None: every one that drives one of plants), checked: each drives one of them."""
+    laws = [law for law in options if any(drives(law, plant) for plant in plants)] if laws is None else list(laws)
+    for law in laws:
+        _checks.choice(law, "laws", options)
+        if not any(drives(law, plant) for plant in plants):
+            raise ValueError(f"laws: {law!r} drives none of the plants {', '.join(plants)}")
+    return laws
+
+
+def _reversals(row: dict) -> str:
+    """A Markdown row's median reversals: a unicycle's, "-" for a plant without a direction of travel."""
+    return f" {row['median_reversals']:.3g} |" if row["plant"] in registry.UNICYCLES else " - |"
+
+
 def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=None, plants=SERVO_PLANTS,
             perturbations=None, box=None, workers: int = 2, progress=None, scheduler=None,
             time_limit: float | None = None, settle: float = SETTLE, camera: str = "onboard",
             mount=(0.0, 0.0, 0.0)) -> Comparison:
-    """Run every law on every plant under every perturbation from the same n seeded starts.
+    """Run every law on every plant it drives (``drives``) under every perturbation of that plant
+    (``Perturbation.applies``) from the same n seeded starts.
 
     Starts are uniform in V within ``box`` (see ``random_starts``); second-order starts add
     velocities within the energy bound phi + |qdot|^2/2 < 1.  A sampled run converges once it has
@@ -379,20 +405,14 @@ def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=No
     n = int(n)
     if n < 1:
         raise ValueError(f"n: must be at least 1, got {n}")
-    plants = list(plants)
-    for plant in plants:
-        _checks.choice(plant, "plants", PLANTS)
-    laws = [law for law in VARIANTS if any(drives(law, plant) for plant in plants)] if laws is None else list(laws)
-    perturbations = list(PERTURBATIONS) if perturbations is None else list(perturbations)
-    for law in laws:
-        _checks.choice(law, "laws", VARIANTS)
+    plants = _plants(plants, PLANTS)
+    laws = _laws(laws, VARIANTS, plants)
+    applies = [name for name, pert in PERTURBATIONS.items() if any(pert.applies(plant) for plant in plants)]
+    perturbations = applies if perturbations is None else list(perturbations)
     for pert in perturbations:
         _checks.choice(pert, "perturbations", PERTURBATIONS)
-    for law in laws:
-        if not any(drives(law, plant) for plant in plants):
-            raise ValueError(f"laws: {law!r} drives none of the plants {', '.join(plants)}")
-    if not plants:
-        raise ValueError("plants: give at least one plant")
+        if not any(PERTURBATIONS[pert].applies(plant) for plant in plants):
+            raise ValueError(f"perturbations: {pert!r} perturbs a unicycle, none of the plants {', '.join(plants)}")
     unicycle = dict(camera=camera, mount=mount)
     Options.make(plant="unicycle" if "unicycle" in plants else plants[0], **unicycle)     # checked before any work
     fixed = None if time_limit is None else Limits.of(time_limit, settle)
@@ -443,8 +463,9 @@ def _pilot(controller: EdgeController, laws, plants, starts: dict, settle: float
 
 
 def report(controller: EdgeController, comparison: Comparison) -> str:
-    """Markdown: the problem, every law with its gains, the loop's settings, and the table."""
+    """Markdown: the problem, every law that ran with its gains, the loop's settings, and the table."""
     g = controller.goal
+    ran = {VARIANTS[law][0] for law, _, _ in comparison.outcomes}
     lines = [f"# navservo compare (seed {comparison.seed})", "", provenance() + ".", "",
              f"Problem: {controller.camera}, {controller.edge}, goal q* = ({g[0]:g}, {g[1]:g}, {g[2]:g}), "
              f"k = {controller.k:g}, blow-up {controller.blowup}.", ""]
@@ -453,11 +474,12 @@ def report(controller: EdgeController, comparison: Comparison) -> str:
         lines += [f"The unicycle: a differential-drive base, camera {u['camera']}, mount "
                   f"({', '.join(f'{float(v):g}' for v in u['mount'])}) (theta, x, y), forward along the base's +y; "
                   "its rows' path is the base's, and reversals count its changes of direction. \"mount 2 deg\": the "
-                  "true camera turned 2 degrees further on the mount, unknown to the law; \"speed gain +10%\": "
+                  f"true {'camera' if u['camera'] == 'onboard' else 'body'} turned 2 degrees further on the base, "
+                  "unknown to the law; \"speed gain +10%\": "
                   "the true base runs 1.1 times the commanded (v, omega).", ""]
     lines += ["| law | gain | damping K_d (second order) | law |", "|---|---:|---:|---|"]
     lines += [f"| {name} | {law_gain(controller, name):.4g}{' (gain rule)' if law.gain is None else ''} | "
-              f"{law.damping:g} | {law.description} |" for name, law in LAWS.items()]
+              f"{law.damping:g} | {law.description} |" for name, law in LAWS.items() if name in ran]
     lines += ["", "Rows named `<law>-ekf` run that law on the pose of an extended Kalman filter over camera frames "
               "(known input, measurement noise the perturbation's sigma) instead of a single frame's c^-1; in "
               "continuous time every law sees the exact image, so those rows equal their law's."]
@@ -588,11 +610,8 @@ def compare_polygon(hybrid, n: int = 2000, *, seed: int = 0, laws=None, plants=S
     if not isinstance(hybrid, HybridController):
         raise ValueError(f"hybrid: expected a navservo.HybridController, got {type(hybrid).__name__}")
     n = _checks.whole(n, "n", 1)
-    laws = [law for law in LAWS if any(drives(law, plant) for plant in plants)] if laws is None else list(laws)
-    for law in laws:
-        _checks.choice(law, "laws", LAWS)
-    for plant in plants:
-        _checks.choice(plant, "plants", SERVO_PLANTS)
+    plants = _plants(plants, SERVO_PLANTS)
+    laws = _laws(laws, LAWS, plants)
     goal_edge = hybrid.palette[hybrid.goal_edge]
     rng = np.random.default_rng(seed)
     starts, seen, reasons, times = {}, {}, {}, {}

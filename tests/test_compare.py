@@ -279,6 +279,10 @@ def test_polygon_comparison_checks_its_inputs(ctrl, tmp_path):
     h, _ = demo.demo_problem()
     with pytest.raises(ValueError, match="laws: must be one of"):
         C.compare_polygon(h, 10, laws=["ibvs"])
+    with pytest.raises(ValueError, match="laws: 'polar' drives none of the plants first-order"):
+        C.compare_polygon(h, 10, laws=["polar"], plants=["first-order"])      # once silently left out
+    with pytest.raises(ValueError, match="plants: must be one of first-order, second-order, got 'unicycle'"):
+        C.compare_polygon(h, 10, plants=["unicycle"])
     edge = nv.__file__.replace("__init__.py", "examples/edge.toml")
     r = subprocess.run([sys.executable, "-m", "navservo.cli", "compare-polygon", edge, "--out", str(tmp_path)],
                        capture_output=True, text=True)
@@ -538,6 +542,34 @@ def test_the_unicycle_comparison_runs_the_laws_that_drive_it():
         C.compare(ctrl, 2, plants=["unicycle-second-order"])
 
 
+def test_the_comparison_refuses_what_would_run_nothing():
+    """A perturbation of none of the plants (the unicycle's on a fully actuated one), or no plant, is refused
+    naming the parameter (they once returned an empty comparison, or named the laws); a single plant's name is
+    one plant, not its letters."""
+    ctrl = C.default_controller()
+    with pytest.raises(ValueError, match="perturbations: 'mount 2 deg' perturbs a unicycle, none of the plants "
+                                         "first-order"):
+        C.compare(ctrl, 2, plants=["first-order"], perturbations=["none", "mount 2 deg"], time_limit=1.0)
+    with pytest.raises(ValueError, match="plants: give at least one plant"):
+        C.compare(ctrl, 2, plants=[], laws=["nf"], time_limit=1.0)
+    result = C.compare(ctrl, 1, plants="unicycle", laws=["polar"], perturbations=["none"], time_limit=1.0,
+                       progress=False)
+    assert set(result.outcomes) == {("polar", "unicycle", "none")}
+    twice = C.compare(ctrl, 1, plants=["unicycle", "unicycle"], laws=["polar"], perturbations=["none"],
+                      time_limit=1.0, progress=False)         # `--plant unicycle --plant unicycle`: one plant
+    np.testing.assert_array_equal(twice.starts["unicycle"], result.starts["unicycle"])
+
+
+@pytest.mark.parametrize("q0", [(0.0, 0.0, 2.5), (0.0, 0.2, 2.4)])
+def test_the_polar_law_backs_up_to_a_goal_behind_the_base(q0):
+    """From a base past its goal pose (the goal behind it, in view), the continuous polar law backs up to the goal
+    pose (it once turned the base around while reversing and lost the landmark)."""
+    ctrl = C.default_controller()
+    loop = C.make_loop(ctrl, "polar", "unicycle", "none", C.Limits.of(30.0))
+    tr = loop.trajectory(np.array([*q0, 0.0, 0.0, 0.0, 7.0]))
+    assert tr.reason == "converged" and tr.u[1, 0] < 0, (tr.reason, tr.q[-1])
+
+
 @pytest.mark.parametrize("mount, speed", [(0.0, 1.1), (float(np.radians(2.0)), 1.0)])
 def test_the_true_unicycle_runs_its_own_mount_and_wheels(mount, speed):
     """Under "speed gain" and "mount" the base the camera rides on runs speed x the commanded (v, omega) with its
@@ -556,6 +588,28 @@ def test_the_true_unicycle_runs_its_own_mount_and_wheels(mount, speed):
     signs = signs[signs != 0]
     reversals = loop.run(x0[None])[0, C.RESULTS.index("reversals")]
     assert reversals == np.count_nonzero(np.diff(signs)), (reversals, signs)
+
+
+def test_the_report_lists_the_laws_that_ran():
+    """The report's table of laws has the laws of its rows only: the unicycle's three, or the fully actuated
+    plants' six (it once listed polar for a planar comparison, and the planar laws for the unicycle's)."""
+    ctrl = C.default_controller()
+    for plants, laws in ((["unicycle"], ["nf", "ibvs-current", "polar"]),
+                         (["first-order"], ["nf", "nf-paper", "ibvs-current", "ibvs-desired", "ibvs-mean", "pbvs"])):
+        result = C.compare(ctrl, 1, plants=plants, perturbations=["none"], time_limit=0.5, progress=False)
+        md = C.report(ctrl, result)
+        assert [name for name in C.LAWS if f"\n| {name} | " in md.split("| controller |")[0]] == laws, plants
+
+
+def test_a_mixed_table_gives_reversals_for_the_unicycle_only():
+    """With the unicycle among the plants, the Markdown table's reversals column is "-" for the fully actuated
+    rows (it once said a converging first-order body reversed 0 times)."""
+    ctrl = C.default_controller()
+    result = C.compare(ctrl, 2, plants=["first-order", "unicycle"], laws=["ibvs-current"], perturbations=["none"],
+                       time_limit=20.0, progress=False)
+    assert result.row(("ibvs-current", "first-order", "none"))["success_rate"] > 0
+    rows = {line.split(" | ")[1]: line for line in result.to_markdown().splitlines()[2:]}
+    assert rows["first-order"].endswith("| - |") and not rows["unicycle"].endswith("| - |"), rows
 
 
 def test_the_unicycle_comparison_takes_its_camera_and_mount(tmp_path):
@@ -578,4 +632,5 @@ def test_the_unicycle_comparison_takes_its_camera_and_mount(tmp_path):
     assert "ignoring" not in r.stderr
     md = (tmp_path / "out" / "comparison.md").read_text()
     assert "The unicycle: a differential-drive base, camera fixed, mount (0.1, 0, -0.2)" in md
+    assert '"mount 2 deg": the true body turned 2 degrees further on the base' in md     # its mount is the body's
     assert "| polar | unicycle | none | 2 |" in md and "median reversals" in md
