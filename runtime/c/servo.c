@@ -7,17 +7,16 @@
 
 static int second_order(const nav_servo *s) { return OPT(plant) == NAV_PLANT_SECOND_ORDER; }
 static int unicycle(const nav_servo *s) { return OPT(plant) == NAV_PLANT_UNICYCLE; }
-int nav_servo_serves(nav_plant_kind plant)
-{
-    return plant == NAV_PLANT_FIRST_ORDER || plant == NAV_PLANT_SECOND_ORDER || plant == NAV_PLANT_UNICYCLE;
-}
-/* Whether the servo runs this law on this plant (registry.LAWS' plants: NAV_LAWS_<PLANT>). */
+/* The laws that drive each plant, as bits by law (registry.LAWS' plants: NAV_LAWS_<PLANT>); the servo serves
+ * the plants some law drives. */
+static const unsigned long LAWS_OF[] = {NAV_LAWS_FIRST_ORDER, NAV_LAWS_SECOND_ORDER, NAV_LAWS_UNICYCLE,
+                                        NAV_LAWS_UNICYCLE_SECOND_ORDER};
+_Static_assert(sizeof LAWS_OF / sizeof *LAWS_OF == NAV_N_PLANT, "a plant without its NAV_LAWS_<PLANT>");
+int nav_servo_serves(nav_plant_kind plant) { return (unsigned)plant < NAV_N_PLANT && LAWS_OF[plant] != 0; }
+/* Whether the servo runs this law on this plant. */
 static int serves_law(nav_law_kind law, nav_plant_kind plant)
 {
-    unsigned long laws = plant == NAV_PLANT_FIRST_ORDER ? NAV_LAWS_FIRST_ORDER
-                       : plant == NAV_PLANT_SECOND_ORDER ? NAV_LAWS_SECOND_ORDER
-                       : plant == NAV_PLANT_UNICYCLE ? NAV_LAWS_UNICYCLE : 0;
-    return nav_servo_serves(plant) && (unsigned)law < NAV_N_LAW && (laws >> law & 1u);
+    return nav_servo_serves(plant) && (unsigned)law < NAV_N_LAW && (LAWS_OF[plant] >> law & 1u);
 }
 
 nav_plant_params nav_servo_plant_params(const nav_servo *s)
@@ -26,6 +25,15 @@ nav_plant_params nav_servo_plant_params(const nav_servo *s)
                               .geometry = s->model};
 }
 static const nav_dims *dims(const nav_servo *s) { return unicycle(s) ? &NAV_UNICYCLE : &NAV_PLANAR; }
+/* The model base's pose after u held T seconds from q (the exact arc; q itself for a zero command). */
+static void arc(const nav_servo *s, const double *q, const double *u, double T, double *out)
+{
+    nav_plant_params pp = nav_servo_plant_params(s);
+    double x[NAV_MAX_X];
+    if (u[0] != 0 || u[1] != 0) NAV_PLANTS[NAV_PLANT_UNICYCLE].hold(&NAV_UNICYCLE, &pp, q, u, T, x);
+    else memcpy(x, q, 3 * sizeof *q);
+    memcpy(out, x, 3 * sizeof *x);
+}
 
 int nav_servo_law(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *u)
 {
@@ -174,10 +182,9 @@ static void advance(nav_servo *s)
     int turning = unicycle(s) && (s->u[0] != 0 || s->u[1] != 0);
     if (unicycle(s)) {                    /* the arc from the estimate; without one (a supervisor's command,
                                            * nav_servo_hold), nav_servo_present replays it from the first frame */
-        double x[NAV_MAX_X];
-        nav_plant_params pp = nav_servo_plant_params(s);
-        if (turning && s->have_pose) NAV_PLANTS[NAV_PLANT_UNICYCLE].hold(&NAV_UNICYCLE, &pp, s->q, s->u, T, x);
-        for (int i = 0; i < 3; ++i) d[i] = turning && s->have_pose ? x[i] - s->q[i] : 0;
+        double x[3];
+        if (s->have_pose) arc(s, s->q, s->u, T, x);
+        for (int i = 0; i < 3; ++i) d[i] = s->have_pose ? x[i] - s->q[i] : 0;
     }
     memmove(s->moved[1], s->moved[0], NAV_SERVO_MAX_DELAY * sizeof s->moved[0]);
     memcpy(s->moved[0], d, sizeof d);
@@ -197,12 +204,9 @@ void nav_servo_present(nav_servo *s, const double *since, const double *q, doubl
         for (int i = 0; i < 3; ++i) qh[i] = q[i] + since[i];
         return;
     }
-    double x[NAV_MAX_X] = {q[0], q[1], q[2]}, next[NAV_MAX_X];
-    nav_plant_params pp = nav_servo_plant_params(s);
+    double x[3] = {q[0], q[1], q[2]}, next[3];
     for (int j = (int)OPT(delay) - 1; j >= 0; --j) {   /* the oldest period first */
-        const double *u = s->held[j];
-        if (u[0] != 0 || u[1] != 0) NAV_PLANTS[NAV_PLANT_UNICYCLE].hold(&NAV_UNICYCLE, &pp, x, u, OPT(hold), next);
-        else memcpy(next, x, 3 * sizeof *x);
+        arc(s, x, s->held[j], OPT(hold), next);
         for (int i = 0; i < 3; ++i) s->moved[j][i] = next[i] - x[i], x[i] = next[i];
     }
     memcpy(qh, x, 3 * sizeof *x);
