@@ -1,4 +1,4 @@
-"""The unicycle under the projected navigation-function law (mode down): what holds and what does not.
+"""The unicycle under the projected navigation-function law (unicycle_law "down"): what holds and what does not.
 
     python benchmarks/unicycle.py [--n 10000] [--seed 0] [--out docs/results]
 
@@ -109,7 +109,7 @@ def main() -> None:
         plant = order[0] if order else "unicycle"
         ctrl = make()
         t0 = time.perf_counter()
-        options = Options.make(plant=plant, camera=camera, mount=mount, t_max=1000.0, tol=1e-3)
+        options = Options.make(plant=plant, camera=camera, mount=mount, unicycle_law="down", t_max=1000.0, tol=1e-3)
         starts = random_starts(ctrl, args.n, np.random.default_rng(args.seed))
         res = run_chunks(np.column_stack([starts, np.zeros((args.n, 3))]),
                          functools.partial(ctrl.outcomes, options=options), len(SIM_RESULTS), 2,
@@ -140,7 +140,8 @@ def main() -> None:
     tri = nv.HybridController(nv.Camera(), nv.Polygon([(0, 0), (1, 0), (0.5, 0.8)]), goal=(0.0, -0.5, 4.0),
                               goal_edge=0)
     t0 = time.perf_counter()
-    mc = nv.monte_carlo(tri, args.n // 10, seed=args.seed, plant="unicycle", t_max=1000.0, tol=1e-3)
+    mc = nv.monte_carlo(tri, args.n // 10, seed=args.seed, plant="unicycle", unicycle_law="down", t_max=1000.0,
+                        tol=1e-3)
     reasons = mc.reasons
     lines.append(f"| triangle (hybrid) | unicycle | onboard | (0.0, 0.0, 0.0) | {args.n // 10} | "
                  f"{100 * np.mean(reasons == 'converged'):.2f} | {100 * np.mean(reasons == 'stalled'):.2f} | "

@@ -57,6 +57,24 @@ typedef enum {
 /* Their names, by position: static const char *names[] = {NAV_VIEW_NAMES}; */
 #define NAV_VIEW_NAMES "onboard", "fixed"
 
+/* UNICYCLE_LAW: hybrid, down */
+typedef enum {
+    NAV_UNICYCLE_LAW_HYBRID = 0,
+    NAV_UNICYCLE_LAW_DOWN = 1,
+    NAV_N_UNICYCLE_LAW = 2
+} nav_unicycle_law_kind;
+/* Their names, by position: static const char *names[] = {NAV_UNICYCLE_LAW_NAMES}; */
+#define NAV_UNICYCLE_LAW_NAMES "hybrid", "down"
+
+/* MODE: down, across */
+typedef enum {
+    NAV_MODE_DOWN = 0,
+    NAV_MODE_ACROSS = 1,
+    NAV_N_MODE = 2
+} nav_mode_kind;
+/* Their names, by position: static const char *names[] = {NAV_MODE_NAMES}; */
+#define NAV_MODE_NAMES "down", "across"
+
 /* FLOW: barrier, exact */
 typedef enum {
     NAV_FLOW_BARRIER = 0,
@@ -162,6 +180,7 @@ typedef struct {
     double mount_theta;       /* the unicycle's mount (theta, x, y): the camera frame in the base frame (onboard), or the body's frame in the base frame (fixed) */
     double mount_x;           /* its x */
     double mount_y;           /* its y */
+    nav_unicycle_law_kind unicycle_law; /* the kinematic unicycle's law: the hybrid (down and across) or down alone */
     nav_flow_kind flow;       /* the continuous clock: -grad phi / (1 - phi) (barrier) or -grad phi (exact) */
     nav_metric_kind metric;   /* the metric M of u = -gain M grad phi */
     double inertia;           /* the image metric's inertia m near the goal (G = L^T L + m S) */
@@ -173,7 +192,7 @@ typedef struct {
     bool safe_hold;           /* shorten each held command until the period stays in V, the certificate not up */
 } nav_sim_options;
 /* Its members as X(member, kind, enumeration prefix or NONE), kind DOUBLE, LONG, BOOL or ENUM. */
-#define NAV_SIM_OPTIONS_FIELDS(X) X(plant, ENUM, PLANT) X(camera, ENUM, VIEW) X(mount_theta, DOUBLE, NONE) X(mount_x, DOUBLE, NONE) X(mount_y, DOUBLE, NONE) X(flow, ENUM, FLOW) X(metric, ENUM, METRIC) X(inertia, DOUBLE, NONE) X(gain, DOUBLE, NONE) X(damping, DOUBLE, NONE) X(vmax, DOUBLE, NONE) X(hold, DOUBLE, NONE) X(substeps, LONG, NONE) X(safe_hold, BOOL, NONE)
+#define NAV_SIM_OPTIONS_FIELDS(X) X(plant, ENUM, PLANT) X(camera, ENUM, VIEW) X(mount_theta, DOUBLE, NONE) X(mount_x, DOUBLE, NONE) X(mount_y, DOUBLE, NONE) X(unicycle_law, ENUM, UNICYCLE_LAW) X(flow, ENUM, FLOW) X(metric, ENUM, METRIC) X(inertia, DOUBLE, NONE) X(gain, DOUBLE, NONE) X(damping, DOUBLE, NONE) X(vmax, DOUBLE, NONE) X(hold, DOUBLE, NONE) X(substeps, LONG, NONE) X(safe_hold, BOOL, NONE)
 
 /* the image servo's law, estimator and clock: filled by name from Python (navservo.registry.nav_servo_options) */
 typedef struct {
@@ -222,7 +241,7 @@ typedef struct {
 #define NAV_LAWS_UNICYCLE_SECOND_ORDER 0
 
 /* The lists above, as JSON (the extension's ENUMS). */
-#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"SERVO\":[\"ok\",\"predicted\",\"waiting\",\"singular\",\"uncertain\"],\"PLANT\":[\"first-order\",\"second-order\",\"unicycle\",\"unicycle-second-order\"],\"VIEW\":[\"onboard\",\"fixed\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\",\"polar\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\",\"reversals\"]}"
+#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"SERVO\":[\"ok\",\"predicted\",\"waiting\",\"singular\",\"uncertain\"],\"PLANT\":[\"first-order\",\"second-order\",\"unicycle\",\"unicycle-second-order\"],\"VIEW\":[\"onboard\",\"fixed\"],\"UNICYCLE_LAW\":[\"hybrid\",\"down\"],\"MODE\":[\"down\",\"across\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\",\"polar\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\",\"reversals\"]}"
 
 /* Work array sizes large enough for every generated function. */
 #define NAV_MAX_W 143

@@ -114,13 +114,13 @@ class CompiledEdge:
     def simulate(self, x0: np.ndarray, options: tuple[dict, dict], max_samples: int):
         """One run of the compiled simulator from x0 = (q0, qdot0) under options (its nav_sim_options and
         nav_run_limits by name, ``Options.compiled``): (samples, results by name), samples = (t, x, phi,
-        1 - phi, u) with at most max_samples rows."""
+        1 - phi, u, mode) with at most max_samples rows (mode: the unicycle law's, registry.UNICYCLE_MODES)."""
         cap = int(max_samples)
         t, x, phi, omp, u = np.empty(cap), np.empty((cap, 6)), np.empty(cap), np.empty(cap), np.empty((cap, 3))
-        res = np.empty(len(registry.SIM_RESULTS))
+        mode, res = np.empty(cap), np.empty(len(registry.SIM_RESULTS))
         m = _ext.simulate(self.function, *options, np.ascontiguousarray(x0, dtype=np.float64), self.geometry,
-                          self.goal_input, self.goal, t, x, phi, omp, u, res)
-        return (t[:m].copy(), x[:m].copy(), phi[:m].copy(), omp[:m].copy(), u[:m].copy()), \
+                          self.goal_input, self.goal, t, x, phi, omp, u, mode, res)
+        return (t[:m].copy(), x[:m].copy(), phi[:m].copy(), omp[:m].copy(), u[:m].copy(), mode[:m].astype(int)), \
             dict(zip(registry.SIM_RESULTS, res.tolist(), strict=True))
 
     def simulate_batch(self, x0: np.ndarray, options: tuple[dict, dict]) -> np.ndarray:

@@ -338,8 +338,9 @@ class EdgeController(Servo):
     def _simulate(self, x0: np.ndarray, options: Options) -> tuple[Trajectory, float]:
         """One compiled run: its Trajectory and the least 1 - phi over every step (not only the kept samples)."""
         c = self.compiled
-        (t, x, phi, omp, u), r = c.simulate(x0, options.compiled(c.metric, c.gain, c.inertia, c.scale),
-                                            options.max_samples)
+        (t, x, phi, omp, u, mode), r = c.simulate(x0, options.compiled(c.metric, c.gain, c.inertia, c.scale),
+                                                  options.max_samples)
+        kinematic = options.plant == "unicycle"
         reason = REASONS[int(r["reason"])]
         q = x[:, :3].copy()
         state = len(registry.PLANT_COLUMNS[options.plant][0])     # the velocity state's values
@@ -349,6 +350,8 @@ class EdgeController(Servo):
                           final_error=float(r["error"]), reason=reason, plant=options.plant,
                           qdot=x[:, 3:3 + state].copy() if state else None,
                           steps=int(r["steps"]), evaluations=int(r["evals"]),
+                          law_mode=mode if kinematic else None,
+                          law_switch_times=t[1:][np.diff(mode) != 0] if kinematic else None,
                           options=dict(options.as_dict(), metric=self.metric)), float(r["min_one_minus_phi"])
 
     def outcomes(self, x0: np.ndarray, options: Options) -> np.ndarray:

@@ -391,8 +391,13 @@ class HybridController(Servo):
         return self._run(x0, options)[0]
 
     @staticmethod
-    def require_plant(plant: str) -> None:
-        """A ParameterError unless the polygon's supervisor serves this plant (all but the second-order base)."""
+    def require_plant(plant: str, unicycle_law: str = "down") -> None:
+        """A ParameterError unless the polygon's supervisor serves this plant (all but the second-order base) and
+        law (the kinematic unicycle's "down": the hybrid's modes are per edge and do not carry across switches)."""
+        if plant == "unicycle" and unicycle_law != "down":
+            raise _checks.ParameterError("unicycle_law", f"the polygon's supervisor runs the unicycle's projected "
+                                         f"gradient only (unicycle_law='down'), not {unicycle_law!r}: the hybrid's "
+                                         f"down and across modes are built for one edge")
         if plant == "unicycle-second-order":
             raise _checks.ParameterError("plant", "the polygon's supervisor does not serve the second-order base (its "
                                          "domains are energy levels of the planar body's qdot); plant='unicycle' "
@@ -401,7 +406,7 @@ class HybridController(Servo):
     def _run(self, x0: np.ndarray, options: Options) -> tuple[Trajectory, float]:
         """``trajectory`` and the least 1 - phi of the active controller over every step of the run, as the
         compiled simulator measures it for one edge (a part cut at a switch keeps every step's sample)."""
-        self.require_plant(options.plant)
+        self.require_plant(options.plant, options.unicycle_law)
         second = options.second_order
         x = np.array(x0[:6], dtype=float)
         mode = int(self.select(x[:3], self.margins(x[None, :3], x[None, 3:] if second else None, options)))

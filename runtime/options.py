@@ -29,6 +29,11 @@ class Options:
       and the body rides on the base at mount (the body's frame in the base frame).  "unicycle-second-order": the
       same base with unit mass and radius of gyration L (below), driven by (force, torque); it starts at rest,
       continuous control only.
+    unicycle_law ["hybrid"]: the kinematic unicycle's law under continuous control: the hybrid (Lopes &
+      Koditschek's, with the goal's stable manifold found by the down flow itself): across a level set of phi
+      until the pose is on the manifold, then down the projected gradient to the goal, phi never rising; or
+      "down", the projected gradient alone, which stops wherever grad phi is normal to the admissible plane.
+      Sampled control (rate) and the polygon's supervisor run "down" only (say so: the hybrid is refused there).
     damping [1]: K_d > 0 of the second-order law tau = -grad phi - K_d qdot (the base's: -K_d (v, L^2 omega)).
     flow ["barrier"]: the vector field divided by 1 - phi, or "exact" (u = -grad phi, eq. 17);
       same orbits, different clocks.  Under sampled control the held second-order law is the exact one.
@@ -65,6 +70,7 @@ class Options:
     safe_hold: bool = True
     camera: str = "onboard"
     mount: tuple = (0.0, 0.0, 0.0)
+    unicycle_law: str = "hybrid"
 
     def __post_init__(self):
         _checks.choice(self.plant, "plant", PLANTS)
@@ -73,6 +79,10 @@ class Options:
         if self.plant not in registry.UNICYCLES and (self.camera != "onboard" or self.mount != (0.0, 0.0, 0.0)):
             name = "camera" if self.camera != "onboard" else "mount"
             raise ValueError(f"{name}: applies to the unicycle only (plant='unicycle'), not to plant={self.plant!r}")
+        _checks.choice(self.unicycle_law, "unicycle_law", registry.UNICYCLE_LAWS)
+        if self.unicycle_law == "hybrid" and self.plant == "unicycle" and self.rate is not None:
+            raise ValueError("unicycle_law: the hybrid runs under continuous control only (rate=None); "
+                             "unicycle_law='down' holds the projected gradient's commands")
         if self.plant == "unicycle-second-order" and self.rate is not None:
             raise ValueError("rate: sampled control of the second-order base is not built (continuous only); "
                              "plant='unicycle' holds commands")
@@ -112,7 +122,8 @@ class Options:
         scale ``scale``: the members of its nav_sim_options and nav_run_limits (registry.SIM_OPTIONS, LIMITS)."""
         sim = dict(plant=self.plant, flow=self.flow, metric=metric, inertia=float(inertia),
                    gain=float(self.gain * gain), damping=self.damping, vmax=self.vmax or 0.0,
-                   hold=1.0 / self.rate if self.rate else 0.0, substeps=self.substeps, safe_hold=bool(self.safe_hold),
+                   unicycle_law=self.unicycle_law, hold=1.0 / self.rate if self.rate else 0.0, substeps=self.substeps,
+                   safe_hold=bool(self.safe_hold),
                    **plant_members(self.camera, self.mount))
         return sim, self.limits(scale)
 

@@ -69,6 +69,12 @@ IMAGE_SERVO_PLANTS = (*SERVO_PLANTS, "unicycle")
 #: Where the unicycle's camera is, by position: riding on the base (the body fixed in the world), or fixed
 #: (the body rides on the base).  C: the generated navservo_unicycle_onboard, navservo_unicycle_fixed.
 VIEWS = ("onboard", "fixed")
+#: The simulator's law of the kinematic unicycle (Options.unicycle_law), by position: the hybrid after Lopes &
+#: Koditschek (across the level sets of phi to the goal's stable manifold, then down), or the projected gradient
+#: alone ("down": it stops wherever grad phi is normal to the admissible plane).
+UNICYCLE_LAWS = ("hybrid", "down")
+#: The hybrid's modes, by position (a Trajectory's law_mode): down the projected gradient; across, along a level set.
+UNICYCLE_MODES = ("down", "across")
 #: The simulator's clocks for the navigation-function flow, by position.
 FLOWS = ("barrier", "exact")
 #: The metrics M of the navigation-function law u = -gain M grad phi, by position: the paper's
@@ -145,6 +151,7 @@ UNICYCLE_FIELDS = (
 SIM_OPTIONS = Options("nav_sim_options", "how the simulator runs the navigation-function law (Options)", (
     Field("plant", "plant", "the plant: velocity (first order), torque (second order), or a unicycle's (v, omega)"),
     *UNICYCLE_FIELDS,
+    Field("unicycle_law", "unicycle_law", "the kinematic unicycle's law: the hybrid (down and across) or down alone"),
     Field("flow", "flow", "the continuous clock: -grad phi / (1 - phi) (barrier) or -grad phi (exact)"),
     Field("metric", "metric", "the metric M of u = -gain M grad phi"),
     Field("inertia", "double", "the image metric's inertia m near the goal (G = L^T L + m S)"),
@@ -221,9 +228,10 @@ def c_name(name: str) -> str:
 
 def enumerations() -> dict[str, tuple[str, ...]]:
     """Every list rendered into C, by the prefix of its constants (the extension's ``ENUMS``)."""
-    return {"END": END_REASONS, "SERVO": SERVO_STATUSES, "PLANT": PLANTS, "VIEW": VIEWS, "FLOW": FLOWS,
-            "METRIC": METRICS, "LAW": tuple(law.name for law in LAWS),
-            "ESTIMATOR": ESTIMATORS, "SIM_RES": SIM_RESULTS, "CMP_RES": COMPARE_RESULTS}
+    return {"END": END_REASONS, "SERVO": SERVO_STATUSES, "PLANT": PLANTS, "VIEW": VIEWS,
+            "UNICYCLE_LAW": UNICYCLE_LAWS, "MODE": UNICYCLE_MODES, "FLOW": FLOWS, "METRIC": METRICS,
+            "LAW": tuple(law.name for law in LAWS), "ESTIMATOR": ESTIMATORS, "SIM_RES": SIM_RESULTS,
+            "CMP_RES": COMPARE_RESULTS}
 
 
 #: The lists whose entries are implemented by a hand-written C function each (X-macro lists).

@@ -121,6 +121,8 @@ class Trajectory:
     qdot: np.ndarray | None = None  # (M, 3), second order only; (M, 2) the second-order base's (v, omega)
     mode: np.ndarray | None = None  # (M,) active edge, hybrid control only
     switch_times: np.ndarray | None = None  # times of the switches, hybrid control only
+    law_mode: np.ndarray | None = None  # (M,) the unicycle law's mode, by position in registry.UNICYCLE_MODES
+    law_switch_times: np.ndarray | None = None  # the times its mode switched (the first sample in the new mode)
     steps: int = 0
     evaluations: int = 0
     options: dict = field(default_factory=dict)
@@ -182,7 +184,7 @@ class Trajectory:
         m = kw["t"].shape[0] if kw["t"].ndim == 1 else -1
         shapes = {"t": (m,), "q": (m, 3), "z": (m, 3), "phi": (m,), "u": (m, PLANT_INPUTS[kw["plant"]]),
                   "one_minus_phi": (m,),
-                  "qdot": (m, len(PLANT_COLUMNS[kw["plant"]][0]) or 3), "mode": (m,)}
+                  "qdot": (m, len(PLANT_COLUMNS[kw["plant"]][0]) or 3), "mode": (m,), "law_mode": (m,)}
         for k, shape in shapes.items():
             if k in kw and (kw[k].shape != shape or kw[k].dtype.kind not in "iuf"):
                 raise bad(f"{k} has shape {kw[k].shape} and type {kw[k].dtype}, expected {shape} numbers")

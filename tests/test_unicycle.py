@@ -95,7 +95,7 @@ def test_the_base_moves_along_its_heading_without_sliding_and_phi_never_rises(ca
 def test_held_commands_keep_the_base_in_view_and_phi_from_rising(ctrl_image):
     """Sampled at 30 Hz the law's command is held as the exact arc and checked at substeps (safe_hold)."""
     for q0 in random_starts(ctrl_image, 3, np.random.default_rng(2)):
-        tr = nv.simulate(ctrl_image, q0, plant="unicycle", rate=30, t_max=10)
+        tr = nv.simulate(ctrl_image, q0, plant="unicycle", unicycle_law="down", rate=30, t_max=10)
         assert tr.reason == "stalled" and not np.any(rises(tr)) and np.all(np.diff(tr.t) <= 1 / 30 + 1e-12)
         assert np.linalg.norm(tr.q[-1] - q0) > 0.05
 
@@ -104,7 +104,7 @@ def test_the_projected_gradient_stops_where_grad_phi_is_normal_to_the_admissible
     """Lopes & Koditschek (2003): the admissible part of the gradient vanishes away from the goal."""
     stopped = 0
     for q0 in random_starts(ctrl_image, 6, np.random.default_rng(3)):
-        tr = nv.simulate(ctrl_image, q0, plant="unicycle", t_max=200)
+        tr = nv.simulate(ctrl_image, q0, plant="unicycle", unicycle_law="down", t_max=200)
         q = tr.q[-1]
         if tr.reason == "stalled" and tr.final_error > 0.05:
             g = ctrl_image.grad(q)
@@ -153,7 +153,7 @@ def test_no_command_leaves_a_stall_point_without_raising_phi(ctrl_image):
     rng = np.random.default_rng(11)
     angles = rng.uniform(0, 2 * np.pi, 32)
     for q0 in random_starts(ctrl_image, 4, np.random.default_rng(5)):
-        tr = nv.simulate(ctrl_image, q0, plant="unicycle", t_max=200)
+        tr = nv.simulate(ctrl_image, q0, plant="unicycle", unicycle_law="down", t_max=200)
         q = tr.q[-1]
         assert tr.reason == "stalled" and tr.final_error > 0.1
         phi0 = ctrl_image.phi(q)
@@ -192,9 +192,10 @@ def test_a_unicycle_trajectory_saves_and_loads_with_its_two_inputs(ctrl_image, t
 def test_a_sampled_run_that_the_safeguard_holds_still_ends_stalled(ctrl_image, view):
     """Was: every command shortened to nothing (each admissible motion raises phi there), the base stayed put
     while the run went on to the step limit (2e6 periods, minutes, with no t_max)."""
-    tr = nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", camera=view, rate=30, max_steps=5000)
+    held = dict(plant="unicycle", unicycle_law="down", camera=view, rate=30, max_steps=5000)
+    tr = nv.simulate(ctrl_image, (0.1, 0.3, 4.0), **held)
     assert tr.reason == "stalled" and tr.steps < 1000 and tr.final_error > 0.1
-    again = nv.simulate(ctrl_image, tr.q[-1], plant="unicycle", camera=view, rate=30, max_steps=5000)
+    again = nv.simulate(ctrl_image, tr.q[-1], **held)
     assert again.reason == "stalled" and np.allclose(again.q[-1], tr.q[-1], rtol=0, atol=1e-12)
 
 
@@ -202,10 +203,13 @@ def test_a_sampled_run_that_the_safeguard_holds_still_ends_stalled(ctrl_image, v
 def test_a_numerically_singular_projection_ends_the_run_singular(ctrl_image, rate):
     """Was: a camera mounted 1e9 to the side of the axle (B's columns parallel to 1e-18) made the 2x2 solve's
     determinant 0 or negative, and the run ended 'step limit' with NaN or reversed commands."""
-    tr = nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", mount=(0.0, 1e9, 0.0), rate=rate, t_max=1)
+    law = "down" if rate else "hybrid"
+    tr = nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", unicycle_law=law, mount=(0.0, 1e9, 0.0),
+                     rate=rate, t_max=1)
     assert tr.reason == "singular" and tr.steps == 0
     # the same distance along the heading leaves the columns orthogonal: the law runs
-    tr = nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", mount=(0.0, 0.0, 1e9), rate=rate, t_max=1)
+    tr = nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", unicycle_law=law, mount=(0.0, 0.0, 1e9),
+                     rate=rate, t_max=1)
     assert tr.reason == "time limit" and np.all(np.isfinite(tr.u))
 
 
@@ -273,6 +277,60 @@ def test_the_polygons_supervisor_can_switch_on_the_unicycle_and_then_stalls():
 
     hybrid, _ = demo_problem()
     q0 = np.array([2.0813, -1.9330, 4.1347])
-    tr = nv.simulate(hybrid, q0, plant="unicycle", t_max=60)
+    tr = nv.simulate(hybrid, q0, plant="unicycle", unicycle_law="down", t_max=60)
     assert [int(m) for m in (tr.mode[0], tr.mode[-1])] == [2, 0] and len(tr.switch_times) == 1
     assert tr.reason == "stalled" and tr.final_error > 0.1
+
+
+#: Starts where the projected gradient stops short of the goal (test_the_projected_gradient_stops_...).
+SHORT_STARTS = ((0.3, 0.5, 4.0), (-0.4, -0.6, 2.5), (0.1, 0.3, 4.0), (0.5, -0.5, 3.5))
+
+
+@pytest.mark.parametrize("view", ["onboard", "fixed"])
+def test_the_hybrid_reaches_the_goal_from_where_the_projected_gradient_stops(ctrl_image, view):
+    """Down, across a level set of phi onto the goal's stable manifold, down to the goal: phi never rises."""
+    for q0 in SHORT_STARTS:
+        down = nv.simulate(ctrl_image, q0, plant="unicycle", camera=view, unicycle_law="down", t_max=200)
+        tr = nv.simulate(ctrl_image, q0, plant="unicycle", camera=view, t_max=200)
+        assert down.reason == "stalled" and down.final_error > 0.05
+        assert tr.converged and tr.final_error <= 1e-6 and not np.any(rises(tr)), (q0, tr.reason)
+        names = [nv.registry.UNICYCLE_MODES[m] for m in tr.law_mode]
+        assert names[0] == "down" and names[-1] == "down" and "across" in names
+        switched = np.flatnonzero(np.diff(tr.law_mode)) + 1
+        assert np.array_equal(tr.law_switch_times, tr.t[switched]) and len(switched) >= 2
+
+
+def test_the_hybrid_switches_by_its_documented_rule(ctrl_image):
+    """Down until phi <= 0.3 (these starts are away from the stall set), across to where the down flow from the
+    pose converges to the goal (the stable manifold), down from there; the pose just before that crossing rests
+    elsewhere."""
+    for q0 in SHORT_STARTS:
+        tr = nv.simulate(ctrl_image, q0, plant="unicycle", t_max=200)
+        first, crossing = np.flatnonzero(np.diff(tr.law_mode)) + 1
+        assert tr.phi[first] <= 0.3 and (first == 1 or tr.phi[first - 1] > 0.3)
+        assert tr.law_mode[first] == 1 and tr.law_mode[crossing] == 0 and np.all(tr.law_mode[crossing:] == 0)
+        on = nv.simulate(ctrl_image, tr.q[crossing], plant="unicycle", unicycle_law="down", tol=1e-8)
+        before = nv.simulate(ctrl_image, tr.q[crossing - 1], plant="unicycle", unicycle_law="down")
+        assert on.converged and before.reason == "stalled" and before.final_error > 1e-6
+        # across, phi falls only by the small share of the down direction it adds (it follows the level set)
+        assert tr.phi[crossing] > 0.5 * tr.phi[first]
+
+
+def test_a_hybrid_trajectory_saves_and_loads_its_modes(ctrl_image, tmp_path):
+    tr = nv.simulate(ctrl_image, (0.3, 0.5, 4.0), plant="unicycle", t_max=200)
+    back = nv.Trajectory.load(tr.save(tmp_path / "h.npz"))
+    assert np.array_equal(back.law_mode, tr.law_mode) and np.array_equal(back.law_switch_times, tr.law_switch_times)
+    assert back.options["unicycle_law"] == "hybrid"
+    assert nv.simulate(ctrl_image, (0.3, 0.5, 4.0), t_max=1).law_mode is None      # the planar body has none
+
+
+def test_where_the_hybrid_is_not_built_it_is_refused_naming_the_key(ctrl_image):
+    with pytest.raises(ValueError, match="unicycle_law: must be one of hybrid, down, got 'sideways'"):
+        nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", unicycle_law="sideways")
+    with pytest.raises(ValueError, match="unicycle_law: the hybrid runs under continuous control only"):
+        nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", rate=30)
+    from navservo.demo import demo_problem
+
+    hybrid, _ = demo_problem()
+    with pytest.raises(ValueError, match="unicycle_law: the polygon's supervisor runs the unicycle's projected"):
+        nv.simulate(hybrid, (2.0813, -1.9330, 4.1347), plant="unicycle")

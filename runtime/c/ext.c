@@ -148,12 +148,14 @@ typedef struct {
 static const char *const NONE_NAMES[] = {NULL};
 static const char *const PLANT_NAMES[] = {NAV_PLANT_NAMES}, *const FLOW_NAMES[] = {NAV_FLOW_NAMES},
                          *const METRIC_NAMES[] = {NAV_METRIC_NAMES}, *const LAW_NAMES[] = {NAV_LAW_NAMES},
-                         *const ESTIMATOR_NAMES[] = {NAV_ESTIMATOR_NAMES}, *const VIEW_NAMES[] = {NAV_VIEW_NAMES};
+                         *const ESTIMATOR_NAMES[] = {NAV_ESTIMATOR_NAMES}, *const VIEW_NAMES[] = {NAV_VIEW_NAMES},
+                         *const UNICYCLE_LAW_NAMES[] = {NAV_UNICYCLE_LAW_NAMES};
 #define N_NAMES(e) (e##_NAMES[0] == NULL ? 0 : (int)(sizeof e##_NAMES / sizeof e##_NAMES[0]))
 /* An enumeration member is written as an int. */
 _Static_assert(sizeof(nav_plant_kind) == sizeof(int) && sizeof(nav_flow_kind) == sizeof(int)
                && sizeof(nav_metric_kind) == sizeof(int) && sizeof(nav_law_kind) == sizeof(int)
-               && sizeof(nav_estimator_kind) == sizeof(int) && sizeof(nav_view_kind) == sizeof(int),
+               && sizeof(nav_estimator_kind) == sizeof(int) && sizeof(nav_view_kind) == sizeof(int)
+               && sizeof(nav_unicycle_law_kind) == sizeof(int),
                "enumerations are ints");
 #define FIELD_ENTRY(type, member, kind, e) {#member, KIND_##kind, offsetof(type, member), e##_NAMES, N_NAMES(e)},
 /* One table per struct: the generated X-list of its members, bound to the struct's type. */
@@ -259,35 +261,37 @@ static PyObject *option_members(void)
 /* ---- the simulator -------------------------------------------------------------------- */
 
 /* simulate(fn, options, limits, x0[6], geometry, goal, goal_q[3], t[M], x[M*6], phi[M], one_minus_phi[M],
- * u[M*3], results): one trajectory (options and limits: dicts of nav_sim_options' and nav_run_limits'
- * members), at most M samples kept (evenly thinned); returns the count. */
+ * u[M*3], mode[M], results): one trajectory (options and limits: dicts of nav_sim_options' and nav_run_limits'
+ * members), at most M samples kept (evenly thinned), mode the unicycle law's (registry.UNICYCLE_MODES); returns
+ * the count. */
 static PyObject *py_simulate(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     (void)self;
-    static const char *const names[10] = {"x0", "geometry", "goal", "goal_q", "t", "x", "phi",
-                                          "one_minus_phi", "u", "results"};
-    Py_buffer v[10];
+    static const char *const names[11] = {"x0", "geometry", "goal", "goal_q", "t", "x", "phi",
+                                          "one_minus_phi", "u", "mode", "results"};
+    Py_buffer v[11];
     nav_sim_options o;
     nav_run_limits run;
-    if (nargs < 3) { PyErr_SetString(PyExc_TypeError, "simulate: expected 13 arguments"); return NULL; }
+    if (nargs < 3) { PyErr_SetString(PyExc_TypeError, "simulate: expected 14 arguments"); return NULL; }
     const nav_navfn *fn = navfn_arg(args[0]);
     if (fn == NULL || fill_options(args[1], SIM_OPTIONS_I, &o) < 0 || fill_options(args[2], RUN_LIMITS_I, &run) < 0
-        || get_all("simulate", args + 3, nargs - 3, v, 10, 4, names) < 0)
+        || get_all("simulate", args + 3, nargs - 3, v, 11, 4, names) < 0)
         return NULL;
     Py_ssize_t cap = length(&v[4]);
     if (check_len(v, 0, 6, names) || check_len(v, 1, fn->n_geometry, names) || check_len(v, 2, fn->n_goal, names)
         || check_len(v, 3, 3, names) || check_len(v, 5, 6 * cap, names) || check_len(v, 6, cap, names)
-        || check_len(v, 7, cap, names) || check_len(v, 8, 3 * cap, names) || check_len(v, 9, NAV_N_SIM_RES, names)) {
-        release_all(v, 10);
+        || check_len(v, 7, cap, names) || check_len(v, 8, 3 * cap, names) || check_len(v, 9, cap, names)
+        || check_len(v, 10, NAV_N_SIM_RES, names)) {
+        release_all(v, 11);
         return NULL;
     }
-    nav_record r = {.t = v[4].buf, .channel = {v[5].buf, v[6].buf, v[7].buf, v[8].buf}, .width = {6, 1, 1, 3},
-                    .channels = 4, .cap = cap, .stride = 1};
+    nav_record r = {.t = v[4].buf, .channel = {v[5].buf, v[6].buf, v[7].buf, v[8].buf, v[9].buf},
+                    .width = {6, 1, 1, 3, 1}, .channels = 5, .cap = cap, .stride = 1};
     long count;
     Py_BEGIN_ALLOW_THREADS
-    count = nav_simulate(fn, v[0].buf, v[1].buf, v[2].buf, v[3].buf, &o, &run, &r, v[9].buf);
+    count = nav_simulate(fn, v[0].buf, v[1].buf, v[2].buf, v[3].buf, &o, &run, &r, v[10].buf);
     Py_END_ALLOW_THREADS
-    release_all(v, 10);
+    release_all(v, 11);
     return PyLong_FromLong(count);
 }
 

@@ -127,7 +127,7 @@ static int unicycle_nf(nav_servo *s, const double *qh, double *u)
     double phi, omp, d[2];
     s->evals++;
     s->certified = 1;
-    int st = nav_unicycle_descent(&s->work, s->fn, qh, s->model, s->goal, &m, &pp, &phi, &omp, d);
+    int st = nav_unicycle_descent(&s->work, s->fn, qh, s->model, s->goal, &m, &pp, &phi, &omp, d, NULL);
     if (st <= 0) return st == 0 ? NAV_LAW_UNUSABLE : NAV_LAW_SINGULAR;
     u[0] = -s->opt.gain * d[0] / omp;
     u[1] = -s->opt.gain * d[1] / omp;
@@ -167,10 +167,9 @@ static int unicycle_ibvs(nav_servo *s, const double *zm, const double *qh, doubl
  * pose) */
 static int unicycle_polar(nav_servo *s, const double *qh, double *u)
 {
-    static const nav_fn POSTURE[NAV_N_VIEW] = {navservo_unicycle_posture_onboard, navservo_unicycle_posture_fixed};
     nav_plant_params pp = nav_servo_plant_params(s);
-    double mg[6] = {pp.mount[0], pp.mount[1], pp.mount[2], s->qstar[0], s->qstar[1], s->qstar[2]}, p[3], J[9];
-    nav_call(&s->work, POSTURE[pp.camera], qh, s->model, mg, p, J, NULL, NULL);
+    double p[3];
+    nav_unicycle_posture(&pp, qh, s->qstar, p, NULL);
     s->evals++;
     double X = p[2], Y = -p[1], psi = p[0], rho = hypot(X, Y), v = NAV_POLAR_K_RHO * rho;
     double alpha = remainder(atan2(-Y, -X) - psi, 2 * M_PI);

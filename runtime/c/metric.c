@@ -59,13 +59,14 @@ void nav_image_metric(const double *J, double inertia, double scale, double *G)
     for (int i = 0; i < 3; ++i) G[4 * i] += i ? inertia / (scale * scale) : inertia;
 }
 
-int nav_admissible_direction(const double *B, const double *G, const double *g, double *u)
+/* A = B^T G B (symmetric 2x2: A[0], A[1], A[2]) and b = B^T g. */
+static void admissible_system(const double *B, const double *G, const double *g, double *A, double *b)
 {
-    double GB[6] = {0}, A[3], b[2] = {0};             /* GB = G B; A = B^T G B (symmetric 2x2); b = B^T g */
+    double GB[6] = {0};                               /* GB = G B */
     for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 2; ++j)
             for (int k = 0; k < 3; ++k) GB[2 * i + j] += G[3 * i + k] * B[2 * k + j];
-    A[0] = A[1] = A[2] = 0;
+    A[0] = A[1] = A[2] = b[0] = b[1] = 0;
     for (int k = 0; k < 3; ++k) {
         A[0] += B[2 * k] * GB[2 * k];
         A[1] += B[2 * k] * GB[2 * k + 1];
@@ -73,11 +74,50 @@ int nav_admissible_direction(const double *B, const double *G, const double *g, 
         b[0] += B[2 * k] * g[k];
         b[1] += B[2 * k + 1] * g[k];
     }
+}
+
+/* u = A^-1 b, 0 (u NaN) where A is numerically singular. */
+static int admissible_solve(const double *A, const double *b, double *u)
+{
     double det = A[0] * A[2] - A[1] * A[1];
     if (!(det > NAV_ADMISSIBLE_CANCEL * A[0] * A[2] && isfinite(det))) { u[0] = u[1] = NAN; return 0; }
     u[0] = (A[2] * b[0] - A[1] * b[1]) / det;
     u[1] = (A[0] * b[1] - A[1] * b[0]) / det;
     return 1;
+}
+
+int nav_admissible_direction(const double *B, const double *G, const double *g, double *u)
+{
+    double A[3], b[2];
+    admissible_system(B, G, g, A, b);
+    return admissible_solve(A, b, u);
+}
+
+/* |B u| in the pose's scaled norm. */
+static double scaled_speed(const double *B, const double *u, double scale)
+{
+    double v[3];
+    for (int i = 0; i < 3; ++i) v[i] = B[2 * i] * u[0] + B[2 * i + 1] * u[1];
+    return sqrt(v[0] * v[0] + (v[1] * v[1] + v[2] * v[2]) / (scale * scale));
+}
+
+void nav_level_direction(const double *B, const double *G, const double *g, const double *d, double scale, double *w)
+{
+    double b[2] = {0, 0};                                     /* b = B^T g; w along J b */
+    for (int k = 0; k < 3; ++k) {
+        b[0] += B[2 * k] * g[k];
+        b[1] += B[2 * k + 1] * g[k];
+    }
+    double jb[2] = {-b[1], b[0]}, size = scaled_speed(B, jb, scale), down = scaled_speed(B, d, scale);
+    w[0] = size > 0 ? jb[0] / size : 0;
+    w[1] = size > 0 ? jb[1] / size : 0;
+    w[2] = down > 0 ? d[0] / down : 0;
+    w[3] = down > 0 ? d[1] / down : 0;
+    w[4] = down;
+    double Gg[3];                                             /* the admissible share of the gradient, in G */
+    nav_solve3(G, g, Gg);
+    double whole = g[0] * Gg[0] + g[1] * Gg[1] + g[2] * Gg[2], part = b[0] * d[0] + b[1] * d[1];
+    w[5] = whole > 0 ? sqrt(fmax(part, 0) / whole) : 0;
 }
 
 void nav_image_direction(const double *J, double inertia, double scale, const double *r, const double *plus,
@@ -94,7 +134,7 @@ void nav_image_direction(const double *J, double inertia, double scale, const do
 
 int nav_unicycle_descent(nav_work *work, const nav_navfn *fn, const double *q, const double *geometry,
                          const double *goal, const nav_unicycle_metric *m, const nav_plant_params *pp, double *phi,
-                         double *omp, double *d)
+                         double *omp, double *d, double *w)
 {
     double G[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, g[3], B[6];
     if (m->image) {
@@ -110,5 +150,7 @@ int nav_unicycle_descent(nav_work *work, const nav_navfn *fn, const double *q, c
         if (isnan(*phi)) return 0;
     }
     nav_unicycle_field(pp, q, B);
-    return nav_admissible_direction(B, G, g, d) ? 1 : -1;
+    if (!nav_admissible_direction(B, G, g, d)) return -1;
+    if (w != NULL) nav_level_direction(B, G, g, d, m->scale, w);
+    return 1;
 }

@@ -219,6 +219,13 @@ void nav_image_metric(const double *J, double inertia, double scale, double *G);
  * nearly parallel, e.g. a camera mounted ~1e4 body lengths from the axle) or not finite. */
 #define NAV_ADMISSIBLE_CANCEL 1e-8
 int nav_admissible_direction(const double *B, const double *G, const double *g, double *u);
+/* The admissible directions at unit speed, |B u| = 1 in the pose's scaled norm sqrt(dtheta^2 + (dx^2 + dy^2) /
+ * scale^2): w[0..1] along the level set of phi, J B^T g (J the quarter turn, so g . B w = 0), w[2..3] along
+ * d (the down direction of nav_admissible_direction), and w[4] = |B d|; 0 where B^T g is.  w[5]: the share
+ * of the gradient the base can follow, |B^T g| / |g| in the metrics (B^T G B)^-1 and G^-1: 1 where it is
+ * admissible, 0 where the down flow rests. */
+void nav_level_direction(const double *B, const double *G, const double *g, const double *d, double scale,
+                         double *w);
 /* The metric of the unicycle's law: the image metric (image != 0) with its inertia near the goal, toward dV
  * (nav_image_inertia) and the body's scale, or the identity. */
 typedef struct {
@@ -226,12 +233,36 @@ typedef struct {
     double inertia, far_inertia, scale;
 } nav_unicycle_metric;
 struct nav_plant_params_s;
+/* The simulator's hybrid unicycle law (unicycle_law "hybrid", simulate.c).  Its first mode down turns across
+ * once phi <= NAV_ACROSS_LEVEL (away from dV, where the level sets hug its corners), or where the share of the
+ * gradient the base can follow (nav_level_direction) is below NAV_ACROSS_SHARE (near where the down flow rests)
+ * with phi <= NAV_ACROSS_NEAR_DV.  Across, it adds NAV_ACROSS_DESCENT of the down direction to the level set's
+ * (so phi falls, if slowly, as the step control needs); it chooses its way along the level set by probes of
+ * NAV_ACROSS_PROBE s each way; it turns back (once) where the share has fallen below NAV_ACROSS_TURN of the
+ * share it set out with (it nears a rest point of the down flow) or after NAV_ACROSS_STEPS accepted steps
+ * without reaching the manifold, and after that tries again from half the
+ * level, NAV_ACROSS_TRIES times in all.  Which side of the goal's stable manifold a pose is on is judged by
+ * the down flow run at rtol NAV_ACROSS_SIDE_RTOL (or the run's, if tighter) until its share is below
+ * NAV_ACROSS_SIDE_REST; the step that crosses it is cut
+ * to end on it by NAV_ACROSS_HALVINGS bisections at the run's own tolerance. */
+#define NAV_ACROSS_LEVEL 0.3
+#define NAV_ACROSS_SHARE 0.05
+#define NAV_ACROSS_NEAR_DV 1.0
+#define NAV_ACROSS_DESCENT 1e-3
+#define NAV_ACROSS_PROBE 0.5
+#define NAV_ACROSS_TURN 0.25
+#define NAV_ACROSS_STEPS 4000
+#define NAV_ACROSS_TRIES 4
+#define NAV_ACROSS_SIDE_RTOL 1e-6
+#define NAV_ACROSS_SIDE_REST 1e-4
+#define NAV_ACROSS_HALVINGS 40
 /* The unicycle's projected law at the pose q (mode down): phi, 1 - phi and d = (B^T G B)^-1 B^T grad phi
- * (nav_admissible_direction; u = -gain s d never raises phi).  Returns 1; 0 outside V (phi NaN); -1 where
- * the 2x2 solve is numerically singular (d NaN).  The simulator's and the image servo's law. */
+ * (nav_admissible_direction; u = -gain s d never raises phi), and if w != NULL (6 values) the unit-speed
+ * directions of nav_level_direction (mode across).  Returns 1; 0 outside V (phi NaN); -1 where the 2x2 solve is
+ * numerically singular (d NaN).  The simulator's and the image servo's law. */
 int nav_unicycle_descent(nav_work *work, const nav_navfn *fn, const double *q, const double *geometry,
                          const double *goal, const nav_unicycle_metric *m, const struct nav_plant_params_s *pp,
-                         double *phi, double *omp, double *d);
+                         double *phi, double *omp, double *d, double *w);
 /* out = G^-1 (J^T r + plus) for an image-space vector r (plus: a pose-space term, or NULL). */
 void nav_image_direction(const double *J, double inertia, double scale, const double *r, const double *plus,
                          double *out);
@@ -287,11 +318,11 @@ double nav_shrink(double err, double order);
 
 /* ---- record.c ----------------------------------------------------------------------- */
 
-/* Samples of a run: t and up to 4 more channels of `width` values a sample, at most cap kept;
+/* Samples of a run: t and up to 5 more channels of `width` values a sample, at most cap kept;
  * when full, every other sample is dropped and the keeping rate halves. */
 typedef struct {
-    double *t, *channel[4];
-    int width[4], channels;
+    double *t, *channel[5];
+    int width[5], channels;
     long cap, count, stride, seen;
 } nav_record;
 
@@ -342,6 +373,10 @@ typedef struct {
 /* The unicycle's admissible field B(q), row-major 3x2: q' = B(q) (v, omega) (the generated
  * navservo_unicycle_onboard or _fixed). */
 void nav_unicycle_field(const nav_plant_params *p, const double *q, double *B);
+/* The base's pose relative to its pose at the goal pose goal_q of the body (the generated posture): (heading
+ * psi, lateral b, forward a), and its Jacobian d/dq into J (9, row-major) unless J is NULL. */
+void nav_unicycle_posture(const nav_plant_params *p, const double *q, const double *goal_q, double *posture,
+                          double *J);
 
 extern const nav_plant NAV_PLANTS[NAV_N_PLANT];
 

@@ -41,6 +41,8 @@ static void plant_second_order_hold(const nav_dims *d, const nav_plant_params *p
 /* The generated field and held arc, by camera kind (registry.VIEWS). */
 static const nav_fn UNICYCLE_FIELD[NAV_N_VIEW] = {navservo_unicycle_onboard, navservo_unicycle_fixed};
 static const nav_fn UNICYCLE_HOLD[NAV_N_VIEW] = {navservo_unicycle_hold_onboard, navservo_unicycle_hold_fixed};
+static const nav_fn UNICYCLE_POSTURE[NAV_N_VIEW] = {navservo_unicycle_posture_onboard,
+                                                    navservo_unicycle_posture_fixed};
 
 const nav_dims NAV_UNICYCLE = NAV_DIMS(3, 2, 2);
 
@@ -48,6 +50,14 @@ void nav_unicycle_field(const nav_plant_params *p, const double *q, double *B)
 {
     nav_work work;
     nav_call(&work, UNICYCLE_FIELD[p->camera], q, p->geometry, p->mount, B, NULL, NULL, NULL);
+}
+
+void nav_unicycle_posture(const nav_plant_params *p, const double *q, const double *goal_q, double *posture,
+                          double *J)
+{
+    nav_work work;
+    double mg[6] = {p->mount[0], p->mount[1], p->mount[2], goal_q[0], goal_q[1], goal_q[2]}, Jw[9];
+    nav_call(&work, UNICYCLE_POSTURE[p->camera], q, p->geometry, mg, posture, J ? J : Jw, NULL, NULL);
 }
 
 /* q' = B(q) (v, omega): a differential-drive base (first order: the velocity part of x stays zero). */

@@ -39,6 +39,18 @@ typedef struct {
     double ros2_s;                    /* second order, stiff: 1 / (1 - phi) frozen over the step */
     double far_inertia;               /* the image law's inertia toward dV (nav_far_inertia at the goal) */
     int singular;                     /* the unicycle's law met a numerically singular B^T G B: the run ends */
+    int hybrid;                       /* the kinematic unicycle's hybrid: its mode switches (unicycle_law) */
+    int mode;                         /* the unicycle's mode (NAV_MODE_DOWN, NAV_MODE_ACROSS) */
+    double sign;                      /* across: which way along the level set, +1 or -1 */
+    double side, least;               /* across: the side of the stable manifold it set out from; least |landing| */
+    double entry_share;               /* across: the share where it set out (or turned back) */
+    long across_steps;                /* across: accepted steps since then */
+    int turned;                       /* across: it has turned back (once at most) */
+    int crossed;                      /* the hybrid has crossed onto the stable manifold: down to the goal */
+    int tries;                        /* the hybrid's tries across so far */
+    double level;                     /* its first mode down turns across below this phi */
+    double share;                     /* the share of the gradient the base can follow, at the last state seen */
+    double rest_share;                /* > 0: the run ends (stalled) once the share is below it */
     nav_work work;
 } sim_ctx;
 
@@ -85,26 +97,38 @@ static int control_base(sim_ctx *c, const double *x, double *u, double *phi, dou
     return 1;
 }
 
-/* The unicycle's law (mode "down"): the navigation function's metric gradient projected on the admissible
+/* The unicycle's law.  Mode down: the navigation function's metric gradient projected on the admissible
  * directions, u = -gain s (B^T G B)^-1 B^T grad phi (nav_admissible_direction; G the image metric, or I; s as
  * the first-order law's), so phi' = -gain s |B^T grad phi|^2 <= 0 (weighted by (B^T G B)^-1): the features
  * never leave the view, but the base stops wherever grad phi is normal to its admissible plane, not only at
- * the goal (Lopes & Koditschek 2003).  u = (v, omega, 0). */
+ * the goal (Lopes & Koditschek 2003).  Mode across (the hybrid's): u = r (sign w - NAV_ACROSS_DESCENT d'),
+ * w and d' the level set's and d's directions at unit speed (nav_level_direction), r = gain s |B d| the down
+ * command's speed: phi' = -NAV_ACROSS_DESCENT r (B^T grad phi) . d / |B d| <= 0 as well.
+ * u = (v, omega, 0). */
 static int control_unicycle(sim_ctx *c, const double *x, double *u, double *phi, double *omp)
 {
     nav_unicycle_metric m = {.image = image_metric(c), .inertia = c->o->inertia, .far_inertia = c->far_inertia,
                              .scale = c->run->scale};
-    double d[2];
+    double d[2], w[6];
+    int across = c->mode == NAV_MODE_ACROSS;
     c->evals++;
-    int st = nav_unicycle_descent(&c->work, c->fn, x, c->geometry, c->goal, &m, &c->pp, phi, omp, d);
+    int st = nav_unicycle_descent(&c->work, c->fn, x, c->geometry, c->goal, &m, &c->pp, phi, omp, d,
+                                  c->hybrid || c->rest_share > 0 ? w : NULL);
+    c->share = (c->hybrid || c->rest_share > 0) && st > 0 ? w[5] : 1;
     if (st < 0) {
         c->singular = 1;
         u[0] = u[1] = u[2] = NAN;
     }
     if (st <= 0) return 0;
     double s = barrier(c) ? c->o->gain / *omp : c->o->gain;
-    u[0] = -s * d[0];
-    u[1] = -s * d[1];
+    if (across) {
+        double r = s * w[4];
+        u[0] = r * (c->sign * w[0] - NAV_ACROSS_DESCENT * w[2]);
+        u[1] = r * (c->sign * w[1] - NAV_ACROSS_DESCENT * w[3]);
+    } else {
+        u[0] = -s * d[0];
+        u[1] = -s * d[1];
+    }
     u[2] = 0;
     saturate(c, u);
     return 1;
@@ -248,6 +272,126 @@ static void record(sim_ctx *c, nav_record *r, double t, const double *x, double 
     r->channel[1][k] = phi;
     r->channel[2][k] = omp;
     if (!control(c, x, r->channel[3] + 3 * k, &p, &o)) for (int i = 0; i < 3; ++i) r->channel[3][3 * k + i] = NAN;
+    if (r->channels > 4) r->channel[4][k] = c->mode;
+}
+
+static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res);
+
+/* Where the down flow from q comes to rest (this simulator's run from q in mode down, the switching off): the
+ * base's lateral offset there from its goal pose (nav_unicycle_posture), 0 if the run converges.  Its sign
+ * says on which side of the goal's stable manifold (where the down flow converges) q is; 0 on it. */
+static double landing(sim_ctx *c, const double *q, int precise)
+{
+    sim_ctx s = *c;
+    nav_run_limits run = *c->run;
+    if (!precise) {                       /* which side: a looser integration, stopped nearer rest (the
+                                           * bisection's is the run's own, to rest) */
+        run.rtol = fmax(run.rtol, NAV_ACROSS_SIDE_RTOL);
+        s.run = &run;
+        s.rest_share = NAV_ACROSS_SIDE_REST;
+    }
+    s.hybrid = 0;
+    s.mode = NAV_MODE_DOWN;
+    s.limits.tol *= precise ? 1e-3 : 1;   /* converged: so near the goal that the sign of b no longer matters */
+    s.evals = 0;
+    double x[NAV_MAX_X] = {q[0], q[1], q[2]}, res[NAV_N_SIM_RES], p[3];
+    nav_record none = {0};
+    run_continuous(&s, x, &none, res);
+    c->evals += s.evals;
+    if (res[NAV_SIM_RES_REASON] == NAV_END_CONVERGED) return 0;
+    nav_unicycle_posture(&c->pp, x, c->limits.goal_q, p, NULL);
+    return p[1];
+}
+
+/* |landing| after mode across from q on side sign for NAV_ACROSS_PROBE s. */
+static double probe(sim_ctx *c, const double *q, double sign)
+{
+    sim_ctx s = *c;
+    s.hybrid = 0;
+    s.mode = NAV_MODE_ACROSS;
+    s.sign = sign;
+    s.limits.t_max = NAV_ACROSS_PROBE;
+    s.evals = 0;
+    double x[NAV_MAX_X] = {q[0], q[1], q[2]}, res[NAV_N_SIM_RES];
+    nav_record none = {0};
+    run_continuous(&s, x, &none, res);
+    c->evals += s.evals;
+    return fabs(landing(c, x, 0));
+}
+
+/* The hybrid's first mode down turns at x: down to the goal if x is on its stable manifold, else across, the way
+ * along the level set whose probe lands nearer the manifold.  Returns 1 (the law changed). */
+static int set_out(sim_ctx *c, const double *x)
+{
+    double b = landing(c, x, 1);
+    c->mode = NAV_MODE_DOWN;
+    c->crossed = 1;
+    if (b == 0 || isnan(b)) return 1;
+    c->crossed = 0;
+    c->side = b > 0 ? 1 : -1;
+    c->least = fabs(b);
+    c->turned = 0;
+    c->sign = probe(c, x, 1) <= probe(c, x, -1) ? 1 : -1;
+    c->mode = NAV_MODE_ACROSS;
+    c->entry_share = c->share;
+    c->across_steps = 0;
+    c->tries++;
+    return 1;
+}
+
+/* Mode across, after an accepted step of *h from x (k[0] its field there) to xn.  If landing's sign changed (or
+ * it is 0), the step is cut by NAV_ACROSS_HALVINGS bisections of *h (each cut step kept only if phi did not rise)
+ * to end where it changes; if some cut lands at the goal, that is the stable manifold: the step ends on it and
+ * the mode turns down, for good.  Otherwise the rest jumped between other rest points: across goes on, from the
+ * new side.  While on its side, it turns back (NAV_ACROSS_TURN, once) or gives up for a lower level (nav.h).
+ * Returns whether the law changed (the field at xn must be evaluated again). */
+static int crossing(sim_ctx *c, int n, const double *x, double k[7][NAV_MAX_X], double *h, double *xn,
+                    double phi, double omp)
+{
+    double b = landing(c, xn, 0);
+    if (b * c->side > 0) {
+        c->least = fmin(c->least, fabs(b));
+        /* nearing a rest point of the down flow, or going round without reaching the manifold */
+        int toward_rest = c->share < NAV_ACROSS_TURN * c->entry_share || ++c->across_steps > NAV_ACROSS_STEPS;
+        if (!toward_rest && !(fabs(b) > 2 * c->least)) return 0;
+        if (c->turned) {                /* it turned back once already: down, to try again from half this level */
+            if (!toward_rest) return 0;
+            c->mode = NAV_MODE_DOWN;
+            c->crossed = c->tries >= NAV_ACROSS_TRIES;
+            c->level = 0.5 * c->phi;
+            return 1;
+        }
+        c->sign = -c->sign;
+        c->turned = 1;
+        c->entry_share = c->share;
+        c->across_steps = 0;
+        return 1;
+    }
+    double lo = 0, hi = *h, xm[NAV_MAX_X], cut[NAV_MAX_X], err, stiffness = 0;
+    int onto = b == 0;                  /* a landing at the goal: the manifold, not a border of other rests' basins */
+    memcpy(cut, xn, sizeof cut);
+    for (int i = 0; i < NAV_ACROSS_HALVINGS; ++i) {
+        double mid = 0.5 * (lo + hi), bm = NAN;
+        int failed = nav_dopri5_step(rhs, c, c->dims, n, x, k, mid, c->run->atol, c->run->rtol, c->run->scale, xm,
+                                     &err, &stiffness);
+        if (failed || !descends(c, phi, omp, 0, c->phi, c->omp, 0) || (bm = landing(c, xm, 1)) * c->side > 0) {
+            lo = mid;
+        } else {
+            hi = mid;
+            onto |= bm == 0;
+            memcpy(cut, xm, sizeof cut);
+        }
+    }
+    if (!onto) {                        /* the down flow's rest jumped between other rest points: go on across */
+        c->side = b > 0 ? 1 : -1;
+        c->least = fabs(b);
+        return 1;
+    }
+    memcpy(xn, cut, sizeof cut);
+    *h = hi;
+    c->mode = NAV_MODE_DOWN;
+    c->crossed = 1;
+    return 1;
 }
 
 static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
@@ -269,10 +413,11 @@ static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
     for (;;) {
         int end = nav_verdict(&c->limits, t, x, steps + rejected);
         if (end < 0 && c->singular) end = NAV_END_SINGULAR;
+        if (end < 0 && c->share < c->rest_share) end = NAV_END_STALLED;
         if (end < 0 && h * nav_scaled_norm(d, k[0], n, L) < 1e-15 * (1 + nav_scaled_norm(d, x, n, L)))
             end = NAV_END_STALLED;                                                  /* no longer moving */
         if (end >= 0) { finish(c, res, end, t, x, steps, rejected, phi, omp, min_omp); break; }
-        if (t + h > c->run->t_max) h = c->run->t_max - t;
+        if (t + h > c->limits.t_max) h = c->limits.t_max - t;
         int stiff = rescaled(c) && omp < 1e-2;
         double order = stiff || implicit ? 2 : 5;
         if (stiff) c->ros2_s = 1 / omp;
@@ -292,16 +437,21 @@ static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
             ++rejected;
             continue;
         }
+        int changed = c->hybrid && c->mode == NAV_MODE_ACROSS && crossing(c, n, x, k, &h, xn, phi, omp);
+        if (c->hybrid && c->mode == NAV_MODE_DOWN && !c->crossed
+            && (c->phi <= c->level || (c->share < NAV_ACROSS_SHARE && c->phi <= NAV_ACROSS_NEAR_DV)))
+            changed = set_out(c, xn);
         t += h;
         memcpy(x, xn, sizeof xn);
         memcpy(k[0], k[6], sizeof k[0]);
+        if (changed) rhs(c, x, k[0]);
         if (implicit) memcpy(c->J, c->Jn, sizeof c->J);
         phi = c->phi;
         omp = c->omp;
         kin = c->kin;
         min_omp = fmin(min_omp, omp);
         ++steps;
-        record(c, r, t, x, phi, omp, 0);
+        record(c, r, t, x, phi, omp, changed);
         h *= nav_grow(err, order);
         /* first order, identity metric: 15 steps in a row near the stability limit mean stiffness;
          * go implicit (the image metric's flow is well conditioned at the goal) */
@@ -401,6 +551,8 @@ long nav_simulate(const nav_navfn *fn, const double *x0, const double *geometry,
         finish(&c, res, NAV_END_LEFT_VIEW, 0, x, 0, 0, NAN, NAN, NAN);
         return 0;
     }
+    c.hybrid = o->plant == NAV_PLANT_UNICYCLE && o->unicycle_law == NAV_UNICYCLE_LAW_HYBRID && o->hold == 0;
+    c.level = NAV_ACROSS_LEVEL;
     if (o->hold > 0) run_sampled(&c, x, r, res);
     else run_continuous(&c, x, r, res);
     return r->count;
