@@ -416,7 +416,10 @@ def claim_unicycle() -> tuple[bool, str]:
     runs at v along its heading, with no lateral velocity (the no-slip constraint); B has full rank (its
     v column moves no angle and has unit translation, its omega column turns at unit rate: det B^T B >= 1);
     and its law u = -s (B^T G B)^-1 B^T grad phi gives phi' = -s |B^T grad phi|^2_(B^T G B)^-1 <= 0 for any
-    positive definite G and s > 0, so phi never increases: V is invariant.  The second-order base's law
+    positive definite G and s > 0, so phi never increases: V is invariant.  The hybrid's across mode, u = r (sign
+    w - kappa d / |B d|) with w along J B^T grad phi (J the quarter turn) and d the down direction, gives phi' =
+    -r kappa g^T (B^T G B)^-1 g / |B d| <= 0 (r, kappa >= 0): the level set's direction leaves phi fixed.  The
+    second-order base's law
     (force, torque) = -gain U'(phi) B^T grad phi - K_d diag(1, I) (v, omega) makes its energy gain U + (v^2 +
     I omega^2) / 2 non-increasing, so phi stays below the level its start's energy bounds."""
     from navservo import registry
@@ -438,6 +441,8 @@ def claim_unicycle() -> tuple[bool, str]:
     g = B.T * grad
     law = -s * A.adjugate() * g                                         # det(A) u
     ok &= sp.expand((grad.T * B * law)[0] + s * (g.T * A.adjugate() * g)[0]) == 0
+    quarter = sp.Matrix([[0, -1], [1, 0]])                              # across: grad phi^T B J g = g^T J g
+    ok &= sp.expand((grad.T * B * quarter * g)[0]) == 0
     # the second-order base: unit mass, inertia I, velocities w = (v, omega), (force, torque) = -gain U' g - K_d
     # diag(1, I) w: E = gain U + w^T diag(1, I) w / 2 changes at gain U' grad phi^T B w + w^T diag(1, I) w'
     w = sp.Matrix(sp.symbols("v_b omega_b", real=True))
@@ -450,8 +455,9 @@ def claim_unicycle() -> tuple[bool, str]:
     ok &= worst < 1e-12
     return bool(ok), ("symbolic, both cameras, a general mount and H0: the base's twist is (omega, 0, v); B's "
                       "columns give det B^T B >= 1; phi' = -s g^T (B^T G B)^-1 g, g = B^T grad phi, for every "
-                      "symmetric G (<= 0 where G > 0); the second-order base's energy changes at -K_d (v^2 + I "
-                      "omega^2) <= 0; the compiled field, held arc, base pose and posture agree with SymPy "
+                      "symmetric G (<= 0 where G > 0), and the across mode's level-set direction J g leaves phi "
+                      "fixed; the second-order base's energy changes at -K_d (v^2 + I omega^2) <= 0; the compiled "
+                      "field, held arc, base pose and posture agree with SymPy "
                       f"at 40 random states, mounts and H0 to {worst:.1e} (relative)")
 
 
@@ -498,8 +504,8 @@ def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, s
          lambda: claim_discrete_time(points, seed)),
         ("10. a model within 1/sqrt(cond G) of the true L keeps the first-order image law descending",
          lambda: claim_robust_descent(small, seed)),
-        ("11. the unicycle's field has no slip and full rank, its projected law never increases phi, and the "
-         "second-order base's law never increases its energy",
+        ("11. the unicycle's field has no slip and full rank, its projected law and its hybrid's across mode never "
+         "increase phi, and the second-order base's law never increases its energy",
          claim_unicycle),
     ]
 

@@ -46,7 +46,9 @@ SCHEMA: dict[str, dict[str, tuple[type | tuple[type, ...], str]]] = {
               "rate": (NUM, "zero-order hold rate in Hz"), "vmax": (NUM, "velocity saturation"),
               "camera": (str, 'unicycle: "onboard" (default: the camera rides on the base) or "fixed"'),
               "mount": (list, "unicycle: [theta, x, y], the camera frame in the base frame (onboard) or the "
-                              "body's frame in the base frame (fixed)")},
+                              "body's frame in the base frame (fixed)"),
+              "unicycle_law": (str, 'unicycle: "hybrid" (default, continuous control only) or "down" (the '
+                                    'projected gradient alone)')},
     "controller": {"k": (NUM, "exponent k > 7/2"), "flow": (str, '"barrier" or "exact"'),
                    "margin": (NUM, "hybrid: domain margin, relative to 1 - phi at the subgoals"),
                    "tol": (NUM, "pose tolerance"),
@@ -201,7 +203,8 @@ def from_dict(cfg: dict) -> Run:
     if order not in registry.PLANTS:
         raise ConfigError(f"{kind}: expected {_PLANTS}, got {order!r}")
     if isinstance(controller, HybridController):
-        _wrap(kind, controller.require_plant, order)
+        _wrap("plant.unicycle_law" if "unicycle_law" in plant else kind, controller.require_plant, order,
+              plant.get("unicycle_law", Options.unicycle_law))
     if order in registry.SECOND_ORDER_PLANTS:
         options.update(plant=order, **_given(plant, "damping"))
     elif "damping" in plant:
@@ -213,9 +216,9 @@ def from_dict(cfg: dict) -> Run:
         raise ConfigError(f'start.velocity: applies to the second-order plant only ({kind} = "second-order"; '
                           'the second-order base starts at rest)')
     if order in registry.UNICYCLES:
-        options.update(plant=order, **_given(plant, "camera", "mount"))
-    elif "camera" in plant or "mount" in plant:
-        key = "plant.camera" if "camera" in plant else "plant.mount"
+        options.update(plant=order, **_given(plant, "camera", "mount", "unicycle_law"))
+    elif "camera" in plant or "mount" in plant or "unicycle_law" in plant:
+        key = next(f"plant.{k}" for k in ("camera", "mount", "unicycle_law") if k in plant)
         raise ConfigError(f'{key}: applies to the unicycle only ({kind} = "unicycle")')
     for key in ("rate", "vmax"):
         if key in plant:
@@ -231,7 +234,9 @@ def _check_options(options: dict, plant: dict) -> None:
         if key == "qdot0":
             continue
         section = "plant" if key in plant or key in ("plant", "damping") else "controller"
-        _wrap(f"{section}.{key}", Options.make, **{"plant": options.get("plant", Options.plant), key: value})
+        given = {"plant": options.get("plant", Options.plant),
+                 "unicycle_law": options.get("unicycle_law", Options.unicycle_law), key: value}
+        _wrap(f"{section}.{key}", Options.make, **given)
 
 
 def _check_sweep(sweep: dict, controller) -> dict:
@@ -276,7 +281,7 @@ def compare_unicycle(path) -> tuple[dict, list[str]]:
     cfg = read(path)
     options = from_dict(cfg).options
     unicycle = {key: options[key] for key in ("camera", "mount") if key in options}
-    plant = cfg.get("plant", {})
+    plant = cfg.get("plant", {})     # its unicycle_law: the comparison runs its own laws
     named = {key: plant[key] == "unicycle" for key in ("kind", "order") if key in plant}
     ignored = [f"plant.{key}" for key in plant if key not in ("camera", "mount") and not named.get(key)]
     return unicycle, ignored if unicycle else []

@@ -294,9 +294,9 @@ def test_the_unicycle_comparison_says_which_plant_keys_it_ignores(tmp_path):
     run (a rate here), with the sections it ignores; it once dropped them without a word."""
     path = tmp_path / "base.toml"
     path.write_text('[plant]\nkind = "unicycle"\ncamera = "fixed"\nmount = [0.1, 0.0, -0.2]\nrate = 10.0\n'
-                    "[start]\npose = [0.0, 0.1, 4.0]\n")
+                    'unicycle_law = "down"\n[start]\npose = [0.0, 0.1, 4.0]\n')
     r = navservo("compare", path, "--plant", "unicycle", "--n", "1", "--time-limit", "0.5", "--quiet",
                  "--out", tmp_path / "out")
     assert r.returncode == 0, r.stderr
-    assert f"navservo compare: {path}: ignoring [start], plant.rate (" in r.stderr, r.stderr
+    assert f"navservo compare: {path}: ignoring [start], plant.rate, plant.unicycle_law (" in r.stderr, r.stderr
     assert "camera fixed, mount (0.1, 0, -0.2)" in (tmp_path / "out" / "comparison.md").read_text()

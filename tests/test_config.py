@@ -176,8 +176,14 @@ TRIANGLE_TEXT = TRIANGLE.decode()
     ("k = 4.0", "k = 3", "controller.k"),
     ("tol = 1e-6", "tol = 1e-6\nmargin = 2", "controller.margin: must lie in"),
     ('order = "first-order"', 'order = "first-order"\ncamera = "fixed"', "plant.camera: applies to the unicycle"),
-    ('order = "first-order"', 'order = "unicycle"\ncamera = "roof"', "plant.camera: camera: must be one of"),
-    ('order = "first-order"', 'order = "unicycle"\nmount = [0.0, 0.1]', "plant.mount: mount: expected shape"),
+    ('order = "first-order"', 'order = "unicycle"\nunicycle_law = "down"\ncamera = "roof"',
+     "plant.camera: camera: must be one of"),
+    ('order = "first-order"', 'order = "unicycle"\nunicycle_law = "down"\nmount = [0.0, 0.1]',
+     "plant.mount: mount: expected shape"),
+    ('order = "first-order"', 'order = "unicycle"', "plant.order: unicycle_law: the polygon's supervisor runs"),
+    ('order = "first-order"', 'order = "unicycle"\nunicycle_law = "sideways"', "plant.unicycle_law: unicycle_law:"),
+    ('order = "first-order"', 'order = "first-order"\nunicycle_law = "down"',
+     "plant.unicycle_law: applies to the unicycle"),
     ('order = "first-order"', 'order = "tricycle"', "plant.order: expected"),
 ])
 def test_every_configuration_key_is_checked_before_any_work(old, new, key):
@@ -215,10 +221,11 @@ def test_a_unicycle_configuration_sets_its_plant_camera_and_mount():
     from navservo import config
 
     cfg = __import__("tomllib").loads(TRIANGLE_TEXT.replace(
-        'order = "first-order"', 'order = "unicycle"\ncamera = "fixed"\nmount = [0.1, 0.0, -0.2]'))
+        'order = "first-order"', 'order = "unicycle"\ncamera = "fixed"\nmount = [0.1, 0.0, -0.2]\n'
+                                 'unicycle_law = "down"'))
     run = config.from_dict(cfg)
     o = run.options
-    assert (o["plant"], o["camera"], o["mount"]) == ("unicycle", "fixed", [0.1, 0.0, -0.2])
+    assert (o["plant"], o["camera"], o["mount"], o["unicycle_law"]) == ("unicycle", "fixed", [0.1, 0.0, -0.2], "down")
 
 
 def test_single_edge_configuration_keys_that_do_not_apply_are_named():
@@ -313,8 +320,8 @@ def test_the_plant_is_named_by_kind_or_by_its_older_name_order():
 
 
 @pytest.mark.parametrize("plant, ignored", [
-    ('kind = "unicycle"\ncamera = "fixed"\nmount = [0.1, 0.0, -0.2]\nrate = 10.0\nvmax = 1.0',
-     ["plant.rate", "plant.vmax"]),
+    ('kind = "unicycle"\ncamera = "fixed"\nmount = [0.1, 0.0, -0.2]\nrate = 10.0\nvmax = 1.0\nunicycle_law = "down"',
+     ["plant.rate", "plant.vmax", "plant.unicycle_law"]),
     ('order = "unicycle"\ncamera = "fixed"\nmount = [0.1, 0.0, -0.2]', []),
     ('kind = "unicycle-second-order"\ncamera = "fixed"\nmount = [0.1, 0.0, -0.2]\ndamping = 2.0',
      ["plant.kind", "plant.damping"]),

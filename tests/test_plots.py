@@ -73,7 +73,8 @@ def test_example_plane_frames_the_converged_path_and_the_legend_names_each_featu
 def test_the_workspace_title_says_how_the_run_ended(ctrl_image):
     """Once 'the body servoed to its goal' over a unicycle's run that stalled a body length away."""
     for plant, start in (("first-order", (0.1, 0.2, 3.5)), ("unicycle", (0.1, 0.3, 4.0))):
-        tr = nv.simulate(ctrl_image, start, plant=plant, t_max=60)
+        law = {"unicycle_law": "down"} if plant == "unicycle" else {}           # the projected law stalls
+        tr = nv.simulate(ctrl_image, start, plant=plant, t_max=60, **law)
         fig = plots.workspace_plot(ctrl_image, tr)
         title = fig.axes[0].get_title()
         if plant == "first-order":
@@ -87,8 +88,9 @@ def test_the_workspace_title_says_how_the_run_ended(ctrl_image):
 def test_the_unicycle_figure_counts_how_runs_ended_and_marks_each_end_where_the_base_stopped(ctrl_image):
     from navservo import unicycle
 
-    runs = [nv.simulate(ctrl_image, q0, plant="unicycle", t_max=60) for q0 in ((0.1, 0.3, 4.0), (-0.2, -0.5, 3.5))]
-    runs.append(nv.simulate(ctrl_image, (0.0, 0.0, 3.2), plant="unicycle", t_max=60, tol=1e-3))  # on the goal's axis
+    runs = [nv.simulate(ctrl_image, q0, plant="unicycle", unicycle_law="down", t_max=60)
+            for q0 in ((0.1, 0.3, 4.0), (-0.2, -0.5, 3.5))]
+    runs.append(nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", t_max=60))     # the hybrid converges
     reasons = [tr.reason for tr in runs]
     fig = plots.unicycle_plot(ctrl_image, runs)
     ax = fig.axes[0]
