@@ -80,6 +80,9 @@ class Options:
             name = "camera" if self.camera != "onboard" else "mount"
             raise ValueError(f"{name}: applies to the unicycle only (plant='unicycle'), not to plant={self.plant!r}")
         _checks.choice(self.unicycle_law, "unicycle_law", registry.UNICYCLE_LAWS)
+        if self.plant != "unicycle" and self.unicycle_law != Options.unicycle_law:
+            raise ValueError(f"unicycle_law: applies to the kinematic unicycle only (plant='unicycle'), not to "
+                             f"plant={self.plant!r}")
         if self.unicycle_law == "hybrid" and self.plant == "unicycle" and self.rate is not None:
             raise ValueError("unicycle_law: the hybrid runs under continuous control only (rate=None); "
                              "unicycle_law='down' holds the projected gradient's commands")

@@ -327,6 +327,9 @@ def test_a_hybrid_trajectory_saves_and_loads_its_modes(ctrl_image, tmp_path):
 def test_where_the_hybrid_is_not_built_it_is_refused_naming_the_key(ctrl_image):
     with pytest.raises(ValueError, match="unicycle_law: must be one of hybrid, down, got 'sideways'"):
         nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", unicycle_law="sideways")
+    for plant in ("first-order", "unicycle-second-order"):
+        with pytest.raises(ValueError, match=f"unicycle_law: applies to the kinematic unicycle only .*'{plant}'"):
+            nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant=plant, unicycle_law="down")
     with pytest.raises(ValueError, match="unicycle_law: the hybrid runs under continuous control only"):
         nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", rate=30)
     from navservo.demo import demo_problem
