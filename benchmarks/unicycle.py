@@ -109,7 +109,8 @@ def main() -> None:
         plant = order[0] if order else "unicycle"
         ctrl = make()
         t0 = time.perf_counter()
-        options = Options.make(plant=plant, camera=camera, mount=mount, unicycle_law="down", t_max=1000.0, tol=1e-3)
+        law = {"unicycle_law": "down"} if plant == "unicycle" else {}         # the base's law is its own
+        options = Options.make(plant=plant, camera=camera, mount=mount, t_max=1000.0, tol=1e-3, **law)
         starts = random_starts(ctrl, args.n, np.random.default_rng(args.seed))
         res = run_chunks(np.column_stack([starts, np.zeros((args.n, 3))]),
                          functools.partial(ctrl.outcomes, options=options), len(SIM_RESULTS), 2,
