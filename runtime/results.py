@@ -222,7 +222,8 @@ class Trajectory:
 
     def to_csv(self, path) -> Path:
         """One row per sample: t, theta, x, y, [the velocity state], z1..3, phi, 1 - phi, the command (their names
-        registry.PLANT_COLUMNS: u1..3 for the planar body, v, omega for the unicycle, ...)."""
+        registry.PLANT_COLUMNS: u1..3 for the planar body, v, omega for the unicycle, ...), and the unicycle law's
+        mode where it has one (law_mode: 0 down, 1 across, registry.UNICYCLE_MODES)."""
         state, command = PLANT_COLUMNS[self.plant]
         cols = [("t", self.t), ("theta", self.q[:, 0]), ("x", self.q[:, 1]), ("y", self.q[:, 2])]
         if self.qdot is not None:
@@ -230,6 +231,8 @@ class Trajectory:
         cols += [(f"z{i + 1}", self.z[:, i]) for i in range(3)]
         cols += [("phi", self.phi), ("one_minus_phi", self.one_minus_phi)]
         cols += [(name, self.u[:, i]) for i, name in enumerate(command)]
+        if self.law_mode is not None:
+            cols.append(("law_mode", self.law_mode))
         buf = io.StringIO()
         np.savetxt(buf, np.column_stack([c for _, c in cols]), delimiter=",", fmt="%.17g",
                    header=",".join(n for n, _ in cols), comments="")

@@ -321,6 +321,8 @@ def test_a_hybrid_trajectory_saves_and_loads_its_modes(ctrl_image, tmp_path):
     back = nv.Trajectory.load(tr.save(tmp_path / "h.npz"))
     assert np.array_equal(back.law_mode, tr.law_mode) and np.array_equal(back.law_switch_times, tr.law_switch_times)
     assert back.options["unicycle_law"] == "hybrid"
+    table = np.genfromtxt(tr.to_csv(tmp_path / "h.csv"), delimiter=",", names=True)
+    assert table.dtype.names[-3:] == ("v", "omega", "law_mode") and np.array_equal(table["law_mode"], tr.law_mode)
     assert nv.simulate(ctrl_image, (0.3, 0.5, 4.0), t_max=1).law_mode is None      # the planar body has none
 
 
