@@ -339,3 +339,13 @@ def test_where_the_hybrid_is_not_built_it_is_refused_naming_the_key(ctrl_image):
     hybrid, _ = demo_problem()
     with pytest.raises(ValueError, match="unicycle_law: the polygon's supervisor runs the unicycle's projected"):
         nv.simulate(hybrid, (2.0813, -1.9330, 4.1347), plant="unicycle")
+
+
+def test_the_hybrid_probes_its_way_along_the_level_set_with_its_own_across_law():
+    """Was: the probes that choose the way along the level set ran mode across with the law's directions left
+    unset (stack memory), so the way was chosen by chance; from this start of the held-out geometry the run then
+    stalled 1.26 from the goal."""
+    ctrl = nv.EdgeController(nv.Camera(1.7, 0.66), nv.Edge((-0.35, 0.1, 0.55)), goal=(0.25, 0.3, 2.4), k=5.0)
+    q0 = (-0.6350077289772672, 0.6889845185018624, 4.455019492277479)
+    tr = nv.simulate(ctrl, q0, plant="unicycle", mount=(0.0, 0.0, -0.1), t_max=60.0, tol=1e-3)
+    assert tr.converged and not np.any(rises(tr))

@@ -110,11 +110,11 @@ static int control_unicycle(sim_ctx *c, const double *x, double *u, double *phi,
     nav_unicycle_metric m = {.image = image_metric(c), .inertia = c->o->inertia, .far_inertia = c->far_inertia,
                              .scale = c->run->scale};
     double d[2], w[6];
-    int across = c->mode == NAV_MODE_ACROSS;
+    int across = c->mode == NAV_MODE_ACROSS, directions = across || c->hybrid || c->rest_share > 0;
     c->evals++;
     int st = nav_unicycle_descent(&c->work, c->fn, x, c->geometry, c->goal, &m, &c->pp, phi, omp, d,
-                                  c->hybrid || c->rest_share > 0 ? w : NULL);
-    c->share = (c->hybrid || c->rest_share > 0) && st > 0 ? w[5] : 1;
+                                  directions ? w : NULL);
+    c->share = directions && st > 0 ? w[5] : 1;
     if (st < 0) {
         c->singular = 1;
         u[0] = u[1] = u[2] = NAN;
