@@ -110,7 +110,7 @@ static int control_unicycle(sim_ctx *c, const double *x, double *u, double *phi,
     nav_unicycle_metric m = {.image = image_metric(c), .inertia = c->o->inertia, .far_inertia = c->far_inertia,
                              .scale = c->run->scale};
     double d[2], w[6];
-    int across = c->mode == NAV_MODE_ACROSS, directions = across || c->hybrid || c->rest_share > 0;
+    int across = c->mode == NAV_MODE_ACROSS, directions = across || (c->hybrid && !c->crossed) || c->rest_share > 0;
     c->evals++;
     int st = nav_unicycle_descent(&c->work, c->fn, x, c->geometry, c->goal, &m, &c->pp, phi, omp, d,
                                   directions ? w : NULL);
@@ -439,7 +439,7 @@ static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
         }
         int changed = c->hybrid && c->mode == NAV_MODE_ACROSS && crossing(c, n, x, k, &h, xn, phi, omp);
         if (c->hybrid && c->mode == NAV_MODE_DOWN && !c->crossed
-            && (c->phi <= c->level || (c->share < NAV_ACROSS_SHARE && c->phi <= NAV_ACROSS_NEAR_DV)))
+            && (c->phi <= c->level || c->share < NAV_ACROSS_SHARE))
             changed = set_out(c, xn);
         t += h;
         memcpy(x, xn, sizeof xn);
