@@ -341,11 +341,29 @@ def test_where_the_hybrid_is_not_built_it_is_refused_naming_the_key(ctrl_image):
         nv.simulate(hybrid, (2.0813, -1.9330, 4.1347), plant="unicycle")
 
 
-def test_the_hybrid_probes_its_way_along_the_level_set_with_its_own_across_law():
-    """Was: the probes that choose the way along the level set ran mode across with the law's directions left
-    unset (stack memory), so the way was chosen by chance; from this start of the held-out geometry the run then
-    stalled 1.26 from the goal."""
-    ctrl = nv.EdgeController(nv.Camera(1.7, 0.66), nv.Edge((-0.35, 0.1, 0.55)), goal=(0.25, 0.3, 2.4), k=5.0)
-    q0 = (-0.6350077289772672, 0.6889845185018624, 4.455019492277479)
+HELD_OUT = dict(camera=nv.Camera(1.7, 0.66), edge=nv.Edge((-0.35, 0.1, 0.55)), goal=(0.25, 0.3, 2.4), k=5.0)
+
+
+@pytest.mark.parametrize("q0", [(0.9291323277383334, 0.48380761604948663, 2.342948654728123),
+                                (1.1205678933621965, -0.22159730599990812, 7.305344372445041)])
+def test_the_hybrid_tries_the_other_way_along_the_level_set_on_its_next_try(q0):
+    """Was: each try went the way whose 0.5 s probe landed nearer the manifold, and from these starts of the
+    held-out geometry (camera on the base) all four tries circled the same rest of the down flow, near
+    (1.18, 0.18, 0.90), and stalled there."""
+    ctrl = nv.EdgeController(**HELD_OUT)
     tr = nv.simulate(ctrl, q0, plant="unicycle", mount=(0.0, 0.0, -0.1), t_max=60.0, tol=1e-3)
-    assert tr.converged and not np.any(rises(tr))
+    assert tr.converged and not np.any(rises(tr)) and len(tr.law_switch_times) > 2
+    down = nv.simulate(ctrl, q0, plant="unicycle", mount=(0.0, 0.0, -0.1), t_max=60.0, unicycle_law="down")
+    assert down.reason == "stalled" and down.final_error > 1
+
+
+def test_the_hybrid_sets_out_again_where_the_flow_from_its_crossing_rests_short_of_the_goal(ctrl_image):
+    """The bisection ends near the manifold, not on it: from this start (fixed camera) the crossing is near dV,
+    and the down flow from it nears a rest short of the goal, where the hybrid goes across again."""
+    q0 = (-1.4504170934144127, 2.5061619136021793, 7.306406839357888)
+    tr = nv.simulate(ctrl_image, q0, plant="unicycle", camera="fixed", t_max=60.0, tol=1e-3)
+    switched = np.flatnonzero(np.diff(tr.law_mode)) + 1
+    assert tr.converged and not np.any(rises(tr)) and list(tr.law_mode[switched]) == [1, 0, 1, 0]
+    again = nv.simulate(ctrl_image, tr.q[switched[2]], plant="unicycle", camera="fixed", unicycle_law="down",
+                        t_max=60.0, tol=1e-3)
+    assert not again.converged and again.final_error > 1e-2

@@ -237,18 +237,19 @@ struct nav_plant_params_s;
  * once phi <= NAV_ACROSS_LEVEL (away from dV, where the level sets hug its corners), or where the share of the
  * gradient the base can follow (nav_level_direction) is below NAV_ACROSS_SHARE (near where the down flow rests).
  * Across, it adds NAV_ACROSS_DESCENT of the down direction to the level set's (so phi falls, if slowly, as the
- * step control needs); it chooses its way along the level set by probes of NAV_ACROSS_PROBE s each way; it
+ * step control needs); its way along the level set alternates from try to try (J B^T grad phi first); it
  * turns back (once) where the share has fallen below NAV_ACROSS_TURN of the share it set out with (it nears a
  * rest point of the down flow), where the landing's offset has grown to twice its least (it moves away from the
  * manifold), or after NAV_ACROSS_STEPS accepted steps without reaching it; after that it tries again from half
- * the level, NAV_ACROSS_TRIES times in all.  Which side of the goal's stable manifold a pose is on is judged by
+ * the level.  Down from the manifold, it sets out again where the share falls below NAV_ACROSS_SHARE (the
+ * crossing ended near the manifold, not on it, and the flow nears a rest short of the goal); NAV_ACROSS_TRIES
+ * set-outs in all.  Which side of the goal's stable manifold a pose is on is judged by
  * the down flow run at rtol NAV_ACROSS_SIDE_RTOL (or the run's, if tighter) until its share is below
  * NAV_ACROSS_SIDE_REST; the step that crosses it is cut to end on it by NAV_ACROSS_HALVINGS bisections at the
  * run's own tolerance. */
 #define NAV_ACROSS_LEVEL 0.3
 #define NAV_ACROSS_SHARE 0.05
 #define NAV_ACROSS_DESCENT 1e-3
-#define NAV_ACROSS_PROBE 0.5
 #define NAV_ACROSS_TURN 0.25
 #define NAV_ACROSS_STEPS 4000
 #define NAV_ACROSS_TRIES 4

@@ -97,6 +97,11 @@ static int control_base(sim_ctx *c, const double *x, double *u, double *phi, dou
     return 1;
 }
 
+/* The hybrid may still set out across (it has tries left): mode down turns where phi <= its level, or where the
+ * share of the gradient the base can follow is small (it nears a rest point short of the goal: also after a
+ * crossing, whose bisection ends near the manifold, not on it). */
+static int armed(const sim_ctx *c) { return c->hybrid && c->tries < NAV_ACROSS_TRIES; }
+
 /* The unicycle's law.  Mode down: the navigation function's metric gradient projected on the admissible
  * directions, u = -gain s (B^T G B)^-1 B^T grad phi (nav_admissible_direction; G the image metric, or I; s as
  * the first-order law's), so phi' = -gain s |B^T grad phi|^2 <= 0 (weighted by (B^T G B)^-1): the features
@@ -110,7 +115,7 @@ static int control_unicycle(sim_ctx *c, const double *x, double *u, double *phi,
     nav_unicycle_metric m = {.image = image_metric(c), .inertia = c->o->inertia, .far_inertia = c->far_inertia,
                              .scale = c->run->scale};
     double d[2], w[6];
-    int across = c->mode == NAV_MODE_ACROSS, directions = across || (c->hybrid && !c->crossed) || c->rest_share > 0;
+    int across = c->mode == NAV_MODE_ACROSS, directions = across || armed(c) || c->rest_share > 0;
     c->evals++;
     int st = nav_unicycle_descent(&c->work, c->fn, x, c->geometry, c->goal, &m, &c->pp, phi, omp, d,
                                   directions ? w : NULL);
@@ -303,27 +308,12 @@ static double landing(sim_ctx *c, const double *q, int precise)
     return p[1];
 }
 
-/* |landing| after mode across from q on side sign for NAV_ACROSS_PROBE s. */
-static double probe(sim_ctx *c, const double *q, double sign)
-{
-    sim_ctx s = *c;
-    s.hybrid = 0;
-    s.mode = NAV_MODE_ACROSS;
-    s.sign = sign;
-    s.limits.t_max = NAV_ACROSS_PROBE;
-    s.evals = 0;
-    double x[NAV_MAX_X] = {q[0], q[1], q[2]}, res[NAV_N_SIM_RES];
-    nav_record none = {0};
-    run_continuous(&s, x, &none, res);
-    c->evals += s.evals;
-    return fabs(landing(c, x, 0));
-}
-
-/* The hybrid's first mode down turns at x: down to the goal if x is on its stable manifold, else across, the way
- * along the level set whose probe lands nearer the manifold.  Returns 1 (the law changed). */
+/* Mode down turns at x (a try): down to the goal if x is on its stable manifold, else across, the way along the
+ * level set that alternates from try to try (J B^T grad phi on odd tries).  Returns 1 (the law changed). */
 static int set_out(sim_ctx *c, const double *x)
 {
     double b = landing(c, x, 1);
+    c->tries++;
     c->mode = NAV_MODE_DOWN;
     c->crossed = 1;
     if (b == 0 || isnan(b)) return 1;
@@ -331,18 +321,17 @@ static int set_out(sim_ctx *c, const double *x)
     c->side = b > 0 ? 1 : -1;
     c->least = fabs(b);
     c->turned = 0;
-    c->sign = probe(c, x, 1) <= probe(c, x, -1) ? 1 : -1;
+    c->sign = c->tries % 2 ? 1 : -1;
     c->mode = NAV_MODE_ACROSS;
     c->entry_share = c->share;
     c->across_steps = 0;
-    c->tries++;
     return 1;
 }
 
 /* Mode across, after an accepted step of *h from x (k[0] its field there) to xn.  If landing's sign changed (or
  * it is 0), the step is cut by NAV_ACROSS_HALVINGS bisections of *h (each cut step kept only if phi did not rise)
  * to end where it changes; if some cut lands at the goal, that is the stable manifold: the step ends on it and
- * the mode turns down, for good.  Otherwise the rest jumped between other rest points: across goes on, from the
+ * the mode turns down (until its down flow nears a rest short of the goal: armed).  Otherwise the rest jumped between other rest points: across goes on, from the
  * new side.  While on its side, it turns back (NAV_ACROSS_TURN, once) or gives up for a lower level (nav.h).
  * Returns whether the law changed (the field at xn must be evaluated again). */
 static int crossing(sim_ctx *c, int n, const double *x, double k[7][NAV_MAX_X], double *h, double *xn,
@@ -357,7 +346,6 @@ static int crossing(sim_ctx *c, int n, const double *x, double k[7][NAV_MAX_X], 
         if (c->turned) {                /* it turned back once already: down, to try again from half this level */
             if (!toward_rest) return 0;
             c->mode = NAV_MODE_DOWN;
-            c->crossed = c->tries >= NAV_ACROSS_TRIES;
             c->level = 0.5 * c->phi;
             return 1;
         }
@@ -438,8 +426,7 @@ static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
             continue;
         }
         int changed = c->hybrid && c->mode == NAV_MODE_ACROSS && crossing(c, n, x, k, &h, xn, phi, omp);
-        if (c->hybrid && c->mode == NAV_MODE_DOWN && !c->crossed
-            && (c->phi <= c->level || c->share < NAV_ACROSS_SHARE))
+        if (armed(c) && c->mode == NAV_MODE_DOWN && (c->share < NAV_ACROSS_SHARE || (!c->crossed && c->phi <= c->level)))
             changed = set_out(c, xn);
         t += h;
         memcpy(x, xn, sizeof xn);
