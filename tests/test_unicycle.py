@@ -301,13 +301,13 @@ def test_the_hybrid_reaches_the_goal_from_where_the_projected_gradient_stops(ctr
 
 
 def test_the_hybrid_switches_by_its_documented_rule(ctrl_image):
-    """Down until phi <= 0.3 (these starts are away from the stall set), across to where the down flow from the
+    """Down until phi <= 0.7 (these starts are away from the stall set), across to where the down flow from the
     pose converges to the goal (the stable manifold), down from there; the pose just before that crossing rests
     elsewhere."""
     for q0 in SHORT_STARTS:
         tr = nv.simulate(ctrl_image, q0, plant="unicycle", t_max=200)
         first, crossing = np.flatnonzero(np.diff(tr.law_mode)) + 1
-        assert tr.phi[first] <= 0.3 and (first == 1 or tr.phi[first - 1] > 0.3)
+        assert tr.phi[first] <= 0.7 and (first == 1 or tr.phi[first - 1] > 0.7)
         assert tr.law_mode[first] == 1 and tr.law_mode[crossing] == 0 and np.all(tr.law_mode[crossing:] == 0)
         on = nv.simulate(ctrl_image, tr.q[crossing], plant="unicycle", unicycle_law="down", tol=1e-8)
         before = nv.simulate(ctrl_image, tr.q[crossing - 1], plant="unicycle", unicycle_law="down")

@@ -247,7 +247,7 @@ struct nav_plant_params_s;
  * the down flow run at rtol NAV_ACROSS_SIDE_RTOL (or the run's, if tighter) until its share is below
  * NAV_ACROSS_SIDE_REST; the step that crosses it is cut to end on it by NAV_ACROSS_HALVINGS bisections at the
  * run's own tolerance. */
-#define NAV_ACROSS_LEVEL 0.3
+#define NAV_ACROSS_LEVEL 0.7
 #define NAV_ACROSS_SHARE 0.05
 #define NAV_ACROSS_DESCENT 1e-3
 #define NAV_ACROSS_TURN 0.25
