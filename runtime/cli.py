@@ -490,20 +490,22 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-#: The optional extras a command needs: extra -> (a module it provides, what it is for).
-EXTRAS = {"plot": ("matplotlib", "figures"), "derive": ("sympy", "the symbolic derivation"),
-          "robot": ("mujoco", "the simulated robot")}
+#: The optional extras a command needs: extra -> (the modules it provides, what it is for).
+EXTRAS = {"plot": (("matplotlib",), "figures"),
+          "derive": (("sympy", "casadi", "jinja2"), "the symbolic derivation and its code generation"),
+          "robot": (("mujoco",), "the simulated robot")}
 
 
 def missing_extra(args) -> str | None:
-    """The message for a command whose extra is not installed (``pip install .`` alone is the runtime)."""
+    """The message for a command whose extra is not (wholly) installed (``pip install .`` alone is the runtime)."""
     import importlib.util
 
     for extra in getattr(args, "needs", ()):
-        module, what = EXTRAS[extra]
-        if importlib.util.find_spec(module) is None:
-            return (f"navservo {args.command}: needs {module} for {what}, which a runtime-only install lacks; "
-                    f'install it with pip install "navservo[{extra}]"')
+        modules, what = EXTRAS[extra]
+        for module in modules:
+            if importlib.util.find_spec(module) is None:
+                return (f"navservo {args.command}: needs {module} for {what}, which a runtime-only install lacks; "
+                        f'install it with pip install "navservo[{extra}]"')
     return None
 
 

@@ -254,6 +254,17 @@ def test_a_command_whose_extra_is_missing_says_which_to_install(monkeypatch, cap
     assert 'pip install "navservo[plot]"' in capsys.readouterr().err
 
 
+def test_generate_without_casadi_says_which_extra_to_install(monkeypatch, capsys):
+    """Was: with sympy but not casadi installed, `navservo generate --check` ended in a ModuleNotFoundError."""
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "casadi" else real(name, *a))
+    assert cli.main(["generate", "--check"]) == 2
+    err = capsys.readouterr().err
+    assert "needs casadi" in err and 'pip install "navservo[derive]"' in err
+
+
 def test_verify_help_names_every_claim_verify_checks():
     """`navservo verify --help` once described 6 of its claims; it numbers each claim verify runs, no more."""
     from navservo.derive import verify
