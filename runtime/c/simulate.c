@@ -331,8 +331,9 @@ static int set_out(sim_ctx *c, const double *x)
 /* Mode across, after an accepted step of *h from x (k[0] its field there) to xn.  If landing's sign changed (or
  * it is 0), the step is cut by NAV_ACROSS_HALVINGS bisections of *h (each cut step kept only if phi did not rise)
  * to end where it changes; if some cut lands at the goal, that is the stable manifold: the step ends on it and
- * the mode turns down (until its down flow nears a rest short of the goal: armed).  Otherwise the rest jumped between other rest points: across goes on, from the
- * new side.  While on its side, it turns back (NAV_ACROSS_TURN, once) or gives up for a lower level (nav.h).
+ * the mode turns down (until its down flow nears a rest short of the goal: armed).  Otherwise the rest jumped
+ * between other rest points: across goes on, from the new side.  While on its side, it turns back
+ * (NAV_ACROSS_TURN, once) or gives up for a lower level (nav.h).
  * Returns whether the law changed (the field at xn must be evaluated again). */
 static int crossing(sim_ctx *c, int n, const double *x, double k[7][NAV_MAX_X], double *h, double *xn,
                     double phi, double omp)
@@ -426,7 +427,8 @@ static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
             continue;
         }
         int changed = c->hybrid && c->mode == NAV_MODE_ACROSS && crossing(c, n, x, k, &h, xn, phi, omp);
-        if (armed(c) && c->mode == NAV_MODE_DOWN && (c->share < NAV_ACROSS_SHARE || (!c->crossed && c->phi <= c->level)))
+        if (armed(c) && c->mode == NAV_MODE_DOWN
+            && (c->share < NAV_ACROSS_SHARE || (!c->crossed && c->phi <= c->level)))
             changed = set_out(c, xn);
         t += h;
         memcpy(x, xn, sizeof xn);
