@@ -340,26 +340,31 @@ def claim_robust_descent(points: int, seed: int) -> tuple[bool, str]:
 
 
 def claim_image_energy() -> tuple[bool, str]:
-    """The second-order image law tau = -G^-1 (L^T (g grad_z U + curv) + m' S q' / 2) - K_d qdot, G = L^T L +
-    m S with an inertia m(q) whose rate is m' (m(q) = m + phi^2 m_far: m' = 2 m_far phi grad_z phi . z'), makes the
-    energy E = g U + |z'|^2 / 2 + m q'^T S q' / 2 decrease at the rate K_d qdot^T G qdot (z'' = L q'' + curv;
-    S = diag(1, 1/l^2, 1/l^2) for any scale l).  The identity holds state by state, so for any damping
-    K_d >= 0 that depends on the state, as the law's K_d (1 + 4 T / gain) does (T the kinetic energy)."""
+    """The second-order image law tau = -G^-1 (L^T (g grad_z U + curv) + m' S q' / 2) - G^-1 R qdot, G = L^T L +
+    m S with an inertia m(q) whose rate is m' (m(q) = m + phi^2 m_far: m' = 2 m_far phi grad_z phi . z'), and the
+    brake R = K_d G + L^T diag(d) L (nav_image_brake: d = K_d (1 - phi)^2 (rho - 1) >= 0 along the goal's stiff
+    image directions), makes the energy E = g U + |z'|^2 / 2 + m q'^T S q' / 2 decrease at the rate qdot^T R qdot >=
+    K_d qdot^T G qdot (z'' = L q'' + curv; S = diag(1, 1/l^2, 1/l^2) for any scale l).  The identity holds state
+    by state, so for any K_d >= 0 and d >= 0 that depend on the state, as the law's K_d (1 + 4 T / gain) does
+    (T the kinetic energy) and as the energy watch's doublings of K_d do."""
     L = sp.Matrix(3, 3, sp.symbols("l0:9", real=True))
-    qd, c, gu = (sp.Matrix(sp.symbols(f"{s}0:3", real=True)) for s in ("w", "c", "u"))
+    qd, c, gu, d = (sp.Matrix(sp.symbols(f"{s}0:3", real=True)) for s in ("w", "c", "u", "d"))
     m, g, kd, s = sp.symbols("m g K_d s", positive=True)
     md = sp.Symbol("mdot", real=True)
     S = sp.diag(1, s, s)
     G = L.T * L + m * S
+    R = kd * G + L.T * sp.diag(*d) * L
     det = G.det()
-    a = G.adjugate() * (-L.T * (g * gu + c) - md / 2 * S * qd - kd * G * qd)             # det(G) q''
+    a = G.adjugate() * (-L.T * (g * gu + c) - md / 2 * S * qd - R * qd)                   # det(G) q''
     zd = L * qd
     edot = (g * gu.dot(zd) * det + zd.dot(L * a + c * det) + m * qd.dot(S * a)            # det(G) dE/dt
             + md / 2 * qd.dot(S * qd) * det)
-    ok = sp.expand(edot + kd * (qd.T * G * qd)[0] * det) == 0
-    return bool(ok), ("symbolic identity for a general L, m, m', scale, gain, curv and grad_z U: dE/dt = -K_d qdot^T G "
-                      "qdot <= 0, so E(t) <= E(0); with U = -log(1 - phi) every start keeps 1 - phi >= "
-                      "exp(-E(0) / g), and qdot^T S qdot <= 2 E(0) / m")
+    dissipation = (qd.T * R * qd)[0]
+    ok = (sp.expand(edot + dissipation * det) == 0
+          and sp.expand(dissipation - kd * (qd.T * G * qd)[0] - sum(d[i] * zd[i] ** 2 for i in range(3))) == 0)
+    return bool(ok), ("symbolic identity for a general L, m, m', scale, gain, curv, grad_z U and brake weights d: "
+                      "dE/dt = -qdot^T R qdot = -K_d qdot^T G qdot - sum d_i z'_i^2 <= 0, so E(t) <= E(0); with U = "
+                      "-log(1 - phi) every start keeps 1 - phi >= exp(-E(0) / g), and qdot^T S qdot <= 2 E(0) / m")
 
 
 def claim_discrete_time(points: int, seed: int) -> tuple[bool, str]:

@@ -131,6 +131,9 @@ class EdgeController(Servo):
         self.gain = rule_gain if gain is None else gain
         #: The local rates of the flow at the goal (eigenvalues of gain M Hess phi), slowest first.
         self.rates = self.gain * np.array(unit)
+        #: The second-order image law damps each feature's image velocity z'_i by K_d' times these (C:
+        #: nav_damping_weights): sqrt(w_i / min w), Hess_z phi = diag(w) at the goal.
+        self.damping_weights = np.array(_ext.damping_weights(ystar[0], slope[0], k))
         self.compiled = CompiledEdge(index, name, geometry, goal_input, goal, metric, self.gain, self.inertia,
                                      self.scale)
         self._one = _ext.Evaluator(index, METRICS.index(metric), self.gain, self.inertia, self.far_inertia, self.scale,

@@ -235,6 +235,13 @@ class ImageServo:
         return out.reshape(3, 3) if self._servo.covariance(out) else None
 
     @property
+    def watch_boosts(self) -> int:
+        """How often the watch stiffened the nf image law since the last reset (doubled the second-order damping
+        or the first-order metric's inertia): where its certificate, measured from the camera's image, rose or
+        stopped falling, which it does not on an exact model without noise (C: nav_servo_watch)."""
+        return int(self._servo.boosts)
+
+    @property
     def frames(self) -> int:
         """Frames stepped since the last reset."""
         return int(self._servo.frames)

@@ -307,6 +307,86 @@ def test_a_wrong_model_keeps_the_view_on_a_narrow_camera(narrow, pert, plant):
     assert row["left_view_rate"] == 0 and row["success_rate"] == 1.0, cmp.reasons(("nf", plant, pert))
 
 
+@pytest.fixture(scope="module")
+def stiff():
+    """benchmarks/calibration.py's random 2: local rates 1, 4.6 and 24 at the goal, where the second-order law
+    with the one damping K_d = 2 lost the goal under focal +30 %: a wrong model couples the stiff image
+    direction, damped at ratio 0.2, into the others, and the goal itself is unstable (0 of 300 converged, in
+    view)."""
+    return nv.EdgeController(nv.Camera(1.3017079087734276, 0.479094686048474),
+                             nv.Edge((-0.4897008694378837, 0.1201206311587848, 0.3770708887131363)),
+                             (-0.37451871196007586, -1.1042393190429671, 4.778522370653076), k=6.0)
+
+
+@pytest.mark.parametrize("pert", ["focal +30%", "30 Hz focal +30%", "focal -30%"])
+def test_a_wrong_model_does_not_make_a_stiff_goal_unstable(stiff, pert):
+    """The brake damps each image direction as the goal's stiffness there needs (damping_weights), and the
+    energy watch doubles K_d where the measured energy rose (a limit cycle far from the goal, 6 of 100 starts
+    with the brake alone): every start converges, continuous and at 30 Hz (before: 0 % at focal +30 %,
+    33 % at -30 %)."""
+    assert stiff.conditioning > 20 and stiff.damping_weights.max() > 2.5
+    cmp = C.compare(stiff, 100, seed=0, laws=["nf"], perturbations=[pert], plants=["second-order"], progress=False)
+    row = cmp.row(("nf", "second-order", pert))
+    assert row["left_view_rate"] == 0 and row["success_rate"] == 1.0, cmp.reasons(("nf", "second-order", pert))
+
+
+def test_a_wrong_model_does_not_trap_the_first_order_law_in_a_cycle():
+    """benchmarks/calibration.py's random 13 under focal -30 %: the wrong model's first-order field circulates,
+    and its flow has a limit cycle in view (5 % converged, 100 starts).  Where the certificate stops falling the
+    watch doubles the metric's inertia, which weighs the model's interaction matrix less: every start converges."""
+    c = nv.EdgeController(nv.Camera(2.6890344501381485, 0.8131815089592354),
+                          nv.Edge((-0.5073606507378943, -0.28626436630022806, 0.37322807854121054)),
+                          (0.13655002925652227, -3.028154173135479, 5.759096012007285), k=6.0)
+    cmp = C.compare(c, 100, seed=0, laws=["nf"], perturbations=["focal -30%"], plants=["first-order"],
+                    progress=False)
+    row = cmp.row(("nf", "first-order", "focal -30%"))
+    assert row["left_view_rate"] == 0 and row["success_rate"] == 1.0, cmp.reasons(("nf", "first-order", "focal -30%"))
+
+
+def test_the_energy_watch_acts_on_a_wrong_model_and_never_on_the_exact_one(stiff):
+    """At 30 Hz from the same starts: on the exact model the measured energy does not rise, and the watch never
+    doubles the damping; under focal +30 % it does on some starts, and every start converges."""
+    camera = nv.Camera(1.3 * stiff.camera.focal_length, stiff.camera.half_angle)      # the model's: the goal
+    model = nv.EdgeController(camera, stiff.edge, nv.pose_from_image(camera, stiff.edge, stiff.goal_image), k=stiff.k)
+    starts = visible_states(stiff, 6, seed=21)
+    boosts = {}
+    for name, law in (("exact", stiff), ("focal +30%", model)):
+        servo, T = nv.ImageServo(law, 30.0, plant="second-order"), 1 / 30
+        boosts[name] = []
+        for q0 in starts:
+            servo.reset()
+            q, qdot = q0.copy(), np.zeros(3)
+            for k in range(30 * 120):
+                tau = servo.step(nv.sense(stiff.camera, stiff.edge, q), k * T, qdot=qdot)
+                q, qdot = q + T * qdot + 0.5 * T * T * tau, qdot + T * tau
+                assert stiff.visible(q)
+            assert np.linalg.norm(q - stiff.goal) < 1e-2, (name, q0, q)
+            boosts[name].append(servo.watch_boosts)
+    assert boosts["exact"] == [0] * len(starts) and max(boosts["focal +30%"]) >= 1, boosts
+
+
+@pytest.mark.parametrize("plant", ["first-order", "second-order"])
+def test_a_noisy_image_at_the_goal_does_not_stiffen_the_law(stiff, plant):
+    """At the goal a noisy image's certificate stops falling at the noise's floor: the watch does not count a
+    stall below the certificate of three sigmas of the noise the servo assumes (ten minutes at 30 Hz, the
+    filter); a servo told of no noise does, on such frames."""
+    rng, T = np.random.default_rng(5), 1 / 30
+    z = nv.sense(stiff.camera, stiff.edge, stiff.goal)
+    told = {}
+    for noise in (0.003, 0.0):
+        servo = nv.ImageServo(stiff, 30.0, plant=plant, noise=noise)
+        q, qdot = stiff.goal.copy(), np.zeros(3)
+        for k in range(30 * 600):
+            u = servo.step(nv.sense(stiff.camera, stiff.edge, q) + rng.normal(0, 0.003, 3), k * T,
+                           qdot=qdot if plant == "second-order" else None)
+            if plant == "second-order":
+                q, qdot = q + T * qdot + 0.5 * T * T * u, qdot + T * u
+            else:
+                q = q + T * u
+        told[noise] = servo.watch_boosts
+    assert told[0.003] == 0 and told[0.0] >= 1, (told, z)
+
+
 def test_the_inertia_is_the_rule_at_the_goal_and_grows_with_phi_squared(narrow):
     """m(q) = m + phi(q)^2 tr(S^-1/2 L*^T L* S^-1/2) / IMAGE_CAP, L* at the goal; the law's u uses it."""
     from navservo.controller import IMAGE_CAP

@@ -361,10 +361,10 @@ def test_gain_rule_and_conditioning(ctrl, ctrl_image):
 
 
 def test_the_second_order_image_law_brakes_harder_when_fast(ctrl_image):
-    """tau = -G^-1 (L^T (gain grad_z phi / (1 - phi) + curv) + m' S qdot / 2) - K_d (1 + 4 T / gain) qdot,
-    T = qdot^T G qdot / 2, G = L^T L + m(q) S and m' = 2 m_far phi grad_z phi . L qdot the rate of m(q) = m +
-    phi^2 m_far,
-    by hand from the image-space quantities, at the first sample of a run (slow and fast starts)."""
+    """tau = -G^-1 (L^T (gain grad_z phi / (1 - phi) + curv) + m' S qdot / 2) - K' qdot - G^-1 L^T (K' (1 - phi)^2
+    (rho - 1) * L qdot), K' = K_d (1 + 4 T / gain), T = qdot^T G qdot / 2, G = L^T L + m(q) S and m' = 2 m_far
+    phi grad_z phi . L qdot the rate of m(q) = m + phi^2 m_far, rho the damping weights, by hand from the
+    image-space quantities, at the first sample of a run (slow and fast starts)."""
     c, q = ctrl_image, np.array([0.2, 0.4, 3.5])
     for v in (np.array([0.01, 0.0, -0.02]), np.array([0.3, -1.0, 0.8])):
         tr = nv.simulate(c, q, qdot0=v, damping=2.0, t_max=1e-3)
@@ -374,8 +374,25 @@ def test_the_second_order_image_law_brakes_harder_when_fast(ctrl_image):
         T = 0.5 * v @ G @ v
         mdot = 2 * c.far_inertia * phi * gz @ (L @ v)
         drift = 0.5 * mdot * np.array([1.0, c.scale**-2, c.scale**-2]) * v
-        tau = -np.linalg.solve(G, L.T @ (c.gain * gz / (1 - phi) + curv) + drift) - 2.0 * (1 + 4 * T / c.gain) * v
+        damping = 2.0 * (1 + 4 * T / c.gain)
+        brake = -damping * v - np.linalg.solve(G, L.T @ (damping * (1 - phi) ** 2 * (c.damping_weights - 1) * (L @ v)))
+        tau = -np.linalg.solve(G, L.T @ (c.gain * gz / (1 - phi) + curv) + drift) + brake
         np.testing.assert_allclose(tr.u[0], tau, rtol=1e-12, atol=1e-12 * np.abs(tau).max())
+
+
+@pytest.mark.parametrize("k", [5.0, 6.0])
+def test_the_damping_weights_are_the_goals_image_stiffness(camera, edge, k):
+    """rho_i = sqrt(w_i / min w) for Hess_z phi = diag(w) at the goal, here by central differences of grad_z phi
+    about the goal (grad_z phi = W L (q - q*) to first order): W is diagonal and the weights agree to 1e-6."""
+    c = nv.EdgeController(camera, edge, goal=(0.2, 0.3, 3.2), k=k)
+    h, L = 1e-5, c.image_space(c.goal).L[0]
+    dgrad = np.column_stack([(c.image_space(c.goal + h * e).grad_z[0] - c.image_space(c.goal - h * e).grad_z[0])
+                             / (2 * h) for e in np.eye(3)])
+    W = dgrad @ np.linalg.inv(L)
+    w = np.diag(W)
+    assert np.abs(W - np.diag(w)).max() < 1e-6 * w.max()
+    np.testing.assert_allclose(c.damping_weights, np.sqrt(w / w.min()), rtol=1e-6)
+    assert c.damping_weights.min() == 1.0 and c.damping_weights.max() > 1.1      # not all alike here
 
 
 @pytest.mark.parametrize("size", [1e-3, 7.0, 1e4])

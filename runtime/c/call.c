@@ -1,5 +1,12 @@
 /* Calling the generated functions (CasADi's convention) from the hand-written C. */
+#include <string.h>
 #include "nav.h"
+
+nav_fn nav_function_named(const char *name)
+{
+    for (int i = 0; i < NAV_N_FUNCTIONS; ++i) if (strcmp(NAV_FUNCTIONS[i].name, name) == 0) return NAV_FUNCTIONS[i].fn;
+    return NULL;
+}
 
 int nav_call(nav_work *work, nav_fn f, const double *a, const double *b, const double *c,
              double *r0, double *r1, double *r2, double *r3)

@@ -165,6 +165,7 @@ static void run_continuous(nav_loop_ctx *c, double *x, nav_record *r, double *re
         for (int i = 0; i < n; ++i) x[i] = xn[i];
         memcpy(k[0], k[6], sizeof k[0]);
         count_reversal(c, c->u);          /* the last stage is at xn (first same as last) */
+        if (nav_servo_watch(&c->servo, t)) s = rhs(c, x, k[0]);     /* the law saw xn last: its damping doubled */
         ++steps;
         keep(r, t, x, applied(c, k[0]), 0);
         h *= nav_grow(err, 5);

@@ -897,9 +897,20 @@ static PyMethodDef polygon_methods[] = {
     {NULL, NULL, 0, NULL}
 };
 
+/* How often the watch stiffened a law since the reset, over every edge's servo. */
+static PyObject *polygon_boosts(PyObject *self, void *closure)
+{
+    (void)closure;
+    const nav_polygon_servo *s = &((PolygonServo *)self)->servo;
+    long boosts = 0;
+    for (int i = 0; i < s->n; ++i) boosts += nav_servo_boosts(&s->edge[i]);
+    return PyLong_FromLong(boosts);
+}
+
 static PyGetSetDef polygon_getset[] = {
     {"mode", polygon_mode, NULL, "the edge acting", NULL},
     {"frames", polygon_frames, NULL, "frames stepped since the last reset", NULL},
+    {"boosts", polygon_boosts, NULL, "how often the watch stiffened an edge's law since the reset", NULL},
     {NULL, NULL, NULL, NULL, NULL}
 };
 
@@ -1051,6 +1062,25 @@ static PyObject *py_gain_rule(PyObject *self, PyObject *args)
     return Py_BuildValue("d(ddd)", gain, rates[0], rates[1], rates[2]);
 }
 
+/* damping_weights(ystar, slope, k) -> (rho1, rho2, rho3): nav_damping_weights. */
+static PyObject *py_damping_weights(PyObject *self, PyObject *args)
+{
+    (void)self;
+    Py_buffer ystar, slope;
+    double k, rho[3];
+    if (!PyArg_ParseTuple(args, "y*y*d:damping_weights", &ystar, &slope, &k)) return NULL;
+    int ok = ystar.len == 3 * (Py_ssize_t)sizeof(double) && slope.len == 3 * (Py_ssize_t)sizeof(double)
+             && k > NAV_K_MIN;
+    if (ok) nav_damping_weights(ystar.buf, slope.buf, k, rho);
+    PyBuffer_Release(&ystar);
+    PyBuffer_Release(&slope);
+    if (!ok) {
+        PyErr_SetString(PyExc_ValueError, "damping_weights: ystar and slope must be 3 float64 values, k > 7/2");
+        return NULL;
+    }
+    return Py_BuildValue("(ddd)", rho[0], rho[1], rho[2]);
+}
+
 /* sampled_gain(gain, fastest, rate): nav_sampled_gain. */
 static PyObject *py_sampled_gain(PyObject *self, PyObject *args)
 {
@@ -1072,6 +1102,8 @@ static PyMethodDef methods[] = {
     {"gain_rule", py_gain_rule, METH_VARARGS,
      "gain_rule(J, ystar, slope, k, metric, inertia, scale) -> (gain, rates): the gain rule and the local rates"},
     {"sampled_gain", py_sampled_gain, METH_VARARGS, "sampled_gain(gain, fastest, rate): a held first-order gain"},
+    {"damping_weights", py_damping_weights, METH_VARARGS,
+     "damping_weights(ystar, slope, k) -> rho: the second-order image law's damping of each image velocity"},
     {"simulate", (PyCFunction)(void (*)(void))py_simulate, METH_FASTCALL,
      "simulate(function, x0, geometry, goal, goal_q, options, t, x, phi, one_minus_phi, u, results) -> samples"},
     {"simulate_batch", (PyCFunction)(void (*)(void))py_simulate_batch, METH_FASTCALL,

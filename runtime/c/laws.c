@@ -13,7 +13,8 @@ static int law_nf_paper(nav_servo *s, const double *zm, const double *qh, const 
  * G = L^T L + m(q) S (L = dz/dq, m(q) = nav_image_inertia, growing toward dV; nav_image_direction):
  * e = G^-1 J^T grad_z phi / (1 - phi) at the estimated pose; second order b = -G^-1 (J^T curv + plus)
  * (nav_image_drift), the mechanical system of kinetic energy q'^T G q' / 2 on the barrier potential, damped
- * more where it is fast (s->damping = nav_image_damping; navservo's default) */
+ * more where it is fast (s->damping = nav_image_damping) and along the goal's stiff image directions
+ * (s->brake = nav_image_brake); navservo's default */
 static int law_nf(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *e, double *b)
 {
     nav_image_eval img;
@@ -24,14 +25,18 @@ static int law_nf(nav_servo *s, const double *zm, const double *qh, const double
     s->certified = 1;
     if (!nav_image_at(&s->work, s->fn, x, s->model, s->goal, &img)) return NAV_LAW_UNUSABLE;
     double l = s->opt.metric_scale, plus[3];        /* G = L^T L + m diag(1, 1/l^2, 1/l^2) */
-    double m = nav_image_inertia(s->opt.inertia, s->far_inertia, img.phi);
+    int first = s->opt.plant != NAV_PLANT_SECOND_ORDER, stiffer = first ? s->boosts : 0;
+    double m = nav_image_inertia(ldexp(s->opt.inertia, stiffer), ldexp(s->far_inertia, stiffer), img.phi);
     for (int i = 0; i < 3; ++i) r[i] = img.grad_z[i] / img.omp;
     nav_image_direction(img.L, m, l, r, NULL, e);
     nav_image_drift(img.L, s->far_inertia, img.phi, l, img.grad_z, qdot, plus);
     nav_image_direction(img.L, m, l, img.curv, plus, b);
     for (int i = 0; i < 3; ++i) b[i] = -b[i];
     double kinetic = nav_image_kinetic(img.L, m, l, qdot);
-    s->damping = nav_image_damping(s->opt.damping, kinetic, s->opt.gain);
+    s->damping = nav_image_damping(ldexp(s->opt.damping, first ? 0 : s->boosts), kinetic, s->opt.gain);
+    s->energy = first ? nav_log_barrier(img.phi, img.omp) : s->opt.gain * nav_log_barrier(img.phi, img.omp) + kinetic;
+    if (s->opt.plant == NAV_PLANT_SECOND_ORDER)
+        nav_image_brake(img.L, m, l, s->damping, s->damping_weights, img.omp, qdot, s->brake);
     return NAV_LAW_OK;
 }
 

@@ -1,5 +1,6 @@
 /* The image metric G = L^T L + m(q) S of the navigation-function law, its inertia m(q), kinetic energy,
  * damping and drift term, and the barrier potential its certificate is measured in. */
+#include <stdio.h>
 #include "nav.h"
 
 double nav_log_barrier(double phi, double one_minus_phi)
@@ -17,6 +18,44 @@ double nav_image_kinetic(const double *J, double inertia, double scale, const do
 double nav_image_damping(double damping, double kinetic, double gain)
 {
     return damping * (1 + NAV_KINETIC_DAMPING * kinetic / gain);
+}
+
+void nav_goal_root_weights(const double *ystar, const double *slope, double k, double *root_w)
+{
+    double D = 1;
+    for (int i = 0; i < 2; ++i) for (int j = i + 1; j < 3; ++j) D *= (ystar[i] - ystar[j]) * (ystar[i] - ystar[j]);
+    for (int i = 0; i < 3; ++i) root_w[i] = fabs(slope[i]) * sqrt(2.0 / pow(D, 1.0 / k));
+}
+
+void nav_damping_weights(const double *ystar, const double *slope, double k, double *rho)
+{
+    double root_w[3];
+    nav_goal_root_weights(ystar, slope, k, root_w);
+    double least = fmin(root_w[0], fmin(root_w[1], root_w[2]));
+    for (int i = 0; i < 3; ++i) rho[i] = root_w[i] / least;
+}
+
+int nav_goal_slope(nav_work *work, const nav_navfn *fn, const double *geometry, const double *zstar, double *slope)
+{
+    char name[64];
+    double y[3];
+    snprintf(name, sizeof name, "navservo_blowup_%s", fn->blowup);
+    nav_fn blowup = nav_function_named(name);
+    for (int i = 0; i < 3; ++i) slope[i] = NAN;
+    if (blowup == NULL) return 0;
+    nav_call(work, blowup, zstar, geometry, NULL, y, slope, NULL, NULL);
+    return 1;
+}
+
+void nav_image_brake(const double *J, double inertia, double scale, double damping, const double *rho,
+                     double one_minus_phi, const double *qdot, double *brake)
+{
+    double zdot[3], more[3];
+    nav_mat3_vec(J, qdot, zdot);
+    double fade = one_minus_phi * one_minus_phi;               /* the goal's stiffness near the goal, not at dV */
+    for (int i = 0; i < 3; ++i) zdot[i] *= damping * (rho[i] - 1) * fade;
+    nav_image_direction(J, inertia, scale, zdot, NULL, more);
+    for (int i = 0; i < 3; ++i) brake[i] = -damping * qdot[i] - more[i];
 }
 
 double nav_far_inertia(const double *Jstar, double scale)

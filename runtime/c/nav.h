@@ -99,6 +99,8 @@ typedef struct {
 
 /* ---- call.c ------------------------------------------------------------------------- */
 
+/* The generated function of this name, or NULL. */
+nav_fn nav_function_named(const char *name);
 /* f(a, b[, c]) -> (r0, r1, r2, r3): a generated function of up to three inputs and four outputs. */
 int nav_call(nav_work *work, nav_fn f, const double *a, const double *b, const double *c,
              double *r0, double *r1, double *r2, double *r3);
@@ -210,6 +212,28 @@ double nav_image_kinetic(const double *J, double inertia, double scale, const do
  * body across the barrier (the README's results measure it). */
 #define NAV_KINETIC_DAMPING 4.0
 double nav_image_damping(double damping, double kinetic, double gain);
+/* The goal's image-space stiffness: Hess_z phi at the goal is diag(w) (verify, claim 6), and root_w[i] = sqrt(w_i) =
+ * |beta'(z*_i)| sqrt(2 / D^(1/k)), D = prod_{i<j} (y*_i - y*_j)^2, from the blown-up goal image y*, the blow-up's
+ * slope beta' at z* and k (the gain rule's weights). */
+void nav_goal_root_weights(const double *ystar, const double *slope, double k, double *root_w);
+/* The second-order image law's damping weights rho_i = sqrt(w_i / min_j w_j) >= 1 of the goal's image stiffness
+ * Hess_z phi = diag(w) (nav_goal_root_weights, from y*, the blow-up's slope at z* and k).  The law damps each
+ * feature's image velocity z'_i by K_d' rho_i (nav_image_brake): each image direction at the goal as its stiffness
+ * needs, as the slowest is damped by K_d. */
+void nav_damping_weights(const double *ystar, const double *slope, double k, double *rho);
+/* The slope beta'(z*) of navigation function fn's blow-up at the goal image z* (the prepared geometry): 1, or 0
+ * (slope NaN) if the blow-up is not compiled. */
+int nav_goal_slope(nav_work *work, const nav_navfn *fn, const double *geometry, const double *zstar, double *slope);
+/* The second-order image law's braking acceleration: -G^-1 K_d' (G + (1 - phi)^2 J^T diag(rho - 1) J) qdot =
+ * -K_d' qdot - G^-1 J^T (K_d' (1 - phi)^2 (rho - 1) * J qdot), for the damping K_d' (nav_image_damping), the
+ * weights rho and 1 - phi at the state.  Its power against the energy is at most -K_d' qdot^T G qdot (claim 8): at
+ * least the scalar damping's, more along the image directions that are stiff at the goal, and faded toward dV,
+ * where the goal's stiffness says nothing (and a wrong model's extra braking there slowed the MuJoCo polygon
+ * fourfold).  With K_d G alone a mode of local rate r has damping ratio K_d / (2 sqrt(r)), and a wrong model's
+ * coupling of a stiff, lightly damped image direction into the others can make the goal unstable (a limit cycle
+ * about it, in view). */
+void nav_image_brake(const double *J, double inertia, double scale, double damping, const double *rho,
+                     double one_minus_phi, const double *qdot, double *brake);
 /* G = J^T J + m S (row-major 3x3): the image metric itself. */
 void nav_image_metric(const double *J, double inertia, double scale, double *G);
 /* The admissible velocity nearest G^-1 g in G's norm, for a plant whose velocities are q' = B u (B 3x2,

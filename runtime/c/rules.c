@@ -25,9 +25,8 @@ double nav_inertia_rule(const double *J, double scale)
 double nav_gain_rule(const double *J, const double *ystar, const double *slope, double k, int metric,
                      double inertia, double scale, double *rates)
 {
-    double D = 1, root_w[3], F[9], sq[3];
-    for (int i = 0; i < 2; ++i) for (int j = i + 1; j < 3; ++j) D *= (ystar[i] - ystar[j]) * (ystar[i] - ystar[j]);
-    for (int i = 0; i < 3; ++i) root_w[i] = fabs(slope[i]) * sqrt(2.0 / pow(D, 1.0 / k));
+    double root_w[3], F[9], sq[3];
+    nav_goal_root_weights(ystar, slope, k, root_w);
     if (metric == NAV_METRIC_IDENTITY) {
         memcpy(F, J, sizeof F);
     } else {

@@ -40,6 +40,8 @@ int nav_servo_law(nav_servo *s, const double *zm, const double *qh, const double
     double e[3], b[3] = {0};
     s->certified = 0;
     s->damping = OPT(damping);
+    s->energy = NAN;
+    for (int i = 0; i < 3; ++i) s->brake[i] = -s->damping * qdot[i];
     if (unicycle(s)) {
         int st = nav_unicycle_command(s, zm, qh, u);
         if (st == NAV_LAW_OK) nav_limit(u, 2, OPT(umax));
@@ -53,13 +55,31 @@ int nav_servo_law(nav_servo *s, const double *zm, const double *qh, const double
         return NAV_LAW_OK;
     }
     double drive[3], brake[3];            /* a torque limit serves the damping first: the energy must fall */
-    for (int i = 0; i < 3; ++i) drive[i] = -OPT(gain) * e[i] + b[i], brake[i] = -s->damping * qdot[i];
+    for (int i = 0; i < 3; ++i) drive[i] = -OPT(gain) * e[i] + b[i], brake[i] = s->brake[i];
     nav_limit(brake, 3, OPT(umax));
     double room = OPT(umax) - nav_norm(brake, 3);
     if (OPT(umax) > 0 && room > 0) nav_limit(drive, 3, room);
     else if (OPT(umax) > 0) memset(drive, 0, sizeof drive);
     for (int i = 0; i < 3; ++i) u[i] = drive[i] + brake[i];
     return NAV_LAW_OK;
+}
+
+int nav_servo_watch(nav_servo *s, double t)
+{
+    double E = s->energy, least = s->least_energy;
+    if (!(isfinite(E) && !unicycle(s))) return 0;
+    int boost = second_order(s) && E > least + fmax(NAV_WATCH_RISE * least, NAV_WATCH_FLOOR * OPT(gain));  /* rose */
+    least = s->least_energy = fmin(least, E);
+    if (!(s->mark_t <= t)) s->mark_energy = least, s->mark_t = t;      /* the first watch (mark_t NaN) */
+    if (t - s->mark_t >= NAV_WATCH_WINDOW / s->slowest_rate) {           /* a window ends */
+        boost = boost || (least > NAV_WATCH_FALL * s->mark_energy && least > s->noise_floor);   /* nor halved */
+        s->mark_energy = least, s->mark_t = t;
+    }
+    if (!(boost && s->boosts < NAV_WATCH_BOOSTS)) return 0;
+    s->boosts++;
+    s->least_energy = s->mark_energy = E;
+    s->mark_t = t;
+    return 1;
 }
 
 /* The certificate of a navigation-function law at the model state x = (q, qdot): U = -log(1 - phi)
@@ -244,6 +264,7 @@ static int step(nav_servo *s, const double *z, double t, const double *qdot, dou
             if (delay > 0 || OPT(estimator) != NAV_ESTIMATOR_FRAME)
                 nav_call(&s->work, navservo_sense, qh, s->model, NULL, zl, &facing, depth, &vis);
             int st = command_at(s, zl, qh, qdot, s->u);
+            if (st == NAV_LAW_OK && nav_servo_watch(s, t)) st = command_at(s, zl, qh, qdot, s->u);
             status = st == NAV_LAW_OK ? NAV_SERVO_OK : st == NAV_LAW_SINGULAR ? NAV_SERVO_SINGULAR : NAV_SERVO_PREDICTED;
             if (st == NAV_LAW_OK) goto done;
             if (st == NAV_LAW_UNCERTAIN) { status = NAV_SERVO_UNCERTAIN; goto done; }   /* u: the stop */
@@ -279,6 +300,8 @@ int nav_servo_step(nav_servo *s, const double *z, double t, const double *qdot, 
     return status;
 }
 
+int nav_servo_boosts(const nav_servo *s) { return s->boosts; }
+
 const double *nav_servo_pose(const nav_servo *s) { return s->have_pose ? s->q : NULL; }
 
 void nav_servo_hold(nav_servo *s, const double *u) { memcpy(s->u, u, sizeof s->u); }
@@ -304,6 +327,9 @@ void nav_servo_reset(nav_servo *s)
     s->evals = 0;
     s->have_pose = 0;
     s->certified = 0;
+    s->least_energy = INFINITY;
+    s->mark_t = NAN;
+    s->boosts = 0;
 }
 
 int nav_servo_setup(nav_servo *s, const nav_navfn *fn, const double *model, const double *goal,
@@ -321,14 +347,18 @@ int nav_servo_setup(nav_servo *s, const nav_navfn *fn, const double *model, cons
     nav_call(&s->work, navservo_interaction, qstar, model, NULL, z, s->lstar, NULL, NULL);
     s->far_inertia = nav_far_inertia_at(&s->work, fn, qstar, model, goal, OPT(metric_scale));
     nav_servo_reset(s);
-    return isfinite(z[0]) && isfinite(z[1]) && isfinite(z[2]) ? 0 : NAV_SERVO_E_GOAL;
-}
-
-/* The generated function of this name, or NULL. */
-static nav_fn function_named(const char *name)
-{
-    for (int i = 0; i < NAV_N_FUNCTIONS; ++i) if (strcmp(NAV_FUNCTIONS[i].name, name) == 0) return NAV_FUNCTIONS[i].fn;
-    return NULL;
+    if (!(isfinite(z[0]) && isfinite(z[1]) && isfinite(z[2]))) return NAV_SERVO_E_GOAL;
+    double slope[3], rates[3], k = fn->k > 0 ? fn->k : goal[3];
+    if (!nav_goal_slope(&s->work, fn, model, zstar, slope)) return NAV_SERVO_E_BLOWUP;
+    nav_damping_weights(goal, slope, k, s->damping_weights);
+    nav_gain_rule(s->lstar, goal, slope, k, OPT(metric), OPT(inertia), OPT(metric_scale), rates);
+    s->slowest_rate = OPT(gain) * rates[0];
+    double root_w[3], ze = model[0] * model[NAV_PREPARED_TAN_ALPHA];  /* U = sum w_i dz_i^2 / 2 near the goal */
+    double sigma = fmax(NAV_SERVO_CONFIDENCE * OPT(noise), NAV_WATCH_SETTLED * ze);
+    nav_goal_root_weights(goal, slope, k, root_w);
+    s->noise_floor = (second_order(s) ? OPT(gain) : 1.0) * 0.5 * sigma * sigma
+                     * (root_w[0] * root_w[0] + root_w[1] * root_w[1] + root_w[2] * root_w[2]);
+    return 0;
 }
 
 static int finite_all(const double *v, int n)
@@ -380,7 +410,7 @@ static int prepare(nav_work *work, const nav_servo_params *p, const nav_navfn *f
     nav_call(work, navservo_sense, p->goal, pr->model, NULL, pr->z, &v, depth, &vis);
     if (!(vis > 0.5)) return NAV_SERVO_E_GOAL;
     snprintf(name, sizeof name, "navservo_blowup_%s", p->blowup);
-    nav_fn blowup = function_named(name);
+    nav_fn blowup = nav_function_named(name);
     if (blowup == NULL) return NAV_SERVO_E_BLOWUP;
     nav_call(work, blowup, pr->z, pr->model, NULL, y, pr->slope, NULL, NULL);
     pr->goal[0] = y[0], pr->goal[1] = y[1], pr->goal[2] = y[2], pr->goal[3] = p->k;

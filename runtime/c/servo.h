@@ -60,6 +60,17 @@ extern "C" {
 #define NAV_SERVO_MAX_PERIODS 10000      /* periods between two frames the prediction follows */
 #define NAV_SERVO_STEP 0.25              /* a certified first-order step: image, turn and move bounds (is_step) */
 #define NAV_SERVO_CONFIDENCE 3.0        /* a filtered estimate's sigma points, in standard deviations */
+/* The watch of the nf image law's certificate (nav_servo_watch): the law stiffens (second order its damping K_d
+ * doubles, first order its metric's inertia), at most NAV_WATCH_BOOSTS times, where the certificate's least did
+ * not fall to NAV_WATCH_FALL of itself over NAV_WATCH_WINDOW of the goal's slowest time constants (1 / the slowest
+ * local rate), and second order also where the energy rose above its least since by NAV_WATCH_RISE of that least
+ * and by NAV_WATCH_FLOOR gain (a barrier potential of NAV_WATCH_FLOOR). */
+#define NAV_WATCH_RISE 1.0
+#define NAV_WATCH_FLOOR 2.0
+#define NAV_WATCH_FALL 0.5
+#define NAV_WATCH_WINDOW 30.0
+#define NAV_WATCH_SETTLED 1e-6          /* an image error this many image half-widths is at the goal */
+#define NAV_WATCH_BOOSTS 4
 #define NAV_SERVO_MAX_INPUT NAV_MAX_INPUT /* the largest prepared geometry or goal input it holds (generated) */
 
 /* What nav_servo_step returns.  Non-negative: a command was written, the statuses of
@@ -151,6 +162,7 @@ typedef struct {
     double model[NAV_SERVO_MAX_INPUT], goal[NAV_SERVO_MAX_INPUT];
     double zstar[3], qstar[3], lstar[9];  /* the goal image, pose and interaction matrix of the model */
     double far_inertia;                   /* the image law's inertia toward dV (nav_far_inertia at the goal) */
+    double damping_weights[3];            /* its damping of each image velocity (nav_damping_weights) */
     nav_servo_options opt;                /* the law's options */
     double u[3], v[3];                    /* the command held and the velocity it was computed with */
     double q[3];                          /* the pose estimate now (valid if have_pose) */
@@ -164,6 +176,16 @@ typedef struct {
     long frames, evals;
     int have_pose, certified;
     double damping;                       /* second order: the last law's damping (the nf image law's grows) */
+    double brake[3];                      /* and its braking acceleration: -damping qdot, unless the law brakes
+                                           * otherwise (the nf image law's nav_image_brake) */
+    double energy;                        /* the nf image law's certificate at the state it last saw (else NaN):
+                                           * its energy gain U + T (second order), U (first order) */
+    double least_energy;                  /* the least the watch saw since the last boost (or the reset) */
+    double mark_energy, mark_t;           /* that least when its window began, and when (NaN: not yet) */
+    double slowest_rate;                  /* the slowest local rate at the goal (1/s: the rates at the gain) */
+    double noise_floor;                   /* the certificate of an image error of NAV_SERVO_CONFIDENCE noise sigmas
+                                           * (at least NAV_WATCH_SETTLED image half-widths): at the goal */
+    int boosts;                           /* how often the watch stiffened the law since the reset */
     nav_work work;
 } nav_servo;
 
@@ -201,6 +223,10 @@ void nav_servo_reset(nav_servo *s);
  * were.  u may be
  * the same array as z or qdot. */
 int nav_servo_step(nav_servo *s, const double *z, double t, const double *qdot, double *u);
+/* How often the watch stiffened the nf image law since the last reset (nav_servo_watch: doubled the second-order
+ * damping or the first-order metric's inertia): at most NAV_WATCH_BOOSTS; 0 on an exact model without noise,
+ * whose certificate falls. */
+int nav_servo_boosts(const nav_servo *s);
 /* The pose estimate now (after the last step; 3 values, theta, x, y), or NULL before the first usable frame.
  * It points into s: valid while s is, and updated by the next step (read-only). */
 const double *nav_servo_pose(const nav_servo *s);
@@ -425,6 +451,23 @@ int nav_estimate_frame(nav_servo *s, const double *zm, double *qh);
  * estimated from it and the velocity qdot, limited to umax: NAV_LAW_OK, or why there is none.
  * Sets s->certified if the law has a certificate to keep, and s->damping to its damping. */
 int nav_servo_law(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *u);
+/* The watch, at time t (s) at a state the camera showed (each frame; each accepted step of the comparison's
+ * continuous loop), after the law saw it.  On the exact model the nf image law's certificate never rises and
+ * falls while the body moves: U = -log(1 - phi) first order, the energy gain U + T second order (claim 8).  A
+ * wrong model's field is not a gradient (first order) and its forces are not conservative (second order), and
+ * where they circulate or feed the motion, a limit cycle (in view) holds the body from the goal: the certificate
+ * rises, or stops falling.  So where the certificate measured (U of the measured image; T of the velocity in the
+ * model's metric) did not halve its least (NAV_WATCH_FALL) over NAV_WATCH_WINDOW slowest time constants while
+ * above what an image error of NAV_SERVO_CONFIDENCE noise sigmas (the noise the servo assumes), or of
+ * NAV_WATCH_SETTLED image half-widths, gives near the goal (where a noisy or rounded image's certificate stops
+ * falling), or, second order, rose above its least since the
+ * last boost by more than NAV_WATCH_RISE of that least and NAV_WATCH_FLOOR gain, the law stiffens from here on (at most NAV_WATCH_BOOSTS times until
+ * nav_servo_reset): second order its damping K_d doubles, which brings it toward the first-order law; first
+ * order its metric's inertia (m and m_far) doubles, which makes the metric weigh the pose more and the model's
+ * interaction matrix less (claim 10's bound on the model error grows as the metric's condition falls; a rise is
+ * not counted first order, where a stiffer metric near dV only slows the sampled servo).  Returns
+ * 1 if it stiffened (the command is then to be computed again), else 0 (and for every other law and plant). */
+int nav_servo_watch(nav_servo *s, double t);
 
 #ifdef __cplusplus
 }

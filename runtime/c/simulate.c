@@ -38,6 +38,7 @@ typedef struct {
     double J[9], Jn[9];               /* first order, implicit: the field's Jacobian at x, and at the new state */
     double ros2_s;                    /* second order, stiff: 1 / (1 - phi) frozen over the step */
     double far_inertia;               /* the image law's inertia toward dV (nav_far_inertia at the goal) */
+    double damping_weights[3];        /* its damping of each image velocity (nav_damping_weights) */
     int singular;                     /* the unicycle's law met a numerically singular B^T G B: the run ends */
     int hybrid;                       /* the kinematic unicycle's hybrid: its mode switches (unicycle_law) */
     int mode;                         /* the unicycle's mode (NAV_MODE_DOWN, NAV_MODE_ACROSS) */
@@ -140,8 +141,9 @@ static int control_unicycle(sim_ctx *c, const double *x, double *u, double *phi,
 }
 
 /* The image-metric law at x = (q, qdot), G = L^T L + m(q) S (nav_image_direction, nav_image_inertia):
- * u = -G^-1 (J^T (gain s grad_z phi [+ curv]) [+ plus]) [- K_d' qdot] ([]: second order; plus of
- * nav_image_drift): the mechanical system of kinetic energy q'^T G q' / 2, damped by K_d' = nav_image_damping. */
+ * u = -G^-1 (J^T (gain s grad_z phi [+ curv]) [+ plus]) [+ brake] ([]: second order; plus of
+ * nav_image_drift): the mechanical system of kinetic energy q'^T G q' / 2, braked by nav_image_brake with
+ * K_d' = nav_image_damping. */
 static int control_image(sim_ctx *c, const double *x, double *u, double *phi, double *omp)
 {
     nav_image_eval e;
@@ -158,8 +160,9 @@ static int control_image(sim_ctx *c, const double *x, double *u, double *phi, do
     for (int i = 0; i < 3; ++i) u[i] = -d[i];
     if (second_order(c)) {
         c->kin = nav_image_kinetic(e.L, m, c->run->scale, x + 3);
-        double damping = nav_image_damping(c->o->damping, c->kin, c->o->gain);
-        for (int i = 0; i < 3; ++i) u[i] -= damping * x[3 + i];
+        double damping = nav_image_damping(c->o->damping, c->kin, c->o->gain), brake[3];
+        nav_image_brake(e.L, m, c->run->scale, damping, c->damping_weights, e.omp, x + 3, brake);
+        for (int i = 0; i < 3; ++i) u[i] += brake[i];
     } else {
         saturate(c, u);
     }
@@ -536,6 +539,10 @@ long nav_simulate(const nav_navfn *fn, const double *x0, const double *geometry,
     if (!has_velocity(&c)) for (int i = 3; i < 6; ++i) x[i] = 0;
     if (base_dynamics(&c)) x[5] = 0;
     c.far_inertia = nav_far_inertia_at(&c.work, fn, goal_q, geometry, goal, run->scale);
+    double zstar[3], v, depth[3], vis, slope[3];
+    nav_call(&c.work, navservo_sense, goal_q, geometry, NULL, zstar, &v, depth, &vis);
+    nav_goal_slope(&c.work, fn, geometry, zstar, slope);
+    nav_damping_weights(goal, slope, fn->k > 0 ? fn->k : goal[3], c.damping_weights);
     if (!inside(&c, x)) {
         finish(&c, res, NAV_END_LEFT_VIEW, 0, x, 0, 0, NAN, NAN, NAN);
         return 0;
