@@ -1,14 +1,16 @@
 """A wrong camera model on many geometries: the calibration columns of the comparison, written as
 docs/results/calibration.md (and .csv) by this script, never by hand.
 
-    python benchmarks/calibration.py [--n 300] [--seeds 4] [--out docs/results]
+    python benchmarks/calibration.py [--n 200] [--seeds 20] [--out docs/results]
 
 Runs ``navservo compare``'s laws (nf and the classical ones) under every calibration column
 (focal +-10 %, +-30 %, spacing +-10 %, +30 %, continuous and at 30 Hz) on `runtime/examples/edge.toml`,
 two geometries of our own (a narrow camera and a wide one), the default problem, and ``--seeds``
-random geometries drawn by ``random_geometry`` (not tuned on: the law's constants were chosen before
-they were drawn).  For each geometry, plant and column the table gives nf's success and left-view
-rates beside the best classical law's success.  About 10 minutes on 2 cores at the defaults.
+random geometries drawn by ``random_geometry`` (random 1-4 were drawn after the metric's constants were
+fixed; the second-order brake and the watch were shaped on random 2 and 5-12, and checked on 13-20, drawn
+after).  For each geometry, plant and column the table gives nf's success and left-view rates beside the
+best classical law's success, and under each table how many cells miss.  About 25 minutes on 2 cores at
+the defaults.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import numpy as np
 from navservo import compare, config
 from navservo.controller import EdgeController
 from navservo.geometry import Camera, Edge
-from navservo.options import PLANTS
+from navservo.registry import SERVO_PLANTS as PLANTS
 from navservo.results import provenance
 
 CLASSICAL = ("pbvs", "ibvs-current", "ibvs-desired", "ibvs-mean")
@@ -102,13 +104,18 @@ def markdown(rows: list[dict], controllers: dict[str, EdgeController]) -> str:
                 cells.append(f"{100 * r['nf_success']:.1f} ({100 * r['nf_left_view']:.1f}) / "
                              f"{100 * r['best_success']:.1f}{mark}")
             out.append(f"| {name} | " + " | ".join(cells) + " |")
+        mine = [r for r in rows if r["plant"] == plant]
+        left = sum(r["nf_left_view"] > 0 for r in mine)
+        below = sum(r["nf_success"] < r["best_success"] - 0.005 for r in mine)
+        out += ["", f"nf left the view from some start in {left} of {len(mine)} cells, and is more than 0.5 "
+                f"points below the best classical law in {below}."]
     return "\n".join(out) + "\n"
 
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--n", type=int, default=300, help="starts per geometry (default 300)")
-    parser.add_argument("--seeds", type=int, default=4, help="random geometries (default 4)")
+    parser.add_argument("--n", type=int, default=200, help="starts per geometry (default 200)")
+    parser.add_argument("--seeds", type=int, default=20, help="random geometries (default 20)")
     parser.add_argument("--out", default="docs/results", help="directory of calibration.md and .csv")
     args = parser.parse_args(argv)
     if args.n < 1 or args.seeds < 0:
