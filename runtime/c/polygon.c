@@ -193,6 +193,7 @@ int nav_polygon_servo_step(nav_polygon_servo *s, const double *const z[], double
     }
     int mode = n > 1 ? supervise(s, status, qdot) : s->mode;
     if (n > 1) for (int i = 0; i < n; ++i) nav_servo_hold(&s->edge[i], command[mode]);
+    for (int i = 0; i < n; ++i) if (i != mode) nav_servo_idle(&s->edge[i], before[i].boosts);
     s->mode = mode;
     memcpy(u, command[mode], sizeof command[mode]);
     return status[mode];

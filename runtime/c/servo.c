@@ -82,6 +82,13 @@ int nav_servo_watch(nav_servo *s, double t)
     return 1;
 }
 
+void nav_servo_idle(nav_servo *s, int boosts)
+{
+    s->boosts = boosts;
+    s->least_energy = INFINITY;
+    s->mark_t = NAN;
+}
+
 /* The certificate of a navigation-function law at the model state x = (q, qdot): U = -log(1 - phi)
  * (first order: phi's order), or the second-order energy gain U + kinetic energy; 0 outside the
  * model's V. */

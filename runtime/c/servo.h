@@ -468,6 +468,9 @@ int nav_servo_law(nav_servo *s, const double *zm, const double *qh, const double
  * not counted first order, where a stiffer metric near dV only slows the sampled servo).  Returns
  * 1 if it stiffened (the command is then to be computed again), else 0 (and for every other law and plant). */
 int nav_servo_watch(nav_servo *s, double t);
+/* The servo's law did not act this frame (a supervisor sent another servo's command): its watch, which judges
+ * only the law that acts, starts over, with the boosts it had before the frame. */
+void nav_servo_idle(nav_servo *s, int boosts);
 
 #ifdef __cplusplus
 }
