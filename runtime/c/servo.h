@@ -197,9 +197,9 @@ int nav_servo_init(nav_servo *s, const nav_servo_params *p);
  * NAV_NAVFNS), the model's prepared geometry (fn->n_geometry values), the goal input (y*, k; fn->n_goal
  * values), the goal image z* and pose q* (3 values each), and the options (all copied; they are not checked
  * here: nav_servo_init checks its parameters).  Returns 0, NAV_SERVO_E_BLOWUP if fn's inputs exceed
- * NAV_SERVO_MAX_INPUT or its blow-up is not compiled, NAV_SERVO_E_LAW if the servo does not serve opt->plant (nav_servo_serves), or
- * NAV_SERVO_E_GOAL if the model's image of q* is not finite.  fn is kept (not
- * copied): it must outlive s, as NAV_NAVFNS' entries do. */
+ * NAV_SERVO_MAX_INPUT or its blow-up is not compiled, NAV_SERVO_E_LAW if the servo does not serve opt->plant
+ * (nav_servo_serves), or NAV_SERVO_E_GOAL if the model's image of q* is not finite.  fn is kept (not copied): it
+ * must outlive s, as NAV_NAVFNS' entries do. */
 int nav_servo_setup(nav_servo *s, const nav_navfn *fn, const double *model, const double *goal,
                     const double *zstar, const double *qstar, const nav_servo_options *opt);
 /* Whether the servo serves this plant: the fully actuated ones and the kinematic unicycle (its law: the
