@@ -35,15 +35,15 @@ void nav_damping_weights(const double *ystar, const double *slope, double k, dou
     for (int i = 0; i < 3; ++i) rho[i] = root_w[i] / least;
 }
 
-int nav_goal_slope(nav_work *work, const nav_navfn *fn, const double *geometry, const double *zstar, double *slope)
+int nav_goal_blowup(nav_work *work, const nav_navfn *fn, const double *geometry, const double *zstar, double *ystar,
+                    double *slope)
 {
     char name[64];
-    double y[3];
     snprintf(name, sizeof name, "navservo_blowup_%s", fn->blowup);
     nav_fn blowup = nav_function_named(name);
-    for (int i = 0; i < 3; ++i) slope[i] = NAN;
+    for (int i = 0; i < 3; ++i) ystar[i] = slope[i] = NAN;
     if (blowup == NULL) return 0;
-    nav_call(work, blowup, zstar, geometry, NULL, y, slope, NULL, NULL);
+    nav_call(work, blowup, zstar, geometry, NULL, ystar, slope, NULL, NULL);
     return 1;
 }
 

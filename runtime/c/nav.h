@@ -221,9 +221,12 @@ void nav_goal_root_weights(const double *ystar, const double *slope, double k, d
  * feature's image velocity z'_i by K_d' rho_i (nav_image_brake): each image direction at the goal as its stiffness
  * needs, as the slowest is damped by K_d. */
 void nav_damping_weights(const double *ystar, const double *slope, double k, double *rho);
-/* The slope beta'(z*) of navigation function fn's blow-up at the goal image z* (the prepared geometry): 1, or 0
- * (slope NaN) if the blow-up is not compiled. */
-int nav_goal_slope(nav_work *work, const nav_navfn *fn, const double *geometry, const double *zstar, double *slope);
+/* Navigation function fn's blow-up at the goal image z* (the prepared geometry): the blown-up image y* (the goal
+ * input's first three values) and its slope beta'(z*): 1, or 0 (both NaN) if the blow-up is not compiled. */
+int nav_goal_blowup(nav_work *work, const nav_navfn *fn, const double *geometry, const double *zstar, double *ystar,
+                    double *slope);
+/* The k of navigation function fn with goal input goal: the one it is specialised for, or the input's. */
+static inline double nav_goal_k(const nav_navfn *fn, const double *goal) { return fn->k > 0 ? fn->k : goal[3]; }
 /* The second-order image law's braking acceleration: -G^-1 K_d' (G + (1 - phi)^2 J^T diag(rho - 1) J) qdot =
  * -K_d' qdot - G^-1 J^T (K_d' (1 - phi)^2 (rho - 1) * J qdot), for the damping K_d' (nav_image_damping), the
  * weights rho and 1 - phi at the state.  Its power against the energy is at most -K_d' qdot^T G qdot (claim 8): at

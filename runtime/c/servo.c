@@ -355,8 +355,8 @@ int nav_servo_setup(nav_servo *s, const nav_navfn *fn, const double *model, cons
     s->far_inertia = nav_far_inertia_at(&s->work, fn, qstar, model, goal, OPT(metric_scale));
     nav_servo_reset(s);
     if (!(isfinite(z[0]) && isfinite(z[1]) && isfinite(z[2]))) return NAV_SERVO_E_GOAL;
-    double slope[3], rates[3], k = fn->k > 0 ? fn->k : goal[3];
-    if (!nav_goal_slope(&s->work, fn, model, zstar, slope)) return NAV_SERVO_E_BLOWUP;
+    double y[3], slope[3], rates[3], k = nav_goal_k(fn, goal);
+    if (!nav_goal_blowup(&s->work, fn, model, zstar, y, slope)) return NAV_SERVO_E_BLOWUP;
     nav_damping_weights(goal, slope, k, s->damping_weights);
     nav_gain_rule(s->lstar, goal, slope, k, OPT(metric), OPT(inertia), OPT(metric_scale), rates);
     s->slowest_rate = OPT(gain) * rates[0];
@@ -406,7 +406,6 @@ static int check_problem(const nav_servo_params *p, const nav_navfn **fn)
  * or the edge not in view there), NAV_SERVO_E_BLOWUP (no such blow-up function). */
 static int prepare(nav_work *work, const nav_servo_params *p, const nav_navfn *fn, problem *pr)
 {
-    char name[64];
     double y[3], v, depth[3], vis;
     double raw[11] = {p->focal_length, p->half_angle, p->features[0], p->features[1], p->features[2],
                       p->world_in_camera[0], p->world_in_camera[1], p->world_in_camera[2],
@@ -416,10 +415,7 @@ static int prepare(nav_work *work, const nav_servo_params *p, const nav_navfn *f
     if (!finite_all(p->goal, 3)) return NAV_SERVO_E_GOAL;
     nav_call(work, navservo_sense, p->goal, pr->model, NULL, pr->z, &v, depth, &vis);
     if (!(vis > 0.5)) return NAV_SERVO_E_GOAL;
-    snprintf(name, sizeof name, "navservo_blowup_%s", p->blowup);
-    nav_fn blowup = nav_function_named(name);
-    if (blowup == NULL) return NAV_SERVO_E_BLOWUP;
-    nav_call(work, blowup, pr->z, pr->model, NULL, y, pr->slope, NULL, NULL);
+    if (!nav_goal_blowup(work, fn, pr->model, pr->z, y, pr->slope)) return NAV_SERVO_E_BLOWUP;
     pr->goal[0] = y[0], pr->goal[1] = y[1], pr->goal[2] = y[2], pr->goal[3] = p->k;
     return 0;
 }

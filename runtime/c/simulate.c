@@ -539,10 +539,10 @@ long nav_simulate(const nav_navfn *fn, const double *x0, const double *geometry,
     if (!has_velocity(&c)) for (int i = 3; i < 6; ++i) x[i] = 0;
     if (base_dynamics(&c)) x[5] = 0;
     c.far_inertia = nav_far_inertia_at(&c.work, fn, goal_q, geometry, goal, run->scale);
-    double zstar[3], v, depth[3], vis, slope[3];
+    double zstar[3], v, depth[3], vis, ystar[3], slope[3];
     nav_call(&c.work, navservo_sense, goal_q, geometry, NULL, zstar, &v, depth, &vis);
-    nav_goal_slope(&c.work, fn, geometry, zstar, slope);
-    nav_damping_weights(goal, slope, fn->k > 0 ? fn->k : goal[3], c.damping_weights);
+    nav_goal_blowup(&c.work, fn, geometry, zstar, ystar, slope);
+    nav_damping_weights(goal, slope, nav_goal_k(fn, goal), c.damping_weights);
     if (!inside(&c, x)) {
         finish(&c, res, NAV_END_LEFT_VIEW, 0, x, 0, 0, NAN, NAN, NAN);
         return 0;
