@@ -42,18 +42,26 @@ void nav_limit(double *u, int n, double umax)
     if (umax > 0 && size > umax) for (int i = 0; i < n; ++i) u[i] *= umax / size;
 }
 
+/* Whether the state x is in V (and robustly, if asked). */
+static int checked_inside(const nav_hold_check *h, const double *x)
+{
+    double v;
+    int in = h->inside ? h->inside(h->ctx, x) : h->certificate(h->ctx, x, &v);
+    return in && (!h->robust || h->robust(h->ctx, x));
+}
+
 /* Whether the body, braking from x (second order) at a constant torque, stops inside V: within the
  * next period, or with the largest torque umax allowed; checked at `substeps` points of the
  * straight braking path. */
 static int can_stop(const nav_hold_check *h, const double *x)
 {
     int n = h->dims->nq;
-    double speed = nav_speed(h->dims, x), v, xs[NAV_MAX_X] = {0};
+    double speed = nav_speed(h->dims, x), xs[NAV_MAX_X] = {0};
     if (speed == 0) return 1;
     double reach = h->umax > 0 ? fmax(speed / (2 * h->umax), h->hold / 2) : h->hold / 2;  /* distance / speed */
     for (int s = 1; s <= h->substeps; ++s) {
         for (int i = 0; i < n; ++i) xs[i] = x[i] + x[n + i] * reach * s / h->substeps;
-        if (!h->certificate(h->ctx, xs, &v) || (h->robust && !h->robust(h->ctx, xs))) return 0;
+        if (!checked_inside(h, xs)) return 0;
     }
     return 1;
 }
@@ -65,7 +73,9 @@ static int holds_safely(const nav_hold_check *h, const double *x0, const double 
     double xs[NAV_MAX_X], v = 0;
     for (int s = 1; s <= h->substeps; ++s) {
         h->plant->hold(h->dims, h->params, x0, u, h->hold * s / h->substeps, xs);
-        if (!h->certificate(h->ctx, xs, &v) || (h->robust && !h->robust(h->ctx, xs))) return 0;
+        int in = s < h->substeps ? checked_inside(h, xs)                       /* the period's end: its value */
+                                 : h->certificate(h->ctx, xs, &v) && (!h->robust || h->robust(h->ctx, xs));
+        if (!in) return 0;
     }
     return v <= v0 && (!h->second_order || can_stop(h, xs));
 }

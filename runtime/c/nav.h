@@ -447,6 +447,8 @@ typedef struct {
     const nav_plant_params *params;       /* the plant's (NULL: fully actuated) */
     const nav_dims *dims;                 /* second order: fully actuated (nu = nq) */
     nav_certificate_fn certificate;
+    nav_inside_fn inside;                 /* whether a state is in V, where the certificate's value is not needed:
+                                           * the same test as the certificate's, cheaper (NULL: the certificate) */
     void *ctx;
     double hold;
     int substeps;

@@ -109,6 +109,16 @@ static int certificate(void *ctx, const double *x, double *value)
     return 1;
 }
 
+/* Whether the model state x is in V: the certificate's test without its value (nav_hold_check.inside). */
+static int model_sees(void *ctx, const double *x)
+{
+    nav_servo *s = ctx;
+    double z[3], v, depth[3], vis;
+    s->evals++;
+    nav_call(&s->work, navservo_sense, x, s->model, NULL, z, &v, depth, &vis);
+    return vis > 0.5;
+}
+
 /* Whether every sigma point of the filter's estimate about the model state x, x +- NAV_SERVO_CONFIDENCE
  * times a column of chol(P), is in V: the held command is certified for the poses the frames
  * allow, not only the estimate (an uncertain estimate waits for frames, which shrink P). */
@@ -181,7 +191,7 @@ static int command_at(nav_servo *s, const double *zm, const double *qh, const do
         if (second_order(s)) for (int i = 0; i < 3; ++i) x0[3 + i] = qdot[i];
         nav_plant_params pp = nav_servo_plant_params(s);
         nav_hold_check h = {.plant = &NAV_PLANTS[OPT(plant)], .params = &pp, .dims = dims(s), .certificate = certificate,
-                            .ctx = s,
+                            .inside = model_sees, .ctx = s,
                             .hold = OPT(hold), .substeps = nav_substeps(OPT(substeps)), .umax = OPT(umax),
                             .second_order = second_order(s),
                             .robust = OPT(estimator) == NAV_ESTIMATOR_EKF && OPT(noise) > 0 ? robustly_inside : NULL};
