@@ -183,6 +183,14 @@ class Loop:
         """Every compiled option of the loop, by name (servo, limits and loop's)."""
         return {**self.servo, **self.limits, **self.loop}
 
+    @property
+    def computes(self) -> tuple:
+        """What the loop's results depend on: its law, plant and perturbation, and its estimator only under
+        sampled control (in continuous time every law acts on the exact image's c^-1, so a ``<law>-ekf`` row
+        computes its law's row)."""
+        law = self.law if self.servo["hold"] > 0 else VARIANTS[self.law][0]
+        return law, self.plant, self.perturbation.name
+
     def _call(self, x0, out, t, x, u) -> int:
         return _ext.camera_loop(self.function, self.servo, self.limits, self.loop, np.ascontiguousarray(x0),
                                 self.truth, self.model, self.goal, self.zstar, self.qstar, self.goal_q, out, t, x, u)
@@ -433,10 +441,14 @@ def compare(controller: EdgeController, n: int = 2000, *, seed: int = 0, laws=No
                                                                      workers, progress, scheduler, on)
     loops = [make_loop(controller, law, plant, pert, limits[plant], **on[plant]) for plant in plants
              for pert in perturbations for law in laws if drives(law, plant) and PERTURBATIONS[pert].applies(plant)]
-    step = Progress("compare", n * len(loops), progress)
-    results = run_jobs([(starts[loop.plant], loop.runner()) for loop in loops], len(RESULTS), workers, step,
-                       scheduler)
-    outcomes = {(loop.law, loop.plant, loop.perturbation.name): res for loop, res in zip(loops, results, strict=True)}
+    distinct: dict[tuple, Loop] = {}
+    for loop in loops:                                       # each computation run once (Loop.computes)
+        distinct.setdefault(loop.computes, loop)
+    step = Progress("compare", n * len(distinct), progress)
+    results = run_jobs([(starts[loop.plant], loop.runner()) for loop in distinct.values()], len(RESULTS), workers,
+                       step, scheduler)
+    computed = dict(zip(distinct, results, strict=True))
+    outcomes = {(loop.law, loop.plant, loop.perturbation.name): computed[loop.computes].copy() for loop in loops}
     return Comparison(starts=starts, outcomes=outcomes, seed=seed, limits=limits,
                       unicycle=unicycle if "unicycle" in plants else None)
 

@@ -90,6 +90,24 @@ def test_results_are_deterministic_for_a_seed(ctrl):
     assert not np.array_equal(a.starts["first-order"], c.starts["first-order"])
 
 
+def test_a_filtered_row_in_continuous_time_is_its_laws_row_computed_once(ctrl):
+    """In continuous time every law acts on the exact image's c^-1, so compare runs a ``<law>-ekf`` row once
+    with its law's; under sampled control the filter changes the run and the row is its own."""
+    kw = dict(laws=["nf", "nf-ekf", "ibvs-mean-ekf"], perturbations=["focal +30%", "noise 0.003"],
+              progress=False, time_limit=60.0)
+    cmp = C.compare(ctrl, 4, seed=2, **kw)
+    for plant in C.SERVO_PLANTS:
+        x0 = cmp.starts[plant]
+        for law in kw["laws"]:
+            for pert in kw["perturbations"]:
+                own = C.make_loop(ctrl, law, plant, pert, cmp.limits[plant]).run(x0)   # the row's own loop
+                np.testing.assert_array_equal(cmp.outcomes[(law, plant, pert)], own)
+        assert not np.array_equal(cmp.outcomes[("nf-ekf", plant, "noise 0.003")],
+                                  cmp.outcomes[("nf", plant, "noise 0.003")])
+    cmp.outcomes[("nf-ekf", "first-order", "focal +30%")][0, 0] = -1          # rows are copies, not one array
+    assert cmp.outcomes[("nf", "first-order", "focal +30%")][0, 0] != -1
+
+
 def test_noise_changes_the_run_and_its_seed_matters(ctrl):
     x0 = C.compare(ctrl, 1, seed=0, laws=["nf"], plants=["first-order"], perturbations=["none"],
                    progress=False).starts["first-order"][0]
