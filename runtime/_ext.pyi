@@ -61,6 +61,7 @@ class ImageServo:
 class PolygonServo:
     frames: int
     boosts: int
+    halvings: int
     mode: int
     def __init__(self, servos: list[ImageServo], goal_edge: int, level: list[int], thresholds: np.ndarray) -> None: ...
     def step(self, z: list[np.ndarray | None], t: float, qdot: np.ndarray | None, u: np.ndarray) -> int: ...

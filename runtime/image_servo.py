@@ -242,6 +242,13 @@ class ImageServo:
         return int(self._servo.boosts)
 
     @property
+    def watch_halvings(self) -> int:
+        """How many halvings of the sampled first-order nf image law's command stand: the watch halves it where
+        the command reversed, growing, with the measured certificate rising, three frames in a row (a loop too
+        fast for a wrong model), and undoes one after 30 calm frames; never on an exact model without noise."""
+        return int(self._servo.halvings)
+
+    @property
     def frames(self) -> int:
         """Frames stepped since the last reset."""
         return int(self._servo.frames)

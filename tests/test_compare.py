@@ -383,6 +383,30 @@ def test_the_energy_watch_acts_on_a_wrong_model_and_never_on_the_exact_one(stiff
     assert boosts["exact"] == [0] * len(starts) and max(boosts["focal +30%"]) >= 1, boosts
 
 
+def test_a_sampled_loop_too_fast_for_a_wrong_model_is_halved_not_lost():
+    """benchmarks/calibration.py's random 6 at 30 Hz under focal +30 %, first order: the wrong model's sampled loop
+    is too fast, its command reverses every frame, larger each time, until the view is lost (15 of 200 starts; PBVS
+    loses none).  The watch halves the command where that happens: those starts converge, nf at or above PBVS.  On
+    the exact model the watch never halves."""
+    c = nv.EdgeController(nv.Camera(2.155339426996436, 0.7045943583026961),
+                          nv.Edge((-0.45243315013537194, -0.20404385353744997, 0.21590119339682678)),
+                          (0.42022961617054444, -0.7234768659014096, 1.7327815439269885), k=6.0)
+    pert = "30 Hz focal +30%"
+    cmp = C.compare(c, 200, seed=0, laws=["nf", "pbvs"], plants=["first-order"], perturbations=[pert], progress=False)
+    reasons = cmp.reasons(("nf", "first-order", pert))
+    assert all(reasons[i] == "converged" for i in (3, 4, 22, 73, 119, 120, 136)), reasons   # left view before
+    rate = {law: cmp.row((law, "first-order", pert))["success_rate"] for law in ("nf", "pbvs")}
+    assert rate["nf"] >= rate["pbvs"], rate
+    servo, T = nv.ImageServo(c, 30.0), 1 / 30
+    for q0 in cmp.starts["first-order"][:6, :3]:
+        servo.reset()
+        q = q0.copy()
+        for k in range(30 * 200):
+            q = q + T * servo.step(nv.sense(c.camera, c.edge, q), k * T)
+            assert c.visible(q) and servo.watch_halvings == 0
+        assert np.linalg.norm(q - c.goal) < 2e-3
+
+
 @pytest.mark.parametrize("plant", ["first-order", "second-order"])
 def test_a_noisy_image_at_the_goal_does_not_stiffen_the_law(stiff, plant):
     """At the goal a noisy image's certificate stops falling at the noise's floor: the watch does not count a

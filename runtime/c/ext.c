@@ -907,10 +907,21 @@ static PyObject *polygon_boosts(PyObject *self, void *closure)
     return PyLong_FromLong(boosts);
 }
 
+/* How many halvings of a sampled first-order law's command stand, over every edge's servo. */
+static PyObject *polygon_halvings(PyObject *self, void *closure)
+{
+    (void)closure;
+    const nav_polygon_servo *s = &((PolygonServo *)self)->servo;
+    long halvings = 0;
+    for (int i = 0; i < s->n; ++i) halvings += nav_servo_halvings(&s->edge[i]);
+    return PyLong_FromLong(halvings);
+}
+
 static PyGetSetDef polygon_getset[] = {
     {"mode", polygon_mode, NULL, "the edge acting", NULL},
     {"frames", polygon_frames, NULL, "frames stepped since the last reset", NULL},
     {"boosts", polygon_boosts, NULL, "how often the watch stiffened an edge's law since the reset", NULL},
+    {"halvings", polygon_halvings, NULL, "how many halvings of an edge's sampled first-order command stand", NULL},
     {NULL, NULL, NULL, NULL, NULL}
 };
 

@@ -35,6 +35,8 @@ static int law_nf(nav_servo *s, const double *zm, const double *qh, const double
     double kinetic = nav_image_kinetic(img.L, m, l, qdot);
     s->damping = nav_image_damping(ldexp(s->opt.damping, first ? 0 : s->boosts), kinetic, s->opt.gain);
     s->energy = first ? nav_log_barrier(img.phi, img.omp) : s->opt.gain * nav_log_barrier(img.phi, img.omp) + kinetic;
+    s->energy_jitter = 0;                 /* what NAV_SERVO_CONFIDENCE noise sigmas in each feature's image move U by */
+    for (int i = 0; i < 3; ++i) s->energy_jitter += NAV_SERVO_CONFIDENCE * s->opt.noise * fabs(r[i]);
     if (s->opt.plant == NAV_PLANT_SECOND_ORDER)
         nav_image_brake(img.L, m, l, s->damping, s->damping_weights, img.omp, qdot, s->brake);
     return NAV_LAW_OK;

@@ -75,6 +75,25 @@ int nav_servo_watch(nav_servo *s, double t)
         boost = boost || (least > NAV_WATCH_FALL * s->mark_energy && least > s->noise_floor);   /* nor halved */
         s->mark_energy = least, s->mark_t = t;
     }
+    if (!second_order(s) && OPT(hold) > 0) {      /* sampled first order: a command that reverses frame after frame */
+        double dot = 0, a = 0, b = 0;       /* u . u_last, |u|^2, |u_last|^2 */
+        for (int i = 0; i < 3; ++i) {
+            dot += s->u[i] * s->held[0][i];
+            a += s->u[i] * s->u[i];
+            b += s->held[0][i] * s->held[0][i];
+        }
+        int reversed = dot < -0.5 * sqrt(a * b) && a >= b                                  /* reversed, larger */
+                       && E > s->last_energy + 2 * s->energy_jitter && E > s->noise_floor;  /* and U rose */
+        s->last_energy = E;
+        s->reversals = reversed ? s->reversals + 1 : 0;
+        s->calm = reversed ? 0 : s->calm + 1;
+        if (s->halvings > 0 && s->calm >= NAV_WATCH_CALM) s->halvings--, s->calm = 0;
+        if (s->reversals >= NAV_WATCH_REVERSALS && s->halvings < NAV_WATCH_HALVINGS) {
+            s->halvings++;
+            s->reversals = 0;
+            return 1;
+        }
+    }
     if (!(boost && s->boosts < NAV_WATCH_BOOSTS)) return 0;
     s->boosts++;
     s->least_energy = s->mark_energy = E;
@@ -85,6 +104,8 @@ int nav_servo_watch(nav_servo *s, double t)
 void nav_servo_idle(nav_servo *s, int boosts)
 {
     s->boosts = boosts;
+    s->reversals = 0;
+    s->last_energy = INFINITY;
     s->least_energy = INFINITY;
     s->mark_t = NAN;
 }
@@ -186,7 +207,10 @@ static int command_at(nav_servo *s, const double *zm, const double *qh, const do
 {
     int st = nav_servo_law(s, zm, qh, qdot, u);
     if (st == NAV_LAW_OK && s->certified) {
-        if (!second_order(s)) bound_step(s, qh, u);
+        if (!second_order(s)) {
+            for (int i = 0; i < 3; ++i) u[i] = ldexp(u[i], -s->halvings);
+            bound_step(s, qh, u);
+        }
         double x0[NAV_MAX_X] = {qh[0], qh[1], qh[2], 0, 0, 0};
         if (second_order(s)) for (int i = 0; i < 3; ++i) x0[3 + i] = qdot[i];
         nav_plant_params pp = nav_servo_plant_params(s);
@@ -319,6 +343,8 @@ int nav_servo_step(nav_servo *s, const double *z, double t, const double *qdot, 
 
 int nav_servo_boosts(const nav_servo *s) { return s->boosts; }
 
+int nav_servo_halvings(const nav_servo *s) { return s->halvings; }
+
 const double *nav_servo_pose(const nav_servo *s) { return s->have_pose ? s->q : NULL; }
 
 void nav_servo_hold(nav_servo *s, const double *u) { memcpy(s->u, u, sizeof s->u); }
@@ -347,6 +373,10 @@ void nav_servo_reset(nav_servo *s)
     s->least_energy = INFINITY;
     s->mark_t = NAN;
     s->boosts = 0;
+    s->reversals = 0;
+    s->halvings = 0;
+    s->calm = 0;
+    s->last_energy = INFINITY;
 }
 
 int nav_servo_setup(nav_servo *s, const nav_navfn *fn, const double *model, const double *goal,

@@ -71,6 +71,13 @@ extern "C" {
 #define NAV_WATCH_WINDOW 30.0
 #define NAV_WATCH_SETTLED 1e-6          /* an image error this many image half-widths is at the goal */
 #define NAV_WATCH_BOOSTS 4
+/* Sampled first order, the watch also halves the command (at most NAV_WATCH_HALVINGS halvings standing) where it
+ * reversed the last frame's, larger, with the measured certificate risen by more than twice what noise moves it,
+ * NAV_WATCH_REVERSALS frames in a row: the loop is too fast for the model's error (a period-2 oscillation that
+ * grows until the view is lost); NAV_WATCH_CALM frames without such a reversal undo one halving. */
+#define NAV_WATCH_REVERSALS 3
+#define NAV_WATCH_HALVINGS 6
+#define NAV_WATCH_CALM 30
 #define NAV_SERVO_MAX_INPUT NAV_MAX_INPUT /* the largest prepared geometry or goal input it holds (generated) */
 
 /* What nav_servo_step returns.  Non-negative: a command was written, the statuses of
@@ -186,6 +193,10 @@ typedef struct {
     double noise_floor;                   /* the certificate of an image error of NAV_SERVO_CONFIDENCE noise sigmas
                                            * (at least NAV_WATCH_SETTLED image half-widths): at the goal */
     int boosts;                           /* how often the watch stiffened the law since the reset */
+    int reversals;                        /* sampled first order: frames in a row whose command reversed the last */
+    int halvings;                         /* how often the watch halved the sampled first-order command */
+    int calm;                             /* frames since a command last reversed so */
+    double last_energy, energy_jitter;    /* the certificate at the last frame; how much noise moves it */
     nav_work work;
 } nav_servo;
 
@@ -227,6 +238,9 @@ int nav_servo_step(nav_servo *s, const double *z, double t, const double *qdot, 
  * damping or the first-order metric's inertia): at most NAV_WATCH_BOOSTS; 0 on an exact model without noise,
  * whose certificate falls. */
 int nav_servo_boosts(const nav_servo *s);
+/* How many halvings of the sampled first-order nf image law's command stand (nav_servo_watch): 0 to
+ * NAV_WATCH_HALVINGS; 0 on an exact model without noise, whose measured certificate does not rise. */
+int nav_servo_halvings(const nav_servo *s);
 /* The pose estimate now (after the last step; 3 values, theta, x, y), or NULL before the first usable frame.
  * It points into s: valid while s is, and updated by the next step (read-only). */
 const double *nav_servo_pose(const nav_servo *s);
@@ -465,8 +479,10 @@ int nav_servo_law(nav_servo *s, const double *zm, const double *qh, const double
  * nav_servo_reset): second order its damping K_d doubles, which brings it toward the first-order law; first
  * order its metric's inertia (m and m_far) doubles, which makes the metric weigh the pose more and the model's
  * interaction matrix less (claim 10's bound on the model error grows as the metric's condition falls; a rise is
- * not counted first order, where a stiffer metric near dV only slows the sampled servo).  Returns
- * 1 if it stiffened (the command is then to be computed again), else 0 (and for every other law and plant). */
+ * not counted first order, where a stiffer metric near dV only slows the sampled servo).  Sampled first order,
+ * a command reversed frame after frame with the certificate rising is a loop too fast for the model's error: the
+ * watch halves the command (NAV_WATCH_REVERSALS above).  Returns 1 if it stiffened or halved (the command is then
+ * to be computed again), else 0 (and for every other law and plant). */
 int nav_servo_watch(nav_servo *s, double t);
 /* The servo's law did not act this frame (a supervisor sent another servo's command): its watch, which judges
  * only the law that acts, starts over, with the boosts it had before the frame. */
