@@ -897,24 +897,25 @@ static PyMethodDef polygon_methods[] = {
     {NULL, NULL, 0, NULL}
 };
 
-/* How often the watch stiffened a law since the reset, over every edge's servo. */
+/* A count of every edge's servo, summed. */
+static PyObject *edge_sum(PyObject *self, int (*count)(const nav_servo *))
+{
+    const nav_polygon_servo *s = &((PolygonServo *)self)->servo;
+    long sum = 0;
+    for (int i = 0; i < s->n; ++i) sum += count(&s->edge[i]);
+    return PyLong_FromLong(sum);
+}
+
 static PyObject *polygon_boosts(PyObject *self, void *closure)
 {
     (void)closure;
-    const nav_polygon_servo *s = &((PolygonServo *)self)->servo;
-    long boosts = 0;
-    for (int i = 0; i < s->n; ++i) boosts += nav_servo_boosts(&s->edge[i]);
-    return PyLong_FromLong(boosts);
+    return edge_sum(self, nav_servo_boosts);
 }
 
-/* How many halvings of a sampled first-order law's command stand, over every edge's servo. */
 static PyObject *polygon_halvings(PyObject *self, void *closure)
 {
     (void)closure;
-    const nav_polygon_servo *s = &((PolygonServo *)self)->servo;
-    long halvings = 0;
-    for (int i = 0; i < s->n; ++i) halvings += nav_servo_halvings(&s->edge[i]);
-    return PyLong_FromLong(halvings);
+    return edge_sum(self, nav_servo_halvings);
 }
 
 static PyGetSetDef polygon_getset[] = {

@@ -370,13 +370,9 @@ void nav_servo_reset(nav_servo *s)
     s->evals = 0;
     s->have_pose = 0;
     s->certified = 0;
-    s->least_energy = INFINITY;
-    s->mark_t = NAN;
-    s->boosts = 0;
-    s->reversals = 0;
+    nav_servo_idle(s, 0);                 /* the watch starts over, with no boost */
     s->halvings = 0;
     s->calm = 0;
-    s->last_energy = INFINITY;
 }
 
 int nav_servo_setup(nav_servo *s, const nav_navfn *fn, const double *model, const double *goal,
