@@ -63,6 +63,7 @@ _CALLS = {
     ca.OP_SIN: (1, "sin"), ca.OP_COS: (1, "cos"), ca.OP_TAN: (1, "tan"), ca.OP_EXP: (1, "exp"),
     ca.OP_LOG: (1, "log"), ca.OP_POW: (2, "pow"), ca.OP_CONSTPOW: (2, "pow"), ca.OP_ATAN2: (2, "atan2"),
     ca.OP_LOG1P: (1, "log1p"), ca.OP_EXPM1: (1, "expm1"), ca.OP_FMAX: (2, "fmax"), ca.OP_FMIN: (2, "fmin"),
+    ca.OP_ASIN: (1, "asin"), ca.OP_ACOS: (1, "acos"), ca.OP_ATAN: (1, "atan"),
 }
 #: The libm functions glibc's libmvec has vector variants of (the NAVSERVO_LIBMVEC build).
 LIBMVEC = ("sin", "cos", "exp", "log", "pow")

@@ -26,6 +26,7 @@ from navservo import registry
 
 from . import batch
 from . import model as M
+from . import se3 as S
 from .to_casadi import sympy_to_casadi
 
 BASENAME = "navservo_generated"
@@ -39,7 +40,7 @@ HERE = Path(__file__).resolve().parent
 #: navservo's default.
 INTEGER_K = (4, 6)
 #: The sources the generated code is a function of (hashed into the manifest).
-INPUTS = (HERE / "model.py", HERE / "to_casadi.py", HERE / "codegen.py", HERE / "batch.py",
+INPUTS = (HERE / "model.py", HERE / "se3.py", HERE / "to_casadi.py", HERE / "codegen.py", HERE / "batch.py",
           HERE / "templates/module.c.j2",
           HERE / "templates/enums.h.j2", Path(registry.__file__).resolve())
 
@@ -145,7 +146,33 @@ def specs() -> list[Spec]:
                 f"phi, 1 - phi, the gradient of phi in the image z, L = dz/dq (row-major: the interaction matrix) and "
                 f"qdot^T (d^2 z / dq^2) qdot at x = (q, qdot){f', for k = {k}' if k else ''}, "
                 f"beta = {bl.description}; NaN outside V", valid=visible, steps=tuple(mk.steps)))
+    out += se3_specs()
     return out
+
+
+def se3_specs() -> list[Spec]:
+    """The six-degree-of-freedom problem's functions (derive/se3.py): a pinhole camera, a sphere target."""
+    target = ("target", list(S.GEOMETRY))
+    pose = ("pose", list(S.POSE))
+    in_view = S.visible()
+    return [
+        Spec("navservo_se3_image", [pose, target],
+             [("zeta", S.image()), ("visible", [sp.Piecewise((1, in_view), (0, True))])],
+             "what the camera shows of the sphere target at pose H = (R row-major, p): zeta = (s, beta, m, tau), "
+             "the image of the centre's direction, the angular radius, the marked point's image and the tangent's "
+             "unit image direction; visibility (1 or 0), unmasked"),
+        Spec("navservo_se3_model", [pose, target],
+             [("mu", S.model()), ("J", list(S.model_jacobian()))],
+             "the model coordinates mu = (a, h, b, c) in D x (0, 1) x D x S^1 of the pose and J = d mu / d(v, w) "
+             "(row-major 7x6) for the target's twist in the camera frame (p' = v, R' = [w]x R); NaN outside V",
+             valid=in_view),
+        Spec("navservo_se3_model_from_image", [("zeta", list(S.ZETA)), target], [("mu", S.model_from_image())],
+             "the model coordinates mu from the image zeta alone; NaN where zeta is not the image of a pose in V",
+             valid=S.image_valid()),
+        Spec("navservo_se3_pose_from_model", [("mu", list(S.MU)), target], [("pose", S.pose_from_model())],
+             "the inverse of the model coordinates: the pose (R row-major, p) with coordinates mu (c taken as a "
+             "direction); NaN outside the model space", valid=S.model_valid()),
+    ]
 
 
 def to_casadi_function(spec: Spec) -> ca.Function:

@@ -17,6 +17,7 @@ from navservo._compiled import Compiled
 from navservo.parallel import Status
 
 from . import model as M
+from . import se3 as S3
 from .reference import (
     ARGS,
     DEFAULT_GEOMETRY,
@@ -490,6 +491,117 @@ def _unicycle_compiled_error(rng, points: int) -> float:
     return worst
 
 
+def _se3_geometry(rng) -> list[float]:
+    """A random camera and sphere target: f, alpha, rho, a unit point and a unit tangent across it."""
+    n = rng.normal(size=3)
+    n /= np.linalg.norm(n)
+    t = np.cross(n, rng.normal(size=3))
+    t /= np.linalg.norm(t)
+    return [float(10 ** rng.uniform(-1, 3)), float(rng.uniform(0.05, 1.5)), float(10 ** rng.uniform(-2, 1)), *n, *t]
+
+
+def _se3_model_points(rng, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(margin, mu): model coordinates uniform in D x (0, 1) x D x S^1; in the second half one of |a|, h (either
+    end) and |b| moved to within margin = 1e-9..1e-3 of the model space's boundary (margin 1 elsewhere)."""
+    r = np.sqrt(rng.uniform(0, 1, (n, 2)))
+    ang = rng.uniform(0, 2 * np.pi, (n, 3))
+    h = rng.uniform(0, 1, n)
+    near = 10 ** rng.uniform(-9, -3, n)
+    which = rng.integers(0, 4, n)
+    edge = np.arange(n) >= n // 2
+    r[:, 0] = np.where(edge & (which == 0), 1 - near, r[:, 0])
+    h = np.where(edge & (which == 1), near, np.where(edge & (which == 2), 1 - near, h))
+    r[:, 1] = np.where(edge & (which == 3), 1 - near, r[:, 1])
+    mu = np.column_stack([r[:, 0] * np.cos(ang[:, 0]), r[:, 0] * np.sin(ang[:, 0]), h, r[:, 1] * np.cos(ang[:, 1]),
+                          r[:, 1] * np.sin(ang[:, 1]), np.cos(ang[:, 2]), np.sin(ang[:, 2])])
+    return np.where(edge, near, 1.0), mu
+
+
+def _twist_derivative(mu_of, pose: np.ndarray, geo: list) -> np.ndarray:
+    """d mu / d(v, w) (7 x 6) by central differences at 40 digits (the rotation's exponential to second order,
+    exact to the step's cube): the reference for the generated J."""
+    with mpmath.workdps(40):
+        return _twist_derivative40(mu_of, pose, geo)
+
+
+def _twist_derivative40(mu_of, pose: np.ndarray, geo: list) -> np.ndarray:
+    step = mpmath.mpf(10) ** -15
+    R0, p0 = mpmath.matrix([[_mp(pose[3 * r + c]) for c in range(3)] for r in range(3)]), list(map(_mp, pose[9:]))
+    out = np.empty((7, 6))
+    for j in range(6):
+        ends = []
+        for sign in (1, -1):
+            e = [sign * step if k == j else 0 for k in range(6)]
+            K = mpmath.matrix([[0, -e[5], e[4]], [e[5], 0, -e[3]], [-e[4], e[3], 0]])
+            R = (mpmath.eye(3) + K + K * K / 2) * R0
+            ends.append(mu_of([R[r, c] for r in range(3) for c in range(3)] + [p0[k] + e[k] for k in range(3)], geo))
+        out[:, j] = [float((a - b) / (2 * step)) for a, b in zip(*ends, strict=True)]
+    return out
+
+
+def claim_se3_diffeomorphism(points: int, seed: int) -> tuple[bool, str]:
+    """The sphere target's model coordinates are a diffeomorphism of V onto D x (0, 1) x D x S^1: on random
+    cameras and targets, at model points uniform and near the boundary, the generated inverse lands in V, both
+    round trips hold, the generated maps agree with 40 digits, and J has full rank (the least singular value of
+    its 40-digit value far above rounding).  Near the boundary the maps' condition grows as 1 / margin (from the
+    image as 1 / the outline's margin), so errors there are compared times that margin."""
+    rng = np.random.default_rng(seed)
+    exact = {name: mp_lambdify([args, S3.GEOMETRY], expr) for name, args, expr in (
+        ("pose", S3.MU, S3.pose_from_model()), ("mu", S3.POSE, S3.model()),
+        ("from_image", S3.ZETA, S3.model_from_image()), ("outline", S3.ZETA, S3.outline_margin()))}
+
+    def at40(name, x, geo) -> np.ndarray:
+        with mpmath.workdps(40):
+            out = exact[name](list(map(_mp, x)), geo)
+        return np.array([float(v) if isinstance(v, mpmath.mpf) else np.nan for v in np.atleast_1d(out)])
+
+    image, model = Compiled("navservo_se3_image"), Compiled("navservo_se3_model")
+    from_image, pose_of = Compiled("navservo_se3_model_from_image"), Compiled("navservo_se3_pose_from_model")
+    worst = dict.fromkeys(("pose", "mu", "from_image", "round_trip", "jacobian"), 0.0)
+    count = dict.fromkeys(("outside", "nonfinite", "rounded_out", "disagree", "rank"), 0)
+    n_geo, each, least = 8, max(2, points // 8), np.inf
+    for _ in range(n_geo):
+        geo = np.array(_se3_geometry(rng))
+        geo_mp = list(map(_mp, geo))
+        margin, mu = _se3_model_points(rng, each)
+        (H,) = pose_of(mu, geo)
+        zeta, vis = image(H, geo)
+        got_mu, J = model(H, geo)
+        (img_mu,) = from_image(zeta, geo)
+        count["outside"] += int((vis[:, 0] < 0.5).sum())
+        count["nonfinite"] += int((~np.isfinite(np.hstack([H, zeta, got_mu, J]))).any(axis=1).sum())
+        for i in range(each):
+            distance = max(1.0, np.abs(H[i, 9:]).max())
+            worst["pose"] = max(worst["pose"], np.abs(H[i] - at40("pose", mu[i], geo_mp)).max() / distance)
+            worst["mu"] = max(worst["mu"], np.abs(got_mu[i] - at40("mu", H[i], geo_mp)).max() * margin[i])
+            worst["round_trip"] = max(worst["round_trip"], np.abs(got_mu[i] - mu[i]).max() * margin[i])
+            ref_img, outline = at40("from_image", zeta[i], geo_mp), at40("outline", zeta[i], geo_mp)[0]
+            if np.isnan(img_mu[i]).any() or np.isnan(ref_img).any():
+                count["rounded_out"] += 1     # the image rounded to double left the image set (at the outline)
+                count["disagree"] += int(abs(outline) > 1e-12 and np.isnan(img_mu[i]).any() != np.isnan(ref_img).any())
+            else:
+                worst["from_image"] = max(worst["from_image"],
+                                          np.abs(img_mu[i] - ref_img).max() * min(margin[i], outline))
+            Ji, fd = J[i].reshape(7, 6), _twist_derivative(exact["mu"], H[i], geo_mp)
+            error = np.abs(Ji - fd).max() / np.abs(fd).max()
+            worst["jacobian"] = max(worst["jacobian"], error * margin[i])
+            # full rank: the 40-digit derivative's least singular value (lengths in distances) far above rounding
+            sv = np.linalg.svd(fd * np.r_[[distance] * 3, [1.0] * 3], compute_uv=False)
+            count["rank"] += int(not sv[-1] / sv[0] > 1e3 * EPS)
+            least = min(least, sv[-1] / sv[0])
+    ok = (all(v == 0 for k, v in count.items() if k != "rounded_out") and worst["round_trip"] <= 1e-12
+          and worst["pose"] <= 1e-13 and worst["mu"] <= 1e-12 and worst["from_image"] <= 1e-12
+          and worst["jacobian"] <= 1e-11)
+    return ok, (f"{n_geo} random cameras and targets, {each} model points each, half with one of |a|, h, |b| within "
+                f"margin 1e-9..1e-3 of the boundary (errors there times the margin): the inverse lands in V at every "
+                f"point ({count['outside']} outside, {count['nonfinite']} non-finite); mu(H(mu)) = mu to "
+                f"{worst['round_trip']:.1e}; against 40 digits H(mu) to {worst['pose']:.1e} (lengths in the "
+                f"distance), mu(H) to {worst['mu']:.1e}, mu from the image to {worst['from_image']:.1e} "
+                f"({count['rounded_out']} images rounded out of the image set at the outline, {count['disagree']} "
+                f"disagreeing beyond 1e-12 of it), J = d mu / d(v, w) to {worst['jacobian']:.1e}; J's least singular "
+                f"value over its largest >= {least:.1e} ({count['rank']} points below 1e3 eps)")
+
+
 def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, str]]]]:
     small = max(20, points // 50)
     return [
@@ -512,6 +624,9 @@ def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, s
         ("11. the unicycle's field has no slip and full rank, its projected law and its hybrid's across mode never "
          "increase phi, and the second-order base's law never increases its energy",
          claim_unicycle),
+        ("12. the sphere target's model coordinates are a diffeomorphism of V onto D x (0, 1) x D x S^1: the inverse "
+         "lands in V, both round trips are exact and d mu / d(v, w) has full rank", lambda: claim_se3_diffeomorphism(
+             max(200, small), seed)),
     ]
 
 

@@ -629,6 +629,78 @@ int navservo_image6_tan_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casad
 #define navservo_image6_tan_SZ_RES 5
 #define navservo_image6_tan_SZ_IW 0
 #define navservo_image6_tan_SZ_W 0
+int navservo_se3_image(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_se3_image_checkout(void);
+void navservo_se3_image_release(int mem);
+void navservo_se3_image_incref(void);
+void navservo_se3_image_decref(void);
+casadi_int navservo_se3_image_n_in(void);
+casadi_int navservo_se3_image_n_out(void);
+casadi_real navservo_se3_image_default_in(casadi_int i);
+const char* navservo_se3_image_name_in(casadi_int i);
+const char* navservo_se3_image_name_out(casadi_int i);
+const casadi_int* navservo_se3_image_sparsity_in(casadi_int i);
+const casadi_int* navservo_se3_image_sparsity_out(casadi_int i);
+int navservo_se3_image_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_se3_image_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_se3_image_SZ_ARG 2
+#define navservo_se3_image_SZ_RES 2
+#define navservo_se3_image_SZ_IW 0
+#define navservo_se3_image_SZ_W 0
+int navservo_se3_model(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_se3_model_checkout(void);
+void navservo_se3_model_release(int mem);
+void navservo_se3_model_incref(void);
+void navservo_se3_model_decref(void);
+casadi_int navservo_se3_model_n_in(void);
+casadi_int navservo_se3_model_n_out(void);
+casadi_real navservo_se3_model_default_in(casadi_int i);
+const char* navservo_se3_model_name_in(casadi_int i);
+const char* navservo_se3_model_name_out(casadi_int i);
+const casadi_int* navservo_se3_model_sparsity_in(casadi_int i);
+const casadi_int* navservo_se3_model_sparsity_out(casadi_int i);
+int navservo_se3_model_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_se3_model_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_se3_model_SZ_ARG 2
+#define navservo_se3_model_SZ_RES 2
+#define navservo_se3_model_SZ_IW 0
+#define navservo_se3_model_SZ_W 0
+int navservo_se3_model_from_image(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_se3_model_from_image_checkout(void);
+void navservo_se3_model_from_image_release(int mem);
+void navservo_se3_model_from_image_incref(void);
+void navservo_se3_model_from_image_decref(void);
+casadi_int navservo_se3_model_from_image_n_in(void);
+casadi_int navservo_se3_model_from_image_n_out(void);
+casadi_real navservo_se3_model_from_image_default_in(casadi_int i);
+const char* navservo_se3_model_from_image_name_in(casadi_int i);
+const char* navservo_se3_model_from_image_name_out(casadi_int i);
+const casadi_int* navservo_se3_model_from_image_sparsity_in(casadi_int i);
+const casadi_int* navservo_se3_model_from_image_sparsity_out(casadi_int i);
+int navservo_se3_model_from_image_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_se3_model_from_image_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_se3_model_from_image_SZ_ARG 2
+#define navservo_se3_model_from_image_SZ_RES 1
+#define navservo_se3_model_from_image_SZ_IW 0
+#define navservo_se3_model_from_image_SZ_W 0
+int navservo_se3_pose_from_model(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_se3_pose_from_model_checkout(void);
+void navservo_se3_pose_from_model_release(int mem);
+void navservo_se3_pose_from_model_incref(void);
+void navservo_se3_pose_from_model_decref(void);
+casadi_int navservo_se3_pose_from_model_n_in(void);
+casadi_int navservo_se3_pose_from_model_n_out(void);
+casadi_real navservo_se3_pose_from_model_default_in(casadi_int i);
+const char* navservo_se3_pose_from_model_name_in(casadi_int i);
+const char* navservo_se3_pose_from_model_name_out(casadi_int i);
+const casadi_int* navservo_se3_pose_from_model_sparsity_in(casadi_int i);
+const casadi_int* navservo_se3_pose_from_model_sparsity_out(casadi_int i);
+int navservo_se3_pose_from_model_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_se3_pose_from_model_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_se3_pose_from_model_SZ_ARG 2
+#define navservo_se3_pose_from_model_SZ_RES 1
+#define navservo_se3_pose_from_model_SZ_IW 0
+#define navservo_se3_pose_from_model_SZ_W 0
 void navservo_generated_casadi_version(int* major, int* minor, int* patch);
 int navservo_generated_casadi_int_size(void);
 int navservo_generated_casadi_real_size(void);

@@ -481,8 +481,9 @@ def build_parser() -> argparse.ArgumentParser:
                                    "first-order law, (8) the second-order image law's energy, (9) the image "
                                    "servo's held command in discrete time, (10) the image law's descent under a "
                                    "wrong camera model, (11) the unicycle's field (no slip, full rank), its "
-                                   "projected law and the second-order base's energy. One line per claim; exit 1 "
-                                   "if any fails.")
+                                   "projected law and the second-order base's energy, (12) the sphere target's model "
+                                   "coordinates (a diffeomorphism of V onto the model space, SE(3)). One line per "
+                                   "claim; exit 1 if any fails.")
     v.add_argument("--points", type=at_least(20), default=10_000,
                    help="random visible states for the compiled-code check (default: %(default)s)")
     v.add_argument("--seed", type=at_least(0), default=0, help="random seed (default: %(default)s)")

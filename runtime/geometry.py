@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _checks, _ext
+from . import _checks, _ext, se3
 from ._compiled import Compiled
 
 _PREPARE = Compiled("navservo_prepare")
@@ -170,7 +170,8 @@ def require_visible(sensed: Sensed, camera: Camera, name: str) -> None:
 
 
 def sense(camera: Camera, edge: Edge, q) -> np.ndarray:
-    """The image triple ``z = c(psi(q))`` (equation 9).
+    """The image triple ``z = c(psi(q))`` (equation 9); with a ``PinholeCamera``, a ``SphereTarget`` and poses H,
+    what the camera shows of the sphere (``navservo.se3.sense``).
 
     Parameters
     ----------
@@ -185,6 +186,8 @@ def sense(camera: Camera, edge: Edge, q) -> np.ndarray:
         The features' image coordinates.  A single state outside V raises ValueError; in a
         batch, rows outside V are NaN.
     """
+    if isinstance(camera, se3.PinholeCamera):
+        return se3.sense(camera, edge, q)
     Q, single = _checks.rows(q, "q")
     s = sense_all(geometry_vector(camera, edge), Q)
     if single:

@@ -23,12 +23,36 @@ def _controllers(camera, edge):
             nv.EdgeController(camera, edge, goal=(-0.2, 0.5, 4.0), k=4.5, blowup="tan")]
 
 
+#: The sphere target the SE(3) functions are checked on, and meaningful rows of their first inputs.
+SE3_CAMERA, SE3_TARGET = nv.PinholeCamera(500.0, 0.6), nv.SphereTarget(0.2, (0.0, 0.6, -0.8), (1.0, 0.0, 0.0))
+
+
+def _se3_model_points(n: int, rng) -> np.ndarray:
+    r, ang = np.sqrt(rng.uniform(0, 1, (n, 2))), rng.uniform(0, 2 * np.pi, (n, 3))
+    return np.column_stack([r[:, 0] * np.cos(ang[:, 0]), r[:, 0] * np.sin(ang[:, 0]), rng.uniform(0, 1, n),
+                            r[:, 1] * np.cos(ang[:, 1]), r[:, 1] * np.sin(ang[:, 1]), np.cos(ang[:, 2]),
+                            np.sin(ang[:, 2])])
+
+
+def _se3_poses(n: int, rng) -> np.ndarray:
+    return nv.se3.poses(nv.se3.pose_from_model(SE3_CAMERA, SE3_TARGET, _se3_model_points(n, rng)).reshape(-1, 4, 4))[0]
+
+
+def _se3_images(n: int, rng) -> np.ndarray:
+    return nv.sense(SE3_CAMERA, SE3_TARGET, nv.se3.homogeneous(_se3_poses(n, rng))).reshape(-1, 7)
+
+
+SE3_ROWS = {"mu": _se3_model_points, "pose": _se3_poses, "zeta": _se3_images}
+
+
 def _rows(ctrl, name: str, size: int, n: int, rng) -> np.ndarray:
     """n rows of a function's first input: half of them meaningful (visible states, images in I), the
     rest anything (outside V, outside I, edge cases)."""
     first = _compiled.SIGNATURES[name]["inputs"][0]["name"]
     good = n // 2
-    if first in ("q", "x"):
+    if first in SE3_ROWS:
+        rows = SE3_ROWS[first](good, rng)
+    elif first in ("q", "x"):
         q = random_starts(ctrl, max(good, 1), rng)[:good]
         rows = np.hstack([q, rng.normal(size=(good, size - 3))]) if size > 3 else q
     elif first == "z":
@@ -47,7 +71,7 @@ def _shared(ctrl, name: str) -> list[np.ndarray]:
     c = ctrl.compiled
     mount, held = np.array([0.3, 0.05, -0.1]), np.array([0.7, -0.8, 0.25])      # a mount; (v, omega, tau)
     by_name = {"geometry": c.geometry, "goal": c.goal_input, "mount": mount, "held": np.concatenate([mount, held]),
-               "mount_goal": np.concatenate([mount, c.goal])}
+               "mount_goal": np.concatenate([mount, c.goal]), "target": nv.se3.target_vector(SE3_CAMERA, SE3_TARGET)}
     return [by_name[a["name"]] for a in _compiled.SIGNATURES[name]["inputs"][1:]]
 
 

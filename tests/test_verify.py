@@ -9,7 +9,7 @@ from navservo.derive import verify
 def test_every_claim_holds(capsys):
     assert verify.run(points=400, seed=1)
     out = capsys.readouterr().out
-    assert out.count("[PASS]") == len(verify.claims(400, 1)) == 11 and "[FAIL]" not in out
+    assert out.count("[PASS]") == len(verify.claims(400, 1)) == 12 and "[FAIL]" not in out
 
 
 @pytest.mark.slow
@@ -67,3 +67,19 @@ def test_each_claim_s_title_is_on_stderr_while_it_runs(capsys, monkeypatch):
     assert [err for _, err in seen] == ["verify: 1. one ...\n", "verify: 2. two ...\n"]
     assert seen[1].out.startswith("[PASS] 1. one\n       checked (")              # the result, then the next
     assert verify.run() and capsys.readouterr().err == ""          # progress=None: silent into a capture
+
+
+def test_the_sphere_claim_fails_for_a_model_that_does_not_invert(monkeypatch):
+    """Claim 12 must catch a change of coordinates that is not one: mu's h read as beta / alpha squared, whose
+    inverse (still beta = alpha h) then misses the pose."""
+    from navservo.derive import se3
+
+    derived = se3._coordinates
+
+    def squashed(*args, **kw):
+        mu = derived(*args, **kw)
+        return mu[:2] + [mu[2] ** 2] + mu[3:]
+
+    monkeypatch.setattr(se3, "_coordinates", squashed)
+    ok, detail = verify.claim_se3_diffeomorphism(40, 0)
+    assert not ok, detail

@@ -1,0 +1,200 @@
+"""The SymPy model of the six-degree-of-freedom problem: a pinhole camera and a sphere target.
+
+After Cowan & Chang ("Geometric visual servoing", the sphere marked with a point and a tangent
+vector there); the formulas are this module's own reconstruction (NOTES).  The camera looks along
++z with a circular view of half-angle alpha; the target is a sphere of radius rho whose frame sits
+at its centre, marked at the unit normal n0 (its frame) with a unit tangent t0 there (t0 . n0 = 0).
+A pose H = (R, p) is the target frame in the camera frame.
+
+* ``image``: what the camera shows, zeta = (s, beta, m, tau): the image s = f (d_x, d_y) / d_z of the
+  direction d = p / |p| to the centre, the sphere's angular radius beta = asin(rho / |p|), the
+  marked point's image m, and the unit image direction tau of the tangent there.
+* V, the visible set: the sphere in front of the camera and wholly inside the view cone
+  (angle(d, z) + beta < alpha), the marked point on its near side (n . d < -sin beta, n = R n0).
+* ``model``: the change of coordinates onto the model space D x (0, 1) x D x S^1 (D the open unit
+  disc), mu = (a, h, b, c): a = (d_x, d_y) / sin(alpha - beta), h = beta / alpha, b = the normal's
+  part across d over cos beta in the frame E = Rot(z -> d), c = the tangent in that frame carried
+  to n by Rot(-d -> n).  ``pose_from_model`` is its inverse in closed form; ``model_from_image`` the
+  same coordinates from the image alone (the centre from s and beta, the normal by back-projecting
+  m onto the sphere's near side, the tangent from tau).
+* ``model_jacobian``: d mu / d(v, w) for the target's velocity in the camera frame, p' = v,
+  R' = [w]x R (the twist every SE(3) law commands).
+
+Rot(u -> w) is the least rotation taking the unit u to the unit w, I + [k]x + [k]x^2 / (1 + u . w)
+with k = u x w: smooth wherever u . w > -1, so on all of V (d_z > 0 and -d . n > sin beta > 0).
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+#: The pose input: R row-major, then p.
+POSE = sp.symbols("r11 r12 r13 r21 r22 r23 r31 r32 r33 px py pz", real=True)
+#: Camera and target, in the order of the generated functions' ``target`` input.
+F, ALPHA, RHO = sp.symbols("f alpha rho", positive=True)
+N0 = sp.symbols("n0x n0y n0z", real=True)
+T0 = sp.symbols("t0x t0y t0z", real=True)
+GEOMETRY = (F, ALPHA, RHO, *N0, *T0)
+#: The image features zeta and the model coordinates mu, as generated inputs.
+ZETA = sp.symbols("s_x s_y beta m_x m_y tau_x tau_y", real=True)
+MU = sp.symbols("a_x a_y h b_x b_y c_x c_y", real=True)
+#: The twist (v, w) of the target in the camera frame.
+TWIST = sp.symbols("v_x v_y v_z w_x w_y w_z", real=True)
+
+
+def _norm(v: sp.Matrix) -> sp.Expr:
+    return sp.sqrt(v.dot(v))
+
+
+def skew(k: sp.Matrix) -> sp.Matrix:
+    return sp.Matrix([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+
+
+def least_rotation(u: sp.Matrix, w: sp.Matrix) -> sp.Matrix:
+    """Rot(u -> w) for unit u, w with u . w > -1."""
+    k = u.cross(w)
+    K = skew(k)
+    return sp.eye(3) + K + K * K / (1 + u.dot(w))
+
+
+def pose(values=POSE) -> tuple[sp.Matrix, sp.Matrix]:
+    """(R, p) of the pose input."""
+    return sp.Matrix(3, 3, list(values[:9])), sp.Matrix(values[9:12])
+
+
+def _centre_frame(d: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:
+    """(e1, e2): the camera's x and y turned by Rot(z -> d), a frame across d."""
+    E = least_rotation(sp.Matrix([0, 0, 1]), d)
+    return E[:, 0], E[:, 1]
+
+
+def _tangent_frame(d: sp.Matrix, n: sp.Matrix, e1: sp.Matrix, e2: sp.Matrix) -> tuple[sp.Matrix, sp.Matrix]:
+    """(f1, f2): e1 and e2 carried from -d to n by Rot(-d -> n), a frame of the plane across n."""
+    G = least_rotation(-d, n)
+    return G * e1, G * e2
+
+
+def image(values=POSE, f=F, rho=RHO, n0=N0, t0=T0) -> list[sp.Expr]:
+    """zeta = (s_x, s_y, beta, m_x, m_y, tau_x, tau_y) of the pose."""
+    R, p = pose(values)
+    n, t = R * sp.Matrix(n0), R * sp.Matrix(t0)
+    P = p + rho * n
+    g = sp.Matrix([t[0] * P[2] - P[0] * t[2], t[1] * P[2] - P[1] * t[2]])
+    gn = _norm(g)
+    return [f * p[0] / p[2], f * p[1] / p[2], sp.asin(rho / _norm(p)),
+            f * P[0] / P[2], f * P[1] / P[2], g[0] / gn, g[1] / gn]
+
+
+def visible(values=POSE, alpha=ALPHA, rho=RHO, n0=N0) -> sp.Basic:
+    """V: the sphere in front, inside the view cone, and the marked point on its near side."""
+    R, p = pose(values)
+    dist = _norm(p)
+    n = R * sp.Matrix(n0)
+    beta = sp.asin(rho / dist)
+    return sp.And(sp.StrictGreaterThan(dist, rho), sp.StrictGreaterThan(p[2], 0),
+                  sp.StrictLessThan(sp.atan2(sp.sqrt(p[0] ** 2 + p[1] ** 2), p[2]) + beta, alpha),
+                  sp.StrictLessThan(n.dot(p), -rho))
+
+
+def _coordinates(d, beta, n, t, alpha=ALPHA) -> list[sp.Expr]:
+    e1, e2 = _centre_frame(d)
+    f1, f2 = _tangent_frame(d, n, e1, e2)
+    cb = sp.cos(beta)
+    wide = sp.sin(alpha - beta)
+    return [d[0] / wide, d[1] / wide, beta / alpha, n.dot(e1) / cb, n.dot(e2) / cb, t.dot(f1), t.dot(f2)]
+
+
+def model(values=POSE, alpha=ALPHA, rho=RHO, n0=N0, t0=T0) -> list[sp.Expr]:
+    """mu = (a_x, a_y, h, b_x, b_y, c_x, c_y) of the pose."""
+    R, p = pose(values)
+    dist = _norm(p)
+    return _coordinates(p / dist, sp.asin(rho / dist), R * sp.Matrix(n0), R * sp.Matrix(t0), alpha)
+
+
+def model_from_image(zeta=ZETA, f=F, alpha=ALPHA) -> list[sp.Expr]:
+    """mu from the image alone: the centre's direction d from s, the normal n from the ray through m meeting
+    the sphere's near side, the tangent the direction across n whose image is tau.
+
+    Stable forms: the angle theta between the rays through s and m comes from u x w = u x (w - u), the
+    image difference m - s taken exactly; the sphere's centre and size never appear, since n follows from
+    sin(gamma + theta) = sin theta / sin beta (gamma the angle of n from -d), and the tangent from the unit
+    ray alone (r . n = -cos(gamma + theta))."""
+    sx, sy, beta, mx, my, tx, ty = zeta
+    u = sp.Matrix([sx / f, sy / f, 1])
+    w = sp.Matrix([mx / f, my / f, 1])
+    nu, nw = _norm(u), _norm(w)
+    d = u / nu
+    c = u.cross(sp.Matrix([(mx - sx) / f, (my - sy) / f, 0]))       # = u x w, without cancellation
+    sin_t = _norm(c) / (nu * nw)
+    cos_t = u.dot(w) / (nu * nw)
+    sb = sp.sin(beta)
+    x = sin_t / sb                                                  # sin(gamma + theta)
+    root = sp.sqrt(1 - x ** 2)                                      # cos(gamma + theta)
+    cos_g = root * cos_t + x * sin_t
+    sin_g_over_sin_t = cos_t / sb - root
+    n = -cos_g * d + sin_g_over_sin_t / (nu * nw) * c.cross(d)
+    r = w / nw
+    w3 = sp.Matrix([tx, ty, 0])
+    t = w3 + w3.dot(n) / root * r      # in the plane of the ray and tau, across n, imaged along +tau
+    t = t / _norm(t)
+    return _coordinates(d, beta, n, t, alpha)
+
+
+def outline_margin(zeta=ZETA, f=F) -> sp.Expr:
+    """1 - sin theta / sin beta: how far inside the sphere's disc the ray through m lies (0 on the outline,
+    where the meeting with the near side turns with the square root of this margin)."""
+    sx, sy, beta, mx, my, _, _ = zeta
+    u = sp.Matrix([sx / f, sy / f, 1])
+    w = sp.Matrix([mx / f, my / f, 1])
+    c = u.cross(sp.Matrix([(mx - sx) / f, (my - sy) / f, 0]))
+    return 1 - _norm(c) / (_norm(u) * _norm(w) * sp.sin(beta))
+
+
+def image_valid(zeta=ZETA, f=F, alpha=ALPHA) -> sp.Basic:
+    """Where model_from_image means something, the image of a pose in V: the sphere's disc inside the view,
+    the ray through m inside the disc (it meets the near side, not the outline), and a tangent direction."""
+    sx, sy, beta, mx, my, tx, ty = zeta
+    facing = sx * mx / f ** 2 + sy * my / f ** 2 + 1                  # u . w: the two rays within 90 degrees
+    in_view = sp.StrictLessThan(sp.atan(sp.sqrt(sx ** 2 + sy ** 2) / f) + beta, alpha)
+    return sp.And(sp.StrictGreaterThan(beta, 0), in_view,
+                  sp.StrictGreaterThan(facing, 0), sp.StrictGreaterThan(outline_margin(zeta, f), 0),
+                  sp.StrictGreaterThan(tx ** 2 + ty ** 2, 0))
+
+
+def pose_from_model(mu=MU, alpha=ALPHA, rho=RHO, n0=N0, t0=T0) -> list[sp.Expr]:
+    """The inverse of ``model``: the pose (R row-major, p) with coordinates mu (c taken as a direction)."""
+    ax, ay, h, bx, by, cx, cy = mu
+    beta = alpha * h
+    wide = sp.sin(alpha - beta)
+    d = sp.Matrix([ax * wide, ay * wide, sp.sqrt(1 - (ax ** 2 + ay ** 2) * wide ** 2)])
+    p = rho / sp.sin(beta) * d
+    e1, e2 = _centre_frame(d)
+    cb = sp.cos(beta)
+    n = cb * (bx * e1 + by * e2) - sp.sqrt(1 - (bx ** 2 + by ** 2) * cb ** 2) * d
+    f1, f2 = _tangent_frame(d, n, e1, e2)
+    cn = sp.sqrt(cx ** 2 + cy ** 2)
+    t = (cx * f1 + cy * f2) / cn
+    n0, t0 = sp.Matrix(n0), sp.Matrix(t0)
+    R = sp.Matrix.hstack(n, t, n.cross(t)) * sp.Matrix.hstack(n0, t0, n0.cross(t0)).T
+    return [*R, *p]
+
+
+def model_valid(mu=MU) -> sp.Basic:
+    """The model space: |a| < 1, 0 < h < 1, |b| < 1, c != 0."""
+    ax, ay, h, bx, by, cx, cy = mu
+    return sp.And(sp.StrictLessThan(ax ** 2 + ay ** 2, 1), sp.StrictGreaterThan(h, 0), sp.StrictLessThan(h, 1),
+                  sp.StrictLessThan(bx ** 2 + by ** 2, 1), sp.StrictGreaterThan(cx ** 2 + cy ** 2, 0))
+
+
+def generators(values=POSE, twist=TWIST) -> list[sp.Expr]:
+    """The pose's velocity (R', p') under the twist: p' = v, R' = [w]x R."""
+    R, _ = pose(values)
+    v, w = sp.Matrix(twist[:3]), sp.Matrix(twist[3:])
+    return [*(skew(w) * R), *v]
+
+
+def model_jacobian(values=POSE, alpha=ALPHA, rho=RHO, n0=N0, t0=T0) -> sp.Matrix:
+    """d mu / d(v, w) (7 x 6): mu' = J (v, w)."""
+    mu = sp.Matrix(model(values, alpha, rho, n0, t0))
+    rate = sp.Matrix(generators(values)).jacobian(TWIST)           # (12 x 6), linear in the twist
+    return mu.jacobian(list(values)) * rate

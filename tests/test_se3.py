@@ -1,0 +1,190 @@
+"""navservo.se3: the pinhole camera, the sphere target, what the camera shows and the change of coordinates,
+checked against projections and derivatives computed here by hand (numpy), not by the derivation."""
+
+import numpy as np
+import pytest
+
+import navservo as nv
+from navservo import se3
+
+CAMERA = nv.PinholeCamera(focal_length=600.0, half_angle=0.5)
+TARGET = nv.SphereTarget(radius=0.1, point=(0.0, 0.6, -0.8), tangent=(1.0, 0.0, 0.0))
+
+
+def rotation(axis, angle) -> np.ndarray:
+    k = np.asarray(axis, float) / np.linalg.norm(axis)
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+def pose(R, p) -> np.ndarray:
+    H = np.eye(4)
+    H[:3, :3], H[:3, 3] = R, p
+    return H
+
+
+def visible_poses(n: int, seed: int = 0) -> np.ndarray:
+    """Poses in V drawn by rejection: the centre in front, turned at random."""
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        R = rotation(rng.normal(size=3), rng.uniform(0, np.pi))
+        H = pose(R, [*rng.uniform(-0.4, 0.4, 2), rng.uniform(0.3, 2)])
+        if se3.visible(CAMERA, TARGET, H):
+            out.append(H)
+    return np.array(out)
+
+
+def by_hand(H) -> np.ndarray:
+    """zeta by projecting: the centre's direction, asin(rho / |p|), the marked point, the tangent's image."""
+    R, p = H[:3, :3], H[:3, 3]
+    f, rho = CAMERA.focal_length, TARGET.radius
+    P = p + rho * R @ TARGET.point
+    t = R @ TARGET.tangent
+    eps = 1e-7
+    ahead = P + eps * t
+    direction = f * ahead[:2] / ahead[2] - f * P[:2] / P[2]
+    return np.r_[f * p[:2] / p[2], np.arcsin(rho / np.linalg.norm(p)), f * P[:2] / P[2],
+                 direction / np.linalg.norm(direction)]
+
+
+def test_what_the_camera_shows_is_the_projection_of_the_sphere_its_point_and_tangent():
+    H = visible_poses(50)
+    zeta = nv.sense(CAMERA, TARGET, H)
+    for Hi, z in zip(H, zeta, strict=True):
+        np.testing.assert_allclose(z, by_hand(Hi), rtol=0, atol=1e-6)
+
+
+def test_the_angular_radius_is_that_of_the_sphere_s_outline():
+    """Points of the outline (where the line of sight grazes the sphere) lie beta from the centre's direction."""
+    H = visible_poses(1, seed=3)[0]
+    p, rho = H[:3, 3], TARGET.radius
+    beta = nv.sense(CAMERA, TARGET, H)[2]
+    d = p / np.linalg.norm(p)
+    e = np.cross(d, [1.0, 0, 0])
+    e /= np.linalg.norm(e)
+    for angle in np.linspace(0, 2 * np.pi, 7):
+        side = np.cos(angle) * e + np.sin(angle) * np.cross(d, e)
+        # the grazing point X = p + rho n with n . X = 0: n = -sin(beta') d + cos(beta') side
+        dist = np.linalg.norm(p)
+        n = -(rho / dist) * d + np.sqrt(1 - (rho / dist) ** 2) * side
+        X = p + rho * n
+        assert abs(n @ X) < 1e-12
+        assert np.arccos(X @ d / np.linalg.norm(X)) == pytest.approx(beta, abs=1e-9)
+
+
+@pytest.mark.parametrize("where, p, R", [
+    ("behind the camera", (0.0, 0.0, -1.0), np.eye(3)),
+    ("partly out of view", (0.55, 0.0, 1.0), np.eye(3)),
+    ("the camera inside the sphere", (0.0, 0.0, 0.05), np.eye(3)),
+    ("the marked point on the far side", (0.0, 0.0, 1.0), rotation((1, 0, 0), np.pi)),
+    ("the marked point on the outline", (0.0, 0.0, 1.0), None),
+])
+def test_poses_outside_v_are_refused(where, p, R):
+    if R is None:      # turn the marked point's normal to be orthogonal to the line of sight
+        n = np.array(TARGET.point)
+        R = rotation(np.cross(n, [1.0, 0, 0]), np.arccos(n @ [1.0, 0, 0]))
+        assert abs((R @ n)[2]) < 1e-12
+    H = pose(R, p)
+    assert not se3.visible(CAMERA, TARGET, H), where
+    with pytest.raises(nv.ParameterError, match="outside the visible set V") as err:
+        nv.sense(CAMERA, TARGET, H)
+    assert err.value.parameter == "H"
+    assert np.isnan(nv.sense(CAMERA, TARGET, np.stack([H, visible_poses(1)[0]]))[0]).all()
+
+
+def test_the_model_coordinates_invert_from_the_pose_and_from_the_image():
+    H = visible_poses(100, seed=1)
+    mu, _ = se3.model(CAMERA, TARGET, H)
+    a, h, b, c = mu[:, :2], mu[:, 2], mu[:, 3:5], mu[:, 5:]
+    assert (np.hypot(*a.T) < 1).all() and ((0 < h) & (h < 1)).all() and (np.hypot(*b.T) < 1).all()
+    np.testing.assert_allclose(np.hypot(*c.T), 1, atol=1e-14)
+    np.testing.assert_allclose(se3.pose_from_model(CAMERA, TARGET, mu), H, atol=1e-13)
+    zeta = nv.sense(CAMERA, TARGET, H)
+    np.testing.assert_allclose(se3.model_from_image(CAMERA, TARGET, zeta), mu, atol=1e-10)
+    np.testing.assert_allclose(se3.pose_from_image(CAMERA, TARGET, zeta), H, atol=1e-9)
+
+
+def test_every_model_point_is_the_image_of_a_visible_pose():
+    rng = np.random.default_rng(2)
+    n = 200
+    r, ang = np.sqrt(rng.uniform(0, 1, (n, 2))), rng.uniform(0, 2 * np.pi, (n, 3))
+    a = r[:, :1] * np.c_[np.cos(ang[:, 0]), np.sin(ang[:, 0])]
+    b = r[:, 1:] * np.c_[np.cos(ang[:, 1]), np.sin(ang[:, 1])]
+    mu = np.column_stack([a, rng.uniform(0, 1, n), b, np.cos(ang[:, 2]), np.sin(ang[:, 2])])
+    H = se3.pose_from_model(CAMERA, TARGET, mu)
+    assert se3.visible(CAMERA, TARGET, H).all()
+    R = H[:, :3, :3]
+    np.testing.assert_allclose(R @ R.transpose(0, 2, 1), np.broadcast_to(np.eye(3), R.shape), atol=1e-14)
+    np.testing.assert_allclose(se3.model(CAMERA, TARGET, H)[0], mu, atol=1e-12)
+
+
+def test_the_jacobian_is_the_model_s_rate_under_a_twist():
+    """J (v, w) against central differences of mu along p' = v, R' = [w]x R."""
+    rng = np.random.default_rng(4)
+    for H in visible_poses(10, seed=4):
+        _, J = se3.model(CAMERA, TARGET, H)
+        twist = rng.normal(size=6)
+        step = 1e-6
+
+        def moved(s, H=H, twist=twist):
+            w = s * twist[3:]
+            return pose(rotation(w, np.linalg.norm(w)) @ H[:3, :3], H[:3, 3] + s * twist[:3])
+
+        rate = (se3.model(CAMERA, TARGET, moved(step))[0] - se3.model(CAMERA, TARGET, moved(-step))[0]) / (2 * step)
+        np.testing.assert_allclose(J @ twist, rate, atol=1e-6 * (1 + np.abs(rate).max()))
+        assert np.linalg.matrix_rank(J) == 6
+
+
+def test_the_model_space_is_refused_outside():
+    inside = np.array([0.1, 0.2, 0.5, -0.3, 0.1, 1.0, 0.0])
+    for i, value in ((0, 1.0), (2, 0.0), (2, 1.0), (3, 1.0)):
+        mu = inside.copy()
+        mu[i] = value
+        with pytest.raises(nv.ParameterError, match="outside the model space") as err:
+            se3.pose_from_model(CAMERA, TARGET, mu)
+        assert err.value.parameter == "mu"
+    with pytest.raises(nv.ParameterError, match="outside the model space"):
+        se3.pose_from_model(CAMERA, TARGET, np.r_[inside[:5], 0.0, 0.0])
+    with pytest.raises(nv.ParameterError, match="not the image of a pose in V") as err:
+        se3.model_from_image(CAMERA, TARGET, [0.0, 0.0, 0.1, 200.0, 0.0, 1.0, 0.0])   # m outside the disc
+    assert err.value.parameter == "zeta"
+
+
+@pytest.mark.parametrize("H, message", [
+    (np.diag([1.0, 1.0, 2.0, 1.0]), "not orthonormal"),
+    (np.diag([1.0, 1.0, -1.0, 1.0]), "determinant 1"),
+    (np.r_[np.eye(4)[:3], [[0.0, 0.0, 1.0, 1.0]]], "last row"),
+    (np.eye(3), "shape"),
+    (np.full((4, 4), np.nan), "finite"),
+    ([[True] * 4] * 4, "booleans"),
+])
+def test_bad_poses_are_refused_naming_h(H, message):
+    with pytest.raises(nv.ParameterError, match=message) as err:
+        nv.sense(CAMERA, TARGET, H)
+    assert err.value.parameter == "H"
+
+
+@pytest.mark.parametrize("make, parameter", [
+    (lambda: nv.PinholeCamera(focal_length=0.0), "focal_length"),
+    (lambda: nv.PinholeCamera(half_angle=np.pi / 2), "half_angle"),
+    (lambda: nv.PinholeCamera(half_angle=np.nan), "half_angle"),
+    (lambda: nv.PinholeCamera.from_pixels(600, 600, 700, 240, 640, 480), "cx"),
+    (lambda: nv.PinholeCamera.from_pixels(600, -1, 320, 240, 640, 480), "fy"),
+    (lambda: nv.SphereTarget(radius=-1.0), "radius"),
+    (lambda: nv.SphereTarget(point=(0.0, 0.0, 2.0)), "point"),
+    (lambda: nv.SphereTarget(point=(0.0, 0.0, -1.0), tangent=(0.0, 0.6, -0.8)), "tangent"),
+    (lambda: nv.SphereTarget(tangent=(1.0, 0.0)), "tangent"),
+    (lambda: se3.model(nv.Camera(), TARGET, np.eye(4)), "camera"),
+    (lambda: se3.model(CAMERA, nv.Edge(), np.eye(4)), "target"),
+])
+def test_bad_cameras_and_targets_are_refused_naming_the_parameter(make, parameter):
+    with pytest.raises(nv.ParameterError) as err:
+        make()
+    assert err.value.parameter == parameter
+
+
+def test_a_real_sensor_s_view_is_the_widest_circle_inside_its_image():
+    cam = nv.PinholeCamera.from_pixels(fx=600, fy=500, cx=300, cy=200, width=640, height=480)
+    assert cam.focal_length == 600
+    assert np.tan(cam.half_angle) == pytest.approx(min(300 / 600, 340 / 600, 200 / 500, 280 / 500))
