@@ -155,6 +155,7 @@ def se3_specs() -> list[Spec]:
     target = ("target", list(S.GEOMETRY))
     pose = ("pose", list(S.POSE))
     in_view = S.visible()
+    steps, phi, omp, grad, u = S.law()
     return [
         Spec("navservo_se3_image", [pose, target],
              [("zeta", S.image()), ("visible", [sp.Piecewise((1, in_view), (0, True))])],
@@ -172,6 +173,11 @@ def se3_specs() -> list[Spec]:
         Spec("navservo_se3_pose_from_model", [("mu", list(S.MU)), target], [("pose", S.pose_from_model())],
              "the inverse of the model coordinates: the pose (R row-major, p) with coordinates mu (c taken as a "
              "direction); NaN outside the model space", valid=S.model_valid()),
+        Spec("navservo_se3_law", [pose, target, ("goal", list(S.GOAL))],
+             [("phi", [phi]), ("one_minus_phi", [omp]), ("grad", grad), ("u", u)],
+             "phi = V / (1 + V) on the model space pulled back to the pose, 1 - phi, its gradient in the twist "
+             "(J^T grad_mu phi) and the first-order law's twist u = K(mu) mu', mu' = -gain P grad_mu phi / (1 - phi) "
+             "(goal: mu* and the gain); NaN outside V", valid=in_view, steps=tuple(steps)),
     ]
 
 

@@ -198,3 +198,66 @@ def model_jacobian(values=POSE, alpha=ALPHA, rho=RHO, n0=N0, t0=T0) -> sp.Matrix
     mu = sp.Matrix(model(values, alpha, rho, n0, t0))
     rate = sp.Matrix(generators(values)).jacobian(TWIST)           # (12 x 6), linear in the twist
     return mu.jacobian(list(values)) * rate
+
+
+# ---- the navigation function on the model space ------------------------------------------------------------
+#: The goal's model coordinates mu* and the law's gain, as the generated functions' ``goal`` input.
+MU_STAR = sp.symbols("a_x_star a_y_star h_star b_x_star b_y_star c_x_star c_y_star", real=True)
+GAIN = sp.Symbol("gain", positive=True)
+GOAL = (*MU_STAR, GAIN)
+
+
+def _disc_term(x, y, xs, ys):
+    """(1 - |x*|^2) |x - x*|^2 / (1 - |x|^2): cosh of the hyperbolic distance to x* in the Poincare disc, less 1,
+    scaled to curvature 2 at x*: its one critical point is x*, and it grows without bound at the rim."""
+    return (1 - xs ** 2 - ys ** 2) * ((x - xs) ** 2 + (y - ys) ** 2) / (1 - x ** 2 - y ** 2)
+
+
+def potential(mu=MU, goal=MU_STAR) -> sp.Expr:
+    """V(mu) = the discs' terms for a and b, h* (1 - h*) (h - h*)^2 / (h (1 - h)) for h, 2 (1 - c . c*) for c.
+
+    A sum of one term per factor of D x (0, 1) x D x S^1, each with one critical point on its factor but the
+    circle's (a maximum at -c*): V's critical points are the goal (a minimum, Hessian 2 I) and one saddle,
+    (a*, h*, b*, -c*).  Each bounded factor's term grows without bound at its boundary, so phi = V / (1 + V)
+    is 1 there and a navigation function of the model space but for that saddle, whose stable set c = -c*
+    has measure zero (the circle allows no better: it is not contractible)."""
+    ax, ay, h, bx, by, cx, cy = mu
+    axs, ays, hs, bxs, bys, cxs, cys = goal
+    return (_disc_term(ax, ay, axs, ays) + hs * (1 - hs) * (h - hs) ** 2 / (h * (1 - h))
+            + _disc_term(bx, by, bxs, bys) + 2 * (1 - cx * cxs - cy * cys))
+
+
+def model_descent(mu=MU, goal=MU_STAR, gain=GAIN) -> list[sp.Expr]:
+    """mu' = -gain P grad_mu log(1 + V) = -gain P grad_mu phi / (1 - phi): the barrier's gradient flow in the
+    model coordinates, P projecting c's part onto the circle's tangent."""
+    V = potential(mu, goal)
+    g = [sp.diff(V, m) / (1 + V) for m in mu]
+    cx, cy = mu[5:]
+    along = -cy * g[5] + cx * g[6]                  # the tangent (-c_y, c_x)'s share
+    return [-gain * gi for gi in g[:5]] + [gain * cy * along, -gain * cx * along]
+
+
+def twist_of_model_rate(mu=MU, alpha=ALPHA, rho=RHO, n0=N0, t0=T0) -> sp.Matrix:
+    """K(mu) (6 x 7): the target's twist (v, w) in the camera frame that moves the pose's model coordinates at
+    mu' (tangent to the model space): v = p', [w]x = R' R^T along pose_from_model.  J K = P on the tangent."""
+    pose_rows = pose_from_model(mu, alpha, rho, n0, t0)
+    R = sp.Matrix(3, 3, pose_rows[:9])
+    dH = sp.Matrix(pose_rows).jacobian(list(mu))                  # (12 x 7)
+    rows = []
+    for j in range(7):
+        Rdot = sp.Matrix(3, 3, list(dH[:9, j]))
+        W = Rdot * R.T
+        rows.append([*dH[9:, j], W[2, 1], W[0, 2], W[1, 0]])
+    return sp.Matrix(rows).T
+
+
+def law(values=POSE, alpha=ALPHA, rho=RHO, n0=N0, t0=T0, goal=MU_STAR, gain=GAIN):
+    """(steps, phi, 1 - phi, grad, u) at the pose: the model coordinates as named steps, phi = V / (1 + V) and
+    1 - phi = 1 / (1 + V), grad = J^T grad_mu phi (the gradient in the twist), and the first-order law
+    u = K(mu) mu' (the twist under which mu follows ``model_descent``: phi' = -gain |P grad_mu phi|^2 / (1 - phi))."""
+    steps = list(zip(MU, model(values, alpha, rho, n0, t0), strict=True))
+    V = potential(MU, goal)
+    J = model_jacobian(values, alpha, rho, n0, t0)
+    grad_mu = sp.Matrix([sp.diff(V, m) / (1 + V) ** 2 for m in MU])
+    u = twist_of_model_rate(MU, alpha, rho, n0, t0) * sp.Matrix(model_descent(MU, goal, gain))
+    return steps, V / (1 + V), 1 / (1 + V), list(J.T * grad_mu), list(u)

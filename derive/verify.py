@@ -602,6 +602,64 @@ def claim_se3_diffeomorphism(points: int, seed: int) -> tuple[bool, str]:
                 f"value over its largest >= {least:.1e} ({count['rank']} points below 1e3 eps)")
 
 
+def claim_se3_law(points: int, seed: int) -> tuple[bool, str]:
+    """The SE(3) navigation function and its first-order law: symbolic facts about V's critical points, then the
+    generated law against 40 digits."""
+    mu, goal = S3.MU, S3.MU_STAR
+    V = S3.potential()
+    at_goal = dict(zip(mu, goal, strict=True))
+    # the bounded factors' terms: h's derivative vanishes only at h* (its other factor is positive on (0, 1))
+    h, hs = mu[2], goal[2]
+    dh = sp.diff(V, h)
+    h_fact = sp.simplify(dh - hs * (1 - hs) * (h - hs) * (h * (1 - hs) + hs * (1 - h)) / (h * (1 - h)) ** 2) == 0
+    # a disc's term: grad = 2 (1 - |x*|^2) ((x - x*)(1 - |x|^2) + x |x - x*|^2) / (1 - |x|^2)^2, which vanishes
+    # only at x*: else x* = lambda x with lambda > 1 and then |x*| = 1 / |x| > 1 (docs/se3.md)
+    x, y, xs, ys = mu[0], mu[1], goal[0], goal[1]
+    r2, d2 = x ** 2 + y ** 2, (x - xs) ** 2 + (y - ys) ** 2
+    disc = all(sp.simplify(sp.diff(V, v) - 2 * (1 - xs ** 2 - ys ** 2) * ((v - vs) * (1 - r2) + v * d2) / (1 - r2) ** 2)
+               == 0 for v, vs in ((x, xs), (y, ys)))
+    # at the goal: V = 0, grad V = 0 and the Hessian on the tangent of the model space is 2 I (c on the circle)
+    cx, cy = mu[5:]
+    theta, theta_s = sp.symbols("theta theta_star", real=True)
+    Vc = V.subs({cx: sp.cos(theta), cy: sp.sin(theta), goal[5]: sp.cos(theta_s), goal[6]: sp.sin(theta_s)})
+    coords = [*mu[:5], theta]
+    at = {**{m: g for m, g in at_goal.items() if m not in (cx, cy)}, theta: theta_s}
+    hess = sp.hessian(Vc, coords).subs(at)
+    hess_ok = sp.simplify(hess - 2 * sp.eye(6)) == sp.zeros(6) and sp.simplify(Vc.subs(at)) == 0
+    turned = {**at, theta: theta_s + sp.pi}
+    saddle = (sp.simplify(sp.diff(Vc, theta).subs(turned)) == 0
+              and sp.simplify(sp.diff(Vc, theta, 2).subs(turned)) == -2)
+    # the generated law: J u = mu' = -gain P grad_mu log(1 + V) and phi' = grad . u = -gain |P grad phi|^2 / (1 - phi)
+    rng = np.random.default_rng(seed)
+    law, model = Compiled("navservo_se3_law"), Compiled("navservo_se3_model")
+    pose_of = Compiled("navservo_se3_pose_from_model")
+    descent = mp_lambdify([S3.MU, S3.MU_STAR, [S3.GAIN]], S3.model_descent())
+    rose, worst_rel = 0, 0.0
+    for _ in range(8):
+        geo = np.array(_se3_geometry(rng))
+        _, mus = _se3_model_points(rng, 2)
+        gain = float(10 ** rng.uniform(-1, 1))
+        margin, pts = _se3_model_points(rng, max(2, points // 8))
+        (H,) = pose_of(pts, geo)
+        phi, omp, grad, u = law(H, geo, np.r_[mus[0], gain])
+        got_mu, J = model(H, geo)
+        J = J.reshape(-1, 7, 6)
+        for i in range(len(pts)):
+            with mpmath.workdps(40):
+                want = np.array([float(v) for v in descent(list(map(_mp, got_mu[i])), list(map(_mp, mus[0])),
+                                                           [_mp(gain)])])
+            got = J[i] @ u[i]
+            worst_rel = max(worst_rel, np.abs(got - want).max() / max(np.abs(want).max(), 1e-300) * margin[i])
+            dphi = float(grad[i] @ u[i])
+            rose += int(not dphi <= 0)
+    ok = h_fact and disc and hess_ok and saddle and rose == 0 and worst_rel <= 1e-9
+    return ok, (f"symbolic: h's term has no critical point but h* ({h_fact}), a disc's term none but its centre "
+                f"({disc}), V = 0 with Hessian 2 I at the goal on the model space's tangent ({hess_ok}), the circle's "
+                f"term a maximum at -c*, curvature -2 ({saddle}); 8 random cameras, targets, goals and gains, "
+                f"{points // 8} poses each: J u = -gain P grad_mu log(1 + V) against 40 digits to {worst_rel:.1e} "
+                f"(relative, times the boundary margin), phi' = grad . u > 0 at {rose}")
+
+
 def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, str]]]]:
     small = max(20, points // 50)
     return [
@@ -627,6 +685,9 @@ def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, s
         ("12. the sphere target's model coordinates are a diffeomorphism of V onto D x (0, 1) x D x S^1: the inverse "
          "lands in V, both round trips are exact and d mu / d(v, w) has full rank", lambda: claim_se3_diffeomorphism(
              max(200, small), seed)),
+        ("13. the SE(3) navigation function's only critical points are the goal (Hessian 2 I) and one saddle, and "
+         "its first-order law moves the model coordinates down the barrier's gradient, so phi never increases",
+         lambda: claim_se3_law(max(200, small), seed)),
     ]
 
 

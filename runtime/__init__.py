@@ -17,10 +17,10 @@ from .controller import BLOWUPS, EdgeController
 from .geometry import Camera, Edge, pose_from_image, sense
 from .hybrid import HybridController, Polygon, Preparation
 from .image_servo import ImageServo
-from .se3 import PinholeCamera, SphereTarget
+from .se3 import PinholeCamera, SE3Controller, SphereTarget
 from .simulate import MonteCarlo, Trajectory, monte_carlo, simulate
 
 __version__: str = _ext.VERSION   # the C library's (servo.h): the one statement of it
 __all__ = ["Camera", "Edge", "EdgeController", "BLOWUPS", "sense", "pose_from_image",
            "simulate", "monte_carlo", "Trajectory", "MonteCarlo", "Polygon", "HybridController", "Preparation",
-           "ImageServo", "ParameterError", "unicycle", "PinholeCamera", "SphereTarget", "se3"]
+           "ImageServo", "ParameterError", "unicycle", "PinholeCamera", "SphereTarget", "SE3Controller", "se3"]

@@ -482,7 +482,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "servo's held command in discrete time, (10) the image law's descent under a "
                                    "wrong camera model, (11) the unicycle's field (no slip, full rank), its "
                                    "projected law and the second-order base's energy, (12) the sphere target's model "
-                                   "coordinates (a diffeomorphism of V onto the model space, SE(3)). One line per "
+                                   "coordinates (a diffeomorphism of V onto the model space, SE(3)), (13) the SE(3) "
+                                   "navigation function's critical points and its first-order law. One line per "
                                    "claim; exit 1 if any fails.")
     v.add_argument("--points", type=at_least(20), default=10_000,
                    help="random visible states for the compiled-code check (default: %(default)s)")

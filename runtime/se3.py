@@ -20,6 +20,7 @@ import numpy as np
 
 from . import _checks
 from ._compiled import Compiled
+from .parallel import Progress
 
 _IMAGE = Compiled("navservo_se3_image")
 _MODEL = Compiled("navservo_se3_model")
@@ -198,3 +199,236 @@ def pose_from_image(camera: PinholeCamera, target: SphereTarget, zeta) -> np.nda
     image of a pose in V as in ``model_from_image``."""
     mu = model_from_image(camera, target, zeta)
     return _pose_of(np.atleast_2d(mu), target_vector(camera, target))[0 if np.ndim(mu) == 1 else slice(None)]
+
+
+# ---- the navigation-function servo -----------------------------------------------------------------------
+_LAW = Compiled("navservo_se3_law")
+#: The default gain: phi's potential V is |mu - mu*|^2 near the goal, so mu' = -2 gain (mu - mu*): rate 1.
+GAIN = 0.5
+
+
+class SE3Controller:
+    """navservo's law for a body in SE(3) watched by a pinhole camera, on the sphere target's model space.
+
+    phi = V / (1 + V) with V a sum of one term per factor of D x (0, 1) x D x S^1 (``navservo.derive.se3.potential``):
+    1 on the boundary of V, its minimum at the goal, and one other critical point, a saddle (the tangent turned
+    by 180 degrees about the marked point's normal).  The first-order law commands the target's twist
+    u = (v, w) in the camera frame (p' = v, R' = [w]x R) under which the model coordinates follow
+    mu' = -gain P grad_mu phi / (1 - phi): phi' = -gain |P grad_mu phi|^2 / (1 - phi) <= 0, so the target
+    never leaves the view, and every start but those with the tangent exactly turned (a set of measure zero)
+    converges.
+    """
+
+    def __init__(self, camera: PinholeCamera, target: SphereTarget, goal, gain: float = GAIN):
+        self.camera, self.target = camera, target
+        self._target = target_vector(camera, target)
+        G, _ = poses(goal, "goal")
+        if G.shape[0] != 1:
+            raise _checks.ParameterError("goal", "expected one pose (4, 4)")
+        if not visible(camera, target, homogeneous(G)[0]):
+            raise _checks.ParameterError("goal", "outside the visible set V: the sphere must be in front of the "
+                                         "camera and wholly in view, and the marked point on its near side")
+        self.gain = _checks.positive_scalar(gain, "gain")
+        self.goal = homogeneous(G)[0]
+        self.goal_model = model(camera, target, self.goal)[0]
+        self._goal_input = np.r_[self.goal_model, self.gain]
+
+    def _law(self, H) -> tuple[list[np.ndarray], bool]:
+        P, single = poses(H)
+        return _LAW(P, self._target, self._goal_input), single
+
+    def _one(self, value: np.ndarray, single: bool):
+        return value[0] if single else value
+
+    def visible(self, H):
+        """Whether each pose is in V."""
+        return visible(self.camera, self.target, H)
+
+    def phi(self, H):
+        """phi at each pose, in [0, 1); NaN outside V."""
+        (phi, _, _, _), single = self._law(H)
+        return self._one(phi[:, 0], single)
+
+    def one_minus_phi(self, H):
+        """1 - phi = 1 / (1 + V), accurate near the boundary."""
+        (_, omp, _, _), single = self._law(H)
+        return self._one(omp[:, 0], single)
+
+    def grad(self, H):
+        """The gradient of phi in the twist, J^T grad_mu phi: phi' = grad . (v, w); (6,) or (N, 6)."""
+        (_, _, grad, _), single = self._law(H)
+        return self._one(grad, single)
+
+    def u(self, H):
+        """The first-order law's twist (v, w), (6,) or (N, 6)."""
+        (_, _, _, u), single = self._law(H)
+        return self._one(u, single)
+
+    def error(self, H) -> np.ndarray | float:
+        """The pose error: the larger of the rotation angle to the goal's (radians) and the centre's distance
+        to the goal's, in sphere radii."""
+        P, single = poses(H)
+        R = P[:, :9].reshape(-1, 3, 3) @ self.goal[:3, :3].T
+        angle = np.arccos(np.clip((np.trace(R, axis1=1, axis2=2) - 1) / 2, -1, 1))
+        out = np.maximum(angle, np.linalg.norm(P[:, 9:] - self.goal[:3, 3], axis=1) / self.target.radius)
+        return self._one(out, single)
+
+
+@dataclass
+class SE3Trajectory:
+    """A simulated SE(3) run: samples and how it ended."""
+
+    t: np.ndarray          # (M,) time
+    H: np.ndarray          # (M, 4, 4) poses
+    phi: np.ndarray        # (M,)
+    u: np.ndarray          # (M, 6) the twist (v, w)
+    reason: str            # "converged", "time limit", "step limit", "left view" or "stalled"
+    final_error: float
+    steps: int
+
+    @property
+    def converged(self) -> bool:
+        return self.reason == "converged"
+
+
+#: Dormand-Prince 5(4): nodes, stages, the fifth-order weights and the error weights.
+_DP_C = np.array([0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1, 1])
+_DP_A = [[], [1 / 5], [3 / 40, 9 / 40], [44 / 45, -56 / 15, 32 / 9],
+         [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729],
+         [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
+         [35 / 384, 0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84]]
+_DP_E = np.array([71 / 57600, 0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
+
+
+def _rate(ctrl: SE3Controller, y: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
+    """(y', phi, u) at y = (R row-major, p): R' = [w]x R, p' = v."""
+    phi, _, _, u = _LAW(y[None], ctrl._target, ctrl._goal_input)
+    v, w = u[0, :3], u[0, 3:]
+    R = y[:9].reshape(3, 3)
+    K = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+    return np.r_[(K @ R).ravel(), v], float(phi[0, 0]), u[0]
+
+
+def _orthonormal(y: np.ndarray) -> np.ndarray:
+    U, _, Vt = np.linalg.svd(y[:9].reshape(3, 3))
+    return np.r_[(U @ Vt).ravel(), y[9:]]
+
+
+def simulate(ctrl: SE3Controller, H0, *, tol: float = 1e-3, t_max: float = 300.0, max_steps: int = 100_000,
+             rtol: float = 1e-6, atol: float = 1e-9) -> SE3Trajectory:
+    """The first-order closed loop from H0 (in V) until the pose error is at most ``tol`` (``SE3Controller.error``).
+
+    Dormand-Prince 5(4) on (R, p) under the law's twist, R made orthonormal after each step; a step is accepted
+    only if its error estimate is within rtol/atol, it stays in V and phi does not rise, else it is shortened."""
+    if not isinstance(ctrl, SE3Controller):
+        raise _checks.ParameterError("controller", f"expected an SE3Controller, got {type(ctrl).__name__}")
+    P, single = poses(H0, "H0")
+    if not single:
+        raise _checks.ParameterError("H0", "expected one pose (4, 4)")
+    if not ctrl.visible(homogeneous(P)[0]):
+        raise _checks.ParameterError("H0", "outside the visible set V")
+    tol, t_max = _checks.positive_scalar(tol, "tol"), _checks.positive_scalar(t_max, "t_max")
+    rtol, atol = _checks.positive_scalar(rtol, "rtol"), _checks.positive_scalar(atol, "atol")
+    max_steps = _checks.whole(max_steps, "max_steps", 1)
+    y, t, h = P[0].copy(), 0.0, 1e-2
+    k0, phi, u = _rate(ctrl, y)
+    ts, ys, phis, us = [t], [y], [phi], [u]
+    reason, steps = "time limit", 0
+    while True:
+        if ctrl.error(homogeneous(y[None])[0]) <= tol:
+            reason = "converged"
+            break
+        if t >= t_max:
+            break
+        if steps >= max_steps:
+            reason = "step limit"
+            break
+        h = min(h, t_max - t)
+        stages = [k0]
+        for i in range(1, 7):
+            yi = y + h * sum(a * k for a, k in zip(_DP_A[i], stages, strict=False))
+            ki, _, _ = _rate(ctrl, yi)
+            stages.append(ki)
+            if not np.isfinite(ki).all():
+                break
+        ok, ratio = False, np.inf
+        if np.isfinite(stages[-1]).all():            # every stage in V (outside it the law is NaN)
+            y_new = _orthonormal(yi)                  # the 7th stage is at the fifth-order solution
+            err = h * sum(e * k for e, k in zip(_DP_E, stages, strict=True))
+            scale = atol + rtol * np.maximum(np.abs(y), np.abs(y_new))
+            ratio = float(np.sqrt(np.mean((err / scale) ** 2)))
+            k_new, phi_new, u_new = _rate(ctrl, y_new)
+            ok = ratio <= 1 and np.isfinite(phi_new) and phi_new <= phi
+        if ok:
+            t, y, k0, phi, u, steps = t + h, y_new, k_new, phi_new, u_new, steps + 1
+            ts.append(t)
+            phis.append(phi)
+            ys.append(y)
+            us.append(u)
+        h *= min(5.0, max(0.2, 0.9 * max(ratio, 1e-10) ** -0.2)) if np.isfinite(ratio) else 0.2
+        if not ok and ratio <= 1:
+            h *= 0.5                                    # left V or raised phi: shorten
+        if h < 1e-14 * max(1.0, t):
+            reason = "stalled"
+            break
+    return SE3Trajectory(np.array(ts), homogeneous(np.array(ys)), np.array(phis), np.array(us), reason,
+                         float(ctrl.error(homogeneous(y[None])[0])), steps)
+
+
+def random_rotations(n: int, rng) -> np.ndarray:
+    """n rotations uniform on SO(3) (unit quaternions uniform on the 3-sphere), (n, 3, 3)."""
+    q = rng.normal(size=(n, 4))
+    w, x, y, z = (q / np.linalg.norm(q, axis=1, keepdims=True)).T
+    return np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
+                     2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+                     2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=1).reshape(n, 3, 3)
+
+
+def random_starts(ctrl: SE3Controller, n: int, rng, reach: float = 3.0) -> np.ndarray:
+    """n poses uniform over V within ``reach`` times the goal's distance: centres uniform in the view cone's
+    bounding box, rotations uniform, those outside V rejected; (n, 4, 4)."""
+    n = _checks.whole(n, "n", 1)
+    reach = _checks.positive_scalar(reach, "reach")
+    far = reach * float(np.linalg.norm(ctrl.goal[:3, 3]))
+    side = far * np.tan(ctrl.camera.half_angle)
+    out: list[np.ndarray] = []
+    for _ in range(10_000):
+        m = max(64, 4 * (n - len(out)))
+        H = np.zeros((m, 4, 4))
+        H[:, :3, :3] = random_rotations(m, rng)
+        H[:, :3, 3] = np.column_stack([rng.uniform(-side, side, (m, 2)), rng.uniform(0, far, m)])
+        H[:, 3, 3] = 1.0
+        H = H[np.linalg.norm(H[:, :3, 3], axis=1) <= far]
+        out.extend(H[visible(ctrl.camera, ctrl.target, H)])
+        if len(out) >= n:
+            return np.array(out[:n])
+    raise _checks.ParameterError("reach", f"too few visible poses found within {reach:g} times the goal's distance")
+
+
+@dataclass
+class SE3MonteCarlo:
+    """Many SE(3) runs: each start's end (reason, time, final error, whether phi ever rose)."""
+
+    starts: np.ndarray     # (n, 4, 4)
+    reason: np.ndarray     # (n,) str
+    t: np.ndarray          # (n,) time of the end
+    error: np.ndarray      # (n,) final pose error
+    phi_rose: np.ndarray   # (n,) bool: phi rose between two samples
+
+    @property
+    def success_rate(self) -> float:
+        return float(np.mean(self.reason == "converged"))
+
+
+def monte_carlo(ctrl: SE3Controller, n: int = 1000, *, seed: int = 0, reach: float = 3.0, progress=None,
+                **options) -> SE3MonteCarlo:
+    """``simulate`` from n random starts (``random_starts``), seeded; options as ``simulate``'s."""
+    starts = random_starts(ctrl, n, np.random.default_rng(seed), reach)
+    step = Progress("se3 monte carlo", len(starts), progress)
+    runs = []
+    for H in starts:
+        runs.append(simulate(ctrl, H, **options))
+        step(1)
+    return SE3MonteCarlo(starts, np.array([r.reason for r in runs]), np.array([r.t[-1] for r in runs]),
+                         np.array([r.final_error for r in runs]), np.array([bool(np.any(np.diff(r.phi) > 0))
+                                                                             for r in runs]))

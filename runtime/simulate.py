@@ -21,7 +21,7 @@ import functools
 
 import numpy as np
 
-from . import _checks, registry
+from . import _checks, registry, se3
 from .options import FLOWS, PLANTS, Options
 from .parallel import Progress, run_chunks, show_progress
 from .results import REASONS, MonteCarlo, Trajectory
@@ -56,16 +56,24 @@ def initial_state(controller: Servo, q0, qdot0, options: Options) -> np.ndarray:
     return np.concatenate([q0, qd])
 
 
+def _first_order_only(**given) -> None:
+    """An SE(3) run is first order: refuse the second-order arguments, naming them."""
+    for name, value in given.items():
+        if value is not None:
+            raise _checks.ParameterError(name, "the SE(3) servo (SE3Controller) runs the first-order plant only so far")
+
+
 def simulate(controller: Servo, q0, *, qdot0=None, damping=None, plant=None, **options) -> Trajectory:
     """Simulate the closed loop from q0 until ``|q - q*| <= tol`` (and ``|qdot| <= tol``), or another end.
 
     Parameters
     ----------
-    controller : EdgeController or HybridController
+    controller : EdgeController, HybridController or SE3Controller
         The servo; a HybridController's Trajectory also has ``mode`` (the active edge at each
-        sample) and ``switch_times``.
+        sample) and ``switch_times``.  An SE3Controller runs ``navservo.se3.simulate`` (first order; q0 a
+        pose H0, options tol, t_max, max_steps, rtol, atol) and returns an ``SE3Trajectory``.
     q0 : (3,) array_like
-        The start ``(theta, x, y)``, where the servo can act.
+        The start ``(theta, x, y)``, where the servo can act (a 4x4 pose for an SE3Controller).
     qdot0 : (3,) array_like, optional
         The initial velocity (second order), within the law's energy bound.
     damping : float, optional
@@ -85,6 +93,9 @@ def simulate(controller: Servo, q0, *, qdot0=None, damping=None, plant=None, **o
         "step limit", "left view", "stalled", "singular", "diverged"; the camera loop's "stopped"
         and "no progress" end only ``navservo compare``'s sampled runs).
     """
+    if isinstance(controller, se3.SE3Controller):
+        _first_order_only(qdot0=qdot0, damping=damping, plant=plant)
+        return se3.simulate(controller, q0, **options)
     require_servo(controller)
     opts = _options(qdot0, damping, plant, **options)
     return controller.trajectory(initial_state(controller, q0, qdot0, opts), opts)

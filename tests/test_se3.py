@@ -188,3 +188,78 @@ def test_a_real_sensor_s_view_is_the_widest_circle_inside_its_image():
     cam = nv.PinholeCamera.from_pixels(fx=600, fy=500, cx=300, cy=200, width=640, height=480)
     assert cam.focal_length == 600
     assert np.tan(cam.half_angle) == pytest.approx(min(300 / 600, 340 / 600, 200 / 500, 280 / 500))
+
+
+GOAL = pose(rotation((0.0, 1.0, 0.0), 0.2), (0.05, 0.02, 1.0))
+
+
+def test_the_controller_s_phi_is_zero_at_the_goal_and_one_at_the_boundary():
+    ctrl = nv.SE3Controller(CAMERA, TARGET, GOAL)
+    assert ctrl.phi(GOAL) < 1e-15 and np.abs(ctrl.u(GOAL)).max() < 1e-12
+    # toward the rim of the view, phi rises to 1 (and 1 - phi falls to 0, without rounding to it)
+    lo, hi = 0.0, 1.0                           # the rim of the view along x at depth 1, by bisection
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if se3.visible(CAMERA, TARGET, pose(np.eye(3), (mid, 0.0, 1.0))) else (lo, mid)
+    edge = [pose(np.eye(3), (lo * (1 - eps), 0.0, 1.0)) for eps in (1e-2, 1e-5, 1e-8)]
+    omp = ctrl.one_minus_phi(np.array(edge))
+    assert (np.diff(omp) < 0).all() and 0 < omp[-1] < 1e-6
+    assert np.isnan(ctrl.phi(pose(np.eye(3), (0.0, 0.0, -1.0))))
+
+
+def test_phi_never_rises_and_the_runs_converge_from_random_starts():
+    ctrl = nv.SE3Controller(CAMERA, TARGET, GOAL)
+    mc = se3.monte_carlo(ctrl, 60, seed=5)
+    assert (mc.reason == "converged").all() and not mc.phi_rose.any()
+    assert (mc.error <= 1e-3).all()
+    assert se3.visible(CAMERA, TARGET, mc.starts).all()
+    run = nv.simulate(ctrl, mc.starts[0])
+    assert se3.visible(CAMERA, TARGET, run.H).all() and (np.diff(run.phi) <= 0).all()
+    np.testing.assert_allclose(run.H[-1], GOAL, atol=2e-3)
+
+
+def test_the_law_descends_phi_at_the_rate_the_claim_states():
+    """phi' = grad . u = -gain |P grad_mu phi|^2 / (1 - phi) < 0 away from the goal, with grad the twist gradient:
+    checked against phi's change along a short step of the twist (central differences here)."""
+    ctrl = nv.SE3Controller(CAMERA, TARGET, GOAL, gain=0.8)
+    for H in visible_poses(8, seed=6):
+        u, grad = ctrl.u(H), ctrl.grad(H)
+        step = 1e-6 / np.abs(u).max()
+
+        def moved(s, H=H, u=u):
+            w = s * u[3:]
+            return pose(rotation(w, np.linalg.norm(w)) @ H[:3, :3], H[:3, 3] + s * u[:3])
+
+        rate = (ctrl.phi(moved(step)) - ctrl.phi(moved(-step))) / (2 * step)
+        assert grad @ u < 0
+        assert rate == pytest.approx(grad @ u, rel=1e-5, abs=1e-12)
+
+
+def test_a_start_on_the_saddle_s_stable_set_stays_on_it():
+    """The circle forces a second critical point: with the tangent turned exactly (c = -c*), the flow keeps c
+    and stalls at the saddle (a, h, b at the goal's), in view; a start turned a little off it converges."""
+    ctrl = nv.SE3Controller(CAMERA, TARGET, GOAL)
+    mu = np.r_[0.3, -0.2, 0.6, 0.1, 0.2, -ctrl.goal_model[5:]]
+    run = nv.simulate(ctrl, se3.pose_from_model(CAMERA, TARGET, mu), t_max=80.0)
+    assert run.reason == "time limit"
+    end = se3.model(CAMERA, TARGET, run.H[-1])[0]     # near the saddle (V = 4 there: the barrier flow is 5x slower)
+    np.testing.assert_allclose(end[:5], ctrl.goal_model[:5], atol=1e-3)
+    assert end[5:] @ -ctrl.goal_model[5:] > np.cos(0.05)       # rounding tips c off it, slowly
+    assert run.phi[-1] == pytest.approx(0.8, abs=1e-3) and (np.diff(run.phi) <= 0).all()   # V = 4 at the saddle
+    c = -ctrl.goal_model[5:]
+    turned = np.r_[mu[:5], np.cos(0.05) * c[0] - np.sin(0.05) * c[1], np.sin(0.05) * c[0] + np.cos(0.05) * c[1]]
+    assert nv.simulate(ctrl, se3.pose_from_model(CAMERA, TARGET, turned)).converged
+
+
+@pytest.mark.parametrize("call, parameter", [
+    (lambda: nv.SE3Controller(CAMERA, TARGET, pose(np.eye(3), (0.0, 0.0, -1.0))), "goal"),
+    (lambda: nv.SE3Controller(CAMERA, TARGET, GOAL, gain=0.0), "gain"),
+    (lambda: nv.simulate(nv.SE3Controller(CAMERA, TARGET, GOAL), pose(np.eye(3), (0.0, 0.0, -1.0))), "H0"),
+    (lambda: nv.simulate(nv.SE3Controller(CAMERA, TARGET, GOAL), GOAL, qdot0=np.zeros(6)), "qdot0"),
+    (lambda: nv.simulate(nv.SE3Controller(CAMERA, TARGET, GOAL), GOAL, tol=-1.0), "tol"),
+    (lambda: se3.simulate(object(), GOAL), "controller"),
+])
+def test_bad_controller_and_run_arguments_are_refused(call, parameter):
+    with pytest.raises(nv.ParameterError) as err:
+        call()
+    assert err.value.parameter == parameter

@@ -9,7 +9,7 @@ from navservo.derive import verify
 def test_every_claim_holds(capsys):
     assert verify.run(points=400, seed=1)
     out = capsys.readouterr().out
-    assert out.count("[PASS]") == len(verify.claims(400, 1)) == 12 and "[FAIL]" not in out
+    assert out.count("[PASS]") == len(verify.claims(400, 1)) == 13 and "[FAIL]" not in out
 
 
 @pytest.mark.slow
@@ -83,3 +83,13 @@ def test_the_sphere_claim_fails_for_a_model_that_does_not_invert(monkeypatch):
     monkeypatch.setattr(se3, "_coordinates", squashed)
     ok, detail = verify.claim_se3_diffeomorphism(40, 0)
     assert not ok, detail
+
+
+def test_the_se3_law_claim_fails_for_a_law_that_climbs(monkeypatch):
+    """Claim 13 compares the generated law's model rate with the derivation's descent: a descent of the wrong
+    sign must fail it."""
+    from navservo.derive import se3
+
+    derived = se3.model_descent
+    monkeypatch.setattr(se3, "model_descent", lambda *a, **k: [-m for m in derived(*a, **k)])
+    assert not verify.claim_se3_law(40, 0)[0]

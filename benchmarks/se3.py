@@ -1,0 +1,116 @@
+"""The SE(3) navigation-function servo (first order) from many starts: what holds.
+
+    python benchmarks/se3.py [--n 10000] [--seed 0] [--out docs/results]
+
+writes docs/results/se3.md (the documentation's SE(3) page points at it), never by hand.
+
+Continuous first-order control (``navservo.se3.simulate``) from n seeded starts uniform over the visible set
+within 3 times the goal's distance, on two problems (a wide camera, and a narrow one with a goal off the axis
+that nothing was tuned on), and from n / 10 starts at the goal's position turned 150-180 degrees about the
+optical axis (where point-feature IBVS drives the camera away).  Each row: runs that converged (pose error
+<= 1e-3: rotation in radians, translation in sphere radii), ended otherwise, left the view (0 by the law's
+certificate: every accepted step is checked in V), had phi rise between samples, and the median and 95th
+percentile time to goal.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+import navservo as nv
+from navservo import se3
+from navservo.results import provenance
+
+
+def _turn(axis, angle) -> np.ndarray:
+    k = np.asarray(axis, float) / np.linalg.norm(axis)
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+def _pose(R, p) -> np.ndarray:
+    H = np.eye(4)
+    H[:3, :3], H[:3, 3] = R, p
+    return H
+
+
+#: (name, camera, target, goal): the two problems.
+PROBLEMS = {
+    "wide camera": (nv.PinholeCamera(600.0, 0.5), nv.SphereTarget(0.1, (0.0, 0.6, -0.8), (1.0, 0.0, 0.0)),
+                    _pose(_turn((0, 1, 0), 0.2), (0.05, 0.02, 1.0))),
+    "narrow camera, goal off axis": (nv.PinholeCamera(1400.0, 0.2),
+                                     nv.SphereTarget(0.05, (0.3, 0.0, -float(np.sqrt(0.91))), (0.0, 1.0, 0.0)),
+                                     _pose(_turn((1, 1, 0), 0.5), (0.12, -0.08, 1.6))),
+}
+
+
+def _runs(job) -> list[tuple[str, float, bool]]:
+    name, starts = job
+    ctrl = nv.SE3Controller(*PROBLEMS[name])
+    out = []
+    for H in starts:
+        r = se3.simulate(ctrl, H)
+        out.append((r.reason, float(r.t[-1]), bool(np.any(np.diff(r.phi) > 0)), bool(se3.visible(
+            ctrl.camera, ctrl.target, r.H).all())))
+    return out
+
+
+def _turned_starts(ctrl, n: int, rng) -> np.ndarray:
+    """The goal's position, its rotation turned 150-180 degrees about the optical axis (those in V)."""
+    out = []
+    while len(out) < n:
+        H = _pose(_turn((0, 0, 1), rng.uniform(np.radians(150), np.pi) * rng.choice((-1, 1))) @ ctrl.goal[:3, :3],
+                  ctrl.goal[:3, 3])
+        if se3.visible(ctrl.camera, ctrl.target, H):
+            out.append(H)
+    return np.array(out)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--n", type=int, default=10_000, help="starts a row (default: %(default)s)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", type=Path, default=Path("docs/results"))
+    args = ap.parse_args(argv)
+    rng = np.random.default_rng(args.seed)
+    rows = []
+    with ProcessPoolExecutor(2) as pool:
+        for name, problem in PROBLEMS.items():
+            ctrl = nv.SE3Controller(*problem)
+            turned = _turned_starts(ctrl, max(1, args.n // 10), rng)
+            for kind, starts in (("uniform over V", se3.random_starts(ctrl, args.n, rng)),
+                                 ("turned 150-180 deg about the axis", turned)):
+                t0 = time.perf_counter()
+                chunks = np.array_split(starts, 16)
+                runs = [r for part in pool.map(_runs, [(name, c) for c in chunks if len(c)]) for r in part]
+                reason = np.array([r[0] for r in runs])
+                t = np.array([r[1] for r in runs])
+                ok = reason == "converged"
+                rows.append((name, kind, len(runs), 100 * ok.mean(), int((~ok).sum()),
+                             int(sum(not r[3] for r in runs)), int(sum(r[2] for r in runs)),
+                             np.median(t[ok]) if ok.any() else np.nan,
+                             np.percentile(t[ok], 95) if ok.any() else np.nan, time.perf_counter() - t0))
+                print(rows[-1], flush=True)
+    lines = ["# SE(3): the navigation-function servo from many starts", "",
+             f"{provenance()}: seed {args.seed}; continuous first-order control (navservo.se3.simulate), "
+             "success at pose error <= 1e-3 (rotation in radians, translation in sphere radii) within 300 s.", "",
+             "| problem | starts | n | converged % | other ends | left the view | phi rose | median time (s) | "
+             "p95 time (s) |", "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for name, kind, n, conv, other, left, rose, med, p95, _ in rows:
+        lines.append(f"| {name} | {kind} | {n} | {conv:.2f} | {other} | {left} | {rose} | {med:.3g} | {p95:.3g} |")
+    lines += ["", "Problems: " + "; ".join(
+        f"{name}: f = {c.focal_length:g}, half-angle {c.half_angle:g}, radius {t.radius:g}, point {t.point}, "
+        f"goal at {tuple(np.round(g[:3, 3], 3).tolist())}" for name, (c, t, g) in PROBLEMS.items()) + "."]
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "se3.md").write_text("\n".join(lines) + "\n")
+    print(f"wrote {args.out / 'se3.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
