@@ -10,7 +10,7 @@ that nothing was tuned on), and from n / 10 starts at the goal's position turned
 optical axis (where point-feature IBVS drives the camera away).  Each row: runs that converged (pose error
 <= 1e-3: rotation in radians, translation in sphere radii), ended otherwise, left the view (0 by the law's
 certificate: every accepted step is checked in V), had phi rise between samples, and the median and 95th
-percentile time to goal.
+percentile time to goal.  Also the per-state cost of every generated SE(3) function through its batch kernel.
 """
 
 from __future__ import annotations
@@ -71,6 +71,31 @@ def _turned_starts(ctrl, n: int, rng) -> np.ndarray:
     return np.array(out)
 
 
+def per_state_cost(ctrl, n: int = 100_000, repeats: int = 5) -> dict[str, float]:
+    """Nanoseconds a state of each generated SE(3) function through its batch kernel, one core (the median of
+    ``repeats``), on n poses uniform over V."""
+    from navservo._compiled import Compiled
+
+    H = se3.random_starts(ctrl, n, np.random.default_rng(1))
+    rows, _ = se3.poses(H)
+    target = se3.target_vector(ctrl.camera, ctrl.target)
+    zeta = nv.sense(ctrl.camera, ctrl.target, H)
+    mu = se3.model(ctrl.camera, ctrl.target, H)[0]
+    calls = {"navservo_se3_image": (rows, target), "navservo_se3_model": (rows, target),
+             "navservo_se3_model_from_image": (zeta, target), "navservo_se3_pose_from_model": (mu, target),
+             "navservo_se3_law": (rows, target, ctrl._goal_input)}
+    out = {}
+    for name, args in calls.items():
+        f = Compiled(name)
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            f(*args)
+            times.append(time.perf_counter() - t0)
+        out[name] = 1e9 * float(np.median(times)) / n
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, default=10_000, help="starts a row (default: %(default)s)")
@@ -103,6 +128,10 @@ def main(argv=None) -> int:
              "p95 time (s) |", "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
     for name, kind, n, conv, other, left, rose, med, p95, _ in rows:
         lines.append(f"| {name} | {kind} | {n} | {conv:.2f} | {other} | {left} | {rose} | {med:.3g} | {p95:.3g} |")
+    cost = per_state_cost(nv.SE3Controller(*PROBLEMS["wide camera"]))
+    lines += ["", "Per-state cost of the generated functions through their batch kernels (10^5 poses uniform over "
+              "V, one core, the median of 5; the allocation of the outputs included):", "",
+              "| function | ns a state |", "|---|---:|", *(f"| `{k}` | {v:.0f} |" for k, v in cost.items())]
     lines += ["", "Problems: " + "; ".join(
         f"{name}: f = {c.focal_length:g}, half-angle {c.half_angle:g}, radius {t.radius:g}, point {t.point}, "
         f"goal at {tuple(np.round(g[:3, 3], 3).tolist())}" for name, (c, t, g) in PROBLEMS.items()) + "."]

@@ -173,6 +173,10 @@ def se3_specs() -> list[Spec]:
         Spec("navservo_se3_pose_from_model", [("mu", list(S.MU)), target], [("pose", S.pose_from_model())],
              "the inverse of the model coordinates: the pose (R row-major, p) with coordinates mu (c taken as a "
              "direction); NaN outside the model space", valid=S.model_valid()),
+        Spec("navservo_se3_interaction", [pose, target],
+             [("features", S.features()), ("L", list(S.interaction()))],
+             "classical IBVS's six image features of the sphere target (s, beta, m, the tangent's image angle psi) and "
+             "their interaction matrix L = d features / d(v, w) (row-major 6x6); NaN outside V", valid=in_view),
         Spec("navservo_se3_law", [pose, target, ("goal", list(S.GOAL))],
              [("phi", [phi]), ("one_minus_phi", [omp]), ("grad", grad), ("u", u)],
              "phi = V / (1 + V) on the model space pulled back to the pose, 1 - phi, its gradient in the twist "

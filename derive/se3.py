@@ -261,3 +261,17 @@ def law(values=POSE, alpha=ALPHA, rho=RHO, n0=N0, t0=T0, goal=MU_STAR, gain=GAIN
     grad_mu = sp.Matrix([sp.diff(V, m) / (1 + V) ** 2 for m in MU])
     u = twist_of_model_rate(MU, alpha, rho, n0, t0) * sp.Matrix(model_descent(MU, goal, gain))
     return steps, V / (1 + V), 1 / (1 + V), list(J.T * grad_mu), list(u)
+
+
+# ---- the classical laws' features ----------------------------------------------------------------------------
+def features(values=POSE, f=F, rho=RHO, n0=N0, t0=T0) -> list[sp.Expr]:
+    """The six image features of classical IBVS on the sphere target: s (2), beta, m (2) and the tangent's image
+    angle psi = atan2(tau_y, tau_x)."""
+    z = image(values, f, rho, n0, t0)
+    return [*z[:5], sp.atan2(z[6], z[5])]
+
+
+def interaction(values=POSE, f=F, rho=RHO, n0=N0, t0=T0) -> sp.Matrix:
+    """L = d features / d(v, w) (6 x 6) for the target's twist in the camera frame (p' = v, R' = [w]x R)."""
+    rate = sp.Matrix(generators(values)).jacobian(TWIST)
+    return sp.Matrix(features(values, f, rho, n0, t0)).jacobian(list(values)) * rate

@@ -63,6 +63,7 @@ extern "C" {
 #define casadi_f36 CASADI_PREFIX(f36)
 #define casadi_f37 CASADI_PREFIX(f37)
 #define casadi_f38 CASADI_PREFIX(f38)
+#define casadi_f39 CASADI_PREFIX(f39)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
 #define casadi_f6 CASADI_PREFIX(f6)
@@ -76,6 +77,7 @@ extern "C" {
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s10 CASADI_PREFIX(s10)
+#define casadi_s11 CASADI_PREFIX(s11)
 #define casadi_s2 CASADI_PREFIX(s2)
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_s4 CASADI_PREFIX(s4)
@@ -174,7 +176,8 @@ static const casadi_int casadi_s6[3] = {4, 1, 1};
 static const casadi_int casadi_s7[3] = {12, 1, 1};
 static const casadi_int casadi_s8[3] = {7, 1, 1};
 static const casadi_int casadi_s9[3] = {42, 1, 1};
-static const casadi_int casadi_s10[3] = {8, 1, 1};
+static const casadi_int casadi_s10[3] = {36, 1, 1};
+static const casadi_int casadi_s11[3] = {8, 1, 1};
 
 /* navservo_prepare:(geometry[11])->(prepared[13]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
@@ -18051,8 +18054,549 @@ CASADI_SYMBOL_EXPORT int navservo_se3_pose_from_model_work_bytes(casadi_int *sz_
   return 0;
 }
 
-/* navservo_se3_law:(pose[12],target[9],goal[8])->(phi,one_minus_phi,grad[6],u[6]) */
+/* navservo_se3_interaction:(pose[12],target[9])->(features[6],L[36]) */
 static int casadi_f38(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58;
+  a00=arg[1]? arg[1][2] : 0;
+  a01=arg[0]? arg[0][11] : 0;
+  a02=casadi_sq(a01);
+  a03=arg[0]? arg[0][9] : 0;
+  a04=casadi_sq(a03);
+  a05=arg[0]? arg[0][10] : 0;
+  a06=casadi_sq(a05);
+  a04=(a04+a06);
+  a06=(a02+a04);
+  a07=sqrt(a06);
+  a08=(a00<a07);
+  a09=0.;
+  a09=(a09<a01);
+  a08=(a08&&a09);
+  a09=(a00/a07);
+  a09=asin(a09);
+  a04=sqrt(a04);
+  a04=atan2(a04,a01);
+  a04=(a09+a04);
+  a10=arg[1]? arg[1][1] : 0;
+  a04=(a04<a10);
+  a08=(a08&&a04);
+  a04=arg[1]? arg[1][3] : 0;
+  a10=arg[0]? arg[0][3] : 0;
+  a11=(a04*a10);
+  a12=arg[1]? arg[1][4] : 0;
+  a13=arg[0]? arg[0][4] : 0;
+  a14=(a12*a13);
+  a15=(a11+a14);
+  a16=arg[1]? arg[1][5] : 0;
+  a17=arg[0]? arg[0][5] : 0;
+  a18=(a16*a17);
+  a15=(a15+a18);
+  a19=(a15*a05);
+  a20=arg[0]? arg[0][6] : 0;
+  a21=(a04*a20);
+  a22=arg[0]? arg[0][7] : 0;
+  a23=(a12*a22);
+  a24=(a21+a23);
+  a25=arg[0]? arg[0][8] : 0;
+  a26=(a16*a25);
+  a24=(a24+a26);
+  a27=(a24*a01);
+  a19=(a19+a27);
+  a27=arg[0]? arg[0][0] : 0;
+  a28=(a04*a27);
+  a29=arg[0]? arg[0][1] : 0;
+  a30=(a12*a29);
+  a31=(a28+a30);
+  a32=arg[0]? arg[0][2] : 0;
+  a33=(a16*a32);
+  a31=(a31+a33);
+  a34=(a31*a03);
+  a19=(a19+a34);
+  a19=(-a19);
+  a19=(a00<a19);
+  a08=(a08&&a19);
+  a08=(!a08);
+  a19=casadi_nan;
+  a08=(a08?a19:0);
+  a19=arg[1]? arg[1][0] : 0;
+  a34=(a19/a01);
+  a35=(a34*a03);
+  a35=(a08+a35);
+  if (res[0]!=0) res[0][0]=a35;
+  a35=(a34*a05);
+  a35=(a08+a35);
+  if (res[0]!=0) res[0][1]=a35;
+  a09=(a08+a09);
+  if (res[0]!=0) res[0][2]=a09;
+  a31=(a31*a00);
+  a31=(a03+a31);
+  a24=(a24*a00);
+  a24=(a01+a24);
+  a09=(a19/a24);
+  a35=(a31*a09);
+  a35=(a08+a35);
+  if (res[0]!=0) res[0][3]=a35;
+  a15=(a15*a00);
+  a15=(a05+a15);
+  a35=(a09*a15);
+  a35=(a08+a35);
+  if (res[0]!=0) res[0][4]=a35;
+  a35=arg[1]? arg[1][6] : 0;
+  a36=(a10*a35);
+  a37=arg[1]? arg[1][7] : 0;
+  a38=(a13*a37);
+  a39=(a36+a38);
+  a40=arg[1]? arg[1][8] : 0;
+  a41=(a17*a40);
+  a39=(a39+a41);
+  a42=(a24*a39);
+  a43=(a20*a35);
+  a44=(a22*a37);
+  a45=(a43+a44);
+  a46=(a25*a40);
+  a45=(a45+a46);
+  a47=(a15*a45);
+  a42=(a42-a47);
+  a47=(a27*a35);
+  a48=(a29*a37);
+  a49=(a47+a48);
+  a50=(a32*a40);
+  a49=(a49+a50);
+  a51=(a24*a49);
+  a52=(a31*a45);
+  a51=(a51-a52);
+  a52=casadi_sq(a51);
+  a53=casadi_sq(a42);
+  a54=(a52+a53);
+  a55=sqrt(a54);
+  a56=(a42/a55);
+  a57=(a51/a55);
+  a58=atan2(a56,a57);
+  a58=(a08+a58);
+  if (res[0]!=0) res[0][5]=a58;
+  a34=(a34+a08);
+  if (res[1]!=0) res[1][0]=a34;
+  if (res[1]!=0) res[1][1]=a08;
+  a02=(a19/a02);
+  a58=(a02*a03);
+  a58=(a08-a58);
+  if (res[1]!=0) res[1][2]=a58;
+  if (res[1]!=0) res[1][3]=a08;
+  if (res[1]!=0) res[1][4]=a08;
+  if (res[1]!=0) res[1][5]=a08;
+  if (res[1]!=0) res[1][6]=a08;
+  if (res[1]!=0) res[1][7]=a34;
+  a02=(a02*a05);
+  a02=(a08-a02);
+  if (res[1]!=0) res[1][8]=a02;
+  if (res[1]!=0) res[1][9]=a08;
+  if (res[1]!=0) res[1][10]=a08;
+  if (res[1]!=0) res[1][11]=a08;
+  a07=(a07*a06);
+  a07=(a00/a07);
+  a02=1.;
+  a34=casadi_sq(a00);
+  a34=(a34/a06);
+  a02=(a02-a34);
+  a02=sqrt(a02);
+  a07=(a07/a02);
+  a03=(a07*a03);
+  a03=(a08-a03);
+  if (res[1]!=0) res[1][12]=a03;
+  a05=(a07*a05);
+  a05=(a08-a05);
+  if (res[1]!=0) res[1][13]=a05;
+  a07=(a07*a01);
+  a07=(a08-a07);
+  if (res[1]!=0) res[1][14]=a07;
+  if (res[1]!=0) res[1][15]=a08;
+  if (res[1]!=0) res[1][16]=a08;
+  if (res[1]!=0) res[1][17]=a08;
+  a07=(a08+a09);
+  if (res[1]!=0) res[1][18]=a07;
+  if (res[1]!=0) res[1][19]=a08;
+  a01=casadi_sq(a24);
+  a19=(a19/a01);
+  a01=(a31*a19);
+  a05=(a08-a01);
+  if (res[1]!=0) res[1][20]=a05;
+  a01=(a01*a00);
+  a05=(a11*a01);
+  a05=(a08-a05);
+  a03=(a14*a01);
+  a05=(a05-a03);
+  a03=(a18*a01);
+  a05=(a05-a03);
+  if (res[1]!=0) res[1][21]=a05;
+  a09=(a09*a00);
+  a21=(a21*a09);
+  a23=(a23*a09);
+  a21=(a21+a23);
+  a26=(a26*a09);
+  a21=(a21+a26);
+  a26=(a08+a21);
+  a23=(a01*a28);
+  a26=(a26+a23);
+  a23=(a01*a30);
+  a26=(a26+a23);
+  a01=(a01*a33);
+  a26=(a26+a01);
+  if (res[1]!=0) res[1][22]=a26;
+  a26=(a11*a09);
+  a26=(a08-a26);
+  a01=(a14*a09);
+  a26=(a26-a01);
+  a01=(a18*a09);
+  a26=(a26-a01);
+  if (res[1]!=0) res[1][23]=a26;
+  if (res[1]!=0) res[1][24]=a08;
+  if (res[1]!=0) res[1][25]=a07;
+  a19=(a15*a19);
+  a07=(a08-a19);
+  if (res[1]!=0) res[1][26]=a07;
+  a21=(a08-a21);
+  a19=(a19*a00);
+  a11=(a11*a19);
+  a21=(a21-a11);
+  a14=(a14*a19);
+  a21=(a21-a14);
+  a18=(a18*a19);
+  a21=(a21-a18);
+  if (res[1]!=0) res[1][27]=a21;
+  a21=(a19*a28);
+  a21=(a08+a21);
+  a18=(a19*a30);
+  a21=(a21+a18);
+  a19=(a19*a33);
+  a21=(a21+a19);
+  if (res[1]!=0) res[1][28]=a21;
+  a28=(a09*a28);
+  a28=(a08+a28);
+  a30=(a09*a30);
+  a28=(a28+a30);
+  a09=(a09*a33);
+  a28=(a28+a09);
+  if (res[1]!=0) res[1][29]=a28;
+  a28=-2.;
+  a43=(a28*a43);
+  a44=(a28*a44);
+  a43=(a43+a44);
+  a46=(a28*a46);
+  a43=(a43+a46);
+  a46=(a52*a43);
+  a44=5.0000000000000000e-01;
+  a09=(a44*a42);
+  a33=(a52/a54);
+  a30=(a53/a54);
+  a33=(a33+a30);
+  a30=(1./a33);
+  a21=casadi_sq(a54);
+  a30=(a30/a21);
+  a21=(a09*a30);
+  a19=(a46*a21);
+  a19=(a08-a19);
+  a56=(a56/a33);
+  a18=(a45/a55);
+  a54=(a55*a54);
+  a14=(a44/a54);
+  a46=(a14*a46);
+  a46=(a18+a46);
+  a46=(a56*a46);
+  a19=(a19+a46);
+  if (res[1]!=0) res[1][30]=a19;
+  a30=(a53*a30);
+  a44=(a44*a51);
+  a30=(a30*a44);
+  a19=(a43*a30);
+  a19=(a08+a19);
+  a57=(a57/a33);
+  a53=(a53*a14);
+  a43=(a43*a53);
+  a18=(a18+a43);
+  a18=(a57*a18);
+  a19=(a19-a18);
+  if (res[1]!=0) res[1][31]=a19;
+  a19=(a39/a55);
+  a36=(2.*a36);
+  a38=(2.*a38);
+  a36=(a36+a38);
+  a41=(2.*a41);
+  a36=(a36+a41);
+  a36=(a09*a36);
+  a47=(2.*a47);
+  a48=(2.*a48);
+  a47=(a47+a48);
+  a50=(2.*a50);
+  a47=(a47+a50);
+  a47=(a44*a47);
+  a36=(a36+a47);
+  a36=(a36/a54);
+  a47=(a42*a36);
+  a19=(a19-a47);
+  a19=(a57*a19);
+  a19=(a08+a19);
+  a47=(a49/a55);
+  a36=(a51*a36);
+  a47=(a47-a36);
+  a47=(a56*a47);
+  a19=(a19-a47);
+  if (res[1]!=0) res[1][32]=a19;
+  a04=(a04*a00);
+  a19=(a39*a04);
+  a47=(a15*a35);
+  a36=(a19-a47);
+  a36=(a36/a55);
+  a47=(a28*a47);
+  a19=(2.*a19);
+  a47=(a47+a19);
+  a47=(a09*a47);
+  a19=(a31*a35);
+  a50=(a28*a19);
+  a48=(a49*a04);
+  a41=(2.*a48);
+  a50=(a50+a41);
+  a50=(a44*a50);
+  a47=(a47+a50);
+  a47=(a47/a54);
+  a50=(a42*a47);
+  a36=(a36-a50);
+  a36=(a57*a36);
+  a48=(a48-a19);
+  a48=(a48/a55);
+  a47=(a51*a47);
+  a48=(a48-a47);
+  a48=(a56*a48);
+  a36=(a36-a48);
+  a48=(a36*a10);
+  a48=(a08+a48);
+  a12=(a12*a00);
+  a47=(a39*a12);
+  a19=(a15*a37);
+  a50=(a47-a19);
+  a50=(a50/a55);
+  a19=(a28*a19);
+  a47=(2.*a47);
+  a19=(a19+a47);
+  a19=(a09*a19);
+  a47=(a31*a37);
+  a41=(a28*a47);
+  a38=(a49*a12);
+  a18=(2.*a38);
+  a41=(a41+a18);
+  a41=(a44*a41);
+  a19=(a19+a41);
+  a19=(a19/a54);
+  a41=(a42*a19);
+  a50=(a50-a41);
+  a50=(a57*a50);
+  a38=(a38-a47);
+  a38=(a38/a55);
+  a19=(a51*a19);
+  a38=(a38-a19);
+  a38=(a56*a38);
+  a50=(a50-a38);
+  a38=(a50*a13);
+  a48=(a48+a38);
+  a16=(a16*a00);
+  a39=(a39*a16);
+  a15=(a15*a40);
+  a00=(a39-a15);
+  a00=(a00/a55);
+  a15=(a28*a15);
+  a39=(2.*a39);
+  a15=(a15+a39);
+  a09=(a09*a15);
+  a31=(a31*a40);
+  a15=(a28*a31);
+  a49=(a49*a16);
+  a39=(2.*a49);
+  a15=(a15+a39);
+  a44=(a44*a15);
+  a09=(a09+a44);
+  a09=(a09/a54);
+  a42=(a42*a09);
+  a00=(a00-a42);
+  a00=(a57*a00);
+  a49=(a49-a31);
+  a49=(a49/a55);
+  a51=(a51*a09);
+  a49=(a49-a51);
+  a49=(a56*a49);
+  a00=(a00-a49);
+  a49=(a00*a17);
+  a48=(a48+a49);
+  a16=(a45*a16);
+  a49=(a28*a16);
+  a51=(2.*a24);
+  a51=(a51*a40);
+  a49=(a49+a51);
+  a51=(a49*a30);
+  a40=(a24*a40);
+  a40=(a40-a16);
+  a40=(a40/a55);
+  a16=(a49*a53);
+  a16=(a40-a16);
+  a16=(a57*a16);
+  a51=(a51+a16);
+  a16=(a51*a25);
+  a48=(a48-a16);
+  a16=(a24*a35);
+  a04=(a45*a04);
+  a16=(a16-a04);
+  a16=(a16/a55);
+  a04=(a28*a04);
+  a09=(2.*a24);
+  a09=(a09*a35);
+  a04=(a04+a09);
+  a09=(a53*a04);
+  a09=(a16-a09);
+  a09=(a57*a09);
+  a35=(a30*a04);
+  a09=(a09+a35);
+  a35=(a09*a20);
+  a48=(a48-a35);
+  a35=(a24*a37);
+  a45=(a45*a12);
+  a35=(a35-a45);
+  a35=(a35/a55);
+  a28=(a28*a45);
+  a24=(2.*a24);
+  a24=(a24*a37);
+  a28=(a28+a24);
+  a53=(a53*a28);
+  a53=(a35-a53);
+  a57=(a57*a53);
+  a30=(a30*a28);
+  a57=(a57+a30);
+  a30=(a57*a22);
+  a48=(a48-a30);
+  if (res[1]!=0) res[1][33]=a48;
+  a21=(a52*a21);
+  a48=(a21*a04);
+  a52=(a52*a14);
+  a04=(a52*a04);
+  a16=(a16-a04);
+  a16=(a56*a16);
+  a48=(a48+a16);
+  a20=(a48*a20);
+  a20=(a08-a20);
+  a16=(a21*a28);
+  a28=(a52*a28);
+  a35=(a35-a28);
+  a35=(a56*a35);
+  a16=(a16+a35);
+  a22=(a16*a22);
+  a20=(a20-a22);
+  a21=(a49*a21);
+  a49=(a49*a52);
+  a40=(a40-a49);
+  a56=(a56*a40);
+  a21=(a21+a56);
+  a25=(a21*a25);
+  a20=(a20-a25);
+  a36=(a36*a27);
+  a20=(a20-a36);
+  a50=(a50*a29);
+  a20=(a20-a50);
+  a00=(a00*a32);
+  a20=(a20-a00);
+  if (res[1]!=0) res[1][34]=a20;
+  a51=(a51*a32);
+  a08=(a08+a51);
+  a09=(a09*a27);
+  a08=(a08+a09);
+  a57=(a57*a29);
+  a08=(a08+a57);
+  a48=(a48*a10);
+  a08=(a08+a48);
+  a16=(a16*a13);
+  a08=(a08+a16);
+  a21=(a21*a17);
+  a08=(a08+a21);
+  if (res[1]!=0) res[1][35]=a08;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_se3_interaction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f38(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int navservo_se3_interaction_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void navservo_se3_interaction_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_se3_interaction_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void navservo_se3_interaction_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_se3_interaction_n_in(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_int navservo_se3_interaction_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real navservo_se3_interaction_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_se3_interaction_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "pose";
+    case 1: return "target";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* navservo_se3_interaction_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "features";
+    case 1: return "L";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_se3_interaction_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s7;
+    case 1: return casadi_s4;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* navservo_se3_interaction_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s5;
+    case 1: return casadi_s10;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int navservo_se3_interaction_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int navservo_se3_interaction_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* navservo_se3_law:(pose[12],target[9],goal[8])->(phi,one_minus_phi,grad[6],u[6]) */
+static int casadi_f39(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a000, a001, a002, a003, a004, a005, a006, a007, a008, a009, a010, a011;
   casadi_real a012, a013, a014, a015, a016, a017, a018, a019, a020, a021, a022, a023;
   casadi_real a024, a025, a026, a027, a028, a029, a030, a031, a032, a033, a034, a035;
@@ -22054,7 +22598,7 @@ static int casadi_f38(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int navservo_se3_law(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f38(arg, res, iw, w, mem);
+  return casadi_f39(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int navservo_se3_law_checkout(void) {
@@ -22103,7 +22647,7 @@ CASADI_SYMBOL_EXPORT const casadi_int* navservo_se3_law_sparsity_in(casadi_int i
   switch (i) {
     case 0: return casadi_s7;
     case 1: return casadi_s4;
-    case 2: return casadi_s10;
+    case 2: return casadi_s11;
     default: return 0;
   }
 }

@@ -701,6 +701,24 @@ int navservo_se3_pose_from_model_work_bytes(casadi_int *sz_arg, casadi_int* sz_r
 #define navservo_se3_pose_from_model_SZ_RES 1
 #define navservo_se3_pose_from_model_SZ_IW 0
 #define navservo_se3_pose_from_model_SZ_W 0
+int navservo_se3_interaction(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_se3_interaction_checkout(void);
+void navservo_se3_interaction_release(int mem);
+void navservo_se3_interaction_incref(void);
+void navservo_se3_interaction_decref(void);
+casadi_int navservo_se3_interaction_n_in(void);
+casadi_int navservo_se3_interaction_n_out(void);
+casadi_real navservo_se3_interaction_default_in(casadi_int i);
+const char* navservo_se3_interaction_name_in(casadi_int i);
+const char* navservo_se3_interaction_name_out(casadi_int i);
+const casadi_int* navservo_se3_interaction_sparsity_in(casadi_int i);
+const casadi_int* navservo_se3_interaction_sparsity_out(casadi_int i);
+int navservo_se3_interaction_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_se3_interaction_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_se3_interaction_SZ_ARG 2
+#define navservo_se3_interaction_SZ_RES 2
+#define navservo_se3_interaction_SZ_IW 0
+#define navservo_se3_interaction_SZ_W 0
 int navservo_se3_law(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int navservo_se3_law_checkout(void);
 void navservo_se3_law_release(int mem);

@@ -169,6 +169,25 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def cmd_compare_se3(args) -> int:
+    from navservo import compare_se3, config
+
+    t0 = time.perf_counter()
+    try:
+        camera, target, goal, options = compare_se3.load_problem(args.config)
+    except config.ConfigError as exc:
+        print(f"navservo compare-se3: {args.config}: {exc}", file=sys.stderr)
+        return 2
+    if args.time_limit is not None:
+        options["time_limit"] = args.time_limit
+    result = compare_se3.compare_se3(camera, target, goal, args.n, seed=args.seed, workers=args.workers,
+                                     progress=not args.quiet, scheduler=args.scheduler, **options)
+    paths = compare_se3.write_tables(camera, target, goal, result, args.out)
+    print(result.to_markdown(perturbations=["none", "rotation 180"]), end="")
+    print(f"wrote {', '.join(str(p) for p in paths)} in {time.perf_counter() - t0:.0f} s")
+    return 0
+
+
 def cmd_compare_polygon(args) -> int:
     from navservo import compare, demo, results
 
@@ -419,6 +438,25 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a sampled run has converged once within tolerance this long (default: 1; 0: the first "
                         "frame within); --time-limit and --settle override [compare] of CONFIG.toml")
     c.set_defaults(run=cmd_compare, needs=("plot",))
+
+    c3 = sub.add_parser("compare-se3", help="the SE(3) navigation-function servo against IBVS and PBVS, measured",
+                        description="Run navservo's SE(3) law (nf), the same phi in the identity metric (nf-paper), "
+                                    "IBVS on the sphere target's six image features with the current, desired and "
+                                    "mean interaction matrix, and PBVS, first order, from the same N seeded starts "
+                                    "uniform over V, nominally and under each perturbation (focal +-10%, radius "
+                                    "+10%, 30 Hz, a frame of delay, image noise 0.001 and 0.003, and rotation 180: "
+                                    "the goal turned 150-180 deg about the optical axis). Writes comparison.csv "
+                                    "and comparison.md with navservo compare's columns. The runs go to --workers local "
+                                    "processes, or with --scheduler to Dask. About 10 minutes per 100 starts on 2 "
+                                    "cores (the SE(3) loop runs in Python).")
+    c3.add_argument("config", nargs="?", metavar="CONFIG.toml",
+                    help="the problem: [camera] kind = \"pinhole\", focal_length, half_angle; [target] kind = "
+                         "\"sphere\", radius, point, tangent; [goal] position, rotation (axis times angle); "
+                         "[compare] time_limit (default: f = 600, alpha = 0.5, a 0.1 sphere 1 ahead)")
+    _add_comparison_flags(c3, "random seed of starts and noise")
+    c3.add_argument("--time-limit", type=seconds(True), default=None, metavar="SECONDS",
+                    help="each run's time limit (default: 50 times the fastest law's nominal median, from a pilot)")
+    c3.set_defaults(run=cmd_compare_se3, needs=())
 
     cp = sub.add_parser("compare-polygon", help="the hybrid servo against single-edge laws on the goal edge alone",
                        description="Run the hybrid servo of a polygon (CONFIG.toml with a [body] polygon, or the "

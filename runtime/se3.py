@@ -365,9 +365,10 @@ def simulate(ctrl: SE3Controller, H0, *, tol: float = 1e-3, t_max: float = 300.0
             phis.append(phi)
             ys.append(y)
             us.append(u)
-        h *= min(5.0, max(0.2, 0.9 * max(ratio, 1e-10) ** -0.2)) if np.isfinite(ratio) else 0.2
-        if not ok and ratio <= 1:
-            h *= 0.5                                    # left V or raised phi: shorten
+        if ok or ratio > 1:                             # the error estimate's step
+            h *= min(5.0, max(0.2, 0.9 * max(ratio, 1e-10) ** -0.2)) if np.isfinite(ratio) else 0.2
+        else:
+            h *= 0.5                                    # accurate, but it left V or raised phi: shorten
         if h < 1e-14 * max(1.0, t):
             reason = "stalled"
             break

@@ -1,0 +1,490 @@
+"""`navservo compare-se3`: the SE(3) navigation-function servo against IBVS and PBVS on the sphere target.
+
+Every law runs from the same seeded starts (uniform over V within 3 times the goal's distance; ``rotation
+180``: the goal's position turned 150-180 degrees about the optical axis) on the true camera and target, and
+acts on what the camera shows through its own model of them.  Each law's goal is the image the true camera
+showed at the goal pose (taught by showing), so a wrong model moves the law's path, not its end.  Rows:
+
+* ``nf``: navservo's law (SE3Controller.u) at the pose the model reads from the image;
+* ``nf-paper``: the same phi with the identity metric, u = -grad phi / (1 - phi) (the gradient in the twist);
+* ``ibvs-current`` / ``-desired`` / ``-mean``: u = -L^-1 (f - f*) on the six image features (s, beta, m, psi),
+  L at the estimated pose, at the goal, or their mean;
+* ``pbvs``: v = -(p^ - p*^), w = -theta u of R^ R*^T, on the pose the model reads from the image.
+
+No filter runs yet, so there are no ``-ekf`` rows.  Continuous columns integrate the closed loop with
+Dormand-Prince 5(4) (a step ending outside V is shortened; a run that cannot stay in V "left view"); sampled
+columns hold each frame's twist one period (an exact motion) and check V at 10 points of it.  The table and
+CSV have the columns of `navservo compare` (``compare.COLUMNS``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import _checks, registry, se3
+from ._compiled import Compiled
+from .compare import COLUMNS, RESULTS, Comparison
+from .parallel import Progress, run_jobs
+from .results import provenance, write_atomic
+
+REASONS = list(registry.END_REASONS)
+_INTERACTION = Compiled("navservo_se3_interaction")
+#: The laws' gains: nf's default (a unit rate at the goal) and 1 for the others.
+LAWS = ("nf", "nf-paper", "ibvs-current", "ibvs-desired", "ibvs-mean", "pbvs")
+TOL = 1e-3
+#: Sampled runs: converged once within tolerance this long; V checked at this many points of a period.
+SETTLE, SUBSTEPS = 1.0, 10
+#: The default time limit: this many times the fastest law's nominal median (a pilot of PILOT starts).
+TIME_LIMIT_FACTOR, PILOT = 50.0, 100
+
+
+@dataclass(frozen=True)
+class Perturbation:
+    """The model's focal length and sphere radius as factors of the true ones; the camera rate (Hz, None:
+    continuous), delay (frames), image noise sigma (normalized image units and radians) and whether the starts
+    are the goal turned about the optical axis."""
+
+    name: str
+    focal: float = 1.0
+    radius: float = 1.0
+    rate: float | None = None
+    delay: int = 0
+    noise: float = 0.0
+    turned: bool = False
+
+
+PERTURBATIONS = {p.name: p for p in [
+    Perturbation("none"), Perturbation("focal +10%", focal=1.1), Perturbation("focal -10%", focal=0.9),
+    Perturbation("radius +10%", radius=1.1), Perturbation("30 Hz", rate=30.0),
+    Perturbation("delay 1", rate=30.0, delay=1), Perturbation("noise 0.001", rate=30.0, noise=0.001),
+    Perturbation("noise 0.003", rate=30.0, noise=0.003), Perturbation("rotation 180", turned=True)]}
+
+
+def _skew(w: np.ndarray) -> np.ndarray:
+    return np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+
+
+def _exp(w: np.ndarray) -> np.ndarray:
+    """The rotation exp([w]x)."""
+    angle = float(np.linalg.norm(w))
+    K = _skew(w)
+    if angle < 1e-8:
+        return np.eye(3) + K + K @ K / 2
+    return np.eye(3) + np.sin(angle) / angle * K + (1 - np.cos(angle)) / angle ** 2 * K @ K
+
+
+def _log(R: np.ndarray) -> np.ndarray:
+    """theta u of a rotation (its axis times its angle)."""
+    angle = float(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1)))
+    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if angle < 1e-8:
+        return w / 2
+    if np.pi - angle < 1e-6:                          # near a half turn: the axis from R + I
+        B = (R + np.eye(3)) / 2
+        axis = B[:, int(np.argmax(np.diag(B)))]
+        return angle * axis / np.linalg.norm(axis)
+    return angle / (2 * np.sin(angle)) * w
+
+
+@dataclass(frozen=True)
+class Loop:
+    """One (law, perturbation): the true problem, the law's model of it, the goal it was taught, the limits."""
+
+    law: str
+    perturbation: Perturbation
+    camera: se3.PinholeCamera
+    target: se3.SphereTarget
+    goal: np.ndarray
+    t_max: float
+
+    @functools.cached_property
+    def model(self) -> se3.SE3Controller:
+        """The law's model: the camera and target as it believes them, its goal read from the taught image."""
+        p = self.perturbation
+        camera = dataclasses.replace(self.camera, focal_length=self.camera.focal_length * p.focal)
+        target = dataclasses.replace(self.target, radius=self.target.radius * p.radius)
+        goal = se3.pose_from_image(camera, target, self.taught)
+        return se3.SE3Controller(camera, target, goal, gain=se3.GAIN if self.law == "nf" else 1.0)
+
+    @functools.cached_property
+    def truth(self) -> np.ndarray:
+        """The true camera and target, as the generated functions' input."""
+        return se3.target_vector(self.camera, self.target)
+
+    @functools.cached_property
+    def taught(self) -> np.ndarray:
+        return se3.sense(self.camera, self.target, self.goal)
+
+    @functools.cached_property
+    def _features_goal(self) -> tuple[np.ndarray, np.ndarray]:
+        """The taught features f* (of the true camera) and L at the law's goal pose."""
+        m = self.model
+        fstar = _features(self.taught)
+        _, L = _INTERACTION(_row(m.goal), m._target)
+        return fstar, L.reshape(6, 6)
+
+    def twist(self, zeta: np.ndarray) -> np.ndarray | None:
+        """The law's twist from the image zeta (None where its model cannot read a pose from it, or its
+        matrix is singular)."""
+        m = self.model
+        if not np.isfinite(zeta).all():
+            return None
+        mu = se3._MODEL_FROM_IMAGE(zeta[None], m._target)[0]
+        if not np.isfinite(mu).all():
+            return None
+        H = se3._pose_of(mu, m._target)[0]
+        if not np.isfinite(H).all():
+            return None
+        row = _row(H)
+        if self.law == "pbvs":
+            R, p = H[:3, :3], H[:3, 3]
+            return -np.r_[p - m.goal[:3, 3], _log(R @ m.goal[:3, :3].T)]
+        if self.law in ("nf", "nf-paper"):
+            phi, omp, grad, u = se3._LAW(row, m._target, m._goal_input)
+            if not np.isfinite(u).all():
+                return None
+            return u[0] if self.law == "nf" else -grad[0] / omp[0, 0]
+        fstar, Lstar = self._features_goal
+        (_, L) = _INTERACTION(row, m._target)
+        L = {"ibvs-current": L.reshape(6, 6), "ibvs-desired": Lstar, "ibvs-mean": (L.reshape(6, 6) + Lstar) / 2}[
+            self.law]
+        e = _features(zeta) - fstar
+        e[5] = (e[5] + np.pi) % (2 * np.pi) - np.pi
+        try:
+            return -np.linalg.solve(L, e)
+        except np.linalg.LinAlgError:
+            return None
+
+
+def _row(H: np.ndarray) -> np.ndarray:
+    """A pose (4, 4) as the generated functions' input row (1, 12)."""
+    return np.r_[H[:3, :3].ravel(), H[:3, 3]][None]
+
+
+def _features(zeta: np.ndarray) -> np.ndarray:
+    """IBVS's six features from zeta: s, beta, m and the tangent's image angle."""
+    return np.r_[zeta[:5], np.arctan2(zeta[6], zeta[5])]
+
+
+def _sense(loop: Loop, R: np.ndarray, p: np.ndarray, noise: float, rng) -> np.ndarray:
+    """What the true camera shows at (R, p), with the perturbation's noise (normalized units: s and m / f)."""
+    zeta = se3._IMAGE(np.r_[R.ravel(), p][None], loop.truth)[0][0]
+    if noise > 0:
+        f = loop.camera.focal_length
+        zeta = zeta.copy()
+        zeta[[0, 1, 3, 4]] += f * noise * rng.normal(size=4)
+        zeta[2] += noise * rng.normal()
+        angle = np.arctan2(zeta[6], zeta[5]) + noise * rng.normal()
+        zeta[5:] = np.cos(angle), np.sin(angle)
+    return zeta
+
+
+def _in_view(loop: Loop, R, p) -> bool:
+    return bool(se3._IMAGE(np.r_[R.ravel(), p][None], loop.truth)[1][0, 0] > 0.5)
+
+
+def _error(loop: Loop, R, p) -> float:
+    angle = float(np.arccos(np.clip((np.trace(R @ loop.goal[:3, :3].T) - 1) / 2, -1, 1)))
+    return max(angle, float(np.linalg.norm(p - loop.goal[:3, 3])) / loop.target.radius)
+
+
+def _result(reason: str, t: float, error: float, path: float, steps: int) -> np.ndarray:
+    out = np.zeros(len(RESULTS))
+    out[RESULTS.index("reason")], out[RESULTS.index("t")], out[RESULTS.index("error")] = REASONS.index(reason), t, error
+    out[RESULTS.index("path_length")], out[RESULTS.index("steps")] = path, steps
+    return out
+
+
+def run_continuous(loop: Loop, H0: np.ndarray, tol: float = TOL, max_steps: int = 100_000) -> np.ndarray:
+    """One continuous run (Dormand-Prince 5(4) on (R, p) under the law's twist at the exact image)."""
+    R, p = H0[:3, :3].copy(), H0[:3, 3].copy()
+
+    def rate(y):
+        Ry = y[:9].reshape(3, 3)
+        u = loop.twist(_sense(loop, Ry, y[9:], 0.0, None))
+        if u is None:
+            return None
+        return np.r_[(_skew(u[3:]) @ Ry).ravel(), u[:3]]
+
+    y, t, h, steps, path = np.r_[R.ravel(), p], 0.0, 1e-2, 0, 0.0
+    k0 = rate(y)
+    while True:
+        R, p = y[:9].reshape(3, 3), y[9:]
+        error = _error(loop, R, p)
+        if error <= tol:
+            return _result("converged", t, error, path, steps)
+        if k0 is None:
+            return _result("singular", t, error, path, steps)
+        if t >= loop.t_max:
+            return _result("time limit", t, error, path, steps)
+        if steps >= max_steps:
+            return _result("step limit", t, error, path, steps)
+        h = min(h, loop.t_max - t)
+        stages, ratio, ok = [k0], np.inf, False
+        for i in range(1, 7):
+            k = rate(y + h * sum(a * s for a, s in zip(se3._DP_A[i], stages, strict=False)))
+            if k is None:
+                break
+            stages.append(k)
+        if len(stages) == 7:
+            y_new = se3._orthonormal(y + h * sum(a * s for a, s in zip(se3._DP_A[6], stages[:6], strict=True)))
+            err = h * sum(e * s for e, s in zip(se3._DP_E, stages, strict=True))
+            ratio = float(np.sqrt(np.mean((err / (1e-9 + 1e-6 * np.maximum(np.abs(y), np.abs(y_new)))) ** 2)))
+            ok = ratio <= 1 and _in_view(loop, y_new[:9].reshape(3, 3), y_new[9:])
+        if ok:
+            path += float(np.linalg.norm(y_new[9:] - y[9:]))
+            t, y, steps = t + h, y_new, steps + 1
+            k0 = rate(y)
+        if ok or ratio > 1:                             # the error estimate's step
+            h *= min(5.0, max(0.2, 0.9 * max(ratio, 1e-10) ** -0.2)) if np.isfinite(ratio) else 0.25
+        else:
+            h *= 0.5                                    # accurate, but it left V: shorten
+        if h < 1e-12 * max(1.0, t):
+            return _result("left view", t, _error(loop, y[:9].reshape(3, 3), y[9:]), path, steps)
+
+
+def _held(R: np.ndarray, p: np.ndarray, u: np.ndarray, taus: np.ndarray) -> np.ndarray:
+    """Rows (len(taus), 12) of the poses the twist u held tau from (R, p) reaches (an exact motion)."""
+    w = u[3:]
+    angle = float(np.linalg.norm(w))
+    K = _skew(w / angle) if angle > 0 else np.zeros((3, 3))
+    a = taus * angle
+    rot = np.eye(3) + np.sin(a)[:, None, None] * K + (1 - np.cos(a))[:, None, None] * (K @ K)
+    return np.concatenate([(rot @ R).reshape(-1, 9), p + taus[:, None] * u[:3]], axis=1)
+
+
+def _certified(loop: Loop, zeta: np.ndarray, u: np.ndarray, period: float) -> np.ndarray:
+    """The navigation-function laws' hold certificate: u halved (up to 30 times) until the pose the model reads
+    from the image, moved by u held the period, stays in V at every substep without phi rising at its end."""
+    m = loop.model
+    mu = se3._MODEL_FROM_IMAGE(zeta[None], m._target)[0]
+    H = se3._pose_of(mu, m._target)[0]
+    phi0 = se3._LAW(_row(H), m._target, m._goal_input)[0][0, 0]
+    taus = period * np.arange(1, SUBSTEPS + 1) / SUBSTEPS
+    for _ in range(30):
+        rows = _held(H[:3, :3], H[:3, 3], u, taus)
+        inside = se3._IMAGE(rows, m._target)[1][:, 0] > 0.5
+        if inside.all() and se3._LAW(rows[-1:], m._target, m._goal_input)[0][0, 0] <= phi0:
+            return u
+        u = u / 2
+    return np.zeros(6)
+
+
+def run_sampled(loop: Loop, H0: np.ndarray, seed: int, tol: float = TOL) -> np.ndarray:
+    """One sampled run: a frame each period (delayed, noisy), its twist held one period exactly (nf's and
+    nf-paper's certified on the model first, as navservo's image servo certifies its held commands)."""
+    pert = loop.perturbation
+    period, rng = 1.0 / pert.rate, np.random.default_rng(seed)
+    R, p = H0[:3, :3].copy(), H0[:3, 3].copy()
+    frames = [_sense(loop, R, p, pert.noise, rng)] * (pert.delay + 1)
+    t, steps, path, within = 0.0, 0, 0.0, 0
+    need = max(1, int(round(SETTLE / period)))
+    taus = period * np.arange(1, SUBSTEPS + 1) / SUBSTEPS
+    u = np.zeros(6)
+    while True:
+        error = _error(loop, R, p)
+        if error <= tol:
+            within += 1
+            if within >= need:
+                return _result("converged", t - (need - 1) * period, error, path, steps)
+        else:
+            within = 0
+        if t >= loop.t_max:
+            return _result("time limit", t, error, path, steps)
+        twist = loop.twist(frames[0])
+        if twist is not None and loop.law in ("nf", "nf-paper"):
+            twist = _certified(loop, frames[0], twist, period)
+        u = u if twist is None else twist               # a frame the law cannot read: hold the last command
+        rows = _held(R, p, u, taus)
+        inside = se3._IMAGE(rows, loop.truth)[1][:, 0] > 0.5
+        if not inside.all():
+            j = int(np.argmin(inside))
+            Rj, pj = rows[j, :9].reshape(3, 3), rows[j, 9:]
+            return _result("left view", t + taus[j], _error(loop, Rj, pj), path, steps)
+        path += float(np.linalg.norm(period * u[:3]))
+        R, p, t, steps = se3._orthonormal(rows[-1])[:9].reshape(3, 3), rows[-1, 9:], t + period, steps + 1
+        frames = frames[1:] + [_sense(loop, R, p, pert.noise, rng)]
+
+
+def _run_chunk(loop: Loop, chunk: np.ndarray) -> np.ndarray:
+    """Results (n, len(RESULTS)) of a chunk of (H0 flattened (16), noise seed) rows."""
+    out = np.empty((len(chunk), len(RESULTS)))
+    tol = TOL if loop.perturbation.noise == 0 else max(TOL, 10 * loop.perturbation.noise)
+    for i, row in enumerate(chunk):
+        H0 = row[:16].reshape(4, 4)
+        out[i] = (run_continuous(loop, H0, tol) if loop.perturbation.rate is None else
+                  run_sampled(loop, H0, int(row[16]), tol))
+    return out
+
+
+def turned_starts(ctrl: se3.SE3Controller, n: int, rng) -> np.ndarray:
+    """n poses at the goal's position, its rotation turned 150-180 degrees about the optical axis, in V."""
+    out: list[np.ndarray] = []
+    for _ in range(1000 * n):
+        angle = rng.uniform(np.radians(150), np.pi) * rng.choice((-1, 1))
+        H = ctrl.goal.copy()
+        H[:3, :3] = _exp(np.array([0.0, 0.0, angle])) @ ctrl.goal[:3, :3]
+        if se3.visible(ctrl.camera, ctrl.target, H):
+            out.append(H)
+            if len(out) == n:
+                return np.array(out)
+    raise _checks.ParameterError("goal", "turned 150-180 degrees about the optical axis, the marked point leaves "
+                                 "the view: no rotation 180 starts")
+
+
+def _map(jobs, workers: int, progress, scheduler=None) -> list[np.ndarray]:
+    """Every (loop, chunk) job's results, in order, over ``workers`` processes (1: here), or where ``scheduler``
+    says (``parallel.run_jobs``: "threads", "processes" or a Dask scheduler's address)."""
+    if scheduler is not None:
+        return run_jobs([(chunk, functools.partial(_run_chunk, loop)) for loop, chunk in jobs], len(RESULTS),
+                        workers, progress, scheduler)
+    if workers == 1:
+        out = []
+        for loop, chunk in jobs:
+            out.append(_run_chunk(loop, chunk))
+            progress(len(chunk))
+        return out
+    with ProcessPoolExecutor(workers) as pool:
+        futures = [pool.submit(_run_chunk, loop, chunk) for loop, chunk in jobs]
+        out = []
+        for (_, chunk), f in zip(jobs, futures, strict=True):
+            out.append(f.result())
+            progress(len(chunk))
+        return out
+
+
+def compare_se3(camera: se3.PinholeCamera, target: se3.SphereTarget, goal, n: int = 2000, *, seed: int = 0,
+                laws=None, perturbations=None, workers: int = 2, time_limit: float | None = None,
+                progress=None, scheduler=None) -> Comparison:
+    """Run every law under every perturbation from the same n seeded starts; see the module's docstring."""
+    n = _checks.whole(n, "n", 1)
+    workers = _checks.whole(workers, "workers", 1)
+    laws = list(LAWS) if laws is None else list(laws)
+    perturbations = list(PERTURBATIONS) if perturbations is None else list(perturbations)
+    for law in laws:
+        _checks.choice(law, "laws", LAWS)
+    for pert in perturbations:
+        _checks.choice(pert, "perturbations", PERTURBATIONS)
+    ctrl = se3.SE3Controller(camera, target, goal)
+    rng = np.random.default_rng(seed)
+    starts = {"uniform": se3.random_starts(ctrl, n, rng), "turned": turned_starts(ctrl, n, rng)}
+    seeds = rng.integers(0, 2**52, n).astype(float)
+    rows = {kind: np.column_stack([s.reshape(n, 16), seeds]) for kind, s in starts.items()}
+    if time_limit is None:
+        pilot = [Loop(law, PERTURBATIONS["none"], camera, target, ctrl.goal, 3000.0) for law in laws]
+        step = Progress("compare-se3: pilot of the nominal rows", len(pilot) * min(PILOT, n), progress)
+        results = _map([(lp, rows["uniform"][:PILOT]) for lp in pilot], workers, step, scheduler)
+        medians = [np.median(r[r[:, 0] == 0, 1]) for r in results if (r[:, 0] == 0).any()]
+        time_limit = TIME_LIMIT_FACTOR * min(medians) if medians else 3000.0
+    time_limit = _checks.positive_scalar(time_limit, "time_limit")
+    loops = [Loop(law, PERTURBATIONS[pert], camera, target, ctrl.goal, time_limit)
+             for pert in perturbations for law in laws]
+    chunks = [(loop, chunk) for loop in loops
+              for chunk in np.array_split(rows["turned" if loop.perturbation.turned else "uniform"], max(1, n // 50))]
+    step = Progress("compare-se3", len(loops) * n, progress)
+    results = _map(chunks, workers, step, scheduler)
+    outcomes: dict = {}
+    for (loop, _), res in zip(chunks, results, strict=True):
+        key = (loop.law, "first-order", loop.perturbation.name)
+        outcomes[key] = res if key not in outcomes else np.vstack([outcomes[key], res])
+    return Comparison(starts={"first-order": starts["uniform"]}, outcomes=outcomes, seed=seed,
+                      limits={"first-order": time_limit})
+
+
+#: An SE(3) configuration's sections and keys: (accepted types, what it is).
+SCHEMA = {
+    "camera": {"kind": (str, '"pinhole"'), "focal_length": ((int, float), "f > 0"),
+               "half_angle": ((int, float), "alpha in (0, pi/2), radians")},
+    "target": {"kind": (str, '"sphere"'), "radius": ((int, float), "rho > 0"),
+               "point": (list, "the marked point's unit normal [x, y, z] in the target frame"),
+               "tangent": (list, "a unit tangent there [x, y, z], orthogonal to point")},
+    "goal": {"position": (list, "the sphere's centre [x, y, z] in the camera frame"),
+             "rotation": (list, "the target frame's rotation as an axis times its angle [x, y, z], radians")},
+    "compare": {"time_limit": ((int, float), "seconds of each run (default: 50 times the fastest nominal median)")},
+}
+#: The default problem: a wide camera, the sphere 1 m ahead, its marked point facing the camera.
+DEFAULT = {"camera": {"kind": "pinhole", "focal_length": 600.0, "half_angle": 0.5},
+           "target": {"kind": "sphere", "radius": 0.1, "point": [0.0, 0.6, -0.8], "tangent": [1.0, 0.0, 0.0]},
+           "goal": {"position": [0.05, 0.02, 1.0], "rotation": [0.0, 0.2, 0.0]}}
+
+
+def load_problem(path=None) -> tuple[se3.PinholeCamera, se3.SphereTarget, np.ndarray, dict]:
+    """(camera, target, goal pose, options) of an SE(3) configuration (None: the default problem); every key
+    checked, errors (config.ConfigError) naming it."""
+    from .config import ConfigError, read
+
+    cfg = {k: dict(v) for k, v in DEFAULT.items()}
+    given = {} if path is None else read(path)
+    for section, table in given.items():
+        if section not in SCHEMA:
+            raise ConfigError(f"[{section}]: unknown section (known: {', '.join(SCHEMA)})")
+        if not isinstance(table, dict):
+            raise ConfigError(f"{section}: expected a table")
+        for key, value in table.items():
+            if key not in SCHEMA[section]:
+                raise ConfigError(f"{section}.{key}: unknown key (known: {', '.join(SCHEMA[section])})")
+            types, what = SCHEMA[section][key]
+            if isinstance(value, bool) or not isinstance(value, types):
+                raise ConfigError(f"{section}.{key}: expected {what}, got {value!r}")
+        cfg.setdefault(section, {}).update(table)
+    for section, kind in (("camera", "pinhole"), ("target", "sphere")):
+        if cfg[section]["kind"] != kind:
+            raise ConfigError(f"{section}.kind: compare-se3 needs {kind!r}, got {cfg[section]['kind']!r}")
+
+    def build(key, fn, *args):
+        try:
+            return fn(*args)
+        except (ValueError, TypeError) as exc:
+            raise ConfigError(f"{key}: {exc}") from None
+
+    cam = build("camera", se3.PinholeCamera, cfg["camera"]["focal_length"], cfg["camera"]["half_angle"])
+    tgt = build("target", se3.SphereTarget, cfg["target"]["radius"], tuple(cfg["target"]["point"]),
+                tuple(cfg["target"]["tangent"]))
+    goal = np.eye(4)
+    goal[:3, :3] = _exp(build("goal.rotation", _checks.vector, cfg["goal"]["rotation"], "rotation", 3))
+    goal[:3, 3] = build("goal.position", _checks.vector, cfg["goal"]["position"], "position", 3)
+    if not se3.visible(cam, tgt, goal):
+        raise ConfigError("goal: outside the visible set V (the sphere wholly in view, its marked point facing "
+                          "the camera)")
+    options = {}
+    if "time_limit" in cfg.get("compare", {}):
+        options["time_limit"] = build("compare.time_limit", _checks.positive_scalar, cfg["compare"]["time_limit"],
+                                      "time_limit")
+    return cam, tgt, goal, options
+
+
+def report(camera, target, goal, comparison: Comparison) -> str:
+    """Markdown: the problem, the laws, the loop's settings and the table."""
+    limit = comparison.limits["first-order"] if comparison.limits else float("nan")
+    return "\n".join([
+        f"# navservo compare-se3 (seed {comparison.seed})", "", f"{provenance()}.", "",
+        f"Problem: {camera}, {target}, goal position {tuple(np.round(goal[:3, 3], 6).tolist())}, rotation "
+        f"{np.round(goal[:3, :3], 6).tolist()}.", "",
+        "Laws: nf (navservo's, gain 1/2: a unit rate at the goal), nf-paper (the identity metric), ibvs-current / "
+        "-desired / -mean (the six image features s, beta, m, psi; L at the estimated pose, the goal, their mean), "
+        "pbvs (the pose from the image); every law's goal the image the true camera showed at the goal. No filter "
+        "yet: no -ekf rows.", "",
+        f"Success: pose error <= {TOL:g} (rotation in radians, translation in sphere radii; 10 sigma under noise), "
+        f"sampled runs held there {SETTLE:g} s; time limit {limit:.4g} s ({TIME_LIMIT_FACTOR:g} times the fastest "
+        f"law's nominal median). Continuous columns: Dormand-Prince 5(4); sampled (30 Hz, delay, noise): the twist "
+        f"held a period, V checked at {SUBSTEPS} points of it. rotation 180: the goal's position turned "
+        "150-180 degrees about the optical axis.", "",
+        comparison.to_markdown()])
+
+
+def write_tables(camera, target, goal, comparison: Comparison, out) -> list[Path]:
+    """comparison.csv and comparison.md in folder ``out``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    md = out / "comparison.md"
+    write_atomic(md, report(camera, target, goal, comparison).encode())
+    return [comparison.to_csv(out / "comparison.csv"), md]
+
+
+__all__ = ["compare_se3", "load_problem", "write_tables", "report", "PERTURBATIONS", "LAWS", "COLUMNS"]
