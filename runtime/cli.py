@@ -447,8 +447,8 @@ def build_parser() -> argparse.ArgumentParser:
                                     "+10%, 30 Hz, a frame of delay, image noise 0.001 and 0.003, and rotation 180: "
                                     "the goal turned 150-180 deg about the optical axis). Writes comparison.csv "
                                     "and comparison.md with navservo compare's columns. The runs go to --workers local "
-                                    "processes, or with --scheduler to Dask. About 10 minutes per 100 starts on 2 "
-                                    "cores (the SE(3) loop runs in Python).")
+                                    "processes, or with --scheduler to Dask. Slow (the SE(3) loop runs in Python): "
+                                    "try --n 10 first; the report gives its run time.")
     c3.add_argument("config", nargs="?", metavar="CONFIG.toml",
                     help="the problem: [camera] kind = \"pinhole\", focal_length, half_angle; [target] kind = "
                          "\"sphere\", radius, point, tangent; [goal] position, rotation (axis times angle); "

@@ -309,6 +309,7 @@ class Comparison:
     seed: int = 0
     limits: dict | None = None       # plant -> Limits the runs ended by
     unicycle: dict | None = None     # the unicycle's camera and mount (make_loop's), if it ran
+    wall_seconds: float | None = None  # how long the runs took, where the comparison records it (compare-se3)
 
     def reasons(self, key) -> np.ndarray:
         return np.array([REASONS[int(r)] for r in self.outcomes[key][:, RESULTS.index("reason")]])

@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import os
+import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -365,6 +367,9 @@ def compare_se3(camera: se3.PinholeCamera, target: se3.SphereTarget, goal, n: in
     """Run every law under every perturbation from the same n seeded starts; see the module's docstring."""
     n = _checks.whole(n, "n", 1)
     workers = _checks.whole(workers, "workers", 1)
+    if time_limit is not None:
+        time_limit = _checks.positive_scalar(time_limit, "time_limit")
+    t0 = time.perf_counter()
     laws = list(LAWS) if laws is None else list(laws)
     perturbations = list(PERTURBATIONS) if perturbations is None else list(perturbations)
     for law in laws:
@@ -376,13 +381,13 @@ def compare_se3(camera: se3.PinholeCamera, target: se3.SphereTarget, goal, n: in
     starts = {"uniform": se3.random_starts(ctrl, n, rng), "turned": turned_starts(ctrl, n, rng)}
     seeds = rng.integers(0, 2**52, n).astype(float)
     rows = {kind: np.column_stack([s.reshape(n, 16), seeds]) for kind, s in starts.items()}
+    from_pilot = time_limit is None
     if time_limit is None:
         pilot = [Loop(law, PERTURBATIONS["none"], camera, target, ctrl.goal, 3000.0) for law in laws]
         step = Progress("compare-se3: pilot of the nominal rows", len(pilot) * min(PILOT, n), progress)
         results = _map([(lp, rows["uniform"][:PILOT]) for lp in pilot], workers, step, scheduler)
         medians = [np.median(r[r[:, 0] == 0, 1]) for r in results if (r[:, 0] == 0).any()]
         time_limit = TIME_LIMIT_FACTOR * min(medians) if medians else 3000.0
-    time_limit = _checks.positive_scalar(time_limit, "time_limit")
     loops = [Loop(law, PERTURBATIONS[pert], camera, target, ctrl.goal, time_limit)
              for pert in perturbations for law in laws]
     chunks = [(loop, chunk) for loop in loops
@@ -394,7 +399,8 @@ def compare_se3(camera: se3.PinholeCamera, target: se3.SphereTarget, goal, n: in
         key = (loop.law, "first-order", loop.perturbation.name)
         outcomes[key] = res if key not in outcomes else np.vstack([outcomes[key], res])
     return Comparison(starts={"first-order": starts["uniform"]}, outcomes=outcomes, seed=seed,
-                      limits={"first-order": time_limit})
+                      limits={"first-order": time_limit, "from pilot": from_pilot},
+                      wall_seconds=time.perf_counter() - t0)
 
 
 #: An SE(3) configuration's sections and keys: (accepted types, what it is).
@@ -462,6 +468,8 @@ def load_problem(path=None) -> tuple[se3.PinholeCamera, se3.SphereTarget, np.nda
 def report(camera, target, goal, comparison: Comparison) -> str:
     """Markdown: the problem, the laws, the loop's settings and the table."""
     limit = comparison.limits["first-order"] if comparison.limits else float("nan")
+    how = (f"{TIME_LIMIT_FACTOR:g} times the fastest law's nominal median" if comparison.limits
+           and comparison.limits.get("from pilot") else "given")
     return "\n".join([
         f"# navservo compare-se3 (seed {comparison.seed})", "", f"{provenance()}.", "",
         f"Problem: {camera}, {target}, goal position {tuple(np.round(goal[:3, 3], 6).tolist())}, rotation "
@@ -471,10 +479,11 @@ def report(camera, target, goal, comparison: Comparison) -> str:
         "pbvs (the pose from the image); every law's goal the image the true camera showed at the goal. No filter "
         "yet: no -ekf rows.", "",
         f"Success: pose error <= {TOL:g} (rotation in radians, translation in sphere radii; 10 sigma under noise), "
-        f"sampled runs held there {SETTLE:g} s; time limit {limit:.4g} s ({TIME_LIMIT_FACTOR:g} times the fastest "
-        f"law's nominal median). Continuous columns: Dormand-Prince 5(4); sampled (30 Hz, delay, noise): the twist "
-        f"held a period, V checked at {SUBSTEPS} points of it. rotation 180: the goal's position turned "
+        f"sampled runs held there {SETTLE:g} s; time limit {limit:.4g} s ({how}). Continuous columns: "
+        "Dormand-Prince 5(4); sampled (30 Hz, delay, noise): the twist held a period, "
+        f"V checked at {SUBSTEPS} points of it. rotation 180: the goal's position turned "
         "150-180 degrees about the optical axis.", "",
+        f"Run time: {comparison.wall_seconds or float('nan'):.0f} s on {os.cpu_count()} cores.", "",
         comparison.to_markdown()])
 
 
