@@ -28,9 +28,7 @@ from navservo.results import provenance
 
 
 def _turn(axis, angle) -> np.ndarray:
-    k = np.asarray(axis, float) / np.linalg.norm(axis)
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+    return se3.rotation(angle * np.asarray(axis, float) / np.linalg.norm(axis))
 
 
 def _pose(R, p) -> np.ndarray:

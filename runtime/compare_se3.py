@@ -72,15 +72,6 @@ def _skew(w: np.ndarray) -> np.ndarray:
     return np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
 
 
-def _exp(w: np.ndarray) -> np.ndarray:
-    """The rotation exp([w]x)."""
-    angle = float(np.linalg.norm(w))
-    K = _skew(w)
-    if angle < 1e-8:
-        return np.eye(3) + K + K @ K / 2
-    return np.eye(3) + np.sin(angle) / angle * K + (1 - np.cos(angle)) / angle ** 2 * K @ K
-
-
 def _log(R: np.ndarray) -> np.ndarray:
     """theta u of a rotation (its axis times its angle)."""
     angle = float(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1)))
@@ -331,7 +322,7 @@ def turned_starts(ctrl: se3.SE3Controller, n: int, rng) -> np.ndarray:
     for _ in range(1000 * n):
         angle = rng.uniform(np.radians(150), np.pi) * rng.choice((-1, 1))
         H = ctrl.goal.copy()
-        H[:3, :3] = _exp(np.array([0.0, 0.0, angle])) @ ctrl.goal[:3, :3]
+        H[:3, :3] = se3.rotation(np.array([0.0, 0.0, angle])) @ ctrl.goal[:3, :3]
         if se3.visible(ctrl.camera, ctrl.target, H):
             out.append(H)
             if len(out) == n:
@@ -423,21 +414,12 @@ DEFAULT = {"camera": {"kind": "pinhole", "focal_length": 600.0, "half_angle": 0.
 def load_problem(path=None) -> tuple[se3.PinholeCamera, se3.SphereTarget, np.ndarray, dict]:
     """(camera, target, goal pose, options) of an SE(3) configuration (None: the default problem); every key
     checked, errors (config.ConfigError) naming it."""
-    from .config import ConfigError, read
+    from .config import ConfigError, check_types, read
 
     cfg = {k: dict(v) for k, v in DEFAULT.items()}
     given = {} if path is None else read(path)
+    check_types(given, SCHEMA)
     for section, table in given.items():
-        if section not in SCHEMA:
-            raise ConfigError(f"[{section}]: unknown section (known: {', '.join(SCHEMA)})")
-        if not isinstance(table, dict):
-            raise ConfigError(f"{section}: expected a table")
-        for key, value in table.items():
-            if key not in SCHEMA[section]:
-                raise ConfigError(f"{section}.{key}: unknown key (known: {', '.join(SCHEMA[section])})")
-            types, what = SCHEMA[section][key]
-            if isinstance(value, bool) or not isinstance(value, types):
-                raise ConfigError(f"{section}.{key}: expected {what}, got {value!r}")
         cfg.setdefault(section, {}).update(table)
     for section, kind in (("camera", "pinhole"), ("target", "sphere")):
         if cfg[section]["kind"] != kind:
@@ -453,7 +435,7 @@ def load_problem(path=None) -> tuple[se3.PinholeCamera, se3.SphereTarget, np.nda
     tgt = build("target", se3.SphereTarget, cfg["target"]["radius"], tuple(cfg["target"]["point"]),
                 tuple(cfg["target"]["tangent"]))
     goal = np.eye(4)
-    goal[:3, :3] = _exp(build("goal.rotation", _checks.vector, cfg["goal"]["rotation"], "rotation", 3))
+    goal[:3, :3] = se3.rotation(build("goal.rotation", _checks.vector, cfg["goal"]["rotation"], "rotation", 3))
     goal[:3, 3] = build("goal.position", _checks.vector, cfg["goal"]["position"], "position", 3)
     if not se3.visible(cam, tgt, goal):
         raise ConfigError("goal: outside the visible set V (the sphere wholly in view, its marked point facing "

@@ -98,16 +98,17 @@ class Run:
     sections: list = field(default_factory=list)  # the sections the file gave
 
 
-def _check_types(cfg: dict) -> None:
+def check_types(cfg: dict, schema: dict = SCHEMA) -> None:
+    """Every section and key of cfg known to schema (section -> key -> (types, what)), each value of its types."""
     for section, table in cfg.items():
-        if section not in SCHEMA:
-            raise ConfigError(f"[{section}]: unknown section (known: {', '.join(SCHEMA)})")
+        if section not in schema:
+            raise ConfigError(f"[{section}]: unknown section (known: {', '.join(schema)})")
         if not isinstance(table, dict):
             raise ConfigError(f"{section}: expected a table")
         for key, value in table.items():
-            if key not in SCHEMA[section]:
-                raise ConfigError(f"{section}.{key}: unknown key (known: {', '.join(SCHEMA[section])})")
-            types, what = SCHEMA[section][key]
+            if key not in schema[section]:
+                raise ConfigError(f"{section}.{key}: unknown key (known: {', '.join(schema[section])})")
+            types, what = schema[section][key]
             if isinstance(value, bool) or not isinstance(value, types):
                 raise ConfigError(f"{section}.{key}: expected {what}, got {value!r}")
 
@@ -147,7 +148,7 @@ def load(path) -> Run:
 
 
 def from_dict(cfg: dict) -> Run:
-    _check_types(cfg)
+    check_types(cfg)
     cam = _camera(cfg.get("camera", {}))
     body, goal, ctl = cfg.get("body", {}), cfg.get("goal", {}), dict(cfg.get("controller", {}))
     try:

@@ -82,6 +82,16 @@ class SphereTarget:
         object.__setattr__(self, "tangent", tuple(t.tolist()))
 
 
+def rotation(w) -> np.ndarray:
+    """The rotation exp([w]x) of an axis times its angle w (radians), (3, 3) (Rodrigues' formula)."""
+    w = _checks.vector(w, "w", 3)
+    angle = float(np.linalg.norm(w))
+    K = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+    if angle < 1e-8:
+        return np.eye(3) + K + K @ K / 2
+    return np.eye(3) + np.sin(angle) / angle * K + (1 - np.cos(angle)) / angle ** 2 * K @ K
+
+
 def target_vector(camera: PinholeCamera, target: SphereTarget) -> np.ndarray:
     """The generated functions' ``target`` input: (f, alpha, rho, point, tangent)."""
     if not isinstance(camera, PinholeCamera):

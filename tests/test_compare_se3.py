@@ -54,7 +54,7 @@ def test_l_is_the_features_rate_under_a_twist():
     step = 1e-7
 
     def features(s):
-        R = compare_se3._exp(s * twist[3:]) @ H[:3, :3]
+        R = se3.rotation(s * twist[3:]) @ H[:3, :3]
         return compare_se3._INTERACTION(np.r_[R.ravel(), H[:3, 3] + s * twist[:3]][None], tv)[0][0]
 
     np.testing.assert_allclose(L.reshape(6, 6) @ twist, (features(step) - features(-step)) / (2 * step),
