@@ -273,6 +273,8 @@ def run_sampled(loop: Loop, H0: np.ndarray, seed: int, tol: float = TOL) -> np.n
     """One sampled run: a frame each period (delayed, noisy), its twist held one period exactly (nf's and
     nf-paper's certified on the model first, as navservo's image servo certifies its held commands)."""
     pert = loop.perturbation
+    if pert.rate is None:
+        raise ValueError("run_sampled: the perturbation has no camera rate (a continuous column)")
     period, rng = 1.0 / pert.rate, np.random.default_rng(seed)
     R, p = H0[:3, :3].copy(), H0[:3, 3].copy()
     frames = [_sense(loop, R, p, pert.noise, rng)] * (pert.delay + 1)
@@ -406,9 +408,10 @@ SCHEMA = {
     "compare": {"time_limit": ((int, float), "seconds of each run (default: 50 times the fastest nominal median)")},
 }
 #: The default problem: a wide camera, the sphere 1 m ahead, its marked point facing the camera.
-DEFAULT = {"camera": {"kind": "pinhole", "focal_length": 600.0, "half_angle": 0.5},
-           "target": {"kind": "sphere", "radius": 0.1, "point": [0.0, 0.6, -0.8], "tangent": [1.0, 0.0, 0.0]},
-           "goal": {"position": [0.05, 0.02, 1.0], "rotation": [0.0, 0.2, 0.0]}}
+DEFAULT: dict[str, dict] = {"camera": {"kind": "pinhole", "focal_length": 600.0, "half_angle": 0.5},
+                            "target": {"kind": "sphere", "radius": 0.1, "point": [0.0, 0.6, -0.8],
+                                       "tangent": [1.0, 0.0, 0.0]},
+                            "goal": {"position": [0.05, 0.02, 1.0], "rotation": [0.0, 0.2, 0.0]}}
 
 
 def load_problem(path=None) -> tuple[se3.PinholeCamera, se3.SphereTarget, np.ndarray, dict]:
