@@ -100,7 +100,9 @@ class Loop:
     def model(self) -> se3.SE3Controller:
         """The law's model: the camera and target as it believes them, its goal read from the taught image."""
         p = self.perturbation
-        camera = dataclasses.replace(self.camera, focal_length=self.camera.focal_length * p.focal)
+        # a wrong focal length on the same sensor: the model's view is the image's same disc, in its own angle
+        camera = se3.PinholeCamera(self.camera.focal_length * p.focal,
+                                   float(np.arctan(np.tan(self.camera.half_angle) / p.focal)))
         target = dataclasses.replace(self.target, radius=self.target.radius * p.radius)
         goal = se3.pose_from_image(camera, target, self.taught)
         return se3.SE3Controller(camera, target, goal, gain=se3.GAIN if self.law == "nf" else 1.0)
@@ -112,7 +114,8 @@ class Loop:
 
     @functools.cached_property
     def taught(self) -> np.ndarray:
-        return se3.sense(self.camera, self.target, self.goal)
+        """The image the true camera showed at the goal, as the model reads it."""
+        return _as_the_model_reads(self, se3.sense(self.camera, self.target, self.goal))
 
     @functools.cached_property
     def _features_goal(self) -> tuple[np.ndarray, np.ndarray]:
@@ -122,37 +125,44 @@ class Loop:
         _, L = _INTERACTION(_row(m.goal), m._target)
         return fstar, L.reshape(6, 6)
 
-    def twist(self, zeta: np.ndarray) -> np.ndarray | None:
-        """The law's twist from the image zeta (None where its model cannot read a pose from it, or its
-        matrix is singular)."""
+    def read(self, zeta: np.ndarray) -> np.ndarray | None:
+        """The pose the law's model reads from the image zeta (None where it reads none)."""
         m = self.model
         if not np.isfinite(zeta).all():
             return None
         mu = se3._MODEL_FROM_IMAGE(zeta[None], m._target)[0]
-        if not np.isfinite(mu).all():
-            return None
         H = se3._pose_of(mu, m._target)[0]
-        if not np.isfinite(H).all():
-            return None
-        row = _row(H)
+        return H if np.isfinite(H).all() else None
+
+    def command(self, H: np.ndarray, zeta: np.ndarray) -> np.ndarray | None:
+        """The law's twist at the model's pose H and the image zeta (IBVS's features; None where its matrix is
+        singular or the law is not defined)."""
+        m = self.model
         if self.law == "pbvs":
-            R, p = H[:3, :3], H[:3, 3]
-            return -np.r_[p - m.goal[:3, 3], _log(R @ m.goal[:3, :3].T)]
+            return -np.r_[H[:3, 3] - m.goal[:3, 3], _log(H[:3, :3] @ m.goal[:3, :3].T)]
+        row = _row(H)
         if self.law in ("nf", "nf-paper"):
-            phi, omp, grad, u = se3._LAW(row, m._target, m._goal_input)
+            _, omp, grad, u = se3._LAW(row, m._target, m._goal_input)
             if not np.isfinite(u).all():
                 return None
             return u[0] if self.law == "nf" else -grad[0] / omp[0, 0]
         fstar, Lstar = self._features_goal
-        (_, L) = _INTERACTION(row, m._target)
+        _, L = _INTERACTION(row, m._target)
         L = {"ibvs-current": L.reshape(6, 6), "ibvs-desired": Lstar, "ibvs-mean": (L.reshape(6, 6) + Lstar) / 2}[
             self.law]
         e = _features(zeta) - fstar
         e[5] = (e[5] + np.pi) % (2 * np.pi) - np.pi
+        if not np.isfinite(L).all():
+            return None
         try:
             return -np.linalg.solve(L, e)
         except np.linalg.LinAlgError:
             return None
+
+    def twist(self, zeta: np.ndarray) -> np.ndarray | None:
+        """The law's twist from the image zeta, at the pose its model reads from it."""
+        H = self.read(zeta)
+        return None if H is None else self.command(H, zeta)
 
 
 def _row(H: np.ndarray) -> np.ndarray:
@@ -165,8 +175,27 @@ def _features(zeta: np.ndarray) -> np.ndarray:
     return np.r_[zeta[:5], np.arctan2(zeta[6], zeta[5])]
 
 
+def _as_the_model_reads(loop: Loop, zeta: np.ndarray) -> np.ndarray:
+    """zeta as a model of the camera with a wrong focal length computes it from the same pixels: the sphere's
+    outline reaches radii f tan(theta -+ beta) along the centre's image direction, which the model reads as the
+    angles atan(r / f_m); the marked point and the tangent are pixels already."""
+    factor = loop.perturbation.focal
+    if factor == 1.0 or not np.isfinite(zeta).all():
+        return zeta
+    f, fm = loop.camera.focal_length, loop.camera.focal_length * factor
+    radial = float(np.hypot(zeta[0], zeta[1]))
+    theta, beta = np.arctan(radial / f), zeta[2]
+    near, far = np.arctan(f * np.tan(theta - beta) / fm), np.arctan(f * np.tan(theta + beta) / fm)
+    theta_m, beta_m = (near + far) / 2, (far - near) / 2
+    out = zeta.copy()
+    out[:2] = zeta[:2] / radial * fm * np.tan(theta_m) if radial > 0 else 0.0
+    out[2] = beta_m
+    return out
+
+
 def _sense(loop: Loop, R: np.ndarray, p: np.ndarray, noise: float, rng) -> np.ndarray:
-    """What the true camera shows at (R, p), with the perturbation's noise (normalized units: s and m / f)."""
+    """What the true camera shows at (R, p), with the perturbation's noise (normalized units: s and m / f), as
+    the law's model reads it (``_as_the_model_reads``)."""
     zeta = se3._IMAGE(np.r_[R.ravel(), p][None], loop.truth)[0][0]
     if noise > 0:
         f = loop.camera.focal_length
@@ -175,7 +204,7 @@ def _sense(loop: Loop, R: np.ndarray, p: np.ndarray, noise: float, rng) -> np.nd
         zeta[2] += noise * rng.normal()
         angle = np.arctan2(zeta[6], zeta[5]) + noise * rng.normal()
         zeta[5:] = np.cos(angle), np.sin(angle)
-    return zeta
+    return _as_the_model_reads(loop, zeta)
 
 
 def _in_view(loop: Loop, R, p) -> bool:
@@ -252,12 +281,10 @@ def _held(R: np.ndarray, p: np.ndarray, u: np.ndarray, taus: np.ndarray) -> np.n
     return np.concatenate([(rot @ R).reshape(-1, 9), p + taus[:, None] * u[:3]], axis=1)
 
 
-def _certified(loop: Loop, zeta: np.ndarray, u: np.ndarray, period: float) -> np.ndarray:
-    """The navigation-function laws' hold certificate: u halved (up to 30 times) until the pose the model reads
-    from the image, moved by u held the period, stays in V at every substep without phi rising at its end."""
+def _certified(loop: Loop, H: np.ndarray, u: np.ndarray, period: float) -> np.ndarray:
+    """The navigation-function laws' hold certificate: u halved (up to 30 times) until the model's pose H, moved
+    by u held the period, stays in V at every substep without phi rising at its end."""
     m = loop.model
-    mu = se3._MODEL_FROM_IMAGE(zeta[None], m._target)[0]
-    H = se3._pose_of(mu, m._target)[0]
     phi0 = se3._LAW(_row(H), m._target, m._goal_input)[0][0, 0]
     taus = period * np.arange(1, SUBSTEPS + 1) / SUBSTEPS
     for _ in range(30):
@@ -270,8 +297,9 @@ def _certified(loop: Loop, zeta: np.ndarray, u: np.ndarray, period: float) -> np
 
 
 def run_sampled(loop: Loop, H0: np.ndarray, seed: int, tol: float = TOL) -> np.ndarray:
-    """One sampled run: a frame each period (delayed, noisy), its twist held one period exactly (nf's and
-    nf-paper's certified on the model first, as navservo's image servo certifies its held commands)."""
+    """One sampled run: a frame each period (delayed, noisy), its twist held one period exactly.  The pose the model
+    reads from a delayed frame is brought to the present along the twists held since (known input); nf's and
+    nf-paper's twist is certified on the model first, as navservo's image servo certifies its held commands."""
     pert = loop.perturbation
     if pert.rate is None:
         raise ValueError("run_sampled: the perturbation has no camera rate (a continuous column)")
@@ -281,7 +309,7 @@ def run_sampled(loop: Loop, H0: np.ndarray, seed: int, tol: float = TOL) -> np.n
     t, steps, path, within = 0.0, 0, 0.0, 0
     need = max(1, int(round(SETTLE / period)))
     taus = period * np.arange(1, SUBSTEPS + 1) / SUBSTEPS
-    u = np.zeros(6)
+    u, commands = np.zeros(6), [np.zeros(6)] * pert.delay     # the twists held since the frame in use
     while True:
         error = _error(loop, R, p)
         if error <= tol:
@@ -292,10 +320,14 @@ def run_sampled(loop: Loop, H0: np.ndarray, seed: int, tol: float = TOL) -> np.n
             within = 0
         if t >= loop.t_max:
             return _result("time limit", t, error, path, steps)
-        twist = loop.twist(frames[0])
+        H = loop.read(frames[0])
+        for held in commands[len(commands) - pert.delay:] if H is not None and pert.delay else ():
+            H = se3.homogeneous(_held(H[:3, :3], H[:3, 3], held, np.array([period])))[0]   # to the present
+        twist = None if H is None else loop.command(H, frames[0])
         if twist is not None and loop.law in ("nf", "nf-paper"):
-            twist = _certified(loop, frames[0], twist, period)
+            twist = _certified(loop, H, twist, period)
         u = u if twist is None else twist               # a frame the law cannot read: hold the last command
+        commands = (commands + [u])[len(commands) + 1 - pert.delay:] if pert.delay else commands
         rows = _held(R, p, u, taus)
         inside = se3._IMAGE(rows, loop.truth)[1][:, 0] > 0.5
         if not inside.all():

@@ -75,6 +75,29 @@ def test_a_small_comparison_has_compare_s_columns_and_nf_converges_everywhere(tm
     assert "| nf | first-order | rotation 180 | 3 | 100.0 |" in md.read_text()
 
 
+def test_a_wrong_focal_length_keeps_the_sensor_s_image_disc():
+    """The model of a camera whose focal length is off sees the same image disc in pixels and reads the sphere's
+    outline from the same pixels: with a focal length 10 % long it reads every image the true camera shows."""
+    for pert in ("focal +10%", "focal -10%"):
+        cam = _loop("nf", pert).model.camera
+        assert cam.focal_length * np.tan(cam.half_angle) == pytest.approx(CAMERA.focal_length *
+                                                                           np.tan(CAMERA.half_angle))
+    loop = _loop("nf", "focal +10%")
+    ctrl = nv.SE3Controller(CAMERA, TARGET, GOAL)
+    for H in se3.random_starts(ctrl, 200, np.random.default_rng(7)):
+        assert loop.read(compare_se3._sense(loop, H[:3, :3], H[:3, 3], 0.0, None)) is not None
+
+
+def test_a_delayed_frame_is_brought_to_the_present_along_the_held_twists():
+    """With a frame of delay, nf's runs stay in view (the pose read from the old frame, moved by the twist held
+    since, is where the body is)."""
+    ctrl = nv.SE3Controller(CAMERA, TARGET, GOAL)
+    loop = _loop("nf", "delay 1")
+    for i, H in enumerate(se3.random_starts(ctrl, 6, np.random.default_rng(8))):
+        res = compare_se3.run_sampled(loop, H, i)
+        assert compare.REASONS[int(res[0])] == "converged"
+
+
 def test_the_sampled_navigation_function_is_certified_on_its_model():
     """Held a period at 30 Hz, a barrier's twist near the rim of the view overshoots it; certified it does not."""
     loop = _loop("nf", "30 Hz")
@@ -82,7 +105,7 @@ def test_the_sampled_navigation_function_is_certified_on_its_model():
     H = _pose(4)
     zeta = nv.sense(CAMERA, TARGET, H)
     u = loop.twist(zeta)
-    held = compare_se3._certified(loop, zeta, u, 1 / 30)
+    held = compare_se3._certified(loop, loop.read(zeta), u, 1 / 30)
     assert np.allclose(held / u, (held / u)[0])                 # the same direction, shortened or not
     rows = compare_se3._held(H[:3, :3], H[:3, 3], held, np.linspace(0, 1 / 30, 11)[1:])
     assert se3.visible(CAMERA, TARGET, se3.homogeneous(rows)).all()
