@@ -248,6 +248,9 @@ class SE3Controller:
         return _LAW(P, self._target, self._goal_input), single
 
     def _one(self, value: np.ndarray, single: bool):
+        """One pose's value, which must be finite (outside V the law is NaN: a batch keeps NaN rows)."""
+        if single and not np.all(np.isfinite(value[0])):
+            raise _checks.ParameterError("H", "outside the visible set V (or beyond double precision's range)")
         return value[0] if single else value
 
     def visible(self, H):

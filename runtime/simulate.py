@@ -149,8 +149,8 @@ def monte_carlo(controller: Servo, n: int, *, seed=0, box=None, plant="first-ord
 
     Parameters
     ----------
-    controller : EdgeController or HybridController
-        The servo.
+    controller : EdgeController, HybridController or SE3Controller
+        The servo (an SE3Controller: ``navservo.se3.monte_carlo``, first order, returning an ``SE3MonteCarlo``).
     n : int
         How many runs.
     seed : int
@@ -177,6 +177,9 @@ def monte_carlo(controller: Servo, n: int, *, seed=0, box=None, plant="first-ord
     MonteCarlo
         Every run's start, end reason, time and error; ``summary()`` prints them.
     """
+    if isinstance(controller, se3.SE3Controller):
+        _first_order_only(plant=None if plant == "first-order" else plant, box=box)
+        return se3.monte_carlo(controller, n, seed=seed, progress=progress, **options)
     require_servo(controller)
     n = _checks.whole(n, "n", 1)
     workers = _checks.whole(workers, "workers", 1)

@@ -204,7 +204,10 @@ def test_the_controller_s_phi_is_zero_at_the_goal_and_one_at_the_boundary():
     edge = [pose(np.eye(3), (lo * (1 - eps), 0.0, 1.0)) for eps in (1e-2, 1e-5, 1e-8)]
     omp = ctrl.one_minus_phi(np.array(edge))
     assert (np.diff(omp) < 0).all() and 0 < omp[-1] < 1e-6
-    assert np.isnan(ctrl.phi(pose(np.eye(3), (0.0, 0.0, -1.0))))
+    behind = pose(np.eye(3), (0.0, 0.0, -1.0))
+    with pytest.raises(nv.ParameterError, match="outside the visible set V"):
+        ctrl.phi(behind)
+    assert np.isnan(ctrl.phi(np.stack([GOAL, behind]))[1])
 
 
 def test_phi_never_rises_and_the_runs_converge_from_random_starts():
