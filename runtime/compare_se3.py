@@ -321,13 +321,15 @@ def run_sampled(loop: Loop, H0: np.ndarray, seed: int, tol: float = TOL) -> np.n
         if t >= loop.t_max:
             return _result("time limit", t, error, path, steps)
         H = loop.read(frames[0])
-        for held in commands[len(commands) - pert.delay:] if H is not None and pert.delay else ():
-            H = se3.homogeneous(_held(H[:3, :3], H[:3, 3], held, np.array([period])))[0]   # to the present
-        twist = None if H is None else loop.command(H, frames[0])
-        if twist is not None and loop.law in ("nf", "nf-paper"):
-            twist = _certified(loop, H, twist, period)
+        twist = None
+        if H is not None:
+            for held in commands:                      # the twists held since that frame: to the present
+                H = se3.homogeneous(_held(H[:3, :3], H[:3, 3], held, np.array([period])))[0]
+            twist = loop.command(H, frames[0])
+            if twist is not None and loop.law in ("nf", "nf-paper"):
+                twist = _certified(loop, H, twist, period)
         u = u if twist is None else twist               # a frame the law cannot read: hold the last command
-        commands = (commands + [u])[len(commands) + 1 - pert.delay:] if pert.delay else commands
+        commands = (commands + [u])[1:] if pert.delay else commands
         rows = _held(R, p, u, taus)
         inside = se3._IMAGE(rows, loop.truth)[1][:, 0] > 0.5
         if not inside.all():

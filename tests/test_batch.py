@@ -72,6 +72,9 @@ def _shared(ctrl, name: str) -> list[np.ndarray]:
     mount, held = np.array([0.3, 0.05, -0.1]), np.array([0.7, -0.8, 0.25])      # a mount; (v, omega, tau)
     by_name = {"geometry": c.geometry, "goal": c.goal_input, "mount": mount, "held": np.concatenate([mount, held]),
                "mount_goal": np.concatenate([mount, c.goal]), "target": nv.se3.target_vector(SE3_CAMERA, SE3_TARGET)}
+    if name.startswith("navservo_se3_"):                     # the SE(3) law's goal: mu* and the gain
+        goal = nv.se3.homogeneous(_se3_poses(1, np.random.default_rng(0)))[0]
+        by_name["goal"] = nv.SE3Controller(SE3_CAMERA, SE3_TARGET, goal)._goal_input
     return [by_name[a["name"]] for a in _compiled.SIGNATURES[name]["inputs"][1:]]
 
 
