@@ -186,7 +186,7 @@ def model_from_image(camera: PinholeCamera, target: SphereTarget, zeta) -> np.nd
 
 
 def pose_from_model(camera: PinholeCamera, target: SphereTarget, mu) -> np.ndarray:
-    """The pose H, (4, 4) or (N, 4, 4), with model coordinates mu (|a| < 1, 0 < h < 1, |b| < 1, c != 0; c is
+    """The pose H, (4, 4) or (N, 4, 4), with model coordinates mu (``|a| < 1``, 0 < h < 1, ``|b| < 1``, c != 0; c is
     taken as a direction).  Outside the model space: ValueError for a single mu, NaN in a batch."""
     M, single = _checks.rows(mu, "mu", 7)
     H = _pose_of(M, target_vector(camera, target))
@@ -213,7 +213,7 @@ def pose_from_image(camera: PinholeCamera, target: SphereTarget, zeta) -> np.nda
 
 # ---- the navigation-function servo -----------------------------------------------------------------------
 _LAW = Compiled("navservo_se3_law")
-#: The default gain: phi's potential V is |mu - mu*|^2 near the goal, so mu' = -2 gain (mu - mu*): rate 1.
+#: The default gain: phi's potential V is ``|mu - mu*|^2`` near the goal, so mu' = -2 gain (mu - mu*): rate 1.
 GAIN = 0.5
 
 
@@ -224,7 +224,7 @@ class SE3Controller:
     1 on the boundary of V, its minimum at the goal, and one other critical point, a saddle (the tangent turned
     by 180 degrees about the marked point's normal).  The first-order law commands the target's twist
     u = (v, w) in the camera frame (p' = v, R' = [w]x R) under which the model coordinates follow
-    mu' = -gain P grad_mu phi / (1 - phi): phi' = -gain |P grad_mu phi|^2 / (1 - phi) <= 0, so the target
+    mu' = -gain P grad_mu phi / (1 - phi): ``phi' = -gain |P grad_mu phi|^2 / (1 - phi) <= 0``, so the target
     never leaves the view, and every start but those with the tangent exactly turned (a set of measure zero)
     converges.
     """
