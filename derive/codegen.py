@@ -156,6 +156,7 @@ def se3_specs() -> list[Spec]:
     pose = ("pose", list(S.POSE))
     in_view = S.visible()
     steps, phi, omp, grad, u = S.law()
+    steps2, phi2, energy, tau = S.second_order_law()
     return [
         Spec("navservo_se3_image", [pose, target],
              [("zeta", S.image()), ("visible", [sp.Piecewise((1, in_view), (0, True))])],
@@ -182,6 +183,13 @@ def se3_specs() -> list[Spec]:
              "phi = V / (1 + V) on the model space pulled back to the pose, 1 - phi, its gradient in the twist "
              "(J^T grad_mu phi) and the first-order law's twist u = K(mu) mu', mu' = -gain P grad_mu phi / (1 - phi) "
              "(goal: mu* and the gain); NaN outside V", valid=in_view, steps=tuple(steps)),
+        Spec("navservo_se3_second_order", [("state", [*S.POSE, *S.TWIST]), target, ("goal", list(S.GOAL2))],
+             [("phi", [phi2]), ("energy", [energy]), ("tau", tau)],
+             "the second-order law at the state (pose H: R row-major, p; its twist (v, w)) of the plant "
+             "(v, w)' = tau: phi, the energy "
+             "|mu'|^2 / 2 + gain log(1 + V) (mu' = J (v, w)) and tau = (p'', w') under which "
+             "mu'' = P (-gain grad_mu log(1 + V) - damping mu'), so that the energy's rate is -damping |mu'|^2 "
+             "(goal: mu*, the gain and the damping); NaN outside V", valid=in_view, steps=tuple(steps2)),
     ]
 
 

@@ -27,6 +27,7 @@ with k = u x w: smooth wherever u . w > -1, so on all of V (d_z > 0 and -d . n >
 from __future__ import annotations
 
 import sympy as sp
+from sympy.codegen.cfunctions import log1p
 
 #: The pose input: R row-major, then p.
 POSE = sp.symbols("r11 r12 r13 r21 r22 r23 r31 r32 r33 px py pz", real=True)
@@ -275,3 +276,73 @@ def interaction(values=POSE, f=F, rho=RHO, n0=N0, t0=T0) -> sp.Matrix:
     """L = d features / d(v, w) (6 x 6) for the target's twist in the camera frame (p' = v, R' = [w]x R)."""
     rate = sp.Matrix(generators(values)).jacobian(TWIST)
     return sp.Matrix(features(values, f, rho, n0, t0)).jacobian(list(values)) * rate
+
+
+# ---- the second-order law ------------------------------------------------------------------------------------
+#: The model velocity mu' and acceleration mu'' (named steps of the second-order law), and its damping.
+MU_RATE = sp.symbols("a_x_rate a_y_rate h_rate b_x_rate b_y_rate c_x_rate c_y_rate", real=True)
+MU_ACCELERATION = sp.symbols("a_x_acc a_y_acc h_acc b_x_acc b_y_acc c_x_acc c_y_acc", real=True)
+DAMPING = sp.Symbol("damping", positive=True)
+GOAL2 = (*MU_STAR, GAIN, DAMPING)
+
+
+def second_derivatives(outputs, variables, rates, accelerations, prefix: str):
+    """Forward differentiation to second order along the curve x(e) = x + e x' + e^2 / 2 x'': the chain rule
+    applied step by step to the common-subexpression graph of ``outputs``, so that its size grows with the
+    graph and not with the expression tree (differentiating pose_from_model twice as a tree is 10^7 operations).
+
+    Returns (steps, values, firsts, seconds): the named steps (symbol, rhs) in order, and for each output its
+    value, d/de and d^2/de^2 at e = 0."""
+    replacements, reduced = sp.cse(list(outputs), symbols=sp.numbered_symbols(prefix, real=True), order="none")
+    first = dict(zip(variables, rates, strict=True))
+    second = dict(zip(variables, accelerations, strict=True))
+    steps = []
+
+    def rates_of(e):
+        free = [s for s in e.free_symbols if s in first]
+        d1 = sp.Add(*[sp.diff(e, s) * first[s] for s in free])
+        d2 = sp.Add(*[sp.diff(e, s) * second[s] for s in free],
+                    *[sp.diff(e, s, r) * first[s] * first[r] for s in free for r in free])
+        return d1, d2
+
+    for sym, rhs in replacements:
+        d1, d2 = rates_of(rhs)
+        s1, s2 = sp.Symbol(f"{sym.name}_d", real=True), sp.Symbol(f"{sym.name}_dd", real=True)
+        steps += [(sym, rhs), (s1, d1), (s2, d2)]
+        first[sym], second[sym] = s1, s2
+    derivs = [rates_of(e) for e in reduced]
+    return steps, reduced, [d for d, _ in derivs], [d for _, d in derivs]
+
+
+def model_rate_descent(mu=MU, rate=MU_RATE, goal=MU_STAR, gain=GAIN, damping=DAMPING) -> list[sp.Expr]:
+    """mu'' = P (-gain grad_mu log(1 + V) - damping mu'): the damped mechanical system on the barrier in the model
+    coordinates, P projecting c's part onto the circle's tangent (the circle's own curvature is pose_from_model's,
+    which reads c as a direction)."""
+    V = potential(mu, goal)
+    g = [gain * sp.diff(V, m) / (1 + V) + damping * r for m, r in zip(mu, rate, strict=True)]
+    cx, cy = mu[5:]
+    along = -cy * g[5] + cx * g[6]
+    return [-gi for gi in g[:5]] + [cy * along, -cx * along]
+
+
+def second_order_law(values=POSE, twist=TWIST, alpha=ALPHA, rho=RHO, n0=N0, t0=T0, goal=MU_STAR, gain=GAIN,
+                     damping=DAMPING):
+    """(steps, phi, energy, tau) at the pose and twist (v, w) of the second-order plant (v, w)' = tau.
+
+    The law makes the model coordinates follow ``model_rate_descent``: tau = (p'', w') along the pose of the model
+    curve with mu' = J (v, w) and that mu'', i.e. K(mu) mu'' + K'(mu) mu'.  Its energy E = |mu'|^2 / 2 + gain log(1 + V)
+    has E' = -damping |mu'|^2 <= 0 (mu' is tangent to the model space), so log(1 + V) <= E(0) / gain: every start with
+    a finite energy stays in V, phi <= 1 - exp(-E(0) / gain)."""
+    mu = model(values, alpha, rho, n0, t0)
+    J = model_jacobian(values, alpha, rho, n0, t0)
+    rate = J * sp.Matrix(twist)
+    steps = list(zip(MU, mu, strict=True)) + list(zip(MU_RATE, rate, strict=True))
+    steps += list(zip(MU_ACCELERATION, model_rate_descent(MU, MU_RATE, goal, gain, damping), strict=True))
+    chain, H, H1, H2 = second_derivatives(pose_from_model(MU, alpha, rho, n0, t0), MU, MU_RATE, MU_ACCELERATION,
+                                          "_pm")
+    steps += chain
+    R, R1, R2 = (sp.Matrix(3, 3, list(M[:9])) for M in (H, H1, H2))
+    W = R2 * R.T + R1 * R1.T                                     # d/dt (R' R^T) = [w']x
+    V = potential(MU, goal)
+    energy = sum(r ** 2 for r in MU_RATE) / 2 + gain * log1p(V)
+    return steps, V / (1 + V), energy, [*H2[9:], W[2, 1], W[0, 2], W[1, 0]]

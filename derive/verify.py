@@ -660,6 +660,113 @@ def claim_se3_law(points: int, seed: int) -> tuple[bool, str]:
                 f"(relative, times the boundary margin), phi' = grad . u > 0 at {rose}")
 
 
+def _on_se3(pose: np.ndarray) -> list:
+    """The double pose (R row-major, p) with R made orthonormal at 40 digits (two Newton steps
+    R <- R (3 I - R^T R) / 2 from double's 1e-16)."""
+    with mpmath.workdps(40):
+        R = mpmath.matrix([[_mp(pose[3 * r + c]) for c in range(3)] for r in range(3)])
+        for _ in range(2):
+            R = R * (3 * mpmath.eye(3) - R.T * R) / 2
+        return [R[r, c] for r in range(3) for c in range(3)] + [_mp(x) for x in pose[9:]]
+
+
+def _orthonormal_geometry(geo: np.ndarray) -> list:
+    """The double camera and target with the point and tangent made unit and orthogonal at 40 digits."""
+    with mpmath.workdps(40):
+        n = mpmath.matrix([_mp(x) for x in geo[3:6]])
+        n /= mpmath.norm(n)
+        t = mpmath.matrix([_mp(x) for x in geo[6:9]])
+        t -= (t.T * n)[0] * n
+        t /= mpmath.norm(t)
+        return [_mp(x) for x in geo[:3]] + list(n) + list(t)
+
+
+def _model_motion40(mu_of, pose, twist: np.ndarray, tau, geo: list) -> tuple[list, list, list]:
+    """(mu', mu'', mu) along the plant's motion p'' = tau_v, w' = tau_w from (pose, twist), by central differences
+    at 60 digits (the pose to second order in the step, its third-order terms odd and cancelling; the step's
+    square 1e-40)."""
+    with mpmath.workdps(60):
+        step = mpmath.mpf(10) ** -20
+        R0 = mpmath.matrix([[_mp(pose[3 * r + c]) for c in range(3)] for r in range(3)])
+        ends = []
+        for s in (step, -step, 0):
+            w = [s * _mp(twist[3 + k]) + s * s / 2 * _mp(tau[3 + k]) for k in range(3)]
+            K = mpmath.matrix([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+            R = (mpmath.eye(3) + K + K * K / 2 + K * K * K / 6) * R0
+            p = [_mp(pose[9 + k]) + s * _mp(twist[k]) + s * s / 2 * _mp(tau[k]) for k in range(3)]
+            ends.append(mu_of([R[r, c] for r in range(3) for c in range(3)] + p, geo))
+        return [(a - b) / (2 * step) for a, b, _ in zip(*ends, strict=True)], [
+            (a + b - 2 * c) / step ** 2 for a, b, c in zip(*ends, strict=True)], ends[2]
+
+
+def claim_se3_energy(points: int, seed: int) -> tuple[bool, str]:
+    """The SE(3) second-order law: symbolically, its model acceleration mu'' = P (-gain grad U - K_d mu'), U =
+    log(1 + V), on the model space (c on the unit circle, so mu' has c' = lambda (-c_y, c_x) and mu'' adds the
+    circle's -lambda^2 c) makes E = |mu'|^2 / 2 + gain U fall at -K_d |mu'|^2.  Then, on random problems and
+    states: the derivation's tau at 40 digits, fed to the plant (v, w)' = tau, moves the model coordinates with
+    that mu'' (its tangent part, by 60-digit central differences), and the generated tau and energy agree with
+    their 40-digit values.  Near the boundary (h = 1: the sphere filling the view) mu depends on the pose at
+    1 / margin, so tau's rounding in double moves mu'' by up to 1 / margin^2 of it: the generated tau is compared
+    in the twist, times the margin."""
+    mu, g = sp.Matrix(S3.MU), sp.Matrix(sp.symbols("g0:7", real=True))
+    lam, gain, kd, t = sp.Symbol("lambda", real=True), S3.GAIN, S3.DAMPING, sp.Symbol("t", real=True)
+    rate = sp.Matrix([*S3.MU_RATE[:5], -lam * mu[6], lam * mu[5]])                    # tangent: c . c' = 0
+    along = -mu[6] * (gain * g[5] + kd * rate[5]) + mu[5] * (gain * g[6] + kd * rate[6])
+    accel = sp.Matrix([-(gain * g[i] + kd * rate[i]) for i in range(5)] + [mu[6] * along, -mu[5] * along])
+    circle = lam ** 2 * sp.Matrix([0] * 5 + [mu[5], mu[6]])                          # the circle's own curvature
+    on_circle = {mu[5]: (1 - t ** 2) / (1 + t ** 2), mu[6]: 2 * t / (1 + t ** 2)}
+    edot = rate.dot(accel - circle) + gain * g.dot(rate) + kd * rate.dot(rate)
+    identity = sp.cancel(edot.subs(on_circle)) == 0
+    # ... and the derivation's model acceleration is that one with g = grad log(1 + V)
+    U = sp.log(1 + S3.potential())
+    grad_u = {gi: sp.diff(U, m) for gi, m in zip(g, S3.MU, strict=True)}
+    identity = identity and all(sp.simplify(d - a.xreplace(grad_u)) == 0 for d, a in zip(
+        S3.model_rate_descent(S3.MU, list(rate)), accel, strict=True))
+    rng = np.random.default_rng(seed + 14)
+    law, model, pose_of = (Compiled(f"navservo_se3_{n}") for n in ("second_order", "model", "pose_from_model"))
+    mu_of = mp_lambdify([S3.POSE, S3.GEOMETRY], S3.model())
+    steps, _, energy_expr, tau_expr = S3.second_order_law()
+    exact = mp_program([*S3.POSE, *S3.TWIST, *S3.GEOMETRY, *S3.GOAL2], steps, [energy_expr, *tau_expr])
+    descent = mp_lambdify([S3.MU, S3.MU_RATE, S3.MU_STAR, [S3.GAIN, S3.DAMPING]], S3.model_rate_descent())
+    worst = dict.fromkeys(("accel", "tau", "energy"), 0.0)
+    n_geo, each = 8, max(2, points // 8)
+    for _ in range(n_geo):
+        geo = np.array(_se3_geometry(rng))
+        geo_mp = _orthonormal_geometry(geo)
+        _, goal = _se3_model_points(rng, 2)
+        gain_k, damping_k = float(10 ** rng.uniform(-1, 1)), float(10 ** rng.uniform(-1, 1))
+        margin, pts = _se3_model_points(rng, each)
+        (H,) = pose_of(pts, geo)
+        _, J = model(H, geo)
+        twists = rng.normal(size=(each, 6))
+        twists[:, :3] *= np.abs(H[:, 9:]).max(axis=1, keepdims=True)        # v in the target's distance
+        twists /= np.linalg.norm(np.einsum("nij,nj->ni", J.reshape(-1, 7, 6), twists), axis=1)[:, None]  # |mu'| = 1
+        goal_input = np.r_[goal[0], gain_k, damping_k]
+        _, energy, tau = law(np.hstack([H, twists]), geo, goal_input)
+        for i in range(each):
+            with mpmath.workdps(40):
+                pose = _on_se3(H[i])
+                out = exact(*pose, *map(_mp, twists[i]), *geo_mp, *map(_mp, goal_input))
+                rate, moved, at = _model_motion40(mu_of, pose, twists[i], out[1:], geo_mp)
+                want = descent(at, rate, list(map(_mp, goal[0])), [_mp(gain_k), _mp(damping_k)])
+                along = mpmath.matrix([-at[6], at[5]])
+                miss = [moved[k] - want[k] for k in range(5)] + [
+                    (along[0] * (moved[5] - want[5]) + along[1] * (moved[6] - want[6])) * along[j] for j in (0, 1)]
+                scale = max(abs(w) for w in want)
+                worst["accel"] = max(worst["accel"], float(max(abs(m) for m in miss) / scale))
+                tau40 = np.array([float(x) for x in out[1:]])
+                e40 = float(out[0])
+            worst["tau"] = max(worst["tau"], np.abs(tau[i] - tau40).max() / np.abs(tau40).max() * margin[i])
+            worst["energy"] = max(worst["energy"], abs(energy[i, 0] - e40) / abs(e40) * margin[i])
+    ok = bool(identity and worst["accel"] <= 1e-18 and worst["tau"] <= 1e-9 and worst["energy"] <= 1e-12)
+    return ok, (f"symbolic: dE/dt = -K_d |mu'|^2 for any grad U, gain and K_d, and the derivation's mu'' is that law's "
+                f"with U = log(1 + V) ({identity}); {n_geo} random cameras, "
+                f"targets, goals, gains and dampings, {each} states each (half near the boundary, |mu'| = 1): under "
+                f"the derivation's tau the plant moves mu'' = P (-gain grad log(1 + V) - K_d mu') to "
+                f"{worst['accel']:.1e} (relative, 40 digits); the generated tau agrees with 40 digits to "
+                f"{worst['tau']:.1e} and its energy to {worst['energy']:.1e} (relative, times the boundary margin)")
+
+
 def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, str]]]]:
     small = max(20, points // 50)
     return [
@@ -688,6 +795,9 @@ def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, s
         ("13. the SE(3) navigation function's only critical points are the goal (Hessian 2 I) and one saddle, and "
          "its first-order law moves the model coordinates down the barrier's gradient, so phi never increases",
          lambda: claim_se3_law(max(200, small), seed)),
+        ("14. the SE(3) second-order law moves the model coordinates as a damped mechanical system on the barrier, "
+         "so its energy |mu'|^2 / 2 + gain log(1 + V) never increases and no start of finite energy leaves V",
+         lambda: claim_se3_energy(max(200, small), seed)),
     ]
 
 

@@ -49,6 +49,7 @@ int navservo_se3_model_from_image_batch(casadi_int n, const casadi_real **arg, c
 int navservo_se3_pose_from_model_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_se3_interaction_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_se3_law_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_se3_second_order_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 
 #ifdef __cplusplus
 }

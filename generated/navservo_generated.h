@@ -737,6 +737,24 @@ int navservo_se3_law_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_i
 #define navservo_se3_law_SZ_RES 4
 #define navservo_se3_law_SZ_IW 0
 #define navservo_se3_law_SZ_W 0
+int navservo_se3_second_order(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_se3_second_order_checkout(void);
+void navservo_se3_second_order_release(int mem);
+void navservo_se3_second_order_incref(void);
+void navservo_se3_second_order_decref(void);
+casadi_int navservo_se3_second_order_n_in(void);
+casadi_int navservo_se3_second_order_n_out(void);
+casadi_real navservo_se3_second_order_default_in(casadi_int i);
+const char* navservo_se3_second_order_name_in(casadi_int i);
+const char* navservo_se3_second_order_name_out(casadi_int i);
+const casadi_int* navservo_se3_second_order_sparsity_in(casadi_int i);
+const casadi_int* navservo_se3_second_order_sparsity_out(casadi_int i);
+int navservo_se3_second_order_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_se3_second_order_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_se3_second_order_SZ_ARG 3
+#define navservo_se3_second_order_SZ_RES 3
+#define navservo_se3_second_order_SZ_IW 0
+#define navservo_se3_second_order_SZ_W 0
 void navservo_generated_casadi_version(int* major, int* minor, int* patch);
 int navservo_generated_casadi_int_size(void);
 int navservo_generated_casadi_real_size(void);

@@ -29,6 +29,8 @@ _POSE_FROM_MODEL = Compiled("navservo_se3_pose_from_model")
 
 #: How far from orthonormal a pose's rotation, and a target's point and tangent, may be.
 ORTHONORMAL_TOL = 1e-9
+#: The plants an SE3Controller drives: the twist commanded (first order), or its rate (second order).
+PLANTS = ("first-order", "second-order")
 
 
 @dataclass(frozen=True)
@@ -213,6 +215,7 @@ def pose_from_image(camera: PinholeCamera, target: SphereTarget, zeta) -> np.nda
 
 # ---- the navigation-function servo -----------------------------------------------------------------------
 _LAW = Compiled("navservo_se3_law")
+_SECOND_ORDER = Compiled("navservo_se3_second_order")
 #: The default gain: phi's potential V is ``|mu - mu*|^2`` near the goal, so mu' = -2 gain (mu - mu*): rate 1.
 GAIN = 0.5
 
@@ -226,7 +229,8 @@ class SE3Controller:
     u = (v, w) in the camera frame (p' = v, R' = [w]x R) under which the model coordinates follow
     mu' = -gain P grad_mu phi / (1 - phi): ``phi' = -gain |P grad_mu phi|^2 / (1 - phi) <= 0``, so the target
     never leaves the view, and every start but those with the tangent exactly turned (a set of measure zero)
-    converges.
+    converges.  The second-order law (``tau``) commands the twist's rate so that mu'' = P (-gain grad_mu
+    log(1 + V) - damping mu'): its ``energy`` never rises, so every start of finite energy stays in V.
     """
 
     def __init__(self, camera: PinholeCamera, target: SphereTarget, goal, gain: float = GAIN):
@@ -277,6 +281,35 @@ class SE3Controller:
         (_, _, _, u), single = self._law(H)
         return self._one(u, single)
 
+    @property
+    def critical_damping(self) -> float:
+        """The second-order law's default damping, 2 sqrt(2 gain): near the goal
+        mu'' = -2 gain (mu - mu*) - damping mu', critically damped."""
+        return 2 * float(np.sqrt(2 * self.gain))
+
+    def _second_order(self, H, qdot, damping) -> tuple[list[np.ndarray], bool]:
+        P, single = poses(H)
+        X, shape = np.asarray(qdot, dtype=float), ((6,) if single else (len(P), 6))
+        if X.shape != shape:
+            raise _checks.ParameterError("qdot", f"expected a twist (v, w) per pose, shape {shape}, got {X.shape}")
+        if not np.all(np.isfinite(X)):
+            raise _checks.ParameterError("qdot", "must be finite")
+        damping = self.critical_damping if damping is None else _checks.positive_scalar(damping, "damping")
+        return _SECOND_ORDER(np.hstack([P, X.reshape(-1, 6)]), self._target, np.r_[self._goal_input, damping]), single
+
+    def energy(self, H, qdot):
+        """The second-order law's energy |mu'|^2 / 2 + gain log(1 + V) at poses H with twists qdot (mu' = J qdot):
+        it never rises, so a start of energy E stays in V with phi <= 1 - exp(-E / gain)."""
+        (_, energy, _), single = self._second_order(H, qdot, None)
+        return self._one(energy[:, 0], single)
+
+    def tau(self, H, qdot, damping: float | None = None):
+        """The second-order law's command tau = (v, w)' for the plant whose twist it drives (p' = v, R' = [w]x R,
+        (v, w)' = tau): the model coordinates follow mu'' = P (-gain grad_mu log(1 + V) - damping mu').
+        damping: default ``critical_damping``."""
+        (_, _, tau), single = self._second_order(H, qdot, damping)
+        return self._one(tau, single)
+
     def error(self, H) -> np.ndarray | float:
         """The pose error: the larger of the rotation angle to the goal's (radians) and the centre's distance
         to the goal's, in sphere radii."""
@@ -294,10 +327,13 @@ class SE3Trajectory:
     t: np.ndarray          # (M,) time
     H: np.ndarray          # (M, 4, 4) poses
     phi: np.ndarray        # (M,)
-    u: np.ndarray          # (M, 6) the twist (v, w)
+    u: np.ndarray          # (M, 6) the command: the twist (v, w) (first order) or its rate tau (second order)
     reason: str            # "converged", "time limit", "step limit", "left view" or "stalled"
     final_error: float
     steps: int
+    plant: str = "first-order"
+    qdot: np.ndarray | None = None    # (M, 6) the twist (v, w), second order only
+    energy: np.ndarray | None = None  # (M,) the second-order law's energy (``SE3Controller.energy``)
 
     @property
     def converged(self) -> bool:
@@ -313,13 +349,32 @@ _DP_A = [[], [1 / 5], [3 / 40, 9 / 40], [44 / 45, -56 / 15, 32 / 9],
 _DP_E = np.array([71 / 57600, 0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
 
 
-def _rate(ctrl: SE3Controller, y: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
-    """(y', phi, u) at y = (R row-major, p): R' = [w]x R, p' = v."""
-    phi, _, _, u = _LAW(y[None], ctrl._target, ctrl._goal_input)
-    v, w = u[0, :3], u[0, 3:]
-    R = y[:9].reshape(3, 3)
-    K = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
-    return np.r_[(K @ R).ravel(), v], float(phi[0, 0]), u[0]
+def _skew(w: np.ndarray) -> np.ndarray:
+    return np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+
+
+class _Plant:
+    """The closed loop's state y = (R row-major, p) (first order) or (R, p, v, w) (second order) and its rate: the
+    rate, the certificate that must not rise (phi, or the energy) and the command, NaN outside V."""
+
+    def __init__(self, ctrl: SE3Controller, damping: float | None):
+        self.ctrl, self.second = ctrl, damping is not None
+        self.goal = np.r_[ctrl._goal_input, damping] if self.second else ctrl._goal_input
+
+    def rate(self, y: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
+        R = y[:9].reshape(3, 3)
+        if self.second:
+            _, energy, tau = _SECOND_ORDER(y[None], self.ctrl._target, self.goal)
+            return np.r_[(_skew(y[15:]) @ R).ravel(), y[12:15], tau[0]], float(energy[0, 0]), tau[0]
+        phi, _, _, u = _LAW(y[None], self.ctrl._target, self.goal)
+        return np.r_[(_skew(u[0, 3:]) @ R).ravel(), u[0, :3]], float(phi[0, 0]), u[0]
+
+    def at_rest(self, y: np.ndarray, tol: float) -> bool:
+        """The pose error within tol and (second order) the twist too: max(|w|, |v| / radius)."""
+        if self.ctrl.error(homogeneous(y[None, :12])[0]) > tol:
+            return False
+        return not self.second or bool(max(np.linalg.norm(y[15:]), np.linalg.norm(y[12:15]) / self.ctrl.target.radius)
+                                       <= tol)
 
 
 def _orthonormal(y: np.ndarray) -> np.ndarray:
@@ -327,12 +382,15 @@ def _orthonormal(y: np.ndarray) -> np.ndarray:
     return np.r_[(U @ Vt).ravel(), y[9:]]
 
 
-def simulate(ctrl: SE3Controller, H0, *, tol: float = 1e-3, t_max: float = 300.0, max_steps: int = 100_000,
-             rtol: float = 1e-6, atol: float = 1e-9) -> SE3Trajectory:
-    """The first-order closed loop from H0 (in V) until the pose error is at most ``tol`` (``SE3Controller.error``).
+def simulate(ctrl: SE3Controller, H0, *, qdot0=None, damping: float | None = None, tol: float = 1e-3,
+             t_max: float = 300.0, max_steps: int = 100_000, rtol: float = 1e-6, atol: float = 1e-9) -> SE3Trajectory:
+    """The closed loop from H0 (in V) until the pose error is at most ``tol`` (``SE3Controller.error``; second order
+    the twist too, max(|w|, |v| / radius)).
 
-    Dormand-Prince 5(4) on (R, p) under the law's twist, R made orthonormal after each step; a step is accepted
-    only if its error estimate is within rtol/atol, it stays in V and phi does not rise, else it is shortened."""
+    First order: the law's twist drives the pose.  Second order (qdot0, the start's twist (v, w), or damping given):
+    the plant (v, w)' = tau under ``SE3Controller.tau`` (damping default ``critical_damping``).  Dormand-Prince 5(4),
+    R made orthonormal after each step; a step is accepted only if its error estimate is within rtol/atol, it stays
+    in V and phi (first order) or the energy (second order) does not rise, else it is shortened."""
     if not isinstance(ctrl, SE3Controller):
         raise _checks.ParameterError("controller", f"expected an SE3Controller, got {type(ctrl).__name__}")
     P, single = poses(H0, "H0")
@@ -340,15 +398,20 @@ def simulate(ctrl: SE3Controller, H0, *, tol: float = 1e-3, t_max: float = 300.0
         raise _checks.ParameterError("H0", "expected one pose (4, 4)")
     if not ctrl.visible(homogeneous(P)[0]):
         raise _checks.ParameterError("H0", "outside the visible set V")
+    second = qdot0 is not None or damping is not None
+    if second:
+        damping = ctrl.critical_damping if damping is None else _checks.positive_scalar(damping, "damping")
+        qdot0 = np.zeros(6) if qdot0 is None else _checks.vector(qdot0, "qdot0", 6)
     tol, t_max = _checks.positive_scalar(tol, "tol"), _checks.positive_scalar(t_max, "t_max")
     rtol, atol = _checks.positive_scalar(rtol, "rtol"), _checks.positive_scalar(atol, "atol")
     max_steps = _checks.whole(max_steps, "max_steps", 1)
-    y, t, h = P[0].copy(), 0.0, 1e-2
-    k0, phi, u = _rate(ctrl, y)
-    ts, ys, phis, us = [t], [y], [phi], [u]
+    plant = _Plant(ctrl, damping if second else None)
+    y, t, h = (np.r_[P[0], qdot0] if second else P[0].copy()), 0.0, 1e-2
+    k0, cert, u = plant.rate(y)
+    ts, ys, certs, us = [t], [y], [cert], [u]
     reason, steps = "time limit", 0
     while True:
-        if ctrl.error(homogeneous(y[None])[0]) <= tol:
+        if plant.at_rest(y, tol):
             reason = "converged"
             break
         if t >= t_max:
@@ -360,7 +423,7 @@ def simulate(ctrl: SE3Controller, H0, *, tol: float = 1e-3, t_max: float = 300.0
         stages = [k0]
         for i in range(1, 7):
             yi = y + h * sum(a * k for a, k in zip(_DP_A[i], stages, strict=False))
-            ki, _, _ = _rate(ctrl, yi)
+            ki, _, _ = plant.rate(yi)
             stages.append(ki)
             if not np.isfinite(ki).all():
                 break
@@ -370,23 +433,28 @@ def simulate(ctrl: SE3Controller, H0, *, tol: float = 1e-3, t_max: float = 300.0
             err = h * sum(e * k for e, k in zip(_DP_E, stages, strict=True))
             scale = atol + rtol * np.maximum(np.abs(y), np.abs(y_new))
             ratio = float(np.sqrt(np.mean((err / scale) ** 2)))
-            k_new, phi_new, u_new = _rate(ctrl, y_new)
-            ok = ratio <= 1 and np.isfinite(phi_new) and phi_new <= phi
+            k_new, cert_new, u_new = plant.rate(y_new)
+            ok = ratio <= 1 and np.isfinite(cert_new) and cert_new <= cert
         if ok:
-            t, y, k0, phi, u, steps = t + h, y_new, k_new, phi_new, u_new, steps + 1
+            t, y, k0, cert, u, steps = t + h, y_new, k_new, cert_new, u_new, steps + 1
             ts.append(t)
-            phis.append(phi)
+            certs.append(cert)
             ys.append(y)
             us.append(u)
         if ok or ratio > 1:                             # the error estimate's step
             h *= min(5.0, max(0.2, 0.9 * max(ratio, 1e-10) ** -0.2)) if np.isfinite(ratio) else 0.2
         else:
-            h *= 0.5                                    # accurate, but it left V or raised phi: shorten
+            h *= 0.5                                    # accurate, but it left V or raised the certificate: shorten
         if h < 1e-14 * max(1.0, t):
             reason = "stalled"
             break
-    return SE3Trajectory(np.array(ts), homogeneous(np.array(ys)), np.array(phis), np.array(us), reason,
-                         float(ctrl.error(homogeneous(y[None])[0])), steps)
+    Y = np.array(ys)
+    H = homogeneous(Y[:, :12])
+    final = float(ctrl.error(H[-1]))
+    if not second:
+        return SE3Trajectory(np.array(ts), H, np.array(certs), np.array(us), reason, final, steps)
+    return SE3Trajectory(np.array(ts), H, ctrl.phi(H), np.array(us), reason, final, steps, "second-order",
+                         Y[:, 12:], np.array(certs))
 
 
 def random_rotations(n: int, rng) -> np.ndarray:
@@ -419,30 +487,52 @@ def random_starts(ctrl: SE3Controller, n: int, rng, reach: float = 3.0) -> np.nd
     raise _checks.ParameterError("reach", f"too few visible poses found within {reach:g} times the goal's distance")
 
 
+def random_twists(ctrl: SE3Controller, H: np.ndarray, rng, speed: float = 1.0) -> np.ndarray:
+    """A twist (v, w) at each pose (N, 4, 4): its direction uniform in (v / radius, w), scaled so that the model
+    coordinates move at a speed |mu'| = |J (v, w)| uniform in [0, speed); (N, 6)."""
+    speed = _checks.positive_scalar(speed, "speed")
+    d = rng.normal(size=(len(H), 6))
+    d[:, :3] *= ctrl.target.radius
+    _, J = model(ctrl.camera, ctrl.target, H)
+    d *= (speed * rng.uniform(0, 1, len(H)) / np.linalg.norm(np.einsum("nij,nj->ni", J, d), axis=1))[:, None]
+    return d
+
+
 @dataclass
 class SE3MonteCarlo:
-    """Many SE(3) runs: each start's end (reason, time, final error, whether phi ever rose)."""
+    """Many SE(3) runs: each start's end (reason, time, final error, whether phi (first order) or the energy
+    (second order) ever rose)."""
 
     starts: np.ndarray     # (n, 4, 4)
     reason: np.ndarray     # (n,) str
     t: np.ndarray          # (n,) time of the end
     error: np.ndarray      # (n,) final pose error
-    phi_rose: np.ndarray   # (n,) bool: phi rose between two samples
+    phi_rose: np.ndarray   # (n,) bool: the certificate (phi, or the second-order energy) rose between two samples
+    plant: str = "first-order"
+    qdot0: np.ndarray | None = None   # (n, 6) the starts' twists, second order only
 
     @property
     def success_rate(self) -> float:
         return float(np.mean(self.reason == "converged"))
 
 
-def monte_carlo(ctrl: SE3Controller, n: int = 1000, *, seed: int = 0, reach: float = 3.0, progress=None,
-                **options) -> SE3MonteCarlo:
-    """``simulate`` from n random starts (``random_starts``), seeded; options as ``simulate``'s."""
-    starts = random_starts(ctrl, n, np.random.default_rng(seed), reach)
+def monte_carlo(ctrl: SE3Controller, n: int = 1000, *, seed: int = 0, reach: float = 3.0, plant: str = "first-order",
+                speed: float = 1.0, damping: float | None = None, progress=None, **options) -> SE3MonteCarlo:
+    """``simulate`` from n random starts (``random_starts``), seeded; second order with twists from
+    ``random_twists`` (model speed below ``speed``); options as ``simulate``'s."""
+    _checks.choice(plant, "plant", PLANTS)
+    rng = np.random.default_rng(seed)
+    starts = random_starts(ctrl, n, rng, reach)
+    second = plant == "second-order"
+    twists = random_twists(ctrl, starts, rng, speed) if second else None
+    if not second and damping is not None:
+        raise _checks.ParameterError("damping", "only the second-order plant (plant='second-order') takes it")
     step = Progress("se3 monte carlo", len(starts), progress)
     runs = []
-    for H in starts:
-        runs.append(simulate(ctrl, H, **options))
+    for i, H in enumerate(starts):
+        runs.append(simulate(ctrl, H, qdot0=twists[i], damping=damping, **options) if twists is not None
+                    else simulate(ctrl, H, **options))
         step(1)
+    rose = [bool(np.any(np.diff(r.phi if r.energy is None else r.energy) > 0)) for r in runs]
     return SE3MonteCarlo(starts, np.array([r.reason for r in runs]), np.array([r.t[-1] for r in runs]),
-                         np.array([r.final_error for r in runs]), np.array([bool(np.any(np.diff(r.phi) > 0))
-                                                                             for r in runs]))
+                         np.array([r.final_error for r in runs]), np.array(rose), plant, twists)

@@ -56,11 +56,19 @@ def initial_state(controller: Servo, q0, qdot0, options: Options) -> np.ndarray:
     return np.concatenate([q0, qd])
 
 
-def _first_order_only(**given) -> None:
-    """An SE(3) run is first order: refuse the second-order arguments, naming them."""
-    for name, value in given.items():
-        if value is not None:
-            raise _checks.ParameterError(name, "the SE(3) servo (SE3Controller) runs the first-order plant only so far")
+def _se3_plant(plant, qdot0=None, damping=None, box=None) -> str:
+    """An SE(3) run's plant: "first-order" or "second-order" (the default second order if qdot0 or damping is
+    given); a pose box and the planar bases are refused, naming the argument."""
+    if box is not None:
+        raise _checks.ParameterError("box", "an SE3Controller samples its starts over V (navservo.se3.random_starts: "
+                                     "option reach), not in a pose box")
+    if plant is None:
+        return "second-order" if qdot0 is not None or damping is not None else "first-order"
+    _checks.choice(plant, "plant", se3.PLANTS)
+    if plant == "first-order" and (qdot0 is not None or damping is not None):
+        raise _checks.ParameterError("qdot0" if qdot0 is not None else "damping",
+                                     "only the second-order plant (plant='second-order') takes it")
+    return plant
 
 
 def simulate(controller: Servo, q0, *, qdot0=None, damping=None, plant=None, **options) -> Trajectory:
@@ -70,8 +78,8 @@ def simulate(controller: Servo, q0, *, qdot0=None, damping=None, plant=None, **o
     ----------
     controller : EdgeController, HybridController or SE3Controller
         The servo; a HybridController's Trajectory also has ``mode`` (the active edge at each
-        sample) and ``switch_times``.  An SE3Controller runs ``navservo.se3.simulate`` (first order; q0 a
-        pose H0, options tol, t_max, max_steps, rtol, atol) and returns an ``SE3Trajectory``.
+        sample) and ``switch_times``.  An SE3Controller runs ``navservo.se3.simulate`` (q0 a pose H0, qdot0 a
+        twist (v, w); options tol, t_max, max_steps, rtol, atol) and returns an ``SE3Trajectory``.
     q0 : (3,) array_like
         The start ``(theta, x, y)``, where the servo can act (a 4x4 pose for an SE3Controller).
     qdot0 : (3,) array_like, optional
@@ -94,8 +102,9 @@ def simulate(controller: Servo, q0, *, qdot0=None, damping=None, plant=None, **o
         and "no progress" end only ``navservo compare``'s sampled runs).
     """
     if isinstance(controller, se3.SE3Controller):
-        _first_order_only(qdot0=qdot0, damping=damping, plant=plant)
-        return se3.simulate(controller, q0, **options)
+        if _se3_plant(plant, qdot0, damping) == "second-order" and qdot0 is None:
+            qdot0 = np.zeros(6)
+        return se3.simulate(controller, q0, qdot0=qdot0, damping=damping, **options)
     require_servo(controller)
     opts = _options(qdot0, damping, plant, **options)
     return controller.trajectory(initial_state(controller, q0, qdot0, opts), opts)
@@ -143,14 +152,15 @@ def _outcomes(controller: Servo, options: Options, x0: np.ndarray) -> np.ndarray
     return controller.outcomes(x0, options)
 
 
-def monte_carlo(controller: Servo, n: int, *, seed=0, box=None, plant="first-order", damping=1.0,
+def monte_carlo(controller: Servo, n: int, *, seed=0, box=None, plant="first-order", damping=None,
                 workers=2, progress=None, keep_worst=5, scheduler=None, **options) -> MonteCarlo:
     """n closed-loop runs from random starts in compiled code.
 
     Parameters
     ----------
     controller : EdgeController, HybridController or SE3Controller
-        The servo (an SE3Controller: ``navservo.se3.monte_carlo``, first order, returning an ``SE3MonteCarlo``).
+        The servo (an SE3Controller: ``navservo.se3.monte_carlo`` on its first- or second-order plant, returning an
+        ``SE3MonteCarlo``).
     n : int
         How many runs.
     seed : int
@@ -158,8 +168,8 @@ def monte_carlo(controller: Servo, n: int, *, seed=0, box=None, plant="first-ord
         within ``box`` (default ``controller.start_box``).
     plant : {"first-order", "second-order", "unicycle", "unicycle-second-order"}
         Second order adds random initial velocities within the energy bound (the bases start at rest).
-    damping : float
-        The second-order damping ``K_d``.
+    damping : float, optional
+        The second-order damping ``K_d`` (default ``Options.damping``; an SE3Controller's ``critical_damping``).
     workers : int
         Threads (or processes, with ``scheduler="processes"``).
     progress : bool or None
@@ -178,12 +188,12 @@ def monte_carlo(controller: Servo, n: int, *, seed=0, box=None, plant="first-ord
         Every run's start, end reason, time and error; ``summary()`` prints them.
     """
     if isinstance(controller, se3.SE3Controller):
-        _first_order_only(plant=None if plant == "first-order" else plant, box=box)
-        return se3.monte_carlo(controller, n, seed=seed, progress=progress, **options)
+        return se3.monte_carlo(controller, n, seed=seed, plant=_se3_plant(plant, box=box), damping=damping,
+                               progress=progress, **options)
     require_servo(controller)
     n = _checks.whole(n, "n", 1)
     workers = _checks.whole(workers, "workers", 1)
     keep_worst = _checks.whole(keep_worst, "keep_worst", 0)
-    opts = Options.make(plant=plant, damping=damping, **options)
+    opts = Options.make(plant=plant, **({} if damping is None else {"damping": damping}), **options)
     starts = random_starts(controller, n, np.random.default_rng(_checks.whole(seed, "seed", 0)), box, opts.plant)
     return run_starts(controller, starts, opts, workers, progress, keep_worst=keep_worst, scheduler=scheduler)

@@ -42,7 +42,12 @@ def _se3_images(n: int, rng) -> np.ndarray:
     return nv.sense(SE3_CAMERA, SE3_TARGET, nv.se3.homogeneous(_se3_poses(n, rng))).reshape(-1, 7)
 
 
-SE3_ROWS = {"mu": _se3_model_points, "pose": _se3_poses, "zeta": _se3_images}
+def _se3_states(n: int, rng) -> np.ndarray:
+    """Poses with twists (v, w) of the second-order plant."""
+    return np.hstack([_se3_poses(n, rng), rng.normal(scale=0.3, size=(n, 6))])
+
+
+SE3_ROWS = {"mu": _se3_model_points, "pose": _se3_poses, "zeta": _se3_images, "state": _se3_states}
 
 
 def _rows(ctrl, name: str, size: int, n: int, rng) -> np.ndarray:
@@ -72,9 +77,11 @@ def _shared(ctrl, name: str) -> list[np.ndarray]:
     mount, held = np.array([0.3, 0.05, -0.1]), np.array([0.7, -0.8, 0.25])      # a mount; (v, omega, tau)
     by_name = {"geometry": c.geometry, "goal": c.goal_input, "mount": mount, "held": np.concatenate([mount, held]),
                "mount_goal": np.concatenate([mount, c.goal]), "target": nv.se3.target_vector(SE3_CAMERA, SE3_TARGET)}
-    if name.startswith("navservo_se3_"):                     # the SE(3) law's goal: mu* and the gain
+    if name.startswith("navservo_se3_"):                     # the SE(3) law's goal: mu*, the gain (and damping)
         goal = nv.se3.homogeneous(_se3_poses(1, np.random.default_rng(0)))[0]
         by_name["goal"] = nv.SE3Controller(SE3_CAMERA, SE3_TARGET, goal)._goal_input
+        if name == "navservo_se3_second_order":
+            by_name["goal"] = np.r_[by_name["goal"], 1.3]
     return [by_name[a["name"]] for a in _compiled.SIGNATURES[name]["inputs"][1:]]
 
 

@@ -254,11 +254,73 @@ def test_a_start_on_the_saddle_s_stable_set_stays_on_it():
     assert nv.simulate(ctrl, se3.pose_from_model(CAMERA, TARGET, turned)).converged
 
 
+def log_barrier_by_hand(mu, goal) -> float:
+    """log(1 + V): V's terms written out here from the documented formula (docs/se3.md)."""
+    def disc(x, xs):
+        return (1 - xs @ xs) * ((x - xs) @ (x - xs)) / (1 - x @ x)
+    V = (disc(mu[:2], goal[:2]) + goal[2] * (1 - goal[2]) * (mu[2] - goal[2]) ** 2 / (mu[2] * (1 - mu[2]))
+         + disc(mu[3:5], goal[3:5]) + 2 * (1 - mu[5:] @ goal[5:]))
+    return float(np.log1p(V))
+
+
+def test_the_second_order_command_moves_the_model_as_the_law_states():
+    """Under (v, w)' = tau the model coordinates accelerate at mu'' = P (-gain grad log(1 + V) - damping mu'):
+    mu'' measured by central second differences of mu along the plant's motion, grad by differences of V."""
+    ctrl = nv.SE3Controller(CAMERA, TARGET, GOAL, gain=0.7)
+    rng = np.random.default_rng(8)
+    for H in visible_poses(6, seed=9):
+        xi = rng.normal(size=6) * np.r_[0.05, 0.05, 0.05, 0.3, 0.3, 0.3]
+        tau = ctrl.tau(H, xi, damping=1.3)
+
+        def moved(s, H=H, xi=xi, tau=tau):          # p and R to second order in s (the rotation's too)
+            w = s * xi[3:] + s * s / 2 * tau[3:]
+            return pose(rotation(w, np.linalg.norm(w)) @ H[:3, :3], H[:3, 3] + s * xi[:3] + s * s / 2 * tau[:3])
+
+        s = 1e-4
+        mu, J = se3.model(CAMERA, TARGET, H)
+        accel = (se3.model(CAMERA, TARGET, moved(s))[0] - 2 * mu + se3.model(CAMERA, TARGET, moved(-s))[0]) / s**2
+        grad = np.array([(log_barrier_by_hand(mu + e, ctrl.goal_model) - log_barrier_by_hand(mu - e, ctrl.goal_model))
+                         / 2e-7 for e in 1e-7 * np.eye(7)])
+        want = -0.7 * grad - 1.3 * (J @ xi)
+        along = np.array([-mu[6], mu[5]])                # the circle's tangent at c: its radial part is the circle's
+        want[5:], accel[5:] = along * (along @ want[5:]), along * (along @ accel[5:])
+        np.testing.assert_allclose(accel, want, rtol=0, atol=2e-5 * np.abs(want).max())
+        assert ctrl.energy(H, xi) == pytest.approx((J @ xi) @ (J @ xi) / 2 + 0.7 * log_barrier_by_hand(
+            mu, ctrl.goal_model), rel=1e-12)
+
+
+def test_the_second_order_energy_never_rises_and_the_runs_converge():
+    ctrl = nv.SE3Controller(CAMERA, TARGET, GOAL)
+    mc = nv.monte_carlo(ctrl, 30, seed=4, plant="second-order", progress=False)
+    assert mc.plant == "second-order" and (mc.reason == "converged").all() and not mc.phi_rose.any()
+    assert np.abs(mc.qdot0).max() > 0
+    run = nv.simulate(ctrl, mc.starts[0], qdot0=mc.qdot0[0])
+    assert run.plant == "second-order" and se3.visible(CAMERA, TARGET, run.H).all()
+    assert (np.diff(run.energy) <= 0).all() and np.abs(run.qdot[-1, 3:]).max() <= 1e-3
+    np.testing.assert_allclose(run.H[-1], GOAL, atol=2e-3)
+
+
+def test_a_fast_start_toward_the_rim_keeps_the_view_within_its_energy_bound():
+    """Thrown sideways toward the rim of the view: the barrier turns it back, phi <= 1 - exp(-E(0) / gain)."""
+    ctrl = nv.SE3Controller(CAMERA, TARGET, GOAL)
+    H0, xi = pose(GOAL[:3, :3], (0.3, 0.0, 1.0)), np.r_[2.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    bound = 1 - np.exp(-ctrl.energy(H0, xi) / ctrl.gain)
+    run = nv.simulate(ctrl, H0, qdot0=xi)
+    assert run.converged and se3.visible(CAMERA, TARGET, run.H).all()
+    assert 1 - run.phi.max() > 0 and run.phi.max() <= bound and run.phi.max() > 1 - 1e-5
+
+
 @pytest.mark.parametrize("call, parameter", [
     (lambda: nv.SE3Controller(CAMERA, TARGET, pose(np.eye(3), (0.0, 0.0, -1.0))), "goal"),
     (lambda: nv.SE3Controller(CAMERA, TARGET, GOAL, gain=0.0), "gain"),
     (lambda: nv.simulate(nv.SE3Controller(CAMERA, TARGET, GOAL), pose(np.eye(3), (0.0, 0.0, -1.0))), "H0"),
-    (lambda: nv.simulate(nv.SE3Controller(CAMERA, TARGET, GOAL), GOAL, qdot0=np.zeros(6)), "qdot0"),
+    (lambda: nv.simulate(nv.SE3Controller(CAMERA, TARGET, GOAL), GOAL, qdot0=np.zeros(3)), "qdot0"),
+    (lambda: nv.simulate(nv.SE3Controller(CAMERA, TARGET, GOAL), GOAL, qdot0=np.zeros(6), plant="first-order"),
+     "qdot0"),
+    (lambda: nv.simulate(nv.SE3Controller(CAMERA, TARGET, GOAL), GOAL, plant="unicycle"), "plant"),
+    (lambda: nv.simulate(nv.SE3Controller(CAMERA, TARGET, GOAL), GOAL, damping=0.0), "damping"),
+    (lambda: nv.SE3Controller(CAMERA, TARGET, GOAL).tau(GOAL, np.full(6, np.inf)), "qdot"),
+    (lambda: nv.monte_carlo(nv.SE3Controller(CAMERA, TARGET, GOAL), 2, damping=1.0), "damping"),
     (lambda: nv.simulate(nv.SE3Controller(CAMERA, TARGET, GOAL), GOAL, tol=-1.0), "tol"),
     (lambda: se3.simulate(object(), GOAL), "controller"),
 ])

@@ -9,7 +9,7 @@ from navservo.derive import verify
 def test_every_claim_holds(capsys):
     assert verify.run(points=400, seed=1)
     out = capsys.readouterr().out
-    assert out.count("[PASS]") == len(verify.claims(400, 1)) == 13 and "[FAIL]" not in out
+    assert out.count("[PASS]") == len(verify.claims(400, 1)) == 14 and "[FAIL]" not in out
 
 
 @pytest.mark.slow
@@ -93,3 +93,24 @@ def test_the_se3_law_claim_fails_for_a_law_that_climbs(monkeypatch):
     derived = se3.model_descent
     monkeypatch.setattr(se3, "model_descent", lambda *a, **k: [-m for m in derived(*a, **k)])
     assert not verify.claim_se3_law(40, 0)[0]
+
+
+def test_the_se3_energy_claim_fails_for_a_law_that_pumps_energy(monkeypatch):
+    """Claim 14's symbolic part reads the derivation's model acceleration: a damping of the wrong sign must fail."""
+    from navservo.derive import se3
+
+    derived = se3.model_rate_descent
+    monkeypatch.setattr(se3, "model_rate_descent", lambda mu=se3.MU, rate=se3.MU_RATE, *a, **k: derived(
+        mu, [-r for r in rate], *a, **k))
+    assert not verify.claim_se3_energy(16, 0)[0]
+
+
+def test_the_se3_energy_claim_fails_for_a_command_without_its_curvature(monkeypatch):
+    """Claim 14 moves the plant under the derivation's tau: a chain rule that drops the second-order terms (the
+    K' mu' of tau = K mu'' + K' mu') must fail it."""
+    from navservo.derive import se3
+
+    derived = se3.second_derivatives
+    monkeypatch.setattr(se3, "second_derivatives", lambda outputs, variables, rates, accelerations, prefix: derived(
+        outputs, variables, [0 * r for r in rates], accelerations, prefix))
+    assert not verify.claim_se3_energy(16, 0)[0]
