@@ -59,6 +59,20 @@ def cmd_demo(args) -> int:
     from navservo import demo
 
     t0 = time.perf_counter()
+    if args.se3:
+        import numpy as np
+
+        ctrl, H0, run, paths = demo.run_se3(args.out)
+        turned = np.degrees(np.arccos(np.clip((np.trace(H0[:3, :3] @ ctrl.goal[:3, :3].T) - 1) / 2, -1, 1)))
+        print(f"sphere target (radius {ctrl.target.radius:g}) from {tuple(np.round(H0[:3, 3], 3).tolist())}, "
+              f"turned {turned:.0f} deg from the goal's rotation, to {tuple(np.round(ctrl.goal[:3, 3], 3).tolist())}")
+        print(f"{'converged' if run.converged else 'NOT converged (' + run.reason + ')'}: final pose error "
+              f"{run.final_error:.2e} at t = {run.t[-1]:.4g} s; phi from {run.phi[0]:.3f}, never rising: "
+              f"{bool(np.all(np.diff(run.phi) <= 0))}")
+        for p in paths:
+            print(f"wrote {p}")
+        print(f"({time.perf_counter() - t0:.1f} s)")
+        return 0 if run.converged else 1
     hybrid, q0, traj, paths = demo.run(args.out)
     switches = ", ".join(f"{t:.4g}" for t in traj.switch_times) or "none"
     print(f"paper's triangle, goal edge {hybrid.goal_edge}, start q0 = ({q0[0]:.3f}, {q0[1]:.3f}, {q0[2]:.3f}) "
@@ -382,6 +396,9 @@ def build_parser() -> argparse.ArgumentParser:
                                    "only an edge other than the goal edge is in view, so it must switch "
                                    "controllers. Writes workspace.png, image_plane.png, phi.png, motion.gif "
                                    "and the trajectory (.npz, .csv) to DIR, and prints a summary.")
+    d.add_argument("--se3", action="store_true",
+                   help="six degrees of freedom instead: the sphere target servoed from a start turned 170 deg "
+                        "about the optical axis; writes path3d.png, image_plane.png, phi.png and trajectory.npz")
     _add_out(d)
     d.set_defaults(run=cmd_demo, needs=("plot",))
 
@@ -521,8 +538,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "wrong camera model, (11) the unicycle's field (no slip, full rank), its "
                                    "projected law and the second-order base's energy, (12) the sphere target's model "
                                    "coordinates (a diffeomorphism of V onto the model space, SE(3)), (13) the SE(3) "
-                                   "navigation function's critical points and its first-order law. One line per "
-                                   "claim; exit 1 if any fails.")
+                                   "navigation function's critical points and its first-order law, (14) the SE(3) "
+                                   "second-order law's energy. One line per claim; exit 1 if any fails.")
     v.add_argument("--points", type=at_least(20), default=10_000,
                    help="random visible states for the compiled-code check (default: %(default)s)")
     v.add_argument("--seed", type=at_least(0), default=0, help="random seed (default: %(default)s)")

@@ -1,4 +1,6 @@
-"""`navservo demo`: the paper's triangle brought to its goal from a pose where only another edge is in view."""
+"""`navservo demo`: the paper's triangle brought to its goal from a pose where only another edge is in view;
+`navservo demo --se3`: the sphere target brought to its goal in six degrees of freedom from a start turned
+almost half a turn about the optical axis (where point-feature IBVS drives the camera away)."""
 
 from __future__ import annotations
 
@@ -34,3 +36,30 @@ def run(out_dir="navservo-out", frames: int = 60) -> tuple:
     hybrid, q0 = demo_problem()
     traj = simulate(hybrid, q0)
     return hybrid, q0, traj, plots.write_run(hybrid, traj, out_dir, frames=frames)
+
+
+def se3_problem():
+    """The SE(3) demo: the wide camera and sphere target of benchmarks/se3.py, its goal 1 m ahead; the start off
+    to the side, farther, and turned 170 degrees about the optical axis and 40 degrees about x (checked in V)."""
+    from . import se3
+
+    camera = se3.PinholeCamera(600.0, 0.5)
+    target = se3.SphereTarget(0.1, (0.0, 0.6, -0.8), (1.0, 0.0, 0.0))
+    goal = np.eye(4)
+    goal[:3, :3], goal[:3, 3] = se3.rotation((0.0, 0.2, 0.0)), (0.05, 0.02, 1.0)
+    ctrl = se3.SE3Controller(camera, target, goal)
+    H0 = np.eye(4)
+    H0[:3, :3] = se3.rotation((0.0, 0.0, np.radians(170))) @ se3.rotation((np.radians(40), 0.0, 0.0)) @ goal[:3, :3]
+    H0[:3, 3] = (-0.45, 0.3, 1.9)
+    if not ctrl.visible(H0):
+        raise AssertionError("the SE(3) demo's start must be in V")
+    return ctrl, H0
+
+
+def run_se3(out_dir="navservo-out") -> tuple:
+    """Simulate the SE(3) demo (first order) and write its figures and samples into out_dir."""
+    from . import plots_se3, se3
+
+    ctrl, H0 = se3_problem()
+    traj = se3.simulate(ctrl, H0)
+    return ctrl, H0, traj, plots_se3.write_run(ctrl, traj, out_dir)

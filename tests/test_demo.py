@@ -125,3 +125,59 @@ def test_each_figure_renders_headless(tmp_path, ctrl):
         path = fn(ctrl, tr, tmp_path / f"{fn.__name__}.png")
         assert path.stat().st_size > 10_000
     assert plots.animation(ctrl, tr, tmp_path / "a.gif", frames=8).stat().st_size > 5_000
+
+
+@pytest.fixture(scope="module")
+def se3_demo_run(tmp_path_factory):
+    """`navservo demo --se3` run once: (its output folder, its controller and start, its samples)."""
+    out = tmp_path_factory.mktemp("demo-se3") / "out"
+    run = subprocess.run([sys.executable, "-m", "navservo.cli", "demo", "--se3", "--out", str(out)],
+                         capture_output=True, text=True, env={"MPLBACKEND": "Agg", "PATH": ""})
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "converged" in run.stdout and "never rising: True" in run.stdout
+    ctrl, H0 = demo.se3_problem()
+    return out, ctrl, H0, dict(np.load(out / "trajectory.npz"))
+
+
+def test_the_se3_demo_writes_its_figures_and_reaches_the_goal_from_half_a_turn(se3_demo_run):
+    out, ctrl, H0, samples = se3_demo_run
+    for name in ("path3d.png", "image_plane.png", "phi.png"):
+        assert (out / name).stat().st_size > 20_000, name
+    assert not list(out.glob(".*"))
+    turned = np.arccos((np.trace(H0[:3, :3] @ ctrl.goal[:3, :3].T) - 1) / 2)
+    assert turned > np.radians(165)
+    np.testing.assert_allclose(samples["H"][0], H0)
+    assert ctrl.error(samples["H"][-1]) <= 1e-3 and (np.diff(samples["phi"]) <= 0).all()
+
+
+def test_the_se3_image_shows_every_outline_inside_the_view_and_the_goal(se3_demo_run):
+    from navservo import plots_se3, se3
+
+    _, ctrl, _, samples = se3_demo_run
+    traj = se3.SE3Trajectory(samples["t"], samples["H"], samples["phi"], samples["u"], "converged", 0.0, 0)
+    fig = plots_se3.image_plot(ctrl, traj)
+    ax = fig.axes[0]
+    (rim,) = _by_gid(ax, "view")
+    radius = np.linalg.norm(rim.get_xydata(), axis=1).max()
+    assert radius == pytest.approx(ctrl.camera.focal_length * np.tan(ctrl.camera.half_angle))
+    rings = _by_gid(ax, "outline")
+    assert len(rings) >= 4 and all(np.linalg.norm(r.get_xydata(), axis=1).max() < radius for r in rings)
+    np.testing.assert_allclose(rings[0].get_xydata(), plots_se3.outline(ctrl.camera, ctrl.target, traj.H[0]))
+    (goal,) = _by_gid(ax, "goal")
+    np.testing.assert_allclose(goal.get_xydata(), plots_se3.outline(ctrl.camera, ctrl.target, ctrl.goal))
+    (point,) = _by_gid(ax, "point")
+    np.testing.assert_allclose(point.get_xydata(), nv.sense(ctrl.camera, ctrl.target, traj.H)[:, 3:5])
+    plt.close(fig)
+
+
+def test_the_sphere_s_outline_is_where_rays_graze_it():
+    """Each outline point's ray passes the centre at exactly the radius: it grazes the sphere."""
+    from navservo import plots_se3
+
+    ctrl, H0 = demo.se3_problem()
+    ring = plots_se3.outline(ctrl.camera, ctrl.target, H0)
+    rays = np.column_stack([ring / ctrl.camera.focal_length, np.ones(len(ring))])
+    rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+    p = H0[:3, 3]
+    miss = np.linalg.norm(p - (rays @ p)[:, None] * rays, axis=1)
+    np.testing.assert_allclose(miss, ctrl.target.radius, rtol=1e-12)
