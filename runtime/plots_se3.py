@@ -70,14 +70,15 @@ def image_plot(ctrl: se3.SE3Controller, traj: se3.SE3Trajectory):
                 label="sphere's outline (darker later)" if k == 0 else None)
         m, tau = zeta[i, 3:5], zeta[i, 5:7]
         ax.plot(*m, "o", color=shade, ms=4)
-        ax.annotate("", m + arrow * tau, m, arrowprops=dict(arrowstyle="->", color=shade, lw=1.2), gid="tangent")
+        ax.annotate("", tuple(m + arrow * tau), tuple(m), arrowprops=dict(arrowstyle="->", color=shade, lw=1.2),
+                    gid="tangent")
         if all(np.linalg.norm(top - q) > 0.1 * rim for q in labelled):        # no label over another
             labelled.append(top)
-            ax.annotate(f"t = {traj.t[i]:.3g} s", top, fontsize=7, color=shade, ha="center", va="bottom")
+            ax.annotate(f"t = {traj.t[i]:.3g} s", tuple(top), fontsize=7, color=shade, ha="center", va="bottom")
     goal = se3.sense(cam, tgt, ctrl.goal)
     ring = outline(cam, tgt, ctrl.goal)
     ax.plot(ring[:, 0], ring[:, 1], "--", color="tab:green", lw=1.5, gid="goal", label="goal")
-    ax.annotate("", goal[3:5] + arrow * goal[5:7], goal[3:5],
+    ax.annotate("", tuple(goal[3:5] + arrow * goal[5:7]), tuple(goal[3:5]),
                 arrowprops=dict(arrowstyle="->", color="tab:green", lw=1.5, ls="--"))
     ax.set_aspect("equal")
     ax.set_xlim(-1.08 * rim, 1.08 * rim)
@@ -155,7 +156,7 @@ def write_run(ctrl: se3.SE3Controller, traj: se3.SE3Trajectory, out) -> list[Pat
 
     out = Path(out)
     with staged(out) as stage:
-        samples = dict(t=traj.t, H=traj.H, phi=traj.phi, u=traj.u)
+        samples: dict = dict(t=traj.t, H=traj.H, phi=traj.phi, u=traj.u)
         if traj.qdot is not None:
             samples.update(qdot=traj.qdot, energy=traj.energy)
         with atomic_path(stage / "trajectory.npz") as tmp, open(tmp, "wb") as fh:

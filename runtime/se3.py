@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _checks
+from . import _checks, registry
 from ._compiled import Compiled
 from .parallel import Progress
 
@@ -30,7 +30,7 @@ _POSE_FROM_MODEL = Compiled("navservo_se3_pose_from_model")
 #: How far from orthonormal a pose's rotation, and a target's point and tangent, may be.
 ORTHONORMAL_TOL = 1e-9
 #: The plants an SE3Controller drives: the twist commanded (first order), or its rate (second order).
-PLANTS = ("first-order", "second-order")
+PLANTS = registry.SERVO_PLANTS
 
 
 @dataclass(frozen=True)
