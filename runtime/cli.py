@@ -86,8 +86,8 @@ def cmd_demo(args) -> int:
     return 0 if traj.converged else 1
 
 
-def _example_config() -> Path:
-    return Path(__file__).resolve().parent / "examples" / "triangle.toml"
+def _example_config(name: str = "triangle.toml") -> Path:
+    return Path(__file__).resolve().parent / "examples" / name
 
 
 def cmd_simulate(args) -> int:
@@ -95,10 +95,13 @@ def cmd_simulate(args) -> int:
     from navservo.simulate import simulate
 
     try:
-        run = config.load(args.config)
+        table = config.read(args.config)
+        run = config.se3_from_dict(table) if config.is_se3(table) else config.from_dict(table)
     except config.ConfigError as exc:
         print(f"navservo simulate: {args.config}: {exc}", file=sys.stderr)
         return 2
+    if isinstance(run, config.SE3Run):
+        return _simulate_se3(args, run)
     if run.q0 is None:
         print(f"navservo simulate: {args.config}: start.pose: required", file=sys.stderr)
         return 2
@@ -107,6 +110,21 @@ def cmd_simulate(args) -> int:
     switches = len(traj.switch_times) if traj.switch_times is not None else 0
     print(f"{traj.reason}: final pose error {traj.final_error:.2e} at t = {traj.t[-1]:.4g} {traj.time_unit}, "
           f"{switches} switch(es)")
+    for p in paths:
+        print(f"wrote {p}")
+    return 0 if traj.converged else 1
+
+
+def _simulate_se3(args, run) -> int:
+    """`navservo simulate` of an SE(3) configuration: the run, its figures and samples (navservo.plots_se3)."""
+    from navservo import plots_se3, se3
+
+    if run.H0 is None:
+        print(f"navservo simulate: {args.config}: start.position: required", file=sys.stderr)
+        return 2
+    traj = se3.simulate(run.controller, run.H0, **run.options)
+    paths = plots_se3.write_run(run.controller, traj, args.out)
+    print(f"{traj.reason} ({traj.plant}): final pose error {traj.final_error:.2e} at t = {traj.t[-1]:.4g} s")
     for p in paths:
         print(f"wrote {p}")
     return 0 if traj.converged else 1
@@ -406,7 +424,11 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Simulate the camera, body (polygon or single edge), goal, start, plant and "
                                    "controller options of CONFIG.toml (documented example: "
                                    f"{_example_config()}). Writes the trajectory (.npz, .csv) and the figures "
-                                   "to DIR. An invalid configuration gets an error naming the key, before any work.")
+                                   "to DIR. A configuration with [camera] kind = \"pinhole\" and a [target] runs "
+                                   "a sphere target in six degrees of freedom (documented example: "
+                                   f"{_example_config('sphere.toml')}), writing trajectory.npz, path3d.png, "
+                                   "image_plane.png and phi.png. An invalid configuration gets an error naming "
+                                   "the key, before any work.")
     s.add_argument("config", metavar="CONFIG.toml")
     _add_out(s)
     s.set_defaults(run=cmd_simulate, needs=("plot",))

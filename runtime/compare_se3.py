@@ -430,58 +430,13 @@ def compare_se3(camera: se3.PinholeCamera, target: se3.SphereTarget, goal, n: in
                       wall_seconds=time.perf_counter() - t0)
 
 
-#: An SE(3) configuration's sections and keys: (accepted types, what it is).
-SCHEMA = {
-    "camera": {"kind": (str, '"pinhole"'), "focal_length": ((int, float), "f > 0"),
-               "half_angle": ((int, float), "alpha in (0, pi/2), radians")},
-    "target": {"kind": (str, '"sphere"'), "radius": ((int, float), "rho > 0"),
-               "point": (list, "the marked point's unit normal [x, y, z] in the target frame"),
-               "tangent": (list, "a unit tangent there [x, y, z], orthogonal to point")},
-    "goal": {"position": (list, "the sphere's centre [x, y, z] in the camera frame"),
-             "rotation": (list, "the target frame's rotation as an axis times its angle [x, y, z], radians")},
-    "compare": {"time_limit": ((int, float), "seconds of each run (default: 50 times the fastest nominal median)")},
-}
-#: The default problem: a wide camera, the sphere 1 m ahead, its marked point facing the camera.
-DEFAULT: dict[str, dict] = {"camera": {"kind": "pinhole", "focal_length": 600.0, "half_angle": 0.5},
-                            "target": {"kind": "sphere", "radius": 0.1, "point": [0.0, 0.6, -0.8],
-                                       "tangent": [1.0, 0.0, 0.0]},
-                            "goal": {"position": [0.05, 0.02, 1.0], "rotation": [0.0, 0.2, 0.0]}}
-
-
 def load_problem(path=None) -> tuple[se3.PinholeCamera, se3.SphereTarget, np.ndarray, dict]:
-    """(camera, target, goal pose, options) of an SE(3) configuration (None: the default problem); every key
-    checked, errors (config.ConfigError) naming it."""
-    from .config import ConfigError, check_types, read
+    """(camera, target, goal pose, options) of an SE(3) configuration (``config.load_se3``; None: the default
+    problem); its [start] and [plant] are ``navservo simulate``'s and ignored here."""
+    from .config import load_se3
 
-    cfg = {k: dict(v) for k, v in DEFAULT.items()}
-    given = {} if path is None else read(path)
-    check_types(given, SCHEMA)
-    for section, table in given.items():
-        cfg.setdefault(section, {}).update(table)
-    for section, kind in (("camera", "pinhole"), ("target", "sphere")):
-        if cfg[section]["kind"] != kind:
-            raise ConfigError(f"{section}.kind: compare-se3 needs {kind!r}, got {cfg[section]['kind']!r}")
-
-    def build(key, fn, *args):
-        try:
-            return fn(*args)
-        except (ValueError, TypeError) as exc:
-            raise ConfigError(f"{key}: {exc}") from None
-
-    cam = build("camera", se3.PinholeCamera, cfg["camera"]["focal_length"], cfg["camera"]["half_angle"])
-    tgt = build("target", se3.SphereTarget, cfg["target"]["radius"], tuple(cfg["target"]["point"]),
-                tuple(cfg["target"]["tangent"]))
-    goal = np.eye(4)
-    goal[:3, :3] = se3.rotation(build("goal.rotation", _checks.vector, cfg["goal"]["rotation"], "rotation", 3))
-    goal[:3, 3] = build("goal.position", _checks.vector, cfg["goal"]["position"], "position", 3)
-    if not se3.visible(cam, tgt, goal):
-        raise ConfigError("goal: outside the visible set V (the sphere wholly in view, its marked point facing "
-                          "the camera)")
-    options = {}
-    if "time_limit" in cfg.get("compare", {}):
-        options["time_limit"] = build("compare.time_limit", _checks.positive_scalar, cfg["compare"]["time_limit"],
-                                      "time_limit")
-    return cam, tgt, goal, options
+    run = load_se3(path)
+    return run.controller.camera, run.controller.target, run.controller.goal, run.compare
 
 
 def report(camera, target, goal, comparison: Comparison) -> str:

@@ -20,6 +20,7 @@ from .controller import BLOWUPS, DEFAULT_K, METRICS, EdgeController
 from .geometry import Camera, Edge
 from .hybrid import HybridController, Polygon
 from .options import Options
+from .se3 import SE3Controller
 
 NUM = (int, float)
 #: The plants a configuration names, as text: registry.PLANTS, each quoted, joined by "or".
@@ -343,3 +344,110 @@ def _check_start(controller, pose) -> np.ndarray:
     if not controller.in_view(q0[None])[0]:
         raise ValueError("no edge is in view at the start")
     return q0
+
+
+# ---- SE(3): a pinhole camera and a sphere target (navservo simulate, navservo compare-se3) ---------------------
+#: An SE(3) configuration's sections and keys: (accepted types, what it is).
+SE3_SCHEMA: dict[str, dict[str, tuple[type | tuple[type, ...], str]]] = {
+    "camera": {"kind": (str, '"pinhole"'), "focal_length": (NUM, "f > 0"),
+               "half_angle": (NUM, "alpha in (0, pi/2), radians")},
+    "target": {"kind": (str, '"sphere"'), "radius": (NUM, "rho > 0"),
+               "point": (list, "the marked point's unit normal [x, y, z] in the target frame"),
+               "tangent": (list, "a unit tangent there [x, y, z], orthogonal to point")},
+    "goal": {"position": (list, "the sphere's centre [x, y, z] in the camera frame"),
+             "rotation": (list, "the target frame's rotation as an axis times its angle [x, y, z], radians")},
+    "start": {"position": (list, "the start's centre [x, y, z] in the camera frame"),
+              "rotation": (list, "its rotation, an axis times its angle [x, y, z] (default: the goal's)"),
+              "twist": (list, "second order: the start's twist [v_x, v_y, v_z, w_x, w_y, w_z] in the camera frame")},
+    "plant": {"kind": (str, '"first-order" or "second-order"'), "damping": (NUM, "second order: K_d > 0")},
+    "controller": {"gain": (NUM, "the law's gain > 0"), "tol": (NUM, "pose tolerance (rad, sphere radii)")},
+    "compare": {"time_limit": (NUM, "seconds of each run (default: 50 times the fastest nominal median)")},
+}
+#: The default SE(3) problem: a wide camera, the sphere 1 m ahead, its marked point facing the camera.
+SE3_DEFAULT: dict[str, dict] = {"camera": {"kind": "pinhole", "focal_length": 600.0, "half_angle": 0.5},
+                                "target": {"kind": "sphere", "radius": 0.1, "point": [0.0, 0.6, -0.8],
+                                           "tangent": [1.0, 0.0, 0.0]},
+                                "goal": {"position": [0.05, 0.02, 1.0], "rotation": [0.0, 0.2, 0.0]}}
+
+
+@dataclass
+class SE3Run:
+    """What an SE(3) configuration describes: the controller, a start (or None), ``navservo.se3.simulate``'s
+    options (qdot0 and damping on the second-order plant, tol) and the comparison's (time_limit)."""
+
+    controller: SE3Controller
+    H0: np.ndarray | None
+    options: dict
+    compare: dict
+
+
+def is_se3(cfg: dict) -> bool:
+    """Whether a configuration's table describes the SE(3) problem: a [target], or camera.kind = "pinhole"."""
+    camera = cfg.get("camera")
+    return "target" in cfg or (isinstance(camera, dict) and "kind" in camera)
+
+
+def load_se3(path=None) -> SE3Run:
+    """Read and check an SE(3) configuration (None: the default problem) and build its controller."""
+    return se3_from_dict({} if path is None else read(path))
+
+
+def _se3_pose(table: dict, section: str, rotation=None) -> np.ndarray:
+    from . import se3
+
+    H = np.eye(4)
+    R = table.get("rotation", rotation)
+    H[:3, :3] = R if isinstance(R, np.ndarray) else se3.rotation(
+        _wrap(f"{section}.rotation", _checks.vector, R, "rotation", 3))
+    H[:3, 3] = _wrap(f"{section}.position", _checks.vector, table["position"], "position", 3)
+    return H
+
+
+def se3_from_dict(given: dict) -> SE3Run:
+    from . import se3
+
+    check_types(given, SE3_SCHEMA)
+    cfg = {k: dict(v) for k, v in SE3_DEFAULT.items()}
+    for section, table in given.items():
+        cfg.setdefault(section, {}).update(table)
+    for section, kind in (("camera", "pinhole"), ("target", "sphere")):
+        if cfg[section]["kind"] != kind:
+            raise ConfigError(f"{section}.kind: the SE(3) problem needs {kind!r}, got {cfg[section]['kind']!r}")
+    cam = _wrap("camera", se3.PinholeCamera, cfg["camera"]["focal_length"], cfg["camera"]["half_angle"])
+    tgt = _wrap("target", se3.SphereTarget, cfg["target"]["radius"], tuple(cfg["target"]["point"]),
+                tuple(cfg["target"]["tangent"]))
+    goal = _se3_pose(cfg["goal"], "goal")
+    if not se3.visible(cam, tgt, goal):
+        raise ConfigError("goal: outside the visible set V (the sphere wholly in view, its marked point facing "
+                          "the camera)")
+    law = {"gain": cfg["controller"]["gain"]} if "gain" in cfg.get("controller", {}) else {}
+    ctrl = _wrap("controller.gain" if law else "goal", se3.SE3Controller, cam, tgt, goal, **law)
+    plant, start = cfg.get("plant", {}), cfg.get("start", {})
+    order = plant.get("kind", "first-order")
+    if order not in se3.PLANTS:
+        raise ConfigError(f'plant.kind: expected "first-order" or "second-order", got {order!r}')
+    options: dict = {"qdot0": np.zeros(6)} if order == "second-order" else {}
+    if "tol" in cfg.get("controller", {}):
+        options["tol"] = _wrap("controller.tol", _checks.positive_scalar, cfg["controller"]["tol"], "tol")
+    for key, value in (("damping", plant.get("damping")), ("twist", start.get("twist"))):
+        if value is not None and order != "second-order":
+            section = "plant" if key == "damping" else "start"
+            raise ConfigError(f'{section}.{key}: applies to the second-order plant only (plant.kind = '
+                              '"second-order")')
+    if "damping" in plant:
+        options["damping"] = _wrap("plant.damping", _checks.positive_scalar, plant["damping"], "damping")
+    if "twist" in start:
+        options["qdot0"] = _wrap("start.twist", _checks.vector, start["twist"], "twist", 6)
+    H0 = None
+    if start:
+        if "position" not in start:
+            raise ConfigError("start.position: required with [start]")
+        H0 = _se3_pose(start, "start", goal[:3, :3])
+        if not se3.visible(cam, tgt, H0):
+            raise ConfigError("start: outside the visible set V (the sphere wholly in view, its marked point "
+                              "facing the camera)")
+    compare = {}
+    if "time_limit" in cfg.get("compare", {}):
+        compare["time_limit"] = _wrap("compare.time_limit", _checks.positive_scalar, cfg["compare"]["time_limit"],
+                                      "time_limit")
+    return SE3Run(ctrl, H0, options, compare)

@@ -39,15 +39,14 @@ def run(out_dir="navservo-out", frames: int = 60) -> tuple:
 
 
 def se3_problem():
-    """The SE(3) demo: the wide camera and sphere target of benchmarks/se3.py, its goal 1 m ahead; the start off
-    to the side, farther, and turned 170 degrees about the optical axis and 40 degrees about x (checked in V)."""
+    """The SE(3) demo: the default SE(3) problem (``config.SE3_DEFAULT``: a wide camera, the sphere 1 m ahead);
+    the start off to the side, farther, and turned 170 degrees about the optical axis and 40 degrees about x
+    (checked in V)."""
     from . import se3
+    from .config import load_se3
 
-    camera = se3.PinholeCamera(600.0, 0.5)
-    target = se3.SphereTarget(0.1, (0.0, 0.6, -0.8), (1.0, 0.0, 0.0))
-    goal = np.eye(4)
-    goal[:3, :3], goal[:3, 3] = se3.rotation((0.0, 0.2, 0.0)), (0.05, 0.02, 1.0)
-    ctrl = se3.SE3Controller(camera, target, goal)
+    ctrl = load_se3().controller
+    goal = ctrl.goal
     H0 = np.eye(4)
     H0[:3, :3] = se3.rotation((0.0, 0.0, np.radians(170))) @ se3.rotation((np.radians(40), 0.0, 0.0)) @ goal[:3, :3]
     H0[:3, 3] = (-0.45, 0.3, 1.9)

@@ -298,7 +298,7 @@ class SE3Controller:
         return _SECOND_ORDER(np.hstack([P, X.reshape(-1, 6)]), self._target, np.r_[self._goal_input, damping]), single
 
     def energy(self, H, qdot):
-        """The second-order law's energy |mu'|^2 / 2 + gain log(1 + V) at poses H with twists qdot (mu' = J qdot):
+        """The second-order law's energy ``|mu'|^2 / 2 + gain log(1 + V)`` at poses H with twists qdot (mu' = J qdot):
         it never rises, so a start of energy E stays in V with phi <= 1 - exp(-E / gain)."""
         (_, energy, _), single = self._second_order(H, qdot, None)
         return self._one(energy[:, 0], single)
@@ -370,7 +370,7 @@ class _Plant:
         return np.r_[(_skew(u[0, 3:]) @ R).ravel(), u[0, :3]], float(phi[0, 0]), u[0]
 
     def at_rest(self, y: np.ndarray, tol: float) -> bool:
-        """The pose error within tol and (second order) the twist too: max(|w|, |v| / radius)."""
+        """The pose error within tol and (second order) the twist too: ``max(|w|, |v| / radius)``."""
         if self.ctrl.error(homogeneous(y[None, :12])[0]) > tol:
             return False
         return not self.second or bool(max(np.linalg.norm(y[15:]), np.linalg.norm(y[12:15]) / self.ctrl.target.radius)
@@ -385,7 +385,7 @@ def _orthonormal(y: np.ndarray) -> np.ndarray:
 def simulate(ctrl: SE3Controller, H0, *, qdot0=None, damping: float | None = None, tol: float = 1e-3,
              t_max: float = 300.0, max_steps: int = 100_000, rtol: float = 1e-6, atol: float = 1e-9) -> SE3Trajectory:
     """The closed loop from H0 (in V) until the pose error is at most ``tol`` (``SE3Controller.error``; second order
-    the twist too, max(|w|, |v| / radius)).
+    the twist too, ``max(|w|, |v| / radius)``).
 
     First order: the law's twist drives the pose.  Second order (qdot0, the start's twist (v, w), or damping given):
     the plant (v, w)' = tau under ``SE3Controller.tau`` (damping default ``critical_damping``).  Dormand-Prince 5(4),
@@ -489,7 +489,7 @@ def random_starts(ctrl: SE3Controller, n: int, rng, reach: float = 3.0) -> np.nd
 
 def random_twists(ctrl: SE3Controller, H: np.ndarray, rng, speed: float = 1.0) -> np.ndarray:
     """A twist (v, w) at each pose (N, 4, 4): its direction uniform in (v / radius, w), scaled so that the model
-    coordinates move at a speed |mu'| = |J (v, w)| uniform in [0, speed); (N, 6)."""
+    coordinates move at a speed ``|mu'| = |J (v, w)|`` uniform in [0, speed); (N, 6)."""
     speed = _checks.positive_scalar(speed, "speed")
     d = rng.normal(size=(len(H), 6))
     d[:, :3] *= ctrl.target.radius

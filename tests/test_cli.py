@@ -6,6 +6,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
@@ -25,6 +26,43 @@ def test_simulate_the_shipped_example(tmp_path):
     assert run.stdout.startswith("converged")
     for name in ("trajectory.npz", "trajectory.csv", "workspace.png", "image_plane.png", "phi.png", "motion.gif"):
         assert (tmp_path / name).stat().st_size > 5_000, name
+
+
+def test_simulate_the_shipped_sphere_example_and_its_second_order(tmp_path):
+    sphere = EXAMPLE.with_name("sphere.toml")
+    run = navservo("simulate", sphere, "--out", tmp_path / "one")
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert run.stdout.startswith("converged (first-order)")
+    for name in ("trajectory.npz", "path3d.png", "image_plane.png", "phi.png"):
+        assert (tmp_path / "one" / name).stat().st_size > 5_000, name
+    second = tmp_path / "second.toml"
+    second.write_text(sphere.read_text().replace('kind = "first-order"', 'kind = "second-order"\ndamping = 1.5')
+                      .replace("# twist =", "twist ="))
+    run = navservo("simulate", second, "--out", tmp_path / "two")
+    assert run.returncode == 0, run.stdout + run.stderr
+    samples = np.load(tmp_path / "two" / "trajectory.npz")
+    np.testing.assert_allclose(samples["qdot"][0], [0.02, 0.0, 0.0, 0.0, 0.3, 0.0])
+    assert (np.diff(samples["energy"]) <= 0).all()
+
+
+@pytest.mark.parametrize("text, match", [
+    ('[camera]\nkind = "pinhole"\n', "start.position: required"),
+    ('[target]\nradius = 0.1\n[start]\nrotation = [0, 0, 1]\n', "start.position: required with"),
+    ('[target]\nradius = 0.1\n[start]\nposition = [0, 0, -1]\n', "start: outside the visible set V"),
+    ('[target]\nradius = 0.1\n[start]\nposition = [0.05, 0.02, 1.2]\ntwist = [0, 0, 0, 0, 0, 1]\n',
+     "start.twist: applies to the second-order plant only"),
+    ('[target]\nradius = 0.1\n[start]\nposition = [0.05, 0.02, 1.2]\ntwist = [0, 1]\n[plant]\n'
+     'kind = "second-order"\n', "start.twist: twist: expected shape (6,)"),
+    ('[target]\nradius = 0.1\n[plant]\ndamping = 1.0\n', "plant.damping: applies to the second-order"),
+    ('[target]\nradius = 0.1\n[controller]\ngain = -1.0\n', "controller.gain: gain: must be positive"),
+    ('[target]\nradius = 0.1\n[body]\nfeatures = [0, 1, 2]\n', "[body]: unknown section"),
+])
+def test_a_bad_sphere_configuration_is_refused_naming_the_key(tmp_path, text, match):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text(text)
+    run = navservo("simulate", cfg, "--out", tmp_path / "out")
+    assert run.returncode == 2 and match in run.stderr, run.stderr
+    assert not (tmp_path / "out").exists()
 
 
 def test_single_edge_second_order_config(tmp_path):

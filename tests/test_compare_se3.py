@@ -114,12 +114,13 @@ def test_the_sampled_navigation_function_is_certified_on_its_model():
 
 @pytest.mark.parametrize("text, message", [
     ('[camera]\nfocal = 2\n', "camera.focal: unknown key"),
-    ('[camera]\nkind = "planar"\n', "camera.kind: compare-se3 needs 'pinhole'"),
+    ('[camera]\nkind = "planar"\n', "camera.kind: the SE(3) problem needs 'pinhole'"),
     ('[target]\nradius = -1\n', "target: radius: must be positive"),
     ('[target]\npoint = [0, 0, 2]\n', "target: point: must be a unit vector"),
     ('[goal]\nposition = [0, 0, -1]\n', "goal: outside the visible set V"),
     ('[goal]\nrotation = [0, 0]\n', "goal.rotation: rotation: expected shape (3,)"),
-    ('[plant]\nkind = "unicycle"\n', "[plant]: unknown section"),
+    ('[plant]\nkind = "unicycle"\n', 'plant.kind: expected "first-order" or "second-order"'),
+    ('[robot]\nframes = 3\n', "[robot]: unknown section"),
     ('[compare]\ntime_limit = true\n', "compare.time_limit: expected"),
 ])
 def test_a_bad_se3_configuration_is_refused_naming_the_key(tmp_path, text, message):
