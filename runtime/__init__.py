@@ -11,7 +11,7 @@ the symbolic side lives in navservo.derive.
     ctrl.u(q)  # the law u = -gain M grad phi (M = G^-1, the image metric; metric="identity": eq. 17)
 """
 
-from . import _ext, se3, unicycle
+from . import _ext, se3, sphere_image, unicycle
 from ._checks import ParameterError
 from .controller import BLOWUPS, EdgeController
 from .geometry import Camera, Edge, pose_from_image, sense
@@ -23,4 +23,5 @@ from .simulate import MonteCarlo, Trajectory, monte_carlo, simulate
 __version__: str = _ext.VERSION   # the C library's (servo.h): the one statement of it
 __all__ = ["Camera", "Edge", "EdgeController", "BLOWUPS", "sense", "pose_from_image",
            "simulate", "monte_carlo", "Trajectory", "MonteCarlo", "Polygon", "HybridController", "Preparation",
-           "ImageServo", "ParameterError", "unicycle", "PinholeCamera", "SphereTarget", "SE3Controller", "se3"]
+           "ImageServo", "ParameterError", "unicycle", "PinholeCamera", "SphereTarget", "SE3Controller", "se3",
+           "sphere_image"]

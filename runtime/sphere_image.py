@@ -1,0 +1,260 @@
+"""The sphere target in pixels: a renderer (exact ray casting) and the detector that reads zeta from an image.
+
+The target is painted: the sphere's body in one colour, the marked point as a round spot of angular radius
+``spot_radius`` about ``point``, and the tangent as two stripes along a great circle from the spot's rim, in
+the direction ``tangent`` and (another colour) against it, ``stripe_length`` long and ``stripe_width`` wide
+(angles on the sphere, radians); the background is black.  A camera is given in pixels (fx, fy, cx, cy):
+pixel (u, v) at the centre of column u and row v sees the ray ((u - cx) / fx, (v - cy) / fy, 1).  Image
+coordinates are returned in the model's units (``PinholeCamera.from_pixels``: a pixel of fx, about the
+principal point), so ``detect`` returns what ``navservo.se3.sense`` does for that camera.
+
+``detect`` reads:
+
+* the outline: sub-pixel points where the image's coverage (its largest channel) crosses one half, fitted by
+  a conic; the cone of rays that graze a sphere is the conic's matrix C = k (d d^T - cos^2 beta I), so its
+  distinct eigenvector is the centre's direction d and its eigenvalues' ratio gives beta exactly;
+* the marked point and the tangent: the image centroids of the spot and of each stripe the limb leaves in view
+  (weights: how much of a pixel is that colour) are matched by those the sphere's geometry predicts (the
+  painted regions integrated over their image area, hidden parts excluded), by Gauss-Newton on the marked
+  point's image and the tangent's angle: no perspective or curvature bias beyond the quadrature's and the
+  pixels'.
+
+The error model (a contract, held by tests/test_sphere_image.py on renders at 4 x 4 rays a pixel): s within
+0.05 pixel, beta within 1e-4 rad, m within 0.5 pixel and tau within 0.02 rad.  A frame is not detected (None)
+when the spot, or both stripes, cover fewer than ``least_pixels`` pixels: near the sphere's limb the spot
+is foreshortened away, so some poses of V have no detectable marked point.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _checks, se3
+
+
+@dataclass(frozen=True)
+class SpherePaint:
+    """How the sphere target is painted (angles on the sphere in radians; colours RGB in [0, 1]): a spot at the
+    marked point, a stripe from its rim along the tangent and a ``back`` stripe along minus the tangent (in another
+    colour: whichever the sphere's limb does not hide gives the tangent's direction and sign)."""
+
+    spot_radius: float = 0.12
+    stripe_length: float = 0.45
+    stripe_width: float = 0.07
+    body: tuple = (1.0, 1.0, 1.0)
+    spot: tuple = (1.0, 0.0, 0.0)
+    stripe: tuple = (0.0, 0.0, 1.0)
+    back: tuple = (0.0, 1.0, 0.0)
+
+    def __post_init__(self):
+        for name in ("spot_radius", "stripe_length", "stripe_width"):
+            if not 0 < _checks.positive_scalar(getattr(self, name), name) < np.pi / 2:
+                raise _checks.ParameterError(name, "must lie in (0, pi/2)")
+
+
+@dataclass(frozen=True)
+class PixelCamera:
+    """A pinhole camera in pixels: focal lengths fx, fy, principal point cx, cy, image width x height."""
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    width: int
+    height: int
+
+    def __post_init__(self):
+        for name in ("fx", "fy"):
+            _checks.positive_scalar(getattr(self, name), name)
+        for name in ("width", "height"):
+            _checks.whole(getattr(self, name), name, 8)
+
+    @property
+    def model(self) -> se3.PinholeCamera:
+        """The model camera (``PinholeCamera.from_pixels``)."""
+        return se3.PinholeCamera.from_pixels(self.fx, self.fy, self.cx, self.cy, self.width, self.height)
+
+    def rays(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The unnormalized rays (x, y, 1) of pixel positions u, v (any shape): (..., 3)."""
+        return np.stack([(u - self.cx) / self.fx, (v - self.cy) / self.fy, np.ones_like(u, dtype=float)], axis=-1)
+
+    def to_model(self, u, v) -> np.ndarray:
+        """Pixel positions in the model's image units (a pixel of fx about the principal point): (..., 2)."""
+        return np.stack([np.asarray(u, float) - self.cx, (np.asarray(v, float) - self.cy) * self.fx / self.fy], -1)
+
+
+def render(camera: PixelCamera, target: se3.SphereTarget, H, paint: SpherePaint = SpherePaint(),
+           supersample: int = 4) -> np.ndarray:
+    """The painted target at pose H seen by the camera, ray cast exactly with supersample^2 rays a pixel:
+    an image (height, width, 3) of floats in [0, 1]."""
+    P, single = se3.poses(H)
+    if not single:
+        raise _checks.ParameterError("H", "expected one pose (4, 4)")
+    k = _checks.whole(supersample, "supersample", 1, 16)
+    R, p = P[0, :9].reshape(3, 3), P[0, 9:]
+    offsets = (np.arange(k) + 0.5) / k - 0.5
+    u = (np.arange(camera.width)[None, :, None, None] + offsets[None, None, None, :])
+    v = (np.arange(camera.height)[:, None, None, None] + offsets[None, None, :, None])
+    u, v = np.broadcast_arrays(u, v)
+    r = camera.rays(u, v)
+    r /= np.linalg.norm(r, axis=-1, keepdims=True)
+    along = r @ p
+    disc = along ** 2 - p @ p + target.radius ** 2
+    hit = disc > 0
+    t = along - np.sqrt(np.where(hit, disc, 0.0))
+    normal = (t[..., None] * r - p) @ R / target.radius          # the hit point's normal in the target frame
+    n0, t0 = np.asarray(target.point, float), np.asarray(target.tangent, float)
+    b0 = np.cross(n0, t0)
+    angle = np.arccos(np.clip(normal @ n0, -1, 1))
+    ahead = np.arctan2(normal @ t0, normal @ n0)                # along the great circle through n0 and t0
+    across = np.arcsin(np.clip(normal @ b0, -1, 1))
+    spot = hit & (angle < paint.spot_radius)
+    lane = hit & ~spot & (np.abs(across) < paint.stripe_width / 2)
+    reach = paint.spot_radius + paint.stripe_length
+    image = np.zeros((*u.shape, 3))
+    image[hit] = paint.body
+    image[lane & (ahead > 0) & (ahead < reach)] = paint.stripe
+    image[lane & (ahead < 0) & (ahead > -reach)] = paint.back
+    image[spot] = paint.spot
+    return image.mean(axis=(2, 3))
+
+
+def _half_crossings(c: np.ndarray) -> np.ndarray:
+    """Sub-pixel points (u, v) where the coverage c crosses 1/2 between horizontal or vertical neighbours."""
+    out = []
+    for axis in (0, 1):
+        a, b = (c[:-1, :], c[1:, :]) if axis == 0 else (c[:, :-1], c[:, 1:])
+        rows, cols = np.nonzero((a - 0.5) * (b - 0.5) < 0)
+        f = (0.5 - a[rows, cols]) / (b[rows, cols] - a[rows, cols])
+        out.append(np.column_stack([cols + (f if axis == 1 else 0), rows + (f if axis == 0 else 0)]))
+    return np.vstack(out)
+
+
+def _cone(points: np.ndarray) -> tuple[np.ndarray, float]:
+    """(d, beta) of the cone through the rays of points (N, 2) in normalized coordinates: the conic fitted to
+    them (algebraic least squares, after scaling) is k (d d^T - cos^2 beta I)."""
+    scale = 1 / np.sqrt(np.mean(np.sum(points ** 2, axis=1)) + 1e-300)
+    x, y = points[:, 0] * scale, points[:, 1] * scale
+    A = np.column_stack([x * x, x * y, y * y, x, y, np.ones_like(x)])
+    a, b, c, d, e, f = np.linalg.svd(A, full_matrices=False)[2][-1]
+    S = np.diag([scale, scale, 1.0])
+    C = S @ np.array([[a, b / 2, d / 2], [b / 2, c, e / 2], [d / 2, e / 2, f]]) @ S
+    w, V = np.linalg.eigh(C)
+    signs = np.sign(w)
+    odd = int(np.flatnonzero(signs != np.sign(np.sum(signs)))[0])   # the eigenvalue whose sign differs
+    others = np.delete(w, odd)
+    direction = V[:, odd] * np.sign(V[2, odd])
+    return direction, float(np.arctan(np.sqrt(-w[odd] / others.mean())))
+
+
+#: Quadrature of the painted regions: points across the spot's radius and around it, and along and across the
+#: stripe.
+_RINGS, _AROUND, _ALONG, _ACROSS = 8, 24, 24, 5
+
+
+def _paint_points(n: np.ndarray, t: np.ndarray, paint: SpherePaint) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Unit normals of quadrature points (midpoint rules) over the spot and the two stripes, with their surface
+    area weights: name -> ((N, 3), (N,))."""
+    b = np.cross(n, t)
+    r = (np.arange(_RINGS) + 0.5) / _RINGS * paint.spot_radius
+    phi = (np.arange(_AROUND) + 0.5) / _AROUND * 2 * np.pi
+    r, phi = (x.ravel() for x in np.meshgrid(r, phi))
+    out = {"spot": (np.cos(r)[:, None] * n + np.sin(r)[:, None] * (np.cos(phi)[:, None] * t
+                                                                 + np.sin(phi)[:, None] * b), np.sin(r))}
+    a = paint.spot_radius + (np.arange(_ALONG) + 0.5) / _ALONG * paint.stripe_length
+    c = ((np.arange(_ACROSS) + 0.5) / _ACROSS - 0.5) * paint.stripe_width
+    a, c = (x.ravel() for x in np.meshgrid(a, c))
+    for name, sign in (("stripe", 1), ("back", -1)):
+        out[name] = (np.cos(c)[:, None] * (np.cos(a)[:, None] * n + sign * np.sin(a)[:, None] * t)
+                     + np.sin(c)[:, None] * b, np.cos(c))
+    return out
+
+
+def _image_centroid(centre: np.ndarray, normals: np.ndarray, area: np.ndarray, f: float) -> np.ndarray:
+    """The model-image centroid of a painted region of the unit-radius sphere at ``centre``: its points weighted
+    by the image area each covers (solid angle -r . N dA / |X|^2 over cos^3 of the angle off the axis), hidden
+    points (facing away) weighted 0."""
+    X = centre + normals
+    dist = np.linalg.norm(X, axis=1)
+    facing = np.clip(-np.sum(X * normals, axis=1) / dist, 0, None)
+    w = area * facing / dist ** 2 / (X[:, 2] / dist) ** 3
+    return f * np.sum(w[:, None] * X[:, :2] / X[:, 2:], axis=0) / max(w.sum(), 1e-300)
+
+
+def _normal_at(centre: np.ndarray, m: np.ndarray, f: float) -> np.ndarray:
+    """The unit normal where the ray through model-image point m meets the unit sphere at centre (its near side;
+    the grazing point if the ray misses)."""
+    r = np.r_[m / f, 1.0]
+    r /= np.linalg.norm(r)
+    along = r @ centre
+    t = along - np.sqrt(max(along ** 2 - centre @ centre + 1, 0.0))
+    return t * r - centre
+
+
+def _tangent(n: np.ndarray, psi: float) -> np.ndarray:
+    """The unit tangent at angle psi in a frame across n."""
+    e1 = np.cross(n, [0.0, 0.0, 1.0] if abs(n[2]) < 0.9 else [1.0, 0.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    return np.cos(psi) * e1 + np.sin(psi) * np.cross(n, e1)
+
+
+def _refine(centre: np.ndarray, f: float, seen: dict[str, np.ndarray], paint: SpherePaint,
+            iterations: int = 10) -> tuple[np.ndarray, np.ndarray]:
+    """(n, t) whose painted regions have the measured image centroids ``seen`` (name -> centroid, the spot and the
+    stripes in view): Gauss-Newton on the marked point's image m (2) and the tangent's angle psi (1), from m =
+    the spot's centroid and the best of 16 angles."""
+    names = list(seen)
+
+    def predict(x):
+        n = _normal_at(centre, x[:2], f)
+        points = _paint_points(n, _tangent(n, x[2]), paint)
+        return np.concatenate([_image_centroid(centre, *points[k], f) for k in names])
+
+    want = np.concatenate([seen[k] for k in names])
+    psis = np.linspace(-np.pi, np.pi, 16, endpoint=False)
+    spot = seen["spot"]
+    x = np.r_[spot, psis[np.argmin([np.linalg.norm(predict(np.r_[spot, p]) - want) for p in psis])]]
+    for _ in range(iterations):
+        y = predict(x)
+        steps = np.r_[[1e-6 * max(1.0, np.abs(x[:2]).max())] * 2, 1e-6]
+        J = np.column_stack([(predict(x + h * e) - y) / h for h, e in zip(steps, np.eye(3), strict=True)])
+        dx = np.linalg.lstsq(J, want - y, rcond=None)[0]
+        x = x + dx
+        if np.all(np.abs(dx) <= 1e-9 * np.r_[max(1.0, np.abs(x[:2]).max())] * np.ones(3)):
+            break
+    n = _normal_at(centre, x[:2], f)
+    return n, _tangent(n, x[2])
+
+
+def detect(image, camera: PixelCamera, paint: SpherePaint = SpherePaint(), least_pixels: int = 12):
+    """zeta = (s, beta, m, tau) read from an image (height, width, 3) of the painted target, in the model's
+    image units; None (not detected) if the sphere, its spot, or both stripes cover fewer than ``least_pixels``
+    pixels, or if the sphere touches the image's border (its outline cut)."""
+    img = np.asarray(image, dtype=float)
+    if img.shape != (camera.height, camera.width, 3) or not np.all(np.isfinite(img)):
+        raise _checks.ParameterError("image", f"expected a finite ({camera.height}, {camera.width}, 3) image, "
+                                     f"got shape {img.shape}")
+    coverage = img.max(axis=2)
+    if np.sum(coverage > 0.5) < least_pixels:
+        return None
+    if np.any(coverage[[0, -1], :] > 0) or np.any(coverage[:, [0, -1]] > 0):
+        return None
+    rim = _half_crossings(coverage)
+    rays = camera.rays(rim[:, 0], rim[:, 1])[:, :2]
+    d, beta = _cone(rays)
+    s = camera.fx * d[:2] / d[2]
+    weights = {name: np.clip(img[..., i] - np.max(np.delete(img, i, axis=2), axis=2), 0, 1)
+               for name, i in (("spot", 0), ("back", 1), ("stripe", 2))}
+    seen = [k for k in ("spot", "stripe", "back") if np.sum(weights[k] > 0.5) >= least_pixels]
+    if "spot" not in seen or len(seen) < 2:
+        return None
+    vv, uu = np.mgrid[:camera.height, :camera.width]
+    centroids = {k: camera.to_model(np.sum(weights[k] * uu) / weights[k].sum(),
+                                    np.sum(weights[k] * vv) / weights[k].sum()) for k in seen}
+    centre = d / np.sin(beta)                                        # the sphere's centre in sphere radii
+    n, t = _refine(centre, camera.fx, centroids, paint)
+    P = centre + n
+    g = np.array([t[0] * P[2] - P[0] * t[2], t[1] * P[2] - P[1] * t[2]])
+    return np.r_[s, beta, camera.fx * P[:2] / P[2], g / np.linalg.norm(g)]
