@@ -157,6 +157,7 @@ def se3_specs() -> list[Spec]:
     in_view = S.visible()
     steps, phi, omp, grad, u = S.law()
     steps2, phi2, energy, tau = S.second_order_law()
+    read_steps, read_pose, read_sensitivity = S.pose_from_image()
     return [
         Spec("navservo_se3_image", [pose, target],
              [("zeta", S.image()), ("visible", [sp.Piecewise((1, in_view), (0, True))])],
@@ -171,6 +172,11 @@ def se3_specs() -> list[Spec]:
         Spec("navservo_se3_model_from_image", [("zeta", list(S.ZETA)), target], [("mu", S.model_from_image())],
              "the model coordinates mu from the image zeta alone; NaN where zeta is not the image of a pose in V",
              valid=S.image_valid()),
+        Spec("navservo_se3_pose_from_image", [("zeta", list(S.ZETA)), target],
+             [("pose", read_pose), ("D", list(read_sensitivity))],
+             "the pose (R row-major, p) the image zeta shows and D, its twist (v, w) per unit of zeta (row-major "
+             "6x7): a filter's measurement covariance is D Sigma_zeta D^T; NaN where zeta is not the image of a pose "
+             "in V", valid=S.image_valid(), steps=tuple(read_steps)),
         Spec("navservo_se3_pose_from_model", [("mu", list(S.MU)), target], [("pose", S.pose_from_model())],
              "the inverse of the model coordinates: the pose (R row-major, p) with coordinates mu (c taken as a "
              "direction); NaN outside the model space", valid=S.model_valid()),

@@ -314,6 +314,46 @@ def second_derivatives(outputs, variables, rates, accelerations, prefix: str):
     return steps, reduced, [d for d, _ in derivs], [d for _, d in derivs]
 
 
+def first_derivatives(outputs, variables, prefix: str):
+    """The Jacobian d outputs / d variables by forward differentiation: the chain rule applied step by step to the
+    common-subexpression graph of ``outputs`` (as ``second_derivatives``), one derivative step per step and
+    variable.  Returns (steps, values, jacobian): the named steps in order, each output's value, and the rows of
+    its derivatives (a list per output)."""
+    replacements, reduced = sp.cse(list(outputs), symbols=sp.numbered_symbols(prefix, real=True), order="none")
+    known = {v: [sp.Integer(int(j == i)) for j in range(len(variables))] for i, v in enumerate(variables)}
+    steps = []
+
+    def derivative(e):
+        free = [s for s in e.free_symbols if s in known]
+        parts = [(sp.diff(e, s), known[s]) for s in free]
+        return [sp.Add(*[d * row[j] for d, row in parts]) for j in range(len(variables))]
+
+    for sym, rhs in replacements:
+        steps.append((sym, rhs))
+        row = []
+        for j, d in enumerate(derivative(rhs)):
+            name = sp.Symbol(f"{sym.name}_d{j}", real=True)
+            if d != 0:
+                steps.append((name, d))
+            row.append(name if d != 0 else sp.Integer(0))
+        known[sym] = row
+    return steps, reduced, [derivative(e) for e in reduced]
+
+
+def pose_from_image(zeta=ZETA, f=F, alpha=ALPHA, rho=RHO, n0=N0, t0=T0):
+    """(steps, pose, D): the pose the image zeta shows (pose_from_model of model_from_image) and D = its twist per
+    unit of zeta (6 x 7: the rows (v, w) with v = dp / d zeta, [w]x = (dR / d zeta) R^T), the read's sensitivity
+    to image errors (a filter's measurement covariance is D Sigma_zeta D^T)."""
+    rows = pose_from_model(model_from_image(zeta, f, alpha), alpha, rho, n0, t0)
+    steps, values, jac = first_derivatives(rows, list(zeta), "_pi")
+    R = sp.Matrix(3, 3, values[:9])
+    D = []
+    for j in range(len(zeta)):
+        W = sp.Matrix(3, 3, [jac[k][j] for k in range(9)]) * R.T
+        D.append([jac[9][j], jac[10][j], jac[11][j], W[2, 1], W[0, 2], W[1, 0]])
+    return steps, values, sp.Matrix(D).T
+
+
 def model_rate_descent(mu=MU, rate=MU_RATE, goal=MU_STAR, gain=GAIN, damping=DAMPING) -> list[sp.Expr]:
     """mu'' = P (-gain grad_mu log(1 + V) - damping mu'): the damped mechanical system on the barrier in the model
     coordinates, P projecting c's part onto the circle's tangent (the circle's own curvature is pose_from_model's,

@@ -46,6 +46,7 @@ int navservo_image6_tan_batch(casadi_int n, const casadi_real **arg, casadi_real
 int navservo_se3_image_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_se3_model_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_se3_model_from_image_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
+int navservo_se3_pose_from_image_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_se3_pose_from_model_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_se3_interaction_batch(casadi_int n, const casadi_real **arg, casadi_real **res);
 int navservo_se3_law_batch(casadi_int n, const casadi_real **arg, casadi_real **res);

@@ -244,7 +244,7 @@ typedef struct {
 #define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"SERVO\":[\"ok\",\"predicted\",\"waiting\",\"singular\",\"uncertain\"],\"PLANT\":[\"first-order\",\"second-order\",\"unicycle\",\"unicycle-second-order\"],\"VIEW\":[\"onboard\",\"fixed\"],\"UNICYCLE_LAW\":[\"hybrid\",\"down\"],\"MODE\":[\"down\",\"across\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\",\"polar\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\",\"reversals\"]}"
 
 /* Work array sizes large enough for every generated function. */
-#define NAV_MAX_W 260
+#define NAV_MAX_W 274
 #define NAV_MAX_IW 0
 /* Argument and result pointer array sizes large enough for every generated function. */
 #define NAV_MAX_ARG 3

@@ -683,6 +683,24 @@ int navservo_se3_model_from_image_work_bytes(casadi_int *sz_arg, casadi_int* sz_
 #define navservo_se3_model_from_image_SZ_RES 1
 #define navservo_se3_model_from_image_SZ_IW 0
 #define navservo_se3_model_from_image_SZ_W 0
+int navservo_se3_pose_from_image(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int navservo_se3_pose_from_image_checkout(void);
+void navservo_se3_pose_from_image_release(int mem);
+void navservo_se3_pose_from_image_incref(void);
+void navservo_se3_pose_from_image_decref(void);
+casadi_int navservo_se3_pose_from_image_n_in(void);
+casadi_int navservo_se3_pose_from_image_n_out(void);
+casadi_real navservo_se3_pose_from_image_default_in(casadi_int i);
+const char* navservo_se3_pose_from_image_name_in(casadi_int i);
+const char* navservo_se3_pose_from_image_name_out(casadi_int i);
+const casadi_int* navservo_se3_pose_from_image_sparsity_in(casadi_int i);
+const casadi_int* navservo_se3_pose_from_image_sparsity_out(casadi_int i);
+int navservo_se3_pose_from_image_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int navservo_se3_pose_from_image_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define navservo_se3_pose_from_image_SZ_ARG 2
+#define navservo_se3_pose_from_image_SZ_RES 2
+#define navservo_se3_pose_from_image_SZ_IW 0
+#define navservo_se3_pose_from_image_SZ_W 0
 int navservo_se3_pose_from_model(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int navservo_se3_pose_from_model_checkout(void);
 void navservo_se3_pose_from_model_release(int mem);

@@ -481,7 +481,8 @@ def build_parser() -> argparse.ArgumentParser:
     c3 = sub.add_parser("compare-se3", help="the SE(3) navigation-function servo against IBVS and PBVS, measured",
                         description="Run navservo's SE(3) law (nf), the same phi in the identity metric (nf-paper), "
                                     "IBVS on the sphere target's six image features with the current, desired and "
-                                    "mean interaction matrix, and PBVS, first order, from the same N seeded starts "
+                                    "mean interaction matrix, and PBVS, and nf and PBVS on a pose filter over the "
+                                    "frames (nf-ekf, pbvs-ekf), first order, from the same N seeded starts "
                                     "uniform over V, nominally and under each perturbation (focal +-10%, radius "
                                     "+10%, 30 Hz, a frame of delay, image noise 0.001 and 0.003, and rotation 180: "
                                     "the goal turned 150-180 deg about the optical axis). Writes comparison.csv "

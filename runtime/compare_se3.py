@@ -9,9 +9,11 @@ showed at the goal pose (taught by showing), so a wrong model moves the law's pa
 * ``nf-paper``: the same phi with the identity metric, u = -grad phi / (1 - phi) (the gradient in the twist);
 * ``ibvs-current`` / ``-desired`` / ``-mean``: u = -L^-1 (f - f*) on the six image features (s, beta, m, psi),
   L at the estimated pose, at the goal, or their mean;
-* ``pbvs``: v = -(p^ - p*^), w = -theta u of R^ R*^T, on the pose the model reads from the image.
+* ``pbvs``: v = -(p^ - p*^), w = -theta u of R^ R*^T, on the pose the model reads from the image;
+* ``nf-ekf`` / ``pbvs-ekf``: those laws on the pose of a filter over the frames (``se3.PoseFilter``: known input,
+  the column's noise); in continuous time every law sees the exact image, so those rows are their law's.
 
-No filter runs yet, so there are no ``-ekf`` rows.  Continuous columns integrate the closed loop with
+Continuous columns integrate the closed loop with
 Dormand-Prince 5(4) (a step ending outside V is shortened; a run that cannot stay in V "left view"); sampled
 columns hold each frame's twist one period (an exact motion) and check V at 10 points of it.  The table and
 CSV have the columns of `navservo compare` (``compare.COLUMNS``).
@@ -38,7 +40,9 @@ from .results import provenance, write_atomic
 REASONS = list(registry.END_REASONS)
 _INTERACTION = Compiled("navservo_se3_interaction")
 #: The laws' gains: nf's default (a unit rate at the goal) and 1 for the others.
-LAWS = ("nf", "nf-paper", "ibvs-current", "ibvs-desired", "ibvs-mean", "pbvs")
+LAWS = ("nf", "nf-paper", "ibvs-current", "ibvs-desired", "ibvs-mean", "pbvs", "nf-ekf", "pbvs-ekf")
+#: The filter's noise where a column has none (a sampled column still reads its frames through the filter).
+NOISE_FLOOR = 1e-4
 TOL = 1e-3
 #: Sampled runs: converged once within tolerance this long; V checked at this many points of a period.
 SETTLE, SUBSTEPS = 1.0, 10
@@ -68,23 +72,6 @@ PERTURBATIONS = {p.name: p for p in [
     Perturbation("noise 0.003", rate=30.0, noise=0.003), Perturbation("rotation 180", turned=True)]}
 
 
-def _skew(w: np.ndarray) -> np.ndarray:
-    return np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
-
-
-def _log(R: np.ndarray) -> np.ndarray:
-    """theta u of a rotation (its axis times its angle)."""
-    angle = float(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1)))
-    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    if angle < 1e-8:
-        return w / 2
-    if np.pi - angle < 1e-6:                          # near a half turn: the axis from R + I
-        B = (R + np.eye(3)) / 2
-        axis = B[:, int(np.argmax(np.diag(B)))]
-        return angle * axis / np.linalg.norm(axis)
-    return angle / (2 * np.sin(angle)) * w
-
-
 @dataclass(frozen=True)
 class Loop:
     """One (law, perturbation): the true problem, the law's model of it, the goal it was taught, the limits."""
@@ -105,7 +92,17 @@ class Loop:
                                    float(np.arctan(np.tan(self.camera.half_angle) / p.focal)))
         target = dataclasses.replace(self.target, radius=self.target.radius * p.radius)
         goal = se3.pose_from_image(camera, target, self.taught)
-        return se3.SE3Controller(camera, target, goal, gain=se3.GAIN if self.law == "nf" else 1.0)
+        return se3.SE3Controller(camera, target, goal, gain=se3.GAIN if self.base == "nf" else 1.0)
+
+    @property
+    def base(self) -> str:
+        """The law without its filter: an ``-ekf`` row runs its law on the pose of ``se3.PoseFilter``."""
+        return self.law.removesuffix("-ekf")
+
+    def pose_filter(self) -> se3.PoseFilter:
+        """A new filter of the law's model, for the column's image noise (``NOISE_FLOOR`` where it has none)."""
+        m = self.model
+        return se3.PoseFilter(m.camera, m.target, max(self.perturbation.noise, NOISE_FLOOR))
 
     @functools.cached_property
     def truth(self) -> np.ndarray:
@@ -138,18 +135,18 @@ class Loop:
         """The law's twist at the model's pose H and the image zeta (IBVS's features; None where its matrix is
         singular or the law is not defined)."""
         m = self.model
-        if self.law == "pbvs":
-            return -np.r_[H[:3, 3] - m.goal[:3, 3], _log(H[:3, :3] @ m.goal[:3, :3].T)]
+        if self.base == "pbvs":
+            return -np.r_[H[:3, 3] - m.goal[:3, 3], se3.rotation_vector(H[:3, :3] @ m.goal[:3, :3].T)]
         row = _row(H)
-        if self.law in ("nf", "nf-paper"):
+        if self.base in ("nf", "nf-paper"):
             _, omp, grad, u = se3._LAW(row, m._target, m._goal_input)
             if not np.isfinite(u).all():
                 return None
-            return u[0] if self.law == "nf" else -grad[0] / omp[0, 0]
+            return u[0] if self.base == "nf" else -grad[0] / omp[0, 0]
         fstar, Lstar = self._features_goal
         _, L = _INTERACTION(row, m._target)
         L = {"ibvs-current": L.reshape(6, 6), "ibvs-desired": Lstar, "ibvs-mean": (L.reshape(6, 6) + Lstar) / 2}[
-            self.law]
+            self.base]
         e = _features(zeta) - fstar
         e[5] = (e[5] + np.pi) % (2 * np.pi) - np.pi
         if not np.isfinite(L).all():
@@ -232,7 +229,7 @@ def run_continuous(loop: Loop, H0: np.ndarray, tol: float = TOL, max_steps: int 
         u = loop.twist(_sense(loop, Ry, y[9:], 0.0, None))
         if u is None:
             return None
-        return np.r_[(_skew(u[3:]) @ Ry).ravel(), u[:3]]
+        return np.r_[(se3._skew(u[3:]) @ Ry).ravel(), u[:3]]
 
     y, t, h, steps, path = np.r_[R.ravel(), p], 0.0, 1e-2, 0, 0.0
     k0 = rate(y)
@@ -275,7 +272,7 @@ def _held(R: np.ndarray, p: np.ndarray, u: np.ndarray, taus: np.ndarray) -> np.n
     """Rows (len(taus), 12) of the poses the twist u held tau from (R, p) reaches (an exact motion)."""
     w = u[3:]
     angle = float(np.linalg.norm(w))
-    K = _skew(w / angle) if angle > 0 else np.zeros((3, 3))
+    K = se3._skew(w / angle) if angle > 0 else np.zeros((3, 3))
     a = taus * angle
     rot = np.eye(3) + np.sin(a)[:, None, None] * K + (1 - np.cos(a))[:, None, None] * (K @ K)
     return np.concatenate([(rot @ R).reshape(-1, 9), p + taus[:, None] * u[:3]], axis=1)
@@ -310,6 +307,8 @@ def run_sampled(loop: Loop, H0: np.ndarray, seed: int, tol: float = TOL) -> np.n
     need = max(1, int(round(SETTLE / period)))
     taus = period * np.arange(1, SUBSTEPS + 1) / SUBSTEPS
     u, commands = np.zeros(6), [np.zeros(6)] * pert.delay     # the twists held since the frame in use
+    before = np.zeros(6)                                      # the twist held between the last two frames in use
+    filt = loop.pose_filter() if loop.law.endswith("-ekf") else None
     while True:
         error = _error(loop, R, p)
         if error <= tol:
@@ -320,15 +319,21 @@ def run_sampled(loop: Loop, H0: np.ndarray, seed: int, tol: float = TOL) -> np.n
             within = 0
         if t >= loop.t_max:
             return _result("time limit", t, error, path, steps)
-        H = loop.read(frames[0])
+        if filt is None:
+            H = loop.read(frames[0])
+        else:
+            if filt.H is not None:
+                filt.predict(before, period)
+            H = filt.update(frames[0])
         twist = None
         if H is not None:
             for held in commands:                      # the twists held since that frame: to the present
                 H = se3.homogeneous(_held(H[:3, :3], H[:3, 3], held, np.array([period])))[0]
             twist = loop.command(H, frames[0])
-            if twist is not None and loop.law in ("nf", "nf-paper"):
+            if twist is not None and loop.base in ("nf", "nf-paper"):
                 twist = _certified(loop, H, twist, period)
         u = u if twist is None else twist               # a frame the law cannot read: hold the last command
+        before = commands[0] if pert.delay else u
         commands = (commands + [u])[1:] if pert.delay else commands
         rows = _held(R, p, u, taus)
         inside = se3._IMAGE(rows, loop.truth)[1][:, 0] > 0.5
@@ -410,13 +415,15 @@ def compare_se3(camera: se3.PinholeCamera, target: se3.SphereTarget, goal, n: in
     rows = {kind: np.column_stack([s.reshape(n, 16), seeds]) for kind, s in starts.items()}
     from_pilot = time_limit is None
     if time_limit is None:
-        pilot = [Loop(law, PERTURBATIONS["none"], camera, target, ctrl.goal, 3000.0) for law in laws]
+        pilot = [Loop(law, PERTURBATIONS["none"], camera, target, ctrl.goal, 3000.0) for law in laws
+                 if not (law.endswith("-ekf") and law[:-4] in laws)]
         step = Progress("compare-se3: pilot of the nominal rows", len(pilot) * min(PILOT, n), progress)
         results = _map([(lp, rows["uniform"][:PILOT]) for lp in pilot], workers, step, scheduler)
         medians = [np.median(r[r[:, 0] == 0, 1]) for r in results if (r[:, 0] == 0).any()]
         time_limit = TIME_LIMIT_FACTOR * min(medians) if medians else 3000.0
     loops = [Loop(law, PERTURBATIONS[pert], camera, target, ctrl.goal, time_limit)
-             for pert in perturbations for law in laws]
+             for pert in perturbations for law in laws
+             if PERTURBATIONS[pert].rate is not None or not (law.endswith("-ekf") and law[:-4] in laws)]
     chunks = [(loop, chunk) for loop in loops
               for chunk in np.array_split(rows["turned" if loop.perturbation.turned else "uniform"], max(1, n // 50))]
     step = Progress("compare-se3", len(loops) * n, progress)
@@ -425,6 +432,10 @@ def compare_se3(camera: se3.PinholeCamera, target: se3.SphereTarget, goal, n: in
     for (loop, _), res in zip(chunks, results, strict=True):
         key = (loop.law, "first-order", loop.perturbation.name)
         outcomes[key] = res if key not in outcomes else np.vstack([outcomes[key], res])
+    for law in laws:                       # in continuous time every law sees the exact image: no filter runs
+        for pert in perturbations:
+            if (law, "first-order", pert) not in outcomes:
+                outcomes[(law, "first-order", pert)] = outcomes[(law[:-4], "first-order", pert)]
     return Comparison(starts={"first-order": starts["uniform"]}, outcomes=outcomes, seed=seed,
                       limits={"first-order": time_limit, "from pilot": from_pilot},
                       wall_seconds=time.perf_counter() - t0)
@@ -450,8 +461,9 @@ def report(camera, target, goal, comparison: Comparison) -> str:
         f"{np.round(goal[:3, :3], 6).tolist()}.", "",
         "Laws: nf (navservo's, gain 1/2: a unit rate at the goal), nf-paper (the identity metric), ibvs-current / "
         "-desired / -mean (the six image features s, beta, m, psi; L at the estimated pose, the goal, their mean), "
-        "pbvs (the pose from the image); every law's goal the image the true camera showed at the goal. No filter "
-        "yet: no -ekf rows.", "",
+        "pbvs (the pose from the image), nf-ekf / pbvs-ekf (those laws on the pose of an extended Kalman filter over "
+        "the frames: known input, the column's noise; in continuous time the same as their law's); every law's goal "
+        "the image the true camera showed at the goal.", "",
         f"Success: pose error <= {TOL:g} (rotation in radians, translation in sphere radii; 10 sigma under noise), "
         f"sampled runs held there {SETTLE:g} s; time limit {limit:.4g} s ({how}). Continuous columns: "
         "Dormand-Prince 5(4); sampled (30 Hz, delay, noise): the twist held a period, "

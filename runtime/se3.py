@@ -94,6 +94,19 @@ def rotation(w) -> np.ndarray:
     return np.eye(3) + np.sin(angle) / angle * K + (1 - np.cos(angle)) / angle ** 2 * K @ K
 
 
+def rotation_vector(R: np.ndarray) -> np.ndarray:
+    """theta u of a rotation R (its axis times its angle): the inverse of ``rotation``."""
+    angle = float(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1)))
+    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if angle < 1e-8:
+        return w / 2
+    if np.pi - angle < 1e-6:                          # near a half turn: the axis from R + I
+        B = (R + np.eye(3)) / 2
+        axis = B[:, int(np.argmax(np.diag(B)))]
+        return angle * axis / np.linalg.norm(axis)
+    return angle / (2 * np.sin(angle)) * w
+
+
 def target_vector(camera: PinholeCamera, target: SphereTarget) -> np.ndarray:
     """The generated functions' ``target`` input: (f, alpha, rho, point, tangent)."""
     if not isinstance(camera, PinholeCamera):
@@ -455,6 +468,85 @@ def simulate(ctrl: SE3Controller, H0, *, qdot0=None, damping: float | None = Non
         return SE3Trajectory(np.array(ts), H, np.array(certs), np.array(us), reason, final, steps)
     return SE3Trajectory(np.array(ts), H, ctrl.phi(H), np.array(us), reason, final, steps, "second-order",
                          Y[:, 12:], np.array(certs))
+
+
+_POSE_FROM_IMAGE = Compiled("navservo_se3_pose_from_image")
+#: The pose filter's defaults: the held twist is executed to within this share of itself (a model's error), and
+#: the covariance is inflated each period so that the estimate weighs about this many recent frames (a fading
+#: memory: it keeps listening at rest, where the held twist, and so the motion's error, vanish).
+MOTION_ERROR, MEMORY = 0.1, 10
+
+
+class PoseFilter:
+    """An extended Kalman filter of the pose from camera frames: predicted along the twist held (an exact motion:
+    the input is known), corrected by the pose each frame shows (``navservo_se3_pose_from_image``).
+
+    The error state is (dp, dtheta) with p = p^ + dp and R = exp([dtheta]x) R^.  A frame's pose has covariance
+    D Sigma D^T, D its generated twist per unit of zeta and Sigma the image noise (``noise`` sigma in normalized
+    units: f sigma on s and m, sigma on beta and on the tangent's angle); a held twist u moves the pose to within
+    ``motion_error`` |u| dt (covariance added per period), and the covariance grows by 1 / ``memory`` each period
+    (so that at rest the estimate averages about ``memory`` frames)."""
+
+    def __init__(self, camera: PinholeCamera, target: SphereTarget, noise: float, motion_error: float = MOTION_ERROR,
+                 memory: float = MEMORY):
+        self.camera, self.target = camera, target
+        self._target = target_vector(camera, target)
+        self.noise = _checks.positive_scalar(noise, "noise")
+        self.motion_error = _checks.positive_scalar(motion_error, "motion_error")
+        self.memory = _checks.positive_scalar(memory, "memory")
+        self.H: np.ndarray | None = None
+        self.P = np.zeros((6, 6))
+
+    def _read(self, zeta: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """(H, its covariance) of the pose zeta shows; None where it shows none."""
+        pose, D = _POSE_FROM_IMAGE(zeta[None], self._target)
+        if not (np.isfinite(pose).all() and np.isfinite(D).all()):
+            return None
+        D = D.reshape(6, 7)
+        f, s = self.camera.focal_length, self.noise
+        across = np.array([-zeta[6], zeta[5]])                         # the tangent's angle moves tau across it
+        sigma = np.zeros((7, 7))
+        sigma[[0, 1, 3, 4], [0, 1, 3, 4]] = (f * s) ** 2
+        sigma[2, 2] = s ** 2
+        sigma[5:, 5:] = s ** 2 * np.outer(across, across)
+        return homogeneous(pose)[0], D @ sigma @ D.T
+
+    def predict(self, u, dt: float) -> None:
+        """Move the estimate along the twist u held dt seconds."""
+        if self.H is None:
+            return
+        u = _checks.vector(u, "u", 6)
+        dt = _checks.positive_scalar(dt, "dt")
+        turn = rotation(dt * u[3:])
+        self.H = np.block([[turn @ self.H[:3, :3], (self.H[:3, 3] + dt * u[:3])[:, None]], [np.zeros((1, 3)), 1.0]])
+        F = np.eye(6)
+        F[3:, 3:] = turn
+        q = (self.motion_error * dt) ** 2 * np.r_[[u[:3] @ u[:3]] * 3, [u[3:] @ u[3:]] * 3]
+        self.P = (1 + 1 / self.memory) * F @ self.P @ F.T + np.diag(q)
+
+    def update(self, zeta) -> np.ndarray | None:
+        """Correct the estimate by the frame zeta (7,); a frame not detected (None or not finite) or one it cannot
+        read leaves it as predicted.  Returns the estimate H, or None before the first readable frame."""
+        if zeta is None:
+            return self.H
+        zeta = np.asarray(zeta, dtype=float)
+        if zeta.shape != (7,):
+            raise _checks.ParameterError("zeta", f"expected shape (7,), got shape {zeta.shape}")
+        read = self._read(zeta) if np.isfinite(zeta).all() else None
+        if read is None:
+            return self.H
+        Hm, Rm = read
+        if self.H is None:
+            self.H, self.P = Hm, Rm
+            return self.H
+        y = np.r_[Hm[:3, 3] - self.H[:3, 3], rotation_vector(Hm[:3, :3] @ self.H[:3, :3].T)]
+        K = self.P @ np.linalg.inv(self.P + Rm)
+        d = K @ y
+        self.H = np.block([[rotation(d[3:]) @ self.H[:3, :3], (self.H[:3, 3] + d[:3])[:, None]],
+                           [np.zeros((1, 3)), 1.0]])
+        A = np.eye(6) - K
+        self.P = A @ self.P @ A.T + K @ Rm @ K.T                      # Joseph's form: stays symmetric, positive
+        return self.H
 
 
 def random_rotations(n: int, rng) -> np.ndarray:

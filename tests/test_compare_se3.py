@@ -75,6 +75,19 @@ def test_a_small_comparison_has_compare_s_columns_and_nf_converges_everywhere(tm
     assert "| nf | first-order | rotation 180 | 3 | 100.0 |" in md.read_text()
 
 
+def test_a_filtered_row_is_its_law_s_in_continuous_time_and_runs_the_filter_on_frames():
+    result = compare_se3.compare_se3(CAMERA, TARGET, GOAL, 3, laws=["nf", "nf-ekf"],
+                                     perturbations=["none", "noise 0.003"], workers=1, time_limit=100.0)
+    np.testing.assert_array_equal(result.outcomes[("nf-ekf", "first-order", "none")],
+                                  result.outcomes[("nf", "first-order", "none")])
+    noisy = [result.outcomes[(law, "first-order", "noise 0.003")] for law in ("nf", "nf-ekf")]
+    assert not np.array_equal(*noisy)                   # the filter's pose, not the single frame's
+    assert (result.reasons(("nf-ekf", "first-order", "noise 0.003")) == "converged").all()
+    alone = compare_se3.compare_se3(CAMERA, TARGET, GOAL, 2, laws=["pbvs-ekf"], perturbations=["none"], workers=1,
+                                    time_limit=100.0)        # without its law's row, it runs its law itself
+    assert (alone.reasons(("pbvs-ekf", "first-order", "none")) == "converged").all()
+
+
 def test_a_wrong_focal_length_keeps_the_sensor_s_image_disc():
     """The model of a camera whose focal length is off sees the same image disc in pixels and reads the sphere's
     outline from the same pixels: with a focal length 10 % long it reads every image the true camera shows."""

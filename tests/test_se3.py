@@ -328,3 +328,86 @@ def test_bad_controller_and_run_arguments_are_refused(call, parameter):
     with pytest.raises(nv.ParameterError) as err:
         call()
     assert err.value.parameter == parameter
+
+
+def _noisy(zeta: np.ndarray, sigma: float, rng) -> np.ndarray:
+    """zeta with image noise sigma (normalized units): f sigma on s and m, sigma on beta and the tangent's angle."""
+    out = zeta.copy()
+    out[[0, 1, 3, 4]] += CAMERA.focal_length * sigma * rng.normal(size=4)
+    out[2] += sigma * rng.normal()
+    angle = np.arctan2(out[6], out[5]) + sigma * rng.normal()
+    out[5:] = np.cos(angle), np.sin(angle)
+    return out
+
+
+def _pose_error(H, G) -> float:
+    return max(np.linalg.norm(se3.rotation_vector(H[:3, :3] @ G[:3, :3].T)),
+               np.linalg.norm(H[:3, 3] - G[:3, 3]) / TARGET.radius)
+
+
+def test_the_read_s_sensitivity_is_the_derivative_of_the_pose_the_image_shows():
+    """D (navservo_se3_pose_from_image) against central differences of the generated read, in the twist."""
+    from navservo._compiled import Compiled
+
+    read, target = Compiled("navservo_se3_pose_from_image"), se3.target_vector(CAMERA, TARGET)
+    for H in visible_poses(6, seed=12):
+        zeta = nv.sense(CAMERA, TARGET, H)
+        pose, D = read(zeta[None], target)
+        np.testing.assert_allclose(pose[0], np.r_[H[:3, :3].ravel(), H[:3, 3]], atol=1e-9)
+        fd = np.empty((6, 7))
+        for j in range(7):
+            e = np.zeros(7)
+            e[j] = 1e-7 * max(1.0, abs(zeta[j]))
+            up, _ = read((zeta + e)[None], target)
+            down, _ = read((zeta - e)[None], target)
+            W = (up[0, :9] - down[0, :9]).reshape(3, 3) / (2 * e[j]) @ H[:3, :3].T
+            fd[:, j] = np.r_[(up[0, 9:] - down[0, 9:]) / (2 * e[j]), W[2, 1], W[0, 2], W[1, 0]]
+        np.testing.assert_allclose(D.reshape(6, 7), fd, rtol=0, atol=1e-4 * np.abs(fd).max())
+
+
+def test_the_pose_filter_averages_noisy_frames_and_tracks_a_known_motion():
+    """At rest and moving under a known twist, three seconds of 30 Hz frames at noise 0.003: the filter's median
+    pose error is under half a single frame's (near the sphere's limb single reads are far worse still)."""
+    rng = np.random.default_rng(21)
+    sigma, dt = 0.003, 1 / 30
+    for u in (np.zeros(6), np.r_[0.02, -0.01, 0.03, 0.1, -0.05, 0.2]):
+        single, filtered = [], []
+        for H in visible_poses(12, seed=13):
+            filt, truth = se3.PoseFilter(CAMERA, TARGET, sigma), H.copy()
+            for _ in range(90):
+                filt.update(_noisy(nv.sense(CAMERA, TARGET, truth), sigma, rng))
+                filt.predict(u, dt)
+                truth = pose(se3.rotation(dt * u[3:]) @ truth[:3, :3], truth[:3, 3] + dt * u[:3])
+                if not se3.visible(CAMERA, TARGET, truth):
+                    break
+            if not se3.visible(CAMERA, TARGET, truth):
+                continue
+            try:
+                read = se3.pose_from_image(CAMERA, TARGET, _noisy(nv.sense(CAMERA, TARGET, truth), sigma, rng))
+            except nv.ParameterError:                     # a frame the model cannot read: no single-frame pose
+                continue
+            est = filt.update(_noisy(nv.sense(CAMERA, TARGET, truth), sigma, rng))
+            single.append(_pose_error(read, truth))
+            filtered.append(_pose_error(est, truth))
+            assert np.allclose(filt.P, filt.P.T) and np.linalg.eigvalsh(filt.P).min() > 0
+        assert len(single) >= 6
+        assert np.median(filtered) < 0.5 * np.median(single)
+
+
+def test_the_pose_filter_skips_frames_it_cannot_read_and_refuses_bad_input():
+    filt = se3.PoseFilter(CAMERA, TARGET, 0.001)
+    assert filt.update(np.full(7, np.nan)) is None and filt.update(None) is None      # nothing read yet
+    H = visible_poses(1, seed=14)[0]
+    est = filt.update(nv.sense(CAMERA, TARGET, H)).copy()
+    filt.predict(np.r_[0.01, 0, 0, 0, 0, 0], 0.1)
+    moved = filt.H.copy()
+    np.testing.assert_allclose(moved[:3, 3], est[:3, 3] + [0.001, 0, 0])
+    np.testing.assert_allclose(filt.update(np.full(7, np.nan)), moved)   # an unreadable frame: as predicted
+    for call, parameter in ((lambda: se3.PoseFilter(CAMERA, TARGET, 0.0), "noise"),
+                            (lambda: se3.PoseFilter(CAMERA, TARGET, 0.001, memory=-1), "memory"),
+                            (lambda: filt.update(np.zeros(5)), "zeta"),
+                            (lambda: filt.predict(np.zeros(6), 0.0), "dt"),
+                            (lambda: filt.predict(np.zeros(2), 0.1), "u")):
+        with pytest.raises(nv.ParameterError) as err:
+            call()
+        assert err.value.parameter == parameter
