@@ -229,13 +229,19 @@ def _refine(centre: np.ndarray, f: float, seen: dict[str, np.ndarray], paint: Sp
 
 
 def detect(image, camera: PixelCamera, paint: SpherePaint = SpherePaint(), least_pixels: int = 12):
-    """zeta = (s, beta, m, tau) read from an image (height, width, 3) of the painted target, in the model's
-    image units; None (not detected) if the sphere, its spot, or both stripes cover fewer than ``least_pixels``
+    """zeta = (s, beta, m, tau) read from an RGB image (height, width, 3) of the painted target (floats in [0, 1],
+    or integers over their type's range), in the model's image units; None (not detected) if the sphere, its spot, or both stripes cover fewer than ``least_pixels``
     pixels, or if the sphere touches the image's border (its outline cut)."""
-    img = np.asarray(image, dtype=float)
-    if img.shape != (camera.height, camera.width, 3) or not np.all(np.isfinite(img)):
-        raise _checks.ParameterError("image", f"expected a finite ({camera.height}, {camera.width}, 3) image, "
-                                     f"got shape {img.shape}")
+    raw = np.asarray(image)
+    if raw.shape != (camera.height, camera.width, 3):
+        raise _checks.ParameterError("image", f"expected a ({camera.height}, {camera.width}, 3) RGB image, got "
+                                     f"shape {raw.shape}")
+    if np.issubdtype(raw.dtype, np.integer):                    # a camera's 8- or 16-bit frame
+        img = raw / float(np.iinfo(raw.dtype).max)
+    else:
+        img = raw.astype(float)
+        if not (np.all(np.isfinite(img)) and img.min() >= 0 and img.max() <= 1):
+            raise _checks.ParameterError("image", "a float image's values must be finite and in [0, 1]")
     coverage = img.max(axis=2)
     if np.sum(coverage > 0.5) < least_pixels:
         return None

@@ -77,6 +77,12 @@ def test_a_view_without_the_target_or_with_its_outline_cut_is_not_detected():
     assert image.max() > 0 and si.detect(image, CAMERA) is None
 
 
+def test_an_eight_bit_frame_reads_as_its_float_image_does():
+    image = si.render(CAMERA, TARGET, _goal())
+    frame = np.round(image * 255).astype(np.uint8)
+    np.testing.assert_allclose(si.detect(frame, CAMERA), si.detect(image, CAMERA), rtol=0, atol=0.05)
+
+
 def test_the_renderer_draws_the_sphere_where_it_projects():
     """The rendered coverage's area is the outline ellipse's, and its spot sits at the marked point's image."""
     H = _goal()
@@ -97,6 +103,7 @@ def test_the_renderer_draws_the_sphere_where_it_projects():
 @pytest.mark.parametrize("call, parameter", [
     (lambda: si.detect(np.zeros((10, 10, 3)), CAMERA), "image"),
     (lambda: si.detect(np.full((CAMERA.height, CAMERA.width, 3), np.nan), CAMERA), "image"),
+    (lambda: si.detect(np.full((CAMERA.height, CAMERA.width, 3), 2.0), CAMERA), "image"),
     (lambda: si.PixelCamera(0.0, 1.0, 1.0, 1.0, 64, 64), "fx"),
     (lambda: si.PixelCamera(1.0, 1.0, 1.0, 1.0, 4, 64), "width"),
     (lambda: si.SpherePaint(spot_radius=2.0), "spot_radius"),
