@@ -69,10 +69,7 @@ def cmd_demo(args) -> int:
         print(f"{'converged' if run.converged else 'NOT converged (' + run.reason + ')'}: final pose error "
               f"{run.final_error:.2e} at t = {run.t[-1]:.4g} s; phi from {run.phi[0]:.3f}, never rising: "
               f"{bool(np.all(np.diff(run.phi) <= 0))}")
-        for p in paths:
-            print(f"wrote {p}")
-        print(f"({time.perf_counter() - t0:.1f} s)")
-        return 0 if run.converged else 1
+        return _wrote(paths, t0, run.converged)
     hybrid, q0, traj, paths = demo.run(args.out)
     switches = ", ".join(f"{t:.4g}" for t in traj.switch_times) or "none"
     print(f"paper's triangle, goal edge {hybrid.goal_edge}, start q0 = ({q0[0]:.3f}, {q0[1]:.3f}, {q0[2]:.3f}) "
@@ -80,10 +77,15 @@ def cmd_demo(args) -> int:
     print(f"{'converged' if traj.converged else 'NOT converged (' + traj.reason + ')'}: final pose error "
           f"{traj.final_error:.2e} at t = {traj.t[-1]:.4g} {traj.time_unit}; {len(traj.switch_times)} switch(es) "
           f"at t = {switches}; edges used {' -> '.join(str(m) for m in dict.fromkeys(traj.mode.tolist()))}")
+    return _wrote(paths, t0, traj.converged)
+
+
+def _wrote(paths, t0: float, converged: bool) -> int:
+    """A demo's last lines: the files it wrote and its time; exit 0 if it converged."""
     for p in paths:
         print(f"wrote {p}")
     print(f"({time.perf_counter() - t0:.1f} s)")
-    return 0 if traj.converged else 1
+    return 0 if converged else 1
 
 
 def _example_config(name: str = "triangle.toml") -> Path:

@@ -230,8 +230,9 @@ def _refine(centre: np.ndarray, f: float, seen: dict[str, np.ndarray], paint: Sp
 
 def detect(image, camera: PixelCamera, paint: SpherePaint = SpherePaint(), least_pixels: int = 12):
     """zeta = (s, beta, m, tau) read from an RGB image (height, width, 3) of the painted target (floats in [0, 1],
-    or integers over their type's range), in the model's image units; None (not detected) if the sphere, its spot, or both stripes cover fewer than ``least_pixels``
-    pixels, or if the sphere touches the image's border (its outline cut)."""
+    or integers over their type's range), in the model's image units; None (not detected) if the sphere, its
+    spot, or both stripes cover fewer than ``least_pixels`` pixels, or if the sphere touches the image's border
+    (its outline cut)."""
     raw = np.asarray(image)
     if raw.shape != (camera.height, camera.width, 3):
         raise _checks.ParameterError("image", f"expected a ({camera.height}, {camera.width}, 3) RGB image, got "
