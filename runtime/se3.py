@@ -302,7 +302,11 @@ class SE3Controller:
 
     def _second_order(self, H, qdot, damping) -> tuple[list[np.ndarray], bool]:
         P, single = poses(H)
-        X, shape = np.asarray(qdot, dtype=float), ((6,) if single else (len(P), 6))
+        shape = (6,) if single else (len(P), 6)
+        try:
+            X = np.asarray(qdot, dtype=float)
+        except (TypeError, ValueError):
+            raise _checks.ParameterError("qdot", f"expected numbers, a twist (v, w) per pose, got {qdot!r}") from None
         if X.shape != shape:
             raise _checks.ParameterError("qdot", f"expected a twist (v, w) per pose, shape {shape}, got {X.shape}")
         if not np.all(np.isfinite(X)):
