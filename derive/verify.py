@@ -722,6 +722,8 @@ def claim_se3_energy(points: int, seed: int) -> tuple[bool, str]:
     grad_u = {gi: sp.diff(U, m) for gi, m in zip(g, S3.MU, strict=True)}
     identity = identity and all(sp.simplify(d - a.xreplace(grad_u)) == 0 for d, a in zip(
         S3.model_rate_descent(S3.MU, list(rate)), accel, strict=True))
+    if not identity:
+        return False, "symbolic: dE/dt = -K_d |mu'|^2 fails for the derivation's model acceleration"
     rng = np.random.default_rng(seed + 14)
     law, model, pose_of = (Compiled(f"navservo_se3_{n}") for n in ("second_order", "model", "pose_from_model"))
     mu_of = mp_lambdify([S3.POSE, S3.GEOMETRY], S3.model())

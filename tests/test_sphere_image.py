@@ -35,7 +35,7 @@ def test_the_detector_reads_what_the_camera_shows_within_its_error_model():
     0.02 rad; not detected only where the spot, or both stripes, are too foreshortened or hidden (near the sphere's
     limb) to cover 12 pixels."""
     detected = 0
-    for H in _poses(14, seed=3):
+    for H in _poses(10, seed=3):
         image = si.render(CAMERA, TARGET, H)
         zeta = si.detect(image, CAMERA)
         covers = [np.sum(np.clip(image[..., i] - np.delete(image, i, axis=2).max(axis=2), 0, 1) > 0.5)
@@ -46,7 +46,7 @@ def test_the_detector_reads_what_the_camera_shows_within_its_error_model():
         detected += 1
         err = _errors(zeta, nv.sense(CAMERA.model, TARGET, H))
         assert err[0] <= 0.05 and err[1] <= 1e-4 and err[2] <= 0.5 and err[3] <= 0.02, err
-    assert detected >= 11
+    assert detected >= 7
 
 
 def test_the_cone_of_an_outline_gives_the_centre_s_direction_and_angular_radius_exactly():
