@@ -188,6 +188,9 @@ def monte_carlo(controller: Servo, n: int, *, seed=0, box=None, plant="first-ord
         Every run's start, end reason, time and error; ``summary()`` prints them.
     """
     if isinstance(controller, se3.SE3Controller):
+        if scheduler is not None:
+            raise _checks.ParameterError("scheduler", "the SE(3) runs are integrated in Python in this process "
+                                         "(navservo.se3.monte_carlo): no scheduler")
         return se3.monte_carlo(controller, n, seed=seed, plant=_se3_plant(plant, box=box), damping=damping,
                                progress=progress, **options)
     require_servo(controller)

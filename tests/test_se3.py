@@ -322,6 +322,7 @@ def test_a_fast_start_toward_the_rim_keeps_the_view_within_its_energy_bound():
     (lambda: nv.SE3Controller(CAMERA, TARGET, GOAL).tau(GOAL, np.full(6, np.inf)), "qdot"),
     (lambda: nv.SE3Controller(CAMERA, TARGET, GOAL).energy(GOAL, [1, 2, 3, 4, 5, "x"]), "qdot"),
     (lambda: nv.monte_carlo(nv.SE3Controller(CAMERA, TARGET, GOAL), 2, damping=1.0), "damping"),
+    (lambda: nv.monte_carlo(nv.SE3Controller(CAMERA, TARGET, GOAL), 2, scheduler="processes"), "scheduler"),
     (lambda: nv.simulate(nv.SE3Controller(CAMERA, TARGET, GOAL), GOAL, tol=-1.0), "tol"),
     (lambda: se3.simulate(object(), GOAL), "controller"),
 ])
