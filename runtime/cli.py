@@ -604,6 +604,9 @@ def main(argv=None) -> int:
     except SchedulerError as exc:         # unreachable or lost: a run writes its files only when it has finished
         print(f"{chr(10) * sys.stderr.isatty()}navservo {args.command}: --{exc}; nothing was written", file=sys.stderr)
         return 2
+    except IsADirectoryError as exc:      # a folder where a run's file goes (results.staged): none moved
+        print(f"navservo {args.command}: --out {exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:             # every writer stages or renames, so nothing half-written stays
         print("\nnavservo: interrupted", file=sys.stderr)
         return 130

@@ -397,8 +397,7 @@ def _se3_pose(table: dict, section: str, rotation=None) -> np.ndarray:
 
     H = np.eye(4)
     R = table.get("rotation", rotation)
-    H[:3, :3] = R if isinstance(R, np.ndarray) else se3.rotation(
-        _wrap(f"{section}.rotation", _checks.vector, R, "rotation", 3))
+    H[:3, :3] = R if isinstance(R, np.ndarray) else _wrap(f"{section}.rotation", se3.rotation, R)
     H[:3, 3] = _wrap(f"{section}.position", _checks.vector, table["position"], "position", 3)
     return H
 
@@ -446,6 +445,7 @@ def se3_from_dict(given: dict) -> SE3Run:
         if not se3.visible(cam, tgt, H0):
             raise ConfigError("start: outside the visible set V (the sphere wholly in view, its marked point "
                               "facing the camera)")
+        _wrap("start.position", ctrl.phi, H0)            # refused where double cannot hold the law (far away)
     compare = {}
     if "time_limit" in cfg.get("compare", {}):
         compare["time_limit"] = _wrap("compare.time_limit", _checks.positive_scalar, cfg["compare"]["time_limit"],

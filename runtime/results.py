@@ -80,7 +80,12 @@ def staged(out) -> Iterator[Path]:
         try:
             stage.mkdir(mode=0o700)
             yield stage
-            for f in sorted(stage.iterdir()):
+            files = sorted(stage.iterdir())
+            blocked = [f.name for f in files if (out / f.name).is_dir()]
+            if blocked:                          # checked before any move: all the files or none of them
+                raise IsADirectoryError(f"{out}: a folder stands where the run's {blocked[0]} goes; "
+                                        "nothing was written")
+            for f in files:
                 os.replace(f, out / f.name)
         finally:
             shutil.rmtree(stage, ignore_errors=True)

@@ -87,24 +87,41 @@ class SphereTarget:
 def rotation(w) -> np.ndarray:
     """The rotation exp([w]x) of an axis times its angle w (radians), (3, 3) (Rodrigues' formula)."""
     w = _checks.vector(w, "w", 3)
-    angle = float(np.linalg.norm(w))
+    big = float(np.abs(w).max())
+    angle = big * float(np.linalg.norm(w / big)) if big > 0 else 0.0
+    if not angle <= 1e6:
+        raise _checks.ParameterError("w", f"too large: an angle of {angle:.3g} rad keeps no precision in double "
+                                     "(wrap it into [0, 2 pi))")
     K = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
     if angle < 1e-8:
         return np.eye(3) + K + K @ K / 2
     return np.eye(3) + np.sin(angle) / angle * K + (1 - np.cos(angle)) / angle ** 2 * K @ K
 
 
-def rotation_vector(R: np.ndarray) -> np.ndarray:
-    """theta u of a rotation R (its axis times its angle): the inverse of ``rotation``."""
-    angle = float(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1)))
-    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+def rotation_vector(R) -> np.ndarray:
+    """theta u of a rotation R (3, 3) (its axis times its angle, theta in [0, pi]): the inverse of ``rotation``.
+    The angle is atan2(sin, cos) of the skew and symmetric parts (accurate near 0 and pi alike)."""
+    if np.shape(R) != (3, 3):
+        raise _checks.ParameterError("R", f"expected a rotation matrix (3, 3), got shape {np.shape(R)}")
+    H = np.eye(4)
+    try:
+        H[:3, :3] = R
+    except (TypeError, ValueError):
+        raise _checks.ParameterError("R", "expected numbers") from None
+    R = poses(H, "R")[0][0, :9].reshape(3, 3)          # finite, orthonormal, det 1
+    w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])      # 2 sin(theta) u
+    angle = float(np.arctan2(np.linalg.norm(w) / 2, (np.trace(R) - 1) / 2))
     if angle < 1e-8:
         return w / 2
-    if np.pi - angle < 1e-6:                          # near a half turn: the axis from R + I
-        B = (R + np.eye(3)) / 2
-        axis = B[:, int(np.argmax(np.diag(B)))]
-        return angle * axis / np.linalg.norm(axis)
-    return angle / (2 * np.sin(angle)) * w
+    if angle < np.pi / 2:
+        return angle / (2 * np.sin(angle)) * w
+    S = R + R.T - (np.trace(R) - 1) * np.eye(3)        # = 2 (1 - cos(theta)) u u^T: u from its largest column,
+    #                                                    signed as the skew part says
+    axis = S[:, int(np.argmax(np.diag(S)))]
+    axis /= np.linalg.norm(axis)
+    if axis @ w < 0:
+        axis = -axis
+    return angle * axis
 
 
 def target_vector(camera: PinholeCamera, target: SphereTarget) -> np.ndarray:
@@ -303,10 +320,10 @@ class SE3Controller:
     def _second_order(self, H, qdot, damping) -> tuple[list[np.ndarray], bool]:
         P, single = poses(H)
         shape = (6,) if single else (len(P), 6)
-        try:
-            X = np.asarray(qdot, dtype=float)
-        except (TypeError, ValueError):
-            raise _checks.ParameterError("qdot", f"expected numbers, a twist (v, w) per pose, got {qdot!r}") from None
+        raw = np.asarray(qdot)
+        if raw.dtype.kind not in "iuf":
+            raise _checks.ParameterError("qdot", f"expected real numbers, a twist (v, w) per pose, got {qdot!r}")
+        X = raw.astype(float)
         if X.shape != shape:
             raise _checks.ParameterError("qdot", f"expected a twist (v, w) per pose, shape {shape}, got {X.shape}")
         if not np.all(np.isfinite(X)):
@@ -517,10 +534,12 @@ class PoseFilter:
 
     def predict(self, u, dt: float) -> None:
         """Move the estimate along the twist u held dt seconds."""
-        if self.H is None:
-            return
         u = _checks.vector(u, "u", 6)
         dt = _checks.positive_scalar(dt, "dt")
+        if not np.all(np.isfinite(dt * u)) or np.abs(dt * u).max() > 1e6:
+            raise _checks.ParameterError("u", "the motion held (u dt) is beyond any camera's range: a bad twist or dt")
+        if self.H is None:
+            return
         turn = rotation(dt * u[3:])
         self.H = np.block([[turn @ self.H[:3, :3], (self.H[:3, 3] + dt * u[:3])[:, None]], [np.zeros((1, 3)), 1.0]])
         F = np.eye(6)
@@ -533,7 +552,10 @@ class PoseFilter:
         read leaves it as predicted.  Returns the estimate H, or None before the first readable frame."""
         if zeta is None:
             return self.H
-        zeta = np.asarray(zeta, dtype=float)
+        zeta = np.asarray(zeta)
+        if zeta.dtype.kind not in "iuf":
+            raise _checks.ParameterError("zeta", "expected real numbers (nv.sense's seven)")
+        zeta = zeta.astype(float)
         if zeta.shape != (7,):
             raise _checks.ParameterError("zeta", f"expected shape (7,), got shape {zeta.shape}")
         read = self._read(zeta) if np.isfinite(zeta).all() else None
@@ -587,6 +609,13 @@ def random_twists(ctrl: SE3Controller, H: np.ndarray, rng, speed: float = 1.0) -
     """A twist (v, w) at each pose (N, 4, 4): its direction uniform in (v / radius, w), scaled so that the model
     coordinates move at a speed ``|mu'| = |J (v, w)|`` uniform in [0, speed); (N, 6)."""
     speed = _checks.positive_scalar(speed, "speed")
+    if not isinstance(rng, np.random.Generator):
+        raise _checks.ParameterError("rng", "expected a numpy Generator (np.random.default_rng), got "
+                                     f"{type(rng).__name__}")
+    P, _ = poses(H)
+    H = homogeneous(P)
+    if not np.all(visible(ctrl.camera, ctrl.target, H)):
+        raise _checks.ParameterError("H", "every pose must be in V (the twist's scale is its model speed there)")
     d = rng.normal(size=(len(H), 6))
     d[:, :3] *= ctrl.target.radius
     _, J = model(ctrl.camera, ctrl.target, H)
@@ -617,7 +646,10 @@ def monte_carlo(ctrl: SE3Controller, n: int = 1000, *, seed: int = 0, reach: flo
     """``simulate`` from n random starts (``random_starts``), seeded; second order with twists from
     ``random_twists`` (model speed below ``speed``); options as ``simulate``'s."""
     _checks.choice(plant, "plant", PLANTS)
-    rng = np.random.default_rng(seed)
+    if "qdot0" in options:
+        raise _checks.ParameterError("qdot0", "monte_carlo draws each start's twist (random_twists, model speed "
+                                     "below speed); simulate takes one")
+    rng = np.random.default_rng(_checks.whole(seed, "seed", 0))
     starts = random_starts(ctrl, n, rng, reach)
     second = plant == "second-order"
     twists = random_twists(ctrl, starts, rng, speed) if second else None

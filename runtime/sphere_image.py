@@ -33,20 +33,24 @@ import numpy as np
 
 from . import _checks, se3
 
+#: The paint's colours (RGB in [0, 1]) on a black background; the detector reads each by its channel.
+COLOURS = {"body": (1.0, 1.0, 1.0), "spot": (1.0, 0.0, 0.0), "back": (0.0, 1.0, 0.0), "stripe": (0.0, 0.0, 1.0)}
+#: A pixel counts toward a colour's centroid above this share of it (image noise below it is ignored).
+PAINT_FLOOR = 0.25
+#: The outline's fit: at most this RMS distance (pixels) of its edge points from the fitted conic, and the
+#: cone's two equal eigenvalues within this relative spread, or the image shows no sphere.
+OUTLINE_RMS, CONE_SPREAD = 0.5, 0.05
+
 
 @dataclass(frozen=True)
 class SpherePaint:
-    """How the sphere target is painted (angles on the sphere in radians; colours RGB in [0, 1]): a spot at the
-    marked point, a stripe from its rim along the tangent and a ``back`` stripe along minus the tangent (in another
+    """How the sphere target is painted (angles on the sphere in radians; the colours are ``COLOURS``'): a spot at
+    the marked point, a stripe from its rim along the tangent and a back stripe along minus the tangent (in another
     colour: whichever the sphere's limb does not hide gives the tangent's direction and sign)."""
 
     spot_radius: float = 0.12
     stripe_length: float = 0.45
     stripe_width: float = 0.07
-    body: tuple = (1.0, 1.0, 1.0)
-    spot: tuple = (1.0, 0.0, 0.0)
-    stripe: tuple = (0.0, 0.0, 1.0)
-    back: tuple = (0.0, 1.0, 0.0)
 
     def __post_init__(self):
         for name in ("spot_radius", "stripe_length", "stripe_width"):
@@ -70,6 +74,11 @@ class PixelCamera:
             _checks.positive_scalar(getattr(self, name), name)
         for name in ("width", "height"):
             _checks.whole(getattr(self, name), name, 8)
+        for name, size in (("cx", self.width), ("cy", self.height)):
+            c = _checks.finite_scalar(getattr(self, name), name)
+            if not 0 < c < size:
+                raise _checks.ParameterError(name, f"the principal point must lie inside the image (0, {size}), "
+                                             f"got {c:g}")
 
     @property
     def model(self) -> se3.PinholeCamera:
@@ -94,6 +103,8 @@ def render(camera: PixelCamera, target: se3.SphereTarget, H, paint: SpherePaint 
         raise _checks.ParameterError("H", "expected one pose (4, 4)")
     k = _checks.whole(supersample, "supersample", 1, 16)
     R, p = P[0, :9].reshape(3, 3), P[0, 9:]
+    if not np.linalg.norm(p) > target.radius:
+        raise _checks.ParameterError("H", "the camera is inside the sphere")
     offsets = (np.arange(k) + 0.5) / k - 0.5
     u = (np.arange(camera.width)[None, :, None, None] + offsets[None, None, None, :])
     v = (np.arange(camera.height)[:, None, None, None] + offsets[None, None, :, None])
@@ -102,8 +113,8 @@ def render(camera: PixelCamera, target: se3.SphereTarget, H, paint: SpherePaint 
     r /= np.linalg.norm(r, axis=-1, keepdims=True)
     along = r @ p
     disc = along ** 2 - p @ p + target.radius ** 2
-    hit = disc > 0
-    t = along - np.sqrt(np.where(hit, disc, 0.0))
+    t = along - np.sqrt(np.where(disc > 0, disc, 0.0))
+    hit = (disc > 0) & (t > 0)                                  # the sphere in front of the camera
     normal = (t[..., None] * r - p) @ R / target.radius          # the hit point's normal in the target frame
     n0, t0 = np.asarray(target.point, float), np.asarray(target.tangent, float)
     b0 = np.cross(n0, t0)
@@ -114,10 +125,10 @@ def render(camera: PixelCamera, target: se3.SphereTarget, H, paint: SpherePaint 
     lane = hit & ~spot & (np.abs(across) < paint.stripe_width / 2)
     reach = paint.spot_radius + paint.stripe_length
     image = np.zeros((*u.shape, 3))
-    image[hit] = paint.body
-    image[lane & (ahead > 0) & (ahead < reach)] = paint.stripe
-    image[lane & (ahead < 0) & (ahead > -reach)] = paint.back
-    image[spot] = paint.spot
+    image[hit] = COLOURS["body"]
+    image[lane & (ahead > 0) & (ahead < reach)] = COLOURS["stripe"]
+    image[lane & (ahead < 0) & (ahead > -reach)] = COLOURS["back"]
+    image[spot] = COLOURS["spot"]
     return image.mean(axis=(2, 3))
 
 
@@ -132,9 +143,10 @@ def _half_crossings(c: np.ndarray) -> np.ndarray:
     return np.vstack(out)
 
 
-def _cone(points: np.ndarray) -> tuple[np.ndarray, float]:
-    """(d, beta) of the cone through the rays of points (N, 2) in normalized coordinates: the conic fitted to
-    them (algebraic least squares, after scaling) is k (d d^T - cos^2 beta I)."""
+def _cone(points: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """(d, beta, spread) of the cone through the rays of points (N, 2) in normalized coordinates: the conic
+    fitted to them (algebraic least squares, after scaling) is k (d d^T - cos^2 beta I); spread is the relative
+    difference of its two equal eigenvalues (0 for a sphere's cone; NaN if the conic is no cone about a ray)."""
     scale = 1 / np.sqrt(np.mean(np.sum(points ** 2, axis=1)) + 1e-300)
     x, y = points[:, 0] * scale, points[:, 1] * scale
     A = np.column_stack([x * x, x * y, y * y, x, y, np.ones_like(x)])
@@ -143,10 +155,13 @@ def _cone(points: np.ndarray) -> tuple[np.ndarray, float]:
     C = S @ np.array([[a, b / 2, d / 2], [b / 2, c, e / 2], [d / 2, e / 2, f]]) @ S
     w, V = np.linalg.eigh(C)
     signs = np.sign(w)
+    if abs(np.sum(signs)) != 1:                                      # not one sign against two: no cone
+        return np.full(3, np.nan), np.nan, np.nan
     odd = int(np.flatnonzero(signs != np.sign(np.sum(signs)))[0])   # the eigenvalue whose sign differs
     others = np.delete(w, odd)
     direction = V[:, odd] * np.sign(V[2, odd])
-    return direction, float(np.arctan(np.sqrt(-w[odd] / others.mean())))
+    spread = float(abs(others[0] - others[1]) / abs(others.mean()))
+    return direction, float(np.arctan(np.sqrt(-w[odd] / others.mean()))), spread
 
 
 #: Quadrature of the painted regions: points across the spot's radius and around it, and along and across the
@@ -228,32 +243,76 @@ def _refine(centre: np.ndarray, f: float, seen: dict[str, np.ndarray], paint: Sp
     return n, _tangent(n, x[2])
 
 
+def _off_cone(rays: np.ndarray, d: np.ndarray, beta: float, f: float) -> np.ndarray:
+    """The distances in pixels (of focal length f) of rays (N, 2) from the cone of axis d and half-angle beta."""
+    r = np.column_stack([rays, np.ones(len(rays))])
+    return f * np.abs(np.arccos(np.clip(r @ d / np.linalg.norm(r, axis=1), -1, 1)) - beta)
+
+
+def _outline(rays: np.ndarray, f: float) -> tuple[np.ndarray, float] | None:
+    """(d, beta) of the sphere whose outline the edge rays (N, 2) trace, or None if they trace none: fitted,
+    the points beyond three times the median distance (and half a pixel) dropped, fitted again, and then
+    checked (``OUTLINE_RMS``, ``CONE_SPREAD``)."""
+    try:
+        for _ in range(2):
+            d, beta, spread = _cone(rays)
+            if not (np.isfinite(beta) and 0 < beta < np.pi / 2):
+                return None
+            off = _off_cone(rays, d, beta, f)
+            keep = off <= max(3 * np.median(off), 0.5)
+            if keep.sum() < 12:
+                return None
+            rays = rays[keep]
+        d, beta, spread = _cone(rays)
+    except np.linalg.LinAlgError:
+        return None
+    if not (np.isfinite(beta) and 0 < beta < np.pi / 2 and spread <= CONE_SPREAD):
+        return None
+    rms = float(np.sqrt(np.mean(_off_cone(rays, d, beta, f) ** 2)))
+    return (d, beta) if rms <= OUTLINE_RMS else None
+
+
 def detect(image, camera: PixelCamera, paint: SpherePaint = SpherePaint(), least_pixels: int = 12):
     """zeta = (s, beta, m, tau) read from an RGB image (height, width, 3) of the painted target (floats in [0, 1],
-    or integers over their type's range), in the model's image units; None (not detected) if the sphere, its
-    spot, or both stripes cover fewer than ``least_pixels`` pixels, or if the sphere touches the image's border
-    (its outline cut)."""
+    or non-negative integers over their type's range), in the model's image units; None (not detected) if the
+    sphere, its spot, or both stripes cover fewer than ``least_pixels`` pixels, if the sphere touches the image's
+    border (its outline cut), or if the outline is no sphere's (``_outline``)."""
+    if not isinstance(camera, PixelCamera):
+        raise _checks.ParameterError("camera", f"expected a PixelCamera, got {type(camera).__name__}")
+    if not isinstance(paint, SpherePaint):
+        raise _checks.ParameterError("paint", f"expected a SpherePaint, got {type(paint).__name__}")
+    least_pixels = _checks.whole(least_pixels, "least_pixels", 1)
     raw = np.asarray(image)
     if raw.shape != (camera.height, camera.width, 3):
         raise _checks.ParameterError("image", f"expected a ({camera.height}, {camera.width}, 3) RGB image, got "
                                      f"shape {raw.shape}")
-    if np.issubdtype(raw.dtype, np.integer):                    # a camera's 8- or 16-bit frame
+    if raw.dtype.kind in "iu":                                  # a camera's 8- or 16-bit frame
+        if raw.min() < 0:
+            raise _checks.ParameterError("image", "an integer image's values must not be negative")
         img = raw / float(np.iinfo(raw.dtype).max)
-    else:
+    elif raw.dtype.kind == "f":
         img = raw.astype(float)
         if not (np.all(np.isfinite(img)) and img.min() >= 0 and img.max() <= 1):
             raise _checks.ParameterError("image", "a float image's values must be finite and in [0, 1]")
+    else:
+        raise _checks.ParameterError("image", f"expected real pixel values, got dtype {raw.dtype}")
     coverage = img.max(axis=2)
     if np.sum(coverage > 0.5) < least_pixels:
         return None
-    if np.any(coverage[[0, -1], :] > 0) or np.any(coverage[:, [0, -1]] > 0):
+    if np.any(coverage[[0, -1], :] > 0.5) or np.any(coverage[:, [0, -1]] > 0.5):
         return None
     rim = _half_crossings(coverage)
     rays = camera.rays(rim[:, 0], rim[:, 1])[:, :2]
-    d, beta = _cone(rays)
+    fit = _outline(rays, camera.fx)
+    if fit is None:
+        return None
+    d, beta = fit
     s = camera.fx * d[:2] / d[2]
-    weights = {name: np.clip(img[..., i] - np.max(np.delete(img, i, axis=2), axis=2), 0, 1)
-               for name, i in (("spot", 0), ("back", 1), ("stripe", 2))}
+    sphere = coverage > PAINT_FLOOR
+    weights = {}
+    for name, i in (("spot", 0), ("back", 1), ("stripe", 2)):
+        share = img[..., i] - np.max(np.delete(img, i, axis=2), axis=2)   # how much of a pixel is that colour
+        weights[name] = np.clip((share - PAINT_FLOOR) / (1 - PAINT_FLOOR), 0, 1) * sphere
     seen = [k for k in ("spot", "stripe", "back") if np.sum(weights[k] > 0.5) >= least_pixels]
     if "spot" not in seen or len(seen) < 2:
         return None
@@ -261,7 +320,11 @@ def detect(image, camera: PixelCamera, paint: SpherePaint = SpherePaint(), least
     centroids = {k: camera.to_model(np.sum(weights[k] * uu) / weights[k].sum(),
                                     np.sum(weights[k] * vv) / weights[k].sum()) for k in seen}
     centre = d / np.sin(beta)                                        # the sphere's centre in sphere radii
-    n, t = _refine(centre, camera.fx, centroids, paint)
+    try:
+        n, t = _refine(centre, camera.fx, centroids, paint)
+    except np.linalg.LinAlgError:
+        return None
     P = centre + n
     g = np.array([t[0] * P[2] - P[0] * t[2], t[1] * P[2] - P[1] * t[2]])
-    return np.r_[s, beta, camera.fx * P[:2] / P[2], g / np.linalg.norm(g)]
+    zeta = np.r_[s, beta, camera.fx * P[:2] / P[2], g / np.linalg.norm(g)]
+    return zeta if np.all(np.isfinite(zeta)) and n @ centre < -1e-9 else None

@@ -56,6 +56,9 @@ def test_simulate_the_shipped_sphere_example_and_its_second_order(tmp_path):
     ('[target]\nradius = 0.1\n[plant]\ndamping = 1.0\n', "plant.damping: applies to the second-order"),
     ('[target]\nradius = 0.1\n[controller]\ngain = -1.0\n', "controller.gain: gain: must be positive"),
     ('[target]\nradius = 0.1\n[body]\nfeatures = [0, 1, 2]\n', "[body]: unknown section"),
+    ('[target]\nradius = 0.1\n[start]\nposition = [0.05, 0.02, 1.2]\nrotation = [1e200, 1e200, 1e200]\n',
+     "start.rotation: w: too large"),
+    ('[target]\nradius = 0.1\n[start]\nposition = [0.0, 0.0, 1e300]\n', "start.position:"),
 ])
 def test_a_bad_sphere_configuration_is_refused_naming_the_key(tmp_path, text, match):
     cfg = tmp_path / "bad.toml"

@@ -193,3 +193,19 @@ def test_a_written_table_names_its_command_and_commit(monkeypatch):
     assert line.startswith("Written by `navservo compare --n 5 'my file.toml'` at commit ") and head in line, line
     monkeypatch.setattr(results, "_CHECKOUT", results._CHECKOUT / "no-such-folder")
     assert results.provenance().endswith("at commit unknown (not a git checkout)")
+
+
+def test_a_folder_where_a_run_s_file_goes_stops_it_before_any_file_moves(tmp_path):
+    """`navservo demo --se3 --out D` with a folder D/phi.png once moved two figures in and then failed."""
+    (tmp_path / "phi.png").mkdir()
+    with pytest.raises(IsADirectoryError, match="phi.png"):
+        with staged(tmp_path) as stage:
+            for name in ("a.png", "phi.png", "z.npz"):
+                (stage / name).write_text(name)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["phi.png"] and not any((tmp_path / "phi.png").iterdir())
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-m", "navservo.cli", "demo", "--se3", "--out", str(tmp_path)],
+                         capture_output=True, text=True, env={"MPLBACKEND": "Agg", "PATH": ""})
+    assert run.returncode == 2 and "a folder stands where the run's phi.png goes" in run.stderr, run.stderr

@@ -323,6 +323,14 @@ def test_a_fast_start_toward_the_rim_keeps_the_view_within_its_energy_bound():
     (lambda: nv.SE3Controller(CAMERA, TARGET, GOAL).energy(GOAL, [1, 2, 3, 4, 5, "x"]), "qdot"),
     (lambda: nv.monte_carlo(nv.SE3Controller(CAMERA, TARGET, GOAL), 2, damping=1.0), "damping"),
     (lambda: nv.monte_carlo(nv.SE3Controller(CAMERA, TARGET, GOAL), 2, scheduler="processes"), "scheduler"),
+    (lambda: nv.monte_carlo(nv.SE3Controller(CAMERA, TARGET, GOAL), 2, qdot0=np.zeros(6)), "qdot0"),
+    (lambda: nv.SE3Controller(CAMERA, TARGET, GOAL).tau(GOAL, [True] + [False] * 5), "qdot"),
+    (lambda: se3.PoseFilter(CAMERA, TARGET, 0.001).predict([1e200, 0, 0, 0, 0, 0], 1.0), "u"),
+    (lambda: se3.PoseFilter(CAMERA, TARGET, 0.001).predict(np.zeros(6), -5.0), "dt"),
+    (lambda: se3.PoseFilter(CAMERA, TARGET, 0.001).update(["a"] * 7), "zeta"),
+    (lambda: se3.random_twists(nv.SE3Controller(CAMERA, TARGET, GOAL), GOAL, 3), "rng"),
+    (lambda: se3.random_twists(nv.SE3Controller(CAMERA, TARGET, GOAL), pose(np.eye(3), (0, 0, -1.0)),
+                               np.random.default_rng(0)), "H"),
     (lambda: nv.simulate(nv.SE3Controller(CAMERA, TARGET, GOAL), GOAL, tol=-1.0), "tol"),
     (lambda: se3.simulate(object(), GOAL), "controller"),
 ])
@@ -330,6 +338,21 @@ def test_bad_controller_and_run_arguments_are_refused(call, parameter):
     with pytest.raises(nv.ParameterError) as err:
         call()
     assert err.value.parameter == parameter
+
+
+def test_the_rotation_vector_inverts_the_rotation_near_zero_and_half_a_turn():
+    """Accurate where arccos of the trace is not (near pi), and refusing what is no rotation."""
+    rng = np.random.default_rng(30)
+    for angle in (0.0, 1e-9, 1e-4, 0.7, 2.9, np.pi - 1e-3, np.pi - 2e-6, np.pi - 1e-9):
+        for _ in range(20):
+            w = angle * rotation(rng.normal(size=3), 1.0)[:, 0]
+            np.testing.assert_allclose(se3.rotation_vector(se3.rotation(w)), w, rtol=0, atol=1e-12)
+    for R in (np.zeros((3, 3)), np.diag([1.0, 1.0, -1.0]), np.eye(4), "R"):
+        with pytest.raises(nv.ParameterError) as err:
+            se3.rotation_vector(R)
+        assert err.value.parameter == "R"
+    with pytest.raises(nv.ParameterError, match="too large"):
+        se3.rotation([1e200, 1e200, 1e200])
 
 
 def _noisy(zeta: np.ndarray, sigma: float, rng) -> np.ndarray:

@@ -61,9 +61,9 @@ def test_the_cone_of_an_outline_gives_the_centre_s_direction_and_angular_radius_
         e2 = np.cross(d, e1)
         a = rng.uniform(0, 2 * np.pi, 50)
         rays = np.cos(beta) * d + np.sin(beta) * (np.cos(a)[:, None] * e1 + np.sin(a)[:, None] * e2)
-        got_d, got_beta = si._cone(rays[:, :2] / rays[:, 2:])
+        got_d, got_beta, spread = si._cone(rays[:, :2] / rays[:, 2:])
         np.testing.assert_allclose(got_d, d, atol=1e-10)
-        assert got_beta == pytest.approx(beta, rel=1e-10)
+        assert got_beta == pytest.approx(beta, rel=1e-10) and spread < 1e-9
 
 
 def test_a_view_without_the_target_or_with_its_outline_cut_is_not_detected():
@@ -81,6 +81,40 @@ def test_an_eight_bit_frame_reads_as_its_float_image_does():
     image = si.render(CAMERA, TARGET, _goal())
     frame = np.round(image * 255).astype(np.uint8)
     np.testing.assert_allclose(si.detect(frame, CAMERA), si.detect(image, CAMERA), rtol=0, atol=0.05)
+
+
+def test_a_noisy_eight_bit_frame_stays_within_the_error_model():
+    """Sensor noise of a few counts (the background's too) neither moves the read beyond its error model nor
+    loses the target."""
+    image, true = si.render(CAMERA, TARGET, _goal()), nv.sense(CAMERA.model, TARGET, _goal())
+    rng = np.random.default_rng(4)
+    for counts in (1.0, 4.0):
+        frame = np.clip(np.round(255 * image + rng.normal(0, counts, image.shape)), 0, 255).astype(np.uint8)
+        frame[[0, -1], :] = frame[:, [0, -1]] = 0
+        err = _errors(si.detect(frame, CAMERA), true)
+        assert err[0] <= 0.05 and err[1] <= 1e-4 and err[2] <= 0.5 and err[3] <= 0.02, (counts, err)
+
+
+def test_an_image_of_something_else_is_not_detected():
+    """Coloured shapes that are no sphere, or noise: no zeta."""
+    rng = np.random.default_rng(5)
+    square = np.zeros((CAMERA.height, CAMERA.width, 3))
+    square[80:260, 150:330] = 1.0
+    square[150:160, 220:230] = (1.0, 0.0, 0.0)
+    square[160:166, 230:290] = (0.0, 0.0, 1.0)
+    noise = np.zeros_like(square)
+    noise[10:-10, 10:-10] = rng.uniform(0, 1, (CAMERA.height - 20, CAMERA.width - 20, 3))
+    for image in (square, noise):
+        assert si.detect(image, CAMERA) is None
+
+
+def test_the_renderer_shows_nothing_behind_the_camera_and_refuses_a_camera_inside():
+    H = _goal()
+    H[:3, 3] = (0.0, 0.0, -1.0)
+    assert si.render(CAMERA, TARGET, H).max() == 0.0
+    H[:3, 3] = (0.0, 0.0, 0.05)
+    with pytest.raises(nv.ParameterError, match="inside the sphere"):
+        si.render(CAMERA, TARGET, H)
 
 
 def test_the_renderer_draws_the_sphere_where_it_projects():
@@ -107,6 +141,12 @@ def test_the_renderer_draws_the_sphere_where_it_projects():
     (lambda: si.PixelCamera(0.0, 1.0, 1.0, 1.0, 64, 64), "fx"),
     (lambda: si.PixelCamera(1.0, 1.0, 1.0, 1.0, 4, 64), "width"),
     (lambda: si.SpherePaint(spot_radius=2.0), "spot_radius"),
+    (lambda: si.PixelCamera(1.0, 1.0, float("nan"), 1.0, 64, 64), "cx"),
+    (lambda: si.PixelCamera(1.0, 1.0, -5.0, 1.0, 64, 64), "cx"),
+    (lambda: si.detect(np.zeros((CAMERA.height, CAMERA.width, 3), dtype=np.int8) - 1, CAMERA), "image"),
+    (lambda: si.detect(np.zeros((CAMERA.height, CAMERA.width, 3), dtype=complex), CAMERA), "image"),
+    (lambda: si.detect(np.zeros((CAMERA.height, CAMERA.width, 3)), CAMERA, least_pixels=0), "least_pixels"),
+    (lambda: si.detect(np.zeros((CAMERA.height, CAMERA.width, 3)), "camera"), "camera"),
     (lambda: si.render(CAMERA, TARGET, np.eye(3)), "H"),
     (lambda: si.render(CAMERA, TARGET, _goal(), supersample=0), "supersample"),
 ])
