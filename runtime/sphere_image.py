@@ -19,8 +19,10 @@ principal point), so ``detect`` returns what ``navservo.se3.sense`` does for tha
   point's image and the tangent's angle: no perspective or curvature bias beyond the quadrature's and the
   pixels'.
 
-The error model (a contract, held by tests/test_sphere_image.py on renders at 4 x 4 rays a pixel): s within
-0.05 pixel, beta within 1e-4 rad, m within 0.5 pixel and tau within 0.02 rad.  A frame is not detected (None)
+The error model (a contract, held by tests/test_sphere_image.py on renders at 4 x 4 rays a pixel, clean and
+with sensor noise of up to 4 counts in 255): s within 0.05 pixel, beta within 1e-4 rad, m within 0.5 pixel
+and tau within 0.02 rad.  Paint counts above a floor that rises with the image's noise (the RMS of its dark
+background); a frame too noisy to tell paint from noise is not detected.  A frame is not detected (None)
 when the spot, or both stripes, cover fewer than ``least_pixels`` pixels: near the sphere's limb the spot
 is foreshortened away, so some poses of V have no detectable marked point.
 """
@@ -35,8 +37,9 @@ from . import _checks, se3
 
 #: The paint's colours (RGB in [0, 1]) on a black background; the detector reads each by its channel.
 COLOURS = {"body": (1.0, 1.0, 1.0), "spot": (1.0, 0.0, 0.0), "back": (0.0, 1.0, 0.0), "stripe": (0.0, 0.0, 1.0)}
-#: A pixel counts toward a colour's centroid above this share of it (image noise below it is ignored).
-PAINT_FLOOR = 0.25
+#: A pixel counts toward a colour's centroid above this share of it, or above NOISE_FLOORS times the image's
+#: noise (the RMS of its dark background) where that is higher: noise below it is ignored.
+PAINT_FLOOR, NOISE_FLOORS = 0.1, 8.0
 #: The outline's fit: at most this RMS distance (pixels) of its edge points from the fitted conic, and the
 #: cone's two equal eigenvalues within this relative spread, or the image shows no sphere.
 OUTLINE_RMS, CONE_SPREAD = 0.5, 0.05
@@ -308,11 +311,15 @@ def detect(image, camera: PixelCamera, paint: SpherePaint = SpherePaint(), least
         return None
     d, beta = fit
     s = camera.fx * d[:2] / d[2]
-    sphere = coverage > PAINT_FLOOR
+    dark = img[coverage < 0.25]                                      # the background, and the noise on it
+    floor = max(PAINT_FLOOR, NOISE_FLOORS * float(np.sqrt(np.mean(dark ** 2)))) if dark.size else PAINT_FLOOR
+    if floor >= 0.5:
+        return None                                                  # too noisy to tell paint from noise
+    sphere = coverage > floor
     weights = {}
     for name, i in (("spot", 0), ("back", 1), ("stripe", 2)):
         share = img[..., i] - np.max(np.delete(img, i, axis=2), axis=2)   # how much of a pixel is that colour
-        weights[name] = np.clip((share - PAINT_FLOOR) / (1 - PAINT_FLOOR), 0, 1) * sphere
+        weights[name] = np.where(share > floor, np.clip(share, 0, 1), 0.0) * sphere
     seen = [k for k in ("spot", "stripe", "back") if np.sum(weights[k] > 0.5) >= least_pixels]
     if "spot" not in seen or len(seen) < 2:
         return None
