@@ -10,7 +10,7 @@ differently-generated folder is recognised.
 
 from __future__ import annotations
 
-import filecmp
+import functools
 import hashlib
 import json
 import tempfile
@@ -338,12 +338,18 @@ def check(out_dir: Path) -> list[str]:
     for name, (want, have) in mismatched.items():
         problems.append(f"generator version: {name} {have} is installed, {MANIFEST} pins {want} "
                         f"(pip install -e '.[derive]')")
-    with tempfile.TemporaryDirectory() as tmp:
-        fresh = generate(Path(tmp))
-        for path in fresh:
-            old = out_dir / path.name
-            if not old.exists():
-                problems.append(f"{old}: missing")
-            elif not filecmp.cmp(old, path, shallow=False):
-                problems.append(f"{old}: differs from what the derivation produces now")
+    for name, data in _derived(inputs_hash(), json.dumps(generator_versions())).items():
+        old = out_dir / name
+        if not old.exists():
+            problems.append(f"{old}: missing")
+        elif old.read_bytes() != data:
+            problems.append(f"{old}: differs from what the derivation produces now")
     return problems
+
+
+@functools.lru_cache(maxsize=2)
+def _derived(inputs: str, generators: str) -> dict[str, bytes]:
+    """What ``generate`` writes, by file name, for these derivation sources and generator versions (a process
+    derives once: the derivation is deterministic)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        return {p.name: p.read_bytes() for p in generate(Path(tmp))}

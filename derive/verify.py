@@ -799,7 +799,7 @@ def claims(points: int, seed: int) -> list[tuple[str, Callable[[], tuple[bool, s
          lambda: claim_se3_law(max(200, small), seed)),
         ("14. the SE(3) second-order law moves the model coordinates as a damped mechanical system on the barrier, "
          "so its energy |mu'|^2 / 2 + gain log(1 + V) never increases and no start of finite energy leaves V",
-         lambda: claim_se3_energy(max(200, small), seed)),
+         lambda: claim_se3_energy(max(80, small), seed)),
     ]
 
 

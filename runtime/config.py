@@ -397,7 +397,8 @@ def _se3_pose(table: dict, section: str, rotation=None) -> np.ndarray:
 
     H = np.eye(4)
     R = table.get("rotation", rotation)
-    H[:3, :3] = R if isinstance(R, np.ndarray) else _wrap(f"{section}.rotation", se3.rotation, R)
+    H[:3, :3] = R if isinstance(R, np.ndarray) else _wrap(
+        f"{section}.rotation", lambda r: se3.rotation(_checks.vector(r, "rotation", 3)), R)
     H[:3, 3] = _wrap(f"{section}.position", _checks.vector, table["position"], "position", 3)
     return H
 

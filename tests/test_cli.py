@@ -57,14 +57,14 @@ def test_simulate_the_shipped_sphere_example_and_its_second_order(tmp_path):
     ('[target]\nradius = 0.1\n[controller]\ngain = -1.0\n', "controller.gain: gain: must be positive"),
     ('[target]\nradius = 0.1\n[body]\nfeatures = [0, 1, 2]\n', "[body]: unknown section"),
     ('[target]\nradius = 0.1\n[start]\nposition = [0.05, 0.02, 1.2]\nrotation = [1e200, 1e200, 1e200]\n',
-     "start.rotation: w: too large"),
+     "start.rotation: w: too large"),  # the vector is fine; its angle is not
     ('[target]\nradius = 0.1\n[start]\nposition = [0.0, 0.0, 1e300]\n', "start.position:"),
 ])
-def test_a_bad_sphere_configuration_is_refused_naming_the_key(tmp_path, text, match):
+def test_a_bad_sphere_configuration_is_refused_naming_the_key(tmp_path, capsys, text, match):
     cfg = tmp_path / "bad.toml"
     cfg.write_text(text)
-    run = navservo("simulate", cfg, "--out", tmp_path / "out")
-    assert run.returncode == 2 and match in run.stderr, run.stderr
+    assert cli.main(["simulate", str(cfg), "--out", str(tmp_path / "out")]) == 2
+    assert match in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
 
 
