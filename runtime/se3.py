@@ -505,7 +505,7 @@ class PoseFilter:
     The error state is (dp, dtheta) with p = p^ + dp and R = exp([dtheta]x) R^.  A frame's pose has covariance
     D Sigma D^T, D its generated twist per unit of zeta and Sigma the image noise (``noise`` sigma in normalized
     units: f sigma on s and m, sigma on beta and on the tangent's angle); a held twist u moves the pose to within
-    ``motion_error`` |u| dt (covariance added per period), and the covariance grows by 1 / ``memory`` each period
+    ``motion_error`` ``|u| dt`` (covariance added per period), and the covariance grows by 1 / ``memory`` each period
     (so that at rest the estimate averages about ``memory`` frames)."""
 
     def __init__(self, camera: PinholeCamera, target: SphereTarget, noise: float, motion_error: float = MOTION_ERROR,
