@@ -26,6 +26,7 @@ import numpy as np
 
 import navservo as nv
 from navservo import se3
+from navservo.config import load_se3
 from navservo.results import provenance
 
 
@@ -40,9 +41,9 @@ def _pose(R, p) -> np.ndarray:
 
 
 #: (name, camera, target, goal): the two problems.
+_DEFAULT = load_se3().controller               # the default SE(3) problem (config.SE3_DEFAULT)
 PROBLEMS = {
-    "wide camera": (nv.PinholeCamera(600.0, 0.5), nv.SphereTarget(0.1, (0.0, 0.6, -0.8), (1.0, 0.0, 0.0)),
-                    _pose(_turn((0, 1, 0), 0.2), (0.05, 0.02, 1.0))),
+    "wide camera": (_DEFAULT.camera, _DEFAULT.target, _DEFAULT.goal),
     "narrow camera, goal off axis": (nv.PinholeCamera(1400.0, 0.2),
                                      nv.SphereTarget(0.05, (0.3, 0.0, -float(np.sqrt(0.91))), (0.0, 1.0, 0.0)),
                                      _pose(_turn((1, 1, 0), 0.5), (0.12, -0.08, 1.6))),
