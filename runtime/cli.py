@@ -591,6 +591,18 @@ def missing_extra(args) -> str | None:
     return None
 
 
+def _interrupted(exc: BaseException | None) -> bool:
+    """Whether exc was raised while a KeyboardInterrupt was being handled (numpy's zip writer, interrupted,
+    raises ValueError from its own close)."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__context__
+    return False
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     missing = missing_extra(args)
@@ -608,6 +620,11 @@ def main(argv=None) -> int:
         print(f"navservo {args.command}: --out {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:             # every writer stages or renames, so nothing half-written stays
+        print("\nnavservo: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:              # a library's cleanup failing on the way out of Ctrl-C is still Ctrl-C
+        if not _interrupted(exc):
+            raise
         print("\nnavservo: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:               # `navservo ... | head`: the reader left; say nothing more

@@ -268,6 +268,32 @@ def test_ctrl_c_during_a_real_demo_leaves_no_temporary_files(tmp_path):
     pytest.fail("the demo finished before SIGINT in each of 5 runs: the interruption was never exercised")
 
 
+def test_an_error_raised_while_ctrl_c_unwinds_is_still_an_interruption(monkeypatch, capsys):
+    """numpy's zip writer, interrupted mid-write, raises ValueError from its own close: exit 130, not a
+    traceback; an error with no interruption behind it still propagates."""
+    def interrupted_write(args):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt:
+            raise ValueError("Can't close the ZIP file while there is an open writing handle on it") from None
+
+    def plain_error(args):
+        raise ValueError("a real bug")
+
+    parser = cli.build_parser()
+    for run, expected in ((interrupted_write, 130), (plain_error, None)):
+        args = parser.parse_args(["demo"])
+        args.run = run
+        monkeypatch.setattr(parser, "parse_args", lambda argv, args=args: args)
+        monkeypatch.setattr(cli, "build_parser", lambda: parser)
+        if expected is None:
+            with pytest.raises(ValueError, match="a real bug"):
+                cli.main([])
+        else:
+            assert cli.main([]) == expected
+            assert capsys.readouterr().err.strip().endswith("navservo: interrupted")
+
+
 @settings(max_examples=80, deadline=None, derandomize=True)
 @given(st.sampled_from(["simulate", "sweep", "compare", "compare-polygon", "robot", "verify", "bench", "demo",
                         "generate"]),
