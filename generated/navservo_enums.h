@@ -118,6 +118,19 @@ typedef enum {
 #define NAV_ESTIMATOR_NAMES "frame", "ekf"
 #define NAV_ESTIMATOR_LIST(X) X(frame) X(ekf)
 
+/* SE3_LAW: nf, nf-paper, ibvs-current, ibvs-desired, ibvs-mean, pbvs */
+typedef enum {
+    NAV_SE3_LAW_NF = 0,
+    NAV_SE3_LAW_NF_PAPER = 1,
+    NAV_SE3_LAW_IBVS_CURRENT = 2,
+    NAV_SE3_LAW_IBVS_DESIRED = 3,
+    NAV_SE3_LAW_IBVS_MEAN = 4,
+    NAV_SE3_LAW_PBVS = 5,
+    NAV_N_SE3_LAW = 6
+} nav_se3_law_kind;
+/* Their names, by position: static const char *names[] = {NAV_SE3_LAW_NAMES}; */
+#define NAV_SE3_LAW_NAMES "nf", "nf-paper", "ibvs-current", "ibvs-desired", "ibvs-mean", "pbvs"
+
 /* SIM_RES: reason, t, error, steps, rejected, evals, phi, one_minus_phi, min_one_minus_phi, x0, x1, x2, x3, x4, x5 */
 typedef enum {
     NAV_SIM_RES_REASON = 0,
@@ -230,6 +243,22 @@ typedef struct {
 /* Its members as X(member, kind, enumeration prefix or NONE), kind DOUBLE, LONG, BOOL or ENUM. */
 #define NAV_LOOP_OPTIONS_FIELDS(X) X(settle, DOUBLE, NONE) X(stop_after, DOUBLE, NONE) X(progress_window, DOUBLE, NONE) X(true_mount_theta, DOUBLE, NONE) X(true_mount_x, DOUBLE, NONE) X(true_mount_y, DOUBLE, NONE) X(speed_gain, DOUBLE, NONE)
 
+/* the SE(3) camera loop: the law, its estimator, the camera's clock and noise: filled by name from Python (navservo.registry.nav_se3_loop_options) */
+typedef struct {
+    nav_se3_law_kind law;     /* the law (SE3_LAWS) */
+    nav_estimator_kind estimator; /* the pose each frame shows (frame), or the pose filter's over the frames (ekf) */
+    double hold;              /* the period between frames, s: the twist is held this long (0: continuous control on the exact image) */
+    long delay;               /* frames late, 0..NAV_SERVO_MAX_DELAY: the pose read is brought to the present along the twists held since */
+    double noise;             /* the image noise sigma: f sigma on s and m, sigma on beta and the tangent's angle */
+    double filter_noise;      /* the noise sigma the pose filter assumes (> 0) */
+    double motion_error;      /* the pose filter's share of a held twist's motion that is its error (> 0) */
+    double memory;            /* the pose filter's fading memory, in frames (> 0) */
+    long substeps;            /* visibility checks of a held twist per period, 1..NAV_MAX_SUBSTEPS */
+    double settle;            /* how long a sampled run must stay within tol to have converged, s */
+} nav_se3_loop_options;
+/* Its members as X(member, kind, enumeration prefix or NONE), kind DOUBLE, LONG, BOOL or ENUM. */
+#define NAV_SE3_LOOP_OPTIONS_FIELDS(X) X(law, ENUM, SE3_LAW) X(estimator, ENUM, ESTIMATOR) X(hold, DOUBLE, NONE) X(delay, LONG, NONE) X(noise, DOUBLE, NONE) X(filter_noise, DOUBLE, NONE) X(motion_error, DOUBLE, NONE) X(memory, DOUBLE, NONE) X(substeps, LONG, NONE) X(settle, DOUBLE, NONE)
+
 /* The numbers of navservo/registry.py's constants(). */
 #define NAV_K_MIN 3.5
 #define NAV_POLAR_K_RHO 3.0
@@ -241,7 +270,7 @@ typedef struct {
 #define NAV_LAWS_UNICYCLE_SECOND_ORDER 0
 
 /* The lists above, as JSON (the extension's ENUMS). */
-#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"SERVO\":[\"ok\",\"predicted\",\"waiting\",\"singular\",\"uncertain\"],\"PLANT\":[\"first-order\",\"second-order\",\"unicycle\",\"unicycle-second-order\"],\"VIEW\":[\"onboard\",\"fixed\"],\"UNICYCLE_LAW\":[\"hybrid\",\"down\"],\"MODE\":[\"down\",\"across\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\",\"polar\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\",\"reversals\"]}"
+#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"SERVO\":[\"ok\",\"predicted\",\"waiting\",\"singular\",\"uncertain\"],\"PLANT\":[\"first-order\",\"second-order\",\"unicycle\",\"unicycle-second-order\"],\"VIEW\":[\"onboard\",\"fixed\"],\"UNICYCLE_LAW\":[\"hybrid\",\"down\"],\"MODE\":[\"down\",\"across\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\",\"polar\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SE3_LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\",\"reversals\"]}"
 
 /* Work array sizes large enough for every generated function. */
 #define NAV_MAX_W 274

@@ -104,6 +104,10 @@ LAWS = (
 POLAR_GAINS = (3.0, 8.0, -1.5)
 #: How the camera loop estimates the pose from a measured image (C: estimate_frame, ...).
 ESTIMATORS = ("frame", "ekf")
+#: The SE(3) camera loop's laws (compare-se3; C: se3_loop.c), by position: navservo's first-order law on the
+#: sphere target's model space, the same phi with the identity metric, IBVS on the six image features
+#: (s, beta, m, the tangent's image angle) with L at the estimated pose, at the goal or their mean, and PBVS.
+SE3_LAWS = ("nf", "nf-paper", "ibvs-current", "ibvs-desired", "ibvs-mean", "pbvs")
 
 @dataclass(frozen=True)
 class Field:
@@ -194,8 +198,24 @@ LOOP_OPTIONS = Options("nav_loop_options", "when a sampled camera-loop run has s
     Field("speed_gain", "double", "the true unicycle's (v, omega) over the commanded: its wheels' radius over "
           "the model's (1: exact)"),
 ))
+#: The SE(3) camera loop's options (compare-se3's rows and columns).
+SE3_LOOP_OPTIONS = Options("nav_se3_loop_options", "the SE(3) camera loop: the law, its estimator, the camera's "
+                           "clock and noise", (
+    Field("law", "se3_law", "the law (SE3_LAWS)"),
+    Field("estimator", "estimator", "the pose each frame shows (frame), or the pose filter's over the frames (ekf)"),
+    Field("hold", "double", "the period between frames, s: the twist is held this long (0: continuous control on "
+          "the exact image)"),
+    Field("delay", "long", "frames late, 0..NAV_SERVO_MAX_DELAY: the pose read is brought to the present along the "
+          "twists held since"),
+    Field("noise", "double", "the image noise sigma: f sigma on s and m, sigma on beta and the tangent's angle"),
+    Field("filter_noise", "double", "the noise sigma the pose filter assumes (> 0)"),
+    Field("motion_error", "double", "the pose filter's share of a held twist's motion that is its error (> 0)"),
+    Field("memory", "double", "the pose filter's fading memory, in frames (> 0)"),
+    Field("substeps", "long", "visibility checks of a held twist per period, 1..NAV_MAX_SUBSTEPS"),
+    Field("settle", "double", "how long a sampled run must stay within tol to have converged, s"),
+))
 #: Every options struct, by its C name.
-OPTIONS = {o.c_name: o for o in (LIMITS, SIM_OPTIONS, SERVO_OPTIONS, LOOP_OPTIONS)}
+OPTIONS = {o.c_name: o for o in (LIMITS, SIM_OPTIONS, SERVO_OPTIONS, LOOP_OPTIONS, SE3_LOOP_OPTIONS)}
 #: The simulator's result vector, by position.
 SIM_RESULTS = ("reason", "t", "error", "steps", "rejected", "evals", "phi", "one_minus_phi",
                "min_one_minus_phi", "x0", "x1", "x2", "x3", "x4", "x5")
@@ -230,8 +250,8 @@ def enumerations() -> dict[str, tuple[str, ...]]:
     """Every list rendered into C, by the prefix of its constants (the extension's ``ENUMS``)."""
     return {"END": END_REASONS, "SERVO": SERVO_STATUSES, "PLANT": PLANTS, "VIEW": VIEWS,
             "UNICYCLE_LAW": UNICYCLE_LAWS, "MODE": UNICYCLE_MODES, "FLOW": FLOWS, "METRIC": METRICS,
-            "LAW": tuple(law.name for law in LAWS), "ESTIMATOR": ESTIMATORS, "SIM_RES": SIM_RESULTS,
-            "CMP_RES": COMPARE_RESULTS}
+            "LAW": tuple(law.name for law in LAWS), "ESTIMATOR": ESTIMATORS, "SE3_LAW": SE3_LAWS,
+            "SIM_RES": SIM_RESULTS, "CMP_RES": COMPARE_RESULTS}
 
 
 #: The lists whose entries are implemented by a hand-written C function each (X-macro lists).

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _checks, registry
+from . import _checks, _ext, registry
 from ._compiled import Compiled
 from .parallel import Progress
 
@@ -491,7 +491,6 @@ def simulate(ctrl: SE3Controller, H0, *, qdot0=None, damping: float | None = Non
                          Y[:, 12:], np.array(certs))
 
 
-_POSE_FROM_IMAGE = Compiled("navservo_se3_pose_from_image")
 #: The pose filter's defaults: the held twist is executed to within this share of itself (a model's error), and
 #: the covariance is inflated each period so that the estimate weighs about this many recent frames (a fading
 #: memory: it keeps listening at rest, where the held twist, and so the motion's error, vanish).
@@ -500,7 +499,8 @@ MOTION_ERROR, MEMORY = 0.1, 10
 
 class PoseFilter:
     """An extended Kalman filter of the pose from camera frames: predicted along the twist held (an exact motion:
-    the input is known), corrected by the pose each frame shows (``navservo_se3_pose_from_image``).
+    the input is known), corrected by the pose each frame shows (``navservo_se3_pose_from_image``).  The compiled
+    filter (``nav_se3_filter`` in runtime/c/se3.c), as compare-se3's loop runs it.
 
     The error state is (dp, dtheta) with p = p^ + dp and R = exp([dtheta]x) R^.  A frame's pose has covariance
     D Sigma D^T, D its generated twist per unit of zeta and Sigma the image noise (``noise`` sigma in normalized
@@ -515,22 +515,17 @@ class PoseFilter:
         self.noise = _checks.positive_scalar(noise, "noise")
         self.motion_error = _checks.positive_scalar(motion_error, "motion_error")
         self.memory = _checks.positive_scalar(memory, "memory")
-        self.H: np.ndarray | None = None
-        self.P = np.zeros((6, 6))
+        self._state = np.zeros(12 + 36 + 1)          # the estimate (R, p), its covariance, whether it has one
 
-    def _read(self, zeta: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-        """(H, its covariance) of the pose zeta shows; None where it shows none."""
-        pose, D = _POSE_FROM_IMAGE(zeta[None], self._target)
-        if not (np.isfinite(pose).all() and np.isfinite(D).all()):
-            return None
-        D = D.reshape(6, 7)
-        f, s = self.camera.focal_length, self.noise
-        across = np.array([-zeta[6], zeta[5]])                         # the tangent's angle moves tau across it
-        sigma = np.zeros((7, 7))
-        sigma[[0, 1, 3, 4], [0, 1, 3, 4]] = (f * s) ** 2
-        sigma[2, 2] = s ** 2
-        sigma[5:, 5:] = s ** 2 * np.outer(across, across)
-        return homogeneous(pose)[0], D @ sigma @ D.T
+    @property
+    def H(self) -> np.ndarray | None:
+        """The estimate (4, 4), or None before the first readable frame."""
+        return homogeneous(self._state[None, :12])[0] if self._state[-1] else None
+
+    @property
+    def P(self) -> np.ndarray:
+        """The covariance (6, 6) of the estimate's error (dp, dtheta)."""
+        return self._state[12:48].reshape(6, 6).copy()
 
     def predict(self, u, dt: float) -> None:
         """Move the estimate along the twist u held dt seconds."""
@@ -538,14 +533,7 @@ class PoseFilter:
         dt = _checks.positive_scalar(dt, "dt")
         if not np.all(np.isfinite(dt * u)) or np.abs(dt * u).max() > 1e6:
             raise _checks.ParameterError("u", "the motion held (u dt) is beyond any camera's range: a bad twist or dt")
-        if self.H is None:
-            return
-        turn = rotation(dt * u[3:])
-        self.H = np.block([[turn @ self.H[:3, :3], (self.H[:3, 3] + dt * u[:3])[:, None]], [np.zeros((1, 3)), 1.0]])
-        F = np.eye(6)
-        F[3:, 3:] = turn
-        q = (self.motion_error * dt) ** 2 * np.r_[[u[:3] @ u[:3]] * 3, [u[3:] @ u[3:]] * 3]
-        self.P = (1 + 1 / self.memory) * F @ self.P @ F.T + np.diag(q)
+        _ext.se3_filter_predict(self._state, u, dt, self.motion_error, self.memory)
 
     def update(self, zeta) -> np.ndarray | None:
         """Correct the estimate by the frame zeta (7,); a frame not detected (None or not finite) or one it cannot
@@ -555,23 +543,10 @@ class PoseFilter:
         zeta = np.asarray(zeta)
         if zeta.dtype.kind not in "iuf":
             raise _checks.ParameterError("zeta", "expected real numbers (nv.sense's seven)")
-        zeta = zeta.astype(float)
+        zeta = np.ascontiguousarray(zeta, dtype=float)
         if zeta.shape != (7,):
             raise _checks.ParameterError("zeta", f"expected shape (7,), got shape {zeta.shape}")
-        read = self._read(zeta) if np.isfinite(zeta).all() else None
-        if read is None:
-            return self.H
-        Hm, Rm = read
-        if self.H is None:
-            self.H, self.P = Hm, Rm
-            return self.H
-        y = np.r_[Hm[:3, 3] - self.H[:3, 3], rotation_vector(Hm[:3, :3] @ self.H[:3, :3].T)]
-        K = self.P @ np.linalg.inv(self.P + Rm)
-        d = K @ y
-        self.H = np.block([[rotation(d[3:]) @ self.H[:3, :3], (self.H[:3, 3] + d[:3])[:, None]],
-                           [np.zeros((1, 3)), 1.0]])
-        A = np.eye(6) - K
-        self.P = A @ self.P @ A.T + K @ Rm @ K.T                      # Joseph's form: stays symmetric, positive
+        _ext.se3_filter_update(self._state, self._target, zeta, self.noise)
         return self.H
 
 

@@ -1,13 +1,18 @@
-"""navservo.compare_se3: the classical laws against hand computations, a small comparison, the configuration."""
+"""navservo.compare_se3: the compiled loop's laws against hand computations, its runs against an independent
+loop, a small comparison, the configuration."""
+
+import math
 
 import numpy as np
 import pytest
 
 import navservo as nv
 from navservo import compare, compare_se3, se3
+from navservo._compiled import Compiled
 from navservo.config import ConfigError
 
 CAMERA, TARGET, GOAL, _ = compare_se3.load_problem()
+INTERACTION = Compiled("navservo_se3_interaction")
 
 
 def _loop(law, pert="none", t_max=100.0):
@@ -33,7 +38,7 @@ def test_the_marked_point_s_rows_of_l_are_the_textbook_point_interaction_matrix(
     the target moving with (v, w) in the camera frame is the camera moving with w_c = -w, v_c = -v - p x w."""
     H = _pose(2)
     row = np.r_[H[:3, :3].ravel(), H[:3, 3]][None]
-    _, L = compare_se3._INTERACTION(row, se3.target_vector(CAMERA, TARGET))
+    _, L = INTERACTION(row, se3.target_vector(CAMERA, TARGET))
     L = L.reshape(6, 6)
     f = CAMERA.focal_length
     P = H[:3, 3] + TARGET.radius * H[:3, :3] @ TARGET.point
@@ -49,13 +54,13 @@ def test_l_is_the_features_rate_under_a_twist():
     H = _pose(3)
     row = np.r_[H[:3, :3].ravel(), H[:3, 3]][None]
     tv = se3.target_vector(CAMERA, TARGET)
-    _, L = compare_se3._INTERACTION(row, tv)
+    _, L = INTERACTION(row, tv)
     twist = np.random.default_rng(3).normal(size=6)
     step = 1e-7
 
     def features(s):
         R = se3.rotation(s * twist[3:]) @ H[:3, :3]
-        return compare_se3._INTERACTION(np.r_[R.ravel(), H[:3, 3] + s * twist[:3]][None], tv)[0][0]
+        return INTERACTION(np.r_[R.ravel(), H[:3, 3] + s * twist[:3]][None], tv)[0][0]
 
     np.testing.assert_allclose(L.reshape(6, 6) @ twist, (features(step) - features(-step)) / (2 * step),
                                rtol=1e-5, atol=1e-5)
@@ -98,7 +103,169 @@ def test_a_wrong_focal_length_keeps_the_sensor_s_image_disc():
     loop = _loop("nf", "focal +10%")
     ctrl = nv.SE3Controller(CAMERA, TARGET, GOAL)
     for H in se3.random_starts(ctrl, 200, np.random.default_rng(7)):
-        assert loop.read(compare_se3._sense(loop, H[:3, :3], H[:3, 3], 0.0, None)) is not None
+        assert loop.command(loop.shows(H)) is not None
+
+
+def test_a_wrong_focal_length_reads_the_outline_s_radii_at_the_model_s_angles():
+    """The outline's near and far radii f tan(theta -+ beta), read by a model of focal length f_m, are the angles
+    atan(r / f_m): the centre's image and angular radius from those (a hand computation)."""
+    loop = _loop("nf", "focal -10%")
+    H = _pose(9)
+    zeta = nv.sense(CAMERA, TARGET, H)
+    f, fm = CAMERA.focal_length, 0.9 * CAMERA.focal_length
+    theta, beta = np.arctan(np.hypot(*zeta[:2]) / f), zeta[2]
+    near, far = np.arctan(f * np.tan(theta - beta) / fm), np.arctan(f * np.tan(theta + beta) / fm)
+    read = loop.shows(H)
+    np.testing.assert_allclose(read[2], (far - near) / 2, rtol=1e-13)
+    np.testing.assert_allclose(read[:2], zeta[:2] / np.hypot(*zeta[:2]) * fm * np.tan((near + far) / 2), rtol=1e-13)
+    np.testing.assert_array_equal(read[3:], zeta[3:])
+
+
+def test_ibvs_and_nf_twists_are_their_laws_at_the_pose_the_model_reads():
+    H = _pose(5)
+    zeta = nv.sense(CAMERA, TARGET, H)
+    ctrl = nv.SE3Controller(CAMERA, TARGET, GOAL)
+    for law in ("nf", "nf-paper", "ibvs-current", "ibvs-desired", "ibvs-mean"):
+        loop = _loop(law)
+        Hm, u = loop.command(zeta)
+        np.testing.assert_allclose(Hm, H, atol=1e-9)
+        if law == "nf":
+            np.testing.assert_allclose(u, ctrl.u(H), rtol=1e-9, atol=1e-12)
+            continue
+        if law == "nf-paper":
+            np.testing.assert_allclose(u, -ctrl.grad(H) / ctrl.one_minus_phi(H), rtol=1e-9, atol=1e-12)
+            continue
+        f = np.r_[zeta[:5], np.arctan2(zeta[6], zeta[5])]
+        taught = nv.sense(CAMERA, TARGET, GOAL)
+        e = f - np.r_[taught[:5], np.arctan2(taught[6], taught[5])]
+        e[5] = (e[5] + np.pi) % (2 * np.pi) - np.pi
+        L = INTERACTION(np.r_[H[:3, :3].ravel(), H[:3, 3]][None], se3.target_vector(CAMERA, TARGET))[1].reshape(6, 6)
+        Ls = INTERACTION(np.r_[GOAL[:3, :3].ravel(), GOAL[:3, 3]][None],
+                         se3.target_vector(CAMERA, TARGET))[1].reshape(6, 6)
+        L = {"ibvs-current": L, "ibvs-desired": Ls, "ibvs-mean": (L + Ls) / 2}[law]
+        np.testing.assert_allclose(u, -np.linalg.solve(L, e), rtol=1e-7, atol=1e-12)
+
+
+def test_a_continuous_run_is_where_the_python_simulator_puts_it():
+    """nf on the exact model, integrated by the compiled loop for 4 s, ends where ``se3.simulate`` (an independent
+    integrator of the same law) puts the body at 4 s, to the tolerances' accuracy; run on, both converge."""
+    ctrl = nv.SE3Controller(CAMERA, TARGET, GOAL)
+    starts = se3.random_starts(ctrl, 4, np.random.default_rng(10))
+    rows = np.column_stack([starts.reshape(4, 16), np.zeros(4)])
+    ended = _loop("nf", t_max=4.0).run(rows)
+    assert (_loop("nf").run(rows)[:, 0] == compare.REASONS.index("converged")).all()
+    for H, res in zip(starts, ended, strict=True):
+        traj = se3.simulate(ctrl, H, t_max=4.0)
+        assert compare.REASONS[int(res[0])] == traj.reason == "time limit" and res[1] == traj.t[-1] == 4.0
+        end = traj.H[-1]
+        np.testing.assert_allclose(res[6:9], end[:3, 3], atol=1e-5 * TARGET.radius)
+        np.testing.assert_allclose(res[9:12], se3.rotation_vector(end[:3, :3]), atol=1e-5)
+
+
+def _normal(state: list) -> float:
+    """runtime/c/nav.h's nav_normal (splitmix64 and Box-Muller) in Python: the compiled loop's noise stream."""
+    u = []
+    for _ in range(2):
+        state[0] = (state[0] + 0x9E3779B97F4A7C15) % 2**64
+        z = state[0]
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) % 2**64
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) % 2**64
+        u.append(((z ^ (z >> 31)) >> 11) * 2.0**-53)
+    return math.sqrt(-2 * math.log1p(-u[0])) * math.cos(2 * math.pi * u[1])
+
+
+def _held(H, u, tau):
+    out = np.eye(4)
+    out[:3, :3], out[:3, 3] = se3.rotation(tau * u[3:]) @ H[:3, :3], H[:3, 3] + tau * u[:3]
+    return out
+
+
+def _independent_sampled_run(loop, H0, seed, tol):
+    """A sampled run written from the module's description: a frame each period (delayed, noisy), the law's twist
+    at the pose read from it, brought to the present along the twists held since (certified on the model for nf),
+    held a period exactly, V checked at 10 points; converged once within tol for a second."""
+    pert, state = loop.perturbation, [seed]
+    T, need = 1 / pert.rate, round(compare_se3.SETTLE * pert.rate)
+    model = loop.model
+
+    def frame(H):
+        zeta = nv.sense(CAMERA, TARGET, H).copy()
+        if pert.noise:
+            f = CAMERA.focal_length
+            for i in (0, 1, 3, 4):
+                zeta[i] += f * pert.noise * _normal(state)
+            zeta[2] += pert.noise * _normal(state)
+            angle = np.arctan2(zeta[6], zeta[5]) + pert.noise * _normal(state)
+            zeta[5:] = np.cos(angle), np.sin(angle)
+        return zeta
+
+    H, t, within, u = H0.copy(), 0.0, 0, np.zeros(6)
+    frames, commands = [frame(H)] * (pert.delay + 1), [np.zeros(6)] * pert.delay
+    while True:
+        if ctrl_error(H) <= tol:
+            within += 1
+            if within >= need:
+                return "converged", t - (need - 1) * T
+        else:
+            within = 0
+        if t >= loop.t_max:
+            return "time limit", t
+        read = loop.command(frames[0])
+        if read is not None:
+            Hm = read[0]
+            for held in commands:
+                Hm = _held(Hm, held, T)
+            zeta = frames[0]
+            twist = loop.twist(zeta) if not commands else None
+            if commands:                              # the law at the pose brought to the present
+                twist = _law_at(loop, Hm, zeta)
+            if twist is not None and loop.base == "nf":
+                for _ in range(30):
+                    moved = [_held(Hm, twist, T * j / 10) for j in range(1, 11)]
+                    if model.visible(np.array(moved)).all() and model.phi(moved[-1]) <= model.phi(Hm):
+                        break
+                    twist = twist / 2
+                else:
+                    twist = np.zeros(6)
+            u = u if twist is None else twist
+        commands = (commands + [u])[1:] if pert.delay else commands
+        moved = [_held(H, u, T * j / 10) for j in range(1, 11)]
+        seen = se3.visible(CAMERA, TARGET, np.array(moved))
+        if not seen.all():
+            return "left view", t + T * (int(np.argmin(seen)) + 1) / 10
+        U, _, Vt = np.linalg.svd(moved[-1][:3, :3])
+        H = moved[-1]
+        H[:3, :3] = U @ Vt
+        t += T
+        frames = frames[1:] + [frame(H)]
+
+
+def ctrl_error(H):
+    return nv.SE3Controller(CAMERA, TARGET, GOAL).error(H)
+
+
+def _law_at(loop, H, zeta):
+    """The loop's law at pose H (not the pose read from zeta): nf's and pbvs's from the controller, by hand."""
+    m = loop.model
+    if loop.base == "nf":
+        return m.u(H)
+    return -np.r_[H[:3, 3] - m.goal[:3, 3], se3.rotation_vector(H[:3, :3] @ m.goal[:3, :3].T)]
+
+
+@pytest.mark.parametrize("law, pert", [("nf", "30 Hz"), ("pbvs", "delay 1"), ("nf", "delay 1"),
+                                       ("ibvs-current", "noise 0.003"), ("nf", "noise 0.003")])
+def test_a_sampled_run_is_the_independent_loop_s(law, pert):
+    """The compiled sampled loop against one written here from its description (its noise stream reproduced):
+    the same end at the same frame."""
+    ctrl = nv.SE3Controller(CAMERA, TARGET, GOAL)
+    loop = _loop(law, pert, t_max=60.0)
+    tol = max(compare_se3.TOL, 10 * loop.perturbation.noise)
+    starts = se3.random_starts(ctrl, 3, np.random.default_rng(11))
+    seeds = np.array([3.0, 2.0**40 + 5, 12345.0])
+    results = loop.run(np.column_stack([starts.reshape(3, 16), seeds]), tol)
+    for H, seed, res in zip(starts, seeds, results, strict=True):
+        reason, t = _independent_sampled_run(loop, H, int(seed), tol)
+        assert (compare.REASONS[int(res[0])], res[1]) == (reason, pytest.approx(t, abs=1e-9))
 
 
 def test_a_delayed_frame_is_brought_to_the_present_along_the_held_twists():
@@ -106,9 +273,9 @@ def test_a_delayed_frame_is_brought_to_the_present_along_the_held_twists():
     since, is where the body is)."""
     ctrl = nv.SE3Controller(CAMERA, TARGET, GOAL)
     loop = _loop("nf", "delay 1")
-    for i, H in enumerate(se3.random_starts(ctrl, 6, np.random.default_rng(8))):
-        res = compare_se3.run_sampled(loop, H, i)
-        assert compare.REASONS[int(res[0])] == "converged"
+    starts = se3.random_starts(ctrl, 6, np.random.default_rng(8))
+    res = loop.run(np.column_stack([starts.reshape(6, 16), np.arange(6.0)]))
+    assert (res[:, 0] == compare.REASONS.index("converged")).all()
 
 
 def test_the_sampled_navigation_function_is_certified_on_its_model():
@@ -117,12 +284,22 @@ def test_the_sampled_navigation_function_is_certified_on_its_model():
     ctrl = loop.model
     H = _pose(4)
     zeta = nv.sense(CAMERA, TARGET, H)
-    u = loop.twist(zeta)
-    held = compare_se3._certified(loop, loop.read(zeta), u, 1 / 30)
+    _, u = loop.command(zeta)
+    Hm, held = loop.command(zeta, 1 / 30)
     assert np.allclose(held / u, (held / u)[0])                 # the same direction, shortened or not
-    rows = compare_se3._held(H[:3, :3], H[:3, 3], held, np.linspace(0, 1 / 30, 11)[1:])
-    assert se3.visible(CAMERA, TARGET, se3.homogeneous(rows)).all()
-    assert ctrl.phi(se3.homogeneous(rows[-1:])[0]) <= ctrl.phi(H)
+    moved = np.array([_held(Hm, held, tau) for tau in np.linspace(0, 1 / 30, 11)[1:]])
+    assert se3.visible(CAMERA, TARGET, moved).all()
+    assert ctrl.phi(moved[-1]) <= ctrl.phi(Hm)
+
+
+def test_the_compiled_loop_refuses_bad_options_naming_the_member():
+    loop = _loop("nf", "30 Hz")
+    options, limits = loop.options()
+    for member, value, why in (("delay", 99, "delay"), ("substeps", 0, "substeps"), ("hold", -1.0, "hold"),
+                               ("filter_noise", 0.0, "filter_noise"), ("law", "ibvs", "unknown")):
+        bad = dict(options, **{member: value})
+        with pytest.raises(ValueError, match=why):
+            nv._ext.se3_camera_loop(bad, limits, np.zeros(13), *loop._problem, np.zeros(len(compare.RESULTS)))
 
 
 @pytest.mark.parametrize("text, message", [

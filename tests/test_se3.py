@@ -6,6 +6,7 @@ import pytest
 
 import navservo as nv
 from navservo import se3
+from navservo._compiled import Compiled
 
 CAMERA = nv.PinholeCamera(focal_length=600.0, half_angle=0.5)
 TARGET = nv.SphereTarget(radius=0.1, point=(0.0, 0.6, -0.8), tangent=(1.0, 0.0, 0.0))
@@ -417,6 +418,48 @@ def test_the_pose_filter_averages_noisy_frames_and_tracks_a_known_motion():
             assert np.allclose(filt.P, filt.P.T) and np.linalg.eigvalsh(filt.P).min() > 0
         assert len(single) >= 6
         assert np.median(filtered) < 0.5 * np.median(single)
+
+
+def test_the_compiled_pose_filter_is_the_extended_kalman_filter_written_out():
+    """One predict and one update of the compiled filter against the filter's equations in numpy: the frame's
+    covariance D Sigma D^T, the prediction's F P F^T (1 + 1 / memory) + Q, the gain P (P + R)^-1 on the error
+    (dp, theta u of R_m R^T) and Joseph's form."""
+    rng = np.random.default_rng(22)
+    sigma, dt, u = 0.002, 1 / 30, np.r_[0.02, -0.01, 0.03, 0.1, -0.05, 0.2]
+    H = visible_poses(1, seed=15)[0]
+    z0, z1 = (_noisy(nv.sense(CAMERA, TARGET, H), sigma, rng) for _ in range(2))
+    filt = se3.PoseFilter(CAMERA, TARGET, sigma)
+    filt.update(z0)
+    filt.predict(u, dt)
+    filt.update(z1)
+    pose_from_image = Compiled("navservo_se3_pose_from_image")
+
+    def read(zeta):
+        P, D = pose_from_image(zeta[None], se3.target_vector(CAMERA, TARGET))
+        D = D.reshape(6, 7)
+        across = np.array([-zeta[6], zeta[5]])
+        S = np.zeros((7, 7))
+        S[[0, 1, 3, 4], [0, 1, 3, 4]] = (CAMERA.focal_length * sigma) ** 2
+        S[2, 2] = sigma ** 2
+        S[5:, 5:] = sigma ** 2 * np.outer(across, across)
+        return se3.homogeneous(P)[0], D @ S @ D.T
+
+    Hx, P = read(z0)
+    turn = se3.rotation(dt * u[3:])
+    Hx = pose(turn @ Hx[:3, :3], Hx[:3, 3] + dt * u[:3])
+    F = np.eye(6)
+    F[3:, 3:] = turn
+    q = (se3.MOTION_ERROR * dt) ** 2 * np.r_[[u[:3] @ u[:3]] * 3, [u[3:] @ u[3:]] * 3]
+    P = (1 + 1 / se3.MEMORY) * F @ P @ F.T + np.diag(q)
+    Hm, Rm = read(z1)
+    y = np.r_[Hm[:3, 3] - Hx[:3, 3], se3.rotation_vector(Hm[:3, :3] @ Hx[:3, :3].T)]
+    K = P @ np.linalg.inv(P + Rm)
+    d = K @ y
+    Hx = pose(se3.rotation(d[3:]) @ Hx[:3, :3], Hx[:3, 3] + d[:3])
+    A = np.eye(6) - K
+    P = A @ P @ A.T + K @ Rm @ K.T
+    np.testing.assert_allclose(filt.H, Hx, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(filt.P, P, rtol=1e-9, atol=1e-9 * np.abs(P).max())
 
 
 def test_the_pose_filter_skips_frames_it_cannot_read_and_refuses_bad_input():

@@ -78,18 +78,8 @@ static int inside(void *ctx, const double *x)
     return camera_sees(ctx, x, z);
 }
 
-/* A standard normal deviate (splitmix64 and Box-Muller): the same stream for the same seed. */
-static double normal(nav_loop_ctx *c)
-{
-    double u[2];
-    for (int i = 0; i < 2; ++i) {
-        unsigned long long z = (c->rng += 0x9E3779B97F4A7C15ULL);
-        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-        z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-        u[i] = (double)((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
-    }
-    return sqrt(-2 * log1p(-u[0])) * cos(2 * M_PI * u[1]);
-}
+/* A standard normal deviate of the run's noise stream. */
+static double normal(nav_loop_ctx *c) { return nav_normal(&c->rng); }
 
 /* The continuous law's command from the measured image zm and the velocity qdot. */
 static int command(nav_loop_ctx *c, const double *zm, const double *qdot, double *u)

@@ -149,13 +149,14 @@ static const char *const NONE_NAMES[] = {NULL};
 static const char *const PLANT_NAMES[] = {NAV_PLANT_NAMES}, *const FLOW_NAMES[] = {NAV_FLOW_NAMES},
                          *const METRIC_NAMES[] = {NAV_METRIC_NAMES}, *const LAW_NAMES[] = {NAV_LAW_NAMES},
                          *const ESTIMATOR_NAMES[] = {NAV_ESTIMATOR_NAMES}, *const VIEW_NAMES[] = {NAV_VIEW_NAMES},
-                         *const UNICYCLE_LAW_NAMES[] = {NAV_UNICYCLE_LAW_NAMES};
+                         *const UNICYCLE_LAW_NAMES[] = {NAV_UNICYCLE_LAW_NAMES},
+                         *const SE3_LAW_NAMES[] = {NAV_SE3_LAW_NAMES};
 #define N_NAMES(e) (e##_NAMES[0] == NULL ? 0 : (int)(sizeof e##_NAMES / sizeof e##_NAMES[0]))
 /* An enumeration member is written as an int. */
 _Static_assert(sizeof(nav_plant_kind) == sizeof(int) && sizeof(nav_flow_kind) == sizeof(int)
                && sizeof(nav_metric_kind) == sizeof(int) && sizeof(nav_law_kind) == sizeof(int)
                && sizeof(nav_estimator_kind) == sizeof(int) && sizeof(nav_view_kind) == sizeof(int)
-               && sizeof(nav_unicycle_law_kind) == sizeof(int),
+               && sizeof(nav_unicycle_law_kind) == sizeof(int) && sizeof(nav_se3_law_kind) == sizeof(int),
                "enumerations are ints");
 #define FIELD_ENTRY(type, member, kind, e) {#member, KIND_##kind, offsetof(type, member), e##_NAMES, N_NAMES(e)},
 /* One table per struct: the generated X-list of its members, bound to the struct's type. */
@@ -163,10 +164,12 @@ _Static_assert(sizeof(nav_plant_kind) == sizeof(int) && sizeof(nav_flow_kind) ==
 #define FIELD_ENTRY_nav_sim_options(m, k, e) FIELD_ENTRY(nav_sim_options, m, k, e)
 #define FIELD_ENTRY_nav_servo_options(m, k, e) FIELD_ENTRY(nav_servo_options, m, k, e)
 #define FIELD_ENTRY_nav_loop_options(m, k, e) FIELD_ENTRY(nav_loop_options, m, k, e)
+#define FIELD_ENTRY_nav_se3_loop_options(m, k, e) FIELD_ENTRY(nav_se3_loop_options, m, k, e)
 static const field RUN_LIMITS[] = {NAV_RUN_LIMITS_FIELDS(FIELD_ENTRY_nav_run_limits)};
 static const field SIM_OPTIONS[] = {NAV_SIM_OPTIONS_FIELDS(FIELD_ENTRY_nav_sim_options)};
 static const field SERVO_OPTIONS[] = {NAV_SERVO_OPTIONS_FIELDS(FIELD_ENTRY_nav_servo_options)};
 static const field LOOP_OPTIONS[] = {NAV_LOOP_OPTIONS_FIELDS(FIELD_ENTRY_nav_loop_options)};
+static const field SE3_LOOP_OPTIONS[] = {NAV_SE3_LOOP_OPTIONS_FIELDS(FIELD_ENTRY_nav_se3_loop_options)};
 #define N_FIELDS(table) ((int)(sizeof table / sizeof table[0]))
 
 typedef struct {
@@ -176,8 +179,9 @@ typedef struct {
 } options_struct;
 static const options_struct OPTION_STRUCTS[] = {
     {"nav_run_limits", RUN_LIMITS, N_FIELDS(RUN_LIMITS)}, {"nav_sim_options", SIM_OPTIONS, N_FIELDS(SIM_OPTIONS)},
-    {"nav_servo_options", SERVO_OPTIONS, N_FIELDS(SERVO_OPTIONS)}, {"nav_loop_options", LOOP_OPTIONS, N_FIELDS(LOOP_OPTIONS)}};
-enum { RUN_LIMITS_I, SIM_OPTIONS_I, SERVO_OPTIONS_I, LOOP_OPTIONS_I };
+    {"nav_servo_options", SERVO_OPTIONS, N_FIELDS(SERVO_OPTIONS)}, {"nav_loop_options", LOOP_OPTIONS, N_FIELDS(LOOP_OPTIONS)},
+    {"nav_se3_loop_options", SE3_LOOP_OPTIONS, N_FIELDS(SE3_LOOP_OPTIONS)}};
+enum { RUN_LIMITS_I, SIM_OPTIONS_I, SERVO_OPTIONS_I, LOOP_OPTIONS_I, SE3_LOOP_OPTIONS_I };
 
 /* Fill the struct at out from a dict holding exactly its members, each of its type: a float (or int) for
  * a double, an int for a long, a bool for a bool, one of the enumeration's names for an enumeration.
@@ -402,6 +406,166 @@ static PyObject *py_camera_loop(PyObject *self, PyObject *const *args, Py_ssize_
         return NULL;
     }
     return PyLong_FromLong(count);
+}
+
+/* ---- the SE(3) camera loop ------------------------------------------------------------ */
+
+/* The problem's buffers, after (options[, limits]): truth, model, goal_q, model_goal, goal_input, taught. */
+#define SE3_PROBLEM_NAMES "truth", "model", "goal_q", "model_goal", "goal_input", "taught"
+static const Py_ssize_t SE3_PROBLEM_SIZES[] = {NAV_SE3_TARGET, NAV_SE3_TARGET, NAV_SE3_POSE, NAV_SE3_POSE,
+                                               NAV_SE3_GOAL, 7};
+
+/* Fill p from the options dict and the six problem buffers v[first..first+6): 0, or -1 with the error set. */
+static int se3_problem(PyObject *options, nav_se3_loop_options *o, Py_buffer *v, int first, const char *const *names,
+                       nav_se3_problem *p)
+{
+    if (fill_options(options, SE3_LOOP_OPTIONS_I, o) < 0) return -1;
+    const char *bad = nav_se3_check(o);
+    if (bad) {
+        PyErr_Format(PyExc_ValueError, "nav_se3_loop_options.%s", bad);
+        return -1;
+    }
+    for (int i = 0; i < 6; ++i) if (check_len(v, first + i, SE3_PROBLEM_SIZES[i], names)) return -1;
+    *p = (nav_se3_problem){.o = o, .truth = v[first].buf, .model = v[first + 1].buf, .goal_q = v[first + 2].buf,
+                           .model_goal = v[first + 3].buf, .goal_input = v[first + 4].buf, .taught = v[first + 5].buf};
+    return 0;
+}
+
+/* se3_camera_loop(options, limits, x0[n*13], truth, model, goal_q, model_goal, goal_input, taught, results[n*R]):
+ * n runs from rows (pose, noise seed) (options, limits: dicts of nav_se3_loop_options' and nav_run_limits'
+ * members). */
+static PyObject *py_se3_camera_loop(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    static const char *const names[8] = {"x0", SE3_PROBLEM_NAMES, "results"};
+    Py_buffer v[8];
+    nav_se3_loop_options o;
+    nav_run_limits run;
+    nav_se3_problem p;
+    if (nargs < 2) { PyErr_SetString(PyExc_TypeError, "se3_camera_loop: expected 10 arguments"); return NULL; }
+    if (fill_options(args[1], RUN_LIMITS_I, &run) < 0 || get_all("se3_camera_loop", args + 2, nargs - 2, v, 8, 7,
+                                                                  names) < 0)
+        return NULL;
+    Py_ssize_t n = length(&v[0]) / (NAV_SE3_POSE + 1);
+    if (se3_problem(args[0], &o, v, 1, names, &p) < 0 || check_len(v, 0, (NAV_SE3_POSE + 1) * n, names)
+        || check_len(v, 7, NAV_N_CMP_RES * n, names)) {
+        release_all(v, 8);
+        return NULL;
+    }
+    p.run = &run;
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t i = 0; i < n; ++i)
+        nav_se3_camera_loop(&p, (const double *)v[0].buf + (NAV_SE3_POSE + 1) * i, (double *)v[7].buf + NAV_N_CMP_RES * i);
+    Py_END_ALLOW_THREADS
+    release_all(v, 8);
+    Py_RETURN_NONE;
+}
+
+/* se3_command(options, truth, model, goal_q, model_goal, goal_input, taught, zeta[7], H[12], u[6]) -> bool: the pose
+ * H the law's model reads from the frame zeta and the law's twist u there, certified over a period if the options
+ * hold one (a navigation-function law); False (H, u NaN) where it reads no pose or the law is not defined. */
+static PyObject *py_se3_command(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    static const char *const names[9] = {SE3_PROBLEM_NAMES, "zeta", "H", "u"};
+    Py_buffer v[9];
+    nav_se3_loop_options o;
+    nav_se3_problem p;
+    if (nargs < 1) { PyErr_SetString(PyExc_TypeError, "se3_command: expected 10 arguments"); return NULL; }
+    if (get_all("se3_command", args + 1, nargs - 1, v, 9, 7, names) < 0) return NULL;
+    if (se3_problem(args[0], &o, v, 0, names, &p) < 0 || check_len(v, 6, 7, names)
+        || check_len(v, 7, NAV_SE3_POSE, names) || check_len(v, 8, 6, names)) {
+        release_all(v, 9);
+        return NULL;
+    }
+    double *H = v[7].buf, *u = v[8].buf;
+    nav_work work;
+    int ok = nav_se3_read(&work, &p, v[6].buf, H) && nav_se3_command(&work, &p, H, v[6].buf, u);
+    if (ok && o.hold > 0 && (o.law == NAV_SE3_LAW_NF || o.law == NAV_SE3_LAW_NF_PAPER))
+        nav_se3_certify(&work, &p, H, o.hold, u);
+    if (!ok) for (int i = 0; i < 6; ++i) u[i] = NAN;
+    if (!ok) for (int i = 0; i < NAV_SE3_POSE; ++i) H[i] = NAN;
+    release_all(v, 9);
+    return PyBool_FromLong(ok);
+}
+
+/* se3_reads(truth, model, zeta[n*7]): each image the true camera shows as the law's model reads it, in place
+ * (nav_se3_as_model_reads). */
+static PyObject *py_se3_reads(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    (void)self;
+    static const char *const names[3] = {"truth", "model", "zeta"};
+    Py_buffer v[3];
+    if (get_all("se3_reads", args, nargs, v, 3, 2, names) < 0) return NULL;
+    Py_ssize_t n = length(&v[2]) / 7;
+    if (check_len(v, 0, NAV_SE3_TARGET, names) || check_len(v, 1, NAV_SE3_TARGET, names)
+        || check_len(v, 2, 7 * n, names)) {
+        release_all(v, 3);
+        return NULL;
+    }
+    nav_se3_problem p = {.truth = v[0].buf, .model = v[1].buf};
+    for (Py_ssize_t i = 0; i < n; ++i) nav_se3_as_model_reads(&p, (double *)v[2].buf + 7 * i);
+    release_all(v, 3);
+    Py_RETURN_NONE;
+}
+
+/* The pose filter's state buffer: the estimate (12), its covariance (36), whether it has one (1). */
+#define SE3_FILTER_STATE (NAV_SE3_POSE + 36 + 1)
+static void filter_in(nav_se3_filter *f, const double *state)
+{
+    memcpy(f->H, state, sizeof f->H);
+    memcpy(f->P, state + NAV_SE3_POSE, sizeof f->P);
+    f->has = state[NAV_SE3_POSE + 36] != 0;
+}
+static void filter_out(const nav_se3_filter *f, double *state)
+{
+    memcpy(state, f->H, sizeof f->H);
+    memcpy(state + NAV_SE3_POSE, f->P, sizeof f->P);
+    state[NAV_SE3_POSE + 36] = f->has;
+}
+
+/* se3_filter_predict(state[49], u[6], dt, motion_error, memory): nav_se3_filter_predict on the state in place. */
+static PyObject *py_se3_filter_predict(PyObject *self, PyObject *args)
+{
+    (void)self;
+    static const char *const names[2] = {"state", "u"};
+    PyObject *objs[2];
+    Py_buffer v[2];
+    nav_se3_filter f = {0};
+    double dt;
+    if (!PyArg_ParseTuple(args, "OOddd:se3_filter_predict", &objs[0], &objs[1], &dt, &f.motion_error, &f.memory))
+        return NULL;
+    if (get_buffer(objs[0], &v[0], 1, names[0]) < 0) return NULL;
+    if (get_buffer(objs[1], &v[1], 0, names[1]) < 0) { release_all(v, 1); return NULL; }
+    if (check_len(v, 0, SE3_FILTER_STATE, names) || check_len(v, 1, 6, names)) { release_all(v, 2); return NULL; }
+    filter_in(&f, v[0].buf);
+    nav_se3_filter_predict(&f, v[1].buf, dt);
+    filter_out(&f, v[0].buf);
+    release_all(v, 2);
+    Py_RETURN_NONE;
+}
+
+/* se3_filter_update(state[49], target[9], zeta[7], noise) -> bool: nav_se3_filter_update on the state in place. */
+static PyObject *py_se3_filter_update(PyObject *self, PyObject *args)
+{
+    (void)self;
+    static const char *const names[3] = {"state", "target", "zeta"};
+    PyObject *objs[3];
+    Py_buffer v[3];
+    nav_se3_filter f = {0};
+    if (!PyArg_ParseTuple(args, "OOOd:se3_filter_update", &objs[0], &objs[1], &objs[2], &f.noise)) return NULL;
+    for (int i = 0; i < 3; ++i)
+        if (get_buffer(objs[i], &v[i], i == 0, names[i]) < 0) { release_all(v, i); return NULL; }
+    if (check_len(v, 0, SE3_FILTER_STATE, names) || check_len(v, 1, NAV_SE3_TARGET, names) || check_len(v, 2, 7, names)) {
+        release_all(v, 3);
+        return NULL;
+    }
+    filter_in(&f, v[0].buf);
+    nav_work work;
+    int ok = nav_se3_filter_update(&f, &work, v[1].buf, v[2].buf);
+    filter_out(&f, v[0].buf);
+    release_all(v, 3);
+    return PyBool_FromLong(ok);
 }
 
 /* ---- the single-state fast path ------------------------------------------------------- */
@@ -1124,6 +1288,16 @@ static PyMethodDef methods[] = {
      "pose_from_image(z, geometry, q): the backward-stable c^-1 of every row of z into q"},
     {"camera_loop", (PyCFunction)(void (*)(void))py_camera_loop, METH_FASTCALL,
      "camera_loop(function, x0, truth, model, goal, zstar, qstar, goal_q, options, results, t, x, u) -> samples"},
+    {"se3_camera_loop", (PyCFunction)(void (*)(void))py_se3_camera_loop, METH_FASTCALL,
+     "se3_camera_loop(options, limits, x0, truth, model, goal_q, model_goal, goal_input, taught, results)"},
+    {"se3_command", (PyCFunction)(void (*)(void))py_se3_command, METH_FASTCALL,
+     "se3_command(options, truth, model, goal_q, model_goal, goal_input, taught, zeta, H, u) -> bool"},
+    {"se3_reads", (PyCFunction)(void (*)(void))py_se3_reads, METH_FASTCALL,
+     "se3_reads(truth, model, zeta): images as a model with another focal length reads them, in place"},
+    {"se3_filter_predict", py_se3_filter_predict, METH_VARARGS,
+     "se3_filter_predict(state, u, dt, motion_error, memory): the pose filter moved along a held twist"},
+    {"se3_filter_update", py_se3_filter_update, METH_VARARGS,
+     "se3_filter_update(state, target, zeta, noise) -> bool: the pose filter corrected by a frame"},
     {NULL, NULL, 0, NULL}
 };
 

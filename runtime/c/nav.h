@@ -18,6 +18,8 @@
  *   plants.c     the plants (continuous flow and exact zero-order-hold motion)
  *   simulate.c   the closed-loop simulator of a navigation function
  *   laws.c, estimators.c, camera_loop.c   the camera in the loop of every law (comparison)
+ *   se3.c        a body in space: exp and log of SO(3), a held twist's motion, n x n solves, the pose filter
+ *   se3_loop.c   the SE(3) camera loop of every law on the sphere target (compare-se3)
  */
 #ifndef NAV_H
 #define NAV_H
@@ -96,6 +98,19 @@ typedef struct {
     casadi_int iw[NAV_MAX_IW + 1];
     casadi_real w[NAV_MAX_W + 1];
 } nav_work;
+
+/* A standard normal deviate from the stream *state (splitmix64 and Box-Muller): the same stream for the same seed. */
+static inline double nav_normal(unsigned long long *state)
+{
+    double u[2];
+    for (int i = 0; i < 2; ++i) {
+        unsigned long long z = (*state += 0x9E3779B97F4A7C15ULL);
+        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+        z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+        u[i] = (double)((z ^ (z >> 31)) >> 11) * 0x1.0p-53;
+    }
+    return sqrt(-2 * log1p(-u[0])) * cos(2 * M_PI * u[1]);
+}
 
 /* ---- call.c ------------------------------------------------------------------------- */
 
@@ -492,6 +507,96 @@ typedef struct {
  * its camera at the loop's true mount (the servo's options hold the model's); path_length is the base's, and
  * reversals counts its changes of direction. */
 long nav_camera_loop(const nav_loop_problem *p, const double *x0, nav_record *r, double *res);
+
+/* ---- se3.c -------------------------------------------------------------------------- */
+
+/* A pose in space is the 12 values the SE(3) generated functions take: R row-major, then p (the target frame in
+ * the camera frame); a twist u = (v, w) moves it by p' = v, R' = [w]x R. */
+#define NAV_SE3_POSE 12
+/* The SE(3) functions' target input (f, alpha, rho, point, tangent) and navservo_se3_law's goal (mu*, gain). */
+#define NAV_SE3_TARGET 9
+#define NAV_SE3_GOAL 8
+/* K = [w]x, row-major. */
+static inline void nav_skew(const double *w, double *K)
+{
+    K[0] = 0, K[1] = -w[2], K[2] = w[1];
+    K[3] = w[2], K[4] = 0, K[5] = -w[0];
+    K[6] = -w[1], K[7] = w[0], K[8] = 0;
+}
+/* R = exp([w]x) (Rodrigues' formula; its series below 1e-8 rad). */
+void nav_rotation(const double *w, double *R);
+/* w = theta u of the rotation R (theta in [0, pi]): the angle atan2 of the skew and symmetric parts, accurate near
+ * 0 and pi alike; the inverse of nav_rotation. */
+void nav_rotation_vector(const double *R, double *w);
+/* R made the nearest rotation (its polar factor) by Newton's iteration R <- (R + R^-T) / 2, for an R within a
+ * step's error of one (at most NAV_ORTHONORMAL_ITERATIONS). */
+#define NAV_ORTHONORMAL_ITERATIONS 8
+void nav_orthonormalize(double *R);
+/* The pose H moved by the twist u held tau seconds: exactly (R <- exp(tau [w]x) R, p <- p + tau v). */
+void nav_se3_held(const double *H, const double *u, double tau, double *out);
+/* The pose error: the larger of the angle of R R*^T (radians) and |p - p*| / radius. */
+double nav_se3_error(const double *H, const double *goal, double radius);
+/* B <- A^-1 B for A n x n and B n x m, row-major (A overwritten): Gaussian elimination with partial pivoting.
+ * Returns 1, or 0 where a pivot is zero or the solution not finite (A singular). */
+int nav_solve_n(int n, double *A, double *B, int m);
+
+/* An extended Kalman filter of the pose from frames of the sphere target (Python: navservo.se3.PoseFilter).  The
+ * error state is (dp, dtheta), p = p^ + dp and R = exp([dtheta]x) R^, of covariance P.  A frame's pose (the
+ * generated navservo_se3_pose_from_image) has covariance D Sigma D^T, D its twist per unit of zeta and Sigma the
+ * image noise (f sigma on s and m, sigma on beta and on the tangent's angle); a twist held dt seconds moves the
+ * pose to within motion_error |u| dt, and P grows by 1 / memory each period (a fading memory of about that many
+ * frames). */
+typedef struct {
+    double H[NAV_SE3_POSE], P[36];
+    int has;                              /* an estimate yet (the first readable frame sets it) */
+    double noise, motion_error, memory;
+} nav_se3_filter;
+/* The estimate moved along the twist u held dt seconds (nothing before the first estimate). */
+void nav_se3_filter_predict(nav_se3_filter *f, const double *u, double dt);
+/* The pose H a frame zeta shows and its covariance cov (6 x 6) for image noise sigma `noise`, through the model's
+ * target vector: 1, or 0 where zeta shows no pose in V. */
+int nav_se3_filter_read(nav_work *work, const double *target, double noise, const double *zeta, double *H,
+                        double *cov);
+/* The estimate corrected by frame zeta (Joseph's form): 1, or 0 (left as predicted) where the frame shows no pose. */
+int nav_se3_filter_update(nav_se3_filter *f, nav_work *work, const double *target, const double *zeta);
+
+/* ---- se3_loop.c --------------------------------------------------------------------- */
+
+/* One SE(3) camera-loop problem: the true target and the law's model of it (the generated functions' target
+ * vectors (f, alpha, rho, point, tangent)), the goal as each knows it, the options and the limits (tol, t_max,
+ * max_steps, rtol, atol, h0; scale the true sphere's radius). */
+typedef struct {
+    const nav_se3_loop_options *o;
+    const nav_run_limits *run;
+    const double *truth, *model;
+    const double *goal_q;                 /* the true goal pose, where the error is measured */
+    const double *model_goal;             /* the law's goal pose: the model's reading of the taught image */
+    const double *goal_input;             /* navservo_se3_law's goal input: the model's mu* and the gain */
+    const double *taught;                 /* the image the true camera showed at the goal, as the model reads it */
+} nav_se3_problem;
+/* The image zeta the true camera shows read as the law's model computes it from the same pixels: its outline's
+ * radii f tan(theta -+ beta) read as the angles atan(r / f_model) (a wrong focal length); the marked point and the
+ * tangent are pixels already. */
+void nav_se3_as_model_reads(const nav_se3_problem *p, double *zeta);
+/* The pose H the law's model reads from zeta: 1, or 0 where it reads none. */
+int nav_se3_read(nav_work *work, const nav_se3_problem *p, const double *zeta, double *H);
+/* The law's twist u at the model's pose H and the image zeta (IBVS's features): 1, or 0 where the law is not
+ * defined (outside V, or IBVS's L singular). */
+int nav_se3_command(nav_work *work, const nav_se3_problem *p, const double *H, const double *zeta, double *u);
+/* The navigation-function laws' hold certificate: u halved (up to NAV_SE3_HALVINGS times, then zero) until the
+ * model's pose H moved by u held `period` stays in the model's V at each of the options' substeps and phi at its
+ * end is not above phi at H. */
+#define NAV_SE3_HALVINGS 30
+void nav_se3_certify(nav_work *work, const nav_se3_problem *p, const double *H, double period, double *u);
+/* One run from x0 = (pose (12), noise seed) (results by NAV_CMP_RES_*: reason, t, error, path_length, steps).
+ * Continuous (hold 0): Dormand-Prince 5(4) on (R, p) under the law's twist at the exact image, R made orthonormal
+ * after each step, a step ending outside V shortened; a run that cannot stay in V has left the view.  Sampled: a
+ * frame each period (delay frames late, noisy), the twist held a period exactly with V checked at substeps
+ * points; the pose read from a late frame is brought to the present along the twists held since, and a
+ * navigation-function law's twist is certified on the model first (nav_se3_certify). */
+void nav_se3_camera_loop(const nav_se3_problem *p, const double *x0, double *res);
+/* NULL if the options are usable (the loop trusts them), else "member: why". */
+const char *nav_se3_check(const nav_se3_loop_options *o);
 
 #ifdef __cplusplus
 }
