@@ -8,9 +8,13 @@ from navservo.derive import bench
 
 
 @pytest.mark.slow
-def test_bench_runs_and_reports_every_field(tmp_path):
+def test_bench_runs_and_reports_every_field(tmp_path, monkeypatch):
+    """Every figure but the derivation's own time, which is timed around a stand-in (test_codegen derives)."""
+    derived = []
+    monkeypatch.setattr(bench.codegen, "generate", lambda out_dir: derived.append(out_dir.is_dir()))
     out = tmp_path / "bench.json"
     res = bench.run(n=2000, repeats=1, json_path=out)
+    assert derived == [True]                                     # timed into a folder of its own
     data = json.loads(out.read_text())
     assert data.keys() == res.keys()
     for key in ("single_call_seconds", "batch_seconds_per_state", "simulator", "instructions",
