@@ -1,8 +1,8 @@
 """The SE(3) navigation-function servo (first and second order) from many starts: what holds.
 
-    python benchmarks/se3.py [--n 10000] [--seed 0] [--out docs/results]
+    python benchmarks/se3.py [--n 10000] [--seed 0] [--out docs/results] [--cost-only]
 
-writes docs/results/se3.md (the documentation's SE(3) page points at it), never by hand.
+writes docs/results/se3.md and se3-cost.md (the documentation's SE(3) page includes them), never by hand.
 
 Continuous control (``navservo.se3.simulate``), first and second order, from n seeded starts uniform over the
 visible set within 3 times the goal's distance, on two problems (a wide camera, and a narrow one with a goal off
@@ -11,8 +11,8 @@ the optical axis (where point-feature IBVS drives the camera away); second order
 runs that converged (pose error <= 1e-3: rotation in radians, translation in sphere radii), ended otherwise, left
 the view (0 by the law's certificate: every accepted step is checked in V), had the certificate (phi, or the
 second-order energy) rise between samples, and the median and 95th percentile time to goal.  Then sideways throws
-toward the rim of the view at growing speeds (where the energy bound meets double precision), and the per-state
-cost of every generated SE(3) function through its batch kernel.
+toward the rim of the view at growing speeds (where the energy bound meets double precision).  se3-cost.md: the
+per-state cost of every generated SE(3) function through its batch kernel (``--cost-only``: just that).
 """
 
 from __future__ import annotations
@@ -103,6 +103,7 @@ def per_state_cost(ctrl, n: int = 100_000, repeats: int = 5) -> dict[str, float]
     mu = se3.model(ctrl.camera, ctrl.target, H)[0]
     calls = {"navservo_se3_image": (rows, target), "navservo_se3_model": (rows, target),
              "navservo_se3_model_from_image": (zeta, target), "navservo_se3_pose_from_model": (mu, target),
+             "navservo_se3_pose_from_image": (zeta, target), "navservo_se3_interaction": (rows, target),
              "navservo_se3_law": (rows, target, ctrl._goal_input),
              "navservo_se3_second_order": (np.hstack([rows, se3.random_twists(ctrl, H, np.random.default_rng(2))]),
                                            target, np.r_[ctrl._goal_input, ctrl.critical_damping])}
@@ -123,7 +124,18 @@ def main(argv=None) -> int:
     ap.add_argument("--n", type=int, default=10_000, help="starts a row (default: %(default)s)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=Path("docs/results"))
+    ap.add_argument("--cost-only", action="store_true",
+                    help="measure only the per-state cost (se3-cost.md), not the runs (se3.md)")
     args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    cost = per_state_cost(nv.SE3Controller(*PROBLEMS["wide camera"]))
+    (args.out / "se3-cost.md").write_text("\n".join([
+        "Per-state cost of the generated functions through their batch kernels (10^5 poses uniform over V, wide "
+        "camera, one core, the median of 5; the allocation of the outputs included):", "",
+        "| function | ns a state |", "|---|---:|", *(f"| `{k}` | {v:.0f} |" for k, v in cost.items())]) + "\n")
+    print(f"wrote {args.out / 'se3-cost.md'}")
+    if args.cost_only:
+        return 0
     rng = np.random.default_rng(args.seed)
     twist_rng = np.random.default_rng(args.seed + 1)         # the second-order rows' twists: the first order's
     rows = []                                                # starts do not move
@@ -163,14 +175,9 @@ def main(argv=None) -> int:
               "reached, and the end.", "", "| speed (m/s) | bound exp(-E(0) / gain) | least 1 - phi | end |",
               "|---:|---:|---:|---|",
               *(f"| {speed:g} | {bound:.2g} | {least:.2g} | {end} |" for speed, bound, least, end in throws())]
-    cost = per_state_cost(nv.SE3Controller(*PROBLEMS["wide camera"]))
-    lines += ["", "Per-state cost of the generated functions through their batch kernels (10^5 poses uniform over "
-              "V, one core, the median of 5; the allocation of the outputs included):", "",
-              "| function | ns a state |", "|---|---:|", *(f"| `{k}` | {v:.0f} |" for k, v in cost.items())]
     lines += ["", "Problems: " + "; ".join(
         f"{name}: f = {c.focal_length:g}, half-angle {c.half_angle:g}, radius {t.radius:g}, point {t.point}, "
         f"goal at {tuple(np.round(g[:3, 3], 3).tolist())}" for name, (c, t, g) in PROBLEMS.items()) + "."]
-    args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "se3.md").write_text("\n".join(lines) + "\n")
     print(f"wrote {args.out / 'se3.md'}")
     return 0
