@@ -255,9 +255,11 @@ typedef struct {
     double memory;            /* the pose filter's fading memory, in frames (> 0) */
     long substeps;            /* visibility checks of a held twist per period, 1..NAV_MAX_SUBSTEPS */
     double settle;            /* how long a sampled run must stay within tol to have converged, s */
+    double vmax;              /* the body's largest speed |v|, m/s (0: none): a faster twist is scaled down whole */
+    double wmax;              /* its largest turning rate |w|, rad/s (0: none) */
 } nav_se3_loop_options;
 /* Its members as X(member, kind, enumeration prefix or NONE), kind DOUBLE, LONG, BOOL or ENUM. */
-#define NAV_SE3_LOOP_OPTIONS_FIELDS(X) X(law, ENUM, SE3_LAW) X(estimator, ENUM, ESTIMATOR) X(hold, DOUBLE, NONE) X(delay, LONG, NONE) X(noise, DOUBLE, NONE) X(filter_noise, DOUBLE, NONE) X(motion_error, DOUBLE, NONE) X(memory, DOUBLE, NONE) X(substeps, LONG, NONE) X(settle, DOUBLE, NONE)
+#define NAV_SE3_LOOP_OPTIONS_FIELDS(X) X(law, ENUM, SE3_LAW) X(estimator, ENUM, ESTIMATOR) X(hold, DOUBLE, NONE) X(delay, LONG, NONE) X(noise, DOUBLE, NONE) X(filter_noise, DOUBLE, NONE) X(motion_error, DOUBLE, NONE) X(memory, DOUBLE, NONE) X(substeps, LONG, NONE) X(settle, DOUBLE, NONE) X(vmax, DOUBLE, NONE) X(wmax, DOUBLE, NONE)
 
 /* The numbers of navservo/registry.py's constants(). */
 #define NAV_K_MIN 3.5

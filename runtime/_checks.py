@@ -85,6 +85,14 @@ def positive_scalar(value, name: str) -> float:
     return x
 
 
+def limit(value, name: str) -> float:
+    """A limit: finite and >= 0, 0 meaning none."""
+    x = finite_scalar(value, name)
+    if not x >= 0:
+        raise ParameterError(name, f"must be >= 0 (0: no limit), got {x:g}")
+    return x
+
+
 def vector(value, name: str, size: int) -> np.ndarray:
     """A finite float64 vector of exactly ``size`` entries."""
     arr = real_array(value, name)

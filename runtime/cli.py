@@ -489,12 +489,13 @@ def build_parser() -> argparse.ArgumentParser:
                                     "+10%, 30 Hz, a frame of delay, image noise 0.001 and 0.003, and rotation 180: "
                                     "the goal turned 150-180 deg about the optical axis). Writes comparison.csv "
                                     "and comparison.md with navservo compare's columns. The runs go to --workers local "
-                                    "processes, or with --scheduler to Dask. Slow (the SE(3) loop runs in Python): "
-                                    "try --n 10 first; the report gives its run time.")
+                                    "processes, or with --scheduler to Dask (the loop is compiled: --n 2000 takes "
+                                    "minutes); the report gives its run time.")
     c3.add_argument("config", nargs="?", metavar="CONFIG.toml",
                     help="the problem: [camera] kind = \"pinhole\", focal_length, half_angle; [target] kind = "
                          "\"sphere\", radius, point, tangent; [goal] position, rotation (axis times angle); "
-                         "[compare] time_limit (default: f = 600, alpha = 0.5, a 0.1 sphere 1 ahead)")
+                         "[compare] time_limit, vmax, wmax (the body's speed limits, every law's; default 1 m/s, "
+                         "1 rad/s) (default: f = 600, alpha = 0.5, a 0.1 sphere 1 ahead)")
     _add_comparison_flags(c3, "random seed of starts and noise")
     c3.add_argument("--time-limit", type=seconds(True), default=None, metavar="SECONDS",
                     help="each run's time limit (default: 50 times the fastest law's nominal median, from a pilot)")

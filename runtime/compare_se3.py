@@ -44,6 +44,11 @@ LAWS = (*registry.SE3_LAWS, "nf-ekf", "pbvs-ekf")
 #: The filter's noise where a column has none (a sampled column still reads its frames through the filter).
 NOISE_FLOOR = 1e-4
 TOL = 1e-3
+#: The body's speed limits, m/s and rad/s (0: none), every law's alike: a twist beyond them is scaled down whole (its
+#: direction kept, so a navigation function's still lowers phi).  A real arm has them; without them the barrier's
+#: twist on a pose misread near the sphere's limb (the marked point's normal is least well read there) turns at
+#: tens of rad/s.
+VMAX, WMAX = 1.0, 1.0
 #: The continuous columns' integrator: its tolerances (lengths in sphere radii), largest first step and step limit.
 RTOL, ATOL, H0, MAX_STEPS = 1e-6, 1e-9, 1e-2, 100_000
 #: Sampled runs: converged once within tolerance this long; V checked at this many points of a period.
@@ -85,6 +90,8 @@ class Loop:
     target: se3.SphereTarget
     goal: np.ndarray
     t_max: float
+    vmax: float = VMAX
+    wmax: float = WMAX
 
     @functools.cached_property
     def believed(self) -> tuple[se3.PinholeCamera, se3.SphereTarget]:
@@ -130,7 +137,8 @@ class Loop:
         options = {"law": self.base, "estimator": "ekf" if self.law.endswith("-ekf") else "frame",
                    "hold": 0.0 if p.rate is None else 1.0 / p.rate, "delay": p.delay, "noise": p.noise,
                    "filter_noise": max(p.noise, NOISE_FLOOR), "motion_error": se3.MOTION_ERROR,
-                   "memory": float(se3.MEMORY), "substeps": SUBSTEPS, "settle": SETTLE}
+                   "memory": float(se3.MEMORY), "substeps": SUBSTEPS, "settle": SETTLE, "vmax": self.vmax,
+                   "wmax": self.wmax}
         limits = {"tol": tol, "t_max": self.t_max, "max_steps": MAX_STEPS, "rtol": RTOL, "atol": ATOL, "h0": H0,
                   "scale": self.target.radius}
         return options, limits
@@ -216,9 +224,11 @@ def _map(jobs, workers: int, progress, scheduler=None) -> list[np.ndarray]:
 
 def compare_se3(camera: se3.PinholeCamera, target: se3.SphereTarget, goal, n: int = 2000, *, seed: int = 0,
                 laws=None, perturbations=None, workers: int = 2, time_limit: float | None = None,
-                progress=None, scheduler=None) -> Comparison:
-    """Run every law under every perturbation from the same n seeded starts; see the module's docstring."""
+                vmax: float = VMAX, wmax: float = WMAX, progress=None, scheduler=None) -> Comparison:
+    """Run every law under every perturbation from the same n seeded starts; see the module's docstring.  vmax,
+    wmax: the body's speed limits (m/s, rad/s; 0: none)."""
     n = _checks.whole(n, "n", 1)
+    limits = {"vmax": _checks.limit(vmax, "vmax"), "wmax": _checks.limit(wmax, "wmax")}
     workers = _checks.whole(workers, "workers", 1)
     if time_limit is not None:
         time_limit = _checks.positive_scalar(time_limit, "time_limit")
@@ -236,13 +246,13 @@ def compare_se3(camera: se3.PinholeCamera, target: se3.SphereTarget, goal, n: in
     rows = {kind: np.column_stack([s.reshape(n, 16), seeds]) for kind, s in starts.items()}
     from_pilot = time_limit is None
     if time_limit is None:
-        pilot = [Loop(law, PERTURBATIONS["none"], camera, target, ctrl.goal, 3000.0) for law in laws
+        pilot = [Loop(law, PERTURBATIONS["none"], camera, target, ctrl.goal, 3000.0, **limits) for law in laws
                  if not (law.endswith("-ekf") and law[:-4] in laws)]
         step = Progress("compare-se3: pilot of the nominal rows", len(pilot) * min(PILOT, n), progress)
         results = _map([(lp, rows["uniform"][:PILOT]) for lp in pilot], workers, step, scheduler)
         medians = [np.median(r[r[:, 0] == 0, 1]) for r in results if (r[:, 0] == 0).any()]
         time_limit = TIME_LIMIT_FACTOR * min(medians) if medians else 3000.0
-    loops = [Loop(law, PERTURBATIONS[pert], camera, target, ctrl.goal, time_limit)
+    loops = [Loop(law, PERTURBATIONS[pert], camera, target, ctrl.goal, time_limit, **limits)
              for pert in perturbations for law in laws
              if PERTURBATIONS[pert].rate is not None or not (law.endswith("-ekf") and law[:-4] in laws)]
     chunks = [(loop, chunk) for loop in loops
@@ -258,7 +268,7 @@ def compare_se3(camera: se3.PinholeCamera, target: se3.SphereTarget, goal, n: in
             if (law, "first-order", pert) not in outcomes:
                 outcomes[(law, "first-order", pert)] = outcomes[(law[:-4], "first-order", pert)]
     return Comparison(starts={"first-order": starts["uniform"]}, outcomes=outcomes, seed=seed,
-                      limits={"first-order": time_limit, "from pilot": from_pilot},
+                      limits={"first-order": time_limit, "from pilot": from_pilot, **limits},
                       wall_seconds=time.perf_counter() - t0)
 
 
@@ -286,12 +296,21 @@ def report(camera, target, goal, comparison: Comparison) -> str:
         "the frames: known input, the column's noise; in continuous time the same as their law's); every law's goal "
         "the image the true camera showed at the goal.", "",
         f"Success: pose error <= {TOL:g} (rotation in radians, translation in sphere radii; 10 sigma under noise), "
-        f"sampled runs held there {SETTLE:g} s; time limit {limit:.4g} s ({how}). Continuous columns: "
+        f"sampled runs held there {SETTLE:g} s; time limit {limit:.4g} s ({how}). The body's speed limits, every "
+        f"law's: {_speed_limits(comparison.limits)}. Continuous columns: "
         "Dormand-Prince 5(4); sampled (30 Hz, delay, noise): the twist held a period, "
         f"V checked at {SUBSTEPS} points of it. rotation 180: the goal's position turned "
         "150-180 degrees about the optical axis.", "",
         f"Run time: {comparison.wall_seconds or float('nan'):.0f} s on {os.cpu_count()} cores.", "",
         comparison.to_markdown()])
+
+
+def _speed_limits(limits: dict | None) -> str:
+    """The comparison's vmax and wmax in words."""
+    limits = limits or {}
+    vmax, wmax = limits.get("vmax", VMAX), limits.get("wmax", WMAX)
+    return (f"|v| <= {vmax:g} m/s" if vmax else "|v| unlimited") + ", " + \
+        (f"|w| <= {wmax:g} rad/s" if wmax else "|w| unlimited") + " (a twist beyond them scaled down whole)"
 
 
 def write_tables(camera, target, goal, comparison: Comparison, out) -> list[Path]:

@@ -361,7 +361,9 @@ SE3_SCHEMA: dict[str, dict[str, tuple[type | tuple[type, ...], str]]] = {
               "twist": (list, "second order: the start's twist [v_x, v_y, v_z, w_x, w_y, w_z] in the camera frame")},
     "plant": {"kind": (str, '"first-order" or "second-order"'), "damping": (NUM, "second order: K_d > 0")},
     "controller": {"gain": (NUM, "the law's gain > 0"), "tol": (NUM, "pose tolerance (rad, sphere radii)")},
-    "compare": {"time_limit": (NUM, "seconds of each run (default: 50 times the fastest nominal median)")},
+    "compare": {"time_limit": (NUM, "seconds of each run (default: 50 times the fastest nominal median)"),
+                "vmax": (NUM, "the body's largest speed, m/s, every law's (0: none; default 1)"),
+                "wmax": (NUM, "its largest turning rate, rad/s (0: none; default 1)")},
 }
 #: The default SE(3) problem: a wide camera, the sphere 1 m ahead, its marked point facing the camera.
 SE3_DEFAULT: dict[str, dict] = {"camera": {"kind": "pinhole", "focal_length": 600.0, "half_angle": 0.5},
@@ -451,4 +453,7 @@ def se3_from_dict(given: dict) -> SE3Run:
     if "time_limit" in cfg.get("compare", {}):
         compare["time_limit"] = _wrap("compare.time_limit", _checks.positive_scalar, cfg["compare"]["time_limit"],
                                       "time_limit")
+    for key in ("vmax", "wmax"):
+        if key in cfg.get("compare", {}):
+            compare[key] = _wrap(f"compare.{key}", _checks.limit, cfg["compare"][key], key)
     return SE3Run(ctrl, H0, options, compare)

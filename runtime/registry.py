@@ -213,6 +213,8 @@ SE3_LOOP_OPTIONS = Options("nav_se3_loop_options", "the SE(3) camera loop: the l
     Field("memory", "double", "the pose filter's fading memory, in frames (> 0)"),
     Field("substeps", "long", "visibility checks of a held twist per period, 1..NAV_MAX_SUBSTEPS"),
     Field("settle", "double", "how long a sampled run must stay within tol to have converged, s"),
+    Field("vmax", "double", "the body's largest speed |v|, m/s (0: none): a faster twist is scaled down whole"),
+    Field("wmax", "double", "its largest turning rate |w|, rad/s (0: none)"),
 ))
 #: Every options struct, by its C name.
 OPTIONS = {o.c_name: o for o in (LIMITS, SIM_OPTIONS, SERVO_OPTIONS, LOOP_OPTIONS, SE3_LOOP_OPTIONS)}

@@ -15,8 +15,21 @@ CAMERA, TARGET, GOAL, _ = compare_se3.load_problem()
 INTERACTION = Compiled("navservo_se3_interaction")
 
 
-def _loop(law, pert="none", t_max=100.0):
-    return compare_se3.Loop(law, compare_se3.PERTURBATIONS[pert], CAMERA, TARGET, GOAL, t_max)
+def _loop(law, pert="none", t_max=100.0, **limits):
+    return compare_se3.Loop(law, compare_se3.PERTURBATIONS[pert], CAMERA, TARGET, GOAL, t_max, **limits)
+
+
+UNLIMITED = {"vmax": 0.0, "wmax": 0.0}
+
+
+def _limited(u, vmax, wmax):
+    """u scaled down whole to |v| <= vmax and |w| <= wmax (0: none)."""
+    s = 1.0
+    if vmax and np.linalg.norm(u[:3]) > vmax:
+        s = vmax / np.linalg.norm(u[:3])
+    if wmax and s * np.linalg.norm(u[3:]) > wmax:
+        s = wmax / np.linalg.norm(u[3:])
+    return s * u
 
 
 def _pose(seed):
@@ -26,7 +39,7 @@ def _pose(seed):
 
 def test_pbvs_is_minus_the_pose_error_and_its_rotation_vector():
     H = _pose(1)
-    u = _loop("pbvs").twist(nv.sense(CAMERA, TARGET, H))
+    u = _loop("pbvs", **UNLIMITED).twist(nv.sense(CAMERA, TARGET, H))
     E = H[:3, :3] @ GOAL[:3, :3].T                      # the rotation left to undo, as an axis times an angle
     angle = np.arccos((np.trace(E) - 1) / 2)
     axis = np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]]) / (2 * np.sin(angle))
@@ -126,8 +139,10 @@ def test_ibvs_and_nf_twists_are_their_laws_at_the_pose_the_model_reads():
     zeta = nv.sense(CAMERA, TARGET, H)
     ctrl = nv.SE3Controller(CAMERA, TARGET, GOAL)
     for law in ("nf", "nf-paper", "ibvs-current", "ibvs-desired", "ibvs-mean"):
-        loop = _loop(law)
+        loop = _loop(law, **UNLIMITED)
         Hm, u = loop.command(zeta)
+        np.testing.assert_allclose(_loop(law, vmax=0.01, wmax=0.02).command(zeta)[1], _limited(u, 0.01, 0.02),
+                                   rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(Hm, H, atol=1e-9)
         if law == "nf":
             np.testing.assert_allclose(u, ctrl.u(H), rtol=1e-9, atol=1e-12)
@@ -152,8 +167,8 @@ def test_a_continuous_run_is_where_the_python_simulator_puts_it():
     ctrl = nv.SE3Controller(CAMERA, TARGET, GOAL)
     starts = se3.random_starts(ctrl, 4, np.random.default_rng(10))
     rows = np.column_stack([starts.reshape(4, 16), np.zeros(4)])
-    ended = _loop("nf", t_max=4.0).run(rows)
-    assert (_loop("nf").run(rows)[:, 0] == compare.REASONS.index("converged")).all()
+    ended = _loop("nf", t_max=4.0, **UNLIMITED).run(rows)
+    assert (_loop("nf", **UNLIMITED).run(rows)[:, 0] == compare.REASONS.index("converged")).all()
     for H, res in zip(starts, ended, strict=True):
         traj = se3.simulate(ctrl, H, t_max=4.0)
         assert compare.REASONS[int(res[0])] == traj.reason == "time limit" and res[1] == traj.t[-1] == 4.0
@@ -218,7 +233,7 @@ def _independent_sampled_run(loop, H0, seed, tol):
             zeta = frames[0]
             twist = loop.twist(zeta) if not commands else None
             if commands:                              # the law at the pose brought to the present
-                twist = _law_at(loop, Hm, zeta)
+                twist = _limited(_law_at(loop, Hm, zeta), loop.vmax, loop.wmax)
             if twist is not None and loop.base == "nf":
                 for _ in range(30):
                     moved = [_held(Hm, twist, T * j / 10) for j in range(1, 11)]
@@ -312,6 +327,8 @@ def test_the_compiled_loop_refuses_bad_options_naming_the_member():
     ('[plant]\nkind = "unicycle"\n', 'plant.kind: expected "first-order" or "second-order"'),
     ('[robot]\nframes = 3\n', "[robot]: unknown section"),
     ('[compare]\ntime_limit = true\n', "compare.time_limit: expected"),
+    ('[compare]\nvmax = -1\n', "compare.vmax: vmax: must be >= 0"),
+    ('[compare]\nwmax = "fast"\n', "compare.wmax: expected"),
 ])
 def test_a_bad_se3_configuration_is_refused_naming_the_key(tmp_path, text, message):
     path = tmp_path / "se3.toml"
@@ -326,5 +343,11 @@ def test_an_se3_configuration_sets_the_problem(tmp_path):
                     '[goal]\nposition = [0.0, 0.0, 1.5]\nrotation = [0.0, 0.0, 0.3]\n[compare]\ntime_limit = 60\n')
     camera, target, goal, options = compare_se3.load_problem(path)
     assert camera == nv.PinholeCamera(800.0, 0.4) and target == TARGET and options == {"time_limit": 60.0}
+    path.write_text('[compare]\nvmax = 0.5\nwmax = 0\n')
+    options = compare_se3.load_problem(path)[3]
+    assert options == {"vmax": 0.5, "wmax": 0.0}
+    result = compare_se3.compare_se3(CAMERA, TARGET, GOAL, 2, laws=["pbvs"], perturbations=["none"], workers=1,
+                                     time_limit=50.0, **options)
+    assert "|v| <= 0.5 m/s, |w| unlimited" in compare_se3.report(CAMERA, TARGET, GOAL, result)
     np.testing.assert_allclose(goal[:3, 3], (0, 0, 1.5))
     assert np.arccos((np.trace(goal[:3, :3]) - 1) / 2) == pytest.approx(0.3)

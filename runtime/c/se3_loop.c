@@ -68,7 +68,26 @@ static double law_at(nav_work *work, const nav_se3_problem *p, const double *H, 
     return phi;
 }
 
+/* The twist u scaled down whole (its direction kept) to the options' vmax and wmax. */
+static void limit(const nav_se3_problem *p, double *u)
+{
+    double v = nav_norm(u, 3), w = nav_norm(u + 3, 3), s = 1;
+    if (OPT(vmax) > 0 && v > OPT(vmax)) s = OPT(vmax) / v;
+    if (OPT(wmax) > 0 && w * s > OPT(wmax)) s = OPT(wmax) / w;
+    if (s < 1) for (int i = 0; i < 6; ++i) u[i] *= s;
+}
+
+static int law_twist(nav_work *work, const nav_se3_problem *p, const double *H, const double *zeta, double *u);
+
 int nav_se3_command(nav_work *work, const nav_se3_problem *p, const double *H, const double *zeta, double *u)
+{
+    if (!law_twist(work, p, H, zeta, u)) return 0;
+    limit(p, u);
+    return 1;
+}
+
+/* The law's own twist, before the limits. */
+static int law_twist(nav_work *work, const nav_se3_problem *p, const double *H, const double *zeta, double *u)
 {
     const double *G = p->model_goal;
     switch (OPT(law)) {
@@ -285,6 +304,8 @@ const char *nav_se3_check(const nav_se3_loop_options *o)
     if (!(o->memory > 0 && o->memory < INFINITY)) return "memory: must be positive";
     if (o->substeps < 1 || o->substeps > NAV_MAX_SUBSTEPS) return "substeps: must be 1..NAV_MAX_SUBSTEPS";
     if (!(o->settle >= 0 && o->settle < INFINITY)) return "settle: must be finite and >= 0";
+    if (!(o->vmax >= 0 && o->vmax < INFINITY)) return "vmax: must be finite and >= 0 (0: no limit)";
+    if (!(o->wmax >= 0 && o->wmax < INFINITY)) return "wmax: must be finite and >= 0 (0: no limit)";
     return NULL;
 }
 
