@@ -266,6 +266,8 @@ typedef struct {
 #define NAV_POLAR_K_RHO 3.0
 #define NAV_POLAR_K_ALPHA 8.0
 #define NAV_POLAR_K_BETA -1.5
+#define NAV_SE3_MOTION_ERROR 0.1
+#define NAV_SE3_MEMORY 10.0
 #define NAV_LAWS_FIRST_ORDER 63
 #define NAV_LAWS_SECOND_ORDER 63
 #define NAV_LAWS_UNICYCLE 69

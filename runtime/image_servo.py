@@ -12,7 +12,7 @@ import threading
 
 import numpy as np
 
-from . import _checks, _ext, registry
+from . import _checks, _ext, registry, se3
 from .hybrid import HybridController
 from .options import MAX_SUBSTEPS, Options, plant_members
 from .registry import IMAGE_SERVO_PLANTS as PLANTS
@@ -32,7 +32,8 @@ POLYGON_MAX_EDGES: int = _ext.POLYGON_MAX_EDGES
 
 
 class ImageServo:
-    """The navigation-function servo of ``controller`` run on camera frames at ``rate`` Hz.
+    """The navigation-function servo of ``controller`` run on camera frames at ``rate`` Hz (an SE3Controller's:
+    ``SE3ImageServo``, below).
 
     Construct once; call ``step(z, t)`` once a frame with the frame's measured feature coordinates
     z (the model's image coordinates: ``camera.to_image(pixels)`` for a camera given in pixels) and
@@ -95,6 +96,11 @@ class ImageServo:
     command was held.  ``status`` names what the last step did (``STATUS``) and ``mode`` which edge
     acted.
     """
+
+    def __new__(cls, controller=None, *args, **kw):
+        if cls is ImageServo and isinstance(controller, se3.SE3Controller):
+            return super().__new__(SE3ImageServo)
+        return super().__new__(cls)
 
     def __init__(self, controller: Servo, rate: float, *, delay: int = 0, noise: float = 0.0,
                  estimator: str | None = None, law: str = "nf", plant: str = "first-order",
@@ -256,3 +262,127 @@ class ImageServo:
     def __repr__(self) -> str:
         return (f"ImageServo(law={self.law!r}, rate={self.rate:g}, delay={self.delay}, noise={self.noise:g}, "
                 f"estimator={self.estimator!r}, plant={self.plant!r}, edges={len(self.controller.palette)})")
+
+
+class SE3ImageServo(ImageServo):
+    """The SE(3) servo of an ``SE3Controller`` on camera frames at ``rate`` Hz: ``ImageServo(se3_controller, rate,
+    ...)`` makes one.  The C servo ``nav_se3_servo`` (servo.h; ``examples/se3_example.c``), bit for bit.
+
+    ``step(zeta, t)`` takes a frame's features zeta (7,) as ``nv.sense(camera, target, H)`` gives them (or None: not
+    detected) and its timestamp, and returns the twist (v, w) (6,) to hold until the next frame.  Each frame the
+    servo reads the pose (estimator "frame"), or the pose filter's (``se3.PoseFilter``'s, "ekf", the default when
+    noise > 0), brings a frame ``delay`` periods old to the present along the twists held since, computes the law's
+    twist there, scales it down whole to ``vmax`` (m/s) and ``wmax`` (rad/s) (0: none) and, for a navigation
+    function's law, halves it until the model predicts the body in V at each of ``substeps`` points of the period
+    with phi not increased.  Its statuses are the planar servo's (``STATUS``): the twist of this frame; predicted (no
+    usable frame: the twist at the pose predicted from the last); waiting (none yet: zero); singular (the law is
+    undefined at the estimate: zero).
+    Each step counts as one period.  law: one of ``registry.SE3_LAWS`` (the controller's gain for "nf", 1 for the
+    others); plant: the first-order plant (the twist) only.  goal_image: the features the camera showed at the goal
+    (taught by showing; default: what the controller's camera shows at its goal pose).
+    """
+
+    def __init__(self, controller: se3.SE3Controller, rate: float, *, delay: int = 0, noise: float = 0.0,
+                 estimator: str | None = None, law: str = "nf", plant: str = "first-order", vmax: float = 0.0,
+                 wmax: float = 0.0, substeps: int = 10, goal_image=None):
+        if not isinstance(controller, se3.SE3Controller):
+            raise _checks.ParameterError("controller", f"expected an SE3Controller, got {type(controller).__name__}")
+        rate = _checks.positive_scalar(rate, "rate")
+        delay = _checks.whole(delay, "delay", 0)
+        if delay > MAX_DELAY:
+            raise _checks.ParameterError("delay", f"at most {MAX_DELAY} frames can be compensated, got {delay}")
+        noise = _checks.limit(noise, "noise")
+        estimator = ("ekf" if noise > 0 else "frame") if estimator is None else estimator
+        _checks.choice(estimator, "estimator", registry.ESTIMATORS)
+        if estimator == "ekf" and noise == 0:
+            raise _checks.ParameterError("noise", "the filter needs the image noise sigma it assumes (> 0)")
+        _checks.choice(law, "law", registry.SE3_LAWS)
+        if plant != "first-order":
+            raise _checks.ParameterError("plant", f"the SE(3) image servo commands the twist (first-order), got "
+                                         f"{plant!r}: a second-order body runs in nv.simulate(ctrl, H0, qdot0=...)")
+        vmax, wmax = _checks.limit(vmax, "vmax"), _checks.limit(wmax, "wmax")
+        substeps = _checks.whole(substeps, "substeps", 1, MAX_SUBSTEPS)
+        self.controller = controller      # type: ignore[assignment]  # an SE3Controller, not a planar Servo
+        self.rate, self.delay, self.noise = rate, delay, noise
+        self.estimator, self.law, self.plant, self.vmax, self.wmax = estimator, law, plant, vmax, wmax
+        self.period = 1.0 / rate
+        if goal_image is None:
+            goal_image = se3.sense(controller.camera, controller.target, controller.goal)
+        goal_image = np.ascontiguousarray(_checks.vector(goal_image, "goal_image", 7))
+        if not np.isfinite(se3.model_from_image(controller.camera, controller.target, goal_image[None])).all():
+            raise _checks.ParameterError("goal_image", "not the image of a pose in V")
+        gain = controller.gain if law == "nf" else 1.0
+        self._se3 = _ext.SE3Servo(np.ascontiguousarray(controller._target), goal_image, law, estimator, float(gain),
+                                    rate, delay, noise, vmax, wmax, substeps)
+        self._lock = threading.Lock()
+        self._t: float | None = None
+        self.status: str | None = None
+        self.mode = 0
+
+    def step(self, zeta, t: float, qdot=None) -> np.ndarray:
+        """The twist (6,) to hold from the frame with features zeta (7,) (or None) taken at t."""
+        with self._lock:
+            if qdot is not None:
+                raise _checks.ParameterError("qdot", "the SE(3) image servo's plant is first-order: no velocity")
+            if zeta is not None:
+                zeta = np.asarray(zeta)
+                if zeta.dtype.kind not in "iuf":
+                    raise _checks.ParameterError("zeta", "expected real numbers (nv.sense's seven)")
+                zeta = np.ascontiguousarray(zeta, dtype=float)
+                if zeta.shape != (7,):
+                    raise _checks.ParameterError("zeta", f"expected shape (7,), got shape {zeta.shape}")
+                if not np.isfinite(zeta).all():
+                    raise _checks.ParameterError("zeta", "must be finite (None: not detected)")
+            t = _checks.finite_scalar(t, "t")
+            if self._t is not None and not t > self._t:
+                raise _checks.ParameterError("t", f"the timestamp must be later than the last frame's ({self._t!r}), "
+                                             f"got {t!r}")
+            u = np.empty(6)
+            code = self._se3.step(zeta, t, u)
+            if code < 0:
+                raise ValueError(_ERRORS.get(code, f"the servo refused the frame (code {code})"))
+            self._t, self.status = t, STATUS[code]
+            return u
+
+    def reset(self) -> None:
+        """Start over: no frame seen, no twist held."""
+        with self._lock:
+            self._se3.reset()
+            self._t, self.status = None, None
+
+    def __copy__(self) -> SE3ImageServo:
+        with self._lock:
+            new = object.__new__(type(self))
+            new.__dict__.update(self.__dict__)
+            new._se3, new._lock = self._se3.copy(), threading.Lock()
+        return new
+
+    @property
+    def pose(self) -> np.ndarray | None:
+        """The servo's estimate of the pose now (4, 4), or None before a usable frame."""
+        out = np.empty(12)
+        return se3.homogeneous(out[None])[0] if self._se3.pose(out) else None
+
+    @property
+    def covariance(self) -> np.ndarray | None:
+        """Not kept by the SE(3) servo (se3.PoseFilter gives a filter's): None."""
+        return None
+
+    @property
+    def frames(self) -> int:
+        """Frames stepped since the last reset."""
+        return int(self._se3.frames)
+
+    @property
+    def watch_boosts(self) -> int:
+        """The SE(3) servo has no watch: 0."""
+        return 0
+
+    @property
+    def watch_halvings(self) -> int:
+        """The SE(3) servo has no watch: 0."""
+        return 0
+
+    def __repr__(self) -> str:
+        return (f"ImageServo(SE3Controller, law={self.law!r}, rate={self.rate:g}, delay={self.delay}, "
+                f"noise={self.noise:g}, estimator={self.estimator!r}, vmax={self.vmax:g}, wmax={self.wmax:g})")

@@ -226,6 +226,11 @@ COMPARE_RESULTS = ("reason", "t", "error", "path_length", "steps", "evals", "x0"
                    "reversals")
 
 
+#: The SE(3) pose filter's defaults (se3.PoseFilter, the C nav_se3_filter of the SE(3) servo): the held twist is
+#: executed to within this share of itself (a model's error), and the covariance is inflated each period so that
+#: the estimate weighs about this many recent frames (a fading memory: it keeps listening at rest, where the held
+#: twist, and so the motion's error, vanish).
+SE3_MOTION_ERROR, SE3_MEMORY = 0.1, 10.0
 #: phi is a navigation function for exponents k > K_MIN = 7/2 (C: NAV_K_MIN; _checks.exponent checks it for
 #: EdgeController and the config file, nav_servo_init for the C servo).
 K_MIN = 3.5
@@ -240,6 +245,7 @@ def constants() -> dict[str, float]:
     """Every number rendered into C as ``NAV_<name>``."""
     k_rho, k_alpha, k_beta = POLAR_GAINS
     return {"K_MIN": K_MIN, "POLAR_K_RHO": k_rho, "POLAR_K_ALPHA": k_alpha, "POLAR_K_BETA": k_beta,
+            "SE3_MOTION_ERROR": SE3_MOTION_ERROR, "SE3_MEMORY": SE3_MEMORY,
             **{f"LAWS_{c_name(plant).upper()}": law_plants(plant) for plant in PLANTS}}
 
 

@@ -491,10 +491,8 @@ def simulate(ctrl: SE3Controller, H0, *, qdot0=None, damping: float | None = Non
                          Y[:, 12:], np.array(certs))
 
 
-#: The pose filter's defaults: the held twist is executed to within this share of itself (a model's error), and
-#: the covariance is inflated each period so that the estimate weighs about this many recent frames (a fading
-#: memory: it keeps listening at rest, where the held twist, and so the motion's error, vanish).
-MOTION_ERROR, MEMORY = 0.1, 10
+#: The pose filter's defaults (``registry.SE3_MOTION_ERROR``, ``SE3_MEMORY``).
+MOTION_ERROR, MEMORY = registry.SE3_MOTION_ERROR, registry.SE3_MEMORY
 
 
 class PoseFilter:

@@ -10,6 +10,7 @@ import pytest
 import navservo as nv
 from conftest import build_c, visible_states
 from navservo import compare as C
+from navservo import compare_se3, se3
 from navservo.geometry import sense_all
 from navservo.simulate import random_starts
 
@@ -822,3 +823,85 @@ def test_the_unicycles_filter_carries_its_covariance_along_the_arcs(ctrl_image, 
             assert ctrl_image.visible(q), (start, k)
             seen.append(q)
         assert np.median(errors) < 0.03 and np.median(nees) < 3, (start, np.median(errors), np.median(nees))
+
+
+# ---- the SE(3) image servo -----------------------------------------------------------------------------------
+
+def _se3_controller():
+    camera, target, goal, _ = compare_se3.load_problem()
+    return nv.SE3Controller(camera, target, goal)
+
+
+def _read_se3_example(out: str):
+    """(goal image, [(t, zeta or None, u, status)], last line) of se3_example --exact's output."""
+    lines = out.splitlines()
+    goal = np.array([float.fromhex(x) for x in lines[0].split()[1:]])
+    assert lines[1].startswith("frame t zeta1")
+    frames = []
+    for line in lines[2:-1]:
+        f = line.split()
+        zeta = np.array([float.fromhex(x) for x in f[2:9]])
+        frames.append((float.fromhex(f[1]), None if np.isnan(zeta).all() else zeta,
+                       np.array([float.fromhex(x) for x in f[9:15]]), f[15]))
+    return goal, frames, lines[-1]
+
+
+@pytest.mark.parametrize("args, law, delay, noise", [
+    ((), "nf", 0, 0.0), (("--delay", "2", "--law", "pbvs"), "pbvs", 2, 0.0),
+    (("--noise", "0.003", "--seed", "4", "--delay", "1"), "nf", 1, 0.003),
+    (("--law", "ibvs-mean"), "ibvs-mean", 0, 0.0)])
+def test_the_c_se3_example_converges_and_agrees_with_python_bit_for_bit(c_build, args, law, delay, noise):
+    run = subprocess.run([c_build / "se3_example", "--exact", *args], capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout[-500:] + run.stderr
+    goal, frames, last = _read_se3_example(run.stdout)
+    assert last.startswith("converged after")
+    servo = nv.ImageServo(_se3_controller(), 30.0, delay=delay, noise=noise, law=law, vmax=1.0, wmax=1.0,
+                          goal_image=goal)
+    assert servo.estimator == ("ekf" if noise else "frame")
+    for t, zeta, u, status in frames:
+        mine = servo.step(zeta, t)
+        assert servo.status == status
+        np.testing.assert_array_equal(mine, u)
+
+
+def test_the_c_se3_example_converges_from_the_goal_turned_half_a_turn(c_build):
+    run = subprocess.run([c_build / "se3_example", "--start", "0.05", "0.02", "1.0", "0", "0.2", "3.0"],
+                         capture_output=True, text=True)
+    assert run.returncode == 0 and run.stdout.splitlines()[-1].startswith("converged after"), run.stdout[-300:]
+    for bad, word in ((["--law", "ibvs"], "--law"), (["--delay", "99"], "--delay"), (["--rate", "0"], "rate"),
+                      (["--start", "0", "0", "-1", "0", "0", "0"], "--start")):
+        run = subprocess.run([c_build / "se3_example", *bad], capture_output=True, text=True)
+        assert run.returncode == 2 and word in run.stderr, (bad, run.stderr)
+
+
+def test_the_se3_servo_s_statuses_and_refusals():
+    ctrl = _se3_controller()
+    servo = nv.ImageServo(ctrl, 30.0)
+    assert isinstance(servo, nv.image_servo.SE3ImageServo)
+    np.testing.assert_array_equal(servo.step(None, 0.0), np.zeros(6))
+    assert servo.status == "waiting" and servo.pose is None
+    H = se3.random_starts(ctrl, 1, np.random.default_rng(3))[0]
+    u = servo.step(nv.sense(ctrl.camera, ctrl.target, H), 1 / 30)
+    assert servo.status == "ok" and np.allclose(servo.pose, H, atol=1e-9)
+    moved = se3.homogeneous(np.r_[(se3.rotation(u[3:] / 30) @ H[:3, :3]).ravel(), H[:3, 3] + u[:3] / 30][None])[0]
+    assert ctrl.phi(moved) <= ctrl.phi(H)                # certified: phi does not rise over the period
+    servo.step(None, 2 / 30)
+    assert servo.status == "predicted"
+    before = servo.frames
+    for call, parameter in ((lambda: servo.step(np.zeros(5), 1.0), "zeta"),
+                            (lambda: servo.step(np.full(7, np.nan), 1.0), "zeta"),
+                            (lambda: servo.step(None, 2 / 30), "t"),
+                            (lambda: servo.step(["a"] * 7, 1.0), "zeta"),
+                            (lambda: nv.ImageServo(ctrl, 30.0, plant="second-order"), "plant"),
+                            (lambda: nv.ImageServo(ctrl, 30.0, law="ibvs"), "law"),
+                            (lambda: nv.ImageServo(ctrl, 30.0, estimator="ekf"), "noise"),
+                            (lambda: nv.ImageServo(ctrl, 30.0, delay=99), "delay"),
+                            (lambda: nv.ImageServo(ctrl, 30.0, wmax=-1), "wmax"),
+                            (lambda: nv.ImageServo(ctrl, 0.0), "rate"),
+                            (lambda: nv.ImageServo(ctrl, 30.0, goal_image=np.zeros(7)), "goal_image")):
+        with pytest.raises(nv.ParameterError) as err:
+            call()
+        assert err.value.parameter == parameter
+    assert servo.frames == before                        # a refused frame changes nothing
+    servo.reset()
+    assert servo.frames == 0 and servo.pose is None

@@ -909,6 +909,153 @@ static PyTypeObject ImageServoType = {
     .tp_new = PyType_GenericNew,
 };
 
+/* ---- the SE(3) image servo (se3_servo.c) --------------------------------------------------- */
+
+/* SE3Servo(target[9], goal_image[7], law, estimator, gain, rate, delay, noise, vmax, wmax, substeps): the C SE(3)
+ * servo, initialised by nav_se3_servo_init (target: the model's (f, alpha, radius, point, tangent); law and
+ * estimator by name).  step(zeta, t, u) takes zeta as 7 float64 values or None, writes the twist into u (6 float64)
+ * and returns the status code; reset(); pose(out[12]) -> bool; copy(). */
+typedef struct {
+    PyObject_HEAD
+    nav_se3_servo servo;
+    int ready;
+} SE3Servo;
+
+/* The index of name among n names, or -1 with a ValueError naming what. */
+static int name_index(const char *name, const char *const *names, int n, const char *what)
+{
+    for (int i = 0; i < n; ++i) if (strcmp(names[i], name) == 0) return i;
+    PyErr_Format(PyExc_ValueError, "SE3Servo: %s: unknown %s", what, name);
+    return -1;
+}
+
+static int se3_servo_init(PyObject *self, PyObject *args, PyObject *kw)
+{
+    (void)kw;
+    SE3Servo *s = (SE3Servo *)self;
+    Py_buffer target, goal;
+    const char *law, *estimator;
+    nav_se3_servo_params p;
+    s->ready = 0;
+    if (!PyArg_ParseTuple(args, "y*y*ssddidddi:SE3Servo", &target, &goal, &law, &estimator, &p.gain, &p.rate,
+                          &p.delay, &p.noise, &p.vmax, &p.wmax, &p.substeps))
+        return -1;
+    int ok = 1;
+    if (target.len != NAV_SE3_TARGET * (Py_ssize_t)sizeof(double) || goal.len != 7 * (Py_ssize_t)sizeof(double)) {
+        PyErr_SetString(PyExc_ValueError, "SE3Servo: target: expected 9 float64 values, goal_image 7");
+        ok = 0;
+    }
+    int li = ok ? name_index(law, SE3_LAW_NAMES, NAV_N_SE3_LAW, "law") : -1;
+    int ei = li >= 0 ? name_index(estimator, ESTIMATOR_NAMES, NAV_N_ESTIMATOR, "estimator") : -1;
+    if (ei >= 0) {
+        const double *t = target.buf;
+        p.focal_length = t[0], p.half_angle = t[1], p.radius = t[2];
+        memcpy(p.point, t + 3, sizeof p.point);
+        memcpy(p.tangent, t + 6, sizeof p.tangent);
+        memcpy(p.goal_image, goal.buf, sizeof p.goal_image);
+        p.law = (nav_se3_law_kind)li, p.estimator = (nav_estimator_kind)ei;
+        int err = nav_se3_servo_init(&s->servo, &p);
+        if (err) PyErr_Format(PyExc_ValueError, "SE3Servo: %s", nav_servo_message(err));
+        s->ready = err == 0;
+    }
+    PyBuffer_Release(&target);
+    PyBuffer_Release(&goal);
+    return s->ready ? 0 : -1;
+}
+
+/* n float64 values of obj copied into v (1), None (0, if allowed), or -1 with an error naming it. */
+static int read_values(PyObject *obj, double *v, Py_ssize_t n, const char *what)
+{
+    Py_buffer view;
+    if (obj == Py_None) return 0;
+    if (get_buffer(obj, &view, 0, what) < 0) return -1;
+    int ok = view.len == n * (Py_ssize_t)sizeof(double);
+    if (ok) memcpy(v, view.buf, n * sizeof(double));
+    else PyErr_Format(PyExc_ValueError, "%s: expected %zd values, got %zd", what, n, length(&view));
+    PyBuffer_Release(&view);
+    return ok ? 1 : -1;
+}
+
+static PyObject *se3_servo_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    SE3Servo *s = (SE3Servo *)self;
+    double zeta[7], u[6];
+    if (nargs != 3) { PyErr_SetString(PyExc_TypeError, "step: expected (zeta, t, u)"); return NULL; }
+    int has = read_values(args[0], zeta, 7, "zeta");
+    if (has < 0) return NULL;
+    double t = PyFloat_AsDouble(args[1]);
+    if (t == -1.0 && PyErr_Occurred()) return NULL;
+    if (!s->ready) { PyErr_SetString(PyExc_RuntimeError, "SE3Servo: not initialised"); return NULL; }
+    Py_buffer out;                        /* u is read only now: nothing runs between this and the step */
+    if (get_buffer(args[2], &out, 1, "u") < 0) return NULL;
+    if (out.len != 6 * (Py_ssize_t)sizeof(double)) {
+        PyBuffer_Release(&out);
+        PyErr_SetString(PyExc_ValueError, "u: expected 6 float64 values");
+        return NULL;
+    }
+    int status = nav_se3_servo_step(&s->servo, has ? zeta : NULL, t, u);
+    if (status >= 0) memcpy(out.buf, u, sizeof u);
+    PyBuffer_Release(&out);
+    return PyLong_FromLong(status);
+}
+
+static PyObject *se3_servo_reset(PyObject *self, PyObject *unused)
+{
+    (void)unused;
+    SE3Servo *s = (SE3Servo *)self;
+    if (s->ready) nav_se3_servo_reset(&s->servo);
+    Py_RETURN_NONE;
+}
+
+static PyObject *se3_servo_pose(PyObject *self, PyObject *out)
+{
+    SE3Servo *s = (SE3Servo *)self;
+    return copy_out(s->ready ? nav_se3_servo_pose(&s->servo) : NULL, NAV_SE3_POSE, out);
+}
+
+static PyObject *se3_servo_copy(PyObject *self, PyObject *unused)
+{
+    (void)unused;
+    SE3Servo *copy = PyObject_New(SE3Servo, Py_TYPE(self));
+    if (copy == NULL) return NULL;
+    copy->servo = ((SE3Servo *)self)->servo;
+    copy->ready = ((SE3Servo *)self)->ready;
+    return (PyObject *)copy;
+}
+
+static PyObject *se3_servo_frames(PyObject *self, void *closure)
+{
+    (void)closure;
+    return PyLong_FromLong(((SE3Servo *)self)->servo.frames);
+}
+
+static PyMethodDef se3_servo_methods[] = {
+    {"step", (PyCFunction)(void (*)(void))se3_servo_step, METH_FASTCALL,
+     "step(zeta, t, u) -> status: one frame (zeta: 7 float64 values or None); the twist into u (6 float64)"},
+    {"reset", se3_servo_reset, METH_NOARGS, "reset(): start over"},
+    {"pose", se3_servo_pose, METH_O, "pose(out) -> bool: the pose estimate now (12 values) into out, if any"},
+    {"copy", se3_servo_copy, METH_NOARGS, "copy() -> SE3Servo: an independent servo in the same state"},
+    {NULL, NULL, 0, NULL}
+};
+
+static PyGetSetDef se3_servo_getset[] = {
+    {"frames", se3_servo_frames, NULL, "frames stepped since the last reset", NULL},
+    {NULL, NULL, NULL, NULL, NULL}
+};
+
+static PyTypeObject SE3ServoType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "navservo._ext.SE3Servo",
+    .tp_basicsize = sizeof(SE3Servo),
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = "SE3Servo(target, goal_image, law, estimator, gain, rate, delay, noise, vmax, wmax, substeps): "
+              "the C SE(3) image servo (servo.h)",
+    .tp_methods = se3_servo_methods,
+    .tp_getset = se3_servo_getset,
+    .tp_init = se3_servo_init,
+    .tp_new = PyType_GenericNew,
+};
+
 /* ---- the polygon servo and its supervisor (polygon.c) ----------------------------------- */
 
 /* PolygonServo(servos, goal_edge, level, thresholds): the C polygon servo (nav_polygon_servo) with a
@@ -1369,6 +1516,8 @@ PyMODINIT_FUNC PyInit__ext(void)
         || PyModule_AddObjectRef(m, "ImageServo", (PyObject *)&ImageServoType) < 0 || add_functions(m) < 0
         || PyModule_AddStringConstant(m, "VERSION", NAVSERVO_VERSION) < 0      /* the library's, servo.h */
         || add_owned(m, "OPTIONS", option_members()) < 0                       /* every options struct's members */
+        || PyType_Ready(&SE3ServoType) < 0
+        || PyModule_AddObjectRef(m, "SE3Servo", (PyObject *)&SE3ServoType) < 0
         || PyType_Ready(&PolygonServoType) < 0
         || PyModule_AddObjectRef(m, "PolygonServo", (PyObject *)&PolygonServoType) < 0
         || PyModule_AddIntConstant(m, "SERVO_MAX_DELAY", NAV_SERVO_MAX_DELAY) < 0

@@ -229,17 +229,17 @@ static void run_continuous(se3_ctx *c, double *y, double *res)
     }
 }
 
+/* Sampled: a frame each period reaching the servo delay periods late (its timestamp the time it was taken);
+ * the servo's twist held one period, exactly, with V checked at substeps points. */
 static void run_sampled(se3_ctx *c, double *H, double *res)
 {
     const nav_se3_problem *p = c->p;
     const nav_run_limits *run = p->run;
     int delay = (int)OPT(delay), substeps = nav_substeps((double)OPT(substeps));
-    double T = OPT(hold), t = 0, path = 0, frames[NAV_SERVO_MAX_DELAY + 1][7], Hs[NAV_SE3_POSE];
-    double u[6] = {0}, commands[NAV_SERVO_MAX_DELAY + 1][6] = {{0}}, before[6] = {0};
+    double T = OPT(hold), t = 0, path = 0, frames[NAV_SERVO_MAX_DELAY + 1][7], Hs[NAV_SE3_POSE], zeta[7], u[6];
     long steps = 0, within = 0, need = (long)fmax(1, fmin(nearbyint(OPT(settle) / T), 1e9));
-    nav_se3_filter filter = {.noise = OPT(filter_noise), .motion_error = OPT(motion_error), .memory = OPT(memory)};
-    int filtered = OPT(estimator) == NAV_ESTIMATOR_EKF;
-    int nf = OPT(law) == NAV_SE3_LAW_NF || OPT(law) == NAV_SE3_LAW_NF_PAPER;
+    nav_se3_servo servo;
+    nav_se3_servo_setup(&servo, p->o, p->model, p->model_goal, p->goal_input, p->taught);
     frame(c, H, frames[0]);
     for (int j = 1; j <= delay; ++j) memcpy(frames[j], frames[0], sizeof frames[0]);
     for (;;) {
@@ -250,30 +250,10 @@ static void run_sampled(se3_ctx *c, double *H, double *res)
         if (diverged(H)) { finish(c, res, NAV_END_DIVERGED, t, H, path, steps); return; }
         if (t >= run->t_max) { finish(c, res, NAV_END_TIME_LIMIT, t, H, path, steps); return; }
         if (steps >= run->max_steps) { finish(c, res, NAV_END_STEP_LIMIT, t, H, path, steps); return; }
-        double Hm[NAV_SE3_POSE], twist[6];
-        int read;
-        if (filtered) {
-            nav_se3_filter_predict(&filter, before, T);
-            nav_se3_filter_update(&filter, &c->work, p->model, frames[0]);
-            read = filter.has;
-            memcpy(Hm, filter.H, sizeof Hm);
-        } else read = nav_se3_read(&c->work, p, frames[0], Hm);
-        if (read) {
-            for (int j = 0; j < delay; ++j) {          /* the twists held since that frame: to the present */
-                nav_se3_held(Hm, commands[j], T, Hs);
-                memcpy(Hm, Hs, sizeof Hm);
-            }
-            if (nav_se3_command(&c->work, p, Hm, frames[0], twist)) {
-                if (nf) nav_se3_certify(&c->work, p, Hm, T, twist);
-                memcpy(u, twist, sizeof u);
-            }                                           /* a frame the law cannot read: the last twist held again */
-        }
-        if (delay) {
-            memcpy(before, commands[0], sizeof before);
-            for (int j = 0; j + 1 < delay; ++j) memcpy(commands[j], commands[j + 1], sizeof commands[j]);
-            memcpy(commands[delay - 1], u, sizeof u);
-        } else memcpy(before, u, sizeof before);
-        double zeta[7];
+        int finite = 1;                   /* a frame with no finite reading (nothing detected) is no frame */
+        for (int i = 0; i < 7; ++i) finite = finite && isfinite(frames[0][i]);
+        int s = nav_se3_servo_step(&servo, finite ? frames[0] : NULL, t - delay * T, u);
+        if (s == NAV_SERVO_SINGULAR) { finish(c, res, NAV_END_SINGULAR, t, H, path, steps); return; }
         for (int j = 1; j <= substeps; ++j) {
             nav_se3_held(H, u, T * j / substeps, Hs);
             if (!sees(&c->work, p->truth, Hs, zeta)) {

@@ -550,7 +550,11 @@ const char *nav_servo_message(int code)
     case NAV_SERVO_E_RATE: return "rate: must be finite and positive, and substeps from 1 to NAV_MAX_SUBSTEPS";
     case NAV_SERVO_E_DELAY: return "delay: whole frames from 0 to NAV_SERVO_MAX_DELAY";
     case NAV_SERVO_E_ESTIMATOR: return "estimator: not one of the compiled ones";
-    case NAV_SERVO_E_NOISE: return "noise: must be finite and >= 0";
+    case NAV_SERVO_E_NOISE: return "noise: must be finite and >= 0 (> 0 with the filter, SE(3))";
+    case NAV_SE3_SERVO_E_TARGET:
+        return "target: need a finite radius > 0, unit point and tangent vectors, orthogonal to each other";
+    case NAV_SE3_SERVO_E_GOAL: return "goal_image: must be finite and the image of a pose in V of the model";
+    case NAV_SE3_SERVO_E_LIMIT: return "vmax, wmax: must be finite and >= 0 (0: no limit)";
     default: return "unknown status";
     }
 }

@@ -250,6 +250,84 @@ const double *nav_servo_covariance(const nav_servo *s);
 /* A sentence for a status or error code: a static string, never NULL ("unknown status" for any other code). */
 const char *nav_servo_message(int code);
 
+/* ---- the SE(3) image servo (se3_servo.c) -------------------------------------------------
+ *
+ * A body in space watched by a pinhole camera: the sphere target of navservo's SE3Controller (a sphere marked
+ * with a point and a tangent there; nv.SphereTarget).  Fill a nav_se3_servo_params, nav_se3_servo_init() a
+ * nav_se3_servo you own, then once a frame call nav_se3_servo_step() with the frame's features zeta =
+ * (s_x, s_y, beta, m_x, m_y, tau_x, tau_y) (nv.sense's seven; navservo.sphere_image detects them in pixels): the
+ * image of the sphere's centre direction and its angular radius, the marked point's image and the tangent's
+ * unit image direction, in image units (f x / z, f y / z).  It writes the twist u = (v, w) to hold until the
+ * next frame: the target's velocity in the camera frame, p' = v, R' = [w]x R for the target's pose (R, p) in
+ * the camera frame (a camera moving instead: its twist is the opposite, v_c = -v - p x w, w_c = -w).
+ *
+ * Each frame: the pose is read from the frame (or the pose filter's, estimator NAV_ESTIMATOR_EKF), brought to
+ * the present along the twists held since a frame delay periods old, and the law's twist computed there, scaled
+ * down whole to the speed limits vmax, wmax; a navigation function's twist (NAV_SE3_LAW_NF, _NF_PAPER) is then
+ * halved, up to NAV_SE3_HALVINGS times (then zero), until the model predicts the body in V at each of substeps
+ * points of the period with phi not increased.  Each step counts as one period, whatever t (frames are taken at
+ * the rate).  Units: lengths in the sphere's radius's unit, angles in radians, times in seconds.  examples/
+ * se3_example.c servos a simulated camera; navservo's Python ImageServo(SE3Controller, ...) is this servo. */
+
+/* nav_se3_servo_init's codes besides nav_servo_init's NAV_SERVO_E_CAMERA (focal length, half-angle), _LAW (law),
+ * _GAIN (gain), _RATE (rate, substeps), _DELAY, _ESTIMATOR and _NOISE (not finite and >= 0; > 0 with the filter). */
+enum {
+    NAV_SE3_SERVO_E_TARGET = -40,         /* radius not finite and > 0, point or tangent not unit, or not orthogonal */
+    NAV_SE3_SERVO_E_GOAL = -41,           /* goal_image not finite, or not the image of a pose in V of the model */
+    NAV_SE3_SERVO_E_LIMIT = -42           /* vmax or wmax not finite and >= 0 */
+};
+
+/* The SE(3) servo's parameters, as navservo's Python API takes them (PinholeCamera, SphereTarget, the goal's
+ * image).  C has no defaults: set every field. */
+typedef struct {
+    double focal_length, half_angle;      /* the camera model: image units f (x/z, y/z); the view's half-angle */
+    double radius, point[3], tangent[3];  /* the sphere target: its radius, the marked point's unit normal and
+                                           * the unit tangent there, orthogonal to it (within 1e-9) */
+    double goal_image[7];                 /* zeta* the camera shows at the goal pose */
+    nav_se3_law_kind law;                 /* NAV_SE3_LAW_NF (navservo's), _NF_PAPER, _IBVS_CURRENT, ..., _PBVS */
+    nav_estimator_kind estimator;         /* NAV_ESTIMATOR_FRAME (the pose each frame shows) or NAV_ESTIMATOR_EKF */
+    double gain;                          /* the law's gain > 0 (nf: 0.5 is a unit rate at the goal; the others: 1) */
+    double rate;                          /* frames a second (Hz), > 0; the twist is held 1 / rate s */
+    int delay;                            /* known latency, whole frames, 0..NAV_SERVO_MAX_DELAY */
+    double noise;                         /* the image noise sigma the filter assumes (normalized units: f sigma
+                                           * on s and m, sigma on beta and the tangent's angle); > 0 with it */
+    double vmax, wmax;                    /* speed limits |v| (length/s), |w| (rad/s); 0: none */
+    int substeps;                         /* checks of a held twist per period, 1..NAV_MAX_SUBSTEPS */
+} nav_se3_servo_params;
+
+/* The SE(3) servo: plain data (a copy is an independent servo in the same state); no field is for the caller. */
+typedef struct {
+    nav_se3_loop_options opt;
+    double model[NAV_SE3_TARGET], model_goal[NAV_SE3_POSE], goal_input[NAV_SE3_GOAL], taught[7];
+    nav_se3_filter filter;
+    double pose_at_frame[NAV_SE3_POSE];   /* the estimate at the last frame's time */
+    double pose[NAV_SE3_POSE];            /* and brought to the present (valid if have_pose) */
+    double held[NAV_SERVO_MAX_DELAY + 1][6];    /* the twists held over the recent periods, the last first */
+    double u[6], t;
+    long frames;
+    int have_pose;
+    nav_work work;
+} nav_se3_servo;
+
+/* Prepare the servo s from parameters p (read during the call only): 0, or the NAV_SERVO_E_* / NAV_SE3_SERVO_E_*
+ * code naming the first wrong parameter (nav_servo_message says why). */
+int nav_se3_servo_init(nav_se3_servo *s, const nav_se3_servo_params *p);
+/* Prepare it from prepared inputs (navservo's Python side and compare-se3's loop; copied, not checked): the
+ * options, the model's target vector (f, alpha, radius, point, tangent), its goal pose and navservo_se3_law's
+ * goal input (mu*, gain), and the goal image as the model reads it. */
+void nav_se3_servo_setup(nav_se3_servo *s, const nav_se3_loop_options *o, const double *model,
+                         const double *model_goal, const double *goal_input, const double *taught);
+/* Start over: no frame seen, no twist held. */
+void nav_se3_servo_reset(nav_se3_servo *s);
+/* One frame: zeta its features (7 values; NULL: not detected), t its timestamp (finite, later than the last
+ * frame's).  Writes the twist to hold (6 values) to u and returns NAV_SERVO_OK, _PREDICTED (no usable frame: the
+ * twist at the pose predicted from the last), _WAITING (none yet: zero) or _SINGULAR (the law is not defined at
+ * the estimate: zero); or NAV_SERVO_E_MEASUREMENT (zeta not finite) / _E_TIME, leaving u and s unchanged.  A
+ * finite zeta the model cannot read (no pose of V shows it) counts as not detected. */
+int nav_se3_servo_step(nav_se3_servo *s, const double *zeta, double t, double *u);
+/* The pose estimate now (12 values, R row-major then p), or NULL before the first usable frame; points into s. */
+const double *nav_se3_servo_pose(const nav_se3_servo *s);
+
 /* ---- the polygon servo (polygon.c) ------------------------------------------------------
  *
  * A convex polygon seen by one camera: one image servo per edge (as above, each with its own goal)

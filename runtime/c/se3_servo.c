@@ -1,0 +1,126 @@
+/* The SE(3) image servo: from frames of the sphere target to the twist to hold until the next frame (servo.h,
+ * nav_se3_servo_*).  What navservo's Python ImageServo on an SE3Controller and compare-se3's sampled loop run. */
+#include <string.h>
+#include "servo.h"
+
+#define OPT(name) (s->opt.name)
+
+/* The problem the loop's functions read, pointing into the servo. */
+static nav_se3_problem problem(const nav_se3_servo *s)
+{
+    return (nav_se3_problem){.o = &s->opt, .truth = s->model, .model = s->model, .model_goal = s->model_goal,
+                             .goal_input = s->goal_input, .taught = s->taught};
+}
+
+void nav_se3_servo_setup(nav_se3_servo *s, const nav_se3_loop_options *o, const double *model,
+                         const double *model_goal, const double *goal_input, const double *taught)
+{
+    memset(s, 0, sizeof *s);
+    s->opt = *o;
+    memcpy(s->model, model, sizeof s->model);
+    memcpy(s->model_goal, model_goal, sizeof s->model_goal);
+    memcpy(s->goal_input, goal_input, sizeof s->goal_input);
+    memcpy(s->taught, taught, sizeof s->taught);
+    nav_se3_servo_reset(s);
+}
+
+static int unit(const double *v) { return fabs(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] - 1) <= 1e-9; }
+
+int nav_se3_servo_init(nav_se3_servo *s, const nav_se3_servo_params *p)
+{
+    if (!(isfinite(p->focal_length) && p->focal_length > 0 && p->half_angle > 0 && p->half_angle < M_PI / 2))
+        return NAV_SERVO_E_CAMERA;
+    int finite = isfinite(p->radius);
+    for (int i = 0; i < 3; ++i) finite = finite && isfinite(p->point[i]) && isfinite(p->tangent[i]);
+    double dot = p->point[0] * p->tangent[0] + p->point[1] * p->tangent[1] + p->point[2] * p->tangent[2];
+    if (!(finite && p->radius > 0 && unit(p->point) && unit(p->tangent) && fabs(dot) <= 1e-9))
+        return NAV_SE3_SERVO_E_TARGET;
+    if (!((unsigned)p->law < NAV_N_SE3_LAW)) return NAV_SERVO_E_LAW;
+    if (!(isfinite(p->gain) && p->gain > 0)) return NAV_SERVO_E_GAIN;
+    if (!(isfinite(p->vmax) && p->vmax >= 0 && isfinite(p->wmax) && p->wmax >= 0)) return NAV_SE3_SERVO_E_LIMIT;
+    if (!(isfinite(p->rate) && p->rate > 0 && p->substeps >= 1 && p->substeps <= NAV_MAX_SUBSTEPS))
+        return NAV_SERVO_E_RATE;
+    if (p->delay < 0 || p->delay > NAV_SERVO_MAX_DELAY) return NAV_SERVO_E_DELAY;
+    if (!((unsigned)p->estimator < NAV_N_ESTIMATOR)) return NAV_SERVO_E_ESTIMATOR;
+    if (!(isfinite(p->noise) && (p->estimator == NAV_ESTIMATOR_EKF ? p->noise > 0 : p->noise >= 0)))
+        return NAV_SERVO_E_NOISE;
+    for (int i = 0; i < 7; ++i) if (!isfinite(p->goal_image[i])) return NAV_SE3_SERVO_E_GOAL;
+    double model[NAV_SE3_TARGET] = {p->focal_length, p->half_angle, p->radius, p->point[0], p->point[1], p->point[2],
+                                    p->tangent[0], p->tangent[1], p->tangent[2]};
+    nav_se3_loop_options o = {.law = p->law, .estimator = p->estimator, .hold = 1 / p->rate, .delay = p->delay,
+                              .filter_noise = p->estimator == NAV_ESTIMATOR_EKF ? p->noise : 1,
+                              .motion_error = NAV_SE3_MOTION_ERROR, .memory = NAV_SE3_MEMORY, .substeps = p->substeps,
+                              .vmax = p->vmax, .wmax = p->wmax};
+    /* the goal as the model reads the goal image: its model coordinates mu* and their pose */
+    double goal_input[NAV_SE3_GOAL], model_goal[NAV_SE3_POSE];
+    nav_call(&s->work, navservo_se3_model_from_image, p->goal_image, model, NULL, goal_input, NULL, NULL, NULL);
+    nav_call(&s->work, navservo_se3_pose_from_model, goal_input, model, NULL, model_goal, NULL, NULL, NULL);
+    goal_input[7] = p->gain;
+    for (int i = 0; i < NAV_SE3_POSE; ++i) if (!isfinite(model_goal[i])) return NAV_SE3_SERVO_E_GOAL;
+    nav_se3_servo_setup(s, &o, model, model_goal, goal_input, p->goal_image);
+    return 0;
+}
+
+void nav_se3_servo_reset(nav_se3_servo *s)
+{
+    s->filter = (nav_se3_filter){.noise = OPT(filter_noise), .motion_error = OPT(motion_error), .memory = OPT(memory)};
+    s->have_pose = 0;
+    memset(s->held, 0, sizeof s->held);
+    memset(s->u, 0, sizeof s->u);
+    s->t = NAN;
+    s->frames = 0;
+}
+
+int nav_se3_servo_step(nav_se3_servo *s, const double *zeta, double t, double *u)
+{
+    if (zeta) for (int i = 0; i < 7; ++i) if (!isfinite(zeta[i])) return NAV_SERVO_E_MEASUREMENT;
+    if (!isfinite(t) || (s->frames > 0 && !(t > s->t))) return NAV_SERVO_E_TIME;
+    nav_se3_problem p = problem(s);
+    int delay = (int)OPT(delay), status;
+    double T = OPT(hold), Hf[NAV_SE3_POSE], H[NAV_SE3_POSE], moved[NAV_SE3_POSE], twist[6];
+    /* the pose at the frame's time: the filter's, or this frame's, or the last one's moved along the twist held
+     * between the frames (held[delay]: the frame in use is delay periods old) */
+    int read;
+    if (OPT(estimator) == NAV_ESTIMATOR_EKF) {
+        nav_se3_filter_predict(&s->filter, s->held[delay], T);
+        read = zeta && nav_se3_filter_update(&s->filter, &s->work, s->model, zeta);
+        memcpy(Hf, s->filter.H, sizeof Hf);
+        s->have_pose = s->filter.has;
+    } else {
+        read = zeta && nav_se3_read(&s->work, &p, zeta, Hf);
+        if (read) s->have_pose = 1;
+        else if (s->have_pose) nav_se3_held(s->pose_at_frame, s->held[delay], T, Hf);
+    }
+    if (!s->have_pose) {
+        memset(twist, 0, sizeof twist);
+        status = NAV_SERVO_WAITING;
+    } else {
+        memcpy(s->pose_at_frame, Hf, sizeof Hf);
+        memcpy(H, Hf, sizeof H);
+        for (int j = delay - 1; j >= 0; --j) {           /* the twists held since that frame, oldest first */
+            nav_se3_held(H, s->held[j], T, moved);
+            memcpy(H, moved, sizeof H);
+        }
+        memcpy(s->pose, H, sizeof H);
+        /* the law reads IBVS's features from the frame; a predicted pose's are its image under the model */
+        double shown[7], visible;
+        if (read) memcpy(shown, zeta, sizeof shown);
+        else nav_call(&s->work, navservo_se3_image, H, s->model, NULL, shown, &visible, NULL, NULL);
+        if (nav_se3_command(&s->work, &p, H, shown, twist)) {
+            if (OPT(law) == NAV_SE3_LAW_NF || OPT(law) == NAV_SE3_LAW_NF_PAPER) nav_se3_certify(&s->work, &p, H, T, twist);
+            status = read ? NAV_SERVO_OK : NAV_SERVO_PREDICTED;
+        } else {
+            memset(twist, 0, sizeof twist);
+            status = NAV_SERVO_SINGULAR;
+        }
+    }
+    for (int j = NAV_SERVO_MAX_DELAY; j > 0; --j) memcpy(s->held[j], s->held[j - 1], sizeof s->held[j]);
+    memcpy(s->held[0], twist, sizeof twist);
+    memcpy(s->u, twist, sizeof twist);
+    memcpy(u, twist, sizeof twist);
+    s->t = t;
+    s->frames++;
+    return status;
+}
+
+const double *nav_se3_servo_pose(const nav_se3_servo *s) { return s->have_pose ? s->pose : NULL; }
