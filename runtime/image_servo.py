@@ -275,8 +275,9 @@ class SE3ImageServo(ImageServo):
     twist there, scales it down whole to ``vmax`` (m/s) and ``wmax`` (rad/s) (0: none) and, for a navigation
     function's law, halves it until the model predicts the body in V at each of ``substeps`` points of the period
     with phi not increased.  Its statuses are the planar servo's (``STATUS``): the twist of this frame; predicted (no
-    usable frame: the twist at the pose predicted from the last); waiting (none yet: zero); singular (the law is
-    undefined at the estimate: zero).
+    usable frame: the twist at the pose predicted from the last); waiting (none yet: zero); uncertain (the filter's
+    estimate is outside V: zero, while frames bring it back); singular (the law is undefined at the estimate, IBVS's
+    matrix singular: zero).
     Each step counts as one period.  law: one of ``registry.SE3_LAWS`` (the controller's gain for "nf", 1 for the
     others); plant: the first-order plant (the twist) only.  goal_image: the features the camera showed at the goal
     (taught by showing; default: what the controller's camera shows at its goal pose).

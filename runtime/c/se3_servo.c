@@ -109,9 +109,13 @@ int nav_se3_servo_step(nav_se3_servo *s, const double *zeta, double t, double *u
         if (nav_se3_command(&s->work, &p, H, shown, twist)) {
             if (OPT(law) == NAV_SE3_LAW_NF || OPT(law) == NAV_SE3_LAW_NF_PAPER) nav_se3_certify(&s->work, &p, H, T, twist);
             status = read ? NAV_SERVO_OK : NAV_SERVO_PREDICTED;
-        } else {
+        } else {                          /* the filter's estimate outside V: wait for frames to bring it back */
+            double image[7];
+            int outside = OPT(estimator) == NAV_ESTIMATOR_EKF
+                          && !(nav_call(&s->work, navservo_se3_image, H, s->model, NULL, image, &visible, NULL, NULL),
+                               visible > 0.5);
             memset(twist, 0, sizeof twist);
-            status = NAV_SERVO_SINGULAR;
+            status = outside ? NAV_SERVO_UNCERTAIN : NAV_SERVO_SINGULAR;
         }
     }
     for (int j = NAV_SERVO_MAX_DELAY; j > 0; --j) memcpy(s->held[j], s->held[j - 1], sizeof s->held[j]);

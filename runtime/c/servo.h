@@ -321,8 +321,9 @@ void nav_se3_servo_setup(nav_se3_servo *s, const nav_se3_loop_options *o, const 
 void nav_se3_servo_reset(nav_se3_servo *s);
 /* One frame: zeta its features (7 values; NULL: not detected), t its timestamp (finite, later than the last
  * frame's).  Writes the twist to hold (6 values) to u and returns NAV_SERVO_OK, _PREDICTED (no usable frame: the
- * twist at the pose predicted from the last), _WAITING (none yet: zero) or _SINGULAR (the law is not defined at
- * the estimate: zero); or NAV_SERVO_E_MEASUREMENT (zeta not finite) / _E_TIME, leaving u and s unchanged.  A
+ * twist at the pose predicted from the last), _WAITING (none yet: zero), _UNCERTAIN (the filter's estimate is
+ * outside V: zero, while frames bring it back) or _SINGULAR (the law is not defined at the estimate, IBVS's L
+ * singular: zero); or NAV_SERVO_E_MEASUREMENT (zeta not finite) / _E_TIME, leaving u and s unchanged.  A
  * finite zeta the model cannot read (no pose of V shows it) counts as not detected. */
 int nav_se3_servo_step(nav_se3_servo *s, const double *zeta, double t, double *u);
 /* The pose estimate now (12 values, R row-major then p), or NULL before the first usable frame; points into s. */
