@@ -63,6 +63,35 @@ def test_the_marked_point_s_rows_of_l_are_the_textbook_point_interaction_matrix(
     np.testing.assert_allclose(L[3:5], Lx @ to_camera, rtol=1e-9, atol=1e-9 * f)
 
 
+def test_the_sphere_rows_of_l_are_tatsambon_fomena_and_chaumette_s():
+    """Tatsambon Fomena & Chaumette ("Visual servoing from spheres using a spherical projection model", ICRA 2007):
+    the sphere's features S = c / R (its centre over its radius) move by L_S = [-I / R, [S]x] under the camera's
+    twist (v_c, w_c).  S is read from our sphere features (s, beta): the centre's direction d from s, |c| / R =
+    1 / sin(beta); its rate through our L's rows of (s, beta) must be L_S's, for the target's twist (v, w) seen as
+    the camera's w_c = -w, v_c = -v - p x w."""
+    H = _pose(12)
+    row = np.r_[H[:3, :3].ravel(), H[:3, 3]][None]
+    f = CAMERA.focal_length
+    L = INTERACTION(row, se3.target_vector(CAMERA, TARGET))[1].reshape(6, 6)
+    feats = INTERACTION(row, se3.target_vector(CAMERA, TARGET))[0][0]
+
+    def S(x):
+        d = np.r_[x[0] / f, x[1] / f, 1.0]
+        return d / np.linalg.norm(d) / np.sin(x[2])
+
+    steps = 1e-6 * np.r_[f, f, 1.0]                    # a small share of each feature's own scale
+    dS = np.column_stack([(S(feats[:3] + h * e) - S(feats[:3] - h * e)) / (2 * h)
+                          for h, e in zip(steps, np.eye(3), strict=True)])
+    p = H[:3, 3]
+    np.testing.assert_allclose(S(feats[:3]), p / TARGET.radius, rtol=1e-12)
+    skew = np.array([[0, -p[2], p[1]], [p[2], 0, -p[0]], [-p[1], p[0], 0]])
+    to_camera = np.block([[-np.eye(3), -skew], [np.zeros((3, 3)), -np.eye(3)]])
+    Sv = S(feats[:3])
+    skew_S = np.array([[0, -Sv[2], Sv[1]], [Sv[2], 0, -Sv[0]], [-Sv[1], Sv[0], 0]])
+    L_S = np.hstack([-np.eye(3) / TARGET.radius, skew_S])
+    np.testing.assert_allclose(dS @ L[:3], L_S @ to_camera, rtol=0, atol=1e-8 * np.abs(L_S).max())
+
+
 def test_l_is_the_features_rate_under_a_twist():
     H = _pose(3)
     row = np.r_[H[:3, :3].ravel(), H[:3, 3]][None]
