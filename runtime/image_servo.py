@@ -289,6 +289,8 @@ class SE3ImageServo(ImageServo):
         if not isinstance(controller, se3.SE3Controller):
             raise _checks.ParameterError("controller", f"expected an SE3Controller, got {type(controller).__name__}")
         rate = _checks.positive_scalar(rate, "rate")
+        if not np.isfinite(1 / rate):
+            raise _checks.ParameterError("rate", f"a period 1 / rate of {1 / rate} s is not a number double holds")
         delay = _checks.whole(delay, "delay", 0)
         if delay > MAX_DELAY:
             raise _checks.ParameterError("delay", f"at most {MAX_DELAY} frames can be compensated, got {delay}")
@@ -366,7 +368,7 @@ class SE3ImageServo(ImageServo):
 
     @property
     def covariance(self) -> np.ndarray | None:
-        """Not kept by the SE(3) servo (se3.PoseFilter gives a filter's): None."""
+        """Not exposed by the SE(3) servo (its filter's is in C; se3.PoseFilter gives one's): None."""
         return None
 
     @property

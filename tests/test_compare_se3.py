@@ -339,6 +339,12 @@ def test_the_sampled_navigation_function_is_certified_on_its_model():
 def test_the_compiled_loop_refuses_bad_options_naming_the_member():
     loop = _loop("nf", "30 Hz")
     options, limits = loop.options()
+    out = np.zeros(len(compare.RESULTS))
+    row = np.r_[np.eye(3).ravel(), 0.0, 0.0, 1.0, 0.0]
+    for bad_limits, bad_row, why in ((dict(limits, tol=0.0), row, "tol"), (dict(limits, scale=np.nan), row, "scale"),
+                                     (limits, np.r_[row[:12], -1.0], "seed"), (limits, np.r_[np.nan, row[1:]], "pose")):
+        with pytest.raises(ValueError, match=why):
+            nv._ext.se3_camera_loop(options, bad_limits, bad_row, *loop._problem, out)
     for member, value, why in (("delay", 99, "delay"), ("substeps", 0, "substeps"), ("hold", -1.0, "hold"),
                                ("filter_noise", 0.0, "filter_noise"), ("law", "ibvs", "unknown")):
         bad = dict(options, **{member: value})

@@ -905,3 +905,19 @@ def test_the_se3_servo_s_statuses_and_refusals():
     assert servo.frames == before                        # a refused frame changes nothing
     servo.reset()
     assert servo.frames == 0 and servo.pose is None
+
+
+def test_the_se3_filter_forgets_an_estimate_left_unfed_and_reads_again():
+    """Frames missed for long (minutes at 30 Hz): the filter's covariance grows past NAV_SE3_FORGET, the estimate
+    is forgotten (waiting), and the next frame is read again (before: NaN, and 'predicted' forever)."""
+    ctrl = _se3_controller()
+    servo = nv.ImageServo(ctrl, 30.0, noise=0.003)
+    zeta = nv.sense(ctrl.camera, ctrl.target, ctrl.goal)
+    servo.step(zeta, 0.0)
+    statuses = {servo.step(None, (k + 1) / 30) is not None and servo.status for k in range(8000)}
+    assert statuses == {"predicted", "waiting"} and servo.status == "waiting"
+    servo.step(zeta, 8001 / 30)
+    assert servo.status == "ok" and np.allclose(servo.pose, ctrl.goal, atol=1e-9)
+    with pytest.raises(nv.ParameterError) as err:
+        nv.ImageServo(ctrl, 1e-320)                      # its period overflows
+    assert err.value.parameter == "rate"

@@ -452,6 +452,19 @@ static PyObject *py_se3_camera_loop(PyObject *self, PyObject *const *args, Py_ss
         release_all(v, 8);
         return NULL;
     }
+    const char *bad = !(run.tol > 0 && isfinite(run.tol)) ? "tol" : !(run.t_max > 0 && isfinite(run.t_max)) ? "t_max"
+                      : run.max_steps < 1 ? "max_steps" : !(run.rtol > 0 && run.atol > 0 && run.h0 > 0) ? "rtol, atol, h0"
+                      : !(run.scale > 0 && isfinite(run.scale)) ? "scale" : NULL;
+    for (Py_ssize_t i = 0; bad == NULL && i < n; ++i) {
+        const double *row = (const double *)v[0].buf + (NAV_SE3_POSE + 1) * i;
+        for (int j = 0; j < NAV_SE3_POSE; ++j) if (!isfinite(row[j])) bad = "x0: a pose must be finite";
+        if (!(row[NAV_SE3_POSE] >= 0 && row[NAV_SE3_POSE] < 0x1p63)) bad = "x0: a noise seed must be in [0, 2^63)";
+    }
+    if (bad) {
+        release_all(v, 8);
+        PyErr_Format(PyExc_ValueError, "se3_camera_loop: %s: out of range", bad);
+        return NULL;
+    }
     p.run = &run;
     Py_BEGIN_ALLOW_THREADS
     for (Py_ssize_t i = 0; i < n; ++i)
@@ -934,12 +947,15 @@ static int se3_servo_init(PyObject *self, PyObject *args, PyObject *kw)
     (void)kw;
     SE3Servo *s = (SE3Servo *)self;
     Py_buffer target, goal;
+    PyObject *target_obj, *goal_obj;
     const char *law, *estimator;
     nav_se3_servo_params p;
     s->ready = 0;
-    if (!PyArg_ParseTuple(args, "y*y*ssddidddi:SE3Servo", &target, &goal, &law, &estimator, &p.gain, &p.rate,
+    if (!PyArg_ParseTuple(args, "OOssddidddi:SE3Servo", &target_obj, &goal_obj, &law, &estimator, &p.gain, &p.rate,
                           &p.delay, &p.noise, &p.vmax, &p.wmax, &p.substeps))
         return -1;
+    if (get_buffer(target_obj, &target, 0, "target") < 0) return -1;
+    if (get_buffer(goal_obj, &goal, 0, "goal_image") < 0) { PyBuffer_Release(&target); return -1; }
     int ok = 1;
     if (target.len != NAV_SE3_TARGET * (Py_ssize_t)sizeof(double) || goal.len != 7 * (Py_ssize_t)sizeof(double)) {
         PyErr_SetString(PyExc_ValueError, "SE3Servo: target: expected 9 float64 values, goal_image 7");
@@ -985,9 +1001,13 @@ static PyObject *se3_servo_step(PyObject *self, PyObject *const *args, Py_ssize_
     if (has < 0) return NULL;
     double t = PyFloat_AsDouble(args[1]);
     if (t == -1.0 && PyErr_Occurred()) return NULL;
-    if (!s->ready) { PyErr_SetString(PyExc_RuntimeError, "SE3Servo: not initialised"); return NULL; }
-    Py_buffer out;                        /* u is read only now: nothing runs between this and the step */
+    Py_buffer out;
     if (get_buffer(args[2], &out, 1, "u") < 0) return NULL;
+    if (!s->ready) {                      /* checked after the buffer (which may run Python), just before the step */
+        PyBuffer_Release(&out);
+        PyErr_SetString(PyExc_RuntimeError, "SE3Servo: not initialised");
+        return NULL;
+    }
     if (out.len != 6 * (Py_ssize_t)sizeof(double)) {
         PyBuffer_Release(&out);
         PyErr_SetString(PyExc_ValueError, "u: expected 6 float64 values");

@@ -529,7 +529,7 @@ void nav_rotation(const double *w, double *R);
  * 0 and pi alike; the inverse of nav_rotation. */
 void nav_rotation_vector(const double *R, double *w);
 /* R made the nearest rotation (its polar factor) by Newton's iteration R <- (R + R^-T) / 2, for an R within a
- * step's error of one (at most NAV_ORTHONORMAL_ITERATIONS). */
+ * step's error of one, det R > 0 (at most NAV_ORTHONORMAL_ITERATIONS). */
 #define NAV_ORTHONORMAL_ITERATIONS 8
 void nav_orthonormalize(double *R);
 /* The pose H moved by the twist u held tau seconds: exactly (R <- exp(tau [w]x) R, p <- p + tau v). */
@@ -543,15 +543,18 @@ int nav_solve_n(int n, double *A, double *B, int m);
 /* An extended Kalman filter of the pose from frames of the sphere target (Python: navservo.se3.PoseFilter).  The
  * error state is (dp, dtheta), p = p^ + dp and R = exp([dtheta]x) R^, of covariance P.  A frame's pose (the
  * generated navservo_se3_pose_from_image) has covariance D Sigma D^T, D its twist per unit of zeta and Sigma the
- * image noise (f sigma on s and m, sigma on beta and on the tangent's angle); a twist held dt seconds moves the
- * pose to within motion_error |u| dt, and P grows by 1 / memory each period (a fading memory of about that many
- * frames). */
+ * image noise (f sigma on s and m, sigma on beta and on the tangent's angle); a twist (v, w) held dt seconds
+ * moves the position to within motion_error |v| dt and the rotation to within motion_error |w| dt, and P grows by
+ * 1 / memory each prediction (a fading memory of about that many frames). */
 typedef struct {
     double H[NAV_SE3_POSE], P[36];
     int has;                              /* an estimate yet (the first readable frame sets it) */
     double noise, motion_error, memory;
 } nav_se3_filter;
-/* The estimate moved along the twist u held dt seconds (nothing before the first estimate). */
+/* The estimate moved along the twist u held dt seconds (nothing before the first estimate).  Where a variance
+ * exceeds NAV_SE3_FORGET (m^2 or rad^2: frames missed for long) or is not finite, the estimate is forgotten and
+ * the next readable frame starts it again. */
+#define NAV_SE3_FORGET 1e4
 void nav_se3_filter_predict(nav_se3_filter *f, const double *u, double dt);
 /* The pose H a frame zeta shows and its covariance cov (6 x 6) for image noise sigma `noise`, through the model's
  * target vector: 1, or 0 where zeta shows no pose in V. */

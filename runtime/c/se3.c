@@ -137,6 +137,7 @@ void nav_se3_filter_predict(nav_se3_filter *f, const double *u, double dt)
     matmul_t(6, 6, 6, FP, F, f->P);
     for (int i = 0; i < 36; ++i) f->P[i] *= 1 + 1 / f->memory;
     for (int i = 0; i < 6; ++i) f->P[7 * i] += q[i];
+    for (int i = 0; i < 6; ++i) if (!(f->P[7 * i] <= NAV_SE3_FORGET)) f->has = 0;     /* no knowledge left */
 }
 
 int nav_se3_filter_read(nav_work *work, const double *target, double noise, const double *zeta, double *H,
@@ -152,6 +153,7 @@ int nav_se3_filter_read(nav_work *work, const double *target, double noise, cons
     for (int i = 0; i < 2; ++i) for (int j = 0; j < 2; ++j) sigma[7 * (5 + i) + 5 + j] = noise * noise * across[i] * across[j];
     matmul(6, 7, 7, D, sigma, DS);
     matmul_t(6, 7, 6, DS, D, cov);
+    for (int i = 0; i < 36; ++i) if (!isfinite(cov[i])) return 0;
     return 1;
 }
 

@@ -82,6 +82,7 @@ static int law_twist(nav_work *work, const nav_se3_problem *p, const double *H, 
 int nav_se3_command(nav_work *work, const nav_se3_problem *p, const double *H, const double *zeta, double *u)
 {
     if (!law_twist(work, p, H, zeta, u)) return 0;
+    for (int i = 0; i < 6; ++i) if (!isfinite(u[i])) return 0;
     limit(p, u);
     return 1;
 }
@@ -239,7 +240,7 @@ static void run_sampled(se3_ctx *c, double *H, double *res)
     double T = OPT(hold), t = 0, path = 0, frames[NAV_SERVO_MAX_DELAY + 1][7], Hs[NAV_SE3_POSE], zeta[7], u[6];
     long steps = 0, within = 0, need = (long)fmax(1, fmin(nearbyint(OPT(settle) / T), 1e9));
     nav_se3_servo servo;
-    nav_se3_servo_setup(&servo, p->o, p->model, p->model_goal, p->goal_input, p->taught);
+    nav_se3_servo_setup(&servo, p->o, p->model, p->model_goal, p->goal_input, p->taught);   /* checked options */
     frame(c, H, frames[0]);
     for (int j = 1; j <= delay; ++j) memcpy(frames[j], frames[0], sizeof frames[0]);
     for (;;) {

@@ -12,9 +12,10 @@ static nav_se3_problem problem(const nav_se3_servo *s)
                              .goal_input = s->goal_input, .taught = s->taught};
 }
 
-void nav_se3_servo_setup(nav_se3_servo *s, const nav_se3_loop_options *o, const double *model,
-                         const double *model_goal, const double *goal_input, const double *taught)
+int nav_se3_servo_setup(nav_se3_servo *s, const nav_se3_loop_options *o, const double *model,
+                        const double *model_goal, const double *goal_input, const double *taught)
 {
+    if (nav_se3_check(o)) return NAV_SE3_SERVO_E_OPTIONS;
     memset(s, 0, sizeof *s);
     s->opt = *o;
     memcpy(s->model, model, sizeof s->model);
@@ -22,6 +23,7 @@ void nav_se3_servo_setup(nav_se3_servo *s, const nav_se3_loop_options *o, const 
     memcpy(s->goal_input, goal_input, sizeof s->goal_input);
     memcpy(s->taught, taught, sizeof s->taught);
     nav_se3_servo_reset(s);
+    return 0;
 }
 
 static int unit(const double *v) { return fabs(v[0] * v[0] + v[1] * v[1] + v[2] * v[2] - 1) <= 1e-9; }
@@ -38,7 +40,8 @@ int nav_se3_servo_init(nav_se3_servo *s, const nav_se3_servo_params *p)
     if (!((unsigned)p->law < NAV_N_SE3_LAW)) return NAV_SERVO_E_LAW;
     if (!(isfinite(p->gain) && p->gain > 0)) return NAV_SERVO_E_GAIN;
     if (!(isfinite(p->vmax) && p->vmax >= 0 && isfinite(p->wmax) && p->wmax >= 0)) return NAV_SE3_SERVO_E_LIMIT;
-    if (!(isfinite(p->rate) && p->rate > 0 && p->substeps >= 1 && p->substeps <= NAV_MAX_SUBSTEPS))
+    if (!(isfinite(p->rate) && p->rate > 0 && isfinite(1 / p->rate) && p->substeps >= 1
+          && p->substeps <= NAV_MAX_SUBSTEPS))
         return NAV_SERVO_E_RATE;
     if (p->delay < 0 || p->delay > NAV_SERVO_MAX_DELAY) return NAV_SERVO_E_DELAY;
     if (!((unsigned)p->estimator < NAV_N_ESTIMATOR)) return NAV_SERVO_E_ESTIMATOR;
@@ -57,8 +60,7 @@ int nav_se3_servo_init(nav_se3_servo *s, const nav_se3_servo_params *p)
     nav_call(&s->work, navservo_se3_pose_from_model, goal_input, model, NULL, model_goal, NULL, NULL, NULL);
     goal_input[7] = p->gain;
     for (int i = 0; i < NAV_SE3_POSE; ++i) if (!isfinite(model_goal[i])) return NAV_SE3_SERVO_E_GOAL;
-    nav_se3_servo_setup(s, &o, model, model_goal, goal_input, p->goal_image);
-    return 0;
+    return nav_se3_servo_setup(s, &o, model, model_goal, goal_input, p->goal_image);
 }
 
 void nav_se3_servo_reset(nav_se3_servo *s)
@@ -109,11 +111,10 @@ int nav_se3_servo_step(nav_se3_servo *s, const double *zeta, double t, double *u
         if (nav_se3_command(&s->work, &p, H, shown, twist)) {
             if (OPT(law) == NAV_SE3_LAW_NF || OPT(law) == NAV_SE3_LAW_NF_PAPER) nav_se3_certify(&s->work, &p, H, T, twist);
             status = read ? NAV_SERVO_OK : NAV_SERVO_PREDICTED;
-        } else {                          /* the filter's estimate outside V: wait for frames to bring it back */
+        } else {                          /* the estimate outside V: wait for frames to bring it back */
             double image[7];
-            int outside = OPT(estimator) == NAV_ESTIMATOR_EKF
-                          && !(nav_call(&s->work, navservo_se3_image, H, s->model, NULL, image, &visible, NULL, NULL),
-                               visible > 0.5);
+            nav_call(&s->work, navservo_se3_image, H, s->model, NULL, image, &visible, NULL, NULL);
+            int outside = !(visible > 0.5);
             memset(twist, 0, sizeof twist);
             status = outside ? NAV_SERVO_UNCERTAIN : NAV_SERVO_SINGULAR;
         }

@@ -555,6 +555,7 @@ const char *nav_servo_message(int code)
         return "target: need a finite radius > 0, unit point and tangent vectors, orthogonal to each other";
     case NAV_SE3_SERVO_E_GOAL: return "goal_image: must be finite and the image of a pose in V of the model";
     case NAV_SE3_SERVO_E_LIMIT: return "vmax, wmax: must be finite and >= 0 (0: no limit)";
+    case NAV_SE3_SERVO_E_OPTIONS: return "options: nav_se3_check refuses them (a member out of its range)";
     default: return "unknown status";
     }
 }

@@ -274,7 +274,8 @@ const char *nav_servo_message(int code);
 enum {
     NAV_SE3_SERVO_E_TARGET = -40,         /* radius not finite and > 0, point or tangent not unit, or not orthogonal */
     NAV_SE3_SERVO_E_GOAL = -41,           /* goal_image not finite, or not the image of a pose in V of the model */
-    NAV_SE3_SERVO_E_LIMIT = -42           /* vmax or wmax not finite and >= 0 */
+    NAV_SE3_SERVO_E_LIMIT = -42,          /* vmax or wmax not finite and >= 0 */
+    NAV_SE3_SERVO_E_OPTIONS = -43         /* nav_se3_servo_setup: options nav_se3_check refuses */
 };
 
 /* The SE(3) servo's parameters, as navservo's Python API takes them (PinholeCamera, SphereTarget, the goal's
@@ -286,7 +287,8 @@ typedef struct {
     double goal_image[7];                 /* zeta* the camera shows at the goal pose */
     nav_se3_law_kind law;                 /* NAV_SE3_LAW_NF (navservo's), _NF_PAPER, _IBVS_CURRENT, ..., _PBVS */
     nav_estimator_kind estimator;         /* NAV_ESTIMATOR_FRAME (the pose each frame shows) or NAV_ESTIMATOR_EKF */
-    double gain;                          /* the law's gain > 0 (nf: 0.5 is a unit rate at the goal; the others: 1) */
+    double gain;                          /* nf's gain > 0 (0.5 is a unit rate at the goal); checked, and not read,
+                                           * for the other laws, whose gain is 1 */
     double rate;                          /* frames a second (Hz), > 0; the twist is held 1 / rate s */
     int delay;                            /* known latency, whole frames, 0..NAV_SERVO_MAX_DELAY */
     double noise;                         /* the image noise sigma the filter assumes (normalized units: f sigma
@@ -312,18 +314,20 @@ typedef struct {
 /* Prepare the servo s from parameters p (read during the call only): 0, or the NAV_SERVO_E_* / NAV_SE3_SERVO_E_*
  * code naming the first wrong parameter (nav_servo_message says why). */
 int nav_se3_servo_init(nav_se3_servo *s, const nav_se3_servo_params *p);
-/* Prepare it from prepared inputs (navservo's Python side and compare-se3's loop; copied, not checked): the
- * options, the model's target vector (f, alpha, radius, point, tangent), its goal pose and navservo_se3_law's
- * goal input (mu*, gain), and the goal image as the model reads it. */
-void nav_se3_servo_setup(nav_se3_servo *s, const nav_se3_loop_options *o, const double *model,
-                         const double *model_goal, const double *goal_input, const double *taught);
+/* Prepare it from prepared inputs (compare-se3's loop; copied): the options (0, or NAV_SE3_SERVO_E_OPTIONS where
+ * nav_se3_check refuses them), the model's target vector (f, alpha, radius, point, tangent), its goal pose and
+ * navservo_se3_law's goal input (mu*, gain), and the goal image as the model reads it. */
+int nav_se3_servo_setup(nav_se3_servo *s, const nav_se3_loop_options *o, const double *model,
+                        const double *model_goal, const double *goal_input, const double *taught);
 /* Start over: no frame seen, no twist held. */
 void nav_se3_servo_reset(nav_se3_servo *s);
 /* One frame: zeta its features (7 values; NULL: not detected), t its timestamp (finite, later than the last
  * frame's).  Writes the twist to hold (6 values) to u and returns NAV_SERVO_OK, _PREDICTED (no usable frame: the
- * twist at the pose predicted from the last), _WAITING (none yet: zero), _UNCERTAIN (the filter's estimate is
- * outside V: zero, while frames bring it back) or _SINGULAR (the law is not defined at the estimate, IBVS's L
- * singular: zero); or NAV_SERVO_E_MEASUREMENT (zeta not finite) / _E_TIME, leaving u and s unchanged.  A
+ * twist at the pose predicted from the last), _WAITING (none yet, or the filter forgot its estimate after frames
+ * missed for long, NAV_SE3_FORGET: zero), _UNCERTAIN (the estimate, brought to the present, is outside V: zero, while frames
+ * bring it back) or _SINGULAR (the law is not defined at an estimate inside V: IBVS's L singular, or a twist
+ * not finite: zero); or NAV_SERVO_E_MEASUREMENT (zeta not finite) / _E_TIME, leaving u and s unchanged.  IBVS's
+ * error is the frame's features (delay periods old), its L at the present.  A
  * finite zeta the model cannot read (no pose of V shows it) counts as not detected. */
 int nav_se3_servo_step(nav_se3_servo *s, const double *zeta, double t, double *u);
 /* The pose estimate now (12 values, R row-major then p), or NULL before the first usable frame; points into s. */
