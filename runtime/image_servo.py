@@ -328,12 +328,7 @@ class SE3ImageServo(ImageServo):
             if qdot is not None:
                 raise _checks.ParameterError("qdot", "the SE(3) image servo's plant is first-order: no velocity")
             if zeta is not None:
-                zeta = np.asarray(zeta)
-                if zeta.dtype.kind not in "iuf":
-                    raise _checks.ParameterError("zeta", "expected real numbers (nv.sense's seven)")
-                zeta = np.ascontiguousarray(zeta, dtype=float)
-                if zeta.shape != (7,):
-                    raise _checks.ParameterError("zeta", f"expected shape (7,), got shape {zeta.shape}")
+                zeta = se3.frame(zeta)
                 if not np.isfinite(zeta).all():
                     raise _checks.ParameterError("zeta", "must be finite (None: not detected)")
             t = _checks.finite_scalar(t, "t")

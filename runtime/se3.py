@@ -538,14 +538,20 @@ class PoseFilter:
         read leaves it as predicted.  Returns the estimate H, or None before the first readable frame."""
         if zeta is None:
             return self.H
-        zeta = np.asarray(zeta)
-        if zeta.dtype.kind not in "iuf":
-            raise _checks.ParameterError("zeta", "expected real numbers (nv.sense's seven)")
-        zeta = np.ascontiguousarray(zeta, dtype=float)
-        if zeta.shape != (7,):
-            raise _checks.ParameterError("zeta", f"expected shape (7,), got shape {zeta.shape}")
-        _ext.se3_filter_update(self._state, self._target, zeta, self.noise)
+        _ext.se3_filter_update(self._state, self._target, frame(zeta), self.noise)
         return self.H
+
+
+def frame(zeta, name: str = "zeta") -> np.ndarray:
+    """A frame's features as a contiguous float64 (7,) array (what ``sense`` gives); ParameterError naming
+    ``name`` for anything else (not-finite values pass: callers say what they mean)."""
+    arr = np.asarray(zeta)
+    if arr.dtype.kind not in "iuf":
+        raise _checks.ParameterError(name, "expected real numbers (nv.sense's seven)")
+    arr = np.ascontiguousarray(arr, dtype=float)
+    if arr.shape != (7,):
+        raise _checks.ParameterError(name, f"expected shape (7,), got shape {arr.shape}")
+    return arr
 
 
 def random_rotations(n: int, rng) -> np.ndarray:
