@@ -40,13 +40,13 @@ def _pose(R, p) -> np.ndarray:
     return H
 
 
-#: (name, camera, target, goal): the two problems.
-_DEFAULT = load_se3().controller               # the default SE(3) problem (config.SE3_DEFAULT)
+#: (name, camera, target, goal): the two problems, the default (config.SE3_DEFAULT) and runtime/examples/
+#: sphere-narrow.toml's.
+_DEFAULT = load_se3().controller
+_NARROW = load_se3(Path(__file__).resolve().parents[1] / "runtime" / "examples" / "sphere-narrow.toml").controller
 PROBLEMS = {
     "wide camera": (_DEFAULT.camera, _DEFAULT.target, _DEFAULT.goal),
-    "narrow camera, goal off axis": (nv.PinholeCamera(1400.0, 0.2),
-                                     nv.SphereTarget(0.05, (0.3, 0.0, -float(np.sqrt(0.91))), (0.0, 1.0, 0.0)),
-                                     _pose(_turn((1, 1, 0), 0.5), (0.12, -0.08, 1.6))),
+    "narrow camera, goal off axis": (_NARROW.camera, _NARROW.target, _NARROW.goal),
 }
 
 
