@@ -68,7 +68,6 @@ void nav_se3_servo_reset(nav_se3_servo *s)
     s->filter = (nav_se3_filter){.noise = OPT(filter_noise), .motion_error = OPT(motion_error), .memory = OPT(memory)};
     s->have_pose = 0;
     memset(s->held, 0, sizeof s->held);
-    memset(s->u, 0, sizeof s->u);
     s->t = NAN;
     s->frames = 0;
 }
@@ -121,7 +120,6 @@ int nav_se3_servo_step(nav_se3_servo *s, const double *zeta, double t, double *u
     }
     for (int j = NAV_SERVO_MAX_DELAY; j > 0; --j) memcpy(s->held[j], s->held[j - 1], sizeof s->held[j]);
     memcpy(s->held[0], twist, sizeof twist);
-    memcpy(s->u, twist, sizeof twist);
     memcpy(u, twist, sizeof twist);
     s->t = t;
     s->frames++;

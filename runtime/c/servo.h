@@ -305,7 +305,7 @@ typedef struct {
     double pose_at_frame[NAV_SE3_POSE];   /* the estimate at the last frame's time */
     double pose[NAV_SE3_POSE];            /* and brought to the present (valid if have_pose) */
     double held[NAV_SERVO_MAX_DELAY + 1][6];    /* the twists held over the recent periods, the last first */
-    double u[6], t;
+    double t;                             /* the last frame's timestamp (the twist held is held[0]) */
     long frames;
     int have_pose;
     nav_work work;
