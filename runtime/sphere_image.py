@@ -292,29 +292,38 @@ def detect(image, camera: PixelCamera, paint: SpherePaint = SpherePaint(), least
     if raw.dtype.kind in "iu":                                  # a camera's 8- or 16-bit frame
         if raw.min() < 0:
             raise _checks.ParameterError("image", "an integer image's values must not be negative")
-        img = raw / float(np.iinfo(raw.dtype).max)
+        scale = float(np.iinfo(raw.dtype).max)
     elif raw.dtype.kind == "f":
-        img = raw.astype(float)
-        if not (np.all(np.isfinite(img)) and img.min() >= 0 and img.max() <= 1):
+        if not (np.all(np.isfinite(raw)) and raw.min() >= 0 and raw.max() <= 1):
             raise _checks.ParameterError("image", "a float image's values must be finite and in [0, 1]")
+        scale = 1.0
     else:
         raise _checks.ParameterError("image", f"expected real pixel values, got dtype {raw.dtype}")
-    coverage = img.max(axis=2)
+    coverage = np.maximum(np.maximum(raw[..., 0], raw[..., 1]), raw[..., 2]) / scale
     if np.sum(coverage > 0.5) < least_pixels:
         return None
     if np.any(coverage[[0, -1], :] > 0.5) or np.any(coverage[:, [0, -1]] > 0.5):
         return None
-    rim = _half_crossings(coverage)
+    # Everything but the noise's RMS reads the pixels above PAINT_FLOOR and their neighbours only: the box
+    # around them (outside it every pixel is background).
+    rows, cols = (np.flatnonzero(np.any(coverage > PAINT_FLOOR, axis=a)) for a in (1, 0))
+    top, left = max(rows[0] - 1, 0), max(cols[0] - 1, 0)
+    box = (slice(top, rows[-1] + 2), slice(left, cols[-1] + 2))
+    img, coverage = raw[box] / scale, coverage[box]
+    bright = raw[box][coverage >= 0.25]                              # the rest is the background, and its noise
+    wide = np.int64 if raw.dtype.kind in "iu" else np.float64        # integers summed exactly
+    squares = float(np.sum(raw.astype(wide) ** 2) - np.sum(bright.astype(wide) ** 2)) / scale ** 2
+    dark = raw.size - bright.size
+    floor = max(PAINT_FLOOR, NOISE_FLOORS * float(np.sqrt(max(squares, 0.0) / dark))) if dark else PAINT_FLOOR
+    if floor >= 0.5:
+        return None                                                  # too noisy to tell paint from noise
+    rim = _half_crossings(coverage) + (left, top)
     rays = camera.rays(rim[:, 0], rim[:, 1])[:, :2]
     fit = _outline(rays, camera.fx)
     if fit is None:
         return None
     d, beta = fit
     s = camera.fx * d[:2] / d[2]
-    dark = img[coverage < 0.25]                                      # the background, and the noise on it
-    floor = max(PAINT_FLOOR, NOISE_FLOORS * float(np.sqrt(np.mean(dark ** 2)))) if dark.size else PAINT_FLOOR
-    if floor >= 0.5:
-        return None                                                  # too noisy to tell paint from noise
     sphere = coverage > floor
     weights = {}
     for name, i in (("spot", 0), ("back", 1), ("stripe", 2)):
@@ -323,7 +332,7 @@ def detect(image, camera: PixelCamera, paint: SpherePaint = SpherePaint(), least
     seen = [k for k in ("spot", "stripe", "back") if np.sum(weights[k] > 0.5) >= least_pixels]
     if "spot" not in seen or len(seen) < 2:
         return None
-    vv, uu = np.mgrid[:camera.height, :camera.width]
+    vv, uu = np.mgrid[top:top + coverage.shape[0], left:left + coverage.shape[1]]
     centroids = {k: camera.to_model(np.sum(weights[k] * uu) / weights[k].sum(),
                                     np.sum(weights[k] * vv) / weights[k].sum()) for k in seen}
     centre = d / np.sin(beta)                                        # the sphere's centre in sphere radii
