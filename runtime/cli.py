@@ -254,6 +254,16 @@ def cmd_robot(args) -> int:
     from navservo.options import Options
 
     t0 = time.perf_counter()
+    if args.se3 or args.config:
+        from navservo import config
+
+        try:
+            table = config.read(args.config) if args.config else None
+        except config.ConfigError as exc:
+            print(f"navservo robot: {args.config}: {exc}", file=sys.stderr)
+            return 2
+        if args.se3 or config.is_se3(table):
+            return _robot_se3(args, table, t0)
     if args.config:
         from navservo import config
 
@@ -287,6 +297,50 @@ def cmd_robot(args) -> int:
         return 2
     print(result.summary())
     for p in robot.write(hybrid, result, args.out):
+        print(f"wrote {p}")
+    print(f"({time.perf_counter() - t0:.1f} s)")
+    return 0 if result.converged else 1
+
+
+def _robot_se3(args, table: dict | None, t0: float) -> int:
+    """`navservo robot --se3`: the SE(3) image servo on the painted sphere in MuJoCo (navservo.robot_se3)."""
+    from navservo import config, robot_se3
+    from navservo._checks import ParameterError
+
+    where = f"navservo robot: {args.config}: " if args.config else "navservo robot: "
+    if args.plant != "first-order":
+        print(f"{where}plant: the SE(3) robot's servos track the twist (first-order); a second-order SE(3) image "
+              "servo is not built", file=sys.stderr)
+        return 2
+    try:
+        if table is None:
+            run = config.load_se3(_example_config("sphere.toml"))
+        elif not config.is_se3(table):
+            raise config.ConfigError("not an SE(3) configuration (it needs [target], or camera.kind = \"pinhole\")")
+        else:
+            run = config.se3_from_dict(table)
+        if run.H0 is None:
+            raise config.ConfigError("start.position: the robot needs a start pose")
+        if run.options.get("qdot0") is not None:
+            raise config.ConfigError('plant.kind: the SE(3) robot\'s servos track the twist ("first-order"); a '
+                                     "second-order SE(3) image servo is not built")
+        try:
+            options = robot_se3.SE3RobotOptions(**run.robot)
+        except ParameterError as exc:
+            raise config.ConfigError(f"robot.{exc}") from None
+    except config.ConfigError as exc:
+        print(f"{where}{exc}", file=sys.stderr)
+        return 2
+    try:
+        result = robot_se3.run(run.controller, run.H0, options=options)
+    except ValueError as exc:
+        print(f"{where}{exc}", file=sys.stderr)
+        return 2
+    except (RuntimeError, ImportError) as exc:
+        print(f"navservo robot: {exc}", file=sys.stderr)
+        return 2
+    print(result.summary())
+    for p in robot_se3.write(run.controller, result, args.out):
         print(f"wrote {p}")
     print(f"({time.perf_counter() - t0:.1f} s)")
     return 0 if result.converged else 1
@@ -530,6 +584,14 @@ def build_parser() -> argparse.ArgumentParser:
                         "time_constant, t_max, tolerance_px, frames")
     r.add_argument("--plant", choices=registry.SERVO_PLANTS, default=Options.plant,
                    help="without CONFIG: velocity servos or joint forces (default: %(default)s)")
+    r.add_argument("--se3", action="store_true",
+                   help="six degrees of freedom: the painted sphere on a free body before a fixed camera, zeta "
+                        "detected from each frame (navservo.sphere_image), the SE(3) image servo's twist tracked by "
+                        "velocity servos; CONFIG is an SE(3) configuration (default: the shipped sphere.toml, its "
+                        "start) with [robot]: width_px, rate, density, time_constant, force_limit, law, vmax, wmax, "
+                        "t_max, tolerance_px, frames. Writes robot.npz, robot.csv (time, MuJoCo's pose, detected "
+                        "zeta, twist, status, in view) and robot.gif (the frame beside the 3-D path). An SE(3) "
+                        "CONFIG needs no --se3")
     _add_out(r)
     r.set_defaults(run=cmd_robot, needs=("robot", "plot"))
 

@@ -364,6 +364,13 @@ SE3_SCHEMA: dict[str, dict[str, tuple[type | tuple[type, ...], str]]] = {
     "compare": {"time_limit": (NUM, "seconds of each run (default: 50 times the fastest nominal median)"),
                 "vmax": (NUM, "the body's largest speed, m/s, every law's (0: none; default 1)"),
                 "wmax": (NUM, "its largest turning rate, rad/s (0: none; default 1)")},
+    "robot": {"width_px": (int, "the square rendered frame's side (pixels)"), "rate": (NUM, "frames a second"),
+              "density": (NUM, "the ball's, kg/m^3"), "time_constant": (NUM, "of the velocity servos (s)"),
+              "force_limit": (NUM, "of each servo (N, N m)"), "law": (str, "the image servo's law (nf, pbvs, ...)"),
+              "vmax": (NUM, "the servo's largest speed, m/s (0: none)"),
+              "wmax": (NUM, "its largest turning rate, rad/s (0: none)"), "t_max": (NUM, "time limit (s)"),
+              "tolerance_px": (NUM, "converged: the image this close to the goal image (pixels)"),
+              "frames": (int, "frames of the animation")},
 }
 #: The default SE(3) problem: a wide camera, the sphere 1 m ahead, its marked point facing the camera.
 SE3_DEFAULT: dict[str, dict] = {"camera": {"kind": "pinhole", "focal_length": 600.0, "half_angle": 0.5},
@@ -381,6 +388,7 @@ class SE3Run:
     H0: np.ndarray | None
     options: dict
     compare: dict
+    robot: dict = field(default_factory=dict)     # the [robot] table, checked by navservo robot --se3
 
 
 def is_se3(cfg: dict) -> bool:
@@ -456,4 +464,4 @@ def se3_from_dict(given: dict) -> SE3Run:
     for key in ("vmax", "wmax"):
         if key in cfg.get("compare", {}):
             compare[key] = _wrap(f"compare.{key}", _checks.limit, cfg["compare"][key], key)
-    return SE3Run(ctrl, H0, options, compare)
+    return SE3Run(ctrl, H0, options, compare, dict(cfg.get("robot", {})))

@@ -280,6 +280,16 @@ def import_mujoco():
     return mujoco
 
 
+def renderer(mujoco, model, height: int, width: int):
+    """MuJoCo's offscreen renderer of model's frames; RuntimeError saying what to install where the backend fails."""
+    try:
+        return mujoco.Renderer(model, height, width)
+    except Exception as exc:                # the backend's own error types differ (EGL, OSMesa, GLFW)
+        backend = os.environ.get("MUJOCO_GL", "glfw")
+        raise RuntimeError(f"robot: MuJoCo cannot render with MUJOCO_GL={backend} ({exc}); headless, install EGL "
+                           "(Debian/Ubuntu: libegl1) or OSMesa (libosmesa6, with MUJOCO_GL=osmesa)") from None
+
+
 def believed(hybrid: HybridController, focal_error: float) -> HybridController:
     """The hybrid servo on a model camera of focal_error times the true focal length (the image edge
     kept), whose goal is the pose where that model sees the true goal image (``compare.Perturbation``)."""
@@ -343,17 +353,11 @@ def run(hybrid: HybridController, q0, *, plant: str = "first-order", options: Ro
     MODE: list[int] = []
     images: list[tuple[int, np.ndarray]] = []
     converged, fov_ok = False, True
-    try:
-        renderer = mujoco.Renderer(model, o.height_px, o.width_px)
-    except Exception as exc:                # the backend's own error types differ (EGL, OSMesa, GLFW)
-        backend = os.environ.get("MUJOCO_GL", "glfw")
-        raise RuntimeError(f"robot: MuJoCo cannot render with MUJOCO_GL={backend} ({exc}); headless, install EGL "
-                           "(Debian/Ubuntu: libegl1) or OSMesa (libosmesa6, with MUJOCO_GL=osmesa)") from None
-    with renderer:
+    with renderer(mujoco, model, o.height_px, o.width_px) as eye:
         for k in range(frames):
             t = k * period
-            renderer.update_scene(data, camera="eye")
-            image = renderer.render()
+            eye.update_scene(data, camera="eye")
+            image = eye.render()
             cols = detect(image, colours)
             z = (cols - o.width_px / 2) * to_model
             fov_ok &= bool(np.all(np.isnan(cols) | ((cols > 0) & (cols < o.width_px))))
@@ -396,25 +400,30 @@ def run(hybrid: HybridController, q0, *, plant: str = "first-order", options: Ro
 
 def write(hybrid: HybridController, result: RobotRun, out) -> list:
     """robot.npz and robot.csv (the log) and robot.gif (the camera's view over a top view) in ``out``."""
+    extra = {"converged": np.array(result.converged), "plant": np.array(result.plant),
+             "final_error": np.array(result.final_error), "pixel_error": np.array(result.pixel_error)}
+    return write_log(out, result.columns(), extra, lambda path: _animation(hybrid, result, path))
+
+
+def write_log(out, cols: dict[str, np.ndarray], extra: dict[str, Any], animate) -> list:
+    """A robot run's files in ``out``, together or none: robot.npz (cols and extra), robot.csv (cols) and
+    robot.gif (``animate(path)``)."""
     import io
     from pathlib import Path
 
     from .results import staged, write_atomic
 
     out = Path(out)
-    cols = result.columns()
     with staged(out) as stage:
         buf = io.BytesIO()
-        arrays: dict[str, Any] = {**cols, "converged": np.array(result.converged),
-                                         "plant": np.array(result.plant), "final_error": np.array(result.final_error),
-                                         "pixel_error": np.array(result.pixel_error)}
+        arrays: dict[str, Any] = {**cols, **extra}
         np.savez(buf, **arrays)
         write_atomic(stage / "robot.npz", buf.getvalue())
         text = io.StringIO()
         np.savetxt(text, np.column_stack(list(cols.values())), delimiter=",", header=",".join(cols), comments="",
                    fmt="%.17g")
         write_atomic(stage / "robot.csv", text.getvalue().encode())
-        _animation(hybrid, result, stage / "robot.gif")
+        animate(stage / "robot.gif")
         names = sorted(p.name for p in stage.iterdir())
     return [out / name for name in names]
 

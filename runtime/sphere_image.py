@@ -190,6 +190,55 @@ def _paint_points(n: np.ndarray, t: np.ndarray, paint: SpherePaint) -> dict[str,
     return out
 
 
+def _grid_faces(rows: int, cols: int, points: np.ndarray) -> np.ndarray:
+    """The triangles (M, 3) of a grid of (rows + 1) x (cols + 1) points on a sphere about the origin (row-major in
+    ``points``, (N, 3)), each wound counter-clockwise seen from outside."""
+    i, j = (x.ravel() for x in np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij"))
+    a, b, c, d = i * (cols + 1) + j, (i + 1) * (cols + 1) + j, (i + 1) * (cols + 1) + j + 1, i * (cols + 1) + j + 1
+    faces = np.vstack([np.column_stack([a, b, c]), np.column_stack([a, c, d])])
+    tri = points[faces]
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    inward = np.sum(normal * tri.sum(axis=1), axis=1) < 0
+    faces[inward] = faces[inward][:, ::-1]
+    return faces[np.linalg.norm(normal, axis=1) > 0]               # a pole's degenerate triangles dropped
+
+
+def meshes(target: se3.SphereTarget, paint: SpherePaint = SpherePaint(), lift: float = 5e-4,
+           steps: float = 0.025) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Triangle meshes of the painted target in its frame, for a renderer that draws triangles (MuJoCo):
+    "body", the sphere, and "spot", "stripe" and "back", the regions ``detect`` reads (their vertices ``lift`` sphere
+    radii above it, so that they are drawn over it).  Edges are at most about ``steps`` radians long, so the body's
+    outline is within ``radius * steps^2 / 8`` of the sphere's.  name -> (vertices (N, 3), faces (M, 3), wound
+    counter-clockwise seen from outside)."""
+    lift, steps = _checks.positive_scalar(lift, "lift"), _checks.positive_scalar(steps, "steps")
+    if not steps <= 0.1:
+        raise _checks.ParameterError("steps", f"at most 0.1 rad, got {steps:g}")
+    n, t = np.asarray(target.point, float), np.asarray(target.tangent, float)
+    b = np.cross(n, t)
+    count = lambda angle: max(int(np.ceil(angle / steps)), 2)     # noqa: E731
+    out = {}
+    polar, around = np.linspace(0, np.pi, count(np.pi) + 1), np.linspace(0, 2 * np.pi, count(2 * np.pi) + 1)
+    P, A = np.meshgrid(polar, around, indexing="ij")
+    sphere = np.stack([np.sin(P) * np.cos(A), np.sin(P) * np.sin(A), np.cos(P)], -1).reshape(-1, 3)
+    out["body"] = (target.radius * sphere, _grid_faces(len(polar) - 1, len(around) - 1, sphere))
+    r, phi = np.linspace(0, paint.spot_radius, count(paint.spot_radius) + 1), around
+    R, F = np.meshgrid(r, phi, indexing="ij")
+    spot = (np.cos(R)[..., None] * n + np.sin(R)[..., None] * (np.cos(F)[..., None] * t
+                                                              + np.sin(F)[..., None] * b)).reshape(-1, 3)
+    out["spot"] = (spot, _grid_faces(len(r) - 1, len(phi) - 1, spot))
+    a = paint.spot_radius + np.linspace(0, paint.stripe_length, count(paint.stripe_length) + 1)
+    c = np.linspace(-paint.stripe_width / 2, paint.stripe_width / 2, count(paint.stripe_width) + 1)
+    Aa, C = np.meshgrid(a, c, indexing="ij")
+    for name, sign in (("stripe", 1), ("back", -1)):
+        lane = (np.cos(C)[..., None] * (np.cos(Aa)[..., None] * n + sign * np.sin(Aa)[..., None] * t)
+                + np.sin(C)[..., None] * b).reshape(-1, 3)
+        out[name] = (lane, _grid_faces(len(a) - 1, len(c) - 1, lane))
+    for name in ("spot", "stripe", "back"):
+        points, faces = out[name]
+        out[name] = (target.radius * (1 + lift) * points, faces)
+    return out
+
+
 def _image_centroid(centre: np.ndarray, normals: np.ndarray, area: np.ndarray, f: float) -> np.ndarray:
     """The model-image centroid of a painted region of the unit-radius sphere at ``centre``: its points weighted
     by the image area each covers (solid angle -r . N dA / |X|^2 over cos^3 of the angle off the axis), hidden
