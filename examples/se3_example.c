@@ -97,6 +97,7 @@ int main(int argc, char **argv)
         .focal_length = 600.0, .half_angle = 0.5, .radius = 0.1, .point = {0.0, 0.6, -0.8}, .tangent = {1, 0, 0},
         .law = NAV_SE3_LAW_NF, .estimator = NAV_ESTIMATOR_FRAME, .gain = 0.5, .rate = 30.0, .delay = 0,
         .noise = 0.0, .vmax = 1.0, .wmax = 1.0, .substeps = 10,
+        .plant = NAV_PLANT_FIRST_ORDER, .damping = 0.0,
     };
     double goal_position[3] = {0.05, 0.02, 1.0}, goal_rotation[3] = {0.0, 0.2, 0.0};
     double start[6] = {0.15, -0.1, 1.3, 0.3, -0.2, 0.5};
@@ -161,7 +162,7 @@ int main(int argc, char **argv)
             z[5] = cos(angle), z[6] = sin(angle);
         }
         const double *zeta = k >= p.delay ? taken[p.delay] : NULL;    /* nothing has arrived yet */
-        int status = nav_se3_servo_step(&servo, zeta, (k - p.delay) * T, u);
+        int status = nav_se3_servo_step(&servo, zeta, (k - p.delay) * T, NULL, u);
         if (status < 0) {
             fprintf(stderr, "se3_example: %s\n", nav_servo_message(status));
             return 2;

@@ -308,10 +308,7 @@ def _robot_se3(args, table: dict | None, t0: float) -> int:
     from navservo._checks import ParameterError
 
     where = f"navservo robot: {args.config}: " if args.config else "navservo robot: "
-    if args.plant != "first-order":
-        print(f"{where}plant: the SE(3) robot's servos track the twist (first-order); a second-order SE(3) image "
-              "servo is not built", file=sys.stderr)
-        return 2
+    plant = args.plant
     try:
         if table is None:
             run = config.load_se3(_example_config("sphere.toml"))
@@ -321,9 +318,10 @@ def _robot_se3(args, table: dict | None, t0: float) -> int:
             run = config.se3_from_dict(table)
         if run.H0 is None:
             raise config.ConfigError("start.position: the robot needs a start pose")
-        if run.options.get("qdot0") is not None:
-            raise config.ConfigError('plant.kind: the SE(3) robot\'s servos track the twist ("first-order"); a '
-                                     "second-order SE(3) image servo is not built")
+        if table is not None:
+            plant = "second-order" if "qdot0" in run.options else "first-order"
+            if any(run.options.get("qdot0", ())):
+                raise config.ConfigError("start.twist: the robot starts at rest")
         try:
             options = robot_se3.SE3RobotOptions(**run.robot)
         except ParameterError as exc:
@@ -332,7 +330,7 @@ def _robot_se3(args, table: dict | None, t0: float) -> int:
         print(f"{where}{exc}", file=sys.stderr)
         return 2
     try:
-        result = robot_se3.run(run.controller, run.H0, options=options)
+        result = robot_se3.run(run.controller, run.H0, plant=plant, options=options)
     except ValueError as exc:
         print(f"{where}{exc}", file=sys.stderr)
         return 2
@@ -583,7 +581,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "[robot]: width_px, height_px, thickness, density, joint_damping, force_limit, "
                         "time_constant, t_max, tolerance_px, frames")
     r.add_argument("--plant", choices=registry.SERVO_PLANTS, default=Options.plant,
-                   help="without CONFIG: velocity servos or joint forces (default: %(default)s)")
+                   help="without CONFIG: velocity servos or joint forces (--se3: forces and torques) (default: "
+                        "%(default)s)")
     r.add_argument("--se3", action="store_true",
                    help="six degrees of freedom: the painted sphere on a free body before a fixed camera, zeta "
                         "detected from each frame (navservo.sphere_image), the SE(3) image servo's twist tracked by "

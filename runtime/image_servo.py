@@ -269,7 +269,11 @@ class SE3ImageServo(ImageServo):
     ...)`` makes one.  The C servo ``nav_se3_servo`` (servo.h; ``examples/se3_example.c``), bit for bit.
 
     ``step(zeta, t)`` takes a frame's features zeta (7,) as ``nv.sense(camera, target, H)`` gives them (or None: not
-    detected) and its timestamp, and returns the twist (v, w) (6,) to hold until the next frame.  Each frame the
+    detected) and its timestamp, and returns the twist (v, w) (6,) to hold until the next frame; second order
+    (``plant="second-order"``), ``step(zeta, t, twist)`` also takes the body's twist now and returns the twist's rate
+    to hold (the rate of ``SE3Controller.tau``, damping default ``critical_damping``), blended toward the stop
+    -twist / period until the model predicts the body in V at each substep, its energy not risen at the period's end,
+    and able to brake in V from there; it brakes where the first-order servo would return zero.  Each frame the
     servo reads the pose (estimator "frame"), or the pose filter's (``se3.PoseFilter``'s, "ekf", the default when
     noise > 0), brings a frame ``delay`` periods old to the present along the twists held since, computes the law's
     twist there, scales it down whole to ``vmax`` (m/s) and ``wmax`` (rad/s) (0: none) and, for a navigation
@@ -279,13 +283,13 @@ class SE3ImageServo(ImageServo):
     estimate is outside V: zero, while frames bring it back); singular (the law is undefined at the estimate, IBVS's
     matrix singular: zero).
     Each step counts as one period.  law: one of ``registry.SE3_LAWS`` (the controller's gain for "nf", 1 for the
-    others); plant: the first-order plant (the twist) only.  goal_image: the features the camera showed at the goal
+    others; second order "nf" only, without speed limits).  goal_image: the features the camera showed at the goal
     (taught by showing; default: what the controller's camera shows at its goal pose).
     """
 
     def __init__(self, controller: se3.SE3Controller, rate: float, *, delay: int = 0, noise: float = 0.0,
                  estimator: str | None = None, law: str = "nf", plant: str = "first-order", vmax: float = 0.0,
-                 wmax: float = 0.0, substeps: int = 10, goal_image=None):
+                 wmax: float = 0.0, substeps: int = 10, goal_image=None, damping: float | None = None):
         if not isinstance(controller, se3.SE3Controller):
             raise _checks.ParameterError("controller", f"expected an SE3Controller, got {type(controller).__name__}")
         rate = _checks.positive_scalar(rate, "rate")
@@ -300,10 +304,19 @@ class SE3ImageServo(ImageServo):
         if estimator == "ekf" and noise == 0:
             raise _checks.ParameterError("noise", "the filter needs the image noise sigma it assumes (> 0)")
         _checks.choice(law, "law", registry.SE3_LAWS)
-        if plant != "first-order":
-            raise _checks.ParameterError("plant", f"the SE(3) image servo commands the twist (first-order), got "
-                                         f"{plant!r}: a second-order body runs in nv.simulate(ctrl, H0, qdot0=...)")
+        _checks.choice(plant, "plant", se3.PLANTS)
         vmax, wmax = _checks.limit(vmax, "vmax"), _checks.limit(wmax, "wmax")
+        if plant == "second-order":
+            if law != "nf":
+                raise _checks.ParameterError("law", f"the second-order SE(3) servo runs nf (SE3Controller.tau), got "
+                                             f"{law!r}")
+            for name, value in (("vmax", vmax), ("wmax", wmax)):
+                if value:
+                    raise _checks.ParameterError(name, "the second-order servo commands the twist's rate: no speed "
+                                                 f"limit (0), got {value:g}")
+            damping = controller.critical_damping if damping is None else _checks.positive_scalar(damping, "damping")
+        elif damping is not None:
+            raise _checks.ParameterError("damping", "applies to the second-order plant only")
         substeps = _checks.whole(substeps, "substeps", 1, MAX_SUBSTEPS)
         self.controller = controller      # type: ignore[assignment]  # an SE3Controller, not a planar Servo
         self.rate, self.delay, self.noise = rate, delay, noise
@@ -315,18 +328,23 @@ class SE3ImageServo(ImageServo):
         if not np.isfinite(se3.model_from_image(controller.camera, controller.target, goal_image[None])).all():
             raise _checks.ParameterError("goal_image", "not the image of a pose in V")
         gain = controller.gain if law == "nf" else 1.0
+        self.damping = damping
         self._se3 = _ext.SE3Servo(np.ascontiguousarray(controller._target), goal_image, law, estimator, float(gain),
-                                    rate, delay, noise, vmax, wmax, substeps)
+                                    rate, delay, noise, vmax, wmax, substeps, plant, float(damping or 0.0))
         self._lock = threading.Lock()
         self._t: float | None = None
         self.status: str | None = None
         self.mode = 0
 
-    def step(self, zeta, t: float, qdot=None) -> np.ndarray:
-        """The twist (6,) to hold from the frame with features zeta (7,) (or None) taken at t."""
+    def step(self, zeta, t: float, twist=None) -> np.ndarray:
+        """The command (6,) to hold from the frame with features zeta (7,) (or None) taken at t: the twist, or second
+        order (with the body's twist (v, w) now) its rate."""
         with self._lock:
-            if qdot is not None:
-                raise _checks.ParameterError("qdot", "the SE(3) image servo's plant is first-order: no velocity")
+            if (twist is None) != (self.plant == "first-order"):
+                raise _checks.ParameterError("twist", "the second-order servo needs the body's twist now (v, w)"
+                                             if twist is None else "the first-order servo takes no twist")
+            if twist is not None:
+                twist = np.ascontiguousarray(_checks.vector(twist, "twist", 6))
             if zeta is not None:
                 zeta = se3.frame(zeta)
                 if not np.isfinite(zeta).all():
@@ -336,7 +354,7 @@ class SE3ImageServo(ImageServo):
                 raise _checks.ParameterError("t", f"the timestamp must be later than the last frame's ({self._t!r}), "
                                              f"got {t!r}")
             u = np.empty(6)
-            code = self._se3.step(zeta, t, u)
+            code = self._se3.step(zeta, t, twist, u)
             if code < 0:
                 raise ValueError(_ERRORS.get(code, f"the servo refused the frame (code {code})"))
             self._t, self.status = t, STATUS[code]

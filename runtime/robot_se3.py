@@ -10,7 +10,9 @@ headlight only, so each paint renders in its own flat colour.
 Each frame is rendered, ``sphere_image.detect`` reads zeta from it (scaled from pixels to the model's image
 units), and the image servo (``image_servo.SE3ImageServo``, what ``nv.ImageServo`` makes of an SE3Controller)
 turns it into the twist (v, w) to hold for the period; six velocity servos at the body's centre (MuJoCo
-actuators on a site, in the world's frame) track it, limited in force and torque.  The goal image is taught by
+actuators on a site, in the world's frame) track it, limited in force and torque.  Second order the servo
+commands the twist's rate, applied as the force m v' and the torque I w' (the ball's inertia is isotropic, so
+there is no gyroscopic term) by six motors there.  The goal image is taught by
 showing: the frame rendered at the goal, detected (the detector's biases are then the same at the goal as in the
 goal image).
 
@@ -29,10 +31,12 @@ from . import sphere_image as si
 from .image_servo import STATUS, SE3ImageServo
 from .robot import MAX_PIXELS, import_mujoco, renderer
 
-#: The frame's columns of the log: the body's pose (position, rotation vector), zeta and the twist held.
+#: The frame's columns of the log: the body's pose (position, rotation vector), zeta, its twist (MuJoCo's) and the
+#: command held (the twist, or second order its rate).
 POSE_NAMES = ("x", "y", "z", "rx", "ry", "rz")
 ZETA_NAMES = ("s_x", "s_y", "beta", "m_x", "m_y", "tau_x", "tau_y")
 TWIST_NAMES = ("v_x", "v_y", "v_z", "w_x", "w_y", "w_z")
+COMMAND_NAMES = ("u_vx", "u_vy", "u_vz", "u_wx", "u_wy", "u_wz")
 
 
 @dataclass(frozen=True)
@@ -42,11 +46,11 @@ class SE3RobotOptions:
     width_px [640]: the square frame's side; the view of half-angle alpha is its inscribed circle.
     rate [30]: frames per second, the servo's rate.  density [500]: the ball's, kg/m^3 (its mass and inertia).
     time_constant [0.01]: of the velocity servos (s).  force_limit [100]: of each (N, N m).
-    law ["nf"]: the image servo's law (``registry.SE3_LAWS``).  vmax [1], wmax [1]: the servo's speed limits
-    (m/s, rad/s; 0: none).  t_max [60]: physical time limit (s).  tolerance_px [0.05]: converged when the detected
-    image is this close to the goal image (the centre's and the marked point's images in pixels; the angular
-    radius and the tangent's angle as the pixels they move the outline and the stripe by) and the body is at rest.
-    frames [60]: frames kept for the animation.
+    law ["nf"]: the image servo's law (``registry.SE3_LAWS``; second order nf).  vmax [1], wmax [1]: the first-order
+    servo's speed limits (m/s, rad/s; 0: none).  t_max [120]: physical time limit (s).  tolerance_px [0.05]:
+    converged when the detected image is this close to the goal image (the centre's and the marked point's images
+    in pixels; the angular radius and the tangent's angle as the pixels they move the outline and the stripe by)
+    and the body is at rest.  frames [60]: frames kept for the animation.
     """
 
     width_px: int = 640
@@ -57,7 +61,7 @@ class SE3RobotOptions:
     law: str = "nf"
     vmax: float = 1.0
     wmax: float = 1.0
-    t_max: float = 60.0
+    t_max: float = 120.0
     tolerance_px: float = 0.05
     frames: int = 60
 
@@ -86,7 +90,8 @@ class SE3RobotRun:
     t: np.ndarray             # (F,)
     H: np.ndarray             # (F, 4, 4) the true pose from MuJoCo
     zeta: np.ndarray          # (F, 7) detected, model image units; NaN if not detected
-    u: np.ndarray             # (F, 6) the twist (v, w) held for the period
+    u: np.ndarray             # (F, 6) the command held for the period: the twist (v, w), second order its rate
+    twist: np.ndarray         # (F, 6) the body's twist (v, w) in the camera's frame (MuJoCo's)
     status: list              # (F,) the servo's status
     in_view: np.ndarray       # (F,) the true pose in V
     converged: bool
@@ -94,6 +99,7 @@ class SE3RobotRun:
     final_error: float        # the true pose error at the end (SE3Controller.error: rad, sphere radii)
     goal_image: np.ndarray    # (7,) the taught goal image
     tolerance_px: float = SE3RobotOptions.tolerance_px
+    plant: str = "first-order"
     images: list = field(default_factory=list)   # (frame index, rendered image) kept for the animation
 
     @property
@@ -107,9 +113,9 @@ class SE3RobotRun:
                "image, at rest" if self.converged else f"did not converge by t = {t:.2f} s")
         view = ("the target in view at every frame (MuJoCo's pose)" if self.in_view.all()
                 else f"the target out of view at {int(np.sum(~self.in_view))} frames")
-        return (f"MuJoCo, SE(3): {end}; final pose error {self.final_error:.2g} (rad, sphere radii), image error "
-                f"{self.pixel_error:.2g} px; {view}; {int(np.sum(~self.detected))} of {len(self.t)} frames not "
-                "detected")
+        return (f"MuJoCo, SE(3), {self.plant}: {end}; final pose error {self.final_error:.2g} (rad, sphere radii), "
+                f"image error {self.pixel_error:.2g} px; {view}; {int(np.sum(~self.detected))} of {len(self.t)} "
+                "frames not detected")
 
     def __repr__(self) -> str:
         return f"SE3RobotRun(frames={len(self.t)}, images={len(self.images)}): {self.summary()}"
@@ -117,7 +123,8 @@ class SE3RobotRun:
     def columns(self) -> dict[str, np.ndarray]:
         pose = np.column_stack([self.H[:, :3, 3], [se3.rotation_vector(R) for R in self.H[:, :3, :3]]])
         cols = {"t": self.t, **dict(zip(POSE_NAMES, pose.T, strict=True)),
-                **dict(zip(ZETA_NAMES, self.zeta.T, strict=True)), **dict(zip(TWIST_NAMES, self.u.T, strict=True))}
+                **dict(zip(ZETA_NAMES, self.zeta.T, strict=True)), **dict(zip(TWIST_NAMES, self.twist.T, strict=True)),
+                **dict(zip(COMMAND_NAMES, self.u.T, strict=True))}
         codes = {name: code for code, name in STATUS.items()}
         cols.update(status=np.array([codes[s] for s in self.status], float), in_view=self.in_view.astype(float))
         return cols
@@ -133,13 +140,18 @@ def _numbers(a) -> str:
     return " ".join(f"{x:.9g}" for x in np.asarray(a).ravel())
 
 
-def model_xml(ctrl: se3.SE3Controller, options: SE3RobotOptions | None = None) -> str:
+def mass_and_inertia(ctrl: se3.SE3Controller, o: SE3RobotOptions) -> tuple[float, float]:
+    """The ball's mass and (isotropic) moment of inertia."""
+    mass = o.density * 4 / 3 * np.pi * ctrl.target.radius ** 3
+    return mass, 0.4 * mass * ctrl.target.radius ** 2
+
+
+def model_xml(ctrl: se3.SE3Controller, options: SE3RobotOptions | None = None, plant: str = "first-order") -> str:
     """The MJCF model of the painted sphere on a free body and the camera (the module's docstring)."""
     o = SE3RobotOptions() if options is None else options
     tgt = ctrl.target
     fovy = np.degrees(2 * ctrl.camera.half_angle)
-    mass = o.density * 4 / 3 * np.pi * tgt.radius ** 3
-    inertia = 0.4 * mass * tgt.radius ** 2
+    mass, inertia = mass_and_inertia(ctrl, o)
     assets, geoms = [], []
     colour = {"body": si.COLOURS["body"], **{k: si.COLOURS[k] for k in ("spot", "stripe", "back")}}
     for name, (vertices, faces) in si.meshes(tgt).items():
@@ -148,9 +160,13 @@ def model_xml(ctrl: se3.SE3Controller, options: SE3RobotOptions | None = None) -
         geoms.append(f'<geom type="mesh" mesh="{name}" rgba="{_numbers(colour[name])} 1" material="flat" '
                      'contype="0" conaffinity="0" mass="0"/>')
     gains = [mass / o.time_constant] * 3 + [inertia / o.time_constant] * 3
-    act = "\n".join(f'<velocity site="centre" refsite="camera" gear="{_numbers(np.eye(6)[i])}" kv="{k:.17g}" '
-                    f'forcerange="-{o.force_limit:g} {o.force_limit:g}" forcelimited="true"/>'
-                    for i, k in enumerate(gains))
+    if plant == "first-order":
+        act = "\n".join(f'<velocity site="centre" refsite="camera" gear="{_numbers(np.eye(6)[i])}" kv="{k:.17g}" '
+                        f'forcerange="-{o.force_limit:g} {o.force_limit:g}" forcelimited="true"/>'
+                        for i, k in enumerate(gains))
+    else:
+        act = "\n".join(f'<motor site="centre" refsite="camera" gear="{_numbers(np.eye(6)[i])}" '
+                        f'ctrlrange="-{o.force_limit:g} {o.force_limit:g}" ctrllimited="true"/>' for i in range(6))
     far = 20 * float(np.linalg.norm(ctrl.goal[:3, 3]))
     return f"""<mujoco model="navservo robot se3">
   <compiler angle="radian" inertiafromgeom="false"/>
@@ -206,14 +222,20 @@ def image_error(zeta: np.ndarray, goal: np.ndarray, focal_px: float, focal_lengt
                      focal_px * np.tan(goal[2]) * np.arccos(np.clip(zeta[5:] @ goal[5:], -1, 1))))
 
 
-def run(ctrl: se3.SE3Controller, H0, *, options: SE3RobotOptions | None = None) -> SE3RobotRun:
+def run(ctrl: se3.SE3Controller, H0, *, plant: str = "first-order", options: SE3RobotOptions | None = None
+        ) -> SE3RobotRun:
     """Servo the body in MuJoCo from pose H0 (in V, at rest) through rendered frames until the detected image is
-    within ``tolerance_px`` of the goal image with the body at rest, or ``t_max``."""
+    within ``tolerance_px`` of the goal image with the body at rest, or ``t_max``.  plant: "first-order" (velocity
+    servos), or "second-order" (forces and torques; the law nf, without the options' speed limits)."""
     if not isinstance(ctrl, se3.SE3Controller):
         raise _checks.ParameterError("controller", f"expected an SE3Controller, got {type(ctrl).__name__}")
     o = SE3RobotOptions() if options is None else options
     if not isinstance(o, SE3RobotOptions):
         raise _checks.ParameterError("options", f"expected SE3RobotOptions, got {type(o).__name__}")
+    _checks.choice(plant, "plant", se3.PLANTS)
+    second = plant == "second-order"
+    if second and o.law != "nf":
+        raise _checks.ParameterError("law", f"the second-order SE(3) servo runs nf, got {o.law!r}")
     P, single = se3.poses(H0, "H0")
     if not single:
         raise _checks.ParameterError("H0", "expected one pose (4, 4)")
@@ -223,7 +245,7 @@ def run(ctrl: se3.SE3Controller, H0, *, options: SE3RobotOptions | None = None) 
     mujoco = import_mujoco()
     camera = pixel_camera(ctrl.camera, o.width_px)
     to_model = ctrl.camera.focal_length / camera.fx              # pixels to the model's image units
-    model = mujoco.MjModel.from_xml_string(model_xml(ctrl, o))
+    model = mujoco.MjModel.from_xml_string(model_xml(ctrl, o, plant))
     period = 1.0 / o.rate
     substeps = int(np.ceil(period / 0.002))
     model.opt.timestep = period / substeps
@@ -239,6 +261,7 @@ def run(ctrl: se3.SE3Controller, H0, *, options: SE3RobotOptions | None = None) 
     HS: list[np.ndarray] = []
     Z: list[np.ndarray] = []
     U: list[np.ndarray] = []
+    W: list[np.ndarray] = []
     STAT: list[str] = []
     VIEW: list[bool] = []
     images: list[tuple[int, np.ndarray]] = []
@@ -250,7 +273,10 @@ def run(ctrl: se3.SE3Controller, H0, *, options: SE3RobotOptions | None = None) 
         if goal_image is None:
             raise _checks.ParameterError("goal", "the camera cannot detect the target at the goal (its spot or "
                                          "stripes too foreshortened): no goal image to teach")
-        servo = SE3ImageServo(ctrl, o.rate, law=o.law, vmax=o.vmax, wmax=o.wmax, goal_image=goal_image)
+        limits = (0.0, 0.0) if second else (o.vmax, o.wmax)
+        servo = SE3ImageServo(ctrl, o.rate, law=o.law, plant=plant, vmax=limits[0], wmax=limits[1],
+                              goal_image=goal_image)
+        mass, inertia = mass_and_inertia(ctrl, o)
         data = _place(mujoco, model, H0)
         for k in range(frames):
             t = k * period
@@ -258,31 +284,34 @@ def run(ctrl: se3.SE3Controller, H0, *, options: SE3RobotOptions | None = None) 
             image = eye.render()
             zeta = read(image)
             H = _pose(mujoco, data)
-            u = servo.step(zeta, t)
+            moving = np.r_[data.qvel[:3], H[:3, :3] @ data.qvel[3:6]]      # (v, w) in the camera's frame
+            u = servo.step(zeta, t, moving if second else None)
             T.append(t)
             HS.append(H)
             Z.append(np.full(7, np.nan) if zeta is None else zeta)
             U.append(u)
+            W.append(moving)
             STAT.append(str(servo.status))
             VIEW.append(bool(ctrl.visible(H)))
             if k % every == 0:
                 images.append((len(T) - 1, image.copy()))
-            twist = np.r_[data.qvel[:3] / ctrl.target.radius, H[:3, :3] @ data.qvel[3:6]]
+            twist = np.r_[moving[:3] / ctrl.target.radius, moving[3:]]
             if zeta is not None:
                 err_px = image_error(zeta, goal_image, camera.fx, ctrl.camera.focal_length)
                 if err_px <= o.tolerance_px and np.abs(twist).max() <= 1e-3:
                     converged = True
                     break
-            data.ctrl[:] = u
+            data.ctrl[:] = np.r_[mass * u[:3], inertia * u[3:]] if second else u
             for _ in range(substeps):
                 mujoco.mj_step(model, data)
     if images[-1][0] != len(T) - 1:
         images.append((len(T) - 1, image.copy()))
     images = [images[i] for i in sorted(set(np.linspace(0, len(images) - 1, o.frames).astype(int).tolist()))]
     Hs = np.array(HS)
-    return SE3RobotRun(t=np.array(T), H=Hs, zeta=np.array(Z), u=np.array(U), status=STAT, in_view=np.array(VIEW),
-                       converged=converged, pixel_error=err_px, final_error=float(ctrl.error(Hs[-1])),
-                       goal_image=goal_image, tolerance_px=o.tolerance_px, images=images)
+    return SE3RobotRun(t=np.array(T), H=Hs, zeta=np.array(Z), u=np.array(U), twist=np.array(W), status=STAT,
+                       in_view=np.array(VIEW), converged=converged, pixel_error=err_px,
+                       final_error=float(ctrl.error(Hs[-1])), goal_image=goal_image, tolerance_px=o.tolerance_px,
+                       plant=plant, images=images)
 
 
 def write(ctrl: se3.SE3Controller, result: SE3RobotRun, out) -> list:
@@ -293,7 +322,7 @@ def write(ctrl: se3.SE3Controller, result: SE3RobotRun, out) -> list:
 
     extra: dict[str, Any] = {"converged": np.array(result.converged), "goal_image": result.goal_image,
                              "final_error": np.array(result.final_error), "pixel_error": np.array(result.pixel_error),
-                             "H": result.H}
+                             "H": result.H, "plant": np.array(result.plant)}
     out = Path(out)
     return write_log(out, result.columns(), extra, lambda path: _animation(ctrl, result, path))
 

@@ -892,7 +892,12 @@ def test_the_se3_servo_s_statuses_and_refusals():
                             (lambda: servo.step(np.full(7, np.nan), 1.0), "zeta"),
                             (lambda: servo.step(None, 2 / 30), "t"),
                             (lambda: servo.step(["a"] * 7, 1.0), "zeta"),
-                            (lambda: nv.ImageServo(ctrl, 30.0, plant="second-order"), "plant"),
+                            (lambda: nv.ImageServo(ctrl, 30.0, plant="unicycle"), "plant"),
+                            (lambda: nv.ImageServo(ctrl, 30.0, plant="second-order", law="pbvs"), "law"),
+                            (lambda: nv.ImageServo(ctrl, 30.0, plant="second-order", vmax=1.0), "vmax"),
+                            (lambda: nv.ImageServo(ctrl, 30.0, plant="second-order", damping=0.0), "damping"),
+                            (lambda: nv.ImageServo(ctrl, 30.0, damping=2.0), "damping"),
+                            (lambda: servo.step(None, 1.0, np.zeros(6)), "twist"),
                             (lambda: nv.ImageServo(ctrl, 30.0, law="ibvs"), "law"),
                             (lambda: nv.ImageServo(ctrl, 30.0, estimator="ekf"), "noise"),
                             (lambda: nv.ImageServo(ctrl, 30.0, delay=99), "delay"),
@@ -921,3 +926,58 @@ def test_the_se3_filter_forgets_an_estimate_left_unfed_and_reads_again():
     with pytest.raises(nv.ParameterError) as err:
         nv.ImageServo(ctrl, 1e-320)                      # its period overflows
     assert err.value.parameter == "rate"
+
+
+def _held_rate(H: np.ndarray, twist: np.ndarray, tau: np.ndarray, T: float, steps: int = 20):
+    """The plant (v, w)' = tau held for T from (H, twist), integrated here (RK4 on R' = [w]x R; p and the twist
+    exact): independent of the servo's Magnus expansion."""
+    R, w, h = H[:3, :3].copy(), twist[3:].copy(), T / steps
+    for _ in range(steps):
+        mid, end = w + tau[3:] * h / 2, w + tau[3:] * h
+        k1 = se3._skew(w) @ R
+        k2 = se3._skew(mid) @ (R + h / 2 * k1)
+        k3 = se3._skew(mid) @ (R + h / 2 * k2)
+        k4 = se3._skew(end) @ (R + h * k3)
+        R, w = R + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4), end
+    U, _, Vt = np.linalg.svd(R)
+    out = np.eye(4)
+    out[:3, :3], out[:3, 3] = U @ Vt, H[:3, 3] + twist[:3] * T + tau[:3] * T * T / 2
+    return out, np.r_[twist[:3] + tau[:3] * T, w]
+
+
+@pytest.mark.parametrize("seed, delay", [(3, 0), (5, 2)])
+def test_the_second_order_se3_servo_converges_its_energy_never_rising(seed, delay):
+    """Frames at 30 Hz (delay frames late), the twist's rate held a period on the plant (v, w)' = tau: the body stays
+    in V at every frame, the law's energy (SE3Controller.energy, at the true state) never rises, and the pose and
+    the twist come within 1e-3 of the goal at rest."""
+    ctrl = _se3_controller()
+    servo = nv.ImageServo(ctrl, 30.0, plant="second-order", delay=delay)
+    H, twist, T = se3.random_starts(ctrl, 1, np.random.default_rng(seed))[0], np.zeros(6), 1 / 30
+    frames = [nv.sense(ctrl.camera, ctrl.target, H)] * (delay + 1)
+    energy = [ctrl.energy(H, twist)]
+    for k in range(30 * 90):
+        tau = servo.step(frames[-1 - delay], k * T, twist)
+        assert servo.status == "ok"
+        H, twist = _held_rate(H, twist, tau, T)
+        assert ctrl.visible(H)
+        frames.append(nv.sense(ctrl.camera, ctrl.target, H))
+        energy.append(ctrl.energy(H, twist))
+        if ctrl.error(H) < 1e-3 and max(np.abs(twist[3:]).max(), np.abs(twist[:3]).max() / ctrl.target.radius) < 1e-3:
+            break
+    else:
+        pytest.fail(f"not at the goal after 90 s: error {ctrl.error(H):.3g}")
+    if delay == 0:
+        assert np.max(np.diff(energy)) <= 1e-12 * energy[0]
+
+
+def test_the_second_order_se3_servo_brakes_where_it_has_no_law():
+    """Waiting for a first frame (and outside V) the command is the stop -twist / period, not zero (which would
+    coast); the first-order servo takes no twist."""
+    ctrl = _se3_controller()
+    servo = nv.ImageServo(ctrl, 30.0, plant="second-order")
+    twist = np.array([0.1, 0.0, -0.05, 0.0, 0.2, 0.0])
+    np.testing.assert_allclose(servo.step(None, 0.0, twist), -30 * twist, rtol=1e-15)
+    assert servo.status == "waiting" and servo.damping == ctrl.critical_damping
+    with pytest.raises(nv.ParameterError) as err:
+        servo.step(None, 1.0)
+    assert err.value.parameter == "twist"

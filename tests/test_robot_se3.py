@@ -71,6 +71,17 @@ def test_the_sphere_reaches_its_goal_in_mujoco_in_view_at_every_frame(ctrl, run)
     assert run.pixel_error <= rs.SE3RobotOptions().tolerance_px
 
 
+def test_the_second_order_sphere_reaches_its_goal_in_mujoco_its_energy_never_rising(ctrl):
+    """Forces and torques m v', I w' from the second-order image servo: converged on the detected image, MuJoCo's
+    pose in V at every frame, and the law's energy at MuJoCo's state (pose and twist) never rising by more than the
+    detector's noise moves it."""
+    run = rs.run(ctrl, _start(ctrl), plant="second-order", options=rs.SE3RobotOptions(t_max=40.0, frames=2))
+    assert run.converged and run.plant == "second-order", run.summary()
+    assert run.in_view.all() and run.final_error < 1e-2
+    energy = ctrl.energy(run.H, run.twist)
+    assert np.max(np.diff(energy)) <= 1e-6 * energy[0]
+
+
 def test_the_velocity_servos_track_the_twist_held(ctrl):
     """Each of the six velocity servos is a first-order lag of the servos' time constant toward its command, in the
     world's (the camera's) frame, angular as linear: after n implicit steps h the twist is u (1 - (1 + h / T)^-n)."""
@@ -90,7 +101,8 @@ def test_the_run_writes_its_log_and_animation(ctrl, run, tmp_path):
     paths = rs.write(ctrl, run, tmp_path / "out")
     assert sorted(p.name for p in paths) == ["robot.csv", "robot.gif", "robot.npz"]
     header = (tmp_path / "out" / "robot.csv").read_text().splitlines()[0].split(",")
-    assert header == ["t", *rs.POSE_NAMES, *rs.ZETA_NAMES, *rs.TWIST_NAMES, "status", "in_view"]
+    assert header == ["t", *rs.POSE_NAMES, *rs.ZETA_NAMES, *rs.TWIST_NAMES, *rs.COMMAND_NAMES, "status",
+                      "in_view"]
     log = np.load(tmp_path / "out" / "robot.npz")
     np.testing.assert_array_equal(log["H"], run.H)
     np.testing.assert_allclose(np.c_[log["x"], log["y"], log["z"]], run.H[:, :3, 3])
@@ -132,9 +144,10 @@ def test_a_start_outside_v_is_refused_before_mujoco_runs(ctrl):
     ('[target]\nradius = 0.1\n', [], "start.position: the robot needs a start pose"),
     ('[target]\nradius = 0.1\n[start]\nposition = [0, 0, 1.2]\n[robot]\nlaw = "foo"\n', [], "robot.law"),
     ('[target]\nradius = 0.1\n[start]\nposition = [0, 0, 1.2]\n[robot]\nheight_px = 48\n', [], "robot.height_px"),
-    ('[target]\nradius = 0.1\n[start]\nposition = [0, 0, 1.2]\n[plant]\nkind = "second-order"\n', [],
-     "plant.kind"),
-    ("", ["--se3", "--plant", "second-order"], "plant: the SE(3) robot"),
+    ('[target]\nradius = 0.1\n[start]\nposition = [0, 0, 1.2]\ntwist = [0, 0, 0.1, 0, 0, 0]\n[plant]\n'
+     'kind = "second-order"\n', [], "start.twist: the robot starts at rest"),
+    ('[target]\nradius = 0.1\n[start]\nposition = [0, 0, 1.2]\n[plant]\nkind = "second-order"\n[robot]\n'
+     'law = "pbvs"\n', [], "law: the second-order SE(3) servo runs nf"),
 ])
 def test_the_cli_refuses_a_bad_se3_robot_naming_the_key(tmp_path, text, args, says):
     path = tmp_path / "robot.toml"

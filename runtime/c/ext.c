@@ -924,10 +924,11 @@ static PyTypeObject ImageServoType = {
 
 /* ---- the SE(3) image servo (se3_servo.c) --------------------------------------------------- */
 
-/* SE3Servo(target[9], goal_image[7], law, estimator, gain, rate, delay, noise, vmax, wmax, substeps): the C SE(3)
- * servo, initialised by nav_se3_servo_init (target: the model's (f, alpha, radius, point, tangent); law and
- * estimator by name).  step(zeta, t, u) takes zeta as 7 float64 values or None, writes the twist into u (6 float64)
- * and returns the status code; reset(); pose(out[12]) -> bool; copy(). */
+/* SE3Servo(target[9], goal_image[7], law, estimator, gain, rate, delay, noise, vmax, wmax, substeps, plant,
+ * damping): the C SE(3) servo, initialised by nav_se3_servo_init (target: the model's (f, alpha, radius, point,
+ * tangent); law, estimator and plant by name).  step(zeta, t, twist, u) takes zeta as 7 float64 values or None, the
+ * twist as 6 float64 values (second order) or None, writes the command into u (6 float64) and returns the status
+ * code; reset(); pose(out[12]) -> bool; copy(). */
 typedef struct {
     PyObject_HEAD
     nav_se3_servo servo;
@@ -948,11 +949,11 @@ static int se3_servo_init(PyObject *self, PyObject *args, PyObject *kw)
     SE3Servo *s = (SE3Servo *)self;
     Py_buffer target, goal;
     PyObject *target_obj, *goal_obj;
-    const char *law, *estimator;
+    const char *law, *estimator, *plant;
     nav_se3_servo_params p;
     s->ready = 0;
-    if (!PyArg_ParseTuple(args, "OOssddidddi:SE3Servo", &target_obj, &goal_obj, &law, &estimator, &p.gain, &p.rate,
-                          &p.delay, &p.noise, &p.vmax, &p.wmax, &p.substeps))
+    if (!PyArg_ParseTuple(args, "OOssddidddisd:SE3Servo", &target_obj, &goal_obj, &law, &estimator, &p.gain, &p.rate,
+                          &p.delay, &p.noise, &p.vmax, &p.wmax, &p.substeps, &plant, &p.damping))
         return -1;
     if (get_buffer(target_obj, &target, 0, "target") < 0) return -1;
     if (get_buffer(goal_obj, &goal, 0, "goal_image") < 0) { PyBuffer_Release(&target); return -1; }
@@ -963,13 +964,14 @@ static int se3_servo_init(PyObject *self, PyObject *args, PyObject *kw)
     }
     int li = ok ? name_index(law, SE3_LAW_NAMES, NAV_N_SE3_LAW, "law") : -1;
     int ei = li >= 0 ? name_index(estimator, ESTIMATOR_NAMES, NAV_N_ESTIMATOR, "estimator") : -1;
-    if (ei >= 0) {
+    int pi = ei >= 0 ? name_index(plant, PLANT_NAMES, NAV_N_PLANT, "plant") : -1;
+    if (pi >= 0) {
         const double *t = target.buf;
         p.focal_length = t[0], p.half_angle = t[1], p.radius = t[2];
         memcpy(p.point, t + 3, sizeof p.point);
         memcpy(p.tangent, t + 6, sizeof p.tangent);
         memcpy(p.goal_image, goal.buf, sizeof p.goal_image);
-        p.law = (nav_se3_law_kind)li, p.estimator = (nav_estimator_kind)ei;
+        p.law = (nav_se3_law_kind)li, p.estimator = (nav_estimator_kind)ei, p.plant = (nav_plant_kind)pi;
         int err = nav_se3_servo_init(&s->servo, &p);
         if (err) PyErr_Format(PyExc_ValueError, "SE3Servo: %s", nav_servo_message(err));
         s->ready = err == 0;
@@ -995,14 +997,16 @@ static int read_values(PyObject *obj, double *v, Py_ssize_t n, const char *what)
 static PyObject *se3_servo_step(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     SE3Servo *s = (SE3Servo *)self;
-    double zeta[7], u[6];
-    if (nargs != 3) { PyErr_SetString(PyExc_TypeError, "step: expected (zeta, t, u)"); return NULL; }
+    double zeta[7], twist[6], u[6];
+    if (nargs != 4) { PyErr_SetString(PyExc_TypeError, "step: expected (zeta, t, twist, u)"); return NULL; }
     int has = read_values(args[0], zeta, 7, "zeta");
     if (has < 0) return NULL;
     double t = PyFloat_AsDouble(args[1]);
     if (t == -1.0 && PyErr_Occurred()) return NULL;
+    int moving = read_values(args[2], twist, 6, "twist");
+    if (moving < 0) return NULL;
     Py_buffer out;
-    if (get_buffer(args[2], &out, 1, "u") < 0) return NULL;
+    if (get_buffer(args[3], &out, 1, "u") < 0) return NULL;
     if (!s->ready) {                      /* checked after the buffer (which may run Python), just before the step */
         PyBuffer_Release(&out);
         PyErr_SetString(PyExc_RuntimeError, "SE3Servo: not initialised");
@@ -1013,7 +1017,7 @@ static PyObject *se3_servo_step(PyObject *self, PyObject *const *args, Py_ssize_
         PyErr_SetString(PyExc_ValueError, "u: expected 6 float64 values");
         return NULL;
     }
-    int status = nav_se3_servo_step(&s->servo, has ? zeta : NULL, t, u);
+    int status = nav_se3_servo_step(&s->servo, has ? zeta : NULL, t, moving ? twist : NULL, u);
     if (status >= 0) memcpy(out.buf, u, sizeof u);
     PyBuffer_Release(&out);
     return PyLong_FromLong(status);

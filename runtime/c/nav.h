@@ -534,6 +534,9 @@ void nav_rotation_vector(const double *R, double *w);
 void nav_orthonormalize(double *R);
 /* The pose H moved by the twist u held tau seconds: exactly (R <- exp(tau [w]x) R, p <- p + tau v). */
 void nav_se3_held(const double *H, const double *u, double tau, double *out);
+/* Pose and twist after t under a held twist rate tau from pose H with twist (v, w) (p' = v, R' = [w]x R,
+ * (v, w)' = tau): p and the twist exact, R by Magnus' expansion to third order in t (its error O(t^4 |w| |tau_w|^2)). */
+void nav_se3_held_rate(const double *H, const double *twist, const double *tau, double t, double *out, double *twist_out);
 /* The pose error: the larger of the angle of R R*^T (radians) and |p - p*| / radius. */
 double nav_se3_error(const double *H, const double *goal, double radius);
 /* B <- A^-1 B for A n x n and B n x m, row-major (A overwritten): Gaussian elimination with partial pivoting.
@@ -591,6 +594,14 @@ int nav_se3_command(nav_work *work, const nav_se3_problem *p, const double *H, c
  * end is not above phi at H. */
 #define NAV_SE3_HALVINGS 30
 void nav_se3_certify(nav_work *work, const nav_se3_problem *p, const double *H, double period, double *u);
+/* The second-order law's rate at the model's state (H, twist) (navservo_se3_second_order; goal2: mu*, the gain and
+ * the damping), and its hold certificate: tau blended toward the stop -twist / period (up to NAV_SE3_HALVINGS
+ * halvings of the law's share, then the stop) until holding it a period keeps the model's body in V at each of the
+ * options' substeps, ends with the energy not above its value at (H, twist), and can brake in V from there (at
+ * constant deceleration within half a period's travel).  1 if the law's rate (or a blend) held, 0 where it is the stop
+ * or the law is not defined at (H, twist) (the stop written). */
+int nav_se3_rate(nav_work *work, const nav_se3_problem *p, const double *goal2, const double *H, const double *twist,
+                 double period, double *tau);
 /* One run from x0 = (pose (12), noise seed) (results by NAV_CMP_RES_*: reason, t, error, path_length, steps).
  * Continuous (hold 0): Dormand-Prince 5(4) on (R, p) under the law's twist at the exact image, R made orthonormal
  * after each step, a step ending outside V shortened; a run that cannot stay in V has left the view.  Sampled: a

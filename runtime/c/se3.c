@@ -61,6 +61,18 @@ void nav_se3_held(const double *H, const double *u, double tau, double *out)
     for (int i = 0; i < 3; ++i) out[9 + i] = H[9 + i] + tau * u[i];
 }
 
+void nav_se3_held_rate(const double *H, const double *twist, const double *tau, double t, double *out, double *twist_out)
+{
+    /* w(s) = w + tau_w s: R(t) = exp([Omega]x) R, Omega = w t + tau_w t^2 / 2 - (w x tau_w) t^3 / 12 (Magnus) */
+    const double *w = twist + 3, *a = tau + 3;
+    double cross[3] = {w[1] * a[2] - w[2] * a[1], w[2] * a[0] - w[0] * a[2], w[0] * a[1] - w[1] * a[0]}, omega[3], turn[9];
+    for (int i = 0; i < 3; ++i) omega[i] = w[i] * t + a[i] * t * t / 2 - cross[i] * t * t * t / 12;
+    nav_rotation(omega, turn);
+    nav_mat3_mul(turn, H, out);
+    for (int i = 0; i < 3; ++i) out[9 + i] = H[9 + i] + twist[i] * t + tau[i] * t * t / 2;
+    for (int i = 0; i < 6; ++i) twist_out[i] = twist[i] + tau[i] * t;
+}
+
 double nav_se3_error(const double *H, const double *goal, double radius)
 {
     double trace = 0, d[3];

@@ -146,6 +146,54 @@ void nav_se3_certify(nav_work *work, const nav_se3_problem *p, const double *H, 
     memset(u, 0, 6 * sizeof *u);
 }
 
+/* The second-order law at (H, twist): the energy (NaN outside V) and, if tau, the rate. */
+static double energy_at(nav_work *work, const nav_se3_problem *p, const double *goal2, const double *H,
+                        const double *twist, double *tau)
+{
+    double y[NAV_SE3_POSE + 6], phi, energy, tau_[6];
+    memcpy(y, H, NAV_SE3_POSE * sizeof *y);
+    memcpy(y + NAV_SE3_POSE, twist, 6 * sizeof *y);
+    nav_call(work, navservo_se3_second_order, y, p->model, goal2, &phi, &energy, tau ? tau : tau_, NULL);
+    return energy;
+}
+
+/* Whether holding tau a period from (H, twist) keeps the model's body in V, ends with the energy at most e0, and
+ * can brake in V from there. */
+static int holds_rate(nav_work *work, const nav_se3_problem *p, const double *goal2, const double *H,
+                      const double *twist, const double *tau, double period, double e0)
+{
+    int substeps = nav_substeps((double)OPT(substeps));
+    double Hs[NAV_SE3_POSE], ws[6], Hb[NAV_SE3_POSE], zeta[7];
+    for (int j = 1; j <= substeps; ++j) {
+        nav_se3_held_rate(H, twist, tau, period * j / substeps, Hs, ws);
+        if (!sees(work, p->model, Hs, zeta)) return 0;
+    }
+    if (!(energy_at(work, p, goal2, Hs, ws, NULL) <= e0)) return 0;
+    for (int j = 1; j <= substeps; ++j) {           /* braking at constant deceleration: the twist's own path */
+        nav_se3_held(Hs, ws, period / 2 * j / substeps, Hb);
+        if (!sees(work, p->model, Hb, zeta)) return 0;
+    }
+    return 1;
+}
+
+int nav_se3_rate(nav_work *work, const nav_se3_problem *p, const double *goal2, const double *H, const double *twist,
+                 double period, double *tau)
+{
+    double law[6], stop[6];
+    for (int i = 0; i < 6; ++i) stop[i] = -twist[i] / period;
+    double e0 = energy_at(work, p, goal2, H, twist, law);
+    int defined = isfinite(e0);
+    for (int i = 0; i < 6; ++i) defined &= isfinite(law[i]);
+    if (defined)
+        for (int halving = 0; halving < NAV_SE3_HALVINGS; ++halving) {
+            double s = ldexp(1.0, -halving);
+            for (int i = 0; i < 6; ++i) tau[i] = s * law[i] + (1 - s) * stop[i];
+            if (holds_rate(work, p, goal2, H, twist, tau, period, e0)) return 1;
+        }
+    memcpy(tau, stop, sizeof stop);
+    return 0;
+}
+
 /* What the true camera shows at H, noisy (the options' sigma), as the law's model reads it. */
 static void frame(se3_ctx *c, const double *H, double *zeta)
 {
@@ -253,7 +301,7 @@ static void run_sampled(se3_ctx *c, double *H, double *res)
         if (steps >= run->max_steps) { finish(c, res, NAV_END_STEP_LIMIT, t, H, path, steps); return; }
         int finite = 1;                   /* a frame with no finite reading (nothing detected) is no frame */
         for (int i = 0; i < 7; ++i) finite = finite && isfinite(frames[0][i]);
-        int s = nav_se3_servo_step(&servo, finite ? frames[0] : NULL, t - delay * T, u);
+        int s = nav_se3_servo_step(&servo, finite ? frames[0] : NULL, t - delay * T, NULL, u);
         if (s == NAV_SERVO_SINGULAR) { finish(c, res, NAV_END_SINGULAR, t, H, path, steps); return; }
         for (int j = 1; j <= substeps; ++j) {
             nav_se3_held(H, u, T * j / substeps, Hs);

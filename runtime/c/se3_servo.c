@@ -6,6 +6,14 @@
 #define OPT(name) (s->opt.name)
 
 /* The problem the loop's functions read, pointing into the servo. */
+/* Whether the model's pose H is in V. */
+static int sees(nav_work *work, const double *model, const double *H)
+{
+    double zeta[7], visible;
+    nav_call(work, navservo_se3_image, H, model, NULL, zeta, &visible, NULL, NULL);
+    return visible > 0.5;
+}
+
 static nav_se3_problem problem(const nav_se3_servo *s)
 {
     return (nav_se3_problem){.o = &s->opt, .truth = s->model, .model = s->model, .model_goal = s->model_goal,
@@ -47,6 +55,10 @@ int nav_se3_servo_init(nav_se3_servo *s, const nav_se3_servo_params *p)
     if (!((unsigned)p->estimator < NAV_N_ESTIMATOR)) return NAV_SERVO_E_ESTIMATOR;
     if (!(isfinite(p->noise) && (p->estimator == NAV_ESTIMATOR_EKF ? p->noise > 0 : p->noise >= 0)))
         return NAV_SERVO_E_NOISE;
+    int second = p->plant == NAV_PLANT_SECOND_ORDER;
+    if (!(p->plant == NAV_PLANT_FIRST_ORDER || (second && p->law == NAV_SE3_LAW_NF && isfinite(p->damping)
+                                                 && p->damping > 0 && p->vmax == 0 && p->wmax == 0)))
+        return NAV_SE3_SERVO_E_PLANT;
     for (int i = 0; i < 7; ++i) if (!isfinite(p->goal_image[i])) return NAV_SE3_SERVO_E_GOAL;
     double model[NAV_SE3_TARGET] = {p->focal_length, p->half_angle, p->radius, p->point[0], p->point[1], p->point[2],
                                     p->tangent[0], p->tangent[1], p->tangent[2]};
@@ -60,7 +72,12 @@ int nav_se3_servo_init(nav_se3_servo *s, const nav_se3_servo_params *p)
     nav_call(&s->work, navservo_se3_pose_from_model, goal_input, model, NULL, model_goal, NULL, NULL, NULL);
     goal_input[7] = p->gain;
     for (int i = 0; i < NAV_SE3_POSE; ++i) if (!isfinite(model_goal[i])) return NAV_SE3_SERVO_E_GOAL;
-    return nav_se3_servo_setup(s, &o, model, model_goal, goal_input, p->goal_image);
+    int err = nav_se3_servo_setup(s, &o, model, model_goal, goal_input, p->goal_image);
+    if (err) return err;
+    s->second_order = second;
+    memcpy(s->goal2, goal_input, sizeof goal_input);
+    s->goal2[NAV_SE3_GOAL] = second ? p->damping : 0;
+    return 0;
 }
 
 void nav_se3_servo_reset(nav_se3_servo *s)
@@ -72,13 +89,15 @@ void nav_se3_servo_reset(nav_se3_servo *s)
     s->frames = 0;
 }
 
-int nav_se3_servo_step(nav_se3_servo *s, const double *zeta, double t, double *u)
+int nav_se3_servo_step(nav_se3_servo *s, const double *zeta, double t, const double *twist, double *u)
 {
     if (zeta) for (int i = 0; i < 7; ++i) if (!isfinite(zeta[i])) return NAV_SERVO_E_MEASUREMENT;
     if (!isfinite(t) || (s->frames > 0 && !(t > s->t))) return NAV_SERVO_E_TIME;
+    if (!twist != !s->second_order) return NAV_SE3_SERVO_E_TWIST;
+    if (twist) for (int i = 0; i < 6; ++i) if (!isfinite(twist[i])) return NAV_SE3_SERVO_E_TWIST;
     nav_se3_problem p = problem(s);
     int delay = (int)OPT(delay), status;
-    double T = OPT(hold), Hf[NAV_SE3_POSE], H[NAV_SE3_POSE], moved[NAV_SE3_POSE], twist[6];
+    double T = OPT(hold), Hf[NAV_SE3_POSE], H[NAV_SE3_POSE], moved[NAV_SE3_POSE], command[6];
     /* the pose at the frame's time: the filter's, or this frame's, or the last one's moved along the twist held
      * between the frames (held[delay]: the frame in use is delay periods old) */
     int read;
@@ -93,7 +112,7 @@ int nav_se3_servo_step(nav_se3_servo *s, const double *zeta, double t, double *u
         else if (s->have_pose) nav_se3_held(s->pose_at_frame, s->held[delay], T, Hf);
     }
     if (!s->have_pose) {
-        memset(twist, 0, sizeof twist);
+        memset(command, 0, sizeof command);
         status = NAV_SERVO_WAITING;
     } else {
         memcpy(s->pose_at_frame, Hf, sizeof Hf);
@@ -107,20 +126,26 @@ int nav_se3_servo_step(nav_se3_servo *s, const double *zeta, double t, double *u
         double shown[7], visible;
         if (read) memcpy(shown, zeta, sizeof shown);
         else nav_call(&s->work, navservo_se3_image, H, s->model, NULL, shown, &visible, NULL, NULL);
-        if (nav_se3_command(&s->work, &p, H, shown, twist)) {
-            if (OPT(law) == NAV_SE3_LAW_NF || OPT(law) == NAV_SE3_LAW_NF_PAPER) nav_se3_certify(&s->work, &p, H, T, twist);
+        int defined = s->second_order ? sees(&s->work, s->model, H) : nav_se3_command(&s->work, &p, H, shown, command);
+        if (defined && s->second_order) nav_se3_rate(&s->work, &p, s->goal2, H, twist, T, command);
+        if (defined) {
+            if (!s->second_order && (OPT(law) == NAV_SE3_LAW_NF || OPT(law) == NAV_SE3_LAW_NF_PAPER))
+                nav_se3_certify(&s->work, &p, H, T, command);
             status = read ? NAV_SERVO_OK : NAV_SERVO_PREDICTED;
         } else {                          /* the estimate outside V: wait for frames to bring it back */
             double image[7];
             nav_call(&s->work, navservo_se3_image, H, s->model, NULL, image, &visible, NULL, NULL);
             int outside = !(visible > 0.5);
-            memset(twist, 0, sizeof twist);
+            memset(command, 0, sizeof command);
             status = outside ? NAV_SERVO_UNCERTAIN : NAV_SERVO_SINGULAR;
         }
     }
+    if (s->second_order && status != NAV_SERVO_OK && status != NAV_SERVO_PREDICTED)
+        for (int i = 0; i < 6; ++i) command[i] = -twist[i] / T;      /* no law to follow: brake to rest */
     for (int j = NAV_SERVO_MAX_DELAY; j > 0; --j) memcpy(s->held[j], s->held[j - 1], sizeof s->held[j]);
-    memcpy(s->held[0], twist, sizeof twist);
-    memcpy(u, twist, sizeof twist);
+    if (s->second_order) for (int i = 0; i < 6; ++i) s->held[0][i] = twist[i] + command[i] * T / 2;
+    else memcpy(s->held[0], command, sizeof command);
+    memcpy(u, command, sizeof command);
     s->t = t;
     s->frames++;
     return status;

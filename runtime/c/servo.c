@@ -556,6 +556,10 @@ const char *nav_servo_message(int code)
     case NAV_SE3_SERVO_E_GOAL: return "goal_image: must be finite and the image of a pose in V of the model";
     case NAV_SE3_SERVO_E_LIMIT: return "vmax, wmax: must be finite and >= 0 (0: no limit)";
     case NAV_SE3_SERVO_E_OPTIONS: return "options: nav_se3_check refuses them (a member out of its range)";
+    case NAV_SE3_SERVO_E_PLANT: return "plant: first or second order; second order needs law nf, damping finite and > 0, "
+                                       "and no speed limits";
+    case NAV_SE3_SERVO_E_TWIST: return "twist: the second-order servo needs the finite twist now; the first-order one "
+                                       "takes none";
     default: return "unknown status";
     }
 }

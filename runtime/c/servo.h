@@ -265,7 +265,9 @@ const char *nav_servo_message(int code);
  * the present along the twists held since a frame delay periods old, and the law's twist computed there, scaled
  * down whole to the speed limits vmax, wmax; a navigation function's twist (NAV_SE3_LAW_NF, _NF_PAPER) is then
  * halved, up to NAV_SE3_HALVINGS times (then zero), until the model predicts the body in V at each of substeps
- * points of the period with phi not increased.  Each step counts as one period, whatever t (frames are taken at
+ * points of the period with phi not increased.  Second order (params plant NAV_PLANT_SECOND_ORDER) the command is
+ * the twist's rate, (v, w)' (nav_se3_rate certifies the law's; nav_se3_servo_step takes the body's twist).  Each step
+ * counts as one period, whatever t (frames are taken at
  * the rate).  Units: lengths in the sphere's radius's unit, angles in radians, times in seconds.  examples/
  * se3_example.c servos a simulated camera; navservo's Python ImageServo(SE3Controller, ...) is this servo. */
 
@@ -275,7 +277,11 @@ enum {
     NAV_SE3_SERVO_E_TARGET = -40,         /* radius not finite and > 0, point or tangent not unit, or not orthogonal */
     NAV_SE3_SERVO_E_GOAL = -41,           /* goal_image not finite, or not the image of a pose in V of the model */
     NAV_SE3_SERVO_E_LIMIT = -42,          /* vmax or wmax not finite and >= 0 */
-    NAV_SE3_SERVO_E_OPTIONS = -43         /* nav_se3_servo_setup: options nav_se3_check refuses */
+    NAV_SE3_SERVO_E_OPTIONS = -43,        /* nav_se3_servo_setup: options nav_se3_check refuses */
+    NAV_SE3_SERVO_E_PLANT = -44,          /* plant not first or second order; second order: law not NAV_SE3_LAW_NF,
+                                           * damping not finite and > 0, or a speed limit set */
+    NAV_SE3_SERVO_E_TWIST = -45           /* nav_se3_servo_step: second order needs the finite twist now; first
+                                           * order takes none */
 };
 
 /* The SE(3) servo's parameters, as navservo's Python API takes them (PinholeCamera, SphereTarget, the goal's
@@ -295,6 +301,9 @@ typedef struct {
                                            * on s and m, sigma on beta and the tangent's angle); > 0 with it */
     double vmax, wmax;                    /* speed limits |v| (length/s), |w| (rad/s); 0: none */
     int substeps;                         /* checks of a held twist per period, 1..NAV_MAX_SUBSTEPS */
+    nav_plant_kind plant;                 /* NAV_PLANT_FIRST_ORDER: the command is the twist to hold;
+                                           * NAV_PLANT_SECOND_ORDER: its rate (v, w)' (law nf, no speed limits) */
+    double damping;                       /* second order: K_d > 0 (2 sqrt(2 gain) damps the goal critically) */
 } nav_se3_servo_params;
 
 /* The SE(3) servo: plain data (a copy is an independent servo in the same state); no field is for the caller. */
@@ -304,7 +313,10 @@ typedef struct {
     nav_se3_filter filter;
     double pose_at_frame[NAV_SE3_POSE];   /* the estimate at the last frame's time */
     double pose[NAV_SE3_POSE];            /* and brought to the present (valid if have_pose) */
-    double held[NAV_SERVO_MAX_DELAY + 1][6];    /* the twists held over the recent periods, the last first */
+    double held[NAV_SERVO_MAX_DELAY + 1][6];    /* the twists held over the recent periods, the last first
+                                                 * (second order: each period's mean twist) */
+    int second_order;
+    double goal2[NAV_SE3_GOAL + 1];       /* second order: navservo_se3_second_order's goal (mu*, gain, damping) */
     double t;                             /* the last frame's timestamp (the twist held is held[0]) */
     long frames;
     int have_pose;
@@ -322,14 +334,17 @@ int nav_se3_servo_setup(nav_se3_servo *s, const nav_se3_loop_options *o, const d
 /* Start over: no frame seen, no twist held. */
 void nav_se3_servo_reset(nav_se3_servo *s);
 /* One frame: zeta its features (7 values; NULL: not detected), t its timestamp (finite, later than the last
- * frame's).  Writes the twist to hold (6 values) to u and returns NAV_SERVO_OK, _PREDICTED (no usable frame: the
+ * frame's); twist: second order, the body's twist (v, w) now (NULL first order).  Writes the command (6 values) to
+ * u: first order the twist to hold; second order the twist's rate to hold, the law's certified as nav_se3_rate
+ * says, and where this comment says "zero", the stop -twist / period instead.  Returns NAV_SERVO_OK, _PREDICTED (no usable frame: the
  * twist at the pose predicted from the last), _WAITING (none yet, or the filter forgot its estimate after frames
  * missed for long, NAV_SE3_FORGET: zero), _UNCERTAIN (the estimate, brought to the present, is outside V: zero, while frames
  * bring it back) or _SINGULAR (the law is not defined at an estimate inside V: IBVS's L singular, or a twist
- * not finite: zero); or NAV_SERVO_E_MEASUREMENT (zeta not finite) / _E_TIME, leaving u and s unchanged.  IBVS's
+ * not finite: zero); or NAV_SERVO_E_MEASUREMENT (zeta not finite) / _E_TIME / NAV_SE3_SERVO_E_TWIST, leaving u and s
+ * unchanged.  Second order a pose read delay periods late is brought to the present along each period's mean twist.  IBVS's
  * error is the frame's features (delay periods old), its L at the present.  A
  * finite zeta the model cannot read (no pose of V shows it) counts as not detected. */
-int nav_se3_servo_step(nav_se3_servo *s, const double *zeta, double t, double *u);
+int nav_se3_servo_step(nav_se3_servo *s, const double *zeta, double t, const double *twist, double *u);
 /* The pose estimate now (12 values, R row-major then p), or NULL before the first usable frame; points into s. */
 const double *nav_se3_servo_pose(const nav_se3_servo *s);
 
