@@ -97,6 +97,23 @@ def _sphere(ax, H: np.ndarray, radius: float, color, lw: float = 0.5) -> None:
     ax.plot_wireframe(x, z, y, color=color, lw=lw)
 
 
+def camera_view(ax, camera: se3.PinholeCamera, depth: float) -> None:
+    """The camera and its view cone to ``depth`` in 3-D axes of the camera frame, z (the optical axis) drawn to the
+    right: the axes labelled, scaled and turned to show it."""
+    rim = depth * np.tan(camera.half_angle)
+    a = np.linspace(0, 2 * np.pi, 120)
+    ax.plot(rim * np.cos(a), np.full_like(a, depth), rim * np.sin(a), color="k", lw=1, gid="view",
+            label="the view cone")
+    for ang in np.linspace(0, 2 * np.pi, 8, endpoint=False):
+        ax.plot([0, rim * np.cos(ang)], [0, depth], [0, rim * np.sin(ang)], color="0.6", lw=0.6)
+    ax.scatter([0], [0], [0], color="k", marker="^", s=30, label="camera")
+    ax.set_xlabel("x")
+    ax.set_ylabel("z (optical axis)")
+    ax.set_zlabel("y")
+    ax.set_box_aspect((2 * rim, depth, 2 * rim))
+    ax.view_init(elev=18, azim=-25)
+
+
 def path_plot(ctrl: se3.SE3Controller, traj: se3.SE3Trajectory):
     """The 3-D view in the camera frame (z, the optical axis, drawn to the right): the view cone, the sphere's
     centre path, the sphere with its marked point and tangent at the snapshots, the goal dashed."""
@@ -104,13 +121,7 @@ def path_plot(ctrl: se3.SE3Controller, traj: se3.SE3Trajectory):
     fig = plt.figure(figsize=(8, 6), layout="constrained")
     ax = fig.add_subplot(projection="3d")
     P = traj.H[:, :3, 3]
-    depth = 1.15 * float(max(P[:, 2].max(), ctrl.goal[2, 3]))
-    rim = depth * np.tan(cam.half_angle)
-    a = np.linspace(0, 2 * np.pi, 120)
-    ax.plot(rim * np.cos(a), np.full_like(a, depth), rim * np.sin(a), color="k", lw=1, gid="view",
-            label="the view cone")
-    for ang in np.linspace(0, 2 * np.pi, 8, endpoint=False):
-        ax.plot([0, rim * np.cos(ang)], [0, depth], [0, rim * np.sin(ang)], color="0.6", lw=0.6)
+    camera_view(ax, cam, 1.15 * float(max(P[:, 2].max(), ctrl.goal[2, 3])))
     ax.plot(P[:, 0], P[:, 2], P[:, 1], color="tab:blue", lw=1.5, gid="path", label="the centre's path")
     idx = snapshots(ctrl, traj)
     for k, i in enumerate(idx):
@@ -124,12 +135,6 @@ def path_plot(ctrl: se3.SE3Controller, traj: se3.SE3Trajectory):
     _sphere(ax, ctrl.goal, tgt.radius, "tab:green", lw=0.8)
     ax.plot([], [], color="tab:green", label="goal")
     ax.plot([], [], color="tab:red", label="tangent at the marked point")
-    ax.scatter([0], [0], [0], color="k", marker="^", s=30, label="camera")
-    ax.set_xlabel("x")
-    ax.set_ylabel("z (optical axis)")
-    ax.set_zlabel("y")
-    ax.set_box_aspect((2 * rim, depth, 2 * rim))
-    ax.view_init(elev=18, azim=-25)
     ax.set_title(f"the path in the camera frame ({traj.reason} at t = {traj.t[-1]:.3g} s)")
     ax.legend(fontsize=8, loc="upper left")
     return fig

@@ -333,6 +333,7 @@ def _animation(ctrl: se3.SE3Controller, result: SE3RobotRun, path) -> None:
     import matplotlib.pyplot as plt
 
     from .plots import save_gif
+    from .plots_se3 import camera_view
 
     cam, tgt = ctrl.camera, ctrl.target
     fig = plt.figure(figsize=(10, 5))
@@ -361,12 +362,7 @@ def _animation(ctrl: se3.SE3Controller, result: SE3RobotRun, path) -> None:
     view_ax.set_yticks([])
     view_ax.legend(fontsize=7, loc="lower left")
     P = result.H[:, :3, 3]
-    depth = 1.15 * float(max(P[:, 2].max(), ctrl.goal[2, 3]))
-    rim = depth * np.tan(cam.half_angle)
-    a = np.linspace(0, 2 * np.pi, 120)
-    ax.plot(rim * np.cos(a), np.full_like(a, depth), rim * np.sin(a), color="k", lw=1, label="the view cone")
-    for ang in np.linspace(0, 2 * np.pi, 8, endpoint=False):
-        ax.plot([0, rim * np.cos(ang)], [0, depth], [0, rim * np.sin(ang)], color="0.6", lw=0.6)
+    camera_view(ax, cam, 1.15 * float(max(P[:, 2].max(), ctrl.goal[2, 3])))
     ax.plot(P[:, 0], P[:, 2], P[:, 1], color="tab:blue", lw=1.2, label="the centre's path (MuJoCo)")
     u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 16), np.linspace(0, np.pi, 9))
     unit = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)])
@@ -377,12 +373,6 @@ def _animation(ctrl: se3.SE3Controller, result: SE3RobotRun, path) -> None:
     ball = [ax.plot_wireframe(*np.zeros((3, 2, 2)), color="tab:blue", lw=0.5)]
     point, = ax.plot([], [], [], "o", color="tab:orange", ms=4, label="marked point")
     tangent, = ax.plot([], [], [], color="tab:red", lw=1.5, label="tangent")
-    ax.scatter([0], [0], [0], color="k", marker="^", s=30, label="camera")
-    ax.set_xlabel("x")
-    ax.set_ylabel("z (optical axis)")
-    ax.set_zlabel("y")
-    ax.set_box_aspect((2 * rim, depth, 2 * rim))
-    ax.view_init(elev=18, azim=-25)
     ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout(rect=(0, 0, 1, 0.94))
     label = fig.suptitle("", fontsize=10)
@@ -398,7 +388,7 @@ def _animation(ctrl: se3.SE3Controller, result: SE3RobotRun, path) -> None:
         e = m + 2 * tgt.radius * R @ np.asarray(tgt.tangent)
         point.set_data_3d([m[0]], [m[2]], [m[1]])
         tangent.set_data_3d([m[0], e[0]], [m[2], e[2]], [m[1], e[1]])
-        label.set_text(f"t = {result.t[i]:.2f} s: the servo's frame {result.status[i]}, pose error "
+        label.set_text(f"t = {result.t[i]:.2f} s: servo status {result.status[i]}, pose error "
                        f"{ctrl.error(result.H[i]):.2g} (rad, sphere radii)")
 
     save_gif(fig, frame, len(result.images), path, dpi=70)
