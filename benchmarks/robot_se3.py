@@ -79,7 +79,8 @@ def main() -> None:
     args = parser.parse_args()
     o = rs.SE3RobotOptions()
     plants = args.plant or list(se3.PLANTS)
-    jobs = [(plant, name, H) for plant in plants for name, H in starts(args.n)]
+    chosen = starts(args.n)
+    jobs = [(plant, name, H) for plant in plants for name, H in chosen]
     rows = []
     with ProcessPoolExecutor(args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         for k, ((plant, name, _), (e0, wall, rise, r)) in enumerate(zip(jobs, pool.map(one, jobs), strict=True), 1):

@@ -268,6 +268,8 @@ def cmd_robot(args) -> int:
         from navservo import config
 
         try:
+            if args.plant:
+                raise config.ConfigError("--plant: with CONFIG the plant is its [plant] kind")
             run, hybrid, cfg = config.load_polygon(args.config, "the robot")
             if run.q0 is None:
                 raise config.ConfigError("start.pose: the robot needs a start pose")
@@ -284,7 +286,7 @@ def cmd_robot(args) -> int:
             return 2
     else:
         hybrid, q0 = robot.default_problem()
-        options, plant = robot.RobotOptions(), args.plant
+        options, plant = robot.RobotOptions(), args.plant or Options.plant
     try:
         result = robot.run(hybrid, q0, plant=plant, options=options)
     except ValueError as exc:               # names the option (a [robot] key) or the model's problem
@@ -308,7 +310,10 @@ def _robot_se3(args, table: dict | None, t0: float) -> int:
     from navservo._checks import ParameterError
 
     where = f"navservo robot: {args.config}: " if args.config else "navservo robot: "
-    plant = args.plant
+    if table is not None and args.plant:
+        print(f"{where}--plant: with CONFIG the plant is its [plant] kind", file=sys.stderr)
+        return 2
+    plant = args.plant or "first-order"
     try:
         if table is None:
             run = config.load_se3(_example_config("sphere.toml"))
@@ -330,7 +335,7 @@ def _robot_se3(args, table: dict | None, t0: float) -> int:
         print(f"{where}{exc}", file=sys.stderr)
         return 2
     try:
-        result = robot_se3.run(run.controller, run.H0, plant=plant, options=options)
+        result = robot_se3.run(run.controller, run.H0, plant=plant, options=options, damping=run.options.get("damping"))
     except ValueError as exc:
         print(f"{where}{exc}", file=sys.stderr)
         return 2
@@ -580,9 +585,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="[camera], [body] polygon, [goal], [start] pose, [plant] order and rate, [controller], and "
                         "[robot]: width_px, height_px, thickness, density, joint_damping, force_limit, "
                         "time_constant, t_max, tolerance_px, frames")
-    r.add_argument("--plant", choices=registry.SERVO_PLANTS, default=Options.plant,
-                   help="without CONFIG: velocity servos or joint forces (--se3: forces and torques) (default: "
-                        "%(default)s)")
+    r.add_argument("--plant", choices=registry.SERVO_PLANTS, default=None,
+                   help=f"without CONFIG: velocity servos or joint forces (--se3: forces and torques) (default: "
+                        f"{Options.plant})")
     r.add_argument("--se3", action="store_true",
                    help="six degrees of freedom: the painted sphere on a free body before a fixed camera, zeta "
                         "detected from each frame (navservo.sphere_image), the SE(3) image servo's twist tracked by "

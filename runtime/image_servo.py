@@ -23,7 +23,8 @@ STATUS = dict(enumerate(registry.SERVO_STATUSES))
 _ERRORS = {-1: "z: the measured feature coordinates must be finite",
            -2: "t: the timestamp must be finite and later than the last frame's",
            -3: "qdot: the second-order plant needs the finite velocity now",
-           -4: "qdot, gain: the command would overflow double here (too large a velocity or gain)"}
+           -4: "qdot, gain: the command would overflow double here (too large a velocity or gain)",
+           -45: "qdot: the second-order SE(3) servo needs the finite twist now; the first-order one takes none"}
 #: The latency in whole frames the servo can compensate (NAV_SERVO_MAX_DELAY of servo.h).
 MAX_DELAY: int = _ext.SERVO_MAX_DELAY
 _LAWS = {law.name: law for law in registry.LAWS}
@@ -269,11 +270,7 @@ class SE3ImageServo(ImageServo):
     ...)`` makes one.  The C servo ``nav_se3_servo`` (servo.h; ``examples/se3_example.c``), bit for bit.
 
     ``step(zeta, t)`` takes a frame's features zeta (7,) as ``nv.sense(camera, target, H)`` gives them (or None: not
-    detected) and its timestamp, and returns the twist (v, w) (6,) to hold until the next frame; second order
-    (``plant="second-order"``), ``step(zeta, t, twist)`` also takes the body's twist now and returns the twist's rate
-    to hold (the rate of ``SE3Controller.tau``, damping default ``critical_damping``), blended toward the stop
-    -twist / period until the model predicts the body in V at each substep, its energy not risen at the period's end,
-    and able to brake in V from there; it brakes where the first-order servo would return zero.  Each frame the
+    detected) and its timestamp, and returns the twist (v, w) (6,) to hold until the next frame.  Each frame the
     servo reads the pose (estimator "frame"), or the pose filter's (``se3.PoseFilter``'s, "ekf", the default when
     noise > 0), brings a frame ``delay`` periods old to the present along the twists held since, computes the law's
     twist there, scales it down whole to ``vmax`` (m/s) and ``wmax`` (rad/s) (0: none) and, for a navigation
@@ -282,6 +279,12 @@ class SE3ImageServo(ImageServo):
     usable frame: the twist at the pose predicted from the last); waiting (none yet: zero); uncertain (the filter's
     estimate is outside V: zero, while frames bring it back); singular (the law is undefined at the estimate, IBVS's
     matrix singular: zero).
+
+    Second order (``plant="second-order"``), ``step(zeta, t, qdot)`` also takes the body's twist (v, w) now and
+    returns the twist's rate to hold: the rate of ``SE3Controller.tau`` (``damping``, default
+    ``critical_damping``), blended toward the stop -qdot / period until the model predicts the body in V at each
+    substep, its energy not risen at the period's end, and able to brake in V from there (the stop itself,
+    uncertified, where no blend is).  Where the first-order servo returns zero, it returns the stop.
     Each step counts as one period.  law: one of ``registry.SE3_LAWS`` (the controller's gain for "nf", 1 for the
     others; second order "nf" only, without speed limits).  goal_image: the features the camera showed at the goal
     (taught by showing; default: what the controller's camera shows at its goal pose).
@@ -336,15 +339,15 @@ class SE3ImageServo(ImageServo):
         self.status: str | None = None
         self.mode = 0
 
-    def step(self, zeta, t: float, twist=None) -> np.ndarray:
+    def step(self, zeta, t: float, qdot=None) -> np.ndarray:
         """The command (6,) to hold from the frame with features zeta (7,) (or None) taken at t: the twist, or second
-        order (with the body's twist (v, w) now) its rate."""
+        order (qdot: the body's twist (v, w) now) its rate."""
         with self._lock:
-            if (twist is None) != (self.plant == "first-order"):
-                raise _checks.ParameterError("twist", "the second-order servo needs the body's twist now (v, w)"
-                                             if twist is None else "the first-order servo takes no twist")
-            if twist is not None:
-                twist = np.ascontiguousarray(_checks.vector(twist, "twist", 6))
+            if (qdot is None) != (self.plant == "first-order"):
+                raise _checks.ParameterError("qdot", "the second-order servo needs the body's twist (v, w) now"
+                                             if qdot is None else "the first-order servo takes no twist")
+            if qdot is not None:
+                qdot = np.ascontiguousarray(_checks.vector(qdot, "qdot", 6))
             if zeta is not None:
                 zeta = se3.frame(zeta)
                 if not np.isfinite(zeta).all():
@@ -354,7 +357,7 @@ class SE3ImageServo(ImageServo):
                 raise _checks.ParameterError("t", f"the timestamp must be later than the last frame's ({self._t!r}), "
                                              f"got {t!r}")
             u = np.empty(6)
-            code = self._se3.step(zeta, t, twist, u)
+            code = self._se3.step(zeta, t, qdot, u)
             if code < 0:
                 raise ValueError(_ERRORS.get(code, f"the servo refused the frame (code {code})"))
             self._t, self.status = t, STATUS[code]

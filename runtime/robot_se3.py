@@ -66,18 +66,23 @@ class SE3RobotOptions:
     frames: int = 60
 
     def __post_init__(self):
-        _checks.whole(self.width_px, "width_px", 16)
-        if self.width_px > MAX_PIXELS:
-            raise _checks.ParameterError("width_px", f"at most {MAX_PIXELS} (an offscreen frame's size), got "
-                                         f"{self.width_px}")
-        _checks.whole(self.frames, "frames", 2)
+        object.__setattr__(self, "width_px", _checks.whole(self.width_px, "width_px", 16, MAX_PIXELS))
+        object.__setattr__(self, "frames", _checks.whole(self.frames, "frames", 2))
         for name in ("rate", "density", "time_constant", "force_limit", "t_max", "tolerance_px"):
             _checks.positive_scalar(getattr(self, name), name)
+        if not MIN_RATE <= self.rate <= MAX_RATE:
+            raise _checks.ParameterError("rate", f"from {MIN_RATE:g} to {MAX_RATE:g} Hz (MuJoCo steps at most "
+                                         f"{STEP} s), got {self.rate:g}")
+        if self.t_max * self.rate > MAX_FRAMES:
+            raise _checks.ParameterError("t_max", f"at most {MAX_FRAMES} frames (t_max x rate), got "
+                                         f"{self.t_max * self.rate:.3g}")
         for name in ("vmax", "wmax"):
             _checks.limit(getattr(self, name), name)
         _checks.choice(self.law, "law", registry.SE3_LAWS)
 
 
+#: MuJoCo's longest step (s), the frame rates a run takes (Hz) and the most frames it renders.
+STEP, MIN_RATE, MAX_RATE, MAX_FRAMES = 0.002, 0.1, 1000.0, 10**6
 #: The names of SE3RobotOptions' fields: the [robot] keys of an SE(3) configuration.
 OPTION_NAMES = frozenset(f.name for f in fields(SE3RobotOptions))
 
@@ -170,7 +175,7 @@ def model_xml(ctrl: se3.SE3Controller, options: SE3RobotOptions | None = None, p
     far = 20 * float(np.linalg.norm(ctrl.goal[:3, 3]))
     return f"""<mujoco model="navservo robot se3">
   <compiler angle="radian" inertiafromgeom="false"/>
-  <option timestep="0.002" gravity="0 0 0" integrator="implicitfast"/>
+  <option timestep="{STEP}" gravity="0 0 0" integrator="implicitfast"/>
   <visual><global offwidth="{o.width_px}" offheight="{o.width_px}"/><quality offsamples="16"/>
     <map znear="{0.05 * tgt.radius:.9g}" zfar="{far:.9g}"/>
     <headlight ambient="1 1 1" diffuse="0 0 0" specular="0 0 0"/></visual>
@@ -222,11 +227,12 @@ def image_error(zeta: np.ndarray, goal: np.ndarray, focal_px: float, focal_lengt
                      focal_px * np.tan(goal[2]) * np.arccos(np.clip(zeta[5:] @ goal[5:], -1, 1))))
 
 
-def run(ctrl: se3.SE3Controller, H0, *, plant: str = "first-order", options: SE3RobotOptions | None = None
-        ) -> SE3RobotRun:
+def run(ctrl: se3.SE3Controller, H0, *, plant: str = "first-order", options: SE3RobotOptions | None = None,
+        damping: float | None = None) -> SE3RobotRun:
     """Servo the body in MuJoCo from pose H0 (in V, at rest) through rendered frames until the detected image is
     within ``tolerance_px`` of the goal image with the body at rest, or ``t_max``.  plant: "first-order" (velocity
-    servos), or "second-order" (forces and torques; the law nf, without the options' speed limits)."""
+    servos), or "second-order" (forces and torques; the law nf, without the options' speed limits; damping: the
+    law's, default ``critical_damping``)."""
     if not isinstance(ctrl, se3.SE3Controller):
         raise _checks.ParameterError("controller", f"expected an SE3Controller, got {type(ctrl).__name__}")
     o = SE3RobotOptions() if options is None else options
@@ -236,6 +242,10 @@ def run(ctrl: se3.SE3Controller, H0, *, plant: str = "first-order", options: SE3
     second = plant == "second-order"
     if second and o.law != "nf":
         raise _checks.ParameterError("law", f"the second-order SE(3) servo runs nf, got {o.law!r}")
+    if damping is not None and not second:
+        raise _checks.ParameterError("damping", "applies to the second-order plant only")
+    if damping is not None:
+        _checks.positive_scalar(damping, "damping")
     P, single = se3.poses(H0, "H0")
     if not single:
         raise _checks.ParameterError("H0", "expected one pose (4, 4)")
@@ -247,7 +257,7 @@ def run(ctrl: se3.SE3Controller, H0, *, plant: str = "first-order", options: SE3
     to_model = ctrl.camera.focal_length / camera.fx              # pixels to the model's image units
     model = mujoco.MjModel.from_xml_string(model_xml(ctrl, o, plant))
     period = 1.0 / o.rate
-    substeps = int(np.ceil(period / 0.002))
+    substeps = int(np.ceil(period / STEP))
     model.opt.timestep = period / substeps
     scale = np.array([to_model, to_model, 1.0, to_model, to_model, 1.0, 1.0])
 
@@ -275,7 +285,7 @@ def run(ctrl: se3.SE3Controller, H0, *, plant: str = "first-order", options: SE3
                                          "stripes too foreshortened): no goal image to teach")
         limits = (0.0, 0.0) if second else (o.vmax, o.wmax)
         servo = SE3ImageServo(ctrl, o.rate, law=o.law, plant=plant, vmax=limits[0], wmax=limits[1],
-                              goal_image=goal_image)
+                              goal_image=goal_image, damping=damping)
         mass, inertia = mass_and_inertia(ctrl, o)
         data = _place(mujoco, model, H0)
         for k in range(frames):

@@ -200,7 +200,8 @@ def _grid_faces(rows: int, cols: int, points: np.ndarray) -> np.ndarray:
     normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     inward = np.sum(normal * tri.sum(axis=1), axis=1) < 0
     faces[inward] = faces[inward][:, ::-1]
-    return faces[np.linalg.norm(normal, axis=1) > 0]               # a pole's degenerate triangles dropped
+    area = np.linalg.norm(normal, axis=1)
+    return faces[area > 1e-12 * area.max()]                        # a pole's degenerate triangles dropped
 
 
 def meshes(target: se3.SphereTarget, paint: SpherePaint = SpherePaint(), lift: float = 5e-4,

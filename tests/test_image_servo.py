@@ -897,7 +897,7 @@ def test_the_se3_servo_s_statuses_and_refusals():
                             (lambda: nv.ImageServo(ctrl, 30.0, plant="second-order", vmax=1.0), "vmax"),
                             (lambda: nv.ImageServo(ctrl, 30.0, plant="second-order", damping=0.0), "damping"),
                             (lambda: nv.ImageServo(ctrl, 30.0, damping=2.0), "damping"),
-                            (lambda: servo.step(None, 1.0, np.zeros(6)), "twist"),
+                            (lambda: servo.step(None, 1.0, np.zeros(6)), "qdot"),
                             (lambda: nv.ImageServo(ctrl, 30.0, law="ibvs"), "law"),
                             (lambda: nv.ImageServo(ctrl, 30.0, estimator="ekf"), "noise"),
                             (lambda: nv.ImageServo(ctrl, 30.0, delay=99), "delay"),
@@ -958,6 +958,7 @@ def test_the_second_order_se3_servo_converges_its_energy_never_rising(seed, dela
     for k in range(30 * 90):
         tau = servo.step(frames[-1 - delay], k * T, twist)
         assert servo.status == "ok"
+        assert np.abs(servo.pose - H).max() < 1e-5           # the late frame brought to the present
         H, twist = _held_rate(H, twist, tau, T)
         assert ctrl.visible(H)
         frames.append(nv.sense(ctrl.camera, ctrl.target, H))
@@ -971,8 +972,8 @@ def test_the_second_order_se3_servo_converges_its_energy_never_rising(seed, dela
 
 
 def test_the_second_order_se3_servo_brakes_where_it_has_no_law():
-    """Waiting for a first frame (and outside V) the command is the stop -twist / period, not zero (which would
-    coast); the first-order servo takes no twist."""
+    """Waiting for a first frame, and with the estimate outside V, the command is the stop -twist / period, not zero
+    (which would coast); the second-order servo needs the twist."""
     ctrl = _se3_controller()
     servo = nv.ImageServo(ctrl, 30.0, plant="second-order")
     twist = np.array([0.1, 0.0, -0.05, 0.0, 0.2, 0.0])
@@ -980,4 +981,13 @@ def test_the_second_order_se3_servo_brakes_where_it_has_no_law():
     assert servo.status == "waiting" and servo.damping == ctrl.critical_damping
     with pytest.raises(nv.ParameterError) as err:
         servo.step(None, 1.0)
-    assert err.value.parameter == "twist"
+    assert err.value.parameter == "qdot"
+    fast = np.array([3.0, 0.0, 0.0, 0.0, 0.0, 0.0])        # frames stop: the pose predicted along it leaves V
+    servo.reset()
+    servo.step(nv.sense(ctrl.camera, ctrl.target, ctrl.goal), 0.0, fast)
+    for k in range(1, 60):
+        u = servo.step(None, k / 30, fast)
+        if servo.status == "uncertain":
+            break
+    assert servo.status == "uncertain"
+    np.testing.assert_allclose(u, -30 * fast, rtol=1e-15)

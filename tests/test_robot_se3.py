@@ -120,16 +120,32 @@ def test_the_paint_meshes_lie_on_the_sphere_wound_outward(ctrl):
     spot = meshes["spot"][0] / np.linalg.norm(meshes["spot"][0], axis=1, keepdims=True)
     angle = np.arccos(np.clip(spot @ np.asarray(tgt.point), -1, 1))
     assert angle.max() == pytest.approx(si.SpherePaint().spot_radius, rel=1e-12)
+    paint, lifted = si.SpherePaint(), tgt.radius * (1 + 1e-3)
+    areas = {"body": 4 * np.pi * tgt.radius ** 2,                   # the sphere's, the spot cap's and a stripe's
+             "spot": 2 * np.pi * lifted ** 2 * (1 - np.cos(paint.spot_radius)),
+             "stripe": lifted ** 2 * paint.stripe_length * 2 * np.sin(paint.stripe_width / 2)}
+    for name, area in areas.items():                       # chords of steps <= 0.025 rad: within 1e-3 of the area
+        vertices, faces = meshes[name]
+        tri = vertices[faces]
+        got = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum()
+        assert got == pytest.approx(area, rel=1e-3), name
 
 
 @pytest.mark.parametrize("change, parameter", [({"width_px": 8}, "width_px"), ({"rate": 0.0}, "rate"),
                                                ({"law": "ibvs"}, "law"), ({"vmax": -1.0}, "vmax"),
                                                ({"tolerance_px": float("nan")}, "tolerance_px"),
-                                               ({"frames": 1}, "frames"), ({"width_px": 10**6}, "width_px")])
+                                               ({"frames": 1}, "frames"), ({"width_px": 10**6}, "width_px"),
+                                               ({"rate": 1e-9}, "rate"), ({"t_max": 1e9}, "t_max")])
 def test_bad_robot_options_are_named(change, parameter):
     with pytest.raises(nv.ParameterError) as err:
         rs.SE3RobotOptions(**change)
     assert err.value.parameter == parameter
+
+
+def test_whole_number_options_are_stored_as_ints():
+    o = rs.SE3RobotOptions(width_px=640.0, frames=10.0)
+    assert type(o.width_px) is int and type(o.frames) is int and 'offwidth="640"' in rs.model_xml(
+        config.load_se3(SPHERE).controller, o)
 
 
 def test_a_start_outside_v_is_refused_before_mujoco_runs(ctrl):
@@ -137,6 +153,9 @@ def test_a_start_outside_v_is_refused_before_mujoco_runs(ctrl):
     H[:3, 3] = (2.0, 0.0, 1.0)
     with pytest.raises(nv.ParameterError, match="outside the visible set"):
         rs.run(ctrl, H)
+    with pytest.raises(nv.ParameterError) as err:
+        rs.run(ctrl, ctrl.goal, damping=2.0)
+    assert err.value.parameter == "damping"
 
 
 @pytest.mark.parametrize("text, args, says", [
@@ -148,6 +167,8 @@ def test_a_start_outside_v_is_refused_before_mujoco_runs(ctrl):
      'kind = "second-order"\n', [], "start.twist: the robot starts at rest"),
     ('[target]\nradius = 0.1\n[start]\nposition = [0, 0, 1.2]\n[plant]\nkind = "second-order"\n[robot]\n'
      'law = "pbvs"\n', [], "law: the second-order SE(3) servo runs nf"),
+    ('[target]\nradius = 0.1\n[start]\nposition = [0, 0, 1.2]\n', ["--plant", "second-order"],
+     "--plant: with CONFIG the plant is its [plant] kind"),
 ])
 def test_the_cli_refuses_a_bad_se3_robot_naming_the_key(tmp_path, text, args, says):
     path = tmp_path / "robot.toml"

@@ -535,7 +535,7 @@ void nav_orthonormalize(double *R);
 /* The pose H moved by the twist u held tau seconds: exactly (R <- exp(tau [w]x) R, p <- p + tau v). */
 void nav_se3_held(const double *H, const double *u, double tau, double *out);
 /* Pose and twist after t under a held twist rate tau from pose H with twist (v, w) (p' = v, R' = [w]x R,
- * (v, w)' = tau): p and the twist exact, R by Magnus' expansion to third order in t (its error O(t^4 |w| |tau_w|^2)). */
+ * (v, w)' = tau): p and the twist exact, R by Magnus' expansion to third order in t (its error O(t^5)). */
 void nav_se3_held_rate(const double *H, const double *twist, const double *tau, double t, double *out, double *twist_out);
 /* The pose error: the larger of the angle of R R*^T (radians) and |p - p*| / radius. */
 double nav_se3_error(const double *H, const double *goal, double radius);
@@ -598,8 +598,9 @@ void nav_se3_certify(nav_work *work, const nav_se3_problem *p, const double *H, 
  * the damping), and its hold certificate: tau blended toward the stop -twist / period (up to NAV_SE3_HALVINGS
  * halvings of the law's share, then the stop) until holding it a period keeps the model's body in V at each of the
  * options' substeps, ends with the energy not above its value at (H, twist), and can brake in V from there (at
- * constant deceleration within half a period's travel).  1 if the law's rate (or a blend) held, 0 where it is the stop
- * or the law is not defined at (H, twist) (the stop written). */
+ * constant deceleration within half a period's travel).  1 if the law's rate (or a blend) held; else the stop is
+ * written, uncertified (braking can raise the energy), and 0 returned, or -1 where the law is not defined at
+ * (H, twist) (outside V, or not finite). */
 int nav_se3_rate(nav_work *work, const nav_se3_problem *p, const double *goal2, const double *H, const double *twist,
                  double period, double *tau);
 /* One run from x0 = (pose (12), noise seed) (results by NAV_CMP_RES_*: reason, t, error, path_length, steps).

@@ -184,13 +184,13 @@ int nav_se3_rate(nav_work *work, const nav_se3_problem *p, const double *goal2, 
     double e0 = energy_at(work, p, goal2, H, twist, law);
     int defined = isfinite(e0);
     for (int i = 0; i < 6; ++i) defined &= isfinite(law[i]);
-    if (defined)
-        for (int halving = 0; halving < NAV_SE3_HALVINGS; ++halving) {
-            double s = ldexp(1.0, -halving);
-            for (int i = 0; i < 6; ++i) tau[i] = s * law[i] + (1 - s) * stop[i];
-            if (holds_rate(work, p, goal2, H, twist, tau, period, e0)) return 1;
-        }
     memcpy(tau, stop, sizeof stop);
+    if (!defined) return -1;
+    for (int halving = 0; halving < NAV_SE3_HALVINGS; ++halving) {
+        double s = ldexp(1.0, -halving), cand[6];
+        for (int i = 0; i < 6; ++i) cand[i] = s * law[i] + (1 - s) * stop[i];
+        if (holds_rate(work, p, goal2, H, twist, cand, period, e0)) { memcpy(tau, cand, sizeof cand); return 1; }
+    }
     return 0;
 }
 

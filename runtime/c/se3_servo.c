@@ -5,7 +5,6 @@
 
 #define OPT(name) (s->opt.name)
 
-/* The problem the loop's functions read, pointing into the servo. */
 /* Whether the model's pose H is in V. */
 static int sees(nav_work *work, const double *model, const double *H)
 {
@@ -14,6 +13,7 @@ static int sees(nav_work *work, const double *model, const double *H)
     return visible > 0.5;
 }
 
+/* The problem the loop's functions read, pointing into the servo. */
 static nav_se3_problem problem(const nav_se3_servo *s)
 {
     return (nav_se3_problem){.o = &s->opt, .truth = s->model, .model = s->model, .model_goal = s->model_goal,
@@ -122,22 +122,20 @@ int nav_se3_servo_step(nav_se3_servo *s, const double *zeta, double t, const dou
             memcpy(H, moved, sizeof H);
         }
         memcpy(s->pose, H, sizeof H);
-        /* the law reads IBVS's features from the frame; a predicted pose's are its image under the model */
-        double shown[7], visible;
-        if (read) memcpy(shown, zeta, sizeof shown);
-        else nav_call(&s->work, navservo_se3_image, H, s->model, NULL, shown, &visible, NULL, NULL);
-        int defined = s->second_order ? sees(&s->work, s->model, H) : nav_se3_command(&s->work, &p, H, shown, command);
-        if (defined && s->second_order) nav_se3_rate(&s->work, &p, s->goal2, H, twist, T, command);
-        if (defined) {
-            if (!s->second_order && (OPT(law) == NAV_SE3_LAW_NF || OPT(law) == NAV_SE3_LAW_NF_PAPER))
+        int defined;
+        if (s->second_order) defined = nav_se3_rate(&s->work, &p, s->goal2, H, twist, T, command) >= 0;
+        else {            /* the law reads IBVS's features from the frame; a predicted pose's are its model image */
+            double shown[7], visible;
+            if (read) memcpy(shown, zeta, sizeof shown);
+            else nav_call(&s->work, navservo_se3_image, H, s->model, NULL, shown, &visible, NULL, NULL);
+            defined = nav_se3_command(&s->work, &p, H, shown, command);
+            if (defined && (OPT(law) == NAV_SE3_LAW_NF || OPT(law) == NAV_SE3_LAW_NF_PAPER))
                 nav_se3_certify(&s->work, &p, H, T, command);
-            status = read ? NAV_SERVO_OK : NAV_SERVO_PREDICTED;
-        } else {                          /* the estimate outside V: wait for frames to bring it back */
-            double image[7];
-            nav_call(&s->work, navservo_se3_image, H, s->model, NULL, image, &visible, NULL, NULL);
-            int outside = !(visible > 0.5);
+        }
+        if (defined) status = read ? NAV_SERVO_OK : NAV_SERVO_PREDICTED;
+        else {                            /* the estimate outside V: wait for frames to bring it back */
             memset(command, 0, sizeof command);
-            status = outside ? NAV_SERVO_UNCERTAIN : NAV_SERVO_SINGULAR;
+            status = sees(&s->work, s->model, H) ? NAV_SERVO_SINGULAR : NAV_SERVO_UNCERTAIN;
         }
     }
     if (s->second_order && status != NAV_SERVO_OK && status != NAV_SERVO_PREDICTED)

@@ -336,7 +336,8 @@ void nav_se3_servo_reset(nav_se3_servo *s);
 /* One frame: zeta its features (7 values; NULL: not detected), t its timestamp (finite, later than the last
  * frame's); twist: second order, the body's twist (v, w) now (NULL first order).  Writes the command (6 values) to
  * u: first order the twist to hold; second order the twist's rate to hold, the law's certified as nav_se3_rate
- * says, and where this comment says "zero", the stop -twist / period instead.  Returns NAV_SERVO_OK, _PREDICTED (no usable frame: the
+ * says (its uncertified stop where no blend certifies), and where this comment says "zero", the stop -twist / period
+ * instead.  Returns NAV_SERVO_OK, _PREDICTED (no usable frame: the
  * twist at the pose predicted from the last), _WAITING (none yet, or the filter forgot its estimate after frames
  * missed for long, NAV_SE3_FORGET: zero), _UNCERTAIN (the estimate, brought to the present, is outside V: zero, while frames
  * bring it back) or _SINGULAR (the law is not defined at an estimate inside V: IBVS's L singular, or a twist
