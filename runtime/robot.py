@@ -44,6 +44,17 @@ def default_problem() -> tuple[HybridController, np.ndarray]:
 
 #: The largest rendered frame side, in pixels.
 MAX_PIXELS = 4096
+#: MuJoCo's longest step (s), the frame rates a run takes (Hz) and the most frames it renders.
+STEP, MIN_RATE, MAX_RATE, MAX_FRAMES = 0.002, 0.1, 1000.0, 10**6
+
+
+def check_clock(rate: float, t_max: float) -> None:
+    """A run's camera rate and time limit (both > 0), refused where MuJoCo would step or render without end."""
+    if not MIN_RATE <= rate <= MAX_RATE:
+        raise _checks.ParameterError("rate", f"from {MIN_RATE:g} to {MAX_RATE:g} Hz (MuJoCo steps at most {STEP} s "
+                                     f"between frames), got {rate:g}")
+    if t_max * rate > MAX_FRAMES:
+        raise _checks.ParameterError("t_max", f"at most {MAX_FRAMES} frames (t_max x rate), got {t_max * rate:.3g}")
 
 
 @dataclass(frozen=True)
@@ -80,15 +91,13 @@ class RobotOptions:
     focal_error: float = 1.0
 
     def __post_init__(self):
-        for name in ("width_px", "height_px", "frames"):
-            _checks.whole(getattr(self, name), name, 8 if name != "frames" else 2)
         for name in ("width_px", "height_px"):
-            if getattr(self, name) > MAX_PIXELS:
-                raise _checks.ParameterError(name, f"at most {MAX_PIXELS} (an offscreen frame's size), got "
-                                             f"{getattr(self, name)}")
+            object.__setattr__(self, name, _checks.whole(getattr(self, name), name, 8, MAX_PIXELS))
+        object.__setattr__(self, "frames", _checks.whole(self.frames, "frames", 2))
         for name in ("rate", "thickness", "density", "force_limit", "time_constant", "t_max", "tolerance_px",
                      "focal_error"):
             _checks.positive_scalar(getattr(self, name), name)
+        check_clock(self.rate, self.t_max)
         if _checks.finite_scalar(self.joint_damping, "joint_damping") < 0:
             raise _checks.ParameterError("joint_damping", f"must be >= 0, got {self.joint_damping}")
 
@@ -215,7 +224,7 @@ def model_xml(hybrid: HybridController, plant: str = "first-order", options: Rob
                         for j in ("x", "y", "theta"))
     return f"""<mujoco model="navservo robot">
   <compiler angle="radian"/>
-  <option timestep="0.002" gravity="0 0 0" integrator="implicitfast"/>
+  <option timestep="{STEP}" gravity="0 0 0" integrator="implicitfast"/>
   <visual><global offwidth="{o.width_px}" offheight="{o.height_px}"/><quality offsamples="16"/>
     <map znear="0.05" zfar="100"/>
     <headlight ambient="1 1 1" diffuse="0 0 0" specular="0 0 0"/></visual>
@@ -337,7 +346,7 @@ def run(hybrid: HybridController, q0, *, plant: str = "first-order", options: Ro
     if plant == "first-order":       # velocity servos: kv = the joint's inertia over the time constant
         model = mujoco.MjModel.from_xml_string(model_xml(hybrid, plant, o, np.diag(M) / o.time_constant))
     period = 1.0 / o.rate
-    substeps = int(np.ceil(period / 0.002))
+    substeps = int(np.ceil(period / STEP))
     model.opt.timestep = period / substeps
     data = place(model)
     colours = feature_colours(len(hybrid.polygon))

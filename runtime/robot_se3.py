@@ -29,7 +29,7 @@ import numpy as np
 from . import _checks, registry, se3
 from . import sphere_image as si
 from .image_servo import STATUS, SE3ImageServo
-from .robot import MAX_PIXELS, import_mujoco, renderer
+from .robot import MAX_PIXELS, STEP, check_clock, import_mujoco, renderer
 
 #: The frame's columns of the log: the body's pose (position, rotation vector), zeta, its twist (MuJoCo's) and the
 #: command held (the twist, or second order its rate).
@@ -70,19 +70,12 @@ class SE3RobotOptions:
         object.__setattr__(self, "frames", _checks.whole(self.frames, "frames", 2))
         for name in ("rate", "density", "time_constant", "force_limit", "t_max", "tolerance_px"):
             _checks.positive_scalar(getattr(self, name), name)
-        if not MIN_RATE <= self.rate <= MAX_RATE:
-            raise _checks.ParameterError("rate", f"from {MIN_RATE:g} to {MAX_RATE:g} Hz (MuJoCo steps at most "
-                                         f"{STEP} s), got {self.rate:g}")
-        if self.t_max * self.rate > MAX_FRAMES:
-            raise _checks.ParameterError("t_max", f"at most {MAX_FRAMES} frames (t_max x rate), got "
-                                         f"{self.t_max * self.rate:.3g}")
+        check_clock(self.rate, self.t_max)
         for name in ("vmax", "wmax"):
             _checks.limit(getattr(self, name), name)
         _checks.choice(self.law, "law", registry.SE3_LAWS)
 
 
-#: MuJoCo's longest step (s), the frame rates a run takes (Hz) and the most frames it renders.
-STEP, MIN_RATE, MAX_RATE, MAX_FRAMES = 0.002, 0.1, 1000.0, 10**6
 #: The names of SE3RobotOptions' fields: the [robot] keys of an SE(3) configuration.
 OPTION_NAMES = frozenset(f.name for f in fields(SE3RobotOptions))
 

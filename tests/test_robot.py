@@ -97,8 +97,13 @@ def test_bad_robot_inputs_are_named(problem, tmp_path):
         robot.RobotOptions(width_px=0)
     with pytest.raises(ValueError, match="joint_damping"):
         robot.RobotOptions(joint_damping=-1.0)
-    with pytest.raises(ValueError, match="width_px: at most 4096"):
+    with pytest.raises(ValueError, match="width_px: must be a whole number from 8 to 4096"):
         robot.RobotOptions(width_px=20000)
+    with pytest.raises(ValueError, match="rate: from 0.1 to 1000 Hz"):
+        robot.RobotOptions(rate=1e-9)                     # a period of 5e11 MuJoCo steps
+    with pytest.raises(ValueError, match="t_max: at most 1000000 frames"):
+        robot.RobotOptions(t_max=1e9)
+    assert type(robot.RobotOptions(width_px=640.0).width_px) is int     # written into the model as "640"
     with pytest.raises(ValueError, match="thickness: the prism must be at least 1e-6"):
         robot.run(hybrid, q0, options=robot.RobotOptions(thickness=1e-300))
     with pytest.raises(ValueError, match="q0: no edge of the polygon is in view"):
@@ -110,7 +115,10 @@ def test_bad_robot_inputs_are_named(problem, tmp_path):
     triangle.write_text(open(text).read() + "\n[robot]\nwidth_px = 4\n")
     r = subprocess.run([sys.executable, "-m", "navservo.cli", "robot", str(triangle), "--out", str(tmp_path)],
                        capture_output=True, text=True)
-    assert r.returncode == 2 and "robot.width_px: must be a whole number of at least 8" in r.stderr
+    assert r.returncode == 2 and "robot.width_px: must be a whole number from 8 to 4096" in r.stderr
+    r = subprocess.run([sys.executable, "-m", "navservo.cli", "robot", text, "--plant", "second-order", "--out",
+                        str(tmp_path)], capture_output=True, text=True)
+    assert r.returncode == 2 and "--plant: with CONFIG the plant is its [plant] kind" in r.stderr
     triangle.write_text(open(text).read() + "\n[robot]\nlens = 4\n")
     with pytest.raises(config.ConfigError, match="robot.lens"):
         config.load(triangle)
