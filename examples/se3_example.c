@@ -12,6 +12,7 @@
  *   build/se3_example                                  # 30 Hz, navservo's law, from the default start
  *   build/se3_example --start 0.2 -0.1 1.4 0 0 3.0     # the goal turned about the optical axis, from elsewhere
  *   build/se3_example --delay 2 --noise 0.003 --seed 4 --law pbvs
+ *   build/se3_example --plant second-order             # the twist's rate commanded: forces and torques
  *
  * The problem is navservo's default SE(3) problem (navservo.config.SE3_DEFAULT): PinholeCamera(600, 0.5),
  * SphereTarget(0.1, point (0, 0.6, -0.8), tangent (1, 0, 0)), the goal at (0.05, 0.02, 1.0) turned by the axis
@@ -22,11 +23,14 @@
  * after it is taken.  With --noise sigma the camera adds Gaussian noise (f sigma on s and m, sigma on beta and on
  * the tangent's angle; seeded by --seed) and the servo runs its pose filter with that sigma.  --law: nf (navservo's,
  * gain 0.5), nf-paper, ibvs-current, ibvs-desired, ibvs-mean or pbvs (gain 1).  Speed limits 1 m/s and 1 rad/s.
+ * --plant second-order: the servo commands the twist's rate (law nf, damping 2 sqrt(2 gain), no speed limits), and
+ * the body moves by the rate held between frames (nav_se3_held_rate), from rest.
  *
- * Prints the goal image ("goal_image" and its seven values), "frame t zeta1..zeta7 u1..u6 status", a line a frame
- * (the numbers in C's hexadecimal %a with --exact, which read back bit for bit), then whether the body converged
- * (pose error <= 1e-3, or 10 sigma under noise: the rotation's angle in radians and the centre's distance in sphere
- * radii).  Exit 0 converged, 1 not (or left the view), 2 bad input.
+ * Prints the goal image ("goal_image" and its seven values), "frame t zeta1..zeta7 u1..u6 status" (second order
+ * also "qdot1..qdot6", the twist the servo was given), a line a frame (the numbers in C's hexadecimal %a with
+ * --exact, which read back bit for bit), then whether the body converged (pose error <= 1e-3, or 10 sigma under
+ * noise: the rotation's angle in radians and the centre's distance in sphere radii; second order also the twist,
+ * max(|w|, |v| / radius)).  Exit 0 converged, 1 not (or left the view), 2 bad input.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -36,8 +40,14 @@
 static void usage(const char *name)
 {
     fprintf(stderr, "usage: %s [--rate HZ] [--delay FRAMES] [--frames N] [--start X Y Z RX RY RZ] [--law LAW]"
-                    " [--noise SIGMA] [--seed S] [--exact]\n", name);
+                    " [--noise SIGMA] [--seed S] [--plant first-order|second-order] [--exact]\n", name);
     exit(2);
+}
+
+/* A twist's size against the tolerance: max(|w|, |v| / radius). */
+static double speed(const double *qdot, double radius)
+{
+    return fmax(nav_norm(qdot + 3, 3), nav_norm(qdot, 3) / radius);
 }
 
 /* The number in argv[i], or a usage error naming the flag. */
@@ -111,6 +121,14 @@ int main(int argc, char **argv)
         else if (strcmp(argv[i], "--noise") == 0) p.noise = number(argc, argv, ++i);
         else if (strcmp(argv[i], "--seed") == 0) rng = (unsigned long long)whole(argc, argv, ++i, 0, 1L << 52) + 1;
         else if (strcmp(argv[i], "--exact") == 0) exact = 1;
+        else if (strcmp(argv[i], "--plant") == 0) {
+            if (++i >= argc) usage(argv[0]);
+            if (strcmp(argv[i], "second-order") == 0) p.plant = NAV_PLANT_SECOND_ORDER;
+            else if (strcmp(argv[i], "first-order") != 0) {
+                fprintf(stderr, "--plant: first-order or second-order; got %s\n", argv[i]);
+                return 2;
+            }
+        }
         else if (strcmp(argv[i], "--start") == 0) for (int j = 0; j < 6; ++j) start[j] = number(argc, argv, ++i);
         else if (strcmp(argv[i], "--law") == 0) {
             if (++i >= argc) usage(argv[0]);
@@ -126,6 +144,8 @@ int main(int argc, char **argv)
         } else usage(argv[0]);
     }
     if (p.noise > 0) p.estimator = NAV_ESTIMATOR_EKF;
+    int second = p.plant == NAV_PLANT_SECOND_ORDER;
+    if (second) p.vmax = p.wmax = 0, p.damping = 2 * sqrt(2 * p.gain);   /* critically damped at the goal */
 
     nav_work work;
     double target[NAV_SE3_TARGET] = {p.focal_length, p.half_angle, p.radius, p.point[0], p.point[1], p.point[2],
@@ -140,17 +160,18 @@ int main(int argc, char **argv)
         fprintf(stderr, "se3_example: %s\n", nav_servo_message(err));
         return 2;
     }
-    double taken[NAV_SERVO_MAX_DELAY + 1][7], T = 1.0 / p.rate, u[6];
+    double taken[NAV_SERVO_MAX_DELAY + 1][7], T = 1.0 / p.rate, u[6], qdot[6] = {0}, qdot_next[6];
     if (!camera(&work, target, H, taken[0])) {
         fprintf(stderr, "--start: the sphere is not in view (wholly, its marked point facing the camera)\n");
         return 2;
     }
     printf("goal_image");
     for (int i = 0; i < 7; ++i) printf(exact ? " %a" : " %.6g", p.goal_image[i]);
-    printf("\nframe t zeta1 zeta2 zeta3 zeta4 zeta5 zeta6 zeta7 u1 u2 u3 u4 u5 u6 status\n");
+    printf("\nframe t zeta1 zeta2 zeta3 zeta4 zeta5 zeta6 zeta7 u1 u2 u3 u4 u5 u6 status%s\n",
+           second ? " qdot1 qdot2 qdot3 qdot4 qdot5 qdot6" : "");
     long k = 0;
     double error = nav_se3_error(H, goal, p.radius), tol = fmax(1e-3, 10 * p.noise);
-    for (; k < frames && error > tol; ++k) {
+    for (; k < frames && (error > tol || (second && speed(qdot, p.radius) > tol)); ++k) {
         for (int j = p.delay; j > 0; --j) memcpy(taken[j], taken[j - 1], sizeof taken[j]);
         camera(&work, target, H, taken[0]);
         if (p.noise > 0) {
@@ -162,7 +183,7 @@ int main(int argc, char **argv)
             z[5] = cos(angle), z[6] = sin(angle);
         }
         const double *zeta = k >= p.delay ? taken[p.delay] : NULL;    /* nothing has arrived yet */
-        int status = nav_se3_servo_step(&servo, zeta, (k - p.delay) * T, NULL, u);
+        int status = nav_se3_servo_step(&servo, zeta, (k - p.delay) * T, second ? qdot : NULL, u);
         if (status < 0) {
             fprintf(stderr, "se3_example: %s\n", nav_servo_message(status));
             return 2;
@@ -173,10 +194,13 @@ int main(int argc, char **argv)
         printf(exact ? " %a" : " %.6f", k * T);
         for (int i = 0; i < 7; ++i) printf(exact ? " %a" : " %.6g", zp[i]);
         for (int i = 0; i < 6; ++i) printf(exact ? " %a" : " %.6g", u[i]);
-        printf(" %s\n", names[status]);
+        printf(" %s", names[status]);
+        if (second) for (int i = 0; i < 6; ++i) printf(exact ? " %a" : " %.6g", qdot[i]);
+        printf("\n");
         for (int j = 1; j <= p.substeps; ++j) {        /* the body, the twist held one period: in view? */
             double zeta_j[7];
-            nav_se3_held(H, u, T * j / p.substeps, next);
+            if (second) nav_se3_held_rate(H, qdot, u, T * j / p.substeps, next, qdot_next);
+            else nav_se3_held(H, u, T * j / p.substeps, next);
             if (!camera(&work, target, next, zeta_j)) {
                 printf("left the view at frame %ld\n", k);
                 return 1;
@@ -184,9 +208,11 @@ int main(int argc, char **argv)
         }
         nav_orthonormalize(next);
         memcpy(H, next, sizeof H);
+        if (second) memcpy(qdot, qdot_next, sizeof qdot);
         error = nav_se3_error(H, goal, p.radius);
     }
+    int done = error <= tol && !(second && speed(qdot, p.radius) > tol);
     printf("%s after %ld frames (%g s): pose error %.3g (rotation in radians, translation in sphere radii)\n",
-           error <= tol ? "converged" : "not converged", k, k * T, error);
-    return error <= tol ? 0 : 1;
+           done ? "converged" : "not converged", k, k * T, error);
+    return done ? 0 : 1;
 }

@@ -833,7 +833,7 @@ def _se3_controller():
 
 
 def _read_se3_example(out: str):
-    """(goal image, [(t, zeta or None, u, status)], last line) of se3_example --exact's output."""
+    """(goal image, [(t, zeta or None, u, status, qdot or None)], last line) of se3_example --exact's output."""
     lines = out.splitlines()
     goal = np.array([float.fromhex(x) for x in lines[0].split()[1:]])
     assert lines[1].startswith("frame t zeta1")
@@ -841,25 +841,31 @@ def _read_se3_example(out: str):
     for line in lines[2:-1]:
         f = line.split()
         zeta = np.array([float.fromhex(x) for x in f[2:9]])
+        qdot = np.array([float.fromhex(x) for x in f[16:22]]) if len(f) > 16 else None
         frames.append((float.fromhex(f[1]), None if np.isnan(zeta).all() else zeta,
-                       np.array([float.fromhex(x) for x in f[9:15]]), f[15]))
+                       np.array([float.fromhex(x) for x in f[9:15]]), f[15], qdot))
     return goal, frames, lines[-1]
 
 
 @pytest.mark.parametrize("args, law, delay, noise", [
     ((), "nf", 0, 0.0), (("--delay", "2", "--law", "pbvs"), "pbvs", 2, 0.0),
     (("--noise", "0.003", "--seed", "4", "--delay", "1"), "nf", 1, 0.003),
-    (("--law", "ibvs-mean"), "ibvs-mean", 0, 0.0)])
+    (("--law", "ibvs-mean"), "ibvs-mean", 0, 0.0), (("--plant", "second-order"), "nf", 0, 0.0),
+    (("--plant", "second-order", "--delay", "1", "--noise", "0.003", "--seed", "2"), "nf", 1, 0.003)])
 def test_the_c_se3_example_converges_and_agrees_with_python_bit_for_bit(c_build, args, law, delay, noise):
     run = subprocess.run([c_build / "se3_example", "--exact", *args], capture_output=True, text=True)
     assert run.returncode == 0, run.stdout[-500:] + run.stderr
     goal, frames, last = _read_se3_example(run.stdout)
     assert last.startswith("converged after")
-    servo = nv.ImageServo(_se3_controller(), 30.0, delay=delay, noise=noise, law=law, vmax=1.0, wmax=1.0,
-                          goal_image=goal)
+    if "second-order" in args:
+        servo = nv.ImageServo(_se3_controller(), 30.0, delay=delay, noise=noise, plant="second-order",
+                              goal_image=goal)
+    else:
+        servo = nv.ImageServo(_se3_controller(), 30.0, delay=delay, noise=noise, law=law, vmax=1.0, wmax=1.0,
+                              goal_image=goal)
     assert servo.estimator == ("ekf" if noise else "frame")
-    for t, zeta, u, status in frames:
-        mine = servo.step(zeta, t)
+    for t, zeta, u, status, qdot in frames:
+        mine = servo.step(zeta, t, qdot)
         assert servo.status == status
         np.testing.assert_array_equal(mine, u)
 
@@ -991,3 +997,26 @@ def test_the_second_order_se3_servo_brakes_where_it_has_no_law():
             break
     assert servo.status == "uncertain"
     np.testing.assert_allclose(u, -30 * fast, rtol=1e-15)
+
+
+def test_the_second_order_se3_servo_keeps_the_view_under_noise_through_its_filter():
+    """Frames with noise 0.003 (f sigma on s and m, sigma on beta and the tangent's angle), the pose filter predicted
+    along each period's mean twist: the body never leaves V, and after 60 s it rests within the noise's reach of the
+    goal (the first-order servo in the same loop rests 0.04-0.06 off: the pose a noisy frame fixes)."""
+    ctrl = _se3_controller()
+    rng, f, sigma, T = np.random.default_rng(0), ctrl.camera.focal_length, 0.003, 1 / 30
+    for _ in range(3):
+        servo = nv.ImageServo(ctrl, 30.0, plant="second-order", noise=sigma)
+        assert servo.estimator == "ekf"
+        H, twist, late = se3.random_starts(ctrl, 1, rng)[0], np.zeros(6), []
+        for k in range(30 * 60):
+            zeta = nv.sense(ctrl.camera, ctrl.target, H).copy()
+            zeta[[0, 1, 3, 4]] += f * sigma * rng.normal(size=4)
+            zeta[2] += sigma * rng.normal()
+            angle = np.arctan2(zeta[6], zeta[5]) + sigma * rng.normal()
+            zeta[5:] = np.cos(angle), np.sin(angle)
+            H, twist = _held_rate(H, twist, servo.step(zeta, k * T, twist), T)
+            assert ctrl.visible(H)
+            if k >= 30 * 55:
+                late.append(ctrl.error(H))
+        assert np.median(late) < 0.15, np.median(late)
