@@ -262,7 +262,7 @@ def cmd_robot(args) -> int:
         except config.ConfigError as exc:
             print(f"navservo robot: {args.config}: {exc}", file=sys.stderr)
             return 2
-        if args.se3 or config.is_se3(table):
+        if args.se3 or (table is not None and config.is_se3(table)):
             return _robot_se3(args, table, t0)
     if args.config:
         from navservo import config
