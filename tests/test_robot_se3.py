@@ -148,7 +148,7 @@ def test_whole_number_options_are_stored_as_ints():
         config.load_se3(SPHERE).controller, o)
 
 
-def test_a_start_outside_v_is_refused_before_mujoco_runs(ctrl):
+def test_a_start_outside_v_or_undetected_is_refused_before_the_servo_runs(ctrl):
     H = ctrl.goal.copy()
     H[:3, 3] = (2.0, 0.0, 1.0)
     with pytest.raises(nv.ParameterError, match="outside the visible set"):
@@ -156,6 +156,13 @@ def test_a_start_outside_v_is_refused_before_mujoco_runs(ctrl):
     with pytest.raises(nv.ParameterError) as err:
         rs.run(ctrl, ctrl.goal, damping=2.0)
     assert err.value.parameter == "damping"
+    from navservo import demo
+
+    H0 = demo.se3_problem()[1]                  # in V, but its marked point lies at the sphere's limb
+    assert ctrl.visible(H0)
+    with pytest.raises(nv.ParameterError, match="cannot detect the target at the start") as err:
+        rs.run(ctrl, H0)
+    assert err.value.parameter == "H0"
 
 
 @pytest.mark.parametrize("text, args, says", [
