@@ -66,13 +66,13 @@ static int can_stop(const nav_hold_check *h, const double *x)
     return 1;
 }
 
-/* Whether holding u from x0 for one period stays in V at every substep and ends with the
- * certificate at most v0 and (second order) able to stop in V. */
+/* Whether holding u from x0 for one period (h->reach periods) stays in V at every substep and ends with
+ * the certificate at most v0 and (second order) able to stop in V. */
 static int holds_safely(const nav_hold_check *h, const double *x0, const double *u, double v0)
 {
-    double xs[NAV_MAX_X], v = 0;
+    double xs[NAV_MAX_X], v = 0, span = h->hold * (h->reach > 1 ? h->reach : 1);
     for (int s = 1; s <= h->substeps; ++s) {
-        h->plant->hold(h->dims, h->params, x0, u, h->hold * s / h->substeps, xs);
+        h->plant->hold(h->dims, h->params, x0, u, span * s / h->substeps, xs);
         int in = s < h->substeps ? checked_inside(h, xs)                       /* the period's end: its value */
                                  : h->certificate(h->ctx, xs, &v) && (!h->robust || h->robust(h->ctx, xs));
         if (!in) return 0;

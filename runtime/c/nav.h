@@ -470,9 +470,17 @@ typedef struct {
     double umax;
     int second_order;
     nav_inside_fn robust;                 /* a stricter test of every checked state (NULL: none) */
+    double reach;                         /* how many periods the held command is checked over (the substeps
+                                           * spread over them, the certificate at the last): 1, or 0 (the same) */
 } nav_hold_check;
 
 #define NAV_HOLD_HALVINGS 40              /* how far a held command is shortened before it stops */
+/* The reach of the fully actuated first-order plant's check where the law is told of no image noise: a command
+ * that keeps the model's body in V, and its certificate not risen, half a period beyond the period, does not
+ * overshoot within it when the true image moves up to half again as fast as the model says (a focal length or a
+ * feature spacing off by tens of percent: docs/calibration.md).  Under noise the checks of the pose filter's
+ * sigma points govern instead (there this reach moved the comparison's noise cells by a point either way). */
+#define NAV_HOLD_REACH 1.5
 
 /* The discrete-time safeguard of a certified law: shorten the command u held from x0 (toward
  * zero, first order; toward the torque that stops the body within the period, second order),

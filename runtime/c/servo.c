@@ -218,7 +218,8 @@ static int command_at(nav_servo *s, const double *zm, const double *qh, const do
                             .inside = model_sees, .ctx = s,
                             .hold = OPT(hold), .substeps = nav_substeps(OPT(substeps)), .umax = OPT(umax),
                             .second_order = second_order(s),
-                            .robust = OPT(estimator) == NAV_ESTIMATOR_EKF && OPT(noise) > 0 ? robustly_inside : NULL};
+                            .robust = OPT(estimator) == NAV_ESTIMATOR_EKF && OPT(noise) > 0 ? robustly_inside : NULL,
+                            .reach = OPT(plant) == NAV_PLANT_FIRST_ORDER && OPT(noise) == 0 ? NAV_HOLD_REACH : 1};
         if (!nav_shorten_hold(&h, x0, u) && h.robust) return NAV_LAW_UNCERTAIN;
     }
     return st;

@@ -484,7 +484,8 @@ static void held_command(sim_ctx *c, const double *x, double *u, double *phi, do
     if (!c->o->safe_hold) return;
     nav_hold_check h = {.plant = c->plant, .params = &c->pp, .dims = c->dims, .certificate = certificate, .ctx = c,
                         .hold = c->o->hold, .substeps = nav_substeps(c->o->substeps),
-                        .umax = second_order(c) ? 0 : c->o->vmax, .second_order = second_order(c), .robust = NULL};
+                        .umax = second_order(c) ? 0 : c->o->vmax, .second_order = second_order(c), .robust = NULL,
+                        .reach = c->o->plant == NAV_PLANT_FIRST_ORDER ? NAV_HOLD_REACH : 1};
     nav_shorten_hold(&h, x, u);
 }
 
