@@ -479,7 +479,7 @@ typedef struct {
  * that keeps the model's body in V, and its certificate not risen, half a period beyond the period, does not
  * overshoot within it when the true image moves up to half again as fast as the model says (a focal length or a
  * feature spacing off by tens of percent: docs/calibration.md).  Under noise the checks of the pose filter's
- * sigma points govern instead (there this reach moved the comparison's noise cells by a point either way). */
+ * sigma points govern instead (there this reach moved the comparison's noise cells both ways, with no gain). */
 #define NAV_HOLD_REACH 1.5
 
 /* The discrete-time safeguard of a certified law: shorten the command u held from x0 (toward
