@@ -281,15 +281,15 @@ def run(ctrl: se3.SE3Controller, H0, *, plant: str = "first-order", options: SE3
                               goal_image=goal_image, damping=damping)
         mass, inertia = mass_and_inertia(ctrl, o)
         data = _place(mujoco, model, H0)
-        eye.update_scene(data, camera="eye")
-        if read(eye.render()) is None:
-            raise _checks.ParameterError("H0", "the camera cannot detect the target at the start (its spot or both "
-                                         "stripes hidden or foreshortened near the limb): no servo can start there")
         for k in range(frames):
             t = k * period
             eye.update_scene(data, camera="eye")
             image = eye.render()
             zeta = read(image)
+            if k == 0 and zeta is None:
+                raise _checks.ParameterError("H0", "the camera cannot detect the target at the start (its spot or "
+                                             "both stripes hidden or foreshortened near the limb): no servo can "
+                                             "start there")
             H = _pose(mujoco, data)
             moving = np.r_[data.qvel[:3], H[:3, :3] @ data.qvel[3:6]]      # (v, w) in the camera's frame
             u = servo.step(zeta, t, moving if second else None)
