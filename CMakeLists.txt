@@ -26,7 +26,7 @@ set(NAVSERVO_SOURCES
     generated/navservo_generated.c generated/navservo_batch.c generated/navservo_module.c
     runtime/c/call.c runtime/c/mat3.c runtime/c/pose.c runtime/c/metric.c runtime/c/verdict.c runtime/c/hold.c
     runtime/c/rules.c runtime/c/integrate.c runtime/c/record.c runtime/c/plants.c runtime/c/simulate.c
-    runtime/c/laws.c runtime/c/estimators.c runtime/c/servo.c runtime/c/polygon.c runtime/c/camera_loop.c
+    runtime/c/across.c runtime/c/laws.c runtime/c/estimators.c runtime/c/servo.c runtime/c/polygon.c runtime/c/camera_loop.c
     runtime/c/se3.c runtime/c/se3_loop.c runtime/c/se3_servo.c)
 # The public headers: servo.h (the manual) and what it includes.
 set(NAVSERVO_HEADERS

@@ -275,7 +275,7 @@ typedef struct {
     double inertia, far_inertia, scale;
 } nav_unicycle_metric;
 struct nav_plant_params_s;
-/* The simulator's hybrid unicycle law (unicycle_law "hybrid", simulate.c).  Its first mode down turns across
+/* The hybrid unicycle law (unicycle_law "hybrid"; across.c, run by simulate.c, camera_loop.c and servo.c).  Its first mode down turns across
  * once phi <= NAV_ACROSS_LEVEL (away from dV, where the level sets hug its corners), or where the share of the
  * gradient the base can follow (nav_level_direction) is below NAV_ACROSS_SHARE (near where the down flow rests).
  * Across, it adds NAV_ACROSS_DESCENT of the down direction to the level set's (so phi falls, if slowly, as the
@@ -298,6 +298,41 @@ struct nav_plant_params_s;
 #define NAV_ACROSS_SIDE_RTOL 1e-6
 #define NAV_ACROSS_SIDE_REST 1e-4
 #define NAV_ACROSS_HALVINGS 40
+/* The hybrid's state (across.c): its mode (NAV_MODE_DOWN, NAV_MODE_ACROSS) and how it got there. */
+typedef struct {
+    int mode;
+    double sign;                          /* across: which way along the level set, +1 or -1 */
+    double side, least;                   /* across: the side of the stable manifold it set out from; least |landing| */
+    double entry_share;                   /* across: the share where it set out (or turned back) */
+    long steps, max_steps;                /* across: accepted steps (or held commands) since then; the most it takes */
+    int turned;                           /* across: it has turned back (once at most) */
+    int crossed;                          /* it has crossed onto the stable manifold: down to the goal */
+    int tries;                            /* its tries across so far */
+    double level;                         /* its first mode down turns across below this phi */
+} nav_across;
+/* What the hybrid asks of the loop that runs it (ctx its state): landing, the base's lateral offset where the
+ * model's down flow from q comes to rest (0 if it converges; precise: within a thousandth of the tolerance, the
+ * bisection's; else at NAV_ACROSS_SIDE_RTOL until the share is below NAV_ACROSS_SIDE_REST); seen, the share
+ * and phi at the last state the law saw; cut, the accepted step cut to length h (its end in x): 1 if the cut
+ * step is acceptable (in V, phi not risen). */
+typedef struct {
+    double (*landing)(void *ctx, const double *q, int precise);
+    void (*seen)(void *ctx, double *share, double *phi);
+    int (*cut)(void *ctx, double h, double *x);
+    void *ctx;
+} nav_across_ops;
+/* Mode down, at the first level, no try yet; across gives up after max_steps accepted steps. */
+void nav_across_init(nav_across *a, long max_steps);
+/* Whether the hybrid may still set out across (it has tries left). */
+int nav_across_armed(const nav_across *a);
+/* After an accepted step of length *h that ended at xn (the law saw xn last): the mode's switches.  A crossing
+ * of the stable manifold cuts the step (*h and xn become the cut's).  Returns 1 if the law changed. */
+int nav_across_after(nav_across *a, const nav_across_ops *ops, double *h, double *xn);
+/* The landing of the simulator's down flow (ops->landing) from q, the run's options o (the kinematic unicycle's)
+ * and limits: the base's lateral offset where it rests, 0 if it converges; *evals grows by its evaluations. */
+double nav_unicycle_landing(const nav_navfn *fn, const double *q, const double *geometry, const double *goal,
+                            const double *goal_q, const nav_sim_options *o, const nav_run_limits *run, int precise,
+                            long *evals);
 /* The unicycle's projected law at the pose q (mode down): phi, 1 - phi and d = (B^T G B)^-1 B^T grad phi
  * (nav_admissible_direction; u = -gain s d never raises phi), and if w != NULL (6 values) the unit-speed
  * directions of nav_level_direction (mode across).  Returns 1; 0 outside V (phi NaN); -1 where the 2x2 solve is

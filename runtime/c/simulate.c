@@ -41,15 +41,7 @@ typedef struct {
     double damping_weights[3];        /* its damping of each image velocity (nav_damping_weights) */
     int singular;                     /* the unicycle's law met a numerically singular B^T G B: the run ends */
     int hybrid;                       /* the kinematic unicycle's hybrid: its mode switches (unicycle_law) */
-    int mode;                         /* the unicycle's mode (NAV_MODE_DOWN, NAV_MODE_ACROSS) */
-    double sign;                      /* across: which way along the level set, +1 or -1 */
-    double side, least;               /* across: the side of the stable manifold it set out from; least |landing| */
-    double entry_share;               /* across: the share where it set out (or turned back) */
-    long across_steps;                /* across: accepted steps since then */
-    int turned;                       /* across: it has turned back (once at most) */
-    int crossed;                      /* the hybrid has crossed onto the stable manifold: down to the goal */
-    int tries;                        /* the hybrid's tries across so far */
-    double level;                     /* its first mode down turns across below this phi */
+    nav_across across;                /* its mode (mode down alone otherwise) */
     double share;                     /* the share of the gradient the base can follow, at the last state seen */
     double rest_share;                /* > 0: the run ends (stalled) once the share is below it */
     nav_work work;
@@ -101,7 +93,7 @@ static int control_base(sim_ctx *c, const double *x, double *u, double *phi, dou
 /* The hybrid may still set out across (it has tries left): mode down turns where phi <= its level, or where the
  * share of the gradient the base can follow is small (it nears a rest point short of the goal: also after a
  * crossing, whose bisection ends near the manifold, not on it). */
-static int armed(const sim_ctx *c) { return c->hybrid && c->tries < NAV_ACROSS_TRIES; }
+static int armed(const sim_ctx *c) { return c->hybrid && nav_across_armed(&c->across); }
 
 /* The unicycle's law.  Mode down: the navigation function's metric gradient projected on the admissible
  * directions, u = -gain s (B^T G B)^-1 B^T grad phi (nav_admissible_direction; G the image metric, or I; s as
@@ -116,7 +108,7 @@ static int control_unicycle(sim_ctx *c, const double *x, double *u, double *phi,
     nav_unicycle_metric m = {.image = image_metric(c), .inertia = c->o->inertia, .far_inertia = c->far_inertia,
                              .scale = c->run->scale};
     double d[2], w[6];
-    int across = c->mode == NAV_MODE_ACROSS, directions = across || armed(c) || c->rest_share > 0;
+    int across = c->across.mode == NAV_MODE_ACROSS, directions = across || armed(c) || c->rest_share > 0;
     c->evals++;
     int st = nav_unicycle_descent(&c->work, c->fn, x, c->geometry, c->goal, &m, &c->pp, phi, omp, d,
                                   directions ? w : NULL);
@@ -129,8 +121,8 @@ static int control_unicycle(sim_ctx *c, const double *x, double *u, double *phi,
     double s = barrier(c) ? c->o->gain / *omp : c->o->gain;
     if (across) {
         double r = s * w[4];
-        u[0] = r * (c->sign * w[0] - NAV_ACROSS_DESCENT * w[2]);
-        u[1] = r * (c->sign * w[1] - NAV_ACROSS_DESCENT * w[3]);
+        u[0] = r * (c->across.sign * w[0] - NAV_ACROSS_DESCENT * w[2]);
+        u[1] = r * (c->across.sign * w[1] - NAV_ACROSS_DESCENT * w[3]);
     } else {
         u[0] = -s * d[0];
         u[1] = -s * d[1];
@@ -280,7 +272,7 @@ static void record(sim_ctx *c, nav_record *r, double t, const double *x, double 
     r->channel[1][k] = phi;
     r->channel[2][k] = omp;
     if (!control(c, x, r->channel[3] + 3 * k, &p, &o)) for (int i = 0; i < 3; ++i) r->channel[3][3 * k + i] = NAN;
-    if (r->channels > 4) r->channel[4][k] = c->mode;
+    if (r->channels > 4) r->channel[4][k] = c->across.mode;
 }
 
 static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res);
@@ -288,8 +280,9 @@ static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res);
 /* Where the down flow from q comes to rest (this simulator's run from q in mode down, the switching off): the
  * base's lateral offset there from its goal pose (nav_unicycle_posture), 0 if the run converges.  Its sign
  * says on which side of the goal's stable manifold (where the down flow converges) q is; 0 on it. */
-static double landing(sim_ctx *c, const double *q, int precise)
+static double landing(void *ctx, const double *q, int precise)
 {
+    sim_ctx *c = ctx;
     sim_ctx s = *c;
     nav_run_limits run = *c->run;
     if (!precise) {                       /* which side: a looser integration, stopped nearer rest (the
@@ -299,7 +292,7 @@ static double landing(sim_ctx *c, const double *q, int precise)
         s.rest_share = NAV_ACROSS_SIDE_REST;
     }
     s.hybrid = 0;
-    s.mode = NAV_MODE_DOWN;
+    s.across.mode = NAV_MODE_DOWN;
     s.limits.tol *= precise ? 1e-3 : 1;   /* converged: so near the goal that the sign of b no longer matters */
     s.evals = 0;
     double x[NAV_MAX_X] = {q[0], q[1], q[2]}, res[NAV_N_SIM_RES], p[3];
@@ -311,80 +304,35 @@ static double landing(sim_ctx *c, const double *q, int precise)
     return p[1];
 }
 
-/* Mode down turns at x (a try): down to the goal if x is on its stable manifold, else across, the way along the
- * level set that alternates from try to try (J B^T grad phi on odd tries).  Returns 1 (the law changed). */
-static int set_out(sim_ctx *c, const double *x)
+/* The share and phi at the last state the law saw (nav_across_ops.seen). */
+static void seen(void *ctx, double *share, double *phi)
 {
-    double b = landing(c, x, 1);
-    c->tries++;
-    c->mode = NAV_MODE_DOWN;
-    c->crossed = 1;
-    if (b == 0 || isnan(b)) return 1;
-    c->crossed = 0;
-    c->side = b > 0 ? 1 : -1;
-    c->least = fabs(b);
-    c->turned = 0;
-    c->sign = c->tries % 2 ? 1 : -1;
-    c->mode = NAV_MODE_ACROSS;
-    c->entry_share = c->share;
-    c->across_steps = 0;
-    return 1;
+    const sim_ctx *c = ctx;
+    *share = c->share;
+    *phi = c->phi;
 }
 
-/* Mode across, after an accepted step of *h from x (k[0] its field there) to xn.  If landing's sign changed (or
- * it is 0), the step is cut by NAV_ACROSS_HALVINGS bisections of *h (each cut step kept only if phi did not rise)
- * to end where it changes; if some cut lands at the goal, that is the stable manifold: the step ends on it and
- * the mode turns down (until its down flow nears a rest short of the goal: armed).  Otherwise the rest jumped
- * between other rest points: across goes on, from the new side.  While on its side, it turns back
- * (NAV_ACROSS_TURN, once) or gives up for a lower level (nav.h).
- * Returns whether the law changed (the field at xn must be evaluated again). */
-static int crossing(sim_ctx *c, int n, const double *x, double k[7][NAV_MAX_X], double *h, double *xn,
-                    double phi, double omp)
+/* The accepted step from x (k[0] its field there, phi and 1 - phi at x) cut to length h (nav_across_ops.cut). */
+typedef struct {
+    sim_ctx *c;
+    int n;
+    const double *x;
+    double (*k)[NAV_MAX_X];
+    double phi, omp;
+} step_cut;
+
+static int cut_step(void *ctx, double h, double *xm)
 {
-    double b = landing(c, xn, 0);
-    if (b * c->side > 0) {
-        c->least = fmin(c->least, fabs(b));
-        /* nearing a rest point of the down flow, or going round without reaching the manifold */
-        int toward_rest = c->share < NAV_ACROSS_TURN * c->entry_share || ++c->across_steps > NAV_ACROSS_STEPS;
-        if (!toward_rest && !(fabs(b) > 2 * c->least)) return 0;
-        if (c->turned) {                /* it turned back once already: down, to try again from half this level */
-            if (!toward_rest) return 0;
-            c->mode = NAV_MODE_DOWN;
-            c->level = 0.5 * c->phi;
-            return 1;
-        }
-        c->sign = -c->sign;
-        c->turned = 1;
-        c->entry_share = c->share;
-        c->across_steps = 0;
-        return 1;
-    }
-    double lo = 0, hi = *h, xm[NAV_MAX_X], cut[NAV_MAX_X], err, stiffness = 0;
-    int onto = b == 0;                  /* a landing at the goal: the manifold, not a border of other rests' basins */
-    memcpy(cut, xn, sizeof cut);
-    for (int i = 0; i < NAV_ACROSS_HALVINGS; ++i) {
-        double mid = 0.5 * (lo + hi), bm = NAN;
-        int failed = nav_dopri5_step(rhs, c, c->dims, n, x, k, mid, c->run->atol, c->run->rtol, c->run->scale, xm,
-                                     &err, &stiffness);
-        if (failed || !descends(c, phi, omp, 0, c->phi, c->omp, 0) || (bm = landing(c, xm, 1)) * c->side > 0) {
-            lo = mid;
-        } else {
-            hi = mid;
-            onto |= bm == 0;
-            memcpy(cut, xm, sizeof cut);
-        }
-    }
-    if (!onto) {                        /* the down flow's rest jumped between other rest points: go on across */
-        c->side = b > 0 ? 1 : -1;
-        c->least = fabs(b);
-        return 1;
-    }
-    memcpy(xn, cut, sizeof cut);
-    *h = hi;
-    c->mode = NAV_MODE_DOWN;
-    c->crossed = 1;
-    return 1;
+    step_cut *s = ctx;
+    sim_ctx *c = s->c;
+    double err, stiffness = 0;
+    int failed = nav_dopri5_step(rhs, c, c->dims, s->n, s->x, s->k, h, c->run->atol, c->run->rtol, c->run->scale,
+                                 xm, &err, &stiffness);
+    return !failed && descends(c, s->phi, s->omp, 0, c->phi, c->omp, 0);
 }
+
+static double cut_landing(void *ctx, const double *q, int precise) { return landing(((step_cut *)ctx)->c, q, precise); }
+static void cut_seen(void *ctx, double *share, double *phi) { seen(((step_cut *)ctx)->c, share, phi); }
 
 static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
 {
@@ -429,10 +377,9 @@ static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res)
             ++rejected;
             continue;
         }
-        int changed = c->hybrid && c->mode == NAV_MODE_ACROSS && crossing(c, n, x, k, &h, xn, phi, omp);
-        if (armed(c) && c->mode == NAV_MODE_DOWN
-            && (c->share < NAV_ACROSS_SHARE || (!c->crossed && c->phi <= c->level)))
-            changed = set_out(c, xn);
+        step_cut cut = {.c = c, .n = n, .x = x, .k = k, .phi = phi, .omp = omp};
+        nav_across_ops ops = {.landing = cut_landing, .seen = cut_seen, .cut = cut_step, .ctx = &cut};
+        int changed = c->hybrid && nav_across_after(&c->across, &ops, &h, xn);
         t += h;
         memcpy(x, xn, sizeof xn);
         memcpy(k[0], k[6], sizeof k[0]);
@@ -522,35 +469,54 @@ static void run_sampled(sim_ctx *c, double *x, nav_record *r, double *res)
     record(c, r, t, x, phi, omp, 1);
 }
 
+/* The simulator's state for fn, the prepared geometry, goal input, goal pose, options and limits. */
+static void setup(sim_ctx *c, const nav_navfn *fn, const double *geometry, const double *goal, const double *goal_q,
+                  const nav_sim_options *o, const nav_run_limits *run)
+{
+    *c = (sim_ctx){.fn = fn, .geometry = geometry, .goal = goal, .o = o, .run = run, .evals = 0};
+    c->plant = &NAV_PLANTS[o->plant];
+    c->dims = base_dynamics(c) ? &UNICYCLE_BASE : unicycle(c) ? &NAV_UNICYCLE : &NAV_PLANAR;
+    /* the base: unit mass, radius of gyration the body's length scale */
+    c->pp = (nav_plant_params){.camera = o->camera, .mount = {o->mount_theta, o->mount_x, o->mount_y},
+                               .geometry = geometry, .inertia = run->scale * run->scale};
+    c->limits = (nav_limits){.dims = c->dims, .goal_q = goal_q, .tol = run->tol, .t_max = run->t_max,
+                             .max_steps = (double)run->max_steps, .diverged_at = INFINITY,
+                             .second_order = has_velocity(c), .scale = run->scale};
+    c->far_inertia = nav_far_inertia_at(&c->work, fn, goal_q, geometry, goal, run->scale);
+    double zstar[3], v, depth[3], vis, ystar[3], slope[3];
+    nav_call(&c->work, navservo_sense, goal_q, geometry, NULL, zstar, &v, depth, &vis);
+    nav_goal_blowup(&c->work, fn, geometry, zstar, ystar, slope);
+    nav_damping_weights(goal, slope, nav_goal_k(fn, goal), c->damping_weights);
+    c->hybrid = o->plant == NAV_PLANT_UNICYCLE && o->unicycle_law == NAV_UNICYCLE_LAW_HYBRID && o->hold == 0;
+    nav_across_init(&c->across, NAV_ACROSS_STEPS);
+}
+
 long nav_simulate(const nav_navfn *fn, const double *x0, const double *geometry, const double *goal,
                   const double *goal_q, const nav_sim_options *o, const nav_run_limits *run, nav_record *r,
                   double *res)
 {
-    sim_ctx c = {.fn = fn, .geometry = geometry, .goal = goal, .o = o, .run = run, .evals = 0};
-    c.plant = &NAV_PLANTS[o->plant];
-    c.dims = base_dynamics(&c) ? &UNICYCLE_BASE : unicycle(&c) ? &NAV_UNICYCLE : &NAV_PLANAR;
-    /* the base: unit mass, radius of gyration the body's length scale */
-    c.pp = (nav_plant_params){.camera = o->camera, .mount = {o->mount_theta, o->mount_x, o->mount_y},
-                              .geometry = geometry, .inertia = run->scale * run->scale};
-    c.limits = (nav_limits){.dims = c.dims, .goal_q = goal_q, .tol = run->tol, .t_max = run->t_max,
-                            .max_steps = (double)run->max_steps, .diverged_at = INFINITY,
-                            .second_order = has_velocity(&c), .scale = run->scale};
+    sim_ctx c;
+    setup(&c, fn, geometry, goal, goal_q, o, run);
     double x[NAV_MAX_X] = {0};
     memcpy(x, x0, 6 * sizeof *x0);        /* (q, qdot) of the planar body, (q, v, omega, 0) of the base */
     if (!has_velocity(&c)) for (int i = 3; i < 6; ++i) x[i] = 0;
     if (base_dynamics(&c)) x[5] = 0;
-    c.far_inertia = nav_far_inertia_at(&c.work, fn, goal_q, geometry, goal, run->scale);
-    double zstar[3], v, depth[3], vis, ystar[3], slope[3];
-    nav_call(&c.work, navservo_sense, goal_q, geometry, NULL, zstar, &v, depth, &vis);
-    nav_goal_blowup(&c.work, fn, geometry, zstar, ystar, slope);
-    nav_damping_weights(goal, slope, nav_goal_k(fn, goal), c.damping_weights);
     if (!inside(&c, x)) {
         finish(&c, res, NAV_END_LEFT_VIEW, 0, x, 0, 0, NAN, NAN, NAN);
         return 0;
     }
-    c.hybrid = o->plant == NAV_PLANT_UNICYCLE && o->unicycle_law == NAV_UNICYCLE_LAW_HYBRID && o->hold == 0;
-    c.level = NAV_ACROSS_LEVEL;
     if (o->hold > 0) run_sampled(&c, x, r, res);
     else run_continuous(&c, x, r, res);
     return r->count;
+}
+
+double nav_unicycle_landing(const nav_navfn *fn, const double *q, const double *geometry, const double *goal,
+                            const double *goal_q, const nav_sim_options *o, const nav_run_limits *run, int precise,
+                            long *evals)
+{
+    sim_ctx c;
+    setup(&c, fn, geometry, goal, goal_q, o, run);
+    double b = landing(&c, q, precise);
+    *evals += c.evals;
+    return b;
 }
