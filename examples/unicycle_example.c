@@ -6,6 +6,7 @@
  *   cmake -S . -B build && cmake --build build
  *   build/unicycle_example                           # 30 Hz, from q = (0.1, 0.3, 4.0) toward q* = (0, 0, 3)
  *   build/unicycle_example --camera fixed --mount 0.1 0.0 -0.2 --start 0.2 0.5 3.5 --frames 900
+ *   build/unicycle_example --law nf-down             # the projected gradient alone: it stops short
  *
  * The problem is navservo's default edge (Camera(), Edge(), EdgeController(camera, edge, (0, 0, 3)), k = 6, the
  * image metric; the gain and inertia by the rules, nav_servo_inertia and nav_servo_gain), the landmark's
@@ -16,10 +17,12 @@
  * (--camera fixed, --mount the body's frame in the base frame).  In Python: nv.ImageServo(ctrl, 30,
  * plant="unicycle", camera=..., mount=...) with navservo.unicycle.hold, bit for bit.
  *
- * Prints "frame t z1 z2 z3 v omega status", a line a frame (with --exact the numbers in C's hexadecimal %a),
- * then where the base ended and whether it converged (|q - q*| <= 1e-3).  The law is the navigation
- * function's gradient projected on the admissible directions: it keeps the edge in view, and stops where the
- * gradient is normal to them, about a body length short of the goal from most starts (docs/unicycle.md).
+ * Prints "frame t z1 z2 z3 v omega status mode", a line a frame (with --exact the numbers in C's hexadecimal
+ * %a; mode the hybrid's, down or across, that gave the command), then where the base ended and whether it
+ * converged (|q - q*| <= 1e-3).  The law (--law nf, the default) is the hybrid: down the navigation function's
+ * gradient projected on the admissible directions, and across its level sets onto the goal's stable manifold,
+ * keeping the edge in view.  --law nf-down is the projected gradient alone, which stops where the gradient is
+ * normal to the admissible directions, short of the goal from most starts (docs/unicycle.md).
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -29,7 +32,7 @@
 static void usage(const char *name)
 {
     fprintf(stderr, "usage: %s [--rate HZ] [--frames N] [--start THETA X Y] [--camera onboard|fixed]"
-                    " [--mount THETA X Y] [--exact]\n", name);
+                    " [--mount THETA X Y] [--law nf|nf-down] [--exact]\n", name);
     exit(2);
 }
 
@@ -88,6 +91,15 @@ int main(int argc, char **argv)
                 return 2;
             }
         }
+        else if (strcmp(argv[i], "--law") == 0) {
+            if (++i >= argc) usage(argv[0]);
+            if (strcmp(argv[i], "nf") == 0) p.law = NAV_LAW_NF;
+            else if (strcmp(argv[i], "nf-down") == 0) p.law = NAV_LAW_NF_DOWN;
+            else {
+                fprintf(stderr, "--law: must be nf or nf-down, got %s\n", argv[i]);
+                return 2;
+            }
+        }
         else if (strcmp(argv[i], "--exact") == 0) exact = 1;
         else usage(argv[0]);
     }
@@ -113,20 +125,22 @@ int main(int argc, char **argv)
         fprintf(stderr, "--start: the edge is not in view at (%g, %g, %g)\n", q[0], q[1], q[2]);
         return 2;
     }
-    printf("frame t z1 z2 z3 v omega status\n");
+    static const char *modes[] = {NAV_MODE_NAMES};
+    printf("frame t z1 z2 z3 v omega status mode\n");
     for (long k = 0; k < frames; ++k) {
         nav_call(&work, navservo_sense, q, geometry, NULL, z, &v, depth, &vis);
         if (!(vis > 0.5)) {
             printf("left the view at frame %ld\n", k);
             return 1;
         }
+        int mode = nav_servo_law_mode(&servo);    /* the mode this frame's command is computed in */
         int status = nav_servo_step(&servo, z, k * T, NULL, u);
         if (status < 0) {
             fprintf(stderr, "unicycle_example: %s\n", nav_servo_message(status));
             return 2;
         }
-        printf(exact ? "%ld %a %a %a %a %a %a %s\n" : "%ld %.6f %.6f %.6f %.6f %.6f %.6f %s\n", k, k * T, z[0], z[1],
-               z[2], u[0], u[1], status_name(status));
+        printf(exact ? "%ld %a %a %a %a %a %a %s %s\n" : "%ld %.6f %.6f %.6f %.6f %.6f %.6f %s %s\n", k, k * T, z[0],
+               z[1], z[2], u[0], u[1], status_name(status), modes[mode]);
         double held[6] = {p.mount[0], p.mount[1], p.mount[2], u[0], u[1], T}, next[3];
         nav_call(&work, arc, q, geometry, held, next, NULL, NULL, NULL);   /* the base: (v, omega) held a period */
         memcpy(q, next, sizeof q);
@@ -134,6 +148,6 @@ int main(int argc, char **argv)
     double e = sqrt((q[0] - p.goal[0]) * (q[0] - p.goal[0]) + (q[1] - p.goal[1]) * (q[1] - p.goal[1])
                     + (q[2] - p.goal[2]) * (q[2] - p.goal[2]));
     printf("after %ld frames (%g s): q = (%.9f, %.9f, %.9f), |q - q*| = %.3g: %s\n", frames, frames * T, q[0], q[1],
-           q[2], e, e <= 1e-3 ? "converged" : "not converged (the projected law stops short: docs/unicycle.md)");
+           q[2], e, e <= 1e-3 ? "converged" : "not converged");
     return 0;
 }

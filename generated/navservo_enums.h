@@ -93,7 +93,7 @@ typedef enum {
 /* Their names, by position: static const char *names[] = {NAV_METRIC_NAMES}; */
 #define NAV_METRIC_NAMES "identity", "image"
 
-/* LAW: nf, nf-paper, ibvs-current, ibvs-desired, ibvs-mean, pbvs, polar */
+/* LAW: nf, nf-paper, ibvs-current, ibvs-desired, ibvs-mean, pbvs, polar, nf-down */
 typedef enum {
     NAV_LAW_NF = 0,
     NAV_LAW_NF_PAPER = 1,
@@ -102,11 +102,12 @@ typedef enum {
     NAV_LAW_IBVS_MEAN = 4,
     NAV_LAW_PBVS = 5,
     NAV_LAW_POLAR = 6,
-    NAV_N_LAW = 7
+    NAV_LAW_NF_DOWN = 7,
+    NAV_N_LAW = 8
 } nav_law_kind;
 /* Their names, by position: static const char *names[] = {NAV_LAW_NAMES}; */
-#define NAV_LAW_NAMES "nf", "nf-paper", "ibvs-current", "ibvs-desired", "ibvs-mean", "pbvs", "polar"
-#define NAV_LAW_LIST(X) X(nf) X(nf_paper) X(ibvs_current) X(ibvs_desired) X(ibvs_mean) X(pbvs) X(polar)
+#define NAV_LAW_NAMES "nf", "nf-paper", "ibvs-current", "ibvs-desired", "ibvs-mean", "pbvs", "polar", "nf-down"
+#define NAV_LAW_LIST(X) X(nf) X(nf_paper) X(ibvs_current) X(ibvs_desired) X(ibvs_mean) X(pbvs) X(polar) X(nf_down)
 
 /* ESTIMATOR: frame, ekf */
 typedef enum {
@@ -270,11 +271,11 @@ typedef struct {
 #define NAV_SE3_MEMORY 10.0
 #define NAV_LAWS_FIRST_ORDER 63
 #define NAV_LAWS_SECOND_ORDER 63
-#define NAV_LAWS_UNICYCLE 69
+#define NAV_LAWS_UNICYCLE 197
 #define NAV_LAWS_UNICYCLE_SECOND_ORDER 0
 
 /* The lists above, as JSON (the extension's ENUMS). */
-#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"SERVO\":[\"ok\",\"predicted\",\"waiting\",\"singular\",\"uncertain\"],\"PLANT\":[\"first-order\",\"second-order\",\"unicycle\",\"unicycle-second-order\"],\"VIEW\":[\"onboard\",\"fixed\"],\"UNICYCLE_LAW\":[\"hybrid\",\"down\"],\"MODE\":[\"down\",\"across\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\",\"polar\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SE3_LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\",\"reversals\"]}"
+#define NAV_ENUMS_JSON "{\"END\":[\"converged\",\"time limit\",\"step limit\",\"left view\",\"stalled\",\"singular\",\"diverged\",\"stopped\",\"no progress\"],\"SERVO\":[\"ok\",\"predicted\",\"waiting\",\"singular\",\"uncertain\"],\"PLANT\":[\"first-order\",\"second-order\",\"unicycle\",\"unicycle-second-order\"],\"VIEW\":[\"onboard\",\"fixed\"],\"UNICYCLE_LAW\":[\"hybrid\",\"down\"],\"MODE\":[\"down\",\"across\"],\"FLOW\":[\"barrier\",\"exact\"],\"METRIC\":[\"identity\",\"image\"],\"LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\",\"polar\",\"nf-down\"],\"ESTIMATOR\":[\"frame\",\"ekf\"],\"SE3_LAW\":[\"nf\",\"nf-paper\",\"ibvs-current\",\"ibvs-desired\",\"ibvs-mean\",\"pbvs\"],\"SIM_RES\":[\"reason\",\"t\",\"error\",\"steps\",\"rejected\",\"evals\",\"phi\",\"one_minus_phi\",\"min_one_minus_phi\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\"],\"CMP_RES\":[\"reason\",\"t\",\"error\",\"path_length\",\"steps\",\"evals\",\"x0\",\"x1\",\"x2\",\"x3\",\"x4\",\"x5\",\"reversals\"]}"
 
 /* Work array sizes large enough for every generated function. */
 #define NAV_MAX_W 274

@@ -530,8 +530,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--plant", action="append", choices=registry.IMAGE_SERVO_PLANTS, default=None,
                    help="a plant to run, repeatable (default: first-order and second-order); unicycle: a "
                         "differential-drive base (its camera and mount those of CONFIG's [plant], by default on "
-                        "board at the axle), the laws that drive it (nf, "
-                        "ibvs-current, polar) and its perturbations \"mount 2 deg\" and \"speed gain +10%%\"")
+                        "board at the axle), the laws that drive it (nf: the hybrid, nf-down: its projected "
+                        "gradient alone, ibvs-current, polar) and its perturbations \"mount 2 deg\" and "
+                        "\"speed gain +10%%\"")
     c.add_argument("--settle", type=seconds(False), default=None, metavar="SECONDS",
                    help="a sampled run has converged once within tolerance this long (default: 1; 0: the first "
                         "frame within); --time-limit and --settle override [compare] of CONFIG.toml")

@@ -60,9 +60,11 @@ class ImageServo:
         "pbvs", ...), with the controller's gain where the law has none.
     plant : {"first-order", "second-order", "unicycle"}
         Velocity commands, torques (``step`` then needs the velocity ``qdot``), or a differential-drive
-        base's (v, omega) (laws "nf": the navigation function's gradient projected on the admissible
-        directions, as ``simulate(..., plant="unicycle")``, the "Unicycle" page says what it guarantees;
-        "ibvs-current" and "polar", the comparison's baselines).
+        base's (v, omega) (laws "nf": the hybrid, down the navigation function's gradient projected on the
+        admissible directions and across its level sets to the goal's stable manifold, ``law_mode`` says which;
+        "nf-down": the projected gradient alone, which stops short of the goal; the "Unicycle" page says what
+        each guarantees; "ibvs-current" and "polar", the comparison's baselines).  A polygon's edges run
+        "nf-down" for "nf": the hybrid's switching is one edge's.
     camera, mount
         The unicycle's camera ("onboard" or "fixed") and mount (theta, x, y), as ``simulate``'s.
     damping : float or None
@@ -137,9 +139,12 @@ class ImageServo:
             raise ValueError(f"controller: the image servo runs polygons of at most {POLYGON_MAX_EDGES} edges "
                              f"(NAV_POLYGON_MAX_EDGES of servo.h), got {len(palette)}")
         servos, per_edge = [], []
+        # a polygon's edges run the unicycle's projected gradient: the hybrid's switching is one edge's
+        edge_law = "nf-down" if plant == "unicycle" and law == "nf" and isinstance(controller, HybridController) \
+            else spec.name
         for edge_controller in palette:
             c = edge_controller.compiled
-            options = dict(law=spec.name, estimator=estimator, plant=plant, metric=c.metric, inertia=float(c.inertia),
+            options = dict(law=edge_law, estimator=estimator, plant=plant, metric=c.metric, inertia=float(c.inertia),
                            gain=float(edge_controller.sampled_gain(rate, plant) if spec.gain is None else spec.gain),
                            damping=float(damping), umax=float(umax), hold=float(self.period), delay=int(delay),
                            noise=float(noise), substeps=int(substeps), metric_scale=float(c.scale),
@@ -259,6 +264,13 @@ class ImageServo:
     def frames(self) -> int:
         """Frames stepped since the last reset."""
         return int(self._servo.frames)
+
+    @property
+    def law_mode(self) -> str:
+        """The unicycle's nf mode for the next frame, of ``registry.UNICYCLE_MODES``: "down" the projected gradient,
+        or "across" a level set of phi toward the goal's stable manifold; "down" for every other law and plant
+        (C: nav_servo_law_mode)."""
+        return registry.UNICYCLE_MODES[int(self._servo.law_mode)]
 
     def __repr__(self) -> str:
         return (f"ImageServo(law={self.law!r}, rate={self.rate:g}, delay={self.delay}, noise={self.noise:g}, "

@@ -33,7 +33,8 @@ class Options:
       Koditschek's, with the goal's stable manifold found by the down flow itself): across a level set of phi
       until the pose is on the manifold, then down the projected gradient to the goal, phi never rising; or
       "down", the projected gradient alone, which stops wherever grad phi is normal to the admissible plane.
-      Sampled control (rate) and the polygon's supervisor run "down" only (say so: the hybrid is refused there).
+      The simulator's sampled control (rate) and the polygon's supervisor run "down" only (say so: the hybrid is
+      refused there); held at a camera's rate the hybrid is the image servo's (``ImageServo``, law "nf").
     damping [1]: K_d > 0 of the second-order law tau = -grad phi - K_d qdot (the base's: -K_d (v, L^2 omega)).
     flow ["barrier"]: the vector field divided by 1 - phi, or "exact" (u = -grad phi, eq. 17);
       same orbits, different clocks.  Under sampled control the held second-order law is the exact one.
@@ -84,8 +85,9 @@ class Options:
             raise ValueError(f"unicycle_law: applies to the kinematic unicycle only (plant='unicycle'), not to "
                              f"plant={self.plant!r}")
         if self.unicycle_law == "hybrid" and self.plant == "unicycle" and self.rate is not None:
-            raise ValueError("unicycle_law: the hybrid runs under continuous control only (rate=None); "
-                             "unicycle_law='down' holds the projected gradient's commands")
+            raise ValueError("unicycle_law: the simulator's hybrid runs under continuous control (rate=None); held at "
+                             "a camera's rate it is the image servo's (nv.ImageServo(controller, rate, "
+                             "plant='unicycle')); unicycle_law='down' holds the projected gradient's commands here")
         if self.plant == "unicycle-second-order" and self.rate is not None:
             raise ValueError("rate: sampled control of the second-order base is not built (continuous only); "
                              "plant='unicycle' holds commands")

@@ -87,7 +87,8 @@ LAWS = (
         "S = diag(1, 1/l^2, 1/l^2), so that nearly z' = -grad_z phi / (1 - phi); second order the damped "
         "mechanical system of kinetic energy q'^T G q'/2 on the barrier potential -log(1 - phi); the unicycle's "
         "(v, omega) = -(B^T G B)^-1 B^T grad phi / (1 - phi), the metric gradient projected on its admissible "
-        "directions (q' = B(q) (v, omega))", plants=("first-order", "second-order", "unicycle")),
+        "directions (q' = B(q) (v, omega)), run as the hybrid (down that, and across the level sets of phi to the "
+        "goal's stable manifold)", plants=("first-order", "second-order", "unicycle")),
     Law("nf-paper", 1.0, 1.0, "the paper's navigation function (M = I, k = 4), u = -grad phi / (1 - phi) at "
         "the estimated pose (tau = the same - K_d qdot second order)", k=4.0),
     Law("ibvs-current", 1.0, 2.0, "IBVS, u = -L^-1 (z - z*), L at the estimated pose; the unicycle's (v, omega) = "
@@ -99,6 +100,9 @@ LAWS = (
         "1995; Corke's \"driving to a pose\"): v = k_rho rho, omega = k_alpha alpha + k_beta beta (reversing where "
         "the goal is behind) on the base's posture from c^-1 of the image, gains POLAR_GAINS",
         plants=("unicycle",)),
+    Law("nf-down", None, 0.0, "the unicycle's projected gradient alone, nf's mode down (the simulator's "
+        "unicycle_law \"down\"): it keeps phi from rising but stops wherever grad phi is normal to the admissible "
+        "directions (Lopes & Koditschek 2003)", plants=("unicycle",)),
 )
 #: The polar law's (k_rho, k_alpha, k_beta), per second: Corke's, with k_rho > 0, k_beta < 0, k_alpha > k_rho.
 POLAR_GAINS = (3.0, 8.0, -1.5)

@@ -641,19 +641,20 @@ def test_a_camera_loop_of_the_second_order_base_is_refused_not_run(ctrl_image):
 
 
 def test_the_unicycle_comparison_runs_the_laws_that_drive_it():
-    """compare(plants=["unicycle"]) runs nf, ibvs-current and polar (single frame and filtered) under the
-    unicycle's perturbations too; the projected nf never leaves the view without noise, and polar counts its
+    """compare(plants=["unicycle"]) runs nf, nf-down, ibvs-current and polar (single frame and filtered) under the
+    unicycle's perturbations too; nf and nf-down never leave the view without noise, and polar counts its
     reversals; the default comparison of the fully actuated plants has neither polar nor those perturbations."""
     ctrl = C.default_controller()
     perts = ["none", "30 Hz", "mount 2 deg", "speed gain +10%"]
     result = C.compare(ctrl, 12, plants=["unicycle"], perturbations=perts, time_limit=40.0, progress=False)
-    laws = ["nf", "ibvs-current", "polar", "nf-ekf", "ibvs-current-ekf", "polar-ekf"]
+    laws = ["nf", "ibvs-current", "polar", "nf-down", "nf-ekf", "ibvs-current-ekf", "polar-ekf", "nf-down-ekf"]
     assert set(result.outcomes) == {(law, "unicycle", p) for law in laws for p in perts}
     rows = {(r["controller"], r["perturbation"]): r for r in result.table()}
-    assert all(rows[("nf", p)]["left_view_rate"] == 0 for p in perts)
+    assert all(rows[(law, p)]["left_view_rate"] == 0 for law in ("nf", "nf-down") for p in perts)
     assert rows[("polar", "none")]["left_view_rate"] > 0.3       # it turns the camera away from the landmark
     planar = C.compare(ctrl, 2, perturbations=["none"], time_limit=5.0, progress=False)
-    assert {law for law, _, _ in planar.outcomes} == {law for law in C.VARIANTS if not law.startswith("polar")}
+    assert {law for law, _, _ in planar.outcomes} == {law for law in C.VARIANTS
+                                                      if not law.startswith(("polar", "nf-down"))}
     with pytest.raises(ValueError, match="laws: 'polar' drives none of the plants first-order"):
         C.compare(ctrl, 2, laws=["polar"], plants=["first-order"])
     with pytest.raises(ValueError, match="perturbation: 'mount 2 deg' perturbs a unicycle, not the first-order"):
@@ -716,7 +717,7 @@ def test_the_report_lists_the_laws_that_ran():
     """The report's table of laws has the laws of its rows only: the unicycle's three, or the fully actuated
     plants' six (it once listed polar for a planar comparison, and the planar laws for the unicycle's)."""
     ctrl = C.default_controller()
-    for plants, laws in ((["unicycle"], ["nf", "ibvs-current", "polar"]),
+    for plants, laws in ((["unicycle"], ["nf", "ibvs-current", "polar", "nf-down"]),
                          (["first-order"], ["nf", "nf-paper", "ibvs-current", "ibvs-desired", "ibvs-mean", "pbvs"])):
         result = C.compare(ctrl, 1, plants=plants, perturbations=["none"], time_limit=0.5, progress=False)
         md = C.report(ctrl, result)

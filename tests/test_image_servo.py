@@ -656,35 +656,42 @@ def test_the_compiled_servo_refuses_what_it_does_not_serve_on_the_unicycle(ctrl_
 
 @pytest.mark.parametrize("args, view, mount, start", [
     ((), "onboard", (0.0, 0.0, 0.0), (0.1, 0.3, 4.0)),
+    (("--law", "nf-down"), "onboard", (0.0, 0.0, 0.0), (0.1, 0.3, 4.0)),
     (("--camera", "fixed", "--mount", "0.1", "0.0", "-0.2", "--start", "0.2", "0.5", "3.5"), "fixed", (0.1, 0.0, -0.2),
      (0.2, 0.5, 3.5)),
     (("--mount", "-0.05", "0.02", "-0.1", "--start", "-0.3", "-0.6", "2.5", "--rate", "10"), "onboard",
      (-0.05, 0.02, -0.1), (-0.3, -0.6, 2.5))])
 def test_the_c_unicycle_example_agrees_with_python_bit_for_bit(unicycle_example, args, view, mount, start):
     """examples/unicycle_example.c and Python's ImageServo(ctrl, rate, plant="unicycle") driving the same
-    simulated base (navservo.unicycle.hold, the exact arc of each held (v, omega)) send the same commands and
-    statuses, bit for bit; phi never rises from frame to frame, the edge stays in view, and the example says the
-    base did not converge (the projected law stops short of the goal)."""
-    run = subprocess.run([str(unicycle_example), "--exact", "--frames", "300", *args], capture_output=True, text=True,
+    simulated base (navservo.unicycle.hold, the exact arc of each held (v, omega)) send the same commands,
+    statuses and modes, bit for bit; the edge stays in view, phi never rises over a frame held down, nor above the
+    level across set out from (at most 0.7); the hybrid (nf) goes across and reaches the goal, the projected
+    gradient alone (nf-down) stops short of it, as the example's summary says."""
+    run = subprocess.run([str(unicycle_example), "--exact", "--frames", "600", *args], capture_output=True, text=True,
                          timeout=60)
     assert run.returncode == 0, run.stdout[-500:] + run.stderr
     header, *frames, summary = run.stdout.strip().splitlines()
-    assert header == "frame t z1 z2 z3 v omega status" and len(frames) == 300
+    assert header == "frame t z1 z2 z3 v omega status mode" and len(frames) == 600
     rate = float(args[args.index("--rate") + 1]) if "--rate" in args else 30.0
+    law = args[args.index("--law") + 1] if "--law" in args else "nf"
     ctrl = nv.EdgeController(nv.Camera(), nv.Edge(), goal=(0.0, 0.0, 3.0))
-    servo = nv.ImageServo(ctrl, rate, plant="unicycle", camera=view, mount=mount)
-    q, T = np.array(start), 1.0 / rate
-    phi = [ctrl.phi(q)]
+    servo = nv.ImageServo(ctrl, rate, plant="unicycle", camera=view, mount=mount, law=law)
+    q, T, level, modes = np.array(start), 1.0 / rate, None, set()
     for line in frames:
-        k, _, *numbers, status = line.split()
+        k, _, *numbers, status, mode = line.split()
         z = nv.sense(ctrl.camera, ctrl.edge, q)
         assert z.tolist() == [float.fromhex(v) for v in numbers[:3]], f"frame {k}"
+        assert servo.law_mode == mode, f"frame {k}"
         u = servo.step(z, int(k) * T)
         assert u.tolist() == [float.fromhex(v) for v in numbers[3:]] and servo.status == status, f"frame {k}"
+        phi = ctrl.phi(q)
+        level = None if mode == "down" else min(phi, 0.7) if level is None else level
         q = nv.unicycle.hold(q, u, T, camera=view, mount=mount)
-        phi.append(ctrl.phi(q))
-    assert np.all(np.diff(phi) <= 1e-15) and phi[-1] < phi[0]
-    assert summary.endswith("not converged (the projected law stops short: docs/unicycle.md)")
+        assert ctrl.visible(q) and ctrl.phi(q) <= (phi if level is None else max(phi, level)) + 1e-15, f"frame {k}"
+        modes.add(mode)
+    error = np.linalg.norm(q - ctrl.goal)
+    assert summary.endswith("not converged" if error > 1e-3 else ": converged")
+    assert (modes, error <= 1e-3) == (({"down", "across"}, True) if law == "nf" else ({"down"}, False))
     assert np.allclose([float(v) for v in summary.split("q = (")[1].split(")")[0].split(", ")], q, atol=1e-9)
 
 

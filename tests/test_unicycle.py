@@ -332,7 +332,7 @@ def test_where_the_hybrid_is_not_built_it_is_refused_naming_the_key(ctrl_image):
     for plant in ("first-order", "unicycle-second-order"):
         with pytest.raises(ValueError, match=f"unicycle_law: applies to the kinematic unicycle only .*'{plant}'"):
             nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant=plant, unicycle_law="down")
-    with pytest.raises(ValueError, match="unicycle_law: the hybrid runs under continuous control only"):
+    with pytest.raises(ValueError, match="unicycle_law: the simulator's hybrid runs under continuous control"):
         nv.simulate(ctrl_image, (0.1, 0.3, 4.0), plant="unicycle", rate=30)
     from navservo.demo import demo_problem
 
@@ -367,3 +367,60 @@ def test_the_hybrid_sets_out_again_where_the_flow_from_its_crossing_rests_short_
     again = nv.simulate(ctrl_image, tr.q[switched[2]], plant="unicycle", camera="fixed", unicycle_law="down",
                         t_max=60.0, tol=1e-3)
     assert not again.converged and again.final_error > 1e-2
+
+
+def _held(ctrl, q0, law, rate=30.0, frames=900, camera="onboard", mount=(0.0, 0.0, 0.0)):
+    """The image servo driving the base from q0 at rate, the base running the exact arc of each held command: the
+    poses at the frames (and after the last) and the mode each command was computed in."""
+    servo = nv.ImageServo(ctrl, rate, plant="unicycle", law=law, camera=camera, mount=mount)
+    q, T = np.array(q0, dtype=float), 1 / rate
+    poses, modes = [q], []
+    for k in range(frames):
+        modes.append(servo.law_mode)
+        u = servo.step(nv.sense(ctrl.camera, ctrl.edge, q), k * T)
+        q = unicycle.hold(q, u, T, camera=camera, mount=mount)
+        poses.append(q)
+    return np.array(poses), modes
+
+
+@pytest.mark.parametrize("view", ["onboard", "fixed"])
+def test_the_image_servo_s_hybrid_reaches_the_goal_where_the_projected_gradient_stops(ctrl_image, view):
+    """Held at 30 Hz, nf is the hybrid: it goes across and reaches the goal within 1e-3 where nf-down stops short.
+    The edge is in view at every frame; a command held down never raises phi, one held across never takes it above
+    the level across set out from (at most 0.7)."""
+    for q0 in SHORT_STARTS:
+        down, down_modes = _held(ctrl_image, q0, "nf-down", camera=view)
+        assert set(down_modes) == {"down"} and np.linalg.norm(down[-1] - ctrl_image.goal) > 0.05
+        poses, modes = _held(ctrl_image, q0, "nf", camera=view, frames=600)
+        assert np.linalg.norm(poses[-1] - ctrl_image.goal) <= 1e-3, q0
+        assert modes[0] == "down" and "across" in modes and modes[-1] == "down"
+        level = None
+        for q, after, mode in zip(poses[:-1], poses[1:], modes, strict=True):
+            assert ctrl_image.visible(after)
+            phi = ctrl_image.phi(q)
+            level = None if mode == "down" else min(phi, 0.7) if level is None else level
+            assert ctrl_image.phi(after) <= (phi if level is None else max(phi, level)) + 1e-15, (q0, q)
+
+
+def test_the_comparison_s_nf_is_the_hybrid_and_nf_down_the_projected_gradient(ctrl_image):
+    """navservo compare --plant unicycle: nf (the hybrid, continuous and held at 30 Hz) reaches the goal from the
+    starts where nf-down, the projected gradient alone, stops short; neither leaves the view."""
+    from navservo import compare
+
+    res = compare.compare(ctrl_image, 12, laws=["nf", "nf-down"], plants=["unicycle"],
+                          perturbations=["none", "30 Hz"], progress=False)
+    rows = {(r["controller"], r["perturbation"]): r for r in res.table()}
+    for pert in ("none", "30 Hz"):
+        assert rows["nf", pert]["success_rate"] >= 11 / 12 and rows["nf-down", pert]["success_rate"] == 0
+        assert rows["nf", pert]["left_view_rate"] == rows["nf-down", pert]["left_view_rate"] == 0
+
+
+def test_a_polygon_s_image_servo_runs_each_edge_s_projected_gradient_on_the_unicycle():
+    """The hybrid's switching is one edge's: a polygon's edges run nf-down for nf (its law_mode stays down)."""
+    from navservo.demo import demo_problem
+
+    hybrid, _ = demo_problem()
+    servo = nv.ImageServo(hybrid, 30.0, plant="unicycle")
+    assert servo.options["law"] == "nf-down" and servo.law_mode == "down"
+    single = nv.ImageServo(hybrid.palette[0], 30.0, plant="unicycle")
+    assert single.options["law"] == "nf"

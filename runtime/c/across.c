@@ -4,12 +4,13 @@
 #include <string.h>
 #include "nav.h"
 
-void nav_across_init(nav_across *a, long max_steps)
+void nav_across_init(nav_across *a, long max_steps, double max_turn)
 {
     memset(a, 0, sizeof *a);
     a->mode = NAV_MODE_DOWN;
     a->level = NAV_ACROSS_LEVEL;
     a->max_steps = max_steps;
+    a->max_turn = max_turn;
 }
 
 int nav_across_armed(const nav_across *a) { return a->tries < NAV_ACROSS_TRIES; }
@@ -31,7 +32,10 @@ static int set_out(nav_across *a, const nav_across_ops *ops, const double *x)
     a->sign = a->tries % 2 ? 1 : -1;
     a->mode = NAV_MODE_ACROSS;
     a->entry_share = share;
+    a->entry_phi = phi;
     a->steps = 0;
+    a->turn = 0;
+    a->theta = x[0];
     return 1;
 }
 
@@ -46,8 +50,11 @@ static int crossing(nav_across *a, const nav_across_ops *ops, double *h, double 
     if (b * a->side > 0) {
         ops->seen(ops->ctx, &share, &phi);
         a->least = fmin(a->least, fabs(b));
+        a->turn += fabs(remainder(xn[0] - a->theta, 2 * M_PI));
+        a->theta = xn[0];
         /* nearing a rest point of the down flow, or going round without reaching the manifold */
-        int toward_rest = share < NAV_ACROSS_TURN * a->entry_share || ++a->steps > a->max_steps;
+        int toward_rest = share < NAV_ACROSS_TURN * a->entry_share || ++a->steps > a->max_steps
+                          || a->turn > a->max_turn;
         if (!toward_rest && !(fabs(b) > 2 * a->least)) return 0;
         if (a->turned) {                /* it turned back once already: down, to try again from half this level */
             if (!toward_rest) return 0;
@@ -58,7 +65,9 @@ static int crossing(nav_across *a, const nav_across_ops *ops, double *h, double 
         a->sign = -a->sign;
         a->turned = 1;
         a->entry_share = share;
+        a->entry_phi = phi;
         a->steps = 0;
+        a->turn = 0;
         return 1;
     }
     double lo = 0, hi = *h, xm[NAV_MAX_X], cut[NAV_MAX_X];

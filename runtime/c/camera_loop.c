@@ -131,6 +131,44 @@ static const double *applied(const nav_loop_ctx *c, const double *dx)
     return unicycle(c) ? c->u : second_order(c) ? dx + c->p->dims->nq : dx;
 }
 
+/* The unicycle's nf: the hybrid (across.c) switches after each accepted step from x (k[0] its field there, phi
+ * and 1 - phi of the law's estimate there) of the true plant; its landings start from the estimated pose. */
+typedef struct {
+    nav_loop_ctx *c;
+    int n;
+    const double *x;
+    double (*k)[NAV_MAX_X];
+    double phi, omp;
+} step_cut;
+
+static int hybrid(const nav_loop_ctx *c) { return unicycle(c) && SERVO(law) == NAV_LAW_NF; }
+
+static double landing(void *ctx, const double *x, int precise)
+{
+    nav_loop_ctx *c = ((step_cut *)ctx)->c;
+    double z[3], qh[3];
+    if (!camera_sees(c, x, z) || nav_estimate_frame(&c->servo, z, qh) != NAV_LAW_OK) return NAN;
+    return nav_servo_landing(&c->servo, qh, precise);
+}
+
+static void seen(void *ctx, double *share, double *phi)
+{
+    const nav_servo *s = &((step_cut *)ctx)->c->servo;
+    *share = s->seen_share;
+    *phi = s->seen_phi;
+}
+
+/* The step cut to length h: acceptable if every stage is in V and the estimate's phi did not rise. */
+static int cut_step(void *ctx, double h, double *xm)
+{
+    step_cut *a = ctx;
+    nav_loop_ctx *c = a->c;
+    double err;
+    if (nav_dopri5_step(rhs, c, c->p->dims, a->n, a->x, a->k, h, RUN(atol), RUN(rtol), RUN(scale), xm, &err, NULL))
+        return 0;
+    return a->phi < 0.5 ? c->servo.seen_phi <= a->phi : c->servo.seen_omp >= a->omp;
+}
+
 static void run_continuous(nav_loop_ctx *c, double *x, nav_record *r, double *res)
 {
     const nav_dims *d = c->p->dims;
@@ -139,6 +177,7 @@ static void run_continuous(nav_loop_ctx *c, double *x, nav_record *r, double *re
     long steps = 0;
     memset(k, 0, sizeof k);
     int s = rhs(c, x, k[0]);
+    double phi = c->servo.seen_phi, omp = c->servo.seen_omp;   /* the unicycle's: at the last state its law saw */
     count_reversal(c, c->u);
     keep(r, 0, x, applied(c, k[0]), 1);
     for (;;) {
@@ -150,11 +189,16 @@ static void run_continuous(nav_loop_ctx *c, double *x, nav_record *r, double *re
         int failed = nav_dopri5_step(rhs, c, d, n, x, k, h, RUN(atol), RUN(rtol), RUN(scale), xn, &err, NULL);
         if (failed) { blocked = failed; h *= 0.25; continue; }    /* a stage left V or met a singular L */
         if (!(err <= 1)) { h *= nav_shrink(err, 5); continue; }
+        step_cut cut = {.c = c, .n = n, .x = x, .k = k, .phi = phi, .omp = omp};
+        nav_across_ops ops = {.landing = landing, .seen = seen, .cut = cut_step, .ctx = &cut};
+        int changed = hybrid(c) && nav_across_after(&c->servo.across, &ops, &h, xn);
         t += h;
         path += step_length(c, x, xn);
         for (int i = 0; i < n; ++i) x[i] = xn[i];
         memcpy(k[0], k[6], sizeof k[0]);
+        if (changed) s = rhs(c, x, k[0]);
         count_reversal(c, c->u);          /* the last stage is at xn (first same as last) */
+        phi = c->servo.seen_phi, omp = c->servo.seen_omp;
         if (nav_servo_watch(&c->servo, t)) s = rhs(c, x, k[0]);     /* the law saw xn last: its damping doubled */
         ++steps;
         keep(r, t, x, applied(c, k[0]), 0);

@@ -1253,10 +1253,19 @@ static PyObject *polygon_halvings(PyObject *self, void *closure)
     return edge_sum(self, nav_servo_halvings);
 }
 
+static PyObject *polygon_law_mode(PyObject *self, void *closure)
+{
+    (void)closure;
+    const nav_polygon_servo *s = &((PolygonServo *)self)->servo;
+    return PyLong_FromLong(nav_servo_law_mode(&s->edge[nav_polygon_servo_mode(s)]));
+}
+
 static PyGetSetDef polygon_getset[] = {
     {"mode", polygon_mode, NULL, "the edge acting", NULL},
     {"frames", polygon_frames, NULL, "frames stepped since the last reset", NULL},
     {"boosts", polygon_boosts, NULL, "how often the watch stiffened an edge's law since the reset", NULL},
+    {"law_mode", polygon_law_mode, NULL, "the acting edge's unicycle nf mode for the next frame (UNICYCLE_MODES)",
+     NULL},
     {"halvings", polygon_halvings, NULL, "how many halvings of an edge's sampled first-order command stand", NULL},
     {NULL, NULL, NULL, NULL, NULL}
 };

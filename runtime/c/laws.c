@@ -116,7 +116,13 @@ static int law_pbvs(nav_servo *s, const double *zm, const double *qh, const doub
     return NAV_LAW_OK;
 }
 
-/* the polar law drives the unicycle only (nav_unicycle_command) */
+/* the polar law and nf-down drive the unicycle only (nav_unicycle_command) */
+static int law_nf_down(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *e, double *b)
+{
+    (void)s, (void)zm, (void)qh, (void)qdot, (void)e, (void)b;
+    return NAV_LAW_UNUSABLE;
+}
+
 static int law_polar(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *e, double *b)
 {
     (void)s, (void)zm, (void)qh, (void)qdot, (void)e, (void)b;
@@ -125,19 +131,33 @@ static int law_polar(nav_servo *s, const double *zm, const double *qh, const dou
 
 /* ---- the unicycle's laws: the command (v, omega, 0) itself ---- */
 
-/* nf: u = -gain (B^T G B)^-1 B^T grad phi / (1 - phi) (nav_unicycle_descent, the simulator's) */
+/* nf: the hybrid, in the mode s->across holds (across.c).  Mode down: u = -gain (B^T G B)^-1 B^T grad phi /
+ * (1 - phi) (nav_unicycle_descent, the simulator's); across: u = r (sign w - s->across_descent d'), w and d' the
+ * level set's and that direction's at unit speed (nav_level_direction), r = gain |B d| / (1 - phi), as the
+ * simulator's (whose share of d' is NAV_ACROSS_DESCENT).  nf-down: mode down always.  Either way phi' <= 0 at qh. */
 static int unicycle_nf(nav_servo *s, const double *qh, double *u)
 {
     nav_plant_params pp = nav_servo_plant_params(s);
     nav_unicycle_metric m = {.image = s->opt.metric == NAV_METRIC_IMAGE, .inertia = s->opt.inertia,
                              .far_inertia = s->far_inertia, .scale = s->opt.metric_scale};
-    double phi, omp, d[2];
+    double phi, omp, d[2], w[6];
+    int hybrid = s->opt.law == NAV_LAW_NF;
     s->evals++;
     s->certified = 1;
-    int st = nav_unicycle_descent(&s->work, s->fn, qh, s->model, s->goal, &m, &pp, &phi, &omp, d, NULL);
+    int st = nav_unicycle_descent(&s->work, s->fn, qh, s->model, s->goal, &m, &pp, &phi, &omp, d, w);
+    s->seen_share = st > 0 ? w[5] : 1;
+    s->seen_phi = phi;
+    s->seen_omp = omp;
     if (st <= 0) return st == 0 ? NAV_LAW_UNUSABLE : NAV_LAW_SINGULAR;
-    u[0] = -s->opt.gain * d[0] / omp;
-    u[1] = -s->opt.gain * d[1] / omp;
+    double g = s->opt.gain / omp;
+    if (hybrid && s->across.mode == NAV_MODE_ACROSS) {
+        double r = g * w[4];
+        u[0] = r * (s->across.sign * w[0] - s->across_descent * w[2]);
+        u[1] = r * (s->across.sign * w[1] - s->across_descent * w[3]);
+    } else {
+        u[0] = -g * d[0];
+        u[1] = -g * d[1];
+    }
     return NAV_LAW_OK;
 }
 
@@ -195,7 +215,8 @@ int nav_unicycle_command(nav_servo *s, const double *zm, const double *qh, doubl
 {
     u[2] = 0;
     switch (s->opt.law) {
-    case NAV_LAW_NF: return unicycle_nf(s, qh, u);
+    case NAV_LAW_NF:
+    case NAV_LAW_NF_DOWN: return unicycle_nf(s, qh, u);
     case NAV_LAW_IBVS_CURRENT: return unicycle_ibvs(s, zm, qh, u);
     case NAV_LAW_POLAR: return unicycle_polar(s, qh, u);
     default: return NAV_LAW_UNUSABLE;

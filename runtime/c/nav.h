@@ -298,13 +298,27 @@ struct nav_plant_params_s;
 #define NAV_ACROSS_SIDE_RTOL 1e-6
 #define NAV_ACROSS_SIDE_REST 1e-4
 #define NAV_ACROSS_HALVINGS 40
+/* The image servo's hybrid (servo.c): its landings run the model's down flow at the simulator's default
+ * integration to NAV_ACROSS_LANDING_TOL (body lengths), at most NAV_ACROSS_LANDING_STEPS steps; across gives up
+ * after NAV_ACROSS_TIME seconds of held commands (the simulator's NAV_ACROSS_STEPS last about as long). */
+#define NAV_ACROSS_LANDING_TOL 1e-6
+#define NAV_ACROSS_LANDING_STEPS 100000
+#define NAV_ACROSS_TIME 60.0
+/* Held across, the base turns back (or gives up) once it has turned this far without crossing: it goes round a
+ * focus of the level set's motion. */
+#define NAV_ACROSS_HELD_TURN (2 * M_PI)
+/* A landing of held commands (the servo's, sampled) ends, precise, where the share is below this: such a flow
+ * nears a rest short of the goal only exponentially, never quite still. */
+#define NAV_ACROSS_HELD_REST 1e-7
 /* The hybrid's state (across.c): its mode (NAV_MODE_DOWN, NAV_MODE_ACROSS) and how it got there. */
 typedef struct {
     int mode;
     double sign;                          /* across: which way along the level set, +1 or -1 */
     double side, least;                   /* across: the side of the stable manifold it set out from; least |landing| */
-    double entry_share;                   /* across: the share where it set out (or turned back) */
+    double entry_share, entry_phi;        /* across: the share and phi where it set out (or turned back) */
     long steps, max_steps;                /* across: accepted steps (or held commands) since then; the most it takes */
+    double turn, max_turn, theta;         /* across: how far q's angle turned since then (the base's turn), the most
+                                           * it takes (INFINITY: no limit), and that angle at the last step */
     int turned;                           /* across: it has turned back (once at most) */
     int crossed;                          /* it has crossed onto the stable manifold: down to the goal */
     int tries;                            /* its tries across so far */
@@ -321,8 +335,9 @@ typedef struct {
     int (*cut)(void *ctx, double h, double *x);
     void *ctx;
 } nav_across_ops;
-/* Mode down, at the first level, no try yet; across gives up after max_steps accepted steps. */
-void nav_across_init(nav_across *a, long max_steps);
+/* Mode down, at the first level, no try yet; across turns back, or gives up, after max_steps accepted steps or
+ * once the base has turned max_turn radians (going round a focus of the level set's motion). */
+void nav_across_init(nav_across *a, long max_steps, double max_turn);
 /* Whether the hybrid may still set out across (it has tries left). */
 int nav_across_armed(const nav_across *a);
 /* After an accepted step of length *h that ended at xn (the law saw xn last): the mode's switches.  A crossing

@@ -110,6 +110,21 @@ void nav_servo_idle(nav_servo *s, int boosts)
     s->mark_t = NAN;
 }
 
+/* The unicycle's nf, sampled, across. */
+static int across(const nav_servo *s)
+{
+    return unicycle(s) && OPT(law) == NAV_LAW_NF && OPT(hold) > 0 && s->across.mode == NAV_MODE_ACROSS;
+}
+
+/* The level its held commands are certified not to take phi above, or 0: not to raise phi.  Its continuous law
+ * lowers phi along the level set, but a held arc leaves the curved level set, and a command certified not to
+ * raise phi at all mostly goes down: told of no noise, the level it set out from (or turned back at), at most
+ * NAV_ACROSS_LEVEL.  Under noise, 0: an estimate's error riding that level lost the view (docs/unicycle.md). */
+static double allowed_level(const nav_servo *s)
+{
+    return across(s) && OPT(noise) == 0 ? fmin(s->across.entry_phi, NAV_ACROSS_LEVEL) : 0;
+}
+
 /* The certificate of a navigation-function law at the model state x = (q, qdot): U = -log(1 - phi)
  * (first order: phi's order), or the second-order energy gain U + kinetic energy; 0 outside the
  * model's V. */
@@ -120,6 +135,8 @@ static int certificate(void *ctx, const double *x, double *value)
     s->evals++;
     if (!nav_image_at(&s->work, s->fn, x, s->model, s->goal, &img)) return 0;
     double U = nav_log_barrier(img.phi, img.omp), kin = 0;
+    double level = allowed_level(s);
+    if (level > 0) U = fmax(U, nav_log_barrier(level, 1 - level));
     if (second_order(s)) {
         if (OPT(metric) == NAV_METRIC_IMAGE)
             kin = nav_image_kinetic(img.L, nav_image_inertia(OPT(inertia), s->far_inertia, img.phi), OPT(metric_scale),
@@ -201,17 +218,84 @@ static void bound_step(nav_servo *s, const double *qh, double *u)
         for (int i = 0; i < 3; ++i) u[i] *= 0.5;
 }
 
+/* The unicycle's nf on a held command u from qh (nav_across_ops' ctx): the phi (and 1 - phi) its cuts may reach. */
+typedef struct {
+    nav_servo *s;
+    const double *qh, *u;
+    double phi, omp;
+} held_arc;
+
+static void seen(void *ctx, double *share, double *phi)
+{
+    const nav_servo *s = ((held_arc *)ctx)->s;
+    *share = s->seen_share;
+    *phi = s->seen_phi;
+}
+
+static double rollout(nav_servo *s, const double *q, int precise);
+
+/* Held commands (sampled): the servo's own mode down, rolled out on the model (rollout).  Continuous (the camera
+ * loop's): the model's down flow (nav_unicycle_landing) at the simulator's default integration. */
+double nav_servo_landing(nav_servo *s, const double *q, int precise)
+{
+    if (OPT(hold) > 0) return rollout(s, q, precise);
+    nav_sim_options o = {.plant = NAV_PLANT_UNICYCLE, .camera = OPT(camera), .mount_theta = OPT(mount_theta),
+                         .mount_x = OPT(mount_x), .mount_y = OPT(mount_y), .unicycle_law = NAV_UNICYCLE_LAW_DOWN,
+                         .flow = NAV_FLOW_BARRIER, .metric = OPT(metric), .inertia = OPT(inertia), .gain = OPT(gain),
+                         .vmax = OPT(umax), .substeps = 1};
+    nav_run_limits run = {.tol = NAV_ACROSS_LANDING_TOL, .t_max = INFINITY, .max_steps = NAV_ACROSS_LANDING_STEPS,
+                          .rtol = 1e-8, .atol = 1e-11, .h0 = 1e-3, .scale = OPT(metric_scale)};
+    return nav_unicycle_landing(s->fn, q, s->model, s->goal, s->qstar, &o, &run, precise, &s->evals);
+}
+
+static double landing(void *ctx, const double *q, int precise) { return nav_servo_landing(((held_arc *)ctx)->s, q, precise); }
+
+/* The held command cut to a fraction h (the same arc, run h as far): in the model's V at each substep, phi not
+ * risen at its end. */
+static int cut(void *ctx, double h, double *x)
+{
+    held_arc *a = ctx;
+    nav_servo *s = a->s;
+    double v[3] = {h * a->u[0], h * a->u[1], 0}, y[3], scratch[3];
+    int substeps = nav_substeps(OPT(substeps));
+    for (int k = 1; k <= substeps; ++k) {
+        arc(s, a->qh, v, OPT(hold) * k / substeps, y);
+        if (!model_sees(s, y)) return 0;
+    }
+    memset(x, 0, NAV_MAX_X * sizeof *x);
+    memcpy(x, y, sizeof y);
+    if (nav_unicycle_command(s, NULL, x, scratch) != NAV_LAW_OK) return 0;
+    return a->phi < 0.5 ? s->seen_phi <= a->phi : s->seen_omp >= a->omp;
+}
+
+/* The hybrid's switches for the unicycle's nf command u held from qh (nav_across_after): decided where the model
+ * base's arc ends, the next frame's pose; a crossing of the goal's stable manifold shortens u to end on it. */
+static void switch_modes(nav_servo *s, const double *qh, double *u)
+{
+    held_arc a = {.s = s, .qh = qh, .u = u, .phi = s->seen_phi, .omp = s->seen_omp};
+    if (allowed_level(s) > a.phi) a.phi = allowed_level(s), a.omp = 1 - a.phi;
+    double xn[NAV_MAX_X] = {0}, h = 1, scratch[3];
+    arc(s, qh, u, OPT(hold), xn);
+    if (nav_unicycle_command(s, NULL, xn, scratch) != NAV_LAW_OK) return;
+    nav_across_ops ops = {.landing = landing, .seen = seen, .cut = cut, .ctx = &a};
+    if (nav_across_after(&s->across, &ops, &h, xn) && h < 1) u[0] *= h, u[1] *= h;
+}
+
 /* The command u at the pose qh: the law's; a certified law's bounded (first order) and shortened
- * (nav_shorten_hold). */
+ * (nav_shorten_hold).  The unicycle's nf across, whose held arc leaves the curved level set, first takes twice
+ * the down direction's share (s->across_descent, from NAV_ACROSS_DESCENT up to 1) until its command needs no
+ * shortening; then it switches its mode (switch_modes). */
 static int command_at(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *u)
 {
-    int st = nav_servo_law(s, zm, qh, qdot, u);
-    if (st == NAV_LAW_OK && s->certified) {
+    int hybrid = unicycle(s) && OPT(law) == NAV_LAW_NF && OPT(hold) > 0;
+    for (s->across_descent = NAV_ACROSS_DESCENT;; s->across_descent *= 2) {
+        int st = nav_servo_law(s, zm, qh, qdot, u);
+        if (st != NAV_LAW_OK || !s->certified) return st;
         if (!second_order(s)) {
             for (int i = 0; i < 3; ++i) u[i] = ldexp(u[i], -s->halvings);
             bound_step(s, qh, u);
         }
-        double x0[NAV_MAX_X] = {qh[0], qh[1], qh[2], 0, 0, 0};
+        double x0[NAV_MAX_X] = {qh[0], qh[1], qh[2], 0, 0, 0}, bounded[3] = {u[0], u[1], u[2]};
         if (second_order(s)) for (int i = 0; i < 3; ++i) x0[3 + i] = qdot[i];
         nav_plant_params pp = nav_servo_plant_params(s);
         nav_hold_check h = {.plant = &NAV_PLANTS[OPT(plant)], .params = &pp, .dims = dims(s), .certificate = certificate,
@@ -221,8 +305,43 @@ static int command_at(nav_servo *s, const double *zm, const double *qh, const do
                             .robust = OPT(estimator) == NAV_ESTIMATOR_EKF && OPT(noise) > 0 ? robustly_inside : NULL,
                             .reach = OPT(plant) == NAV_PLANT_FIRST_ORDER && OPT(noise) == 0 ? NAV_HOLD_REACH : 1};
         if (!nav_shorten_hold(&h, x0, u) && h.robust) return NAV_LAW_UNCERTAIN;
+        int shortened = memcmp(u, bounded, sizeof bounded) != 0;
+        if (across(s) && shortened && s->across_descent < 1) continue;
+        if (hybrid) switch_modes(s, qh, u);
+        return NAV_LAW_OK;
     }
-    return st;
+}
+
+/* Where the servo's mode down (law nf-down, told of no noise), held frame after frame on the model base from q,
+ * comes to rest: 0 if within NAV_ACROSS_LANDING_TOL of the goal (precise: a thousandth of it), else the base's
+ * lateral offset from its goal pose where the share falls below NAV_ACROSS_SIDE_REST (precise:
+ * NAV_ACROSS_HELD_REST), the body stops, or after NAV_ACROSS_LANDING_STEPS frames. */
+static double rollout(nav_servo *s, const double *q, int precise)
+{
+    static const double rest[3] = {0, 0, 0};
+    nav_servo r = *s;
+    r.opt.law = NAV_LAW_NF_DOWN;
+    r.opt.noise = 0;
+    r.evals = 0;
+    double x[3] = {q[0], q[1], q[2]}, y[3], u[3], p[3], d[3], tol = NAV_ACROSS_LANDING_TOL * (precise ? 1e-3 : 1);
+    double rest_share = precise ? NAV_ACROSS_HELD_REST : NAV_ACROSS_SIDE_REST;
+    for (long k = 0; k < NAV_ACROSS_LANDING_STEPS; ++k) {
+        if (nav_pose_error(&NAV_PLANAR, x, s->qstar, OPT(metric_scale)) <= tol) {
+            s->evals += r.evals;
+            return 0;
+        }
+        if (command_at(&r, NULL, x, rest, u) != NAV_LAW_OK || r.seen_share < rest_share) break;
+        arc(&r, x, u, OPT(hold), y);
+        for (int i = 0; i < 3; ++i) d[i] = y[i] - x[i];
+        if (nav_scaled_norm(&NAV_UNICYCLE, d, 3, OPT(metric_scale))
+            <= 1e-15 * (1 + nav_scaled_norm(&NAV_UNICYCLE, x, 3, OPT(metric_scale))))
+            break;
+        memcpy(x, y, sizeof x);
+    }
+    s->evals += r.evals;
+    nav_plant_params pp = nav_servo_plant_params(s);
+    nav_unicycle_posture(&pp, x, s->qstar, p, NULL);
+    return p[1];
 }
 
 /* The command that stops: zero, or the braking torque -K_d qdot (limited). */
@@ -346,6 +465,8 @@ int nav_servo_boosts(const nav_servo *s) { return s->boosts; }
 
 int nav_servo_halvings(const nav_servo *s) { return s->halvings; }
 
+int nav_servo_law_mode(const nav_servo *s) { return unicycle(s) && OPT(law) == NAV_LAW_NF ? s->across.mode : NAV_MODE_DOWN; }
+
 const double *nav_servo_pose(const nav_servo *s) { return s->have_pose ? s->q : NULL; }
 
 void nav_servo_hold(nav_servo *s, const double *u) { memcpy(s->u, u, sizeof s->u); }
@@ -372,6 +493,9 @@ void nav_servo_reset(nav_servo *s)
     s->have_pose = 0;
     s->certified = 0;
     nav_servo_idle(s, 0);                 /* the watch starts over, with no boost */
+    if (OPT(hold) > 0) nav_across_init(&s->across, (long)ceil(NAV_ACROSS_TIME / OPT(hold)), NAV_ACROSS_HELD_TURN);
+    else nav_across_init(&s->across, NAV_ACROSS_STEPS, INFINITY);   /* the camera loop's continuous: the simulator's */
+    s->across_descent = NAV_ACROSS_DESCENT;
     s->halvings = 0;
     s->calm = 0;
 }
@@ -545,7 +669,7 @@ const char *nav_servo_message(int code)
     case NAV_SERVO_E_BLOWUP: return "blowup: no compiled navigation function has this blow-up";
     case NAV_SERVO_E_LAW:
         return "law, metric, plant: not one of the compiled ones, or a law that does not drive the plant (the "
-               "servo's plants: first and second order, and the unicycle with laws nf, ibvs-current and polar)";
+               "servo's plants: first and second order, and the unicycle with laws nf, nf-down, ibvs-current and polar)";
     case NAV_SERVO_E_PLANT: return "camera, mount: the unicycle's camera must be onboard or fixed, its mount finite";
     case NAV_SERVO_E_GAIN: return "gain, inertia: must be finite and positive; damping, umax: finite and >= 0";
     case NAV_SERVO_E_RATE: return "rate: must be finite and positive, and substeps from 1 to NAV_MAX_SUBSTEPS";

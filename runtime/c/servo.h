@@ -146,7 +146,10 @@ typedef struct {
     nav_plant_kind plant;                 /* NAV_PLANT_FIRST_ORDER (velocity), NAV_PLANT_SECOND_ORDER (torque) or
                                            * NAV_PLANT_UNICYCLE (a differential-drive base: the command is
                                            * (v, omega, 0), forward speed along the base's +y and turn rate,
-                                           * law NAV_LAW_NF only; examples/unicycle_example.c); not
+                                           * laws NAV_LAW_NF (the hybrid: nav_servo_law_mode),
+                                           * NAV_LAW_NF_DOWN (its projected gradient alone),
+                                           * NAV_LAW_IBVS_CURRENT and NAV_LAW_POLAR;
+                                           * examples/unicycle_example.c); not
                                            * NAV_PLANT_UNICYCLE_SECOND_ORDER (the simulator's only) */
     double rate;                          /* frames a second (Hz), > 0; the command is held 1 / rate s */
     int delay;                            /* known latency, whole frames, 0..NAV_SERVO_MAX_DELAY */
@@ -197,6 +200,10 @@ typedef struct {
     int halvings;                         /* how often the watch halved the sampled first-order command */
     int calm;                             /* frames since a command last reversed so */
     double last_energy, energy_jitter;    /* the certificate at the last frame; how much noise moves it */
+    nav_across across;                    /* the unicycle's nf: the hybrid's mode (across.c) */
+    double across_descent;                /* across: the down direction's share in its command (servo.c) */
+    double seen_share, seen_phi, seen_omp;  /* its share of grad phi the base can follow, phi and 1 - phi at the
+                                             * pose the law last saw */
     nav_work work;
 } nav_servo;
 
@@ -241,6 +248,10 @@ int nav_servo_boosts(const nav_servo *s);
 /* How many halvings of the sampled first-order nf image law's command stand (nav_servo_watch): 0 to
  * NAV_WATCH_HALVINGS; 0 on an exact model without noise, whose measured certificate does not rise. */
 int nav_servo_halvings(const nav_servo *s);
+/* The unicycle's nf law's mode for the next frame (the hybrid, across.c): NAV_MODE_DOWN (down the projected
+ * gradient) or NAV_MODE_ACROSS (along a level set of phi, toward the goal's stable manifold); NAV_MODE_DOWN for
+ * every other law and plant. */
+int nav_servo_law_mode(const nav_servo *s);
 /* The pose estimate now (after the last step; 3 values, theta, x, y), or NULL before the first usable frame.
  * It points into s: valid while s is, and updated by the next step (read-only). */
 const double *nav_servo_pose(const nav_servo *s);
@@ -549,9 +560,14 @@ double nav_gain_rule(const double *J, const double *ystar, const double *slope, 
  * rate at that gain. */
 double nav_sampled_gain(double gain, double fastest, double rate);
 
-/* The unicycle's law (nf, ibvs-current or polar, by s->opt.law) at the image zm and the pose qh estimated from
- * it: its command u = (v, omega, 0), not yet limited; NAV_LAW_OK, or why there is none. */
+/* The unicycle's law (nf, nf-down, ibvs-current or polar, by s->opt.law) at the image zm and the pose qh
+ * estimated from it: its command u = (v, omega, 0), not yet limited; NAV_LAW_OK, or why there is none.  nf runs
+ * in the mode s->across holds. */
 int nav_unicycle_command(nav_servo *s, const double *zm, const double *qh, double *u);
+/* The hybrid's landing from the model pose q (nav_across_ops.landing): where the model base's down flow rests,
+ * its lateral offset from the goal pose; 0 if it converges within NAV_ACROSS_LANDING_TOL (precise: a thousandth
+ * of it). */
+double nav_servo_landing(nav_servo *s, const double *q, int precise);
 /* What the servo's model plant reads: the unicycle's camera and mount, the model's prepared geometry. */
 nav_plant_params nav_servo_plant_params(const nav_servo *s);
 /* The pose q a frame saw, `since` behind the present (the recent periods' displacements, as step sums them),
