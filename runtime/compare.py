@@ -233,8 +233,9 @@ def _run_loop(function, servo, limits, loop, truth, model, goal, zstar, qstar, g
 def _believed(camera: Camera, edge: Edge, goal, controller: EdgeController, spec: Law) -> EdgeController:
     """The controller a law computes with, from its model of the camera and the edge: for "nf" the
     problem's controller (its metric; gain and inertia by their rules on the model unless the
-    controller fixes them), the paper's metric for the others."""
-    if spec.name != "nf":
+    controller fixes them), and for "nf-down" (the unicycle's nf, its mode down alone); the paper's metric
+    for the others."""
+    if spec.name not in ("nf", "nf-down"):
         return EdgeController(camera, edge, goal, spec.k or controller.k, controller.blowup, metric="identity",
                               gain=spec.gain)
     return EdgeController(camera, edge, goal, controller.k, controller.blowup, metric=controller.metric,

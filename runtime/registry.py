@@ -100,7 +100,7 @@ LAWS = (
         "1995; Corke's \"driving to a pose\"): v = k_rho rho, omega = k_alpha alpha + k_beta beta (reversing where "
         "the goal is behind) on the base's posture from c^-1 of the image, gains POLAR_GAINS",
         plants=("unicycle",)),
-    Law("nf-down", None, 0.0, "the unicycle's projected gradient alone, nf's mode down (the simulator's "
+    Law("nf-down", None, 2.0, "the unicycle's projected gradient alone, nf's mode down (the simulator's "
         "unicycle_law \"down\"): it keeps phi from rising but stops wherever grad phi is normal to the admissible "
         "directions (Lopes & Koditschek 2003)", plants=("unicycle",)),
 )

@@ -714,7 +714,7 @@ def test_the_true_unicycle_runs_its_own_mount_and_wheels(mount, speed):
 
 
 def test_the_report_lists_the_laws_that_ran():
-    """The report's table of laws has the laws of its rows only: the unicycle's three, or the fully actuated
+    """The report's table of laws has the laws of its rows only: the unicycle's four, or the fully actuated
     plants' six (it once listed polar for a planar comparison, and the planar laws for the unicycle's)."""
     ctrl = C.default_controller()
     for plants, laws in ((["unicycle"], ["nf", "ibvs-current", "polar", "nf-down"]),

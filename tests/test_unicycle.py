@@ -404,9 +404,12 @@ def test_the_image_servo_s_hybrid_reaches_the_goal_where_the_projected_gradient_
 
 def test_the_comparison_s_nf_is_the_hybrid_and_nf_down_the_projected_gradient(ctrl_image):
     """navservo compare --plant unicycle: nf (the hybrid, continuous and held at 30 Hz) reaches the goal from the
-    starts where nf-down, the projected gradient alone, stops short; neither leaves the view."""
+    starts where nf-down, the projected gradient alone with nf's metric, gain and inertia, stops short; neither
+    leaves the view."""
     from navservo import compare
 
+    nf, down = (compare.make_loop(ctrl_image, law, "unicycle", "30 Hz").servo for law in ("nf", "nf-down"))
+    assert {k: v for k, v in nf.items() if k != "law"} == {k: v for k, v in down.items() if k != "law"}
     res = compare.compare(ctrl_image, 12, laws=["nf", "nf-down"], plants=["unicycle"],
                           perturbations=["none", "30 Hz"], progress=False)
     rows = {(r["controller"], r["perturbation"]): r for r in res.table()}

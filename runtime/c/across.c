@@ -47,10 +47,11 @@ static int set_out(nav_across *a, const nav_across_ops *ops, const double *x)
 static int crossing(nav_across *a, const nav_across_ops *ops, double *h, double *xn)
 {
     double b = ops->landing(ops->ctx, xn, 0), share, phi;
+    if (isnan(b)) return 0;             /* no landing (the pose not seen): no evidence of a crossing */
     if (b * a->side > 0) {
         ops->seen(ops->ctx, &share, &phi);
         a->least = fmin(a->least, fabs(b));
-        a->turn += fabs(remainder(xn[0] - a->theta, 2 * M_PI));
+        a->turn += fabs(remainder(xn[0] - a->theta, 2 * M_PI));   /* going round, or back and forth */
         a->theta = xn[0];
         /* nearing a rest point of the down flow, or going round without reaching the manifold */
         int toward_rest = share < NAV_ACROSS_TURN * a->entry_share || ++a->steps > a->max_steps
@@ -92,6 +93,7 @@ static int crossing(nav_across *a, const nav_across_ops *ops, double *h, double 
     *h = hi;
     a->mode = NAV_MODE_DOWN;
     a->crossed = 1;
+    if (ops->refresh) ops->refresh(ops->ctx, xn);   /* seen at the cut kept, not the last one tried */
     return 1;
 }
 

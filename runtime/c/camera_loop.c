@@ -276,11 +276,14 @@ static void run_sampled(nav_loop_ctx *c, double *x, nav_record *r, double *res)
             usable[j] = steps >= j && usable[j - 1];
         }
         usable[0] = frame(c, x, frames[0]);
+        int mode = nav_servo_law_mode(&c->servo);
         int s = nav_servo_step(&c->servo, usable[delay] ? frames[delay] : NULL, t - delay * T,
                                second_order(c) ? x + d->nq : NULL, u);
         if (s == NAV_SERVO_SINGULAR) { finish(c, res, NAV_END_SINGULAR, t, x, path, steps); break; }
         if (s < 0) { finish(c, res, NAV_END_DIVERGED, t, x, path, steps); break; }    /* the command overflowed */
-        if (s != NAV_SERVO_WAITING && s != NAV_SERVO_UNCERTAIN && nav_scaled_norm(d, u, d->nu, RUN(scale)) < 1e-12
+        /* at rest: not where the unicycle's hybrid just switched (a crossing at the period's start) */
+        if (s != NAV_SERVO_WAITING && s != NAV_SERVO_UNCERTAIN && mode == nav_servo_law_mode(&c->servo)
+            && nav_scaled_norm(d, u, d->nu, RUN(scale)) < 1e-12
             && (!second_order(c) || nav_scaled_norm(d, x + d->nq, d->nq, RUN(scale)) < 1e-12)) {
             finish(c, res, NAV_END_STALLED, t, x, path, steps);         /* at rest away from the goal */
             break;

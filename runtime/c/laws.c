@@ -149,14 +149,13 @@ static int unicycle_nf(nav_servo *s, const double *qh, double *u)
     s->seen_phi = phi;
     s->seen_omp = omp;
     if (st <= 0) return st == 0 ? NAV_LAW_UNUSABLE : NAV_LAW_SINGULAR;
-    double g = s->opt.gain / omp;
     if (hybrid && s->across.mode == NAV_MODE_ACROSS) {
-        double r = g * w[4];
+        double r = s->opt.gain / omp * w[4];
         u[0] = r * (s->across.sign * w[0] - s->across_descent * w[2]);
         u[1] = r * (s->across.sign * w[1] - s->across_descent * w[3]);
     } else {
-        u[0] = -g * d[0];
-        u[1] = -g * d[1];
+        u[0] = -s->opt.gain * d[0] / omp;
+        u[1] = -s->opt.gain * d[1] / omp;
     }
     return NAV_LAW_OK;
 }

@@ -298,17 +298,22 @@ struct nav_plant_params_s;
 #define NAV_ACROSS_SIDE_RTOL 1e-6
 #define NAV_ACROSS_SIDE_REST 1e-4
 #define NAV_ACROSS_HALVINGS 40
-/* The image servo's hybrid (servo.c): its landings run the model's down flow at the simulator's default
- * integration to NAV_ACROSS_LANDING_TOL (body lengths), at most NAV_ACROSS_LANDING_STEPS steps; across gives up
- * after NAV_ACROSS_TIME seconds of held commands (the simulator's NAV_ACROSS_STEPS last about as long). */
+/* The image servo's hybrid (servo.c): its landings end within NAV_ACROSS_LANDING_TOL (body lengths) of the goal,
+ * after at most NAV_ACROSS_LANDING_STEPS frames (held: the servo's rollout) or integrator steps (continuous, the
+ * camera loop's: the simulator's down flow at rtol NAV_ACROSS_LANDING_RTOL, atol NAV_ACROSS_LANDING_ATOL, first
+ * step NAV_ACROSS_LANDING_H0, Options' defaults); held across gives up after NAV_ACROSS_TIME seconds. */
 #define NAV_ACROSS_LANDING_TOL 1e-6
 #define NAV_ACROSS_LANDING_STEPS 100000
+#define NAV_ACROSS_LANDING_RTOL 1e-8
+#define NAV_ACROSS_LANDING_ATOL 1e-11
+#define NAV_ACROSS_LANDING_H0 1e-3
 #define NAV_ACROSS_TIME 60.0
-/* Held across, the base turns back (or gives up) once it has turned this far without crossing: it goes round a
- * focus of the level set's motion. */
+/* Held across, the base turns back (or gives up) once it has turned this far in all without crossing: it goes
+ * round a focus of the level set's motion, or its held commands chatter back and forth about a point. */
 #define NAV_ACROSS_HELD_TURN (2 * M_PI)
-/* A landing of held commands (the servo's, sampled) ends, precise, where the share is below this: such a flow
- * nears a rest short of the goal only exponentially, never quite still. */
+/* A landing of held commands (the servo's rollout) ends, precise, where the share is below this (not precise:
+ * below NAV_ACROSS_SIDE_REST): such a flow nears a rest short of the goal only exponentially, never quite
+ * still. */
 #define NAV_ACROSS_HELD_REST 1e-7
 /* The hybrid's state (across.c): its mode (NAV_MODE_DOWN, NAV_MODE_ACROSS) and how it got there. */
 typedef struct {
@@ -317,22 +322,24 @@ typedef struct {
     double side, least;                   /* across: the side of the stable manifold it set out from; least |landing| */
     double entry_share, entry_phi;        /* across: the share and phi where it set out (or turned back) */
     long steps, max_steps;                /* across: accepted steps (or held commands) since then; the most it takes */
-    double turn, max_turn, theta;         /* across: how far q's angle turned since then (the base's turn), the most
-                                           * it takes (INFINITY: no limit), and that angle at the last step */
+    double turn, max_turn, theta;         /* across: how far q's angle turned since then, back and forth (the
+                                           * base's turning), the most it takes (INFINITY: no limit), and that
+                                           * angle at the last step */
     int turned;                           /* across: it has turned back (once at most) */
     int crossed;                          /* it has crossed onto the stable manifold: down to the goal */
     int tries;                            /* its tries across so far */
     double level;                         /* its first mode down turns across below this phi */
 } nav_across;
-/* What the hybrid asks of the loop that runs it (ctx its state): landing, the base's lateral offset where the
- * model's down flow from q comes to rest (0 if it converges; precise: within a thousandth of the tolerance, the
- * bisection's; else at NAV_ACROSS_SIDE_RTOL until the share is below NAV_ACROSS_SIDE_REST); seen, the share
- * and phi at the last state the law saw; cut, the accepted step cut to length h (its end in x): 1 if the cut
- * step is acceptable (in V, phi not risen). */
+/* What the hybrid asks of the loop that runs it (ctx its state): landing, the base's lateral offset where its
+ * down motion from q comes to rest (0 if it converges; precise: within a thousandth of the tolerance, the
+ * bisection's; NaN: no landing); seen, the share and phi at the last state the law saw; cut, the accepted step
+ * cut to length h (its end in x): 1 if the cut step is acceptable (in V, and its certificate holds: phi not
+ * risen, or not above the level across may reach); refresh (or NULL), the law seen at x, the cut kept. */
 typedef struct {
     double (*landing)(void *ctx, const double *q, int precise);
     void (*seen)(void *ctx, double *share, double *phi);
     int (*cut)(void *ctx, double h, double *x);
+    void (*refresh)(void *ctx, const double *x);
     void *ctx;
 } nav_across_ops;
 /* Mode down, at the first level, no try yet; across turns back, or gives up, after max_steps accepted steps or

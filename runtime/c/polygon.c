@@ -130,6 +130,8 @@ int nav_polygon_servo_init(nav_polygon_servo *s, const nav_polygon_params *p)
     if (!(p->margin > 0 && p->margin < 1)) return NAV_POLYGON_E_MARGIN;
     for (int i = 0; i < n; ++i) {
         nav_servo_params e = p->law;
+        if (e.plant == NAV_PLANT_UNICYCLE && e.law == NAV_LAW_NF) e.law = NAV_LAW_NF_DOWN;   /* the hybrid's
+                                           * switching is one edge's: each edge runs its projected gradient */
         nav_polygon_edge(&p->vertices[0][0], n, i, p->feature_fractions[i], e.features, e.edge_frame);
         for (int k = 0; k < 3; ++k) e.goal[k] = i == p->goal_edge ? p->goal[k] : p->subgoal[i][k];
         e.gain = p->gain[i], e.inertia = p->inertia[i];

@@ -244,28 +244,36 @@ double nav_servo_landing(nav_servo *s, const double *q, int precise)
                          .flow = NAV_FLOW_BARRIER, .metric = OPT(metric), .inertia = OPT(inertia), .gain = OPT(gain),
                          .vmax = OPT(umax), .substeps = 1};
     nav_run_limits run = {.tol = NAV_ACROSS_LANDING_TOL, .t_max = INFINITY, .max_steps = NAV_ACROSS_LANDING_STEPS,
-                          .rtol = 1e-8, .atol = 1e-11, .h0 = 1e-3, .scale = OPT(metric_scale)};
+                          .rtol = NAV_ACROSS_LANDING_RTOL, .atol = NAV_ACROSS_LANDING_ATOL,
+                          .h0 = NAV_ACROSS_LANDING_H0, .scale = OPT(metric_scale)};
     return nav_unicycle_landing(s->fn, q, s->model, s->goal, s->qstar, &o, &run, precise, &s->evals);
 }
 
 static double landing(void *ctx, const double *q, int precise) { return nav_servo_landing(((held_arc *)ctx)->s, q, precise); }
 
-/* The held command cut to a fraction h (the same arc, run h as far): in the model's V at each substep, phi not
- * risen at its end. */
+/* The held command cut to a fraction h (the same arc, run h as far): in the model's V at each substep (and every
+ * sigma point, as the command's check: robustly_inside), phi at its end not above what its certificate allows. */
 static int cut(void *ctx, double h, double *x)
 {
     held_arc *a = ctx;
     nav_servo *s = a->s;
     double v[3] = {h * a->u[0], h * a->u[1], 0}, y[3], scratch[3];
-    int substeps = nav_substeps(OPT(substeps));
+    int substeps = nav_substeps(OPT(substeps)), robust = OPT(estimator) == NAV_ESTIMATOR_EKF && OPT(noise) > 0;
     for (int k = 1; k <= substeps; ++k) {
         arc(s, a->qh, v, OPT(hold) * k / substeps, y);
-        if (!model_sees(s, y)) return 0;
+        if (!model_sees(s, y) || (robust && !robustly_inside(s, y))) return 0;
     }
     memset(x, 0, NAV_MAX_X * sizeof *x);
     memcpy(x, y, sizeof y);
     if (nav_unicycle_command(s, NULL, x, scratch) != NAV_LAW_OK) return 0;
     return a->phi < 0.5 ? s->seen_phi <= a->phi : s->seen_omp >= a->omp;
+}
+
+/* The law seen at the cut the bisection kept (nav_across_ops.refresh). */
+static void refresh(void *ctx, const double *x)
+{
+    double scratch[3];
+    nav_unicycle_command(((held_arc *)ctx)->s, NULL, x, scratch);
 }
 
 /* The hybrid's switches for the unicycle's nf command u held from qh (nav_across_after): decided where the model
@@ -277,18 +285,19 @@ static void switch_modes(nav_servo *s, const double *qh, double *u)
     double xn[NAV_MAX_X] = {0}, h = 1, scratch[3];
     arc(s, qh, u, OPT(hold), xn);
     if (nav_unicycle_command(s, NULL, xn, scratch) != NAV_LAW_OK) return;
-    nav_across_ops ops = {.landing = landing, .seen = seen, .cut = cut, .ctx = &a};
+    nav_across_ops ops = {.landing = landing, .seen = seen, .cut = cut, .refresh = refresh, .ctx = &a};
     if (nav_across_after(&s->across, &ops, &h, xn) && h < 1) u[0] *= h, u[1] *= h;
 }
 
 /* The command u at the pose qh: the law's; a certified law's bounded (first order) and shortened
  * (nav_shorten_hold).  The unicycle's nf across, whose held arc leaves the curved level set, first takes twice
  * the down direction's share (s->across_descent, from NAV_ACROSS_DESCENT up to 1) until its command needs no
- * shortening; then it switches its mode (switch_modes). */
+ * shortening (a halving: a speed limit's rescaling is none) and is certain; then it switches its mode
+ * (switch_modes).  Its rollouts (law nf-down) never switch. */
 static int command_at(nav_servo *s, const double *zm, const double *qh, const double *qdot, double *u)
 {
     int hybrid = unicycle(s) && OPT(law) == NAV_LAW_NF && OPT(hold) > 0;
-    for (s->across_descent = NAV_ACROSS_DESCENT;; s->across_descent *= 2) {
+    for (s->across_descent = NAV_ACROSS_DESCENT;; s->across_descent = fmin(2 * s->across_descent, 1)) {
         int st = nav_servo_law(s, zm, qh, qdot, u);
         if (st != NAV_LAW_OK || !s->certified) return st;
         if (!second_order(s)) {
@@ -304,9 +313,10 @@ static int command_at(nav_servo *s, const double *zm, const double *qh, const do
                             .second_order = second_order(s),
                             .robust = OPT(estimator) == NAV_ESTIMATOR_EKF && OPT(noise) > 0 ? robustly_inside : NULL,
                             .reach = OPT(plant) == NAV_PLANT_FIRST_ORDER && OPT(noise) == 0 ? NAV_HOLD_REACH : 1};
-        if (!nav_shorten_hold(&h, x0, u) && h.robust) return NAV_LAW_UNCERTAIN;
-        int shortened = memcmp(u, bounded, sizeof bounded) != 0;
-        if (across(s) && shortened && s->across_descent < 1) continue;
+        int certain = nav_shorten_hold(&h, x0, u) || !h.robust;
+        int shortened = nav_norm(u, 3) < 0.75 * nav_norm(bounded, 3);
+        if (across(s) && (shortened || !certain) && s->across_descent < 1) continue;
+        if (!certain) return NAV_LAW_UNCERTAIN;
         if (hybrid) switch_modes(s, qh, u);
         return NAV_LAW_OK;
     }
@@ -496,6 +506,7 @@ void nav_servo_reset(nav_servo *s)
     if (OPT(hold) > 0) nav_across_init(&s->across, (long)ceil(NAV_ACROSS_TIME / OPT(hold)), NAV_ACROSS_HELD_TURN);
     else nav_across_init(&s->across, NAV_ACROSS_STEPS, INFINITY);   /* the camera loop's continuous: the simulator's */
     s->across_descent = NAV_ACROSS_DESCENT;
+    s->seen_share = 1, s->seen_phi = s->seen_omp = NAN;
     s->halvings = 0;
     s->calm = 0;
 }

@@ -35,7 +35,9 @@
  * image half-widths, and the body turns at most NAV_SERVO_STEP rad and moves at most NAV_SERVO_STEP times
  * its depth) and shortened until the model predicts, one period ahead, a state inside V at every substep
  * with the certificate (phi's order, or the second-order energy) not increased.  With an exact
- * model and no noise that keeps the body in V and the certificate decreasing from frame to frame.
+ * model and no noise that keeps the body in V at every substep and the certificate decreasing from frame to
+ * frame; the unicycle's hybrid (law NAV_LAW_NF) across a level set, told of no noise, keeps phi at every frame
+ * at most the level it set out from instead (nav_servo_law_mode; docs/unicycle.md).
  */
 #ifndef NAV_SERVO_H
 #define NAV_SERVO_H
@@ -105,8 +107,8 @@ enum {
  *   NAV_SERVO_E_K          k not finite and > NAV_K_MIN
  *   NAV_SERVO_E_BLOWUP     blowup NULL, or no compiled navigation function has this blow-up (for this k)
  *   NAV_SERVO_E_LAW        law, metric or plant not one of the enumeration's values, or a law that does not
- *                          drive the plant (the unicycle's: NAV_LAW_NF, NAV_LAW_IBVS_CURRENT, NAV_LAW_POLAR;
- *                          NAV_LAW_POLAR drives the unicycle only)
+ *                          drive the plant (the unicycle's: NAV_LAW_NF, NAV_LAW_NF_DOWN, NAV_LAW_IBVS_CURRENT,
+ *                          NAV_LAW_POLAR; NAV_LAW_POLAR and NAV_LAW_NF_DOWN drive the unicycle only)
  *   NAV_SERVO_E_PLANT      camera not a nav_view_kind, or mount not finite (read whatever the plant)
  *   NAV_SERVO_E_GAIN       gain or inertia not finite and > 0, damping or umax not finite and >= 0 (checked
  *                          whatever the law, metric and plant)

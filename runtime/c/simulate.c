@@ -276,10 +276,8 @@ static void record(sim_ctx *c, nav_record *r, double t, const double *x, double 
 }
 
 static void run_continuous(sim_ctx *c, double *x, nav_record *r, double *res);
-static void run_sampled(sim_ctx *c, double *x, nav_record *r, double *res);
 
-/* Where the down flow from q comes to rest (this simulator's run from q in mode down, the switching off; its held
- * commands' under sampled control): the
+/* Where the down flow from q comes to rest (this simulator's run from q in mode down, the switching off): the
  * base's lateral offset there from its goal pose (nav_unicycle_posture), 0 if the run converges.  Its sign
  * says on which side of the goal's stable manifold (where the down flow converges) q is; 0 on it. */
 static double landing(void *ctx, const double *q, int precise)
@@ -293,15 +291,13 @@ static double landing(void *ctx, const double *q, int precise)
         s.run = &run;
         s.rest_share = NAV_ACROSS_SIDE_REST;
     }
-    if (precise && c->o->hold > 0) s.rest_share = NAV_ACROSS_HELD_REST;   /* held: never quite still near a rest */
     s.hybrid = 0;
     s.across.mode = NAV_MODE_DOWN;
     s.limits.tol *= precise ? 1e-3 : 1;   /* converged: so near the goal that the sign of b no longer matters */
     s.evals = 0;
     double x[NAV_MAX_X] = {q[0], q[1], q[2]}, res[NAV_N_SIM_RES], p[3];
     nav_record none = {0};
-    if (c->o->hold > 0) run_sampled(&s, x, &none, res);
-    else run_continuous(&s, x, &none, res);
+    run_continuous(&s, x, &none, res);
     c->evals += s.evals;
     if (res[NAV_SIM_RES_REASON] == NAV_END_CONVERGED) return 0;
     nav_unicycle_posture(&c->pp, x, c->limits.goal_q, p, NULL);
@@ -454,7 +450,6 @@ static void run_sampled(sim_ctx *c, double *x, nav_record *r, double *res)
          * unicycle where every admissible motion raises phi), so the run would only repeat this period */
         if (end < 0 && still) end = NAV_END_STALLED;
         if (end < 0 && c->singular) end = NAV_END_SINGULAR;
-        if (end < 0 && c->share < c->rest_share) end = NAV_END_STALLED;
         if (end >= 0) { finish(c, res, end, t, x, steps, 0, phi, omp, min_omp); break; }
         if (!nav_hold_period(c->plant, &c->pp, c->dims, inside, c, x, u, c->o->hold, sub, xs, NULL)) {
             memcpy(x, xs, sizeof xs);
