@@ -369,15 +369,22 @@ def test_the_hybrid_sets_out_again_where_the_flow_from_its_crossing_rests_short_
     assert not again.converged and again.final_error > 1e-2
 
 
-def _held(ctrl, q0, law, rate=30.0, frames=900, camera="onboard", mount=(0.0, 0.0, 0.0)):
-    """The image servo driving the base from q0 at rate, the base running the exact arc of each held command: the
-    poses at the frames (and after the last) and the mode each command was computed in."""
-    servo = nv.ImageServo(ctrl, rate, plant="unicycle", law=law, camera=camera, mount=mount)
+def _held(ctrl, q0, law, rate=30.0, frames=900, camera="onboard", mount=(0.0, 0.0, 0.0), noise=0.0, delay=0,
+          substeps=8, seed=0):
+    """The image servo driving the base from q0 at rate (frames with noise, delay frames late), the base running
+    the exact arc of each held command, checked in view at substeps points of each period: the poses at the frames
+    (and after the last) and the mode each command was computed in."""
+    servo = nv.ImageServo(ctrl, rate, plant="unicycle", law=law, camera=camera, mount=mount, noise=noise,
+                          delay=delay)
+    rng = np.random.default_rng(seed)
     q, T = np.array(q0, dtype=float), 1 / rate
-    poses, modes = [q], []
+    poses, modes, images = [q], [], []
     for k in range(frames):
+        images.append(nv.sense(ctrl.camera, ctrl.edge, q) + noise * rng.standard_normal(3))
         modes.append(servo.law_mode)
-        u = servo.step(nv.sense(ctrl.camera, ctrl.edge, q), k * T)
+        u = servo.step(images[k - delay] if k >= delay else None, k * T)
+        for j in range(1, substeps + 1):
+            assert ctrl.visible(unicycle.hold(q, u, T * j / substeps, camera=camera, mount=mount)), (q0, k, j)
         q = unicycle.hold(q, u, T, camera=camera, mount=mount)
         poses.append(q)
     return np.array(poses), modes
@@ -386,8 +393,8 @@ def _held(ctrl, q0, law, rate=30.0, frames=900, camera="onboard", mount=(0.0, 0.
 @pytest.mark.parametrize("view", ["onboard", "fixed"])
 def test_the_image_servo_s_hybrid_reaches_the_goal_where_the_projected_gradient_stops(ctrl_image, view):
     """Held at 30 Hz, nf is the hybrid: it goes across and reaches the goal within 1e-3 where nf-down stops short.
-    The edge is in view at every frame; a command held down never raises phi, one held across never takes it above
-    the level across set out from (at most 0.7)."""
+    The edge is in view at every substep of every period; a command held down never raises phi, one held across
+    never takes it above the level across set out from (at most 0.7)."""
     for q0 in SHORT_STARTS:
         down, down_modes = _held(ctrl_image, q0, "nf-down", camera=view)
         assert set(down_modes) == {"down"} and np.linalg.norm(down[-1] - ctrl_image.goal) > 0.05
@@ -427,3 +434,14 @@ def test_a_polygon_s_image_servo_runs_each_edge_s_projected_gradient_on_the_unic
     assert servo.options["law"] == "nf-down" and servo.law_mode == "down"
     single = nv.ImageServo(hybrid.palette[0], 30.0, plant="unicycle")
     assert single.options["law"] == "nf"
+
+
+@pytest.mark.parametrize("noise, delay", [(0.003, 0), (0.0, 2)])
+def test_the_image_servo_s_hybrid_keeps_the_view_under_noise_and_delay(ctrl_image, noise, delay):
+    """With noise (its filter; across then certified not to raise phi) or frames two periods late (brought to the
+    present along the held arcs), the hybrid keeps the edge in view at every substep, and with delay reaches the
+    goal where the projected gradient stops short."""
+    for q0 in SHORT_STARTS:
+        poses, modes = _held(ctrl_image, q0, "nf", noise=noise, delay=delay, frames=600)
+        if delay:
+            assert np.linalg.norm(poses[-1] - ctrl_image.goal) <= 1e-3 and "across" in modes, q0
