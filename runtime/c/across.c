@@ -33,6 +33,7 @@ static int set_out(nav_across *a, const nav_across_ops *ops, const double *x)
     a->mode = NAV_MODE_ACROSS;
     a->entry_share = share;
     a->entry_phi = phi;
+    a->bound = phi;
     a->steps = 0;
     a->turn = 0;
     a->theta = x[0];
@@ -97,9 +98,19 @@ static int crossing(nav_across *a, const nav_across_ops *ops, double *h, double 
     return 1;
 }
 
+int nav_across_watch(nav_across *a, double phi)
+{
+    if (!(a->mode == NAV_MODE_ACROSS && phi - a->bound > NAV_ACROSS_RISE * (1 - a->bound))) return 0;
+    a->mode = NAV_MODE_DOWN;            /* phi rose across (a wrong model's level sets are not the true ones): */
+    a->tries = NAV_ACROSS_TRIES;        /* down, which does not raise it, from here on */
+    return 1;
+}
+
 int nav_across_after(nav_across *a, const nav_across_ops *ops, double *h, double *xn)
 {
     double share, phi;
+    ops->seen(ops->ctx, &share, &phi);
+    if (nav_across_watch(a, phi)) return 1;
     int changed = a->mode == NAV_MODE_ACROSS && crossing(a, ops, h, xn);
     ops->seen(ops->ctx, &share, &phi);
     if (nav_across_armed(a) && a->mode == NAV_MODE_DOWN

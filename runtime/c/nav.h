@@ -298,6 +298,10 @@ struct nav_plant_params_s;
 #define NAV_ACROSS_SIDE_RTOL 1e-6
 #define NAV_ACROSS_SIDE_REST 1e-4
 #define NAV_ACROSS_HALVINGS 40
+/* Across ends for good (mode down, no try left) where the phi the law sees has risen above where it set out by
+ * more than this fraction of the margin 1 - phi left there: never on the exact model (across never raises it past
+ * that level), the evidence of a wrong one, whose level sets are not the true ones. */
+#define NAV_ACROSS_RISE 0.25
 /* The image servo's hybrid (servo.c): its landings end within NAV_ACROSS_LANDING_TOL (body lengths) of the goal,
  * after at most NAV_ACROSS_LANDING_STEPS frames (held: the servo's rollout) or integrator steps (continuous, the
  * camera loop's: the simulator's down flow at rtol NAV_ACROSS_LANDING_RTOL, atol NAV_ACROSS_LANDING_ATOL, first
@@ -321,6 +325,7 @@ typedef struct {
     double sign;                          /* across: which way along the level set, +1 or -1 */
     double side, least;                   /* across: the side of the stable manifold it set out from; least |landing| */
     double entry_share, entry_phi;        /* across: the share and phi where it set out (or turned back) */
+    double bound;                         /* across: phi where it set out (turning back keeps it) */
     long steps, max_steps;                /* across: accepted steps (or held commands) since then; the most it takes */
     double turn, max_turn, theta;         /* across: how far q's angle turned since then, back and forth (the
                                            * base's turning), the most it takes (INFINITY: no limit), and that
@@ -345,6 +350,10 @@ typedef struct {
 /* Mode down, at the first level, no try yet; across turns back, or gives up, after max_steps accepted steps or
  * once the base has turned max_turn radians (going round a focus of the level set's motion). */
 void nav_across_init(nav_across *a, long max_steps, double max_turn);
+/* Across ends for good where phi, as the law sees it (the image's, through the model), has risen above where it
+ * set out (NAV_ACROSS_RISE): returns 1 if it did.  nav_across_after watches the phi it sees; a loop that
+ * decides on predictions (the servo) watches what its frames show. */
+int nav_across_watch(nav_across *a, double phi);
 /* Whether the hybrid may still set out across (it has tries left). */
 int nav_across_armed(const nav_across *a);
 /* After an accepted step of length *h that ended at xn (the law saw xn last): the mode's switches.  A crossing

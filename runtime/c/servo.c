@@ -299,6 +299,8 @@ static int command_at(nav_servo *s, const double *zm, const double *qh, const do
     int hybrid = unicycle(s) && OPT(law) == NAV_LAW_NF && OPT(hold) > 0;
     for (s->across_descent = NAV_ACROSS_DESCENT;; s->across_descent = fmin(2 * s->across_descent, 1)) {
         int st = nav_servo_law(s, zm, qh, qdot, u);
+        if (st == NAV_LAW_OK && hybrid && nav_across_watch(&s->across, s->seen_phi))   /* the frame's phi rose */
+            st = nav_servo_law(s, zm, qh, qdot, u);
         if (st != NAV_LAW_OK || !s->certified) return st;
         if (!second_order(s)) {
             for (int i = 0; i < 3; ++i) u[i] = ldexp(u[i], -s->halvings);
