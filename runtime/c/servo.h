@@ -37,7 +37,8 @@
  * with the certificate (phi's order, or the second-order energy) not increased.  With an exact
  * model and no noise that keeps the body in V at every substep and the certificate decreasing from frame to
  * frame; the unicycle's hybrid (law NAV_LAW_NF) across a level set, told of no noise, keeps phi at every frame
- * at most the level it set out from instead (nav_servo_law_mode; docs/unicycle.md).
+ * at most the level it set out from instead, and goes down for good where a frame shows phi risen above it (a
+ * wrong model: nav_across_watch) (nav_servo_law_mode; docs/unicycle.md).
  */
 #ifndef NAV_SERVO_H
 #define NAV_SERVO_H
